@@ -1,0 +1,29 @@
+# tunnelqp: `make demo` and `make test` each create .venv when missing.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+
+.PHONY: demo test lint bench clean
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(VENV)/bin/tunnelqp run corridor --out out/corridor --gif
+
+test: $(STAMP)
+	$(VENV)/bin/ruff check tunnelqp tests scripts
+	$(PY) -m pytest -q
+
+bench: $(STAMP)
+	$(PY) scripts/bench_workspace.py
+	$(PY) scripts/bench_path.py
+	$(PY) scripts/bench_mpc.py
+	$(PY) scripts/bench_step.py
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .ruff_cache

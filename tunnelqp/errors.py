@@ -1,0 +1,53 @@
+"""Exceptions raised by tunnelqp.
+
+Bad input raises a subclass of :class:`TunnelQPError` (most also derive from
+``ValueError``) whose message names the offending object and the problem.
+Expected run-time degradations (solver failure, budget overrun) are *not*
+exceptions: they are reported through the ``status`` fields of the result
+dataclasses (``StarWorld``, ``ReferencePath``, ``MPCSolution``, ``StepInfo``).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "InvalidObstacleError",
+    "InvalidParameterError",
+    "InvalidRobotError",
+    "InvalidScenarioError",
+    "RobotInCollisionError",
+    "TunnelQPError",
+]
+
+
+class TunnelQPError(Exception):
+    """Base class of every error tunnelqp raises on purpose."""
+
+
+class InvalidObstacleError(TunnelQPError, ValueError):
+    """An obstacle definition is malformed (too few vertices, self-intersecting, ...)."""
+
+
+class InvalidScenarioError(TunnelQPError, ValueError):
+    """A scenario file or dictionary is malformed; the message names the key and the file."""
+
+
+class InvalidParameterError(TunnelQPError, ValueError):
+    """A controller, solver or algorithm parameter is out of range or of the wrong type."""
+
+
+class InvalidRobotError(TunnelQPError, ValueError):
+    """A robot model definition, state or input has the wrong shape or value."""
+
+
+class RobotInCollisionError(TunnelQPError):
+    """The robot position lies inside (or closer than the minimum clearance to) an obstacle.
+
+    Attributes
+    ----------
+    distance : float
+        Distance from the robot position to the nearest (dilated) obstacle; 0 when inside.
+    """
+
+    def __init__(self, message: str, distance: float) -> None:
+        super().__init__(message)
+        self.distance = float(distance)
