@@ -91,7 +91,8 @@ class ControllerParams:
 
     def __post_init__(self) -> None:
         def bad(name: str, why: str) -> InvalidParameterError:
-            return InvalidParameterError(f"controller parameter {name}={getattr(self, name)!r}: {why}")
+            value = getattr(self, name)
+            return InvalidParameterError(f"controller parameter {name}={value!r}: {why}")
 
         for name in ("rho0", "epsilon", "dt", "cs", "workspace_budget", "path_budget",
                      "mpc_budget"):

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 
-import numpy as np
 import shapely
 
 __all__ = ["DEFAULT_QUAD_SEGS", "conservative_buffer", "outer_radius_factor"]
