@@ -6,6 +6,7 @@
 from __future__ import annotations
 
 import dataclasses
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,7 +14,7 @@ import numpy as np
 
 from tunnelqp.errors import InvalidParameterError
 
-__all__ = ["ControllerParams", "StepInfo"]
+__all__ = ["ControllerParams", "StepInfo", "TunnelController"]
 
 
 @dataclass(frozen=True)
@@ -115,6 +116,12 @@ class ControllerParams:
             raise bad("facets", "must be >= 3")
         if self.tunnel not in ("polygon", "socp"):
             raise bad("tunnel", "must be 'polygon' or 'socp'")
+        total = self.workspace_budget + self.path_budget + self.mpc_budget
+        if total >= self.dt:
+            raise bad(
+                "mpc_budget",
+                f"stage budgets add up to {total:.4g} s, which is not below dt={self.dt} s",
+            )
         R = tuple(self.R) if np.ndim(self.R) else (self.R,)
         if any((not np.isfinite(r)) or r < 0 for r in R):
             raise bad("R", "entries must be finite and >= 0")
@@ -161,3 +168,190 @@ class StepInfo:
     @property
     def fallback(self) -> bool:
         return self.status != "ok"
+
+
+class TunnelController:
+    r"""The paper's motion control scheme, one call per sampling instant.
+
+    Each :meth:`step` runs the three stages of the paper's Fig. 1 and returns the input to apply:
+
+    1. workspace modification (Algorithm 1): clearance :math:`\rho`, references
+       :math:`r^0, r^g` and a disjoint star world :math:`\mathcal{O}^\star \subset` the
+       complement of :math:`\mathcal{F}^\rho` (:func:`tunnelqp.workspace.modify_workspace`);
+    2. the receding-horizon reference path :math:`r(s), s \in [0, N]`, integrated along the
+       normalised guiding field and fitted by a polynomial :math:`\hat r` with a guaranteed
+       error bound :math:`\epsilon`, tunnel radius :math:`e_{max} = \rho - \epsilon`
+       (:func:`tunnelqp.path.reference_path`);
+    3. the tunnel-following MPC solved by real-time iteration
+       (:class:`tunnelqp.mpc.TunnelMPC`), whose first input is certified on the exact model.
+
+    Warm starts carried between steps: the previous star world (reuse, kernel continuity),
+    the previous path (reference buffering) and the previous MPC solution (shifted guess,
+    solver warm start).  Every stage has a time budget; their sum is below ``dt``.
+
+    Parameters
+    ----------
+    robot : tunnelqp.robots.Robot
+        The robot model (its radius is *not* applied here: obstacles passed to :meth:`step`
+        are already dilated by it, as the simulator does).
+    params : ControllerParams, optional
+        Tuning; defaults are the paper's Table I.
+    rng : numpy.random.Generator, optional
+        Source of any randomness in the star-world construction (seeded default).
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        params: ControllerParams | None = None,
+        *,
+        rng: np.random.Generator | None = None,
+    ) -> None:
+        from tunnelqp.mpc import TunnelMPC
+
+        self.robot = robot
+        self.params = params if params is not None else ControllerParams()
+        p = self.params
+        if len(p.R) != robot.nu:
+            raise InvalidParameterError(
+                f"controller parameter R has {len(p.R)} entries but the robot "
+                f"{type(robot).__name__} has {robot.nu} inputs"
+            )
+        self._seed_rng = rng
+        self._rng = rng if rng is not None else np.random.default_rng(0)
+        self.mpc = TunnelMPC(
+            robot,
+            N=p.N,
+            dt=p.dt,
+            cs=p.cs,
+            ce=p.ce,
+            R=p.R,
+            tunnel=p.tunnel,
+            facets=p.facets,
+            solver=p.solver,
+            max_iterations=p.max_iterations,
+            budget=p.mpc_budget,
+        )
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all warm starts (previous star world, path, MPC solution, last input)."""
+        self._world = None
+        self._path = None
+        self._u_prev = None
+        if self._seed_rng is None:
+            self._rng = np.random.default_rng(0)
+        self.mpc.reset()
+
+    def step(self, x, obstacles, goal, t: float = 0.0) -> tuple[np.ndarray, StepInfo]:
+        """Compute the input for state ``x`` among ``obstacles`` towards ``goal`` at time ``t``.
+
+        Parameters
+        ----------
+        x : array_like, shape (robot.nx,)
+            Current robot state.
+        obstacles : sequence of shapely.Polygon or tunnelqp.obstacles.Obstacle
+            Obstacles at time ``t``, already dilated by the robot radius (objects with
+            ``at(t)`` are evaluated at ``t``).
+        goal : array_like, shape (2,)
+            Goal position :math:`p^g`.
+        t : float
+            Current time (used for obstacles with motion models, and recorded).
+
+        Returns
+        -------
+        u : ndarray, shape (robot.nu,)
+            The input to apply; always certified safe (see :class:`tunnelqp.mpc.MPCSolution`).
+        info : StepInfo
+            What every stage computed, with statuses and wall times.
+        """
+        from tunnelqp.errors import InvalidRobotError, RobotInCollisionError
+        from tunnelqp.path import reference_path
+        from tunnelqp.workspace import modify_workspace
+
+        tic = time.perf_counter()
+        robot, p = self.robot, self.params
+        x = np.asarray(x, dtype=float)
+        if x.shape != (robot.nx,) or not np.all(np.isfinite(x)):
+            raise InvalidRobotError(
+                f"state x must be a finite array of shape ({robot.nx},) for "
+                f"{type(robot).__name__}, got {np.asarray(x).tolist()!r}"
+            )
+        goal = np.asarray(goal, dtype=float)
+        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
+            raise InvalidParameterError(f"goal must be a finite (x, y) pair, got {goal.tolist()!r}")
+        pos = robot.h(x)
+        timings: dict[str, float] = {}
+
+        t0 = time.perf_counter()
+        try:
+            world = modify_workspace(
+                obstacles,
+                pos,
+                goal,
+                t,
+                rho0=p.rho0,
+                gamma=p.gamma,
+                rho_min=p.rho_min,
+                epsilon=p.epsilon,
+                make_convex=p.make_convex,
+                budget=p.workspace_budget,
+                previous=self._world,
+                rng=self._rng,
+            )
+        except RobotInCollisionError as err:
+            # Already closer to an obstacle than any admissible clearance: nothing is
+            # certifiable except not moving, which cannot make it worse.
+            u = robot.standstill(x)
+            timings["workspace"] = time.perf_counter() - t0
+            timings["total"] = time.perf_counter() - tic
+            self._u_prev = u
+            info = StepInfo(
+                t=float(t), u=u, rho=float("nan"), r0=pos, rg=goal, world=None, path=None,
+                mpc=None, status="fallback",
+                statuses={"workspace": f"robot_in_collision: {err}"}, timings=timings,
+            )
+            return u, info
+        timings["workspace"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        path = reference_path(
+            world,
+            world.r0,
+            world.rg,
+            dp_max=robot.dp_max(p.dt),
+            N=p.N,
+            degree=p.degree,
+            crep=p.crep,
+            reactivity=p.reactivity,
+            budget=p.path_budget,
+            previous=self._path,
+            p=pos,
+        )
+        timings["path"] = time.perf_counter() - t0
+
+        t0 = time.perf_counter()
+        sol = self.mpc.solve(x, self._u_prev, path.poly, path.e_max)
+        timings["mpc"] = time.perf_counter() - t0
+
+        u = np.asarray(sol.u, dtype=float)
+        self._world, self._path, self._u_prev = world, path, u
+        timings["total"] = time.perf_counter() - tic
+        info = StepInfo(
+            t=float(t),
+            u=u,
+            rho=float(world.rho),
+            r0=world.r0,
+            rg=world.rg,
+            world=world,
+            path=path,
+            mpc=sol,
+            status="ok" if sol.found else "fallback",
+            statuses={
+                "workspace": f"{world.status}: {world.reason}" if world.reason else world.status,
+                "path": path.status + (" (buffered)" if path.reused else ""),
+                "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
+            },
+            timings=timings,
+        )
+        return u, info
