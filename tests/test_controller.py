@@ -1,0 +1,109 @@
+"""Closed loop: TunnelController in the simulator on the paper's scenes and every built-in."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from tunnelqp.controller import ControllerParams, TunnelController
+from tunnelqp.errors import InvalidParameterError, InvalidRobotError
+from tunnelqp.scenarios import list_scenarios, load_scenario
+from tunnelqp.simulation import Result, simulate
+
+
+def run(name: str, **kw):
+    sc = load_scenario(name)
+    ctrl = TunnelController(sc.robot, sc.controller_params())
+    return sc, simulate(sc, ctrl, **kw)
+
+
+def test_defaults_are_table_1():
+    p = ControllerParams()
+    assert (p.rho0, p.gamma, p.N, p.cs, p.ce, p.R) == (0.3, 0.5, 5, 500.0, 100.0, (250.0, 2.5))
+    assert p.dt == 0.2 and p.degree == 10
+
+
+@pytest.mark.parametrize(
+    "change",
+    [{"gamma": 1.0}, {"rho0": -0.1}, {"N": 0}, {"tunnel": "circle"}, {"mpc_budget": 0.5},
+     {"R": (1.0, float("nan"))}, {"facets": 2}],
+)
+def test_bad_parameters_are_named(change):
+    key = next(iter(change))
+    with pytest.raises(InvalidParameterError, match=key):
+        ControllerParams().replace(**change)
+
+
+def test_unknown_parameter_is_named():
+    with pytest.raises(InvalidParameterError, match="bogus"):
+        ControllerParams().replace(bogus=1)
+
+
+def test_bad_state_and_goal():
+    sc = load_scenario("corridor")
+    ctrl = TunnelController(sc.robot, sc.controller_params())
+    with pytest.raises(InvalidRobotError, match="shape"):
+        ctrl.step(np.zeros(2), [], sc.goal, 0.0)
+    with pytest.raises(InvalidParameterError, match="goal"):
+        ctrl.step(sc.x0, [], [np.nan, 0.0], 0.0)
+
+
+def test_r_length_must_match_robot_inputs():
+    sc = load_scenario("corridor")
+    with pytest.raises(InvalidParameterError, match="R"):
+        TunnelController(sc.robot, ControllerParams(R=(1.0, 2.0, 3.0)))
+
+
+def test_corridor_reproduces_the_paper(tmp_path):
+    _, res = run("corridor", record_obstacles=True)
+    assert not res.collisions, res.collisions
+    assert res.reached and res.time_to_goal <= 12.5, res.time_to_goal
+    t = np.asarray(res.times)
+    xy = np.asarray(res.states)[:, :2]
+    u = np.asarray(res.inputs)
+    # first it enters the lower corridor (between the walls at y in [2, 3] and [5, 6])
+    lower = (xy[:, 0] < 7.9) & (xy[:, 1] > 3.0) & (xy[:, 1] < 5.0)
+    assert lower[t[: len(xy)] < 3.0].any(), "robot never entered the lower corridor"
+    # it stops (turns in place) while the circle blocks the corridor
+    v = u[:, 0]
+    early = (t[: len(v)] > 1.0) & (t[: len(v)] < 5.0)
+    assert v[early].min() < 0.1
+    # then it goes through the upper corridor (between y = 6 and y = 8)
+    upper = (xy[:, 0] > 2.5) & (xy[:, 0] < 7.5) & (xy[:, 1] > 6.0) & (xy[:, 1] < 8.0)
+    assert upper.any(), "robot never used the upper corridor"
+    assert res.min_clearance > 0
+    # the JSON result reloads and re-checks without tunnelqp's scenario objects
+    path = tmp_path / "corridor.json"
+    res.to_json(path)
+    again = Result.from_json(path)
+    assert again.reached and len(again.states) == len(res.states)
+    assert again.recheck() == []
+
+
+def test_static_reaches_goal_inside_the_u():
+    _, res = run("static")
+    assert not res.collisions
+    assert res.reached
+    p = np.asarray(res.states)[-1, :2]
+    assert 1.0 < p[0] < 3.0 and 1.0 < p[1] < 3.0  # inside the U
+
+
+OTHERS = [n for n, _ in list_scenarios() if n not in ("corridor", "static")]
+
+
+@pytest.mark.parametrize("name", OTHERS)
+def test_every_builtin_scenario(name):
+    sc, res = run(name)
+    assert not res.collisions, res.collisions
+    assert res.reached, f"{name}: not reached within {sc.duration} s"
+    for info in res.infos:
+        assert set(info["timings"]) >= {"workspace", "path", "mpc", "total"}
+
+
+def test_reset_makes_runs_repeatable():
+    sc = load_scenario("static")
+    ctrl = TunnelController(sc.robot, sc.controller_params())
+    a = simulate(sc, ctrl, duration=3.0)
+    ctrl.reset()
+    b = simulate(sc, ctrl, duration=3.0)
+    np.testing.assert_allclose(np.asarray(a.states), np.asarray(b.states), atol=1e-9)
