@@ -1,0 +1,483 @@
+r"""Robot models: discrete dynamics, analytic Jacobians, bounds and safe stand-still inputs.
+
+Every model is a discrete-time system obtained by explicit Euler from a kinematic model,
+
+.. math::  x_{k+1} = f(x_k, u_k) = x_k + \Delta t\, g(x_k, u_k), \qquad p_k = h(x_k) = H x_k,
+
+with box input bounds :math:`u_{min} \le u \le u_{max}` and box state bounds
+:math:`x_{min} \le x \le x_{max}` (``±inf`` where unbounded).  The tunnel MPC only uses this
+interface (``f``, ``jacobians``, ``H``, bounds, ``standstill``, ``stop_and_turn``), so it has no
+model-specific code.
+
+Models
+------
+``Unicycle``        x = (px, py, theta),        u = (v, omega)       (the paper's eq. (11))
+``Omnidirectional`` x = (px, py),               u = (vx, vy)
+``Bicycle``         x = (px, py, theta, delta), u = (v, delta_dot)   (kinematic, rear-axle point)
+
+Since the Euler step moves the position along a straight line,
+:math:`h(x + \tau (f(x,u) - x))` for :math:`\tau \in [0,1]` is the segment travelled during one
+period; the MPC's safety certificate checks that segment.
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from tunnelqp.errors import InvalidRobotError
+
+__all__ = ["Bicycle", "Omnidirectional", "Robot", "Unicycle", "make_robot"]
+
+
+def _wrap(angle: float) -> float:
+    """Wrap an angle to [-pi, pi)."""
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _positive(name: str, model: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise InvalidRobotError(f"{model} robot: {name}={value!r} is not a number") from None
+    if not math.isfinite(v) or v <= 0:
+        raise InvalidRobotError(f"{model} robot: {name}={value!r} must be a finite number > 0")
+    return v
+
+
+def _interval(
+    name: str, model: str, value: Any, *, contains_zero: bool = True
+) -> tuple[float, float]:
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidRobotError(
+            f"{model} robot: {name}={value!r} is not a pair of numbers"
+        ) from None
+    if arr.shape != (2,):
+        raise InvalidRobotError(f"{model} robot: {name}={value!r} must be a pair (lower, upper)")
+    lo, hi = float(arr[0]), float(arr[1])
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise InvalidRobotError(f"{model} robot: {name}={value!r} must be finite")
+    if lo > hi:
+        raise InvalidRobotError(f"{model} robot: {name}={value!r} has lower bound > upper bound")
+    if contains_zero and not (lo <= 0.0 <= hi):
+        raise InvalidRobotError(
+            f"{model} robot: {name}={value!r} must contain 0 (the stand-still input must exist)"
+        )
+    return lo, hi
+
+
+class Robot(ABC):
+    r"""Abstract discrete-time robot model :math:`x^+ = f(x, u)`, :math:`p = h(x) = Hx`.
+
+    Attributes
+    ----------
+    radius : float
+        Radius of the robot disc [m] (obstacles are dilated by it).
+    nx, nu : int
+        State and input dimensions.
+    state_names, input_names : tuple of str
+    u_min, u_max : ndarray, shape (nu,)
+        Input box bounds.
+    x_min, x_max : ndarray, shape (nx,)
+        State box bounds (``±inf`` where unbounded).
+    H : ndarray, shape (2, nx)
+        Constant position selector, ``h(x) = H @ x``.
+    """
+
+    model: str = ""
+    state_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+
+    def __init__(self, radius: float) -> None:
+        self.radius = _positive("radius", self.model, radius)
+        self.nx = len(self.state_names)
+        self.nu = len(self.input_names)
+        H = np.zeros((2, self.nx))
+        H[0, 0] = H[1, 1] = 1.0
+        H.flags.writeable = False
+        self.H = H
+        self.x_min = np.full(self.nx, -np.inf)
+        self.x_max = np.full(self.nx, np.inf)
+
+    # ------------------------------------------------------------------ checks
+    def _freeze(self) -> None:
+        for a in (self.u_min, self.u_max, self.x_min, self.x_max):
+            a.flags.writeable = False
+
+    def check_state(self, x: Any) -> np.ndarray:
+        """Return ``x`` as a finite float array of shape (nx,), else raise InvalidRobotError."""
+        try:
+            arr = np.asarray(x, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidRobotError(f"{self.model} robot: state {x!r} is not numeric") from None
+        if arr.shape != (self.nx,):
+            raise InvalidRobotError(
+                f"{self.model} robot: state must have shape ({self.nx},) "
+                f"({', '.join(self.state_names)}), got shape {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidRobotError(f"{self.model} robot: state {arr} is not finite")
+        return arr
+
+    def check_input(self, u: Any) -> np.ndarray:
+        """Return ``u`` as a finite float array of shape (nu,), else raise InvalidRobotError."""
+        try:
+            arr = np.asarray(u, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidRobotError(f"{self.model} robot: input {u!r} is not numeric") from None
+        if arr.shape != (self.nu,):
+            raise InvalidRobotError(
+                f"{self.model} robot: input must have shape ({self.nu},) "
+                f"({', '.join(self.input_names)}), got shape {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise InvalidRobotError(f"{self.model} robot: input {arr} is not finite")
+        return arr
+
+    @staticmethod
+    def _check_dt(dt: float) -> float:
+        if not (isinstance(dt, (int, float, np.floating)) and math.isfinite(dt) and dt > 0):
+            raise InvalidRobotError(f"sampling time dt={dt!r} must be a finite number > 0")
+        return float(dt)
+
+    # ------------------------------------------------------------------ model
+    @abstractmethod
+    def f(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        """Discrete dynamics (explicit Euler), returns the next state, shape (nx,)."""
+
+    @abstractmethod
+    def jacobians(self, x: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        r"""Analytic Jacobians :math:`A = \partial f/\partial x` (nx, nx) and
+        :math:`B = \partial f/\partial u` (nx, nu)."""
+
+    def h(self, x: np.ndarray) -> np.ndarray:
+        """Position of the robot, ``H @ x``, shape (2,)."""
+        x = self.check_state(x)
+        return x[:2].copy()
+
+    def standstill(self, x: np.ndarray) -> np.ndarray:
+        """An admissible input with ``f(x, u) = x`` (all bounds contain 0, so u = 0)."""
+        self.check_state(x)
+        return np.zeros(self.nu)
+
+    @abstractmethod
+    def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
+        """Admissible input that keeps the position exactly and turns towards ``direction``."""
+
+    @abstractmethod
+    def dp_max(self, dt: float) -> float:
+        """Largest displacement in one period that is reachable in every direction of motion."""
+
+    def saturate(self, u: np.ndarray) -> np.ndarray:
+        """Clip an input to the box ``[u_min, u_max]``."""
+        u = self.check_input(u)
+        return np.minimum(np.maximum(u, self.u_min), self.u_max)
+
+    def heading(self, x: np.ndarray) -> float | None:
+        """Heading angle of the state, or None for a robot without one."""
+        return None
+
+    @abstractmethod
+    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
+        """A state at ``position`` (2,) with the given heading (0 when None)."""
+
+    @abstractmethod
+    def to_dict(self) -> dict[str, Any]:
+        """Parameters as a plain dict; ``make_robot(**d)`` rebuilds the robot."""
+
+    def state_in_bounds(self, x: np.ndarray, tol: float = 1e-9) -> bool:
+        """True when ``x_min - tol <= x <= x_max + tol``."""
+        x = np.asarray(x, dtype=float)
+        return bool(np.all(x >= self.x_min - tol) and np.all(x <= self.x_max + tol))
+
+    def _position(self, position: Any) -> np.ndarray:
+        try:
+            p = np.asarray(position, dtype=float)
+        except (TypeError, ValueError):
+            raise InvalidRobotError(
+                f"{self.model} robot: position {position!r} not numeric"
+            ) from None
+        if p.shape != (2,) or not np.all(np.isfinite(p)):
+            raise InvalidRobotError(
+                f"{self.model} robot: position must be 2 finite numbers, got {position!r}"
+            )
+        return p
+
+    def __repr__(self) -> str:
+        params = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items() if k != "model")
+        return f"{type(self).__name__}({params})"
+
+
+class Unicycle(Robot):
+    r"""Unicycle, the paper's eq. (11).
+
+    .. math::  f(x,u) = x + \Delta t\,[v\cos\theta,\ v\sin\theta,\ \omega]^T,
+               \quad x = (p^x, p^y, \theta),\ u = (v, \omega).
+
+    Parameters
+    ----------
+    radius : float
+    v : (float, float)
+        Linear-velocity bounds, must contain 0 (default ``(0, 1.5)`` m/s).
+    omega : (float, float)
+        Angular-velocity bounds, must contain 0 (default ``(-1.5, 1.5)`` rad/s).
+    """
+
+    model = "unicycle"
+    state_names = ("px", "py", "theta")
+    input_names = ("v", "omega")
+
+    def __init__(self, radius: float, v: Any = (0.0, 1.5), omega: Any = (-1.5, 1.5)) -> None:
+        super().__init__(radius)
+        self.v = _interval("v", self.model, v)
+        self.omega = _interval("omega", self.model, omega)
+        self.u_min = np.array([self.v[0], self.omega[0]])
+        self.u_max = np.array([self.v[1], self.omega[1]])
+        self._freeze()
+
+    def f(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        x = self.check_state(x)
+        u = self.check_input(u)
+        dt = self._check_dt(dt)
+        c, s = math.cos(x[2]), math.sin(x[2])
+        return np.array([x[0] + dt * u[0] * c, x[1] + dt * u[0] * s, x[2] + dt * u[1]])
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        r"""A = I + dt [[0,0,-v sinθ],[0,0,v cosθ],[0,0,0]], B = dt [[cosθ,0],[sinθ,0],[0,1]]."""
+        x = self.check_state(x)
+        u = self.check_input(u)
+        dt = self._check_dt(dt)
+        c, s = math.cos(x[2]), math.sin(x[2])
+        A = np.eye(3)
+        A[0, 2] = -dt * u[0] * s
+        A[1, 2] = dt * u[0] * c
+        B = np.array([[dt * c, 0.0], [dt * s, 0.0], [0.0, dt]])
+        return A, B
+
+    def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
+        r"""v = 0 and :math:`\omega = \mathrm{clip}(\mathrm{wrap}(\angle d - \theta)/\Delta t)`."""
+        x = self.check_state(x)
+        dt = self._check_dt(dt)
+        d = np.asarray(direction, dtype=float).reshape(-1)
+        if d.shape != (2,) or not np.all(np.isfinite(d)) or float(np.hypot(d[0], d[1])) == 0.0:
+            return np.zeros(2)
+        err = _wrap(math.atan2(d[1], d[0]) - x[2])
+        w = min(max(err / dt, self.omega[0]), self.omega[1])
+        return np.array([0.0, w])
+
+    def dp_max(self, dt: float) -> float:
+        return self.v[1] * self._check_dt(dt)
+
+    def heading(self, x: np.ndarray) -> float:
+        return float(self.check_state(x)[2])
+
+    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
+        p = self._position(position)
+        return np.array([p[0], p[1], 0.0 if heading is None else float(heading)])
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "radius": self.radius, "v": list(self.v),
+                "omega": list(self.omega)}
+
+
+class Omnidirectional(Robot):
+    r"""Omnidirectional (holonomic) robot, :math:`f(x,u) = x + \Delta t\,u`.
+
+    State x = (px, py), input u = (vx, vy).
+
+    Inputs are boxed, :math:`|v_x|, |v_y| \le v_{max}`; the speed reachable in *every* direction is
+    therefore :math:`v_{max}` (the disc inscribed in the box), so ``dp_max(dt) = vmax * dt``.
+    """
+
+    model = "omnidirectional"
+    state_names = ("px", "py")
+    input_names = ("vx", "vy")
+
+    def __init__(self, radius: float, vmax: float = 1.5) -> None:
+        super().__init__(radius)
+        self.vmax = _positive("vmax", self.model, vmax)
+        self.u_min = np.full(2, -self.vmax)
+        self.u_max = np.full(2, self.vmax)
+        self._freeze()
+
+    def f(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        x = self.check_state(x)
+        u = self.check_input(u)
+        return x + self._check_dt(dt) * u
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        """A = I, B = dt I."""
+        self.check_state(x)
+        self.check_input(u)
+        dt = self._check_dt(dt)
+        return np.eye(2), dt * np.eye(2)
+
+    def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
+        """No heading to turn: the stand-still input."""
+        self._check_dt(dt)
+        return self.standstill(x)
+
+    def dp_max(self, dt: float) -> float:
+        return self.vmax * self._check_dt(dt)
+
+    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
+        return self._position(position).copy()
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "radius": self.radius, "vmax": self.vmax}
+
+
+class Bicycle(Robot):
+    r"""Kinematic bicycle (reference point on the rear axle), steering angle as a bounded state.
+
+    .. math::  f(x,u) = x + \Delta t\,[v\cos\theta,\ v\sin\theta,\ v\tan\delta / L,\
+               \dot\delta]^T, \quad x = (p^x, p^y, \theta, \delta),\ u = (v, \dot\delta),
+
+    with :math:`|\delta| \le \delta_{max}` (a state bound the MPC enforces) and box bounds on
+    :math:`v` and :math:`\dot\delta`.  A bicycle cannot turn in place: ``stop_and_turn`` keeps the
+    position and steers the wheel towards the wanted direction instead.
+    """
+
+    model = "bicycle"
+    state_names = ("px", "py", "theta", "delta")
+    input_names = ("v", "delta_dot")
+
+    def __init__(self, radius: float, wheelbase: float = 0.5, v: Any = (0.0, 1.5),
+                 steering_rate: Any = (-1.0, 1.0), max_steering: float = 0.6) -> None:
+        super().__init__(radius)
+        self.wheelbase = _positive("wheelbase", self.model, wheelbase)
+        self.v = _interval("v", self.model, v)
+        self.steering_rate = _interval("steering_rate", self.model, steering_rate)
+        self.max_steering = _positive("max_steering", self.model, max_steering)
+        if self.max_steering >= math.pi / 2:
+            raise InvalidRobotError(
+                f"bicycle robot: max_steering={max_steering!r} must be < pi/2"
+            )
+        self.u_min = np.array([self.v[0], self.steering_rate[0]])
+        self.u_max = np.array([self.v[1], self.steering_rate[1]])
+        self.x_min[3] = -self.max_steering
+        self.x_max[3] = self.max_steering
+        self._freeze()
+
+    def f(self, x: np.ndarray, u: np.ndarray, dt: float) -> np.ndarray:
+        x = self.check_state(x)
+        u = self.check_input(u)
+        dt = self._check_dt(dt)
+        c, s = math.cos(x[2]), math.sin(x[2])
+        return np.array([x[0] + dt * u[0] * c, x[1] + dt * u[0] * s,
+                         x[2] + dt * u[0] * math.tan(x[3]) / self.wheelbase, x[3] + dt * u[1]])
+
+    def jacobians(self, x: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+        r"""Analytic Jacobians.
+
+        Non-zero entries besides :math:`A = I + \dots`: :math:`A_{02}=-\Delta t v\sin\theta`,
+        :math:`A_{12}=\Delta t v\cos\theta`, :math:`A_{23}=\Delta t v/(L\cos^2\delta)`;
+        :math:`B = \Delta t[[\cos\theta,0],[\sin\theta,0],[\tan\delta/L,0],[0,1]]`.
+        """
+        x = self.check_state(x)
+        u = self.check_input(u)
+        dt = self._check_dt(dt)
+        c, s = math.cos(x[2]), math.sin(x[2])
+        L = self.wheelbase
+        A = np.eye(4)
+        A[0, 2] = -dt * u[0] * s
+        A[1, 2] = dt * u[0] * c
+        A[2, 3] = dt * u[0] / (L * math.cos(x[3]) ** 2)
+        B = np.zeros((4, 2))
+        B[0, 0] = dt * c
+        B[1, 0] = dt * s
+        B[2, 0] = dt * math.tan(x[3]) / L
+        B[3, 1] = dt
+        return A, B
+
+    def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
+        r"""Stand still and steer towards ``direction``.
+
+        v = 0; :math:`\delta` moves towards
+        :math:`\mathrm{clip}(\mathrm{wrap}(\angle d-\theta), \pm\delta_{max})` as fast as the rate
+        bounds allow, keeping :math:`|\delta| \le \delta_{max}`.
+        """
+        x = self.check_state(x)
+        dt = self._check_dt(dt)
+        d = np.asarray(direction, dtype=float).reshape(-1)
+        if d.shape != (2,) or not np.all(np.isfinite(d)) or float(np.hypot(d[0], d[1])) == 0.0:
+            return np.zeros(2)
+        err = _wrap(math.atan2(d[1], d[0]) - x[2])
+        target = min(max(err, -self.max_steering), self.max_steering)
+        rate = (target - x[3]) / dt
+        lo = max(self.steering_rate[0], (-self.max_steering - x[3]) / dt)
+        hi = min(self.steering_rate[1], (self.max_steering - x[3]) / dt)
+        if lo > hi:  # state already outside its bound: do not steer further out
+            return np.zeros(2)
+        return np.array([0.0, min(max(rate, lo), hi)])
+
+    def dp_max(self, dt: float) -> float:
+        return self.v[1] * self._check_dt(dt)
+
+    def heading(self, x: np.ndarray) -> float:
+        return float(self.check_state(x)[2])
+
+    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
+        p = self._position(position)
+        return np.array([p[0], p[1], 0.0 if heading is None else float(heading), 0.0])
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "radius": self.radius, "wheelbase": self.wheelbase,
+                "v": list(self.v), "steering_rate": list(self.steering_rate),
+                "max_steering": self.max_steering}
+
+
+_MODELS: dict[str, type[Robot]] = {
+    "unicycle": Unicycle,
+    "omnidirectional": Omnidirectional,
+    "omni": Omnidirectional,
+    "bicycle": Bicycle,
+}
+
+
+def make_robot(model: str | Mapping[str, Any], **params: Any) -> Robot:
+    """Build a robot from its model name and parameters (the inverse of ``Robot.to_dict``).
+
+    Parameters
+    ----------
+    model : str or mapping
+        ``"unicycle"``, ``"omnidirectional"`` (alias ``"omni"``) or ``"bicycle"``; or a dict with a
+        ``"model"`` key and the parameters (``make_robot(robot.to_dict())``).
+    **params
+        Constructor parameters (``radius`` is required).
+
+    Raises
+    ------
+    InvalidRobotError
+        Unknown model, unknown or missing parameter, or a bad value.
+    """
+    if isinstance(model, Mapping):
+        merged = dict(model)
+        merged.update(params)
+        if "model" not in merged:
+            raise InvalidRobotError(f"robot definition {dict(model)!r} has no 'model' key")
+        model = merged.pop("model")
+        params = merged
+    if not isinstance(model, str) or model.lower() not in _MODELS:
+        raise InvalidRobotError(
+            f"unknown robot model {model!r}; known: unicycle, omnidirectional, bicycle"
+        )
+    cls = _MODELS[model.lower()]
+    import inspect
+
+    sig = inspect.signature(cls.__init__)
+    known = [p for p in sig.parameters if p != "self"]
+    unknown = sorted(set(params) - set(known))
+    if unknown:
+        raise InvalidRobotError(
+            f"{model} robot: unknown parameter(s) {unknown}; known: {', '.join(known)}"
+        )
+    if "radius" not in params:
+        raise InvalidRobotError(f"{model} robot: missing parameter 'radius'")
+    return cls(**params)
