@@ -1,0 +1,665 @@
+r"""Guiding vector field of a star world (modulation, paper eq. (1); Huber, Billard & Slotine 2019).
+
+For strictly starshaped obstacles :math:`i` with reference points :math:`x_{r,i}`, let
+:math:`f_a = (r_g - r)/\|r_g - r\|`.  With the boundary mapping :math:`b_i(r)` (where the ray from
+:math:`x_{r,i}` through :math:`r` leaves obstacle :math:`i`), the distance function
+:math:`\Gamma_i = (\|r - x_{r,i}\| / \|b_i(r) - x_{r,i}\|)^2`, the outward edge normal
+:math:`n_i` at :math:`b_i`, :math:`\mu_i = (r - x_{r,i})/\|\cdot\|` and :math:`t_i \perp n_i`,
+
+.. math::
+
+    f_i = E_i D_i E_i^{-1} f_a,\quad E_i = [\mu_i\; t_i],\quad
+    D_i = \mathrm{diag}(\lambda_r, \lambda_t),\quad
+    \lambda_r = 1 - c_{rep}/\Gamma_i^{1/\varrho} \text{ if } n_i^T f_a < 0 \text{ else } 1,\quad
+    \lambda_t = 1 + 1/\Gamma_i^{1/\varrho}.
+
+The obstacle fields are combined in direction space: with weights
+:math:`w_i \propto 1/(\Gamma_i - 1)` (normalised; a point on a boundary gives that obstacle all
+the weight) and :math:`\kappa_i` the signed angle from :math:`f_a` to :math:`f_i`, the field
+direction is :math:`f_a` rotated by :math:`\sum_i w_i \kappa_i` and its magnitude
+:math:`\|r_g - r\| \sum_i w_i \|f_i\|` (so that :math:`\eta = M(r)(r_g - r)` far from obstacles).
+
+Conventions at singular points: at the goal the field is zero; strictly inside obstacle
+:math:`i` (:math:`\Gamma_i < 1`) it is the unit outward ray direction :math:`\mu_i`; at a
+reference point itself it is :math:`f_a`; on a boundary where :math:`f_i = 0` (the goal straight
+behind the reference point) it is the unit tangent :math:`t_i`.
+
+All hot loops are ``@numba.njit(cache=True)`` kernels over a :class:`PackedWorld`; a pure numpy
+implementation (:func:`field_reference`) is kept for cross-checking.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numba
+import numpy as np
+import shapely
+
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+
+__all__ = [
+    "PackedWorld",
+    "distance_gamma",
+    "field",
+    "field_reference",
+    "pack_world",
+    "random_star_world",
+    "segments_clear",
+]
+
+TWO_PI = 2.0 * math.pi
+#: |Gamma - 1| below this counts as "on the boundary".
+BOUNDARY_TOL = 1e-12
+
+
+@dataclass(frozen=True, eq=False)
+class PackedWorld:
+    """Flat, numba-friendly arrays describing a star world.
+
+    Obstacle ``k`` owns vertices ``off[k] .. off[k+1]-1`` of ``vx, vy``; they are in
+    counter-clockwise order, sorted by their (unwrapped, strictly increasing) angle ``ang``
+    about ``xr[k]``, and the last one repeats the first with angle ``ang[off[k]] + 2 pi``.
+
+    Attributes
+    ----------
+    vx, vy, ang : ndarray of float64
+    off : ndarray of int64, shape (n + 1,)
+    xr : ndarray of float64, shape (n, 2)
+    rad : ndarray of float64, shape (n,)
+        Largest vertex distance from ``xr`` (bounding circle for quick rejection).
+    """
+
+    vx: np.ndarray
+    vy: np.ndarray
+    ang: np.ndarray
+    off: np.ndarray
+    xr: np.ndarray
+    rad: np.ndarray
+
+    @property
+    def n(self) -> int:
+        """Number of obstacles."""
+        return int(self.xr.shape[0])
+
+
+def _ring_arrays(polygon: Any, xr: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices of one polygon sorted by angle about ``xr`` (closed), and unwrapped angles."""
+    if not isinstance(polygon, shapely.Polygon) or polygon.is_empty:
+        raise InvalidObstacleError(
+            f"star obstacle {k}: polygon must be a non-empty shapely Polygon"
+        )
+    ring = shapely.get_coordinates(polygon.exterior)[:-1]
+    if ring.shape[0] < 3 or not np.all(np.isfinite(ring)):
+        raise InvalidObstacleError(f"star obstacle {k}: needs >= 3 finite vertices")
+    if not polygon.exterior.is_ccw:
+        ring = ring[::-1]
+    d = ring - xr
+    theta = np.arctan2(d[:, 1], d[:, 0])
+    start = int(np.argmin(theta))
+    ring = np.roll(ring, -start, axis=0)
+    theta = np.roll(theta, -start)
+    closed = np.concatenate([theta, theta[:1] + TWO_PI])
+    steps = np.mod(np.diff(closed), TWO_PI)
+    ang = closed[0] + np.concatenate([[0.0], np.cumsum(steps)])
+    # Strictly starshaped w.r.t. xr: every edge turns strictly CCW about xr and the turns sum
+    # to one full revolution (xr in the interior, each ray crosses the boundary once).
+    if np.any(steps <= 0) or np.any(steps >= math.pi) or abs(ang[-1] - ang[0] - TWO_PI) > 1e-9:
+        raise InvalidObstacleError(
+            f"star obstacle {k}: polygon is not strictly starshaped w.r.t. its reference point "
+            f"{xr.tolist()}"
+        )
+    closed_ring = np.vstack([ring, ring[:1]])
+    return closed_ring, ang
+
+
+def pack_world(world: Any) -> PackedWorld:
+    """Pack a :class:`~tunnelqp.starworld.StarWorld` (or a sequence of StarObstacle) once per step.
+
+    Raises
+    ------
+    InvalidObstacleError
+        A polygon is not strictly starshaped with respect to its reference point.
+    """
+    if isinstance(world, PackedWorld):
+        return world
+    obstacles = getattr(world, "obstacles", world)
+    rings, angs, xrs = [], [], []
+    for k, ob in enumerate(obstacles):
+        xr = np.asarray(ob.xr, dtype=float).reshape(2)
+        if not np.all(np.isfinite(xr)):
+            raise InvalidObstacleError(f"star obstacle {k}: reference point must be finite")
+        ring, ang = _ring_arrays(ob.polygon, xr, k)
+        rings.append(ring)
+        angs.append(ang)
+        xrs.append(xr)
+    if not rings:
+        z = np.zeros(0)
+        return PackedWorld(z, z.copy(), z.copy(), np.zeros(1, np.int64), np.zeros((0, 2)), z.copy())
+    counts = np.array([r.shape[0] for r in rings], dtype=np.int64)
+    off = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
+    v = np.vstack(rings)
+    xr = np.array(xrs)
+    owner = np.repeat(np.arange(len(rings)), counts)
+    dist = np.hypot(v[:, 0] - xr[owner, 0], v[:, 1] - xr[owner, 1])
+    rad = np.maximum.reduceat(dist, off[:-1])
+    return PackedWorld(
+        np.ascontiguousarray(v[:, 0]),
+        np.ascontiguousarray(v[:, 1]),
+        np.concatenate(angs),
+        off,
+        np.ascontiguousarray(xr),
+        rad,
+    )
+
+
+# ------------------------------------------------------------------------------ numba kernels
+@numba.njit(cache=True, inline="always")
+def _edge_index(k, phi, ang, off):
+    """Edge j (vertices j, j+1) of obstacle k whose angular range contains angle phi."""
+    lo = off[k]
+    hi = off[k + 1] - 1  # index of the closing vertex
+    th0 = ang[lo]
+    phi = th0 + (phi - th0) % TWO_PI
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if ang[mid] <= phi:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+@numba.njit(cache=True)
+def _boundary(k, px, py, vx, vy, ang, off, xr):
+    """Gamma, outward normal, unit ray direction and |r - xr| for obstacle k at point (px, py).
+
+    Returns (gamma, nx, ny, mux, muy, d); at the reference point gamma = 0 and mu = (0, 0).
+    """
+    dx = px - xr[k, 0]
+    dy = py - xr[k, 1]
+    d = math.hypot(dx, dy)
+    j = _edge_index(k, math.atan2(dy, dx), ang, off)
+    ax = vx[j] - xr[k, 0]
+    ay = vy[j] - xr[k, 1]
+    ex = vx[j + 1] - vx[j]
+    ey = vy[j + 1] - vy[j]
+    le = math.hypot(ex, ey)
+    nx = ey / le
+    ny = -ex / le
+    if d == 0.0:
+        return 0.0, nx, ny, 0.0, 0.0, 0.0
+    ux = dx / d
+    uy = dy / d
+    # ray xr + t u meets the edge line at t = cross(a, e) / cross(u, e)
+    t = (ax * ey - ay * ex) / (ux * ey - uy * ex)
+    g = d / t
+    return g * g, nx, ny, ux, uy, d
+
+
+@numba.njit(cache=True)
+def _field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
+    """Guiding field at one point (see module docstring for the formulas and conventions)."""
+    n_obs = xr.shape[0]
+    fx = gx - px
+    fy = gy - py
+    nf = math.hypot(fx, fy)
+    sum_w = 0.0
+    sum_wk = 0.0
+    sum_wm = 0.0
+    best = -1
+    best_gap = math.inf
+    bm = 0.0
+    if nf == 0.0:
+        fax = 0.0
+        fay = 0.0
+    else:
+        fax = fx / nf
+        fay = fy / nf
+    ox = 0.0
+    oy = 0.0
+    for k in range(n_obs):
+        g, nx, ny, mux, muy, d = _boundary(k, px, py, vx, vy, ang, off, xr)
+        if g < 1.0 - BOUNDARY_TOL:  # inside (obstacles are disjoint: at most one)
+            if d == 0.0:
+                if nf == 0.0:
+                    return 1.0, 0.0
+                return fax, fay
+            return mux, muy
+        if nf == 0.0:
+            continue
+        gp = g if inv_react == 1.0 else g**inv_react
+        lt = 1.0 + 1.0 / gp
+        lr = 1.0
+        if nx * fax + ny * fay < 0.0:
+            lr = 1.0 - crep / gp
+        tx = -ny
+        ty = nx
+        # f_a = a mu + b t (Cramer's rule on E = [mu t])
+        det = mux * ty - muy * tx
+        a = (fax * ty - fay * tx) / det
+        b = (mux * fay - muy * fax) / det
+        fix = lr * a * mux + lt * b * tx
+        fiy = lr * a * muy + lt * b * ty
+        mag = math.hypot(fix, fiy)
+        gap = g - 1.0
+        if gap <= BOUNDARY_TOL:
+            if gap < best_gap:
+                best_gap = gap
+                best = k
+                bm = mag
+                if mag <= 1e-12:
+                    ox = tx
+                    oy = ty
+                else:
+                    ox = fix / mag
+                    oy = fiy / mag
+            continue
+        if best >= 0:
+            continue
+        kappa = math.atan2(fax * fiy - fay * fix, fax * fix + fay * fiy)
+        w = 1.0 / gap
+        sum_w += w
+        sum_wk += w * kappa
+        sum_wm += w * mag
+    if nf == 0.0:
+        return 0.0, 0.0
+    if best >= 0:
+        if normalised:
+            return ox, oy
+        return ox * bm * nf, oy * bm * nf
+    if sum_w == 0.0:
+        kap = 0.0
+        m = 1.0
+    else:
+        kap = sum_wk / sum_w
+        m = sum_wm / sum_w
+    c = math.cos(kap)
+    s = math.sin(kap)
+    ex = c * fax - s * fay
+    ey = s * fax + c * fay
+    if normalised:
+        return ex, ey
+    return ex * m * nf, ey * m * nf
+
+
+@numba.njit(cache=True)
+def _field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
+    n = pts.shape[0]
+    out = np.empty((n, 2))
+    for i in range(n):
+        out[i, 0], out[i, 1] = _field_point(
+            pts[i, 0], pts[i, 1], gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised
+        )
+    return out
+
+
+@numba.njit(cache=True)
+def _gamma_batch(pts, vx, vy, ang, off, xr):
+    n = pts.shape[0]
+    m = xr.shape[0]
+    out = np.empty((n, m))
+    for i in range(n):
+        for k in range(m):
+            out[i, k] = _boundary(k, pts[i, 0], pts[i, 1], vx, vy, ang, off, xr)[0]
+    return out
+
+
+@numba.njit(cache=True, inline="always")
+def _orient(ax, ay, bx, by, cx, cy):
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@numba.njit(cache=True, inline="always")
+def _on_segment(ax, ay, bx, by, cx, cy):
+    return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
+
+
+@numba.njit(cache=True)
+def _segments_touch(ax, ay, bx, by, cx, cy, dx, dy):
+    """True when the closed segments [a, b] and [c, d] share a point."""
+    o1 = _orient(ax, ay, bx, by, cx, cy)
+    o2 = _orient(ax, ay, bx, by, dx, dy)
+    o3 = _orient(cx, cy, dx, dy, ax, ay)
+    o4 = _orient(cx, cy, dx, dy, bx, by)
+    if ((o1 > 0 and o2 < 0) or (o1 < 0 and o2 > 0)) and (
+        (o3 > 0 and o4 < 0) or (o3 < 0 and o4 > 0)
+    ):
+        return True
+    if o1 == 0 and _on_segment(ax, ay, bx, by, cx, cy):
+        return True
+    if o2 == 0 and _on_segment(ax, ay, bx, by, dx, dy):
+        return True
+    if o3 == 0 and _on_segment(cx, cy, dx, dy, ax, ay):
+        return True
+    if o4 == 0 and _on_segment(cx, cy, dx, dy, bx, by):
+        return True
+    return False
+
+
+@numba.njit(cache=True)
+def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
+    """True when the closed segment [a, b] meets the closed obstacle k (Gamma <= 1 + margin).
+
+    Only the edges in the angular sweep of the segment about xr can meet it (the obstacle is
+    starshaped w.r.t. xr), so the test costs O(log n + edges swept).
+    """
+    cx = xr[k, 0]
+    cy = xr[k, 1]
+    # quick rejection by the bounding circle: distance from xr to the segment
+    sx = bx - ax
+    sy = by - ay
+    ll = sx * sx + sy * sy
+    tt = 0.0
+    if ll > 0.0:
+        tt = ((cx - ax) * sx + (cy - ay) * sy) / ll
+        tt = min(1.0, max(0.0, tt))
+    qx = ax + tt * sx - cx
+    qy = ay + tt * sy - cy
+    if qx * qx + qy * qy > (rad[k] * (1.0 + 1e-9)) ** 2:
+        return False
+    if _boundary(k, ax, ay, vx, vy, ang, off, xr)[0] <= 1.0 + margin:
+        return True
+    if _boundary(k, bx, by, vx, vy, ang, off, xr)[0] <= 1.0 + margin:
+        return True
+    pax = ax - cx
+    pay = ay - cy
+    pbx = bx - cx
+    pby = by - cy
+    cr = pax * pby - pay * pbx
+    dt = pax * pbx + pay * pby
+    if cr == 0.0 and dt <= 0.0:
+        return True  # the segment passes through the reference point
+    ja = _edge_index(k, math.atan2(pay, pax), ang, off)
+    jb = _edge_index(k, math.atan2(pby, pbx), ang, off)
+    if cr < 0.0:
+        ja, jb = jb, ja
+    lo = off[k]
+    nedge = off[k + 1] - 1 - lo
+    j = ja
+    for _ in range(nedge):
+        if _segments_touch(ax, ay, bx, by, vx[j], vy[j], vx[j + 1], vy[j + 1]):
+            return True
+        if j == jb:
+            break
+        j += 1
+        if j == lo + nedge:
+            j = lo
+    return False
+
+
+@numba.njit(cache=True)
+def _segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
+    for k in range(xr.shape[0]):
+        if _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _segments_clear_batch(a, b, vx, vy, ang, off, xr, rad, margin):
+    n = a.shape[0]
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        out[i] = _segment_clear(a[i, 0], a[i, 1], b[i, 0], b[i, 1], vx, vy, ang, off, xr, rad,
+                                margin)
+    return out
+
+
+# ------------------------------------------------------------------------------ Python API
+def _points(points: Any, name: str = "points") -> np.ndarray:
+    pts = np.asarray(points, dtype=float)
+    if pts.ndim == 1 and pts.shape == (2,):
+        pts = pts[None, :]
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise InvalidParameterError(f"{name} must have shape (n, 2), got {np.shape(points)}")
+    if not np.all(np.isfinite(pts)):
+        raise InvalidParameterError(f"{name} must be finite")
+    return np.ascontiguousarray(pts)
+
+
+def _check_params(crep: float, reactivity: float) -> None:
+    if not np.isfinite(crep) or crep < 0:
+        raise InvalidParameterError(f"crep={crep!r} must be finite and >= 0")
+    if not np.isfinite(reactivity) or reactivity <= 0:
+        raise InvalidParameterError(f"reactivity={reactivity!r} must be finite and > 0")
+
+
+def field(
+    world: Any,
+    points: Any,
+    goal: Any,
+    *,
+    crep: float = 1.0,
+    reactivity: float = 1.0,
+    normalised: bool = True,
+) -> np.ndarray:
+    r"""Guiding field :math:`\bar\eta(r)` (or :math:`\eta(r)`) at many points (numba kernel).
+
+    Parameters
+    ----------
+    world : StarWorld or PackedWorld
+    points : array_like, shape (n, 2) or (2,)
+    goal : array_like, shape (2,)
+        :math:`r_g`.
+    crep, reactivity : float
+        :math:`c_{rep} \ge 0` and :math:`\varrho > 0`.
+    normalised : bool
+        Unit vectors (the path's :math:`\bar\eta`) or :math:`\eta = M(r)(r_g - r)`.
+
+    Returns
+    -------
+    ndarray, shape (n, 2)
+    """
+    pw = pack_world(world)
+    pts = _points(points)
+    g = _points(goal, "goal")[0]
+    _check_params(crep, reactivity)
+    return _field_batch(pts, g[0], g[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, float(crep),
+                        1.0 / float(reactivity), bool(normalised))
+
+
+def distance_gamma(world: Any, points: Any) -> np.ndarray:
+    r"""Distance functions :math:`\Gamma_i(r)` of every obstacle, shape ``(n_points, n_obstacles)``.
+
+    :math:`\Gamma_i < 1` inside obstacle i, 1 on its boundary, > 1 outside.
+    """
+    pw = pack_world(world)
+    return _gamma_batch(_points(points), pw.vx, pw.vy, pw.ang, pw.off, pw.xr)
+
+
+def segments_clear(world: Any, a: Any, b: Any, *, margin: float = 1e-12) -> np.ndarray:
+    r"""For each segment :math:`[a_i, b_i]`: True when it stays strictly outside every obstacle.
+
+    A segment counts as blocked when it meets the closed obstacle or one of its end points has
+    :math:`\Gamma \le 1 + \text{margin}`.  Exact orientation predicates on the edges swept by the
+    segment about each reference point (numba).
+    """
+    pw = pack_world(world)
+    A = _points(a, "a")
+    B = _points(b, "b")
+    if A.shape != B.shape:
+        raise InvalidParameterError(f"a and b must have the same shape, got {A.shape}, {B.shape}")
+    return _segments_clear_batch(A, B, pw.vx, pw.vy, pw.ang, pw.off, pw.xr, pw.rad, float(margin))
+
+
+# ------------------------------------------------------------------------- numpy reference
+def field_reference(
+    world: Any,
+    points: Any,
+    goal: Any,
+    *,
+    crep: float = 1.0,
+    reactivity: float = 1.0,
+    normalised: bool = True,
+) -> np.ndarray:
+    """Pure-numpy implementation of :func:`field` (vectorised over points), for cross-checks.
+
+    Independent code path: the boundary point is found with :func:`numpy.searchsorted` on the
+    packed angles and the modulation is applied as explicit 2x2 matrices.
+    """
+    pw = pack_world(world)
+    P = _points(points)
+    g = _points(goal, "goal")[0]
+    _check_params(crep, reactivity)
+    n, m = P.shape[0], pw.n
+    fa_raw = g - P
+    dist_goal = np.linalg.norm(fa_raw, axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        fa = fa_raw / dist_goal[:, None]
+    G = np.empty((n, m))
+    F = np.empty((n, m, 2))
+    T = np.empty((n, m, 2))
+    MU = np.empty((n, m, 2))
+    D = np.empty((n, m))
+    for k in range(m):
+        lo, hi = pw.off[k], pw.off[k + 1]
+        ang = pw.ang[lo:hi]
+        V = np.c_[pw.vx[lo:hi], pw.vy[lo:hi]]
+        rel = P - pw.xr[k]
+        d = np.linalg.norm(rel, axis=1)
+        phi = np.arctan2(rel[:, 1], rel[:, 0])
+        phi = ang[0] + np.mod(phi - ang[0], TWO_PI)
+        j = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, len(ang) - 2)
+        A0, A1 = V[j], V[j + 1]
+        e = A1 - A0
+        nrm = np.c_[e[:, 1], -e[:, 0]] / np.linalg.norm(e, axis=1)[:, None]
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mu = rel / d[:, None]
+            # boundary point: xr + t mu with n . (xr + t mu - A0) = 0
+            t = np.einsum("ij,ij->i", nrm, A0 - pw.xr[k]) / np.einsum("ij,ij->i", nrm, mu)
+            gam = (d / t) ** 2
+        gam[d == 0] = 0.0
+        gp = gam ** (1.0 / reactivity)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            lam_t = 1.0 + 1.0 / gp
+            lam_r = np.where(np.einsum("ij,ij->i", nrm, fa) < 0, 1.0 - crep / gp, 1.0)
+        tan = np.c_[-nrm[:, 1], nrm[:, 0]]
+        E = np.stack([mu, tan], axis=2)  # columns mu, t
+        Dm = np.zeros((n, 2, 2))
+        Dm[:, 0, 0] = lam_r
+        Dm[:, 1, 1] = lam_t
+        with np.errstate(invalid="ignore", divide="ignore"):
+            Einv = np.linalg.inv(np.where(d[:, None, None] > 0, E, np.eye(2)))
+        Mmat = E @ Dm @ Einv
+        F[:, k] = np.einsum("nij,nj->ni", Mmat, np.nan_to_num(fa))
+        G[:, k] = gam
+        T[:, k] = tan
+        MU[:, k] = mu
+        D[:, k] = d
+    out = np.zeros((n, 2))
+    done = np.zeros(n, dtype=bool)
+    # inside an obstacle: outward ray direction (f_a at the reference point)
+    for k in range(m):
+        ins = ~done & (G[:, k] < 1.0 - BOUNDARY_TOL)
+        at_xr = ins & (D[:, k] == 0)
+        out[ins] = MU[ins, k]
+        out[at_xr] = np.where(dist_goal[at_xr, None] > 0, np.nan_to_num(fa[at_xr]), [1.0, 0.0])
+        done |= ins
+    at_goal = ~done & (dist_goal == 0)
+    done |= at_goal
+    mag_f = np.linalg.norm(F, axis=2)
+    if m:
+        gap = G - 1.0
+        onb = gap <= BOUNDARY_TOL
+        has_b = ~done & onb.any(axis=1)
+        kb = np.argmin(np.where(onb, gap, np.inf), axis=1)
+        idx = np.nonzero(has_b)[0]
+        fb = F[idx, kb[idx]]
+        mb = mag_f[idx, kb[idx]]
+        tiny = mb <= 1e-12
+        fb[tiny] = T[idx[tiny], kb[idx[tiny]]]
+        dirb = fb / np.linalg.norm(fb, axis=1)[:, None]
+        out[idx] = dirb if normalised else dirb * (mb * dist_goal[idx])[:, None]
+        done |= has_b
+    rest = np.nonzero(~done)[0]
+    if rest.size:
+        far = fa[rest]
+        if m:
+            Fr = F[rest]
+            kappa = np.arctan2(far[:, None, 0] * Fr[..., 1] - far[:, None, 1] * Fr[..., 0],
+                               np.einsum("nj,nkj->nk", far, Fr))
+            w = 1.0 / (G[rest] - 1.0)
+            w = w / w.sum(axis=1, keepdims=True)
+            kap = np.sum(w * kappa, axis=1)
+            mag = np.sum(w * mag_f[rest], axis=1)
+        else:
+            kap = np.zeros(rest.size)
+            mag = np.ones(rest.size)
+        c, s = np.cos(kap), np.sin(kap)
+        dirr = np.c_[c * far[:, 0] - s * far[:, 1], s * far[:, 0] + c * far[:, 1]]
+        out[rest] = dirr if normalised else dirr * (mag * dist_goal[rest])[:, None]
+    return out
+
+
+# ------------------------------------------------------------------ random worlds (tests, bench)
+def random_star_world(
+    rng: np.random.Generator,
+    n_obstacles: int,
+    *,
+    size: float = 10.0,
+    rmin: float = 0.3,
+    rmax: float = 1.2,
+    gap: float = 0.1,
+    rho: float = 0.3,
+    max_vertices: int = 24,
+):
+    r"""A random *disjoint* star world in ``[0, size]^2`` (tests and benchmarks).
+
+    Each obstacle is, at random, a convex polygon (hull of points on a circle), a star polygon
+    (radius :math:`r(\theta) \in [0.35 R, R]` at sorted random angles about its centre) or a
+    circle (regular polygon).  Bounding circles are disjoint by at least ``gap``; ``r0`` and
+    ``rg`` are random points at least ``gap`` outside every bounding circle.  All randomness
+    comes from ``rng``.  Fewer obstacles than asked are returned when the box is full.
+    """
+    from tunnelqp.starworld import StarObstacle, StarWorld
+
+    centres: list[np.ndarray] = []
+    radii: list[float] = []
+    obstacles = []
+    tries = 0
+    while len(obstacles) < n_obstacles and tries < 200 * max(n_obstacles, 1):
+        tries += 1
+        R = float(rng.uniform(rmin, rmax))
+        c = rng.uniform(R, size - R, 2)
+        if any(np.hypot(*(c - c2)) < R + R2 + gap for c2, R2 in zip(centres, radii, strict=True)):
+            continue
+        kind = int(rng.integers(3))
+        nv = int(rng.integers(5, max_vertices + 1))
+        if kind == 0:  # convex polygon, reference point anywhere well inside
+            th = np.sort(rng.uniform(0.0, TWO_PI, nv))
+            poly = shapely.convex_hull(shapely.multipoints(c + R * np.c_[np.cos(th), np.sin(th)]))
+            if not isinstance(poly, shapely.Polygon) or poly.area < 0.2 * R * R:
+                continue
+            cen = np.array(poly.centroid.coords[0])
+            v = shapely.get_coordinates(poly.exterior)[:-1]
+            xr = cen + 0.5 * rng.uniform() * (v[rng.integers(len(v))] - cen)
+        elif kind == 1:  # star polygon about its centre
+            th = np.sort(rng.uniform(0.0, TWO_PI, nv))
+            if np.max(np.diff(np.r_[th, th[0] + TWO_PI])) >= 0.9 * math.pi:
+                continue
+            r = R * rng.uniform(0.35, 1.0, nv)
+            poly = shapely.Polygon(c + r[:, None] * np.c_[np.cos(th), np.sin(th)])
+            if not poly.is_valid:
+                continue
+            xr = c.copy()
+        else:  # circle
+            th = np.linspace(0.0, TWO_PI, 33)[:-1]
+            poly = shapely.Polygon(c + R * np.c_[np.cos(th), np.sin(th)])
+            xr = c + 0.3 * R * rng.uniform(-1, 1, 2)
+        centres.append(c)
+        radii.append(R)
+        obstacles.append(StarObstacle(poly, xr, members=(len(obstacles),)))
+
+    def free_point() -> np.ndarray:
+        for _ in range(10000):
+            q = rng.uniform(0.0, size, 2)
+            if all(np.hypot(*(q - c2)) > R2 + gap for c2, R2 in zip(centres, radii, strict=True)):
+                return q
+        raise RuntimeError("random_star_world: no free point found")
+
+    r0 = free_point()
+    rg = free_point()
+    return StarWorld(obstacles=tuple(obstacles), rho=rho, r0=r0, rg=rg)
