@@ -87,8 +87,10 @@ STATIC_CASES: tuple[tuple[str, str], ...] = (
 def _geometry_path(geom) -> MplPath | None:
     """One compound matplotlib path (exteriors and holes) for a (Multi)Polygon.
 
-    Vectorised: all rings are extracted with ``shapely.get_rings`` and their coordinates in one
-    ``get_coordinates`` call; the path codes are built with numpy.
+    Rings are oriented (exteriors counter-clockwise, holes clockwise) so that matplotlib's
+    nonzero fill rule leaves the holes empty.  Vectorised: all rings are extracted with
+    ``shapely.get_rings`` and their coordinates in one ``get_coordinates`` call; the path
+    codes are built with numpy.
     """
     if geom is None or shapely.is_empty(geom):
         return None
@@ -96,7 +98,8 @@ def _geometry_path(geom) -> MplPath | None:
     parts = parts[shapely.get_type_id(parts) == shapely.GeometryType.POLYGON]
     if parts.size == 0:
         return None
-    rings = shapely.get_rings(parts)
+    # matplotlib fills with the nonzero winding rule: exteriors CCW, holes CW
+    rings = shapely.get_rings(shapely.orient_polygons(parts, exterior_cw=False))
     coords, index = shapely.get_coordinates(rings, return_index=True)
     if coords.shape[0] == 0:
         return None

@@ -1,0 +1,325 @@
+"""Figures and animations: the paper's visual language, on hand-built and on real runs."""
+
+from __future__ import annotations
+
+import math
+from types import SimpleNamespace
+
+import matplotlib
+
+matplotlib.use("Agg")
+
+import matplotlib.colors as mcolors
+import matplotlib.pyplot as plt
+import numpy as np
+import pytest
+import shapely
+from PIL import Image
+
+from tunnelqp import plotting
+from tunnelqp.controller import StepInfo
+from tunnelqp.errors import TunnelQPError
+from tunnelqp.mpc import MPCSolution
+from tunnelqp.path import PathPolynomial, ReferencePath
+from tunnelqp.robots import Unicycle
+from tunnelqp.starworld import StarObstacle, StarWorld
+
+
+@pytest.fixture(autouse=True)
+def _close_figures():
+    yield
+    plt.close("all")
+
+
+# ------------------------------------------------------------------------------------------
+# hand-built instances of the result contracts
+# ------------------------------------------------------------------------------------------
+
+
+class _Box:
+    """Minimal obstacle: an axis-aligned box moving at constant velocity (``at(t)``)."""
+
+    def __init__(self, x0, y0, x1, y1, v=(0.0, 0.0)):
+        self.b = (x0, y0, x1, y1)
+        self.v = np.asarray(v, dtype=float)
+
+    def at(self, t):
+        x0, y0, x1, y1 = self.b
+        dx, dy = self.v * t
+        return shapely.box(x0 + dx, y0 + dy, x1 + dx, y1 + dy)
+
+
+def _synthetic_run(n_steps=10, rho=0.3, dt=0.2, seed=0):
+    """A scenario-like namespace and a result-like namespace with real contract instances."""
+    rng = np.random.default_rng(seed)
+    robot = Unicycle(0.25)
+    obstacles = [_Box(2, 1, 3, 2), _Box(2, 3, 3, 4, v=(0.1, 0.0))]
+    sc = SimpleNamespace(name="synthetic", obstacles=obstacles, robot=robot,
+                         goal=np.array([5.0, 2.5]), bounds=[[0, 0], [6, 5]], dt=dt,
+                         x0=np.array([0.5, 2.5, 0.0]))
+    x = sc.x0.copy()
+    infos, states, inputs, times = [], [x.copy()], [], []
+    N = 5
+    for k in range(n_steps):
+        t = k * dt
+        dil = [shapely.buffer(o.at(t), 0.25 + rho) for o in obstacles]
+        # one merged star obstacle (hull of both) on even steps, two on odd steps
+        if k % 2 == 0:
+            stars = (StarObstacle(shapely.convex_hull(shapely.union_all(dil)),
+                                  np.array([2.5, 2.5]), (0, 1), True),)
+        else:
+            stars = tuple(StarObstacle(shapely.convex_hull(d), np.array(d.centroid.coords[0]),
+                                       (i,)) for i, d in enumerate(dil))
+        p = x[:2].copy()
+        world = StarWorld(obstacles=stars, rho=rho, r0=p, rg=sc.goal, dilated=tuple(dil))
+        s = np.linspace(0, N, 26)
+        samples = p + np.c_[0.3 * s, rng.uniform(0.02, 0.08) * np.sin(s)]
+        poly = PathPolynomial.fit(s, samples, 4, p, N=N)
+        path = ReferencePath(samples=samples, s=s, poly=poly, epsilon=0.02, rho=rho,
+                             e_max=rho - 0.02, N=N)
+        u = np.array([1.0, rng.uniform(-0.2, 0.2)])
+        xp = [x.copy()]
+        for _ in range(N):
+            xp.append(robot.f(xp[-1], u, dt))
+        mpc = MPCSolution(u=u, ds=np.full(N, 0.8), u_seq=np.tile(u, (N, 1)), x_pred=np.array(xp),
+                          s_pred=np.r_[0.0, np.cumsum(np.full(N, 0.8))],
+                          e_pred=np.zeros((N + 1, 2)), cost=0.0, status="optimal",
+                          certified=True, fallback_reason=None, iterations=1, solve_time=1e-3)
+        infos.append(StepInfo(t=t, u=u, rho=rho, r0=p, rg=sc.goal, world=world, path=path,
+                              mpc=mpc, status="ok"))
+        times.append(t)
+        inputs.append(u)
+        x = robot.f(x, u, dt)
+        states.append(x.copy())
+    times.append(n_steps * dt)
+    res = SimpleNamespace(times=np.array(times), states=np.array(states), inputs=np.array(inputs),
+                          step_infos=infos, reached=False, time_to_goal=None,
+                          obstacles_wkt=[[o.at(t).wkt for o in obstacles] for t in times])
+    return sc, res
+
+
+def _by_gid(ax, gid):
+    return [a for a in (*ax.patches, *ax.lines, *ax.collections) if a.get_gid() == gid]
+
+
+def _is_color(c, name):
+    return np.allclose(mcolors.to_rgb(c), mcolors.to_rgb(plotting.COLORS[name]))
+
+
+def check_step_axes(ax, sc, info, result=None):
+    """The artists of one plot_step panel match the step's contents."""
+    stars = _by_gid(ax, "star")
+    assert len(stars) == len(info.world.obstacles)
+    assert all(_is_color(p.get_facecolor(), "star") for p in stars)
+    assert len(_by_gid(ax, "dilated")) == sum(not g.is_empty for g in info.world.dilated)
+    grey = _by_gid(ax, "obstacle")
+    assert len(grey) == len(sc.obstacles)
+    # dashed red tunnel boundary, every vertex at distance ~e_max from the polynomial curve
+    (tunnel,) = _by_gid(ax, "tunnel")
+    assert tunnel.get_linestyle() == "--" and _is_color(tunnel.get_color(), "tunnel")
+    xy = np.asarray(tunnel.get_xydata())
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    curve = shapely.LineString(info.path.poly(np.linspace(0, info.path.N, 400)))
+    d = shapely.distance(curve, shapely.points(xy))
+    assert np.all(np.abs(d - info.path.e_max) < 0.02 * info.path.e_max + 1e-3)
+    # green path through the samples, dotted prediction through x_pred
+    (path,) = _by_gid(ax, "path")
+    np.testing.assert_allclose(path.get_xydata(), info.path.samples)
+    (pred,) = _by_gid(ax, "prediction")
+    assert pred.get_linestyle() == ":"
+    np.testing.assert_allclose(pred.get_xydata(), info.mpc.x_pred[:, :2])
+    (last,) = _by_gid(ax, "last_reference")
+    np.testing.assert_allclose(last.get_xydata()[0], info.path.poly(info.mpc.s_pred[-1]))
+    assert last.get_marker() == "x"
+    # yellow triangle at the current position, tip along the heading
+    (tri,) = _by_gid(ax, "robot")
+    verts = tri.get_xy()[:3]
+    assert _is_color(tri.get_facecolor(), "robot")
+    x0 = info.mpc.x_pred[0]
+    centre = verts.mean(axis=0)
+    tip = verts[np.argmax(np.linalg.norm(verts - x0[:2], axis=1))]
+    assert np.linalg.norm(centre - x0[:2]) < sc.robot.radius
+    heading = np.arctan2(*(tip - x0[:2])[::-1])
+    assert abs(math.remainder(heading - x0[2], 2 * math.pi)) < 1e-9
+    (goal,) = _by_gid(ax, "goal")
+    assert goal.get_marker() == "*"
+    np.testing.assert_allclose(goal.get_xydata()[0], sc.goal)
+    b = np.asarray(sc.bounds, dtype=float)
+    assert ax.get_xlim() == pytest.approx((b[0, 0], b[1, 0]))
+    assert ax.get_ylim() == pytest.approx((b[0, 1], b[1, 1]))
+    if result is not None:
+        (trav,) = _by_gid(ax, "travelled")
+        k = int(np.argmin(np.abs(np.asarray(result.times) - info.t)))
+        np.testing.assert_allclose(trav.get_xydata(), np.asarray(result.states)[: k + 1, :2])
+
+
+# ------------------------------------------------------------------------------------------
+# synthetic tests
+# ------------------------------------------------------------------------------------------
+
+
+def test_plot_step_artists_match_the_step():
+    sc, res = _synthetic_run()
+    for k in (0, 3, 7):
+        info = res.step_infos[k]
+        ax = plotting.plot_step(sc, info, result=res)
+        check_step_axes(ax, sc, info, res)
+        assert f"t = {info.t:.1f}" in ax.get_title()
+
+
+def test_plot_step_grey_obstacles_come_from_the_recorded_polygons():
+    sc, res = _synthetic_run()
+    # the simulator may hold an obstacle still: the recorded WKT, not the motion model, is drawn
+    res.obstacles_wkt = [[o.at(0.0).wkt for o in sc.obstacles] for _ in res.times]
+    info = res.step_infos[-1]
+    ax = plotting.plot_step(sc, info, result=res)
+    drawn = [p.get_path().vertices for p in _by_gid(ax, "obstacle")]
+    for verts, o in zip(drawn, sc.obstacles, strict=True):
+        assert shapely.Polygon(verts).equals(o.at(0.0))
+        assert not shapely.Polygon(verts).equals(o.at(info.t)) or np.all(o.v == 0)
+
+
+def test_plot_step_with_missing_stages_still_draws():
+    sc, res = _synthetic_run(n_steps=2)
+    info = res.step_infos[0]
+    bare = StepInfo(t=0.0, u=info.u, rho=float("nan"), r0=info.r0, rg=info.rg, world=None,
+                    path=None, mpc=None, status="fallback")
+    ax = plotting.plot_step(sc, bare, result=res)
+    assert not _by_gid(ax, "star") and not _by_gid(ax, "tunnel")
+    assert len(_by_gid(ax, "robot")) == 1  # from the result's state
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_tunnel_boundary_is_at_distance_e_max(seed):
+    rng = np.random.default_rng(seed)
+    N = float(rng.integers(3, 8))
+    s = np.linspace(0, N, 40)
+    pts = np.c_[s * rng.uniform(0.1, 0.4), rng.uniform(-0.5, 0.5) * np.sin(s * rng.uniform(0.3, 1))]
+    r0 = pts[0]
+    poly = PathPolynomial.fit(s, pts, int(rng.integers(2, 8)), r0, N=N)
+    e_max = float(rng.uniform(0.05, 0.3))
+    bnd = plotting.tunnel_boundary(poly, N, e_max)
+    xy = shapely.get_coordinates(bnd)
+    curve = shapely.LineString(poly(np.linspace(0, N, 2000)))
+    d = shapely.distance(curve, shapely.points(xy))
+    assert np.all(np.abs(d - e_max) < 0.01 * e_max + 1e-4)
+    # and the region it bounds contains every ball B(r̂(s), e_max) (up to the chord error)
+    region = shapely.buffer(curve, e_max, quad_segs=16)
+    assert region.contains(shapely.Point(poly(N / 2)).buffer(0.99 * e_max))
+
+
+def test_tunnel_boundary_degenerate_cases():
+    poly = PathPolynomial.fit(np.linspace(0, 5, 10), np.zeros((10, 2)) + 1.0, 3, [1.0, 1.0], N=5)
+    circle = plotting.tunnel_boundary(poly, 5, 0.2)  # a path standing still: a circle
+    d = shapely.distance(shapely.Point(1, 1), shapely.points(shapely.get_coordinates(circle)))
+    np.testing.assert_allclose(d, 0.2, rtol=1e-9)
+    assert plotting.tunnel_boundary(poly, 5, 0.0).is_empty
+    assert plotting.tunnel_boundary(poly, 5, float("nan")).is_empty
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_initial_reference_set_is_the_free_part_of_the_ball(seed):
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform(0, 3, (5, 2))
+    dilated = list(shapely.buffer(shapely.points(centres), rng.uniform(0.2, 0.6, 5)))
+    p = rng.uniform(0, 3, 2)
+    rho = float(rng.uniform(0.1, 0.5))
+    P0 = plotting.initial_reference_set(p, rho, dilated)
+    ball = shapely.Point(p).buffer(rho, quad_segs=16)
+    assert P0.difference(ball).area < 1e-12
+    assert shapely.union_all(dilated).intersection(P0).area < 1e-12
+    np.testing.assert_allclose(P0.area + ball.intersection(shapely.union_all(dilated)).area,
+                               ball.area, rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_region_paths_keep_holes_and_parts(seed):
+    rng = np.random.default_rng(seed)
+    outer = shapely.Point(0, 0).buffer(2.0)
+    hole = shapely.Point(rng.uniform(-0.5, 0.5, 2)).buffer(0.5)
+    far = shapely.box(5, 5, 6, 6)
+    geom = shapely.union(outer.difference(hole), far)  # MultiPolygon with a hole
+    if seed % 2:  # reversed rings must not matter
+        geom = shapely.reverse(geom)
+    path = plotting._geometry_path(geom)
+    # nonzero fill rule: exteriors counter-clockwise, holes clockwise, so the signed areas
+    # of the sub-paths add up to the area of the region
+    signed = []
+    for ring in path.to_polygons(closed_only=True):
+        x, y = ring[:, 0], ring[:, 1]
+        signed.append(0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1]))
+    assert len(signed) == 3
+    assert sorted(np.sign(signed)) == [-1, 1, 1]
+    np.testing.assert_allclose(sum(signed), geom.area, rtol=1e-9)
+    # and the rendered hole is empty
+    fig, ax = plt.subplots(figsize=(3, 3), dpi=50)
+    plotting._add_regions(ax, [geom], "x", facecolor="r", edgecolor="none")
+    ax.set_xlim(-3, 7)
+    ax.set_ylim(-3, 7)
+    ax.set_axis_off()
+    fig.canvas.draw()
+    img = np.asarray(fig.canvas.buffer_rgba())
+    for pt, red in ((hole.centroid.coords[0], False), ((1.75, 0.0), True), ((5.5, 5.5), True)):
+        px, py = ax.transData.transform(pt)
+        rgba = img[round(img.shape[0] - py), round(px)]
+        assert (rgba[1] < 50) == red, (pt, rgba)
+
+
+def test_plot_controls_shows_inputs_and_bounds():
+    sc, res = _synthetic_run()
+    fig = plotting.plot_controls(res, sc.robot)
+    axes = fig.axes
+    assert len(axes) == sc.robot.nu
+    for i, ax in enumerate(axes):
+        (line,) = _by_gid(ax, "input")
+        y = line.get_ydata()
+        np.testing.assert_allclose(y[:-1], res.inputs[:, i])
+        bounds = sorted(b.get_ydata()[0] for b in _by_gid(ax, "bound"))
+        np.testing.assert_allclose(bounds, [sc.robot.u_min[i], sc.robot.u_max[i]])
+        assert all(b.get_linestyle() == "--" for b in _by_gid(ax, "bound"))
+    with pytest.raises(ValueError, match="no applied inputs"):
+        plotting.plot_controls(SimpleNamespace(times=[0.0], inputs=np.zeros((0, 2))))
+
+
+def test_plot_snapshots_uses_the_nearest_steps():
+    sc, res = _synthetic_run()
+    fig = plotting.plot_snapshots(sc, res, times=(0.0, 0.61, 5.0))
+    assert len(fig.axes) == 3
+    expect = [0.0, 0.6, res.step_infos[-1].t]
+    for ax, t in zip(fig.axes, expect, strict=True):
+        assert ax.get_title() == f"t = {t:.1f} s"
+    with pytest.raises(ValueError, match="keep_infos"):
+        plotting.plot_snapshots(sc, SimpleNamespace(times=res.times, states=res.states,
+                                                    step_infos=None))
+
+
+def test_animate_gif_frames(tmp_path):
+    sc, res = _synthetic_run(n_steps=8)
+    out = plotting.animate(res, tmp_path / "run.gif", scenario=sc)
+    assert out.stat().st_size > 0
+    with Image.open(out) as im:
+        assert im.n_frames == len(res.step_infos)
+    # without a scenario: frames from the states and the recorded obstacle polygons
+    out2 = plotting.animate(res, tmp_path / "states.gif", fps=10)
+    with Image.open(out2) as im:
+        assert im.n_frames == len(res.states)
+
+
+def test_animate_rejects_bad_targets(tmp_path, monkeypatch):
+    sc, res = _synthetic_run(n_steps=2)
+    with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
+        plotting.animate(res, tmp_path / "run.avi", scenario=sc)
+    monkeypatch.setattr(plotting.shutil, "which", lambda name: None)
+    with pytest.raises(TunnelQPError, match="ffmpeg"):
+        plotting.animate(res, tmp_path / "run.mp4", scenario=sc)
+    assert not (tmp_path / "run.mp4").exists()
+
+
+def test_save_run_figures_writes_pngs(tmp_path):
+    sc, res = _synthetic_run(n_steps=6)
+    paths = plotting.save_run_figures(sc, res, tmp_path / "figs")
+    assert [p.name for p in paths] == ["synthetic_trajectory.png", "synthetic_controls.png",
+                                       "synthetic_snapshots.png"]
+    for p in paths:
+        with Image.open(p) as im:
+            assert im.format == "PNG" and im.size[0] > 100
