@@ -323,3 +323,34 @@ def test_save_run_figures_writes_pngs(tmp_path):
     for p in paths:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] > 100
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_field_arrows_show_the_guiding_field_outside_the_star_world(seed):
+    from tunnelqp.field import field, random_star_world
+
+    rng = np.random.default_rng(seed)
+    world = random_star_world(rng, 6, size=8.0)
+    _, ax = plt.subplots()
+    q = plotting._field_arrows(ax, world, np.array([0.0, 0.0]), np.array([8.0, 8.0]), n=15)
+    assert q.get_gid() == "field"
+    xy = np.asarray(q.get_offsets())
+    uv = np.c_[q.U, q.V]
+    assert xy.shape[0] > 100
+    union = shapely.union_all(world.polygons)
+    assert not shapely.contains_xy(union, xy[:, 0], xy[:, 1]).any()
+    ref = field(world, xy, world.rg)
+    ref = ref / np.linalg.norm(ref, axis=1, keepdims=True)
+    np.testing.assert_allclose(uv, ref, atol=1e-9)
+    # the arrows at the goal side point towards rg when no obstacle is near
+    far = shapely.distance(union, shapely.points(xy)) > 2.0
+    if far.any():
+        to_goal = world.rg - xy[far]
+        cos = np.sum(uv[far] * to_goal, axis=1) / np.linalg.norm(to_goal, axis=1)
+        assert np.median(cos) > 0.5
+
+
+def test_plot_step_with_field():
+    sc, res = _synthetic_run(n_steps=2)
+    ax = plotting.plot_step(sc, res.step_infos[1], show_field=True)
+    assert len(_by_gid(ax, "field")) == 1

@@ -285,9 +285,11 @@ def initial_reference_set(p, rho: float, dilated) -> Any:
     return shapely.difference(ball, shapely.union_all(dil))
 
 
-def _field_arrows(ax: Axes, world, lo, hi, n: int = 22, **kw) -> Any:
-    """Quiver of the normalised guiding field on an n-by-n grid, masked inside O*."""
-    from tunnelqp import field as field_mod  # lazy: only when asked for
+def _field_arrows(ax: Axes, world, lo, hi, n: int = 22, *, crep: float = 1.0,
+                  reactivity: float = 1.0) -> Any:
+    r"""Quiver of the normalised guiding field :math:`\bar\eta` towards ``world.rg`` on an
+    n-column grid over the bounds, omitting grid points inside the star obstacles."""
+    from tunnelqp.field import field  # lazy: only when asked for
 
     xs = np.linspace(lo[0], hi[0], n)
     ys = np.linspace(lo[1], hi[1], max(2, round(n * (hi[1] - lo[1]) / (hi[0] - lo[0]))))
@@ -299,18 +301,27 @@ def _field_arrows(ax: Axes, world, lo, hi, n: int = 22, **kw) -> Any:
         pts = pts[~inside]
     if pts.shape[0] == 0:
         return None
-    vec = np.asarray(field_mod.field(world, pts, **kw), dtype=float).reshape(-1, 2)
+    vec = np.asarray(field(world, pts, world.rg, crep=crep, reactivity=reactivity),
+                     dtype=float).reshape(-1, 2)
     norm = np.linalg.norm(vec, axis=1)
     ok = norm > 1e-12
     vec = vec[ok] / norm[ok, None]
     pts = pts[ok]
-    step = min((hi[0] - lo[0]) / n, (hi[1] - lo[1]) / max(n - 1, 1))
+    step = min(xs[1] - xs[0], ys[1] - ys[0])
     q = ax.quiver(
         pts[:, 0], pts[:, 1], vec[:, 0], vec[:, 1], color=COLORS["field"],
-        angles="xy", scale_units="xy", scale=1.0 / (0.6 * step), width=0.0025, zorder=2,
+        angles="xy", scale_units="xy", scale=1.0 / (0.6 * step), width=0.0025, zorder=2.5,
     )
     q.set_gid("field")
     return q
+
+
+def _field_params(scenario) -> dict[str, float]:
+    try:
+        params = scenario.controller_params()
+        return {"crep": float(params.crep), "reactivity": float(params.reactivity)}
+    except AttributeError:
+        return {}
 
 
 # --------------------------------------------------------------------------------------------
@@ -378,7 +389,7 @@ def plot_step(
     )
     lo, hi = _bounds(scenario, path.samples if path is not None else None)
     if show_field and world is not None:
-        _field_arrows(ax, world, lo, hi)
+        _field_arrows(ax, world, lo, hi, **_field_params(scenario))
 
     if path is not None:
         (ln,) = ax.plot(path.samples[:, 0], path.samples[:, 1], "-", color=COLORS["path"],
