@@ -1,0 +1,18 @@
+name: static
+description: "Paper Fig. 3: a U, a circle and an ellipse merge into one cluster; goal inside the U."
+dt: 0.2
+duration: 30
+goal: [2, 2]
+robot: {model: unicycle, radius: 0.25, state: [0, -2]}
+bounds: [[-2, -3], [6, 6]]
+obstacles:
+  - polygon: [[0, 0], [1, 0], [1, 3], [0, 3]]
+    name: u_left
+  - polygon: [[1, 0], [3, 0], [3, 1], [1, 1]]
+    name: u_bottom
+  - polygon: [[3, 0], [4, 0], [4, 3], [3, 3]]
+    name: u_right
+  - circle: {center: [-0.5, 3.7], radius: 1}
+    name: circle
+  - ellipse: {center: [4, -1], axes: [0.5, 1.5], angle: 0}
+    name: ellipse
