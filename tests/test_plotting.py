@@ -323,6 +323,7 @@ def test_save_run_figures_writes_pngs(tmp_path):
     for p in paths:
         with Image.open(p) as im:
             assert im.format == "PNG" and im.size[0] > 100
+            assert im.mode == "P"  # palette-quantised: small files for docs
 
 
 @pytest.mark.parametrize("seed", range(3))

@@ -53,6 +53,7 @@ __all__ = [
     "plot_step",
     "plot_trajectory",
     "plot_workspace_cases",
+    "save_figure",
     "save_run_figures",
     "tunnel_boundary",
 ]
@@ -676,20 +677,28 @@ def _state_at(robot, x: np.ndarray, p: np.ndarray) -> np.ndarray:
 
 
 def _default_extra_position(scenario) -> np.ndarray:
-    """A free point at about rho0/2 from the obstacles (so the clearance must shrink).
+    """A second robot position for Fig. 3a whose P0 is of the other kind than the start's.
 
-    Searched deterministically along the segment from the start to the goal: the first point
-    whose distance to the (robot-radius dilated) obstacles lies in (0, rho0/2).
+    If the start is at least rho0 from every (robot-radius dilated) obstacle, P0 is the whole
+    ball B(p, rho0), and the point returned is squeezed (distance in (0.1, 0.6) rho0, so part of
+    the ball is cut away); otherwise it is a point with distance >= 1.5 rho0.  Deterministic:
+    the candidate nearest the start on a 0.1 m grid within 3 m.
     """
     dil = shapely.union_all(np.asarray(_dilated_obstacles(scenario, 0.0), dtype=object))
     rho0 = float(scenario.controller_params().rho0)
     p0 = np.asarray(scenario.x0[:2], dtype=float)
-    goal = np.asarray(scenario.goal, dtype=float)
-    lam = np.linspace(0.0, 1.0, 400)[:, None]
-    cand = p0 + lam * (goal - p0)
+    g = np.arange(-3.0, 3.0 + 1e-9, 0.1)
+    cand = p0 + np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
     d = shapely.distance(dil, shapely.points(cand))
-    ok = np.flatnonzero((d > 0.05 * rho0) & (d < 0.5 * rho0))
-    return cand[ok[0]] if ok.size else p0
+    inside = shapely.contains_xy(dil, cand[:, 0], cand[:, 1])
+    if shapely.distance(dil, shapely.Point(p0)) >= rho0:
+        ok = (d > 0.1 * rho0) & (d < 0.6 * rho0) & ~inside
+    else:
+        ok = (d >= 1.5 * rho0) & ~inside
+    if not ok.any():
+        return p0
+    idx = np.flatnonzero(ok)
+    return cand[idx[np.argmin(np.linalg.norm(cand[idx] - p0, axis=1))]]
 
 
 def save_run_figures(scenario, result, out_dir) -> list[Path]:
@@ -716,10 +725,35 @@ def save_run_figures(scenario, result, out_dir) -> list[Path]:
     return written
 
 
+def save_figure(fig: Figure, path, *, dpi: int = 90, colors: int = 96) -> Path:
+    """Save ``fig`` as a small PNG (palette of at most ``colors`` colours, optimised) and close it.
+
+    Figures in this module use few flat colours, so an adaptive palette keeps them visually
+    unchanged at a fraction of the size of an RGBA PNG.  Other suffixes are saved as is.
+    """
+    import io
+
+    from PIL import Image
+
+    out = Path(path)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        if out.suffix.lower() != ".png":
+            fig.savefig(out, dpi=dpi)
+            return out
+        buf = io.BytesIO()
+        fig.savefig(buf, dpi=dpi, format="png", facecolor="white")
+        buf.seek(0)
+        with Image.open(buf) as im:
+            rgb = im.convert("RGB")
+        rgb.quantize(colors=colors, method=Image.Quantize.MEDIANCUT).save(out, optimize=True)
+        return out
+    finally:
+        plt.close(fig)
+
+
 def _save(fig: Figure, path: Path, dpi: int = 90) -> Path:
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=dpi)
 
 
 # --------------------------------------------------------------------------------------------
