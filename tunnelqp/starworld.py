@@ -1,19 +1,49 @@
-"""Star worlds: star hulls, admissible kernels, kernel points, cluster-and-starify.
+r"""Star worlds: star hulls, admissible kernels, kernel points, cluster-and-starify.
 
 Result types :class:`StarObstacle` and :class:`StarWorld` are defined here and consumed by
 ``field``, ``path``, ``controller`` and ``plotting``.
+
+The algorithms follow the star-worlds construction of Dahlin & Karayiannidis (arXiv:2205.09336,
+Algorithm 2) as specified in DESIGN.md section 4:
+
+* star hull :math:`SH_K(A) = \bigcup_{a\in A} \mathrm{conv}(K\cup\{a\})`, computed exactly for
+  polygons as :math:`P \cup \bigcup_e \mathrm{conv}(K\cup e)` over the edges that some
+  kernel point sees from outside (:func:`star_hull`);
+* admissible kernel: the kernel points :math:`k` with :math:`x\notin SH_{\{k\}}(O)` form the
+  plane minus the reflected shadow cone :math:`\{x + t(x-o) : o\in O, t\ge 0\}`
+  (:func:`admissible_kernel`);
+* cluster-and-starify with kernel triangles, merging with an STRtree and union-find until the
+  star obstacles are disjoint, and the convexification of Algorithm 1 (lines 9-11) of the tunnel
+  MPC paper (:func:`cluster_and_starify`);
+* the fallback star world :math:`\mathcal F^\star = \mathcal F^\rho` with convex decomposition
+  of non-starshaped obstacles (:func:`fallback_star_world`, :func:`convex_decomposition`).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 
+import numba
 import numpy as np
 import shapely
 
-__all__ = ["StarObstacle", "StarWorld"]
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 
-
+__all__ = [
+    "StarObstacle",
+    "StarWorld",
+    "admissible_kernel",
+    "cluster_and_starify",
+    "convex_decomposition",
+    "fallback_star_world",
+    "is_strictly_starshaped",
+    "kernel_triangle",
+    "polygon_kernel",
+    "star_hull",
+]
 @dataclass(frozen=True, eq=False)
 class StarObstacle:
     """One obstacle of a star world.
@@ -57,6 +87,9 @@ class StarWorld:
         The rho-dilated input obstacles O^rho (for plotting and checks).
     timings : dict of str to float
         Wall time in seconds per phase.
+    goal_projected : bool
+        True when the goal lies in (or within the margin of) a rho-dilated obstacle, so that
+        ``rg`` is its projection onto F^rho rather than the goal itself.
     """
 
     obstacles: tuple[StarObstacle, ...]
@@ -67,6 +100,7 @@ class StarWorld:
     reason: str = ""
     dilated: tuple[shapely.Polygon, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
+    goal_projected: bool = False
 
     @property
     def disjoint(self) -> bool:
@@ -84,3 +118,939 @@ class StarWorld:
         if not self.obstacles:
             return np.zeros((0, 2))
         return np.array([o.xr for o in self.obstacles], dtype=float)
+
+
+# ---------------------------------------------------------------------------------------------
+# numba kernels over flat float64 arrays
+# ---------------------------------------------------------------------------------------------
+
+_TWO_PI = 2.0 * math.pi
+
+
+@numba.njit(cache=True)
+def _angle_extents(xy, offsets, px, py):
+    """Unwrapped angular extent ``[lo, hi]`` of each closed ring seen from ``(px, py)``.
+
+    Ring ``i`` is ``xy[offsets[i]:offsets[i + 1]]`` (closed: last vertex == first).  The angle
+    is unwrapped along the ring, so ``hi - lo >= 2*pi`` when the ring winds around the point.
+    """
+    n = offsets.shape[0] - 1
+    out = np.empty((n, 2))
+    for i in range(n):
+        s = offsets[i]
+        e = offsets[i + 1]
+        prev = math.atan2(xy[s, 1] - py, xy[s, 0] - px)
+        acc = prev
+        lo = acc
+        hi = acc
+        for j in range(s + 1, e):
+            a = math.atan2(xy[j, 1] - py, xy[j, 0] - px)
+            d = a - prev
+            if d > math.pi:
+                d -= 2.0 * math.pi
+            elif d <= -math.pi:
+                d += 2.0 * math.pi
+            acc += d
+            if acc < lo:
+                lo = acc
+            if acc > hi:
+                hi = acc
+            prev = a
+        out[i, 0] = lo
+        out[i, 1] = hi
+    return out
+
+
+@numba.njit(cache=True)
+def _convex_flags(xy, offsets, rtol):
+    """True for each closed ring whose turns all have the same sign (up to ``rtol``)."""
+    n = offsets.shape[0] - 1
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        s = offsets[i]
+        m = offsets[i + 1] - 1 - s  # number of distinct vertices
+        pos = False
+        neg = False
+        for j in range(m):
+            a = s + j
+            b = s + (j + 1) % m
+            c = s + (j + 2) % m
+            e1x = xy[b, 0] - xy[a, 0]
+            e1y = xy[b, 1] - xy[a, 1]
+            e2x = xy[c, 0] - xy[b, 0]
+            e2y = xy[c, 1] - xy[b, 1]
+            cr = e1x * e2y - e1y * e2x
+            scale = math.hypot(e1x, e1y) * math.hypot(e2x, e2y)
+            if cr > rtol * scale:
+                pos = True
+            elif cr < -rtol * scale:
+                neg = True
+        out[i] = not (pos and neg)
+    return out
+
+
+@numba.njit(cache=True)
+def _ring_kernel(xy):
+    """Kernel of a simple polygon given by its closed CCW ring: intersection of the left
+    half-planes of its edges (Sutherland-Hodgman clipping of the bounding box).
+
+    Returns the kernel's vertices (k, 2), k == 0 when the kernel is empty.
+    """
+    m = xy.shape[0] - 1
+    xmin = xy[:, 0].min()
+    xmax = xy[:, 0].max()
+    ymin = xy[:, 1].min()
+    ymax = xy[:, 1].max()
+    cap = 4 + 2 * m
+    cur = np.empty((cap, 2))
+    nxt = np.empty((cap, 2))
+    cur[0, 0] = xmin
+    cur[0, 1] = ymin
+    cur[1, 0] = xmax
+    cur[1, 1] = ymin
+    cur[2, 0] = xmax
+    cur[2, 1] = ymax
+    cur[3, 0] = xmin
+    cur[3, 1] = ymax
+    k = 4
+    for j in range(m):
+        ax = xy[j, 0]
+        ay = xy[j, 1]
+        dx = xy[j + 1, 0] - ax
+        dy = xy[j + 1, 1] - ay
+        if dx == 0.0 and dy == 0.0:
+            continue
+        nk = 0
+        for q in range(k):
+            px = cur[q, 0]
+            py = cur[q, 1]
+            qx = cur[(q + 1) % k, 0]
+            qy = cur[(q + 1) % k, 1]
+            sp = dx * (py - ay) - dy * (px - ax)
+            sq = dx * (qy - ay) - dy * (qx - ax)
+            if sp >= 0.0:
+                nxt[nk, 0] = px
+                nxt[nk, 1] = py
+                nk += 1
+            if (sp >= 0.0) != (sq >= 0.0):
+                tt = sp / (sp - sq)
+                nxt[nk, 0] = px + tt * (qx - px)
+                nxt[nk, 1] = py + tt * (qy - py)
+                nk += 1
+        k = nk
+        for q in range(k):
+            cur[q, 0] = nxt[q, 0]
+            cur[q, 1] = nxt[q, 1]
+        if k < 3:
+            return np.empty((0, 2))
+    return cur[:k].copy()
+
+
+@numba.njit(cache=True)
+def _hull_into(P, out, w):
+    """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
+    ``out[w:]``; returns the new write position.  Collinear points are dropped."""
+    m = P.shape[0]
+    o1 = np.argsort(P[:, 1], kind="mergesort")
+    o2 = np.argsort(P[o1, 0], kind="mergesort")
+    order = o1[o2]
+    H = np.empty((2 * m + 1, 2))
+    k = 0
+    for i in range(m):
+        px = P[order[i], 0]
+        py = P[order[i], 1]
+        while k >= 2 and ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
+                          - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) <= 0.0:
+            k -= 1
+        H[k, 0] = px
+        H[k, 1] = py
+        k += 1
+    t = k + 1
+    for i in range(m - 2, -1, -1):
+        px = P[order[i], 0]
+        py = P[order[i], 1]
+        while k >= t and ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
+                          - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) <= 0.0:
+            k -= 1
+        H[k, 0] = px
+        H[k, 1] = py
+        k += 1
+    for i in range(k):
+        out[w + i, 0] = H[i, 0]
+        out[w + i, 1] = H[i, 1]
+    return w + k
+
+
+@numba.njit(cache=True)
+def _star_hull_rings(xy, offsets, convex, K):
+    r"""Convex pieces of :math:`SH_K(\bigcup_i P_i)` as closed CCW rings (flat + offsets).
+
+    Convex ring: :math:`\mathrm{conv}(K\cup P_i)`.  Non-convex ring: :math:`\mathrm{conv}(K\cup e)`
+    for every edge :math:`e` that some kernel point sees from outside or on its supporting line
+    (the polygon itself is added by the caller).
+    """
+    n = offsets.shape[0] - 1
+    nk = K.shape[0]
+    cap = 0
+    for i in range(n):
+        m = offsets[i + 1] - offsets[i] - 1
+        cap += (m + nk + 2) if convex[i] else m * (nk + 3)
+    out = np.empty((cap, 2))
+    roff = np.zeros(cap + 1, dtype=np.int64)
+    w = 0
+    r = 0
+    buf = np.empty((nk + 2, 2))
+    for i in range(n):
+        s = offsets[i]
+        m = offsets[i + 1] - s - 1
+        if convex[i]:
+            P = np.empty((m + nk, 2))
+            P[:m] = xy[s:s + m]
+            P[m:] = K
+            w = _hull_into(P, out, w)
+            r += 1
+            roff[r] = w
+            continue
+        buf[:nk] = K
+        for j in range(m):
+            ax = xy[s + j, 0]
+            ay = xy[s + j, 1]
+            dx = xy[s + j + 1, 0] - ax
+            dy = xy[s + j + 1, 1] - ay
+            ln = math.hypot(dx, dy)
+            if ln == 0.0:
+                continue
+            best = -1e300
+            for q in range(nk):
+                v = (K[q, 0] - ax) * dy - (K[q, 1] - ay) * dx
+                if v > best:
+                    best = v
+            if best > -1e-12 * ln * (1.0 + ln):
+                buf[nk, 0] = ax
+                buf[nk, 1] = ay
+                buf[nk + 1, 0] = ax + dx
+                buf[nk + 1, 1] = ay + dy
+                w = _hull_into(buf, out, w)
+                r += 1
+                roff[r] = w
+    return out[:w], roff[:r + 1]
+
+
+@numba.njit(cache=True)
+def _star_flags(xy, offsets, xr, atol):
+    """True for each closed ring that is a radial graph about ``xr[i]``.
+
+    The vertex angles about ``xr[i]`` must increase strictly (every step in ``(atol, pi)``)
+    and sum to one full turn: then every ray from ``xr[i]`` meets the boundary exactly once,
+    i.e. the polygon is strictly starshaped w.r.t. ``xr[i]`` (which is interior).
+    """
+    n = offsets.shape[0] - 1
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        s = offsets[i]
+        e = offsets[i + 1]
+        cx = xr[i, 0]
+        cy = xr[i, 1]
+        ok = True
+        total = 0.0
+        prev = math.atan2(xy[s, 1] - cy, xy[s, 0] - cx)
+        for j in range(s + 1, e):
+            if xy[j, 0] == cx and xy[j, 1] == cy:
+                ok = False
+                break
+            a = math.atan2(xy[j, 1] - cy, xy[j, 0] - cx)
+            d = a - prev
+            if d > math.pi:
+                d -= 2.0 * math.pi
+            elif d <= -math.pi:
+                d += 2.0 * math.pi
+            if d <= atol:
+                ok = False
+                break
+            total += d
+            prev = a
+        if ok and abs(total - 2.0 * math.pi) > 1e-6:
+            ok = False
+        out[i] = ok
+    return out
+
+
+# ---------------------------------------------------------------------------------------------
+# small vectorised helpers
+# ---------------------------------------------------------------------------------------------
+
+_SQRT3 = math.sqrt(3.0)
+#: Fraction of the inscribed radius used by the kernel triangle's circumradius.
+_TRIANGLE_FILL = 0.9
+
+
+def _filled(geoms: np.ndarray) -> np.ndarray:
+    """Polygons bounded by the exterior rings of ``geoms`` (holes filled), oriented CCW."""
+    return shapely.orient_polygons(shapely.polygons(shapely.get_exterior_ring(geoms)))
+
+
+def _ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Flat exterior-ring coordinates (closed rings) and per-ring offsets."""
+    rings = shapely.get_exterior_ring(polys)
+    xy, idx = shapely.get_coordinates(rings, return_index=True)
+    counts = np.bincount(idx, minlength=len(polys))
+    offsets = np.zeros(len(polys) + 1, dtype=np.int64)
+    np.cumsum(counts, out=offsets[1:])
+    return np.ascontiguousarray(xy, dtype=np.float64), offsets
+
+
+def _as_polygon_array(polygons, what: str = "polygons") -> np.ndarray:
+    """Validate a sequence of shapely polygonal geometries and return an object array."""
+    arr = np.empty(len(polygons), dtype=object)
+    for i, g in enumerate(polygons):
+        arr[i] = g
+    if len(arr) == 0:
+        return arr
+    ok = shapely.is_geometry(arr)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise InvalidObstacleError(f"{what}[{i}] is not a shapely geometry: {arr[i]!r}")
+    tid = shapely.get_type_id(arr)
+    bad = (tid != 3) & (tid != 6)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InvalidObstacleError(
+            f"{what}[{i}] must be a Polygon or MultiPolygon, got {arr[i].geom_type}")
+    xy = shapely.get_coordinates(arr)
+    if not np.isfinite(xy).all():
+        raise InvalidObstacleError(f"{what} contain non-finite coordinates")
+    area = shapely.area(arr)
+    if (area <= 0).any():
+        i = int(np.flatnonzero(area <= 0)[0])
+        raise InvalidObstacleError(f"{what}[{i}] has zero area (empty or degenerate)")
+    valid = shapely.is_valid(arr)
+    if not valid.all():
+        i = int(np.flatnonzero(~valid)[0])
+        raise InvalidObstacleError(
+            f"{what}[{i}] is not a valid polygon ({shapely.is_valid_reason(arr[i])})")
+    return arr
+
+
+def _point(x, name: str) -> np.ndarray:
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.shape != (2,) or not np.isfinite(a).all():
+        raise InvalidParameterError(f"{name} must be a finite 2-vector, got {x!r}")
+    return a
+
+
+# ---------------------------------------------------------------------------------------------
+# star hull, kernels, admissible kernel
+# ---------------------------------------------------------------------------------------------
+
+
+def _hull_pieces(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
+                 K: np.ndarray) -> np.ndarray:
+    r"""Convex pieces whose union is :math:`SH_K(\bigcup_i P_i)` for CCW filled polygons ``polys``.
+
+    Convex :math:`P`: :math:`\mathrm{conv}(K\cup P)`.  Otherwise :math:`P` and
+    :math:`\mathrm{conv}(K\cup e)` for each edge :math:`e` with some kernel point on or outside
+    its supporting line: an edge seen from inside by every kernel point adds nothing that the
+    other edges' hulls and :math:`P` do not already cover.
+    """
+    if len(polys) == 0:
+        return np.empty(0, dtype=object)
+    ring_xy, roff = _star_hull_rings(xy, offsets, convex, np.ascontiguousarray(K, dtype=float))
+    hulls = shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring_xy,
+                                      (roff, np.arange(len(roff), dtype=np.int64)))
+    if convex.all():
+        return hulls
+    return np.concatenate([polys[~convex], hulls])
+
+
+def _largest_polygon(g) -> shapely.Polygon:
+    """The largest-area polygon part of a geometry, holes filled and oriented CCW."""
+    parts = shapely.get_parts(g)
+    parts = parts[shapely.get_type_id(parts) == 3]
+    if len(parts) == 0:
+        return shapely.Polygon()
+    p = parts[int(np.argmax(shapely.area(parts)))]
+    return shapely.orient_polygons(shapely.Polygon(p.exterior))
+
+
+def star_hull(polygon, kernel_points) -> shapely.Polygon:
+    r"""Exact star hull :math:`SH_K(P)` of a polygon with respect to a finite point set ``K``.
+
+    :math:`SH_K(A) = \bigcup_{a\in A}\mathrm{conv}(K\cup\{a\})` is the smallest superset of
+    :math:`A` that is starshaped w.r.t. every point of :math:`K` (indeed w.r.t. every point of
+    :math:`\mathrm{conv}(K)`).  For a polygon, every :math:`a\in P` lies on a segment from a
+    point of :math:`\mathrm{conv}(K)` to a boundary point of :math:`P`, hence
+    :math:`SH_K(P) = P\cup\bigcup_{e}\mathrm{conv}(K\cup e)` over the edges :math:`e` of
+    :math:`P`; only edges with a kernel point on or outside their supporting line contribute.
+    A convex polygon gives :math:`\mathrm{conv}(K\cup P)`.  Holes are filled (a starshaped set
+    has none).  Two vectorised shapely calls: ``convex_hull`` over a MultiPoint array and
+    ``union_all``.
+
+    Parameters
+    ----------
+    polygon : shapely.Polygon or shapely.MultiPolygon
+        The set :math:`A` (a MultiPolygon gives the union of its parts' star hulls).
+    kernel_points : array_like, shape (k, 2)
+        The finite set :math:`K`.
+
+    Returns
+    -------
+    shapely.Polygon
+        :math:`SH_K(A)`, exterior oriented counter-clockwise.
+    """
+    K = np.asarray(kernel_points, dtype=float).reshape(-1, 2)
+    if len(K) == 0 or not np.isfinite(K).all():
+        raise InvalidParameterError("kernel_points must be a non-empty finite (k, 2) array")
+    parts = _as_polygon_array(shapely.get_parts(_as_polygon_array([polygon], "polygon")), "polygon")
+    polys = _filled(parts)
+    xy, off = _ring_arrays(polys)
+    convex = _convex_flags(xy, off, 1e-12)
+    pieces = _hull_pieces(polys, xy, off, convex, K)
+    g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
+    return _largest_polygon(g)
+
+
+def polygon_kernel(polygon) -> shapely.Polygon:
+    """Kernel of a polygon: the points w.r.t. which it is starshaped.
+
+    For a simple polygon the kernel is the intersection of the inner half-planes of its edges
+    (a convex polygon, possibly empty); computed by half-plane clipping in a numba kernel.
+    A polygon with holes is not starshaped: its kernel is empty.
+    """
+    p = _as_polygon_array([polygon], "polygon")[0]
+    if p.geom_type != "Polygon" or len(p.interiors) > 0:
+        return shapely.Polygon()
+    p = shapely.orient_polygons(p)
+    ring = np.ascontiguousarray(shapely.get_coordinates(p.exterior), dtype=np.float64)
+    kv = _ring_kernel(ring)
+    if len(kv) < 3:
+        return shapely.Polygon()
+    k = shapely.Polygon(kv)
+    return k if k.is_valid and k.area > 0 else shapely.make_valid(k)
+
+
+def is_strictly_starshaped(polygon, xr, *, atol: float = 0.0) -> bool:
+    """True when ``polygon`` is strictly starshaped w.r.t. ``xr``.
+
+    Checked as a radial graph: seen from ``xr`` the exterior vertices' angles increase strictly
+    (counter-clockwise) and sum to one full turn, so every ray from ``xr`` crosses the boundary
+    exactly once and ``xr`` is interior; a polygon with holes never qualifies.  This is exactly
+    the property the guiding field's angular binary search relies on.
+    """
+    p = polygon
+    if not isinstance(p, shapely.Polygon) or p.is_empty or len(p.interiors) > 0:
+        return False
+    x = _point(xr, "xr")
+    p = shapely.orient_polygons(p)
+    ring = np.ascontiguousarray(shapely.get_coordinates(p.exterior), dtype=np.float64)
+    return bool(_star_flags(ring, np.array([0, len(ring)], dtype=np.int64), x[None, :], atol)[0])
+
+
+def _box_polygon(box) -> shapely.Polygon:
+    if isinstance(box, shapely.Geometry):
+        return box
+    b = np.asarray(box, dtype=float).reshape(-1)
+    if b.shape != (4,) or not np.isfinite(b).all() or b[2] <= b[0] or b[3] <= b[1]:
+        raise InvalidParameterError(f"box must be (xmin, ymin, xmax, ymax), got {box!r}")
+    return shapely.box(*b)
+
+
+def _merged_fans(lo: np.ndarray, hi: np.ndarray, x: np.ndarray, box: shapely.Polygon):
+    r"""Union of the reflected shadow cones about one apex ``x``, given the angular extents
+    ``[lo_i, hi_i]`` of the obstacles seen from ``x``.
+
+    Cones with a common apex unite by uniting their direction intervals
+    :math:`[lo_i+\pi, hi_i+\pi]` on the circle, so the union is a few fans built directly
+    (no polygon overlay).  Returns ``None`` when the directions cover the whole circle (no
+    admissible kernel), else a (Multi)Polygon of fans reaching beyond ``box``.
+    """
+    span = hi - lo
+    if len(span) == 0:
+        return shapely.Polygon()
+    if (span >= 2.0 * math.pi - 1e-9).any():
+        return None
+    st = np.mod(lo + math.pi, 2.0 * math.pi)
+    order = np.argsort(st)
+    st = st[order]
+    en = st + span[order]
+    ms: list[float] = []
+    me: list[float] = []
+    for a, b in zip(st.tolist(), en.tolist(), strict=True):
+        if ms and a <= me[-1]:
+            me[-1] = max(me[-1], b)
+        else:
+            ms.append(a)
+            me.append(b)
+    while len(ms) > 1 and me[-1] >= ms[0] + 2.0 * math.pi:
+        me[-1] = max(me[-1], me[0] + 2.0 * math.pi)
+        del ms[0], me[0]
+    ms_a = np.asarray(ms)
+    sp = np.asarray(me) - ms_a
+    if (sp >= 2.0 * math.pi - 1e-9).any():
+        return None
+    bx = np.asarray(box.bounds)
+    corners = np.array([[bx[0], bx[1]], [bx[2], bx[1]], [bx[2], bx[3]], [bx[0], bx[3]]])
+    R = 1.05 * np.hypot(*(corners - x).T).max() / np.cos(sp / 16.0)
+    theta = ms_a[:, None] + sp[:, None] * np.linspace(0.0, 1.0, 9)[None, :]
+    ring = np.empty((len(sp), 11, 2))
+    ring[:, 0] = x
+    ring[:, 10] = x
+    ring[:, 1:10, 0] = x[0] + R[:, None] * np.cos(theta)
+    ring[:, 1:10, 1] = x[1] + R[:, None] * np.sin(theta)
+    fans = shapely.polygons(ring)
+    return fans[0] if len(fans) == 1 else shapely.multipolygons(fans)
+
+
+def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.Polygon):
+    """Admissible kernel: ``box`` minus the merged fans of every exclusion point."""
+    AK = box
+    for e, x in zip(ext, X, strict=True):
+        F = _merged_fans(e[:, 0], e[:, 1], x, box)
+        if F is None:
+            return shapely.Polygon()
+        if not F.is_empty:
+            AK = shapely.difference(AK, F)
+    return AK
+
+
+def admissible_kernel(polygons, exclusion_points, box) -> shapely.Geometry:
+    r"""Admissible kernel of a set of obstacles with respect to exclusion points.
+
+    For an exclusion point :math:`x` and an obstacle :math:`O`, :math:`x \in SH_{\{k\}}(O)` iff
+    :math:`k` lies in the reflected shadow cone :math:`\{x + t(x-o) : o\in O, t\ge0\}`.  The
+    admissible kernel is the box minus the union of these cones over all obstacles and all
+    exclusion points; a kernel triangle inside it keeps every exclusion point out of the star
+    hull (:math:`SH_K = \bigcup_{k\in\mathrm{conv}K} SH_{\{k\}}`).  An obstacle that winds
+    around an exclusion point (encloses it) leaves no admissible kernel.
+
+    Parameters
+    ----------
+    polygons : sequence of shapely.Polygon
+        Obstacles (holes are ignored: they are filled by any star hull anyway).
+    exclusion_points : array_like, shape (m, 2)
+        Points to keep outside the star hull (r0 and rg).
+    box : (xmin, ymin, xmax, ymax) or shapely.Polygon
+        Region the kernel is clipped to.
+
+    Returns
+    -------
+    shapely geometry
+        Polygon, MultiPolygon or an empty geometry.
+    """
+    B = _box_polygon(box)
+    arr = _as_polygon_array(polygons)
+    X = np.asarray(exclusion_points, dtype=float).reshape(-1, 2)
+    if len(arr) == 0 or len(X) == 0:
+        return B
+    polys = _filled(shapely.get_parts(arr))
+    xy, off = _ring_arrays(polys)
+    ext = [_angle_extents(xy, off, float(x[0]), float(x[1])) for x in X]
+    return _kernel_from_extents(ext, X, B)
+
+
+def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
+    r"""Equilateral kernel triangle centred at ``centre`` (vertices (3, 2)).
+
+    Side :math:`\min(\varepsilon_K,\ 0.9\sqrt3\,d)`: its circumradius side/√3 is at most
+    :math:`0.9d`, so the whole triangle lies in the open disc of radius ``distance`` about the
+    centre (the selection set's inscribed circle).
+    """
+    c = _point(centre, "centre")
+    side = min(float(epsilon), _TRIANGLE_FILL * _SQRT3 * float(distance))
+    rc = side / _SQRT3
+    ang = math.pi / 2 + 2.0 * math.pi * np.arange(3) / 3.0
+    return c + rc * np.column_stack([np.cos(ang), np.sin(ang)])
+
+
+# ---------------------------------------------------------------------------------------------
+# convex decomposition and the fallback star world
+# ---------------------------------------------------------------------------------------------
+
+
+def convex_decomposition(polygon) -> list[shapely.Polygon]:
+    """Cut a polygon (holes allowed) into convex pieces.
+
+    Constrained Delaunay triangulation (``shapely.constrained_delaunay_triangles``) followed by
+    Hertel-Mehlhorn merging: a diagonal shared by two pieces is removed whenever the merged piece
+    stays convex at both ends of the diagonal.  At most four times the optimal number of pieces.
+    """
+    p = _as_polygon_array([polygon], "polygon")[0]
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(p))
+    tris = tris[shapely.area(tris) > 0]
+    if len(tris) == 0:
+        return []
+    tris = shapely.orient_polygons(tris)
+    txy = shapely.get_coordinates(shapely.get_exterior_ring(tris)).reshape(len(tris), 4, 2)[:, :3]
+    uniq, inv = np.unique(txy.reshape(-1, 2), axis=0, return_inverse=True)
+    tri = inv.reshape(-1, 3)
+    pieces: dict[int, list[int]] = {i: [int(v) for v in tri[i]] for i in range(len(tri))}
+    owner: dict[tuple[int, int], int] = {}
+    for i, t in enumerate(tri):
+        for j in range(3):
+            owner[(int(t[j]), int(t[(j + 1) % 3]))] = i
+
+    def turn(a: int, b: int, c: int) -> float:
+        (ax, ay), (bx, by), (cx, cy) = uniq[a], uniq[b], uniq[c]
+        return (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
+
+    for (u, v) in sorted(owner):
+        if u > v or (v, u) not in owner:
+            continue
+        A, B = owner[(u, v)], owner[(v, u)]
+        if A == B:
+            continue
+        ra, rb = pieces[A], pieces[B]
+        ia = ra.index(u)
+        ra = ra[ia:] + ra[:ia]  # [u, v, a1..ak]
+        ib = rb.index(v)
+        rb = rb[ib:] + rb[:ib]  # [v, u, b1..bm]
+        merged = [v, *ra[2:], u, *rb[2:]]
+        tol = 1e-12
+        if turn(rb[-1], v, ra[2]) < -tol or turn(ra[-1], u, rb[2]) < -tol:
+            continue
+        pieces[A] = merged
+        del pieces[B]
+        for j in range(len(rb)):
+            e = (rb[j], rb[(j + 1) % len(rb)])
+            if owner.get(e) == B:
+                owner[e] = A
+        owner.pop((u, v), None)
+        owner.pop((v, u), None)
+    return [shapely.Polygon(uniq[r]) for r in pieces.values()]
+
+
+def _interior_point_off_segment(poly, seg, w: float, tol: float) -> np.ndarray:
+    """A point well inside ``poly`` (convex or a kernel), off the strip of half-width w
+    around ``seg`` when possible: the centroid, else the inscribed-circle centre."""
+    c = np.asarray(poly.centroid.coords[0])
+    if seg is None or shapely.distance(seg, shapely.Point(c)) > w:
+        return c
+    S = poly.difference(shapely.buffer(seg, w, quad_segs=2))
+    if S.is_empty:
+        S = poly
+    return np.asarray(shapely.maximum_inscribed_circle(S, tol).coords[0])
+
+
+def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
+                        owners: Sequence[int] | None = None) -> StarWorld:
+    r"""Star world with :math:`\mathcal F^\star = \mathcal F^\rho` (paper, section V).
+
+    Every obstacle that is starshaped (no holes, kernel with interior) is kept, with its
+    reference point inside its kernel; every other one is cut into convex pieces
+    (:func:`convex_decomposition`), each with its centroid as reference point.  The obstacles
+    may intersect: status ``"fallback"``; the free space is exactly the input one.
+    """
+    arr = _as_polygon_array(polygons)
+    r0 = _point(r0, "r0")
+    rg = _point(rg, "rg")
+    parts, pidx = shapely.get_parts(arr, return_index=True)
+    own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
+    seg = shapely.LineString([r0, rg]) if np.any(r0 != rg) else None
+    out = []
+    for P, o in zip(parts, own, strict=True):
+        scale = math.sqrt(P.area)
+        tol = 1e-3 * scale
+        members = (int(o),)
+        if len(P.interiors) == 0:
+            Pf = shapely.orient_polygons(P)
+            kern = polygon_kernel(Pf)
+            if not kern.is_empty and kern.area > 1e-10 * P.area:
+                xr = _interior_point_off_segment(kern, seg, 1e-3 * scale, tol)
+                if is_strictly_starshaped(Pf, xr):
+                    out.append(StarObstacle(Pf, xr, members, False))
+                    continue
+        for piece in convex_decomposition(P):
+            piece = shapely.orient_polygons(piece)
+            xr = _interior_point_off_segment(piece, seg, 1e-3 * math.sqrt(piece.area),
+                                             1e-3 * math.sqrt(piece.area))
+            out.append(StarObstacle(piece, xr, members, False))
+    return StarWorld(tuple(out), float(rho), r0, rg, "fallback", reason, tuple(arr), {})
+
+
+# ---------------------------------------------------------------------------------------------
+# cluster and starify
+# ---------------------------------------------------------------------------------------------
+
+
+class _UnionFind:
+    def __init__(self, n: int) -> None:
+        self.parent = np.arange(n)
+
+    def find(self, i: int) -> int:
+        p = self.parent
+        while p[i] != i:
+            p[i] = p[p[i]]
+            i = p[i]
+        return int(i)
+
+    def union(self, i: int, j: int) -> None:
+        a, b = self.find(i), self.find(j)
+        if a != b:
+            self.parent[max(a, b)] = min(a, b)
+
+
+def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
+    """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
+    uf = _UnionFind(n)
+    for i, j in pairs.T:
+        if i != j:
+            uf.union(int(i), int(j))
+    roots = np.array([uf.find(i) for i in range(n)])
+    return [list(np.flatnonzero(roots == r)) for r in np.unique(roots)]
+
+
+class _Failure(Exception):
+    """Internal: the star world cannot be completed; carries the fallback reason."""
+
+
+@dataclass
+class _Scene:
+    polys: np.ndarray  # filled CCW polygons, one per part
+    owner: np.ndarray  # input index of each part
+    xy: np.ndarray
+    offsets: np.ndarray
+    convex: np.ndarray
+    ext: np.ndarray  # (2, n, 2): angular extents of each part seen from r0 and from rg
+    box: shapely.Polygon
+    r0: np.ndarray
+    rg: np.ndarray
+    pts: np.ndarray  # shapely points r0, rg
+    strip: shapely.Geometry  # neighbourhood of the segment l(r0, rg) kept free of kernel points
+    seg: shapely.Geometry
+    epsilon: float
+    rng: np.random.Generator
+
+
+def _members(scene: _Scene, C: list[int]) -> tuple[int, ...]:
+    return tuple(sorted({int(o) for o in scene.owner[C]}))
+
+
+def _candidate_sets(scene: _Scene, C: list[int], AK):
+    """Selection sets for the kernel centre, in order of preference (lazily), each an array of
+    polygonal geometries searched together, and whether the strip around l(r0, rg) was removed.
+    """
+    inner = None
+    if len(C) == 1 and not scene.convex[C[0]]:
+        kern = polygon_kernel(scene.polys[C[0]])
+        if not kern.is_empty:
+            inner = np.array([AK.intersection(kern)], dtype=object)
+    inside = shapely.intersection(AK, scene.polys[C])
+    whole = np.array([AK], dtype=object)
+    for S in (inner, inside, whole):
+        if S is not None:
+            yield shapely.difference(S, scene.strip), True
+    yield inside, False
+    yield whole, False
+
+
+def _select_centre(scene: _Scene, C: list[int], AK, prev_xr) -> tuple[np.ndarray, float]:
+    """Kernel-triangle centre and the free radius around it (see DESIGN 4, kernel points)."""
+    eps = scene.epsilon
+    d_full = eps / (_TRIANGLE_FILL * _SQRT3)
+    tol = 0.02 * eps
+    best: tuple[np.ndarray, float] | None = None
+    prev_pt = None if prev_xr is None else shapely.Point(prev_xr)
+    for S, stripped in _candidate_sets(scene, C, AK):
+        S = S[~shapely.is_empty(S)]
+        if len(S) == 0:
+            continue
+        S = S[shapely.area(S) > 0]
+        if len(S) == 0:
+            continue
+        dprev = -1.0
+        if prev_pt is not None:
+            hit = shapely.contains(S, prev_pt)
+            if hit.any():
+                dprev = float(shapely.distance(shapely.boundary(S[hit]), prev_pt).max())
+                if dprev >= d_full:
+                    return np.asarray(prev_xr, dtype=float), dprev
+        if len(S) > 1:  # inscribed circle of the largest piece only (cheap, near the best)
+            S = S[[int(np.argmax(shapely.area(S)))]]
+        mic = shapely.maximum_inscribed_circle(S[0], tol)
+        c = np.asarray(mic.coords[0], dtype=float)
+        d = float(mic.length)
+        if not stripped and shapely.distance(scene.seg, shapely.Point(c)) <= 1e-9 * (1 + d):
+            # a reference point on l(r0, rg) breaks convergence: jitter inside the disc
+            ang = scene.rng.uniform(0, 2 * math.pi)
+            c = c + 0.5 * d * np.array([math.cos(ang), math.sin(ang)])
+            d = 0.5 * d
+        if dprev >= 0.5 * d and dprev > 0:
+            return np.asarray(prev_xr, dtype=float), dprev
+        if d >= 0.25 * d_full:
+            return c, d
+        if d > 0 and (best is None or d > best[1]):
+            best = (c, d)
+    if best is None:
+        raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
+    return best
+
+
+def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
+    """Largest part, holes filled, repeated vertices removed, CCW; None unless strictly
+    starshaped w.r.t. ``xr`` (radial-graph check of :func:`is_strictly_starshaped`)."""
+    p = _largest_polygon(g)
+    if p.is_empty:
+        return None
+    p = shapely.remove_repeated_points(p, 0.0)
+    return p if is_strictly_starshaped(p, xr) else None
+
+
+def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
+    """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
+    AK = _kernel_from_extents(scene.ext[:, C], np.stack([scene.r0, scene.rg]), scene.box)
+    if AK.is_empty or AK.area <= 0:
+        raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
+    xr, d = _select_centre(scene, C, AK, prev_xr)
+    K = kernel_triangle(xr, d, scene.epsilon)
+    Cs = np.asarray(C)
+    sub_off = np.concatenate([[0], np.cumsum(np.diff(scene.offsets)[Cs])]).astype(np.int64)
+    sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in Cs])
+    pieces = _hull_pieces(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K)
+    g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
+    star = _clean_star(g, xr)
+    if star is None:
+        raise _Failure(f"star hull of cluster {list(_members(scene, C))} is numerically degenerate")
+    if shapely.intersects(star, scene.pts).any():
+        raise _Failure(f"star hull of cluster {list(_members(scene, C))} contains r0 or rg")
+    return star, xr
+
+
+def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: bool = True,
+                        previous: StarWorld | None = None, budget: float = 0.02,
+                        rng: np.random.Generator | None = None, rho: float = 0.0,
+                        owners: Sequence[int] | None = None) -> StarWorld:
+    r"""Disjoint star world containing ``polygons`` with ``r0`` and ``rg`` free (star-worlds
+    algorithm, Dahlin & Karayiannidis 2022, Algorithm 2; convexification of Algorithm 1).
+
+    1. Clusters start as the connected components of the intersection graph (STRtree).
+    2. For every changed cluster :math:`C`: admissible kernel
+       :math:`AK_C = \mathrm{box}\setminus\bigcup_{i\in C,\,x\in\{r^0,r^g\}} C_x(O_i)`
+       (empty: failure); kernel centre by ``maximum_inscribed_circle`` of, in order of preference,
+       :math:`AK_C\cap\ker O_i` (single non-convex obstacle), :math:`AK_C\cap\bigcup_C O_i`,
+       :math:`AK_C`, each minus a strip around :math:`l(r^0,r^g)`; the previous centre of the same
+       cluster (same members) is kept when it still fits; kernel triangle :math:`K` with side
+       :math:`\min(\varepsilon, 0.9\sqrt3 d)`; star obstacle :math:`SH_K(\bigcup_C O_i)` with
+       reference point :math:`x_r` = the triangle's centre (interior of the kernel: strictly
+       starshaped).
+    3. Clusters whose star obstacles intersect are merged (STRtree + union-find); repeat until
+       none intersect (at most n - 1 merges).
+    4. Convexification: each star obstacle is replaced by its convex hull when the hull contains
+       neither :math:`r^0` nor :math:`r^g` and meets no other (current, updated) star obstacle.
+
+    On failure (no admissible kernel, degenerate hull) or when ``budget`` seconds are exceeded
+    the result is :func:`fallback_star_world` with ``status == "fallback"`` and the reason.
+
+    Parameters
+    ----------
+    polygons : sequence of shapely.Polygon or MultiPolygon
+        The (rho-dilated) obstacles :math:`O^\rho`; not modified.
+    r0, rg : array_like, shape (2,)
+        Exclusion points, outside every polygon.
+    epsilon : float
+        Kernel-triangle side :math:`\varepsilon_K`.
+    make_convex : bool
+        Apply the convexification step.
+    previous : StarWorld, optional
+        Previous star world; its reference points are reused for clusters with the same members.
+    budget : float
+        Time budget in seconds.
+    rng : numpy.random.Generator, optional
+        Source of the (rare) jitter; default ``default_rng(0)``: deterministic.
+    rho : float
+        Recorded in the result.
+    owners : sequence of int, optional
+        Input index of each polygon, for ``members`` (default: its position).
+
+    Returns
+    -------
+    StarWorld
+        ``status`` ``"complete"`` or ``"fallback"``; ``timings`` has ``starify`` and ``convexify``.
+    """
+    t0 = time.perf_counter()
+    if not (math.isfinite(epsilon) and epsilon > 0):
+        raise InvalidParameterError(f"epsilon must be finite and > 0, got {epsilon!r}")
+    if not (budget > 0):
+        raise InvalidParameterError(f"budget must be > 0 seconds, got {budget!r}")
+    arr = _as_polygon_array(polygons)
+    r0 = _point(r0, "r0")
+    rg = _point(rg, "rg")
+    rng = np.random.default_rng(0) if rng is None else rng
+    own_in = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
+    if len(arr) == 0:
+        return StarWorld((), float(rho), r0, rg, "complete", "", (),
+                         {"starify": time.perf_counter() - t0, "convexify": 0.0})
+    parts, pidx = shapely.get_parts(arr, return_index=True)
+    polys = _filled(parts)
+    pts = shapely.points([r0, rg])
+    hit = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
+    if hit.any():
+        i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
+        raise InvalidParameterError(f"r0 or rg lies inside (or in a hole of) obstacle {i}")
+    xy, off = _ring_arrays(polys)
+    lo = np.minimum(xy.min(axis=0), np.minimum(r0, rg))
+    hi = np.maximum(xy.max(axis=0), np.maximum(r0, rg))
+    ext = float(max(hi - lo)) + 1.0
+    box = shapely.box(*(lo - 2 * ext), *(hi + 2 * ext))
+    seg = shapely.LineString([r0, rg]) if np.any(r0 != rg) else shapely.Point(r0)
+    scene = _Scene(polys, own_in[pidx], xy, off, _convex_flags(xy, off, 1e-12),
+                   np.stack([_angle_extents(xy, off, float(r0[0]), float(r0[1])),
+                             _angle_extents(xy, off, float(rg[0]), float(rg[1]))]), box, r0, rg,
+                   pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng)
+    prev_xr: dict[tuple[int, ...], np.ndarray] = {}
+    if previous is not None:
+        for o in previous.obstacles:
+            prev_xr.setdefault(tuple(o.members), np.asarray(o.xr, dtype=float))
+
+    def fallback(reason: str) -> StarWorld:
+        fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in)
+        return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0})
+
+    tree = shapely.STRtree(polys)
+    clusters = _groups(len(polys), tree.query(polys, predicate="intersects"))
+    stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
+    try:
+        while True:
+            for k, C in enumerate(clusters):
+                if stars[k] is None:
+                    stars[k] = _starify_cluster(scene, C, prev_xr.get(_members(scene, C)))
+                    if time.perf_counter() - t0 > budget:
+                        return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
+                                        "cluster-and-starify")
+            sp = np.array([s[0] for s in stars], dtype=object)
+            pairs = shapely.STRtree(sp).query(sp, predicate="intersects")
+            pairs = pairs[:, pairs[0] < pairs[1]]
+            if pairs.shape[1] == 0:
+                break
+            groups = _groups(len(clusters), pairs)
+            new_clusters, new_stars = [], []
+            for g in groups:
+                new_clusters.append(sorted(i for k in g for i in clusters[k]))
+                new_stars.append(stars[g[0]] if len(g) == 1 else None)
+            clusters, stars = new_clusters, new_stars
+    except _Failure as exc:
+        return fallback(str(exc))
+    t1 = time.perf_counter()
+    polys_out = [s[0] for s in stars]
+    convexified = [False] * len(polys_out)
+    if make_convex:
+        sp = np.array(polys_out, dtype=object)
+        tree = shapely.STRtree(sp)  # bounding boxes are invariant under convexification
+        for k, P in enumerate(polys_out):
+            H = shapely.orient_polygons(shapely.convex_hull(P))
+            if H.area <= P.area * (1 + 1e-12):
+                continue
+            shapely.prepare(H)
+            if shapely.intersects(H, pts).any():
+                continue
+            cand = tree.query(H)
+            cand = cand[cand != k]
+            if len(cand) and shapely.intersects(H, sp[cand]).any():
+                continue
+            polys_out[k] = H
+            sp[k] = H
+            convexified[k] = True
+    obstacles = tuple(
+        StarObstacle(P, s[1], _members(scene, C), cv)
+        for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
+    t2 = time.perf_counter()
+    return StarWorld(obstacles, float(rho), r0, rg, "complete", "", tuple(arr),
+                     {"starify": t1 - t0, "convexify": t2 - t1})
