@@ -215,8 +215,12 @@ def _check_controller(ctrl: Any, where: str) -> None:
         ControllerParams(**ctrl)
     except InvalidParameterError as exc:
         raise InvalidScenarioError(f"{where}: key 'controller': {exc}") from None
-    except TypeError as exc:  # e.g. R given as a string
-        raise InvalidScenarioError(f"{where}: key 'controller': {exc}") from None
+    except (TypeError, ValueError) as exc:  # e.g. R given as a string
+        bad = {k: v for k, v in ctrl.items() if isinstance(v, str) and k not in
+               ("tunnel", "solver")}
+        raise InvalidScenarioError(
+            f"{where}: key 'controller': wrong value type"
+            + (f" for {sorted(bad)} (numbers expected)" if bad else f" ({exc})")) from None
 
 
 def _default_bounds(obstacles: tuple[Obstacle, ...], pts: list[np.ndarray]) -> np.ndarray:
