@@ -85,38 +85,77 @@ class PackedWorld:
         return int(self.xr.shape[0])
 
 
-def _ring_arrays(polygon: Any, xr: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices of one polygon sorted by angle about ``xr`` (closed), and unwrapped angles."""
-    if not isinstance(polygon, shapely.Polygon) or polygon.is_empty:
-        raise InvalidObstacleError(
-            f"star obstacle {k}: polygon must be a non-empty shapely Polygon"
-        )
-    ring = shapely.get_coordinates(polygon.exterior)[:-1]
-    if ring.shape[0] < 3 or not np.all(np.isfinite(ring)):
-        raise InvalidObstacleError(f"star obstacle {k}: needs >= 3 finite vertices")
-    if not polygon.exterior.is_ccw:
-        ring = ring[::-1]
-    d = ring - xr
-    theta = np.arctan2(d[:, 1], d[:, 0])
-    start = int(np.argmin(theta))
-    ring = np.roll(ring, -start, axis=0)
-    theta = np.roll(theta, -start)
-    closed = np.concatenate([theta, theta[:1] + TWO_PI])
-    steps = np.mod(np.diff(closed), TWO_PI)
-    ang = closed[0] + np.concatenate([[0.0], np.cumsum(steps)])
-    # Strictly starshaped w.r.t. xr: every edge turns strictly CCW about xr and the turns sum
-    # to one full revolution (xr in the interior, each ray crosses the boundary once).
-    if np.any(steps <= 0) or np.any(steps >= math.pi) or abs(ang[-1] - ang[0] - TWO_PI) > 1e-9:
-        raise InvalidObstacleError(
-            f"star obstacle {k}: polygon is not strictly starshaped w.r.t. its reference point "
-            f"{xr.tolist()}"
-        )
-    closed_ring = np.vstack([ring, ring[:1]])
-    return closed_ring, ang
+@numba.njit(cache=True)
+def _pack_kernel(coords, counts, xr):
+    """Orient CCW, rotate to the smallest angle, unwrap, close; check strict starshapedness.
+
+    ``coords`` holds the closed exterior rings back to back (``counts`` points each).  Returns
+    (vx, vy, ang, off, rad, bad) with ``bad`` the first obstacle that is not strictly starshaped
+    w.r.t. its reference point (-1 when all are).
+    """
+    n = counts.shape[0]
+    off = np.zeros(n + 1, dtype=np.int64)
+    for k in range(n):
+        off[k + 1] = off[k] + counts[k]  # (counts - 1) distinct vertices + 1 closing vertex
+    tot = off[n]
+    vx = np.empty(tot)
+    vy = np.empty(tot)
+    ang = np.empty(tot)
+    rad = np.zeros(n)
+    src = 0
+    for k in range(n):
+        m = counts[k] - 1
+        cx = xr[k, 0]
+        cy = xr[k, 1]
+        area = 0.0
+        for i in range(m):
+            area += coords[src + i, 0] * coords[src + i + 1, 1]
+            area -= coords[src + i + 1, 0] * coords[src + i, 1]
+        step = 1 if area > 0.0 else -1
+        # start at the vertex of smallest angle
+        best = 0
+        bth = math.inf
+        for i in range(m):
+            th = math.atan2(coords[src + i, 1] - cy, coords[src + i, 0] - cx)
+            if th < bth:
+                bth = th
+                best = i
+        o = off[k]
+        prev = 0.0
+        for q in range(m):
+            i = (best + step * q) % m
+            x = coords[src + i, 0]
+            y = coords[src + i, 1]
+            vx[o + q] = x
+            vy[o + q] = y
+            th = math.atan2(y - cy, x - cx)
+            if q == 0:
+                ang[o] = th
+            else:
+                dth = (th - prev) % TWO_PI
+                if dth <= 0.0 or dth >= math.pi:
+                    return vx, vy, ang, off, rad, k
+                ang[o + q] = ang[o + q - 1] + dth
+            prev = th
+            r = math.hypot(x - cx, y - cy)
+            if r > rad[k]:
+                rad[k] = r
+        vx[o + m] = vx[o]
+        vy[o + m] = vy[o]
+        dth = (ang[o] - prev) % TWO_PI
+        if dth <= 0.0 or dth >= math.pi:
+            return vx, vy, ang, off, rad, k
+        ang[o + m] = ang[o + m - 1] + dth
+        if abs(ang[o + m] - ang[o] - TWO_PI) > 1e-9:
+            return vx, vy, ang, off, rad, k
+        src += counts[k]
+    return vx, vy, ang, off, rad, -1
 
 
 def pack_world(world: Any) -> PackedWorld:
     """Pack a :class:`~tunnelqp.starworld.StarWorld` (or a sequence of StarObstacle) once per step.
+
+    One shapely call extracts every exterior ring; a numba kernel orients, sorts and checks them.
 
     Raises
     ------
@@ -125,34 +164,37 @@ def pack_world(world: Any) -> PackedWorld:
     """
     if isinstance(world, PackedWorld):
         return world
-    obstacles = getattr(world, "obstacles", world)
-    rings, angs, xrs = [], [], []
-    for k, ob in enumerate(obstacles):
-        xr = np.asarray(ob.xr, dtype=float).reshape(2)
-        if not np.all(np.isfinite(xr)):
-            raise InvalidObstacleError(f"star obstacle {k}: reference point must be finite")
-        ring, ang = _ring_arrays(ob.polygon, xr, k)
-        rings.append(ring)
-        angs.append(ang)
-        xrs.append(xr)
-    if not rings:
+    obstacles = tuple(getattr(world, "obstacles", world))
+    n = len(obstacles)
+    if n == 0:
         z = np.zeros(0)
         return PackedWorld(z, z.copy(), z.copy(), np.zeros(1, np.int64), np.zeros((0, 2)), z.copy())
-    counts = np.array([r.shape[0] for r in rings], dtype=np.int64)
-    off = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
-    v = np.vstack(rings)
-    xr = np.array(xrs)
-    owner = np.repeat(np.arange(len(rings)), counts)
-    dist = np.hypot(v[:, 0] - xr[owner, 0], v[:, 1] - xr[owner, 1])
-    rad = np.maximum.reduceat(dist, off[:-1])
-    return PackedWorld(
-        np.ascontiguousarray(v[:, 0]),
-        np.ascontiguousarray(v[:, 1]),
-        np.concatenate(angs),
-        off,
-        np.ascontiguousarray(xr),
-        rad,
-    )
+    polys = np.array([ob.polygon for ob in obstacles], dtype=object)
+    ok = shapely.get_type_id(polys) == 3  # Polygon
+    if not np.all(ok):
+        k = int(np.argmin(ok))
+        raise InvalidObstacleError(f"star obstacle {k}: polygon must be a shapely Polygon")
+    rings = shapely.get_exterior_ring(polys)
+    counts = shapely.get_num_coordinates(rings).astype(np.int64)
+    if np.any(counts < 4):
+        k = int(np.argmax(counts < 4))
+        raise InvalidObstacleError(f"star obstacle {k}: needs >= 3 vertices")
+    coords = shapely.get_coordinates(rings)
+    try:
+        xr = np.array([ob.xr for ob in obstacles], dtype=float).reshape(n, 2)
+    except ValueError as err:
+        raise InvalidObstacleError(
+            f"star obstacles: reference points must be 2-vectors ({err})"
+        ) from err
+    if not (np.all(np.isfinite(coords)) and np.all(np.isfinite(xr))):
+        raise InvalidObstacleError("star obstacles: vertices and reference points must be finite")
+    vx, vy, ang, off, rad, bad = _pack_kernel(coords, counts, xr)
+    if bad >= 0:
+        raise InvalidObstacleError(
+            f"star obstacle {bad}: polygon is not strictly starshaped w.r.t. its reference point "
+            f"{xr[bad].tolist()}"
+        )
+    return PackedWorld(vx, vy, ang, off, xr, rad)
 
 
 # ------------------------------------------------------------------------------ numba kernels

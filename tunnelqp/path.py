@@ -11,15 +11,136 @@ plus a Lipschitz margin), so the tunnel radius :math:`e_{max} = \rho - \epsilon`
 from __future__ import annotations
 
 import functools
+import math
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
+import numba
 import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from tunnelqp.errors import InvalidParameterError
+from tunnelqp.field import PackedWorld, _field_point, _segment_clear, pack_world, segments_clear
 
-__all__ = ["PathPolynomial", "ReferencePath"]
+__all__ = [
+    "PathPolynomial",
+    "ReferencePath",
+    "fit_error_bound",
+    "integrate_path",
+    "reference_path",
+]
+
+#: Fit samples per unit of s (>= 5 required by the design).
+FIT_SAMPLES_PER_UNIT = 5
+#: Error-grid points per unit of s (>= 20 required by the design).
+ERROR_GRID_PER_UNIT = 32
+#: Minimum tunnel radius accepted without refitting, as a fraction of rho.
+E_MAX_FRACTION = 0.6
+
+
+# ---------------------------------------------------------------- Chebyshev kernels (numba)
+@numba.njit(cache=True)
+def _cheb_eval(c, x):
+    """Clenshaw evaluation of the planar Chebyshev series c (k, 2) at x (m,) -> (m, 2)."""
+    m = x.shape[0]
+    k = c.shape[0]
+    out = np.empty((m, 2))
+    for i in range(m):
+        xi = x[i]
+        for dim in range(2):
+            b1 = 0.0
+            b2 = 0.0
+            for j in range(k - 1, 0, -1):
+                b0 = c[j, dim] + 2.0 * xi * b1 - b2
+                b2 = b1
+                b1 = b0
+            out[i, dim] = c[0, dim] + xi * b1 - b2
+    return out
+
+
+@numba.njit(cache=True)
+def _cheb_der(c, scale):
+    """Chebyshev coefficients of the derivative (times ``scale``) of the series c (k, 2)."""
+    k = c.shape[0]
+    if k <= 1:
+        return np.zeros((1, 2))
+    d = np.zeros((k - 1, 2))
+    for j in range(k - 1, 0, -1):
+        for dim in range(2):
+            v = 2.0 * j * c[j, dim]
+            if j + 1 < k - 1:
+                v += d[j + 1, dim]
+            d[j - 1, dim] = v
+    for dim in range(2):
+        d[0, dim] *= 0.5
+    for j in range(k - 1):
+        for dim in range(2):
+            d[j, dim] *= scale
+    return d
+
+
+@numba.njit(cache=True)
+def _factored_eval(r0, a, x):
+    """r0 + (x + 1) * sum_j a_j T_j(x) at x (m,) -> (m, 2); exactly r0 where x == -1."""
+    q = _cheb_eval(a, x)
+    for i in range(x.shape[0]):
+        w = x[i] + 1.0
+        q[i, 0] = r0[0] + w * q[i, 0]
+        q[i, 1] = r0[1] + w * q[i, 1]
+    return q
+
+
+@numba.njit(cache=True)
+def _polyline_eval(sv, pts, grid):
+    """Piecewise-linear interpolation of pts at sv, at increasing grid points (clamped)."""
+    m = grid.shape[0]
+    out = np.empty((m, 2))
+    j = 0
+    n = sv.shape[0]
+    for i in range(m):
+        g = grid[i]
+        while j < n - 2 and sv[j + 1] <= g:
+            j += 1
+        if g <= sv[0]:
+            out[i, 0] = pts[0, 0]
+            out[i, 1] = pts[0, 1]
+        elif g >= sv[n - 1]:
+            out[i, 0] = pts[n - 1, 0]
+            out[i, 1] = pts[n - 1, 1]
+        else:
+            t = (g - sv[j]) / (sv[j + 1] - sv[j])
+            out[i, 0] = pts[j, 0] + t * (pts[j + 1, 0] - pts[j, 0])
+            out[i, 1] = pts[j, 1] + t * (pts[j + 1, 1] - pts[j, 1])
+    return out
+
+
+@numba.njit(cache=True)
+def _error_bound_kernel(r0, a, dcoef, N, sv, pts, n_grid, d1, d2):
+    grid = np.linspace(0.0, N, n_grid)
+    h = grid[1] - grid[0]
+    x = 2.0 * grid / N - 1.0
+    x[0] = -1.0
+    val = _factored_eval(r0, a, x)
+    ref = _polyline_eval(sv, pts, grid)
+    der = _cheb_eval(dcoef, x)
+    L_path = 0.0
+    for j in range(sv.shape[0] - 1):
+        dsj = sv[j + 1] - sv[j]
+        if dsj > 0.0:
+            sp = math.hypot(pts[j + 1, 0] - pts[j, 0], pts[j + 1, 1] - pts[j, 1]) / dsj
+            L_path = max(L_path, sp)
+    gd1 = 0.0
+    for i in range(n_grid):
+        gd1 = max(gd1, math.hypot(der[i, 0], der[i, 1]))
+    L = min(d1, gd1 + 0.5 * h * d2) + L_path
+    eps = 0.0
+    prev = math.hypot(val[0, 0] - ref[0, 0], val[0, 1] - ref[0, 1])
+    for i in range(1, n_grid):
+        cur = math.hypot(val[i, 0] - ref[i, 0], val[i, 1] - ref[i, 1])
+        eps = max(eps, 0.5 * (prev + cur + L * h))
+        prev = cur
+    return eps
 
 
 @functools.lru_cache(maxsize=64)
@@ -89,8 +210,8 @@ class PathPolynomial:
         coef[:d] += a
         coef[0] += r0
         scale = 2.0 / N
-        dcoef = C.chebder(coef, 1, scl=scale) if coef.shape[0] > 1 else np.zeros((1, 2))
-        ddcoef = C.chebder(dcoef, 1, scl=scale) if dcoef.shape[0] > 1 else np.zeros((1, 2))
+        dcoef = _cheb_der(coef, scale)
+        ddcoef = _cheb_der(dcoef, scale)
         for arr in (r0, a, coef, dcoef, ddcoef):
             arr.setflags(write=False)
         return cls(r0, a, coef, a.shape[0], N, dcoef, ddcoef)
@@ -152,9 +273,10 @@ class PathPolynomial:
         r0 = np.asarray(r0, dtype=float).reshape(2)
         rhs = pts - r0
         x = 2.0 * s / N - 1.0
-        if weights is None and s.size >= 2 and np.allclose(
-            s, np.linspace(0.0, N, s.size), rtol=0, atol=1e-12 * N
-        ):
+        uniform = s.size >= 2 and float(
+            np.max(np.abs(s - np.linspace(0.0, N, s.size)))
+        ) <= 1e-12 * N
+        if weights is None and uniform:
             a = _design_pinv(s.size, degree) @ rhs
         else:
             A = (x + 1.0)[:, None] * C.chebvander(x, degree - 1)
@@ -169,26 +291,27 @@ class PathPolynomial:
 
     def _x(self, s: Any) -> tuple[np.ndarray, bool]:
         s_arr = np.asarray(s, dtype=float)
-        return 2.0 * s_arr / self.N - 1.0, s_arr.ndim == 0
+        scalar = s_arr.ndim == 0
+        x = np.ascontiguousarray((2.0 / self.N) * s_arr.reshape(-1) - 1.0)
+        return x, scalar
 
     def __call__(self, s: Any) -> np.ndarray:
         r"""Evaluate :math:`\hat r(s)`: scalar ``s`` -> ``(2,)``, array ``(m,)`` -> ``(m, 2)``."""
         x, scalar = self._x(s)
-        q = C.chebval(x, self.a)  # shape (2,) + x.shape
-        out = self.r0.reshape((2,) + (1,) * x.ndim) + (x + 1.0) * q
-        return out if scalar else np.moveaxis(out, 0, -1)
+        out = _factored_eval(self.r0, self.a, x)
+        return out[0] if scalar else out
 
     def derivative(self, s: Any) -> np.ndarray:
         r""":math:`d\hat r/ds`: scalar -> ``(2,)``, array ``(m,)`` -> ``(m, 2)``."""
         x, scalar = self._x(s)
-        out = C.chebval(x, self._dcoef)
-        return out if scalar else np.moveaxis(out, 0, -1)
+        out = _cheb_eval(self._dcoef, x)
+        return out[0] if scalar else out
 
     def second_derivative(self, s: Any) -> np.ndarray:
         r""":math:`d^2\hat r/ds^2`: scalar -> ``(2,)``, array ``(m,)`` -> ``(m, 2)``."""
         x, scalar = self._x(s)
-        out = C.chebval(x, self._ddcoef)
-        return out if scalar else np.moveaxis(out, 0, -1)
+        out = _cheb_eval(self._ddcoef, x)
+        return out[0] if scalar else out
 
     def derivative_bounds(self) -> tuple[float, float]:
         r"""Upper bounds of :math:`\max_{[0,N]}\|\hat r'\|` and :math:`\max_{[0,N]}\|\hat r''\|`.
@@ -246,3 +369,395 @@ class ReferencePath:
     reused: bool = False
     degree: int = 10
     timings: dict[str, float] = field(default_factory=dict)
+    fit_status: str = "ok"
+
+    def __call__(self, s: Any) -> np.ndarray:
+        """The piecewise-linear path r(s) (not the polynomial): scalar -> (2,), (m,) -> (m, 2)."""
+        return _polyline(self.s, self.samples, s)
+
+
+def _polyline(sv: np.ndarray, pts: np.ndarray, s: Any) -> np.ndarray:
+    q = np.asarray(s, dtype=float)
+    out = np.stack([np.interp(q, sv, pts[:, 0]), np.interp(q, sv, pts[:, 1])], axis=-1)
+    return out
+
+
+# ---------------------------------------------------------------------------- error bound
+def fit_error_bound(
+    poly: PathPolynomial, s: np.ndarray, samples: np.ndarray, *, per_unit: int = ERROR_GRID_PER_UNIT
+) -> float:
+    r"""Guaranteed upper bound of :math:`\max_{s \in [0, N]} \|\hat r(s) - r(s)\|`.
+
+    :math:`r` is the polyline through ``samples`` at ``s``.  The deviation
+    :math:`g(s) = \|\hat r(s) - r(s)\|` is evaluated on a uniform grid of spacing
+    :math:`h \le 1/\text{per\_unit}`; :math:`g` is Lipschitz with constant
+    :math:`L = L_{\hat r} + L_r`, where :math:`L_r` is the largest speed of the polyline
+    (``dp_max`` for an integrated path) and :math:`L_{\hat r} \ge \max\|\hat r'\|` is the
+    smaller of the Markov coefficient bound and
+    :math:`\max_{grid}\|\hat r'\| + \tfrac h2 \max\|\hat r''\|`.  On a grid interval
+    :math:`[a, b]`, :math:`g \le \min(g_a + L(s-a), g_b + L(b-s)) \le (g_a + g_b + L h)/2`, so
+
+    .. math:: \epsilon = \max_j \tfrac12 (g_j + g_{j+1} + L h) \ge \sup_{[0,N]} g.
+    """
+    N = poly.N
+    n = max(math.ceil(per_unit * N) + 1, 3)
+    s = np.ascontiguousarray(s, dtype=float)
+    samples = np.ascontiguousarray(samples, dtype=float)
+    d1, d2 = poly.derivative_bounds()
+    eps = _error_bound_kernel(poly.r0, poly.a, poly._dcoef, N, s, samples, n, d1, d2)
+    return eps * (1.0 + 1e-12) + 1e-15
+
+
+# ------------------------------------------------------------------------------ integration
+@numba.njit(cache=True)
+def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
+               vx, vy, ang, off, xr, rad, crep, inv_react, margin):
+    """Adaptive Euler integration of dr/ds = dp_max * eta_bar(r) with clear segments.
+
+    Returns (points (k, 3) of x, y, s after the start, code, ds): code 0 = reached s = N,
+    1 = reached rg, 2 = step-size floor / stagnation, 3 = attempt budget used (call again).
+    """
+    out = np.empty((max_attempts, 3))
+    k = 0
+    code = 3
+    for _ in range(max_attempts):
+        if s >= N:
+            code = 0
+            break
+        dgx = gx - x
+        dgy = gy - y
+        dg = math.hypot(dgx, dgy)
+        if dg <= 1e-12:
+            code = 1
+            break
+        last = N - s <= ds
+        h = N - s if last else ds
+        if dp_max * h >= dg:  # the goal is within reach: go straight to it if clear
+            if _segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin):
+                x = gx
+                y = gy
+                s = min(s + dg / dp_max, N)
+                out[k, 0] = x
+                out[k, 1] = y
+                out[k, 2] = s
+                k += 1
+                code = 1
+                break
+        else:
+            ex, ey = _field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
+            if ex == 0.0 and ey == 0.0:
+                code = 2
+                break
+            nx = x + dp_max * h * ex
+            ny = y + dp_max * h * ey
+            if _segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
+                x = nx
+                y = ny
+                s = N if last else s + h
+                out[k, 0] = x
+                out[k, 1] = y
+                out[k, 2] = s
+                k += 1
+                ds = min(2.0 * ds, ds0)
+                continue
+        ds = 0.5 * h
+        if ds < ds_min:
+            code = 2
+            break
+    return out[:k].copy(), code, ds
+
+
+# ------------------------------------------------------------------------------ public API
+def _vec2(v: Any, name: str) -> np.ndarray:
+    a = np.asarray(v, dtype=float)
+    if a.shape != (2,) or not np.all(np.isfinite(a)):
+        raise InvalidParameterError(f"{name} must be a finite 2-vector, got {v!r}")
+    return a
+
+
+def _strictly_increasing(s: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    keep = np.r_[True, np.diff(s) > 1e-12]
+    return s[keep], pts[keep]
+
+
+def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho: float,
+              dp_max: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """Shifted previous path (points and arc-length s), or None when it cannot be reused.
+
+    Reused when every segment of the previous polyline is clear of the current star world, it
+    passes within rho of the robot position p, and the segment from r0 to its nearest point q
+    is clear; the new path is r0 -> q -> the rest of the previous path.
+    """
+    P = np.asarray(getattr(previous, "samples", None), dtype=float)
+    if P.ndim != 2 or P.shape[0] < 2 or P.shape[1] != 2 or not np.all(np.isfinite(P)):
+        return None
+    seglen = np.hypot(np.diff(P[:, 0]), np.diff(P[:, 1]))
+    P = P[np.r_[True, seglen > 1e-12]]
+    if P.shape[0] < 2:
+        return None
+    A, B = P[:-1], P[1:]
+    if not np.all(segments_clear(pw, A, B)):
+        return None
+    E = B - A
+    ee = np.einsum("ij,ij->i", E, E)
+
+    def nearest(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        t = np.clip(np.einsum("ij,ij->i", q - A, E) / ee, 0.0, 1.0)
+        X = A + t[:, None] * E
+        return np.hypot(X[:, 0] - q[0], X[:, 1] - q[1]), X
+
+    dp, _ = nearest(p)
+    if dp.min() > rho:
+        return None
+    d0, X0 = nearest(r0)
+    j = int(np.argmin(d0))
+    q = X0[j]
+    if not segments_clear(pw, r0[None], q[None])[0]:
+        return None
+    pts = np.vstack([r0, q, P[j + 1:]])
+    seg = np.hypot(np.diff(pts[:, 0]), np.diff(pts[:, 1]))
+    pts = pts[np.r_[True, seg > 1e-12]]
+    seg = seg[seg > 1e-12]
+    s = np.r_[0.0, np.cumsum(seg)] / dp_max
+    return pts, s
+
+
+def _cut(s: np.ndarray, pts: np.ndarray, s_cut: float) -> tuple[np.ndarray, np.ndarray]:
+    """The polyline restricted to [0, s_cut] (end point interpolated)."""
+    keep = s < s_cut
+    end = _polyline(s, pts, s_cut)
+    return np.r_[s[keep], s_cut], np.vstack([pts[keep], end])
+
+
+def _fit(s: np.ndarray, pts: np.ndarray, r0: np.ndarray, N: float, degree: int,
+         per_unit: int) -> tuple[PathPolynomial, float]:
+    n_fit = max(math.ceil(per_unit * N) + 1, 2 * degree + 1)
+    sf = np.linspace(0.0, N, n_fit)
+    y = _polyline_eval(s, pts, sf) - r0
+    poly = PathPolynomial.from_factored(r0, _design_pinv(n_fit, degree) @ y, N)
+    return poly, fit_error_bound(poly, s, pts)
+
+
+def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.ndarray,
+                    dp_max: float, N: float, crep: float, reactivity: float, budget: float,
+                    tic: float, ds: float, ds_min: float) -> tuple[np.ndarray, np.ndarray, str]:
+    """Continue the polyline (pts, sv) by integrating the field up to s = N; pad to N."""
+    code = 0 if sv[-1] >= N else 3
+    if np.hypot(*(pts[-1] - rg)) <= 1e-12:
+        code = 1
+    chunks = [np.c_[pts, sv]]
+    x, y, s, h = pts[-1, 0], pts[-1, 1], sv[-1], ds
+    first = True
+    while code == 3:
+        # at least one chunk is always integrated (so a cold JIT compile does not truncate)
+        if not first and time.perf_counter() - tic > budget:
+            break
+        first = False
+        out, code, h = _integrate(x, y, s, h, rg[0], rg[1], dp_max, N, ds, ds_min, 64,
+                                  pw.vx, pw.vy, pw.ang, pw.off, pw.xr, pw.rad, crep,
+                                  1.0 / reactivity, 1e-12)
+        if out.shape[0]:
+            chunks.append(out)
+            x, y, s = out[-1, 0], out[-1, 1], out[-1, 2]
+    data = np.vstack(chunks) if len(chunks) > 1 else chunks[0]
+    sv, pts = _strictly_increasing(data[:, 2], data[:, :2])
+    status = {0: "complete", 1: "converged", 2: "truncated", 3: "truncated"}[code]
+    if sv[-1] < N:
+        sv = np.r_[sv, N]
+        pts = np.vstack([pts, pts[-1]])
+    sv[-1] = N
+    return sv, pts, status
+
+
+def integrate_path(
+    world: Any,
+    r0: Any,
+    rg: Any,
+    *,
+    dp_max: float,
+    N: float,
+    crep: float = 1.0,
+    reactivity: float = 1.0,
+    budget: float = 0.005,
+    ds: float = 0.25,
+    ds_min: float = 1e-7,
+) -> tuple[np.ndarray, np.ndarray, str]:
+    r"""Only the integration step of :func:`reference_path` (no buffering, no fit).
+
+    Returns
+    -------
+    s : ndarray, shape (m,)
+        Increasing, from 0 to N.
+    samples : ndarray, shape (m, 2)
+        Polyline points; no segment meets a star obstacle.
+    status : str
+        ``"complete"``, ``"converged"`` or ``"truncated"``.
+    """
+    tic = time.perf_counter()
+    pw = pack_world(world)
+    r0 = _vec2(r0, "r0")
+    rg = _vec2(rg, "rg")
+    for name, v in (("dp_max", dp_max), ("N", N), ("budget", budget), ("ds", ds),
+                    ("ds_min", ds_min)):
+        if not np.isfinite(v) or v <= 0:
+            raise InvalidParameterError(f"integrate_path: {name}={v!r} must be finite and > 0")
+    return _integrate_from(pw, r0[None].copy(), np.zeros(1), rg, float(dp_max), float(N),
+                           float(crep), float(reactivity), float(budget), tic, float(ds),
+                           float(ds_min))
+
+
+def reference_path(
+    world: Any,
+    r0: Any,
+    rg: Any,
+    *,
+    dp_max: float,
+    N: float,
+    degree: int = 10,
+    crep: float = 1.0,
+    reactivity: float = 1.0,
+    budget: float = 0.005,
+    previous: ReferencePath | None = None,
+    p: Any = None,
+    rho: float | None = None,
+    ds: float = 0.25,
+    ds_min: float = 1e-7,
+) -> ReferencePath:
+    r"""Receding-horizon reference path with polynomial approximation and error bound.
+
+    Integrates :math:`dr/ds = \Delta p_{max}\,\bar\eta(r)` (paper eq. (9)) from
+    :math:`r(0) = r_0` by explicit Euler steps :math:`r_{j+1} = r_j + \Delta p_{max} h_j
+    \bar\eta(r_j)`, :math:`h_j \le` ``ds`` :math:`\le 1`, halving :math:`h_j` while the
+    *segment* :math:`[r_j, r_{j+1}]` meets a star obstacle and doubling it back afterwards.  The
+    last step is shortened onto :math:`r_g` (straight, if that segment is clear); the rest of
+    :math:`[0, N]` is padded with the end point.  :math:`s` is arc length over
+    :math:`\Delta p_{max}`.
+
+    Reference buffering (paper section V): with ``previous`` and the robot position ``p``, the
+    previous path is reused (shifted to start at :math:`r_0`) when it is still clear of the
+    current star world and passes within :math:`\rho` of ``p``; integration continues from its
+    end.
+
+    The path is fitted by :class:`PathPolynomial` (``degree``, fit samples at
+    ``FIT_SAMPLES_PER_UNIT`` per unit of s) and ``epsilon`` is the guaranteed error bound of
+    :func:`fit_error_bound`; :math:`e_{max} = \rho - \epsilon`.  If
+    :math:`e_{max} < 0.6\rho` the fit is redone with more samples, then lower degrees, and as a
+    last resort the path is shortened (cut at :math:`s' < N` and padded) until it passes;
+    ``fit_status`` and ``status`` say what happened.
+
+    Parameters
+    ----------
+    world : StarWorld or PackedWorld
+        Star world; its ``rho`` is used unless ``rho`` is given.
+    r0, rg : array_like, shape (2,)
+        Start and goal of the path (outside every star obstacle; a start inside one yields a
+        constant path, status ``"truncated"``).
+    dp_max : float
+        :math:`\Delta p_{max} > 0`.
+    N : float
+        Horizon of :math:`s`.
+    budget : float
+        Wall-time budget of the integration [s]; on overrun the path is padded (status
+        ``"truncated"``).
+
+    Returns
+    -------
+    ReferencePath
+    """
+    tic = time.perf_counter()
+    pw = pack_world(world)
+    r0 = _vec2(r0, "r0")
+    rg = _vec2(rg, "rg")
+    if rho is None:
+        rho = getattr(world, "rho", None)
+        if rho is None:
+            raise InvalidParameterError("reference_path: pass rho= when world is a PackedWorld")
+    rho = float(rho)
+    for name, v in (("dp_max", dp_max), ("N", N), ("rho", rho), ("budget", budget), ("ds", ds),
+                    ("ds_min", ds_min)):
+        if not np.isfinite(v) or v <= 0:
+            raise InvalidParameterError(f"reference_path: {name}={v!r} must be finite and > 0")
+    if ds > 1:
+        raise InvalidParameterError(f"reference_path: ds={ds!r} must be <= 1")
+    if isinstance(degree, bool) or int(degree) != degree or degree < 1:
+        raise InvalidParameterError(f"reference_path: degree={degree!r} must be an int >= 1")
+    degree = int(degree)
+    dp_max = float(dp_max)
+    N = float(N)
+    if not np.isfinite(crep) or crep < 0 or not np.isfinite(reactivity) or reactivity <= 0:
+        raise InvalidParameterError(
+            f"reference_path: crep={crep!r} must be >= 0 and reactivity={reactivity!r} > 0"
+        )
+    timings: dict[str, float] = {}
+
+    # ---- buffering
+    reused = False
+    pts = r0[None].copy()
+    sv = np.zeros(1)
+    if previous is not None and p is not None:
+        buf = _buffered(pw, previous, r0, _vec2(p, "p"), rho, dp_max)
+        if buf is not None:
+            pts, sv = buf
+            reused = True
+            if sv[-1] >= N:
+                sv, pts = _cut(sv, pts, N)
+    timings["buffer"] = time.perf_counter() - tic
+
+    # ---- integration
+    t0 = time.perf_counter()
+    sv, pts, status = _integrate_from(pw, pts, sv, rg, dp_max, N, float(crep), float(reactivity),
+                                      budget, tic, float(ds), float(ds_min))
+    timings["integrate"] = time.perf_counter() - t0
+
+    # ---- fit with a guaranteed error bound
+    t0 = time.perf_counter()
+    target = E_MAX_FRACTION * rho
+    fit_status = "ok"
+    poly, eps = _fit(sv, pts, r0, N, degree, FIT_SAMPLES_PER_UNIT)
+    if rho - eps < target:
+        best = (eps, poly, degree)
+        candidates = [(degree, 4 * FIT_SAMPLES_PER_UNIT)]
+        candidates += [(d, 4 * FIT_SAMPLES_PER_UNIT) for d in range(degree - 2, 2, -2)]
+        for d, per_unit in candidates:
+            pl, e = _fit(sv, pts, r0, N, d, per_unit)
+            if e < best[0]:
+                best = (e, pl, d)
+            if rho - e >= target:
+                break
+        eps, poly, deg_used = best
+        if rho - eps >= target:
+            fit_status = "more_samples" if deg_used == degree else f"degree={deg_used}"
+        else:
+            s_cut = N
+            while rho - eps < target:
+                s_cut *= 0.7
+                if s_cut * dp_max < 1e-9 * max(1.0, rho):
+                    s_cut = 0.0
+                if s_cut == 0.0:
+                    sv, pts = np.array([0.0, N]), np.vstack([r0, r0])
+                    poly = PathPolynomial.from_factored(r0, np.zeros((degree, 2)), N)
+                    eps = fit_error_bound(poly, sv, pts)
+                    break
+                sc, pc = _cut(sv, pts, s_cut)
+                sc, pc = np.r_[sc, N], np.vstack([pc, pc[-1]])
+                poly, eps = _fit(sc, pc, r0, N, degree, 4 * FIT_SAMPLES_PER_UNIT)
+                if rho - eps >= target:
+                    sv, pts = sc, pc
+            fit_status = "shortened"
+            status = "shortened"
+    timings["fit"] = time.perf_counter() - t0
+    timings["total"] = time.perf_counter() - tic
+    return ReferencePath(
+        samples=pts,
+        s=sv,
+        poly=poly,
+        epsilon=float(eps),
+        rho=rho,
+        e_max=rho - float(eps),
+        N=N,
+        status=status,
+        reused=reused,
+        degree=poly.degree,
+        timings=timings,
+        fit_status=fit_status,
+    )

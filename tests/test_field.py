@@ -1,0 +1,191 @@
+"""Tests of tunnelqp.field: packing, Gamma, the guiding field (numba vs numpy), segment tests."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+from tunnelqp.field import (
+    distance_gamma,
+    field,
+    field_reference,
+    pack_world,
+    random_star_world,
+    segments_clear,
+)
+from tunnelqp.starworld import StarObstacle, StarWorld
+
+
+def _boundary_samples(world, rng, per_obstacle=20):
+    """Points on edge interiors with the edge's outward normal and owning obstacle."""
+    pts, normals = [], []
+    for ob in world.obstacles:
+        ring = shapely.get_coordinates(shapely.orient_polygons(ob.polygon).exterior)
+        j = rng.integers(0, len(ring) - 1, per_obstacle)
+        t = rng.uniform(0.05, 0.95, per_obstacle)
+        a, b = ring[j], ring[j + 1]
+        e = b - a
+        pts.append(a + t[:, None] * e)
+        normals.append(np.c_[e[:, 1], -e[:, 0]] / np.linalg.norm(e, axis=1)[:, None])
+    return np.vstack(pts), np.vstack(normals)
+
+
+@pytest.mark.parametrize("seed", range(25))
+def test_numba_matches_numpy_reference(seed):
+    rng = np.random.default_rng(seed)
+    w = random_star_world(rng, int(rng.integers(1, 15)))
+    pw = pack_world(w)
+    pts = rng.uniform(-1, 11, (800, 2))
+    bpts, _ = _boundary_samples(w, rng, 5)
+    pts = np.vstack([pts, bpts, w.reference_points, w.rg[None]])
+    crep = float(rng.choice([0.5, 1.0, 1.5]))
+    react = float(rng.choice([0.5, 1.0, 2.0]))
+    for normalised in (True, False):
+        a = field(pw, pts, w.rg, crep=crep, reactivity=react, normalised=normalised)
+        b = field_reference(w, pts, w.rg, crep=crep, reactivity=react, normalised=normalised)
+        assert a.shape == (len(pts), 2)
+        assert np.all(np.isfinite(a))
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-9)
+
+
+def test_no_obstacles_points_straight_at_goal():
+    rng = np.random.default_rng(1)
+    w = StarWorld(obstacles=(), rho=0.3, r0=np.zeros(2), rg=np.array([3.0, -2.0]))
+    pts = rng.normal(size=(500, 2)) * 5
+    d = w.rg - pts
+    np.testing.assert_allclose(field(w, pts, w.rg), d / np.linalg.norm(d, axis=1)[:, None],
+                               atol=1e-14)
+    np.testing.assert_allclose(field(w, pts, w.rg, normalised=False), d, atol=1e-12)
+    assert np.array_equal(field(w, w.rg, w.rg), np.zeros((1, 2)))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_far_away_the_field_tends_to_the_attractor(seed):
+    rng = np.random.default_rng(50 + seed)
+    w = random_star_world(rng, 5)
+    far = rng.normal(size=(100, 2))
+    far = 1e5 * far / np.linalg.norm(far, axis=1)[:, None]
+    goal = far[0] + 1.0
+    d = goal - far[1:]
+    np.testing.assert_allclose(field(w, far[1:], goal), d / np.linalg.norm(d, axis=1)[:, None],
+                               atol=1e-3)
+
+
+def test_on_boundary_the_field_is_tangent_or_outward_over_many_worlds():
+    # crep = 1: on a boundary lambda_r = 0 where the obstacle is ahead (n.f_a < 0), so the
+    # field is tangent there, and it never points inwards anywhere on a boundary.
+    worst = 0.0
+    n_tangent = 0
+    for seed in range(200):
+        rng = np.random.default_rng(1000 + seed)
+        w = random_star_world(rng, int(rng.integers(1, 10)))
+        pts, nrm = _boundary_samples(w, rng, 10)
+        goal = w.rg
+        f = field(w, pts, goal)
+        fa = goal - pts
+        ahead = np.einsum("ij,ij->i", nrm, fa) < 0
+        nf = np.einsum("ij,ij->i", nrm, f)
+        assert np.all(nf >= -1e-9), seed
+        assert np.all(np.abs(nf[ahead]) <= 1e-9), seed
+        np.testing.assert_allclose(np.linalg.norm(f, axis=1), 1.0, atol=1e-12)
+        worst = min(worst, float(nf.min()))
+        n_tangent += int(ahead.sum())
+    assert n_tangent > 1000
+
+
+def test_near_a_boundary_the_field_does_not_point_into_the_obstacle():
+    for seed in range(200):
+        rng = np.random.default_rng(5000 + seed)
+        w = random_star_world(rng, int(rng.integers(1, 10)))
+        pts, nrm = _boundary_samples(w, rng, 10)
+        owner = np.repeat(np.arange(len(w.obstacles)), 10)
+        xr = w.reference_points[owner]
+        delta = 10.0 ** rng.uniform(-12, -9, len(pts))
+        near = xr + (1.0 + delta)[:, None] * (pts - xr)
+        f = field(w, near, w.rg)
+        assert np.all(np.einsum("ij,ij->i", nrm, f) >= -1e-6), seed
+
+
+def test_singular_points_have_defined_values():
+    rng = np.random.default_rng(3)
+    w = random_star_world(rng, 6)
+    xr = w.reference_points
+    # at a reference point: f_a
+    d = w.rg - xr
+    np.testing.assert_allclose(field(w, xr, w.rg), d / np.linalg.norm(d, axis=1)[:, None])
+    # strictly inside: the outward ray direction (unit), also when not normalised
+    inside = xr + 0.3 * (np.array([o.polygon.exterior.coords[0] for o in w.obstacles]) - xr)
+    mu = (inside - xr) / np.linalg.norm(inside - xr, axis=1)[:, None]
+    np.testing.assert_allclose(field(w, inside, w.rg), mu, atol=1e-12)
+    np.testing.assert_allclose(field(w, inside, w.rg, normalised=False), mu, atol=1e-12)
+    # at the goal: zero
+    assert np.array_equal(field(w, w.rg, w.rg), np.zeros((1, 2)))
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_gamma_classifies_inside_outside_and_boundary(seed):
+    rng = np.random.default_rng(200 + seed)
+    w = random_star_world(rng, 10)
+    pts = rng.uniform(0, 10, (3000, 2))
+    G = distance_gamma(w, pts)
+    assert G.shape == (3000, len(w.obstacles))
+    inside = shapely.contains_xy(shapely.union_all(w.polygons), pts[:, 0], pts[:, 1])
+    np.testing.assert_array_equal(G.min(axis=1) < 1.0, inside)
+    bpts, _ = _boundary_samples(w, rng, 10)
+    np.testing.assert_allclose(distance_gamma(w, bpts).min(axis=1), 1.0, atol=1e-12)
+    # Gamma grows like the squared radial scale
+    xr = w.reference_points[0]
+    q = xr + 3.0 * (bpts[:10] - xr)
+    np.testing.assert_allclose(distance_gamma(w, q)[:, 0], 9.0, rtol=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_segments_clear_agrees_with_shapely(seed):
+    rng = np.random.default_rng(300 + seed)
+    w = random_star_world(rng, int(rng.integers(1, 20)))
+    a = rng.uniform(0, 10, (400, 2))
+    b = a + rng.normal(scale=rng.choice([0.1, 1.0, 4.0]), size=(400, 2))
+    # include segments ending exactly on a boundary: they touch, so they are not clear
+    bpts, _ = _boundary_samples(w, rng, 2)
+    a = np.vstack([a, bpts + 1.0])
+    b = np.vstack([b, bpts])
+    lines = shapely.linestrings(np.stack([a, b], axis=1))
+    expected = ~shapely.intersects(lines, shapely.union_all(w.polygons))
+    expected[-len(bpts):] = False
+    np.testing.assert_array_equal(segments_clear(w, a, b), expected)
+
+
+def test_pack_world_orders_vertices_and_rejects_non_starshaped():
+    # clockwise input is accepted and packed counter-clockwise with increasing angles
+    sq = shapely.Polygon([(0, 0), (0, 1), (1, 1), (1, 0)])
+    w = StarWorld(obstacles=(StarObstacle(sq, np.array([0.5, 0.5]), (0,)),), rho=0.3,
+                  r0=np.array([-1.0, 0]), rg=np.array([2.0, 0]))
+    pw = pack_world(w)
+    assert pw.n == 1 and pw.off.tolist() == [0, 5]
+    assert np.all(np.diff(pw.ang) > 0) and np.isclose(pw.ang[-1] - pw.ang[0], 2 * np.pi)
+    # reference point outside the polygon
+    bad = StarWorld(obstacles=(StarObstacle(sq, np.array([2.0, 0.5]), (0,)),), rho=0.3,
+                    r0=np.zeros(2), rg=np.ones(2))
+    with pytest.raises(InvalidObstacleError, match="starshaped"):
+        pack_world(bad)
+    # a U shape is not starshaped w.r.t. a point in its bottom bar's left corner region
+    u = shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)])
+    with pytest.raises(InvalidObstacleError, match="obstacle 0"):
+        pack_world([StarObstacle(u, np.array([0.5, 2.5]), (0,))])
+    # reference point on the boundary: not strictly starshaped
+    with pytest.raises(InvalidObstacleError):
+        pack_world([StarObstacle(sq, np.array([0.0, 0.5]), (0,))])
+
+
+def test_bad_arguments_raise_clear_errors():
+    w = random_star_world(np.random.default_rng(0), 3)
+    with pytest.raises(InvalidParameterError, match="points"):
+        field(w, np.zeros((3, 3)), w.rg)
+    with pytest.raises(InvalidParameterError, match="finite"):
+        field(w, [[np.nan, 0.0]], w.rg)
+    with pytest.raises(InvalidParameterError, match="reactivity"):
+        field(w, [[0.0, 0.0]], w.rg, reactivity=0.0)
+    with pytest.raises(InvalidParameterError, match="crep"):
+        field(w, [[0.0, 0.0]], w.rg, crep=-1.0)
