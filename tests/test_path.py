@@ -4,9 +4,29 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.path import PathPolynomial
+from tunnelqp.field import random_star_world
+from tunnelqp.path import (
+    E_MAX_FRACTION,
+    PathPolynomial,
+    ReferencePath,
+    fit_error_bound,
+    integrate_path,
+    reference_path,
+)
+from tunnelqp.starworld import StarObstacle, StarWorld
+
+
+def _segments_outside(samples, world):
+    lines = shapely.linestrings(np.stack([samples[:-1], samples[1:]], axis=1))
+    return not np.any(shapely.intersects(lines, shapely.union_all(world.polygons)))
+
+
+def _fine_deviation(path, per_unit=4000):
+    grid = np.linspace(0.0, path.N, int(per_unit * path.N) + 1)
+    return float(np.max(np.linalg.norm(path.poly(grid) - path(grid), axis=1)))
 
 
 # ----------------------------------------------------------------------------- PathPolynomial
@@ -79,3 +99,148 @@ def test_fit_rejects_bad_input():
         PathPolynomial.fit(s, pts + np.nan, 4, [0, 0], N=5)
     with pytest.raises(InvalidParameterError, match=r"\[0, N\]"):
         PathPolynomial.fit(s, pts, 4, [0, 0], N=2)
+
+
+# ----------------------------------------------------------------------------- reference_path
+def _check_path(rp: ReferencePath, world, r0, N):
+    assert np.array_equal(rp.samples[0], r0)
+    assert rp.s[0] == 0.0 and rp.s[-1] == N and np.all(np.diff(rp.s) > 0)
+    assert np.max(np.abs(rp.poly(0.0) - r0)) <= 1e-9
+    assert _segments_outside(rp.samples, world)
+    assert rp.status in ("complete", "converged", "truncated", "shortened")
+    assert rp.e_max == pytest.approx(rp.rho - rp.epsilon)
+    assert rp.e_max >= E_MAX_FRACTION * rp.rho
+    assert _fine_deviation(rp) <= rp.epsilon
+
+
+def test_paths_on_hundreds_of_random_star_worlds_are_clear_and_certified():
+    statuses = set()
+    for seed in range(250):
+        rng = np.random.default_rng(seed)
+        w = random_star_world(rng, int(rng.integers(1, 12)))
+        N = float(rng.integers(3, 12))
+        dp = float(rng.uniform(0.1, 0.5))
+        rp = reference_path(w, w.r0, w.rg, dp_max=dp, N=N, budget=1.0)
+        _check_path(rp, w, w.r0, N)
+        # the polyline moves at most dp_max per unit of s (unit field)
+        speed = np.linalg.norm(np.diff(rp.samples, axis=0), axis=1) / np.diff(rp.s)
+        assert np.all(speed <= dp * (1 + 1e-9))
+        statuses.add(rp.status)
+    assert {"complete", "converged"} <= statuses
+
+
+def test_long_horizon_converges_to_rg():
+    for seed in range(120):
+        rng = np.random.default_rng(10_000 + seed)
+        w = random_star_world(rng, int(rng.integers(1, 10)))
+        s, P, status = integrate_path(w, w.r0, w.rg, dp_max=0.3, N=500.0, budget=10.0)
+        assert status == "converged", seed
+        assert np.array_equal(P[-1], w.rg)
+        assert s[-1] == 500.0
+        assert _segments_outside(P, w)
+
+
+def test_path_hugging_a_wall_between_start_and_goal():
+    # a long wall straight between r0 and rg: the path must go round it without touching
+    wall = shapely.Polygon([(-0.1, -3), (0.1, -3), (0.1, 3), (-0.1, 3)])
+    w = StarWorld(obstacles=(StarObstacle(wall, np.array([0.0, 0.5]), (0,)),), rho=0.3,
+                  r0=np.array([-0.2, 0.0]), rg=np.array([2.0, 0.0]))
+    _, P, status = integrate_path(w, w.r0, w.rg, dp_max=0.3, N=200.0, budget=10.0)
+    assert status == "converged" and _segments_outside(P, w)
+    rp = reference_path(w, w.r0, w.rg, dp_max=0.3, N=6)
+    _check_path(rp, w, w.r0, 6.0)
+
+
+def test_sharp_turn_reports_its_true_error():
+    # Polyline with a 90 degree corner: a degree-10 fit oscillates between its samples.
+    dp, N = 0.5, 10.0
+    s = np.array([0.0, N / 2, N])
+    pts = np.array([[0.0, 0.0], [dp * N / 2, 0.0], [dp * N / 2, dp * N / 2]])
+    sf = np.linspace(0.0, N, 11)  # the prototype's ~11 samples
+    fit_pts = np.c_[np.interp(sf, s, pts[:, 0]), np.interp(sf, s, pts[:, 1])]
+    poly = PathPolynomial.fit(sf, fit_pts, 10, pts[0], N=N)
+    eps = fit_error_bound(poly, s, pts)
+    grid = np.linspace(0, N, 200_001)
+    ref = np.c_[np.interp(grid, s, pts[:, 0]), np.interp(grid, s, pts[:, 1])]
+    true = np.max(np.linalg.norm(poly(grid) - ref, axis=1))
+    # the prototype's measure: at the fit samples only, first half only
+    proto = np.max(np.linalg.norm(poly(sf[:6]) - fit_pts[:6], axis=1))
+    assert eps >= true > 0.05
+    assert proto < 1e-9 < true  # interpolating fit: the prototype would report ~0
+
+
+def test_poor_fit_is_refit_or_shortened_never_returned():
+    # a long horizon with many turns cannot be fitted by degree 10: the path is shortened
+    for seed in range(15):
+        rng = np.random.default_rng(400 + seed)
+        w = random_star_world(rng, 8)
+        rp = reference_path(w, w.r0, w.rg, dp_max=0.5, N=60.0, degree=6, budget=1.0)
+        _check_path(rp, w, w.r0, 60.0)
+        assert rp.status == "shortened" and rp.fit_status == "shortened"
+
+
+def test_budget_truncates_and_pads():
+    w = random_star_world(np.random.default_rng(5), 6)
+    rp = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, ds=0.001, budget=1e-9)
+    assert rp.status == "truncated"
+    end = rp.s[-2]
+    assert end < 5.0
+    assert np.array_equal(rp.samples[-1], rp.samples[-2])  # padded with the last point
+    _check_path(rp, w, w.r0, 5.0)
+
+
+def test_start_inside_an_obstacle_gives_a_constant_path():
+    w = random_star_world(np.random.default_rng(8), 4)
+    r0 = w.reference_points[0]
+    rp = reference_path(w, r0, w.rg, dp_max=0.3, N=5)
+    assert rp.status == "truncated"
+    assert np.all(rp.samples == r0) and rp.epsilon < 1e-12
+
+
+def _advance(rp, ds):
+    """Robot position and new r0 a little way along the previous path."""
+    return rp(ds)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_buffering_reuses_a_valid_previous_path(seed):
+    rng = np.random.default_rng(700 + seed)
+    w = random_star_world(rng, 6)
+    prev = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5)
+    p = _advance(prev, 1.0) + rng.normal(scale=0.02, size=2)
+    if shapely.distance(shapely.union_all(w.polygons), shapely.Point(p)) < 0.05:
+        p = _advance(prev, 1.0)
+    nxt = reference_path(w, p, w.rg, dp_max=0.3, N=5, previous=prev, p=p)
+    assert nxt.reused
+    _check_path(nxt, w, p, 5.0)
+    # the reused part lies on the previous polyline
+    later = nxt.samples[2: len(nxt.samples) // 2]
+    d = shapely.distance(shapely.points(later),
+                         shapely.linestrings(prev.samples))
+    assert np.all(d <= 1e-9)
+
+
+def test_buffering_is_refused_when_the_previous_path_is_blocked_or_far():
+    w = random_star_world(np.random.default_rng(9), 5)
+    prev = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5)
+    mid = prev(2.5)
+    blocker = StarObstacle(shapely.Point(mid).buffer(0.05, quad_segs=4), mid, (99,))
+    w2 = StarWorld(obstacles=(*w.obstacles, blocker), rho=w.rho, r0=w.r0, rg=w.rg)
+    nxt = reference_path(w2, w.r0, w.rg, dp_max=0.3, N=5, previous=prev, p=w.r0)
+    assert not nxt.reused
+    _check_path(nxt, w2, w.r0, 5.0)
+    far = w.r0 + np.array([w.rho * 3, 0.0])
+    nxt = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, previous=prev, p=far)
+    assert not nxt.reused
+
+
+def test_reference_path_rejects_bad_input():
+    w = random_star_world(np.random.default_rng(0), 3)
+    with pytest.raises(InvalidParameterError, match="dp_max"):
+        reference_path(w, w.r0, w.rg, dp_max=0.0, N=5)
+    with pytest.raises(InvalidParameterError, match="N="):
+        reference_path(w, w.r0, w.rg, dp_max=0.3, N=-1)
+    with pytest.raises(InvalidParameterError, match="r0"):
+        reference_path(w, [np.nan, 0.0], w.rg, dp_max=0.3, N=5)
+    with pytest.raises(InvalidParameterError, match="degree"):
+        reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, degree=0)
