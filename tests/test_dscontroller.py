@@ -1,0 +1,68 @@
+"""Tests of the pure DS baseline (tunnelqp.dscontroller) in closed loop."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.controller import ControllerParams
+from tunnelqp.dscontroller import DSController
+from tunnelqp.errors import InvalidRobotError
+from tunnelqp.robots import Omnidirectional, Unicycle
+from tunnelqp.scenarios import load_scenario
+from tunnelqp.simulation import simulate
+
+
+def _check_steps_outside_star_world(result, dt):
+    n_checked = 0
+    for x, info in zip(result.states, result.step_infos, strict=False):
+        if info is None or info.world is None or info.status != "ok":
+            continue
+        p = np.asarray(x, dtype=float)[:2]
+        seg = shapely.LineString([p, p + dt * info.u])
+        if info.world.obstacles:
+            assert not shapely.intersects(shapely.union_all(info.world.polygons), seg)
+        n_checked += 1
+    return n_checked
+
+
+def test_ds_reaches_the_goal_inside_the_u_without_collision():
+    sc = load_scenario("omni_static")
+    ctrl = DSController(sc.robot, ControllerParams(dt=sc.dt))
+    res = simulate(sc, ctrl, keep_infos=True)
+    assert res.reached and not res.collisions
+    assert res.min_clearance > 0
+    assert _check_steps_outside_star_world(res, sc.dt) > 20
+    speeds = np.linalg.norm(np.asarray(res.inputs), axis=1)
+    assert np.all(speeds <= sc.robot.vmax * (1 + 1e-12))
+
+
+def test_ds_in_the_dynamic_corridor_never_collides():
+    sc = load_scenario("corridor")
+    robot = Omnidirectional(radius=sc.robot.radius, vmax=1.5)
+    sc = dataclasses.replace(sc, robot=robot, x0=np.asarray(sc.x0, dtype=float)[:2].copy())
+    ctrl = DSController(robot, ControllerParams(dt=sc.dt))
+    res = simulate(sc, ctrl, keep_infos=True)
+    assert not res.collisions
+    assert res.reached
+    assert _check_steps_outside_star_world(res, sc.dt) > 10
+
+
+def test_ds_stands_still_at_the_goal_and_resets():
+    robot = Omnidirectional(radius=0.2, vmax=1.0)
+    box = shapely.box(2.0, -1.0, 3.0, 1.0)
+    ctrl = DSController(robot)
+    u, info = ctrl.step(np.array([0.0, 0.0]), [box], np.array([0.0, 0.0]))
+    assert info.status == "at_goal" and np.array_equal(u, np.zeros(2))
+    u, info = ctrl.step(np.array([0.0, 0.0]), [box], np.array([5.0, 0.0]))
+    assert info.status == "ok" and np.linalg.norm(u) == pytest.approx(1.0)
+    assert {"workspace", "field", "total"} <= set(info.timings)
+    ctrl.reset()
+
+
+def test_ds_rejects_non_omnidirectional_robots():
+    with pytest.raises(InvalidRobotError, match="omnidirectional"):
+        DSController(Unicycle(radius=0.2))
