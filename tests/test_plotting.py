@@ -102,6 +102,15 @@ def _by_gid(ax, gid):
     return [a for a in (*ax.patches, *ax.lines, *ax.collections) if a.get_gid() == gid]
 
 
+def _patch_area(patch):
+    """Area of a PathPatch region (signed ring areas: holes count negative)."""
+    total = 0.0
+    for ring in patch.get_path().to_polygons(closed_only=True):
+        x, y = ring[:, 0], ring[:, 1]
+        total += 0.5 * np.sum(x[:-1] * y[1:] - x[1:] * y[:-1])
+    return total
+
+
 def _is_color(c, name):
     return np.allclose(mcolors.to_rgb(c), mcolors.to_rgb(plotting.COLORS[name]))
 
@@ -355,3 +364,91 @@ def test_plot_step_with_field():
     sc, res = _synthetic_run(n_steps=2)
     ax = plotting.plot_step(sc, res.step_infos[1], show_field=True)
     assert len(_by_gid(ax, "field")) == 1
+
+
+# ------------------------------------------------------------------------------------------
+# real closed-loop runs
+# ------------------------------------------------------------------------------------------
+
+
+def _simulate(name, **kw):
+    from tunnelqp.controller import TunnelController
+    from tunnelqp.scenarios import load_scenario
+    from tunnelqp.simulation import simulate
+
+    sc = load_scenario(name)
+    return sc, simulate(sc, TunnelController(sc.robot, sc.controller_params()), keep_infos=True,
+                        **kw)
+
+
+@pytest.fixture(scope="module")
+def corridor_run():
+    return _simulate("corridor")
+
+
+def test_corridor_snapshots_from_a_real_run(corridor_run):
+    sc, res = corridor_run
+    times = (0.0, 2.2, 4.2, 11.2)
+    fig = plotting.plot_snapshots(sc, res, times)
+    assert len(fig.axes) == 4
+    infos = res.step_infos
+    for ax, t in zip(fig.axes, times, strict=True):
+        info = infos[int(np.argmin([abs(i.t - t) for i in infos]))]
+        check_step_axes(ax, sc, info, res)
+        # the grey obstacles are where the simulator had them (per-obstacle clocks)
+        k = int(np.argmin(np.abs(res.times - info.t)))
+        for patch, o, tau in zip(_by_gid(ax, "obstacle"), sc.obstacles, res.clocks[k],
+                                 strict=True):
+            drawn = shapely.Polygon(patch.get_path().vertices)
+            assert drawn.symmetric_difference(o.at(float(tau))).area < 1e-9
+
+
+def test_corridor_controls_from_a_real_run(corridor_run):
+    sc, res = corridor_run
+    fig = plotting.plot_controls(res, sc.robot)
+    for i, ax in enumerate(fig.axes):
+        (line,) = _by_gid(ax, "input")
+        np.testing.assert_allclose(line.get_ydata()[:-1], res.inputs[:, i])
+        assert np.all(line.get_ydata() >= sc.robot.u_min[i] - 1e-9)
+        assert np.all(line.get_ydata() <= sc.robot.u_max[i] + 1e-9)
+
+
+def test_corridor_gif_has_one_frame_per_step(corridor_run, tmp_path):
+    sc, res = corridor_run
+    short = SimpleNamespace(times=res.times[:21], states=res.states[:21], inputs=res.inputs[:20],
+                            step_infos=res.step_infos[:20], clocks=res.clocks[:21],
+                            obstacles_wkt=None)
+    out = plotting.animate(short, tmp_path / "corridor.gif", scenario=sc, dpi=50)
+    with Image.open(out) as im:
+        assert im.n_frames == 20
+        assert im.size[0] > 100
+
+
+def test_save_run_figures_for_the_corridor(corridor_run, tmp_path):
+    sc, res = corridor_run
+    paths = plotting.save_run_figures(sc, res, tmp_path)
+    assert {p.name for p in paths} == {"corridor_trajectory.png", "corridor_controls.png",
+                                       "corridor_snapshots.png"}
+    assert all(0 < p.stat().st_size < 150_000 for p in paths)
+
+
+def test_workspace_cases_from_real_runs():
+    runs = [_simulate(name, duration=2.0) for name, _ in plotting.STATIC_CASES]
+    fig = plotting.plot_workspace_cases([s for s, _ in runs], [r for _, r in runs])
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(axes) == 4
+    for ax, (sc, res) in zip(axes, runs, strict=True):
+        info = res.step_infos[0]
+        assert len(_by_gid(ax, "star")) == len(info.world.obstacles)
+        assert len(_by_gid(ax, "obstacle")) == len(sc.obstacles)
+        assert len(_by_gid(ax, "field")) == 1
+        (trav,) = _by_gid(ax, "travelled")
+        assert trav.get_linestyle() == "--"
+        np.testing.assert_allclose(trav.get_xydata(), res.states[:, :2])
+    # panel (a): P0 for two robot positions, each inside its ball and outside O^rho
+    p0 = _by_gid(axes[0], "P0")
+    assert len(p0) == 2
+    areas = sorted(_patch_area(p) for p in p0)
+    rho0 = runs[0][0].controller_params().rho0
+    assert areas[0] < 0.95 * math.pi * rho0**2  # the squeezed start: only part of its ball
+    assert areas[1] > 0.99 * math.pi * rho0**2  # the free position: the whole ball

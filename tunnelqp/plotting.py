@@ -188,9 +188,10 @@ def _info_at(result, t: float):
 def _obstacles_at(scenario, t: float, result=None) -> list:
     """The (undilated) obstacle geometries at time t.
 
-    Prefers the obstacles the simulator recorded (``result.obstacles_wkt``), because obstacles
-    that would overlap the robot hold still (Assumption 2) and so may differ from their motion
-    model; falls back to ``scenario.obstacles[i].at(t)``.
+    Obstacles that would overlap the robot hold still (Assumption 2), so an obstacle's pose
+    follows its own clock, not the global time.  In order of preference: the polygons the
+    simulator recorded (``result.obstacles_wkt``), the scenario's obstacles at their recorded
+    clocks (``result.clocks``), the scenario's obstacles at ``t``.
     """
     if result is not None:
         wkt = getattr(result, "obstacles_wkt", None)
@@ -199,6 +200,12 @@ def _obstacles_at(scenario, t: float, result=None) -> list:
             return list(shapely.from_wkt(np.asarray(wkt[k], dtype=object)))
     if scenario is None:
         return []
+    clocks = getattr(result, "clocks", None) if result is not None else None
+    if clocks is not None and np.shape(clocks)[-1] == len(scenario.obstacles) and len(clocks):
+        tau = np.asarray(clocks, dtype=float)[min(_nearest_index(result.times, t),
+                                                  len(clocks) - 1)]
+        return [_as_polygon(o.at(float(tj))) for o, tj in zip(scenario.obstacles, tau,
+                                                               strict=True)]
     return [_as_polygon(o.at(t)) for o in scenario.obstacles]
 
 
@@ -679,10 +686,11 @@ def _state_at(robot, x: np.ndarray, p: np.ndarray) -> np.ndarray:
 def _default_extra_position(scenario) -> np.ndarray:
     """A second robot position for Fig. 3a whose P0 is of the other kind than the start's.
 
-    If the start is at least rho0 from every (robot-radius dilated) obstacle, P0 is the whole
-    ball B(p, rho0), and the point returned is squeezed (distance in (0.1, 0.6) rho0, so part of
-    the ball is cut away); otherwise it is a point with distance >= 1.5 rho0.  Deterministic:
-    the candidate nearest the start on a 0.1 m grid within 3 m.
+    P0 = B(p, rho) minus O^rho is the whole ball when p is at least 2 rho from every
+    (robot-radius dilated) obstacle.  If the start is that free, the point returned is squeezed
+    (distance in (0.1, 0.6) rho0: p itself lies in O^rho, so r0 != p); otherwise it is a point
+    with distance >= 2.2 rho0 (the whole ball; margin for the conservative buffer).
+    Deterministic: the candidate nearest the start on a 0.1 m grid within 3 m.
     """
     dil = shapely.union_all(np.asarray(_dilated_obstacles(scenario, 0.0), dtype=object))
     rho0 = float(scenario.controller_params().rho0)
@@ -691,10 +699,10 @@ def _default_extra_position(scenario) -> np.ndarray:
     cand = p0 + np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
     d = shapely.distance(dil, shapely.points(cand))
     inside = shapely.contains_xy(dil, cand[:, 0], cand[:, 1])
-    if shapely.distance(dil, shapely.Point(p0)) >= rho0:
+    if shapely.distance(dil, shapely.Point(p0)) >= 2.2 * rho0:
         ok = (d > 0.1 * rho0) & (d < 0.6 * rho0) & ~inside
     else:
-        ok = (d >= 1.5 * rho0) & ~inside
+        ok = (d >= 2.2 * rho0) & ~inside
     if not ok.any():
         return p0
     idx = np.flatnonzero(ok)
