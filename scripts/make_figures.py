@@ -26,10 +26,14 @@ import matplotlib
 
 matplotlib.use("Agg")
 
+REPO = Path(__file__).resolve().parents[1]
+if str(REPO) not in sys.path:  # run from a checkout without `pip install -e .`
+    sys.path.insert(0, str(REPO))
+
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
-    ap.add_argument("--out", default=str(Path(__file__).resolve().parents[1] / "docs"))
+    ap.add_argument("--out", default=str(REPO / "docs"))
     ap.add_argument("--dpi", type=int, default=80)
     ap.add_argument("--gif", action="store_true", help="also write corridor.gif")
     ap.add_argument("--json", metavar="FILE", help="write run summaries as JSON")
