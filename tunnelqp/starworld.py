@@ -419,15 +419,15 @@ def _as_polygon_array(polygons, what: str = "polygons") -> np.ndarray:
     xy = shapely.get_coordinates(arr)
     if not np.isfinite(xy).all():
         raise InvalidObstacleError(f"{what} contain non-finite coordinates")
-    area = shapely.area(arr)
-    if (area <= 0).any():
-        i = int(np.flatnonzero(area <= 0)[0])
-        raise InvalidObstacleError(f"{what}[{i}] has zero area (empty or degenerate)")
     valid = shapely.is_valid(arr)
     if not valid.all():
         i = int(np.flatnonzero(~valid)[0])
         raise InvalidObstacleError(
             f"{what}[{i}] is not a valid polygon ({shapely.is_valid_reason(arr[i])})")
+    area = shapely.area(arr)
+    if (area <= 0).any():
+        i = int(np.flatnonzero(area <= 0)[0])
+        raise InvalidObstacleError(f"{what}[{i}] has zero area (empty or degenerate)")
     return arr
 
 
@@ -981,10 +981,10 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     parts, pidx = shapely.get_parts(arr, return_index=True)
     polys = _filled(parts)
     pts = shapely.points([r0, rg])
-    hit = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
+    hit = shapely.intersects(parts[:, None], pts[None, :]).any(axis=1)
     if hit.any():
         i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
-        raise InvalidParameterError(f"r0 or rg lies inside (or in a hole of) obstacle {i}")
+        raise InvalidParameterError(f"r0 or rg lies inside obstacle {i}")
     xy, off = _ring_arrays(polys)
     lo = np.minimum(xy.min(axis=0), np.minimum(r0, rg))
     hi = np.maximum(xy.max(axis=0), np.maximum(r0, rg))
@@ -1004,6 +1004,10 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in)
         return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0})
 
+    enclosed = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
+    if enclosed.any():
+        i = int(own_in[pidx[np.flatnonzero(enclosed)[0]]])
+        return fallback(f"no admissible kernel for cluster [{i}]: it encloses r0 or rg")
     tree = shapely.STRtree(polys)
     clusters = _groups(len(polys), tree.query(polys, predicate="intersects"))
     stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
@@ -1054,3 +1058,18 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     t2 = time.perf_counter()
     return StarWorld(obstacles, float(rho), r0, rg, "complete", "", tuple(arr),
                      {"starify": t1 - t0, "convexify": t2 - t1})
+
+
+def _warmup() -> None:
+    """Load (or compile once, then cache) the numba kernels at import, not inside a budget."""
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+    off = np.array([0, 5], dtype=np.int64)
+    _angle_extents(sq, off, 2.0, 2.0)
+    _convex_flags(sq, off, 1e-12)
+    _ring_kernel(sq)
+    _star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
+    _star_hull_rings(sq, off, np.array([True]), sq[:3] * 0.1 + 0.4)
+    _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4)
+
+
+_warmup()

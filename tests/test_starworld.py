@@ -1,0 +1,401 @@
+"""Tests of the star-worlds algorithms (tunnelqp.starworld).
+
+The scene builders and :func:`assert_valid_world` are shared with ``test_workspace.py``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+from tunnelqp.geometry import conservative_buffer
+from tunnelqp.starworld import (
+    StarWorld,
+    admissible_kernel,
+    cluster_and_starify,
+    convex_decomposition,
+    fallback_star_world,
+    is_strictly_starshaped,
+    kernel_triangle,
+    polygon_kernel,
+    star_hull,
+)
+
+ROBOT_RADIUS = 0.25
+
+
+# ---------------------------------------------------------------------------------------------
+# scene builders (DESIGN section 11) and random scenes
+# ---------------------------------------------------------------------------------------------
+
+
+def ellipse(center, axes, angle=0.0, n=48) -> shapely.Polygon:
+    """Polygon circumscribing an ellipse (affine image of a circumscribed regular n-gon)."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    f = 1.0 / math.cos(math.pi / n)
+    u = np.column_stack([axes[0] * f * np.cos(t), axes[1] * f * np.sin(t)])
+    c, s = math.cos(angle), math.sin(angle)
+    return shapely.Polygon(u @ np.array([[c, s], [-s, c]]) + np.asarray(center))
+
+
+def circle(center, radius) -> shapely.Polygon:
+    return conservative_buffer(shapely.Point(center), radius)
+
+
+def static_obstacles(extra=()) -> list[shapely.Polygon]:
+    """The `static` scene (Fig. 3), dilated by the robot radius."""
+    body = [
+        shapely.Polygon([(0, 0), (1, 0), (1, 3), (0, 3)]),
+        shapely.Polygon([(1, 0), (3, 0), (3, 1), (1, 1)]),
+        shapely.Polygon([(3, 0), (4, 0), (4, 3), (3, 3)]),
+        shapely.Point(-0.5, 3.7).buffer(1.0 / math.cos(math.pi / 32), quad_segs=8),
+        ellipse((4, -1), (0.5, 1.5)),
+        *extra,
+    ]
+    return list(conservative_buffer(np.array(body, dtype=object), ROBOT_RADIUS))
+
+
+def corridor_obstacles(t: float) -> list[shapely.Polygon]:
+    """The `corridor` scene (Fig. 4-5) at time t, dilated by the robot radius."""
+    walls = [
+        shapely.Polygon([(2, 5), (8, 5), (8, 6), (2, 6)]),
+        shapely.Polygon([(2, 2), (8, 2), (8, 3), (2, 3)]),
+        shapely.Polygon([(2, 8), (8, 8), (8, 9), (2, 9)]),
+    ]
+    x = -2.0 + 12.0 * min(t, 6.5) / 6.5
+    return [*conservative_buffer(np.array(walls, dtype=object), ROBOT_RADIUS),
+            circle((x, 4.0), 1.1 + ROBOT_RADIUS)]
+
+
+#: (time, robot position) samples of the corridor run (paper: enter, blocked, leave)
+CORRIDOR_STATES = [(0.0, (9.0, 4.0)), (2.2, (6.5, 4.0)), (4.2, (8.6, 6.5)), (6.0, (5.0, 7.0))]
+CORRIDOR_GOAL = (0.5, 5.5)
+
+
+def random_obstacle(rng: np.random.Generator, lo=0.0, hi=10.0) -> shapely.Polygon:
+    kind = rng.integers(4)
+    c = rng.uniform(lo, hi, 2)
+    if kind == 0:
+        return circle(c, rng.uniform(0.2, 1.2))
+    if kind == 1:
+        return ellipse(c, rng.uniform(0.2, 1.5, 2), rng.uniform(0, np.pi))
+    if kind == 2:  # concave U / L shapes, rotated
+        w, h, th = rng.uniform(0.8, 2.5), rng.uniform(0.8, 2.5), rng.uniform(0.15, 0.4)
+        if rng.random() < 0.5:
+            pts = [(0, 0), (w, 0), (w, h), (w - th, h), (w - th, th), (th, th), (th, h), (0, h)]
+        else:
+            pts = [(0, 0), (w, 0), (w, th), (th, th), (th, h), (0, h)]
+        g = shapely.Polygon(pts)
+        g = shapely.affinity.rotate(g, rng.uniform(0, 360), origin=(0, 0))
+        return shapely.affinity.translate(g, *c)
+    # random radial polygon (concave in general)
+    m = int(rng.integers(5, 12))
+    ang = np.sort(rng.uniform(0, 2 * np.pi, m))
+    rad = rng.uniform(0.3, 1.3, m)
+    g = shapely.Polygon(c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)]))
+    return g if g.is_valid and g.area > 0.05 else circle(c, 0.5)
+
+
+def random_scene(seed: int, n: int | None = None, size: float = 10.0):
+    """Obstacles (dilated by the robot radius), a free robot position and a goal."""
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(3, 12)) if n is None else n
+    scale = size / 10.0
+    body = [shapely.affinity.scale(random_obstacle(rng), scale, scale, origin=(0, 0))
+            for _ in range(n)]
+    obs = list(conservative_buffer(np.array(body, dtype=object), ROBOT_RADIUS))
+    U = shapely.union_all(obs)
+    for _ in range(1000):
+        p = rng.uniform(-1, size + 1, 2)
+        if shapely.distance(U, shapely.Point(p)) > 0.35:
+            break
+    goal = rng.uniform(-1, size + 1, 2)  # may lie inside an obstacle: rg is projected
+    return obs, p, goal
+
+
+# ---------------------------------------------------------------------------------------------
+# the validity checker
+# ---------------------------------------------------------------------------------------------
+
+
+def visible_from(polygon: shapely.Polygon, xr) -> bool:
+    """Independent check: xr interior and every boundary vertex visible from xr inside."""
+    x = shapely.Point(xr)
+    if not polygon.contains(x):
+        return False
+    v = shapely.get_coordinates(polygon.exterior)[:-1]
+    segs = shapely.linestrings(np.stack([np.broadcast_to(xr, v.shape), v], axis=1))
+    shapely.prepare(polygon)
+    return bool(shapely.covers(polygon, segs).all())
+
+
+def assert_valid_world(w: StarWorld, dilated=None) -> None:
+    """Every property DESIGN 4 and issue 3 require of a star world."""
+    dilated = list(w.dilated if dilated is None else dilated)
+    assert w.status in ("complete", "reused", "fallback"), w.status
+    polys = w.polygons
+    for o in w.obstacles:
+        assert isinstance(o.polygon, shapely.Polygon) and o.polygon.is_valid
+        assert len(o.polygon.interiors) == 0
+        assert is_strictly_starshaped(o.polygon, o.xr), (w.status, o.members)
+        assert visible_from(o.polygon, o.xr), o.members
+        assert o.xr.shape == (2,)
+    pts = shapely.points([w.r0, w.rg])
+    if len(polys):
+        assert not shapely.intersects(polys[:, None], pts[None, :]).any(), "r0/rg inside"
+    if w.status != "fallback":
+        assert w.disjoint
+        pairs = shapely.STRtree(polys).query(polys, predicate="intersects")
+        assert (pairs[0] == pairs[1]).all(), "star obstacles intersect"
+        if len(polys):
+            seg = shapely.LineString([w.r0, w.rg]) if np.any(w.r0 != w.rg) else pts[0]
+            d = shapely.distance(seg, shapely.points(w.reference_points))
+            assert (d > 1e-9).all(), "reference point on l(r0, rg)"
+    if dilated:
+        U = shapely.union_all(polys) if len(polys) else shapely.Polygon()
+        for D in dilated:
+            assert shapely.difference(D, U).area <= 1e-9 * max(D.area, 1.0), "obstacle uncovered"
+    if w.status == "fallback":
+        # F* = F^rho: nothing beyond the dilated obstacles is blocked
+        U = shapely.union_all(polys)
+        Ud = shapely.union_all(dilated)
+        assert shapely.difference(U, Ud).area <= 1e-9 * max(Ud.area, 1.0)
+        assert w.reason
+
+
+# ---------------------------------------------------------------------------------------------
+# star hull, kernels, admissible kernel
+# ---------------------------------------------------------------------------------------------
+
+
+def brute_star_hull(P: shapely.Polygon, K: np.ndarray) -> shapely.Geometry:
+    """Union of conv(K + e) over *all* edges, and P itself (no shortcut)."""
+    v = shapely.get_coordinates(P.exterior)
+    pts = [np.vstack([K, v[i], v[i + 1]]) for i in range(len(v) - 1)]
+    return shapely.union_all([P, *shapely.convex_hull(shapely.multipoints(pts))])
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_star_hull_is_exact_and_starshaped(seed):
+    rng = np.random.default_rng(seed)
+    P = random_obstacle(rng)
+    c = np.asarray(P.centroid.coords[0]) + rng.normal(0, 1.0, 2)
+    K = kernel_triangle(c, 0.3, 0.3)
+    S = star_hull(P, K)
+    assert S.is_valid and shapely.difference(P, S).area <= 1e-12 * P.area
+    B = brute_star_hull(P, K)
+    assert abs(S.area - B.area) <= 1e-9 * B.area
+    assert shapely.symmetric_difference(S, B).area <= 1e-9 * B.area
+    for k in K:  # starshaped w.r.t. every kernel point
+        assert visible_from(S, k + 1e-9 * (c - k))
+    assert is_strictly_starshaped(S, c)
+    # smallest: every vertex of S is a vertex of P, of K, or on a segment [k, vertex of P]
+    # -> S is contained in the union of conv(K + {a}) over P's vertices and edges (== B)
+    # and contains conv(K + {a}) for sampled points a of P
+    a = shapely.get_coordinates(shapely.sample_points(P, 30, rng=seed)) if hasattr(
+        shapely, "sample_points") else shapely.get_coordinates(P.exterior)
+    hulls = shapely.convex_hull(shapely.multipoints([np.vstack([K, q]) for q in a]))
+    assert shapely.covers(S.buffer(1e-9), hulls).all()
+
+
+def test_star_hull_convex_is_convex_hull():
+    P = circle((0, 0), 1.0)
+    K = kernel_triangle((2.0, 0.0), 0.2, 0.3)
+    S = star_hull(P, K)
+    H = shapely.convex_hull(shapely.MultiPoint(np.vstack([shapely.get_coordinates(P), K])))
+    assert shapely.symmetric_difference(S, H).area <= 1e-12
+    # kernel inside a convex polygon: nothing changes
+    assert abs(star_hull(P, kernel_triangle((0, 0), 0.2, 0.3)).area - P.area) < 1e-12
+
+
+def test_polygon_kernel_matches_visibility():
+    rng = np.random.default_rng(3)
+    U = shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)])
+    assert polygon_kernel(U).is_empty  # a U has no kernel
+    L = shapely.Polygon([(0, 0), (3, 0), (3, 1), (1, 1), (1, 3), (0, 3)])
+    k = polygon_kernel(L)
+    assert abs(k.area - 1.0) < 1e-12  # the unit corner square
+    for q in rng.uniform(0, 3, (200, 2)):
+        if not L.contains(shapely.Point(q)):
+            continue
+        if k.buffer(-1e-6).contains(shapely.Point(q)):
+            assert visible_from(L, q)
+        elif not k.buffer(1e-6).contains(shapely.Point(q)):
+            assert not visible_from(L, q)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_admissible_kernel_excludes_exactly(seed):
+    """k in AK  <=>  x not in SH_{k}(O), on random obstacles and points."""
+    rng = np.random.default_rng(100 + seed)
+    obs = [random_obstacle(rng, 3, 7) for _ in range(2)]
+    U = shapely.union_all(obs)
+    X = []
+    while len(X) < 2:
+        q = rng.uniform(0, 10, 2)
+        if shapely.distance(U, shapely.Point(q)) > 0.1:
+            X.append(q)
+    AK = admissible_kernel(obs, X, (-20, -20, 30, 30))
+    ks = rng.uniform(-2, 12, (150, 2))
+    bd = shapely.boundary(AK)
+    for k in ks:
+        pk = shapely.Point(k)
+        if shapely.distance(bd, pk) < 1e-3:
+            continue
+        excluded = all(not star_hull(o, k[None]).intersects(shapely.Point(x))
+                       for o in obs for x in X)
+        assert AK.contains(pk) == excluded
+
+
+def test_admissible_kernel_empty_when_enclosed():
+    ring = shapely.Point(0, 0).buffer(2.0).difference(shapely.Point(0, 0).buffer(1.0))
+    C = shapely.Polygon(ring.exterior)  # filled: x inside -> nothing admissible
+    assert admissible_kernel([C], [(0.0, 0.0)], (-10, -10, 10, 10)).is_empty
+    # a C shape almost closed around x: still a thin admissible region
+    cshape = ring.difference(shapely.box(0.5, -0.05, 3, 0.05))
+    ak = admissible_kernel([cshape], [(0.0, 0.0)], (-10, -10, 10, 10))
+    assert ak.area > 0
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_convex_decomposition(seed):
+    rng = np.random.default_rng(seed)
+    P = random_obstacle(rng)
+    if seed % 2:
+        P = P.difference(P.centroid.buffer(0.05))  # with a hole (when inside)
+    pieces = convex_decomposition(P)
+    assert pieces
+    for q in pieces:
+        assert q.is_valid and abs(q.convex_hull.area - q.area) <= 1e-9 * q.area
+    assert abs(sum(q.area for q in pieces) - P.area) <= 1e-9 * P.area
+    assert shapely.symmetric_difference(shapely.union_all(pieces), P).area <= 1e-9 * P.area
+    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(P))
+    assert len(pieces) <= len(tris)
+
+
+# ---------------------------------------------------------------------------------------------
+# cluster and starify
+# ---------------------------------------------------------------------------------------------
+
+
+def dilate(obs, rho=0.3):
+    return list(conservative_buffer(np.array(obs, dtype=object), rho))
+
+
+def test_static_merges_all_five_into_one_cluster():
+    D = dilate(static_obstacles())
+    w = cluster_and_starify(D, (0.0, -2.0), (2.0, 2.0), budget=1.0)
+    assert w.status == "complete"
+    assert [o.members for o in w.obstacles] == [(0, 1, 2, 3, 4)]
+    assert not w.obstacles[0].convexified  # goal inside the U: the hull would contain rg
+    assert_valid_world(w, D)
+
+
+def test_static_goal_outside_is_convexified():
+    D = dilate(static_obstacles())
+    w = cluster_and_starify(D, (0.0, -2.0), (2.0, 5.0), budget=1.0)
+    assert w.status == "complete" and len(w.obstacles) == 1
+    o = w.obstacles[0]
+    assert o.convexified
+    assert abs(o.polygon.convex_hull.area - o.polygon.area) <= 1e-9 * o.polygon.area
+    assert_valid_world(w, D)
+    w2 = cluster_and_starify(D, (0.0, -2.0), (2.0, 5.0), make_convex=False, budget=1.0)
+    assert not w2.obstacles[0].convexified and w2.obstacles[0].polygon.area < o.polygon.area
+
+
+@pytest.mark.parametrize("extra", [(2.7, 4.6, 0.1), (3.3, 4.4, 0.1)])
+def test_static_outside_obstacle_blocks_convexification(extra):
+    D = dilate(static_obstacles([circle(extra[:2], extra[2])]))
+    w = cluster_and_starify(D, (0.0, -2.0), (2.0, 5.0), budget=1.0)
+    assert w.status == "complete"
+    assert [o.members for o in w.obstacles] == [(0, 1, 2, 3, 4), (5,)]
+    big = w.obstacles[0]
+    assert not big.convexified
+    assert big.polygon.convex_hull.intersects(D[5])  # the reason
+    assert_valid_world(w, D)
+
+
+def test_exclusion_point_inside_is_rejected():
+    with pytest.raises(InvalidParameterError, match="inside"):
+        cluster_and_starify([circle((0, 0), 1)], (0.0, 0.0), (5.0, 5.0), budget=1.0)
+
+
+def test_bad_polygons_are_rejected():
+    bow = shapely.Polygon([(0, 0), (1, 1), (1, 0), (0, 1)])
+    with pytest.raises(InvalidObstacleError, match="valid"):
+        cluster_and_starify([bow], (5, 5), (6, 6), budget=1.0)
+    with pytest.raises(InvalidObstacleError, match="Polygon"):
+        cluster_and_starify([shapely.Point(0, 0)], (5, 5), (6, 6), budget=1.0)
+    with pytest.raises(InvalidObstacleError, match="zero area"):
+        cluster_and_starify([shapely.Polygon()], (5, 5), (6, 6), budget=1.0)
+
+
+def test_enclosed_goal_gives_fallback_with_reason():
+    ring = circle((0, 0), 3.0).difference(circle((0, 0), 1.0))
+    w = cluster_and_starify([ring], (6.0, 0.0), (0.0, 0.0), budget=1.0)
+    assert w.status == "fallback" and "cluster [0]" in w.reason
+    assert_valid_world(w, [ring])
+    assert len(w.obstacles) > 1  # the annulus was cut into convex pieces
+
+
+def test_tiny_budget_gives_valid_fallback():
+    D = dilate(static_obstacles())
+    w = cluster_and_starify(D, (0.0, -2.0), (2.0, 2.0), budget=1e-9)
+    assert w.status == "fallback" and "budget" in w.reason and not w.disjoint
+    assert_valid_world(w, D)
+
+
+def test_fallback_keeps_starshaped_and_cuts_the_rest():
+    U = shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)])
+    L = shapely.affinity.translate(shapely.Polygon([(0, 0), (3, 0), (3, 1), (1, 1), (1, 3),
+                                                    (0, 3)]), 5, 0)
+    w = fallback_star_world([U, L], (-2, -2), (10, 10), reason="test")
+    kept = [o for o in w.obstacles if o.members == (1,)]
+    assert len(kept) == 1 and kept[0].polygon.equals(L)
+    assert polygon_kernel(L).contains(shapely.Point(kept[0].xr))
+    assert len([o for o in w.obstacles if o.members == (0,)]) >= 2
+    assert_valid_world(w, [U, L])
+
+
+def test_inputs_not_mutated_and_deterministic():
+    D = dilate(static_obstacles())
+    wkb = [g.wkb for g in D]
+    w1 = cluster_and_starify(D, (0.0, -2.0), (2.0, 2.0), rng=np.random.default_rng(5), budget=1.0)
+    w2 = cluster_and_starify(D, (0.0, -2.0), (2.0, 2.0), rng=np.random.default_rng(5), budget=1.0)
+    assert [g.wkb for g in D] == wkb
+    assert all(a.polygon.equals_exact(b.polygon, 0) and np.array_equal(a.xr, b.xr)
+               for a, b in zip(w1.obstacles, w2.obstacles, strict=True))
+
+
+def test_previous_reference_point_is_kept():
+    D = dilate(static_obstacles())
+    w1 = cluster_and_starify(D, (0.0, -2.0), (2.0, 2.0), budget=1.0)
+    moved = [shapely.affinity.translate(g, 0.02, 0.0) for g in D]
+    w2 = cluster_and_starify(moved, (0.0, -2.0), (2.0, 2.0), previous=w1, budget=1.0)
+    assert np.array_equal(w2.obstacles[0].xr, w1.obstacles[0].xr)
+    assert_valid_world(w2, moved)
+
+
+def test_no_obstacles():
+    w = cluster_and_starify([], (0, 0), (1, 1), budget=1.0)
+    assert w.status == "complete" and w.obstacles == ()
+
+
+@pytest.mark.parametrize("seed", range(150))
+def test_random_scenes(seed):
+    obs, p, goal = random_scene(seed)
+    D = dilate(obs)
+    U = shapely.union_all(D)
+    if shapely.distance(U, shapely.Point(p)) < 1e-3:
+        pytest.skip("robot sample too close")
+    if shapely.distance(U, shapely.Point(goal)) < 1e-3:
+        goal = p + np.array([0.0, 0.0])  # goal used only as exclusion point here
+    w = cluster_and_starify(D, p, goal, budget=1.0)
+    assert_valid_world(w, D)
+    if w.status == "complete":
+        members = sorted(m for o in w.obstacles for m in o.members)
+        assert members == list(range(len(D)))
