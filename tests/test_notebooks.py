@@ -16,6 +16,7 @@ pytest.importorskip("ipykernel", reason="ipykernel is not installed (dev extra)"
 REPO = Path(__file__).resolve().parents[1]
 NOTEBOOKS = sorted((REPO / "notebooks").glob("*.ipynb"))
 KERNEL = "tunnelqp-test"
+HEADLESS_DURATION = 3.0  # simulated seconds per closed-loop run in the notebooks
 
 
 @pytest.fixture(scope="module")
@@ -65,6 +66,11 @@ def test_notebook_executes(path, kernel_dir):
         f"assert sys.executable == {sys.executable!r}, sys.executable\n"
     )
     nb.cells.insert(0, check)
+    # papermill-style: override the "parameters" cell to keep the headless run short
+    k = next((i for i, c in enumerate(nb.cells) if "parameters" in c.metadata.get("tags", [])),
+             None)
+    assert k is not None, f"{path.name} has no cell tagged 'parameters'"
+    nb.cells.insert(k + 1, nbformat.v4.new_code_cell(f"DURATION = {HEADLESS_DURATION}"))
     client = nbclient.NotebookClient(
         nb, timeout=300, kernel_name=KERNEL,
         resources={"metadata": {"path": str(path.parent)}},

@@ -575,12 +575,12 @@ def _load_case(name: str):
     return load_scenario(name)
 
 
-def _run(scenario):
+def _run(scenario, duration: float | None = None):
     from tunnelqp.controller import TunnelController
     from tunnelqp.simulation import simulate
 
     ctrl = TunnelController(scenario.robot, scenario.controller_params())
-    return simulate(scenario, ctrl, keep_infos=True)
+    return simulate(scenario, ctrl, keep_infos=True, duration=duration)
 
 
 def _dilated_obstacles(scenario, t: float) -> list:
@@ -594,6 +594,7 @@ def plot_workspace_cases(
     *,
     extra_position: Sequence[float] | None = None,
     show_field: bool = True,
+    duration: float | None = None,
 ) -> Figure:
     r"""The paper's Fig. 3: the workspace modification on four static scenes.
 
@@ -615,6 +616,8 @@ def plot_workspace_cases(
         Second robot position of panel (a).
     show_field : bool
         Draw the guiding field arrows.
+    duration : float, optional
+        Time limit of the closed-loop runs done here (default: each scenario's own).
     """
     from tunnelqp.controller import TunnelController
 
@@ -624,7 +627,7 @@ def plot_workspace_cases(
     titles = [t for _, t in STATIC_CASES] if len(scenarios) == 4 else [
         getattr(s, "name", "") for s in scenarios]
     if results is None:
-        results = [_run(s) for s in scenarios]
+        results = [_run(s, duration) for s in scenarios]
     if len(results) != len(scenarios):
         raise ValueError(f"got {len(results)} results for {len(scenarios)} cases")
     ncol = 2 if len(scenarios) > 1 else 1
