@@ -131,6 +131,10 @@ QPCallable = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarra
 _FEAS_TOL = 1e-7
 #: Blend factors tried for the shifted guess before the trivial one.
 _GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
+#: OSQP settings of the persistent workspace (no polishing, warm start, moderate accuracy).
+_OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_starting": True,
+                                  "eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 4000,
+                                  "check_termination": 5}
 
 
 class _Failure(Exception):
@@ -171,13 +175,20 @@ class TunnelMPC:
         K, the number of samples of the travelled segment in the certificate.
     s_grid_density : int
         Grid points per unit of s for the certificate's witness search.
+    prox : float
+        Weight of the proximal term :math:`\tfrac{\lambda}{2}\|w-\bar w\|^2` added to each QP
+        (Levenberg-Marquardt); it vanishes at an SQP fixed point, so iterating still converges
+        to a KKT point of the nonlinear problem.
+    osqp_settings : dict, optional
+        Overrides of the persistent OSQP workspace settings.
     """
 
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
                  ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
                  facets: int = 16, solver: str | QPCallable = "osqp", max_iterations: int = 1,
                  budget: float = 0.02, certificate_points: int = 17,
-                 s_grid_density: int = 20) -> None:
+                 s_grid_density: int = 20, prox: float = 1.0,
+                 osqp_settings: dict[str, Any] | None = None) -> None:
         for attr in ("nx", "nu", "f", "jacobians", "u_min", "u_max", "x_min", "x_max",
                      "standstill", "stop_and_turn", "check_state"):
             if not hasattr(robot, attr):
@@ -196,7 +207,7 @@ class TunnelMPC:
         if certificate_points < 2:
             raise bad("certificate_points", certificate_points, "must be >= 2")
         for name, v, strict in (("dt", dt, True), ("budget", budget, True), ("cs", cs, False),
-                                ("ce", ce, False)):
+                                ("ce", ce, False), ("prox", prox, False)):
             if not isinstance(v, (int, float, np.floating)) or not math.isfinite(v) or (
                 v <= 0 if strict else v < 0
             ):
@@ -230,9 +241,13 @@ class TunnelMPC:
         self.budget = float(budget)
         self.certificate_points = int(certificate_points)
         self.s_grid_density = int(s_grid_density)
+        self.prox = float(prox)
+        self._osqp_settings = {**_OSQP_DEFAULTS, **(osqp_settings or {})}
         self._setup_structure()
         self._osqp = None
         self._guess: np.ndarray | None = None
+        if self.solver == "osqp" and self.tunnel == "polygon":
+            self._setup_osqp()
 
     # ------------------------------------------------------------------ structure
     def _setup_structure(self) -> None:
@@ -267,6 +282,7 @@ class TunnelMPC:
                 D[i * nu:(i + 1) * nu, self._u_cols[(i - 1) * nu:i * nu]] = -np.eye(nu)
         Rbar = np.tile(self.R, N)
         self._P_R = 2.0 * D.T @ (Rbar[:, None] * D)
+        self._prox_I = self.prox * np.eye(nw)
         self._Q_prev = -2.0 * (D.T * Rbar)[:, :nu]  # q_R = Q_prev @ u_prev
         self._q_s = np.zeros(nw)
         self._q_s[self._ds_cols] = -self.cs
@@ -290,11 +306,24 @@ class TunnelMPC:
         self._rows_state = slice(r1, m)
         self._P_mask = np.triu(np.ones((nw, nw), dtype=bool))
         self._P_idx = np.flatnonzero(self._P_mask.T.ravel())
-        self._l = np.empty(m)
-        self._u = np.empty(m)
+        self._l = np.full(m, -np.inf)
+        self._u = np.full(m, np.inf)
         self._l[:nw], self._u[:nw] = self._w_lo, self._w_hi
         self._l[nw] = -np.inf
         self._l[self._rows_tun] = -np.inf
+
+    def _setup_osqp(self) -> None:
+        """Create the persistent OSQP workspace on the fixed sparsity pattern (all-ones data)."""
+        import osqp
+        import scipy.sparse as sp
+
+        solver = osqp.OSQP()
+        Ppat = sp.csc_matrix(self._P_mask.astype(float))
+        Apat = sp.csc_matrix(self._A_mask.astype(float))
+        solver.setup(Ppat, np.zeros(self._nw), Apat, self._l.copy(), self._u.copy(),
+                     **self._osqp_settings,
+                     time_limit=self.budget)
+        self._osqp = solver
 
     def reset(self) -> None:
         """Forget the previous solution (the next guess is the trivial one) and warm starts."""
@@ -376,8 +405,11 @@ class TunnelMPC:
         G[:, :, self._ds_cols] = T[:, :, None] * self._low[:, None, :]
         wflat = wbar.ravel()
         GN = G[-1]
-        P = self._P_R + (2.0 * self.ce) * (GN.T @ GN)
-        q = self._q_s + self._Q_prev @ u_prev + (2.0 * self.ce) * (GN.T @ (ebar[-1] - GN @ wflat))
+        # proximal (Levenberg-Marquardt) term (prox/2)|w - wbar|^2: same fixed points as plain SQP,
+        # but a strongly convex QP (ADMM converges fast) and damped RTI steps
+        P = self._P_R + (2.0 * self.ce) * (GN.T @ GN) + self._prox_I
+        q = (self._q_s + self._Q_prev @ u_prev
+             + (2.0 * self.ce) * (GN.T @ (ebar[-1] - GN @ wflat)) - self.prox * wflat)
         Dst = None
         if self._nb:
             Dst = np.zeros((N, self._nb, nw))
@@ -405,21 +437,10 @@ class TunnelMPC:
 
         Px = P.T.ravel()[self._P_idx]
         Ax = self._A_dense.T.ravel()[self._A_idx]
-        if self._osqp is None:
-            import scipy.sparse as sp
-
-            solver = osqp.OSQP()
-            Ppat = sp.csc_matrix(self._P_mask.astype(float))
-            Apat = sp.csc_matrix(self._A_mask.astype(float))
-            solver.setup(Ppat, np.zeros(self._nw), Apat, self._l.copy(), self._u.copy(),
-                         verbose=False, polishing=False, warm_starting=True, eps_abs=1e-5,
-                         eps_rel=1e-5, max_iter=4000, check_termination=5,
-                         time_limit=max(time_left, 1e-6))
-            self._osqp = solver
         solver = self._osqp
         solver.update(Px=Px, q=q, Ax=Ax, l=self._l, u=self._u)
         solver.update_settings(time_limit=max(time_left, 1e-6))
-        res = solver.solve()
+        res = solver.solve(raise_error=False)
         st = res.info.status_val
         if st == osqp.SolverStatus.OSQP_SOLVED:
             return np.array(res.x), "optimal"
@@ -427,12 +448,17 @@ class TunnelMPC:
             return np.array(res.x), "inaccurate"
         if st == osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED:
             raise _Failure("budget")
+        if st == osqp.SolverStatus.OSQP_MAX_ITER_REACHED:
+            # ADMM stalls on rare, badly conditioned instances: second chance with the
+            # interior-point Clarabel (via qpsolvers) on the same QP
+            return self._solve_generic(P, q, backend="clarabel")
         raise _Failure("solver_failed")
 
-    def _solve_generic(self, P: np.ndarray, q: np.ndarray) -> tuple[np.ndarray, str]:
+    def _solve_generic(self, P: np.ndarray, q: np.ndarray, backend: str | None = None
+                       ) -> tuple[np.ndarray, str]:
         A, lo, hi = self._A_dense, self._l, self._u
         nw = self._nw
-        if callable(self.solver):
+        if backend is None and callable(self.solver):
             w = self.solver(P, q, A.copy(), lo.copy(), hi.copy())
             if w is None:
                 raise _Failure("solver_failed")
@@ -452,8 +478,8 @@ class TunnelMPC:
 
         prob = qpsolvers.Problem(sp.csc_matrix(P), q, sp.csc_matrix(Gm), hv, lb=self._w_lo,
                                  ub=self._w_hi)
-        sol = qpsolvers.solve_problem(prob, solver=self.solver.removeprefix("qpsolvers:"),
-                                      verbose=False)
+        name = backend or self.solver.removeprefix("qpsolvers:")
+        sol = qpsolvers.solve_problem(prob, solver=name, verbose=False)
         if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
             raise _Failure("solver_failed")
         return np.asarray(sol.x, dtype=float), "optimal"
@@ -746,4 +772,6 @@ class TunnelMPC:
                        options={"maxiter": maxiter, "ftol": 1e-12})
         wr = np.clip(res.x, self._w_lo, self._w_hi)
         feas = bool(np.min(cons(wr)) >= -1e-6)
-        return wr.reshape(N, W), float(obj(wr)), bool(res.success) and feas
+        # status 8 ("positive directional derivative in line search") is SLSQP stalling at
+        # machine precision at the optimum; accept it when the point is feasible
+        return wr.reshape(N, W), float(obj(wr)), bool(res.status in (0, 8)) and feas

@@ -1,0 +1,258 @@
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from tunnelqp.errors import InvalidParameterError, InvalidRobotError
+from tunnelqp.mpc import TunnelMPC
+from tunnelqp.path import PathPolynomial
+from tunnelqp.robots import Bicycle, Omnidirectional, Robot, Unicycle
+
+DT = 0.2
+N = 5
+ROBOTS = [Unicycle(0.25), Omnidirectional(0.2), Bicycle(0.3)]
+IDS = ["unicycle", "omni", "bicycle"]
+S_FIT = np.linspace(0.0, N, 51)
+
+
+def fit(points: np.ndarray, r0: np.ndarray) -> PathPolynomial:
+    return PathPolynomial.fit(S_FIT, points, 10, r0, N=N)
+
+
+def random_path(rng: np.random.Generator, r0: np.ndarray, dp: float) -> PathPolynomial:
+    """A smooth random curve from r0 with speed <= dp per unit s (random heading and bending)."""
+    heading = rng.uniform(-np.pi, np.pi)
+    curv = rng.uniform(-0.6, 0.6)
+    speed = dp * rng.uniform(0.2, 1.0)
+    ang = heading + curv * S_FIT
+    steps = speed * np.column_stack([np.cos(ang), np.sin(ang)]) * (S_FIT[1] - S_FIT[0])
+    pts = r0 + np.vstack([[0.0, 0.0], np.cumsum(steps[:-1], axis=0)])
+    return fit(pts, r0)
+
+
+def random_state(robot: Robot, rng: np.random.Generator, p: np.ndarray) -> np.ndarray:
+    x = robot.initial_state(p, rng.uniform(-np.pi, np.pi))
+    if isinstance(robot, Bicycle):
+        x[3] = rng.uniform(-robot.max_steering, robot.max_steering)
+    return x
+
+
+def segment_in_tunnel(path: PathPolynomial, p: np.ndarray, p1: np.ndarray, e_max: float,
+                      s_max: float = N) -> bool:
+    """Independent dense check: every point of [p, p1] is within e_max of some r(s)."""
+    q = p + np.linspace(0, 1, 101)[:, None] * (p1 - p)
+    r = path(np.linspace(0.0, s_max, 2001))
+    d = np.sqrt(np.min(np.sum((q[:, None] - r[None]) ** 2, axis=2), axis=1))
+    return bool(np.all(d <= e_max + 1e-9))
+
+
+def check_returned(robot: Robot, x: np.ndarray, sol, path, e_max: float) -> None:
+    assert sol.certified
+    u = sol.u
+    assert np.all(u >= robot.u_min - 1e-9) and np.all(u <= robot.u_max + 1e-9)
+    x1 = robot.f(x, u, DT)
+    assert robot.state_in_bounds(x1, tol=1e-6)
+    p, p1 = x[:2], x1[:2]
+    if sol.fallback_reason is not None:
+        np.testing.assert_array_equal(p1, p)  # stand still (and turn)
+    else:
+        assert segment_in_tunnel(path, p, p1, e_max)
+    assert sol.x_pred.shape == (N + 1, robot.nx) and sol.s_pred[0] == 0.0
+    assert np.all(np.diff(sol.s_pred) >= -1e-12) and sol.s_pred[-1] <= N + 1e-9
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None:
+    rng = np.random.default_rng(10)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
+    c = math.cos(math.pi / mpc.facets)
+    for _ in range(80):
+        p = rng.uniform(-3, 3, 2)
+        e_max = rng.uniform(0.05, 0.5)
+        off = rng.normal(size=2)
+        r0 = p + off / np.linalg.norm(off) * c * e_max * rng.uniform(0, 1)
+        path = random_path(rng, r0, robot.dp_max(DT))
+        x = random_state(robot, rng, p)
+        mpc.reset()
+        w, X, s = mpc._initial_guess(x, path, e_max, float(N))
+        # the trivial guess: stand still, ds = 0, and it satisfies every QP row
+        assert np.all(w[:, -1] == 0.0)
+        np.testing.assert_array_equal(X, np.tile(x, (N + 1, 1)))
+        G, ebar, _P, _q, Dst = mpc._build(x, w, X, s, robot.standstill(x), path, e_max)
+        mpc._qp_rows(G, ebar, Dst, X, w.ravel(), e_max, float(N))
+        Aw = mpc._A_dense @ w.ravel()
+        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
+        sol = mpc.solve(x, None, path, e_max)
+        assert sol.fallback_reason not in ("infeasible_start", "solver_failed")
+        check_returned(robot, x, sol, path, e_max)
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_random_cases_first_input_certified(robot: Robot) -> None:
+    """Seeded random states, paths, e_max and previous inputs; also warm-started sequences."""
+    rng = np.random.default_rng(20)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
+    found = 0
+    n = 350
+    for k in range(n):
+        p = rng.uniform(-3, 3, 2)
+        e_max = rng.uniform(0.03, 0.5)
+        r0 = p + rng.normal(size=2) * e_max * rng.uniform(0, 0.7)  # sometimes infeasible start
+        path = random_path(rng, r0, robot.dp_max(DT))
+        x = random_state(robot, rng, p)
+        u_prev = rng.uniform(robot.u_min, robot.u_max) if k % 2 else None
+        if k % 3:
+            mpc.reset()
+        sol = mpc.solve(x, u_prev, path, e_max)
+        check_returned(robot, x, sol, path, e_max)
+        if np.linalg.norm(r0 - p) > e_max * math.cos(math.pi / 16):
+            assert sol.fallback_reason == "infeasible_start"
+        found += sol.found
+    assert found > 0.5 * n  # the MPC is useful, not always the fallback
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+@pytest.mark.parametrize("mode", ["raise", "none", "garbage", "budget", "maxiter"])
+def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> None:
+    rng = np.random.default_rng(30)
+
+    def raising(*args):
+        raise RuntimeError("injected")
+
+    def garbage(P, q, A, l, u):
+        return rng.uniform(-10, 10, q.size)  # a "solution" that ignores the constraints
+
+    kwargs = {"raise": {"solver": raising}, "none": {"solver": lambda *a: None},
+              "garbage": {"solver": garbage}, "budget": {"budget": 1e-7},
+              "maxiter": {"osqp_settings": {"max_iter": 1, "check_termination": 1}}}[mode]
+    mpc = TunnelMPC(robot, N=N, dt=DT, **kwargs)
+    for _ in range(60):
+        p = rng.uniform(-3, 3, 2)
+        e_max = rng.uniform(0.05, 0.4)
+        path = random_path(rng, p + rng.normal(size=2) * 0.2 * e_max, robot.dp_max(DT))
+        x = random_state(robot, rng, p)
+        sol = mpc.solve(x, None, path, e_max)
+        check_returned(robot, x, sol, path, e_max)
+        if mode in ("raise", "none", "budget"):
+            assert not sol.found
+            expected = {"raise": "solver_exception", "none": "solver_failed",
+                        "budget": "budget"}[mode]
+            assert sol.fallback_reason in (expected, "infeasible_start")
+
+
+def anchored_line(p: np.ndarray, direction: np.ndarray, dp: float) -> PathPolynomial:
+    """Straight path through the origin along `direction`, starting at the projection of p,
+    blended so that r(0) = p exactly."""
+    d = direction / np.linalg.norm(direction)
+    s0 = float(p @ d)
+    pts = (s0 + dp * S_FIT)[:, None] * d + (p - s0 * d) * np.exp(-2 * S_FIT)[:, None]
+    return fit(pts, p)
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_straight_path_ahead_accelerates_to_vmax(robot: Robot) -> None:
+    mpc = TunnelMPC(robot, N=N, dt=DT)
+    x = robot.initial_state([0.0, 0.0], 0.0)
+    u = None
+    for _ in range(20):
+        path = anchored_line(x[:2], np.array([1.0, 0.0]), robot.dp_max(DT))
+        sol = mpc.solve(x, u, path, 0.2)
+        check_returned(robot, x, sol, path, 0.2)
+        u = sol.u
+        x = robot.f(x, u, DT)
+    assert sol.found
+    vmax = robot.u_max[0]
+    assert u[0] == pytest.approx(vmax, abs=1e-2)
+    assert abs(x[1]) < 0.05
+
+
+@pytest.mark.parametrize("robot", [ROBOTS[0], ROBOTS[2]], ids=["unicycle", "bicycle"])
+def test_path_behind_turns_and_stays_in_tunnel(robot: Robot) -> None:
+    mpc = TunnelMPC(robot, N=N, dt=DT)
+    x = robot.initial_state([0.0, 0.0], 0.0)  # facing +x, path goes to -x
+    e_max = 0.2
+    u = None
+    for _ in range(40):
+        path = anchored_line(x[:2], np.array([-1.0, 0.0]), robot.dp_max(DT))
+        sol = mpc.solve(x, u, path, e_max)
+        check_returned(robot, x, sol, path, e_max)
+        u = sol.u
+        x = robot.f(x, u, DT)
+        assert abs(x[1]) <= e_max + 1e-9  # never drives off the tunnel around the line
+    if isinstance(robot, Unicycle):
+        assert math.cos(x[2]) < -0.9  # turned around
+        assert x[0] < -1.0  # and drives along the path
+
+
+@pytest.mark.parametrize("robot", ROBOTS[:2], ids=IDS[:2])
+def test_converges_to_goal_at_path_end(robot: Robot) -> None:
+    goal = np.array([2.0, 1.0])
+    mpc = TunnelMPC(robot, N=N, dt=DT)
+    x = robot.initial_state([0.0, 0.0], math.atan2(1.0, 2.0))
+    u = None
+    dp = robot.dp_max(DT)
+    for _ in range(80):
+        p = x[:2]
+        d = goal - p
+        L = float(np.linalg.norm(d))
+        # path towards the goal, then resting there (smooth saturation keeps the fit accurate)
+        t = np.minimum(1.0, dp * S_FIT / max(L, 1e-12))
+        pts = p + (3 * t**2 - 2 * t**3)[:, None] * d if L > 1e-9 else np.tile(p, (S_FIT.size, 1))
+        path = fit(pts, p)
+        sol = mpc.solve(x, u, path, 0.2)
+        check_returned(robot, x, sol, path, 0.2)
+        u = sol.u
+        x = robot.f(x, u, DT)
+    assert np.linalg.norm(x[:2] - goal) < 0.05
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+@pytest.mark.parametrize("tunnel", ["polygon", "socp"])
+def test_iterated_rti_matches_nlp_reference(robot: Robot, tunnel: str) -> None:
+    rng = np.random.default_rng(40)
+    mpc = TunnelMPC(robot, N=N, dt=DT, tunnel=tunnel, max_iterations=300, budget=10.0)
+    checked = 0
+    for _ in range(3):
+        p = rng.uniform(-2, 2, 2)
+        e_max = rng.uniform(0.1, 0.4)
+        path = random_path(rng, p, robot.dp_max(DT))
+        d0 = path(1.0) - p
+        x = robot.initial_state(p, math.atan2(d0[1], d0[0]) + rng.uniform(-0.5, 0.5))
+        mpc.reset()
+        sol = mpc.solve(x, None, path, e_max)
+        assert sol.found
+        w_rti = np.column_stack([sol.u_seq, sol.ds])
+        _w1, c1, ok1 = mpc.reference_solution(x, None, path, e_max)
+        _w2, c2, ok2 = mpc.reference_solution(x, None, path, e_max, w0=w_rti)
+        refs = [c for c, ok in ((c1, ok1), (c2, ok2)) if ok]
+        assert refs, "reference NLP failed"
+        ref = min(refs)
+        assert sol.cost <= ref + 1e-3 * abs(ref)
+        checked += 1
+    assert checked == 3
+
+
+def test_bad_input() -> None:
+    robot = Unicycle(0.25)
+    path = anchored_line(np.zeros(2), np.array([1.0, 0.0]), 0.3)
+    mpc = TunnelMPC(robot)
+    with pytest.raises(InvalidRobotError, match="state must have shape"):
+        mpc.solve(np.zeros(2), None, path, 0.2)
+    with pytest.raises(InvalidRobotError, match="not finite"):
+        mpc.solve(np.array([0.0, np.nan, 0.0]), None, path, 0.2)
+    with pytest.raises(InvalidRobotError, match="input must have shape"):
+        mpc.solve(np.zeros(3), np.zeros(3), path, 0.2)
+    for e in (0.0, -1.0, float("inf"), "x"):
+        with pytest.raises(InvalidParameterError, match="e_max"):
+            mpc.solve(np.zeros(3), None, path, e)
+    with pytest.raises(InvalidParameterError, match="path"):
+        mpc.solve(np.zeros(3), None, object(), 0.2)
+    with pytest.raises(InvalidRobotError, match="state bounds"):
+        TunnelMPC(Bicycle(0.3)).solve(np.array([0, 0, 0, 1.0]), None, path, 0.2)
+    for kw, match in [({"N": 0}, "N"), ({"facets": 2}, "facets"), ({"dt": -1.0}, "dt"),
+                      ({"R": (1.0,)}, "R"), ({"tunnel": "cone"}, "tunnel"),
+                      ({"solver": "nosuchsolver"}, "solver"), ({"budget": 0.0}, "budget")]:
+        with pytest.raises(InvalidParameterError, match=match):
+            TunnelMPC(robot, **kw)
