@@ -140,7 +140,7 @@ def _error_bound_kernel(r0, a, dcoef, N, sv, pts, n_grid, d1, d2):
         cur = math.hypot(val[i, 0] - ref[i, 0], val[i, 1] - ref[i, 1])
         eps = max(eps, 0.5 * (prev + cur + L * h))
         prev = cur
-    return eps
+    return eps, L
 
 
 @functools.lru_cache(maxsize=64)
@@ -384,7 +384,13 @@ def _polyline(sv: np.ndarray, pts: np.ndarray, s: Any) -> np.ndarray:
 
 # ---------------------------------------------------------------------------- error bound
 def fit_error_bound(
-    poly: PathPolynomial, s: np.ndarray, samples: np.ndarray, *, per_unit: int = ERROR_GRID_PER_UNIT
+    poly: PathPolynomial,
+    s: np.ndarray,
+    samples: np.ndarray,
+    *,
+    per_unit: int = ERROR_GRID_PER_UNIT,
+    margin: float | None = None,
+    max_points: int = 20_000,
 ) -> float:
     r"""Guaranteed upper bound of :math:`\max_{s \in [0, N]} \|\hat r(s) - r(s)\|`.
 
@@ -398,13 +404,20 @@ def fit_error_bound(
     :math:`[a, b]`, :math:`g \le \min(g_a + L(s-a), g_b + L(b-s)) \le (g_a + g_b + L h)/2`, so
 
     .. math:: \epsilon = \max_j \tfrac12 (g_j + g_{j+1} + L h) \ge \sup_{[0,N]} g.
+
+    With ``margin`` given, the grid is refined (once, up to ``max_points``) until the
+    Lipschitz term :math:`Lh/2` is at most ``margin``, so a small tunnel (small rho) is not
+    eaten by the discretisation margin.
     """
     N = poly.N
     n = max(math.ceil(per_unit * N) + 1, 3)
     s = np.ascontiguousarray(s, dtype=float)
     samples = np.ascontiguousarray(samples, dtype=float)
     d1, d2 = poly.derivative_bounds()
-    eps = _error_bound_kernel(poly.r0, poly.a, poly._dcoef, N, s, samples, n, d1, d2)
+    eps, L = _error_bound_kernel(poly.r0, poly.a, poly._dcoef, N, s, samples, n, d1, d2)
+    if margin is not None and margin > 0 and 0.5 * L * N / (n - 1) > margin and n < max_points:
+        n = min(max_points, math.ceil(0.5 * L * N / margin) + 1)
+        eps, L = _error_bound_kernel(poly.r0, poly.a, poly._dcoef, N, s, samples, n, d1, d2)
     return eps * (1.0 + 1e-12) + 1e-15
 
 
@@ -530,12 +543,12 @@ def _cut(s: np.ndarray, pts: np.ndarray, s_cut: float) -> tuple[np.ndarray, np.n
 
 
 def _fit(s: np.ndarray, pts: np.ndarray, r0: np.ndarray, N: float, degree: int,
-         per_unit: int) -> tuple[PathPolynomial, float]:
+         per_unit: int, margin: float) -> tuple[PathPolynomial, float]:
     n_fit = max(math.ceil(per_unit * N) + 1, 2 * degree + 1)
     sf = np.linspace(0.0, N, n_fit)
     y = _polyline_eval(s, pts, sf) - r0
     poly = PathPolynomial.from_factored(r0, _design_pinv(n_fit, degree) @ y, N)
-    return poly, fit_error_bound(poly, s, pts)
+    return poly, fit_error_bound(poly, s, pts, margin=margin)
 
 
 def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.ndarray,
@@ -712,14 +725,15 @@ def reference_path(
     # ---- fit with a guaranteed error bound
     t0 = time.perf_counter()
     target = E_MAX_FRACTION * rho
+    margin = 0.05 * rho  # discretisation share of epsilon (grid refined when needed)
     fit_status = "ok"
-    poly, eps = _fit(sv, pts, r0, N, degree, FIT_SAMPLES_PER_UNIT)
+    poly, eps = _fit(sv, pts, r0, N, degree, FIT_SAMPLES_PER_UNIT, margin)
     if rho - eps < target:
         best = (eps, poly, degree)
         candidates = [(degree, 4 * FIT_SAMPLES_PER_UNIT)]
         candidates += [(d, 4 * FIT_SAMPLES_PER_UNIT) for d in range(degree - 2, 2, -2)]
         for d, per_unit in candidates:
-            pl, e = _fit(sv, pts, r0, N, d, per_unit)
+            pl, e = _fit(sv, pts, r0, N, d, per_unit, margin)
             if e < best[0]:
                 best = (e, pl, d)
             if rho - e >= target:
@@ -740,7 +754,7 @@ def reference_path(
                     break
                 sc, pc = _cut(sv, pts, s_cut)
                 sc, pc = np.r_[sc, N], np.vstack([pc, pc[-1]])
-                poly, eps = _fit(sc, pc, r0, N, degree, 4 * FIT_SAMPLES_PER_UNIT)
+                poly, eps = _fit(sc, pc, r0, N, degree, 4 * FIT_SAMPLES_PER_UNIT, margin)
                 if rho - eps >= target:
                     sv, pts = sc, pc
             fit_status = "shortened"
