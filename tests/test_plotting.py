@@ -233,12 +233,15 @@ def test_initial_reference_set_is_the_free_part_of_the_ball(seed):
     dilated = list(shapely.buffer(shapely.points(centres), rng.uniform(0.2, 0.6, 5)))
     p = rng.uniform(0, 3, 2)
     rho = float(rng.uniform(0.1, 0.5))
-    P0 = plotting.initial_reference_set(p, rho, dilated)
-    ball = shapely.Point(p).buffer(rho, quad_segs=16)
+    f = float(rng.uniform(0.2, 1.0))
+    P0 = plotting.initial_reference_set(p, rho, dilated, fraction=f)
+    ball = shapely.Point(p).buffer(f * rho, quad_segs=16)
     assert P0.difference(ball).area < 1e-12
     assert shapely.union_all(dilated).intersection(P0).area < 1e-12
     np.testing.assert_allclose(P0.area + ball.intersection(shapely.union_all(dilated)).area,
                                ball.area, rtol=1e-9, atol=1e-12)
+    with pytest.raises(ValueError, match="fraction"):
+        plotting.initial_reference_set(p, rho, dilated, fraction=0.0)
 
 
 @pytest.mark.parametrize("seed", range(5))
@@ -449,6 +452,6 @@ def test_workspace_cases_from_real_runs():
     p0 = _by_gid(axes[0], "P0")
     assert len(p0) == 2
     areas = sorted(_patch_area(p) for p in p0)
-    rho0 = runs[0][0].controller_params().rho0
-    assert areas[0] < 0.95 * math.pi * rho0**2  # the squeezed start: only part of its ball
-    assert areas[1] > 0.99 * math.pi * rho0**2  # the free position: the whole ball
+    r = plotting.P0_FRACTION * runs[0][0].controller_params().rho0
+    assert areas[0] < 0.95 * math.pi * r**2  # the squeezed start: only part of its ball
+    assert areas[1] > 0.99 * math.pi * r**2  # the free position: the whole ball B(p, rho/2)

@@ -2,20 +2,18 @@
 
 The colour code follows the captions of the paper's Fig. 3 and Fig. 4:
 
-==============================================  ==========================================
-obstacles :math:`\\mathcal{O}` at time t         grey regions
-rho-dilated obstacles :math:`\\mathcal{O}^\\rho`  yellow regions
-star world :math:`\\mathcal{O}^\\star`            red regions, reference points x_r red dots
-reference path :math:`\\mathcal{P}`              green line
-tunnel boundary of P (+) E, E = B(0, e_max)     dashed red line
-predicted trajectory h(x_i), i = 0..N           dotted black line
-last reference point r̂(s_N)                    blue cross
-robot                                          yellow triangle along the heading
-travelled path                                 solid black line
-goal p_g                                       black star
-guiding vector field                           blue arrows
-initial reference set P0 = B(p, rho) ∩ F^rho    green region
-==============================================  ==========================================
+- obstacles O at time t: grey regions;
+- rho-dilated obstacles O^rho: yellow regions;
+- star world O*: red regions, reference points x_r as red dots;
+- reference path P: green line;
+- tunnel boundary of P (+) E, E = B(0, e_max): dashed red line;
+- predicted trajectory h(x_i), i = 0..N: dotted black line;
+- last reference point r̂(s_N): blue cross;
+- robot: yellow triangle pointing along the heading;
+- travelled path: solid black line (dashed in the Fig. 3 panels, as in the paper);
+- goal p_g: black star; start: open square;
+- guiding vector field: blue arrows;
+- initial reference set P0 = B(p, rho/2) ∩ F^rho (our workspace's design change): green region.
 
 Every artist carries a ``gid`` (``"obstacle"``, ``"dilated"``, ``"star"``, ``"reference_point"``,
 ``"path"``, ``"tunnel"``, ``"prediction"``, ``"last_reference"``, ``"robot"``, ``"travelled"``,
@@ -280,13 +278,21 @@ def _lines_xy(geom) -> np.ndarray:
     return np.insert(coords, breaks, np.nan, axis=0)
 
 
-def initial_reference_set(p, rho: float, dilated) -> Any:
-    r"""The initial reference set :math:`\mathcal{P}^0 = B(p, \rho) \cap \mathcal{F}^\rho`.
+#: Radius of the initial reference set as a fraction of rho (tunnelqp.workspace's design
+#: change; the paper uses the whole ball, fraction 1).
+P0_FRACTION = 0.5
+
+
+def initial_reference_set(p, rho: float, dilated, fraction: float = P0_FRACTION) -> Any:
+    r"""The initial reference set :math:`\mathcal{P}^0 = B(p, f\rho) \cap \mathcal{F}^\rho`.
 
     :math:`\mathcal{F}^\rho` is the plane minus the rho-dilated obstacles ``dilated``
-    (:math:`\mathcal{O}^\rho`, as in ``StarWorld.dilated``).
+    (:math:`\mathcal{O}^\rho`, as in ``StarWorld.dilated``); :math:`f` is ``fraction``
+    (0.5 in :func:`tunnelqp.workspace.modify_workspace`, 1 in the paper).
     """
-    ball = shapely.Point(np.asarray(p, dtype=float)).buffer(float(rho), quad_segs=16)
+    if not 0.0 < fraction <= 1.0:
+        raise ValueError(f"fraction must lie in (0, 1], got {fraction!r}")
+    ball = shapely.Point(np.asarray(p, dtype=float)).buffer(float(fraction * rho), quad_segs=16)
     dil = np.asarray(list(dilated), dtype=object)
     if dil.size == 0:
         return ball
@@ -602,8 +608,9 @@ def plot_workspace_cases(
     :math:`\mathcal{O}^\star` (red) of the first control step, the guiding field (blue arrows),
     the reference path from :math:`r^0` (green), the closed-loop robot path (dashed black) from
     the start (square) to the goal (star).  Panel (a) also shows the initial reference set
-    :math:`\mathcal{P}^0 = B(p, \rho) \cap \mathcal{F}^\rho` (green) for the start position and
-    for ``extra_position`` (default: a point close to an obstacle, where rho is reduced).
+    :math:`\mathcal{P}^0 = B(p, f\rho) \cap \mathcal{F}^\rho` (green; f = ``P0_FRACTION``,
+    our workspace's design change) for the start position and for ``extra_position`` (default:
+    a point whose P0 is of the other kind, see ``_default_extra_position``).
 
     Parameters
     ----------
@@ -689,10 +696,11 @@ def _state_at(robot, x: np.ndarray, p: np.ndarray) -> np.ndarray:
 def _default_extra_position(scenario) -> np.ndarray:
     """A second robot position for Fig. 3a whose P0 is of the other kind than the start's.
 
-    P0 = B(p, rho) minus O^rho is the whole ball when p is at least 2 rho from every
-    (robot-radius dilated) obstacle.  If the start is that free, the point returned is squeezed
-    (distance in (0.1, 0.6) rho0: p itself lies in O^rho, so r0 != p); otherwise it is a point
-    with distance >= 2.2 rho0 (the whole ball; margin for the conservative buffer).
+    P0 = B(p, f rho) minus O^rho is the whole ball when p is at least (1 + f) rho from every
+    (robot-radius dilated) obstacle.  If the start is 2.2 rho0 free, the point returned is
+    squeezed (distance in (0.1, 0.6) rho0: p itself lies in O^rho, so r0 != p); otherwise it is a
+    point with distance >= 2.2 rho0 (the whole ball, for any f <= 1, with a margin for the
+    conservative buffer).
     Deterministic: the candidate nearest the start on a 0.1 m grid within 3 m.
     """
     dil = shapely.union_all(np.asarray(_dilated_obstacles(scenario, 0.0), dtype=object))
