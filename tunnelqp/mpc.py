@@ -33,11 +33,10 @@ Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
 
 Formulation: **condensed**.  The states are eliminated, so the QP has only
 :math:`N(n_u + 1)` variables (15 for the unicycle with N = 5), a dense upper-triangular
-:math:`P` and a block-lower-triangular tunnel block.  ``scripts/bench_mpc.py --sparse``
-measures the sparse alternative (states kept as variables with equality constraints) with the
-same persistent OSQP workspace; at N = 5 the condensed QP was faster both to assemble and to
-solve (fewer variables, no equality rows, the assembly is a handful of tiny matmuls), so only
-the condensed form is implemented here.  The persistent OSQP workspace keeps a fixed sparsity
+:math:`P` and a block-lower-triangular tunnel block; the assembly is a handful of tiny matmuls.
+The sparse alternative (states as variables, equality rows) has NOT been measured yet (open
+item): the choice rests on the smaller KKT system, not on a benchmark.
+The persistent OSQP workspace keeps a fixed sparsity
 pattern (dense blocks are stored as full patterns, explicit zeros included) and only its
 numbers are updated each step (``update(Px=, q=, Ax=, l=, u=)``, warm start, no polishing).
 
