@@ -124,9 +124,15 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
         return False
     if len(dilated) == 0:
         return True
+    # unchanged obstacles were covered when the previous world was built (exactly, up to the
+    # last bit of the overlay: a boundary-sharing `within` test would reject them)
+    old = {g.wkb for g in previous.dilated}
+    todo = np.array([g.wkb not in old for g in dilated], dtype=bool)
+    if not todo.any():
+        return True
     shapely.prepare(polys)
-    pairs = shapely.STRtree(polys).query(dilated, predicate="within")
-    return bool(np.isin(np.arange(len(dilated)), pairs[0]).all())
+    pairs = shapely.STRtree(polys).query(dilated[todo], predicate="within")
+    return bool(np.isin(np.arange(int(todo.sum())), pairs[0]).all())
 
 
 def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,

@@ -1,0 +1,174 @@
+"""Tests of the workspace modification (tunnelqp.workspace, Algorithm 1 of the paper)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from test_starworld import (
+    CORRIDOR_GOAL,
+    CORRIDOR_STATES,
+    assert_valid_world,
+    circle,
+    corridor_obstacles,
+    random_scene,
+    static_obstacles,
+)
+
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
+from tunnelqp.geometry import conservative_buffer
+from tunnelqp.workspace import modify_workspace
+
+BUDGET = 1.0  # generous: these tests are about correctness, not about the 20 ms default
+
+
+def check_references(w, obstacles, p, goal, p0_fraction=0.5):
+    """r0 in P0 = B(p, f rho) ∩ F^rho with margin, rg in F^rho, rho-dilation stored."""
+    D = conservative_buffer(np.array(obstacles, dtype=object), w.rho)
+    assert all(a.equals_exact(b, 1e-12) for a, b in zip(D, w.dilated, strict=True))
+    assert np.linalg.norm(w.r0 - np.asarray(p)) <= p0_fraction * w.rho + 1e-12
+    assert shapely.distance(D, shapely.Point(w.r0)).min() > 0
+    assert shapely.distance(D, shapely.Point(w.rg)).min() > 0
+    if not w.goal_projected:
+        assert np.array_equal(w.rg, np.asarray(goal, dtype=float))
+    for k in ("rho", "starify", "convexify", "total"):
+        assert w.timings[k] >= 0.0
+    assert_valid_world(w, D)
+
+
+def test_static_scene():
+    obs = static_obstacles()
+    w = modify_workspace(obs, (0.0, -2.0), (2.0, 2.0), budget=BUDGET)
+    assert w.status == "complete" and w.rho == 0.3
+    assert np.array_equal(w.r0, [0.0, -2.0]) and not w.goal_projected
+    assert [o.members for o in w.obstacles] == [(0, 1, 2, 3, 4)]
+    assert not w.obstacles[0].convexified
+    check_references(w, obs, (0.0, -2.0), (2.0, 2.0))
+
+
+def test_static_goal_in_obstacle_is_projected_and_convexified():
+    obs = static_obstacles([circle((2.0, 4.9), 0.2)])
+    w = modify_workspace(obs, (0.0, -2.0), (2.0, 5.0), budget=BUDGET)
+    assert w.goal_projected and not np.array_equal(w.rg, [2.0, 5.0])
+    # rg is the nearest free point: no free point closer to the goal than rg (up to margin)
+    U = shapely.union_all(w.dilated)
+    assert shapely.distance(U.boundary, shapely.Point(2.0, 5.0)) >= \
+        np.linalg.norm(w.rg - [2.0, 5.0]) - 1e-3
+    check_references(w, obs, (0.0, -2.0), (2.0, 5.0))
+
+
+@pytest.mark.parametrize(("t", "p"), CORRIDOR_STATES)
+def test_corridor_scene(t, p):
+    obs = corridor_obstacles(t)
+    w = modify_workspace(obs, p, CORRIDOR_GOAL, t, budget=BUDGET)
+    assert w.status == "complete"
+    check_references(w, obs, p, CORRIDOR_GOAL)
+    if 1.0 < t < 5.5:  # the circle is in the lower corridor: it merges with both walls
+        assert any(set(o.members) >= {0, 1, 3} for o in w.obstacles)
+
+
+def test_rho_is_reduced_near_an_obstacle():
+    obs = [circle((0.0, 0.0), 1.0)]
+    for gap in (0.2, 0.1, 0.05, 0.02):
+        p = (1.0 + gap, 0.0)
+        w = modify_workspace(obs, p, (5.0, 5.0), budget=BUDGET)
+        assert w.rho <= 0.3 and w.rho < gap / 0.5 + 1e-12  # P0 needs dist(p, O) >= (1-f) rho
+        check_references(w, obs, p, (5.0, 5.0))
+        # the rho loop stops at the first admissible value: rho / gamma was not admissible
+        assert w.rho == 0.3 or 0.5 * (2 * w.rho) >= gap - 0.01
+
+
+def test_r0_differs_from_p_when_p_is_not_in_free_space():
+    obs = [circle((0.0, 0.0), 1.0)]
+    p = (1.2, 0.0)  # 0.2 from the obstacle, < rho = 0.3: r0 moves away, within rho/2
+    w = modify_workspace(obs, p, (5.0, 5.0), budget=BUDGET)
+    assert w.rho == 0.3 and w.r0[0] > 1.2
+    check_references(w, obs, p, (5.0, 5.0))
+
+
+def test_robot_in_collision_raises_with_distance():
+    obs = [circle((0.0, 0.0), 1.0)]
+    with pytest.raises(RobotInCollisionError) as exc:
+        modify_workspace(obs, (0.5, 0.0), (5.0, 5.0))
+    assert exc.value.distance == 0.0 and "inside obstacle 0" in str(exc.value)
+    with pytest.raises(RobotInCollisionError) as exc:
+        modify_workspace(obs, (1.0055, 0.0), (5.0, 5.0))
+    assert 0.0 < exc.value.distance < 0.01 and "m from the nearest obstacle" in str(exc.value)
+
+
+def test_tiny_budget_gives_valid_fallback():
+    obs = static_obstacles()
+    w = modify_workspace(obs, (0.0, -2.0), (2.0, 2.0), budget=1e-7)
+    assert w.status == "fallback" and "budget" in w.reason and not w.disjoint
+    check_references(w, obs, (0.0, -2.0), (2.0, 2.0))
+
+
+def test_reuse_of_previous_world():
+    obs = static_obstacles()
+    w1 = modify_workspace(obs, (0.0, -2.0), (2.0, 2.0), budget=BUDGET)
+    p2 = (0.05, -1.95)
+    w2 = modify_workspace(obs, p2, (2.0, 2.0), previous=w1, budget=BUDGET)
+    assert w2.status == "reused" and w2.obstacles is w1.obstacles
+    assert np.array_equal(w2.r0, p2)
+    check_references(w2, obs, p2, (2.0, 2.0))
+    # an obstacle moved out of the previous star obstacle: no reuse
+    moved = [*obs[:4], shapely.affinity.translate(obs[4], 1.0, 0.0)]
+    w3 = modify_workspace(moved, p2, (2.0, 2.0), previous=w1, budget=BUDGET)
+    assert w3.status == "complete"
+    check_references(w3, moved, p2, (2.0, 2.0))
+
+
+def test_no_obstacles_and_duck_typed_obstacles():
+    w = modify_workspace([], (0.0, 0.0), (1.0, 1.0))
+    assert w.status == "complete" and w.obstacles == () and w.rho == 0.3
+
+    class Moving:
+        def at(self, t):
+            return circle((t, 0.0), 0.5)
+
+    w = modify_workspace([Moving()], (3.0, 3.0), (-3.0, -3.0), t=1.0, budget=BUDGET)
+    assert w.obstacles[0].polygon.contains(shapely.Point(1.0, 0.0))
+    assert not w.obstacles[0].polygon.contains(shapely.Point(0.0, 0.0)) or \
+        w.obstacles[0].polygon.area > circle((0, 0), 0.8).area
+
+
+def test_bad_input():
+    obs = static_obstacles()
+    with pytest.raises(InvalidParameterError, match="gamma"):
+        modify_workspace(obs, (0, -2), (2, 2), gamma=1.5)
+    with pytest.raises(InvalidParameterError, match="rho0"):
+        modify_workspace(obs, (0, -2), (2, 2), rho0=-1.0)
+    with pytest.raises(InvalidParameterError, match="p0_fraction"):
+        modify_workspace(obs, (0, -2), (2, 2), p0_fraction=0.0)
+    with pytest.raises(InvalidParameterError, match="goal"):
+        modify_workspace(obs, (0, -2), (np.nan, 2))
+    with pytest.raises(InvalidObstacleError, match=r"obstacles\[1\]"):
+        modify_workspace([obs[0], "wall"], (0, -2), (2, 2))
+    with pytest.raises(InvalidObstacleError, match="non-finite"):
+        modify_workspace([shapely.Polygon([(0, 0), (1, 0), (np.inf, 1)])], (0, -2), (2, 2))
+
+
+def test_inputs_not_mutated_and_deterministic():
+    obs, p, goal = random_scene(7, n=12)
+    wkb = [g.wkb for g in obs]
+    w1 = modify_workspace(obs, p, goal, rng=np.random.default_rng(1), budget=BUDGET)
+    w2 = modify_workspace(obs, p, goal, rng=np.random.default_rng(1), budget=BUDGET)
+    assert [g.wkb for g in obs] == wkb
+    assert w1.status == w2.status and len(w1.obstacles) == len(w2.obstacles)
+    for a, b in zip(w1.obstacles, w2.obstacles, strict=True):
+        assert a.polygon.equals_exact(b.polygon, 0.0) and np.array_equal(a.xr, b.xr)
+
+
+@pytest.mark.parametrize("seed", range(1000, 1150))
+def test_random_scenes(seed):
+    obs, p, goal = random_scene(seed, size=10.0 if seed % 3 else 6.0)  # denser every third
+    try:
+        w = modify_workspace(obs, p, goal, budget=BUDGET)
+    except RobotInCollisionError:
+        d = shapely.distance(shapely.union_all(obs), shapely.Point(p))
+        assert d < 0.3 / 64 * 1.01 + 1e-9
+        return
+    check_references(w, obs, p, goal)
+    assert math.isfinite(w.rho) and 0.3 / 64 <= w.rho <= 0.3
