@@ -458,6 +458,7 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
                 reach = shapely.distance(nxt, shapely.Point(p1)) <= HOLD_MARGIN
                 holds += int(reach.sum())
                 tau[idx[~reach]] += dt
+            tau[~moving] += dt  # a static obstacle cannot move into the robot
 
             pose = np.array([o.distance(p1, tau[j]) for j, o in enumerate(obs)]) - a
             check(pose, t + dt, "pose")
