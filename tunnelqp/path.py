@@ -21,7 +21,14 @@ import numpy as np
 from numpy.polynomial import chebyshev as C
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.field import PackedWorld, _field_point, _segment_clear, pack_world, segments_clear
+from tunnelqp.field import (
+    PackedWorld,
+    _field_batch,
+    _field_point,
+    _segment_clear,
+    pack_world,
+    segments_clear,
+)
 
 __all__ = [
     "PathPolynomial",
@@ -494,12 +501,16 @@ def _strictly_increasing(s: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np
 
 
 def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho: float,
-              dp_max: float) -> tuple[np.ndarray, np.ndarray] | None:
+              dp_max: float, rg: np.ndarray, crep: float, reactivity: float,
+              min_cos: float) -> tuple[np.ndarray, np.ndarray] | None:
     """Shifted previous path (points and arc-length s), or None when it cannot be reused.
 
     Reused when every segment of the previous polyline is clear of the current star world, it
     passes within rho of the robot position p, and the segment from r0 to its nearest point q
-    is clear; the new path is r0 -> q -> the rest of the previous path.
+    is clear; the new path is r0 -> q -> the rest of the previous path.  Beyond the paper, the
+    reused segments must also still follow the *current* field (cosine between each segment
+    and the field at its start >= ``min_cos``): a moving obstacle can change the field so that
+    a still-clear old path leads the wrong way (e.g. into a corridor that is being blocked).
     """
     P = np.asarray(getattr(previous, "samples", None), dtype=float)
     if P.ndim != 2 or P.shape[0] < 2 or P.shape[1] != 2 or not np.all(np.isfinite(P)):
@@ -531,6 +542,13 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
     seg = np.hypot(np.diff(pts[:, 0]), np.diff(pts[:, 1]))
     pts = pts[np.r_[True, seg > 1e-12]]
     seg = seg[seg > 1e-12]
+    if min_cos > -1.0 and pts.shape[0] > 2:
+        heads = pts[1:-1]
+        dirs = np.diff(pts[1:], axis=0) / seg[1:, None]
+        eta = _field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
+                           1.0 / reactivity, True)
+        if np.min(np.einsum("ij,ij->i", eta, dirs)) < min_cos:
+            return None
     s = np.r_[0.0, np.cumsum(seg)] / dp_max
     return pts, s
 
@@ -635,6 +653,7 @@ def reference_path(
     rho: float | None = None,
     ds: float = 0.25,
     ds_min: float = 1e-7,
+    buffer_angle: float = math.pi / 6,
 ) -> ReferencePath:
     r"""Receding-horizon reference path with polynomial approximation and error bound.
 
@@ -671,7 +690,10 @@ def reference_path(
         Horizon of :math:`s`.
     budget : float
         Wall-time budget of the integration [s]; on overrun the path is padded (status
-        ``"truncated"``).
+        ``"truncated"``).  At least one chunk of 64 steps is always integrated.
+    buffer_angle : float
+        Largest angle between a reused segment and the current field (``pi`` disables the
+        check, giving the paper's rule).
 
     Returns
     -------
@@ -708,7 +730,8 @@ def reference_path(
     pts = r0[None].copy()
     sv = np.zeros(1)
     if previous is not None and p is not None:
-        buf = _buffered(pw, previous, r0, _vec2(p, "p"), rho, dp_max)
+        buf = _buffered(pw, previous, r0, _vec2(p, "p"), rho, dp_max, rg, float(crep),
+                        float(reactivity), math.cos(buffer_angle))
         if buf is not None:
             pts, sv = buf
             reused = True
