@@ -119,7 +119,9 @@ def _add_regions(ax: Axes, geoms, gid: str, **style) -> list[PathPatch]:
             continue
         patch = PathPatch(path, **style)
         patch.set_gid(gid)
-        ax.add_patch(patch)
+        # add_artist, not add_patch: the limits are set explicitly, and add_patch's per-vertex
+        # data-limit update dominates the frame time of animations
+        ax.add_artist(patch)
         patches.append(patch)
     return patches
 
@@ -851,7 +853,11 @@ def animate(
     try:
         with writer.saving(fig, str(out), dpi):
             for k in range(n_frames):
-                ax.clear()
+                # remove the previous frame's artists but keep the axes (re-creating the ticks
+                # after ax.clear() costs more than drawing a frame)
+                for artist in list(ax.get_children()):
+                    if artist.get_gid() is not None or artist in ax.lines:
+                        artist.remove()
                 if infos:
                     plot_step(scenario, infos[k], ax, result=result, show_field=show_field)
                 else:
