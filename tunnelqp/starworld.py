@@ -29,6 +29,8 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 
@@ -744,7 +746,7 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     rg = _point(rg, "rg")
     parts, pidx = shapely.get_parts(arr, return_index=True)
     own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
-    seg = shapely.LineString([r0, rg]) if np.any(r0 != rg) else None
+    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
     out = []
     for P, o in zip(parts, own, strict=True):
         scale = math.sqrt(P.area)
@@ -771,31 +773,15 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
 # ---------------------------------------------------------------------------------------------
 
 
-class _UnionFind:
-    def __init__(self, n: int) -> None:
-        self.parent = np.arange(n)
-
-    def find(self, i: int) -> int:
-        p = self.parent
-        while p[i] != i:
-            p[i] = p[p[i]]
-            i = p[i]
-        return int(i)
-
-    def union(self, i: int, j: int) -> None:
-        a, b = self.find(i), self.find(j)
-        if a != b:
-            self.parent[max(a, b)] = min(a, b)
-
-
 def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
     """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
-    uf = _UnionFind(n)
-    for i, j in pairs.T:
-        if i != j:
-            uf.union(int(i), int(j))
-    roots = np.array([uf.find(i) for i in range(n)])
-    return [list(np.flatnonzero(roots == r)) for r in np.unique(roots)]
+    g = coo_matrix((np.ones(pairs.shape[1]), (pairs[0], pairs[1])), shape=(n, n))
+    _, labels = connected_components(g, directed=False)
+    order = np.argsort(labels, kind="stable")
+    cuts = np.flatnonzero(np.diff(labels[order])) + 1
+    comps = [sorted(int(i) for i in c) for c in np.split(order, cuts)]
+    comps.sort(key=lambda c: c[0])
+    return comps
 
 
 class _Failure(Exception):
@@ -917,7 +903,8 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
 def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: bool = True,
                         previous: StarWorld | None = None, budget: float = 0.02,
                         rng: np.random.Generator | None = None, rho: float = 0.0,
-                        owners: Sequence[int] | None = None) -> StarWorld:
+                        owners: Sequence[int] | None = None, _validated: bool = False
+                        ) -> StarWorld:
     r"""Disjoint star world containing ``polygons`` with ``r0`` and ``rg`` free (star-worlds
     algorithm, Dahlin & Karayiannidis 2022, Algorithm 2; convexification of Algorithm 1).
 
@@ -970,7 +957,10 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         raise InvalidParameterError(f"epsilon must be finite and > 0, got {epsilon!r}")
     if not (budget > 0):
         raise InvalidParameterError(f"budget must be > 0 seconds, got {budget!r}")
-    arr = _as_polygon_array(polygons)
+    if _validated:
+        arr = np.asarray(polygons, dtype=object)
+    else:
+        arr = _as_polygon_array(polygons)
     r0 = _point(r0, "r0")
     rg = _point(rg, "rg")
     rng = np.random.default_rng(0) if rng is None else rng
@@ -990,7 +980,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     hi = np.maximum(xy.max(axis=0), np.maximum(r0, rg))
     ext = float(max(hi - lo)) + 1.0
     box = shapely.box(*(lo - 2 * ext), *(hi + 2 * ext))
-    seg = shapely.LineString([r0, rg]) if np.any(r0 != rg) else shapely.Point(r0)
+    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
     scene = _Scene(polys, own_in[pidx], xy, off, _convex_flags(xy, off, 1e-12),
                    np.stack([_angle_extents(xy, off, float(r0[0]), float(r0[1])),
                              _angle_extents(xy, off, float(rg[0]), float(rg[1]))]), box, r0, rg,

@@ -119,7 +119,7 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     pts = shapely.points([r0, rg])
     if shapely.intersects(polys[:, None], pts[None, :]).any():
         return False
-    seg = shapely.LineString([r0, rg]) if np.any(r0 != rg) else shapely.Point(r0)
+    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
     if (shapely.distance(seg, shapely.points(previous.reference_points)) <= 1e-9).any():
         return False
     if len(dilated) == 0:
@@ -258,7 +258,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     reason="budget exceeded before cluster-and-starify")
     else:
         world = cluster_and_starify(dilated, r0, rg, epsilon=epsilon, make_convex=make_convex,
-                                    previous=previous, budget=remaining, rng=rng, rho=rho)
+                                    previous=previous, budget=remaining, rng=rng, rho=rho,
+                                    _validated=True)
     timings.update(starify=world.timings.get("starify", 0.0),
                    convexify=world.timings.get("convexify", 0.0))
     timings["total"] = time.perf_counter() - t_start
