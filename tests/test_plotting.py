@@ -455,3 +455,19 @@ def test_workspace_cases_from_real_runs():
     r = plotting.P0_FRACTION * runs[0][0].controller_params().rho0
     assert areas[0] < 0.95 * math.pi * r**2  # the squeezed start: only part of its ball
     assert areas[1] > 0.99 * math.pi * r**2  # the free position: the whole ball B(p, rho/2)
+
+
+def test_omnidirectional_robot_points_along_its_velocity():
+    sc, res = _simulate("omni_static", duration=1.0)
+    assert sc.robot.heading(res.states[0]) is None
+    for info in res.step_infos[1:]:
+        ax = plotting.plot_step(sc, info, result=res)
+        (tri,) = _by_gid(ax, "robot")
+        verts = tri.get_xy()[:3]
+        p = info.mpc.x_pred[0][:2]
+        tip = verts[np.argmax(np.linalg.norm(verts - p, axis=1))]
+        u = np.asarray(info.u)
+        if np.hypot(*u) > 1e-9:
+            angle = np.arctan2(*(tip - p)[::-1]) - np.arctan2(u[1], u[0])
+            assert abs(math.remainder(angle, 2 * math.pi)) < 1e-9
+        plt.close(ax.figure)

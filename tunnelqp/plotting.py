@@ -437,7 +437,11 @@ def plot_step(
         x_now = np.asarray(result.states[_nearest_index(result.times, t)], dtype=float)
     if x_now is not None:
         p = _positions(robot, x_now[None, :])[0]
-        _draw_robot(ax, p, _heading(robot, x_now), _robot_radius(robot))
+        u = np.asarray(info.u, dtype=float).ravel()
+        # robots without a heading (omnidirectional): point along the applied velocity
+        along_u = math.atan2(u[1], u[0]) if u.size >= 2 and np.hypot(u[0], u[1]) > 0 else None
+        _draw_robot(ax, p, _heading(robot, x_now, along_u if along_u is not None else math.pi / 2),
+                    _robot_radius(robot))
     elif info.r0 is not None:  # collision fallback without a state: mark r0
         ax.plot(*np.asarray(info.r0, dtype=float), "s", color=COLORS["robot"], mec="k")
 
