@@ -19,16 +19,18 @@ DEFAULT_QUAD_SEGS = 8
 def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
     r"""Factor by which to enlarge a buffer radius so shapely's arcs circumscribe the true arc.
 
-    shapely approximates a circular arc of radius :math:`r` by a polyline whose vertices
-    lie *on* the arc (an inscribed polygon), with :math:`q` segments per quarter circle,
-    i.e. a central angle :math:`\pi/(2q)` per segment.  The chord of such a segment is at
-    distance :math:`r\cos(\pi/(4q))` from the centre, so buffering by
-    :math:`r/\cos(\pi/(4q))` puts every chord at distance at least :math:`r`: the result
-    contains the exact Minkowski sum :math:`A \oplus B(0, r)`.
+    shapely (GEOS) approximates a circular arc of radius :math:`r` by a polyline whose vertices
+    lie *on* the arc (an inscribed polygon), nominally :math:`q` segments per quarter circle,
+    i.e. a central angle :math:`\pi/(2q)` per chord.  GEOS rounds the number of chords of each
+    round join, so a single chord can span up to 1.5 nominal steps, a central angle of
+    :math:`3\pi/(4q)` (measured; see ``tests/test_obstacles.py``).  Such a chord lies at distance
+    :math:`r\cos(3\pi/(8q))` from the centre, so buffering by :math:`r/\cos(3\pi/(8q))` puts
+    every chord at distance at least :math:`r`: the result contains the exact Minkowski sum
+    :math:`A \oplus B(0, r)`.
     """
     if quad_segs < 1:
         raise ValueError(f"quad_segs must be >= 1, got {quad_segs}")
-    return 1.0 / math.cos(math.pi / (4.0 * quad_segs))
+    return 1.0 / math.cos(3.0 * math.pi / (8.0 * quad_segs))
 
 
 def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS):
