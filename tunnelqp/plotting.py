@@ -750,7 +750,7 @@ def save_run_figures(scenario, result, out_dir) -> list[Path]:
     return written
 
 
-def save_figure(fig: Figure, path, *, dpi: int = 90, colors: int = 96) -> Path:
+def save_figure(fig: Figure, path, *, dpi: int = 90, colors: int = 192) -> Path:
     """Save ``fig`` as a small PNG (palette of at most ``colors`` colours, optimised) and close it.
 
     Figures in this module use few flat colours, so an adaptive palette keeps them visually
@@ -771,7 +771,7 @@ def save_figure(fig: Figure, path, *, dpi: int = 90, colors: int = 96) -> Path:
         buf.seek(0)
         with Image.open(buf) as im:
             rgb = im.convert("RGB")
-        rgb.quantize(colors=colors, method=Image.Quantize.MEDIANCUT).save(out, optimize=True)
+        rgb.quantize(colors=colors, method=Image.Quantize.FASTOCTREE).save(out, optimize=True)
         return out
     finally:
         plt.close(fig)
