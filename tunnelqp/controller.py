@@ -12,7 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from tunnelqp.errors import InvalidParameterError
+from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCollisionError
+from tunnelqp.mpc import TunnelMPC
+from tunnelqp.path import reference_path
+from tunnelqp.workspace import modify_workspace
 
 __all__ = ["ControllerParams", "StepInfo", "TunnelController"]
 
@@ -207,8 +210,6 @@ class TunnelController:
         *,
         rng: np.random.Generator | None = None,
     ) -> None:
-        from tunnelqp.mpc import TunnelMPC
-
         self.robot = robot
         self.params = params if params is not None else ControllerParams()
         p = self.params
@@ -265,10 +266,6 @@ class TunnelController:
         info : StepInfo
             What every stage computed, with statuses and wall times.
         """
-        from tunnelqp.errors import InvalidRobotError, RobotInCollisionError
-        from tunnelqp.path import reference_path
-        from tunnelqp.workspace import modify_workspace
-
         tic = time.perf_counter()
         robot, p = self.robot, self.params
         x = np.asarray(x, dtype=float)
