@@ -247,7 +247,7 @@ def _draw_robot(ax: Axes, p: np.ndarray, theta: float, size: float, **style) -> 
     return tri
 
 
-def tunnel_boundary(poly, N: float, e_max: float, *, per_unit: int = 20):
+def tunnel_boundary(poly, N: float, e_max: float, *, per_unit: int = 20) -> Any:
     r"""Boundary of the tunnel region :math:`\mathcal{P} \oplus \mathcal{E}`.
 
     The tunnel is the union of the balls :math:`B(\hat r(s), e_{max})`, :math:`s \in [0, N]`,
