@@ -101,8 +101,13 @@ def test_every_builtin_scenario(name):
 
 
 def test_reset_makes_runs_repeatable():
+    # generous stage budgets: a budget overrun on a loaded machine is (correctly) a
+    # different decision, which is not what this test is about
     sc = load_scenario("static")
-    ctrl = TunnelController(sc.robot, sc.controller_params())
+    params = sc.controller_params().replace(
+        workspace_budget=0.06, path_budget=0.06, mpc_budget=0.06
+    )
+    ctrl = TunnelController(sc.robot, params)
     a = simulate(sc, ctrl, duration=3.0)
     ctrl.reset()
     b = simulate(sc, ctrl, duration=3.0)

@@ -201,6 +201,11 @@ class TunnelController:
         Tuning; defaults are the paper's Table I.
     rng : numpy.random.Generator, optional
         Source of any randomness in the star-world construction (seeded default).
+    warmup : bool
+        Run one step on a small synthetic scene at construction, so that loading the
+        numba kernels (from the on-disk cache, or compiling them once per machine) and the
+        solver set-up do not eat the stage budgets of the first real step.  The warm-up's
+        warm starts are then discarded.
     """
 
     def __init__(
@@ -209,6 +214,7 @@ class TunnelController:
         params: ControllerParams | None = None,
         *,
         rng: np.random.Generator | None = None,
+        warmup: bool = True,
     ) -> None:
         self.robot = robot
         self.params = params if params is not None else ControllerParams()
@@ -234,6 +240,17 @@ class TunnelController:
             budget=p.mpc_budget,
         )
         self.reset()
+        if warmup:
+            self._warmup()
+            self.reset()
+
+    def _warmup(self) -> None:
+        """One step beside a unit square, with the robot's own model, then forget it."""
+        import shapely
+
+        x = self.robot.initial_state(np.array([0.0, 0.0]), 0.0)
+        square = shapely.box(1.0, -0.5, 2.0, 0.5)
+        self.step(x, [square], np.array([3.0, 0.2]), 0.0)
 
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
