@@ -17,5 +17,5 @@ obstacles:
   - ellipse: {center: [4, -1], axes: [0.5, 1.5], angle: 0}
     name: ellipse
   # outside the cluster even after dilation by radius + rho0 (gaps > 2 * 0.55), inside its hull
-  - circle: {center: [1.8, 4.2], radius: 0.15}
+  - circle: {center: [2.7, 4.6], radius: 0.15}
     name: external
