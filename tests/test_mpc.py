@@ -80,8 +80,7 @@ def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None
         # the trivial guess: stand still, ds = 0, and it satisfies every QP row
         assert np.all(w[:, -1] == 0.0)
         np.testing.assert_array_equal(X, np.tile(x, (N + 1, 1)))
-        G, ebar, _P, _q, Dst = mpc._build(x, w, X, s, robot.standstill(x), path, e_max)
-        mpc._qp_rows(G, ebar, Dst, X, w.ravel(), e_max, float(N))
+        mpc._build(x, w, X, s, robot.standstill(x), path, e_max, float(N))
         Aw = mpc._A_dense @ w.ravel()
         assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
         sol = mpc.solve(x, None, path, e_max)

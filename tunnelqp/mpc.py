@@ -65,6 +65,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
@@ -131,9 +132,159 @@ _FEAS_TOL = 1e-7
 #: Blend factors tried for the shifted guess before the trivial one.
 _GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
 #: OSQP settings of the persistent workspace (no polishing, warm start, moderate accuracy).
+#: DAQP settings of the persistent workspace (iteration cap; the default tolerances are tight).
+_DAQP_DEFAULTS: dict[str, Any] = {"iter_limit": 1000}
+#: DAQP's infinity: bounds beyond it are ignored.
+_DAQP_INF = 1e30
 _OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_starting": True,
                                   "eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 4000,
                                   "check_termination": 5}
+
+
+
+# ---------------------------------------------------------------------- numba kernels
+@numba.njit(cache=True)
+def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, dscols,
+              normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
+    """Condensed QP data around the guess (module docstring), written into the given buffers.
+
+    A (N, nx, nx), B (N, nx, nu): stage Jacobians; T (N, 2) = r'(s_i), ebar (N, 2) = e_i at the
+    guess (i = 1..N); Xb (N, nb) bounded states at the guess.  Outputs: Sx (N, nx, N nu) state
+    sensitivities, G (N, 2, nw), Dst (N, nb, nw), P (nw, nw) full symmetric, q (nw,), the
+    tunnel and state rows Arows (N M + N nb, nw) with their bounds lrows, urows.
+    """
+    N, nx, nu = B.shape[0], B.shape[1], B.shape[2]
+    nw = wbar.size
+    M = normals.shape[0]
+    nb = bidx.size
+    nun = N * nu
+    # state sensitivities: S_k = dX_{k+1}/dU, S_k = A_k S_{k-1} + [0 .. B_k .. 0]
+    Sx[:] = 0.0
+    for k in range(N):
+        if k > 0:
+            for i in range(nx):
+                for c in range(k * nu):
+                    acc = 0.0
+                    for m in range(nx):
+                        acc += A[k, i, m] * Sx[k - 1, m, c]
+                    Sx[k, i, c] = acc
+        for i in range(nx):
+            for c in range(nu):
+                Sx[k, i, k * nu + c] = B[k, i, c]
+    # e_{k+1} ~ ebar_k + G_k (w - wbar): G_k = [-H S_k | r'(s_{k+1}) on ds_j, j <= k]
+    G[:] = 0.0
+    for k in range(N):
+        for r in range(2):
+            for c in range(nun):
+                G[k, r, ucols[c]] = -Sx[k, r, c]
+            for j in range(k + 1):
+                G[k, r, dscols[j]] = T[k, r]
+    # cost: P = P_R + 2 ce G_N' G_N + prox I,  q = q_s + Q_prev u_prev + 2 ce G_N'(e_N - G_N wbar)
+    Nl = N - 1
+    r0 = ebar[Nl, 0]
+    r1 = ebar[Nl, 1]
+    for c in range(nw):
+        r0 -= G[Nl, 0, c] * wbar[c]
+        r1 -= G[Nl, 1, c] * wbar[c]
+    for a in range(nw):
+        ga0 = G[Nl, 0, a]
+        ga1 = G[Nl, 1, a]
+        for b in range(nw):
+            P[a, b] = P_R[a, b] + 2.0 * ce * (ga0 * G[Nl, 0, b] + ga1 * G[Nl, 1, b])
+        P[a, a] += prox
+        acc = q_s[a] + 2.0 * ce * (ga0 * r0 + ga1 * r1) - prox * wbar[a]
+        for c in range(u_prev.size):
+            acc += Q_prev[a, c] * u_prev[c]
+        q[a] = acc
+    # tunnel rows n_j' (ebar_k + G_k (w - wbar)) <= c_tun
+    for k in range(N):
+        for j in range(M):
+            row = k * M + j
+            n0 = normals[j, 0]
+            n1 = normals[j, 1]
+            aw = 0.0
+            for c in range(nw):
+                v = n0 * G[k, 0, c] + n1 * G[k, 1, c]
+                Arows[row, c] = v
+                aw += v * wbar[c]
+            lrows[row] = -np.inf
+            urows[row] = c_tun - n0 * ebar[k, 0] - n1 * ebar[k, 1] + aw
+    # bounded states: xlo <= Xb_k + Dst_k (w - wbar) <= xhi
+    Dst[:] = 0.0
+    for k in range(N):
+        for b in range(nb):
+            row = N * M + k * nb + b
+            aw = 0.0
+            for c in range(nun):
+                v = Sx[k, bidx[b], c]
+                Dst[k, b, ucols[c]] = v
+                aw += v * wbar[ucols[c]]
+            for c in range(nw):
+                Arows[row, c] = Dst[k, b, c]
+            off = aw - Xb[k, b]
+            lrows[row] = xlo[b] + off
+            urows[row] = xhi[b] + off
+
+
+@numba.njit(cache=True)
+def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xhi):
+    """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
+
+    cost = -cs s_N + ce |E_N|^2 + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1});
+    violation = max over i >= 1 of (max_j n_j' E_i - c_tun  or  |E_i| - c_tun when ``disc``)
+    and of the state-bound violations.
+    """
+    N, nu = U.shape
+    cost = -cs * s[N] + ce * (E[N, 0] * E[N, 0] + E[N, 1] * E[N, 1])
+    for i in range(N):
+        for c in range(nu):
+            d = U[i, c] - (u_prev[c] if i == 0 else U[i - 1, c])
+            cost += R[c] * d * d
+    viol = -np.inf
+    for i in range(1, N + 1):
+        if disc:
+            v = math.hypot(E[i, 0], E[i, 1]) - c_tun
+            if v > viol:
+                viol = v
+        else:
+            for j in range(normals.shape[0]):
+                v = normals[j, 0] * E[i, 0] + normals[j, 1] * E[i, 1] - c_tun
+                if v > viol:
+                    viol = v
+        for b in range(bidx.size):
+            xv = X[i, bidx[b]]
+            if xlo[b] - xv > viol:
+                viol = xlo[b] - xv
+            if xv - xhi[b] > viol:
+                viol = xv - xhi[b]
+    return cost, viol
+
+
+@numba.njit(cache=True)
+def _segment_certified(p0, p1, grid, r1, e_max, K):
+    """Segment certificate (module docstring): K samples q_k of [p0, p1], witness distances
+    d_k = min over grid rows and r1 of |r - q_k|; True iff d_k <= e_max and
+    (d_k + d_{k+1} + l)/2 <= e_max for all k, l the sample spacing."""
+    dx = p1[0] - p0[0]
+    dy = p1[1] - p0[1]
+    ell = math.hypot(dx, dy) / (K - 1)
+    d_prev = 0.0
+    for k in range(K):
+        t = k / (K - 1)
+        qx = p0[0] + t * dx
+        qy = p0[1] + t * dy
+        best = (r1[0] - qx) ** 2 + (r1[1] - qy) ** 2
+        for g in range(grid.shape[0]):
+            d2 = (grid[g, 0] - qx) ** 2 + (grid[g, 1] - qy) ** 2
+            if d2 < best:
+                best = d2
+        d = math.sqrt(best)
+        if d > e_max:
+            return False
+        if k > 0 and 0.5 * (d_prev + d + ell) > e_max:
+            return False
+        d_prev = d
+    return True
 
 
 class _Failure(Exception):
@@ -187,7 +338,8 @@ class TunnelMPC:
                  facets: int = 16, solver: str | QPCallable = "osqp", max_iterations: int = 1,
                  budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 1.0,
-                 osqp_settings: dict[str, Any] | None = None) -> None:
+                 osqp_settings: dict[str, Any] | None = None,
+                 daqp_settings: dict[str, Any] | None = None) -> None:
         for attr in ("nx", "nu", "f", "jacobians", "u_min", "u_max", "x_min", "x_max",
                      "standstill", "stop_and_turn", "check_state"):
             if not hasattr(robot, attr):
@@ -219,7 +371,13 @@ class TunnelMPC:
         if not callable(solver):
             if not isinstance(solver, str):
                 raise bad("solver", solver, "must be a solver name or a callable")
-            if solver != "osqp":
+            if solver == "daqp":
+                try:
+                    import daqp  # noqa: F401
+                except ImportError:
+                    raise bad("solver", solver, "the 'daqp' package is not installed "
+                              "(pip install daqp), or choose solver='osqp'") from None
+            elif solver != "osqp":
                 import qpsolvers
 
                 name = solver.removeprefix("qpsolvers:")
@@ -242,8 +400,14 @@ class TunnelMPC:
         self.s_grid_density = int(s_grid_density)
         self.prox = float(prox)
         self._osqp_settings = {**_OSQP_DEFAULTS, **(osqp_settings or {})}
+        self._daqp_settings = {**_DAQP_DEFAULTS, **(daqp_settings or {})}
+        self._dp_max = float(robot.dp_max(self.dt)) if hasattr(robot, "dp_max") else 0.0
         self._setup_structure()
+        # vectorised horizon methods of tunnelqp.robots.Robot; plain loops for duck-typed robots
+        self._roll = getattr(robot, "rollout", None) or self._roll_loop
+        self._jac = getattr(robot, "stage_jacobians", None) or self._jac_loop
         self._osqp = None
+        self._daqp = None
         self._guess: np.ndarray | None = None
         if self.solver == "osqp" and self.tunnel == "polygon":
             self._setup_osqp()
@@ -281,7 +445,6 @@ class TunnelMPC:
                 D[i * nu:(i + 1) * nu, self._u_cols[(i - 1) * nu:i * nu]] = -np.eye(nu)
         Rbar = np.tile(self.R, N)
         self._P_R = 2.0 * D.T @ (Rbar[:, None] * D)
-        self._prox_I = self.prox * np.eye(nw)
         self._Q_prev = -2.0 * (D.T * Rbar)[:, :nu]  # q_R = Q_prev @ u_prev
         self._q_s = np.zeros(nw)
         self._q_s[self._ds_cols] = -self.cs
@@ -310,6 +473,19 @@ class TunnelMPC:
         self._l[:nw], self._u[:nw] = self._w_lo, self._w_hi
         self._l[nw] = -np.inf
         self._l[self._rows_tun] = -np.inf
+        # work buffers of the condensing kernel (no allocation per step)
+        nx = self.robot.nx
+        self._A_rows = self._A_dense[nw + 1:]  # view: tunnel and state rows
+        self._P = np.zeros((nw, nw))
+        self._q = np.zeros(nw)
+        self._Sx = np.zeros((N, nx, N * nu))
+        self._G = np.zeros((N, 2, nw))
+        self._Dst = np.zeros((N, nb, nw))
+        self._ebar = np.zeros((N, 2))
+        self._bu = np.zeros(m)
+        self._bl = np.zeros(m)
+        self._w_lo2 = self._w_lo.reshape(N, W)
+        self._w_hi2 = self._w_hi.reshape(N, W)
 
     def _setup_osqp(self) -> None:
         """Create the persistent OSQP workspace on the fixed sparsity pattern (all-ones data)."""
@@ -329,6 +505,7 @@ class TunnelMPC:
         self._guess = None
         if self._osqp is not None:
             self._osqp.warm_start(x=np.zeros(self._nw), y=np.zeros(self._m))
+        self._daqp = None  # a fresh workspace: cold active set
 
     # ------------------------------------------------------------------ helpers
     def _rollout(self, x: np.ndarray, w: np.ndarray, s_max: float
@@ -337,35 +514,40 @@ class TunnelMPC:
 
         Returns (w_clipped (N, W), X (N+1, nx), s (N+1,)).
         """
-        robot, N, nu = self.robot, self.N, self.robot.nu
-        w = np.minimum(np.maximum(w.reshape(N, self._W), self._w_lo.reshape(N, -1)),
-                       self._w_hi.reshape(N, -1))
-        s = np.zeros(N + 1)
+        nu = self.robot.nu
+        w = np.minimum(np.maximum(w.reshape(self._w_lo2.shape), self._w_lo2), self._w_hi2)
+        s = np.zeros(self.N + 1)
         np.minimum(np.cumsum(w[:, nu]), s_max, out=s[1:])
         w[:, nu] = np.diff(s)
-        X = np.empty((N + 1, robot.nx))
+        return w, self._roll(x, w[:, :nu], self.dt), s
+
+    def _roll_loop(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        X = np.empty((U.shape[0] + 1, self.robot.nx))
         X[0] = x
-        for i in range(N):
-            X[i + 1] = robot.f(X[i], w[i, :nu], self.dt)
-        return w, X, s
+        for k in range(U.shape[0]):
+            X[k + 1] = self.robot.f(X[k], U[k], dt)
+        return X
+
+    def _jac_loop(self, X: np.ndarray, U: np.ndarray, dt: float
+                  ) -> tuple[np.ndarray, np.ndarray]:
+        n, nx, nu = U.shape[0], self.robot.nx, self.robot.nu
+        A, B = np.empty((n, nx, nx)), np.empty((n, nx, nu))
+        for k in range(n):
+            A[k], B[k] = self.robot.jacobians(X[k], U[k], self.dt)
+        return A, B
+
+    def _evaluate(self, w: np.ndarray, X: np.ndarray, s: np.ndarray, E: np.ndarray,
+                  u_prev: np.ndarray, e_max: float) -> tuple[float, float]:
+        """(exact objective, largest violation of the convexified tunnel and state bounds)."""
+        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, u_prev, self.R, self.cs, self.ce,
+                               self._normals, self._cfac * e_max, self.tunnel == "socp",
+                               self._bidx, self._xlo, self._xhi)
+        return float(cost), float(viol)
 
     def _exact_cost(self, w: np.ndarray, X: np.ndarray, s: np.ndarray, u_prev: np.ndarray,
                     path: Any) -> float:
-        nu = self.robot.nu
-        du = np.diff(np.vstack([u_prev, w[:, :nu]]), axis=0)
-        eN = np.asarray(path(s[-1]), dtype=float) - X[-1, :2]
-        return float(-self.cs * s[-1] + self.ce * (eN @ eN) + np.sum(du * du * self.R))
-
-    def _violation(self, X: np.ndarray, E: np.ndarray, e_max: float) -> float:
-        """Largest violation of the (convexified) tunnel and the state bounds, stages 1..N."""
-        if self.tunnel == "polygon":
-            v = float(np.max(E[1:] @ self._normals.T)) - self._cfac * e_max
-        else:
-            v = float(np.max(np.hypot(E[1:, 0], E[1:, 1]))) - e_max
-        if self._nb:
-            xb = X[1:, self._bidx]
-            v = max(v, float(np.max(self._xlo - xb)), float(np.max(xb - self._xhi)))
-        return v
+        E = np.asarray(path(s), dtype=float) - X[:, :2]
+        return self._evaluate(w, X, s, E, u_prev, 1.0)[0]
 
     def _certify(self, p: np.ndarray, x1: np.ndarray, s1: float, grid: np.ndarray,
                  path: Any, e_max: float) -> bool:
@@ -374,70 +556,71 @@ class TunnelMPC:
             xb = x1[self._bidx]
             if np.any(xb < self._xlo - _FEAS_TOL) or np.any(xb > self._xhi + _FEAS_TOL):
                 return False
-        p1 = x1[:2]
-        K = self.certificate_points
-        t = np.linspace(0.0, 1.0, K)[:, None]
-        q = p + t * (p1 - p)
-        wit = np.vstack([grid, np.asarray(path(s1), dtype=float)[None, :]])
-        d = np.sqrt(np.min(np.sum((q[:, None, :] - wit[None, :, :]) ** 2, axis=2), axis=1))
-        ell = float(np.hypot(*(p1 - p))) / (K - 1)
-        return bool(np.all(d <= e_max) and np.all(0.5 * (d[:-1] + d[1:] + ell) <= e_max))
+        r1 = np.asarray(path(s1), dtype=float)
+        return bool(_segment_certified(p, x1[:2], grid, r1, e_max, self.certificate_points))
 
     # ------------------------------------------------------------------ QP
     def _build(self, x: np.ndarray, wbar: np.ndarray, Xbar: np.ndarray, sbar: np.ndarray,
-               u_prev: np.ndarray, path: Any, e_max: float
-               ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """Linearise around (wbar, Xbar, sbar); returns G (N,2,nw), ebar (N,2), P, q, Dst."""
-        robot, N, nu, nx, nw = self.robot, self.N, self.robot.nu, self.robot.nx, self._nw
-        Sx = np.zeros((N, nx, N * nu))
-        for k in range(N):
-            A, B = robot.jacobians(Xbar[k], wbar[k, :nu], self.dt)
-            if k > 0:
-                np.matmul(A, Sx[k - 1], out=Sx[k])
-            Sx[k][:, k * nu:(k + 1) * nu] = B
+               u_prev: np.ndarray, path: Any, e_max: float, s_max: float) -> None:
+        """Linearise around (wbar, Xbar, sbar) and fill the QP buffers.
+
+        Writes ``self._P``, ``self._q`` (cost), ``self._G``, ``self._ebar``, ``self._Dst``
+        (linearised tunnel errors and bounded states) and the rows of ``self._A_dense`` with
+        their bounds ``self._l``, ``self._u`` (polygon tunnel).
+        """
+        nu, nw = self.robot.nu, self._nw
+        U = wbar[:, :nu]
+        A, B = self._jac(Xbar, U, self.dt)
         s1 = sbar[1:]
-        rbar = np.asarray(path(s1), dtype=float)
+        ebar = self._ebar
+        np.subtract(np.asarray(path(s1), dtype=float), Xbar[1:, :2], out=ebar)
         T = np.asarray(path.derivative(s1), dtype=float)
-        ebar = rbar - Xbar[1:, :2]
-        G = np.zeros((N, 2, nw))
-        G[:, :, self._u_cols] = -Sx[:, :2, :]
-        G[:, :, self._ds_cols] = T[:, :, None] * self._low[:, None, :]
-        wflat = wbar.ravel()
-        GN = G[-1]
+        Xb = np.ascontiguousarray(Xbar[1:, self._bidx])
         # proximal (Levenberg-Marquardt) term (prox/2)|w - wbar|^2: same fixed points as plain SQP,
-        # but a strongly convex QP (ADMM converges fast) and damped RTI steps
-        P = self._P_R + (2.0 * self.ce) * (GN.T @ GN) + self._prox_I
-        q = (self._q_s + self._Q_prev @ u_prev
-             + (2.0 * self.ce) * (GN.T @ (ebar[-1] - GN @ wflat)) - self.prox * wflat)
-        Dst = None
-        if self._nb:
-            Dst = np.zeros((N, self._nb, nw))
-            Dst[:, :, self._u_cols] = Sx[:, self._bidx, :]
-        return G, ebar, P, q, Dst
+        # but a strongly convex QP (positive definite for the dual active-set solver) and damped
+        # RTI steps
+        _condense(A, B, T, ebar, wbar.ravel(), u_prev, self._P_R, self._Q_prev, self._q_s,
+                  self.prox, self.ce, self._u_cols, self._ds_cols, self._normals,
+                  self._cfac * e_max, self._bidx, self._xlo, self._xhi, Xb, self._Sx, self._G,
+                  self._Dst, self._P, self._q, self._A_rows, self._l[nw + 1:],
+                  self._u[nw + 1:])
+        self._u[nw] = s_max
 
-    def _qp_rows(self, G: np.ndarray, ebar: np.ndarray, Dst: np.ndarray | None,
-                 Xbar: np.ndarray, wflat: np.ndarray, e_max: float, s_max: float) -> None:
-        """Fill self._A_dense, self._l, self._u (polygon tunnel)."""
-        N, M, nb = self.N, self.facets, self._nb
-        Atun = np.matmul(self._normals[None], G)  # (N, M, nw)
-        self._A_dense[self._rows_tun] = Atun.reshape(N * M, -1)
-        self._u[self._rows_tun] = (self._cfac * e_max - ebar @ self._normals.T
-                                   + Atun @ wflat).ravel()
-        self._u[self._nw] = s_max
-        if nb:
-            self._A_dense[self._rows_state] = Dst.reshape(N * nb, -1)
-            off = (Dst @ wflat) - Xbar[1:, self._bidx]
-            self._l[self._rows_state] = (self._xlo + off).ravel()
-            self._u[self._rows_state] = (self._xhi + off).ravel()
+    def _solve_daqp(self) -> tuple[np.ndarray, str]:
+        nw = self._nw
+        np.clip(self._u, -_DAQP_INF, _DAQP_INF, out=self._bu)
+        np.clip(self._l, -_DAQP_INF, _DAQP_INF, out=self._bl)
+        model = self._daqp
+        if model is None:
+            import daqp
 
-    def _solve_osqp(self, P: np.ndarray, q: np.ndarray, time_left: float) -> tuple[np.ndarray,
-                                                                                    str]:
+            model = daqp.Model()
+            model.setup(self._P, self._q, self._A_dense[nw:], self._bu, self._bl,
+                        np.zeros(self._m, dtype=np.int32))
+            model.settings = dict(self._daqp_settings)
+            self._daqp = model
+        else:
+            model.update(H=self._P, f=self._q, A=self._A_dense[nw:], bupper=self._bu,
+                         blower=self._bl)
+        x, _fval, flag, _info = model.solve()
+        if flag == 1:
+            x = np.array(x, dtype=float)
+            if np.all(np.isfinite(x)):
+                return x, "optimal"
+        if flag in (-1, -3, -5):  # infeasible / unbounded / non-convex: no second chance
+            raise _Failure("solver_failed")
+        # iteration limit, cycling, ...: second chance with interior-point Clarabel
+        return self._solve_generic(backend="clarabel")
+
+    def _solve_osqp(self, time_left: float) -> tuple[np.ndarray, str]:
         import osqp
 
-        Px = P.T.ravel()[self._P_idx]
+        if self._osqp is None:
+            self._setup_osqp()
+        Px = self._P.T.ravel()[self._P_idx]
         Ax = self._A_dense.T.ravel()[self._A_idx]
         solver = self._osqp
-        solver.update(Px=Px, q=q, Ax=Ax, l=self._l, u=self._u)
+        solver.update(Px=Px, q=self._q, Ax=Ax, l=self._l, u=self._u)
         solver.update_settings(time_limit=max(time_left, 1e-6))
         res = solver.solve(raise_error=False)
         st = res.info.status_val
@@ -450,15 +633,15 @@ class TunnelMPC:
         if st == osqp.SolverStatus.OSQP_MAX_ITER_REACHED:
             # ADMM stalls on rare, badly conditioned instances: second chance with the
             # interior-point Clarabel (via qpsolvers) on the same QP
-            return self._solve_generic(P, q, backend="clarabel")
+            return self._solve_generic(backend="clarabel")
         raise _Failure("solver_failed")
 
-    def _solve_generic(self, P: np.ndarray, q: np.ndarray, backend: str | None = None
-                       ) -> tuple[np.ndarray, str]:
+    def _solve_generic(self, backend: str | None = None) -> tuple[np.ndarray, str]:
+        P, q = self._P, self._q
         A, lo, hi = self._A_dense, self._l, self._u
         nw = self._nw
         if backend is None and callable(self.solver):
-            w = self.solver(P, q, A.copy(), lo.copy(), hi.copy())
+            w = self.solver(P.copy(), q.copy(), A.copy(), lo.copy(), hi.copy())
             if w is None:
                 raise _Failure("solver_failed")
             w = np.asarray(w, dtype=float).reshape(-1)
@@ -466,6 +649,7 @@ class TunnelMPC:
                 raise _Failure("solver_failed")
             return w, "optimal"
         import qpsolvers
+        import scipy.sparse as sp
 
         rows = A[nw:]
         lr, ur = lo[nw:], hi[nw:]
@@ -473,8 +657,6 @@ class TunnelMPC:
         dn = np.isfinite(lr)
         Gm = np.vstack([rows[up], -rows[dn]])
         hv = np.concatenate([ur[up], -lr[dn]])
-        import scipy.sparse as sp
-
         prob = qpsolvers.Problem(sp.csc_matrix(P), q, sp.csc_matrix(Gm), hv, lb=self._w_lo,
                                  ub=self._w_hi)
         name = backend or self.solver.removeprefix("qpsolvers:")
@@ -483,13 +665,13 @@ class TunnelMPC:
             raise _Failure("solver_failed")
         return np.asarray(sol.x, dtype=float), "optimal"
 
-    def _solve_socp(self, P: np.ndarray, q: np.ndarray, G: np.ndarray, ebar: np.ndarray,
-                    Dst: np.ndarray | None, Xbar: np.ndarray, wflat: np.ndarray, e_max: float,
-                    s_max: float, time_left: float) -> tuple[np.ndarray, str]:
+    def _solve_socp(self, Xbar: np.ndarray, wflat: np.ndarray, e_max: float, s_max: float,
+                    time_left: float) -> tuple[np.ndarray, str]:
         import clarabel
         import scipy.sparse as sp
 
         N, nw, nb = self.N, self._nw, self._nb
+        G, ebar, Dst = self._G, self._ebar, self._Dst
         I = np.eye(nw)
         blocks = [I, -I, np.zeros((1, nw))]
         blocks[2][0, self._ds_cols] = 1.0
@@ -514,8 +696,8 @@ class TunnelMPC:
         settings = clarabel.DefaultSettings()
         settings.verbose = False
         settings.time_limit = max(time_left, 1e-6)
-        Pm = sp.csc_matrix(np.triu(P))
-        sol = clarabel.DefaultSolver(Pm, q, Am, bv, cones, settings).solve()
+        Pm = sp.csc_matrix(np.triu(self._P))
+        sol = clarabel.DefaultSolver(Pm, self._q, Am, bv, cones, settings).solve()
         st = sol.status
         if st == clarabel.SolverStatus.Solved:
             status = "optimal"
@@ -606,12 +788,24 @@ class TunnelMPC:
             shifted = np.vstack([g[1:], g[-1:]])
             # blend towards the trivial guess until the exact rollout is feasible; a guess that
             # moves keeps the effect of every input visible to the linearisation
+            zero = np.zeros(nu)
             for alpha in _GUESS_BLEND:
                 w, X, s = self._rollout(x, trivial + alpha * (shifted - trivial), s_max)
                 E = np.asarray(path(s), dtype=float) - X[:, :2]
-                if self._violation(X, E, e_max) <= 0.0:
+                if self._evaluate(w, X, s, E, zero, e_max)[1] <= 0.0:
                     return w, X, s
         return self._rollout(x, trivial, s_max)
+
+    def _qp(self, Xbar: np.ndarray, wbar: np.ndarray, e_max: float, s_max: float,
+            time_left: float) -> tuple[np.ndarray, str]:
+        """Solve the QP in the buffers with the configured backend."""
+        if self.tunnel == "socp":
+            return self._solve_socp(Xbar, wbar.ravel(), e_max, s_max, time_left)
+        if self.solver == "daqp":
+            return self._solve_daqp()
+        if self.solver == "osqp":
+            return self._solve_osqp(time_left)
+        return self._solve_generic()
 
     def solve(self, x: Any, u_prev: Any, path: Any, e_max: float, *,
               s_max: float | None = None) -> MPCSolution:
@@ -640,13 +834,13 @@ class TunnelMPC:
         robot, nu = self.robot, self.robot.nu
         p = x[:2]
         r0 = np.asarray(path(0.0), dtype=float)
-        if float(np.hypot(*(r0 - p))) > self._cfac * e_max:
+        if math.hypot(r0[0] - p[0], r0[1] - p[1]) > self._cfac * e_max:
             return self._fallback(x, path, s_max, "infeasible_start", 0, t0)
         n_grid = max(2, math.ceil(s_max * self.s_grid_density) + 1)
         grid = np.asarray(path(np.linspace(0.0, s_max, n_grid)), dtype=float)
 
         wbar, Xbar, sbar = self._initial_guess(x, path, e_max, s_max)
-        best = None  # (key, w, X, s, status, iteration)
+        best = None  # (key, w, X, s, E, cost, status)
         reason = None
         it = 0
         iter_time = 0.0
@@ -656,21 +850,12 @@ class TunnelMPC:
             if it > 0 and elapsed + iter_time > self.budget:
                 break
             it += 1
-            G, ebar, P, q, Dst = self._build(x, wbar, Xbar, sbar, u_prev, path, e_max)
-            wflat = wbar.ravel()
             try:
+                self._build(x, wbar, Xbar, sbar, u_prev, path, e_max, s_max)
                 left = self.budget - (time.perf_counter() - t0)
                 if left <= 0:
                     raise _Failure("budget")
-                if self.tunnel == "socp":
-                    w, status = self._solve_socp(P, q, G, ebar, Dst, Xbar, wflat, e_max, s_max,
-                                                 left)
-                else:
-                    self._qp_rows(G, ebar, Dst, Xbar, wflat, e_max, s_max)
-                    if self.solver == "osqp":
-                        w, status = self._solve_osqp(P, q, left)
-                    else:
-                        w, status = self._solve_generic(P, q)
+                w, status = self._qp(Xbar, wbar, e_max, s_max, left)
                 if time.perf_counter() - t0 > self.budget:
                     raise _Failure("budget")
             except _Failure as fail:
@@ -680,10 +865,12 @@ class TunnelMPC:
                 reason = "solver_exception"
                 break
             w, X, s = self._rollout(x, w, s_max)
+            # the certified step is the exact model's f, not the vectorised rollout
+            x1 = robot.f(x, w[0, :nu], self.dt)
+            X[1] = x1
             E = np.asarray(path(s), dtype=float) - X[:, :2]
-            cost = self._exact_cost(w, X, s, u_prev, path)
-            viol = self._violation(X, E, e_max)
-            ok = self._certify(p, X[1], s[1], grid, path, e_max)
+            cost, viol = self._evaluate(w, X, s, E, u_prev, e_max)
+            ok = self._certify(p, x1, s[1], grid, path, e_max)
             step = float(np.max(np.abs(w - wbar)))
             if ok:
                 key = (max(viol, 1e-6), cost)
@@ -698,9 +885,9 @@ class TunnelMPC:
         if best is None:
             return self._fallback(x, path, s_max, reason or "certificate", it, t0)
         _, w, X, s, E, cost, status = best
-        self._guess = w.copy()
+        self._guess = w
         u_seq = w[:, :nu].copy()
-        if float(np.hypot(*(X[1, :2] - p))) <= 1e-4 * self.robot.dp_max(self.dt):
+        if math.hypot(X[1, 0] - p[0], X[1, 1] - p[1]) <= 1e-4 * self._dp_max:
             # standing still: turning towards the path is equally safe and not visible to the
             # Gauss-Newton model at v = 0
             ut = self._turn_input(x, path, s_max)
@@ -709,9 +896,10 @@ class TunnelMPC:
                 u_seq[0] = ut
                 w[0, :nu] = ut
                 w, X, s = self._rollout(x, w, s_max)
+                X[1] = x1
                 E = np.asarray(path(s), dtype=float) - X[:, :2]
-                cost = self._exact_cost(w, X, s, u_prev, path)
-                self._guess = w.copy()
+                cost = self._evaluate(w, X, s, E, u_prev, e_max)[0]
+                self._guess = w
         return MPCSolution(u=u_seq[0].copy(), ds=w[:, nu].copy(), u_seq=u_seq, x_pred=X,
                            s_pred=s, e_pred=E, cost=cost, status=status, certified=True,
                            fallback_reason=None, iterations=it,

@@ -209,6 +209,50 @@ class Robot(ABC):
             )
         return p
 
+    # ------------------------------------------------------------------ horizon (MPC hot path)
+    def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        r"""States along an input sequence: :math:`X_0 = x`, :math:`X_{k+1} = f(X_k, U_k)`.
+
+        Inputs are not re-validated (the caller guarantees shapes and finiteness); models
+        override this with a vectorised version that agrees with :meth:`f` to rounding.
+
+        Parameters
+        ----------
+        x : ndarray, shape (nx,)
+        U : ndarray, shape (N, nu)
+        dt : float
+
+        Returns
+        -------
+        ndarray, shape (N + 1, nx)
+        """
+        X = np.empty((U.shape[0] + 1, self.nx))
+        X[0] = x
+        for k in range(U.shape[0]):
+            X[k + 1] = self.f(X[k], U[k], dt)
+        return X
+
+    def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        r"""Jacobians at every stage: ``A[k], B[k] = jacobians(X[k], U[k], dt)``, k < N.
+
+        Parameters
+        ----------
+        X : ndarray, shape (N + 1, nx) or (N, nx)
+        U : ndarray, shape (N, nu)
+
+        Returns
+        -------
+        A : ndarray, shape (N, nx, nx)
+        B : ndarray, shape (N, nx, nu)
+        """
+        n = U.shape[0]
+        A = np.empty((n, self.nx, self.nx))
+        B = np.empty((n, self.nx, self.nu))
+        for k in range(n):
+            A[k], B[k] = self.jacobians(X[k], U[k], dt)
+        return A, B
+
     def __repr__(self) -> str:
         params = ", ".join(f"{k}={v!r}" for k, v in self.to_dict().items() if k != "model")
         return f"{type(self).__name__}({params})"
@@ -258,6 +302,35 @@ class Unicycle(Robot):
         A[0, 2] = -dt * u[0] * s
         A[1, 2] = dt * u[0] * c
         B = np.array([[dt * c, 0.0], [dt * s, 0.0], [0.0, dt]])
+        return A, B
+
+    def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        """Vectorised :meth:`Robot.rollout` (same operation order as :meth:`f`)."""
+        n = U.shape[0]
+        X = np.empty((n + 1, 3))
+        X[0] = x
+        np.cumsum(np.concatenate(([x[2]], dt * U[:, 1])), out=X[:, 2])
+        dv = dt * U[:, 0]
+        th = X[:-1, 2]
+        np.cumsum(np.concatenate(([x[0]], dv * np.cos(th))), out=X[:, 0])
+        np.cumsum(np.concatenate(([x[1]], dv * np.sin(th))), out=X[:, 1])
+        return X
+
+    def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`Robot.stage_jacobians`."""
+        n = U.shape[0]
+        th = X[:n, 2]
+        c, s = np.cos(th), np.sin(th)
+        dv = dt * U[:, 0]
+        A = np.zeros((n, 3, 3))
+        A[:, 0, 0] = A[:, 1, 1] = A[:, 2, 2] = 1.0
+        A[:, 0, 2] = -dv * s
+        A[:, 1, 2] = dv * c
+        B = np.zeros((n, 3, 2))
+        B[:, 0, 0] = dt * c
+        B[:, 1, 0] = dt * s
+        B[:, 2, 1] = dt
         return A, B
 
     def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
@@ -317,6 +390,17 @@ class Omnidirectional(Robot):
         self.check_input(u)
         dt = self._check_dt(dt)
         return np.eye(2), dt * np.eye(2)
+
+    def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        """Vectorised :meth:`Robot.rollout`."""
+        return np.cumsum(np.vstack([x[None, :], dt * U]), axis=0)
+
+    def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`Robot.stage_jacobians` (constant: A = I, B = dt I)."""
+        n = U.shape[0]
+        eye = np.eye(2)
+        return np.broadcast_to(eye, (n, 2, 2)).copy(), np.broadcast_to(dt * eye, (n, 2, 2)).copy()
 
     def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
         """No heading to turn: the stand-still input."""
@@ -394,6 +478,40 @@ class Bicycle(Robot):
         B[1, 0] = dt * s
         B[2, 0] = dt * math.tan(x[3]) / L
         B[3, 1] = dt
+        return A, B
+
+    def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+        """Vectorised :meth:`Robot.rollout` (same operation order as :meth:`f`)."""
+        n = U.shape[0]
+        X = np.empty((n + 1, 4))
+        X[0] = x
+        np.cumsum(np.concatenate(([x[3]], dt * U[:, 1])), out=X[:, 3])
+        dv = dt * U[:, 0]
+        np.cumsum(np.concatenate(([x[2]], dv * np.tan(X[:-1, 3]) / self.wheelbase)),
+                  out=X[:, 2])
+        th = X[:-1, 2]
+        np.cumsum(np.concatenate(([x[0]], dv * np.cos(th))), out=X[:, 0])
+        np.cumsum(np.concatenate(([x[1]], dv * np.sin(th))), out=X[:, 1])
+        return X
+
+    def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
+                        ) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorised :meth:`Robot.stage_jacobians`."""
+        n = U.shape[0]
+        th, de = X[:n, 2], X[:n, 3]
+        c, s = np.cos(th), np.sin(th)
+        dv = dt * U[:, 0]
+        L = self.wheelbase
+        A = np.zeros((n, 4, 4))
+        A[:, 0, 0] = A[:, 1, 1] = A[:, 2, 2] = A[:, 3, 3] = 1.0
+        A[:, 0, 2] = -dv * s
+        A[:, 1, 2] = dv * c
+        A[:, 2, 3] = dv / (L * np.cos(de) ** 2)
+        B = np.zeros((n, 4, 2))
+        B[:, 0, 0] = dt * c
+        B[:, 1, 0] = dt * s
+        B[:, 2, 0] = dt * np.tan(de) / L
+        B[:, 3, 1] = dt
         return A, B
 
     def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
