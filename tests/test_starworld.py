@@ -399,3 +399,111 @@ def test_random_scenes(seed):
     if w.status == "complete":
         members = sorted(m for o in w.obstacles for m in o.members)
         assert members == list(range(len(D)))
+
+
+# ---------------------------------------------------------------------------------------------
+# side rule for the reference point (our addition to the paper, see _preferred_side)
+# ---------------------------------------------------------------------------------------------
+
+
+def _rigid(rng: np.random.Generator):
+    """A random rotation + translation (as a function on geometries and one on points)."""
+    th, t = rng.uniform(0, 2 * np.pi), rng.uniform(-5, 5, 2)
+    c, s = math.cos(th), math.sin(th)
+    Rm = np.array([[c, -s], [s, c]])
+    geo = lambda g: shapely.transform(g, lambda xy: xy @ Rm.T + t)  # noqa: E731
+    pt = lambda x: np.asarray(x, dtype=float) @ Rm.T + t  # noqa: E731
+    return geo, pt
+
+
+def _xr_side(w: StarWorld, r0, rg) -> int:
+    """+1 / -1: the single star obstacle's x_r is left / right of the directed l(r0, rg)."""
+    (o,) = w.obstacles
+    d, v = np.subtract(rg, r0), o.xr - np.asarray(r0, float)
+    return int(np.sign(d[0] * v[1] - d[1] * v[0]))
+
+
+def offset_wall(top: float, bottom: float = -1.5) -> shapely.Polygon:
+    """A wall across the segment (0, 0)-(10, 0): a fat block around y in [bottom, 0.5] and a
+    thin stem up to ``top``; the fat part (largest inscribed circle) is below the line."""
+    return shapely.union(shapely.box(4.0, bottom, 6.0, 0.5), shapely.box(4.9, 0.0, 5.1, top))
+
+
+def test_side_detours_of_a_rectangle():
+    from tunnelqp.starworld import _side_detours
+
+    xy = np.array([[4.0, -1.0], [6.0, -1.0], [6.0, 5.0], [4.0, 5.0], [4.0, -1.0]])
+    meets, left, right = _side_detours(xy, np.zeros(2), np.array([10.0, 0.0]))
+    assert meets
+    assert left == pytest.approx(2 * math.hypot(4.0, 5.0) + 2.0)  # taut string over the top
+    assert right == pytest.approx(2 * math.hypot(4.0, 1.0) + 2.0)
+    far = _side_detours(xy, np.array([0.0, 6.0]), np.array([10.0, 6.0]))
+    assert not far[0]
+    inside = _side_detours(xy, np.array([5.0, 0.0]), np.array([10.0, 0.0]))  # r0 in the hull
+    assert inside[0] and inside[2] < inside[1]
+
+
+@pytest.mark.parametrize("seed", range(12))
+def test_reference_point_on_the_long_side(seed):
+    """The field goes around on the side opposite x_r: x_r must sit on the long detour's side,
+    even though the largest inscribed circle of the wall is on the short side."""
+    rng = np.random.default_rng(seed)
+    geo, pt = _rigid(rng)
+    flip = seed % 2 == 1  # mirror: the long side is below
+    wall = offset_wall(top=6.0)
+    if flip:
+        wall = shapely.transform(wall, lambda xy: xy * [1.0, -1.0])
+    r0, rg = pt([0.0, 0.0]), pt([10.0, 0.0])
+    w = cluster_and_starify([geo(wall)], r0, rg, budget=1.0)
+    assert w.status == "complete"
+    assert _xr_side(w, r0, rg) == (-1 if flip else 1)
+    assert_valid_world(w, [geo(wall)])
+
+
+def test_reference_point_side_in_a_merged_cluster():
+    """Two overlapping members (the corridor's situation): same rule on the cluster's hull."""
+    low = shapely.box(3.0, -2.0, 7.0, 0.6)  # fat, mostly below the line
+    stem = shapely.box(4.8, 0.4, 5.2, 7.0)  # thin, long detour above
+    w = cluster_and_starify([low, stem], (0.0, 0.0), (10.0, 0.0), budget=1.0)
+    assert [o.members for o in w.obstacles] == [(0, 1)]
+    assert _xr_side(w, (0.0, 0.0), (10.0, 0.0)) == 1
+
+
+def test_side_hysteresis():
+    """Nearly equal detours keep the previous side; a clearly shorter one overrides it."""
+    from tunnelqp.starworld import SIDE_HYSTERESIS, _side_detours
+
+    r0, rg = (0.0, 0.0), (10.0, 0.0)
+    first = cluster_and_starify([offset_wall(top=1.0, bottom=-6.0)], r0, rg, budget=1.0)
+    assert _xr_side(first, r0, rg) == -1  # long side below
+    near = offset_wall(top=2.3, bottom=-2.0)  # above slightly longer: x_r above on its own
+    xy = shapely.get_coordinates(near.exterior)
+    _, up, down = _side_detours(xy, np.array(r0), np.array(rg))
+    assert down < up < down / (1 - SIDE_HYSTERESIS)
+    assert _xr_side(cluster_and_starify([near], r0, rg, budget=1.0), r0, rg) == 1
+    kept = cluster_and_starify([near], r0, rg, previous=first, budget=1.0)
+    assert _xr_side(kept, r0, rg) == -1
+    assert_valid_world(kept, [near])
+    clear = offset_wall(top=6.0, bottom=-2.0)
+    over = cluster_and_starify([clear], r0, rg, previous=first, budget=1.0)
+    assert _xr_side(over, r0, rg) == 1
+
+
+def test_side_is_stable_along_a_sweep():
+    """The stem shrinks step by step; x_r changes side once, only past the margin."""
+    from tunnelqp.starworld import SIDE_HYSTERESIS, _side_detours
+
+    r0, rg = np.zeros(2), np.array([10.0, 0.0])
+    prev, sides = None, []
+    tops = np.linspace(7.0, 0.8, 25)
+    for top in tops:
+        wall = offset_wall(top=float(top), bottom=-3.0)
+        prev = cluster_and_starify([wall], r0, rg, previous=prev, budget=1.0)
+        assert_valid_world(prev, [wall])
+        sides.append(_xr_side(prev, r0, rg))
+    flips = np.flatnonzero(np.diff(sides))
+    assert sides[0] == 1 and sides[-1] == -1 and len(flips) == 1
+    k = flips[0] + 1
+    xy = shapely.get_coordinates(offset_wall(top=float(tops[k]), bottom=-3.0).exterior)
+    _, up, down = _side_detours(xy, r0, rg)
+    assert up < (1 - SIDE_HYSTERESIS) * down

@@ -71,8 +71,10 @@ def test_corridor_scene(t, p):
 
 def test_rho_is_reduced_near_an_obstacle():
     obs = [circle((0.0, 0.0), 1.0)]
+    x_out = obs[0].bounds[2]  # the circumscribing polygon's rightmost point (a vertex, y = 0)
     for gap in (0.2, 0.1, 0.05, 0.02):
-        p = (1.0 + gap, 0.0)
+        p = (x_out + gap, 0.0)
+        assert shapely.distance(obs[0], shapely.Point(p)) == pytest.approx(gap, abs=1e-9)
         w = modify_workspace(obs, p, (5.0, 5.0), budget=BUDGET)
         assert w.rho <= 0.3 and w.rho < gap / 0.5 + 1e-12  # P0 needs dist(p, O) >= (1-f) rho
         check_references(w, obs, p, (5.0, 5.0))
@@ -94,7 +96,7 @@ def test_robot_in_collision_raises_with_distance():
         modify_workspace(obs, (0.5, 0.0), (5.0, 5.0))
     assert exc.value.distance == 0.0 and "inside obstacle 0" in str(exc.value)
     with pytest.raises(RobotInCollisionError) as exc:
-        modify_workspace(obs, (1.0055, 0.0), (5.0, 5.0))
+        modify_workspace(obs, (obs[0].bounds[2] + 0.002, 0.0), (5.0, 5.0))  # < rho_min / 2
     assert 0.0 < exc.value.distance < 0.01 and "m from the nearest obstacle" in str(exc.value)
 
 

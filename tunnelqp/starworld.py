@@ -377,6 +377,83 @@ def _star_flags(xy, offsets, xr, atol):
     return out
 
 
+@numba.njit(cache=True)
+def _perimeter_of_hull(P):
+    """Perimeter of the convex hull of the points ``P`` (m, 2)."""
+    out = np.empty((2 * P.shape[0] + 2, 2))
+    k = _hull_into(P, out, 0)
+    per = 0.0
+    for i in range(k - 1):
+        per += math.hypot(out[i + 1, 0] - out[i, 0], out[i + 1, 1] - out[i, 1])
+    return per
+
+
+@numba.njit(cache=True)
+def _side_detours(xy, r0, rg):
+    r"""Detour lengths around the convex hull :math:`H` of the points ``xy`` on each side of the
+    directed line :math:`l(r^0, r^g)`.
+
+    Returns ``(meets, d_left, d_right)``: ``meets`` is True when :math:`H` meets the segment
+    :math:`[r^0, r^g]` (in particular when it contains :math:`r^0`); the detour on side
+    :math:`s` is :math:`\mathrm{per}(\mathrm{conv}(\{r^0, r^g\}\cup(H\cap\Pi_s)))-\lVert r^g-r^0
+    \rVert`, the length of the taut string from :math:`r^0` to :math:`r^g` around :math:`H` in
+    the half-plane :math:`\Pi_s` (left: :math:`(r^g-r^0)\times(x-r^0) > 0`).  Both are 0 when
+    ``meets`` is False.
+    """
+    hull = np.empty((2 * xy.shape[0] + 2, 2))
+    k = _hull_into(xy, hull, 0)  # closed CCW ring, k - 1 distinct vertices
+    dx = rg[0] - r0[0]
+    dy = rg[1] - r0[1]
+    L = math.hypot(dx, dy)
+    # Cyrus-Beck: clip the segment r0 + t (rg - r0), t in [0, 1], against H's inner half-planes
+    t_lo = 0.0
+    t_hi = 1.0
+    meets = k >= 4
+    for i in range(k - 1):
+        ex = hull[i + 1, 0] - hull[i, 0]
+        ey = hull[i + 1, 1] - hull[i, 1]
+        # inside: ex * (y - ay) - ey * (x - ax) >= 0, linear in t: a + b t >= 0
+        a = ex * (r0[1] - hull[i, 1]) - ey * (r0[0] - hull[i, 0])
+        b = ex * dy - ey * dx
+        if b == 0.0:
+            if a < 0.0:
+                meets = False
+                break
+        elif b > 0.0:
+            t_lo = max(t_lo, -a / b)
+        else:
+            t_hi = min(t_hi, -a / b)
+        if t_lo > t_hi:
+            meets = False
+            break
+    if not meets or L == 0.0:
+        return meets, 0.0, 0.0
+    res = np.zeros(2)
+    pts = np.empty((2 * k + 2, 2))
+    for side in range(2):
+        sg = 1.0 if side == 0 else -1.0
+        m = 0
+        pts[m, 0] = r0[0]
+        pts[m, 1] = r0[1]
+        pts[m + 1, 0] = rg[0]
+        pts[m + 1, 1] = rg[1]
+        m = 2
+        for i in range(k - 1):
+            sa = sg * (dx * (hull[i, 1] - r0[1]) - dy * (hull[i, 0] - r0[0]))
+            sb = sg * (dx * (hull[i + 1, 1] - r0[1]) - dy * (hull[i + 1, 0] - r0[0]))
+            if sa > 0.0:
+                pts[m, 0] = hull[i, 0]
+                pts[m, 1] = hull[i, 1]
+                m += 1
+            if (sa > 0.0) != (sb > 0.0) and sa != sb:
+                tt = sa / (sa - sb)
+                pts[m, 0] = hull[i, 0] + tt * (hull[i + 1, 0] - hull[i, 0])
+                pts[m, 1] = hull[i, 1] + tt * (hull[i + 1, 1] - hull[i, 1])
+                m += 1
+        res[side] = max(L, _perimeter_of_hull(pts[:m]) - L)
+    return True, res[0], res[1]
+
+
 # ---------------------------------------------------------------------------------------------
 # small vectorised helpers
 # ---------------------------------------------------------------------------------------------
@@ -804,15 +881,81 @@ class _Scene:
     seg: shapely.Geometry
     epsilon: float
     rng: np.random.Generator
+    prev_obs: list[tuple[set[int], np.ndarray]]  # previous world's (members, xr)
 
 
 def _members(scene: _Scene, C: list[int]) -> tuple[int, ...]:
     return tuple(sorted({int(o) for o in scene.owner[C]}))
 
 
-def _candidate_sets(scene: _Scene, C: list[int], AK):
+#: Hysteresis of the side rule: the previous side is kept unless the other detour is shorter
+#: by more than this fraction.
+SIDE_HYSTERESIS = 0.15
+
+
+def _line_side(r0: np.ndarray, rg: np.ndarray, x: np.ndarray) -> int:
+    """+1 / -1 when ``x`` lies left / right of the directed line l(r0, rg), 0 on it."""
+    c = (rg[0] - r0[0]) * (x[1] - r0[1]) - (rg[1] - r0[1]) * (x[0] - r0[0])
+    return int(np.sign(c))
+
+
+def _previous_side(scene: _Scene, C: list[int]) -> int:
+    """Side of l(r0, rg) of the previous reference point of the same cluster: the previous star
+    obstacle sharing the most members with ``C`` (ties: the smallest symmetric difference)."""
+    if not scene.prev_obs:
+        return 0
+    mem = set(_members(scene, C))
+    best, key = None, (0, 0)
+    for m, xr in scene.prev_obs:
+        k = (len(mem & m), -len(mem ^ m))
+        if k[0] > 0 and (best is None or k > key):
+            best, key = xr, k
+    return 0 if best is None else _line_side(scene.r0, scene.rg, best)
+
+
+def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
+    r"""Side of l(r0, rg) on which the cluster's reference point should lie (0: no preference).
+
+    The guiding field leads a path from :math:`r^0` around a star obstacle on the side of
+    :math:`l(r^0, r^g)` *opposite* to :math:`x_r`.  When the convex hull of the cluster meets
+    the segment :math:`[r^0, r^g]`, the detour on each side is estimated by
+    :func:`_side_detours` and :math:`x_r` is put on the side opposite to the shorter one.
+    Hysteresis: the side of the previous step's reference point of the same cluster is kept
+    unless the other detour is shorter by more than :data:`SIDE_HYSTERESIS`.
+    """
+    if np.all(scene.r0 == scene.rg):
+        return 0
+    meets, d_left, d_right = _side_detours(sub_xy, scene.r0, scene.rg)
+    if not meets:
+        return 0
+    want = -1 if d_left <= d_right else 1  # xr opposite to the shorter detour
+    prev = _previous_side(scene, C)
+    if prev != 0 and prev != want:
+        d_kept = d_right if prev > 0 else d_left  # path around the side opposite prev
+        d_other = d_left if prev > 0 else d_right
+        if d_other >= (1.0 - SIDE_HYSTERESIS) * d_kept:
+            want = prev
+    return want
+
+
+def _half_plane(scene: _Scene, side: int) -> shapely.Polygon:
+    """The half-plane on ``side`` of l(r0, rg) minus the strip of half-width 0.1 epsilon around
+    the line, clipped to (a box larger than) the scene box."""
+    d = scene.rg - scene.r0
+    d = d / np.hypot(*d)
+    n = side * np.array([-d[1], d[0]])
+    b = np.asarray(scene.box.bounds)
+    R = 2.0 * float(np.hypot(b[2] - b[0], b[3] - b[1]))
+    a = scene.r0 + 0.1 * scene.epsilon * n
+    return shapely.Polygon([a - R * d, a + R * d, a + R * d + R * n, a - R * d + R * n])
+
+
+def _candidate_sets(scene: _Scene, C: list[int], AK, side: int):
     """Selection sets for the kernel centre, in order of preference (lazily), each an array of
-    polygonal geometries searched together, and whether the strip around l(r0, rg) was removed.
+    polygonal geometries searched together, and whether they avoid the line l(r0, rg).
+
+    Preferred side first (:func:`_preferred_side`), then either side minus a strip around the
+    segment, then without the strip.
     """
     inner = None
     if len(C) == 1 and not scene.convex[C[0]]:
@@ -821,6 +964,11 @@ def _candidate_sets(scene: _Scene, C: list[int], AK):
             inner = np.array([AK.intersection(kern)], dtype=object)
     inside = shapely.intersection(AK, scene.polys[C])
     whole = np.array([AK], dtype=object)
+    if side != 0:
+        hp = _half_plane(scene, side)
+        for S in (inner, inside, whole):
+            if S is not None:
+                yield shapely.intersection(S, hp), True
     for S in (inner, inside, whole):
         if S is not None:
             yield shapely.difference(S, scene.strip), True
@@ -828,14 +976,30 @@ def _candidate_sets(scene: _Scene, C: list[int], AK):
     yield whole, False
 
 
-def _select_centre(scene: _Scene, C: list[int], AK, prev_xr) -> tuple[np.ndarray, float]:
+def _near_previous(S: np.ndarray, prev_pt, d_full: float):
+    """Point of ``S`` nearest the previous centre with room for the full kernel triangle, and
+    its free radius; None when no point of ``S`` has that room."""
+    E = shapely.buffer(S, -d_full, quad_segs=4)
+    E = E[~shapely.is_empty(E)]
+    if len(E) == 0:
+        return None
+    k = int(np.argmin(shapely.distance(E, prev_pt)))
+    c = np.asarray(shapely.shortest_line(E[k], prev_pt).coords[0], dtype=float)
+    d = float(shapely.distance(shapely.boundary(S), shapely.Point(c)).min())
+    if not shapely.contains(S, shapely.Point(c)).any():
+        return None
+    return c, d
+
+
+def _select_centre(scene: _Scene, C: list[int], AK, prev_xr, side: int
+                   ) -> tuple[np.ndarray, float]:
     """Kernel-triangle centre and the free radius around it (see DESIGN 4, kernel points)."""
     eps = scene.epsilon
     d_full = eps / (_TRIANGLE_FILL * _SQRT3)
     tol = 0.02 * eps
     best: tuple[np.ndarray, float] | None = None
     prev_pt = None if prev_xr is None else shapely.Point(prev_xr)
-    for S, stripped in _candidate_sets(scene, C, AK):
+    for S, stripped in _candidate_sets(scene, C, AK, side):
         S = S[~shapely.is_empty(S)]
         if len(S) == 0:
             continue
@@ -849,6 +1013,9 @@ def _select_centre(scene: _Scene, C: list[int], AK, prev_xr) -> tuple[np.ndarray
                 dprev = float(shapely.distance(shapely.boundary(S[hit]), prev_pt).max())
                 if dprev >= d_full:
                     return np.asarray(prev_xr, dtype=float), dprev
+            near = _near_previous(S, prev_pt, d_full)
+            if near is not None and near[1] >= 0.5 * d_full:
+                return near
         if len(S) > 1:  # inscribed circle of the largest piece only (cheap, near the best)
             S = S[[int(np.argmax(shapely.area(S)))]]
         mic = shapely.maximum_inscribed_circle(S[0], tol)
@@ -885,11 +1052,12 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     AK = _kernel_from_extents(scene.ext[:, C], np.stack([scene.r0, scene.rg]), scene.box)
     if AK.is_empty or AK.area <= 0:
         raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
-    xr, d = _select_centre(scene, C, AK, prev_xr)
-    K = kernel_triangle(xr, d, scene.epsilon)
     Cs = np.asarray(C)
     sub_off = np.concatenate([[0], np.cumsum(np.diff(scene.offsets)[Cs])]).astype(np.int64)
     sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in Cs])
+    side = _preferred_side(scene, C, sub_xy)
+    xr, d = _select_centre(scene, C, AK, prev_xr, side)
+    K = kernel_triangle(xr, d, scene.epsilon)
     pieces = _hull_pieces(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K)
     g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
     star = _clean_star(g, xr)
@@ -918,6 +1086,19 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
        :math:`\min(\varepsilon, 0.9\sqrt3 d)`; star obstacle :math:`SH_K(\bigcup_C O_i)` with
        reference point :math:`x_r` = the triangle's centre (interior of the kernel: strictly
        starshaped).
+       **Side rule (our addition to the paper's algorithm).**  The guiding field leads a path
+       from :math:`r^0` around a star obstacle on the side of :math:`l(r^0, r^g)` opposite to
+       :math:`x_r`, so the side of :math:`x_r` decides the route.  When the convex hull
+       :math:`H` of a cluster meets the segment :math:`[r^0, r^g]` (or contains :math:`r^0`),
+       the detour on each side :math:`s` is estimated as
+       :math:`\mathrm{per}(\mathrm{conv}(\{r^0,r^g\}\cup(H\cap\Pi_s)))-\lVert r^g-r^0\rVert`
+       and the centre is first searched in the above sets intersected with the half-plane
+       *opposite* to the shorter detour (minus the strip); only if that is empty, on either side.
+       Hysteresis: the side of the previous step's :math:`x_r` of the same cluster (most shared
+       members) is kept unless the other detour is shorter by more than
+       :data:`SIDE_HYSTERESIS` (15 %); and when the previous centre (same members) no longer
+       fits, the admissible point nearest to it with room for the full triangle is taken, so the
+       world does not jump.
     3. Clusters whose star obstacles intersect are merged (STRtree + union-find); repeat until
        none intersect (at most n - 1 merges).
     4. Convexification: each star obstacle is replaced by its convex hull when the hull contains
@@ -984,11 +1165,13 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     scene = _Scene(polys, own_in[pidx], xy, off, _convex_flags(xy, off, 1e-12),
                    np.stack([_angle_extents(xy, off, float(r0[0]), float(r0[1])),
                              _angle_extents(xy, off, float(rg[0]), float(rg[1]))]), box, r0, rg,
-                   pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng)
+                   pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng,
+                   [])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
         for o in previous.obstacles:
             prev_xr.setdefault(tuple(o.members), np.asarray(o.xr, dtype=float))
+            scene.prev_obs.append((set(o.members), np.asarray(o.xr, dtype=float)))
 
     def fallback(reason: str) -> StarWorld:
         fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in)
@@ -1060,6 +1243,7 @@ def _warmup() -> None:
     _star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
     _star_hull_rings(sq, off, np.array([True]), sq[:3] * 0.1 + 0.4)
     _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4)
+    _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
 
 
 _warmup()
