@@ -89,10 +89,11 @@ def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
-def test_random_cases_first_input_certified(robot: Robot) -> None:
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_random_cases_first_input_certified(robot: Robot, solver: str) -> None:
     """Seeded random states, paths, e_max and previous inputs; also warm-started sequences."""
     rng = np.random.default_rng(20)
-    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0, solver=solver)
     found = 0
     n = 350
     for k in range(n):
@@ -113,7 +114,8 @@ def test_random_cases_first_input_certified(robot: Robot) -> None:
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
-@pytest.mark.parametrize("mode", ["raise", "none", "garbage", "budget", "maxiter"])
+@pytest.mark.parametrize("mode", ["raise", "none", "garbage", "budget", "maxiter",
+                                  "daqp_iter"])
 def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> None:
     rng = np.random.default_rng(30)
 
@@ -125,7 +127,9 @@ def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> Non
 
     kwargs = {"raise": {"solver": raising}, "none": {"solver": lambda *a: None},
               "garbage": {"solver": garbage}, "budget": {"budget": 1e-7},
-              "maxiter": {"osqp_settings": {"max_iter": 1, "check_termination": 1}}}[mode]
+              "maxiter": {"solver": "osqp",
+                          "osqp_settings": {"max_iter": 1, "check_termination": 1}},
+              "daqp_iter": {"daqp_settings": {"iter_limit": 1}}}[mode]
     mpc = TunnelMPC(robot, N=N, dt=DT, **kwargs)
     for _ in range(60):
         p = rng.uniform(-3, 3, 2)
@@ -139,6 +143,50 @@ def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> Non
             expected = {"raise": "solver_exception", "none": "solver_failed",
                         "budget": "budget"}[mode]
             assert sol.fallback_reason in (expected, "infeasible_start")
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_horizon_methods_match_f_and_jacobians(robot: Robot) -> None:
+    """The MPC's vectorised rollout / stage Jacobians are f and jacobians, bit for bit."""
+    rng = np.random.default_rng(50)
+    for _ in range(200):
+        x = random_state(robot, rng, rng.uniform(-3, 3, 2))
+        U = rng.uniform(robot.u_min, robot.u_max, (N, robot.nu))
+        X = robot.rollout(x, U, DT)
+        assert X.shape == (N + 1, robot.nx)
+        np.testing.assert_array_equal(X, Robot.rollout(robot, x, U, DT))
+        A, B = robot.stage_jacobians(X, U, DT)
+        A0, B0 = Robot.stage_jacobians(robot, X, U, DT)
+        np.testing.assert_array_equal(A, A0)
+        np.testing.assert_array_equal(B, B0)
+
+
+def test_condensed_qp_matches_finite_differences() -> None:
+    """The condensed QP's tunnel rows are n_j' times the exact error Jacobian (FD check)."""
+    rng = np.random.default_rng(60)
+    for robot in ROBOTS:
+        mpc = TunnelMPC(robot, N=N, dt=DT)
+        for _ in range(5):
+            p = rng.uniform(-2, 2, 2)
+            path = random_path(rng, p, robot.dp_max(DT))
+            x = random_state(robot, rng, p)
+            wbar = np.column_stack([rng.uniform(robot.u_min, robot.u_max, (N, robot.nu)),
+                                    rng.uniform(0.05, 0.3, N)])
+            w, X, s = mpc._rollout(x, wbar, float(N))
+            mpc._build(x, w, X, s, robot.standstill(x), path, 0.3, float(N))
+
+            def err(wf: np.ndarray, mpc=mpc, x=x, path=path) -> np.ndarray:
+                _, Xf, sf = mpc._rollout(x, wf.reshape(N, -1).copy(), float(N))
+                return (path(sf[1:]) - Xf[1:, :2]).ravel()
+
+            h = 1e-6
+            J = np.column_stack([(err(w.ravel() + h * e) - err(w.ravel() - h * e)) / (2 * h)
+                                 for e in np.eye(w.size)])
+            np.testing.assert_allclose(mpc._G.reshape(2 * N, -1), J, atol=1e-6)
+            rows = mpc._A_dense[mpc._nw + 1:mpc._nw + 1 + N * mpc.facets]
+            np.testing.assert_allclose(rows, np.einsum("mj,kjc->kmc", mpc._normals,
+                                                       J.reshape(N, 2, -1)).reshape(
+                                                           N * mpc.facets, -1), atol=1e-6)
 
 
 def anchored_line(p: np.ndarray, direction: np.ndarray, dp: float) -> PathPolynomial:

@@ -335,7 +335,7 @@ class TunnelMPC:
 
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
                  ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
-                 facets: int = 16, solver: str | QPCallable = "osqp", max_iterations: int = 1,
+                 facets: int = 16, solver: str | QPCallable = "daqp", max_iterations: int = 1,
                  budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 1.0,
                  osqp_settings: dict[str, Any] | None = None,
@@ -409,6 +409,7 @@ class TunnelMPC:
         self._osqp = None
         self._daqp = None
         self._guess: np.ndarray | None = None
+        self._s_grid: tuple[float, np.ndarray] = (-1.0, np.zeros(0))  # certificate's s grid
         if self.solver == "osqp" and self.tunnel == "polygon":
             self._setup_osqp()
 
@@ -518,7 +519,7 @@ class TunnelMPC:
         w = np.minimum(np.maximum(w.reshape(self._w_lo2.shape), self._w_lo2), self._w_hi2)
         s = np.zeros(self.N + 1)
         np.minimum(np.cumsum(w[:, nu]), s_max, out=s[1:])
-        w[:, nu] = np.diff(s)
+        np.subtract(s[1:], s[:-1], out=w[:, nu])
         return w, self._roll(x, w[:, :nu], self.dt), s
 
     def _roll_loop(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
@@ -836,8 +837,10 @@ class TunnelMPC:
         r0 = np.asarray(path(0.0), dtype=float)
         if math.hypot(r0[0] - p[0], r0[1] - p[1]) > self._cfac * e_max:
             return self._fallback(x, path, s_max, "infeasible_start", 0, t0)
-        n_grid = max(2, math.ceil(s_max * self.s_grid_density) + 1)
-        grid = np.asarray(path(np.linspace(0.0, s_max, n_grid)), dtype=float)
+        if self._s_grid[0] != s_max:
+            n_grid = max(2, math.ceil(s_max * self.s_grid_density) + 1)
+            self._s_grid = (s_max, np.linspace(0.0, s_max, n_grid))
+        grid = np.asarray(path(self._s_grid[1]), dtype=float)
 
         wbar, Xbar, sbar = self._initial_guess(x, path, e_max, s_max)
         best = None  # (key, w, X, s, E, cost, status)

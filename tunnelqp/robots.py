@@ -305,33 +305,27 @@ class Unicycle(Robot):
         return A, B
 
     def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
-        """Vectorised :meth:`Robot.rollout` (same operation order as :meth:`f`)."""
-        n = U.shape[0]
-        X = np.empty((n + 1, 3))
-        X[0] = x
-        np.cumsum(np.concatenate(([x[2]], dt * U[:, 1])), out=X[:, 2])
-        dv = dt * U[:, 0]
-        th = X[:-1, 2]
-        np.cumsum(np.concatenate(([x[0]], dv * np.cos(th))), out=X[:, 0])
-        np.cumsum(np.concatenate(([x[1]], dv * np.sin(th))), out=X[:, 1])
-        return X
+        """:meth:`Robot.rollout` on Python floats: the operations of :meth:`f`, bit for bit,
+        without its per-call validation (a handful of floats: faster than numpy here)."""
+        px, py, th = x.tolist()
+        out = [px, py, th]
+        for v, w in U.tolist():
+            c, s = math.cos(th), math.sin(th)
+            px, py, th = px + dt * v * c, py + dt * v * s, th + dt * w
+            out += (px, py, th)
+        return np.array(out).reshape(-1, 3)
 
     def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
                         ) -> tuple[np.ndarray, np.ndarray]:
-        """Vectorised :meth:`Robot.stage_jacobians`."""
+        """:meth:`Robot.stage_jacobians`, the entries of :meth:`jacobians` stage by stage."""
+        a: list[float] = []
+        b: list[float] = []
+        for (_, _, th, *_), (v, _) in zip(X.tolist(), U.tolist(), strict=False):
+            c, s = math.cos(th), math.sin(th)
+            a += (1.0, 0.0, -dt * v * s, 0.0, 1.0, dt * v * c, 0.0, 0.0, 1.0)
+            b += (dt * c, 0.0, dt * s, 0.0, 0.0, dt)
         n = U.shape[0]
-        th = X[:n, 2]
-        c, s = np.cos(th), np.sin(th)
-        dv = dt * U[:, 0]
-        A = np.zeros((n, 3, 3))
-        A[:, 0, 0] = A[:, 1, 1] = A[:, 2, 2] = 1.0
-        A[:, 0, 2] = -dv * s
-        A[:, 1, 2] = dv * c
-        B = np.zeros((n, 3, 2))
-        B[:, 0, 0] = dt * c
-        B[:, 1, 0] = dt * s
-        B[:, 2, 1] = dt
-        return A, B
+        return np.array(a).reshape(n, 3, 3), np.array(b).reshape(n, 3, 2)
 
     def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
         r"""v = 0 and :math:`\omega = \mathrm{clip}(\mathrm{wrap}(\angle d - \theta)/\Delta t)`."""
@@ -392,8 +386,13 @@ class Omnidirectional(Robot):
         return np.eye(2), dt * np.eye(2)
 
     def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
-        """Vectorised :meth:`Robot.rollout`."""
-        return np.cumsum(np.vstack([x[None, :], dt * U]), axis=0)
+        """:meth:`Robot.rollout` on Python floats (the operations of :meth:`f`, bit for bit)."""
+        px, py = x.tolist()
+        out = [px, py]
+        for vx, vy in U.tolist():
+            px, py = px + dt * vx, py + dt * vy
+            out += (px, py)
+        return np.array(out).reshape(-1, 2)
 
     def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
                         ) -> tuple[np.ndarray, np.ndarray]:
@@ -481,38 +480,30 @@ class Bicycle(Robot):
         return A, B
 
     def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
-        """Vectorised :meth:`Robot.rollout` (same operation order as :meth:`f`)."""
-        n = U.shape[0]
-        X = np.empty((n + 1, 4))
-        X[0] = x
-        np.cumsum(np.concatenate(([x[3]], dt * U[:, 1])), out=X[:, 3])
-        dv = dt * U[:, 0]
-        np.cumsum(np.concatenate(([x[2]], dv * np.tan(X[:-1, 3]) / self.wheelbase)),
-                  out=X[:, 2])
-        th = X[:-1, 2]
-        np.cumsum(np.concatenate(([x[0]], dv * np.cos(th))), out=X[:, 0])
-        np.cumsum(np.concatenate(([x[1]], dv * np.sin(th))), out=X[:, 1])
-        return X
+        """:meth:`Robot.rollout` on Python floats (the operations of :meth:`f`, bit for bit)."""
+        L = self.wheelbase
+        px, py, th, de = x.tolist()
+        out = [px, py, th, de]
+        for v, dd in U.tolist():
+            c, s = math.cos(th), math.sin(th)
+            px, py, th, de = (px + dt * v * c, py + dt * v * s, th + dt * v * math.tan(de) / L,
+                              de + dt * dd)
+            out += (px, py, th, de)
+        return np.array(out).reshape(-1, 4)
 
     def stage_jacobians(self, X: np.ndarray, U: np.ndarray, dt: float
                         ) -> tuple[np.ndarray, np.ndarray]:
-        """Vectorised :meth:`Robot.stage_jacobians`."""
-        n = U.shape[0]
-        th, de = X[:n, 2], X[:n, 3]
-        c, s = np.cos(th), np.sin(th)
-        dv = dt * U[:, 0]
+        """:meth:`Robot.stage_jacobians`, the entries of :meth:`jacobians` stage by stage."""
         L = self.wheelbase
-        A = np.zeros((n, 4, 4))
-        A[:, 0, 0] = A[:, 1, 1] = A[:, 2, 2] = A[:, 3, 3] = 1.0
-        A[:, 0, 2] = -dv * s
-        A[:, 1, 2] = dv * c
-        A[:, 2, 3] = dv / (L * np.cos(de) ** 2)
-        B = np.zeros((n, 4, 2))
-        B[:, 0, 0] = dt * c
-        B[:, 1, 0] = dt * s
-        B[:, 2, 0] = dt * np.tan(de) / L
-        B[:, 3, 1] = dt
-        return A, B
+        a: list[float] = []
+        b: list[float] = []
+        for (_, _, th, de), (v, _) in zip(X.tolist(), U.tolist(), strict=False):
+            c, s = math.cos(th), math.sin(th)
+            a += (1.0, 0.0, -dt * v * s, 0.0, 0.0, 1.0, dt * v * c, 0.0,
+                  0.0, 0.0, 1.0, dt * v / (L * math.cos(de) ** 2), 0.0, 0.0, 0.0, 1.0)
+            b += (dt * c, 0.0, dt * s, 0.0, dt * math.tan(de) / L, 0.0, 0.0, dt)
+        n = U.shape[0]
+        return np.array(a).reshape(n, 4, 4), np.array(b).reshape(n, 4, 2)
 
     def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
         r"""Stand still and steer towards ``direction``.
