@@ -1,12 +1,22 @@
-"""Benchmark of TunnelMPC: solve time per backend and suboptimality against an SLSQP reference.
+r"""Benchmark of TunnelMPC: solve time per backend, gap to an SLSQP reference, closed-loop cost.
 
-Closed loop on a bending reference curve (path re-fitted from the robot position every step,
-r(0) = p), per backend: median and p99 wall time of ``TunnelMPC.solve`` and the fallback count;
-then, on states from that run, the relative gap between the one-iteration (RTI) objective and
-the best SLSQP solution of the same nonlinear problem.  Timings are wall-clock on a shared
-machine: noisy.
+1. Solve time.  Closed loop on a bending reference curve (path re-fitted from the robot
+   position every step, r(0) = p), per backend: median and p99 wall time of
+   ``TunnelMPC.solve`` (the whole step: linearisation, QP, rollout, certificate) and the
+   fallback count; then, on states from that run, the relative gap between the one-iteration
+   (RTI) objective and the best SLSQP solution of the same nonlinear problem.
+2. Closed loop on the paper's scenes (``corridor``, ``static``) with the full controller,
+   one real-time iteration versus iterated to convergence (``max_iterations=100``,
+   ``mpc_budget=0.15``).  The fixed closed-loop performance measures are the time to goal
+   T_g and the integrated distance to goal :math:`J_d = \sum_k \Delta t\,\|p_k - p_g\|`
+   (lower is better; continuous, unlike T_g which moves in steps of dt, 1.9 % of 10.6 s),
+   plus the input-rate cost :math:`\sum_k \Delta u_k^T R\,\Delta u_k` of the applied inputs.
+   ``rel`` = (one iteration - converged) / converged.
+
+Timings are wall-clock on a shared machine: noisy.
 
 Usage: python scripts/bench_mpc.py [--steps 300] [--robot unicycle] [--json FILE]
+       [--skip-closed-loop]
 """
 
 from __future__ import annotations
@@ -14,6 +24,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import time
 
 import numpy as np
 import qpsolvers
@@ -70,14 +81,179 @@ def run(robot_name: str, steps: int, e_max: float, **kw) -> dict:
             "final_x": float(x[0])}
 
 
+def formulation(robot_name: str, steps: int, e_max: float) -> dict:
+    """Condensed vs sparse QP on the linearisations of a closed-loop run (solver time only).
+
+    Sparse form: variables z = (w, dx_1..dx_N) (states as variables, dx_k = x_k - xbar_k),
+    equality rows dx_{k+1} = A_k dx_k + B_k (u_k - ubar_k), the same cost, tunnel rows and
+    bounds.  Both forms go to DAQP (equalities as sense 5) and to a persistent OSQP workspace
+    (full block pattern, warm start); the solutions w must agree.  Assembling the sparse form
+    needs at least the same work as condensing, so solver time decides.
+    """
+    import daqp
+    import osqp
+    import scipy.sparse as sp
+
+    robot = make_robot(robot_name, radius=0.25)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=0.05, solver="daqp")
+    records = []
+    build = mpc._build
+
+    def recording_build(x, wbar, Xbar, sbar, u_prev, path, e_max, s_max):
+        build(x, wbar, Xbar, sbar, u_prev, path, e_max, s_max)
+        records.append((wbar.copy(), Xbar.copy(), sbar.copy(), u_prev.copy(), path,
+                        mpc._P.copy(), mpc._q.copy(), mpc._A_dense.copy(), mpc._l.copy(),
+                        mpc._u.copy()))
+
+    mpc._build = recording_build
+    x = robot.initial_state([0.0, 0.3], 0.5)
+    u = None
+    for _ in range(steps):
+        path = make_path(x[:2], robot.dp_max(DT))
+        sol = mpc.solve(x, u, path, e_max)
+        u = sol.u
+        x = robot.f(x, u, DT)
+    nu, nx, nw, M = robot.nu, robot.nx, mpc._nw, mpc.facets
+    nz = nw + N * nx
+
+    def sparse_qp(rec: tuple) -> tuple:
+        wbar, Xbar, sbar, u_prev, path, _P, _q, _A, _l, uc = rec
+        A, B = robot.stage_jacobians(Xbar, wbar[:, :nu], DT)
+        T = path.derivative(sbar[1:])
+        ebar = path(sbar[1:]) - Xbar[1:, :2]
+        zbar = np.concatenate([wbar.ravel(), np.zeros(N * nx)])
+        L = np.zeros((N, 2, nz))  # e_k = ebar_k + L_k (z - zbar)
+        Eq = np.zeros((N * nx, nz))
+        for k in range(N):
+            L[k][:, mpc._ds_cols[:k + 1]] = T[k][:, None]
+            L[k][:, nw + k * nx:nw + k * nx + 2] -= np.eye(2)
+            rows = slice(k * nx, (k + 1) * nx)
+            Eq[rows, nw + k * nx:nw + (k + 1) * nx] = np.eye(nx)
+            Eq[rows, mpc._u_cols[k * nu:(k + 1) * nu]] = -B[k]
+            if k > 0:
+                Eq[rows, nw + (k - 1) * nx:nw + k * nx] = -A[k]
+        beq = Eq[:, :nw] @ wbar.ravel()
+        LN = L[-1]
+        P = 2 * mpc.ce * LN.T @ LN
+        P[:nw, :nw] += mpc._P_R + mpc.prox * np.eye(nw)
+        q = 2 * mpc.ce * LN.T @ (ebar[-1] - LN @ zbar)
+        q[:nw] += mpc._q_s + mpc._Q_prev @ u_prev - mpc.prox * wbar.ravel()
+        Atun = np.einsum("mj,kjc->kmc", mpc._normals, L).reshape(N * M, nz)
+        utun = (mpc._cfac * e_max - ebar @ mpc._normals.T).ravel() + Atun @ zbar
+        srow = np.zeros((1, nz))
+        srow[0, mpc._ds_cols] = 1.0
+        Ag = np.vstack([srow, Atun, Eq])
+        lo = np.concatenate([mpc._w_lo, np.full(N * nx, -1e30), [-1e30], np.full(N * M, -1e30),
+                             beq])
+        hi = np.concatenate([mpc._w_hi, np.full(N * nx, 1e30), [uc[nw]], utun, beq])
+        return P, q, Ag, lo, hi
+
+    def osqp_solver(P0: np.ndarray, Ag0: np.ndarray, n: int):
+        """Persistent OSQP on the block pattern of (P0, [I; Ag0]) for the dense data arrays."""
+        Pmask = np.triu(P0 != 0) | np.triu(np.ones((n, n), bool)) if n == nw else np.triu(
+            np.abs(P0) + 1 > 0)
+        Amask = np.vstack([np.eye(n, dtype=bool), np.ones_like(Ag0, dtype=bool)])
+        Pidx, Aidx = np.flatnonzero(Pmask.T.ravel()), np.flatnonzero(Amask.T.ravel())
+        solver = osqp.OSQP()
+        solver.setup(sp.csc_matrix(Pmask.astype(float)), np.zeros(n),
+                     sp.csc_matrix(Amask.astype(float)), -np.ones(Amask.shape[0]),
+                     np.ones(Amask.shape[0]), verbose=False, polishing=False,
+                     warm_starting=True, eps_abs=1e-5, eps_rel=1e-5, max_iter=4000,
+                     check_termination=5)
+
+        def solve(P, q, Ag, lo, hi):
+            Afull = np.vstack([np.eye(n), Ag])
+            solver.update(Px=P.T.ravel()[Pidx], q=q, Ax=Afull.T.ravel()[Aidx],
+                          l=np.maximum(lo, -np.inf), u=hi)
+            res = solver.solve(raise_error=False)
+            return np.array(res.x)[:nw], res.info.status_val in (1, 2)
+
+        return solve
+
+    def daqp_solve(P, q, Ag, lo, hi, n_eq):
+        sense = np.zeros(lo.size, dtype=np.int32)
+        if n_eq:
+            sense[-n_eq:] = 5
+        xs, _f, flag, _info = daqp.solve(P, q, Ag, hi, lo, sense)
+        return np.array(xs)[:nw], flag == 1
+
+    dense_cond, dense_sparse, os_cond, os_sparse = [], [], [], []
+    qp0 = sparse_qp(records[0])
+    osq_c = osqp_solver(records[0][5], records[0][7][nw:], nw)
+    osq_s = osqp_solver(qp0[0], qp0[2], nz)
+    agree = 0.0
+    fails = 0
+    for rec in records:
+        Pc, qc, Ac, lc, uc = rec[5:]
+        lc = np.maximum(lc, -1e30)
+        uc = np.minimum(uc, 1e30)
+        Ps, qs, As, ls, us = sparse_qp(rec)
+        for sink, fn, args in ((dense_cond, daqp_solve, (Pc, qc, Ac[nw:], lc, uc, 0)),
+                               (dense_sparse, daqp_solve, (Ps, qs, As, ls, us, N * nx)),
+                               (os_cond, osq_c, (Pc, qc, Ac[nw:], lc, uc)),
+                               (os_sparse, osq_s, (Ps, qs, As, ls, us))):
+            t = time.perf_counter()
+            w, ok = fn(*args)
+            sink.append((time.perf_counter() - t, w))
+            fails += not ok
+        agree = max(agree, float(np.max(np.abs(dense_sparse[-1][1] - dense_cond[-1][1]))))
+    out = {"qps": len(records), "max_w_difference_daqp_sparse_vs_condensed": agree,
+           "solver_failures": fails}
+    for label, ts in (("daqp_condensed", dense_cond), ("daqp_sparse", dense_sparse),
+                      ("osqp_condensed", os_cond), ("osqp_sparse", os_sparse)):
+        t = np.array([v[0] for v in ts]) * 1e3
+        out[label] = {"median_ms": float(np.median(t)), "p99_ms": float(np.percentile(t, 99))}
+        print(f"formulation {label:15s} median {out[label]['median_ms']:.4f} ms  "
+              f"p99 {out[label]['p99_ms']:.4f} ms")
+    print(f"formulation: {len(records)} QPs, max |w_sparse - w_condensed| (DAQP) {agree:.2e}, "
+          f"solver failures {fails}")
+    return out
+
+
+def closed_loop_run(scene: str, iterations: int, budget: float) -> dict:
+    """One full-controller run of a built-in scene; the measures of the module docstring."""
+    from tunnelqp.controller import TunnelController
+    from tunnelqp.scenarios import load_scenario
+    from tunnelqp.simulation import simulate
+
+    sc = load_scenario(scene)
+    prm = sc.controller_params().replace(max_iterations=iterations, mpc_budget=budget)
+    res = simulate(sc, TunnelController(sc.robot, prm), keep_infos=True)
+    d = np.linalg.norm(res.states[:, :2] - res.goal, axis=1)
+    du = np.diff(np.vstack([np.zeros(res.inputs.shape[1]), res.inputs]), axis=0)
+    its = [i.mpc.iterations for i in res.step_infos if getattr(i, "mpc", None) is not None]
+    return {"status": res.status, "time_to_goal": res.time_to_goal,
+            "J_d": float(np.sum(d[:-1]) * res.dt),
+            "rate_cost": float(np.sum(du * du * np.asarray(prm.R))),
+            "fallbacks": int(res.fallbacks), "iterations_median": float(np.median(its))}
+
+
+def closed_loop() -> dict:
+    out = {}
+    for scene in ("corridor", "static"):
+        one = closed_loop_run(scene, 1, 0.02)
+        conv = closed_loop_run(scene, 100, 0.15)
+        rel = {k: ((one[k] - conv[k]) / abs(conv[k]) if one[k] is not None
+                   and conv[k] is not None else None) for k in ("time_to_goal", "J_d")}
+        out[scene] = {"one_iteration": one, "converged": conv, "rel": rel}
+        for label, r in (("1 iteration", one), ("converged", conv)):
+            print(f"{scene:9s} {label:12s} {r['status']:8s} T_g {r['time_to_goal']}  "
+                  f"J_d {r['J_d']:.3f}  rate {r['rate_cost']:.1f}  fallbacks {r['fallbacks']}  "
+                  f"iterations median {r['iterations_median']}")
+        print(f"{scene:9s} rel T_g {rel['time_to_goal']}  rel J_d {rel['J_d']}")
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--robot", default="unicycle")
     ap.add_argument("--e-max", type=float, default=0.2)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--skip-closed-loop", action="store_true")
     a = ap.parse_args(argv)
-    configs = {"osqp-persistent": {}, "clarabel-socp": {"tunnel": "socp"}}
+    configs = {"daqp-persistent": {"solver": "daqp"}, "osqp-persistent": {"solver": "osqp"},
+               "clarabel-socp": {"tunnel": "socp"}}
     for name in qpsolvers.available_solvers:
         configs[f"qpsolvers:{name}"] = {"solver": f"qpsolvers:{name}"}
     out = {}
@@ -86,9 +262,12 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{label:22s} median {r['median_ms']:.3f} ms  p99 {r['p99_ms']:.3f} ms  "
               f"fallbacks {r['fallbacks']}/{r['steps']}  gap vs SLSQP median "
               f"{r['rel_gap_vs_slsqp_median']}  max {r['rel_gap_vs_slsqp_max']}")
+    form = formulation(a.robot, a.steps, a.e_max)
+    closed = {} if a.skip_closed_loop else closed_loop()
     if a.json:
         with open(a.json, "w") as fh:
-            json.dump({"robot": a.robot, "N": N, "dt": DT, "results": out}, fh, indent=2)
+            json.dump({"robot": a.robot, "N": N, "dt": DT, "results": out,
+                       "formulation": form, "closed_loop": closed}, fh, indent=2)
     return 0
 
 

@@ -31,14 +31,31 @@ Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
 :math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP).  ``"socp"``: the exact cone
 :math:`(e_{max}, e_i)\in\mathcal{K}_{SOC}` solved by Clarabel's native API.
 
-Formulation: **condensed**.  The states are eliminated, so the QP has only
-:math:`N(n_u + 1)` variables (15 for the unicycle with N = 5), a dense upper-triangular
-:math:`P` and a block-lower-triangular tunnel block; the assembly is a handful of tiny matmuls.
-The sparse alternative (states as variables, equality rows) has NOT been measured yet (open
-item): the choice rests on the smaller KKT system, not on a benchmark.
-The persistent OSQP workspace keeps a fixed sparsity
-pattern (dense blocks are stored as full patterns, explicit zeros included) and only its
-numbers are updated each step (``update(Px=, q=, Ax=, l=, u=)``, warm start, no polishing).
+Formulation: **condensed**, chosen by measurement.  The states are eliminated, so the QP has
+only :math:`N(n_u + 1)` variables (15 for the unicycle with N = 5), a dense :math:`P` and a
+block-lower-triangular tunnel block.  One numba kernel (``_condense``) builds the state
+sensitivities :math:`S`, :math:`G`, :math:`P`, :math:`q` and all constraint rows into
+preallocated buffers (no allocation, no scipy.sparse per step).  ``scripts/bench_mpc.py``
+(formulation section) solves the condensed and the sparse form (states as variables,
+equality rows; 30 variables) of the same 300 closed-loop linearisations; the solutions agree
+to 2e-13, and the solver times (shared 2-core machine, noisy) were: DAQP condensed 0.032 ms
+median / 0.076 ms p99, DAQP sparse 0.042 / 0.11 ms, OSQP sparse 0.33 / 3.6 ms, OSQP
+condensed 0.63 / 2.4 ms.  Sparse helps OSQP (better conditioned), but the condensed form
+with the dense active-set solver is fastest by an order of magnitude.
+
+Backend: **DAQP** (dual active-set, ``daqp.Model`` kept across steps and updated in place)
+by default, a design change from OSQP (DESIGN 7), by measurement.  The condensed QP is
+ill-conditioned for ADMM (cs = 500, R = diag(250, 2.5)): OSQP needed a median of 170 and a
+p99 of 520 iterations (0.9 ms / 2.6 ms per QP at eps 1e-5; 0.45 / 1.4 ms at eps 1e-4 with
+10x larger constraint violations; diagonal variable scaling and rho tuning did not fix the
+tail), while DAQP solves the same QPs exactly (objective within 1e-10 of Clarabel at tight
+tolerances) in about 10 active-set iterations, 0.017 ms median / 0.04 ms p99.  Whole
+``solve`` step on the unicycle, N = 5 (bench_mpc, 300 closed-loop steps, noisy): DAQP 0.2-0.33
+ms median / 0.4-0.55 ms p99, OSQP persistent 0.8-1.2 ms / 1.2-2.3 ms (before this rewrite:
+1.6-2.1 ms / 5-13 ms).  OSQP stays available (``solver="osqp"``): its persistent workspace
+keeps a fixed sparsity pattern (dense blocks stored as full patterns) and only its numbers are
+updated (``update(Px=, q=, Ax=, l=, u=)``, warm start, no polishing).  Both stall-prone
+exits (OSQP max_iter, DAQP iteration limit or cycling) get a second chance with Clarabel.
 
 Safety certificate (exact model).  The input returned, :math:`u_0`, moves the position along
 the segment :math:`[p, p_1]`, :math:`p_1 = h(f(x, u_0))` (explicit Euler).  The segment is
@@ -312,7 +329,8 @@ class TunnelMPC:
     facets : int
         M, the number of facets of the inscribed polygon (``"polygon"`` only).
     solver : str or callable
-        ``"osqp"``: persistent OSQP workspace (default, fastest).  Any other name (optionally
+        ``"daqp"``: persistent DAQP dual active-set workspace (default, fastest, exact).
+        ``"osqp"``: persistent OSQP workspace.  Any other name (optionally
         prefixed ``"qpsolvers:"``, e.g. ``"qpsolvers:osqp"``, ``"clarabel"``) goes through
         ``qpsolvers.solve_problem``.  A callable ``solver(P, q, A, l, u) -> w | None`` (dense
         data for ``min ½wᵀPw + qᵀw, l ≤ Aw ≤ u``) is used as is (tests inject failures this
@@ -331,6 +349,8 @@ class TunnelMPC:
         to a KKT point of the nonlinear problem.
     osqp_settings : dict, optional
         Overrides of the persistent OSQP workspace settings.
+    daqp_settings : dict, optional
+        Overrides of the DAQP workspace settings (e.g. ``{"iter_limit": 1000}``).
     """
 
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
@@ -650,7 +670,6 @@ class TunnelMPC:
                 raise _Failure("solver_failed")
             return w, "optimal"
         import qpsolvers
-        import scipy.sparse as sp
 
         rows = A[nw:]
         lr, ur = lo[nw:], hi[nw:]
@@ -658,9 +677,13 @@ class TunnelMPC:
         dn = np.isfinite(lr)
         Gm = np.vstack([rows[up], -rows[dn]])
         hv = np.concatenate([ur[up], -lr[dn]])
-        prob = qpsolvers.Problem(sp.csc_matrix(P), q, sp.csc_matrix(Gm), hv, lb=self._w_lo,
-                                 ub=self._w_hi)
         name = backend or self.solver.removeprefix("qpsolvers:")
+        Pm = P.copy()
+        if name not in qpsolvers.dense_solvers:  # sparse-only backends want CSC matrices
+            import scipy.sparse as sp
+
+            Pm, Gm = sp.csc_matrix(Pm), sp.csc_matrix(Gm)
+        prob = qpsolvers.Problem(Pm, q.copy(), Gm, hv, lb=self._w_lo, ub=self._w_hi)
         sol = qpsolvers.solve_problem(prob, solver=name, verbose=False)
         if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
             raise _Failure("solver_failed")
