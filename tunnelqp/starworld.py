@@ -29,8 +29,6 @@ from dataclasses import dataclass, field, replace
 import numba
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 
@@ -284,12 +282,13 @@ def _hull_into(P, out, w):
 
 
 @numba.njit(cache=True)
-def _star_hull_rings(xy, offsets, convex, K):
+def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
     r"""Convex pieces of :math:`SH_K(\bigcup_i P_i)` as closed CCW rings (flat + offsets).
 
     Convex ring: :math:`\mathrm{conv}(K\cup P_i)`.  Non-convex ring: :math:`\mathrm{conv}(K\cup e)`
     for every edge :math:`e` that some kernel point sees from outside or on its supporting line
-    (the polygon itself is added by the caller).
+    (the polygon itself is added by the caller), or for every edge when ``all_edges`` (then the
+    pieces alone cover :math:`SH_K(P_i)`, each piece is convex and contains ``conv(K)``).
     """
     n = offsets.shape[0] - 1
     nk = K.shape[0]
@@ -327,7 +326,7 @@ def _star_hull_rings(xy, offsets, convex, K):
                 v = (K[q, 0] - ax) * dy - (K[q, 1] - ay) * dx
                 if v > best:
                     best = v
-            if best > -1e-12 * ln * (1.0 + ln):
+            if all_edges or best > -1e-12 * ln * (1.0 + ln):
                 buf[nk, 0] = ax
                 buf[nk, 1] = ay
                 buf[nk + 1, 0] = ax + dx
@@ -336,6 +335,214 @@ def _star_hull_rings(xy, offsets, convex, K):
                 r += 1
                 roff[r] = w
     return out[:w], roff[:r + 1]
+
+
+@numba.njit(cache=True)
+def _ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
+    """Point where the ray ``c + t u`` meets the line through ``a`` and ``b`` (t >= 0 assumed)."""
+    ex = bx - ax
+    ey = by - ay
+    den = ux * ey - uy * ex
+    if den == 0.0:  # ray along the segment: its far end
+        if (ax - cx) * ux + (ay - cy) * uy > (bx - cx) * ux + (by - cy) * uy:
+            return ax, ay
+        return bx, by
+    t = ((ax - cx) * ey - (ay - cy) * ex) / den
+    return cx + t * ux, cy + t * uy
+
+
+@numba.njit(cache=True)
+def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
+    r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
+    ``tA``/``tB`` in :math:`(-\pi, \pi]`, not closed): the boundary of :math:`A\cup B`, written
+    into ``out[w:]`` with angles ``tout[w:]``; returns the new write position.
+
+    At each breakpoint (a vertex of either polygon) the farther of the two is kept; a vertex of
+    the nearer one is dropped (it lies inside); when the farther one changes between two
+    breakpoints, the crossing of the two current edges is inserted.  Exact for polygons.
+    """
+    na = A.shape[0]
+    nb = B.shape[0]
+    i = 0
+    j = 0
+    w0 = w
+    prev_s = 0
+    first_s = 0
+    ia_prev = na - 1
+    ib_prev = nb - 1
+    started = False
+    for _ in range(na + nb + 1):
+        if i < na and (j >= nb or tA[i] <= tB[j]):
+            th = tA[i]
+            fromA = True
+        elif j < nb:
+            th = tB[j]
+            fromA = False
+        else:  # wrap-around interval: compare at the first breakpoint again
+            th = 1e300
+            fromA = True
+        if th < 1e300:
+            if fromA:  # ray direction: towards the breakpoint vertex (unnormalised)
+                ux = A[i, 0] - cx
+                uy = A[i, 1] - cy
+            else:
+                ux = B[j, 0] - cx
+                uy = B[j, 1] - cy
+            if fromA:
+                pax = A[i, 0]
+                pay = A[i, 1]
+                pbx, pby = _ray_hit(cx, cy, ux, uy, B[(j - 1) % nb, 0], B[(j - 1) % nb, 1],
+                                    B[j % nb, 0], B[j % nb, 1])
+            else:
+                pbx = B[j, 0]
+                pby = B[j, 1]
+                pax, pay = _ray_hit(cx, cy, ux, uy, A[(i - 1) % na, 0], A[(i - 1) % na, 1],
+                                    A[i % na, 0], A[i % na, 1])
+            ra = math.hypot(pax - cx, pay - cy)
+            rb = math.hypot(pbx - cx, pby - cy)
+            tol = 1e-12 * (ra + rb)
+            s = 1 if ra - rb > tol else (-1 if rb - ra > tol else 0)
+        else:
+            s = first_s
+        if started and prev_s * s < 0:
+            # the farther polygon changes inside the interval: add the edges' crossing
+            a0x = A[ia_prev % na, 0]
+            a0y = A[ia_prev % na, 1]
+            a1x = A[(ia_prev + 1) % na, 0]
+            a1y = A[(ia_prev + 1) % na, 1]
+            b0x = B[ib_prev % nb, 0]
+            b0y = B[ib_prev % nb, 1]
+            b1x = B[(ib_prev + 1) % nb, 0]
+            b1y = B[(ib_prev + 1) % nb, 1]
+            dax = a1x - a0x
+            day = a1y - a0y
+            dbx = b1x - b0x
+            dby = b1y - b0y
+            den = dax * dby - day * dbx
+            if den != 0.0:
+                tt = ((b0x - a0x) * dby - (b0y - a0y) * dbx) / den
+                out[w, 0] = a0x + tt * dax
+                out[w, 1] = a0y + tt * day
+                tout[w] = math.atan2(out[w, 1] - cy, out[w, 0] - cx)
+                w += 1
+        if th >= 1e300:
+            break
+        if not started:
+            first_s = s
+            started = True
+        if fromA:
+            if s >= 0:
+                out[w, 0] = A[i, 0]
+                out[w, 1] = A[i, 1]
+                tout[w] = th
+                w += 1
+            ia_prev = i
+            i += 1
+        else:
+            if s <= 0:
+                out[w, 0] = B[j, 0]
+                out[w, 1] = B[j, 1]
+                tout[w] = th
+                w += 1
+            ib_prev = j
+            j += 1
+        if s != 0:
+            prev_s = s
+    # the wrap-around crossing may have an angle below the first one: keep the run sorted
+    if w - w0 > 1 and tout[w - 1] < tout[w - 2]:
+        x = out[w - 1, 0]
+        y = out[w - 1, 1]
+        t = tout[w - 1]
+        k = w - 1
+        while k > w0 and tout[k - 1] > t:
+            out[k, 0] = out[k - 1, 0]
+            out[k, 1] = out[k - 1, 1]
+            tout[k] = tout[k - 1]
+            k -= 1
+        out[k, 0] = x
+        out[k, 1] = y
+        tout[k] = t
+    return w
+
+
+@numba.njit(cache=True)
+def _radial_envelope(xy, offsets, cx, cy):
+    r"""Boundary of the union of closed CCW convex rings that all contain ``c`` in their
+    interior, as one radial polygon about ``c`` (vertices (n, 2) by increasing angle, open).
+
+    Each ring is rotated to start at its smallest angle; the rings are then merged pairwise
+    (:func:`_merge_radial`) in a balanced tree: :math:`O(V\log n)` for V vertices, n rings.
+    """
+    n = offsets.shape[0] - 1
+    m_tot = 0
+    for r in range(n):
+        m_tot += offsets[r + 1] - offsets[r] - 1
+    cur = np.empty((m_tot, 2))
+    tcur = np.empty(m_tot)
+    coff = np.zeros(n + 1, dtype=np.int64)
+    w = 0
+    for r in range(n):
+        s = offsets[r]
+        m = offsets[r + 1] - s - 1
+        k0 = 0
+        tmin = 1e300
+        for q in range(m):
+            t = math.atan2(xy[s + q, 1] - cy, xy[s + q, 0] - cx)
+            if t < tmin:
+                tmin = t
+                k0 = q
+        for q in range(m):
+            v = s + (k0 + q) % m
+            cur[w, 0] = xy[v, 0]
+            cur[w, 1] = xy[v, 1]
+            tcur[w] = math.atan2(xy[v, 1] - cy, xy[v, 0] - cx)
+            w += 1
+        coff[r + 1] = w
+    cnt = n
+    while cnt > 1:
+        tot = coff[cnt]
+        nxt = np.empty((2 * tot + 2 * cnt, 2))
+        tnxt = np.empty(2 * tot + 2 * cnt)
+        noff = np.zeros((cnt + 1) // 2 + 1, dtype=np.int64)
+        w = 0
+        k = 0
+        for r in range(0, cnt - 1, 2):
+            a0 = coff[r]
+            a1 = coff[r + 1]
+            b1 = coff[r + 2]
+            w = _merge_radial(cur[a0:a1], tcur[a0:a1], cur[a1:b1], tcur[a1:b1], cx, cy,
+                              nxt, tnxt, w)
+            k += 1
+            noff[k] = w
+        if cnt % 2 == 1:
+            a0 = coff[cnt - 1]
+            a1 = coff[cnt]
+            for q in range(a0, a1):
+                nxt[w, 0] = cur[q, 0]
+                nxt[w, 1] = cur[q, 1]
+                tnxt[w] = tcur[q]
+                w += 1
+            k += 1
+            noff[k] = w
+        cur = nxt
+        tcur = tnxt
+        coff = noff
+        cnt = k
+    # drop near-duplicate consecutive vertices (crossings at breakpoints)
+    m = coff[1]
+    res = np.empty((m, 2))
+    k = 0
+    for q in range(m):
+        if k > 0 and abs(cur[q, 0] - res[k - 1, 0]) + abs(cur[q, 1] - res[k - 1, 1]) <= 1e-12 * (
+                1.0 + abs(cur[q, 0]) + abs(cur[q, 1])):
+            continue
+        res[k, 0] = cur[q, 0]
+        res[k, 1] = cur[q, 1]
+        k += 1
+    if k > 1 and abs(res[0, 0] - res[k - 1, 0]) + abs(res[0, 1] - res[k - 1, 1]) <= 1e-12 * (
+            1.0 + abs(res[0, 0]) + abs(res[0, 1])):
+        k -= 1
+    return res[:k].copy()
 
 
 @numba.njit(cache=True)
@@ -850,13 +1057,38 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
 # ---------------------------------------------------------------------------------------------
 
 
+@numba.njit(cache=True)
+def _component_labels(n, a, b):
+    """Union-find with path halving: label (smallest member) of each node's component."""
+    parent = np.arange(n)
+    for k in range(a.shape[0]):
+        x = a[k]
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        y = b[k]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x < y:
+            parent[y] = x
+        elif y < x:
+            parent[x] = y
+    for i in range(n):
+        x = i
+        while parent[x] != x:
+            x = parent[x]
+        parent[i] = x
+    return parent
+
+
 def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
     """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
-    g = coo_matrix((np.ones(pairs.shape[1]), (pairs[0], pairs[1])), shape=(n, n))
-    _, labels = connected_components(g, directed=False)
+    labels = _component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
+                               np.ascontiguousarray(pairs[1], dtype=np.int64))
     order = np.argsort(labels, kind="stable")
     cuts = np.flatnonzero(np.diff(labels[order])) + 1
-    comps = [sorted(int(i) for i in c) for c in np.split(order, cuts)]
+    comps = [c.tolist() for c in np.split(order, cuts)]
     comps.sort(key=lambda c: c[0])
     return comps
 
@@ -1018,7 +1250,11 @@ def _select_centre(scene: _Scene, C: list[int], AK, prev_xr, side: int
                 return near
         if len(S) > 1:  # inscribed circle of the largest piece only (cheap, near the best)
             S = S[[int(np.argmax(shapely.area(S)))]]
-        mic = shapely.maximum_inscribed_circle(S[0], tol)
+        # coarse first (GEOS's cost grows fast as the tolerance shrinks), refined only when
+        # the coarse circle is too small for the full kernel triangle
+        mic = shapely.maximum_inscribed_circle(S[0], 0.5 * d_full)
+        if mic.length < d_full:
+            mic = shapely.maximum_inscribed_circle(S[0], tol)
         c = np.asarray(mic.coords[0], dtype=float)
         d = float(mic.length)
         if not stripped and shapely.distance(scene.seg, shapely.Point(c)) <= 1e-9 * (1 + d):
@@ -1035,6 +1271,29 @@ def _select_centre(scene: _Scene, C: list[int], AK, prev_xr, side: int
     if best is None:
         raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
     return best
+
+
+def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
+                K: np.ndarray, xr: np.ndarray) -> shapely.Polygon | None:
+    r""":math:`SH_K(\bigcup_i P_i)` as a polygon strictly starshaped w.r.t. ``xr`` (None if
+    numerically degenerate).
+
+    Every piece :math:`\mathrm{conv}(K\cup e)` (all edges of non-convex members) or
+    :math:`\mathrm{conv}(K\cup P_i)` (convex members) contains :math:`\mathrm{conv}(K)\ni x_r`,
+    so their union is the upper envelope of their radial functions about :math:`x_r`, computed
+    exactly in :func:`_radial_envelope` (no polygon overlay).  If the result fails the
+    radial-graph check, GEOS ``union_all`` of the pieces is used instead.
+    """
+    Kc = np.ascontiguousarray(K, dtype=float)
+    ring_xy, roff = _star_hull_rings(xy, offsets, convex, Kc, True)
+    env = _radial_envelope(ring_xy, roff, float(xr[0]), float(xr[1]))
+    if len(env) >= 3:
+        star = shapely.Polygon(env)
+        if is_strictly_starshaped(star, xr):
+            return star
+    pieces = _hull_pieces(polys, xy, offsets, convex, K)
+    g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
+    return _clean_star(g, xr)
 
 
 def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
@@ -1058,9 +1317,7 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     side = _preferred_side(scene, C, sub_xy)
     xr, d = _select_centre(scene, C, AK, prev_xr, side)
     K = kernel_triangle(xr, d, scene.epsilon)
-    pieces = _hull_pieces(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K)
-    g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
-    star = _clean_star(g, xr)
+    star = _star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
     if star is None:
         raise _Failure(f"star hull of cluster {list(_members(scene, C))} is numerically degenerate")
     if shapely.intersects(star, scene.pts).any():
@@ -1243,7 +1500,10 @@ def _warmup() -> None:
     _star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
     _star_hull_rings(sq, off, np.array([True]), sq[:3] * 0.1 + 0.4)
     _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4)
+    rx, ro = _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, True)
+    _radial_envelope(rx, ro, 0.5, 0.5)
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
+    _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
 
 
 _warmup()
