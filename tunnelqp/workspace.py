@@ -95,11 +95,23 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
     g = shapely.Point(goal)
     if shapely.distance(dilated, g).min() > margin:
         return goal.copy(), False
-    U = shapely.union_all(dilated)
+    # Only the obstacles within radius R of the goal are united: if the nearest free point of
+    # their union lies within R and is free of all obstacles, it is the nearest point of F^rho
+    # (the others do not meet B(goal, R)); otherwise R grows.
+    d_all = shapely.distance(dilated, g)
+    inside = dilated[d_all <= margin]
+    R = float(shapely.distance(shapely.get_exterior_ring(inside), g).max()) + 4.0 * margin
     for k in range(6):
         m = margin * 2.0**k
-        Ub = shapely.buffer(U, m, quad_segs=DEFAULT_QUAD_SEGS)
-        rg = np.asarray(shapely.shortest_line(shapely.boundary(Ub), g).coords[0], dtype=float)
+        while True:
+            near = d_all <= R
+            U = shapely.union_all(dilated[near])
+            Ub = shapely.buffer(U, m, quad_segs=DEFAULT_QUAD_SEGS)
+            rg = np.asarray(shapely.shortest_line(shapely.boundary(Ub), g).coords[0], dtype=float)
+            reach = float(np.hypot(*(rg - goal))) + m
+            if reach <= R or near.all():
+                break
+            R = max(1.5 * R, 1.01 * reach)
         if shapely.distance(dilated, shapely.Point(rg)).min() >= 0.5 * margin:
             return rg, True
     raise InvalidParameterError(
