@@ -6,7 +6,7 @@ Scenes: ``static`` (Fig. 3), ``corridor`` (t = 0, 2.2, 4.2 cycled), and seeded r
 (``warm``: reuse when valid), and ``cluster_and_starify`` alone.  Status counts are reported
 so that a fast fallback is not mistaken for a fast star world.
 
-Usage: ``python scripts/bench_workspace.py [--repeats N] [--json FILE|-]``.
+Usage: ``python scripts/bench_workspace.py [--repeats N] [--budget SECONDS] [--json FILE|-]``.
 """
 
 from __future__ import annotations
@@ -101,22 +101,22 @@ def _stats(ts):
             "n": len(a)}
 
 
-def bench(scenes, repeats):
+def bench(scenes, repeats, budget=0.02):
     cold, warm, starify = [], [], []
     status = Counter()
     for _ in range(repeats):
         for obs, p, goal in scenes:
             t = time.perf_counter()
-            w = modify_workspace(obs, p, goal)
+            w = modify_workspace(obs, p, goal, budget=budget)
             cold.append(time.perf_counter() - t)
             status[w.status.split()[0]] += 1
             t = time.perf_counter()
-            w2 = modify_workspace(obs, p + 0.01, goal, previous=w)
+            w2 = modify_workspace(obs, p + 0.01, goal, previous=w, budget=budget)
             warm.append(time.perf_counter() - t)
             status["warm:" + w2.status] += 1
             D = list(w.dilated)
             t = time.perf_counter()
-            cluster_and_starify(D, w.r0, w.rg)
+            cluster_and_starify(D, w.r0, w.rg, budget=budget)
             starify.append(time.perf_counter() - t)
     verts = int(np.mean([len(shapely.get_coordinates(np.array(s[0], dtype=object)))
                          for s in scenes]))
@@ -128,6 +128,9 @@ def bench(scenes, repeats):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=30)
+    ap.add_argument("--budget", type=float, default=0.02,
+                    help="time budget in seconds (default 0.02, the controller's; a large one "
+                    "measures complete star worlds instead of fallbacks)")
     ap.add_argument("--json", default=None, help="write results as JSON to FILE ('-': stdout)")
     args = ap.parse_args(argv)
     suites = {"static": (static_scene(), args.repeats * 3),
@@ -138,7 +141,7 @@ def main(argv=None) -> int:
     modify_workspace(*static_scene()[0])
     results = {}
     for name, (scenes, rep) in suites.items():
-        results[name] = bench(scenes, rep)
+        results[name] = bench(scenes, rep, args.budget)
     if args.json != "-":
         print(f"{'scene':10s} {'verts':>6s} | {'cold med':>9s} {'p99':>8s} | {'warm med':>9s} "
               f"{'p99':>8s} | {'starify med':>11s} {'p99':>8s} | statuses")

@@ -1032,10 +1032,19 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
     out = []
-    for P, o in zip(parts, own, strict=True):
+    holes = shapely.get_num_interior_rings(parts)
+    cxy, coff = _ring_arrays(parts)
+    convex = _convex_flags(cxy, coff, 1e-12) & (holes == 0)
+    for P, o, cv in zip(parts, own, convex, strict=True):
         scale = math.sqrt(P.area)
         tol = 1e-3 * scale
         members = (int(o),)
+        if cv:  # convex: strictly starshaped w.r.t. any interior point, no kernel needed
+            Pf = shapely.orient_polygons(P)
+            xr = _interior_point_off_segment(Pf, seg, 1e-3 * scale, tol)
+            if is_strictly_starshaped(Pf, xr):
+                out.append(StarObstacle(Pf, xr, members, False))
+                continue
         if len(P.interiors) == 0:
             Pf = shapely.orient_polygons(P)
             kern = polygon_kernel(Pf)
