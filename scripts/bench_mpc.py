@@ -5,10 +5,13 @@ r"""Benchmark of TunnelMPC: solve time per backend, gap to an SLSQP reference, c
    ``TunnelMPC.solve`` (the whole step: linearisation, QP, rollout, certificate) and the
    fallback count; then, on states from that run, the relative gap between the one-iteration
    (RTI) objective and the best SLSQP solution of the same nonlinear problem.
-2. Closed loop on the paper's scenes (``corridor``, ``static``) with the full controller,
-   one real-time iteration versus iterated to convergence (``max_iterations=100``,
-   ``mpc_budget=0.15``).  The fixed closed-loop performance measures are the time to goal
-   T_g and the integrated distance to goal :math:`J_d = \sum_k \Delta t\,\|p_k - p_g\|`
+2. Condensed vs sparse formulation (``formulation``): the linearisations of a closed-loop
+   run solved in both forms by DAQP and OSQP (solver time only, solutions compared).
+3. Closed loop on the paper's scenes (``corridor``, ``static``) with the full controller
+   (MPC backend DAQP), one real-time iteration versus iterated to convergence
+   (``max_iterations=100``, ``mpc_budget=0.15``).  The fixed closed-loop performance
+   measures are the time to goal T_g and the integrated distance to goal
+   :math:`J_d = \sum_k \Delta t\,\|p_k - p_g\|`
    (lower is better; continuous, unlike T_g which moves in steps of dt, 1.9 % of 10.6 s),
    plus the input-rate cost :math:`\sum_k \Delta u_k^T R\,\Delta u_k` of the applied inputs.
    ``rel`` = (one iteration - converged) / converged.
@@ -217,7 +220,8 @@ def closed_loop_run(scene: str, iterations: int, budget: float) -> dict:
     from tunnelqp.simulation import simulate
 
     sc = load_scenario(scene)
-    prm = sc.controller_params().replace(max_iterations=iterations, mpc_budget=budget)
+    prm = sc.controller_params().replace(max_iterations=iterations, mpc_budget=budget,
+                                         solver="daqp")
     res = simulate(sc, TunnelController(sc.robot, prm), keep_infos=True)
     d = np.linalg.norm(res.states[:, :2] - res.goal, axis=1)
     du = np.diff(np.vstack([np.zeros(res.inputs.shape[1]), res.inputs]), axis=0)

@@ -189,6 +189,28 @@ def test_condensed_qp_matches_finite_differences() -> None:
                                                            N * mpc.facets, -1), atol=1e-6)
 
 
+@pytest.mark.parametrize("solver", ["daqp", "osqp"])
+def test_reset_makes_solves_repeatable(solver: str) -> None:
+    """After reset() a closed-loop sequence of solves repeats exactly (no stale solver state)."""
+    robot = ROBOTS[0]
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0, solver=solver)
+
+    def run() -> np.ndarray:
+        x = robot.initial_state([0.0, 0.0], 0.3)
+        u, out = None, []
+        for _ in range(25):
+            path = anchored_line(x[:2], np.array([1.0, 0.5]), robot.dp_max(DT))
+            sol = mpc.solve(x, u, path, 0.2)
+            u = sol.u
+            x = robot.f(x, u, DT)
+            out.append(u)
+        return np.array(out)
+
+    first = run()
+    mpc.reset()
+    np.testing.assert_array_equal(run(), first)
+
+
 def anchored_line(p: np.ndarray, direction: np.ndarray, dp: float) -> PathPolynomial:
     """Straight path through the origin along `direction`, starting at the projection of p,
     blended so that r(0) = p exactly."""

@@ -525,7 +525,9 @@ class TunnelMPC:
         """Forget the previous solution (the next guess is the trivial one) and warm starts."""
         self._guess = None
         if self._osqp is not None:
-            self._osqp.warm_start(x=np.zeros(self._nw), y=np.zeros(self._m))
+            # a fresh workspace: zero warm start is not enough, OSQP's adapted rho would
+            # otherwise make a rerun differ from the first run
+            self._setup_osqp()
         self._daqp = None  # a fresh workspace: cold active set
 
     # ------------------------------------------------------------------ helpers
