@@ -51,7 +51,8 @@ class ControllerParams:
     facets : int
         Facets of the inscribed polygon of the tunnel ball.
     solver : str
-        qpsolvers backend name (``"osqp"`` default).
+        QP backend: ``"daqp"`` (default, persistent dual active-set), ``"osqp"`` (persistent
+        workspace) or any other qpsolvers backend name.
     max_iterations : int
         Real-time iterations per step (1 = pure RTI).
     workspace_budget, path_budget, mpc_budget : float
@@ -73,7 +74,7 @@ class ControllerParams:
     reactivity: float = 1.0
     tunnel: str = "polygon"
     facets: int = 16
-    solver: str = "osqp"
+    solver: str = "daqp"
     max_iterations: int = 1
     workspace_budget: float = 0.02
     path_budget: float = 0.005
