@@ -90,6 +90,18 @@ class StarWorld:
     goal_projected : bool
         True when the goal lies in (or within the margin of) a rho-dilated obstacle, so that
         ``rg`` is its projection onto F^rho rather than the goal itself.
+    dilated_keys : tuple
+        One hashable key per entry of ``dilated`` identifying the input obstacle and rho it was
+        built from (WKB of the input polygon, rho); empty for hand-built worlds.  Reuse tests
+        compare keys instead of geometries.
+    dilation_cache : dict
+        ``key -> rho-dilated polygon`` for this step's inputs: the next step buffers only the
+        obstacles whose geometry (or rho) changed.
+    cluster_cache : dict
+        ``cluster key -> (star polygon, xr)`` for every cluster star obstacle computed (or
+        reused) in this step, the key being the sorted keys of the member parts.  The next step
+        reuses an unchanged cluster's star obstacle when r0 and rg are still outside it, its
+        reference point is off the strip around l(r0, rg) and on the side the side rule wants.
     """
 
     obstacles: tuple[StarObstacle, ...]
@@ -101,6 +113,9 @@ class StarWorld:
     dilated: tuple[shapely.Polygon, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
     goal_projected: bool = False
+    dilated_keys: tuple = ()
+    dilation_cache: dict = field(default_factory=dict, repr=False)
+    cluster_cache: dict = field(default_factory=dict, repr=False)
 
     @property
     def disjoint(self) -> bool:
@@ -685,8 +700,12 @@ def _ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(xy, dtype=np.float64), offsets
 
 
-def _as_polygon_array(polygons, what: str = "polygons") -> np.ndarray:
-    """Validate a sequence of shapely polygonal geometries and return an object array."""
+def _as_polygon_array(polygons, what: str = "polygons", known=None) -> np.ndarray:
+    """Validate a sequence of shapely polygonal geometries and return an object array.
+
+    ``known`` (boolean mask, optional) marks items already validated in an earlier call (same
+    geometry): only their type is checked again, not validity, finiteness and area.
+    """
     arr = np.empty(len(polygons), dtype=object)
     for i, g in enumerate(polygons):
         arr[i] = g
@@ -702,17 +721,21 @@ def _as_polygon_array(polygons, what: str = "polygons") -> np.ndarray:
         i = int(np.flatnonzero(bad)[0])
         raise InvalidObstacleError(
             f"{what}[{i}] must be a Polygon or MultiPolygon, got {arr[i].geom_type}")
-    xy = shapely.get_coordinates(arr)
+    idx = np.arange(len(arr)) if known is None else np.flatnonzero(~np.asarray(known, bool))
+    if len(idx) == 0:
+        return arr
+    sub = arr[idx]
+    xy = shapely.get_coordinates(sub)
     if not np.isfinite(xy).all():
         raise InvalidObstacleError(f"{what} contain non-finite coordinates")
-    valid = shapely.is_valid(arr)
+    valid = shapely.is_valid(sub)
     if not valid.all():
-        i = int(np.flatnonzero(~valid)[0])
+        i = int(idx[np.flatnonzero(~valid)[0]])
         raise InvalidObstacleError(
             f"{what}[{i}] is not a valid polygon ({shapely.is_valid_reason(arr[i])})")
-    area = shapely.area(arr)
+    area = shapely.area(sub)
     if (area <= 0).any():
-        i = int(np.flatnonzero(area <= 0)[0])
+        i = int(idx[np.flatnonzero(area <= 0)[0]])
         raise InvalidObstacleError(f"{what}[{i}] has zero area (empty or degenerate)")
     return arr
 
@@ -1334,11 +1357,32 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     return star, xr
 
 
+def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, np.ndarray] | None:
+    """The previous step's star obstacle ``entry = (polygon, xr)`` of the same cluster (same
+    member geometries) if it is still valid for the current r0, rg, else None.
+
+    Valid: r0 and rg outside the polygon (the polygon is :math:`SH_K` of the members, so this is
+    the kernel triangle still lying in the admissible kernel), ``xr`` outside the strip around
+    l(r0, rg), and ``xr`` on the side of l(r0, rg) that :func:`_preferred_side` asks for.
+    """
+    star, xr = entry
+    if shapely.intersects(star, scene.pts).any():
+        return None
+    if shapely.distance(scene.seg, shapely.Point(xr)) <= 0.1 * scene.epsilon:
+        return None
+    if np.any(scene.r0 != scene.rg):
+        sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C])
+        side = _preferred_side(scene, C, sub_xy)
+        if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+            return None
+    return star, xr
+
+
 def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: bool = True,
                         previous: StarWorld | None = None, budget: float = 0.02,
                         rng: np.random.Generator | None = None, rho: float = 0.0,
-                        owners: Sequence[int] | None = None, _validated: bool = False
-                        ) -> StarWorld:
+                        owners: Sequence[int] | None = None, _validated: bool = False,
+                        _keys: Sequence | None = None) -> StarWorld:
     r"""Disjoint star world containing ``polygons`` with ``r0`` and ``rg`` free (star-worlds
     algorithm, Dahlin & Karayiannidis 2022, Algorithm 2; convexification of Algorithm 1).
 
@@ -1372,6 +1416,17 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
 
     On failure (no admissible kernel, degenerate hull) or when ``budget`` seconds are exceeded
     the result is :func:`fallback_star_world` with ``status == "fallback"`` and the reason.
+
+    Reuse across steps: every cluster star obstacle computed here is stored in
+    ``cluster_cache`` under the sorted keys of its member parts (WKB of the input polygon, or
+    the key ``modify_workspace`` passes, and the part number).  With ``previous``, a cluster
+    whose key is in ``previous.cluster_cache`` (same members, same member geometries, hence same
+    rho) keeps that star obstacle without computing its admissible kernel or star hull when it
+    is still valid: :math:`r^0, r^g\notin SH_K` (equivalently, :math:`K` is still inside the
+    admissible kernel, since :math:`x\in SH_K(O)` iff some :math:`k\in\mathrm{conv}K` has
+    :math:`x\in SH_{\{k\}}(O)`), :math:`x_r` is off the strip around :math:`l(r^0, r^g)`,
+    and :math:`x_r` is on the side the side rule asks for.  Clusters computed before a budget
+    overrun are cached as well, so a fallback step still makes progress for the next one.
 
     Parameters
     ----------
@@ -1439,9 +1494,18 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
             prev_xr.setdefault(tuple(o.members), np.asarray(o.xr, dtype=float))
             scene.prev_obs.append((set(o.members), np.asarray(o.xr, dtype=float)))
 
+    keys = list(shapely.to_wkb(arr)) if _keys is None else list(_keys)
+    if len(keys) != len(arr):
+        raise InvalidParameterError(f"{len(keys)} keys for {len(arr)} polygons")
+    part_no = np.arange(len(pidx)) - np.searchsorted(pidx, pidx)
+    pkeys = [(keys[i], int(j)) for i, j in zip(pidx.tolist(), part_no.tolist(), strict=True)]
+    cache_in = previous.cluster_cache if previous is not None else {}
+    cache_out: dict = {}
+
     def fallback(reason: str) -> StarWorld:
         fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in)
-        return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0})
+        return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0},
+                       cluster_cache=cache_out)
 
     enclosed = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
     if enclosed.any():
@@ -1454,7 +1518,13 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         while True:
             for k, C in enumerate(clusters):
                 if stars[k] is None:
-                    stars[k] = _starify_cluster(scene, C, prev_xr.get(_members(scene, C)))
+                    ck = tuple(sorted(pkeys[i] for i in C))
+                    hit = cache_in.get(ck)
+                    st = None if hit is None else _cached_star(scene, C, hit)
+                    if st is None:
+                        st = _starify_cluster(scene, C, prev_xr.get(_members(scene, C)))
+                    stars[k] = st
+                    cache_out[ck] = st
                     if time.perf_counter() - t0 > budget:
                         return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
                                         "cluster-and-starify")
@@ -1496,7 +1566,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
     t2 = time.perf_counter()
     return StarWorld(obstacles, float(rho), r0, rg, "complete", "", tuple(arr),
-                     {"starify": t1 - t0, "convexify": t2 - t1})
+                     {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
 
 
 def _warmup() -> None:

@@ -29,12 +29,8 @@ from tunnelqp.starworld import (
 __all__ = ["initial_reference", "modify_workspace", "obstacle_polygons"]
 
 
-def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
-    """Obstacles at time ``t`` as a validated shapely geometry array (inputs are not modified).
-
-    Items are shapely Polygons/MultiPolygons, or objects whose ``at(t)`` returns one
-    (:class:`tunnelqp.obstacles.Obstacle`).
-    """
+def _collect(obstacles: Sequence, t: float) -> list:
+    """The obstacles' geometries at time ``t`` (items as in :func:`obstacle_polygons`)."""
     geoms = []
     for i, o in enumerate(obstacles):
         if isinstance(o, shapely.Geometry):
@@ -49,7 +45,32 @@ def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
             raise InvalidObstacleError(
                 f"obstacles[{i}] is a {type(o).__name__}: expected a shapely Polygon or an "
                 "object with .at(t)")
-    return _as_polygon_array(geoms, "obstacles")
+    return geoms
+
+
+def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
+    """Obstacles at time ``t`` as a validated shapely geometry array (inputs are not modified).
+
+    Items are shapely Polygons/MultiPolygons, or objects whose ``at(t)`` returns one
+    (:class:`tunnelqp.obstacles.Obstacle`).
+    """
+    return _as_polygon_array(_collect(obstacles, t), "obstacles")
+
+
+def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) -> np.ndarray:
+    """``conservative_buffer(base, rho)``, taking the polygons whose (WKB, rho) is in ``cache``
+    from it (the previous step's dilations) and buffering only the others in one call."""
+    out = np.empty(len(base), dtype=object)
+    miss = []
+    for i, w in enumerate(wkbs):
+        g = cache.get((w, rho))
+        if g is None:
+            miss.append(i)
+        else:
+            out[i] = g
+    if miss:
+        out[miss] = conservative_buffer(base[miss], rho)
+    return out
 
 
 def _margin(geoms: np.ndarray, p: np.ndarray, goal: np.ndarray) -> float:
@@ -120,9 +141,12 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
 
 
 def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.ndarray,
-           rg: np.ndarray) -> bool:
+           rg: np.ndarray, keys: Sequence | None = None) -> bool:
     """True when ``previous`` is a disjoint star world with the same rho that still contains
-    every rho-dilated obstacle, has r0 and rg free, and no reference point on l(r0, rg)."""
+    every rho-dilated obstacle, has r0 and rg free, and no reference point on l(r0, rg).
+
+    ``keys`` (one per dilated obstacle, as :attr:`StarWorld.dilated_keys`) identify obstacles
+    unchanged since ``previous`` was built: only the others are tested for containment."""
     if previous is None or not previous.disjoint or previous.rho != rho:
         return False
     polys = previous.polygons
@@ -138,8 +162,12 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
         return True
     # unchanged obstacles were covered when the previous world was built (exactly, up to the
     # last bit of the overlay: a boundary-sharing `within` test would reject them)
-    old = {g.wkb for g in previous.dilated}
-    todo = np.array([g.wkb not in old for g in dilated], dtype=bool)
+    if keys is not None and len(previous.dilated_keys) == len(previous.dilated):
+        old = set(previous.dilated_keys)
+        todo = np.array([k not in old for k in keys], dtype=bool)
+    else:
+        old = {g.wkb for g in previous.dilated}
+        todo = np.array([g.wkb not in old for g in dilated], dtype=bool)
     if not todo.any():
         return True
     shapely.prepare(polys)
@@ -219,7 +247,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
     p = _point(p, "p")
     goal = _point(goal, "goal")
-    base = obstacle_polygons(obstacles, t)
+    raw = _as_polygon_array(_collect(obstacles, t), "obstacles", known=np.ones(len(obstacles),
+                                                                                 bool))
+    wkbs = list(shapely.to_wkb(raw)) if len(raw) else []
+    dcache = previous.dilation_cache if previous is not None else {}
+    seen = {k[0] for k in dcache}
+    base = _as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs])
     margin = _margin(base, p, goal)
     pp = shapely.Point(p)
     d_base = shapely.distance(base, pp) if len(base) else np.zeros(0)
@@ -238,7 +271,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         if d_p <= (1.0 - p0_fraction) * rho:
             rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
             continue
-        dilated = conservative_buffer(base, rho)
+        dilated = _dilate(base, wkbs, rho, dcache)
         if d_p > rho * f_out * (1.0 + 1e-9) + margin:
             r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
             break
@@ -252,16 +285,20 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             f"no clearance rho >= rho_min = {rho_min:.4g} leaves a nonempty initial reference "
             "set", d_p)
     rg, projected = _goal_reference(dilated, goal, margin)
+    keys = tuple((w, rho) for w in wkbs)
+    caches = {"dilated_keys": keys,
+              "dilation_cache": dict(zip(keys, dilated, strict=True))}
     t_rho = time.perf_counter()
     timings = {"rho": t_rho - t_start}
 
     # 3. reuse
-    if _reuse(previous, dilated, rho, r0, rg):
+    if _reuse(previous, dilated, rho, r0, rg, keys):
         t_end = time.perf_counter()
         timings.update(starify=0.0, convexify=0.0, total=t_end - t_start)
         return replace(previous, rho=rho, r0=r0, rg=rg, status="reused",
                        reason="previous star world still contains the obstacles",
-                       dilated=tuple(dilated), timings=timings, goal_projected=projected)
+                       dilated=tuple(dilated), timings=timings, goal_projected=projected,
+                       **caches)
 
     # 4. star world
     remaining = budget - (t_rho - t_start)
@@ -271,8 +308,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     else:
         world = cluster_and_starify(dilated, r0, rg, epsilon=epsilon, make_convex=make_convex,
                                     previous=previous, budget=remaining, rng=rng, rho=rho,
-                                    _validated=True)
+                                    _validated=True, _keys=keys)
     timings.update(starify=world.timings.get("starify", 0.0),
                    convexify=world.timings.get("convexify", 0.0))
     timings["total"] = time.perf_counter() - t_start
-    return replace(world, timings=timings, goal_projected=projected)
+    return replace(world, timings=timings, goal_projected=projected, **caches)
