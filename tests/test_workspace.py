@@ -174,3 +174,59 @@ def test_random_scenes(seed):
         return
     check_references(w, obs, p, goal)
     assert math.isfinite(w.rho) and 0.3 / 64 <= w.rho <= 0.3
+
+
+def test_unchanged_clusters_are_reused_from_the_previous_step():
+    obs = static_obstacles([circle((8.0, 8.0), 0.6)])  # the U cluster and a far circle
+    p, goal = (0.0, -2.0), (2.0, 2.0)
+    w1 = modify_workspace(obs, p, goal, budget=BUDGET)
+    assert w1.status == "complete" and len(w1.obstacles) == 2
+    moved = [*obs[:5], shapely.affinity.translate(obs[5], 0.5, 0.0)]  # only the circle moves
+    w2 = modify_workspace(moved, p, goal, previous=w1, budget=BUDGET)
+    assert w2.status == "complete"
+    check_references(w2, moved, p, goal)
+    by_members = {o.members: o for o in w1.obstacles}
+    u1, u2 = by_members[(0, 1, 2, 3, 4)], w2.obstacles[0]
+    assert u2.members == (0, 1, 2, 3, 4)
+    assert u2.polygon is u1.polygon and np.array_equal(u2.xr, u1.xr)  # from the cache
+    assert w2.obstacles[1].polygon.contains(shapely.Point(8.5, 8.0))
+    # unchanged inputs keep their dilation object; the moved one is buffered afresh
+    assert all(a is b for a, b in zip(w1.dilated[:5], w2.dilated[:5], strict=True))
+    assert w2.dilated[5] is not w1.dilated[5]
+
+
+def test_cached_cluster_is_rejected_when_rg_falls_inside_it():
+    obs = static_obstacles()
+    p = (0.0, -2.0)
+    w1 = modify_workspace(obs, p, (6.0, 6.0), budget=BUDGET)
+    old = w1.obstacles[0]
+    assert old.polygon.contains(shapely.Point(2.0, 2.0))  # the U's pocket is inside it
+    w2 = modify_workspace(obs, p, (2.0, 2.0), previous=w1, budget=BUDGET)
+    assert w2.status == "complete" and w2.obstacles[0].polygon is not old.polygon
+    assert not w2.obstacles[0].polygon.contains(shapely.Point(2.0, 2.0))
+    check_references(w2, obs, p, (2.0, 2.0))
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_chained_steps_with_moving_obstacles_stay_valid(seed):
+    """A closed-loop-like sequence: obstacles drift, the robot moves, each step gets the last
+    world as ``previous`` (dilation and cluster caches, reuse); every world must be valid and
+    the fallback of a tiny budget must not poison the next step."""
+    rng = np.random.default_rng(seed)
+    obs, p, goal = random_scene(2000 + seed)
+    vel = rng.uniform(-0.15, 0.15, (len(obs), 2)) * (rng.uniform(size=len(obs)) < 0.4)[:, None]
+    prev = None
+    for k in range(6):
+        cur = [shapely.affinity.translate(o, *(k * v)) for o, v in zip(obs, vel, strict=True)]
+        q = np.asarray(p) + 0.05 * k * (np.asarray(goal) - p) / (1e-9 + np.linalg.norm(goal - p))
+        if shapely.distance(shapely.union_all(cur), shapely.Point(q)) < 0.05:
+            break
+        budget = 1e-7 if k == 2 else BUDGET
+        try:
+            w = modify_workspace(cur, q, goal, previous=prev, budget=budget)
+        except RobotInCollisionError:
+            break
+        if k == 2:
+            assert w.status in ("fallback", "reused")
+        check_references(w, cur, q, goal)
+        prev = w
