@@ -246,12 +246,19 @@ class TunnelController:
             self.reset()
 
     def _warmup(self) -> None:
-        """One step beside a unit square, with the robot's own model, then forget it."""
+        """A few closed-loop steps beside a unit square with the robot's own model.
+
+        Several steps, so that the code paths of a running controller (star-world reuse,
+        path buffering, shifted MPC guess) are compiled too, not only those of a first step.
+        """
         import shapely
 
         x = self.robot.initial_state(np.array([0.0, 0.0]), 0.0)
         square = shapely.box(1.0, -0.5, 2.0, 0.5)
-        self.step(x, [square], np.array([3.0, 0.2]), 0.0)
+        goal = np.array([3.0, 0.2])
+        for k in range(3):
+            u, _ = self.step(x, [square], goal, k * self.params.dt)
+            x = self.robot.f(x, u, self.params.dt)
 
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
