@@ -3,7 +3,10 @@
 Scenes: ``static`` (Fig. 3), ``corridor`` (t = 0, 2.2, 4.2 cycled), and seeded random scenes of
 5, 20, 50 and 100 intersecting circles, ellipses and concave polygons.  For each scene:
 ``modify_workspace`` from scratch (``cold``), ``modify_workspace`` with the previous result
-(``warm``: reuse when valid), and ``cluster_and_starify`` alone.  Status counts are reported
+(``warm``: reuse when valid), ``modify_workspace`` with the previous result after one obstacle
+moved by a few centimetres (``step``: what a closed-loop step with a moving obstacle pays; the
+dilation and cluster caches apply, whole-world reuse usually does not), and
+``cluster_and_starify`` alone.  Status counts are reported
 so that a fast fallback is not mistaken for a fast star world.
 
 Usage: ``python scripts/bench_workspace.py [--repeats N] [--budget SECONDS] [--json FILE|-]``.
@@ -102,7 +105,7 @@ def _stats(ts):
 
 
 def bench(scenes, repeats, budget=0.02):
-    cold, warm, starify = [], [], []
+    cold, warm, step, starify = [], [], [], []
     status = Counter()
     for _ in range(repeats):
         for obs, p, goal in scenes:
@@ -114,6 +117,13 @@ def bench(scenes, repeats, budget=0.02):
             w2 = modify_workspace(obs, p + 0.01, goal, previous=w, budget=budget)
             warm.append(time.perf_counter() - t)
             status["warm:" + w2.status] += 1
+            # one obstacle moved a little (closed-loop-like step): the previous world cannot be
+            # reused whole, but the dilations and the unchanged clusters' star obstacles can
+            moved = [shapely.affinity.translate(obs[0], 0.02, 0.01), *obs[1:]]
+            t = time.perf_counter()
+            w3 = modify_workspace(moved, p + 0.01, goal, previous=w, budget=budget)
+            step.append(time.perf_counter() - t)
+            status["step:" + w3.status.split()[0]] += 1
             D = list(w.dilated)
             t = time.perf_counter()
             cluster_and_starify(D, w.r0, w.rg, budget=budget)
@@ -121,6 +131,7 @@ def bench(scenes, repeats, budget=0.02):
     verts = int(np.mean([len(shapely.get_coordinates(np.array(s[0], dtype=object)))
                          for s in scenes]))
     return {"modify_workspace_cold": _stats(cold), "modify_workspace_warm": _stats(warm),
+            "modify_workspace_step": _stats(step),
             "cluster_and_starify": _stats(starify), "statuses": dict(status),
             "vertices": verts}
 
@@ -144,13 +155,15 @@ def main(argv=None) -> int:
         results[name] = bench(scenes, rep, args.budget)
     if args.json != "-":
         print(f"{'scene':10s} {'verts':>6s} | {'cold med':>9s} {'p99':>8s} | {'warm med':>9s} "
-              f"{'p99':>8s} | {'starify med':>11s} {'p99':>8s} | statuses")
+              f"{'p99':>8s} | {'step med':>9s} {'p99':>8s} | {'starify med':>11s} {'p99':>8s} "
+              "| statuses")
         for name, r in results.items():
-            c, w, s = (r["modify_workspace_cold"], r["modify_workspace_warm"],
-                       r["cluster_and_starify"])
+            c, w, st, s = (r["modify_workspace_cold"], r["modify_workspace_warm"],
+                           r["modify_workspace_step"], r["cluster_and_starify"])
             print(f"{name:10s} {r['vertices']:6d} | {c['median_ms']:9.3f} {c['p99_ms']:8.3f} | "
-                  f"{w['median_ms']:9.3f} {w['p99_ms']:8.3f} | {s['median_ms']:11.3f} "
-                  f"{s['p99_ms']:8.3f} | {r['statuses']}")
+                  f"{w['median_ms']:9.3f} {w['p99_ms']:8.3f} | {st['median_ms']:9.3f} "
+                  f"{st['p99_ms']:8.3f} | {s['median_ms']:11.3f} {s['p99_ms']:8.3f} | "
+                  f"{r['statuses']}")
         print("times in ms (wall clock; shared machine: noisy)")
     if args.json:
         txt = json.dumps(results, indent=2)
