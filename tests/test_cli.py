@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -106,3 +108,18 @@ def test_run_writes_figures_and_gif(tmp_path, capsys):
     assert code == 0, capsys.readouterr()
     files = {p.suffix for p in out_dir.iterdir()}
     assert ".gif" in files and len(list(out_dir.iterdir())) >= 2
+
+
+def test_bench_writes_per_stage_json(tmp_path, capsys):
+    out = tmp_path / "bench.json"
+    rc = main(["bench", "--scenarios", "static", "--obstacles", "5", "--steps", "4",
+               "--json", str(out)])
+    assert rc == 0
+    data = json.loads(out.read_text())
+    row = data["scenarios"][0]
+    assert row["scenario"] == "static" and row["reached"] and row["collisions"] == 0
+    for stage in ("workspace", "path", "mpc", "total"):
+        st = row["stages"][stage]
+        assert st["n"] == row["steps"] > 0 and 0 < st["median_ms"] <= st["p99_ms"] <= st["max_ms"]
+    assert data["growth"][0]["obstacles"] == 5 and data["growth"][0]["steps"] == 3
+    assert "workspace" in capsys.readouterr().out

@@ -1,7 +1,8 @@
 """The ``tunnelqp`` command.
 
 ``tunnelqp scenarios`` lists the built-in scenarios; ``tunnelqp run SCENARIO_OR_FILE`` simulates
-one with the tunnel-following controller and prints a summary.  Exit status: 0 when the run
+one with the tunnel-following controller and prints a summary; ``tunnelqp bench`` times the
+controller per stage (:mod:`tunnelqp.benchmark`).  Exit status: 0 when the run
 is collision-free, 1 when the independent collision check found a collision, 2 on invalid
 input (unknown scenario, malformed file, bad ``--set``), with a one-line error message.
 """
@@ -83,6 +84,11 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--duration", metavar="T", type=float,
                      help="simulated time limit [s] (default: the scenario's)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    sub.add_parser(
+        "bench", help="time the controller per stage (median/p99/max)", add_help=False,
+        description="Time the controller per stage on the built-in scenarios and on random "
+                    "scenes of growing obstacle count; `tunnelqp bench --help` for options.")
     return parser
 
 
@@ -166,6 +172,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``tunnelqp`` console script; returns the exit status."""
     parser = _build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:1] == ["bench"]:  # its own option parser (shared with scripts/bench_step.py)
+        from tunnelqp.benchmark import main as bench_main
+
+        try:
+            return bench_main(argv[1:])
+        except SystemExit as exc:
+            return int(exc.code) if isinstance(exc.code, int) else 2
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help (0) or a usage error (2)
