@@ -1221,18 +1221,22 @@ def _candidate_sets(scene: _Scene, C: list[int], AK, side: int):
     Preferred side first (:func:`_preferred_side`), then either side minus a strip around the
     segment, then without the strip.
     """
-    inner = None
+    kern = None
     if len(C) == 1 and not scene.convex[C[0]]:
         kern = polygon_kernel(scene.polys[C[0]])
-        if not kern.is_empty:
-            inner = np.array([AK.intersection(kern)], dtype=object)
-    inside = shapely.intersection(AK, scene.polys[C])
-    whole = np.array([AK], dtype=object)
+        if kern.is_empty:
+            kern = None
+    members = scene.polys[C]
     if side != 0:
-        hp = _half_plane(scene, side)
-        for S in (inner, inside, whole):
-            if S is not None:
-                yield shapely.intersection(S, hp), True
+        # the half-plane is cut from AK once, before the (many-vertex) members are met
+        AKh = shapely.intersection(AK, _half_plane(scene, side))
+        if kern is not None:
+            yield np.array([shapely.intersection(AKh, kern)], dtype=object), True
+        yield shapely.intersection(AKh, members), True
+        yield np.array([AKh], dtype=object), True
+    inner = None if kern is None else np.array([AK.intersection(kern)], dtype=object)
+    inside = shapely.intersection(AK, members)
+    whole = np.array([AK], dtype=object)
     for S in (inner, inside, whole):
         if S is not None:
             yield shapely.difference(S, scene.strip), True
