@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.path import reference_path
 from tunnelqp.workspace import modify_workspace
@@ -293,12 +293,7 @@ class TunnelController:
         """
         tic = time.perf_counter()
         robot, p = self.robot, self.params
-        x = np.asarray(x, dtype=float)
-        if x.shape != (robot.nx,) or not np.all(np.isfinite(x)):
-            raise InvalidRobotError(
-                f"state x must be a finite array of shape ({robot.nx},) for "
-                f"{type(robot).__name__}, got {np.asarray(x).tolist()!r}"
-            )
+        x = robot.check_state(x)
         goal = np.asarray(goal, dtype=float)
         if goal.shape != (2,) or not np.all(np.isfinite(goal)):
             raise InvalidParameterError(f"goal must be a finite (x, y) pair, got {goal.tolist()!r}")

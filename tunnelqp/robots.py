@@ -110,35 +110,27 @@ class Robot(ABC):
         for a in (self.u_min, self.u_max, self.x_min, self.x_max):
             a.flags.writeable = False
 
-    def check_state(self, x: Any) -> np.ndarray:
-        """Return ``x`` as a finite float array of shape (nx,), else raise InvalidRobotError."""
+    def _check_vector(self, v: Any, what: str, n: int, names: tuple[str, ...]) -> np.ndarray:
         try:
-            arr = np.asarray(x, dtype=float)
+            arr = np.asarray(v, dtype=float)
         except (TypeError, ValueError):
-            raise InvalidRobotError(f"{self.model} robot: state {x!r} is not numeric") from None
-        if arr.shape != (self.nx,):
+            raise InvalidRobotError(f"{self.model} robot: {what} {v!r} is not numeric") from None
+        if arr.shape != (n,):
             raise InvalidRobotError(
-                f"{self.model} robot: state must have shape ({self.nx},) "
-                f"({', '.join(self.state_names)}), got shape {arr.shape}"
+                f"{self.model} robot: {what} must have shape ({n},) "
+                f"({', '.join(names)}), got shape {arr.shape}"
             )
         if not np.all(np.isfinite(arr)):
-            raise InvalidRobotError(f"{self.model} robot: state {arr} is not finite")
+            raise InvalidRobotError(f"{self.model} robot: {what} {arr} is not finite")
         return arr
+
+    def check_state(self, x: Any) -> np.ndarray:
+        """Return ``x`` as a finite float array of shape (nx,), else raise InvalidRobotError."""
+        return self._check_vector(x, "state", self.nx, self.state_names)
 
     def check_input(self, u: Any) -> np.ndarray:
         """Return ``u`` as a finite float array of shape (nu,), else raise InvalidRobotError."""
-        try:
-            arr = np.asarray(u, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidRobotError(f"{self.model} robot: input {u!r} is not numeric") from None
-        if arr.shape != (self.nu,):
-            raise InvalidRobotError(
-                f"{self.model} robot: input must have shape ({self.nu},) "
-                f"({', '.join(self.input_names)}), got shape {arr.shape}"
-            )
-        if not np.all(np.isfinite(arr)):
-            raise InvalidRobotError(f"{self.model} robot: input {arr} is not finite")
-        return arr
+        return self._check_vector(u, "input", self.nu, self.input_names)
 
     @staticmethod
     def _check_dt(dt: float) -> float:
