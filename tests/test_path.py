@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import shapely
@@ -244,3 +246,19 @@ def test_reference_path_rejects_bad_input():
         reference_path(w, [np.nan, 0.0], w.rg, dp_max=0.3, N=5)
     with pytest.raises(InvalidParameterError, match="degree"):
         reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, degree=0)
+
+
+def test_buffering_refuses_a_path_whose_field_turns_back_at_its_end():
+    # the last reused segment overshoots rg: the field at its end points back, so continuing
+    # the integration from there would fold the path into a hairpin
+    empty = StarWorld(obstacles=(), rho=0.3, r0=np.zeros(2), rg=np.array([0.8, 0.0]))
+    prev = SimpleNamespace(samples=np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]]))
+    nxt = reference_path(empty, np.zeros(2), empty.rg, dp_max=0.3, N=5, previous=prev,
+                         p=np.zeros(2))
+    assert not nxt.reused
+    assert np.all(np.diff(nxt.samples[:, 0]) >= -1e-12)  # monotone towards rg: no hairpin
+    assert np.allclose(nxt.samples[-1], empty.rg)
+    # the same previous path cut before rg is reused
+    prev_ok = SimpleNamespace(samples=np.array([[0.0, 0.0], [0.3, 0.0], [0.6, 0.0]]))
+    assert reference_path(empty, np.zeros(2), empty.rg, dp_max=0.3, N=5, previous=prev_ok,
+                          p=np.zeros(2)).reused

@@ -543,11 +543,19 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
     pts = pts[np.r_[True, seg > 1e-12]]
     seg = seg[seg > 1e-12]
     if min_cos > -1.0 and pts.shape[0] > 2:
-        heads = pts[1:-1]
+        # the field must agree with every reused segment at its start, and must not have
+        # turned back at its end (the integration continues from the last end point: a
+        # reversed field there folds the path into a hairpin that the MPC "follows" while
+        # standing still).  At rg the field vanishes, so an end point at rg is not checked.
         dirs = np.diff(pts[1:], axis=0) / seg[1:, None]
+        ends = pts[2:]
+        at_goal = np.hypot(ends[:, 0] - rg[0], ends[:, 1] - rg[1]) <= 1e-9
+        heads = np.vstack([pts[1:-1], ends[~at_goal]])
         eta = _field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
                            1.0 / reactivity, True)
-        if np.min(np.einsum("ij,ij->i", eta, dirs)) < min_cos:
+        n = dirs.shape[0]
+        c = np.einsum("ij,ij->i", eta, np.vstack([dirs, dirs[~at_goal]]))
+        if np.min(c[:n]) < min_cos or (c.size > n and np.min(c[n:]) < min(min_cos, 0.0)):
             return None
     s = np.r_[0.0, np.cumsum(seg)] / dp_max
     return pts, s
