@@ -975,56 +975,120 @@ def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
 # ---------------------------------------------------------------------------------------------
 
 
+@numba.njit(cache=True)
+def _turn_ok(V, p, q, r, tol):
+    """True when p -> q -> r does not turn right (up to the relative tolerance ``tol``)."""
+    e1x = V[q, 0] - V[p, 0]
+    e1y = V[q, 1] - V[p, 1]
+    e2x = V[r, 0] - V[q, 0]
+    e2y = V[r, 1] - V[q, 1]
+    cr = e1x * e2y - e1y * e2x
+    return cr >= -tol * math.hypot(e1x, e1y) * math.hypot(e2x, e2y)
+
+
+@numba.njit(cache=True)
+def _hertel_mehlhorn(V, tri, twin, tol):
+    """Hertel-Mehlhorn merge of a triangulation into convex pieces.
+
+    ``V`` (nv, 2) vertices, ``tri`` (nt, 3) CCW triangles (vertex ids), ``twin`` (3 nt,) the
+    opposite half-edge of half-edge ``3 t + j`` (edge ``tri[t, j] -> tri[t, (j + 1) % 3]``) or
+    -1 on the boundary.  A diagonal is removed when the merged face stays convex at both of its
+    ends (turn >= -tol, relative).  Returns the pieces as closed rings (flat (m, 2) + offsets).
+    """
+    nh = twin.shape[0]
+    nxt = np.empty(nh, dtype=np.int64)
+    prv = np.empty(nh, dtype=np.int64)
+    org = np.empty(nh, dtype=np.int64)
+    alive = np.ones(nh, dtype=np.bool_)
+    for t in range(nh // 3):
+        for j in range(3):
+            h = 3 * t + j
+            nxt[h] = 3 * t + (j + 1) % 3
+            prv[h] = 3 * t + (j + 2) % 3
+            org[h] = tri[t, j]
+    for h in range(nh):
+        g = twin[h]
+        if g < h or not alive[h]:
+            continue
+        # h: u -> v, g: v -> u; merged boundary ... prv[h] -> nxt[g] ... prv[g] -> nxt[h] ...
+        u = org[h]
+        v = org[g]
+        a = org[prv[h]]
+        b = org[nxt[nxt[g]]]  # destination of nxt[g]
+        c = org[prv[g]]
+        d = org[nxt[nxt[h]]]  # destination of nxt[h]
+        if not (_turn_ok(V, a, u, b, tol) and _turn_ok(V, c, v, d, tol)):
+            continue
+        ph = prv[h]
+        nh_ = nxt[h]
+        pg = prv[g]
+        ng = nxt[g]
+        nxt[ph] = ng
+        prv[ng] = ph
+        nxt[pg] = nh_
+        prv[nh_] = pg
+        alive[h] = False
+        alive[g] = False
+    seen = np.zeros(nh, dtype=np.bool_)
+    out = np.empty((2 * nh, 2))
+    off = np.zeros(nh + 1, dtype=np.int64)
+    w = 0
+    r = 0
+    for h in range(nh):
+        if not alive[h] or seen[h]:
+            continue
+        s = w
+        e = h
+        while not seen[e]:
+            seen[e] = True
+            out[w, 0] = V[org[e], 0]
+            out[w, 1] = V[org[e], 1]
+            w += 1
+            e = nxt[e]
+        out[w, 0] = out[s, 0]
+        out[w, 1] = out[s, 1]
+        w += 1
+        r += 1
+        off[r] = w
+    return out[:w], off[:r + 1]
+
+
 def convex_decomposition(polygon) -> list[shapely.Polygon]:
     """Cut a polygon (holes allowed) into convex pieces.
 
     Constrained Delaunay triangulation (``shapely.constrained_delaunay_triangles``) followed by
     Hertel-Mehlhorn merging: a diagonal shared by two pieces is removed whenever the merged piece
     stays convex at both ends of the diagonal.  At most four times the optimal number of pieces.
+    The triangles' half-edges are paired with one sort (numpy) and merged in one numba kernel
+    (:func:`_hertel_mehlhorn`) over a half-edge structure: linear in the number of vertices.
     """
     p = _as_polygon_array([polygon], "polygon")[0]
+    return list(_convex_pieces(p))
+
+
+def _convex_pieces(p) -> np.ndarray:
+    """Convex pieces of a valid polygon as a shapely array (see :func:`convex_decomposition`)."""
     tris = shapely.get_parts(shapely.constrained_delaunay_triangles(p))
     tris = tris[shapely.area(tris) > 0]
     if len(tris) == 0:
-        return []
+        return np.empty(0, dtype=object)
     tris = shapely.orient_polygons(tris)
     txy = shapely.get_coordinates(shapely.get_exterior_ring(tris)).reshape(len(tris), 4, 2)[:, :3]
     uniq, inv = np.unique(txy.reshape(-1, 2), axis=0, return_inverse=True)
-    tri = inv.reshape(-1, 3)
-    pieces: dict[int, list[int]] = {i: [int(v) for v in tri[i]] for i in range(len(tri))}
-    owner: dict[tuple[int, int], int] = {}
-    for i, t in enumerate(tri):
-        for j in range(3):
-            owner[(int(t[j]), int(t[(j + 1) % 3]))] = i
-
-    def turn(a: int, b: int, c: int) -> float:
-        (ax, ay), (bx, by), (cx, cy) = uniq[a], uniq[b], uniq[c]
-        return (bx - ax) * (cy - by) - (by - ay) * (cx - bx)
-
-    for (u, v) in sorted(owner):
-        if u > v or (v, u) not in owner:
-            continue
-        A, B = owner[(u, v)], owner[(v, u)]
-        if A == B:
-            continue
-        ra, rb = pieces[A], pieces[B]
-        ia = ra.index(u)
-        ra = ra[ia:] + ra[:ia]  # [u, v, a1..ak]
-        ib = rb.index(v)
-        rb = rb[ib:] + rb[:ib]  # [v, u, b1..bm]
-        merged = [v, *ra[2:], u, *rb[2:]]
-        tol = 1e-12
-        if turn(rb[-1], v, ra[2]) < -tol or turn(ra[-1], u, rb[2]) < -tol:
-            continue
-        pieces[A] = merged
-        del pieces[B]
-        for j in range(len(rb)):
-            e = (rb[j], rb[(j + 1) % len(rb)])
-            if owner.get(e) == B:
-                owner[e] = A
-        owner.pop((u, v), None)
-        owner.pop((v, u), None)
-    return [shapely.Polygon(uniq[r]) for r in pieces.values()]
+    tri = np.ascontiguousarray(inv.reshape(-1, 3), dtype=np.int64)
+    nv = np.int64(len(uniq))
+    a = tri.reshape(-1)
+    b = np.roll(tri, -1, axis=1).reshape(-1)
+    key = a * nv + b
+    order = np.argsort(key)
+    sk = key[order]
+    rev = b * nv + a
+    pos = np.minimum(np.searchsorted(sk, rev), len(sk) - 1)
+    twin = np.where(sk[pos] == rev, order[pos], -1).astype(np.int64)
+    ring_xy, off = _hertel_mehlhorn(np.ascontiguousarray(uniq, dtype=np.float64), tri, twin,
+                                    1e-12)
+    return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring_xy,
+                                     (off, np.arange(len(off), dtype=np.int64)))
 
 
 def _interior_point_off_segment(poly, seg, w: float, tol: float) -> np.ndarray:
@@ -1054,33 +1118,48 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     parts, pidx = shapely.get_parts(arr, return_index=True)
     own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
-    out = []
     holes = shapely.get_num_interior_rings(parts)
     cxy, coff = _ring_arrays(parts)
     convex = _convex_flags(cxy, coff, 1e-12) & (holes == 0)
-    for P, o, cv in zip(parts, own, convex, strict=True):
+    res: list[list[StarObstacle] | None] = [None] * len(parts)
+    # convex parts (most): strictly starshaped w.r.t. any interior point, no kernel needed;
+    # centroids and the radial-graph check for all of them at once
+    ci = np.flatnonzero(convex)
+    if len(ci):
+        Pc = shapely.orient_polygons(parts[ci])
+        cen = shapely.get_coordinates(shapely.centroid(Pc))
+        wc = 1e-3 * np.sqrt(shapely.area(Pc))
+        if seg is not None:
+            for k in np.flatnonzero(shapely.distance(seg, shapely.points(cen)) <= wc):
+                cen[k] = _interior_point_off_segment(Pc[k], seg, wc[k], wc[k])
+        rxy, roff = _ring_arrays(Pc)
+        ok = _star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
+        for k in np.flatnonzero(ok):
+            res[ci[k]] = [StarObstacle(Pc[k], cen[k].copy(), (int(own[ci[k]]),), False)]
+    for i in range(len(parts)):
+        if res[i] is not None:
+            continue
+        P = parts[i]
         scale = math.sqrt(P.area)
         tol = 1e-3 * scale
-        members = (int(o),)
-        if cv:  # convex: strictly starshaped w.r.t. any interior point, no kernel needed
-            Pf = shapely.orient_polygons(P)
-            xr = _interior_point_off_segment(Pf, seg, 1e-3 * scale, tol)
-            if is_strictly_starshaped(Pf, xr):
-                out.append(StarObstacle(Pf, xr, members, False))
-                continue
-        if len(P.interiors) == 0:
+        members = (int(own[i]),)
+        if holes[i] == 0:
             Pf = shapely.orient_polygons(P)
             kern = polygon_kernel(Pf)
             if not kern.is_empty and kern.area > 1e-10 * P.area:
                 xr = _interior_point_off_segment(kern, seg, 1e-3 * scale, tol)
                 if is_strictly_starshaped(Pf, xr):
-                    out.append(StarObstacle(Pf, xr, members, False))
+                    res[i] = [StarObstacle(Pf, xr, members, False)]
                     continue
-        for piece in convex_decomposition(P):
-            piece = shapely.orient_polygons(piece)
-            xr = _interior_point_off_segment(piece, seg, 1e-3 * math.sqrt(piece.area),
-                                             1e-3 * math.sqrt(piece.area))
-            out.append(StarObstacle(piece, xr, members, False))
+        pieces = shapely.orient_polygons(_convex_pieces(P))
+        cen = shapely.get_coordinates(shapely.centroid(pieces))
+        w = 1e-3 * np.sqrt(shapely.area(pieces))
+        near = (shapely.distance(seg, shapely.points(cen)) <= w if seg is not None
+                else np.zeros(len(pieces), bool))
+        res[i] = [StarObstacle(piece, _interior_point_off_segment(piece, seg, wi, wi) if nr
+                               else c, members, False)
+                  for piece, c, wi, nr in zip(pieces, cen, w, near, strict=True)]
+    out = [o for r in res for o in r]
     return StarWorld(tuple(out), float(rho), r0, rg, "fallback", reason, tuple(arr), {})
 
 
@@ -1587,6 +1666,8 @@ def _warmup() -> None:
     _radial_envelope(rx, ro, 0.5, 0.5)
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
+    _hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
+                     np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
 
 
 _warmup()
