@@ -676,6 +676,79 @@ def _side_detours(xy, r0, rg):
     return True, res[0], res[1]
 
 
+@numba.njit(cache=True)
+def _gap_rings(lo, hi, px, py, rbase):
+    r"""Admissible directions about one apex ``x = (px, py)`` as fans (closed rings).
+
+    Obstacle ``i`` seen from ``x`` spans the angles ``[lo_i, hi_i]``; its reflected shadow cone
+    spans ``[lo_i + pi, hi_i + pi]``.  The cones are united as intervals on the circle and the
+    *gaps* between them are returned as fans of radius >= ``rbase`` (9 arc points, radius
+    enlarged by ``1/cos(span/16)`` so the chords stay beyond ``rbase``): their union is the set
+    of admissible kernel points within ``rbase`` of ``x``.  ``status``: 1 fans returned, 0 the
+    cones cover every direction (no admissible kernel), 2 no cone (every direction free).
+    """
+    n = lo.shape[0]
+    empty = np.empty((0, 2))
+    eoff = np.zeros(1, dtype=np.int64)
+    if n == 0:
+        return 2, empty, eoff
+    st = np.empty(n)
+    for i in range(n):
+        if hi[i] - lo[i] >= _TWO_PI - 1e-9:
+            return 0, empty, eoff
+        st[i] = (lo[i] + math.pi) % _TWO_PI
+    order = np.argsort(st)
+    ms = np.empty(n)
+    me = np.empty(n)
+    k = 0
+    for q in range(n):
+        i = order[q]
+        a = st[i]
+        b = a + (hi[i] - lo[i])
+        if k > 0 and a <= me[k - 1]:
+            if b > me[k - 1]:
+                me[k - 1] = b
+        else:
+            ms[k] = a
+            me[k] = b
+            k += 1
+    first = 0
+    while k - first > 1 and me[k - 1] >= ms[first] + _TWO_PI:
+        me[k - 1] = max(me[k - 1], me[first] + _TWO_PI)
+        first += 1
+    for q in range(first, k):
+        if me[q] - ms[q] >= _TWO_PI - 1e-9:
+            return 0, empty, eoff
+    m = k - first
+    out = np.empty((11 * m, 2))
+    off = np.zeros(m + 1, dtype=np.int64)
+    w = 0
+    r = 0
+    for q in range(first, k):
+        a = me[q]
+        b = ms[q + 1] if q + 1 < k else ms[first] + _TWO_PI
+        span = b - a
+        if span <= 1e-12:
+            continue
+        R = rbase / math.cos(span / 16.0)
+        out[w, 0] = px
+        out[w, 1] = py
+        w += 1
+        for j in range(9):
+            th = a + span * j / 8.0
+            out[w, 0] = px + R * math.cos(th)
+            out[w, 1] = py + R * math.sin(th)
+            w += 1
+        out[w, 0] = px
+        out[w, 1] = py
+        w += 1
+        r += 1
+        off[r] = w
+    if r == 0:
+        return 0, empty, eoff
+    return 1, out[:w], off[:r + 1]
+
+
 # ---------------------------------------------------------------------------------------------
 # small vectorised helpers
 # ---------------------------------------------------------------------------------------------
@@ -863,61 +936,35 @@ def _box_polygon(box) -> shapely.Polygon:
     return shapely.box(*b)
 
 
-def _merged_fans(lo: np.ndarray, hi: np.ndarray, x: np.ndarray, box: shapely.Polygon):
-    r"""Union of the reflected shadow cones about one apex ``x``, given the angular extents
-    ``[lo_i, hi_i]`` of the obstacles seen from ``x``.
-
-    Cones with a common apex unite by uniting their direction intervals
-    :math:`[lo_i+\pi, hi_i+\pi]` on the circle, so the union is a few fans built directly
-    (no polygon overlay).  Returns ``None`` when the directions cover the whole circle (no
-    admissible kernel), else a (Multi)Polygon of fans reaching beyond ``box``.
-    """
-    span = hi - lo
-    if len(span) == 0:
-        return shapely.Polygon()
-    if (span >= 2.0 * math.pi - 1e-9).any():
-        return None
-    st = np.mod(lo + math.pi, 2.0 * math.pi)
-    order = np.argsort(st)
-    st = st[order]
-    en = st + span[order]
-    ms: list[float] = []
-    me: list[float] = []
-    for a, b in zip(st.tolist(), en.tolist(), strict=True):
-        if ms and a <= me[-1]:
-            me[-1] = max(me[-1], b)
-        else:
-            ms.append(a)
-            me.append(b)
-    while len(ms) > 1 and me[-1] >= ms[0] + 2.0 * math.pi:
-        me[-1] = max(me[-1], me[0] + 2.0 * math.pi)
-        del ms[0], me[0]
-    ms_a = np.asarray(ms)
-    sp = np.asarray(me) - ms_a
-    if (sp >= 2.0 * math.pi - 1e-9).any():
-        return None
-    bx = np.asarray(box.bounds)
-    corners = np.array([[bx[0], bx[1]], [bx[2], bx[1]], [bx[2], bx[3]], [bx[0], bx[3]]])
-    R = 1.05 * np.hypot(*(corners - x).T).max() / np.cos(sp / 16.0)
-    theta = ms_a[:, None] + sp[:, None] * np.linspace(0.0, 1.0, 9)[None, :]
-    ring = np.empty((len(sp), 11, 2))
-    ring[:, 0] = x
-    ring[:, 10] = x
-    ring[:, 1:10, 0] = x[0] + R[:, None] * np.cos(theta)
-    ring[:, 1:10, 1] = x[1] + R[:, None] * np.sin(theta)
-    fans = shapely.polygons(ring)
-    return fans[0] if len(fans) == 1 else shapely.multipolygons(fans)
-
-
-def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.Polygon):
-    """Admissible kernel: ``box`` minus the merged fans of every exclusion point."""
-    AK = box
+def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.Polygon,
+                         clip: bool = True):
+    """Admissible kernel: the intersection over the exclusion points of their gap fans
+    (:func:`_gap_rings`), clipped to ``box`` when ``clip`` (else it reaches a little beyond
+    it).  One overlay for two exclusion points instead of one difference per point."""
+    b = np.asarray(box.bounds)
+    corners = np.array([[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]])
+    AK = None
     for e, x in zip(ext, X, strict=True):
-        F = _merged_fans(e[:, 0], e[:, 1], x, box)
-        if F is None:
+        rbase = 1.05 * float(np.hypot(*(corners - x).T).max())
+        status, rxy, roff = _gap_rings(np.ascontiguousarray(e[:, 0]),
+                                       np.ascontiguousarray(e[:, 1]), float(x[0]), float(x[1]),
+                                       rbase)
+        if status == 0:
             return shapely.Polygon()
-        if not F.is_empty:
-            AK = shapely.difference(AK, F)
+        if status == 2:
+            continue
+        fans = shapely.from_ragged_array(shapely.GeometryType.POLYGON, rxy,
+                                         (roff, np.arange(len(roff), dtype=np.int64)))
+        G = fans[0] if len(fans) == 1 else shapely.multipolygons(fans)
+        AK = G if AK is None else shapely.intersection(AK, G)
+    if AK is None:
+        return box
+    if clip:
+        AK = shapely.intersection(AK, box)
+    if shapely.get_type_id(AK) == 7:  # fans touching along rays: keep the polygonal part
+        parts = shapely.get_parts(AK)
+        parts = parts[np.isin(shapely.get_type_id(parts), (3, 6))]
+        AK = shapely.union_all(parts) if len(parts) else shapely.Polygon()
     return AK
 
 
@@ -1423,7 +1470,8 @@ def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
 
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
     """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
-    AK = _kernel_from_extents(scene.ext[:, C], np.stack([scene.r0, scene.rg]), scene.box)
+    AK = _kernel_from_extents(scene.ext[:, C], np.stack([scene.r0, scene.rg]), scene.box,
+                              clip=False)
     if AK.is_empty or AK.area <= 0:
         raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
     Cs = np.asarray(C)
@@ -1666,6 +1714,7 @@ def _warmup() -> None:
     _radial_envelope(rx, ro, 0.5, 0.5)
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
+    _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0)
     _hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
                      np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
 
