@@ -114,7 +114,7 @@ def test_random_cases_first_input_certified(robot: Robot, solver: str) -> None:
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
-@pytest.mark.parametrize("mode", ["raise", "none", "garbage", "budget", "maxiter",
+@pytest.mark.parametrize("mode", ["raise", "none", "nan", "garbage", "budget", "maxiter",
                                   "daqp_iter"])
 def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> None:
     rng = np.random.default_rng(30)
@@ -126,6 +126,7 @@ def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> Non
         return rng.uniform(-10, 10, q.size)  # a "solution" that ignores the constraints
 
     kwargs = {"raise": {"solver": raising}, "none": {"solver": lambda *a: None},
+              "nan": {"solver": lambda P, q, A, l, u: np.full(q.size, np.nan)},
               "garbage": {"solver": garbage}, "budget": {"budget": 1e-7},
               "maxiter": {"solver": "osqp",
                           "osqp_settings": {"max_iter": 1, "check_termination": 1}},
@@ -138,10 +139,10 @@ def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> Non
         x = random_state(robot, rng, p)
         sol = mpc.solve(x, None, path, e_max)
         check_returned(robot, x, sol, path, e_max)
-        if mode in ("raise", "none", "budget"):
-            assert not sol.found
+        if mode in ("raise", "none", "nan", "budget"):
+            assert not sol.found and sol.certified
             expected = {"raise": "solver_exception", "none": "solver_failed",
-                        "budget": "budget"}[mode]
+                        "nan": "solver_failed", "budget": "budget"}[mode]
             assert sol.fallback_reason in (expected, "infeasible_start")
 
 
@@ -325,3 +326,15 @@ def test_bad_input() -> None:
                       ({"solver": "nosuchsolver"}, "solver"), ({"budget": 0.0}, "budget")]:
         with pytest.raises(InvalidParameterError, match=match):
             TunnelMPC(robot, **kw)
+
+
+def test_certificate_rejects_nan() -> None:
+    """A NaN anywhere (end point, path grid) fails the segment certificate."""
+    from tunnelqp.mpc import _segment_certified
+
+    grid = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]])
+    p0, p1, r1 = np.zeros(2), np.array([0.1, 0.0]), np.array([0.1, 0.0])
+    assert _segment_certified(p0, p1, grid, r1, 0.2, 9)
+    assert not _segment_certified(p0, np.array([np.nan, 0.0]), grid, r1, 0.2, 9)
+    bad_grid = np.full_like(grid, np.nan)
+    assert not _segment_certified(p0, p1, bad_grid, np.full(2, np.nan), 0.2, 9)

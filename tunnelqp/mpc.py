@@ -296,9 +296,10 @@ def _segment_certified(p0, p1, grid, r1, e_max, K):
             if d2 < best:
                 best = d2
         d = math.sqrt(best)
-        if d > e_max:
+        # written as "not <=" so that a NaN anywhere fails the certificate
+        if not d <= e_max:
             return False
-        if k > 0 and 0.5 * (d_prev + d + ell) > e_max:
+        if k > 0 and not 0.5 * (d_prev + d + ell) <= e_max:
             return False
         d_prev = d
     return True
@@ -784,9 +785,17 @@ class TunnelMPC:
             X[i + 1] = robot.f(X[i], u_seq[i], self.dt)
         r0 = np.asarray(path(0.0), dtype=float)
         self._guess = None
+        # certificate of the fallback: the applied input keeps the position exactly (so the
+        # robot stays where it is, collision-free by induction); else the plain stand-still
+        certified = bool(np.array_equal(X[1, :2], x[:2]))
+        if not certified:
+            u = np.asarray(robot.standstill(x), dtype=float)
+            u_seq[:] = u
+            X[1:] = x
+            certified = bool(np.array_equal(robot.f(x, u, self.dt)[:2], x[:2]))
         return MPCSolution(u=u, ds=np.zeros(N), u_seq=u_seq, x_pred=X, s_pred=np.zeros(N + 1),
                            e_pred=np.tile(r0, (N + 1, 1)) - X[:, :2], cost=float("nan"),
-                           status="fallback", certified=True, fallback_reason=reason,
+                           status="fallback", certified=certified, fallback_reason=reason,
                            iterations=iterations, solve_time=time.perf_counter() - t0)
 
     def _direction(self, x: np.ndarray, path: Any, s_max: float) -> np.ndarray:
@@ -884,21 +893,24 @@ class TunnelMPC:
                 if left <= 0:
                     raise _Failure("budget")
                 w, status = self._qp(Xbar, wbar, e_max, s_max, left)
-                if time.perf_counter() - t0 > self.budget:
-                    raise _Failure("budget")
+                w = np.asarray(w, dtype=float)
+                if w.size != wbar.size or not np.all(np.isfinite(w)):
+                    raise _Failure("solver_failed")
+                # a QP that finished is used even if it ended past the budget: the budget
+                # bounds further iterations, and discarding a finished solution saves nothing
+                w, X, s = self._rollout(x, w, s_max)
+                # the certified step is the exact model's f, not the vectorised rollout
+                x1 = robot.f(x, w[0, :nu], self.dt)
+                X[1] = x1
+                E = np.asarray(path(s), dtype=float) - X[:, :2]
+                cost, viol = self._evaluate(w, X, s, E, u_prev, e_max)
+                ok = self._certify(p, x1, s[1], grid, path, e_max)
             except _Failure as fail:
                 reason = fail.reason
                 break
-            except Exception:  # a solver raising must not crash the robot
+            except Exception:  # a solver (or its output) must not crash the robot
                 reason = "solver_exception"
                 break
-            w, X, s = self._rollout(x, w, s_max)
-            # the certified step is the exact model's f, not the vectorised rollout
-            x1 = robot.f(x, w[0, :nu], self.dt)
-            X[1] = x1
-            E = np.asarray(path(s), dtype=float) - X[:, :2]
-            cost, viol = self._evaluate(w, X, s, E, u_prev, e_max)
-            ok = self._certify(p, x1, s[1], grid, path, e_max)
             step = float(np.max(np.abs(w - wbar)))
             if ok:
                 key = (max(viol, 1e-6), cost)
