@@ -297,13 +297,100 @@ def _hull_into(P, out, w):
 
 
 @numba.njit(cache=True)
+def _k_left_of(K, ax, ay, bx, by, strict):
+    """True when every point of ``K`` lies left of the directed line a -> b (strictly, by a
+    relative margin, when ``strict``; else on or left up to the margin)."""
+    dx = bx - ax
+    dy = by - ay
+    ln = math.hypot(dx, dy)
+    if ln == 0.0:
+        return False
+    tol = 1e-12 * ln * (1.0 + ln)
+    for q in range(K.shape[0]):
+        v = dx * (K[q, 1] - ay) - dy * (K[q, 0] - ax)
+        if strict:
+            if v <= tol:
+                return False
+        elif v < -tol:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _run_pieces_into(xy, s, m, K, out, roff, w, r):
+    r"""Pieces covering :math:`\bigcup_e \mathrm{conv}(K\cup e)` over all edges of the closed
+    CCW ring ``xy[s:s + m + 1]`` (non-convex), written into ``out``/``roff``.
+
+    Consecutive edges are grouped into a run A..B when the run turns left at every inner
+    vertex (total turn below pi/2), every kernel point is strictly left of every edge of the
+    run, and strictly left of the chord A -> B.  Then for every k in conv(K) the run is a convex
+    chain seen from inside whose fan of triangles (k, e) tiles conv({k} u run), so
+    :math:`\bigcup_{e\in run}\mathrm{conv}(K\cup e) = \mathrm{conv}(K\cup run)`
+    (using :math:`\mathrm{conv}(K\cup X) = \bigcup_{k\in\mathrm{conv}K}\mathrm{conv}(\{k\}\cup X)`):
+    one hull per run instead of one per edge, the same union.
+    """
+    nk = K.shape[0]
+    # start at a reflex vertex so that no run wraps around the ring's first vertex
+    start = 0
+    for j in range(m):
+        p = s + (j - 1) % m
+        c = s + j
+        nx = s + (j + 1) % m
+        cr = ((xy[c, 0] - xy[p, 0]) * (xy[nx, 1] - xy[c, 1])
+              - (xy[c, 1] - xy[p, 1]) * (xy[nx, 0] - xy[c, 0]))
+        if cr < 0.0:
+            start = j
+            break
+    buf = np.empty((nk + m + 1, 2))
+    buf[:nk] = K
+    t = 0
+    while t < m:
+        a = s + (start + t) % m
+        b = s + (start + t + 1) % m
+        if xy[a, 0] == xy[b, 0] and xy[a, 1] == xy[b, 1]:
+            t += 1
+            continue
+        e = t + 1  # the run covers edges t .. e - 1, vertices t .. e
+        turn = 0.0
+        if _k_left_of(K, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], True):
+            while e < m:
+                v0 = s + (start + e - 1) % m
+                v1 = s + (start + e) % m
+                v2 = s + (start + e + 1) % m
+                cr = ((xy[v1, 0] - xy[v0, 0]) * (xy[v2, 1] - xy[v1, 1])
+                      - (xy[v1, 1] - xy[v0, 1]) * (xy[v2, 0] - xy[v1, 0]))
+                if cr <= 0.0:
+                    break
+                turn += math.atan2(cr, (xy[v1, 0] - xy[v0, 0]) * (xy[v2, 0] - xy[v1, 0])
+                                   + (xy[v1, 1] - xy[v0, 1]) * (xy[v2, 1] - xy[v1, 1]))
+                if turn >= 0.5 * math.pi:  # conservative: short chains only
+                    break
+                if not _k_left_of(K, xy[v1, 0], xy[v1, 1], xy[v2, 0], xy[v2, 1], True):
+                    break
+                if not _k_left_of(K, xy[a, 0], xy[a, 1], xy[v2, 0], xy[v2, 1], True):
+                    break
+                e += 1
+        L = e - t + 1
+        for q in range(L):
+            v = s + (start + t + q) % m
+            buf[nk + q, 0] = xy[v, 0]
+            buf[nk + q, 1] = xy[v, 1]
+        w = _hull_into(buf[:nk + L], out, w)
+        r += 1
+        roff[r] = w
+        t = e
+    return w, r
+
+
+@numba.njit(cache=True)
 def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
     r"""Convex pieces of :math:`SH_K(\bigcup_i P_i)` as closed CCW rings (flat + offsets).
 
     Convex ring: :math:`\mathrm{conv}(K\cup P_i)`.  Non-convex ring: :math:`\mathrm{conv}(K\cup e)`
     for every edge :math:`e` that some kernel point sees from outside or on its supporting line
-    (the polygon itself is added by the caller), or for every edge when ``all_edges`` (then the
-    pieces alone cover :math:`SH_K(P_i)`, each piece is convex and contains ``conv(K)``).
+    (the polygon itself is added by the caller), or for every edge when ``all_edges``, with
+    consecutive edges grouped by :func:`_run_pieces_into` (then the pieces alone cover
+    :math:`SH_K(P_i)`, each piece is convex and contains ``conv(K)``).
     """
     n = offsets.shape[0] - 1
     nk = K.shape[0]
@@ -326,6 +413,9 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
             w = _hull_into(P, out, w)
             r += 1
             roff[r] = w
+            continue
+        if all_edges:
+            w, r = _run_pieces_into(xy, s, m, K, out, roff, w, r)
             continue
         buf[:nk] = K
         for j in range(m):
