@@ -112,3 +112,75 @@ def test_reset_makes_runs_repeatable():
     ctrl.reset()
     b = simulate(sc, ctrl, duration=3.0)
     np.testing.assert_allclose(np.asarray(a.states), np.asarray(b.states), atol=1e-9)
+
+
+def _corridor_controller():
+    sc = load_scenario("corridor")
+    ctrl = TunnelController(sc.robot, sc.controller_params())
+    obstacles = [o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles]
+    return sc, ctrl, obstacles
+
+
+def test_a_failing_stage_degrades_to_stand_still(monkeypatch):
+    import tunnelqp.controller as controller_module
+
+    sc, ctrl, obstacles = _corridor_controller()
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("injected")
+
+    monkeypatch.setattr(controller_module, "reference_path", broken)
+    with pytest.warns(RuntimeWarning, match="path stage failed"):
+        u, info = ctrl.step(sc.x0, obstacles, sc.goal, 0.0)
+    np.testing.assert_array_equal(sc.robot.f(sc.x0, u, sc.dt)[:2], sc.x0[:2])
+    assert info.status == "fallback" and "ZeroDivisionError" in info.statuses["path"]
+    assert info.world is not None and info.mpc is None
+
+
+def test_path_through_a_dilated_obstacle_is_caught(monkeypatch):
+    """If the star world ever failed to cover an obstacle, the independent check stops."""
+    import tunnelqp.controller as controller_module
+
+    sc, ctrl, obstacles = _corridor_controller()
+    real = controller_module.modify_workspace
+
+    def forgetful(*args, **kwargs):  # a (hypothetically) broken workspace stage
+        import dataclasses
+
+        return dataclasses.replace(real(*args, **kwargs), obstacles=())
+
+    monkeypatch.setattr(controller_module, "modify_workspace", forgetful)
+    # robot right in front of the middle wall, goal behind it
+    x = sc.robot.initial_state((9.0, 5.5), np.pi)
+    u, info = ctrl.step(x, obstacles, (0.5, 5.5), 0.0)
+    assert info.status == "fallback" and "dilated obstacle" in info.statuses["path"]
+    np.testing.assert_array_equal(sc.robot.f(x, u, sc.dt)[:2], x[:2])
+
+
+def test_multipolygon_obstacles_are_handled():
+    import shapely
+
+    sc, ctrl, _ = _corridor_controller()
+    two = shapely.MultiPolygon([shapely.box(4, 0, 5, 1), shapely.box(6, 0, 7, 1)])
+    x = sc.robot.initial_state((2.0, 0.5), 0.0)
+    for goal in [(9.0, 0.5), (4.5, 0.5)]:  # goal free, goal inside one part
+        u, info = ctrl.step(x, [two], goal, 0.0)
+        p1 = sc.robot.f(x, u, sc.dt)[:2]
+        if info.status == "ok":
+            assert not shapely.intersects(shapely.LineString([x[:2], p1]), two)
+        else:
+            np.testing.assert_array_equal(p1, x[:2])
+        ctrl.reset()
+
+
+def test_reset_restores_a_callers_generator():
+    sc = load_scenario("crowd")
+    rng = np.random.default_rng(7)
+    params = sc.controller_params().replace(
+        workspace_budget=0.06, path_budget=0.06, mpc_budget=0.06
+    )
+    ctrl = TunnelController(sc.robot, params, rng=rng)
+    a = simulate(sc, ctrl, duration=2.0)
+    ctrl.reset()
+    b = simulate(sc, ctrl, duration=2.0)
+    np.testing.assert_array_equal(np.asarray(a.states), np.asarray(b.states))

@@ -5,12 +5,15 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import time
+import warnings
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.mpc import TunnelMPC
@@ -99,37 +102,57 @@ class ControllerParams:
             value = getattr(self, name)
             return InvalidParameterError(f"controller parameter {name}={value!r}: {why}")
 
-        for name in ("rho0", "epsilon", "dt", "cs", "workspace_budget", "path_budget",
-                     "mpc_budget"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not np.isfinite(v) or v <= 0:
-                raise bad(name, "must be a finite number > 0")
+        def real(name: str, value: Any = None) -> float:
+            v = getattr(self, name) if value is None else value
+            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
+                raise bad(name, "must be a number")
+            if not np.isfinite(v):
+                raise bad(name, "must be finite")
+            return float(v)
+
+        positive = ("rho0", "gamma", "epsilon", "dt", "cs", "workspace_budget", "path_budget",
+                    "mpc_budget")
+        for name in positive:
+            v = real(name)
+            if v <= 0:
+                raise bad(name, "must be > 0")
+            object.__setattr__(self, name, v)
         for name in ("ce", "crep", "reactivity"):
-            v = getattr(self, name)
-            if not isinstance(v, (int, float)) or not np.isfinite(v) or v < 0:
-                raise bad(name, "must be a finite number >= 0")
-        if not 0 < self.gamma < 1:
+            v = real(name)
+            if v < 0:
+                raise bad(name, "must be >= 0")
+            object.__setattr__(self, name, v)
+        if not self.gamma < 1:
             raise bad("gamma", "must lie in (0, 1)")
-        if self.rho_min is not None and not 0 < self.rho_min <= self.rho0:
-            raise bad("rho_min", "must lie in (0, rho0]")
+        if self.rho_min is not None:
+            rho_min = real("rho_min")
+            if not 0 < rho_min <= self.rho0:
+                raise bad("rho_min", "must lie in (0, rho0]")
+            object.__setattr__(self, "rho_min", rho_min)
         for name in ("N", "degree", "facets", "max_iterations"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise bad(name, "must be an integer >= 1")
+            object.__setattr__(self, name, int(v))
         if self.facets < 3:
             raise bad("facets", "must be >= 3")
+        if not isinstance(self.make_convex, (bool, np.bool_)):
+            raise bad("make_convex", "must be true or false")
         if self.tunnel not in ("polygon", "socp"):
             raise bad("tunnel", "must be 'polygon' or 'socp'")
+        if not isinstance(self.solver, str) and not callable(self.solver):
+            raise bad("solver", "must be a backend name")
         total = self.workspace_budget + self.path_budget + self.mpc_budget
         if total >= self.dt:
             raise bad(
                 "mpc_budget",
                 f"stage budgets add up to {total:.4g} s, which is not below dt={self.dt} s",
             )
-        R = tuple(self.R) if np.ndim(self.R) else (self.R,)
-        if any((not np.isfinite(r)) or r < 0 for r in R):
-            raise bad("R", "entries must be finite and >= 0")
-        object.__setattr__(self, "R", tuple(float(r) for r in R))
+        R = tuple(self.R) if isinstance(self.R, (list, tuple, np.ndarray)) else (self.R,)
+        R = tuple(real("R", r) for r in R)
+        if not R or any(r < 0 for r in R):
+            raise bad("R", "entries must be >= 0 (one per robot input)")
+        object.__setattr__(self, "R", R)
 
 
 @dataclass(frozen=True, eq=False)
@@ -201,9 +224,10 @@ class TunnelController:
     params : ControllerParams, optional
         Tuning; defaults are the paper's Table I.
     rng : numpy.random.Generator, optional
-        Source of any randomness in the star-world construction (seeded default).
+        Source of any randomness in the star-world construction (seeded default).  Its state
+        is recorded at construction and restored by :meth:`reset`, so runs repeat exactly.
     warmup : bool
-        Run one step on a small synthetic scene at construction, so that loading the
+        Run three steps on a small synthetic scene at construction, so that loading the
         numba kernels (from the on-disk cache, or compiling them once per machine) and the
         solver set-up do not eat the stage budgets of the first real step.  The warm-up's
         warm starts are then discarded.
@@ -225,8 +249,8 @@ class TunnelController:
                 f"controller parameter R has {len(p.R)} entries but the robot "
                 f"{type(robot).__name__} has {robot.nu} inputs"
             )
-        self._seed_rng = rng
         self._rng = rng if rng is not None else np.random.default_rng(0)
+        self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
         self.mpc = TunnelMPC(
             robot,
             N=p.N,
@@ -251,8 +275,6 @@ class TunnelController:
         Several steps, so that the code paths of a running controller (star-world reuse,
         path buffering, shifted MPC guess) are compiled too, not only those of a first step.
         """
-        import shapely
-
         x = self.robot.initial_state(np.array([0.0, 0.0]), 0.0)
         square = shapely.box(1.0, -0.5, 2.0, 0.5)
         goal = np.array([3.0, 0.2])
@@ -265,8 +287,7 @@ class TunnelController:
         self._world = None
         self._path = None
         self._u_prev = None
-        if self._seed_rng is None:
-            self._rng = np.random.default_rng(0)
+        self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self.mpc.reset()
 
     def step(self, x, obstacles, goal, t: float = 0.0) -> tuple[np.ndarray, StepInfo]:
@@ -299,57 +320,71 @@ class TunnelController:
             raise InvalidParameterError(f"goal must be a finite (x, y) pair, got {goal.tolist()!r}")
         pos = robot.h(x)
         timings: dict[str, float] = {}
-
+        world = path = None
+        stage = "workspace"
         t0 = time.perf_counter()
         try:
-            world = modify_workspace(
-                obstacles,
-                pos,
-                goal,
-                t,
-                rho0=p.rho0,
-                gamma=p.gamma,
-                rho_min=p.rho_min,
-                epsilon=p.epsilon,
-                make_convex=p.make_convex,
-                budget=p.workspace_budget,
-                previous=self._world,
-                rng=self._rng,
-            )
-        except RobotInCollisionError as err:
-            # Already closer to an obstacle than any admissible clearance: nothing is
-            # certifiable except not moving, which cannot make it worse.
-            u = robot.standstill(x)
+            try:
+                world = modify_workspace(
+                    obstacles,
+                    pos,
+                    goal,
+                    t,
+                    rho0=p.rho0,
+                    gamma=p.gamma,
+                    rho_min=p.rho_min,
+                    epsilon=p.epsilon,
+                    make_convex=p.make_convex,
+                    budget=p.workspace_budget,
+                    previous=self._world,
+                    rng=self._rng,
+                )
+            except RobotInCollisionError as err:
+                # Already closer to an obstacle than any admissible clearance: nothing is
+                # certifiable except not moving, which cannot make it worse.
+                timings["workspace"] = time.perf_counter() - t0
+                return self._halt(x, t, pos, goal, tic, timings,
+                                  {"workspace": f"robot_in_collision: {err}"})
             timings["workspace"] = time.perf_counter() - t0
-            timings["total"] = time.perf_counter() - tic
-            self._u_prev = u
-            info = StepInfo(
-                t=float(t), u=u, rho=float("nan"), r0=pos, rg=goal, world=None, path=None,
-                mpc=None, status="fallback",
-                statuses={"workspace": f"robot_in_collision: {err}"}, timings=timings,
+
+            stage, t0 = "path", time.perf_counter()
+            path = reference_path(
+                world,
+                world.r0,
+                world.rg,
+                dp_max=robot.dp_max(p.dt),
+                N=p.N,
+                degree=p.degree,
+                crep=p.crep,
+                reactivity=p.reactivity,
+                budget=p.path_budget,
+                previous=self._path,
+                p=pos,
             )
-            return u, info
-        timings["workspace"] = time.perf_counter() - t0
+            clear = _path_clear_of(world.dilated, path.samples)
+            timings["path"] = time.perf_counter() - t0
+            if not clear:
+                # independent check of the workspace stage's promise (the star world contains
+                # the rho-dilated obstacles, so a path outside it keeps clearance rho)
+                self._world = self._path = None
+                return self._halt(x, t, pos, goal, tic, timings,
+                                  {"workspace": world.status,
+                                   "path": "fallback: path meets a rho-dilated obstacle"},
+                                  world=world, path=path)
 
-        t0 = time.perf_counter()
-        path = reference_path(
-            world,
-            world.r0,
-            world.rg,
-            dp_max=robot.dp_max(p.dt),
-            N=p.N,
-            degree=p.degree,
-            crep=p.crep,
-            reactivity=p.reactivity,
-            budget=p.path_budget,
-            previous=self._path,
-            p=pos,
-        )
-        timings["path"] = time.perf_counter() - t0
-
-        t0 = time.perf_counter()
-        sol = self.mpc.solve(x, self._u_prev, path.poly, path.e_max)
-        timings["mpc"] = time.perf_counter() - t0
+            stage, t0 = "mpc", time.perf_counter()
+            sol = self.mpc.solve(x, self._u_prev, path.poly, path.e_max)
+            timings["mpc"] = time.perf_counter() - t0
+        except Exception as err:  # a run-time failure of a stage: degrade, do not crash
+            timings[stage] = time.perf_counter() - t0
+            warnings.warn(f"tunnelqp: {stage} stage failed at t={t}: {type(err).__name__}: "
+                          f"{err}; applying the stand-still input", RuntimeWarning,
+                          stacklevel=2)
+            self._world = self._path = None
+            self.mpc.reset()
+            return self._halt(x, t, pos, goal, tic, timings,
+                              {stage: f"error: {type(err).__name__}: {err}"},
+                              world=world, path=path)
 
         u = np.asarray(sol.u, dtype=float)
         self._world, self._path, self._u_prev = world, path, u
@@ -372,3 +407,27 @@ class TunnelController:
             timings=timings,
         )
         return u, info
+
+    def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
+              timings: dict[str, float], statuses: dict[str, str], *, world: Any = None,
+              path: Any = None) -> tuple[np.ndarray, StepInfo]:
+        """The certified last resort: the stand-still input (the position does not change)."""
+        u = np.asarray(self.robot.standstill(x), dtype=float)
+        self._u_prev = u
+        timings["total"] = time.perf_counter() - tic
+        info = StepInfo(
+            t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
+            r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
+            world=world, path=path, mpc=None, status="fallback", statuses=statuses,
+            timings=timings,
+        )
+        return u, info
+
+
+def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:
+    """True when the polyline through ``samples`` meets none of the ``dilated`` polygons."""
+    if not dilated:
+        return True
+    pts = np.asarray(samples, dtype=float)
+    geom = shapely.LineString(pts) if len(np.unique(pts, axis=0)) > 1 else shapely.Point(pts[0])
+    return not bool(np.any(shapely.intersects(np.asarray(dilated, dtype=object), geom)))
