@@ -202,6 +202,30 @@ def test_star_hull_is_exact_and_starshaped(seed):
     assert shapely.covers(S.buffer(1e-9), hulls).all()
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_cluster_star_union_is_exact(seed):
+    """The cluster path (edge runs grouped into one hull each, radial envelope about xr) gives
+    the same set as the brute-force union over every edge, buffered (rounded, many-edge)
+    concave polygons included."""
+    from tunnelqp.starworld import _convex_flags, _ring_arrays, _star_union
+
+    rng = np.random.default_rng(1000 + seed)
+    P = shapely.orient_polygons(shapely.buffer(random_obstacle(rng), rng.uniform(0.05, 0.5),
+                                               quad_segs=4))
+    c = np.asarray(P.centroid.coords[0]) + rng.normal(0, 0.5, 2)
+    if seed % 2:  # near the boundary, where the kernel can sit in the cap of a convex run
+        v = shapely.get_coordinates(P.exterior)[:-1]
+        q = v[rng.integers(len(v))]
+        c = q + rng.uniform(0.02, 0.1) * (np.asarray(P.centroid.coords[0]) - q)
+    K = kernel_triangle(c, 0.05, 0.3)
+    polys = np.array([P], dtype=object)
+    xy, off = _ring_arrays(polys)
+    S = _star_union(polys, xy, off, _convex_flags(xy, off, 1e-12), K, c)
+    assert S is not None and is_strictly_starshaped(S, c)
+    B = brute_star_hull(P, K)
+    assert shapely.symmetric_difference(S, B).area <= 1e-9 * B.area
+
+
 def test_star_hull_convex_is_convex_hull():
     P = circle((0, 0), 1.0)
     K = kernel_triangle((2.0, 0.0), 0.2, 0.3)
