@@ -429,5 +429,5 @@ def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:
     if not dilated:
         return True
     pts = np.asarray(samples, dtype=float)
-    geom = shapely.LineString(pts) if len(np.unique(pts, axis=0)) > 1 else shapely.Point(pts[0])
+    geom = shapely.linestrings(pts) if np.any(pts != pts[0]) else shapely.points(pts[0])
     return not bool(np.any(shapely.intersects(np.asarray(dilated, dtype=object), geom)))
