@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import shapely
 
-from tunnelqp.errors import RobotInCollisionError
+from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Circle, ConstantVelocity, Ellipse, Interval, Polygon, Sinusoidal
 from tunnelqp.robots import Omnidirectional, Unicycle
 from tunnelqp.scenarios import Scenario, load_scenario
@@ -278,3 +278,9 @@ def test_other_robot_model_and_bad_arguments():
 def test_progress_bar_runs(capsys):
     res = simulate(make_scenario([], goal=(1.0, 0.0)), GoStraight(), progress=True)
     assert res.reached
+
+
+def test_robot_starting_in_collision_is_an_invalid_scenario():
+    sc = make_scenario([Circle((0.5, 0.0), 0.5, name="blocker")])
+    with pytest.raises(InvalidScenarioError, match="starts in collision with obstacle 'blocker'"):
+        simulate(sc, Still())

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import RobotInCollisionError
+from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
 
@@ -403,7 +403,12 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
 
     p = robot.h(x)
     cl0 = np.array([o.distance(p, 0.0) for o in obs]) - a
-    check(cl0, 0.0, "initial")
+    if n and float(cl0.min()) < -COLLISION_TOL:
+        j = int(np.argmin(cl0))
+        raise InvalidScenarioError(
+            f"scenario {scenario.name!r}: the robot starts in collision with obstacle "
+            f"{names[j]!r} (penetration {-float(cl0[j]):.4g} m at {p.tolist()})"
+        )
     min_clear = float(cl0.min()) if n else math.inf
     record_wkt()
     reached = bool(np.linalg.norm(p - goal) < goal_tol)
