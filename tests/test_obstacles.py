@@ -11,6 +11,7 @@ import shapely
 from scipy.integrate import quad
 
 from tunnelqp.errors import InvalidObstacleError
+from tunnelqp.geometry import conservative_buffer, outer_radius_factor
 from tunnelqp.obstacles import (
     Circle,
     ConstantVelocity,
@@ -20,10 +21,8 @@ from tunnelqp.obstacles import (
     Sinusoidal,
     Static,
     Waypoints,
-    _geos_safe_factor,
     motion_from_dict,
     obstacle_from_dict,
-    safe_buffer,
 )
 
 
@@ -201,7 +200,7 @@ def test_dilation_contains_exact_minkowski_sum(seed):
         assert on_sum.sum() > 50
         # not grossly larger: within the buffer factor of the exact sum
         far = shapely.distance(poly.body(), shapely.points(np.asarray(dp.at(0).exterior.coords)))
-        assert far.max() <= r * _geos_safe_factor() + 1e-9
+        assert far.max() <= r * outer_radius_factor() + 1e-9
 
 
 def test_buffer_conservative_at_every_corner_angle():
@@ -214,7 +213,7 @@ def test_buffer_conservative_at_every_corner_angle():
     for turn in np.concatenate([np.linspace(0.01, np.pi - 0.01, 60), critical]):
         a = np.pi - turn
         wedge = shapely.Polygon([(0, 0), (5, 0), (5 * np.cos(a), 5 * np.sin(a))])
-        assert covered(safe_buffer(wedge, 1.0), circle).all(), turn
+        assert covered(conservative_buffer(wedge, 1.0), circle).all(), turn
         assert covered(Polygon(wedge).dilate(1.0).at(0), circle).all(), turn
 
 

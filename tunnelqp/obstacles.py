@@ -32,7 +32,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError
-from tunnelqp.geometry import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
+from tunnelqp.geometry import conservative_buffer
 
 __all__ = [
     "Circle",
@@ -93,28 +93,6 @@ def _num(x: float) -> float | int:
     """Plain Python number for YAML/JSON output (ints stay ints when exact)."""
     x = float(x)
     return int(x) if x.is_integer() and abs(x) < 2**53 else x
-
-
-def _geos_safe_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
-    r"""Radius factor that makes GEOS's round-join buffer circumscribe the true arcs.
-
-    GEOS fills a convex corner of exterior angle :math:`\alpha` with
-    :math:`n = \mathrm{round}(\alpha / q_\angle)` chords (:math:`q_\angle = \pi/(2q)`), so one
-    chord can span up to :math:`1.5\,q_\angle`; its distance to the corner is
-    :math:`R\cos(3\pi/(8q))`.  Measured: with the factor :math:`1/\cos(\pi/(4q))` alone the
-    buffer misses the exact offset by up to 0.6 % of ``r`` near :math:`\alpha = 1.5 q_\angle`.
-    """
-    return 1.0 / math.cos(3.0 * math.pi / (8.0 * quad_segs))
-
-
-def safe_buffer(geom: shapely.Geometry, r: float) -> shapely.Geometry:
-    r"""Polygon containing :math:`G \oplus \bar B(0, r)` through ``geometry.conservative_buffer``.
-
-    The radius is enlarged by the ratio of the GEOS-safe factor to the shared helper's factor
-    when the latter is smaller, so the result stays conservative whichever the helper uses.
-    """
-    extra = max(1.0, _geos_safe_factor() / outer_radius_factor(DEFAULT_QUAD_SEGS))
-    return conservative_buffer(geom, r * extra)
 
 
 # ----------------------------------------------------------------------------------------
@@ -782,7 +760,7 @@ class Ellipse(Obstacle):
         under-pads eccentric ellipses, so we buffer the (containing) polygon instead.
         """
         r = _scalar(r, "dilation radius", self.name, nonnegative=True)
-        poly = safe_buffer(self.body(), r) if r > 0 else self.body()
+        poly = conservative_buffer(self.body(), r) if r > 0 else self.body()
         return Polygon(poly, self._motion, self._name, reference=self._reference)
 
     def to_dict(self) -> dict[str, Any]:
@@ -888,11 +866,11 @@ class Polygon(Obstacle):
         return -float(np.max(depth))
 
     def dilate(self, r: float) -> Polygon:
-        """Polygon containing the exact Minkowski sum (see :func:`safe_buffer`)."""
+        """Polygon containing the exact Minkowski sum (``geometry.conservative_buffer``)."""
         r = _scalar(r, "dilation radius", self.name, nonnegative=True)
         if r == 0:
             return self
-        return Polygon(safe_buffer(self._poly, r), self._motion, self._name,
+        return Polygon(conservative_buffer(self._poly, r), self._motion, self._name,
                        reference=self._reference)
 
     def to_dict(self) -> dict[str, Any]:
