@@ -22,10 +22,10 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.controller import ControllerParams
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCollisionError
 from tunnelqp.field import distance_gamma, pack_world, segments_clear
 from tunnelqp.field import field as guiding_field
+from tunnelqp.params import ControllerParams
 
 __all__ = ["DSController", "DSStepInfo"]
 

@@ -36,7 +36,6 @@ import numpy as np
 import shapely
 import yaml
 
-from tunnelqp.controller import ControllerParams
 from tunnelqp.errors import (
     InvalidObstacleError,
     InvalidParameterError,
@@ -44,6 +43,7 @@ from tunnelqp.errors import (
     InvalidScenarioError,
 )
 from tunnelqp.obstacles import Obstacle, obstacle_from_dict
+from tunnelqp.params import ControllerParams
 from tunnelqp.robots import Robot, make_robot
 
 __all__ = ["Scenario", "builtin_scenario_names", "list_scenarios", "load_scenario",
