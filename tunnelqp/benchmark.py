@@ -25,6 +25,7 @@ STAGES = ("workspace", "path", "mpc", "total")
 
 
 def _stats(values: list[float]) -> dict[str, float]:
+    """Median, p99 and max of wall times given in seconds, in milliseconds."""
     a = np.asarray(values, dtype=float) * 1e3
     if a.size == 0:
         return {"median_ms": float("nan"), "p99_ms": float("nan"), "max_ms": float("nan"), "n": 0}
@@ -44,6 +45,11 @@ def _stage_stats(infos) -> dict[str, dict[str, float]]:
 
 
 def bench_scenario(name: str, repeats: int) -> dict:
+    """Closed-loop run(s) of a built-in scenario; per-stage step-time statistics in ms.
+
+    The first run warms up (kernel loading, solver set-up) and is not timed; ``repeats`` timed
+    runs follow, each with a fresh controller.
+    """
     from tunnelqp.controller import TunnelController
     from tunnelqp.scenarios import load_scenario
     from tunnelqp.simulation import simulate
@@ -99,6 +105,11 @@ def random_static_scene(n: int, rng: np.random.Generator):
 
 
 def bench_obstacle_count(counts: list[int], steps: int, seed: int) -> list[dict]:
+    """Per-stage step times on random static scenes of each obstacle count (unicycle).
+
+    ``steps`` closed-loop steps per scene; the first is not timed.  The MPC stage never sees
+    the obstacles, so its time must not grow with the count.
+    """
     from tunnelqp.controller import TunnelController
     from tunnelqp.robots import Unicycle
 
@@ -131,7 +142,8 @@ def _machine() -> dict:
     }
 
 
-def main(argv=None) -> int:
+def main(argv: list[str] | None = None) -> int:
+    """``tunnelqp bench`` / ``scripts/bench_step.py``: print the tables, optionally write JSON."""
     ap = argparse.ArgumentParser(
         prog="tunnelqp bench", description=__doc__,
         formatter_class=argparse.RawTextHelpFormatter,

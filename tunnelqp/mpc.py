@@ -148,7 +148,6 @@ QPCallable = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarra
 _FEAS_TOL = 1e-7
 #: Blend factors tried for the shifted guess before the trivial one.
 _GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
-#: OSQP settings of the persistent workspace (no polishing, warm start, moderate accuracy).
 #: DAQP settings of the persistent workspace (iteration cap; the default tolerances are tight).
 _DAQP_DEFAULTS: dict[str, Any] = {"iter_limit": 1000}
 #: DAQP's infinity: bounds beyond it are ignored.
