@@ -152,6 +152,7 @@ _GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
 _DAQP_DEFAULTS: dict[str, Any] = {"iter_limit": 1000}
 #: DAQP's infinity: bounds beyond it are ignored.
 _DAQP_INF = 1e30
+#: OSQP settings of the persistent workspace (no polishing, warm start, moderate accuracy).
 _OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_starting": True,
                                   "eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 4000,
                                   "check_termination": 5}
