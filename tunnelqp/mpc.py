@@ -610,7 +610,7 @@ class TunnelMPC:
                   self._u[nw + 1:])
         self._u[nw] = s_max
 
-    def _solve_daqp(self) -> tuple[np.ndarray, str]:
+    def _solve_daqp(self, time_left: float) -> tuple[np.ndarray, str]:
         nw = self._nw
         np.clip(self._u, -_DAQP_INF, _DAQP_INF, out=self._bu)
         np.clip(self._l, -_DAQP_INF, _DAQP_INF, out=self._bl)
@@ -634,7 +634,7 @@ class TunnelMPC:
         if flag in (-1, -3, -5):  # infeasible / unbounded / non-convex: no second chance
             raise _Failure("solver_failed")
         # iteration limit, cycling, ...: second chance with interior-point Clarabel
-        return self._solve_generic(backend="clarabel")
+        return self._solve_generic(backend="clarabel", time_left=time_left)
 
     def _solve_osqp(self, time_left: float) -> tuple[np.ndarray, str]:
         import osqp
@@ -657,10 +657,11 @@ class TunnelMPC:
         if st == osqp.SolverStatus.OSQP_MAX_ITER_REACHED:
             # ADMM stalls on rare, badly conditioned instances: second chance with the
             # interior-point Clarabel (via qpsolvers) on the same QP
-            return self._solve_generic(backend="clarabel")
+            return self._solve_generic(backend="clarabel", time_left=time_left)
         raise _Failure("solver_failed")
 
-    def _solve_generic(self, backend: str | None = None) -> tuple[np.ndarray, str]:
+    def _solve_generic(self, backend: str | None = None,
+                       time_left: float | None = None) -> tuple[np.ndarray, str]:
         P, q = self._P, self._q
         A, lo, hi = self._A_dense, self._l, self._u
         nw = self._nw
@@ -687,7 +688,9 @@ class TunnelMPC:
 
             Pm, Gm = sp.csc_matrix(Pm), sp.csc_matrix(Gm)
         prob = qpsolvers.Problem(Pm, q.copy(), Gm, hv, lb=self._w_lo, ub=self._w_hi)
-        sol = qpsolvers.solve_problem(prob, solver=name, verbose=False)
+        limits = ({"time_limit": max(time_left, 1e-6)}
+                  if time_left is not None and name == "clarabel" else {})
+        sol = qpsolvers.solve_problem(prob, solver=name, verbose=False, **limits)
         if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
             raise _Failure("solver_failed")
         return np.asarray(sol.x, dtype=float), "optimal"
@@ -837,7 +840,7 @@ class TunnelMPC:
         if self.tunnel == "socp":
             return self._solve_socp(Xbar, wbar.ravel(), e_max, s_max, time_left)
         if self.solver == "daqp":
-            return self._solve_daqp()
+            return self._solve_daqp(time_left)
         if self.solver == "osqp":
             return self._solve_osqp(time_left)
         return self._solve_generic()
