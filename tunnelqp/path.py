@@ -776,7 +776,9 @@ def reference_path(
             s_cut = N
             while rho - eps < target:
                 s_cut *= 0.7
-                if s_cut * dp_max < 1e-9 * max(1.0, rho):
+                # a path shorter than 1/20 of a step is no better than none, and the cuts
+                # stop when the budget is spent: the constant path r(s) = r0 is exact
+                if s_cut < 0.05 or time.perf_counter() - tic > budget:
                     s_cut = 0.0
                 if s_cut == 0.0:
                     sv, pts = np.array([0.0, N]), np.vstack([r0, r0])
