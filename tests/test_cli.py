@@ -123,3 +123,14 @@ def test_bench_writes_per_stage_json(tmp_path, capsys):
         assert st["n"] == row["steps"] > 0 and 0 < st["median_ms"] <= st["p99_ms"] <= st["max_ms"]
     assert data["growth"][0]["obstacles"] == 5 and data["growth"][0]["steps"] == 3
     assert "workspace" in capsys.readouterr().out
+
+
+def test_summary_counts_stage_degradations():
+    from tunnelqp.cli import _stage_degradations
+
+    infos = [{"statuses": {"workspace": "fallback: budget (21 ms) exceeded", "path": "truncated"}},
+             {"statuses": {"workspace": "complete", "path": "complete (buffered)"}},
+             {"statuses": {"workspace": "fallback: budget", "mpc": "fallback: certificate"}},
+             {"t": 0.0}]
+    assert _stage_degradations(infos) == {"workspace fallback": 2, "path truncated": 1,
+                                          "mpc fallback": 1}

@@ -106,6 +106,19 @@ def _fmt_clearance(c: float) -> str:
     return "n/a (no obstacles)" if not math.isfinite(c) else f"{c:.4f} m"
 
 
+def _stage_degradations(infos: Sequence[Any]) -> dict[str, int]:
+    """Count steps whose stage status was a degradation (the input may still be the MPC's)."""
+    out: dict[str, int] = {}
+    for info in infos:
+        statuses = (info.get("statuses") or {}) if isinstance(info, dict) else {}
+        for stage, text in statuses.items():
+            word = str(text).split(":")[0].split(" ")[0]
+            if word in ("fallback", "truncated", "shortened", "error", "robot_in_collision"):
+                key = f"{stage} {word}"
+                out[key] = out.get(key, 0) + 1
+    return out
+
+
 def _print_summary(scenario: Any, result: Any) -> None:
     steps = len(result.inputs)
     if result.reached:
@@ -122,6 +135,9 @@ def _print_summary(scenario: Any, result: Any) -> None:
     if len(result.collisions) > 5:
         print(f"    ... and {len(result.collisions) - 5} more")
     print(f"  fallbacks      {result.fallbacks} of {steps} steps")
+    degraded = _stage_degradations(result.infos)
+    if degraded:
+        print("  degraded       " + ", ".join(f"{k} {v}" for k, v in degraded.items()))
     print(f"  min clearance  {_fmt_clearance(result.min_clearance)}")
     if result.clipped:
         print(f"  clipped inputs {result.clipped} steps")
