@@ -767,15 +767,62 @@ def _side_detours(xy, r0, rg):
 
 
 @numba.njit(cache=True)
-def _gap_rings(lo, hi, px, py, rbase):
+def _fan_into(px, py, a, span, R, hp, out, w):
+    """Closed ring of the fan {x + t u(theta): theta in [a, a + span], 0 <= t <= R} (9 arc
+    points) written into ``out[w:]``, clipped to the half-plane ``n . (p - q) >= 0`` given as
+    ``hp = (qx, qy, nx, ny)`` when ``n != 0`` (Sutherland-Hodgman; exact for a convex fan,
+    span <= pi).  Returns the new write position (unchanged when the clipped fan is empty)."""
+    ring = np.empty((11, 2))
+    ring[0, 0] = px
+    ring[0, 1] = py
+    for j in range(9):
+        th = a + span * j / 8.0
+        ring[j + 1, 0] = px + R * math.cos(th)
+        ring[j + 1, 1] = py + R * math.sin(th)
+    ring[10, 0] = px
+    ring[10, 1] = py
+    if hp[2] == 0.0 and hp[3] == 0.0:
+        for j in range(11):
+            out[w + j, 0] = ring[j, 0]
+            out[w + j, 1] = ring[j, 1]
+        return w + 11
+    k = 0
+    w0 = w
+    for j in range(10):
+        sx = hp[2] * (ring[j, 0] - hp[0]) + hp[3] * (ring[j, 1] - hp[1])
+        sy = hp[2] * (ring[j + 1, 0] - hp[0]) + hp[3] * (ring[j + 1, 1] - hp[1])
+        if sx >= 0.0:
+            out[w, 0] = ring[j, 0]
+            out[w, 1] = ring[j, 1]
+            w += 1
+            k += 1
+        if (sx >= 0.0) != (sy >= 0.0):
+            tt = sx / (sx - sy)
+            out[w, 0] = ring[j, 0] + tt * (ring[j + 1, 0] - ring[j, 0])
+            out[w, 1] = ring[j, 1] + tt * (ring[j + 1, 1] - ring[j, 1])
+            w += 1
+            k += 1
+    if k < 3:
+        return w0
+    out[w, 0] = out[w0, 0]
+    out[w, 1] = out[w0, 1]
+    return w + 1
+
+
+@numba.njit(cache=True)
+def _gap_rings(lo, hi, px, py, rbase, hp):
     r"""Admissible directions about one apex ``x = (px, py)`` as fans (closed rings).
 
     Obstacle ``i`` seen from ``x`` spans the angles ``[lo_i, hi_i]``; its reflected shadow cone
     spans ``[lo_i + pi, hi_i + pi]``.  The cones are united as intervals on the circle and the
     *gaps* between them are returned as fans of radius >= ``rbase`` (9 arc points, radius
     enlarged by ``1/cos(span/16)`` so the chords stay beyond ``rbase``): their union is the set
-    of admissible kernel points within ``rbase`` of ``x``.  ``status``: 1 fans returned, 0 the
-    cones cover every direction (no admissible kernel), 2 no cone (every direction free).
+    of admissible kernel points within ``rbase`` of ``x``.  With a half-plane
+    ``hp = (qx, qy, nx, ny)`` (``n != 0``) not containing ``x``, the gaps are split at the
+    directions orthogonal to ``n`` (so every sub-fan is convex), sub-fans pointing away from
+    the half-plane are dropped and the others clipped to it: the fans' union intersected with
+    the half-plane.  ``status``: 1 fans returned, 0 the cones cover every direction (no
+    admissible kernel) or nothing is left, 2 no cone (every direction free).
     """
     n = lo.shape[0]
     empty = np.empty((0, 2))
@@ -810,30 +857,38 @@ def _gap_rings(lo, hi, px, py, rbase):
         if me[q] - ms[q] >= _TWO_PI - 1e-9:
             return 0, empty, eoff
     m = k - first
-    out = np.empty((11 * m, 2))
-    off = np.zeros(m + 1, dtype=np.int64)
+    clip = not (hp[2] == 0.0 and hp[3] == 0.0)
+    phi = math.atan2(hp[3], hp[2]) - 0.5 * math.pi if clip else 0.0
+    out = np.empty((3 * 21 * m, 2))
+    off = np.zeros(3 * m + 1, dtype=np.int64)
     w = 0
     r = 0
     for q in range(first, k):
         a = me[q]
         b = ms[q + 1] if q + 1 < k else ms[first] + _TWO_PI
-        span = b - a
-        if span <= 1e-12:
+        if b - a <= 1e-12:
             continue
-        R = rbase / math.cos(span / 16.0)
-        out[w, 0] = px
-        out[w, 1] = py
-        w += 1
-        for j in range(9):
-            th = a + span * j / 8.0
-            out[w, 0] = px + R * math.cos(th)
-            out[w, 1] = py + R * math.sin(th)
-            w += 1
-        out[w, 0] = px
-        out[w, 1] = py
-        w += 1
-        r += 1
-        off[r] = w
+        u = a
+        while u < b:
+            v = b
+            if clip:
+                s = phi + math.pi * (math.floor((u - phi) / math.pi) + 1.0)
+                if s <= u + 1e-12:  # u on a split direction (rounding): the next one
+                    s += math.pi
+                if s < b:
+                    v = s
+                mid = 0.5 * (u + v)
+                if hp[2] * math.cos(mid) + hp[3] * math.sin(mid) <= 0.0:
+                    u = v
+                    continue
+            span = v - u
+            if span > 1e-12:
+                w1 = _fan_into(px, py, u, span, rbase / math.cos(span / 16.0), hp, out, w)
+                if w1 > w:
+                    w = w1
+                    r += 1
+                    off[r] = w
+            u = v
     if r == 0:
         return 0, empty, eoff
     return 1, out[:w], off[:r + 1]
@@ -1027,28 +1082,38 @@ def _box_polygon(box) -> shapely.Polygon:
 
 
 def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.Polygon,
-                         clip: bool = True):
+                         clip: bool = True, half_plane: np.ndarray | None = None):
     """Admissible kernel: the intersection over the exclusion points of their gap fans
     (:func:`_gap_rings`), clipped to ``box`` when ``clip`` (else it reaches a little beyond
-    it).  One overlay for two exclusion points instead of one difference per point."""
+    it).  One overlay for two exclusion points instead of one difference per point.
+    ``half_plane = (qx, qy, nx, ny)`` (not containing the first exclusion point) restricts the
+    result to ``n . (p - q) >= 0``, cut from the first point's fans without an overlay."""
     b = np.asarray(box.bounds)
     corners = np.array([[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]])
+    hp = np.zeros(4) if half_plane is None else np.asarray(half_plane, dtype=float)
     AK = None
     for e, x in zip(ext, X, strict=True):
         rbase = 1.05 * float(np.hypot(*(corners - x).T).max())
         status, rxy, roff = _gap_rings(np.ascontiguousarray(e[:, 0]),
                                        np.ascontiguousarray(e[:, 1]), float(x[0]), float(x[1]),
-                                       rbase)
+                                       rbase, hp)
         if status == 0:
             return shapely.Polygon()
         if status == 2:
             continue
+        hp = np.zeros(4)  # applied once
         fans = shapely.from_ragged_array(shapely.GeometryType.POLYGON, rxy,
                                          (roff, np.arange(len(roff), dtype=np.int64)))
         G = fans[0] if len(fans) == 1 else shapely.multipolygons(fans)
         AK = G if AK is None else shapely.intersection(AK, G)
     if AK is None:
-        return box
+        AK = box
+    if hp[2] != 0.0 or hp[3] != 0.0:  # no fans to cut it from
+        q, nrm = hp[:2], hp[2:]
+        t = np.array([-nrm[1], nrm[0]])
+        R = 4.0 * float(np.hypot(b[2] - b[0], b[3] - b[1]) + np.abs(q).max())
+        AK = shapely.intersection(AK, shapely.Polygon(
+            [q - R * t, q + R * t, q + R * t + R * nrm, q - R * t + R * nrm]))
     if clip:
         AK = shapely.intersection(AK, box)
     if shapely.get_type_id(AK) == 7:  # fans touching along rays: keep the polygonal part
@@ -1418,24 +1483,23 @@ def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
     return want
 
 
-def _half_plane(scene: _Scene, side: int) -> shapely.Polygon:
+def _half_plane(scene: _Scene, side: int) -> np.ndarray:
     """The half-plane on ``side`` of l(r0, rg) minus the strip of half-width 0.1 epsilon around
-    the line, clipped to (a box larger than) the scene box."""
+    the line, as ``(qx, qy, nx, ny)``: the points p with ``n . (p - q) >= 0``."""
     d = scene.rg - scene.r0
     d = d / np.hypot(*d)
     n = side * np.array([-d[1], d[0]])
-    b = np.asarray(scene.box.bounds)
-    R = 2.0 * float(np.hypot(b[2] - b[0], b[3] - b[1]))
-    a = scene.r0 + 0.1 * scene.epsilon * n
-    return shapely.Polygon([a - R * d, a + R * d, a + R * d + R * n, a - R * d + R * n])
+    q = scene.r0 + 0.1 * scene.epsilon * n
+    return np.array([q[0], q[1], n[0], n[1]])
 
 
-def _candidate_sets(scene: _Scene, C: list[int], AK, side: int):
+def _candidate_sets(scene: _Scene, C: list[int], get_AK, AKh, side: int):
     """Selection sets for the kernel centre, in order of preference (lazily), each an array of
     polygonal geometries searched together, and whether they avoid the line l(r0, rg).
 
-    Preferred side first (:func:`_preferred_side`), then either side minus a strip around the
-    segment, then without the strip.
+    Preferred side first (:func:`_preferred_side`; ``AKh`` is the admissible kernel already
+    cut to that side), then either side (``get_AK()``, computed only when needed) minus a strip
+    around the segment, then without the strip.
     """
     kern = None
     if len(C) == 1 and not scene.convex[C[0]]:
@@ -1443,13 +1507,12 @@ def _candidate_sets(scene: _Scene, C: list[int], AK, side: int):
         if kern.is_empty:
             kern = None
     members = scene.polys[C]
-    if side != 0:
-        # the half-plane is cut from AK once, before the (many-vertex) members are met
-        AKh = shapely.intersection(AK, _half_plane(scene, side))
+    if side != 0 and AKh is not None and not AKh.is_empty:
         if kern is not None:
             yield np.array([shapely.intersection(AKh, kern)], dtype=object), True
         yield shapely.intersection(AKh, members), True
         yield np.array([AKh], dtype=object), True
+    AK = get_AK()
     inner = None if kern is None else np.array([AK.intersection(kern)], dtype=object)
     inside = shapely.intersection(AK, members)
     whole = np.array([AK], dtype=object)
@@ -1475,7 +1538,7 @@ def _near_previous(S: np.ndarray, prev_pt, d_full: float):
     return c, d
 
 
-def _select_centre(scene: _Scene, C: list[int], AK, prev_xr, side: int
+def _select_centre(scene: _Scene, C: list[int], get_AK, AKh, prev_xr, side: int
                    ) -> tuple[np.ndarray, float]:
     """Kernel-triangle centre and the free radius around it (see DESIGN 4, kernel points)."""
     eps = scene.epsilon
@@ -1483,7 +1546,7 @@ def _select_centre(scene: _Scene, C: list[int], AK, prev_xr, side: int
     tol = 0.02 * eps
     best: tuple[np.ndarray, float] | None = None
     prev_pt = None if prev_xr is None else shapely.Point(prev_xr)
-    for S, stripped in _candidate_sets(scene, C, AK, side):
+    for S, stripped in _candidate_sets(scene, C, get_AK, AKh, side):
         S = S[~shapely.is_empty(S)]
         if len(S) == 0:
             continue
@@ -1560,15 +1623,28 @@ def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
 
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
     """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
-    AK = _kernel_from_extents(scene.ext[:, C], np.stack([scene.r0, scene.rg]), scene.box,
-                              clip=False)
-    if AK.is_empty or AK.area <= 0:
-        raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
     Cs = np.asarray(C)
     sub_off = np.concatenate([[0], np.cumsum(np.diff(scene.offsets)[Cs])]).astype(np.int64)
     sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in Cs])
     side = _preferred_side(scene, C, sub_xy)
-    xr, d = _select_centre(scene, C, AK, prev_xr, side)
+    ext = scene.ext[:, C]
+    X = np.stack([scene.r0, scene.rg])
+    full: list = []
+
+    def get_AK():
+        if not full:
+            full.append(_kernel_from_extents(ext, X, scene.box, clip=False))
+        return full[0]
+
+    # on the preferred side the half-plane is cut from r0's fans: one overlay (fans of r0 and
+    # of rg); the whole kernel only when no point on that side fits
+    AKh = (_kernel_from_extents(ext, X, scene.box, clip=False,
+                                half_plane=_half_plane(scene, side)) if side != 0 else None)
+    if AKh is None or AKh.is_empty or AKh.area <= 0:
+        AK = get_AK()
+        if AK.is_empty or AK.area <= 0:
+            raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
+    xr, d = _select_centre(scene, C, get_AK, AKh, prev_xr, side)
     K = kernel_triangle(xr, d, scene.epsilon)
     star = _star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
     if star is None:
@@ -1804,7 +1880,9 @@ def _warmup() -> None:
     _radial_envelope(rx, ro, 0.5, 0.5)
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
-    _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0)
+    _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
+    _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
+               np.array([0.0, 0.1, 0.0, 1.0]))
     _hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
                      np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
 
