@@ -230,3 +230,15 @@ def test_chained_steps_with_moving_obstacles_stay_valid(seed):
             assert w.status in ("fallback", "reused")
         check_references(w, cur, q, goal)
         prev = w
+
+
+def test_goal_inside_a_multipolygon_part_is_projected():
+    """A MultiPolygon obstacle with the goal inside one part: rg is projected out of it (the
+    escape radius is measured to the parts' boundaries, not to a missing exterior ring)."""
+    two = conservative_buffer(shapely.MultiPolygon([shapely.box(4, 0, 5, 1),
+                                                    shapely.box(6, 0, 7, 1)]), 0.25)
+    w = modify_workspace([two], (2.0, 0.5), (4.5, 0.5))
+    assert w.goal_projected and w.status == "complete"
+    assert not shapely.intersects(w.dilated[0], shapely.Point(w.rg))
+    assert float(shapely.distance(w.dilated[0], shapely.Point(w.rg))) < 0.01
+    assert_valid_world(w)

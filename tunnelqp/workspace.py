@@ -121,7 +121,7 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
     # (the others do not meet B(goal, R)); otherwise R grows.
     d_all = shapely.distance(dilated, g)
     inside = dilated[d_all <= margin]
-    R = float(shapely.distance(shapely.get_exterior_ring(inside), g).max()) + 4.0 * margin
+    R = float(shapely.distance(shapely.boundary(inside), g).max()) + 4.0 * margin
     for k in range(6):
         m = margin * 2.0**k
         while True:
