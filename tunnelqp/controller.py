@@ -17,6 +17,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
+from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path
@@ -188,9 +189,7 @@ class TunnelController:
         tic = time.perf_counter()
         robot, p = self.robot, self.params
         x = robot.check_state(x)
-        goal = np.asarray(goal, dtype=float)
-        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
-            raise InvalidParameterError(f"goal must be a finite (x, y) pair, got {goal.tolist()!r}")
+        goal = as_point(goal, "goal", InvalidParameterError)
         pos = robot.h(x)
         timings: dict[str, float] = {}
         world = path = None

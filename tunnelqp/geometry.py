@@ -8,9 +8,10 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import shapely
 
-__all__ = ["DEFAULT_QUAD_SEGS", "conservative_buffer", "outer_radius_factor"]
+__all__ = ["DEFAULT_QUAD_SEGS", "as_point", "conservative_buffer", "outer_radius_factor"]
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -59,3 +60,18 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS):
     )
 
 
+
+
+def as_point(value, what: str, error: type[Exception] = ValueError) -> np.ndarray:
+    """``value`` as a finite float array of shape (2,), else ``error`` naming ``what``.
+
+    The one validator of an (x, y) input (positions, goals, centres, axes); callers pass the
+    :class:`tunnelqp.TunnelQPError` subclass that fits (obstacle, robot, parameter).
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a finite (x, y) pair, got {value!r}") from None
+    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
+        raise error(f"{what} must be a finite (x, y) pair, got {value!r}")
+    return arr

@@ -32,7 +32,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError
-from tunnelqp.geometry import conservative_buffer
+from tunnelqp.geometry import as_point, conservative_buffer
 
 __all__ = [
     "Circle",
@@ -57,15 +57,7 @@ DEFAULT_RESOLUTION = 64
 # small validation helpers
 # ----------------------------------------------------------------------------------------
 def _vec2(value: Any, what: str, owner: str) -> np.ndarray:
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise InvalidObstacleError(
-            f"{owner}: {what} must be a pair of numbers, got {value!r}") from None
-    if arr.shape != (2,):
-        raise InvalidObstacleError(f"{owner}: {what} must be a pair of numbers, got {value!r}")
-    if not np.all(np.isfinite(arr)):
-        raise InvalidObstacleError(f"{owner}: {what} must be finite, got {value!r}")
+    arr = as_point(value, f"{owner}: {what}", InvalidObstacleError)
     arr.setflags(write=False)
     return arr
 

@@ -29,6 +29,7 @@ from tunnelqp.field import (
     pack_world,
     segments_clear,
 )
+from tunnelqp.geometry import as_point
 
 __all__ = [
     "PathPolynomial",
@@ -489,10 +490,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
 
 # ------------------------------------------------------------------------------ public API
 def _vec2(v: Any, name: str) -> np.ndarray:
-    a = np.asarray(v, dtype=float)
-    if a.shape != (2,) or not np.all(np.isfinite(a)):
-        raise InvalidParameterError(f"{name} must be a finite 2-vector, got {v!r}")
-    return a
+    return as_point(v, name, InvalidParameterError)
 
 
 def _strictly_increasing(s: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from tunnelqp.errors import InvalidRobotError
+from tunnelqp.geometry import as_point
 
 __all__ = ["Bicycle", "Omnidirectional", "Robot", "Unicycle", "make_robot"]
 
@@ -189,17 +190,7 @@ class Robot(ABC):
         return bool(np.all(x >= self.x_min - tol) and np.all(x <= self.x_max + tol))
 
     def _position(self, position: Any) -> np.ndarray:
-        try:
-            p = np.asarray(position, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidRobotError(
-                f"{self.model} robot: position {position!r} not numeric"
-            ) from None
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise InvalidRobotError(
-                f"{self.model} robot: position must be 2 finite numbers, got {position!r}"
-            )
-        return p
+        return as_point(position, f"{self.model} robot: position", InvalidRobotError)
 
     # ------------------------------------------------------------------ horizon (MPC hot path)
     def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
