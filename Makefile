@@ -15,9 +15,12 @@ $(STAMP): pyproject.toml
 demo: $(STAMP)
 	$(VENV)/bin/tunnelqp run corridor --out out/corridor --gif
 
+# pytest exits 5 when it collects no test: that is a failure with its own message, not a pass.
 test: $(STAMP)
 	$(VENV)/bin/ruff check tunnelqp tests scripts
-	$(PY) -m pytest -q
+	@$(PY) -m pytest -q; rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make test: pytest collected no tests" >&2; exit 1; fi; \
+	exit $$rc
 
 bench: $(STAMP)
 	$(PY) scripts/bench_workspace.py
