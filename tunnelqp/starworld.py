@@ -1621,12 +1621,65 @@ def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
     return p if is_strictly_starshaped(p, xr) else None
 
 
+def _common_kernel_star(scene: _Scene, C: list[int], sub_xy: np.ndarray, side: int, prev_xr
+                        ) -> tuple[shapely.Polygon, np.ndarray] | None:
+    r"""Shortcut: the cluster's union itself, with :math:`x_r` in the common kernel of its
+    parts; None when it does not apply (then the general path runs).
+
+    If the kernel triangle :math:`K` lies in :math:`\bigcap_{i\in C}\ker O_i` then
+    :math:`SH_K(\bigcup_C O_i) = \bigcup_C SH_K(O_i) = \bigcup_C O_i`, which contains neither
+    :math:`r^0` nor :math:`r^g`: every such point is admissible, no admissible kernel or star
+    hull is computed, and the star obstacle is the smallest possible.  Applies when no part
+    meets the strip around :math:`l(r^0, r^g)` and the centre lies on the side the side rule
+    asks for.  Centre: the previous one when it still has room for the full triangle, else the
+    common kernel's centroid, which must leave room for a quarter of it (as
+    :func:`_select_centre` accepts).  Convex parts are their own kernels; others by
+    :func:`_ring_kernel`.
+    """
+    P = scene.polys[C]
+    if shapely.intersects(P, scene.strip).any():
+        return None
+    kerns = []
+    for i in C:
+        if scene.convex[i]:
+            kerns.append(scene.polys[i])
+        else:
+            kv = _ring_kernel(scene.xy[scene.offsets[i]:scene.offsets[i + 1]])
+            if len(kv) < 3:
+                return None
+            kerns.append(shapely.Polygon(kv))
+    kern = kerns[0] if len(kerns) == 1 else shapely.intersection_all(kerns)
+    if kern.is_empty or shapely.get_type_id(kern) != 3:
+        return None
+    d_full = scene.epsilon / (_TRIANGLE_FILL * _SQRT3)
+    ring = shapely.get_exterior_ring(kern)
+    xr = None
+    if prev_xr is not None:
+        q = shapely.Point(prev_xr)
+        if shapely.contains(kern, q) and shapely.distance(ring, q) >= d_full:
+            xr = np.asarray(prev_xr, dtype=float)
+    if xr is None:
+        c = shapely.centroid(kern)
+        if not shapely.contains(kern, c) or shapely.distance(ring, c) < 0.25 * d_full:
+            return None
+        xr = np.array([c.x, c.y])
+    if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+        return None
+    if len(C) == 1:
+        return (P[0], xr) if is_strictly_starshaped(P[0], xr) else None
+    star = _clean_star(shapely.union_all(P), xr)
+    return None if star is None else (star, xr)
+
+
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
     """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
     Cs = np.asarray(C)
     sub_off = np.concatenate([[0], np.cumsum(np.diff(scene.offsets)[Cs])]).astype(np.int64)
     sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in Cs])
     side = _preferred_side(scene, C, sub_xy)
+    quick = _common_kernel_star(scene, C, sub_xy, side, prev_xr)
+    if quick is not None:
+        return quick
     ext = scene.ext[:, C]
     X = np.stack([scene.r0, scene.rg])
     full: list = []
