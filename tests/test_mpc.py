@@ -338,3 +338,33 @@ def test_certificate_rejects_nan() -> None:
     assert not _segment_certified(p0, np.array([np.nan, 0.0]), grid, r1, 0.2, 9)
     bad_grid = np.full_like(grid, np.nan)
     assert not _segment_certified(p0, p1, bad_grid, np.full(2, np.nan), 0.2, 9)
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_persistent_socp_solver_matches_fresh_solver(robot: Robot) -> None:
+    """The persistent Clarabel solver (fixed pattern, in-place updates) gives the same QP
+    solutions as a solver built from scratch for the same data, along a closed loop whose
+    linearisations (and state-bound rows of the bicycle) change every step."""
+    rng = np.random.default_rng(7)
+    persistent = TunnelMPC(robot, N=N, dt=DT, tunnel="socp", budget=1.0)
+    fresh = TunnelMPC(robot, N=N, dt=DT, tunnel="socp", budget=1.0)
+    x = random_state(robot, rng, np.zeros(2))
+    u = None
+    used = 0
+    for k in range(25):
+        if k % 5 == 0:
+            path = random_path(rng, x[:2], robot.dp_max(DT))
+        else:
+            path = fit(path(S_FIT) + (x[:2] - path(0.0)), x[:2])  # re-anchor at p
+        fresh._guess = None if persistent._guess is None else persistent._guess.copy()
+        fresh._clarabel = None  # built from scratch for this step's data
+        a = persistent.solve(x, u, path, 0.25)
+        b = fresh.solve(x, u, path, 0.25)
+        assert a.fallback_reason == b.fallback_reason
+        np.testing.assert_allclose(a.u_seq, b.u_seq, atol=2e-3)
+        np.testing.assert_allclose(a.ds, b.ds, atol=2e-3)
+        check_returned(robot, x, a, path, 0.25)
+        used += persistent._clarabel is not None and a.found
+        u = a.u
+        x = robot.f(x, u, DT)
+    assert used >= 15  # the persistent solver was really exercised

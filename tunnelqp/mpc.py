@@ -29,7 +29,14 @@ More SQP iterations follow while ``max_iterations`` and the time ``budget`` allo
 
 Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
 :math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP).  ``"socp"``: the exact cone
-:math:`(e_{max}, e_i)\in\mathcal{K}_{SOC}` solved by Clarabel's native API.
+:math:`(e_{max}, e_i)\in\mathcal{K}_{SOC}` solved by Clarabel's native API.  Its solver is
+persistent too: the conic rows have a fixed pattern (dependency structure stored in full,
+presolve and zero-dropping off) and each step only the numbers are gathered by precomputed
+fancy indices and passed to ``DefaultSolver.update(P=, q=, A=, b=)``; equilibration is that
+of the first QP (the persistent and a freshly built solver agree to solver tolerance, test).
+Whole step, unicycle, N = 5, interleaved A/B on the shared machine: 0.38-0.39 ms median /
+0.61-0.68 ms p99, was 0.69-0.73 / 0.98-1.03 ms when a solver (and scipy.sparse matrices)
+were built every step; the rest is Clarabel's ~9 interior-point iterations (no warm start).
 
 Formulation: **condensed**, chosen by measurement.  The states are eliminated, so the QP has
 only :math:`N(n_u + 1)` variables (15 for the unicycle with N = 5), a dense :math:`P` and a
@@ -429,10 +436,14 @@ class TunnelMPC:
         self._jac = getattr(robot, "stage_jacobians", None) or self._jac_loop
         self._osqp = None
         self._daqp = None
+        self._clarabel = None  # persistent Clarabel solver of the "socp" tunnel
+        self._clarabel_settings = None
         self._guess: np.ndarray | None = None
         self._s_grid: tuple[float, np.ndarray] = (-1.0, np.zeros(0))  # certificate's s grid
         if self.solver == "osqp" and self.tunnel == "polygon":
             self._setup_osqp()
+        if self.tunnel == "socp":
+            self._setup_socp()
 
     # ------------------------------------------------------------------ structure
     def _setup_structure(self) -> None:
@@ -530,6 +541,7 @@ class TunnelMPC:
             # otherwise make a rerun differ from the first run
             self._setup_osqp()
         self._daqp = None  # a fresh workspace: cold active set
+        self._clarabel = None  # Clarabel does not warm start; rebuilt for a clean rerun
 
     # ------------------------------------------------------------------ helpers
     def _rollout(self, x: np.ndarray, w: np.ndarray, s_max: float
@@ -695,39 +707,116 @@ class TunnelMPC:
             raise _Failure("solver_failed")
         return np.asarray(sol.x, dtype=float), "optimal"
 
+    def _setup_socp(self) -> None:
+        r"""Fixed conic structure of the ``"socp"`` tunnel (built once, see ``_solve_socp``).
+
+        Rows of :math:`Aw + \sigma = b`, :math:`\sigma \in \mathcal{K}`: the nonnegative
+        cone holds the finite input/increment bounds :math:`\pm w \le \pm w_{hi/lo}`, the
+        row :math:`\sum_i \Delta s_i \le s_{max}` and the finite state bounds
+        :math:`\pm D_k w \le \dots`; then one 3-dimensional second-order cone per stage,
+        :math:`(e_{max},\ \bar e_k - G_k(w-\bar w)) \in \mathcal{K}_{SOC}`.  The sparsity
+        pattern is the dependency structure (stage k depends on stages j <= k) stored in full,
+        so it never changes; each step only the numbers are gathered (numpy fancy indexing
+        into precomputed CSC orderings) and passed to the persistent solver.
+        """
+        N, nw, nb = self.N, self._nw, self._nb
+        hi_box = np.flatnonzero(np.isfinite(self._w_hi))
+        lo_box = np.flatnonzero(np.isfinite(self._w_lo))
+        xhi_t, xlo_t = np.tile(self._xhi, N), np.tile(self._xlo, N)
+        fu = np.flatnonzero(np.isfinite(xhi_t))
+        fl = np.flatnonzero(np.isfinite(xlo_t))
+        n_nonneg = hi_box.size + lo_box.size + 1 + fu.size + fl.size
+        m = n_nonneg + 3 * N
+        stage_of_col = np.repeat(np.arange(N), self._W)
+        dep = self._low[:, stage_of_col]  # (N, nw)
+        dep_u = dep.copy()
+        dep_u[:, self._ds_cols] = False
+        dep_state = np.repeat(dep_u, nb, axis=0)  # (N nb, nw)
+        mask = np.zeros((m, nw), dtype=bool)
+        A0 = np.zeros((m, nw))
+        r = 0
+        mask[r + np.arange(hi_box.size), hi_box] = True
+        A0[r + np.arange(hi_box.size), hi_box] = 1.0
+        r += hi_box.size
+        mask[r + np.arange(lo_box.size), lo_box] = True
+        A0[r + np.arange(lo_box.size), lo_box] = -1.0
+        r += lo_box.size
+        self._soc_row_s = r
+        mask[r, self._ds_cols] = True
+        A0[r, self._ds_cols] = 1.0
+        r += 1
+        self._soc_rows_xhi = r + np.arange(fu.size)
+        mask[self._soc_rows_xhi] = dep_state[fu]
+        r += fu.size
+        self._soc_rows_xlo = r + np.arange(fl.size)
+        mask[self._soc_rows_xlo] = dep_state[fl]
+        r += fl.size
+        cone0 = n_nonneg + 3 * np.arange(N)
+        self._soc_rows_emax = cone0
+        self._soc_rows_e = (cone0[:, None] + np.array([1, 2])[None, :]).ravel()  # (2N,)
+        mask[self._soc_rows_e] = np.repeat(dep, 2, axis=0)
+        self._soc_fu, self._soc_fl = fu, fl
+        self._soc_xhi, self._soc_xlo = xhi_t[fu], xlo_t[fl]
+        # CSC orderings (column-major) of the fixed patterns, as flat row-major indices
+        cols, rows = np.nonzero(mask.T)
+        self._soc_A_take = rows * nw + cols
+        self._soc_A_indices = rows.astype(np.int64)
+        self._soc_A_indptr = np.concatenate([[0], np.cumsum(mask.sum(axis=0))]).astype(np.int64)
+        pcols, prows = np.nonzero(np.triu(np.ones((nw, nw), dtype=bool)).T)
+        self._soc_P_take = prows * nw + pcols
+        self._soc_P_indices = prows.astype(np.int64)
+        self._soc_P_indptr = np.concatenate([[0], np.arange(1, nw + 1).cumsum()]).astype(np.int64)
+        self._soc_A = A0
+        self._soc_b = np.zeros(m)
+        self._soc_b[:hi_box.size] = self._w_hi[hi_box]
+        self._soc_b[hi_box.size:hi_box.size + lo_box.size] = -self._w_lo[lo_box]
+        self._soc_m, self._soc_n_nonneg = m, n_nonneg
+
     def _solve_socp(self, Xbar: np.ndarray, wflat: np.ndarray, e_max: float, s_max: float,
                     time_left: float) -> tuple[np.ndarray, str]:
+        """Exact-cone QP with a persistent Clarabel solver (fixed pattern, in-place updates)."""
         import clarabel
-        import scipy.sparse as sp
 
-        N, nw, nb = self.N, self._nw, self._nb
-        G, ebar, Dst = self._G, self._ebar, self._Dst
-        I = np.eye(nw)
-        blocks = [I, -I, np.zeros((1, nw))]
-        blocks[2][0, self._ds_cols] = 1.0
-        b = [self._w_hi, -self._w_lo, [s_max]]
-        if nb:
-            Dm = Dst.reshape(N * nb, nw)
-            off = (Dst @ wflat - Xbar[1:, self._bidx]).ravel()
-            lo = np.tile(self._xlo, N) + off
-            hi = np.tile(self._xhi, N) + off
-            fu, fl = np.isfinite(hi), np.isfinite(lo)
-            blocks += [Dm[fu], -Dm[fl]]
-            b += [hi[fu], -lo[fl]]
-        n_nonneg = sum(blk.shape[0] for blk in blocks)
-        for k in range(N):
-            blk = np.zeros((3, nw))
-            blk[1:] = -G[k]
-            blocks.append(blk)
-            b.append(np.concatenate([[e_max], ebar[k] - G[k] @ wflat]))
-        Am = sp.csc_matrix(np.vstack(blocks))
-        bv = np.concatenate([np.asarray(v, dtype=float).ravel() for v in b])
-        cones = [clarabel.NonnegativeConeT(n_nonneg)] + [clarabel.SecondOrderConeT(3)] * N
-        settings = clarabel.DefaultSettings()
-        settings.verbose = False
-        settings.time_limit = max(time_left, 1e-6)
-        Pm = sp.csc_matrix(np.triu(self._P))
-        sol = clarabel.DefaultSolver(Pm, self._q, Am, bv, cones, settings).solve()
+        nw = self._nw
+        G, Dst, A, b = self._G, self._Dst, self._soc_A, self._soc_b
+        if self._nb:
+            Dm = Dst.reshape(-1, nw)
+            off = (Dm @ wflat - Xbar[1:, self._bidx].ravel())
+            A[self._soc_rows_xhi] = Dm[self._soc_fu]
+            A[self._soc_rows_xlo] = -Dm[self._soc_fl]
+            b[self._soc_rows_xhi] = self._soc_xhi + off[self._soc_fu]
+            b[self._soc_rows_xlo] = -(self._soc_xlo + off[self._soc_fl])
+        G2 = G.reshape(-1, nw)
+        A[self._soc_rows_e] = -G2
+        b[self._soc_row_s] = s_max
+        b[self._soc_rows_emax] = e_max
+        b[self._soc_rows_e] = self._ebar.ravel() - G2 @ wflat
+        Ax = A.ravel()[self._soc_A_take]
+        Px = self._P.ravel()[self._soc_P_take]
+        settings = self._clarabel_settings
+        solver = self._clarabel
+        if solver is None or settings is None:
+            import scipy.sparse as sp
+
+            settings = clarabel.DefaultSettings()
+            settings.verbose = False
+            # in-place data updates need the problem exactly as given (no presolve, no dropped
+            # structural zeros)
+            settings.presolve_enable = False
+            settings.input_sparse_dropzeros = False
+            settings.time_limit = max(time_left, 1e-6)
+            Pm = sp.csc_matrix((Px, self._soc_P_indices, self._soc_P_indptr), shape=(nw, nw))
+            Am = sp.csc_matrix((Ax, self._soc_A_indices, self._soc_A_indptr),
+                               shape=(self._soc_m, nw))
+            cones = [clarabel.NonnegativeConeT(self._soc_n_nonneg)] + [
+                clarabel.SecondOrderConeT(3)] * self.N
+            solver = clarabel.DefaultSolver(Pm, self._q, Am, b, cones, settings)
+            if solver.is_data_update_allowed():
+                self._clarabel, self._clarabel_settings = solver, settings
+        else:
+            settings.time_limit = max(time_left, 1e-6)
+            solver.update(P=Px, q=self._q, A=Ax, b=b, settings=settings)
+        sol = solver.solve()
         st = sol.status
         if st == clarabel.SolverStatus.Solved:
             status = "optimal"
