@@ -189,3 +189,43 @@ def test_bad_arguments_raise_clear_errors():
         field(w, [[0.0, 0.0]], w.rg, reactivity=0.0)
     with pytest.raises(InvalidParameterError, match="crep"):
         field(w, [[0.0, 0.0]], w.rg, crep=-1.0)
+
+
+def test_packing_and_starworld_share_one_strict_predicate():
+    """pack_world and starworld.is_strictly_starshaped agree, including the borderline cases
+    that used to differ: a reference point on an edge (an angular step of exactly pi), a
+    repeated vertex (a zero step) and either orientation of the ring."""
+    from tunnelqp.starworld import is_strictly_starshaped
+
+    tri = shapely.Polygon([(-1.0, 0.0), (1.0, 0.0), (0.0, 1.0)])
+    cases = [
+        (tri, (0.0, 0.0)),  # on the edge: step of exactly pi seen from xr
+        (tri, (0.0, 0.1)),
+        (tri, (0.0, 1e-12)),
+        (shapely.Polygon([(0, 0), (1, 0), (1, 0), (1, 1), (0, 1)]), (0.5, 0.5)),
+        (shapely.Polygon([(0, 0), (0, 1), (1, 1), (1, 0)]), (0.5, 0.5)),  # clockwise
+        (shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)]),
+         (1.5, 0.5)),
+        (shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)]),
+         (0.5, 2.5)),
+    ]
+    rng = np.random.default_rng(7)
+    for _ in range(200):  # random star-ish rings about random points, some not starshaped
+        n = int(rng.integers(3, 12))
+        th = np.sort(rng.uniform(0, 2 * np.pi, n))
+        r = rng.uniform(0.2, 1.0, n)
+        P = shapely.Polygon(np.c_[r * np.cos(th), r * np.sin(th)])
+        if P.is_valid and P.area > 0:
+            cases.append((P, tuple(rng.uniform(-0.3, 0.3, 2))))
+    n_ok = 0
+    for P, xr in cases:
+        star = is_strictly_starshaped(P, xr)
+        try:
+            pack_world([StarObstacle(P, np.array(xr, dtype=float), (0,))])
+            packed = True
+        except InvalidObstacleError:
+            packed = False
+        assert star == packed, (P.wkt, xr)
+        n_ok += star
+    assert not is_strictly_starshaped(tri, (0.0, 0.0))
+    assert 10 < n_ok < len(cases) - 10  # both outcomes are exercised

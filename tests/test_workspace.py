@@ -18,6 +18,7 @@ from test_starworld import (
 )
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
+from tunnelqp.field import pack_world
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.workspace import modify_workspace
 
@@ -242,3 +243,24 @@ def test_goal_inside_a_multipolygon_part_is_projected():
     assert not shapely.intersects(w.dilated[0], shapely.Point(w.rg))
     assert float(shapely.distance(w.dilated[0], shapely.Point(w.rg))) < 0.01
     assert_valid_world(w)
+
+
+@pytest.mark.parametrize("seed", range(60))
+def test_every_star_world_packs_for_the_field(seed):
+    """Whatever modify_workspace returns (complete, reused, fallback; sparse and dense random
+    scenes) the guiding field accepts: pack_world raises on any obstacle that is not strictly
+    starshaped w.r.t. its xr by the one shared predicate."""
+    obs, p, goal = random_scene(5000 + seed, n=int(3 + seed % 20), size=6.0 + seed % 7)
+    prev = None
+    for budget in (BUDGET, 1e-7, BUDGET):
+        try:
+            w = modify_workspace(obs, p, goal, budget=budget, previous=prev)
+        except RobotInCollisionError:
+            return
+        pw = pack_world(w)
+        assert pw.n == len(w.obstacles)
+        for k in range(pw.n):  # each ring's vertex angles increase by one turn
+            a = pw.ang[pw.off[k]:pw.off[k + 1]]
+            assert np.all(np.diff(a) > 0) and abs(a[-1] - a[0] - 2 * np.pi) < 1e-9
+        prev = w
+        p = p + 0.02

@@ -46,6 +46,7 @@ __all__ = [
     "field",
     "field_reference",
     "pack_world",
+    "radial_ring_ok",
     "random_star_world",
     "segments_clear",
 ]
@@ -85,6 +86,45 @@ class PackedWorld:
         return int(self.xr.shape[0])
 
 
+#: Tolerance on the total turn of a radial-graph ring about its reference point (one turn).
+TURN_TOL = 1e-9
+
+
+@numba.njit(cache=True)
+def radial_ring_ok(coords, s, m, step, cx, cy, atol):
+    r"""The one strict-starshapedness predicate (shared by the star world and the field).
+
+    The ring's ``m`` distinct vertices are ``coords[s + (q * step) % m]``, q = 0..m-1 (``step``
+    = +1 or -1 chooses the counter-clockwise traversal).  Seen from :math:`x_r = (c_x, c_y)`,
+    every angular step to the next vertex (cyclically), taken in :math:`[0, 2\pi)`, must lie in
+    ``(atol, pi)`` (strictly below :math:`\pi`) and the steps must sum to one full turn within
+    :data:`TURN_TOL`, and no vertex may coincide with :math:`x_r`.  Then every ray from
+    :math:`x_r` crosses the boundary exactly once and :math:`x_r` is interior: the polygon is
+    strictly starshaped w.r.t. :math:`x_r`, and the field's angular binary search is valid.
+    """
+    if m < 3:
+        return False
+    x0 = coords[s, 0]
+    y0 = coords[s, 1]
+    if x0 == cx and y0 == cy:
+        return False
+    prev = math.atan2(y0 - cy, x0 - cx)
+    total = 0.0
+    for q in range(1, m + 1):
+        i = s + (q * step) % m
+        x = coords[i, 0]
+        y = coords[i, 1]
+        if x == cx and y == cy:
+            return False
+        th = math.atan2(y - cy, x - cx)
+        dth = (th - prev) % TWO_PI
+        if not (dth > atol and dth < math.pi):
+            return False
+        total += dth
+        prev = th
+    return abs(total - TWO_PI) <= TURN_TOL
+
+
 @numba.njit(cache=True)
 def _pack_kernel(coords, counts, xr):
     """Orient CCW, rotate to the smallest angle, unwrap, close; check strict starshapedness.
@@ -112,6 +152,8 @@ def _pack_kernel(coords, counts, xr):
             area += coords[src + i, 0] * coords[src + i + 1, 1]
             area -= coords[src + i + 1, 0] * coords[src + i, 1]
         step = 1 if area > 0.0 else -1
+        if not radial_ring_ok(coords, src, m, step, cx, cy, 0.0):
+            return vx, vy, ang, off, rad, k
         # start at the vertex of smallest angle
         best = 0
         bth = math.inf
@@ -132,22 +174,14 @@ def _pack_kernel(coords, counts, xr):
             if q == 0:
                 ang[o] = th
             else:
-                dth = (th - prev) % TWO_PI
-                if dth <= 0.0 or dth >= math.pi:
-                    return vx, vy, ang, off, rad, k
-                ang[o + q] = ang[o + q - 1] + dth
+                ang[o + q] = ang[o + q - 1] + (th - prev) % TWO_PI
             prev = th
             r = math.hypot(x - cx, y - cy)
             if r > rad[k]:
                 rad[k] = r
         vx[o + m] = vx[o]
         vy[o + m] = vy[o]
-        dth = (ang[o] - prev) % TWO_PI
-        if dth <= 0.0 or dth >= math.pi:
-            return vx, vy, ang, off, rad, k
-        ang[o + m] = ang[o + m - 1] + dth
-        if abs(ang[o + m] - ang[o] - TWO_PI) > 1e-9:
-            return vx, vy, ang, off, rad, k
+        ang[o + m] = ang[o + m - 1] + (ang[o] - prev) % TWO_PI
         src += counts[k]
     return vx, vy, ang, off, rad, -1
 

@@ -31,6 +31,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+from tunnelqp.field import radial_ring_ok
 
 __all__ = [
     "StarObstacle",
@@ -652,40 +653,18 @@ def _radial_envelope(xy, offsets, cx, cy):
 
 @numba.njit(cache=True)
 def _star_flags(xy, offsets, xr, atol):
-    """True for each closed ring that is a radial graph about ``xr[i]``.
+    """True for each closed counter-clockwise ring that is a radial graph about ``xr[i]``.
 
-    The vertex angles about ``xr[i]`` must increase strictly (every step in ``(atol, pi)``)
-    and sum to one full turn: then every ray from ``xr[i]`` meets the boundary exactly once,
-    i.e. the polygon is strictly starshaped w.r.t. ``xr[i]`` (which is interior).
+    The field's own predicate :func:`tunnelqp.field.radial_ring_ok` (every angular step in
+    ``(atol, pi)``, one full turn): what is accepted here is exactly what
+    :func:`tunnelqp.field.pack_world` accepts, i.e. the polygon is strictly starshaped w.r.t.
+    ``xr[i]`` (which is interior) in the sense the field's binary search needs.
     """
     n = offsets.shape[0] - 1
     out = np.empty(n, dtype=np.bool_)
     for i in range(n):
         s = offsets[i]
-        e = offsets[i + 1]
-        cx = xr[i, 0]
-        cy = xr[i, 1]
-        ok = True
-        total = 0.0
-        prev = math.atan2(xy[s, 1] - cy, xy[s, 0] - cx)
-        for j in range(s + 1, e):
-            if xy[j, 0] == cx and xy[j, 1] == cy:
-                ok = False
-                break
-            a = math.atan2(xy[j, 1] - cy, xy[j, 0] - cx)
-            d = a - prev
-            if d > math.pi:
-                d -= 2.0 * math.pi
-            elif d <= -math.pi:
-                d += 2.0 * math.pi
-            if d <= atol:
-                ok = False
-                break
-            total += d
-            prev = a
-        if ok and abs(total - 2.0 * math.pi) > 1e-6:
-            ok = False
-        out[i] = ok
+        out[i] = radial_ring_ok(xy, s, offsets[i + 1] - s - 1, 1, xr[i, 0], xr[i, 1], atol)
     return out
 
 
@@ -1061,7 +1040,10 @@ def is_strictly_starshaped(polygon, xr, *, atol: float = 0.0) -> bool:
     Checked as a radial graph: seen from ``xr`` the exterior vertices' angles increase strictly
     (counter-clockwise) and sum to one full turn, so every ray from ``xr`` crosses the boundary
     exactly once and ``xr`` is interior; a polygon with holes never qualifies.  This is exactly
-    the property the guiding field's angular binary search relies on.
+    the property the guiding field's angular binary search relies on: the check is the
+    field's own predicate :func:`tunnelqp.field.radial_ring_ok` (steps strictly in
+    ``(atol, pi)``, one turn within :data:`tunnelqp.field.TURN_TOL`), so every polygon accepted
+    here is accepted by :func:`tunnelqp.field.pack_world`.
     """
     p = polygon
     if not isinstance(p, shapely.Polygon) or p.is_empty or len(p.interiors) > 0:
