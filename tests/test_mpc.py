@@ -76,7 +76,8 @@ def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None
         path = random_path(rng, r0, robot.dp_max(DT))
         x = random_state(robot, rng, p)
         mpc.reset()
-        w, X, s = mpc._initial_guess(x, path, e_max, float(N))
+        (w, X, s), safe = mpc._initial_guess(x, path, e_max, float(N))
+        assert safe is None  # no previous solution: the trivial guess is the only one
         # the trivial guess: stand still, ds = 0, and it satisfies every QP row
         assert np.all(w[:, -1] == 0.0)
         np.testing.assert_array_equal(X, np.tile(x, (N + 1, 1)))
@@ -368,3 +369,55 @@ def test_persistent_socp_solver_matches_fresh_solver(robot: Robot) -> None:
         u = a.u
         x = robot.f(x, u, DT)
     assert used >= 15  # the persistent solver was really exercised
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_infeasible_shifted_guess_has_feasible_safe_guess(robot: Robot) -> None:
+    """When the shifted previous solution leaves the tunnel (here: the path is replaced by a
+    shifted one, as after re-planning), the QP is first solved around it, and the safe guess
+    for the second QP satisfies every QP row; a failure of the first QP (injected) costs one
+    more QP, not the fallback."""
+    rng = np.random.default_rng(11)
+    calls = []
+
+    def flaky(P, q, A, lo, hi):  # fails on the first QP of each solve, else exact (DAQP)
+        import daqp
+
+        calls.append(1)
+        if len(calls) % 2 == 1:
+            return None
+        xs, _f, flag, _i = daqp.solve(P, q, A, np.minimum(hi, 1e30), np.maximum(lo, -1e30),
+                                      np.zeros(hi.size, dtype=np.int32))
+        return np.array(xs) if flag == 1 else None
+
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
+    both = TunnelMPC(robot, N=N, dt=DT, budget=1.0, solver=flaky)
+    n_infeasible = 0
+    for _ in range(40):
+        p = rng.uniform(-3, 3, 2)
+        e_max = rng.uniform(0.15, 0.4)
+        path = random_path(rng, p, robot.dp_max(DT))
+        d0 = path(1.0) - p
+        x = robot.initial_state(p, math.atan2(d0[1], d0[0]))
+        mpc.reset()
+        sol = mpc.solve(x, None, path, e_max)
+        x = robot.f(x, sol.u, DT)
+        # a re-planned path: anchored at the new position, laterally offset further along
+        shift = rng.uniform(0.5, 1.0) * e_max * np.array([-d0[1], d0[0]]) / np.hypot(*d0)
+        pts = path(S_FIT) + (x[:2] - path(0.0)) + np.minimum(S_FIT, 1.0)[:, None] * shift
+        new = fit(pts, x[:2])
+        _guess, safe = mpc._initial_guess(x, new, e_max, float(N))
+        if safe is None:
+            continue
+        n_infeasible += 1
+        ws, Xs, ss = safe
+        mpc._build(x, ws, Xs, ss, sol.u, new, e_max, float(N))
+        Aw = mpc._A_dense @ ws.ravel()
+        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
+        both._guess = mpc._guess.copy()
+        calls.clear()
+        sol2 = both.solve(x, sol.u, new, e_max)
+        assert len(calls) == 2 and sol2.found and sol2.iterations == 2
+        check_returned(robot, x, sol2, new, e_max)
+        check_returned(robot, x, mpc.solve(x, sol.u, new, e_max), new, e_max)
+    assert n_infeasible >= 10

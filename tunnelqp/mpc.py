@@ -20,10 +20,18 @@ Dynamics and path are linearised around it: :math:`\delta x_{i} = \sum_{j<i} S_{
 with :math:`S_{i,i-1} = B_{i-1}`, :math:`S_{ij} = A_{i-1}S_{i-1,j}`, and
 :math:`e_i \approx \bar e_i + \hat r'(\bar s_i)\,\delta s_i - H\delta x_i
 =: \bar e_i + G_i\,\delta w`.
-The terminal cost uses the Gauss-Newton Hessian :math:`2c_e G_N^T G_N`.  When the shifted guess
-is not feasible for the (linearised = exact at :math:`\bar w`) tunnel constraints, the trivial
-guess (stand still, :math:`\Delta s = 0`) is used; it is feasible whenever
-:math:`\|\hat r(0) - p\| \le e_{max}\cos(\pi/M)`, so the QP is never infeasible there.
+The terminal cost uses the Gauss-Newton Hessian :math:`2c_e G_N^T G_N`.  The QP is solved
+around the shifted guess even when that violates the (linearised = exact at :math:`\bar w`)
+tunnel constraints (typically by a few mm after the path was re-planned); only when that QP
+fails or its first input is not certified is one more QP solved around a *safe* guess: the
+first exactly feasible blend towards the trivial guess (stand still, :math:`\Delta s = 0`),
+else the trivial guess itself, which is feasible whenever
+:math:`\|\hat r(0) - p\| \le e_{max}\cos(\pi/M)`, so that QP is never infeasible there.
+(Before, the safe guess was used directly; its linearisation has slowed down and, at
+:math:`v = 0`, cannot see turning, and the one-iteration objective at such steps was 40-80 %
+worse than the converged one.  Measured on the ``static`` scene at the same states: per-step
+gap of one iteration vs converged now mean 0.06 %, max 3.3 % (the cold first step), was mean
+3.8 %, max 82 %; closed-loop J_d gap 4.9 % -> 2.1 %, see scripts/bench_mpc.py.)
 More SQP iterations follow while ``max_iterations`` and the time ``budget`` allow; the best
 (exactly feasible, lowest exact objective) certified iterate is returned.
 
@@ -906,22 +914,39 @@ class TunnelMPC:
                           dtype=float)
 
     def _initial_guess(self, x: np.ndarray, path: Any, e_max: float, s_max: float
-                       ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                       ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray],
+                                  tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+        """Guess of the real-time iteration and, when that may fail, a safe second one.
+
+        Returns ``(guess, safe)``.  ``guess`` is the shifted previous solution rolled out from
+        ``x`` (the trivial guess when there is none).  When it violates the tunnel or state
+        bounds exactly, the QP linearised around it may be infeasible, so ``safe`` is the first
+        exactly feasible blend ``trivial + alpha (shifted - trivial)``, alpha in
+        ``_GUESS_BLEND``, else the trivial guess (feasible by the start check, so its QP is
+        feasible).  The shifted guess is still solved first: a slightly infeasible guess
+        (e.g. after the path was re-planned) linearises far better than a blend that has
+        slowed down; ``safe`` is solved only when that QP fails or its input is not certified.
+        """
         N, nu = self.N, self.robot.nu
         trivial = np.zeros((N, self._W))
         trivial[:, :nu] = self.robot.standstill(x)
-        if self._guess is not None:
-            g = self._guess
-            shifted = np.vstack([g[1:], g[-1:]])
-            # blend towards the trivial guess until the exact rollout is feasible; a guess that
-            # moves keeps the effect of every input visible to the linearisation
-            zero = np.zeros(nu)
-            for alpha in _GUESS_BLEND:
-                w, X, s = self._rollout(x, trivial + alpha * (shifted - trivial), s_max)
-                E = np.asarray(path(s), dtype=float) - X[:, :2]
-                if self._evaluate(w, X, s, E, zero, e_max)[1] <= 0.0:
-                    return w, X, s
-        return self._rollout(x, trivial, s_max)
+        if self._guess is None:
+            return self._rollout(x, trivial, s_max), None
+        g = self._guess
+        shifted = np.vstack([g[1:], g[-1:]])
+        zero = np.zeros(nu)
+        first = None
+        for alpha in _GUESS_BLEND:
+            w, X, s = self._rollout(x, trivial + alpha * (shifted - trivial), s_max)
+            E = np.asarray(path(s), dtype=float) - X[:, :2]
+            feasible = self._evaluate(w, X, s, E, zero, e_max)[1] <= 0.0
+            if first is None:
+                first = (w, X, s)
+                if feasible:
+                    return first, None
+            elif feasible:
+                return first, (w, X, s)
+        return first, self._rollout(x, trivial, s_max)
 
     def _qp(self, Xbar: np.ndarray, wbar: np.ndarray, e_max: float, s_max: float,
             time_left: float) -> tuple[np.ndarray, str]:
@@ -968,12 +993,13 @@ class TunnelMPC:
             self._s_grid = (s_max, np.linspace(0.0, s_max, n_grid))
         grid = np.asarray(path(self._s_grid[1]), dtype=float)
 
-        wbar, Xbar, sbar = self._initial_guess(x, path, e_max, s_max)
+        (wbar, Xbar, sbar), safe = self._initial_guess(x, path, e_max, s_max)
         best = None  # (key, w, X, s, E, cost, status)
         reason = None
         it = 0
+        limit = self.max_iterations
         iter_time = 0.0
-        while it < self.max_iterations:
+        while it < limit:
             t_it = time.perf_counter()
             elapsed = t_it - t0
             if it > 0 and elapsed + iter_time > self.budget:
@@ -999,10 +1025,22 @@ class TunnelMPC:
                 ok = self._certify(p, x1, s[1], grid, path, e_max)
             except _Failure as fail:
                 reason = fail.reason
-                break
+                if safe is None or reason == "budget":
+                    break
+                ok = False
             except Exception:  # a solver (or its output) must not crash the robot
                 reason = "solver_exception"
-                break
+                if safe is None:
+                    break
+                ok = False
+            if not ok and safe is not None and best is None:
+                # the QP around the infeasible shifted guess failed or gave an uncertified
+                # input: one more QP around the feasible (blended or trivial) guess
+                (wbar, Xbar, sbar), safe = safe, None
+                limit += 1
+                reason = None
+                continue
+            safe = None
             step = float(np.max(np.abs(w - wbar)))
             if ok:
                 key = (max(viol, 1e-6), cost)
