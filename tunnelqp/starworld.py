@@ -691,6 +691,10 @@ def _side_detours(xy, r0, rg):
     the half-plane :math:`\Pi_s` (left: :math:`(r^g-r^0)\times(x-r^0) > 0`).  Both are 0 when
     ``meets`` is False.
     """
+    # bounding boxes disjoint: H cannot meet the segment (nor contain r0); no hull needed
+    if (xy[:, 0].max() < min(r0[0], rg[0]) or xy[:, 0].min() > max(r0[0], rg[0])
+            or xy[:, 1].max() < min(r0[1], rg[1]) or xy[:, 1].min() > max(r0[1], rg[1])):
+        return False, 0.0, 0.0
     hull = np.empty((2 * xy.shape[0] + 2, 2))
     k = _hull_into(xy, hull, 0)  # closed CCW ring, k - 1 distinct vertices
     dx = rg[0] - r0[0]
@@ -1752,6 +1756,30 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
     return star, xr
 
 
+def _convexify(polys_out: list, pts: np.ndarray) -> tuple[list, list[bool]]:
+    """Convexification (Algorithm 1, lines 9-11) of disjoint star polygons ``polys_out``
+    against the current (updated) polygons and the points ``pts`` (r0, rg)."""
+    polys_out = list(polys_out)
+    convexified = [False] * len(polys_out)
+    sp = np.array(polys_out, dtype=object)
+    tree = shapely.STRtree(sp)  # bounding boxes are invariant under convexification
+    for k, P in enumerate(polys_out):
+        H = shapely.orient_polygons(shapely.convex_hull(P))
+        if H.area <= P.area * (1 + 1e-12):
+            continue
+        shapely.prepare(H)
+        if shapely.intersects(H, pts).any():
+            continue
+        cand = tree.query(H)
+        cand = cand[cand != k]
+        if len(cand) and shapely.intersects(H, sp[cand]).any():
+            continue
+        polys_out[k] = H
+        sp[k] = H
+        convexified[k] = True
+    return polys_out, convexified
+
+
 def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: bool = True,
                         previous: StarWorld | None = None, budget: float = 0.02,
                         rng: np.random.Generator | None = None, rho: float = 0.0,
@@ -1919,22 +1947,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     polys_out = [s[0] for s in stars]
     convexified = [False] * len(polys_out)
     if make_convex:
-        sp = np.array(polys_out, dtype=object)
-        tree = shapely.STRtree(sp)  # bounding boxes are invariant under convexification
-        for k, P in enumerate(polys_out):
-            H = shapely.orient_polygons(shapely.convex_hull(P))
-            if H.area <= P.area * (1 + 1e-12):
-                continue
-            shapely.prepare(H)
-            if shapely.intersects(H, pts).any():
-                continue
-            cand = tree.query(H)
-            cand = cand[cand != k]
-            if len(cand) and shapely.intersects(H, sp[cand]).any():
-                continue
-            polys_out[k] = H
-            sp[k] = H
-            convexified[k] = True
+        polys_out, convexified = _convexify(polys_out, pts)
     obstacles = tuple(
         StarObstacle(P, s[1], _members(scene, C), cv)
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
