@@ -103,6 +103,9 @@ class StarWorld:
         reused) in this step, the key being the sorted keys of the member parts.  The next step
         reuses an unchanged cluster's star obstacle when r0 and rg are still outside it, its
         reference point is off the strip around l(r0, rg) and on the side the side rule wants.
+    index_cache : dict
+        Filled by :meth:`polygon_index` (prepared polygons, their STRtree, the reference points
+        as shapely points), so that a world tested for reuse step after step builds them once.
     """
 
     obstacles: tuple[StarObstacle, ...]
@@ -117,6 +120,22 @@ class StarWorld:
     dilated_keys: tuple = ()
     dilation_cache: dict = field(default_factory=dict, repr=False)
     cluster_cache: dict = field(default_factory=dict, repr=False)
+    index_cache: dict = field(default_factory=dict, repr=False)
+
+    def polygon_index(self) -> tuple[np.ndarray, shapely.STRtree, np.ndarray]:
+        """The star obstacles' polygons (prepared), an STRtree over them and the reference
+        points as shapely points; built on first use and kept in ``index_cache``.
+
+        ``dataclasses.replace`` carries the cache over; it is rebuilt when the obstacles tuple
+        is not the one it was built for."""
+        c = self.index_cache
+        if c.get("obstacles") is not self.obstacles:
+            polys = self.polygons
+            shapely.prepare(polys)
+            c.clear()
+            c.update(obstacles=self.obstacles, polys=polys, tree=shapely.STRtree(polys),
+                     xr=shapely.points(self.reference_points))
+        return c["polys"], c["tree"], c["xr"]
 
     @property
     def disjoint(self) -> bool:

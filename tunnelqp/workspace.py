@@ -76,8 +76,9 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) ->
 def _margin(geoms: np.ndarray, p: np.ndarray, goal: np.ndarray) -> float:
     """Safety margin kept inside the sets: 1e-4 m, or 1e-6 of the scene size if larger."""
     if len(geoms):
-        b = shapely.total_bounds(geoms)
-        size = max(b[2] - b[0], b[3] - b[1], float(np.abs(p - goal).max()))
+        b = shapely.bounds(geoms)  # (total_bounds adds an errstate context: slower)
+        size = max(float(b[:, 2].max() - b[:, 0].min()), float(b[:, 3].max() - b[:, 1].min()),
+                   float(np.abs(p - goal).max()))
     else:
         size = float(np.abs(p - goal).max())
     return max(1e-4, 1e-6 * size)
@@ -149,14 +150,13 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     unchanged since ``previous`` was built: only the others are tested for containment."""
     if previous is None or not previous.disjoint or previous.rho != rho:
         return False
-    polys = previous.polygons
-    if len(polys) == 0:
+    if len(previous.obstacles) == 0:
         return len(dilated) == 0
-    pts = shapely.points([r0, rg])
-    if shapely.intersects(polys[:, None], pts[None, :]).any():
+    _polys, tree, xr_pts = previous.polygon_index()
+    if len(tree.query(shapely.points([r0, rg]), predicate="intersects")[0]):
         return False
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
-    if (shapely.distance(seg, shapely.points(previous.reference_points)) <= 1e-9).any():
+    if (shapely.distance(seg, xr_pts) <= 1e-9).any():
         return False
     if len(dilated) == 0:
         return True
@@ -170,8 +170,7 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
         todo = np.array([g.wkb not in old for g in dilated], dtype=bool)
     if not todo.any():
         return True
-    shapely.prepare(polys)
-    pairs = shapely.STRtree(polys).query(dilated[todo], predicate="within")
+    pairs = tree.query(dilated[todo], predicate="within")
     return bool(np.isin(np.arange(int(todo.sum())), pairs[0]).all())
 
 
