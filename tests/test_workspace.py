@@ -264,3 +264,26 @@ def test_every_star_world_packs_for_the_field(seed):
             assert np.all(np.diff(a) > 0) and abs(a[-1] - a[0] - 2 * np.pi) < 1e-9
         prev = w
         p = p + 0.02
+
+
+def test_reuse_index_follows_the_obstacles():
+    """The reuse index (prepared polygons, STRtree) is built once per obstacles tuple and
+    rebuilt, not reused stale, for a world replaced with other obstacles."""
+    from dataclasses import replace
+
+    obs = static_obstacles()
+    p, goal = (0.0, -2.0), (2.0, 2.0)
+    w1 = modify_workspace(obs, p, goal, budget=BUDGET)
+    _, tree, _ = w1.polygon_index()
+    assert w1.polygon_index()[1] is tree  # cached
+    w2 = modify_workspace(obs, (0.01, -2.0), goal, previous=w1, budget=BUDGET)
+    assert w2.status == "reused" and w2.polygon_index()[1] is tree
+    far = replace(w1, obstacles=(replace(w1.obstacles[0], polygon=circle((20.0, 20.0), 1.0),
+                                         xr=np.array([20.0, 20.0])),))
+    polys_f, tree_f, xr_f = far.polygon_index()
+    assert tree_f is not tree and polys_f[0].equals(far.obstacles[0].polygon)
+    assert shapely.get_coordinates(xr_f).tolist() == [[20.0, 20.0]]
+    # the far world contains none of the obstacles: it must not be reused
+    w3 = modify_workspace(obs, p, goal, previous=far, budget=BUDGET)
+    assert w3.status == "complete"
+    assert_valid_world(w3)

@@ -1668,7 +1668,7 @@ def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
     return p if is_strictly_starshaped(p, xr) else None
 
 
-def _common_kernel_star(scene: _Scene, C: list[int], sub_xy: np.ndarray, side: int, prev_xr
+def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
                         ) -> tuple[shapely.Polygon, np.ndarray] | None:
     r"""Shortcut: the cluster's union itself, with :math:`x_r` in the common kernel of its
     parts; None when it does not apply (then the general path runs).
@@ -1724,7 +1724,7 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     sub_off = np.concatenate([[0], np.cumsum(np.diff(scene.offsets)[Cs])]).astype(np.int64)
     sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in Cs])
     side = _preferred_side(scene, C, sub_xy)
-    quick = _common_kernel_star(scene, C, sub_xy, side, prev_xr)
+    quick = _common_kernel_star(scene, C, side, prev_xr)
     if quick is not None:
         return quick
     ext = scene.ext[:, C]
