@@ -279,7 +279,8 @@ def test_reuse_index_follows_the_obstacles():
     w2 = modify_workspace(obs, (0.01, -2.0), goal, previous=w1, budget=BUDGET)
     assert w2.status == "reused" and w2.polygon_index()[1] is tree
     far = replace(w1, obstacles=(replace(w1.obstacles[0], polygon=circle((20.0, 20.0), 1.0),
-                                         xr=np.array([20.0, 20.0])),))
+                                         xr=np.array([20.0, 20.0])),),
+                  dilated=(), dilated_keys=())  # nothing known covered: containment is tested
     polys_f, tree_f, xr_f = far.polygon_index()
     assert tree_f is not tree and polys_f[0].equals(far.obstacles[0].polygon)
     assert shapely.get_coordinates(xr_f).tolist() == [[20.0, 20.0]]
