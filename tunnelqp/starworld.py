@@ -1775,14 +1775,18 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
     return star, xr
 
 
-def _convexify(polys_out: list, pts: np.ndarray) -> tuple[list, list[bool]]:
+def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None = None
+               ) -> tuple[list, list[bool]]:
     """Convexification (Algorithm 1, lines 9-11) of disjoint star polygons ``polys_out``
-    against the current (updated) polygons and the points ``pts`` (r0, rg)."""
+    against the current (updated) polygons and the points ``pts`` (r0, rg); ``convex`` marks
+    polygons known to be convex already (their hull is not computed)."""
     polys_out = list(polys_out)
     convexified = [False] * len(polys_out)
     sp = np.array(polys_out, dtype=object)
     tree = shapely.STRtree(sp)  # bounding boxes are invariant under convexification
     for k, P in enumerate(polys_out):
+        if convex is not None and convex[k]:
+            continue
         H = shapely.orient_polygons(shapely.convex_hull(P))
         if H.area <= P.area * (1 + 1e-12):
             continue
@@ -1966,7 +1970,10 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     polys_out = [s[0] for s in stars]
     convexified = [False] * len(polys_out)
     if make_convex:
-        polys_out, convexified = _convexify(polys_out, pts)
+        # a one-part convex cluster kept as its own star obstacle is convex already
+        known = [len(C) == 1 and bool(scene.convex[C[0]]) and P is scene.polys[C[0]]
+                 for P, C in zip(polys_out, clusters, strict=True)]
+        polys_out, convexified = _convexify(polys_out, pts, known)
     obstacles = tuple(
         StarObstacle(P, s[1], _members(scene, C), cv)
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
