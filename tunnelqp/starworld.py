@@ -1715,7 +1715,10 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     if len(C) == 1:
         return (P[0], xr) if is_strictly_starshaped(P[0], xr) else None
     star = _clean_star(shapely.union_all(P), xr)
-    return None if star is None else (star, xr)
+    # starshaped w.r.t. xr, so without holes; r0/rg tested anyway (holes are filled above)
+    if star is None or shapely.intersects(star, scene.pts).any():
+        return None
+    return star, xr
 
 
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
