@@ -531,3 +531,22 @@ def test_side_is_stable_along_a_sweep():
     xy = shapely.get_coordinates(offset_wall(top=float(tops[k]), bottom=-3.0).exterior)
     _, up, down = _side_detours(xy, r0, rg)
     assert up < (1 - SIDE_HYSTERESIS) * down
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_cluster_with_a_common_kernel_is_its_own_union(seed):
+    """Overlapping parts that share a kernel point with room for the triangle, away from
+    l(r0, rg): SH_K of the union is the union itself (K inside every part's kernel), so the
+    star obstacle is exactly the union, strictly starshaped w.r.t. an xr inside every part."""
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(3, 7, 2)
+    parts = [circle(c + rng.uniform(-0.4, 0.4, 2), rng.uniform(0.8, 1.2)) for _ in range(3)]
+    r0, rg = np.array([0.0, -1.0]), np.array([10.0, -1.0])  # far below the parts
+    w = cluster_and_starify(parts, r0, rg, make_convex=False)
+    assert w.status == "complete" and len(w.obstacles) == 1
+    o = w.obstacles[0]
+    U = shapely.union_all(parts)
+    assert abs(o.polygon.area - U.area) <= 1e-9 * U.area
+    assert shapely.difference(U, o.polygon).area <= 1e-9 * U.area
+    assert all(P.contains(shapely.Point(o.xr)) for P in parts)
+    assert is_strictly_starshaped(o.polygon, o.xr) and visible_from(o.polygon, o.xr)
