@@ -1543,14 +1543,57 @@ def _near_previous(S: np.ndarray, prev_pt, d_full: float):
     return c, d
 
 
+def _member_centre(scene: _Scene, C: list[int], region, d_full: float, strip: bool
+                   ) -> tuple[np.ndarray, float] | None:
+    """Cheap kernel centre: the member centroid farthest from the boundaries of its member,
+    of ``region`` (the admissible kernel, or its part on the preferred side) and, if ``strip``,
+    of the strip around l(r0, rg); None unless it has room for the full kernel triangle.
+
+    Such a point lies in the first acceptable selection set of :func:`_select_centre`
+    (admissible, inside a member, off the strip) with the full triangle's room, so the
+    inscribed-circle search and the overlays that build the sets are skipped."""
+    members = scene.polys[C]
+    cen = shapely.centroid(members)
+    ok = shapely.contains_properly(members, cen)
+    if not ok.any():
+        return None
+    idx = np.flatnonzero(ok)
+    cen = cen[idx]
+    shapely.prepare(region)
+    inside = shapely.contains_properly(region, cen)
+    if not inside.any():
+        return None
+    idx, cen = idx[inside], cen[inside]
+    d = np.minimum(shapely.distance(shapely.get_exterior_ring(members[idx]), cen),
+                   shapely.distance(shapely.boundary(region), cen))
+    if strip:
+        d = np.minimum(d, shapely.distance(scene.seg, cen) - 0.1 * scene.epsilon)
+    k = int(np.argmax(d))
+    if not d[k] >= d_full:
+        return None
+    return shapely.get_coordinates(cen[k])[0].astype(float), float(d[k])
+
+
 def _select_centre(scene: _Scene, C: list[int], get_AK, AKh, prev_xr, side: int
                    ) -> tuple[np.ndarray, float]:
-    """Kernel-triangle centre and the free radius around it (see DESIGN 4, kernel points)."""
+    """Kernel-triangle centre and the free radius around it (see DESIGN 4, kernel points).
+
+    Without a previous centre, for a cluster that the side rule does not concern (its hull
+    does not meet l(r0, rg)), and unless the cluster is one non-convex part (whose kernel is
+    preferred), a member centroid with room for the full triangle is taken first
+    (:func:`_member_centre`)."""
     eps = scene.epsilon
     d_full = eps / (_TRIANGLE_FILL * _SQRT3)
     tol = 0.02 * eps
     best: tuple[np.ndarray, float] | None = None
     prev_pt = None if prev_xr is None else shapely.Point(prev_xr)
+    if prev_xr is None and side == 0 and not (len(C) == 1 and not scene.convex[C[0]]):
+        # only for clusters off the way from r0 to rg: where the side rule applies, the
+        # centre decides which way the path goes round, and the search below places it
+        # better (with the shortcut the corridor robot arrived 1 s later)
+        got = _member_centre(scene, C, get_AK(), d_full, True)
+        if got is not None:
+            return got
     for S, stripped in _candidate_sets(scene, C, get_AK, AKh, side):
         S = S[~shapely.is_empty(S)]
         if len(S) == 0:
