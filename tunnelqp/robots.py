@@ -241,7 +241,30 @@ class Robot(ABC):
         return f"{type(self).__name__}({params})"
 
 
-class Unicycle(Robot):
+class _Wheeled(Robot):
+    r"""Models whose state starts (x, y, theta, ...) and whose input starts with the speed v.
+
+    The largest displacement in one step is :math:`v_{max}\Delta t` (explicit Euler moves the
+    position by :math:`v\Delta t` along the heading); further states start at 0.
+    """
+
+    v: np.ndarray
+
+    def dp_max(self, dt: float) -> float:
+        return float(self.v[1]) * self._check_dt(dt)
+
+    def heading(self, x: np.ndarray) -> float:
+        return float(self.check_state(x)[2])
+
+    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
+        p = self._position(position)
+        x = np.zeros(self.nx)
+        x[:2] = p
+        x[2] = 0.0 if heading is None else float(heading)
+        return x
+
+
+class Unicycle(_Wheeled):
     r"""Unicycle, the paper's eq. (11).
 
     .. math::  f(x,u) = x + \Delta t\,[v\cos\theta,\ v\sin\theta,\ \omega]^T,
@@ -321,15 +344,6 @@ class Unicycle(Robot):
         w = min(max(err / dt, self.omega[0]), self.omega[1])
         return np.array([0.0, w])
 
-    def dp_max(self, dt: float) -> float:
-        return self.v[1] * self._check_dt(dt)
-
-    def heading(self, x: np.ndarray) -> float:
-        return float(self.check_state(x)[2])
-
-    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
-        p = self._position(position)
-        return np.array([p[0], p[1], 0.0 if heading is None else float(heading)])
 
     def to_dict(self) -> dict[str, Any]:
         return {"model": self.model, "radius": self.radius, "v": list(self.v),
@@ -399,7 +413,7 @@ class Omnidirectional(Robot):
         return {"model": self.model, "radius": self.radius, "vmax": self.vmax}
 
 
-class Bicycle(Robot):
+class Bicycle(_Wheeled):
     r"""Kinematic bicycle (reference point on the rear axle), steering angle as a bounded state.
 
     .. math::  f(x,u) = x + \Delta t\,[v\cos\theta,\ v\sin\theta,\ v\tan\delta / L,\
@@ -509,15 +523,6 @@ class Bicycle(Robot):
             return np.zeros(2)
         return np.array([0.0, min(max(rate, lo), hi)])
 
-    def dp_max(self, dt: float) -> float:
-        return self.v[1] * self._check_dt(dt)
-
-    def heading(self, x: np.ndarray) -> float:
-        return float(self.check_state(x)[2])
-
-    def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
-        p = self._position(position)
-        return np.array([p[0], p[1], 0.0 if heading is None else float(heading), 0.0])
 
     def to_dict(self) -> dict[str, Any]:
         return {"model": self.model, "radius": self.radius, "wheelbase": self.wheelbase,
