@@ -132,7 +132,9 @@ def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> Non
               "maxiter": {"solver": "osqp",
                           "osqp_settings": {"max_iter": 1, "check_termination": 1}},
               "daqp_iter": {"daqp_settings": {"iter_limit": 1}}}[mode]
-    mpc = TunnelMPC(robot, N=N, dt=DT, **kwargs)
+    # a generous budget except where the budget is the failure under test: the first call
+    # in a process loads the numba kernels, which must not turn into a "budget" fallback
+    mpc = TunnelMPC(robot, N=N, dt=DT, **({"budget": 1.0} | kwargs))
     for _ in range(60):
         p = rng.uniform(-3, 3, 2)
         e_max = rng.uniform(0.05, 0.4)

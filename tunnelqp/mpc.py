@@ -93,6 +93,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -710,7 +711,9 @@ class TunnelMPC:
         prob = qpsolvers.Problem(Pm, q.copy(), Gm, hv, lb=self._w_lo, ub=self._w_hi)
         limits = ({"time_limit": max(time_left, 1e-6)}
                   if time_left is not None and name == "clarabel" else {})
-        sol = qpsolvers.solve_problem(prob, solver=name, verbose=False, **limits)
+        with warnings.catch_warnings():  # the status is checked here; no user-facing noise
+            warnings.simplefilter("ignore", UserWarning)
+            sol = qpsolvers.solve_problem(prob, solver=name, verbose=False, **limits)
         if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
             raise _Failure("solver_failed")
         return np.asarray(sol.x, dtype=float), "optimal"
