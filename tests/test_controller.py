@@ -10,10 +10,15 @@ from tunnelqp.errors import InvalidParameterError, InvalidRobotError
 from tunnelqp.scenarios import list_scenarios, load_scenario
 from tunnelqp.simulation import Result, simulate
 
+#: Stage budgets for the closed-loop tests: the measured steps take 1-5 ms, so the default budgets
+#: (20/5/20 ms) hold with a wide margin, but a CI machine under load must not turn a budget
+#: overrun (a correct, certified degradation) into a different trajectory and a flaky test.
+GENEROUS = {"workspace_budget": 0.06, "path_budget": 0.06, "mpc_budget": 0.06}
+
 
 def run(name: str, **kw):
     sc = load_scenario(name)
-    ctrl = TunnelController(sc.robot, sc.controller_params())
+    ctrl = TunnelController(sc.robot, sc.controller_params().replace(**GENEROUS))
     return sc, simulate(sc, ctrl, **kw)
 
 
@@ -104,10 +109,7 @@ def test_reset_makes_runs_repeatable():
     # generous stage budgets: a budget overrun on a loaded machine is (correctly) a
     # different decision, which is not what this test is about
     sc = load_scenario("static")
-    params = sc.controller_params().replace(
-        workspace_budget=0.06, path_budget=0.06, mpc_budget=0.06
-    )
-    ctrl = TunnelController(sc.robot, params)
+    ctrl = TunnelController(sc.robot, sc.controller_params().replace(**GENEROUS))
     a = simulate(sc, ctrl, duration=3.0)
     ctrl.reset()
     b = simulate(sc, ctrl, duration=3.0)
@@ -176,10 +178,7 @@ def test_multipolygon_obstacles_are_handled():
 def test_reset_restores_a_callers_generator():
     sc = load_scenario("crowd")
     rng = np.random.default_rng(7)
-    params = sc.controller_params().replace(
-        workspace_budget=0.06, path_budget=0.06, mpc_budget=0.06
-    )
-    ctrl = TunnelController(sc.robot, params, rng=rng)
+    ctrl = TunnelController(sc.robot, sc.controller_params().replace(**GENEROUS), rng=rng)
     a = simulate(sc, ctrl, duration=2.0)
     ctrl.reset()
     b = simulate(sc, ctrl, duration=2.0)
