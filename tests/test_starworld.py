@@ -550,3 +550,15 @@ def test_cluster_with_a_common_kernel_is_its_own_union(seed):
     assert shapely.difference(U, o.polygon).area <= 1e-9 * U.area
     assert all(P.contains(shapely.Point(o.xr)) for P in parts)
     assert is_strictly_starshaped(o.polygon, o.xr) and visible_from(o.polygon, o.xr)
+
+
+def test_reference_point_on_the_segment_is_reported():
+    from tunnelqp.starworld import StarObstacle, _on_segment_reason
+
+    sq = shapely.box(1.0, -0.5, 2.0, 0.5)
+    r0, rg = np.array([0.0, 0.0]), np.array([3.0, 0.0])
+    on = StarObstacle(sq, np.array([1.5, 0.0]), (0,))
+    off = StarObstacle(sq, np.array([1.5, 0.3]), (0,))
+    assert _on_segment_reason((off,), r0, rg) == ""
+    assert "obstacle(s) [1] on l(r0, rg)" in _on_segment_reason((off, on), r0, rg)
+    assert _on_segment_reason((), r0, rg) == ""

@@ -1982,8 +1982,24 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         StarObstacle(P, s[1], _members(scene, C), cv)
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
     t2 = time.perf_counter()
-    return StarWorld(obstacles, float(rho), r0, rg, "complete", "", tuple(arr),
+    reason = _on_segment_reason(obstacles, r0, rg)
+    return StarWorld(obstacles, float(rho), r0, rg, "complete", reason, tuple(arr),
                      {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
+
+
+def _on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:
+    """Say so when a reference point lies on the segment l(r0, rg) (the centre search's last
+    resort allows it): the star world is still valid and disjoint, but the field's convergence
+    condition (no x_r on l(r0, rg)) does not hold."""
+    if not obstacles:
+        return ""
+    seg = (shapely.LineString([r0, rg]) if np.any(r0 != rg) else shapely.Point(r0))
+    xr = shapely.points(np.array([o.xr for o in obstacles], dtype=float))
+    on = np.flatnonzero(shapely.distance(xr, seg) <= 1e-9 * max(1.0, float(np.abs(r0).max())))
+    if on.size == 0:
+        return ""
+    return (f"reference point of obstacle(s) {on.tolist()} on l(r0, rg): convergence to rg "
+            f"is not guaranteed")
 
 
 def _warmup() -> None:
