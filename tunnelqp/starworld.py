@@ -903,6 +903,10 @@ def _gap_rings(lo, hi, px, py, rbase, hp):
 _SQRT3 = math.sqrt(3.0)
 #: Fraction of the inscribed radius used by the kernel triangle's circumradius.
 _TRIANGLE_FILL = 0.9
+#: Unit vectors from the kernel triangle's centre to its vertices (first one upwards).
+_TRIANGLE_DIRS = np.column_stack([np.cos(math.pi / 2 + 2.0 * math.pi * np.arange(3) / 3.0),
+                                  np.sin(math.pi / 2 + 2.0 * math.pi * np.arange(3) / 3.0)])
+_TRIANGLE_DIRS.setflags(write=False)
 
 
 def _filled(geoms: np.ndarray) -> np.ndarray:
@@ -1172,9 +1176,7 @@ def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
     """
     c = _point(centre, "centre")
     side = min(float(epsilon), _TRIANGLE_FILL * _SQRT3 * float(distance))
-    rc = side / _SQRT3
-    ang = math.pi / 2 + 2.0 * math.pi * np.arange(3) / 3.0
-    return c + rc * np.column_stack([np.cos(ang), np.sin(ang)])
+    return c + (side / _SQRT3) * _TRIANGLE_DIRS
 
 
 # ---------------------------------------------------------------------------------------------
@@ -1430,8 +1432,30 @@ class _Scene:
     strip: shapely.Geometry  # neighbourhood of the segment l(r0, rg) kept free of kernel points
     seg: shapely.Geometry
     epsilon: float
-    rng: np.random.Generator
+    rng: np.random.Generator | None  # jitter source; None: default_rng(0), made on first use
     prev_obs: list[tuple[set[int], np.ndarray]]  # previous world's (members, xr)
+    in_strip: np.ndarray | None = None  # per part: meets the strip (computed once, on demand)
+    kernels: dict = field(default_factory=dict)  # part -> kernel vertices (_ring_kernel)
+
+
+def _part_ring(scene: _Scene, i: int) -> np.ndarray:
+    """Closed CCW exterior ring of part ``i`` (a view into the scene's flat coordinates)."""
+    return scene.xy[scene.offsets[i]:scene.offsets[i + 1]]
+
+
+def _part_kernel(scene: _Scene, i: int) -> np.ndarray:
+    """Kernel vertices of part ``i`` (:func:`_ring_kernel` of its ring), computed once."""
+    kv = scene.kernels.get(i)
+    if kv is None:
+        kv = scene.kernels[i] = _ring_kernel(_part_ring(scene, i))
+    return kv
+
+
+def _ring_star_ok(ring: np.ndarray, xr: np.ndarray) -> bool:
+    """:func:`is_strictly_starshaped` for a closed ring already known to bound a polygon
+    without holes (no shapely round trip); a clockwise ring is reported False."""
+    return bool(_star_flags(ring, np.array([0, len(ring)], dtype=np.int64),
+                            np.ascontiguousarray(xr, dtype=np.float64).reshape(1, 2), 0.0)[0])
 
 
 def _members(scene: _Scene, C: list[int]) -> tuple[int, ...]:
@@ -1508,9 +1532,13 @@ def _candidate_sets(scene: _Scene, C: list[int], get_AK, AKh, side: int):
     """
     kern = None
     if len(C) == 1 and not scene.convex[C[0]]:
-        kern = polygon_kernel(scene.polys[C[0]])
-        if kern.is_empty:
-            kern = None
+        kv = _part_kernel(scene, C[0])  # = polygon_kernel(scene.polys[C[0]]) (filled, CCW)
+        if len(kv) >= 3:
+            kern = shapely.Polygon(kv)
+            if not (kern.is_valid and kern.area > 0):
+                kern = shapely.make_valid(kern)
+            if kern.is_empty:
+                kern = None
     members = scene.polys[C]
     if side != 0 and AKh is not None and not AKh.is_empty:
         if kern is not None:
@@ -1622,6 +1650,8 @@ def _select_centre(scene: _Scene, C: list[int], get_AK, AKh, prev_xr, side: int
         d = float(mic.length)
         if not stripped and shapely.distance(scene.seg, shapely.Point(c)) <= 1e-9 * (1 + d):
             # a reference point on l(r0, rg) breaks convergence: jitter inside the disc
+            if scene.rng is None:  # a fresh generator costs ~20 us: only when jitter is needed
+                scene.rng = np.random.default_rng(0)
             ang = scene.rng.uniform(0, 2 * math.pi)
             c = c + 0.5 * d * np.array([math.cos(ang), math.sin(ang)])
             d = 0.5 * d
@@ -1651,6 +1681,10 @@ def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
     ring_xy, roff = _star_hull_rings(xy, offsets, convex, Kc, True)
     env = _radial_envelope(ring_xy, roff, float(xr[0]), float(xr[1]))
     if len(env) >= 3:
+        # the envelope is sorted by angle about xr: when its closed ring passes the radial
+        # check it is counter-clockwise and the polygon is returned as built
+        if _ring_star_ok(np.concatenate([env, env[:1]]), xr):
+            return shapely.Polygon(env)
         star = shapely.Polygon(env)
         if is_strictly_starshaped(star, xr):
             return star
@@ -1684,15 +1718,17 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     :func:`_select_centre` accepts).  Convex parts are their own kernels; others by
     :func:`_ring_kernel`.
     """
-    P = scene.polys[C]
-    if shapely.intersects(P, scene.strip).any():
+    if scene.in_strip is None:  # one vectorised test for all parts, reused by every cluster
+        scene.in_strip = shapely.intersects(scene.polys, scene.strip)
+    if scene.in_strip[C].any():
         return None
+    P = scene.polys[C]
     kerns = []
     for i in C:
         if scene.convex[i]:
             kerns.append(scene.polys[i])
         else:
-            kv = _ring_kernel(scene.xy[scene.offsets[i]:scene.offsets[i + 1]])
+            kv = _part_kernel(scene, i)
             if len(kv) < 3:
                 return None
             kerns.append(shapely.Polygon(kv))
@@ -1713,8 +1749,8 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
         xr = np.array([c.x, c.y])
     if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
         return None
-    if len(C) == 1:
-        return (P[0], xr) if is_strictly_starshaped(P[0], xr) else None
+    if len(C) == 1:  # the part is a filled CCW polygon: its ring is checked directly
+        return (P[0], xr) if _ring_star_ok(_part_ring(scene, C[0]), xr) else None
     star = _clean_star(shapely.union_all(P), xr)
     # starshaped w.r.t. xr, so without holes; r0/rg tested anyway (holes are filled above)
     if star is None or shapely.intersects(star, scene.pts).any():
@@ -1894,7 +1930,6 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         arr = _as_polygon_array(polygons)
     r0 = _point(r0, "r0")
     rg = _point(rg, "rg")
-    rng = np.random.default_rng(0) if rng is None else rng
     own_in = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
     if len(arr) == 0:
         return StarWorld((), float(rho), r0, rg, "complete", "", (),
@@ -1987,15 +2022,30 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                      {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
 
 
+def _segment_distances(P: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Euclidean distances of the points ``P`` (n, 2) to the segment [a, b], by the same formula
+    as GEOS's point-to-segment distance (projection parameter r clamped to the end points,
+    else the cross product over the length), without building geometries."""
+    dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
+    ex, ey = P[:, 0] - a[0], P[:, 1] - a[1]
+    if dx == 0.0 and dy == 0.0:
+        return np.hypot(ex, ey)
+    len2 = dx * dx + dy * dy
+    r = (ex * dx + ey * dy) / len2
+    s = ((a[1] - P[:, 1]) * dx - (a[0] - P[:, 0]) * dy) / len2
+    d = np.abs(s) * math.sqrt(len2)
+    d = np.where(r <= 0.0, np.hypot(ex, ey), d)
+    return np.where(r >= 1.0, np.hypot(P[:, 0] - b[0], P[:, 1] - b[1]), d)
+
+
 def _on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:
     """Say so when a reference point lies on the segment l(r0, rg) (the centre search's last
     resort allows it): the star world is still valid and disjoint, but the field's convergence
     condition (no x_r on l(r0, rg)) does not hold."""
     if not obstacles:
         return ""
-    seg = (shapely.LineString([r0, rg]) if np.any(r0 != rg) else shapely.Point(r0))
-    xr = shapely.points(np.array([o.xr for o in obstacles], dtype=float))
-    on = np.flatnonzero(shapely.distance(xr, seg) <= 1e-9 * max(1.0, float(np.abs(r0).max())))
+    on = np.flatnonzero(_segment_distances(np.array([o.xr for o in obstacles], dtype=float),
+                                           r0, rg) <= 1e-9 * max(1.0, float(np.abs(r0).max())))
     if on.size == 0:
         return ""
     return (f"reference point of obstacle(s) {on.tolist()} on l(r0, rg): convergence to rg "
