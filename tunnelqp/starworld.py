@@ -316,6 +316,97 @@ def _hull_into(P, out, w):
     return w + k
 
 
+#: Relative error bound of the float orientation determinant (Shewchuk's ccwerrboundA).
+_CCW_ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
+
+
+@numba.njit(cache=True)
+def _turn_sign(ax, ay, bx, by, cx, cy):
+    """Turn a -> b -> c decided for certain: +1 left, -1 right or exactly collinear, 0 too
+    close to call.
+
+    Certain when the float determinant exceeds its error bound (Shewchuk), or when both of its
+    products have an exactly zero factor (a difference of equal floats: the exact determinant
+    is 0, e.g. points on an axis-parallel line)."""
+    ux = bx - ax
+    vy = cy - ay
+    uy = by - ay
+    vx = cx - ax
+    dl = ux * vy
+    dr = uy * vx
+    det = dl - dr
+    if abs(det) > _CCW_ERRBOUND * (abs(dl) + abs(dr)):
+        return 1 if det > 0.0 else -1
+    if (ux == 0.0 or vy == 0.0) and (uy == 0.0 or vx == 0.0):
+        return -1
+    return 0
+
+
+@numba.njit(cache=True)
+def _hull_rings(xy, offsets):
+    r"""Convex hull of each closed ring ``xy[offsets[i]:offsets[i + 1]]`` as a closed CCW ring,
+    written the way GEOS's ``convex_hull`` + ``orient_polygons`` writes it: strictly convex
+    vertices only, starting at the lowest vertex (lowest y, then lowest x).
+
+    Monotone chain with a certified orientation test: every turn it decides is the exact one
+    (float determinant beyond its error bound), so it keeps the same vertices as GEOS's exact
+    predicate.  A ring with a turn too close to call (collinear or nearly so) is flagged
+    ``ok[i] = False`` and left to GEOS.  Returns ``(rings, offsets, ok)``.
+    """
+    n = offsets.shape[0] - 1
+    out = np.empty((xy.shape[0] + 3 * n, 2))
+    roff = np.zeros(n + 1, dtype=np.int64)
+    ok = np.ones(n, dtype=np.bool_)
+    w = 0
+    for i in range(n):
+        s = offsets[i]
+        m = offsets[i + 1] - s - 1
+        P = xy[s:s + m]
+        o1 = np.argsort(P[:, 1], kind="mergesort")
+        o2 = np.argsort(P[o1, 0], kind="mergesort")
+        order = o1[o2]
+        H = np.empty((2 * m + 1, 2))
+        k = 0
+        good = m >= 3
+        for half in range(2):
+            t = k + 1
+            for q in range(m) if half == 0 else range(m - 2, -1, -1):
+                px = P[order[q], 0]
+                py = P[order[q], 1]
+                while k >= (2 if half == 0 else t):
+                    sg = _turn_sign(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py)
+                    if sg == 0:
+                        good = False
+                        break
+                    if sg > 0:
+                        break
+                    k -= 1
+                if not good:
+                    break
+                H[k, 0] = px
+                H[k, 1] = py
+                k += 1
+            if not good:
+                break
+        if not good or k < 4:
+            ok[i] = False
+            roff[i + 1] = w
+            continue
+        # H[:k] is closed (H[k - 1] == H[0]); start at the lowest (y, then x) vertex
+        j0 = 0
+        for q in range(1, k - 1):
+            if H[q, 1] < H[j0, 1] or (H[q, 1] == H[j0, 1] and H[q, 0] < H[j0, 0]):
+                j0 = q
+        for q in range(k - 1):
+            out[w + q, 0] = H[(j0 + q) % (k - 1), 0]
+            out[w + q, 1] = H[(j0 + q) % (k - 1), 1]
+        out[w + k - 1, 0] = H[j0, 0]
+        out[w + k - 1, 1] = H[j0, 1]
+        w += k
+        roff[i + 1] = w
+    return out[:w], roff, ok
+
+
 @numba.njit(cache=True)
 def _k_left_of(K, ax, ay, bx, by, strict):
     """True when every point of ``K`` lies left of the directed line a -> b (strictly, by a
@@ -606,21 +697,23 @@ def _radial_envelope(xy, offsets, cx, cy):
     tcur = np.empty(m_tot)
     coff = np.zeros(n + 1, dtype=np.int64)
     w = 0
+    tring = np.empty(m_tot)
     for r in range(n):
         s = offsets[r]
         m = offsets[r + 1] - s - 1
         k0 = 0
         tmin = 1e300
-        for q in range(m):
+        for q in range(m):  # one atan2 per vertex
             t = math.atan2(xy[s + q, 1] - cy, xy[s + q, 0] - cx)
+            tring[q] = t
             if t < tmin:
                 tmin = t
                 k0 = q
         for q in range(m):
-            v = s + (k0 + q) % m
-            cur[w, 0] = xy[v, 0]
-            cur[w, 1] = xy[v, 1]
-            tcur[w] = math.atan2(xy[v, 1] - cy, xy[v, 0] - cx)
+            qq = (k0 + q) % m
+            cur[w, 0] = xy[s + qq, 0]
+            cur[w, 1] = xy[s + qq, 1]
+            tcur[w] = tring[qq]
             w += 1
         coff[r + 1] = w
     cnt = n
@@ -1435,6 +1528,7 @@ class _Scene:
     rng: np.random.Generator | None  # jitter source; None: default_rng(0), made on first use
     prev_obs: list[tuple[set[int], np.ndarray]]  # previous world's (members, xr)
     in_strip: np.ndarray | None = None  # per part: meets the strip (computed once, on demand)
+    bounds: np.ndarray | None = None  # per part: (xmin, ymin, xmax, ymax), on demand
     kernels: dict = field(default_factory=dict)  # part -> kernel vertices (_ring_kernel)
 
 
@@ -1723,15 +1817,26 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     if scene.in_strip[C].any():
         return None
     P = scene.polys[C]
-    kerns = []
+    kvs = []
+    if scene.bounds is None:
+        scene.bounds = shapely.bounds(scene.polys)
+    lo_x, lo_y, hi_x, hi_y = -math.inf, -math.inf, math.inf, math.inf
     for i in C:
         if scene.convex[i]:
-            kerns.append(scene.polys[i])
+            b = scene.bounds[i]
+            kvs.append(None)
         else:
             kv = _part_kernel(scene, i)
             if len(kv) < 3:
                 return None
-            kerns.append(shapely.Polygon(kv))
+            kvs.append(kv)
+            b = (kv[:, 0].min(), kv[:, 1].min(), kv[:, 0].max(), kv[:, 1].max())
+        lo_x, lo_y = max(lo_x, b[0]), max(lo_y, b[1])
+        hi_x, hi_y = min(hi_x, b[2]), min(hi_y, b[3])
+    if lo_x > hi_x or lo_y > hi_y:  # the kernels' boxes have no common point: no overlay
+        return None
+    kerns = [scene.polys[i] if kv is None else shapely.Polygon(kv)
+             for i, kv in zip(C, kvs, strict=True)]
     kern = kerns[0] if len(kerns) == 1 else shapely.intersection_all(kerns)
     if kern.is_empty or shapely.get_type_id(kern) != 3:
         return None
@@ -1824,11 +1929,24 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
     convexified = [False] * len(polys_out)
     sp = np.array(polys_out, dtype=object)
     tree = shapely.STRtree(sp)  # bounding boxes are invariant under convexification
-    for k, P in enumerate(polys_out):
-        if convex is not None and convex[k]:
-            continue
-        H = shapely.orient_polygons(shapely.convex_hull(P))
-        if H.area <= P.area * (1 + 1e-12):
+    todo = np.flatnonzero(~np.asarray(convex, dtype=bool)) if convex is not None else \
+        np.arange(len(sp))
+    if len(todo) == 0:
+        return polys_out, convexified
+    # all hulls in one kernel (GEOS's vertices and start); GEOS only for undecided rings
+    hxy, hoff, hok = _hull_rings(*_ring_arrays(sp[todo]))
+    hulls = np.empty(len(sp), dtype=object)
+    hulls[todo] = shapely.from_ragged_array(shapely.GeometryType.POLYGON, hxy,
+                                            (hoff, np.arange(len(hoff), dtype=np.int64)))
+    if not hok.all():
+        bad = todo[~hok]
+        hulls[bad] = shapely.orient_polygons(shapely.convex_hull(sp[bad]))
+    h_area = np.zeros(len(sp))
+    h_area[todo] = shapely.area(hulls[todo])
+    p_area = shapely.area(sp)
+    for k in todo.tolist():
+        H = hulls[k]
+        if h_area[k] <= p_area[k] * (1 + 1e-12):
             continue
         shapely.prepare(H)
         if shapely.intersects(H, pts).any():
@@ -2066,6 +2184,7 @@ def _warmup() -> None:
     _radial_envelope(rx, ro, 0.5, 0.5)
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
+    _hull_rings(sq, off)
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
                np.array([0.0, 0.1, 0.0, 1.0]))
