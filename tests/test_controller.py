@@ -183,3 +183,28 @@ def test_reset_restores_a_callers_generator():
     ctrl.reset()
     b = simulate(sc, ctrl, duration=2.0)
     np.testing.assert_array_equal(np.asarray(a.states), np.asarray(b.states))
+
+
+@pytest.mark.parametrize(
+    ("name", "x0"),
+    [
+        # starts (moved by < 10 cm from the scene's) where the robot used to stop for good:
+        # corner cuts beside the U shrank rho to rho_min, or left r0 out of the tunnel
+        ("static_rho", [3.08701448, -0.38682929, 1.75941553]),
+        ("static_rho", [3.04, -0.41, 1.9]),
+        ("corridor", [9.03768935, 3.97778428, 2.82095906]),
+    ],
+)
+def test_perturbed_starts_reach_the_goal_with_a_feasible_start_every_step(name, x0):
+    import dataclasses
+
+    sc = dataclasses.replace(load_scenario(name), x0=np.array(x0))
+    prm = sc.controller_params().replace(**GENEROUS)
+    res = simulate(sc, TunnelController(sc.robot, prm), keep_infos=True)
+    assert not res.collisions
+    assert res.reached, f"{name} from {x0}: {res.status}"
+    for info, x in zip(res.step_infos, res.states, strict=False):
+        # the tunnel radius is capped at p0_fraction * rho and holds the trivial solution
+        assert info.mpc is not None and info.mpc.fallback_reason != "infeasible_start"
+        assert np.hypot(*(info.r0 - x[:2])) <= prm.p0_fraction * info.rho * (1 + 1e-9)
+        assert info.path.e_max >= np.hypot(*(info.r0 - x[:2])) - 1e-12

@@ -67,15 +67,18 @@ def check_returned(robot: Robot, x: np.ndarray, sol, path, e_max: float) -> None
 def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None:
     rng = np.random.default_rng(10)
     mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
-    c = math.cos(math.pi / mpc.facets)
-    for _ in range(80):
+    for k in range(80):
         p = rng.uniform(-3, 3, 2)
         e_max = rng.uniform(0.05, 0.5)
         off = rng.normal(size=2)
-        r0 = p + off / np.linalg.norm(off) * c * e_max * rng.uniform(0, 1)
+        # the paper's condition |r0 - p| <= e_max, up to the boundary (the polygon is turned
+        # so that a vertex points at r0 - p)
+        scale = (1 - 1e-12) if k % 4 == 0 else rng.uniform(0, 1)
+        r0 = p + off / np.linalg.norm(off) * e_max * scale
         path = random_path(rng, r0, robot.dp_max(DT))
         x = random_state(robot, rng, p)
         mpc.reset()
+        mpc._orient(np.asarray(path(0.0)) - p)
         (w, X, s), safe = mpc._initial_guess(x, path, e_max, float(N))
         assert safe is None  # no previous solution: the trivial guess is the only one
         # the trivial guess: stand still, ds = 0, and it satisfies every QP row
@@ -108,7 +111,7 @@ def test_random_cases_first_input_certified(robot: Robot, solver: str) -> None:
             mpc.reset()
         sol = mpc.solve(x, u_prev, path, e_max)
         check_returned(robot, x, sol, path, e_max)
-        if np.linalg.norm(r0 - p) > e_max * math.cos(math.pi / 16):
+        if np.linalg.norm(r0 - p) > e_max:
             assert sol.fallback_reason == "infeasible_start"
         found += sol.found
     assert found > 0.5 * n  # the MPC is useful, not always the fallback

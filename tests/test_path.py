@@ -27,7 +27,10 @@ def _segments_outside(samples, world):
 
 
 def _fine_deviation(path, per_unit=4000):
-    grid = np.linspace(0.0, path.N, int(per_unit * path.N) + 1)
+    # epsilon bounds the fit on the polynomial's own domain (shorter for a shortened path)
+    assert 0 < path.poly.N <= path.N
+    assert path.poly.N == path.N or path.status == "shortened"
+    grid = np.linspace(0.0, path.poly.N, int(per_unit * path.poly.N) + 1)
     return float(np.max(np.linalg.norm(path.poly(grid) - path(grid), axis=1)))
 
 
@@ -262,3 +265,23 @@ def test_buffering_refuses_a_path_whose_field_turns_back_at_its_end():
     prev_ok = SimpleNamespace(samples=np.array([[0.0, 0.0], [0.3, 0.0], [0.6, 0.0]]))
     assert reference_path(empty, np.zeros(2), empty.rg, dp_max=0.3, N=5, previous=prev_ok,
                           p=np.zeros(2)).reused
+
+
+def test_e_min_is_honoured_and_shortened_paths_fit_their_own_domain():
+    shortened = 0
+    for seed in range(20):
+        rng = np.random.default_rng(900 + seed)
+        w = random_star_world(rng, int(rng.integers(2, 9)))
+        rho = float(w.rho)
+        e_min = float(rng.uniform(0.6, 0.99)) * rho
+        rp = reference_path(w, w.r0, w.rg, dp_max=0.5, N=12.0, degree=6, budget=1.0,
+                            e_min=e_min)
+        _check_path(rp, w, w.r0, 12.0)
+        assert rp.e_max >= e_min
+        if rp.status == "shortened":
+            # cut and fitted on [0, s'], or, the last resort, the constant path r(s) = r0
+            assert rp.poly.N < 12.0 or np.all(rp.samples == w.r0)
+            shortened += rp.poly.N < 12.0
+    assert shortened >= 5  # the demanding e_min forces cuts, which then succeed
+    with pytest.raises(InvalidParameterError, match="e_min"):
+        reference_path(w, w.r0, w.rg, dp_max=0.5, N=5.0, e_min=2 * w.rho)

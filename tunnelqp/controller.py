@@ -81,10 +81,23 @@ class TunnelController:
        complement of :math:`\mathcal{F}^\rho` (:func:`tunnelqp.workspace.modify_workspace`);
     2. the receding-horizon reference path :math:`r(s), s \in [0, N]`, integrated along the
        normalised guiding field and fitted by a polynomial :math:`\hat r` with a guaranteed
-       error bound :math:`\epsilon`, tunnel radius :math:`e_{max} = \rho - \epsilon`
-       (:func:`tunnelqp.path.reference_path`);
+       error bound :math:`\epsilon` (:func:`tunnelqp.path.reference_path`);
     3. the tunnel-following MPC solved by real-time iteration
-       (:class:`tunnelqp.mpc.TunnelMPC`), whose first input is certified on the exact model.
+       (:class:`tunnelqp.mpc.TunnelMPC`), whose first input is certified on the exact model,
+       with the tunnel radius :math:`e_{max} = \min(\rho - \epsilon, f\rho)`,
+       :math:`f` = ``p0_fraction``.
+
+    **Design change: the tunnel radius is capped at** :math:`f\rho` (the paper:
+    :math:`\rho - \epsilon`).  With :math:`\mathcal P^0 = B(p, f\rho)\cap\mathcal F^\rho`
+    (our P0 change, :func:`~tunnelqp.workspace.modify_workspace`) the clearance :math:`\rho` is
+    kept only while the robot stays about :math:`(1-f)\rho` from the obstacles; a tunnel of
+    radius :math:`\approx\rho` let the MPC cut a corner to within :math:`\epsilon` of an
+    obstacle, which divided :math:`\rho` by 16 at the next step, and repeated corner cuts drove
+    :math:`\rho` below ``rho_min`` with the robot stuck beside the obstacle (measured: the
+    ``static_rho`` scene with starts moved by up to 10 cm).  With the cap a corner cut costs
+    at most one halving of :math:`\rho`, and the trivial solution stays feasible:
+    :math:`\|r^0 - p\| \le f\rho` = the tunnel radius (the tunnel polygon is turned towards
+    :math:`r^0 - p`, :class:`~tunnelqp.mpc.TunnelMPC`).
 
     Warm starts carried between steps: the previous star world (reuse, kernel continuity),
     the previous path (reference buffering) and the previous MPC solution (shifted guess,
@@ -136,6 +149,7 @@ class TunnelController:
             facets=p.facets,
             solver=p.solver,
             max_iterations=p.max_iterations,
+            cold_iterations=p.cold_iterations,
             budget=p.mpc_budget,
         )
         self.reset()
@@ -207,6 +221,7 @@ class TunnelController:
                     rho_min=p.rho_min,
                     epsilon=p.epsilon,
                     make_convex=p.make_convex,
+                    p0_fraction=p.p0_fraction,
                     budget=p.workspace_budget,
                     previous=self._world,
                     rng=self._rng,
@@ -232,6 +247,7 @@ class TunnelController:
                 budget=p.path_budget,
                 previous=self._path,
                 p=pos,
+                e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
             )
             clear = _path_clear_of(world.dilated, path.samples)
             timings["path"] = time.perf_counter() - t0
@@ -245,7 +261,8 @@ class TunnelController:
                                   world=world, path=path)
 
             stage, t0 = "mpc", time.perf_counter()
-            sol = self.mpc.solve(x, self._u_prev, path.poly, path.e_max)
+            e_max = min(path.e_max, p.p0_fraction * world.rho)
+            sol = self.mpc.solve(x, self._u_prev, path.poly, e_max)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0

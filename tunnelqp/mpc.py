@@ -26,7 +26,8 @@ tunnel constraints (typically by a few mm after the path was re-planned); only w
 fails or its first input is not certified is one more QP solved around a *safe* guess: the
 first exactly feasible blend towards the trivial guess (stand still, :math:`\Delta s = 0`),
 else the trivial guess itself, which is feasible whenever
-:math:`\|\hat r(0) - p\| \le e_{max}\cos(\pi/M)`, so that QP is never infeasible there.
+:math:`\|\hat r(0) - p\| \le e_{max}` (the polygon is oriented for it, see Tunnel), so that QP
+is never infeasible there.
 (Before, the safe guess was used directly; its linearisation has slowed down and, at
 :math:`v = 0`, cannot see turning, and the one-iteration objective at such steps was 40-80 %
 worse than the converged one.  Measured on the ``static`` scene at the same states: per-step
@@ -36,7 +37,12 @@ More SQP iterations follow while ``max_iterations`` and the time ``budget`` allo
 (exactly feasible, lowest exact objective) certified iterate is returned.
 
 Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
-:math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP).  ``"socp"``: the exact cone
+:math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP), turned each step so that one
+vertex points along :math:`\hat r(0) - p`, the tracking error of the trivial solution: then
+the trivial solution is feasible whenever :math:`\|\hat r(0) - p\| \le e_{max}`, the paper's
+condition, instead of :math:`\le e_{max}\cos(\pi/M)` for a fixed polygon (which left a band
+where the start was declared infeasible although the paper's argument holds).
+``"socp"``: the exact cone
 :math:`(e_{max}, e_i)\in\mathcal{K}_{SOC}` solved by Clarabel's native API.  Its solver is
 persistent too: the conic rows have a fixed pattern (dependency structure stored in full,
 presolve and zero-dropping off) and each step only the numbers are gathered by precomputed
@@ -354,6 +360,13 @@ class TunnelMPC:
         way).  ``tunnel="socp"`` always uses Clarabel's native API.
     max_iterations : int
         Upper bound on SQP iterations per step (1 = pure RTI).
+    cold_iterations : int
+        Upper bound on SQP iterations at a *cold* step, one without a previous solution (the
+        first step, after :meth:`reset` or a fallback), when larger than ``max_iterations``:
+        the usual initialisation of real-time iteration.  From the stand-still guess one QP
+        starts about one step late (linearised at :math:`v = 0`), and the closed loop keeps
+        that lag: on ``static_goal`` the one-iteration run arrived 0.4 s late (J_d +11 %);
+        with 3 cold iterations it matches the converged run.  The budget still applies.
     budget : float
         Wall-time budget per ``solve`` [s].
     certificate_points : int
@@ -373,7 +386,7 @@ class TunnelMPC:
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
                  ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
                  facets: int = 16, solver: str | QPCallable = "daqp", max_iterations: int = 1,
-                 budget: float = 0.02, certificate_points: int = 17,
+                 cold_iterations: int = 3, budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 1.0,
                  osqp_settings: dict[str, Any] | None = None,
                  daqp_settings: dict[str, Any] | None = None) -> None:
@@ -386,6 +399,7 @@ class TunnelMPC:
             return InvalidParameterError(f"TunnelMPC parameter {name}={value!r}: {why}")
 
         for name, v in (("N", N), ("facets", facets), ("max_iterations", max_iterations),
+                        ("cold_iterations", cold_iterations),
                         ("certificate_points", certificate_points),
                         ("s_grid_density", s_grid_density)):
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
@@ -432,6 +446,7 @@ class TunnelMPC:
         self.facets = int(facets)
         self.solver = solver
         self.max_iterations = int(max_iterations)
+        self.cold_iterations = int(cold_iterations)
         self.budget = float(budget)
         self.certificate_points = int(certificate_points)
         self.s_grid_density = int(s_grid_density)
@@ -463,8 +478,8 @@ class TunnelMPC:
         self._u_cols = (np.arange(N)[:, None] * W + np.arange(nu)[None, :]).ravel()
         self._ds_cols = np.arange(N) * W + nu
         M = self.facets
-        ang = 2.0 * np.pi * np.arange(M) / M
-        self._normals = np.column_stack([np.cos(ang), np.sin(ang)])
+        self._facet_angles = 2.0 * np.pi * np.arange(M) / M
+        self._normals = np.column_stack([np.cos(self._facet_angles), np.sin(self._facet_angles)])
         self._cfac = math.cos(math.pi / M) if self.tunnel == "polygon" else 1.0
         x_min = np.asarray(self.robot.x_min, dtype=float)
         x_max = np.asarray(self.robot.x_max, dtype=float)
@@ -916,6 +931,17 @@ class TunnelMPC:
         return np.asarray(self.robot.stop_and_turn(x, self._direction(x, path, s_max), self.dt),
                           dtype=float)
 
+    def _orient(self, d: np.ndarray) -> None:
+        r"""Turn the tunnel polygon so that a vertex points along ``d`` (= r̂(0) - p).
+
+        Vertices at angles :math:`\phi + 2\pi j/M`, :math:`\phi = \operatorname{atan2}(d)`,
+        facet normals half a facet further; ``d = 0`` keeps the last orientation.
+        """
+        if self.tunnel != "polygon" or (d[0] == 0.0 and d[1] == 0.0):
+            return
+        ang = self._facet_angles + (math.atan2(d[1], d[0]) + math.pi / self.facets)
+        self._normals = np.column_stack([np.cos(ang), np.sin(ang)])
+
     def _initial_guess(self, x: np.ndarray, path: Any, e_max: float, s_max: float
                        ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray],
                                   tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
@@ -989,8 +1015,9 @@ class TunnelMPC:
         robot, nu = self.robot, self.robot.nu
         p = x[:2]
         r0 = np.asarray(path(0.0), dtype=float)
-        if math.hypot(r0[0] - p[0], r0[1] - p[1]) > self._cfac * e_max:
+        if math.hypot(r0[0] - p[0], r0[1] - p[1]) > e_max:
             return self._fallback(x, path, s_max, "infeasible_start", 0, t0)
+        self._orient(r0 - p)
         if self._s_grid[0] != s_max:
             n_grid = max(2, math.ceil(s_max * self.s_grid_density) + 1)
             self._s_grid = (s_max, np.linspace(0.0, s_max, n_grid))
@@ -1001,6 +1028,8 @@ class TunnelMPC:
         reason = None
         it = 0
         limit = self.max_iterations
+        if self._guess is None:
+            limit = max(limit, self.cold_iterations)
         iter_time = 0.0
         while it < limit:
             t_it = time.perf_counter()
@@ -1027,12 +1056,14 @@ class TunnelMPC:
                 cost, viol = self._evaluate(w, X, s, E, u_prev, e_max)
                 ok = self._certify(p, x1, s[1], grid, path, e_max)
             except _Failure as fail:
-                reason = fail.reason
-                if safe is None or reason == "budget":
+                # the first failure is the one reported (a later SQP iterate linearised
+                # around an uncertified one may well be infeasible)
+                reason = reason or fail.reason
+                if safe is None or fail.reason == "budget":
                     break
                 ok = False
             except Exception:  # a solver (or its output) must not crash the robot
-                reason = "solver_exception"
+                reason = reason or "solver_exception"
                 if safe is None:
                     break
                 ok = False
@@ -1094,6 +1125,7 @@ class TunnelMPC:
         from scipy.optimize import minimize
 
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
+        self._orient(np.asarray(path(0.0), dtype=float) - x[:2])  # the polygon solve() uses
         N, nu, W = self.N, self.robot.nu, self._W
         if w0 is None:
             w0 = np.zeros((N, W))

@@ -19,7 +19,7 @@ __all__ = ["ControllerParams"]
 
 @dataclass(frozen=True)
 class ControllerParams:
-    """All tuning parameters of the controller; defaults are the paper's Table I.
+    r"""All tuning parameters of the controller; defaults are the paper's Table I.
 
     Attributes
     ----------
@@ -31,6 +31,10 @@ class ControllerParams:
         Kernel triangle size for the star hulls.
     make_convex : bool
         Replace star obstacles by their convex hull when allowed.
+    p0_fraction : float
+        :math:`f \in (0, 1]`: the initial reference set is :math:`B(p, f\rho)\cap\mathcal
+        F^\rho` and the MPC's tunnel radius is :math:`\min(\rho - \varepsilon, f\rho)`
+        (design change, see :class:`tunnelqp.controller.TunnelController`).
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
@@ -52,6 +56,9 @@ class ControllerParams:
         workspace) or any other qpsolvers backend name.
     max_iterations : int
         Real-time iterations per step (1 = pure RTI).
+    cold_iterations : int
+        SQP iterations allowed at a step without a previous MPC solution (first step, after a
+        fallback); see :class:`tunnelqp.mpc.TunnelMPC`.
     workspace_budget, path_budget, mpc_budget : float
         Per-stage time budgets [s]; their sum must stay below ``dt``.
     """
@@ -61,6 +68,7 @@ class ControllerParams:
     rho_min: float | None = None
     epsilon: float = 0.3
     make_convex: bool = True
+    p0_fraction: float = 0.9
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0
@@ -73,6 +81,7 @@ class ControllerParams:
     facets: int = 16
     solver: str = "daqp"
     max_iterations: int = 1
+    cold_iterations: int = 3
     workspace_budget: float = 0.02
     path_budget: float = 0.005
     mpc_budget: float = 0.02
@@ -116,6 +125,10 @@ class ControllerParams:
             if v < 0:
                 raise bad(name, "must be >= 0")
             object.__setattr__(self, name, v)
+        v = real("p0_fraction")
+        if not 0 < v <= 1:
+            raise bad("p0_fraction", "must lie in (0, 1]")
+        object.__setattr__(self, "p0_fraction", v)
         if not self.gamma < 1:
             raise bad("gamma", "must lie in (0, 1)")
         if self.rho_min is not None:
@@ -123,7 +136,7 @@ class ControllerParams:
             if not 0 < rho_min <= self.rho0:
                 raise bad("rho_min", "must lie in (0, rho0]")
             object.__setattr__(self, "rho_min", rho_min)
-        for name in ("N", "degree", "facets", "max_iterations"):
+        for name in ("N", "degree", "facets", "max_iterations", "cold_iterations"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
                 raise bad(name, "must be an integer >= 1")

@@ -347,9 +347,12 @@ class ReferencePath:
     s : ndarray, shape (m,)
         Path coordinate of each sample, increasing, ``s[0] == 0``, ``s[-1] == N``.
     poly : PathPolynomial
-        :math:`\hat r(s)` with :math:`\hat r(0) = r_0` exactly.
+        :math:`\hat r(s)` with :math:`\hat r(0) = r_0` exactly, for :math:`0 \le s \le`
+        ``poly.N``; ``poly.N == N`` except for a shortened path.  The MPC takes ``poly.N`` as
+        its bound :math:`s_{max}`.
     epsilon : float
-        Guaranteed upper bound of :math:`\max_{s\in[0,N]} \|\hat r(s) - r(s)\|`.
+        Guaranteed upper bound of :math:`\|\hat r(s) - r(s)\|` for :math:`0 \le s \le`
+        ``poly.N``.
     rho : float
         Clearance of the path from the obstacles.
     e_max : float
@@ -358,8 +361,9 @@ class ReferencePath:
         Horizon of the path coordinate.
     status : str
         ``"complete"``, ``"converged"`` (reached rg, padded), ``"truncated"`` (budget or
-        step-size floor; padded with the last point), ``"shortened"`` (cut so the fit error
-        leaves ``e_max >= 0.6 rho``; padded).
+        step-size floor; padded with the last point), ``"shortened"`` (cut at
+        :math:`s' < N` so the fit error leaves ``e_max >= max(0.6 rho, e_min)``; padded, and
+        ``poly`` is fitted on :math:`[0, s']` only: ``poly.N == s'``).
     reused : bool
         True when the previous path was buffered (shifted and extended).
     timings : dict of str to float
@@ -660,6 +664,7 @@ def reference_path(
     ds: float = 0.25,
     ds_min: float = 1e-7,
     buffer_angle: float = math.pi / 6,
+    e_min: float = 0.0,
 ) -> ReferencePath:
     r"""Receding-horizon reference path with polynomial approximation and error bound.
 
@@ -679,7 +684,8 @@ def reference_path(
     The path is fitted by :class:`PathPolynomial` (``degree``, fit samples at
     ``FIT_SAMPLES_PER_UNIT`` per unit of s) and ``epsilon`` is the guaranteed error bound of
     :func:`fit_error_bound`; :math:`e_{max} = \rho - \epsilon`.  If
-    :math:`e_{max} < 0.6\rho` the fit is redone with more samples, then lower degrees, and as a
+    :math:`e_{max} < \max(0.6\rho, e_{min})` the fit is redone with more samples, then lower
+    degrees, and as a
     last resort the path is shortened (cut at :math:`s' < N` and padded) until it passes;
     ``fit_status`` and ``status`` say what happened.
 
@@ -700,6 +706,10 @@ def reference_path(
     buffer_angle : float
         Largest angle between a reused segment and the current field (``pi`` disables the
         check, giving the paper's rule).
+    e_min : float
+        Smallest acceptable :math:`e_{max}`, in :math:`[0, \rho]`.  The controller passes
+        :math:`\|r_0 - p\|`, so that the MPC's trivial solution is feasible in the tunnel
+        (the constant path :math:`r(s) = r_0`, the last resort, has :math:`\epsilon = 0`).
 
     Returns
     -------
@@ -718,6 +728,8 @@ def reference_path(
                     ("ds_min", ds_min)):
         if not np.isfinite(v) or v <= 0:
             raise InvalidParameterError(f"reference_path: {name}={v!r} must be finite and > 0")
+    if not (np.isfinite(e_min) and 0.0 <= e_min <= rho):
+        raise InvalidParameterError(f"reference_path: e_min={e_min!r} must lie in [0, rho={rho}]")
     if ds > 1:
         raise InvalidParameterError(f"reference_path: ds={ds!r} must be <= 1")
     if isinstance(degree, bool) or int(degree) != degree or degree < 1:
@@ -753,7 +765,7 @@ def reference_path(
 
     # ---- fit with a guaranteed error bound
     t0 = time.perf_counter()
-    target = E_MAX_FRACTION * rho
+    target = max(E_MAX_FRACTION * rho, float(e_min))
     margin = 0.05 * rho  # discretisation share of epsilon (grid refined when needed)
     fit_status = "ok"
     poly, eps = _fit(sv, pts, r0, N, degree, FIT_SAMPLES_PER_UNIT, margin)
@@ -783,11 +795,14 @@ def reference_path(
                     poly = PathPolynomial.from_factored(r0, np.zeros((degree, 2)), N)
                     eps = fit_error_bound(poly, sv, pts)
                     break
+                # fitted on its own domain [0, s_cut]: padding the cut path with its end
+                # point and fitting over [0, N] put a kink into the fit (an error that does
+                # not shrink with rho), so at small rho the path was cut down to nothing and
+                # the robot stood still for good (measured: static_rho, jittered starts)
                 sc, pc = _cut(sv, pts, s_cut)
-                sc, pc = np.r_[sc, N], np.vstack([pc, pc[-1]])
-                poly, eps = _fit(sc, pc, r0, N, degree, 4 * FIT_SAMPLES_PER_UNIT, margin)
+                poly, eps = _fit(sc, pc, r0, s_cut, degree, 4 * FIT_SAMPLES_PER_UNIT, margin)
                 if rho - eps >= target:
-                    sv, pts = sc, pc
+                    sv, pts = np.r_[sc, N], np.vstack([pc, pc[-1]])
             fit_status = "shortened"
             status = "shortened"
     timings["fit"] = time.perf_counter() - t0
