@@ -1007,6 +1007,14 @@ def _filled(geoms: np.ndarray) -> np.ndarray:
     return shapely.orient_polygons(shapely.polygons(shapely.get_exterior_ring(geoms)))
 
 
+def _parts(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``shapely.get_parts(arr, return_index=True)``, without the call when every item is a
+    Polygon already (the common case)."""
+    if (shapely.get_type_id(arr) == 3).all():
+        return arr, np.arange(len(arr))
+    return shapely.get_parts(arr, return_index=True)
+
+
 def _ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flat exterior-ring coordinates (closed rings) and per-ring offsets."""
     rings = shapely.get_exterior_ring(polys)
@@ -1417,7 +1425,7 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     arr = _as_polygon_array(polygons)
     r0 = _point(r0, "r0")
     rg = _point(rg, "rg")
-    parts, pidx = shapely.get_parts(arr, return_index=True)
+    parts, pidx = _parts(arr)
     own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
     holes = shapely.get_num_interior_rings(parts)
@@ -2052,10 +2060,14 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     if len(arr) == 0:
         return StarWorld((), float(rho), r0, rg, "complete", "", (),
                          {"starify": time.perf_counter() - t0, "convexify": 0.0})
-    parts, pidx = shapely.get_parts(arr, return_index=True)
-    polys = _filled(parts)
+    parts, pidx = _parts(arr)
+    no_holes = not shapely.get_num_interior_rings(parts).any()
+    polys = shapely.orient_polygons(parts) if no_holes else _filled(parts)
     pts = shapely.points([r0, rg])
-    hit = shapely.intersects(parts[:, None], pts[None, :]).any(axis=1)
+    # the filled parts contain the parts: test those first, the parts only when one is hit
+    enclosed = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
+    hit = (enclosed if no_holes or not enclosed.any()
+           else shapely.intersects(parts[:, None], pts[None, :]).any(axis=1))
     if hit.any():
         i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
         raise InvalidParameterError(f"r0 or rg lies inside obstacle {i}")
@@ -2064,7 +2076,8 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     hi = np.maximum(xy.max(axis=0), np.maximum(r0, rg))
     ext = float(max(hi - lo)) + 1.0
     box = shapely.box(*(lo - 2 * ext), *(hi + 2 * ext))
-    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
+    distinct = r0[0] != rg[0] or r0[1] != rg[1]
+    seg = shapely.linestrings(np.stack([r0, rg])) if distinct else shapely.Point(r0)
     scene = _Scene(polys, own_in[pidx], xy, off, _convex_flags(xy, off, 1e-12),
                    np.stack([_angle_extents(xy, off, float(r0[0]), float(r0[1])),
                              _angle_extents(xy, off, float(rg[0]), float(rg[1]))]), box, r0, rg,
@@ -2089,7 +2102,6 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0},
                        cluster_cache=cache_out)
 
-    enclosed = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
     if enclosed.any():
         i = int(own_in[pidx[np.flatnonzero(enclosed)[0]]])
         return fallback(f"no admissible kernel for cluster [{i}]: it encloses r0 or rg")
@@ -2110,6 +2122,8 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                     if time.perf_counter() - t0 > budget:
                         return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
                                         "cluster-and-starify")
+            if len(stars) == 1:  # one star obstacle: nothing to merge
+                break
             sp = np.array([s[0] for s in stars], dtype=object)
             pairs = shapely.STRtree(sp).query(sp, predicate="intersects")
             pairs = pairs[:, pairs[0] < pairs[1]]
