@@ -614,10 +614,12 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
                 pby = B[j, 1]
                 pax, pay = _ray_hit(cx, cy, ux, uy, A[(i - 1) % na, 0], A[(i - 1) % na, 1],
                                     A[i % na, 0], A[i % na, 1])
-            ra = math.hypot(pax - cx, pay - cy)
-            rb = math.hypot(pbx - cx, pby - cy)
-            tol = 1e-12 * (ra + rb)
-            s = 1 if ra - rb > tol else (-1 if rb - ra > tol else 0)
+            # radii compared squared: ra - rb > 1e-12 (ra + rb) iff
+            # ra^2 - rb^2 > 1e-12 (ra + rb)^2 = 1e-12 (ra^2 + rb^2 + 2 sqrt(ra^2 rb^2))
+            ra2 = (pax - cx) * (pax - cx) + (pay - cy) * (pay - cy)
+            rb2 = (pbx - cx) * (pbx - cx) + (pby - cy) * (pby - cy)
+            tol = 1e-12 * (ra2 + rb2 + 2.0 * math.sqrt(ra2 * rb2))
+            s = 1 if ra2 - rb2 > tol else (-1 if rb2 - ra2 > tol else 0)
         else:
             s = first_s
         if started and prev_s * s < 0:
@@ -2110,6 +2112,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
     try:
         while True:
+            # star obstacles computed in this round; the others were kept unchanged from the
+            # previous round, where every pair of them was tested (disjoint)
+            fresh = np.array([st is None for st in stars], dtype=bool)
             for k, C in enumerate(clusters):
                 if stars[k] is None:
                     ck = tuple(sorted(pkeys[i] for i in C))
@@ -2125,8 +2130,10 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
             if len(stars) == 1:  # one star obstacle: nothing to merge
                 break
             sp = np.array([s[0] for s in stars], dtype=object)
-            pairs = shapely.STRtree(sp).query(sp, predicate="intersects")
-            pairs = pairs[:, pairs[0] < pairs[1]]
+            new_idx = np.flatnonzero(fresh)
+            pairs = shapely.STRtree(sp).query(sp[new_idx], predicate="intersects")
+            pairs[0] = new_idx[pairs[0]]
+            pairs = pairs[:, pairs[0] != pairs[1]]
             if pairs.shape[1] == 0:
                 break
             groups = _groups(len(clusters), pairs)

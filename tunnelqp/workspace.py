@@ -115,12 +115,12 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
     if len(dilated) == 0:
         return goal.copy(), False
     g = shapely.Point(goal)
-    if shapely.distance(dilated, g).min() > margin:
+    d_all = shapely.distance(dilated, g)
+    if d_all.min() > margin:
         return goal.copy(), False
     # Only the obstacles within radius R of the goal are united: if the nearest free point of
     # their union lies within R and is free of all obstacles, it is the nearest point of F^rho
     # (the others do not meet B(goal, R)); otherwise R grows.
-    d_all = shapely.distance(dilated, g)
     inside = dilated[d_all <= margin]
     R = float(shapely.distance(shapely.boundary(inside), g).max()) + 4.0 * margin
     for k in range(6):
