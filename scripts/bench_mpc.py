@@ -7,9 +7,12 @@ r"""Benchmark of TunnelMPC: solve time per backend, gap to an SLSQP reference, c
    (RTI) objective and the best SLSQP solution of the same nonlinear problem.
 2. Condensed vs sparse formulation (``formulation``): the linearisations of a closed-loop
    run solved in both forms by DAQP and OSQP (solver time only, solutions compared).
-3. Closed loop on the paper's scenes (``corridor``, ``static``) with the full controller
-   (MPC backend DAQP), one real-time iteration versus iterated to convergence
-   (``max_iterations=100``, ``mpc_budget=0.15``).  The fixed closed-loop performance
+3. Closed loop on the paper's scenes (``static`` and its four Fig. 3 variants, ``corridor``),
+   each from its own start and from ``--jitters`` starts moved by up to 10 cm / 0.2 rad
+   (seeded), with the full controller (MPC backend DAQP), one real-time iteration versus
+   iterated to convergence (``max_iterations=100``, ``mpc_budget=0.15``).  A single run is
+   chaotic (which way round an obstacle, when to turn back), so the ensemble is compared:
+   the mean and median of ``rel`` over the runs both reach.  The closed-loop performance
    measures are the time to goal T_g and the integrated distance to goal
    :math:`J_d = \sum_k \Delta t\,\|p_k - p_g\|`
    (lower is better; continuous, unlike T_g which moves in steps of dt, 1.9 % of 10.6 s),
@@ -19,7 +22,7 @@ r"""Benchmark of TunnelMPC: solve time per backend, gap to an SLSQP reference, c
 Timings are wall-clock on a shared machine: noisy.
 
 Usage: python scripts/bench_mpc.py [--steps 300] [--robot unicycle] [--json FILE]
-       [--skip-closed-loop]
+       [--skip-closed-loop] [--jitters 3]
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ import argparse
 import json
 import sys
 import time
+from typing import Any
 
 import numpy as np
 import qpsolvers
@@ -213,13 +217,17 @@ def formulation(robot_name: str, steps: int, e_max: float) -> dict:
     return out
 
 
-def closed_loop_run(scene: str, iterations: int, budget: float) -> dict:
-    """One full-controller run of a built-in scene; the measures of the module docstring."""
+PAPER_SCENES = ("static", "static_rho", "static_hull", "static_external", "static_goal",
+                "corridor")
+
+
+def closed_loop_run(scene: Any, iterations: int, budget: float) -> dict:
+    """One full-controller run of a scene (name or Scenario); the measures of the docstring."""
     from tunnelqp.controller import TunnelController
     from tunnelqp.scenarios import load_scenario
     from tunnelqp.simulation import simulate
 
-    sc = load_scenario(scene)
+    sc = load_scenario(scene) if isinstance(scene, str) else scene
     prm = sc.controller_params().replace(max_iterations=iterations, mpc_budget=budget,
                                          solver="daqp")
     res = simulate(sc, TunnelController(sc.robot, prm), keep_infos=True)
@@ -232,19 +240,49 @@ def closed_loop_run(scene: str, iterations: int, budget: float) -> dict:
             "fallbacks": int(res.fallbacks), "iterations_median": float(np.median(its))}
 
 
-def closed_loop() -> dict:
-    out = {}
-    for scene in ("corridor", "static"):
-        one = closed_loop_run(scene, 1, 0.02)
-        conv = closed_loop_run(scene, 100, 0.15)
-        rel = {k: ((one[k] - conv[k]) / abs(conv[k]) if one[k] is not None
-                   and conv[k] is not None else None) for k in ("time_to_goal", "J_d")}
-        out[scene] = {"one_iteration": one, "converged": conv, "rel": rel}
-        for label, r in (("1 iteration", one), ("converged", conv)):
-            print(f"{scene:9s} {label:12s} {r['status']:8s} T_g {r['time_to_goal']}  "
-                  f"J_d {r['J_d']:.3f}  rate {r['rate_cost']:.1f}  fallbacks {r['fallbacks']}  "
-                  f"iterations median {r['iterations_median']}")
-        print(f"{scene:9s} rel T_g {rel['time_to_goal']}  rel J_d {rel['J_d']}")
+def closed_loop(jitters: int = 3, seed: int = 0) -> dict:
+    """One iteration vs converged on the paper's scenes, each from its start and from
+    ``jitters`` starts moved by up to 10 cm and 0.2 rad (seeded): a single run is chaotic
+    (which side of an obstacle, when to turn back), so the ensemble is what is compared."""
+    import dataclasses
+
+    from tunnelqp.scenarios import load_scenario
+
+    rng = np.random.default_rng(seed)
+    out: dict[str, Any] = {"runs": []}
+    rels = []
+    for scene in PAPER_SCENES:
+        base = load_scenario(scene)
+        for k in range(jitters + 1):
+            x0 = base.x0.copy()
+            if k:
+                x0[:2] += rng.uniform(-0.1, 0.1, 2)
+                if x0.size > 2:
+                    x0[2] += rng.uniform(-0.2, 0.2)
+            sc = dataclasses.replace(base, x0=x0)
+            one = closed_loop_run(sc, 1, 0.02)
+            conv = closed_loop_run(sc, 100, 0.15)
+            both = one["status"] == conv["status"] == "reached"
+            rel = (one["J_d"] - conv["J_d"]) / conv["J_d"] if both else None
+            if rel is not None:
+                rels.append(rel)
+            out["runs"].append({"scene": scene, "start": k, "x0": x0.tolist(),
+                                "one_iteration": one, "converged": conv, "rel_J_d": rel})
+            print(f"{scene:16s} start {k}  1 iteration {one['status']:8s} T_g "
+                  f"{one['time_to_goal']}  J_d {one['J_d']:7.3f} | converged "
+                  f"{conv['status']:8s} T_g {conv['time_to_goal']}  J_d {conv['J_d']:7.3f}"
+                  f" (iterations median {conv['iterations_median']}) | rel J_d "
+                  f"{'-' if rel is None else f'{rel:+.4f}'}")
+    r = np.asarray(rels)
+    n_runs = len(out["runs"])
+    out["summary"] = {"runs": n_runs, "both_reached": int(r.size),
+                      "rel_J_d_mean": float(r.mean()) if r.size else None,
+                      "rel_J_d_median": float(np.median(r)) if r.size else None,
+                      "rel_J_d_max": float(r.max()) if r.size else None,
+                      "rel_J_d_min": float(r.min()) if r.size else None}
+    print(f"closed loop: {r.size}/{n_runs} runs reached by both; rel J_d (1 iteration vs "
+          f"converged) mean {r.mean():+.4f}, median {np.median(r):+.4f}, max {r.max():+.4f}, "
+          f"min {r.min():+.4f}")
     return out
 
 
@@ -255,6 +293,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--e-max", type=float, default=0.2)
     ap.add_argument("--json", default=None)
     ap.add_argument("--skip-closed-loop", action="store_true")
+    ap.add_argument("--jitters", type=int, default=3,
+                    help="perturbed starts per scene in the closed-loop comparison")
     a = ap.parse_args(argv)
     configs = {"daqp-persistent": {"solver": "daqp"}, "osqp-persistent": {"solver": "osqp"},
                "clarabel-socp": {"tunnel": "socp"}}
@@ -267,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
               f"fallbacks {r['fallbacks']}/{r['steps']}  gap vs SLSQP median "
               f"{r['rel_gap_vs_slsqp_median']}  max {r['rel_gap_vs_slsqp_max']}")
     form = formulation(a.robot, a.steps, a.e_max)
-    closed = {} if a.skip_closed_loop else closed_loop()
+    closed = {} if a.skip_closed_loop else closed_loop(a.jitters)
     if a.json:
         with open(a.json, "w") as fh:
             json.dump({"robot": a.robot, "N": N, "dt": DT, "results": out,

@@ -29,7 +29,9 @@ def _segments_outside(samples, world):
 def _fine_deviation(path, per_unit=4000):
     # epsilon bounds the fit on the polynomial's own domain (shorter for a shortened path)
     assert 0 < path.poly.N <= path.N
-    assert path.poly.N == path.N or path.status == "shortened"
+    assert path.poly.N == path.N or path.status in ("shortened", "converged")
+    if path.status == "converged" and path.poly.N < path.N:  # fitted up to where rg is reached
+        assert np.hypot(*(path.samples[-1] - path(path.poly.N))) <= 1e-9
     grid = np.linspace(0.0, path.poly.N, int(per_unit * path.poly.N) + 1)
     return float(np.max(np.linalg.norm(path.poly(grid) - path(grid), axis=1)))
 
@@ -175,13 +177,18 @@ def test_sharp_turn_reports_its_true_error():
 
 
 def test_poor_fit_is_refit_or_shortened_never_returned():
-    # a long horizon with many turns cannot be fitted by degree 10: the path is shortened
+    # a long horizon with many turns cannot be fitted by degree 6: the path is shortened
+    # (a path that reaches rg is fitted only up to there, which may be enough)
+    shortened = 0
     for seed in range(15):
         rng = np.random.default_rng(400 + seed)
         w = random_star_world(rng, 8)
         rp = reference_path(w, w.r0, w.rg, dp_max=0.5, N=60.0, degree=6, budget=1.0)
         _check_path(rp, w, w.r0, 60.0)
-        assert rp.status == "shortened" and rp.fit_status == "shortened"
+        assert rp.status in ("shortened", "converged")
+        assert (rp.fit_status == "shortened") == (rp.status == "shortened")
+        shortened += rp.status == "shortened"
+    assert shortened >= 5
 
 
 def test_budget_truncates_and_pads():

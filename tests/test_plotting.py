@@ -128,9 +128,11 @@ def check_step_axes(ax, sc, info, result=None):
     assert tunnel.get_linestyle() == "--" and _is_color(tunnel.get_color(), "tunnel")
     xy = np.asarray(tunnel.get_xydata())
     xy = xy[np.isfinite(xy).all(axis=1)]
-    curve = shapely.LineString(info.path.poly(np.linspace(0, info.path.N, 400)))
+    curve = shapely.LineString(info.path.poly(np.linspace(0, info.path.poly.N, 400)))
     d = shapely.distance(curve, shapely.points(xy))
-    assert np.all(np.abs(d - info.path.e_max) < 0.02 * info.path.e_max + 1e-3)
+    e_max = info.e_max if np.isfinite(getattr(info, "e_max", np.nan)) else info.path.e_max
+    assert e_max <= info.path.e_max
+    assert np.all(np.abs(d - e_max) < 0.02 * e_max + 1e-3)
     # green path through the samples, dotted prediction through x_pred
     (path,) = _by_gid(ax, "path")
     np.testing.assert_allclose(path.get_xydata(), info.path.samples)

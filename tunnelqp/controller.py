@@ -28,7 +28,7 @@ __all__ = ["ControllerParams", "StepInfo", "TunnelController"]
 
 @dataclass(frozen=True, eq=False)
 class StepInfo:
-    """Everything one controller step computed.
+    r"""Everything one controller step computed.
 
     Attributes
     ----------
@@ -52,6 +52,9 @@ class StepInfo:
         Stage statuses (``workspace``, ``path``, ``mpc``).
     timings : dict of str to float
         Wall time in seconds per stage (``workspace``, ``path``, ``mpc``, ``total``).
+    e_max : float
+        Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
+        did not run).
     """
 
     t: float
@@ -65,6 +68,7 @@ class StepInfo:
     status: str
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    e_max: float = float("nan")
 
     @property
     def fallback(self) -> bool:
@@ -294,6 +298,7 @@ class TunnelController:
                 "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
             },
             timings=timings,
+            e_max=float(e_max),
         )
         return u, info
 

@@ -45,6 +45,8 @@ FIT_SAMPLES_PER_UNIT = 5
 ERROR_GRID_PER_UNIT = 32
 #: Minimum tunnel radius accepted without refitting, as a fraction of rho.
 E_MAX_FRACTION = 0.6
+#: Shortest domain [0, s'] of a fitted polynomial (a cut or converged path), in units of s.
+MIN_FIT_DOMAIN = 0.05
 
 
 # ---------------------------------------------------------------- Chebyshev kernels (numba)
@@ -348,8 +350,9 @@ class ReferencePath:
         Path coordinate of each sample, increasing, ``s[0] == 0``, ``s[-1] == N``.
     poly : PathPolynomial
         :math:`\hat r(s)` with :math:`\hat r(0) = r_0` exactly, for :math:`0 \le s \le`
-        ``poly.N``; ``poly.N == N`` except for a shortened path.  The MPC takes ``poly.N`` as
-        its bound :math:`s_{max}`.
+        ``poly.N``; ``poly.N == N`` except for a shortened path and a path that reaches
+        :math:`r_g` at :math:`s_g < N` (fitted on :math:`[0, \max(s_g, 0.05)]`).  The MPC takes
+        ``poly.N`` as its bound :math:`s_{max}`.
     epsilon : float
         Guaranteed upper bound of :math:`\|\hat r(s) - r(s)\|` for :math:`0 \le s \le`
         ``poly.N``.
@@ -768,13 +771,21 @@ def reference_path(
     target = max(E_MAX_FRACTION * rho, float(e_min))
     margin = 0.05 * rho  # discretisation share of epsilon (grid refined when needed)
     fit_status = "ok"
-    poly, eps = _fit(sv, pts, r0, N, degree, FIT_SAMPLES_PER_UNIT, margin)
+    # A path that reaches rg at s_g < N is fitted on [0, s_g] (floor MIN_FIT_DOMAIN): fitted
+    # over [0, N], the kink at rg put an error of up to epsilon into r_hat near the goal, so
+    # the MPC steered to r_hat(N), up to ~4 cm from rg, and circled about the goal instead of
+    # reaching it (measured: corridor and static_goal, perturbed starts).
+    n_fit = N
+    if status == "converged" and sv.size > 1 and sv[-2] < N:
+        n_fit = min(N, max(float(sv[-2]), MIN_FIT_DOMAIN))
+    sv_fit, pts_fit = (sv, pts) if n_fit >= N else _cut(sv, pts, n_fit)
+    poly, eps = _fit(sv_fit, pts_fit, r0, n_fit, degree, FIT_SAMPLES_PER_UNIT, margin)
     if rho - eps < target:
         best = (eps, poly, degree)
         candidates = [(degree, 4 * FIT_SAMPLES_PER_UNIT)]
         candidates += [(d, 4 * FIT_SAMPLES_PER_UNIT) for d in range(degree - 2, 2, -2)]
         for d, per_unit in candidates:
-            pl, e = _fit(sv, pts, r0, N, d, per_unit, margin)
+            pl, e = _fit(sv_fit, pts_fit, r0, n_fit, d, per_unit, margin)
             if e < best[0]:
                 best = (e, pl, d)
             if rho - e >= target:
@@ -783,12 +794,12 @@ def reference_path(
         if rho - eps >= target:
             fit_status = "more_samples" if deg_used == degree else f"degree={deg_used}"
         else:
-            s_cut = N
+            s_cut = n_fit
             while rho - eps < target:
                 s_cut *= 0.7
                 # a path shorter than 1/20 of a step is no better than none, and the cuts
                 # stop when the budget is spent: the constant path r(s) = r0 is exact
-                if s_cut < 0.05 or time.perf_counter() - tic > budget:
+                if s_cut < MIN_FIT_DOMAIN or time.perf_counter() - tic > budget:
                     s_cut = 0.0
                 if s_cut == 0.0:
                     sv, pts = np.array([0.0, N]), np.vstack([r0, r0])

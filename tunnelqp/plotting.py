@@ -411,7 +411,9 @@ def plot_step(
         (ln,) = ax.plot(path.samples[:, 0], path.samples[:, 1], "-", color=COLORS["path"],
                         lw=1.6, zorder=3)
         ln.set_gid("path")
-        xy = _lines_xy(tunnel_boundary(path.poly, path.poly.N, path.e_max))
+        e_max = getattr(info, "e_max", math.nan)  # the radius the MPC used
+        e_max = e_max if math.isfinite(e_max) else path.e_max
+        xy = _lines_xy(tunnel_boundary(path.poly, path.poly.N, e_max))
         if xy.shape[0]:
             (tn,) = ax.plot(xy[:, 0], xy[:, 1], "--", color=COLORS["tunnel"], lw=1.0, zorder=3)
             tn.set_gid("tunnel")

@@ -108,7 +108,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
                     if _float_or_none(v) is not None},
         "reason": str(reason),
         "s_N": _float_or_none(s_N),
-        "e_max": _float_or_none(_get(path, "e_max")),
+        # the tunnel radius the MPC used (the controller's capped one), else the path's
+        "e_max": _float_or_none(_get(info, "e_max")) or _float_or_none(_get(path, "e_max")),
         "epsilon": _float_or_none(_get(path, "epsilon")),
         "certified": None if certified is None else bool(certified),
         "world_status": None if _get(world, "status") is None else str(_get(world, "status")),
