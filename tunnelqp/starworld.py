@@ -1505,6 +1505,22 @@ def _component_labels(n, a, b):
     return parent
 
 
+def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None) -> np.ndarray:
+    """Pairs (2, m) of distinct indices ``i < j`` whose geometries intersect; with ``fresh``
+    (boolean mask) only the pairs with at least one fresh member.
+
+    Bounding-box candidates from an STRtree, then one vectorised ``intersects`` over the
+    candidate pairs: the same pairs as ``tree.query(geoms, predicate="intersects")`` without
+    preparing every query geometry and testing each pair twice."""
+    a, b = shapely.STRtree(geoms).query(geoms)
+    keep = a < b
+    if fresh is not None:
+        keep &= fresh[a] | fresh[b]
+    a, b = a[keep], b[keep]
+    hit = shapely.intersects(geoms[a], geoms[b])
+    return np.stack([a[hit], b[hit]])
+
+
 def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
     """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
     labels = _component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
@@ -2107,8 +2123,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     if enclosed.any():
         i = int(own_in[pidx[np.flatnonzero(enclosed)[0]]])
         return fallback(f"no admissible kernel for cluster [{i}]: it encloses r0 or rg")
-    tree = shapely.STRtree(polys)
-    clusters = _groups(len(polys), tree.query(polys, predicate="intersects"))
+    clusters = _groups(len(polys), _intersecting_pairs(polys))
     stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
     try:
         while True:
@@ -2130,10 +2145,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
             if len(stars) == 1:  # one star obstacle: nothing to merge
                 break
             sp = np.array([s[0] for s in stars], dtype=object)
-            new_idx = np.flatnonzero(fresh)
-            pairs = shapely.STRtree(sp).query(sp[new_idx], predicate="intersects")
-            pairs[0] = new_idx[pairs[0]]
-            pairs = pairs[:, pairs[0] != pairs[1]]
+            pairs = _intersecting_pairs(sp, fresh)
             if pairs.shape[1] == 0:
                 break
             groups = _groups(len(clusters), pairs)
