@@ -282,14 +282,34 @@ def _ring_kernel(xy):
 
 
 @numba.njit(cache=True)
-def _hull_into(P, out, w):
-    """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
-    ``out[w:]``; returns the new write position.  Collinear points are dropped."""
+def _lex_order(P, order):
+    """Indices of the points ``P`` sorted by x, then y, ties by index (the order of a stable
+    sort by y followed by a stable sort by x), written into ``order[:len(P)]``.
+
+    Insertion sort for short inputs (no allocation), two stable merge sorts otherwise."""
     m = P.shape[0]
-    o1 = np.argsort(P[:, 1], kind="mergesort")
-    o2 = np.argsort(P[o1, 0], kind="mergesort")
-    order = o1[o2]
-    H = np.empty((2 * m + 1, 2))
+    if m > 24:
+        o1 = np.argsort(P[:, 1], kind="mergesort")
+        o2 = np.argsort(P[o1, 0], kind="mergesort")
+        order[:m] = o1[o2]
+        return
+    for i in range(m):
+        x = P[i, 0]
+        y = P[i, 1]
+        j = i
+        while j > 0 and (P[order[j - 1], 0] > x
+                         or (P[order[j - 1], 0] == x and P[order[j - 1], 1] > y)):
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+
+
+@numba.njit(cache=True)
+def _hull_buf(P, out, w, H, order):
+    """:func:`_hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
+    ``order`` (>= m entries), so that many small hulls allocate nothing."""
+    m = P.shape[0]
+    _lex_order(P, order)
     k = 0
     for i in range(m):
         px = P[order[i], 0]
@@ -314,6 +334,14 @@ def _hull_into(P, out, w):
         out[w + i, 0] = H[i, 0]
         out[w + i, 1] = H[i, 1]
     return w + k
+
+
+@numba.njit(cache=True)
+def _hull_into(P, out, w):
+    """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
+    ``out[w:]``; returns the new write position.  Collinear points are dropped."""
+    m = P.shape[0]
+    return _hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
 
 
 #: Relative error bound of the float orientation determinant (Shewchuk's ccwerrboundA).
@@ -428,7 +456,7 @@ def _k_left_of(K, ax, ay, bx, by, strict):
 
 
 @numba.njit(cache=True)
-def _run_pieces_into(xy, s, m, K, out, roff, w, r):
+def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     r"""Pieces covering :math:`\bigcup_e \mathrm{conv}(K\cup e)` over all edges of the closed
     CCW ring ``xy[s:s + m + 1]`` (non-convex), written into ``out``/``roff``.
 
@@ -486,7 +514,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r):
             v = s + (start + t + q) % m
             buf[nk + q, 0] = xy[v, 0]
             buf[nk + q, 1] = xy[v, 1]
-        w = _hull_into(buf[:nk + L], out, w)
+        w = _hull_buf(buf[:nk + L], out, w, H, order)
         r += 1
         roff[r] = w
         t = e
@@ -514,6 +542,11 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
     w = 0
     r = 0
     buf = np.empty((nk + 2, 2))
+    m_max = 0
+    for i in range(n):
+        m_max = max(m_max, offsets[i + 1] - offsets[i] - 1)
+    H = np.empty((2 * (m_max + nk + 1) + 1, 2))  # hull scratch shared by every piece
+    order = np.empty(m_max + nk + 1, dtype=np.int64)
     for i in range(n):
         s = offsets[i]
         m = offsets[i + 1] - s - 1
@@ -521,12 +554,12 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
             P = np.empty((m + nk, 2))
             P[:m] = xy[s:s + m]
             P[m:] = K
-            w = _hull_into(P, out, w)
+            w = _hull_buf(P, out, w, H, order)
             r += 1
             roff[r] = w
             continue
         if all_edges:
-            w, r = _run_pieces_into(xy, s, m, K, out, roff, w, r)
+            w, r = _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order)
             continue
         buf[:nk] = K
         for j in range(m):
@@ -547,7 +580,7 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
                 buf[nk, 1] = ay
                 buf[nk + 1, 0] = ax + dx
                 buf[nk + 1, 1] = ay + dy
-                w = _hull_into(buf, out, w)
+                w = _hull_buf(buf, out, w, H, order)
                 r += 1
                 roff[r] = w
     return out[:w], roff[:r + 1]
