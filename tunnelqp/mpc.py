@@ -31,10 +31,15 @@ is never infeasible there.
 (Before, the safe guess was used directly; its linearisation has slowed down and, at
 :math:`v = 0`, cannot see turning, and the one-iteration objective at such steps was 40-80 %
 worse than the converged one.  Measured on the ``static`` scene at the same states: per-step
-gap of one iteration vs converged now mean 0.06 %, max 3.3 % (the cold first step), was mean
-3.8 %, max 82 %; closed-loop J_d gap 4.9 % -> 2.1 %, see scripts/bench_mpc.py.)
-More SQP iterations follow while ``max_iterations`` and the time ``budget`` allow; the best
-(exactly feasible, lowest exact objective) certified iterate is returned.
+gap of one iteration vs converged then mean 0.06 %, max 3.3 % (the cold first step), was mean
+3.8 %, max 82 %.)
+More SQP iterations follow while ``max_iterations`` and the time ``budget`` allow (at a cold
+step, ``cold_iterations``); the best (exactly feasible, lowest exact objective) certified
+iterate is returned.  With ``prox`` = 0.1 (was 1.0) iterated SQP converges in a median of 9
+iterations instead of 21 and one iteration is closer to the converged solution: on ``static``
+at the same states the per-step objective gap is mean 0.03 %, max 2.5 %; over the six paper
+scenes from 24 starts the closed-loop J_d of one iteration is +1.4 % (mean), +0.7 % (median)
+from the converged run's (was +2.4 % / +1.3 % with prox 1.0); scripts/bench_mpc.py.
 
 Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
 :math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP), turned each step so that one
@@ -376,7 +381,8 @@ class TunnelMPC:
     prox : float
         Weight of the proximal term :math:`\tfrac{\lambda}{2}\|w-\bar w\|^2` added to each QP
         (Levenberg-Marquardt); it vanishes at an SQP fixed point, so iterating still converges
-        to a KKT point of the nonlinear problem.
+        to a KKT point of the nonlinear problem.  Smaller is faster to converge; it keeps the
+        QP strictly convex (the dual active-set solver needs that).
     osqp_settings : dict, optional
         Overrides of the persistent OSQP workspace settings.
     daqp_settings : dict, optional
@@ -387,7 +393,7 @@ class TunnelMPC:
                  ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
                  facets: int = 16, solver: str | QPCallable = "daqp", max_iterations: int = 1,
                  cold_iterations: int = 3, budget: float = 0.02, certificate_points: int = 17,
-                 s_grid_density: int = 20, prox: float = 1.0,
+                 s_grid_density: int = 20, prox: float = 0.1,
                  osqp_settings: dict[str, Any] | None = None,
                  daqp_settings: dict[str, Any] | None = None) -> None:
         for attr in ("nx", "nu", "f", "jacobians", "u_min", "u_max", "x_min", "x_max",
@@ -1162,6 +1168,14 @@ class TunnelMPC:
         res = minimize(obj, w0, method="SLSQP", bounds=bounds,
                        constraints=[{"type": "ineq", "fun": cons}],
                        options={"maxiter": maxiter, "ftol": 1e-12})
+        if res.status == 4:
+            # "inequality constraints incompatible": SLSQP's linearisation fails at some
+            # degenerate points (several polygon facets active at once); restart once from
+            # a point moved slightly towards the middle of the input box
+            mid = 0.5 * (np.maximum(self._w_lo, -1e3) + np.minimum(self._w_hi, 1e3))
+            res = minimize(obj, w0 + 1e-3 * (mid - w0), method="SLSQP", bounds=bounds,
+                           constraints=[{"type": "ineq", "fun": cons}],
+                           options={"maxiter": maxiter, "ftol": 1e-12})
         wr = np.clip(res.x, self._w_lo, self._w_hi)
         feas = bool(np.min(cons(wr)) >= -1e-6)
         # status 8 ("positive directional derivative in line search") is SLSQP stalling at
