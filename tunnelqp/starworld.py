@@ -1226,19 +1226,27 @@ def _box_polygon(box) -> shapely.Polygon:
     return shapely.box(*b)
 
 
+def _fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """The box's bounds and, per exclusion point, the fans' base radius (1.05 x the distance
+    to the farthest box corner)."""
+    b = np.asarray(box.bounds)
+    corners = np.array([[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]])
+    return b, [1.05 * float(np.hypot(*(corners - x).T).max()) for x in X]
+
+
 def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.Polygon,
-                         clip: bool = True, half_plane: np.ndarray | None = None):
+                         clip: bool = True, half_plane: np.ndarray | None = None,
+                         radii: tuple[np.ndarray, list[float]] | None = None):
     """Admissible kernel: the intersection over the exclusion points of their gap fans
     (:func:`_gap_rings`), clipped to ``box`` when ``clip`` (else it reaches a little beyond
     it).  One overlay for two exclusion points instead of one difference per point.
     ``half_plane = (qx, qy, nx, ny)`` (not containing the first exclusion point) restricts the
-    result to ``n . (p - q) >= 0``, cut from the first point's fans without an overlay."""
-    b = np.asarray(box.bounds)
-    corners = np.array([[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]])
+    result to ``n . (p - q) >= 0``, cut from the first point's fans without an overlay.
+    ``radii``: :func:`_fan_radii` of ``box`` and ``X``, when the caller has it already."""
+    b, rbases = _fan_radii(box, X) if radii is None else radii
     hp = np.zeros(4) if half_plane is None else np.asarray(half_plane, dtype=float)
     AK = None
-    for e, x in zip(ext, X, strict=True):
-        rbase = 1.05 * float(np.hypot(*(corners - x).T).max())
+    for e, x, rbase in zip(ext, X, rbases, strict=True):
         status, rxy, roff = _gap_rings(np.ascontiguousarray(e[:, 0]),
                                        np.ascontiguousarray(e[:, 1]), float(x[0]), float(x[1]),
                                        rbase, hp)
@@ -1558,11 +1566,10 @@ def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
     """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
     labels = _component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
                                np.ascontiguousarray(pairs[1], dtype=np.int64))
-    order = np.argsort(labels, kind="stable")
-    cuts = np.flatnonzero(np.diff(labels[order])) + 1
-    comps = [c.tolist() for c in np.split(order, cuts)]
-    comps.sort(key=lambda c: c[0])
-    return comps
+    comps: dict[int, list[int]] = {}  # label = smallest member: insertion order is sorted
+    for i, lab in enumerate(labels.tolist()):
+        comps.setdefault(lab, []).append(i)
+    return list(comps.values())
 
 
 class _Failure(Exception):
@@ -1589,6 +1596,9 @@ class _Scene:
     in_strip: np.ndarray | None = None  # per part: meets the strip (computed once, on demand)
     bounds: np.ndarray | None = None  # per part: (xmin, ymin, xmax, ymax), on demand
     kernels: dict = field(default_factory=dict)  # part -> kernel vertices (_ring_kernel)
+    X: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))  # rows r0, rg
+    distinct: bool = True  # r0 != rg
+    radii: tuple | None = None  # _fan_radii(box, X)
 
 
 def _part_ring(scene: _Scene, i: int) -> np.ndarray:
@@ -1650,7 +1660,7 @@ def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
     Hysteresis: the side of the previous step's reference point of the same cluster is kept
     unless the other detour is shorter by more than :data:`SIDE_HYSTERESIS`.
     """
-    if np.all(scene.r0 == scene.rg):
+    if not scene.distinct:
         return 0
     meets, d_left, d_right = _side_detours(sub_xy, scene.r0, scene.rg)
     if not meets:
@@ -1932,17 +1942,17 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     if quick is not None:
         return quick
     ext = scene.ext[:, C]
-    X = np.stack([scene.r0, scene.rg])
+    X = scene.X
     full: list = []
 
     def get_AK():
         if not full:
-            full.append(_kernel_from_extents(ext, X, scene.box, clip=False))
+            full.append(_kernel_from_extents(ext, X, scene.box, clip=False, radii=scene.radii))
         return full[0]
 
     # on the preferred side the half-plane is cut from r0's fans: one overlay (fans of r0 and
     # of rg); the whole kernel only when no point on that side fits
-    AKh = (_kernel_from_extents(ext, X, scene.box, clip=False,
+    AKh = (_kernel_from_extents(ext, X, scene.box, clip=False, radii=scene.radii,
                                 half_plane=_half_plane(scene, side)) if side != 0 else None)
     if AKh is None or AKh.is_empty or AKh.area <= 0:
         AK = get_AK()
@@ -1971,7 +1981,7 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
         return None
     if shapely.distance(scene.seg, shapely.Point(xr)) <= 0.1 * scene.epsilon:
         return None
-    if np.any(scene.r0 != scene.rg):
+    if scene.distinct:
         sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C])
         side = _preferred_side(scene, C, sub_xy)
         if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
@@ -2133,7 +2143,8 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                    np.stack([_angle_extents(xy, off, float(r0[0]), float(r0[1])),
                              _angle_extents(xy, off, float(rg[0]), float(rg[1]))]), box, r0, rg,
                    pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng,
-                   [])
+                   [], X=np.stack([r0, rg]), distinct=distinct)
+    scene.radii = _fan_radii(box, scene.X)
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
         for o in previous.obstacles:
@@ -2206,20 +2217,31 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                      {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
 
 
-def _segment_distances(P: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Euclidean distances of the points ``P`` (n, 2) to the segment [a, b], by the same formula
-    as GEOS's point-to-segment distance (projection parameter r clamped to the end points,
-    else the cross product over the length), without building geometries."""
-    dx, dy = float(b[0] - a[0]), float(b[1] - a[1])
-    ex, ey = P[:, 0] - a[0], P[:, 1] - a[1]
-    if dx == 0.0 and dy == 0.0:
-        return np.hypot(ex, ey)
+@numba.njit(cache=True)
+def _segment_distances_nb(P, ax, ay, bx, by):
+    """Distances of the points ``P`` (n, 2) to the segment [a, b] by GEOS's point-to-segment
+    formula (projection parameter r clamped to the end points, else the cross product over
+    the length), without building geometries."""
+    n = P.shape[0]
+    out = np.empty(n)
+    dx = bx - ax
+    dy = by - ay
     len2 = dx * dx + dy * dy
-    r = (ex * dx + ey * dy) / len2
-    s = ((a[1] - P[:, 1]) * dx - (a[0] - P[:, 0]) * dy) / len2
-    d = np.abs(s) * math.sqrt(len2)
-    d = np.where(r <= 0.0, np.hypot(ex, ey), d)
-    return np.where(r >= 1.0, np.hypot(P[:, 0] - b[0], P[:, 1] - b[1]), d)
+    for i in range(n):
+        ex = P[i, 0] - ax
+        ey = P[i, 1] - ay
+        if len2 == 0.0:
+            out[i] = math.hypot(ex, ey)
+            continue
+        r = (ex * dx + ey * dy) / len2
+        if r <= 0.0:
+            out[i] = math.hypot(ex, ey)
+        elif r >= 1.0:
+            out[i] = math.hypot(P[i, 0] - bx, P[i, 1] - by)
+        else:
+            sv = ((ay - P[i, 1]) * dx - (ax - P[i, 0]) * dy) / len2
+            out[i] = abs(sv) * math.sqrt(len2)
+    return out
 
 
 def _on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:
@@ -2228,8 +2250,9 @@ def _on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: 
     condition (no x_r on l(r0, rg)) does not hold."""
     if not obstacles:
         return ""
-    on = np.flatnonzero(_segment_distances(np.array([o.xr for o in obstacles], dtype=float),
-                                           r0, rg) <= 1e-9 * max(1.0, float(np.abs(r0).max())))
+    d = _segment_distances_nb(np.array([o.xr for o in obstacles], dtype=float),
+                              float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1]))
+    on = np.flatnonzero(d <= 1e-9 * max(1.0, abs(float(r0[0])), abs(float(r0[1]))))
     if on.size == 0:
         return ""
     return (f"reference point of obstacle(s) {on.tolist()} on l(r0, rg): convergence to rg "
@@ -2251,6 +2274,7 @@ def _warmup() -> None:
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
     _hull_rings(sq, off)
+    _segment_distances_nb(sq, 0.0, 0.0, 1.0, 1.0)
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
                np.array([0.0, 0.1, 0.0, 1.0]))
