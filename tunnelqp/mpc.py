@@ -39,7 +39,8 @@ iterate is returned.  With ``prox`` = 0.1 (was 1.0) iterated SQP converges in a 
 iterations instead of 21 and one iteration is closer to the converged solution: on ``static``
 at the same states the per-step objective gap is mean 0.03 %, max 2.5 %; over the six paper
 scenes from 24 starts the closed-loop J_d of one iteration is +1.4 % (mean), +0.7 % (median)
-from the converged run's (was +2.4 % / +1.3 % with prox 1.0); scripts/bench_mpc.py.
+from the converged run's (was +2.4 % / +1.3 % with prox 1.0), and +0.2 % / +0.15 % with
+``cold_iterations`` = 10 (was 3); scripts/bench_mpc.py.
 
 Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
 :math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP), turned each step so that one
@@ -371,7 +372,8 @@ class TunnelMPC:
         the usual initialisation of real-time iteration.  From the stand-still guess one QP
         starts about one step late (linearised at :math:`v = 0`), and the closed loop keeps
         that lag: on ``static_goal`` the one-iteration run arrived 0.4 s late (J_d +11 %);
-        with 3 cold iterations it matches the converged run.  The budget still applies.
+        with cold iterations it matches the converged run.  Default 10: iterated SQP needs a
+        median of 9 (3 were not enough from some starts).  The budget still applies.
     budget : float
         Wall-time budget per ``solve`` [s].
     certificate_points : int
@@ -392,7 +394,7 @@ class TunnelMPC:
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
                  ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
                  facets: int = 16, solver: str | QPCallable = "daqp", max_iterations: int = 1,
-                 cold_iterations: int = 3, budget: float = 0.02, certificate_points: int = 17,
+                 cold_iterations: int = 10, budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 0.1,
                  osqp_settings: dict[str, Any] | None = None,
                  daqp_settings: dict[str, Any] | None = None) -> None:

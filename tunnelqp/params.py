@@ -81,7 +81,7 @@ class ControllerParams:
     facets: int = 16
     solver: str = "daqp"
     max_iterations: int = 1
-    cold_iterations: int = 3
+    cold_iterations: int = 10
     workspace_budget: float = 0.02
     path_budget: float = 0.005
     mpc_budget: float = 0.02
