@@ -93,7 +93,8 @@ class StarWorld:
         ``rg`` is its projection onto F^rho rather than the goal itself.
     dilated_keys : tuple
         One hashable key per entry of ``dilated`` identifying the input obstacle and rho it was
-        built from (WKB of the input polygon, rho); empty for hand-built worlds.  Reuse tests
+        built from (exact identity key of the input polygon: its coordinate bytes, or its WKB
+        for polygons with holes and multipolygons; rho); empty for hand-built worlds.  Reuse tests
         compare keys instead of geometries.
     dilation_cache : dict
         ``key -> rho-dilated polygon`` for this step's inputs: the next step buffers only the
@@ -288,10 +289,28 @@ def _lex_order(P, order):
 
     Insertion sort for short inputs (no allocation), two stable merge sorts otherwise."""
     m = P.shape[0]
-    if m > 24:
-        o1 = np.argsort(P[:, 1], kind="mergesort")
-        o2 = np.argsort(P[o1, 0], kind="mergesort")
-        order[:m] = o1[o2]
+    if m > 24:  # one stable sort by x, then each run of equal x stably by y
+        o = np.argsort(P[:, 0], kind="mergesort")
+        i = 0
+        while i < m:
+            j = i + 1
+            x = P[o[i], 0]
+            while j < m and P[o[j], 0] == x:
+                j += 1
+            if j - i > 32:
+                run = o[i:j].copy()
+                o[i:j] = run[np.argsort(P[run, 1], kind="mergesort")]
+            else:
+                for q in range(i + 1, j):
+                    v = o[q]
+                    y = P[v, 1]
+                    r = q
+                    while r > i and P[o[r - 1], 1] > y:
+                        o[r] = o[r - 1]
+                        r -= 1
+                    o[r] = v
+            i = j
+        order[:m] = o
         return
     for i in range(m):
         x = P[i, 0]
@@ -390,9 +409,8 @@ def _hull_rings(xy, offsets):
         s = offsets[i]
         m = offsets[i + 1] - s - 1
         P = xy[s:s + m]
-        o1 = np.argsort(P[:, 1], kind="mergesort")
-        o2 = np.argsort(P[o1, 0], kind="mergesort")
-        order = o1[o2]
+        order = np.empty(m, dtype=np.int64)
+        _lex_order(P, order)
         H = np.empty((2 * m + 1, 2))
         k = 0
         good = m >= 3
@@ -1847,7 +1865,7 @@ def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
         # the envelope is sorted by angle about xr: when its closed ring passes the radial
         # check it is counter-clockwise and the polygon is returned as built
         if _ring_star_ok(np.concatenate([env, env[:1]]), xr):
-            return shapely.Polygon(env)
+            return shapely.polygons(env)  # = shapely.Polygon(env), cheaper
         star = shapely.Polygon(env)
         if is_strictly_starshaped(star, xr):
             return star

@@ -57,8 +57,34 @@ def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
     return _as_polygon_array(_collect(obstacles, t), "obstacles")
 
 
+def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
+    """One exact identity key per geometry: for a 2-D Polygon without holes the bytes of its
+    exterior coordinates (tagged ``b"P"``), else its WKB (tagged ``b"W"``).  Two geometries
+    get the same key iff they have the same type, rings and coordinates, as with WKB, but
+    the common case costs one ``get_coordinates`` call instead of a WKB writer."""
+    n = len(geoms)
+    if n == 0:
+        return []
+    simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
+              & ~shapely.has_z(geoms))
+    xy, idx = shapely.get_coordinates(geoms[simple], return_index=True)
+    off = np.zeros(int(simple.sum()) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(idx, minlength=len(off) - 1), out=off[1:])
+    buf = np.ascontiguousarray(xy, dtype=np.float64).tobytes()
+    bounds = (16 * off).tolist()
+    keys: list[bytes] = []
+    j = 0
+    for i, ok in enumerate(simple.tolist()):
+        if ok:
+            keys.append(b"P" + buf[bounds[j]:bounds[j + 1]])
+            j += 1
+        else:
+            keys.append(b"W" + shapely.to_wkb(geoms[i]))
+    return keys
+
+
 def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) -> np.ndarray:
-    """``conservative_buffer(base, rho)``, taking the polygons whose (WKB, rho) is in ``cache``
+    """``conservative_buffer(base, rho)``, taking the polygons whose (key, rho) is in ``cache``
     from it (the previous step's dilations) and buffering only the others in one call."""
     out = np.empty(len(base), dtype=object)
     miss = []
@@ -248,7 +274,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     goal = _point(goal, "goal")
     raw = _as_polygon_array(_collect(obstacles, t), "obstacles", known=np.ones(len(obstacles),
                                                                                  bool))
-    wkbs = list(shapely.to_wkb(raw)) if len(raw) else []
+    wkbs = _geometry_keys(raw)
     dcache = previous.dilation_cache if previous is not None else {}
     seen = {k[0] for k in dcache}
     base = _as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs])
