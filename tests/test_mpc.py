@@ -426,3 +426,40 @@ def test_infeasible_shifted_guess_has_feasible_safe_guess(robot: Robot) -> None:
         check_returned(robot, x, sol2, new, e_max)
         check_returned(robot, x, mpc.solve(x, sol.u, new, e_max), new, e_max)
     assert n_infeasible >= 10
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_cold_steps_iterate_and_warm_steps_do_not(robot: Robot) -> None:
+    """Without a previous solution up to cold_iterations SQP iterations run (a lower objective
+    than one QP); with one, a single real-time iteration."""
+    rng = np.random.default_rng(50)
+    one = TunnelMPC(robot, N=N, dt=DT, budget=1.0, cold_iterations=1)
+    cold = TunnelMPC(robot, N=N, dt=DT, budget=1.0, cold_iterations=10)
+    better = worse = 0
+    for _ in range(30):
+        p = rng.uniform(-2, 2, 2)
+        e_max = rng.uniform(0.15, 0.4)
+        path = random_path(rng, p, robot.dp_max(DT))
+        x = random_state(robot, rng, p)
+        one.reset()
+        cold.reset()
+        a = one.solve(x, None, path, e_max)
+        b = cold.solve(x, None, path, e_max)
+        check_returned(robot, x, b, path, e_max)
+        assert a.iterations == 1 and 1 <= b.iterations <= 10
+        moves = min(np.hypot(*(a.x_pred[1, :2] - p)), np.hypot(*(b.x_pred[1, :2] - p))) > 0
+        if a.found and b.found and moves:  # (standing still, both turn in place instead)
+            # (the best iterate is chosen by convexified-tunnel violation first, then cost, so
+            # an iterate that is certified but slightly outside the polygon can lose)
+            better += b.cost < a.cost - 1e-6 * abs(a.cost)
+            worse += b.cost > a.cost + 1e-6 * abs(a.cost)
+        # the next step is warm: one iteration
+        x1 = robot.f(x, b.u, DT)
+        c = cold.solve(x1, b.u, path, e_max) if b.found else None
+        if c is not None and c.fallback_reason is None:
+            assert c.iterations <= 2  # one RTI (+ one around the safe guess if it failed)
+    assert better >= 5  # iterating the cold step matters
+    if not isinstance(robot, Bicycle):
+        assert worse <= 1
+    # (on the bicycle the full-step SQP is not monotone from the stand-still guess: about as
+    # many cold steps end on a costlier certified iterate as on a cheaper one)
