@@ -1703,13 +1703,38 @@ def _half_plane(scene: _Scene, side: int) -> np.ndarray:
     return np.array([q[0], q[1], n[0], n[1]])
 
 
-def _candidate_sets(scene: _Scene, C: list[int], get_AK, AKh, side: int):
+def _largest_piece(region, members: np.ndarray, strip=None) -> np.ndarray:
+    """The largest-area piece among ``region`` intersected with each member (minus ``strip``
+    when given), as a one-element array (empty when no piece has positive area); ties go to
+    the first member.  Members are visited by decreasing area and the search stops at the
+    first whose own area is below the best piece's (the piece is a subset of the member):
+    the same piece as ``argmax(area(...))`` over all members, with fewer overlays."""
+    am = shapely.area(members)
+    best_a, best_i, best = 0.0, -1, None
+    for i in np.argsort(-am, kind="stable").tolist():
+        if am[i] < best_a:
+            break
+        g = shapely.intersection(region, members[i])
+        if strip is not None:
+            g = shapely.difference(g, strip)
+        a = float(shapely.area(g))
+        if a > best_a or (a == best_a and a > 0.0 and i < best_i):
+            best_a, best_i, best = a, i, g
+    if best is None:
+        return np.empty(0, dtype=object)
+    return np.array([best], dtype=object)
+
+
+def _candidate_sets(scene: _Scene, C: list[int], get_AK, AKh, side: int,
+                    largest_only: bool = False):
     """Selection sets for the kernel centre, in order of preference (lazily), each an array of
     polygonal geometries searched together, and whether they avoid the line l(r0, rg).
 
     Preferred side first (:func:`_preferred_side`; ``AKh`` is the admissible kernel already
     cut to that side), then either side (``get_AK()``, computed only when needed) minus a strip
-    around the segment, then without the strip.
+    around the segment, then without the strip.  With ``largest_only`` (the caller only uses
+    the largest-area piece of a set: no previous centre to search near) the member overlays
+    are reduced to that piece by :func:`_largest_piece`.
     """
     kern = None
     if len(C) == 1 and not scene.convex[C[0]]:
@@ -1724,16 +1749,25 @@ def _candidate_sets(scene: _Scene, C: list[int], get_AK, AKh, side: int):
     if side != 0 and AKh is not None and not AKh.is_empty:
         if kern is not None:
             yield np.array([shapely.intersection(AKh, kern)], dtype=object), True
-        yield shapely.intersection(AKh, members), True
+        yield (_largest_piece(AKh, members) if largest_only
+               else shapely.intersection(AKh, members)), True
         yield np.array([AKh], dtype=object), True
     AK = get_AK()
-    inner = None if kern is None else np.array([AK.intersection(kern)], dtype=object)
-    inside = shapely.intersection(AK, members)
     whole = np.array([AK], dtype=object)
-    for S in (inner, inside, whole):
-        if S is not None:
-            yield shapely.difference(S, scene.strip), True
-    yield inside, False
+    if kern is not None:
+        yield shapely.difference(np.array([AK.intersection(kern)], dtype=object),
+                                 scene.strip), True
+    inside = None
+    if largest_only:
+        yield _largest_piece(AK, members, scene.strip), True
+    else:
+        inside = shapely.intersection(AK, members)
+        yield shapely.difference(inside, scene.strip), True
+    yield shapely.difference(whole, scene.strip), True
+    if largest_only:
+        yield _largest_piece(AK, members), False
+    else:
+        yield inside, False
     yield whole, False
 
 
@@ -1803,7 +1837,7 @@ def _select_centre(scene: _Scene, C: list[int], get_AK, AKh, prev_xr, side: int
         got = _member_centre(scene, C, get_AK(), d_full, True)
         if got is not None:
             return got
-    for S, stripped in _candidate_sets(scene, C, get_AK, AKh, side):
+    for S, stripped in _candidate_sets(scene, C, get_AK, AKh, side, prev_pt is None):
         S = S[~shapely.is_empty(S)]
         if len(S) == 0:
             continue
@@ -1864,8 +1898,10 @@ def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
     if len(env) >= 3:
         # the envelope is sorted by angle about xr: when its closed ring passes the radial
         # check it is counter-clockwise and the polygon is returned as built
-        if _ring_star_ok(np.concatenate([env, env[:1]]), xr):
-            return shapely.polygons(env)  # = shapely.Polygon(env), cheaper
+        ring = np.concatenate([env, env[:1]])
+        if _ring_star_ok(ring, xr):  # = shapely.Polygon(env), built the cheapest way
+            return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
+                                             (np.array([0, len(ring)]), np.array([0, 1])))[0]
         star = shapely.Polygon(env)
         if is_strictly_starshaped(star, xr):
             return star
