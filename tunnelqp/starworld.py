@@ -1248,8 +1248,10 @@ def _fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[fl
     """The box's bounds and, per exclusion point, the fans' base radius (1.05 x the distance
     to the farthest box corner)."""
     b = np.asarray(box.bounds)
-    corners = np.array([[b[0], b[1]], [b[2], b[1]], [b[2], b[3]], [b[0], b[3]]])
-    return b, [1.05 * float(np.hypot(*(corners - x).T).max()) for x in X]
+    x0, y0, x1, y1 = b.tolist()
+    return b, [1.05 * max(math.hypot(cx - px, cy - py)
+                          for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+               for px, py in X.tolist()]
 
 
 def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.Polygon,
