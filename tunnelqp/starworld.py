@@ -1207,7 +1207,13 @@ def polygon_kernel(polygon) -> shapely.Polygon:
     if p.geom_type != "Polygon" or len(p.interiors) > 0:
         return shapely.Polygon()
     p = shapely.orient_polygons(p)
-    ring = np.ascontiguousarray(shapely.get_coordinates(p.exterior), dtype=np.float64)
+    return _kernel_of_ring(np.ascontiguousarray(shapely.get_coordinates(p.exterior),
+                                                dtype=np.float64))
+
+
+def _kernel_of_ring(ring: np.ndarray) -> shapely.Geometry:
+    """Kernel polygon of the simple polygon bounded by the closed CCW ``ring`` (empty polygon
+    when the kernel is empty); the tail of :func:`polygon_kernel`."""
     kv = _ring_kernel(ring)
     if len(kv) < 3:
         return shapely.Polygon()
@@ -1509,19 +1515,29 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
         ok = _star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
         for k in np.flatnonzero(ok):
             res[ci[k]] = [StarObstacle(Pc[k], cen[k].copy(), (int(own[ci[k]]),), False)]
-    for i in range(len(parts)):
-        if res[i] is not None:
-            continue
+    # the others: hole-free ones oriented and their rings taken in one call each
+    rest = [i for i in range(len(parts)) if res[i] is None]
+    hf = [i for i in rest if holes[i] == 0]
+    oriented, rings = {}, {}
+    if hf:
+        Pfs = shapely.orient_polygons(parts[hf])
+        fxy, foff = _ring_arrays(Pfs)
+        for k, i in enumerate(hf):
+            oriented[i] = Pfs[k]
+            rings[i] = fxy[foff[k]:foff[k + 1]]
+    areas = shapely.area(parts)
+    for i in rest:
         P = parts[i]
-        scale = math.sqrt(P.area)
+        scale = math.sqrt(float(areas[i]))
         tol = 1e-3 * scale
         members = (int(own[i]),)
         if holes[i] == 0:
-            Pf = shapely.orient_polygons(P)
-            kern = polygon_kernel(Pf)
-            if not kern.is_empty and kern.area > 1e-10 * P.area:
+            Pf = oriented[i]
+            # polygon_kernel(Pf) without re-validating a validated, oriented, hole-free part
+            kern = _kernel_of_ring(rings[i])
+            if not kern.is_empty and kern.area > 1e-10 * float(areas[i]):
                 xr = _interior_point_off_segment(kern, seg, 1e-3 * scale, tol)
-                if is_strictly_starshaped(Pf, xr):
+                if _ring_star_ok(rings[i], xr):  # = is_strictly_starshaped(Pf, xr)
                     res[i] = [StarObstacle(Pf, xr, members, False)]
                     continue
         pieces = shapely.orient_polygons(_convex_pieces(P))
