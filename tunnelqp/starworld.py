@@ -860,11 +860,27 @@ def _side_detours(xy, r0, rg):
     if (xy[:, 0].max() < min(r0[0], rg[0]) or xy[:, 0].min() > max(r0[0], rg[0])
             or xy[:, 1].max() < min(r0[1], rg[1]) or xy[:, 1].min() > max(r0[1], rg[1])):
         return False, 0.0, 0.0
-    hull = np.empty((2 * xy.shape[0] + 2, 2))
-    k = _hull_into(xy, hull, 0)  # closed CCW ring, k - 1 distinct vertices
     dx = rg[0] - r0[0]
     dy = rg[1] - r0[1]
     L = math.hypot(dx, dy)
+    if L > 0.0:
+        # every point clearly on one side of the line through r0 and rg: H is too, so it
+        # cannot meet the segment (margin 1e-9 of the scale, far above rounding); no hull
+        lo = math.inf
+        hi = -math.inf
+        scale = 0.0
+        for i in range(xy.shape[0]):
+            ex = xy[i, 0] - r0[0]
+            ey = xy[i, 1] - r0[1]
+            c = dx * ey - dy * ex
+            lo = min(lo, c)
+            hi = max(hi, c)
+            scale = max(scale, abs(ex) + abs(ey))
+        tol = 1e-9 * L * (scale + L)
+        if lo > tol or hi < -tol:
+            return False, 0.0, 0.0
+    hull = np.empty((2 * xy.shape[0] + 2, 2))
+    k = _hull_into(xy, hull, 0)  # closed CCW ring, k - 1 distinct vertices
     # Cyrus-Beck: clip the segment r0 + t (rg - r0), t in [0, 1], against H's inner half-planes
     t_lo = 0.0
     t_hi = 1.0
