@@ -198,6 +198,23 @@ def _angle_extents(xy, offsets, px, py):
 
 
 @numba.njit(cache=True)
+def _scene_kernels(xy, offsets, r0x, r0y, rgx, rgy):
+    """Per-scene arrays in one call: convexity flags of the rings (:func:`_convex_flags`,
+    rtol 1e-12), their angular extents seen from r0 and from rg (:func:`_angle_extents`,
+    shape (2, n, 2)) and the bounds (xmin, ymin, xmax, ymax) of all vertices."""
+    n = offsets.shape[0] - 1
+    ext = np.empty((2, n, 2))
+    ext[0] = _angle_extents(xy, offsets, r0x, r0y)
+    ext[1] = _angle_extents(xy, offsets, rgx, rgy)
+    bnd = np.empty(4)
+    bnd[0] = xy[:, 0].min()
+    bnd[1] = xy[:, 1].min()
+    bnd[2] = xy[:, 0].max()
+    bnd[3] = xy[:, 1].max()
+    return _convex_flags(xy, offsets, 1e-12), ext, bnd
+
+
+@numba.njit(cache=True)
 def _convex_flags(xy, offsets, rtol):
     """True for each closed ring whose turns all have the same sign (up to ``rtol``)."""
     n = offsets.shape[0] - 1
@@ -2221,17 +2238,18 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
         raise InvalidParameterError(f"r0 or rg lies inside obstacle {i}")
     xy, off = _ring_arrays(polys)
-    lo = np.minimum(xy.min(axis=0), np.minimum(r0, rg))
-    hi = np.maximum(xy.max(axis=0), np.maximum(r0, rg))
-    ext = float(max(hi - lo)) + 1.0
-    box = shapely.box(*(lo - 2 * ext), *(hi + 2 * ext))
-    distinct = r0[0] != rg[0] or r0[1] != rg[1]
-    seg = shapely.linestrings(np.stack([r0, rg])) if distinct else shapely.Point(r0)
-    scene = _Scene(polys, own_in[pidx], xy, off, _convex_flags(xy, off, 1e-12),
-                   np.stack([_angle_extents(xy, off, float(r0[0]), float(r0[1])),
-                             _angle_extents(xy, off, float(rg[0]), float(rg[1]))]), box, r0, rg,
+    r0x, r0y, rgx, rgy = float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1])
+    convex, ext_r, bnd = _scene_kernels(xy, off, r0x, r0y, rgx, rgy)
+    lo_x, lo_y = min(bnd[0], r0x, rgx), min(bnd[1], r0y, rgy)
+    hi_x, hi_y = max(bnd[2], r0x, rgx), max(bnd[3], r0y, rgy)
+    ext = max(hi_x - lo_x, hi_y - lo_y) + 1.0
+    box = shapely.box(lo_x - 2 * ext, lo_y - 2 * ext, hi_x + 2 * ext, hi_y + 2 * ext)
+    distinct = r0x != rgx or r0y != rgy
+    X = np.stack([r0, rg])
+    seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
+    scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
                    pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng,
-                   [], X=np.stack([r0, rg]), distinct=distinct)
+                   [], X=X, distinct=distinct)
     scene.radii = _fan_radii(box, scene.X)
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
@@ -2353,6 +2371,7 @@ def _warmup() -> None:
     off = np.array([0, 5], dtype=np.int64)
     _angle_extents(sq, off, 2.0, 2.0)
     _convex_flags(sq, off, 1e-12)
+    _scene_kernels(sq, off, 2.0, 2.0, 3.0, 3.0)
     _ring_kernel(sq)
     _star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
     _star_hull_rings(sq, off, np.array([True]), sq[:3] * 0.1 + 0.4)
