@@ -2040,8 +2040,10 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
     """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
     Cs = np.asarray(C)
-    sub_off = np.concatenate([[0], np.cumsum(np.diff(scene.offsets)[Cs])]).astype(np.int64)
-    sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in Cs])
+    sub_off = np.zeros(len(Cs) + 1, dtype=np.int64)
+    np.cumsum(scene.offsets[Cs + 1] - scene.offsets[Cs], out=sub_off[1:])
+    sub_xy = (_part_ring(scene, C[0]) if len(C) == 1 else
+              np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C]))
     side = _preferred_side(scene, C, sub_xy)
     quick = _common_kernel_star(scene, C, side, prev_xr)
     if quick is not None:
