@@ -1111,27 +1111,34 @@ def _ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(xy, dtype=np.float64), offsets
 
 
-def _as_polygon_array(polygons, what: str = "polygons", known=None) -> np.ndarray:
+def _as_polygon_array(polygons, what: str = "polygons", known=None,
+                      types_checked: bool = False) -> np.ndarray:
     """Validate a sequence of shapely polygonal geometries and return an object array.
 
     ``known`` (boolean mask, optional) marks items already validated in an earlier call (same
     geometry): only their type is checked again, not validity, finiteness and area.
+    ``types_checked``: ``polygons`` is the object array an earlier call returned (types
+    checked there), so only the validity checks run.
     """
-    arr = np.empty(len(polygons), dtype=object)
-    for i, g in enumerate(polygons):
-        arr[i] = g
+    if types_checked:
+        arr = polygons
+    else:
+        arr = np.empty(len(polygons), dtype=object)
+        for i, g in enumerate(polygons):
+            arr[i] = g
     if len(arr) == 0:
         return arr
-    ok = shapely.is_geometry(arr)
-    if not ok.all():
-        i = int(np.flatnonzero(~ok)[0])
-        raise InvalidObstacleError(f"{what}[{i}] is not a shapely geometry: {arr[i]!r}")
-    tid = shapely.get_type_id(arr)
-    bad = (tid != 3) & (tid != 6)
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise InvalidObstacleError(
-            f"{what}[{i}] must be a Polygon or MultiPolygon, got {arr[i].geom_type}")
+    if not types_checked:
+        ok = shapely.is_geometry(arr)
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            raise InvalidObstacleError(f"{what}[{i}] is not a shapely geometry: {arr[i]!r}")
+        tid = shapely.get_type_id(arr)
+        bad = (tid != 3) & (tid != 6)
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InvalidObstacleError(
+                f"{what}[{i}] must be a Polygon or MultiPolygon, got {arr[i].geom_type}")
     idx = np.arange(len(arr)) if known is None else np.flatnonzero(~np.asarray(known, bool))
     if len(idx) == 0:
         return arr
@@ -2104,7 +2111,8 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
     polys_out = list(polys_out)
     convexified = [False] * len(polys_out)
     sp = np.array(polys_out, dtype=object)
-    tree = shapely.STRtree(sp)  # bounding boxes are invariant under convexification
+    # bounding boxes are invariant under convexification; one star obstacle meets no other
+    tree = shapely.STRtree(sp) if len(sp) > 1 else None
     todo = np.flatnonzero(~np.asarray(convex, dtype=bool)) if convex is not None else \
         np.arange(len(sp))
     if len(todo) == 0:
@@ -2124,13 +2132,15 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
         H = hulls[k]
         if h_area[k] <= p_area[k] * (1 + 1e-12):
             continue
-        shapely.prepare(H)
         if shapely.intersects(H, pts).any():
             continue
-        cand = tree.query(H)
-        cand = cand[cand != k]
-        if len(cand) and shapely.intersects(H, sp[cand]).any():
-            continue
+        if tree is not None:
+            cand = tree.query(H)
+            cand = cand[cand != k]
+            if len(cand):
+                shapely.prepare(H)  # worth it only for polygon tests
+                if shapely.intersects(H, sp[cand]).any():
+                    continue
         polys_out[k] = H
         sp[k] = H
         convexified[k] = True

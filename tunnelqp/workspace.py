@@ -277,7 +277,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     wkbs = _geometry_keys(raw)
     dcache = previous.dilation_cache if previous is not None else {}
     seen = {k[0] for k in dcache}
-    base = _as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs])
+    base = _as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs],
+                             types_checked=True)
     margin = _margin(base, p, goal)
     pp = shapely.Point(p)
     d_base = shapely.distance(base, pp) if len(base) else np.zeros(0)
