@@ -456,7 +456,7 @@ def test_workspace_cases_from_real_runs():
     areas = sorted(_patch_area(p) for p in p0)
     r = plotting.P0_FRACTION * runs[0][0].controller_params().rho0
     assert areas[0] < 0.95 * math.pi * r**2  # the squeezed start: only part of its ball
-    assert areas[1] > 0.99 * math.pi * r**2  # the free position: the whole ball B(p, rho/2)
+    assert areas[1] > 0.99 * math.pi * r**2  # the free position: the whole ball B(p, f rho)
 
 
 def test_omnidirectional_robot_points_along_its_velocity():

@@ -13,7 +13,7 @@ The colour code follows the captions of the paper's Fig. 3 and Fig. 4:
 - travelled path: solid black line (dashed in the Fig. 3 panels, as in the paper);
 - goal p_g: black star; start: open square;
 - guiding vector field: blue arrows;
-- initial reference set P0 = B(p, rho/2) ∩ F^rho (our workspace's design change): green region.
+- initial reference set P0 = B(p, f rho) ∩ F^rho (f = ``p0_fraction``, our design change): green.
 
 Every artist carries a ``gid`` (``"obstacle"``, ``"dilated"``, ``"star"``, ``"reference_point"``,
 ``"path"``, ``"tunnel"``, ``"prediction"``, ``"last_reference"``, ``"robot"``, ``"travelled"``,
@@ -41,6 +41,7 @@ from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.path import Path as MplPath
 
 from tunnelqp.errors import TunnelQPError
+from tunnelqp.params import ControllerParams
 
 __all__ = [
     "COLORS",
@@ -280,9 +281,9 @@ def _lines_xy(geom) -> np.ndarray:
     return np.insert(coords, breaks, np.nan, axis=0)
 
 
-#: Radius of the initial reference set as a fraction of rho (tunnelqp.workspace's design
-#: change; the paper uses the whole ball, fraction 1).
-P0_FRACTION = 0.5
+#: Default radius of the initial reference set as a fraction of rho: the controller's
+#: ``ControllerParams.p0_fraction`` (our design change; the paper uses the whole ball, 1).
+P0_FRACTION = ControllerParams().p0_fraction
 
 
 def initial_reference_set(p, rho: float, dilated, fraction: float = P0_FRACTION) -> Any:
@@ -290,7 +291,7 @@ def initial_reference_set(p, rho: float, dilated, fraction: float = P0_FRACTION)
 
     :math:`\mathcal{F}^\rho` is the plane minus the rho-dilated obstacles ``dilated``
     (:math:`\mathcal{O}^\rho`, as in ``StarWorld.dilated``); :math:`f` is ``fraction``
-    (0.5 in :func:`tunnelqp.workspace.modify_workspace`, 1 in the paper).
+    (``ControllerParams.p0_fraction``, 0.9 by default; 1 in the paper).
     """
     if not 0.0 < fraction <= 1.0:
         raise ValueError(f"fraction must lie in (0, 1], got {fraction!r}")
@@ -616,8 +617,8 @@ def plot_workspace_cases(
     :math:`\mathcal{O}^\star` (red) of the first control step, the guiding field (blue arrows),
     the reference path from :math:`r^0` (green), the closed-loop robot path (dashed black) from
     the start (square) to the goal (star).  Panel (a) also shows the initial reference set
-    :math:`\mathcal{P}^0 = B(p, f\rho) \cap \mathcal{F}^\rho` (green; f = ``P0_FRACTION``,
-    our workspace's design change) for the start position and for ``extra_position`` (default:
+    :math:`\mathcal{P}^0 = B(p, f\rho) \cap \mathcal{F}^\rho` (green; f = the scene's
+    ``p0_fraction``, our design change) for the start position and for ``extra_position`` (default:
     a point whose P0 is of the other kind, see ``_default_extra_position``).
 
     Parameters
@@ -681,7 +682,9 @@ def plot_workspace_cases(
                 _, inf = ctrl.step(x, _dilated_obstacles(sc, 0.0), sc.goal, 0.0)
                 if inf.world is None:
                     continue
-                _add_regions(ax, [initial_reference_set(p, inf.rho, inf.world.dilated)], "P0",
+                P0 = initial_reference_set(p, inf.rho, inf.world.dilated,
+                                           fraction=sc.controller_params().p0_fraction)
+                _add_regions(ax, [P0], "P0",
                              facecolor=COLORS["P0"], edgecolor="k", lw=0.5, alpha=0.9, zorder=5)
                 ax.plot(p[0], p[1], "s", color="k", mfc="none", ms=5, zorder=6)
         ax.set_title(titles[k], fontsize=9)
