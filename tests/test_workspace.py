@@ -27,7 +27,7 @@ BUDGET = 1.0  # generous: these tests are about correctness, not about the 20 ms
 
 def check_references(w, obstacles, p, goal, p0_fraction=0.5):
     """r0 in P0 = B(p, f rho) ∩ F^rho with margin, rg in F^rho, rho-dilation stored."""
-    D = conservative_buffer(np.array(obstacles, dtype=object), w.rho)
+    D = conservative_buffer(np.array(obstacles, dtype=object), w.rho, method="auto")
     assert all(a.equals_exact(b, 1e-12) for a, b in zip(D, w.dilated, strict=True))
     assert np.linalg.norm(w.r0 - np.asarray(p)) <= p0_fraction * w.rho + 1e-12
     assert shapely.distance(D, shapely.Point(w.r0)).min() > 0
@@ -288,3 +288,47 @@ def test_reuse_index_follows_the_obstacles():
     w3 = modify_workspace(obs, p, goal, previous=far, budget=BUDGET)
     assert w3.status == "complete"
     assert_valid_world(w3)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_convex_minkowski_dilation_is_conservative(seed):
+    """conservative_buffer(method="auto") on convex inputs (hulls of random points, circle and
+    ellipse polygons, in both orientations) contains the exact sum A + B(0, r): every point
+    v + r u (v a vertex, u a unit vector) and the 64-segment inscribed buffer; it stays within
+    R = r / cos(3 pi / 32) of A; non-convex inputs get exactly the GEOS buffer."""
+    from tunnelqp.geometry import outer_radius_factor
+
+    rng = np.random.default_rng(seed)
+    geoms = []
+    for _ in range(12):
+        c = rng.uniform(-5, 5, 2)
+        kind = int(rng.integers(3))
+        if kind == 0:
+            g = shapely.MultiPoint(c + rng.normal(size=(int(rng.integers(3, 30)), 2))).convex_hull
+        elif kind == 1:
+            g = shapely.Point(c).buffer(rng.uniform(0.05, 2.0), quad_segs=int(rng.integers(1, 9)))
+        else:
+            g = shapely.affinity.rotate(shapely.affinity.scale(
+                shapely.Point(c).buffer(1.0), rng.uniform(0.1, 2), rng.uniform(0.1, 2)),
+                rng.uniform(0, 180))
+        if rng.random() < 0.5:
+            g = shapely.Polygon(g.exterior.coords[::-1])
+        geoms.append(g)
+    concave = shapely.Polygon([(0, 0), (3, 0), (1.5, 0.4), (3, 3), (0, 3)])
+    geoms.append(concave)
+    arr = np.array(geoms, dtype=object)
+    r = float(rng.uniform(0.01, 1.0))
+    out = conservative_buffer(arr, r, method="auto")
+    assert shapely.is_valid(out).all()
+    assert out[-1].equals_exact(conservative_buffer(concave, r), 0.0)
+    u = np.stack([np.cos(np.linspace(0, 2 * np.pi, 721)), np.sin(np.linspace(0, 2 * np.pi, 721))],
+                 axis=1)
+    R = r * outer_radius_factor()
+    for g, d in zip(geoms, out, strict=True):
+        V = shapely.get_coordinates(g)
+        P = (V[:, None, :] + r * u[None, :, :]).reshape(-1, 2)
+        assert shapely.contains_xy(d, P[:, 0], P[:, 1]).all() or \
+            shapely.covers(d, shapely.points(P)).all()
+        assert shapely.difference(shapely.buffer(g, r, quad_segs=64), d).area <= 1e-12 * d.area
+        assert shapely.distance(g, shapely.points(shapely.get_coordinates(d))).max() <= R * (
+            1 + 1e-9)

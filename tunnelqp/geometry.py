@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 import shapely
 
@@ -34,8 +35,128 @@ def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
     return 1.0 / math.cos(3.0 * math.pi / (8.0 * quad_segs))
 
 
-def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS):
+@numba.njit(cache=True)
+def _convex_minkowski_rings(xy, offsets, R, m):
+    r"""Rings of :math:`P_j \oplus Q` for the rings :math:`P_j` (closed, rows
+    ``offsets[j]:offsets[j+1]`` of ``xy``) that are strictly convex simple polygons, :math:`Q`
+    the regular ``m``-gon with vertices :math:`R(\cos 2\pi k/m, \sin 2\pi k/m)`.
+
+    The boundary of the sum of two convex polygons is their edges merged by outward normal
+    angle: at vertex :math:`v_i` of :math:`P` (counter-clockwise) with normal angles
+    :math:`\varphi_{in}\le\varphi_{out}` of its two edges the sum has the vertices
+    :math:`v_i+q_k` for the :math:`Q` vertices whose normal cones
+    :math:`[2\pi k/m-\pi/m, 2\pi k/m+\pi/m]` meet :math:`[\varphi_{in},\varphi_{out}]`, in order.
+    Returns ``(out, out_off, ok)``: closed counter-clockwise output rings, their offsets, and
+    per ring whether it was handled (``False``: a reflex or degenerate ring, for GEOS).
+    """
+    n = len(offsets) - 1
+    ok = np.zeros(n, dtype=np.bool_)
+    cap = 0
+    for j in range(n):
+        cap += 2 * (offsets[j + 1] - offsets[j]) + m + 2
+    out = np.empty((cap, 2), dtype=np.float64)
+    out_off = np.zeros(n + 1, dtype=np.int64)
+    step = 2.0 * np.pi / m
+    qx = np.empty(m)
+    qy = np.empty(m)
+    for k in range(m):
+        qx[k] = R * np.cos(k * step)
+        qy[k] = R * np.sin(k * step)
+    w = 0
+    for j in range(n):
+        s = offsets[j]
+        e = offsets[j + 1] - 1  # closed ring: last row repeats the first
+        out_off[j] = w
+        # distinct vertices (consecutive duplicates dropped)
+        cnt = 0
+        V = np.empty((e - s, 2))
+        for i in range(s, e):
+            if cnt == 0 or xy[i, 0] != V[cnt - 1, 0] or xy[i, 1] != V[cnt - 1, 1]:
+                V[cnt, 0] = xy[i, 0]
+                V[cnt, 1] = xy[i, 1]
+                cnt += 1
+        while cnt > 1 and V[cnt - 1, 0] == V[0, 0] and V[cnt - 1, 1] == V[0, 1]:
+            cnt -= 1
+        if cnt < 3:
+            out_off[j + 1] = w
+            continue
+        area = 0.0
+        for i in range(cnt):
+            a = V[i]
+            b = V[(i + 1) % cnt]
+            area += a[0] * b[1] - a[1] * b[0]
+        if not area > 0.0:  # clockwise: reverse in place
+            if area == 0.0:
+                out_off[j + 1] = w
+                continue
+            for i in range(cnt // 2):
+                tx = V[i, 0]
+                ty = V[i, 1]
+                V[i, 0] = V[cnt - 1 - i, 0]
+                V[i, 1] = V[cnt - 1 - i, 1]
+                V[cnt - 1 - i, 0] = tx
+                V[cnt - 1 - i, 1] = ty
+        # outward normal angle of edge i (from V[i] to V[i+1]) and convexity / simplicity
+        phi = np.empty(cnt)
+        good = True
+        turn = 0.0
+        for i in range(cnt):
+            dx = V[(i + 1) % cnt, 0] - V[i, 0]
+            dy = V[(i + 1) % cnt, 1] - V[i, 1]
+            phi[i] = math.atan2(-dx, dy)
+        for i in range(cnt):
+            ax = V[i, 0] - V[i - 1, 0]
+            ay = V[i, 1] - V[i - 1, 1]
+            bx = V[(i + 1) % cnt, 0] - V[i, 0]
+            by = V[(i + 1) % cnt, 1] - V[i, 1]
+            if ax * by - ay * bx <= 0.0:  # reflex or collinear: leave it to GEOS
+                good = False
+                break
+            d = phi[i] - phi[i - 1]
+            while d < 0.0:
+                d += 2.0 * np.pi
+            turn += d
+        if not good or abs(turn - 2.0 * np.pi) > 1e-6:  # not convex, or winds more than once
+            out_off[j + 1] = w
+            continue
+        w0 = w
+        for i in range(cnt):
+            a_in = phi[i - 1]
+            a_out = phi[i]
+            while a_out < a_in:
+                a_out += 2.0 * np.pi
+            c0 = np.int64(np.floor((a_in + 0.5 * step) / step))
+            c1 = np.int64(np.floor((a_out + 0.5 * step) / step))
+            for c in range(c0, c1 + 1):
+                k = c % m
+                x = V[i, 0] + qx[k]
+                y = V[i, 1] + qy[k]
+                if w > w0 and x == out[w - 1, 0] and y == out[w - 1, 1]:
+                    continue
+                out[w, 0] = x
+                out[w, 1] = y
+                w += 1
+        while w - w0 > 1 and out[w - 1, 0] == out[w0, 0] and out[w - 1, 1] == out[w0, 1]:
+            w -= 1
+        out[w, 0] = out[w0, 0]
+        out[w, 1] = out[w0, 1]
+        w += 1
+        ok[j] = True
+        out_off[j + 1] = w
+    return out[:w], out_off, ok
+
+
+def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
+                        method: str = "geos"):
     r"""Polygon(s) containing the exact Minkowski sum :math:`A \oplus \bar B(0, r)`.
+
+    ``method="geos"``: shapely's round buffer by :math:`r/\cos(3\pi/(8q))`
+    (:func:`outer_radius_factor`).  ``method="auto"``: the same for every geometry except
+    strictly convex simple polygons without holes, which get the exact Minkowski sum
+    :math:`A\oplus Q` with the regular :math:`4q`-gon :math:`Q` whose vertices lie at radius
+    :math:`R = r/\cos(3\pi/(8q))` (one numba pass, no GEOS).  :math:`Q` contains the disc of
+    radius :math:`R\cos(\pi/(4q)) > r`, so the sum contains :math:`A\oplus\bar B(0,r)`; and,
+    as with GEOS, every point of the result is within :math:`R` of :math:`A`.
 
     Parameters
     ----------
@@ -45,6 +166,8 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS):
         Dilation radius, ``r >= 0``.  ``r == 0`` returns the input unchanged.
     quad_segs : int
         Segments per quarter circle.
+    method : {"geos", "auto"}
+        See above.
 
     Returns
     -------
@@ -53,13 +176,39 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS):
     """
     if not math.isfinite(r) or r < 0:
         raise ValueError(f"dilation radius must be finite and >= 0, got {r!r}")
+    if method not in ("geos", "auto"):
+        raise ValueError(f"method must be 'geos' or 'auto', got {method!r}")
     if r == 0:
         return geoms
-    return shapely.buffer(
-        geoms, r * outer_radius_factor(quad_segs), quad_segs=quad_segs, join_style="round"
-    )
-
-
+    R = r * outer_radius_factor(quad_segs)
+    if method == "geos" or isinstance(geoms, shapely.Geometry):
+        if method == "auto":
+            return conservative_buffer(np.array([geoms], dtype=object), r, quad_segs,
+                                       "auto")[0]
+        return shapely.buffer(geoms, R, quad_segs=quad_segs, join_style="round")
+    arr = np.asarray(geoms, dtype=object)
+    flat = arr.reshape(-1)
+    out = np.empty(len(flat), dtype=object)
+    simple = ((shapely.get_type_id(flat) == 3) & (shapely.get_num_interior_rings(flat) == 0)
+              & ~shapely.has_z(flat)) if len(flat) else np.zeros(0, dtype=bool)
+    done = np.zeros(len(flat), dtype=bool)
+    if simple.any():
+        idx = np.flatnonzero(simple)
+        xy, ring_id = shapely.get_coordinates(shapely.get_exterior_ring(flat[idx]),
+                                              return_index=True)
+        off = np.zeros(len(idx) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
+        rings, roff, ok = _convex_minkowski_rings(np.ascontiguousarray(xy, dtype=np.float64),
+                                                  off, R, 4 * quad_segs)
+        if ok.any():
+            counts = np.diff(roff)[ok]
+            ids = np.repeat(np.arange(len(counts)), counts)
+            out[idx[ok]] = shapely.polygons(shapely.linearrings(rings, indices=ids))
+            done[idx[ok]] = True
+    rest = ~done
+    if rest.any():
+        out[rest] = shapely.buffer(flat[rest], R, quad_segs=quad_segs, join_style="round")
+    return out.reshape(arr.shape)
 
 
 def as_point(value, what: str, error: type[Exception] = ValueError) -> np.ndarray:

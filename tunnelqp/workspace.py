@@ -84,7 +84,8 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
 
 
 def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) -> np.ndarray:
-    """``conservative_buffer(base, rho)``, taking the polygons whose (key, rho) is in ``cache``
+    """``conservative_buffer(base, rho, method="auto")`` (exact sums with a regular 32-gon for
+    convex inputs, GEOS buffers otherwise), taking the polygons whose (key, rho) is in ``cache``
     from it (the previous step's dilations) and buffering only the others in one call."""
     out = np.empty(len(base), dtype=object)
     miss = []
@@ -95,7 +96,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) ->
         else:
             out[i] = g
     if miss:
-        out[miss] = conservative_buffer(base[miss], rho)
+        out[miss] = conservative_buffer(base[miss], rho, method="auto")
     return out
 
 
