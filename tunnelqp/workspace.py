@@ -210,12 +210,13 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
        :math:`\mathcal P^0 = B(p, f\rho)\cap\mathcal F^\rho` is empty, :math:`\rho\gets\gamma\rho`.
-       **Design change**: :math:`f` = ``p0_fraction`` = 0.5, where the paper uses the full ball
-       (:math:`f = 1`).  The MPC's tunnel radius is :math:`e_{max} = \rho-\varepsilon\le\rho` and
-       the tunnel is an inscribed M-gon, so the trivial-solution argument
-       :math:`\lVert r^0-p\rVert\le e_{max}` fails when :math:`r^0` is almost :math:`\rho` away;
-       with :math:`\lVert r^0-p\rVert\le\rho/2` it holds whenever
-       :math:`e_{max}\cos(\pi/M)\ge\rho/2`.  Below ``rho_min`` (default ``rho0/64``) the robot
+       **Design change**: :math:`f` = ``p0_fraction`` (0.5 here, 0.9 in
+       :class:`~tunnelqp.controller.TunnelController`), where the paper uses the full ball
+       (:math:`f = 1`).  The MPC's tunnel radius is at most :math:`\rho-\varepsilon<\rho`, so
+       the trivial-solution argument :math:`\lVert r^0-p\rVert\le e_{max}` fails when
+       :math:`r^0` is almost :math:`\rho` away; the controller pairs :math:`\lVert r^0-p\rVert
+       \le f\rho` with the tunnel radius :math:`\min(\rho-\varepsilon, f\rho)` and a path
+       refit until :math:`e_{max}\ge\lVert r^0-p\rVert` (see its docstring).  Below ``rho_min`` (default ``rho0/64``) the robot
        is too close to an obstacle: :class:`~tunnelqp.errors.RobotInCollisionError`.
     2. :math:`r^0` = point of :math:`\mathcal P^0` nearest :math:`p` (:math:`= p` when
        :math:`p\in\mathcal F^\rho`); :math:`r^g` = point of :math:`\mathcal F^\rho` nearest the goal
