@@ -216,8 +216,9 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
        the trivial-solution argument :math:`\lVert r^0-p\rVert\le e_{max}` fails when
        :math:`r^0` is almost :math:`\rho` away; the controller pairs :math:`\lVert r^0-p\rVert
        \le f\rho` with the tunnel radius :math:`\min(\rho-\varepsilon, f\rho)` and a path
-       refit until :math:`e_{max}\ge\lVert r^0-p\rVert` (see its docstring).  Below ``rho_min`` (default ``rho0/64``) the robot
-       is too close to an obstacle: :class:`~tunnelqp.errors.RobotInCollisionError`.
+       refit until :math:`e_{max}\ge\lVert r^0-p\rVert` (see its docstring).  Below
+       ``rho_min`` (default ``rho0/64``) the robot is too close to an obstacle:
+       :class:`~tunnelqp.errors.RobotInCollisionError`.
     2. :math:`r^0` = point of :math:`\mathcal P^0` nearest :math:`p` (:math:`= p` when
        :math:`p\in\mathcal F^\rho`); :math:`r^g` = point of :math:`\mathcal F^\rho` nearest the goal
        (a goal inside an obstacle is projected, ``goal_projected``); both kept a small margin
