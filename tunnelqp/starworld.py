@@ -340,46 +340,6 @@ def _lex_order(P, order):
         order[j] = i
 
 
-@numba.njit(cache=True)
-def _hull_buf(P, out, w, H, order):
-    """:func:`_hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
-    ``order`` (>= m entries), so that many small hulls allocate nothing."""
-    m = P.shape[0]
-    _lex_order(P, order)
-    k = 0
-    for i in range(m):
-        px = P[order[i], 0]
-        py = P[order[i], 1]
-        while k >= 2 and ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
-                          - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) <= 0.0:
-            k -= 1
-        H[k, 0] = px
-        H[k, 1] = py
-        k += 1
-    t = k + 1
-    for i in range(m - 2, -1, -1):
-        px = P[order[i], 0]
-        py = P[order[i], 1]
-        while k >= t and ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
-                          - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) <= 0.0:
-            k -= 1
-        H[k, 0] = px
-        H[k, 1] = py
-        k += 1
-    for i in range(k):
-        out[w + i, 0] = H[i, 0]
-        out[w + i, 1] = H[i, 1]
-    return w + k
-
-
-@numba.njit(cache=True)
-def _hull_into(P, out, w):
-    """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
-    ``out[w:]``; returns the new write position.  Collinear points are dropped."""
-    m = P.shape[0]
-    return _hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
-
-
 #: Relative error bound of the float orientation determinant (Shewchuk's ccwerrboundA).
 _CCW_ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
 
@@ -407,15 +367,67 @@ def _turn_sign(ax, ay, bx, by, cx, cy):
 
 
 @numba.njit(cache=True)
+def _chain(P, H, order, certified):
+    """Andrew's monotone chain over the points ``P`` into the scratch ``H`` (>= 2 m + 1 rows):
+    the closed counter-clockwise hull ring ``H[:k]`` (``H[k - 1] == H[0]``, collinear points
+    dropped), starting at the lexicographically smallest point; returns ``k``.
+
+    ``certified``: each turn by :func:`_turn_sign`; a turn too close to call returns -1.
+    Otherwise the plain float determinant (``<= 0`` pops)."""
+    m = P.shape[0]
+    _lex_order(P, order)
+    k = 0
+    for half in range(2):
+        t = 2 if half == 0 else k + 1
+        for q in range(m) if half == 0 else range(m - 2, -1, -1):
+            px = P[order[q], 0]
+            py = P[order[q], 1]
+            while k >= t:
+                if certified:
+                    sg = _turn_sign(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py)
+                    if sg == 0:
+                        return -1
+                    if sg > 0:
+                        break
+                elif ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
+                      - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) > 0.0:
+                    break
+                k -= 1
+            H[k, 0] = px
+            H[k, 1] = py
+            k += 1
+    return k
+
+
+@numba.njit(cache=True)
+def _hull_buf(P, out, w, H, order):
+    """:func:`_hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
+    ``order`` (>= m entries), so that many small hulls allocate nothing."""
+    k = _chain(P, H, order, False)
+    for i in range(k):
+        out[w + i, 0] = H[i, 0]
+        out[w + i, 1] = H[i, 1]
+    return w + k
+
+
+@numba.njit(cache=True)
+def _hull_into(P, out, w):
+    """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
+    ``out[w:]``; returns the new write position.  Collinear points are dropped."""
+    m = P.shape[0]
+    return _hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
+
+
+@numba.njit(cache=True)
 def _hull_rings(xy, offsets):
     r"""Convex hull of each closed ring ``xy[offsets[i]:offsets[i + 1]]`` as a closed CCW ring,
     written the way GEOS's ``convex_hull`` + ``orient_polygons`` writes it: strictly convex
     vertices only, starting at the lowest vertex (lowest y, then lowest x).
 
-    Monotone chain with a certified orientation test: every turn it decides is the exact one
-    (float determinant beyond its error bound), so it keeps the same vertices as GEOS's exact
-    predicate.  A ring with a turn too close to call (collinear or nearly so) is flagged
-    ``ok[i] = False`` and left to GEOS.  Returns ``(rings, offsets, ok)``.
+    Monotone chain with a certified orientation test (:func:`_chain`): every turn it decides
+    is the exact one, so it keeps the same vertices as GEOS's exact predicate.  A ring with a
+    turn too close to call (collinear or nearly so) is flagged ``ok[i] = False`` and left to
+    GEOS.  Returns ``(rings, offsets, ok)``.
     """
     n = offsets.shape[0] - 1
     out = np.empty((xy.shape[0] + 3 * n, 2))
@@ -425,33 +437,9 @@ def _hull_rings(xy, offsets):
     for i in range(n):
         s = offsets[i]
         m = offsets[i + 1] - s - 1
-        P = xy[s:s + m]
-        order = np.empty(m, dtype=np.int64)
-        _lex_order(P, order)
         H = np.empty((2 * m + 1, 2))
-        k = 0
-        good = m >= 3
-        for half in range(2):
-            t = k + 1
-            for q in range(m) if half == 0 else range(m - 2, -1, -1):
-                px = P[order[q], 0]
-                py = P[order[q], 1]
-                while k >= (2 if half == 0 else t):
-                    sg = _turn_sign(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py)
-                    if sg == 0:
-                        good = False
-                        break
-                    if sg > 0:
-                        break
-                    k -= 1
-                if not good:
-                    break
-                H[k, 0] = px
-                H[k, 1] = py
-                k += 1
-            if not good:
-                break
-        if not good or k < 4:
+        k = _chain(xy[s:s + m], H, np.empty(m, dtype=np.int64), True) if m >= 3 else -1
+        if k < 4:
             ok[i] = False
             roff[i + 1] = w
             continue
