@@ -280,9 +280,12 @@ def closed_loop(jitters: int = 3, seed: int = 0) -> dict:
                       "rel_J_d_median": float(np.median(r)) if r.size else None,
                       "rel_J_d_max": float(r.max()) if r.size else None,
                       "rel_J_d_min": float(r.min()) if r.size else None}
-    print(f"closed loop: {r.size}/{n_runs} runs reached by both; rel J_d (1 iteration vs "
-          f"converged) mean {r.mean():+.4f}, median {np.median(r):+.4f}, max {r.max():+.4f}, "
-          f"min {r.min():+.4f}")
+    if r.size:
+        print(f"closed loop: {r.size}/{n_runs} runs reached by both; rel J_d (1 iteration vs "
+              f"converged) mean {r.mean():+.4f}, median {np.median(r):+.4f}, max "
+              f"{r.max():+.4f}, min {r.min():+.4f}")
+    else:
+        print(f"closed loop: none of the {n_runs} runs was reached by both")
     return out
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -196,8 +198,6 @@ def test_reset_restores_a_callers_generator():
     ],
 )
 def test_perturbed_starts_reach_the_goal_with_a_feasible_start_every_step(name, x0):
-    import dataclasses
-
     sc = dataclasses.replace(load_scenario(name), x0=np.array(x0))
     prm = sc.controller_params().replace(**GENEROUS)
     res = simulate(sc, TunnelController(sc.robot, prm), keep_infos=True)

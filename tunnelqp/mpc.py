@@ -943,11 +943,15 @@ class TunnelMPC:
         r"""Turn the tunnel polygon so that a vertex points along ``d`` (= r̂(0) - p).
 
         Vertices at angles :math:`\phi + 2\pi j/M`, :math:`\phi = \operatorname{atan2}(d)`,
-        facet normals half a facet further; ``d = 0`` keeps the last orientation.
+        facet normals half a facet further; ``d = 0`` gives the default orientation (normals at
+        :math:`2\pi j/M`), so the polygon depends on this step alone, not on earlier ones.
         """
-        if self.tunnel != "polygon" or (d[0] == 0.0 and d[1] == 0.0):
+        if self.tunnel != "polygon":
             return
-        ang = self._facet_angles + (math.atan2(d[1], d[0]) + math.pi / self.facets)
+        phi = 0.0
+        if d[0] != 0.0 or d[1] != 0.0:
+            phi = math.atan2(d[1], d[0]) + math.pi / self.facets
+        ang = self._facet_angles + phi
         self._normals = np.column_stack([np.cos(ang), np.sin(ang)])
 
     def _initial_guess(self, x: np.ndarray, path: Any, e_max: float, s_max: float
