@@ -562,3 +562,98 @@ def test_reference_point_on_the_segment_is_reported():
     assert _on_segment_reason((off,), r0, rg) == ""
     assert "obstacle(s) [1] on l(r0, rg)" in _on_segment_reason((off, on), r0, rg)
     assert _on_segment_reason((), r0, rg) == ""
+
+
+def _random_convex(rng: np.random.Generator, c, r_lo=0.5, r_hi=2.0, n_max=40) -> shapely.Polygon:
+    """Convex hull of random points in an annulus about c (contains c when r_lo > 0)."""
+    n = int(rng.integers(3, n_max))
+    t = rng.uniform(0, 2 * np.pi, n)
+    t[:3] = [0.0, 2.1, 4.2]  # c stays interior
+    r = rng.uniform(r_lo, r_hi, n)
+    return shapely.convex_hull(shapely.multipoints(np.column_stack(
+        [c[0] + r * np.cos(t), c[1] + r * np.sin(t)])))
+
+
+def _random_star(rng: np.random.Generator, c, n_max=40) -> shapely.Polygon:
+    """Polygon strictly starshaped w.r.t. c: sorted angles, random radii (often non-convex)."""
+    n = int(rng.integers(3, n_max))
+    t = np.sort(rng.uniform(0, 2 * np.pi, n))
+    t = (t - t[0]) * (0.95 * 2 * np.pi / max(t[-1] - t[0], 1e-9)) if n > 3 else t
+    t = np.unique(np.concatenate([t, [0.0, 2.1, 4.2]]))  # steps < pi
+    r = rng.uniform(0.3, 2.0, len(t))
+    return shapely.Polygon(np.column_stack([c[0] + r * np.cos(t), c[1] + r * np.sin(t)]))
+
+
+def _flat(polys):
+    xy = [shapely.get_coordinates(shapely.orient_polygons(p).exterior) for p in polys]
+    off = np.zeros(len(xy) + 1, dtype=np.int64)
+    np.cumsum([len(a) for a in xy], out=off[1:])
+    return np.ascontiguousarray(np.concatenate(xy)), off
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_convex_clip_and_centre_match_shapely(seed):
+    """The common-kernel shortcut's numba geometry against GEOS: the intersection of convex
+    polygons, its centroid, and the boundary distance of interior points (min over edge
+    lines), on seeded random convex polygons (some with an empty intersection)."""
+    from tunnelqp.starworld import _convex_clip, _convex_depth, _kernel_centre
+
+    rng = np.random.default_rng(seed)
+    spread = 0.8 if seed % 2 else 2.0  # odd seeds: nearly always a common part
+    polys = [_random_convex(rng, rng.uniform(-spread, spread, 2))
+             for _ in range(rng.integers(1, 5))]
+    kxy, koff = _flat(polys)
+    V = _convex_clip(kxy, koff)
+    ref = shapely.intersection_all(polys)
+    if len(V) < 3:
+        assert ref.area <= 1e-12
+        return
+    got = shapely.Polygon(V)
+    assert abs(got.area - ref.area) <= 1e-9 * max(ref.area, 1.0)
+    assert shapely.symmetric_difference(got, ref).area <= 1e-9 * max(ref.area, 1.0)
+    c = shapely.centroid(ref)
+    for p in rng.uniform(-2.5, 2.5, (30, 2)):
+        d = _convex_depth(V, p[0], p[1])
+        if ref.contains(shapely.Point(p)):
+            assert d > 0 and abs(d - ref.exterior.distance(shapely.Point(p))) <= 1e-9
+        else:
+            assert d <= 1e-12
+    d_full = rng.uniform(0.05, 0.6)
+    prev = shapely.Point(rng.uniform(-1, 1, 2))
+    code, x, y = _kernel_centre(kxy, koff, prev.x, prev.y, True, d_full)
+    d0 = ref.exterior.distance(prev) if ref.contains(prev) else -1
+    dc = ref.exterior.distance(c) if ref.contains(c) else -1
+    if d0 >= d_full + 1e-9:
+        assert code == 1 and (x, y) == (prev.x, prev.y)
+    elif d0 < d_full - 1e-9 and dc >= 0.25 * d_full + 1e-9:
+        assert code == 2 and abs(x - c.x) + abs(y - c.y) <= 1e-9
+    elif d0 < d_full - 1e-9 and dc < 0.25 * d_full - 1e-9:
+        assert code == 0
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_union_of_starshaped_parts_is_their_radial_envelope(seed):
+    """Parts all strictly starshaped w.r.t. xr (convex and not): the radial envelope equals
+    GEOS union_all, is strictly starshaped w.r.t. xr and CCW; a point inside is reported
+    (code 3); a part not starshaped w.r.t. xr gives code 0 (GEOS fallback)."""
+    from tunnelqp.starworld import _parts_star_union
+
+    rng = np.random.default_rng(seed)
+    c = rng.uniform(-1, 1, 2)
+    polys = [(_random_star if rng.random() < 0.6 else _random_convex)(rng, c)
+             for _ in range(rng.integers(2, 6))]
+    xy, off = _flat(polys)
+    parts = np.arange(len(polys), dtype=np.int64)
+    far = np.array([[c[0] + 50.0, c[1]], [c[0], c[1] - 50.0]])
+    code, ring = _parts_star_union(xy, off, parts, c[0], c[1], far)
+    assert code == 1
+    got = shapely.Polygon(ring)
+    U = shapely.union_all(polys)
+    assert got.is_valid and got.exterior.is_ccw
+    assert shapely.symmetric_difference(got, U).area <= 1e-9 * U.area
+    assert is_strictly_starshaped(got, c)
+    near = np.array([[c[0] + 0.1, c[1]], [c[0] + 50.0, c[1]]])  # inside every part
+    assert _parts_star_union(xy, off, parts, c[0], c[1], near)[0] == 3
+    # a point outside one part (beyond its largest radius) is not a centre of that part
+    q = c + 2.5
+    assert _parts_star_union(xy, off, parts, q[0], q[1], far)[0] == 0

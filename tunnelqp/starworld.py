@@ -1966,6 +1966,193 @@ def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
     return p if is_strictly_starshaped(p, xr) else None
 
 
+@numba.njit(cache=True)
+def _convex_clip(kxy, koff):
+    r"""Intersection of convex CCW polygons (flat vertices ``kxy``, polygon ``i`` is
+    ``kxy[koff[i]:koff[i + 1]]``, open or closed): polygon 0 clipped by the left half-plane
+    of every edge of the others (Sutherland-Hodgman).  Zero-length edges are skipped.
+
+    Returns the intersection's vertices (k, 2), CCW and open; k < 3 when it is empty.
+    """
+    n = koff.shape[0] - 1
+    tot = koff[n] - koff[0]
+    cap = 2 * tot + 8
+    cur = np.empty((cap, 2))
+    nxt = np.empty((cap, 2))
+    k = koff[1] - koff[0]
+    for q in range(k):
+        cur[q, 0] = kxy[koff[0] + q, 0]
+        cur[q, 1] = kxy[koff[0] + q, 1]
+    for i in range(1, n):
+        s = koff[i]
+        m = koff[i + 1] - s
+        for j in range(m):
+            ax = kxy[s + j, 0]
+            ay = kxy[s + j, 1]
+            jn = s + (j + 1) % m
+            dx = kxy[jn, 0] - ax
+            dy = kxy[jn, 1] - ay
+            if dx == 0.0 and dy == 0.0:
+                continue
+            if 2 * k + 2 > cap:  # a clip at most doubles the vertices
+                cap = 2 * k + 2
+                grown = np.empty((cap, 2))
+                grown[:k] = cur[:k]
+                cur = grown
+                nxt = np.empty((cap, 2))
+            nk = 0
+            for q in range(k):
+                px = cur[q, 0]
+                py = cur[q, 1]
+                qx = cur[(q + 1) % k, 0]
+                qy = cur[(q + 1) % k, 1]
+                sp = dx * (py - ay) - dy * (px - ax)
+                sq = dx * (qy - ay) - dy * (qx - ax)
+                if sp >= 0.0:
+                    nxt[nk, 0] = px
+                    nxt[nk, 1] = py
+                    nk += 1
+                if (sp >= 0.0) != (sq >= 0.0):
+                    tt = sp / (sp - sq)
+                    nxt[nk, 0] = px + tt * (qx - px)
+                    nxt[nk, 1] = py + tt * (qy - py)
+                    nk += 1
+            k = nk
+            cur, nxt = nxt, cur
+            if k < 3:
+                return np.empty((0, 2))
+    return cur[:k].copy()
+
+
+@numba.njit(cache=True)
+def _convex_depth(V, px, py):
+    r"""Signed distance of ``p`` to the boundary of the convex CCW polygon ``V`` (open):
+    :math:`\min_e` of the signed distance to the edge lines, positive inside.  For an
+    interior point it is the distance to the boundary (the disc of that radius lies in every
+    edge's half-plane); <= 0 when ``p`` is not interior."""
+    k = V.shape[0]
+    best = math.inf
+    for q in range(k):
+        ax = V[q, 0]
+        ay = V[q, 1]
+        dx = V[(q + 1) % k, 0] - ax
+        dy = V[(q + 1) % k, 1] - ay
+        ln = math.hypot(dx, dy)
+        if ln == 0.0:
+            continue
+        d = (dx * (py - ay) - dy * (px - ax)) / ln
+        if d < best:
+            best = d
+    return best
+
+
+@numba.njit(cache=True)
+def _kernel_centre(kxy, koff, px, py, has_prev, d_full):
+    r"""Centre in the common kernel :math:`\bigcap_i \ker O_i` (the convex polygons of
+    :func:`_convex_clip`) by the rules of :func:`_common_kernel_star`.
+
+    Returns (code, x, y): code 1 = the previous centre ``p`` (``has_prev``), at distance
+    >= ``d_full`` from the common kernel's boundary; 2 = the common kernel's area centroid, at
+    distance >= ``d_full / 4``; 0 = neither (or the common kernel is empty).
+    """
+    V = _convex_clip(kxy, koff)
+    k = V.shape[0]
+    if k < 3:
+        return 0, 0.0, 0.0
+    if has_prev and _convex_depth(V, px, py) >= d_full:
+        return 1, px, py
+    # area centroid (shoelace about the first vertex)
+    x0 = V[0, 0]
+    y0 = V[0, 1]
+    a2 = 0.0
+    sx = 0.0
+    sy = 0.0
+    for q in range(1, k - 1):
+        ux = V[q, 0] - x0
+        uy = V[q, 1] - y0
+        vx = V[q + 1, 0] - x0
+        vy = V[q + 1, 1] - y0
+        c = ux * vy - uy * vx
+        a2 += c
+        sx += c * (ux + vx)
+        sy += c * (uy + vy)
+    if not a2 > 0.0:
+        return 0, 0.0, 0.0
+    cx = x0 + sx / (3.0 * a2)
+    cy = y0 + sy / (3.0 * a2)
+    d = _convex_depth(V, cx, cy)
+    if d > 0.0 and d >= 0.25 * d_full:
+        return 2, cx, cy
+    return 0, 0.0, 0.0
+
+
+@numba.njit(cache=True)
+def _meets_ring(ring, px, py):
+    """True when the point ``p`` lies inside or on the closed ring (even-odd crossings plus an
+    exact on-segment test)."""
+    inside = False
+    for q in range(ring.shape[0] - 1):
+        ax = ring[q, 0]
+        ay = ring[q, 1]
+        bx = ring[q + 1, 0]
+        by = ring[q + 1, 1]
+        cr = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+        if (cr == 0.0 and min(ax, bx) <= px <= max(ax, bx)
+                and min(ay, by) <= py <= max(ay, by)):
+            return True
+        if (ay > py) != (by > py):
+            xc = ax + (py - ay) * (bx - ax) / (by - ay)
+            if px < xc:
+                inside = not inside
+    return inside
+
+
+@numba.njit(cache=True)
+def _parts_star_union(xy, offsets, parts, cx, cy, pts):
+    r"""Union of the closed CCW rings ``parts`` of (``xy``, ``offsets``) when every one is
+    strictly starshaped w.r.t. :math:`c = x_r` (:func:`tunnelqp.field.radial_ring_ok`).
+
+    A union of sets starshaped w.r.t. c is starshaped w.r.t. c with the pointwise largest
+    radial function, so its boundary is the radial envelope (:func:`_radial_envelope`, which
+    merges radial polygons by :func:`_merge_radial`).  Returns (code, closed ring): code 1 =
+    the envelope, strictly starshaped w.r.t. c and containing no point of ``pts``; 0 = some
+    part is not strictly starshaped w.r.t. c; 2 = the envelope fails the radial check; 3 = it
+    meets a point of ``pts``.  One part: code 1 (or 0) with an empty ring (the part itself).
+    """
+    n = parts.shape[0]
+    tot = 0
+    for i in range(n):
+        s = offsets[parts[i]]
+        m = offsets[parts[i] + 1] - s - 1
+        if not radial_ring_ok(xy, s, m, 1, cx, cy, 0.0):
+            return 0, np.empty((0, 2))
+        tot += m + 1
+    if n == 1:
+        return 1, np.empty((0, 2))
+    sub = np.empty((tot, 2))
+    soff = np.zeros(n + 1, dtype=np.int64)
+    w = 0
+    for i in range(n):
+        s = offsets[parts[i]]
+        e = offsets[parts[i] + 1]
+        sub[w:w + e - s] = xy[s:e]
+        w += e - s
+        soff[i + 1] = w
+    env = _radial_envelope(sub, soff, cx, cy)
+    k = env.shape[0]
+    if k < 3:
+        return 2, np.empty((0, 2))
+    ring = np.empty((k + 1, 2))
+    ring[:k] = env
+    ring[k] = env[0]
+    if not radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0):
+        return 2, ring
+    for q in range(pts.shape[0]):
+        if _meets_ring(ring, pts[q, 0], pts[q, 1]):
+            return 3, ring
+    return 1, ring
+
+
 def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
                         ) -> tuple[shapely.Polygon, np.ndarray] | None:
     r"""Shortcut: the cluster's union itself, with :math:`x_r` in the common kernel of its
@@ -1980,52 +2167,52 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     common kernel's centroid, which must leave room for a quarter of it (as
     :func:`_select_centre` accepts).  Convex parts are their own kernels; others by
     :func:`_ring_kernel`.
+
+    No polygon overlay on the usual path: the common kernel is an intersection of convex
+    polygons (:func:`_convex_clip`), its centroid and boundary distance are computed in
+    :func:`_kernel_centre`, and the union of parts that are all strictly starshaped w.r.t.
+    :math:`x_r` is their radial envelope (:func:`_parts_star_union`).  GEOS ``union_all`` is
+    used only when that check fails.
     """
     if scene.in_strip is None:  # one vectorised test for all parts, reused by every cluster
         scene.in_strip = shapely.intersects(scene.polys, scene.strip)
     if scene.in_strip[C].any():
         return None
-    P = scene.polys[C]
     kvs = []
-    if scene.bounds is None:
-        scene.bounds = shapely.bounds(scene.polys)
-    lo_x, lo_y, hi_x, hi_y = -math.inf, -math.inf, math.inf, math.inf
     for i in C:
         if scene.convex[i]:
-            b = scene.bounds[i]
-            kvs.append(None)
+            kvs.append(_part_ring(scene, i))
         else:
             kv = _part_kernel(scene, i)
             if len(kv) < 3:
                 return None
             kvs.append(kv)
-            b = (kv[:, 0].min(), kv[:, 1].min(), kv[:, 0].max(), kv[:, 1].max())
-        lo_x, lo_y = max(lo_x, b[0]), max(lo_y, b[1])
-        hi_x, hi_y = min(hi_x, b[2]), min(hi_y, b[3])
-    if lo_x > hi_x or lo_y > hi_y:  # the kernels' boxes have no common point: no overlay
-        return None
-    kerns = [scene.polys[i] if kv is None else shapely.Polygon(kv)
-             for i, kv in zip(C, kvs, strict=True)]
-    kern = kerns[0] if len(kerns) == 1 else shapely.intersection_all(kerns)
-    if kern.is_empty or shapely.get_type_id(kern) != 3:
-        return None
+    if len(kvs) == 1:
+        kxy = kvs[0]
+        koff = np.array([0, len(kxy)], dtype=np.int64)
+    else:
+        kxy = np.concatenate(kvs)
+        koff = np.zeros(len(kvs) + 1, dtype=np.int64)
+        np.cumsum([len(kv) for kv in kvs], out=koff[1:])
     d_full = scene.epsilon / (_TRIANGLE_FILL * _SQRT3)
-    ring = shapely.get_exterior_ring(kern)
-    xr = None
-    if prev_xr is not None:
-        q = shapely.Point(prev_xr)
-        if shapely.contains(kern, q) and shapely.distance(ring, q) >= d_full:
-            xr = np.asarray(prev_xr, dtype=float)
-    if xr is None:
-        c = shapely.centroid(kern)
-        if not shapely.contains(kern, c) or shapely.distance(ring, c) < 0.25 * d_full:
-            return None
-        xr = np.array([c.x, c.y])
+    has_prev = prev_xr is not None
+    px, py = (float(prev_xr[0]), float(prev_xr[1])) if has_prev else (0.0, 0.0)
+    code, cx, cy = _kernel_centre(kxy, koff, px, py, has_prev, d_full)
+    if code == 0:
+        return None
+    xr = np.asarray(prev_xr, dtype=float) if code == 1 else np.array([cx, cy])
     if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
         return None
-    if len(C) == 1:  # the part is a filled CCW polygon: its ring is checked directly
-        return (P[0], xr) if _ring_star_ok(_part_ring(scene, C[0]), xr) else None
-    star = _clean_star(shapely.union_all(P), xr)
+    code, ring = _parts_star_union(scene.xy, scene.offsets, np.asarray(C, dtype=np.int64),
+                                   float(xr[0]), float(xr[1]), scene.X)
+    if len(C) == 1:  # the part is a filled CCW polygon, strictly starshaped w.r.t. xr
+        return (scene.polys[C[0]], xr) if code == 1 else None
+    if code == 1:  # = the union, built the cheapest way (CCW, closed, no holes)
+        return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
+                                         (np.array([0, len(ring)]), np.array([0, 1])))[0], xr
+    if code == 3:  # the union meets r0 or rg
+        return None
+    star = _clean_star(shapely.union_all(scene.polys[C]), xr)
     # starshaped w.r.t. xr, so without holes; r0/rg tested anyway (holes are filled above)
     if star is None or shapely.intersects(star, scene.pts).any():
         return None
@@ -2378,6 +2565,10 @@ def _warmup() -> None:
     _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4)
     rx, ro = _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, True)
     _radial_envelope(rx, ro, 0.5, 0.5)
+    _kernel_centre(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
+                   0.7, 0.7, True, 0.01)
+    _parts_star_union(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
+                      np.array([0, 1], dtype=np.int64), 0.75, 0.75, np.array([[3.0, 3.0]]))
     _side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
     _hull_rings(sq, off)
