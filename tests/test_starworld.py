@@ -657,3 +657,56 @@ def test_union_of_starshaped_parts_is_their_radial_envelope(seed):
     # a point outside one part (beyond its largest radius) is not a centre of that part
     q = c + 2.5
     assert _parts_star_union(xy, off, parts, q[0], q[1], far)[0] == 0
+
+
+def _slotted_disc(rng: np.random.Generator) -> shapely.Polygon:
+    """A disc with a thin slot cut from one side almost through to the other: the slot's tip
+    lies inside the cap of the opposite convex arc (its chord region is not in the polygon)."""
+    D = shapely.Point(0, 0).buffer(2.0, quad_segs=16)
+    w = rng.uniform(0.05, 0.2)
+    slot = shapely.box(-2.5, -w, rng.uniform(1.2, 1.8), w)
+    P = shapely.difference(D, slot)
+    P = shapely.affinity.rotate(P, rng.uniform(0, 360), origin=(0, 0))
+    return shapely.orient_polygons(shapely.Polygon(P.exterior))
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_run_pieces_cover_the_star_hull_exactly(seed):
+    """Hull pieces of a non-convex ring (edges grouped into runs: by the kernel-visibility
+    rule or as a convex arc whose cap lies in the polygon) are convex, contain conv(K), and
+    their union is the brute-force star hull; on a slotted disc the cap test must refuse
+    the arcs whose cap the slot enters (else the union would grow into the slot)."""
+    from tunnelqp.starworld import _cap_inside, _cap_run_end, _star_hull_rings
+
+    rng = np.random.default_rng(2000 + seed)
+    P = (_slotted_disc(rng) if seed % 2 else shapely.orient_polygons(
+        shapely.buffer(random_obstacle(rng), rng.uniform(0.05, 0.5), quad_segs=4)))
+    v = shapely.get_coordinates(P.exterior)
+    c = np.asarray(P.centroid.coords[0]) + rng.normal(0, 1.0, 2)
+    K = kernel_triangle(c, 0.05, 0.3)
+    rx, ro = _star_hull_rings(v, np.array([0, len(v)], dtype=np.int64), np.array([False]),
+                              np.ascontiguousarray(K), True)
+    pieces = shapely.from_ragged_array(shapely.GeometryType.POLYGON, rx,
+                                       (ro, np.arange(len(ro), dtype=np.int64)))
+    T = shapely.Polygon(K)
+    assert all(shapely.covers(pc.buffer(1e-9), T) for pc in pieces)
+    assert np.all(np.abs(shapely.area(shapely.convex_hull(pieces)) - shapely.area(pieces))
+                  <= 1e-9 * shapely.area(pieces))
+    B = brute_star_hull(P, K)
+    U = shapely.union_all(pieces)
+    assert shapely.symmetric_difference(U, B).area <= 1e-9 * B.area
+    # the cap test is sound (an accepted arc's hull lies in P), and on a slotted disc it
+    # refuses some arc (the caps that the slot enters)
+    m = len(v) - 1
+    refused = 0
+    PB = P.buffer(1e-9)
+    for t in range(m):
+        e = _cap_run_end(v, 0, m, 0, t)
+        if e - t < 2:
+            continue
+        cap = shapely.Polygon(v[[(t + q) % m for q in range(e - t + 1)]])
+        if _cap_inside(v, 0, m, 0, t, e):
+            assert PB.covers(cap)
+        else:
+            refused += not PB.covers(cap)
+    assert refused > 0 or not seed % 2

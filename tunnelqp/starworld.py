@@ -479,6 +479,52 @@ def _k_left_of(K, ax, ay, bx, by, strict):
 
 
 @numba.njit(cache=True)
+def _cap_run_end(xy, s, m, start, t):
+    """End vertex ``e`` of the longest chain of edges t .. e - 1 of the ring (vertex q is
+    ``xy[s + (start + q) % m]``) that turns left at every inner vertex with total turn below
+    pi (the direction of every edge stays strictly left of edge t's): a convex arc, whose
+    hull is the polygon of its vertices."""
+    a = s + (start + t) % m
+    b = s + (start + t + 1) % m
+    ex = xy[b, 0] - xy[a, 0]
+    ey = xy[b, 1] - xy[a, 1]
+    e = t + 1
+    while e < m:
+        v0 = s + (start + e - 1) % m
+        v1 = s + (start + e) % m
+        v2 = s + (start + e + 1) % m
+        dx = xy[v2, 0] - xy[v1, 0]
+        dy = xy[v2, 1] - xy[v1, 1]
+        cr = (xy[v1, 0] - xy[v0, 0]) * dy - (xy[v1, 1] - xy[v0, 1]) * dx
+        if cr <= 0.0 or ex * dy - ey * dx <= 0.0:
+            break
+        e += 1
+    return e
+
+
+@numba.njit(cache=True)
+def _cap_inside(xy, s, m, start, t, e):
+    """True when every other vertex of the ring lies strictly left of the chord from vertex
+    t to vertex e (by a relative margin): the arc t .. e (right of its chord) and the chord
+    bound a convex cap that no other edge enters, so the cap lies in the CCW polygon."""
+    a = s + (start + t) % m
+    b = s + (start + e) % m
+    ax = xy[a, 0]
+    ay = xy[a, 1]
+    dx = xy[b, 0] - ax
+    dy = xy[b, 1] - ay
+    ln = math.hypot(dx, dy)
+    if ln == 0.0:
+        return False
+    tol = 1e-9 * ln * (1.0 + ln + abs(ax) + abs(ay))
+    for q in range(e + 1, t + m):
+        v = s + (start + q) % m
+        if dx * (xy[v, 1] - ay) - dy * (xy[v, 0] - ax) <= tol:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
 def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     r"""Pieces covering :math:`\bigcup_e \mathrm{conv}(K\cup e)` over all edges of the closed
     CCW ring ``xy[s:s + m + 1]`` (non-convex), written into ``out``/``roff``.
@@ -490,6 +536,13 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     :math:`\bigcup_{e\in run}\mathrm{conv}(K\cup e) = \mathrm{conv}(K\cup run)`
     (using :math:`\mathrm{conv}(K\cup X) = \bigcup_{k\in\mathrm{conv}K}\mathrm{conv}(\{k\}\cup X)`):
     one hull per run instead of one per edge, the same union.
+
+    First a run is tried as a convex arc (:func:`_cap_run_end`: left turns, total turn below
+    pi) whose cap, the hull of the arc, lies in the polygon (:func:`_cap_inside`).  Then
+    :math:`\mathrm{conv}(K\cup run)` is one piece: it contains every
+    :math:`\mathrm{conv}(K\cup e)` of the run, and it lies in :math:`SH_K(P)`, which is
+    starshaped w.r.t. every point of conv(K) and contains the cap, so the union is unchanged.
+    Such arcs need no condition on K: the arcs that face K, one piece per edge before.
     """
     nk = K.shape[0]
     # start at a reflex vertex so that no run wraps around the ring's first vertex
@@ -506,6 +559,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     buf = np.empty((nk + m + 1, 2))
     buf[:nk] = K
     t = 0
+    no_cap = 0  # a cap run failed up to this edge: no new attempt before it
     while t < m:
         a = s + (start + t) % m
         b = s + (start + t + 1) % m
@@ -513,6 +567,24 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
             t += 1
             continue
         e = t + 1  # the run covers edges t .. e - 1, vertices t .. e
+        if t >= no_cap:
+            e = _cap_run_end(xy, s, m, start, t)
+            if e - t < 2:
+                e = t + 1
+            elif not _cap_inside(xy, s, m, start, t, e):
+                no_cap = e
+                e = t + 1
+            else:  # one piece for the run: its hull lies in the polygon
+                L = e - t + 1
+                for q in range(L):
+                    v = s + (start + t + q) % m
+                    buf[nk + q, 0] = xy[v, 0]
+                    buf[nk + q, 1] = xy[v, 1]
+                w = _hull_buf(buf[:nk + L], out, w, H, order)
+                r += 1
+                roff[r] = w
+                t = e
+                continue
         turn = 0.0
         if _k_left_of(K, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], True):
             while e < m:
@@ -624,10 +696,28 @@ def _ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
 
 
 @numba.njit(cache=True)
+def _pseudo_angle(dx, dy):
+    r"""A strictly increasing function of ``atan2(dy, dx)`` on :math:`(-\pi, \pi]`, with
+    values in (-2, 2] (the diamond angle: no transcendental call); for ordering only."""
+    s = abs(dx) + abs(dy)
+    if s == 0.0:
+        return 0.0
+    q = dx / s
+    return 1.0 - q if dy >= 0.0 else q - 1.0
+
+
+@numba.njit(cache=True)
+def _same_point(ax, ay, bx, by):
+    """Points equal up to a relative 1e-12 (the envelope's duplicate-vertex test)."""
+    return abs(bx - ax) + abs(by - ay) <= 1e-12 * (1.0 + abs(bx) + abs(by))
+
+
+@numba.njit(cache=True)
 def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
     r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
-    ``tA``/``tB`` in :math:`(-\pi, \pi]`, not closed): the boundary of :math:`A\cup B`, written
-    into ``out[w:]`` with angles ``tout[w:]``; returns the new write position.
+    ``tA``/``tB``, given as :func:`_pseudo_angle` values, not closed): the boundary of
+    :math:`A\cup B`, written into ``out[w:]`` with angles ``tout[w:]``; returns the new write
+    position.
 
     At each breakpoint (a vertex of either polygon) the farther of the two is kept; a vertex of
     the nearer one is dropped (it lies inside); when the farther one changes between two
@@ -697,15 +787,18 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
                 tt = ((b0x - a0x) * dby - (b0y - a0y) * dbx) / den
                 out[w, 0] = a0x + tt * dax
                 out[w, 1] = a0y + tt * day
-                tout[w] = math.atan2(out[w, 1] - cy, out[w, 0] - cx)
+                tout[w] = _pseudo_angle(out[w, 0] - cx, out[w, 1] - cy)
                 w += 1
         if th >= 1e300:
             break
         if not started:
             first_s = s
             started = True
+        # a vertex equal to the last one written (both polygons' copy of a shared vertex,
+        # e.g. a kernel point) is written once
         if fromA:
-            if s >= 0:
+            if s >= 0 and not (w > w0 and _same_point(out[w - 1, 0], out[w - 1, 1],
+                                                      A[i, 0], A[i, 1])):
                 out[w, 0] = A[i, 0]
                 out[w, 1] = A[i, 1]
                 tout[w] = th
@@ -713,7 +806,8 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
             ia_prev = i
             i += 1
         else:
-            if s <= 0:
+            if s <= 0 and not (w > w0 and _same_point(out[w - 1, 0], out[w - 1, 1],
+                                                      B[j, 0], B[j, 1])):
                 out[w, 0] = B[j, 0]
                 out[w, 1] = B[j, 1]
                 tout[w] = th
@@ -761,8 +855,8 @@ def _radial_envelope(xy, offsets, cx, cy):
         m = offsets[r + 1] - s - 1
         k0 = 0
         tmin = 1e300
-        for q in range(m):  # one atan2 per vertex
-            t = math.atan2(xy[s + q, 1] - cy, xy[s + q, 0] - cx)
+        for q in range(m):  # one pseudo-angle per vertex
+            t = _pseudo_angle(xy[s + q, 0] - cx, xy[s + q, 1] - cy)
             tring[q] = t
             if t < tmin:
                 tmin = t
