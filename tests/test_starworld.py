@@ -710,3 +710,31 @@ def test_run_pieces_cover_the_star_hull_exactly(seed):
         else:
             refused += not PB.covers(cap)
     assert refused > 0 or not seed % 2
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_hull_of_convex_polygon_and_points_matches_sorting_hull(seed):
+    """conv(V + K) for a convex CCW polygon V and three points (inside, outside, on a line
+    through an edge) without sorting: the same closed ring as the monotone chain (same
+    start, same vertices) on seeded random inputs, segments (L = 2) included."""
+    from tunnelqp.starworld import _hull_convex_plus, _hull_into
+
+    rng = np.random.default_rng(3000 + seed)
+    if seed % 5 == 0:
+        V = rng.uniform(-1, 1, (2, 2))
+    else:
+        V = shapely.get_coordinates(
+            shapely.orient_polygons(_random_convex(rng, np.zeros(2))).exterior)[:-1]
+    K = rng.uniform(-3, 3, (3, 2)) * rng.uniform(0.1, 1.0)
+    if seed % 3 == 0:  # a point on the line through an edge, beyond it
+        K[0] = V[0] + 2.0 * (V[1] - V[0])
+    n = len(V) + len(K)
+    out = np.empty((2 * n + 2, 2))
+    A, B = np.empty((n, 2)), np.empty((n, 2))
+    w = _hull_convex_plus(np.ascontiguousarray(V), K, out, 0, A, B)
+    ref = np.empty((2 * n + 2, 2))
+    k = _hull_into(np.vstack([V, K]), ref, 0)
+    if seed % 5 == 0:  # a segment has no area: refused, the caller sorts
+        assert w == -1
+        return
+    assert w == k and np.array_equal(out[:w], ref[:k])

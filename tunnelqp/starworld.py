@@ -479,6 +479,99 @@ def _k_left_of(K, ax, ay, bx, by, strict):
 
 
 @numba.njit(cache=True)
+def _sees_edge(A, i, n, kx, ky):
+    """True when ``k`` lies strictly right of edge i -> i + 1 of the cyclic polygon A[:n]."""
+    j = i + 1 if i + 1 < n else 0
+    return ((A[j, 0] - A[i, 0]) * (ky - A[i, 1]) - (A[j, 1] - A[i, 1]) * (kx - A[i, 0])) < 0.0
+
+
+@numba.njit(cache=True)
+def _hull_convex_plus(V, K, out, w, A, B):
+    r""":math:`\mathrm{conv}(V\cup K)` for the vertices ``V`` (L, 2) of a convex polygon in CCW
+    order (open; L >= 2) and a few points ``K``, in O(L |K|) without sorting: each point of K
+    outside the current polygon replaces the chain of edges it sees (a single chain, as the
+    polygon is convex), then one stack pass from the lexicographically smallest vertex drops
+    every vertex without a strict left turn.  Written as :func:`_hull_buf` writes it: the
+    closed CCW ring starting at the lexicographically smallest point, into ``out[w:]``;
+    returns the new write position, or -1 (nothing written) when V has no positive area (a
+    point outside it might then see no edge strictly) or a point sees no single chain (a
+    numerically degenerate input): the caller sorts instead.  ``A``, ``B``: scratch of
+    >= L + |K| rows."""
+    n = V.shape[0]
+    a2 = 0.0
+    for q in range(n):
+        A[q, 0] = V[q, 0]
+        A[q, 1] = V[q, 1]
+        j = q + 1 if q + 1 < n else 0
+        a2 += (V[q, 0] - V[0, 0]) * (V[j, 1] - V[0, 1]) - (V[q, 1] - V[0, 1]) * (V[j, 0] - V[0, 0])
+    if not a2 > 0.0:
+        return -1
+    for kk in range(K.shape[0]):
+        kx = K[kk, 0]
+        ky = K[kk, 1]
+        prev = _sees_edge(A, n - 1, n, kx, ky)
+        first = -1
+        runs = 0
+        for i in range(n):
+            v = _sees_edge(A, i, n, kx, ky)
+            if v and not prev:
+                runs += 1
+                first = i
+            prev = v
+        if runs == 0:
+            if prev:  # every edge seen: degenerate
+                return -1
+            continue  # k inside or on the polygon
+        if runs > 1:
+            return -1
+        j = first
+        while _sees_edge(A, (j + 1) % n, n, kx, ky):
+            j = (j + 1) % n
+        c = 0
+        q = (j + 1) % n
+        while True:  # keep vertices j + 1 .. first, then k
+            B[c, 0] = A[q, 0]
+            B[c, 1] = A[q, 1]
+            c += 1
+            if q == first:
+                break
+            q = (q + 1) % n
+        B[c, 0] = kx
+        B[c, 1] = ky
+        n = c + 1
+        A, B = B, A
+    i0 = 0
+    for q in range(1, n):
+        if A[q, 0] < A[i0, 0] or (A[q, 0] == A[i0, 0] and A[q, 1] < A[i0, 1]):
+            i0 = q
+    k = w
+    for q in range(n + 1):
+        i = (i0 + q) % n
+        px = A[i, 0]
+        py = A[i, 1]
+        while k >= w + 2 and ((out[k - 1, 0] - out[k - 2, 0]) * (py - out[k - 2, 1])
+                              - (out[k - 1, 1] - out[k - 2, 1]) * (px - out[k - 2, 0])) <= 0.0:
+            k -= 1
+        out[k, 0] = px
+        out[k, 1] = py
+        k += 1
+    return k
+
+
+@numba.njit(cache=True)
+def _run_hull(buf, nk, L, out, w, H, order):
+    """Hull of ``buf[:nk + L]`` = K followed by the L vertices of a convex run (a convex CCW
+    polygon once closed by its chord) by :func:`_hull_convex_plus`, sorted if degenerate."""
+    if L < 3:  # one edge: 2 + |K| points, sorted
+        return _hull_buf(buf[:nk + L], out, w, H, order)
+    half = H.shape[0] // 2
+    w2 = _hull_convex_plus(buf[nk:nk + L], buf[:nk], out, w, H[:half], H[half:2 * half])
+    if w2 < 0:
+        w2 = _hull_buf(buf[:nk + L], out, w, H, order)
+    return w2
+
+
+@numba.njit(cache=True)
 def _cap_run_end(xy, s, m, start, t):
     """End vertex ``e`` of the longest chain of edges t .. e - 1 of the ring (vertex q is
     ``xy[s + (start + q) % m]``) that turns left at every inner vertex with total turn below
@@ -580,7 +673,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
                     v = s + (start + t + q) % m
                     buf[nk + q, 0] = xy[v, 0]
                     buf[nk + q, 1] = xy[v, 1]
-                w = _hull_buf(buf[:nk + L], out, w, H, order)
+                w = _run_hull(buf, nk, L, out, w, H, order)
                 r += 1
                 roff[r] = w
                 t = e
@@ -609,7 +702,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
             v = s + (start + t + q) % m
             buf[nk + q, 0] = xy[v, 0]
             buf[nk + q, 1] = xy[v, 1]
-        w = _hull_buf(buf[:nk + L], out, w, H, order)
+        w = _run_hull(buf, nk, L, out, w, H, order)
         r += 1
         roff[r] = w
         t = e
@@ -646,10 +739,14 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
         s = offsets[i]
         m = offsets[i + 1] - s - 1
         if convex[i]:
-            P = np.empty((m + nk, 2))
-            P[:m] = xy[s:s + m]
-            P[m:] = K
-            w = _hull_buf(P, out, w, H, order)
+            half = H.shape[0] // 2
+            w2 = _hull_convex_plus(xy[s:s + m], K, out, w, H[:half], H[half:2 * half])
+            if w2 < 0:  # numerically degenerate: sort
+                P = np.empty((m + nk, 2))
+                P[:m] = xy[s:s + m]
+                P[m:] = K
+                w2 = _hull_buf(P, out, w, H, order)
+            w = w2
             r += 1
             roff[r] = w
             continue
@@ -2032,22 +2129,36 @@ def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
     exactly in :func:`_radial_envelope` (no polygon overlay).  If the result fails the
     radial-graph check, GEOS ``union_all`` of the pieces is used instead.
     """
-    Kc = np.ascontiguousarray(K, dtype=float)
-    ring_xy, roff = _star_hull_rings(xy, offsets, convex, Kc, True)
-    env = _radial_envelope(ring_xy, roff, float(xr[0]), float(xr[1]))
-    if len(env) >= 3:
-        # the envelope is sorted by angle about xr: when its closed ring passes the radial
-        # check it is counter-clockwise and the polygon is returned as built
-        ring = np.concatenate([env, env[:1]])
-        if _ring_star_ok(ring, xr):  # = shapely.Polygon(env), built the cheapest way
-            return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
-                                             (np.array([0, len(ring)]), np.array([0, 1])))[0]
-        star = shapely.Polygon(env)
+    ok, ring = _star_union_ring(xy, offsets, convex, np.ascontiguousarray(K, dtype=float),
+                                float(xr[0]), float(xr[1]))
+    if ok:  # = shapely.Polygon(ring), built the cheapest way
+        return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
+                                         (np.array([0, len(ring)]), np.array([0, 1])))[0]
+    if len(ring) >= 4:
+        star = shapely.Polygon(ring)
         if is_strictly_starshaped(star, xr):
             return star
     pieces = _hull_pieces(polys, xy, offsets, convex, K)
     g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
     return _clean_star(g, xr)
+
+
+@numba.njit(cache=True)
+def _star_union_ring(xy, offsets, convex, K, cx, cy):
+    r"""The radial envelope about :math:`c = x_r` of the hull pieces of
+    :math:`SH_K(\bigcup_i P_i)` (:func:`_star_hull_rings` with all edges, then
+    :func:`_radial_envelope`) as a closed ring, and whether it passes the radial check
+    :func:`tunnelqp.field.radial_ring_ok` (then it is counter-clockwise and strictly
+    starshaped w.r.t. c).  One call for the whole cluster."""
+    ring_xy, roff = _star_hull_rings(xy, offsets, convex, K, True)
+    env = _radial_envelope(ring_xy, roff, cx, cy)
+    k = env.shape[0]
+    if k < 3:
+        return False, np.empty((0, 2))
+    ring = np.empty((k + 1, 2))
+    ring[:k] = env
+    ring[k] = env[0]
+    return radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0), ring
 
 
 def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
@@ -2659,6 +2770,7 @@ def _warmup() -> None:
     _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4)
     rx, ro = _star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, True)
     _radial_envelope(rx, ro, 0.5, 0.5)
+    _star_union_ring(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, 0.45, 0.45)
     _kernel_centre(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
                    0.7, 0.7, True, 0.01)
     _parts_star_union(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
