@@ -2174,8 +2174,9 @@ def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
 @numba.njit(cache=True)
 def _convex_clip(kxy, koff):
     r"""Intersection of convex CCW polygons (flat vertices ``kxy``, polygon ``i`` is
-    ``kxy[koff[i]:koff[i + 1]]``, open or closed): polygon 0 clipped by the left half-plane
-    of every edge of the others (Sutherland-Hodgman).  Zero-length edges are skipped.
+    ``kxy[koff[i]:koff[i + 1]]``, open or closed): the polygon with the fewest vertices
+    clipped by the left half-plane of every edge of the others (Sutherland-Hodgman), so the
+    clipped polygon stays small.  Zero-length edges are skipped.
 
     Returns the intersection's vertices (k, 2), CCW and open; k < 3 when it is empty.
     """
@@ -2184,11 +2185,17 @@ def _convex_clip(kxy, koff):
     cap = 2 * tot + 8
     cur = np.empty((cap, 2))
     nxt = np.empty((cap, 2))
-    k = koff[1] - koff[0]
-    for q in range(k):
-        cur[q, 0] = kxy[koff[0] + q, 0]
-        cur[q, 1] = kxy[koff[0] + q, 1]
+    i0 = 0
     for i in range(1, n):
+        if koff[i + 1] - koff[i] < koff[i0 + 1] - koff[i0]:
+            i0 = i
+    k = koff[i0 + 1] - koff[i0]
+    for q in range(k):
+        cur[q, 0] = kxy[koff[i0] + q, 0]
+        cur[q, 1] = kxy[koff[i0] + q, 1]
+    for i in range(n):
+        if i == i0:
+            continue
         s = koff[i]
         m = koff[i + 1] - s
         for j in range(m):
