@@ -2176,11 +2176,34 @@ def _convex_clip(kxy, koff):
     r"""Intersection of convex CCW polygons (flat vertices ``kxy``, polygon ``i`` is
     ``kxy[koff[i]:koff[i + 1]]``, open or closed): the polygon with the fewest vertices
     clipped by the left half-plane of every edge of the others (Sutherland-Hodgman), so the
-    clipped polygon stays small.  Zero-length edges are skipped.
+    clipped polygon stays small.  Zero-length edges are skipped, and so is every edge whose
+    half-plane holds the four corners of the clipped polygon's bounding box (the clip would
+    return it unchanged).  Polygons whose bounding boxes have no common point give the empty
+    set at once.
 
     Returns the intersection's vertices (k, 2), CCW and open; k < 3 when it is empty.
     """
     n = koff.shape[0] - 1
+    lo_x = -math.inf
+    lo_y = -math.inf
+    hi_x = math.inf
+    hi_y = math.inf
+    for i in range(n):
+        bx0 = math.inf
+        by0 = math.inf
+        bx1 = -math.inf
+        by1 = -math.inf
+        for q in range(koff[i], koff[i + 1]):
+            bx0 = min(bx0, kxy[q, 0])
+            by0 = min(by0, kxy[q, 1])
+            bx1 = max(bx1, kxy[q, 0])
+            by1 = max(by1, kxy[q, 1])
+        lo_x = max(lo_x, bx0)
+        lo_y = max(lo_y, by0)
+        hi_x = min(hi_x, bx1)
+        hi_y = min(hi_y, by1)
+    if lo_x > hi_x or lo_y > hi_y:
+        return np.empty((0, 2))
     tot = koff[n] - koff[0]
     cap = 2 * tot + 8
     cur = np.empty((cap, 2))
@@ -2190,9 +2213,17 @@ def _convex_clip(kxy, koff):
         if koff[i + 1] - koff[i] < koff[i0 + 1] - koff[i0]:
             i0 = i
     k = koff[i0 + 1] - koff[i0]
+    bx0 = math.inf
+    by0 = math.inf
+    bx1 = -math.inf
+    by1 = -math.inf
     for q in range(k):
         cur[q, 0] = kxy[koff[i0] + q, 0]
         cur[q, 1] = kxy[koff[i0] + q, 1]
+        bx0 = min(bx0, cur[q, 0])
+        by0 = min(by0, cur[q, 1])
+        bx1 = max(bx1, cur[q, 0])
+        by1 = max(by1, cur[q, 1])
     for i in range(n):
         if i == i0:
             continue
@@ -2206,6 +2237,11 @@ def _convex_clip(kxy, koff):
             dy = kxy[jn, 1] - ay
             if dx == 0.0 and dy == 0.0:
                 continue
+            if (dx * (by0 - ay) - dy * (bx0 - ax) >= 0.0
+                    and dx * (by0 - ay) - dy * (bx1 - ax) >= 0.0
+                    and dx * (by1 - ay) - dy * (bx0 - ax) >= 0.0
+                    and dx * (by1 - ay) - dy * (bx1 - ax) >= 0.0):
+                continue  # the whole box, hence every vertex, is in the half-plane
             if 2 * k + 2 > cap:  # a clip at most doubles the vertices
                 cap = 2 * k + 2
                 grown = np.empty((cap, 2))
@@ -2233,6 +2269,15 @@ def _convex_clip(kxy, koff):
             cur, nxt = nxt, cur
             if k < 3:
                 return np.empty((0, 2))
+            bx0 = math.inf
+            by0 = math.inf
+            bx1 = -math.inf
+            by1 = -math.inf
+            for q in range(k):
+                bx0 = min(bx0, cur[q, 0])
+                by0 = min(by0, cur[q, 1])
+                bx1 = max(bx1, cur[q, 0])
+                by1 = max(by1, cur[q, 1])
     return cur[:k].copy()
 
 
