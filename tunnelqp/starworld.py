@@ -30,6 +30,7 @@ import numba
 import numpy as np
 import shapely
 
+from tunnelqp.centre import ClearanceData, select_centre
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.field import radial_ring_ok
 
@@ -1854,6 +1855,7 @@ class _Scene:
     X: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))  # rows r0, rg
     distinct: bool = True  # r0 != rg
     radii: tuple | None = None  # _fan_radii(box, X)
+    seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
 
 
 def _part_ring(scene: _Scene, i: int) -> np.ndarray:
@@ -1879,6 +1881,12 @@ def _ring_star_ok(ring: np.ndarray, xr: np.ndarray) -> bool:
 def _members(scene: _Scene, C: list[int]) -> tuple[int, ...]:
     return tuple(sorted({int(o) for o in scene.owner[C]}))
 
+
+#: Radius, as a fraction of the kernel-triangle side epsilon, of the disc about rg that the
+#: kernel search keeps out of the star hull as well (our addition; the exact admissible kernel
+#: only keeps the point out, which can leave rg a centimetre from the hull and the robot
+#: stalled beside its goal); dropped for a cluster that has no centre otherwise.
+EXCLUSION_MARGIN = 1.0 / 3.0
 
 #: Hysteresis of the side rule: the previous side is kept unless the other detour is shorter
 #: by more than this fraction.
@@ -1940,182 +1948,34 @@ def _half_plane(scene: _Scene, side: int) -> np.ndarray:
     return np.array([q[0], q[1], n[0], n[1]])
 
 
-def _largest_piece(region, members: np.ndarray, strip=None) -> np.ndarray:
-    """The largest-area piece among ``region`` intersected with each member (minus ``strip``
-    when given), as a one-element array (empty when no piece has positive area); ties go to
-    the first member.  Members are visited by decreasing area and the search stops at the
-    first whose own area is below the best piece's (the piece is a subset of the member):
-    the same piece as ``argmax(area(...))`` over all members, with fewer overlays."""
-    am = shapely.area(members)
-    best_a, best_i, best = 0.0, -1, None
-    for i in np.argsort(-am, kind="stable").tolist():
-        if am[i] < best_a:
-            break
-        g = shapely.intersection(region, members[i])
-        if strip is not None:
-            g = shapely.difference(g, strip)
-        a = float(shapely.area(g))
-        if a > best_a or (a == best_a and a > 0.0 and i < best_i):
-            best_a, best_i, best = a, i, g
-    if best is None:
-        return np.empty(0, dtype=object)
-    return np.array([best], dtype=object)
-
-
-def _candidate_sets(scene: _Scene, C: list[int], get_AK, AKh, side: int,
-                    largest_only: bool = False):
-    """Selection sets for the kernel centre, in order of preference (lazily), each an array of
-    polygonal geometries searched together, and whether they avoid the line l(r0, rg).
-
-    Preferred side first (:func:`_preferred_side`; ``AKh`` is the admissible kernel already
-    cut to that side), then either side (``get_AK()``, computed only when needed) minus a strip
-    around the segment, then without the strip.  With ``largest_only`` (the caller only uses
-    the largest-area piece of a set: no previous centre to search near) the member overlays
-    are reduced to that piece by :func:`_largest_piece`.
-    """
-    kern = None
-    if len(C) == 1 and not scene.convex[C[0]]:
-        kv = _part_kernel(scene, C[0])  # = polygon_kernel(scene.polys[C[0]]) (filled, CCW)
-        if len(kv) >= 3:
-            kern = shapely.Polygon(kv)
-            if not (kern.is_valid and kern.area > 0):
-                kern = shapely.make_valid(kern)
-            if kern.is_empty:
-                kern = None
-    members = scene.polys[C]
-    if side != 0 and AKh is not None and not AKh.is_empty:
-        if kern is not None:
-            yield np.array([shapely.intersection(AKh, kern)], dtype=object), True
-        yield (_largest_piece(AKh, members) if largest_only
-               else shapely.intersection(AKh, members)), True
-        yield np.array([AKh], dtype=object), True
-    AK = get_AK()
-    whole = np.array([AK], dtype=object)
-    if kern is not None:
-        yield shapely.difference(np.array([AK.intersection(kern)], dtype=object),
-                                 scene.strip), True
-    inside = None
-    if largest_only:
-        yield _largest_piece(AK, members, scene.strip), True
-    else:
-        inside = shapely.intersection(AK, members)
-        yield shapely.difference(inside, scene.strip), True
-    yield shapely.difference(whole, scene.strip), True
-    if largest_only:
-        yield _largest_piece(AK, members), False
-    else:
-        yield inside, False
-    yield whole, False
-
-
-def _near_previous(S: np.ndarray, prev_pt, d_full: float):
-    """Point of ``S`` nearest the previous centre with room for the full kernel triangle, and
-    its free radius; None when no point of ``S`` has that room."""
-    E = shapely.buffer(S, -d_full, quad_segs=4)
-    E = E[~shapely.is_empty(E)]
-    if len(E) == 0:
+def _inherited_centre(scene: _Scene, C: list[int], side: int) -> np.ndarray | None:
+    """For a cluster without a previous centre of its own (a merge of previous clusters): the
+    previous reference point of the largest previous cluster contained in it (most members,
+    ties: the largest total area of the members), on the side the side rule asks for; None if
+    there is none.  Searching near it keeps the world continuous when clusters merge."""
+    if not scene.prev_obs:
         return None
-    k = int(np.argmin(shapely.distance(E, prev_pt)))
-    c = np.asarray(shapely.shortest_line(E[k], prev_pt).coords[0], dtype=float)
-    d = float(shapely.distance(shapely.boundary(S), shapely.Point(c)).min())
-    if not shapely.contains(S, shapely.Point(c)).any():
-        return None
-    return c, d
-
-
-def _member_centre(scene: _Scene, C: list[int], region, d_full: float, strip: bool
-                   ) -> tuple[np.ndarray, float] | None:
-    """Cheap kernel centre: the member centroid farthest from the boundaries of its member,
-    of ``region`` (the admissible kernel, or its part on the preferred side) and, if ``strip``,
-    of the strip around l(r0, rg); None unless it has room for the full kernel triangle.
-
-    Such a point lies in the first acceptable selection set of :func:`_select_centre`
-    (admissible, inside a member, off the strip) with the full triangle's room, so the
-    inscribed-circle search and the overlays that build the sets are skipped."""
-    members = scene.polys[C]
-    cen = shapely.centroid(members)
-    ok = shapely.contains_properly(members, cen)
-    if not ok.any():
-        return None
-    idx = np.flatnonzero(ok)
-    cen = cen[idx]
-    shapely.prepare(region)
-    inside = shapely.contains_properly(region, cen)
-    if not inside.any():
-        return None
-    idx, cen = idx[inside], cen[inside]
-    d = np.minimum(shapely.distance(shapely.get_exterior_ring(members[idx]), cen),
-                   shapely.distance(shapely.boundary(region), cen))
-    if strip:
-        d = np.minimum(d, shapely.distance(scene.seg, cen) - 0.1 * scene.epsilon)
-    k = int(np.argmax(d))
-    if not d[k] >= d_full:
-        return None
-    return shapely.get_coordinates(cen[k])[0].astype(float), float(d[k])
-
-
-def _select_centre(scene: _Scene, C: list[int], get_AK, AKh, prev_xr, side: int
-                   ) -> tuple[np.ndarray, float]:
-    """Kernel-triangle centre and the free radius around it (see DESIGN 4, kernel points).
-
-    Without a previous centre, for a cluster that the side rule does not concern (its hull
-    does not meet l(r0, rg)), and unless the cluster is one non-convex part (whose kernel is
-    preferred), a member centroid with room for the full triangle is taken first
-    (:func:`_member_centre`)."""
-    eps = scene.epsilon
-    d_full = eps / (_TRIANGLE_FILL * _SQRT3)
-    tol = 0.02 * eps
-    best: tuple[np.ndarray, float] | None = None
-    prev_pt = None if prev_xr is None else shapely.Point(prev_xr)
-    if prev_xr is None and side == 0 and not (len(C) == 1 and not scene.convex[C[0]]):
-        # only for clusters off the way from r0 to rg: where the side rule applies, the
-        # centre decides which way the path goes round, and the search below places it
-        # better (with the shortcut the corridor robot arrived 1 s later)
-        got = _member_centre(scene, C, get_AK(), d_full, True)
-        if got is not None:
-            return got
-    for S, stripped in _candidate_sets(scene, C, get_AK, AKh, side, prev_pt is None):
-        S = S[~shapely.is_empty(S)]
-        if len(S) == 0:
+    mem = set(_members(scene, C))
+    best, key = None, None
+    for m, xr in scene.prev_obs:
+        if not m or not m <= mem:
             continue
-        S = S[shapely.area(S) > 0]
-        if len(S) == 0:
+        if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
             continue
-        dprev = -1.0
-        if prev_pt is not None:
-            hit = shapely.contains(S, prev_pt)
-            if hit.any():
-                dprev = float(shapely.distance(shapely.boundary(S[hit]), prev_pt).max())
-                if dprev >= d_full:
-                    return np.asarray(prev_xr, dtype=float), dprev
-            near = _near_previous(S, prev_pt, d_full)
-            if near is not None and near[1] >= 0.5 * d_full:
-                return near
-        if len(S) > 1:  # inscribed circle of the largest piece only (cheap, near the best)
-            S = S[[int(np.argmax(shapely.area(S)))]]
-        # coarse first (GEOS's cost grows fast as the tolerance shrinks), refined only when
-        # the coarse circle is too small for the full kernel triangle
-        mic = shapely.maximum_inscribed_circle(S[0], 0.5 * d_full)
-        if mic.length < d_full:
-            mic = shapely.maximum_inscribed_circle(S[0], tol)
-        c = np.asarray(mic.coords[0], dtype=float)
-        d = float(mic.length)
-        if not stripped and shapely.distance(scene.seg, shapely.Point(c)) <= 1e-9 * (1 + d):
-            # a reference point on l(r0, rg) breaks convergence: jitter inside the disc
-            if scene.rng is None:  # a fresh generator costs ~20 us: only when jitter is needed
-                scene.rng = np.random.default_rng(0)
-            ang = scene.rng.uniform(0, 2 * math.pi)
-            c = c + 0.5 * d * np.array([math.cos(ang), math.sin(ang)])
-            d = 0.5 * d
-        if dprev >= 0.5 * d and dprev > 0:
-            return np.asarray(prev_xr, dtype=float), dprev
-        if d >= 0.25 * d_full:
-            return c, d
-        if d > 0 and (best is None or d > best[1]):
-            best = (c, d)
-    if best is None:
-        raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
+        if key is None or len(m) >= key[0]:
+            area = float(shapely.area(scene.polys[[i for i in C if scene.owner[i] in m]]).sum())
+            k = (len(m), area)
+            if key is None or k > key:
+                best, key = xr, k
     return best
+
+
+def _jitter_angle(scene: _Scene) -> float:
+    """A uniform angle for moving a reference point off l(r0, rg) (rare; the generator is made
+    on first use, ~20 us)."""
+    if scene.rng is None:
+        scene.rng = np.random.default_rng(0)
+    return float(scene.rng.uniform(0, 2 * math.pi))
 
 
 def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
@@ -2487,24 +2347,40 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     quick = _common_kernel_star(scene, C, side, prev_xr)
     if quick is not None:
         return quick
-    ext = scene.ext[:, C]
-    X = scene.X
-    full: list = []
-
-    def get_AK():
-        if not full:
-            full.append(_kernel_from_extents(ext, X, scene.box, clip=False, radii=scene.radii))
-        return full[0]
-
-    # on the preferred side the half-plane is cut from r0's fans: one overlay (fans of r0 and
-    # of rg); the whole kernel only when no point on that side fits
-    AKh = (_kernel_from_extents(ext, X, scene.box, clip=False, radii=scene.radii,
-                                half_plane=_half_plane(scene, side)) if side != 0 else None)
-    if AKh is None or AKh.is_empty or AKh.area <= 0:
-        AK = get_AK()
-        if AK.is_empty or AK.area <= 0:
-            raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
-    xr, d = _select_centre(scene, C, get_AK, AKh, prev_xr, side)
+    kv = None
+    single_nonconvex = len(C) == 1 and not scene.convex[C[0]]
+    if single_nonconvex:
+        kv = _part_kernel(scene, C[0])  # = polygon_kernel(scene.polys[C[0]]) (filled, CCW)
+        if len(kv) < 3:
+            kv = None
+    ext = np.ascontiguousarray(scene.ext[:, Cs])
+    hp = _half_plane(scene, side) if side != 0 else None
+    if prev_xr is None and len(C) > 1:
+        prev_xr = _inherited_centre(scene, C, side)
+    got = None
+    # first with the exclusion margin, then (when that leaves no centre with room for a
+    # quarter of the kernel triangle) with the exact admissible kernel
+    for margin in (EXCLUSION_MARGIN * scene.epsilon, 0.0):
+        data = ClearanceData.build(ext, scene.X, scene.radii[0], hp, scene.seg5, kv, sub_xy,
+                                   sub_off, margin)
+        if data is None:
+            continue
+        res = select_centre(
+            data, side=side, has_kernel=kv is not None, prev_xr=prev_xr, epsilon=scene.epsilon,
+            # the centroid shortcut only for clusters off the way from r0 to rg: where the side
+            # rule applies, the centre decides which way the path goes round and the search
+            # places it better (with the shortcut the corridor robot arrived 1 s later)
+            member_shortcut=prev_xr is None and side == 0 and not single_nonconvex,
+            on_segment=lambda c, d: _segment_distances_nb(
+                c.reshape(1, 2), *scene.seg5[:4].tolist())[0] <= 1e-9 * (1.0 + d),
+            jitter=lambda: _jitter_angle(scene))
+        if res is not None and (got is None or res[1] > got[1]):
+            got = res
+        if got is not None and got[1] >= 0.25 * scene.epsilon / (_TRIANGLE_FILL * _SQRT3):
+            break
+    if got is None:
+        raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
+    xr, d = got
     K = kernel_triangle(xr, d, scene.epsilon)
     star = _star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
     if star is None:
@@ -2590,10 +2466,16 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     1. Clusters start as the connected components of the intersection graph (STRtree).
     2. For every changed cluster :math:`C`: admissible kernel
        :math:`AK_C = \mathrm{box}\setminus\bigcup_{i\in C,\,x\in\{r^0,r^g\}} C_x(O_i)`
-       (empty: failure); kernel centre by ``maximum_inscribed_circle`` of, in order of preference,
-       :math:`AK_C\cap\ker O_i` (single non-convex obstacle), :math:`AK_C\cap\bigcup_C O_i`,
-       :math:`AK_C`, each minus a strip around :math:`l(r^0,r^g)`; the previous centre of the same
-       cluster (same members) is kept when it still fits; kernel triangle :math:`K` with side
+       (empty: failure); kernel centre (:func:`tunnelqp.centre.select_centre`: clearance
+       functions and branch and bound in numba, no overlay) of largest clearance in, in order
+       of preference, :math:`AK_C\cap\ker O_i` (single non-convex obstacle), the largest piece
+       :math:`AK_C\cap O_i`, :math:`AK_C`, each minus a strip around :math:`l(r^0,r^g)`; the
+       previous centre of the same cluster (same members) is kept when it still fits, else
+       the admissible point nearest it with room for the full triangle; a cluster that merges
+       previous clusters starts from the centre of the largest of them on the preferred side
+       (our addition: the world stays continuous when clusters merge); the disc of radius
+       :data:`EXCLUSION_MARGIN` :math:`\varepsilon` about :math:`r^g` is kept out of the hull
+       when possible (our addition); kernel triangle :math:`K` with side
        :math:`\min(\varepsilon, 0.9\sqrt3 d)`; star obstacle :math:`SH_K(\bigcup_C O_i)` with
        reference point :math:`x_r` = the triangle's centre (interior of the kernel: strictly
        starshaped).
@@ -2695,6 +2577,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                    pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng,
                    [], X=X, distinct=distinct)
     scene.radii = _fan_radii(box, scene.X)
+    scene.seg5 = np.array([r0x, r0y, rgx, rgy, 0.1 * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
         for o in previous.obstacles:
