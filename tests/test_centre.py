@@ -245,16 +245,22 @@ def test_max_clearance_matches_geos(seed, mask):
 
 
 @pytest.mark.parametrize("seed", range(6))
-@pytest.mark.parametrize("mask", [MEMBERS, MEMBERS | STRIP, STRIP])
+@pytest.mark.parametrize("mask", [MEMBERS, MEMBERS | STRIP, HALF_PLANE | MEMBERS, STRIP])
 def test_nearest_with_room_vs_grid(seed, mask):
+    """The returned point has room dmin; no grid point (spacing tol) with room dmin is closer
+    to p by more than 2 tol.  Without MEMBERS, p lies on the segment r0-rg (inside the
+    strip), so the answer is not p itself."""
     sc = Scene(400 + seed, side=1)
     data = sc.data()
     rng = np.random.default_rng(seed)
     tol = 0.02
     best = data.max_clearance(mask, 0.01)
     assert best is not None
-    dmin = 0.5 * best[1]
-    p = rng.uniform(sc.mxy.min(axis=0) - 1.0, sc.mxy.max(axis=0) + 1.0)
+    dmin = min(0.5 * best[1], 0.25)
+    if mask & MEMBERS:
+        p = rng.uniform(sc.mxy.min(axis=0) - 1.0, sc.mxy.max(axis=0) + 1.0)
+    else:
+        p = sc.r0 + rng.uniform(0.2, 0.8) * (sc.rg - sc.r0)
     got = data.nearest_with_room(p, mask, dmin, tol)
     assert got is not None
     x, f = got
@@ -299,26 +305,28 @@ def test_piece_areas_match_shapely(seed, use_hp):
 @pytest.mark.parametrize("seed", range(8))
 @pytest.mark.parametrize("margin", [0.1, 1.0, 0.0])
 def test_margin_keeps_star_hull_off_rg(seed, margin):
+    """With the margin m, SH_{k}(members) stays min(m, 0.17 dist(rg, members)) away from rg
+    for every kernel point k with F > 0; r0 and rg lie outside it for every margin.  The
+    points tested are those of smallest positive clearance (nearest the widened cones, where
+    the star hull comes closest to rg) among many sampled about rg and the members."""
     sc = Scene(600 + seed)
     data = sc.data(margin)
     assert data is not None
     rng = np.random.default_rng(seed)
     D = float(shapely.distance(shapely.Point(sc.rg), shapely.union_all(sc.polys)))
     need = min(margin, 0.17 * D)
-    lo = sc.mxy.min(axis=0) - 1.0
-    hi = sc.mxy.max(axis=0) + 1.0
-    pts = rng.uniform(lo, hi, (60, 2))
-    n = 0
+    pts = np.vstack([sc.rg + rng.uniform(-3.0, 3.0, (1500, 2)),
+                     rng.uniform(sc.mxy.min(axis=0) - 1.0, sc.mxy.max(axis=0) + 1.0, (500, 2))])
     for mask in (0, MEMBERS):
-        for k in pts:
-            if data.value(k, mask) <= 0:
-                continue
-            n += 1
+        F = np.array([data.value(k, mask) for k in pts])
+        pos = np.flatnonzero(F > 0)
+        assert len(pos) > 0
+        chosen = pos[np.argsort(F[pos])[:12]]
+        for k in pts[chosen]:
             SH = shapely.union_all([star_hull(p, [k]) for p in sc.polys])
             assert not SH.intersects(shapely.Point(sc.r0))
             assert not SH.intersects(shapely.Point(sc.rg))
             assert SH.distance(shapely.Point(sc.rg)) >= need - 1e-9, (k, need)
-    assert n > 0
 
 
 # ---------------------------------------------------------------------------------------------
@@ -407,11 +415,17 @@ def test_select_centre_keeps_prev_with_room(seed):
 
 
 @pytest.mark.parametrize("seed", range(16))
-def test_select_centre_triangle_in_admissible_kernel(seed):
+@pytest.mark.parametrize("margin", [0.0, 0.1])
+def test_select_centre_triangle_in_admissible_kernel(seed, margin):
+    """The centre has clearance d > 0 in AK, its kernel triangle lies in AK, and the star
+    hull of the members w.r.t. it keeps r0 and rg out (with the margin: rg at distance
+    min(m, 0.17 dist(rg, members)) at least)."""
     kernel = seed % 4 == 3
     sc = Scene(800 + seed, n_members=1 if kernel else None, convex=False if kernel else None,
                side=(0, 1, -1)[seed % 3], kernel=kernel)
-    data = sc.data()
+    data = sc.data(margin)
+    D = float(shapely.distance(shapely.Point(sc.rg), shapely.union_all(sc.polys)))
+    need = min(margin, 0.17 * D)
     rng = np.random.default_rng(seed)
     prevs = [None, rng.uniform(sc.mxy.min(axis=0), sc.mxy.max(axis=0))]
     for prev in prevs:
@@ -426,3 +440,4 @@ def test_select_centre_triangle_in_admissible_kernel(seed):
         SH = shapely.union_all([star_hull(p, K) for p in sc.polys])
         assert not SH.intersects(shapely.Point(sc.r0))
         assert not SH.intersects(shapely.Point(sc.rg))
+        assert SH.distance(shapely.Point(sc.rg)) >= need - 1e-9
