@@ -441,3 +441,53 @@ def test_select_centre_triangle_in_admissible_kernel(seed, margin):
         assert not SH.intersects(shapely.Point(sc.r0))
         assert not SH.intersects(shapely.Point(sc.rg))
         assert SH.distance(shapely.Point(sc.rg)) >= need - 1e-9
+
+
+# ---------------------------------------------------------------------------------------------
+# wide cones: a C-shaped member wrapping an exclusion point by more than pi
+# ---------------------------------------------------------------------------------------------
+
+
+def c_shape(x, start: float, span: float, r_in: float, r_out: float, n: int = 40):
+    """Annular sector about ``x`` from angle ``start`` over ``span`` (< 2 pi): seen from x it
+    spans ``span``, so its reflected shadow cone is wider than pi when span > pi."""
+    t = start + np.linspace(0.0, span, n)
+    outer = np.column_stack([r_out * np.cos(t), r_out * np.sin(t)])
+    inner = np.column_stack([r_in * np.cos(t[::-1]), r_in * np.sin(t[::-1])])
+    return shapely.Polygon(np.vstack([outer, inner]) + x)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_wide_cone_clearance_and_areas(seed):
+    """Soundness and exactness of F, exact piece areas and max_clearance vs GEOS when one
+    member wraps r0 or rg by an angle in (pi, 2 pi) (cones wider than pi, intervals across
+    the angle seam)."""
+    rng = np.random.default_rng(900 + seed)
+    r0, rg = np.array([0.0, 0.0]), np.array([8.0, rng.uniform(-1.0, 1.0)])
+    x = (r0, rg)[seed % 2]
+    C = c_shape(x, rng.uniform(0.0, 2.0 * math.pi), rng.uniform(1.1 * math.pi, 1.9 * math.pi),
+                rng.uniform(0.8, 1.2), rng.uniform(1.6, 2.2))
+    polys, X, mxy, moff, ext = _scene_arrays([C], r0, rg)
+    seg = np.array([*r0, *rg, W_STRIP])
+    data = ClearanceData.build(ext, X, BOX, None, seg, None, mxy, moff, 0.0)
+    assert data is not None
+    AK = admissible_kernel(list(polys), X, tuple(BOX))
+    S = AK & polys[0]
+    pts = np.vstack([rng.uniform(mxy.min(axis=0), mxy.max(axis=0), (200, 2)),
+                     x + rng.uniform(-6.0, 6.0, (200, 2))])
+    for k in pts:
+        p = shapely.Point(k)
+        F0 = data.value(k, 0)
+        if F0 > 0:
+            assert AK.contains(p) and AK.boundary.distance(p) == pytest.approx(F0, abs=1e-9)
+        F = data.value(k, MEMBERS)
+        if F > 0:
+            assert S.contains(p) and S.boundary.distance(p) == pytest.approx(F, abs=1e-9)
+    areas = _piece_areas(data.mxy, data.moff, data.half_plane, False, data.gaps, data.goff)
+    np.testing.assert_allclose(areas, [S.area], rtol=1e-6, atol=1e-9)
+    got = data.max_clearance(MEMBERS, 0.01)
+    if S.area < 1e-6:
+        assert got is None or got[1] < 1e-3
+    else:
+        geos = shapely.maximum_inscribed_circle(S, 1e-4).length
+        assert got is not None and geos - 0.01 - 1e-4 <= got[1] <= geos + 1e-4 + 1e-9
