@@ -491,3 +491,43 @@ def test_wide_cone_clearance_and_areas(seed):
     else:
         geos = shapely.maximum_inscribed_circle(S, 1e-4).length
         assert got is not None and geos - 0.01 - 1e-4 <= got[1] <= geos + 1e-4 + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_max_clearance_per_member_and_kernel(seed):
+    """max_clearance(member=i) against GEOS on the piece AK ∩ (half-plane) ∩ O_i of a
+    multi-member cluster, piece_maxima in the largest piece, and the kernel sets of a single
+    non-convex member."""
+    sc = Scene(1100 + seed, n_members=3, side=1)
+    data = sc.data()
+    prec, tol = 0.01, 1e-4
+    mask = HALF_PLANE | MEMBERS
+    geos = []
+    for i in range(len(sc.polys)):
+        S = sc.shapely_set(mask, i)
+        g = shapely.maximum_inscribed_circle(S, tol).length if S.area > 1e-6 else 0.0
+        geos.append(g)
+        got = data.max_clearance(mask, prec, data.cen[i], member=i)
+        if got is None:  # within prec of the optimum: no point found only when that is < prec
+            assert g <= prec + tol
+            continue
+        assert g - prec - tol <= got[1] <= g + tol + 1e-9
+        assert disc_in(S, got[0], 0.999 * got[1])
+    areas = [sc.shapely_set(mask, i).area for i in range(len(sc.polys))]
+    if max(areas) > 1e-6:
+        (x, f), = data.piece_maxima(mask, prec, prec, 0.0, k=1)
+        i = int(np.argmax(areas))
+        assert disc_in(sc.shapely_set(mask, i), x, 0.999 * f)
+        assert f >= geos[i] - prec - tol
+    kc = Scene(1200 + seed, n_members=1, convex=False, side=1, kernel=True)
+    if kc.kv is None:
+        return
+    kdata = kc.data()
+    for kmask in (KERNEL, KERNEL | HALF_PLANE, KERNEL | STRIP):
+        S = kc.shapely_set(kmask)
+        got = kdata.max_clearance(kmask, prec)
+        if S.area < 1e-6:
+            assert got is None or got[1] < 1e-3
+            continue
+        g = shapely.maximum_inscribed_circle(S, tol).length
+        assert got is not None and g - prec - tol <= got[1] <= g + tol + 1e-9
