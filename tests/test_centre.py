@@ -531,3 +531,57 @@ def test_max_clearance_per_member_and_kernel(seed):
             continue
         g = shapely.maximum_inscribed_circle(S, tol).length
         assert got is not None and g - prec - tol <= got[1] <= g + tol + 1e-9
+
+
+@pytest.mark.parametrize("seed", range(8))
+@pytest.mark.parametrize("margin", [0.1, 1.0])
+def test_margin_with_rg_next_to_a_member(seed, margin):
+    """rg within 0.02-0.3 of a member (the margin capped at sin(10 deg) times that distance):
+    the star hulls about the kernel points of smallest positive clearance keep rg at
+    min(m, 0.17 D) and r0 out."""
+    rng = np.random.default_rng(1300 + seed)
+    c = np.array([4.0, rng.uniform(-1.0, 1.0)])
+    P = shapely.orient_polygons(radial_polygon(rng, c, 1.2, bool(seed % 2)))
+    u = np.array([math.cos(a := rng.uniform(-1.2, 1.2)), math.sin(a)])
+    hit = shapely.intersection(P.exterior, shapely.LineString([c, c + 3.0 * u]))
+    t = max(float(np.dot(q - c, u)) for q in shapely.get_coordinates(hit))
+    rg = c + (t + rng.uniform(0.02, 0.3)) * u
+    r0 = np.array([0.0, 0.0])
+    polys, X, mxy, moff, ext = _scene_arrays([P], r0, rg)
+    assert not polys[0].intersects(shapely.Point(rg))
+    seg = np.array([*r0, *rg, W_STRIP])
+    data = ClearanceData.build(ext, X, BOX, None, seg, None, mxy, moff, margin)
+    assert data is not None
+    D = float(polys[0].distance(shapely.Point(rg)))
+    need = min(margin, 0.17 * D)
+    pts = np.vstack([rg + rng.uniform(-2.0, 2.0, (1500, 2)),
+                     rng.uniform(mxy.min(axis=0), mxy.max(axis=0), (500, 2))])
+    F = np.array([data.value(k, 0) for k in pts])
+    pos = np.flatnonzero(F > 0)
+    assert len(pos) > 100
+    for k in pts[pos[np.argsort(F[pos])[:15]]]:
+        SH = star_hull(polys[0], [k])
+        assert not SH.intersects(shapely.Point(r0))
+        assert SH.distance(shapely.Point(rg)) >= need - 1e-9, (k, D, need)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_best_centroid_and_no_room(seed):
+    """best_centroid: a member centroid inside its member with the largest positive
+    clearance; nearest_with_room finds nothing when dmin exceeds the largest clearance."""
+    sc = Scene(1400 + seed, n_members=3)
+    data = sc.data()
+    for mask in (MEMBERS, MEMBERS | STRIP):
+        vals = [data.value(c, mask) if sc.polys[i].contains(shapely.Point(c)) else -np.inf
+                for i, c in enumerate(data.cen)]
+        got = data.best_centroid(mask)
+        if max(vals) <= 0:
+            assert got is None
+            continue
+        assert got is not None
+        i = int(np.argmax(vals))
+        np.testing.assert_allclose(got[0], shapely.centroid(sc.polys[i]).coords[0], atol=1e-9)
+        assert got[1] == pytest.approx(vals[i], abs=1e-12)
+        best = data.max_clearance(mask, 1e-3)
+        assert best is not None and best[1] >= got[1] - 1e-12
+        assert data.nearest_with_room(data.cen[i], mask, best[1] + 0.01, 0.01) is None
