@@ -24,6 +24,7 @@ from tunnelqp.centre import (
     ClearanceData,
     _piece_areas,
     select_centre,
+    selection_sets,
 )
 from tunnelqp.starworld import (
     _angle_extents,
@@ -381,9 +382,9 @@ def test_select_centre_none_when_no_set_has_room():
                              jitter=lambda: 0.0) is None
 
 
-def _select(sc: Scene, data, prev, rng):
+def _select(sc: Scene, data, prev, rng, eps: float = EPS):
     return select_centre(
-        data, side=sc.side, has_kernel=sc.kv is not None, prev_xr=prev, epsilon=EPS,
+        data, side=sc.side, has_kernel=sc.kv is not None, prev_xr=prev, epsilon=eps,
         member_shortcut=prev is None and sc.side == 0,
         on_segment=lambda c, d: shapely.LineString([sc.r0, sc.rg]).distance(
             shapely.Point(c)) <= 1e-9 * (1.0 + d),
@@ -392,14 +393,19 @@ def _select(sc: Scene, data, prev, rng):
 
 @pytest.mark.parametrize("seed", range(10))
 def test_select_centre_keeps_prev_with_room(seed):
+    """A previous centre with room for the full triangle (clearance >= eps/(0.9 sqrt 3)) in
+    the first selection set is kept as it is; epsilon is scaled to the set's room."""
     sc = Scene(700 + seed, side=(0, 1, -1)[seed % 3])
     data = sc.data()
-    d_full = EPS / (0.9 * math.sqrt(3.0))
-    # the first selection set, as select_centre orders them
-    mask = (HALF_PLANE | MEMBERS) if sc.side != 0 else (MEMBERS | STRIP)
-    best = data.max_clearance(mask, 0.005)
-    if best is None or best[1] < 1.2 * d_full:
-        pytest.skip("no room for the full triangle in the first set")
+    # the first nonempty selection set in select_centre's order (the earlier ones have no
+    # interior point, so no point with room either)
+    for mask, _ in selection_sets(sc.side, False):
+        best = data.max_clearance(mask, 0.005)
+        if best is not None:
+            break
+    assert best is not None
+    eps = min(EPS, 0.9 * math.sqrt(3.0) * best[1] / 1.5)
+    d_full = eps / (0.9 * math.sqrt(3.0))
     rng = np.random.default_rng(seed)
     # a point with room, not the optimum itself
     prev = best[0]
@@ -408,7 +414,8 @@ def test_select_centre_keeps_prev_with_room(seed):
         if data.value(q, mask) >= d_full:
             prev = q
             break
-    got = _select(sc, data, prev, rng)
+    assert data.value(prev, mask) >= d_full
+    got = _select(sc, data, prev, rng, eps)
     assert got is not None
     np.testing.assert_array_equal(got[0], prev)
     assert got[1] == data.value(prev, mask)
