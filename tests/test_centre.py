@@ -251,12 +251,15 @@ def test_nearest_with_room_vs_grid(seed, mask):
     """The returned point has room dmin; no grid point (spacing tol) with room dmin is closer
     to p by more than 2 tol.  Without MEMBERS, p lies on the segment r0-rg (inside the
     strip), so the answer is not p itself."""
-    sc = Scene(400 + seed, side=1)
-    data = sc.data()
+    for side in (1, -1):  # a side on which the half-plane set is not empty
+        sc = Scene(400 + seed, side=side)
+        data = sc.data()
+        best = data.max_clearance(mask, 0.01)
+        if best is not None:
+            break
+    assert best is not None
     rng = np.random.default_rng(seed)
     tol = 0.02
-    best = data.max_clearance(mask, 0.01)
-    assert best is not None
     dmin = min(0.5 * best[1], 0.25)
     if mask & MEMBERS:
         p = rng.uniform(sc.mxy.min(axis=0) - 1.0, sc.mxy.max(axis=0) + 1.0)
