@@ -165,36 +165,63 @@ _TWO_PI = 2.0 * math.pi
 
 
 @numba.njit(cache=True)
+def _pseudo_angle(dx, dy):
+    """Diamond angle of (dx, dy) in [0, 4): increasing with the polar angle in [0, 2 pi), and
+    p(theta + pi) = p(theta) + 2."""
+    p = dy / (abs(dx) + abs(dy))
+    if dx < 0.0:
+        return 2.0 - p
+    if dy < 0.0:
+        return 4.0 + p
+    return p
+
+
+@numba.njit(cache=True)
 def _angle_extents(xy, offsets, px, py):
     """Unwrapped angular extent ``[lo, hi]`` of each closed ring seen from ``(px, py)``.
 
     Ring ``i`` is ``xy[offsets[i]:offsets[i + 1]]`` (closed: last vertex == first).  The angle
-    is unwrapped along the ring, so ``hi - lo >= 2*pi`` when the ring winds around the point.
+    is unwrapped along the ring, starting from the first vertex's ``atan2``, so
+    ``hi - lo >= 2*pi`` when the ring winds around the point.  The walk uses pseudo-angles
+    (:func:`_pseudo_angle`; an edge seen from outside subtends less than pi, i.e. less than 2
+    pseudo units, so the wraps are the same) and only the extreme vertices get an ``atan2``,
+    corrected by the whole turns the walk made.
     """
     n = offsets.shape[0] - 1
     out = np.empty((n, 2))
     for i in range(n):
         s = offsets[i]
         e = offsets[i + 1]
-        prev = math.atan2(xy[s, 1] - py, xy[s, 0] - px)
-        acc = prev
-        lo = acc
-        hi = acc
+        prev = _pseudo_angle(xy[s, 0] - px, xy[s, 1] - py)
+        acc = 0.0
+        lo = 0.0
+        hi = 0.0
+        jlo = s
+        jhi = s
         for j in range(s + 1, e):
-            a = math.atan2(xy[j, 1] - py, xy[j, 0] - px)
+            a = _pseudo_angle(xy[j, 0] - px, xy[j, 1] - py)
             d = a - prev
-            if d > math.pi:
-                d -= 2.0 * math.pi
-            elif d <= -math.pi:
-                d += 2.0 * math.pi
+            if d > 2.0:
+                d -= 4.0
+            elif d <= -2.0:
+                d += 4.0
             acc += d
             if acc < lo:
                 lo = acc
+                jlo = j
             if acc > hi:
                 hi = acc
+                jhi = j
             prev = a
-        out[i, 0] = lo
-        out[i, 1] = hi
+        t0 = math.atan2(xy[s, 1] - py, xy[s, 0] - px)
+        for k in range(2):
+            j = jlo if k == 0 else jhi
+            D = lo if k == 0 else hi
+            delta = math.atan2(xy[j, 1] - py, xy[j, 0] - px) - t0
+            # the true turn is delta plus whole turns; the walk's pseudo turn D (in quarter
+            # turns) is within 0.06 of a quarter turn of it
+            delta += _TWO_PI * round((0.5 * math.pi * D - delta) / _TWO_PI)
+            out[i, k] = t0 + delta
     return out
 
 
@@ -234,11 +261,12 @@ def _convex_flags(xy, offsets, rtol):
             e2x = xy[c, 0] - xy[b, 0]
             e2y = xy[c, 1] - xy[b, 1]
             cr = e1x * e2y - e1y * e2x
-            scale = math.hypot(e1x, e1y) * math.hypot(e2x, e2y)
-            if cr > rtol * scale:
-                pos = True
-            elif cr < -rtol * scale:
-                neg = True
+            # |cr| > rtol |e1| |e2|, squared (no square roots)
+            if cr * cr > rtol * rtol * (e1x * e1x + e1y * e1y) * (e2x * e2x + e2y * e2y):
+                if cr > 0.0:
+                    pos = True
+                else:
+                    neg = True
         out[i] = not (pos and neg)
     return out
 
@@ -1128,6 +1156,65 @@ def _side_detours(xy, r0, rg):
 
 
 @numba.njit(cache=True)
+def _point_segment_d2(px, py, ax, ay, bx, by):
+    """Squared distance from (px, py) to the segment [a, b]."""
+    dx = bx - ax
+    dy = by - ay
+    ex = px - ax
+    ey = py - ay
+    len2 = dx * dx + dy * dy
+    t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
+    fx = ex - t * dx
+    fy = ey - t * dy
+    return fx * fx + fy * fy
+
+
+@numba.njit(cache=True)
+def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
+    """True for each closed ring that comes within ``w`` of the segment [a, b] (its polygon
+    meets the strip of half-width ``w`` about the segment, since a and b lie outside every
+    polygon): bounding-box test, then per edge an intersection test and the four end-point
+    distances."""
+    n = offsets.shape[0] - 1
+    out = np.zeros(n, dtype=np.bool_)
+    w2 = w * w
+    sx0 = min(ax, bx) - w
+    sx1 = max(ax, bx) + w
+    sy0 = min(ay, by) - w
+    sy1 = max(ay, by) + w
+    dx = bx - ax
+    dy = by - ay
+    for i in range(n):
+        s = offsets[i]
+        e = offsets[i + 1]
+        if (xy[s:e, 0].max() < sx0 or xy[s:e, 0].min() > sx1 or xy[s:e, 1].max() < sy0
+                or xy[s:e, 1].min() > sy1):
+            continue
+        for q in range(s, e - 1):
+            px = xy[q, 0]
+            py = xy[q, 1]
+            qx = xy[q + 1, 0]
+            qy = xy[q + 1, 1]
+            # proper or touching crossing of [p, q] and [a, b]
+            d1 = dx * (py - ay) - dy * (px - ax)
+            d2 = dx * (qy - ay) - dy * (qx - ax)
+            ex = qx - px
+            ey = qy - py
+            d3 = ex * (ay - py) - ey * (ax - px)
+            d4 = ex * (by - py) - ey * (bx - px)
+            if (dx != 0.0 or dy != 0.0) and ((d1 <= 0.0 <= d2) or (d2 <= 0.0 <= d1)) and (
+                    (d3 <= 0.0 <= d4) or (d4 <= 0.0 <= d3)):
+                out[i] = True
+                break
+            if (_point_segment_d2(px, py, ax, ay, bx, by) <= w2
+                    or _point_segment_d2(ax, ay, px, py, qx, qy) <= w2
+                    or _point_segment_d2(bx, by, px, py, qx, qy) <= w2):
+                out[i] = True
+                break
+    return out
+
+
+@numba.njit(cache=True)
 def _fan_into(px, py, a, span, R, hp, out, w):
     """Closed ring of the fan {x + t u(theta): theta in [a, a + span], 0 <= t <= R} (9 arc
     points) written into ``out[w:]``, clipped to the half-plane ``n . (p - q) >= 0`` given as
@@ -1844,7 +1931,6 @@ class _Scene:
     r0: np.ndarray
     rg: np.ndarray
     pts: np.ndarray  # shapely points r0, rg
-    strip: shapely.Geometry  # neighbourhood of the segment l(r0, rg) kept free of kernel points
     seg: shapely.Geometry
     epsilon: float
     rng: np.random.Generator | None  # jitter source; None: default_rng(0), made on first use
@@ -2291,8 +2377,8 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     :math:`x_r` is their radial envelope (:func:`_parts_star_union`).  GEOS ``union_all`` is
     used only when that check fails.
     """
-    if scene.in_strip is None:  # one vectorised test for all parts, reused by every cluster
-        scene.in_strip = shapely.intersects(scene.polys, scene.strip)
+    if scene.in_strip is None:  # one test for all parts, reused by every cluster
+        scene.in_strip = _rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
     if scene.in_strip[C].any():
         return None
     kvs = []
@@ -2574,8 +2660,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     X = np.stack([r0, rg])
     seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
-                   pts, shapely.buffer(seg, 0.1 * epsilon, quad_segs=2), seg, float(epsilon), rng,
-                   [], X=X, distinct=distinct)
+                   pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
     scene.radii = _fan_radii(box, scene.X)
     scene.seg5 = np.array([r0x, r0y, rgx, rgy, 0.1 * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
@@ -2714,6 +2799,7 @@ def _warmup() -> None:
     _component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
     _hull_rings(sq, off)
     _segment_distances_nb(sq, 0.0, 0.0, 1.0, 1.0)
+    _rings_near_segment(sq, off, -1.0, 0.5, 2.0, 0.5, 0.03)
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
                np.array([0.0, 0.1, 0.0, 1.0]))
