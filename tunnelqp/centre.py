@@ -739,9 +739,11 @@ class ClearanceData:
 
     def max_clearance(self, mask: int, prec: float, guess=None, member: int | None = None
                       ) -> tuple[np.ndarray, float] | None:
-        """Point of largest clearance (within ``prec``) and its clearance; None when the set
-        has no interior point.  ``guess``: a point tried first (prunes earlier); ``member``:
-        with :data:`MEMBERS`, search the piece inside that member only."""
+        """Point of largest clearance (within ``prec``) and its clearance; None when no point
+        was found with clearance > 0, which (the search prunes at ``prec``) happens when the
+        set has no point of clearance above ``prec``.  ``guess``: a point tried first (prunes
+        earlier); ``member``: with :data:`MEMBERS`, search the piece inside that member
+        only."""
         gx, gy = (math.nan, math.nan) if guess is None else (float(guess[0]), float(guess[1]))
         args = self._args()
         dom = self._domain(mask)
@@ -760,8 +762,8 @@ class ClearanceData:
                      ) -> list[tuple[np.ndarray, float]]:
         """:meth:`max_clearance` in the ``k`` largest nonempty member pieces: members by
         decreasing piece area (:func:`_piece_areas`; the strip is ignored), those whose piece
-        has an interior point; each point refined to precision ``fine`` when its clearance is
-        below ``dmin``."""
+        has an interior point; each search refined to precision ``fine`` when its clearance is
+        below ``dmin`` or nothing was found at precision ``prec``."""
         areas = _piece_areas(self.mxy, self.moff, self.half_plane, bool(mask & HALF_PLANE),
                              self.gaps, self.goff)
         out = []
@@ -769,8 +771,9 @@ class ClearanceData:
             if areas[i] <= 0.0 or len(out) >= k:
                 break
             got = self.max_clearance(mask, prec, self.cen[i], member=i)
-            if got is not None and got[1] < dmin:
-                got = self.max_clearance(mask, fine, got[0], member=i) or got
+            if got is None or got[1] < dmin:
+                got = self.max_clearance(mask, fine, self.cen[i] if got is None else got[0],
+                                         member=i) or got
             if got is not None:
                 out.append(got)
         return out
@@ -855,8 +858,8 @@ def select_centre(data: ClearanceData, *, side: int, has_kernel: bool, prev_xr, 
                 got = good[rank(good)]
         else:
             got = data.max_clearance(mask, 0.5 * d_full)
-            if got is not None and got[1] < d_full:
-                got = data.max_clearance(mask, tol, got[0]) or got
+            if got is None or got[1] < d_full:
+                got = data.max_clearance(mask, tol, None if got is None else got[0]) or got
         if got is None:
             continue
         c, d = got
