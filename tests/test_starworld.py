@@ -738,3 +738,38 @@ def test_hull_of_convex_polygon_and_points_matches_sorting_hull(seed):
         assert w == -1
         return
     assert w == k and np.array_equal(out[:w], ref[:k])
+
+
+@pytest.mark.parametrize("seed", range(20))
+def test_angle_extents_match_the_atan2_walk(seed):
+    """Pseudo-angle walk = the unwrapped atan2 walk (extent and winding), including rings that
+    wind around the point."""
+    from tunnelqp.starworld import _angle_extents
+    rng = np.random.default_rng(seed)
+    for _ in range(20):
+        n = int(rng.integers(3, 40))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+        r = rng.uniform(0.3, 2.0, n)
+        c = rng.uniform(-3, 3, 2)
+        ring = np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)])
+        ring = np.vstack([ring, ring[:1]])
+        p = rng.uniform(-5, 5, 2)
+        got = _angle_extents(ring, np.array([0, len(ring)], dtype=np.int64), *p)[0]
+        t = np.unwrap(np.arctan2(ring[:, 1] - p[1], ring[:, 0] - p[0]))
+        np.testing.assert_allclose(got, [t.min(), t.max()], atol=1e-12)
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_rings_near_segment_matches_shapely(seed):
+    """The common-kernel shortcut's strip test = shapely distance(ring, segment) <= w."""
+    from tunnelqp.starworld import _ring_arrays, _rings_near_segment
+    rng = np.random.default_rng(seed)
+    polys = np.array([shapely.Point(rng.uniform(0, 10, 2)).buffer(rng.uniform(0.2, 1.5), 4)
+                      for _ in range(40)], dtype=object)
+    xy, off = _ring_arrays(shapely.orient_polygons(polys))
+    a, b = rng.uniform(0, 10, 2), rng.uniform(0, 10, 2)
+    w = float(rng.uniform(0.01, 0.5))
+    got = _rings_near_segment(xy, off, a[0], a[1], b[0], b[1], w)
+    d = shapely.distance(shapely.get_exterior_ring(polys), shapely.linestrings([a, b]))
+    clear = np.abs(d - w) > 1e-9
+    np.testing.assert_array_equal(got[clear], (d <= w)[clear])
