@@ -455,8 +455,10 @@ def _hull_rings(xy, offsets):
 
     Monotone chain with a certified orientation test (:func:`_chain`): every turn it decides
     is the exact one, so it keeps the same vertices as GEOS's exact predicate.  A ring with a
-    turn too close to call (collinear or nearly so) is flagged ``ok[i] = False`` and left to
-    GEOS.  Returns ``(rings, offsets, ok)``.
+    turn too close to call (collinear or nearly so) is done again with the plain float test,
+    whose hull may differ from the exact one by vertices within rounding (1e-15 of the scale)
+    of its edges; a ring with fewer than three hull vertices is flagged ``ok[i] = False``
+    (left to GEOS).  Returns ``(rings, offsets, ok)``.
     """
     n = offsets.shape[0] - 1
     out = np.empty((xy.shape[0] + 3 * n, 2))
@@ -467,7 +469,10 @@ def _hull_rings(xy, offsets):
         s = offsets[i]
         m = offsets[i + 1] - s - 1
         H = np.empty((2 * m + 1, 2))
-        k = _chain(xy[s:s + m], H, np.empty(m, dtype=np.int64), True) if m >= 3 else -1
+        order = np.empty(m, dtype=np.int64)
+        k = _chain(xy[s:s + m], H, order, True) if m >= 3 else -1
+        if k == -1 and m >= 3:  # a turn too close to call: the plain float test decides
+            k = _chain(xy[s:s + m], H, order, False)
         if k < 4:
             ok[i] = False
             roff[i + 1] = w
@@ -2511,7 +2516,7 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
         np.arange(len(sp))
     if len(todo) == 0:
         return polys_out, convexified
-    # all hulls in one kernel (GEOS's vertices and start); GEOS only for undecided rings
+    # all hulls in one kernel (GEOS's vertices and start); GEOS only for degenerate rings
     hxy, hoff, hok = _hull_rings(*_ring_arrays(sp[todo]))
     hulls = np.empty(len(sp), dtype=object)
     hulls[todo] = shapely.from_ragged_array(shapely.GeometryType.POLYGON, hxy,
