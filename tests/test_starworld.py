@@ -773,3 +773,34 @@ def test_rings_near_segment_matches_shapely(seed):
     d = shapely.distance(shapely.get_exterior_ring(polys), shapely.linestrings([a, b]))
     clear = np.abs(d - w) > 1e-9
     np.testing.assert_array_equal(got[clear], (d <= w)[clear])
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_rings_intersect_matches_shapely(seed):
+    """The clustering test = shapely intersects on random (often non-convex, touching or nested)
+    polygon pairs: never misses an intersection, and agrees whenever the boundaries are not
+    within 1e-9 of each other."""
+    from tunnelqp.starworld import _ring_arrays, _rings_intersect
+    rng = np.random.default_rng(seed)
+    polys = []
+    for _ in range(30):
+        n = int(rng.integers(3, 25))
+        ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+        r = rng.uniform(0.2, 1.5, n)
+        c = rng.uniform(0, 6, 2)
+        polys.append(shapely.Polygon(np.column_stack([c[0] + r * np.cos(ang),
+                                                      c[1] + r * np.sin(ang)])))
+    polys.append(shapely.box(0, 0, 1, 1))
+    polys.append(shapely.box(1, 0, 2, 1))  # touches the previous one along an edge
+    polys.append(shapely.box(0.2, 0.2, 0.4, 0.4))  # inside the first box
+    P = shapely.orient_polygons(np.array(polys, dtype=object))
+    xy, off = _ring_arrays(P)
+    a, b = np.triu_indices(len(P), 1)
+    got = _rings_intersect(xy, off, a.astype(np.int64), b.astype(np.int64))
+    want = shapely.intersects(P[a], P[b])
+    assert not (want & ~got).any()
+    far = shapely.distance(shapely.get_exterior_ring(P[a]), shapely.get_exterior_ring(P[b])) > 1e-9
+    np.testing.assert_array_equal(got[far], want[far])
+    n = len(P)
+    pair = {(int(i), int(j)): bool(g) for i, j, g in zip(a, b, got, strict=True)}
+    assert pair[(n - 3, n - 2)] and pair[(n - 3, n - 1)] and not pair[(n - 2, n - 1)]

@@ -1220,6 +1220,110 @@ def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
 
 
 @numba.njit(cache=True)
+def _seg_d2(ax, ay, bx, by, cx, cy, dx, dy):
+    """Squared distance between the segments [a, b] and [c, d] (0 when they cross)."""
+    o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    o3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    o4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
+            (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
+        return 0.0
+    return min(_point_segment_d2(ax, ay, cx, cy, dx, dy), _point_segment_d2(bx, by, cx, cy, dx, dy),
+               _point_segment_d2(cx, cy, ax, ay, bx, by), _point_segment_d2(dx, dy, ax, ay, bx, by))
+
+
+@numba.njit(cache=True)
+def _inside_ring(x, y, xy, s, e):
+    """Crossing-number test of (x, y) against the closed ring ``xy[s:e]``."""
+    inside = False
+    for q in range(s, e - 1):
+        ay = xy[q, 1]
+        by = xy[q + 1, 1]
+        if (ay > y) != (by > y):
+            ax = xy[q, 0]
+            if x < ax + (y - ay) * (xy[q + 1, 0] - ax) / (by - ay):
+                inside = not inside
+    return inside
+
+
+@numba.njit(cache=True)
+def _rings_intersect(xy, offsets, A, B):
+    r"""For each pair ``(A[k], B[k])`` of closed rings bounding polygons without holes: whether
+    the polygons intersect (as shapely's ``intersects``: touching counts), conservatively.
+
+    Boundaries within :math:`10^{-12}` of the scale of each other count as meeting; otherwise
+    one polygon contains the other iff it contains one of its vertices.  Edges are taken in
+    chunks of 8 with bounding boxes, and only the chunk pairs whose boxes come that close are
+    compared edge by edge.  A pair reported True that GEOS would call disjoint is at most that
+    close: it only merges two clusters that did not need it."""
+    n = offsets.shape[0] - 1
+    CH = 8
+    nch = np.empty(n, dtype=np.int64)
+    coff = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        nch[i] = (offsets[i + 1] - offsets[i] - 1 + CH - 1) // CH
+        coff[i + 1] = coff[i] + nch[i]
+    cb = np.empty((coff[n], 4))
+    scale = 0.0
+    for i in range(n):
+        for c in range(nch[i]):
+            q0 = offsets[i] + c * CH
+            q1 = min(q0 + CH, offsets[i + 1] - 1)
+            x0 = math.inf
+            y0 = math.inf
+            x1 = -math.inf
+            y1 = -math.inf
+            for q in range(q0, q1 + 1):
+                x0 = min(x0, xy[q, 0])
+                y0 = min(y0, xy[q, 1])
+                x1 = max(x1, xy[q, 0])
+                y1 = max(y1, xy[q, 1])
+            cb[coff[i] + c, 0] = x0
+            cb[coff[i] + c, 1] = y0
+            cb[coff[i] + c, 2] = x1
+            cb[coff[i] + c, 3] = y1
+            scale = max(scale, abs(x0), abs(y0), abs(x1), abs(y1))
+    tol = 1e-12 * (1.0 + scale)
+    tol2 = tol * tol
+    out = np.zeros(A.shape[0], dtype=np.bool_)
+    for k in range(A.shape[0]):
+        i = A[k]
+        j = B[k]
+        hit = False
+        for ci in range(nch[i]):
+            bi = coff[i] + ci
+            for cj in range(nch[j]):
+                bj = coff[j] + cj
+                if (cb[bi, 0] > cb[bj, 2] + tol or cb[bj, 0] > cb[bi, 2] + tol
+                        or cb[bi, 1] > cb[bj, 3] + tol or cb[bj, 1] > cb[bi, 3] + tol):
+                    continue
+                p0 = offsets[i] + ci * CH
+                p1 = min(p0 + CH, offsets[i + 1] - 1)
+                r0 = offsets[j] + cj * CH
+                r1 = min(r0 + CH, offsets[j + 1] - 1)
+                for p in range(p0, p1):
+                    for r in range(r0, r1):
+                        if _seg_d2(xy[p, 0], xy[p, 1], xy[p + 1, 0], xy[p + 1, 1], xy[r, 0],
+                                   xy[r, 1], xy[r + 1, 0], xy[r + 1, 1]) <= tol2:
+                            hit = True
+                            break
+                    if hit:
+                        break
+                if hit:
+                    break
+            if hit:
+                break
+        if not hit:
+            si = offsets[i]
+            sj = offsets[j]
+            hit = (_inside_ring(xy[si, 0], xy[si, 1], xy, sj, offsets[j + 1])
+                   or _inside_ring(xy[sj, 0], xy[sj, 1], xy, si, offsets[i + 1]))
+        out[k] = hit
+    return out
+
+
+@numba.njit(cache=True)
 def _fan_into(px, py, a, span, R, hp, out, w):
     """Closed ring of the fan {x + t u(theta): theta in [a, a + span], 0 <= t <= R} (9 arc
     points) written into ``out[w:]``, clipped to the half-plane ``n . (p - q) >= 0`` given as
@@ -1894,19 +1998,25 @@ def _component_labels(n, a, b):
     return parent
 
 
-def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None) -> np.ndarray:
-    """Pairs (2, m) of distinct indices ``i < j`` whose geometries intersect; with ``fresh``
-    (boolean mask) only the pairs with at least one fresh member.
+def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
+                        rings: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Pairs (2, m) of distinct indices ``i < j`` whose polygons (no holes) intersect; with
+    ``fresh`` (boolean mask) only the pairs with at least one fresh member.
 
-    Bounding-box candidates from an STRtree, then one vectorised ``intersects`` over the
-    candidate pairs: the same pairs as ``tree.query(geoms, predicate="intersects")`` without
-    preparing every query geometry and testing each pair twice."""
+    Bounding-box candidates from an STRtree, then :func:`_rings_intersect` over the candidate
+    pairs (the pairs of ``tree.query(geoms, predicate="intersects")``, plus pairs whose
+    boundaries come within 1e-12 of the scale).  ``rings``: the polygons' exterior rings
+    (:func:`_ring_arrays`) when the caller has them."""
     a, b = shapely.STRtree(geoms).query(geoms)
     keep = a < b
     if fresh is not None:
         keep &= fresh[a] | fresh[b]
     a, b = a[keep], b[keep]
-    hit = shapely.intersects(geoms[a], geoms[b])
+    if len(a) == 0:
+        return np.stack([a, b])
+    if rings is None:
+        rings = _ring_arrays(geoms)
+    hit = _rings_intersect(rings[0], rings[1], a, b)
     return np.stack([a[hit], b[hit]])
 
 
@@ -2690,7 +2800,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     if enclosed.any():
         i = int(own_in[pidx[np.flatnonzero(enclosed)[0]]])
         return fallback(f"no admissible kernel for cluster [{i}]: it encloses r0 or rg")
-    clusters = _groups(len(polys), _intersecting_pairs(polys))
+    clusters = _groups(len(polys), _intersecting_pairs(polys, rings=(xy, off)))
     stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
     try:
         while True:
@@ -2805,6 +2915,9 @@ def _warmup() -> None:
     _hull_rings(sq, off)
     _segment_distances_nb(sq, 0.0, 0.0, 1.0, 1.0)
     _rings_near_segment(sq, off, -1.0, 0.5, 2.0, 0.5, 0.03)
+    two = np.array([0, 5, 10], dtype=np.int64)
+    _rings_intersect(np.concatenate([sq, sq + 0.5]), two, np.array([0], dtype=np.int64),
+                     np.array([1], dtype=np.int64))
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
     _gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
                np.array([0.0, 0.1, 0.0, 1.0]))
