@@ -36,10 +36,12 @@ def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
 
 
 @numba.njit(cache=True)
-def _convex_minkowski_rings(xy, offsets, R, m):
+def _convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
     r"""Rings of :math:`P_j \oplus Q` for the rings :math:`P_j` (closed, rows
     ``offsets[j]:offsets[j+1]`` of ``xy``) that are strictly convex simple polygons, :math:`Q`
-    the regular ``m``-gon with vertices :math:`R(\cos 2\pi k/m, \sin 2\pi k/m)`.
+    the regular ``m``-gon with vertices :math:`R(\cos 2\pi k/m, \sin 2\pi k/m)`; with
+    ``r_mitre > 0``, a ring whose turns are all at most ``max_turn`` gets the mitre offset at
+    ``r_mitre`` instead (see :func:`conservative_buffer`).
 
     The boundary of the sum of two convex polygons is their edges merged by outward normal
     angle: at vertex :math:`v_i` of :math:`P` (counter-clockwise) with normal angles
@@ -120,6 +122,33 @@ def _convex_minkowski_rings(xy, offsets, R, m):
             out_off[j + 1] = w
             continue
         w0 = w
+        if r_mitre > 0.0:
+            # every turn at most max_turn: the mitre offset (offset lines at r_mitre, met at
+            # each vertex) contains P + B(0, r_mitre) and no point beyond r_mitre/cos(turn/2)
+            small = True
+            for i in range(cnt):
+                d = phi[i] - phi[i - 1]
+                while d < 0.0:
+                    d += 2.0 * np.pi
+                if d > max_turn:
+                    small = False
+                    break
+            if small:
+                for i in range(cnt):
+                    n1x = math.cos(phi[i - 1])
+                    n1y = math.sin(phi[i - 1])
+                    n2x = math.cos(phi[i])
+                    n2y = math.sin(phi[i])
+                    f = r_mitre / (1.0 + n1x * n2x + n1y * n2y)
+                    out[w, 0] = V[i, 0] + f * (n1x + n2x)
+                    out[w, 1] = V[i, 1] + f * (n1y + n2y)
+                    w += 1
+                out[w, 0] = out[w0, 0]
+                out[w, 1] = out[w0, 1]
+                w += 1
+                ok[j] = True
+                out_off[j + 1] = w
+                continue
         for i in range(cnt):
             a_in = phi[i - 1]
             a_out = phi[i]
@@ -152,11 +181,19 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
 
     ``method="geos"``: shapely's round buffer by :math:`r/\cos(3\pi/(8q))`
     (:func:`outer_radius_factor`).  ``method="auto"``: the same for every geometry except
-    strictly convex simple polygons without holes, which get the exact Minkowski sum
-    :math:`A\oplus Q` with the regular :math:`4q`-gon :math:`Q` whose vertices lie at radius
-    :math:`R = r/\cos(3\pi/(8q))` (one numba pass, no GEOS).  :math:`Q` contains the disc of
-    radius :math:`R\cos(\pi/(4q)) > r`, so the sum contains :math:`A\oplus\bar B(0,r)`; and,
-    as with GEOS, every point of the result is within :math:`R` of :math:`A`.
+    strictly convex simple polygons without holes (one numba pass, no GEOS):
+
+    * when every turn of the ring is at most :math:`3\pi/(4q)` (a ring that is already round,
+      e.g. a buffered shape, an ellipse), the mitre offset at :math:`r`: the edges' lines
+      moved out by :math:`r` and met at each vertex.  It is the intersection of the moved
+      half-planes, so it contains :math:`A\oplus\bar B(0,r)`, and a vertex with turn
+      :math:`\theta` moves by :math:`r/\cos(\theta/2)\le R = r/\cos(3\pi/(8q))`.  No vertex
+      is added (the Minkowski sum below adds up to :math:`4q`): every later stage is cheaper.
+    * otherwise, the exact Minkowski sum :math:`A\oplus Q` with the regular :math:`4q`-gon
+      :math:`Q` whose vertices lie at radius :math:`R`; :math:`Q` contains the disc of radius
+      :math:`R\cos(\pi/(4q)) > r`, so the sum contains :math:`A\oplus\bar B(0,r)`.
+
+    In every case, as with GEOS, every point of the result is within :math:`R` of :math:`A`.
 
     Parameters
     ----------
@@ -199,7 +236,8 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         off = np.zeros(len(idx) + 1, dtype=np.int64)
         np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
         rings, roff, ok = _convex_minkowski_rings(np.ascontiguousarray(xy, dtype=np.float64),
-                                                  off, R, 4 * quad_segs)
+                                                  off, R, 4 * quad_segs, r * (1.0 + 1e-9),
+                                                  3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
             counts = np.diff(roff)[ok]
             ids = np.repeat(np.arange(len(counts)), counts)
@@ -224,3 +262,14 @@ def as_point(value, what: str, error: type[Exception] = ValueError) -> np.ndarra
     if arr.shape != (2,) or not np.all(np.isfinite(arr)):
         raise error(f"{what} must be a finite (x, y) pair, got {value!r}")
     return arr
+
+
+def _warmup() -> None:
+    """Load (or compile once, then cache) the numba kernel at import, not inside a budget."""
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+    off = np.array([0, 5], dtype=np.int64)
+    _convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
+    _convex_minkowski_rings(sq, off, 0.1, 32)
+
+
+_warmup()
