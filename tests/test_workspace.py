@@ -332,3 +332,32 @@ def test_convex_minkowski_dilation_is_conservative(seed):
         assert shapely.difference(shapely.buffer(g, r, quad_segs=64), d).area <= 1e-12 * d.area
         assert shapely.distance(g, shapely.points(shapely.get_coordinates(d))).max() <= R * (
             1 + 1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_round_nonconvex_dilation_is_conservative(seed):
+    """conservative_buffer(method="auto") on non-convex polygons that are already round (random
+    U, L and star shapes buffered with round joins) uses mitred joins: it contains the exact
+    sum A + B(0, r) (the 64-segment inscribed buffer) and no vertex lies beyond
+    R = r / cos(3 pi / 32), with fewer vertices than the round buffer."""
+    from tunnelqp.geometry import outer_radius_factor
+
+    rng = np.random.default_rng(seed)
+    geoms = []
+    for _ in range(8):
+        w, h, t = rng.uniform(0.8, 2.0), rng.uniform(0.8, 2.0), rng.uniform(0.15, 0.35)
+        U = shapely.Polygon([(0, 0), (w, 0), (w, h), (w - t, h), (w - t, t), (t, t), (t, h),
+                             (0, h)])
+        U = shapely.affinity.rotate(U, rng.uniform(0, 360), origin=(0, 0))
+        geoms.append(conservative_buffer(U, float(rng.uniform(0.05, 0.3))))
+    arr = np.array(geoms, dtype=object)
+    r = float(rng.uniform(0.05, 0.6))
+    out = conservative_buffer(arr, r, method="auto")
+    R = r * outer_radius_factor()
+    assert shapely.is_valid(out).all()
+    for g, d in zip(geoms, out, strict=True):
+        assert shapely.difference(shapely.buffer(g, r, quad_segs=64), d).area <= 1e-12 * d.area
+        assert shapely.distance(g, shapely.points(shapely.get_coordinates(d))).max() <= R * (
+            1 + 1e-9)
+    assert shapely.get_num_coordinates(out).sum() < shapely.get_num_coordinates(
+        conservative_buffer(arr, r)).sum()

@@ -175,6 +175,35 @@ def _convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
     return out[:w], out_off, ok
 
 
+@numba.njit(cache=True)
+def _max_convex_turns(xy, offsets):
+    """Largest turn angle at a convex vertex of each closed ring (either orientation; reflex
+    vertices ignored): rings that are already round have small ones."""
+    n = offsets.shape[0] - 1
+    out = np.zeros(n)
+    for j in range(n):
+        s = offsets[j]
+        m = offsets[j + 1] - s - 1
+        area = 0.0
+        for i in range(m):
+            area += xy[s + i, 0] * xy[s + i + 1, 1] - xy[s + i + 1, 0] * xy[s + i, 1]
+        sg = 1.0 if area >= 0.0 else -1.0
+        best = 0.0
+        for i in range(m):
+            a = s + (i - 1) % m
+            b = s + i
+            c = s + (i + 1) % m
+            ux = xy[b, 0] - xy[a, 0]
+            uy = xy[b, 1] - xy[a, 1]
+            vx = xy[c, 0] - xy[b, 0]
+            vy = xy[c, 1] - xy[b, 1]
+            cr = sg * (ux * vy - uy * vx)
+            if cr > 0.0:
+                best = max(best, math.atan2(cr, ux * vx + uy * vy))
+        out[j] = best
+    return out
+
+
 def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
                         method: str = "geos"):
     r"""Polygon(s) containing the exact Minkowski sum :math:`A \oplus \bar B(0, r)`.
@@ -193,7 +222,9 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
       :math:`Q` whose vertices lie at radius :math:`R`; :math:`Q` contains the disc of radius
       :math:`R\cos(\pi/(4q)) > r`, so the sum contains :math:`A\oplus\bar B(0,r)`.
 
-    In every case, as with GEOS, every point of the result is within :math:`R` of :math:`A`.
+    Other simple polygons without holes whose convex turns are all at most :math:`3\pi/(4q)`
+    get GEOS's mitre buffer at :math:`r` (mitred joins circumscribe the arcs; no arc vertices).
+    In every case, as with GEOS, every vertex of the result is within :math:`R` of :math:`A`.
 
     Parameters
     ----------
@@ -244,6 +275,23 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
             out[idx[ok]] = shapely.polygons(shapely.linearrings(rings, indices=ids))
             done[idx[ok]] = True
     rest = ~done
+    if rest.any() and simple[rest].any():
+        # round simple polygons (every convex turn at most 3 pi / (4q), e.g. a buffered U):
+        # GEOS's mitre buffer at r contains A + B(0, r) (mitred convex joins circumscribe the
+        # arcs; reflex joins are the offset lines' meeting points, as for round joins), moves no
+        # vertex farther than r / cos(3 pi / (8q)) = R, and has no arc vertices
+        idx = np.flatnonzero(rest & simple)
+        xy, ring_id = shapely.get_coordinates(shapely.get_exterior_ring(flat[idx]),
+                                              return_index=True)
+        off = np.zeros(len(idx) + 1, dtype=np.int64)
+        np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
+        round_ = _max_convex_turns(np.ascontiguousarray(xy, dtype=np.float64), off) <= (
+            3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
+        if round_.any():
+            sel = idx[round_]
+            out[sel] = shapely.buffer(flat[sel], r * (1.0 + 1e-9), join_style="mitre",
+                                      mitre_limit=5.0)
+            rest[sel] = False
     if rest.any():
         out[rest] = shapely.buffer(flat[rest], R, quad_segs=quad_segs, join_style="round")
     return out.reshape(arr.shape)
@@ -270,6 +318,7 @@ def _warmup() -> None:
     off = np.array([0, 5], dtype=np.int64)
     _convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
     _convex_minkowski_rings(sq, off, 0.1, 32)
+    _max_convex_turns(sq, off)
 
 
 _warmup()
