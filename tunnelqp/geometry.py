@@ -271,8 +271,11 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
             counts = np.diff(roff)[ok]
-            ids = np.repeat(np.arange(len(counts)), counts)
-            out[idx[ok]] = shapely.polygons(shapely.linearrings(rings, indices=ids))
+            ring_off = np.zeros(len(counts) + 1, dtype=np.int64)
+            np.cumsum(counts, out=ring_off[1:])
+            out[idx[ok]] = shapely.from_ragged_array(
+                shapely.GeometryType.POLYGON, rings,
+                (ring_off, np.arange(len(counts) + 1, dtype=np.int64)))
             done[idx[ok]] = True
     rest = ~done
     if rest.any() and simple[rest].any():
