@@ -47,6 +47,8 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from tunnelqp.geometry import clip_halfplane, point_segment_d2
+
 __all__ = ["HALF_PLANE", "KERNEL", "MEMBERS", "STRIP", "ClearanceData", "select_centre"]
 
 #: Terms of a selection set (bit mask); the admissible kernel and the box are always in.
@@ -71,26 +73,21 @@ CHUNK = 8
 
 
 @numba.njit(cache=True)
-def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
-    """Reflected shadow cones of members spanning ``[lo_i, hi_i]`` (unwrapped angles) seen from
-    ``(px, py)``, united as intervals on the circle and written as rows
-    ``(px, py, uax, uay, ubx, uby, big, margin)`` into ``out[w:]`` (``u_a``, ``u_b``: unit
-    vectors of the interval's first and last direction counter-clockwise; ``big`` = 1 when it
-    spans more than pi); the gaps between them (the admissible directions) as rows
-    ``(px, py, uax, uay, ubx, uby, umx, umy, big)`` into ``gout[gw:]`` (``u_m``: the middle
-    direction).  Returns both write positions, ``(-1, gw)`` when the cones cover every
-    direction."""
+def cone_intervals(lo, hi):
+    """Reflected shadow cones ``[lo_i + pi, hi_i + pi]`` (unwrapped angles of members seen
+    from one point; ``n >= 1``) united as intervals on the circle: ``(ok, ms, me, first, k)``,
+    the intervals ``[ms[q], me[q]]`` for ``first <= q < k``, sorted, disjoint, the last one
+    possibly reaching past ``ms[first] + 2 pi`` (wrapped).  ``ok`` is False when one cone or
+    their union covers every direction (no admissible direction)."""
     n = lo.shape[0]
-    if n == 0:
-        return w, gw
     st = np.empty(n)
-    for i in range(n):
-        if hi[i] - lo[i] >= _TWO_PI - 1e-9:
-            return -1, gw
-        st[i] = (lo[i] + math.pi) % _TWO_PI
-    order = np.argsort(st)
     ms = np.empty(n)
     me = np.empty(n)
+    for i in range(n):
+        if hi[i] - lo[i] >= _TWO_PI - 1e-9:
+            return False, ms, me, 0, 0
+        st[i] = (lo[i] + math.pi) % _TWO_PI
+    order = np.argsort(st)
     k = 0
     for q in range(n):
         i = order[q]
@@ -108,10 +105,30 @@ def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
         me[k - 1] = max(me[k - 1], me[first] + _TWO_PI)
         first += 1
     for q in range(first, k):
+        if me[q] - ms[q] >= _TWO_PI - 1e-9:
+            return False, ms, me, first, k
+    return True, ms, me, first, k
+
+
+@numba.njit(cache=True)
+def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
+    """Reflected shadow cones of members spanning ``[lo_i, hi_i]`` (unwrapped angles) seen from
+    ``(px, py)``, united as intervals on the circle and written as rows
+    ``(px, py, uax, uay, ubx, uby, big, margin)`` into ``out[w:]`` (``u_a``, ``u_b``: unit
+    vectors of the interval's first and last direction counter-clockwise; ``big`` = 1 when it
+    spans more than pi); the gaps between them (the admissible directions) as rows
+    ``(px, py, uax, uay, ubx, uby, umx, umy, big)`` into ``gout[gw:]`` (``u_m``: the middle
+    direction).  Returns both write positions, ``(-1, gw)`` when the cones cover every
+    direction."""
+    n = lo.shape[0]
+    if n == 0:
+        return w, gw
+    ok, ms, me, first, k = cone_intervals(lo, hi)
+    if not ok:
+        return -1, gw
+    for q in range(first, k):
         a = ms[q]
         b = me[q]
-        if b - a >= _TWO_PI - 1e-9:
-            return -1, gw
         out[w, 0] = px
         out[w, 1] = py
         out[w, 2] = math.cos(a)
@@ -147,17 +164,7 @@ def _chunk_d2_range(x, y, mxy, q0, qend):
     """Squared distance from (x, y) to the edges ``[mxy[q], mxy[q + 1]]``, q0 <= q < qend."""
     d2 = math.inf
     for q in range(q0, qend):
-        ax = mxy[q, 0]
-        ay = mxy[q, 1]
-        dx = mxy[q + 1, 0] - ax
-        dy = mxy[q + 1, 1] - ay
-        ex = x - ax
-        ey = y - ay
-        len2 = dx * dx + dy * dy
-        t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
-        fx = ex - t * dx
-        fy = ey - t * dy
-        d2 = min(d2, fx * fx + fy * fy)
+        d2 = min(d2, point_segment_d2(x, y, mxy[q, 0], mxy[q, 1], mxy[q + 1, 0], mxy[q + 1, 1]))
     return d2
 
 
@@ -231,13 +238,7 @@ def _eval(x, y, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff, cbb, need
         if v <= need:
             return v
     if mask & STRIP:
-        dx = seg[2] - seg[0]
-        dy = seg[3] - seg[1]
-        ex = x - seg[0]
-        ey = y - seg[1]
-        len2 = dx * dx + dy * dy
-        t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
-        v = min(v, math.hypot(ex - t * dx, ey - t * dy) - seg[4])
+        v = min(v, math.sqrt(point_segment_d2(x, y, seg[0], seg[1], seg[2], seg[3])) - seg[4])
         if v <= need:
             return v
     if mask & KERNEL:
@@ -318,6 +319,20 @@ def _eval(x, y, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff, cbb, need
 
 
 @numba.njit(cache=True)
+def _split_cells(cx, cy, keep, h):
+    """Centres of the four children, of half-side ``h``, of each kept cell."""
+    k = keep.shape[0]
+    nx = np.empty(4 * k)
+    ny = np.empty(4 * k)
+    for q in range(k):
+        i = keep[q]
+        for c in range(4):
+            nx[4 * q + c] = cx[i] + (h if c & 1 else -h)
+            ny[4 * q + c] = cy[i] + (h if c & 2 else -h)
+    return nx, ny
+
+
+@numba.njit(cache=True)
 def _max_clearance(x0, y0, x1, y1, prec, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff,
                    cbb, x_init, y_init):
     """Point of largest clearance in the square over ``[x0, x1] x [y0, y1]``, within ``prec``
@@ -357,22 +372,8 @@ def _max_clearance(x0, y0, x1, y1, prec, mask, cones, box, hp, seg, kern, mxy, m
             break
         if keep.shape[0] > MAX_CELLS:
             keep = keep[np.argsort(-val[keep])[:MAX_CELLS]]
-        k = keep.shape[0]
         h *= 0.5
-        nx = np.empty(4 * k)
-        ny = np.empty(4 * k)
-        for q in range(k):
-            i = keep[q]
-            nx[4 * q] = cx[i] - h
-            ny[4 * q] = cy[i] - h
-            nx[4 * q + 1] = cx[i] + h
-            ny[4 * q + 1] = cy[i] - h
-            nx[4 * q + 2] = cx[i] - h
-            ny[4 * q + 2] = cy[i] + h
-            nx[4 * q + 3] = cx[i] + h
-            ny[4 * q + 3] = cy[i] + h
-        cx = nx
-        cy = ny
+        cx, cy = _split_cells(cx, cy, keep, h)
     return found, bx, by, best
 
 
@@ -419,22 +420,8 @@ def _nearest_with_room(px, py, dmin, x0, y0, x1, y1, tol, mask, cones, box, hp, 
             break
         if keep.shape[0] > MAX_CELLS:
             keep = keep[np.argsort(lb[keep])[:MAX_CELLS]]
-        k = keep.shape[0]
         h *= 0.5
-        nx = np.empty(4 * k)
-        ny = np.empty(4 * k)
-        for q in range(k):
-            i = keep[q]
-            nx[4 * q] = cx[i] - h
-            ny[4 * q] = cy[i] - h
-            nx[4 * q + 1] = cx[i] + h
-            ny[4 * q + 1] = cy[i] - h
-            nx[4 * q + 2] = cx[i] - h
-            ny[4 * q + 2] = cy[i] + h
-            nx[4 * q + 3] = cx[i] + h
-            ny[4 * q + 3] = cy[i] + h
-        cx = nx
-        cy = ny
+        cx, cy = _split_cells(cx, cy, keep, h)
     return found, bx, by, bf
 
 
@@ -457,31 +444,6 @@ def _centroid_clearances(cen, mask, cones, box, hp, seg, kern, mxy, moff, mbb, c
             val[i] = _eval(cen[i, 0], cen[i, 1], mask, cones, box, hp, seg, kern, mxy, moff, mbb,
                            coff, cbb, 0.0)
     return val
-
-
-@numba.njit(cache=True)
-def _clip(src, n, dst, qx, qy, nx, ny):
-    """Sutherland-Hodgman: the open vertex list ``src[:n]`` clipped to ``n . (p - q) >= 0``,
-    written to ``dst``; returns its length.  For a non-convex polygon the result may have
-    zero-width bridges along the line, but its shoelace area is the exact clipped area."""
-    m = 0
-    for k in range(n):
-        ax = src[k, 0]
-        ay = src[k, 1]
-        bx = src[(k + 1) % n, 0]
-        by = src[(k + 1) % n, 1]
-        sa = nx * (ax - qx) + ny * (ay - qy)
-        sb = nx * (bx - qx) + ny * (by - qy)
-        if sa >= 0.0:
-            dst[m, 0] = ax
-            dst[m, 1] = ay
-            m += 1
-        if (sa >= 0.0) != (sb >= 0.0):
-            t = sa / (sa - sb)
-            dst[m, 0] = ax + t * (bx - ax)
-            dst[m, 1] = ay + t * (by - ay)
-            m += 1
-    return m
 
 
 @numba.njit(cache=True)
@@ -525,10 +487,10 @@ def _clip_wedge(src, n, dst, wd):
     """``src[:n]`` clipped to the convex wedge ``wd = (px, py, uax, uay, ubx, uby)`` (left of
     ``u_a``, right of ``u_b``) into ``dst``, through ``src``'s storage as scratch."""
     tmp = np.empty((2 * n + 4, 2))
-    m = _clip(src, n, tmp, wd[0], wd[1], -wd[3], wd[2])
+    m = clip_halfplane(src, n, tmp, wd[0], wd[1], -wd[3], wd[2])
     if m < 3:
         return 0
-    return _clip(tmp, m, dst, wd[0], wd[1], wd[5], -wd[4])
+    return clip_halfplane(tmp, m, dst, wd[0], wd[1], wd[5], -wd[4])
 
 
 @numba.njit(cache=True)
@@ -553,7 +515,7 @@ def _piece_areas(mxy, moff, hp, use_hp, gaps, goff):
             P[k, 1] = mxy[moff[i] + k, 1]
         A = np.empty((cap, 2))
         if use_hp:
-            na = _clip(P, n, A, hp[0], hp[1], hp[2], hp[3])
+            na = clip_halfplane(P, n, A, hp[0], hp[1], hp[2], hp[3])
         else:
             A[:n] = P
             na = n

@@ -30,9 +30,10 @@ import numba
 import numpy as np
 import shapely
 
-from tunnelqp.centre import ClearanceData, select_centre
+from tunnelqp.centre import ClearanceData, cone_intervals, select_centre
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.field import radial_ring_ok
+from tunnelqp.geometry import clip_halfplane, point_segment_d2
 
 __all__ = [
     "StarObstacle",
@@ -302,24 +303,7 @@ def _ring_kernel(xy):
         dy = xy[j + 1, 1] - ay
         if dx == 0.0 and dy == 0.0:
             continue
-        nk = 0
-        for q in range(k):
-            px = cur[q, 0]
-            py = cur[q, 1]
-            qx = cur[(q + 1) % k, 0]
-            qy = cur[(q + 1) % k, 1]
-            sp = dx * (py - ay) - dy * (px - ax)
-            sq = dx * (qy - ay) - dy * (qx - ax)
-            if sp >= 0.0:
-                nxt[nk, 0] = px
-                nxt[nk, 1] = py
-                nk += 1
-            if (sp >= 0.0) != (sq >= 0.0):
-                tt = sp / (sp - sq)
-                nxt[nk, 0] = px + tt * (qx - px)
-                nxt[nk, 1] = py + tt * (qy - py)
-                nk += 1
-        k = nk
+        k = clip_halfplane(cur, k, nxt, ax, ay, -dy, dx)  # left of the edge
         for q in range(k):
             cur[q, 0] = nxt[q, 0]
             cur[q, 1] = nxt[q, 1]
@@ -1161,20 +1145,6 @@ def _side_detours(xy, r0, rg):
 
 
 @numba.njit(cache=True)
-def _point_segment_d2(px, py, ax, ay, bx, by):
-    """Squared distance from (px, py) to the segment [a, b]."""
-    dx = bx - ax
-    dy = by - ay
-    ex = px - ax
-    ey = py - ay
-    len2 = dx * dx + dy * dy
-    t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
-    fx = ex - t * dx
-    fy = ey - t * dy
-    return fx * fx + fy * fy
-
-
-@numba.njit(cache=True)
 def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
     """True for each closed ring that comes within ``w`` of the segment [a, b] (its polygon
     meets the strip of half-width ``w`` about the segment, since a and b lie outside every
@@ -1211,9 +1181,9 @@ def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
                     (d3 <= 0.0 <= d4) or (d4 <= 0.0 <= d3)):
                 out[i] = True
                 break
-            if (_point_segment_d2(px, py, ax, ay, bx, by) <= w2
-                    or _point_segment_d2(ax, ay, px, py, qx, qy) <= w2
-                    or _point_segment_d2(bx, by, px, py, qx, qy) <= w2):
+            if (point_segment_d2(px, py, ax, ay, bx, by) <= w2
+                    or point_segment_d2(ax, ay, px, py, qx, qy) <= w2
+                    or point_segment_d2(bx, by, px, py, qx, qy) <= w2):
                 out[i] = True
                 break
     return out
@@ -1229,8 +1199,8 @@ def _seg_d2(ax, ay, bx, by, cx, cy, dx, dy):
     if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
             (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
         return 0.0
-    return min(_point_segment_d2(ax, ay, cx, cy, dx, dy), _point_segment_d2(bx, by, cx, cy, dx, dy),
-               _point_segment_d2(cx, cy, ax, ay, bx, by), _point_segment_d2(dx, dy, ax, ay, bx, by))
+    return min(point_segment_d2(ax, ay, cx, cy, dx, dy), point_segment_d2(bx, by, cx, cy, dx, dy),
+               point_segment_d2(cx, cy, ax, ay, bx, by), point_segment_d2(dx, dy, ax, ay, bx, by))
 
 
 @numba.njit(cache=True)
@@ -1386,33 +1356,9 @@ def _gap_rings(lo, hi, px, py, rbase, hp):
     eoff = np.zeros(1, dtype=np.int64)
     if n == 0:
         return 2, empty, eoff
-    st = np.empty(n)
-    for i in range(n):
-        if hi[i] - lo[i] >= _TWO_PI - 1e-9:
-            return 0, empty, eoff
-        st[i] = (lo[i] + math.pi) % _TWO_PI
-    order = np.argsort(st)
-    ms = np.empty(n)
-    me = np.empty(n)
-    k = 0
-    for q in range(n):
-        i = order[q]
-        a = st[i]
-        b = a + (hi[i] - lo[i])
-        if k > 0 and a <= me[k - 1]:
-            if b > me[k - 1]:
-                me[k - 1] = b
-        else:
-            ms[k] = a
-            me[k] = b
-            k += 1
-    first = 0
-    while k - first > 1 and me[k - 1] >= ms[first] + _TWO_PI:
-        me[k - 1] = max(me[k - 1], me[first] + _TWO_PI)
-        first += 1
-    for q in range(first, k):
-        if me[q] - ms[q] >= _TWO_PI - 1e-9:
-            return 0, empty, eoff
+    ok, ms, me, first, k = cone_intervals(lo, hi)
+    if not ok:
+        return 0, empty, eoff
     m = k - first
     clip = not (hp[2] == 0.0 and hp[3] == 0.0)
     phi = math.atan2(hp[3], hp[2]) - 0.5 * math.pi if clip else 0.0
@@ -2309,24 +2255,7 @@ def _convex_clip(kxy, koff):
                 grown[:k] = cur[:k]
                 cur = grown
                 nxt = np.empty((cap, 2))
-            nk = 0
-            for q in range(k):
-                px = cur[q, 0]
-                py = cur[q, 1]
-                qx = cur[(q + 1) % k, 0]
-                qy = cur[(q + 1) % k, 1]
-                sp = dx * (py - ay) - dy * (px - ax)
-                sq = dx * (qy - ay) - dy * (qx - ax)
-                if sp >= 0.0:
-                    nxt[nk, 0] = px
-                    nxt[nk, 1] = py
-                    nk += 1
-                if (sp >= 0.0) != (sq >= 0.0):
-                    tt = sp / (sp - sq)
-                    nxt[nk, 0] = px + tt * (qx - px)
-                    nxt[nk, 1] = py + tt * (qy - py)
-                    nk += 1
-            k = nk
+            k = clip_halfplane(cur, k, nxt, ax, ay, -dy, dx)  # left of the edge
             cur, nxt = nxt, cur
             if k < 3:
                 return np.empty((0, 2))
