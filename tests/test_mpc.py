@@ -336,14 +336,14 @@ def test_bad_input() -> None:
 
 def test_certificate_rejects_nan() -> None:
     """A NaN anywhere (end point, path grid) fails the segment certificate."""
-    from tunnelqp.mpc import _segment_certified
+    from tunnelqp.mpc.certificate import segment_certified
 
     grid = np.array([[0.0, 0.0], [0.1, 0.0], [0.2, 0.0]])
     p0, p1, r1 = np.zeros(2), np.array([0.1, 0.0]), np.array([0.1, 0.0])
-    assert _segment_certified(p0, p1, grid, r1, 0.2, 9)
-    assert not _segment_certified(p0, np.array([np.nan, 0.0]), grid, r1, 0.2, 9)
+    assert segment_certified(p0, p1, grid, r1, 0.2, 9)
+    assert not segment_certified(p0, np.array([np.nan, 0.0]), grid, r1, 0.2, 9)
     bad_grid = np.full_like(grid, np.nan)
-    assert not _segment_certified(p0, p1, bad_grid, np.full(2, np.nan), 0.2, 9)
+    assert not segment_certified(p0, p1, bad_grid, np.full(2, np.nan), 0.2, 9)
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)

@@ -1,105 +1,4 @@
-r"""Tunnel-following MPC by real-time iteration: one convex QP per step, certified first input.
-
-Problem (paper eq. (10), DESIGN 7).  Extended state :math:`z_i = (x_i, s_i)`, input
-:math:`\mu_i = (u_i, \Delta s_i)`, :math:`s_0 = 0`, horizon :math:`N`:
-
-.. math::
-
-    \min_{\mu}\; -c_s s_N + c_e\|e_N\|^2 + \sum_{i=0}^{N-1}\Delta u_i^T R\,\Delta u_i
-    \quad\text{s.t.}\quad x_{i+1} = f(x_i, u_i),\ s_{i+1} = s_i + \Delta s_i,\
-    u_i \in [u_{min}, u_{max}],\ \Delta s_i\in[0,1],\ s_i\in[0, s_{max}],\
-    x_{min}\le x_i\le x_{max},\ \|e_i\|\le e_{max}\ (i=1..N),
-
-with :math:`e_i = \hat r(s_i) - h(x_i)` and :math:`\Delta u_i = u_i - u_{i-1}`, :math:`u_{-1}` the
-last applied input.
-
-Real-time iteration.  The guess :math:`\bar w` is the previous solution shifted by one step
-(last input repeated, :math:`s` shifted by :math:`\Delta s_0`), *rolled out on the exact model*
-from the current state, so :math:`\bar x_0 = x` and :math:`\bar x_{i+1} = f(\bar x_i, \bar u_i)`.
-Dynamics and path are linearised around it: :math:`\delta x_{i} = \sum_{j<i} S_{ij}\,\delta u_j`
-with :math:`S_{i,i-1} = B_{i-1}`, :math:`S_{ij} = A_{i-1}S_{i-1,j}`, and
-:math:`e_i \approx \bar e_i + \hat r'(\bar s_i)\,\delta s_i - H\delta x_i
-=: \bar e_i + G_i\,\delta w`.
-The terminal cost uses the Gauss-Newton Hessian :math:`2c_e G_N^T G_N`.  The QP is solved
-around the shifted guess even when that violates the (linearised = exact at :math:`\bar w`)
-tunnel constraints (typically by a few mm after the path was re-planned); only when that QP
-fails or its first input is not certified is one more QP solved around a *safe* guess: the
-first exactly feasible blend towards the trivial guess (stand still, :math:`\Delta s = 0`),
-else the trivial guess itself, which is feasible whenever
-:math:`\|\hat r(0) - p\| \le e_{max}` (the polygon is oriented for it, see Tunnel), so that QP
-is never infeasible there.
-(Before, the safe guess was used directly; its linearisation has slowed down and, at
-:math:`v = 0`, cannot see turning, and the one-iteration objective at such steps was 40-80 %
-worse than the converged one.  Measured on the ``static`` scene at the same states: per-step
-gap of one iteration vs converged then mean 0.06 %, max 3.3 % (the cold first step), was mean
-3.8 %, max 82 %.)
-More SQP iterations follow while ``max_iterations`` and the time ``budget`` allow (at a cold
-step, ``cold_iterations``); the best (exactly feasible, lowest exact objective) certified
-iterate is returned.  With ``prox`` = 0.1 (was 1.0) iterated SQP converges in a median of 9
-iterations instead of 21 and one iteration is closer to the converged solution: on ``static``
-at the same states the per-step objective gap is mean 0.03 %, max 2.5 %; over the six paper
-scenes from 24 starts the closed-loop J_d of one iteration is +1.4 % (mean), +0.7 % (median)
-from the converged run's (was +2.4 % / +1.3 % with prox 1.0), and +0.2 % / +0.15 % with
-``cold_iterations`` = 10 (was 3); scripts/bench_mpc.py.
-
-Tunnel.  ``"polygon"``: the disc is replaced by its inscribed regular M-gon,
-:math:`n_j^T e_i \le e_{max}\cos(\pi/M)` (conservative; a QP), turned each step so that one
-vertex points along :math:`\hat r(0) - p`, the tracking error of the trivial solution: then
-the trivial solution is feasible whenever :math:`\|\hat r(0) - p\| \le e_{max}`, the paper's
-condition, instead of :math:`\le e_{max}\cos(\pi/M)` for a fixed polygon (which left a band
-where the start was declared infeasible although the paper's argument holds).
-``"socp"``: the exact cone
-:math:`(e_{max}, e_i)\in\mathcal{K}_{SOC}` solved by Clarabel's native API.  Its solver is
-persistent too: the conic rows have a fixed pattern (dependency structure stored in full,
-presolve and zero-dropping off) and each step only the numbers are gathered by precomputed
-fancy indices and passed to ``DefaultSolver.update(P=, q=, A=, b=)``; equilibration is that
-of the first QP (the persistent and a freshly built solver agree to solver tolerance, test).
-Whole step, unicycle, N = 5, interleaved A/B on the shared machine: 0.38-0.39 ms median /
-0.61-0.68 ms p99, was 0.69-0.73 / 0.98-1.03 ms when a solver (and scipy.sparse matrices)
-were built every step; the rest is Clarabel's ~9 interior-point iterations (no warm start).
-
-Formulation: **condensed**, chosen by measurement.  The states are eliminated, so the QP has
-only :math:`N(n_u + 1)` variables (15 for the unicycle with N = 5), a dense :math:`P` and a
-block-lower-triangular tunnel block.  One numba kernel (``_condense``) builds the state
-sensitivities :math:`S`, :math:`G`, :math:`P`, :math:`q` and all constraint rows into
-preallocated buffers (no allocation, no scipy.sparse per step).  ``scripts/bench_mpc.py``
-(formulation section) solves the condensed and the sparse form (states as variables,
-equality rows; 30 variables) of the same 300 closed-loop linearisations; the solutions agree
-to 2e-13, and the solver times (shared 2-core machine, noisy) were: DAQP condensed 0.032 ms
-median / 0.076 ms p99, DAQP sparse 0.042 / 0.11 ms, OSQP sparse 0.33 / 3.6 ms, OSQP
-condensed 0.63 / 2.4 ms.  Sparse helps OSQP (better conditioned), but the condensed form
-with the dense active-set solver is fastest by an order of magnitude.
-
-Backend: **DAQP** (dual active-set, ``daqp.Model`` kept across steps and updated in place)
-by default, a design change from OSQP (DESIGN 7), by measurement.  The condensed QP is
-ill-conditioned for ADMM (cs = 500, R = diag(250, 2.5)): OSQP needed a median of 170 and a
-p99 of 520 iterations (0.9 ms / 2.6 ms per QP at eps 1e-5; 0.45 / 1.4 ms at eps 1e-4 with
-10x larger constraint violations; diagonal variable scaling and rho tuning did not fix the
-tail), while DAQP solves the same QPs exactly (objective within 1e-10 of Clarabel at tight
-tolerances) in about 10 active-set iterations, 0.017 ms median / 0.04 ms p99.  Whole
-``solve`` step on the unicycle, N = 5 (bench_mpc, 300 closed-loop steps, noisy): DAQP 0.2-0.33
-ms median / 0.4-0.55 ms p99, OSQP persistent 0.8-1.2 ms / 1.2-2.3 ms (before this rewrite:
-1.6-2.1 ms / 5-13 ms).  OSQP stays available (``solver="osqp"``): its persistent workspace
-keeps a fixed sparsity pattern (dense blocks stored as full patterns) and only its numbers are
-updated (``update(Px=, q=, Ax=, l=, u=)``, warm start, no polishing).  Both stall-prone
-exits (OSQP max_iter, DAQP iteration limit or cycling) get a second chance with Clarabel.
-
-Safety certificate (exact model).  The input returned, :math:`u_0`, moves the position along
-the segment :math:`[p, p_1]`, :math:`p_1 = h(f(x, u_0))` (explicit Euler).  The segment is
-sampled at K equally spaced points :math:`q_k` (spacing :math:`\ell`); for each the distance
-:math:`d_k = \min_{s\in S}\|\hat r(s) - q_k\|` over a grid :math:`S \subset [0, s_{max}]`
-(plus the solution's :math:`s_1`) is computed.  Every grid value is itself a witness, so no
-grid-gap term is needed; for the gaps between samples, a point at distance :math:`t` from
-:math:`q_k` is within :math:`d_k + t` of :math:`q_k`'s witness and within
-:math:`d_{k+1} + \ell - t` of :math:`q_{k+1}`'s, hence within :math:`(d_k + d_{k+1} + \ell)/2`
-of one of them.  The segment is certified when :math:`d_k \le e_{max}` and
-:math:`(d_k + d_{k+1} + \ell)/2 \le e_{max}` for all k, and :math:`f(x,u_0)` satisfies the state
-bounds (to 1e-7).  Otherwise, or when the solver fails, raises or runs out of time, the
-fallback :meth:`Robot.stop_and_turn` is applied: it keeps the position exactly, so
-:math:`p_1 = p \in \mathcal{F}` and safety holds by induction.  When the solution's first
-input leaves the robot standing, the stop-and-turn input (equally safe) is applied instead,
-because the Gauss-Newton model at :math:`v = 0` cannot see the effect of turning.
-"""
+r"""TunnelMPC: tunnel-following MPC by real-time iteration (design: docs/design/mpc.md)."""
 
 from __future__ import annotations
 
@@ -114,6 +13,8 @@ import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
+from tunnelqp.mpc.certificate import segment_certified
+from tunnelqp.mpc.qp import condense
 
 __all__ = ["MPCSolution", "TunnelMPC"]
 
@@ -187,90 +88,6 @@ _OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_st
 
 
 
-# ---------------------------------------------------------------------- numba kernels
-@numba.njit(cache=True)
-def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, dscols,
-              normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
-    """Condensed QP data around the guess (module docstring), written into the given buffers.
-
-    A (N, nx, nx), B (N, nx, nu): stage Jacobians; T (N, 2) = r'(s_i), ebar (N, 2) = e_i at the
-    guess (i = 1..N); Xb (N, nb) bounded states at the guess.  Outputs: Sx (N, nx, N nu) state
-    sensitivities, G (N, 2, nw), Dst (N, nb, nw), P (nw, nw) full symmetric, q (nw,), the
-    tunnel and state rows Arows (N M + N nb, nw) with their bounds lrows, urows.
-    """
-    N, nx, nu = B.shape[0], B.shape[1], B.shape[2]
-    nw = wbar.size
-    M = normals.shape[0]
-    nb = bidx.size
-    nun = N * nu
-    # state sensitivities: S_k = dX_{k+1}/dU, S_k = A_k S_{k-1} + [0 .. B_k .. 0]
-    Sx[:] = 0.0
-    for k in range(N):
-        if k > 0:
-            for i in range(nx):
-                for c in range(k * nu):
-                    acc = 0.0
-                    for m in range(nx):
-                        acc += A[k, i, m] * Sx[k - 1, m, c]
-                    Sx[k, i, c] = acc
-        for i in range(nx):
-            for c in range(nu):
-                Sx[k, i, k * nu + c] = B[k, i, c]
-    # e_{k+1} ~ ebar_k + G_k (w - wbar): G_k = [-H S_k | r'(s_{k+1}) on ds_j, j <= k]
-    G[:] = 0.0
-    for k in range(N):
-        for r in range(2):
-            for c in range(nun):
-                G[k, r, ucols[c]] = -Sx[k, r, c]
-            for j in range(k + 1):
-                G[k, r, dscols[j]] = T[k, r]
-    # cost: P = P_R + 2 ce G_N' G_N + prox I,  q = q_s + Q_prev u_prev + 2 ce G_N'(e_N - G_N wbar)
-    Nl = N - 1
-    r0 = ebar[Nl, 0]
-    r1 = ebar[Nl, 1]
-    for c in range(nw):
-        r0 -= G[Nl, 0, c] * wbar[c]
-        r1 -= G[Nl, 1, c] * wbar[c]
-    for a in range(nw):
-        ga0 = G[Nl, 0, a]
-        ga1 = G[Nl, 1, a]
-        for b in range(nw):
-            P[a, b] = P_R[a, b] + 2.0 * ce * (ga0 * G[Nl, 0, b] + ga1 * G[Nl, 1, b])
-        P[a, a] += prox
-        acc = q_s[a] + 2.0 * ce * (ga0 * r0 + ga1 * r1) - prox * wbar[a]
-        for c in range(u_prev.size):
-            acc += Q_prev[a, c] * u_prev[c]
-        q[a] = acc
-    # tunnel rows n_j' (ebar_k + G_k (w - wbar)) <= c_tun
-    for k in range(N):
-        for j in range(M):
-            row = k * M + j
-            n0 = normals[j, 0]
-            n1 = normals[j, 1]
-            aw = 0.0
-            for c in range(nw):
-                v = n0 * G[k, 0, c] + n1 * G[k, 1, c]
-                Arows[row, c] = v
-                aw += v * wbar[c]
-            lrows[row] = -np.inf
-            urows[row] = c_tun - n0 * ebar[k, 0] - n1 * ebar[k, 1] + aw
-    # bounded states: xlo <= Xb_k + Dst_k (w - wbar) <= xhi
-    Dst[:] = 0.0
-    for k in range(N):
-        for b in range(nb):
-            row = N * M + k * nb + b
-            aw = 0.0
-            for c in range(nun):
-                v = Sx[k, bidx[b], c]
-                Dst[k, b, ucols[c]] = v
-                aw += v * wbar[ucols[c]]
-            for c in range(nw):
-                Arows[row, c] = Dst[k, b, c]
-            off = aw - Xb[k, b]
-            lrows[row] = xlo[b] + off
-            urows[row] = xhi[b] + off
-
-
 @numba.njit(cache=True)
 def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xhi):
     """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
@@ -303,34 +120,6 @@ def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xh
             if xv - xhi[b] > viol:
                 viol = xv - xhi[b]
     return cost, viol
-
-
-@numba.njit(cache=True)
-def _segment_certified(p0, p1, grid, r1, e_max, K):
-    """Segment certificate (module docstring): K samples q_k of [p0, p1], witness distances
-    d_k = min over grid rows and r1 of |r - q_k|; True iff d_k <= e_max and
-    (d_k + d_{k+1} + l)/2 <= e_max for all k, l the sample spacing."""
-    dx = p1[0] - p0[0]
-    dy = p1[1] - p0[1]
-    ell = math.hypot(dx, dy) / (K - 1)
-    d_prev = 0.0
-    for k in range(K):
-        t = k / (K - 1)
-        qx = p0[0] + t * dx
-        qy = p0[1] + t * dy
-        best = (r1[0] - qx) ** 2 + (r1[1] - qy) ** 2
-        for g in range(grid.shape[0]):
-            d2 = (grid[g, 0] - qx) ** 2 + (grid[g, 1] - qy) ** 2
-            if d2 < best:
-                best = d2
-        d = math.sqrt(best)
-        # written as "not <=" so that a NaN anywhere fails the certificate
-        if not d <= e_max:
-            return False
-        if k > 0 and not 0.5 * (d_prev + d + ell) <= e_max:
-            return False
-        d_prev = d
-    return True
 
 
 class _Failure(Exception):
@@ -625,7 +414,7 @@ class TunnelMPC:
             if np.any(xb < self._xlo - _FEAS_TOL) or np.any(xb > self._xhi + _FEAS_TOL):
                 return False
         r1 = np.asarray(path(s1), dtype=float)
-        return bool(_segment_certified(p, x1[:2], grid, r1, e_max, self.certificate_points))
+        return bool(segment_certified(p, x1[:2], grid, r1, e_max, self.certificate_points))
 
     # ------------------------------------------------------------------ QP
     def _build(self, x: np.ndarray, wbar: np.ndarray, Xbar: np.ndarray, sbar: np.ndarray,
@@ -647,7 +436,7 @@ class TunnelMPC:
         # proximal (Levenberg-Marquardt) term (prox/2)|w - wbar|^2: same fixed points as plain SQP,
         # but a strongly convex QP (positive definite for the dual active-set solver) and damped
         # RTI steps
-        _condense(A, B, T, ebar, wbar.ravel(), u_prev, self._P_R, self._Q_prev, self._q_s,
+        condense(A, B, T, ebar, wbar.ravel(), u_prev, self._P_R, self._Q_prev, self._q_s,
                   self.prox, self.ce, self._u_cols, self._ds_cols, self._normals,
                   self._cfac * e_max, self._bidx, self._xlo, self._xhi, Xb, self._Sx, self._G,
                   self._Dst, self._P, self._q, self._A_rows, self._l[nw + 1:],
