@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 import qpsolvers
 
-from tunnelqp.mpc import TunnelMPC
+from tunnelqp.mpc import QP, Backend, QPSolution, QPStructure, TunnelMPC
 from tunnelqp.path import PathPolynomial
 from tunnelqp.robots import make_robot
 
@@ -50,6 +50,29 @@ def curve(sig: np.ndarray) -> np.ndarray:
 
 
 CC = curve(SIG)
+
+
+class RecordingBackend:
+    """A backend that keeps a copy of every QP it is given, then solves it with ``inner``."""
+
+    def __init__(self, inner: Backend) -> None:
+        self.inner = inner
+        self.name = f"recording {inner.name}"
+        self.qps: list[QP] = []
+
+    def setup(self, structure: QPStructure) -> None:
+        self.inner.setup(structure)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+    @property
+    def persistent(self) -> bool:
+        return self.inner.persistent
+
+    def solve(self, qp: QP, time_left: float) -> QPSolution:
+        self.qps.append(qp.copy())
+        return self.inner.solve(qp, time_left)
 
 
 def make_path(p: np.ndarray, dp: float) -> PathPolynomial:
@@ -103,16 +126,8 @@ def formulation(robot_name: str, steps: int, e_max: float) -> dict:
 
     robot = make_robot(robot_name, radius=0.25)
     mpc = TunnelMPC(robot, N=N, dt=DT, budget=0.05, solver="daqp")
-    records = []
-    build = mpc._build
-
-    def recording_build(x, wbar, Xbar, sbar, u_prev, path, e_max, s_max):
-        build(x, wbar, Xbar, sbar, u_prev, path, e_max, s_max)
-        records.append((wbar.copy(), Xbar.copy(), sbar.copy(), u_prev.copy(), path,
-                        mpc._P.copy(), mpc._q.copy(), mpc._A_dense.copy(), mpc._l.copy(),
-                        mpc._u.copy()))
-
-    mpc._build = recording_build
+    recorder = RecordingBackend(mpc.backend)
+    mpc.backend = recorder
     x = robot.initial_state([0.0, 0.3], 0.5)
     u = None
     for _ in range(steps):
@@ -120,39 +135,39 @@ def formulation(robot_name: str, steps: int, e_max: float) -> dict:
         sol = mpc.solve(x, u, path, e_max)
         u = sol.u
         x = robot.f(x, u, DT)
-    nu, nx, nw, M = robot.nu, robot.nx, mpc._nw, mpc.facets
+    records = recorder.qps
+    st = mpc.structure
+    nu, nx, nw, M = robot.nu, robot.nx, st.nw, st.facets
     nz = nw + N * nx
 
-    def sparse_qp(rec: tuple) -> tuple:
-        wbar, Xbar, sbar, u_prev, path, _P, _q, _A, _l, uc = rec
+    def sparse_qp(qp: QP) -> tuple:
+        wbar, Xbar, u_prev, T, ebar = qp.wbar.reshape(N, -1), qp.Xbar, qp.u_prev, qp.T, qp.ebar
         A, B = robot.stage_jacobians(Xbar, wbar[:, :nu], DT)
-        T = path.derivative(sbar[1:])
-        ebar = path(sbar[1:]) - Xbar[1:, :2]
         zbar = np.concatenate([wbar.ravel(), np.zeros(N * nx)])
         L = np.zeros((N, 2, nz))  # e_k = ebar_k + L_k (z - zbar)
         Eq = np.zeros((N * nx, nz))
         for k in range(N):
-            L[k][:, mpc._ds_cols[:k + 1]] = T[k][:, None]
+            L[k][:, st.ds_cols[:k + 1]] = T[k][:, None]
             L[k][:, nw + k * nx:nw + k * nx + 2] -= np.eye(2)
             rows = slice(k * nx, (k + 1) * nx)
             Eq[rows, nw + k * nx:nw + (k + 1) * nx] = np.eye(nx)
-            Eq[rows, mpc._u_cols[k * nu:(k + 1) * nu]] = -B[k]
+            Eq[rows, st.u_cols[k * nu:(k + 1) * nu]] = -B[k]
             if k > 0:
                 Eq[rows, nw + (k - 1) * nx:nw + k * nx] = -A[k]
         beq = Eq[:, :nw] @ wbar.ravel()
         LN = L[-1]
         P = 2 * mpc.ce * LN.T @ LN
-        P[:nw, :nw] += mpc._P_R + mpc.prox * np.eye(nw)
+        P[:nw, :nw] += st.P_R + st.prox * np.eye(nw)
         q = 2 * mpc.ce * LN.T @ (ebar[-1] - LN @ zbar)
-        q[:nw] += mpc._q_s + mpc._Q_prev @ u_prev - mpc.prox * wbar.ravel()
-        Atun = np.einsum("mj,kjc->kmc", mpc._normals, L).reshape(N * M, nz)
-        utun = (mpc._cfac * e_max - ebar @ mpc._normals.T).ravel() + Atun @ zbar
+        q[:nw] += st.q_s + st.Q_prev @ u_prev - st.prox * wbar.ravel()
+        Atun = np.einsum("mj,kjc->kmc", qp.normals, L).reshape(N * M, nz)
+        utun = (st.cfac * qp.e_max - ebar @ qp.normals.T).ravel() + Atun @ zbar
         srow = np.zeros((1, nz))
-        srow[0, mpc._ds_cols] = 1.0
+        srow[0, st.ds_cols] = 1.0
         Ag = np.vstack([srow, Atun, Eq])
-        lo = np.concatenate([mpc._w_lo, np.full(N * nx, -1e30), [-1e30], np.full(N * M, -1e30),
+        lo = np.concatenate([st.w_lo, np.full(N * nx, -1e30), [-1e30], np.full(N * M, -1e30),
                              beq])
-        hi = np.concatenate([mpc._w_hi, np.full(N * nx, 1e30), [uc[nw]], utun, beq])
+        hi = np.concatenate([st.w_hi, np.full(N * nx, 1e30), [qp.u[nw]], utun, beq])
         return P, q, Ag, lo, hi
 
     def osqp_solver(P0: np.ndarray, Ag0: np.ndarray, n: int):
@@ -186,12 +201,12 @@ def formulation(robot_name: str, steps: int, e_max: float) -> dict:
 
     dense_cond, dense_sparse, os_cond, os_sparse = [], [], [], []
     qp0 = sparse_qp(records[0])
-    osq_c = osqp_solver(records[0][5], records[0][7][nw:], nw)
+    osq_c = osqp_solver(records[0].P, records[0].A[nw:], nw)
     osq_s = osqp_solver(qp0[0], qp0[2], nz)
     agree = 0.0
     fails = 0
     for rec in records:
-        Pc, qc, Ac, lc, uc = rec[5:]
+        Pc, qc, Ac, lc, uc = rec.P, rec.q, rec.A, rec.l, rec.u
         lc = np.maximum(lc, -1e30)
         uc = np.minimum(uc, 1e30)
         Ps, qs, As, ls, us = sparse_qp(rec)

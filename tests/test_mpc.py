@@ -78,15 +78,14 @@ def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None
         path = random_path(rng, r0, robot.dp_max(DT))
         x = random_state(robot, rng, p)
         mpc.reset()
-        mpc._orient(np.asarray(path(0.0)) - p)
-        (w, X, s), safe = mpc._initial_guess(x, path, e_max, float(N))
+        mpc.orient(np.asarray(path(0.0)) - p)
+        (w, X, s), safe = mpc.initial_guess(x, path, e_max, float(N))
         assert safe is None  # no previous solution: the trivial guess is the only one
         # the trivial guess: stand still, ds = 0, and it satisfies every QP row
         assert np.all(w[:, -1] == 0.0)
         np.testing.assert_array_equal(X, np.tile(x, (N + 1, 1)))
-        mpc._build(x, w, X, s, robot.standstill(x), path, e_max, float(N))
-        Aw = mpc._A_dense @ w.ravel()
-        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
+        qp = mpc.build_qp(w, X, s, robot.standstill(x), path, e_max, float(N))
+        assert qp.residual(w) <= 1e-9
         sol = mpc.solve(x, None, path, e_max)
         assert sol.fallback_reason not in ("infeasible_start", "solver_failed")
         check_returned(robot, x, sol, path, e_max)
@@ -179,19 +178,19 @@ def test_condensed_qp_matches_finite_differences() -> None:
             x = random_state(robot, rng, p)
             wbar = np.column_stack([rng.uniform(robot.u_min, robot.u_max, (N, robot.nu)),
                                     rng.uniform(0.05, 0.3, N)])
-            w, X, s = mpc._rollout(x, wbar, float(N))
-            mpc._build(x, w, X, s, robot.standstill(x), path, 0.3, float(N))
+            w, X, s = mpc.rollout(x, wbar, float(N))
+            qp = mpc.build_qp(w, X, s, robot.standstill(x), path, 0.3, float(N))
 
             def err(wf: np.ndarray, mpc=mpc, x=x, path=path) -> np.ndarray:
-                _, Xf, sf = mpc._rollout(x, wf.reshape(N, -1).copy(), float(N))
+                _, Xf, sf = mpc.rollout(x, wf.reshape(N, -1).copy(), float(N))
                 return (path(sf[1:]) - Xf[1:, :2]).ravel()
 
             h = 1e-6
             J = np.column_stack([(err(w.ravel() + h * e) - err(w.ravel() - h * e)) / (2 * h)
                                  for e in np.eye(w.size)])
-            np.testing.assert_allclose(mpc._G.reshape(2 * N, -1), J, atol=1e-6)
-            rows = mpc._A_dense[mpc._nw + 1:mpc._nw + 1 + N * mpc.facets]
-            np.testing.assert_allclose(rows, np.einsum("mj,kjc->kmc", mpc._normals,
+            np.testing.assert_allclose(qp.G.reshape(2 * N, -1), J, atol=1e-6)
+            rows = qp.A[qp.structure.rows_tunnel]
+            np.testing.assert_allclose(rows, np.einsum("mj,kjc->kmc", qp.normals,
                                                        J.reshape(N, 2, -1)).reshape(
                                                            N * mpc.facets, -1), atol=1e-6)
 
@@ -362,15 +361,15 @@ def test_persistent_socp_solver_matches_fresh_solver(robot: Robot) -> None:
             path = random_path(rng, x[:2], robot.dp_max(DT))
         else:
             path = fit(path(S_FIT) + (x[:2] - path(0.0)), x[:2])  # re-anchor at p
-        fresh._guess = None if persistent._guess is None else persistent._guess.copy()
-        fresh._clarabel = None  # built from scratch for this step's data
+        fresh.guess = persistent.guess
+        fresh.backend.reset()  # built from scratch for this step's data
         a = persistent.solve(x, u, path, 0.25)
         b = fresh.solve(x, u, path, 0.25)
         assert a.fallback_reason == b.fallback_reason
         np.testing.assert_allclose(a.u_seq, b.u_seq, atol=2e-3)
         np.testing.assert_allclose(a.ds, b.ds, atol=2e-3)
         check_returned(robot, x, a, path, 0.25)
-        used += persistent._clarabel is not None and a.found
+        used += persistent.backend.persistent and a.found
         u = a.u
         x = robot.f(x, u, DT)
     assert used >= 15  # the persistent solver was really exercised
@@ -411,15 +410,14 @@ def test_infeasible_shifted_guess_has_feasible_safe_guess(robot: Robot) -> None:
         shift = rng.uniform(0.5, 1.0) * e_max * np.array([-d0[1], d0[0]]) / np.hypot(*d0)
         pts = path(S_FIT) + (x[:2] - path(0.0)) + np.minimum(S_FIT, 1.0)[:, None] * shift
         new = fit(pts, x[:2])
-        _guess, safe = mpc._initial_guess(x, new, e_max, float(N))
+        _guess, safe = mpc.initial_guess(x, new, e_max, float(N))
         if safe is None:
             continue
         n_infeasible += 1
         ws, Xs, ss = safe
-        mpc._build(x, ws, Xs, ss, sol.u, new, e_max, float(N))
-        Aw = mpc._A_dense @ ws.ravel()
-        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
-        both._guess = mpc._guess.copy()
+        qp = mpc.build_qp(ws, Xs, ss, sol.u, new, e_max, float(N))
+        assert qp.residual(ws) <= 1e-9
+        both.guess = mpc.guess
         calls.clear()
         sol2 = both.solve(x, sol.u, new, e_max)
         assert len(calls) == 2 and sol2.found and sol2.iterations == 2
@@ -463,3 +461,69 @@ def test_cold_steps_iterate_and_warm_steps_do_not(robot: Robot) -> None:
         assert worse <= 1
     # (on the bicycle the full-step SQP is not monotone from the stand-still guess: about as
     # many cold steps end on a costlier certified iterate as on a cheaper one)
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_backends_agree_on_built_qps(robot: Robot) -> None:
+    """The same QP values (built by build_qp around closed-loop guesses) solved by every
+    backend through the one interface: all find a feasible solution, and the optimal
+    objectives agree (DAQP exact, OSQP / Clarabel to their tolerances)."""
+    from tunnelqp.mpc import QPStatus, build_qp
+    from tunnelqp.mpc.backends import DaqpBackend, OsqpBackend, QpsolversBackend
+
+    rng = np.random.default_rng(11)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
+    st = mpc.structure
+    backends = [DaqpBackend(), OsqpBackend(time_limit=1.0), QpsolversBackend("clarabel")]
+    for b in backends:
+        b.setup(st)
+    x = random_state(robot, rng, np.zeros(2))
+    path = random_path(rng, x[:2], robot.dp_max(DT))
+    u = None
+    for _ in range(6):
+        mpc.orient(np.asarray(path(0.0)) - x[:2])
+        (w, X, s), _safe = mpc.initial_guess(x, path, 0.25, float(N))
+        A, B = robot.stage_jacobians(X, w[:, :robot.nu], DT)
+        qp = build_qp(st, A=A, B=B, r=path(s[1:]), T=path.derivative(s[1:]), Xbar=X, wbar=w,
+                      u_prev=robot.standstill(x) if u is None else u, normals=mpc.normals,
+                      e_max=0.25, s_max=float(N))
+        assert qp.P.shape == (st.nw, st.nw) and qp.A.shape == (st.m, st.nw)
+        np.testing.assert_allclose(qp.P, qp.P.T)
+        sols = [b.solve(qp, 1.0) for b in backends]
+        assert all(sol.found for sol in sols), [(sol.status, sol.reason) for sol in sols]
+        assert sols[0].status == QPStatus.OPTIMAL
+        objs = [qp.objective(sol.w) for sol in sols]
+        scale = 1.0 + abs(objs[0])
+        for sol, obj in zip(sols, objs, strict=True):
+            assert qp.residual(sol.w) <= 1e-4
+            assert abs(obj - objs[0]) <= 1e-3 * scale
+        step = mpc.solve(x, u, path, 0.25)
+        u = step.u
+        x = robot.f(x, u, DT)
+        mpc.guess = None  # the next initial guess is the trivial one again (cold)
+
+
+def test_fallback_reason_is_structured() -> None:
+    """A failing backend gives the fallback with an enum reason, its text and the detail."""
+    from tunnelqp.mpc import FallbackReason, MPCStatus
+
+    robot = ROBOTS[0]
+    rng = np.random.default_rng(3)
+    x = random_state(robot, rng, np.zeros(2))
+    path = random_path(rng, x[:2], robot.dp_max(DT))
+
+    def none_solver(P, q, A, l, u):
+        return None
+
+    def raising_solver(P, q, A, l, u):
+        raise ArithmeticError("boom")
+
+    sol = TunnelMPC(robot, N=N, dt=DT, solver=none_solver).solve(x, None, path, 0.25)
+    assert sol.status is MPCStatus.FALLBACK and sol.status == "fallback"
+    assert sol.fallback_reason is FallbackReason.SOLVER_FAILED
+    assert sol.fallback_reason == "solver_failed" and "returned None" in sol.detail
+    assert sol.reason.startswith(FallbackReason.SOLVER_FAILED.description)
+    sol = TunnelMPC(robot, N=N, dt=DT, solver=raising_solver).solve(x, None, path, 0.25)
+    assert sol.fallback_reason is FallbackReason.SOLVER_EXCEPTION
+    assert sol.detail == "ArithmeticError: boom"
+    check_returned(robot, x, sol, path, 0.25)

@@ -1,11 +1,31 @@
-r"""TunnelMPC: tunnel-following MPC by real-time iteration (design: docs/design/mpc.md)."""
+r"""TunnelMPC: the tunnel-following MPC solved by real-time iteration, one QP per step.
+
+The problem (paper eq. (10)): extended state :math:`z_i = (x_i, s_i)`, input
+:math:`\mu_i = (u_i, \Delta s_i)`, :math:`s_0 = 0`, horizon :math:`N`,
+
+.. math::
+
+    \min_{\mu}\; -c_s s_N + c_e\|e_N\|^2 + \sum_{i=0}^{N-1}\Delta u_i^T R\,\Delta u_i
+    \quad\text{s.t.}\quad x_{i+1} = f(x_i, u_i),\ s_{i+1} = s_i + \Delta s_i,\
+    u_i \in [u_{min}, u_{max}],\ \Delta s_i\in[0,1],\ s_i\in[0, s_{max}],\
+    x_{min}\le x_i\le x_{max},\ \|e_i\|\le e_{max}\ (i=1..N),
+
+with :math:`e_i = \hat r(s_i) - H x_i` and :math:`\Delta u_i = u_i - u_{i-1}`.
+
+Each step (:meth:`TunnelMPC.solve`): the previous solution shifted by one stage and rolled
+out on the exact model from the current state is the guess; :func:`tunnelqp.mpc.qp.build_qp`
+linearises around it into a condensed QP; the backend (:mod:`tunnelqp.mpc.backends`) solves
+it; the first input is certified on the exact model (:mod:`tunnelqp.mpc.certificate`).  A
+failed or uncertified QP around an infeasible guess is retried once around a feasible one;
+what still fails gives the certified fallback (turn in place / stand still), with a
+:class:`FallbackReason`.  The design and its measured decisions: ``docs/design/mpc.md``.
+"""
 
 from __future__ import annotations
 
+import enum
 import math
 import time
-import warnings
-from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -13,10 +33,49 @@ import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
-from tunnelqp.mpc.certificate import segment_certified
-from tunnelqp.mpc.qp import condense
+from tunnelqp.mpc.backends import Backend, QPCallable, make_backend
+from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
+from tunnelqp.mpc.qp import QP, QPBuffers, build_qp, qp_structure
+from tunnelqp.params import check_parameter
 
-__all__ = ["MPCSolution", "TunnelMPC"]
+__all__ = ["FallbackReason", "MPCSolution", "MPCStatus", "TunnelMPC"]
+
+
+class MPCStatus(enum.StrEnum):
+    """Status of an :class:`MPCSolution` (values are the strings used before: ``"optimal"``)."""
+
+    OPTIMAL = "optimal"
+    INACCURATE = "inaccurate"
+    FALLBACK = "fallback"
+
+
+class FallbackReason(enum.StrEnum):
+    """Why the certified fallback input was applied."""
+
+    #: :math:`\|\hat r(0) - p\| > e_{max}`: even standing still leaves the tunnel.
+    INFEASIBLE_START = "infeasible_start"
+    #: The QP backend found no solution (infeasible, iteration limit without rescue, ...).
+    SOLVER_FAILED = "solver_failed"
+    #: The backend (or its output) raised an exception.
+    SOLVER_EXCEPTION = "solver_exception"
+    #: The time budget ran out before a certified solution.
+    BUDGET = "budget"
+    #: Solutions were found but none passed the exact-model certificate.
+    CERTIFICATE = "certificate"
+
+    @property
+    def description(self) -> str:
+        """One line saying what happened."""
+        return _REASON_TEXT[self]
+
+
+_REASON_TEXT = {
+    FallbackReason.INFEASIBLE_START: "the path start is farther than e_max from the robot",
+    FallbackReason.SOLVER_FAILED: "the QP backend found no solution",
+    FallbackReason.SOLVER_EXCEPTION: "the QP backend raised an exception",
+    FallbackReason.BUDGET: "the time budget ran out",
+    FallbackReason.CERTIFICATE: "no solution passed the exact-model certificate",
+}
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,17 +98,19 @@ class MPCSolution:
         Predicted tracking errors r̂(s_i) - h(x_i).
     cost : float
         Objective value of the returned sequence (nan for the fallback).
-    status : str
-        ``"optimal"``, ``"inaccurate"``, ``"fallback"``.
+    status : MPCStatus
+        ``"optimal"``, ``"inaccurate"``, ``"fallback"`` (a ``str`` enum).
     certified : bool
         True: the first input keeps the travelled segment inside the tunnel (or is a
         stand-still input).  Always True for a returned solution.
-    fallback_reason : str or None
-        Why the fallback was used (``"solver_failed"``, ``"budget"``, ``"certificate"``, ...).
+    fallback_reason : FallbackReason or None
+        Why the fallback was used (a ``str`` enum: ``"solver_failed"``, ``"budget"``, ...).
     iterations : int
         Number of SQP (real-time) iterations done.
     solve_time : float
         Wall time in seconds.
+    detail : str
+        More about the fallback (the backend's own status, an exception's message).
     """
 
     u: np.ndarray
@@ -59,35 +120,32 @@ class MPCSolution:
     s_pred: np.ndarray
     e_pred: np.ndarray
     cost: float
-    status: str
+    status: MPCStatus
     certified: bool
-    fallback_reason: str | None
+    fallback_reason: FallbackReason | None
     iterations: int
     solve_time: float
+    detail: str = ""
 
     @property
     def found(self) -> bool:
         """True when the solver's solution (not the fallback) is applied."""
         return self.fallback_reason is None
 
+    @property
+    def reason(self) -> str:
+        """Readable fallback reason (empty when the solution is applied)."""
+        if self.fallback_reason is None:
+            return ""
+        text = FallbackReason(self.fallback_reason).description
+        return f"{text} ({self.detail})" if self.detail else text
 
-#: A test/extension hook: ``solver(P, q, A, l, u) -> w or None`` (dense arrays; P full symmetric).
-QPCallable = Callable[[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray], Any]
 
-_FEAS_TOL = 1e-7
 #: Blend factors tried for the shifted guess before the trivial one.
-_GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
-#: DAQP settings of the persistent workspace (iteration cap; the default tolerances are tight).
-_DAQP_DEFAULTS: dict[str, Any] = {"iter_limit": 1000}
-#: DAQP's infinity: bounds beyond it are ignored.
-_DAQP_INF = 1e30
-#: OSQP settings of the persistent workspace (no polishing, warm start, moderate accuracy).
-_OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_starting": True,
-                                  "eps_abs": 1e-5, "eps_rel": 1e-5, "max_iter": 4000,
-                                  "check_termination": 5}
+GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
 
 
-
+# ---------------------------------------------------------------------- numba kernels
 @numba.njit(cache=True)
 def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xhi):
     """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
@@ -123,9 +181,14 @@ def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xh
 
 
 class _Failure(Exception):
-    def __init__(self, reason: str) -> None:
+    def __init__(self, reason: FallbackReason, detail: str = "") -> None:
         super().__init__(reason)
         self.reason = reason
+        self.detail = detail
+
+
+#: One trajectory of the horizon: (w (N, nu + 1), X (N + 1, nx), s (N + 1,)).
+Trajectory = tuple[np.ndarray, np.ndarray, np.ndarray]
 
 
 class TunnelMPC:
@@ -191,48 +254,19 @@ class TunnelMPC:
                      "standstill", "stop_and_turn", "check_state"):
             if not hasattr(robot, attr):
                 raise InvalidRobotError(f"TunnelMPC: robot {robot!r} has no attribute {attr!r}")
-
-        def bad(name: str, value: Any, why: str) -> InvalidParameterError:
-            return InvalidParameterError(f"TunnelMPC parameter {name}={value!r}: {why}")
-
-        for name, v in (("N", N), ("facets", facets), ("max_iterations", max_iterations),
-                        ("cold_iterations", cold_iterations),
+        owner = "TunnelMPC parameter"
+        for name, v in (("N", N), ("dt", dt), ("cs", cs), ("ce", ce), ("tunnel", tunnel),
+                        ("facets", facets), ("solver", solver),
+                        ("max_iterations", max_iterations), ("cold_iterations", cold_iterations),
                         ("certificate_points", certificate_points),
-                        ("s_grid_density", s_grid_density)):
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise bad(name, v, "must be an integer >= 1")
-        if facets < 3:
-            raise bad("facets", facets, "must be >= 3")
-        if certificate_points < 2:
-            raise bad("certificate_points", certificate_points, "must be >= 2")
-        for name, v, strict in (("dt", dt, True), ("budget", budget, True), ("cs", cs, False),
-                                ("ce", ce, False), ("prox", prox, False)):
-            if not isinstance(v, (int, float, np.floating)) or not math.isfinite(v) or (
-                v <= 0 if strict else v < 0
-            ):
-                raise bad(name, v, "must be a finite number " + ("> 0" if strict else ">= 0"))
-        Rv = np.atleast_1d(np.asarray(R, dtype=float))
-        if Rv.shape != (robot.nu,) or not np.all(np.isfinite(Rv)) or np.any(Rv < 0):
-            raise bad("R", R, f"must be {robot.nu} finite numbers >= 0 (one per input)")
-        if tunnel not in ("polygon", "socp"):
-            raise bad("tunnel", tunnel, "must be 'polygon' or 'socp'")
-        if not callable(solver):
-            if not isinstance(solver, str):
-                raise bad("solver", solver, "must be a solver name or a callable")
-            if solver == "daqp":
-                try:
-                    import daqp  # noqa: F401
-                except ImportError:
-                    raise bad("solver", solver, "the 'daqp' package is not installed "
-                              "(pip install daqp), or choose solver='osqp'") from None
-            elif solver != "osqp":
-                import qpsolvers
-
-                name = solver.removeprefix("qpsolvers:")
-                if name not in qpsolvers.available_solvers:
-                    raise bad("solver", solver, "not an installed qpsolvers backend "
-                              f"(available: {', '.join(qpsolvers.available_solvers)})")
-
+                        ("s_grid_density", s_grid_density), ("prox", prox),
+                        ("osqp_settings", osqp_settings), ("daqp_settings", daqp_settings)):
+            check_parameter(name, v, owner)
+        check_parameter("budget", budget, owner, spec_name="mpc_budget")
+        Rv = np.atleast_1d(np.asarray(check_parameter("R", R, owner), dtype=float))
+        if Rv.shape != (robot.nu,):
+            raise InvalidParameterError(f"{owner} R={R!r}: must be {robot.nu} finite numbers "
+                                        ">= 0 (one per input)")
         self.robot = robot
         self.N = int(N)
         self.dt = float(dt)
@@ -248,128 +282,53 @@ class TunnelMPC:
         self.certificate_points = int(certificate_points)
         self.s_grid_density = int(s_grid_density)
         self.prox = float(prox)
-        self._osqp_settings = {**_OSQP_DEFAULTS, **(osqp_settings or {})}
-        self._daqp_settings = {**_DAQP_DEFAULTS, **(daqp_settings or {})}
         self._dp_max = float(robot.dp_max(self.dt)) if hasattr(robot, "dp_max") else 0.0
-        self._setup_structure()
+        #: The fixed part of the condensed QP (:class:`tunnelqp.mpc.qp.QPStructure`).
+        self.structure = qp_structure(robot, N=self.N, R=Rv, cs=self.cs, ce=self.ce,
+                                      prox=self.prox, facets=self.facets, tunnel=tunnel)
+        st = self.structure
+        self._pos = st.pos_sel
+        self._W = st.W
+        self._w_lo2 = st.w_lo.reshape(N, st.W)
+        self._w_hi2 = st.w_hi.reshape(N, st.W)
+        self._normals = st.polygon_normals()
+        self._buffers = QPBuffers(st)
         # vectorised horizon methods of tunnelqp.robots.Robot; plain loops for duck-typed robots
         self._roll = getattr(robot, "rollout", None) or self._roll_loop
         self._jac = getattr(robot, "stage_jacobians", None) or self._jac_loop
-        self._osqp = None
-        self._daqp = None
-        self._clarabel = None  # persistent Clarabel solver of the "socp" tunnel
-        self._clarabel_settings = None
+        #: The QP backend (:mod:`tunnelqp.mpc.backends`); owns its persistent workspace.
+        self.backend: Backend = make_backend(solver, tunnel, budget=self.budget,
+                                             osqp_settings=osqp_settings,
+                                             daqp_settings=daqp_settings)
+        self.backend.setup(st)
         self._guess: np.ndarray | None = None
         self._s_grid: tuple[float, np.ndarray] = (-1.0, np.zeros(0))  # certificate's s grid
-        if self.solver == "osqp" and self.tunnel == "polygon":
-            self._setup_osqp()
-        if self.tunnel == "socp":
-            self._setup_socp()
-
-    # ------------------------------------------------------------------ structure
-    def _setup_structure(self) -> None:
-        N, nu = self.N, self.robot.nu
-        W = nu + 1
-        nw = N * W
-        self._W, self._nw = W, nw
-        self._u_cols = (np.arange(N)[:, None] * W + np.arange(nu)[None, :]).ravel()
-        self._ds_cols = np.arange(N) * W + nu
-        M = self.facets
-        self._facet_angles = 2.0 * np.pi * np.arange(M) / M
-        self._normals = np.column_stack([np.cos(self._facet_angles), np.sin(self._facet_angles)])
-        self._cfac = math.cos(math.pi / M) if self.tunnel == "polygon" else 1.0
-        x_min = np.asarray(self.robot.x_min, dtype=float)
-        x_max = np.asarray(self.robot.x_max, dtype=float)
-        self._bidx = np.flatnonzero(np.isfinite(x_min) | np.isfinite(x_max))
-        self._xlo, self._xhi = x_min[self._bidx], x_max[self._bidx]
-        nb = self._bidx.size
-        self._nb = nb
-        # constant bounds of w
-        self._w_lo = np.tile(np.append(np.asarray(self.robot.u_min, float), 0.0), N)
-        self._w_hi = np.tile(np.append(np.asarray(self.robot.u_max, float), 1.0), N)
-        # stage k (x_{k+1}) depends on stages j <= k
-        self._low = np.tril(np.ones((N, N), dtype=bool))
-        stage_of_col = np.repeat(np.arange(N), W)
-        dep = self._low[:, stage_of_col]  # (N, nw)
-        # difference operator: du = D w - d0
-        D = np.zeros((N * nu, nw))
-        for i in range(N):
-            D[i * nu:(i + 1) * nu, self._u_cols[i * nu:(i + 1) * nu]] = np.eye(nu)
-            if i > 0:
-                D[i * nu:(i + 1) * nu, self._u_cols[(i - 1) * nu:i * nu]] = -np.eye(nu)
-        Rbar = np.tile(self.R, N)
-        self._P_R = 2.0 * D.T @ (Rbar[:, None] * D)
-        self._Q_prev = -2.0 * (D.T * Rbar)[:, :nu]  # q_R = Q_prev @ u_prev
-        self._q_s = np.zeros(nw)
-        self._q_s[self._ds_cols] = -self.cs
-        # OSQP rows: [box nw] [s_N 1] [tunnel N*M] [state N*nb]
-        m = nw + 1 + N * M + N * nb
-        self._m = m
-        mask = np.zeros((m, nw), dtype=bool)
-        mask[np.arange(nw), np.arange(nw)] = True
-        mask[nw, self._ds_cols] = True
-        r0 = nw + 1
-        mask[r0:r0 + N * M] = np.repeat(dep, M, axis=0)
-        r1 = r0 + N * M
-        if nb:
-            mask[r1:] = np.repeat(dep, nb, axis=0)
-        self._A_mask = mask
-        self._A_idx = np.flatnonzero(mask.T.ravel())
-        self._A_dense = np.zeros((m, nw))
-        self._A_dense[np.arange(nw), np.arange(nw)] = 1.0
-        self._A_dense[nw, self._ds_cols] = 1.0
-        self._rows_tun = slice(r0, r1)
-        self._rows_state = slice(r1, m)
-        self._P_mask = np.triu(np.ones((nw, nw), dtype=bool))
-        self._P_idx = np.flatnonzero(self._P_mask.T.ravel())
-        self._l = np.full(m, -np.inf)
-        self._u = np.full(m, np.inf)
-        self._l[:nw], self._u[:nw] = self._w_lo, self._w_hi
-        self._l[nw] = -np.inf
-        self._l[self._rows_tun] = -np.inf
-        # work buffers of the condensing kernel (no allocation per step)
-        nx = self.robot.nx
-        self._A_rows = self._A_dense[nw + 1:]  # view: tunnel and state rows
-        self._P = np.zeros((nw, nw))
-        self._q = np.zeros(nw)
-        self._Sx = np.zeros((N, nx, N * nu))
-        self._G = np.zeros((N, 2, nw))
-        self._Dst = np.zeros((N, nb, nw))
-        self._ebar = np.zeros((N, 2))
-        self._bu = np.zeros(m)
-        self._bl = np.zeros(m)
-        self._w_lo2 = self._w_lo.reshape(N, W)
-        self._w_hi2 = self._w_hi.reshape(N, W)
-
-    def _setup_osqp(self) -> None:
-        """Create the persistent OSQP workspace on the fixed sparsity pattern (all-ones data)."""
-        import osqp
-        import scipy.sparse as sp
-
-        solver = osqp.OSQP()
-        Ppat = sp.csc_matrix(self._P_mask.astype(float))
-        Apat = sp.csc_matrix(self._A_mask.astype(float))
-        solver.setup(Ppat, np.zeros(self._nw), Apat, self._l.copy(), self._u.copy(),
-                     **self._osqp_settings,
-                     time_limit=self.budget)
-        self._osqp = solver
 
     def reset(self) -> None:
         """Forget the previous solution (the next guess is the trivial one) and warm starts."""
         self._guess = None
-        if self._osqp is not None:
-            # a fresh workspace: zero warm start is not enough, OSQP's adapted rho would
-            # otherwise make a rerun differ from the first run
-            self._setup_osqp()
-        self._daqp = None  # a fresh workspace: cold active set
-        self._clarabel = None  # Clarabel does not warm start; rebuilt for a clean rerun
+        self.backend.reset()
+
+    # ------------------------------------------------------------------ state
+    @property
+    def guess(self) -> np.ndarray | None:
+        """The previous solution ``w`` (N, nu + 1) that the next step shifts (None: cold)."""
+        return self._guess
+
+    @guess.setter
+    def guess(self, w: Any) -> None:
+        self._guess = None if w is None else np.array(w, dtype=float).reshape(self.N, self._W)
+
+    @property
+    def normals(self) -> np.ndarray:
+        """Facet normals (M, 2) of the tunnel polygon as last oriented (:meth:`orient`)."""
+        return self._normals
 
     # ------------------------------------------------------------------ helpers
-    def _rollout(self, x: np.ndarray, w: np.ndarray, s_max: float
-                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Clip w to its bounds (and s to s_max) and roll out the exact model.
+    def rollout(self, x: np.ndarray, w: np.ndarray, s_max: float) -> Trajectory:
+        """Clip ``w`` to its bounds (and s to ``s_max``) and roll out the exact model.
 
-        Returns (w_clipped (N, W), X (N+1, nx), s (N+1,)).
+        Returns ``(w_clipped (N, nu + 1), X (N + 1, nx), s (N + 1,))``.
         """
         nu = self.robot.nu
         w = np.minimum(np.maximum(w.reshape(self._w_lo2.shape), self._w_lo2), self._w_hi2)
@@ -396,272 +355,49 @@ class TunnelMPC:
     def _evaluate(self, w: np.ndarray, X: np.ndarray, s: np.ndarray, E: np.ndarray,
                   u_prev: np.ndarray, e_max: float) -> tuple[float, float]:
         """(exact objective, largest violation of the convexified tunnel and state bounds)."""
+        st = self.structure
         cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, u_prev, self.R, self.cs, self.ce,
-                               self._normals, self._cfac * e_max, self.tunnel == "socp",
-                               self._bidx, self._xlo, self._xhi)
+                               self._normals, st.cfac * e_max, self.tunnel == "socp",
+                               st.bidx, st.xlo, st.xhi)
         return float(cost), float(viol)
 
     def _exact_cost(self, w: np.ndarray, X: np.ndarray, s: np.ndarray, u_prev: np.ndarray,
                     path: Any) -> float:
-        E = np.asarray(path(s), dtype=float) - X[:, :2]
+        E = np.asarray(path(s), dtype=float) - X[:, self._pos]
         return self._evaluate(w, X, s, E, u_prev, 1.0)[0]
 
     def _certify(self, p: np.ndarray, x1: np.ndarray, s1: float, grid: np.ndarray,
                  path: Any, e_max: float) -> bool:
-        """Exact-model certificate of the segment [p, h(x1)] (module docstring)."""
-        if self._nb:
-            xb = x1[self._bidx]
-            if np.any(xb < self._xlo - _FEAS_TOL) or np.any(xb > self._xhi + _FEAS_TOL):
-                return False
-        r1 = np.asarray(path(s1), dtype=float)
-        return bool(segment_certified(p, x1[:2], grid, r1, e_max, self.certificate_points))
+        st = self.structure
+        return certify_step(p, x1, x1[self._pos], np.asarray(path(s1), dtype=float), grid,
+                            e_max, self.certificate_points, st.bidx, st.xlo, st.xhi)
 
     # ------------------------------------------------------------------ QP
-    def _build(self, x: np.ndarray, wbar: np.ndarray, Xbar: np.ndarray, sbar: np.ndarray,
-               u_prev: np.ndarray, path: Any, e_max: float, s_max: float) -> None:
-        """Linearise around (wbar, Xbar, sbar) and fill the QP buffers.
+    def build_qp(self, wbar: np.ndarray, Xbar: np.ndarray, sbar: np.ndarray,
+                 u_prev: np.ndarray, path: Any, e_max: float, s_max: float, *,
+                 buffers: QPBuffers | None = None) -> QP:
+        """The condensed QP linearised around the trajectory ``(wbar, Xbar, sbar)``.
 
-        Writes ``self._P``, ``self._q`` (cost), ``self._G``, ``self._ebar``, ``self._Dst``
-        (linearised tunnel errors and bounded states) and the rows of ``self._A_dense`` with
-        their bounds ``self._l``, ``self._u`` (polygon tunnel).
+        The Jacobians come from the robot, :math:`\\hat r` and :math:`\\hat r'` at
+        ``sbar[1:]`` from ``path``, the polygon from the last :meth:`orient`; see
+        :func:`tunnelqp.mpc.qp.build_qp`.  Without ``buffers`` the QP owns fresh arrays.
         """
-        nu, nw = self.robot.nu, self._nw
-        U = wbar[:, :nu]
-        A, B = self._jac(Xbar, U, self.dt)
+        A, B = self._jac(Xbar, wbar[:, :self.robot.nu], self.dt)
         s1 = sbar[1:]
-        ebar = self._ebar
-        np.subtract(np.asarray(path(s1), dtype=float), Xbar[1:, :2], out=ebar)
-        T = np.asarray(path.derivative(s1), dtype=float)
-        Xb = np.ascontiguousarray(Xbar[1:, self._bidx])
-        # proximal (Levenberg-Marquardt) term (prox/2)|w - wbar|^2: same fixed points as plain SQP,
-        # but a strongly convex QP (positive definite for the dual active-set solver) and damped
-        # RTI steps
-        condense(A, B, T, ebar, wbar.ravel(), u_prev, self._P_R, self._Q_prev, self._q_s,
-                  self.prox, self.ce, self._u_cols, self._ds_cols, self._normals,
-                  self._cfac * e_max, self._bidx, self._xlo, self._xhi, Xb, self._Sx, self._G,
-                  self._Dst, self._P, self._q, self._A_rows, self._l[nw + 1:],
-                  self._u[nw + 1:])
-        self._u[nw] = s_max
-
-    def _solve_daqp(self, time_left: float) -> tuple[np.ndarray, str]:
-        nw = self._nw
-        np.clip(self._u, -_DAQP_INF, _DAQP_INF, out=self._bu)
-        np.clip(self._l, -_DAQP_INF, _DAQP_INF, out=self._bl)
-        model = self._daqp
-        if model is None:
-            import daqp
-
-            model = daqp.Model()
-            model.setup(self._P, self._q, self._A_dense[nw:], self._bu, self._bl,
-                        np.zeros(self._m, dtype=np.int32))
-            model.settings = dict(self._daqp_settings)
-            self._daqp = model
-        else:
-            model.update(H=self._P, f=self._q, A=self._A_dense[nw:], bupper=self._bu,
-                         blower=self._bl)
-        x, _fval, flag, _info = model.solve()
-        if flag == 1:
-            x = np.array(x, dtype=float)
-            if np.all(np.isfinite(x)):
-                return x, "optimal"
-        if flag in (-1, -3, -5):  # infeasible / unbounded / non-convex: no second chance
-            raise _Failure("solver_failed")
-        # iteration limit, cycling, ...: second chance with interior-point Clarabel
-        return self._solve_generic(backend="clarabel", time_left=time_left)
-
-    def _solve_osqp(self, time_left: float) -> tuple[np.ndarray, str]:
-        import osqp
-
-        if self._osqp is None:
-            self._setup_osqp()
-        Px = self._P.T.ravel()[self._P_idx]
-        Ax = self._A_dense.T.ravel()[self._A_idx]
-        solver = self._osqp
-        solver.update(Px=Px, q=self._q, Ax=Ax, l=self._l, u=self._u)
-        solver.update_settings(time_limit=max(time_left, 1e-6))
-        res = solver.solve(raise_error=False)
-        st = res.info.status_val
-        if st == osqp.SolverStatus.OSQP_SOLVED:
-            return np.array(res.x), "optimal"
-        if st == osqp.SolverStatus.OSQP_SOLVED_INACCURATE:
-            return np.array(res.x), "inaccurate"
-        if st == osqp.SolverStatus.OSQP_TIME_LIMIT_REACHED:
-            raise _Failure("budget")
-        if st == osqp.SolverStatus.OSQP_MAX_ITER_REACHED:
-            # ADMM stalls on rare, badly conditioned instances: second chance with the
-            # interior-point Clarabel (via qpsolvers) on the same QP
-            return self._solve_generic(backend="clarabel", time_left=time_left)
-        raise _Failure("solver_failed")
-
-    def _solve_generic(self, backend: str | None = None,
-                       time_left: float | None = None) -> tuple[np.ndarray, str]:
-        P, q = self._P, self._q
-        A, lo, hi = self._A_dense, self._l, self._u
-        nw = self._nw
-        if backend is None and callable(self.solver):
-            w = self.solver(P.copy(), q.copy(), A.copy(), lo.copy(), hi.copy())
-            if w is None:
-                raise _Failure("solver_failed")
-            w = np.asarray(w, dtype=float).reshape(-1)
-            if w.shape != (nw,) or not np.all(np.isfinite(w)):
-                raise _Failure("solver_failed")
-            return w, "optimal"
-        import qpsolvers
-
-        rows = A[nw:]
-        lr, ur = lo[nw:], hi[nw:]
-        up = np.isfinite(ur)
-        dn = np.isfinite(lr)
-        Gm = np.vstack([rows[up], -rows[dn]])
-        hv = np.concatenate([ur[up], -lr[dn]])
-        name = backend or self.solver.removeprefix("qpsolvers:")
-        Pm = P.copy()
-        if name not in qpsolvers.dense_solvers:  # sparse-only backends want CSC matrices
-            import scipy.sparse as sp
-
-            Pm, Gm = sp.csc_matrix(Pm), sp.csc_matrix(Gm)
-        prob = qpsolvers.Problem(Pm, q.copy(), Gm, hv, lb=self._w_lo, ub=self._w_hi)
-        limits = ({"time_limit": max(time_left, 1e-6)}
-                  if time_left is not None and name == "clarabel" else {})
-        with warnings.catch_warnings():  # the status is checked here; no user-facing noise
-            warnings.simplefilter("ignore", UserWarning)
-            sol = qpsolvers.solve_problem(prob, solver=name, verbose=False, **limits)
-        if not sol.found or sol.x is None or not np.all(np.isfinite(sol.x)):
-            raise _Failure("solver_failed")
-        return np.asarray(sol.x, dtype=float), "optimal"
-
-    def _setup_socp(self) -> None:
-        r"""Fixed conic structure of the ``"socp"`` tunnel (built once, see ``_solve_socp``).
-
-        Rows of :math:`Aw + \sigma = b`, :math:`\sigma \in \mathcal{K}`: the nonnegative
-        cone holds the finite input/increment bounds :math:`\pm w \le \pm w_{hi/lo}`, the
-        row :math:`\sum_i \Delta s_i \le s_{max}` and the finite state bounds
-        :math:`\pm D_k w \le \dots`; then one 3-dimensional second-order cone per stage,
-        :math:`(e_{max},\ \bar e_k - G_k(w-\bar w)) \in \mathcal{K}_{SOC}`.  The sparsity
-        pattern is the dependency structure (stage k depends on stages j <= k) stored in full,
-        so it never changes; each step only the numbers are gathered (numpy fancy indexing
-        into precomputed CSC orderings) and passed to the persistent solver.
-        """
-        N, nw, nb = self.N, self._nw, self._nb
-        hi_box = np.flatnonzero(np.isfinite(self._w_hi))
-        lo_box = np.flatnonzero(np.isfinite(self._w_lo))
-        xhi_t, xlo_t = np.tile(self._xhi, N), np.tile(self._xlo, N)
-        fu = np.flatnonzero(np.isfinite(xhi_t))
-        fl = np.flatnonzero(np.isfinite(xlo_t))
-        n_nonneg = hi_box.size + lo_box.size + 1 + fu.size + fl.size
-        m = n_nonneg + 3 * N
-        stage_of_col = np.repeat(np.arange(N), self._W)
-        dep = self._low[:, stage_of_col]  # (N, nw)
-        dep_u = dep.copy()
-        dep_u[:, self._ds_cols] = False
-        dep_state = np.repeat(dep_u, nb, axis=0)  # (N nb, nw)
-        mask = np.zeros((m, nw), dtype=bool)
-        A0 = np.zeros((m, nw))
-        r = 0
-        mask[r + np.arange(hi_box.size), hi_box] = True
-        A0[r + np.arange(hi_box.size), hi_box] = 1.0
-        r += hi_box.size
-        mask[r + np.arange(lo_box.size), lo_box] = True
-        A0[r + np.arange(lo_box.size), lo_box] = -1.0
-        r += lo_box.size
-        self._soc_row_s = r
-        mask[r, self._ds_cols] = True
-        A0[r, self._ds_cols] = 1.0
-        r += 1
-        self._soc_rows_xhi = r + np.arange(fu.size)
-        mask[self._soc_rows_xhi] = dep_state[fu]
-        r += fu.size
-        self._soc_rows_xlo = r + np.arange(fl.size)
-        mask[self._soc_rows_xlo] = dep_state[fl]
-        r += fl.size
-        cone0 = n_nonneg + 3 * np.arange(N)
-        self._soc_rows_emax = cone0
-        self._soc_rows_e = (cone0[:, None] + np.array([1, 2])[None, :]).ravel()  # (2N,)
-        mask[self._soc_rows_e] = np.repeat(dep, 2, axis=0)
-        self._soc_fu, self._soc_fl = fu, fl
-        self._soc_xhi, self._soc_xlo = xhi_t[fu], xlo_t[fl]
-        # CSC orderings (column-major) of the fixed patterns, as flat row-major indices
-        cols, rows = np.nonzero(mask.T)
-        self._soc_A_take = rows * nw + cols
-        self._soc_A_indices = rows.astype(np.int64)
-        self._soc_A_indptr = np.concatenate([[0], np.cumsum(mask.sum(axis=0))]).astype(np.int64)
-        pcols, prows = np.nonzero(np.triu(np.ones((nw, nw), dtype=bool)).T)
-        self._soc_P_take = prows * nw + pcols
-        self._soc_P_indices = prows.astype(np.int64)
-        self._soc_P_indptr = np.concatenate([[0], np.arange(1, nw + 1).cumsum()]).astype(np.int64)
-        self._soc_A = A0
-        self._soc_b = np.zeros(m)
-        self._soc_b[:hi_box.size] = self._w_hi[hi_box]
-        self._soc_b[hi_box.size:hi_box.size + lo_box.size] = -self._w_lo[lo_box]
-        self._soc_m, self._soc_n_nonneg = m, n_nonneg
-
-    def _solve_socp(self, Xbar: np.ndarray, wflat: np.ndarray, e_max: float, s_max: float,
-                    time_left: float) -> tuple[np.ndarray, str]:
-        """Exact-cone QP with a persistent Clarabel solver (fixed pattern, in-place updates)."""
-        import clarabel
-
-        nw = self._nw
-        G, Dst, A, b = self._G, self._Dst, self._soc_A, self._soc_b
-        if self._nb:
-            Dm = Dst.reshape(-1, nw)
-            off = (Dm @ wflat - Xbar[1:, self._bidx].ravel())
-            A[self._soc_rows_xhi] = Dm[self._soc_fu]
-            A[self._soc_rows_xlo] = -Dm[self._soc_fl]
-            b[self._soc_rows_xhi] = self._soc_xhi + off[self._soc_fu]
-            b[self._soc_rows_xlo] = -(self._soc_xlo + off[self._soc_fl])
-        G2 = G.reshape(-1, nw)
-        A[self._soc_rows_e] = -G2
-        b[self._soc_row_s] = s_max
-        b[self._soc_rows_emax] = e_max
-        b[self._soc_rows_e] = self._ebar.ravel() - G2 @ wflat
-        Ax = A.ravel()[self._soc_A_take]
-        Px = self._P.ravel()[self._soc_P_take]
-        settings = self._clarabel_settings
-        solver = self._clarabel
-        if solver is None or settings is None:
-            import scipy.sparse as sp
-
-            settings = clarabel.DefaultSettings()
-            settings.verbose = False
-            # in-place data updates need the problem exactly as given (no presolve, no dropped
-            # structural zeros)
-            settings.presolve_enable = False
-            settings.input_sparse_dropzeros = False
-            settings.time_limit = max(time_left, 1e-6)
-            Pm = sp.csc_matrix((Px, self._soc_P_indices, self._soc_P_indptr), shape=(nw, nw))
-            Am = sp.csc_matrix((Ax, self._soc_A_indices, self._soc_A_indptr),
-                               shape=(self._soc_m, nw))
-            cones = [clarabel.NonnegativeConeT(self._soc_n_nonneg)] + [
-                clarabel.SecondOrderConeT(3)] * self.N
-            solver = clarabel.DefaultSolver(Pm, self._q, Am, b, cones, settings)
-            if solver.is_data_update_allowed():
-                self._clarabel, self._clarabel_settings = solver, settings
-        else:
-            settings.time_limit = max(time_left, 1e-6)
-            solver.update(P=Px, q=self._q, A=Ax, b=b, settings=settings)
-        sol = solver.solve()
-        st = sol.status
-        if st == clarabel.SolverStatus.Solved:
-            status = "optimal"
-        elif st == clarabel.SolverStatus.AlmostSolved:
-            status = "inaccurate"
-        elif st == clarabel.SolverStatus.MaxTime:
-            raise _Failure("budget")
-        else:
-            raise _Failure("solver_failed")
-        x = np.asarray(sol.x, dtype=float)
-        if not np.all(np.isfinite(x)):
-            raise _Failure("solver_failed")
-        return x, status
+        return build_qp(self.structure, A=A, B=B, r=np.asarray(path(s1), dtype=float),
+                        T=np.asarray(path.derivative(s1), dtype=float), Xbar=Xbar, wbar=wbar,
+                        u_prev=u_prev, normals=self._normals, e_max=e_max, s_max=s_max,
+                        buffers=buffers)
 
     # ------------------------------------------------------------------ public
     def _validate(self, x: Any, u_prev: Any, path: Any, e_max: Any, s_max: Any
                   ) -> tuple[np.ndarray, np.ndarray, float, float]:
         robot = self.robot
         x = robot.check_state(x)
-        if self._nb:
-            xb = x[self._bidx]
-            if np.any(xb < self._xlo - _FEAS_TOL) or np.any(xb > self._xhi + _FEAS_TOL):
+        if self.structure.nb:
+            xb = x[self.structure.bidx]
+            st = self.structure
+            if np.any(xb < st.xlo - FEAS_TOL) or np.any(xb > st.xhi + FEAS_TOL):
                 raise InvalidRobotError(
                     f"TunnelMPC: state {x} violates the robot's state bounds "
                     f"[{robot.x_min}, {robot.x_max}]"
@@ -688,9 +424,9 @@ class TunnelMPC:
             raise InvalidParameterError(f"TunnelMPC: s_max={s_max!r} must be finite and > 0")
         return x, u_prev, e, sm
 
-    def _fallback(self, x: np.ndarray, path: Any, s_max: float, reason: str, iterations: int,
-                  t0: float) -> MPCSolution:
-        robot, N = self.robot, self.N
+    def _fallback(self, x: np.ndarray, path: Any, s_max: float, reason: FallbackReason,
+                  iterations: int, t0: float, detail: str = "") -> MPCSolution:
+        robot, N, pos = self.robot, self.N, self._pos
         u = self._turn_input(x, path, s_max)
         u_seq = np.tile(u, (N, 1))
         X = np.empty((N + 1, robot.nx))
@@ -702,20 +438,21 @@ class TunnelMPC:
         self._guess = None
         # certificate of the fallback: the applied input keeps the position exactly (so the
         # robot stays where it is, collision-free by induction); else the plain stand-still
-        certified = bool(np.array_equal(X[1, :2], x[:2]))
+        certified = bool(np.array_equal(X[1, pos], x[pos]))
         if not certified:
             u = np.asarray(robot.standstill(x), dtype=float)
             u_seq[:] = u
             X[1:] = x
-            certified = bool(np.array_equal(robot.f(x, u, self.dt)[:2], x[:2]))
+            certified = bool(np.array_equal(robot.f(x, u, self.dt)[pos], x[pos]))
         return MPCSolution(u=u, ds=np.zeros(N), u_seq=u_seq, x_pred=X, s_pred=np.zeros(N + 1),
-                           e_pred=np.tile(r0, (N + 1, 1)) - X[:, :2], cost=float("nan"),
-                           status="fallback", certified=certified, fallback_reason=reason,
-                           iterations=iterations, solve_time=time.perf_counter() - t0)
+                           e_pred=np.tile(r0, (N + 1, 1)) - X[:, pos], cost=float("nan"),
+                           status=MPCStatus.FALLBACK, certified=certified,
+                           fallback_reason=reason, iterations=iterations,
+                           solve_time=time.perf_counter() - t0, detail=detail)
 
     def _direction(self, x: np.ndarray, path: Any, s_max: float) -> np.ndarray:
         """Direction of the path ahead: towards r̂(min(1, s_max)), else along r̂'(0)."""
-        p = x[:2]
+        p = x[self._pos]
         d = np.asarray(path(min(1.0, s_max)), dtype=float) - p
         if float(np.hypot(d[0], d[1])) > 1e-3:
             return d
@@ -728,47 +465,49 @@ class TunnelMPC:
         return np.asarray(self.robot.stop_and_turn(x, self._direction(x, path, s_max), self.dt),
                           dtype=float)
 
-    def _orient(self, d: np.ndarray) -> None:
+    def orient(self, d: np.ndarray) -> None:
         r"""Turn the tunnel polygon so that a vertex points along ``d`` (= r̂(0) - p).
 
         Vertices at angles :math:`\phi + 2\pi j/M`, :math:`\phi = \operatorname{atan2}(d)`,
         facet normals half a facet further; ``d = 0`` gives the default orientation (normals at
         :math:`2\pi j/M`), so the polygon depends on this step alone, not on earlier ones.
+        Then the trivial solution (stand still) is feasible whenever
+        :math:`\|\hat r(0) - p\| \le e_{max}`.
         """
         if self.tunnel != "polygon":
             return
         phi = 0.0
         if d[0] != 0.0 or d[1] != 0.0:
             phi = math.atan2(d[1], d[0]) + math.pi / self.facets
-        ang = self._facet_angles + phi
+        ang = self.structure.facet_angles + phi
         self._normals = np.column_stack([np.cos(ang), np.sin(ang)])
 
-    def _initial_guess(self, x: np.ndarray, path: Any, e_max: float, s_max: float
-                       ) -> tuple[tuple[np.ndarray, np.ndarray, np.ndarray],
-                                  tuple[np.ndarray, np.ndarray, np.ndarray] | None]:
+    def initial_guess(self, x: np.ndarray, path: Any, e_max: float, s_max: float
+                      ) -> tuple[Trajectory, Trajectory | None]:
         """Guess of the real-time iteration and, when that may fail, a safe second one.
 
         Returns ``(guess, safe)``.  ``guess`` is the shifted previous solution rolled out from
         ``x`` (the trivial guess when there is none).  When it violates the tunnel or state
         bounds exactly, the QP linearised around it may be infeasible, so ``safe`` is the first
         exactly feasible blend ``trivial + alpha (shifted - trivial)``, alpha in
-        ``_GUESS_BLEND``, else the trivial guess (feasible by the start check, so its QP is
+        ``GUESS_BLEND``, else the trivial guess (feasible by the start check, so its QP is
         feasible).  The shifted guess is still solved first: a slightly infeasible guess
         (e.g. after the path was re-planned) linearises far better than a blend that has
         slowed down; ``safe`` is solved only when that QP fails or its input is not certified.
+        The polygon is the one of the last :meth:`orient`.
         """
-        N, nu = self.N, self.robot.nu
+        N, nu, pos = self.N, self.robot.nu, self._pos
         trivial = np.zeros((N, self._W))
         trivial[:, :nu] = self.robot.standstill(x)
         if self._guess is None:
-            return self._rollout(x, trivial, s_max), None
+            return self.rollout(x, trivial, s_max), None
         g = self._guess
         shifted = np.vstack([g[1:], g[-1:]])
         zero = np.zeros(nu)
         first = None
-        for alpha in _GUESS_BLEND:
-            w, X, s = self._rollout(x, trivial + alpha * (shifted - trivial), s_max)
-            E = np.asarray(path(s), dtype=float) - X[:, :2]
+        for alpha in GUESS_BLEND:
+            w, X, s = self.rollout(x, trivial + alpha * (shifted - trivial), s_max)
+            E = np.asarray(path(s), dtype=float) - X[:, pos]
             feasible = self._evaluate(w, X, s, E, zero, e_max)[1] <= 0.0
             if first is None:
                 first = (w, X, s)
@@ -776,18 +515,7 @@ class TunnelMPC:
                     return first, None
             elif feasible:
                 return first, (w, X, s)
-        return first, self._rollout(x, trivial, s_max)
-
-    def _qp(self, Xbar: np.ndarray, wbar: np.ndarray, e_max: float, s_max: float,
-            time_left: float) -> tuple[np.ndarray, str]:
-        """Solve the QP in the buffers with the configured backend."""
-        if self.tunnel == "socp":
-            return self._solve_socp(Xbar, wbar.ravel(), e_max, s_max, time_left)
-        if self.solver == "daqp":
-            return self._solve_daqp(time_left)
-        if self.solver == "osqp":
-            return self._solve_osqp(time_left)
-        return self._solve_generic()
+        return first, self.rollout(x, trivial, s_max)
 
     def solve(self, x: Any, u_prev: Any, path: Any, e_max: float, *,
               s_max: float | None = None) -> MPCSolution:
@@ -810,23 +538,43 @@ class TunnelMPC:
         -------
         MPCSolution
             ``u`` is always certified; ``fallback_reason`` says when the fallback was used.
+
+        Examples
+        --------
+        A unicycle at the origin following the straight line along x:
+
+        >>> import numpy as np
+        >>> from tunnelqp.mpc import TunnelMPC
+        >>> from tunnelqp.path import PathPolynomial
+        >>> from tunnelqp.robots import Unicycle
+        >>> robot = Unicycle(radius=0.25)
+        >>> s = np.linspace(0.0, 5.0, 11)
+        >>> line = PathPolynomial.fit(s, np.column_stack([0.1 * s, 0 * s]), 3, [0.0, 0.0], N=5)
+        >>> mpc = TunnelMPC(robot, N=5, dt=0.2)
+        >>> sol = mpc.solve(np.zeros(3), None, line, e_max=0.2)
+        >>> sol.status, sol.found, sol.certified
+        (<MPCStatus.OPTIMAL: 'optimal'>, True, True)
+        >>> bool(sol.u[0] > 0)  # drives forward along the path
+        True
         """
         t0 = time.perf_counter()
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
         robot, nu = self.robot, self.robot.nu
-        p = x[:2]
+        pos = self._pos
+        p = x[pos]
         r0 = np.asarray(path(0.0), dtype=float)
         if math.hypot(r0[0] - p[0], r0[1] - p[1]) > e_max:
-            return self._fallback(x, path, s_max, "infeasible_start", 0, t0)
-        self._orient(r0 - p)
+            return self._fallback(x, path, s_max, FallbackReason.INFEASIBLE_START, 0, t0)
+        self.orient(r0 - p)
         if self._s_grid[0] != s_max:
             n_grid = max(2, math.ceil(s_max * self.s_grid_density) + 1)
             self._s_grid = (s_max, np.linspace(0.0, s_max, n_grid))
         grid = np.asarray(path(self._s_grid[1]), dtype=float)
 
-        (wbar, Xbar, sbar), safe = self._initial_guess(x, path, e_max, s_max)
+        (wbar, Xbar, sbar), safe = self.initial_guess(x, path, e_max, s_max)
         best = None  # (key, w, X, s, E, cost, status)
-        reason = None
+        reason: FallbackReason | None = None
+        detail = ""
         it = 0
         limit = self.max_iterations
         if self._guess is None:
@@ -839,32 +587,39 @@ class TunnelMPC:
                 break
             it += 1
             try:
-                self._build(x, wbar, Xbar, sbar, u_prev, path, e_max, s_max)
+                qp = self.build_qp(wbar, Xbar, sbar, u_prev, path, e_max, s_max,
+                                   buffers=self._buffers)
                 left = self.budget - (time.perf_counter() - t0)
                 if left <= 0:
-                    raise _Failure("budget")
-                w, status = self._qp(Xbar, wbar, e_max, s_max, left)
-                w = np.asarray(w, dtype=float)
+                    raise _Failure(FallbackReason.BUDGET)
+                res = self.backend.solve(qp, left)
+                if not res.found:
+                    raise _Failure(FallbackReason(res.status.value), res.reason)
+                status = MPCStatus(res.status.value)
+                w = np.asarray(res.w, dtype=float)
                 if w.size != wbar.size or not np.all(np.isfinite(w)):
-                    raise _Failure("solver_failed")
+                    raise _Failure(FallbackReason.SOLVER_FAILED, "wrong-shaped solution")
                 # a QP that finished is used even if it ended past the budget: the budget
                 # bounds further iterations, and discarding a finished solution saves nothing
-                w, X, s = self._rollout(x, w, s_max)
+                w, X, s = self.rollout(x, w, s_max)
                 # the certified step is the exact model's f, not the vectorised rollout
                 x1 = robot.f(x, w[0, :nu], self.dt)
                 X[1] = x1
-                E = np.asarray(path(s), dtype=float) - X[:, :2]
+                E = np.asarray(path(s), dtype=float) - X[:, pos]
                 cost, viol = self._evaluate(w, X, s, E, u_prev, e_max)
                 ok = self._certify(p, x1, s[1], grid, path, e_max)
             except _Failure as fail:
                 # the first failure is the one reported (a later SQP iterate linearised
                 # around an uncertified one may well be infeasible)
-                reason = reason or fail.reason
-                if safe is None or fail.reason == "budget":
+                if reason is None:
+                    reason, detail = fail.reason, fail.detail
+                if safe is None or fail.reason == FallbackReason.BUDGET:
                     break
                 ok = False
-            except Exception:  # a solver (or its output) must not crash the robot
-                reason = reason or "solver_exception"
+            except Exception as err:  # a solver (or its output) must not crash the robot
+                if reason is None:
+                    reason = FallbackReason.SOLVER_EXCEPTION
+                    detail = f"{type(err).__name__}: {err}"
                 if safe is None:
                     break
                 ok = False
@@ -873,7 +628,7 @@ class TunnelMPC:
                 # input: one more QP around the feasible (blended or trivial) guess
                 (wbar, Xbar, sbar), safe = safe, None
                 limit += 1
-                reason = None
+                reason, detail = None, ""
                 continue
             safe = None
             step = float(np.max(np.abs(w - wbar)))
@@ -882,27 +637,28 @@ class TunnelMPC:
                 if best is None or key < best[0]:
                     best = (key, w, X, s, E, cost, status)
             elif reason is None:
-                reason = "certificate"
+                reason = FallbackReason.CERTIFICATE
             iter_time = time.perf_counter() - t_it
             wbar, Xbar, sbar = w, X, s
             if step < 1e-9:
                 break
         if best is None:
-            return self._fallback(x, path, s_max, reason or "certificate", it, t0)
+            return self._fallback(x, path, s_max, reason or FallbackReason.CERTIFICATE, it, t0,
+                                  detail)
         _, w, X, s, E, cost, status = best
         self._guess = w
         u_seq = w[:, :nu].copy()
-        if math.hypot(X[1, 0] - p[0], X[1, 1] - p[1]) <= 1e-4 * self._dp_max:
+        if math.hypot(X[1, pos][0] - p[0], X[1, pos][1] - p[1]) <= 1e-4 * self._dp_max:
             # standing still: turning towards the path is equally safe and not visible to the
             # Gauss-Newton model at v = 0
             ut = self._turn_input(x, path, s_max)
             x1 = robot.f(x, ut, self.dt)
-            if np.array_equal(x1[:2], p) and self._certify(p, x1, s[1], grid, path, e_max):
+            if np.array_equal(x1[pos], p) and self._certify(p, x1, s[1], grid, path, e_max):
                 u_seq[0] = ut
                 w[0, :nu] = ut
-                w, X, s = self._rollout(x, w, s_max)
+                w, X, s = self.rollout(x, w, s_max)
                 X[1] = x1
-                E = np.asarray(path(s), dtype=float) - X[:, :2]
+                E = np.asarray(path(s), dtype=float) - X[:, pos]
                 cost = self._evaluate(w, X, s, E, u_prev, e_max)[0]
                 self._guess = w
         return MPCSolution(u=u_seq[0].copy(), ds=w[:, nu].copy(), u_seq=u_seq, x_pred=X,
@@ -926,7 +682,7 @@ class TunnelMPC:
         from scipy.optimize import minimize
 
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
-        self._orient(np.asarray(path(0.0), dtype=float) - x[:2])  # the polygon solve() uses
+        self.orient(np.asarray(path(0.0), dtype=float) - x[self._pos])  # the polygon solve() uses
         N, nu, W = self.N, self.robot.nu, self._W
         if w0 is None:
             w0 = np.zeros((N, W))
@@ -948,18 +704,18 @@ class TunnelMPC:
 
         def cons(wf: np.ndarray) -> np.ndarray:
             _, X, s = roll(wf)
-            E = np.asarray(path(np.clip(s[1:], 0, s_max)), dtype=float) - X[1:, :2]
+            E = np.asarray(path(np.clip(s[1:], 0, s_max)), dtype=float) - X[1:, self._pos]
             if self.tunnel == "polygon":
-                c = (self._cfac * e_max - E @ self._normals.T).ravel()
+                c = (self.structure.cfac * e_max - E @ self._normals.T).ravel()
             else:
                 c = e_max**2 - np.sum(E * E, axis=1)
             parts = [c, [s_max - s[-1]]]
-            if self._nb:
-                xb = X[1:, self._bidx]
-                parts += [(xb - self._xlo).ravel(), (self._xhi - xb).ravel()]
+            if self.structure.nb:
+                xb = X[1:, self.structure.bidx]
+                parts += [(xb - self.structure.xlo).ravel(), (self.structure.xhi - xb).ravel()]
             return np.concatenate([np.asarray(v, dtype=float).ravel() for v in parts])
 
-        bounds = list(zip(self._w_lo, self._w_hi, strict=True))
+        bounds = list(zip(self.structure.w_lo, self.structure.w_hi, strict=True))
         res = minimize(obj, w0, method="SLSQP", bounds=bounds,
                        constraints=[{"type": "ineq", "fun": cons}],
                        options={"maxiter": maxiter, "ftol": 1e-12})
@@ -967,11 +723,12 @@ class TunnelMPC:
             # "inequality constraints incompatible": SLSQP's linearisation fails at some
             # degenerate points (several polygon facets active at once); restart once from
             # a point moved slightly towards the middle of the input box
-            mid = 0.5 * (np.maximum(self._w_lo, -1e3) + np.minimum(self._w_hi, 1e3))
+            st = self.structure
+            mid = 0.5 * (np.maximum(st.w_lo, -1e3) + np.minimum(st.w_hi, 1e3))
             res = minimize(obj, w0 + 1e-3 * (mid - w0), method="SLSQP", bounds=bounds,
                            constraints=[{"type": "ineq", "fun": cons}],
                            options={"maxiter": maxiter, "ftol": 1e-12})
-        wr = np.clip(res.x, self._w_lo, self._w_hi)
+        wr = np.clip(res.x, self.structure.w_lo, self.structure.w_hi)
         feas = bool(np.min(cons(wr)) >= -1e-6)
         # status 8 ("positive directional derivative in line search") is SLSQP stalling at
         # machine precision at the optimum; accept it when the point is feasible

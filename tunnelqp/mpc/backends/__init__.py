@@ -13,6 +13,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from tunnelqp.errors import InvalidParameterError
 from tunnelqp.mpc.backends.base import Backend, QPSolution, QPStatus
 from tunnelqp.mpc.backends.clarabel import ClarabelSocpBackend
 from tunnelqp.mpc.backends.daqp import DAQP_DEFAULTS, DaqpBackend
@@ -31,6 +32,7 @@ def make_backend(solver: str | QPCallable, tunnel: str, *, budget: float,
 
     ``tunnel="socp"`` always uses Clarabel's native conic API (the only backend of the cone).
     """
+    _check_available(solver)
     if tunnel == "socp":
         return ClarabelSocpBackend()
     if callable(solver):
@@ -40,3 +42,25 @@ def make_backend(solver: str | QPCallable, tunnel: str, *, budget: float,
     if solver == "osqp":
         return OsqpBackend(osqp_settings, time_limit=budget)
     return QpsolversBackend(solver)
+
+
+def _check_available(solver: str | QPCallable) -> None:
+    """InvalidParameterError when the named solver is not installed."""
+    if callable(solver):
+        return
+
+    def bad(why: str) -> InvalidParameterError:
+        return InvalidParameterError(f"TunnelMPC parameter solver={solver!r}: {why}")
+
+    if solver == "daqp":
+        try:
+            import daqp  # noqa: F401
+        except ImportError:
+            raise bad("the 'daqp' package is not installed (pip install daqp), or choose "
+                      "solver='osqp'") from None
+    elif solver != "osqp":
+        import qpsolvers
+
+        if solver.removeprefix("qpsolvers:") not in qpsolvers.available_solvers:
+            raise bad("not an installed qpsolvers backend "
+                      f"(available: {', '.join(qpsolvers.available_solvers)})")
