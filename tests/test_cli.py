@@ -128,9 +128,14 @@ def test_bench_writes_per_stage_json(tmp_path, capsys):
 def test_summary_counts_stage_degradations():
     from tunnelqp.cli import _stage_degradations
 
-    infos = [{"statuses": {"workspace": "fallback: budget (21 ms) exceeded", "path": "truncated"}},
-             {"statuses": {"workspace": "complete", "path": "complete (buffered)"}},
-             {"statuses": {"workspace": "fallback: budget", "mpc": "fallback: certificate"}},
+    def st(status, reason="", degraded=False):
+        return {"status": status, "reason": reason, "degraded": degraded}
+
+    infos = [{"stages": {"workspace": st("fallback", "budget (21 ms) exceeded", True),
+                         "path": st("truncated", degraded=True)}},
+             {"stages": {"workspace": st("complete"), "path": st("complete")}},
+             {"stages": {"workspace": st("fallback", "budget", True),
+                         "mpc": st("fallback", "certificate", True)}},
              {"t": 0.0}]
     assert _stage_degradations(infos) == {"workspace fallback": 2, "path truncated": 1,
                                           "mpc fallback": 1}

@@ -134,10 +134,14 @@ def test_a_failing_stage_degrades_to_stand_still(monkeypatch):
         raise ZeroDivisionError("injected")
 
     monkeypatch.setattr(controller_module, "reference_path", broken)
-    with pytest.warns(RuntimeWarning, match="path stage failed"):
+    from tunnelqp.errors import StageFailureWarning
+
+    with pytest.warns(StageFailureWarning, match="path stage failed"):
         u, info = ctrl.step(sc.x0, obstacles, sc.goal, 0.0)
     np.testing.assert_array_equal(sc.robot.f(sc.x0, u, sc.dt)[:2], sc.x0[:2])
     assert info.status == "fallback" and "ZeroDivisionError" in info.statuses["path"]
+    assert info.stages["path"].status == "error" and info.stages["path"].degraded
+    assert "ZeroDivisionError: injected" in info.stages["path"].reason
     assert info.world is not None and info.mpc is None
 
 
@@ -158,6 +162,7 @@ def test_path_through_a_dilated_obstacle_is_caught(monkeypatch):
     x = sc.robot.initial_state((9.0, 5.5), np.pi)
     u, info = ctrl.step(x, obstacles, (0.5, 5.5), 0.0)
     assert info.status == "fallback" and "dilated obstacle" in info.statuses["path"]
+    assert info.stages["path"].status == "fallback" and info.stages["path"].degraded
     np.testing.assert_array_equal(sc.robot.f(x, u, sc.dt)[:2], x[:2])
 
 
@@ -208,3 +213,36 @@ def test_perturbed_starts_reach_the_goal_with_a_feasible_start_every_step(name, 
         assert info.mpc is not None and info.mpc.fallback_reason != "infeasible_start"
         assert np.hypot(*(info.r0 - x[:2])) <= prm.p0_fraction * info.rho * (1 + 1e-9)
         assert info.path.e_max >= np.hypot(*(info.r0 - x[:2])) - 1e-12
+
+
+def test_every_parameter_reaches_its_stage():
+    """Each ControllerParams field with a stage keyword is passed to that stage: the MPC gets
+    its settings, and a changed value arrives (here the certificate and proximal weight)."""
+    from tunnelqp.params import SPECS
+
+    p = ControllerParams(certificate_points=9, s_grid_density=7, prox=0.3, path_ds=0.2)
+    mpc_kw = p.stage_kwargs("mpc")
+    assert mpc_kw["certificate_points"] == 9 and mpc_kw["prox"] == 0.3
+    assert p.stage_kwargs("path")["ds"] == 0.2
+    staged = {name for name, spec in SPECS.items() if spec.stages}
+    assert staged == set(ControllerParams.field_names())  # no field without a stage
+    sc = load_scenario("static")
+    ctrl = TunnelController(sc.robot, p, warmup=False)
+    assert (ctrl.mpc.certificate_points, ctrl.mpc.s_grid_density, ctrl.mpc.prox) == (9, 7, 0.3)
+    # the scenario's controller block and --set reach the same fields
+    from tunnelqp.cli import parse_overrides
+
+    over = parse_overrides(["prox=0.2", "certificate_points=5", "daqp_settings={iter_limit: 50}"])
+    q = sc.with_overrides(**over).controller_params()
+    assert (q.prox, q.certificate_points, q.daqp_settings) == (0.2, 5, {"iter_limit": 50})
+    ctrl = TunnelController(sc.robot, q, warmup=False)
+    assert ctrl.mpc.backend.settings["iter_limit"] == 50
+
+
+@pytest.mark.parametrize("change", [{"certificate_points": 1}, {"prox": -1.0},
+                                    {"path_ds": 1.5}, {"osqp_settings": 3},
+                                    {"buffer_angle": 0.0}])
+def test_new_parameters_are_validated(change):
+    key = next(iter(change))
+    with pytest.raises(InvalidParameterError, match=key):
+        ControllerParams().replace(**change)

@@ -107,14 +107,16 @@ def _fmt_clearance(c: float) -> str:
 
 
 def _stage_degradations(infos: Sequence[Any]) -> dict[str, int]:
-    """Count steps whose stage status was a degradation (the input may still be the MPC's)."""
+    """Count steps whose stage degraded (the input may still be the MPC's), per stage and status.
+
+    Reads the structured ``stages`` of the step summaries (``status``, ``degraded``).
+    """
     out: dict[str, int] = {}
     for info in infos:
-        statuses = (info.get("statuses") or {}) if isinstance(info, dict) else {}
-        for stage, text in statuses.items():
-            word = str(text).split(":")[0].split(" ")[0]
-            if word in ("fallback", "truncated", "shortened", "error", "robot_in_collision"):
-                key = f"{stage} {word}"
+        stages = (info.get("stages") or {}) if isinstance(info, dict) else {}
+        for stage, st in stages.items():
+            if st.get("degraded"):
+                key = f"{stage} {st.get('status')}"
                 out[key] = out.get(key, 0) + 1
     return out
 

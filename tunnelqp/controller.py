@@ -8,6 +8,7 @@ input with a :class:`StepInfo`; its parameters are :class:`tunnelqp.params.Contr
 from __future__ import annotations
 
 import copy
+import enum
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -16,14 +17,57 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, RobotInCollisionError, StageFailureWarning
 from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path
 from tunnelqp.workspace import modify_workspace
 
-__all__ = ["ControllerParams", "StepInfo", "TunnelController"]
+__all__ = ["ControllerParams", "StageStatus", "StepInfo", "StepStatus", "TunnelController"]
+
+
+class StepStatus(enum.StrEnum):
+    """Whether the applied input is the MPC's (``"ok"``) or a certified safe substitute."""
+
+    OK = "ok"
+    FALLBACK = "fallback"
+
+
+#: Stage statuses that are degradations (the input may still be the MPC's): a fallback star
+#: world, a truncated or shortened path, an MPC fallback, a stage error, a robot in collision.
+DEGRADED_STATUSES = frozenset({"fallback", "truncated", "shortened", "error",
+                               "robot_in_collision"})
+
+
+@dataclass(frozen=True)
+class StageStatus:
+    """Structured status of one stage of a step.
+
+    Attributes
+    ----------
+    status : str
+        The stage result's status (``StarWorld.status``, ``ReferencePath.status``,
+        ``MPCSolution.status``; the str enums of those results) or ``"error"`` (the stage
+        raised), ``"robot_in_collision"``, ``"fallback"``.
+    reason : str
+        Why (a fallback reason, an exception's type and message), empty when none.
+    note : str
+        A remark that is not a degradation (``"buffered"``: the previous path was reused).
+    """
+
+    status: str
+    reason: str = ""
+    note: str = ""
+
+    @property
+    def degraded(self) -> bool:
+        """True when this stage degraded (see :data:`DEGRADED_STATUSES`)."""
+        return str(self.status) in DEGRADED_STATUSES
+
+    def __str__(self) -> str:
+        text = str(self.status) + (f" ({self.note})" if self.note else "")
+        return f"{text}: {self.reason}" if self.reason else text
 
 
 @dataclass(frozen=True, eq=False)
@@ -43,18 +87,20 @@ class StepInfo:
     world : StarWorld
     path : ReferencePath
     mpc : MPCSolution
-    status : str
+    status : StepStatus
         ``"ok"`` or ``"fallback"``: whether the *applied input* is the MPC's or a certified
         safe substitute (stand still / turn in place).  Degradations of a stage that still
         give a usable input (a fallback star world, a truncated path) leave it ``"ok"`` and
-        show in ``statuses``.
+        show in ``stages``.
     statuses : dict of str to str
-        Stage statuses (``workspace``, ``path``, ``mpc``).
+        Stage statuses as text (``workspace``, ``path``, ``mpc``): ``str`` of ``stages``.
     timings : dict of str to float
         Wall time in seconds per stage (``workspace``, ``path``, ``mpc``, ``total``).
     e_max : float
         Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
         did not run).
+    stages : dict of str to StageStatus
+        The structured stage statuses (status, reason, note; ``degraded``).
     """
 
     t: float
@@ -69,6 +115,7 @@ class StepInfo:
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     e_max: float = float("nan")
+    stages: dict[str, StageStatus] = field(default_factory=dict)
 
     @property
     def fallback(self) -> bool:
@@ -142,20 +189,7 @@ class TunnelController:
             )
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
-        self.mpc = TunnelMPC(
-            robot,
-            N=p.N,
-            dt=p.dt,
-            cs=p.cs,
-            ce=p.ce,
-            R=p.R,
-            tunnel=p.tunnel,
-            facets=p.facets,
-            solver=p.solver,
-            max_iterations=p.max_iterations,
-            cold_iterations=p.cold_iterations,
-            budget=p.mpc_budget,
-        )
+        self.mpc = TunnelMPC(robot, **p.stage_kwargs("mpc"))
         self.reset()
         if warmup:
             self._warmup()
@@ -203,6 +237,21 @@ class TunnelController:
             The input to apply; always certified safe (see :class:`tunnelqp.mpc.MPCSolution`).
         info : StepInfo
             What every stage computed, with statuses and wall times.
+
+        Examples
+        --------
+        A unicycle beside a square obstacle, one step towards a goal behind it:
+
+        >>> import numpy as np, shapely
+        >>> from tunnelqp import TunnelController, Unicycle
+        >>> robot = Unicycle(radius=0.25)
+        >>> ctrl = TunnelController(robot, warmup=False)
+        >>> x = robot.initial_state([0.0, 0.0], 0.0)
+        >>> u, info = ctrl.step(x, [shapely.box(1.0, -0.5, 2.0, 0.5)], [3.0, 0.2], t=0.0)
+        >>> info.status, str(info.stages["mpc"])
+        (<StepStatus.OK: 'ok'>, 'optimal')
+        >>> u.shape
+        (2,)
         """
         tic = time.perf_counter()
         robot, p = self.robot, self.params
@@ -235,7 +284,7 @@ class TunnelController:
                 # certifiable except not moving, which cannot make it worse.
                 timings["workspace"] = time.perf_counter() - t0
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": f"robot_in_collision: {err}"})
+                                  {"workspace": StageStatus("robot_in_collision", str(err))})
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -244,14 +293,10 @@ class TunnelController:
                 world.r0,
                 world.rg,
                 dp_max=robot.dp_max(p.dt),
-                N=p.N,
-                degree=p.degree,
-                crep=p.crep,
-                reactivity=p.reactivity,
-                budget=p.path_budget,
                 previous=self._path,
                 p=pos,
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
+                **p.stage_kwargs("path"),
             )
             clear = _path_clear_of(world.dilated, path.samples)
             timings["path"] = time.perf_counter() - t0
@@ -260,8 +305,9 @@ class TunnelController:
                 # the rho-dilated obstacles, so a path outside it keeps clearance rho)
                 self._world = self._path = None
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": world.status,
-                                   "path": "fallback: path meets a rho-dilated obstacle"},
+                                  {"workspace": _world_status(world),
+                                   "path": StageStatus("fallback",
+                                                       "path meets a rho-dilated obstacle")},
                                   world=world, path=path)
 
             stage, t0 = "mpc", time.perf_counter()
@@ -271,17 +317,23 @@ class TunnelController:
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0
             warnings.warn(f"tunnelqp: {stage} stage failed at t={t}: {type(err).__name__}: "
-                          f"{err}; applying the stand-still input", RuntimeWarning,
+                          f"{err}; applying the stand-still input", StageFailureWarning,
                           stacklevel=2)
             self._world = self._path = None
             self.mpc.reset()
             return self._halt(x, t, pos, goal, tic, timings,
-                              {stage: f"error: {type(err).__name__}: {err}"},
+                              {stage: StageStatus("error", f"{type(err).__name__}: {err}")},
                               world=world, path=path)
 
         u = np.asarray(sol.u, dtype=float)
         self._world, self._path, self._u_prev = world, path, u
         timings["total"] = time.perf_counter() - tic
+        stages = {
+            "workspace": _world_status(world),
+            "path": StageStatus(path.status, note="buffered" if path.reused else ""),
+            "mpc": (StageStatus(sol.status) if sol.found
+                    else StageStatus(sol.status, str(sol.fallback_reason))),
+        }
         info = StepInfo(
             t=float(t),
             u=u,
@@ -291,19 +343,16 @@ class TunnelController:
             world=world,
             path=path,
             mpc=sol,
-            status="ok" if sol.found else "fallback",
-            statuses={
-                "workspace": f"{world.status}: {world.reason}" if world.reason else world.status,
-                "path": path.status + (" (buffered)" if path.reused else ""),
-                "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
-            },
+            status=StepStatus.OK if sol.found else StepStatus.FALLBACK,
+            statuses={k: str(v) for k, v in stages.items()},
             timings=timings,
             e_max=float(e_max),
+            stages=stages,
         )
         return u, info
 
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
-              timings: dict[str, float], statuses: dict[str, str], *, world: Any = None,
+              timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
               path: Any = None) -> tuple[np.ndarray, StepInfo]:
         """The certified last resort: the stand-still input (the position does not change)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
@@ -312,10 +361,14 @@ class TunnelController:
         info = StepInfo(
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
-            world=world, path=path, mpc=None, status="fallback", statuses=statuses,
-            timings=timings,
+            world=world, path=path, mpc=None, status=StepStatus.FALLBACK,
+            statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
         )
         return u, info
+
+
+def _world_status(world: Any) -> StageStatus:
+    return StageStatus(world.status, world.reason or "")
 
 
 def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:

@@ -15,6 +15,7 @@ __all__ = [
     "InvalidRobotError",
     "InvalidScenarioError",
     "RobotInCollisionError",
+    "StageFailureWarning",
     "TunnelQPError",
 ]
 
@@ -51,3 +52,12 @@ class RobotInCollisionError(TunnelQPError):
     def __init__(self, message: str, distance: float) -> None:
         super().__init__(message)
         self.distance = float(distance)
+
+
+class StageFailureWarning(RuntimeWarning):
+    """A controller stage raised at run time; the controller applied the stand-still input.
+
+    The step degrades instead of crashing the robot (the failure is also recorded in
+    ``StepInfo.stages[stage]`` with status ``"error"``), but it is a bug or an unexpected
+    input to report: run tests with this warning as an error.
+    """

@@ -1,4 +1,11 @@
-"""Controller parameters: one frozen dataclass with the paper's Table I defaults.
+"""Controller parameters: one frozen dataclass, one declarative spec per parameter.
+
+:data:`SPECS` is the single owner of every parameter's rule (type, range) and of the stage
+keyword it feeds; :class:`ControllerParams` validates against it, so a scenario's
+``controller:`` block, ``--set`` overrides (both go through :class:`ControllerParams`) and
+:class:`tunnelqp.mpc.TunnelMPC` (via :func:`check_parameter`) apply the same rules.  Adding a
+parameter = one field here + one :class:`Spec` naming its stage and keyword; the controller
+passes ``ControllerParams.stage_kwargs(stage)`` to the stage.
 
 Kept apart from :mod:`tunnelqp.controller` so that reading a scenario file (which validates its
 ``controller:`` block against these fields) does not import the numba kernels and solvers.
@@ -7,6 +14,8 @@ Kept apart from :mod:`tunnelqp.controller` so that reading a scenario file (whic
 from __future__ import annotations
 
 import dataclasses
+import math
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -14,12 +23,173 @@ import numpy as np
 
 from tunnelqp.errors import InvalidParameterError
 
-__all__ = ["ControllerParams"]
+__all__ = ["SPECS", "ControllerParams", "Spec", "check_parameter"]
+
+
+@dataclass(frozen=True)
+class Spec:
+    """The rule of one parameter.
+
+    Attributes
+    ----------
+    kind : str
+        ``"real"``, ``"int"``, ``"flag"``, ``"choice"``, ``"weights"`` (tuple of reals >= 0),
+        ``"solver"`` (a backend name or a callable), ``"settings"`` (a mapping or None).
+    low, high : float or None
+        Range of ``"real"`` / ``"int"`` values; ``low_open`` / ``high_open``: strict bounds.
+    choices : tuple of str
+        Allowed values of a ``"choice"``.
+    optional : bool
+        None is allowed (meaning a documented default).
+    stages : tuple of (str, str)
+        ``(stage, keyword)`` pairs the value is passed to (``"mpc"``: :class:`TunnelMPC`,
+        ``"path"``: :func:`~tunnelqp.path.reference_path`, ``"workspace"``:
+        :func:`~tunnelqp.workspace.modify_workspace`, ``"controller"``: used by the controller
+        itself).
+    """
+
+    kind: str
+    low: float | None = None
+    high: float | None = None
+    low_open: bool = False
+    high_open: bool = False
+    choices: tuple[str, ...] = ()
+    optional: bool = False
+    stages: tuple[tuple[str, str], ...] = ()
+
+    def rule(self) -> str:
+        """The rule in words (used in error messages)."""
+        if self.kind in ("real", "int"):
+            what = "a number" if self.kind == "real" else "an integer"
+            parts = []
+            if self.low is not None:
+                parts.append(f"{'>' if self.low_open else '>='} {self.low:g}")
+            if self.high is not None:
+                parts.append(f"{'<' if self.high_open else '<='} {self.high:g}")
+            return f"must be {what}" + (" " + " and ".join(parts) if parts else "")
+        if self.kind == "choice":
+            return "must be " + " or ".join(repr(c) for c in self.choices)
+        return {"flag": "must be true or false",
+                "weights": "entries must be finite numbers >= 0 (one per robot input)",
+                "solver": "must be a backend name or a callable",
+                "settings": "must be a mapping of solver settings"}[self.kind]
+
+    def check(self, name: str, value: Any, owner: str = "controller parameter") -> Any:
+        """``value`` normalised (float, int, tuple, dict), or :class:`InvalidParameterError`."""
+
+        def bad(why: str | None = None) -> InvalidParameterError:
+            return InvalidParameterError(f"{owner} {name}={value!r}: {why or self.rule()}")
+
+        if value is None and self.optional:
+            return None
+        if self.kind in ("real", "int"):
+            if isinstance(value, bool) or not isinstance(
+                    value, (int, float, np.integer, np.floating)):
+                raise bad()
+            if self.kind == "int":
+                if not isinstance(value, (int, np.integer)):
+                    raise bad()
+                v: Any = int(value)
+            else:
+                v = float(value)
+                if not math.isfinite(v):
+                    raise bad("must be finite")
+            if self.low is not None and (v <= self.low if self.low_open else v < self.low):
+                raise bad()
+            if self.high is not None and (v >= self.high if self.high_open else v > self.high):
+                raise bad()
+            return v
+        if self.kind == "flag":
+            if not isinstance(value, (bool, np.bool_)):
+                raise bad()
+            return bool(value)
+        if self.kind == "choice":
+            if value not in self.choices:
+                raise bad()
+            return value
+        if self.kind == "weights":
+            vals = tuple(value) if isinstance(value, (list, tuple, np.ndarray)) else (value,)
+            out = []
+            for r in vals:
+                if isinstance(r, bool) or not isinstance(
+                        r, (int, float, np.integer, np.floating)) or not math.isfinite(r):
+                    raise bad("must be finite numbers")
+                out.append(float(r))
+            if not out or any(r < 0 for r in out):
+                raise bad()
+            return tuple(out)
+        if self.kind == "solver":
+            if not isinstance(value, str) and not callable(value):
+                raise bad()
+            return value
+        if self.kind == "settings":
+            if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
+                raise bad()
+            return dict(value)
+        raise AssertionError(self.kind)  # pragma: no cover
+
+
+def _real(low: float | None = None, *, open_: bool = False, high: float | None = None,
+          high_open: bool = False, stages: tuple[tuple[str, str], ...] = (),
+          optional: bool = False) -> Spec:
+    return Spec("real", low=low, low_open=open_, high=high, high_open=high_open, stages=stages,
+                optional=optional)
+
+
+def _int(low: int, *stages: tuple[str, str]) -> Spec:
+    return Spec("int", low=low, stages=stages)
+
+
+WS, PATH, MPC = "workspace", "path", "mpc"
+
+#: The rule and the stage keyword(s) of every :class:`ControllerParams` field.
+SPECS: dict[str, Spec] = {
+    "rho0": _real(0.0, open_=True, stages=((WS, "rho0"),)),
+    "gamma": _real(0.0, open_=True, high=1.0, high_open=True, stages=((WS, "gamma"),)),
+    "rho_min": _real(0.0, open_=True, optional=True, stages=((WS, "rho_min"),)),
+    "epsilon": _real(0.0, open_=True, stages=((WS, "epsilon"),)),
+    "make_convex": Spec("flag", stages=((WS, "make_convex"),)),
+    "p0_fraction": _real(0.0, open_=True, high=1.0, stages=((WS, "p0_fraction"),)),
+    "N": _int(1, (MPC, "N"), (PATH, "N")),
+    "dt": _real(0.0, open_=True, stages=((MPC, "dt"),)),
+    "cs": _real(0.0, open_=True, stages=((MPC, "cs"),)),
+    "ce": _real(0.0, stages=((MPC, "ce"),)),
+    "R": Spec("weights", stages=((MPC, "R"),)),
+    "degree": _int(1, (PATH, "degree")),
+    "crep": _real(0.0, stages=((PATH, "crep"),)),
+    "reactivity": _real(0.0, open_=True, stages=((PATH, "reactivity"),)),
+    "tunnel": Spec("choice", choices=("polygon", "socp"), stages=((MPC, "tunnel"),)),
+    "facets": _int(3, (MPC, "facets")),
+    "solver": Spec("solver", stages=((MPC, "solver"),)),
+    "max_iterations": _int(1, (MPC, "max_iterations")),
+    "cold_iterations": _int(1, (MPC, "cold_iterations")),
+    "workspace_budget": _real(0.0, open_=True, stages=((WS, "budget"),)),
+    "path_budget": _real(0.0, open_=True, stages=((PATH, "budget"),)),
+    "mpc_budget": _real(0.0, open_=True, stages=((MPC, "budget"),)),
+    "certificate_points": _int(2, (MPC, "certificate_points")),
+    "s_grid_density": _int(1, (MPC, "s_grid_density")),
+    "prox": _real(0.0, stages=((MPC, "prox"),)),
+    "osqp_settings": Spec("settings", optional=True, stages=((MPC, "osqp_settings"),)),
+    "daqp_settings": Spec("settings", optional=True, stages=((MPC, "daqp_settings"),)),
+    "path_ds": _real(0.0, open_=True, high=1.0, stages=((PATH, "ds"),)),
+    "path_ds_min": _real(0.0, open_=True, stages=((PATH, "ds_min"),)),
+    "buffer_angle": _real(0.0, open_=True, high=math.pi, stages=((PATH, "buffer_angle"),)),
+}
+
+
+def check_parameter(name: str, value: Any, owner: str = "controller parameter",
+                    spec_name: str | None = None) -> Any:
+    """Validate one parameter by its :data:`SPECS` rule (``spec_name``: the field whose rule
+    applies when the caller names it differently, e.g. TunnelMPC's ``budget``)."""
+    return SPECS[spec_name or name].check(name, value, owner)
 
 
 @dataclass(frozen=True)
 class ControllerParams:
     r"""All tuning parameters of the controller; defaults are the paper's Table I.
+
+    Every field is validated by its :data:`SPECS` entry (type and range), then the rules that
+    relate fields (``rho_min <= rho0``, stage budgets below ``dt``).
 
     Attributes
     ----------
@@ -61,6 +231,19 @@ class ControllerParams:
         fallback); see :class:`tunnelqp.mpc.TunnelMPC`.
     workspace_budget, path_budget, mpc_budget : float
         Per-stage time budgets [s]; their sum must stay below ``dt``.
+    certificate_points : int
+        Samples of the travelled segment in the MPC's certificate (>= 2).
+    s_grid_density : int
+        Witness-grid points per unit of s in the certificate.
+    prox : float
+        Proximal weight :math:`\lambda` of each QP (>= 0; > 0 keeps it strictly convex).
+    osqp_settings, daqp_settings : dict or None
+        Overrides of the persistent OSQP / DAQP workspace settings.
+    path_ds, path_ds_min : float
+        Largest and smallest integration step of the reference path (in units of s).
+    buffer_angle : float
+        Largest turn [rad] between the buffered and a new path direction for reusing the
+        previous path (reference buffering).
     """
 
     rho0: float = 0.3
@@ -79,12 +262,20 @@ class ControllerParams:
     reactivity: float = 1.0
     tunnel: str = "polygon"
     facets: int = 16
-    solver: str = "daqp"
+    solver: str | Callable[..., Any] = "daqp"
     max_iterations: int = 1
     cold_iterations: int = 10
     workspace_budget: float = 0.02
     path_budget: float = 0.005
     mpc_budget: float = 0.02
+    certificate_points: int = 17
+    s_grid_density: int = 20
+    prox: float = 0.1
+    osqp_settings: dict[str, Any] | None = None
+    daqp_settings: dict[str, Any] | None = None
+    path_ds: float = 0.25
+    path_ds_min: float = 1e-7
+    buffer_angle: float = math.pi / 6
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
@@ -100,63 +291,19 @@ class ControllerParams:
             )
         return dataclasses.replace(self, **changes)
 
+    def stage_kwargs(self, stage: str) -> dict[str, Any]:
+        """The keyword arguments of ``stage`` (``"mpc"``, ``"path"``, ``"workspace"``)."""
+        return {kw: getattr(self, name) for name, spec in SPECS.items()
+                for st, kw in spec.stages if st == stage}
+
     def __post_init__(self) -> None:
-        def bad(name: str, why: str) -> InvalidParameterError:
-            value = getattr(self, name)
-            return InvalidParameterError(f"controller parameter {name}={value!r}: {why}")
-
-        def real(name: str, value: Any = None) -> float:
-            v = getattr(self, name) if value is None else value
-            if isinstance(v, bool) or not isinstance(v, (int, float, np.integer, np.floating)):
-                raise bad(name, "must be a number")
-            if not np.isfinite(v):
-                raise bad(name, "must be finite")
-            return float(v)
-
-        positive = ("rho0", "gamma", "epsilon", "dt", "cs", "workspace_budget", "path_budget",
-                    "mpc_budget")
-        for name in positive:
-            v = real(name)
-            if v <= 0:
-                raise bad(name, "must be > 0")
-            object.__setattr__(self, name, v)
-        for name in ("ce", "crep", "reactivity"):
-            v = real(name)
-            if v < 0:
-                raise bad(name, "must be >= 0")
-            object.__setattr__(self, name, v)
-        v = real("p0_fraction")
-        if not 0 < v <= 1:
-            raise bad("p0_fraction", "must lie in (0, 1]")
-        object.__setattr__(self, "p0_fraction", v)
-        if not self.gamma < 1:
-            raise bad("gamma", "must lie in (0, 1)")
-        if self.rho_min is not None:
-            rho_min = real("rho_min")
-            if not 0 < rho_min <= self.rho0:
-                raise bad("rho_min", "must lie in (0, rho0]")
-            object.__setattr__(self, "rho_min", rho_min)
-        for name in ("N", "degree", "facets", "max_iterations", "cold_iterations"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-                raise bad(name, "must be an integer >= 1")
-            object.__setattr__(self, name, int(v))
-        if self.facets < 3:
-            raise bad("facets", "must be >= 3")
-        if not isinstance(self.make_convex, (bool, np.bool_)):
-            raise bad("make_convex", "must be true or false")
-        if self.tunnel not in ("polygon", "socp"):
-            raise bad("tunnel", "must be 'polygon' or 'socp'")
-        if not isinstance(self.solver, str) and not callable(self.solver):
-            raise bad("solver", "must be a backend name")
+        for name in self.field_names():
+            object.__setattr__(self, name, SPECS[name].check(name, getattr(self, name)))
+        if self.rho_min is not None and not self.rho_min <= self.rho0:
+            raise InvalidParameterError(
+                f"controller parameter rho_min={self.rho_min!r}: must lie in (0, rho0]")
         total = self.workspace_budget + self.path_budget + self.mpc_budget
         if total >= self.dt:
-            raise bad(
-                "mpc_budget",
-                f"stage budgets add up to {total:.4g} s, which is not below dt={self.dt} s",
-            )
-        R = tuple(self.R) if isinstance(self.R, (list, tuple, np.ndarray)) else (self.R,)
-        R = tuple(real("R", r) for r in R)
-        if not R or any(r < 0 for r in R):
-            raise bad("R", "entries must be >= 0 (one per robot input)")
-        object.__setattr__(self, "R", R)
+            raise InvalidParameterError(
+                f"controller parameter mpc_budget={self.mpc_budget!r}: stage budgets add up "
+                f"to {total:.4g} s, which is not below dt={self.dt} s")

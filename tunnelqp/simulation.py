@@ -84,7 +84,8 @@ def _float_or_none(v: Any) -> float | None:
 def summarise_info(info: Any, t: float) -> dict[str, Any]:
     """Plain-dict summary of a controller's per-step info (any object or mapping).
 
-    Keys: ``t``, ``status``, ``rho``, ``statuses``, ``timings``, ``reason``, ``s_N``, ``e_max``,
+    Keys: ``t``, ``status``, ``rho``, ``statuses``, ``stages`` (per stage: ``status``,
+    ``reason``, ``degraded``), ``timings``, ``reason``, ``s_N``, ``e_max``,
     ``epsilon``, ``certified``, ``world_status``; missing attributes give None / empty.
     """
     mpc = _get(info, "mpc")
@@ -96,6 +97,7 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         s_N = np.asarray(s_pred, dtype=float).ravel()[-1]
     reason = _get(info, "reason") or _get(info, "fallback_reason") or ""
     statuses = _get(info, "statuses") or {}
+    stages = _get(info, "stages") or {}
     timings = _get(info, "timings") or {}
     status = _get(info, "status")
     certified = _get(mpc, "certified")
@@ -104,6 +106,10 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         "status": None if status is None else str(status),
         "rho": _float_or_none(_get(info, "rho")),
         "statuses": {str(k): str(v) for k, v in dict(statuses).items()},
+        "stages": {str(k): {"status": str(_get(v, "status")),
+                            "reason": str(_get(v, "reason") or ""),
+                            "degraded": bool(_get(v, "degraded"))}
+                   for k, v in dict(stages).items()},
         "timings": {str(k): float(v) for k, v in dict(timings).items()
                     if _float_or_none(v) is not None},
         "reason": str(reason),
@@ -173,6 +179,8 @@ class Result:
         and ellipses) as WKT, when recorded.
     step_infos : tuple or None
         The controller's full info objects (``keep_infos=True``; not serialised).
+    position_selector : ndarray, shape (2, nx), or None
+        The robot's ``H`` (``h(x) = Hx``), for :attr:`positions` (not serialised).
     """
 
     scenario: str
@@ -199,6 +207,7 @@ class Result:
     wall_time: float = 0.0
     obstacles_wkt: tuple[tuple[str, ...], ...] | None = None
     step_infos: tuple[Any, ...] | None = field(default=None, repr=False)
+    position_selector: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def collided(self) -> bool:
@@ -206,8 +215,14 @@ class Result:
 
     @property
     def positions(self) -> np.ndarray:
-        """Robot positions, shape (K + 1, 2)."""
-        return self.states[:, :2]
+        """Robot positions :math:`h(x_k) = H x_k`, shape (K + 1, 2).
+
+        ``H`` is the robot's position selector (``position_selector``, kept by
+        :func:`simulate`; a result read from JSON takes the position as the first two states).
+        """
+        if self.position_selector is None:
+            return self.states[:, :2]
+        return self.states[:, np.argmax(self.position_selector, axis=1)]
 
     # --- timings -----------------------------------------------------------------------
     def timing_summary(self) -> dict[str, dict[str, float]]:
@@ -499,4 +514,6 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         clipped=clipped, holds=holds, wall_time=wall,
         obstacles_wkt=tuple(wkt) if record_obstacles else None,
         step_infos=tuple(step_infos) if keep_infos else None,
+        position_selector=(np.asarray(robot.H, dtype=float) if getattr(robot, "H", None)
+                           is not None else None),
     )
