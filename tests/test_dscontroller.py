@@ -1,4 +1,4 @@
-"""Tests of the pure DS baseline (tunnelqp.dscontroller) in closed loop."""
+"""Tests of the pure DS baseline (tunnelqp.baselines.ds) in closed loop."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 import shapely
 
+from tunnelqp.baselines import DSController
 from tunnelqp.controller import ControllerParams
-from tunnelqp.dscontroller import DSController
 from tunnelqp.errors import InvalidRobotError
 from tunnelqp.robots import Omnidirectional, Unicycle
 from tunnelqp.scenarios import load_scenario

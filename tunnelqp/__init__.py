@@ -17,14 +17,15 @@ Plotting lives in :mod:`tunnelqp.plotting` (imported on demand: it needs matplot
 
 from __future__ import annotations
 
+from tunnelqp.baselines import DSController
 from tunnelqp.controller import ControllerParams, StepInfo, TunnelController
-from tunnelqp.dscontroller import DSController
 from tunnelqp.errors import (
     InvalidObstacleError,
     InvalidParameterError,
     InvalidRobotError,
     InvalidScenarioError,
     RobotInCollisionError,
+    StageFailureWarning,
     TunnelQPError,
 )
 from tunnelqp.field import field, pack_world
@@ -78,6 +79,7 @@ __all__ = [
     "RobotInCollisionError",
     "Scenario",
     "Sinusoidal",
+    "StageFailureWarning",
     "StarObstacle",
     "StarWorld",
     "Static",

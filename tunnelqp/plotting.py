@@ -699,9 +699,11 @@ def _state_at(robot, x: np.ndarray, p: np.ndarray) -> np.ndarray:
     """The state ``x`` moved to position ``p`` (same heading)."""
     if hasattr(robot, "initial_state"):
         return np.asarray(robot.initial_state(p, _heading(robot, x)), dtype=float)
-    x = x.copy()
-    x[:2] = p
-    return x
+    H = getattr(robot, "H", None)
+    if H is None:  # a duck-typed robot without a selector: the position comes first
+        H = np.eye(2, x.size)
+    H = np.asarray(H, dtype=float)  # h(x) = Hx: move only the position components
+    return x + H.T @ (np.asarray(p, dtype=float) - H @ x)
 
 
 def _default_extra_position(scenario) -> np.ndarray:
@@ -716,7 +718,7 @@ def _default_extra_position(scenario) -> np.ndarray:
     """
     dil = shapely.union_all(np.asarray(_dilated_obstacles(scenario, 0.0), dtype=object))
     rho0 = float(scenario.controller_params().rho0)
-    p0 = np.asarray(scenario.x0[:2], dtype=float)
+    p0 = np.asarray(scenario.robot.h(scenario.x0), dtype=float)
     g = np.arange(-3.0, 3.0 + 1e-9, 0.1)
     cand = p0 + np.stack(np.meshgrid(g, g), axis=-1).reshape(-1, 2)
     d = shapely.distance(dil, shapely.points(cand))

@@ -152,7 +152,7 @@ class Robot(ABC):
     def h(self, x: np.ndarray) -> np.ndarray:
         """Position of the robot, ``H @ x``, shape (2,)."""
         x = self.check_state(x)
-        return x[:2].copy()
+        return x[self.H.argmax(axis=1)]  # H selects two components: exact, no arithmetic
 
     def standstill(self, x: np.ndarray) -> np.ndarray:
         """An admissible input with ``f(x, u) = x`` (all bounds contain 0, so u = 0)."""

@@ -316,7 +316,7 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
         if np.any(bounds[1] <= bounds[0]):
             raise _err(where, "bounds", f"max must exceed min, got {b!r}")
     else:
-        bounds = _default_bounds(obstacles, [x0[:2], goal])
+        bounds = _default_bounds(obstacles, [robot.h(x0), goal])
 
     ctrl = d.get("controller", {})
     if ctrl is None:
