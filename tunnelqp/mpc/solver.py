@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
-from tunnelqp.mpc.backends import Backend, QPCallable, make_backend
+from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
 from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
 from tunnelqp.mpc.qp import QP, QPBuffers, build_qp, qp_structure
 from tunnelqp.params import check_parameter
@@ -140,6 +140,10 @@ class MPCSolution:
         text = FallbackReason(self.fallback_reason).description
         return f"{text} ({self.detail})" if self.detail else text
 
+
+#: Backend outcomes -> the MPC's status (solved) or fallback reason (failed).
+_SOLVED = {QPStatus.OPTIMAL: MPCStatus.OPTIMAL, QPStatus.INACCURATE: MPCStatus.INACCURATE}
+_FAILED = {QPStatus.FAILED: FallbackReason.SOLVER_FAILED, QPStatus.BUDGET: FallbackReason.BUDGET}
 
 #: Blend factors tried for the shifted guess before the trivial one.
 GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
@@ -593,9 +597,9 @@ class TunnelMPC:
                 if left <= 0:
                     raise _Failure(FallbackReason.BUDGET)
                 res = self.backend.solve(qp, left)
-                if not res.found:
-                    raise _Failure(FallbackReason(res.status.value), res.reason)
-                status = MPCStatus(res.status.value)
+                status = _SOLVED.get(res.status)
+                if status is None:
+                    raise _Failure(_FAILED[res.status], res.reason)
                 w = np.asarray(res.w, dtype=float)
                 if w.size != wbar.size or not np.all(np.isfinite(w)):
                     raise _Failure(FallbackReason.SOLVER_FAILED, "wrong-shaped solution")
