@@ -66,3 +66,13 @@ def test_ds_stands_still_at_the_goal_and_resets():
 def test_ds_rejects_non_omnidirectional_robots():
     with pytest.raises(InvalidRobotError, match="omnidirectional"):
         DSController(Unicycle(radius=0.2))
+
+
+def test_old_module_path_still_imports():
+    """tunnelqp.dscontroller (the former home) and the package root give the same classes."""
+    import tunnelqp
+    from tunnelqp.baselines import DSStepInfo
+    from tunnelqp.dscontroller import DSController as OldDS
+    from tunnelqp.dscontroller import DSStepInfo as OldInfo
+
+    assert OldDS is DSController is tunnelqp.DSController and OldInfo is DSStepInfo

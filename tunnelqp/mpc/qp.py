@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
@@ -232,9 +232,11 @@ class QPBuffers:
         self.u_rows = self.u[nw + 1:]
 
 
-@dataclass(frozen=True, eq=False)
-class QP:
+class QP(NamedTuple):
     r"""One condensed QP, :math:`\min \tfrac12 w^TPw + q^Tw` s.t. :math:`l \le Aw \le u`.
+
+    An immutable value (a named tuple: built once per real-time iteration, so it must be
+    cheap to make; a frozen dataclass of this size costs several microseconds).
 
     Attributes
     ----------
@@ -291,7 +293,7 @@ class QP:
         arrays = {k: getattr(self, k).copy() for k in ("P", "q", "A", "l", "u", "G", "ebar",
                                                         "Dst", "Xb", "wbar", "Xbar", "T", "u_prev",
                                                         "normals")}
-        return QP(**arrays, e_max=self.e_max, s_max=self.s_max, structure=self.structure)
+        return self._replace(**arrays)
 
     def residual(self, w: Any) -> float:
         """Largest violation of :math:`l \\le Aw \\le u` at ``w`` (<= 0: feasible)."""

@@ -9,8 +9,7 @@ make_backend` picks one from the ``solver`` / ``tunnel`` parameters of
 from __future__ import annotations
 
 import enum
-from dataclasses import dataclass
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -32,9 +31,8 @@ class QPStatus(enum.StrEnum):
     BUDGET = "budget"
 
 
-@dataclass(frozen=True, eq=False)
-class QPSolution:
-    """Result of one QP solve.
+class QPSolution(NamedTuple):
+    """Result of one QP solve (an immutable named tuple: cheap to make once per iteration).
 
     Attributes
     ----------
