@@ -39,6 +39,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+from tunnelqp.geometry.predicates import radial_ring_ok
 
 __all__ = [
     "PackedWorld",
@@ -47,7 +48,6 @@ __all__ = [
     "field_reference",
     "pack_world",
     "radial_ring_ok",
-    "random_star_world",
     "segments_clear",
 ]
 
@@ -84,45 +84,6 @@ class PackedWorld:
     def n(self) -> int:
         """Number of obstacles."""
         return int(self.xr.shape[0])
-
-
-#: Tolerance on the total turn of a radial-graph ring about its reference point (one turn).
-TURN_TOL = 1e-9
-
-
-@numba.njit(cache=True)
-def radial_ring_ok(coords, s, m, step, cx, cy, atol):
-    r"""The one strict-starshapedness predicate (shared by the star world and the field).
-
-    The ring's ``m`` distinct vertices are ``coords[s + (q * step) % m]``, q = 0..m-1 (``step``
-    = +1 or -1 chooses the counter-clockwise traversal).  Seen from :math:`x_r = (c_x, c_y)`,
-    every angular step to the next vertex (cyclically), taken in :math:`[0, 2\pi)`, must lie in
-    ``(atol, pi)`` (strictly below :math:`\pi`) and the steps must sum to one full turn within
-    :data:`TURN_TOL`, and no vertex may coincide with :math:`x_r`.  Then every ray from
-    :math:`x_r` crosses the boundary exactly once and :math:`x_r` is interior: the polygon is
-    strictly starshaped w.r.t. :math:`x_r`, and the field's angular binary search is valid.
-    """
-    if m < 3:
-        return False
-    x0 = coords[s, 0]
-    y0 = coords[s, 1]
-    if x0 == cx and y0 == cy:
-        return False
-    prev = math.atan2(y0 - cy, x0 - cx)
-    total = 0.0
-    for q in range(1, m + 1):
-        i = s + (q * step) % m
-        x = coords[i, 0]
-        y = coords[i, 1]
-        if x == cx and y == cy:
-            return False
-        th = math.atan2(y - cy, x - cx)
-        dth = (th - prev) % TWO_PI
-        if not (dth > atol and dth < math.pi):
-            return False
-        total += dth
-        prev = th
-    return abs(total - TWO_PI) <= TURN_TOL
 
 
 @numba.njit(cache=True)
@@ -670,72 +631,11 @@ def field_reference(
     return out
 
 
-# ------------------------------------------------------------------ random worlds (tests, bench)
-def random_star_world(
-    rng: np.random.Generator,
-    n_obstacles: int,
-    *,
-    size: float = 10.0,
-    rmin: float = 0.3,
-    rmax: float = 1.2,
-    gap: float = 0.1,
-    rho: float = 0.3,
-    max_vertices: int = 24,
-):
-    r"""A random *disjoint* star world in ``[0, size]^2`` (tests and benchmarks).
+def __getattr__(name: str) -> Any:
+    # backward compatibility: random_star_world moved to tunnelqp.testing (imported lazily so
+    # that field does not depend on the world package)
+    if name == "random_star_world":
+        from tunnelqp.testing import random_star_world
 
-    Each obstacle is, at random, a convex polygon (hull of points on a circle), a star polygon
-    (radius :math:`r(\theta) \in [0.35 R, R]` at sorted random angles about its centre) or a
-    circle (regular polygon).  Bounding circles are disjoint by at least ``gap``; ``r0`` and
-    ``rg`` are random points at least ``gap`` outside every bounding circle.  All randomness
-    comes from ``rng``.  Fewer obstacles than asked are returned when the box is full.
-    """
-    from tunnelqp.starworld import StarObstacle, StarWorld
-
-    centres: list[np.ndarray] = []
-    radii: list[float] = []
-    obstacles = []
-    tries = 0
-    while len(obstacles) < n_obstacles and tries < 200 * max(n_obstacles, 1):
-        tries += 1
-        R = float(rng.uniform(rmin, rmax))
-        c = rng.uniform(R, size - R, 2)
-        if any(np.hypot(*(c - c2)) < R + R2 + gap for c2, R2 in zip(centres, radii, strict=True)):
-            continue
-        kind = int(rng.integers(3))
-        nv = int(rng.integers(5, max_vertices + 1))
-        if kind == 0:  # convex polygon, reference point anywhere well inside
-            th = np.sort(rng.uniform(0.0, TWO_PI, nv))
-            poly = shapely.convex_hull(shapely.multipoints(c + R * np.c_[np.cos(th), np.sin(th)]))
-            if not isinstance(poly, shapely.Polygon) or poly.area < 0.2 * R * R:
-                continue
-            cen = np.array(poly.centroid.coords[0])
-            v = shapely.get_coordinates(poly.exterior)[:-1]
-            xr = cen + 0.5 * rng.uniform() * (v[rng.integers(len(v))] - cen)
-        elif kind == 1:  # star polygon about its centre
-            th = np.sort(rng.uniform(0.0, TWO_PI, nv))
-            if np.max(np.diff(np.r_[th, th[0] + TWO_PI])) >= 0.9 * math.pi:
-                continue
-            r = R * rng.uniform(0.35, 1.0, nv)
-            poly = shapely.Polygon(c + r[:, None] * np.c_[np.cos(th), np.sin(th)])
-            if not poly.is_valid:
-                continue
-            xr = c.copy()
-        else:  # circle
-            th = np.linspace(0.0, TWO_PI, 33)[:-1]
-            poly = shapely.Polygon(c + R * np.c_[np.cos(th), np.sin(th)])
-            xr = c + 0.3 * R * rng.uniform(-1, 1, 2)
-        centres.append(c)
-        radii.append(R)
-        obstacles.append(StarObstacle(poly, xr, members=(len(obstacles),)))
-
-    def free_point() -> np.ndarray:
-        for _ in range(10000):
-            q = rng.uniform(0.0, size, 2)
-            if all(np.hypot(*(q - c2)) > R2 + gap for c2, R2 in zip(centres, radii, strict=True)):
-                return q
-        raise RuntimeError("random_star_world: no free point found")
-
-    r0 = free_point()
-    rg = free_point()
-    return StarWorld(obstacles=tuple(obstacles), rho=rho, r0=r0, rg=rg)
+        return random_star_world
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

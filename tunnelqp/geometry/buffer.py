@@ -1,8 +1,4 @@
-"""Small shared geometry helpers (shapely 2, vectorised).
-
-Every module that needs a conservative Minkowski sum or a polygon array uses
-these, so the conservativeness argument lives in one place.
-"""
+"""geometry.buffer (mechanical move)."""
 
 from __future__ import annotations
 
@@ -11,9 +7,6 @@ import math
 import numba
 import numpy as np
 import shapely
-
-__all__ = ["DEFAULT_QUAD_SEGS", "as_point", "clip_halfplane", "conservative_buffer",
-           "outer_radius_factor", "point_segment_d2"]
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -34,46 +27,6 @@ def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
     if quad_segs < 1:
         raise ValueError(f"quad_segs must be >= 1, got {quad_segs}")
     return 1.0 / math.cos(3.0 * math.pi / (8.0 * quad_segs))
-
-
-@numba.njit(cache=True)
-def point_segment_d2(px, py, ax, ay, bx, by):
-    """Squared distance from (px, py) to the segment [a, b]."""
-    dx = bx - ax
-    dy = by - ay
-    ex = px - ax
-    ey = py - ay
-    len2 = dx * dx + dy * dy
-    t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
-    fx = ex - t * dx
-    fy = ey - t * dy
-    return fx * fx + fy * fy
-
-
-@numba.njit(cache=True)
-def clip_halfplane(src, n, dst, qx, qy, nx, ny):
-    """Sutherland-Hodgman: the open vertex list ``src[:n]`` clipped to the half-plane
-    ``n . (p - q) >= 0``, written to ``dst`` (at least ``2 n`` rows); returns its length.
-    Exact for a convex input; for a non-convex one the result may have zero-width bridges along
-    the line, but its shoelace area is the exact clipped area."""
-    m = 0
-    for k in range(n):
-        ax = src[k, 0]
-        ay = src[k, 1]
-        bx = src[(k + 1) % n, 0]
-        by = src[(k + 1) % n, 1]
-        sa = nx * (ax - qx) + ny * (ay - qy)
-        sb = nx * (bx - qx) + ny * (by - qy)
-        if sa >= 0.0:
-            dst[m, 0] = ax
-            dst[m, 1] = ay
-            m += 1
-        if (sa >= 0.0) != (sb >= 0.0):
-            t = sa / (sa - sb)
-            dst[m, 0] = ax + t * (bx - ax)
-            dst[m, 1] = ay + t * (by - ay)
-            m += 1
-    return m
 
 
 @numba.njit(cache=True)
@@ -339,32 +292,3 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
     if rest.any():
         out[rest] = shapely.buffer(flat[rest], R, quad_segs=quad_segs, join_style="round")
     return out.reshape(arr.shape)
-
-
-def as_point(value, what: str, error: type[Exception] = ValueError) -> np.ndarray:
-    """``value`` as a finite float array of shape (2,), else ``error`` naming ``what``.
-
-    The one validator of an (x, y) input (positions, goals, centres, axes); callers pass the
-    :class:`tunnelqp.TunnelQPError` subclass that fits (obstacle, robot, parameter).
-    """
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise error(f"{what} must be a finite (x, y) pair, got {value!r}") from None
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise error(f"{what} must be a finite (x, y) pair, got {value!r}")
-    return arr
-
-
-def _warmup() -> None:
-    """Load (or compile once, then cache) the numba kernel at import, not inside a budget."""
-    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
-    off = np.array([0, 5], dtype=np.int64)
-    _convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
-    _convex_minkowski_rings(sq, off, 0.1, 32)
-    _max_convex_turns(sq, off)
-    clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
-    point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
-
-
-_warmup()

@@ -1,0 +1,159 @@
+"""geometry.hull (mechanical move)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from tunnelqp.geometry.predicates import _turn_sign
+
+
+@numba.njit(cache=True)
+def _lex_order(P, order):
+    """Indices of the points ``P`` sorted by x, then y, ties by index (the order of a stable
+    sort by y followed by a stable sort by x), written into ``order[:len(P)]``.
+
+    Insertion sort for short inputs (no allocation), two stable merge sorts otherwise."""
+    m = P.shape[0]
+    if m > 24:  # one stable sort by x, then each run of equal x stably by y
+        o = np.argsort(P[:, 0], kind="mergesort")
+        i = 0
+        while i < m:
+            j = i + 1
+            x = P[o[i], 0]
+            while j < m and P[o[j], 0] == x:
+                j += 1
+            if j - i > 32:
+                run = o[i:j].copy()
+                o[i:j] = run[np.argsort(P[run, 1], kind="mergesort")]
+            else:
+                for q in range(i + 1, j):
+                    v = o[q]
+                    y = P[v, 1]
+                    r = q
+                    while r > i and P[o[r - 1], 1] > y:
+                        o[r] = o[r - 1]
+                        r -= 1
+                    o[r] = v
+            i = j
+        order[:m] = o
+        return
+    for i in range(m):
+        x = P[i, 0]
+        y = P[i, 1]
+        j = i
+        while j > 0 and (P[order[j - 1], 0] > x
+                         or (P[order[j - 1], 0] == x and P[order[j - 1], 1] > y)):
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+
+
+@numba.njit(cache=True)
+def _chain(P, H, order, certified):
+    """Andrew's monotone chain over the points ``P`` into the scratch ``H`` (>= 2 m + 1 rows):
+    the closed counter-clockwise hull ring ``H[:k]`` (``H[k - 1] == H[0]``, collinear points
+    dropped), starting at the lexicographically smallest point; returns ``k``.
+
+    ``certified``: each turn by :func:`_turn_sign`; a turn too close to call returns -1.
+    Otherwise the plain float determinant (``<= 0`` pops)."""
+    m = P.shape[0]
+    _lex_order(P, order)
+    k = 0
+    for half in range(2):
+        t = 2 if half == 0 else k + 1
+        for q in range(m) if half == 0 else range(m - 2, -1, -1):
+            px = P[order[q], 0]
+            py = P[order[q], 1]
+            while k >= t:
+                if certified:
+                    sg = _turn_sign(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py)
+                    if sg == 0:
+                        return -1
+                    if sg > 0:
+                        break
+                elif ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
+                      - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) > 0.0:
+                    break
+                k -= 1
+            H[k, 0] = px
+            H[k, 1] = py
+            k += 1
+    return k
+
+
+@numba.njit(cache=True)
+def _hull_buf(P, out, w, H, order):
+    """:func:`_hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
+    ``order`` (>= m entries), so that many small hulls allocate nothing."""
+    k = _chain(P, H, order, False)
+    for i in range(k):
+        out[w + i, 0] = H[i, 0]
+        out[w + i, 1] = H[i, 1]
+    return w + k
+
+
+@numba.njit(cache=True)
+def _hull_into(P, out, w):
+    """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
+    ``out[w:]``; returns the new write position.  Collinear points are dropped."""
+    m = P.shape[0]
+    return _hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
+
+
+@numba.njit(cache=True)
+def _hull_rings(xy, offsets):
+    r"""Convex hull of each closed ring ``xy[offsets[i]:offsets[i + 1]]`` as a closed CCW ring,
+    written the way GEOS's ``convex_hull`` + ``orient_polygons`` writes it: strictly convex
+    vertices only, starting at the lowest vertex (lowest y, then lowest x).
+
+    Monotone chain with a certified orientation test (:func:`_chain`): every turn it decides
+    is the exact one, so it keeps the same vertices as GEOS's exact predicate.  A ring with a
+    turn too close to call (collinear or nearly so) is done again with the plain float test,
+    whose hull may differ from the exact one by vertices within rounding (1e-15 of the scale)
+    of its edges; a ring with fewer than three hull vertices is flagged ``ok[i] = False``
+    (left to GEOS).  Returns ``(rings, offsets, ok)``.
+    """
+    n = offsets.shape[0] - 1
+    out = np.empty((xy.shape[0] + 3 * n, 2))
+    roff = np.zeros(n + 1, dtype=np.int64)
+    ok = np.ones(n, dtype=np.bool_)
+    w = 0
+    for i in range(n):
+        s = offsets[i]
+        m = offsets[i + 1] - s - 1
+        H = np.empty((2 * m + 1, 2))
+        order = np.empty(m, dtype=np.int64)
+        k = _chain(xy[s:s + m], H, order, True) if m >= 3 else -1
+        if k == -1 and m >= 3:  # a turn too close to call: the plain float test decides
+            k = _chain(xy[s:s + m], H, order, False)
+        if k < 4:
+            ok[i] = False
+            roff[i + 1] = w
+            continue
+        # H[:k] is closed (H[k - 1] == H[0]); start at the lowest (y, then x) vertex
+        j0 = 0
+        for q in range(1, k - 1):
+            if H[q, 1] < H[j0, 1] or (H[q, 1] == H[j0, 1] and H[q, 0] < H[j0, 0]):
+                j0 = q
+        for q in range(k - 1):
+            out[w + q, 0] = H[(j0 + q) % (k - 1), 0]
+            out[w + q, 1] = H[(j0 + q) % (k - 1), 1]
+        out[w + k - 1, 0] = H[j0, 0]
+        out[w + k - 1, 1] = H[j0, 1]
+        w += k
+        roff[i + 1] = w
+    return out[:w], roff, ok
+
+
+@numba.njit(cache=True)
+def _perimeter_of_hull(P):
+    """Perimeter of the convex hull of the points ``P`` (m, 2)."""
+    out = np.empty((2 * P.shape[0] + 2, 2))
+    k = _hull_into(P, out, 0)
+    per = 0.0
+    for i in range(k - 1):
+        per += math.hypot(out[i + 1, 0] - out[i, 0], out[i + 1, 1] - out[i, 1])
+    return per

@@ -1,0 +1,176 @@
+"""geometry.predicates (mechanical move)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+
+@numba.njit(cache=True)
+def point_segment_d2(px, py, ax, ay, bx, by):
+    """Squared distance from (px, py) to the segment [a, b]."""
+    dx = bx - ax
+    dy = by - ay
+    ex = px - ax
+    ey = py - ay
+    len2 = dx * dx + dy * dy
+    t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
+    fx = ex - t * dx
+    fy = ey - t * dy
+    return fx * fx + fy * fy
+
+
+_TWO_PI = 2.0 * math.pi
+
+
+#: Relative error bound of the float orientation determinant (Shewchuk's ccwerrboundA).
+_CCW_ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
+
+
+@numba.njit(cache=True)
+def _turn_sign(ax, ay, bx, by, cx, cy):
+    """Turn a -> b -> c decided for certain: +1 left, -1 right or exactly collinear, 0 too
+    close to call.
+
+    Certain when the float determinant exceeds its error bound (Shewchuk), or when both of its
+    products have an exactly zero factor (a difference of equal floats: the exact determinant
+    is 0, e.g. points on an axis-parallel line)."""
+    ux = bx - ax
+    vy = cy - ay
+    uy = by - ay
+    vx = cx - ax
+    dl = ux * vy
+    dr = uy * vx
+    det = dl - dr
+    if abs(det) > _CCW_ERRBOUND * (abs(dl) + abs(dr)):
+        return 1 if det > 0.0 else -1
+    if (ux == 0.0 or vy == 0.0) and (uy == 0.0 or vx == 0.0):
+        return -1
+    return 0
+
+
+@numba.njit(cache=True)
+def _ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
+    """Point where the ray ``c + t u`` meets the line through ``a`` and ``b`` (t >= 0 assumed)."""
+    ex = bx - ax
+    ey = by - ay
+    den = ux * ey - uy * ex
+    if den == 0.0:  # ray along the segment: its far end
+        if (ax - cx) * ux + (ay - cy) * uy > (bx - cx) * ux + (by - cy) * uy:
+            return ax, ay
+        return bx, by
+    t = ((ax - cx) * ey - (ay - cy) * ex) / den
+    return cx + t * ux, cy + t * uy
+
+
+@numba.njit(cache=True)
+def _pseudo_angle(dx, dy):
+    r"""A strictly increasing function of ``atan2(dy, dx)`` on :math:`(-\pi, \pi]`, with
+    values in (-2, 2] (the diamond angle: no transcendental call); for ordering only."""
+    s = abs(dx) + abs(dy)
+    if s == 0.0:
+        return 0.0
+    q = dx / s
+    return 1.0 - q if dy >= 0.0 else q - 1.0
+
+
+@numba.njit(cache=True)
+def _same_point(ax, ay, bx, by):
+    """Points equal up to a relative 1e-12 (the envelope's duplicate-vertex test)."""
+    return abs(bx - ax) + abs(by - ay) <= 1e-12 * (1.0 + abs(bx) + abs(by))
+
+
+@numba.njit(cache=True)
+def _seg_d2(ax, ay, bx, by, cx, cy, dx, dy):
+    """Squared distance between the segments [a, b] and [c, d] (0 when they cross)."""
+    o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+    o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
+    o3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
+    o4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
+    if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
+            (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
+        return 0.0
+    return min(point_segment_d2(ax, ay, cx, cy, dx, dy), point_segment_d2(bx, by, cx, cy, dx, dy),
+               point_segment_d2(cx, cy, ax, ay, bx, by), point_segment_d2(dx, dy, ax, ay, bx, by))
+
+
+@numba.njit(cache=True)
+def _inside_ring(x, y, xy, s, e):
+    """Crossing-number test of (x, y) against the closed ring ``xy[s:e]``."""
+    inside = False
+    for q in range(s, e - 1):
+        ay = xy[q, 1]
+        by = xy[q + 1, 1]
+        if (ay > y) != (by > y):
+            ax = xy[q, 0]
+            if x < ax + (y - ay) * (xy[q + 1, 0] - ax) / (by - ay):
+                inside = not inside
+    return inside
+
+
+@numba.njit(cache=True)
+def _segment_distances_nb(P, ax, ay, bx, by):
+    """Distances of the points ``P`` (n, 2) to the segment [a, b] by GEOS's point-to-segment
+    formula (projection parameter r clamped to the end points, else the cross product over
+    the length), without building geometries."""
+    n = P.shape[0]
+    out = np.empty(n)
+    dx = bx - ax
+    dy = by - ay
+    len2 = dx * dx + dy * dy
+    for i in range(n):
+        ex = P[i, 0] - ax
+        ey = P[i, 1] - ay
+        if len2 == 0.0:
+            out[i] = math.hypot(ex, ey)
+            continue
+        r = (ex * dx + ey * dy) / len2
+        if r <= 0.0:
+            out[i] = math.hypot(ex, ey)
+        elif r >= 1.0:
+            out[i] = math.hypot(P[i, 0] - bx, P[i, 1] - by)
+        else:
+            sv = ((ay - P[i, 1]) * dx - (ax - P[i, 0]) * dy) / len2
+            out[i] = abs(sv) * math.sqrt(len2)
+    return out
+
+
+#: Tolerance on the total turn of a radial-graph ring about its reference point (one turn).
+TURN_TOL = 1e-9
+
+
+@numba.njit(cache=True)
+def radial_ring_ok(coords, s, m, step, cx, cy, atol):
+    r"""The one strict-starshapedness predicate (shared by the star world and the field).
+
+    The ring's ``m`` distinct vertices are ``coords[s + (q * step) % m]``, q = 0..m-1 (``step``
+    = +1 or -1 chooses the counter-clockwise traversal).  Seen from :math:`x_r = (c_x, c_y)`,
+    every angular step to the next vertex (cyclically), taken in :math:`[0, 2\pi)`, must lie in
+    ``(atol, pi)`` (strictly below :math:`\pi`) and the steps must sum to one full turn within
+    :data:`TURN_TOL`, and no vertex may coincide with :math:`x_r`.  Then every ray from
+    :math:`x_r` crosses the boundary exactly once and :math:`x_r` is interior: the polygon is
+    strictly starshaped w.r.t. :math:`x_r`, and the field's angular binary search is valid.
+    """
+    if m < 3:
+        return False
+    x0 = coords[s, 0]
+    y0 = coords[s, 1]
+    if x0 == cx and y0 == cy:
+        return False
+    prev = math.atan2(y0 - cy, x0 - cx)
+    total = 0.0
+    for q in range(1, m + 1):
+        i = s + (q * step) % m
+        x = coords[i, 0]
+        y = coords[i, 1]
+        if x == cx and y == cy:
+            return False
+        th = math.atan2(y - cy, x - cx)
+        dth = (th - prev) % _TWO_PI
+        if not (dth > atol and dth < math.pi):
+            return False
+        total += dth
+        prev = th
+    return abs(total - _TWO_PI) <= TURN_TOL

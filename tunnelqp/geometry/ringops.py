@@ -1,0 +1,226 @@
+"""geometry.ringops (mechanical move)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import shapely
+
+from tunnelqp.geometry.predicates import (
+    _TWO_PI,
+    _inside_ring,
+    _pseudo_angle,
+    _seg_d2,
+    point_segment_d2,
+)
+
+
+@numba.njit(cache=True)
+def _angle_extents(xy, offsets, px, py):
+    """Unwrapped angular extent ``[lo, hi]`` of each closed ring seen from ``(px, py)``.
+
+    Ring ``i`` is ``xy[offsets[i]:offsets[i + 1]]`` (closed: last vertex == first).  The angle
+    is unwrapped along the ring, starting from the first vertex's ``atan2``, so
+    ``hi - lo >= 2*pi`` when the ring winds around the point.  The walk uses pseudo-angles
+    (:func:`_pseudo_angle`; an edge seen from outside subtends less than pi, i.e. less than 2
+    pseudo units, so the wraps are the same) and only the extreme vertices get an ``atan2``,
+    corrected by the whole turns the walk made.
+    """
+    n = offsets.shape[0] - 1
+    out = np.empty((n, 2))
+    for i in range(n):
+        s = offsets[i]
+        e = offsets[i + 1]
+        prev = _pseudo_angle(xy[s, 0] - px, xy[s, 1] - py)
+        acc = 0.0
+        lo = 0.0
+        hi = 0.0
+        jlo = s
+        jhi = s
+        for j in range(s + 1, e):
+            a = _pseudo_angle(xy[j, 0] - px, xy[j, 1] - py)
+            d = a - prev
+            if d > 2.0:
+                d -= 4.0
+            elif d <= -2.0:
+                d += 4.0
+            acc += d
+            if acc < lo:
+                lo = acc
+                jlo = j
+            if acc > hi:
+                hi = acc
+                jhi = j
+            prev = a
+        t0 = math.atan2(xy[s, 1] - py, xy[s, 0] - px)
+        for k in range(2):
+            j = jlo if k == 0 else jhi
+            D = lo if k == 0 else hi
+            delta = math.atan2(xy[j, 1] - py, xy[j, 0] - px) - t0
+            # the true turn is delta plus whole turns; the walk's pseudo turn D (in quarter
+            # turns) is within 0.06 of a quarter turn of it
+            delta += _TWO_PI * round((0.5 * math.pi * D - delta) / _TWO_PI)
+            out[i, k] = t0 + delta
+    return out
+
+
+@numba.njit(cache=True)
+def _convex_flags(xy, offsets, rtol):
+    """True for each closed ring whose turns all have the same sign (up to ``rtol``)."""
+    n = offsets.shape[0] - 1
+    out = np.empty(n, dtype=np.bool_)
+    for i in range(n):
+        s = offsets[i]
+        m = offsets[i + 1] - 1 - s  # number of distinct vertices
+        pos = False
+        neg = False
+        for j in range(m):
+            a = s + j
+            b = s + (j + 1) % m
+            c = s + (j + 2) % m
+            e1x = xy[b, 0] - xy[a, 0]
+            e1y = xy[b, 1] - xy[a, 1]
+            e2x = xy[c, 0] - xy[b, 0]
+            e2y = xy[c, 1] - xy[b, 1]
+            cr = e1x * e2y - e1y * e2x
+            # |cr| > rtol |e1| |e2|, squared (no square roots)
+            if cr * cr > rtol * rtol * (e1x * e1x + e1y * e1y) * (e2x * e2x + e2y * e2y):
+                if cr > 0.0:
+                    pos = True
+                else:
+                    neg = True
+        out[i] = not (pos and neg)
+    return out
+
+
+@numba.njit(cache=True)
+def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
+    """True for each closed ring that comes within ``w`` of the segment [a, b] (its polygon
+    meets the strip of half-width ``w`` about the segment, since a and b lie outside every
+    polygon): bounding-box test, then per edge an intersection test and the four end-point
+    distances."""
+    n = offsets.shape[0] - 1
+    out = np.zeros(n, dtype=np.bool_)
+    w2 = w * w
+    sx0 = min(ax, bx) - w
+    sx1 = max(ax, bx) + w
+    sy0 = min(ay, by) - w
+    sy1 = max(ay, by) + w
+    dx = bx - ax
+    dy = by - ay
+    for i in range(n):
+        s = offsets[i]
+        e = offsets[i + 1]
+        if (xy[s:e, 0].max() < sx0 or xy[s:e, 0].min() > sx1 or xy[s:e, 1].max() < sy0
+                or xy[s:e, 1].min() > sy1):
+            continue
+        for q in range(s, e - 1):
+            px = xy[q, 0]
+            py = xy[q, 1]
+            qx = xy[q + 1, 0]
+            qy = xy[q + 1, 1]
+            # proper or touching crossing of [p, q] and [a, b]
+            d1 = dx * (py - ay) - dy * (px - ax)
+            d2 = dx * (qy - ay) - dy * (qx - ax)
+            ex = qx - px
+            ey = qy - py
+            d3 = ex * (ay - py) - ey * (ax - px)
+            d4 = ex * (by - py) - ey * (bx - px)
+            if (dx != 0.0 or dy != 0.0) and ((d1 <= 0.0 <= d2) or (d2 <= 0.0 <= d1)) and (
+                    (d3 <= 0.0 <= d4) or (d4 <= 0.0 <= d3)):
+                out[i] = True
+                break
+            if (point_segment_d2(px, py, ax, ay, bx, by) <= w2
+                    or point_segment_d2(ax, ay, px, py, qx, qy) <= w2
+                    or point_segment_d2(bx, by, px, py, qx, qy) <= w2):
+                out[i] = True
+                break
+    return out
+
+
+@numba.njit(cache=True)
+def _rings_intersect(xy, offsets, A, B):
+    r"""For each pair ``(A[k], B[k])`` of closed rings bounding polygons without holes: whether
+    the polygons intersect (as shapely's ``intersects``: touching counts), conservatively.
+
+    Boundaries within :math:`10^{-12}` of the scale of each other count as meeting; otherwise
+    one polygon contains the other iff it contains one of its vertices.  Edges are taken in
+    chunks of 8 with bounding boxes, and only the chunk pairs whose boxes come that close are
+    compared edge by edge.  A pair reported True that GEOS would call disjoint is at most that
+    close: it only merges two clusters that did not need it."""
+    n = offsets.shape[0] - 1
+    CH = 8
+    nch = np.empty(n, dtype=np.int64)
+    coff = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        nch[i] = (offsets[i + 1] - offsets[i] - 1 + CH - 1) // CH
+        coff[i + 1] = coff[i] + nch[i]
+    cb = np.empty((coff[n], 4))
+    scale = 0.0
+    for i in range(n):
+        for c in range(nch[i]):
+            q0 = offsets[i] + c * CH
+            q1 = min(q0 + CH, offsets[i + 1] - 1)
+            x0 = math.inf
+            y0 = math.inf
+            x1 = -math.inf
+            y1 = -math.inf
+            for q in range(q0, q1 + 1):
+                x0 = min(x0, xy[q, 0])
+                y0 = min(y0, xy[q, 1])
+                x1 = max(x1, xy[q, 0])
+                y1 = max(y1, xy[q, 1])
+            cb[coff[i] + c, 0] = x0
+            cb[coff[i] + c, 1] = y0
+            cb[coff[i] + c, 2] = x1
+            cb[coff[i] + c, 3] = y1
+            scale = max(scale, abs(x0), abs(y0), abs(x1), abs(y1))
+    tol = 1e-12 * (1.0 + scale)
+    tol2 = tol * tol
+    out = np.zeros(A.shape[0], dtype=np.bool_)
+    for k in range(A.shape[0]):
+        i = A[k]
+        j = B[k]
+        hit = False
+        for ci in range(nch[i]):
+            bi = coff[i] + ci
+            for cj in range(nch[j]):
+                bj = coff[j] + cj
+                if (cb[bi, 0] > cb[bj, 2] + tol or cb[bj, 0] > cb[bi, 2] + tol
+                        or cb[bi, 1] > cb[bj, 3] + tol or cb[bj, 1] > cb[bi, 3] + tol):
+                    continue
+                p0 = offsets[i] + ci * CH
+                p1 = min(p0 + CH, offsets[i + 1] - 1)
+                r0 = offsets[j] + cj * CH
+                r1 = min(r0 + CH, offsets[j + 1] - 1)
+                for p in range(p0, p1):
+                    for r in range(r0, r1):
+                        if _seg_d2(xy[p, 0], xy[p, 1], xy[p + 1, 0], xy[p + 1, 1], xy[r, 0],
+                                   xy[r, 1], xy[r + 1, 0], xy[r + 1, 1]) <= tol2:
+                            hit = True
+                            break
+                    if hit:
+                        break
+                if hit:
+                    break
+            if hit:
+                break
+        if not hit:
+            si = offsets[i]
+            sj = offsets[j]
+            hit = (_inside_ring(xy[si, 0], xy[si, 1], xy, sj, offsets[j + 1])
+                   or _inside_ring(xy[sj, 0], xy[sj, 1], xy, si, offsets[i + 1]))
+        out[k] = hit
+    return out
+
+
+def _fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """The box's bounds and, per exclusion point, the fans' base radius (1.05 x the distance
+    to the farthest box corner)."""
+    b = np.asarray(box.bounds)
+    x0, y0, x1, y1 = b.tolist()
+    return b, [1.05 * max(math.hypot(cx - px, cy - py)
+                          for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
+               for px, py in X.tolist()]

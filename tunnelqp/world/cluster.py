@@ -1,0 +1,672 @@
+"""world.cluster (mechanical move)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numba
+import numpy as np
+import shapely
+
+from tunnelqp.errors import InvalidParameterError
+from tunnelqp.geometry.clip import _convex_clip, _convex_depth, _ring_kernel
+from tunnelqp.geometry.hull import _hull_rings
+from tunnelqp.geometry.points import _point
+from tunnelqp.geometry.predicates import _segment_distances_nb
+from tunnelqp.geometry.ringops import (
+    _angle_extents,
+    _convex_flags,
+    _fan_radii,
+    _rings_intersect,
+    _rings_near_segment,
+)
+from tunnelqp.geometry.rings import _as_polygon_array, _filled, _parts, _ring_arrays
+from tunnelqp.world.centre import ClearanceData, select_centre
+from tunnelqp.world.envelope import _clean_star, _parts_star_union, _star_union
+from tunnelqp.world.fallback import fallback_star_world
+from tunnelqp.world.side import SIDE_HYSTERESIS, _line_side, _side_detours
+from tunnelqp.world.starhull import _SQRT3, _TRIANGLE_FILL, kernel_triangle
+from tunnelqp.world.types import StarObstacle, StarWorld
+
+
+@numba.njit(cache=True)
+def _scene_kernels(xy, offsets, r0x, r0y, rgx, rgy):
+    """Per-scene arrays in one call: convexity flags of the rings (:func:`_convex_flags`,
+    rtol 1e-12), their angular extents seen from r0 and from rg (:func:`_angle_extents`,
+    shape (2, n, 2)) and the bounds (xmin, ymin, xmax, ymax) of all vertices."""
+    n = offsets.shape[0] - 1
+    ext = np.empty((2, n, 2))
+    ext[0] = _angle_extents(xy, offsets, r0x, r0y)
+    ext[1] = _angle_extents(xy, offsets, rgx, rgy)
+    bnd = np.empty(4)
+    bnd[0] = xy[:, 0].min()
+    bnd[1] = xy[:, 1].min()
+    bnd[2] = xy[:, 0].max()
+    bnd[3] = xy[:, 1].max()
+    return _convex_flags(xy, offsets, 1e-12), ext, bnd
+
+
+@numba.njit(cache=True)
+def _component_labels(n, a, b):
+    """Union-find with path halving: label (smallest member) of each node's component."""
+    parent = np.arange(n)
+    for k in range(a.shape[0]):
+        x = a[k]
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        y = b[k]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x < y:
+            parent[y] = x
+        elif y < x:
+            parent[x] = y
+    for i in range(n):
+        x = i
+        while parent[x] != x:
+            x = parent[x]
+        parent[i] = x
+    return parent
+
+
+def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
+                        rings: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Pairs (2, m) of distinct indices ``i < j`` whose polygons (no holes) intersect; with
+    ``fresh`` (boolean mask) only the pairs with at least one fresh member.
+
+    Bounding-box candidates from an STRtree, then :func:`_rings_intersect` over the candidate
+    pairs (the pairs of ``tree.query(geoms, predicate="intersects")``, plus pairs whose
+    boundaries come within 1e-12 of the scale).  ``rings``: the polygons' exterior rings
+    (:func:`_ring_arrays`) when the caller has them."""
+    a, b = shapely.STRtree(geoms).query(geoms)
+    keep = a < b
+    if fresh is not None:
+        keep &= fresh[a] | fresh[b]
+    a, b = a[keep], b[keep]
+    if len(a) == 0:
+        return np.stack([a, b])
+    if rings is None:
+        rings = _ring_arrays(geoms)
+    hit = _rings_intersect(rings[0], rings[1], a, b)
+    return np.stack([a[hit], b[hit]])
+
+
+def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
+    """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
+    labels = _component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
+                               np.ascontiguousarray(pairs[1], dtype=np.int64))
+    comps: dict[int, list[int]] = {}  # label = smallest member: insertion order is sorted
+    for i, lab in enumerate(labels.tolist()):
+        comps.setdefault(lab, []).append(i)
+    return list(comps.values())
+
+
+class _Failure(Exception):
+    """Internal: the star world cannot be completed; carries the fallback reason."""
+
+
+@dataclass
+class _Scene:
+    polys: np.ndarray  # filled CCW polygons, one per part
+    owner: np.ndarray  # input index of each part
+    xy: np.ndarray
+    offsets: np.ndarray
+    convex: np.ndarray
+    ext: np.ndarray  # (2, n, 2): angular extents of each part seen from r0 and from rg
+    box: shapely.Polygon
+    r0: np.ndarray
+    rg: np.ndarray
+    pts: np.ndarray  # shapely points r0, rg
+    seg: shapely.Geometry
+    epsilon: float
+    rng: np.random.Generator | None  # jitter source; None: default_rng(0), made on first use
+    prev_obs: list[tuple[set[int], np.ndarray]]  # previous world's (members, xr)
+    in_strip: np.ndarray | None = None  # per part: meets the strip (computed once, on demand)
+    bounds: np.ndarray | None = None  # per part: (xmin, ymin, xmax, ymax), on demand
+    kernels: dict = field(default_factory=dict)  # part -> kernel vertices (_ring_kernel)
+    X: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))  # rows r0, rg
+    distinct: bool = True  # r0 != rg
+    radii: tuple | None = None  # _fan_radii(box, X)
+    seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
+
+
+def _part_ring(scene: _Scene, i: int) -> np.ndarray:
+    """Closed CCW exterior ring of part ``i`` (a view into the scene's flat coordinates)."""
+    return scene.xy[scene.offsets[i]:scene.offsets[i + 1]]
+
+
+def _part_kernel(scene: _Scene, i: int) -> np.ndarray:
+    """Kernel vertices of part ``i`` (:func:`_ring_kernel` of its ring), computed once."""
+    kv = scene.kernels.get(i)
+    if kv is None:
+        kv = scene.kernels[i] = _ring_kernel(_part_ring(scene, i))
+    return kv
+
+
+def _members(scene: _Scene, C: list[int]) -> tuple[int, ...]:
+    return tuple(sorted({int(o) for o in scene.owner[C]}))
+
+
+#: Radius, as a fraction of the kernel-triangle side epsilon, of the disc about rg that the
+#: kernel search keeps out of the star hull as well (our addition; the exact admissible kernel
+#: only keeps the point out, which can leave rg a centimetre from the hull and the robot
+#: stalled beside its goal); dropped for a cluster that has no centre otherwise.
+EXCLUSION_MARGIN = 1.0 / 3.0
+
+
+def _previous_side(scene: _Scene, C: list[int]) -> int:
+    """Side of l(r0, rg) of the previous reference point of the same cluster: the previous star
+    obstacle sharing the most members with ``C`` (ties: the smallest symmetric difference)."""
+    if not scene.prev_obs:
+        return 0
+    mem = set(_members(scene, C))
+    best, key = None, (0, 0)
+    for m, xr in scene.prev_obs:
+        k = (len(mem & m), -len(mem ^ m))
+        if k[0] > 0 and (best is None or k > key):
+            best, key = xr, k
+    return 0 if best is None else _line_side(scene.r0, scene.rg, best)
+
+
+def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
+    r"""Side of l(r0, rg) on which the cluster's reference point should lie (0: no preference).
+
+    The guiding field leads a path from :math:`r^0` around a star obstacle on the side of
+    :math:`l(r^0, r^g)` *opposite* to :math:`x_r`.  When the convex hull of the cluster meets
+    the segment :math:`[r^0, r^g]`, the detour on each side is estimated by
+    :func:`_side_detours` and :math:`x_r` is put on the side opposite to the shorter one.
+    Hysteresis: the side of the previous step's reference point of the same cluster is kept
+    unless the other detour is shorter by more than :data:`SIDE_HYSTERESIS`.
+    """
+    if not scene.distinct:
+        return 0
+    meets, d_left, d_right = _side_detours(sub_xy, scene.r0, scene.rg)
+    if not meets:
+        return 0
+    want = -1 if d_left <= d_right else 1  # xr opposite to the shorter detour
+    prev = _previous_side(scene, C)
+    if prev != 0 and prev != want:
+        d_kept = d_right if prev > 0 else d_left  # path around the side opposite prev
+        d_other = d_left if prev > 0 else d_right
+        if d_other >= (1.0 - SIDE_HYSTERESIS) * d_kept:
+            want = prev
+    return want
+
+
+def _half_plane(scene: _Scene, side: int) -> np.ndarray:
+    """The half-plane on ``side`` of l(r0, rg) minus the strip of half-width 0.1 epsilon around
+    the line, as ``(qx, qy, nx, ny)``: the points p with ``n . (p - q) >= 0``."""
+    d = scene.rg - scene.r0
+    d = d / np.hypot(*d)
+    n = side * np.array([-d[1], d[0]])
+    q = scene.r0 + 0.1 * scene.epsilon * n
+    return np.array([q[0], q[1], n[0], n[1]])
+
+
+def _inherited_centre(scene: _Scene, C: list[int], side: int) -> np.ndarray | None:
+    """For a cluster without a previous centre of its own (a merge of previous clusters): the
+    previous reference point of the largest previous cluster contained in it (most members,
+    ties: the largest total area of the members), on the side the side rule asks for; None if
+    there is none.  Searching near it keeps the world continuous when clusters merge."""
+    if not scene.prev_obs:
+        return None
+    mem = set(_members(scene, C))
+    best, key = None, None
+    for m, xr in scene.prev_obs:
+        if not m or not m <= mem:
+            continue
+        if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+            continue
+        if key is None or len(m) >= key[0]:
+            area = float(shapely.area(scene.polys[[i for i in C if scene.owner[i] in m]]).sum())
+            k = (len(m), area)
+            if key is None or k > key:
+                best, key = xr, k
+    return best
+
+
+def _jitter_angle(scene: _Scene) -> float:
+    """A uniform angle for moving a reference point off l(r0, rg) (rare; the generator is made
+    on first use, ~20 us)."""
+    if scene.rng is None:
+        scene.rng = np.random.default_rng(0)
+    return float(scene.rng.uniform(0, 2 * math.pi))
+
+
+@numba.njit(cache=True)
+def _kernel_centre(kxy, koff, px, py, has_prev, d_full):
+    r"""Centre in the common kernel :math:`\bigcap_i \ker O_i` (the convex polygons of
+    :func:`_convex_clip`) by the rules of :func:`_common_kernel_star`.
+
+    Returns (code, x, y): code 1 = the previous centre ``p`` (``has_prev``), at distance
+    >= ``d_full`` from the common kernel's boundary; 2 = the common kernel's area centroid, at
+    distance >= ``d_full / 4``; 0 = neither (or the common kernel is empty).
+    """
+    V = _convex_clip(kxy, koff)
+    k = V.shape[0]
+    if k < 3:
+        return 0, 0.0, 0.0
+    if has_prev and _convex_depth(V, px, py) >= d_full:
+        return 1, px, py
+    # area centroid (shoelace about the first vertex)
+    x0 = V[0, 0]
+    y0 = V[0, 1]
+    a2 = 0.0
+    sx = 0.0
+    sy = 0.0
+    for q in range(1, k - 1):
+        ux = V[q, 0] - x0
+        uy = V[q, 1] - y0
+        vx = V[q + 1, 0] - x0
+        vy = V[q + 1, 1] - y0
+        c = ux * vy - uy * vx
+        a2 += c
+        sx += c * (ux + vx)
+        sy += c * (uy + vy)
+    if not a2 > 0.0:
+        return 0, 0.0, 0.0
+    cx = x0 + sx / (3.0 * a2)
+    cy = y0 + sy / (3.0 * a2)
+    d = _convex_depth(V, cx, cy)
+    if d > 0.0 and d >= 0.25 * d_full:
+        return 2, cx, cy
+    return 0, 0.0, 0.0
+
+
+def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
+                        ) -> tuple[shapely.Polygon, np.ndarray] | None:
+    r"""Shortcut: the cluster's union itself, with :math:`x_r` in the common kernel of its
+    parts; None when it does not apply (then the general path runs).
+
+    If the kernel triangle :math:`K` lies in :math:`\bigcap_{i\in C}\ker O_i` then
+    :math:`SH_K(\bigcup_C O_i) = \bigcup_C SH_K(O_i) = \bigcup_C O_i`, which contains neither
+    :math:`r^0` nor :math:`r^g`: every such point is admissible, no admissible kernel or star
+    hull is computed, and the star obstacle is the smallest possible.  Applies when no part
+    meets the strip around :math:`l(r^0, r^g)` and the centre lies on the side the side rule
+    asks for.  Centre: the previous one when it still has room for the full triangle, else the
+    common kernel's centroid, which must leave room for a quarter of it (as
+    :func:`_select_centre` accepts).  Convex parts are their own kernels; others by
+    :func:`_ring_kernel`.
+
+    No polygon overlay on the usual path: the common kernel is an intersection of convex
+    polygons (:func:`_convex_clip`), its centroid and boundary distance are computed in
+    :func:`_kernel_centre`, and the union of parts that are all strictly starshaped w.r.t.
+    :math:`x_r` is their radial envelope (:func:`_parts_star_union`).  GEOS ``union_all`` is
+    used only when that check fails.
+    """
+    if scene.in_strip is None:  # one test for all parts, reused by every cluster
+        scene.in_strip = _rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
+    if scene.in_strip[C].any():
+        return None
+    kvs = []
+    for i in C:
+        if scene.convex[i]:
+            kvs.append(_part_ring(scene, i))
+        else:
+            kv = _part_kernel(scene, i)
+            if len(kv) < 3:
+                return None
+            kvs.append(kv)
+    if len(kvs) == 1:
+        kxy = kvs[0]
+        koff = np.array([0, len(kxy)], dtype=np.int64)
+    else:
+        kxy = np.concatenate(kvs)
+        koff = np.zeros(len(kvs) + 1, dtype=np.int64)
+        np.cumsum([len(kv) for kv in kvs], out=koff[1:])
+    d_full = scene.epsilon / (_TRIANGLE_FILL * _SQRT3)
+    has_prev = prev_xr is not None
+    px, py = (float(prev_xr[0]), float(prev_xr[1])) if has_prev else (0.0, 0.0)
+    code, cx, cy = _kernel_centre(kxy, koff, px, py, has_prev, d_full)
+    if code == 0:
+        return None
+    xr = np.asarray(prev_xr, dtype=float) if code == 1 else np.array([cx, cy])
+    if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+        return None
+    code, ring = _parts_star_union(scene.xy, scene.offsets, np.asarray(C, dtype=np.int64),
+                                   float(xr[0]), float(xr[1]), scene.X)
+    if len(C) == 1:  # the part is a filled CCW polygon, strictly starshaped w.r.t. xr
+        return (scene.polys[C[0]], xr) if code == 1 else None
+    if code == 1:  # = the union, built the cheapest way (CCW, closed, no holes)
+        return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
+                                         (np.array([0, len(ring)]), np.array([0, 1])))[0], xr
+    if code == 3:  # the union meets r0 or rg
+        return None
+    star = _clean_star(shapely.union_all(scene.polys[C]), xr)
+    # starshaped w.r.t. xr, so without holes; r0/rg tested anyway (holes are filled above)
+    if star is None or shapely.intersects(star, scene.pts).any():
+        return None
+    return star, xr
+
+
+def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
+    """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
+    Cs = np.asarray(C)
+    sub_off = np.zeros(len(Cs) + 1, dtype=np.int64)
+    np.cumsum(scene.offsets[Cs + 1] - scene.offsets[Cs], out=sub_off[1:])
+    sub_xy = (_part_ring(scene, C[0]) if len(C) == 1 else
+              np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C]))
+    side = _preferred_side(scene, C, sub_xy)
+    quick = _common_kernel_star(scene, C, side, prev_xr)
+    if quick is not None:
+        return quick
+    kv = None
+    single_nonconvex = len(C) == 1 and not scene.convex[C[0]]
+    if single_nonconvex:
+        kv = _part_kernel(scene, C[0])  # = polygon_kernel(scene.polys[C[0]]) (filled, CCW)
+        if len(kv) < 3:
+            kv = None
+    ext = np.ascontiguousarray(scene.ext[:, Cs])
+    hp = _half_plane(scene, side) if side != 0 else None
+    if prev_xr is None and len(C) > 1:
+        prev_xr = _inherited_centre(scene, C, side)
+    got = None
+    # first with the exclusion margin, then (when that leaves no centre with room for a
+    # quarter of the kernel triangle) with the exact admissible kernel
+    for margin in (EXCLUSION_MARGIN * scene.epsilon, 0.0):
+        data = ClearanceData.build(ext, scene.X, scene.radii[0], hp, scene.seg5, kv, sub_xy,
+                                   sub_off, margin)
+        if data is None:
+            continue
+        res = select_centre(
+            data, side=side, has_kernel=kv is not None, prev_xr=prev_xr, epsilon=scene.epsilon,
+            # the centroid shortcut only for clusters off the way from r0 to rg: where the side
+            # rule applies, the centre decides which way the path goes round and the search
+            # places it better (with the shortcut the corridor robot arrived 1 s later)
+            member_shortcut=prev_xr is None and side == 0 and not single_nonconvex,
+            on_segment=lambda c, d: _segment_distances_nb(
+                c.reshape(1, 2), *scene.seg5[:4].tolist())[0] <= 1e-9 * (1.0 + d),
+            jitter=lambda: _jitter_angle(scene))
+        if res is not None and (got is None or res[1] > got[1]):
+            got = res
+        if got is not None and got[1] >= 0.25 * scene.epsilon / (_TRIANGLE_FILL * _SQRT3):
+            break
+    if got is None:
+        raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
+    xr, d = got
+    K = kernel_triangle(xr, d, scene.epsilon)
+    star = _star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
+    if star is None:
+        raise _Failure(f"star hull of cluster {list(_members(scene, C))} is numerically degenerate")
+    if shapely.intersects(star, scene.pts).any():
+        raise _Failure(f"star hull of cluster {list(_members(scene, C))} contains r0 or rg")
+    return star, xr
+
+
+def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, np.ndarray] | None:
+    """The previous step's star obstacle ``entry = (polygon, xr)`` of the same cluster (same
+    member geometries) if it is still valid for the current r0, rg, else None.
+
+    Valid: r0 and rg outside the polygon (the polygon is :math:`SH_K` of the members, so this is
+    the kernel triangle still lying in the admissible kernel), ``xr`` outside the strip around
+    l(r0, rg), and ``xr`` on the side of l(r0, rg) that :func:`_preferred_side` asks for.
+    """
+    star, xr = entry
+    if shapely.intersects(star, scene.pts).any():
+        return None
+    if shapely.distance(scene.seg, shapely.Point(xr)) <= 0.1 * scene.epsilon:
+        return None
+    if scene.distinct:
+        sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C])
+        side = _preferred_side(scene, C, sub_xy)
+        if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+            return None
+    return star, xr
+
+
+def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None = None
+               ) -> tuple[list, list[bool]]:
+    """Convexification (Algorithm 1, lines 9-11) of disjoint star polygons ``polys_out``
+    against the current (updated) polygons and the points ``pts`` (r0, rg); ``convex`` marks
+    polygons known to be convex already (their hull is not computed)."""
+    polys_out = list(polys_out)
+    convexified = [False] * len(polys_out)
+    sp = np.array(polys_out, dtype=object)
+    # bounding boxes are invariant under convexification; one star obstacle meets no other
+    tree = shapely.STRtree(sp) if len(sp) > 1 else None
+    todo = np.flatnonzero(~np.asarray(convex, dtype=bool)) if convex is not None else \
+        np.arange(len(sp))
+    if len(todo) == 0:
+        return polys_out, convexified
+    # all hulls in one kernel (GEOS's vertices and start); GEOS only for degenerate rings
+    hxy, hoff, hok = _hull_rings(*_ring_arrays(sp[todo]))
+    hulls = np.empty(len(sp), dtype=object)
+    hulls[todo] = shapely.from_ragged_array(shapely.GeometryType.POLYGON, hxy,
+                                            (hoff, np.arange(len(hoff), dtype=np.int64)))
+    if not hok.all():
+        bad = todo[~hok]
+        hulls[bad] = shapely.orient_polygons(shapely.convex_hull(sp[bad]))
+    h_area = np.zeros(len(sp))
+    h_area[todo] = shapely.area(hulls[todo])
+    p_area = shapely.area(sp)
+    for k in todo.tolist():
+        H = hulls[k]
+        if h_area[k] <= p_area[k] * (1 + 1e-12):
+            continue
+        if shapely.intersects(H, pts).any():
+            continue
+        if tree is not None:
+            cand = tree.query(H)
+            cand = cand[cand != k]
+            if len(cand):
+                shapely.prepare(H)  # worth it only for polygon tests
+                if shapely.intersects(H, sp[cand]).any():
+                    continue
+        polys_out[k] = H
+        sp[k] = H
+        convexified[k] = True
+    return polys_out, convexified
+
+
+def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: bool = True,
+                        previous: StarWorld | None = None, budget: float = 0.02,
+                        rng: np.random.Generator | None = None, rho: float = 0.0,
+                        owners: Sequence[int] | None = None, _validated: bool = False,
+                        _keys: Sequence | None = None) -> StarWorld:
+    r"""Disjoint star world containing ``polygons`` with ``r0`` and ``rg`` free (star-worlds
+    algorithm, Dahlin & Karayiannidis 2022, Algorithm 2; convexification of Algorithm 1).
+
+    1. Clusters start as the connected components of the intersection graph (STRtree).
+    2. For every changed cluster :math:`C`: admissible kernel
+       :math:`AK_C = \mathrm{box}\setminus\bigcup_{i\in C,\,x\in\{r^0,r^g\}} C_x(O_i)`
+       (empty: failure); kernel centre (:func:`tunnelqp.centre.select_centre`: clearance
+       functions and branch and bound in numba, no overlay) of largest clearance in, in order
+       of preference, :math:`AK_C\cap\ker O_i` (single non-convex obstacle), the largest piece
+       :math:`AK_C\cap O_i`, :math:`AK_C`, each minus a strip around :math:`l(r^0,r^g)`; the
+       previous centre of the same cluster (same members) is kept when it still fits, else
+       the admissible point nearest it with room for the full triangle; a cluster that merges
+       previous clusters starts from the centre of the largest of them on the preferred side
+       (our addition: the world stays continuous when clusters merge); the disc of radius
+       :data:`EXCLUSION_MARGIN` :math:`\varepsilon` about :math:`r^g` is kept out of the hull
+       when possible (our addition); kernel triangle :math:`K` with side
+       :math:`\min(\varepsilon, 0.9\sqrt3 d)`; star obstacle :math:`SH_K(\bigcup_C O_i)` with
+       reference point :math:`x_r` = the triangle's centre (interior of the kernel: strictly
+       starshaped).
+       **Side rule (our addition to the paper's algorithm).**  The guiding field leads a path
+       from :math:`r^0` around a star obstacle on the side of :math:`l(r^0, r^g)` opposite to
+       :math:`x_r`, so the side of :math:`x_r` decides the route.  When the convex hull
+       :math:`H` of a cluster meets the segment :math:`[r^0, r^g]` (or contains :math:`r^0`),
+       the detour on each side :math:`s` is estimated as
+       :math:`\mathrm{per}(\mathrm{conv}(\{r^0,r^g\}\cup(H\cap\Pi_s)))-\lVert r^g-r^0\rVert`
+       and the centre is first searched in the above sets intersected with the half-plane
+       *opposite* to the shorter detour (minus the strip); only if that is empty, on either side.
+       Hysteresis: the side of the previous step's :math:`x_r` of the same cluster (most shared
+       members) is kept unless the other detour is shorter by more than
+       :data:`SIDE_HYSTERESIS` (15 %); and when the previous centre (same members) no longer
+       fits, the admissible point nearest to it with room for the full triangle is taken, so the
+       world does not jump.
+    3. Clusters whose star obstacles intersect are merged (STRtree + union-find); repeat until
+       none intersect (at most n - 1 merges).
+    4. Convexification: each star obstacle is replaced by its convex hull when the hull contains
+       neither :math:`r^0` nor :math:`r^g` and meets no other (current, updated) star obstacle.
+
+    On failure (no admissible kernel, degenerate hull) or when ``budget`` seconds are exceeded
+    the result is :func:`fallback_star_world` with ``status == "fallback"`` and the reason.
+
+    Reuse across steps: every cluster star obstacle computed here is stored in
+    ``cluster_cache`` under the sorted keys of its member parts (WKB of the input polygon, or
+    the key ``modify_workspace`` passes, and the part number).  With ``previous``, a cluster
+    whose key is in ``previous.cluster_cache`` (same members, same member geometries, hence same
+    rho) keeps that star obstacle without computing its admissible kernel or star hull when it
+    is still valid: :math:`r^0, r^g\notin SH_K` (equivalently, :math:`K` is still inside the
+    admissible kernel, since :math:`x\in SH_K(O)` iff some :math:`k\in\mathrm{conv}K` has
+    :math:`x\in SH_{\{k\}}(O)`), :math:`x_r` is off the strip around :math:`l(r^0, r^g)`,
+    and :math:`x_r` is on the side the side rule asks for.  Clusters computed before a budget
+    overrun are cached as well, so a fallback step still makes progress for the next one.
+
+    Parameters
+    ----------
+    polygons : sequence of shapely.Polygon or MultiPolygon
+        The (rho-dilated) obstacles :math:`O^\rho`; not modified.
+    r0, rg : array_like, shape (2,)
+        Exclusion points, outside every polygon.
+    epsilon : float
+        Kernel-triangle side :math:`\varepsilon_K`.
+    make_convex : bool
+        Apply the convexification step.
+    previous : StarWorld, optional
+        Previous star world; its reference points are reused for clusters with the same members.
+    budget : float
+        Time budget in seconds.
+    rng : numpy.random.Generator, optional
+        Source of the (rare) jitter; default ``default_rng(0)``: deterministic.
+    rho : float
+        Recorded in the result.
+    owners : sequence of int, optional
+        Input index of each polygon, for ``members`` (default: its position).
+
+    Returns
+    -------
+    StarWorld
+        ``status`` ``"complete"`` or ``"fallback"``; ``timings`` has ``starify`` and ``convexify``.
+    """
+    t0 = time.perf_counter()
+    if not (math.isfinite(epsilon) and epsilon > 0):
+        raise InvalidParameterError(f"epsilon must be finite and > 0, got {epsilon!r}")
+    if not (budget > 0):
+        raise InvalidParameterError(f"budget must be > 0 seconds, got {budget!r}")
+    if _validated:
+        arr = np.asarray(polygons, dtype=object)
+    else:
+        arr = _as_polygon_array(polygons)
+    r0 = _point(r0, "r0")
+    rg = _point(rg, "rg")
+    own_in = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
+    if len(arr) == 0:
+        return StarWorld((), float(rho), r0, rg, "complete", "", (),
+                         {"starify": time.perf_counter() - t0, "convexify": 0.0})
+    parts, pidx = _parts(arr)
+    no_holes = not shapely.get_num_interior_rings(parts).any()
+    polys = shapely.orient_polygons(parts) if no_holes else _filled(parts)
+    pts = shapely.points([r0, rg])
+    # the filled parts contain the parts: test those first, the parts only when one is hit
+    enclosed = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
+    hit = (enclosed if no_holes or not enclosed.any()
+           else shapely.intersects(parts[:, None], pts[None, :]).any(axis=1))
+    if hit.any():
+        i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
+        raise InvalidParameterError(f"r0 or rg lies inside obstacle {i}")
+    xy, off = _ring_arrays(polys)
+    r0x, r0y, rgx, rgy = float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1])
+    convex, ext_r, bnd = _scene_kernels(xy, off, r0x, r0y, rgx, rgy)
+    lo_x, lo_y = min(bnd[0], r0x, rgx), min(bnd[1], r0y, rgy)
+    hi_x, hi_y = max(bnd[2], r0x, rgx), max(bnd[3], r0y, rgy)
+    ext = max(hi_x - lo_x, hi_y - lo_y) + 1.0
+    box = shapely.box(lo_x - 2 * ext, lo_y - 2 * ext, hi_x + 2 * ext, hi_y + 2 * ext)
+    distinct = r0x != rgx or r0y != rgy
+    X = np.stack([r0, rg])
+    seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
+    scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
+                   pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
+    scene.radii = _fan_radii(box, scene.X)
+    scene.seg5 = np.array([r0x, r0y, rgx, rgy, 0.1 * epsilon])
+    prev_xr: dict[tuple[int, ...], np.ndarray] = {}
+    if previous is not None:
+        for o in previous.obstacles:
+            prev_xr.setdefault(tuple(o.members), np.asarray(o.xr, dtype=float))
+            scene.prev_obs.append((set(o.members), np.asarray(o.xr, dtype=float)))
+
+    keys = list(shapely.to_wkb(arr)) if _keys is None else list(_keys)
+    if len(keys) != len(arr):
+        raise InvalidParameterError(f"{len(keys)} keys for {len(arr)} polygons")
+    part_no = np.arange(len(pidx)) - np.searchsorted(pidx, pidx)
+    pkeys = [(keys[i], int(j)) for i, j in zip(pidx.tolist(), part_no.tolist(), strict=True)]
+    cache_in = previous.cluster_cache if previous is not None else {}
+    cache_out: dict = {}
+
+    def fallback(reason: str) -> StarWorld:
+        fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in)
+        return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0},
+                       cluster_cache=cache_out)
+
+    if enclosed.any():
+        i = int(own_in[pidx[np.flatnonzero(enclosed)[0]]])
+        return fallback(f"no admissible kernel for cluster [{i}]: it encloses r0 or rg")
+    clusters = _groups(len(polys), _intersecting_pairs(polys, rings=(xy, off)))
+    stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
+    try:
+        while True:
+            # star obstacles computed in this round; the others were kept unchanged from the
+            # previous round, where every pair of them was tested (disjoint)
+            fresh = np.array([st is None for st in stars], dtype=bool)
+            for k, C in enumerate(clusters):
+                if stars[k] is None:
+                    ck = tuple(sorted(pkeys[i] for i in C))
+                    hit = cache_in.get(ck)
+                    st = None if hit is None else _cached_star(scene, C, hit)
+                    if st is None:
+                        st = _starify_cluster(scene, C, prev_xr.get(_members(scene, C)))
+                    stars[k] = st
+                    cache_out[ck] = st
+                    if time.perf_counter() - t0 > budget:
+                        return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
+                                        "cluster-and-starify")
+            if len(stars) == 1:  # one star obstacle: nothing to merge
+                break
+            sp = np.array([s[0] for s in stars], dtype=object)
+            pairs = _intersecting_pairs(sp, fresh)
+            if pairs.shape[1] == 0:
+                break
+            groups = _groups(len(clusters), pairs)
+            new_clusters, new_stars = [], []
+            for g in groups:
+                new_clusters.append(sorted(i for k in g for i in clusters[k]))
+                new_stars.append(stars[g[0]] if len(g) == 1 else None)
+            clusters, stars = new_clusters, new_stars
+    except _Failure as exc:
+        return fallback(str(exc))
+    t1 = time.perf_counter()
+    polys_out = [s[0] for s in stars]
+    convexified = [False] * len(polys_out)
+    if make_convex:
+        # a one-part convex cluster kept as its own star obstacle is convex already
+        known = [len(C) == 1 and bool(scene.convex[C[0]]) and P is scene.polys[C[0]]
+                 for P, C in zip(polys_out, clusters, strict=True)]
+        polys_out, convexified = _convexify(polys_out, pts, known)
+    obstacles = tuple(
+        StarObstacle(P, s[1], _members(scene, C), cv)
+        for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
+    t2 = time.perf_counter()
+    reason = _on_segment_reason(obstacles, r0, rg)
+    return StarWorld(obstacles, float(rho), r0, rg, "complete", reason, tuple(arr),
+                     {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
+
+
+def _on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:
+    """Say so when a reference point lies on the segment l(r0, rg) (the centre search's last
+    resort allows it): the star world is still valid and disjoint, but the field's convergence
+    condition (no x_r on l(r0, rg)) does not hold."""
+    if not obstacles:
+        return ""
+    d = _segment_distances_nb(np.array([o.xr for o in obstacles], dtype=float),
+                              float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1]))
+    on = np.flatnonzero(d <= 1e-9 * max(1.0, abs(float(r0[0])), abs(float(r0[1]))))
+    if on.size == 0:
+        return ""
+    return (f"reference point of obstacle(s) {on.tolist()} on l(r0, rg): convergence to rg "
+            f"is not guaranteed")

@@ -1,0 +1,340 @@
+"""world.envelope (mechanical move)."""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+import shapely
+
+from tunnelqp.geometry.predicates import _pseudo_angle, _ray_hit, _same_point, radial_ring_ok
+from tunnelqp.world.starhull import (
+    _hull_pieces,
+    _largest_polygon,
+    _star_hull_rings,
+    is_strictly_starshaped,
+)
+
+
+@numba.njit(cache=True)
+def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
+    r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
+    ``tA``/``tB``, given as :func:`_pseudo_angle` values, not closed): the boundary of
+    :math:`A\cup B`, written into ``out[w:]`` with angles ``tout[w:]``; returns the new write
+    position.
+
+    At each breakpoint (a vertex of either polygon) the farther of the two is kept; a vertex of
+    the nearer one is dropped (it lies inside); when the farther one changes between two
+    breakpoints, the crossing of the two current edges is inserted.  Exact for polygons.
+    """
+    na = A.shape[0]
+    nb = B.shape[0]
+    i = 0
+    j = 0
+    w0 = w
+    prev_s = 0
+    first_s = 0
+    ia_prev = na - 1
+    ib_prev = nb - 1
+    started = False
+    for _ in range(na + nb + 1):
+        if i < na and (j >= nb or tA[i] <= tB[j]):
+            th = tA[i]
+            fromA = True
+        elif j < nb:
+            th = tB[j]
+            fromA = False
+        else:  # wrap-around interval: compare at the first breakpoint again
+            th = 1e300
+            fromA = True
+        if th < 1e300:
+            if fromA:  # ray direction: towards the breakpoint vertex (unnormalised)
+                ux = A[i, 0] - cx
+                uy = A[i, 1] - cy
+            else:
+                ux = B[j, 0] - cx
+                uy = B[j, 1] - cy
+            if fromA:
+                pax = A[i, 0]
+                pay = A[i, 1]
+                pbx, pby = _ray_hit(cx, cy, ux, uy, B[(j - 1) % nb, 0], B[(j - 1) % nb, 1],
+                                    B[j % nb, 0], B[j % nb, 1])
+            else:
+                pbx = B[j, 0]
+                pby = B[j, 1]
+                pax, pay = _ray_hit(cx, cy, ux, uy, A[(i - 1) % na, 0], A[(i - 1) % na, 1],
+                                    A[i % na, 0], A[i % na, 1])
+            # radii compared squared: ra - rb > 1e-12 (ra + rb) iff
+            # ra^2 - rb^2 > 1e-12 (ra + rb)^2 = 1e-12 (ra^2 + rb^2 + 2 sqrt(ra^2 rb^2))
+            ra2 = (pax - cx) * (pax - cx) + (pay - cy) * (pay - cy)
+            rb2 = (pbx - cx) * (pbx - cx) + (pby - cy) * (pby - cy)
+            tol = 1e-12 * (ra2 + rb2 + 2.0 * math.sqrt(ra2 * rb2))
+            s = 1 if ra2 - rb2 > tol else (-1 if rb2 - ra2 > tol else 0)
+        else:
+            s = first_s
+        if started and prev_s * s < 0:
+            # the farther polygon changes inside the interval: add the edges' crossing
+            a0x = A[ia_prev % na, 0]
+            a0y = A[ia_prev % na, 1]
+            a1x = A[(ia_prev + 1) % na, 0]
+            a1y = A[(ia_prev + 1) % na, 1]
+            b0x = B[ib_prev % nb, 0]
+            b0y = B[ib_prev % nb, 1]
+            b1x = B[(ib_prev + 1) % nb, 0]
+            b1y = B[(ib_prev + 1) % nb, 1]
+            dax = a1x - a0x
+            day = a1y - a0y
+            dbx = b1x - b0x
+            dby = b1y - b0y
+            den = dax * dby - day * dbx
+            if den != 0.0:
+                tt = ((b0x - a0x) * dby - (b0y - a0y) * dbx) / den
+                out[w, 0] = a0x + tt * dax
+                out[w, 1] = a0y + tt * day
+                tout[w] = _pseudo_angle(out[w, 0] - cx, out[w, 1] - cy)
+                w += 1
+        if th >= 1e300:
+            break
+        if not started:
+            first_s = s
+            started = True
+        # a vertex equal to the last one written (both polygons' copy of a shared vertex,
+        # e.g. a kernel point) is written once
+        if fromA:
+            if s >= 0 and not (w > w0 and _same_point(out[w - 1, 0], out[w - 1, 1],
+                                                      A[i, 0], A[i, 1])):
+                out[w, 0] = A[i, 0]
+                out[w, 1] = A[i, 1]
+                tout[w] = th
+                w += 1
+            ia_prev = i
+            i += 1
+        else:
+            if s <= 0 and not (w > w0 and _same_point(out[w - 1, 0], out[w - 1, 1],
+                                                      B[j, 0], B[j, 1])):
+                out[w, 0] = B[j, 0]
+                out[w, 1] = B[j, 1]
+                tout[w] = th
+                w += 1
+            ib_prev = j
+            j += 1
+        if s != 0:
+            prev_s = s
+    # the wrap-around crossing may have an angle below the first one: keep the run sorted
+    if w - w0 > 1 and tout[w - 1] < tout[w - 2]:
+        x = out[w - 1, 0]
+        y = out[w - 1, 1]
+        t = tout[w - 1]
+        k = w - 1
+        while k > w0 and tout[k - 1] > t:
+            out[k, 0] = out[k - 1, 0]
+            out[k, 1] = out[k - 1, 1]
+            tout[k] = tout[k - 1]
+            k -= 1
+        out[k, 0] = x
+        out[k, 1] = y
+        tout[k] = t
+    return w
+
+
+@numba.njit(cache=True)
+def _radial_envelope(xy, offsets, cx, cy):
+    r"""Boundary of the union of closed CCW convex rings that all contain ``c`` in their
+    interior, as one radial polygon about ``c`` (vertices (n, 2) by increasing angle, open).
+
+    Each ring is rotated to start at its smallest angle; the rings are then merged pairwise
+    (:func:`_merge_radial`) in a balanced tree: :math:`O(V\log n)` for V vertices, n rings.
+    """
+    n = offsets.shape[0] - 1
+    m_tot = 0
+    for r in range(n):
+        m_tot += offsets[r + 1] - offsets[r] - 1
+    cur = np.empty((m_tot, 2))
+    tcur = np.empty(m_tot)
+    coff = np.zeros(n + 1, dtype=np.int64)
+    w = 0
+    tring = np.empty(m_tot)
+    for r in range(n):
+        s = offsets[r]
+        m = offsets[r + 1] - s - 1
+        k0 = 0
+        tmin = 1e300
+        for q in range(m):  # one pseudo-angle per vertex
+            t = _pseudo_angle(xy[s + q, 0] - cx, xy[s + q, 1] - cy)
+            tring[q] = t
+            if t < tmin:
+                tmin = t
+                k0 = q
+        for q in range(m):
+            qq = (k0 + q) % m
+            cur[w, 0] = xy[s + qq, 0]
+            cur[w, 1] = xy[s + qq, 1]
+            tcur[w] = tring[qq]
+            w += 1
+        coff[r + 1] = w
+    cnt = n
+    while cnt > 1:
+        tot = coff[cnt]
+        nxt = np.empty((2 * tot + 2 * cnt, 2))
+        tnxt = np.empty(2 * tot + 2 * cnt)
+        noff = np.zeros((cnt + 1) // 2 + 1, dtype=np.int64)
+        w = 0
+        k = 0
+        for r in range(0, cnt - 1, 2):
+            a0 = coff[r]
+            a1 = coff[r + 1]
+            b1 = coff[r + 2]
+            w = _merge_radial(cur[a0:a1], tcur[a0:a1], cur[a1:b1], tcur[a1:b1], cx, cy,
+                              nxt, tnxt, w)
+            k += 1
+            noff[k] = w
+        if cnt % 2 == 1:
+            a0 = coff[cnt - 1]
+            a1 = coff[cnt]
+            for q in range(a0, a1):
+                nxt[w, 0] = cur[q, 0]
+                nxt[w, 1] = cur[q, 1]
+                tnxt[w] = tcur[q]
+                w += 1
+            k += 1
+            noff[k] = w
+        cur = nxt
+        tcur = tnxt
+        coff = noff
+        cnt = k
+    # drop near-duplicate consecutive vertices (crossings at breakpoints)
+    m = coff[1]
+    res = np.empty((m, 2))
+    k = 0
+    for q in range(m):
+        if k > 0 and abs(cur[q, 0] - res[k - 1, 0]) + abs(cur[q, 1] - res[k - 1, 1]) <= 1e-12 * (
+                1.0 + abs(cur[q, 0]) + abs(cur[q, 1])):
+            continue
+        res[k, 0] = cur[q, 0]
+        res[k, 1] = cur[q, 1]
+        k += 1
+    if k > 1 and abs(res[0, 0] - res[k - 1, 0]) + abs(res[0, 1] - res[k - 1, 1]) <= 1e-12 * (
+            1.0 + abs(res[0, 0]) + abs(res[0, 1])):
+        k -= 1
+    return res[:k].copy()
+
+
+def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
+                K: np.ndarray, xr: np.ndarray) -> shapely.Polygon | None:
+    r""":math:`SH_K(\bigcup_i P_i)` as a polygon strictly starshaped w.r.t. ``xr`` (None if
+    numerically degenerate).
+
+    Every piece :math:`\mathrm{conv}(K\cup e)` (all edges of non-convex members) or
+    :math:`\mathrm{conv}(K\cup P_i)` (convex members) contains :math:`\mathrm{conv}(K)\ni x_r`,
+    so their union is the upper envelope of their radial functions about :math:`x_r`, computed
+    exactly in :func:`_radial_envelope` (no polygon overlay).  If the result fails the
+    radial-graph check, GEOS ``union_all`` of the pieces is used instead.
+    """
+    ok, ring = _star_union_ring(xy, offsets, convex, np.ascontiguousarray(K, dtype=float),
+                                float(xr[0]), float(xr[1]))
+    if ok:  # = shapely.Polygon(ring), built the cheapest way
+        return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
+                                         (np.array([0, len(ring)]), np.array([0, 1])))[0]
+    if len(ring) >= 4:
+        star = shapely.Polygon(ring)
+        if is_strictly_starshaped(star, xr):
+            return star
+    pieces = _hull_pieces(polys, xy, offsets, convex, K)
+    g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
+    return _clean_star(g, xr)
+
+
+@numba.njit(cache=True)
+def _star_union_ring(xy, offsets, convex, K, cx, cy):
+    r"""The radial envelope about :math:`c = x_r` of the hull pieces of
+    :math:`SH_K(\bigcup_i P_i)` (:func:`_star_hull_rings` with all edges, then
+    :func:`_radial_envelope`) as a closed ring, and whether it passes the radial check
+    :func:`tunnelqp.field.radial_ring_ok` (then it is counter-clockwise and strictly
+    starshaped w.r.t. c).  One call for the whole cluster."""
+    ring_xy, roff = _star_hull_rings(xy, offsets, convex, K, True)
+    env = _radial_envelope(ring_xy, roff, cx, cy)
+    k = env.shape[0]
+    if k < 3:
+        return False, np.empty((0, 2))
+    ring = np.empty((k + 1, 2))
+    ring[:k] = env
+    ring[k] = env[0]
+    return radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0), ring
+
+
+def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
+    """Largest part, holes filled, repeated vertices removed, CCW; None unless strictly
+    starshaped w.r.t. ``xr`` (radial-graph check of :func:`is_strictly_starshaped`)."""
+    p = _largest_polygon(g)
+    if p.is_empty:
+        return None
+    p = shapely.remove_repeated_points(p, 0.0)
+    return p if is_strictly_starshaped(p, xr) else None
+
+
+@numba.njit(cache=True)
+def _meets_ring(ring, px, py):
+    """True when the point ``p`` lies inside or on the closed ring (even-odd crossings plus an
+    exact on-segment test)."""
+    inside = False
+    for q in range(ring.shape[0] - 1):
+        ax = ring[q, 0]
+        ay = ring[q, 1]
+        bx = ring[q + 1, 0]
+        by = ring[q + 1, 1]
+        cr = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+        if (cr == 0.0 and min(ax, bx) <= px <= max(ax, bx)
+                and min(ay, by) <= py <= max(ay, by)):
+            return True
+        if (ay > py) != (by > py):
+            xc = ax + (py - ay) * (bx - ax) / (by - ay)
+            if px < xc:
+                inside = not inside
+    return inside
+
+
+@numba.njit(cache=True)
+def _parts_star_union(xy, offsets, parts, cx, cy, pts):
+    r"""Union of the closed CCW rings ``parts`` of (``xy``, ``offsets``) when every one is
+    strictly starshaped w.r.t. :math:`c = x_r` (:func:`tunnelqp.field.radial_ring_ok`).
+
+    A union of sets starshaped w.r.t. c is starshaped w.r.t. c with the pointwise largest
+    radial function, so its boundary is the radial envelope (:func:`_radial_envelope`, which
+    merges radial polygons by :func:`_merge_radial`).  Returns (code, closed ring): code 1 =
+    the envelope, strictly starshaped w.r.t. c and containing no point of ``pts``; 0 = some
+    part is not strictly starshaped w.r.t. c; 2 = the envelope fails the radial check; 3 = it
+    meets a point of ``pts``.  One part: code 1 (or 0) with an empty ring (the part itself).
+    """
+    n = parts.shape[0]
+    tot = 0
+    for i in range(n):
+        s = offsets[parts[i]]
+        m = offsets[parts[i] + 1] - s - 1
+        if not radial_ring_ok(xy, s, m, 1, cx, cy, 0.0):
+            return 0, np.empty((0, 2))
+        tot += m + 1
+    if n == 1:
+        return 1, np.empty((0, 2))
+    sub = np.empty((tot, 2))
+    soff = np.zeros(n + 1, dtype=np.int64)
+    w = 0
+    for i in range(n):
+        s = offsets[parts[i]]
+        e = offsets[parts[i] + 1]
+        sub[w:w + e - s] = xy[s:e]
+        w += e - s
+        soff[i + 1] = w
+    env = _radial_envelope(sub, soff, cx, cy)
+    k = env.shape[0]
+    if k < 3:
+        return 2, np.empty((0, 2))
+    ring = np.empty((k + 1, 2))
+    ring[:k] = env
+    ring[k] = env[0]
+    if not radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0):
+        return 2, ring
+    for q in range(pts.shape[0]):
+        if _meets_ring(ring, pts[q, 0], pts[q, 1]):
+            return 3, ring
+    return 1, ring

@@ -1,0 +1,119 @@
+"""world.types (mechanical move)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+
+@dataclass(frozen=True, eq=False)
+class StarObstacle:
+    """One obstacle of a star world.
+
+    Attributes
+    ----------
+    polygon : shapely.Polygon
+        The obstacle region, strictly starshaped with respect to ``xr``.
+    xr : ndarray, shape (2,)
+        Reference point (kernel centre), in the interior of the polygon's kernel.
+    members : tuple of int
+        Indices of the input obstacles merged into this one.
+    convexified : bool
+        True when the polygon was replaced by its convex hull (Algorithm 1, lines 9-11).
+    """
+
+    polygon: shapely.Polygon
+    xr: np.ndarray
+    members: tuple[int, ...]
+    convexified: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class StarWorld:
+    """Output of the workspace modification (Algorithm 1 of the paper).
+
+    Attributes
+    ----------
+    obstacles : tuple of StarObstacle
+        The star obstacles O*; pairwise disjoint unless ``status == "fallback"``.
+    rho : float
+        Clearance rho actually used.
+    r0, rg : ndarray, shape (2,)
+        Initial and goal reference positions, both outside every star obstacle.
+    status : str
+        ``"complete"`` (disjoint star world built), ``"reused"`` (previous one still valid) or
+        ``"fallback"`` (F* = F^rho, star pieces that may intersect; see ``reason``).
+    reason : str
+        Human-readable explanation of the status ("" when complete).
+    dilated : tuple of shapely.Polygon
+        The rho-dilated input obstacles O^rho (for plotting and checks).
+    timings : dict of str to float
+        Wall time in seconds per phase.
+    goal_projected : bool
+        True when the goal lies in (or within the margin of) a rho-dilated obstacle, so that
+        ``rg`` is its projection onto F^rho rather than the goal itself.
+    dilated_keys : tuple
+        One hashable key per entry of ``dilated`` identifying the input obstacle and rho it was
+        built from (exact identity key of the input polygon: its coordinate bytes, or its WKB
+        for polygons with holes and multipolygons; rho); empty for hand-built worlds.  Reuse tests
+        compare keys instead of geometries.
+    dilation_cache : dict
+        ``key -> rho-dilated polygon`` for this step's inputs: the next step buffers only the
+        obstacles whose geometry (or rho) changed.
+    cluster_cache : dict
+        ``cluster key -> (star polygon, xr)`` for every cluster star obstacle computed (or
+        reused) in this step, the key being the sorted keys of the member parts.  The next step
+        reuses an unchanged cluster's star obstacle when r0 and rg are still outside it, its
+        reference point is off the strip around l(r0, rg) and on the side the side rule wants.
+    index_cache : dict
+        Filled by :meth:`polygon_index` (prepared polygons, their STRtree, the reference points
+        as shapely points), so that a world tested for reuse step after step builds them once.
+    """
+
+    obstacles: tuple[StarObstacle, ...]
+    rho: float
+    r0: np.ndarray
+    rg: np.ndarray
+    status: str = "complete"
+    reason: str = ""
+    dilated: tuple[shapely.Polygon, ...] = ()
+    timings: dict[str, float] = field(default_factory=dict)
+    goal_projected: bool = False
+    dilated_keys: tuple = ()
+    dilation_cache: dict = field(default_factory=dict, repr=False)
+    cluster_cache: dict = field(default_factory=dict, repr=False)
+    index_cache: dict = field(default_factory=dict, repr=False)
+
+    def polygon_index(self) -> tuple[np.ndarray, shapely.STRtree, np.ndarray]:
+        """The star obstacles' polygons (prepared), an STRtree over them and the reference
+        points as shapely points; built on first use and kept in ``index_cache``.
+
+        ``dataclasses.replace`` carries the cache over; it is rebuilt when the obstacles tuple
+        is not the one it was built for."""
+        c = self.index_cache
+        if c.get("obstacles") is not self.obstacles:
+            polys = self.polygons
+            shapely.prepare(polys)
+            c.clear()
+            c.update(obstacles=self.obstacles, polys=polys, tree=shapely.STRtree(polys),
+                     xr=shapely.points(self.reference_points))
+        return c["polys"], c["tree"], c["xr"]
+
+    @property
+    def disjoint(self) -> bool:
+        """True when the obstacles form a *disjoint* star world (convergence guarantee)."""
+        return self.status in ("complete", "reused")
+
+    @property
+    def polygons(self) -> np.ndarray:
+        """The star obstacles' polygons as a shapely geometry array."""
+        return np.array([o.polygon for o in self.obstacles], dtype=object)
+
+    @property
+    def reference_points(self) -> np.ndarray:
+        """Reference points as an (n, 2) array."""
+        if not self.obstacles:
+            return np.zeros((0, 2))
+        return np.array([o.xr for o in self.obstacles], dtype=float)

@@ -1,0 +1,342 @@
+r"""Workspace modification: Algorithm 1 of the tunnel-following MPC paper.
+
+Given the obstacles :math:`\mathcal O` (already dilated by the robot radius), the robot position
+:math:`p` and the goal :math:`p^g`, compute the clearance :math:`\rho`, the initial and goal
+reference positions :math:`r^0, r^g` and a disjoint star world :math:`\mathcal O^\star` with
+:math:`\mathcal F^\star\subset\mathcal F^\rho` (:func:`modify_workspace`).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+import shapely
+
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
+from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
+from tunnelqp.geometry.points import _point
+from tunnelqp.geometry.rings import _as_polygon_array
+from tunnelqp.world.cluster import cluster_and_starify
+from tunnelqp.world.fallback import fallback_star_world
+from tunnelqp.world.types import StarWorld
+
+__all__ = ["initial_reference", "modify_workspace", "obstacle_polygons"]
+
+
+def _collect(obstacles: Sequence, t: float) -> list:
+    """The obstacles' geometries at time ``t`` (items as in :func:`obstacle_polygons`)."""
+    geoms = []
+    for i, o in enumerate(obstacles):
+        if isinstance(o, shapely.Geometry):
+            geoms.append(o)
+        elif hasattr(o, "at"):
+            g = o.at(t)
+            if not isinstance(g, shapely.Geometry):
+                raise InvalidObstacleError(
+                    f"obstacles[{i}].at({t}) returned {type(g).__name__}, not a shapely geometry")
+            geoms.append(g)
+        else:
+            raise InvalidObstacleError(
+                f"obstacles[{i}] is a {type(o).__name__}: expected a shapely Polygon or an "
+                "object with .at(t)")
+    return geoms
+
+
+def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
+    """Obstacles at time ``t`` as a validated shapely geometry array (inputs are not modified).
+
+    Items are shapely Polygons/MultiPolygons, or objects whose ``at(t)`` returns one
+    (:class:`tunnelqp.obstacles.Obstacle`).
+    """
+    return _as_polygon_array(_collect(obstacles, t), "obstacles")
+
+
+def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
+    """One exact identity key per geometry: for a 2-D Polygon without holes the bytes of its
+    exterior coordinates (tagged ``b"P"``), else its WKB (tagged ``b"W"``).  Two geometries
+    get the same key iff they have the same type, rings and coordinates, as with WKB, but
+    the common case costs one ``get_coordinates`` call instead of a WKB writer."""
+    n = len(geoms)
+    if n == 0:
+        return []
+    simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
+              & ~shapely.has_z(geoms))
+    xy, idx = shapely.get_coordinates(geoms[simple], return_index=True)
+    off = np.zeros(int(simple.sum()) + 1, dtype=np.int64)
+    np.cumsum(np.bincount(idx, minlength=len(off) - 1), out=off[1:])
+    buf = np.ascontiguousarray(xy, dtype=np.float64).tobytes()
+    bounds = (16 * off).tolist()
+    keys: list[bytes] = []
+    j = 0
+    for i, ok in enumerate(simple.tolist()):
+        if ok:
+            keys.append(b"P" + buf[bounds[j]:bounds[j + 1]])
+            j += 1
+        else:
+            keys.append(b"W" + shapely.to_wkb(geoms[i]))
+    return keys
+
+
+def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) -> np.ndarray:
+    """``conservative_buffer(base, rho, method="auto")`` (exact sums with a regular 32-gon for
+    convex inputs, GEOS buffers otherwise), taking the polygons whose (key, rho) is in ``cache``
+    from it (the previous step's dilations) and buffering only the others in one call."""
+    out = np.empty(len(base), dtype=object)
+    miss = []
+    for i, w in enumerate(wkbs):
+        g = cache.get((w, rho))
+        if g is None:
+            miss.append(i)
+        else:
+            out[i] = g
+    if miss:
+        out[miss] = conservative_buffer(base[miss], rho, method="auto")
+    return out
+
+
+def _margin(geoms: np.ndarray, p: np.ndarray, goal: np.ndarray) -> float:
+    """Safety margin kept inside the sets: 1e-4 m, or 1e-6 of the scene size if larger."""
+    if len(geoms):
+        b = shapely.bounds(geoms)  # (total_bounds adds an errstate context: slower)
+        size = max(float(b[:, 2].max() - b[:, 0].min()), float(b[:, 3].max() - b[:, 1].min()),
+                   float(np.abs(p - goal).max()))
+    else:
+        size = float(np.abs(p - goal).max())
+    return max(1e-4, 1e-6 * size)
+
+
+def initial_reference(dilated: np.ndarray, p: np.ndarray, radius: float,
+                      margin: float) -> np.ndarray | None:
+    r"""Point of :math:`\mathcal P^0 = B(p, \mathrm{radius}) \cap \mathcal F^\rho` nearest ``p``,
+    kept ``margin`` inside; ``None`` when that set (shrunk by the margin) is empty.
+
+    The ball is shapely's inscribed polygon (a subset of the disc); the set is shrunk by
+    ``margin`` and its nearest point to ``p`` taken.
+    """
+    ball = shapely.buffer(shapely.Point(p), radius, quad_segs=DEFAULT_QUAD_SEGS)
+    near = dilated[shapely.intersects(dilated, ball)] if len(dilated) else dilated
+    if len(near) == 0:
+        return p.copy()
+    P0 = shapely.difference(ball, shapely.union_all(near))
+    if P0.is_empty:
+        return None
+    P0 = shapely.buffer(P0, -margin, quad_segs=2)
+    if P0.is_empty:
+        return None
+    r0 = np.asarray(shapely.shortest_line(P0, shapely.Point(p)).coords[0], dtype=float)
+    if shapely.distance(dilated, shapely.Point(r0)).min() < 0.5 * margin:
+        return None
+    return r0
+
+
+def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
+                    ) -> tuple[np.ndarray, bool]:
+    r"""Point of :math:`\mathcal F^\rho` nearest the goal, ``margin`` inside; and whether the
+    goal had to be projected."""
+    if len(dilated) == 0:
+        return goal.copy(), False
+    g = shapely.Point(goal)
+    d_all = shapely.distance(dilated, g)
+    if d_all.min() > margin:
+        return goal.copy(), False
+    # Only the obstacles within radius R of the goal are united: if the nearest free point of
+    # their union lies within R and is free of all obstacles, it is the nearest point of F^rho
+    # (the others do not meet B(goal, R)); otherwise R grows.
+    inside = dilated[d_all <= margin]
+    R = float(shapely.distance(shapely.boundary(inside), g).max()) + 4.0 * margin
+    for k in range(6):
+        m = margin * 2.0**k
+        while True:
+            near = d_all <= R
+            U = shapely.union_all(dilated[near])
+            Ub = shapely.buffer(U, m, quad_segs=DEFAULT_QUAD_SEGS)
+            rg = np.asarray(shapely.shortest_line(shapely.boundary(Ub), g).coords[0], dtype=float)
+            reach = float(np.hypot(*(rg - goal))) + m
+            if reach <= R or near.all():
+                break
+            R = max(1.5 * R, 1.01 * reach)
+        if shapely.distance(dilated, shapely.Point(rg)).min() >= 0.5 * margin:
+            return rg, True
+    raise InvalidParameterError(
+        f"could not place the goal reference near goal ({goal[0]:.6g}, {goal[1]:.6g}) outside "
+        "the rho-dilated obstacles")
+
+
+def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.ndarray,
+           rg: np.ndarray, keys: Sequence | None = None) -> bool:
+    """True when ``previous`` is a disjoint star world with the same rho that still contains
+    every rho-dilated obstacle, has r0 and rg free, and no reference point on l(r0, rg).
+
+    ``keys`` (one per dilated obstacle, as :attr:`StarWorld.dilated_keys`) identify obstacles
+    unchanged since ``previous`` was built: only the others are tested for containment."""
+    if previous is None or not previous.disjoint or previous.rho != rho:
+        return False
+    if len(previous.obstacles) == 0:
+        return len(dilated) == 0
+    _polys, tree, xr_pts = previous.polygon_index()
+    if len(tree.query(shapely.points([r0, rg]), predicate="intersects")[0]):
+        return False
+    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
+    if (shapely.distance(seg, xr_pts) <= 1e-9).any():
+        return False
+    if len(dilated) == 0:
+        return True
+    # unchanged obstacles were covered when the previous world was built (exactly, up to the
+    # last bit of the overlay: a boundary-sharing `within` test would reject them)
+    if keys is not None and len(previous.dilated_keys) == len(previous.dilated):
+        old = set(previous.dilated_keys)
+        todo = np.array([k not in old for k in keys], dtype=bool)
+    else:
+        old = {g.wkb for g in previous.dilated}
+        todo = np.array([g.wkb not in old for g in dilated], dtype=bool)
+    if not todo.any():
+        return True
+    pairs = tree.query(dilated[todo], predicate="within")
+    return bool(np.isin(np.arange(int(todo.sum())), pairs[0]).all())
+
+
+def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,
+                     gamma: float = 0.5, rho_min: float | None = None, epsilon: float = 0.3,
+                     make_convex: bool = True, p0_fraction: float = 0.5, budget: float = 0.02,
+                     previous: StarWorld | None = None,
+                     rng: np.random.Generator | None = None) -> StarWorld:
+    r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
+
+    1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
+       :math:`\mathcal P^0 = B(p, f\rho)\cap\mathcal F^\rho` is empty, :math:`\rho\gets\gamma\rho`.
+       **Design change**: :math:`f` = ``p0_fraction`` (0.5 here, 0.9 in
+       :class:`~tunnelqp.controller.TunnelController`), where the paper uses the full ball
+       (:math:`f = 1`).  The MPC's tunnel radius is at most :math:`\rho-\varepsilon<\rho`, so
+       the trivial-solution argument :math:`\lVert r^0-p\rVert\le e_{max}` fails when
+       :math:`r^0` is almost :math:`\rho` away; the controller pairs :math:`\lVert r^0-p\rVert
+       \le f\rho` with the tunnel radius :math:`\min(\rho-\varepsilon, f\rho)` and a path
+       refit until :math:`e_{max}\ge\lVert r^0-p\rVert` (see its docstring).  Below
+       ``rho_min`` (default ``rho0/64``) the robot is too close to an obstacle:
+       :class:`~tunnelqp.errors.RobotInCollisionError`.
+    2. :math:`r^0` = point of :math:`\mathcal P^0` nearest :math:`p` (:math:`= p` when
+       :math:`p\in\mathcal F^\rho`); :math:`r^g` = point of :math:`\mathcal F^\rho` nearest the goal
+       (a goal inside an obstacle is projected, ``goal_projected``); both kept a small margin
+       (1e-4 m or 1e-6 of the scene) inside their sets.
+    3. Reuse: if ``previous`` (same :math:`\rho`, disjoint) still contains every
+       :math:`\rho`-dilated obstacle, with :math:`r^0, r^g` free and no reference point on
+       :math:`l(r^0, r^g)`, it is returned with status ``"reused"`` (and the new r0, rg).
+    4. Otherwise :func:`~tunnelqp.starworld.cluster_and_starify` on
+       :math:`\mathcal O^\rho = \{O\oplus B(0,\rho)\}` (conservative buffers) with exclusion
+       points :math:`r^0, r^g`, then convexification; on failure or budget overrun the
+       :math:`\mathcal F^\star=\mathcal F^\rho` fallback (status ``"fallback"``, reason).
+
+    Parameters
+    ----------
+    obstacles : sequence
+        Shapely Polygons (already dilated by the robot radius) or objects with ``at(t)``.
+        Never mutated.
+    p, goal : array_like, shape (2,)
+        Robot position and goal.
+    t : float
+        Time at which obstacles with ``at(t)`` are evaluated.
+    rho0, gamma, rho_min : float
+        Base clearance :math:`\bar\rho`, reduction factor :math:`\gamma\in(0,1)`, minimum rho.
+    epsilon : float
+        Kernel-triangle side :math:`\varepsilon_K`.
+    make_convex : bool
+        Apply the convexification (Algorithm 1, lines 9-11).
+    p0_fraction : float
+        Radius of the initial reference set as a fraction of rho, in (0, 1].
+    budget : float
+        Time budget in seconds for the whole call.
+    previous : StarWorld, optional
+        Previous step's result (reuse; continuity of reference points).
+    rng : numpy.random.Generator, optional
+        Jitter source (deterministic default).
+
+    Returns
+    -------
+    StarWorld
+        With ``rho``, ``r0``, ``rg``, ``dilated``, ``status`` (``complete``/``reused``/
+        ``fallback``), ``reason``, ``goal_projected`` and ``timings`` (``rho``, ``starify``,
+        ``convexify``, ``total``, seconds).
+    """
+    t_start = time.perf_counter()
+    for name, v in (("rho0", rho0), ("epsilon", epsilon), ("budget", budget)):
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise InvalidParameterError(f"{name} must be a finite number > 0, got {v!r}")
+    if not (0.0 < gamma < 1.0):
+        raise InvalidParameterError(f"gamma must be in (0, 1), got {gamma!r}")
+    if not (0.0 < p0_fraction <= 1.0):
+        raise InvalidParameterError(f"p0_fraction must be in (0, 1], got {p0_fraction!r}")
+    rho_min = rho0 / 64.0 if rho_min is None else float(rho_min)
+    if not (0.0 < rho_min <= rho0):
+        raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
+    p = _point(p, "p")
+    goal = _point(goal, "goal")
+    raw = _as_polygon_array(_collect(obstacles, t), "obstacles", known=np.ones(len(obstacles),
+                                                                                 bool))
+    wkbs = _geometry_keys(raw)
+    dcache = previous.dilation_cache if previous is not None else {}
+    seen = {k[0] for k in dcache}
+    base = _as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs],
+                             types_checked=True)
+    margin = _margin(base, p, goal)
+    pp = shapely.Point(p)
+    d_base = shapely.distance(base, pp) if len(base) else np.zeros(0)
+    d_p = float(d_base.min()) if len(base) else math.inf
+    if d_p <= 0.0:
+        i = int(np.argmin(d_base))
+        raise RobotInCollisionError(
+            f"robot position ({p[0]:.6g}, {p[1]:.6g}) is inside obstacle {i}", 0.0)
+
+    # 1. clearance rho and r0
+    f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
+    rho = float(rho0)
+    r0 = None
+    dilated = np.empty(0, dtype=object)
+    while rho >= rho_min * (1.0 - 1e-12):
+        if d_p <= (1.0 - p0_fraction) * rho:
+            rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
+            continue
+        dilated = _dilate(base, wkbs, rho, dcache)
+        if d_p > rho * f_out * (1.0 + 1e-9) + margin:
+            r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
+            break
+        r0 = initial_reference(dilated, p, p0_fraction * rho, margin)
+        if r0 is not None:
+            break
+        rho *= gamma
+    if r0 is None:
+        raise RobotInCollisionError(
+            f"robot position ({p[0]:.6g}, {p[1]:.6g}) is {d_p:.4g} m from the nearest obstacle: "
+            f"no clearance rho >= rho_min = {rho_min:.4g} leaves a nonempty initial reference "
+            "set", d_p)
+    rg, projected = _goal_reference(dilated, goal, margin)
+    keys = tuple((w, rho) for w in wkbs)
+    caches = {"dilated_keys": keys,
+              "dilation_cache": dict(zip(keys, dilated, strict=True))}
+    t_rho = time.perf_counter()
+    timings = {"rho": t_rho - t_start}
+
+    # 3. reuse
+    if _reuse(previous, dilated, rho, r0, rg, keys):
+        t_end = time.perf_counter()
+        timings.update(starify=0.0, convexify=0.0, total=t_end - t_start)
+        return replace(previous, rho=rho, r0=r0, rg=rg, status="reused",
+                       reason="previous star world still contains the obstacles",
+                       dilated=tuple(dilated), timings=timings, goal_projected=projected,
+                       **caches)
+
+    # 4. star world
+    remaining = budget - (t_rho - t_start)
+    if remaining <= 0:
+        world = fallback_star_world(dilated, r0, rg, rho=rho,
+                                    reason="budget exceeded before cluster-and-starify")
+    else:
+        world = cluster_and_starify(dilated, r0, rg, epsilon=epsilon, make_convex=make_convex,
+                                    previous=previous, budget=remaining, rng=rng, rho=rho,
+                                    _validated=True, _keys=keys)
+    timings.update(starify=world.timings.get("starify", 0.0),
+                   convexify=world.timings.get("convexify", 0.0))
+    timings["total"] = time.perf_counter() - t_start
+    return replace(world, timings=timings, goal_projected=projected, **caches)
