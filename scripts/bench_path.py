@@ -44,7 +44,8 @@ def _stats(values) -> dict[str, float]:
 
 
 def bench_field(counts, n_points: int, repeats: int) -> dict:
-    from tunnelqp.field import field, pack_world, random_star_world
+    from tunnelqp.field import field, pack_world
+    from tunnelqp.testing import random_star_world
 
     out = {}
     for n in counts:
@@ -116,8 +117,9 @@ def bench_scene(name: str, repeats: int) -> dict:
 
 
 def bench_random_paths(counts, repeats: int) -> dict:
-    from tunnelqp.field import pack_world, random_star_world
+    from tunnelqp.field import pack_world
     from tunnelqp.path import reference_path
+    from tunnelqp.testing import random_star_world
 
     out = {}
     for n in counts:
@@ -138,7 +140,7 @@ _STARTUP = r"""
 import time
 t0 = time.perf_counter()
 import numpy as np
-from tunnelqp.field import random_star_world
+from tunnelqp.testing import random_star_world
 from tunnelqp.path import reference_path
 t1 = time.perf_counter()
 w = random_star_world(np.random.default_rng(0), 5)

@@ -28,8 +28,7 @@ import shapely
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.starworld import cluster_and_starify
-from tunnelqp.workspace import modify_workspace
+from tunnelqp.world import cluster_and_starify, modify_workspace
 
 A = 0.25  # robot radius
 

@@ -1,7 +1,7 @@
 """Property tests of the kernel-centre search (tunnelqp.centre) against shapely/GEOS.
 
 Inputs are built the way ``tunnelqp.starworld._starify_cluster`` builds them: CCW member rings
-(``_ring_arrays``), their angular extents seen from r0 and rg (``_angle_extents``), a large
+(``ring_arrays``), their angular extents seen from r0 and rg (``angle_extents``), a large
 search box, the strip about l(r0, rg) and optionally a preferred half-plane and the kernel of a
 single non-convex member.  The reference sets are built in shapely: the admissible kernel
 ``admissible_kernel(members, X, box)`` (exact up to the box) intersected with the half-plane,
@@ -16,24 +16,20 @@ import numpy as np
 import pytest
 import shapely
 
-from tunnelqp.centre import (
+from tunnelqp.geometry.ringops import angle_extents
+from tunnelqp.geometry.rings import ring_arrays
+from tunnelqp.world.centre import (
     HALF_PLANE,
     KERNEL,
     MEMBERS,
     STRIP,
     ClearanceData,
-    _piece_areas,
+    piece_areas,
     select_centre,
     selection_sets,
 )
-from tunnelqp.starworld import (
-    _angle_extents,
-    _ring_arrays,
-    admissible_kernel,
-    kernel_triangle,
-    polygon_kernel,
-    star_hull,
-)
+from tunnelqp.world.oracle import admissible_kernel
+from tunnelqp.world.starhull import kernel_triangle, polygon_kernel, star_hull
 
 BOX = np.array([-40.0, -40.0, 50.0, 40.0])
 W_STRIP = 0.03  # 0.1 epsilon for epsilon = 0.3
@@ -82,9 +78,9 @@ class Scene:
                 polys.append(p)
         self.polys = shapely.orient_polygons(np.array(polys, dtype=object))
         self.X = np.stack([self.r0, self.rg])
-        self.mxy, self.moff = _ring_arrays(self.polys)
+        self.mxy, self.moff = ring_arrays(self.polys)
         self.ext = np.ascontiguousarray(np.stack(
-            [_angle_extents(self.mxy, self.moff, float(x[0]), float(x[1])) for x in self.X]))
+            [angle_extents(self.mxy, self.moff, float(x[0]), float(x[1])) for x in self.X]))
         self.seg = np.array([*self.r0, *self.rg, W_STRIP])
         self.side = side
         self.hp = None
@@ -295,7 +291,7 @@ def test_nearest_with_room_vs_grid(seed, mask):
 def test_piece_areas_match_shapely(seed, use_hp):
     sc = Scene(500 + seed, side=1 if seed % 2 else -1)
     data = sc.data()
-    areas = _piece_areas(data.mxy, data.moff, data.half_plane, use_hp, data.gaps, data.goff)
+    areas = piece_areas(data.mxy, data.moff, data.half_plane, use_hp, data.gaps, data.goff)
     mask = HALF_PLANE | MEMBERS if use_hp else MEMBERS
     ref = np.array([sc.shapely_set(mask, i).area for i in range(len(sc.polys))])
     np.testing.assert_allclose(areas, ref, rtol=1e-6, atol=1e-9)
@@ -341,9 +337,9 @@ def test_margin_keeps_star_hull_off_rg(seed, margin):
 def _scene_arrays(polys, r0, rg):
     polys = shapely.orient_polygons(np.array(polys, dtype=object))
     X = np.stack([np.asarray(r0, float), np.asarray(rg, float)])
-    mxy, moff = _ring_arrays(polys)
+    mxy, moff = ring_arrays(polys)
     ext = np.ascontiguousarray(np.stack(
-        [_angle_extents(mxy, moff, float(x[0]), float(x[1])) for x in X]))
+        [angle_extents(mxy, moff, float(x[0]), float(x[1])) for x in X]))
     return polys, X, mxy, moff, ext
 
 
@@ -493,7 +489,7 @@ def test_wide_cone_clearance_and_areas(seed):
         F = data.value(k, MEMBERS)
         if F > 0:
             assert S.contains(p) and S.boundary.distance(p) == pytest.approx(F, abs=1e-9)
-    areas = _piece_areas(data.mxy, data.moff, data.half_plane, False, data.gaps, data.goff)
+    areas = piece_areas(data.mxy, data.moff, data.half_plane, False, data.gaps, data.goff)
     np.testing.assert_allclose(areas, [S.area], rtol=1e-6, atol=1e-9)
     got = data.max_clearance(MEMBERS, 0.01)
     if S.area < 1e-6:

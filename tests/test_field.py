@@ -12,10 +12,10 @@ from tunnelqp.field import (
     field,
     field_reference,
     pack_world,
-    random_star_world,
     segments_clear,
 )
-from tunnelqp.starworld import StarObstacle, StarWorld
+from tunnelqp.testing import random_star_world
+from tunnelqp.world.types import StarObstacle, StarWorld
 
 
 def _boundary_samples(world, rng, per_obstacle=20):
@@ -195,7 +195,7 @@ def test_packing_and_starworld_share_one_strict_predicate():
     """pack_world and starworld.is_strictly_starshaped agree, including the borderline cases
     that used to differ: a reference point on an edge (an angular step of exactly pi), a
     repeated vertex (a zero step) and either orientation of the ring."""
-    from tunnelqp.starworld import is_strictly_starshaped
+    from tunnelqp.world.starhull import is_strictly_starshaped
 
     tri = shapely.Polygon([(-1.0, 0.0), (1.0, 0.0), (0.0, 1.0)])
     cases = [

@@ -9,7 +9,6 @@ import pytest
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.field import random_star_world
 from tunnelqp.path import (
     E_MAX_FRACTION,
     PathPolynomial,
@@ -18,7 +17,8 @@ from tunnelqp.path import (
     integrate_path,
     reference_path,
 )
-from tunnelqp.starworld import StarObstacle, StarWorld
+from tunnelqp.testing import random_star_world
+from tunnelqp.world.types import StarObstacle, StarWorld
 
 
 def _segments_outside(samples, world):

@@ -12,18 +12,17 @@ import pytest
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
-from tunnelqp.geometry import conservative_buffer
-from tunnelqp.starworld import (
-    StarWorld,
-    admissible_kernel,
-    cluster_and_starify,
-    convex_decomposition,
-    fallback_star_world,
+from tunnelqp.geometry.buffer import conservative_buffer
+from tunnelqp.world.cluster import cluster_and_starify
+from tunnelqp.world.fallback import convex_decomposition, fallback_star_world
+from tunnelqp.world.oracle import admissible_kernel
+from tunnelqp.world.starhull import (
     is_strictly_starshaped,
     kernel_triangle,
     polygon_kernel,
     star_hull,
 )
+from tunnelqp.world.types import StarWorld
 
 ROBOT_RADIUS = 0.25
 
@@ -207,7 +206,9 @@ def test_cluster_star_union_is_exact(seed):
     """The cluster path (edge runs grouped into one hull each, radial envelope about xr) gives
     the same set as the brute-force union over every edge, buffered (rounded, many-edge)
     concave polygons included."""
-    from tunnelqp.starworld import _convex_flags, _ring_arrays, _star_union
+    from tunnelqp.geometry.ringops import convex_flags
+    from tunnelqp.geometry.rings import ring_arrays
+    from tunnelqp.world.envelope import star_union
 
     rng = np.random.default_rng(1000 + seed)
     P = shapely.orient_polygons(shapely.buffer(random_obstacle(rng), rng.uniform(0.05, 0.5),
@@ -219,8 +220,8 @@ def test_cluster_star_union_is_exact(seed):
         c = q + rng.uniform(0.02, 0.1) * (np.asarray(P.centroid.coords[0]) - q)
     K = kernel_triangle(c, 0.05, 0.3)
     polys = np.array([P], dtype=object)
-    xy, off = _ring_arrays(polys)
-    S = _star_union(polys, xy, off, _convex_flags(xy, off, 1e-12), K, c)
+    xy, off = ring_arrays(polys)
+    S = star_union(polys, xy, off, convex_flags(xy, off, 1e-12), K, c)
     assert S is not None and is_strictly_starshaped(S, c)
     B = brute_star_hull(P, K)
     assert shapely.symmetric_difference(S, B).area <= 1e-9 * B.area
@@ -454,16 +455,16 @@ def offset_wall(top: float, bottom: float = -1.5) -> shapely.Polygon:
 
 
 def test_side_detours_of_a_rectangle():
-    from tunnelqp.starworld import _side_detours
+    from tunnelqp.world.side import side_detours
 
     xy = np.array([[4.0, -1.0], [6.0, -1.0], [6.0, 5.0], [4.0, 5.0], [4.0, -1.0]])
-    meets, left, right = _side_detours(xy, np.zeros(2), np.array([10.0, 0.0]))
+    meets, left, right = side_detours(xy, np.zeros(2), np.array([10.0, 0.0]))
     assert meets
     assert left == pytest.approx(2 * math.hypot(4.0, 5.0) + 2.0)  # taut string over the top
     assert right == pytest.approx(2 * math.hypot(4.0, 1.0) + 2.0)
-    far = _side_detours(xy, np.array([0.0, 6.0]), np.array([10.0, 6.0]))
+    far = side_detours(xy, np.array([0.0, 6.0]), np.array([10.0, 6.0]))
     assert not far[0]
-    inside = _side_detours(xy, np.array([5.0, 0.0]), np.array([10.0, 0.0]))  # r0 in the hull
+    inside = side_detours(xy, np.array([5.0, 0.0]), np.array([10.0, 0.0]))  # r0 in the hull
     assert inside[0] and inside[2] < inside[1]
 
 
@@ -495,14 +496,14 @@ def test_reference_point_side_in_a_merged_cluster():
 
 def test_side_hysteresis():
     """Nearly equal detours keep the previous side; a clearly shorter one overrides it."""
-    from tunnelqp.starworld import SIDE_HYSTERESIS, _side_detours
+    from tunnelqp.world.side import SIDE_HYSTERESIS, side_detours
 
     r0, rg = (0.0, 0.0), (10.0, 0.0)
     first = cluster_and_starify([offset_wall(top=1.0, bottom=-6.0)], r0, rg, budget=1.0)
     assert _xr_side(first, r0, rg) == -1  # long side below
     near = offset_wall(top=2.3, bottom=-2.0)  # above slightly longer: x_r above on its own
     xy = shapely.get_coordinates(near.exterior)
-    _, up, down = _side_detours(xy, np.array(r0), np.array(rg))
+    _, up, down = side_detours(xy, np.array(r0), np.array(rg))
     assert down < up < down / (1 - SIDE_HYSTERESIS)
     assert _xr_side(cluster_and_starify([near], r0, rg, budget=1.0), r0, rg) == 1
     kept = cluster_and_starify([near], r0, rg, previous=first, budget=1.0)
@@ -515,7 +516,7 @@ def test_side_hysteresis():
 
 def test_side_is_stable_along_a_sweep():
     """The stem shrinks step by step; x_r changes side once, only past the margin."""
-    from tunnelqp.starworld import SIDE_HYSTERESIS, _side_detours
+    from tunnelqp.world.side import SIDE_HYSTERESIS, side_detours
 
     r0, rg = np.zeros(2), np.array([10.0, 0.0])
     prev, sides = None, []
@@ -529,7 +530,7 @@ def test_side_is_stable_along_a_sweep():
     assert sides[0] == 1 and sides[-1] == -1 and len(flips) == 1
     k = flips[0] + 1
     xy = shapely.get_coordinates(offset_wall(top=float(tops[k]), bottom=-3.0).exterior)
-    _, up, down = _side_detours(xy, r0, rg)
+    _, up, down = side_detours(xy, r0, rg)
     assert up < (1 - SIDE_HYSTERESIS) * down
 
 
@@ -553,15 +554,16 @@ def test_cluster_with_a_common_kernel_is_its_own_union(seed):
 
 
 def test_reference_point_on_the_segment_is_reported():
-    from tunnelqp.starworld import StarObstacle, _on_segment_reason
+    from tunnelqp.world.cluster import on_segment_reason
+    from tunnelqp.world.types import StarObstacle
 
     sq = shapely.box(1.0, -0.5, 2.0, 0.5)
     r0, rg = np.array([0.0, 0.0]), np.array([3.0, 0.0])
     on = StarObstacle(sq, np.array([1.5, 0.0]), (0,))
     off = StarObstacle(sq, np.array([1.5, 0.3]), (0,))
-    assert _on_segment_reason((off,), r0, rg) == ""
-    assert "obstacle(s) [1] on l(r0, rg)" in _on_segment_reason((off, on), r0, rg)
-    assert _on_segment_reason((), r0, rg) == ""
+    assert on_segment_reason((off,), r0, rg) == ""
+    assert "obstacle(s) [1] on l(r0, rg)" in on_segment_reason((off, on), r0, rg)
+    assert on_segment_reason((), r0, rg) == ""
 
 
 def _random_convex(rng: np.random.Generator, c, r_lo=0.5, r_hi=2.0, n_max=40) -> shapely.Polygon:
@@ -596,14 +598,15 @@ def test_convex_clip_and_centre_match_shapely(seed):
     """The common-kernel shortcut's numba geometry against GEOS: the intersection of convex
     polygons, its centroid, and the boundary distance of interior points (min over edge
     lines), on seeded random convex polygons (some with an empty intersection)."""
-    from tunnelqp.starworld import _convex_clip, _convex_depth, _kernel_centre
+    from tunnelqp.geometry.clip import convex_clip, convex_depth
+    from tunnelqp.world.centre import kernel_centre
 
     rng = np.random.default_rng(seed)
     spread = 0.8 if seed % 2 else 2.0  # odd seeds: nearly always a common part
     polys = [_random_convex(rng, rng.uniform(-spread, spread, 2))
              for _ in range(rng.integers(1, 5))]
     kxy, koff = _flat(polys)
-    V = _convex_clip(kxy, koff)
+    V = convex_clip(kxy, koff)
     ref = shapely.intersection_all(polys)
     if len(V) < 3:
         assert ref.area <= 1e-12
@@ -613,14 +616,14 @@ def test_convex_clip_and_centre_match_shapely(seed):
     assert shapely.symmetric_difference(got, ref).area <= 1e-9 * max(ref.area, 1.0)
     c = shapely.centroid(ref)
     for p in rng.uniform(-2.5, 2.5, (30, 2)):
-        d = _convex_depth(V, p[0], p[1])
+        d = convex_depth(V, p[0], p[1])
         if ref.contains(shapely.Point(p)):
             assert d > 0 and abs(d - ref.exterior.distance(shapely.Point(p))) <= 1e-9
         else:
             assert d <= 1e-12
     d_full = rng.uniform(0.05, 0.6)
     prev = shapely.Point(rng.uniform(-1, 1, 2))
-    code, x, y = _kernel_centre(kxy, koff, prev.x, prev.y, True, d_full)
+    code, x, y = kernel_centre(kxy, koff, prev.x, prev.y, True, d_full)
     d0 = ref.exterior.distance(prev) if ref.contains(prev) else -1
     dc = ref.exterior.distance(c) if ref.contains(c) else -1
     if d0 >= d_full + 1e-9:
@@ -636,7 +639,7 @@ def test_union_of_starshaped_parts_is_their_radial_envelope(seed):
     """Parts all strictly starshaped w.r.t. xr (convex and not): the radial envelope equals
     GEOS union_all, is strictly starshaped w.r.t. xr and CCW; a point inside is reported
     (code 3); a part not starshaped w.r.t. xr gives code 0 (GEOS fallback)."""
-    from tunnelqp.starworld import _parts_star_union
+    from tunnelqp.world.envelope import parts_star_union
 
     rng = np.random.default_rng(seed)
     c = rng.uniform(-1, 1, 2)
@@ -645,7 +648,7 @@ def test_union_of_starshaped_parts_is_their_radial_envelope(seed):
     xy, off = _flat(polys)
     parts = np.arange(len(polys), dtype=np.int64)
     far = np.array([[c[0] + 50.0, c[1]], [c[0], c[1] - 50.0]])
-    code, ring = _parts_star_union(xy, off, parts, c[0], c[1], far)
+    code, ring = parts_star_union(xy, off, parts, c[0], c[1], far)
     assert code == 1
     got = shapely.Polygon(ring)
     U = shapely.union_all(polys)
@@ -653,10 +656,10 @@ def test_union_of_starshaped_parts_is_their_radial_envelope(seed):
     assert shapely.symmetric_difference(got, U).area <= 1e-9 * U.area
     assert is_strictly_starshaped(got, c)
     near = np.array([[c[0] + 0.1, c[1]], [c[0] + 50.0, c[1]]])  # inside every part
-    assert _parts_star_union(xy, off, parts, c[0], c[1], near)[0] == 3
+    assert parts_star_union(xy, off, parts, c[0], c[1], near)[0] == 3
     # a point outside one part (beyond its largest radius) is not a centre of that part
     q = c + 2.5
-    assert _parts_star_union(xy, off, parts, q[0], q[1], far)[0] == 0
+    assert parts_star_union(xy, off, parts, q[0], q[1], far)[0] == 0
 
 
 def _slotted_disc(rng: np.random.Generator) -> shapely.Polygon:
@@ -676,7 +679,7 @@ def test_run_pieces_cover_the_star_hull_exactly(seed):
     rule or as a convex arc whose cap lies in the polygon) are convex, contain conv(K), and
     their union is the brute-force star hull; on a slotted disc the cap test must refuse
     the arcs whose cap the slot enters (else the union would grow into the slot)."""
-    from tunnelqp.starworld import _cap_inside, _cap_run_end, _star_hull_rings
+    from tunnelqp.world.starhull import cap_inside, cap_run_end, star_hull_rings
 
     rng = np.random.default_rng(2000 + seed)
     P = (_slotted_disc(rng) if seed % 2 else shapely.orient_polygons(
@@ -684,7 +687,7 @@ def test_run_pieces_cover_the_star_hull_exactly(seed):
     v = shapely.get_coordinates(P.exterior)
     c = np.asarray(P.centroid.coords[0]) + rng.normal(0, 1.0, 2)
     K = kernel_triangle(c, 0.05, 0.3)
-    rx, ro = _star_hull_rings(v, np.array([0, len(v)], dtype=np.int64), np.array([False]),
+    rx, ro = star_hull_rings(v, np.array([0, len(v)], dtype=np.int64), np.array([False]),
                               np.ascontiguousarray(K), True)
     pieces = shapely.from_ragged_array(shapely.GeometryType.POLYGON, rx,
                                        (ro, np.arange(len(ro), dtype=np.int64)))
@@ -701,11 +704,11 @@ def test_run_pieces_cover_the_star_hull_exactly(seed):
     refused = 0
     PB = P.buffer(1e-9)
     for t in range(m):
-        e = _cap_run_end(v, 0, m, 0, t)
+        e = cap_run_end(v, 0, m, 0, t)
         if e - t < 2:
             continue
         cap = shapely.Polygon(v[[(t + q) % m for q in range(e - t + 1)]])
-        if _cap_inside(v, 0, m, 0, t, e):
+        if cap_inside(v, 0, m, 0, t, e):
             assert PB.covers(cap)
         else:
             refused += not PB.covers(cap)
@@ -717,7 +720,8 @@ def test_hull_of_convex_polygon_and_points_matches_sorting_hull(seed):
     """conv(V + K) for a convex CCW polygon V and three points (inside, outside, on a line
     through an edge) without sorting: the same closed ring as the monotone chain (same
     start, same vertices) on seeded random inputs, segments (L = 2) included."""
-    from tunnelqp.starworld import _hull_convex_plus, _hull_into
+    from tunnelqp.geometry.hull import hull_into
+    from tunnelqp.world.starhull import hull_convex_plus
 
     rng = np.random.default_rng(3000 + seed)
     if seed % 5 == 0:
@@ -731,9 +735,9 @@ def test_hull_of_convex_polygon_and_points_matches_sorting_hull(seed):
     n = len(V) + len(K)
     out = np.empty((2 * n + 2, 2))
     A, B = np.empty((n, 2)), np.empty((n, 2))
-    w = _hull_convex_plus(np.ascontiguousarray(V), K, out, 0, A, B)
+    w = hull_convex_plus(np.ascontiguousarray(V), K, out, 0, A, B)
     ref = np.empty((2 * n + 2, 2))
-    k = _hull_into(np.vstack([V, K]), ref, 0)
+    k = hull_into(np.vstack([V, K]), ref, 0)
     if seed % 5 == 0:  # a segment has no area: refused, the caller sorts
         assert w == -1
         return
@@ -744,7 +748,7 @@ def test_hull_of_convex_polygon_and_points_matches_sorting_hull(seed):
 def test_angle_extents_match_the_atan2_walk(seed):
     """Pseudo-angle walk = the unwrapped atan2 walk (extent and winding), including rings that
     wind around the point."""
-    from tunnelqp.starworld import _angle_extents
+    from tunnelqp.geometry.ringops import angle_extents
     rng = np.random.default_rng(seed)
     for _ in range(20):
         n = int(rng.integers(3, 40))
@@ -754,7 +758,7 @@ def test_angle_extents_match_the_atan2_walk(seed):
         ring = np.column_stack([c[0] + r * np.cos(ang), c[1] + r * np.sin(ang)])
         ring = np.vstack([ring, ring[:1]])
         p = rng.uniform(-5, 5, 2)
-        got = _angle_extents(ring, np.array([0, len(ring)], dtype=np.int64), *p)[0]
+        got = angle_extents(ring, np.array([0, len(ring)], dtype=np.int64), *p)[0]
         t = np.unwrap(np.arctan2(ring[:, 1] - p[1], ring[:, 0] - p[0]))
         np.testing.assert_allclose(got, [t.min(), t.max()], atol=1e-12)
 
@@ -762,14 +766,15 @@ def test_angle_extents_match_the_atan2_walk(seed):
 @pytest.mark.parametrize("seed", range(10))
 def test_rings_near_segment_matches_shapely(seed):
     """The common-kernel shortcut's strip test = shapely distance(ring, segment) <= w."""
-    from tunnelqp.starworld import _ring_arrays, _rings_near_segment
+    from tunnelqp.geometry.ringops import rings_near_segment
+    from tunnelqp.geometry.rings import ring_arrays
     rng = np.random.default_rng(seed)
     polys = np.array([shapely.Point(rng.uniform(0, 10, 2)).buffer(rng.uniform(0.2, 1.5), 4)
                       for _ in range(40)], dtype=object)
-    xy, off = _ring_arrays(shapely.orient_polygons(polys))
+    xy, off = ring_arrays(shapely.orient_polygons(polys))
     a, b = rng.uniform(0, 10, 2), rng.uniform(0, 10, 2)
     w = float(rng.uniform(0.01, 0.5))
-    got = _rings_near_segment(xy, off, a[0], a[1], b[0], b[1], w)
+    got = rings_near_segment(xy, off, a[0], a[1], b[0], b[1], w)
     d = shapely.distance(shapely.get_exterior_ring(polys), shapely.linestrings([a, b]))
     clear = np.abs(d - w) > 1e-9
     np.testing.assert_array_equal(got[clear], (d <= w)[clear])
@@ -780,7 +785,8 @@ def test_rings_intersect_matches_shapely(seed):
     """The clustering test = shapely intersects on random (often non-convex, touching or nested)
     polygon pairs: never misses an intersection, and agrees whenever the boundaries are not
     within 1e-9 of each other."""
-    from tunnelqp.starworld import _ring_arrays, _rings_intersect
+    from tunnelqp.geometry.ringops import rings_intersect
+    from tunnelqp.geometry.rings import ring_arrays
     rng = np.random.default_rng(seed)
     polys = []
     for _ in range(30):
@@ -794,9 +800,9 @@ def test_rings_intersect_matches_shapely(seed):
     polys.append(shapely.box(1, 0, 2, 1))  # touches the previous one along an edge
     polys.append(shapely.box(0.2, 0.2, 0.4, 0.4))  # inside the first box
     P = shapely.orient_polygons(np.array(polys, dtype=object))
-    xy, off = _ring_arrays(P)
+    xy, off = ring_arrays(P)
     a, b = np.triu_indices(len(P), 1)
-    got = _rings_intersect(xy, off, a.astype(np.int64), b.astype(np.int64))
+    got = rings_intersect(xy, off, a.astype(np.int64), b.astype(np.int64))
     want = shapely.intersects(P[a], P[b])
     assert not (want & ~got).any()
     far = shapely.distance(shapely.get_exterior_ring(P[a]), shapely.get_exterior_ring(P[b])) > 1e-9

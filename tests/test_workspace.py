@@ -19,13 +19,13 @@ from test_starworld import (
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
 from tunnelqp.field import pack_world
-from tunnelqp.geometry import conservative_buffer
-from tunnelqp.workspace import modify_workspace
+from tunnelqp.geometry.buffer import conservative_buffer
+from tunnelqp.world.workspace import P0_FRACTION, modify_workspace
 
 BUDGET = 1.0  # generous: these tests are about correctness, not about the 20 ms default
 
 
-def check_references(w, obstacles, p, goal, p0_fraction=0.5):
+def check_references(w, obstacles, p, goal, p0_fraction=P0_FRACTION):
     """r0 in P0 = B(p, f rho) ∩ F^rho with margin, rg in F^rho, rho-dilation stored."""
     D = conservative_buffer(np.array(obstacles, dtype=object), w.rho, method="auto")
     assert all(a.equals_exact(b, 1e-12) for a, b in zip(D, w.dilated, strict=True))
@@ -70,17 +70,28 @@ def test_corridor_scene(t, p):
         assert any(set(o.members) >= {0, 1, 3} for o in w.obstacles)
 
 
-def test_rho_is_reduced_near_an_obstacle():
+@pytest.mark.parametrize("f", [0.5, P0_FRACTION])
+def test_rho_is_reduced_near_an_obstacle(f):
     obs = [circle((0.0, 0.0), 1.0)]
     x_out = obs[0].bounds[2]  # the circumscribing polygon's rightmost point (a vertex, y = 0)
     for gap in (0.2, 0.1, 0.05, 0.02):
         p = (x_out + gap, 0.0)
         assert shapely.distance(obs[0], shapely.Point(p)) == pytest.approx(gap, abs=1e-9)
-        w = modify_workspace(obs, p, (5.0, 5.0), budget=BUDGET)
-        assert w.rho <= 0.3 and w.rho < gap / 0.5 + 1e-12  # P0 needs dist(p, O) >= (1-f) rho
-        check_references(w, obs, p, (5.0, 5.0))
+        w = modify_workspace(obs, p, (5.0, 5.0), budget=BUDGET, p0_fraction=f)
+        # P0 needs dist(p, O) > (1 - f) rho
+        assert w.rho <= 0.3 and w.rho < gap / (1.0 - f) + 1e-12
+        check_references(w, obs, p, (5.0, 5.0), p0_fraction=f)
         # the rho loop stops at the first admissible value: rho / gamma was not admissible
-        assert w.rho == 0.3 or 0.5 * (2 * w.rho) >= gap - 0.01
+        assert w.rho == 0.3 or (1.0 - f) * (2 * w.rho) >= gap - 0.01
+
+
+def test_p0_fraction_has_one_default():
+    import inspect
+
+    from tunnelqp.params import ControllerParams
+
+    default = inspect.signature(modify_workspace).parameters["p0_fraction"].default
+    assert default == P0_FRACTION == ControllerParams().p0_fraction
 
 
 def test_r0_differs_from_p_when_p_is_not_in_free_space():
@@ -97,7 +108,8 @@ def test_robot_in_collision_raises_with_distance():
         modify_workspace(obs, (0.5, 0.0), (5.0, 5.0))
     assert exc.value.distance == 0.0 and "inside obstacle 0" in str(exc.value)
     with pytest.raises(RobotInCollisionError) as exc:
-        modify_workspace(obs, (obs[0].bounds[2] + 0.002, 0.0), (5.0, 5.0))  # < rho_min / 2
+        modify_workspace(obs, (obs[0].bounds[2] + 0.002, 0.0), (5.0, 5.0),
+                         p0_fraction=0.5)  # < (1 - f) rho_min
     assert 0.0 < exc.value.distance < 0.01 and "m from the nearest obstacle" in str(exc.value)
 
 
@@ -296,7 +308,7 @@ def test_convex_minkowski_dilation_is_conservative(seed):
     ellipse polygons, in both orientations) contains the exact sum A + B(0, r): every point
     v + r u (v a vertex, u a unit vector) and the 64-segment inscribed buffer; it stays within
     R = r / cos(3 pi / 32) of A; non-convex inputs get exactly the GEOS buffer."""
-    from tunnelqp.geometry import outer_radius_factor
+    from tunnelqp.geometry.buffer import outer_radius_factor
 
     rng = np.random.default_rng(seed)
     geoms = []
@@ -340,7 +352,7 @@ def test_round_nonconvex_dilation_is_conservative(seed):
     U, L and star shapes buffered with round joins) uses mitred joins: it contains the exact
     sum A + B(0, r) (the 64-segment inscribed buffer) and no vertex lies beyond
     R = r / cos(3 pi / 32), with fewer vertices than the round buffer."""
-    from tunnelqp.geometry import outer_radius_factor
+    from tunnelqp.geometry.buffer import outer_radius_factor
 
     rng = np.random.default_rng(seed)
     geoms = []

@@ -20,8 +20,8 @@ from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
-from tunnelqp.path import reference_path
-from tunnelqp.workspace import modify_workspace
+from tunnelqp.path import reference_path, tunnel_radius
+from tunnelqp.world import WorldCache, modify_workspace
 
 __all__ = ["ControllerParams", "StepInfo", "TunnelController"]
 
@@ -177,6 +177,7 @@ class TunnelController:
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
         self._world = None
+        self._world_cache = WorldCache()
         self._path = None
         self._u_prev = None
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
@@ -229,6 +230,7 @@ class TunnelController:
                     budget=p.workspace_budget,
                     previous=self._world,
                     rng=self._rng,
+                    cache=self._world_cache,
                 )
             except RobotInCollisionError as err:
                 # Already closer to an obstacle than any admissible clearance: nothing is
@@ -265,7 +267,7 @@ class TunnelController:
                                   world=world, path=path)
 
             stage, t0 = "mpc", time.perf_counter()
-            e_max = min(path.e_max, p.p0_fraction * world.rho)
+            e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)
             sol = self.mpc.solve(x, self._u_prev, path.poly, e_max)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash

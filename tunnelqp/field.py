@@ -237,7 +237,7 @@ def _boundary(k, px, py, vx, vy, ang, off, xr):
 
 
 @numba.njit(cache=True)
-def _field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
+def field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     """Guiding field at one point (see module docstring for the formulas and conventions)."""
     n_obs = xr.shape[0]
     fx = gx - px
@@ -323,11 +323,11 @@ def _field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalis
 
 
 @numba.njit(cache=True)
-def _field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
+def field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     n = pts.shape[0]
     out = np.empty((n, 2))
     for i in range(n):
-        out[i, 0], out[i, 1] = _field_point(
+        out[i, 0], out[i, 1] = field_point(
             pts[i, 0], pts[i, 1], gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised
         )
     return out
@@ -428,7 +428,7 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
 
 
 @numba.njit(cache=True)
-def _segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
+def segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     for k in range(xr.shape[0]):
         if _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
             return False
@@ -440,7 +440,7 @@ def _segments_clear_batch(a, b, vx, vy, ang, off, xr, rad, margin):
     n = a.shape[0]
     out = np.empty(n, dtype=np.bool_)
     for i in range(n):
-        out[i] = _segment_clear(a[i, 0], a[i, 1], b[i, 0], b[i, 1], vx, vy, ang, off, xr, rad,
+        out[i] = segment_clear(a[i, 0], a[i, 1], b[i, 0], b[i, 1], vx, vy, ang, off, xr, rad,
                                 margin)
     return out
 
@@ -494,7 +494,7 @@ def field(
     pts = _points(points)
     g = _points(goal, "goal")[0]
     _check_params(crep, reactivity)
-    return _field_batch(pts, g[0], g[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, float(crep),
+    return field_batch(pts, g[0], g[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, float(crep),
                         1.0 / float(reactivity), bool(normalised))
 
 

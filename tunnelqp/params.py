@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError
+from tunnelqp.world.workspace import P0_FRACTION
 
 __all__ = ["ControllerParams"]
 
@@ -68,7 +69,7 @@ class ControllerParams:
     rho_min: float | None = None
     epsilon: float = 0.3
     make_convex: bool = True
-    p0_fraction: float = 0.9
+    p0_fraction: float = P0_FRACTION
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0

@@ -10,6 +10,7 @@ plus a Lipschitz margin), so the tunnel radius :math:`e_{max} = \rho - \epsilon`
 
 from __future__ import annotations
 
+import enum
 import functools
 import math
 import time
@@ -23,20 +24,22 @@ from numpy.polynomial import chebyshev as C
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.field import (
     PackedWorld,
-    _field_batch,
-    _field_point,
-    _segment_clear,
+    field_batch,
+    field_point,
     pack_world,
+    segment_clear,
     segments_clear,
 )
 from tunnelqp.geometry import as_point
 
 __all__ = [
     "PathPolynomial",
+    "PathStatus",
     "ReferencePath",
     "fit_error_bound",
     "integrate_path",
     "reference_path",
+    "tunnel_radius",
 ]
 
 #: Fit samples per unit of s (>= 5 required by the design).
@@ -165,6 +168,20 @@ def _design_pinv(n: int, degree: int) -> np.ndarray:
     pinv = np.linalg.pinv(A)
     pinv.setflags(write=False)
     return pinv
+
+
+class PathStatus(enum.StrEnum):
+    """How a reference path ended (values are the historical strings, so
+    ``path.status == "complete"`` still holds)."""
+
+    #: Integrated over the whole horizon :math:`[0, N]`.
+    COMPLETE = "complete"
+    #: Reached :math:`r^g` before :math:`N`; padded with the goal.
+    CONVERGED = "converged"
+    #: Stopped by the budget or the step-size floor; padded with the last point.
+    TRUNCATED = "truncated"
+    #: Cut at :math:`s' < N` so that the fit error leaves the required tunnel radius.
+    SHORTENED = "shortened"
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,7 +379,7 @@ class ReferencePath:
         Tunnel radius ``rho - epsilon``.
     N : float
         Horizon of the path coordinate.
-    status : str
+    status : PathStatus
         ``"complete"``, ``"converged"`` (reached rg, padded), ``"truncated"`` (budget or
         step-size floor; padded with the last point), ``"shortened"`` (cut at
         :math:`s' < N` so the fit error leaves ``e_max >= max(0.6 rho, e_min)``; padded, and
@@ -380,7 +397,7 @@ class ReferencePath:
     rho: float
     e_max: float
     N: float
-    status: str = "complete"
+    status: PathStatus = PathStatus.COMPLETE
     reused: bool = False
     degree: int = 10
     timings: dict[str, float] = field(default_factory=dict)
@@ -395,6 +412,29 @@ def _polyline(sv: np.ndarray, pts: np.ndarray, s: Any) -> np.ndarray:
     q = np.asarray(s, dtype=float)
     out = np.stack([np.interp(q, sv, pts[:, 0]), np.interp(q, sv, pts[:, 1])], axis=-1)
     return out
+
+
+# ----------------------------------------------------------------------------- tunnel radius
+def tunnel_radius(rho: float, epsilon: float, fraction: float = 1.0) -> float:
+    r"""Tunnel radius :math:`e_{max} = \min(\rho - \varepsilon,\ f\rho)` (the rule's one owner).
+
+    A robot within :math:`\rho - \varepsilon` of the fitted path :math:`\hat r` is within
+    :math:`\rho` of the integrated path, which keeps clearance :math:`\rho` from the
+    obstacles: collision free.  :math:`f\rho` (``fraction`` = ``p0_fraction``) keeps the
+    tunnel inside the disc on which the workspace's P0 condition holds, so the next step's
+    initial reference stays admissible.  ``fraction = 1`` gives the path's own bound
+    :math:`\rho - \varepsilon` (:attr:`ReferencePath.e_max`), since :math:`\varepsilon\ge0`.
+
+    Parameters
+    ----------
+    rho : float
+        Clearance of the path from the obstacles.
+    epsilon : float
+        Guaranteed fit-error bound :math:`\|\hat r - r\|_\infty` (>= 0).
+    fraction : float
+        :math:`f` in (0, 1].
+    """
+    return min(rho - epsilon, fraction * rho)
 
 
 # ---------------------------------------------------------------------------- error bound
@@ -461,7 +501,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
         last = N - s <= ds
         h = N - s if last else ds
         if dp_max * h >= dg:  # the goal is within reach: go straight to it if clear
-            if _segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin):
+            if segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin):
                 x = gx
                 y = gy
                 s = min(s + dg / dp_max, N)
@@ -472,13 +512,13 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
                 code = 1
                 break
         else:
-            ex, ey = _field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
+            ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
             if ex == 0.0 and ey == 0.0:
                 code = 2
                 break
             nx = x + dp_max * h * ex
             ny = y + dp_max * h * ey
-            if _segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
+            if segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
                 x = nx
                 y = ny
                 s = N if last else s + h
@@ -556,7 +596,7 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
         ends = pts[2:]
         at_goal = np.hypot(ends[:, 0] - rg[0], ends[:, 1] - rg[1]) <= 1e-9
         heads = np.vstack([pts[1:-1], ends[~at_goal]])
-        eta = _field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
+        eta = field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
                            1.0 / reactivity, True)
         n = dirs.shape[0]
         c = np.einsum("ij,ij->i", eta, np.vstack([dirs, dirs[~at_goal]]))
@@ -605,7 +645,8 @@ def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.nda
             x, y, s = out[-1, 0], out[-1, 1], out[-1, 2]
     data = np.vstack(chunks) if len(chunks) > 1 else chunks[0]
     sv, pts = _strictly_increasing(data[:, 2], data[:, :2])
-    status = {0: "complete", 1: "converged", 2: "truncated", 3: "truncated"}[code]
+    status = {0: PathStatus.COMPLETE, 1: PathStatus.CONVERGED, 2: PathStatus.TRUNCATED,
+              3: PathStatus.TRUNCATED}[code]
     if sv[-1] < N:
         sv = np.r_[sv, N]
         pts = np.vstack([pts, pts[-1]])
@@ -634,7 +675,7 @@ def integrate_path(
         Increasing, from 0 to N.
     samples : ndarray, shape (m, 2)
         Polyline points; no segment meets a star obstacle.
-    status : str
+    status : PathStatus
         ``"complete"``, ``"converged"`` or ``"truncated"``.
     """
     tic = time.perf_counter()
@@ -815,7 +856,7 @@ def reference_path(
                 if rho - eps >= target:
                     sv, pts = np.r_[sc, N], np.vstack([pc, pc[-1]])
             fit_status = "shortened"
-            status = "shortened"
+            status = PathStatus.SHORTENED
     timings["fit"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - tic
     return ReferencePath(
@@ -824,7 +865,7 @@ def reference_path(
         poly=poly,
         epsilon=float(eps),
         rho=rho,
-        e_max=rho - float(eps),
+        e_max=tunnel_radius(rho, float(eps)),
         N=N,
         status=status,
         reused=reused,

@@ -15,13 +15,14 @@ from tunnelqp.world.starhull import (
     polygon_kernel,
     star_hull,
 )
-from tunnelqp.world.types import StarObstacle, StarWorld
+from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 
 __all__ = [
     "EXCLUSION_MARGIN",
     "SIDE_HYSTERESIS",
     "StarObstacle",
     "StarWorld",
+    "WorldStatus",
     "admissible_kernel",
     "cluster_and_starify",
     "convex_decomposition",

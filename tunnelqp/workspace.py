@@ -3,6 +3,11 @@
 
 from __future__ import annotations
 
-from tunnelqp.world.workspace import initial_reference, modify_workspace, obstacle_polygons
+from tunnelqp.world.workspace import (
+    P0_FRACTION,
+    initial_reference,
+    modify_workspace,
+    obstacle_polygons,
+)
 
-__all__ = ["initial_reference", "modify_workspace", "obstacle_polygons"]
+__all__ = ["P0_FRACTION", "initial_reference", "modify_workspace", "obstacle_polygons"]

@@ -14,6 +14,7 @@ from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, out
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.points import as_point
 from tunnelqp.geometry.predicates import point_segment_d2
+from tunnelqp.geometry.warmup import warm_up
 
 __all__ = ["DEFAULT_QUAD_SEGS", "as_point", "clip_halfplane", "conservative_buffer",
-           "outer_radius_factor", "point_segment_d2"]
+           "outer_radius_factor", "point_segment_d2", "warm_up"]

@@ -1,4 +1,12 @@
-"""geometry.buffer (mechanical move)."""
+r"""Conservative dilation: buffers that contain the exact Minkowski sum.
+
+Every module that dilates an obstacle (the obstacle models' robot-radius buffer, the workspace's
+:math:`\rho`-dilation) goes through :func:`conservative_buffer`, so the conservativeness
+argument lives in one place: shapely's arcs are inscribed polylines, so the radius is enlarged
+by :func:`outer_radius_factor` and the result contains :math:`A\oplus B(0, r)`.  Convex rings
+take a numba fast path (:func:`convex_minkowski_rings`) that builds the same outer polygon
+directly.
+"""
 
 from __future__ import annotations
 
@@ -30,7 +38,7 @@ def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
 
 
 @numba.njit(cache=True)
-def _convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
+def convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
     r"""Rings of :math:`P_j \oplus Q` for the rings :math:`P_j` (closed, rows
     ``offsets[j]:offsets[j+1]`` of ``xy``) that are strictly convex simple polygons, :math:`Q`
     the regular ``m``-gon with vertices :math:`R(\cos 2\pi k/m, \sin 2\pi k/m)`; with
@@ -170,7 +178,7 @@ def _convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
 
 
 @numba.njit(cache=True)
-def _max_convex_turns(xy, offsets):
+def max_convex_turns(xy, offsets):
     """Largest turn angle at a convex vertex of each closed ring (either orientation; reflex
     vertices ignored): rings that are already round have small ones."""
     n = offsets.shape[0] - 1
@@ -260,7 +268,7 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
                                               return_index=True)
         off = np.zeros(len(idx) + 1, dtype=np.int64)
         np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
-        rings, roff, ok = _convex_minkowski_rings(np.ascontiguousarray(xy, dtype=np.float64),
+        rings, roff, ok = convex_minkowski_rings(np.ascontiguousarray(xy, dtype=np.float64),
                                                   off, R, 4 * quad_segs, r * (1.0 + 1e-9),
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
@@ -282,7 +290,7 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
                                               return_index=True)
         off = np.zeros(len(idx) + 1, dtype=np.int64)
         np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
-        round_ = _max_convex_turns(np.ascontiguousarray(xy, dtype=np.float64), off) <= (
+        round_ = max_convex_turns(np.ascontiguousarray(xy, dtype=np.float64), off) <= (
             3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
         if round_.any():
             sel = idx[round_]

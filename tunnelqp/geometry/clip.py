@@ -1,4 +1,12 @@
-"""geometry.clip (mechanical move)."""
+r"""Half-plane clipping over flat vertex arrays: the kernel of a ring, the intersection of
+convex polygons.
+
+All three are Sutherland-Hodgman clips built on :func:`clip_halfplane`: the kernel of a simple
+polygon is the intersection of the left half-planes of its (CCW) edges (:func:`ring_kernel`),
+the common kernel of several parts is the intersection of their convex kernels
+(:func:`convex_clip`), and :func:`convex_depth` is the signed distance into a convex polygon
+(the minimum over its edges of the distance to the edge's line).
+"""
 
 from __future__ import annotations
 
@@ -35,7 +43,7 @@ def clip_halfplane(src, n, dst, qx, qy, nx, ny):
 
 
 @numba.njit(cache=True)
-def _ring_kernel(xy):
+def ring_kernel(xy):
     """Kernel of a simple polygon given by its closed CCW ring: intersection of the left
     half-planes of its edges (Sutherland-Hodgman clipping of the bounding box).
 
@@ -75,7 +83,7 @@ def _ring_kernel(xy):
 
 
 @numba.njit(cache=True)
-def _convex_clip(kxy, koff):
+def convex_clip(kxy, koff):
     r"""Intersection of convex CCW polygons (flat vertices ``kxy``, polygon ``i`` is
     ``kxy[koff[i]:koff[i + 1]]``, open or closed): the polygon with the fewest vertices
     clipped by the left half-plane of every edge of the others (Sutherland-Hodgman), so the
@@ -168,7 +176,7 @@ def _convex_clip(kxy, koff):
 
 
 @numba.njit(cache=True)
-def _convex_depth(V, px, py):
+def convex_depth(V, px, py):
     r"""Signed distance of ``p`` to the boundary of the convex CCW polygon ``V`` (open):
     :math:`\min_e` of the signed distance to the edge lines, positive inside.  For an
     interior point it is the distance to the boundary (the disc of that radius lies in every

@@ -1,4 +1,9 @@
-"""geometry.hull (mechanical move)."""
+r"""Convex hulls of point sets by Andrew's monotone chains (numba, flat arrays).
+
+The chains use the certified turn sign :func:`tunnelqp.geometry.predicates.turn_sign`, so a
+hull never keeps a reflex vertex because of rounding; :func:`hull_rings` hulls each ring of a
+flat ring array, :func:`hull_perimeter` is the perimeter of a hull.
+"""
 
 from __future__ import annotations
 
@@ -7,7 +12,7 @@ import math
 import numba
 import numpy as np
 
-from tunnelqp.geometry.predicates import _turn_sign
+from tunnelqp.geometry.predicates import turn_sign
 
 
 @numba.njit(cache=True)
@@ -57,7 +62,7 @@ def _chain(P, H, order, certified):
     the closed counter-clockwise hull ring ``H[:k]`` (``H[k - 1] == H[0]``, collinear points
     dropped), starting at the lexicographically smallest point; returns ``k``.
 
-    ``certified``: each turn by :func:`_turn_sign`; a turn too close to call returns -1.
+    ``certified``: each turn by :func:`turn_sign`; a turn too close to call returns -1.
     Otherwise the plain float determinant (``<= 0`` pops)."""
     m = P.shape[0]
     _lex_order(P, order)
@@ -69,7 +74,7 @@ def _chain(P, H, order, certified):
             py = P[order[q], 1]
             while k >= t:
                 if certified:
-                    sg = _turn_sign(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py)
+                    sg = turn_sign(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py)
                     if sg == 0:
                         return -1
                     if sg > 0:
@@ -85,8 +90,8 @@ def _chain(P, H, order, certified):
 
 
 @numba.njit(cache=True)
-def _hull_buf(P, out, w, H, order):
-    """:func:`_hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
+def hull_buf(P, out, w, H, order):
+    """:func:`hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
     ``order`` (>= m entries), so that many small hulls allocate nothing."""
     k = _chain(P, H, order, False)
     for i in range(k):
@@ -96,15 +101,15 @@ def _hull_buf(P, out, w, H, order):
 
 
 @numba.njit(cache=True)
-def _hull_into(P, out, w):
+def hull_into(P, out, w):
     """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
     ``out[w:]``; returns the new write position.  Collinear points are dropped."""
     m = P.shape[0]
-    return _hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
+    return hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
 
 
 @numba.njit(cache=True)
-def _hull_rings(xy, offsets):
+def hull_rings(xy, offsets):
     r"""Convex hull of each closed ring ``xy[offsets[i]:offsets[i + 1]]`` as a closed CCW ring,
     written the way GEOS's ``convex_hull`` + ``orient_polygons`` writes it: strictly convex
     vertices only, starting at the lowest vertex (lowest y, then lowest x).
@@ -149,10 +154,10 @@ def _hull_rings(xy, offsets):
 
 
 @numba.njit(cache=True)
-def _perimeter_of_hull(P):
+def hull_perimeter(P):
     """Perimeter of the convex hull of the points ``P`` (m, 2)."""
     out = np.empty((2 * P.shape[0] + 2, 2))
-    k = _hull_into(P, out, 0)
+    k = hull_into(P, out, 0)
     per = 0.0
     for i in range(k - 1):
         per += math.hypot(out[i + 1, 0] - out[i, 0], out[i + 1, 1] - out[i, 1])

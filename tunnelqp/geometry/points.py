@@ -1,4 +1,4 @@
-"""geometry.points (mechanical move)."""
+r"""Validation of 2-D points given by callers (one place for the message and the error type)."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ def as_point(value, what: str, error: type[Exception] = ValueError) -> np.ndarra
     return arr
 
 
-def _point(x, name: str) -> np.ndarray:
+def finite_point(x, name: str) -> np.ndarray:
     a = np.asarray(x, dtype=float).reshape(-1)
     if a.shape != (2,) or not np.isfinite(a).all():
         raise InvalidParameterError(f"{name} must be a finite 2-vector, got {x!r}")

@@ -1,4 +1,16 @@
-"""geometry.predicates (mechanical move)."""
+r"""Scalar geometric predicates shared by every ring kernel (numba, one copy each).
+
+* :func:`pseudo_angle`: the diamond angle, a strictly increasing function of
+  :math:`\operatorname{atan2}(d_y, d_x)` on :math:`(-\pi, \pi]` with values in :math:`(-2, 2]`,
+  for ordering and unwrapping without a transcendental call;
+* :func:`turn_sign`: the orientation of a triple with Shewchuk's static error bound: +1 left,
+  -1 right or exactly collinear (both certain), 0 when too close to call;
+* :func:`inside_ring` (crossing-number test), :func:`point_segment_d2`,
+  :func:`segment_segment_d2` (0 when the segments cross), :func:`segment_distances`
+  (GEOS's point-segment formula), :func:`ray_hit`, :func:`same_point`;
+* :func:`radial_ring_ok`: the one strict-starshapedness predicate, shared by the star world
+  (acceptance of a star obstacle) and the guiding field (validity of its angular search).
+"""
 
 from __future__ import annotations
 
@@ -30,7 +42,7 @@ _CCW_ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
 
 
 @numba.njit(cache=True)
-def _turn_sign(ax, ay, bx, by, cx, cy):
+def turn_sign(ax, ay, bx, by, cx, cy):
     """Turn a -> b -> c decided for certain: +1 left, -1 right or exactly collinear, 0 too
     close to call.
 
@@ -52,7 +64,7 @@ def _turn_sign(ax, ay, bx, by, cx, cy):
 
 
 @numba.njit(cache=True)
-def _ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
+def ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
     """Point where the ray ``c + t u`` meets the line through ``a`` and ``b`` (t >= 0 assumed)."""
     ex = bx - ax
     ey = by - ay
@@ -66,7 +78,7 @@ def _ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
 
 
 @numba.njit(cache=True)
-def _pseudo_angle(dx, dy):
+def pseudo_angle(dx, dy):
     r"""A strictly increasing function of ``atan2(dy, dx)`` on :math:`(-\pi, \pi]`, with
     values in (-2, 2] (the diamond angle: no transcendental call); for ordering only."""
     s = abs(dx) + abs(dy)
@@ -77,13 +89,13 @@ def _pseudo_angle(dx, dy):
 
 
 @numba.njit(cache=True)
-def _same_point(ax, ay, bx, by):
+def same_point(ax, ay, bx, by):
     """Points equal up to a relative 1e-12 (the envelope's duplicate-vertex test)."""
     return abs(bx - ax) + abs(by - ay) <= 1e-12 * (1.0 + abs(bx) + abs(by))
 
 
 @numba.njit(cache=True)
-def _seg_d2(ax, ay, bx, by, cx, cy, dx, dy):
+def segment_segment_d2(ax, ay, bx, by, cx, cy, dx, dy):
     """Squared distance between the segments [a, b] and [c, d] (0 when they cross)."""
     o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
     o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
@@ -97,7 +109,7 @@ def _seg_d2(ax, ay, bx, by, cx, cy, dx, dy):
 
 
 @numba.njit(cache=True)
-def _inside_ring(x, y, xy, s, e):
+def inside_ring(x, y, xy, s, e):
     """Crossing-number test of (x, y) against the closed ring ``xy[s:e]``."""
     inside = False
     for q in range(s, e - 1):
@@ -111,7 +123,7 @@ def _inside_ring(x, y, xy, s, e):
 
 
 @numba.njit(cache=True)
-def _segment_distances_nb(P, ax, ay, bx, by):
+def segment_distances(P, ax, ay, bx, by):
     """Distances of the points ``P`` (n, 2) to the segment [a, b] by GEOS's point-to-segment
     formula (projection parameter r clamped to the end points, else the cross product over
     the length), without building geometries."""

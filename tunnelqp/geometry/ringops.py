@@ -1,4 +1,9 @@
-"""geometry.ringops (mechanical move)."""
+r"""Scans over a flat ring array (:mod:`tunnelqp.geometry.rings`): angular extents seen from a
+point, convexity flags, proximity of rings to a segment, pairwise ring intersection, the
+connected components of an intersection graph.
+
+A ring ``i`` is ``xy[offsets[i]:offsets[i + 1]]`` (closed: last vertex == first).
+"""
 
 from __future__ import annotations
 
@@ -10,21 +15,21 @@ import shapely
 
 from tunnelqp.geometry.predicates import (
     _TWO_PI,
-    _inside_ring,
-    _pseudo_angle,
-    _seg_d2,
+    inside_ring,
     point_segment_d2,
+    pseudo_angle,
+    segment_segment_d2,
 )
 
 
 @numba.njit(cache=True)
-def _angle_extents(xy, offsets, px, py):
+def angle_extents(xy, offsets, px, py):
     """Unwrapped angular extent ``[lo, hi]`` of each closed ring seen from ``(px, py)``.
 
     Ring ``i`` is ``xy[offsets[i]:offsets[i + 1]]`` (closed: last vertex == first).  The angle
     is unwrapped along the ring, starting from the first vertex's ``atan2``, so
     ``hi - lo >= 2*pi`` when the ring winds around the point.  The walk uses pseudo-angles
-    (:func:`_pseudo_angle`; an edge seen from outside subtends less than pi, i.e. less than 2
+    (:func:`pseudo_angle`; an edge seen from outside subtends less than pi, i.e. less than 2
     pseudo units, so the wraps are the same) and only the extreme vertices get an ``atan2``,
     corrected by the whole turns the walk made.
     """
@@ -33,14 +38,14 @@ def _angle_extents(xy, offsets, px, py):
     for i in range(n):
         s = offsets[i]
         e = offsets[i + 1]
-        prev = _pseudo_angle(xy[s, 0] - px, xy[s, 1] - py)
+        prev = pseudo_angle(xy[s, 0] - px, xy[s, 1] - py)
         acc = 0.0
         lo = 0.0
         hi = 0.0
         jlo = s
         jhi = s
         for j in range(s + 1, e):
-            a = _pseudo_angle(xy[j, 0] - px, xy[j, 1] - py)
+            a = pseudo_angle(xy[j, 0] - px, xy[j, 1] - py)
             d = a - prev
             if d > 2.0:
                 d -= 4.0
@@ -67,7 +72,7 @@ def _angle_extents(xy, offsets, px, py):
 
 
 @numba.njit(cache=True)
-def _convex_flags(xy, offsets, rtol):
+def convex_flags(xy, offsets, rtol):
     """True for each closed ring whose turns all have the same sign (up to ``rtol``)."""
     n = offsets.shape[0] - 1
     out = np.empty(n, dtype=np.bool_)
@@ -96,7 +101,7 @@ def _convex_flags(xy, offsets, rtol):
 
 
 @numba.njit(cache=True)
-def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
+def rings_near_segment(xy, offsets, ax, ay, bx, by, w):
     """True for each closed ring that comes within ``w`` of the segment [a, b] (its polygon
     meets the strip of half-width ``w`` about the segment, since a and b lie outside every
     polygon): bounding-box test, then per edge an intersection test and the four end-point
@@ -141,7 +146,7 @@ def _rings_near_segment(xy, offsets, ax, ay, bx, by, w):
 
 
 @numba.njit(cache=True)
-def _rings_intersect(xy, offsets, A, B):
+def rings_intersect(xy, offsets, A, B):
     r"""For each pair ``(A[k], B[k])`` of closed rings bounding polygons without holes: whether
     the polygons intersect (as shapely's ``intersects``: touching counts), conservatively.
 
@@ -197,8 +202,9 @@ def _rings_intersect(xy, offsets, A, B):
                 r1 = min(r0 + CH, offsets[j + 1] - 1)
                 for p in range(p0, p1):
                     for r in range(r0, r1):
-                        if _seg_d2(xy[p, 0], xy[p, 1], xy[p + 1, 0], xy[p + 1, 1], xy[r, 0],
-                                   xy[r, 1], xy[r + 1, 0], xy[r + 1, 1]) <= tol2:
+                        if segment_segment_d2(xy[p, 0], xy[p, 1], xy[p + 1, 0], xy[p + 1, 1],
+                                              xy[r, 0], xy[r, 1], xy[r + 1, 0],
+                                              xy[r + 1, 1]) <= tol2:
                             hit = True
                             break
                     if hit:
@@ -210,13 +216,13 @@ def _rings_intersect(xy, offsets, A, B):
         if not hit:
             si = offsets[i]
             sj = offsets[j]
-            hit = (_inside_ring(xy[si, 0], xy[si, 1], xy, sj, offsets[j + 1])
-                   or _inside_ring(xy[sj, 0], xy[sj, 1], xy, si, offsets[i + 1]))
+            hit = (inside_ring(xy[si, 0], xy[si, 1], xy, sj, offsets[j + 1])
+                   or inside_ring(xy[sj, 0], xy[sj, 1], xy, si, offsets[i + 1]))
         out[k] = hit
     return out
 
 
-def _fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
+def fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[float]]:
     """The box's bounds and, per exclusion point, the fans' base radius (1.05 x the distance
     to the farthest box corner)."""
     b = np.asarray(box.bounds)
@@ -224,3 +230,45 @@ def _fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[fl
     return b, [1.05 * max(math.hypot(cx - px, cy - py)
                           for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)))
                for px, py in X.tolist()]
+
+
+@numba.njit(cache=True)
+def scene_kernels(xy, offsets, r0x, r0y, rgx, rgy):
+    """Per-scene arrays in one call: convexity flags of the rings (:func:`convex_flags`,
+    rtol 1e-12), their angular extents seen from r0 and from rg (:func:`angle_extents`,
+    shape (2, n, 2)) and the bounds (xmin, ymin, xmax, ymax) of all vertices."""
+    n = offsets.shape[0] - 1
+    ext = np.empty((2, n, 2))
+    ext[0] = angle_extents(xy, offsets, r0x, r0y)
+    ext[1] = angle_extents(xy, offsets, rgx, rgy)
+    bnd = np.empty(4)
+    bnd[0] = xy[:, 0].min()
+    bnd[1] = xy[:, 1].min()
+    bnd[2] = xy[:, 0].max()
+    bnd[3] = xy[:, 1].max()
+    return convex_flags(xy, offsets, 1e-12), ext, bnd
+
+
+@numba.njit(cache=True)
+def component_labels(n, a, b):
+    """Union-find with path halving: label (smallest member) of each node's component."""
+    parent = np.arange(n)
+    for k in range(a.shape[0]):
+        x = a[k]
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        y = b[k]
+        while parent[y] != y:
+            parent[y] = parent[parent[y]]
+            y = parent[y]
+        if x < y:
+            parent[y] = x
+        elif y < x:
+            parent[x] = y
+    for i in range(n):
+        x = i
+        while parent[x] != x:
+            x = parent[x]
+        parent[i] = x
+    return parent

@@ -1,4 +1,12 @@
-"""geometry.rings (mechanical move)."""
+r"""The flat ring layout: the one owner of "coordinates + offsets".
+
+Kernels take polygons as one float64 array ``xy`` (n_vertices, 2) of closed exterior rings
+(last vertex == first) and an int64 array ``offsets`` (n_rings + 1), ring ``i`` being
+``xy[offsets[i]:offsets[i + 1]]``.  :func:`ring_arrays` builds it from a shapely polygon array;
+:func:`as_polygon_array` validates caller input into such an array (type, finiteness,
+validity, area), :func:`filled_ccw` and :func:`polygon_parts` normalise it (holes filled, CCW,
+multipolygons split).
+"""
 
 from __future__ import annotations
 
@@ -8,12 +16,12 @@ import shapely
 from tunnelqp.errors import InvalidObstacleError
 
 
-def _filled(geoms: np.ndarray) -> np.ndarray:
+def filled_ccw(geoms: np.ndarray) -> np.ndarray:
     """Polygons bounded by the exterior rings of ``geoms`` (holes filled), oriented CCW."""
     return shapely.orient_polygons(shapely.polygons(shapely.get_exterior_ring(geoms)))
 
 
-def _parts(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def polygon_parts(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``shapely.get_parts(arr, return_index=True)``, without the call when every item is a
     Polygon already (the common case)."""
     if (shapely.get_type_id(arr) == 3).all():
@@ -21,7 +29,7 @@ def _parts(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return shapely.get_parts(arr, return_index=True)
 
 
-def _ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flat exterior-ring coordinates (closed rings) and per-ring offsets."""
     rings = shapely.get_exterior_ring(polys)
     xy, idx = shapely.get_coordinates(rings, return_index=True)
@@ -31,7 +39,7 @@ def _ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(xy, dtype=np.float64), offsets
 
 
-def _as_polygon_array(polygons, what: str = "polygons", known=None,
+def as_polygon_array(polygons, what: str = "polygons", known=None,
                       types_checked: bool = False) -> np.ndarray:
     """Validate a sequence of shapely polygonal geometries and return an object array.
 

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from tunnelqp.geometry.clip import clip_halfplane
+from tunnelqp.geometry.clip import clip_halfplane, convex_clip, convex_depth
 from tunnelqp.geometry.predicates import point_segment_d2
 
 __all__ = ["HALF_PLANE", "KERNEL", "MEMBERS", "STRIP", "ClearanceData", "select_centre"]
@@ -495,7 +495,7 @@ def _clip_wedge(src, n, dst, wd):
 
 
 @numba.njit(cache=True)
-def _piece_areas(mxy, moff, hp, use_hp, gaps, goff):
+def piece_areas(mxy, moff, hp, use_hp, gaps, goff):
     r"""Area of each member's piece :math:`O_i\cap H\cap AK` (the strip ignored), exactly:
     per exclusion point the admissible directions are disjoint gap wedges, so :math:`AK` is the
     disjoint union of the intersections of one (convex half of a) gap of :math:`r^0` with one
@@ -613,6 +613,46 @@ def _tables(mxy, moff, kv):
     return mbb, coff, cbb, kern[:w], cen
 
 
+@numba.njit(cache=True)
+def kernel_centre(kxy, koff, px, py, has_prev, d_full):
+    r"""Centre in the common kernel :math:`\bigcap_i \ker O_i` (the convex polygons of
+    :func:`convex_clip`) by the rules of :func:`_common_kernel_star`.
+
+    Returns (code, x, y): code 1 = the previous centre ``p`` (``has_prev``), at distance
+    >= ``d_full`` from the common kernel's boundary; 2 = the common kernel's area centroid, at
+    distance >= ``d_full / 4``; 0 = neither (or the common kernel is empty).
+    """
+    V = convex_clip(kxy, koff)
+    k = V.shape[0]
+    if k < 3:
+        return 0, 0.0, 0.0
+    if has_prev and convex_depth(V, px, py) >= d_full:
+        return 1, px, py
+    # area centroid (shoelace about the first vertex)
+    x0 = V[0, 0]
+    y0 = V[0, 1]
+    a2 = 0.0
+    sx = 0.0
+    sy = 0.0
+    for q in range(1, k - 1):
+        ux = V[q, 0] - x0
+        uy = V[q, 1] - y0
+        vx = V[q + 1, 0] - x0
+        vy = V[q + 1, 1] - y0
+        c = ux * vy - uy * vx
+        a2 += c
+        sx += c * (ux + vx)
+        sy += c * (uy + vy)
+    if not a2 > 0.0:
+        return 0, 0.0, 0.0
+    cx = x0 + sx / (3.0 * a2)
+    cy = y0 + sy / (3.0 * a2)
+    d = convex_depth(V, cx, cy)
+    if d > 0.0 and d >= 0.25 * d_full:
+        return 2, cx, cy
+    return 0, 0.0, 0.0
+
+
 # ---------------------------------------------------------------------------------------------
 # Python side
 # ---------------------------------------------------------------------------------------------
@@ -724,10 +764,10 @@ class ClearanceData:
     def piece_maxima(self, mask: int, prec: float, fine: float, dmin: float, k: int = 1
                      ) -> list[tuple[np.ndarray, float]]:
         """:meth:`max_clearance` in the ``k`` largest nonempty member pieces: members by
-        decreasing piece area (:func:`_piece_areas`; the strip is ignored), those whose piece
+        decreasing piece area (:func:`piece_areas`; the strip is ignored), those whose piece
         has an interior point; each search refined to precision ``fine`` when its clearance is
         below ``dmin`` or nothing was found at precision ``prec``."""
-        areas = _piece_areas(self.mxy, self.moff, self.half_plane, bool(mask & HALF_PLANE),
+        areas = piece_areas(self.mxy, self.moff, self.half_plane, bool(mask & HALF_PLANE),
                              self.gaps, self.goff)
         out = []
         for i in np.argsort(-areas, kind="stable").tolist():
@@ -839,7 +879,7 @@ def select_centre(data: ClearanceData, *, side: int, has_kernel: bool, prev_xr, 
     return best
 
 
-def _warmup() -> None:
+def warm_up() -> None:
     """Load (or compile once, then cache) every kernel signature at import, not inside a
     budget: a unit square seen from two points, every selection set, with and without a
     previous centre and the exclusion margin."""

@@ -1,4 +1,12 @@
-"""world.cluster (mechanical move)."""
+r"""Cluster-and-starify (Dahlin & Karayiannidis 2022, Algorithm 2; convexification of the tunnel
+MPC paper's Algorithm 1, lines 9-11).
+
+Clusters start as the connected components of the obstacles' intersection graph; each
+cluster gets a kernel triangle inside its admissible kernel (centre by
+:mod:`tunnelqp.world.centre`, side by :mod:`tunnelqp.world.side`) and becomes the star hull
+of its members; intersecting star obstacles are merged and starified again until the world is
+disjoint.  The per-call state lives in :class:`_Scene`; see :func:`cluster_and_starify`.
+"""
 
 from __future__ import annotations
 
@@ -7,71 +15,30 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
-import numba
 import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.geometry.clip import _convex_clip, _convex_depth, _ring_kernel
-from tunnelqp.geometry.hull import _hull_rings
-from tunnelqp.geometry.points import _point
-from tunnelqp.geometry.predicates import _segment_distances_nb
+from tunnelqp.geometry.clip import ring_kernel
+from tunnelqp.geometry.hull import hull_rings
+from tunnelqp.geometry.points import finite_point
+from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
-    _angle_extents,
-    _convex_flags,
-    _fan_radii,
-    _rings_intersect,
-    _rings_near_segment,
+    component_labels,
+    fan_radii,
+    rings_intersect,
+    rings_near_segment,
+    scene_kernels,
 )
-from tunnelqp.geometry.rings import _as_polygon_array, _filled, _parts, _ring_arrays
-from tunnelqp.world.centre import ClearanceData, select_centre
-from tunnelqp.world.envelope import _clean_star, _parts_star_union, _star_union
+from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, polygon_parts, ring_arrays
+from tunnelqp.world.cache import WorldCache
+from tunnelqp.world.centre import ClearanceData, kernel_centre, select_centre
+from tunnelqp.world.envelope import clean_star, parts_star_union, star_union
 from tunnelqp.world.fallback import fallback_star_world
-from tunnelqp.world.side import SIDE_HYSTERESIS, _line_side, _side_detours
+from tunnelqp.world.side import SIDE_HYSTERESIS, line_side, side_detours
 from tunnelqp.world.starhull import _SQRT3, _TRIANGLE_FILL, kernel_triangle
-from tunnelqp.world.types import StarObstacle, StarWorld
-
-
-@numba.njit(cache=True)
-def _scene_kernels(xy, offsets, r0x, r0y, rgx, rgy):
-    """Per-scene arrays in one call: convexity flags of the rings (:func:`_convex_flags`,
-    rtol 1e-12), their angular extents seen from r0 and from rg (:func:`_angle_extents`,
-    shape (2, n, 2)) and the bounds (xmin, ymin, xmax, ymax) of all vertices."""
-    n = offsets.shape[0] - 1
-    ext = np.empty((2, n, 2))
-    ext[0] = _angle_extents(xy, offsets, r0x, r0y)
-    ext[1] = _angle_extents(xy, offsets, rgx, rgy)
-    bnd = np.empty(4)
-    bnd[0] = xy[:, 0].min()
-    bnd[1] = xy[:, 1].min()
-    bnd[2] = xy[:, 0].max()
-    bnd[3] = xy[:, 1].max()
-    return _convex_flags(xy, offsets, 1e-12), ext, bnd
-
-
-@numba.njit(cache=True)
-def _component_labels(n, a, b):
-    """Union-find with path halving: label (smallest member) of each node's component."""
-    parent = np.arange(n)
-    for k in range(a.shape[0]):
-        x = a[k]
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        y = b[k]
-        while parent[y] != y:
-            parent[y] = parent[parent[y]]
-            y = parent[y]
-        if x < y:
-            parent[y] = x
-        elif y < x:
-            parent[x] = y
-    for i in range(n):
-        x = i
-        while parent[x] != x:
-            x = parent[x]
-        parent[i] = x
-    return parent
+from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
+from tunnelqp.world.warmup import ensure_warm
 
 
 def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
@@ -79,10 +46,10 @@ def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
     """Pairs (2, m) of distinct indices ``i < j`` whose polygons (no holes) intersect; with
     ``fresh`` (boolean mask) only the pairs with at least one fresh member.
 
-    Bounding-box candidates from an STRtree, then :func:`_rings_intersect` over the candidate
+    Bounding-box candidates from an STRtree, then :func:`rings_intersect` over the candidate
     pairs (the pairs of ``tree.query(geoms, predicate="intersects")``, plus pairs whose
     boundaries come within 1e-12 of the scale).  ``rings``: the polygons' exterior rings
-    (:func:`_ring_arrays`) when the caller has them."""
+    (:func:`ring_arrays`) when the caller has them."""
     a, b = shapely.STRtree(geoms).query(geoms)
     keep = a < b
     if fresh is not None:
@@ -91,14 +58,14 @@ def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
     if len(a) == 0:
         return np.stack([a, b])
     if rings is None:
-        rings = _ring_arrays(geoms)
-    hit = _rings_intersect(rings[0], rings[1], a, b)
+        rings = ring_arrays(geoms)
+    hit = rings_intersect(rings[0], rings[1], a, b)
     return np.stack([a[hit], b[hit]])
 
 
 def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
     """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
-    labels = _component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
+    labels = component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
                                np.ascontiguousarray(pairs[1], dtype=np.int64))
     comps: dict[int, list[int]] = {}  # label = smallest member: insertion order is sorted
     for i, lab in enumerate(labels.tolist()):
@@ -128,10 +95,10 @@ class _Scene:
     prev_obs: list[tuple[set[int], np.ndarray]]  # previous world's (members, xr)
     in_strip: np.ndarray | None = None  # per part: meets the strip (computed once, on demand)
     bounds: np.ndarray | None = None  # per part: (xmin, ymin, xmax, ymax), on demand
-    kernels: dict = field(default_factory=dict)  # part -> kernel vertices (_ring_kernel)
+    kernels: dict = field(default_factory=dict)  # part -> kernel vertices (ring_kernel)
     X: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))  # rows r0, rg
     distinct: bool = True  # r0 != rg
-    radii: tuple | None = None  # _fan_radii(box, X)
+    radii: tuple | None = None  # fan_radii(box, X)
     seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
 
 
@@ -141,10 +108,10 @@ def _part_ring(scene: _Scene, i: int) -> np.ndarray:
 
 
 def _part_kernel(scene: _Scene, i: int) -> np.ndarray:
-    """Kernel vertices of part ``i`` (:func:`_ring_kernel` of its ring), computed once."""
+    """Kernel vertices of part ``i`` (:func:`ring_kernel` of its ring), computed once."""
     kv = scene.kernels.get(i)
     if kv is None:
-        kv = scene.kernels[i] = _ring_kernel(_part_ring(scene, i))
+        kv = scene.kernels[i] = ring_kernel(_part_ring(scene, i))
     return kv
 
 
@@ -170,7 +137,7 @@ def _previous_side(scene: _Scene, C: list[int]) -> int:
         k = (len(mem & m), -len(mem ^ m))
         if k[0] > 0 and (best is None or k > key):
             best, key = xr, k
-    return 0 if best is None else _line_side(scene.r0, scene.rg, best)
+    return 0 if best is None else line_side(scene.r0, scene.rg, best)
 
 
 def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
@@ -179,13 +146,13 @@ def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
     The guiding field leads a path from :math:`r^0` around a star obstacle on the side of
     :math:`l(r^0, r^g)` *opposite* to :math:`x_r`.  When the convex hull of the cluster meets
     the segment :math:`[r^0, r^g]`, the detour on each side is estimated by
-    :func:`_side_detours` and :math:`x_r` is put on the side opposite to the shorter one.
+    :func:`side_detours` and :math:`x_r` is put on the side opposite to the shorter one.
     Hysteresis: the side of the previous step's reference point of the same cluster is kept
     unless the other detour is shorter by more than :data:`SIDE_HYSTERESIS`.
     """
     if not scene.distinct:
         return 0
-    meets, d_left, d_right = _side_detours(sub_xy, scene.r0, scene.rg)
+    meets, d_left, d_right = side_detours(sub_xy, scene.r0, scene.rg)
     if not meets:
         return 0
     want = -1 if d_left <= d_right else 1  # xr opposite to the shorter detour
@@ -220,7 +187,7 @@ def _inherited_centre(scene: _Scene, C: list[int], side: int) -> np.ndarray | No
     for m, xr in scene.prev_obs:
         if not m or not m <= mem:
             continue
-        if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+        if side != 0 and line_side(scene.r0, scene.rg, xr) != side:
             continue
         if key is None or len(m) >= key[0]:
             area = float(shapely.area(scene.polys[[i for i in C if scene.owner[i] in m]]).sum())
@@ -238,46 +205,6 @@ def _jitter_angle(scene: _Scene) -> float:
     return float(scene.rng.uniform(0, 2 * math.pi))
 
 
-@numba.njit(cache=True)
-def _kernel_centre(kxy, koff, px, py, has_prev, d_full):
-    r"""Centre in the common kernel :math:`\bigcap_i \ker O_i` (the convex polygons of
-    :func:`_convex_clip`) by the rules of :func:`_common_kernel_star`.
-
-    Returns (code, x, y): code 1 = the previous centre ``p`` (``has_prev``), at distance
-    >= ``d_full`` from the common kernel's boundary; 2 = the common kernel's area centroid, at
-    distance >= ``d_full / 4``; 0 = neither (or the common kernel is empty).
-    """
-    V = _convex_clip(kxy, koff)
-    k = V.shape[0]
-    if k < 3:
-        return 0, 0.0, 0.0
-    if has_prev and _convex_depth(V, px, py) >= d_full:
-        return 1, px, py
-    # area centroid (shoelace about the first vertex)
-    x0 = V[0, 0]
-    y0 = V[0, 1]
-    a2 = 0.0
-    sx = 0.0
-    sy = 0.0
-    for q in range(1, k - 1):
-        ux = V[q, 0] - x0
-        uy = V[q, 1] - y0
-        vx = V[q + 1, 0] - x0
-        vy = V[q + 1, 1] - y0
-        c = ux * vy - uy * vx
-        a2 += c
-        sx += c * (ux + vx)
-        sy += c * (uy + vy)
-    if not a2 > 0.0:
-        return 0, 0.0, 0.0
-    cx = x0 + sx / (3.0 * a2)
-    cy = y0 + sy / (3.0 * a2)
-    d = _convex_depth(V, cx, cy)
-    if d > 0.0 and d >= 0.25 * d_full:
-        return 2, cx, cy
-    return 0, 0.0, 0.0
-
-
 def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
                         ) -> tuple[shapely.Polygon, np.ndarray] | None:
     r"""Shortcut: the cluster's union itself, with :math:`x_r` in the common kernel of its
@@ -291,16 +218,16 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     asks for.  Centre: the previous one when it still has room for the full triangle, else the
     common kernel's centroid, which must leave room for a quarter of it (as
     :func:`_select_centre` accepts).  Convex parts are their own kernels; others by
-    :func:`_ring_kernel`.
+    :func:`ring_kernel`.
 
     No polygon overlay on the usual path: the common kernel is an intersection of convex
-    polygons (:func:`_convex_clip`), its centroid and boundary distance are computed in
-    :func:`_kernel_centre`, and the union of parts that are all strictly starshaped w.r.t.
-    :math:`x_r` is their radial envelope (:func:`_parts_star_union`).  GEOS ``union_all`` is
+    polygons (:func:`convex_clip`), its centroid and boundary distance are computed in
+    :func:`kernel_centre`, and the union of parts that are all strictly starshaped w.r.t.
+    :math:`x_r` is their radial envelope (:func:`parts_star_union`).  GEOS ``union_all`` is
     used only when that check fails.
     """
     if scene.in_strip is None:  # one test for all parts, reused by every cluster
-        scene.in_strip = _rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
+        scene.in_strip = rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
     if scene.in_strip[C].any():
         return None
     kvs = []
@@ -322,13 +249,13 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     d_full = scene.epsilon / (_TRIANGLE_FILL * _SQRT3)
     has_prev = prev_xr is not None
     px, py = (float(prev_xr[0]), float(prev_xr[1])) if has_prev else (0.0, 0.0)
-    code, cx, cy = _kernel_centre(kxy, koff, px, py, has_prev, d_full)
+    code, cx, cy = kernel_centre(kxy, koff, px, py, has_prev, d_full)
     if code == 0:
         return None
     xr = np.asarray(prev_xr, dtype=float) if code == 1 else np.array([cx, cy])
-    if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+    if side != 0 and line_side(scene.r0, scene.rg, xr) != side:
         return None
-    code, ring = _parts_star_union(scene.xy, scene.offsets, np.asarray(C, dtype=np.int64),
+    code, ring = parts_star_union(scene.xy, scene.offsets, np.asarray(C, dtype=np.int64),
                                    float(xr[0]), float(xr[1]), scene.X)
     if len(C) == 1:  # the part is a filled CCW polygon, strictly starshaped w.r.t. xr
         return (scene.polys[C[0]], xr) if code == 1 else None
@@ -337,7 +264,7 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
                                          (np.array([0, len(ring)]), np.array([0, 1])))[0], xr
     if code == 3:  # the union meets r0 or rg
         return None
-    star = _clean_star(shapely.union_all(scene.polys[C]), xr)
+    star = clean_star(shapely.union_all(scene.polys[C]), xr)
     # starshaped w.r.t. xr, so without holes; r0/rg tested anyway (holes are filled above)
     if star is None or shapely.intersects(star, scene.pts).any():
         return None
@@ -379,7 +306,7 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
             # rule applies, the centre decides which way the path goes round and the search
             # places it better (with the shortcut the corridor robot arrived 1 s later)
             member_shortcut=prev_xr is None and side == 0 and not single_nonconvex,
-            on_segment=lambda c, d: _segment_distances_nb(
+            on_segment=lambda c, d: segment_distances(
                 c.reshape(1, 2), *scene.seg5[:4].tolist())[0] <= 1e-9 * (1.0 + d),
             jitter=lambda: _jitter_angle(scene))
         if res is not None and (got is None or res[1] > got[1]):
@@ -390,7 +317,7 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
         raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
     xr, d = got
     K = kernel_triangle(xr, d, scene.epsilon)
-    star = _star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
+    star = star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
     if star is None:
         raise _Failure(f"star hull of cluster {list(_members(scene, C))} is numerically degenerate")
     if shapely.intersects(star, scene.pts).any():
@@ -414,7 +341,7 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
     if scene.distinct:
         sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C])
         side = _preferred_side(scene, C, sub_xy)
-        if side != 0 and _line_side(scene.r0, scene.rg, xr) != side:
+        if side != 0 and line_side(scene.r0, scene.rg, xr) != side:
             return None
     return star, xr
 
@@ -434,7 +361,7 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
     if len(todo) == 0:
         return polys_out, convexified
     # all hulls in one kernel (GEOS's vertices and start); GEOS only for degenerate rings
-    hxy, hoff, hok = _hull_rings(*_ring_arrays(sp[todo]))
+    hxy, hoff, hok = hull_rings(*ring_arrays(sp[todo]))
     hulls = np.empty(len(sp), dtype=object)
     hulls[todo] = shapely.from_ragged_array(shapely.GeometryType.POLYGON, hxy,
                                             (hoff, np.arange(len(hoff), dtype=np.int64)))
@@ -466,8 +393,9 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
 def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: bool = True,
                         previous: StarWorld | None = None, budget: float = 0.02,
                         rng: np.random.Generator | None = None, rho: float = 0.0,
-                        owners: Sequence[int] | None = None, _validated: bool = False,
-                        _keys: Sequence | None = None) -> StarWorld:
+                        owners: Sequence[int] | None = None, validated: bool = False,
+                        keys: Sequence | None = None,
+                        cache: WorldCache | None = None) -> StarWorld:
     r"""Disjoint star world containing ``polygons`` with ``r0`` and ``rg`` free (star-worlds
     algorithm, Dahlin & Karayiannidis 2022, Algorithm 2; convexification of Algorithm 1).
 
@@ -539,30 +467,40 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         Recorded in the result.
     owners : sequence of int, optional
         Input index of each polygon, for ``members`` (default: its position).
+    validated : bool
+        ``polygons`` is an object array that :func:`tunnelqp.geometry.rings.as_polygon_array`
+        returned (the caller validated it): skip the validation.
+    keys : sequence, optional
+        One exact identity key per polygon (default: its WKB), the basis of the cluster keys.
+    cache : WorldCache, optional
+        The caller's cross-step cache: its ``cluster`` entries stand for ``previous``'s
+        (default: ``previous.cluster_cache``).  Not modified here; the result's
+        ``cluster_cache`` is the new content.
 
     Returns
     -------
     StarWorld
         ``status`` ``"complete"`` or ``"fallback"``; ``timings`` has ``starify`` and ``convexify``.
     """
+    ensure_warm()  # compile/load the kernels once per process, outside the budget
     t0 = time.perf_counter()
     if not (math.isfinite(epsilon) and epsilon > 0):
         raise InvalidParameterError(f"epsilon must be finite and > 0, got {epsilon!r}")
     if not (budget > 0):
         raise InvalidParameterError(f"budget must be > 0 seconds, got {budget!r}")
-    if _validated:
+    if validated:
         arr = np.asarray(polygons, dtype=object)
     else:
-        arr = _as_polygon_array(polygons)
-    r0 = _point(r0, "r0")
-    rg = _point(rg, "rg")
+        arr = as_polygon_array(polygons)
+    r0 = finite_point(r0, "r0")
+    rg = finite_point(rg, "rg")
     own_in = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
     if len(arr) == 0:
-        return StarWorld((), float(rho), r0, rg, "complete", "", (),
+        return StarWorld((), float(rho), r0, rg, WorldStatus.COMPLETE, "", (),
                          {"starify": time.perf_counter() - t0, "convexify": 0.0})
-    parts, pidx = _parts(arr)
+    parts, pidx = polygon_parts(arr)
     no_holes = not shapely.get_num_interior_rings(parts).any()
-    polys = shapely.orient_polygons(parts) if no_holes else _filled(parts)
+    polys = shapely.orient_polygons(parts) if no_holes else filled_ccw(parts)
     pts = shapely.points([r0, rg])
     # the filled parts contain the parts: test those first, the parts only when one is hit
     enclosed = shapely.intersects(polys[:, None], pts[None, :]).any(axis=1)
@@ -571,9 +509,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     if hit.any():
         i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
         raise InvalidParameterError(f"r0 or rg lies inside obstacle {i}")
-    xy, off = _ring_arrays(polys)
+    xy, off = ring_arrays(polys)
     r0x, r0y, rgx, rgy = float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1])
-    convex, ext_r, bnd = _scene_kernels(xy, off, r0x, r0y, rgx, rgy)
+    convex, ext_r, bnd = scene_kernels(xy, off, r0x, r0y, rgx, rgy)
     lo_x, lo_y = min(bnd[0], r0x, rgx), min(bnd[1], r0y, rgy)
     hi_x, hi_y = max(bnd[2], r0x, rgx), max(bnd[3], r0y, rgy)
     ext = max(hi_x - lo_x, hi_y - lo_y) + 1.0
@@ -583,7 +521,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
                    pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
-    scene.radii = _fan_radii(box, scene.X)
+    scene.radii = fan_radii(box, scene.X)
     scene.seg5 = np.array([r0x, r0y, rgx, rgy, 0.1 * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
@@ -591,12 +529,13 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
             prev_xr.setdefault(tuple(o.members), np.asarray(o.xr, dtype=float))
             scene.prev_obs.append((set(o.members), np.asarray(o.xr, dtype=float)))
 
-    keys = list(shapely.to_wkb(arr)) if _keys is None else list(_keys)
+    keys = list(shapely.to_wkb(arr)) if keys is None else list(keys)
     if len(keys) != len(arr):
         raise InvalidParameterError(f"{len(keys)} keys for {len(arr)} polygons")
     part_no = np.arange(len(pidx)) - np.searchsorted(pidx, pidx)
     pkeys = [(keys[i], int(j)) for i, j in zip(pidx.tolist(), part_no.tolist(), strict=True)]
-    cache_in = previous.cluster_cache if previous is not None else {}
+    cache_in = ({} if previous is None
+                else previous.cluster_cache if cache is None else cache.cluster)
     cache_out: dict = {}
 
     def fallback(reason: str) -> StarWorld:
@@ -652,18 +591,18 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         StarObstacle(P, s[1], _members(scene, C), cv)
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
     t2 = time.perf_counter()
-    reason = _on_segment_reason(obstacles, r0, rg)
-    return StarWorld(obstacles, float(rho), r0, rg, "complete", reason, tuple(arr),
+    reason = on_segment_reason(obstacles, r0, rg)
+    return StarWorld(obstacles, float(rho), r0, rg, WorldStatus.COMPLETE, reason, tuple(arr),
                      {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
 
 
-def _on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:
+def on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:
     """Say so when a reference point lies on the segment l(r0, rg) (the centre search's last
     resort allows it): the star world is still valid and disjoint, but the field's convergence
     condition (no x_r on l(r0, rg)) does not hold."""
     if not obstacles:
         return ""
-    d = _segment_distances_nb(np.array([o.xr for o in obstacles], dtype=float),
+    d = segment_distances(np.array([o.xr for o in obstacles], dtype=float),
                               float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1]))
     on = np.flatnonzero(d <= 1e-9 * max(1.0, abs(float(r0[0])), abs(float(r0[1]))))
     if on.size == 0:

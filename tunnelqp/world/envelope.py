@@ -1,4 +1,12 @@
-"""world.envelope (mechanical move)."""
+r"""Radial envelope: the union of sets starshaped about a common point, as one radial graph.
+
+Seen from a common kernel point :math:`c`, each star hull is a radial graph
+:math:`\theta\mapsto r_i(\theta)`; their union is the graph of :math:`\max_i r_i`
+(:func:`radial_envelope`, merging the rings by pseudo-angle).  :func:`star_union` builds the
+star obstacle of a cluster whose members share a kernel this way, without a polygon overlay;
+:func:`parts_star_union` does it for the parts' common kernel point and checks the result
+with :func:`tunnelqp.geometry.predicates.radial_ring_ok`.
+"""
 
 from __future__ import annotations
 
@@ -8,19 +16,19 @@ import numba
 import numpy as np
 import shapely
 
-from tunnelqp.geometry.predicates import _pseudo_angle, _ray_hit, _same_point, radial_ring_ok
+from tunnelqp.geometry.predicates import pseudo_angle, radial_ring_ok, ray_hit, same_point
 from tunnelqp.world.starhull import (
-    _hull_pieces,
-    _largest_polygon,
-    _star_hull_rings,
+    hull_pieces,
     is_strictly_starshaped,
+    largest_polygon,
+    star_hull_rings,
 )
 
 
 @numba.njit(cache=True)
 def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
     r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
-    ``tA``/``tB``, given as :func:`_pseudo_angle` values, not closed): the boundary of
+    ``tA``/``tB``, given as :func:`pseudo_angle` values, not closed): the boundary of
     :math:`A\cup B`, written into ``out[w:]`` with angles ``tout[w:]``; returns the new write
     position.
 
@@ -58,12 +66,12 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
             if fromA:
                 pax = A[i, 0]
                 pay = A[i, 1]
-                pbx, pby = _ray_hit(cx, cy, ux, uy, B[(j - 1) % nb, 0], B[(j - 1) % nb, 1],
+                pbx, pby = ray_hit(cx, cy, ux, uy, B[(j - 1) % nb, 0], B[(j - 1) % nb, 1],
                                     B[j % nb, 0], B[j % nb, 1])
             else:
                 pbx = B[j, 0]
                 pby = B[j, 1]
-                pax, pay = _ray_hit(cx, cy, ux, uy, A[(i - 1) % na, 0], A[(i - 1) % na, 1],
+                pax, pay = ray_hit(cx, cy, ux, uy, A[(i - 1) % na, 0], A[(i - 1) % na, 1],
                                     A[i % na, 0], A[i % na, 1])
             # radii compared squared: ra - rb > 1e-12 (ra + rb) iff
             # ra^2 - rb^2 > 1e-12 (ra + rb)^2 = 1e-12 (ra^2 + rb^2 + 2 sqrt(ra^2 rb^2))
@@ -92,7 +100,7 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
                 tt = ((b0x - a0x) * dby - (b0y - a0y) * dbx) / den
                 out[w, 0] = a0x + tt * dax
                 out[w, 1] = a0y + tt * day
-                tout[w] = _pseudo_angle(out[w, 0] - cx, out[w, 1] - cy)
+                tout[w] = pseudo_angle(out[w, 0] - cx, out[w, 1] - cy)
                 w += 1
         if th >= 1e300:
             break
@@ -102,7 +110,7 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
         # a vertex equal to the last one written (both polygons' copy of a shared vertex,
         # e.g. a kernel point) is written once
         if fromA:
-            if s >= 0 and not (w > w0 and _same_point(out[w - 1, 0], out[w - 1, 1],
+            if s >= 0 and not (w > w0 and same_point(out[w - 1, 0], out[w - 1, 1],
                                                       A[i, 0], A[i, 1])):
                 out[w, 0] = A[i, 0]
                 out[w, 1] = A[i, 1]
@@ -111,7 +119,7 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
             ia_prev = i
             i += 1
         else:
-            if s <= 0 and not (w > w0 and _same_point(out[w - 1, 0], out[w - 1, 1],
+            if s <= 0 and not (w > w0 and same_point(out[w - 1, 0], out[w - 1, 1],
                                                       B[j, 0], B[j, 1])):
                 out[w, 0] = B[j, 0]
                 out[w, 1] = B[j, 1]
@@ -139,7 +147,7 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
 
 
 @numba.njit(cache=True)
-def _radial_envelope(xy, offsets, cx, cy):
+def radial_envelope(xy, offsets, cx, cy):
     r"""Boundary of the union of closed CCW convex rings that all contain ``c`` in their
     interior, as one radial polygon about ``c`` (vertices (n, 2) by increasing angle, open).
 
@@ -161,7 +169,7 @@ def _radial_envelope(xy, offsets, cx, cy):
         k0 = 0
         tmin = 1e300
         for q in range(m):  # one pseudo-angle per vertex
-            t = _pseudo_angle(xy[s + q, 0] - cx, xy[s + q, 1] - cy)
+            t = pseudo_angle(xy[s + q, 0] - cx, xy[s + q, 1] - cy)
             tring[q] = t
             if t < tmin:
                 tmin = t
@@ -220,7 +228,7 @@ def _radial_envelope(xy, offsets, cx, cy):
     return res[:k].copy()
 
 
-def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
+def star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
                 K: np.ndarray, xr: np.ndarray) -> shapely.Polygon | None:
     r""":math:`SH_K(\bigcup_i P_i)` as a polygon strictly starshaped w.r.t. ``xr`` (None if
     numerically degenerate).
@@ -228,10 +236,10 @@ def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
     Every piece :math:`\mathrm{conv}(K\cup e)` (all edges of non-convex members) or
     :math:`\mathrm{conv}(K\cup P_i)` (convex members) contains :math:`\mathrm{conv}(K)\ni x_r`,
     so their union is the upper envelope of their radial functions about :math:`x_r`, computed
-    exactly in :func:`_radial_envelope` (no polygon overlay).  If the result fails the
+    exactly in :func:`radial_envelope` (no polygon overlay).  If the result fails the
     radial-graph check, GEOS ``union_all`` of the pieces is used instead.
     """
-    ok, ring = _star_union_ring(xy, offsets, convex, np.ascontiguousarray(K, dtype=float),
+    ok, ring = star_union_ring(xy, offsets, convex, np.ascontiguousarray(K, dtype=float),
                                 float(xr[0]), float(xr[1]))
     if ok:  # = shapely.Polygon(ring), built the cheapest way
         return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring,
@@ -240,20 +248,20 @@ def _star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
         star = shapely.Polygon(ring)
         if is_strictly_starshaped(star, xr):
             return star
-    pieces = _hull_pieces(polys, xy, offsets, convex, K)
+    pieces = hull_pieces(polys, xy, offsets, convex, K)
     g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
-    return _clean_star(g, xr)
+    return clean_star(g, xr)
 
 
 @numba.njit(cache=True)
-def _star_union_ring(xy, offsets, convex, K, cx, cy):
+def star_union_ring(xy, offsets, convex, K, cx, cy):
     r"""The radial envelope about :math:`c = x_r` of the hull pieces of
-    :math:`SH_K(\bigcup_i P_i)` (:func:`_star_hull_rings` with all edges, then
-    :func:`_radial_envelope`) as a closed ring, and whether it passes the radial check
+    :math:`SH_K(\bigcup_i P_i)` (:func:`star_hull_rings` with all edges, then
+    :func:`radial_envelope`) as a closed ring, and whether it passes the radial check
     :func:`tunnelqp.field.radial_ring_ok` (then it is counter-clockwise and strictly
     starshaped w.r.t. c).  One call for the whole cluster."""
-    ring_xy, roff = _star_hull_rings(xy, offsets, convex, K, True)
-    env = _radial_envelope(ring_xy, roff, cx, cy)
+    ring_xy, roff = star_hull_rings(xy, offsets, convex, K, True)
+    env = radial_envelope(ring_xy, roff, cx, cy)
     k = env.shape[0]
     if k < 3:
         return False, np.empty((0, 2))
@@ -263,10 +271,10 @@ def _star_union_ring(xy, offsets, convex, K, cx, cy):
     return radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0), ring
 
 
-def _clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
+def clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
     """Largest part, holes filled, repeated vertices removed, CCW; None unless strictly
     starshaped w.r.t. ``xr`` (radial-graph check of :func:`is_strictly_starshaped`)."""
-    p = _largest_polygon(g)
+    p = largest_polygon(g)
     if p.is_empty:
         return None
     p = shapely.remove_repeated_points(p, 0.0)
@@ -295,12 +303,12 @@ def _meets_ring(ring, px, py):
 
 
 @numba.njit(cache=True)
-def _parts_star_union(xy, offsets, parts, cx, cy, pts):
+def parts_star_union(xy, offsets, parts, cx, cy, pts):
     r"""Union of the closed CCW rings ``parts`` of (``xy``, ``offsets``) when every one is
     strictly starshaped w.r.t. :math:`c = x_r` (:func:`tunnelqp.field.radial_ring_ok`).
 
     A union of sets starshaped w.r.t. c is starshaped w.r.t. c with the pointwise largest
-    radial function, so its boundary is the radial envelope (:func:`_radial_envelope`, which
+    radial function, so its boundary is the radial envelope (:func:`radial_envelope`, which
     merges radial polygons by :func:`_merge_radial`).  Returns (code, closed ring): code 1 =
     the envelope, strictly starshaped w.r.t. c and containing no point of ``pts``; 0 = some
     part is not strictly starshaped w.r.t. c; 2 = the envelope fails the radial check; 3 = it
@@ -325,7 +333,7 @@ def _parts_star_union(xy, offsets, parts, cx, cy, pts):
         sub[w:w + e - s] = xy[s:e]
         w += e - s
         soff[i + 1] = w
-    env = _radial_envelope(sub, soff, cx, cy)
+    env = radial_envelope(sub, soff, cx, cy)
     k = env.shape[0]
     if k < 3:
         return 2, np.empty((0, 2))

@@ -1,4 +1,11 @@
-"""world.fallback (mechanical move)."""
+r"""The fallback star world and the convex decomposition it needs.
+
+When no disjoint star world is found (no admissible kernel, degenerate hull, budget), the
+controller still needs a certified safe world: :math:`\mathcal F^\star = \mathcal F^\rho`,
+made of star pieces that may intersect.  A starshaped part keeps a kernel point as reference;
+a non-starshaped part is split into convex pieces (constrained Delaunay triangles merged
+by Hertel-Mehlhorn, :func:`convex_decomposition`).
+"""
 
 from __future__ import annotations
 
@@ -9,11 +16,11 @@ import numba
 import numpy as np
 import shapely
 
-from tunnelqp.geometry.points import _point
-from tunnelqp.geometry.ringops import _convex_flags
-from tunnelqp.geometry.rings import _as_polygon_array, _parts, _ring_arrays
-from tunnelqp.world.starhull import _kernel_of_ring, _ring_star_ok, _star_flags
-from tunnelqp.world.types import StarObstacle, StarWorld
+from tunnelqp.geometry.points import finite_point
+from tunnelqp.geometry.ringops import convex_flags
+from tunnelqp.geometry.rings import as_polygon_array, polygon_parts, ring_arrays
+from tunnelqp.world.starhull import kernel_of_ring, ring_star_ok, star_flags
+from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 
 
 @numba.njit(cache=True)
@@ -28,7 +35,7 @@ def _turn_ok(V, p, q, r, tol):
 
 
 @numba.njit(cache=True)
-def _hertel_mehlhorn(V, tri, twin, tol):
+def hertel_mehlhorn(V, tri, twin, tol):
     """Hertel-Mehlhorn merge of a triangulation into convex pieces.
 
     ``V`` (nv, 2) vertices, ``tri`` (nt, 3) CCW triangles (vertex ids), ``twin`` (3 nt,) the
@@ -101,9 +108,9 @@ def convex_decomposition(polygon) -> list[shapely.Polygon]:
     Hertel-Mehlhorn merging: a diagonal shared by two pieces is removed whenever the merged piece
     stays convex at both ends of the diagonal.  At most four times the optimal number of pieces.
     The triangles' half-edges are paired with one sort (numpy) and merged in one numba kernel
-    (:func:`_hertel_mehlhorn`) over a half-edge structure: linear in the number of vertices.
+    (:func:`hertel_mehlhorn`) over a half-edge structure: linear in the number of vertices.
     """
-    p = _as_polygon_array([polygon], "polygon")[0]
+    p = as_polygon_array([polygon], "polygon")[0]
     return list(_convex_pieces(p))
 
 
@@ -126,7 +133,7 @@ def _convex_pieces(p) -> np.ndarray:
     rev = b * nv + a
     pos = np.minimum(np.searchsorted(sk, rev), len(sk) - 1)
     twin = np.where(sk[pos] == rev, order[pos], -1).astype(np.int64)
-    ring_xy, off = _hertel_mehlhorn(np.ascontiguousarray(uniq, dtype=np.float64), tri, twin,
+    ring_xy, off = hertel_mehlhorn(np.ascontiguousarray(uniq, dtype=np.float64), tri, twin,
                                     1e-12)
     return shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring_xy,
                                      (off, np.arange(len(off), dtype=np.int64)))
@@ -153,15 +160,15 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     (:func:`convex_decomposition`), each with its centroid as reference point.  The obstacles
     may intersect: status ``"fallback"``; the free space is exactly the input one.
     """
-    arr = _as_polygon_array(polygons)
-    r0 = _point(r0, "r0")
-    rg = _point(rg, "rg")
-    parts, pidx = _parts(arr)
+    arr = as_polygon_array(polygons)
+    r0 = finite_point(r0, "r0")
+    rg = finite_point(rg, "rg")
+    parts, pidx = polygon_parts(arr)
     own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
     holes = shapely.get_num_interior_rings(parts)
-    cxy, coff = _ring_arrays(parts)
-    convex = _convex_flags(cxy, coff, 1e-12) & (holes == 0)
+    cxy, coff = ring_arrays(parts)
+    convex = convex_flags(cxy, coff, 1e-12) & (holes == 0)
     res: list[list[StarObstacle] | None] = [None] * len(parts)
     # convex parts (most): strictly starshaped w.r.t. any interior point, no kernel needed;
     # centroids and the radial-graph check for all of them at once
@@ -173,8 +180,8 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
         if seg is not None:
             for k in np.flatnonzero(shapely.distance(seg, shapely.points(cen)) <= wc):
                 cen[k] = _interior_point_off_segment(Pc[k], seg, wc[k], wc[k])
-        rxy, roff = _ring_arrays(Pc)
-        ok = _star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
+        rxy, roff = ring_arrays(Pc)
+        ok = star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
         for k in np.flatnonzero(ok):
             res[ci[k]] = [StarObstacle(Pc[k], cen[k].copy(), (int(own[ci[k]]),), False)]
     # the others: hole-free ones oriented and their rings taken in one call each
@@ -183,7 +190,7 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     oriented, rings = {}, {}
     if hf:
         Pfs = shapely.orient_polygons(parts[hf])
-        fxy, foff = _ring_arrays(Pfs)
+        fxy, foff = ring_arrays(Pfs)
         for k, i in enumerate(hf):
             oriented[i] = Pfs[k]
             rings[i] = fxy[foff[k]:foff[k + 1]]
@@ -196,10 +203,10 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
         if holes[i] == 0:
             Pf = oriented[i]
             # polygon_kernel(Pf) without re-validating a validated, oriented, hole-free part
-            kern = _kernel_of_ring(rings[i])
+            kern = kernel_of_ring(rings[i])
             if not kern.is_empty and kern.area > 1e-10 * float(areas[i]):
                 xr = _interior_point_off_segment(kern, seg, 1e-3 * scale, tol)
-                if _ring_star_ok(rings[i], xr):  # = is_strictly_starshaped(Pf, xr)
+                if ring_star_ok(rings[i], xr):  # = is_strictly_starshaped(Pf, xr)
                     res[i] = [StarObstacle(Pf, xr, members, False)]
                     continue
         pieces = shapely.orient_polygons(_convex_pieces(P))
@@ -211,4 +218,4 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
                                else c, members, False)
                   for piece, c, wi, nr in zip(pieces, cen, w, near, strict=True)]
     out = [o for r in res for o in r]
-    return StarWorld(tuple(out), float(rho), r0, rg, "fallback", reason, tuple(arr), {})
+    return StarWorld(tuple(out), float(rho), r0, rg, WorldStatus.FALLBACK, reason, tuple(arr), {})

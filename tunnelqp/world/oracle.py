@@ -1,4 +1,12 @@
-"""world.oracle (mechanical move)."""
+r"""The fan-polygon admissible kernel (an exact reference, used by tests and plotting).
+
+For an exclusion point :math:`x` and an obstacle :math:`O`, :math:`x\in SH_{\{k\}}(O)` iff
+:math:`k` lies in the reflected shadow cone :math:`\{x + t(x - o) : o\in O, t\ge 0\}`.  The
+admissible kernel is the box minus the union of these cones over obstacles and exclusion
+points, built here as polygons (fans over the angular gaps between merged cones,
+:func:`gap_rings`).  cluster-and-starify does not build it: it searches the same set through
+clearance functions (:mod:`tunnelqp.world.centre`).
+"""
 
 from __future__ import annotations
 
@@ -11,8 +19,8 @@ import shapely
 
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.predicates import _TWO_PI
-from tunnelqp.geometry.ringops import _angle_extents, _fan_radii
-from tunnelqp.geometry.rings import _as_polygon_array, _filled, _ring_arrays
+from tunnelqp.geometry.ringops import angle_extents, fan_radii
+from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, ring_arrays
 from tunnelqp.world.centre import cone_intervals
 
 
@@ -60,7 +68,7 @@ def _fan_into(px, py, a, span, R, hp, out, w):
 
 
 @numba.njit(cache=True)
-def _gap_rings(lo, hi, px, py, rbase, hp):
+def gap_rings(lo, hi, px, py, rbase, hp):
     r"""Admissible directions about one apex ``x = (px, py)`` as fans (closed rings).
 
     Obstacle ``i`` seen from ``x`` spans the angles ``[lo_i, hi_i]``; its reflected shadow cone
@@ -133,16 +141,16 @@ def _kernel_from_extents(ext: Sequence[np.ndarray], X: np.ndarray, box: shapely.
                          clip: bool = True, half_plane: np.ndarray | None = None,
                          radii: tuple[np.ndarray, list[float]] | None = None):
     """Admissible kernel: the intersection over the exclusion points of their gap fans
-    (:func:`_gap_rings`), clipped to ``box`` when ``clip`` (else it reaches a little beyond
+    (:func:`gap_rings`), clipped to ``box`` when ``clip`` (else it reaches a little beyond
     it).  One overlay for two exclusion points instead of one difference per point.
     ``half_plane = (qx, qy, nx, ny)`` (not containing the first exclusion point) restricts the
     result to ``n . (p - q) >= 0``, cut from the first point's fans without an overlay.
-    ``radii``: :func:`_fan_radii` of ``box`` and ``X``, when the caller has it already."""
-    b, rbases = _fan_radii(box, X) if radii is None else radii
+    ``radii``: :func:`fan_radii` of ``box`` and ``X``, when the caller has it already."""
+    b, rbases = fan_radii(box, X) if radii is None else radii
     hp = np.zeros(4) if half_plane is None else np.asarray(half_plane, dtype=float)
     AK = None
     for e, x, rbase in zip(ext, X, rbases, strict=True):
-        status, rxy, roff = _gap_rings(np.ascontiguousarray(e[:, 0]),
+        status, rxy, roff = gap_rings(np.ascontiguousarray(e[:, 0]),
                                        np.ascontiguousarray(e[:, 1]), float(x[0]), float(x[1]),
                                        rbase, hp)
         if status == 0:
@@ -196,11 +204,11 @@ def admissible_kernel(polygons, exclusion_points, box) -> shapely.Geometry:
         Polygon, MultiPolygon or an empty geometry.
     """
     B = _box_polygon(box)
-    arr = _as_polygon_array(polygons)
+    arr = as_polygon_array(polygons)
     X = np.asarray(exclusion_points, dtype=float).reshape(-1, 2)
     if len(arr) == 0 or len(X) == 0:
         return B
-    polys = _filled(shapely.get_parts(arr))
-    xy, off = _ring_arrays(polys)
-    ext = [_angle_extents(xy, off, float(x[0]), float(x[1])) for x in X]
+    polys = filled_ccw(shapely.get_parts(arr))
+    xy, off = ring_arrays(polys)
+    ext = [angle_extents(xy, off, float(x[0]), float(x[1])) for x in X]
     return _kernel_from_extents(ext, X, B)

@@ -1,4 +1,12 @@
-"""world.side (mechanical move)."""
+r"""The side rule: on which side of :math:`l(r^0, r^g)` a cluster's reference point goes.
+
+The guiding field leads a path around a star obstacle on the side of :math:`l(r^0, r^g)`
+opposite to :math:`x_r`.  For a cluster with convex hull :math:`H` meeting the segment, the
+detour on side :math:`s` is estimated as
+:math:`\mathrm{per}(\mathrm{conv}(\{r^0, r^g\}\cup(H\cap\Pi_s))) - \lVert r^g - r^0\rVert`
+(:func:`side_detours`); :data:`SIDE_HYSTERESIS` keeps the previous side unless the other
+detour is shorter by more than that fraction.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +15,11 @@ import math
 import numba
 import numpy as np
 
-from tunnelqp.geometry.hull import _hull_into, _perimeter_of_hull
+from tunnelqp.geometry.hull import hull_into, hull_perimeter
 
 
 @numba.njit(cache=True)
-def _side_detours(xy, r0, rg):
+def side_detours(xy, r0, rg):
     r"""Detour lengths around the convex hull :math:`H` of the points ``xy`` on each side of the
     directed line :math:`l(r^0, r^g)`.
 
@@ -46,7 +54,7 @@ def _side_detours(xy, r0, rg):
         if lo > tol or hi < -tol:
             return False, 0.0, 0.0
     hull = np.empty((2 * xy.shape[0] + 2, 2))
-    k = _hull_into(xy, hull, 0)  # closed CCW ring, k - 1 distinct vertices
+    k = hull_into(xy, hull, 0)  # closed CCW ring, k - 1 distinct vertices
     # Cyrus-Beck: clip the segment r0 + t (rg - r0), t in [0, 1], against H's inner half-planes
     t_lo = 0.0
     t_hi = 1.0
@@ -92,7 +100,7 @@ def _side_detours(xy, r0, rg):
                 pts[m, 0] = hull[i, 0] + tt * (hull[i + 1, 0] - hull[i, 0])
                 pts[m, 1] = hull[i, 1] + tt * (hull[i + 1, 1] - hull[i, 1])
                 m += 1
-        res[side] = max(L, _perimeter_of_hull(pts[:m]) - L)
+        res[side] = max(L, hull_perimeter(pts[:m]) - L)
     return True, res[0], res[1]
 
 
@@ -101,7 +109,7 @@ def _side_detours(xy, r0, rg):
 SIDE_HYSTERESIS = 0.15
 
 
-def _line_side(r0: np.ndarray, rg: np.ndarray, x: np.ndarray) -> int:
+def line_side(r0: np.ndarray, rg: np.ndarray, x: np.ndarray) -> int:
     """+1 / -1 when ``x`` lies left / right of the directed line l(r0, rg), 0 on it."""
     c = (rg[0] - r0[0]) * (x[1] - r0[1]) - (rg[1] - r0[1]) * (x[0] - r0[0])
     return int(np.sign(c))

@@ -1,4 +1,15 @@
-"""world.starhull (mechanical move)."""
+r"""Star hulls, polygon kernels, strict starshapedness, kernel triangles.
+
+The star hull of a set :math:`A` with respect to a kernel set :math:`K` is
+:math:`SH_K(A) = \bigcup_{a\in A}\mathrm{conv}(K\cup\{a\})` (Dahlin & Karayiannidis,
+arXiv:2205.09336).  For a polygon :math:`P` it is computed exactly as
+:math:`P\cup\bigcup_e\mathrm{conv}(K\cup e)` over the edges :math:`e` that some kernel point sees
+from outside (:func:`star_hull`, numba kernels :func:`star_hull_rings`,
+:func:`hull_convex_plus`); it is strictly starshaped with respect to every point of
+:math:`\mathrm{int\,conv}K`.  The kernel triangle :func:`kernel_triangle` is equilateral with
+side :math:`\min(\varepsilon_K, 0.9\sqrt3\,d)`, so it lies in the disc of radius :math:`d`
+about its centre.
+"""
 
 from __future__ import annotations
 
@@ -9,12 +20,12 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.geometry.clip import _ring_kernel
-from tunnelqp.geometry.hull import _hull_buf
-from tunnelqp.geometry.points import _point
+from tunnelqp.geometry.clip import ring_kernel
+from tunnelqp.geometry.hull import hull_buf
+from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.predicates import radial_ring_ok
-from tunnelqp.geometry.ringops import _convex_flags
-from tunnelqp.geometry.rings import _as_polygon_array, _filled, _ring_arrays
+from tunnelqp.geometry.ringops import convex_flags
+from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, ring_arrays
 
 
 @numba.njit(cache=True)
@@ -45,12 +56,12 @@ def _sees_edge(A, i, n, kx, ky):
 
 
 @numba.njit(cache=True)
-def _hull_convex_plus(V, K, out, w, A, B):
+def hull_convex_plus(V, K, out, w, A, B):
     r""":math:`\mathrm{conv}(V\cup K)` for the vertices ``V`` (L, 2) of a convex polygon in CCW
     order (open; L >= 2) and a few points ``K``, in O(L |K|) without sorting: each point of K
     outside the current polygon replaces the chain of edges it sees (a single chain, as the
     polygon is convex), then one stack pass from the lexicographically smallest vertex drops
-    every vertex without a strict left turn.  Written as :func:`_hull_buf` writes it: the
+    every vertex without a strict left turn.  Written as :func:`hull_buf` writes it: the
     closed CCW ring starting at the lexicographically smallest point, into ``out[w:]``;
     returns the new write position, or -1 (nothing written) when V has no positive area (a
     point outside it might then see no edge strictly) or a point sees no single chain (a
@@ -120,18 +131,18 @@ def _hull_convex_plus(V, K, out, w, A, B):
 @numba.njit(cache=True)
 def _run_hull(buf, nk, L, out, w, H, order):
     """Hull of ``buf[:nk + L]`` = K followed by the L vertices of a convex run (a convex CCW
-    polygon once closed by its chord) by :func:`_hull_convex_plus`, sorted if degenerate."""
+    polygon once closed by its chord) by :func:`hull_convex_plus`, sorted if degenerate."""
     if L < 3:  # one edge: 2 + |K| points, sorted
-        return _hull_buf(buf[:nk + L], out, w, H, order)
+        return hull_buf(buf[:nk + L], out, w, H, order)
     half = H.shape[0] // 2
-    w2 = _hull_convex_plus(buf[nk:nk + L], buf[:nk], out, w, H[:half], H[half:2 * half])
+    w2 = hull_convex_plus(buf[nk:nk + L], buf[:nk], out, w, H[:half], H[half:2 * half])
     if w2 < 0:
-        w2 = _hull_buf(buf[:nk + L], out, w, H, order)
+        w2 = hull_buf(buf[:nk + L], out, w, H, order)
     return w2
 
 
 @numba.njit(cache=True)
-def _cap_run_end(xy, s, m, start, t):
+def cap_run_end(xy, s, m, start, t):
     """End vertex ``e`` of the longest chain of edges t .. e - 1 of the ring (vertex q is
     ``xy[s + (start + q) % m]``) that turns left at every inner vertex with total turn below
     pi (the direction of every edge stays strictly left of edge t's): a convex arc, whose
@@ -155,7 +166,7 @@ def _cap_run_end(xy, s, m, start, t):
 
 
 @numba.njit(cache=True)
-def _cap_inside(xy, s, m, start, t, e):
+def cap_inside(xy, s, m, start, t, e):
     """True when every other vertex of the ring lies strictly left of the chord from vertex
     t to vertex e (by a relative margin): the arc t .. e (right of its chord) and the chord
     bound a convex cap that no other edge enters, so the cap lies in the CCW polygon."""
@@ -189,8 +200,8 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     (using :math:`\mathrm{conv}(K\cup X) = \bigcup_{k\in\mathrm{conv}K}\mathrm{conv}(\{k\}\cup X)`):
     one hull per run instead of one per edge, the same union.
 
-    First a run is tried as a convex arc (:func:`_cap_run_end`: left turns, total turn below
-    pi) whose cap, the hull of the arc, lies in the polygon (:func:`_cap_inside`).  Then
+    First a run is tried as a convex arc (:func:`cap_run_end`: left turns, total turn below
+    pi) whose cap, the hull of the arc, lies in the polygon (:func:`cap_inside`).  Then
     :math:`\mathrm{conv}(K\cup run)` is one piece: it contains every
     :math:`\mathrm{conv}(K\cup e)` of the run, and it lies in :math:`SH_K(P)`, which is
     starshaped w.r.t. every point of conv(K) and contains the cap, so the union is unchanged.
@@ -220,10 +231,10 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
             continue
         e = t + 1  # the run covers edges t .. e - 1, vertices t .. e
         if t >= no_cap:
-            e = _cap_run_end(xy, s, m, start, t)
+            e = cap_run_end(xy, s, m, start, t)
             if e - t < 2:
                 e = t + 1
-            elif not _cap_inside(xy, s, m, start, t, e):
+            elif not cap_inside(xy, s, m, start, t, e):
                 no_cap = e
                 e = t + 1
             else:  # one piece for the run: its hull lies in the polygon
@@ -269,7 +280,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
 
 
 @numba.njit(cache=True)
-def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
+def star_hull_rings(xy, offsets, convex, K, all_edges=False):
     r"""Convex pieces of :math:`SH_K(\bigcup_i P_i)` as closed CCW rings (flat + offsets).
 
     Convex ring: :math:`\mathrm{conv}(K\cup P_i)`.  Non-convex ring: :math:`\mathrm{conv}(K\cup e)`
@@ -299,12 +310,12 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
         m = offsets[i + 1] - s - 1
         if convex[i]:
             half = H.shape[0] // 2
-            w2 = _hull_convex_plus(xy[s:s + m], K, out, w, H[:half], H[half:2 * half])
+            w2 = hull_convex_plus(xy[s:s + m], K, out, w, H[:half], H[half:2 * half])
             if w2 < 0:  # numerically degenerate: sort
                 P = np.empty((m + nk, 2))
                 P[:m] = xy[s:s + m]
                 P[m:] = K
-                w2 = _hull_buf(P, out, w, H, order)
+                w2 = hull_buf(P, out, w, H, order)
             w = w2
             r += 1
             roff[r] = w
@@ -331,14 +342,14 @@ def _star_hull_rings(xy, offsets, convex, K, all_edges=False):
                 buf[nk, 1] = ay
                 buf[nk + 1, 0] = ax + dx
                 buf[nk + 1, 1] = ay + dy
-                w = _hull_buf(buf, out, w, H, order)
+                w = hull_buf(buf, out, w, H, order)
                 r += 1
                 roff[r] = w
     return out[:w], roff[:r + 1]
 
 
 @numba.njit(cache=True)
-def _star_flags(xy, offsets, xr, atol):
+def star_flags(xy, offsets, xr, atol):
     """True for each closed counter-clockwise ring that is a radial graph about ``xr[i]``.
 
     The field's own predicate :func:`tunnelqp.field.radial_ring_ok` (every angular step in
@@ -369,7 +380,7 @@ _TRIANGLE_DIRS = np.column_stack([np.cos(math.pi / 2 + 2.0 * math.pi * np.arange
 _TRIANGLE_DIRS.setflags(write=False)
 
 
-def _hull_pieces(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
+def hull_pieces(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: np.ndarray,
                  K: np.ndarray) -> np.ndarray:
     r"""Convex pieces whose union is :math:`SH_K(\bigcup_i P_i)` for CCW filled polygons ``polys``.
 
@@ -380,7 +391,7 @@ def _hull_pieces(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex:
     """
     if len(polys) == 0:
         return np.empty(0, dtype=object)
-    ring_xy, roff = _star_hull_rings(xy, offsets, convex, np.ascontiguousarray(K, dtype=float))
+    ring_xy, roff = star_hull_rings(xy, offsets, convex, np.ascontiguousarray(K, dtype=float))
     hulls = shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring_xy,
                                       (roff, np.arange(len(roff), dtype=np.int64)))
     if convex.all():
@@ -388,7 +399,7 @@ def _hull_pieces(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex:
     return np.concatenate([polys[~convex], hulls])
 
 
-def _largest_polygon(g) -> shapely.Polygon:
+def largest_polygon(g) -> shapely.Polygon:
     """The largest-area polygon part of a geometry, holes filled and oriented CCW."""
     parts = shapely.get_parts(g)
     parts = parts[shapely.get_type_id(parts) == 3]
@@ -426,13 +437,13 @@ def star_hull(polygon, kernel_points) -> shapely.Polygon:
     K = np.asarray(kernel_points, dtype=float).reshape(-1, 2)
     if len(K) == 0 or not np.isfinite(K).all():
         raise InvalidParameterError("kernel_points must be a non-empty finite (k, 2) array")
-    parts = _as_polygon_array(shapely.get_parts(_as_polygon_array([polygon], "polygon")), "polygon")
-    polys = _filled(parts)
-    xy, off = _ring_arrays(polys)
-    convex = _convex_flags(xy, off, 1e-12)
-    pieces = _hull_pieces(polys, xy, off, convex, K)
+    parts = as_polygon_array(shapely.get_parts(as_polygon_array([polygon], "polygon")), "polygon")
+    polys = filled_ccw(parts)
+    xy, off = ring_arrays(polys)
+    convex = convex_flags(xy, off, 1e-12)
+    pieces = hull_pieces(polys, xy, off, convex, K)
     g = pieces[0] if len(pieces) == 1 else shapely.union_all(pieces)
-    return _largest_polygon(g)
+    return largest_polygon(g)
 
 
 def polygon_kernel(polygon) -> shapely.Polygon:
@@ -442,18 +453,18 @@ def polygon_kernel(polygon) -> shapely.Polygon:
     (a convex polygon, possibly empty); computed by half-plane clipping in a numba kernel.
     A polygon with holes is not starshaped: its kernel is empty.
     """
-    p = _as_polygon_array([polygon], "polygon")[0]
+    p = as_polygon_array([polygon], "polygon")[0]
     if p.geom_type != "Polygon" or len(p.interiors) > 0:
         return shapely.Polygon()
     p = shapely.orient_polygons(p)
-    return _kernel_of_ring(np.ascontiguousarray(shapely.get_coordinates(p.exterior),
+    return kernel_of_ring(np.ascontiguousarray(shapely.get_coordinates(p.exterior),
                                                 dtype=np.float64))
 
 
-def _kernel_of_ring(ring: np.ndarray) -> shapely.Geometry:
+def kernel_of_ring(ring: np.ndarray) -> shapely.Geometry:
     """Kernel polygon of the simple polygon bounded by the closed CCW ``ring`` (empty polygon
     when the kernel is empty); the tail of :func:`polygon_kernel`."""
-    kv = _ring_kernel(ring)
+    kv = ring_kernel(ring)
     if len(kv) < 3:
         return shapely.Polygon()
     k = shapely.Polygon(kv)
@@ -474,10 +485,10 @@ def is_strictly_starshaped(polygon, xr, *, atol: float = 0.0) -> bool:
     p = polygon
     if not isinstance(p, shapely.Polygon) or p.is_empty or len(p.interiors) > 0:
         return False
-    x = _point(xr, "xr")
+    x = finite_point(xr, "xr")
     p = shapely.orient_polygons(p)
     ring = np.ascontiguousarray(shapely.get_coordinates(p.exterior), dtype=np.float64)
-    return bool(_star_flags(ring, np.array([0, len(ring)], dtype=np.int64), x[None, :], atol)[0])
+    return bool(star_flags(ring, np.array([0, len(ring)], dtype=np.int64), x[None, :], atol)[0])
 
 
 def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
@@ -487,13 +498,13 @@ def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
     :math:`0.9d`, so the whole triangle lies in the open disc of radius ``distance`` about the
     centre (the selection set's inscribed circle).
     """
-    c = _point(centre, "centre")
+    c = finite_point(centre, "centre")
     side = min(float(epsilon), _TRIANGLE_FILL * _SQRT3 * float(distance))
     return c + (side / _SQRT3) * _TRIANGLE_DIRS
 
 
-def _ring_star_ok(ring: np.ndarray, xr: np.ndarray) -> bool:
+def ring_star_ok(ring: np.ndarray, xr: np.ndarray) -> bool:
     """:func:`is_strictly_starshaped` for a closed ring already known to bound a polygon
     without holes (no shapely round trip); a clockwise ring is reported False."""
-    return bool(_star_flags(ring, np.array([0, len(ring)], dtype=np.int64),
+    return bool(star_flags(ring, np.array([0, len(ring)], dtype=np.int64),
                             np.ascontiguousarray(xr, dtype=np.float64).reshape(1, 2), 0.0)[0])

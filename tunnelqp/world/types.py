@@ -1,11 +1,30 @@
-"""world.types (mechanical move)."""
+r"""Results of the workspace modification: :class:`StarObstacle` and :class:`StarWorld`.
+
+Consumed by ``field``, ``path``, ``controller`` and ``plotting``; built by
+:mod:`tunnelqp.world.cluster`, :mod:`tunnelqp.world.fallback` and
+:mod:`tunnelqp.world.workspace`.
+"""
 
 from __future__ import annotations
 
+import enum
 from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
+
+
+class WorldStatus(enum.StrEnum):
+    """How a :class:`StarWorld` was obtained (values are the historical strings, so
+    ``world.status == "complete"`` still holds)."""
+
+    #: A disjoint star world was built this step.
+    COMPLETE = "complete"
+    #: The previous step's star world is still valid and was kept (with the new r0, rg).
+    REUSED = "reused"
+    #: :math:`\mathcal F^\star = \mathcal F^\rho`: star pieces that may intersect (see
+    #: ``reason``).
+    FALLBACK = "fallback"
 
 
 @dataclass(frozen=True, eq=False)
@@ -42,7 +61,7 @@ class StarWorld:
         Clearance rho actually used.
     r0, rg : ndarray, shape (2,)
         Initial and goal reference positions, both outside every star obstacle.
-    status : str
+    status : WorldStatus
         ``"complete"`` (disjoint star world built), ``"reused"`` (previous one still valid) or
         ``"fallback"`` (F* = F^rho, star pieces that may intersect; see ``reason``).
     reason : str
@@ -61,7 +80,9 @@ class StarWorld:
         compare keys instead of geometries.
     dilation_cache : dict
         ``key -> rho-dilated polygon`` for this step's inputs: the next step buffers only the
-        obstacles whose geometry (or rho) changed.
+        obstacles whose geometry (or rho) changed.  This and ``cluster_cache`` are a copy of
+        what a :class:`~tunnelqp.world.WorldCache` holds, for callers that pass only
+        ``previous=``; a caller owning a cache passes ``cache=`` instead.
     cluster_cache : dict
         ``cluster key -> (star polygon, xr)`` for every cluster star obstacle computed (or
         reused) in this step, the key being the sorted keys of the member parts.  The next step
@@ -76,7 +97,7 @@ class StarWorld:
     rho: float
     r0: np.ndarray
     rg: np.ndarray
-    status: str = "complete"
+    status: WorldStatus = WorldStatus.COMPLETE
     reason: str = ""
     dilated: tuple[shapely.Polygon, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
@@ -86,13 +107,15 @@ class StarWorld:
     cluster_cache: dict = field(default_factory=dict, repr=False)
     index_cache: dict = field(default_factory=dict, repr=False)
 
-    def polygon_index(self) -> tuple[np.ndarray, shapely.STRtree, np.ndarray]:
+    def polygon_index(self, memo: dict | None = None
+                      ) -> tuple[np.ndarray, shapely.STRtree, np.ndarray]:
         """The star obstacles' polygons (prepared), an STRtree over them and the reference
-        points as shapely points; built on first use and kept in ``index_cache``.
+        points as shapely points; built on first use and kept in ``memo`` (default
+        ``index_cache``; :attr:`tunnelqp.world.WorldCache.index` when the caller owns a cache).
 
-        ``dataclasses.replace`` carries the cache over; it is rebuilt when the obstacles tuple
-        is not the one it was built for."""
-        c = self.index_cache
+        ``dataclasses.replace`` carries ``index_cache`` over; the memo is rebuilt when the
+        obstacles tuple is not the one it was built for."""
+        c = self.index_cache if memo is None else memo
         if c.get("obstacles") is not self.obstacles:
             polys = self.polygons
             shapely.prepare(polys)
@@ -104,7 +127,7 @@ class StarWorld:
     @property
     def disjoint(self) -> bool:
         """True when the obstacles form a *disjoint* star world (convergence guarantee)."""
-        return self.status in ("complete", "reused")
+        return self.status in (WorldStatus.COMPLETE, WorldStatus.REUSED)
 
     @property
     def polygons(self) -> np.ndarray:

@@ -18,13 +18,20 @@ import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
-from tunnelqp.geometry.points import _point
-from tunnelqp.geometry.rings import _as_polygon_array
+from tunnelqp.geometry.points import finite_point
+from tunnelqp.geometry.rings import as_polygon_array
+from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
-from tunnelqp.world.types import StarWorld
+from tunnelqp.world.types import StarWorld, WorldStatus
+from tunnelqp.world.warmup import ensure_warm
 
-__all__ = ["initial_reference", "modify_workspace", "obstacle_polygons"]
+__all__ = ["P0_FRACTION", "initial_reference", "modify_workspace", "obstacle_polygons"]
+
+#: Default :math:`f`: the initial reference set is :math:`B(p, f\rho)\cap\mathcal F^\rho` and the
+#: tunnel radius is at most :math:`f\rho` (:func:`tunnelqp.path.tunnel_radius`).  The default of
+#: both :func:`modify_workspace` and :class:`~tunnelqp.params.ControllerParams`.
+P0_FRACTION = 0.9
 
 
 def _collect(obstacles: Sequence, t: float) -> list:
@@ -52,7 +59,7 @@ def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
     Items are shapely Polygons/MultiPolygons, or objects whose ``at(t)`` returns one
     (:class:`tunnelqp.obstacles.Obstacle`).
     """
-    return _as_polygon_array(_collect(obstacles, t), "obstacles")
+    return as_polygon_array(_collect(obstacles, t), "obstacles")
 
 
 def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
@@ -167,7 +174,7 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
 
 
 def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.ndarray,
-           rg: np.ndarray, keys: Sequence | None = None) -> bool:
+           rg: np.ndarray, keys: Sequence | None = None, index: dict | None = None) -> bool:
     """True when ``previous`` is a disjoint star world with the same rho that still contains
     every rho-dilated obstacle, has r0 and rg free, and no reference point on l(r0, rg).
 
@@ -177,7 +184,7 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
         return False
     if len(previous.obstacles) == 0:
         return len(dilated) == 0
-    _polys, tree, xr_pts = previous.polygon_index()
+    _polys, tree, xr_pts = previous.polygon_index(index)
     if len(tree.query(shapely.points([r0, rg]), predicate="intersects")[0]):
         return False
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
@@ -201,15 +208,16 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 
 def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,
                      gamma: float = 0.5, rho_min: float | None = None, epsilon: float = 0.3,
-                     make_convex: bool = True, p0_fraction: float = 0.5, budget: float = 0.02,
-                     previous: StarWorld | None = None,
-                     rng: np.random.Generator | None = None) -> StarWorld:
+                     make_convex: bool = True, p0_fraction: float = P0_FRACTION,
+                     budget: float = 0.02, previous: StarWorld | None = None,
+                     rng: np.random.Generator | None = None,
+                     cache: WorldCache | None = None) -> StarWorld:
     r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
        :math:`\mathcal P^0 = B(p, f\rho)\cap\mathcal F^\rho` is empty, :math:`\rho\gets\gamma\rho`.
-       **Design change**: :math:`f` = ``p0_fraction`` (0.5 here, 0.9 in
-       :class:`~tunnelqp.controller.TunnelController`), where the paper uses the full ball
+       **Design change**: :math:`f` = ``p0_fraction`` (default :data:`P0_FRACTION`), where
+       the paper uses the full ball
        (:math:`f = 1`).  The MPC's tunnel radius is at most :math:`\rho-\varepsilon<\rho`, so
        the trivial-solution argument :math:`\lVert r^0-p\rVert\le e_{max}` fails when
        :math:`r^0` is almost :math:`\rho` away; the controller pairs :math:`\lVert r^0-p\rVert
@@ -252,6 +260,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         Previous step's result (reuse; continuity of reference points).
     rng : numpy.random.Generator, optional
         Jitter source (deterministic default).
+    cache : WorldCache, optional
+        The caller's cross-step cache (dilations, cluster star obstacles, reuse index),
+        updated in place; default: the caches ``previous`` carries.  Cleared when
+        ``previous`` is None.
 
     Returns
     -------
@@ -260,6 +272,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         ``fallback``), ``reason``, ``goal_projected`` and ``timings`` (``rho``, ``starify``,
         ``convexify``, ``total``, seconds).
     """
+    ensure_warm()  # compile/load the kernels once per process, outside every budget
     t_start = time.perf_counter()
     for name, v in (("rho0", rho0), ("epsilon", epsilon), ("budget", budget)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
@@ -271,14 +284,18 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     rho_min = rho0 / 64.0 if rho_min is None else float(rho_min)
     if not (0.0 < rho_min <= rho0):
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
-    p = _point(p, "p")
-    goal = _point(goal, "goal")
-    raw = _as_polygon_array(_collect(obstacles, t), "obstacles", known=np.ones(len(obstacles),
+    p = finite_point(p, "p")
+    goal = finite_point(goal, "goal")
+    raw = as_polygon_array(_collect(obstacles, t), "obstacles", known=np.ones(len(obstacles),
                                                                                  bool))
     wkbs = _geometry_keys(raw)
-    dcache = previous.dilation_cache if previous is not None else {}
+    if cache is None:
+        cache = WorldCache.from_world(previous)
+    elif previous is None:
+        cache.clear()
+    dcache = cache.dilation
     seen = {k[0] for k in dcache}
-    base = _as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs],
+    base = as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs],
                              types_checked=True)
     margin = _margin(base, p, goal)
     pp = shapely.Point(p)
@@ -315,14 +332,15 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     keys = tuple((w, rho) for w in wkbs)
     caches = {"dilated_keys": keys,
               "dilation_cache": dict(zip(keys, dilated, strict=True))}
+    cache.dilation = caches["dilation_cache"]
     t_rho = time.perf_counter()
     timings = {"rho": t_rho - t_start}
 
     # 3. reuse
-    if _reuse(previous, dilated, rho, r0, rg, keys):
+    if _reuse(previous, dilated, rho, r0, rg, keys, cache.index):
         t_end = time.perf_counter()
         timings.update(starify=0.0, convexify=0.0, total=t_end - t_start)
-        return replace(previous, rho=rho, r0=r0, rg=rg, status="reused",
+        return replace(previous, rho=rho, r0=r0, rg=rg, status=WorldStatus.REUSED,
                        reason="previous star world still contains the obstacles",
                        dilated=tuple(dilated), timings=timings, goal_projected=projected,
                        **caches)
@@ -335,7 +353,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     else:
         world = cluster_and_starify(dilated, r0, rg, epsilon=epsilon, make_convex=make_convex,
                                     previous=previous, budget=remaining, rng=rng, rho=rho,
-                                    _validated=True, _keys=keys)
+                                    validated=True, keys=keys, cache=cache)
+    cache.cluster = world.cluster_cache
     timings.update(starify=world.timings.get("starify", 0.0),
                    convexify=world.timings.get("convexify", 0.0))
     timings["total"] = time.perf_counter() - t_start

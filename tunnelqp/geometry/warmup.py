@@ -1,0 +1,29 @@
+"""Load (or compile once, then cache on disk) the geometry package's numba kernels.
+
+numba compiles a kernel at its first call; a first call inside a time budget would spend the
+budget on compilation.  :func:`warm_up` calls every kernel once on a unit square, so that a
+caller can pay that cost before any budgeted work (:func:`tunnelqp.world.modify_workspace`
+does, once per process).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tunnelqp.geometry.buffer import convex_minkowski_rings, max_convex_turns
+from tunnelqp.geometry.clip import clip_halfplane
+from tunnelqp.geometry.predicates import point_segment_d2
+
+__all__ = ["warm_up"]
+
+
+def warm_up() -> None:
+    """Call every kernel of :mod:`tunnelqp.geometry.buffer` and the shared clip and distance
+    kernels once (each signature the package uses)."""
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+    off = np.array([0, 5], dtype=np.int64)
+    convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
+    convex_minkowski_rings(sq, off, 0.1, 32)
+    max_convex_turns(sq, off)
+    clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
+    point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)

@@ -1,0 +1,61 @@
+r"""Cross-step state of the workspace modification, owned by the caller.
+
+A controller calls :func:`tunnelqp.world.modify_workspace` once per step with obstacles that
+mostly did not change.  Three things carry over from one step to the next:
+
+* ``dilation``: ``(obstacle key, rho) -> rho-dilated polygon`` for the last step's inputs, so
+  only obstacles whose geometry (or rho) changed are buffered again;
+* ``cluster``: ``cluster key -> (star polygon, xr)`` for every cluster star obstacle of the
+  last step (the key being the sorted keys of the member parts), so an unchanged cluster keeps
+  its star obstacle when it is still valid (r0, rg outside, xr off the strip and on the side
+  the side rule wants);
+* ``index``: the prepared star polygons, their STRtree and reference points of the last world,
+  used by the whole-world reuse test (rebuilt when the world's obstacles change).
+
+The cache belongs to one sequence of calls (one robot): the caller creates it, passes it with
+``previous=`` and resets it with :meth:`WorldCache.clear` (a call with ``previous=None``
+clears it too, so a fresh start never sees stale entries).  The keys are exact identity keys of
+the inputs, so an entry never stands for a different geometry.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["WorldCache"]
+
+
+@dataclass(eq=False)
+class WorldCache:
+    """Mutable caches carried from one :func:`~tunnelqp.world.modify_workspace` call to the next.
+
+    Attributes
+    ----------
+    dilation : dict
+        ``(key, rho) -> rho-dilated polygon`` of the last call's inputs.
+    cluster : dict
+        ``cluster key -> (star polygon, xr)`` of the last call's clusters.
+    index : dict
+        Memo of :meth:`tunnelqp.world.StarWorld.polygon_index` for the last world.
+    """
+
+    dilation: dict = field(default_factory=dict)
+    cluster: dict = field(default_factory=dict)
+    index: dict = field(default_factory=dict)
+
+    def clear(self) -> None:
+        """Forget everything (a new sequence of calls starts)."""
+        self.dilation = {}
+        self.cluster = {}
+        self.index = {}
+
+    @classmethod
+    def from_world(cls, world: Any) -> WorldCache:
+        """The caches a :class:`~tunnelqp.world.StarWorld` carries (for callers that pass only
+        ``previous=``); empty for ``None`` or a hand-built world."""
+        if world is None:
+            return cls()
+        return cls(dict(getattr(world, "dilation_cache", {})),
+                   dict(getattr(world, "cluster_cache", {})),
+                   getattr(world, "index_cache", {}))

@@ -1,0 +1,80 @@
+"""Load (or compile once, then cache on disk) every numba kernel the star-world pipeline uses.
+
+numba compiles a kernel at its first call; a first call inside the workspace budget would
+spend the budget on compilation and turn the step into a fallback.  :func:`warm_up` calls
+each kernel once with every signature the pipeline uses (a unit square seen from two points);
+:func:`tunnelqp.world.modify_workspace` calls it once per process before its first budgeted
+step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from tunnelqp.geometry.clip import ring_kernel
+from tunnelqp.geometry.hull import hull_rings
+from tunnelqp.geometry.predicates import segment_distances
+from tunnelqp.geometry.ringops import (
+    angle_extents,
+    component_labels,
+    convex_flags,
+    rings_intersect,
+    rings_near_segment,
+    scene_kernels,
+)
+from tunnelqp.geometry.warmup import warm_up as geometry_warm_up
+from tunnelqp.world.centre import kernel_centre
+from tunnelqp.world.centre import warm_up as centre_warm_up
+from tunnelqp.world.envelope import parts_star_union, radial_envelope, star_union_ring
+from tunnelqp.world.fallback import hertel_mehlhorn
+from tunnelqp.world.oracle import gap_rings
+from tunnelqp.world.side import side_detours
+from tunnelqp.world.starhull import star_flags, star_hull_rings
+
+__all__ = ["warm_up"]
+
+_WARM = False
+
+
+def warm_up() -> None:
+    """Call every kernel of :mod:`tunnelqp.geometry` and :mod:`tunnelqp.world` once (every
+    signature the pipeline uses), so that no budgeted step pays for compilation."""
+    global _WARM
+    geometry_warm_up()
+    centre_warm_up()
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+    off = np.array([0, 5], dtype=np.int64)
+    angle_extents(sq, off, 2.0, 2.0)
+    convex_flags(sq, off, 1e-12)
+    scene_kernels(sq, off, 2.0, 2.0, 3.0, 3.0)
+    ring_kernel(sq)
+    star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
+    star_hull_rings(sq, off, np.array([True]), sq[:3] * 0.1 + 0.4)
+    star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4)
+    rx, ro = star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, True)
+    radial_envelope(rx, ro, 0.5, 0.5)
+    star_union_ring(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, 0.45, 0.45)
+    kernel_centre(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
+                   0.7, 0.7, True, 0.01)
+    parts_star_union(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
+                      np.array([0, 1], dtype=np.int64), 0.75, 0.75, np.array([[3.0, 3.0]]))
+    side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
+    component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
+    hull_rings(sq, off)
+    segment_distances(sq, 0.0, 0.0, 1.0, 1.0)
+    rings_near_segment(sq, off, -1.0, 0.5, 2.0, 0.5, 0.03)
+    two = np.array([0, 5, 10], dtype=np.int64)
+    rings_intersect(np.concatenate([sq, sq + 0.5]), two, np.array([0], dtype=np.int64),
+                     np.array([1], dtype=np.int64))
+    gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
+    gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
+               np.array([0.0, 0.1, 0.0, 1.0]))
+    hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
+                     np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
+    _WARM = True
+
+
+def ensure_warm() -> None:
+    """:func:`warm_up` once per process (cheap after the first call)."""
+    if not _WARM:
+        warm_up()
