@@ -39,7 +39,8 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
-from tunnelqp.geometry.predicates import radial_ring_ok
+from tunnelqp.geometry.predicates import TURN_TOL as TURN_TOL  # re-exported (public before)
+from tunnelqp.geometry.predicates import TWO_PI, radial_ring_ok
 
 __all__ = [
     "PackedWorld",
@@ -51,7 +52,6 @@ __all__ = [
     "segments_clear",
 ]
 
-TWO_PI = 2.0 * math.pi
 #: |Gamma - 1| below this counts as "on the boundary".
 BOUNDARY_TOL = 1e-12
 

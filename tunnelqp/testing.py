@@ -7,11 +7,11 @@ import math
 import numpy as np
 import shapely
 
+from tunnelqp.geometry.predicates import TWO_PI
 from tunnelqp.world.types import StarObstacle, StarWorld
 
 __all__ = ["random_star_world"]
 
-TWO_PI = 2.0 * math.pi
 
 
 def random_star_world(

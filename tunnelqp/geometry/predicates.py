@@ -34,7 +34,8 @@ def point_segment_d2(px, py, ax, ay, bx, by):
     return fx * fx + fy * fy
 
 
-_TWO_PI = 2.0 * math.pi
+#: :math:`2\pi`, for angle arithmetic in every kernel.
+TWO_PI = 2.0 * math.pi
 
 
 #: Relative error bound of the float orientation determinant (Shewchuk's ccwerrboundA).
@@ -180,9 +181,9 @@ def radial_ring_ok(coords, s, m, step, cx, cy, atol):
         if x == cx and y == cy:
             return False
         th = math.atan2(y - cy, x - cx)
-        dth = (th - prev) % _TWO_PI
+        dth = (th - prev) % TWO_PI
         if not (dth > atol and dth < math.pi):
             return False
         total += dth
         prev = th
-    return abs(total - _TWO_PI) <= TURN_TOL
+    return abs(total - TWO_PI) <= TURN_TOL

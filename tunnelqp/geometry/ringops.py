@@ -14,7 +14,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.geometry.predicates import (
-    _TWO_PI,
+    TWO_PI,
     inside_ring,
     point_segment_d2,
     pseudo_angle,
@@ -66,7 +66,7 @@ def angle_extents(xy, offsets, px, py):
             delta = math.atan2(xy[j, 1] - py, xy[j, 0] - px) - t0
             # the true turn is delta plus whole turns; the walk's pseudo turn D (in quarter
             # turns) is within 0.06 of a quarter turn of it
-            delta += _TWO_PI * round((0.5 * math.pi * D - delta) / _TWO_PI)
+            delta += TWO_PI * round((0.5 * math.pi * D - delta) / TWO_PI)
             out[i, k] = t0 + delta
     return out
 
@@ -272,3 +272,41 @@ def component_labels(n, a, b):
             x = parent[x]
         parent[i] = x
     return parent
+
+
+@numba.njit(cache=True)
+def cone_intervals(lo, hi):
+    """Reflected shadow cones ``[lo_i + pi, hi_i + pi]`` (unwrapped angles of members seen
+    from one point; ``n >= 1``) united as intervals on the circle: ``(ok, ms, me, first, k)``,
+    the intervals ``[ms[q], me[q]]`` for ``first <= q < k``, sorted, disjoint, the last one
+    possibly reaching past ``ms[first] + 2 pi`` (wrapped).  ``ok`` is False when one cone or
+    their union covers every direction (no admissible direction)."""
+    n = lo.shape[0]
+    st = np.empty(n)
+    ms = np.empty(n)
+    me = np.empty(n)
+    for i in range(n):
+        if hi[i] - lo[i] >= TWO_PI - 1e-9:
+            return False, ms, me, 0, 0
+        st[i] = (lo[i] + math.pi) % TWO_PI
+    order = np.argsort(st)
+    k = 0
+    for q in range(n):
+        i = order[q]
+        a = st[i]
+        b = a + (hi[i] - lo[i])
+        if k > 0 and a <= me[k - 1]:
+            if b > me[k - 1]:
+                me[k - 1] = b
+        else:
+            ms[k] = a
+            me[k] = b
+            k += 1
+    first = 0
+    while k - first > 1 and me[k - 1] >= ms[first] + TWO_PI:
+        me[k - 1] = max(me[k - 1], me[first] + TWO_PI)
+        first += 1
+    for q in range(first, k):
+        if me[q] - ms[q] >= TWO_PI - 1e-9:
+            return False, ms, me, first, k
+    return True, ms, me, first, k

@@ -48,9 +48,12 @@ import numba
 import numpy as np
 
 from tunnelqp.geometry.clip import clip_halfplane, convex_clip, convex_depth
-from tunnelqp.geometry.predicates import point_segment_d2
+from tunnelqp.geometry.predicates import TWO_PI, point_segment_d2
+from tunnelqp.geometry.ringops import cone_intervals
+from tunnelqp.world.starhull import full_room
 
-__all__ = ["HALF_PLANE", "KERNEL", "MEMBERS", "STRIP", "ClearanceData", "select_centre"]
+__all__ = ["HALF_PLANE", "KERNEL", "MEMBERS", "MIN_ROOM_FRACTION", "STRIP", "STRIP_FRACTION",
+           "ClearanceData", "kernel_centre", "select_centre"]
 
 #: Terms of a selection set (bit mask); the admissible kernel and the box are always in.
 HALF_PLANE = 1
@@ -59,7 +62,12 @@ KERNEL = 4
 MEMBERS = 8
 
 _SQRT2 = math.sqrt(2.0)
-_TWO_PI = 2.0 * math.pi
+#: Half-width of the strip about l(r0, rg) kept free of reference points, as a fraction of the
+#: kernel-triangle side epsilon.
+STRIP_FRACTION = 0.1
+#: A centre is accepted when its clearance is at least this fraction of :func:`full_room`
+#: (room for a quarter of the full triangle).
+MIN_ROOM_FRACTION = 0.25
 #: Cells kept per level of a branch and bound at most (the most promising ones).
 MAX_CELLS = 2048
 #: Sine of the largest angle by which a cone is widened for the exclusion margin.
@@ -71,44 +79,6 @@ CHUNK = 8
 # ---------------------------------------------------------------------------------------------
 # numba kernels
 # ---------------------------------------------------------------------------------------------
-
-
-@numba.njit(cache=True)
-def cone_intervals(lo, hi):
-    """Reflected shadow cones ``[lo_i + pi, hi_i + pi]`` (unwrapped angles of members seen
-    from one point; ``n >= 1``) united as intervals on the circle: ``(ok, ms, me, first, k)``,
-    the intervals ``[ms[q], me[q]]`` for ``first <= q < k``, sorted, disjoint, the last one
-    possibly reaching past ``ms[first] + 2 pi`` (wrapped).  ``ok`` is False when one cone or
-    their union covers every direction (no admissible direction)."""
-    n = lo.shape[0]
-    st = np.empty(n)
-    ms = np.empty(n)
-    me = np.empty(n)
-    for i in range(n):
-        if hi[i] - lo[i] >= _TWO_PI - 1e-9:
-            return False, ms, me, 0, 0
-        st[i] = (lo[i] + math.pi) % _TWO_PI
-    order = np.argsort(st)
-    k = 0
-    for q in range(n):
-        i = order[q]
-        a = st[i]
-        b = a + (hi[i] - lo[i])
-        if k > 0 and a <= me[k - 1]:
-            if b > me[k - 1]:
-                me[k - 1] = b
-        else:
-            ms[k] = a
-            me[k] = b
-            k += 1
-    first = 0
-    while k - first > 1 and me[k - 1] >= ms[first] + _TWO_PI:
-        me[k - 1] = max(me[k - 1], me[first] + _TWO_PI)
-        first += 1
-    for q in range(first, k):
-        if me[q] - ms[q] >= _TWO_PI - 1e-9:
-            return False, ms, me, first, k
-    return True, ms, me, first, k
 
 
 @numba.njit(cache=True)
@@ -139,7 +109,7 @@ def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
         out[w, 6] = 1.0 if b - a > math.pi else 0.0
         out[w, 7] = margin
         w += 1
-        c = ms[q + 1] if q + 1 < k else ms[first] + _TWO_PI  # the gap after this cone
+        c = ms[q + 1] if q + 1 < k else ms[first] + TWO_PI  # the gap after this cone
         if c - b > 1e-12:
             gout[gw, 0] = px
             gout[gw, 1] = py
@@ -648,7 +618,7 @@ def kernel_centre(kxy, koff, px, py, has_prev, d_full):
     cx = x0 + sx / (3.0 * a2)
     cy = y0 + sy / (3.0 * a2)
     d = convex_depth(V, cx, cy)
-    if d > 0.0 and d >= 0.25 * d_full:
+    if d > 0.0 and d >= MIN_ROOM_FRACTION * d_full:
         return 2, cx, cy
     return 0, 0.0, 0.0
 
@@ -833,7 +803,7 @@ def select_centre(data: ClearanceData, *, side: int, has_kernel: bool, prev_xr, 
     the segment, possible only in the sets that do not avoid the strip, is moved by
     ``jitter()`` by half its clearance).  Otherwise the best point seen, if any.
     """
-    d_full = epsilon / (0.9 * math.sqrt(3.0))
+    d_full = full_room(epsilon)
     tol = 0.02 * epsilon
     if member_shortcut:
         got = data.best_centroid(MEMBERS | STRIP)
@@ -856,7 +826,7 @@ def select_centre(data: ClearanceData, *, side: int, has_kernel: bool, prev_xr, 
             cands = data.piece_maxima(mask, 0.5 * d_full, tol, d_full,
                                       2 if rank is not None and prev is None else 1)
             got = cands[0] if cands else None
-            good = [cd for cd in cands if cd[1] >= 0.25 * d_full]
+            good = [cd for cd in cands if cd[1] >= MIN_ROOM_FRACTION * d_full]
             if len(good) > 1:
                 got = good[rank(good)]
         else:
@@ -872,37 +842,8 @@ def select_centre(data: ClearanceData, *, side: int, has_kernel: bool, prev_xr, 
             d = 0.5 * d
         if dprev >= 0.5 * d and dprev > 0:
             return prev.copy(), dprev
-        if d >= 0.25 * d_full:
+        if d >= MIN_ROOM_FRACTION * d_full:
             return c, d
         if d > 0 and (best is None or d > best[1]):
             best = (c, d)
     return best
-
-
-def warm_up() -> None:
-    """Load (or compile once, then cache) every kernel signature at import, not inside a
-    budget: a unit square seen from two points, every selection set, with and without a
-    previous centre and the exclusion margin."""
-    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
-    X = np.array([[3.0, 0.5], [-2.0, 0.5]])
-    ext = np.empty((2, 1, 2))
-    for j in range(2):
-        t = np.unwrap(np.arctan2(sq[:, 1] - X[j, 1], sq[:, 0] - X[j, 0]))
-        ext[j, 0] = t.min(), t.max()
-    seg = np.array([3.0, 0.5, -2.0, 0.5, 0.03])
-    box = np.array([-10.0, -10.0, 10.0, 10.0])
-    for margin in (0.1, 0.0):
-        for hp, side in ((None, 0), (np.array([0.0, 0.6, 0.0, 1.0]), 1)):
-            for kv in (None, sq[:4].copy()):
-                data = ClearanceData.build(ext, X, box, hp, seg, kv, sq,
-                                           np.array([0, 5], dtype=np.int64), margin)
-                if data is None:
-                    continue
-                for prev in (None, (0.5, 0.2)):
-                    select_centre(data, side=side, has_kernel=kv is not None, prev_xr=prev,
-                                  epsilon=0.3, member_shortcut=prev is None,
-                                  on_segment=lambda c, d: False, jitter=lambda: 0.0)
-                data.max_clearance(MEMBERS | STRIP | KERNEL | HALF_PLANE, 0.1)
-                data.max_clearance(0, 0.1)
-                data.nearest_with_room((0.5, 0.5), MEMBERS, 0.1, 0.01)
-                data.best_centroid(MEMBERS)

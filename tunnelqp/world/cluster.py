@@ -32,11 +32,17 @@ from tunnelqp.geometry.ringops import (
 )
 from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, polygon_parts, ring_arrays
 from tunnelqp.world.cache import WorldCache
-from tunnelqp.world.centre import ClearanceData, kernel_centre, select_centre
+from tunnelqp.world.centre import (
+    MIN_ROOM_FRACTION,
+    STRIP_FRACTION,
+    ClearanceData,
+    kernel_centre,
+    select_centre,
+)
 from tunnelqp.world.envelope import clean_star, parts_star_union, star_union
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.side import SIDE_HYSTERESIS, line_side, side_detours
-from tunnelqp.world.starhull import _SQRT3, _TRIANGLE_FILL, kernel_triangle
+from tunnelqp.world.starhull import full_room, kernel_triangle
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
@@ -171,7 +177,7 @@ def _half_plane(scene: _Scene, side: int) -> np.ndarray:
     d = scene.rg - scene.r0
     d = d / np.hypot(*d)
     n = side * np.array([-d[1], d[0]])
-    q = scene.r0 + 0.1 * scene.epsilon * n
+    q = scene.r0 + STRIP_FRACTION * scene.epsilon * n
     return np.array([q[0], q[1], n[0], n[1]])
 
 
@@ -246,7 +252,7 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
         kxy = np.concatenate(kvs)
         koff = np.zeros(len(kvs) + 1, dtype=np.int64)
         np.cumsum([len(kv) for kv in kvs], out=koff[1:])
-    d_full = scene.epsilon / (_TRIANGLE_FILL * _SQRT3)
+    d_full = full_room(scene.epsilon)
     has_prev = prev_xr is not None
     px, py = (float(prev_xr[0]), float(prev_xr[1])) if has_prev else (0.0, 0.0)
     code, cx, cy = kernel_centre(kxy, koff, px, py, has_prev, d_full)
@@ -311,7 +317,7 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
             jitter=lambda: _jitter_angle(scene))
         if res is not None and (got is None or res[1] > got[1]):
             got = res
-        if got is not None and got[1] >= 0.25 * scene.epsilon / (_TRIANGLE_FILL * _SQRT3):
+        if got is not None and got[1] >= MIN_ROOM_FRACTION * full_room(scene.epsilon):
             break
     if got is None:
         raise _Failure(f"no admissible kernel for cluster {list(_members(scene, C))}")
@@ -336,7 +342,7 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
     star, xr = entry
     if shapely.intersects(star, scene.pts).any():
         return None
-    if shapely.distance(scene.seg, shapely.Point(xr)) <= 0.1 * scene.epsilon:
+    if shapely.distance(scene.seg, shapely.Point(xr)) <= STRIP_FRACTION * scene.epsilon:
         return None
     if scene.distinct:
         sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C])
@@ -522,7 +528,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
                    pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
     scene.radii = fan_radii(box, scene.X)
-    scene.seg5 = np.array([r0x, r0y, rgx, rgy, 0.1 * epsilon])
+    scene.seg5 = np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
         for o in previous.obstacles:

@@ -18,10 +18,9 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.geometry.predicates import _TWO_PI
-from tunnelqp.geometry.ringops import angle_extents, fan_radii
+from tunnelqp.geometry.predicates import TWO_PI
+from tunnelqp.geometry.ringops import angle_extents, cone_intervals, fan_radii
 from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, ring_arrays
-from tunnelqp.world.centre import cone_intervals
 
 
 @numba.njit(cache=True)
@@ -99,7 +98,7 @@ def gap_rings(lo, hi, px, py, rbase, hp):
     r = 0
     for q in range(first, k):
         a = me[q]
-        b = ms[q + 1] if q + 1 < k else ms[first] + _TWO_PI
+        b = ms[q + 1] if q + 1 < k else ms[first] + TWO_PI
         if b - a <= 1e-12:
             continue
         u = a

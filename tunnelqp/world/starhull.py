@@ -365,11 +365,17 @@ def star_flags(xy, offsets, xr, atol):
     return out
 
 
-_SQRT3 = math.sqrt(3.0)
+SQRT3 = math.sqrt(3.0)
 
 
 #: Fraction of the inscribed radius used by the kernel triangle's circumradius.
-_TRIANGLE_FILL = 0.9
+TRIANGLE_FILL = 0.9
+
+
+def full_room(epsilon: float) -> float:
+    r"""Clearance :math:`d = \varepsilon / (0.9\sqrt3)` at which :func:`kernel_triangle` has its
+    full side :math:`\varepsilon` (the triangle's circumradius side/√3 is then :math:`0.9d`)."""
+    return epsilon / (TRIANGLE_FILL * SQRT3)
 
 
 #: Unit vectors from the kernel triangle's centre to its vertices (first one upwards).
@@ -499,8 +505,8 @@ def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
     centre (the selection set's inscribed circle).
     """
     c = finite_point(centre, "centre")
-    side = min(float(epsilon), _TRIANGLE_FILL * _SQRT3 * float(distance))
-    return c + (side / _SQRT3) * _TRIANGLE_DIRS
+    side = min(float(epsilon), TRIANGLE_FILL * SQRT3 * float(distance))
+    return c + (side / SQRT3) * _TRIANGLE_DIRS
 
 
 def ring_star_ok(ring: np.ndarray, xr: np.ndarray) -> bool:

@@ -23,8 +23,15 @@ from tunnelqp.geometry.ringops import (
     scene_kernels,
 )
 from tunnelqp.geometry.warmup import warm_up as geometry_warm_up
-from tunnelqp.world.centre import kernel_centre
-from tunnelqp.world.centre import warm_up as centre_warm_up
+from tunnelqp.world.centre import (
+    HALF_PLANE,
+    KERNEL,
+    MEMBERS,
+    STRIP,
+    ClearanceData,
+    kernel_centre,
+    select_centre,
+)
 from tunnelqp.world.envelope import parts_star_union, radial_envelope, star_union_ring
 from tunnelqp.world.fallback import hertel_mehlhorn
 from tunnelqp.world.oracle import gap_rings
@@ -36,12 +43,41 @@ __all__ = ["warm_up"]
 _WARM = False
 
 
+def _centre_warm_up() -> None:
+    """Load (or compile once, then cache) every kernel signature at import, not inside a
+    budget: a unit square seen from two points, every selection set, with and without a
+    previous centre and the exclusion margin."""
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
+    X = np.array([[3.0, 0.5], [-2.0, 0.5]])
+    ext = np.empty((2, 1, 2))
+    for j in range(2):
+        t = np.unwrap(np.arctan2(sq[:, 1] - X[j, 1], sq[:, 0] - X[j, 0]))
+        ext[j, 0] = t.min(), t.max()
+    seg = np.array([3.0, 0.5, -2.0, 0.5, 0.03])
+    box = np.array([-10.0, -10.0, 10.0, 10.0])
+    for margin in (0.1, 0.0):
+        for hp, side in ((None, 0), (np.array([0.0, 0.6, 0.0, 1.0]), 1)):
+            for kv in (None, sq[:4].copy()):
+                data = ClearanceData.build(ext, X, box, hp, seg, kv, sq,
+                                           np.array([0, 5], dtype=np.int64), margin)
+                if data is None:
+                    continue
+                for prev in (None, (0.5, 0.2)):
+                    select_centre(data, side=side, has_kernel=kv is not None, prev_xr=prev,
+                                  epsilon=0.3, member_shortcut=prev is None,
+                                  on_segment=lambda c, d: False, jitter=lambda: 0.0)
+                data.max_clearance(MEMBERS | STRIP | KERNEL | HALF_PLANE, 0.1)
+                data.max_clearance(0, 0.1)
+                data.nearest_with_room((0.5, 0.5), MEMBERS, 0.1, 0.01)
+                data.best_centroid(MEMBERS)
+
+
 def warm_up() -> None:
     """Call every kernel of :mod:`tunnelqp.geometry` and :mod:`tunnelqp.world` once (every
     signature the pipeline uses), so that no budgeted step pays for compilation."""
     global _WARM
     geometry_warm_up()
-    centre_warm_up()
+    _centre_warm_up()
     sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
     off = np.array([0, 5], dtype=np.int64)
     angle_extents(sq, off, 2.0, 2.0)
