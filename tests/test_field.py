@@ -229,3 +229,15 @@ def test_packing_and_starworld_share_one_strict_predicate():
         n_ok += star
     assert not is_strictly_starshaped(tri, (0.0, 0.0))
     assert 10 < n_ok < len(cases) - 10  # both outcomes are exercised
+
+
+def test_tunnelqp_field_is_the_module_and_calls_the_function():
+    import sys
+
+    import tunnelqp
+
+    w = random_star_world(np.random.default_rng(1), 3)
+    pts = np.array([[0.5, 0.5], [9.5, 9.5]])
+    assert tunnelqp.field is sys.modules["tunnelqp.field"]
+    assert tunnelqp.field.pack_world is pack_world
+    assert np.array_equal(tunnelqp.field(w, pts, w.rg), field(w, pts, w.rg))

@@ -292,3 +292,14 @@ def test_e_min_is_honoured_and_shortened_paths_fit_their_own_domain():
     assert shortened >= 5  # the demanding e_min forces cuts, which then succeed
     with pytest.raises(InvalidParameterError, match="e_min"):
         reference_path(w, w.r0, w.rg, dp_max=0.5, N=5.0, e_min=2 * w.rho)
+
+
+def test_tunnel_radius_is_the_one_rule():
+    from tunnelqp.path import tunnel_radius
+
+    assert tunnel_radius(0.3, 0.05) == 0.3 - 0.05
+    assert tunnel_radius(0.3, 0.05, 0.5) == 0.5 * 0.3
+    assert tunnel_radius(0.3, 0.2, 0.9) == 0.3 - 0.2
+    w = random_star_world(np.random.default_rng(3), 4)
+    rp = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5.0)
+    assert rp.e_max == tunnel_radius(rp.rho, rp.epsilon)

@@ -373,3 +373,45 @@ def test_round_nonconvex_dilation_is_conservative(seed):
             1 + 1e-9)
     assert shapely.get_num_coordinates(out).sum() < shapely.get_num_coordinates(
         conservative_buffer(arr, r)).sum()
+
+
+def test_caller_owned_cache_gives_the_worlds_of_previous_only():
+    """A WorldCache passed as cache= holds what previous= carries: step by step the worlds are
+    the same (same obstacles, reference points, statuses) with and without it, and the cache's
+    dilations are the last step's."""
+    from tunnelqp.world import WorldCache
+
+    base = static_obstacles()
+    cache = WorldCache()
+    prev_a = prev_b = None
+    for k in range(6):
+        moved = [shapely.affinity.translate(g, 0.03 * k, 0.0) if i == 0 else g
+                 for i, g in enumerate(base)]
+        p, goal = (0.0, -2.0 + 0.05 * k), (2.0, 2.0)
+        a = modify_workspace(moved, p, goal, budget=1.0, previous=prev_a)
+        b = modify_workspace(moved, p, goal, budget=1.0, previous=prev_b, cache=cache)
+        assert a.status == b.status and a.rho == b.rho
+        assert len(a.obstacles) == len(b.obstacles)
+        for oa, ob in zip(a.obstacles, b.obstacles, strict=True):
+            assert oa.members == ob.members and np.array_equal(oa.xr, ob.xr)
+            assert oa.polygon.equals_exact(ob.polygon, 0.0)
+        assert set(cache.dilation) == set(b.dilated_keys)
+        prev_a, prev_b = a, b
+    stale = dict(cache.cluster)
+    w = modify_workspace(base, (0.0, -2.0), (2.0, 2.0), budget=1.0, previous=None, cache=cache)
+    # previous=None starts afresh: the cache now holds this world's entries only
+    assert set(cache.dilation) == set(w.dilated_keys) and cache.cluster is w.cluster_cache
+    assert stale and w.status == "complete"
+
+
+def test_old_module_names_still_export_their_public_names():
+    import tunnelqp.centre
+    import tunnelqp.geometry
+    import tunnelqp.starworld
+    import tunnelqp.workspace
+
+    for mod in (tunnelqp.starworld, tunnelqp.centre, tunnelqp.workspace, tunnelqp.geometry):
+        for name in mod.__all__:
+            assert getattr(mod, name) is not None, (mod.__name__, name)
+    assert tunnelqp.starworld.StarWorld is tunnelqp.world.StarWorld
+    assert tunnelqp.workspace.modify_workspace is modify_workspace

@@ -17,6 +17,7 @@ Plotting lives in :mod:`tunnelqp.plotting` (imported on demand: it needs matplot
 
 from __future__ import annotations
 
+from tunnelqp import field  # the module; calling it calls field.field (backward compatible)
 from tunnelqp.controller import ControllerParams, StepInfo, TunnelController
 from tunnelqp.dscontroller import DSController
 from tunnelqp.errors import (
@@ -27,7 +28,7 @@ from tunnelqp.errors import (
     RobotInCollisionError,
     TunnelQPError,
 )
-from tunnelqp.field import field, pack_world
+from tunnelqp.field import pack_world
 from tunnelqp.mpc import MPCSolution, TunnelMPC
 from tunnelqp.obstacles import (
     Circle,

@@ -30,7 +30,10 @@ implementation (:func:`field_reference`) is kept for cross-checking.
 
 from __future__ import annotations
 
+import inspect
 import math
+import sys
+import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -41,6 +44,7 @@ import shapely
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry.predicates import TURN_TOL as TURN_TOL  # re-exported (public before)
 from tunnelqp.geometry.predicates import TWO_PI, radial_ring_ok
+from tunnelqp.geometry.rings import ring_arrays
 
 __all__ = [
     "PackedWorld",
@@ -169,12 +173,11 @@ def pack_world(world: Any) -> PackedWorld:
     if not np.all(ok):
         k = int(np.argmin(ok))
         raise InvalidObstacleError(f"star obstacle {k}: polygon must be a shapely Polygon")
-    rings = shapely.get_exterior_ring(polys)
-    counts = shapely.get_num_coordinates(rings).astype(np.int64)
+    coords, offsets = ring_arrays(polys)
+    counts = np.diff(offsets)
     if np.any(counts < 4):
         k = int(np.argmax(counts < 4))
         raise InvalidObstacleError(f"star obstacle {k}: needs >= 3 vertices")
-    coords = shapely.get_coordinates(rings)
     try:
         xr = np.array([ob.xr for ob in obstacles], dtype=float).reshape(n, 2)
     except ValueError as err:
@@ -639,3 +642,18 @@ def __getattr__(name: str) -> Any:
 
         return random_star_world
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+class _CallableModule(types.ModuleType):
+    """``tunnelqp.field`` is this module, and calling it calls :func:`field`.
+
+    ``tunnelqp.field(world, points)`` was the function (the package re-exported it under the
+    module's name); the module type's ``__call__`` keeps that working while
+    ``tunnelqp.field.pack_world`` and the other names of the module stay reachable."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> np.ndarray:
+        return field(*args, **kwargs)
+
+
+__signature__ = inspect.signature(field)
+sys.modules[__name__].__class__ = _CallableModule

@@ -16,6 +16,8 @@ import numba
 import numpy as np
 import shapely
 
+from tunnelqp.geometry.rings import ring_arrays
+
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
 
@@ -264,12 +266,8 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
     done = np.zeros(len(flat), dtype=bool)
     if simple.any():
         idx = np.flatnonzero(simple)
-        xy, ring_id = shapely.get_coordinates(shapely.get_exterior_ring(flat[idx]),
-                                              return_index=True)
-        off = np.zeros(len(idx) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
-        rings, roff, ok = convex_minkowski_rings(np.ascontiguousarray(xy, dtype=np.float64),
-                                                  off, R, 4 * quad_segs, r * (1.0 + 1e-9),
+        xy, off = ring_arrays(flat[idx])
+        rings, roff, ok = convex_minkowski_rings(xy, off, R, 4 * quad_segs, r * (1.0 + 1e-9),
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
             counts = np.diff(roff)[ok]
@@ -286,11 +284,8 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         # arcs; reflex joins are the offset lines' meeting points, as for round joins), moves no
         # vertex farther than r / cos(3 pi / (8q)) = R, and has no arc vertices
         idx = np.flatnonzero(rest & simple)
-        xy, ring_id = shapely.get_coordinates(shapely.get_exterior_ring(flat[idx]),
-                                              return_index=True)
-        off = np.zeros(len(idx) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
-        round_ = max_convex_turns(np.ascontiguousarray(xy, dtype=np.float64), off) <= (
+        xy, off = ring_arrays(flat[idx])
+        round_ = max_convex_turns(xy, off) <= (
             3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
         if round_.any():
             sel = idx[round_]

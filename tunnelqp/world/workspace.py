@@ -19,7 +19,7 @@ import shapely
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.geometry.points import finite_point
-from tunnelqp.geometry.rings import as_polygon_array
+from tunnelqp.geometry.rings import as_polygon_array, ring_arrays
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
@@ -72,10 +72,8 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
         return []
     simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
               & ~shapely.has_z(geoms))
-    xy, idx = shapely.get_coordinates(geoms[simple], return_index=True)
-    off = np.zeros(int(simple.sum()) + 1, dtype=np.int64)
-    np.cumsum(np.bincount(idx, minlength=len(off) - 1), out=off[1:])
-    buf = np.ascontiguousarray(xy, dtype=np.float64).tobytes()
+    xy, off = ring_arrays(geoms[simple])  # a polygon without holes: its exterior ring
+    buf = xy.tobytes()
     bounds = (16 * off).tolist()
     keys: list[bytes] = []
     j = 0
