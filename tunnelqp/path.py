@@ -6,6 +6,9 @@ star obstacle.  It is approximated by a polynomial :math:`\hat r(s)` with :math:
 exactly, and the approximation error
 :math:`\epsilon \ge \max_{s \in [0, N]} \|\hat r(s) - r(s)\|` is a *guaranteed* bound (dense grid
 plus a Lipschitz margin), so the tunnel radius :math:`e_{max} = \rho - \epsilon` is safe.
+
+About 880 lines, one job: the integration, the buffering and the certified fit share the path
+arrays and the budget clock, and the Chebyshev kernels exist only for the fit's bound.
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from typing import Any
 
 import numba
 import numpy as np
+import shapely
 from numpy.polynomial import chebyshev as C
 
 from tunnelqp.errors import InvalidParameterError
@@ -31,6 +35,7 @@ from tunnelqp.field import (
     segments_clear,
 )
 from tunnelqp.geometry import as_point
+from tunnelqp.world.types import StarObstacle
 
 __all__ = [
     "PathPolynomial",
@@ -40,6 +45,7 @@ __all__ = [
     "integrate_path",
     "reference_path",
     "tunnel_radius",
+    "warm_up",
 ]
 
 #: Fit samples per unit of s (>= 5 required by the design).
@@ -873,3 +879,15 @@ def reference_path(
         timings=timings,
         fit_status=fit_status,
     )
+
+
+# ------------------------------------------------------------------------------ warm-up
+def warm_up() -> None:
+    """Load (or compile once) the field and path kernels: a fresh and a buffered path around
+    one square.  :class:`~tunnelqp.controller.TunnelController` does the equivalent in its own
+    warm-up steps; this is for callers that use :func:`reference_path` directly."""
+    sq = [StarObstacle(shapely.box(1.0, -0.5, 2.0, 0.5), np.array([1.5, 0.0]), (0,))]
+    r0, rg = np.array([0.0, 0.0]), np.array([3.0, 0.2])
+    rp = reference_path(sq, r0, rg, dp_max=0.3, N=5.0, rho=0.3, budget=10.0)
+    p = np.array([0.1, 0.0])
+    reference_path(sq, p, rg, dp_max=0.3, N=5.0, rho=0.3, budget=10.0, previous=rp, p=p)

@@ -1,5 +1,8 @@
 r"""Kernel-centre search of cluster-and-starify: clearance functions and branch and bound.
 
+(About 850 lines, one job: the clearance terms, the branch and bound and the selection rule
+share one set of flat tables; split, each part would need the others' internals.)
+
 A cluster's kernel triangle must lie in its admissible kernel :math:`AK` (then no exclusion
 point :math:`x\in\{r^0, r^g\}` lies in :math:`SH_K`), preferably inside a member, off a strip
 around the segment :math:`l(r^0, r^g)` and on a preferred side of it.  Each selection set is an
