@@ -818,10 +818,9 @@ def reference_path(
     target = max(E_MAX_FRACTION * rho, float(e_min))
     margin = 0.05 * rho  # discretisation share of epsilon (grid refined when needed)
     fit_status = "ok"
-    # A path that reaches rg at s_g < N is fitted on [0, s_g] (floor MIN_FIT_DOMAIN): fitted
-    # over [0, N], the kink at rg put an error of up to epsilon into r_hat near the goal, so
-    # the MPC steered to r_hat(N), up to ~4 cm from rg, and circled about the goal instead of
-    # reaching it (measured: corridor and static_goal, perturbed starts).
+    # A path that reaches rg at s_g < N is fitted on [0, s_g] (floor MIN_FIT_DOMAIN): over
+    # [0, N] the kink at rg puts an error of up to epsilon into r_hat near the goal, and the MPC
+    # steers to r_hat(N) instead of rg (docs/design/world.md, "Path fit domains").
     n_fit = N
     if status == "converged" and sv.size > 1 and sv[-2] < N:
         n_fit = min(N, max(float(sv[-2]), MIN_FIT_DOMAIN))
@@ -853,10 +852,8 @@ def reference_path(
                     poly = PathPolynomial.from_factored(r0, np.zeros((degree, 2)), N)
                     eps = fit_error_bound(poly, sv, pts)
                     break
-                # fitted on its own domain [0, s_cut]: padding the cut path with its end
-                # point and fitting over [0, N] put a kink into the fit (an error that does
-                # not shrink with rho), so at small rho the path was cut down to nothing and
-                # the robot stood still for good (measured: static_rho, jittered starts)
+                # fitted on its own domain [0, s_cut]: a padded fit over [0, N] has a kink
+                # whose error does not shrink with rho (docs/design/world.md)
                 sc, pc = _cut(sv, pts, s_cut)
                 poly, eps = _fit(sc, pc, r0, s_cut, degree, 4 * FIT_SAMPLES_PER_UNIT, margin)
                 if rho - eps >= target:
