@@ -6,10 +6,14 @@ star obstacle.  It is approximated by a polynomial :math:`\hat r(s)` with :math:
 exactly, and the approximation error
 :math:`\epsilon \ge \max_{s \in [0, N]} \|\hat r(s) - r(s)\|` is a *guaranteed* bound (dense grid
 plus a Lipschitz margin), so the tunnel radius :math:`e_{max} = \rho - \epsilon` is safe.
+
+About 880 lines, one job: the integration, the buffering and the certified fit share the path
+arrays and the budget clock, and the Chebyshev kernels exist only for the fit's bound.
 """
 
 from __future__ import annotations
 
+import enum
 import functools
 import math
 import time
@@ -18,25 +22,30 @@ from typing import Any
 
 import numba
 import numpy as np
+import shapely
 from numpy.polynomial import chebyshev as C
 
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.field import (
     PackedWorld,
-    _field_batch,
-    _field_point,
-    _segment_clear,
+    field_batch,
+    field_point,
     pack_world,
+    segment_clear,
     segments_clear,
 )
 from tunnelqp.geometry import as_point
+from tunnelqp.world.types import StarObstacle
 
 __all__ = [
     "PathPolynomial",
+    "PathStatus",
     "ReferencePath",
     "fit_error_bound",
     "integrate_path",
     "reference_path",
+    "tunnel_radius",
+    "warm_up",
 ]
 
 #: Fit samples per unit of s (>= 5 required by the design).
@@ -165,6 +174,20 @@ def _design_pinv(n: int, degree: int) -> np.ndarray:
     pinv = np.linalg.pinv(A)
     pinv.setflags(write=False)
     return pinv
+
+
+class PathStatus(enum.StrEnum):
+    """How a reference path ended (values are the historical strings, so
+    ``path.status == "complete"`` still holds)."""
+
+    #: Integrated over the whole horizon :math:`[0, N]`.
+    COMPLETE = "complete"
+    #: Reached :math:`r^g` before :math:`N`; padded with the goal.
+    CONVERGED = "converged"
+    #: Stopped by the budget or the step-size floor; padded with the last point.
+    TRUNCATED = "truncated"
+    #: Cut at :math:`s' < N` so that the fit error leaves the required tunnel radius.
+    SHORTENED = "shortened"
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,7 +385,7 @@ class ReferencePath:
         Tunnel radius ``rho - epsilon``.
     N : float
         Horizon of the path coordinate.
-    status : str
+    status : PathStatus
         ``"complete"``, ``"converged"`` (reached rg, padded), ``"truncated"`` (budget or
         step-size floor; padded with the last point), ``"shortened"`` (cut at
         :math:`s' < N` so the fit error leaves ``e_max >= max(0.6 rho, e_min)``; padded, and
@@ -380,7 +403,7 @@ class ReferencePath:
     rho: float
     e_max: float
     N: float
-    status: str = "complete"
+    status: PathStatus = PathStatus.COMPLETE
     reused: bool = False
     degree: int = 10
     timings: dict[str, float] = field(default_factory=dict)
@@ -395,6 +418,29 @@ def _polyline(sv: np.ndarray, pts: np.ndarray, s: Any) -> np.ndarray:
     q = np.asarray(s, dtype=float)
     out = np.stack([np.interp(q, sv, pts[:, 0]), np.interp(q, sv, pts[:, 1])], axis=-1)
     return out
+
+
+# ----------------------------------------------------------------------------- tunnel radius
+def tunnel_radius(rho: float, epsilon: float, fraction: float = 1.0) -> float:
+    r"""Tunnel radius :math:`e_{max} = \min(\rho - \varepsilon,\ f\rho)` (the rule's one owner).
+
+    A robot within :math:`\rho - \varepsilon` of the fitted path :math:`\hat r` is within
+    :math:`\rho` of the integrated path, which keeps clearance :math:`\rho` from the
+    obstacles: collision free.  :math:`f\rho` (``fraction`` = ``p0_fraction``) keeps the
+    tunnel inside the disc on which the workspace's P0 condition holds, so the next step's
+    initial reference stays admissible.  ``fraction = 1`` gives the path's own bound
+    :math:`\rho - \varepsilon` (:attr:`ReferencePath.e_max`), since :math:`\varepsilon\ge0`.
+
+    Parameters
+    ----------
+    rho : float
+        Clearance of the path from the obstacles.
+    epsilon : float
+        Guaranteed fit-error bound :math:`\|\hat r - r\|_\infty` (>= 0).
+    fraction : float
+        :math:`f` in (0, 1].
+    """
+    return min(rho - epsilon, fraction * rho)
 
 
 # ---------------------------------------------------------------------------- error bound
@@ -461,7 +507,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
         last = N - s <= ds
         h = N - s if last else ds
         if dp_max * h >= dg:  # the goal is within reach: go straight to it if clear
-            if _segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin):
+            if segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin):
                 x = gx
                 y = gy
                 s = min(s + dg / dp_max, N)
@@ -472,13 +518,13 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
                 code = 1
                 break
         else:
-            ex, ey = _field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
+            ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
             if ex == 0.0 and ey == 0.0:
                 code = 2
                 break
             nx = x + dp_max * h * ex
             ny = y + dp_max * h * ey
-            if _segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
+            if segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
                 x = nx
                 y = ny
                 s = N if last else s + h
@@ -556,7 +602,7 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
         ends = pts[2:]
         at_goal = np.hypot(ends[:, 0] - rg[0], ends[:, 1] - rg[1]) <= 1e-9
         heads = np.vstack([pts[1:-1], ends[~at_goal]])
-        eta = _field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
+        eta = field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
                            1.0 / reactivity, True)
         n = dirs.shape[0]
         c = np.einsum("ij,ij->i", eta, np.vstack([dirs, dirs[~at_goal]]))
@@ -605,7 +651,8 @@ def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.nda
             x, y, s = out[-1, 0], out[-1, 1], out[-1, 2]
     data = np.vstack(chunks) if len(chunks) > 1 else chunks[0]
     sv, pts = _strictly_increasing(data[:, 2], data[:, :2])
-    status = {0: "complete", 1: "converged", 2: "truncated", 3: "truncated"}[code]
+    status = {0: PathStatus.COMPLETE, 1: PathStatus.CONVERGED, 2: PathStatus.TRUNCATED,
+              3: PathStatus.TRUNCATED}[code]
     if sv[-1] < N:
         sv = np.r_[sv, N]
         pts = np.vstack([pts, pts[-1]])
@@ -634,7 +681,7 @@ def integrate_path(
         Increasing, from 0 to N.
     samples : ndarray, shape (m, 2)
         Polyline points; no segment meets a star obstacle.
-    status : str
+    status : PathStatus
         ``"complete"``, ``"converged"`` or ``"truncated"``.
     """
     tic = time.perf_counter()
@@ -771,10 +818,9 @@ def reference_path(
     target = max(E_MAX_FRACTION * rho, float(e_min))
     margin = 0.05 * rho  # discretisation share of epsilon (grid refined when needed)
     fit_status = "ok"
-    # A path that reaches rg at s_g < N is fitted on [0, s_g] (floor MIN_FIT_DOMAIN): fitted
-    # over [0, N], the kink at rg put an error of up to epsilon into r_hat near the goal, so
-    # the MPC steered to r_hat(N), up to ~4 cm from rg, and circled about the goal instead of
-    # reaching it (measured: corridor and static_goal, perturbed starts).
+    # A path that reaches rg at s_g < N is fitted on [0, s_g] (floor MIN_FIT_DOMAIN): over
+    # [0, N] the kink at rg puts an error of up to epsilon into r_hat near the goal, and the MPC
+    # steers to r_hat(N) instead of rg (docs/design/world.md, "Path fit domains").
     n_fit = N
     if status == "converged" and sv.size > 1 and sv[-2] < N:
         n_fit = min(N, max(float(sv[-2]), MIN_FIT_DOMAIN))
@@ -806,16 +852,14 @@ def reference_path(
                     poly = PathPolynomial.from_factored(r0, np.zeros((degree, 2)), N)
                     eps = fit_error_bound(poly, sv, pts)
                     break
-                # fitted on its own domain [0, s_cut]: padding the cut path with its end
-                # point and fitting over [0, N] put a kink into the fit (an error that does
-                # not shrink with rho), so at small rho the path was cut down to nothing and
-                # the robot stood still for good (measured: static_rho, jittered starts)
+                # fitted on its own domain [0, s_cut]: a padded fit over [0, N] has a kink
+                # whose error does not shrink with rho (docs/design/world.md)
                 sc, pc = _cut(sv, pts, s_cut)
                 poly, eps = _fit(sc, pc, r0, s_cut, degree, 4 * FIT_SAMPLES_PER_UNIT, margin)
                 if rho - eps >= target:
                     sv, pts = np.r_[sc, N], np.vstack([pc, pc[-1]])
             fit_status = "shortened"
-            status = "shortened"
+            status = PathStatus.SHORTENED
     timings["fit"] = time.perf_counter() - t0
     timings["total"] = time.perf_counter() - tic
     return ReferencePath(
@@ -824,7 +868,7 @@ def reference_path(
         poly=poly,
         epsilon=float(eps),
         rho=rho,
-        e_max=rho - float(eps),
+        e_max=tunnel_radius(rho, float(eps)),
         N=N,
         status=status,
         reused=reused,
@@ -832,3 +876,15 @@ def reference_path(
         timings=timings,
         fit_status=fit_status,
     )
+
+
+# ------------------------------------------------------------------------------ warm-up
+def warm_up() -> None:
+    """Load (or compile once) the field and path kernels: a fresh and a buffered path around
+    one square.  :class:`~tunnelqp.controller.TunnelController` does the equivalent in its own
+    warm-up steps; this is for callers that use :func:`reference_path` directly."""
+    sq = [StarObstacle(shapely.box(1.0, -0.5, 2.0, 0.5), np.array([1.5, 0.0]), (0,))]
+    r0, rg = np.array([0.0, 0.0]), np.array([3.0, 0.2])
+    rp = reference_path(sq, r0, rg, dp_max=0.3, N=5.0, rho=0.3, budget=10.0)
+    p = np.array([0.1, 0.0])
+    reference_path(sq, p, rg, dp_max=0.3, N=5.0, rho=0.3, budget=10.0, previous=rp, p=p)
