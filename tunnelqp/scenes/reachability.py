@@ -1,0 +1,311 @@
+r"""Shortest collision-free paths among polygons (visibility graph) and scene reachability.
+
+A point robot moving among closed polygons :math:`P_1, \dots, P_m` (the obstacles already
+dilated by the robot radius) may touch their boundaries but not enter their interiors.  The
+shortest path between two free points is then a polyline whose inner vertices are vertices of
+the polygons (Lozano-Perez & Wesley 1979), so it is a shortest path in the *visibility graph*:
+nodes are the polygon vertices plus start and goal, and two nodes are joined by an edge of
+Euclidean length when the open segment between them does not meet the interior of any polygon.
+
+Construction (:func:`shortest_path`)
+------------------------------------
+1. The polygons are unioned first, so overlapping or touching obstacles become one region
+   (vertices buried inside another polygon disappear; the union's holes are free pockets).
+   With ``bounds`` the complement of the box is added as one more obstacle (a frame).
+2. Only *bitangent* candidate edges are kept: an edge :math:`(u, v)` can be on a shortest path
+   only if, at each polygon-vertex end :math:`v` with ring neighbours :math:`p, q`, both
+   neighbours lie on the same (closed) side of the line :math:`uv`; otherwise the path could
+   be shortened by cutting the corner at :math:`v`.  This local test (a numba loop over all
+   node pairs) also discards every chord through a polygon and every edge at a reflex vertex,
+   and it leaves start and goal unrestricted.  It never changes the shortest-path length.
+3. The candidates are checked exactly with shapely: an STRtree query of the segments against
+   the union's parts (``intersects``), then a segment is blocked when it intersects a part
+   and does not merely ``touch`` it (DE-9IM: the segment's interior meets the part's interior).
+4. Dijkstra (networkx) on the surviving edges.
+
+Reachability of a scene (:func:`scenario_reachability`)
+-------------------------------------------------------
+A scene is *reachable* when a path from start to goal exists in the robot-radius-dilated
+snapshot of the obstacles at :math:`t = 0` **and** in the snapshot at the scene's end time
+``scenario.duration``.  This is a necessary-condition style check for moving obstacles, not a
+proof that a feasible trajectory exists: it tells unreachable static layouts (a goal walled in,
+a door narrower than the robot) and a goal closed in by the obstacles' final positions apart
+from the rest, so that liveness (reaching) is measured only where it is possible.  The
+dilation is :meth:`tunnelqp.Obstacle.dilate` (conservative: it contains the exact Minkowski
+sum), so a reachable verdict never relies on squeezing through a gap narrower than the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import networkx as nx
+import numba
+import numpy as np
+import shapely
+
+from tunnelqp.errors import InvalidParameterError
+from tunnelqp.geometry import as_point
+
+if TYPE_CHECKING:
+    from tunnelqp.obstacles import Obstacle
+    from tunnelqp.scenarios import Scenario
+
+__all__ = ["Reachability", "ShortestPath", "dilated_snapshot", "scenario_reachability",
+           "shortest_path"]
+
+#: Relative tolerance (of the scene scale) of the bitangent pre-filter; it only ever keeps
+#: extra candidate edges, which the exact shapely check then accepts or rejects.
+_TANGENT_RTOL = 1e-9
+
+
+@dataclass(frozen=True, eq=False)
+class ShortestPath:
+    """Result of :func:`shortest_path`.
+
+    Attributes
+    ----------
+    length : float
+        Euclidean length of the shortest collision-free path; ``inf`` when none exists.
+    waypoints : ndarray, shape (k, 2)
+        The path's vertices from start to goal (``k >= 2``), or ``(0, 2)`` when unreachable.
+    reachable : bool
+        Whether a path exists.
+    """
+
+    length: float
+    waypoints: np.ndarray
+    reachable: bool
+
+    def __post_init__(self) -> None:
+        wp = np.array(self.waypoints, dtype=float).reshape(-1, 2)
+        wp.setflags(write=False)
+        object.__setattr__(self, "waypoints", wp)
+
+
+@dataclass(frozen=True, eq=False)
+class Reachability:
+    """Result of :func:`scenario_reachability`.
+
+    Attributes
+    ----------
+    reachable : bool
+        A path exists in both snapshots (at ``t = 0`` and at the end time).
+    shortest_path_length : float
+        Length of the shortest path in the ``t = 0`` snapshot (``inf`` when none): a lower
+        bound on the length any collision-free trajectory travels when the obstacles are static.
+    start_path, end_path : ShortestPath
+        The paths in the two snapshots.
+    times : tuple of float
+        The two snapshot times ``(0, duration)``.
+    """
+
+    reachable: bool
+    shortest_path_length: float
+    start_path: ShortestPath
+    end_path: ShortestPath
+    times: tuple[float, float]
+
+
+def _unreachable() -> ShortestPath:
+    return ShortestPath(math.inf, np.empty((0, 2)), False)
+
+
+def _polygons(obstacles: Sequence[Any]) -> list[shapely.Polygon]:
+    out = []
+    for i, g in enumerate(obstacles):
+        if not isinstance(g, (shapely.Polygon, shapely.MultiPolygon)):
+            raise InvalidParameterError(
+                f"shortest_path: obstacles[{i}] must be a shapely Polygon, got {type(g).__name__}")
+        if g.is_empty:
+            continue
+        if not g.is_valid:
+            raise InvalidParameterError(
+                f"shortest_path: obstacles[{i}] is not a valid polygon "
+                f"({shapely.is_valid_reason(g)})")
+        out.append(g)
+    return out
+
+
+def _rings(parts: Sequence[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Vertices of every ring of the parts and, per vertex, its previous and next vertex."""
+    pts, prev, nxt = [], [], []
+    for poly in parts:
+        for ring in (poly.exterior, *poly.interiors):
+            xy = shapely.get_coordinates(ring)[:-1]  # drop the closing repeat
+            if len(xy) < 3:
+                continue
+            pts.append(xy)
+            prev.append(np.roll(xy, 1, axis=0))
+            nxt.append(np.roll(xy, -1, axis=0))
+    if not pts:
+        z = np.empty((0, 2))
+        return z, z, z
+    return np.vstack(pts), np.vstack(prev), np.vstack(nxt)
+
+
+@numba.njit(cache=True)
+def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
+    """Index pairs (i < j) of nodes whose segment is locally tangent at both polygon ends.
+
+    Nodes ``0 .. n_poly-1`` are polygon vertices with ring neighbours ``prev``/``nxt``; the
+    remaining nodes (start, goal) are free and always pass.  At a polygon vertex ``v`` and
+    direction ``d`` to the other end, the test is ``cross(d, p - v) * cross(d, q - v) >= -tol``
+    (``tol`` scaled by ``|d|^2`` and the neighbour distances, so it is scale free).
+    """
+    n = xy.shape[0]
+    cap = 1024
+    out = np.empty((cap, 2), dtype=np.int64)
+    m = 0
+    for i in range(n):
+        for j in range(i + 1, n):
+            dx = xy[j, 0] - xy[i, 0]
+            dy = xy[j, 1] - xy[i, 1]
+            d2 = dx * dx + dy * dy
+            if d2 == 0.0:
+                continue
+            ok = True
+            if i < n_poly:
+                ax = prev[i, 0] - xy[i, 0]
+                ay = prev[i, 1] - xy[i, 1]
+                bx = nxt[i, 0] - xy[i, 0]
+                by = nxt[i, 1] - xy[i, 1]
+                c1 = dx * ay - dy * ax
+                c2 = dx * by - dy * bx
+                s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
+                ok = c1 * c2 >= -tol * s
+            if ok and j < n_poly:
+                ax = prev[j, 0] - xy[j, 0]
+                ay = prev[j, 1] - xy[j, 1]
+                bx = nxt[j, 0] - xy[j, 0]
+                by = nxt[j, 1] - xy[j, 1]
+                c1 = dx * ay - dy * ax
+                c2 = dx * by - dy * bx
+                s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
+                ok = c1 * c2 >= -tol * s
+            if ok:
+                if m == cap:
+                    cap *= 2
+                    grown = np.empty((cap, 2), dtype=np.int64)
+                    grown[:m] = out[:m]
+                    out = grown
+                out[m, 0] = i
+                out[m, 1] = j
+                m += 1
+    return out[:m]
+
+
+def _box_frame(bounds: Any) -> shapely.Polygon:
+    b = np.asarray(bounds, dtype=float)
+    if b.shape != (2, 2) or not np.all(np.isfinite(b)) or np.any(b[1] <= b[0]):
+        raise InvalidParameterError(
+            f"shortest_path: bounds must be [[xmin, ymin], [xmax, ymax]] with max > min, "
+            f"got {bounds!r}")
+    box = shapely.box(b[0, 0], b[0, 1], b[1, 0], b[1, 1])
+    pad = float(np.max(b[1] - b[0]))
+    outer = shapely.box(b[0, 0] - pad, b[0, 1] - pad, b[1, 0] + pad, b[1, 1] + pad)
+    return shapely.Polygon(outer.exterior.coords, [box.exterior.coords[::-1]])
+
+
+def shortest_path(obstacles: Sequence[shapely.Polygon], start: Any, goal: Any, *,
+                  bounds: Any = None) -> ShortestPath:
+    """Shortest path from ``start`` to ``goal`` avoiding the interiors of ``obstacles``.
+
+    Parameters
+    ----------
+    obstacles : sequence of shapely Polygon
+        The obstacles, already dilated by the robot radius (e.g. :func:`dilated_snapshot`).
+        They may overlap or touch; boundaries may be touched by the path.
+    start, goal : array_like, shape (2,)
+    bounds : array_like, shape (2, 2), optional
+        ``[[xmin, ymin], [xmax, ymax]]``: confine the path to this box (boundary allowed).
+
+    Returns
+    -------
+    ShortestPath
+        ``reachable`` False and ``length`` inf when start or goal lies in an obstacle's
+        interior (or outside ``bounds``) or no path exists.
+
+    Raises
+    ------
+    InvalidParameterError
+        A non-polygon or invalid obstacle, a bad point or bad bounds.
+    """
+    s = as_point(start, "shortest_path: start", InvalidParameterError)
+    g = as_point(goal, "shortest_path: goal", InvalidParameterError)
+    polys = _polygons(obstacles)
+    if bounds is not None:
+        polys.append(_box_frame(bounds))
+    union = shapely.union_all(polys) if polys else shapely.Polygon()
+    parts = [p for p in shapely.get_parts(union) if isinstance(p, shapely.Polygon)
+             and not p.is_empty]
+    if parts:
+        inside = shapely.contains_xy(union, np.array([s[0], g[0]]), np.array([s[1], g[1]]))
+        if np.any(inside):
+            return _unreachable()
+    if np.array_equal(s, g):
+        return ShortestPath(0.0, np.array([s, g]), True)
+    verts, prev, nxt = _rings(parts)
+    n_poly = len(verts)
+    xy = np.vstack([verts, s, g])
+    ends = _bitangent_pairs(xy, prev, nxt, n_poly, _TANGENT_RTOL)
+    if parts and len(ends):
+        lines = shapely.linestrings(np.stack([xy[ends[:, 0]], xy[ends[:, 1]]], axis=1))
+        part_arr = np.asarray(parts, dtype=object)
+        shapely.prepare(part_arr)
+        # the tree holds the segments, so the predicate runs on the prepared polygons
+        pi, li = shapely.STRtree(lines).query(part_arr, predicate="intersects")
+        hit = ~shapely.touches(part_arr[pi], lines[li])
+        free = np.ones(len(ends), dtype=bool)
+        free[li[hit]] = False
+        ends = ends[free]
+    if len(ends) == 0:
+        return _unreachable()
+    lengths = np.hypot(*(xy[ends[:, 1]] - xy[ends[:, 0]]).T)
+    graph = nx.Graph()
+    graph.add_weighted_edges_from(zip(ends[:, 0].tolist(), ends[:, 1].tolist(),
+                                      lengths.tolist(), strict=True))
+    src, dst = n_poly, n_poly + 1
+    if src not in graph or dst not in graph:
+        return _unreachable()
+    try:
+        length, nodes = nx.single_source_dijkstra(graph, src, dst)
+    except nx.NetworkXNoPath:
+        return _unreachable()
+    return ShortestPath(float(length), xy[np.asarray(nodes)], True)
+
+
+def dilated_snapshot(obstacles: Sequence[Obstacle], radius: float,
+                     t: float) -> list[shapely.Polygon]:
+    """The obstacles at time ``t`` dilated (conservatively) by ``radius``.
+
+    ``[o.dilate(radius).at(t) for o in obstacles]``: each polygon contains the exact Minkowski
+    sum of the obstacle with the closed disc of radius ``radius``.
+    """
+    return [o.dilate(radius).at(t) for o in obstacles]
+
+
+def scenario_reachability(scenario: Scenario, *, bounds: Any = None) -> Reachability:
+    """Whether the scenario's goal is reachable (module docstring: the definition).
+
+    Parameters
+    ----------
+    scenario : Scenario
+    bounds : array_like, shape (2, 2), optional
+        Confine the paths to this box (default: the plane, as the simulator does).
+    """
+    r = scenario.robot.radius
+    start, goal = scenario.x0[:2], scenario.goal
+    t_end = float(scenario.duration)
+    p0 = shortest_path(dilated_snapshot(scenario.obstacles, r, 0.0), start, goal, bounds=bounds)
+    if scenario.obstacles and any(not o.is_static for o in scenario.obstacles):
+        p1 = shortest_path(dilated_snapshot(scenario.obstacles, r, t_end), start, goal,
+                           bounds=bounds)
+    else:
+        p1 = p0
+    return Reachability(reachable=bool(p0.reachable and p1.reachable),
+                        shortest_path_length=p0.length, start_path=p0, end_path=p1,
+                        times=(0.0, t_end))
