@@ -95,3 +95,36 @@ def test_bad_input_names_the_item():
         shortest_path([], (0, math.nan), (1, 1))
     with pytest.raises(InvalidParameterError, match="bounds"):
         shortest_path([], (0, 0), (1, 1), bounds=[[1, 1], [0, 0]])
+
+
+# ----------------------------------------------------------------------------------------
+# Scenario.meta (the one field tunnelqp.scenes adds to the scenario format)
+# ----------------------------------------------------------------------------------------
+def test_scenario_meta_round_trips_and_is_read_only(tmp_path):
+    import dataclasses
+    import pickle
+
+    import tunnelqp
+    from tunnelqp import InvalidScenarioError
+
+    sc = tunnelqp.load_scenario("corridor")
+    assert sc.meta == {} and "meta" not in sc.to_dict()  # built-in files unchanged
+    meta = {"family": "clutter", "seed": np.int64(3), "knobs": {"n": 4, "r": [1.0, 2.5]},
+            "reachable": np.bool_(True), "shortest_path_length": None}
+    sc2 = dataclasses.replace(sc, meta=meta)
+    assert sc2.meta["knobs"]["r"] == (1.0, 2.5) and type(sc2.meta["seed"]) is int
+    path = tmp_path / "s.yaml"
+    sc2.to_yaml(path)
+    back = tunnelqp.load_scenario(path)
+    assert back.meta == sc2.meta and isinstance(back.meta["knobs"]["r"][0], float)
+    assert pickle.loads(pickle.dumps(sc2)).meta == sc2.meta
+    with pytest.raises(TypeError, match="read-only"):
+        sc2.meta["seed"] = 4
+    with pytest.raises(TypeError, match="read-only"):
+        sc2.meta["knobs"]["n"] = 5
+    with pytest.raises(InvalidScenarioError, match=r"meta\.a"):
+        dataclasses.replace(sc, meta={"a": object()})
+    bad = tmp_path / "bad.yaml"
+    bad.write_text(sc.to_yaml() + "meta: [1, 2]\n")
+    with pytest.raises(InvalidScenarioError, match="'meta': must be a mapping"):
+        tunnelqp.load_scenario(bad)

@@ -16,6 +16,7 @@ the simulated duration, plotting bounds and controller parameter overrides.  Fil
       - polygon: [[2, 5], [8, 5], [8, 6], [2, 6]]
       - circle: {center: [-2, 4], radius: 1.1}
         motion: {interval: [[6.5, [10, 4]]]}
+    meta: {family: clutter, seed: 3}     # free-form plain data (see Scenario.meta)
 
 ``robot.state`` is either a position ``[x, y]`` (the heading then points at the goal) or a full
 state of the robot model.  Parsing is strict: unknown keys and wrong types raise
@@ -50,7 +51,7 @@ __all__ = ["Scenario", "builtin_scenario_names", "list_scenarios", "load_scenari
            "scenario_from_dict"]
 
 _TOP_KEYS = ("name", "description", "dt", "duration", "goal", "robot", "bounds", "controller",
-             "obstacles")
+             "obstacles", "meta")
 #: Top-level scenario keys that ``Scenario.with_overrides`` accepts besides controller params.
 SCENARIO_OVERRIDES = ("dt", "duration")
 
@@ -71,6 +72,54 @@ def _plain(x: Any) -> Any:
         v = float(x)
         return int(v) if v.is_integer() and abs(v) < 2**53 else v
     return x
+
+
+class FrozenMeta(dict):
+    """A read-only ``dict`` (picklable, unlike ``MappingProxyType``) for ``Scenario.meta``."""
+
+    __slots__ = ()
+
+    def _readonly(self, *args: Any, **kwargs: Any) -> None:
+        raise TypeError("Scenario.meta is read-only; build a new Scenario with "
+                        "dataclasses.replace(scenario, meta={...})")
+
+    __setitem__ = __delitem__ = _readonly  # type: ignore[assignment]
+    clear = pop = popitem = setdefault = update = __ior__ = _readonly  # type: ignore[assignment]
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (FrozenMeta, (dict(self),))
+
+
+def _freeze_meta(value: Any, key: str, where: str) -> Any:
+    """Validate plain data (str keys; None, bool, int, float, str, lists, mappings) and freeze
+    it: mappings become :class:`FrozenMeta`, lists tuples."""
+    if value is None or isinstance(value, (bool, str)):
+        return value
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, (int, np.integer)):
+        return int(value)
+    if isinstance(value, (float, np.floating)):
+        return float(value)
+    if isinstance(value, (list, tuple)):
+        return tuple(_freeze_meta(v, f"{key}[{i}]", where) for i, v in enumerate(value))
+    if isinstance(value, Mapping):
+        out = {}
+        for k, v in value.items():
+            if not isinstance(k, str):
+                raise _err(where, key, f"keys must be strings, got {k!r}")
+            out[k] = _freeze_meta(v, f"{key}.{k}", where)
+        return FrozenMeta(out)
+    raise _err(where, key, f"must be plain data (null, bool, number, string, list, mapping), "
+                           f"got {type(value).__name__}")
+
+
+def _thaw_meta(value: Any) -> Any:
+    if isinstance(value, Mapping):
+        return {k: _thaw_meta(v) for k, v in value.items()}
+    if isinstance(value, tuple):
+        return [_thaw_meta(v) for v in value]
+    return value
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,6 +144,10 @@ class Scenario:
         Overrides of :class:`~tunnelqp.controller.ControllerParams` fields (``dt`` excluded).
     source : str or None
         File the scenario was read from.
+    meta : Mapping
+        Free-form plain data about the scenario (e.g. the generator, seed and knobs of a random
+        scene, see :mod:`tunnelqp.scenes`), read-only; written under ``meta:`` in YAML when
+        not empty.  Nested mappings are read-only too and lists become tuples.
     """
 
     name: str
@@ -108,10 +161,14 @@ class Scenario:
     bounds: np.ndarray = field(default_factory=lambda: np.array([[-5.0, -5.0], [5.0, 5.0]]))
     controller: dict[str, Any] = field(default_factory=dict)
     source: str | None = None
+    meta: Mapping[str, Any] = field(default_factory=FrozenMeta)
 
     def __post_init__(self) -> None:
         where = self.source or f"scenario {self.name!r}"
         _check_controller(self.controller, where)
+        if not isinstance(self.meta, Mapping):
+            raise _err(where, "meta", f"must be a mapping, got {type(self.meta).__name__}")
+        object.__setattr__(self, "meta", _freeze_meta(self.meta, "meta", where))
         for name in ("x0", "goal", "bounds"):
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
@@ -162,6 +219,7 @@ class Scenario:
             "bounds": _plain(self.bounds),
             "controller": _plain(self.controller),
             "obstacles": [_plain(o.to_dict()) for o in self.obstacles],
+            **({"meta": _thaw_meta(self.meta)} if self.meta else {}),
         }
 
     def to_yaml(self, path: str | Path | None = None) -> str:
@@ -323,9 +381,14 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
         ctrl = {}
     _check_controller(ctrl, where)
     ctrl = {k: (tuple(v) if isinstance(v, list) else v) for k, v in ctrl.items()}
+    meta = d.get("meta", {})
+    if meta is None:
+        meta = {}
+    if not isinstance(meta, Mapping):
+        raise _err(where, "meta", f"must be a mapping, got {type(meta).__name__}")
     return Scenario(name=name, description=desc, obstacles=obstacles, robot=robot, x0=x0,
                     goal=goal, dt=dt, duration=duration, bounds=bounds, controller=ctrl,
-                    source=source)
+                    source=source, meta=_freeze_meta(meta, "meta", where))
 
 
 # ----------------------------------------------------------------------------------------
