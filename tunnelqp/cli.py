@@ -89,6 +89,9 @@ def _build_parser() -> argparse.ArgumentParser:
         "bench", help="time the controller per stage (median/p99/max)", add_help=False,
         description="Time the controller per stage on the built-in scenarios and on random "
                     "scenes of growing obstacle count; `tunnelqp bench --help` for options.")
+    from tunnelqp.campaign.cli import add_commands  # campaign, report, sweep, compare
+
+    add_commands(sub)
     return parser
 
 
@@ -206,6 +209,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "scenarios":
             return _cmd_scenarios()
+        if hasattr(args, "handler"):  # the subcommands of tunnelqp.campaign.cli
+            return args.handler(args)
         return _cmd_run(args)
     except (TunnelQPError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
         msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
