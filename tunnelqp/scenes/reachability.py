@@ -23,6 +23,13 @@ Construction (:func:`shortest_path`)
    and does not merely ``touch`` it (DE-9IM: the segment's interior meets the part's interior).
 4. Dijkstra (networkx) on the surviving edges.
 
+Obstacles far from the straight line are pruned first: a path of length at most :math:`L`
+stays in the ellipse :math:`E(L) = \{p : |p - s| + |p - g| \le L\}`, and a polygon :math:`P`
+with :math:`d(s, P) + d(g, P) > L` lies outside it.  So the graph is built with the polygons
+that may meet :math:`E(L)` only, starting from :math:`L = 1.5\,|g - s|`; a path found of length
+:math:`\le L` is then optimal for the full set (it and every shorter path stay in
+:math:`E(L)`), otherwise :math:`L` doubles until no polygon is left out.
+
 Reachability of a scene (:func:`scenario_reachability`)
 -------------------------------------------------------
 A scene is *reachable* when a path from start to goal exists in the robot-radius-dilated
@@ -237,8 +244,25 @@ def shortest_path(obstacles: Sequence[shapely.Polygon], start: Any, goal: Any, *
     s = as_point(start, "shortest_path: start", InvalidParameterError)
     g = as_point(goal, "shortest_path: goal", InvalidParameterError)
     polys = _polygons(obstacles)
-    if bounds is not None:
-        polys.append(_box_frame(bounds))
+    frame = [] if bounds is None else [_box_frame(bounds)]
+    if not polys:
+        return _visibility_path(frame, s, g)
+    arr = np.asarray(polys, dtype=object)
+    if np.any(shapely.contains_xy(arr, s[0], s[1]) | shapely.contains_xy(arr, g[0], g[1])):
+        return _unreachable()
+    reach = shapely.distance(arr, shapely.Point(s)) + shapely.distance(arr, shapely.Point(g))
+    limit = 1.5 * float(np.hypot(*(g - s)))
+    while True:
+        keep = reach <= limit
+        path = _visibility_path(list(arr[keep]) + frame, s, g)
+        if bool(np.all(keep)) or (path.reachable and path.length <= limit):
+            return path
+        limit = 2.0 * max(limit, float(np.min(reach[~keep])))
+
+
+def _visibility_path(polys: list[shapely.Polygon], s: np.ndarray,
+                     g: np.ndarray) -> ShortestPath:
+    """Shortest path among all of ``polys`` (no pruning)."""
     union = shapely.union_all(polys) if polys else shapely.Polygon()
     parts = [p for p in shapely.get_parts(union) if isinstance(p, shapely.Polygon)
              and not p.is_empty]
