@@ -101,7 +101,7 @@ def run_batch(items: Sequence[Item]) -> list[tuple[str, dict[str, Any], str | No
                 yaml_text = _failure_yaml(scenario, key)
             except Exception as exc:  # never lose the row for its file
                 row = replace(row, error=(row.error + f"; failure file: {exc}").lstrip("; "))
-        out.append((key, row.to_dict(), yaml_text))
+        out.append((key, row.to_dict() | {"key": key}, yaml_text))
     return out
 
 

@@ -19,6 +19,7 @@ episode never stops a campaign.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import importlib
 import math
@@ -53,8 +54,10 @@ __all__ = [
 STALL_SPEED = 0.01
 #: Draws of a perturbed start before falling back to the unperturbed one.
 PERTURB_TRIES = 50
-#: Stages whose step times every row reports (missing ones are NaN), in this order.
-STAGES = ("workspace", "path", "mpc", "total")
+#: Stages whose step times every row reports (missing ones are NaN), in this order.  ``step``
+#: is the wall time of the controller's ``step`` call measured around it by the episode
+#: runner (the same way for every controller); the others are the controller's own timings.
+STAGES = ("step", "workspace", "path", "mpc", "total")
 #: Goal tolerance [m] of every episode (the simulator's default).
 GOAL_TOL = 0.05
 
@@ -204,8 +207,6 @@ def make_controller(spec: ControllerSpec, scenario: Scenario) -> Any:
 # scenarios
 # ----------------------------------------------------------------------------------------
 def _perturbed(scenario: Scenario, delta: float, seed: int) -> Scenario:
-    import dataclasses
-
     rng = np.random.default_rng(seed)
     robot, x0 = scenario.robot, np.array(scenario.x0, dtype=float)
     heading = [i for i, n in enumerate(robot.state_names) if n == "theta"]
@@ -485,6 +486,25 @@ def _exception_row(spec: EpisodeSpec, controller: str, scenario: Scenario | None
         error=f"{type(exc).__name__}: {msg}{where}")
 
 
+class _Timed:
+    """A controller whose ``step`` calls are timed from outside (wall clock)."""
+
+    def __init__(self, controller: Any) -> None:
+        self.controller = controller
+        self.times: list[float] = []
+
+    def reset(self) -> None:
+        self.times.clear()
+        if hasattr(self.controller, "reset"):
+            self.controller.reset()
+
+    def step(self, x: Any, obstacles: Any, goal: Any, t: float) -> Any:
+        tic = time.perf_counter()
+        out = self.controller.step(x, obstacles, goal, t)
+        self.times.append(time.perf_counter() - tic)
+        return out
+
+
 def simulate_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None, *,
                      record_obstacles: bool = False
                      ) -> tuple[Scenario | None, Any, EpisodeRow]:
@@ -502,14 +522,19 @@ def simulate_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None
         scenario = build_scenario(spec)
         if ctrl.overrides:  # the controller's overrides may set dt / duration too
             scenario = scenario.with_overrides(**dict(ctrl.overrides))
-        controller_obj = make_controller(ControllerSpec(ctrl.name), scenario)
-        result = simulate(scenario, controller_obj, goal_tol=GOAL_TOL,
+        timed = _Timed(make_controller(ControllerSpec(ctrl.name), scenario))
+        result = simulate(scenario, timed, goal_tol=GOAL_TOL,
                           record_obstacles=record_obstacles)
     except Exception as exc:  # an episode's failure is a row, not a crashed campaign
         return scenario, None, _exception_row(spec, ctrl.name, scenario, exc,
                                               time.perf_counter() - tic)
-    return scenario, result, row_from_result(spec, ctrl.name, scenario, result,
-                                             time.perf_counter() - tic)
+    row = row_from_result(spec, ctrl.name, scenario, result, time.perf_counter() - tic)
+    if timed.times:
+        t = np.asarray(timed.times)
+        step = {"median": float(np.median(t)), "p99": float(np.percentile(t, 99)),
+                "max": float(t.max())}
+        row = dataclasses.replace(row, step_time={"step": step, **row.step_time})
+    return scenario, result, row
 
 
 def run_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None) -> EpisodeRow:

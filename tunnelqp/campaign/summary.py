@@ -23,7 +23,8 @@ import numpy as np
 
 from tunnelqp.campaign.episodes import EpisodeRow, EpisodeStatus
 
-__all__ = ["Z95", "GroupStats", "group_stats", "pareto_front", "summary_table", "wilson"]
+__all__ = ["Z95", "GroupStats", "by", "format_table", "group_stats", "pareto_front",
+           "summary_table", "wilson"]
 
 #: Two-sided 95 % normal quantile.
 Z95 = 1.959963984540054
@@ -38,7 +39,9 @@ def wilson(k: int, n: int, z: float = Z95) -> tuple[float, float]:
     denom = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
+    lo = 0.0 if k == 0 else max(0.0, centre - half)  # exact ends (no rounding past them)
+    hi = 1.0 if k == n else min(1.0, centre + half)
+    return lo, hi
 
 
 @dataclass(frozen=True)

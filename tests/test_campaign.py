@@ -1,0 +1,373 @@
+"""Campaign engine on real Dask clusters: a LocalCluster (2 worker processes) started by the
+tests, and a `dask scheduler` + two `dask worker` processes started with subprocess.
+
+Episodes are short runs of built-in scenes with perturbed starts (2 s simulated), with stage
+budgets raised so that an overloaded machine does not degrade steps (which would make rows
+depend on timing, by design of the budgets).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from tunnelqp.campaign.campaign import CampaignConfig, plan_episodes, run_campaign
+from tunnelqp.campaign.engine import Engine
+from tunnelqp.campaign.episodes import (
+    CampaignError,
+    ControllerSpec,
+    EpisodeRow,
+    EpisodeSpec,
+    EpisodeStatus,
+    run_episode,
+)
+from tunnelqp.campaign.store import CampaignStore, read_manifest, read_rows
+from tunnelqp.campaign.summary import wilson
+from tunnelqp.cli import main
+from tunnelqp.scenarios import load_scenario
+
+REPO = Path(__file__).resolve().parents[1]
+#: Short episodes whose steps are not cut by the stage budgets on a loaded machine.
+OVERRIDES = {"duration": 2.0, "workspace_budget": 0.09, "path_budget": 0.02,
+             "mpc_budget": 0.08}
+SCENES = ("corridor", "omni_static")
+
+
+def _cfg(out: Path, episodes: int = 3, **kw) -> CampaignConfig:
+    base = dict(out=out, scenes=SCENES, perturb=0.05, episodes=episodes, seed=0,
+                overrides=OVERRIDES, progress=False, report=False)
+    return CampaignConfig(**{**base, **kw})
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def engine():
+    eng = Engine(workers=2).start()
+    try:
+        assert eng.n_workers == 2
+        yield eng
+    finally:
+        eng.close()
+
+
+@pytest.fixture(scope="module")
+def serial_rows():
+    """Rows of the plan computed in this process, one episode after another."""
+    specs = plan_episodes(_cfg(Path("unused")))
+    return {s.key: run_episode(s) for s in specs}
+
+
+@pytest.fixture
+def factory_module(tmp_path, monkeypatch):
+    """A user controller module (package.module:Factory) importable here and by workers."""
+    (tmp_path / "user_ctrls.py").write_text(
+        "import tunnelqp\n"
+        "def ds(robot, params, scenario):\n"
+        "    return tunnelqp.DSController(robot, params)\n"
+        "class Boom:\n"
+        "    def reset(self): pass\n"
+        "    def step(self, x, obstacles, goal, t):\n"
+        "        raise RuntimeError('boom at t=%g' % t)\n"
+        "def boom(robot, params, scenario):\n"
+        "    return Boom()\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    return tmp_path
+
+
+# --------------------------------------------------------------------------------------
+# episodes, without a cluster
+# --------------------------------------------------------------------------------------
+def test_episode_row_is_complete_and_repeats(serial_rows):
+    spec = plan_episodes(_cfg(Path("unused")))[0]
+    row = serial_rows[spec.key]
+    assert row.key == "scene:corridor/0" and row.robot == "unicycle"
+    assert row.status in (EpisodeStatus.REACHED, EpisodeStatus.TIMEOUT)
+    assert row.collisions == 0 and row.min_clearance > 0
+    assert row.steps == 10 and row.duration == 2.0
+    assert row.path_length > 0 and row.reachable is True and row.shortest_path_length > 5
+    assert {"step", "workspace", "path", "mpc", "total"} <= set(row.step_time)
+    for stats in row.step_time.values():
+        assert 0 < stats["median"] <= stats["p99"] <= stats["max"]
+    again = run_episode(spec)
+    assert again.comparable() == row.comparable()
+    assert EpisodeRow.from_dict(json.loads(json.dumps(row.to_dict()))) == row
+    # the perturbed starts differ from each other and from the file's start
+    x0 = load_scenario("corridor").x0
+    rows = [serial_rows[f"scene:corridor/{i}"] for i in range(3)]
+    assert len({r.path_length for r in rows}) == 3
+    assert all(r.min_clearance > 0 for r in rows) and x0 is not None
+
+
+def test_exception_in_episode_is_a_row(factory_module):
+    spec = plan_episodes(_cfg(Path("unused")))[0]
+    row = run_episode(spec, ControllerSpec("user_ctrls:boom"))
+    assert row.status is EpisodeStatus.EXCEPTION and not row.reached
+    assert "RuntimeError: boom at t=0" in row.error
+    assert row.failed
+
+
+def test_wilson_interval():
+    lo, hi = wilson(0, 10)
+    assert lo == 0.0 and 0.25 < hi < 0.35  # 0.2775
+    lo, hi = wilson(10, 10)
+    assert hi == 1.0 and 0.65 < lo < 0.75
+    lo, hi = wilson(50, 100)
+    assert lo == pytest.approx(0.4038, abs=1e-3) and hi == pytest.approx(0.5962, abs=1e-3)
+
+
+# --------------------------------------------------------------------------------------
+# LocalCluster
+# --------------------------------------------------------------------------------------
+def test_campaign_on_local_cluster_files_resume_and_identity(engine, serial_rows, tmp_path):
+    out = tmp_path / "c"
+    res = run_campaign(_cfg(out), engine=engine)
+    assert res.new == 6 and not res.interrupted
+    rows = read_rows(out)
+    keys = [r.key for r in rows]
+    assert sorted(keys) == sorted(serial_rows) and len(set(keys)) == len(keys)
+    # one worker process (this one) or two workers: the same rows
+    for r in rows:
+        assert r.comparable() == serial_rows[r.key].comparable(), r.key
+    # parquet from the jsonl
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(out / "episodes.parquet")
+    assert table.num_rows == 6 and "step_total_p99" in table.column_names
+    assert sorted(table.column("key").to_pylist()) == sorted(keys)
+    # failures: replayable scenario files reproducing the episode
+    from tunnelqp.controller import TunnelController
+    from tunnelqp.simulation import simulate
+
+    failed = [r for r in rows if r.failed]
+    files = sorted((out / "failures").glob("*.yaml")) if failed else []
+    assert len(files) == len(failed)
+    if failed:
+        r = failed[0]
+        sc = load_scenario(out / "failures" / f"{r.key.replace(':', '_').replace('/', '_')}"
+                                              ".yaml")
+        replay = simulate(sc, TunnelController(sc.robot, sc.controller_params()))
+        assert len(replay.inputs) == r.steps and replay.reached == r.reached
+    manifest = read_manifest(out)
+    assert manifest["identity"]["perturb"] == 0.05 and manifest["seed"] == 0
+
+    # resume: nothing new; extend: only the new episodes run
+    again = run_campaign(_cfg(out), engine=engine)
+    assert again.new == 0 and again.skipped == 6
+    more = run_campaign(_cfg(out, episodes=4), engine=engine)
+    assert more.new == 2 and len(read_rows(out)) == 8
+    # another campaign in the same directory: refused, nothing changed
+    before = (out / "episodes.jsonl").read_bytes()
+    with pytest.raises(CampaignError, match="another campaign"):
+        run_campaign(_cfg(out, seed=5), engine=engine)
+    assert (out / "episodes.jsonl").read_bytes() == before
+
+    # the report
+    from tunnelqp.campaign.report import write_report
+
+    report = write_report(out, gallery=2)
+    text = report.read_text()
+    assert "Wilson 95 %" in text and "corridor / unicycle" in text
+    assert "omni_static / omnidirectional" in text
+    for name in ("success.png", "step_times.png", "clearance.png", "gallery.png"):
+        assert (out / name).stat().st_size > 1000, name
+        assert f"]({name})" in text
+
+
+def test_killed_worker_loses_nothing(engine, tmp_path):
+    specs = plan_episodes(_cfg(tmp_path / "k", episodes=8))
+    items = [(s.key, s, ControllerSpec()) for s in specs]
+    store = CampaignStore(tmp_path / "k", {"kind": "test"})
+    store.open()
+    pids = engine.worker_pids()
+    assert len(pids) == 2
+    killed = []
+
+    def on_row(key, row, yaml_text):
+        store.append(row)
+        if not killed:  # the other worker is busy with a batch now: kill it mid-task
+            victim = next(pid for pid in pids.values())
+            os.kill(victim, signal.SIGKILL)
+            killed.append(victim)
+
+    n = engine.run(items, on_row, batch_size=1)
+    store.close()
+    assert killed and n == len(specs)
+    lines = [json.loads(x) for x in (tmp_path / "k" / "episodes.jsonl").read_text().splitlines()]
+    keys = [d["key"] for d in lines]
+    assert sorted(keys) == sorted(s.key for s in specs)  # every episode exactly once
+    assert all(d["status"] != "exception" for d in lines)
+    # the nanny restarted the worker: the cluster is whole again for the next tests
+    engine.client.wait_for_workers(2, timeout=120)
+
+
+def test_sweep_grid_and_optimize(engine, tmp_path):
+    from tunnelqp.campaign.sweep import SweepConfig, run_sweep
+
+    base = dict(scenes=("corridor",), perturb=0.05, episodes=2, overrides=OVERRIDES,
+                progress=False)
+    res = run_sweep(SweepConfig(out=tmp_path / "g", params=("cs=200,500", "N=4,5"), **base),
+                    engine=engine)
+    lines = (tmp_path / "g" / "sweep.jsonl").read_text().splitlines()
+    assert len(lines) == 4 == len(res.results)
+    sets = [json.loads(x)["params"] for x in lines]
+    assert sorted((p["cs"], p["N"]) for p in sets) == [(200, 4), (200, 5), (500, 4), (500, 5)]
+    assert all(r.episodes == 2 for r in res.results)
+    assert any(r.pareto for r in res.results)
+    assert "rate [95% CI]" in (tmp_path / "g" / "sweep.md").read_text()
+    opt = run_sweep(SweepConfig(out=tmp_path / "o", optimize=True, trials=2,
+                                params=("cs=100:1000", "N=4,5"), **base), engine=engine)
+    assert len(opt.results) == 2
+    for r in opt.results:
+        assert 100 <= r.params["cs"] <= 1000 and r.params["N"] in (4, 5)
+
+
+def test_compare_two_controllers(engine, factory_module, tmp_path):
+    from tunnelqp.campaign.compare import CompareConfig, run_compare
+
+    out = tmp_path / "cmp"
+    engine.client.upload_file(str(factory_module / "user_ctrls.py"))  # user code on workers
+    res = run_compare(CompareConfig(out=out, controllers=("tunnel", "user_ctrls:ds"),
+                                    scenes=("omni_static",), perturb=0.05, episodes=2,
+                                    overrides=OVERRIDES, progress=False), engine=engine)
+    data = json.loads((out / "compare.json").read_text())
+    assert set(data["metrics"]) == {"tunnel", "user_ctrls:ds"}
+    for m in data["metrics"].values():
+        assert m["episodes"] == 2 and m["exceptions"] == 0, res.rows
+        assert m["step_median_ms"] > 0 and m["collisions"] == 0
+    keys = {r.key for r in res.rows}
+    assert keys == {f"{c}|scene:omni_static/{i}" for c in ("tunnel", "user_ctrls:ds")
+                    for i in (0, 1)}
+    assert "| user_ctrls:ds" in (out / "compare.md").read_text()
+    for name in ("success.png", "step_times.png"):
+        assert (out / name).exists()
+    with pytest.raises(CampaignError, match="known: .*tunnel"):
+        run_compare(CompareConfig(out=tmp_path / "x", controllers=("tunnel", "nosuch"),
+                                  scenes=("omni_static",)), engine=engine)
+    assert not (tmp_path / "x").exists()
+
+
+# --------------------------------------------------------------------------------------
+# dask scheduler + dask worker processes, through the CLI
+# --------------------------------------------------------------------------------------
+def test_cli_campaign_on_external_scheduler(serial_rows, tmp_path, capsys):
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])}
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    procs = [subprocess.Popen(
+        [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
+         "--port", str(port), "--no-dashboard"], env=env,
+        stdout=subprocess.DEVNULL, stderr=(logs / "scheduler.log").open("w"))]
+    try:
+        for i in range(2):
+            procs.append(subprocess.Popen(
+                [sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
+                 "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1",
+                 "--name", f"w{i}"], env=env, stdout=subprocess.DEVNULL,
+                stderr=(logs / f"worker{i}.log").open("w")))
+        from distributed import Client
+
+        deadline = time.monotonic() + 120
+        while True:
+            try:
+                with Client(addr, timeout=5) as c:
+                    c.wait_for_workers(2, timeout=max(1, deadline - time.monotonic()))
+                break
+            except (OSError, TimeoutError):
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(1)
+        out = tmp_path / "ext"
+        argv = ["campaign", "--scenes", *SCENES, "--perturb", "0.05", "--episodes", "3",
+                "--out", str(out), "--scheduler", addr, "--quiet", "--gallery", "0",
+                *[a for k, v in OVERRIDES.items() for a in ("--set", f"{k}={v}")]]
+        assert main(argv) == 0
+        text = capsys.readouterr().out
+        assert "corridor / unicycle" in text and "all" in text
+        rows = read_rows(out)
+        assert sorted(r.key for r in rows) == sorted(serial_rows)
+        for r in rows:
+            assert r.comparable() == serial_rows[r.key].comparable(), r.key
+        assert (out / "REPORT.md").exists() and (out / "episodes.parquet").exists()
+    finally:
+        for p in reversed(procs):
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+
+
+# --------------------------------------------------------------------------------------
+# bad input: one line on stderr, exit 2, nothing written
+# --------------------------------------------------------------------------------------
+@pytest.mark.parametrize("args, message", [
+    (["--family", "nosuch"], "unknown family 'nosuch'"),
+    (["--scenes", "corridor", "--episodes", "0"], "--episodes must be an integer > 0"),
+    (["--scenes", "corridor", "--set", "nosuch=1"], "--set nosuch: unknown parameter"),
+    (["--scenes", "corridor", "--controller", "nosuch"], "unknown controller 'nosuch'"),
+    (["--scenes", "no/such/file.yaml"], "not found"),
+])
+def test_cli_bad_input(args, message, tmp_path, capsys):
+    out = tmp_path / "bad"
+    assert main(["campaign", *args, "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err, err
+    assert not out.exists()
+
+
+def test_cli_unreachable_scheduler(tmp_path, capsys):
+    out = tmp_path / "bad"
+    addr = f"tcp://127.0.0.1:{_free_port()}"
+    tic = time.monotonic()
+    assert main(["campaign", "--scenes", "corridor", "--out", str(out), "--scheduler", addr,
+                 "--quiet"]) == 2
+    assert time.monotonic() - tic < 60
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "cannot connect" in err, err
+    assert not out.exists()
+
+
+def test_cli_out_of_another_campaign(tmp_path, capsys):
+    out = tmp_path / "other"
+    store = CampaignStore(out, {"kind": "campaign", "seed": 99})
+    store.open()
+    store.close()
+    before = sorted(p.name for p in out.iterdir())
+    manifest = (out / "campaign.json").read_text()
+    assert main(["campaign", "--scenes", "corridor", "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "holds another campaign" in err, err
+    assert sorted(p.name for p in out.iterdir()) == before
+    assert (out / "campaign.json").read_text() == manifest
+    # a non-empty directory that is not a campaign at all
+    junk = tmp_path / "junk"
+    junk.mkdir()
+    (junk / "notes.txt").write_text("mine")
+    assert main(["campaign", "--scenes", "corridor", "--out", str(junk), "--quiet"]) == 2
+    assert "not a campaign" in capsys.readouterr().err
+    assert sorted(p.name for p in junk.iterdir()) == ["notes.txt"]
+
+
+def test_episode_spec_keys():
+    sc = load_scenario("corridor")
+    a = EpisodeSpec.from_scenario(sc, "corridor", 3, 0.1)
+    assert a.key == "scene:corridor/3"
+    assert EpisodeSpec(seed=7, family="dynamic", robot="unicycle").key == "dynamic/unicycle/7"
