@@ -253,7 +253,7 @@ def test_compare_two_controllers(engine, factory_module, tmp_path):
     assert "| user_ctrls:ds" in (out / "compare.md").read_text()
     for name in ("success.png", "step_times.png"):
         assert (out / name).exists()
-    with pytest.raises(CampaignError, match="known: .*tunnel"):
+    with pytest.raises(CampaignError, match=r"known: .*tunnel"):
         run_compare(CompareConfig(out=tmp_path / "x", controllers=("tunnel", "nosuch"),
                                   scenes=("omni_static",)), engine=engine)
     assert not (tmp_path / "x").exists()
