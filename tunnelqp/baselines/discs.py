@@ -159,6 +159,10 @@ class DiscCoverCache:
         self.size = int(size)
         self._store: OrderedDict[bytes, DiscCover] = OrderedDict()
 
+    def __len__(self) -> int:
+        """Number of shapes stored."""
+        return len(self._store)
+
     def __call__(self, polygon: shapely.Polygon) -> DiscCover:
         if isinstance(polygon, shapely.Polygon) and not polygon.interiors and not polygon.is_empty:
             xy = shapely.get_coordinates(polygon.exterior)

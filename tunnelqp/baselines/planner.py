@@ -8,8 +8,8 @@ the path off the obstacles' boundaries, which the tracker would otherwise graze 
 corner: :math:`m` = ``margin`` = 0.15 m (the inflation uses the project's conservative mitre /
 round offset, :func:`tunnelqp.geometry.conservative_buffer`).  When the robot or the goal is
 closer than :math:`m` to an obstacle (the inflated set would contain it), the margin for this
-step is halved until both are outside it, down to 0; if no path exists even then, the robot
-stands still (status ``no_path``).
+step is halved until both are outside it (after 4 halvings, 0); if no path exists even then,
+the robot stands still (status ``no_path``).
 
 Tracker (Macenski et al., "Regulated pure pursuit for robot path tracking", Autonomous Robots
 2023, with its published default gains):
@@ -211,15 +211,17 @@ class PlannerController:
     def plan(self, obstacles: Any, p: np.ndarray, goal: np.ndarray
              ) -> tuple[np.ndarray, float, float]:
         """Shortest path among the inflated obstacles: (waypoints, length, margin used)."""
-        polys = [g for g in obstacles if not g.is_empty]
-        union = shapely.union_all(np.asarray(polys, dtype=object)) if polys else None
+        polys = np.asarray([g for g in obstacles if not g.is_empty], dtype=object)
+        ends = shapely.points([p, goal])
         m = self.margin
-        if union is not None and m > 0:
-            d = shapely.distance(union, shapely.points([p, goal]))
-            while m > 0 and float(d.min()) <= m:
-                m = 0.5 * m if m > self.margin / 2 ** _MARGIN_HALVINGS else 0.0
-        inflated = (list(conservative_buffer(np.asarray(polys, dtype=object), m, method="auto"))
-                    if polys and m > 0 else polys)
+        inflated = list(polys)
+        while polys.size and m > 0:
+            inflated = list(conservative_buffer(polys, m, method="auto"))
+            # the offset may reach beyond m at vertices: test the points, not a distance
+            if not np.any(shapely.intersects(shapely.union_all(inflated), ends)):
+                break
+            m = 0.5 * m if m > self.margin / 2 ** _MARGIN_HALVINGS else 0.0
+            inflated = list(polys)
         sp = shortest_path(inflated, p, goal, bounds=self.bounds)
         return sp.waypoints, float(sp.length), m
 
