@@ -11,6 +11,7 @@ matplotlib.use("Agg")
 
 import matplotlib.colors as mcolors
 import matplotlib.pyplot as plt
+import matplotlib.text
 import numpy as np
 import pytest
 import shapely
@@ -299,9 +300,11 @@ def test_plot_snapshots_uses_the_nearest_steps():
     sc, res = _synthetic_run()
     fig = plotting.plot_snapshots(sc, res, times=(0.0, 0.61, 5.0))
     assert len(fig.axes) == 3
-    expect = [0.0, 0.6, res.step_infos[-1].t]
-    for ax, t in zip(fig.axes, expect, strict=True):
-        assert ax.get_title() == f"t = {t:.1f} s"
+    # the step drawn is the nearest one, and a panel not at the asked time says so
+    expect = ["t = 0.0 s", "t = 0.6 s (nearest step to 0.61 s)",
+              f"t = {res.step_infos[-1].t:.1f} s (nearest step to 5 s)"]
+    for ax, title in zip(fig.axes, expect, strict=True):
+        assert ax.get_title() == title
     with pytest.raises(ValueError, match="keep_infos"):
         plotting.plot_snapshots(sc, SimpleNamespace(times=res.times, states=res.states,
                                                     step_infos=None))
@@ -473,3 +476,102 @@ def test_omnidirectional_robot_points_along_its_velocity():
             angle = np.arctan2(*(tip - p)[::-1]) - np.arctan2(u[1], u[0])
             assert abs(math.remainder(angle, 2 * math.pi)) < 1e-9
         plt.close(ax.figure)
+
+
+# ------------------------------------------------------------------------------------------
+# figures people read: metres, a legend of the paper's colours, legible type
+# ------------------------------------------------------------------------------------------
+
+
+def _legend_entries(legend):
+    return {t.get_text(): h for t, h in zip(legend.get_texts(), legend.legend_handles,
+                                            strict=True)}
+
+
+def check_readable(fig, dpi=80):
+    """Every visible map panel in metres; all text at least 9 pt (>= 10 px at 80 dpi)."""
+    fig.canvas.draw()
+    for ax in fig.axes:
+        if not ax.get_visible() or ax.get_aspect() != 1.0:
+            continue
+        assert ax.get_xlabel() == "x [m]" and ax.get_ylabel() == "y [m]"
+    for text in fig.findobj(matplotlib.text.Text):
+        if text.get_visible() and text.get_text().strip():
+            assert text.get_fontsize() >= plotting.FONT_SIZE, text.get_text()
+            assert text.get_fontsize() * dpi / 72 >= 10
+
+
+def test_snapshot_legend_uses_the_paper_colours():
+    sc, res = _synthetic_run(n_steps=4)
+    fig = plotting.plot_snapshots(sc, res, times=(0.0, 0.4))
+    check_readable(fig)
+    (legend,) = fig.legends
+    entries = _legend_entries(legend)
+    assert _is_color(entries[r"obstacles $\mathcal{O}$"].get_facecolor(), "obstacle")
+    assert _is_color(entries[r"$\rho$-dilated $\mathcal{O}^\rho$"].get_facecolor(), "dilated")
+    assert _is_color(entries[r"star world $\mathcal{O}^\star$"].get_facecolor(), "star")
+    assert _is_color(entries["reference path"].get_color(), "path")
+    tunnel = entries["tunnel boundary"]
+    assert _is_color(tunnel.get_color(), "tunnel") and tunnel.get_linestyle() == "--"
+    pred = entries["MPC prediction"]
+    assert pred.get_linestyle() == ":" and mcolors.to_rgb(pred.get_color()) == (0.0, 0.0, 0.0)
+    last = entries[r"last reference $\hat r(s_N)$"]
+    assert last.get_marker() == "x" and _is_color(last.get_color(), "last_reference")
+    assert _is_color(entries["robot"].get_markerfacecolor(), "robot")
+    assert entries["goal"].get_marker() == "*"
+    # only what is drawn is listed: no field, no P0 in the snapshots
+    assert "guiding field" not in entries and not any("P}^0" in k for k in entries)
+
+
+def test_plot_step_alone_has_its_own_legend_and_metres():
+    sc, res = _synthetic_run(n_steps=2)
+    ax = plotting.plot_step(sc, res.step_infos[1], result=res)
+    check_readable(ax.figure)
+    assert "travelled path" in _legend_entries(ax.get_legend())
+    # drawn into a caller's axes: no legend unless asked
+    _, ax2 = plt.subplots()
+    plotting.plot_step(sc, res.step_infos[1], ax2)
+    assert ax2.get_legend() is None
+
+
+def test_trajectory_and_controls_are_readable():
+    sc, res = _synthetic_run(n_steps=5)
+    ax = plotting.plot_trajectory(sc, res)
+    check_readable(ax.figure)
+    entries = _legend_entries(ax.get_legend())
+    assert {"travelled path", "robot", "start", "goal"} <= set(entries)
+    # the second box moves: its start pose is outlined, the static one is not repeated
+    assert len(_by_gid(ax, "obstacle_start")) == 1
+    fig = plotting.plot_controls(res, sc.robot)
+    check_readable(fig)
+    assert [t.get_text() for t in fig.axes[0].get_legend().get_texts()] == [
+        "applied input", "input bounds"]
+
+
+def test_plot_comparison_one_panel_per_controller():
+    sc, res = _synthetic_run(n_steps=6)
+    hit = SimpleNamespace(**{**vars(res), "collisions": ({"time": 0.4},), "reached": False})
+    fig = plotting.plot_comparison(sc, {"tunnel": res, "other": hit})
+    axes = [ax for ax in fig.axes if ax.get_visible()]
+    assert [ax.get_title() for ax in axes] == ["tunnel: goal not reached",
+                                               "other: goal not reached, 1 collision"]
+    assert axes[0].get_xlim() == axes[1].get_xlim() and axes[0].get_ylim() == axes[1].get_ylim()
+    for ax in axes:
+        (trav,) = _by_gid(ax, "travelled")
+        np.testing.assert_allclose(trav.get_xydata(), res.states[:, :2])
+    (cross,) = _by_gid(axes[1], "collision")
+    np.testing.assert_allclose(cross.get_xydata(), res.states[[2], :2])
+    assert not _by_gid(axes[0], "collision")
+    check_readable(fig)
+    assert "collision" in _legend_entries(fig.legends[0])
+    with pytest.raises(ValueError, match="at least one"):
+        plotting.plot_comparison(sc, {})
+
+
+def test_workspace_cases_figure_is_readable():
+    runs = [_simulate(name, duration=0.4) for name, _ in plotting.STATIC_CASES]
+    fig = plotting.plot_workspace_cases([s for s, _ in runs], [r for _, r in runs])
+    check_readable(fig)
+    entries = _legend_entries(fig.legends[0])
+    assert {"guiding field", r"initial reference set $\mathcal{P}^0$", "start"} <= set(entries)
+    assert entries["travelled path"].get_linestyle() == "--"

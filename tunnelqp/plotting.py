@@ -11,13 +11,18 @@ The colour code follows the captions of the paper's Fig. 3 and Fig. 4:
 - last reference point r̂(s_N): blue cross;
 - robot: yellow triangle pointing along the heading;
 - travelled path: solid black line (dashed in the Fig. 3 panels, as in the paper);
-- goal p_g: black star; start: open square;
+- goal p_g: black star; start: open square; a collision (simulator): red cross;
 - guiding vector field: blue arrows;
 - initial reference set P0 = B(p, f rho) ∩ F^rho (f = ``p0_fraction``, our design change): green.
 
 Every artist carries a ``gid`` (``"obstacle"``, ``"dilated"``, ``"star"``, ``"reference_point"``,
 ``"path"``, ``"tunnel"``, ``"prediction"``, ``"last_reference"``, ``"robot"``, ``"travelled"``,
-``"goal"``, ``"field"``, ``"P0"``) so that figures can be inspected programmatically.
+``"goal"``, ``"start"``, ``"collision"``, ``"field"``, ``"P0"``) so that figures can be
+inspected programmatically, and the legends are built from them (:func:`add_legend`: one entry
+per kind of artist present, in the colours above).
+
+Type is legible at the saved resolution: tick labels :data:`FONT_SIZE` = 9 pt, axis labels and
+titles 10 pt (at 80 dpi, 10 and 11 px); axes are in metres (``x [m]``, ``y [m]``).
 
 matplotlib is imported here, but no backend is forced: notebooks keep theirs, scripts and tests
 select ``Agg`` themselves.  No other tunnelqp module imports this one (except the CLI).
@@ -27,7 +32,7 @@ from __future__ import annotations
 
 import math
 import shutil
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -36,7 +41,8 @@ import numpy as np
 import shapely
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.patches import PathPatch
+from matplotlib.lines import Line2D
+from matplotlib.patches import Patch, PathPatch
 from matplotlib.patches import Polygon as PolygonPatch
 from matplotlib.path import Path as MplPath
 
@@ -45,8 +51,11 @@ from tunnelqp.params import ControllerParams
 
 __all__ = [
     "COLORS",
+    "FONT_SIZE",
+    "add_legend",
     "animate",
     "initial_reference_set",
+    "plot_comparison",
     "plot_controls",
     "plot_snapshots",
     "plot_step",
@@ -69,6 +78,40 @@ COLORS: dict[str, Any] = {
     "field": "#1f4fd8",
     "P0": "#3cb44b",
 }
+
+#: Tick-label and legend size [pt]; axis labels and titles are one point larger.
+FONT_SIZE = 9
+
+#: Legend entry per artist gid, in legend order: label and the proxy artist's style.
+_LEGEND: tuple[tuple[str, str, dict[str, Any]], ...] = (
+    ("obstacle", r"obstacles $\mathcal{O}$", {"patch": {"facecolor": COLORS["obstacle"],
+                                                          "edgecolor": "0.25"}}),
+    ("obstacle_start", r"obstacles at $t = 0$", {"patch": {"facecolor": "none",
+                                                           "edgecolor": "0.45", "ls": "--"}}),
+    ("dilated", r"$\rho$-dilated $\mathcal{O}^\rho$", {"patch": {"facecolor": COLORS["dilated"]}}),
+    ("star", r"star world $\mathcal{O}^\star$", {"patch": {"facecolor": COLORS["star"],
+                                                             "alpha": 0.55}}),
+    ("reference_point", "reference points", {"line": {"marker": ".", "color": COLORS["star"],
+                                                      "ls": "none", "ms": 6}}),
+    ("field", "guiding field", {"line": {"marker": r"$\rightarrow$", "color": COLORS["field"],
+                                         "ls": "none", "ms": 10}}),
+    ("P0", r"initial reference set $\mathcal{P}^0$", {"patch": {"facecolor": COLORS["P0"],
+                                                                 "edgecolor": "k"}}),
+    ("path", "reference path", {"line": {"color": COLORS["path"], "lw": 1.6}}),
+    ("tunnel", "tunnel boundary", {"line": {"color": COLORS["tunnel"], "ls": "--", "lw": 1.0}}),
+    ("prediction", "MPC prediction", {"line": {"color": "k", "ls": ":", "lw": 1.6}}),
+    ("last_reference", r"last reference $\hat r(s_N)$",
+     {"line": {"marker": "x", "color": COLORS["last_reference"], "ls": "none", "ms": 8,
+               "mew": 2}}),
+    ("travelled", "travelled path", {"line": {"color": "k", "lw": 1.4}}),
+    ("robot", "robot", {"line": {"marker": ">", "mfc": COLORS["robot"], "mec": "k",
+                                 "ls": "none", "ms": 9}}),
+    ("start", "start", {"line": {"marker": "s", "mfc": "none", "mec": "k", "ls": "none",
+                                 "ms": 7}}),
+    ("goal", "goal", {"line": {"marker": "*", "color": "k", "ls": "none", "ms": 11}}),
+    ("collision", "collision", {"line": {"marker": "x", "color": "#d00000", "ls": "none",
+                                         "ms": 9, "mew": 2.5}}),
+)
 
 #: Names of the paper's four static variants (Fig. 3 a-d) and their panel titles.
 STATIC_CASES: tuple[tuple[str, str], ...] = (
@@ -229,6 +272,68 @@ def _robot_radius(robot) -> float:
     return float(r) if r is not None and r > 0 else 0.25
 
 
+def _style_axes(ax: Axes) -> None:
+    """Axes in metres with legible type (module docstring)."""
+    ax.set_xlabel("x [m]", fontsize=FONT_SIZE + 1)
+    ax.set_ylabel("y [m]", fontsize=FONT_SIZE + 1)
+    ax.tick_params(labelsize=FONT_SIZE)
+    ax.title.set_fontsize(FONT_SIZE + 1)
+
+
+def _legend_handles(axes: Sequence[Axes]) -> tuple[list[Any], list[str]]:
+    artists: dict[str, Any] = {}
+    for ax in axes:
+        for a in (*ax.patches, *ax.lines, *ax.collections, *ax.artists):
+            gid = a.get_gid()
+            if gid is not None and gid not in artists:
+                artists[gid] = a
+    handles, labels = [], []
+    for gid, label, style in _LEGEND:
+        if gid not in artists:
+            continue
+        if "patch" in style:
+            handles.append(Patch(**style["patch"]))
+        else:
+            kw = dict(style["line"])
+            if gid == "travelled":  # solid, or dashed as in the Fig. 3 panels
+                kw["ls"] = artists[gid].get_linestyle()
+            handles.append(Line2D([], [], **kw))
+        labels.append(label)
+    return handles, labels
+
+
+def add_legend(target: Axes | Figure, axes: Sequence[Axes] | None = None, **kw: Any) -> Any:
+    """A legend of the paper's colours: one entry per kind of artist drawn in ``axes``.
+
+    Parameters
+    ----------
+    target : Axes or Figure
+        Where the legend goes: beside an Axes (outside its right edge), or below a Figure's
+        panels (``loc="outside lower center"``; the figure needs the constrained layout).
+    axes : sequence of Axes, optional
+        Axes whose artists (by ``gid``) are listed; default ``target`` or all its axes.
+    **kw
+        Passed to ``legend``.
+
+    Returns
+    -------
+    matplotlib Legend or None
+        None when nothing with a known gid is drawn.
+    """
+    if axes is None:
+        axes = target.axes if isinstance(target, Figure) else [target]
+    handles, labels = _legend_handles(list(axes))
+    if not handles:
+        return None
+    opts: dict[str, Any] = {"fontsize": FONT_SIZE, "frameon": False}
+    if isinstance(target, Figure):
+        opts.update(loc="outside lower center", ncol=min(len(handles), 6))
+    else:
+        opts.update(loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0.0)
+    opts.update(kw)
+    return target.legend(handles, labels, **opts)
+
+
 def _draw_robot(ax: Axes, p: np.ndarray, theta: float, size: float, **style) -> PolygonPatch:
     """Yellow triangle with its tip along the heading; ``size`` is the robot radius."""
     c, s = math.cos(theta), math.sin(theta)
@@ -355,6 +460,7 @@ def plot_step(
     show_field: bool = False,
     show_dilated: bool = True,
     show_title: bool = True,
+    legend: bool | None = None,
 ) -> Axes:
     r"""Draw one controller step like the paper's Fig. 4.
 
@@ -375,13 +481,17 @@ def plot_step(
         Also draw the guiding vector field (blue arrows) of the star world.
     show_dilated : bool
         Draw :math:`\mathcal{O}^\rho` in yellow.
+    legend : bool, optional
+        Add a legend beside the axes (default: only when the figure is created here).
 
     Returns
     -------
     Axes
     """
+    if legend is None:
+        legend = ax is None
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 4.5))
+        _, ax = plt.subplots(figsize=(7.5, 4.5), layout="constrained")
     robot = getattr(scenario, "robot", None)
     t = float(info.t)
     world, path, mpc = info.world, info.path, info.mpc
@@ -458,28 +568,46 @@ def plot_step(
     ax.set_aspect("equal")
     if show_title:
         ax.set_title(f"t = {t:.1f} s")
+    _style_axes(ax)
+    if legend:
+        add_legend(ax)
     return ax
 
 
-def plot_trajectory(scenario, result, ax: Axes | None = None) -> Axes:
+def plot_trajectory(scenario, result, ax: Axes | None = None, *, legend: bool | None = None,
+                    title: str | None = None) -> Axes:
     """Overview of a closed-loop run: obstacles at the start (outlined) and at the end (grey),
-    the travelled path (solid black), the start (square), the final robot pose and the goal."""
+    the travelled path (solid black), the start (square), the final robot pose, the goal and
+    the simulator's collisions (red crosses).
+
+    ``legend`` (default: only when the figure is created here) adds the legend beside the
+    axes; ``title`` replaces the default title (scene name and outcome).
+    """
+    if legend is None:
+        legend = ax is None
     if ax is None:
-        _, ax = plt.subplots(figsize=(6, 4.5))
+        _, ax = plt.subplots(figsize=(7.5, 4.5), layout="constrained")
     robot = getattr(scenario, "robot", None)
     times = np.asarray(result.times, dtype=float)
     states = np.asarray(result.states, dtype=float)
     pos = _positions(robot, states)
     start = _obstacles_at(scenario, float(times[0]), result)
     end = _obstacles_at(scenario, float(times[-1]), result)
-    _add_regions(ax, start, "obstacle_start", facecolor="none", edgecolor="0.45", ls="--",
-                 lw=0.8, zorder=1)
+    moving = [not shapely.equals_exact(a, b, 1e-12) for a, b in zip(start, end, strict=False)]
+    _add_regions(ax, [g for g, m in zip(start, moving, strict=False) if m], "obstacle_start",
+                 facecolor="none", edgecolor="0.45", ls="--", lw=0.8, zorder=1)
     _add_regions(ax, end, "obstacle", facecolor=COLORS["obstacle"], edgecolor="0.25", lw=0.6,
                  zorder=2)
     (tr,) = ax.plot(pos[:, 0], pos[:, 1], "-", color="k", lw=1.5, zorder=4)
     tr.set_gid("travelled")
-    ax.plot(pos[0, 0], pos[0, 1], "s", color="k", mfc="none", ms=8, zorder=5)
+    (st,) = ax.plot(pos[0, 0], pos[0, 1], "s", color="k", mfc="none", ms=8, zorder=5)
+    st.set_gid("start")
     _draw_robot(ax, pos[-1], _heading(robot, states[-1]), _robot_radius(robot))
+    collisions = list(getattr(result, "collisions", ()) or ())
+    if collisions:
+        k = [min(_nearest_index(times, c["time"]), len(pos) - 1) for c in collisions]
+        (cx,) = ax.plot(pos[k, 0], pos[k, 1], "x", color="#d00000", ms=9, mew=2.5, zorder=7)
+        cx.set_gid("collision")
     goal = getattr(scenario, "goal", None)
     if goal is not None:
         (g,) = ax.plot(goal[0], goal[1], "*", color="k", ms=12, zorder=6)
@@ -488,31 +616,83 @@ def plot_trajectory(scenario, result, ax: Axes | None = None) -> Axes:
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
-    name = getattr(scenario, "name", "") or ""
+    if title is None:
+        name = getattr(scenario, "name", "") or ""
+        title = f"{name} {_outcome(result)}".strip()
+    ax.set_title(title)
+    _style_axes(ax)
+    if legend:
+        add_legend(ax)
+    return ax
+
+
+def _outcome(result) -> str:
+    """'reached at t = 9.2 s' / 'goal not reached', and the number of collisions if any."""
     reached = getattr(result, "reached", None)
     ttg = getattr(result, "time_to_goal", None)
-    status = (f"reached at t = {ttg:.1f} s" if reached and ttg is not None
-              else "goal not reached" if reached is not None else "")
-    ax.set_title(f"{name} {status}".strip())
-    return ax
+    text = (f"reached at t = {ttg:.1f} s" if reached and ttg is not None
+            else "goal not reached" if reached is not None else "")
+    n = len(getattr(result, "collisions", ()) or ())
+    if n:
+        text += f", {n} collision{'s' if n > 1 else ''}"
+    return text
+
+
+def plot_comparison(scenario, results: Mapping[str, Any], *, ncols: int | None = None) -> Figure:
+    """Side-by-side trajectories of the same scene, one panel per controller.
+
+    Every panel is :func:`plot_trajectory` on the same axes limits (the scene's bounds), titled
+    with the controller's name and outcome; one legend below the panels.
+
+    Parameters
+    ----------
+    scenario : Scenario
+    results : mapping of str to Result
+        Controller name -> its run of ``scenario`` (in panel order).
+    ncols : int, optional
+        Panels per row (default: all in one row up to 4).
+    """
+    if not results:
+        raise ValueError("plot_comparison needs at least one result")
+    n = len(results)
+    ncols = min(n, 4) if ncols is None else max(1, int(ncols))
+    nrows = math.ceil(n / ncols)
+    lo, hi = _bounds(scenario)
+    aspect = float((hi[1] - lo[1]) / (hi[0] - lo[0]))
+    width = 3.8
+    fig, axes = plt.subplots(nrows, ncols, figsize=(width * ncols, width * aspect * nrows + 1.3),
+                             squeeze=False, sharex=True, sharey=True, layout="constrained")
+    for ax, (name, res) in zip(axes.flat, results.items(), strict=False):
+        plot_trajectory(scenario, res, ax, legend=False, title=f"{name}: {_outcome(res)}")
+    for ax in list(axes.flat)[n:]:
+        ax.set_visible(False)
+    add_legend(fig, [ax for ax in axes.flat if ax.get_visible()])
+    return fig
 
 
 def plot_snapshots(
     scenario, result, times: Sequence[float] = (0.0, 2.2, 4.2, 11.2), *, show_field: bool = False
 ) -> Figure:
-    """The paper's Fig. 4: :func:`plot_step` at the steps nearest the given times, in a row."""
+    """The paper's Fig. 4: :func:`plot_step` at the steps nearest the given times, in a row.
+
+    A panel whose step is not at the asked time says so in its title, e.g.
+    ``t = 10.8 s (nearest step to 11.2 s)`` (a run that reached the goal before 11.2 s).
+    One legend below the panels.
+    """
     times = tuple(float(t) for t in times)
     if not times:
         raise ValueError("times must name at least one snapshot time")
     lo, hi = _bounds(scenario)
     aspect = float((hi[1] - lo[1]) / (hi[0] - lo[0]))
     width = 3.6
-    fig, axes = plt.subplots(1, len(times), figsize=(width * len(times), width * aspect + 0.5),
-                             squeeze=False)
+    fig, axes = plt.subplots(1, len(times), figsize=(width * len(times), width * aspect + 1.0),
+                             squeeze=False, layout="constrained")
     for ax, t in zip(axes[0], times, strict=True):
-        plot_step(scenario, _info_at(result, t), ax, result=result, show_field=show_field)
-        ax.tick_params(labelsize=7)
-    fig.tight_layout()
+        info = _info_at(result, t)
+        plot_step(scenario, info, ax, result=result, show_field=show_field, legend=False)
+        if abs(float(info.t) - t) > 1e-6:
+            ax.set_title(f"t = {info.t:.1f} s (nearest step to {t:g} s)")
+    add_legend(fig)
     return fig
 
 
@@ -567,7 +747,7 @@ def plot_controls(result, robot=None) -> Figure:
     dt = float(np.median(np.diff(t))) if n > 1 else 0.2
     lo, hi = _input_bounds(robot, nu)
     labels = _input_labels(robot, nu)
-    fig, axes = plt.subplots(1, nu, figsize=(4.2 * nu, 2.8), squeeze=False)
+    fig, axes = plt.subplots(1, nu, figsize=(4.2 * nu, 3.0), squeeze=False, layout="constrained")
     for i, ax in enumerate(axes[0]):
         (ln,) = ax.step(np.r_[t, t[-1] + dt], np.r_[inputs[:, i], inputs[-1, i]], where="post",
                         color="k", lw=1.3)
@@ -576,11 +756,14 @@ def plot_controls(result, robot=None) -> Figure:
             if np.isfinite(b):
                 bl = ax.axhline(b, color="k", ls="--", lw=0.8)
                 bl.set_gid("bound")
-        ax.set_xlabel("t [s]")
-        ax.set_ylabel(labels[i])
+        ax.set_xlabel("t [s]", fontsize=FONT_SIZE + 1)
+        ax.set_ylabel(labels[i], fontsize=FONT_SIZE + 1)
+        ax.tick_params(labelsize=FONT_SIZE)
         ax.set_xlim(t[0], t[-1] + dt)
         ax.grid(alpha=0.3)
-    fig.tight_layout()
+    axes[0, 0].legend([Line2D([], [], color="k", lw=1.3), Line2D([], [], color="k", ls="--",
+                                                                 lw=0.8)],
+                      ["applied input", "input bounds"], fontsize=FONT_SIZE, loc="best")
     return fig
 
 
@@ -650,11 +833,11 @@ def plot_workspace_cases(
     nrow = math.ceil(len(scenarios) / ncol)
     lo, hi = _bounds(scenarios[0])
     aspect = float((hi[1] - lo[1]) / (hi[0] - lo[0]))
-    fig, axes = plt.subplots(nrow, ncol, figsize=(4.2 * ncol, 4.2 * aspect * nrow + 0.4),
-                             squeeze=False)
+    fig, axes = plt.subplots(nrow, ncol, figsize=(4.6 * ncol, 4.6 * aspect * nrow + 1.2),
+                             squeeze=False, layout="constrained")
     for k, (sc, res, ax) in enumerate(zip(scenarios, results, axes.flat, strict=False)):
         info = _step_infos(res)[0]
-        plot_step(sc, info, ax, show_field=show_field, show_title=False)
+        plot_step(sc, info, ax, show_field=show_field, show_title=False, legend=False)
         # the closed-loop path replaces the prediction of the snapshot view
         for line in list(ax.lines):
             if line.get_gid() in ("prediction", "last_reference"):
@@ -668,7 +851,8 @@ def plot_workspace_cases(
         pos = _positions(sc.robot, np.asarray(res.states))
         (cl,) = ax.plot(pos[:, 0], pos[:, 1], "--", color="k", lw=1.3, zorder=4)
         cl.set_gid("travelled")
-        ax.plot(pos[0, 0], pos[0, 1], "s", color="k", mfc="none", ms=7, zorder=6)
+        (st,) = ax.plot(pos[0, 0], pos[0, 1], "s", color="k", mfc="none", ms=7, zorder=6)
+        st.set_gid("start")
         if k == 0:
             p0 = [pos[0]]
             if extra_position is not None:
@@ -687,11 +871,10 @@ def plot_workspace_cases(
                 _add_regions(ax, [P0], "P0",
                              facecolor=COLORS["P0"], edgecolor="k", lw=0.5, alpha=0.9, zorder=5)
                 ax.plot(p[0], p[1], "s", color="k", mfc="none", ms=5, zorder=6)
-        ax.set_title(titles[k], fontsize=9)
-        ax.tick_params(labelsize=7)
+        ax.set_title(titles[k], fontsize=FONT_SIZE + 1)
     for ax in list(axes.flat)[len(scenarios):]:
         ax.set_visible(False)
-    fig.tight_layout()
+    add_legend(fig, [ax for ax in axes.flat if ax.get_visible()])
     return fig
 
 
@@ -739,8 +922,8 @@ def save_run_figures(scenario, result, out_dir) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     name = getattr(scenario, "name", None) or "run"
     written = []
-    fig, ax = plt.subplots(figsize=(6, 4.5))
-    plot_trajectory(scenario, result, ax)
+    fig, ax = plt.subplots(figsize=(7.5, 4.5), layout="constrained")
+    plot_trajectory(scenario, result, ax, legend=True)
     written.append(_save(fig, out / f"{name}_trajectory.png"))
     written.append(_save(plot_controls(result, getattr(scenario, "robot", None)),
                          out / f"{name}_controls.png"))
@@ -893,3 +1076,4 @@ def _draw_state_frame(ax, scenario, result, k, pos, states, lo, hi) -> None:
     ax.set_ylim(lo[1], hi[1])
     ax.set_aspect("equal")
     ax.set_title(f"t = {t:.1f} s")
+    _style_axes(ax)
