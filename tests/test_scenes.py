@@ -2,14 +2,18 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import pickle
 
 import numpy as np
 import pytest
 import shapely
+from scipy import ndimage
 
-from tunnelqp import InvalidParameterError
-from tunnelqp.scenes import shortest_path
+import tunnelqp
+from tunnelqp import InvalidParameterError, InvalidScenarioError
+from tunnelqp.scenes import FAMILIES, FAMILY_KNOBS, ROBOTS, random_scene, shortest_path
 
 
 # ----------------------------------------------------------------------------------------
@@ -101,12 +105,6 @@ def test_bad_input_names_the_item():
 # Scenario.meta (the one field tunnelqp.scenes adds to the scenario format)
 # ----------------------------------------------------------------------------------------
 def test_scenario_meta_round_trips_and_is_read_only(tmp_path):
-    import dataclasses
-    import pickle
-
-    import tunnelqp
-    from tunnelqp import InvalidScenarioError
-
     sc = tunnelqp.load_scenario("corridor")
     assert sc.meta == {} and "meta" not in sc.to_dict()  # built-in files unchanged
     meta = {"family": "clutter", "seed": np.int64(3), "knobs": {"n": 4, "r": [1.0, 2.5]},
@@ -128,3 +126,239 @@ def test_scenario_meta_round_trips_and_is_read_only(tmp_path):
     bad.write_text(sc.to_yaml() + "meta: [1, 2]\n")
     with pytest.raises(InvalidScenarioError, match="'meta': must be a mapping"):
         tunnelqp.load_scenario(bad)
+
+
+# ----------------------------------------------------------------------------------------
+# scene families
+# ----------------------------------------------------------------------------------------
+SEEDS_PER_FAMILY = 30
+
+
+def _scenes(family):
+    """SEEDS_PER_FAMILY scenes of ``family``, robots cycling with the seed (cached)."""
+    if family not in _CACHE:
+        _CACHE[family] = [random_scene(family, ROBOTS[s % 3], s)
+                          for s in range(SEEDS_PER_FAMILY)]
+    return _CACHE[family]
+
+
+_CACHE: dict = {}
+
+
+def _free_distance(sc, p, t):
+    dil = [o.dilate(sc.robot.radius).at(t) for o in sc.obstacles]
+    return min((shapely.distance(g, shapely.Point(p)) for g in dil), default=math.inf)
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_family_properties_over_seeds(family):
+    knobs = FAMILY_KNOBS[family]
+    margin = knobs["margin"].default
+    for sc in _scenes(family):
+        m = sc.meta
+        assert m["family"] == family and m["robot"] == sc.robot.model
+        assert m["generator"] == "tunnelqp.scenes" and m["obstacles"] == len(sc.obstacles)
+        assert set(m["knobs"]) == set(knobs)
+        assert sc.dt == 0.2 and sc.name == f"{family}-{m['robot']}-{m['seed']}"
+        assert sc.robot.radius == 0.25
+        # obstacles valid, with positive area, at the start and at the end
+        for o in sc.obstacles:
+            for t in (0.0, sc.duration):
+                g = o.at(t)
+                assert g.is_valid and g.area > 1e-3, (sc.name, o.name)
+        names = [o.name for o in sc.obstacles]
+        assert len(set(names)) == len(names)
+        # start and goal: apart and free (dilated obstacles kept beyond the margin)
+        start, goal = sc.x0[:2], sc.goal
+        assert np.hypot(*(goal - start)) >= 5.0
+        assert _free_distance(sc, start, 0.0) > margin
+        assert _free_distance(sc, goal, 0.0) > margin
+        for t in np.linspace(0.0, 1.0, 6):
+            assert _free_distance(sc, start, t) > margin, (sc.name, t)
+        # duration generous for the shortest path at the typical speed
+        L = m["shortest_path_length"]
+        if m["reachable"]:
+            assert L >= np.hypot(*(goal - start)) - 1e-6  # meta rounds to 1e-6
+            assert sc.duration >= 15.0 + L / 0.4 - 1e-6
+        assert sc.robot.model in ROBOTS
+    # most scenes of the default knobs are reachable, so liveness is measurable
+    assert sum(sc.meta["reachable"] for sc in _scenes(family)) >= 0.8 * SEEDS_PER_FAMILY
+
+
+def test_family_specific_content():
+    n_static = [sum(o.is_static for o in sc.obstacles) for sc in _scenes("clutter")]
+    assert 3 <= min(n_static) <= 6 and 16 <= max(n_static) <= 20
+    kinds = {type(o).__name__ for sc in _scenes("clutter") for o in sc.obstacles}
+    assert kinds == {"Circle", "Ellipse", "Polygon"}
+    nonconvex = [o for sc in _scenes("clutter") for o in sc.obstacles
+                 if o.kind == "polygon" and o.body().convex_hull.area > 1.05 * o.body().area]
+    assert len(nonconvex) > 20  # U, L and stars
+    # dynamic: every motion model and rotation, 1-6 moving, speeds up to ~1 m/s
+    moving = [o for sc in _scenes("dynamic") for o in sc.obstacles if not o.is_static]
+    kinds = {type(o.motion).__name__ for o in moving}
+    assert kinds == {"ConstantVelocity", "Waypoints", "Interval", "Sinusoidal"}
+    assert any(o.motion.rotation_rate != 0 for o in moving)
+    per_scene = [sum(not o.is_static for o in sc.obstacles) for sc in _scenes("dynamic")]
+    assert min(per_scene) >= 1 and max(per_scene) <= 6
+    for o in moving:
+        ts = np.linspace(0.0, 20.0, 201)
+        pos = np.array([o.pose(t)[0] for t in ts])
+        speed = np.hypot(*np.diff(pos, axis=0).T) / np.diff(ts)
+        assert speed.max() <= 1.0 + 1e-2, o
+    # crowd: 10-40 moving circles whose paths cross the start-goal line
+    for sc in _scenes("crowd"):
+        assert 10 <= len(sc.obstacles) <= 40
+        assert all(o.kind == "circle" and not o.is_static for o in sc.obstacles)
+        seg = shapely.LineString([sc.x0[:2], sc.goal])
+        crossing = 0
+        for o in sc.obstacles:
+            track = shapely.LineString([o.pose(t)[0] for t in np.linspace(0, 60, 121)])
+            crossing += track.intersects(seg)
+        assert crossing >= 0.9 * len(sc.obstacles)
+    # narrow: the start lies inside a slot of 1.2-3 robot diameters, headings of any direction
+    rel = []
+    for sc in _scenes("narrow"):
+        obs = {o.name: o for o in sc.obstacles}
+        left, right = obs["slot_left"].body(), obs["slot_right"].body()
+        p = shapely.Point(sc.x0[:2])
+        width = shapely.distance(left, right)
+        assert 1.2 * 0.5 - 1e-2 <= width <= 3.0 * 0.5 + 1e-2
+        assert shapely.distance(p, left) + shapely.distance(p, right) == pytest.approx(
+            width, abs=2e-3)
+        assert 0.6 - 1e-2 <= sc.meta["narrowest_gap"] <= width + 2e-3  # 1 mm rounding
+        d = sc.goal - sc.x0[:2]
+        if sc.robot.model != "omnidirectional":
+            rel.append(math.remainder(sc.x0[2] - math.atan2(d[1], d[0]), 2 * math.pi))
+    assert max(np.abs(rel)) > 2.0
+    # rooms: walls with doorways, some moving obstacles inside
+    assert any(not o.is_static for sc in _scenes("rooms") for o in sc.obstacles)
+    for sc in _scenes("rooms"):
+        assert sum(o.name.startswith("wall") for o in sc.obstacles) >= 6
+        assert 0.6 - 1e-2 <= sc.meta["narrowest_gap"] <= 1.5 + 1e-9
+
+
+def test_same_seed_same_scene_different_seeds_differ_robot_pairs_layout():
+    for family in FAMILIES:
+        a = random_scene(family, "unicycle", 7)
+        b = random_scene(family, "unicycle", 7)
+        assert a.to_dict() == b.to_dict()
+        c = random_scene(family, "unicycle", 8)
+        assert c.to_dict()["obstacles"] != a.to_dict()["obstacles"]
+        d = random_scene(family, "bicycle", 7)
+        assert d.to_dict()["obstacles"] == a.to_dict()["obstacles"]
+        np.testing.assert_array_equal(d.goal, a.goal)
+        np.testing.assert_array_equal(d.x0[:3], a.x0)
+    # the knobs change the scene and are recorded
+    e = random_scene("clutter", "unicycle", 7, n_obstacles=5)
+    assert len(e.obstacles) == 5 and e.meta["knobs"]["n_obstacles"] == (5, 5)
+
+
+def test_every_family_and_robot_round_trips_and_simulates(tmp_path):
+    for family in FAMILIES:
+        for robot in ROBOTS:
+            sc = random_scene(family, robot, 11)
+            path = tmp_path / f"{sc.name}.yaml"
+            sc.to_yaml(path)
+            back = tunnelqp.load_scenario(path)
+            assert back.to_dict() == sc.to_dict()
+            assert back.meta == sc.meta
+            # the reloaded scene rebuilt from its meta is the same scene
+            again = random_scene(back.meta["family"], back.meta["robot"], back.meta["seed"],
+                                 **back.meta["knobs"])
+            assert again.to_dict() == sc.to_dict()
+            ctrl = tunnelqp.TunnelController(back.robot, back.controller_params())
+            res = tunnelqp.simulate(back, ctrl, duration=0.6)
+            assert len(res.states) >= 2 and not res.collisions, (sc.name, res.status)
+
+
+def test_bad_family_robot_knob_and_seed():
+    with pytest.raises(InvalidParameterError, match=r"'forest'.*clutter, dynamic, crowd"):
+        random_scene("forest", "unicycle", 0)
+    with pytest.raises(InvalidParameterError, match=r"'tank'.*unicycle, omnidirectional"):
+        random_scene("clutter", "tank", 0)
+    with pytest.raises(InvalidParameterError,
+                       match=r"unknown knob.*'n_moving'.*valid: n_obstacles"):
+        random_scene("clutter", "unicycle", 0, n_moving=3)
+    with pytest.raises(InvalidParameterError, match=r"knob 'n_obstacles'.*0 <= lo <= hi <= 500"):
+        random_scene("clutter", "unicycle", 0, n_obstacles=(5, 2))
+    with pytest.raises(InvalidParameterError, match=r"knob 'distance'"):
+        random_scene("crowd", "unicycle", 0, distance=(3.0, 4.0))  # closer than 5 m
+    with pytest.raises(InvalidParameterError, match=r"unknown name.*'teleport'.*valid: velocity"):
+        random_scene("dynamic", "unicycle", 0, motions=["velocity", "teleport"])
+    with pytest.raises(InvalidParameterError, match=r"knob 'margin'"):
+        random_scene("narrow", "unicycle", 0, margin="wide")
+    for seed in (-1, 1.5, True, "3"):
+        with pytest.raises(InvalidParameterError, match="seed"):
+            random_scene("clutter", "unicycle", seed)
+
+
+# ----------------------------------------------------------------------------------------
+# reachability flag against an independent grid search
+# ----------------------------------------------------------------------------------------
+def _grid_step(margin):
+    """Grid step h [m] with margin > h (1/sqrt(2) + 1/2): start and goal (kept > margin from the
+    dilated obstacles) then join their nearest node in the pessimistic grid."""
+    return 0.05 if margin >= 0.1 else 0.02
+
+
+def _grid_reachable(polys, start, goal, grow, h):
+    """BFS (scipy.ndimage.label, 4-connectivity) over grid nodes outside ``polys`` buffered by
+    ``grow`` (negative: eroded).  The grid covers the obstacles' bounding box plus 1 m, so
+    its outer ring is free and the answer is the plane's.  Each polygon is rasterised only
+    in its own bounding window (shapely.intersects_xy at the nodes: closed sets)."""
+    polys = [shapely.buffer(p, grow, join_style="mitre") if grow else p for p in polys]
+    polys = [p for p in polys if not p.is_empty]
+    shapely.prepare(polys)
+    pts = np.array([start, goal])
+    boxes = shapely.bounds(np.array(polys, dtype=object)) if polys else np.empty((0, 4))
+    lo = np.minimum(pts.min(axis=0), boxes[:, :2].min(axis=0) if polys else np.inf) - 1.0
+    hi = np.maximum(pts.max(axis=0), boxes[:, 2:].max(axis=0) if polys else -np.inf) + 1.0
+    nx_, ny_ = (np.ceil((hi - lo) / h).astype(int) + 1)
+    occ = np.zeros((nx_, ny_), dtype=bool)
+    for p, b in zip(polys, boxes, strict=True):
+        i0, j0 = np.floor((b[:2] - lo) / h).astype(int)
+        i1, j1 = np.ceil((b[2:] - lo) / h).astype(int) + 1
+        X, Y = np.meshgrid(lo[0] + h * np.arange(i0, i1), lo[1] + h * np.arange(j0, j1),
+                           indexing="ij")
+        occ[i0:i1, j0:j1] |= shapely.intersects_xy(p, X, Y)
+    labels, _ = ndimage.label(~occ)
+    si, sj = np.rint((np.asarray(start) - lo) / h).astype(int)
+    gi, gj = np.rint((np.asarray(goal) - lo) / h).astype(int)
+    return bool(labels[si, sj] != 0 and labels[si, sj] == labels[gi, gj])
+
+
+def _grid_verdict(sc):
+    """True / False when the grid answer is robust, None when it is within a grid step.
+
+    * pessimistic grid: obstacles grown by h/2. A free node is > h/2 from the obstacles, so
+      the segments between 4-neighbours are free: reachable there => truly reachable (the
+      start is >= 0.03 m > h/sqrt(2) from the obstacles, so it joins its nearest node);
+    * optimistic grid: obstacles eroded by h/sqrt(2). A true path crosses a chain of grid
+      cells whose nodes are within h/sqrt(2) of it: truly reachable => reachable there.
+    Both, at t = 0 and at the end time (the definition of the flag)."""
+    out = []
+    h = _grid_step(sc.meta["knobs"]["margin"])
+    for t in ((0.0, sc.duration) if any(not o.is_static for o in sc.obstacles) else (0.0,)):
+        polys = [o.dilate(sc.robot.radius).at(t) for o in sc.obstacles]
+        pess = _grid_reachable(polys, sc.x0[:2], sc.goal, h / 2, h)
+        opt = _grid_reachable(polys, sc.x0[:2], sc.goal, -h / math.sqrt(2), h)
+        assert opt or not pess
+        out.append(True if pess else (False if not opt else None))
+    if False in out:
+        return False
+    return None if None in out else True
+
+
+def test_reachability_flag_agrees_with_an_independent_grid_search():
+    sample = [sc for family in FAMILIES for sc in _scenes(family)[:10]]
+    # dense clutter: about a third of these goals are walled in
+    sample += [random_scene("clutter", "unicycle", s, n_obstacles=(30, 40), size=(0.8, 1.5),
+                            spread=2.0, distance=(5.0, 6.0)) for s in range(16)]
+    verdicts = {True: 0, False: 0, None: 0}
+    for sc in sample:
+        v = _grid_verdict(sc)
+        verdicts[v] += 1
+        if v is not None:  # skipped when the answer is within one grid step (borderline)
+            assert sc.meta["reachable"] is v, sc.name
+    assert verdicts[True] >= 30 and verdicts[False] >= 4, verdicts
+    assert verdicts[None] <= 0.2 * len(sample), verdicts

@@ -2,8 +2,10 @@ r"""Random obstacle shapes for the scene families: circles, ellipses, convex pol
 
 Every generator takes the ``numpy.random.Generator``, a centre :math:`c` and a characteristic
 size :math:`s` (the radius of a disc the shape roughly fills) and returns an
-:class:`~tunnelqp.Obstacle` (static unless a motion is given).  Coordinates are rounded to
-:data:`DECIMALS` decimals (1 mm) so the YAML form is short and reloads to the same floats.
+:class:`~tunnelqp.Obstacle` (static unless a motion is given) whose reference point (the
+rotation centre, which absolute motions such as waypoints move) is :math:`c`.  Coordinates are
+rounded to :data:`DECIMALS` decimals (1 mm) so the YAML form is short and reloads to the same
+floats.
 
 Distributions (all uniform; :math:`\phi \sim U[0, 2\pi)` a random orientation):
 
@@ -52,8 +54,9 @@ def _place(xy: np.ndarray, c: np.ndarray, phi: float) -> np.ndarray:
     return _round(np.asarray(xy, dtype=float) @ _rot(phi).T + c)
 
 
-def _polygon(xy: np.ndarray, motion: Motion | None, name: str) -> Polygon:
-    return Polygon(xy, motion, name)
+def _polygon(xy: np.ndarray, c: np.ndarray, motion: Motion | None, name: str) -> Polygon:
+    """A polygon whose reference point (rotation centre, tracked by the motion) is ``c``."""
+    return Polygon(xy, motion, name, reference=_round(c))
 
 
 def _circle(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
@@ -77,7 +80,7 @@ def _convex(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | 
         xy = _round(c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)]))
         hull = shapely.convex_hull(shapely.multipoints(xy))
         if isinstance(hull, shapely.Polygon) and hull.area >= 0.2 * s * s:
-            return _polygon(np.asarray(hull.exterior.coords)[:-1], motion, name)
+            return _polygon(np.asarray(hull.exterior.coords)[:-1], c, motion, name)
 
 
 def _u_shape(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
@@ -87,7 +90,7 @@ def _u_shape(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion |
     t = s * rng.uniform(0.25, 0.4)
     xy = np.array([[-w, -h], [w, -h], [w, h], [w - t, h], [w - t, -h + t], [-w + t, -h + t],
                    [-w + t, h], [-w, h]])
-    return _polygon(_place(xy, c, rng.uniform(0.0, 2.0 * math.pi)), motion, name)
+    return _polygon(_place(xy, c, rng.uniform(0.0, 2.0 * math.pi)), c, motion, name)
 
 
 def _l_shape(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
@@ -96,7 +99,7 @@ def _l_shape(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion |
     b = 2.0 * s * rng.uniform(0.8, 1.2)
     t = s * rng.uniform(0.3, 0.5)
     xy = np.array([[0, 0], [a, 0], [a, t], [t, t], [t, b], [0, b]]) - np.array([a, b]) / 3.0
-    return _polygon(_place(xy, c, rng.uniform(0.0, 2.0 * math.pi)), motion, name)
+    return _polygon(_place(xy, c, rng.uniform(0.0, 2.0 * math.pi)), c, motion, name)
 
 
 def _star(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
@@ -106,7 +109,7 @@ def _star(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | No
     ang = np.arange(2 * k) * math.pi / k
     rad = np.where(np.arange(2 * k) % 2 == 0, s, inner)
     xy = np.column_stack([rad * np.cos(ang), rad * np.sin(ang)])
-    return _polygon(_place(xy, c, rng.uniform(0.0, 2.0 * math.pi)), motion, name)
+    return _polygon(_place(xy, c, rng.uniform(0.0, 2.0 * math.pi)), c, motion, name)
 
 
 _Gen = Callable[[np.random.Generator, np.ndarray, float, "Motion | None", str], Obstacle]
