@@ -186,33 +186,6 @@ def test_campaign_on_local_cluster_files_resume_and_identity(engine, serial_rows
         assert f"]({name})" in text
 
 
-def test_killed_worker_loses_nothing(engine, tmp_path):
-    specs = plan_episodes(_cfg(tmp_path / "k", episodes=8))
-    items = [(s.key, s, ControllerSpec()) for s in specs]
-    store = CampaignStore(tmp_path / "k", {"kind": "test"})
-    store.open()
-    pids = engine.worker_pids()
-    assert len(pids) == 2
-    killed = []
-
-    def on_row(key, row, yaml_text):
-        store.append(row)
-        if not killed:  # the other worker is busy with a batch now: kill it mid-task
-            victim = next(pid for pid in pids.values())
-            os.kill(victim, signal.SIGKILL)
-            killed.append(victim)
-
-    n = engine.run(items, on_row, batch_size=1)
-    store.close()
-    assert killed and n == len(specs)
-    lines = [json.loads(x) for x in (tmp_path / "k" / "episodes.jsonl").read_text().splitlines()]
-    keys = [d["key"] for d in lines]
-    assert sorted(keys) == sorted(s.key for s in specs)  # every episode exactly once
-    assert all(d["status"] != "exception" for d in lines)
-    # the nanny restarted the worker: the cluster is whole again for the next tests
-    engine.client.wait_for_workers(2, timeout=120)
-
-
 def test_sweep_grid_and_optimize(engine, tmp_path):
     from tunnelqp.campaign.sweep import SweepConfig, run_sweep
 
@@ -259,16 +232,43 @@ def test_compare_two_controllers(engine, factory_module, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+def test_killed_worker_loses_nothing(engine, tmp_path):
+    specs = plan_episodes(_cfg(tmp_path / "k", episodes=8))
+    items = [(s.key, s, ControllerSpec()) for s in specs]
+    store = CampaignStore(tmp_path / "k", {"kind": "test"})
+    store.open()
+    pids = engine.worker_pids()
+    assert len(pids) == 2
+    killed = []
+
+    def on_row(key, row, yaml_text):
+        store.append(row)
+        if not killed:  # the other worker is busy with a batch now: kill it mid-task
+            victim = next(pid for pid in pids.values())
+            os.kill(victim, signal.SIGKILL)
+            killed.append(victim)
+
+    n = engine.run(items, on_row, batch_size=1)
+    store.close()
+    assert killed and n == len(specs)
+    lines = [json.loads(x) for x in (tmp_path / "k" / "episodes.jsonl").read_text().splitlines()]
+    keys = [d["key"] for d in lines]
+    assert sorted(keys) == sorted(s.key for s in specs)  # every episode exactly once
+    assert all(d["status"] != "exception" for d in lines)
+
+
 # --------------------------------------------------------------------------------------
 # dask scheduler + dask worker processes, through the CLI
 # --------------------------------------------------------------------------------------
-def test_cli_campaign_on_external_scheduler(serial_rows, tmp_path, capsys):
+@pytest.fixture(scope="module", autouse=True)
+def external_cluster(tmp_path_factory):
+    """A `dask scheduler` and two `dask worker` processes on 127.0.0.1 (started when the
+    module starts, so that they boot while the other tests run; stopped at its end)."""
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])}
-    logs = tmp_path / "logs"
-    logs.mkdir()
+    logs = tmp_path_factory.mktemp("dask-logs")
     procs = [subprocess.Popen(
         [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
          "--port", str(port), "--no-dashboard"], env=env,
@@ -277,33 +277,10 @@ def test_cli_campaign_on_external_scheduler(serial_rows, tmp_path, capsys):
         for i in range(2):
             procs.append(subprocess.Popen(
                 [sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
-                 "--nworkers", "1", "--no-dashboard", "--host", "127.0.0.1",
-                 "--name", f"w{i}"], env=env, stdout=subprocess.DEVNULL,
+                 "--no-nanny", "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}"],
+                env=env, stdout=subprocess.DEVNULL,
                 stderr=(logs / f"worker{i}.log").open("w")))
-        from distributed import Client
-
-        deadline = time.monotonic() + 120
-        while True:
-            try:
-                with Client(addr, timeout=5) as c:
-                    c.wait_for_workers(2, timeout=max(1, deadline - time.monotonic()))
-                break
-            except (OSError, TimeoutError):
-                if time.monotonic() > deadline:
-                    raise
-                time.sleep(1)
-        out = tmp_path / "ext"
-        argv = ["campaign", "--scenes", *SCENES, "--perturb", "0.05", "--episodes", "3",
-                "--out", str(out), "--scheduler", addr, "--quiet", "--gallery", "0",
-                *[a for k, v in OVERRIDES.items() for a in ("--set", f"{k}={v}")]]
-        assert main(argv) == 0
-        text = capsys.readouterr().out
-        assert "corridor / unicycle" in text and "all" in text
-        rows = read_rows(out)
-        assert sorted(r.key for r in rows) == sorted(serial_rows)
-        for r in rows:
-            assert r.comparable() == serial_rows[r.key].comparable(), r.key
-        assert (out / "REPORT.md").exists() and (out / "episodes.parquet").exists()
+        yield addr
     finally:
         for p in reversed(procs):
             p.terminate()
@@ -313,6 +290,38 @@ def test_cli_campaign_on_external_scheduler(serial_rows, tmp_path, capsys):
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+
+
+def _wait_for_workers(addr: str, n: int, timeout: float = 180) -> None:
+    from distributed import Client
+
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            with Client(addr, timeout=5) as c:
+                c.wait_for_workers(n, timeout=max(1, deadline - time.monotonic()))
+            return
+        except (OSError, TimeoutError):
+            if time.monotonic() > deadline:
+                raise
+            time.sleep(1)
+
+
+def test_cli_campaign_on_external_scheduler(external_cluster, serial_rows, tmp_path, capsys):
+    addr = external_cluster
+    _wait_for_workers(addr, 2)
+    out = tmp_path / "ext"
+    argv = ["campaign", "--scenes", *SCENES, "--perturb", "0.05", "--episodes", "3",
+            "--out", str(out), "--scheduler", addr, "--quiet", "--gallery", "0",
+            *[a for k, v in OVERRIDES.items() for a in ("--set", f"{k}={v}")]]
+    assert main(argv) == 0
+    text = capsys.readouterr().out
+    assert "corridor / unicycle" in text and "all" in text
+    rows = read_rows(out)
+    assert sorted(r.key for r in rows) == sorted(serial_rows)
+    for r in rows:
+        assert r.comparable() == serial_rows[r.key].comparable(), r.key
+    assert (out / "REPORT.md").exists() and (out / "episodes.parquet").exists()
 
 
 # --------------------------------------------------------------------------------------

@@ -82,7 +82,9 @@ class WarmupPlugin(_WorkerPluginBase):  # type: ignore[misc,valid-type]
     name = "tunnelqp-warmup"
 
     def setup(self, worker: Any) -> None:
-        worker.tunnelqp_warmup_seconds = warm_up()
+        # once per process: a second campaign on the same cluster re-registers the plugin
+        if getattr(worker, "tunnelqp_warmup_seconds", None) is None:
+            worker.tunnelqp_warmup_seconds = warm_up()
 
 
 def _failure_yaml(scenario: Any, key: str) -> str:

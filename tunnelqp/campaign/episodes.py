@@ -406,6 +406,7 @@ def fallback_reason(statuses: Mapping[str, str]) -> str:
                 rest = rest.split(":")[0]
             elif word == "robot_in_collision":
                 rest = ""
+            rest = re.split(r"[\[({]", rest)[0]  # drop lists of indices, coordinates
             rest = _NUMBER.sub("#", rest)[:60].strip()
             return f"{stage}: {word}" + (f" ({rest})" if rest else "")
     return "unspecified"

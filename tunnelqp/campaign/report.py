@@ -161,13 +161,13 @@ def plot_clearance(rows: Sequence[EpisodeRow], path: Path) -> Path | None:
 
 def worst_rows(rows: Sequence[EpisodeRow], k: int) -> list[EpisodeRow]:
     """The ``k`` worst episodes: collisions (deepest first), exceptions, timeouts with a
-    reachable goal, then the rest by smallest clearance."""
+    reachable goal (longest stall first), then the rest by smallest clearance."""
     def score(r: EpisodeRow) -> tuple[float, ...]:
         rank = _RANK[r.status]
         if r.status is EpisodeStatus.TIMEOUT and r.reachable is False:
             rank = 3
         clear = r.min_clearance if r.min_clearance is not None else math.inf
-        return (rank, -r.max_depth, clear)
+        return (rank, -r.max_depth, -r.stall_time, clear)
 
     return sorted(rows, key=score)[:k]
 
