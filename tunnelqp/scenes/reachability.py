@@ -331,13 +331,12 @@ def scenario_reachability(scenario: Scenario, *, bounds: Any = None,
     r = scenario.robot.radius
     start, goal = scenario.x0[:2], scenario.goal
     t_end = float(scenario.duration)
+    moving = any(not o.is_static for o in scenario.obstacles)
+    dilated = [o.dilate(r) for o in scenario.obstacles] if moving or start_path is None else []
     p0 = start_path if start_path is not None else shortest_path(
-        dilated_snapshot(scenario.obstacles, r, 0.0), start, goal, bounds=bounds)
-    if scenario.obstacles and any(not o.is_static for o in scenario.obstacles):
-        p1 = shortest_path(dilated_snapshot(scenario.obstacles, r, t_end), start, goal,
-                           bounds=bounds)
-    else:
-        p1 = p0
+        [d.at(0.0) for d in dilated], start, goal, bounds=bounds)
+    p1 = shortest_path([d.at(t_end) for d in dilated], start, goal,
+                       bounds=bounds) if moving else p0
     return Reachability(reachable=bool(p0.reachable and p1.reachable),
                         shortest_path_length=p0.length, start_path=p0, end_path=p1,
                         times=(0.0, t_end))
