@@ -7,9 +7,12 @@ obstacles (already dilated by the robot radius) inflated by a safety margin :mat
 the path off the obstacles' boundaries, which the tracker would otherwise graze when it cuts a
 corner: :math:`m` = ``margin`` = 0.15 m (the inflation uses the project's conservative mitre /
 round offset, :func:`tunnelqp.geometry.conservative_buffer`).  When the robot or the goal is
-closer than :math:`m` to an obstacle (the inflated set would contain it), the margin for this
-step is halved until both are outside it (after 4 halvings, 0); if no path exists even then,
-the robot stands still (status ``no_path``).
+closer than :math:`m` to an obstacle (the inflated set contains it), it is first joined by a
+straight leg to its nearest point on the inflated set's boundary (the leg may not enter a
+dilated obstacle): the robot returns to the margin instead of creeping closer to the obstacle
+at every replan.  When that gives no path, the margin for this step is halved until both ends
+are outside the inflated set (after 4 halvings, 0); if no path exists even then, the robot
+stands still (status ``no_path``).
 
 Tracker (Macenski et al., "Regulated pure pursuit for robot path tracking", Autonomous Robots
 2023, with its published default gains):
@@ -41,7 +44,8 @@ Tracker (Macenski et al., "Regulated pure pursuit for robot path tracking", Auto
   the path (no heading to turn).
 
 Collision monitor (as in deployed stacks): the straight segment the robot will travel during
-the period is checked against the dilated obstacles; while it meets one, the speed is halved
+the period is checked against the dilated obstacles; while it enters one (touching is
+allowed), the speed is halved
 (up to 6 times), then the robot stops; a wheeled robot then turns towards the first vertex of
 the path (the first leg of a shortest path is clear), so that it is not stopped for good
 facing a corner the carrot lies behind.  The
@@ -148,6 +152,12 @@ def lookahead_point(path: np.ndarray, p: np.ndarray, distance: float) -> np.ndar
     return path[-1].copy()
 
 
+def _crosses_interior(polys: np.ndarray, geom: Any) -> np.ndarray:
+    """Per polygon, whether ``geom`` meets its interior (touching the boundary is allowed,
+    as in the simulator's clearance >= 0)."""
+    return shapely.intersects(polys, geom) & ~shapely.touches(polys, geom)
+
+
 def _point_at_arc_length(path: np.ndarray, s: float) -> np.ndarray:
     """The point at arc length ``s`` along the polyline (its end beyond its length)."""
     for a, b in itertools.pairwise(path):
@@ -212,18 +222,49 @@ class PlannerController:
              ) -> tuple[np.ndarray, float, float]:
         """Shortest path among the inflated obstacles: (waypoints, length, margin used)."""
         polys = np.asarray([g for g in obstacles if not g.is_empty], dtype=object)
-        ends = shapely.points([p, goal])
+        if polys.size and self.margin > 0:
+            led = self._plan_led_out(polys, p, goal)
+            if led is not None:
+                return led
         m = self.margin
         inflated = list(polys)
         while polys.size and m > 0:
             inflated = list(conservative_buffer(polys, m, method="auto"))
             # the offset may reach beyond m at vertices: test the points, not a distance
-            if not np.any(shapely.intersects(shapely.union_all(inflated), ends)):
+            if not np.any(shapely.intersects(shapely.union_all(inflated),
+                                             shapely.points([p, goal]))):
                 break
             m = 0.5 * m if m > self.margin / 2 ** _MARGIN_HALVINGS else 0.0
             inflated = list(polys)
         sp = shortest_path(inflated, p, goal, bounds=self.bounds)
         return sp.waypoints, float(sp.length), m
+
+    def _plan_led_out(self, polys: np.ndarray, p: np.ndarray, goal: np.ndarray
+                      ) -> tuple[np.ndarray, float, float] | None:
+        """The path with the full margin; an end inside the inflated set is joined to its
+        nearest point on the set's boundary by a straight leg that must not enter a dilated
+        obstacle.  None when that does not give a path (the caller shrinks the margin)."""
+        inflated = list(conservative_buffer(polys, self.margin, method="auto"))
+        union = shapely.union_all(inflated)
+        boundary = union.boundary
+        ends = []
+        for q in (p, goal):
+            if union.intersects(shapely.Point(q)):
+                out = np.asarray(shapely.get_coordinates(
+                    shapely.shortest_line(boundary, shapely.Point(q)))[0])
+                leg = shapely.LineString([q, out]) if np.any(out != q) else shapely.Point(q)
+                if shapely.contains_xy(union, *out) or np.any(_crosses_interior(polys, leg)):
+                    return None
+                ends.append(out)
+            else:
+                ends.append(q)
+        sp = shortest_path(inflated, ends[0], ends[1], bounds=self.bounds)
+        if not sp.reachable:
+            return None
+        wp = np.vstack([p, sp.waypoints, goal])
+        keep = np.r_[True, np.any(np.diff(wp, axis=0) != 0, axis=1)]
+        wp = wp[keep]
+        return wp, float(np.sum(np.hypot(*np.diff(wp, axis=0).T))), self.margin
 
     # ------------------------------------------------------------------ step
     def step(self, x: Any, obstacles: Any, goal: Any, t: float = 0.0
@@ -341,7 +382,7 @@ class PlannerController:
             p1 = robot.h(robot.f(x, uu, self.dt))
             if np.all(p1 == p0):
                 return True
-            return not bool(np.any(shapely.intersects(polys, shapely.LineString([p0, p1]))))
+            return not bool(np.any(_crosses_interior(polys, shapely.LineString([p0, p1]))))
 
         if clear(u):
             return u, PlannerStatus.OK, ""
