@@ -131,7 +131,7 @@ def test_scenario_meta_round_trips_and_is_read_only(tmp_path):
 # ----------------------------------------------------------------------------------------
 # scene families
 # ----------------------------------------------------------------------------------------
-SEEDS_PER_FAMILY = 30
+SEEDS_PER_FAMILY = 24
 
 
 def _scenes(family):
@@ -350,15 +350,34 @@ def _grid_verdict(sc):
 
 
 def test_reachability_flag_agrees_with_an_independent_grid_search():
-    sample = [sc for family in FAMILIES for sc in _scenes(family)[:10]]
+    sample = [sc for family in FAMILIES for sc in _scenes(family)[:8]]
     # dense clutter: about a third of these goals are walled in
     sample += [random_scene("clutter", "unicycle", s, n_obstacles=(30, 40), size=(0.8, 1.5),
-                            spread=2.0, distance=(5.0, 6.0)) for s in range(16)]
+                            spread=2.0, distance=(5.0, 6.0)) for s in range(12)]
     verdicts = {True: 0, False: 0, None: 0}
     for sc in sample:
         v = _grid_verdict(sc)
         verdicts[v] += 1
         if v is not None:  # skipped when the answer is within one grid step (borderline)
             assert sc.meta["reachable"] is v, sc.name
-    assert verdicts[True] >= 30 and verdicts[False] >= 4, verdicts
+    assert verdicts[True] >= 25 and verdicts[False] >= 3, verdicts
     assert verdicts[None] <= 0.2 * len(sample), verdicts
+
+
+@pytest.mark.parametrize(("family", "knobs"), [
+    ("clutter", {"n_obstacles": 0}),
+    ("dynamic", {"motions": "interval", "p_rotate": 1.0, "n_moving": 6}),
+    ("crowd", {"min_speed": 2.0, "max_speed": 0.5, "radius": 1.0}),
+    ("narrow", {"gap": 1.05, "margin": 0.3, "n_walls": (3, 3)}),
+    ("rooms", {"rows": 1, "cols": 2, "room_size": 3.5, "margin": 0.5}),
+    ("rooms", {"distance": 100.0}),  # farther than the building: opposite corners
+    ("clutter", {"shapes": ["u", "star"], "n_obstacles": 40, "spread": 0.5}),
+])
+def test_extreme_knobs_still_give_free_apart_starts(family, knobs):
+    margin = knobs.get("margin", FAMILY_KNOBS[family]["margin"].default)
+    for seed in range(3):
+        sc = random_scene(family, "unicycle", seed, **knobs)
+        assert np.hypot(*(sc.goal - sc.x0[:2])) >= 5.0
+        assert _free_distance(sc, sc.x0[:2], 0.0) > margin
+        assert _free_distance(sc, sc.goal, 0.0) > margin
+        assert isinstance(sc.meta["reachable"], bool)

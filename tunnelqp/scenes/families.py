@@ -66,7 +66,8 @@ direction to the goal plus :math:`U[-h, h]`, ``h = heading_noise``.  Shapes: see
     :math:`U[0, T]`, ``T = crossing_window``.
 ``narrow``
     The robot starts inside a slot: two 0.6 m thick blocks of length ``slot_length`` along an
-    axis of any direction :math:`U[0, 2\pi)`, ``gap`` robot diameters apart; start on the slot
+    axis of any direction :math:`U[0, 2\pi)`, ``gap`` robot diameters apart (widened to
+    :math:`2 (r + margin) + 1` cm if that is more, so the start keeps its margin); start on the slot
     axis at :math:`U[-1/4, 1/4]` of its length from its centre, heading any
     (``heading_noise = pi``).  Between slot and goal, ``n_walls`` walls (0.3 m thick, length
     ``wall_length``, centred :math:`U[-1, 1]` m off the line) across the line, each with
@@ -77,7 +78,8 @@ direction to the goal plus :math:`U[-h, h]`, ``h = heading_noise``.  Shapes: see
     0.2 m walls.  A random spanning tree of the room adjacency gets doorways (``door`` robot
     diameters wide, uniform along the wall), every other inner wall one with probability
     ``p_extra_door``.  Start and goal in two different rooms, uniform in their interiors,
-    at least ``distance`` apart; ``n_inside`` obstacles per room (size ``inside_size``), each
+    at least ``distance`` apart (after 300 draws: opposite corners of the building, never
+    closer than 5 m); ``n_inside`` obstacles per room (size ``inside_size``), each
     moving with probability ``p_moving`` (sinusoidal or waypoints inside the room, speed
     :math:`U[0.2, v_{max}]`, rotating with probability ``p_rotate``).
 """
@@ -473,7 +475,8 @@ def _narrow(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
     start = _r(rng.uniform(-1.0, 1.0, 2))
     axis = _unit(rng.uniform(0.0, 2.0 * math.pi))
     across = np.array([-axis[1], axis[0]])
-    width = _D * _uniform(rng, k["gap"])
+    # the slot is widened when needed so that the start keeps its margin (+1 cm for rounding)
+    width = max(_D * _uniform(rng, k["gap"]), 2.0 * (ROBOT_RADIUS + k["margin"]) + 0.01)
     length = _uniform(rng, k["slot_length"])
     centre = start - axis * length * rng.uniform(-0.25, 0.25)
     off = 0.5 * (width + _BLOCK)
@@ -482,11 +485,11 @@ def _narrow(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
               for s, name in ((1.0, "slot_left"), (-1.0, "slot_right"))]
     # the goal: any direction that leaves it clear of the slot (fallback: along the axis)
     goal = None
+    dilated = [b.dilate(ROBOT_RADIUS).at(0.0) for b in blocks]
     for _ in range(MAX_TRIES):
         g = _r(start + (_uniform(rng, k["distance"]) + 0.002)
                * _unit(rng.uniform(0.0, 2.0 * math.pi)))
-        if _Clearance(start, g, k["margin"]).ok(blocks[0]) and \
-                _Clearance(start, g, k["margin"]).ok(blocks[1]):
+        if all(shapely.distance(b, shapely.Point(g)) > k["margin"] for b in dilated):
             goal = g
             break
     if goal is None:
