@@ -3,17 +3,26 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import math
 import pickle
 
 import numpy as np
 import pytest
 import shapely
+import yaml
 from scipy import ndimage
 
 import tunnelqp
 from tunnelqp import InvalidParameterError, InvalidScenarioError
-from tunnelqp.scenes import FAMILIES, FAMILY_KNOBS, ROBOTS, random_scene, shortest_path
+from tunnelqp.scenes import (
+    FAMILIES,
+    FAMILY_KNOBS,
+    ROBOTS,
+    PathStatus,
+    random_scene,
+    shortest_path,
+)
 
 
 # ----------------------------------------------------------------------------------------
@@ -44,13 +53,18 @@ def test_enclosed_goal_is_unreachable():
     ring = shapely.box(-3, -3, 3, 3).difference(shapely.box(-2, -2, 2, 2))
     p = shortest_path([ring], (0, 0), (5, 5))
     assert not p.reachable and p.length == math.inf and p.waypoints.shape == (0, 2)
+    assert p.status is PathStatus.NO_PATH
     # start and goal in the same pocket: reachable, straight
     q = shortest_path([ring], (-1, -1), (1, 1))
     assert q.reachable and q.length == pytest.approx(math.sqrt(8))
 
 
 def test_goal_inside_an_obstacle_is_unreachable():
-    assert not shortest_path([shapely.box(-1, -1, 1, 1)], (5, 5), (0, 0)).reachable
+    p = shortest_path([shapely.box(-1, -1, 1, 1)], (5, 5), (0, 0))
+    assert not p.reachable and p.status is PathStatus.GOAL_BLOCKED
+    assert shortest_path([shapely.box(-1, -1, 1, 1)], (0, 0), (5, 5)).status \
+        is PathStatus.START_BLOCKED
+    assert shortest_path([], (0, 0), (5, 5)).status is PathStatus.FOUND
 
 
 def test_overlapping_and_touching_polygons_are_unioned():
@@ -71,7 +85,8 @@ def test_bounds_confine_the_path():
     assert not shortest_path(sq, (-3, 0), (3, 0), bounds=[[-4, -1], [4, 1]]).reachable
     p = shortest_path(sq, (-3, 0), (3, 0), bounds=[[-4, -1], [4, 1.5]])
     assert p.length == pytest.approx(2 * math.sqrt(5) + 2)
-    assert not shortest_path(sq, (-3, 0), (9, 0), bounds=[[-4, -2], [4, 2]]).reachable
+    out = shortest_path(sq, (-3, 0), (9, 0), bounds=[[-4, -2], [4, 2]])
+    assert not out.reachable and out.status is PathStatus.GOAL_BLOCKED
 
 
 def test_nonconvex_u_shape_and_hole_path_stays_free():
@@ -381,3 +396,19 @@ def test_extreme_knobs_still_give_free_apart_starts(family, knobs):
         assert _free_distance(sc, sc.x0[:2], 0.0) > margin
         assert _free_distance(sc, sc.goal, 0.0) > margin
         assert isinstance(sc.meta["reachable"], bool)
+
+
+#: The seed -> scene mapping is a contract (scenes are named by their seed in campaign
+#: outputs): seed 0 of every family, without meta.  A deliberate change of a generator must
+#: update these digests and say so; an accidental one (a reordered draw) fails here.
+GOLDEN = {"clutter": "1e5a65e1e70cfd82", "dynamic": "6783ce78f4e037c0",
+          "crowd": "21fb001820fc7fa7", "narrow": "c6918eabfab71f93",
+          "rooms": "90720fa6a1c0e751"}
+
+
+@pytest.mark.parametrize("family", FAMILIES)
+def test_seed_to_scene_mapping_is_stable(family):
+    d = random_scene(family, "unicycle", 0).to_dict()
+    d.pop("meta")
+    digest = hashlib.sha256(yaml.safe_dump(d, sort_keys=True).encode()).hexdigest()[:16]
+    assert digest == GOLDEN[family]

@@ -20,6 +20,7 @@ from tunnelqp.scenes.families import (
 )
 from tunnelqp.scenes.knobs import Knob, KnobKind
 from tunnelqp.scenes.reachability import (
+    PathStatus,
     Reachability,
     ShortestPath,
     dilated_snapshot,
@@ -29,5 +30,5 @@ from tunnelqp.scenes.reachability import (
 from tunnelqp.scenes.shapes import SHAPES
 
 __all__ = ["FAMILIES", "FAMILY_KNOBS", "MOTIONS", "ROBOTS", "ROBOT_RADIUS", "ROBOT_SPECS",
-           "SHAPES", "Knob", "KnobKind", "Reachability", "ShortestPath", "dilated_snapshot",
-           "random_scene", "scenario_reachability", "shortest_path"]
+           "SHAPES", "Knob", "KnobKind", "PathStatus", "Reachability", "ShortestPath",
+           "dilated_snapshot", "random_scene", "scenario_reachability", "shortest_path"]

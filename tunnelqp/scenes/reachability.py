@@ -48,6 +48,7 @@ sum), so a reachable verdict never relies on squeezing through a gap narrower th
 
 from __future__ import annotations
 
+import enum
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -65,14 +66,23 @@ if TYPE_CHECKING:
     from tunnelqp.obstacles import Obstacle
     from tunnelqp.scenarios import Scenario
 
-__all__ = ["Reachability", "ShortestPath", "dilated_snapshot", "scenario_reachability",
-           "shortest_path"]
+__all__ = ["PathStatus", "Reachability", "ShortestPath", "dilated_snapshot",
+           "scenario_reachability", "shortest_path"]
 
 #: Relative shrink of the obstacles' union in the visibility test (see the module docstring).
 SHRINK = 1e-9
 #: Relative tolerance (of the scene scale) of the bitangent pre-filter; it only ever keeps
 #: extra candidate edges, which the exact shapely check then accepts or rejects.
 _TANGENT_RTOL = 1e-9
+
+
+class PathStatus(enum.Enum):
+    """Outcome of :func:`shortest_path`."""
+
+    FOUND = "found"
+    START_BLOCKED = "start inside an obstacle or outside the bounds"
+    GOAL_BLOCKED = "goal inside an obstacle or outside the bounds"
+    NO_PATH = "start and goal are in different free regions"
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,11 +97,14 @@ class ShortestPath:
         The path's vertices from start to goal (``k >= 2``), or ``(0, 2)`` when unreachable.
     reachable : bool
         Whether a path exists.
+    status : PathStatus
+        Why not, when not (``FOUND`` otherwise).
     """
 
     length: float
     waypoints: np.ndarray
     reachable: bool
+    status: PathStatus = PathStatus.FOUND
 
     def __post_init__(self) -> None:
         wp = np.array(self.waypoints, dtype=float).reshape(-1, 2)
@@ -123,8 +136,8 @@ class Reachability:
     times: tuple[float, float]
 
 
-def _unreachable() -> ShortestPath:
-    return ShortestPath(math.inf, np.empty((0, 2)), False)
+def _unreachable(status: PathStatus = PathStatus.NO_PATH) -> ShortestPath:
+    return ShortestPath(math.inf, np.empty((0, 2)), False, status)
 
 
 def _polygons(obstacles: Sequence[Any]) -> list[shapely.Polygon]:
@@ -240,7 +253,7 @@ def shortest_path(obstacles: Sequence[shapely.Polygon], start: Any, goal: Any, *
     -------
     ShortestPath
         ``reachable`` False and ``length`` inf when start or goal lies in an obstacle's
-        interior (or outside ``bounds``) or no path exists.
+        interior (or outside ``bounds``) or no path exists; ``status`` says which.
 
     Raises
     ------
@@ -254,8 +267,10 @@ def shortest_path(obstacles: Sequence[shapely.Polygon], start: Any, goal: Any, *
     if not polys:
         return _visibility_path(frame, s, g)
     arr = np.asarray(polys, dtype=object)
-    if np.any(shapely.contains_xy(arr, s[0], s[1]) | shapely.contains_xy(arr, g[0], g[1])):
-        return _unreachable()
+    if np.any(shapely.contains_xy(arr, s[0], s[1])):
+        return _unreachable(PathStatus.START_BLOCKED)
+    if np.any(shapely.contains_xy(arr, g[0], g[1])):
+        return _unreachable(PathStatus.GOAL_BLOCKED)
     reach = shapely.distance(arr, shapely.Point(s)) + shapely.distance(arr, shapely.Point(g))
     limit = 1.5 * float(np.hypot(*(g - s)))
     while True:
@@ -274,8 +289,10 @@ def _visibility_path(polys: list[shapely.Polygon], s: np.ndarray,
              and not p.is_empty]
     if parts:
         inside = shapely.contains_xy(union, np.array([s[0], g[0]]), np.array([s[1], g[1]]))
-        if np.any(inside):
-            return _unreachable()
+        if inside[0]:
+            return _unreachable(PathStatus.START_BLOCKED)
+        if inside[1]:
+            return _unreachable(PathStatus.GOAL_BLOCKED)
     if np.array_equal(s, g):
         return ShortestPath(0.0, np.array([s, g]), True)
     verts, prev, nxt = _rings(parts)
