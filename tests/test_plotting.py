@@ -305,6 +305,7 @@ def test_plot_snapshots_uses_the_nearest_steps():
               f"t = {res.step_infos[-1].t:.1f} s (nearest step to 5 s)"]
     for ax, title in zip(fig.axes, expect, strict=True):
         assert ax.get_title() == title
+        assert ax.title.get_fontsize() == plotting.FONT_SIZE + 1  # the same size in every panel
     with pytest.raises(ValueError, match="keep_infos"):
         plotting.plot_snapshots(sc, SimpleNamespace(times=res.times, states=res.states,
                                                     step_infos=None))

@@ -691,7 +691,8 @@ def plot_snapshots(
         info = _info_at(result, t)
         plot_step(scenario, info, ax, result=result, show_field=show_field, legend=False)
         if abs(float(info.t) - t) > 1e-6:
-            ax.set_title(f"t = {info.t:.1f} s (nearest step to {t:g} s)")
+            ax.set_title(f"t = {info.t:.1f} s (nearest step to {t:g} s)",
+                         fontsize=FONT_SIZE + 1)
     add_legend(fig)
     return fig
 
