@@ -21,6 +21,7 @@ from tunnelqp.scenes import (
     ROBOTS,
     PathStatus,
     random_scene,
+    scenario_reachability,
     shortest_path,
 )
 
@@ -102,6 +103,29 @@ def test_nonconvex_u_shape_and_hole_path_stays_free():
     # hand value: (0,0) -> (1,2) -> (2,2) -> (2,-2) -> (0,-4), over the tip and down the arm
     expected = math.hypot(1, 2) + 1 + 4 + math.hypot(2, 2)
     assert p.length == pytest.approx(expected)
+
+
+def test_end_snapshot_starts_where_the_robot_can_be():
+    # an obstacle that comes to rest on the start: the robot has left by then, so the end-time
+    # path starts on the t = 0 path, 0.1 m clear of it; one that comes to rest on the goal
+    # makes the scene unreachable
+    base = {"robot": {"model": "unicycle", "radius": 0.25, "state": [0, 0]}, "goal": [8, 0],
+            "duration": 30, "obstacles": [{"polygon": [[3, -3], [4, -3], [4, 3], [3, 3]]}]}
+    to_start = {"circle": {"center": [2, 3], "radius": 0.5},
+                "motion": {"interval": [[10, [0, 0]]]}}
+    sc = tunnelqp.scenarios.scenario_from_dict({**base, "obstacles": [
+        *base["obstacles"], to_start]})
+    r = scenario_reachability(sc)
+    assert r.reachable and r.start_path.length > 10  # around the wall's dilated end
+    assert np.hypot(*r.end_start) > 0.75 + 0.1 - 0.03
+    assert r.end_path.reachable and r.end_path.status is PathStatus.FOUND
+    to_goal = {"circle": {"center": [8, 3], "radius": 0.5},
+               "motion": {"interval": [[10, [8, 0]]]}}
+    sc2 = tunnelqp.scenarios.scenario_from_dict({**base, "obstacles": [
+        *base["obstacles"], to_goal]})
+    r2 = scenario_reachability(sc2)
+    assert not r2.reachable and r2.start_path.reachable
+    assert r2.end_path.status is PathStatus.GOAL_BLOCKED
 
 
 def test_bad_input_names_the_item():
@@ -350,13 +374,19 @@ def _grid_verdict(sc):
       start is >= 0.03 m > h/sqrt(2) from the obstacles, so it joins its nearest node);
     * optimistic grid: obstacles eroded by h/sqrt(2). A true path crosses a chain of grid
       cells whose nodes are within h/sqrt(2) of it: truly reachable => reachable there.
-    Both, at t = 0 and at the end time (the definition of the flag)."""
+    Both, at t = 0 and at the end time (the definition of the flag), the latter from
+    ``Reachability.end_start`` (the start, or the point of the t = 0 path that replaces it when
+    it is covered then; >= 0.1 m from the obstacles): only that point is taken from the code
+    under test, the connectivity is the grid's own."""
     out = []
     h = _grid_step(sc.meta["knobs"]["margin"])
-    for t in ((0.0, sc.duration) if any(not o.is_static for o in sc.obstacles) else (0.0,)):
+    moving = any(not o.is_static for o in sc.obstacles)
+    end_start = scenario_reachability(sc).end_start if moving else None
+    for t in ((0.0, sc.duration) if moving else (0.0,)):
         polys = [o.dilate(sc.robot.radius).at(t) for o in sc.obstacles]
-        pess = _grid_reachable(polys, sc.x0[:2], sc.goal, h / 2, h)
-        opt = _grid_reachable(polys, sc.x0[:2], sc.goal, -h / math.sqrt(2), h)
+        start = sc.x0[:2] if t == 0.0 else end_start
+        pess = _grid_reachable(polys, start, sc.goal, h / 2, h)
+        opt = _grid_reachable(polys, start, sc.goal, -h / math.sqrt(2), h)
         assert opt or not pess
         out.append(True if pess else (False if not opt else None))
     if False in out:
