@@ -154,6 +154,23 @@ def test_disc_cover_covers_with_bounded_excess():
         disc_cover(shapes[0], 0.0)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_disc_cover_of_random_star_shaped_polygons(seed):
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(5, 12))
+    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
+    rad = rng.uniform(0.3, 1.5, n)
+    P = shapely.Polygon(np.c_[rad * np.cos(ang), rad * np.sin(ang)] + rng.uniform(-5, 5, 2))
+    assert P.is_valid
+    excess = float(rng.uniform(0.05, 0.2))
+    c = disc_cover(P, excess)
+    discs = shapely.union_all([shapely.Point(x).buffer(r, quad_segs=64)
+                               for x, r in zip(c.centres, c.radii, strict=True)])
+    assert discs.buffer(1e-3 * max(c.radii)).contains(P)
+    assert P.buffer(excess + 1e-9, quad_segs=64).contains(discs)
+    assert np.all(shapely.contains_xy(P.buffer(1e-9), c.centres[:, 0], c.centres[:, 1]))
+
+
 def test_disc_cover_cache_reuses_translated_shapes():
     cache = DiscCoverCache(0.1)
     P = shapely.box(0, 0, 2, 1)
