@@ -395,3 +395,13 @@ def _first_clear_point(waypoints: np.ndarray, polys: Sequence[shapely.Polygon],
     union = shapely.union_all(polys)
     ok = shapely.distance(union, shapely.points(pts)) >= clearance
     return pts[int(np.argmax(ok))].copy() if np.any(ok) else None
+
+
+def _warmup() -> None:
+    """Load (or compile once, then cache) the numba kernel at import, not in a first query."""
+    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [2.0, 2.0], [-1.0, -1.0]])
+    idx = np.array([3, 0, 1, 2])
+    _bitangent_pairs(sq, sq[:4][idx], sq[:4][np.roll(idx, -2)], 4, _TANGENT_RTOL)
+
+
+_warmup()
