@@ -29,7 +29,8 @@ Common rules (all families)
 * ``scenario.meta``: ``generator``, ``family``, ``robot``, ``seed``, ``knobs`` (all of them,
   resolved), ``reachable`` and ``shortest_path_length`` (None when unreachable) from
   :func:`~tunnelqp.scenes.reachability.scenario_reachability` (snapshots at ``t = 0`` and at
-  ``duration``), and ``obstacles`` (their number).
+  ``duration``), ``obstacles`` (their number) and, in ``narrow`` and ``rooms``,
+  ``narrowest_gap`` (the narrowest slot, gap or doorway [m]).
 
 Families
 --------
