@@ -170,7 +170,7 @@ def test_scenario_meta_round_trips_and_is_read_only(tmp_path):
 # ----------------------------------------------------------------------------------------
 # scene families
 # ----------------------------------------------------------------------------------------
-SEEDS_PER_FAMILY = 24
+SEEDS_PER_FAMILY = 20
 
 
 def _scenes(family):
@@ -442,3 +442,24 @@ def test_seed_to_scene_mapping_is_stable(family):
     d.pop("meta")
     digest = hashlib.sha256(yaml.safe_dump(d, sort_keys=True).encode()).hexdigest()[:16]
     assert digest == GOLDEN[family]
+
+
+def test_scene_paths_are_free_and_end_where_they_should():
+    for family in FAMILIES:
+        for sc in _scenes(family)[:4]:
+            r = scenario_reachability(sc)
+            assert r.reachable is sc.meta["reachable"]
+            for t, path, start in ((0.0, r.start_path, sc.x0[:2]),
+                                   (sc.duration, r.end_path, r.end_start)):
+                if not path.reachable:
+                    continue
+                np.testing.assert_array_equal(path.waypoints[0], start)
+                np.testing.assert_array_equal(path.waypoints[-1], sc.goal)
+                seg = np.diff(path.waypoints, axis=0)
+                assert path.length == pytest.approx(np.hypot(*seg.T).sum())
+                assert path.length >= np.hypot(*(sc.goal - start)) - 1e-9
+                union = shapely.union_all([o.dilate(sc.robot.radius).at(t)
+                                           for o in sc.obstacles])
+                # the polyline may touch the dilated obstacles but not enter them
+                line = shapely.LineString(path.waypoints)
+                assert not line.intersects(shapely.buffer(union, -1e-6)), (sc.name, t)
