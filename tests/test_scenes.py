@@ -463,3 +463,18 @@ def test_scene_paths_are_free_and_end_where_they_should():
                 # the polyline may touch the dilated obstacles but not enter them
                 line = shapely.LineString(path.waypoints)
                 assert not line.intersects(shapely.buffer(union, -1e-6)), (sc.name, t)
+
+
+def test_every_knob_is_documented():
+    from pathlib import Path
+
+    import tunnelqp.scenes.families as families
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "design" / "scenes.md").read_text()
+    for family, knobs in FAMILY_KNOBS.items():
+        assert f"**{family}**" in doc and f"``{family}``" in families.__doc__
+        for name, knob in knobs.items():
+            assert f"`{name}`" in doc, (family, name)
+            assert knob.doc, (family, name)
+            if name not in ("margin", "heading_noise", "speed", "slack"):
+                assert f"``{name}``" in families.__doc__, (family, name)

@@ -62,9 +62,9 @@ direction to the goal plus :math:`U[-h, h]`, ``h = heading_noise``.  Shapes: see
 ``crowd``
     ``n_obstacles`` moving circles of radius ``radius`` crossing the line at :math:`U[0.1, 0.9]`
     of it, direction the normal (either side) turned by :math:`U[-\pi/6, \pi/6]`, speed
-    :math:`U[v_{min}, v_{max}]`; with probability ``p_sinusoidal`` an oscillation across the
-    line (period :math:`U[6, 14]` s), otherwise constant velocity crossing at time
-    :math:`U[0, T]`, ``T = crossing_window``.
+    :math:`U[v_{min}, v_{max}]` (``min_speed``, ``max_speed``); with probability
+    ``p_sinusoidal`` an oscillation across the line (period :math:`U[6, 14]` s), otherwise
+    constant velocity crossing at time :math:`U[0, T]`, :math:`T` = ``crossing_window``.
 ``narrow``
     The robot starts inside a slot: two 0.6 m thick blocks of length ``slot_length`` along an
     axis of any direction :math:`U[0, 2\pi)`, ``gap`` robot diameters apart (widened to

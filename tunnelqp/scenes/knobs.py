@@ -39,18 +39,18 @@ class Knob:
     kind : KnobKind
     low, high : float
         Allowed values (for ranges: both ends); unused for ``NAMES``.
-    choices : tuple of str
-        Allowed names for ``NAMES`` knobs.
     doc : str
         One-line meaning, unit and distribution.
+    choices : tuple of str
+        Allowed names for ``NAMES`` knobs.
     """
 
     default: Any
     kind: KnobKind
     low: float = -math.inf
     high: float = math.inf
-    choices: tuple[str, ...] = ()
     doc: str = ""
+    choices: tuple[str, ...] = ()
 
 
 def _number(v: Any) -> bool:
