@@ -109,7 +109,8 @@ from tunnelqp.robots import make_robot
 from tunnelqp.scenarios import Scenario
 from tunnelqp.scenes.knobs import Knob, KnobKind, resolve_knobs
 from tunnelqp.scenes.reachability import dilated_snapshot, scenario_reachability, shortest_path
-from tunnelqp.scenes.shapes import DECIMALS, SHAPES, random_shape, rectangle
+from tunnelqp.scenes.shapes import SHAPES, random_shape, rectangle
+from tunnelqp.scenes.shapes import rounded as _r
 
 __all__ = ["FAMILIES", "FAMILY_KNOBS", "MOTIONS", "ROBOTS", "ROBOT_RADIUS", "ROBOT_SPECS",
            "random_scene"]
@@ -241,12 +242,6 @@ _ROOM_WALL = 0.2   # rooms: wall thickness [m]
 # ----------------------------------------------------------------------------------------
 # small helpers
 # ----------------------------------------------------------------------------------------
-def _r(x: Any) -> Any:
-    """Round generated numbers to 1 mm (arrays or scalars)."""
-    out = np.round(np.asarray(x, dtype=float), DECIMALS)
-    return float(out) if out.ndim == 0 else out
-
-
 def _unit(angle: float) -> np.ndarray:
     return np.array([math.cos(angle), math.sin(angle)])
 
@@ -331,8 +326,7 @@ def _heading(rng: np.random.Generator, start: np.ndarray, goal: np.ndarray,
     return _r(math.remainder(math.atan2(d[1], d[0]) + rng.uniform(-noise, noise), 2 * math.pi))
 
 
-def _place(rng: np.random.Generator, clear: _Clearance,
-           draw: Callable[[], Obstacle]) -> Obstacle | None:
+def _place(clear: _Clearance, draw: Callable[[], Obstacle]) -> Obstacle | None:
     for _ in range(MAX_TRIES):
         ob = draw()
         if clear.ok(ob):
@@ -354,7 +348,7 @@ def _static_clutter(rng: np.random.Generator, k: Mapping[str, Any], line: _Line,
                     clear: _Clearance) -> list[Obstacle]:
     out = []
     for i in range(_integer(rng, k["n_obstacles"])):
-        ob = _place(rng, clear, lambda i=i: random_shape(
+        ob = _place(clear, lambda i=i: random_shape(
             rng, k["shapes"], line.in_band(rng, k["spread"]), _uniform(rng, k["size"]), None,
             f"static{i}"))
         if ob is not None:
@@ -430,7 +424,7 @@ def _dynamic(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
             c0, motion = _line_motion(rng, kind, k, line, w)
             return random_shape(rng, k["shapes"], c0, _uniform(rng, k["moving_size"]),
                                 motion, f"moving{i}")
-        ob = _place(rng, clear, draw)
+        ob = _place(clear, draw)
         if ob is not None:
             moving.append(ob)
             used.append(ob.motion.kind + ("+rotation" if ob.motion.rotation_rate else ""))
@@ -465,7 +459,7 @@ def _crowd(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
         return Circle(_r(c0), _r(radius), motion, f"person{i}")
 
     obs = [ob for i in range(_integer(rng, k["n_obstacles"]))
-           if (ob := _place(rng, clear, lambda i=i: draw(i))) is not None]
+           if (ob := _place(clear, lambda i=i: draw(i))) is not None]
     band = float(np.max(k["radius"])) + 4.0
     return _Layout(line.start, line.goal, heading, obs,
                    _bounds([], [line.start, line.goal], band),
@@ -641,7 +635,7 @@ def _rooms(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
                         motion = Waypoints(points=pts, speed=_r(speed), rotation_rate=w)
                 return random_shape(rng, k["shapes"], _r(c), size, motion,
                                     f"room{room}_{q}")
-            ob = _place(rng, clear, draw)
+            ob = _place(clear, draw)
             if ob is not None:
                 inside.append(ob)
     obs = walls + inside

@@ -28,20 +28,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 import shapely
 
 from tunnelqp.obstacles import Circle, Ellipse, Motion, Obstacle, Polygon
 
-__all__ = ["DECIMALS", "SHAPES", "random_shape", "rectangle"]
+__all__ = ["DECIMALS", "SHAPES", "random_shape", "rectangle", "rounded"]
 
 #: Decimals kept in generated coordinates (1 mm).
 DECIMALS = 3
 
 
-def _round(x: np.ndarray | float) -> np.ndarray | float:
-    return np.round(x, DECIMALS)
+def rounded(x: Any) -> Any:
+    """Generated numbers rounded to :data:`DECIMALS` decimals (a float for a scalar)."""
+    out = np.round(np.asarray(x, dtype=float), DECIMALS)
+    return float(out) if out.ndim == 0 else out
 
 
 def _rot(phi: float) -> np.ndarray:
@@ -51,24 +54,24 @@ def _rot(phi: float) -> np.ndarray:
 
 def _place(xy: np.ndarray, c: np.ndarray, phi: float) -> np.ndarray:
     """Body-frame vertices (about the origin) rotated by ``phi`` and moved to ``c``, rounded."""
-    return _round(np.asarray(xy, dtype=float) @ _rot(phi).T + c)
+    return rounded(np.asarray(xy, dtype=float) @ _rot(phi).T + c)
 
 
 def _polygon(xy: np.ndarray, c: np.ndarray, motion: Motion | None, name: str) -> Polygon:
     """A polygon whose reference point (rotation centre, tracked by the motion) is ``c``."""
-    return Polygon(xy, motion, name, reference=_round(c))
+    return Polygon(xy, motion, name, reference=rounded(c))
 
 
 def _circle(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
             name: str) -> Obstacle:
-    return Circle(_round(c), float(_round(s)), motion, name)
+    return Circle(rounded(c), float(rounded(s)), motion, name)
 
 
 def _ellipse(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
              name: str) -> Obstacle:
     b = s * rng.uniform(0.3, 1.0)
     angle = rng.uniform(0.0, math.pi)
-    return Ellipse(_round(c), _round(np.array([s, b])), float(_round(angle)), motion, name)
+    return Ellipse(rounded(c), rounded(np.array([s, b])), float(rounded(angle)), motion, name)
 
 
 def _convex(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | None,
@@ -77,7 +80,7 @@ def _convex(rng: np.random.Generator, c: np.ndarray, s: float, motion: Motion | 
         k = int(rng.integers(3, 9))
         ang = np.sort(rng.uniform(0.0, 2.0 * math.pi, k))
         rad = s * rng.uniform(0.6, 1.0, k)
-        xy = _round(c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)]))
+        xy = rounded(c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)]))
         hull = shapely.convex_hull(shapely.multipoints(xy))
         if isinstance(hull, shapely.Polygon) and hull.area >= 0.2 * s * s:
             return _polygon(np.asarray(hull.exterior.coords)[:-1], c, motion, name)
@@ -139,4 +142,4 @@ def rectangle(a: np.ndarray, b: np.ndarray, thickness: float, name: str,
     b = np.asarray(b, dtype=float)
     d = (b - a) / np.linalg.norm(b - a)
     n = np.array([-d[1], d[0]]) * (0.5 * thickness)
-    return Polygon(_round(np.array([a - n, b - n, b + n, a + n])), motion, name)
+    return Polygon(rounded(np.array([a - n, b - n, b + n, a + n])), motion, name)
