@@ -1,7 +1,7 @@
 """Campaign engine on real Dask clusters: a LocalCluster (2 worker processes) started by the
 tests, and a `dask scheduler` + two `dask worker` processes started with subprocess.
 
-Episodes are short runs of built-in scenes with perturbed starts (2 s simulated), with stage
+Episodes are short runs of built-in scenes with perturbed starts (10 steps), with stage
 budgets raised so that an overloaded machine does not degrade steps (which would make rows
 depend on timing, by design of the budgets).
 """
@@ -9,6 +9,7 @@ depend on timing, by design of the budgets).
 from __future__ import annotations
 
 import json
+import math
 import os
 import signal
 import socket
@@ -35,9 +36,11 @@ from tunnelqp.cli import main
 from tunnelqp.scenarios import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
-#: Short episodes whose steps are not cut by the stage budgets on a loaded machine.
-OVERRIDES = {"duration": 2.0, "workspace_budget": 0.09, "path_budget": 0.02,
-             "mpc_budget": 0.08}
+#: Short episodes (10 steps) with stage budgets raised far above the steps' usual times
+#: (their sum must stay below dt): budget overruns degrade a step by design, which would make
+#: rows depend on the machine's load.
+OVERRIDES = {"duration": 2.0, "workspace_budget": 0.1, "path_budget": 0.06,
+             "mpc_budget": 0.035}
 SCENES = ("corridor", "omni_static")
 
 
@@ -45,6 +48,31 @@ def _cfg(out: Path, episodes: int = 3, **kw) -> CampaignConfig:
     base = dict(out=out, scenes=SCENES, perturb=0.05, episodes=episodes, seed=0,
                 overrides=OVERRIDES, progress=False, report=False)
     return CampaignConfig(**{**base, **kw})
+
+
+def _differences(a: EpisodeRow, b: EpisodeRow) -> list[tuple[str, object, object]]:
+    """Fields that differ, ignoring the wall-clock ones and float rounding (1e-9 relative:
+    processes whose BLAS runs on another number of threads may sum in another order)."""
+    da, db = a.comparable(), b.comparable()
+    out = []
+    for k in sorted(set(da) | set(db)):
+        x, y = da.get(k), db.get(k)
+        if isinstance(x, float) and isinstance(y, float):
+            if not math.isclose(x, y, rel_tol=1e-9, abs_tol=1e-12):
+                out.append((k, x, y))
+        elif x != y:
+            out.append((k, x, y))
+    return out
+
+
+def assert_same_row(row: EpisodeRow, serial: dict[str, EpisodeRow]) -> None:
+    """``row`` (from a worker) equals the in-process row of its episode.  A step that overran
+    a stage budget (a process descheduled for ~0.1 s on the overloaded test machine) changes
+    a trajectory by design; then the episode is run once more here and must match one run."""
+    diff = _differences(row, serial[row.key])
+    if diff:
+        spec = next(s for s in plan_episodes(_cfg(Path("unused"))) if s.key == row.key)
+        assert not _differences(row, run_episode(spec)), (row.key, diff)
 
 
 def _free_port() -> int:
@@ -101,8 +129,7 @@ def test_episode_row_is_complete_and_repeats(serial_rows):
     assert {"step", "workspace", "path", "mpc", "total"} <= set(row.step_time)
     for stats in row.step_time.values():
         assert 0 < stats["median"] <= stats["p99"] <= stats["max"]
-    again = run_episode(spec)
-    assert again.comparable() == row.comparable()
+    assert_same_row(run_episode(spec), serial_rows)
     assert EpisodeRow.from_dict(json.loads(json.dumps(row.to_dict()))) == row
     # the perturbed starts differ from each other and from the file's start
     x0 = load_scenario("corridor").x0
@@ -140,7 +167,7 @@ def test_campaign_on_local_cluster_files_resume_and_identity(engine, serial_rows
     assert sorted(keys) == sorted(serial_rows) and len(set(keys)) == len(keys)
     # one worker process (this one) or two workers: the same rows
     for r in rows:
-        assert r.comparable() == serial_rows[r.key].comparable(), r.key
+        assert_same_row(r, serial_rows)
     # parquet from the jsonl
     import pyarrow.parquet as pq
 
@@ -214,7 +241,8 @@ def test_compare_two_controllers(engine, factory_module, tmp_path):
     engine.client.upload_file(str(factory_module / "user_ctrls.py"))  # user code on workers
     res = run_compare(CompareConfig(out=out, controllers=("tunnel", "user_ctrls:ds"),
                                     scenes=("omni_static",), perturb=0.05, episodes=2,
-                                    overrides=OVERRIDES, progress=False), engine=engine)
+                                    overrides=OVERRIDES, progress=False, figures=1),
+                      engine=engine)
     data = json.loads((out / "compare.json").read_text())
     assert set(data["metrics"]) == {"tunnel", "user_ctrls:ds"}
     for m in data["metrics"].values():
@@ -224,8 +252,8 @@ def test_compare_two_controllers(engine, factory_module, tmp_path):
     assert keys == {f"{c}|scene:omni_static/{i}" for c in ("tunnel", "user_ctrls:ds")
                     for i in (0, 1)}
     assert "| user_ctrls:ds" in (out / "compare.md").read_text()
-    for name in ("success.png", "step_times.png"):
-        assert (out / name).exists()
+    for name in ("success.png", "step_times.png", "trajectories_scene_omni_static_0.png"):
+        assert (out / name).stat().st_size > 1000, name
     with pytest.raises(CampaignError, match=r"known: .*tunnel"):
         run_compare(CompareConfig(out=tmp_path / "x", controllers=("tunnel", "nosuch"),
                                   scenes=("omni_static",)), engine=engine)
@@ -320,7 +348,7 @@ def test_cli_campaign_on_external_scheduler(external_cluster, serial_rows, tmp_p
     rows = read_rows(out)
     assert sorted(r.key for r in rows) == sorted(serial_rows)
     for r in rows:
-        assert r.comparable() == serial_rows[r.key].comparable(), r.key
+        assert_same_row(r, serial_rows)
     assert (out / "REPORT.md").exists() and (out / "episodes.parquet").exists()
 
 

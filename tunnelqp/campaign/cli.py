@@ -100,6 +100,8 @@ def add_commands(sub: Any) -> None:
                    help="comma list of controller names or package.module:Factory")
     m.add_argument("--out", type=Path, default=Path("compare"), metavar="DIR",
                    help="output directory (default ./compare)")
+    m.add_argument("--figures", type=int, default=3, metavar="K",
+                   help="side-by-side trajectory figures of the first K episodes (default 3)")
     _add_engine_args(m)
     m.set_defaults(handler=_cmd_compare)
 
@@ -148,6 +150,6 @@ def _cmd_compare(args: argparse.Namespace) -> int:
         families=tuple(args.family), robots=tuple(args.robot or ["all"]),
         episodes=args.episodes, seed=args.seed, scenes=tuple(args.scenes),
         perturb=args.perturb, overrides=_overrides(args.overrides), workers=args.workers,
-        scheduler=args.scheduler, progress=not args.quiet)
+        scheduler=args.scheduler, progress=not args.quiet, figures=args.figures)
     outcome = run_compare(cfg)
     return 130 if outcome.interrupted else 0

@@ -17,7 +17,9 @@ Per controller (medians over episodes unless said otherwise):
 
 Output: ``compare.md`` and ``compare.json`` (the same numbers), ``success.png`` (by family,
 one bar per controller), ``time_to_goal.png``, ``path_ratio.png`` and ``step_times.png``
-(box plots per controller, the last on a log axis).
+(box plots per controller, the last on a log axis), and ``trajectories_KEY.png``: the same
+episode side by side for every controller (:func:`tunnelqp.plotting.plot_comparison`) for
+the first ``figures`` episodes, re-simulated as Dask tasks.
 """
 
 from __future__ import annotations
@@ -62,6 +64,7 @@ class CompareConfig:
     workers: int | None = None
     scheduler: str | None = None
     progress: bool = True
+    figures: int = 0
 
 
 @dataclass(frozen=True)
@@ -177,6 +180,9 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
                  if f"{c.name}|{s.key}" not in done]
         _, interrupted = run_items(engine, items, store, progress=cfg.progress,
                                    desc="compare")
+        store.close()
+        figures = [] if interrupted or cfg.figures <= 0 else \
+            _trajectory_figures(engine, specs[:cfg.figures], ctrls, Path(cfg.out))
     finally:
         store.close()
         if own:
@@ -190,7 +196,7 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
     (out / "compare.json").write_text(json.dumps(
         {"controllers": list(cfg.controllers), "episodes": len(specs), "metrics": metrics},
         indent=1, allow_nan=False))
-    plots = _plots(rows, cfg.controllers, out)
+    plots = _plots(rows, cfg.controllers, out) + figures
     (out / "compare.md").write_text(
         "# Controller comparison\n\n"
         f"{len(specs)} episodes per controller, the same for each. Rate over reachable "
@@ -199,6 +205,34 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
         + "\n".join(f"![{p.name}]({p.name})" for p in plots) + "\n")
     print(compare_table(metrics, markdown=False))
     return CompareOutcome(metrics=metrics, rows=rows, out=out, interrupted=interrupted)
+
+
+def _trajectory_figures(engine: Engine, specs: Sequence[Any], ctrls: Sequence[ControllerSpec],
+                        out: Path) -> list[Path]:
+    """Side-by-side trajectories of the same episode for every controller
+    (:func:`tunnelqp.plotting.plot_comparison`), the runs re-simulated as Dask tasks."""
+    import matplotlib.pyplot as plt
+
+    from tunnelqp.campaign.episodes import simulate_episode
+    from tunnelqp.campaign.store import safe_name
+    from tunnelqp.plotting import plot_comparison
+
+    futures = {(s.key, c.name): engine.client.submit(simulate_episode, s, c, pure=False)
+               for s in specs for c in ctrls}
+    done = {k: f.result() for k, f in futures.items()}
+    paths = []
+    for s in specs:
+        runs = {c.name: done[(s.key, c.name)] for c in ctrls}
+        results = {n: r[1] for n, r in runs.items() if r[1] is not None}
+        scenario = next((r[0] for r in runs.values() if r[0] is not None), None)
+        if scenario is None or not results:
+            continue
+        fig = plot_comparison(scenario, results)
+        path = out / f"trajectories_{safe_name(s.key)}.png"
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        paths.append(path)
+    return paths
 
 
 def _plots(rows: Sequence[EpisodeRow], controllers: Sequence[str], out: Path) -> list[Path]:

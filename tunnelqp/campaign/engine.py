@@ -25,6 +25,7 @@ import math
 import os
 import re
 import time
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import replace
 from typing import Any
@@ -43,6 +44,8 @@ __all__ = ["CONNECT_TIMEOUT", "Engine", "Item", "WarmupPlugin", "run_batch", "wa
 
 #: Seconds to wait for an existing scheduler before giving up.
 CONNECT_TIMEOUT = 5.0
+#: Seconds to wait for a first worker on a scheduler that has none.
+WORKER_TIMEOUT = 60.0
 #: Target number of tasks per worker (load balance and streaming granularity).
 TASKS_PER_WORKER = 4
 #: Largest number of episodes in one task.
@@ -166,11 +169,20 @@ class Engine:
                 raise CampaignError(f"--scheduler {self.scheduler}: cannot connect within "
                                     f"{self.connect_timeout:g} s ({first})") from None
         else:
-            self.cluster = LocalCluster(processes=True, n_workers=self.workers,
-                                        threads_per_worker=1, host="127.0.0.1",
-                                        dashboard_address=None, silence_logs=logging.ERROR)
+            with warnings.catch_warnings():  # its metrics HTTP server moves off a busy 8787
+                warnings.filterwarnings("ignore", message="Port .* is already in use")
+                self.cluster = LocalCluster(processes=True, n_workers=self.workers,
+                                            threads_per_worker=1, host="127.0.0.1",
+                                            dashboard_address=None,
+                                            silence_logs=logging.ERROR)
             self.client = Client(self.cluster)
-        self.client.register_plugin(WarmupPlugin())
+        try:
+            self.client.register_plugin(WarmupPlugin())
+        except Exception as exc:  # e.g. remote workers that cannot import tunnelqp
+            where = self.scheduler or "local cluster"
+            self.close()
+            raise CampaignError(f"{where}: the workers' warm-up failed ({type(exc).__name__}: "
+                                f"{(str(exc).splitlines() or [''])[0]})") from None
         return self
 
     def close(self) -> None:
@@ -194,7 +206,11 @@ class Engine:
         info = self.client.scheduler_info()
         n = len(info.get("workers", {}))
         if n == 0:
-            self.client.wait_for_workers(1, timeout=60)
+            try:
+                self.client.wait_for_workers(1, timeout=WORKER_TIMEOUT)
+            except TimeoutError:
+                raise CampaignError(f"{self.scheduler or 'local cluster'}: no worker connected "
+                                    f"within {WORKER_TIMEOUT:g} s") from None
             n = len(self.client.scheduler_info().get("workers", {}))
         return n
 

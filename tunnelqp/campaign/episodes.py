@@ -318,6 +318,9 @@ class EpisodeRow:
         [m], from the scene's metadata.
     wall_time : float
         Wall time [s] of the whole episode (scene generation included).
+    cpu_time : float
+        CPU time [s] of the process during the episode (load-independent cost: on a busy
+        machine the wall time also counts waiting for a core).
     error : str
         Exception text (status ``exception``) or the simulator's abort message.
     """
@@ -345,6 +348,7 @@ class EpisodeRow:
     reachable: bool | None = None
     shortest_path_length: float | None = None
     wall_time: float = 0.0
+    cpu_time: float = 0.0
     error: str = ""
 
     @property
@@ -372,8 +376,8 @@ class EpisodeRow:
     def comparable(self) -> dict[str, Any]:
         """The row without the wall-clock fields (what must repeat across workers)."""
         d = self.to_dict()
-        d.pop("step_time")
-        d.pop("wall_time")
+        for k in ("step_time", "wall_time", "cpu_time"):
+            d.pop(k)
         return d
 
 
@@ -517,7 +521,7 @@ def simulate_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None
     from tunnelqp.simulation import simulate
 
     ctrl = controller or ControllerSpec()
-    tic = time.perf_counter()
+    tic, cpu = time.perf_counter(), time.process_time()
     scenario = None
     try:
         scenario = build_scenario(spec)
@@ -527,15 +531,15 @@ def simulate_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None
         result = simulate(scenario, timed, goal_tol=GOAL_TOL,
                           record_obstacles=record_obstacles)
     except Exception as exc:  # an episode's failure is a row, not a crashed campaign
-        return scenario, None, _exception_row(spec, ctrl.name, scenario, exc,
-                                              time.perf_counter() - tic)
+        row = _exception_row(spec, ctrl.name, scenario, exc, time.perf_counter() - tic)
+        return scenario, None, dataclasses.replace(row, cpu_time=time.process_time() - cpu)
     row = row_from_result(spec, ctrl.name, scenario, result, time.perf_counter() - tic)
     if timed.times:
         t = np.asarray(timed.times)
         step = {"median": float(np.median(t)), "p99": float(np.percentile(t, 99)),
                 "max": float(t.max())}
         row = dataclasses.replace(row, step_time={"step": step, **row.step_time})
-    return scenario, result, row
+    return scenario, result, dataclasses.replace(row, cpu_time=time.process_time() - cpu)
 
 
 def run_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None) -> EpisodeRow:

@@ -198,10 +198,11 @@ class CampaignStore:
         return path
 
     def close(self) -> None:
-        """Close the JSONL and (re)write the Parquet table from it."""
-        if self._fh is not None:
-            self._fh.close()
-            self._fh = None
+        """Close the JSONL and (re)write the Parquet table from it (once per open)."""
+        if self._fh is None:
+            return
+        self._fh.close()
+        self._fh = None
         write_parquet(self.out)
 
 
@@ -235,6 +236,7 @@ def write_parquet(out: str | Path) -> Path:
         ("stall_time", pa.float64()), ("path_length", pa.float64()),
         ("smoothness", pa.float64()), ("reachable", pa.bool_()),
         ("shortest_path_length", pa.float64()), ("wall_time", pa.float64()),
+        ("cpu_time", pa.float64()),
         ("error", pa.string()),
         *[(f"step_{s}_{t}", pa.float64()) for s in STAGES for t in STATS],
     ])
