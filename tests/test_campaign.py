@@ -260,6 +260,43 @@ def test_compare_two_controllers(engine, factory_module, tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+def test_ctrl_c_keeps_what_finished_and_resumes(engine, tmp_path):
+    """A real SIGINT to this process while the campaign runs (after its first row)."""
+    import threading
+
+    out = tmp_path / "int"
+    cfg = _cfg(out, episodes=6)
+    running = threading.Event()
+    running.set()
+
+    def interrupt_after_first_row():
+        jsonl = out / "episodes.jsonl"
+        deadline = time.monotonic() + 120
+        while running.is_set() and time.monotonic() < deadline:
+            if jsonl.exists() and jsonl.read_bytes().count(b"\n") >= 1:
+                if running.is_set():
+                    os.kill(os.getpid(), signal.SIGINT)
+                return
+            time.sleep(0.005)
+
+    watcher = threading.Thread(target=interrupt_after_first_row, daemon=True)
+    watcher.start()
+    try:
+        res = run_campaign(cfg, engine=engine)
+    finally:
+        running.clear()
+        watcher.join()
+    assert res.interrupted and 1 <= len(res.rows) < 12
+    import pyarrow.parquet as pq
+
+    assert pq.read_table(out / "episodes.parquet").num_rows == len(res.rows)
+    again = run_campaign(cfg, engine=engine)
+    assert not again.interrupted and again.skipped == len(res.rows)
+    assert again.new == 12 - len(res.rows)
+    keys = [r.key for r in read_rows(out)]
+    assert len(keys) == len(set(keys)) == 12
+
+
 def test_killed_worker_loses_nothing(engine, tmp_path):
     specs = plan_episodes(_cfg(tmp_path / "k", episodes=8))
     items = [(s.key, s, ControllerSpec()) for s in specs]
