@@ -445,3 +445,19 @@ def test_episode_spec_keys():
     a = EpisodeSpec.from_scenario(sc, "corridor", 3, 0.1)
     assert a.key == "scene:corridor/3"
     assert EpisodeSpec(seed=7, family="dynamic", robot="unicycle").key == "dynamic/unicycle/7"
+
+
+def test_plan_all_families_and_robots():
+    from tunnelqp.scenes import FAMILIES, ROBOTS
+
+    cfg = CampaignConfig(out=Path("unused"), families=("all",), robots=("all",),
+                         episodes=2 * len(FAMILIES) * len(ROBOTS) + 1, seed=10)
+    specs = plan_episodes(cfg)
+    assert len(specs) == cfg.episodes and len({s.key for s in specs}) == len(specs)
+    combos = {(s.family, s.robot) for s in specs}
+    assert combos == {(f, r) for f in FAMILIES for r in ROBOTS}
+    assert [s.seed for s in specs] == list(range(10, 10 + cfg.episodes))
+    # the keys do not depend on the count: a longer campaign extends a shorter one
+    short = plan_episodes(CampaignConfig(out=Path("unused"), families=("all",),
+                                         robots=("all",), episodes=5, seed=10))
+    assert [s.key for s in short] == [s.key for s in specs[:5]]
