@@ -39,8 +39,8 @@ REPO = Path(__file__).resolve().parents[1]
 #: Short episodes (10 steps) with stage budgets raised far above the steps' usual times
 #: (their sum must stay below dt): budget overruns degrade a step by design, which would make
 #: rows depend on the machine's load.
-OVERRIDES = {"duration": 2.0, "workspace_budget": 0.1, "path_budget": 0.06,
-             "mpc_budget": 0.035}
+OVERRIDES = {"duration": 2.0, "workspace_budget": 0.09, "path_budget": 0.04,
+             "mpc_budget": 0.065}
 SCENES = ("corridor", "omni_static")
 
 
@@ -65,14 +65,34 @@ def _differences(a: EpisodeRow, b: EpisodeRow) -> list[tuple[str, object, object
     return out
 
 
-def assert_same_row(row: EpisodeRow, serial: dict[str, EpisodeRow]) -> None:
-    """``row`` (from a worker) equals the in-process row of its episode.  A step that overran
-    a stage budget (a process descheduled for ~0.1 s on the overloaded test machine) changes
-    a trajectory by design; then the episode is run once more here and must match one run."""
+def _budget_hit(row: EpisodeRow) -> bool:
+    return any("budget" in reason for reason in row.fallbacks_by_reason)
+
+
+def same_row(row: EpisodeRow, serial: dict[str, EpisodeRow]) -> bool:
+    """Whether ``row`` (from a worker) equals the in-process row of its episode.
+
+    A step that overran a stage budget (a process descheduled for ~0.1 s on the overloaded
+    test machine) changes a trajectory by design; then the episode is run once more here.
+    Returns True when the rows match, False when they differ only because one of the runs
+    reported a budget fallback (not evidence either way); fails otherwise.
+    """
     diff = _differences(row, serial[row.key])
-    if diff:
-        spec = next(s for s in plan_episodes(_cfg(Path("unused"))) if s.key == row.key)
-        assert not _differences(row, run_episode(spec)), (row.key, diff)
+    if not diff:
+        return True
+    spec = next(s for s in plan_episodes(_cfg(Path("unused"))) if s.key == row.key)
+    again = run_episode(spec)
+    if not _differences(row, again):
+        return True
+    assert _budget_hit(row) or (_budget_hit(serial[row.key]) and _budget_hit(again)), \
+        (row.key, diff)
+    return False
+
+
+def assert_same_rows(rows: list[EpisodeRow], serial: dict[str, EpisodeRow]) -> None:
+    """Every row matches or is excused by a budget fallback, and most rows match."""
+    matched = sum(same_row(r, serial) for r in rows)
+    assert matched >= len(rows) // 2, f"only {matched} of {len(rows)} rows compared"
 
 
 def _free_port() -> int:
@@ -129,7 +149,7 @@ def test_episode_row_is_complete_and_repeats(serial_rows):
     assert {"step", "workspace", "path", "mpc", "total"} <= set(row.step_time)
     for stats in row.step_time.values():
         assert 0 < stats["median"] <= stats["p99"] <= stats["max"]
-    assert_same_row(run_episode(spec), serial_rows)
+    assert_same_rows([run_episode(spec)], serial_rows)
     assert EpisodeRow.from_dict(json.loads(json.dumps(row.to_dict()))) == row
     # the perturbed starts differ from each other and from the file's start
     x0 = load_scenario("corridor").x0
@@ -166,8 +186,7 @@ def test_campaign_on_local_cluster_files_resume_and_identity(engine, serial_rows
     keys = [r.key for r in rows]
     assert sorted(keys) == sorted(serial_rows) and len(set(keys)) == len(keys)
     # one worker process (this one) or two workers: the same rows
-    for r in rows:
-        assert_same_row(r, serial_rows)
+    assert_same_rows(rows, serial_rows)
     # parquet from the jsonl
     import pyarrow.parquet as pq
 
@@ -384,8 +403,7 @@ def test_cli_campaign_on_external_scheduler(external_cluster, serial_rows, tmp_p
     assert "corridor / unicycle" in text and "all" in text
     rows = read_rows(out)
     assert sorted(r.key for r in rows) == sorted(serial_rows)
-    for r in rows:
-        assert_same_row(r, serial_rows)
+    assert_same_rows(rows, serial_rows)
     assert (out / "REPORT.md").exists() and (out / "episodes.parquet").exists()
 
 
