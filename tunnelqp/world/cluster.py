@@ -19,7 +19,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.geometry.clip import ring_kernel
+from tunnelqp.geometry.clip import clip_halfplane, ring_kernel
 from tunnelqp.geometry.hull import hull_rings
 from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.predicates import segment_distances
@@ -42,7 +42,7 @@ from tunnelqp.world.centre import (
 from tunnelqp.world.envelope import clean_star, parts_star_union, star_union
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.side import SIDE_HYSTERESIS, line_side, side_detours
-from tunnelqp.world.starhull import full_room, kernel_triangle
+from tunnelqp.world.starhull import full_room, kernel_triangle, ring_star_ok
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
@@ -106,6 +106,7 @@ class _Scene:
     distinct: bool = True  # r0 != rg
     radii: tuple | None = None  # fan_radii(box, X)
     seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
+    box_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # box corners, CCW
 
 
 def _part_ring(scene: _Scene, i: int) -> np.ndarray:
@@ -277,6 +278,48 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
     return star, xr
 
 
+def _convex_star(scene: _Scene, i: int, side: int, prev_xr
+                 ) -> tuple[shapely.Polygon, np.ndarray] | None:
+    r"""Shortcut for a cluster of one convex part :math:`O` on the way from :math:`r^0` to
+    :math:`r^g` (the side rule applies): :math:`O` is its own star obstacle; None when the
+    shortcut does not apply (then the general path runs).
+
+    For a kernel triangle :math:`K\subset O`, :math:`SH_K(O) = O` (every
+    :math:`\mathrm{conv}(K\cup\{a\})` with :math:`a\in O` lies in the convex :math:`O`), and
+    :math:`O` is strictly starshaped with respect to every interior point; :math:`O` contains
+    neither :math:`r^0` nor :math:`r^g`, so every interior point of :math:`O` is admissible and
+    no admissible kernel, clearance search or star hull is needed.  The reference point must
+    lie on the side ``side`` of :math:`l(r^0, r^g)` off the strip, i.e. in
+    :math:`O\cap H` with :math:`H` the shifted half-plane of :func:`_half_plane` (clipped to
+    the scene box to make it a convex polygon): the previous centre when it has room for the
+    full triangle there, else (only without a previous centre, so that a centre that no longer
+    fits moves to the nearest point with room, by the general path) the area centroid of
+    :math:`O\cap H` when it has room for a quarter of it (:func:`kernel_centre`).  Clusters off
+    the way (``side == 0``) take :func:`_common_kernel_star`, which treats a convex part the
+    same way without the half-plane.
+    """
+    if side == 0:
+        return None
+    ring = _part_ring(scene, i)
+    q = _half_plane(scene, side)
+    bxy = scene.box_xy
+    quad = np.empty((2 * len(bxy), 2))
+    m = clip_halfplane(bxy, len(bxy), quad, q[0], q[1], q[2], q[3])
+    if m < 3:
+        return None
+    kxy = np.concatenate([ring, quad[:m]])
+    koff = np.array([0, len(ring), len(ring) + m], dtype=np.int64)
+    has_prev = prev_xr is not None
+    px, py = (float(prev_xr[0]), float(prev_xr[1])) if has_prev else (0.0, 0.0)
+    code, cx, cy = kernel_centre(kxy, koff, px, py, has_prev, full_room(scene.epsilon))
+    if code == 0 or (has_prev and code != 1):
+        return None
+    xr = np.asarray(prev_xr, dtype=float) if code == 1 else np.array([cx, cy])
+    if not ring_star_ok(ring, xr):  # the field's radial-graph predicate, as for every star
+        return None
+    return scene.polys[i], xr
+
+
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
     """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
     Cs = np.asarray(C)
@@ -285,7 +328,10 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     sub_xy = (_part_ring(scene, C[0]) if len(C) == 1 else
               np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C]))
     side = _preferred_side(scene, C, sub_xy)
-    quick = _common_kernel_star(scene, C, side, prev_xr)
+    quick = (_convex_star(scene, C[0], side, prev_xr) if len(C) == 1 and scene.convex[C[0]]
+             else None)
+    if quick is None:
+        quick = _common_kernel_star(scene, C, side, prev_xr)
     if quick is not None:
         return quick
     kv = None
@@ -521,13 +567,15 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     lo_x, lo_y = min(bnd[0], r0x, rgx), min(bnd[1], r0y, rgy)
     hi_x, hi_y = max(bnd[2], r0x, rgx), max(bnd[3], r0y, rgy)
     ext = max(hi_x - lo_x, hi_y - lo_y) + 1.0
-    box = shapely.box(lo_x - 2 * ext, lo_y - 2 * ext, hi_x + 2 * ext, hi_y + 2 * ext)
+    bx0, by0, bx1, by1 = lo_x - 2 * ext, lo_y - 2 * ext, hi_x + 2 * ext, hi_y + 2 * ext
+    box = shapely.box(bx0, by0, bx1, by1)
     distinct = r0x != rgx or r0y != rgy
     X = np.stack([r0, rg])
     seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
                    pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
     scene.radii = fan_radii(box, scene.X)
+    scene.box_xy = np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]])
     scene.seg5 = np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
@@ -558,7 +606,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         while True:
             # star obstacles computed in this round; the others were kept unchanged from the
             # previous round, where every pair of them was tested (disjoint)
-            fresh = np.array([st is None for st in stars], dtype=bool)
+            fresh = [st is None for st in stars]
             for k, C in enumerate(clusters):
                 if stars[k] is None:
                     ck = tuple(sorted(pkeys[i] for i in C))
@@ -573,8 +621,16 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                                         "cluster-and-starify")
             if len(stars) == 1:  # one star obstacle: nothing to merge
                 break
+            # a fresh star obstacle that is its cluster's single part itself (a convex part or
+            # a starshaped one) did not grow: it meets no other part (clusters are connected
+            # components), so only pairs with a grown one need a test
+            grown = np.array([f and (len(C) > 1 or st[0] is not scene.polys[C[0]])
+                              for f, C, st in zip(fresh, clusters, stars, strict=True)],
+                             dtype=bool)
+            if not grown.any():
+                break
             sp = np.array([s[0] for s in stars], dtype=object)
-            pairs = _intersecting_pairs(sp, fresh)
+            pairs = _intersecting_pairs(sp, grown)
             if pairs.shape[1] == 0:
                 break
             groups = _groups(len(clusters), pairs)
