@@ -159,9 +159,13 @@ def assert_valid_world(w: StarWorld, dilated=None) -> None:
         for D in dilated:
             assert shapely.difference(D, U).area <= 1e-9 * max(D.area, 1.0), "obstacle uncovered"
     if w.status == "fallback":
-        # F* = F^rho: nothing beyond the dilated obstacles is blocked
+        # F* = F^rho: nothing beyond the dilated obstacles is blocked; a fallback out of time
+        # (over_budget, said in the reason) may block the convex hulls of some of them
         U = shapely.union_all(polys)
-        Ud = shapely.union_all(dilated)
+        hulls = "convex hulls" in w.reason
+        assert w.over_budget or not hulls
+        D = np.array(dilated, dtype=object)
+        Ud = shapely.union_all(np.concatenate([D, shapely.convex_hull(D)]) if hulls else D)
         assert shapely.difference(U, Ud).area <= 1e-9 * max(Ud.area, 1.0)
         assert w.reason
 

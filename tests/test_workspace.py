@@ -415,3 +415,83 @@ def test_old_module_names_still_export_their_public_names():
             assert getattr(mod, name) is not None, (mod.__name__, name)
     assert tunnelqp.starworld.StarWorld is tunnelqp.world.StarWorld
     assert tunnelqp.workspace.modify_workspace is modify_workspace
+
+
+# ---------------------------------------------------------------------------------------------
+# incremental updates and the anytime workspace stage
+# ---------------------------------------------------------------------------------------------
+
+
+def _few_moving(seed: int, n: int = 45, movers: int = 3):
+    """A sparse scene of n obstacles (many static) of which ``movers`` drift."""
+    rng = np.random.default_rng(seed)
+    obs, p, goal = random_scene(5000 + seed, n=n, size=30.0)
+    vel = np.zeros((n, 2))
+    vel[rng.choice(n, movers, replace=False)] = rng.uniform(-0.2, 0.2, (movers, 2))
+    return obs, p, goal, vel
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_incremental_updates_are_valid_and_reuse_the_static_clusters(seed):
+    """Steps with a few moving obstacles among many static ones, with the caller's cache:
+    each incremental world has every property a from-scratch build of the same step has
+    (disjoint, strictly starshaped, contains the obstacles, r0/rg outside), and clusters of
+    static obstacles keep their star obstacles (the same polygon objects) step after step."""
+    from tunnelqp.world import WorldCache
+    obs, p, goal, vel = _few_moving(seed)
+    moving = {int(i) for i in np.flatnonzero(np.abs(vel).sum(axis=1))}
+    cache, prev = WorldCache(), None
+    kept = total = 0
+    for k in range(5):
+        cur = [shapely.affinity.translate(o, *(k * v)) for o, v in zip(obs, vel, strict=True)]
+        if shapely.distance(shapely.union_all(cur), shapely.Point(p)) < 0.4:
+            break
+        w = modify_workspace(cur, p, goal, previous=prev, cache=cache, budget=BUDGET)
+        scratch = modify_workspace(cur, p, goal, budget=BUDGET)
+        assert w.status != "fallback" and scratch.status == "complete", (w.reason,
+                                                                         scratch.reason)
+        check_references(w, cur, p, goal)
+        check_references(scratch, cur, p, goal)
+        assert w.rho == scratch.rho
+        if prev is not None and w.status == "complete":
+            before = {o.members: o.polygon for o in prev.obstacles}
+            for o in w.obstacles:
+                if not moving & set(o.members) and o.members in before:
+                    total += 1
+                    kept += o.polygon is before[o.members] or o.polygon.equals(
+                        before[o.members])
+        prev = w
+    assert total == 0 or kept >= 0.8 * total, (kept, total)
+
+
+def test_fallback_out_of_time_is_reported_and_its_pieces_are_cached():
+    """A budget too small for anything: the world is a fallback with ``over_budget``, safe
+    (contains the obstacles, r0/rg free, at most the convex hulls of some obstacles blocked);
+    the next step with the same obstacles takes every piece from the cache (same polygon
+    objects) and still reports the overrun."""
+    from tunnelqp.world import WorldCache
+    obs, p, goal = random_scene(77, n=30, size=20.0)
+    cache = WorldCache()
+    w1 = modify_workspace(obs, p, goal, budget=1e-7, cache=cache)
+    assert w1.status == "fallback" and w1.over_budget and "budget" in w1.reason
+    check_references(w1, obs, p, goal)
+    # with time for it (no deadline), the fallback decomposes; its pieces are cached
+    from tunnelqp.world import fallback_star_world
+    full = fallback_star_world(w1.dilated, w1.r0, w1.rg, keys=w1.dilated_keys,
+                               pieces=cache.pieces, reason="no deadline")
+    assert not full.over_budget
+    assert_valid_world(full, w1.dilated)
+    assert all(k in cache.pieces for k in w1.dilated_keys)
+    w3 = modify_workspace(obs, p + 0.001, goal, previous=w1, budget=1e-7, cache=cache)
+    assert w3.status == "fallback" and w3.over_budget
+    check_references(w3, obs, p + 0.001, goal)
+    same = {id(o.polygon) for o in full.obstacles}
+    assert all(id(o.polygon) in same for o in w3.obstacles)
+
+
+def test_world_within_budget_is_not_over_budget():
+    obs, p, goal = random_scene(5, n=6)
+    w = modify_workspace(obs, p, goal, budget=BUDGET)
+    assert w.status == "complete" and not w.over_budget
+    w2 = modify_workspace(obs, p + 0.001, goal, previous=w, budget=BUDGET)
+    assert w2.status == "reused" and not w2.over_budget

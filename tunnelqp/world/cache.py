@@ -9,6 +9,9 @@ mostly did not change.  Three things carry over from one step to the next:
   last step (the key being the sorted keys of the member parts), so an unchanged cluster keeps
   its star obstacle when it is still valid (r0, rg outside, xr off the strip and on the side
   the side rule wants);
+* ``pieces``: ``(obstacle key, rho) -> [(polygon, xr), ...]``, the fallback world's star
+  pieces of each obstacle (:func:`tunnelqp.world.fallback_star_world`), so a step that falls
+  back again only decomposes the obstacles that changed;
 * ``index``: the prepared star polygons, their STRtree and reference points of the last world,
   used by the whole-world reuse test (rebuilt when the world's obstacles change).
 
@@ -36,6 +39,8 @@ class WorldCache:
         ``(key, rho) -> rho-dilated polygon`` of the last call's inputs.
     cluster : dict
         ``cluster key -> (star polygon, xr)`` of the last call's clusters.
+    pieces : dict
+        ``(key, rho) -> [(polygon, xr), ...]``: fallback pieces of the last calls' inputs.
     index : dict
         Memo of :meth:`tunnelqp.world.StarWorld.polygon_index` for the last world.
     """
@@ -43,12 +48,14 @@ class WorldCache:
     dilation: dict = field(default_factory=dict)
     cluster: dict = field(default_factory=dict)
     index: dict = field(default_factory=dict)
+    pieces: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
         self.dilation = {}
         self.cluster = {}
         self.index = {}
+        self.pieces = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

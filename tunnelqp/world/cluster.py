@@ -447,7 +447,8 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                         rng: np.random.Generator | None = None, rho: float = 0.0,
                         owners: Sequence[int] | None = None, validated: bool = False,
                         keys: Sequence | None = None,
-                        cache: WorldCache | None = None) -> StarWorld:
+                        cache: WorldCache | None = None,
+                        deadline: float | None = None) -> StarWorld:
     r"""Disjoint star world containing ``polygons`` with ``r0`` and ``rg`` free (star-worlds
     algorithm, Dahlin & Karayiannidis 2022, Algorithm 2; convexification of Algorithm 1).
 
@@ -487,6 +488,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
 
     On failure (no admissible kernel, degenerate hull) or when ``budget`` seconds are exceeded
     the result is :func:`fallback_star_world` with ``status == "fallback"`` and the reason.
+    Anytime: the budget is checked after every cluster and every merge round (a fallback with
+    ``over_budget``); a world complete after the budget skips the convexification, which only
+    enlarges a valid world (``over_budget``, the reason says so).
 
     Reuse across steps: every cluster star obstacle computed here is stored in
     ``cluster_cache`` under the sorted keys of its member parts (WKB of the input polygon, or
@@ -526,8 +530,11 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         One exact identity key per polygon (default: its WKB), the basis of the cluster keys.
     cache : WorldCache, optional
         The caller's cross-step cache: its ``cluster`` entries stand for ``previous``'s
-        (default: ``previous.cluster_cache``).  Not modified here; the result's
-        ``cluster_cache`` is the new content.
+        (default: ``previous.cluster_cache``); the result's ``cluster_cache`` is their new
+        content.  A fallback takes and adds its pieces from ``cache.pieces``.
+    deadline : float, optional
+        ``time.perf_counter()`` value by which a fallback must be built (its ``deadline``);
+        default: the start of this call plus ``budget``.
 
     Returns
     -------
@@ -592,8 +599,12 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                 else previous.cluster_cache if cache is None else cache.cluster)
     cache_out: dict = {}
 
-    def fallback(reason: str) -> StarWorld:
-        fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in)
+    def fallback(reason: str, over_budget: bool = False) -> StarWorld:
+        fb = fallback_star_world(arr, r0, rg, rho=rho, reason=reason, owners=own_in,
+                                 validated=True, keys=keys,
+                                 pieces=None if cache is None else cache.pieces,
+                                 over_budget=over_budget,
+                                 deadline=t0 + budget if deadline is None else deadline)
         return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0},
                        cluster_cache=cache_out)
 
@@ -618,7 +629,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                     cache_out[ck] = st
                     if time.perf_counter() - t0 > budget:
                         return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
-                                        "cluster-and-starify")
+                                        "cluster-and-starify", True)
             if len(stars) == 1:  # one star obstacle: nothing to merge
                 break
             # a fresh star obstacle that is its cluster's single part itself (a convex part or
@@ -631,6 +642,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                 break
             sp = np.array([s[0] for s in stars], dtype=object)
             pairs = _intersecting_pairs(sp, grown)
+            if time.perf_counter() - t0 > budget:
+                return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
+                                "cluster-and-starify (merging)", True)
             if pairs.shape[1] == 0:
                 break
             groups = _groups(len(clusters), pairs)
@@ -644,7 +658,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     t1 = time.perf_counter()
     polys_out = [s[0] for s in stars]
     convexified = [False] * len(polys_out)
-    if make_convex:
+    # the convexification only enlarges a valid disjoint star world: skipped when over budget
+    skip_convex = make_convex and t1 - t0 > budget
+    if make_convex and not skip_convex:
         # a one-part convex cluster kept as its own star obstacle is convex already
         known = [len(C) == 1 and bool(scene.convex[C[0]]) and P is scene.polys[C[0]]
                  for P, C in zip(polys_out, clusters, strict=True)]
@@ -654,8 +670,12 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
     t2 = time.perf_counter()
     reason = on_segment_reason(obstacles, r0, rg)
+    if skip_convex:
+        reason = "; ".join(r for r in (reason, f"budget ({budget * 1e3:.3g} ms) exceeded: "
+                                       "convexification skipped") if r)
     return StarWorld(obstacles, float(rho), r0, rg, WorldStatus.COMPLETE, reason, tuple(arr),
-                     {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out)
+                     {"starify": t1 - t0, "convexify": t2 - t1}, cluster_cache=cache_out,
+                     over_budget=skip_convex)
 
 
 def on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: np.ndarray) -> str:

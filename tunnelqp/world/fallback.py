@@ -10,12 +10,14 @@ by Hertel-Mehlhorn, :func:`convex_decomposition`).
 from __future__ import annotations
 
 import math
+import time
 from collections.abc import Sequence
 
 import numba
 import numpy as np
 import shapely
 
+from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.ringops import convex_flags
 from tunnelqp.geometry.rings import as_polygon_array, polygon_parts, ring_arrays
@@ -151,25 +153,17 @@ def _interior_point_off_segment(poly, seg, w: float, tol: float) -> np.ndarray:
     return np.asarray(shapely.maximum_inscribed_circle(S, tol).coords[0])
 
 
-def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
-                        owners: Sequence[int] | None = None) -> StarWorld:
-    r"""Star world with :math:`\mathcal F^\star = \mathcal F^\rho` (paper, section V).
-
-    Every obstacle that is starshaped (no holes, kernel with interior) is kept, with its
-    reference point inside its kernel; every other one is cut into convex pieces
-    (:func:`convex_decomposition`), each with its centroid as reference point.  The obstacles
-    may intersect: status ``"fallback"``; the free space is exactly the input one.
-    """
-    arr = as_polygon_array(polygons)
-    r0 = finite_point(r0, "r0")
-    rg = finite_point(rg, "rg")
+def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | None
+                     ) -> tuple[list[list[tuple[shapely.Polygon, np.ndarray]]], set[int]]:
+    """Per input polygon of ``arr`` (validated): its star pieces ``(polygon, xr)`` (see
+    :func:`fallback_star_world`), and the input indices that got their convex hull instead
+    of their convex decomposition because ``deadline`` (a ``time.perf_counter()`` value) had
+    passed (only hulls that contain neither of the points ``pts``, r0 and rg)."""
     parts, pidx = polygon_parts(arr)
-    own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
-    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
     holes = shapely.get_num_interior_rings(parts)
     cxy, coff = ring_arrays(parts)
     convex = convex_flags(cxy, coff, 1e-12) & (holes == 0)
-    res: list[list[StarObstacle] | None] = [None] * len(parts)
+    res: list[list | None] = [None] * len(parts)
     # convex parts (most): strictly starshaped w.r.t. any interior point, no kernel needed;
     # centroids and the radial-graph check for all of them at once
     ci = np.flatnonzero(convex)
@@ -182,8 +176,9 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
                 cen[k] = _interior_point_off_segment(Pc[k], seg, wc[k], wc[k])
         rxy, roff = ring_arrays(Pc)
         ok = star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
-        for k in np.flatnonzero(ok):
-            res[ci[k]] = [StarObstacle(Pc[k], cen[k].copy(), (int(own[ci[k]]),), False)]
+        for i, P, c, good in zip(ci.tolist(), Pc.tolist(), cen, ok.tolist(), strict=True):
+            if good:
+                res[i] = [(P, c)]
     # the others: hole-free ones oriented and their rings taken in one call each
     rest = [i for i in range(len(parts)) if res[i] is None]
     hf = [i for i in rest if holes[i] == 0]
@@ -195,11 +190,11 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
             oriented[i] = Pfs[k]
             rings[i] = fxy[foff[k]:foff[k + 1]]
     areas = shapely.area(parts)
+    hulled: set[int] = set()
     for i in rest:
         P = parts[i]
         scale = math.sqrt(float(areas[i]))
         tol = 1e-3 * scale
-        members = (int(own[i]),)
         if holes[i] == 0:
             Pf = oriented[i]
             # polygon_kernel(Pf) without re-validating a validated, oriented, hole-free part
@@ -207,15 +202,100 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
             if not kern.is_empty and kern.area > 1e-10 * float(areas[i]):
                 xr = _interior_point_off_segment(kern, seg, 1e-3 * scale, tol)
                 if ring_star_ok(rings[i], xr):  # = is_strictly_starshaped(Pf, xr)
-                    res[i] = [StarObstacle(Pf, xr, members, False)]
+                    res[i] = [(Pf, xr)]
                     continue
+        if deadline is not None and time.perf_counter() > deadline:
+            # out of time: the convex hull contains the part, so F* shrinks (still safe),
+            # and is one convex piece; not when it would swallow r0 or rg
+            H = shapely.orient_polygons(shapely.convex_hull(P))
+            if not shapely.intersects(H, pts).any():
+                wi = 1e-3 * math.sqrt(H.area)
+                res[i] = [(H, _interior_point_off_segment(H, seg, wi, wi))]
+                hulled.add(int(pidx[i]))
+                continue
         pieces = shapely.orient_polygons(_convex_pieces(P))
         cen = shapely.get_coordinates(shapely.centroid(pieces))
         w = 1e-3 * np.sqrt(shapely.area(pieces))
         near = (shapely.distance(seg, shapely.points(cen)) <= w if seg is not None
                 else np.zeros(len(pieces), bool))
-        res[i] = [StarObstacle(piece, _interior_point_off_segment(piece, seg, wi, wi) if nr
-                               else c, members, False)
+        res[i] = [(piece, _interior_point_off_segment(piece, seg, wi, wi) if nr else c)
                   for piece, c, wi, nr in zip(pieces, cen, w, near, strict=True)]
-    out = [o for r in res for o in r]
-    return StarWorld(tuple(out), float(rho), r0, rg, WorldStatus.FALLBACK, reason, tuple(arr), {})
+    out: list[list] = [[] for _ in range(len(arr))]
+    for i, r in zip(pidx.tolist(), res, strict=True):
+        out[i].extend(r)
+    return out, hulled
+
+
+def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
+                        owners: Sequence[int] | None = None, validated: bool = False,
+                        keys: Sequence | None = None, pieces: dict | None = None,
+                        over_budget: bool = False, deadline: float | None = None
+                        ) -> StarWorld:
+    r"""Star world with :math:`\mathcal F^\star = \mathcal F^\rho` (paper, section V).
+
+    Every obstacle that is starshaped (no holes, kernel with interior) is kept, with its
+    reference point inside its kernel; every other one is cut into convex pieces
+    (:func:`convex_decomposition`), each with its centroid as reference point.  The obstacles
+    may intersect: status ``"fallback"``; the free space is exactly the input one.
+
+    The pieces depend only on the polygon (the reference point is moved off the strip about
+    :math:`l(r^0, r^g)` when possible), so with ``keys`` (one exact identity key per polygon)
+    and ``pieces`` (a dict ``key -> [(polygon, xr), ...]``, the caller's cache, updated in
+    place) a polygon seen before costs a dictionary look-up: a step that falls back again
+    pays only for the obstacles that moved.  A cached reference point that lies within
+    :math:`10^{-3}\sqrt{\mathrm{area}}` of the current segment is moved off it again.
+    ``validated``: ``polygons`` is an array :func:`as_polygon_array` returned.
+    ``over_budget`` is recorded in the result (a fallback because the budget ran out).
+
+    Anytime: once ``deadline`` (a ``time.perf_counter()`` value) has passed, a non-starshaped
+    polygon not in ``pieces`` gets its convex hull as one piece instead of its decomposition
+    when the hull contains neither r0 nor rg (:math:`\mathcal F^\star\subset\mathcal
+    F^\rho`: safe, smaller free space; ``over_budget``, the reason says how many); hulls are
+    not cached, so a later step decomposes the polygon when it has the time.
+    """
+    arr = np.asarray(polygons, dtype=object) if validated else as_polygon_array(polygons)
+    r0 = finite_point(r0, "r0")
+    rg = finite_point(rg, "rg")
+    own = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
+    seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
+    if keys is not None and len(keys) != len(arr):
+        raise InvalidParameterError(f"{len(keys)} keys for {len(arr)} polygons")
+    entries: list = [None] * len(arr)
+    if keys is not None and pieces is not None:
+        entries = [pieces.get(k) for k in keys]
+    miss = [i for i, e in enumerate(entries) if e is None]
+    cached = len(miss) < len(arr)
+    if miss:
+        fresh, hulled = _fallback_pieces(arr[miss] if cached else arr, seg,
+                                         shapely.points([r0, rg]), deadline)
+        for j, (i, e) in enumerate(zip(miss, fresh, strict=True)):
+            entries[i] = e
+            if keys is not None and pieces is not None and j not in hulled:
+                pieces[keys[i]] = e
+        if hulled:
+            over_budget = True
+            reason = "; ".join(r for r in (reason, f"{len(hulled)} obstacle(s) replaced by "
+                                           "their convex hulls (budget)") if r)
+    flat = [(i, P, xr) for i, e in enumerate(entries) for P, xr in e]
+    if cached and seg is not None and flat:
+        polys = np.array([f[1] for f in flat], dtype=object)
+        xrs = np.array([f[2] for f in flat], dtype=float)
+        w = 1e-3 * np.sqrt(shapely.area(polys))
+        for k in np.flatnonzero(shapely.distance(seg, shapely.points(xrs)) <= w).tolist():
+            i, P, xr = flat[k]
+            flat[k] = (i, P, _star_point_off_segment(P, seg, float(w[k]), xr))
+    own_l = own.tolist()
+    out = tuple(StarObstacle(P, xr, (own_l[i],), False) for i, P, xr in flat)
+    return StarWorld(out, float(rho), r0, rg, WorldStatus.FALLBACK, reason, tuple(arr), {},
+                     over_budget=over_budget)
+
+
+def _star_point_off_segment(P: shapely.Polygon, seg, w: float, xr: np.ndarray) -> np.ndarray:
+    """A reference point of the star piece ``P`` (CCW, no holes) inside its kernel and off the
+    strip of half-width ``w`` about ``seg`` when possible; else ``xr`` (its valid one)."""
+    rxy, _ = ring_arrays(np.array([P], dtype=object))
+    kern = kernel_of_ring(rxy)
+    if kern.is_empty:
+        return xr
+    new = _interior_point_off_segment(kern, seg, w, w)
+    return new if ring_star_ok(rxy, new) else xr

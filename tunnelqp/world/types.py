@@ -88,6 +88,10 @@ class StarWorld:
         reused) in this step, the key being the sorted keys of the member parts.  The next step
         reuses an unchanged cluster's star obstacle when r0 and rg are still outside it, its
         reference point is off the strip around l(r0, rg) and on the side the side rule wants.
+    over_budget : bool
+        True when the workspace stage ran over its budget: the star world was cut short (a
+        fallback, or a complete world without the optional convexification; ``reason`` says
+        which), or the whole call took longer than the budget.
     index_cache : dict
         Filled by :meth:`polygon_index` (prepared polygons, their STRtree, the reference points
         as shapely points), so that a world tested for reuse step after step builds them once.
@@ -103,6 +107,7 @@ class StarWorld:
     timings: dict[str, float] = field(default_factory=dict)
     goal_projected: bool = False
     dilated_keys: tuple = ()
+    over_budget: bool = False
     dilation_cache: dict = field(default_factory=dict, repr=False)
     cluster_cache: dict = field(default_factory=dict, repr=False)
     index_cache: dict = field(default_factory=dict, repr=False)

@@ -26,7 +26,14 @@ from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
-__all__ = ["P0_FRACTION", "initial_reference", "modify_workspace", "obstacle_polygons"]
+__all__ = ["FALLBACK_SHARE", "P0_FRACTION", "initial_reference", "modify_workspace",
+           "obstacle_polygons"]
+
+#: Share of the workspace budget kept for the fallback star world: cluster-and-starify stops
+#: at ``(1 - FALLBACK_SHARE) * budget`` (after the clearance stage), so that a fallback built
+#: then (from the cached pieces of the obstacles that did not change, the others decomposed)
+#: still ends within the budget.
+FALLBACK_SHARE = 0.25
 
 #: Default :math:`f`: the initial reference set is :math:`B(p, f\rho)\cap\mathcal F^\rho` and the
 #: tunnel radius is at most :math:`f\rho` (:func:`tunnelqp.path.tunnel_radius`).  The default of
@@ -341,19 +348,27 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         return replace(previous, rho=rho, r0=r0, rg=rg, status=WorldStatus.REUSED,
                        reason="previous star world still contains the obstacles",
                        dilated=tuple(dilated), timings=timings, goal_projected=projected,
-                       **caches)
+                       over_budget=timings["total"] > budget, **caches)
 
-    # 4. star world
-    remaining = budget - (t_rho - t_start)
+    # 4. star world, within (1 - FALLBACK_SHARE) of the budget; the rest is the fallback's
+    remaining = (1.0 - FALLBACK_SHARE) * budget - (t_rho - t_start)
     if remaining <= 0:
-        world = fallback_star_world(dilated, r0, rg, rho=rho,
-                                    reason="budget exceeded before cluster-and-starify")
+        world = fallback_star_world(dilated, r0, rg, rho=rho, validated=True, keys=keys,
+                                    pieces=cache.pieces, over_budget=True,
+                                    deadline=t_start + budget,
+                                    reason=f"budget ({budget * 1e3:.3g} ms) exceeded before "
+                                    "cluster-and-starify")
     else:
         world = cluster_and_starify(dilated, r0, rg, epsilon=epsilon, make_convex=make_convex,
                                     previous=previous, budget=remaining, rng=rng, rho=rho,
-                                    validated=True, keys=keys, cache=cache)
+                                    validated=True, keys=keys, cache=cache,
+                                    deadline=t_start + budget)
     cache.cluster = world.cluster_cache
+    if len(cache.pieces) > 2 * len(keys):  # keep the fallback pieces of recent inputs only
+        cur = set(keys)
+        cache.pieces = {k: v for k, v in cache.pieces.items() if k in cur}
     timings.update(starify=world.timings.get("starify", 0.0),
                    convexify=world.timings.get("convexify", 0.0))
     timings["total"] = time.perf_counter() - t_start
-    return replace(world, timings=timings, goal_projected=projected, **caches)
+    return replace(world, timings=timings, goal_projected=projected,
+                   over_budget=world.over_budget or timings["total"] > budget, **caches)
