@@ -1,15 +1,15 @@
 """Benchmark the workspace modification (median and p99 wall time per call).
 
-Scenes: ``static`` (Fig. 3), ``corridor`` (t = 0, 2.2, 4.2 cycled), and seeded random scenes of
-5, 20, 50 and 100 intersecting circles, ellipses and concave polygons.  For each scene:
-``modify_workspace`` from scratch (``cold``), ``modify_workspace`` with the previous result
-(``warm``: reuse when valid), ``modify_workspace`` with the previous result after one obstacle
-moved by a few centimetres (``step``: what a closed-loop step with a moving obstacle pays; the
-dilation and cluster caches apply, whole-world reuse usually does not), and
-``cluster_and_starify`` alone.  Status counts are reported
-so that a fast fallback is not mistaken for a fast star world.  Times are wall clock and, in
-brackets, the thread's CPU time (``time.thread_time``): on a loaded shared machine the CPU time
-is the steadier measure of the code's own cost.
+Scenes: ``static`` (Fig. 3), ``corridor`` (t = 0, 2.2, 4.2 cycled; ``corridor0``: t = 0 only),
+and seeded random scenes of 5 to 200 intersecting circles, ellipses and concave polygons
+(``small1000``: 1000 small circles).  For each scene, with one ``WorldCache`` as a controller
+holds: ``modify_workspace`` from scratch (``cold``), again with the previous result (``warm``:
+reuse when valid), again after one obstacle moved by a few centimetres (``step``: what a
+closed-loop step with a moving obstacle pays; the dilation and cluster caches apply,
+whole-world reuse usually does not), and ``cluster_and_starify`` alone.  Status counts (and
+``over_budget`` counts) are reported so that a fast fallback is not mistaken for a fast star
+world.  Times are wall clock and, as ``*_cpu``, the thread's CPU time (``time.thread_time``):
+on a loaded shared machine the CPU time is the steadier measure of the code's own cost.
 
 ``--compare OLD_REPO`` runs this script alternately (``--rounds`` times each) in subprocesses
 with ``PYTHONPATH=OLD_REPO`` and with this repository, pools the samples of each side and
@@ -38,7 +38,7 @@ import shapely
 sys.path.append(str(Path(__file__).resolve().parents[1]))  # PYTHONPATH (--compare) wins
 
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.world import cluster_and_starify, modify_workspace
+from tunnelqp.world import WorldCache, cluster_and_starify, modify_workspace
 
 A = 0.25  # robot radius
 
@@ -138,18 +138,23 @@ def bench(scenes, repeats, budget=0.02):
     status = Counter()
     for _ in range(repeats):
         for obs, p, goal in scenes:
+            cache = WorldCache()  # the caller's cache, as the controller holds one
             with timer[names[0]]:
-                w = modify_workspace(obs, p, goal, budget=budget)
+                w = modify_workspace(obs, p, goal, budget=budget, cache=cache)
             status[w.status.split()[0]] += 1
+            status["over_budget"] += bool(getattr(w, "over_budget", False))
             with timer[names[1]]:
-                w2 = modify_workspace(obs, p + 0.01, goal, previous=w, budget=budget)
+                w2 = modify_workspace(obs, p + 0.01, goal, previous=w, budget=budget,
+                                      cache=cache)
             status["warm:" + w2.status] += 1
             # one obstacle moved a little (closed-loop-like step): the previous world cannot be
             # reused whole, but the dilations and the unchanged clusters' star obstacles can
             moved = [shapely.affinity.translate(obs[0], 0.02, 0.01), *obs[1:]]
             with timer[names[2]]:
-                w3 = modify_workspace(moved, p + 0.01, goal, previous=w, budget=budget)
+                w3 = modify_workspace(moved, p + 0.01, goal, previous=w2, budget=budget,
+                                      cache=cache)
             status["step:" + w3.status.split()[0]] += 1
+            status["step:over_budget"] += bool(getattr(w3, "over_budget", False))
             D = list(w.dilated)
             with timer[names[3]]:
                 cluster_and_starify(D, w.r0, w.rg, budget=budget)

@@ -104,7 +104,7 @@ class _Scene:
     kernels: dict = field(default_factory=dict)  # part -> kernel vertices (ring_kernel)
     X: np.ndarray = field(default_factory=lambda: np.zeros((2, 2)))  # rows r0, rg
     distinct: bool = True  # r0 != rg
-    radii: tuple | None = None  # fan_radii(box, X)
+    radii: tuple | None = None  # fan_radii(box, X), on demand
     seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
     box_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # box corners, CCW
 
@@ -348,6 +348,8 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     # first with the exclusion margin, then (when that leaves no centre with room for a
     # quarter of the kernel triangle) with the exact admissible kernel
     for margin in (EXCLUSION_MARGIN * scene.epsilon, 0.0):
+        if scene.radii is None:  # only the clearance search needs it (made on first use)
+            scene.radii = fan_radii(scene.box, scene.X)
         data = ClearanceData.build(ext, scene.X, scene.radii[0], hp, scene.seg5, kv, sub_xy,
                                    sub_off, margin)
         if data is None:
@@ -581,7 +583,6 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
                    pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
-    scene.radii = fan_radii(box, scene.X)
     scene.box_xy = np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]])
     scene.seg5 = np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
