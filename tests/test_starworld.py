@@ -881,3 +881,15 @@ def test_convex_shortcut_keeps_a_previous_centre_that_still_fits():
     for a, b in zip(w.obstacles, w2.obstacles, strict=True):
         assert a.members == b.members
         np.testing.assert_array_equal(a.xr, b.xr)
+
+
+def test_ring_subset_equals_the_concatenated_rings():
+    from tunnelqp.geometry.rings import ring_arrays, ring_subset
+    rng = np.random.default_rng(3)
+    polys = np.array([random_obstacle(rng) for _ in range(12)], dtype=object)
+    xy, off = ring_arrays(polys)
+    for idx in ([4], [0, 3, 11], [7, 2, 5, 1]):
+        sub, soff = ring_subset(xy, off, idx)
+        want = np.concatenate([xy[off[i]:off[i + 1]] for i in idx])
+        np.testing.assert_array_equal(sub, want)
+        np.testing.assert_array_equal(np.diff(soff), [off[i + 1] - off[i] for i in idx])

@@ -30,7 +30,13 @@ from tunnelqp.geometry.ringops import (
     rings_near_segment,
     scene_kernels,
 )
-from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, polygon_parts, ring_arrays
+from tunnelqp.geometry.rings import (
+    as_polygon_array,
+    filled_ccw,
+    polygon_parts,
+    ring_arrays,
+    ring_subset,
+)
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.centre import (
     MIN_ROOM_FRACTION,
@@ -323,10 +329,7 @@ def _convex_star(scene: _Scene, i: int, side: int, prev_xr
 def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Polygon, np.ndarray]:
     """Admissible kernel, kernel triangle and star hull of one cluster (parts ``C``)."""
     Cs = np.asarray(C)
-    sub_off = np.zeros(len(Cs) + 1, dtype=np.int64)
-    np.cumsum(scene.offsets[Cs + 1] - scene.offsets[Cs], out=sub_off[1:])
-    sub_xy = (_part_ring(scene, C[0]) if len(C) == 1 else
-              np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C]))
+    sub_xy, sub_off = ring_subset(scene.xy, scene.offsets, Cs)
     side = _preferred_side(scene, C, sub_xy)
     quick = (_convex_star(scene, C[0], side, prev_xr) if len(C) == 1 and scene.convex[C[0]]
              else None)
@@ -393,7 +396,7 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
     if shapely.distance(scene.seg, shapely.Point(xr)) <= STRIP_FRACTION * scene.epsilon:
         return None
     if scene.distinct:
-        sub_xy = np.concatenate([scene.xy[scene.offsets[i]:scene.offsets[i + 1]] for i in C])
+        sub_xy = ring_subset(scene.xy, scene.offsets, C)[0]
         side = _preferred_side(scene, C, sub_xy)
         if side != 0 and line_side(scene.r0, scene.rg, xr) != side:
             return None
