@@ -208,11 +208,13 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
             # out of time: the convex hull contains the part, so F* shrinks (still safe),
             # and is one convex piece; not when it would swallow r0 or rg
             H = shapely.orient_polygons(shapely.convex_hull(P))
-            if not shapely.intersects(H, pts).any():
+            if isinstance(H, shapely.Polygon) and not shapely.intersects(H, pts).any():
                 wi = 1e-3 * math.sqrt(H.area)
-                res[i] = [(H, _interior_point_off_segment(H, seg, wi, wi))]
-                hulled.add(int(pidx[i]))
-                continue
+                xr = _interior_point_off_segment(H, seg, wi, wi)
+                if ring_star_ok(np.asarray(H.exterior.coords), xr):  # the field's predicate
+                    res[i] = [(H, xr)]
+                    hulled.add(int(pidx[i]))
+                    continue
         pieces = shapely.orient_polygons(_convex_pieces(P))
         cen = shapely.get_coordinates(shapely.centroid(pieces))
         w = 1e-3 * np.sqrt(shapely.area(pieces))
