@@ -18,6 +18,7 @@ import json
 import platform
 import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -142,21 +143,48 @@ def _machine() -> dict:
     }
 
 
-def main(argv: list[str] | None = None) -> int:
-    """``tunnelqp bench`` / ``scripts/bench_step.py``: print the tables, optionally write JSON."""
-    ap = argparse.ArgumentParser(
-        prog="tunnelqp bench", description=__doc__,
-        formatter_class=argparse.RawTextHelpFormatter,
-    )
+def add_arguments(ap: argparse.ArgumentParser) -> None:
+    """The options of ``tunnelqp bench`` (shared with ``scripts/bench_step.py``)."""
     ap.add_argument("--scenarios", nargs="*", default=None, help="scenario names (default: all)")
     ap.add_argument("--obstacles", nargs="*", type=int, default=[5, 10, 20, 50, 100])
     ap.add_argument("--steps", type=int, default=40, help="steps per obstacle-count scene")
     ap.add_argument("--repeats", type=int, default=1, help="timed runs per scenario")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--json", metavar="FILE", help="also write the results as JSON")
-    args = ap.parse_args(argv)
 
-    from tunnelqp.scenarios import list_scenarios
+
+def main(argv: list[str] | None = None) -> int:
+    """``scripts/bench_step.py``: print the tables, optionally write JSON."""
+    ap = argparse.ArgumentParser(
+        prog="bench_step.py", description=__doc__,
+        formatter_class=argparse.RawTextHelpFormatter,
+    )
+    add_arguments(ap)
+    return run(ap.parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the benchmark of parsed :func:`add_arguments` options (``tunnelqp bench``).
+
+    Raises
+    ------
+    InvalidScenarioError
+        An unknown scenario name (checked before anything runs).
+    InvalidParameterError
+        A count below 1, or a ``--json`` file whose directory does not exist.
+    """
+    from tunnelqp.errors import InvalidParameterError
+    from tunnelqp.scenarios import list_scenarios, load_scenario
+
+    for name in ("steps", "repeats"):
+        if getattr(args, name) < 1:
+            raise InvalidParameterError(f"--{name} must be >= 1, got {getattr(args, name)}")
+    if any(n < 1 for n in args.obstacles or ()):
+        raise InvalidParameterError(f"--obstacles counts must be >= 1, got {args.obstacles}")
+    if args.json and not Path(args.json).resolve().parent.is_dir():
+        raise InvalidParameterError(f"--json {args.json}: directory does not exist")
+    for n in args.scenarios or ():
+        load_scenario(n)  # fail before the first (long) run
 
     names = args.scenarios if args.scenarios is not None else [n for n, _ in list_scenarios()]
     t0 = time.perf_counter()

@@ -4,23 +4,28 @@
 one with the tunnel-following controller and prints a summary; ``tunnelqp bench`` times the
 controller per stage (:mod:`tunnelqp.benchmark`).  Exit status: 0 when the run
 is collision-free, 1 when the independent collision check found a collision, 2 on invalid
-input (unknown scenario, malformed file, bad ``--set``), with a one-line error message.
+input (unknown scenario, malformed file, bad ``--set``, unwritable output), with a one-line
+error message on stderr and never a traceback.
+
+Subcommands live in :data:`COMMANDS`; another module adds one with a single
+:func:`register_command` line (name, help, ``run(args)``, ``setup(parser)``).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from tunnelqp.errors import InvalidScenarioError, TunnelQPError
+from tunnelqp.yamlio import load_yaml
 
-__all__ = ["main", "parse_overrides"]
+__all__ = ["COMMANDS", "Command", "UsageError", "main", "parse_overrides", "register_command"]
 
 PROG = "tunnelqp"
 
@@ -40,8 +45,8 @@ def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
         if not sep or not key:
             raise InvalidScenarioError(f"--set expects key=value, got {item!r}")
         try:
-            value = yaml.safe_load(text) if text.strip() else None
-        except yaml.YAMLError:
+            value = load_yaml(text, f"--set {key}") if text.strip() else None
+        except InvalidScenarioError:
             raise InvalidScenarioError(f"--set {key}: cannot parse value {text!r}") from None
         if value is None:
             raise InvalidScenarioError(f"--set {key}: missing value")
@@ -51,26 +56,81 @@ def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
+class UsageError(Exception):
+    """A command-line mistake found before any work (a bad --out path, ...): exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """``ArgumentParser`` whose usage errors are one line (``tunnelqp: error: ...``), exit 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        self.exit(2, f"{PROG}: error: {message} (see `{self.prog} --help`)\n")
+
+
+@dataclass(frozen=True)
+class Command:
+    """A subcommand: ``setup(parser)`` adds its options, ``run(args) -> exit status``."""
+
+    name: str
+    help: str
+    run: Callable[[argparse.Namespace], int]
+    setup: Callable[[argparse.ArgumentParser], None] | None = None
+    description: str | None = None
+
+
+#: The subcommands, in ``--help`` order; :func:`register_command` adds one.
+COMMANDS: dict[str, Command] = {}
+
+
+def register_command(name: str, help: str, run: Callable[[argparse.Namespace], int], *,
+                     setup: Callable[[argparse.ArgumentParser], None] | None = None,
+                     description: str | None = None) -> None:
+    """Add the subcommand ``tunnelqp NAME``, e.g.::
+
+        register_command("campaign", "run a seeded campaign", campaign.cli_run,
+                         setup=campaign.cli_setup)
+
+    ``run`` raises a :class:`~tunnelqp.errors.TunnelQPError` (or :class:`UsageError`) for bad
+    input; :func:`main` prints it as one line and exits with status 2.
+    """
+    if name in COMMANDS:
+        raise ValueError(f"subcommand {name!r} is already registered")
+    COMMANDS[name] = Command(name, help, run, setup, description)
+
+
+EPILOG = ("exit status: 0 = finished without collision, 1 = the independent collision check "
+          "found a collision, 2 = invalid input or usage (one-line message on stderr), "
+          "130 = interrupted")
+
+
 def _build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    from tunnelqp import __version__
+
+    parser = _Parser(
         prog=PROG,
         description="Collision-free tunnel-following MPC for mobile robots among moving, "
                     "intersecting, concave obstacles.",
+        epilog=EPILOG,
     )
+    parser.add_argument("--version", action="version", version=f"{PROG} {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for cmd in COMMANDS.values():
+        p = sub.add_parser(cmd.name, help=cmd.help, description=cmd.description or cmd.help,
+                           epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
+        if cmd.setup is not None:
+            cmd.setup(p)
+        p.set_defaults(_run=cmd.run)
+    return parser
 
-    sub.add_parser("scenarios", help="list the built-in scenarios",
-                   description="List the built-in scenarios with a one-line description each.")
 
-    run = sub.add_parser(
-        "run", help="simulate a scenario with the tunnel controller",
-        description="Simulate a built-in scenario (by name) or a scenario YAML file with the "
-                    "tunnel-following controller, check every step for collisions "
-                    "independently, and print a summary. Exit status 1 on collision.")
+def _setup_run(run: argparse.ArgumentParser) -> None:
     run.add_argument("scenario", metavar="SCENARIO_OR_FILE",
-                     help="built-in scenario name (see `tunnelqp scenarios`) or a .yaml path")
+                     help="built-in scenario name (see `tunnelqp scenarios`; a built-in name "
+                          "wins over a file or directory of that name in the working "
+                          "directory: write ./NAME for the file; builtin:NAME forces the "
+                          "built-in) or the path of a scenario .yaml file")
     run.add_argument("--out", metavar="DIR", type=Path,
-                     help="write figures of the run into DIR")
+                     help="write figures of the run into DIR (created if missing)")
     run.add_argument("--gif", action="store_true",
                      help="also write an animation SCENARIO.gif (into --out DIR, else the "
                           "current directory)")
@@ -79,18 +139,11 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", metavar="KEY=VALUE", action="append", default=[],
                      dest="overrides",
                      help="override a controller parameter (or dt, duration); the value is "
-                          "YAML, e.g. --set N=8 --set R=[250,2.5] --set make_convex=false; "
-                          "repeatable")
+                          "YAML 1.2, e.g. --set N=8 --set cs=1e3 --set R=[250,2.5] "
+                          "--set make_convex=false; repeatable")
     run.add_argument("--duration", metavar="T", type=float,
                      help="simulated time limit [s] (default: the scenario's)")
     run.add_argument("--quiet", action="store_true", help="no progress bar")
-
-    sub.add_parser(
-        "bench", help="time the controller per stage (median/p99/max)", add_help=False,
-        description="Time the controller per stage on the built-in scenarios and on random "
-                    "scenes of growing obstacle count; `tunnelqp bench --help` for options.")
-    return parser
-
 
 def _cmd_scenarios() -> int:
     from tunnelqp.scenarios import list_scenarios
@@ -149,17 +202,29 @@ def _print_summary(scenario: Any, result: Any) -> None:
                   f"{1e3 * s['max']:8.2f}")
 
 
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Refuse output paths that cannot be written, before the (long) run."""
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        raise UsageError(f"--out {args.out}: exists and is not a directory")
+    if args.json is not None:
+        if args.json.is_dir():
+            raise UsageError(f"--json {args.json}: is a directory")
+        if not args.json.resolve().parent.is_dir():
+            raise UsageError(f"--json {args.json}: directory {args.json.parent} does not exist")
+    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
+        raise UsageError(f"--duration must be a number > 0, got {args.duration}")
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from tunnelqp.controller import TunnelController
     from tunnelqp.scenarios import load_scenario
     from tunnelqp.simulation import simulate
 
+    _check_outputs(args)
     scenario = load_scenario(args.scenario)
     overrides = parse_overrides(args.overrides)
     if overrides:
         scenario = scenario.with_overrides(**overrides)
-    if args.duration is not None and not (math.isfinite(args.duration) and args.duration > 0):
-        raise InvalidScenarioError(f"--duration must be a number > 0, got {args.duration}")
     params = scenario.controller_params()
     controller = TunnelController(scenario.robot, params)
     want_figures = bool(args.out or args.gif)
@@ -185,32 +250,83 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 1 if result.collisions else 0
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``tunnelqp`` console script; returns the exit status."""
-    parser = _build_parser()
-    argv = list(sys.argv[1:] if argv is None else argv)
-    if argv[:1] == ["bench"]:  # its own option parser (shared with scripts/bench_step.py)
-        from tunnelqp.benchmark import main as bench_main
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from tunnelqp.benchmark import run
 
-        try:
-            return bench_main(argv[1:])
-        except SystemExit as exc:
-            return int(exc.code) if isinstance(exc.code, int) else 2
+    return run(args)
+
+
+def _setup_bench(parser: argparse.ArgumentParser) -> None:
+    from tunnelqp.benchmark import add_arguments
+
+    add_arguments(parser)
+
+
+register_command("scenarios", "list the built-in scenarios", lambda args: _cmd_scenarios(),
+                 description="List the built-in scenarios with a one-line description each.")
+register_command(
+    "run", "simulate a scenario with the tunnel controller", _cmd_run, setup=_setup_run,
+    description="Simulate a built-in scenario (by name) or a scenario YAML file with the "
+                "tunnel-following controller, check every step for collisions "
+                "independently, and print a summary. Exit status 1 on collision.")
+register_command(
+    "bench", "time the controller per stage (median/p99/max)", _cmd_bench, setup=_setup_bench,
+    description="Time the controller per stage on the built-in scenarios and on random "
+                "scenes of growing obstacle count (the first run of each scenario warms the "
+                "numba cache and the solver; timings are taken over a second run).")
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip()
+    first = text.splitlines()[0] if text else ""
+    return first or type(exc).__name__
+
+
+def _dispatch(argv: list[str]) -> int:
+    parser = _build_parser()
     try:
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # --help (0) or a usage error (2)
+    except SystemExit as exc:  # --help / --version (0) or a usage error (2)
         return int(exc.code) if isinstance(exc.code, int) else 2
     if args.command is None:
         parser.print_help()
         return 2
     try:
-        if args.command == "scenarios":
-            return _cmd_scenarios()
-        return _cmd_run(args)
-    except (TunnelQPError, FileNotFoundError, IsADirectoryError, PermissionError) as exc:
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"{PROG}: error: {msg}", file=sys.stderr)
+        return int(args._run(args))
+    except (BrokenPipeError, KeyboardInterrupt):
+        raise
+    except (TunnelQPError, UsageError) as exc:
+        print(f"{PROG}: error: {_one_line(exc)}", file=sys.stderr)
         return 2
+    except OSError as exc:  # unreadable / unwritable files
+        where = f"{exc.filename}: " if getattr(exc, "filename", None) else ""
+        print(f"{PROG}: error: {where}{exc.strerror or _one_line(exc)}", file=sys.stderr)
+        return 2
+    except Exception as exc:
+        if os.environ.get("TUNNELQP_DEBUG"):
+            raise
+        print(f"{PROG}: internal error: {type(exc).__name__}: {_one_line(exc)} (set "
+              "TUNNELQP_DEBUG=1 for the traceback; please report it)", file=sys.stderr)
+        return 2
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``tunnelqp`` console script and ``python -m tunnelqp``.
+
+    Returns the exit status (see ``EPILOG``).  A closed pipe (``tunnelqp scenarios | head -1``)
+    ends quietly with status 141 (128 + SIGPIPE, what a shell reports for a killed writer).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
+    try:
+        code = _dispatch(argv)
+        sys.stdout.flush()
+        return code
+    except BrokenPipeError:
+        # the reader went away: send what is still buffered to /dev/null so that the
+        # interpreter's final flush does not raise again (Python docs, "Note on SIGPIPE")
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
     except KeyboardInterrupt:
         print(f"{PROG}: interrupted", file=sys.stderr)
         return 130

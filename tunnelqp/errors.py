@@ -14,6 +14,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidRobotError",
     "InvalidScenarioError",
+    "InvalidTimeError",
     "RobotInCollisionError",
     "TunnelQPError",
 ]
@@ -37,6 +38,10 @@ class InvalidParameterError(TunnelQPError, ValueError):
 
 class InvalidRobotError(TunnelQPError, ValueError):
     """A robot model definition, state or input has the wrong shape or value."""
+
+
+class InvalidTimeError(TunnelQPError, ValueError):
+    """A time is not finite, or went backwards between two controller steps without a reset."""
 
 
 class RobotInCollisionError(TunnelQPError):

@@ -31,8 +31,9 @@ import numba
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidObstacleError
-from tunnelqp.geometry import as_point, conservative_buffer
+from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+from tunnelqp.geometry import conservative_buffer
+from tunnelqp.validation import check_point
 
 __all__ = [
     "Circle",
@@ -57,7 +58,7 @@ DEFAULT_RESOLUTION = 64
 # small validation helpers
 # ----------------------------------------------------------------------------------------
 def _vec2(value: Any, what: str, owner: str) -> np.ndarray:
-    arr = as_point(value, f"{owner}: {what}", InvalidObstacleError)
+    arr = check_point(value, f"{owner}: {what}", InvalidObstacleError)
     arr.setflags(write=False)
     return arr
 
@@ -587,9 +588,7 @@ class Obstacle:
         Positive outside (Euclidean distance to the set), ``-dist(point, boundary)`` inside,
         0 on the boundary.  Exact for circles and polygons, ~1e-9 for ellipses.
         """
-        p = np.asarray(point, dtype=float)
-        if p.shape != (2,) or not np.all(np.isfinite(p)):
-            raise ValueError(f"{self.name}: point must be a finite (x, y) pair, got {point!r}")
+        p = check_point(point, f"{self.name}: point", InvalidParameterError)
         return self._body_sd(self._to_body(p, t))
 
     def segment_distance(self, a: Any, b: Any, t: float = 0.0) -> float:

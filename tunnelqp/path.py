@@ -29,7 +29,7 @@ from tunnelqp.field import (
     pack_world,
     segments_clear,
 )
-from tunnelqp.geometry import as_point
+from tunnelqp.validation import check_point
 
 __all__ = [
     "PathPolynomial",
@@ -497,7 +497,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
 
 # ------------------------------------------------------------------------------ public API
 def _vec2(v: Any, name: str) -> np.ndarray:
-    return as_point(v, name, InvalidParameterError)
+    return check_point(v, name, InvalidParameterError)
 
 
 def _strictly_increasing(s: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 
 from tunnelqp.errors import InvalidRobotError
-from tunnelqp.geometry import as_point
+from tunnelqp.validation import check_point, check_vector
 
 __all__ = ["Bicycle", "Omnidirectional", "Robot", "Unicycle", "make_robot"]
 
@@ -50,9 +50,15 @@ def _positive(name: str, model: str, value: Any) -> float:
     return v
 
 
-def _interval(
-    name: str, model: str, value: Any, *, contains_zero: bool = True
-) -> tuple[float, float]:
+def _interval(name: str, model: str, value: Any, *, forward: bool = False) -> tuple[float, float]:
+    """An input bound ``(lower, upper)``: finite, ``lower < upper`` and containing 0.
+
+    0 must lie in it (the stand-still input must exist).  A zero-width interval (``(0, 0)``)
+    fixes the input at 0: the model then cannot do what that input does (move, turn, steer),
+    and every step of a controller would fall back, so it is rejected.  ``forward``: the upper
+    bound must be > 0 (the speed of a wheeled robot, which moves only for ``v > 0``:
+    ``dp_max = v_max dt``).
+    """
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -66,10 +72,17 @@ def _interval(
         raise InvalidRobotError(f"{model} robot: {name}={value!r} must be finite")
     if lo > hi:
         raise InvalidRobotError(f"{model} robot: {name}={value!r} has lower bound > upper bound")
-    if contains_zero and not (lo <= 0.0 <= hi):
+    if not (lo <= 0.0 <= hi):
         raise InvalidRobotError(
             f"{model} robot: {name}={value!r} must contain 0 (the stand-still input must exist)"
         )
+    if forward and not hi > 0.0:
+        raise InvalidRobotError(
+            f"{model} robot: {name}={value!r} allows no motion: its upper bound must be > 0")
+    if lo == hi:
+        raise InvalidRobotError(
+            f"{model} robot: {name}={value!r} allows no motion of that input: lower bound "
+            "must be < upper bound")
     return lo, hi
 
 
@@ -112,18 +125,7 @@ class Robot(ABC):
             a.flags.writeable = False
 
     def _check_vector(self, v: Any, what: str, n: int, names: tuple[str, ...]) -> np.ndarray:
-        try:
-            arr = np.asarray(v, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidRobotError(f"{self.model} robot: {what} {v!r} is not numeric") from None
-        if arr.shape != (n,):
-            raise InvalidRobotError(
-                f"{self.model} robot: {what} must have shape ({n},) "
-                f"({', '.join(names)}), got shape {arr.shape}"
-            )
-        if not np.all(np.isfinite(arr)):
-            raise InvalidRobotError(f"{self.model} robot: {what} {arr} is not finite")
-        return arr
+        return check_vector(v, f"{self.model} robot: {what}", n, names, InvalidRobotError)
 
     def check_state(self, x: Any) -> np.ndarray:
         """Return ``x`` as a finite float array of shape (nx,), else raise InvalidRobotError."""
@@ -190,7 +192,7 @@ class Robot(ABC):
         return bool(np.all(x >= self.x_min - tol) and np.all(x <= self.x_max + tol))
 
     def _position(self, position: Any) -> np.ndarray:
-        return as_point(position, f"{self.model} robot: position", InvalidRobotError)
+        return check_point(position, f"{self.model} robot: position", InvalidRobotError)
 
     # ------------------------------------------------------------------ horizon (MPC hot path)
     def rollout(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
@@ -285,7 +287,7 @@ class Unicycle(_Wheeled):
 
     def __init__(self, radius: float, v: Any = (0.0, 1.5), omega: Any = (-1.5, 1.5)) -> None:
         super().__init__(radius)
-        self.v = _interval("v", self.model, v)
+        self.v = _interval("v", self.model, v, forward=True)
         self.omega = _interval("omega", self.model, omega)
         self.u_min = np.array([self.v[0], self.omega[0]])
         self.u_max = np.array([self.v[1], self.omega[1]])
@@ -432,7 +434,7 @@ class Bicycle(_Wheeled):
                  steering_rate: Any = (-1.0, 1.0), max_steering: float = 0.6) -> None:
         super().__init__(radius)
         self.wheelbase = _positive("wheelbase", self.model, wheelbase)
-        self.v = _interval("v", self.model, v)
+        self.v = _interval("v", self.model, v, forward=True)
         self.steering_rate = _interval("steering_rate", self.model, steering_rate)
         self.max_steering = _positive("max_steering", self.model, max_steering)
         if self.max_steering >= math.pi / 2:

@@ -45,6 +45,8 @@ from tunnelqp.errors import (
 from tunnelqp.obstacles import Obstacle, obstacle_from_dict
 from tunnelqp.params import ControllerParams
 from tunnelqp.robots import Robot, make_robot
+from tunnelqp.validation import check_point
+from tunnelqp.yamlio import load_yaml
 
 __all__ = ["Scenario", "builtin_scenario_names", "list_scenarios", "load_scenario",
            "scenario_from_dict"]
@@ -110,12 +112,28 @@ class Scenario:
     source: str | None = None
 
     def __post_init__(self) -> None:
-        where = self.source or f"scenario {self.name!r}"
-        _check_controller(self.controller, where)
-        for name in ("x0", "goal", "bounds"):
-            arr = np.array(getattr(self, name), dtype=float)
+        where = f"scenario file {self.source}" if self.source else f"scenario {self.name!r}"
+        if not isinstance(self.robot, Robot):
+            raise _err(where, "robot", f"must be a tunnelqp Robot, got {type(self.robot).__name__}")
+        _check_controller(self.controller, where, self.robot)
+        for name in ("dt", "duration"):
+            object.__setattr__(self, name, _positive_number(getattr(self, name), name, where))
+        try:
+            x0 = self.robot.check_state(self.x0)
+        except InvalidRobotError as exc:
+            raise _err(where, "robot.state", str(exc)) from None
+        goal = check_point(self.goal, f"{where}: key 'goal'", InvalidScenarioError)
+        bounds = np.array(self.bounds, dtype=float)
+        if bounds.shape != (2, 2) or not np.isfinite(bounds).all():
+            raise _err(where, "bounds", f"must be finite [[xmin, ymin], [xmax, ymax]], "
+                                        f"got {self.bounds!r}")
+        for name, arr in (("x0", x0), ("goal", goal), ("bounds", bounds)):
             arr.setflags(write=False)
             object.__setattr__(self, name, arr)
+        for i, o in enumerate(self.obstacles):
+            if not isinstance(o, Obstacle):
+                raise _err(where, f"obstacles[{i}]", f"must be a tunnelqp Obstacle (Circle, "
+                           f"Ellipse, Polygon), got {type(o).__name__}")
         object.__setattr__(self, "obstacles", tuple(self.obstacles))
         object.__setattr__(self, "controller", dict(self.controller))
 
@@ -136,7 +154,7 @@ class Scenario:
         InvalidScenarioError
             Unknown key or a bad value.
         """
-        where = self.source or f"scenario {self.name!r}"
+        where = f"scenario file {self.source}" if self.source else f"scenario {self.name!r}"
         known = set(ControllerParams.field_names()) | set(SCENARIO_OVERRIDES)
         unknown = sorted(set(overrides) - known)
         if unknown:
@@ -201,7 +219,7 @@ def _vector(v: Any, key: str, where: str, n: int | None = 2) -> np.ndarray:
     return arr
 
 
-def _check_controller(ctrl: Any, where: str) -> None:
+def _check_controller(ctrl: Any, where: str, robot: Robot | None = None) -> None:
     if not isinstance(ctrl, Mapping):
         raise _err(where, "controller", f"must be a mapping, got {ctrl!r}")
     if "dt" in ctrl:
@@ -221,6 +239,13 @@ def _check_controller(ctrl: Any, where: str) -> None:
         raise InvalidScenarioError(
             f"{where}: key 'controller': wrong value type"
             + (f" for {sorted(bad)} (numbers expected)" if bad else f" ({exc})")) from None
+    if robot is not None and "R" in ctrl:
+        R = ctrl["R"]
+        n = len(R) if isinstance(R, (list, tuple)) else 1
+        if n != robot.nu:
+            raise _err(where, "controller.R",
+                       f"has {n} entries but the {robot.model} robot has {robot.nu} inputs "
+                       f"({', '.join(robot.input_names)}), got {R!r}")
 
 
 def _default_bounds(obstacles: tuple[Obstacle, ...], pts: list[np.ndarray]) -> np.ndarray:
@@ -321,7 +346,7 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
     ctrl = d.get("controller", {})
     if ctrl is None:
         ctrl = {}
-    _check_controller(ctrl, where)
+    _check_controller(ctrl, where, robot)
     ctrl = {k: (tuple(v) if isinstance(v, list) else v) for k, v in ctrl.items()}
     return Scenario(name=name, description=desc, obstacles=obstacles, robot=robot, x0=x0,
                     goal=goal, dt=dt, duration=duration, bounds=bounds, controller=ctrl,
@@ -341,40 +366,49 @@ def builtin_scenario_names() -> list[str]:
 
 
 def _read_yaml(text: str, where: str) -> Any:
-    try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        first = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        mark = getattr(exc, "problem_mark", None)
-        loc = f" (line {mark.line + 1})" if mark is not None else ""
-        raise InvalidScenarioError(f"scenario file {where}: invalid YAML{loc}: {first}") from None
+    return load_yaml(text, f"scenario file {where}")
+
+
+#: Prefix that forces a built-in scenario: ``builtin:corridor``.
+BUILTIN_PREFIX = "builtin:"
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load a built-in scenario by name, or a scenario YAML file by path.
+
+    A plain built-in name (``corridor``) always means the built-in, even when a file or a
+    directory of that name exists in the working directory (give ``./corridor`` for the file);
+    ``builtin:NAME`` forces the built-in.  Anything else is a path.
 
     Raises
     ------
     InvalidScenarioError
         Unknown name, missing or unreadable file, or malformed content.
     """
+    names = builtin_scenario_names()
     s = str(name_or_path)
+    forced = s.startswith(BUILTIN_PREFIX)
+    if forced or (isinstance(name_or_path, str) and s in names):
+        name = s[len(BUILTIN_PREFIX):] if forced else s
+        if name not in names:
+            raise InvalidScenarioError(
+                f"unknown built-in scenario {name!r}; built-ins: {', '.join(names)}")
+        res = _builtin_dir().joinpath(f"{name}.yaml")
+        label = str(res)
+        return scenario_from_dict(_read_yaml(res.read_text(), label), source=label)
     path = Path(s)
     if path.suffix.lower() in (".yaml", ".yml") or path.exists() or "/" in s:
+        if path.is_dir():
+            raise InvalidScenarioError(f"scenario file {s} is a directory")
         if not path.is_file():
             raise InvalidScenarioError(f"scenario file {s} not found")
         try:
             text = path.read_text()
-        except OSError as exc:
+        except (OSError, UnicodeDecodeError) as exc:
             raise InvalidScenarioError(f"scenario file {s}: cannot read: {exc}") from None
         return scenario_from_dict(_read_yaml(text, s), source=s)
-    names = builtin_scenario_names()
-    if s not in names:
-        raise InvalidScenarioError(
-            f"unknown scenario {s!r}; built-ins: {', '.join(names)} (or give a .yaml path)")
-    res = _builtin_dir().joinpath(f"{s}.yaml")
-    label = str(res)
-    return scenario_from_dict(_read_yaml(res.read_text(), label), source=label)
+    raise InvalidScenarioError(
+        f"unknown scenario {s!r}; built-ins: {', '.join(names)} (or give a .yaml path)")
 
 
 def list_scenarios() -> list[tuple[str, str]]:

@@ -1,0 +1,246 @@
+r"""The input contract: validators of everything a user hands to a controller or the simulator.
+
+Malformed input raises a :class:`~tunnelqp.errors.TunnelQPError` subclass whose message names
+the item (``obstacles[3]``, ``goal``, ``unicycle robot: state``, ``t``) and the problem; it is
+never turned into a fallback.  Only run-time degradations (a budget overrun, a solver failure)
+are fallbacks.  This module is the one owner of those checks: the controllers, the simulator,
+the workspace stage and the obstacle and robot models call it.
+
+Cost.  The obstacle check is vectorised over the whole list (``shapely.is_valid``, one
+``get_coordinates`` and ``np.isfinite``); a geometry already validated in an earlier call can be
+skipped (``known``) because shapely 2 geometries are immutable, and :class:`ObstacleChecker`
+keeps that identity cache between the steps of a controller, so a static obstacle that the
+caller passes as the same object every step is checked once.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import shapely
+
+from tunnelqp.errors import (
+    InvalidObstacleError,
+    InvalidParameterError,
+    InvalidRobotError,
+    InvalidTimeError,
+)
+
+__all__ = [
+    "ObstacleChecker",
+    "check_obstacles",
+    "check_point",
+    "check_time",
+    "check_vector",
+]
+
+#: shapely type ids of the accepted obstacle geometries (Polygon, MultiPolygon).
+_POLYGONAL = (3, 6)
+
+
+def check_point(value: Any, what: str, error: type[Exception] = InvalidParameterError
+                ) -> np.ndarray:
+    """``value`` as a finite float array of shape (2,), else ``error`` naming ``what``.
+
+    The one validator of an (x, y) input (positions, goals, centres, axes); callers pass the
+    :class:`~tunnelqp.errors.TunnelQPError` subclass that fits (obstacle, robot, parameter).
+    The result is a new array (never a view of ``value``).
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{what} must be a finite (x, y) pair, got {value!r}") from None
+    if arr.shape != (2,):
+        raise error(f"{what} must be a finite (x, y) pair, got shape {arr.shape}: {value!r}")
+    if not (math.isfinite(arr[0]) and math.isfinite(arr[1])):
+        raise error(f"{what} must be a finite (x, y) pair, got {value!r}")
+    return arr
+
+
+def check_vector(value: Any, what: str, n: int, names: Sequence[str] = (),
+                 error: type[Exception] = InvalidRobotError) -> np.ndarray:
+    """``value`` as a finite float array of shape ``(n,)`` (a new array), else ``error``.
+
+    ``names`` (the entries' names, e.g. a robot's state names) go into the message.
+    """
+    try:
+        arr = np.array(value, dtype=float)
+    except (TypeError, ValueError):
+        raise error(f"{what} {value!r} is not numeric") from None
+    if arr.shape != (n,):
+        named = f" ({', '.join(names)})" if names else ""
+        raise error(f"{what} must have shape ({n},){named}, got shape {arr.shape}")
+    if not np.isfinite(arr).all():
+        bad = [names[i] if i < len(names) else str(i) for i in np.flatnonzero(~np.isfinite(arr))]
+        raise error(f"{what} {arr} is not finite (entry {', '.join(bad)})")
+    return arr
+
+
+def check_time(t: Any, previous: float | None = None, what: str = "t") -> float:
+    """``t`` as a finite float; with ``previous``, also not earlier than it.
+
+    Raises
+    ------
+    InvalidTimeError
+        Not a real number, not finite, or earlier than ``previous`` (time went backwards
+        between two steps without a ``reset()``).
+    """
+    if isinstance(t, bool) or not isinstance(t, (int, float, np.integer, np.floating)):
+        raise InvalidTimeError(f"{what} must be a number, got {t!r}")
+    t = float(t)
+    if not math.isfinite(t):
+        raise InvalidTimeError(f"{what} must be finite, got {t!r}")
+    if previous is not None and t < previous:
+        raise InvalidTimeError(
+            f"{what}={t!r} is earlier than the previous step's {what}={previous!r}: time went "
+            "backwards (call reset() to start a new run)")
+    return t
+
+
+def _describe(item: Any) -> str:
+    if item is None:
+        return "None"
+    if isinstance(item, shapely.Geometry):
+        return "an empty geometry" if item.is_empty else f"a {item.geom_type}"
+    return f"a {type(item).__name__}"
+
+
+def _as_geometries(obstacles: Any, t: float, what: str) -> np.ndarray:
+    """The container check and ``at(t)`` evaluation: an object array of the items' geometries."""
+    if obstacles is None:
+        raise InvalidObstacleError(f"{what} is None: expected a list of polygons (or [])")
+    if isinstance(obstacles, shapely.Geometry):
+        raise InvalidObstacleError(
+            f"{what} is a single {obstacles.geom_type}: expected a list of polygons "
+            f"(wrap it: [{obstacles.geom_type.lower()}])")
+    if isinstance(obstacles, (str, bytes)) or not isinstance(obstacles, (Sequence, np.ndarray)):
+        raise InvalidObstacleError(
+            f"{what} is {_describe(obstacles)}: expected a list of polygons (or [])")
+    if isinstance(obstacles, np.ndarray) and obstacles.ndim != 1:
+        raise InvalidObstacleError(f"{what} must be one-dimensional, got shape {obstacles.shape}")
+    arr = np.empty(len(obstacles), dtype=object)
+    for i, o in enumerate(obstacles):
+        if isinstance(o, shapely.Geometry) or o is None:
+            arr[i] = o
+        elif callable(getattr(o, "at", None)):
+            g = o.at(t)
+            if not isinstance(g, shapely.Geometry):
+                raise InvalidObstacleError(
+                    f"{what}[{i}].at({t}) returned {_describe(g)}, not a shapely polygon")
+            arr[i] = g
+        else:
+            raise InvalidObstacleError(
+                f"{what}[{i}] is {_describe(o)}: expected a shapely Polygon or an obstacle "
+                "with .at(t)")
+    return arr
+
+
+def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
+                    known: Any = None) -> np.ndarray:
+    """Validate a list of obstacles and return their geometries at ``t`` as an object array.
+
+    Items are shapely Polygons / MultiPolygons or objects whose ``at(t)`` returns one
+    (:class:`tunnelqp.obstacles.Obstacle`).  Each must be non-empty, have finite coordinates,
+    be valid in the OGC sense (simple rings: no bow-tie) and have a positive area.
+
+    Parameters
+    ----------
+    obstacles : sequence
+        The list (a bare geometry, None or a string is an error, not a one-item list).
+    t : float
+        Time at which ``at(t)`` is evaluated.
+    what : str
+        Name of the list in messages (``"obstacles"`` gives ``"obstacles[3] ..."``).
+    known : array_like of bool, optional
+        Items validated in an earlier call (the same immutable geometry): only their type is
+        checked again.
+
+    Returns
+    -------
+    ndarray of shapely.Geometry, shape (n,)
+
+    Raises
+    ------
+    InvalidObstacleError
+        Naming the first bad item (``obstacles[i]``) and the problem.
+    """
+    return _check_geometries(_as_geometries(obstacles, t, what), what, known)
+
+
+def _check_geometries(arr: np.ndarray, what: str, known: Any) -> np.ndarray:
+    """The vectorised checks of :func:`check_obstacles` on an object array of items."""
+    if len(arr) == 0:
+        return arr
+    ok = shapely.is_geometry(arr)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        raise InvalidObstacleError(f"{what}[{i}] is None: expected a shapely Polygon")
+    tid = shapely.get_type_id(arr)
+    bad = (tid != _POLYGONAL[0]) & (tid != _POLYGONAL[1])
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InvalidObstacleError(
+            f"{what}[{i}] is {_describe(arr[i])}: expected a Polygon or MultiPolygon")
+    if known is None:
+        idx = None
+        sub = arr
+    else:
+        idx = np.flatnonzero(~np.asarray(known, dtype=bool))
+        if len(idx) == 0:
+            return arr
+        sub = arr[idx]
+
+    def name(j: int) -> str:
+        return f"{what}[{j if idx is None else int(idx[j])}]"
+
+    empty = shapely.is_empty(sub)
+    if empty.any():
+        j = int(np.flatnonzero(empty)[0])
+        raise InvalidObstacleError(f"{name(j)} is an empty {sub[j].geom_type}")
+    xy = shapely.get_coordinates(sub)
+    if not np.isfinite(xy).all():
+        xy, where = shapely.get_coordinates(sub, return_index=True)
+        k = int(np.flatnonzero(~np.isfinite(xy).all(axis=1))[0])
+        raise InvalidObstacleError(
+            f"{name(int(where[k]))} has a non-finite vertex {xy[k].tolist()}")
+    valid = shapely.is_valid(sub)
+    if not valid.all():
+        j = int(np.flatnonzero(~valid)[0])
+        raise InvalidObstacleError(
+            f"{name(j)} is not a valid polygon ({shapely.is_valid_reason(sub[j])}; e.g. a "
+            "self-intersecting bow-tie)")
+    area = shapely.area(sub)
+    flat = ~(area > 0)
+    if flat.any():
+        j = int(np.flatnonzero(flat)[0])
+        raise InvalidObstacleError(f"{name(j)} has zero area (degenerate)")
+    return arr
+
+
+class ObstacleChecker:
+    """:func:`check_obstacles` with an identity cache across calls (one per controller).
+
+    Shapely 2 geometries are immutable, so a geometry object validated once stays valid; the
+    cache holds a reference to each geometry of the previous call (its ``id`` cannot be reused
+    while referenced) and only new objects are validated.
+    """
+
+    def __init__(self, what: str = "obstacles") -> None:
+        self.what = what
+        self._seen: dict[int, shapely.Geometry] = {}
+
+    def reset(self) -> None:
+        """Forget the cache."""
+        self._seen = {}
+
+    def __call__(self, obstacles: Any, t: float = 0.0) -> np.ndarray:
+        """Validated geometries at ``t`` (see :func:`check_obstacles`)."""
+        arr = _as_geometries(obstacles, t, self.what)
+        seen = self._seen
+        known = [g is not None and seen.get(id(g)) is g for g in arr]
+        out = _check_geometries(arr, self.what, known)
+        self._seen = {id(g): g for g in out}
+        return out
