@@ -266,6 +266,31 @@ def test_ellipse_distance_matches_dense_boundary(seed):
     assert ell.distance(q[0]) == pytest.approx(d[0], abs=1e-15)
 
 
+@pytest.mark.parametrize("axes", [(2.0, 0.5), (0.3, 3.0), (5.0, 0.1), (1.0, 0.999)])
+def test_ellipse_depth_inside_matches_dense_boundary(axes):
+    """Points *inside* (uniform in the ellipse, on its axes and at the centre): the reported
+    depth is the distance to a 200 000-point boundary polyline, for flat and round ellipses and
+    both axis orders (the kernel swaps them)."""
+    rng = np.random.default_rng(20)
+    axes = np.asarray(axes)
+    c, ang = np.array([0.4, -1.2]), 0.7
+    ell = Ellipse(c, axes, ang)
+    ring = shapely.LinearRing(ellipse_boundary(c, axes, ang, n=200_000))
+    u = rng.uniform(-1, 1, size=(2000, 2))
+    u = u[(u ** 2).sum(axis=1) < 0.999][:400]
+    u[:20, 1] = 0.0  # on the first axis (the medial-axis segment of a flat ellipse)
+    u[20:40, 0] = 0.0  # on the second axis
+    u[40] = 0.0  # centre
+    R = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
+    q = (u * axes) @ R.T + c
+    d = ell.signed_distances(q)
+    ref = shapely.distance(ring, shapely.points(q))
+    assert np.all(d < 0)
+    np.testing.assert_allclose(-d, ref, atol=1e-5 * axes.max())
+    seg = [ell.segment_distance(q[i], q[i + 1]) for i in range(0, 40, 2)]
+    assert np.all(np.asarray(seg) <= np.minimum(d[0:40:2], d[1:40:2]) + 1e-12)
+
+
 def test_segment_distance_is_minimum_along_segment():
     rng = np.random.default_rng(7)
     for i in range(30):

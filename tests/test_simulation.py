@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import shapely
 
-from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Circle, ConstantVelocity, Ellipse, Interval, Polygon, Sinusoidal
 from tunnelqp.robots import Omnidirectional, Unicycle
 from tunnelqp.scenarios import Scenario, load_scenario
@@ -271,7 +271,7 @@ def test_other_robot_model_and_bad_arguments():
         simulate(scn, Omni(), duration=-1)
     with pytest.raises(ValueError, match="goal_tol"):
         simulate(scn, Omni(), goal_tol=0)
-    with pytest.raises(TypeError, match="step"):
+    with pytest.raises(InvalidParameterError, match="step"):
         simulate(scn, object())
 
 

@@ -180,6 +180,8 @@ def _print_summary(scenario: Any, result: Any) -> None:
         head = f"aborted at t = {result.times[-1]:.2f} s: {result.message}"
     else:
         head = f"did not reach the goal within {result.times[-1]:.2f} s"
+        if result.message:
+            head += f": {result.message}"
     print(f"{scenario.name}: {head} ({steps} steps, wall time {result.wall_time:.2f} s)")
     print(f"  collisions     {len(result.collisions)}")
     for c in result.collisions[:5]:

@@ -376,11 +376,30 @@ def motion_from_dict(d: Mapping[str, Any] | None, owner: str = "obstacle") -> Mo
 # ----------------------------------------------------------------------------------------
 # exact distance kernels (numba)
 # ----------------------------------------------------------------------------------------
+#: Below this fraction of its semi-axis a coordinate is taken as 0 by the ellipse kernel (the
+#: distance is 1-Lipschitz: the error is at most that coordinate, <= 1e-14 of the axis).
+_AXIS_SNAP = 1e-14
+
+
 @numba.njit(cache=True)
 def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
-    """Signed distance from (y0, y1), in the ellipse frame, to x^2/e0^2 + y^2/e1^2 = 1.
+    r"""Signed distance from (y0, y1), in the ellipse frame, to x^2/e0^2 + y^2/e1^2 = 1.
 
-    Eberly's robust bisection on the Lagrange parameter (first quadrant by symmetry).
+    Eberly's robust bisection on the Lagrange parameter, first quadrant by symmetry, with
+    :math:`e_0 \ge e_1`.  The closest boundary point is :math:`x_0 = r_0 y_0/(s + r_0)`,
+    :math:`x_1 = y_1/(s + 1)`, :math:`r_0 = (e_0/e_1)^2`, where :math:`s > -1` is the root of
+
+    .. math:: G(s) = \Big(\frac{r_0 z_0}{s + r_0}\Big)^2 + \Big(\frac{z_1}{s+1}\Big)^2 - 1,
+              \qquad z_i = y_i / e_i .
+
+    We bisect on :math:`\sigma = s + 1 \in [z_1, \max(1, \lVert(r_0 z_0, z_1)\rVert)]`
+    instead of :math:`s`: for a point inside a flat ellipse near its major axis the root is
+    :math:`\sigma \approx y_1/x_1 \to 0`, and :math:`s + 1` formed from :math:`s \approx -1`
+    loses every digit (a depth error of the order of the semi-axes, or a division by zero);
+    :math:`\sigma`
+    keeps full relative precision.  :math:`s + r_0 = \sigma + (r_0 - 1)` with
+    :math:`r_0 - 1 = (e_0 - e_1)(e_0 + e_1)/e_1^2` formed without cancellation.
+    A coordinate below ``_AXIS_SNAP`` of its axis is taken as 0 (the axis branches).
     """
     y0 = abs(y0)
     y1 = abs(y1)
@@ -388,6 +407,10 @@ def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
         e0, e1 = e1, e0
         y0, y1 = y1, y0
     inside = (y0 / e0) ** 2 + (y1 / e1) ** 2 < 1.0
+    if y0 <= _AXIS_SNAP * e0:
+        y0 = 0.0
+    if y1 <= _AXIS_SNAP * e1:
+        y1 = 0.0
     if y1 > 0.0:
         if y0 > 0.0:
             z0 = y0 / e0
@@ -396,31 +419,32 @@ def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
             if g == 0.0:
                 return 0.0
             r0 = (e0 / e1) ** 2
+            r0m1 = (e0 - e1) * (e0 + e1) / (e1 * e1)
             n0 = r0 * z0
-            s0 = z1 - 1.0
-            s1 = 0.0 if g < 0.0 else math.sqrt(n0 * n0 + z1 * z1) - 1.0
-            s = 0.0
-            for _ in range(200):
-                s = 0.5 * (s0 + s1)
-                if s == s0 or s == s1:
+            lo = z1
+            hi = 1.0 if g < 0.0 else math.sqrt(n0 * n0 + z1 * z1)
+            sig = lo
+            for _ in range(2200):
+                sig = 0.5 * (lo + hi)
+                if sig == lo or sig == hi:
                     break
-                ratio0 = n0 / (s + r0)
-                ratio1 = z1 / (s + 1.0)
+                ratio0 = n0 / (sig + r0m1)
+                ratio1 = z1 / sig
                 gg = ratio0 * ratio0 + ratio1 * ratio1 - 1.0
                 if gg > 0.0:
-                    s0 = s
+                    lo = sig
                 elif gg < 0.0:
-                    s1 = s
+                    hi = sig
                 else:
                     break
-            x0 = r0 * y0 / (s + r0)
-            x1 = y1 / (s + 1.0)
+            x0 = r0 * y0 / (sig + r0m1)
+            x1 = y1 / sig
             d = math.sqrt((x0 - y0) ** 2 + (x1 - y1) ** 2)
         else:
             d = abs(y1 - e1)
     else:
         numer0 = e0 * y0
-        denom0 = e0 * e0 - e1 * e1
+        denom0 = (e0 - e1) * (e0 + e1)
         if numer0 < denom0:
             xde0 = numer0 / denom0
             x0 = e0 * xde0

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
 
@@ -138,6 +138,8 @@ class Result:
         ``"aborted"`` (the controller reported the robot in collision, or returned a
         non-finite input; see ``message``).
     message : str
+        Why the run was aborted; for a timeout, why the goal was unreachable (it lies inside
+        an obstacle dilated by the robot radius at the end of the run); else empty.
     dt, radius, goal_tol : float
     goal : ndarray, shape (2,)
     times : ndarray, shape (K + 1,)
@@ -329,6 +331,29 @@ class Result:
         return cls.from_dict(json.loads(Path(path).read_text()))
 
 
+def _goal_blocked_message(obstacles: Sequence[Any], tau: np.ndarray, goal: np.ndarray,
+                          radius: float) -> str:
+    """Why a run could not reach: the goal closer than the robot radius to an obstacle."""
+    blocked = [o.name for j, o in enumerate(obstacles) if o.distance(goal, tau[j]) < radius]
+    if not blocked:
+        return ""
+    return (f"the goal lies inside obstacle {', '.join(map(repr, blocked))} (dilated by the "
+            f"robot radius {radius:g} m): unreachable")
+
+
+def _check_controller_dt(controller: Any, scenario: Scenario) -> None:
+    """The controller must plan with the period the simulator applies its inputs for."""
+    params = getattr(controller, "params", None)
+    dt = getattr(params, "dt", getattr(controller, "dt", None))
+    if dt is None:
+        return  # a controller without a declared period (a plain callable object)
+    if not math.isclose(float(dt), float(scenario.dt), rel_tol=1e-9, abs_tol=0.0):
+        raise InvalidParameterError(
+            f"controller dt={float(dt)!r} s differs from scenario {scenario.name!r} "
+            f"dt={float(scenario.dt)!r} s: build the controller with "
+            "scenario.controller_params() (or change the scenario's dt)")
+
+
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
              goal_tol: float = 0.05, record_obstacles: bool = False, keep_infos: bool = False,
              progress: bool = False) -> Result:
@@ -357,14 +382,19 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     Result
     """
     if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a tunnelqp Scenario, got {type(scenario).__name__}")
+        raise InvalidScenarioError(
+            f"scenario must be a tunnelqp Scenario, got {type(scenario).__name__}")
     if not callable(getattr(controller, "step", None)):
-        raise TypeError("controller must have a step(x, obstacles, goal, t) method")
-    T = scenario.duration if duration is None else float(duration)
-    if not math.isfinite(T) or T <= 0:
-        raise ValueError(f"duration must be a finite number > 0, got {duration!r}")
-    if not (math.isfinite(goal_tol) and goal_tol > 0):
-        raise ValueError(f"goal_tol must be a finite number > 0, got {goal_tol!r}")
+        raise InvalidParameterError(
+            f"controller must have a step(x, obstacles, goal, t) method, got "
+            f"{type(controller).__name__}")
+    T = scenario.duration if duration is None else duration
+    if isinstance(T, bool) or not isinstance(T, (int, float)) or not math.isfinite(T) or T <= 0:
+        raise InvalidParameterError(f"duration must be a finite number > 0, got {duration!r}")
+    T = float(T)
+    if not (isinstance(goal_tol, (int, float)) and math.isfinite(goal_tol) and goal_tol > 0):
+        raise InvalidParameterError(f"goal_tol must be a finite number > 0, got {goal_tol!r}")
+    _check_controller_dt(controller, scenario)
 
     robot = scenario.robot
     a = float(robot.radius)
@@ -487,6 +517,8 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
+    if status == "timeout":
+        message = _goal_blocked_message(obs, tau, goal, a) or message
 
     return Result(
         scenario=scenario.name, status=status, message=message, dt=dt, radius=a,
