@@ -17,6 +17,7 @@ Plotting lives in :mod:`tunnelqp.plotting` (imported on demand: it needs matplot
 
 from __future__ import annotations
 
+import tunnelqp.compilecache  # noqa: F401  (first: the one-line notice when kernels compile)
 from tunnelqp.controller import ControllerParams, StepInfo, TunnelController
 from tunnelqp.dscontroller import DSController
 from tunnelqp.errors import (
@@ -24,6 +25,7 @@ from tunnelqp.errors import (
     InvalidParameterError,
     InvalidRobotError,
     InvalidScenarioError,
+    InvalidTimeError,
     RobotInCollisionError,
     TunnelQPError,
 )
@@ -67,6 +69,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidRobotError",
     "InvalidScenarioError",
+    "InvalidTimeError",
     "MPCSolution",
     "Obstacle",
     "Omnidirectional",
