@@ -358,3 +358,64 @@ def test_every_contract_error_is_a_tunnelqp_error():
     for cls in (InvalidObstacleError, InvalidParameterError, InvalidRobotError,
                 InvalidScenarioError, InvalidTimeError):
         assert issubclass(cls, TunnelQPError) and issubclass(cls, ValueError)
+
+
+# --------------------------------------------------------------------------- controllers' step()
+def _ds():
+    from tunnelqp.dscontroller import DSController
+
+    robot = Omnidirectional(0.2)
+    return DSController(robot), np.array([0.0, 0.0]), np.array([4.0, 0.3])
+
+
+CONTROLLERS = {"ds": _ds}
+
+
+@pytest.fixture(params=sorted(CONTROLLERS))
+def controller(request):
+    return CONTROLLERS[request.param]()
+
+
+@pytest.mark.parametrize("item, words", BAD_ITEMS)
+def test_step_rejects_a_bad_obstacle(controller, item, words):
+    ctrl, x, goal = controller
+    with pytest.raises(InvalidObstacleError) as exc:
+        ctrl.step(x, [*OK3, item], goal, 0.0)
+    assert "obstacles[3]" in str(exc.value) and words in str(exc.value)
+
+
+@pytest.mark.parametrize("obstacles, words", [(SQUARE, "single Polygon"), (None, "None")])
+def test_step_rejects_a_non_list(controller, obstacles, words):
+    ctrl, x, goal = controller
+    with pytest.raises(InvalidObstacleError) as exc:
+        ctrl.step(x, obstacles, goal, 0.0)
+    assert str(exc.value).startswith("obstacles") and words in str(exc.value)
+
+
+@pytest.mark.parametrize("goal", [(np.nan, 0.0), (1.0, 2.0, 3.0), (1.0,), "up"])
+def test_step_rejects_a_bad_goal(controller, goal):
+    ctrl, x, _ = controller
+    with pytest.raises(InvalidParameterError, match="goal"):
+        ctrl.step(x, [SQUARE], goal, 0.0)
+
+
+def test_step_rejects_a_bad_state(controller):
+    ctrl, x, goal = controller
+    with pytest.raises(InvalidRobotError, match=r"state must have shape"):
+        ctrl.step(np.r_[x, 0.0, 0.0], [SQUARE], goal, 0.0)
+    bad = x.copy()
+    bad[1] = np.nan
+    with pytest.raises(InvalidRobotError, match=r"state .* not finite"):
+        ctrl.step(bad, [SQUARE], goal, 0.0)
+
+
+def test_step_rejects_time_going_backwards(controller):
+    ctrl, x, goal = controller
+    ctrl.step(x, [SQUARE], goal, 0.4)
+    ctrl.step(x, [SQUARE], goal, 0.4)  # the same instant again is allowed
+    with pytest.raises(InvalidTimeError, match=r"t=0.2 is earlier"):
+        ctrl.step(x, [SQUARE], goal, 0.2)
+    ctrl.reset()
+    ctrl.step(x, [SQUARE], goal, 0.2)
+    with pytest.raises(InvalidTimeError, match="finite"):
+        ctrl.step(x, [SQUARE], goal, float("nan"))

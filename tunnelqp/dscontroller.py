@@ -26,6 +26,7 @@ from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCol
 from tunnelqp.field import distance_gamma, pack_world, segments_clear
 from tunnelqp.field import field as guiding_field
 from tunnelqp.params import ControllerParams
+from tunnelqp.validation import ObstacleChecker, check_point, check_time
 
 __all__ = ["DSController", "DSStepInfo"]
 
@@ -103,21 +104,29 @@ class DSController:
     def reset(self) -> None:
         """Forget the previous star world and reseed the workspace jitter generator."""
         self._world = None
+        self._t_prev: float | None = None
+        self._check_obstacles = ObstacleChecker()
         self._rng = np.random.default_rng(0)
 
     def step(self, x: Any, obstacles: Any, goal: Any, t: float = 0.0
              ) -> tuple[np.ndarray, DSStepInfo]:
-        """Velocity for state ``x`` (position) among ``obstacles`` (dilated by the radius)."""
+        """Velocity for state ``x`` (position) among ``obstacles`` (dilated by the radius).
+
+        Raises
+        ------
+        InvalidRobotError, InvalidParameterError, InvalidObstacleError, InvalidTimeError
+            A malformed state, goal or obstacle list (naming the item), or ``t`` earlier than
+            the previous step's without :meth:`reset`.
+        """
         from tunnelqp.workspace import modify_workspace, obstacle_polygons
 
         tic = time.perf_counter()
         robot, prm = self.robot, self.params
-        x = np.asarray(x, dtype=float)
-        if x.shape != (robot.nx,) or not np.all(np.isfinite(x)):
-            raise InvalidRobotError(f"state x must be a finite (px, py), got {x.tolist()!r}")
-        goal = np.asarray(goal, dtype=float)
-        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
-            raise InvalidParameterError(f"goal must be a finite (x, y) pair, got {goal.tolist()!r}")
+        x = robot.check_state(x)
+        goal = check_point(goal, "goal", InvalidParameterError)
+        t = check_time(t, self._t_prev)
+        obstacles = self._check_obstacles(obstacles, t)
+        self._t_prev = t
         p = robot.h(x)
         dt = prm.dt
         timings: dict[str, float] = {}
