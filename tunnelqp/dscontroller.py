@@ -39,7 +39,7 @@ class DSStepInfo:
     ----------
     t : float
     u : ndarray, shape (2,)
-        Applied velocity.
+        Applied velocity (a read-only copy of the returned array).
     status : str
         ``"ok"`` (moving along the field), ``"to_r0"`` (moving back into the star world's free
         space), ``"at_goal"``, ``"blocked"`` (no clear step found: standing still) or
@@ -65,6 +65,19 @@ class DSStepInfo:
     shortened: int = 0
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        ms = {k: round(1e3 * v, 3) for k, v in self.timings.items()}
+        return (f"DSStepInfo(t={self.t:g}, status={self.status!r}, rho={self.rho:.4g}, "
+                f"u={np.round(self.u, 4).tolist()}, shortened={self.shortened}, "
+                f"statuses={self.statuses}, timings_ms={ms})")
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only copy: the info keeps what was applied even if the caller edits ``u``."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
 
 
 class DSController:
@@ -142,7 +155,8 @@ class DSController:
         except RobotInCollisionError as err:
             timings["workspace"] = time.perf_counter() - t0
             timings["total"] = time.perf_counter() - tic
-            return zero, DSStepInfo(float(t), zero, "in_collision", float("nan"), p, goal, None,
+            return zero, DSStepInfo(float(t), _frozen(zero), "in_collision", float("nan"), p,
+                                    goal, None,
                                     statuses={"workspace": str(err)}, timings=timings)
         timings["workspace"] = time.perf_counter() - t0
         self._world = world
@@ -200,7 +214,7 @@ class DSController:
         timings["field"] = time.perf_counter() - t0
         timings["total"] = time.perf_counter() - tic
         info = DSStepInfo(
-            t=float(t), u=u, status=status, rho=float(world.rho), r0=world.r0, rg=rg,
+            t=float(t), u=_frozen(u), status=status, rho=float(world.rho), r0=world.r0, rg=rg,
             world=world, shortened=halvings,
             statuses={"workspace": world.status, "ds": status}, timings=timings,
         )

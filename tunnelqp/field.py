@@ -85,6 +85,9 @@ class PackedWorld:
         """Number of obstacles."""
         return int(self.xr.shape[0])
 
+    def __repr__(self) -> str:
+        return f"PackedWorld(n={self.n}, vertices={len(self.vx)})"
+
 
 #: Tolerance on the total turn of a radial-graph ring about its reference point (one turn).
 TURN_TOL = 1e-9

@@ -198,6 +198,10 @@ class PathPolynomial:
     degree: int
     N: float
     _dcoef: np.ndarray = field(repr=False)
+
+    def __repr__(self) -> str:
+        return (f"PathPolynomial(degree={self.degree}, N={self.N:g}, "
+                f"r0={np.round(self.r0, 4).tolist()})")
     _ddcoef: np.ndarray = field(repr=False)
 
     @classmethod
@@ -389,6 +393,11 @@ class ReferencePath:
     def __call__(self, s: Any) -> np.ndarray:
         """The piecewise-linear path r(s) (not the polynomial): scalar -> (2,), (m,) -> (m, 2)."""
         return _polyline(self.s, self.samples, s)
+
+    def __repr__(self) -> str:
+        return (f"ReferencePath(status={self.status!r}, reused={self.reused}, N={self.N:g}, "
+                f"samples={len(self.samples)}, degree={self.degree}, "
+                f"epsilon={self.epsilon:.3g}, rho={self.rho:.3g}, e_max={self.e_max:.3g})")
 
 
 def _polyline(sv: np.ndarray, pts: np.ndarray, s: Any) -> np.ndarray:

@@ -202,6 +202,14 @@ class Result:
     obstacles_wkt: tuple[tuple[str, ...], ...] | None = None
     step_infos: tuple[Any, ...] | None = field(default=None, repr=False)
 
+    def __repr__(self) -> str:
+        ttg = "None" if self.time_to_goal is None else f"{self.time_to_goal:.2f}"
+        return (f"Result(scenario={self.scenario!r}, status={self.status!r}, "
+                f"steps={len(self.inputs)}, reached={self.reached}, time_to_goal={ttg}, "
+                f"collisions={len(self.collisions)}, fallbacks={self.fallbacks}, "
+                f"min_clearance={self.min_clearance:.4g}"
+                + (f", message={self.message!r}" if self.message else "") + ")")
+
     @property
     def collided(self) -> bool:
         return bool(self.collisions)
