@@ -191,6 +191,22 @@ def test_poor_fit_is_refit_or_shortened_never_returned():
     assert shortened >= 5
 
 
+def test_spent_budget_skips_the_refits_and_shortens_to_a_certified_path():
+    # the scenes of the test above (degree 6 cannot fit them), with the budget spent at once:
+    # no further degrees are tried, the shortening ends at once with the exact constant path
+    shortened = 0
+    for seed in range(6):
+        rng = np.random.default_rng(400 + seed)
+        w = random_star_world(rng, 8)
+        rp = reference_path(w, w.r0, w.rg, dp_max=0.5, N=60.0, degree=6, budget=1e-9)
+        _check_path(rp, w, w.r0, 60.0)
+        assert rp.status in ("truncated", "shortened", "converged")
+        if rp.status == "shortened":
+            assert np.all(rp.samples == w.r0) and rp.epsilon < 1e-12
+            shortened += 1
+    assert shortened >= 2
+
+
 def test_budget_truncates_and_pads():
     w = random_star_world(np.random.default_rng(5), 6)
     rp = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, ds=0.001, budget=1e-9)

@@ -713,8 +713,11 @@ def reference_path(
     N : float
         Horizon of :math:`s`.
     budget : float
-        Wall-time budget of the integration [s]; on overrun the path is padded (status
-        ``"truncated"``).  At least one chunk of 64 steps is always integrated.
+        Wall-time budget of the stage [s].  On overrun the integration stops and the path is
+        padded (status ``"truncated"``; at least one chunk of 64 steps is always integrated);
+        a fit that misses its error target tries no further degrees and goes to the
+        shortening, whose cuts also stop at the budget with the exact constant path
+        :math:`r(s) = r_0` (status ``"shortened"``).  A single fit is not interrupted.
     buffer_angle : float
         Largest angle between a reused segment and the current field (``pi`` disables the
         check, giving the paper's rule).
@@ -794,6 +797,8 @@ def reference_path(
         candidates = [(degree, 4 * FIT_SAMPLES_PER_UNIT)]
         candidates += [(d, 4 * FIT_SAMPLES_PER_UNIT) for d in range(degree - 2, 2, -2)]
         for d, per_unit in candidates:
+            if time.perf_counter() - tic > budget:
+                break  # budget spent: shorten (below), which ends at the exact constant path
             pl, e = _fit(sv_fit, pts_fit, r0, n_fit, d, per_unit, margin)
             if e < best[0]:
                 best = (e, pl, d)
