@@ -419,3 +419,21 @@ def test_step_rejects_time_going_backwards(controller):
     ctrl.step(x, [SQUARE], goal, 0.2)
     with pytest.raises(InvalidTimeError, match="finite"):
         ctrl.step(x, [SQUARE], goal, float("nan"))
+
+
+class SlowEveryOther(Still):
+    """Reports its MPC stage over budget at every other step."""
+
+    def step(self, x, obstacles, goal, t):
+        k = round(t / self.dt)
+        return np.zeros(2), {"status": "ok", "over_budget": ("mpc",) if k % 2 else ()}
+
+
+def test_result_counts_overruns(tmp_path, capsys):
+    sc = load_scenario("static")
+    res = simulate(sc, SlowEveryOther(dt=0.2), duration=2.0)
+    assert res.over_budget == 5 and res.over_budget_by_stage() == {"mpc": 5}
+    res.to_json(tmp_path / "r.json")
+    back = type(res).from_json(tmp_path / "r.json")
+    assert back.over_budget == 5 and back.over_budget_by_stage() == {"mpc": 5}
+    assert "over_budget=5" in repr(res) and len(repr(res)) < 300

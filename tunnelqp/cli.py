@@ -193,6 +193,9 @@ def _print_summary(scenario: Any, result: Any) -> None:
     degraded = _stage_degradations(result.infos)
     if degraded:
         print("  degraded       " + ", ".join(f"{k} {v}" for k, v in degraded.items()))
+    if result.over_budget:
+        per = ", ".join(f"{k} {v}" for k, v in result.over_budget_by_stage().items())
+        print(f"  over budget    {result.over_budget} of {steps} steps ({per})")
     print(f"  min clearance  {_fmt_clearance(result.min_clearance)}")
     if result.clipped:
         print(f"  clipped inputs {result.clipped} steps")

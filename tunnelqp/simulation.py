@@ -85,7 +85,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
     """Plain-dict summary of a controller's per-step info (any object or mapping).
 
     Keys: ``t``, ``status``, ``rho``, ``statuses``, ``timings``, ``reason``, ``s_N``, ``e_max``,
-    ``epsilon``, ``certified``, ``world_status``; missing attributes give None / empty.
+    ``epsilon``, ``certified``, ``world_status``, ``over_budget`` (names of the stages over
+    their time budget); missing attributes give None / empty.
     """
     mpc = _get(info, "mpc")
     path = _get(info, "path")
@@ -113,6 +114,7 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         "epsilon": _float_or_none(_get(path, "epsilon")),
         "certified": None if certified is None else bool(certified),
         "world_status": None if _get(world, "status") is None else str(_get(world, "status")),
+        "over_budget": [str(s) for s in (_get(info, "over_budget") or ())],
     }
 
 
@@ -166,6 +168,9 @@ class Result:
         Number of steps whose info status is not ``"ok"``.
     clipped : int
         Number of steps whose input had to be clipped to the robot's bounds.
+    over_budget : int
+        Number of steps with at least one stage over its time budget (the infos'
+        ``over_budget``; per stage: :meth:`over_budget_by_stage`).
     holds : int
         Number of (step, obstacle) pairs held still by Assumption 2.
     wall_time : float
@@ -197,6 +202,7 @@ class Result:
     collisions: tuple[dict[str, Any], ...]
     fallbacks: int
     clipped: int = 0
+    over_budget: int = 0
     holds: int = 0
     wall_time: float = 0.0
     obstacles_wkt: tuple[tuple[str, ...], ...] | None = None
@@ -207,8 +213,17 @@ class Result:
         return (f"Result(scenario={self.scenario!r}, status={self.status!r}, "
                 f"steps={len(self.inputs)}, reached={self.reached}, time_to_goal={ttg}, "
                 f"collisions={len(self.collisions)}, fallbacks={self.fallbacks}, "
+                f"over_budget={self.over_budget}, "
                 f"min_clearance={self.min_clearance:.4g}"
                 + (f", message={self.message!r}" if self.message else "") + ")")
+
+    def over_budget_by_stage(self) -> dict[str, int]:
+        """Per stage, the number of steps in which it overran its time budget."""
+        out: dict[str, int] = {}
+        for info in self.infos:
+            for stage in info.get("over_budget") or ():
+                out[stage] = out.get(stage, 0) + 1
+        return out
 
     @property
     def collided(self) -> bool:
@@ -286,6 +301,7 @@ class Result:
             "reached": self.reached, "time_to_goal": self.time_to_goal,
             "min_clearance": self.min_clearance, "collisions": list(self.collisions),
             "fallbacks": self.fallbacks, "clipped": self.clipped, "holds": self.holds,
+            "over_budget": self.over_budget,
             "wall_time": self.wall_time,
         }
         if self.obstacles_wkt is not None:
@@ -330,6 +346,7 @@ class Result:
             min_clearance=math.inf if mc is None else float(mc),
             collisions=tuple(d["collisions"]), fallbacks=int(d["fallbacks"]),
             clipped=int(d["clipped"]), holds=int(d["holds"]), wall_time=float(d["wall_time"]),
+            over_budget=int(d.get("over_budget", 0)),
             obstacles_wkt=wkt,
         )
 
@@ -537,6 +554,7 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         min_clearance=min_clear, collisions=tuple(collisions),
         fallbacks=sum(1 for i in infos if i["status"] is not None and i["status"] != "ok"),
         clipped=clipped, holds=holds, wall_time=wall,
+        over_budget=sum(1 for i in infos if i["over_budget"]),
         obstacles_wkt=tuple(wkt) if record_obstacles else None,
         step_infos=tuple(step_infos) if keep_infos else None,
     )
