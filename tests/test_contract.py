@@ -296,8 +296,11 @@ def test_cli_summary_says_why_not_reached(tmp_path, capsys):
                  "obstacles:\n  - polygon: [[2, -1], [3, -1], [3, 1], [2, 1]]\n"
                  "    name: wall\n")
     assert main(["run", str(f), "--quiet", "--duration", "0.6"]) == 0
-    head = capsys.readouterr().out.splitlines()[0]
+    out, err = capsys.readouterr()
+    head = out.splitlines()[0]
     assert "did not reach" in head and "inside obstacle 'wall'" in head
+    # the controller's warning, as one line
+    assert err.count("\n") == 1 and err.startswith("tunnelqp: warning: the goal (2.5, 0)")
 
 
 def test_register_command_in_one_line(capsys):
@@ -368,7 +371,14 @@ def _ds():
     return DSController(robot), np.array([0.0, 0.0]), np.array([4.0, 0.3])
 
 
-CONTROLLERS = {"ds": _ds}
+def _tunnel():
+    from tunnelqp.controller import TunnelController
+
+    robot = Unicycle(0.25)
+    return TunnelController(robot), robot.initial_state((0.0, 0.0), 0.0), np.array([4.0, 0.3])
+
+
+CONTROLLERS = {"ds": _ds, "tunnel": _tunnel}
 
 
 @pytest.fixture(params=sorted(CONTROLLERS))
@@ -437,3 +447,58 @@ def test_result_counts_overruns(tmp_path, capsys):
     back = type(res).from_json(tmp_path / "r.json")
     assert back.over_budget == 5 and back.over_budget_by_stage() == {"mpc": 5}
     assert "over_budget=5" in repr(res) and len(repr(res)) < 300
+
+
+def test_step_info_keeps_a_read_only_copy_and_a_short_repr():
+    ctrl, x, goal = _tunnel()
+    u, info = ctrl.step(x, [SQUARE], goal, 0.0)
+    assert not info.u.flags.writeable and info.u is not u
+    kept = info.u.copy()
+    u[:] = 99.0  # the caller edits the returned array in place
+    np.testing.assert_array_equal(info.u, kept)
+    with pytest.raises(ValueError):
+        info.u[0] = 1.0
+    text = repr(info)
+    assert len(text) < 400 and "status=" in text and "timings_ms=" in text
+    assert len(repr(info.path)) < 200 and len(repr(info.path.poly)) < 200
+
+
+def test_goal_inside_an_obstacle_is_reported_and_warned_once():
+    from tunnelqp.controller import GoalStatus
+
+    ctrl, x, _ = _tunnel()
+    wall = shapely.box(2.0, -1.0, 3.0, 1.0)
+    with pytest.warns(RuntimeWarning, match=r"goal \(2.5, 0\) lies inside obstacles\[0\]"):
+        u, info = ctrl.step(x, [wall], (2.5, 0.0), 0.0)
+    assert info.goal_status is GoalStatus.INSIDE_OBSTACLE and "inside_obstacle" in repr(info)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # the same goal again: no second warning
+        x = ctrl.robot.f(x, u, 0.2)
+        _, info = ctrl.step(x, [wall], (2.5, 0.0), 0.2)
+    assert info.goal_status is GoalStatus.INSIDE_OBSTACLE
+    _, info = ctrl.step(x, [wall], (4.0, 0.0), 0.4)
+    assert info.goal_status is GoalStatus.FREE
+
+
+def test_parameters_that_cannot_meet_the_budget_are_warned_about():
+    from tunnelqp.controller import ControllerParams, TunnelController
+
+    with pytest.warns(RuntimeWarning, match=r"mpc stage took [0-9.]+ ms .* mpc_budget=1e-06 ms"):
+        TunnelController(Unicycle(0.25), ControllerParams(mpc_budget=1e-9))
+
+
+def test_overruns_are_reported_per_stage():
+    from tunnelqp.controller import TunnelController
+
+    sc = load_scenario("static")
+    params = sc.controller_params().replace(path_budget=1e-9)
+    with pytest.warns(RuntimeWarning, match="path stage"):
+        ctrl = TunnelController(sc.robot, params)
+    obstacles = [o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles]
+    _, info = ctrl.step(sc.x0, obstacles, sc.goal, 0.0)
+    assert "path" in info.over_budget and "over_budget=" in repr(info)
+    res = simulate(sc, ctrl, duration=0.6)
+    assert res.over_budget == len(res.inputs) == 3
+    assert res.over_budget_by_stage()["path"] == 3

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import dataclasses
+import warnings
 
 import numpy as np
 import pytest
 
-from tunnelqp.controller import ControllerParams, TunnelController
+from tunnelqp.controller import ControllerParams, GoalStatus, TunnelController
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
 from tunnelqp.scenarios import list_scenarios, load_scenario
 from tunnelqp.simulation import Result, simulate
@@ -168,7 +169,13 @@ def test_multipolygon_obstacles_are_handled():
     two = shapely.MultiPolygon([shapely.box(4, 0, 5, 1), shapely.box(6, 0, 7, 1)])
     x = sc.robot.initial_state((2.0, 0.5), 0.0)
     for goal in [(9.0, 0.5), (4.5, 0.5)]:  # goal free, goal inside one part
-        u, info = ctrl.step(x, [two], goal, 0.0)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            u, info = ctrl.step(x, [two], goal, 0.0)
+        inside = goal == (4.5, 0.5)
+        assert (info.goal_status is GoalStatus.INSIDE_OBSTACLE) == inside
+        assert len(caught) == inside and (not inside or "inside obstacles[0]" in
+                                          str(caught[0].message))
         p1 = sc.robot.f(x, u, sc.dt)[:2]
         if info.status == "ok":
             assert not shapely.intersects(shapely.LineString([x[:2], p1]), two)

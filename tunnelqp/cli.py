@@ -17,6 +17,7 @@ import argparse
 import math
 import os
 import sys
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -287,6 +288,14 @@ def _one_line(exc: BaseException) -> str:
     return first or type(exc).__name__
 
 
+def _show_warning(message: Warning | str, category: type[Warning], filename: str, lineno: int,
+                  file: Any = None, line: str | None = None) -> None:
+    """Warnings as one line each, ``tunnelqp: warning: ...`` (no source line)."""
+    text = _one_line(message) if isinstance(message, BaseException) else str(message)
+    text = text.removeprefix(f"{PROG}: ")
+    print(f"{PROG}: warning: {text}", file=sys.stderr)
+
+
 def _dispatch(argv: list[str]) -> int:
     parser = _build_parser()
     try:
@@ -297,7 +306,9 @@ def _dispatch(argv: list[str]) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args._run(args))
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return int(args._run(args))
     except (BrokenPipeError, KeyboardInterrupt):
         raise
     except (TunnelQPError, UsageError) as exc:

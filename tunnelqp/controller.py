@@ -8,6 +8,7 @@ input with a :class:`StepInfo`; its parameters are :class:`tunnelqp.params.Contr
 from __future__ import annotations
 
 import copy
+import enum
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -17,13 +18,23 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
-from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path
+from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.workspace import modify_workspace
 
-__all__ = ["ControllerParams", "StepInfo", "TunnelController"]
+__all__ = ["ControllerParams", "GoalStatus", "StepInfo", "TunnelController"]
+
+
+class GoalStatus(enum.Enum):
+    """Where the goal lies relative to the obstacles of a step."""
+
+    FREE = "free"
+    #: closer than the clearance rho to an obstacle: r_g is the nearest point rho away
+    NEAR_OBSTACLE = "near_obstacle"
+    #: inside an obstacle (dilated by the robot radius): unreachable
+    INSIDE_OBSTACLE = "inside_obstacle"
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +66,12 @@ class StepInfo:
     e_max : float
         Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
         did not run).
+    goal_status : GoalStatus
+        Whether the goal is free, within the clearance of an obstacle (the reference
+        :math:`r^g` is the nearest point kept :math:`\rho` away) or inside an obstacle
+        (unreachable).
+    over_budget : tuple of str
+        The stages whose wall time exceeded their budget at this step.
     """
 
     t: float
@@ -69,10 +86,26 @@ class StepInfo:
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     e_max: float = float("nan")
+    goal_status: GoalStatus = GoalStatus.FREE
+    over_budget: tuple[str, ...] = ()
+
+    def __post_init__(self) -> None:
+        u = np.array(self.u, dtype=float)  # the info keeps what was applied
+        u.setflags(write=False)
+        object.__setattr__(self, "u", u)
 
     @property
     def fallback(self) -> bool:
         return self.status != "ok"
+
+    def __repr__(self) -> str:
+        ms = {k: round(1e3 * v, 3) for k, v in self.timings.items()}
+        extra = "" if self.goal_status is GoalStatus.FREE else f", goal={self.goal_status.value}"
+        if self.over_budget:
+            extra += f", over_budget={self.over_budget}"
+        return (f"StepInfo(t={self.t:g}, status={self.status!r}, rho={self.rho:.4g}, "
+                f"e_max={self.e_max:.4g}, u={np.round(self.u, 4).tolist()}, "
+                f"statuses={self.statuses}, timings_ms={ms}{extra})")
 
 
 class TunnelController:
@@ -170,15 +203,44 @@ class TunnelController:
         x = self.robot.initial_state(np.array([0.0, 0.0]), 0.0)
         square = shapely.box(1.0, -0.5, 2.0, 0.5)
         goal = np.array([3.0, 0.2])
+        infos = []
         for k in range(3):
-            u, _ = self.step(x, [square], goal, k * self.params.dt)
+            u, info = self.step(x, [square], goal, k * self.params.dt)
+            infos.append(info)
             x = self.robot.f(x, u, self.params.dt)
+        self._warn_if_over_budget(infos[1:])
+
+    def _warn_if_over_budget(self, infos: list[StepInfo]) -> None:
+        """Warn when a stage overran its budget by half at every measured warm-up step.
+
+        The warm-up scene (one square) is the cheapest there is, so such parameters (a long
+        horizon, a high path degree) cannot meet the budget in any real scene either: every
+        step would be reported over budget and degrade.  The first step (compilation, solver
+        set-up) is not measured.
+        """
+        p = self.params
+        budgets = {"workspace": p.workspace_budget, "path": p.path_budget, "mpc": p.mpc_budget}
+        for stage, budget in budgets.items():
+            times = [i.timings.get(stage) for i in infos]
+            if not times or any(t is None for t in times):
+                continue
+            best = min(times)
+            if best > 1.5 * budget:
+                warnings.warn(
+                    f"tunnelqp: the {stage} stage took {1e3 * best:.1f} ms in the warm-up (best "
+                    f"of {len(times)} steps on a one-obstacle scene) against its "
+                    f"{stage}_budget={1e3 * budget:g} ms (N={p.N}, degree={p.degree}, "
+                    f"max_iterations={p.max_iterations}): expect it over budget at every step",
+                    RuntimeWarning, stacklevel=3)
 
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
         self._world = None
         self._path = None
         self._u_prev = None
+        self._t_prev: float | None = None
+        self._check_obstacles = ObstacleChecker()
+        self._goal_warned: tuple[float, float] | None = None
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self.mpc.reset()
 
@@ -203,11 +265,23 @@ class TunnelController:
             The input to apply; always certified safe (see :class:`tunnelqp.mpc.MPCSolution`).
         info : StepInfo
             What every stage computed, with statuses and wall times.
+
+        Raises
+        ------
+        InvalidRobotError, InvalidParameterError, InvalidObstacleError, InvalidTimeError
+            Malformed state, goal or obstacles (the message names the item, e.g.
+            ``obstacles[3]``), or ``t`` earlier than the previous step's without
+            :meth:`reset`.  These are never turned into a fallback; run-time failures of a
+            stage are (a certified stand-still input, reported in ``statuses``).
         """
         tic = time.perf_counter()
         robot, p = self.robot, self.params
+        # the input contract, outside the stages' safety net below: malformed input raises
         x = robot.check_state(x)
-        goal = as_point(goal, "goal", InvalidParameterError)
+        goal = check_point(goal, "goal", InvalidParameterError)
+        t = check_time(t, self._t_prev)
+        obstacles = self._check_obstacles(obstacles, t)
+        self._t_prev = t
         pos = robot.h(x)
         timings: dict[str, float] = {}
         world = path = None
@@ -279,8 +353,9 @@ class TunnelController:
                               {stage: f"error: {type(err).__name__}: {err}"},
                               world=world, path=path)
 
-        u = np.asarray(sol.u, dtype=float)
+        u = np.array(sol.u, dtype=float)
         self._world, self._path, self._u_prev = world, path, u
+        goal_status = self._goal_status(world, obstacles, goal)
         timings["total"] = time.perf_counter() - tic
         info = StepInfo(
             t=float(t),
@@ -299,8 +374,34 @@ class TunnelController:
             },
             timings=timings,
             e_max=float(e_max),
+            goal_status=goal_status,
+            over_budget=self._over_budget(timings),
         )
         return u, info
+
+    def _over_budget(self, timings: dict[str, float]) -> tuple[str, ...]:
+        """The stages whose measured wall time exceeded their budget."""
+        p = self.params
+        budgets = (("workspace", p.workspace_budget), ("path", p.path_budget),
+                   ("mpc", p.mpc_budget))
+        return tuple(s for s, b in budgets if timings.get(s, 0.0) > b)
+
+    def _goal_status(self, world: Any, obstacles: np.ndarray, goal: np.ndarray) -> GoalStatus:
+        """Free, near or inside an obstacle; warns once per goal when it is inside one."""
+        if not getattr(world, "goal_projected", False):
+            return GoalStatus.FREE
+        hit = np.flatnonzero(shapely.intersects_xy(obstacles, goal[0], goal[1])) \
+            if len(obstacles) else np.zeros(0, dtype=int)
+        if len(hit) == 0:
+            return GoalStatus.NEAR_OBSTACLE
+        key = (float(goal[0]), float(goal[1]))
+        if self._goal_warned != key:
+            self._goal_warned = key
+            warnings.warn(
+                f"tunnelqp: the goal ({key[0]:.6g}, {key[1]:.6g}) lies inside obstacles"
+                f"[{int(hit[0])}] (dilated by the robot radius): it cannot be reached; the "
+                "controller steers to the nearest free point", RuntimeWarning, stacklevel=3)
+        return GoalStatus.INSIDE_OBSTACLE
 
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
               timings: dict[str, float], statuses: dict[str, str], *, world: Any = None,
@@ -313,7 +414,7 @@ class TunnelController:
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
             world=world, path=path, mpc=None, status="fallback", statuses=statuses,
-            timings=timings,
+            timings=timings, over_budget=self._over_budget(timings),
         )
         return u, info
 

@@ -81,12 +81,18 @@ def _float_or_none(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def _enum_value(v: Any) -> str | None:
+    if v is None:
+        return None
+    return str(getattr(v, "value", v))
+
+
 def summarise_info(info: Any, t: float) -> dict[str, Any]:
     """Plain-dict summary of a controller's per-step info (any object or mapping).
 
     Keys: ``t``, ``status``, ``rho``, ``statuses``, ``timings``, ``reason``, ``s_N``, ``e_max``,
     ``epsilon``, ``certified``, ``world_status``, ``over_budget`` (names of the stages over
-    their time budget); missing attributes give None / empty.
+    their time budget), ``goal_status``; missing attributes give None / empty.
     """
     mpc = _get(info, "mpc")
     path = _get(info, "path")
@@ -115,6 +121,7 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         "certified": None if certified is None else bool(certified),
         "world_status": None if _get(world, "status") is None else str(_get(world, "status")),
         "over_budget": [str(s) for s in (_get(info, "over_budget") or ())],
+        "goal_status": _enum_value(_get(info, "goal_status")),
     }
 
 
