@@ -18,8 +18,9 @@ Plotting lives in :mod:`tunnelqp.plotting` (imported on demand: it needs matplot
 from __future__ import annotations
 
 import tunnelqp.compilecache  # noqa: F401  (first: the one-line notice when kernels compile)
+from tunnelqp import field  # the module; calling it calls field.field (backward compatible)
+from tunnelqp.baselines import DSController
 from tunnelqp.controller import ControllerParams, StepInfo, TunnelController
-from tunnelqp.dscontroller import DSController
 from tunnelqp.errors import (
     InvalidObstacleError,
     InvalidParameterError,
@@ -27,9 +28,10 @@ from tunnelqp.errors import (
     InvalidScenarioError,
     InvalidTimeError,
     RobotInCollisionError,
+    StageFailureWarning,
     TunnelQPError,
 )
-from tunnelqp.field import field, pack_world
+from tunnelqp.field import pack_world
 from tunnelqp.mpc import MPCSolution, TunnelMPC
 from tunnelqp.obstacles import (
     Circle,
@@ -81,6 +83,7 @@ __all__ = [
     "RobotInCollisionError",
     "Scenario",
     "Sinusoidal",
+    "StageFailureWarning",
     "StarObstacle",
     "StarWorld",
     "Static",

@@ -17,17 +17,18 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, RobotInCollisionError, StageFailureWarning
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
-from tunnelqp.path import reference_path
+from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
-from tunnelqp.workspace import modify_workspace
+from tunnelqp.world import WorldCache, modify_workspace
 
-__all__ = ["ControllerParams", "GoalStatus", "StepInfo", "TunnelController"]
+__all__ = ["ControllerParams", "GoalStatus", "StageStatus", "StepInfo", "StepStatus",
+           "TunnelController"]
 
 
-class GoalStatus(enum.Enum):
+class GoalStatus(enum.StrEnum):
     """Where the goal lies relative to the obstacles of a step."""
 
     FREE = "free"
@@ -35,6 +36,49 @@ class GoalStatus(enum.Enum):
     NEAR_OBSTACLE = "near_obstacle"
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
+
+
+class StepStatus(enum.StrEnum):
+    """Whether the applied input is the MPC's (``"ok"``) or a certified safe substitute."""
+
+    OK = "ok"
+    FALLBACK = "fallback"
+
+
+#: Stage statuses that are degradations (the input may still be the MPC's): a fallback star
+#: world, a truncated or shortened path, an MPC fallback, a stage error, a robot in collision.
+DEGRADED_STATUSES = frozenset({"fallback", "truncated", "shortened", "error",
+                               "robot_in_collision"})
+
+
+@dataclass(frozen=True)
+class StageStatus:
+    """Structured status of one stage of a step.
+
+    Attributes
+    ----------
+    status : str
+        The stage result's status (``StarWorld.status``, ``ReferencePath.status``,
+        ``MPCSolution.status``; the str enums of those results) or ``"error"`` (the stage
+        raised), ``"robot_in_collision"``, ``"fallback"``.
+    reason : str
+        Why (a fallback reason, an exception's type and message), empty when none.
+    note : str
+        A remark that is not a degradation (``"buffered"``: the previous path was reused).
+    """
+
+    status: str
+    reason: str = ""
+    note: str = ""
+
+    @property
+    def degraded(self) -> bool:
+        """True when this stage degraded (see :data:`DEGRADED_STATUSES`)."""
+        return str(self.status) in DEGRADED_STATUSES
+
+    def __str__(self) -> str:
+        text = str(self.status) + (f" ({self.note})" if self.note else "")
+        return f"{text}: {self.reason}" if self.reason else text
 
 
 @dataclass(frozen=True, eq=False)
@@ -54,18 +98,20 @@ class StepInfo:
     world : StarWorld
     path : ReferencePath
     mpc : MPCSolution
-    status : str
+    status : StepStatus
         ``"ok"`` or ``"fallback"``: whether the *applied input* is the MPC's or a certified
         safe substitute (stand still / turn in place).  Degradations of a stage that still
         give a usable input (a fallback star world, a truncated path) leave it ``"ok"`` and
-        show in ``statuses``.
+        show in ``stages``.
     statuses : dict of str to str
-        Stage statuses (``workspace``, ``path``, ``mpc``).
+        Stage statuses as text (``workspace``, ``path``, ``mpc``): ``str`` of ``stages``.
     timings : dict of str to float
         Wall time in seconds per stage (``workspace``, ``path``, ``mpc``, ``total``).
     e_max : float
         Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
         did not run).
+    stages : dict of str to StageStatus
+        The structured stage statuses (status, reason, note; ``degraded``).
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
         :math:`r^g` is the nearest point kept :math:`\rho` away) or inside an obstacle
@@ -86,6 +132,7 @@ class StepInfo:
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     e_max: float = float("nan")
+    stages: dict[str, StageStatus] = field(default_factory=dict)
     goal_status: GoalStatus = GoalStatus.FREE
     over_budget: tuple[str, ...] = ()
 
@@ -103,7 +150,7 @@ class StepInfo:
         extra = "" if self.goal_status is GoalStatus.FREE else f", goal={self.goal_status.value}"
         if self.over_budget:
             extra += f", over_budget={self.over_budget}"
-        return (f"StepInfo(t={self.t:g}, status={self.status!r}, rho={self.rho:.4g}, "
+        return (f"StepInfo(t={self.t:g}, status={str(self.status)!r}, rho={self.rho:.4g}, "
                 f"e_max={self.e_max:.4g}, u={np.round(self.u, 4).tolist()}, "
                 f"statuses={self.statuses}, timings_ms={ms}{extra})")
 
@@ -175,20 +222,7 @@ class TunnelController:
             )
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
-        self.mpc = TunnelMPC(
-            robot,
-            N=p.N,
-            dt=p.dt,
-            cs=p.cs,
-            ce=p.ce,
-            R=p.R,
-            tunnel=p.tunnel,
-            facets=p.facets,
-            solver=p.solver,
-            max_iterations=p.max_iterations,
-            cold_iterations=p.cold_iterations,
-            budget=p.mpc_budget,
-        )
+        self.mpc = TunnelMPC(robot, **p.stage_kwargs("mpc"))
         self.reset()
         if warmup:
             self._warmup()
@@ -236,6 +270,7 @@ class TunnelController:
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
         self._world = None
+        self._world_cache = WorldCache()
         self._path = None
         self._u_prev = None
         self._t_prev: float | None = None
@@ -272,7 +307,22 @@ class TunnelController:
             Malformed state, goal or obstacles (the message names the item, e.g.
             ``obstacles[3]``), or ``t`` earlier than the previous step's without
             :meth:`reset`.  These are never turned into a fallback; run-time failures of a
-            stage are (a certified stand-still input, reported in ``statuses``).
+            stage are (a certified stand-still input, reported in ``stages``).
+
+        Examples
+        --------
+        A unicycle beside a square obstacle, one step towards a goal behind it:
+
+        >>> import numpy as np, shapely
+        >>> from tunnelqp import TunnelController, Unicycle
+        >>> robot = Unicycle(radius=0.25)
+        >>> ctrl = TunnelController(robot, warmup=False)
+        >>> x = robot.initial_state([0.0, 0.0], 0.0)
+        >>> u, info = ctrl.step(x, [shapely.box(1.0, -0.5, 2.0, 0.5)], [3.0, 0.2], t=0.0)
+        >>> info.status, str(info.stages["mpc"])
+        (<StepStatus.OK: 'ok'>, 'optimal')
+        >>> u.shape
+        (2,)
         """
         tic = time.perf_counter()
         robot, p = self.robot, self.params
@@ -303,13 +353,14 @@ class TunnelController:
                     budget=p.workspace_budget,
                     previous=self._world,
                     rng=self._rng,
+                    cache=self._world_cache,
                 )
             except RobotInCollisionError as err:
                 # Already closer to an obstacle than any admissible clearance: nothing is
                 # certifiable except not moving, which cannot make it worse.
                 timings["workspace"] = time.perf_counter() - t0
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": f"robot_in_collision: {err}"})
+                                  {"workspace": StageStatus("robot_in_collision", str(err))})
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -318,14 +369,10 @@ class TunnelController:
                 world.r0,
                 world.rg,
                 dp_max=robot.dp_max(p.dt),
-                N=p.N,
-                degree=p.degree,
-                crep=p.crep,
-                reactivity=p.reactivity,
-                budget=p.path_budget,
                 previous=self._path,
                 p=pos,
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
+                **p.stage_kwargs("path"),
             )
             clear = _path_clear_of(world.dilated, path.samples)
             timings["path"] = time.perf_counter() - t0
@@ -334,29 +381,36 @@ class TunnelController:
                 # the rho-dilated obstacles, so a path outside it keeps clearance rho)
                 self._world = self._path = None
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": world.status,
-                                   "path": "fallback: path meets a rho-dilated obstacle"},
+                                  {"workspace": _world_status(world),
+                                   "path": StageStatus("fallback",
+                                                       "path meets a rho-dilated obstacle")},
                                   world=world, path=path)
 
             stage, t0 = "mpc", time.perf_counter()
-            e_max = min(path.e_max, p.p0_fraction * world.rho)
+            e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)
             sol = self.mpc.solve(x, self._u_prev, path.poly, e_max)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0
             warnings.warn(f"tunnelqp: {stage} stage failed at t={t}: {type(err).__name__}: "
-                          f"{err}; applying the stand-still input", RuntimeWarning,
+                          f"{err}; applying the stand-still input", StageFailureWarning,
                           stacklevel=2)
             self._world = self._path = None
             self.mpc.reset()
             return self._halt(x, t, pos, goal, tic, timings,
-                              {stage: f"error: {type(err).__name__}: {err}"},
+                              {stage: StageStatus("error", f"{type(err).__name__}: {err}")},
                               world=world, path=path)
 
         u = np.array(sol.u, dtype=float)
         self._world, self._path, self._u_prev = world, path, u
         goal_status = self._goal_status(world, obstacles, goal)
         timings["total"] = time.perf_counter() - tic
+        stages = {
+            "workspace": _world_status(world),
+            "path": StageStatus(path.status, note="buffered" if path.reused else ""),
+            "mpc": (StageStatus(sol.status) if sol.found
+                    else StageStatus(sol.status, str(sol.fallback_reason))),
+        }
         info = StepInfo(
             t=float(t),
             u=u,
@@ -366,14 +420,11 @@ class TunnelController:
             world=world,
             path=path,
             mpc=sol,
-            status="ok" if sol.found else "fallback",
-            statuses={
-                "workspace": f"{world.status}: {world.reason}" if world.reason else world.status,
-                "path": path.status + (" (buffered)" if path.reused else ""),
-                "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
-            },
+            status=StepStatus.OK if sol.found else StepStatus.FALLBACK,
+            statuses={k: str(v) for k, v in stages.items()},
             timings=timings,
             e_max=float(e_max),
+            stages=stages,
             goal_status=goal_status,
             over_budget=self._over_budget(timings),
         )
@@ -404,7 +455,7 @@ class TunnelController:
         return GoalStatus.INSIDE_OBSTACLE
 
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
-              timings: dict[str, float], statuses: dict[str, str], *, world: Any = None,
+              timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
               path: Any = None) -> tuple[np.ndarray, StepInfo]:
         """The certified last resort: the stand-still input (the position does not change)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
@@ -413,10 +464,15 @@ class TunnelController:
         info = StepInfo(
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
-            world=world, path=path, mpc=None, status="fallback", statuses=statuses,
-            timings=timings, over_budget=self._over_budget(timings),
+            world=world, path=path, mpc=None, status=StepStatus.FALLBACK,
+            statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
+            over_budget=self._over_budget(timings),
         )
         return u, info
+
+
+def _world_status(world: Any) -> StageStatus:
+    return StageStatus(world.status, world.reason or "")
 
 
 def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:
