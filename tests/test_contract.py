@@ -460,7 +460,8 @@ def test_step_info_keeps_a_read_only_copy_and_a_short_repr():
         info.u[0] = 1.0
     text = repr(info)
     assert len(text) < 400 and "status=" in text and "timings_ms=" in text
-    assert len(repr(info.path)) < 200 and len(repr(info.path.poly)) < 200
+    for part in (info.path, info.path.poly, info.world, info.mpc):
+        assert len(repr(part)) < 300, repr(part)
 
 
 def test_goal_inside_an_obstacle_is_reported_and_warned_once():
@@ -502,3 +503,16 @@ def test_overruns_are_reported_per_stage():
     res = simulate(sc, ctrl, duration=0.6)
     assert res.over_budget == len(res.inputs) == 3
     assert res.over_budget_by_stage()["path"] == 3
+
+
+def test_unknown_solver_names_key_and_file(tmp_path):
+    f = tmp_path / "s.yaml"
+    f.write_text("goal: [1, 1]\nrobot: {model: omni, radius: 0.2, state: [0, 0]}\n"
+                 "controller: {solver: nosuch}\n")
+    with pytest.raises(InvalidScenarioError) as exc:
+        load_scenario(f)
+    msg = str(exc.value)
+    assert str(f) in msg and "solver='nosuch'" in msg and "not an installed" in msg
+    with pytest.raises(InvalidScenarioError, match="solver='nosuch'"):
+        load_scenario("static").with_overrides(solver="nosuch")
+    assert load_scenario("static").with_overrides(solver="osqp").controller["solver"] == "osqp"

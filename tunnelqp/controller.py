@@ -354,6 +354,7 @@ class TunnelController:
                     previous=self._world,
                     rng=self._rng,
                     cache=self._world_cache,
+                    validated=True,
                 )
             except RobotInCollisionError as err:
                 # Already closer to an obstacle than any admissible clearance: nothing is

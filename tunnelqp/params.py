@@ -24,7 +24,7 @@ import numpy as np
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.world.workspace import P0_FRACTION
 
-__all__ = ["SPECS", "ControllerParams", "Spec", "check_parameter"]
+__all__ = ["SPECS", "ControllerParams", "Spec", "check_parameter", "solver_unavailable"]
 
 
 @dataclass(frozen=True)
@@ -120,14 +120,42 @@ class Spec:
                 raise bad()
             return tuple(out)
         if self.kind == "solver":
-            if not isinstance(value, str) and not callable(value):
+            if callable(value):
+                return value
+            if not isinstance(value, str):
                 raise bad()
+            why = solver_unavailable(value)
+            if why:
+                raise bad(why)
             return value
         if self.kind == "settings":
             if not isinstance(value, Mapping) or not all(isinstance(k, str) for k in value):
                 raise bad()
             return dict(value)
         raise AssertionError(self.kind)  # pragma: no cover
+
+
+def solver_unavailable(name: str) -> str:
+    """Why the QP backend ``name`` cannot be used (empty when it can).
+
+    ``"daqp"`` and ``"osqp"`` need their packages (looked up, not imported); any other name
+    must be an installed qpsolvers backend (``"clarabel"``, ``"qpsolvers:osqp"``; imports
+    qpsolvers, so only for those names).
+    """
+    import importlib.util
+
+    if name in ("daqp", "osqp"):
+        if importlib.util.find_spec(name) is None:
+            other = "osqp" if name == "daqp" else "daqp"
+            return (f"the '{name}' package is not installed (pip install {name}), or choose "
+                    f"solver='{other}'")
+        return ""
+    import qpsolvers
+
+    if name.removeprefix("qpsolvers:") not in qpsolvers.available_solvers:
+        return ("not an installed qpsolvers backend (available: "
+                f"{', '.join(qpsolvers.available_solvers)})")
+    return ""
 
 
 def _real(low: float | None = None, *, open_: bool = False, high: float | None = None,

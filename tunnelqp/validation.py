@@ -33,6 +33,7 @@ __all__ = [
     "ObstacleChecker",
     "check_obstacles",
     "check_point",
+    "check_polygons",
     "check_time",
     "check_vector",
 ]
@@ -170,20 +171,53 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
     return _check_geometries(_as_geometries(obstacles, t, what), what, known)
 
 
-def _check_geometries(arr: np.ndarray, what: str, known: Any) -> np.ndarray:
+def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,
+                   types_checked: bool = False) -> np.ndarray:
+    """The vectorised checks of :func:`check_obstacles` on geometries (no ``at(t)``).
+
+    Used by the star-world modules on the polygons they receive or build.
+
+    Parameters
+    ----------
+    polygons : sequence or ndarray of shapely geometries
+    what : str
+        Name of the list in messages.
+    known : array_like of bool, optional
+        Items validated in an earlier call: only their type is checked again.
+    types_checked : bool
+        ``polygons`` is an object array returned by an earlier call (types checked there):
+        only the validity checks run.
+
+    Returns
+    -------
+    ndarray of shapely.Geometry
+    """
+    if isinstance(polygons, np.ndarray) and polygons.dtype == object and polygons.ndim == 1:
+        arr = polygons
+    else:
+        arr = np.empty(len(polygons), dtype=object)
+        for i, g in enumerate(polygons):
+            arr[i] = g
+    return _check_geometries(arr, what, known, types_checked)
+
+
+def _check_geometries(arr: np.ndarray, what: str, known: Any,
+                      types_checked: bool = False) -> np.ndarray:
     """The vectorised checks of :func:`check_obstacles` on an object array of items."""
     if len(arr) == 0:
         return arr
-    ok = shapely.is_geometry(arr)
-    if not ok.all():
-        i = int(np.flatnonzero(~ok)[0])
-        raise InvalidObstacleError(f"{what}[{i}] is None: expected a shapely Polygon")
-    tid = shapely.get_type_id(arr)
-    bad = (tid != _POLYGONAL[0]) & (tid != _POLYGONAL[1])
-    if bad.any():
-        i = int(np.flatnonzero(bad)[0])
-        raise InvalidObstacleError(
-            f"{what}[{i}] is {_describe(arr[i])}: expected a Polygon or MultiPolygon")
+    if not types_checked:
+        ok = shapely.is_geometry(arr)
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            raise InvalidObstacleError(
+                f"{what}[{i}] is {_describe(arr[i])}: expected a shapely Polygon")
+        tid = shapely.get_type_id(arr)
+        bad = (tid != _POLYGONAL[0]) & (tid != _POLYGONAL[1])
+        if bad.any():
+            i = int(np.flatnonzero(bad)[0])
+            raise InvalidObstacleError(
+                f"{what}[{i}] is {_describe(arr[i])}: expected a Polygon or MultiPolygon")
     if known is None:
         idx = None
         sub = arr

@@ -150,7 +150,7 @@ class DSController:
             world = modify_workspace(
                 obstacles, p, goal, t, rho0=prm.rho0, gamma=prm.gamma, rho_min=prm.rho_min,
                 epsilon=prm.epsilon, make_convex=prm.make_convex, budget=prm.workspace_budget,
-                previous=self._world, rng=self._rng,
+                previous=self._world, rng=self._rng, validated=True,
             )
         except RobotInCollisionError as err:
             timings["workspace"] = time.perf_counter() - t0

@@ -127,6 +127,13 @@ class MPCSolution:
     solve_time: float
     detail: str = ""
 
+    def __repr__(self) -> str:
+        why = ("" if self.fallback_reason is None
+               else f", fallback_reason={str(self.fallback_reason)!r}")
+        return (f"MPCSolution(status={str(self.status)!r}{why}, certified={self.certified}, "
+                f"u={np.round(self.u, 4).tolist()}, cost={self.cost:.4g}, "
+                f"iterations={self.iterations}, solve_time_ms={1e3 * self.solve_time:.3f})")
+
     @property
     def found(self) -> bool:
         """True when the solver's solution (not the fallback) is applied."""

@@ -21,7 +21,6 @@ import shapely
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.clip import ring_kernel
 from tunnelqp.geometry.hull import hull_rings
-from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
     component_labels,
@@ -30,7 +29,8 @@ from tunnelqp.geometry.ringops import (
     rings_near_segment,
     scene_kernels,
 )
-from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, polygon_parts, ring_arrays
+from tunnelqp.geometry.rings import filled_ccw, polygon_parts, ring_arrays
+from tunnelqp.validation import check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.centre import (
     MIN_ROOM_FRACTION,
@@ -474,7 +474,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     owners : sequence of int, optional
         Input index of each polygon, for ``members`` (default: its position).
     validated : bool
-        ``polygons`` is an object array that :func:`tunnelqp.geometry.rings.as_polygon_array`
+        ``polygons`` is an object array that :func:`tunnelqp.validation.check_polygons`
         returned (the caller validated it): skip the validation.
     keys : sequence, optional
         One exact identity key per polygon (default: its WKB), the basis of the cluster keys.
@@ -497,9 +497,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     if validated:
         arr = np.asarray(polygons, dtype=object)
     else:
-        arr = as_polygon_array(polygons)
-    r0 = finite_point(r0, "r0")
-    rg = finite_point(rg, "rg")
+        arr = check_polygons(polygons)
+    r0 = check_point(r0, "r0")
+    rg = check_point(rg, "rg")
     own_in = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
     if len(arr) == 0:
         return StarWorld((), float(rho), r0, rg, WorldStatus.COMPLETE, "", (),

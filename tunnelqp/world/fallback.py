@@ -16,9 +16,9 @@ import numba
 import numpy as np
 import shapely
 
-from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.ringops import convex_flags
-from tunnelqp.geometry.rings import as_polygon_array, polygon_parts, ring_arrays
+from tunnelqp.geometry.rings import polygon_parts, ring_arrays
+from tunnelqp.validation import check_point, check_polygons
 from tunnelqp.world.starhull import kernel_of_ring, ring_star_ok, star_flags
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 
@@ -110,7 +110,7 @@ def convex_decomposition(polygon) -> list[shapely.Polygon]:
     The triangles' half-edges are paired with one sort (numpy) and merged in one numba kernel
     (:func:`hertel_mehlhorn`) over a half-edge structure: linear in the number of vertices.
     """
-    p = as_polygon_array([polygon], "polygon")[0]
+    p = check_polygons([polygon], "polygon")[0]
     return list(_convex_pieces(p))
 
 
@@ -160,9 +160,9 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     (:func:`convex_decomposition`), each with its centroid as reference point.  The obstacles
     may intersect: status ``"fallback"``; the free space is exactly the input one.
     """
-    arr = as_polygon_array(polygons)
-    r0 = finite_point(r0, "r0")
-    rg = finite_point(rg, "rg")
+    arr = check_polygons(polygons)
+    r0 = check_point(r0, "r0")
+    rg = check_point(rg, "rg")
     parts, pidx = polygon_parts(arr)
     own = np.asarray(owners, dtype=int)[pidx] if owners is not None else pidx
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None

@@ -20,7 +20,8 @@ import shapely
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.predicates import TWO_PI
 from tunnelqp.geometry.ringops import angle_extents, cone_intervals, fan_radii
-from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, ring_arrays
+from tunnelqp.geometry.rings import filled_ccw, ring_arrays
+from tunnelqp.validation import check_polygons
 
 
 @numba.njit(cache=True)
@@ -203,7 +204,7 @@ def admissible_kernel(polygons, exclusion_points, box) -> shapely.Geometry:
         Polygon, MultiPolygon or an empty geometry.
     """
     B = _box_polygon(box)
-    arr = as_polygon_array(polygons)
+    arr = check_polygons(polygons)
     X = np.asarray(exclusion_points, dtype=float).reshape(-1, 2)
     if len(arr) == 0 or len(X) == 0:
         return B

@@ -22,10 +22,10 @@ import shapely
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.clip import ring_kernel
 from tunnelqp.geometry.hull import hull_buf
-from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.predicates import radial_ring_ok
 from tunnelqp.geometry.ringops import convex_flags
-from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, ring_arrays
+from tunnelqp.geometry.rings import filled_ccw, ring_arrays
+from tunnelqp.validation import check_point, check_polygons
 
 
 @numba.njit(cache=True)
@@ -443,7 +443,7 @@ def star_hull(polygon, kernel_points) -> shapely.Polygon:
     K = np.asarray(kernel_points, dtype=float).reshape(-1, 2)
     if len(K) == 0 or not np.isfinite(K).all():
         raise InvalidParameterError("kernel_points must be a non-empty finite (k, 2) array")
-    parts = as_polygon_array(shapely.get_parts(as_polygon_array([polygon], "polygon")), "polygon")
+    parts = check_polygons(shapely.get_parts(check_polygons([polygon], "polygon")), "polygon")
     polys = filled_ccw(parts)
     xy, off = ring_arrays(polys)
     convex = convex_flags(xy, off, 1e-12)
@@ -459,7 +459,7 @@ def polygon_kernel(polygon) -> shapely.Polygon:
     (a convex polygon, possibly empty); computed by half-plane clipping in a numba kernel.
     A polygon with holes is not starshaped: its kernel is empty.
     """
-    p = as_polygon_array([polygon], "polygon")[0]
+    p = check_polygons([polygon], "polygon")[0]
     if p.geom_type != "Polygon" or len(p.interiors) > 0:
         return shapely.Polygon()
     p = shapely.orient_polygons(p)
@@ -491,7 +491,7 @@ def is_strictly_starshaped(polygon, xr, *, atol: float = 0.0) -> bool:
     p = polygon
     if not isinstance(p, shapely.Polygon) or p.is_empty or len(p.interiors) > 0:
         return False
-    x = finite_point(xr, "xr")
+    x = check_point(xr, "xr")
     p = shapely.orient_polygons(p)
     ring = np.ascontiguousarray(shapely.get_coordinates(p.exterior), dtype=np.float64)
     return bool(star_flags(ring, np.array([0, len(ring)], dtype=np.int64), x[None, :], atol)[0])
@@ -504,7 +504,7 @@ def kernel_triangle(centre, distance: float, epsilon: float) -> np.ndarray:
     :math:`0.9d`, so the whole triangle lies in the open disc of radius ``distance`` about the
     centre (the selection set's inscribed circle).
     """
-    c = finite_point(centre, "centre")
+    c = check_point(centre, "centre")
     side = min(float(epsilon), TRIANGLE_FILL * SQRT3 * float(distance))
     return c + (side / SQRT3) * _TRIANGLE_DIRS
 

@@ -107,6 +107,14 @@ class StarWorld:
     cluster_cache: dict = field(default_factory=dict, repr=False)
     index_cache: dict = field(default_factory=dict, repr=False)
 
+    def __repr__(self) -> str:
+        ms = {k: round(1e3 * v, 3) for k, v in self.timings.items()}
+        reason = f", reason={self.reason!r}" if self.reason else ""
+        return (f"StarWorld(status={str(self.status)!r}{reason}, rho={self.rho:.4g}, "
+                f"obstacles={len(self.obstacles)}, dilated={len(self.dilated)}, "
+                f"r0={np.round(self.r0, 4).tolist()}, rg={np.round(self.rg, 4).tolist()}, "
+                f"goal_projected={self.goal_projected}, timings_ms={ms})")
+
     def polygon_index(self, memo: dict | None = None
                       ) -> tuple[np.ndarray, shapely.STRtree, np.ndarray]:
         """The star obstacles' polygons (prepared), an STRtree over them and the reference

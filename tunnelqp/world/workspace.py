@@ -16,10 +16,10 @@ from dataclasses import replace
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
-from tunnelqp.geometry.points import finite_point
-from tunnelqp.geometry.rings import as_polygon_array, ring_arrays
+from tunnelqp.geometry.rings import ring_arrays
+from tunnelqp.validation import check_obstacles, check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
@@ -34,32 +34,13 @@ __all__ = ["P0_FRACTION", "initial_reference", "modify_workspace", "obstacle_pol
 P0_FRACTION = 0.9
 
 
-def _collect(obstacles: Sequence, t: float) -> list:
-    """The obstacles' geometries at time ``t`` (items as in :func:`obstacle_polygons`)."""
-    geoms = []
-    for i, o in enumerate(obstacles):
-        if isinstance(o, shapely.Geometry):
-            geoms.append(o)
-        elif hasattr(o, "at"):
-            g = o.at(t)
-            if not isinstance(g, shapely.Geometry):
-                raise InvalidObstacleError(
-                    f"obstacles[{i}].at({t}) returned {type(g).__name__}, not a shapely geometry")
-            geoms.append(g)
-        else:
-            raise InvalidObstacleError(
-                f"obstacles[{i}] is a {type(o).__name__}: expected a shapely Polygon or an "
-                "object with .at(t)")
-    return geoms
-
-
 def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
     """Obstacles at time ``t`` as a validated shapely geometry array (inputs are not modified).
 
     Items are shapely Polygons/MultiPolygons, or objects whose ``at(t)`` returns one
     (:class:`tunnelqp.obstacles.Obstacle`).
     """
-    return as_polygon_array(_collect(obstacles, t), "obstacles")
+    return check_obstacles(obstacles, t)
 
 
 def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
@@ -209,7 +190,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                      make_convex: bool = True, p0_fraction: float = P0_FRACTION,
                      budget: float = 0.02, previous: StarWorld | None = None,
                      rng: np.random.Generator | None = None,
-                     cache: WorldCache | None = None) -> StarWorld:
+                     cache: WorldCache | None = None, validated: bool = False) -> StarWorld:
     r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
@@ -262,6 +243,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         The caller's cross-step cache (dilations, cluster star obstacles, reuse index),
         updated in place; default: the caches ``previous`` carries.  Cleared when
         ``previous`` is None.
+    validated : bool
+        ``obstacles`` is the geometry array a :func:`tunnelqp.validation.check_obstacles`
+        (or :class:`~tunnelqp.validation.ObstacleChecker`) call returned for time ``t``: it
+        is not validated again (the controllers validate before their stages).
 
     Returns
     -------
@@ -282,10 +267,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     rho_min = rho0 / 64.0 if rho_min is None else float(rho_min)
     if not (0.0 < rho_min <= rho0):
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
-    p = finite_point(p, "p")
-    goal = finite_point(goal, "goal")
-    raw = as_polygon_array(_collect(obstacles, t), "obstacles", known=np.ones(len(obstacles),
-                                                                                 bool))
+    p = check_point(p, "p")
+    goal = check_point(goal, "goal")
+    if validated:
+        raw = obstacles
+    else:  # types here; validity below, only for geometries not seen at the previous step
+        raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     wkbs = _geometry_keys(raw)
     if cache is None:
         cache = WorldCache.from_world(previous)
@@ -293,8 +280,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         cache.clear()
     dcache = cache.dilation
     seen = {k[0] for k in dcache}
-    base = as_polygon_array(raw, "obstacles", known=[w in seen for w in wkbs],
-                             types_checked=True)
+    base = raw if validated else check_polygons(raw, "obstacles", known=[w in seen for w in wkbs],
+                                                types_checked=True)
     margin = _margin(base, p, goal)
     pp = shapely.Point(p)
     d_base = shapely.distance(base, pp) if len(base) else np.zeros(0)

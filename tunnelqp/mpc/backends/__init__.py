@@ -13,12 +13,12 @@ from __future__ import annotations
 
 from typing import Any
 
-from tunnelqp.errors import InvalidParameterError
 from tunnelqp.mpc.backends.base import Backend, QPSolution, QPStatus
 from tunnelqp.mpc.backends.clarabel import ClarabelSocpBackend
 from tunnelqp.mpc.backends.daqp import DAQP_DEFAULTS, DaqpBackend
 from tunnelqp.mpc.backends.generic import CallableBackend, QPCallable, QpsolversBackend
 from tunnelqp.mpc.backends.osqp import OSQP_DEFAULTS, OsqpBackend
+from tunnelqp.params import check_parameter
 
 __all__ = ["DAQP_DEFAULTS", "OSQP_DEFAULTS", "Backend", "CallableBackend", "ClarabelSocpBackend",
            "DaqpBackend", "OsqpBackend", "QPCallable", "QPSolution", "QPStatus",
@@ -45,22 +45,6 @@ def make_backend(solver: str | QPCallable, tunnel: str, *, budget: float,
 
 
 def _check_available(solver: str | QPCallable) -> None:
-    """InvalidParameterError when the named solver is not installed."""
-    if callable(solver):
-        return
-
-    def bad(why: str) -> InvalidParameterError:
-        return InvalidParameterError(f"TunnelMPC parameter solver={solver!r}: {why}")
-
-    if solver == "daqp":
-        try:
-            import daqp  # noqa: F401
-        except ImportError:
-            raise bad("the 'daqp' package is not installed (pip install daqp), or choose "
-                      "solver='osqp'") from None
-    elif solver != "osqp":
-        import qpsolvers
-
-        if solver.removeprefix("qpsolvers:") not in qpsolvers.available_solvers:
-            raise bad("not an installed qpsolvers backend "
-                      f"(available: {', '.join(qpsolvers.available_solvers)})")
+    """InvalidParameterError when the named solver is not installed (the rule is
+    :func:`tunnelqp.params.solver_unavailable`'s)."""
+    check_parameter("solver", solver, "TunnelMPC parameter")
