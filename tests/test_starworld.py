@@ -355,8 +355,9 @@ def test_bad_polygons_are_rejected():
         cluster_and_starify([bow], (5, 5), (6, 6), budget=1.0)
     with pytest.raises(InvalidObstacleError, match="Polygon"):
         cluster_and_starify([shapely.Point(0, 0)], (5, 5), (6, 6), budget=1.0)
-    with pytest.raises(InvalidObstacleError, match="zero area"):
+    with pytest.raises(InvalidObstacleError, match="empty"):
         cluster_and_starify([shapely.Polygon()], (5, 5), (6, 6), budget=1.0)
+
 
 
 def test_enclosed_goal_gives_fallback_with_reason():

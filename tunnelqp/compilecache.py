@@ -1,9 +1,9 @@
 """First use: one line on stderr when tunnelqp's numba kernels are compiled, not loaded.
 
 The hot loops are ``@numba.njit(cache=True)`` kernels.  On a machine (or with a fresh
-``NUMBA_CACHE_DIR``) where they were never compiled, the first controller spends about a minute
-of CPU compiling them into the on-disk cache; every later process loads them from it.  Without
-a word, that first minute looks like a hang.
+``NUMBA_CACHE_DIR``) where they were never compiled, the first controller spends one to two
+minutes of CPU compiling them into the on-disk cache; every later process loads them from it.
+Without a word, that looks like a hang.
 
 Numba broadcasts a ``"numba:compile"`` event (its public event API, :mod:`numba.core.event`)
 exactly when a dispatcher misses its on-disk cache and starts compiling; a listener registered
@@ -22,7 +22,7 @@ __all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "install_compile_notice"
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
 #: 2-core development machine, see docs/design/contract.md).
-COLD_COMPILE_CPU_SECONDS = 60
+COLD_COMPILE_CPU_SECONDS = 100
 
 
 class CompileNotice(event.Listener):

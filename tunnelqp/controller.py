@@ -237,32 +237,38 @@ class TunnelController:
         x = self.robot.initial_state(np.array([0.0, 0.0]), 0.0)
         square = shapely.box(1.0, -0.5, 2.0, 0.5)
         goal = np.array([3.0, 0.2])
-        infos = []
-        for k in range(3):
+        measured = []
+        for k in range(4):
+            c0, w0 = time.thread_time(), time.perf_counter()
             u, info = self.step(x, [square], goal, k * self.params.dt)
-            infos.append(info)
+            cpu, wall = time.thread_time() - c0, time.perf_counter() - w0
+            measured.append((info, min(1.0, cpu / wall) if wall > 0 else 1.0))
             x = self.robot.f(x, u, self.params.dt)
-        self._warn_if_over_budget(infos[1:])
+        self._warn_if_over_budget(measured[2:])
 
-    def _warn_if_over_budget(self, infos: list[StepInfo]) -> None:
-        """Warn when a stage overran its budget by half at every measured warm-up step.
+    def _warn_if_over_budget(self, measured: list[tuple[StepInfo, float]]) -> None:
+        """Warn when a stage's cost exceeded 1.5 times its budget at every measured step.
 
-        The warm-up scene (one square) is the cheapest there is, so such parameters (a long
-        horizon, a high path degree) cannot meet the budget in any real scene either: every
-        step would be reported over budget and degrade.  The first step (compilation, solver
-        set-up) is not measured.
+        ``measured`` holds warm-up steps (after the first two: compilation or cache loading,
+        solver set-up) with the step's CPU / wall time ratio.  The cost of a stage is its wall
+        time times that ratio: on a machine shared with other processes the wall time is
+        inflated by waiting for a core, which says nothing about the parameters.  The warm-up
+        scene (one square) is the cheapest there is, so parameters over budget there (a long
+        horizon, a high path degree) cannot meet it in any real scene: every step would be
+        reported over budget and degrade.
         """
         p = self.params
         budgets = {"workspace": p.workspace_budget, "path": p.path_budget, "mpc": p.mpc_budget}
         for stage, budget in budgets.items():
-            times = [i.timings.get(stage) for i in infos]
-            if not times or any(t is None for t in times):
+            costs = [info.timings[stage] * ratio for info, ratio in measured
+                     if stage in info.timings]
+            if len(costs) < len(measured) or not costs:
                 continue
-            best = min(times)
+            best = min(costs)
             if best > 1.5 * budget:
                 warnings.warn(
-                    f"tunnelqp: the {stage} stage took {1e3 * best:.1f} ms in the warm-up (best "
-                    f"of {len(times)} steps on a one-obstacle scene) against its "
+                    f"tunnelqp: the {stage} stage took {1e3 * best:.1f} ms of CPU in the "
+                    f"warm-up (best of {len(costs)} steps on a one-obstacle scene) against its "
                     f"{stage}_budget={1e3 * budget:g} ms (N={p.N}, degree={p.degree}, "
                     f"max_iterations={p.max_iterations}): expect it over budget at every step",
                     RuntimeWarning, stacklevel=3)

@@ -396,8 +396,7 @@ def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
     instead of :math:`s`: for a point inside a flat ellipse near its major axis the root is
     :math:`\sigma \approx y_1/x_1 \to 0`, and :math:`s + 1` formed from :math:`s \approx -1`
     loses every digit (a depth error of the order of the semi-axes, or a division by zero);
-    :math:`\sigma`
-    keeps full relative precision.  :math:`s + r_0 = \sigma + (r_0 - 1)` with
+    :math:`\sigma` keeps full relative precision.  :math:`s + r_0 = \sigma + (r_0 - 1)` with
     :math:`r_0 - 1 = (e_0 - e_1)(e_0 + e_1)/e_1^2` formed without cancellation.
     A coordinate below ``_AXIS_SNAP`` of its axis is taken as 0 (the axis branches).
     """
