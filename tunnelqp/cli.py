@@ -121,6 +121,9 @@ def _build_parser() -> argparse.ArgumentParser:
         if cmd.setup is not None:
             cmd.setup(p)
         p.set_defaults(_run=cmd.run)
+    from tunnelqp.campaign.cli import add_commands  # campaign, report, sweep, compare
+
+    add_commands(sub)  # their parsers carry a ``handler`` instead of ``_run``
     return parser
 
 
@@ -308,9 +311,10 @@ def _dispatch(argv: list[str]) -> int:
         parser.print_help()
         return 2
     try:
+        run = getattr(args, "_run", None) or args.handler  # handler: tunnelqp.campaign.cli
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
-            return int(args._run(args))
+            return int(run(args))
     except (BrokenPipeError, KeyboardInterrupt):
         raise
     except (TunnelQPError, UsageError) as exc:
