@@ -17,6 +17,7 @@ Plotting lives in :mod:`tunnelqp.plotting` (imported on demand: it needs matplot
 
 from __future__ import annotations
 
+import tunnelqp.compilecache  # noqa: F401  (first: the one-line notice when kernels compile)
 from tunnelqp import field  # the module; calling it calls field.field (backward compatible)
 from tunnelqp.baselines import DSController
 from tunnelqp.controller import ControllerParams, StepInfo, TunnelController
@@ -25,6 +26,7 @@ from tunnelqp.errors import (
     InvalidParameterError,
     InvalidRobotError,
     InvalidScenarioError,
+    InvalidTimeError,
     RobotInCollisionError,
     StageFailureWarning,
     TunnelQPError,
@@ -69,6 +71,7 @@ __all__ = [
     "InvalidParameterError",
     "InvalidRobotError",
     "InvalidScenarioError",
+    "InvalidTimeError",
     "MPCSolution",
     "Obstacle",
     "Omnidirectional",

@@ -89,6 +89,9 @@ class PackedWorld:
         """Number of obstacles."""
         return int(self.xr.shape[0])
 
+    def __repr__(self) -> str:
+        return f"PackedWorld(n={self.n}, vertices={len(self.vx)})"
+
 
 @numba.njit(cache=True)
 def _pack_kernel(coords, counts, xr):

@@ -34,7 +34,7 @@ from tunnelqp.field import (
     segment_clear,
     segments_clear,
 )
-from tunnelqp.geometry import as_point
+from tunnelqp.validation import check_point
 from tunnelqp.world.types import StarObstacle
 
 __all__ = [
@@ -221,6 +221,10 @@ class PathPolynomial:
     degree: int
     N: float
     _dcoef: np.ndarray = field(repr=False)
+
+    def __repr__(self) -> str:
+        return (f"PathPolynomial(degree={self.degree}, N={self.N:g}, "
+                f"r0={np.round(self.r0, 4).tolist()})")
     _ddcoef: np.ndarray = field(repr=False)
 
     @classmethod
@@ -413,6 +417,11 @@ class ReferencePath:
         """The piecewise-linear path r(s) (not the polynomial): scalar -> (2,), (m,) -> (m, 2)."""
         return _polyline(self.s, self.samples, s)
 
+    def __repr__(self) -> str:
+        return (f"ReferencePath(status={self.status!r}, reused={self.reused}, N={self.N:g}, "
+                f"samples={len(self.samples)}, degree={self.degree}, "
+                f"epsilon={self.epsilon:.3g}, rho={self.rho:.3g}, e_max={self.e_max:.3g})")
+
 
 def _polyline(sv: np.ndarray, pts: np.ndarray, s: Any) -> np.ndarray:
     q = np.asarray(s, dtype=float)
@@ -543,7 +552,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
 
 # ------------------------------------------------------------------------------ public API
 def _vec2(v: Any, name: str) -> np.ndarray:
-    return as_point(v, name, InvalidParameterError)
+    return check_point(v, name, InvalidParameterError)
 
 
 def _strictly_increasing(s: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -751,8 +760,11 @@ def reference_path(
     N : float
         Horizon of :math:`s`.
     budget : float
-        Wall-time budget of the integration [s]; on overrun the path is padded (status
-        ``"truncated"``).  At least one chunk of 64 steps is always integrated.
+        Wall-time budget of the stage [s].  On overrun the integration stops and the path is
+        padded (status ``"truncated"``; at least one chunk of 64 steps is always integrated);
+        a fit that misses its error target tries no further degrees and goes to the
+        shortening, whose cuts also stop at the budget with the exact constant path
+        :math:`r(s) = r_0` (status ``"shortened"``).  A single fit is not interrupted.
     buffer_angle : float
         Largest angle between a reused segment and the current field (``pi`` disables the
         check, giving the paper's rule).
@@ -831,6 +843,8 @@ def reference_path(
         candidates = [(degree, 4 * FIT_SAMPLES_PER_UNIT)]
         candidates += [(d, 4 * FIT_SAMPLES_PER_UNIT) for d in range(degree - 2, 2, -2)]
         for d, per_unit in candidates:
+            if time.perf_counter() - tic > budget:
+                break  # budget spent: shorten (below), which ends at the exact constant path
             pl, e = _fit(sv_fit, pts_fit, r0, n_fit, d, per_unit, margin)
             if e < best[0]:
                 best = (e, pl, d)

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
 
@@ -81,12 +81,19 @@ def _float_or_none(v: Any) -> float | None:
     return f if math.isfinite(f) else None
 
 
+def _enum_value(v: Any) -> str | None:
+    if v is None:
+        return None
+    return str(getattr(v, "value", v))
+
+
 def summarise_info(info: Any, t: float) -> dict[str, Any]:
     """Plain-dict summary of a controller's per-step info (any object or mapping).
 
     Keys: ``t``, ``status``, ``rho``, ``statuses``, ``stages`` (per stage: ``status``,
-    ``reason``, ``degraded``), ``timings``, ``reason``, ``s_N``, ``e_max``,
-    ``epsilon``, ``certified``, ``world_status``; missing attributes give None / empty.
+    ``reason``, ``degraded``), ``timings``, ``reason``, ``s_N``, ``e_max``, ``epsilon``,
+    ``certified``, ``world_status``, ``over_budget`` (names of the stages over their time
+    budget), ``goal_status``; missing attributes give None / empty.
     """
     mpc = _get(info, "mpc")
     path = _get(info, "path")
@@ -119,6 +126,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         "epsilon": _float_or_none(_get(path, "epsilon")),
         "certified": None if certified is None else bool(certified),
         "world_status": None if _get(world, "status") is None else str(_get(world, "status")),
+        "over_budget": [str(s) for s in (_get(info, "over_budget") or ())],
+        "goal_status": _enum_value(_get(info, "goal_status")),
     }
 
 
@@ -144,6 +153,8 @@ class Result:
         ``"aborted"`` (the controller reported the robot in collision, or returned a
         non-finite input; see ``message``).
     message : str
+        Why the run was aborted; for a timeout, why the goal was unreachable (it lies inside
+        an obstacle dilated by the robot radius at the end of the run); else empty.
     dt, radius, goal_tol : float
     goal : ndarray, shape (2,)
     times : ndarray, shape (K + 1,)
@@ -170,6 +181,9 @@ class Result:
         Number of steps whose info status is not ``"ok"``.
     clipped : int
         Number of steps whose input had to be clipped to the robot's bounds.
+    over_budget : int
+        Number of steps with at least one stage over its time budget (the infos'
+        ``over_budget``; per stage: :meth:`over_budget_by_stage`).
     holds : int
         Number of (step, obstacle) pairs held still by Assumption 2.
     wall_time : float
@@ -203,11 +217,29 @@ class Result:
     collisions: tuple[dict[str, Any], ...]
     fallbacks: int
     clipped: int = 0
+    over_budget: int = 0
     holds: int = 0
     wall_time: float = 0.0
     obstacles_wkt: tuple[tuple[str, ...], ...] | None = None
     step_infos: tuple[Any, ...] | None = field(default=None, repr=False)
     position_selector: np.ndarray | None = field(default=None, repr=False)
+
+    def __repr__(self) -> str:
+        ttg = "None" if self.time_to_goal is None else f"{self.time_to_goal:.2f}"
+        return (f"Result(scenario={self.scenario!r}, status={self.status!r}, "
+                f"steps={len(self.inputs)}, reached={self.reached}, time_to_goal={ttg}, "
+                f"collisions={len(self.collisions)}, fallbacks={self.fallbacks}, "
+                f"over_budget={self.over_budget}, "
+                f"min_clearance={self.min_clearance:.4g}"
+                + (f", message={self.message!r}" if self.message else "") + ")")
+
+    def over_budget_by_stage(self) -> dict[str, int]:
+        """Per stage, the number of steps in which it overran its time budget."""
+        out: dict[str, int] = {}
+        for info in self.infos:
+            for stage in info.get("over_budget") or ():
+                out[stage] = out.get(stage, 0) + 1
+        return out
 
     @property
     def collided(self) -> bool:
@@ -291,6 +323,7 @@ class Result:
             "reached": self.reached, "time_to_goal": self.time_to_goal,
             "min_clearance": self.min_clearance, "collisions": list(self.collisions),
             "fallbacks": self.fallbacks, "clipped": self.clipped, "holds": self.holds,
+            "over_budget": self.over_budget,
             "wall_time": self.wall_time,
         }
         if self.obstacles_wkt is not None:
@@ -335,6 +368,7 @@ class Result:
             min_clearance=math.inf if mc is None else float(mc),
             collisions=tuple(d["collisions"]), fallbacks=int(d["fallbacks"]),
             clipped=int(d["clipped"]), holds=int(d["holds"]), wall_time=float(d["wall_time"]),
+            over_budget=int(d.get("over_budget", 0)),
             obstacles_wkt=wkt,
         )
 
@@ -342,6 +376,29 @@ class Result:
     def from_json(cls, path: str | Path) -> Result:
         """Read a result written by :meth:`to_json`."""
         return cls.from_dict(json.loads(Path(path).read_text()))
+
+
+def _goal_blocked_message(obstacles: Sequence[Any], tau: np.ndarray, goal: np.ndarray,
+                          radius: float) -> str:
+    """Why a run could not reach: the goal closer than the robot radius to an obstacle."""
+    blocked = [o.name for j, o in enumerate(obstacles) if o.distance(goal, tau[j]) < radius]
+    if not blocked:
+        return ""
+    return (f"the goal lies inside obstacle {', '.join(map(repr, blocked))} (dilated by the "
+            f"robot radius {radius:g} m): unreachable")
+
+
+def _check_controller_dt(controller: Any, scenario: Scenario) -> None:
+    """The controller must plan with the period the simulator applies its inputs for."""
+    params = getattr(controller, "params", None)
+    dt = getattr(params, "dt", getattr(controller, "dt", None))
+    if dt is None:
+        return  # a controller without a declared period (a plain callable object)
+    if not math.isclose(float(dt), float(scenario.dt), rel_tol=1e-9, abs_tol=0.0):
+        raise InvalidParameterError(
+            f"controller dt={float(dt)!r} s differs from scenario {scenario.name!r} "
+            f"dt={float(scenario.dt)!r} s: build the controller with "
+            "scenario.controller_params() (or change the scenario's dt)")
 
 
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
@@ -372,14 +429,19 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     Result
     """
     if not isinstance(scenario, Scenario):
-        raise TypeError(f"scenario must be a tunnelqp Scenario, got {type(scenario).__name__}")
+        raise InvalidScenarioError(
+            f"scenario must be a tunnelqp Scenario, got {type(scenario).__name__}")
     if not callable(getattr(controller, "step", None)):
-        raise TypeError("controller must have a step(x, obstacles, goal, t) method")
-    T = scenario.duration if duration is None else float(duration)
-    if not math.isfinite(T) or T <= 0:
-        raise ValueError(f"duration must be a finite number > 0, got {duration!r}")
-    if not (math.isfinite(goal_tol) and goal_tol > 0):
-        raise ValueError(f"goal_tol must be a finite number > 0, got {goal_tol!r}")
+        raise InvalidParameterError(
+            f"controller must have a step(x, obstacles, goal, t) method, got "
+            f"{type(controller).__name__}")
+    T = scenario.duration if duration is None else duration
+    if isinstance(T, bool) or not isinstance(T, (int, float)) or not math.isfinite(T) or T <= 0:
+        raise InvalidParameterError(f"duration must be a finite number > 0, got {duration!r}")
+    T = float(T)
+    if not (isinstance(goal_tol, (int, float)) and math.isfinite(goal_tol) and goal_tol > 0):
+        raise InvalidParameterError(f"goal_tol must be a finite number > 0, got {goal_tol!r}")
+    _check_controller_dt(controller, scenario)
 
     robot = scenario.robot
     a = float(robot.radius)
@@ -502,6 +564,8 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         if bar is not None:
             bar.close()
     wall = time.perf_counter() - t0
+    if status == "timeout":
+        message = _goal_blocked_message(obs, tau, goal, a) or message
 
     return Result(
         scenario=scenario.name, status=status, message=message, dt=dt, radius=a,
@@ -512,6 +576,7 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         min_clearance=min_clear, collisions=tuple(collisions),
         fallbacks=sum(1 for i in infos if i["status"] is not None and i["status"] != "ok"),
         clipped=clipped, holds=holds, wall_time=wall,
+        over_budget=sum(1 for i in infos if i["over_budget"]),
         obstacles_wkt=tuple(wkt) if record_obstacles else None,
         step_infos=tuple(step_infos) if keep_infos else None,
         position_selector=(np.asarray(robot.H, dtype=float) if getattr(robot, "H", None)

@@ -26,6 +26,7 @@ from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCol
 from tunnelqp.field import distance_gamma, pack_world, segments_clear
 from tunnelqp.field import field as guiding_field
 from tunnelqp.params import ControllerParams
+from tunnelqp.validation import ObstacleChecker, check_point, check_time
 
 __all__ = ["DSController", "DSStepInfo"]
 
@@ -38,7 +39,7 @@ class DSStepInfo:
     ----------
     t : float
     u : ndarray, shape (2,)
-        Applied velocity.
+        Applied velocity (a read-only copy of the returned array).
     status : str
         ``"ok"`` (moving along the field), ``"to_r0"`` (moving back into the star world's free
         space), ``"at_goal"``, ``"blocked"`` (no clear step found: standing still) or
@@ -64,6 +65,19 @@ class DSStepInfo:
     shortened: int = 0
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+
+    def __repr__(self) -> str:
+        ms = {k: round(1e3 * v, 3) for k, v in self.timings.items()}
+        return (f"DSStepInfo(t={self.t:g}, status={self.status!r}, rho={self.rho:.4g}, "
+                f"u={np.round(self.u, 4).tolist()}, shortened={self.shortened}, "
+                f"statuses={self.statuses}, timings_ms={ms})")
+
+
+def _frozen(a: np.ndarray) -> np.ndarray:
+    """A read-only copy: the info keeps what was applied even if the caller edits ``u``."""
+    out = np.array(a, dtype=float)
+    out.setflags(write=False)
+    return out
 
 
 class DSController:
@@ -103,21 +117,29 @@ class DSController:
     def reset(self) -> None:
         """Forget the previous star world and reseed the workspace jitter generator."""
         self._world = None
+        self._t_prev: float | None = None
+        self._check_obstacles = ObstacleChecker()
         self._rng = np.random.default_rng(0)
 
     def step(self, x: Any, obstacles: Any, goal: Any, t: float = 0.0
              ) -> tuple[np.ndarray, DSStepInfo]:
-        """Velocity for state ``x`` (position) among ``obstacles`` (dilated by the radius)."""
+        """Velocity for state ``x`` (position) among ``obstacles`` (dilated by the radius).
+
+        Raises
+        ------
+        InvalidRobotError, InvalidParameterError, InvalidObstacleError, InvalidTimeError
+            A malformed state, goal or obstacle list (naming the item), or ``t`` earlier than
+            the previous step's without :meth:`reset`.
+        """
         from tunnelqp.workspace import modify_workspace, obstacle_polygons
 
         tic = time.perf_counter()
         robot, prm = self.robot, self.params
-        x = np.asarray(x, dtype=float)
-        if x.shape != (robot.nx,) or not np.all(np.isfinite(x)):
-            raise InvalidRobotError(f"state x must be a finite (px, py), got {x.tolist()!r}")
-        goal = np.asarray(goal, dtype=float)
-        if goal.shape != (2,) or not np.all(np.isfinite(goal)):
-            raise InvalidParameterError(f"goal must be a finite (x, y) pair, got {goal.tolist()!r}")
+        x = robot.check_state(x)
+        goal = check_point(goal, "goal", InvalidParameterError)
+        t = check_time(t, self._t_prev)
+        obstacles = self._check_obstacles(obstacles, t)
+        self._t_prev = t
         p = robot.h(x)
         dt = prm.dt
         timings: dict[str, float] = {}
@@ -128,12 +150,13 @@ class DSController:
             world = modify_workspace(
                 obstacles, p, goal, t, rho0=prm.rho0, gamma=prm.gamma, rho_min=prm.rho_min,
                 epsilon=prm.epsilon, make_convex=prm.make_convex, budget=prm.workspace_budget,
-                previous=self._world, rng=self._rng,
+                previous=self._world, rng=self._rng, validated=True,
             )
         except RobotInCollisionError as err:
             timings["workspace"] = time.perf_counter() - t0
             timings["total"] = time.perf_counter() - tic
-            return zero, DSStepInfo(float(t), zero, "in_collision", float("nan"), p, goal, None,
+            return zero, DSStepInfo(float(t), _frozen(zero), "in_collision", float("nan"), p,
+                                    goal, None,
                                     statuses={"workspace": str(err)}, timings=timings)
         timings["workspace"] = time.perf_counter() - t0
         self._world = world
@@ -191,7 +214,7 @@ class DSController:
         timings["field"] = time.perf_counter() - t0
         timings["total"] = time.perf_counter() - tic
         info = DSStepInfo(
-            t=float(t), u=u, status=status, rho=float(world.rho), r0=world.r0, rg=rg,
+            t=float(t), u=_frozen(u), status=status, rho=float(world.rho), r0=world.r0, rg=rg,
             world=world, shortened=halvings,
             statuses={"workspace": world.status, "ds": status}, timings=timings,
         )

@@ -58,7 +58,7 @@ import shapely
 
 from tunnelqp.baselines.discs import DiscCoverCache
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError, TunnelQPError
-from tunnelqp.geometry import as_point
+from tunnelqp.validation import check_point
 
 __all__ = ["ExplicitMPC", "ExplicitMPCInfo", "ExplicitMPCStatus"]
 
@@ -281,7 +281,7 @@ class ExplicitMPC:
         robot, N = self.robot, self.N
         nx, nu = robot.nx, robot.nu
         x = robot.check_state(x)
-        goal = as_point(goal, "goal", InvalidParameterError)
+        goal = check_point(goal, "goal", InvalidParameterError)
         p = robot.h(x)
         timings: dict[str, float] = {}
 

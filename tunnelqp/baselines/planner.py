@@ -65,8 +65,9 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
-from tunnelqp.geometry import as_point, conservative_buffer
+from tunnelqp.geometry import conservative_buffer
 from tunnelqp.scenes.reachability import shortest_path
+from tunnelqp.validation import check_point
 
 __all__ = ["PlannerController", "PlannerInfo", "PlannerStatus", "lookahead_point"]
 
@@ -273,7 +274,7 @@ class PlannerController:
         tic = time.perf_counter()
         robot = self.robot
         x = robot.check_state(x)
-        goal = as_point(goal, "goal", InvalidParameterError)
+        goal = check_point(goal, "goal", InvalidParameterError)
         p = robot.h(x)
         obstacles = [g for g in obstacles if not g.is_empty]
         timings: dict[str, float] = {}

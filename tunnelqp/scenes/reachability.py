@@ -65,7 +65,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.geometry import as_point
+from tunnelqp.validation import check_point
 
 if TYPE_CHECKING:
     from tunnelqp.obstacles import Obstacle
@@ -273,8 +273,8 @@ def shortest_path(obstacles: Sequence[shapely.Polygon], start: Any, goal: Any, *
     InvalidParameterError
         A non-polygon or invalid obstacle, a bad point or bad bounds.
     """
-    s = as_point(start, "shortest_path: start", InvalidParameterError)
-    g = as_point(goal, "shortest_path: goal", InvalidParameterError)
+    s = check_point(start, "shortest_path: start", InvalidParameterError)
+    g = check_point(goal, "shortest_path: goal", InvalidParameterError)
     polys = _polygons(obstacles)
     frame = [] if bounds is None else [_box_frame(bounds)]
     if not polys:

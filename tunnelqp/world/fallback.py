@@ -18,9 +18,9 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError
-from tunnelqp.geometry.points import finite_point
 from tunnelqp.geometry.ringops import convex_flags
-from tunnelqp.geometry.rings import as_polygon_array, polygon_parts, ring_arrays
+from tunnelqp.geometry.rings import polygon_parts, ring_arrays
+from tunnelqp.validation import check_point, check_polygons
 from tunnelqp.world.starhull import kernel_of_ring, ring_star_ok, star_flags
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 
@@ -112,7 +112,7 @@ def convex_decomposition(polygon) -> list[shapely.Polygon]:
     The triangles' half-edges are paired with one sort (numpy) and merged in one numba kernel
     (:func:`hertel_mehlhorn`) over a half-edge structure: linear in the number of vertices.
     """
-    p = as_polygon_array([polygon], "polygon")[0]
+    p = check_polygons([polygon], "polygon")[0]
     return list(_convex_pieces(p))
 
 
@@ -246,7 +246,7 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     place) a polygon seen before costs a dictionary look-up: a step that falls back again
     pays only for the obstacles that moved.  A cached reference point that lies within
     :math:`10^{-3}\sqrt{\mathrm{area}}` of the current segment is moved off it again.
-    ``validated``: ``polygons`` is an array :func:`as_polygon_array` returned.
+    ``validated``: ``polygons`` is an array :func:`tunnelqp.validation.check_polygons` returned.
     ``over_budget`` is recorded in the result (a fallback because the budget ran out).
 
     Anytime: once ``deadline`` (a ``time.perf_counter()`` value) has passed, a non-starshaped
@@ -255,9 +255,9 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     F^\rho`: safe, smaller free space; ``over_budget``, the reason says how many); hulls are
     not cached, so a later step decomposes the polygon when it has the time.
     """
-    arr = np.asarray(polygons, dtype=object) if validated else as_polygon_array(polygons)
-    r0 = finite_point(r0, "r0")
-    rg = finite_point(rg, "rg")
+    arr = np.asarray(polygons, dtype=object) if validated else check_polygons(polygons)
+    r0 = check_point(r0, "r0")
+    rg = check_point(rg, "rg")
     own = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
     seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else None
     if keys is not None and len(keys) != len(arr):
