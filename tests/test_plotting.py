@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import shutil
 from types import SimpleNamespace
 
 import matplotlib
@@ -22,6 +23,7 @@ from tunnelqp.controller import StepInfo
 from tunnelqp.errors import TunnelQPError
 from tunnelqp.mpc import MPCSolution
 from tunnelqp.path import PathPolynomial, ReferencePath
+from tunnelqp.plotting import draw
 from tunnelqp.robots import Unicycle
 from tunnelqp.starworld import StarObstacle, StarWorld
 
@@ -256,7 +258,7 @@ def test_region_paths_keep_holes_and_parts(seed):
     geom = shapely.union(outer.difference(hole), far)  # MultiPolygon with a hole
     if seed % 2:  # reversed rings must not matter
         geom = shapely.reverse(geom)
-    path = plotting._geometry_path(geom)
+    path = draw.geometry_path(geom)
     # nonzero fill rule: exteriors counter-clockwise, holes clockwise, so the signed areas
     # of the sub-paths add up to the area of the region
     signed = []
@@ -268,7 +270,7 @@ def test_region_paths_keep_holes_and_parts(seed):
     np.testing.assert_allclose(sum(signed), geom.area, rtol=1e-9)
     # and the rendered hole is empty
     fig, ax = plt.subplots(figsize=(3, 3), dpi=50)
-    plotting._add_regions(ax, [geom], "x", facecolor="r", edgecolor="none")
+    draw.add_regions(ax, [geom], "x", facecolor="r", edgecolor="none")
     ax.set_xlim(-3, 7)
     ax.set_ylim(-3, 7)
     ax.set_axis_off()
@@ -327,7 +329,7 @@ def test_animate_rejects_bad_targets(tmp_path, monkeypatch):
     sc, res = _synthetic_run(n_steps=2)
     with pytest.raises(ValueError, match=r"\.gif or \.mp4"):
         plotting.animate(res, tmp_path / "run.avi", scenario=sc)
-    monkeypatch.setattr(plotting.shutil, "which", lambda name: None)
+    monkeypatch.setattr(shutil, "which", lambda name: None)
     with pytest.raises(TunnelQPError, match="ffmpeg"):
         plotting.animate(res, tmp_path / "run.mp4", scenario=sc)
     assert not (tmp_path / "run.mp4").exists()
@@ -351,7 +353,7 @@ def test_field_arrows_show_the_guiding_field_outside_the_star_world(seed):
     rng = np.random.default_rng(seed)
     world = random_star_world(rng, 6, size=8.0)
     _, ax = plt.subplots()
-    q = plotting._field_arrows(ax, world, np.array([0.0, 0.0]), np.array([8.0, 8.0]), n=15)
+    q = draw.field_arrows(ax, world, np.array([0.0, 0.0]), np.array([8.0, 8.0]), n=15)
     assert q.get_gid() == "field"
     xy = np.asarray(q.get_offsets())
     uv = np.c_[q.U, q.V]
