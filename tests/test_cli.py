@@ -126,7 +126,7 @@ def test_bench_writes_per_stage_json(tmp_path, capsys):
 
 
 def test_summary_counts_stage_degradations():
-    from tunnelqp.cli import _stage_degradations
+    from tunnelqp.cli import stage_degradations
 
     def st(status, reason="", degraded=False):
         return {"status": status, "reason": reason, "degraded": degraded}
@@ -137,5 +137,5 @@ def test_summary_counts_stage_degradations():
              {"stages": {"workspace": st("fallback", "budget", True),
                          "mpc": st("fallback", "certificate", True)}},
              {"t": 0.0}]
-    assert _stage_degradations(infos) == {"workspace fallback": 2, "path truncated": 1,
+    assert stage_degradations(infos) == {"workspace fallback": 2, "path truncated": 1,
                                           "mpc fallback": 1}

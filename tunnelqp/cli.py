@@ -109,7 +109,7 @@ def _fmt_clearance(c: float) -> str:
     return "n/a (no obstacles)" if not math.isfinite(c) else f"{c:.4f} m"
 
 
-def _stage_degradations(infos: Sequence[Any]) -> dict[str, int]:
+def stage_degradations(infos: Sequence[Any]) -> dict[str, int]:
     """Count steps whose stage degraded (the input may still be the MPC's), per stage and status.
 
     Reads the structured ``stages`` of the step summaries (``status``, ``degraded``).
@@ -140,7 +140,7 @@ def _print_summary(scenario: Any, result: Any) -> None:
     if len(result.collisions) > 5:
         print(f"    ... and {len(result.collisions) - 5} more")
     print(f"  fallbacks      {result.fallbacks} of {steps} steps")
-    degraded = _stage_degradations(result.infos)
+    degraded = stage_degradations(result.infos)
     if degraded:
         print("  degraded       " + ", ".join(f"{k} {v}" for k, v in degraded.items()))
     print(f"  min clearance  {_fmt_clearance(result.min_clearance)}")
