@@ -9,7 +9,8 @@ import pytest
 import shapely
 
 from tunnelqp.baselines import DSController
-from tunnelqp.controller import ControllerParams
+from tunnelqp.baselines.ds import DSStatus
+from tunnelqp.controller import ControllerParams, StageStatus, StepStatus
 from tunnelqp.errors import InvalidRobotError
 from tunnelqp.robots import Omnidirectional, Unicycle
 from tunnelqp.scenarios import load_scenario
@@ -56,9 +57,13 @@ def test_ds_stands_still_at_the_goal_and_resets():
     box = shapely.box(2.0, -1.0, 3.0, 1.0)
     ctrl = DSController(robot)
     u, info = ctrl.step(np.array([0.0, 0.0]), [box], np.array([0.0, 0.0]))
-    assert info.status == "at_goal" and np.array_equal(u, np.zeros(2))
+    assert info.status is StepStatus.FALLBACK and info.fallback
+    assert info.stages["ds"].status is DSStatus.AT_GOAL and np.array_equal(u, np.zeros(2))
+    assert not info.stages["ds"].degraded and info.statuses["ds"] == "at_goal"
     u, info = ctrl.step(np.array([0.0, 0.0]), [box], np.array([5.0, 0.0]))
-    assert info.status == "ok" and np.linalg.norm(u) == pytest.approx(1.0)
+    assert info.status is StepStatus.OK and np.linalg.norm(u) == pytest.approx(1.0)
+    assert info.stages["ds"].status is DSStatus.OK
+    assert info.stages["workspace"].status == info.world.status
     assert {"workspace", "field", "total"} <= set(info.timings)
     ctrl.reset()
 
@@ -76,3 +81,23 @@ def test_old_module_path_still_imports():
     from tunnelqp.dscontroller import DSStepInfo as OldInfo
 
     assert OldDS is DSController is tunnelqp.DSController and OldInfo is DSStepInfo
+
+
+def test_ds_structured_statuses_for_a_robot_in_collision_and_a_blocked_step():
+    """Standing still inside an obstacle, and with no clear step: fallback with stage reasons."""
+    robot = Omnidirectional(radius=0.2, vmax=1.0)
+    ctrl = DSController(robot)
+    u, info = ctrl.step(np.array([0.0, 0.0]), [shapely.box(-1.0, -1.0, 1.0, 1.0)],
+                        np.array([5.0, 0.0]))
+    assert np.array_equal(u, np.zeros(2)) and info.status is StepStatus.FALLBACK
+    ws = info.stages["workspace"]
+    assert isinstance(ws, StageStatus) and ws.status == "robot_in_collision" and ws.degraded
+    assert ws.reason and info.statuses["workspace"] == str(ws)
+    # a fast robot (a 4 m step) with no halvings allowed cannot step past the box: blocked
+    fast = Omnidirectional(radius=0.2, vmax=20.0)
+    u, info = DSController(fast, max_halvings=0).step(
+        np.array([0.0, 0.0]), [shapely.box(1.0, -0.5, 1.5, 0.5)], np.array([5.0, 0.0]))
+    assert info.status is StepStatus.FALLBACK and np.array_equal(u, np.zeros(2))
+    ds = info.stages["ds"]
+    assert ds.status is DSStatus.FALLBACK and ds.degraded and "0 halvings" in ds.reason
+    assert info.stages["workspace"].status == "complete" and not info.stages["workspace"].degraded

@@ -15,6 +15,7 @@ Near :math:`r_g` the step is shortened to land on it.
 
 from __future__ import annotations
 
+import enum
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -22,12 +23,22 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.controller import StageStatus, StepStatus
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCollisionError
 from tunnelqp.field import distance_gamma, pack_world, segments_clear
 from tunnelqp.field import field as guiding_field
 from tunnelqp.params import ControllerParams
 
-__all__ = ["DSController", "DSStepInfo"]
+__all__ = ["DSController", "DSStatus", "DSStepInfo"]
+
+
+class DSStatus(enum.StrEnum):
+    """What the DS stage of one step did (``DSStepInfo.stages["ds"].status``)."""
+
+    OK = "ok"  #: moving along the guiding field
+    TO_R0 = "to_r0"  #: closer than rho to an obstacle: moving back towards r0
+    AT_GOAL = "at_goal"  #: within ``goal_tol`` of r_g: standing still
+    FALLBACK = "fallback"  #: no clear step after the halvings: standing still
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,24 +50,28 @@ class DSStepInfo:
     t : float
     u : ndarray, shape (2,)
         Applied velocity.
-    status : str
-        ``"ok"`` (moving along the field), ``"to_r0"`` (moving back into the star world's free
-        space), ``"at_goal"``, ``"blocked"`` (no clear step found: standing still) or
-        ``"in_collision"`` (workspace modification reported the robot too close: standing
-        still).
+    status : StepStatus
+        ``"ok"`` when the applied input is the guiding-field step, ``"fallback"`` otherwise
+        (moving back towards r0, standing at the goal, no clear step, robot in collision); the
+        detail is in ``stages``.
     rho : float
     r0, rg : ndarray, shape (2,)
     world : StarWorld or None
     shortened : int
         How many times the step was halved to keep the segment clear.
     statuses : dict of str to str
+        Stage statuses as text: ``str`` of ``stages``.
     timings : dict of str to float
         Seconds per stage (``workspace``, ``field``, ``total``).
+    stages : dict of str to StageStatus
+        The structured stage statuses, as in :class:`~tunnelqp.controller.StepInfo`:
+        ``workspace`` (the star world's status and reason, or ``robot_in_collision``) and
+        ``ds`` (a :class:`DSStatus` and its reason).
     """
 
     t: float
     u: np.ndarray
-    status: str
+    status: StepStatus
     rho: float
     r0: np.ndarray
     rg: np.ndarray
@@ -64,6 +79,12 @@ class DSStepInfo:
     shortened: int = 0
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
+    stages: dict[str, StageStatus] = field(default_factory=dict)
+
+    @property
+    def fallback(self) -> bool:
+        """True when the applied input is not the guiding-field step."""
+        return self.status != StepStatus.OK
 
 
 class DSController:
@@ -133,8 +154,10 @@ class DSController:
         except RobotInCollisionError as err:
             timings["workspace"] = time.perf_counter() - t0
             timings["total"] = time.perf_counter() - tic
-            return zero, DSStepInfo(float(t), zero, "in_collision", float("nan"), p, goal, None,
-                                    statuses={"workspace": str(err)}, timings=timings)
+            stages = {"workspace": StageStatus("robot_in_collision", str(err))}
+            return zero, DSStepInfo(float(t), zero, StepStatus.FALLBACK, float("nan"), p, goal,
+                                    None, statuses={k: str(v) for k, v in stages.items()},
+                                    timings=timings, stages=stages)
         timings["workspace"] = time.perf_counter() - t0
         self._world = world
 
@@ -142,17 +165,17 @@ class DSController:
         pw = pack_world(world)
         rg = np.asarray(world.rg, dtype=float)
         vstep = robot.vmax * dt
-        status = "ok"
+        status = DSStatus.OK
         halvings = 0
         to_goal = rg - p
         dist_goal = float(np.hypot(*to_goal))
         inside = pw.n > 0 and float(distance_gamma(pw, p).min()) <= 1.0
         u = zero
         if dist_goal <= self.goal_tol:
-            status = "at_goal"
+            status = DSStatus.AT_GOAL
         elif inside:
             # closer than rho to an obstacle: head for r0 on a segment clear of the obstacles
-            status = "to_r0"
+            status = DSStatus.TO_R0
             d = np.asarray(world.r0, dtype=float) - p
             length = float(np.hypot(*d))
             if length > 0:
@@ -171,7 +194,7 @@ class DSController:
                 if ok:
                     u = step / dt
                 else:
-                    status = "blocked"
+                    status = DSStatus.FALLBACK
         else:
             if dist_goal <= vstep:
                 step = to_goal
@@ -186,13 +209,17 @@ class DSController:
             if clear:
                 u = step / dt
             else:
-                status = "blocked"
+                status = DSStatus.FALLBACK
         u = np.clip(u, robot.u_min, robot.u_max)  # no-op for unit field * vmax (disc in box)
         timings["field"] = time.perf_counter() - t0
         timings["total"] = time.perf_counter() - tic
+        reason = (f"no clear step after {self.max_halvings} halvings"
+                  if status is DSStatus.FALLBACK else "")
+        stages = {"workspace": StageStatus(world.status, world.reason or ""),
+                  "ds": StageStatus(status, reason)}
         info = DSStepInfo(
-            t=float(t), u=u, status=status, rho=float(world.rho), r0=world.r0, rg=rg,
-            world=world, shortened=halvings,
-            statuses={"workspace": world.status, "ds": status}, timings=timings,
+            t=float(t), u=u, status=StepStatus.OK if status is DSStatus.OK else StepStatus.FALLBACK,
+            rho=float(world.rho), r0=world.r0, rg=rg, world=world, shortened=halvings,
+            statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
         )
         return u, info
