@@ -16,39 +16,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-import yaml
-
 from tunnelqp.errors import InvalidScenarioError, TunnelQPError
+from tunnelqp.params import parse_overrides
 
 __all__ = ["main", "parse_overrides"]
 
 PROG = "tunnelqp"
-
-
-def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
-    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``).
-
-    Raises
-    ------
-    InvalidScenarioError
-        An item without ``=``, an empty key, or a value that is not valid YAML.
-    """
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise InvalidScenarioError(f"--set expects key=value, got {item!r}")
-        try:
-            value = yaml.safe_load(text) if text.strip() else None
-        except yaml.YAMLError:
-            raise InvalidScenarioError(f"--set {key}: cannot parse value {text!r}") from None
-        if value is None:
-            raise InvalidScenarioError(f"--set {key}: missing value")
-        if isinstance(value, list):
-            value = tuple(value)
-        out[key] = value
-    return out
 
 
 def _build_parser() -> argparse.ArgumentParser:

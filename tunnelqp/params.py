@@ -15,16 +15,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import yaml
 
-from tunnelqp.errors import InvalidParameterError
+from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
 from tunnelqp.world.workspace import P0_FRACTION
 
-__all__ = ["SPECS", "ControllerParams", "Spec", "check_parameter"]
+__all__ = ["SPECS", "ControllerParams", "Spec", "check_parameter", "parse_overrides"]
 
 
 @dataclass(frozen=True)
@@ -308,3 +309,31 @@ class ControllerParams:
             raise InvalidParameterError(
                 f"controller parameter mpc_budget={self.mpc_budget!r}: stage budgets add up "
                 f"to {total:.4g} s, which is not below dt={self.dt} s")
+
+
+def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``).
+
+    The ``--set`` syntax of the command line (``tunnelqp run``, ``campaign``, ``sweep``).
+
+    Raises
+    ------
+    InvalidScenarioError
+        An item without ``=``, an empty key, or a value that is not valid YAML.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise InvalidScenarioError(f"--set expects key=value, got {item!r}")
+        try:
+            value = yaml.safe_load(text) if text.strip() else None
+        except yaml.YAMLError:
+            raise InvalidScenarioError(f"--set {key}: cannot parse value {text!r}") from None
+        if value is None:
+            raise InvalidScenarioError(f"--set {key}: missing value")
+        if isinstance(value, list):
+            value = tuple(value)
+        out[key] = value
+    return out

@@ -17,7 +17,7 @@ __all__ = ["add_commands"]
 
 
 def _overrides(items: list[str]) -> dict[str, Any]:
-    from tunnelqp.cli import parse_overrides
+    from tunnelqp.params import parse_overrides
 
     return parse_overrides(items)
 

@@ -59,7 +59,7 @@ def _split_top(text: str) -> list[str]:
 
 
 def _value(name: str, text: str) -> Any:
-    from tunnelqp.cli import parse_overrides
+    from tunnelqp.params import parse_overrides
 
     return parse_overrides([f"{name}={text}"])[name]
 
