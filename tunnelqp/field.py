@@ -152,7 +152,7 @@ def _pack_kernel(coords, counts, xr):
 
 
 def pack_world(world: Any) -> PackedWorld:
-    """Pack a :class:`~tunnelqp.starworld.StarWorld` (or a sequence of StarObstacle) once per step.
+    """Pack a :class:`~tunnelqp.world.StarWorld` (or a sequence of StarObstacle) once per step.
 
     One shapely call extracts every exterior ring; a numba kernel orients, sorts and checks them.
 

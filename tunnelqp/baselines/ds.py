@@ -129,7 +129,7 @@ class DSController:
     def step(self, x: Any, obstacles: Any, goal: Any, t: float = 0.0
              ) -> tuple[np.ndarray, DSStepInfo]:
         """Velocity for state ``x`` (position) among ``obstacles`` (dilated by the radius)."""
-        from tunnelqp.workspace import modify_workspace, obstacle_polygons
+        from tunnelqp.world.workspace import modify_workspace, obstacle_polygons
 
         tic = time.perf_counter()
         robot, prm = self.robot, self.params
