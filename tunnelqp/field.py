@@ -43,7 +43,7 @@ import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry.predicates import TURN_TOL as TURN_TOL  # re-exported (public before)
-from tunnelqp.geometry.predicates import TWO_PI, radial_ring_ok
+from tunnelqp.geometry.predicates import TWO_PI, radial_ring_ok, segments_touch
 from tunnelqp.geometry.rings import ring_arrays
 
 __all__ = [
@@ -347,38 +347,6 @@ def _gamma_batch(pts, vx, vy, ang, off, xr):
     return out
 
 
-@numba.njit(cache=True, inline="always")
-def _orient(ax, ay, bx, by, cx, cy):
-    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-
-
-@numba.njit(cache=True, inline="always")
-def _on_segment(ax, ay, bx, by, cx, cy):
-    return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
-
-
-@numba.njit(cache=True)
-def _segments_touch(ax, ay, bx, by, cx, cy, dx, dy):
-    """True when the closed segments [a, b] and [c, d] share a point."""
-    o1 = _orient(ax, ay, bx, by, cx, cy)
-    o2 = _orient(ax, ay, bx, by, dx, dy)
-    o3 = _orient(cx, cy, dx, dy, ax, ay)
-    o4 = _orient(cx, cy, dx, dy, bx, by)
-    if ((o1 > 0 and o2 < 0) or (o1 < 0 and o2 > 0)) and (
-        (o3 > 0 and o4 < 0) or (o3 < 0 and o4 > 0)
-    ):
-        return True
-    if o1 == 0 and _on_segment(ax, ay, bx, by, cx, cy):
-        return True
-    if o2 == 0 and _on_segment(ax, ay, bx, by, dx, dy):
-        return True
-    if o3 == 0 and _on_segment(cx, cy, dx, dy, ax, ay):
-        return True
-    if o4 == 0 and _on_segment(cx, cy, dx, dy, bx, by):
-        return True
-    return False
-
-
 @numba.njit(cache=True)
 def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     """True when the closed segment [a, b] meets the closed obstacle k (Gamma <= 1 + margin).
@@ -420,7 +388,7 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     nedge = off[k + 1] - 1 - lo
     j = ja
     for _ in range(nedge):
-        if _segments_touch(ax, ay, bx, by, vx[j], vy[j], vx[j + 1], vy[j + 1]):
+        if segments_touch(ax, ay, bx, by, vx[j], vy[j], vx[j + 1], vy[j + 1]):
             return True
         if j == jb:
             break

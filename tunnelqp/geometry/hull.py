@@ -12,7 +12,7 @@ import math
 import numba
 import numpy as np
 
-from tunnelqp.geometry.predicates import turn_sign
+from tunnelqp.geometry.predicates import orient, turn_sign
 
 
 @numba.njit(cache=True)
@@ -79,8 +79,7 @@ def _chain(P, H, order, certified):
                         return -1
                     if sg > 0:
                         break
-                elif ((H[k - 1, 0] - H[k - 2, 0]) * (py - H[k - 2, 1])
-                      - (H[k - 1, 1] - H[k - 2, 1]) * (px - H[k - 2, 0])) > 0.0:
+                elif orient(H[k - 2, 0], H[k - 2, 1], H[k - 1, 0], H[k - 1, 1], px, py) > 0.0:
                     break
                 k -= 1
             H[k, 0] = px

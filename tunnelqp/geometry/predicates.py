@@ -5,8 +5,12 @@ r"""Scalar geometric predicates shared by every ring kernel (numba, one copy eac
   for ordering and unwrapping without a transcendental call;
 * :func:`turn_sign`: the orientation of a triple with Shewchuk's static error bound: +1 left,
   -1 right or exactly collinear (both certain), 0 when too close to call;
-* :func:`inside_ring` (crossing-number test), :func:`point_segment_d2`,
-  :func:`segment_segment_d2` (0 when the segments cross), :func:`segment_distances`
+  :func:`orient`: the plain float determinant, for the tests below whose rounding is fixed;
+* :func:`segments_cross` (proper crossing), :func:`segments_touch` (closed segments share a
+  point), :func:`on_segment`;
+* :func:`inside_ring` (crossing-number test), :func:`on_ring` (exactly on an edge),
+  :func:`point_segment_d2`, :func:`segment_segment_d2` (0 when the segments cross),
+  :func:`segment_distances`
   (GEOS's point-segment formula), :func:`ray_hit`, :func:`same_point`;
 * :func:`radial_ring_ok`: the one strict-starshapedness predicate, shared by the star world
   (acceptance of a star obstacle) and the guiding field (validity of its angular search).
@@ -96,14 +100,51 @@ def same_point(ax, ay, bx, by):
 
 
 @numba.njit(cache=True)
+def orient(ax, ay, bx, by, cx, cy):
+    """The plain float orientation determinant (b - a) x (c - a): > 0 left turn, < 0 right.
+
+    For the robust decision use :func:`turn_sign`; this one is for tests whose float rounding
+    is part of their contract (segment crossing, on-segment, the ring scans)."""
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@numba.njit(cache=True)
+def on_segment(ax, ay, bx, by, cx, cy):
+    """True when c lies in the bounding box of [a, b] (on the segment when collinear)."""
+    return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
+
+
+@numba.njit(cache=True)
+def segments_cross(ax, ay, bx, by, cx, cy, dx, dy):
+    """True when the segments [a, b] and [c, d] cross properly (each strictly separates the
+    other's end points, by :func:`orient`)."""
+    o1 = orient(ax, ay, bx, by, cx, cy)
+    o2 = orient(ax, ay, bx, by, dx, dy)
+    o3 = orient(cx, cy, dx, dy, ax, ay)
+    o4 = orient(cx, cy, dx, dy, bx, by)
+    return ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
+        (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0))
+
+
+@numba.njit(cache=True)
+def segments_touch(ax, ay, bx, by, cx, cy, dx, dy):
+    """True when the closed segments [a, b] and [c, d] share a point (a proper crossing, or an
+    end point exactly collinear with and within the other segment)."""
+    if segments_cross(ax, ay, bx, by, cx, cy, dx, dy):
+        return True
+    if orient(ax, ay, bx, by, cx, cy) == 0.0 and on_segment(ax, ay, bx, by, cx, cy):
+        return True
+    if orient(ax, ay, bx, by, dx, dy) == 0.0 and on_segment(ax, ay, bx, by, dx, dy):
+        return True
+    if orient(cx, cy, dx, dy, ax, ay) == 0.0 and on_segment(cx, cy, dx, dy, ax, ay):
+        return True
+    return orient(cx, cy, dx, dy, bx, by) == 0.0 and on_segment(cx, cy, dx, dy, bx, by)
+
+
+@numba.njit(cache=True)
 def segment_segment_d2(ax, ay, bx, by, cx, cy, dx, dy):
     """Squared distance between the segments [a, b] and [c, d] (0 when they cross)."""
-    o1 = (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
-    o2 = (bx - ax) * (dy - ay) - (by - ay) * (dx - ax)
-    o3 = (dx - cx) * (ay - cy) - (dy - cy) * (ax - cx)
-    o4 = (dx - cx) * (by - cy) - (dy - cy) * (bx - cx)
-    if ((o1 > 0.0 and o2 < 0.0) or (o1 < 0.0 and o2 > 0.0)) and (
-            (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0)):
+    if segments_cross(ax, ay, bx, by, cx, cy, dx, dy):
         return 0.0
     return min(point_segment_d2(ax, ay, cx, cy, dx, dy), point_segment_d2(bx, by, cx, cy, dx, dy),
                point_segment_d2(cx, cy, ax, ay, bx, by), point_segment_d2(dx, dy, ax, ay, bx, by))
@@ -121,6 +162,20 @@ def inside_ring(x, y, xy, s, e):
             if x < ax + (y - ay) * (xy[q + 1, 0] - ax) / (by - ay):
                 inside = not inside
     return inside
+
+
+@numba.njit(cache=True)
+def on_ring(x, y, xy, s, e):
+    """True when (x, y) lies exactly on an edge of the closed ring ``xy[s:e]``
+    (:func:`orient` = 0 and within the edge's bounding box)."""
+    for q in range(s, e - 1):
+        ax = xy[q, 0]
+        ay = xy[q, 1]
+        bx = xy[q + 1, 0]
+        by = xy[q + 1, 1]
+        if orient(ax, ay, bx, by, x, y) == 0.0 and on_segment(ax, ay, bx, by, x, y):
+            return True
+    return False
 
 
 @numba.njit(cache=True)

@@ -16,6 +16,7 @@ import shapely
 from tunnelqp.geometry.predicates import (
     TWO_PI,
     inside_ring,
+    orient,
     point_segment_d2,
     pseudo_angle,
     segment_segment_d2,
@@ -127,12 +128,10 @@ def rings_near_segment(xy, offsets, ax, ay, bx, by, w):
             qx = xy[q + 1, 0]
             qy = xy[q + 1, 1]
             # proper or touching crossing of [p, q] and [a, b]
-            d1 = dx * (py - ay) - dy * (px - ax)
-            d2 = dx * (qy - ay) - dy * (qx - ax)
-            ex = qx - px
-            ey = qy - py
-            d3 = ex * (ay - py) - ey * (ax - px)
-            d4 = ex * (by - py) - ey * (bx - px)
+            d1 = orient(ax, ay, bx, by, px, py)
+            d2 = orient(ax, ay, bx, by, qx, qy)
+            d3 = orient(px, py, qx, qy, ax, ay)
+            d4 = orient(px, py, qx, qy, bx, by)
             if (dx != 0.0 or dy != 0.0) and ((d1 <= 0.0 <= d2) or (d2 <= 0.0 <= d1)) and (
                     (d3 <= 0.0 <= d4) or (d4 <= 0.0 <= d3)):
                 out[i] = True

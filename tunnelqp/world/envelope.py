@@ -16,7 +16,14 @@ import numba
 import numpy as np
 import shapely
 
-from tunnelqp.geometry.predicates import pseudo_angle, radial_ring_ok, ray_hit, same_point
+from tunnelqp.geometry.predicates import (
+    inside_ring,
+    on_ring,
+    pseudo_angle,
+    radial_ring_ok,
+    ray_hit,
+    same_point,
+)
 from tunnelqp.world.starhull import (
     hull_pieces,
     is_strictly_starshaped,
@@ -282,27 +289,6 @@ def clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
 
 
 @numba.njit(cache=True)
-def _meets_ring(ring, px, py):
-    """True when the point ``p`` lies inside or on the closed ring (even-odd crossings plus an
-    exact on-segment test)."""
-    inside = False
-    for q in range(ring.shape[0] - 1):
-        ax = ring[q, 0]
-        ay = ring[q, 1]
-        bx = ring[q + 1, 0]
-        by = ring[q + 1, 1]
-        cr = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
-        if (cr == 0.0 and min(ax, bx) <= px <= max(ax, bx)
-                and min(ay, by) <= py <= max(ay, by)):
-            return True
-        if (ay > py) != (by > py):
-            xc = ax + (py - ay) * (bx - ax) / (by - ay)
-            if px < xc:
-                inside = not inside
-    return inside
-
-
-@numba.njit(cache=True)
 def parts_star_union(xy, offsets, parts, cx, cy, pts):
     r"""Union of the closed CCW rings ``parts`` of (``xy``, ``offsets``) when every one is
     strictly starshaped w.r.t. :math:`c = x_r` (:func:`tunnelqp.field.radial_ring_ok`).
@@ -343,6 +329,9 @@ def parts_star_union(xy, offsets, parts, cx, cy, pts):
     if not radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0):
         return 2, ring
     for q in range(pts.shape[0]):
-        if _meets_ring(ring, pts[q, 0], pts[q, 1]):
+        # inside or exactly on the ring
+        n_ring = ring.shape[0]
+        if (on_ring(pts[q, 0], pts[q, 1], ring, 0, n_ring)
+                or inside_ring(pts[q, 0], pts[q, 1], ring, 0, n_ring)):
             return 3, ring
     return 1, ring

@@ -23,7 +23,7 @@ from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.clip import ring_kernel
 from tunnelqp.geometry.hull import hull_buf
 from tunnelqp.geometry.points import finite_point
-from tunnelqp.geometry.predicates import radial_ring_ok
+from tunnelqp.geometry.predicates import orient, radial_ring_ok
 from tunnelqp.geometry.ringops import convex_flags
 from tunnelqp.geometry.rings import as_polygon_array, filled_ccw, ring_arrays
 
@@ -39,7 +39,7 @@ def _k_left_of(K, ax, ay, bx, by, strict):
         return False
     tol = 1e-12 * ln * (1.0 + ln)
     for q in range(K.shape[0]):
-        v = dx * (K[q, 1] - ay) - dy * (K[q, 0] - ax)
+        v = orient(ax, ay, bx, by, K[q, 0], K[q, 1])
         if strict:
             if v <= tol:
                 return False
@@ -52,7 +52,7 @@ def _k_left_of(K, ax, ay, bx, by, strict):
 def _sees_edge(A, i, n, kx, ky):
     """True when ``k`` lies strictly right of edge i -> i + 1 of the cyclic polygon A[:n]."""
     j = i + 1 if i + 1 < n else 0
-    return ((A[j, 0] - A[i, 0]) * (ky - A[i, 1]) - (A[j, 1] - A[i, 1]) * (kx - A[i, 0])) < 0.0
+    return orient(A[i, 0], A[i, 1], A[j, 0], A[j, 1], kx, ky) < 0.0
 
 
 @numba.njit(cache=True)
@@ -73,7 +73,7 @@ def hull_convex_plus(V, K, out, w, A, B):
         A[q, 0] = V[q, 0]
         A[q, 1] = V[q, 1]
         j = q + 1 if q + 1 < n else 0
-        a2 += (V[q, 0] - V[0, 0]) * (V[j, 1] - V[0, 1]) - (V[q, 1] - V[0, 1]) * (V[j, 0] - V[0, 0])
+        a2 += orient(V[0, 0], V[0, 1], V[q, 0], V[q, 1], V[j, 0], V[j, 1])
     if not a2 > 0.0:
         return -1
     for kk in range(K.shape[0]):
@@ -119,8 +119,8 @@ def hull_convex_plus(V, K, out, w, A, B):
         i = (i0 + q) % n
         px = A[i, 0]
         py = A[i, 1]
-        while k >= w + 2 and ((out[k - 1, 0] - out[k - 2, 0]) * (py - out[k - 2, 1])
-                              - (out[k - 1, 1] - out[k - 2, 1]) * (px - out[k - 2, 0])) <= 0.0:
+        while k >= w + 2 and orient(out[k - 2, 0], out[k - 2, 1], out[k - 1, 0], out[k - 1, 1],
+                                    px, py) <= 0.0:
             k -= 1
         out[k, 0] = px
         out[k, 1] = py
@@ -139,6 +139,17 @@ def _run_hull(buf, nk, L, out, w, H, order):
     if w2 < 0:
         w2 = hull_buf(buf[:nk + L], out, w, H, order)
     return w2
+
+
+@numba.njit(cache=True)
+def _push_run(xy, s, m, start, t, L, buf, nk, out, w, H, order):
+    """Copy the L ring vertices ``start + t ...`` (cyclic in ``xy[s:s + m]``) after K in ``buf``
+    and write the hull of K and the run by :func:`_run_hull`; returns the new fill ``w``."""
+    for q in range(L):
+        v = s + (start + t + q) % m
+        buf[nk + q, 0] = xy[v, 0]
+        buf[nk + q, 1] = xy[v, 1]
+    return _run_hull(buf, nk, L, out, w, H, order)
 
 
 @numba.njit(cache=True)
@@ -238,12 +249,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
                 no_cap = e
                 e = t + 1
             else:  # one piece for the run: its hull lies in the polygon
-                L = e - t + 1
-                for q in range(L):
-                    v = s + (start + t + q) % m
-                    buf[nk + q, 0] = xy[v, 0]
-                    buf[nk + q, 1] = xy[v, 1]
-                w = _run_hull(buf, nk, L, out, w, H, order)
+                w = _push_run(xy, s, m, start, t, e - t + 1, buf, nk, out, w, H, order)
                 r += 1
                 roff[r] = w
                 t = e
@@ -267,12 +273,7 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
                 if not _k_left_of(K, xy[a, 0], xy[a, 1], xy[v2, 0], xy[v2, 1], True):
                     break
                 e += 1
-        L = e - t + 1
-        for q in range(L):
-            v = s + (start + t + q) % m
-            buf[nk + q, 0] = xy[v, 0]
-            buf[nk + q, 1] = xy[v, 1]
-        w = _run_hull(buf, nk, L, out, w, H, order)
+        w = _push_run(xy, s, m, start, t, e - t + 1, buf, nk, out, w, H, order)
         r += 1
         roff[r] = w
         t = e

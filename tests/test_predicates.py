@@ -1,0 +1,75 @@
+"""The scalar predicates of tunnelqp.geometry.predicates against shapely on exact inputs.
+
+Small integer coordinates make every float determinant exact, so the plain-float predicates
+(orient, segments_cross / segments_touch, on_ring, inside_ring) must agree with shapely's
+exact answers, touching and collinear cases included.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from tunnelqp.geometry.predicates import (
+    inside_ring,
+    on_ring,
+    orient,
+    segment_segment_d2,
+    segments_cross,
+    segments_touch,
+    turn_sign,
+)
+
+
+def _random_segments(rng, n, lo=-3, hi=4):
+    return rng.integers(lo, hi, size=(n, 8)).astype(float)
+
+
+def test_orient_is_the_exact_determinant_and_agrees_with_turn_sign():
+    rng = np.random.default_rng(1)
+    for ax, ay, bx, by, cx, cy, *_ in _random_segments(rng, 400):
+        exact = int(bx - ax) * int(cy - ay) - int(by - ay) * int(cx - ax)
+        assert orient(ax, ay, bx, by, cx, cy) == exact
+        s = turn_sign(ax, ay, bx, by, cx, cy)
+        if exact:
+            assert s == (1 if exact > 0 else -1)  # a nonzero exact determinant is certain
+        else:
+            assert s in (0, -1)  # collinear: -1 when certain, else too close to call
+
+
+def test_segments_touch_and_cross_agree_with_shapely():
+    rng = np.random.default_rng(2)
+    n_touch = n_cross = n_collinear_touch = 0
+    for ax, ay, bx, by, cx, cy, dx, dy in _random_segments(rng, 3000):
+        ab = shapely.LineString([(ax, ay), (bx, by)])
+        cd = shapely.LineString([(cx, cy), (dx, dy)])
+        if ab.length == 0 or cd.length == 0:
+            continue
+        touch = bool(segments_touch(ax, ay, bx, by, cx, cy, dx, dy))
+        assert touch == ab.intersects(cd), (ax, ay, bx, by, cx, cy, dx, dy)
+        cross = bool(segments_cross(ax, ay, bx, by, cx, cy, dx, dy))
+        inter = ab.intersection(cd)
+        # a proper crossing: one point, interior to both segments
+        proper = (inter.geom_type == "Point" and not ab.boundary.intersects(inter)
+                  and not cd.boundary.intersects(inter))
+        assert cross == proper, (ax, ay, bx, by, cx, cy, dx, dy)
+        assert (segment_segment_d2(ax, ay, bx, by, cx, cy, dx, dy) == 0.0) == touch
+        n_touch += touch
+        n_cross += cross
+        n_collinear_touch += touch and inter.geom_type == "LineString"
+    assert n_cross > 100 and n_touch > n_cross and n_collinear_touch > 5
+
+
+def test_on_ring_and_inside_ring_agree_with_shapely():
+    ring = np.array([[0, 0], [4, 0], [4, 3], [2, 1], [0, 3], [0, 0]], dtype=float)  # concave
+    poly = shapely.Polygon(ring)
+    n_on = 0
+    for x in np.arange(-1.0, 5.5, 0.5):
+        for y in np.arange(-1.0, 4.5, 0.5):
+            on = bool(on_ring(x, y, ring, 0, ring.shape[0]))
+            assert on == poly.boundary.intersects(shapely.Point(x, y)), (x, y)
+            if not on:
+                assert bool(inside_ring(x, y, ring, 0, ring.shape[0])) == poly.contains(
+                    shapely.Point(x, y)), (x, y)
+            n_on += on
+    assert n_on > 10
