@@ -144,7 +144,11 @@ def test_no_private_name_imported_across_modules():
                 if f"{target}.{n}" in MODULES:
                     aliases[n] = f"{target}.{n}"
         for node in ast.walk(tree):
-            if isinstance(node, ast.Import | ast.ImportFrom):
+            if isinstance(node, ast.Import):  # import tunnelqp.x.y as m
+                for a in node.names:
+                    if a.asname and a.name in MODULES:
+                        aliases[a.asname] = a.name
+            elif isinstance(node, ast.ImportFrom):  # from tunnelqp.x import y as m
                 for a in node.names:
                     if a.asname and a.name in aliases:
                         aliases[a.asname] = aliases[a.name]
