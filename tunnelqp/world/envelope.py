@@ -33,6 +33,18 @@ from tunnelqp.world.starhull import (
 
 
 @numba.njit(cache=True)
+def _append_vertex(out, tout, w, w0, x, y, th):
+    """Write the vertex (x, y) at pseudo-angle ``th`` at ``out[w]`` unless it equals the last
+    one written since ``w0``; returns the new fill."""
+    if w > w0 and same_point(out[w - 1, 0], out[w - 1, 1], x, y):
+        return w
+    out[w, 0] = x
+    out[w, 1] = y
+    tout[w] = th
+    return w + 1
+
+
+@numba.njit(cache=True)
 def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
     r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
     ``tA``/``tB``, given as :func:`pseudo_angle` values, not closed): the boundary of
@@ -117,21 +129,13 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
         # a vertex equal to the last one written (both polygons' copy of a shared vertex,
         # e.g. a kernel point) is written once
         if fromA:
-            if s >= 0 and not (w > w0 and same_point(out[w - 1, 0], out[w - 1, 1],
-                                                      A[i, 0], A[i, 1])):
-                out[w, 0] = A[i, 0]
-                out[w, 1] = A[i, 1]
-                tout[w] = th
-                w += 1
+            if s >= 0:
+                w = _append_vertex(out, tout, w, w0, A[i, 0], A[i, 1], th)
             ia_prev = i
             i += 1
         else:
-            if s <= 0 and not (w > w0 and same_point(out[w - 1, 0], out[w - 1, 1],
-                                                      B[j, 0], B[j, 1])):
-                out[w, 0] = B[j, 0]
-                out[w, 1] = B[j, 1]
-                tout[w] = th
-                w += 1
+            if s <= 0:
+                w = _append_vertex(out, tout, w, w0, B[j, 0], B[j, 1], th)
             ib_prev = j
             j += 1
         if s != 0:
