@@ -23,38 +23,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from tunnelqp.errors import InvalidScenarioError, TunnelQPError
-from tunnelqp.yamlio import load_yaml
+from tunnelqp.errors import TunnelQPError
+from tunnelqp.params import parse_overrides
 
 __all__ = ["COMMANDS", "Command", "UsageError", "main", "parse_overrides", "register_command"]
 
 PROG = "tunnelqp"
-
-
-def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
-    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``).
-
-    Raises
-    ------
-    InvalidScenarioError
-        An item without ``=``, an empty key, or a value that is not valid YAML.
-    """
-    out: dict[str, Any] = {}
-    for item in items:
-        key, sep, text = item.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise InvalidScenarioError(f"--set expects key=value, got {item!r}")
-        try:
-            value = load_yaml(text, f"--set {key}") if text.strip() else None
-        except InvalidScenarioError:
-            raise InvalidScenarioError(f"--set {key}: cannot parse value {text!r}") from None
-        if value is None:
-            raise InvalidScenarioError(f"--set {key}: missing value")
-        if isinstance(value, list):
-            value = tuple(value)
-        out[key] = value
-    return out
 
 
 class UsageError(Exception):
@@ -163,7 +137,7 @@ def _fmt_clearance(c: float) -> str:
     return "n/a (no obstacles)" if not math.isfinite(c) else f"{c:.4f} m"
 
 
-def _stage_degradations(infos: Sequence[Any]) -> dict[str, int]:
+def stage_degradations(infos: Sequence[Any]) -> dict[str, int]:
     """Count steps whose stage degraded (the input may still be the MPC's), per stage and status.
 
     Reads the structured ``stages`` of the step summaries (``status``, ``degraded``).
@@ -196,7 +170,7 @@ def _print_summary(scenario: Any, result: Any) -> None:
     if len(result.collisions) > 5:
         print(f"    ... and {len(result.collisions) - 5} more")
     print(f"  fallbacks      {result.fallbacks} of {steps} steps")
-    degraded = _stage_degradations(result.infos)
+    degraded = stage_degradations(result.infos)
     if degraded:
         print("  degraded       " + ", ".join(f"{k} {v}" for k, v in degraded.items()))
     if result.over_budget:
