@@ -238,7 +238,7 @@ def test_goal_inside_a_multipolygon_part_is_projected():
     escape radius is measured to the parts' boundaries, not to a missing exterior ring)."""
     two = conservative_buffer(shapely.MultiPolygon([shapely.box(4, 0, 5, 1),
                                                     shapely.box(6, 0, 7, 1)]), 0.25)
-    w = modify_workspace([two], (2.0, 0.5), (4.5, 0.5))
+    w = modify_workspace([two], (2.0, 0.5), (4.5, 0.5), budget=BUDGET)
     assert w.goal_projected and w.status == "complete"
     assert not shapely.intersects(w.dilated[0], shapely.Point(w.rg))
     assert float(shapely.distance(w.dilated[0], shapely.Point(w.rg))) < 0.01
