@@ -99,7 +99,8 @@ def point_segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
 
 
 # ------------------------------------------------------------- independent star-shapedness
-def ray_starshaped(polygon: shapely.Polygon, xr, n_random: int = 64, seed: int = 0) -> str:
+def ray_starshaped(polygon: shapely.Polygon, xr, n_random: int = 64, seed: int = 0, *,
+                   radial_edges: bool = False) -> str:
     r"""Independent check that ``polygon`` is strictly starshaped w.r.t. ``xr``, by shapely
     ray/boundary intersections alone (no tunnelqp code): ``""`` when it is, else the reason.
 
@@ -108,6 +109,11 @@ def ray_starshaped(polygon: shapely.Polygon, xr, n_random: int = 64, seed: int =
     strict).  Rays are cast towards every vertex, towards both sides of every vertex (angle
     offsets of 1e-7 of a turn, where a fold of the boundary would show three crossings), towards
     every edge midpoint, and in ``n_random`` random directions.
+
+    ``radial_edges=True`` also accepts a ray that meets the boundary in one connected piece
+    (a segment: an edge collinear with ``xr`` in floating point), i.e. starshaped with the
+    interior condition but strict only up to such edges (the library's angular predicate
+    ``radial_ring_ok`` accepts them: see docs/design/testing.md).
     """
     if not isinstance(polygon, shapely.Polygon) or polygon.is_empty:
         return f"not a polygon: {polygon.geom_type}"
@@ -134,5 +140,33 @@ def ray_starshaped(polygon: shapely.Polygon, xr, n_random: int = 64, seed: int =
             q = shapely.get_coordinates(h)
             if np.all(np.hypot(*(q - q[0]).T) <= 1e-9 * (1.0 + R)):
                 continue
+        if radial_edges and h.geom_type in ("LineString", "MultiLineString"):
+            if shapely.line_merge(h).geom_type == "LineString":
+                continue
         return f"the ray at angle {a:.9f} meets the boundary in {h.wkt[:120]}"
     return ""
+
+
+def library_function(name: str):
+    """The tunnelqp function ``name``, from whichever (imported) tunnelqp module defines it.
+
+    For the few tests that must drive a private defensive branch directly: looking it up by
+    name keeps them independent of the module layout."""
+    import importlib
+    import pkgutil
+    import sys
+
+    import tunnelqp
+
+    for info in pkgutil.walk_packages(tunnelqp.__path__, "tunnelqp."):
+        if info.name not in sys.modules:
+            try:
+                importlib.import_module(info.name)
+            except ImportError:
+                continue
+    found = {getattr(m, name) for k, m in list(sys.modules.items())
+             if (k == "tunnelqp" or k.startswith("tunnelqp.")) and hasattr(m, name)}
+    found = {f for f in found if getattr(f, "__module__", "").startswith("tunnelqp")}
+    if len(found) != 1:
+        raise LookupError(f"{name}: defined {len(found)} times in tunnelqp")
+    return found.pop()

@@ -150,13 +150,14 @@ robots = st.sampled_from(["unicycle", "omni", "bicycle"])
        off_a=st.floats(-math.pi, math.pi), head=st.floats(-0.6, 0.6),
        v=st.floats(0.0, 1.0), omega=st.floats(-1.0, 1.0), delta=st.floats(-0.6, 0.6),
        ds=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5))
-# a crossing of the hairpin: both ends within e_max of a leg, the middle 0.025 m outside
+# crossings of a hairpin whose ends (and, for K = 3, middle sample) are within e_max of a leg
+# while the points between the samples are up to 0.025 m (0.015 m) outside the tunnel
 @example(kind="omni", K=2, density=20, e_max=0.1, gap_factor=1.25, phi=0.0, leg=0.5,
-         turn_points=5, off_r=0.5, off_a=-math.pi / 2, head=0.0, v=0.2 / 0.3, omega=0.0,
+         turn_points=5, off_r=0.5, off_a=-math.pi / 2, head=0.0, v=0.7, omega=0.0,
          delta=0.0, ds=[0.5] * 5)
-@example(kind="unicycle", K=3, density=1, e_max=0.05, gap_factor=1.02, phi=1.0, leg=0.4,
-         turn_points=3, off_r=0.0, off_a=0.0, head=0.0, v=0.102 / 0.3, omega=0.0, delta=0.0,
-         ds=[1.0] * 5)
+@example(kind="unicycle", K=3, density=20, e_max=0.05, gap_factor=1.3, phi=1.0, leg=0.4,
+         turn_points=3, off_r=0.8, off_a=1.0 - math.pi / 2, head=0.0, v=0.16 / 0.3, omega=0.0,
+         delta=0.0, ds=[1.0] * 5)
 def test_certified_motion_stays_in_hairpin_tunnel(kind, K, density, e_max, gap_factor, phi, leg,
                                                   turn_points, off_r, off_a, head, v, omega,
                                                   delta, ds):
