@@ -170,3 +170,17 @@ def library_function(name: str):
     if len(found) != 1:
         raise LookupError(f"{name}: defined {len(found)} times in tunnelqp")
     return found.pop()
+
+
+def sample_in_polygon(rng: np.random.Generator, polygon, n: int) -> np.ndarray:
+    """``n`` points uniformly distributed in ``polygon`` (rejection sampling in its bounding
+    box; shapely 2 has no point sampler)."""
+    x0, y0, x1, y1 = polygon.bounds
+    out = np.empty((0, 2))
+    shapely.prepare(polygon)
+    for _ in range(1000):
+        q = rng.uniform((x0, y0), (x1, y1), (4 * n + 16, 2))
+        out = np.vstack([out, q[shapely.contains_xy(polygon, q[:, 0], q[:, 1])]])
+        if len(out) >= n:
+            return out[:n]
+    raise ValueError(f"could not sample {n} points in {polygon.wkt[:80]}")

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
+from conftest import ray_starshaped
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.field import (
@@ -226,6 +227,12 @@ def test_packing_and_starworld_share_one_strict_predicate():
         except InvalidObstacleError:
             packed = False
         assert star == packed, (P.wkt, xr)
+        # independently of the shared predicate: shapely rays from xr (conftest)
+        indep = ray_starshaped(P, xr)
+        assert not (star and indep), f"claimed strictly starshaped, rays say {indep}: {P.wkt}"
+        v = shapely.get_coordinates(P.exterior)[:-1]
+        if len(np.unique(v, axis=0)) == len(v):  # (a repeated vertex is rejected on purpose)
+            assert star == (indep == ""), (P.wkt, xr, indep)
         n_ok += star
     assert not is_strictly_starshaped(tri, (0.0, 0.0))
     assert 10 < n_ok < len(cases) - 10  # both outcomes are exercised

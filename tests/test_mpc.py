@@ -48,19 +48,21 @@ def segment_in_tunnel(path: PathPolynomial, p: np.ndarray, p1: np.ndarray, e_max
     return bool(np.all(d <= e_max + 1e-9))
 
 
-def check_returned(robot: Robot, x: np.ndarray, sol, path, e_max: float) -> None:
-    assert sol.certified
+def check_returned(robot: Robot, x: np.ndarray, sol, path, e_max: float,
+                   what: str = "") -> None:
+    """The returned input's guarantee; ``what`` (the seed and trial) goes into every message."""
+    assert sol.certified, what
     u = sol.u
-    assert np.all(u >= robot.u_min - 1e-9) and np.all(u <= robot.u_max + 1e-9)
+    assert np.all(u >= robot.u_min - 1e-9) and np.all(u <= robot.u_max + 1e-9), (what, u)
     x1 = robot.f(x, u, DT)
-    assert robot.state_in_bounds(x1, tol=1e-6)
+    assert robot.state_in_bounds(x1, tol=1e-6), (what, x1)
     p, p1 = x[:2], x1[:2]
     if sol.fallback_reason is not None:
-        np.testing.assert_array_equal(p1, p)  # stand still (and turn)
+        np.testing.assert_array_equal(p1, p, err_msg=what)  # stand still (and turn)
     else:
-        assert segment_in_tunnel(path, p, p1, e_max)
-    assert sol.x_pred.shape == (N + 1, robot.nx) and sol.s_pred[0] == 0.0
-    assert np.all(np.diff(sol.s_pred) >= -1e-12) and sol.s_pred[-1] <= N + 1e-9
+        assert segment_in_tunnel(path, p, p1, e_max), what
+    assert sol.x_pred.shape == (N + 1, robot.nx) and sol.s_pred[0] == 0.0, what
+    assert np.all(np.diff(sol.s_pred) >= -1e-12) and sol.s_pred[-1] <= N + 1e-9, what
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
@@ -80,16 +82,17 @@ def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None
         mpc.reset()
         mpc._orient(np.asarray(path(0.0)) - p)
         (w, X, s), safe = mpc._initial_guess(x, path, e_max, float(N))
-        assert safe is None  # no previous solution: the trivial guess is the only one
+        # no previous solution: the trivial guess is the only one
+        assert safe is None, f"seed=10 k={k}"
         # the trivial guess: stand still, ds = 0, and it satisfies every QP row
-        assert np.all(w[:, -1] == 0.0)
-        np.testing.assert_array_equal(X, np.tile(x, (N + 1, 1)))
+        assert np.all(w[:, -1] == 0.0), f"seed=10 k={k}"
+        np.testing.assert_array_equal(X, np.tile(x, (N + 1, 1)), err_msg=f"seed=10 k={k}")
         mpc._build(x, w, X, s, robot.standstill(x), path, e_max, float(N))
         Aw = mpc._A_dense @ w.ravel()
-        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
+        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9), f"seed=10 k={k}"
         sol = mpc.solve(x, None, path, e_max)
-        assert sol.fallback_reason not in ("infeasible_start", "solver_failed")
-        check_returned(robot, x, sol, path, e_max)
+        assert sol.fallback_reason not in ("infeasible_start", "solver_failed"), f"seed=10 k={k}"
+        check_returned(robot, x, sol, path, e_max, f"seed=10 k={k}")
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
@@ -110,9 +113,9 @@ def test_random_cases_first_input_certified(robot: Robot, solver: str) -> None:
         if k % 3:
             mpc.reset()
         sol = mpc.solve(x, u_prev, path, e_max)
-        check_returned(robot, x, sol, path, e_max)
+        check_returned(robot, x, sol, path, e_max, f"seed=20 k={k}")
         if np.linalg.norm(r0 - p) > e_max:
-            assert sol.fallback_reason == "infeasible_start"
+            assert sol.fallback_reason == "infeasible_start", f"seed=20 k={k}"
         found += sol.found
     assert found > 0.5 * n  # the MPC is useful, not always the fallback
 
@@ -138,34 +141,35 @@ def test_forced_failures_give_certified_fallback(robot: Robot, mode: str) -> Non
     # a generous budget except where the budget is the failure under test: the first call
     # in a process loads the numba kernels, which must not turn into a "budget" fallback
     mpc = TunnelMPC(robot, N=N, dt=DT, **({"budget": 1.0} | kwargs))
-    for _ in range(60):
+    for trial in range(60):
         p = rng.uniform(-3, 3, 2)
         e_max = rng.uniform(0.05, 0.4)
         path = random_path(rng, p + rng.normal(size=2) * 0.2 * e_max, robot.dp_max(DT))
         x = random_state(robot, rng, p)
         sol = mpc.solve(x, None, path, e_max)
-        check_returned(robot, x, sol, path, e_max)
+        check_returned(robot, x, sol, path, e_max, f"seed=30 trial={trial}")
         if mode in ("raise", "none", "nan", "budget"):
-            assert not sol.found and sol.certified
+            assert not sol.found and sol.certified, f"seed=30 trial={trial}"
             expected = {"raise": "solver_exception", "none": "solver_failed",
                         "nan": "solver_failed", "budget": "budget"}[mode]
-            assert sol.fallback_reason in (expected, "infeasible_start")
+            assert sol.fallback_reason in (expected, "infeasible_start"), f"seed=30 trial={trial}"
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 def test_horizon_methods_match_f_and_jacobians(robot: Robot) -> None:
     """The MPC's vectorised rollout / stage Jacobians are f and jacobians, bit for bit."""
     rng = np.random.default_rng(50)
-    for _ in range(200):
+    for trial in range(200):
         x = random_state(robot, rng, rng.uniform(-3, 3, 2))
         U = rng.uniform(robot.u_min, robot.u_max, (N, robot.nu))
         X = robot.rollout(x, U, DT)
-        assert X.shape == (N + 1, robot.nx)
-        np.testing.assert_array_equal(X, Robot.rollout(robot, x, U, DT))
+        assert X.shape == (N + 1, robot.nx), f"seed=50 trial={trial}"
+        np.testing.assert_array_equal(X, Robot.rollout(robot, x, U, DT),
+                                      err_msg=f"seed=50 trial={trial}")
         A, B = robot.stage_jacobians(X, U, DT)
         A0, B0 = Robot.stage_jacobians(robot, X, U, DT)
-        np.testing.assert_array_equal(A, A0)
-        np.testing.assert_array_equal(B, B0)
+        np.testing.assert_array_equal(A, A0, err_msg=f"seed=50 trial={trial}")
+        np.testing.assert_array_equal(B, B0, err_msg=f"seed=50 trial={trial}")
 
 
 def test_condensed_qp_matches_finite_differences() -> None:
@@ -173,7 +177,7 @@ def test_condensed_qp_matches_finite_differences() -> None:
     rng = np.random.default_rng(60)
     for robot in ROBOTS:
         mpc = TunnelMPC(robot, N=N, dt=DT)
-        for _ in range(5):
+        for trial in range(5):
             p = rng.uniform(-2, 2, 2)
             path = random_path(rng, p, robot.dp_max(DT))
             x = random_state(robot, rng, p)
@@ -189,11 +193,13 @@ def test_condensed_qp_matches_finite_differences() -> None:
             h = 1e-6
             J = np.column_stack([(err(w.ravel() + h * e) - err(w.ravel() - h * e)) / (2 * h)
                                  for e in np.eye(w.size)])
-            np.testing.assert_allclose(mpc._G.reshape(2 * N, -1), J, atol=1e-6)
+            np.testing.assert_allclose(mpc._G.reshape(2 * N, -1), J, atol=1e-6,
+                                       err_msg=f"seed=60 trial={trial}")
             rows = mpc._A_dense[mpc._nw + 1:mpc._nw + 1 + N * mpc.facets]
             np.testing.assert_allclose(rows, np.einsum("mj,kjc->kmc", mpc._normals,
                                                        J.reshape(N, 2, -1)).reshape(
-                                                           N * mpc.facets, -1), atol=1e-6)
+                                                           N * mpc.facets, -1), atol=1e-6,
+ err_msg=f"seed=60 trial={trial}")
 
 
 @pytest.mark.parametrize("solver", ["daqp", "osqp"])
@@ -229,7 +235,7 @@ def anchored_line(p: np.ndarray, direction: np.ndarray, dp: float) -> PathPolyno
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 def test_straight_path_ahead_accelerates_to_vmax(robot: Robot) -> None:
-    mpc = TunnelMPC(robot, N=N, dt=DT)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
     x = robot.initial_state([0.0, 0.0], 0.0)
     u = None
     for _ in range(20):
@@ -246,7 +252,7 @@ def test_straight_path_ahead_accelerates_to_vmax(robot: Robot) -> None:
 
 @pytest.mark.parametrize("robot", [ROBOTS[0], ROBOTS[2]], ids=["unicycle", "bicycle"])
 def test_path_behind_turns_and_stays_in_tunnel(robot: Robot) -> None:
-    mpc = TunnelMPC(robot, N=N, dt=DT)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
     x = robot.initial_state([0.0, 0.0], 0.0)  # facing +x, path goes to -x
     e_max = 0.2
     u = None
@@ -265,7 +271,7 @@ def test_path_behind_turns_and_stays_in_tunnel(robot: Robot) -> None:
 @pytest.mark.parametrize("robot", ROBOTS[:2], ids=IDS[:2])
 def test_converges_to_goal_at_path_end(robot: Robot) -> None:
     goal = np.array([2.0, 1.0])
-    mpc = TunnelMPC(robot, N=N, dt=DT)
+    mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
     x = robot.initial_state([0.0, 0.0], math.atan2(1.0, 2.0))
     u = None
     dp = robot.dp_max(DT)
@@ -290,7 +296,7 @@ def test_iterated_rti_matches_nlp_reference(robot: Robot, tunnel: str) -> None:
     rng = np.random.default_rng(40)
     mpc = TunnelMPC(robot, N=N, dt=DT, tunnel=tunnel, max_iterations=300, budget=10.0)
     checked = 0
-    for _ in range(3):
+    for trial in range(3):
         p = rng.uniform(-2, 2, 2)
         e_max = rng.uniform(0.1, 0.4)
         path = random_path(rng, p, robot.dp_max(DT))
@@ -298,14 +304,14 @@ def test_iterated_rti_matches_nlp_reference(robot: Robot, tunnel: str) -> None:
         x = robot.initial_state(p, math.atan2(d0[1], d0[0]) + rng.uniform(-0.5, 0.5))
         mpc.reset()
         sol = mpc.solve(x, None, path, e_max)
-        assert sol.found
+        assert sol.found, f"seed=40 trial={trial}"
         w_rti = np.column_stack([sol.u_seq, sol.ds])
         _w1, c1, ok1 = mpc.reference_solution(x, None, path, e_max)
         _w2, c2, ok2 = mpc.reference_solution(x, None, path, e_max, w0=w_rti)
         refs = [c for c, ok in ((c1, ok1), (c2, ok2)) if ok]
         assert refs, "reference NLP failed"
         ref = min(refs)
-        assert sol.cost <= ref + 1e-3 * abs(ref)
+        assert sol.cost <= ref + 1e-3 * abs(ref), f"seed=40 trial={trial}"
         checked += 1
     assert checked == 3
 
@@ -366,10 +372,10 @@ def test_persistent_socp_solver_matches_fresh_solver(robot: Robot) -> None:
         fresh._clarabel = None  # built from scratch for this step's data
         a = persistent.solve(x, u, path, 0.25)
         b = fresh.solve(x, u, path, 0.25)
-        assert a.fallback_reason == b.fallback_reason
-        np.testing.assert_allclose(a.u_seq, b.u_seq, atol=2e-3)
-        np.testing.assert_allclose(a.ds, b.ds, atol=2e-3)
-        check_returned(robot, x, a, path, 0.25)
+        assert a.fallback_reason == b.fallback_reason, f"seed=7 k={k}"
+        np.testing.assert_allclose(a.u_seq, b.u_seq, atol=2e-3, err_msg=f"seed=7 k={k}")
+        np.testing.assert_allclose(a.ds, b.ds, atol=2e-3, err_msg=f"seed=7 k={k}")
+        check_returned(robot, x, a, path, 0.25, f"seed=7 k={k}")
         used += persistent._clarabel is not None and a.found
         u = a.u
         x = robot.f(x, u, DT)
@@ -398,7 +404,7 @@ def test_infeasible_shifted_guess_has_feasible_safe_guess(robot: Robot) -> None:
     mpc = TunnelMPC(robot, N=N, dt=DT, budget=1.0)
     both = TunnelMPC(robot, N=N, dt=DT, budget=1.0, solver=flaky)
     n_infeasible = 0
-    for _ in range(40):
+    for trial in range(40):
         p = rng.uniform(-3, 3, 2)
         e_max = rng.uniform(0.15, 0.4)
         path = random_path(rng, p, robot.dp_max(DT))
@@ -418,13 +424,14 @@ def test_infeasible_shifted_guess_has_feasible_safe_guess(robot: Robot) -> None:
         ws, Xs, ss = safe
         mpc._build(x, ws, Xs, ss, sol.u, new, e_max, float(N))
         Aw = mpc._A_dense @ ws.ravel()
-        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9)
+        assert np.all(Aw <= mpc._u + 1e-9) and np.all(Aw >= mpc._l - 1e-9), f"seed=11 trial={trial}"
         both._guess = mpc._guess.copy()
         calls.clear()
         sol2 = both.solve(x, sol.u, new, e_max)
-        assert len(calls) == 2 and sol2.found and sol2.iterations == 2
-        check_returned(robot, x, sol2, new, e_max)
-        check_returned(robot, x, mpc.solve(x, sol.u, new, e_max), new, e_max)
+        assert len(calls) == 2 and sol2.found and sol2.iterations == 2, f"seed=11 trial={trial}"
+        check_returned(robot, x, sol2, new, e_max, f"seed=11 trial={trial}")
+        check_returned(robot, x, mpc.solve(x, sol.u, new, e_max), new, e_max,
+                       f"seed=11 trial={trial}")
     assert n_infeasible >= 10
 
 
@@ -436,7 +443,7 @@ def test_cold_steps_iterate_and_warm_steps_do_not(robot: Robot) -> None:
     one = TunnelMPC(robot, N=N, dt=DT, budget=1.0, cold_iterations=1)
     cold = TunnelMPC(robot, N=N, dt=DT, budget=1.0, cold_iterations=10)
     better = worse = 0
-    for _ in range(30):
+    for trial in range(30):
         p = rng.uniform(-2, 2, 2)
         e_max = rng.uniform(0.15, 0.4)
         path = random_path(rng, p, robot.dp_max(DT))
@@ -445,8 +452,8 @@ def test_cold_steps_iterate_and_warm_steps_do_not(robot: Robot) -> None:
         cold.reset()
         a = one.solve(x, None, path, e_max)
         b = cold.solve(x, None, path, e_max)
-        check_returned(robot, x, b, path, e_max)
-        assert a.iterations == 1 and 1 <= b.iterations <= 10
+        check_returned(robot, x, b, path, e_max, f"seed=50 trial={trial}")
+        assert a.iterations == 1 and 1 <= b.iterations <= 10, f"seed=50 trial={trial}"
         moves = min(np.hypot(*(a.x_pred[1, :2] - p)), np.hypot(*(b.x_pred[1, :2] - p))) > 0
         if a.found and b.found and moves:  # (standing still, both turn in place instead)
             # (the best iterate is chosen by convexified-tunnel violation first, then cost, so
@@ -457,7 +464,8 @@ def test_cold_steps_iterate_and_warm_steps_do_not(robot: Robot) -> None:
         x1 = robot.f(x, b.u, DT)
         c = cold.solve(x1, b.u, path, e_max) if b.found else None
         if c is not None and c.fallback_reason is None:
-            assert c.iterations <= 2  # one RTI (+ one around the safe guess if it failed)
+            # one RTI (+ one around the safe guess if it failed)
+            assert c.iterations <= 2, f"seed=50 trial={trial}"
     assert better >= 5  # iterating the cold step matters
     if not isinstance(robot, Bicycle):
         assert worse <= 1

@@ -103,10 +103,11 @@ def test_interval_piecewise_linear_and_time_zero():
 
 def test_constant_velocity_and_waypoints():
     rng = np.random.default_rng(1)
-    for _ in range(20):
+    for trial in range(20):
         v = rng.normal(size=2)
         t = float(rng.uniform(0, 10))
-        np.testing.assert_allclose(ConstantVelocity(v).displacement(t), v * t)
+        np.testing.assert_allclose(ConstantVelocity(v).displacement(t), v * t,
+                                   err_msg=f"seed=1 trial={trial}")
     w = Circle((0, 0), 0.5, motion=Waypoints([(3, 0), (3, 4)], speed=2.0))
     np.testing.assert_allclose(w.pose(1.0)[0], (2, 0))
     np.testing.assert_allclose(w.pose(2.5)[0], (3, 2))
@@ -116,7 +117,7 @@ def test_constant_velocity_and_waypoints():
 
 def test_sinusoidal_displacement_integrates_velocity():
     rng = np.random.default_rng(2)
-    for _ in range(10):
+    for trial in range(10):
         A = rng.normal(size=2)
         T = float(rng.uniform(0.5, 10))
         m = Sinusoidal(tuple(A), T)
@@ -124,7 +125,8 @@ def test_sinusoidal_displacement_integrates_velocity():
         for k in range(2):
             integral, _ = quad(lambda s, k=k, A=A, T=T: A[k] * math.cos(2 * math.pi * s / T), 0, t,
                                limit=200)
-            assert m.displacement(t)[k] == pytest.approx(integral, abs=1e-9)
+            assert m.displacement(t)[k] == pytest.approx(integral, abs=1e-9), (
+                f"seed=2 trial={trial}")
 
 
 def test_rotation_about_reference_point():
@@ -144,26 +146,27 @@ def test_rotation_about_reference_point():
 # --------------------------------------------------------------------------- containment
 def test_circle_and_ellipse_polygons_contain_true_shape():
     rng = np.random.default_rng(3)
-    for _ in range(30):
+    for trial in range(30):
         c = rng.normal(size=2) * 5
         R = float(rng.uniform(0.05, 3))
         circ = Circle(c, R)
         th = np.linspace(0, 2 * np.pi, 3001)
         pts = c + R * np.column_stack([np.cos(th), np.sin(th)])
-        assert covered(circ.at(0), pts).all()
+        assert covered(circ.at(0), pts).all(), f"seed=3 trial={trial}"
         # and it is tight: every vertex within the circumscribed factor
         vtx = np.asarray(circ.at(0).exterior.coords)
-        assert np.max(np.linalg.norm(vtx - c, axis=1)) <= R / math.cos(math.pi / 64) + 1e-12
+        assert np.max(np.linalg.norm(vtx - c, axis=1)) <= R / math.cos(math.pi / 64) + 1e-12, (
+            f"seed=3 trial={trial}")
         axes = rng.uniform(0.05, 3, 2)
         ang = float(rng.uniform(-4, 4))
         ell = Ellipse(c, axes, ang)
-        assert covered(ell.at(0), ellipse_boundary(c, axes, ang)).all()
+        assert covered(ell.at(0), ellipse_boundary(c, axes, ang)).all(), f"seed=3 trial={trial}"
 
 
 @pytest.mark.parametrize("seed", range(4))
 def test_dilation_contains_exact_minkowski_sum(seed):
     rng = np.random.default_rng(seed)
-    for _ in range(12):
+    for trial in range(12):
         r = float(rng.uniform(0.01, 1.0))
         # ellipses, including very eccentric ones (the authors under-pad these)
         axes = np.array([rng.uniform(0.02, 0.3), rng.uniform(1.0, 3.0)])
@@ -171,15 +174,17 @@ def test_dilation_contains_exact_minkowski_sum(seed):
         c = rng.normal(size=2)
         ell = Ellipse(c, axes, ang)
         de = ell.dilate(r)
-        assert covered(de.at(0), ellipse_boundary(c, axes, ang, offset=r)).all()
-        assert not covered(de.at(0), ellipse_boundary(c, axes, ang, offset=r * 1.2 + 0.02)).any()
+        assert covered(de.at(0), ellipse_boundary(c, axes, ang, offset=r)).all(), (
+            f"seed={seed} trial={trial}")
+        assert not covered(de.at(0), ellipse_boundary(c, axes, ang, offset=r * 1.2 + 0.02)).any(), (
+            f"seed={seed} trial={trial}")
         # circles: exact radius + r
         circ = Circle(c, float(rng.uniform(0.1, 2)))
         dc = circ.dilate(r)
-        assert dc.radius == pytest.approx(circ.radius + r)
+        assert dc.radius == pytest.approx(circ.radius + r), f"seed={seed} trial={trial}"
         th = np.linspace(0, 2 * np.pi, 2001)
-        assert covered(dc.at(0), c + (circ.radius + r) * np.column_stack([np.cos(th),
-                                                                          np.sin(th)])).all()
+        ring = c + (circ.radius + r) * np.column_stack([np.cos(th), np.sin(th)])
+        assert covered(dc.at(0), ring).all(), f"seed={seed} trial={trial}"
         # polygons (convex or not): exact offset boundary = edge offsets + vertex arcs
         v = random_star_polygon(rng)
         if not shapely.Polygon(v).is_valid:
@@ -196,11 +201,11 @@ def test_dilation_contains_exact_minkowski_sum(seed):
             -1, 2)
         pts = np.vstack([edge_pts, arc_pts])
         on_sum = np.abs(shapely.distance(poly.body(), shapely.points(pts)) - r) < 1e-9
-        assert covered(dp.at(0), pts).all()
-        assert on_sum.sum() > 50
+        assert covered(dp.at(0), pts).all(), f"seed={seed} trial={trial}"
+        assert on_sum.sum() > 50, f"seed={seed} trial={trial}"
         # not grossly larger: within the buffer factor of the exact sum
         far = shapely.distance(poly.body(), shapely.points(np.asarray(dp.at(0).exterior.coords)))
-        assert far.max() <= r * outer_radius_factor() + 1e-9
+        assert far.max() <= r * outer_radius_factor() + 1e-9, f"seed={seed} trial={trial}"
 
 
 def test_buffer_conservative_at_every_corner_angle():
@@ -222,12 +227,12 @@ def test_dilation_keeps_motion_and_contains_moving_obstacle():
     for i in range(10):
         o = random_obstacle(rng, i)
         d = o.dilate(0.3)
-        assert d.name == o.name
+        assert d.name == o.name, f"seed=5 i={i}"
         for t in rng.uniform(0, 8, 4):
-            assert shapely.covers(d.at(t), o.at(t))
+            assert shapely.covers(d.at(t), o.at(t)), f"seed=5 i={i}"
             # the point 0.3 outside a boundary point of the true shape lies in the dilated one
             pos, _ = o.pose(t)
-            assert d.distance(pos, t) < o.distance(pos, t)
+            assert d.distance(pos, t) < o.distance(pos, t), f"seed=5 i={i}"
 
 
 # --------------------------------------------------------------------------- distances
@@ -277,12 +282,13 @@ def test_segment_distance_is_minimum_along_segment():
         samples = np.array([o.distance(p, t) for p in pts[::20]])
         sd = o.segment_distance(a, b, t)
         spacing = np.linalg.norm(b - a) * 20 / 4000
-        assert sd <= samples.min() + 1e-9
+        assert sd <= samples.min() + 1e-9, f"seed=7 i={i}"
         if sd >= 0 or o.kind != "polygon":
             # exact for convex shapes and for segments clear of a polygon
-            assert sd >= samples.min() - spacing / 2 - 1e-9
+            assert sd >= samples.min() - spacing / 2 - 1e-9, f"seed=7 i={i}"
         if sd > 0:
-            assert o.distance(a, t) >= sd - 1e-12 and o.distance(b, t) >= sd - 1e-12
+            assert o.distance(a, t) >= sd - 1e-12 and o.distance(b, t) >= sd - 1e-12, (
+                f"seed=7 i={i}")
 
 
 def test_segment_through_thin_wall_is_negative():
@@ -297,11 +303,11 @@ def test_dict_round_trip():
     for i in range(30):
         o = random_obstacle(rng, i)
         back = obstacle_from_dict(o.to_dict())
-        assert back == o
+        assert back == o, f"seed=8 i={i}"
         for t in (0.0, 1.3, 7.0):
-            assert shapely.equals_exact(back.at(t), o.at(t), tolerance=1e-12)
+            assert shapely.equals_exact(back.at(t), o.at(t), tolerance=1e-12), f"seed=8 i={i}"
         d = o.dilate(0.2)
-        assert obstacle_from_dict(d.to_dict()) == d
+        assert obstacle_from_dict(d.to_dict()) == d, f"seed=8 i={i}"
     assert motion_from_dict({"velocity": [1, 2], "rotation_rate": 0.5}) == ConstantVelocity(
         (1, 2), rotation_rate=0.5)
 

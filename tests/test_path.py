@@ -87,10 +87,10 @@ def test_fit_is_least_squares_optimal():
     pts = np.c_[np.cos(s), np.sin(2 * s)] + rng.normal(scale=0.01, size=(30, 2))
     poly = PathPolynomial.fit(s, pts, 6, pts[0], N=4.0)
     base = np.sum((poly(s) - pts) ** 2)
-    for _ in range(50):
+    for trial in range(50):
         a = poly.a + rng.normal(scale=1e-3, size=(6, 2))
         other = PathPolynomial.from_factored(pts[0], a, 4)
-        assert np.sum((other(s) - pts) ** 2) >= base - 1e-14
+        assert np.sum((other(s) - pts) ** 2) >= base - 1e-14, f"seed=7 trial={trial}"
 
 
 def test_fit_rejects_bad_input():

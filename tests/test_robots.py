@@ -36,46 +36,49 @@ def test_jacobians_match_finite_differences(robot: Robot) -> None:
     rng = np.random.default_rng(0)
     dt = 0.2
     eps = 1e-6
-    for _ in range(200):
+    for trial in range(200):
         x, u = random_state(robot, rng), random_input(robot, rng)
         A, B = robot.jacobians(x, u, dt)
-        assert A.shape == (robot.nx, robot.nx) and B.shape == (robot.nx, robot.nu)
+        assert A.shape == (robot.nx, robot.nx) and B.shape == (robot.nx, robot.nu), (
+            f"seed=0 trial={trial}")
         Afd = np.column_stack([(robot.f(x + eps * e, u, dt) - robot.f(x - eps * e, u, dt))
                                / (2 * eps) for e in np.eye(robot.nx)])
         Bfd = np.column_stack([(robot.f(x, u + eps * e, dt) - robot.f(x, u - eps * e, dt))
                                / (2 * eps) for e in np.eye(robot.nu)])
-        np.testing.assert_allclose(A, Afd, atol=1e-7)
-        np.testing.assert_allclose(B, Bfd, atol=1e-7)
+        np.testing.assert_allclose(A, Afd, atol=1e-7, err_msg=f"seed=0 trial={trial}")
+        np.testing.assert_allclose(B, Bfd, atol=1e-7, err_msg=f"seed=0 trial={trial}")
 
 
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 def test_standstill_and_stop_and_turn(robot: Robot) -> None:
     rng = np.random.default_rng(1)
     dt = 0.2
-    for _ in range(300):
+    for trial in range(300):
         x = random_state(robot, rng)
         u0 = robot.standstill(x)
-        np.testing.assert_array_equal(robot.f(x, u0, dt), x)
-        assert np.all(u0 >= robot.u_min) and np.all(u0 <= robot.u_max)
+        np.testing.assert_array_equal(robot.f(x, u0, dt), x, err_msg=f"seed=1 trial={trial}")
+        assert np.all(u0 >= robot.u_min) and np.all(u0 <= robot.u_max), f"seed=1 trial={trial}"
         d = rng.normal(size=2)
         ut = robot.stop_and_turn(x, d, dt)
-        assert np.all(ut >= robot.u_min - 1e-12) and np.all(ut <= robot.u_max + 1e-12)
+        assert np.all(ut >= robot.u_min - 1e-12) and np.all(ut <= robot.u_max + 1e-12), (
+            f"seed=1 trial={trial}")
         x1 = robot.f(x, ut, dt)
         # the position is kept exactly (bit for bit), the state bounds hold
-        np.testing.assert_array_equal(robot.h(x1), robot.h(x))
-        assert robot.state_in_bounds(x1)
-        np.testing.assert_array_equal(robot.H @ x, robot.h(x))
+        np.testing.assert_array_equal(robot.h(x1), robot.h(x), err_msg=f"seed=1 trial={trial}")
+        assert robot.state_in_bounds(x1), f"seed=1 trial={trial}"
+        np.testing.assert_array_equal(robot.H @ x, robot.h(x), err_msg=f"seed=1 trial={trial}")
         if isinstance(robot, Unicycle):
             # turns towards d: the heading error shrinks (or the target is reached)
             target = math.atan2(d[1], d[0])
             e0 = abs((target - x[2] + math.pi) % (2 * math.pi) - math.pi)
             e1 = abs((target - x1[2] + math.pi) % (2 * math.pi) - math.pi)
-            assert e1 < e0 or e1 < 1e-9
-            assert e1 <= max(0.0, e0 - min(-robot.omega[0], robot.omega[1]) * dt) + 1e-9
+            assert e1 < e0 or e1 < 1e-9, f"seed=1 trial={trial}"
+            assert e1 <= max(0.0, e0 - min(-robot.omega[0], robot.omega[1]) * dt) + 1e-9, (
+                f"seed=1 trial={trial}")
         if isinstance(robot, Bicycle):
             err = (math.atan2(d[1], d[0]) - x[2] + math.pi) % (2 * math.pi) - math.pi
             target = np.clip(err, -robot.max_steering, robot.max_steering)
-            assert abs(x1[3] - target) <= abs(x[3] - target) + 1e-12
+            assert abs(x1[3] - target) <= abs(x[3] - target) + 1e-12, f"seed=1 trial={trial}"
 
 
 def test_unicycle_turns_exactly_when_reachable() -> None:
@@ -100,18 +103,19 @@ def test_unicycle_model_matches_paper_eq11() -> None:
 def test_saturate_and_dp_max(robot: Robot) -> None:
     rng = np.random.default_rng(2)
     dt = 0.2
-    for _ in range(100):
+    for trial in range(100):
         u = rng.uniform(-5, 5, robot.nu)
         us = robot.saturate(u)
-        assert np.all(us >= robot.u_min) and np.all(us <= robot.u_max)
+        assert np.all(us >= robot.u_min) and np.all(us <= robot.u_max), f"seed=2 trial={trial}"
         inside = np.all(u >= robot.u_min) & np.all(u <= robot.u_max)
         if inside:
-            np.testing.assert_array_equal(u, us)
+            np.testing.assert_array_equal(u, us, err_msg=f"seed=2 trial={trial}")
         # no admissible input moves further than ... and dp_max is reachable in all directions
         x = random_state(robot, rng)
         ui = random_input(robot, rng)
         step = np.linalg.norm(robot.h(robot.f(x, ui, dt)) - robot.h(x))
-        assert step <= math.hypot(*np.maximum(abs(robot.u_min), abs(robot.u_max))) * dt + 1e-12
+        assert step <= math.hypot(*np.maximum(abs(robot.u_min), abs(robot.u_max))) * dt + 1e-12, (
+            f"seed=2 trial={trial}")
     if isinstance(robot, Omnidirectional):
         for ang in np.linspace(0, 2 * np.pi, 33):
             u = robot.dp_max(dt) / dt * np.array([math.cos(ang), math.sin(ang)])

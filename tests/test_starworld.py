@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from conftest import sample_in_polygon
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
@@ -195,11 +196,10 @@ def test_star_hull_is_exact_and_starshaped(seed):
     assert is_strictly_starshaped(S, c)
     # smallest: every vertex of S is a vertex of P, of K, or on a segment [k, vertex of P]
     # -> S is contained in the union of conv(K + {a}) over P's vertices and edges (== B)
-    # and contains conv(K + {a}) for sampled points a of P
-    a = shapely.get_coordinates(shapely.sample_points(P, 30, rng=seed)) if hasattr(
-        shapely, "sample_points") else shapely.get_coordinates(P.exterior)
+    # and contains conv(K + {a}) for points a of P: its vertices and 30 sampled inside
+    a = np.vstack([shapely.get_coordinates(P.exterior), sample_in_polygon(rng, P, 30)])
     hulls = shapely.convex_hull(shapely.multipoints([np.vstack([K, q]) for q in a]))
-    assert shapely.covers(S.buffer(1e-9), hulls).all()
+    assert shapely.covers(S.buffer(1e-9), hulls).all(), f"seed={seed}"
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -746,7 +746,7 @@ def test_angle_extents_match_the_atan2_walk(seed):
     wind around the point."""
     from tunnelqp.starworld import _angle_extents
     rng = np.random.default_rng(seed)
-    for _ in range(20):
+    for trial in range(20):
         n = int(rng.integers(3, 40))
         ang = np.sort(rng.uniform(0, 2 * np.pi, n))
         r = rng.uniform(0.3, 2.0, n)
@@ -756,7 +756,8 @@ def test_angle_extents_match_the_atan2_walk(seed):
         p = rng.uniform(-5, 5, 2)
         got = _angle_extents(ring, np.array([0, len(ring)], dtype=np.int64), *p)[0]
         t = np.unwrap(np.arctan2(ring[:, 1] - p[1], ring[:, 0] - p[0]))
-        np.testing.assert_allclose(got, [t.min(), t.max()], atol=1e-12)
+        np.testing.assert_allclose(got, [t.min(), t.max()], atol=1e-12,
+                                   err_msg=f"seed={seed} trial={trial}")
 
 
 @pytest.mark.parametrize("seed", range(10))
