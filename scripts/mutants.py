@@ -16,7 +16,11 @@ Usage::
     python scripts/mutants.py -k cert_gap     # sites whose name contains the text
     python scripts/mutants.py --baseline      # also run each subset unmutated (must pass)
 
-Every surviving mutant on a safety line is a missing test: add the test, re-run.
+Every surviving mutant on a safety line is a missing test: add the test, re-run.  A mutant
+that cannot change behaviour (an *equivalent* mutant) is not a site: e.g. the certificate's
+per-sample test ``d_k <= e_max`` is implied by the pairwise gap test
+``(d_k + d_{k+1} + l)/2 <= e_max`` (a sample is also within ``d_{k+1} + l`` of the next
+sample's witness), so weakening it alone changes nothing.
 ``tests/test_mutation_sites.py`` checks that every snippet still occurs exactly once.
 """
 
@@ -53,10 +57,11 @@ SITES: tuple[Site, ...] = (
          "MPC segment certificate without the gap term ell: points between two samples of the "
          "travelled segment may leave the tunnel",
          ("tests/test_guarantee_certificate.py",)),
-    Site("cert_witness",
-         "        if not d <= e_max:\n            return False",
-         "        if not d <= 2.0 * e_max:\n            return False",
-         "certificate accepts a segment sample farther than e_max from every witness",
+    Site("cert_state_bounds",
+         "                return False\n        r1 = np.asarray(path(s1), dtype=float)",
+         "                pass\n        r1 = np.asarray(path(s1), dtype=float)",
+         "certificate without the state bounds (the bicycle's steering angle may leave its "
+         "range)",
          ("tests/test_guarantee_certificate.py",)),
     Site("cert_spacing",
          "ell = math.hypot(dx, dy) / (K - 1)",

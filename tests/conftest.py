@@ -22,7 +22,10 @@ import zlib
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from hypothesis import HealthCheck, settings
+
+from tunnelqp.geometry import conservative_buffer
 
 settings.register_profile(
     "ci", derandomize=True, deadline=None, database=None, print_blob=True,
@@ -76,13 +79,40 @@ def radial_polygon(rng: np.random.Generator, n: int, r_lo: float, r_hi: float,
     return shapely.Polygon(radial_polygon_xy(rng, n, r_lo, r_hi, centre, separation))
 
 
-def random_convex(rng: np.random.Generator, centre, r_lo: float, r_hi: float,
-                  n: int) -> shapely.Polygon:
-    """Convex hull of ``n`` random points in the annulus ``r_lo <= r < r_hi`` about ``centre``."""
-    t = rng.uniform(0.0, 2.0 * math.pi, n)
-    r = rng.uniform(r_lo, r_hi, n)
-    return shapely.convex_hull(shapely.multipoints(
-        np.column_stack([centre[0] + r * np.cos(t), centre[1] + r * np.sin(t)])))
+def ellipse(center, axes, angle=0.0, n=48) -> shapely.Polygon:
+    """Polygon circumscribing an ellipse (affine image of a circumscribed regular n-gon)."""
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    f = 1.0 / math.cos(math.pi / n)
+    u = np.column_stack([axes[0] * f * np.cos(t), axes[1] * f * np.sin(t)])
+    c, s = math.cos(angle), math.sin(angle)
+    return shapely.Polygon(u @ np.array([[c, s], [-s, c]]) + np.asarray(center))
+
+
+def circle(center, radius) -> shapely.Polygon:
+    return conservative_buffer(shapely.Point(center), radius)
+
+
+def random_obstacle(rng: np.random.Generator, lo=0.0, hi=10.0) -> shapely.Polygon:
+    """A circle, an ellipse, a rotated U or L shape or a random radial polygon about a random
+    centre in [lo, hi]^2 (the star-world tests' obstacle)."""
+    kind = rng.integers(4)
+    c = rng.uniform(lo, hi, 2)
+    if kind == 0:
+        return circle(c, rng.uniform(0.2, 1.2))
+    if kind == 1:
+        return ellipse(c, rng.uniform(0.2, 1.5, 2), rng.uniform(0, np.pi))
+    if kind == 2:  # concave U / L shapes, rotated
+        w, h, th = rng.uniform(0.8, 2.5), rng.uniform(0.8, 2.5), rng.uniform(0.15, 0.4)
+        if rng.random() < 0.5:
+            pts = [(0, 0), (w, 0), (w, h), (w - th, h), (w - th, th), (th, th), (th, h), (0, h)]
+        else:
+            pts = [(0, 0), (w, 0), (w, th), (th, th), (th, h), (0, h)]
+        g = shapely.Polygon(pts)
+        g = shapely.affinity.rotate(g, rng.uniform(0, 360), origin=(0, 0))
+        return shapely.affinity.translate(g, *c)
+    # random radial polygon (concave in general)
+    g = radial_polygon(rng, int(rng.integers(5, 12)), 0.3, 1.3, centre=c, separation=0.0)
+    return g if g.is_valid and g.area > 0.05 else circle(c, 0.5)
 
 
 def point_segment_distance(q: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import shapely
 import shapely.affinity
-from conftest import radial_polygon, ray_starshaped, seeded
+from conftest import random_obstacle, ray_starshaped, seeded
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -28,28 +28,10 @@ from tunnelqp.workspace import modify_workspace
 BUDGET = 5.0  # correctness, not speed: no budget fallback on a loaded machine
 
 
-def scene_obstacle(rng, size: float) -> shapely.Polygon:
-    kind = int(rng.integers(4))
-    c = rng.uniform(0.0, size, 2)
-    if kind == 0:
-        return shapely.Point(c).buffer(rng.uniform(0.2, 1.2), quad_segs=8)
-    if kind == 1:
-        e = shapely.affinity.scale(shapely.Point(0, 0).buffer(1.0, quad_segs=8),
-                                   rng.uniform(0.2, 1.5), rng.uniform(0.2, 1.5))
-        return shapely.affinity.translate(shapely.affinity.rotate(e, rng.uniform(0, 180)), *c)
-    if kind == 2:  # U or L shape, rotated
-        w, h, th = rng.uniform(0.8, 2.5), rng.uniform(0.8, 2.5), rng.uniform(0.15, 0.4)
-        pts = ([(0, 0), (w, 0), (w, h), (w - th, h), (w - th, th), (th, th), (th, h), (0, h)]
-               if rng.random() < 0.5 else [(0, 0), (w, 0), (w, th), (th, th), (th, h), (0, h)])
-        g = shapely.affinity.rotate(shapely.Polygon(pts), rng.uniform(0, 360), origin=(0, 0))
-        return shapely.affinity.translate(g, *c)
-    g = radial_polygon(rng, int(rng.integers(5, 12)), 0.3, 1.3, centre=c)
-    return g if g.is_valid and g.area > 0.05 else shapely.Point(c).buffer(0.5)
-
-
 def random_scene(seed: int, n: int, size: float = 8.0):
     rng = seeded(seed)
-    obs = [scene_obstacle(rng, size) for _ in range(n)]
+    obs = [shapely.affinity.scale(random_obstacle(rng), size / 10, size / 10, origin=(0, 0))
+           for _ in range(n)]
     U = shapely.union_all(obs)
     p = goal = None
     for _ in range(2000):
@@ -112,12 +94,11 @@ def test_cluster_and_starify_is_a_valid_star_world(seed, n, eps):
     check_star_world(w, raw, f"seed={seed} n={n} eps={eps}", 0.0)
 
 
-def test_moving_world_stays_valid_step_after_step():
+def test_moving_world_stays_valid_step_after_step(rng):
     """A scene whose obstacles translate and rotate, starified step after step with reuse
     (``previous``): every step's world is valid."""
     raw, p, goal, ok = random_scene(7, 8)
     assert ok
-    rng = seeded(11)
     vel = rng.normal(0.0, 0.3, (len(raw), 2))
     spin = rng.normal(0.0, 10.0, len(raw))
     w = None

@@ -8,6 +8,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from conftest import radial_polygon_xy
 from scipy.integrate import quad
 
 from tunnelqp.errors import InvalidObstacleError
@@ -29,11 +30,7 @@ from tunnelqp.obstacles import (
 def random_star_polygon(rng: np.random.Generator, n: int | None = None,
                         center=(0.0, 0.0)) -> np.ndarray:
     """Simple (often non-convex) polygon: random radii at sorted random angles."""
-    n = n or int(rng.integers(3, 12))
-    ang = np.sort(rng.uniform(0, 2 * np.pi, n))
-    ang += np.linspace(0, 1e-3, n)  # distinct angles
-    rad = rng.uniform(0.3, 2.0, n)
-    return np.column_stack([np.cos(ang) * rad, np.sin(ang) * rad]) + np.asarray(center)
+    return radial_polygon_xy(rng, n or int(rng.integers(3, 12)), 0.3, 2.0, center)
 
 
 def random_obstacle(rng: np.random.Generator, i: int):

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 import shapely
-from conftest import sample_in_polygon
+from conftest import circle, ellipse, random_obstacle, sample_in_polygon
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
@@ -32,19 +32,6 @@ ROBOT_RADIUS = 0.25
 # ---------------------------------------------------------------------------------------------
 # scene builders (DESIGN section 11) and random scenes
 # ---------------------------------------------------------------------------------------------
-
-
-def ellipse(center, axes, angle=0.0, n=48) -> shapely.Polygon:
-    """Polygon circumscribing an ellipse (affine image of a circumscribed regular n-gon)."""
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    f = 1.0 / math.cos(math.pi / n)
-    u = np.column_stack([axes[0] * f * np.cos(t), axes[1] * f * np.sin(t)])
-    c, s = math.cos(angle), math.sin(angle)
-    return shapely.Polygon(u @ np.array([[c, s], [-s, c]]) + np.asarray(center))
-
-
-def circle(center, radius) -> shapely.Polygon:
-    return conservative_buffer(shapely.Point(center), radius)
 
 
 def static_obstacles(extra=()) -> list[shapely.Polygon]:
@@ -75,30 +62,6 @@ def corridor_obstacles(t: float) -> list[shapely.Polygon]:
 #: (time, robot position) samples of the corridor run (paper: enter, blocked, leave)
 CORRIDOR_STATES = [(0.0, (9.0, 4.0)), (2.2, (6.5, 4.0)), (4.2, (8.6, 6.5)), (6.0, (5.0, 7.0))]
 CORRIDOR_GOAL = (0.5, 5.5)
-
-
-def random_obstacle(rng: np.random.Generator, lo=0.0, hi=10.0) -> shapely.Polygon:
-    kind = rng.integers(4)
-    c = rng.uniform(lo, hi, 2)
-    if kind == 0:
-        return circle(c, rng.uniform(0.2, 1.2))
-    if kind == 1:
-        return ellipse(c, rng.uniform(0.2, 1.5, 2), rng.uniform(0, np.pi))
-    if kind == 2:  # concave U / L shapes, rotated
-        w, h, th = rng.uniform(0.8, 2.5), rng.uniform(0.8, 2.5), rng.uniform(0.15, 0.4)
-        if rng.random() < 0.5:
-            pts = [(0, 0), (w, 0), (w, h), (w - th, h), (w - th, th), (th, th), (th, h), (0, h)]
-        else:
-            pts = [(0, 0), (w, 0), (w, th), (th, th), (th, h), (0, h)]
-        g = shapely.Polygon(pts)
-        g = shapely.affinity.rotate(g, rng.uniform(0, 360), origin=(0, 0))
-        return shapely.affinity.translate(g, *c)
-    # random radial polygon (concave in general)
-    m = int(rng.integers(5, 12))
-    ang = np.sort(rng.uniform(0, 2 * np.pi, m))
-    rad = rng.uniform(0.3, 1.3, m)
-    g = shapely.Polygon(c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)]))
-    return g if g.is_valid and g.area > 0.05 else circle(c, 0.5)
 
 
 def random_scene(seed: int, n: int | None = None, size: float = 10.0):
