@@ -77,7 +77,7 @@ SITES: tuple[Site, ...] = (
          "        if not certified:\n            u = np.asarray(robot.standstill(x), dtype=float)",
          "        if False:\n            u = np.asarray(robot.standstill(x), dtype=float)",
          "MPC fallback keeps a turn input that moves the position instead of standing still",
-         ("tests/test_guarantee_certificate.py", "tests/test_mpc.py")),
+         ("tests/test_guarantee_certificate.py",)),
     Site("path_lipschitz",
          "L = min(d1, gd1 + 0.5 * h * d2) + L_path",
          "L = min(d1, gd1 + 0.5 * h * d2)",
@@ -163,7 +163,7 @@ def copy_tree(dst: Path) -> None:
 
 def run_tests(work: Path, tests: tuple[str, ...], timeout: float, env: dict) -> tuple[str, float]:
     cmd = [sys.executable, "-m", "pytest", *tests, "-x", "-q", "-p", "no:cacheprovider",
-           "--no-header", "-W", "ignore::pytest.PytestUnraisableExceptionWarning"]
+           "--no-header"]
     t0 = time.perf_counter()
     try:
         r = subprocess.run(cmd, cwd=work, env=env, capture_output=True, text=True,

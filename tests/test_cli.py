@@ -89,6 +89,7 @@ def test_collision_exits_1(monkeypatch, tmp_path, capsys):
     assert res.collisions and res.recheck()
 
 
+@pytest.mark.slow
 def test_run_with_tunnel_controller(tmp_path, capsys):
     js = tmp_path / "static.json"
     code = main(["run", "static", "--quiet", "--duration", "2", "--json", str(js)])
@@ -101,6 +102,7 @@ def test_run_with_tunnel_controller(tmp_path, capsys):
         assert stage in out
 
 
+@pytest.mark.slow
 def test_run_writes_figures_and_gif(tmp_path, capsys):
     out_dir = tmp_path / "figs"
     code = main(["run", "static", "--quiet", "--duration", "1", "--out", str(out_dir),

@@ -61,6 +61,7 @@ def test_r_length_must_match_robot_inputs():
         TunnelController(sc.robot, ControllerParams(R=(1.0, 2.0, 3.0)))
 
 
+@pytest.mark.slow
 def test_corridor_reproduces_the_paper(tmp_path):
     _, res = run("corridor", record_obstacles=True)
     assert not res.collisions, res.collisions
@@ -87,6 +88,7 @@ def test_corridor_reproduces_the_paper(tmp_path):
     assert again.recheck() == []
 
 
+@pytest.mark.slow
 def test_static_reaches_goal_inside_the_u():
     _, res = run("static")
     assert not res.collisions
@@ -98,6 +100,7 @@ def test_static_reaches_goal_inside_the_u():
 OTHERS = [n for n, _ in list_scenarios() if n not in ("corridor", "static")]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", OTHERS)
 def test_every_builtin_scenario(name):
     sc, res = run(name)
@@ -187,6 +190,7 @@ def test_reset_restores_a_callers_generator():
     np.testing.assert_array_equal(np.asarray(a.states), np.asarray(b.states))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "x0"),
     [

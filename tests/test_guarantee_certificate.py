@@ -25,6 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from conftest import point_segment_distance
 from hypothesis import example, given, settings
 from hypothesis import strategies as st
@@ -207,6 +208,7 @@ def chebyshev_distance(poly: PathPolynomial, n: int = 20001):
        turn=st.floats(0.0, 2.5), v=st.floats(0.0, 1.0), omega=st.floats(-1.0, 1.0),
        head=st.floats(-math.pi, math.pi), ds=st.lists(st.floats(0.0, 1.0), min_size=5,
                                                        max_size=5))
+@pytest.mark.slow
 def test_certified_motion_stays_in_polynomial_tunnel(kind, K, density, e_max, seed, turn, v,
                                                      omega, head, ds):
     """The same on fitted polynomial paths with a sharp turn (a kinked polyline fitted by
@@ -257,3 +259,26 @@ def test_solver_solutions_are_certified_on_hairpins(kind, e_max, seed):
     sol = mpc.solve(x, None, path, e_max)
     check_solution(kind, robot, mpc, x, sol, path.distance, e_max, path.N,
                    f"{kind} seed={seed}")
+
+
+class CreepingUnicycle(Unicycle):
+    """A faulty robot model whose 'stop and turn' input creeps forward (v > 0)."""
+
+    def stop_and_turn(self, x, direction, dt):
+        return np.array([0.3, 0.5])
+
+
+@pytest.mark.parametrize("why", ["infeasible_start", "solver_failed"])
+def test_fallback_stands_still_when_the_turn_input_would_move(why):
+    """The fallback's own certificate: when the robot's stop-and-turn input would move the
+    position, the plain stand-still input is applied instead (position kept exactly)."""
+    robot = CreepingUnicycle(0.2)
+    r0 = np.array([0.0, 0.0])
+    path = hairpin(r0, 0.3, 0.5, 0.3, 4)
+    p = r0 + (np.array([0.2, 0.0]) if why == "infeasible_start" else np.array([0.01, 0.0]))
+    x = robot.initial_state(p, 1.0)
+    mpc = TunnelMPC(robot, N=5, dt=DT, solver=lambda *a: None, budget=10.0)
+    sol = mpc.solve(x, None, path, 0.1)
+    assert not sol.found and sol.fallback_reason == why, sol.fallback_reason
+    check_solution("unicycle", robot, mpc, x, sol, path.distance, 0.1, path.N, why)
+    np.testing.assert_array_equal(sol.u, robot.standstill(x))

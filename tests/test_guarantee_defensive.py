@@ -24,7 +24,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import shapely
-from conftest import library_function, radial_polygon, ray_starshaped
+from conftest import library_function, radial_polygon, radial_polygon_xy, ray_starshaped
 
 from tunnelqp.starworld import cluster_and_starify
 
@@ -146,3 +146,37 @@ def test_huge_kernel_with_goal_inside_falls_back(monkeypatch, side):
     pts = shapely.points([r0, rg])
     assert not shapely.intersects(w.polygons[:, None], pts[None, :]).any(), w.reason
     assert w.status == "fallback", w.reason
+
+
+@pytest.mark.parametrize("kind", ["repeated_vertex", "collinear_vertex", "antenna"])
+def test_degenerate_rings_give_a_valid_star_union(kind):
+    """Rings with a repeated vertex, an extra vertex in the middle of an edge, or a zero-width
+    antenna (out and back along one line; an invalid polygon) into the star union with an
+    ordinary kernel triangle: the result is starshaped w.r.t. x_r and covers the input."""
+    ring_arrays = library_function("_ring_arrays")
+    star_union = library_function("_star_union")
+    kernel_triangle = library_function("kernel_triangle")
+    rng = np.random.default_rng({"repeated_vertex": 1, "collinear_vertex": 2, "antenna": 3}[kind])
+    for trial in range(60):
+        v = radial_polygon_xy(rng, int(rng.integers(4, 10)), 0.3, 2.0)
+        if not shapely.Polygon(v).is_valid:
+            continue
+        j = int(rng.integers(len(v)))
+        if kind == "repeated_vertex":
+            v = np.insert(v, j, v[j], axis=0)
+        elif kind == "collinear_vertex":
+            v = np.insert(v, j + 1, 0.5 * (v[j] + v[(j + 1) % len(v)]), axis=0)
+        else:
+            v = np.insert(v, j + 1, [1.5 * v[j], v[j]], axis=0)
+        P = shapely.orient_polygons(shapely.Polygon(v))
+        polys = np.array([P], dtype=object)
+        xy, off = ring_arrays(polys)
+        xr = rng.normal(size=2) * 0.1
+        K = kernel_triangle(xr, 0.2, 0.2)
+        S = star_union(polys, xy, off, np.array([False]), K, xr)
+        what = f"seed={kind} trial={trial}"
+        assert S is not None, what
+        bad = ray_starshaped(S, xr, radial_edges=True)
+        assert not bad, f"{what}: {bad}"
+        body = shapely.make_valid(P)
+        assert shapely.difference(body, S).area <= 1e-9 * max(body.area, 1e-9), what

@@ -23,6 +23,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import shapely
 import shapely.affinity
 from conftest import radial_polygon, seeded
@@ -141,6 +142,7 @@ def check_step(world: World, info, x: np.ndarray, x1: np.ndarray, t: float, what
     assert cl.min() >= -1e-9, f"{what}: a tunnel point is {-cl.min():.3g} m inside an obstacle"
 
 
+@pytest.mark.slow
 @settings(max_examples=14)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 9), moving=st.booleans(),
        kind=st.sampled_from(["unicycle", "omni"]), f=st.sampled_from([0.9, 1.0]))

@@ -95,6 +95,7 @@ def test_trivial_solution_feasible_and_qp_never_infeasible(robot: Robot) -> None
         check_returned(robot, x, sol, path, e_max, f"seed=10 k={k}")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 @pytest.mark.parametrize("solver", ["daqp", "osqp"])
 def test_random_cases_first_input_certified(robot: Robot, solver: str) -> None:
@@ -120,6 +121,7 @@ def test_random_cases_first_input_certified(robot: Robot, solver: str) -> None:
     assert found > 0.5 * n  # the MPC is useful, not always the fallback
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 @pytest.mark.parametrize("mode", ["raise", "none", "nan", "garbage", "budget", "maxiter",
                                   "daqp_iter"])
@@ -290,6 +292,7 @@ def test_converges_to_goal_at_path_end(robot: Robot) -> None:
     assert np.linalg.norm(x[:2] - goal) < 0.05
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 @pytest.mark.parametrize("tunnel", ["polygon", "socp"])
 def test_iterated_rti_matches_nlp_reference(robot: Robot, tunnel: str) -> None:

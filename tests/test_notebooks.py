@@ -57,6 +57,7 @@ def test_notebooks_exist_and_have_no_outputs():
                     f"{path.name} is committed with outputs; clear them")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("path", NOTEBOOKS, ids=[p.stem for p in NOTEBOOKS])
 def test_notebook_executes(path, kernel_dir):
     nb = nbformat.read(path, as_version=4)

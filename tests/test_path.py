@@ -120,6 +120,7 @@ def _check_path(rp: ReferencePath, world, r0, N):
     assert _fine_deviation(rp) <= rp.epsilon
 
 
+@pytest.mark.slow
 def test_paths_on_hundreds_of_random_star_worlds_are_clear_and_certified():
     statuses = set()
     for seed in range(250):

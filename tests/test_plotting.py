@@ -307,6 +307,7 @@ def test_plot_snapshots_uses_the_nearest_steps():
                                                     step_infos=None))
 
 
+@pytest.mark.slow
 def test_animate_gif_frames(tmp_path):
     sc, res = _synthetic_run(n_steps=8)
     out = plotting.animate(res, tmp_path / "run.gif", scenario=sc)
@@ -418,6 +419,7 @@ def test_corridor_controls_from_a_real_run(corridor_run):
         assert np.all(line.get_ydata() <= sc.robot.u_max[i] + 1e-9)
 
 
+@pytest.mark.slow
 def test_corridor_gif_has_one_frame_per_step(corridor_run, tmp_path):
     sc, res = corridor_run
     short = SimpleNamespace(times=res.times[:21], states=res.states[:21], inputs=res.inputs[:20],
@@ -429,6 +431,7 @@ def test_corridor_gif_has_one_frame_per_step(corridor_run, tmp_path):
         assert im.size[0] > 100
 
 
+@pytest.mark.slow
 def test_save_run_figures_for_the_corridor(corridor_run, tmp_path):
     sc, res = corridor_run
     paths = plotting.save_run_figures(sc, res, tmp_path)
