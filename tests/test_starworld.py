@@ -505,7 +505,7 @@ def test_cluster_with_a_common_kernel_is_its_own_union(seed):
     c = rng.uniform(3, 7, 2)
     parts = [circle(c + rng.uniform(-0.4, 0.4, 2), rng.uniform(0.8, 1.2)) for _ in range(3)]
     r0, rg = np.array([0.0, -1.0]), np.array([10.0, -1.0])  # far below the parts
-    w = cluster_and_starify(parts, r0, rg, make_convex=False)
+    w = cluster_and_starify(parts, r0, rg, make_convex=False, budget=1.0)
     assert w.status == "complete" and len(w.obstacles) == 1
     o = w.obstacles[0]
     U = shapely.union_all(parts)
