@@ -68,6 +68,12 @@ SITES: tuple[Site, ...] = (
          "ell = math.hypot(dx, dy) / (2 * (K - 1))",
          "certificate's gap term computed with half the sample spacing",
          ("tests/test_guarantee_certificate.py",)),
+    Site("cert_grid_domain",
+         "self._s_grid = (s_max, np.linspace(0.0, s_max, n_grid))",
+         "self._s_grid = (s_max, np.linspace(0.0, 2.0 * s_max, n_grid))",
+         "certificate witnesses taken beyond s_max, where r̂ is not the planned path (the "
+         "error bound holds on [0, N] only)",
+         ("tests/test_guarantee_certificate.py",)),
     Site("cert_endpoint",
          "x1 = robot.f(x, w[0, :nu], self.dt)\n                X[1] = x1",
          "x1 = robot.f(x, 0.5 * w[0, :nu], self.dt)\n                X[1] = x1",

@@ -150,18 +150,23 @@ robots = st.sampled_from(["unicycle", "omni", "bicycle"])
        turn_points=st.integers(2, 9), off_r=st.floats(0.0, 1.0),
        off_a=st.floats(-math.pi, math.pi), head=st.floats(-0.6, 0.6),
        v=st.floats(0.0, 1.0), omega=st.floats(-1.0, 1.0), delta=st.floats(-0.6, 0.6),
-       ds=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5))
+       ds=st.lists(st.floats(0.0, 1.0), min_size=5, max_size=5),
+       s_frac=st.sampled_from([1.0, 1.0, 0.6, 0.3]))
 # crossings of a hairpin whose ends (and, for K = 3, middle sample) are within e_max of a leg
 # while the points between the samples are up to 0.025 m (0.015 m) outside the tunnel
 @example(kind="omni", K=2, density=20, e_max=0.1, gap_factor=1.25, phi=0.0, leg=0.5,
          turn_points=5, off_r=0.5, off_a=-math.pi / 2, head=0.0, v=0.7, omega=0.0,
-         delta=0.0, ds=[0.5] * 5)
+         delta=0.0, ds=[0.5] * 5, s_frac=1.0)
 @example(kind="unicycle", K=3, density=20, e_max=0.05, gap_factor=1.3, phi=1.0, leg=0.4,
          turn_points=3, off_r=0.8, off_a=1.0 - math.pi / 2, head=0.0, v=0.16 / 0.3, omega=0.0,
-         delta=0.0, ds=[1.0] * 5)
+         delta=0.0, ds=[1.0] * 5, s_frac=1.0)
+# the tunnel is r([0, s_max]) only: the far leg (s > s_max) is no witness
+@example(kind="omni", K=17, density=20, e_max=0.1, gap_factor=0.9, phi=0.0, leg=0.5,
+         turn_points=9, off_r=0.0, off_a=0.0, head=0.0, v=0.18 / 0.3, omega=0.0, delta=0.0,
+         ds=[0.2] * 5, s_frac=0.6)
 def test_certified_motion_stays_in_hairpin_tunnel(kind, K, density, e_max, gap_factor, phi, leg,
                                                   turn_points, off_r, off_a, head, v, omega,
-                                                  delta, ds):
+                                                  delta, ds, s_frac):
     """Certified => the whole travelled motion is within e_max of a hairpin path, for any
     input the (adversarial) solver proposes, however sparse the certificate's grids."""
     robot = make_robot(kind)
@@ -181,9 +186,10 @@ def test_certified_motion_stays_in_hairpin_tunnel(kind, K, density, e_max, gap_f
     U = np.clip(np.tile(U0, (5, 1)), robot.u_min, robot.u_max)
     mpc = TunnelMPC(robot, N=5, dt=DT, solver=adversary(U, np.asarray(ds)),
                     certificate_points=K, s_grid_density=density, budget=10.0)
-    sol = mpc.solve(x, None, path, e_max)
-    check_solution(kind, robot, mpc, x, sol, path.distance, e_max, path.N,
-                   f"{kind} K={K} density={density} e_max={e_max} gap={gap}")
+    s_max = s_frac * path.N
+    sol = mpc.solve(x, None, path, e_max, s_max=s_max)
+    check_solution(kind, robot, mpc, x, sol, path.distance, e_max, s_max,
+                   f"{kind} K={K} density={density} e_max={e_max} gap={gap} s_max={s_max}")
 
 
 def chebyshev_distance(poly: PathPolynomial, n: int = 20001):
