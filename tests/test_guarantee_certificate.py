@@ -160,6 +160,10 @@ robots = st.sampled_from(["unicycle", "omni", "bicycle"])
 @example(kind="unicycle", K=3, density=20, e_max=0.05, gap_factor=1.3, phi=1.0, leg=0.4,
          turn_points=3, off_r=0.8, off_a=1.0 - math.pi / 2, head=0.0, v=0.16 / 0.3, omega=0.0,
          delta=0.0, ds=[1.0] * 5, s_frac=1.0)
+# a bicycle driving along the leg (in the tunnel) while steering beyond its range
+@example(kind="bicycle", K=17, density=20, e_max=0.1, gap_factor=1.6, phi=0.5, leg=0.5,
+         turn_points=5, off_r=0.0, off_a=0.0, head=-math.pi / 2, v=0.3, omega=1.0, delta=0.55,
+         ds=[0.2] * 5, s_frac=1.0)
 # the tunnel is r([0, s_max]) only: the far leg (s > s_max) is no witness
 @example(kind="omni", K=17, density=20, e_max=0.1, gap_factor=0.9, phi=0.0, leg=0.5,
          turn_points=9, off_r=0.0, off_a=0.0, head=0.0, v=0.18 / 0.3, omega=0.0, delta=0.0,
