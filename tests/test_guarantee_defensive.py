@@ -21,12 +21,21 @@ The private functions are looked up by name in whichever tunnelqp module defines
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 import shapely
 from conftest import library_function, radial_polygon, radial_polygon_xy, ray_starshaped
 
 from tunnelqp.starworld import cluster_and_starify
+
+
+def starify_module():
+    """The module whose ``kernel_triangle`` the cluster starification calls (wherever the
+    restructuring puts it)."""
+    return sys.modules[library_function("_starify_cluster").__module__]
+
 
 U_SHAPE = shapely.Polygon([(0, 0), (4, 0), (4, 3), (3, 3), (3, 1), (1, 1), (1, 3), (0, 3)])
 
@@ -105,9 +114,7 @@ def test_degenerate_kernels_reach_every_fallback_branch_and_stay_valid():
 def test_star_hull_containing_r0_makes_the_world_fall_back(monkeypatch):
     """Substitute a kernel triangle 40 times too large (its star hull reaches r0): the check
     "star hull contains r0 or rg" must reject it; the fallback world keeps r0 and rg free."""
-    import sys
-
-    module = sys.modules[cluster_and_starify.__module__]
+    module = starify_module()
     original = module.kernel_triangle
 
     def huge_triangle(centre, distance, epsilon):
@@ -134,9 +141,7 @@ def test_star_hull_containing_r0_makes_the_world_fall_back(monkeypatch):
 @pytest.mark.parametrize("side", [0, 1])
 def test_huge_kernel_with_goal_inside_falls_back(monkeypatch, side):
     """The same with rg (not r0) swallowed by the oversized star hull."""
-    import sys
-
-    module = sys.modules[cluster_and_starify.__module__]
+    module = starify_module()
     original = module.kernel_triangle
     monkeypatch.setattr(module, "kernel_triangle", lambda c, d, e: np.asarray(c, dtype=float)
                         + 40.0 * (original(c, d, e) - np.asarray(c, dtype=float)))
