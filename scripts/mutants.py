@@ -58,8 +58,10 @@ SITES: tuple[Site, ...] = (
          "travelled segment may leave the tunnel",
          ("tests/test_guarantee_certificate.py",)),
     Site("cert_state_bounds",
-         "                return False\n        r1 = np.asarray(path(s1), dtype=float)",
-         "                pass\n        r1 = np.asarray(path(s1), dtype=float)",
+         "        if np.any(xb < xlo - FEAS_TOL) or np.any(xb > xhi + FEAS_TOL):\n"
+         "            return False",
+         "        if np.any(xb < xlo - FEAS_TOL) or np.any(xb > xhi + FEAS_TOL):\n"
+         "            pass",
          "certificate without the state bounds (the bicycle's steering angle may leave its "
          "range)",
          ("tests/test_guarantee_certificate.py",)),
@@ -100,16 +102,16 @@ SITES: tuple[Site, ...] = (
          "d1 = scale * float(np.sum(norms * k))",
          "Markov bound of |r̂'| too small (|T_k'| <= k^2, not k)",
          ("tests/test_guarantee_path.py",)),
-    Site("path_e_max",
-         "e_max=rho - float(eps),",
-         "e_max=rho,",
-         "tunnel radius rho instead of rho - epsilon: the tunnel leaves the rho-neighbourhood "
-         "of the clear path r",
+    Site("tunnel_radius_epsilon",
+         "return min(rho - epsilon, fraction * rho)",
+         "return min(rho, fraction * rho)",
+         "tunnel radius rule min(rho - eps, f rho) without the fit error: the tunnel leaves the "
+         "rho-neighbourhood of the clear path r",
          ("tests/test_guarantee_tunnel.py",)),
     Site("controller_e_max",
-         "e_max = min(path.e_max, p.p0_fraction * world.rho)",
-         "e_max = p.p0_fraction * world.rho",
-         "e_max rule min(rho - eps, f rho) without rho - eps",
+         "e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)",
+         "e_max = tunnel_radius(path.rho, 0.0, p.p0_fraction)",
+         "the controller passes the MPC a tunnel radius that ignores the path's fit error",
          ("tests/test_guarantee_tunnel.py",)),
     Site("collision_tol",
          "COLLISION_TOL = 1e-9",

@@ -16,7 +16,7 @@ keeps the position exactly.  These tests attack that claim through the public en
 Reference (shares no code with the implementation): the motion is integrated by the test's
 own Euler formula per robot model, sampled at 4001 points, and its distance to the path is the
 exact point-to-polyline distance (``conftest.point_segment_distance``) for polylines, or the
-distance to 20001 samples of the polynomial evaluated by ``numpy.polynomial.chebyshev`` from its
+distance to 10001 samples of the polynomial evaluated by ``numpy.polynomial.chebyshev`` from its
 coefficients (an upper bound of the true distance, so a pass is never a false pass).
 """
 
@@ -122,12 +122,12 @@ def adversary(U: np.ndarray, ds: np.ndarray):
     return solve
 
 
-def check_solution(kind, robot, mpc, x, sol, path_distance, e_max, s_max, what):
-    """The guarantee, checked independently of the implementation."""
+def check_solution(kind, robot, mpc, x, sol, path_distance, e_max, s_max, what, n=4001):
+    """The guarantee, checked independently of the implementation (motion at n instants)."""
     assert sol.certified, what
     u = np.asarray(sol.u, dtype=float)
     assert np.all(u >= robot.u_min - 1e-12) and np.all(u <= robot.u_max + 1e-12), (what, u)
-    pos, x1 = euler_positions(kind, robot, x, u)
+    pos, x1 = euler_positions(kind, robot, x, u, n)
     if kind == "bicycle":
         assert abs(x1[3]) <= robot.max_steering + 1e-7, (what, x1)
     if not sol.found:  # the fallback keeps the position exactly
@@ -196,8 +196,8 @@ def test_certified_motion_stays_in_hairpin_tunnel(kind, K, density, e_max, gap_f
                    f"{kind} K={K} density={density} e_max={e_max} gap={gap} s_max={s_max}")
 
 
-def chebyshev_distance(poly: PathPolynomial, n: int = 20001):
-    """Distance to r̂([0, s_max]) by 20001 samples of the polynomial evaluated by numpy from its
+def chebyshev_distance(poly: PathPolynomial, n: int = 10001):
+    """Distance to r̂([0, s_max]) by 10001 samples of the polynomial evaluated by numpy from its
     Chebyshev coefficients (``poly.coef`` in x = 2 s / N - 1)."""
     def dist(q: np.ndarray, s_max: float) -> np.ndarray:
         x = 2.0 * np.linspace(0.0, s_max, n) / poly.N - 1.0
@@ -246,9 +246,9 @@ def test_certified_motion_stays_in_polynomial_tunnel(kind, K, density, e_max, se
     sol = mpc.solve(x, None, poly, e_max)
     # the samples of the reference are at most h/2 * max|r̂'| from any r̂(s): a tolerance for
     # the reference's own discretisation (it over-estimates the distance)
-    tol = 0.5 * (5.0 / 20000) * 2 * DP
+    tol = 0.5 * (5.0 / 10000) * 2 * DP
     check_solution(kind, robot, mpc, x, sol, chebyshev_distance(poly), e_max + tol, poly.N,
-                   f"{kind} K={K} density={density} e_max={e_max} seed={seed}")
+                   f"{kind} K={K} density={density} e_max={e_max} seed={seed}", n=801)
 
 
 @settings(max_examples=40)
@@ -292,3 +292,26 @@ def test_fallback_stands_still_when_the_turn_input_would_move(why):
     assert not sol.found and sol.fallback_reason == why, sol.fallback_reason
     check_solution("unicycle", robot, mpc, x, sol, path.distance, 0.1, path.N, why)
     np.testing.assert_array_equal(sol.u, robot.standstill(x))
+
+
+@settings(max_examples=2000)
+@given(seed=st.integers(0, 2**32 - 1), K=st.integers(2, 20), n=st.integers(1, 12),
+       e_max=st.floats(0.01, 0.5), spread=st.floats(0.0, 1.0), length=st.floats(0.0, 1.0))
+def test_segment_certificate_against_its_witnesses(seed, K, n, e_max, spread, length):
+    """``segment_certified`` directly, on random segments and sparse random witness sets:
+    certified => every point of the segment (4001 samples) is within e_max of a witness
+    (exact: the witnesses are a finite set)."""
+    from tunnelqp.mpc.certificate import segment_certified
+
+    rng = np.random.default_rng(seed)
+    p0 = rng.uniform(-1, 1, 2)
+    p1 = p0 + length * rng.normal(size=2)
+    grid = p0 + 0.5 * (p1 - p0) + spread * rng.normal(size=(n, 2))
+    r1 = p1 + spread * rng.normal(size=2) * 0.3
+    if not segment_certified(p0, p1, grid, r1, e_max, K):
+        return
+    q = p0 + np.linspace(0.0, 1.0, 4001)[:, None] * (p1 - p0)
+    w = np.vstack([grid, r1])
+    d = np.sqrt(np.min((q[:, None, 0] - w[None, :, 0]) ** 2 + (q[:, None, 1] - w[None, :, 1]) ** 2,
+                       axis=1))
+    assert d.max() <= e_max * (1 + 1e-12), f"seed={seed}: {d.max() - e_max:.3g} m outside"

@@ -15,8 +15,9 @@ they are driven here with inputs that need them:
 * a cluster whose kernel triangle is (deliberately, by substituting ``kernel_triangle``) so
   large that its star hull contains r0: the world must fall back, with r0 and rg free.
 
-The private functions are looked up by name in whichever tunnelqp module defines them
-(``conftest.library_function``), so moving them between modules needs no change here.
+The star union's pieces are public names of ``tunnelqp.world.envelope``; the one private
+function needed (the cluster starification, whose ``kernel_triangle`` is substituted) is looked
+up by name in whichever tunnelqp module defines it (``conftest.library_function``).
 """
 
 from __future__ import annotations
@@ -28,7 +29,10 @@ import pytest
 import shapely
 from conftest import library_function, radial_polygon, radial_polygon_xy, ray_starshaped
 
+from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.starworld import cluster_and_starify
+from tunnelqp.world.envelope import star_union, star_union_ring
+from tunnelqp.world.starhull import kernel_triangle
 
 
 def starify_module():
@@ -76,9 +80,6 @@ CASES = degenerate_cases()
 
 
 def test_degenerate_kernels_reach_every_fallback_branch_and_stay_valid():
-    ring_arrays = library_function("_ring_arrays")
-    star_union_ring = library_function("_star_union_ring")
-    star_union = library_function("_star_union")
     reached = {"envelope_rejected": 0, "geos_star": 0, "none": 0}
     for P, K, xr, label in CASES:
         polys = np.array([P], dtype=object)
@@ -158,9 +159,6 @@ def test_degenerate_rings_give_a_valid_star_union(kind):
     """Rings with a repeated vertex, an extra vertex in the middle of an edge, or a zero-width
     antenna (out and back along one line; an invalid polygon) into the star union with an
     ordinary kernel triangle: the result is starshaped w.r.t. x_r and covers the input."""
-    ring_arrays = library_function("_ring_arrays")
-    star_union = library_function("_star_union")
-    kernel_triangle = library_function("kernel_triangle")
     rng = np.random.default_rng({"repeated_vertex": 1, "collinear_vertex": 2, "antenna": 3}[kind])
     for trial in range(60):
         v = radial_polygon_xy(rng, int(rng.integers(4, 10)), 0.3, 2.0)
