@@ -221,8 +221,9 @@ def write_report(path: Path, rows: list[tuple[Site, str, str, float]], baseline:
     for site, file, res, el in rows:
         b = baseline.get(site.name)
         res_txt = res + (f" (unmutated: {b})" if b and b != "survived" else "")
+        why = site.why.replace("|", "\\|")  # a bar would end the table cell
         lines.append(f"| `{site.name}` | `{file}` | {res_txt} | {el:.0f} | "
-                     f"{', '.join(f'`{t}`' for t in site.tests)} | {site.why} |")
+                     f"{', '.join(f'`{t}`' for t in site.tests)} | {why} |")
     lines += ["", "## Sites", ""]
     for site in SITES:
         lines += [f"### `{site.name}`", "", site.why + ".", "", "```python",

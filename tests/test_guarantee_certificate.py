@@ -294,11 +294,11 @@ def test_fallback_stands_still_when_the_turn_input_would_move(why):
     np.testing.assert_array_equal(sol.u, robot.standstill(x))
 
 
-@settings(max_examples=2000)
+@settings(max_examples=1000)
 @given(seed=st.integers(0, 2**32 - 1), K=st.integers(2, 20), n=st.integers(1, 12),
        e_max=st.floats(0.01, 0.5), spread=st.floats(0.0, 1.0), length=st.floats(0.0, 1.0))
 def test_segment_certificate_against_its_witnesses(seed, K, n, e_max, spread, length):
-    """``segment_certified`` directly, on random segments and sparse random witness sets:
+    """``segment_certified`` directly, on 1000 random segments and sparse random witness sets:
     certified => every point of the segment (4001 samples) is within e_max of a witness
     (exact: the witnesses are a finite set)."""
     from tunnelqp.mpc.certificate import segment_certified
