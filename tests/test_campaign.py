@@ -353,17 +353,18 @@ def external_cluster(tmp_path_factory):
     env = {**os.environ, "PYTHONPATH": os.pathsep.join(
         [str(REPO), *filter(None, [os.environ.get("PYTHONPATH")])])}
     logs = tmp_path_factory.mktemp("dask-logs")
+    files = [(logs / "scheduler.log").open("w")]  # closed below (filterwarnings = error)
     procs = [subprocess.Popen(
         [sys.executable, "-m", "distributed.cli.dask_scheduler", "--host", "127.0.0.1",
          "--port", str(port), "--no-dashboard"], env=env,
-        stdout=subprocess.DEVNULL, stderr=(logs / "scheduler.log").open("w"))]
+        stdout=subprocess.DEVNULL, stderr=files[0])]
     try:
         for i in range(2):
+            files.append((logs / f"worker{i}.log").open("w"))
             procs.append(subprocess.Popen(
                 [sys.executable, "-m", "distributed.cli.dask_worker", addr, "--nthreads", "1",
                  "--no-nanny", "--no-dashboard", "--host", "127.0.0.1", "--name", f"w{i}"],
-                env=env, stdout=subprocess.DEVNULL,
-                stderr=(logs / f"worker{i}.log").open("w")))
+                env=env, stdout=subprocess.DEVNULL, stderr=files[-1]))
         yield addr
     finally:
         for p in reversed(procs):
@@ -374,6 +375,8 @@ def external_cluster(tmp_path_factory):
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
+        for f in files:
+            f.close()
 
 
 def _wait_for_workers(addr: str, n: int, timeout: float = 180) -> None:
