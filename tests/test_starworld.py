@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+from conftest import circle, ellipse, random_obstacle, sample_in_polygon
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry.buffer import conservative_buffer
@@ -30,19 +31,6 @@ ROBOT_RADIUS = 0.25
 # ---------------------------------------------------------------------------------------------
 # scene builders (DESIGN section 11) and random scenes
 # ---------------------------------------------------------------------------------------------
-
-
-def ellipse(center, axes, angle=0.0, n=48) -> shapely.Polygon:
-    """Polygon circumscribing an ellipse (affine image of a circumscribed regular n-gon)."""
-    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
-    f = 1.0 / math.cos(math.pi / n)
-    u = np.column_stack([axes[0] * f * np.cos(t), axes[1] * f * np.sin(t)])
-    c, s = math.cos(angle), math.sin(angle)
-    return shapely.Polygon(u @ np.array([[c, s], [-s, c]]) + np.asarray(center))
-
-
-def circle(center, radius) -> shapely.Polygon:
-    return conservative_buffer(shapely.Point(center), radius)
 
 
 def static_obstacles(extra=()) -> list[shapely.Polygon]:
@@ -73,30 +61,6 @@ def corridor_obstacles(t: float) -> list[shapely.Polygon]:
 #: (time, robot position) samples of the corridor run (paper: enter, blocked, leave)
 CORRIDOR_STATES = [(0.0, (9.0, 4.0)), (2.2, (6.5, 4.0)), (4.2, (8.6, 6.5)), (6.0, (5.0, 7.0))]
 CORRIDOR_GOAL = (0.5, 5.5)
-
-
-def random_obstacle(rng: np.random.Generator, lo=0.0, hi=10.0) -> shapely.Polygon:
-    kind = rng.integers(4)
-    c = rng.uniform(lo, hi, 2)
-    if kind == 0:
-        return circle(c, rng.uniform(0.2, 1.2))
-    if kind == 1:
-        return ellipse(c, rng.uniform(0.2, 1.5, 2), rng.uniform(0, np.pi))
-    if kind == 2:  # concave U / L shapes, rotated
-        w, h, th = rng.uniform(0.8, 2.5), rng.uniform(0.8, 2.5), rng.uniform(0.15, 0.4)
-        if rng.random() < 0.5:
-            pts = [(0, 0), (w, 0), (w, h), (w - th, h), (w - th, th), (th, th), (th, h), (0, h)]
-        else:
-            pts = [(0, 0), (w, 0), (w, th), (th, th), (th, h), (0, h)]
-        g = shapely.Polygon(pts)
-        g = shapely.affinity.rotate(g, rng.uniform(0, 360), origin=(0, 0))
-        return shapely.affinity.translate(g, *c)
-    # random radial polygon (concave in general)
-    m = int(rng.integers(5, 12))
-    ang = np.sort(rng.uniform(0, 2 * np.pi, m))
-    rad = rng.uniform(0.3, 1.3, m)
-    g = shapely.Polygon(c + np.column_stack([rad * np.cos(ang), rad * np.sin(ang)]))
-    return g if g.is_valid and g.area > 0.05 else circle(c, 0.5)
 
 
 def random_scene(seed: int, n: int | None = None, size: float = 10.0):
@@ -198,11 +162,10 @@ def test_star_hull_is_exact_and_starshaped(seed):
     assert is_strictly_starshaped(S, c)
     # smallest: every vertex of S is a vertex of P, of K, or on a segment [k, vertex of P]
     # -> S is contained in the union of conv(K + {a}) over P's vertices and edges (== B)
-    # and contains conv(K + {a}) for sampled points a of P
-    a = shapely.get_coordinates(shapely.sample_points(P, 30, rng=seed)) if hasattr(
-        shapely, "sample_points") else shapely.get_coordinates(P.exterior)
+    # and contains conv(K + {a}) for points a of P: its vertices and 30 sampled inside
+    a = np.vstack([shapely.get_coordinates(P.exterior), sample_in_polygon(rng, P, 30)])
     hulls = shapely.convex_hull(shapely.multipoints([np.vstack([K, q]) for q in a]))
-    assert shapely.covers(S.buffer(1e-9), hulls).all()
+    assert shapely.covers(S.buffer(1e-9), hulls).all(), f"seed={seed}"
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -548,7 +511,7 @@ def test_cluster_with_a_common_kernel_is_its_own_union(seed):
     c = rng.uniform(3, 7, 2)
     parts = [circle(c + rng.uniform(-0.4, 0.4, 2), rng.uniform(0.8, 1.2)) for _ in range(3)]
     r0, rg = np.array([0.0, -1.0]), np.array([10.0, -1.0])  # far below the parts
-    w = cluster_and_starify(parts, r0, rg, make_convex=False)
+    w = cluster_and_starify(parts, r0, rg, make_convex=False, budget=1.0)
     assert w.status == "complete" and len(w.obstacles) == 1
     o = w.obstacles[0]
     U = shapely.union_all(parts)
@@ -755,7 +718,7 @@ def test_angle_extents_match_the_atan2_walk(seed):
     wind around the point."""
     from tunnelqp.geometry.ringops import angle_extents
     rng = np.random.default_rng(seed)
-    for _ in range(20):
+    for trial in range(20):
         n = int(rng.integers(3, 40))
         ang = np.sort(rng.uniform(0, 2 * np.pi, n))
         r = rng.uniform(0.3, 2.0, n)
@@ -765,7 +728,8 @@ def test_angle_extents_match_the_atan2_walk(seed):
         p = rng.uniform(-5, 5, 2)
         got = angle_extents(ring, np.array([0, len(ring)], dtype=np.int64), *p)[0]
         t = np.unwrap(np.arctan2(ring[:, 1] - p[1], ring[:, 0] - p[0]))
-        np.testing.assert_allclose(got, [t.min(), t.max()], atol=1e-12)
+        np.testing.assert_allclose(got, [t.min(), t.max()], atol=1e-12,
+                                   err_msg=f"seed={seed} trial={trial}")
 
 
 @pytest.mark.parametrize("seed", range(10))
