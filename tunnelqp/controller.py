@@ -8,6 +8,7 @@ input with a :class:`StepInfo`; its parameters are :class:`tunnelqp.params.Contr
 from __future__ import annotations
 
 import copy
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -17,13 +18,18 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
+from tunnelqp.escape import escape_input, realign_input
 from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path
-from tunnelqp.workspace import modify_workspace
+from tunnelqp.stall import StallCause, StallMonitor, StepKind
+from tunnelqp.workspace import modify_workspace, obstacle_polygons
 
 __all__ = ["ControllerParams", "StepInfo", "TunnelController"]
+
+#: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
+_CREEP = 0.05
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,6 +61,12 @@ class StepInfo:
     e_max : float
         Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
         did not run).
+    stalled : bool
+        True when the robot has stood (moved less than 0.1 m) for the last 5 s, away from the
+        goal, while the reference path showed an open way (:mod:`tunnelqp.stall`); a wait
+        for an obstacle in the way is not a stall.
+    stall : StallCause or None
+        Why it is stalled (None when it is not).
     """
 
     t: float
@@ -69,6 +81,8 @@ class StepInfo:
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     e_max: float = float("nan")
+    stalled: bool = False
+    stall: StallCause | None = None
 
     @property
     def fallback(self) -> bool:
@@ -142,6 +156,7 @@ class TunnelController:
             )
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
+        self._stall = StallMonitor(self.params.dt)
         self.mpc = TunnelMPC(
             robot,
             N=p.N,
@@ -149,6 +164,7 @@ class TunnelController:
             cs=p.cs,
             ce=p.ce,
             R=p.R,
+            cs_stage=p.cs_stage,
             tunnel=p.tunnel,
             facets=p.facets,
             solver=p.solver,
@@ -179,6 +195,7 @@ class TunnelController:
         self._world = None
         self._path = None
         self._u_prev = None
+        self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self.mpc.reset()
 
@@ -235,7 +252,8 @@ class TunnelController:
                 # certifiable except not moving, which cannot make it worse.
                 timings["workspace"] = time.perf_counter() - t0
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": f"robot_in_collision: {err}"})
+                                  {"workspace": f"robot_in_collision: {err}"},
+                                  obstacles=obstacles)
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -266,7 +284,11 @@ class TunnelController:
 
             stage, t0 = "mpc", time.perf_counter()
             e_max = min(path.e_max, p.p0_fraction * world.rho)
-            sol = self.mpc.solve(x, self._u_prev, path.poly, e_max)
+            # arrival: the path ends at the goal inside the horizon
+            arrive = (path.status == "converged" and not world.goal_projected
+                      and float(np.hypot(*(path.samples[-1] - goal))) < 1e-3)
+            sol = self.mpc.solve(x, self._u_prev, path.poly, e_max,
+                                 stage_weight=p.arrival_weight if arrive else 0.0)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0
@@ -280,7 +302,19 @@ class TunnelController:
                               world=world, path=path)
 
         u = np.asarray(sol.u, dtype=float)
+        statuses = {
+            "workspace": f"{world.status}: {world.reason}" if world.reason else world.status,
+            "path": path.status + (" (buffered)" if path.reused else ""),
+            "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
+        }
+        status = "ok" if sol.found else "fallback"
+        if p.escape:
+            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found)
+            if ue is not None:
+                u, status, statuses["escape"] = ue, "fallback", how
         self._world, self._path, self._u_prev = world, path, u
+        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))), _length(path.samples),
+                                   StepKind.MPC if status == "ok" else StepKind.FALLBACK)
         timings["total"] = time.perf_counter() - tic
         info = StepInfo(
             t=float(t),
@@ -291,31 +325,90 @@ class TunnelController:
             world=world,
             path=path,
             mpc=sol,
-            status="ok" if sol.found else "fallback",
-            statuses={
-                "workspace": f"{world.status}: {world.reason}" if world.reason else world.status,
-                "path": path.status + (" (buffered)" if path.reused else ""),
-                "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
-            },
+            status=status,
+            statuses=statuses,
             timings=timings,
             e_max=float(e_max),
+            stalled=cause is not None,
+            stall=cause,
         )
         return u, info
 
+    def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
+                 path: Any, found: bool) -> tuple[np.ndarray | None, str]:
+        """A certified replacement for an input ``u`` that leaves the robot standing.
+
+        1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
+           to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
+        2. A robot with a heading that the MPC keeps (nearly) standing with the way open (a
+           path longer than 0.1 m) and the goal farther than rho0: the realignment towards the
+           path (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept
+           only when it moves the robot (a turn in place is the MPC's own fallback already).
+
+        Returns ``(input, "moved" | "turned" | "realigned")`` or ``(None, "")``.
+        """
+        robot, p = self.robot, self.params
+        pos = x[:2]
+        step = float(np.hypot(*(robot.f(x, u, p.dt)[:2] - pos)))
+        if step == 0.0 and (not found or np.any(world.r0 != pos)):
+            ue = self._escape_input(x, t, obstacles, world.r0 - pos)
+            if ue is None:
+                return None, ""
+            return ue, "moved" if np.any(robot.f(x, ue, p.dt)[:2] != pos) else "turned"
+        if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
+                or float(np.hypot(*(world.rg - pos))) <= p.rho0
+                or _length(path.samples) <= 0.1):
+            return None, ""
+        polys = obstacle_polygons(obstacles, t)
+        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
+            else math.inf
+        ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
+        ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clear))
+        if ur is None or not np.any(robot.f(x, ur, p.dt)[:2] != pos):
+            return None, ""
+        return ur, "realigned"
+
+    def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
+                      direction: np.ndarray | None) -> np.ndarray | None:
+        """A certified input to more clearance (:func:`tunnelqp.escape.escape_input`)."""
+        if direction is not None and not np.any(direction != 0):
+            direction = None
+        return escape_input(self.robot, x, self.params.dt, obstacle_polygons(obstacles, t),
+                            direction, cap=self.params.rho0)
+
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
               timings: dict[str, float], statuses: dict[str, str], *, world: Any = None,
-              path: Any = None) -> tuple[np.ndarray, StepInfo]:
-        """The certified last resort: the stand-still input (the position does not change)."""
+              path: Any = None, obstacles: Any = None) -> tuple[np.ndarray, StepInfo]:
+        """The certified last resort: an escape to more clearance when ``obstacles`` are given
+        and one is certified, else the stand-still input (the position does not change)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
+        if obstacles is not None and self.params.escape:
+            ue = self._escape_input(x, t, obstacles, None)
+            if ue is not None:
+                u = ue
+                statuses = {**statuses, "escape": "moved" if np.any(
+                    self.robot.f(x, ue, self.params.dt)[:2] != pos) else "turned"}
         self._u_prev = u
+        kind = (StepKind.TOO_CLOSE if "robot_in_collision" in statuses.get("workspace", "")
+                else StepKind.FALLBACK)
+        # the way counts as open when there is no path: the stage that failed is the cause
+        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))),
+                                   _length(path.samples) if path is not None else math.inf,
+                                   kind)
         timings["total"] = time.perf_counter() - tic
         info = StepInfo(
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
             world=world, path=path, mpc=None, status="fallback", statuses=statuses,
-            timings=timings,
+            timings=timings, stalled=cause is not None, stall=cause,
         )
         return u, info
+
+
+def _length(samples: np.ndarray) -> float:
+    """Arc length of the polyline through ``samples``."""
+    d = np.diff(np.asarray(samples, dtype=float), axis=0)
+    return float(np.hypot(d[:, 0], d[:, 1]).sum())
 
 
 def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:

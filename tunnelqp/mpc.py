@@ -189,7 +189,7 @@ _OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_st
 
 # ---------------------------------------------------------------------- numba kernels
 @numba.njit(cache=True)
-def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, dscols,
+def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, ucols, dscols,
               normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
     """Condensed QP data around the guess (module docstring), written into the given buffers.
 
@@ -224,23 +224,33 @@ def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, ds
                 G[k, r, ucols[c]] = -Sx[k, r, c]
             for j in range(k + 1):
                 G[k, r, dscols[j]] = T[k, r]
-    # cost: P = P_R + 2 ce G_N' G_N + prox I,  q = q_s + Q_prev u_prev + 2 ce G_N'(e_N - G_N wbar)
-    Nl = N - 1
-    r0 = ebar[Nl, 0]
-    r1 = ebar[Nl, 1]
-    for c in range(nw):
-        r0 -= G[Nl, 0, c] * wbar[c]
-        r1 -= G[Nl, 1, c] * wbar[c]
+    # cost: P = P_R + 2 sum_k cw_k G_k' G_k + prox I,
+    #       q = q_s + Q_prev u_prev + 2 sum_k cw_k G_k'(e_k - G_k wbar)   (cw_N = ce)
     for a in range(nw):
-        ga0 = G[Nl, 0, a]
-        ga1 = G[Nl, 1, a]
         for b in range(nw):
-            P[a, b] = P_R[a, b] + 2.0 * ce * (ga0 * G[Nl, 0, b] + ga1 * G[Nl, 1, b])
+            P[a, b] = P_R[a, b]
         P[a, a] += prox
-        acc = q_s[a] + 2.0 * ce * (ga0 * r0 + ga1 * r1) - prox * wbar[a]
+        acc = q_s[a] - prox * wbar[a]
         for c in range(u_prev.size):
             acc += Q_prev[a, c] * u_prev[c]
         q[a] = acc
+    for k in range(N):
+        ck = cw[k]
+        if ck == 0.0:
+            continue
+        r0 = ebar[k, 0]
+        r1 = ebar[k, 1]
+        for c in range(nw):
+            r0 -= G[k, 0, c] * wbar[c]
+            r1 -= G[k, 1, c] * wbar[c]
+        for a in range(nw):
+            ga0 = G[k, 0, a]
+            ga1 = G[k, 1, a]
+            if ga0 == 0.0 and ga1 == 0.0:
+                continue
+            for b in range(nw):
+                P[a, b] += 2.0 * ck * (ga0 * G[k, 0, b] + ga1 * G[k, 1, b])
+            q[a] += 2.0 * ck * (ga0 * r0 + ga1 * r1)
     # tunnel rows n_j' (ebar_k + G_k (w - wbar)) <= c_tun
     for k in range(N):
         for j in range(M):
@@ -272,15 +282,18 @@ def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, ds
 
 
 @numba.njit(cache=True)
-def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xhi):
+def _evaluate(U, s, X, E, u_prev, R, csw, cw, normals, c_tun, disc, bidx, xlo, xhi):
     """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
 
-    cost = -cs s_N + ce |E_N|^2 + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1});
+    cost = -sum_i csw_i s_i + sum_i cw_i |E_i|^2 + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1})
+    (i = 1..N; the paper: csw = (0, .., 0, cs), cw = (0, .., 0, ce));
     violation = max over i >= 1 of (max_j n_j' E_i - c_tun  or  |E_i| - c_tun when ``disc``)
     and of the state-bound violations.
     """
     N, nu = U.shape
-    cost = -cs * s[N] + ce * (E[N, 0] * E[N, 0] + E[N, 1] * E[N, 1])
+    cost = 0.0
+    for i in range(1, N + 1):
+        cost += cw[i - 1] * (E[i, 0] * E[i, 0] + E[i, 1] * E[i, 1]) - csw[i - 1] * s[i]
     for i in range(N):
         for c in range(nu):
             d = U[i, c] - (u_prev[c] if i == 0 else U[i - 1, c])
@@ -353,6 +366,15 @@ class TunnelMPC:
         Weights of the progress :math:`-c_s s_N` and terminal error :math:`c_e\|e_N\|^2`.
     R : sequence of float
         Diagonal of the input-rate weight, one entry per robot input.
+    cs_stage : float
+        Progress weight of the intermediate stages: the objective's progress term is
+        :math:`-c_s s_N - \tfrac{c_{s,stage}}{N}\sum_{i=1}^{N} s_i` (0: the paper's).  With
+        :math:`c_s s_N` alone, once :math:`s_N` reaches its bound (the end of the path) or the
+        robot is at its speed limit, *when* the reference advances costs nothing, so a plan
+        that stands now and moves from the next step on is as good as moving now, and the
+        real-time iteration keeps choosing it (procrastination).  The stage sum rewards
+        early progress; it is linear in the increments
+        (:math:`\sum_i s_i = \sum_j (N - j)\,\Delta s_j`), so the QP keeps its size.
     tunnel : {"polygon", "socp"}
         Convexification of :math:`\|e\| \le e_{max}`.
     facets : int
@@ -392,7 +414,8 @@ class TunnelMPC:
     """
 
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
-                 ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
+                 ce: float = 100.0, R: Any = (250.0, 2.5), cs_stage: float = 0.0,
+                 tunnel: str = "polygon",
                  facets: int = 16, solver: str | QPCallable = "daqp", max_iterations: int = 1,
                  cold_iterations: int = 10, budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 0.1,
@@ -417,7 +440,8 @@ class TunnelMPC:
         if certificate_points < 2:
             raise bad("certificate_points", certificate_points, "must be >= 2")
         for name, v, strict in (("dt", dt, True), ("budget", budget, True), ("cs", cs, False),
-                                ("ce", ce, False), ("prox", prox, False)):
+                                ("ce", ce, False), ("prox", prox, False),
+                                ("cs_stage", cs_stage, False)):
             if not isinstance(v, (int, float, np.floating)) or not math.isfinite(v) or (
                 v <= 0 if strict else v < 0
             ):
@@ -448,7 +472,12 @@ class TunnelMPC:
         self.N = int(N)
         self.dt = float(dt)
         self.cs = float(cs)
+        self.cs_stage = float(cs_stage)
         self.ce = float(ce)
+        # error weights of stages 1..N: the paper's terminal cost ce |e_N|^2 (see solve's
+        # ``stage_weight`` for the others)
+        self._cw = np.zeros(self.N)
+        self._cw[-1] = self.ce
         self.R = Rv
         self.tunnel = tunnel
         self.facets = int(facets)
@@ -512,7 +541,11 @@ class TunnelMPC:
         self._P_R = 2.0 * D.T @ (Rbar[:, None] * D)
         self._Q_prev = -2.0 * (D.T * Rbar)[:, :nu]  # q_R = Q_prev @ u_prev
         self._q_s = np.zeros(nw)
-        self._q_s[self._ds_cols] = -self.cs
+        # progress weights of s_1..s_N (the paper: cs on s_N only); s_i = sum_{j<i} ds_j, so
+        # ds_j carries the weights of all stages after it
+        self._csw = np.full(N, self.cs_stage / N)
+        self._csw[-1] += self.cs
+        self._q_s[self._ds_cols] = -np.cumsum(self._csw[::-1])[::-1]
         # OSQP rows: [box nw] [s_N 1] [tunnel N*M] [state N*nb]
         m = nw + 1 + N * M + N * nb
         self._m = m
@@ -607,7 +640,7 @@ class TunnelMPC:
     def _evaluate(self, w: np.ndarray, X: np.ndarray, s: np.ndarray, E: np.ndarray,
                   u_prev: np.ndarray, e_max: float) -> tuple[float, float]:
         """(exact objective, largest violation of the convexified tunnel and state bounds)."""
-        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, u_prev, self.R, self.cs, self.ce,
+        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, u_prev, self.R, self._csw, self._cw,
                                self._normals, self._cfac * e_max, self.tunnel == "socp",
                                self._bidx, self._xlo, self._xhi)
         return float(cost), float(viol)
@@ -648,7 +681,7 @@ class TunnelMPC:
         # but a strongly convex QP (positive definite for the dual active-set solver) and damped
         # RTI steps
         _condense(A, B, T, ebar, wbar.ravel(), u_prev, self._P_R, self._Q_prev, self._q_s,
-                  self.prox, self.ce, self._u_cols, self._ds_cols, self._normals,
+                  self.prox, self._cw, self._u_cols, self._ds_cols, self._normals,
                   self._cfac * e_max, self._bidx, self._xlo, self._xhi, Xb, self._Sx, self._G,
                   self._Dst, self._P, self._q, self._A_rows, self._l[nw + 1:],
                   self._u[nw + 1:])
@@ -1001,8 +1034,15 @@ class TunnelMPC:
         return self._solve_generic()
 
     def solve(self, x: Any, u_prev: Any, path: Any, e_max: float, *,
-              s_max: float | None = None) -> MPCSolution:
+              s_max: float | None = None, stage_weight: float = 0.0) -> MPCSolution:
         r"""One MPC step: real-time iteration(s) and the exact-model certificate.
+
+        ``stage_weight`` :math:`c_a` adds :math:`c_a\sum_{i=1}^{N-1}\|e_i\|^2` to the
+        terminal cost :math:`c_e\|e_N\|^2` for this step (Gauss-Newton, like the terminal
+        term).  The controller sets it when the path ends at the goal inside the horizon:
+        then :math:`\hat r(s_i) = p_g` for the late stages, and without it the cheapest plan
+        (by the input-rate cost) passes through the goal at speed, stops up to
+        :math:`e_{max}` beyond it and returns.
 
         Parameters
         ----------
@@ -1024,6 +1064,7 @@ class TunnelMPC:
         """
         t0 = time.perf_counter()
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
+        self._cw[:-1] = stage_weight
         robot, nu = self.robot, self.robot.nu
         p = x[:2]
         r0 = np.asarray(path(0.0), dtype=float)

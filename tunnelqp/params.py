@@ -41,6 +41,18 @@ class ControllerParams:
         Sampling time [s].
     cs, ce : float
         Weights of path progress and terminal tracking error.
+    cs_stage : float
+        Progress weight of the intermediate stages, :math:`-\tfrac{c_{s,stage}}{N}\sum_i s_i`
+        (liveness: postponing motion is never free; 0 is the paper's cost); see
+        :class:`tunnelqp.mpc.TunnelMPC`.
+    escape : bool
+        Replace a stand-still by a certified move to more clearance (the robot closer than
+        rho to an obstacle) or a certified turn towards the path (a robot with a heading that
+        the MPC keeps standing), see :mod:`tunnelqp.escape`; False: the paper's stand-still.
+    arrival_weight : float
+        Error weight of the stages 1..N-1 when the reference path ends at the goal within
+        the horizon (arrival: stop at the goal instead of passing it and returning; 0 is the
+        paper's cost).
     R : tuple of float
         Diagonal of the input-rate weight (one entry per robot input).
     degree : int
@@ -74,6 +86,9 @@ class ControllerParams:
     cs: float = 500.0
     ce: float = 100.0
     R: tuple[float, ...] = (250.0, 2.5)
+    cs_stage: float = 1500.0
+    arrival_weight: float = 1000.0
+    escape: bool = True
     degree: int = 10
     crep: float = 1.0
     reactivity: float = 1.0
@@ -120,7 +135,7 @@ class ControllerParams:
             if v <= 0:
                 raise bad(name, "must be > 0")
             object.__setattr__(self, name, v)
-        for name in ("ce", "crep", "reactivity"):
+        for name in ("ce", "crep", "reactivity", "cs_stage", "arrival_weight"):
             v = real(name)
             if v < 0:
                 raise bad(name, "must be >= 0")
@@ -143,8 +158,9 @@ class ControllerParams:
             object.__setattr__(self, name, int(v))
         if self.facets < 3:
             raise bad("facets", "must be >= 3")
-        if not isinstance(self.make_convex, (bool, np.bool_)):
-            raise bad("make_convex", "must be true or false")
+        for name in ("make_convex", "escape"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise bad(name, "must be true or false")
         if self.tunnel not in ("polygon", "socp"):
             raise bad("tunnel", "must be 'polygon' or 'socp'")
         if not isinstance(self.solver, str) and not callable(self.solver):

@@ -18,7 +18,8 @@ One step :math:`k` (time :math:`t_k = k\,\Delta t`):
    \Delta t` unless the dilated obstacle at :math:`\tau_j + \Delta t` would contain (or touch)
    :math:`p_{k+1}`, in which case it holds still for this step.
 
-The run stops when :math:`\|p - p_g\| < ` ``goal_tol`` or at the duration.
+The run stops when :math:`\|p - p_g\| < ` ``goal_tol`` (or ``settle`` seconds later, to see
+whether the robot stays) or at the duration.
 """
 
 from __future__ import annotations
@@ -85,7 +86,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
     """Plain-dict summary of a controller's per-step info (any object or mapping).
 
     Keys: ``t``, ``status``, ``rho``, ``statuses``, ``timings``, ``reason``, ``s_N``, ``e_max``,
-    ``epsilon``, ``certified``, ``world_status``; missing attributes give None / empty.
+    ``epsilon``, ``certified``, ``world_status``, ``stalled``, ``stall``; missing attributes give
+    None / empty (``stalled``: False).
     """
     mpc = _get(info, "mpc")
     path = _get(info, "path")
@@ -113,6 +115,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         "epsilon": _float_or_none(_get(path, "epsilon")),
         "certified": None if certified is None else bool(certified),
         "world_status": None if _get(world, "status") is None else str(_get(world, "status")),
+        "stalled": bool(_get(info, "stalled") or False),
+        "stall": None if _get(info, "stall") is None else str(_get(info, "stall")),
     }
 
 
@@ -331,7 +335,7 @@ class Result:
 
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
              goal_tol: float = 0.05, record_obstacles: bool = False, keep_infos: bool = False,
-             progress: bool = False) -> Result:
+             progress: bool = False, settle: float = 0.0) -> Result:
     """Run ``controller`` in closed loop on ``scenario`` (see the module docstring).
 
     Parameters
@@ -351,6 +355,10 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         Keep the controller's full info objects in ``Result.step_infos``.
     progress : bool
         Show a tqdm progress bar.
+    settle : float
+        Keep running (with the same collision checks) this long [s] after the goal is first
+        reached, so that the recorded states show whether the robot stops at the goal and
+        stays (``time_to_goal`` is still the first arrival; the duration still bounds the run).
 
     Returns
     -------
@@ -365,6 +373,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         raise ValueError(f"duration must be a finite number > 0, got {duration!r}")
     if not (math.isfinite(goal_tol) and goal_tol > 0):
         raise ValueError(f"goal_tol must be a finite number > 0, got {goal_tol!r}")
+    if not (math.isfinite(settle) and settle >= 0):
+        raise ValueError(f"settle must be a finite number >= 0, got {settle!r}")
+    n_settle = math.ceil(settle / float(scenario.dt) - 1e-9)
 
     robot = scenario.robot
     a = float(robot.radius)
@@ -416,6 +427,7 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     time_to_goal = 0.0 if reached else None
     if reached:
         status = "reached"
+    stop_at = n_settle if reached else None  # step index at which the run ends
 
     if hasattr(controller, "reset"):
         controller.reset()
@@ -428,7 +440,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     t0 = time.perf_counter()
     t = 0.0
     try:
-        for k in range(K if not reached else 0):
+        for k in range(K):
+            if stop_at is not None and k >= stop_at:
+                break
             t = round(k * dt, 12)
             polys = [d.at(tau[j]) for j, d in enumerate(dil)]
             try:
@@ -480,9 +494,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             record_wkt()
             if bar is not None:
                 bar.update(1)
-            if np.linalg.norm(p1 - goal) < goal_tol:
+            if not reached and np.linalg.norm(p1 - goal) < goal_tol:
                 reached, time_to_goal, status = True, times[-1], "reached"
-                break
+                stop_at = k + 1 + n_settle
     finally:
         if bar is not None:
             bar.close()

@@ -1,0 +1,395 @@
+#!/usr/bin/env python
+"""Liveness benchmark: seeded random closed-loop episodes of every robot model.
+
+Each episode is a random scene (3-15 static and moving, possibly intersecting circles,
+ellipses and polygons, every motion model; start and goal at least 5 m apart and free), drawn
+by the small seeded generator below.  Episodes whose goal is not reachable (grid search on the
+dilated obstacles at t = 0 and at the end of the run) are skipped and counted.  Reported by
+robot (and by scene family), over the reachable episodes only:
+
+- reached %, stuck % (not reached, with a standstill of at least ``--stall`` seconds),
+  longest standstill (a window in which the robot stays within 0.1 m of where it was),
+- overshoot past the goal: the largest distance beyond the goal along the final approach
+  direction after the robot first came within 0.5 m of the goal (a robot that stops at the
+  goal has overshoot <= goal_tol), and whether it stayed within goal_tol for ``--settle`` s,
+- time to goal, rho statistics (share of steps at rho < rho0, smallest rho), fallback reasons
+  (per step), controller step time (median, p99), collisions (simulator and Result.recheck).
+
+Usage::
+
+    python scripts/bench_liveness.py --episodes 100 --procs 2 [--robots unicycle bicycle]
+        [--set cs=300] [--paper] [--json out.json] [--list-failures]
+
+``--paper`` also runs the built-in ``corridor`` and ``static`` scenes (time to goal).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import multiprocessing as mp
+import sys
+import time
+from collections import Counter
+from typing import Any
+
+import numpy as np
+import shapely
+
+ROBOTS: dict[str, dict[str, Any]] = {
+    "unicycle": {"model": "unicycle", "radius": 0.25},
+    "omnidirectional": {"model": "omnidirectional", "radius": 0.25, "vmax": 1.0},
+    "bicycle": {"model": "bicycle", "radius": 0.25, "wheelbase": 0.5, "v": [-0.5, 1.5]},
+}
+#: controller overrides per robot (as the built-in scenes of that robot use)
+ROBOT_CONTROLLER: dict[str, dict[str, Any]] = {"omnidirectional": {"R": [10, 10]}}
+FAMILIES = ("static", "mixed", "moving")
+GOAL_TOL = 0.05
+STILL_RADIUS = 0.1  # a standstill: the robot stays within this distance [m]
+GRID = 0.05  # reachability grid [m]
+
+
+# ---------------------------------------------------------------------- scene generator
+def _shape(rng: np.random.Generator, c: np.ndarray) -> dict[str, Any]:
+    kind = rng.choice(["circle", "ellipse", "box", "concave"], p=[0.35, 0.2, 0.25, 0.2])
+    if kind == "circle":
+        return {"circle": {"center": c.tolist(), "radius": float(rng.uniform(0.25, 1.1))}}
+    if kind == "ellipse":
+        return {"ellipse": {"center": c.tolist(),
+                            "axes": [float(rng.uniform(0.3, 1.2)), float(rng.uniform(0.15, 0.6))],
+                            "angle": float(rng.uniform(0, math.pi))}}
+    ang = rng.uniform(0, math.pi)
+    R = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
+    if kind == "box":
+        w, h = rng.uniform(0.3, 2.0), rng.uniform(0.2, 0.8)
+        pts = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2
+    else:  # L or U shape
+        a, b, t = rng.uniform(0.8, 2.0), rng.uniform(0.8, 2.0), rng.uniform(0.2, 0.4)
+        if rng.random() < 0.5:
+            pts = np.array([[0, 0], [a, 0], [a, t], [t, t], [t, b], [0, b]])
+        else:
+            pts = np.array([[0, 0], [a, 0], [a, b], [a - t, b], [a - t, t], [t, t], [t, b],
+                            [0, b]])
+        pts = pts - pts.mean(axis=0)
+    pts = pts @ R.T + c
+    return {"polygon": np.round(pts, 4).tolist()}
+
+
+def _motion(rng: np.random.Generator, c: np.ndarray, start: np.ndarray,
+            goal: np.ndarray) -> dict[str, Any]:
+    kind = rng.choice(["velocity", "sinusoidal", "waypoints", "interval", "rotation"])
+    towards = (start + goal) / 2 + rng.normal(0, 1.5, 2) - c  # cross the start-goal line
+    towards /= max(float(np.linalg.norm(towards)), 1e-9)
+    sp = float(rng.uniform(0.1, 0.5))
+    if kind == "velocity":
+        return {"velocity": (sp * towards).round(4).tolist()}
+    if kind == "sinusoidal":
+        return {"sinusoidal": {"amplitude": (rng.uniform(0.3, 1.0) * towards).round(4).tolist(),
+                               "period": float(rng.uniform(6, 15))}}
+    if kind == "waypoints":
+        pts = [c + rng.normal(0, 2.0, 2) for _ in range(int(rng.integers(2, 4)))]
+        return {"waypoints": {"points": [np.round(p, 4).tolist() for p in pts], "speed": sp}}
+    if kind == "interval":
+        t1 = float(rng.uniform(2, 10))
+        return {"interval": [[t1, (c + sp * t1 * towards).round(4).tolist()]]}
+    return {"rotation_rate": float(rng.uniform(0.1, 0.5) * rng.choice([-1, 1]))}
+
+
+def random_scene(family: str, robot: str, seed: int) -> dict[str, Any]:
+    """A scene dictionary (scenario file form) with start/goal >= 5 m apart and free."""
+    rng = np.random.default_rng([seed, FAMILIES.index(family), list(ROBOTS).index(robot)])
+    from tunnelqp.obstacles import obstacle_from_dict
+
+    while True:
+        start = rng.uniform([0, 0], [12, 8])
+        goal = rng.uniform([0, 0], [12, 8])
+        if np.linalg.norm(goal - start) >= 5.0:
+            break
+    n = int(rng.integers(3, 16))
+    p_moving = {"static": 0.0, "mixed": 0.3, "moving": 0.7}[family]
+    obstacles = []
+    margin = ROBOTS[robot]["radius"] + 0.15
+    while len(obstacles) < n:
+        c = rng.uniform([-1, -1], [13, 9])
+        d = _shape(rng, c)
+        if rng.random() < p_moving:
+            d["motion"] = _motion(rng, c, start, goal)
+        o = obstacle_from_dict(d)
+        if o.distance(start, 0.0) < margin or o.distance(goal, 0.0) < margin:
+            continue
+        obstacles.append(d)
+    heading = float(rng.uniform(-math.pi, math.pi))
+    state = ([*start.round(4).tolist(), heading] if robot != "omnidirectional"
+             else start.round(4).tolist())
+    if robot == "bicycle":
+        state.append(0.0)
+    return {"name": f"{family}-{robot}-{seed}", "dt": 0.2, "duration": 40.0,
+            "goal": goal.round(4).tolist(), "robot": {**ROBOTS[robot], "state": state},
+            "bounds": [[-2, -2], [14, 10]], "obstacles": obstacles,
+            "controller": dict(ROBOT_CONTROLLER.get(robot, {}))}
+
+
+def reachable(sc: Any, t: float) -> bool:
+    """Start and goal connected on a grid avoiding the radius-dilated obstacles at time t."""
+    from scipy import ndimage
+
+    a = sc.robot.radius
+    polys = [o.dilate(a).at(t) for o in sc.obstacles]
+    lo, hi = np.array([-3.0, -3.0]), np.array([15.0, 11.0])
+    nx, ny = (np.ceil((hi - lo) / GRID)).astype(int)
+    xs, ys = lo[0] + GRID * np.arange(nx), lo[1] + GRID * np.arange(ny)
+    X, Y = np.meshgrid(xs, ys, indexing="ij")
+    pts = shapely.points(X.ravel(), Y.ravel())
+    free = np.ones(X.size, dtype=bool)
+    if polys:
+        tree = shapely.STRtree(polys)
+        hit = tree.query(pts, predicate="dwithin", distance=GRID)[0]
+        free[hit] = False
+    lab, _ = ndimage.label(free.reshape(nx, ny))
+
+    def cell(p: np.ndarray) -> int:
+        i, j = np.round((np.asarray(p, float) - lo) / GRID).astype(int)
+        sub = lab[max(i - 2, 0):i + 3, max(j - 2, 0):j + 3]
+        return int(sub.max())  # a free cell next to the (free) point
+
+    cs, cg = cell(sc.x0[:2]), cell(sc.goal)
+    return cs > 0 and cs == cg
+
+
+# ---------------------------------------------------------------------- metrics
+def longest_standstill(P: np.ndarray, dt: float) -> float:
+    """Longest time span [s] in which the robot stays within STILL_RADIUS of its start."""
+    best, n = 0, len(P)
+    i = 0
+    while i < n - 1:
+        d = np.linalg.norm(P[i + 1:] - P[i], axis=1)
+        out = np.flatnonzero(d > STILL_RADIUS)
+        j = (i + 1 + out[0]) if out.size else n
+        best = max(best, j - 1 - i)
+        i = max(i + 1, j - 1) if j - 1 > i else i + 1
+    return best * dt
+
+
+def overshoot(P: np.ndarray, goal: np.ndarray) -> float | None:
+    """Largest distance beyond the goal along the approach direction after first coming within
+    0.5 m of it (None if it never did)."""
+    d = np.linalg.norm(P - goal, axis=1)
+    near = np.flatnonzero(d <= 0.5)
+    if not near.size:
+        return None
+    k0 = int(near[0])
+    k_start = max(k0 - 1, 0)
+    a = goal - P[k_start]
+    if np.linalg.norm(a) < 1e-9:
+        return 0.0
+    a = a / np.linalg.norm(a)
+    return float(max(0.0, np.max((P[k0:] - goal) @ a)))
+
+
+# ---------------------------------------------------------------------- episodes
+_CTRL: dict[str, Any] = {}
+
+
+def _controller(sc: Any, overrides: dict[str, Any], key: str) -> Any:
+    import tunnelqp
+
+    if key not in _CTRL:
+        params = sc.controller_params().replace(**overrides)
+        _CTRL[key] = tunnelqp.TunnelController(sc.robot, params)
+    return _CTRL[key]
+
+
+def _reason(st: dict[str, str]) -> str:
+    """Short name of why a step was a fallback, from its stage statuses (with ``+escape_*``
+    when the controller replaced the stand-still by an escape or realignment input)."""
+    base = "mpc_standstill"
+    for stage in ("mpc", "path", "workspace"):
+        v = st.get(stage, "")
+        if v.startswith("fallback: ") and stage != "workspace":
+            base = v.removeprefix("fallback: ").split(":")[0]
+            break
+        if v.startswith(("robot_in_collision", "error")):
+            base = v.split(":")[0]
+            break
+    return base + (f"+escape_{st['escape']}" if "escape" in st else "")
+
+
+def run_episode(args: tuple[str, str, int, dict[str, Any], float, bool]) -> dict[str, Any]:
+    family, robot, seed, overrides, settle, recheck = args
+    from tunnelqp.scenarios import scenario_from_dict
+    from tunnelqp.simulation import simulate
+
+    d = random_scene(family, robot, seed)
+    sc = scenario_from_dict(d)
+    out: dict[str, Any] = {"family": family, "robot": robot, "seed": seed}
+    if not (reachable(sc, 0.0) and reachable(sc, sc.duration)):
+        out["reachable"] = False
+        return out
+    out["reachable"] = True
+    ctrl = _controller(sc, overrides, f"{robot}:{json.dumps(overrides, sort_keys=True)}")
+    res = simulate(sc, ctrl, goal_tol=GOAL_TOL, record_obstacles=recheck, settle=settle)
+    P = res.positions
+    reasons: Counter[str] = Counter()
+    rho = []
+    for info in res.infos:
+        rho.append(info["rho"] if info["rho"] is not None else float("nan"))
+        if info["status"] != "ok":
+            reasons[_reason(info["statuses"])] += 1
+    rho_a = np.asarray(rho, dtype=float)
+    tot = [i["timings"].get("total") for i in res.infos if "total" in i["timings"]]
+    k_arr = round(res.time_to_goal / res.dt) if res.reached else len(P) - 1
+    after = np.linalg.norm(P[k_arr:] - res.goal, axis=1) if res.reached else np.zeros(0)
+    out.update(
+        reached=bool(res.reached), status=res.status, time_to_goal=res.time_to_goal,
+        collisions=len(res.collisions),
+        recheck=len(res.recheck()) if recheck else None,
+        standstill=longest_standstill(P[:k_arr + 1], res.dt),
+        overshoot=overshoot(P, res.goal) if res.reached else None,
+        stayed=bool(np.all(after <= GOAL_TOL)) if res.reached else None,
+        steps=len(res.infos), fallback_steps=res.fallbacks, reasons=dict(reasons),
+        stalled_steps=sum(bool(i.get("stalled")) for i in res.infos),
+        rho_low=float(np.mean(rho_a < 0.3 - 1e-12)) if rho_a.size else 0.0,
+        rho_min=float(np.nanmin(rho_a)) if np.isfinite(rho_a).any() else None,
+        step_ms=[1e3 * float(np.median(tot)), 1e3 * float(np.percentile(tot, 99))] if tot
+        else None,
+        final_dist=float(np.linalg.norm(P[k_arr] - res.goal)),
+    )
+    return out
+
+
+def run_paper(overrides: dict[str, Any]) -> dict[str, Any]:
+    import tunnelqp
+    from tunnelqp.simulation import simulate
+
+    out = {}
+    for name in ("corridor", "static"):
+        sc = tunnelqp.load_scenario(name)
+        ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(**overrides))
+        res = simulate(sc, ctrl, record_obstacles=True, settle=2.0)
+        P = res.positions
+        out[name] = {"reached": res.reached, "time_to_goal": res.time_to_goal,
+                     "collisions": len(res.collisions), "recheck": len(res.recheck()),
+                     "overshoot": overshoot(P, res.goal),
+                     "fallbacks": res.fallbacks,
+                     "max_y_lower": float(P[:, 1].min()) if name == "corridor" else None}
+    return out
+
+
+def summarise(rows: list[dict[str, Any]], stall: float) -> dict[str, Any]:
+    ok = [r for r in rows if r.get("reachable")]
+    if not ok:
+        return {"episodes": len(rows), "reachable": 0}
+    reached = [r for r in ok if r["reached"]]
+    stuck = [r for r in ok if not r["reached"] and r["standstill"] >= stall]
+    ovs = np.array([r["overshoot"] for r in reached if r["overshoot"] is not None])
+    ttg = np.array([r["time_to_goal"] for r in reached])
+    reasons: Counter[str] = Counter()
+    for r in ok:
+        reasons.update(r["reasons"])
+    steps = sum(r["steps"] for r in ok)
+    med = np.array([r["step_ms"][0] for r in ok if r["step_ms"]])
+    p99 = np.array([r["step_ms"][1] for r in ok if r["step_ms"]])
+    return {
+        "episodes": len(rows), "reachable": len(ok),
+        "reached_pct": 100.0 * len(reached) / len(ok),
+        "stuck_pct": 100.0 * len(stuck) / len(ok),
+        "standstill_ge_stall_pct": 100.0 * sum(r["standstill"] >= stall for r in ok) / len(ok),
+        "standstill_max_s": max(r["standstill"] for r in ok),
+        "standstill_mean_s": float(np.mean([r["standstill"] for r in ok])),
+        "overshoot_ok_pct": 100.0 * float(np.mean(ovs <= GOAL_TOL)) if ovs.size else None,
+        "overshoot_p50": float(np.median(ovs)) if ovs.size else None,
+        "overshoot_max": float(ovs.max()) if ovs.size else None,
+        "stayed_pct": 100.0 * float(np.mean([r["stayed"] for r in reached])) if reached
+        else None,
+        "time_to_goal_median": float(np.median(ttg)) if ttg.size else None,
+        "collisions": sum(r["collisions"] for r in ok),
+        "recheck": sum(r["recheck"] or 0 for r in ok),
+        "steps": steps,
+        "fallback_step_pct": 100.0 * sum(r["fallback_steps"] for r in ok) / max(steps, 1),
+        "stalled_step_pct": 100.0 * sum(r.get("stalled_steps", 0) for r in ok) / max(steps, 1),
+        "rho_low_step_pct": 100.0 * float(np.mean([r["rho_low"] for r in ok])),
+        "rho_min": min((r["rho_min"] for r in ok if r["rho_min"] is not None), default=None),
+        "fallback_reasons": dict(reasons.most_common(8)),
+        "step_ms_median": float(np.median(med)) if med.size else None,
+        "step_ms_p99_median": float(np.median(p99)) if p99.size else None,
+    }
+
+
+def _parse_set(items: list[str]) -> dict[str, Any]:
+    import yaml
+
+    out = {}
+    for it in items:
+        k, _, v = it.partition("=")
+        val = yaml.safe_load(v)
+        out[k] = tuple(val) if isinstance(val, list) else val
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--robots", nargs="+", default=list(ROBOTS), choices=list(ROBOTS))
+    ap.add_argument("--families", nargs="+", default=list(FAMILIES), choices=list(FAMILIES))
+    ap.add_argument("--episodes", type=int, default=60, help="seeds per robot and family")
+    ap.add_argument("--seed0", type=int, default=0)
+    ap.add_argument("--procs", type=int, default=2)
+    ap.add_argument("--settle", type=float, default=3.0)
+    ap.add_argument("--stall", type=float, default=5.0)
+    ap.add_argument("--no-recheck", action="store_true")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--paper", action="store_true")
+    ap.add_argument("--json")
+    ap.add_argument("--list-failures", action="store_true")
+    a = ap.parse_args(argv)
+    overrides = _parse_set(a.set)
+    jobs = [(f, r, s, overrides, a.settle, not a.no_recheck) for r in a.robots
+            for f in a.families for s in range(a.seed0, a.seed0 + a.episodes)]
+    t0 = time.perf_counter()
+    procs = max(1, min(a.procs, 2))
+    with mp.get_context("fork").Pool(procs, maxtasksperchild=200) as pool:
+        rows = list(pool.imap_unordered(run_episode, jobs, chunksize=2))
+    report: dict[str, Any] = {"overrides": {k: list(v) if isinstance(v, tuple) else v
+                                            for k, v in overrides.items()},
+                              "wall_s": time.perf_counter() - t0, "by_robot": {},
+                              "by_family": {}}
+    for r in a.robots:
+        report["by_robot"][r] = summarise([x for x in rows if x["robot"] == r], a.stall)
+        for f in a.families:
+            report["by_family"][f"{r}/{f}"] = summarise(
+                [x for x in rows if x["robot"] == r and x["family"] == f], a.stall)
+    if a.paper:
+        report["paper"] = run_paper(overrides)
+    keys = ["reachable", "reached_pct", "stuck_pct", "standstill_ge_stall_pct",
+            "overshoot_ok_pct", "overshoot_max", "stayed_pct", "time_to_goal_median",
+            "collisions", "recheck", "fallback_step_pct", "rho_low_step_pct", "step_ms_median",
+            "step_ms_p99_median"]
+    print("robot/family".ljust(26) + " ".join(k[:12].rjust(12) for k in keys))
+    for name, s in [*report["by_robot"].items(), *report["by_family"].items()]:
+        cells = []
+        for k in keys:
+            v = s.get(k)
+            cells.append(("-" if v is None else f"{v:.3g}" if isinstance(v, float) else str(v))
+                         .rjust(12))
+        print(name.ljust(26) + " ".join(cells))
+    for name, s in report["by_robot"].items():
+        print(f"{name} fallback reasons: {s.get('fallback_reasons')}")
+    if a.paper:
+        print("paper:", json.dumps(report["paper"]))
+    if a.list_failures:
+        for x in sorted(rows, key=lambda x: (x["robot"], x["family"], x["seed"])):
+            if x.get("reachable") and (not x["reached"] or x["standstill"] >= a.stall
+                                       or (x["overshoot"] or 0) > GOAL_TOL):
+                print(f"  {x['family']:7s} {x['robot']:16s} seed {x['seed']:4d} "
+                      f"reached={x['reached']} still={x['standstill']:.1f}s "
+                      f"over={x['overshoot']} final={x['final_dist']:.2f} {x['reasons']}")
+    print(f"wall {report['wall_s']:.0f} s")
+    if a.json:
+        report["rows"] = rows
+        with open(a.json, "w") as fh:
+            json.dump(report, fh, default=float)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,182 @@
+r"""Certified escape inputs: move away from an obstacle instead of standing at it.
+
+When the robot is so close to an obstacle that the MPC cannot certify a move (the tunnel edge:
+:math:`\|r^0 - p\| \approx e_{max}`, where the segment certificate's sampling term leaves no
+room) or no clearance :math:`\rho \ge \rho_{min}` exists at all, the stand-still input is safe
+but keeps the robot there for good when nothing changes.  :func:`escape_input` instead picks,
+from a small set of admissible inputs of the robot's own model, the one whose exact one-step
+motion increases the clearance most, and certifies it the way the simulator checks a step:
+
+.. math::
+
+    p_1 = h(f(x, u)),\qquad [p, p_1] \cap \bigcup_j O_j = \emptyset,\qquad
+    x_{min} \le f(x, u) \le x_{max},
+
+with :math:`O_j` the obstacles the controller was given (already dilated by the robot
+radius).  Explicit Euler moves the position along the straight segment :math:`[p, p_1]`, so
+the segment test (GEOS, exact on the polygons) is the whole collision condition of the step
+(Assumptions 1-2 of the paper), as the MPC's tunnel certificate is a sufficient condition for
+it.  A candidate is kept only when the clearance of :math:`p_1` exceeds that of :math:`p`; when
+none is, a robot with a heading turns in place towards the escape direction (position kept
+exactly, so trivially certified), which makes the next step's escape possible; else
+``None`` (the caller stands still).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import shapely
+
+__all__ = ["candidate_inputs", "escape_input", "realign_input"]
+
+#: Fractions of the input bounds tried per input (and 0).
+_LEVELS = (1.0, 0.5, 0.25, 0.1)
+#: Least clearance gain [m] for an escape move to count.
+_MIN_GAIN = 1e-6
+
+
+def candidate_inputs(robot: Any, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
+    r"""Admissible inputs tried for an escape, shape (n, nu).
+
+    The grid of each input at ``_LEVELS`` of its bounds (and 0), plus, for a robot whose
+    inputs are a velocity (no heading), the velocity along ``direction`` at the same levels of
+    its largest speed, and the robot's turn-in-place input towards ``direction``.
+    """
+    lo, hi = np.asarray(robot.u_min, float), np.asarray(robot.u_max, float)
+    axes = [sorted({0.0, *(f * lo[i] for f in _LEVELS), *(f * hi[i] for f in _LEVELS)})
+            for i in range(robot.nu)]
+    grid = np.array(np.meshgrid(*axes, indexing="ij")).reshape(robot.nu, -1).T
+    extra = [np.asarray(robot.stop_and_turn(x, direction, dt), float)]
+    d = np.asarray(direction, float)
+    nd = float(np.hypot(d[0], d[1]))
+    if robot.heading(x) is None and nd > 0:
+        vmax = float(robot.dp_max(dt)) / dt
+        extra += [np.clip(f * vmax * d / nd, lo, hi) for f in _LEVELS]
+    return np.vstack([grid, np.array(extra)])
+
+
+def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+                 direction: np.ndarray | None = None, cap: float = np.inf) -> np.ndarray | None:
+    r"""The certified input that increases the clearance most (module docstring), else None.
+
+    Parameters
+    ----------
+    robot : tunnelqp.robots.Robot
+    x : ndarray, shape (nx,)
+        Current state.
+    dt : float
+    obstacles : array of shapely geometries
+        The obstacles of this step, dilated by the robot radius.
+    direction : ndarray, shape (2,), optional
+        Escape direction for the turn-in-place input (default: away from the nearest
+        obstacle point).
+    cap : float
+        Clearance beyond which more is not better [m]: among candidates reaching it, the one
+        moving least is kept (an escape, not a detour).
+
+    Returns
+    -------
+    ndarray, shape (nu,) or None
+        A certified input that moves the robot to a larger clearance, or turns it in place
+        towards ``direction``; None when neither exists.
+    """
+    obstacles = np.asarray(obstacles, dtype=object)
+    p = np.asarray(x[:2], dtype=float)
+    pp = shapely.Point(p)
+    if len(obstacles) == 0:
+        return None
+    d0 = float(shapely.distance(obstacles, pp).min())
+    if direction is None:
+        j = int(np.argmin(shapely.distance(obstacles, pp)))
+        q = np.asarray(shapely.shortest_line(obstacles[j], pp).coords[0], dtype=float)
+        direction = p - q
+    U = candidate_inputs(robot, x, direction, dt)
+    X1 = np.array([robot.f(x, u, dt) for u in U])
+    P1 = X1[:, :2]
+    ok = np.array([robot.state_in_bounds(x1) for x1 in X1])
+    moved = np.hypot(*(P1 - p).T) > 0
+    best = None
+    if np.any(ok & moved):
+        idx = np.flatnonzero(ok & moved)
+        segs = shapely.linestrings(np.stack([np.broadcast_to(p, P1[idx].shape), P1[idx]], axis=1))
+        seg_d = shapely.distance(obstacles[:, None], segs[None, :]).min(axis=0)
+        end_d = shapely.distance(obstacles[:, None], shapely.points(P1[idx])[None, :]).min(axis=0)
+        good = (seg_d > 0.0) & (end_d > d0 + _MIN_GAIN)
+        if np.any(good):
+            gi = idx[good]
+            gain = np.minimum(end_d[good], cap)
+            length = np.hypot(*(P1[gi] - p).T)
+            order = np.lexsort((length, -gain))  # most clearance (capped), then shortest move
+            best = U[gi[order[0]]]
+    if best is not None:
+        return np.asarray(best, dtype=float)
+    turn = np.asarray(robot.stop_and_turn(x, direction, dt), dtype=float)
+    x1 = robot.f(x, turn, dt)
+    if np.any(turn != 0) and np.array_equal(x1[:2], p) and robot.state_in_bounds(x1):
+        return turn
+    return None
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    return (a + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+                  direction: np.ndarray, min_clearance: float, lookahead: int = 3
+                  ) -> np.ndarray | None:
+    r"""A certified input that turns a standing robot with a heading towards ``direction``.
+
+    For a robot that cannot turn in place (a car: the heading changes only while it moves,
+    at most :math:`v\tan\delta_{max}/L`), the MPC's horizon and tunnel may show no gain in
+    any motion, so it stands for good, facing away from the way.  Each candidate of
+    :func:`candidate_inputs` is held for ``lookahead`` steps on the exact model and scored by
+    the heading error :math:`|\mathrm{wrap}(\angle d - \theta)|` at their end; the candidate
+    with the smallest error, if smaller than now, is returned (ties: the shorter first move),
+    provided its *first* step, the one applied, is certified: within the state bounds, the
+    segment :math:`[p, p_1]` disjoint from the obstacles and :math:`p_1` at least
+    ``min_clearance`` from them.  Forward and (when the speed bounds allow it) reverse arcs
+    both qualify, so repeated calls make multi-point turns.
+    """
+    theta = robot.heading(x)
+    d = np.asarray(direction, dtype=float)
+    if theta is None or float(np.hypot(d[0], d[1])) == 0.0:
+        return None
+    obstacles = np.asarray(obstacles, dtype=object)
+    p = np.asarray(x[:2], dtype=float)
+    target = float(np.arctan2(d[1], d[0]))
+    U = candidate_inputs(robot, x, d, dt)
+    ends, firsts = [], []
+    for u in U:
+        xk = robot.f(x, u, dt)
+        firsts.append(xk)
+        for _ in range(lookahead - 1):
+            if not robot.state_in_bounds(robot.f(xk, u, dt)):
+                break
+            xk = robot.f(xk, u, dt)
+        ends.append(xk)
+    X1, XE = np.array(firsts), np.array(ends)
+    err = np.abs(_wrap(target - XE[:, 2]))
+    now = abs(float(_wrap(np.array(target - theta))))
+    ok = np.array([robot.state_in_bounds(x1) for x1 in X1]) & (err < now - 1e-3)
+    if not np.any(ok):
+        return None
+    idx = np.flatnonzero(ok)
+    P1 = X1[idx, :2]
+    length = np.hypot(*(P1 - p).T)
+    if len(obstacles):
+        moving = length > 0
+        safe = np.ones(idx.size, dtype=bool)
+        if np.any(moving):
+            segs = shapely.linestrings(np.stack([np.broadcast_to(p, P1[moving].shape),
+                                                 P1[moving]], axis=1))
+            seg_d = shapely.distance(obstacles[:, None], segs[None, :]).min(axis=0)
+            end_d = shapely.distance(obstacles[:, None],
+                                     shapely.points(P1[moving])[None, :]).min(axis=0)
+            safe[moving] = (seg_d > 0.0) & (end_d >= min_clearance)
+        idx, length = idx[safe], length[safe]
+    if idx.size == 0:
+        return None
+    order = np.lexsort((length, np.round(err[idx], 6)))
+    return np.asarray(U[idx[order[0]]], dtype=float)

@@ -1,0 +1,96 @@
+r"""Stall monitor: is the robot standing while a way is open?
+
+Over a sliding window of ``window`` seconds the monitor keeps, per step, the robot position,
+the distance to the goal, the length of the reference path (how far the way ahead is open)
+and what kind of input was applied.  The robot is **stalled** when, over the whole window,
+
+- it stayed within ``distance`` of where the window began,
+- it is not at the goal (farther than ``goal_radius``), and
+- the way was open: the reference path was longer than ``distance`` in most steps of the
+  window.  A short path means the guiding field ends at the robot (an obstacle in the way,
+  e.g. a moving one that the robot waits for): that is a *hold*, not a stall.
+
+The cause (:class:`StallCause`) is what the window's steps applied, by majority: no admissible
+clearance (``too_close``), a certified substitute input (``fallback``), or the MPC's own
+optimal input, which either kept the robot still (``standstill_optimal``) or moved it by less
+than ``distance`` in the window (``creeping``).
+"""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections import deque
+
+import numpy as np
+
+__all__ = ["StallCause", "StallMonitor", "StepKind"]
+
+
+class StepKind(enum.Enum):
+    """What a controller step applied (the monitor's input)."""
+
+    MPC = "mpc"
+    FALLBACK = "fallback"
+    TOO_CLOSE = "too_close"
+
+
+class StallCause(enum.StrEnum):
+    """Why the robot is stalled (see the module docstring)."""
+
+    TOO_CLOSE = "too_close"
+    FALLBACK = "fallback"
+    STANDSTILL_OPTIMAL = "standstill_optimal"
+    CREEPING = "creeping"
+
+
+class StallMonitor:
+    """Sliding-window stall detection (module docstring).
+
+    Parameters
+    ----------
+    dt : float
+        Sampling time [s].
+    window : float
+        Window length [s].
+    distance : float
+        Displacement [m] below which the robot counts as standing over the window; also the
+        path length below which the way counts as blocked.
+    goal_radius : float
+        Distance [m] to the goal within which the robot has arrived.
+    """
+
+    def __init__(self, dt: float, window: float = 5.0, distance: float = 0.1,
+                 goal_radius: float = 0.05) -> None:
+        self.n = max(2, math.ceil(window / dt - 1e-9) + 1)
+        self.distance = float(distance)
+        self.goal_radius = float(goal_radius)
+        self._buf: deque[tuple[np.ndarray, float, float, StepKind]] = deque(maxlen=self.n)
+
+    def reset(self) -> None:
+        """Forget the window."""
+        self._buf.clear()
+
+    def update(self, pos: np.ndarray, goal_distance: float, path_length: float,
+               kind: StepKind) -> StallCause | None:
+        """Record one step; return the stall cause, or None when the robot is not stalled."""
+        self._buf.append((np.array(pos[:2], dtype=float), float(goal_distance),
+                          float(path_length), kind))
+        if len(self._buf) < self.n or goal_distance <= self.goal_radius:
+            return None
+        P = np.array([b[0] for b in self._buf])
+        spread = float(np.max(np.hypot(*(P - P[0]).T)))
+        if spread >= self.distance:
+            return None
+        open_way = sum(b[2] > self.distance for b in self._buf)
+        if 2 * open_way <= len(self._buf):
+            return None  # a hold: the way ahead is blocked
+        kinds = [b[3] for b in self._buf]
+        half = len(kinds) / 2
+        if kinds.count(StepKind.TOO_CLOSE) > half:
+            return StallCause.TOO_CLOSE
+        if kinds.count(StepKind.TOO_CLOSE) + kinds.count(StepKind.FALLBACK) > half:
+            return StallCause.FALLBACK
+        moved = float(np.hypot(*(P[-1] - P[0])))
+        return StallCause.CREEPING if moved > 0.1 * self.distance else \
+            StallCause.STANDSTILL_OPTIMAL
