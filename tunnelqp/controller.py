@@ -284,11 +284,13 @@ class TunnelController:
 
             stage, t0 = "mpc", time.perf_counter()
             e_max = min(path.e_max, p.p0_fraction * world.rho)
-            # arrival: the path ends at the goal inside the horizon
-            arrive = (path.status == "converged" and not world.goal_projected
-                      and float(np.hypot(*(path.samples[-1] - goal))) < 1e-3)
+            # arrival: the path ends at the goal reference r^g inside the horizon; the error
+            # costs then pull towards the goal itself (= r^g unless the goal was projected)
+            arrive = (path.status == "converged"
+                      and float(np.hypot(*(path.samples[-1] - world.rg))) < 1e-3)
             sol = self.mpc.solve(x, self._u_prev, path.poly, e_max,
-                                 stage_weight=p.arrival_weight if arrive else 0.0)
+                                 stage_weight=p.arrival_weight if arrive else 0.0,
+                                 target=goal if arrive and p.arrival_weight > 0 else None)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0

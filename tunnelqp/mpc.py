@@ -189,8 +189,9 @@ _OSQP_DEFAULTS: dict[str, Any] = {"verbose": False, "polishing": False, "warm_st
 
 # ---------------------------------------------------------------------- numba kernels
 @numba.njit(cache=True)
-def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, ucols, dscols,
-              normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
+def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, tgt, etgt, ucols,
+              dscols, normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows,
+              urows):
     """Condensed QP data around the guess (module docstring), written into the given buffers.
 
     A (N, nx, nx), B (N, nx, nu): stage Jacobians; T (N, 2) = r'(s_i), ebar (N, 2) = e_i at the
@@ -234,22 +235,31 @@ def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, ucols, ds
         for c in range(u_prev.size):
             acc += Q_prev[a, c] * u_prev[c]
         q[a] = acc
+    # with a target (tgt), the cost error of stage k is etgt_k - H dx_k: the G rows without
+    # their path-coordinate columns
+    Gc = np.empty((2, nw))
     for k in range(N):
         ck = cw[k]
         if ck == 0.0:
             continue
-        r0 = ebar[k, 0]
-        r1 = ebar[k, 1]
+        for r in range(2):
+            for c in range(nw):
+                Gc[r, c] = G[k, r, c]
+            if tgt:
+                for j in range(N):
+                    Gc[r, dscols[j]] = 0.0
+        r0 = etgt[k, 0] if tgt else ebar[k, 0]
+        r1 = etgt[k, 1] if tgt else ebar[k, 1]
         for c in range(nw):
-            r0 -= G[k, 0, c] * wbar[c]
-            r1 -= G[k, 1, c] * wbar[c]
+            r0 -= Gc[0, c] * wbar[c]
+            r1 -= Gc[1, c] * wbar[c]
         for a in range(nw):
-            ga0 = G[k, 0, a]
-            ga1 = G[k, 1, a]
+            ga0 = Gc[0, a]
+            ga1 = Gc[1, a]
             if ga0 == 0.0 and ga1 == 0.0:
                 continue
             for b in range(nw):
-                P[a, b] += 2.0 * ck * (ga0 * G[k, 0, b] + ga1 * G[k, 1, b])
+                P[a, b] += 2.0 * ck * (ga0 * Gc[0, b] + ga1 * Gc[1, b])
             q[a] += 2.0 * ck * (ga0 * r0 + ga1 * r1)
     # tunnel rows n_j' (ebar_k + G_k (w - wbar)) <= c_tun
     for k in range(N):
@@ -282,18 +292,18 @@ def _condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, ucols, ds
 
 
 @numba.njit(cache=True)
-def _evaluate(U, s, X, E, u_prev, R, csw, cw, normals, c_tun, disc, bidx, xlo, xhi):
+def _evaluate(U, s, X, E, Ec, u_prev, R, csw, cw, normals, c_tun, disc, bidx, xlo, xhi):
     """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
 
-    cost = -sum_i csw_i s_i + sum_i cw_i |E_i|^2 + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1})
-    (i = 1..N; the paper: csw = (0, .., 0, cs), cw = (0, .., 0, ce));
+    cost = -sum_i csw_i s_i + sum_i cw_i |Ec_i|^2 + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1})
+    (i = 1..N; the paper: csw = (0, .., 0, cs), cw = (0, .., 0, ce), Ec = E);
     violation = max over i >= 1 of (max_j n_j' E_i - c_tun  or  |E_i| - c_tun when ``disc``)
     and of the state-bound violations.
     """
     N, nu = U.shape
     cost = 0.0
     for i in range(1, N + 1):
-        cost += cw[i - 1] * (E[i, 0] * E[i, 0] + E[i, 1] * E[i, 1]) - csw[i - 1] * s[i]
+        cost += cw[i - 1] * (Ec[i, 0] * Ec[i, 0] + Ec[i, 1] * Ec[i, 1]) - csw[i - 1] * s[i]
     for i in range(N):
         for c in range(nu):
             d = U[i, c] - (u_prev[c] if i == 0 else U[i - 1, c])
@@ -478,6 +488,7 @@ class TunnelMPC:
         # ``stage_weight`` for the others)
         self._cw = np.zeros(self.N)
         self._cw[-1] = self.ce
+        self._target: np.ndarray | None = None  # solve's target (None: the path)
         self.R = Rv
         self.tunnel = tunnel
         self.facets = int(facets)
@@ -640,7 +651,9 @@ class TunnelMPC:
     def _evaluate(self, w: np.ndarray, X: np.ndarray, s: np.ndarray, E: np.ndarray,
                   u_prev: np.ndarray, e_max: float) -> tuple[float, float]:
         """(exact objective, largest violation of the convexified tunnel and state bounds)."""
-        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, u_prev, self.R, self._csw, self._cw,
+        Ec = E if self._target is None else self._target - X[:, :2]
+        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, Ec, u_prev, self.R, self._csw,
+                               self._cw,
                                self._normals, self._cfac * e_max, self.tunnel == "socp",
                                self._bidx, self._xlo, self._xhi)
         return float(cost), float(viol)
@@ -680,8 +693,11 @@ class TunnelMPC:
         # proximal (Levenberg-Marquardt) term (prox/2)|w - wbar|^2: same fixed points as plain SQP,
         # but a strongly convex QP (positive definite for the dual active-set solver) and damped
         # RTI steps
+        tgt = self._target is not None
+        etgt = (self._target - Xbar[1:, :2]) if tgt else ebar
         _condense(A, B, T, ebar, wbar.ravel(), u_prev, self._P_R, self._Q_prev, self._q_s,
-                  self.prox, self._cw, self._u_cols, self._ds_cols, self._normals,
+                  self.prox, self._cw, tgt, np.ascontiguousarray(etgt), self._u_cols,
+                  self._ds_cols, self._normals,
                   self._cfac * e_max, self._bidx, self._xlo, self._xhi, Xb, self._Sx, self._G,
                   self._Dst, self._P, self._q, self._A_rows, self._l[nw + 1:],
                   self._u[nw + 1:])
@@ -1034,7 +1050,8 @@ class TunnelMPC:
         return self._solve_generic()
 
     def solve(self, x: Any, u_prev: Any, path: Any, e_max: float, *,
-              s_max: float | None = None, stage_weight: float = 0.0) -> MPCSolution:
+              s_max: float | None = None, stage_weight: float = 0.0,
+              target: Any = None) -> MPCSolution:
         r"""One MPC step: real-time iteration(s) and the exact-model certificate.
 
         ``stage_weight`` :math:`c_a` adds :math:`c_a\sum_{i=1}^{N-1}\|e_i\|^2` to the
@@ -1065,6 +1082,7 @@ class TunnelMPC:
         t0 = time.perf_counter()
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
         self._cw[:-1] = stage_weight
+        self._target = None if target is None else np.asarray(target, dtype=float).reshape(2)
         robot, nu = self.robot, self.robot.nu
         p = x[:2]
         r0 = np.asarray(path(0.0), dtype=float)

@@ -1,0 +1,134 @@
+"""Liveness: regression scenes of the mechanisms that froze the robot where a way exists.
+
+Each scene in tests/scenes/liveness/ failed before the liveness remedies (the robot stood for
+the rest of the run, or passed the goal and came back); see docs/design/liveness.md.  Every
+run is also checked for collisions by the simulator and by the independent re-check.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+
+import tunnelqp
+from tunnelqp.escape import escape_input, realign_input
+from tunnelqp.simulation import simulate
+from tunnelqp.stall import StallCause, StallMonitor, StepKind
+
+SCENES = Path(__file__).parent / "scenes" / "liveness"
+#: stage budgets large enough that a loaded test machine does not turn steps into fallbacks
+BUDGETS = {"workspace_budget": 0.08, "path_budget": 0.02, "mpc_budget": 0.08}
+GOAL_TOL = 0.05
+
+
+def _run(name: str, settle: float = 0.0, **overrides):
+    sc = tunnelqp.load_scenario(SCENES / f"{name}.yaml")
+    ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(**BUDGETS,
+                                                                               **overrides))
+    res = simulate(sc, ctrl, goal_tol=GOAL_TOL, record_obstacles=True, settle=settle)
+    assert not res.collisions, res.collisions
+    assert not res.recheck()
+    return res
+
+
+@pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
+                                  "bicycle_cold_start"])
+def test_regression_scene_reached(name: str) -> None:
+    res = _run(name)
+    assert res.reached, (name, res.status, res.positions[-1])
+
+
+def test_arrival_stops_at_the_goal_and_stays() -> None:
+    res = _run("arrival_unicycle", settle=3.0)
+    assert res.reached
+    k = round(res.time_to_goal / res.dt)
+    d = np.linalg.norm(res.positions - res.goal, axis=1)
+    # never beyond the goal along the approach by more than the tolerance, and it stays
+    approach = res.goal - res.positions[0]
+    approach /= np.linalg.norm(approach)
+    assert float(np.max((res.positions - res.goal) @ approach)) <= GOAL_TOL
+    assert np.all(d[k:] <= GOAL_TOL), d[k:]
+
+
+def test_stall_reported_when_the_escape_is_off() -> None:
+    """Without the escape the tunnel-edge deadlock stays, and StepInfo says so."""
+    sc = tunnelqp.load_scenario(SCENES / "edge_omni.yaml")
+    ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(
+        **BUDGETS, escape=False))
+    res = simulate(sc, ctrl, duration=6.0, keep_infos=True)
+    assert not res.reached
+    assert np.allclose(res.positions, res.positions[0])
+    last = res.step_infos[-1]
+    assert last.stalled and last.stall is StallCause.FALLBACK
+    assert res.infos[-1]["stalled"] and res.infos[-1]["stall"] == "fallback"
+    assert not res.step_infos[0].stalled  # a window of 5 s must pass first
+
+
+def test_stall_monitor_hold_and_causes() -> None:
+    mon = StallMonitor(dt=0.2, window=1.0, distance=0.1)
+    p = np.zeros(2)
+    causes = [mon.update(p, 3.0, 1.5, StepKind.MPC) for _ in range(6)]
+    assert causes[:5] == [None] * 5 and causes[5] is StallCause.STANDSTILL_OPTIMAL
+    mon.reset()
+    # a blocked way (short path: an obstacle in the way) is a hold, not a stall
+    assert all(mon.update(p, 3.0, 0.01, StepKind.MPC) is None for _ in range(10))
+    mon.reset()
+    assert [mon.update(p, 3.0, 1.5, StepKind.TOO_CLOSE) for _ in range(6)][-1] \
+        is StallCause.TOO_CLOSE
+    mon.reset()
+    out = [mon.update(p + np.array([0.004 * k, 0.0]), 3.0, 1.5, StepKind.MPC) for k in range(6)]
+    assert out[-1] is StallCause.CREEPING
+    mon.reset()
+    assert [mon.update(p, 0.01, 1.5, StepKind.MPC) for _ in range(6)][-1] is None  # at goal
+
+
+def _segment_clear(obstacles, p, p1) -> bool:
+    seg = shapely.LineString([p, p1])
+    return float(shapely.distance(np.asarray(obstacles, dtype=object), seg).min()) > 0.0
+
+
+@pytest.mark.parametrize("robot", [tunnelqp.Omnidirectional(0.25), tunnelqp.Unicycle(0.25),
+                                   tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))])
+def test_escape_input_is_certified_and_gains_clearance(robot) -> None:
+    circle = tunnelqp.Circle((0.0, 0.0), 1.0).dilate(robot.radius).at(0.0)
+    obstacles = [circle]
+    x = robot.initial_state((1.253, 0.0), heading=np.pi / 2)
+    pp = shapely.Point(x[:2])
+    d0 = float(circle.distance(pp))
+    for _ in range(4):  # a robot with a heading may first turn in place
+        u = escape_input(robot, x, 0.2, np.array(obstacles, dtype=object))
+        assert u is not None
+        assert np.all(u >= robot.u_min) and np.all(u <= robot.u_max)
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        if np.any(x1[:2] != x[:2]):
+            assert _segment_clear(obstacles, x[:2], x1[:2])
+            assert float(circle.distance(shapely.Point(x1[:2]))) > d0
+            return
+        x = x1
+    pytest.fail("no escape move within four steps")
+
+
+def test_realign_input_turns_a_car_towards_the_way() -> None:
+    robot = tunnelqp.Bicycle(0.25)  # no reverse
+    x = robot.initial_state((0.0, 0.0), heading=np.pi / 2)
+    wall = shapely.box(-3.0, 1.5, 3.0, 2.0)
+    err0 = np.pi / 2
+    moves = 0
+    for _ in range(6):
+        u = realign_input(robot, x, 0.2, np.array([wall], dtype=object), np.array([1.0, 0.0]),
+                          min_clearance=0.05)
+        if u is None:  # aligned as far as the lookahead shows
+            break
+        x1 = robot.f(x, u, 0.2)
+        moves += bool(np.any(x1[:2] != x[:2]))
+        assert robot.state_in_bounds(x1)
+        if np.any(x1[:2] != x[:2]):
+            assert _segment_clear([wall], x[:2], x1[:2])
+            assert float(wall.distance(shapely.Point(x1[:2]))) >= 0.05
+        x = x1
+    assert moves > 0
+    assert abs(float(x[2])) < err0 - 0.1  # turned towards +x
