@@ -30,6 +30,8 @@ __all__ = ["ControllerParams", "StepInfo", "TunnelController"]
 
 #: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
 _CREEP = 0.05
+#: Heading error [rad] below which a robot counts as facing the way (no realignment).
+_ALIGNED = 0.2
 
 
 @dataclass(frozen=True, eq=False)
@@ -361,10 +363,13 @@ class TunnelController:
                 or float(np.hypot(*(world.rg - pos))) <= p.rho0
                 or _length(path.samples) <= 0.1):
             return None, ""
+        ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
+        err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))
+        if abs(math.remainder(err, 2.0 * math.pi)) < _ALIGNED:
+            return None, ""  # facing the way already: nothing to realign
         polys = obstacle_polygons(obstacles, t)
         clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
             else math.inf
-        ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
         ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clear))
         if ur is None or not np.any(robot.f(x, ur, p.dt)[:2] != pos):
             return None, ""
