@@ -17,17 +17,19 @@ Plotting lives in :mod:`tunnelqp.plotting` (imported on demand: it needs matplot
 
 from __future__ import annotations
 
+from tunnelqp import field  # the module; calling it calls field.field (backward compatible)
+from tunnelqp.baselines import DSController
 from tunnelqp.controller import ControllerParams, StepInfo, TunnelController
-from tunnelqp.dscontroller import DSController
 from tunnelqp.errors import (
     InvalidObstacleError,
     InvalidParameterError,
     InvalidRobotError,
     InvalidScenarioError,
     RobotInCollisionError,
+    StageFailureWarning,
     TunnelQPError,
 )
-from tunnelqp.field import field, pack_world
+from tunnelqp.field import pack_world
 from tunnelqp.mpc import MPCSolution, TunnelMPC
 from tunnelqp.obstacles import (
     Circle,
@@ -78,6 +80,7 @@ __all__ = [
     "RobotInCollisionError",
     "Scenario",
     "Sinusoidal",
+    "StageFailureWarning",
     "StarObstacle",
     "StarWorld",
     "Static",

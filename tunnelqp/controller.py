@@ -8,6 +8,7 @@ input with a :class:`StepInfo`; its parameters are :class:`tunnelqp.params.Contr
 from __future__ import annotations
 
 import copy
+import enum
 import math
 import time
 import warnings
@@ -17,21 +18,64 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
+from tunnelqp.errors import InvalidParameterError, RobotInCollisionError, StageFailureWarning
 from tunnelqp.escape import escape_input, realign_input
 from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
-from tunnelqp.path import reference_path
+from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.workspace import modify_workspace, obstacle_polygons
+from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
 
-__all__ = ["ControllerParams", "StepInfo", "TunnelController"]
+__all__ = ["ControllerParams", "StageStatus", "StepInfo", "StepStatus", "TunnelController"]
 
 #: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
 _CREEP = 0.05
 #: Heading error [rad] below which a robot counts as facing the way (no realignment).
 _ALIGNED = 0.2
+
+
+class StepStatus(enum.StrEnum):
+    """Whether the applied input is the MPC's (``"ok"``) or a certified safe substitute."""
+
+    OK = "ok"
+    FALLBACK = "fallback"
+
+
+#: Stage statuses that are degradations (the input may still be the MPC's): a fallback star
+#: world, a truncated or shortened path, an MPC fallback, a stage error, a robot in collision.
+DEGRADED_STATUSES = frozenset({"fallback", "truncated", "shortened", "error",
+                               "robot_in_collision"})
+
+
+@dataclass(frozen=True)
+class StageStatus:
+    """Structured status of one stage of a step.
+
+    Attributes
+    ----------
+    status : str
+        The stage result's status (``StarWorld.status``, ``ReferencePath.status``,
+        ``MPCSolution.status``; the str enums of those results) or ``"error"`` (the stage
+        raised), ``"robot_in_collision"``, ``"fallback"``.
+    reason : str
+        Why (a fallback reason, an exception's type and message), empty when none.
+    note : str
+        A remark that is not a degradation (``"buffered"``: the previous path was reused).
+    """
+
+    status: str
+    reason: str = ""
+    note: str = ""
+
+    @property
+    def degraded(self) -> bool:
+        """True when this stage degraded (see :data:`DEGRADED_STATUSES`)."""
+        return str(self.status) in DEGRADED_STATUSES
+
+    def __str__(self) -> str:
+        text = str(self.status) + (f" ({self.note})" if self.note else "")
+        return f"{text}: {self.reason}" if self.reason else text
 
 
 @dataclass(frozen=True, eq=False)
@@ -51,21 +95,25 @@ class StepInfo:
     world : StarWorld
     path : ReferencePath
     mpc : MPCSolution
-    status : str
+    status : StepStatus
         ``"ok"`` or ``"fallback"``: whether the *applied input* is the MPC's or a certified
         safe substitute (stand still / turn in place).  Degradations of a stage that still
         give a usable input (a fallback star world, a truncated path) leave it ``"ok"`` and
-        show in ``statuses``.
+        show in ``stages``.
     statuses : dict of str to str
-        Stage statuses (``workspace``, ``path``, ``mpc``).
+        Stage statuses as text (``workspace``, ``path``, ``mpc``): ``str`` of ``stages``.
     timings : dict of str to float
         Wall time in seconds per stage (``workspace``, ``path``, ``mpc``, ``total``).
     e_max : float
         Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
         did not run).
+    stages : dict of str to StageStatus
+        The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
+        entry (``moved``, ``turned``, ``realigned``) when the controller replaced a
+        stand-still by a certified escape or realignment input (:mod:`tunnelqp.escape`).
     stalled : bool
         True when the robot has stood (moved less than 0.1 m) for the last 5 s, away from the
-        goal, while the reference path showed an open way (:mod:`tunnelqp.stall`); a wait
+        goal, while the reference path showed an open way (:mod:`tunnelqp.stall`); waiting
         for an obstacle in the way is not a stall.
     stall : StallCause or None
         Why it is stalled (None when it is not).
@@ -83,6 +131,7 @@ class StepInfo:
     statuses: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
     e_max: float = float("nan")
+    stages: dict[str, StageStatus] = field(default_factory=dict)
     stalled: bool = False
     stall: StallCause | None = None
 
@@ -158,22 +207,8 @@ class TunnelController:
             )
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
-        self._stall = StallMonitor(self.params.dt)
-        self.mpc = TunnelMPC(
-            robot,
-            N=p.N,
-            dt=p.dt,
-            cs=p.cs,
-            ce=p.ce,
-            R=p.R,
-            cs_stage=p.cs_stage,
-            tunnel=p.tunnel,
-            facets=p.facets,
-            solver=p.solver,
-            max_iterations=p.max_iterations,
-            cold_iterations=p.cold_iterations,
-            budget=p.mpc_budget,
-        )
+        self._stall = StallMonitor(p.dt)
+        self.mpc = TunnelMPC(robot, **p.stage_kwargs("mpc"))
         self.reset()
         if warmup:
             self._warmup()
@@ -195,6 +230,7 @@ class TunnelController:
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
         self._world = None
+        self._world_cache = WorldCache()
         self._path = None
         self._u_prev = None
         self._stall.reset()
@@ -222,6 +258,21 @@ class TunnelController:
             The input to apply; always certified safe (see :class:`tunnelqp.mpc.MPCSolution`).
         info : StepInfo
             What every stage computed, with statuses and wall times.
+
+        Examples
+        --------
+        A unicycle beside a square obstacle, one step towards a goal behind it:
+
+        >>> import numpy as np, shapely
+        >>> from tunnelqp import TunnelController, Unicycle
+        >>> robot = Unicycle(radius=0.25)
+        >>> ctrl = TunnelController(robot, warmup=False)
+        >>> x = robot.initial_state([0.0, 0.0], 0.0)
+        >>> u, info = ctrl.step(x, [shapely.box(1.0, -0.5, 2.0, 0.5)], [3.0, 0.2], t=0.0)
+        >>> info.status, str(info.stages["mpc"])
+        (<StepStatus.OK: 'ok'>, 'optimal')
+        >>> u.shape
+        (2,)
         """
         tic = time.perf_counter()
         robot, p = self.robot, self.params
@@ -248,13 +299,14 @@ class TunnelController:
                     budget=p.workspace_budget,
                     previous=self._world,
                     rng=self._rng,
+                    cache=self._world_cache,
                 )
             except RobotInCollisionError as err:
                 # Already closer to an obstacle than any admissible clearance: nothing is
                 # certifiable except not moving, which cannot make it worse.
                 timings["workspace"] = time.perf_counter() - t0
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": f"robot_in_collision: {err}"},
+                                  {"workspace": StageStatus("robot_in_collision", str(err))},
                                   obstacles=obstacles)
             timings["workspace"] = time.perf_counter() - t0
 
@@ -264,14 +316,10 @@ class TunnelController:
                 world.r0,
                 world.rg,
                 dp_max=robot.dp_max(p.dt),
-                N=p.N,
-                degree=p.degree,
-                crep=p.crep,
-                reactivity=p.reactivity,
-                budget=p.path_budget,
                 previous=self._path,
                 p=pos,
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
+                **p.stage_kwargs("path"),
             )
             clear = _path_clear_of(world.dilated, path.samples)
             timings["path"] = time.perf_counter() - t0
@@ -280,45 +328,48 @@ class TunnelController:
                 # the rho-dilated obstacles, so a path outside it keeps clearance rho)
                 self._world = self._path = None
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": world.status,
-                                   "path": "fallback: path meets a rho-dilated obstacle"},
+                                  {"workspace": _world_status(world),
+                                   "path": StageStatus("fallback",
+                                                       "path meets a rho-dilated obstacle")},
                                   world=world, path=path)
 
             stage, t0 = "mpc", time.perf_counter()
-            e_max = min(path.e_max, p.p0_fraction * world.rho)
+            e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)
             # arrival: the path ends at the goal reference r^g inside the horizon; the error
             # costs then pull towards the goal itself (= r^g unless the goal was projected)
-            arrive = (path.status == "converged"
-                      and float(np.hypot(*(path.samples[-1] - world.rg))) < 1e-3)
+            arrive = p.arrival_weight > 0 and path.status == "converged" and float(
+                np.hypot(*(path.samples[-1] - world.rg))) < 1e-3
             sol = self.mpc.solve(x, self._u_prev, path.poly, e_max,
                                  stage_weight=p.arrival_weight if arrive else 0.0,
-                                 target=goal if arrive and p.arrival_weight > 0 else None)
+                                 target=goal if arrive else None)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0
             warnings.warn(f"tunnelqp: {stage} stage failed at t={t}: {type(err).__name__}: "
-                          f"{err}; applying the stand-still input", RuntimeWarning,
+                          f"{err}; applying the stand-still input", StageFailureWarning,
                           stacklevel=2)
             self._world = self._path = None
             self.mpc.reset()
             return self._halt(x, t, pos, goal, tic, timings,
-                              {stage: f"error: {type(err).__name__}: {err}"},
+                              {stage: StageStatus("error", f"{type(err).__name__}: {err}")},
                               world=world, path=path)
 
         u = np.asarray(sol.u, dtype=float)
-        statuses = {
-            "workspace": f"{world.status}: {world.reason}" if world.reason else world.status,
-            "path": path.status + (" (buffered)" if path.reused else ""),
-            "mpc": sol.status if sol.found else f"fallback: {sol.fallback_reason}",
+        status = StepStatus.OK if sol.found else StepStatus.FALLBACK
+        stages = {
+            "workspace": _world_status(world),
+            "path": StageStatus(path.status, note="buffered" if path.reused else ""),
+            "mpc": (StageStatus(sol.status) if sol.found
+                    else StageStatus(sol.status, str(sol.fallback_reason))),
         }
-        status = "ok" if sol.found else "fallback"
         if p.escape:
             ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found)
             if ue is not None:
-                u, status, statuses["escape"] = ue, "fallback", how
+                u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
         self._world, self._path, self._u_prev = world, path, u
         cause = self._stall.update(pos, float(np.hypot(*(goal - pos))), _length(path.samples),
-                                   StepKind.MPC if status == "ok" else StepKind.FALLBACK)
+                                   StepKind.MPC if status == StepStatus.OK
+                                   else StepKind.FALLBACK)
         timings["total"] = time.perf_counter() - tic
         info = StepInfo(
             t=float(t),
@@ -330,9 +381,10 @@ class TunnelController:
             path=path,
             mpc=sol,
             status=status,
-            statuses=statuses,
+            statuses={k: str(v) for k, v in stages.items()},
             timings=timings,
             e_max=float(e_max),
+            stages=stages,
             stalled=cause is not None,
             stall=cause,
         )
@@ -344,21 +396,22 @@ class TunnelController:
 
         1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
            to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
-        2. A robot with a heading that the MPC keeps (nearly) standing with the way open (a
-           path longer than 0.1 m) and the goal farther than rho0: the realignment towards the
-           path (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept
-           only when it moves the robot (a turn in place is the MPC's own fallback already).
+        2. A robot with a heading that the MPC keeps (nearly) standing, facing away from the
+           way (more than ``_ALIGNED``), with the way open (a path longer than 0.1 m) and the
+           goal farther than rho0: the realignment towards the path
+           (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
+           when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
         Returns ``(input, "moved" | "turned" | "realigned")`` or ``(None, "")``.
         """
         robot, p = self.robot, self.params
-        pos = x[:2]
-        step = float(np.hypot(*(robot.f(x, u, p.dt)[:2] - pos)))
+        pos = robot.h(x)
+        step = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):
             ue = self._escape_input(x, t, obstacles, world.r0 - pos)
             if ue is None:
                 return None, ""
-            return ue, "moved" if np.any(robot.f(x, ue, p.dt)[:2] != pos) else "turned"
+            return ue, "moved" if np.any(robot.h(robot.f(x, ue, p.dt)) != pos) else "turned"
         if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
                 or float(np.hypot(*(world.rg - pos))) <= p.rho0
                 or _length(path.samples) <= 0.1):
@@ -371,7 +424,7 @@ class TunnelController:
         clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
             else math.inf
         ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clear))
-        if ur is None or not np.any(robot.f(x, ur, p.dt)[:2] != pos):
+        if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
             return None, ""
         return ur, "realigned"
 
@@ -384,21 +437,22 @@ class TunnelController:
                             direction, cap=self.params.rho0)
 
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
-              timings: dict[str, float], statuses: dict[str, str], *, world: Any = None,
+              timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
               path: Any = None, obstacles: Any = None) -> tuple[np.ndarray, StepInfo]:
         """The certified last resort: an escape to more clearance when ``obstacles`` are given
-        and one is certified, else the stand-still input (the position does not change)."""
+        and one is certified (:func:`tunnelqp.escape.escape_input`), else the stand-still
+        input (the position does not change)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
         if obstacles is not None and self.params.escape:
             ue = self._escape_input(x, t, obstacles, None)
             if ue is not None:
+                moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)
                 u = ue
-                statuses = {**statuses, "escape": "moved" if np.any(
-                    self.robot.f(x, ue, self.params.dt)[:2] != pos) else "turned"}
+                stages = {**stages, "escape": StageStatus("moved" if moved else "turned")}
         self._u_prev = u
-        kind = (StepKind.TOO_CLOSE if "robot_in_collision" in statuses.get("workspace", "")
-                else StepKind.FALLBACK)
-        # the way counts as open when there is no path: the stage that failed is the cause
+        kind = (StepKind.TOO_CLOSE if str(stages.get("workspace", StageStatus("")).status)
+                == "robot_in_collision" else StepKind.FALLBACK)
+        # no path: the way counts as open, the stage that failed is the cause
         cause = self._stall.update(pos, float(np.hypot(*(goal - pos))),
                                    _length(path.samples) if path is not None else math.inf,
                                    kind)
@@ -406,10 +460,15 @@ class TunnelController:
         info = StepInfo(
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
-            world=world, path=path, mpc=None, status="fallback", statuses=statuses,
-            timings=timings, stalled=cause is not None, stall=cause,
+            world=world, path=path, mpc=None, status=StepStatus.FALLBACK,
+            statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
+            stalled=cause is not None, stall=cause,
         )
         return u, info
+
+
+def _world_status(world: Any) -> StageStatus:
+    return StageStatus(world.status, world.reason or "")
 
 
 def _length(samples: np.ndarray) -> float:
