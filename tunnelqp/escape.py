@@ -74,7 +74,8 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         obstacle point).
     cap : float
         Clearance beyond which more is not better [m]: among candidates reaching it, the one
-        moving least is kept (an escape, not a detour).
+        moving least is kept (an escape, not a detour); a robot already this clear gets
+        None (a fallback far from obstacles, e.g. a budget overrun, keeps its stand-still).
 
     Returns
     -------
@@ -88,6 +89,8 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     if len(obstacles) == 0:
         return None
     d0 = float(shapely.distance(obstacles, pp).min())
+    if d0 >= cap:
+        return None  # clear enough already: nothing to escape from
     if direction is None:
         j = int(np.argmin(shapely.distance(obstacles, pp)))
         q = np.asarray(shapely.shortest_line(obstacles[j], pp).coords[0], dtype=float)
