@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import enum
+import math
 import time
 import warnings
 from dataclasses import dataclass, field
@@ -18,11 +19,13 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError, StageFailureWarning
+from tunnelqp.escape import escape_input, realign_input
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
+from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
-from tunnelqp.world import WorldCache, modify_workspace
+from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
 
 __all__ = ["ControllerParams", "GoalStatus", "StageStatus", "StepInfo", "StepStatus",
            "TunnelController"]
@@ -36,6 +39,11 @@ class GoalStatus(enum.StrEnum):
     NEAR_OBSTACLE = "near_obstacle"
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
+
+#: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
+_CREEP = 0.05
+#: Heading error [rad] below which a robot counts as facing the way (no realignment).
+_ALIGNED = 0.2
 
 
 class StepStatus(enum.StrEnum):
@@ -118,6 +126,15 @@ class StepInfo:
         (unreachable).
     over_budget : tuple of str
         The stages whose wall time exceeded their budget at this step.
+        The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
+        entry (``moved``, ``turned``, ``realigned``) when the controller replaced a
+        stand-still by a certified escape or realignment input (:mod:`tunnelqp.escape`).
+    stalled : bool
+        True when the robot has stood (moved less than 0.1 m) for the last 5 s, away from the
+        goal, while the reference path showed an open way (:mod:`tunnelqp.stall`); waiting
+        for an obstacle in the way is not a stall.
+    stall : StallCause or None
+        Why it is stalled (None when it is not).
     """
 
     t: float
@@ -140,6 +157,8 @@ class StepInfo:
         u = np.array(self.u, dtype=float)  # the info keeps what was applied
         u.setflags(write=False)
         object.__setattr__(self, "u", u)
+    stalled: bool = False
+    stall: StallCause | None = None
 
     @property
     def fallback(self) -> bool:
@@ -222,6 +241,7 @@ class TunnelController:
             )
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
+        self._stall = StallMonitor(p.dt)
         self.mpc = TunnelMPC(robot, **p.stage_kwargs("mpc"))
         self.reset()
         if warmup:
@@ -282,6 +302,7 @@ class TunnelController:
         self._t_prev: float | None = None
         self._check_obstacles = ObstacleChecker()
         self._goal_warned: tuple[float, float] | None = None
+        self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self.mpc.reset()
 
@@ -367,7 +388,8 @@ class TunnelController:
                 # certifiable except not moving, which cannot make it worse.
                 timings["workspace"] = time.perf_counter() - t0
                 return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": StageStatus("robot_in_collision", str(err))})
+                                  {"workspace": StageStatus("robot_in_collision", str(err))},
+                                  obstacles=obstacles)
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -395,7 +417,13 @@ class TunnelController:
 
             stage, t0 = "mpc", time.perf_counter()
             e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)
-            sol = self.mpc.solve(x, self._u_prev, path.poly, e_max)
+            # arrival: the path ends at the goal reference r^g inside the horizon; the error
+            # costs then pull towards the goal itself (= r^g unless the goal was projected)
+            arrive = p.arrival_weight > 0 and path.status == "converged" and float(
+                np.hypot(*(path.samples[-1] - world.rg))) < 1e-3
+            sol = self.mpc.solve(x, self._u_prev, path.poly, e_max,
+                                 stage_weight=p.arrival_weight if arrive else 0.0,
+                                 target=goal if arrive else None)
             timings["mpc"] = time.perf_counter() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
             timings[stage] = time.perf_counter() - t0
@@ -409,15 +437,23 @@ class TunnelController:
                               world=world, path=path)
 
         u = np.array(sol.u, dtype=float)
-        self._world, self._path, self._u_prev = world, path, u
+        status = StepStatus.OK if sol.found else StepStatus.FALLBACK
         goal_status = self._goal_status(world, obstacles, goal)
-        timings["total"] = time.perf_counter() - tic
         stages = {
             "workspace": _world_status(world),
             "path": StageStatus(path.status, note="buffered" if path.reused else ""),
             "mpc": (StageStatus(sol.status) if sol.found
                     else StageStatus(sol.status, str(sol.fallback_reason))),
         }
+        if p.escape:
+            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found)
+            if ue is not None:
+                u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
+        self._world, self._path, self._u_prev = world, path, u
+        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))), _length(path.samples),
+                                   StepKind.MPC if status == StepStatus.OK
+                                   else StepKind.FALLBACK)
+        timings["total"] = time.perf_counter() - tic
         info = StepInfo(
             t=float(t),
             u=u,
@@ -427,13 +463,15 @@ class TunnelController:
             world=world,
             path=path,
             mpc=sol,
-            status=StepStatus.OK if sol.found else StepStatus.FALLBACK,
+            status=status,
             statuses={k: str(v) for k, v in stages.items()},
             timings=timings,
             e_max=float(e_max),
             stages=stages,
             goal_status=goal_status,
             over_budget=self._over_budget(timings),
+            stalled=cause is not None,
+            stall=cause,
         )
         return u, info
 
@@ -461,12 +499,72 @@ class TunnelController:
                 "controller steers to the nearest free point", RuntimeWarning, stacklevel=3)
         return GoalStatus.INSIDE_OBSTACLE
 
+    def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
+                 path: Any, found: bool) -> tuple[np.ndarray | None, str]:
+        """A certified replacement for an input ``u`` that leaves the robot standing.
+
+        1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
+           to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
+        2. A robot with a heading that the MPC keeps (nearly) standing, facing away from the
+           way (more than ``_ALIGNED``), with the way open (a path longer than 0.1 m) and the
+           goal farther than rho0: the realignment towards the path
+           (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
+           when it moves the robot (a turn in place is the MPC's own stand-still rule).
+
+        Returns ``(input, "moved" | "turned" | "realigned")`` or ``(None, "")``.
+        """
+        robot, p = self.robot, self.params
+        pos = robot.h(x)
+        step = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
+        if step == 0.0 and (not found or np.any(world.r0 != pos)):
+            ue = self._escape_input(x, t, obstacles, world.r0 - pos)
+            if ue is None:
+                return None, ""
+            return ue, "moved" if np.any(robot.h(robot.f(x, ue, p.dt)) != pos) else "turned"
+        if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
+                or float(np.hypot(*(world.rg - pos))) <= p.rho0
+                or _length(path.samples) <= 0.1):
+            return None, ""
+        ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
+        err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))
+        if abs(math.remainder(err, 2.0 * math.pi)) < _ALIGNED:
+            return None, ""  # facing the way already: nothing to realign
+        polys = obstacle_polygons(obstacles, t)
+        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
+            else math.inf
+        ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clear))
+        if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
+            return None, ""
+        return ur, "realigned"
+
+    def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
+                      direction: np.ndarray | None) -> np.ndarray | None:
+        """A certified input to more clearance (:func:`tunnelqp.escape.escape_input`)."""
+        if direction is not None and not np.any(direction != 0):
+            direction = None
+        return escape_input(self.robot, x, self.params.dt, obstacle_polygons(obstacles, t),
+                            direction, cap=self.params.rho0)
+
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
               timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
-              path: Any = None) -> tuple[np.ndarray, StepInfo]:
-        """The certified last resort: the stand-still input (the position does not change)."""
+              path: Any = None, obstacles: Any = None) -> tuple[np.ndarray, StepInfo]:
+        """The certified last resort: an escape to more clearance when ``obstacles`` are given
+        and one is certified (:func:`tunnelqp.escape.escape_input`), else the stand-still
+        input (the position does not change)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
+        if obstacles is not None and self.params.escape:
+            ue = self._escape_input(x, t, obstacles, None)
+            if ue is not None:
+                moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)
+                u = ue
+                stages = {**stages, "escape": StageStatus("moved" if moved else "turned")}
         self._u_prev = u
+        kind = (StepKind.TOO_CLOSE if str(stages.get("workspace", StageStatus("")).status)
+                == "robot_in_collision" else StepKind.FALLBACK)
+        # no path: the way counts as open, the stage that failed is the cause
+        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))),
+                                   _length(path.samples) if path is not None else math.inf,
+                                   kind)
         timings["total"] = time.perf_counter() - tic
         info = StepInfo(
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
@@ -474,12 +572,19 @@ class TunnelController:
             world=world, path=path, mpc=None, status=StepStatus.FALLBACK,
             statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
             over_budget=self._over_budget(timings),
+            stalled=cause is not None, stall=cause,
         )
         return u, info
 
 
 def _world_status(world: Any) -> StageStatus:
     return StageStatus(world.status, world.reason or "")
+
+
+def _length(samples: np.ndarray) -> float:
+    """Arc length of the polyline through ``samples``."""
+    d = np.diff(np.asarray(samples, dtype=float), axis=0)
+    return float(np.hypot(d[:, 0], d[:, 1]).sum())
 
 
 def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:

@@ -171,7 +171,7 @@ def _int(low: int, *stages: tuple[str, str]) -> Spec:
     return Spec("int", low=low, stages=stages)
 
 
-WS, PATH, MPC = "workspace", "path", "mpc"
+WS, PATH, MPC, CTRL = "workspace", "path", "mpc", "controller"
 
 #: The rule and the stage keyword(s) of every :class:`ControllerParams` field.
 SPECS: dict[str, Spec] = {
@@ -186,6 +186,9 @@ SPECS: dict[str, Spec] = {
     "cs": _real(0.0, open_=True, stages=((MPC, "cs"),)),
     "ce": _real(0.0, stages=((MPC, "ce"),)),
     "R": Spec("weights", stages=((MPC, "R"),)),
+    "cs_stage": _real(0.0, stages=((MPC, "cs_stage"),)),
+    "arrival_weight": _real(0.0, stages=((CTRL, "arrival_weight"),)),
+    "escape": Spec("flag", stages=((CTRL, "escape"),)),
     "degree": _int(1, (PATH, "degree")),
     "crep": _real(0.0, stages=((PATH, "crep"),)),
     "reactivity": _real(0.0, open_=True, stages=((PATH, "reactivity"),)),
@@ -244,6 +247,19 @@ class ControllerParams:
         Weights of path progress and terminal tracking error.
     R : tuple of float
         Diagonal of the input-rate weight (one entry per robot input).
+    cs_stage : float
+        Progress weight of the intermediate stages, :math:`-\tfrac{c_{s,stage}}{N}\sum_i s_i`
+        (liveness: postponing motion is never free; 0 is the paper's cost); see
+        :class:`tunnelqp.mpc.TunnelMPC`.
+    arrival_weight : float
+        Error weight of the stages 1..N-1, towards the goal, when the reference path ends at
+        the goal reference within the horizon (arrival: stop at the goal instead of passing
+        it and returning; 0 is the paper's cost); see :meth:`tunnelqp.mpc.TunnelMPC.solve`.
+    escape : bool
+        Replace a stand-still by a certified move to more clearance (the robot closer than
+        rho to an obstacle, or no clearance left) or a certified turn towards the path (a
+        robot with a heading that the MPC keeps standing), see :mod:`tunnelqp.escape`;
+        False: the paper's stand-still.
     degree : int
         Degree of the path polynomial.
     crep, reactivity : float
@@ -288,6 +304,9 @@ class ControllerParams:
     cs: float = 500.0
     ce: float = 100.0
     R: tuple[float, ...] = (250.0, 2.5)
+    cs_stage: float = 1500.0
+    arrival_weight: float = 1000.0
+    escape: bool = True
     degree: int = 10
     crep: float = 1.0
     reactivity: float = 1.0

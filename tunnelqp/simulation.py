@@ -18,7 +18,8 @@ One step :math:`k` (time :math:`t_k = k\,\Delta t`):
    \Delta t` unless the dilated obstacle at :math:`\tau_j + \Delta t` would contain (or touch)
    :math:`p_{k+1}`, in which case it holds still for this step.
 
-The run stops when :math:`\|p - p_g\| < ` ``goal_tol`` or at the duration.
+The run stops when :math:`\|p - p_g\| < ` ``goal_tol`` (or ``settle`` seconds later, to see
+whether the robot stays) or at the duration.
 """
 
 from __future__ import annotations
@@ -93,7 +94,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
     Keys: ``t``, ``status``, ``rho``, ``statuses``, ``stages`` (per stage: ``status``,
     ``reason``, ``degraded``), ``timings``, ``reason``, ``s_N``, ``e_max``, ``epsilon``,
     ``certified``, ``world_status``, ``over_budget`` (names of the stages over their time
-    budget), ``goal_status``; missing attributes give None / empty.
+    budget), ``goal_status``, ``stalled``, ``stall``; missing attributes give None / empty
+    (``stalled``: False).
     """
     mpc = _get(info, "mpc")
     path = _get(info, "path")
@@ -128,6 +130,8 @@ def summarise_info(info: Any, t: float) -> dict[str, Any]:
         "world_status": None if _get(world, "status") is None else str(_get(world, "status")),
         "over_budget": [str(s) for s in (_get(info, "over_budget") or ())],
         "goal_status": _enum_value(_get(info, "goal_status")),
+        "stalled": bool(_get(info, "stalled") or False),
+        "stall": None if _get(info, "stall") is None else str(_get(info, "stall")),
     }
 
 
@@ -403,7 +407,7 @@ def _check_controller_dt(controller: Any, scenario: Scenario) -> None:
 
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
              goal_tol: float = 0.05, record_obstacles: bool = False, keep_infos: bool = False,
-             progress: bool = False) -> Result:
+             progress: bool = False, settle: float = 0.0) -> Result:
     """Run ``controller`` in closed loop on ``scenario`` (see the module docstring).
 
     Parameters
@@ -423,6 +427,10 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         Keep the controller's full info objects in ``Result.step_infos``.
     progress : bool
         Show a tqdm progress bar.
+    settle : float
+        Keep running (with the same collision checks) this long [s] after the goal is first
+        reached, so that the recorded states show whether the robot stops at the goal and
+        stays (``time_to_goal`` is still the first arrival; the duration still bounds the run).
 
     Returns
     -------
@@ -442,6 +450,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     if not (isinstance(goal_tol, (int, float)) and math.isfinite(goal_tol) and goal_tol > 0):
         raise InvalidParameterError(f"goal_tol must be a finite number > 0, got {goal_tol!r}")
     _check_controller_dt(controller, scenario)
+    if not (isinstance(settle, (int, float)) and math.isfinite(settle) and settle >= 0):
+        raise InvalidParameterError(f"settle must be a finite number >= 0, got {settle!r}")
+    n_settle = math.ceil(settle / float(scenario.dt) - 1e-9)
 
     robot = scenario.robot
     a = float(robot.radius)
@@ -493,6 +504,7 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     time_to_goal = 0.0 if reached else None
     if reached:
         status = "reached"
+    stop_at = n_settle if reached else None  # step index at which the run ends
 
     if hasattr(controller, "reset"):
         controller.reset()
@@ -505,7 +517,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     t0 = time.perf_counter()
     t = 0.0
     try:
-        for k in range(K if not reached else 0):
+        for k in range(K):
+            if stop_at is not None and k >= stop_at:
+                break
             t = round(k * dt, 12)
             polys = [d.at(tau[j]) for j, d in enumerate(dil)]
             try:
@@ -557,9 +571,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             record_wkt()
             if bar is not None:
                 bar.update(1)
-            if np.linalg.norm(p1 - goal) < goal_tol:
+            if not reached and np.linalg.norm(p1 - goal) < goal_tol:
                 reached, time_to_goal, status = True, times[-1], "reached"
-                break
+                stop_at = k + 1 + n_settle
     finally:
         if bar is not None:
             bar.close()

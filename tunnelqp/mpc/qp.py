@@ -16,11 +16,15 @@ and the tracking error :math:`e_k = \hat r(s_k) - H x_k` is linearised as
 
     \min_w\ \tfrac12 w^T P w + q^T w \quad\text{s.t.}\quad l \le A w \le u,
 
-    P = P_R + 2 c_e G_N^T G_N + \lambda I,\qquad
-    q = q_s + Q_{prev} u_{-1} + 2 c_e G_N^T(\bar e_N - G_N \bar w) - \lambda \bar w,
+    P = P_R + 2 \textstyle\sum_k c_{w,k} G_k^T G_k + \lambda I,\qquad
+    q = q_s + Q_{prev} u_{-1} + 2 \textstyle\sum_k c_{w,k} G_k^T(\bar e_k - G_k \bar w)
+        - \lambda \bar w,
 
-with :math:`P_R` the input-rate weight :math:`\sum_i \Delta u_i^T R \Delta u_i` written in
-:math:`w`, :math:`q_s = -c_s` on the increments, :math:`\lambda` = ``prox`` (a proximal term
+with :math:`c_w = (0, \dots, 0, c_e)` (the paper's terminal cost; the arrival adds weights on
+the other stages, optionally measured from a target point instead of the path, see
+:func:`build_qp`), :math:`P_R` the input-rate weight :math:`\sum_i \Delta u_i^T R \Delta u_i`
+written in :math:`w`, :math:`q_s` the progress gradient (:math:`-c_s` on every increment for the
+paper's :math:`-c_s s_N`), :math:`\lambda` = ``prox`` (a proximal term
 that keeps the QP strictly convex and vanishes at an SQP fixed point).  The rows of
 :math:`A` are, in this order: the box of :math:`w` (``nw`` rows, the identity), the row
 :math:`\sum_i \Delta s_i \le s_{max}`, the tunnel rows
@@ -101,6 +105,10 @@ class QPStructure:
         Box of ``w`` (input box, :math:`\Delta s \in [0, 1]`).
     P_R, Q_prev, q_s : ndarray
         Input-rate Hessian, its coupling to :math:`u_{-1}` and the progress gradient.
+    csw : ndarray, shape (N,)
+        Progress weights of :math:`s_1..s_N`: the objective's progress term is
+        :math:`-\sum_i c_{s,i} s_i` (the paper: :math:`c_s` on :math:`s_N` only), hence
+        ``q_s`` on :math:`\Delta s_j` is :math:`-\sum_{i > j} c_{s,i}`.
     ce, prox : float
         Terminal-error weight and proximal weight.
     dependency : ndarray of bool, shape (N, nw)
@@ -132,6 +140,7 @@ class QPStructure:
     P_R: np.ndarray
     Q_prev: np.ndarray
     q_s: np.ndarray
+    csw: np.ndarray
     ce: float
     prox: float
     dependency: np.ndarray
@@ -160,8 +169,12 @@ class QPStructure:
 
 
 def qp_structure(robot: Any, *, N: int, R: Any, cs: float, ce: float, prox: float,
-                 facets: int, tunnel: str) -> QPStructure:
-    """The fixed structure of the condensed QP for ``robot`` (parameters already validated)."""
+                 facets: int, tunnel: str, cs_stage: float = 0.0) -> QPStructure:
+    """The fixed structure of the condensed QP for ``robot`` (parameters already validated).
+
+    ``cs_stage`` spreads a progress weight :math:`c_{s,stage}/N` over every stage
+    (:class:`~tunnelqp.mpc.solver.TunnelMPC`); 0 is the paper's :math:`-c_s s_N`.
+    """
     nu, nx = int(robot.nu), int(robot.nx)
     W = nu + 1
     nw = N * W
@@ -183,8 +196,11 @@ def qp_structure(robot: Any, *, N: int, R: Any, cs: float, ce: float, prox: floa
         if i > 0:
             D[i * nu:(i + 1) * nu, u_cols[(i - 1) * nu:i * nu]] = -np.eye(nu)
     Rbar = np.tile(np.asarray(R, dtype=float), N)
+    # s_i = sum_{j < i} ds_j: ds_j carries the progress weights of all stages after it
+    csw = np.full(N, float(cs_stage) / N)
+    csw[-1] += cs
     q_s = np.zeros(nw)
-    q_s[ds_cols] = -cs
+    q_s[ds_cols] = -np.cumsum(csw[::-1])[::-1]
     m = nw + 1 + N * M + N * nb
     mask = np.zeros((m, nw), dtype=bool)
     mask[np.arange(nw), np.arange(nw)] = True
@@ -200,7 +216,7 @@ def qp_structure(robot: Any, *, N: int, R: Any, cs: float, ce: float, prox: floa
         cfac=math.cos(math.pi / M) if tunnel == "polygon" else 1.0, pos=pos, pos_sel=pos_sel,
         u_cols=u_cols, ds_cols=ds_cols, bidx=bidx, xlo=x_min[bidx], xhi=x_max[bidx],
         w_lo=w_lo, w_hi=w_hi, P_R=2.0 * D.T @ (Rbar[:, None] * D),
-        Q_prev=-2.0 * (D.T * Rbar)[:, :nu], q_s=q_s, ce=float(ce), prox=float(prox),
+        Q_prev=-2.0 * (D.T * Rbar)[:, :nu], q_s=q_s, csw=csw, ce=float(ce), prox=float(prox),
         dependency=dep, A_mask=mask, facet_angles=2.0 * np.pi * np.arange(M) / M,
     )
 
@@ -309,7 +325,8 @@ class QP(NamedTuple):
 
 def build_qp(st: QPStructure, *, A: np.ndarray, B: np.ndarray, r: np.ndarray, T: np.ndarray,
              Xbar: np.ndarray, wbar: np.ndarray, u_prev: np.ndarray, normals: np.ndarray,
-             e_max: float, s_max: float, buffers: QPBuffers | None = None) -> QP:
+             e_max: float, s_max: float, buffers: QPBuffers | None = None,
+             cw: np.ndarray | None = None, target: np.ndarray | None = None) -> QP:
     r"""The condensed QP around the guess ``(wbar, Xbar)`` (see the module docstring).
 
     Parameters
@@ -331,6 +348,13 @@ def build_qp(st: QPStructure, *, A: np.ndarray, B: np.ndarray, r: np.ndarray, T:
         Tunnel radius and bound of the path coordinate.
     buffers : QPBuffers, optional
         Fill these in place (fast path); default: fresh arrays.
+    cw : ndarray, shape (N,), optional
+        Error weights of the stages 1..N, cost :math:`\sum_k c_{w,k}\|e_k\|^2`
+        (Gauss-Newton); default the paper's terminal cost :math:`(0, \dots, 0, c_e)`.
+    target : ndarray, shape (2,), optional
+        Measure these error costs from ``target`` instead of the path,
+        :math:`e^c_k = \text{target} - h(x_k)` (the path-coordinate columns drop out of their
+        Gauss-Newton rows); the tunnel rows always use the path.
 
     Returns
     -------
@@ -363,7 +387,13 @@ def build_qp(st: QPStructure, *, A: np.ndarray, B: np.ndarray, r: np.ndarray, T:
     np.subtract(r, Xbar[1:, st.pos_sel], out=ebar)
     Xb = np.ascontiguousarray(Xbar[1:, st.bidx])
     wflat = wbar.ravel()
-    condense(A, B, T, ebar, wflat, u_prev, st.P_R, st.Q_prev, st.q_s, st.prox, st.ce,
+    if cw is None:
+        cw = np.zeros(st.N)
+        cw[-1] = st.ce
+    tgt = target is not None
+    etgt = np.ascontiguousarray(np.asarray(target, dtype=float) - Xbar[1:, st.pos_sel]) \
+        if tgt else ebar
+    condense(A, B, T, ebar, wflat, u_prev, st.P_R, st.Q_prev, st.q_s, st.prox, cw, tgt, etgt,
              st.u_cols, st.ds_cols, st.pos, normals, st.cfac * e_max, st.bidx, st.xlo, st.xhi,
              Xb, buf.Sx, buf.G, buf.Dst, buf.P, buf.q, buf.A_rows, buf.l_rows, buf.u_rows)
     buf.u[nw] = s_max
@@ -373,15 +403,17 @@ def build_qp(st: QPStructure, *, A: np.ndarray, B: np.ndarray, r: np.ndarray, T:
 
 
 @numba.njit(cache=True)
-def condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, dscols, pos,
-             normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
+def condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, tgt, etgt, ucols, dscols,
+             pos, normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
     """Condensed QP data around the guess, written into the given buffers (see the module).
 
     A (N, nx, nx), B (N, nx, nu): stage Jacobians; pos (2,) the state indices of h(x) = Hx;
     T (N, 2) = r'(s_i), ebar (N, 2) = e_i at the
-    guess (i = 1..N); Xb (N, nb) bounded states at the guess.  Outputs: Sx (N, nx, N nu) state
-    sensitivities, G (N, 2, nw), Dst (N, nb, nw), P (nw, nw) full symmetric, q (nw,), the
-    tunnel and state rows Arows (N M + N nb, nw) with their bounds lrows, urows.
+    guess (i = 1..N); Xb (N, nb) bounded states at the guess; cw (N,) error weights of the
+    stages, measured from the path, or (tgt) from a target with etgt (N, 2) = target - p_i.
+    Outputs: Sx (N, nx, N nu) state sensitivities, G (N, 2, nw), Dst (N, nb, nw), P (nw, nw)
+    full symmetric, q (nw,), the tunnel and state rows Arows (N M + N nb, nw) with their bounds
+    lrows, urows.
     """
     N, nx, nu = B.shape[0], B.shape[1], B.shape[2]
     nw = wbar.size
@@ -409,23 +441,39 @@ def condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, ce, ucols, dsc
                 G[k, r, ucols[c]] = -Sx[k, pos[r], c]
             for j in range(k + 1):
                 G[k, r, dscols[j]] = T[k, r]
-    # cost: P = P_R + 2 ce G_N' G_N + prox I,  q = q_s + Q_prev u_prev + 2 ce G_N'(e_N - G_N wbar)
-    Nl = N - 1
-    r0 = ebar[Nl, 0]
-    r1 = ebar[Nl, 1]
-    for c in range(nw):
-        r0 -= G[Nl, 0, c] * wbar[c]
-        r1 -= G[Nl, 1, c] * wbar[c]
+    # cost: P = P_R + 2 sum_k cw_k Gc_k' Gc_k + prox I,
+    #       q = q_s + Q_prev u_prev + 2 sum_k cw_k Gc_k'(ec_k - Gc_k wbar),
+    # Gc_k = G_k and ec_k = ebar_k, or with a target: G_k without its ds columns, etgt_k
     for a in range(nw):
-        ga0 = G[Nl, 0, a]
-        ga1 = G[Nl, 1, a]
         for b in range(nw):
-            P[a, b] = P_R[a, b] + 2.0 * ce * (ga0 * G[Nl, 0, b] + ga1 * G[Nl, 1, b])
+            P[a, b] = P_R[a, b]
         P[a, a] += prox
-        acc = q_s[a] + 2.0 * ce * (ga0 * r0 + ga1 * r1) - prox * wbar[a]
+        acc = q_s[a] - prox * wbar[a]
         for c in range(u_prev.size):
             acc += Q_prev[a, c] * u_prev[c]
         q[a] = acc
+    Wst = nu + 1  # variables per stage; column c is an increment iff c % Wst == nu
+    for k in range(N):
+        ck = cw[k]
+        if ck == 0.0:
+            continue
+        r0 = etgt[k, 0] if tgt else ebar[k, 0]
+        r1 = etgt[k, 1] if tgt else ebar[k, 1]
+        for c in range(nw):
+            if not (tgt and c % Wst == nu):
+                r0 -= G[k, 0, c] * wbar[c]
+                r1 -= G[k, 1, c] * wbar[c]
+        for a in range(nw):
+            if tgt and a % Wst == nu:
+                continue
+            ga0 = G[k, 0, a]
+            ga1 = G[k, 1, a]
+            if ga0 == 0.0 and ga1 == 0.0:
+                continue
+            for b in range(nw):
+                if not (tgt and b % Wst == nu):
+                    P[a, b] += 2.0 * ck * (ga0 * G[k, 0, b] + ga1 * G[k, 1, b])
+            q[a] += 2.0 * ck * (ga0 * r0 + ga1 * r1)
     # tunnel rows n_j' (ebar_k + G_k (w - wbar)) <= c_tun
     for k in range(N):
         for j in range(M):

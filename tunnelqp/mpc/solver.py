@@ -33,6 +33,7 @@ import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
+from tunnelqp.geometry import as_point
 from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
 from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
 from tunnelqp.mpc.qp import QP, QPBuffers, build_qp, qp_structure
@@ -158,15 +159,19 @@ GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
 
 # ---------------------------------------------------------------------- numba kernels
 @numba.njit(cache=True)
-def _evaluate(U, s, X, E, u_prev, R, cs, ce, normals, c_tun, disc, bidx, xlo, xhi):
+def _evaluate(U, s, X, E, Ec, u_prev, R, csw, cw, normals, c_tun, disc, bidx, xlo, xhi):
     """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
 
-    cost = -cs s_N + ce |E_N|^2 + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1});
+    cost = sum_i (cw_i |Ec_i|^2 - csw_i s_i) + sum_i (u_i - u_{i-1})' R (u_i - u_{i-1}),
+    i = 1..N (the paper: csw = (0, .., 0, cs), cw = (0, .., 0, ce), Ec = E, the errors from the
+    path; with a target Ec_i = target - p_i);
     violation = max over i >= 1 of (max_j n_j' E_i - c_tun  or  |E_i| - c_tun when ``disc``)
     and of the state-bound violations.
     """
     N, nu = U.shape
-    cost = -cs * s[N] + ce * (E[N, 0] * E[N, 0] + E[N, 1] * E[N, 1])
+    cost = 0.0
+    for i in range(1, N + 1):
+        cost += cw[i - 1] * (Ec[i, 0] * Ec[i, 0] + Ec[i, 1] * Ec[i, 1]) - csw[i - 1] * s[i]
     for i in range(N):
         for c in range(nu):
             d = U[i, c] - (u_prev[c] if i == 0 else U[i - 1, c])
@@ -216,6 +221,15 @@ class TunnelMPC:
         Weights of the progress :math:`-c_s s_N` and terminal error :math:`c_e\|e_N\|^2`.
     R : sequence of float
         Diagonal of the input-rate weight, one entry per robot input.
+    cs_stage : float
+        Progress weight of the intermediate stages: the progress term is
+        :math:`-c_s s_N - \tfrac{c_{s,stage}}{N}\sum_{i=1}^{N} s_i` (0: the paper's).  With
+        :math:`c_s s_N` alone, once :math:`s_N` reaches its bound (the end of the path) or the
+        robot is at its speed limit, *when* the reference advances costs nothing, so a plan
+        that stands now and moves from the next step on is as good as moving now, and the
+        real-time iteration keeps choosing it (procrastination).  The stage sum rewards early
+        progress; it is linear in the increments
+        (:math:`\sum_i s_i = \sum_j (N - j)\,\Delta s_j`), so the QP keeps its size.
     tunnel : {"polygon", "socp"}
         Convexification of :math:`\|e\| \le e_{max}`.
     facets : int
@@ -255,7 +269,8 @@ class TunnelMPC:
     """
 
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
-                 ce: float = 100.0, R: Any = (250.0, 2.5), tunnel: str = "polygon",
+                 ce: float = 100.0, R: Any = (250.0, 2.5), cs_stage: float = 0.0,
+                 tunnel: str = "polygon",
                  facets: int = 16, solver: str | QPCallable = "daqp", max_iterations: int = 1,
                  cold_iterations: int = 10, budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 0.1,
@@ -266,7 +281,8 @@ class TunnelMPC:
             if not hasattr(robot, attr):
                 raise InvalidRobotError(f"TunnelMPC: robot {robot!r} has no attribute {attr!r}")
         owner = "TunnelMPC parameter"
-        for name, v in (("N", N), ("dt", dt), ("cs", cs), ("ce", ce), ("tunnel", tunnel),
+        for name, v in (("N", N), ("dt", dt), ("cs", cs), ("ce", ce), ("cs_stage", cs_stage),
+                        ("tunnel", tunnel),
                         ("facets", facets), ("solver", solver),
                         ("max_iterations", max_iterations), ("cold_iterations", cold_iterations),
                         ("certificate_points", certificate_points),
@@ -283,6 +299,12 @@ class TunnelMPC:
         self.dt = float(dt)
         self.cs = float(cs)
         self.ce = float(ce)
+        self.cs_stage = float(cs_stage)
+        # error weights of the stages 1..N and their target, set per solve (the paper's
+        # terminal cost ce |e_N|^2 from the path by default)
+        self._cw = np.zeros(self.N)
+        self._cw[-1] = self.ce
+        self._target: np.ndarray | None = None
         self.R = Rv
         self.tunnel = tunnel
         self.facets = int(facets)
@@ -296,7 +318,8 @@ class TunnelMPC:
         self._dp_max = float(robot.dp_max(self.dt)) if hasattr(robot, "dp_max") else 0.0
         #: The fixed part of the condensed QP (:class:`tunnelqp.mpc.qp.QPStructure`).
         self.structure = qp_structure(robot, N=self.N, R=Rv, cs=self.cs, ce=self.ce,
-                                      prox=self.prox, facets=self.facets, tunnel=tunnel)
+                                      prox=self.prox, facets=self.facets, tunnel=tunnel,
+                                      cs_stage=self.cs_stage)
         st = self.structure
         self._pos = st.pos_sel
         self._W = st.W
@@ -367,8 +390,9 @@ class TunnelMPC:
                   u_prev: np.ndarray, e_max: float) -> tuple[float, float]:
         """(exact objective, largest violation of the convexified tunnel and state bounds)."""
         st = self.structure
-        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, u_prev, self.R, self.cs, self.ce,
-                               self._normals, st.cfac * e_max, self.tunnel == "socp",
+        Ec = E if self._target is None else self._target - X[:, self._pos]
+        cost, viol = _evaluate(w[:, :self.robot.nu], s, X, E, Ec, u_prev, self.R, st.csw,
+                               self._cw, self._normals, st.cfac * e_max, self.tunnel == "socp",
                                st.bidx, st.xlo, st.xhi)
         return float(cost), float(viol)
 
@@ -398,7 +422,7 @@ class TunnelMPC:
         return build_qp(self.structure, A=A, B=B, r=np.asarray(path(s1), dtype=float),
                         T=np.asarray(path.derivative(s1), dtype=float), Xbar=Xbar, wbar=wbar,
                         u_prev=u_prev, normals=self._normals, e_max=e_max, s_max=s_max,
-                        buffers=buffers)
+                        buffers=buffers, cw=self._cw, target=self._target)
 
     # ------------------------------------------------------------------ public
     def _validate(self, x: Any, u_prev: Any, path: Any, e_max: Any, s_max: Any
@@ -529,8 +553,21 @@ class TunnelMPC:
         return first, self.rollout(x, trivial, s_max)
 
     def solve(self, x: Any, u_prev: Any, path: Any, e_max: float, *,
-              s_max: float | None = None) -> MPCSolution:
+              s_max: float | None = None, stage_weight: float = 0.0,
+              target: Any = None) -> MPCSolution:
         r"""One MPC step: real-time iteration(s) and the exact-model certificate.
+
+        ``stage_weight`` :math:`c_a` adds :math:`c_a\sum_{i=1}^{N-1}\|e_i\|^2` to the
+        terminal cost :math:`c_e\|e_N\|^2` for this step (Gauss-Newton, like the terminal
+        term).  The controller sets it when the path ends at the goal inside the horizon:
+        without it the cheapest plan (by the input-rate cost) passes through the goal at
+        speed, stops up to :math:`e_{max}` beyond it and returns.  ``target`` (a point)
+        measures these error costs from it instead of :math:`\hat r(s_i)` (not the tunnel
+        constraints): the controller passes the goal itself, which differs from the path's
+        end :math:`r^g` when the goal lies closer than :math:`\rho` to an obstacle; the
+        tunnel still bounds every predicted position, so the robot reaches the goal when it
+        lies in the tunnel and otherwise stops at the tunnel's edge nearest it (where the
+        smaller clearance of the next steps moves :math:`r^g` closer).
 
         Parameters
         ----------
@@ -544,6 +581,10 @@ class TunnelMPC:
             Tunnel radius, > 0.
         s_max : float, optional
             Upper bound of the path coordinate (default ``path.N``, else ``N``).
+        stage_weight : float
+            Error weight of the stages 1..N-1 for this step (>= 0; 0: the paper's cost).
+        target : array_like, shape (2,), optional
+            Point the error costs are measured from (None: the path).
 
         Returns
         -------
@@ -570,6 +611,10 @@ class TunnelMPC:
         """
         t0 = time.perf_counter()
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
+        self._cw[:-1] = check_parameter("stage_weight", stage_weight, "TunnelMPC.solve",
+                                        spec_name="arrival_weight")
+        self._target = None if target is None else as_point(target, "TunnelMPC.solve target",
+                                                            InvalidParameterError)
         robot, nu = self.robot, self.robot.nu
         pos = self._pos
         p = x[pos]
