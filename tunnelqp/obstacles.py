@@ -117,6 +117,27 @@ class Motion:
         r"""Rotation angle :math:`\theta(t) = \omega t` [rad] of the body about its reference."""
         return self.rotation_rate * float(t)
 
+    def velocity(self, t: float) -> np.ndarray:
+        r"""Velocity :math:`\dot d(t)` of the reference point [m/s] (right derivative at kinks)."""
+        raise NotImplementedError
+
+    def angular_rate(self, t: float) -> float:
+        r"""Angular velocity :math:`\dot\theta(t) = \omega` [rad/s]."""
+        return self.rotation_rate
+
+    def max_speed(self, t0: float, t1: float) -> float:
+        r"""An upper bound of :math:`\|\dot d(s)\|` over :math:`s \in [t_0, t_1]` [m/s]."""
+        raise NotImplementedError
+
+    def path(self, t0: float, t1: float) -> tuple[np.ndarray, float]:
+        r"""Polyline through displacements :math:`d(s), s \in [t_0, t_1]`, and its error bound.
+
+        Returns ``(points, err)``: the points :math:`d(s_0 = t_0), \dots, d(s_m = t_1)` at
+        increasing times, such that every :math:`d(s)` lies within ``err`` of the polyline
+        (``err = 0`` for piecewise-linear motions, whose polyline *is* the path).
+        """
+        return np.array([self.displacement(t0), self.displacement(t1)]), 0.0
+
     def bind(self, origin: np.ndarray) -> Motion:
         """The model for an obstacle whose reference point is ``origin`` at ``t = 0``.
 
@@ -144,6 +165,12 @@ class Static(Motion):
     def displacement(self, t: float) -> np.ndarray:
         return np.zeros(2)
 
+    def velocity(self, t: float) -> np.ndarray:
+        return np.zeros(2)
+
+    def max_speed(self, t0: float, t1: float) -> float:
+        return 0.0
+
     @property
     def is_static(self) -> bool:
         return self.rotation_rate == 0.0
@@ -166,6 +193,12 @@ class ConstantVelocity(Motion):
 
     def displacement(self, t: float) -> np.ndarray:
         return np.asarray(self.v) * float(t)
+
+    def velocity(self, t: float) -> np.ndarray:
+        return np.asarray(self.v, dtype=float)
+
+    def max_speed(self, t0: float, t1: float) -> float:
+        return float(np.hypot(*self.v))
 
     def to_dict(self) -> dict[str, Any]:
         return {"velocity": [_num(c) for c in self.v], **self._base_dict()}
@@ -235,6 +268,33 @@ class Interval(Motion):
         start = np.asarray(self.start if self.start is not None else (0.0, 0.0), dtype=float)
         return self.position(t) - start
 
+    def _slopes(self) -> tuple[np.ndarray, np.ndarray]:
+        ts, qs = self._knots()
+        if len(ts) < 2:
+            return ts, np.zeros((0, 2))
+        return ts, np.diff(qs, axis=0) / np.diff(ts)[:, None]
+
+    def velocity(self, t: float) -> np.ndarray:
+        ts, slopes = self._slopes()
+        t = float(t)
+        i = int(np.searchsorted(ts, t, side="right")) - 1
+        if t < 0 or i < 0 or i >= len(slopes):
+            return np.zeros(2)
+        return slopes[i].copy()
+
+    def max_speed(self, t0: float, t1: float) -> float:
+        ts, slopes = self._slopes()
+        if not len(slopes):
+            return 0.0
+        live = (ts[1:] > float(t0)) & (ts[:-1] < float(t1))
+        return float(np.hypot(slopes[live, 0], slopes[live, 1]).max()) if live.any() else 0.0
+
+    def path(self, t0: float, t1: float) -> tuple[np.ndarray, float]:
+        ts, _ = self._knots()
+        inner = ts[(ts > float(t0)) & (ts < float(t1))]
+        times = [float(t0), *inner.tolist(), float(t1)]
+        return np.array([self.displacement(s) for s in times]), 0.0
+
     def to_dict(self) -> dict[str, Any]:
         return {"interval": [[_num(t), [_num(c) for c in q]] for t, q in self.points],
                 **self._base_dict()}
@@ -287,6 +347,35 @@ class Waypoints(Motion):
         pos = np.array([np.interp(s, arclen, poly[:, 0]), np.interp(s, arclen, poly[:, 1])])
         return pos - start
 
+    def _arclen(self) -> tuple[np.ndarray, np.ndarray]:
+        start = np.asarray(self.start if self.start is not None else (0.0, 0.0), dtype=float)
+        poly = np.vstack([start, np.asarray(self.points)])
+        return poly, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poly, axis=0),
+                                                                     axis=1))])
+
+    def velocity(self, t: float) -> np.ndarray:
+        poly, arclen = self._arclen()
+        s = float(t) * self.speed
+        if float(t) < 0 or s >= arclen[-1]:
+            return np.zeros(2)
+        i = int(np.searchsorted(arclen, s, side="right")) - 1
+        while arclen[i + 1] == arclen[i]:  # zero-length leg (repeated waypoint)
+            i += 1
+        d = poly[i + 1] - poly[i]
+        return d / np.hypot(*d) * self.speed
+
+    def max_speed(self, t0: float, t1: float) -> float:
+        _, arclen = self._arclen()
+        t_end = arclen[-1] / self.speed
+        return self.speed if float(t1) > 0 and float(t0) < t_end else 0.0
+
+    def path(self, t0: float, t1: float) -> tuple[np.ndarray, float]:
+        _, arclen = self._arclen()
+        knots = arclen / self.speed
+        inner = knots[(knots > float(t0)) & (knots < float(t1))]
+        times = [float(t0), *inner.tolist(), float(t1)]
+        return np.array([self.displacement(s) for s in times]), 0.0
+
     def to_dict(self) -> dict[str, Any]:
         return {"waypoints": {"points": [[_num(c) for c in p] for p in self.points],
                               "speed": _num(self.speed)}, **self._base_dict()}
@@ -314,6 +403,23 @@ class Sinusoidal(Motion):
     def displacement(self, t: float) -> np.ndarray:
         w = 2.0 * math.pi / self.period
         return np.asarray(self.amplitude) * (math.sin(w * float(t)) / w)
+
+    def velocity(self, t: float) -> np.ndarray:
+        w = 2.0 * math.pi / self.period
+        return np.asarray(self.amplitude, dtype=float) * math.cos(w * float(t))
+
+    def max_speed(self, t0: float, t1: float) -> float:
+        return float(np.hypot(*self.amplitude))
+
+    def path(self, t0: float, t1: float, tol: float = 1e-3) -> tuple[np.ndarray, float]:
+        r"""Chords of the curve; a chord of duration :math:`h` deviates from the curve by at most
+        :math:`\|\ddot d\|_\infty h^2/8`, :math:`\|\ddot d\| \le \|A\|\,2\pi/T`."""
+        acc = float(np.hypot(*self.amplitude)) * 2.0 * math.pi / self.period
+        span = max(float(t1) - float(t0), 0.0)
+        m = max(1, math.ceil(span * math.sqrt(acc / (8.0 * tol)))) if acc > 0 else 1
+        times = np.linspace(float(t0), float(t1), m + 1)
+        h = span / m
+        return np.array([self.displacement(s) for s in times]), acc * h * h / 8.0
 
     def to_dict(self) -> dict[str, Any]:
         return {"sinusoidal": {"amplitude": [_num(c) for c in self.amplitude],
@@ -516,6 +622,7 @@ class Obstacle:
         self._reference.setflags(write=False)
         self._motion = motion.bind(self._reference)
         self._body: shapely.Polygon | None = None
+        self._body_radius: float | None = None
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -579,6 +686,89 @@ class Obstacle:
             return (xy - ref) @ R.T + c
 
         return shapely.transform(body, move)
+
+    # --- velocity and swept sets --------------------------------------------------------
+    def velocity(self, t: float) -> np.ndarray:
+        """Velocity of the reference point at time ``t`` [m/s] (the motion model's)."""
+        return self._motion.velocity(t)
+
+    def angular_rate(self, t: float) -> float:
+        """Angular velocity of the body at time ``t`` [rad/s]."""
+        return self._motion.angular_rate(t)
+
+    def point_velocity(self, q: Any, t: float) -> np.ndarray:
+        r"""Velocity of the body point at world position ``q`` at time ``t``:
+        :math:`\dot d + \omega \times (q - c(t))`."""
+        c, _ = self.pose(t)
+        r = np.asarray(q, dtype=float) - c
+        w = self._motion.angular_rate(t)
+        return self._motion.velocity(t) + w * np.array([-r[1], r[0]])
+
+    @property
+    def body_radius(self) -> float:
+        """Largest distance from the reference point to a point of ``body()`` [m]."""
+        if self._body_radius is None:
+            xy = np.asarray(self.body().exterior.coords)
+            self._body_radius = float(np.hypot(*(xy - self._reference).T).max())
+        return self._body_radius
+
+    def max_point_speed(self, t0: float, t1: float) -> float:
+        r"""Upper bound of the speed of any body point over :math:`[t_0, t_1]`:
+        :math:`\max\|\dot d\| + |\omega|\,R_{body}`."""
+        return (self._motion.max_speed(t0, t1)
+                + abs(self._motion.rotation_rate) * self.body_radius)
+
+    def swept(self, t0: float, t1: float) -> shapely.Polygon:
+        r"""A polygon containing :math:`\bigcup_{s\in[t_0,t_1]} O(s)` (the obstacle's sweep).
+
+        With :math:`\theta_0 = \theta(t_0)` and :math:`D = \{d(s) - d(t_0)\}`, each body point
+        :math:`x(s) = c(s) + R(\theta(s))(x_0 - c)` is within
+        :math:`|\theta(s) - \theta_0|\,\|x_0 - c\| \le |\omega|(t_1 - t_0) R_{body}` of
+        :math:`c(s) + R(\theta_0)(x_0 - c) \in O'(t_0) + D`, where :math:`O'(t_0)` = ``at(t0)``.
+        ``motion.path`` gives a polyline within ``err`` of :math:`D`, so
+
+        .. math:: \bigcup_s O(s) \subset (\text{at}(t_0) \oplus P) \oplus
+                  \bar B(0, |\omega|(t_1-t_0)R_{body} + err),
+
+        with :math:`P` the polyline.  :math:`A \oplus P` is the union of the sweeps along its
+        pieces: for a convex ``at(t0)`` the convex hull of its translates to the piece's ends,
+        otherwise those translates and the parallelograms swept by each edge (exact).  The
+        last dilation is ``geometry.conservative_buffer`` (contains the exact sum).
+        """
+        t0, t1 = float(t0), float(t1)
+        base = self.at(t0)
+        if t1 <= t0 or self.is_static:
+            return base
+        pts, err = self._motion.path(t0, t1)
+        q = pts - pts[0]
+        xy = np.asarray(base.exterior.coords)[:-1]
+        convex = base.area >= (1.0 - 1e-9) * shapely.convex_hull(base).area
+        moved = bool(np.any(np.abs(q) > 0))
+        if not moved:
+            out = base
+        elif convex:
+            out = shapely.convex_hull(shapely.multipoints((xy[None, :, :] + q[:, None, :])
+                                                          .reshape(-1, 2)))
+            if len(q) > 2:  # a bend: union of the pieces' hulls
+                pieces = [shapely.convex_hull(shapely.multipoints(
+                    np.vstack([xy + q[i], xy + q[i + 1]]))) for i in range(len(q) - 1)]
+                out = shapely.union_all(pieces)
+        else:
+            parts = [shapely.transform(base, lambda c, s=s: c + s) for s in q]
+            nxt = np.roll(xy, -1, axis=0)
+            for i in range(len(q) - 1):
+                a, b = q[i], q[i + 1]
+                if np.all(a == b):
+                    continue
+                quads = np.stack([xy + a, nxt + a, nxt + b, xy + b, xy + a], axis=1)
+                parts.extend(shapely.polygons(quads))
+            out = shapely.union_all(shapely.make_valid(np.asarray(parts, dtype=object)))
+        margin = abs(self._motion.rotation_rate) * (t1 - t0) * self.body_radius + err
+        if margin > 0:
+            out = conservative_buffer(out, margin)
+        if not isinstance(out, shapely.Polygon):  # a union that touches itself: its hull is safe
+            out = shapely.convex_hull(out)
+        return shapely.Polygon(out.exterior)
 
     # --- distances ---------------------------------------------------------------------
     def distance(self, point: Any, t: float = 0.0) -> float:

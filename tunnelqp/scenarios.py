@@ -50,9 +50,9 @@ __all__ = ["Scenario", "builtin_scenario_names", "list_scenarios", "load_scenari
            "scenario_from_dict"]
 
 _TOP_KEYS = ("name", "description", "dt", "duration", "goal", "robot", "bounds", "controller",
-             "obstacles")
+             "obstacles", "holds")
 #: Top-level scenario keys that ``Scenario.with_overrides`` accepts besides controller params.
-SCENARIO_OVERRIDES = ("dt", "duration")
+SCENARIO_OVERRIDES = ("dt", "duration", "holds")
 
 
 def _plain(x: Any) -> Any:
@@ -95,6 +95,10 @@ class Scenario:
         Overrides of :class:`~tunnelqp.controller.ControllerParams` fields (``dt`` excluded).
     source : str or None
         File the scenario was read from.
+    holds : bool
+        Whether the simulator enforces Assumption 2 by holding an obstacle about to reach the
+        robot (``True``, the paper's setting) or moves every obstacle along its true motion
+        (``False``; YAML top-level ``holds: false``).  See :func:`tunnelqp.simulation.simulate`.
     """
 
     name: str
@@ -108,10 +112,14 @@ class Scenario:
     bounds: np.ndarray = field(default_factory=lambda: np.array([[-5.0, -5.0], [5.0, 5.0]]))
     controller: dict[str, Any] = field(default_factory=dict)
     source: str | None = None
+    holds: bool = True
 
     def __post_init__(self) -> None:
         where = self.source or f"scenario {self.name!r}"
         _check_controller(self.controller, where)
+        if not isinstance(self.holds, (bool, np.bool_)):
+            raise _err(where, "holds", f"must be true or false, got {self.holds!r}")
+        object.__setattr__(self, "holds", bool(self.holds))
         for name in ("x0", "goal", "bounds"):
             arr = np.array(getattr(self, name), dtype=float)
             arr.setflags(write=False)
@@ -129,7 +137,7 @@ class Scenario:
         return ControllerParams(**{**self.controller, "dt": self.dt})
 
     def with_overrides(self, **overrides: Any) -> Scenario:
-        """A copy with controller parameters (or ``dt`` / ``duration``) changed, validated.
+        """A copy with controller parameters (or ``dt``, ``duration``, ``holds``) changed.
 
         Raises
         ------
@@ -145,6 +153,10 @@ class Scenario:
                 f"{', '.join(sorted(known))}")
         top = {k: overrides.pop(k) for k in SCENARIO_OVERRIDES if k in overrides}
         for k, v in top.items():
+            if k == "holds":
+                if not isinstance(v, (bool, np.bool_)):
+                    raise _err(where, "holds", f"must be true or false, got {v!r}")
+                continue
             top[k] = _positive_number(v, k, where)
         return dataclasses.replace(self, controller={**self.controller, **overrides}, **top)
 
@@ -152,7 +164,7 @@ class Scenario:
         """Plain-data form (the YAML file's content); ``scenario_from_dict`` inverts it."""
         robot = dict(self.robot.to_dict())
         robot["state"] = _plain(self.x0)
-        return {
+        out = {
             "name": self.name,
             "description": self.description,
             "dt": _plain(self.dt),
@@ -163,6 +175,9 @@ class Scenario:
             "controller": _plain(self.controller),
             "obstacles": [_plain(o.to_dict()) for o in self.obstacles],
         }
+        if not self.holds:
+            out["holds"] = False
+        return out
 
     def to_yaml(self, path: str | Path | None = None) -> str:
         """Write the scenario as YAML (to ``path`` when given); returns the text."""
@@ -253,6 +268,9 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
         raise _err(where, "description", f"must be a string, got {desc!r}")
     dt = _positive_number(d.get("dt", 0.2), "dt", where)
     duration = _positive_number(d.get("duration", 30.0), "duration", where)
+    holds = d.get("holds", True)
+    if not isinstance(holds, bool):
+        raise _err(where, "holds", f"must be true or false, got {holds!r}")
     goal = _vector(d["goal"], "goal", where)
 
     # robot
@@ -325,7 +343,7 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
     ctrl = {k: (tuple(v) if isinstance(v, list) else v) for k, v in ctrl.items()}
     return Scenario(name=name, description=desc, obstacles=obstacles, robot=robot, x0=x0,
                     goal=goal, dt=dt, duration=duration, bounds=bounds, controller=ctrl,
-                    source=source)
+                    source=source, holds=holds)
 
 
 # ----------------------------------------------------------------------------------------

@@ -16,7 +16,19 @@ One step :math:`k` (time :math:`t_k = k\,\Delta t`):
    clearance is a collision; its depth is minus the clearance.
 4. Assumption 2 (obstacles do not move into the robot): :math:`\tau_j \leftarrow \tau_j +
    \Delta t` unless the dilated obstacle at :math:`\tau_j + \Delta t` would contain (or touch)
-   :math:`p_{k+1}`, in which case it holds still for this step.
+   :math:`p_{k+1}`, in which case it holds still for this step.  With ``holds=False`` every
+   clock advances (:math:`\tau_j = t_k`): obstacles follow their true motion and may run into
+   the robot.
+5. Continuous time (:mod:`tunnelqp.contacts`): the robot along :math:`h(f(x_k, u_k, s))`,
+   :math:`s\in[0,\Delta t]`, against each obstacle at its true pose at every instant (its clock
+   running from :math:`\tau_j` at rate 1, or 0 while held); the contacts (intervals of
+   penetration of the robot disc) go to ``Result.contacts``, each classified as the robot's
+   or the obstacle's fault.  ``Result.collisions`` stays the sampled check of step 3.
+
+A controller with a true ``accepts_motion`` attribute (a velocity-aware
+:class:`~tunnelqp.controller.TunnelController`) receives the dilated obstacles as objects with
+``at(t)`` and ``swept(t0, t1)`` (on its own clock ``t``; the obstacle's clock offset applied)
+instead of polygons, so that it can bound what they sweep until the next decision.
 
 The run stops when :math:`\|p - p_g\| < ` ``goal_tol`` or at the duration.
 """
@@ -34,14 +46,13 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.contacts import COLLISION_TOL, Contact, ContactClass, ContactTracker
 from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
 
-__all__ = ["COLLISION_TOL", "HOLD_MARGIN", "Result", "simulate"]
+__all__ = ["COLLISION_TOL", "HOLD_MARGIN", "ClockedObstacle", "Result", "simulate"]
 
-#: A clearance below ``-COLLISION_TOL`` [m] is a collision (absorbs rounding of exact contact).
-COLLISION_TOL = 1e-9
 #: An obstacle holds (Assumption 2) when its next dilated pose comes closer than this to p.
 HOLD_MARGIN = 1e-6
 #: Significant digits (decimals) of the recorded obstacle WKT.
@@ -173,6 +184,10 @@ class Result:
         and ellipses) as WKT, when recorded.
     step_infos : tuple or None
         The controller's full info objects (``keep_infos=True``; not serialised).
+    contacts : tuple of Contact
+        Continuous-time contacts (:mod:`tunnelqp.contacts`), in time order.
+    holds_enforced : bool
+        Whether Assumption-2 holds were applied (``simulate(holds=...)``).
     """
 
     scenario: str
@@ -199,10 +214,16 @@ class Result:
     wall_time: float = 0.0
     obstacles_wkt: tuple[tuple[str, ...], ...] | None = None
     step_infos: tuple[Any, ...] | None = field(default=None, repr=False)
+    contacts: tuple[Contact, ...] = ()
+    holds_enforced: bool = True
 
     @property
     def collided(self) -> bool:
         return bool(self.collisions)
+
+    def contacts_of(self, cls: ContactClass) -> tuple[Contact, ...]:
+        """The continuous-time contacts of one class."""
+        return tuple(c for c in self.contacts if c.cls is cls)
 
     @property
     def positions(self) -> np.ndarray:
@@ -277,6 +298,8 @@ class Result:
             "min_clearance": self.min_clearance, "collisions": list(self.collisions),
             "fallbacks": self.fallbacks, "clipped": self.clipped, "holds": self.holds,
             "wall_time": self.wall_time,
+            "contacts": [c.to_dict() for c in self.contacts],
+            "holds_enforced": self.holds_enforced,
         }
         if self.obstacles_wkt is not None:
             table: dict[str, int] = {}
@@ -321,6 +344,8 @@ class Result:
             collisions=tuple(d["collisions"]), fallbacks=int(d["fallbacks"]),
             clipped=int(d["clipped"]), holds=int(d["holds"]), wall_time=float(d["wall_time"]),
             obstacles_wkt=wkt,
+            contacts=tuple(Contact.from_dict(c) for c in d.get("contacts", ())),
+            holds_enforced=bool(d.get("holds_enforced", True)),
         )
 
     @classmethod
@@ -329,9 +354,29 @@ class Result:
         return cls.from_dict(json.loads(Path(path).read_text()))
 
 
+class ClockedObstacle:
+    """A dilated obstacle seen on the controller's clock: ``at(t)`` is the pose at the
+    obstacle's own clock ``t + offset`` (Assumption-2 holds make clocks lag).
+
+    ``swept(t0, t1)`` assumes the obstacle moves during ``[t0, t1]``; a hold keeps it at its
+    pose at ``t0``, which the sweep contains, so the sweep stays conservative.
+    """
+
+    def __init__(self, obstacle: Any, offset: float) -> None:
+        self.obstacle = obstacle
+        self.offset = float(offset)
+        self.name = obstacle.name
+
+    def at(self, t: float) -> shapely.Polygon:
+        return self.obstacle.at(t + self.offset)
+
+    def swept(self, t0: float, t1: float) -> shapely.Polygon:
+        return self.obstacle.swept(t0 + self.offset, t1 + self.offset)
+
+
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
              goal_tol: float = 0.05, record_obstacles: bool = False, keep_infos: bool = False,
-             progress: bool = False) -> Result:
+             progress: bool = False, holds: bool | None = None) -> Result:
     """Run ``controller`` in closed loop on ``scenario`` (see the module docstring).
 
     Parameters
@@ -351,6 +396,10 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         Keep the controller's full info objects in ``Result.step_infos``.
     progress : bool
         Show a tqdm progress bar.
+    holds : bool, optional
+        Enforce Assumption 2 by holding obstacles about to reach the robot (the paper's
+        setting; step 4 of the module docstring); ``False`` moves them along their true
+        motion.  Default: the scenario's ``holds`` (True unless its YAML says ``holds: false``).
 
     Returns
     -------
@@ -376,6 +425,9 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     dil = [o.dilate(a) for o in obs]
     moving = np.array([not o.is_static for o in obs], dtype=bool)
     K = math.ceil(T / dt - 1e-9)
+    enforce = scenario.holds if holds is None else bool(holds)
+    feed_motion = bool(getattr(controller, "accepts_motion", False))
+    tracker = ContactTracker(obs, a)
 
     tau = np.zeros(n)
     x = robot.check_state(scenario.x0).copy()
@@ -430,7 +482,10 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     try:
         for k in range(K if not reached else 0):
             t = round(k * dt, 12)
-            polys = [d.at(tau[j]) for j, d in enumerate(dil)]
+            if feed_motion:
+                polys = [ClockedObstacle(d, tau[j] - t) for j, d in enumerate(dil)]
+            else:
+                polys = [d.at(tau[j]) for j, d in enumerate(dil)]
             try:
                 u, info = controller.step(x.copy(), polys, goal.copy(), t)
             except RobotInCollisionError as exc:
@@ -457,18 +512,29 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             seg = np.array([o.segment_distance(p0, p1, tau[j]) for j, o in enumerate(obs)]) - a
             check(seg, t, "segment")
 
+            tau_k = tau.copy()
             # Assumption 2: a moving obstacle holds if its next pose would reach the robot
-            if moving.any():
+            if not enforce:
+                tau += dt
+            elif moving.any():
                 idx = np.flatnonzero(moving)
                 nxt = np.array([dil[j].at(tau[j] + dt) for j in idx], dtype=object)
                 reach = shapely.distance(nxt, shapely.Point(p1)) <= HOLD_MARGIN
                 holds += int(reach.sum())
                 tau[idx[~reach]] += dt
-            tau[~moving] += dt  # a static obstacle cannot move into the robot
+            if enforce:
+                tau[~moving] += dt  # a static obstacle cannot move into the robot
 
             pose = np.array([o.distance(p1, tau[j]) for j, o in enumerate(obs)]) - a
             check(pose, t + dt, "pose")
             step_min = float(min(seg.min(), pose.min())) if n else math.inf
+            if n:
+                xk = x.copy()
+
+                def position(s: float, xk: np.ndarray = xk, uc: np.ndarray = uc) -> np.ndarray:
+                    return robot.h(robot.f(xk, uc, s)) if s > 0 else robot.h(xk)
+
+                tracker.period(t, dt, position, (p1 - p0) / dt, tau_k, (tau - tau_k) / dt, seg)
             clearances.append(step_min)
             min_clear = min(min_clear, step_min)
 
@@ -499,4 +565,5 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         clipped=clipped, holds=holds, wall_time=wall,
         obstacles_wkt=tuple(wkt) if record_obstacles else None,
         step_infos=tuple(step_infos) if keep_infos else None,
+        contacts=tracker.finish(), holds_enforced=enforce,
     )

@@ -1,0 +1,225 @@
+"""Continuous time: contacts between samples (checked against closed forms on circles), holds
+on/off, motion-model velocities and swept sets, velocity estimation, velocity-aware clearance."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.contacts import RESOLUTION, ContactClass
+from tunnelqp.obstacles import (
+    Circle,
+    ConstantVelocity,
+    Ellipse,
+    Interval,
+    Polygon,
+    Sinusoidal,
+    Static,
+    Waypoints,
+)
+from tunnelqp.robots import Omnidirectional
+from tunnelqp.scenarios import Scenario, scenario_from_dict
+from tunnelqp.simulation import Result, simulate
+
+
+def scene(obstacles, x0=(0.0, 0.0), goal=(30.0, 0.0), dt=0.2, duration=4.0, radius=0.25,
+          holds=True) -> Scenario:
+    return Scenario(name="ct", description="", obstacles=tuple(obstacles),
+                    robot=Omnidirectional(radius), x0=np.asarray(x0, float),
+                    goal=np.asarray(goal, float), dt=dt, duration=duration,
+                    bounds=np.array([[-10, -10], [40, 10]]), holds=holds)
+
+
+class Constant:
+    """Applies one input for ever (ignores obstacles)."""
+
+    def __init__(self, u) -> None:
+        self.u = np.asarray(u, float)
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, x, obstacles, goal, t):
+        return self.u.copy(), {"status": "ok"}
+
+
+def analytic(p0, vr, c0, vo, R, T):
+    """Closed form for a point moving at vr and a disc (radius R) at vo: the closest approach
+    over [0, T] and the interval of time with distance < R (or None)."""
+    r0 = np.asarray(p0, float) - np.asarray(c0, float)
+    w = np.asarray(vr, float) - np.asarray(vo, float)
+    ww = float(w @ w)
+    s_star = 0.0 if ww == 0 else min(max(-float(r0 @ w) / ww, 0.0), T)
+    d_min = float(np.hypot(*(r0 + w * s_star)))
+    # |r0 + w s|^2 = R^2
+    b, cc = float(r0 @ w), float(r0 @ r0) - R * R
+    disc = b * b - ww * cc
+    if ww == 0 or disc <= 0:
+        return d_min, None
+    s1, s2 = (-b - math.sqrt(disc)) / ww, (-b + math.sqrt(disc)) / ww
+    if s2 < 0 or s1 > T:
+        return d_min, None
+    return d_min, (max(s1, 0.0), min(s2, T))
+
+
+# ---------------------------------------------------------------------------------------
+# 1. continuous-time contacts against the closed form
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("case", range(12))
+def test_contacts_match_closed_form_on_circles(case):
+    rng = np.random.default_rng(100 + case)
+    a, T = 0.25, 3.0
+    c0 = np.zeros(2)
+    while np.hypot(*c0) <= 1.5:  # a start clear of the obstacle
+        R = float(rng.uniform(0.1, 0.5))
+        vr = np.array([rng.uniform(0.3, 1.4), rng.uniform(-0.5, 0.5)])
+        # aim the obstacle at a point of the robot's line, miss distance around R + a
+        s_hit = rng.uniform(0.6, 2.4)
+        vo = rng.uniform(-1.2, 1.2, 2)
+        miss = rng.uniform(-2.5, 2.5) * (R + a)
+        normal = np.array([-vr[1], vr[0]]) / np.hypot(*vr)
+        c0 = vr * s_hit + miss * normal - vo * s_hit
+    sc = scene([Circle(c0, R, ConstantVelocity(v=vo), name="c")], duration=T, radius=a,
+               holds=False)
+    res = simulate(sc, Constant(vr), goal_tol=1e-3)
+    d_min, interval = analytic((0, 0), vr, c0, vo, R + a, T)
+    depth = R + a - d_min
+    if depth > RESOLUTION:  # a real contact: found, with its depth and onset time
+        assert len(res.contacts) == 1, (depth, res.contacts)
+        ct = res.contacts[0]
+        assert ct.obstacle == "c"
+        assert depth - RESOLUTION / 2 - 1e-9 <= ct.depth <= depth + 1e-9
+        L = np.hypot(*vr) + np.hypot(*vo)
+        assert interval[0] - 1e-9 <= ct.time <= interval[0] + 0.02 / L + 1e-9
+        assert ct.end <= interval[1] + 1e-9
+        # classification from the closed form at onset
+        rel = c0 + vo * interval[0] - vr * interval[0]
+        n = rel / np.hypot(*rel)
+        a_r, a_o = float(vr @ n), -float(vo @ n)
+        expect = (ContactClass.ROBOT_FAULT if a_r > 0 and a_r > a_o
+                  else ContactClass.OBSTACLE_FAULT)
+        assert ct.cls is expect
+        assert ct.robot_approach == pytest.approx(a_r, abs=0.05)
+    elif depth < -1e-6:  # clear: nothing reported
+        assert res.contacts == ()
+
+
+def test_contact_only_between_samples_is_found():
+    """A fast disc crosses the robot's line between two samples: the sampled check sees
+    nothing, the continuous one finds the contact (obstacle's fault: it hits the robot's side)."""
+    a, R = 0.25, 0.1
+    # robot at 1 m/s along x; disc at 10 m/s along -y crossing x = 0.5 at t = 0.5 (mid-period)
+    sc = scene([Circle((0.5, 5.0), R, ConstantVelocity(v=(0.0, -10.0)), name="dart")],
+               duration=1.0, radius=a, holds=False)
+    res = simulate(sc, Constant((1.0, 0.0)), goal_tol=1e-3)
+    assert res.collisions == ()  # every sample is free
+    assert len(res.contacts) == 1
+    ct = res.contacts[0]
+    assert 0.4 < ct.time < 0.5 < ct.end < 0.6
+    assert ct.depth == pytest.approx(R + a, abs=RESOLUTION)
+    assert ct.cls is ContactClass.OBSTACLE_FAULT
+
+
+def test_robot_driving_into_static_wall_is_robot_fault():
+    sc = scene([Polygon([(1.0, -1), (2, -1), (2, 1), (1.0, 1)], name="wall")], duration=1.0)
+    res = simulate(sc, Constant((1.5, 0.0)), goal_tol=1e-3)
+    assert res.contacts and res.contacts[0].cls is ContactClass.ROBOT_FAULT
+    assert res.contacts[0].time == pytest.approx(0.75 / 1.5, abs=0.02)
+    assert res.collisions  # the sampled check sees it too
+
+
+# ---------------------------------------------------------------------------------------
+# holds on / off, YAML and JSON round trip
+# ---------------------------------------------------------------------------------------
+def test_holds_off_runs_standing_robot_over_holds_on_does_not():
+    chaser = Circle((3.0, 0.0), 0.3, ConstantVelocity(v=(-1.0, 0.0)), name="chaser")
+    on = simulate(scene([chaser], duration=4.0), Constant((0.0, 0.0)))
+    off = simulate(scene([chaser], duration=4.0, holds=False), Constant((0.0, 0.0)))
+    assert on.holds_enforced and not off.holds_enforced
+    assert on.holds > 0 and on.collisions == () and on.contacts == ()
+    assert off.holds == 0 and off.collisions
+    assert off.contacts and all(c.cls is ContactClass.OBSTACLE_FAULT for c in off.contacts)
+    # the scenario's key is the default, the argument overrides it
+    assert not simulate(scene([chaser], duration=1.0, holds=False),
+                        Constant((0.0, 0.0))).holds_enforced
+    assert simulate(scene([chaser], duration=1.0, holds=False), Constant((0.0, 0.0)),
+                    holds=True).holds_enforced
+
+
+def test_holds_key_round_trips_in_yaml_and_result_json(tmp_path):
+    sc = scene([Circle((3.0, 0.0), 0.3, ConstantVelocity(v=(-1.0, 0.0)), name="c")],
+               holds=False, duration=3.0)
+    d = sc.to_dict()
+    assert d["holds"] is False
+    back = scenario_from_dict(d)
+    assert back.holds is False
+    assert "holds" not in scene([]).to_dict()  # default files unchanged
+    with pytest.raises(Exception, match="holds"):
+        scenario_from_dict({**d, "holds": "no"})
+    res = simulate(back, Constant((0.0, 0.0)))
+    assert res.contacts
+    res.to_json(tmp_path / "r.json")
+    again = Result.from_json(tmp_path / "r.json")
+    assert again.contacts == res.contacts and again.holds_enforced is False
+
+
+# ---------------------------------------------------------------------------------------
+# 2. velocities of motion models
+# ---------------------------------------------------------------------------------------
+MOTIONS = [
+    Static(rotation_rate=0.4),
+    ConstantVelocity(v=(0.3, -0.2), rotation_rate=0.5),
+    Interval(points=((1.0, (1.0, 1.0)), (2.0, (3.0, 1.0)), (2.5, (3.0, 0.0)))),
+    Waypoints(points=((1.0, 0.0), (1.0, 0.0), (2.0, 2.0)), speed=0.7),
+    Sinusoidal(amplitude=(0.5, 0.2), period=3.0, rotation_rate=-1.0),
+]
+
+
+@pytest.mark.parametrize("motion", MOTIONS, ids=lambda m: type(m).__name__)
+def test_motion_velocity_matches_finite_differences(motion):
+    ob = Polygon([(0, 0), (1, 0), (1, 1), (0.5, 0.3), (0, 1)], motion, name="p")
+    m = ob.motion
+    h = 1e-6
+    for t in np.linspace(0.05, 4.95, 60):
+        fd = (m.displacement(t + h) - m.displacement(t - h)) / (2 * h)
+        kink = np.hypot(*(fd - m.velocity(t))) > 1e-5
+        if kink:  # within h of a knot: the right derivative
+            fd = (m.displacement(t + 2 * h) - m.displacement(t + h)) / h
+        np.testing.assert_allclose(m.velocity(t), fd, atol=1e-5)
+        assert np.hypot(*m.velocity(t)) <= m.max_speed(t - 0.1, t + 0.1) + 1e-12
+        rate = (m.rotation(t + h) - m.rotation(t - h)) / (2 * h)
+        assert m.angular_rate(t) == pytest.approx(rate, abs=1e-6)
+        # a material point's velocity: finite differences of the moved body
+        q = ob.at(t).exterior.coords[2]
+        q_next = np.asarray(ob.at(t + h).exterior.coords[2])
+        np.testing.assert_allclose(ob.point_velocity(q, t), (q_next - q) / h, atol=1e-4)
+
+
+# ---------------------------------------------------------------------------------------
+# 3. swept sets contain every pose over the period
+# ---------------------------------------------------------------------------------------
+SHAPES = [
+    lambda m: Circle((0.0, 0.0), 0.4, m, name="c"),
+    lambda m: Ellipse((0.0, 0.0), (0.6, 0.2), 0.3, m, name="e"),
+    lambda m: Polygon([(0, 0), (2, 0), (2, 2), (1.6, 2), (1.6, 0.4), (0.4, 0.4), (0.4, 2),
+                       (0, 2)], m, name="U"),
+]
+
+
+@pytest.mark.parametrize("motion", MOTIONS, ids=lambda m: type(m).__name__)
+@pytest.mark.parametrize("shape", range(len(SHAPES)))
+def test_swept_contains_every_pose(motion, shape):
+    ob = SHAPES[shape](motion)
+    for t0 in (0.0, 0.9, 1.9, 2.4):
+        t1 = t0 + 0.4
+        S = shapely.buffer(ob.swept(t0, t1), 1e-9)
+        assert isinstance(ob.swept(t0, t1), shapely.Polygon)
+        for s in np.linspace(t0, t1, 101):
+            assert S.contains(ob.at(s)), (t0, s)
+        # not a gross over-approximation: within the ball bound of the first pose
+        V = ob.max_point_speed(t0, t1) * (t1 - t0)
+        ball = shapely.buffer(ob.at(t0), V + 0.01)
+        assert shapely.area(shapely.difference(ob.swept(t0, t1), ball)) < 0.02 * ball.area
