@@ -3,6 +3,7 @@ on/off, motion-model velocities and swept sets, velocity estimation, velocity-aw
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -223,3 +224,97 @@ def test_swept_contains_every_pose(motion, shape):
         V = ob.max_point_speed(t0, t1) * (t1 - t0)
         ball = shapely.buffer(ob.at(t0), V + 0.01)
         assert shapely.area(shapely.difference(ob.swept(t0, t1), ball)) < 0.02 * ball.area
+
+
+# ---------------------------------------------------------------------------------------
+# velocity estimation from polygons
+# ---------------------------------------------------------------------------------------
+def test_velocity_estimates_on_known_motions():
+    from tunnelqp.velocity import VelocityEstimator
+
+    obs = [Circle((0.0, 0.0), 0.3, ConstantVelocity(v=(0.8, -0.3)), name="a"),
+           Polygon([(3, 3), (4, 3), (4, 4)], ConstantVelocity(v=(-0.5, 0.2)), name="b"),
+           Circle((-3.0, 1.0), 0.4, Sinusoidal(amplitude=(0.6, 0.0), period=4.0), name="s")]
+    dt = 0.2
+    by_id, by_match = VelocityEstimator(smoothing=0.5), VelocityEstimator(smoothing=0.5)
+    rng = np.random.default_rng(3)
+    for k in range(40):
+        t = k * dt
+        polys = [o.at(t) for o in obs]
+        est = by_id.update(t, polys, ids=["a", "b", "s"])
+        order = rng.permutation(3)  # matching must not rely on the order
+        est_m = by_match.update(t, [polys[i] for i in order])
+        if k == 0:
+            assert not est.known.any() and np.all(est.velocities == 0)
+            continue
+        assert est.known.all()
+        # constant velocity: exact from the second sighting on
+        np.testing.assert_allclose(est.velocities[0], (0.8, -0.3), atol=1e-9)
+        np.testing.assert_allclose(est.velocities[1], (-0.5, 0.2), atol=1e-9)
+        inv = np.argsort(order)
+        np.testing.assert_allclose(est_m.velocities[inv], est.velocities, atol=1e-9)
+        assert len(set(est_m.ids)) == 3
+        if k > 10:  # sinusoid: lag error within A * (2 pi / T) * dt / alpha
+            true = obs[2].velocity(t)
+            assert np.hypot(*(est.velocities[2] - true)) <= 0.6 * 2 * np.pi / 4.0 * dt / 0.5
+    by_id.reset()
+    assert not by_id.update(10.0, [obs[0].at(10.0)], ids=["a"]).known.any()
+
+
+# ---------------------------------------------------------------------------------------
+# social force crowd
+# ---------------------------------------------------------------------------------------
+def test_social_force_crowd_walks_reacts_and_respects_its_speed_cap():
+    from tunnelqp.crowd import Crowd, SocialForce, social_force_pedestrians
+    from tunnelqp.obstacles import obstacle_from_dict
+
+    peds = social_force_pedestrians([(0.0, 0.0), (6.0, 0.1)], [(6.0, 0.0), (0.0, 0.0)],
+                                    speeds=(1.2, 1.0))
+    wall = Polygon([(-1, 1.5), (7, 1.5), (7, 2), (-1, 2)], name="wall")
+    crowd = Crowd(peds, [wall])
+    still = np.array([3.0, -5.0])
+    for _ in range(15):
+        crowd.advance(0.2, lambda s: still, np.zeros(2))
+    # they walked towards their goals, did not walk through each other, kept the cap
+    assert peds[0].at(3.0).centroid.x > 2.0 and peds[1].at(3.0).centroid.x < 4.0
+    ts = np.linspace(0, 3.0, 301)
+    gap = [np.hypot(*(crowd.position(0, s) - crowd.position(1, s))) for s in ts]
+    assert min(gap) > 0.3
+    for i, o in enumerate(peds):
+        step = [np.hypot(*(crowd.position(i, b) - crowd.position(i, a)))
+                for a, b in itertools.pairwise(ts)]
+        assert max(step) <= o.motion.max_speed(0, 3) * 0.01 + 1e-12
+        assert all(shapely.distance(wall.at(0), o.at(s)) > 0 for s in ts)
+        # the swept set of the past contains the poses; the unknown future is a ball
+        S = shapely.buffer(o.swept(1.0, 1.4), 1e-9)
+        assert all(S.contains(o.at(s)) for s in np.linspace(1.0, 1.4, 41))
+        fut = o.swept(3.0, 3.2)
+        assert fut.area >= shapely.buffer(o.at(3.0), o.motion.max_speed(3, 3.2) * 0.2).area * 0.99
+    # a pedestrian facing a standing robot on its way steps aside
+    solo = social_force_pedestrians([(0.0, 0.0)], [(6.0, 0.0)], speeds=1.2)
+    c2 = Crowd(solo)
+    robot_at = np.array([3.0, 0.3])  # off the line (no symmetric deadlock)
+    for _ in range(25):
+        c2.advance(0.2, lambda s: robot_at, np.zeros(2), 0.25)
+    dmin = min(np.hypot(*(c2.position(0, s) - robot_at)) for s in np.linspace(0, 5, 501))
+    assert dmin > 0.5 + 0.1
+    assert c2.position(0, 5.0)[0] > 3.5  # and walked on past it
+    # YAML form round trips
+    d = peds[0].to_dict()
+    assert d["motion"] == {"social_force": {"goal": [6.0, 0.0], "speed": 1.2}}
+    assert isinstance(obstacle_from_dict(d).motion, SocialForce)
+    with pytest.raises(Exception, match="social_force"):
+        obstacle_from_dict({"circle": {"center": [0, 0], "radius": 0.2},
+                            "motion": {"social_force": {"speed": 1.0}}})
+
+
+def test_social_crowd_scenario_needs_holds_off():
+    from tunnelqp.errors import InvalidScenarioError
+    from tunnelqp.scenarios import load_scenario
+
+    sc = load_scenario("social_crowd")
+    assert sc.holds is False
+    with pytest.raises(InvalidScenarioError, match="holds"):
+        simulate(sc, Constant((0.0, 0.0)), holds=True, duration=0.4)
+    res = simulate(sc, Constant((0.0, 0.0)), duration=2.0)
+    assert res.clocks[-1, -1] == pytest.approx(2.0)

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,6 +47,7 @@ __all__ = [
     "Waypoints",
     "motion_from_dict",
     "obstacle_from_dict",
+    "register_motion",
 ]
 
 #: Vertices of the circumscribed polygon used for circles and ellipses.
@@ -427,6 +428,16 @@ class Sinusoidal(Motion):
 
 
 _MOTION_KEYS = ("velocity", "interval", "waypoints", "sinusoidal")
+#: Motion types defined in other modules (``register_motion``): key -> factory(spec, w, owner).
+_MOTION_FACTORIES: dict[str, Callable[[Any, float, str], Motion]] = {}
+
+
+def register_motion(key: str, factory: Callable[[Any, float, str], Motion]) -> None:
+    """Make ``motion: {key: spec}`` readable: ``factory(spec, rotation_rate, owner)``.
+
+    Used by :mod:`tunnelqp.crowd` (``social_force``), which builds on this module.
+    """
+    _MOTION_FACTORIES[key] = factory
 
 
 def motion_from_dict(d: Mapping[str, Any] | None, owner: str = "obstacle") -> Motion:
@@ -441,12 +452,13 @@ def motion_from_dict(d: Mapping[str, Any] | None, owner: str = "obstacle") -> Mo
         return Static()
     if not isinstance(d, Mapping):
         raise InvalidObstacleError(f"{owner}: motion must be a mapping, got {d!r}")
-    unknown = set(d) - {*_MOTION_KEYS, "rotation_rate", "static"}
+    keys = (*_MOTION_KEYS, *_MOTION_FACTORIES)
+    unknown = set(d) - {*keys, "rotation_rate", "static"}
     if unknown:
         raise InvalidObstacleError(
             f"{owner}: unknown motion type/key {sorted(unknown)}; "
-            f"known: {', '.join((*_MOTION_KEYS, 'static', 'rotation_rate'))}")
-    kinds = [k for k in _MOTION_KEYS if k in d]
+            f"known: {', '.join((*keys, 'static', 'rotation_rate'))}")
+    kinds = [k for k in keys if k in d]
     if len(kinds) > 1:
         raise InvalidObstacleError(f"{owner}: motion has several types {kinds}; give one")
     w = _scalar(d.get("rotation_rate", 0.0), "rotation_rate", owner)
@@ -455,6 +467,8 @@ def motion_from_dict(d: Mapping[str, Any] | None, owner: str = "obstacle") -> Mo
             return Static(rotation_rate=w)
         kind = kinds[0]
         spec = d[kind]
+        if kind in _MOTION_FACTORIES:
+            return _MOTION_FACTORIES[kind](spec, w, owner)
         if kind == "velocity":
             return ConstantVelocity(v=spec, rotation_rate=w)
         if kind == "interval":

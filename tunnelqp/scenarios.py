@@ -36,6 +36,7 @@ import numpy as np
 import shapely
 import yaml
 
+import tunnelqp.crowd  # noqa: F401  (registers the social_force motion)
 from tunnelqp.errors import (
     InvalidObstacleError,
     InvalidParameterError,

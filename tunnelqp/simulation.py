@@ -47,6 +47,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.contacts import COLLISION_TOL, Contact, ContactClass, ContactTracker
+from tunnelqp.crowd import Crowd
 from tunnelqp.errors import InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
@@ -428,6 +429,11 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     enforce = scenario.holds if holds is None else bool(holds)
     feed_motion = bool(getattr(controller, "accepts_motion", False))
     tracker = ContactTracker(obs, a)
+    crowd = Crowd.from_obstacles(obs)
+    if crowd is not None and enforce:
+        raise InvalidScenarioError(
+            f"scenario {scenario.name!r}: social-force pedestrians react to the robot and cannot "
+            "be held (Assumption 2); simulate with holds=False (YAML 'holds: false')")
 
     tau = np.zeros(n)
     x = robot.check_state(scenario.x0).copy()
@@ -513,6 +519,13 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             check(seg, t, "segment")
 
             tau_k = tau.copy()
+            xk = x.copy()
+
+            def position(s: float, xk: np.ndarray = xk, uc: np.ndarray = uc) -> np.ndarray:
+                return robot.h(robot.f(xk, uc, s)) if s > 0 else robot.h(xk)
+
+            if crowd is not None:  # the pedestrians move with the robot over the period
+                crowd.advance(dt, position, (p1 - p0) / dt, a)
             # Assumption 2: a moving obstacle holds if its next pose would reach the robot
             if not enforce:
                 tau += dt
@@ -529,11 +542,6 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             check(pose, t + dt, "pose")
             step_min = float(min(seg.min(), pose.min())) if n else math.inf
             if n:
-                xk = x.copy()
-
-                def position(s: float, xk: np.ndarray = xk, uc: np.ndarray = uc) -> np.ndarray:
-                    return robot.h(robot.f(xk, uc, s)) if s > 0 else robot.h(xk)
-
                 tracker.period(t, dt, position, (p1 - p0) / dt, tau_k, (tau - tau_k) / dt, seg)
             clearances.append(step_min)
             min_clear = min(min_clear, step_min)

@@ -1,0 +1,142 @@
+r"""Velocities of obstacles seen only as polygons at successive calls (no motion model).
+
+Matching.  Obstacle :math:`i` at the call at time :math:`t_k` is matched with one of the
+previous call by its user-given id (the keys of a mapping passed to
+:meth:`TunnelController.step <tunnelqp.controller.TunnelController.step>`), else by nearest
+centroid: pairs (previous, current) are taken in increasing centroid distance, each obstacle
+at most once, while the distance is at most ``gate_speed`` :math:`\cdot (t_k - t_{k-1})`.
+Unmatched obstacles are new (fresh ids, velocity unknown).
+
+Filter.  With centroids :math:`c_k` (the polygon's area centroid), the finite difference
+:math:`w_k = (c_k - c_{k-1})/(t_k - t_{k-1})` is smoothed exponentially,
+
+.. math:: \hat v_k = \alpha\,w_k + (1 - \alpha)\,\hat v_{k-1}, \qquad \hat v = w
+          \text{ at the first difference},
+
+:math:`\alpha` = ``smoothing`` (1 = no smoothing).  A rigid translation at constant velocity
+is estimated exactly from the second sighting on; for a velocity changing at rate
+:math:`\|\dot v\| \le A` the lag error tends to at most :math:`A\,\Delta t / \alpha`.  The
+estimate carries no bound, so the velocity-aware clearance does not rely on it (it uses
+motion models or a speed bound, :mod:`tunnelqp.sweep`); it is reported for monitoring and
+for users' own logic.  :meth:`VelocityEstimator.reset` forgets everything.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Hashable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from tunnelqp.errors import InvalidParameterError
+
+__all__ = ["VelocityEstimate", "VelocityEstimator"]
+
+
+@dataclass(frozen=True, eq=False)
+class VelocityEstimate:
+    """Estimated velocities at one call.
+
+    Attributes
+    ----------
+    t : float
+    ids : tuple
+        Obstacle ids (user-given, or ``"auto#k"`` from matching), in input order.
+    centroids, velocities : ndarray, shape (n, 2)
+    known : ndarray of bool, shape (n,)
+        False for obstacles seen for the first time (velocity 0, unknown).
+    """
+
+    t: float
+    ids: tuple
+    centroids: np.ndarray
+    velocities: np.ndarray
+    known: np.ndarray
+
+
+class VelocityEstimator:
+    """Finite difference + exponential smoothing of obstacle centroids (module docstring).
+
+    Parameters
+    ----------
+    smoothing : float
+        :math:`\\alpha \\in (0, 1]`.
+    gate_speed : float
+        Largest centroid speed [m/s] accepted by nearest-centroid matching.
+    """
+
+    def __init__(self, smoothing: float = 0.5, gate_speed: float = 5.0) -> None:
+        if not (isinstance(smoothing, (int, float)) and 0 < smoothing <= 1):
+            raise InvalidParameterError(f"smoothing={smoothing!r} must lie in (0, 1]")
+        if not (isinstance(gate_speed, (int, float)) and gate_speed > 0):
+            raise InvalidParameterError(f"gate_speed={gate_speed!r} must be > 0")
+        self.smoothing = float(smoothing)
+        self.gate_speed = float(gate_speed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Forget all tracks."""
+        self._t: float | None = None
+        self._tracks: dict[Hashable, tuple[np.ndarray, np.ndarray | None]] = {}
+        self._next = 0
+
+    def _match(self, cents: np.ndarray, dt: float) -> list[Hashable]:
+        prev_ids = list(self._tracks)
+        ids: list[Hashable | None] = [None] * len(cents)
+        if prev_ids and len(cents):
+            prev = np.array([self._tracks[i][0] for i in prev_ids])
+            d = np.hypot(*(cents[:, None, :] - prev[None, :, :]).transpose(2, 0, 1))
+            order = np.argsort(d, axis=None)
+            used_new: set[int] = set()
+            used_old: set[int] = set()
+            for flat in order:
+                a, b = divmod(int(flat), len(prev_ids))
+                if d[a, b] > self.gate_speed * dt:
+                    break
+                if a in used_new or b in used_old:
+                    continue
+                ids[a] = prev_ids[b]
+                used_new.add(a)
+                used_old.add(b)
+        for i in range(len(ids)):
+            if ids[i] is None:
+                ids[i] = f"auto#{self._next}"
+                self._next += 1
+        return ids  # type: ignore[return-value]
+
+    def update(self, t: float, polygons: Sequence[shapely.Geometry],
+               ids: Sequence[Hashable] | None = None) -> VelocityEstimate:
+        """Record the polygons seen at time ``t`` and return their velocity estimates."""
+        t = float(t)
+        n = len(polygons)
+        cents = (np.asarray(shapely.get_coordinates(shapely.centroid(
+            np.asarray(polygons, dtype=object)))).reshape(n, 2) if n else np.zeros((0, 2)))
+        dt = None if self._t is None else t - self._t
+        if dt is not None and dt <= 0:  # same instant again, or time went back: restart
+            self.reset()
+            dt = None
+        if ids is None:
+            ids = self._match(cents, dt) if dt is not None else [
+                f"auto#{self._next + i}" for i in range(n)]
+            if dt is None:
+                self._next += n
+        elif len(set(ids)) != n:
+            raise InvalidParameterError("obstacle ids must be unique")
+        vel = np.zeros((n, 2))
+        known = np.zeros(n, dtype=bool)
+        tracks: dict[Hashable, tuple[np.ndarray, np.ndarray | None]] = {}
+        a = self.smoothing
+        for i, key in enumerate(ids):
+            v_new = None
+            old = self._tracks.get(key) if dt is not None else None
+            if old is not None:
+                w = (cents[i] - old[0]) / dt
+                v_new = w if old[1] is None else a * w + (1 - a) * old[1]
+                vel[i] = v_new
+                known[i] = True
+            tracks[key] = (cents[i].copy(), v_new)
+        self._tracks = tracks
+        self._t = t
+        return VelocityEstimate(t=t, ids=tuple(ids), centroids=cents, velocities=vel,
+                                known=known)
