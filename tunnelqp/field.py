@@ -30,7 +30,10 @@ implementation (:func:`field_reference`) is kept for cross-checking.
 
 from __future__ import annotations
 
+import inspect
 import math
+import sys
+import types
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,6 +42,9 @@ import numpy as np
 import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
+from tunnelqp.geometry.predicates import TURN_TOL as TURN_TOL  # re-exported (public before)
+from tunnelqp.geometry.predicates import TWO_PI, radial_ring_ok
+from tunnelqp.geometry.rings import ring_arrays
 
 __all__ = [
     "PackedWorld",
@@ -47,11 +53,9 @@ __all__ = [
     "field_reference",
     "pack_world",
     "radial_ring_ok",
-    "random_star_world",
     "segments_clear",
 ]
 
-TWO_PI = 2.0 * math.pi
 #: |Gamma - 1| below this counts as "on the boundary".
 BOUNDARY_TOL = 1e-12
 
@@ -84,45 +88,6 @@ class PackedWorld:
     def n(self) -> int:
         """Number of obstacles."""
         return int(self.xr.shape[0])
-
-
-#: Tolerance on the total turn of a radial-graph ring about its reference point (one turn).
-TURN_TOL = 1e-9
-
-
-@numba.njit(cache=True)
-def radial_ring_ok(coords, s, m, step, cx, cy, atol):
-    r"""The one strict-starshapedness predicate (shared by the star world and the field).
-
-    The ring's ``m`` distinct vertices are ``coords[s + (q * step) % m]``, q = 0..m-1 (``step``
-    = +1 or -1 chooses the counter-clockwise traversal).  Seen from :math:`x_r = (c_x, c_y)`,
-    every angular step to the next vertex (cyclically), taken in :math:`[0, 2\pi)`, must lie in
-    ``(atol, pi)`` (strictly below :math:`\pi`) and the steps must sum to one full turn within
-    :data:`TURN_TOL`, and no vertex may coincide with :math:`x_r`.  Then every ray from
-    :math:`x_r` crosses the boundary exactly once and :math:`x_r` is interior: the polygon is
-    strictly starshaped w.r.t. :math:`x_r`, and the field's angular binary search is valid.
-    """
-    if m < 3:
-        return False
-    x0 = coords[s, 0]
-    y0 = coords[s, 1]
-    if x0 == cx and y0 == cy:
-        return False
-    prev = math.atan2(y0 - cy, x0 - cx)
-    total = 0.0
-    for q in range(1, m + 1):
-        i = s + (q * step) % m
-        x = coords[i, 0]
-        y = coords[i, 1]
-        if x == cx and y == cy:
-            return False
-        th = math.atan2(y - cy, x - cx)
-        dth = (th - prev) % TWO_PI
-        if not (dth > atol and dth < math.pi):
-            return False
-        total += dth
-        prev = th
-    return abs(total - TWO_PI) <= TURN_TOL
 
 
 @numba.njit(cache=True)
@@ -208,12 +173,11 @@ def pack_world(world: Any) -> PackedWorld:
     if not np.all(ok):
         k = int(np.argmin(ok))
         raise InvalidObstacleError(f"star obstacle {k}: polygon must be a shapely Polygon")
-    rings = shapely.get_exterior_ring(polys)
-    counts = shapely.get_num_coordinates(rings).astype(np.int64)
+    coords, offsets = ring_arrays(polys)
+    counts = np.diff(offsets)
     if np.any(counts < 4):
         k = int(np.argmax(counts < 4))
         raise InvalidObstacleError(f"star obstacle {k}: needs >= 3 vertices")
-    coords = shapely.get_coordinates(rings)
     try:
         xr = np.array([ob.xr for ob in obstacles], dtype=float).reshape(n, 2)
     except ValueError as err:
@@ -276,7 +240,7 @@ def _boundary(k, px, py, vx, vy, ang, off, xr):
 
 
 @numba.njit(cache=True)
-def _field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
+def field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     """Guiding field at one point (see module docstring for the formulas and conventions)."""
     n_obs = xr.shape[0]
     fx = gx - px
@@ -362,11 +326,11 @@ def _field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalis
 
 
 @numba.njit(cache=True)
-def _field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
+def field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     n = pts.shape[0]
     out = np.empty((n, 2))
     for i in range(n):
-        out[i, 0], out[i, 1] = _field_point(
+        out[i, 0], out[i, 1] = field_point(
             pts[i, 0], pts[i, 1], gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised
         )
     return out
@@ -467,7 +431,7 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
 
 
 @numba.njit(cache=True)
-def _segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
+def segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     for k in range(xr.shape[0]):
         if _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
             return False
@@ -479,7 +443,7 @@ def _segments_clear_batch(a, b, vx, vy, ang, off, xr, rad, margin):
     n = a.shape[0]
     out = np.empty(n, dtype=np.bool_)
     for i in range(n):
-        out[i] = _segment_clear(a[i, 0], a[i, 1], b[i, 0], b[i, 1], vx, vy, ang, off, xr, rad,
+        out[i] = segment_clear(a[i, 0], a[i, 1], b[i, 0], b[i, 1], vx, vy, ang, off, xr, rad,
                                 margin)
     return out
 
@@ -533,7 +497,7 @@ def field(
     pts = _points(points)
     g = _points(goal, "goal")[0]
     _check_params(crep, reactivity)
-    return _field_batch(pts, g[0], g[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, float(crep),
+    return field_batch(pts, g[0], g[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, float(crep),
                         1.0 / float(reactivity), bool(normalised))
 
 
@@ -670,72 +634,26 @@ def field_reference(
     return out
 
 
-# ------------------------------------------------------------------ random worlds (tests, bench)
-def random_star_world(
-    rng: np.random.Generator,
-    n_obstacles: int,
-    *,
-    size: float = 10.0,
-    rmin: float = 0.3,
-    rmax: float = 1.2,
-    gap: float = 0.1,
-    rho: float = 0.3,
-    max_vertices: int = 24,
-):
-    r"""A random *disjoint* star world in ``[0, size]^2`` (tests and benchmarks).
+def __getattr__(name: str) -> Any:
+    # backward compatibility: random_star_world moved to tunnelqp.testing (imported lazily so
+    # that field does not depend on the world package)
+    if name == "random_star_world":
+        from tunnelqp.testing import random_star_world
 
-    Each obstacle is, at random, a convex polygon (hull of points on a circle), a star polygon
-    (radius :math:`r(\theta) \in [0.35 R, R]` at sorted random angles about its centre) or a
-    circle (regular polygon).  Bounding circles are disjoint by at least ``gap``; ``r0`` and
-    ``rg`` are random points at least ``gap`` outside every bounding circle.  All randomness
-    comes from ``rng``.  Fewer obstacles than asked are returned when the box is full.
-    """
-    from tunnelqp.starworld import StarObstacle, StarWorld
+        return random_star_world
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
-    centres: list[np.ndarray] = []
-    radii: list[float] = []
-    obstacles = []
-    tries = 0
-    while len(obstacles) < n_obstacles and tries < 200 * max(n_obstacles, 1):
-        tries += 1
-        R = float(rng.uniform(rmin, rmax))
-        c = rng.uniform(R, size - R, 2)
-        if any(np.hypot(*(c - c2)) < R + R2 + gap for c2, R2 in zip(centres, radii, strict=True)):
-            continue
-        kind = int(rng.integers(3))
-        nv = int(rng.integers(5, max_vertices + 1))
-        if kind == 0:  # convex polygon, reference point anywhere well inside
-            th = np.sort(rng.uniform(0.0, TWO_PI, nv))
-            poly = shapely.convex_hull(shapely.multipoints(c + R * np.c_[np.cos(th), np.sin(th)]))
-            if not isinstance(poly, shapely.Polygon) or poly.area < 0.2 * R * R:
-                continue
-            cen = np.array(poly.centroid.coords[0])
-            v = shapely.get_coordinates(poly.exterior)[:-1]
-            xr = cen + 0.5 * rng.uniform() * (v[rng.integers(len(v))] - cen)
-        elif kind == 1:  # star polygon about its centre
-            th = np.sort(rng.uniform(0.0, TWO_PI, nv))
-            if np.max(np.diff(np.r_[th, th[0] + TWO_PI])) >= 0.9 * math.pi:
-                continue
-            r = R * rng.uniform(0.35, 1.0, nv)
-            poly = shapely.Polygon(c + r[:, None] * np.c_[np.cos(th), np.sin(th)])
-            if not poly.is_valid:
-                continue
-            xr = c.copy()
-        else:  # circle
-            th = np.linspace(0.0, TWO_PI, 33)[:-1]
-            poly = shapely.Polygon(c + R * np.c_[np.cos(th), np.sin(th)])
-            xr = c + 0.3 * R * rng.uniform(-1, 1, 2)
-        centres.append(c)
-        radii.append(R)
-        obstacles.append(StarObstacle(poly, xr, members=(len(obstacles),)))
 
-    def free_point() -> np.ndarray:
-        for _ in range(10000):
-            q = rng.uniform(0.0, size, 2)
-            if all(np.hypot(*(q - c2)) > R2 + gap for c2, R2 in zip(centres, radii, strict=True)):
-                return q
-        raise RuntimeError("random_star_world: no free point found")
+class _CallableModule(types.ModuleType):
+    """``tunnelqp.field`` is this module, and calling it calls :func:`field`.
 
-    r0 = free_point()
-    rg = free_point()
-    return StarWorld(obstacles=tuple(obstacles), rho=rho, r0=r0, rg=rg)
+    ``tunnelqp.field(world, points)`` was the function (the package re-exported it under the
+    module's name); the module type's ``__call__`` keeps that working while
+    ``tunnelqp.field.pack_world`` and the other names of the module stay reachable."""
+
+    def __call__(self, *args: Any, **kwargs: Any) -> np.ndarray:
+        return field(*args, **kwargs)
+
+
+__signature__ = inspect.signature(field)
+sys.modules[__name__].__class__ = _CallableModule

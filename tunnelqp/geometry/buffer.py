@@ -1,7 +1,11 @@
-"""Small shared geometry helpers (shapely 2, vectorised).
+r"""Conservative dilation: buffers that contain the exact Minkowski sum.
 
-Every module that needs a conservative Minkowski sum or a polygon array uses
-these, so the conservativeness argument lives in one place.
+Every module that dilates an obstacle (the obstacle models' robot-radius buffer, the workspace's
+:math:`\rho`-dilation) goes through :func:`conservative_buffer`, so the conservativeness
+argument lives in one place: shapely's arcs are inscribed polylines, so the radius is enlarged
+by :func:`outer_radius_factor` and the result contains :math:`A\oplus B(0, r)`.  Convex rings
+take a numba fast path (:func:`convex_minkowski_rings`) that builds the same outer polygon
+directly.
 """
 
 from __future__ import annotations
@@ -12,8 +16,7 @@ import numba
 import numpy as np
 import shapely
 
-__all__ = ["DEFAULT_QUAD_SEGS", "as_point", "clip_halfplane", "conservative_buffer",
-           "outer_radius_factor", "point_segment_d2"]
+from tunnelqp.geometry.rings import ring_arrays
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -37,47 +40,7 @@ def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
 
 
 @numba.njit(cache=True)
-def point_segment_d2(px, py, ax, ay, bx, by):
-    """Squared distance from (px, py) to the segment [a, b]."""
-    dx = bx - ax
-    dy = by - ay
-    ex = px - ax
-    ey = py - ay
-    len2 = dx * dx + dy * dy
-    t = 0.0 if len2 == 0.0 else min(max((ex * dx + ey * dy) / len2, 0.0), 1.0)
-    fx = ex - t * dx
-    fy = ey - t * dy
-    return fx * fx + fy * fy
-
-
-@numba.njit(cache=True)
-def clip_halfplane(src, n, dst, qx, qy, nx, ny):
-    """Sutherland-Hodgman: the open vertex list ``src[:n]`` clipped to the half-plane
-    ``n . (p - q) >= 0``, written to ``dst`` (at least ``2 n`` rows); returns its length.
-    Exact for a convex input; for a non-convex one the result may have zero-width bridges along
-    the line, but its shoelace area is the exact clipped area."""
-    m = 0
-    for k in range(n):
-        ax = src[k, 0]
-        ay = src[k, 1]
-        bx = src[(k + 1) % n, 0]
-        by = src[(k + 1) % n, 1]
-        sa = nx * (ax - qx) + ny * (ay - qy)
-        sb = nx * (bx - qx) + ny * (by - qy)
-        if sa >= 0.0:
-            dst[m, 0] = ax
-            dst[m, 1] = ay
-            m += 1
-        if (sa >= 0.0) != (sb >= 0.0):
-            t = sa / (sa - sb)
-            dst[m, 0] = ax + t * (bx - ax)
-            dst[m, 1] = ay + t * (by - ay)
-            m += 1
-    return m
-
-
-@numba.njit(cache=True)
-def _convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
+def convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
     r"""Rings of :math:`P_j \oplus Q` for the rings :math:`P_j` (closed, rows
     ``offsets[j]:offsets[j+1]`` of ``xy``) that are strictly convex simple polygons, :math:`Q`
     the regular ``m``-gon with vertices :math:`R(\cos 2\pi k/m, \sin 2\pi k/m)`; with
@@ -217,7 +180,7 @@ def _convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
 
 
 @numba.njit(cache=True)
-def _max_convex_turns(xy, offsets):
+def max_convex_turns(xy, offsets):
     """Largest turn angle at a convex vertex of each closed ring (either orientation; reflex
     vertices ignored): rings that are already round have small ones."""
     n = offsets.shape[0] - 1
@@ -303,12 +266,8 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
     done = np.zeros(len(flat), dtype=bool)
     if simple.any():
         idx = np.flatnonzero(simple)
-        xy, ring_id = shapely.get_coordinates(shapely.get_exterior_ring(flat[idx]),
-                                              return_index=True)
-        off = np.zeros(len(idx) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
-        rings, roff, ok = _convex_minkowski_rings(np.ascontiguousarray(xy, dtype=np.float64),
-                                                  off, R, 4 * quad_segs, r * (1.0 + 1e-9),
+        xy, off = ring_arrays(flat[idx])
+        rings, roff, ok = convex_minkowski_rings(xy, off, R, 4 * quad_segs, r * (1.0 + 1e-9),
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
             counts = np.diff(roff)[ok]
@@ -325,11 +284,8 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         # arcs; reflex joins are the offset lines' meeting points, as for round joins), moves no
         # vertex farther than r / cos(3 pi / (8q)) = R, and has no arc vertices
         idx = np.flatnonzero(rest & simple)
-        xy, ring_id = shapely.get_coordinates(shapely.get_exterior_ring(flat[idx]),
-                                              return_index=True)
-        off = np.zeros(len(idx) + 1, dtype=np.int64)
-        np.cumsum(np.bincount(ring_id, minlength=len(idx)), out=off[1:])
-        round_ = _max_convex_turns(np.ascontiguousarray(xy, dtype=np.float64), off) <= (
+        xy, off = ring_arrays(flat[idx])
+        round_ = max_convex_turns(xy, off) <= (
             3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
         if round_.any():
             sel = idx[round_]
@@ -339,32 +295,3 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
     if rest.any():
         out[rest] = shapely.buffer(flat[rest], R, quad_segs=quad_segs, join_style="round")
     return out.reshape(arr.shape)
-
-
-def as_point(value, what: str, error: type[Exception] = ValueError) -> np.ndarray:
-    """``value`` as a finite float array of shape (2,), else ``error`` naming ``what``.
-
-    The one validator of an (x, y) input (positions, goals, centres, axes); callers pass the
-    :class:`tunnelqp.TunnelQPError` subclass that fits (obstacle, robot, parameter).
-    """
-    try:
-        arr = np.array(value, dtype=float)
-    except (TypeError, ValueError):
-        raise error(f"{what} must be a finite (x, y) pair, got {value!r}") from None
-    if arr.shape != (2,) or not np.all(np.isfinite(arr)):
-        raise error(f"{what} must be a finite (x, y) pair, got {value!r}")
-    return arr
-
-
-def _warmup() -> None:
-    """Load (or compile once, then cache) the numba kernel at import, not inside a budget."""
-    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
-    off = np.array([0, 5], dtype=np.int64)
-    _convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
-    _convex_minkowski_rings(sq, off, 0.1, 32)
-    _max_convex_turns(sq, off)
-    clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
-    point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
-
-
-_warmup()
