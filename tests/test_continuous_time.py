@@ -318,3 +318,73 @@ def test_social_crowd_scenario_needs_holds_off():
         simulate(sc, Constant((0.0, 0.0)), holds=True, duration=0.4)
     res = simulate(sc, Constant((0.0, 0.0)), duration=2.0)
     assert res.clocks[-1, -1] == pytest.approx(2.0)
+
+
+# ---------------------------------------------------------------------------------------
+# velocity-aware clearance in closed loop
+# ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def controllers():
+    import tunnelqp
+
+    robot = Omnidirectional(0.25)
+    # generous budgets: no budget fallback under load, so the runs are deterministic
+    base = tunnelqp.ControllerParams(R=(250.0, 250.0), workspace_budget=0.1, path_budget=0.05,
+                                     mpc_budget=0.04)
+    return robot, {"off": tunnelqp.TunnelController(robot, base),
+                   "on": tunnelqp.TunnelController(robot, base.replace(v_obs_max=math.inf))}
+
+
+@pytest.mark.parametrize("T", [1.9, 2.0])
+def test_obstacle_crossing_mid_period_contact_off_none_on(controllers, T):
+    """A 3 m/s disc crosses the robot's path x = 2.5 at t = T: the controller that sees only
+    its poses drives into its sweep between samples; the velocity-aware one waits for it."""
+    robot, ctrl = controllers
+    dart = Circle((2.5, 3.0 * T), 0.1, ConstantVelocity(v=(0.0, -3.0)), name="dart")
+    sc = Scenario(name="cross", description="", obstacles=(dart,), robot=robot,
+                  x0=np.zeros(2), goal=np.array([6.0, 0.0]), dt=0.2, duration=8.0,
+                  bounds=np.array([[-1, -3], [7, 3]]), holds=False)
+    off = simulate(sc, ctrl["off"])
+    on = simulate(sc, ctrl["on"], keep_infos=True)
+    assert off.contacts, "the velocity-unaware controller should be hit"
+    assert on.reached and on.contacts == () and on.collisions == ()
+    # what the velocity-aware controller certified: the travelled segment misses the sweep
+    d = dart.dilate(robot.radius)
+    for k in range(len(on.inputs)):
+        t = on.times[k]
+        p0, p1 = on.positions[k], on.positions[k + 1]
+        seg = shapely.LineString([p0, p1]) if np.any(p0 != p1) else shapely.Point(p0)
+        assert not d.swept(t, t + sc.dt).intersects(seg)
+    assert on.step_infos[5].velocities is not None
+    # holds on: today's run, Assumption 2 keeps the dart off the robot
+    held = simulate(sc, ctrl["off"], holds=True)
+    assert held.holds_enforced and held.collisions == ()
+
+
+def test_v_obs_max_parameter_rules():
+    import tunnelqp
+    from tunnelqp.errors import InvalidParameterError
+
+    assert tunnelqp.ControllerParams().v_obs_max is None
+    assert tunnelqp.ControllerParams(v_obs_max=1).v_obs_max == 1.0
+    assert tunnelqp.ControllerParams(v_obs_max=math.inf).v_obs_max == math.inf
+    for bad in (-0.1, math.nan, "fast", True):
+        with pytest.raises(InvalidParameterError, match="v_obs_max"):
+            tunnelqp.ControllerParams(v_obs_max=bad)
+
+
+def test_swept_obstacles_polygons_and_ball():
+    from tunnelqp.sweep import swept_obstacles
+
+    box = shapely.box(0, 0, 1, 1)
+    moving = Circle((3.0, 0.0), 0.3, ConstantVelocity(v=(1.0, 0.0)), name="m")
+    out = swept_obstacles([box, moving], 0.0, 0.2, 0.5)
+    # polygon: the ball of 0.5 * 0.2 m; a disc moving 0.2 m: its own capsule (tighter)
+    assert out[0].contains(shapely.buffer(box, 0.0999))
+    assert not out[0].contains(shapely.buffer(box, 0.2))
+    assert all(out[1].buffer(1e-9).contains(moving.at(s)) for s in np.linspace(0, 0.2, 21))
+    # no bound: polygons as given
+    assert swept_obstacles([box], 0.0, 0.2, math.inf)[0].equals(box)
+    # a tighter bound than the model (v = 0.1 < 1): the ball wins
+    slow = swept_obstacles([moving], 0.0, 0.2, 0.1)[0]
+    assert slow.area < out[1].area

@@ -11,6 +11,7 @@ import copy
 import enum
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -22,7 +23,10 @@ from tunnelqp.geometry import as_point
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
+from tunnelqp.sweep import swept_obstacles
+from tunnelqp.velocity import VelocityEstimator
 from tunnelqp.world import WorldCache, modify_workspace
+from tunnelqp.world.workspace import obstacle_polygons
 
 __all__ = ["ControllerParams", "StageStatus", "StepInfo", "StepStatus", "TunnelController"]
 
@@ -101,6 +105,9 @@ class StepInfo:
         did not run).
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``).
+    velocities : VelocityEstimate or None
+        Estimated obstacle velocities (:mod:`tunnelqp.velocity`) when velocity-aware
+        (``v_obs_max`` set), else None.
     """
 
     t: float
@@ -116,6 +123,7 @@ class StepInfo:
     timings: dict[str, float] = field(default_factory=dict)
     e_max: float = float("nan")
     stages: dict[str, StageStatus] = field(default_factory=dict)
+    velocities: Any = None
 
     @property
     def fallback(self) -> bool:
@@ -190,10 +198,18 @@ class TunnelController:
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
         self.mpc = TunnelMPC(robot, **p.stage_kwargs("mpc"))
+        self._velocities = VelocityEstimator()
+        self._estimate = None
         self.reset()
         if warmup:
             self._warmup()
             self.reset()
+
+    @property
+    def accepts_motion(self) -> bool:
+        """True when velocity-aware (``v_obs_max`` set): the simulator then passes obstacles
+        with their motion (``at``, ``swept``) instead of polygons."""
+        return self.params.v_obs_max is not None
 
     def _warmup(self) -> None:
         """A few closed-loop steps beside a unit square with the robot's own model.
@@ -215,6 +231,7 @@ class TunnelController:
         self._path = None
         self._u_prev = None
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
+        self._velocities.reset()
         self.mpc.reset()
 
     def step(self, x, obstacles, goal, t: float = 0.0) -> tuple[np.ndarray, StepInfo]:
@@ -224,9 +241,12 @@ class TunnelController:
         ----------
         x : array_like, shape (robot.nx,)
             Current robot state.
-        obstacles : sequence of shapely.Polygon or tunnelqp.obstacles.Obstacle
+        obstacles : sequence or mapping of shapely.Polygon or tunnelqp.obstacles.Obstacle
             Obstacles at time ``t``, already dilated by the robot radius (objects with
-            ``at(t)`` are evaluated at ``t``).
+            ``at(t)`` are evaluated at ``t``).  A mapping ``{id: obstacle}`` names them for
+            the velocity estimates (else they are matched by nearest centroid).  With
+            ``v_obs_max`` set each is replaced by a set containing its poses until ``t + dt``
+            (:func:`tunnelqp.sweep.swept_obstacles`: the continuous-time guarantee).
         goal : array_like, shape (2,)
             Goal position :math:`p^g`.
         t : float
@@ -261,6 +281,17 @@ class TunnelController:
         pos = robot.h(x)
         timings: dict[str, float] = {}
         world = path = None
+        ids = None
+        if isinstance(obstacles, Mapping):
+            ids, obstacles = list(obstacles.keys()), list(obstacles.values())
+        self._estimate = None
+        if p.v_obs_max is not None:
+            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt
+            t0 = time.perf_counter()
+            self._estimate = self._velocities.update(t, list(obstacle_polygons(obstacles, t)),
+                                                     ids)
+            obstacles = swept_obstacles(obstacles, t, p.dt, p.v_obs_max)
+            timings["sweep"] = time.perf_counter() - t0
         stage = "workspace"
         t0 = time.perf_counter()
         try:
@@ -350,6 +381,7 @@ class TunnelController:
             timings=timings,
             e_max=float(e_max),
             stages=stages,
+            velocities=self._estimate,
         )
         return u, info
 
@@ -365,6 +397,7 @@ class TunnelController:
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,
             world=world, path=path, mpc=None, status=StepStatus.FALLBACK,
             statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
+            velocities=self._estimate,
         )
         return u, info
 

@@ -42,6 +42,8 @@ class Spec:
         Allowed values of a ``"choice"``.
     optional : bool
         None is allowed (meaning a documented default).
+    infinite : bool
+        ``inf`` is allowed for a ``"real"`` (meaning "no bound").
     stages : tuple of (str, str)
         ``(stage, keyword)`` pairs the value is passed to (``"mpc"``: :class:`TunnelMPC`,
         ``"path"``: :func:`~tunnelqp.path.reference_path`, ``"workspace"``:
@@ -57,6 +59,7 @@ class Spec:
     choices: tuple[str, ...] = ()
     optional: bool = False
     stages: tuple[tuple[str, str], ...] = ()
+    infinite: bool = False
 
     def rule(self) -> str:
         """The rule in words (used in error messages)."""
@@ -93,7 +96,7 @@ class Spec:
                 v: Any = int(value)
             else:
                 v = float(value)
-                if not math.isfinite(v):
+                if not math.isfinite(v) and not (self.infinite and v == math.inf):
                     raise bad("must be finite")
             if self.low is not None and (v <= self.low if self.low_open else v < self.low):
                 raise bad()
@@ -175,6 +178,8 @@ SPECS: dict[str, Spec] = {
     "path_ds": _real(0.0, open_=True, high=1.0, stages=((PATH, "ds"),)),
     "path_ds_min": _real(0.0, open_=True, stages=((PATH, "ds_min"),)),
     "buffer_angle": _real(0.0, open_=True, high=math.pi, stages=((PATH, "buffer_angle"),)),
+    "v_obs_max": Spec("real", low=0.0, optional=True, infinite=True,
+                      stages=(("controller", "v_obs_max"),)),
 }
 
 
@@ -245,6 +250,12 @@ class ControllerParams:
     buffer_angle : float
         Largest turn [rad] between the buffered and a new path direction for reusing the
         previous path (reference buffering).
+    v_obs_max : float or None
+        Velocity-aware clearance (:mod:`tunnelqp.sweep`): ``None`` (default) is off, the
+        paper's Assumptions 1-2; a speed [m/s] :math:`\ge 0` bounds every obstacle point and
+        each obstacle is replaced by a set containing all its poses until the next decision
+        (its motion model's sweep or the ball of ``v_obs_max * dt``, the tighter); ``inf``
+        claims no bound (motion models' sweeps only; plain polygons taken as still).
     """
 
     rho0: float = 0.3
@@ -277,6 +288,7 @@ class ControllerParams:
     path_ds: float = 0.25
     path_ds_min: float = 1e-7
     buffer_angle: float = math.pi / 6
+    v_obs_max: float | None = None
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:
