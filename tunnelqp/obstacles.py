@@ -340,19 +340,23 @@ class Waypoints(Motion):
                          start=tuple(float(c) for c in origin), rotation_rate=self.rotation_rate)
 
     def displacement(self, t: float) -> np.ndarray:
-        start = np.asarray(self.start if self.start is not None else (0.0, 0.0), dtype=float)
-        poly = np.vstack([start, np.asarray(self.points)])
-        seg = np.linalg.norm(np.diff(poly, axis=0), axis=1)
-        arclen = np.concatenate([[0.0], np.cumsum(seg)])
+        poly, arclen = self._arclen()
         s = min(max(float(t), 0.0) * self.speed, arclen[-1])
         pos = np.array([np.interp(s, arclen, poly[:, 0]), np.interp(s, arclen, poly[:, 1])])
-        return pos - start
+        return pos - poly[0]
 
     def _arclen(self) -> tuple[np.ndarray, np.ndarray]:
-        start = np.asarray(self.start if self.start is not None else (0.0, 0.0), dtype=float)
-        poly = np.vstack([start, np.asarray(self.points)])
-        return poly, np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poly, axis=0),
+        """The polyline (start first) and its cumulative arc lengths (computed once)."""
+        cached = self.__dict__.get("_polyline")
+        if cached is None:
+            start = np.asarray(self.start if self.start is not None else (0.0, 0.0),
+                               dtype=float)
+            poly = np.vstack([start, np.asarray(self.points)])
+            arclen = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poly, axis=0),
                                                                      axis=1))])
+            cached = (poly, arclen)
+            object.__setattr__(self, "_polyline", cached)
+        return cached
 
     def velocity(self, t: float) -> np.ndarray:
         poly, arclen = self._arclen()
@@ -637,6 +641,7 @@ class Obstacle:
         self._motion = motion.bind(self._reference)
         self._body: shapely.Polygon | None = None
         self._body_radius: float | None = None
+        self._convex: bool | None = None
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -744,9 +749,10 @@ class Obstacle:
         .. math:: \bigcup_s O(s) \subset (\text{at}(t_0) \oplus P) \oplus
                   \bar B(0, |\omega|(t_1-t_0)R_{body} + err),
 
-        with :math:`P` the polyline.  :math:`A \oplus P` is the union of the sweeps along its
-        pieces: for a convex ``at(t0)`` the convex hull of its translates to the piece's ends,
-        otherwise those translates and the parallelograms swept by each edge (exact).  The
+        with :math:`P` the polyline.  :math:`A \oplus P` is contained, for a convex
+        ``at(t0)``, in the convex hull of its translates to the polyline's points (exact for
+        one piece); otherwise it is the union of those translates and the parallelograms
+        swept by each edge along each piece (exact).  The
         last dilation is ``geometry.conservative_buffer`` (contains the exact sum).
         """
         t0, t1 = float(t0), float(t1)
@@ -756,17 +762,15 @@ class Obstacle:
         pts, err = self._motion.path(t0, t1)
         q = pts - pts[0]
         xy = np.asarray(base.exterior.coords)[:-1]
-        convex = base.area >= (1.0 - 1e-9) * shapely.convex_hull(base).area
+        if self._convex is None:  # rigid motions keep convexity: decide once
+            body = self.body()
+            self._convex = bool(body.area >= (1.0 - 1e-9) * shapely.convex_hull(body).area)
         moved = bool(np.any(np.abs(q) > 0))
         if not moved:
             out = base
-        elif convex:
+        elif self._convex:  # the hull of the translates (contains the union over a bend too)
             out = shapely.convex_hull(shapely.multipoints((xy[None, :, :] + q[:, None, :])
                                                           .reshape(-1, 2)))
-            if len(q) > 2:  # a bend: union of the pieces' hulls
-                pieces = [shapely.convex_hull(shapely.multipoints(
-                    np.vstack([xy + q[i], xy + q[i + 1]]))) for i in range(len(q) - 1)]
-                out = shapely.union_all(pieces)
         else:
             parts = [shapely.transform(base, lambda c, s=s: c + s) for s in q]
             nxt = np.roll(xy, -1, axis=0)

@@ -389,6 +389,9 @@ class ClockedObstacle:
     def swept(self, t0: float, t1: float) -> shapely.Polygon:
         return self.obstacle.swept(t0 + self.offset, t1 + self.offset)
 
+    def max_point_speed(self, t0: float, t1: float) -> float:
+        return self.obstacle.max_point_speed(t0 + self.offset, t1 + self.offset)
+
 
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
              goal_tol: float = 0.05, record_obstacles: bool = False, keep_infos: bool = False,

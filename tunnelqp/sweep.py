@@ -11,8 +11,10 @@ For the period :math:`[t, t + \Delta t]` an obstacle item becomes :math:`S \sups
 * a plain polygon (or an object with only ``at(t)``): :math:`O(t) \oplus \bar B(0,
   v_{max}\Delta t)` (``geometry.conservative_buffer``), valid when no point of the obstacle
   is faster than :math:`v_{max}` = ``v_obs_max``;
-* both known (an object and a finite bound): the one of smaller area ("whichever is
-  tighter"; both contain the sweep when the obstacle respects its bound and its model).
+* both known (an object and a finite bound below the model's own speed bound
+  ``max_point_speed``): the one of smaller area ("whichever is tighter"; both contain the
+  sweep when the obstacle respects its bound and its model).  When the bound is not below the
+  model's, the model's sweep is kept (it lies within the model's own speed ball).
 
 ``v_obs_max = inf`` claims no bound: objects use their own sweep, plain polygons are taken as
 standing still over the period (the paper's Assumption 1 for them).
@@ -69,7 +71,8 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float,
             g = o.at(t)
             out.append(conservative_buffer(g, r) if 0 < r < math.inf else g)
             continue
-        if r < math.inf:
+        speed = o.max_point_speed(t, t + dt) if hasattr(o, "max_point_speed") else math.inf
+        if r < math.inf and float(v_obs_max) < speed:  # the ball may be the tighter one
             ball = conservative_buffer(o.at(t), r) if r > 0 else o.at(t)
             if shapely.area(ball) < shapely.area(own):
                 own = ball
