@@ -388,3 +388,23 @@ def test_swept_obstacles_polygons_and_ball():
     # a tighter bound than the model (v = 0.1 < 1): the ball wins
     slow = swept_obstacles([moving], 0.0, 0.2, 0.1)[0]
     assert slow.area < out[1].area
+
+
+def test_robot_inside_a_sweep_degrades_to_the_poses_not_a_deadlock(controllers):
+    """With holds on, a held obstacle waits beside the robot; its sweep (as if it moved)
+    covers the robot. The velocity-aware controller then uses the poses at t (the paper's
+    guarantee) instead of standing still for ever."""
+    robot, ctrl = controllers
+    # a disc that will be held right in front of the robot's straight path
+    ob = Circle((3.0, 3.0), 0.4, ConstantVelocity(v=(0.0, -1.0)), name="crosser")
+    sc = Scenario(name="held", description="", obstacles=(ob,), robot=robot, x0=np.zeros(2),
+                  goal=np.array([6.0, 0.0]), dt=0.2, duration=12.0,
+                  bounds=np.array([[-1, -3], [7, 3]]))
+    res = simulate(sc, ctrl["on"], holds=True, keep_infos=True)
+    assert res.reached and res.collisions == () and res.holds > 0
+    notes = [i.stages["sweep"] for i in res.step_infos if "sweep" in i.stages]
+    assert notes and all(str(n.status) == "fallback" for n in notes)
+    # those steps moved the robot (certified against the poses at t), not a stand-still
+    moved = [k for k, i in enumerate(res.step_infos) if "sweep" in i.stages
+             and np.any(res.positions[k + 1] != res.positions[k])]
+    assert moved

@@ -285,39 +285,46 @@ class TunnelController:
         if isinstance(obstacles, Mapping):
             ids, obstacles = list(obstacles.keys()), list(obstacles.values())
         self._estimate = None
+        attempts = [obstacles]
+        notes: dict[str, StageStatus] = {}
         if p.v_obs_max is not None:
-            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt
+            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
+            # the poses at t are the second attempt (below)
             t0 = time.perf_counter()
             self._estimate = self._velocities.update(t, list(obstacle_polygons(obstacles, t)),
                                                      ids)
-            obstacles = swept_obstacles(obstacles, t, p.dt, p.v_obs_max)
+            attempts.insert(0, swept_obstacles(obstacles, t, p.dt, p.v_obs_max))
             timings["sweep"] = time.perf_counter() - t0
         stage = "workspace"
         t0 = time.perf_counter()
         try:
-            try:
-                world = modify_workspace(
-                    obstacles,
-                    pos,
-                    goal,
-                    t,
-                    rho0=p.rho0,
-                    gamma=p.gamma,
-                    rho_min=p.rho_min,
-                    epsilon=p.epsilon,
-                    make_convex=p.make_convex,
-                    p0_fraction=p.p0_fraction,
-                    budget=p.workspace_budget,
-                    previous=self._world,
-                    rng=self._rng,
-                    cache=self._world_cache,
-                )
-            except RobotInCollisionError as err:
-                # Already closer to an obstacle than any admissible clearance: nothing is
-                # certifiable except not moving, which cannot make it worse.
-                timings["workspace"] = time.perf_counter() - t0
-                return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": StageStatus("robot_in_collision", str(err))})
+            for attempt, obs in enumerate(attempts):
+                try:
+                    # a second attempt gets what is left of the stage budget
+                    budget = (max(p.workspace_budget - (time.perf_counter() - t0), 1e-3)
+                              if attempt else p.workspace_budget)
+                    world = modify_workspace(
+                        obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
+                        epsilon=p.epsilon, make_convex=p.make_convex,
+                        p0_fraction=p.p0_fraction, budget=budget,
+                        previous=self._world, rng=self._rng, cache=self._world_cache)
+                    break
+                except RobotInCollisionError as err:
+                    if attempt + 1 < len(attempts):
+                        # The robot is inside an obstacle's sweep until t + dt (A2' of
+                        # tunnelqp.sweep fails): no input is certified in continuous time and
+                        # standing still is no safer; degrade to the paper's guarantee, the
+                        # poses at t (Assumptions 1-2).
+                        notes["sweep"] = StageStatus(
+                            "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
+                        self._world = None
+                        continue
+                    # Already closer to an obstacle than any admissible clearance: nothing is
+                    # certifiable except not moving, which cannot make it worse.
+                    timings["workspace"] = time.perf_counter() - t0
+                    return self._halt(x, t, pos, goal, tic, timings,
+                                      {**notes, "workspace": StageStatus("robot_in_collision",
+                                                                         str(err))})
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -362,6 +369,7 @@ class TunnelController:
         self._world, self._path, self._u_prev = world, path, u
         timings["total"] = time.perf_counter() - tic
         stages = {
+            **notes,
             "workspace": _world_status(world),
             "path": StageStatus(path.status, note="buffered" if path.reused else ""),
             "mpc": (StageStatus(sol.status) if sol.found
