@@ -31,6 +31,10 @@ segment :math:`[p_k, p_{k+1}]`, which lies in the tunnel and so outside every
 :math:`\mathcal S_k` (MPC certificate; the stand-still fallback keeps :math:`p_k`).  For
 :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and :math:`O(s)\oplus\bar B(0,a)
 \subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the premise at :math:`k+1`.
+
+When (A2') fails (:math:`p_k \in \mathcal S_k`: nothing is certifiable in continuous time and
+standing still is no safer) :class:`~tunnelqp.controller.TunnelController` uses the poses at
+:math:`t_k` for that step, i.e. the paper's guarantee under Assumptions 1-2.
 """
 
 from __future__ import annotations
