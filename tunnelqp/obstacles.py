@@ -33,6 +33,7 @@ import shapely
 
 from tunnelqp.errors import InvalidObstacleError
 from tunnelqp.geometry import as_point, conservative_buffer
+from tunnelqp.geometry.hull import hull_into
 
 __all__ = [
     "Circle",
@@ -52,6 +53,8 @@ __all__ = [
 
 #: Vertices of the circumscribed polygon used for circles and ellipses.
 DEFAULT_RESOLUTION = 64
+#: Unit regular octagon (vertex radius 1; the disc of radius cos(pi/8) is inside it).
+_OCTAGON = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)])
 
 
 # ----------------------------------------------------------------------------------------
@@ -752,8 +755,10 @@ class Obstacle:
         with :math:`P` the polyline.  :math:`A \oplus P` is contained, for a convex
         ``at(t0)``, in the convex hull of its translates to the polyline's points (exact for
         one piece); otherwise it is the union of those translates and the parallelograms
-        swept by each edge along each piece (exact).  The
-        last dilation is ``geometry.conservative_buffer`` (contains the exact sum).
+        swept by each edge along each piece (exact).  The last dilation is, for convex
+        shapes, the sum with the octagon of vertex radius :math:`m/\cos(\pi/8)` (it contains
+        :math:`\bar B(0, m)`; sum of convex sets = hull of the vertex sums), otherwise
+        ``geometry.conservative_buffer`` (contains the exact sum).
         """
         t0, t1 = float(t0), float(t1)
         base = self.at(t0)
@@ -765,12 +770,19 @@ class Obstacle:
         if self._convex is None:  # rigid motions keep convexity: decide once
             body = self.body()
             self._convex = bool(body.area >= (1.0 - 1e-9) * shapely.convex_hull(body).area)
+        margin = abs(self._motion.rotation_rate) * (t1 - t0) * self.body_radius + err
         moved = bool(np.any(np.abs(q) > 0))
+        if self._convex and (moved or margin > 0):
+            # the hull of the translates (contains the union over a bend too); the margin as
+            # the octagon circumscribing B(0, margin): a convex sum, one hull, no buffer
+            if margin > 0:
+                q = (q[:, None, :] + margin / math.cos(math.pi / 8) * _OCTAGON[None, :, :]) \
+                    .reshape(-1, 2)
+            pts = np.ascontiguousarray((xy[None, :, :] + q[:, None, :]).reshape(-1, 2))
+            ring = np.empty((len(pts) + 1, 2))
+            return shapely.Polygon(ring[:hull_into(pts, ring, 0)])
         if not moved:
             out = base
-        elif self._convex:  # the hull of the translates (contains the union over a bend too)
-            out = shapely.convex_hull(shapely.multipoints((xy[None, :, :] + q[:, None, :])
-                                                          .reshape(-1, 2)))
         else:
             parts = [shapely.transform(base, lambda c, s=s: c + s) for s in q]
             nxt = np.roll(xy, -1, axis=0)
@@ -781,7 +793,6 @@ class Obstacle:
                 quads = np.stack([xy + a, nxt + a, nxt + b, xy + b, xy + a], axis=1)
                 parts.extend(shapely.polygons(quads))
             out = shapely.union_all(shapely.make_valid(np.asarray(parts, dtype=object)))
-        margin = abs(self._motion.rotation_rate) * (t1 - t0) * self.body_radius + err
         if margin > 0:
             out = conservative_buffer(out, margin)
         if not isinstance(out, shapely.Polygon):  # a union that touches itself: its hull is safe
