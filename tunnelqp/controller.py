@@ -12,6 +12,7 @@ import enum
 import math
 import time
 import warnings
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,7 +25,9 @@ from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
+from tunnelqp.sweep import swept_obstacles
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
+from tunnelqp.velocity import VelocityEstimator
 from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
 
 __all__ = ["ControllerParams", "GoalStatus", "StageStatus", "StepInfo", "StepStatus",
@@ -119,22 +122,25 @@ class StepInfo:
         Tunnel radius given to the MPC, :math:`\min(\rho-\epsilon, f\rho)` (NaN when the MPC
         did not run).
     stages : dict of str to StageStatus
-        The structured stage statuses (status, reason, note; ``degraded``).
+        The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
+        entry (``moved``, ``turned``, ``realigned``) when the controller replaced a
+        stand-still by a certified escape or realignment input (:mod:`tunnelqp.escape`), a
+        ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
         :math:`r^g` is the nearest point kept :math:`\rho` away) or inside an obstacle
         (unreachable).
     over_budget : tuple of str
         The stages whose wall time exceeded their budget at this step.
-        The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
-        entry (``moved``, ``turned``, ``realigned``) when the controller replaced a
-        stand-still by a certified escape or realignment input (:mod:`tunnelqp.escape`).
     stalled : bool
         True when the robot has stood (moved less than 0.1 m) for the last 5 s, away from the
         goal, while the reference path showed an open way (:mod:`tunnelqp.stall`); waiting
         for an obstacle in the way is not a stall.
     stall : StallCause or None
         Why it is stalled (None when it is not).
+    velocities : VelocityEstimate or None
+        Estimated obstacle velocities (:mod:`tunnelqp.velocity`) when velocity-aware
+        (``v_obs_max`` set), else None.
     """
 
     t: float
@@ -152,13 +158,14 @@ class StepInfo:
     stages: dict[str, StageStatus] = field(default_factory=dict)
     goal_status: GoalStatus = GoalStatus.FREE
     over_budget: tuple[str, ...] = ()
+    stalled: bool = False
+    stall: StallCause | None = None
+    velocities: Any = None
 
     def __post_init__(self) -> None:
         u = np.array(self.u, dtype=float)  # the info keeps what was applied
         u.setflags(write=False)
         object.__setattr__(self, "u", u)
-    stalled: bool = False
-    stall: StallCause | None = None
 
     @property
     def fallback(self) -> bool:
@@ -243,10 +250,18 @@ class TunnelController:
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
         self._stall = StallMonitor(p.dt)
         self.mpc = TunnelMPC(robot, **p.stage_kwargs("mpc"))
+        self._velocities = VelocityEstimator()
+        self._estimate = None
         self.reset()
         if warmup:
             self._warmup()
             self.reset()
+
+    @property
+    def accepts_motion(self) -> bool:
+        """True when velocity-aware (``v_obs_max`` set): the simulator then passes obstacles
+        with their motion (``at``, ``swept``) instead of polygons."""
+        return self.params.v_obs_max is not None
 
     def _warmup(self) -> None:
         """A few closed-loop steps beside a unit square with the robot's own model.
@@ -304,6 +319,7 @@ class TunnelController:
         self._goal_warned: tuple[float, float] | None = None
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
+        self._velocities.reset()
         self.mpc.reset()
 
     def step(self, x, obstacles, goal, t: float = 0.0) -> tuple[np.ndarray, StepInfo]:
@@ -313,9 +329,12 @@ class TunnelController:
         ----------
         x : array_like, shape (robot.nx,)
             Current robot state.
-        obstacles : sequence of shapely.Polygon or tunnelqp.obstacles.Obstacle
+        obstacles : sequence or mapping of shapely.Polygon or tunnelqp.obstacles.Obstacle
             Obstacles at time ``t``, already dilated by the robot radius (objects with
-            ``at(t)`` are evaluated at ``t``).
+            ``at(t)`` are evaluated at ``t``).  A mapping ``{id: obstacle}`` names them for
+            the velocity estimates (else they are matched by nearest centroid).  With
+            ``v_obs_max`` set each is replaced by a set containing its poses until ``t + dt``
+            (:func:`tunnelqp.sweep.swept_obstacles`: the continuous-time guarantee).
         goal : array_like, shape (2,)
             Goal position :math:`p^g`.
         t : float
@@ -357,39 +376,58 @@ class TunnelController:
         x = robot.check_state(x)
         goal = check_point(goal, "goal", InvalidParameterError)
         t = check_time(t, self._t_prev)
-        obstacles = self._check_obstacles(obstacles, t)
+        ids = None
+        if isinstance(obstacles, Mapping):  # {id: obstacle}: ids for the velocity estimate
+            ids, obstacles = list(obstacles.keys()), list(obstacles.values())
+        raw = obstacles
+        obstacles = self._check_obstacles(raw, t)
         self._t_prev = t
         pos = robot.h(x)
         timings: dict[str, float] = {}
         world = path = None
+        self._estimate = None
+        attempts = [obstacles]
+        notes: dict[str, StageStatus] = {}
+        if p.v_obs_max is not None:
+            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
+            # the poses at t are the second attempt (below)
+            t0 = time.perf_counter()
+            self._estimate = self._velocities.update(t, list(obstacle_polygons(obstacles, t)),
+                                                     ids)
+            attempts.insert(0, swept_obstacles(raw, t, p.dt, p.v_obs_max))
+            timings["sweep"] = time.perf_counter() - t0
         stage = "workspace"
         t0 = time.perf_counter()
         try:
-            try:
-                world = modify_workspace(
-                    obstacles,
-                    pos,
-                    goal,
-                    t,
-                    rho0=p.rho0,
-                    gamma=p.gamma,
-                    rho_min=p.rho_min,
-                    epsilon=p.epsilon,
-                    make_convex=p.make_convex,
-                    p0_fraction=p.p0_fraction,
-                    budget=p.workspace_budget,
-                    previous=self._world,
-                    rng=self._rng,
-                    cache=self._world_cache,
-                    validated=True,
-                )
-            except RobotInCollisionError as err:
-                # Already closer to an obstacle than any admissible clearance: nothing is
-                # certifiable except not moving, which cannot make it worse.
-                timings["workspace"] = time.perf_counter() - t0
-                return self._halt(x, t, pos, goal, tic, timings,
-                                  {"workspace": StageStatus("robot_in_collision", str(err))},
-                                  obstacles=obstacles)
+            for attempt, obs in enumerate(attempts):
+                try:
+                    # a second attempt gets what is left of the stage budget
+                    budget = (max(p.workspace_budget - (time.perf_counter() - t0), 1e-3)
+                              if attempt else p.workspace_budget)
+                    world = modify_workspace(
+                        obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
+                        epsilon=p.epsilon, make_convex=p.make_convex,
+                        p0_fraction=p.p0_fraction, budget=budget,
+                        previous=self._world, rng=self._rng, cache=self._world_cache,
+                        validated=obs is obstacles)
+                    break
+                except RobotInCollisionError as err:
+                    if attempt + 1 < len(attempts):
+                        # The robot is inside an obstacle's sweep until t + dt (A2' of
+                        # tunnelqp.sweep fails): no input is certified in continuous time and
+                        # standing still is no safer; degrade to the paper's guarantee, the
+                        # poses at t (Assumptions 1-2).
+                        notes["sweep"] = StageStatus(
+                            "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
+                        self._world = None
+                        continue
+                    # Already closer to an obstacle than any admissible clearance: nothing is
+                    # certifiable except not moving, which cannot make it worse.
+                    timings["workspace"] = time.perf_counter() - t0
+                    return self._halt(x, t, pos, goal, tic, timings,
+                                      {**notes, "workspace": StageStatus("robot_in_collision",
+                                                                         str(err))},
+                                      obstacles=obstacles)
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -440,6 +478,7 @@ class TunnelController:
         status = StepStatus.OK if sol.found else StepStatus.FALLBACK
         goal_status = self._goal_status(world, obstacles, goal)
         stages = {
+            **notes,
             "workspace": _world_status(world),
             "path": StageStatus(path.status, note="buffered" if path.reused else ""),
             "mpc": (StageStatus(sol.status) if sol.found
@@ -472,6 +511,7 @@ class TunnelController:
             over_budget=self._over_budget(timings),
             stalled=cause is not None,
             stall=cause,
+            velocities=self._estimate,
         )
         return u, info
 
@@ -573,6 +613,7 @@ class TunnelController:
             statuses={k: str(v) for k, v in stages.items()}, timings=timings, stages=stages,
             over_budget=self._over_budget(timings),
             stalled=cause is not None, stall=cause,
+            velocities=self._estimate,
         )
         return u, info
 

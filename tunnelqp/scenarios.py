@@ -37,6 +37,7 @@ import numpy as np
 import shapely
 import yaml
 
+import tunnelqp.crowd  # noqa: F401  (registers the social_force motion)
 from tunnelqp.errors import (
     InvalidObstacleError,
     InvalidParameterError,
@@ -53,9 +54,9 @@ __all__ = ["Scenario", "builtin_scenario_names", "list_scenarios", "load_scenari
            "scenario_from_dict"]
 
 _TOP_KEYS = ("name", "description", "dt", "duration", "goal", "robot", "bounds", "controller",
-             "obstacles", "meta")
+             "obstacles", "meta", "holds")
 #: Top-level scenario keys that ``Scenario.with_overrides`` accepts besides controller params.
-SCENARIO_OVERRIDES = ("dt", "duration")
+SCENARIO_OVERRIDES = ("dt", "duration", "holds")
 
 
 def _plain(x: Any) -> Any:
@@ -150,6 +151,10 @@ class Scenario:
         Free-form plain data about the scenario (e.g. the generator, seed and knobs of a random
         scene, see :mod:`tunnelqp.scenes`), read-only; written under ``meta:`` in YAML when
         not empty.  Nested mappings are read-only too and lists become tuples.
+    holds : bool
+        Whether the simulator enforces Assumption 2 by holding an obstacle about to reach the
+        robot (``True``, the paper's setting) or moves every obstacle along its true motion
+        (``False``; YAML top-level ``holds: false``).  See :func:`tunnelqp.simulation.simulate`.
     """
 
     name: str
@@ -164,6 +169,7 @@ class Scenario:
     controller: dict[str, Any] = field(default_factory=dict)
     source: str | None = None
     meta: Mapping[str, Any] = field(default_factory=FrozenMeta)
+    holds: bool = True
 
     def __post_init__(self) -> None:
         where = f"scenario file {self.source}" if self.source else f"scenario {self.name!r}"
@@ -173,6 +179,9 @@ class Scenario:
         if not isinstance(self.meta, Mapping):
             raise _err(where, "meta", f"must be a mapping, got {type(self.meta).__name__}")
         object.__setattr__(self, "meta", _freeze_meta(self.meta, "meta", where))
+        if not isinstance(self.holds, (bool, np.bool_)):
+            raise _err(where, "holds", f"must be true or false, got {self.holds!r}")
+        object.__setattr__(self, "holds", bool(self.holds))
         for name in ("dt", "duration"):
             object.__setattr__(self, name, _positive_number(getattr(self, name), name, where))
         try:
@@ -204,7 +213,7 @@ class Scenario:
         return ControllerParams(**{**self.controller, "dt": self.dt})
 
     def with_overrides(self, **overrides: Any) -> Scenario:
-        """A copy with controller parameters (or ``dt`` / ``duration``) changed, validated.
+        """A copy with controller parameters (or ``dt``, ``duration``, ``holds``) changed.
 
         Raises
         ------
@@ -220,6 +229,10 @@ class Scenario:
                 f"{', '.join(sorted(known))}")
         top = {k: overrides.pop(k) for k in SCENARIO_OVERRIDES if k in overrides}
         for k, v in top.items():
+            if k == "holds":
+                if not isinstance(v, (bool, np.bool_)):
+                    raise _err(where, "holds", f"must be true or false, got {v!r}")
+                continue
             top[k] = _positive_number(v, k, where)
         return dataclasses.replace(self, controller={**self.controller, **overrides}, **top)
 
@@ -227,7 +240,7 @@ class Scenario:
         """Plain-data form (the YAML file's content); ``scenario_from_dict`` inverts it."""
         robot = dict(self.robot.to_dict())
         robot["state"] = _plain(self.x0)
-        return {
+        out = {
             "name": self.name,
             "description": self.description,
             "dt": _plain(self.dt),
@@ -239,6 +252,9 @@ class Scenario:
             "obstacles": [_plain(o.to_dict()) for o in self.obstacles],
             **({"meta": _thaw_meta(self.meta)} if self.meta else {}),
         }
+        if not self.holds:
+            out["holds"] = False
+        return out
 
     def to_yaml(self, path: str | Path | None = None) -> str:
         """Write the scenario as YAML (to ``path`` when given); returns the text."""
@@ -336,6 +352,9 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
         raise _err(where, "description", f"must be a string, got {desc!r}")
     dt = _positive_number(d.get("dt", 0.2), "dt", where)
     duration = _positive_number(d.get("duration", 30.0), "duration", where)
+    holds = d.get("holds", True)
+    if not isinstance(holds, bool):
+        raise _err(where, "holds", f"must be true or false, got {holds!r}")
     goal = _vector(d["goal"], "goal", where)
 
     # robot
@@ -413,7 +432,7 @@ def scenario_from_dict(d: Any, source: str | None = None) -> Scenario:
         raise _err(where, "meta", f"must be a mapping, got {type(meta).__name__}")
     return Scenario(name=name, description=desc, obstacles=obstacles, robot=robot, x0=x0,
                     goal=goal, dt=dt, duration=duration, bounds=bounds, controller=ctrl,
-                    source=source, meta=_freeze_meta(meta, "meta", where))
+                    source=source, meta=_freeze_meta(meta, "meta", where), holds=holds)
 
 
 # ----------------------------------------------------------------------------------------

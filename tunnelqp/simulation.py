@@ -16,7 +16,19 @@ One step :math:`k` (time :math:`t_k = k\,\Delta t`):
    clearance is a collision; its depth is minus the clearance.
 4. Assumption 2 (obstacles do not move into the robot): :math:`\tau_j \leftarrow \tau_j +
    \Delta t` unless the dilated obstacle at :math:`\tau_j + \Delta t` would contain (or touch)
-   :math:`p_{k+1}`, in which case it holds still for this step.
+   :math:`p_{k+1}`, in which case it holds still for this step.  With ``holds=False`` every
+   clock advances (:math:`\tau_j = t_k`): obstacles follow their true motion and may run into
+   the robot.
+5. Continuous time (:mod:`tunnelqp.contacts`): the robot along :math:`h(f(x_k, u_k, s))`,
+   :math:`s\in[0,\Delta t]`, against each obstacle at its true pose at every instant (its clock
+   running from :math:`\tau_j` at rate 1, or 0 while held); the contacts (intervals of
+   penetration of the robot disc) go to ``Result.contacts``, each classified as the robot's
+   or the obstacle's fault.  ``Result.collisions`` stays the sampled check of step 3.
+
+A controller with a true ``accepts_motion`` attribute (a velocity-aware
+:class:`~tunnelqp.controller.TunnelController`) receives the dilated obstacles as objects with
+``at(t)`` and ``swept(t0, t1)`` (on its own clock ``t``; the obstacle's clock offset applied)
+instead of polygons, so that it can bound what they sweep until the next decision.
 
 The run stops when :math:`\|p - p_g\| < ` ``goal_tol`` (or ``settle`` seconds later, to see
 whether the robot stays) or at the duration.
@@ -35,14 +47,14 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.contacts import COLLISION_TOL, Contact, ContactClass, ContactTracker
+from tunnelqp.crowd import Crowd
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
 
-__all__ = ["COLLISION_TOL", "HOLD_MARGIN", "Result", "simulate"]
+__all__ = ["COLLISION_TOL", "HOLD_MARGIN", "ClockedObstacle", "Result", "simulate"]
 
-#: A clearance below ``-COLLISION_TOL`` [m] is a collision (absorbs rounding of exact contact).
-COLLISION_TOL = 1e-9
 #: An obstacle holds (Assumption 2) when its next dilated pose comes closer than this to p.
 HOLD_MARGIN = 1e-6
 #: Significant digits (decimals) of the recorded obstacle WKT.
@@ -197,6 +209,10 @@ class Result:
         and ellipses) as WKT, when recorded.
     step_infos : tuple or None
         The controller's full info objects (``keep_infos=True``; not serialised).
+    contacts : tuple of Contact
+        Continuous-time contacts (:mod:`tunnelqp.contacts`), in time order.
+    holds_enforced : bool
+        Whether Assumption-2 holds were applied (``simulate(holds=...)``).
     position_selector : ndarray, shape (2, nx), or None
         The robot's ``H`` (``h(x) = Hx``), for :attr:`positions` (not serialised).
     """
@@ -226,6 +242,8 @@ class Result:
     wall_time: float = 0.0
     obstacles_wkt: tuple[tuple[str, ...], ...] | None = None
     step_infos: tuple[Any, ...] | None = field(default=None, repr=False)
+    contacts: tuple[Contact, ...] = ()
+    holds_enforced: bool = True
     position_selector: np.ndarray | None = field(default=None, repr=False)
 
     def __repr__(self) -> str:
@@ -248,6 +266,10 @@ class Result:
     @property
     def collided(self) -> bool:
         return bool(self.collisions)
+
+    def contacts_of(self, cls: ContactClass) -> tuple[Contact, ...]:
+        """The continuous-time contacts of one class."""
+        return tuple(c for c in self.contacts if c.cls is cls)
 
     @property
     def positions(self) -> np.ndarray:
@@ -329,6 +351,8 @@ class Result:
             "fallbacks": self.fallbacks, "clipped": self.clipped, "holds": self.holds,
             "over_budget": self.over_budget,
             "wall_time": self.wall_time,
+            "contacts": [c.to_dict() for c in self.contacts],
+            "holds_enforced": self.holds_enforced,
         }
         if self.obstacles_wkt is not None:
             table: dict[str, int] = {}
@@ -374,6 +398,8 @@ class Result:
             clipped=int(d["clipped"]), holds=int(d["holds"]), wall_time=float(d["wall_time"]),
             over_budget=int(d.get("over_budget", 0)),
             obstacles_wkt=wkt,
+            contacts=tuple(Contact.from_dict(c) for c in d.get("contacts", ())),
+            holds_enforced=bool(d.get("holds_enforced", True)),
         )
 
     @classmethod
@@ -405,9 +431,33 @@ def _check_controller_dt(controller: Any, scenario: Scenario) -> None:
             "scenario.controller_params() (or change the scenario's dt)")
 
 
+class ClockedObstacle:
+    """A dilated obstacle seen on the controller's clock: ``at(t)`` is the pose at the
+    obstacle's own clock ``t + offset`` (Assumption-2 holds make clocks lag).
+
+    ``swept(t0, t1)`` assumes the obstacle moves during ``[t0, t1]``; a hold keeps it at its
+    pose at ``t0``, which the sweep contains, so the sweep stays conservative.
+    """
+
+    def __init__(self, obstacle: Any, offset: float) -> None:
+        self.obstacle = obstacle
+        self.offset = float(offset)
+        self.name = obstacle.name
+
+    def at(self, t: float) -> shapely.Polygon:
+        return self.obstacle.at(t + self.offset)
+
+    def swept(self, t0: float, t1: float) -> shapely.Polygon:
+        return self.obstacle.swept(t0 + self.offset, t1 + self.offset)
+
+    def max_point_speed(self, t0: float, t1: float) -> float:
+        return self.obstacle.max_point_speed(t0 + self.offset, t1 + self.offset)
+
+
 def simulate(scenario: Scenario, controller: Any, *, duration: float | None = None,
              goal_tol: float = 0.05, record_obstacles: bool = False, keep_infos: bool = False,
-             progress: bool = False, settle: float = 0.0) -> Result:
+             progress: bool = False, settle: float = 0.0, holds: bool | None = None
+             ) -> Result:
     """Run ``controller`` in closed loop on ``scenario`` (see the module docstring).
 
     Parameters
@@ -431,6 +481,10 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         Keep running (with the same collision checks) this long [s] after the goal is first
         reached, so that the recorded states show whether the robot stops at the goal and
         stays (``time_to_goal`` is still the first arrival; the duration still bounds the run).
+    holds : bool, optional
+        Enforce Assumption 2 by holding obstacles about to reach the robot (the paper's
+        setting; step 4 of the module docstring); ``False`` moves them along their true
+        motion.  Default: the scenario's ``holds`` (True unless its YAML says ``holds: false``).
 
     Returns
     -------
@@ -464,6 +518,14 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
     dil = [o.dilate(a) for o in obs]
     moving = np.array([not o.is_static for o in obs], dtype=bool)
     K = math.ceil(T / dt - 1e-9)
+    enforce = scenario.holds if holds is None else bool(holds)
+    feed_motion = bool(getattr(controller, "accepts_motion", False))
+    tracker = ContactTracker(obs, a)
+    crowd = Crowd.from_obstacles(obs)
+    if crowd is not None and enforce:
+        raise InvalidScenarioError(
+            f"scenario {scenario.name!r}: social-force pedestrians react to the robot and cannot "
+            "be held (Assumption 2); simulate with holds=False (YAML 'holds: false')")
 
     tau = np.zeros(n)
     x = robot.check_state(scenario.x0).copy()
@@ -521,7 +583,10 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             if stop_at is not None and k >= stop_at:
                 break
             t = round(k * dt, 12)
-            polys = [d.at(tau[j]) for j, d in enumerate(dil)]
+            if feed_motion:
+                polys = [ClockedObstacle(d, tau[j] - t) for j, d in enumerate(dil)]
+            else:
+                polys = [d.at(tau[j]) for j, d in enumerate(dil)]
             try:
                 u, info = controller.step(x.copy(), polys, goal.copy(), t)
             except RobotInCollisionError as exc:
@@ -548,18 +613,31 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
             seg = np.array([o.segment_distance(p0, p1, tau[j]) for j, o in enumerate(obs)]) - a
             check(seg, t, "segment")
 
+            tau_k = tau.copy()
+            xk = x.copy()
+
+            def position(s: float, xk: np.ndarray = xk, uc: np.ndarray = uc) -> np.ndarray:
+                return robot.h(robot.f(xk, uc, s)) if s > 0 else robot.h(xk)
+
+            if crowd is not None:  # the pedestrians move with the robot over the period
+                crowd.advance(dt, position, (p1 - p0) / dt, a)
             # Assumption 2: a moving obstacle holds if its next pose would reach the robot
-            if moving.any():
+            if not enforce:
+                tau += dt
+            elif moving.any():
                 idx = np.flatnonzero(moving)
                 nxt = np.array([dil[j].at(tau[j] + dt) for j in idx], dtype=object)
                 reach = shapely.distance(nxt, shapely.Point(p1)) <= HOLD_MARGIN
                 holds += int(reach.sum())
                 tau[idx[~reach]] += dt
-            tau[~moving] += dt  # a static obstacle cannot move into the robot
+            if enforce:
+                tau[~moving] += dt  # a static obstacle cannot move into the robot
 
             pose = np.array([o.distance(p1, tau[j]) for j, o in enumerate(obs)]) - a
             check(pose, t + dt, "pose")
             step_min = float(min(seg.min(), pose.min())) if n else math.inf
+            if n:
+                tracker.period(t, dt, position, (p1 - p0) / dt, tau_k, (tau - tau_k) / dt, seg)
             clearances.append(step_min)
             min_clear = min(min_clear, step_min)
 
@@ -593,6 +671,7 @@ def simulate(scenario: Scenario, controller: Any, *, duration: float | None = No
         over_budget=sum(1 for i in infos if i["over_budget"]),
         obstacles_wkt=tuple(wkt) if record_obstacles else None,
         step_infos=tuple(step_infos) if keep_infos else None,
+        contacts=tracker.finish(), holds_enforced=enforce,
         position_selector=(np.asarray(robot.H, dtype=float) if getattr(robot, "H", None)
                            is not None else None),
     )

@@ -1,0 +1,410 @@
+"""Continuous time: contacts between samples (checked against closed forms on circles), holds
+on/off, motion-model velocities and swept sets, velocity estimation, velocity-aware clearance."""
+
+from __future__ import annotations
+
+import itertools
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.contacts import RESOLUTION, ContactClass
+from tunnelqp.obstacles import (
+    Circle,
+    ConstantVelocity,
+    Ellipse,
+    Interval,
+    Polygon,
+    Sinusoidal,
+    Static,
+    Waypoints,
+)
+from tunnelqp.robots import Omnidirectional
+from tunnelqp.scenarios import Scenario, scenario_from_dict
+from tunnelqp.simulation import Result, simulate
+
+
+def scene(obstacles, x0=(0.0, 0.0), goal=(30.0, 0.0), dt=0.2, duration=4.0, radius=0.25,
+          holds=True) -> Scenario:
+    return Scenario(name="ct", description="", obstacles=tuple(obstacles),
+                    robot=Omnidirectional(radius), x0=np.asarray(x0, float),
+                    goal=np.asarray(goal, float), dt=dt, duration=duration,
+                    bounds=np.array([[-10, -10], [40, 10]]), holds=holds)
+
+
+class Constant:
+    """Applies one input for ever (ignores obstacles)."""
+
+    def __init__(self, u) -> None:
+        self.u = np.asarray(u, float)
+
+    def reset(self) -> None:
+        pass
+
+    def step(self, x, obstacles, goal, t):
+        return self.u.copy(), {"status": "ok"}
+
+
+def analytic(p0, vr, c0, vo, R, T):
+    """Closed form for a point moving at vr and a disc (radius R) at vo: the closest approach
+    over [0, T] and the interval of time with distance < R (or None)."""
+    r0 = np.asarray(p0, float) - np.asarray(c0, float)
+    w = np.asarray(vr, float) - np.asarray(vo, float)
+    ww = float(w @ w)
+    s_star = 0.0 if ww == 0 else min(max(-float(r0 @ w) / ww, 0.0), T)
+    d_min = float(np.hypot(*(r0 + w * s_star)))
+    # |r0 + w s|^2 = R^2
+    b, cc = float(r0 @ w), float(r0 @ r0) - R * R
+    disc = b * b - ww * cc
+    if ww == 0 or disc <= 0:
+        return d_min, None
+    s1, s2 = (-b - math.sqrt(disc)) / ww, (-b + math.sqrt(disc)) / ww
+    if s2 < 0 or s1 > T:
+        return d_min, None
+    return d_min, (max(s1, 0.0), min(s2, T))
+
+
+# ---------------------------------------------------------------------------------------
+# 1. continuous-time contacts against the closed form
+# ---------------------------------------------------------------------------------------
+@pytest.mark.parametrize("case", range(12))
+def test_contacts_match_closed_form_on_circles(case):
+    rng = np.random.default_rng(100 + case)
+    a, T = 0.25, 3.0
+    c0 = np.zeros(2)
+    while np.hypot(*c0) <= 1.5:  # a start clear of the obstacle
+        R = float(rng.uniform(0.1, 0.5))
+        vr = np.array([rng.uniform(0.3, 1.4), rng.uniform(-0.5, 0.5)])
+        # aim the obstacle at a point of the robot's line, miss distance around R + a
+        s_hit = rng.uniform(0.6, 2.4)
+        vo = rng.uniform(-1.2, 1.2, 2)
+        miss = rng.uniform(-2.5, 2.5) * (R + a)
+        normal = np.array([-vr[1], vr[0]]) / np.hypot(*vr)
+        c0 = vr * s_hit + miss * normal - vo * s_hit
+    sc = scene([Circle(c0, R, ConstantVelocity(v=vo), name="c")], duration=T, radius=a,
+               holds=False)
+    res = simulate(sc, Constant(vr), goal_tol=1e-3)
+    d_min, interval = analytic((0, 0), vr, c0, vo, R + a, T)
+    depth = R + a - d_min
+    if depth > RESOLUTION:  # a real contact: found, with its depth and onset time
+        assert len(res.contacts) == 1, (depth, res.contacts)
+        ct = res.contacts[0]
+        assert ct.obstacle == "c"
+        assert depth - RESOLUTION / 2 - 1e-9 <= ct.depth <= depth + 1e-9
+        L = np.hypot(*vr) + np.hypot(*vo)
+        assert interval[0] - 1e-9 <= ct.time <= interval[0] + 0.02 / L + 1e-9
+        assert ct.end <= interval[1] + 1e-9
+        # classification from the closed form at onset
+        rel = c0 + vo * interval[0] - vr * interval[0]
+        n = rel / np.hypot(*rel)
+        a_r, a_o = float(vr @ n), -float(vo @ n)
+        expect = (ContactClass.ROBOT_FAULT if a_r > 0 and a_r > a_o
+                  else ContactClass.OBSTACLE_FAULT)
+        assert ct.cls is expect
+        assert ct.robot_approach == pytest.approx(a_r, abs=0.05)
+    elif depth < -1e-6:  # clear: nothing reported
+        assert res.contacts == ()
+
+
+def test_contact_only_between_samples_is_found():
+    """A fast disc crosses the robot's line between two samples: the sampled check sees
+    nothing, the continuous one finds the contact (obstacle's fault: it hits the robot's side)."""
+    a, R = 0.25, 0.1
+    # robot at 1 m/s along x; disc at 10 m/s along -y crossing x = 0.5 at t = 0.5 (mid-period)
+    sc = scene([Circle((0.5, 5.0), R, ConstantVelocity(v=(0.0, -10.0)), name="dart")],
+               duration=1.0, radius=a, holds=False)
+    res = simulate(sc, Constant((1.0, 0.0)), goal_tol=1e-3)
+    assert res.collisions == ()  # every sample is free
+    assert len(res.contacts) == 1
+    ct = res.contacts[0]
+    assert 0.4 < ct.time < 0.5 < ct.end < 0.6
+    assert ct.depth == pytest.approx(R + a, abs=RESOLUTION)
+    assert ct.cls is ContactClass.OBSTACLE_FAULT
+
+
+def test_robot_driving_into_static_wall_is_robot_fault():
+    sc = scene([Polygon([(1.0, -1), (2, -1), (2, 1), (1.0, 1)], name="wall")], duration=1.0)
+    res = simulate(sc, Constant((1.5, 0.0)), goal_tol=1e-3)
+    assert res.contacts and res.contacts[0].cls is ContactClass.ROBOT_FAULT
+    assert res.contacts[0].time == pytest.approx(0.75 / 1.5, abs=0.02)
+    assert res.collisions  # the sampled check sees it too
+
+
+# ---------------------------------------------------------------------------------------
+# holds on / off, YAML and JSON round trip
+# ---------------------------------------------------------------------------------------
+def test_holds_off_runs_standing_robot_over_holds_on_does_not():
+    chaser = Circle((3.0, 0.0), 0.3, ConstantVelocity(v=(-1.0, 0.0)), name="chaser")
+    on = simulate(scene([chaser], duration=4.0), Constant((0.0, 0.0)))
+    off = simulate(scene([chaser], duration=4.0, holds=False), Constant((0.0, 0.0)))
+    assert on.holds_enforced and not off.holds_enforced
+    assert on.holds > 0 and on.collisions == () and on.contacts == ()
+    assert off.holds == 0 and off.collisions
+    assert off.contacts and all(c.cls is ContactClass.OBSTACLE_FAULT for c in off.contacts)
+    # the scenario's key is the default, the argument overrides it
+    assert not simulate(scene([chaser], duration=1.0, holds=False),
+                        Constant((0.0, 0.0))).holds_enforced
+    assert simulate(scene([chaser], duration=1.0, holds=False), Constant((0.0, 0.0)),
+                    holds=True).holds_enforced
+
+
+def test_holds_key_round_trips_in_yaml_and_result_json(tmp_path):
+    sc = scene([Circle((3.0, 0.0), 0.3, ConstantVelocity(v=(-1.0, 0.0)), name="c")],
+               holds=False, duration=3.0)
+    d = sc.to_dict()
+    assert d["holds"] is False
+    back = scenario_from_dict(d)
+    assert back.holds is False
+    assert "holds" not in scene([]).to_dict()  # default files unchanged
+    with pytest.raises(Exception, match="holds"):
+        scenario_from_dict({**d, "holds": "no"})
+    res = simulate(back, Constant((0.0, 0.0)))
+    assert res.contacts
+    res.to_json(tmp_path / "r.json")
+    again = Result.from_json(tmp_path / "r.json")
+    assert again.contacts == res.contacts and again.holds_enforced is False
+
+
+# ---------------------------------------------------------------------------------------
+# 2. velocities of motion models
+# ---------------------------------------------------------------------------------------
+MOTIONS = [
+    Static(rotation_rate=0.4),
+    ConstantVelocity(v=(0.3, -0.2), rotation_rate=0.5),
+    Interval(points=((1.0, (1.0, 1.0)), (2.0, (3.0, 1.0)), (2.5, (3.0, 0.0)))),
+    Waypoints(points=((1.0, 0.0), (1.0, 0.0), (2.0, 2.0)), speed=0.7),
+    Sinusoidal(amplitude=(0.5, 0.2), period=3.0, rotation_rate=-1.0),
+]
+
+
+@pytest.mark.parametrize("motion", MOTIONS, ids=lambda m: type(m).__name__)
+def test_motion_velocity_matches_finite_differences(motion):
+    ob = Polygon([(0, 0), (1, 0), (1, 1), (0.5, 0.3), (0, 1)], motion, name="p")
+    m = ob.motion
+    h = 1e-6
+    for t in np.linspace(0.05, 4.95, 60):
+        fd = (m.displacement(t + h) - m.displacement(t - h)) / (2 * h)
+        kink = np.hypot(*(fd - m.velocity(t))) > 1e-5
+        if kink:  # within h of a knot: the right derivative
+            fd = (m.displacement(t + 2 * h) - m.displacement(t + h)) / h
+        np.testing.assert_allclose(m.velocity(t), fd, atol=1e-5)
+        assert np.hypot(*m.velocity(t)) <= m.max_speed(t - 0.1, t + 0.1) + 1e-12
+        rate = (m.rotation(t + h) - m.rotation(t - h)) / (2 * h)
+        assert m.angular_rate(t) == pytest.approx(rate, abs=1e-6)
+        # a material point's velocity: finite differences of the moved body
+        q = ob.at(t).exterior.coords[2]
+        q_next = np.asarray(ob.at(t + h).exterior.coords[2])
+        np.testing.assert_allclose(ob.point_velocity(q, t), (q_next - q) / h, atol=1e-4)
+
+
+# ---------------------------------------------------------------------------------------
+# 3. swept sets contain every pose over the period
+# ---------------------------------------------------------------------------------------
+SHAPES = [
+    lambda m: Circle((0.0, 0.0), 0.4, m, name="c"),
+    lambda m: Ellipse((0.0, 0.0), (0.6, 0.2), 0.3, m, name="e"),
+    lambda m: Polygon([(0, 0), (2, 0), (2, 2), (1.6, 2), (1.6, 0.4), (0.4, 0.4), (0.4, 2),
+                       (0, 2)], m, name="U"),
+]
+
+
+@pytest.mark.parametrize("motion", MOTIONS, ids=lambda m: type(m).__name__)
+@pytest.mark.parametrize("shape", range(len(SHAPES)))
+def test_swept_contains_every_pose(motion, shape):
+    ob = SHAPES[shape](motion)
+    for t0 in (0.0, 0.9, 1.9, 2.4):
+        t1 = t0 + 0.4
+        S = shapely.buffer(ob.swept(t0, t1), 1e-9)
+        assert isinstance(ob.swept(t0, t1), shapely.Polygon)
+        for s in np.linspace(t0, t1, 101):
+            assert S.contains(ob.at(s)), (t0, s)
+        # not a gross over-approximation: within the ball bound of the first pose
+        V = ob.max_point_speed(t0, t1) * (t1 - t0)
+        ball = shapely.buffer(ob.at(t0), V + 0.01)
+        assert shapely.area(shapely.difference(ob.swept(t0, t1), ball)) < 0.02 * ball.area
+
+
+# ---------------------------------------------------------------------------------------
+# velocity estimation from polygons
+# ---------------------------------------------------------------------------------------
+def test_velocity_estimates_on_known_motions():
+    from tunnelqp.velocity import VelocityEstimator
+
+    obs = [Circle((0.0, 0.0), 0.3, ConstantVelocity(v=(0.8, -0.3)), name="a"),
+           Polygon([(3, 3), (4, 3), (4, 4)], ConstantVelocity(v=(-0.5, 0.2)), name="b"),
+           Circle((-3.0, 1.0), 0.4, Sinusoidal(amplitude=(0.6, 0.0), period=4.0), name="s")]
+    dt = 0.2
+    by_id, by_match = VelocityEstimator(smoothing=0.5), VelocityEstimator(smoothing=0.5)
+    rng = np.random.default_rng(3)
+    for k in range(40):
+        t = k * dt
+        polys = [o.at(t) for o in obs]
+        est = by_id.update(t, polys, ids=["a", "b", "s"])
+        order = rng.permutation(3)  # matching must not rely on the order
+        est_m = by_match.update(t, [polys[i] for i in order])
+        if k == 0:
+            assert not est.known.any() and np.all(est.velocities == 0)
+            continue
+        assert est.known.all()
+        # constant velocity: exact from the second sighting on
+        np.testing.assert_allclose(est.velocities[0], (0.8, -0.3), atol=1e-9)
+        np.testing.assert_allclose(est.velocities[1], (-0.5, 0.2), atol=1e-9)
+        inv = np.argsort(order)
+        np.testing.assert_allclose(est_m.velocities[inv], est.velocities, atol=1e-9)
+        assert len(set(est_m.ids)) == 3
+        if k > 10:  # sinusoid: lag error within A * (2 pi / T) * dt / alpha
+            true = obs[2].velocity(t)
+            assert np.hypot(*(est.velocities[2] - true)) <= 0.6 * 2 * np.pi / 4.0 * dt / 0.5
+    by_id.reset()
+    assert not by_id.update(10.0, [obs[0].at(10.0)], ids=["a"]).known.any()
+
+
+# ---------------------------------------------------------------------------------------
+# social force crowd
+# ---------------------------------------------------------------------------------------
+def test_social_force_crowd_walks_reacts_and_respects_its_speed_cap():
+    from tunnelqp.crowd import Crowd, SocialForce, social_force_pedestrians
+    from tunnelqp.obstacles import obstacle_from_dict
+
+    peds = social_force_pedestrians([(0.0, 0.0), (6.0, 0.1)], [(6.0, 0.0), (0.0, 0.0)],
+                                    speeds=(1.2, 1.0))
+    wall = Polygon([(-1, 1.5), (7, 1.5), (7, 2), (-1, 2)], name="wall")
+    crowd = Crowd(peds, [wall])
+    still = np.array([3.0, -5.0])
+    for _ in range(15):
+        crowd.advance(0.2, lambda s: still, np.zeros(2))
+    # they walked towards their goals, did not walk through each other, kept the cap
+    assert peds[0].at(3.0).centroid.x > 2.0 and peds[1].at(3.0).centroid.x < 4.0
+    ts = np.linspace(0, 3.0, 301)
+    gap = [np.hypot(*(crowd.position(0, s) - crowd.position(1, s))) for s in ts]
+    assert min(gap) > 0.3
+    for i, o in enumerate(peds):
+        step = [np.hypot(*(crowd.position(i, b) - crowd.position(i, a)))
+                for a, b in itertools.pairwise(ts)]
+        assert max(step) <= o.motion.max_speed(0, 3) * 0.01 + 1e-12
+        assert all(shapely.distance(wall.at(0), o.at(s)) > 0 for s in ts)
+        # the swept set of the past contains the poses; the unknown future is a ball
+        S = shapely.buffer(o.swept(1.0, 1.4), 1e-9)
+        assert all(S.contains(o.at(s)) for s in np.linspace(1.0, 1.4, 41))
+        fut = o.swept(3.0, 3.2)
+        assert fut.area >= shapely.buffer(o.at(3.0), o.motion.max_speed(3, 3.2) * 0.2).area * 0.99
+    # a pedestrian facing a standing robot on its way steps aside
+    solo = social_force_pedestrians([(0.0, 0.0)], [(6.0, 0.0)], speeds=1.2)
+    c2 = Crowd(solo)
+    robot_at = np.array([3.0, 0.3])  # off the line (no symmetric deadlock)
+    for _ in range(25):
+        c2.advance(0.2, lambda s: robot_at, np.zeros(2), 0.25)
+    dmin = min(np.hypot(*(c2.position(0, s) - robot_at)) for s in np.linspace(0, 5, 501))
+    assert dmin > 0.5 + 0.1
+    assert c2.position(0, 5.0)[0] > 3.5  # and walked on past it
+    # YAML form round trips
+    d = peds[0].to_dict()
+    assert d["motion"] == {"social_force": {"goal": [6.0, 0.0], "speed": 1.2}}
+    assert isinstance(obstacle_from_dict(d).motion, SocialForce)
+    with pytest.raises(Exception, match="social_force"):
+        obstacle_from_dict({"circle": {"center": [0, 0], "radius": 0.2},
+                            "motion": {"social_force": {"speed": 1.0}}})
+
+
+def test_social_crowd_scenario_needs_holds_off():
+    from tunnelqp.errors import InvalidScenarioError
+    from tunnelqp.scenarios import load_scenario
+
+    sc = load_scenario("social_crowd")
+    assert sc.holds is False
+    with pytest.raises(InvalidScenarioError, match="holds"):
+        simulate(sc, Constant((0.0, 0.0)), holds=True, duration=0.4)
+    res = simulate(sc, Constant((0.0, 0.0)), duration=2.0)
+    assert res.clocks[-1, -1] == pytest.approx(2.0)
+
+
+# ---------------------------------------------------------------------------------------
+# velocity-aware clearance in closed loop
+# ---------------------------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def controllers():
+    import tunnelqp
+
+    robot = Omnidirectional(0.25)
+    # generous budgets: no budget fallback under load, so the runs are deterministic
+    base = tunnelqp.ControllerParams(R=(250.0, 250.0), workspace_budget=0.1, path_budget=0.05,
+                                     mpc_budget=0.04)
+    return robot, {"off": tunnelqp.TunnelController(robot, base),
+                   "on": tunnelqp.TunnelController(robot, base.replace(v_obs_max=math.inf))}
+
+
+@pytest.mark.parametrize("T", [1.9, 2.0])
+def test_obstacle_crossing_mid_period_contact_off_none_on(controllers, T):
+    """A 3 m/s disc crosses the robot's path x = 2.5 at t = T: the controller that sees only
+    its poses drives into its sweep between samples; the velocity-aware one waits for it."""
+    robot, ctrl = controllers
+    dart = Circle((2.5, 3.0 * T), 0.1, ConstantVelocity(v=(0.0, -3.0)), name="dart")
+    sc = Scenario(name="cross", description="", obstacles=(dart,), robot=robot,
+                  x0=np.zeros(2), goal=np.array([6.0, 0.0]), dt=0.2, duration=8.0,
+                  bounds=np.array([[-1, -3], [7, 3]]), holds=False)
+    off = simulate(sc, ctrl["off"])
+    on = simulate(sc, ctrl["on"], keep_infos=True)
+    assert off.contacts, "the velocity-unaware controller should be hit"
+    assert on.reached and on.contacts == () and on.collisions == ()
+    # what the velocity-aware controller certified: the travelled segment misses the sweep
+    d = dart.dilate(robot.radius)
+    for k in range(len(on.inputs)):
+        t = on.times[k]
+        p0, p1 = on.positions[k], on.positions[k + 1]
+        seg = shapely.LineString([p0, p1]) if np.any(p0 != p1) else shapely.Point(p0)
+        assert not d.swept(t, t + sc.dt).intersects(seg)
+    assert on.step_infos[5].velocities is not None
+    # holds on: today's run, Assumption 2 keeps the dart off the robot
+    held = simulate(sc, ctrl["off"], holds=True)
+    assert held.holds_enforced and held.collisions == ()
+
+
+def test_v_obs_max_parameter_rules():
+    import tunnelqp
+    from tunnelqp.errors import InvalidParameterError
+
+    assert tunnelqp.ControllerParams().v_obs_max is None
+    assert tunnelqp.ControllerParams(v_obs_max=1).v_obs_max == 1.0
+    assert tunnelqp.ControllerParams(v_obs_max=math.inf).v_obs_max == math.inf
+    for bad in (-0.1, math.nan, "fast", True):
+        with pytest.raises(InvalidParameterError, match="v_obs_max"):
+            tunnelqp.ControllerParams(v_obs_max=bad)
+
+
+def test_swept_obstacles_polygons_and_ball():
+    from tunnelqp.sweep import swept_obstacles
+
+    box = shapely.box(0, 0, 1, 1)
+    moving = Circle((3.0, 0.0), 0.3, ConstantVelocity(v=(1.0, 0.0)), name="m")
+    out = swept_obstacles([box, moving], 0.0, 0.2, 0.5)
+    # polygon: the ball of 0.5 * 0.2 m; a disc moving 0.2 m: its own capsule (tighter)
+    assert out[0].contains(shapely.buffer(box, 0.0999))
+    assert not out[0].contains(shapely.buffer(box, 0.2))
+    assert all(out[1].buffer(1e-9).contains(moving.at(s)) for s in np.linspace(0, 0.2, 21))
+    # no bound: polygons as given
+    assert swept_obstacles([box], 0.0, 0.2, math.inf)[0].equals(box)
+    # a tighter bound than the model (v = 0.1 < 1): the ball wins
+    slow = swept_obstacles([moving], 0.0, 0.2, 0.1)[0]
+    assert slow.area < out[1].area
+
+
+def test_robot_inside_a_sweep_degrades_to_the_poses_not_a_deadlock(controllers):
+    """With holds on, a held obstacle waits beside the robot; its sweep (as if it moved)
+    covers the robot. The velocity-aware controller then uses the poses at t (the paper's
+    guarantee) instead of standing still for ever."""
+    robot, ctrl = controllers
+    # a disc that will be held right in front of the robot's straight path
+    ob = Circle((3.0, 3.0), 0.4, ConstantVelocity(v=(0.0, -1.0)), name="crosser")
+    sc = Scenario(name="held", description="", obstacles=(ob,), robot=robot, x0=np.zeros(2),
+                  goal=np.array([6.0, 0.0]), dt=0.2, duration=12.0,
+                  bounds=np.array([[-1, -3], [7, 3]]))
+    res = simulate(sc, ctrl["on"], holds=True, keep_infos=True)
+    assert res.reached and res.collisions == () and res.holds > 0
+    notes = [i.stages["sweep"] for i in res.step_infos if "sweep" in i.stages]
+    assert notes and all(str(n.status) == "fallback" for n in notes)
+    # those steps moved the robot (certified against the poses at t), not a stand-still
+    moved = [k for k, i in enumerate(res.step_infos) if "sweep" in i.stages
+             and np.any(res.positions[k + 1] != res.positions[k])]
+    assert moved
