@@ -33,7 +33,7 @@ import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
-from tunnelqp.geometry import as_point
+from tunnelqp.validation import check_point
 from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
 from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
 from tunnelqp.mpc.qp import QP, QPBuffers, build_qp, qp_structure
@@ -613,7 +613,7 @@ class TunnelMPC:
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
         self._cw[:-1] = check_parameter("stage_weight", stage_weight, "TunnelMPC.solve",
                                         spec_name="arrival_weight")
-        self._target = None if target is None else as_point(target, "TunnelMPC.solve target",
+        self._target = None if target is None else check_point(target, "TunnelMPC.solve target",
                                                             InvalidParameterError)
         robot, nu = self.robot, self.robot.nu
         pos = self._pos
