@@ -33,11 +33,11 @@ import numba
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
-from tunnelqp.validation import check_point
 from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
 from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
 from tunnelqp.mpc.qp import QP, QPBuffers, build_qp, qp_structure
 from tunnelqp.params import check_parameter
+from tunnelqp.validation import check_point
 
 __all__ = ["FallbackReason", "MPCSolution", "MPCStatus", "TunnelMPC"]
 
@@ -614,7 +614,7 @@ class TunnelMPC:
         self._cw[:-1] = check_parameter("stage_weight", stage_weight, "TunnelMPC.solve",
                                         spec_name="arrival_weight")
         self._target = None if target is None else check_point(target, "TunnelMPC.solve target",
-                                                            InvalidParameterError)
+                                                               InvalidParameterError)
         robot, nu = self.robot, self.robot.nu
         pos = self._pos
         p = x[pos]
