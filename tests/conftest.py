@@ -189,7 +189,7 @@ def library_function(name: str):
     import tunnelqp
 
     for info in pkgutil.walk_packages(tunnelqp.__path__, "tunnelqp."):
-        if info.name not in sys.modules:
+        if info.name not in sys.modules and not info.name.endswith("__main__"):
             try:
                 importlib.import_module(info.name)
             except ImportError:

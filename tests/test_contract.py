@@ -290,9 +290,6 @@ def test_cli_bad_yaml_is_one_line(tmp_path, capsys):
     assert "duplicate key 'goal'" in _one_error_line(capsys)
 
 
-# the CLI prints the goal-inside warning as one line; pytest's filterwarnings=error would
-# turn it into an exception inside the controller instead
-@pytest.mark.filterwarnings("default:tunnelqp. the goal:RuntimeWarning")
 def test_cli_summary_says_why_not_reached(tmp_path, capsys):
     f = tmp_path / "blocked.yaml"
     f.write_text("goal: [2.5, 0]\nrobot: {model: unicycle, radius: 0.25, state: [0, 0]}\n"

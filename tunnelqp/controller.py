@@ -19,7 +19,13 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.errors import InvalidParameterError, RobotInCollisionError, StageFailureWarning
+from tunnelqp.errors import (
+    BudgetWarning,
+    GoalUnreachableWarning,
+    InvalidParameterError,
+    RobotInCollisionError,
+    StageFailureWarning,
+)
 from tunnelqp.escape import escape_input, realign_input
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
@@ -306,7 +312,7 @@ class TunnelController:
                     f"warm-up (best of {len(costs)} steps on a one-obstacle scene) against its "
                     f"{stage}_budget={1e3 * budget:g} ms (N={p.N}, degree={p.degree}, "
                     f"max_iterations={p.max_iterations}): expect it over budget at every step",
-                    RuntimeWarning, stacklevel=3)
+                    BudgetWarning, stacklevel=3)
 
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
@@ -536,7 +542,8 @@ class TunnelController:
             warnings.warn(
                 f"tunnelqp: the goal ({key[0]:.6g}, {key[1]:.6g}) lies inside obstacles"
                 f"[{int(hit[0])}] (dilated by the robot radius): it cannot be reached; the "
-                "controller steers to the nearest free point", RuntimeWarning, stacklevel=3)
+                "controller steers to the nearest free point", GoalUnreachableWarning,
+                stacklevel=3)
         return GoalStatus.INSIDE_OBSTACLE
 
     def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,

@@ -16,6 +16,8 @@ __all__ = [
     "InvalidScenarioError",
     "InvalidTimeError",
     "RobotInCollisionError",
+    "BudgetWarning",
+    "GoalUnreachableWarning",
     "StageFailureWarning",
     "TunnelQPError",
 ]
@@ -66,3 +68,11 @@ class StageFailureWarning(RuntimeWarning):
     ``StepInfo.stages[stage]`` with status ``"error"``), but it is a bug or an unexpected
     input to report: run tests with this warning as an error.
     """
+
+
+class BudgetWarning(RuntimeWarning):
+    """Parameters whose measured stage cost exceeds the stage budget (at construction)."""
+
+
+class GoalUnreachableWarning(RuntimeWarning):
+    """The goal lies inside an obstacle (dilated by the robot radius): it cannot be reached."""
