@@ -10,14 +10,14 @@ dataclasses (``StarWorld``, ``ReferencePath``, ``MPCSolution``, ``StepInfo``).
 from __future__ import annotations
 
 __all__ = [
+    "BudgetWarning",
+    "GoalUnreachableWarning",
     "InvalidObstacleError",
     "InvalidParameterError",
     "InvalidRobotError",
     "InvalidScenarioError",
     "InvalidTimeError",
     "RobotInCollisionError",
-    "BudgetWarning",
-    "GoalUnreachableWarning",
     "StageFailureWarning",
     "TunnelQPError",
 ]
