@@ -396,9 +396,10 @@ class TunnelController:
 
         1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
            to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
-        2. A robot with a heading that the MPC keeps (nearly) standing, facing away from the
-           way (more than ``_ALIGNED``), with the way open (a path longer than 0.1 m) and the
-           goal farther than rho0: the realignment towards the path
+        2. A robot with a heading that cannot turn in place (a car), which the MPC keeps
+           (nearly) standing, facing away from the way (more than ``_ALIGNED``), with the way
+           open (a path longer than 0.1 m) and the goal farther than rho0: the realignment
+           towards the path
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
@@ -420,6 +421,9 @@ class TunnelController:
         err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))
         if abs(math.remainder(err, 2.0 * math.pi)) < _ALIGNED:
             return None, ""  # facing the way already: nothing to realign
+        if robot.heading(robot.f(x, robot.stop_and_turn(x, ahead, p.dt), p.dt)) \
+                != robot.heading(x):
+            return None, ""  # turns in place (the MPC's own stand-still rule does that)
         polys = obstacle_polygons(obstacles, t)
         clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
             else math.inf
