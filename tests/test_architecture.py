@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 LAYERS: tuple[str, ...] = (
     "errors", "yamlio", "validation", "compilecache", "escape", "stall", "contacts", "velocity",
     "geometry", "sweep", "world", "testing", "field", "path", "params", "mpc", "robots",
-    "obstacles", "crowd", "controller", "scenarios", "simulation", "scenes", "baselines",
+    "motion", "obstacles", "crowd", "controller", "scenarios", "simulation", "scenes", "baselines",
     "benchmark", "plotting", "campaign", "cli", "__main__",
 )
 #: Re-export shims of moved modules: only the package root may import them.
@@ -38,7 +38,7 @@ MAX_LINES = 800
 SIZE_REASON = re.compile(r"\(?About (\d+) lines, one job: \S")
 #: Modules over the limit without a stated reason, owned by work in progress elsewhere; each
 #: entry must still be over the limit (remove it once the module is split or states a reason).
-PENDING_SIZE = frozenset({"obstacles.py"})
+PENDING_SIZE: frozenset[str] = frozenset()
 
 
 def _modules() -> dict[str, Path]:

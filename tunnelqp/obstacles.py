@@ -1,4 +1,5 @@
-r"""Obstacles (circles, ellipses, polygons), their motion models and conservative dilation.
+r"""Obstacles (circles, ellipses, polygons) and their conservative dilation; motion models in
+:mod:`tunnelqp.motion` (re-exported here).
 
 Geometry model
 --------------
@@ -21,10 +22,8 @@ the true (undilated, non-polygonised) shape: positive outside, ``-dist(p, bounda
 
 from __future__ import annotations
 
-import itertools
 import math
-from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
 from typing import Any
 
 import numba
@@ -34,6 +33,20 @@ import shapely
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.hull import hull_into
+from tunnelqp.motion import (
+    ConstantVelocity,
+    Interval,
+    Motion,
+    Sinusoidal,
+    Static,
+    Waypoints,
+    as_scalar,
+    as_vec2,
+    motion_from_dict,
+    plain_number,
+    register_motion,
+    rotation_matrix,
+)
 from tunnelqp.validation import check_point
 
 __all__ = [
@@ -58,449 +71,6 @@ DEFAULT_RESOLUTION = 64
 _OCTAGON = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)])
 
 
-# ----------------------------------------------------------------------------------------
-# small validation helpers
-# ----------------------------------------------------------------------------------------
-def _vec2(value: Any, what: str, owner: str) -> np.ndarray:
-    arr = check_point(value, f"{owner}: {what}", InvalidObstacleError)
-    arr.setflags(write=False)
-    return arr
-
-
-def _scalar(value: Any, what: str, owner: str, *, positive: bool = False,
-            nonnegative: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidObstacleError(f"{owner}: {what} must be a number, got {value!r}")
-    v = float(value)
-    if not math.isfinite(v):
-        raise InvalidObstacleError(f"{owner}: {what} must be finite, got {value!r}")
-    if positive and v <= 0:
-        raise InvalidObstacleError(f"{owner}: {what} must be > 0, got {value!r}")
-    if nonnegative and v < 0:
-        raise InvalidObstacleError(f"{owner}: {what} must be >= 0, got {value!r}")
-    return v
-
-
-def _rot(theta: float) -> np.ndarray:
-    c, s = math.cos(theta), math.sin(theta)
-    return np.array([[c, -s], [s, c]])
-
-
-def _num(x: float) -> float | int:
-    """Plain Python number for YAML/JSON output (ints stay ints when exact)."""
-    x = float(x)
-    return int(x) if x.is_integer() and abs(x) < 2**53 else x
-
-
-# ----------------------------------------------------------------------------------------
-# motion models
-# ----------------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Motion:
-    r"""Base class of motion models: a rigid motion as a pure function of time.
-
-    Attributes
-    ----------
-    rotation_rate : float
-        Constant angular velocity [rad/s] about the obstacle's reference point:
-        :math:`\theta(t) = \omega t`.
-    """
-
-    rotation_rate: float = field(default=0.0, kw_only=True)
-
-    kind = "static"
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "rotation_rate",
-                           _scalar(self.rotation_rate, "rotation_rate", type(self).__name__))
-
-    def displacement(self, t: float) -> np.ndarray:
-        """Translation ``d(t)`` of the reference point relative to its position at ``t = 0``."""
-        raise NotImplementedError
-
-    def rotation(self, t: float) -> float:
-        r"""Rotation angle :math:`\theta(t) = \omega t` [rad] of the body about its reference."""
-        return self.rotation_rate * float(t)
-
-    def velocity(self, t: float) -> np.ndarray:
-        r"""Velocity :math:`\dot d(t)` of the reference point [m/s] (right derivative at kinks)."""
-        raise NotImplementedError
-
-    def angular_rate(self, t: float) -> float:
-        r"""Angular velocity :math:`\dot\theta(t) = \omega` [rad/s]."""
-        return self.rotation_rate
-
-    def max_speed(self, t0: float, t1: float) -> float:
-        r"""An upper bound of :math:`\|\dot d(s)\|` over :math:`s \in [t_0, t_1]` [m/s]."""
-        raise NotImplementedError
-
-    def path(self, t0: float, t1: float) -> tuple[np.ndarray, float]:
-        r"""Polyline through displacements :math:`d(s), s \in [t_0, t_1]`, and its error bound.
-
-        Returns ``(points, err)``: the points :math:`d(s_0 = t_0), \dots, d(s_m = t_1)` at
-        increasing times, such that every :math:`d(s)` lies within ``err`` of the polyline
-        (``err = 0`` for piecewise-linear motions, whose polyline *is* the path).
-        """
-        return np.array([self.displacement(t0), self.displacement(t1)]), 0.0
-
-    def bind(self, origin: np.ndarray) -> Motion:
-        """The model for an obstacle whose reference point is ``origin`` at ``t = 0``.
-
-        Only models given in absolute positions (:class:`Interval`, :class:`Waypoints`) use it.
-        """
-        return self
-
-    @property
-    def is_static(self) -> bool:
-        return False
-
-    def _base_dict(self) -> dict[str, Any]:
-        return {"rotation_rate": _num(self.rotation_rate)} if self.rotation_rate else {}
-
-    def to_dict(self) -> dict[str, Any]:
-        raise NotImplementedError
-
-
-@dataclass(frozen=True)
-class Static(Motion):
-    """No translation (the body may still rotate with ``rotation_rate``)."""
-
-    kind = "static"
-
-    def displacement(self, t: float) -> np.ndarray:
-        return np.zeros(2)
-
-    def velocity(self, t: float) -> np.ndarray:
-        return np.zeros(2)
-
-    def max_speed(self, t0: float, t1: float) -> float:
-        return 0.0
-
-    @property
-    def is_static(self) -> bool:
-        return self.rotation_rate == 0.0
-
-    def to_dict(self) -> dict[str, Any]:
-        return self._base_dict()
-
-
-@dataclass(frozen=True)
-class ConstantVelocity(Motion):
-    r"""Constant velocity ``v``: :math:`d(t) = v\,t`."""
-
-    v: tuple[float, float] = (0.0, 0.0)
-
-    kind = "velocity"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "v", tuple(_vec2(self.v, "velocity", "ConstantVelocity")))
-
-    def displacement(self, t: float) -> np.ndarray:
-        return np.asarray(self.v) * float(t)
-
-    def velocity(self, t: float) -> np.ndarray:
-        return np.asarray(self.v, dtype=float)
-
-    def max_speed(self, t0: float, t1: float) -> float:
-        return float(np.hypot(*self.v))
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"velocity": [_num(c) for c in self.v], **self._base_dict()}
-
-
-@dataclass(frozen=True)
-class Interval(Motion):
-    r"""Piecewise-linear motion through positions reached at absolute times.
-
-    ``points = [(t_1, q_1), ..., (t_m, q_m)]`` with :math:`0 \le t_1 < \dots < t_m`.  The
-    reference point starts at its own initial position :math:`q_0` (``start``) at
-    :math:`t_0 = 0`, moves linearly from :math:`q_{i-1}` to :math:`q_i` over
-    :math:`[t_{i-1}, t_i]` and rests at :math:`q_m` after :math:`t_m`; it rests at
-    :math:`q_0` for :math:`t < 0`.  If :math:`t_1 = 0` the obstacle is at :math:`q_1` from
-    ``t = 0`` on.  ``start`` is filled in by the obstacle that owns the model.
-    """
-
-    points: tuple[tuple[float, tuple[float, float]], ...] = ()
-    start: tuple[float, float] | None = None
-
-    kind = "interval"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        pts = []
-        for i, item in enumerate(self.points):
-            try:
-                ti, qi = item
-            except (TypeError, ValueError):
-                raise InvalidObstacleError(
-                    f"Interval: point {i} must be (t, (x, y)), got {item!r}") from None
-            ti = _scalar(ti, f"time of point {i}", "Interval", nonnegative=True)
-            pts.append((ti, tuple(float(c) for c in _vec2(qi, f"position of point {i}",
-                                                          "Interval"))))
-        if not pts:
-            raise InvalidObstacleError("Interval: needs at least one (t, (x, y)) point")
-        times = [p[0] for p in pts]
-        if any(b <= a for a, b in itertools.pairwise(times)):
-            raise InvalidObstacleError(f"Interval: times must be strictly increasing, got {times}")
-        object.__setattr__(self, "points", tuple(pts))
-        if self.start is not None:
-            object.__setattr__(self, "start", tuple(float(c) for c in
-                                                    _vec2(self.start, "start", "Interval")))
-
-    def bind(self, origin: np.ndarray) -> Interval:
-        return Interval(points=self.points, start=tuple(float(c) for c in origin),
-                        rotation_rate=self.rotation_rate)
-
-    def _knots(self) -> tuple[np.ndarray, np.ndarray]:
-        start = (0.0, 0.0) if self.start is None else self.start
-        ts = [p[0] for p in self.points]
-        qs = [p[1] for p in self.points]
-        if ts[0] > 0:
-            ts = [0.0, *ts]
-            qs = [start, *qs]
-        return np.asarray(ts), np.asarray(qs)
-
-    def position(self, t: float) -> np.ndarray:
-        """Absolute position of the reference point at time ``t``."""
-        ts, qs = self._knots()
-        t = float(t)
-        if t < 0:
-            return np.asarray(self.start if self.start is not None else (0.0, 0.0), dtype=float)
-        return np.array([np.interp(t, ts, qs[:, 0]), np.interp(t, ts, qs[:, 1])])
-
-    def displacement(self, t: float) -> np.ndarray:
-        start = np.asarray(self.start if self.start is not None else (0.0, 0.0), dtype=float)
-        return self.position(t) - start
-
-    def _slopes(self) -> tuple[np.ndarray, np.ndarray]:
-        ts, qs = self._knots()
-        if len(ts) < 2:
-            return ts, np.zeros((0, 2))
-        return ts, np.diff(qs, axis=0) / np.diff(ts)[:, None]
-
-    def velocity(self, t: float) -> np.ndarray:
-        ts, slopes = self._slopes()
-        t = float(t)
-        i = int(np.searchsorted(ts, t, side="right")) - 1
-        if t < 0 or i < 0 or i >= len(slopes):
-            return np.zeros(2)
-        return slopes[i].copy()
-
-    def max_speed(self, t0: float, t1: float) -> float:
-        ts, slopes = self._slopes()
-        if not len(slopes):
-            return 0.0
-        live = (ts[1:] > float(t0)) & (ts[:-1] < float(t1))
-        return float(np.hypot(slopes[live, 0], slopes[live, 1]).max()) if live.any() else 0.0
-
-    def path(self, t0: float, t1: float) -> tuple[np.ndarray, float]:
-        ts, _ = self._knots()
-        inner = ts[(ts > float(t0)) & (ts < float(t1))]
-        times = [float(t0), *inner.tolist(), float(t1)]
-        return np.array([self.displacement(s) for s in times]), 0.0
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"interval": [[_num(t), [_num(c) for c in q]] for t, q in self.points],
-                **self._base_dict()}
-
-
-@dataclass(frozen=True)
-class Waypoints(Motion):
-    """Constant-speed motion along a polyline of absolute waypoints, then rest.
-
-    The reference point starts at its own initial position (``start``) at ``t = 0`` and visits
-    ``points`` in order at constant ``speed``; it rests at the last point afterwards (and at
-    ``start`` for ``t < 0``).
-    """
-
-    points: tuple[tuple[float, float], ...] = ()
-    speed: float = 1.0
-    start: tuple[float, float] | None = None
-
-    kind = "waypoints"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        try:
-            pts = np.asarray(self.points, dtype=float)
-        except (TypeError, ValueError):
-            raise InvalidObstacleError(
-                f"Waypoints: points must be a list of (x, y), got {self.points!r}") from None
-        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 1:
-            raise InvalidObstacleError(
-                f"Waypoints: points must be a non-empty list of (x, y), got {self.points!r}")
-        if not np.all(np.isfinite(pts)):
-            raise InvalidObstacleError("Waypoints: points must be finite")
-        object.__setattr__(self, "points", tuple(tuple(float(c) for c in p) for p in pts))
-        object.__setattr__(self, "speed", _scalar(self.speed, "speed", "Waypoints",
-                                                  positive=True))
-        if self.start is not None:
-            object.__setattr__(self, "start", tuple(float(c) for c in
-                                                    _vec2(self.start, "start", "Waypoints")))
-
-    def bind(self, origin: np.ndarray) -> Waypoints:
-        return Waypoints(points=self.points, speed=self.speed,
-                         start=tuple(float(c) for c in origin), rotation_rate=self.rotation_rate)
-
-    def displacement(self, t: float) -> np.ndarray:
-        poly, arclen = self._arclen()
-        s = min(max(float(t), 0.0) * self.speed, arclen[-1])
-        pos = np.array([np.interp(s, arclen, poly[:, 0]), np.interp(s, arclen, poly[:, 1])])
-        return pos - poly[0]
-
-    def _arclen(self) -> tuple[np.ndarray, np.ndarray]:
-        """The polyline (start first) and its cumulative arc lengths (computed once)."""
-        cached = self.__dict__.get("_polyline")
-        if cached is None:
-            start = np.asarray(self.start if self.start is not None else (0.0, 0.0),
-                               dtype=float)
-            poly = np.vstack([start, np.asarray(self.points)])
-            arclen = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(poly, axis=0),
-                                                                     axis=1))])
-            cached = (poly, arclen)
-            object.__setattr__(self, "_polyline", cached)
-        return cached
-
-    def velocity(self, t: float) -> np.ndarray:
-        poly, arclen = self._arclen()
-        s = float(t) * self.speed
-        if float(t) < 0 or s >= arclen[-1]:
-            return np.zeros(2)
-        i = int(np.searchsorted(arclen, s, side="right")) - 1
-        while arclen[i + 1] == arclen[i]:  # zero-length leg (repeated waypoint)
-            i += 1
-        d = poly[i + 1] - poly[i]
-        return d / np.hypot(*d) * self.speed
-
-    def max_speed(self, t0: float, t1: float) -> float:
-        _, arclen = self._arclen()
-        t_end = arclen[-1] / self.speed
-        return self.speed if float(t1) > 0 and float(t0) < t_end else 0.0
-
-    def path(self, t0: float, t1: float) -> tuple[np.ndarray, float]:
-        _, arclen = self._arclen()
-        knots = arclen / self.speed
-        inner = knots[(knots > float(t0)) & (knots < float(t1))]
-        times = [float(t0), *inner.tolist(), float(t1)]
-        return np.array([self.displacement(s) for s in times]), 0.0
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"waypoints": {"points": [[_num(c) for c in p] for p in self.points],
-                              "speed": _num(self.speed)}, **self._base_dict()}
-
-
-@dataclass(frozen=True)
-class Sinusoidal(Motion):
-    r"""Oscillation with velocity :math:`v_k(t) = A_k \cos(2\pi t / T)` per axis ``k``.
-
-    Displacement :math:`d_k(t) = A_k \frac{T}{2\pi} \sin(2\pi t / T)` (zero at ``t = 0``).
-    """
-
-    amplitude: tuple[float, float] = (0.0, 0.0)
-    period: float = 1.0
-
-    kind = "sinusoidal"
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        object.__setattr__(self, "amplitude",
-                           tuple(_vec2(self.amplitude, "amplitude", "Sinusoidal")))
-        object.__setattr__(self, "period", _scalar(self.period, "period", "Sinusoidal",
-                                                   positive=True))
-
-    def displacement(self, t: float) -> np.ndarray:
-        w = 2.0 * math.pi / self.period
-        return np.asarray(self.amplitude) * (math.sin(w * float(t)) / w)
-
-    def velocity(self, t: float) -> np.ndarray:
-        w = 2.0 * math.pi / self.period
-        return np.asarray(self.amplitude, dtype=float) * math.cos(w * float(t))
-
-    def max_speed(self, t0: float, t1: float) -> float:
-        return float(np.hypot(*self.amplitude))
-
-    def path(self, t0: float, t1: float, tol: float = 1e-3) -> tuple[np.ndarray, float]:
-        r"""Chords of the curve; a chord of duration :math:`h` deviates from the curve by at most
-        :math:`\|\ddot d\|_\infty h^2/8`, :math:`\|\ddot d\| \le \|A\|\,2\pi/T`."""
-        acc = float(np.hypot(*self.amplitude)) * 2.0 * math.pi / self.period
-        span = max(float(t1) - float(t0), 0.0)
-        m = max(1, math.ceil(span * math.sqrt(acc / (8.0 * tol)))) if acc > 0 else 1
-        times = np.linspace(float(t0), float(t1), m + 1)
-        h = span / m
-        return np.array([self.displacement(s) for s in times]), acc * h * h / 8.0
-
-    def to_dict(self) -> dict[str, Any]:
-        return {"sinusoidal": {"amplitude": [_num(c) for c in self.amplitude],
-                               "period": _num(self.period)}, **self._base_dict()}
-
-
-_MOTION_KEYS = ("velocity", "interval", "waypoints", "sinusoidal")
-#: Motion types defined in other modules (``register_motion``): key -> factory(spec, w, owner).
-_MOTION_FACTORIES: dict[str, Callable[[Any, float, str], Motion]] = {}
-
-
-def register_motion(key: str, factory: Callable[[Any, float, str], Motion]) -> None:
-    """Make ``motion: {key: spec}`` readable: ``factory(spec, rotation_rate, owner)``.
-
-    Used by :mod:`tunnelqp.crowd` (``social_force``), which builds on this module.
-    """
-    _MOTION_FACTORIES[key] = factory
-
-
-def motion_from_dict(d: Mapping[str, Any] | None, owner: str = "obstacle") -> Motion:
-    """Motion model from its dictionary form (the YAML ``motion:`` entry).
-
-    Accepted forms: ``{}`` or ``None`` (static), ``{velocity: [vx, vy]}``,
-    ``{interval: [[t, [x, y]], ...]}``, ``{waypoints: {points: [[x, y], ...], speed: s}}``,
-    ``{sinusoidal: {amplitude: [ax, ay], period: T}}``; each optionally with
-    ``rotation_rate: w`` [rad/s].
-    """
-    if d is None:
-        return Static()
-    if not isinstance(d, Mapping):
-        raise InvalidObstacleError(f"{owner}: motion must be a mapping, got {d!r}")
-    keys = (*_MOTION_KEYS, *_MOTION_FACTORIES)
-    unknown = set(d) - {*keys, "rotation_rate", "static"}
-    if unknown:
-        raise InvalidObstacleError(
-            f"{owner}: unknown motion type/key {sorted(unknown)}; "
-            f"known: {', '.join((*keys, 'static', 'rotation_rate'))}")
-    kinds = [k for k in keys if k in d]
-    if len(kinds) > 1:
-        raise InvalidObstacleError(f"{owner}: motion has several types {kinds}; give one")
-    w = _scalar(d.get("rotation_rate", 0.0), "rotation_rate", owner)
-    try:
-        if not kinds:
-            return Static(rotation_rate=w)
-        kind = kinds[0]
-        spec = d[kind]
-        if kind in _MOTION_FACTORIES:
-            return _MOTION_FACTORIES[kind](spec, w, owner)
-        if kind == "velocity":
-            return ConstantVelocity(v=spec, rotation_rate=w)
-        if kind == "interval":
-            if not isinstance(spec, Sequence) or isinstance(spec, str):
-                raise InvalidObstacleError(f"interval must be a list of [t, [x, y]], got {spec!r}")
-            return Interval(points=tuple(tuple(p) if isinstance(p, Sequence) else p
-                                         for p in spec), rotation_rate=w)
-        if kind == "waypoints":
-            if not isinstance(spec, Mapping) or set(spec) - {"points", "speed"} \
-                    or "points" not in spec:
-                raise InvalidObstacleError(
-                    f"waypoints must be {{points: [...], speed: s}}, got {spec!r}")
-            return Waypoints(points=spec["points"], speed=spec.get("speed", 1.0), rotation_rate=w)
-        if not isinstance(spec, Mapping) or set(spec) - {"amplitude", "period"} \
-                or not {"amplitude", "period"} <= set(spec):
-            raise InvalidObstacleError(
-                f"sinusoidal must be {{amplitude: [ax, ay], period: T}}, got {spec!r}")
-        return Sinusoidal(amplitude=spec["amplitude"], period=spec["period"], rotation_rate=w)
-    except InvalidObstacleError as exc:
-        msg = str(exc)
-        raise InvalidObstacleError(msg if msg.startswith(owner) else f"{owner}: {msg}") from None
-
-
-# ----------------------------------------------------------------------------------------
 # exact distance kernels (numba)
 # ----------------------------------------------------------------------------------------
 #: Below this fraction of its semi-axis a coordinate is taken as 0 by the ellipse kernel (the
@@ -710,7 +280,7 @@ class Obstacle:
     def _to_body(self, p: np.ndarray, t: float) -> np.ndarray:
         """World point(s) at time ``t`` -> body coordinates (the body's frame at ``t = 0``)."""
         c, theta = self.pose(t)
-        return (np.asarray(p, dtype=float) - c) @ _rot(theta) + self._reference
+        return (np.asarray(p, dtype=float) - c) @ rotation_matrix(theta) + self._reference
 
     def body(self) -> shapely.Polygon:
         """Polygon (containing the body) at ``t = 0``."""
@@ -725,7 +295,7 @@ class Obstacle:
         body = self.body()
         if theta == 0.0 and np.all(c == self._reference):
             return body
-        R = _rot(theta)
+        R = rotation_matrix(theta)
         ref = self._reference
 
         def move(xy: np.ndarray) -> np.ndarray:
@@ -895,8 +465,8 @@ class Circle(Obstacle):
     def __init__(self, center: Any, radius: float, motion: Motion | Mapping | None = None,
                  name: str | None = None, *, resolution: int = DEFAULT_RESOLUTION) -> None:
         owner = name if isinstance(name, str) else "circle"
-        self._center = _vec2(center, "center", owner)
-        self._radius = _scalar(radius, "radius", owner, positive=True)
+        self._center = as_vec2(center, "center", owner)
+        self._radius = as_scalar(radius, "radius", owner, positive=True)
         self._resolution = _check_resolution(resolution, owner)
         super().__init__(self._center, motion, name)
 
@@ -920,13 +490,13 @@ class Circle(Obstacle):
 
     def dilate(self, r: float) -> Circle:
         """Circle of radius ``R + r``: exactly the Minkowski sum with the closed disc B[0, r]."""
-        r = _scalar(r, "dilation radius", self.name, nonnegative=True)
+        r = as_scalar(r, "dilation radius", self.name, nonnegative=True)
         return Circle(self._center, self._radius + r, self._motion, self._name,
                       resolution=self._resolution)
 
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"circle": {"center": [_num(c) for c in self._center],
-                                        "radius": _num(self._radius)}}
+        d: dict[str, Any] = {"circle": {"center": [plain_number(c) for c in self._center],
+                                        "radius": plain_number(self._radius)}}
         if self._resolution != DEFAULT_RESOLUTION:
             d["circle"]["resolution"] = self._resolution
         d.update(self._dict_tail())
@@ -947,11 +517,11 @@ class Ellipse(Obstacle):
                  motion: Motion | Mapping | None = None, name: str | None = None, *,
                  resolution: int = DEFAULT_RESOLUTION) -> None:
         owner = name if isinstance(name, str) else "ellipse"
-        self._center = _vec2(center, "center", owner)
-        self._axes = _vec2(axes, "axes", owner)
+        self._center = as_vec2(center, "center", owner)
+        self._axes = as_vec2(axes, "axes", owner)
         if np.any(self._axes <= 0):
             raise InvalidObstacleError(f"{owner}: axes must be > 0, got {axes!r}")
-        self._angle = _scalar(angle, "angle", owner)
+        self._angle = as_scalar(angle, "angle", owner)
         self._resolution = _check_resolution(resolution, owner)
         super().__init__(self._center, motion, name)
 
@@ -969,7 +539,7 @@ class Ellipse(Obstacle):
 
     def _body_polygon(self) -> shapely.Polygon:
         unit = _circumscribed_unit(self._resolution) * self._axes
-        return shapely.Polygon(unit @ _rot(self._angle).T + self._center)
+        return shapely.Polygon(unit @ rotation_matrix(self._angle).T + self._center)
 
     def _body_sd(self, q: np.ndarray) -> float:
         return float(_ellipse_sd_points(q.reshape(1, 2), self._center[0], self._center[1],
@@ -992,14 +562,14 @@ class Ellipse(Obstacle):
         The offset curve of an ellipse is not an ellipse; enlarging the semi-axes by ``r``
         under-pads eccentric ellipses, so we buffer the (containing) polygon instead.
         """
-        r = _scalar(r, "dilation radius", self.name, nonnegative=True)
+        r = as_scalar(r, "dilation radius", self.name, nonnegative=True)
         poly = conservative_buffer(self.body(), r) if r > 0 else self.body()
         return Polygon(poly, self._motion, self._name, reference=self._reference)
 
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"ellipse": {"center": [_num(c) for c in self._center],
-                                         "axes": [_num(c) for c in self._axes],
-                                         "angle": _num(self._angle)}}
+        d: dict[str, Any] = {"ellipse": {"center": [plain_number(c) for c in self._center],
+                                         "axes": [plain_number(c) for c in self._axes],
+                                         "angle": plain_number(self._angle)}}
         if self._resolution != DEFAULT_RESOLUTION:
             d["ellipse"]["resolution"] = self._resolution
         d.update(self._dict_tail())
@@ -1024,7 +594,7 @@ class Polygon(Obstacle):
         self._vertices = np.asarray(poly.exterior.coords)[:-1].copy()
         self._vertices.setflags(write=False)
         ref = (np.array(poly.centroid.coords[0]) if reference is None
-               else _vec2(reference, "reference", owner))
+               else as_vec2(reference, "reference", owner))
         super().__init__(ref, motion, name)
 
     @staticmethod
@@ -1100,17 +670,17 @@ class Polygon(Obstacle):
 
     def dilate(self, r: float) -> Polygon:
         """Polygon containing the exact Minkowski sum (``geometry.conservative_buffer``)."""
-        r = _scalar(r, "dilation radius", self.name, nonnegative=True)
+        r = as_scalar(r, "dilation radius", self.name, nonnegative=True)
         if r == 0:
             return self
         return Polygon(conservative_buffer(self._poly, r), self._motion, self._name,
                        reference=self._reference)
 
     def to_dict(self) -> dict[str, Any]:
-        d: dict[str, Any] = {"polygon": [[_num(c) for c in v] for v in self._vertices]}
+        d: dict[str, Any] = {"polygon": [[plain_number(c) for c in v] for v in self._vertices]}
         centroid = np.array(self._poly.centroid.coords[0])
         if not np.allclose(centroid, self._reference, rtol=0, atol=1e-12):
-            d["reference"] = [_num(c) for c in self._reference]
+            d["reference"] = [plain_number(c) for c in self._reference]
         d.update(self._dict_tail())
         return d
 
