@@ -53,7 +53,7 @@ from tunnelqp.errors import InvalidParameterError, InvalidScenarioError, RobotIn
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
 
-__all__ = ["COLLISION_TOL", "HOLD_MARGIN", "ClockedObstacle", "Result", "simulate"]
+__all__ = ["COLLISION_TOL", "HOLD_MARGIN", "ClockedObstacle", "Result", "plain_data", "simulate"]
 
 #: An obstacle holds (Assumption 2) when its next dilated pose comes closer than this to p.
 HOLD_MARGIN = 1e-6
@@ -61,13 +61,14 @@ HOLD_MARGIN = 1e-6
 WKT_PRECISION = 10
 
 
-def _plain(v: Any) -> Any:
+def plain_data(v: Any) -> Any:
+    """``v`` as plain JSON data: mappings, lists, bools, ints, finite floats (else None), str."""
     if isinstance(v, Mapping):
-        return {str(k): _plain(x) for k, x in v.items()}
+        return {str(k): plain_data(x) for k, x in v.items()}
     if isinstance(v, np.ndarray):
-        return _plain(v.tolist())
+        return plain_data(v.tolist())
     if isinstance(v, (list, tuple)):
-        return [_plain(x) for x in v]
+        return [plain_data(x) for x in v]
     if isinstance(v, (bool, np.bool_)):
         return bool(v)
     if isinstance(v, (int, np.integer)):
@@ -360,7 +361,7 @@ class Result:
                      for step in self.obstacles_wkt]
             d["wkt_table"] = list(table)
             d["obstacles_wkt"] = index
-        return _plain(d)
+        return plain_data(d)
 
     def to_json(self, path: str | Path) -> None:
         """Write :meth:`to_dict` as JSON to ``path``."""

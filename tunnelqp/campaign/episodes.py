@@ -34,6 +34,7 @@ import numpy as np
 
 from tunnelqp.errors import TunnelQPError
 from tunnelqp.scenarios import Scenario, scenario_from_dict
+from tunnelqp.simulation import plain_data
 
 __all__ = [
     "STAGES",
@@ -363,7 +364,7 @@ class EpisodeRow:
         """JSON-ready dict (status as its value; non-finite floats as None)."""
         d = asdict(self)
         d["status"] = self.status.value
-        return _finite(d)
+        return plain_data(d)
 
     @classmethod
     def from_dict(cls, d: Mapping[str, Any]) -> EpisodeRow:
@@ -380,19 +381,6 @@ class EpisodeRow:
             d.pop(k)
         return d
 
-
-def _finite(v: Any) -> Any:
-    if isinstance(v, Mapping):
-        return {str(k): _finite(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_finite(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        return float(v) if math.isfinite(v) else None
-    return v
 
 
 _NUMBER = re.compile(r"[-+]?\d+(\.\d*)?(e[-+]?\d+)?")

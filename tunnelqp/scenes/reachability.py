@@ -186,6 +186,21 @@ def _rings(parts: Sequence[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray, np
     return np.vstack(pts), np.vstack(prev), np.vstack(nxt)
 
 
+
+@numba.njit(cache=True)
+def _tangent_at(xy, prev, nxt, k, dx, dy, d2, tol):
+    """Whether direction (dx, dy) (squared length d2) keeps both polygon edges at vertex k on one
+    side, up to the relative tolerance ``tol``: the segment is tangent there (the edges' cross
+    products with it do not have opposite signs)."""
+    ax = prev[k, 0] - xy[k, 0]
+    ay = prev[k, 1] - xy[k, 1]
+    bx = nxt[k, 0] - xy[k, 0]
+    by = nxt[k, 1] - xy[k, 1]
+    c1 = dx * ay - dy * ax
+    c2 = dx * by - dy * bx
+    s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
+    return c1 * c2 >= -tol * s
+
 @numba.njit(cache=True)
 def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
     """Index pairs (i < j) of nodes whose segment is locally tangent at both polygon ends.
@@ -206,25 +221,9 @@ def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
             d2 = dx * dx + dy * dy
             if d2 == 0.0:
                 continue
-            ok = True
-            if i < n_poly:
-                ax = prev[i, 0] - xy[i, 0]
-                ay = prev[i, 1] - xy[i, 1]
-                bx = nxt[i, 0] - xy[i, 0]
-                by = nxt[i, 1] - xy[i, 1]
-                c1 = dx * ay - dy * ax
-                c2 = dx * by - dy * bx
-                s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
-                ok = c1 * c2 >= -tol * s
+            ok = i >= n_poly or _tangent_at(xy, prev, nxt, i, dx, dy, d2, tol)
             if ok and j < n_poly:
-                ax = prev[j, 0] - xy[j, 0]
-                ay = prev[j, 1] - xy[j, 1]
-                bx = nxt[j, 0] - xy[j, 0]
-                by = nxt[j, 1] - xy[j, 1]
-                c1 = dx * ay - dy * ax
-                c2 = dx * by - dy * bx
-                s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
-                ok = c1 * c2 >= -tol * s
+                ok = _tangent_at(xy, prev, nxt, j, dx, dy, d2, tol)
             if ok:
                 if m == cap:
                     cap *= 2
