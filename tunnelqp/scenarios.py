@@ -48,7 +48,7 @@ from tunnelqp.obstacles import Obstacle, obstacle_from_dict
 from tunnelqp.params import ControllerParams
 from tunnelqp.robots import Robot, make_robot
 from tunnelqp.validation import check_point
-from tunnelqp.yamlio import load_yaml
+from tunnelqp.yamlio import load_yaml, plain_data
 
 __all__ = ["Scenario", "builtin_scenario_names", "list_scenarios", "load_scenario",
            "scenario_from_dict"]
@@ -57,24 +57,6 @@ _TOP_KEYS = ("name", "description", "dt", "duration", "goal", "robot", "bounds",
              "obstacles", "meta", "holds")
 #: Top-level scenario keys that ``Scenario.with_overrides`` accepts besides controller params.
 SCENARIO_OVERRIDES = ("dt", "duration", "holds")
-
-
-def _plain(x: Any) -> Any:
-    """numpy scalars/arrays -> plain Python for YAML/JSON."""
-    if isinstance(x, np.ndarray):
-        return [_plain(v) for v in x.tolist()]
-    if isinstance(x, (list, tuple)):
-        return [_plain(v) for v in x]
-    if isinstance(x, Mapping):
-        return {str(k): _plain(v) for k, v in x.items()}
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (int, np.integer)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        v = float(x)
-        return int(v) if v.is_integer() and abs(v) < 2**53 else v
-    return x
 
 
 class FrozenMeta(dict):
@@ -239,17 +221,17 @@ class Scenario:
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (the YAML file's content); ``scenario_from_dict`` inverts it."""
         robot = dict(self.robot.to_dict())
-        robot["state"] = _plain(self.x0)
+        robot["state"] = plain_data(self.x0, for_yaml=True)
         out = {
             "name": self.name,
             "description": self.description,
-            "dt": _plain(self.dt),
-            "duration": _plain(self.duration),
-            "goal": _plain(self.goal),
-            "robot": _plain(robot),
-            "bounds": _plain(self.bounds),
-            "controller": _plain(self.controller),
-            "obstacles": [_plain(o.to_dict()) for o in self.obstacles],
+            "dt": plain_data(self.dt, for_yaml=True),
+            "duration": plain_data(self.duration, for_yaml=True),
+            "goal": plain_data(self.goal, for_yaml=True),
+            "robot": plain_data(robot, for_yaml=True),
+            "bounds": plain_data(self.bounds, for_yaml=True),
+            "controller": plain_data(self.controller, for_yaml=True),
+            "obstacles": [plain_data(o.to_dict(), for_yaml=True) for o in self.obstacles],
             **({"meta": _thaw_meta(self.meta)} if self.meta else {}),
         }
         if not self.holds:

@@ -52,6 +52,7 @@ from tunnelqp.crowd import Crowd
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError, RobotInCollisionError
 from tunnelqp.obstacles import Polygon
 from tunnelqp.scenarios import Scenario
+from tunnelqp.yamlio import plain_data
 
 __all__ = ["COLLISION_TOL", "HOLD_MARGIN", "ClockedObstacle", "Result", "plain_data", "simulate"]
 
@@ -59,26 +60,6 @@ __all__ = ["COLLISION_TOL", "HOLD_MARGIN", "ClockedObstacle", "Result", "plain_d
 HOLD_MARGIN = 1e-6
 #: Significant digits (decimals) of the recorded obstacle WKT.
 WKT_PRECISION = 10
-
-
-def plain_data(v: Any) -> Any:
-    """``v`` as plain JSON data: mappings, lists, bools, ints, finite floats (else None), str."""
-    if isinstance(v, Mapping):
-        return {str(k): plain_data(x) for k, x in v.items()}
-    if isinstance(v, np.ndarray):
-        return plain_data(v.tolist())
-    if isinstance(v, (list, tuple)):
-        return [plain_data(x) for x in v]
-    if isinstance(v, (bool, np.bool_)):
-        return bool(v)
-    if isinstance(v, (int, np.integer)):
-        return int(v)
-    if isinstance(v, (float, np.floating)):
-        v = float(v)
-        return v if math.isfinite(v) else None
-    if v is None or isinstance(v, str):
-        return v
-    return str(v)
 
 
 def _get(obj: Any, name: str, default: Any = None) -> Any:

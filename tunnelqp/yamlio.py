@@ -16,14 +16,17 @@ r"""Strict YAML reading for scenario files and ``--set`` values.
 
 from __future__ import annotations
 
+import math
 import re
+from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
 import yaml
 
 from tunnelqp.errors import InvalidScenarioError
 
-__all__ = ["StrictLoader", "load_yaml"]
+__all__ = ["StrictLoader", "load_yaml", "plain_data"]
 
 _FLOAT_12 = re.compile(
     r"""^(?:[-+]?(?:\.[0-9]+|[0-9]+(?:\.[0-9]*)?)(?:[eE][-+]?[0-9]+)?
@@ -76,3 +79,32 @@ def load_yaml(text: str, where: str) -> Any:
         mark = getattr(exc, "problem_mark", None)
         loc = f" (line {mark.line + 1})" if mark is not None else ""
         raise InvalidScenarioError(f"{where}: invalid YAML{loc}: {problem}") from None
+
+
+def plain_data(v: Any, *, for_yaml: bool = False) -> Any:
+    """``v`` as plain data: mappings, lists, bools, ints, floats, ``None`` and ``str``.
+
+    numpy scalars and arrays become Python numbers and lists, mapping keys become strings.  For
+    JSON (the default) a non-finite float becomes ``None`` and any other object its ``str``; for
+    YAML (``for_yaml=True``) non-finite floats stay (YAML writes ``.inf``), an integral float
+    below :math:`2^{53}` is written as an int so that scenario files read naturally, and other
+    objects are left for the dumper.
+    """
+    if isinstance(v, Mapping):
+        return {str(k): plain_data(x, for_yaml=for_yaml) for k, x in v.items()}
+    if isinstance(v, np.ndarray):
+        return plain_data(v.tolist(), for_yaml=for_yaml)
+    if isinstance(v, (list, tuple)):
+        return [plain_data(x, for_yaml=for_yaml) for x in v]
+    if isinstance(v, (bool, np.bool_)):
+        return bool(v)
+    if isinstance(v, (int, np.integer)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        v = float(v)
+        if for_yaml:
+            return int(v) if v.is_integer() and abs(v) < 2**53 else v
+        return v if math.isfinite(v) else None
+    if v is None or isinstance(v, str) or for_yaml:
+        return v
+    return str(v)
