@@ -273,6 +273,19 @@ def test_compare_two_controllers(engine, factory_module, tmp_path):
     assert "| user_ctrls:ds" in (out / "compare.md").read_text()
     for name in ("success.png", "step_times.png", "trajectories_scene_omni_static_0.png"):
         assert (out / name).stat().st_size > 1000, name
+    # the comparison grows: one more controller runs only its own episodes, the rows of the
+    # others stay as they were
+    before = (out / "episodes.jsonl").read_text().splitlines()
+    grown = run_compare(CompareConfig(out=out, controllers=("tunnel", "user_ctrls:ds", "ds"),
+                                      scenes=("omni_static",), perturb=0.05, episodes=2,
+                                      overrides=OVERRIDES, progress=False, figures=0),
+                        engine=engine)
+    after = (out / "episodes.jsonl").read_text().splitlines()
+    assert after[:len(before)] == before and len(after) == len(before) + 2
+    assert {r.key for r in grown.rows} == keys | {f"ds|scene:omni_static/{i}" for i in (0, 1)}
+    assert set(json.loads((out / "compare.json").read_text())["metrics"]) == {
+        "tunnel", "user_ctrls:ds", "ds"}
+    assert grown.metrics["ds"]["collisions"] == 0
     with pytest.raises(CampaignError, match=r"known: .*tunnel"):
         run_compare(CompareConfig(out=tmp_path / "x", controllers=("tunnel", "nosuch"),
                                   scenes=("omni_static",)), engine=engine)

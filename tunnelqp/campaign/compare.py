@@ -42,7 +42,7 @@ from tunnelqp.campaign.episodes import (
     EpisodeRow,
     resolve_controller,
 )
-from tunnelqp.campaign.store import CampaignStore, read_rows
+from tunnelqp.campaign.store import MANIFEST, CampaignStore, read_manifest, read_rows
 from tunnelqp.campaign.summary import by, format_table, group_stats
 
 __all__ = ["CompareConfig", "CompareOutcome", "controller_metrics", "run_compare"]
@@ -166,9 +166,11 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
                           perturb=cfg.perturb, overrides=cfg.overrides, report=False)
     specs = plan_episodes(camp)
     ctrls = [ControllerSpec.of(c) for c in cfg.controllers]
-    store = CampaignStore(cfg.out, identity(specs, ctrls, camp, kind="compare"),
-                          {"episodes": cfg.episodes, "seed": cfg.seed,
-                           "command": " ".join(sys.argv)})
+    ident = identity(specs, ctrls, camp, kind="compare")
+    wanted = {name: over for name, over in ident.pop("controllers")}
+    store = CampaignStore(cfg.out, ident, {"episodes": cfg.episodes, "seed": cfg.seed,
+                                           "command": " ".join(sys.argv),
+                                           "controllers": _grown(cfg.out, wanted)})
     done = store.check()
     own = engine is None
     if own:
@@ -205,6 +207,30 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
         + "\n".join(f"![{p.name}]({p.name})" for p in plots) + "\n")
     print(compare_table(metrics, markdown=False))
     return CompareOutcome(metrics=metrics, rows=rows, out=out, interrupted=interrupted)
+
+
+def _grown(out: str | Path, wanted: Mapping[str, Any]) -> dict[str, Any]:
+    """The controllers of the comparison in ``out`` plus ``wanted`` (name -> overrides).
+
+    A comparison directory can grow: rerunning with more controllers on the same episodes runs
+    only the new ones (the rows of the others are kept), so a slow baseline need not be run
+    again.  A controller already there with other overrides would mix two configurations
+    under one name and is refused.
+
+    Raises
+    ------
+    CampaignError
+        ``out`` holds a controller of one of the wanted names with other overrides.
+    """
+    old: dict[str, Any] = {}
+    if (Path(out) / MANIFEST).exists():
+        old = dict(read_manifest(out).get("controllers") or {})
+    wanted = json.loads(json.dumps(dict(wanted)))
+    for name, over in wanted.items():
+        if name in old and old[name] != over:
+            raise CampaignError(f"--out {out} holds controller {name} with overrides "
+                                f"{old[name]}, not {over}; choose another --out")
+    return {**old, **wanted}
 
 
 def _trajectory_figures(engine: Engine, specs: Sequence[Any], ctrls: Sequence[ControllerSpec],
