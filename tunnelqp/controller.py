@@ -252,6 +252,7 @@ class TunnelController:
                 f"controller parameter R has {len(p.R)} entries but the robot "
                 f"{type(robot).__name__} has {robot.nu} inputs"
             )
+        self._kwargs: dict[str, tuple[ControllerParams, dict[str, Any]]] = {}
         self._rng = rng if rng is not None else np.random.default_rng(0)
         self._rng_state = copy.deepcopy(self._rng.bit_generator.state)
         self._stall = StallMonitor(p.dt)
@@ -445,7 +446,7 @@ class TunnelController:
                 previous=self._path,
                 p=pos,
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
-                **p.stage_kwargs("path"),
+                **self._stage_kwargs("path"),
             )
             clear = _path_clear_of(world.dilated, path.samples)
             timings["path"] = time.perf_counter() - t0
@@ -490,12 +491,13 @@ class TunnelController:
             "mpc": (StageStatus(sol.status) if sol.found
                     else StageStatus(sol.status, str(sol.fallback_reason))),
         }
+        length = _length(path.samples)
         if p.escape:
-            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found)
+            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found, length)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
         self._world, self._path, self._u_prev = world, path, u
-        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))), _length(path.samples),
+        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))), length,
                                    StepKind.MPC if status == StepStatus.OK
                                    else StepKind.FALLBACK)
         timings["total"] = time.perf_counter() - tic
@@ -520,6 +522,14 @@ class TunnelController:
             velocities=self._estimate,
         )
         return u, info
+
+    def _stage_kwargs(self, stage: str) -> dict[str, Any]:
+        """``self.params.stage_kwargs(stage)``, built once per parameter object (frozen)."""
+        p = self.params
+        cached = self._kwargs.get(stage)
+        if cached is None or cached[0] is not p:
+            cached = self._kwargs[stage] = (p, p.stage_kwargs(stage))
+        return cached[1]
 
     def _over_budget(self, timings: dict[str, float]) -> tuple[str, ...]:
         """The stages whose measured wall time exceeded their budget."""
@@ -547,7 +557,7 @@ class TunnelController:
         return GoalStatus.INSIDE_OBSTACLE
 
     def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
-                 path: Any, found: bool) -> tuple[np.ndarray | None, str]:
+                 path: Any, found: bool, length: float) -> tuple[np.ndarray | None, str]:
         """A certified replacement for an input ``u`` that leaves the robot standing.
 
         1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
@@ -559,7 +569,8 @@ class TunnelController:
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
-        Returns ``(input, "moved" | "turned" | "realigned")`` or ``(None, "")``.
+        ``length`` is the arc length of ``path.samples``.  Returns ``(input, "moved" |
+        "turned" | "realigned")`` or ``(None, "")``.
         """
         robot, p = self.robot, self.params
         pos = robot.h(x)
@@ -571,7 +582,7 @@ class TunnelController:
             return ue, "moved" if np.any(robot.h(robot.f(x, ue, p.dt)) != pos) else "turned"
         if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
                 or float(np.hypot(*(world.rg - pos))) <= p.rho0
-                or _length(path.samples) <= 0.1):
+                or length <= 0.1):
             return None, ""
         ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
         err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))

@@ -74,7 +74,7 @@ def check_vector(value: Any, what: str, n: int, names: Sequence[str] = (),
     if arr.shape != (n,):
         named = f" ({', '.join(names)})" if names else ""
         raise error(f"{what} must have shape ({n},){named}, got shape {arr.shape}")
-    if not np.isfinite(arr).all():
+    if not all(map(math.isfinite, arr.tolist())):  # a handful of floats: faster than numpy
         bad = [names[i] if i < len(names) else str(i) for i in np.flatnonzero(~np.isfinite(arr))]
         raise error(f"{what} {arr} is not finite (entry {', '.join(bad)})")
     return arr
@@ -203,7 +203,11 @@ def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,
 
 def _check_geometries(arr: np.ndarray, what: str, known: Any,
                       types_checked: bool = False) -> np.ndarray:
-    """The vectorised checks of :func:`check_obstacles` on an object array of items."""
+    """The vectorised checks of :func:`check_obstacles` on an object array of items.
+
+    The type check runs on every item (unless ``types_checked``); the validity checks only on
+    the items not marked ``known``.
+    """
     if len(arr) == 0:
         return arr
     if not types_checked:
@@ -235,11 +239,13 @@ def _check_geometries(arr: np.ndarray, what: str, known: Any,
         j = int(np.flatnonzero(empty)[0])
         raise InvalidObstacleError(f"{name(j)} is an empty {sub[j].geom_type}")
     xy = shapely.get_coordinates(sub)
-    if not np.isfinite(xy).all():
+    if not math.isfinite(float(xy.sum())):  # inf/nan reach the sum (or it overflows): exact
         xy, where = shapely.get_coordinates(sub, return_index=True)
-        k = int(np.flatnonzero(~np.isfinite(xy).all(axis=1))[0])
-        raise InvalidObstacleError(
-            f"{name(int(where[k]))} has a non-finite vertex {xy[k].tolist()}")
+        bad_xy = ~np.isfinite(xy).all(axis=1)
+        if bad_xy.any():
+            k = int(np.flatnonzero(bad_xy)[0])
+            raise InvalidObstacleError(
+                f"{name(int(where[k]))} has a non-finite vertex {xy[k].tolist()}")
     valid = shapely.is_valid(sub)
     if not valid.all():
         j = int(np.flatnonzero(~valid)[0])
@@ -271,10 +277,17 @@ class ObstacleChecker:
         self._seen = {}
 
     def __call__(self, obstacles: Any, t: float = 0.0) -> np.ndarray:
-        """Validated geometries at ``t`` (see :func:`check_obstacles`)."""
+        """Validated geometries at ``t`` (see :func:`check_obstacles`).
+
+        The common case, every geometry the same object as at the previous call (static
+        obstacles), costs one pass over the list and no shapely call: a geometry in the cache
+        passed every check, type included, and cannot have changed since.
+        """
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
         known = [g is not None and seen.get(id(g)) is g for g in arr]
-        out = _check_geometries(arr, self.what, known)
-        self._seen = {id(g): g for g in out}
-        return out
+        if not all(known):
+            _check_geometries(arr, self.what, known)
+        if len(seen) != len(arr) or not all(known):
+            self._seen = {id(g): g for g in arr}
+        return arr
