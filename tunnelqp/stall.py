@@ -65,32 +65,39 @@ class StallMonitor:
         self.n = max(2, math.ceil(window / dt - 1e-9) + 1)
         self.distance = float(distance)
         self.goal_radius = float(goal_radius)
-        self._buf: deque[tuple[np.ndarray, float, float, StepKind]] = deque(maxlen=self.n)
+        # per step (goal distance, path length, kind); the positions in a ring of n rows
+        self._buf: deque[tuple[float, float, StepKind]] = deque(maxlen=self.n)
+        self._pos = np.empty((self.n, 2))
+        self._count = 0  # steps recorded since the reset (row count % n is the next one)
 
     def reset(self) -> None:
         """Forget the window."""
         self._buf.clear()
+        self._count = 0
 
     def update(self, pos: np.ndarray, goal_distance: float, path_length: float,
                kind: StepKind) -> StallCause | None:
         """Record one step; return the stall cause, or None when the robot is not stalled."""
-        self._buf.append((np.array(pos[:2], dtype=float), float(goal_distance),
-                          float(path_length), kind))
+        newest = self._count % self.n
+        self._pos[newest] = pos[:2]
+        self._count += 1
+        self._buf.append((float(goal_distance), float(path_length), kind))
         if len(self._buf) < self.n or goal_distance <= self.goal_radius:
             return None
-        P = np.array([b[0] for b in self._buf])
-        spread = float(np.max(np.hypot(*(P - P[0]).T)))
+        P = self._pos  # the window, full: the oldest row is the one written next
+        first = P[self._count % self.n]
+        spread = float(np.max(np.hypot(*(P - first).T)))
         if spread >= self.distance:
             return None
-        open_way = sum(b[2] > self.distance for b in self._buf)
+        open_way = sum(b[1] > self.distance for b in self._buf)
         if 2 * open_way <= len(self._buf):
             return None  # a hold: the way ahead is blocked
-        kinds = [b[3] for b in self._buf]
+        kinds = [b[2] for b in self._buf]
         half = len(kinds) / 2
         if kinds.count(StepKind.TOO_CLOSE) > half:
             return StallCause.TOO_CLOSE
         if kinds.count(StepKind.TOO_CLOSE) + kinds.count(StepKind.FALLBACK) > half:
             return StallCause.FALLBACK
-        moved = float(np.hypot(*(P[-1] - P[0])))
+        moved = float(np.hypot(*(P[newest] - first)))
         return StallCause.CREEPING if moved > 0.1 * self.distance else \
             StallCause.STANDSTILL_OPTIMAL

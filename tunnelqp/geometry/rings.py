@@ -39,14 +39,16 @@ def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, np.ndarray]:
     """Rings ``idx`` of a flat layout as a flat layout of their own (coordinates, offsets), in
-    the order given: one fancy index instead of one slice and copy per ring."""
+    the order given: one fancy index instead of one slice and copy per ring (one ring: a view)."""
+    if len(idx) == 1:
+        i = int(idx[0])
+        a, b = int(offsets[i]), int(offsets[i + 1])
+        return xy[a:b], np.array([0, b - a], dtype=np.int64)
     idx = np.asarray(idx, dtype=np.int64)
     starts = offsets[idx]
     lens = offsets[idx + 1] - starts
     sub_off = np.zeros(len(idx) + 1, dtype=np.int64)
     np.cumsum(lens, out=sub_off[1:])
-    if len(idx) == 1:
-        return xy[starts[0]:starts[0] + lens[0]], sub_off
     gather = np.arange(sub_off[-1], dtype=np.int64) + np.repeat(starts - sub_off[:-1], lens)
     return xy[gather], sub_off
 

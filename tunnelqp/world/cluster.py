@@ -41,6 +41,7 @@ from tunnelqp.world.centre import (
 )
 from tunnelqp.world.envelope import clean_star, parts_star_union, star_union
 from tunnelqp.world.fallback import fallback_star_world
+from tunnelqp.world.shortcut import lone_convex_stars
 from tunnelqp.world.side import SIDE_HYSTERESIS, line_side, side_detours
 from tunnelqp.world.starhull import full_room, kernel_triangle, ring_star_ok
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
@@ -71,6 +72,8 @@ def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
 
 def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
     """Connected components (sorted lists, ordered by smallest index) of an edge list (2, m)."""
+    if pairs.shape[1] == 0:  # disjoint: every index its own component
+        return [[i] for i in range(n)]
     labels = component_labels(n, np.ascontiguousarray(pairs[0], dtype=np.int64),
                                np.ascontiguousarray(pairs[1], dtype=np.int64))
     comps: dict[int, list[int]] = {}  # label = smallest member: insertion order is sorted
@@ -376,6 +379,36 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     return star, xr
 
 
+def _lone_convex(scene: _Scene, clusters: list[list[int]], pkeys: list, cache_in: dict,
+                 prev_xr: dict) -> dict[int, tuple[shapely.Polygon, np.ndarray]]:
+    """Star obstacles of the one-part convex clusters off the way (not cached), by the
+    disjoint-convex shortcut (:func:`tunnelqp.world.shortcut.lone_convex_stars`): part ->
+    (the part, x_r).  The same result as :func:`_starify_cluster` for those parts (the same
+    kernels on the same input); the others are left to it."""
+    cand = [C[0] for C in clusters if len(C) == 1 and scene.convex[C[0]]
+            and (pkeys[C[0]],) not in cache_in]
+    if not cand:
+        return {}
+    if scene.in_strip is None:
+        scene.in_strip = rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
+    prevs = [prev_xr.get(_members(scene, [i])) for i in cand]
+    has_prev = np.array([q is not None for q in prevs], dtype=bool)
+    prev = np.zeros((len(cand), 2))
+    for q, x in enumerate(prevs):
+        if x is not None:
+            prev[q] = x
+    code, xr = lone_convex_stars(scene.xy, scene.offsets, np.asarray(cand, dtype=np.int64),
+                                 scene.r0, scene.rg, scene.distinct, scene.in_strip, prev,
+                                 has_prev, full_room(scene.epsilon), scene.X)
+    out = {}
+    for q, i in enumerate(cand):
+        if code[q] == 1:
+            out[i] = (scene.polys[i], np.asarray(prevs[q], dtype=float))
+        elif code[q] == 2:
+            out[i] = (scene.polys[i], np.array([xr[q, 0], xr[q, 1]]))
+    return out
+
+
 def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, np.ndarray] | None:
     """The previous step's star obstacle ``entry = (polygon, xr)`` of the same cluster (same
     member geometries) if it is still valid for the current r0, rg, else None.
@@ -404,13 +437,13 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
     polygons known to be convex already (their hull is not computed)."""
     polys_out = list(polys_out)
     convexified = [False] * len(polys_out)
+    todo = np.flatnonzero(~np.asarray(convex, dtype=bool)) if convex is not None else \
+        np.arange(len(polys_out))
+    if len(todo) == 0:
+        return polys_out, convexified
     sp = np.array(polys_out, dtype=object)
     # bounding boxes are invariant under convexification; one star obstacle meets no other
     tree = shapely.STRtree(sp) if len(sp) > 1 else None
-    todo = np.flatnonzero(~np.asarray(convex, dtype=bool)) if convex is not None else \
-        np.arange(len(sp))
-    if len(todo) == 0:
-        return polys_out, convexified
     # all hulls in one kernel (GEOS's vertices and start); GEOS only for degenerate rings
     hxy, hoff, hok = hull_rings(*ring_arrays(sp[todo]))
     hulls = np.empty(len(sp), dtype=object)
@@ -611,6 +644,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         return fallback(f"no admissible kernel for cluster [{i}]: it encloses r0 or rg")
     clusters = _groups(len(polys), _intersecting_pairs(polys, rings=(xy, off)))
     stars: list[tuple[shapely.Polygon, np.ndarray] | None] = [None] * len(clusters)
+    lone = _lone_convex(scene, clusters, pkeys, cache_in, prev_xr)
     try:
         while True:
             # star obstacles computed in this round; the others were kept unchanged from the
@@ -621,6 +655,8 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                     ck = tuple(sorted(pkeys[i] for i in C))
                     hit = cache_in.get(ck)
                     st = None if hit is None else _cached_star(scene, C, hit)
+                    if st is None and len(C) == 1:
+                        st = lone.get(C[0])
                     if st is None:
                         st = _starify_cluster(scene, C, prev_xr.get(_members(scene, C)))
                     stars[k] = st

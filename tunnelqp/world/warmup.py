@@ -35,6 +35,7 @@ from tunnelqp.world.centre import (
 from tunnelqp.world.envelope import parts_star_union, radial_envelope, star_union_ring
 from tunnelqp.world.fallback import hertel_mehlhorn
 from tunnelqp.world.oracle import gap_rings
+from tunnelqp.world.shortcut import lone_convex_stars
 from tunnelqp.world.side import side_detours
 from tunnelqp.world.starhull import star_flags, star_hull_rings
 
@@ -95,6 +96,10 @@ def warm_up() -> None:
     parts_star_union(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
                       np.array([0, 1], dtype=np.int64), 0.75, 0.75, np.array([[3.0, 3.0]]))
     side_detours(sq, np.array([-1.0, 0.5]), np.array([2.0, 0.5]))
+    X2 = np.array([[-1.0, 0.5], [2.0, 0.5]])
+    lone_convex_stars(sq, off, np.array([0], dtype=np.int64), X2[0], X2[1], True,
+                      np.zeros(1, dtype=np.bool_), np.zeros((1, 2)), np.zeros(1, dtype=np.bool_),
+                      0.01, X2)
     component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
     hull_rings(sq, off)
     segment_distances(sq, 0.0, 0.0, 1.0, 1.0)
