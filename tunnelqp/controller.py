@@ -646,7 +646,8 @@ def _world_status(world: Any) -> StageStatus:
 
 def _length(samples: np.ndarray) -> float:
     """Arc length of the polyline through ``samples``."""
-    d = np.diff(np.asarray(samples, dtype=float), axis=0)
+    s = np.asarray(samples, dtype=float)
+    d = s[1:] - s[:-1]  # = np.diff, without its dispatch
     return float(np.hypot(d[:, 0], d[:, 1]).sum())
 
 

@@ -13,7 +13,9 @@ mostly did not change.  Three things carry over from one step to the next:
   pieces of each obstacle (:func:`tunnelqp.world.fallback_star_world`), so a step that falls
   back again only decomposes the obstacles that changed;
 * ``index``: the prepared star polygons, their STRtree and reference points of the last world,
-  used by the whole-world reuse test (rebuilt when the world's obstacles change).
+  used by the whole-world reuse test (rebuilt when the world's obstacles change);
+* ``keys``: the last call's input geometries and their identity keys, so a step handed the
+  very same (immutable) geometry objects, as static obstacles are, does not compute them again.
 
 The cache belongs to one sequence of calls (one robot): the caller creates it, passes it with
 ``previous=`` and resets it with :meth:`WorldCache.clear` (a call with ``previous=None``
@@ -43,12 +45,15 @@ class WorldCache:
         ``(key, rho) -> [(polygon, xr), ...]``: fallback pieces of the last calls' inputs.
     index : dict
         Memo of :meth:`tunnelqp.world.StarWorld.polygon_index` for the last world.
+    keys : tuple
+        ``(geometries, keys)`` of the last call (empty before the first).
     """
 
     dilation: dict = field(default_factory=dict)
     cluster: dict = field(default_factory=dict)
     index: dict = field(default_factory=dict)
     pieces: dict = field(default_factory=dict)
+    keys: tuple = ()
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -56,6 +61,7 @@ class WorldCache:
         self.cluster = {}
         self.index = {}
         self.pieces = {}
+        self.keys = ()
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -280,15 +280,24 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         raw = obstacles
     else:  # types here; validity below, only for geometries not seen at the previous step
         raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
-    wkbs = _geometry_keys(raw)
     if cache is None:
         cache = WorldCache.from_world(previous)
     elif previous is None:
         cache.clear()
+    last = cache.keys
+    if last and len(last[0]) == len(raw) and all(a is b for a, b in zip(last[0], raw,
+                                                                        strict=True)):
+        wkbs = last[1]  # the same immutable geometries as at the last call: the same keys
+    else:
+        wkbs = _geometry_keys(raw)
+        cache.keys = (tuple(raw), wkbs)
     dcache = cache.dilation
-    seen = {k[0] for k in dcache}
-    base = raw if validated else check_polygons(raw, "obstacles", known=[w in seen for w in wkbs],
-                                                types_checked=True)
+    if validated:
+        base = raw
+    else:
+        seen = {k[0] for k in dcache}
+        base = check_polygons(raw, "obstacles", known=[w in seen for w in wkbs],
+                              types_checked=True)
     margin = _margin(base, p, goal)
     pp = shapely.Point(p)
     d_base = shapely.distance(base, pp) if len(base) else np.zeros(0)
