@@ -86,6 +86,9 @@ class StallMonitor:
             return None
         P = self._pos  # the window, full: the oldest row is the one written next
         first = P[self._count % self.n]
+        moved = float(np.hypot(*(P[newest] - first)))
+        if moved >= self.distance:
+            return None  # the spread below is at least this (the common case: driving)
         spread = float(np.max(np.hypot(*(P - first).T)))
         if spread >= self.distance:
             return None
@@ -98,6 +101,5 @@ class StallMonitor:
             return StallCause.TOO_CLOSE
         if kinds.count(StepKind.TOO_CLOSE) + kinds.count(StepKind.FALLBACK) > half:
             return StallCause.FALLBACK
-        moved = float(np.hypot(*(P[newest] - first)))
         return StallCause.CREEPING if moved > 0.1 * self.distance else \
             StallCause.STANDSTILL_OPTIMAL

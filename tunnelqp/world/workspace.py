@@ -276,14 +276,18 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
     p = check_point(p, "p")
     goal = check_point(goal, "goal")
-    if validated:
-        raw = obstacles
-    else:  # types here; validity below, only for geometries not seen at the previous step
-        raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     if cache is None:
         cache = WorldCache.from_world(previous)
     elif previous is None:
         cache.clear()
+    dcache = cache.dilation
+    checked = validated or not dcache  # fully validated here (or by the caller)
+    if validated:
+        raw = obstacles
+    elif checked:  # nothing seen before: every check in one pass
+        raw = check_obstacles(obstacles, t)
+    else:  # types here; validity below, only for geometries not seen at the previous step
+        raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     last = cache.keys
     if last and len(last[0]) == len(raw) and all(a is b for a, b in zip(last[0], raw,
                                                                         strict=True)):
@@ -291,8 +295,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     else:
         wkbs = _geometry_keys(raw)
         cache.keys = (tuple(raw), wkbs)
-    dcache = cache.dilation
-    if validated:
+    if checked:
         base = raw
     else:
         seen = {k[0] for k in dcache}
