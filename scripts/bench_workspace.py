@@ -13,7 +13,9 @@ on a loaded shared machine the CPU time is the steadier measure of the code's ow
 
 ``--compare OLD_REPO`` runs this script alternately (``--rounds`` times each) in subprocesses
 with ``PYTHONPATH=OLD_REPO`` and with this repository, pools the samples of each side and
-prints median, p99 and max of both with the ratios old/new.
+prints median, p99 and max of both with the ratios old/new.  The scene makers need only
+``tunnelqp.geometry.conservative_buffer`` (``scripts/bench_ab.py`` uses them for code before
+the ``world`` package too).
 
 Usage: ``python scripts/bench_workspace.py [--repeats N] [--budget SECONDS] [--suites ...]
 [--json FILE|-] [--compare OLD_REPO [--rounds K]]``.
@@ -38,7 +40,6 @@ import shapely
 sys.path.append(str(Path(__file__).resolve().parents[1]))  # PYTHONPATH (--compare) wins
 
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.world import WorldCache, cluster_and_starify, modify_workspace
 
 A = 0.25  # robot radius
 
@@ -130,6 +131,8 @@ class _Timer:
 
 
 def bench(scenes, repeats, budget=0.02):
+    from tunnelqp.world import WorldCache, cluster_and_starify, modify_workspace
+
     names = ("modify_workspace_cold", "modify_workspace_warm", "modify_workspace_step",
              "cluster_and_starify")
     wall = {k: [] for k in names}
@@ -233,6 +236,8 @@ def main(argv=None) -> int:
                              "random100"]
     suites = {name: makers[name]() for name in chosen}
     # warm-up (numba cache load, shapely first calls)
+    from tunnelqp.world import modify_workspace
+
     modify_workspace(*static_scene()[0])
     results = {}
     for name, (scenes, rep) in suites.items():

@@ -1,0 +1,189 @@
+#!/usr/bin/env python
+"""Old / new A/B of the controller step and the cold workspace call, alternating subprocesses.
+
+Each round runs this script once per repository (``PYTHONPATH=REPO``, the order rotated every
+round) and records per step of closed-loop runs: the thread CPU time of the whole
+``TunnelController.step`` call, its wall time, the stages' wall times (``info.timings``, as
+``scripts/bench_step.py`` reports them) and the glue (the call's wall time minus its three
+stages); and the thread CPU time of cold ``modify_workspace`` calls (a fresh cache) on the
+scenes of ``scripts/bench_workspace.py`` (``corridor`` at t = 0, 100 random obstacles).  It
+prints the median of the rounds' medians, p99 and max over all samples, and the median over
+rounds of the per-round ratios: on a loaded machine the ratio of runs close in time is the
+steadier measure.  Code before the ``world`` package (``tunnelqp.workspace``) is called
+through its own API.
+
+Usage::
+
+    python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+
+def _step_samples(reps: int) -> dict:
+    from tunnelqp.benchmark import random_static_scene
+    from tunnelqp.controller import TunnelController
+    from tunnelqp.robots import Unicycle
+    from tunnelqp.scenarios import load_scenario
+    from tunnelqp.simulation import simulate
+
+    out: dict = {}
+
+    def record(key, info, cpu, wall):
+        d = out.setdefault(key, {k: [] for k in ("cpu", "wall", "workspace", "path", "mpc",
+                                                 "glue")})
+        st = [info.timings.get(s, 0.0) for s in ("workspace", "path", "mpc")]
+        for k, v in zip(("cpu", "wall", "workspace", "path", "mpc", "glue"),
+                        (cpu, wall, *st, wall - sum(st)), strict=True):
+            d[k].append(v * 1e3)
+
+    for name in ("corridor", "static"):
+        sc = load_scenario(name)
+        for k in range(reps + 1):  # the first run warms up
+            ctrl = TunnelController(sc.robot, sc.controller_params())
+            step = ctrl.step
+
+            def timed(*a, step=step, k=k, name=name):
+                c, w = time.thread_time(), time.perf_counter()
+                u, info = step(*a)
+                if k:
+                    record(name, info, time.thread_time() - c, time.perf_counter() - w)
+                return u, info
+
+            ctrl.step = timed
+            simulate(sc, ctrl)
+    obstacles, start, goal = random_static_scene(50, np.random.default_rng(0))
+    robot = Unicycle(0.25)
+    dil = [o.dilate(robot.radius).at(0.0) for o in obstacles]
+    for r in range(2):
+        ctrl = TunnelController(robot)
+        x = robot.initial_state(start, float(np.arctan2(*(goal - start)[::-1])))
+        for k in range(40):
+            c, w = time.thread_time(), time.perf_counter()
+            u, info = ctrl.step(x, dil, goal, k * ctrl.params.dt)
+            if r and k:
+                record("random50", info, time.thread_time() - c, time.perf_counter() - w)
+            x = robot.f(x, u, ctrl.params.dt)
+    return out
+
+
+def _workspace_samples() -> dict:
+    sys.path.insert(0, str(HERE))
+    import bench_workspace as bw
+
+    try:
+        from tunnelqp.world import WorldCache, modify_workspace
+
+        def cold(obs, p, g, budget):
+            return modify_workspace(obs, p, g, budget=budget, cache=WorldCache())
+    except ImportError:  # before the world package
+        from tunnelqp.workspace import modify_workspace
+
+        def cold(obs, p, g, budget):
+            return modify_workspace(obs, p, g, budget=budget)
+
+    suites = {"corridor0": (bw.corridor_scene()[:1], 60),
+              "random100": (bw.random_scenes(100, count=5), 2)}
+    obs, p, g = suites["corridor0"][0][0]
+    cold(obs, p, g, 0.02)  # kernel loading
+    out = {}
+    for name, (scenes, rep) in suites.items():
+        for budget in (0.02, 1.0):
+            cpu, statuses = [], {}
+            for _ in range(rep):
+                for obs, p, g in scenes:
+                    c = time.thread_time()
+                    w = cold(obs, p, g, budget)
+                    cpu.append((time.thread_time() - c) * 1e3)
+                    k = str(w.status).split()[0]
+                    statuses[k] = statuses.get(k, 0) + 1
+            out[f"{name}@{budget:g}"] = {"cpu": cpu, "statuses": statuses}
+    return out
+
+
+def _worker(path: str) -> None:
+    Path(path).write_text(json.dumps({"step": _step_samples(2),
+                                      "workspace": _workspace_samples()}))
+
+
+def _table(rows: dict, names: list[str], measures: list[str]) -> None:
+    """rows[name][round][key][measure] -> samples; print median/p99/max and ratios."""
+    first, last = names[0], names[-1]
+    print(f"| key | measure | {' | '.join(names)} | {last}/{first} |")
+    print("|---|---|" + "---|" * (len(names) + 1))
+    keys = list(rows[last][0])
+    for key in keys:
+        for m in measures:
+            if m not in rows[last][0][key]:
+                continue
+            cells, per = [], {}
+            for n in names:
+                per[n] = [float(np.median(r[key][m])) for r in rows[n]]
+                allv = np.concatenate([r[key][m] for r in rows[n]])
+                cells.append(f"{np.median(per[n]):.3f} / {np.percentile(allv, 99):.2f} / "
+                             f"{allv.max():.2f}")
+            ratio = np.median([a / b for a, b in zip(per[last], per[first], strict=True)])
+            print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} |")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("repos", nargs="*", help="NAME=PATH, oldest first (the ratio is last/first)")
+    ap.add_argument("--rounds", type=int, default=8)
+    ap.add_argument("--json", default=None, help="write all samples to this file")
+    ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.worker:
+        _worker(args.worker)
+        return 0
+    repos = [r.split("=", 1) for r in args.repos]
+    if len(repos) < 2 or any(len(r) != 2 for r in repos):
+        ap.error("give at least two NAME=PATH repositories")
+    names = [n for n, _ in repos]
+    runs: dict = {n: [] for n in names}
+    loads = []
+    for i in range(args.rounds):
+        order = repos[i % len(repos):] + repos[:i % len(repos)]
+        for name, path in order:
+            with tempfile.NamedTemporaryFile(suffix=".json") as f:
+                env = dict(os.environ, PYTHONPATH=path)
+                subprocess.run([sys.executable, __file__, "--worker", f.name], env=env,
+                               check=True, stdout=subprocess.DEVNULL, cwd=tempfile.gettempdir())
+                runs[name].append(json.loads(Path(f.name).read_text()))
+        loads.append(os.getloadavg()[0])
+    print(f"{args.rounds} rounds; load average (1 min) after each: "
+          f"{', '.join(f'{x:.1f}' for x in loads)}")
+    print("\nController step (ms; cpu = thread CPU of step(), others wall; median of round "
+          "medians / p99 / max)\n")
+    _table({n: [r["step"] for r in runs[n]] for n in names}, names,
+           ["cpu", "wall", "workspace", "path", "mpc", "glue"])
+    print("\nCold modify_workspace (ms of thread CPU)\n")
+    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names, ["cpu"])
+    for n in names:
+        tot: dict = {}
+        for r in runs[n]:
+            for key, v in r["workspace"].items():
+                for s, c in v["statuses"].items():
+                    tot.setdefault(key, {}).setdefault(s, 0)
+                    tot[key][s] += c
+        print(f"statuses {n}: {tot}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(runs))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
