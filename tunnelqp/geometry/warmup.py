@@ -13,6 +13,7 @@ import numpy as np
 from tunnelqp.geometry.buffer import convex_minkowski_rings, max_convex_turns
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.predicates import point_segment_d2
+from tunnelqp.geometry.visibility import warm_up as _visibility_warm_up
 
 __all__ = ["warm_up"]
 
@@ -27,3 +28,4 @@ def warm_up() -> None:
     max_convex_turns(sq, off)
     clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
     point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
+    _visibility_warm_up()
