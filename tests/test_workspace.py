@@ -395,12 +395,15 @@ def test_caller_owned_cache_gives_the_worlds_of_previous_only():
         for oa, ob in zip(a.obstacles, b.obstacles, strict=True):
             assert oa.members == ob.members and np.array_equal(oa.xr, ob.xr)
             assert oa.polygon.equals_exact(ob.polygon, 0.0)
-        assert set(cache.dilation) == set(b.dilated_keys)
+        # this call's dilations (every rho tried) and none of an earlier input
+        assert set(b.dilated_keys) <= set(cache.dilation)
+        assert {k[0] for k in cache.dilation} == {k[0] for k in b.dilated_keys}
         prev_a, prev_b = a, b
     stale = dict(cache.cluster)
     w = modify_workspace(base, (0.0, -2.0), (2.0, 2.0), budget=1.0, previous=None, cache=cache)
     # previous=None starts afresh: the cache now holds this world's entries only
-    assert set(cache.dilation) == set(w.dilated_keys) and cache.cluster is w.cluster_cache
+    assert {k[0] for k in cache.dilation} == {k[0] for k in w.dilated_keys}
+    assert cache.cluster is w.cluster_cache
     assert stale and w.status == "complete"
 
 

@@ -463,8 +463,9 @@ class TunnelController:
             e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)
             # arrival: the path ends at the goal reference r^g inside the horizon; the error
             # costs then pull towards the goal itself (= r^g unless the goal was projected)
+            # (not at a route waypoint: tunnelqp.world.route)
             arrive = p.arrival_weight > 0 and path.status == "converged" and float(
-                np.hypot(*(path.samples[-1] - world.rg))) < 1e-3
+                np.hypot(*(path.samples[-1] - world.rg))) < 1e-3 and not world.waypoint
             sol = self.mpc.solve(x, self._u_prev, path.poly, e_max,
                                  stage_weight=p.arrival_weight if arrive else 0.0,
                                  target=goal if arrive else None)

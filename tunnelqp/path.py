@@ -515,18 +515,22 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
             break
         last = N - s <= ds
         h = N - s if last else ds
-        if dp_max * h >= dg:  # the goal is within reach: go straight to it if clear
-            if segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin):
-                x = gx
-                y = gy
-                s = min(s + dg / dp_max, N)
-                out[k, 0] = x
-                out[k, 1] = y
-                out[k, 2] = s
-                k += 1
-                code = 1
-                break
-        else:
+        # the goal within the rest of the horizon and in sight: go straight to it.  Near a
+        # goal beside a large obstacle the field is almost tangential (lambda_r = 1 - 1/Gamma
+        # ~ 0 at Gamma ~ 1) and its Euler steps zigzag across the ray to the goal instead of
+        # approaching it (docs/design/liveness.md, "Rooms and doorways").
+        if dp_max * (N - s) >= dg and segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad,
+                                                    margin):
+            x = gx
+            y = gy
+            s = min(s + dg / dp_max, N)
+            out[k, 0] = x
+            out[k, 1] = y
+            out[k, 2] = s
+            k += 1
+            code = 1
+            break
+        if dp_max * h < dg:
             ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
             if ex == 0.0 and ey == 0.0:
                 code = 2

@@ -43,12 +43,16 @@ class WorldCache:
         ``(key, rho) -> [(polygon, xr), ...]``: fallback pieces of the last calls' inputs.
     index : dict
         Memo of :meth:`tunnelqp.world.StarWorld.polygon_index` for the last world.
+    unions : dict
+        ``tuple of (key, rho) -> union of the rho-dilated polygons`` of the last calls (the
+        connectivity test of :func:`tunnelqp.world.route.separated`).
     """
 
     dilation: dict = field(default_factory=dict)
     cluster: dict = field(default_factory=dict)
     index: dict = field(default_factory=dict)
     pieces: dict = field(default_factory=dict)
+    unions: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -56,6 +60,7 @@ class WorldCache:
         self.cluster = {}
         self.index = {}
         self.pieces = {}
+        self.unions = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -73,6 +73,10 @@ class StarWorld:
     goal_projected : bool
         True when the goal lies in (or within the margin of) a rho-dilated obstacle, so that
         ``rg`` is its projection onto F^rho rather than the goal itself.
+    waypoint : bool
+        True when ``rg`` is not the goal reference but a waypoint on the shortest route to it
+        in F^rho (a fallback world whose field could stall before the goal reference;
+        :func:`tunnelqp.world.route.route_waypoint`): the path ends there, the robot does not.
     dilated_keys : tuple
         One hashable key per entry of ``dilated`` identifying the input obstacle and rho it was
         built from (exact identity key of the input polygon: its coordinate bytes, or its WKB
@@ -106,6 +110,7 @@ class StarWorld:
     dilated: tuple[shapely.Polygon, ...] = ()
     timings: dict[str, float] = field(default_factory=dict)
     goal_projected: bool = False
+    waypoint: bool = False
     dilated_keys: tuple = ()
     over_budget: bool = False
     dilation_cache: dict = field(default_factory=dict, repr=False)

@@ -23,6 +23,7 @@ from tunnelqp.validation import check_obstacles, check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
+from tunnelqp.world.route import route_waypoint, separated
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
@@ -74,10 +75,12 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
     return keys
 
 
-def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) -> np.ndarray:
+def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
+            store: dict | None = None) -> np.ndarray:
     """``conservative_buffer(base, rho, method="auto")`` (exact sums with a regular 32-gon for
     convex inputs, GEOS buffers otherwise), taking the polygons whose (key, rho) is in ``cache``
-    from it (the previous step's dilations) and buffering only the others in one call."""
+    from it (the previous step's dilations) and buffering only the others in one call.
+    ``store`` (optional) receives ``(key, rho) -> polygon`` for every polygon returned."""
     out = np.empty(len(base), dtype=object)
     miss = []
     for i, w in enumerate(wkbs):
@@ -88,6 +91,8 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict) ->
             out[i] = g
     if miss:
         out[miss] = conservative_buffer(base[miss], rho, method="auto")
+    if store is not None:
+        store.update(zip(((w, rho) for w in wkbs), out, strict=True))
     return out
 
 
@@ -190,6 +195,47 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
         return True
     pairs = tree.query(dilated[todo], predicate="within")
     return bool(np.isin(np.arange(int(todo.sum())), pairs[0]).all())
+
+
+def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dict,
+               p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
+               p0_fraction: float, margin: float) -> tuple[float, np.ndarray, np.ndarray]:
+    """Step 1 of :func:`modify_workspace` from ``rho`` down: the first clearance (times
+    ``gamma``) with a nonempty initial reference set, r0 and the dilated obstacles (the
+    dilations from ``dcache``, every one made recorded in ``store``)."""
+    f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
+    r0 = None
+    dilated = np.empty(0, dtype=object)
+    while rho >= rho_min * (1.0 - 1e-12):
+        if d_p <= (1.0 - p0_fraction) * rho:
+            rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
+            continue
+        dilated = _dilate(base, wkbs, rho, dcache, store)
+        if d_p > rho * f_out * (1.0 + 1e-9) + margin:
+            r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
+            break
+        r0 = initial_reference(dilated, p, p0_fraction * rho, margin)
+        if r0 is not None:
+            break
+        rho *= gamma
+    if r0 is None:
+        raise RobotInCollisionError(
+            f"robot position ({p[0]:.6g}, {p[1]:.6g}) is {d_p:.4g} m from the nearest obstacle: "
+            f"no clearance rho >= rho_min = {rho_min:.4g} leaves a nonempty initial reference "
+            "set", d_p)
+    return rho, r0, dilated
+
+
+def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
+               old: dict, new: dict) -> bool:
+    """:func:`tunnelqp.world.route.separated` with the union of the dilated obstacles taken
+    from ``old`` (the previous call's unions by keys) when unchanged; ``new`` collects this
+    call's unions."""
+    U = new.get(keys, old.get(keys))
+    if U is None and len(dilated):
+        U = shapely.union_all(dilated)
+    new[keys] = U
+    return separated(dilated, r0, rg, union=U)
 
 
 def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,
@@ -298,32 +344,27 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         raise RobotInCollisionError(
             f"robot position ({p[0]:.6g}, {p[1]:.6g}) is inside obstacle {i}", 0.0)
 
-    # 1. clearance rho and r0
-    f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
-    rho = float(rho0)
-    r0 = None
-    dilated = np.empty(0, dtype=object)
-    while rho >= rho_min * (1.0 - 1e-12):
-        if d_p <= (1.0 - p0_fraction) * rho:
-            rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
-            continue
-        dilated = _dilate(base, wkbs, rho, dcache)
-        if d_p > rho * f_out * (1.0 + 1e-9) + margin:
-            r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
-            break
-        r0 = initial_reference(dilated, p, p0_fraction * rho, margin)
-        if r0 is not None:
-            break
-        rho *= gamma
-    if r0 is None:
-        raise RobotInCollisionError(
-            f"robot position ({p[0]:.6g}, {p[1]:.6g}) is {d_p:.4g} m from the nearest obstacle: "
-            f"no clearance rho >= rho_min = {rho_min:.4g} leaves a nonempty initial reference "
-            "set", d_p)
+    # 1. clearance rho and r0; then smaller while r0 and rg are in different components of
+    #    F^rho (a doorway narrower than 2 rho: tunnelqp.world.route), keeping the largest rho
+    #    when no clearance down to rho_min joins them (the goal is walled in)
+    made: dict = {}  # every dilation of this call (all the rho tried): the next call's cache
+    rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
+                                  rho_min, p0_fraction, margin)
     rg, projected = _goal_reference(dilated, goal, margin)
+    first = (rho, r0, dilated, rg, projected)
+    unions: dict = {}
+    while rho * gamma >= rho_min * (1.0 - 1e-12) and _separated(
+            dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
+        rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, rho * gamma, gamma,
+                                      rho_min, p0_fraction, margin)
+        rg, projected = _goal_reference(dilated, goal, margin)
+        if rho * gamma < rho_min * (1.0 - 1e-12) and _separated(
+                dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
+            rho, r0, dilated, rg, projected = first
+            break
+    cache.unions = unions
     keys = tuple((w, rho) for w in wkbs)
-    caches = {"dilated_keys": keys,
-              "dilation_cache": dict(zip(keys, dilated, strict=True))}
+    caches = {"dilated_keys": keys, "dilation_cache": made}
     cache.dilation = caches["dilation_cache"]
     t_rho = time.perf_counter()
     timings = {"rho": t_rho - t_start}
@@ -350,6 +391,19 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     previous=previous, budget=remaining, rng=rng, rho=rho,
                                     validated=True, keys=keys, cache=cache,
                                     deadline=t_start + budget)
+    if world.status is WorldStatus.FALLBACK and time.perf_counter() < t_start + budget:
+        # no disjoint star world: its field may stall before rg (a corner between walls);
+        # steer to the farthest point of the route to rg in F^rho that r0 sees
+        wp = route_waypoint(dilated, r0, rg, rho)
+        if wp is not None:
+            wp, _ = _goal_reference(dilated, wp, margin)  # onto F^rho, the margin inside
+            world = replace(
+                fallback_star_world(dilated, r0, wp, rho=rho, validated=True, keys=keys,
+                                    pieces=cache.pieces, over_budget=world.over_budget,
+                                    deadline=t_start + budget,
+                                    reason=f"{world.reason}; goal: the route's waypoint "
+                                    f"({wp[0]:.4g}, {wp[1]:.4g})"),
+                cluster_cache=world.cluster_cache, waypoint=True)
     cache.cluster = world.cluster_cache
     if len(cache.pieces) > 2 * len(keys):  # keep the fallback pieces of recent inputs only
         cur = set(keys)

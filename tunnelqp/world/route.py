@@ -1,0 +1,125 @@
+r"""Routes in :math:`\mathcal F^\rho`: is the goal reachable at this clearance, and which way.
+
+Two questions the paper's Algorithm 1 does not ask, both about the free set
+:math:`\mathcal F^\rho` (the plane minus the :math:`\rho`-dilated obstacles):
+
+1. **Connectivity** (:func:`separated`).  The clearance :math:`\rho` is reduced only while the
+   initial reference set is empty, i.e. only near the robot.  A doorway or gap narrower than
+   :math:`2\rho` (after the robot-radius dilation) is closed in :math:`\mathcal F^\rho`, so
+   :math:`r^0` and :math:`r^g` can lie in different components: no path in any
+   :math:`\mathcal F^\star \subset \mathcal F^\rho` joins them, and the guiding field leads the
+   robot to the point nearest the goal in its own component, where it stands for good.  The
+   free components are the faces of the union :math:`U` of the dilated obstacles: the
+   unbounded one and one per hole of a part of :math:`U` (a hole may contain further parts
+   with holes).  Two free points lie in the same face iff every hole contains both or
+   neither, so the test is one union and two point-in-polygon tests per hole.
+2. **Waypoint** (:func:`route_waypoint`).  When no disjoint star world exists (a building's
+   walls join into one cluster around the robot: no admissible kernel), the fallback world's
+   pieces intersect and the field can converge to a point other than :math:`r^g` (a concave
+   corner between two walls, the goal behind it).  The shortest path from :math:`r^0` to
+   :math:`r^g` in :math:`\mathcal F^\rho` (:func:`tunnelqp.geometry.visibility.shortest_path`
+   among the obstacles dilated by a further fraction of :math:`\rho`, :data:`ROUTE_OFFSETS`,
+   so that its corners keep clearance from :math:`\mathcal O^\rho`) gives a waypoint: the
+   farthest point of that route seen from :math:`r^0` along a straight segment in
+   :math:`\mathcal F^\rho`.
+   With the waypoint as the field's goal the straight attractor :math:`f_a` never points
+   into a wall; the robot sees the next stretch of the route as it rounds each corner.
+
+Neither changes the safety argument: the waypoint is a point of :math:`\mathcal F^\rho` and the
+world is the same :math:`\mathcal F^\star = \mathcal F^\rho` fallback, only its goal differs.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from tunnelqp.geometry.visibility import shortest_path
+
+__all__ = ["ROUTE_OFFSETS", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "route_waypoint",
+           "separated"]
+
+#: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
+#: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
+#: route's corners then keep clearance from O^rho and the segment to the waypoint bends round
+#: the corner; a gap that the offset closes is routed with a smaller one.
+ROUTE_OFFSETS = (0.5, 0.1, 0.0)
+#: A segment "sees" a point when it misses the rho-dilated obstacles shrunk by this fraction
+#: of rho: grazing a corner by less is left to the field (it bends the path round it).
+VISIBILITY_TOLERANCE = 0.25
+#: Bisection steps for the farthest visible point on the first hidden leg of the route.
+WAYPOINT_BISECTIONS = 12
+
+
+def separated(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
+              union: shapely.Geometry | None = None) -> bool:
+    """True when the free points ``a`` and ``b`` lie in different components of the
+    complement of the union of ``dilated`` (module docstring, 1).  ``union``: that union, when
+    the caller has it."""
+    if len(dilated) == 0:
+        return False
+    U = shapely.union_all(dilated) if union is None else union
+    holes = [shapely.Polygon(ring) for part in shapely.get_parts(U)
+             if isinstance(part, shapely.Polygon) for ring in part.interiors]
+    if not holes:
+        return False
+    H = np.array(holes, dtype=object)
+    ina = shapely.contains_xy(H, a[0], a[1])
+    inb = shapely.contains_xy(H, b[0], b[1])
+    return bool(np.any(ina != inb))
+
+
+def _visible(polys: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
+    return not bool(np.any(shapely.intersects(polys, shapely.linestrings(np.stack([a, b])))))
+
+
+def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
+                   rho: float) -> np.ndarray | None:
+    r"""The farthest point of the shortest route from ``r0`` to ``rg`` in :math:`\mathcal F^\rho`
+    that ``r0`` sees (module docstring, 2), or None when ``r0`` sees ``rg`` (or no route
+    exists): then ``rg`` itself is the goal.
+
+    The route is searched among ``dilated`` (the :math:`\rho`-dilated obstacles) each dilated
+    by a fraction of :math:`\rho` (:data:`ROUTE_OFFSETS`, the first that leaves a route), at
+    most half its distance from ``r0`` and ``rg`` (mitre joins keep the corners).  "Sees":
+    the segment misses ``dilated`` shrunk by :data:`VISIBILITY_TOLERANCE` :math:`\rho`; on
+    the first hidden leg the farthest visible point is bisected.  The point may lie on or in
+    an obstacle of ``dilated`` by up to that tolerance: the caller projects it onto
+    :math:`\mathcal F^\rho`.
+    """
+    if len(dilated) == 0:
+        return None
+    seen = shapely.buffer(dilated, -VISIBILITY_TOLERANCE * rho, quad_segs=2, join_style="mitre")
+    if _visible(seen, r0, rg):
+        return None
+    near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
+                      shapely.distance(dilated, shapely.Point(rg)))
+    route = None
+    for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
+        offset = np.minimum(fraction * rho, 0.5 * near)
+        sp = shortest_path(list(shapely.buffer(dilated, offset, quad_segs=2, join_style="mitre"))
+                           if fraction > 0 else list(dilated), r0, rg)
+        if sp.reachable and len(sp.waypoints) >= 2:
+            route = sp.waypoints
+            break
+    if route is None:
+        return None
+    best = None
+    for k in range(1, len(route)):
+        if _visible(seen, r0, route[k]):
+            best = route[k]
+            continue
+        lo, hi = 0.0, 1.0  # along route[k-1] -> route[k]; route[k-1] is visible (or r0)
+        a, b = route[k - 1], route[k]
+        for _ in range(WAYPOINT_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            if _visible(seen, r0, a + mid * (b - a)):
+                lo = mid
+            else:
+                hi = mid
+        if lo > 0.0 or best is None:
+            best = a + lo * (b - a)
+        break
+    if best is None or not np.any(best != r0):
+        return None
+    return np.asarray(best, dtype=float)
