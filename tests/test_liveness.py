@@ -17,6 +17,8 @@ import tunnelqp
 from tunnelqp.escape import escape_input, realign_input
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
+from tunnelqp.world import modify_workspace
+from tunnelqp.world.route import VISIBILITY_TOLERANCE, separated
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
 #: stage budgets large enough that a loaded test machine does not turn steps into fallbacks
@@ -24,21 +26,58 @@ BUDGETS = {"workspace_budget": 0.08, "path_budget": 0.02, "mpc_budget": 0.08}
 GOAL_TOL = 0.05
 
 
-def _run(name: str, settle: float = 0.0, **overrides):
+def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
     sc = tunnelqp.load_scenario(SCENES / f"{name}.yaml")
     ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(**BUDGETS,
                                                                                **overrides))
-    res = simulate(sc, ctrl, goal_tol=GOAL_TOL, record_obstacles=True, settle=settle)
+    res = simulate(sc, ctrl, goal_tol=GOAL_TOL, record_obstacles=True, settle=settle,
+                   keep_infos=keep_infos)
     assert not res.collisions, res.collisions
     assert not res.recheck()
     return res
 
 
 @pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
-                                  "bicycle_cold_start"])
+                                  "bicycle_cold_start", "door_narrow", "corner_trap",
+                                  "goal_beside_obstacle"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
+
+
+def test_doorway_narrower_than_two_rho_lowers_the_clearance() -> None:
+    """At rho0 the doorway is closed in F^rho (r0 inside the room, rg outside): the clearance
+    is halved until they are connected, and the robot passes at that clearance."""
+    sc = tunnelqp.load_scenario(SCENES / "door_narrow.yaml")
+    polys = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+    w = modify_workspace(polys, sc.x0[:2], sc.goal, budget=1.0)
+    # the doorway is 0.65 - 2 * 0.25 = 0.15 m wide after the robot-radius dilation: closed at
+    # 2 rho >= 0.15 (the dilation is conservative), open at the next halving, 0.3 / 8
+    assert w.rho == pytest.approx(0.3 / 8)
+    assert not separated(np.array(w.dilated, dtype=object), w.r0, w.rg)
+    up = np.array([o.buffer(2 * w.rho) for o in polys], dtype=object)
+    assert separated(up, w.r0, w.rg)
+    res = _run("door_narrow", keep_infos=True)
+    assert res.reached
+    assert min(i.rho for i in res.step_infos) < 0.15
+
+
+def test_route_waypoint_in_a_fallback_world() -> None:
+    """Walls joined into one closed building: no disjoint star world; the fallback world's
+    goal is a waypoint of F^rho seen from r0, towards the doorway, not the goal behind the
+    wall, and the controller does not apply its arrival cost there."""
+    sc = tunnelqp.load_scenario(SCENES / "corner_trap.yaml")
+    polys = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+    w = modify_workspace(polys, sc.x0[:2], sc.goal, budget=1.0)
+    assert w.status == "fallback" and w.waypoint
+    dil = np.array(w.dilated, dtype=object)
+    seg = shapely.LineString([w.r0, w.rg])
+    # seen from r0: the segment enters O^rho by less than the tolerance left to the field
+    core = shapely.buffer(dil, -VISIBILITY_TOLERANCE * w.rho, join_style="mitre")
+    assert not shapely.intersects(core, seg).any()
+    assert float(shapely.distance(dil, shapely.Point(w.rg)).min()) > 0.0
+    assert w.rg[1] > sc.x0[1] + 0.5  # up, towards the doorway at the top of the middle wall
+    assert shapely.intersects(dil, shapely.LineString([w.r0, sc.goal])).any()  # goal hidden
 
 
 def test_arrival_stops_at_the_goal_and_stays() -> None:
