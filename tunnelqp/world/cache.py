@@ -46,6 +46,9 @@ class WorldCache:
     unions : dict
         ``tuple of (key, rho) -> union of the rho-dilated polygons`` of the last calls (the
         connectivity test of :func:`tunnelqp.world.route.separated`).
+    route : ndarray or None
+        The last fallback world's route to its goal reference
+        (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -53,6 +56,7 @@ class WorldCache:
     index: dict = field(default_factory=dict)
     pieces: dict = field(default_factory=dict)
     unions: dict = field(default_factory=dict)
+    route: Any = None
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -61,6 +65,7 @@ class WorldCache:
         self.index = {}
         self.pieces = {}
         self.unions = {}
+        self.route = None
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -73,11 +73,12 @@ def _visible(polys: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
     return not bool(np.any(shapely.intersects(polys, shapely.linestrings(np.stack([a, b])))))
 
 
-def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
-                   rho: float) -> np.ndarray | None:
+def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float,
+                   previous: np.ndarray | None = None
+                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
     r"""The farthest point of the shortest route from ``r0`` to ``rg`` in :math:`\mathcal F^\rho`
-    that ``r0`` sees (module docstring, 2), or None when ``r0`` sees ``rg`` (or no route
-    exists): then ``rg`` itself is the goal.
+    that ``r0`` sees (module docstring, 2), and the route to keep for the next call; the
+    point is None when ``r0`` sees ``rg`` (or no route exists): then ``rg`` itself is the goal.
 
     The route is searched among ``dilated`` (the :math:`\rho`-dilated obstacles) each dilated
     by a fraction of :math:`\rho` (:data:`ROUTE_OFFSETS`, the first that leaves a route), at
@@ -86,28 +87,44 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
     the first hidden leg the farthest visible point is bisected.  The point may lie on or in
     an obstacle of ``dilated`` by up to that tolerance: the caller projects it onto
     :math:`\mathcal F^\rho`.
+
+    ``previous`` (the route this function returned at the last step) is reused, from the new
+    ``r0``, while it ends at the same ``rg``, its legs after the first still miss the shrunk
+    obstacles and ``r0`` sees part of it: no visibility graph at every step.  The route
+    returned starts at ``r0`` and continues at the last vertex before the first one hidden
+    from ``r0``.
     """
     if len(dilated) == 0:
-        return None
+        return None, None
     seen = shapely.buffer(dilated, -VISIBILITY_TOLERANCE * rho, quad_segs=2, join_style="mitre")
     if _visible(seen, r0, rg):
-        return None
+        return None, None
+    if previous is not None and len(previous) >= 3 and np.array_equal(previous[-1], rg):
+        rest = previous[1:]
+        legs = shapely.linestrings(rest)
+        if not np.any(shapely.intersects(seen, legs)):
+            wp, route = _farthest_seen(seen, np.vstack([r0, rest]))
+            if wp is not None:
+                return wp, route
     near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
                       shapely.distance(dilated, shapely.Point(rg)))
-    route = None
     for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
         offset = np.minimum(fraction * rho, 0.5 * near)
         sp = shortest_path(list(shapely.buffer(dilated, offset, quad_segs=2, join_style="mitre"))
                            if fraction > 0 else list(dilated), r0, rg)
         if sp.reachable and len(sp.waypoints) >= 2:
-            route = sp.waypoints
-            break
-    if route is None:
-        return None
-    best = None
+            return _farthest_seen(seen, sp.waypoints)
+    return None, None
+
+
+def _farthest_seen(seen: np.ndarray, route: np.ndarray
+                   ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """The farthest point of the polyline ``route`` (from r0 = ``route[0]``) that r0 sees, and
+    the route from r0 on from the last vertex before the first hidden one (the corner r0 is
+    rounding); (None, None) when r0 sees none of it."""
+    r0 = route[0]
     for k in range(1, len(route)):
         if _visible(seen, r0, route[k]):
-            best = route[k]
             continue
         lo, hi = 0.0, 1.0  # along route[k-1] -> route[k]; route[k-1] is visible (or r0)
         a, b = route[k - 1], route[k]
@@ -117,9 +134,8 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
                 lo = mid
             else:
                 hi = mid
-        if lo > 0.0 or best is None:
-            best = a + lo * (b - a)
-        break
-    if best is None or not np.any(best != r0):
-        return None
-    return np.asarray(best, dtype=float)
+        best = a + lo * (b - a)
+        if not np.any(best != r0):
+            return None, None
+        return np.asarray(best, dtype=float), np.vstack([r0, route[max(k - 1, 1):]])
+    return None, None  # all of it seen: rg itself (the caller tested it first)
