@@ -503,6 +503,8 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
     out = np.empty((max_attempts, 3))
     k = 0
     code = 3
+    px = 0.0  # the field direction of the last step taken (none yet)
+    py = 0.0
     for _ in range(max_attempts):
         if s >= N:
             code = 0
@@ -515,12 +517,23 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
             break
         last = N - s <= ds
         h = N - s if last else ds
-        # the goal within the rest of the horizon and in sight: go straight to it.  Near a
-        # goal beside a large obstacle the field is almost tangential (lambda_r = 1 - 1/Gamma
-        # ~ 0 at Gamma ~ 1) and its Euler steps zigzag across the ray to the goal instead of
-        # approaching it (docs/design/liveness.md, "Rooms and doorways").
-        if dp_max * (N - s) >= dg and segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad,
-                                                    margin):
+        near = dp_max * h >= dg  # the goal is within reach: go straight to it if clear
+        ex = ey = 0.0
+        if near:
+            straight = segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin)
+        else:
+            ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
+            if ex == 0.0 and ey == 0.0:
+                code = 2
+                break
+            # The field turned back (more than 90 degrees since the last step) with the goal
+            # in sight within the rest of the horizon: straight to it as well.  Beside a goal
+            # near a large obstacle the field is almost tangential (lambda_r = 1 - 1/Gamma ~ 0
+            # at Gamma ~ 1) and its Euler steps zigzag across the ray to the goal instead of
+            # approaching it (docs/design/liveness.md, "Rooms and doorways").
+            straight = (px * ex + py * ey < 0.0 and dp_max * (N - s) >= dg
+                        and segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin))
+        if straight:
             x = gx
             y = gy
             s = min(s + dg / dp_max, N)
@@ -530,11 +543,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
             k += 1
             code = 1
             break
-        if dp_max * h < dg:
-            ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
-            if ex == 0.0 and ey == 0.0:
-                code = 2
-                break
+        if not near:
             nx = x + dp_max * h * ex
             ny = y + dp_max * h * ey
             if segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
@@ -546,6 +555,8 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
                 out[k, 2] = s
                 k += 1
                 ds = min(2.0 * ds, ds0)
+                px = ex
+                py = ey
                 continue
         ds = 0.5 * h
         if ds < ds_min:
