@@ -36,14 +36,17 @@ import shapely
 
 from tunnelqp.geometry.visibility import shortest_path
 
-__all__ = ["ROUTE_OFFSETS", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "route_waypoint",
-           "separated"]
+__all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
+           "route_waypoint", "separated"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
 #: route's corners then keep clearance from O^rho and the segment to the waypoint bends round
 #: the corner; a gap that the offset closes is routed with a smaller one.
 ROUTE_OFFSETS = (0.5, 0.1, 0.0)
+#: Simplification tolerance of the route's obstacles, as a fraction of rho (they are then
+#: dilated by it again, so they still contain the rho-dilated obstacles).
+SIMPLIFY_FRACTION = 0.1
 #: A segment "sees" a point when it misses the rho-dilated obstacles shrunk by this fraction
 #: of rho: grazing a corner by less is left to the field (it bends the path round it).
 VISIBILITY_TOLERANCE = 0.25
@@ -74,15 +77,16 @@ def _visible(polys: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
 
 
 def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float,
-                   previous: np.ndarray | None = None
+                   previous: np.ndarray | None = None, search: bool = True
                    ) -> tuple[np.ndarray | None, np.ndarray | None]:
     r"""The farthest point of the shortest route from ``r0`` to ``rg`` in :math:`\mathcal F^\rho`
     that ``r0`` sees (module docstring, 2), and the route to keep for the next call; the
     point is None when ``r0`` sees ``rg`` (or no route exists): then ``rg`` itself is the goal.
 
     The route is searched among ``dilated`` (the :math:`\rho`-dilated obstacles) each dilated
-    by a fraction of :math:`\rho` (:data:`ROUTE_OFFSETS`, the first that leaves a route), at
-    most half its distance from ``r0`` and ``rg`` (mitre joins keep the corners).  "Sees":
+    by a fraction of :math:`\rho` (:data:`ROUTE_OFFSETS`, the first that leaves them joined,
+    :func:`separated`), simplified first (:data:`SIMPLIFY_FRACTION`) and dilated again, all
+    at most half their distance from ``r0`` and ``rg``; the last try is ``dilated`` itself.  "Sees":
     the segment misses ``dilated`` shrunk by :data:`VISIBILITY_TOLERANCE` :math:`\rho`; on
     the first hidden leg the farthest visible point is bisected.  The point may lie on or in
     an obstacle of ``dilated`` by up to that tolerance: the caller projects it onto
@@ -92,7 +96,8 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     ``r0``, while it ends at the same ``rg``, its legs after the first still miss the shrunk
     obstacles and ``r0`` sees part of it: no visibility graph at every step.  The route
     returned starts at ``r0`` and continues at the last vertex before the first one hidden
-    from ``r0``.
+    from ``r0``.  ``search=False`` (no time left for a visibility graph): only that reuse; the
+    point is None and ``previous`` is returned when it does not apply.
     """
     if len(dilated) == 0:
         return None, None
@@ -106,12 +111,22 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
             wp, route = _farthest_seen(seen, np.vstack([r0, rest]))
             if wp is not None:
                 return wp, route
+    if not search:
+        return None, previous
     near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
                       shapely.distance(dilated, shapely.Point(rg)))
     for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
-        offset = np.minimum(fraction * rho, 0.5 * near)
-        sp = shortest_path(list(shapely.buffer(dilated, offset, quad_segs=2, join_style="mitre"))
-                           if fraction > 0 else list(dilated), r0, rg)
+        if fraction > 0:
+            # coarse supersets: simplified by t (the boundary moves by at most t), then
+            # dilated by t plus the offset, so the visibility graph has few vertices
+            t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
+            polys = shapely.buffer(shapely.simplify(dilated, t), t + np.minimum(
+                fraction * rho, 0.25 * near), quad_segs=1, join_style="mitre")
+            if separated(polys, r0, rg):
+                continue  # closed at this offset: no visibility graph for a NO_PATH
+        else:
+            polys = dilated
+        sp = shortest_path(list(polys), r0, rg)
         if sp.reachable and len(sp.waypoints) >= 2:
             return _farthest_seen(seen, sp.waypoints)
     return None, None

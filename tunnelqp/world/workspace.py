@@ -228,31 +228,21 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
 
 def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
                old: dict, new: dict) -> bool:
-    """:func:`tunnelqp.world.route.separated` for the obstacles that did not change since
-    the previous call (all of them at the first call), with the union of those that meet
-    another one taken from ``old`` (the previous call's unions, by keys) when unchanged;
-    ``new`` collects this call's unions.
-
-    A polygon that meets no other one makes no hole of the union, so it is left out; a
-    changed (moving) obstacle is left out too, so that a scene with moving obstacles does not
-    pay one union per step and clearance.  Leaving polygons out only merges free components:
-    a separation found is one of all the obstacles; one closed by a moving obstacle alone is
-    not seen (the clearance is then not lowered for it, as before this test)."""
+    """:func:`tunnelqp.world.route.separated` with the union of the dilated obstacles that
+    meet another one (a polygon that meets none makes no hole of the union) taken from ``old``
+    (the previous call's unions, by the keys of those obstacles) when they are unchanged;
+    ``new`` collects this call's unions."""
     U = new.get(keys, old.get(keys))
     if U is None and len(dilated):
-        known = old.get("keys")
         a, b = shapely.STRtree(dilated).query(dilated, predicate="intersects")
         touch = np.unique(np.r_[a[a != b], np.flatnonzero(
             shapely.get_num_interior_rings(dilated) > 0)]).tolist()
-        if known:
-            touch = [i for i in touch if keys[i] in known]
         sub = ("members", *(keys[i] for i in touch))
         U = new.get(sub, old.get(sub))
         if U is None:
             U = shapely.union_all(dilated[touch]) if touch else shapely.Polygon()
         new[sub] = U
     new[keys] = U
-    new.setdefault("keys", set()).update(keys)
     return separated(dilated, r0, rg, union=U)
 
 
@@ -411,10 +401,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     deadline=t_start + budget)
     if world.status is not WorldStatus.FALLBACK:
         cache.route = None
-    elif time.perf_counter() < t_start + budget:
+    else:
         # no disjoint star world: its field may stall before rg (a corner between walls);
-        # steer to the farthest point of the route to rg in F^rho that r0 sees
-        wp, cache.route = route_waypoint(dilated, r0, rg, rho, cache.route)
+        # steer to the farthest point of the route to rg in F^rho that r0 sees (past the
+        # budget only by the cached route: its reuse is a few segment tests)
+        wp, cache.route = route_waypoint(dilated, r0, rg, rho, cache.route,
+                                         search=time.perf_counter() < t_start + budget)
         if wp is not None:
             wp, _ = _goal_reference(dilated, wp, margin)  # onto F^rho, the margin inside
             world = replace(
