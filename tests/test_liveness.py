@@ -18,7 +18,7 @@ from tunnelqp.escape import escape_input, realign_input
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.world import modify_workspace
-from tunnelqp.world.route import VISIBILITY_TOLERANCE, separated
+from tunnelqp.world.route import VISIBILITY_TOLERANCE, route_waypoint, separated
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
 #: stage budgets large enough that a loaded test machine does not turn steps into fallbacks
@@ -171,3 +171,22 @@ def test_realign_input_turns_a_car_towards_the_way() -> None:
         x = x1
     assert moves > 0
     assert abs(float(x[2])) < err0 - 0.1  # turned towards +x
+
+
+def test_route_is_reused_from_the_corner_being_rounded() -> None:
+    """The route of one step serves the next from the new r0 (no visibility graph), also when
+    there is no time for one (``search=False``); without a route there is then no waypoint."""
+    sc = tunnelqp.load_scenario(SCENES / "corner_trap.yaml")
+    polys = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+    w = modify_workspace(polys, sc.x0[:2], sc.goal, budget=1.0)
+    dil = np.array(w.dilated, dtype=object)
+    rg = w.rg if not w.waypoint else sc.goal
+    wp, route = route_waypoint(dil, w.r0, rg, w.rho)
+    assert wp is not None and route is not None and np.array_equal(route[-1], rg)
+    assert route_waypoint(dil, w.r0, rg, w.rho, None, search=False) == (None, None)
+    r1 = w.r0 + 0.5 * (wp - w.r0)  # the robot moved half way to the waypoint
+    wp1, route1 = route_waypoint(dil, r1, rg, w.rho, route, search=False)
+    assert wp1 is not None and np.array_equal(route1[0], r1)
+    assert np.array_equal(route1[1:], route[1:])  # the same corners, from the new r0
+    core = shapely.buffer(dil, -VISIBILITY_TOLERANCE * w.rho, join_style="mitre")
+    assert not shapely.intersects(core, shapely.LineString([r1, wp1])).any()
