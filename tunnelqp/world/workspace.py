@@ -363,8 +363,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     unions: dict = {}
     while rho * gamma >= rho_min * (1.0 - 1e-12) and _separated(
             dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
-        rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, rho * gamma, gamma,
-                                      rho_min, p0_fraction, margin)
+        try:
+            rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, rho * gamma,
+                                          gamma, rho_min, p0_fraction, margin)
+        except RobotInCollisionError:  # no smaller clearance has an initial reference
+            rho, r0, dilated, rg, projected = first
+            break
         rg, projected = _goal_reference(dilated, goal, margin)
         if rho * gamma < rho_min * (1.0 - 1e-12) and _separated(
                 dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
