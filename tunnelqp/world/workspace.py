@@ -407,10 +407,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         cache.route = None
     else:
         # no disjoint star world: its field may stall before rg (a corner between walls);
-        # steer to the farthest point of the route to rg in F^rho that r0 sees (past the
-        # budget only by the cached route: its reuse is a few segment tests)
-        wp, cache.route = route_waypoint(dilated, r0, rg, rho, cache.route,
-                                         search=time.perf_counter() < t_start + budget)
+        # steer to the farthest point of the route to rg in F^rho that r0 sees.  A new
+        # route only when the world is a fallback for want of a star world (not of time)
+        # and time is left; else only the cached one (its reuse is a few segment tests)
+        wp, cache.route = route_waypoint(
+            dilated, r0, rg, rho, cache.route,
+            search=not world.over_budget and time.perf_counter() < t_start + budget)
         if wp is not None:
             wp, _ = _goal_reference(dilated, wp, margin)  # onto F^rho, the margin inside
             world = replace(
