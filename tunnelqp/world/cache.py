@@ -47,6 +47,12 @@ class WorldCache:
         Memo of :meth:`tunnelqp.world.StarWorld.polygon_index` for the last world.
     keys : tuple
         ``(geometries, keys)`` of the last call (empty before the first).
+    unions : dict
+        ``tuple of (key, rho) -> union of the rho-dilated polygons`` of the last calls (the
+        connectivity test of :func:`tunnelqp.world.route.separated`).
+    route : ndarray or None
+        The last fallback world's route to its goal reference
+        (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -54,6 +60,8 @@ class WorldCache:
     index: dict = field(default_factory=dict)
     pieces: dict = field(default_factory=dict)
     keys: tuple = ()
+    unions: dict = field(default_factory=dict)
+    route: Any = None
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -62,6 +70,8 @@ class WorldCache:
         self.index = {}
         self.pieces = {}
         self.keys = ()
+        self.unions = {}
+        self.route = None
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:
