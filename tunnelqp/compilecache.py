@@ -1,4 +1,13 @@
-"""First use: one line on stderr when tunnelqp's numba kernels are compiled, not loaded.
+"""How tunnelqp's numba kernels are compiled: once per signature, cached, with a notice.
+
+Every hot loop is declared with :func:`kernel` (``@numba.njit(cache=True)`` that compiles one
+specialisation per argument *types*, not per constant value).  Numba types an integer or bool
+constant passed from one kernel to another as a literal type (``Literal[int](0)``); and while
+it infers a loop's types, a variable that starts as ``w = 0`` is first seen as that literal.
+Each such call compiled the callee once more for the literal (and then again for ``int64``),
+together with everything the callee calls: about a fifth of the cold compile time.
+:func:`kernel` dispatchers resolve calls from other kernels with the literals widened to their
+types (:func:`numba.core.types.unliteral`), so every callee compiles once per type signature.
 
 The hot loops are ``@numba.njit(cache=True)`` kernels.  On a machine (or with a fresh
 ``NUMBA_CACHE_DIR``) where they were never compiled, the first controller spends one to two
@@ -16,13 +25,46 @@ from __future__ import annotations
 import sys
 from typing import Any, TextIO
 
-from numba.core import event
+from numba.core import config, event, types
+from numba.core.registry import CPUDispatcher
 
-__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "install_compile_notice"]
+__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "install_compile_notice", "kernel"]
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
 #: 2-core development machine, see docs/design/contract.md).
 COLD_COMPILE_CPU_SECONDS = 100
+
+
+class KernelDispatcher(CPUDispatcher):
+    """A CPU dispatcher that types calls from other kernels without literal arguments.
+
+    ``get_call_template`` is where numba resolves (and, when needed, compiles) the callee of a
+    call inside a kernel being typed; the argument types are widened there, so a constant
+    argument selects the ``int64`` / ``bool`` specialisation instead of compiling its own.
+    """
+
+    def get_call_template(self, args: tuple, kws: dict) -> Any:
+        return super().get_call_template(tuple(types.unliteral(a) for a in args),
+                                         {k: types.unliteral(v) for k, v in kws.items()})
+
+
+def kernel(func: Any = None, **options: Any) -> Any:
+    """``@kernel`` or ``@kernel(inline="always", ...)``: a cached nopython numba kernel.
+
+    The same as ``@numba.njit(cache=True, **options)`` except for the literal widening of
+    :class:`KernelDispatcher`.  Under ``NUMBA_DISABLE_JIT=1`` the plain function is returned
+    (as numba does).
+    """
+
+    def wrap(f: Any) -> Any:
+        if config.DISABLE_JIT:
+            return f
+        disp = KernelDispatcher(py_func=f, locals={},
+                                targetoptions={**options, "nopython": True})
+        disp.enable_caching()
+        return disp
+
+    return wrap if func is None else wrap(func)
 
 
 class CompileNotice(event.Listener):

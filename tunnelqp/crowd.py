@@ -51,9 +51,9 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidObstacleError
 from tunnelqp.obstacles import Circle, Motion, register_motion
 
@@ -166,7 +166,7 @@ def _social_force_from_spec(spec: Any, rotation_rate: float, owner: str) -> Soci
 register_motion("social_force", _social_force_from_spec)
 
 
-@numba.njit(cache=True)
+@kernel
 def _sf_substep(pos, vel, goal, origin, v0, rad, seg, rob_p, rob_v, rob_r, h, tau, V0, sigma,
                 st, U0, R, cos_phi, c, cap, robot_V0, goal_radius):
     """One semi-implicit Euler sub-step of the social force model (in place)."""

@@ -24,8 +24,9 @@ Conventions at singular points: at the goal the field is zero; strictly inside o
 reference point itself it is :math:`f_a`; on a boundary where :math:`f_i = 0` (the goal straight
 behind the reference point) it is the unit tangent :math:`t_i`.
 
-All hot loops are ``@numba.njit(cache=True)`` kernels over a :class:`PackedWorld`; a pure numpy
-implementation (:func:`field_reference`) is kept for cross-checking.
+All hot loops are numba kernels (:func:`tunnelqp.compilecache.kernel`) over a
+:class:`PackedWorld`; a pure numpy implementation (:func:`field_reference`) is kept for
+cross-checking.
 """
 
 from __future__ import annotations
@@ -37,10 +38,10 @@ import types
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry.predicates import TURN_TOL as TURN_TOL  # re-exported (public before)
 from tunnelqp.geometry.predicates import TWO_PI, radial_ring_ok, segments_touch
@@ -93,7 +94,7 @@ class PackedWorld:
         return f"PackedWorld(n={self.n}, vertices={len(self.vx)})"
 
 
-@numba.njit(cache=True)
+@kernel
 def _pack_kernel(coords, counts, xr):
     """Orient CCW, rotate to the smallest angle, unwrap, close; check strict starshapedness.
 
@@ -199,7 +200,7 @@ def pack_world(world: Any) -> PackedWorld:
 
 
 # ------------------------------------------------------------------------------ numba kernels
-@numba.njit(cache=True, inline="always")
+@kernel(inline="always")
 def _edge_index(k, phi, ang, off):
     """Edge j (vertices j, j+1) of obstacle k whose angular range contains angle phi."""
     lo = off[k]
@@ -215,7 +216,7 @@ def _edge_index(k, phi, ang, off):
     return lo
 
 
-@numba.njit(cache=True)
+@kernel
 def _boundary(k, px, py, vx, vy, ang, off, xr):
     """Gamma, outward normal, unit ray direction and |r - xr| for obstacle k at point (px, py).
 
@@ -242,7 +243,7 @@ def _boundary(k, px, py, vx, vy, ang, off, xr):
     return g * g, nx, ny, ux, uy, d
 
 
-@numba.njit(cache=True)
+@kernel
 def field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     """Guiding field at one point (see module docstring for the formulas and conventions)."""
     n_obs = xr.shape[0]
@@ -328,7 +329,7 @@ def field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalise
     return ex * m * nf, ey * m * nf
 
 
-@numba.njit(cache=True)
+@kernel
 def field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     n = pts.shape[0]
     out = np.empty((n, 2))
@@ -339,7 +340,7 @@ def field_batch(pts, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _gamma_batch(pts, vx, vy, ang, off, xr):
     n = pts.shape[0]
     m = xr.shape[0]
@@ -350,7 +351,7 @@ def _gamma_batch(pts, vx, vy, ang, off, xr):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     """True when the closed segment [a, b] meets the closed obstacle k (Gamma <= 1 + margin).
 
@@ -401,7 +402,7 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     return False
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     for k in range(xr.shape[0]):
         if _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
@@ -409,7 +410,7 @@ def segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def _segments_clear_batch(a, b, vx, vy, ang, off, xr, rad, margin):
     n = a.shape[0]
     out = np.empty(n, dtype=np.bool_)

@@ -26,10 +26,10 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.hull import hull_into
@@ -78,7 +78,7 @@ _OCTAGON = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8
 _AXIS_SNAP = 1e-14
 
 
-@numba.njit(cache=True)
+@kernel
 def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
     r"""Signed distance from (y0, y1), in the ellipse frame, to x^2/e0^2 + y^2/e1^2 = 1.
 
@@ -151,7 +151,7 @@ def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
     return -d if inside else d
 
 
-@numba.njit(cache=True)
+@kernel
 def _ellipse_sd_points(pts: np.ndarray, cx: float, cy: float, e0: float, e1: float,
                        theta: float) -> np.ndarray:
     """Signed distances of world points (n, 2) to the ellipse centred at (cx, cy), angle theta."""
@@ -165,7 +165,7 @@ def _ellipse_sd_points(pts: np.ndarray, cx: float, cy: float, e0: float, e1: flo
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _ellipse_sd_segment(ax: float, ay: float, bx: float, by: float, cx: float, cy: float,
                         e0: float, e1: float, theta: float) -> float:
     """min over the segment [a, b] of the ellipse's signed distance (convex: golden section)."""

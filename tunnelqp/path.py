@@ -20,11 +20,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import numba
 import numpy as np
 import shapely
 from numpy.polynomial import chebyshev as C
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.field import (
     PackedWorld,
@@ -59,7 +59,7 @@ MIN_FIT_DOMAIN = 0.05
 
 
 # ---------------------------------------------------------------- Chebyshev kernels (numba)
-@numba.njit(cache=True)
+@kernel
 def _cheb_eval(c, x):
     """Clenshaw evaluation of the planar Chebyshev series c (k, 2) at x (m,) -> (m, 2)."""
     m = x.shape[0]
@@ -78,7 +78,7 @@ def _cheb_eval(c, x):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _cheb_der(c, scale):
     """Chebyshev coefficients of the derivative (times ``scale``) of the series c (k, 2)."""
     k = c.shape[0]
@@ -99,7 +99,7 @@ def _cheb_der(c, scale):
     return d
 
 
-@numba.njit(cache=True)
+@kernel
 def _factored_eval(r0, a, x):
     """r0 + (x + 1) * sum_j a_j T_j(x) at x (m,) -> (m, 2); exactly r0 where x == -1."""
     q = _cheb_eval(a, x)
@@ -110,7 +110,7 @@ def _factored_eval(r0, a, x):
     return q
 
 
-@numba.njit(cache=True)
+@kernel
 def _polyline_eval(sv, pts, grid):
     """Piecewise-linear interpolation of pts at sv, at increasing grid points (clamped)."""
     m = grid.shape[0]
@@ -134,7 +134,7 @@ def _polyline_eval(sv, pts, grid):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _error_bound_kernel(r0, a, dcoef, N, sv, pts, n_grid, d1, d2):
     grid = np.linspace(0.0, N, n_grid)
     h = grid[1] - grid[0]
@@ -492,7 +492,7 @@ def fit_error_bound(
 
 
 # ------------------------------------------------------------------------------ integration
-@numba.njit(cache=True)
+@kernel
 def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
                vx, vy, ang, off, xr, rad, crep, inv_react, margin):
     """Adaptive Euler integration of dr/ds = dp_max * eta_bar(r) with clear segments.

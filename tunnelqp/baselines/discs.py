@@ -30,10 +30,10 @@ from __future__ import annotations
 import math
 from collections import OrderedDict
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 
 __all__ = ["DiscCover", "disc_cover"]
@@ -111,7 +111,7 @@ def disc_cover(polygon: shapely.Polygon, excess: float) -> DiscCover:
     return DiscCover(cand[chosen], radius[chosen])
 
 
-@numba.njit(cache=True)
+@kernel
 def _greedy_cover(cand, reach2, cells):  # pragma: no cover - compiled
     """Greedy set cover: indices of the chosen candidates (a final -1 if some cell is left).
 

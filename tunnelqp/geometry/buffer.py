@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.rings import ring_arrays
 
 #: Segments per quarter circle used for every conservative buffer.
@@ -39,8 +39,8 @@ def outer_radius_factor(quad_segs: int = DEFAULT_QUAD_SEGS) -> float:
     return 1.0 / math.cos(3.0 * math.pi / (8.0 * quad_segs))
 
 
-@numba.njit(cache=True)
-def convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
+@kernel
+def convex_minkowski_rings(xy, offsets, R, m, r_mitre, max_turn):
     r"""Rings of :math:`P_j \oplus Q` for the rings :math:`P_j` (closed, rows
     ``offsets[j]:offsets[j+1]`` of ``xy``) that are strictly convex simple polygons, :math:`Q`
     the regular ``m``-gon with vertices :math:`R(\cos 2\pi k/m, \sin 2\pi k/m)`; with
@@ -179,7 +179,7 @@ def convex_minkowski_rings(xy, offsets, R, m, r_mitre=0.0, max_turn=0.0):
     return out[:w], out_off, ok
 
 
-@numba.njit(cache=True)
+@kernel
 def max_convex_turns(xy, offsets):
     """Largest turn angle at a convex vertex of each closed ring (either orientation; reflex
     vertices ignored): rings that are already round have small ones."""

@@ -12,11 +12,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def clip_halfplane(src, n, dst, qx, qy, nx, ny):
     """Sutherland-Hodgman: the open vertex list ``src[:n]`` clipped to the half-plane
     ``n . (p - q) >= 0``, written to ``dst`` (at least ``2 n`` rows); returns its length.
@@ -42,7 +43,7 @@ def clip_halfplane(src, n, dst, qx, qy, nx, ny):
     return m
 
 
-@numba.njit(cache=True)
+@kernel
 def ring_kernel(xy):
     """Kernel of a simple polygon given by its closed CCW ring: intersection of the left
     half-planes of its edges (Sutherland-Hodgman clipping of the bounding box).
@@ -82,7 +83,7 @@ def ring_kernel(xy):
     return cur[:k].copy()
 
 
-@numba.njit(cache=True)
+@kernel
 def convex_clip(kxy, koff):
     r"""Intersection of convex CCW polygons (flat vertices ``kxy``, polygon ``i`` is
     ``kxy[koff[i]:koff[i + 1]]``, open or closed): the polygon with the fewest vertices
@@ -156,7 +157,9 @@ def convex_clip(kxy, koff):
             if 2 * k + 2 > cap:  # a clip at most doubles the vertices
                 cap = 2 * k + 2
                 grown = np.empty((cap, 2))
-                grown[:k] = cur[:k]
+                for q in range(k):  # (a loop: no slice-assignment machinery to compile)
+                    grown[q, 0] = cur[q, 0]
+                    grown[q, 1] = cur[q, 1]
                 cur = grown
                 nxt = np.empty((cap, 2))
             k = clip_halfplane(cur, k, nxt, ax, ay, -dy, dx)  # left of the edge
@@ -175,7 +178,7 @@ def convex_clip(kxy, koff):
     return cur[:k].copy()
 
 
-@numba.njit(cache=True)
+@kernel
 def convex_depth(V, px, py):
     r"""Signed distance of ``p`` to the boundary of the convex CCW polygon ``V`` (open):
     :math:`\min_e` of the signed distance to the edge lines, positive inside.  For an

@@ -9,54 +9,64 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import orient, turn_sign
 
 
-@numba.njit(cache=True)
+@kernel
+def _lex_before(P, a, b):
+    """True when point ``a`` of ``P`` comes before point ``b`` in (x, y) order."""
+    return P[a, 0] < P[b, 0] or (P[a, 0] == P[b, 0] and P[a, 1] < P[b, 1])
+
+
+@kernel
 def _lex_order(P, order):
     """Indices of the points ``P`` sorted by x, then y, ties by index (the order of a stable
     sort by y followed by a stable sort by x), written into ``order[:len(P)]``.
 
-    Insertion sort for short inputs (no allocation), two stable merge sorts otherwise."""
+    Insertion sort for short inputs (no allocation), a bottom-up stable merge sort otherwise
+    (a stable sort by the key (x, y) orders equal keys by index: the order is unique)."""
     m = P.shape[0]
-    if m > 24:  # one stable sort by x, then each run of equal x stably by y
-        o = np.argsort(P[:, 0], kind="mergesort")
-        i = 0
-        while i < m:
-            j = i + 1
-            x = P[o[i], 0]
-            while j < m and P[o[j], 0] == x:
-                j += 1
-            if j - i > 32:
-                run = o[i:j].copy()
-                o[i:j] = run[np.argsort(P[run, 1], kind="mergesort")]
-            else:
-                for q in range(i + 1, j):
-                    v = o[q]
-                    y = P[v, 1]
-                    r = q
-                    while r > i and P[o[r - 1], 1] > y:
-                        o[r] = o[r - 1]
-                        r -= 1
-                    o[r] = v
-            i = j
-        order[:m] = o
+    if m > 24:
+        for i in range(m):
+            order[i] = i
+        src = order
+        dst = np.empty(m, dtype=np.int64)
+        in_order = True  # src is ``order``
+        width = 1
+        while width < m:
+            lo = 0
+            while lo < m:
+                mid = min(lo + width, m)
+                hi = min(lo + 2 * width, m)
+                i = lo
+                j = mid
+                for k in range(lo, hi):
+                    if j >= hi or (i < mid and not _lex_before(P, src[j], src[i])):
+                        dst[k] = src[i]
+                        i += 1
+                    else:
+                        dst[k] = src[j]
+                        j += 1
+                lo = hi
+            src, dst = dst, src
+            in_order = not in_order
+            width *= 2
+        if not in_order:
+            for i in range(m):
+                order[i] = src[i]
         return
     for i in range(m):
-        x = P[i, 0]
-        y = P[i, 1]
         j = i
-        while j > 0 and (P[order[j - 1], 0] > x
-                         or (P[order[j - 1], 0] == x and P[order[j - 1], 1] > y)):
+        while j > 0 and _lex_before(P, i, order[j - 1]):
             order[j] = order[j - 1]
             j -= 1
         order[j] = i
 
 
-@numba.njit(cache=True)
+@kernel
 def _chain(P, H, order, certified):
     """Andrew's monotone chain over the points ``P`` into the scratch ``H`` (>= 2 m + 1 rows):
     the closed counter-clockwise hull ring ``H[:k]`` (``H[k - 1] == H[0]``, collinear points
@@ -88,7 +98,7 @@ def _chain(P, H, order, certified):
     return k
 
 
-@numba.njit(cache=True)
+@kernel
 def hull_buf(P, out, w, H, order):
     """:func:`hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
     ``order`` (>= m entries), so that many small hulls allocate nothing."""
@@ -99,7 +109,7 @@ def hull_buf(P, out, w, H, order):
     return w + k
 
 
-@numba.njit(cache=True)
+@kernel
 def hull_into(P, out, w):
     """Monotone-chain convex hull of the points ``P`` written as a closed CCW ring into
     ``out[w:]``; returns the new write position.  Collinear points are dropped."""
@@ -107,7 +117,7 @@ def hull_into(P, out, w):
     return hull_buf(P, out, w, np.empty((2 * m + 1, 2)), np.empty(m, dtype=np.int64))
 
 
-@numba.njit(cache=True)
+@kernel
 def hull_rings(xy, offsets):
     r"""Convex hull of each closed ring ``xy[offsets[i]:offsets[i + 1]]`` as a closed CCW ring,
     written the way GEOS's ``convex_hull`` + ``orient_polygons`` writes it: strictly convex
@@ -152,7 +162,7 @@ def hull_rings(xy, offsets):
     return out[:w], roff, ok
 
 
-@numba.njit(cache=True)
+@kernel
 def hull_perimeter(P):
     """Perimeter of the convex hull of the points ``P`` (m, 2)."""
     out = np.empty((2 * P.shape[0] + 2, 2))

@@ -20,11 +20,12 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 
-@numba.njit(cache=True)
+
+@kernel
 def point_segment_d2(px, py, ax, ay, bx, by):
     """Squared distance from (px, py) to the segment [a, b]."""
     dx = bx - ax
@@ -46,7 +47,7 @@ TWO_PI = 2.0 * math.pi
 _CCW_ERRBOUND = (3.0 + 16.0 * 2.0**-53) * 2.0**-53
 
 
-@numba.njit(cache=True)
+@kernel
 def turn_sign(ax, ay, bx, by, cx, cy):
     """Turn a -> b -> c decided for certain: +1 left, -1 right or exactly collinear, 0 too
     close to call.
@@ -68,7 +69,7 @@ def turn_sign(ax, ay, bx, by, cx, cy):
     return 0
 
 
-@numba.njit(cache=True)
+@kernel
 def ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
     """Point where the ray ``c + t u`` meets the line through ``a`` and ``b`` (t >= 0 assumed)."""
     ex = bx - ax
@@ -82,7 +83,7 @@ def ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
     return cx + t * ux, cy + t * uy
 
 
-@numba.njit(cache=True)
+@kernel
 def pseudo_angle(dx, dy):
     r"""A strictly increasing function of ``atan2(dy, dx)`` on :math:`(-\pi, \pi]`, with
     values in (-2, 2] (the diamond angle: no transcendental call); for ordering only."""
@@ -93,13 +94,13 @@ def pseudo_angle(dx, dy):
     return 1.0 - q if dy >= 0.0 else q - 1.0
 
 
-@numba.njit(cache=True)
+@kernel
 def same_point(ax, ay, bx, by):
     """Points equal up to a relative 1e-12 (the envelope's duplicate-vertex test)."""
     return abs(bx - ax) + abs(by - ay) <= 1e-12 * (1.0 + abs(bx) + abs(by))
 
 
-@numba.njit(cache=True)
+@kernel
 def orient(ax, ay, bx, by, cx, cy):
     """The plain float orientation determinant (b - a) x (c - a): > 0 left turn, < 0 right.
 
@@ -108,13 +109,13 @@ def orient(ax, ay, bx, by, cx, cy):
     return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
 
 
-@numba.njit(cache=True)
+@kernel
 def on_segment(ax, ay, bx, by, cx, cy):
     """True when c lies in the bounding box of [a, b] (on the segment when collinear)."""
     return min(ax, bx) <= cx <= max(ax, bx) and min(ay, by) <= cy <= max(ay, by)
 
 
-@numba.njit(cache=True)
+@kernel
 def segments_cross(ax, ay, bx, by, cx, cy, dx, dy):
     """True when the segments [a, b] and [c, d] cross properly (each strictly separates the
     other's end points, by :func:`orient`)."""
@@ -126,7 +127,7 @@ def segments_cross(ax, ay, bx, by, cx, cy, dx, dy):
         (o3 > 0.0 and o4 < 0.0) or (o3 < 0.0 and o4 > 0.0))
 
 
-@numba.njit(cache=True)
+@kernel
 def segments_touch(ax, ay, bx, by, cx, cy, dx, dy):
     """True when the closed segments [a, b] and [c, d] share a point (a proper crossing, or an
     end point exactly collinear with and within the other segment)."""
@@ -141,7 +142,7 @@ def segments_touch(ax, ay, bx, by, cx, cy, dx, dy):
     return orient(cx, cy, dx, dy, bx, by) == 0.0 and on_segment(cx, cy, dx, dy, bx, by)
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_segment_d2(ax, ay, bx, by, cx, cy, dx, dy):
     """Squared distance between the segments [a, b] and [c, d] (0 when they cross)."""
     if segments_cross(ax, ay, bx, by, cx, cy, dx, dy):
@@ -150,7 +151,7 @@ def segment_segment_d2(ax, ay, bx, by, cx, cy, dx, dy):
                point_segment_d2(cx, cy, ax, ay, bx, by), point_segment_d2(dx, dy, ax, ay, bx, by))
 
 
-@numba.njit(cache=True)
+@kernel
 def inside_ring(x, y, xy, s, e):
     """Crossing-number test of (x, y) against the closed ring ``xy[s:e]``."""
     inside = False
@@ -164,7 +165,7 @@ def inside_ring(x, y, xy, s, e):
     return inside
 
 
-@numba.njit(cache=True)
+@kernel
 def on_ring(x, y, xy, s, e):
     """True when (x, y) lies exactly on an edge of the closed ring ``xy[s:e]``
     (:func:`orient` = 0 and within the edge's bounding box)."""
@@ -178,7 +179,7 @@ def on_ring(x, y, xy, s, e):
     return False
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_distances(P, ax, ay, bx, by):
     """Distances of the points ``P`` (n, 2) to the segment [a, b] by GEOS's point-to-segment
     formula (projection parameter r clamped to the end points, else the cross product over
@@ -209,7 +210,7 @@ def segment_distances(P, ax, ay, bx, by):
 TURN_TOL = 1e-9
 
 
-@numba.njit(cache=True)
+@kernel
 def radial_ring_ok(coords, s, m, step, cx, cy, atol):
     r"""The one strict-starshapedness predicate (shared by the star world and the field).
 

@@ -9,10 +9,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import (
     TWO_PI,
     inside_ring,
@@ -23,7 +23,7 @@ from tunnelqp.geometry.predicates import (
 )
 
 
-@numba.njit(cache=True)
+@kernel
 def angle_extents(xy, offsets, px, py):
     """Unwrapped angular extent ``[lo, hi]`` of each closed ring seen from ``(px, py)``.
 
@@ -72,7 +72,7 @@ def angle_extents(xy, offsets, px, py):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def convex_flags(xy, offsets, rtol):
     """True for each closed ring whose turns all have the same sign (up to ``rtol``)."""
     n = offsets.shape[0] - 1
@@ -101,7 +101,7 @@ def convex_flags(xy, offsets, rtol):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def rings_near_segment(xy, offsets, ax, ay, bx, by, w):
     """True for each closed ring that comes within ``w`` of the segment [a, b] (its polygon
     meets the strip of half-width ``w`` about the segment, since a and b lie outside every
@@ -144,7 +144,7 @@ def rings_near_segment(xy, offsets, ax, ay, bx, by, w):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def rings_intersect(xy, offsets, A, B):
     r"""For each pair ``(A[k], B[k])`` of closed rings bounding polygons without holes: whether
     the polygons intersect (as shapely's ``intersects``: touching counts), conservatively.
@@ -231,15 +231,20 @@ def fan_radii(box: shapely.Polygon, X: np.ndarray) -> tuple[np.ndarray, list[flo
                for px, py in X.tolist()]
 
 
-@numba.njit(cache=True)
+@kernel
 def scene_kernels(xy, offsets, r0x, r0y, rgx, rgy):
     """Per-scene arrays in one call: convexity flags of the rings (:func:`convex_flags`,
     rtol 1e-12), their angular extents seen from r0 and from rg (:func:`angle_extents`,
     shape (2, n, 2)) and the bounds (xmin, ymin, xmax, ymax) of all vertices."""
     n = offsets.shape[0] - 1
     ext = np.empty((2, n, 2))
-    ext[0] = angle_extents(xy, offsets, r0x, r0y)
-    ext[1] = angle_extents(xy, offsets, rgx, rgy)
+    e0 = angle_extents(xy, offsets, r0x, r0y)
+    e1 = angle_extents(xy, offsets, rgx, rgy)
+    for i in range(n):  # (a loop: no slice-assignment machinery to compile)
+        ext[0, i, 0] = e0[i, 0]
+        ext[0, i, 1] = e0[i, 1]
+        ext[1, i, 0] = e1[i, 0]
+        ext[1, i, 1] = e1[i, 1]
     bnd = np.empty(4)
     bnd[0] = xy[:, 0].min()
     bnd[1] = xy[:, 1].min()
@@ -248,7 +253,7 @@ def scene_kernels(xy, offsets, r0x, r0y, rgx, rgy):
     return convex_flags(xy, offsets, 1e-12), ext, bnd
 
 
-@numba.njit(cache=True)
+@kernel
 def component_labels(n, a, b):
     """Union-find with path halving: label (smallest member) of each node's component."""
     parent = np.arange(n)
@@ -273,7 +278,7 @@ def component_labels(n, a, b):
     return parent
 
 
-@numba.njit(cache=True)
+@kernel
 def cone_intervals(lo, hi):
     """Reflected shadow cones ``[lo_i + pi, hi_i + pi]`` (unwrapped angles of members seen
     from one point; ``n >= 1``) united as intervals on the circle: ``(ok, ms, me, first, k)``,

@@ -23,7 +23,6 @@ def warm_up() -> None:
     sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
     off = np.array([0, 5], dtype=np.int64)
     convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
-    convex_minkowski_rings(sq, off, 0.1, 32)
     max_convex_turns(sq, off)
     clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
     point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)

@@ -23,8 +23,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from tunnelqp.compilecache import kernel
 
 __all__ = ["FEAS_TOL", "certify_step", "segment_certified"]
 
@@ -61,7 +62,7 @@ def certify_step(p: np.ndarray, x1: np.ndarray, p1: np.ndarray, r1: np.ndarray,
     return bool(segment_certified(p, p1, grid, r1, e_max, K))
 
 
-@numba.njit(cache=True)
+@kernel
 def segment_certified(p0, p1, grid, r1, e_max, K):
     """True iff the segment [p0, p1] is certified inside the tunnel (see the module).
 

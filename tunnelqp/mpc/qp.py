@@ -43,9 +43,9 @@ import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidRobotError
 
 __all__ = ["QP", "QPBuffers", "QPStructure", "build_qp", "condense", "position_index",
@@ -402,7 +402,7 @@ def build_qp(st: QPStructure, *, A: np.ndarray, B: np.ndarray, r: np.ndarray, T:
               e_max=float(e_max), s_max=float(s_max), structure=st)
 
 
-@numba.njit(cache=True)
+@kernel
 def condense(A, B, T, ebar, wbar, u_prev, P_R, Q_prev, q_s, prox, cw, tgt, etgt, ucols, dscols,
              pos, normals, c_tun, bidx, xlo, xhi, Xb, Sx, G, Dst, P, q, Arows, lrows, urows):
     """Condensed QP data around the guess, written into the given buffers (see the module).

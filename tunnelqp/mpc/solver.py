@@ -29,9 +29,9 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
 from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
 from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
@@ -158,7 +158,7 @@ GUESS_BLEND = (1.0, 0.7, 0.4, 0.15)
 
 
 # ---------------------------------------------------------------------- numba kernels
-@numba.njit(cache=True)
+@kernel
 def _evaluate(U, s, X, E, Ec, u_prev, R, csw, cw, normals, c_tun, disc, bidx, xlo, xhi):
     """Exact objective and largest constraint violation (stages 1..N) of a rolled-out sequence.
 

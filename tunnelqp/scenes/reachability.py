@@ -60,10 +60,10 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import networkx as nx
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.validation import check_point
 
@@ -187,7 +187,7 @@ def _rings(parts: Sequence[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray, np
 
 
 
-@numba.njit(cache=True)
+@kernel
 def _tangent_at(xy, prev, nxt, k, dx, dy, d2, tol):
     """Whether direction (dx, dy) (squared length d2) keeps both polygon edges at vertex k on one
     side, up to the relative tolerance ``tol``: the segment is tangent there (the edges' cross
@@ -201,7 +201,7 @@ def _tangent_at(xy, prev, nxt, k, dx, dy, d2, tol):
     s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
     return c1 * c2 >= -tol * s
 
-@numba.njit(cache=True)
+@kernel
 def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
     """Index pairs (i < j) of nodes whose segment is locally tangent at both polygon ends.
 
@@ -228,7 +228,9 @@ def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
                 if m == cap:
                     cap *= 2
                     grown = np.empty((cap, 2), dtype=np.int64)
-                    grown[:m] = out[:m]
+                    for q in range(m):  # (a loop: no slice-assignment machinery to compile)
+                        grown[q, 0] = out[q, 0]
+                        grown[q, 1] = out[q, 1]
                     out = grown
                 out[m, 0] = i
                 out[m, 1] = j
@@ -394,13 +396,3 @@ def _first_clear_point(waypoints: np.ndarray, polys: Sequence[shapely.Polygon],
     union = shapely.union_all(polys)
     ok = shapely.distance(union, shapely.points(pts)) >= clearance
     return pts[int(np.argmax(ok))].copy() if np.any(ok) else None
-
-
-def _warmup() -> None:
-    """Load (or compile once, then cache) the numba kernel at import, not in a first query."""
-    sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [2.0, 2.0], [-1.0, -1.0]])
-    idx = np.array([3, 0, 1, 2])
-    _bitangent_pairs(sq, sq[:4][idx], sq[:4][np.roll(idx, -2)], 4, _TANGENT_RTOL)
-
-
-_warmup()

@@ -47,9 +47,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.clip import clip_halfplane, convex_clip, convex_depth
 from tunnelqp.geometry.predicates import TWO_PI, point_segment_d2
 from tunnelqp.geometry.ringops import cone_intervals
@@ -84,7 +84,7 @@ CHUNK = 8
 # ---------------------------------------------------------------------------------------------
 
 
-@numba.njit(cache=True)
+@kernel
 def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
     """Reflected shadow cones of members spanning ``[lo_i, hi_i]`` (unwrapped angles) seen from
     ``(px, py)``, united as intervals on the circle and written as rows
@@ -127,13 +127,13 @@ def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
     return w, gw
 
 
-@numba.njit(cache=True)
+@kernel
 def _ring_distance(x, y, mxy, q0, q1):
     """Distance from (x, y) to the closed ring ``mxy[q0:q1]``."""
     return math.sqrt(_chunk_d2_range(x, y, mxy, q0, q1 - 1))
 
 
-@numba.njit(cache=True)
+@kernel
 def _chunk_d2_range(x, y, mxy, q0, qend):
     """Squared distance from (x, y) to the edges ``[mxy[q], mxy[q + 1]]``, q0 <= q < qend."""
     d2 = math.inf
@@ -142,7 +142,7 @@ def _chunk_d2_range(x, y, mxy, q0, qend):
     return d2
 
 
-@numba.njit(cache=True)
+@kernel
 def _cone_table(ext, X, mxy, moff, margin):
     r"""Merged reflected shadow cones of a cluster seen from each exclusion point ``X[j]``
     (``ext[j]``: the members' unwrapped angular extents seen from it), those of the last point
@@ -186,7 +186,7 @@ def _cone_table(ext, X, mxy, moff, margin):
     return True, out[:w], gout[:gw], goff
 
 
-@numba.njit(cache=True)
+@kernel
 def _ray_dist(vx, vy, ux, uy):
     """Distance from the point ``v`` (relative to the apex) to the ray along the unit ``u``."""
     if vx * ux + vy * uy <= 0.0:
@@ -194,13 +194,13 @@ def _ray_dist(vx, vy, ux, uy):
     return abs(ux * vy - uy * vx)
 
 
-@numba.njit(cache=True)
+@kernel
 def _chunk_d2(x, y, mxy, q0, qend, d2):
     """min(d2, squared distance from (x, y) to the edges q0 .. q0 + CHUNK - 1 (< qend))."""
     return min(d2, _chunk_d2_range(x, y, mxy, q0, min(q0 + CHUNK, qend)))
 
 
-@numba.njit(cache=True)
+@kernel
 def _eval(x, y, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff, cbb, need):
     """Clearance :math:`F(x, y)` of the selection set ``mask`` (module docstring): an upper
     bound, exact when it exceeds ``max(need, 0)``."""
@@ -292,7 +292,7 @@ def _eval(x, y, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff, cbb, need
     return v
 
 
-@numba.njit(cache=True)
+@kernel
 def _split_cells(cx, cy, keep, h):
     """Centres of the four children, of half-side ``h``, of each kept cell."""
     k = keep.shape[0]
@@ -306,7 +306,7 @@ def _split_cells(cx, cy, keep, h):
     return nx, ny
 
 
-@numba.njit(cache=True)
+@kernel
 def _max_clearance(x0, y0, x1, y1, prec, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff,
                    cbb, x_init, y_init):
     """Point of largest clearance in the square over ``[x0, x1] x [y0, y1]``, within ``prec``
@@ -351,7 +351,7 @@ def _max_clearance(x0, y0, x1, y1, prec, mask, cones, box, hp, seg, kern, mxy, m
     return found, bx, by, best
 
 
-@numba.njit(cache=True)
+@kernel
 def _nearest_with_room(px, py, dmin, x0, y0, x1, y1, tol, mask, cones, box, hp, seg, kern, mxy,
                        moff, mbb, coff, cbb):
     """Point nearest ``(px, py)`` (within ``tol``) among the cell centres of the square over
@@ -399,7 +399,7 @@ def _nearest_with_room(px, py, dmin, x0, y0, x1, y1, tol, mask, cones, box, hp, 
     return found, bx, by, bf
 
 
-@numba.njit(cache=True)
+@kernel
 def _centroid_clearances(cen, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff, cbb):
     """Clearance of each member's centroid ``cen[i]`` (``-inf`` when it is not strictly inside
     its own member)."""
@@ -420,7 +420,7 @@ def _centroid_clearances(cen, mask, cones, box, hp, seg, kern, mxy, moff, mbb, c
     return val
 
 
-@numba.njit(cache=True)
+@kernel
 def _area(P, n):
     a2 = 0.0
     for k in range(n):
@@ -428,7 +428,7 @@ def _area(P, n):
     return 0.5 * a2
 
 
-@numba.njit(cache=True)
+@kernel
 def _half_wedges(gaps, g0, g1, out):
     """The gaps ``g0:g1`` as convex wedges (a gap spanning more than pi is split at its middle
     direction) into rows ``(px, py, uax, uay, ubx, uby)`` of ``out``; returns their number."""
@@ -456,7 +456,7 @@ def _half_wedges(gaps, g0, g1, out):
     return k
 
 
-@numba.njit(cache=True)
+@kernel
 def _clip_wedge(src, n, dst, wd):
     """``src[:n]`` clipped to the convex wedge ``wd = (px, py, uax, uay, ubx, uby)`` (left of
     ``u_a``, right of ``u_b``) into ``dst``, through ``src``'s storage as scratch."""
@@ -467,7 +467,7 @@ def _clip_wedge(src, n, dst, wd):
     return clip_halfplane(tmp, m, dst, wd[0], wd[1], wd[5], -wd[4])
 
 
-@numba.njit(cache=True)
+@kernel
 def piece_areas(mxy, moff, hp, use_hp, gaps, goff):
     r"""Area of each member's piece :math:`O_i\cap H\cap AK` (the strip ignored), exactly:
     per exclusion point the admissible directions are disjoint gap wedges, so :math:`AK` is the
@@ -491,7 +491,9 @@ def piece_areas(mxy, moff, hp, use_hp, gaps, goff):
         if use_hp:
             na = clip_halfplane(P, n, A, hp[0], hp[1], hp[2], hp[3])
         else:
-            A[:n] = P
+            for k in range(n):  # (a loop: no slice-assignment machinery to compile)
+                A[k, 0] = P[k, 0]
+                A[k, 1] = P[k, 1]
             na = n
         if na < 3:
             continue
@@ -513,7 +515,7 @@ def piece_areas(mxy, moff, hp, use_hp, gaps, goff):
     return out
 
 
-@numba.njit(cache=True)
+@kernel
 def _tables(mxy, moff, kv):
     """Members' bounds (m, 4), their chunks of :data:`CHUNK` edges (offsets per member and
     bounds), their area centroids (m, 2), and the edges ``(ax, ay, nx, ny)`` (inward unit
@@ -586,7 +588,7 @@ def _tables(mxy, moff, kv):
     return mbb, coff, cbb, kern[:w], cen
 
 
-@numba.njit(cache=True)
+@kernel
 def kernel_centre(kxy, koff, px, py, has_prev, d_full):
     r"""Centre in the common kernel :math:`\bigcap_i \ker O_i` (the convex polygons of
     :func:`convex_clip`) by the rules of :func:`_common_kernel_star`.

@@ -12,10 +12,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import (
     inside_ring,
     on_ring,
@@ -32,7 +32,7 @@ from tunnelqp.world.starhull import (
 )
 
 
-@numba.njit(cache=True)
+@kernel
 def _append_vertex(out, tout, w, w0, x, y, th):
     """Write the vertex (x, y) at pseudo-angle ``th`` at ``out[w]`` unless it equals the last
     one written since ``w0``; returns the new fill."""
@@ -44,7 +44,7 @@ def _append_vertex(out, tout, w, w0, x, y, th):
     return w + 1
 
 
-@numba.njit(cache=True)
+@kernel
 def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
     r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
     ``tA``/``tB``, given as :func:`pseudo_angle` values, not closed): the boundary of
@@ -157,7 +157,7 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
     return w
 
 
-@numba.njit(cache=True)
+@kernel
 def radial_envelope(xy, offsets, cx, cy):
     r"""Boundary of the union of closed CCW convex rings that all contain ``c`` in their
     interior, as one radial polygon about ``c`` (vertices (n, 2) by increasing angle, open).
@@ -264,7 +264,19 @@ def star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: n
     return clean_star(g, xr)
 
 
-@numba.njit(cache=True)
+@kernel
+def _closed(env):
+    """The ring ``env`` (k, 2) closed: a (k + 1, 2) copy whose last row repeats the first
+    (written by loops: no slice-assignment machinery to compile)."""
+    k = env.shape[0]
+    ring = np.empty((k + 1, 2))
+    for q in range(k + 1):
+        ring[q, 0] = env[q % k, 0]
+        ring[q, 1] = env[q % k, 1]
+    return ring
+
+
+@kernel
 def star_union_ring(xy, offsets, convex, K, cx, cy):
     r"""The radial envelope about :math:`c = x_r` of the hull pieces of
     :math:`SH_K(\bigcup_i P_i)` (:func:`star_hull_rings` with all edges, then
@@ -276,9 +288,7 @@ def star_union_ring(xy, offsets, convex, K, cx, cy):
     k = env.shape[0]
     if k < 3:
         return False, np.empty((0, 2))
-    ring = np.empty((k + 1, 2))
-    ring[:k] = env
-    ring[k] = env[0]
+    ring = _closed(env)
     return radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0), ring
 
 
@@ -292,7 +302,7 @@ def clean_star(g, xr: np.ndarray) -> shapely.Polygon | None:
     return p if is_strictly_starshaped(p, xr) else None
 
 
-@numba.njit(cache=True)
+@kernel
 def parts_star_union(xy, offsets, parts, cx, cy, pts):
     r"""Union of the closed CCW rings ``parts`` of (``xy``, ``offsets``) when every one is
     strictly starshaped w.r.t. :math:`c = x_r` (:func:`tunnelqp.field.radial_ring_ok`).
@@ -320,16 +330,16 @@ def parts_star_union(xy, offsets, parts, cx, cy, pts):
     for i in range(n):
         s = offsets[parts[i]]
         e = offsets[parts[i] + 1]
-        sub[w:w + e - s] = xy[s:e]
-        w += e - s
+        for q in range(s, e):  # (a loop: no slice-assignment machinery to compile)
+            sub[w, 0] = xy[q, 0]
+            sub[w, 1] = xy[q, 1]
+            w += 1
         soff[i + 1] = w
     env = radial_envelope(sub, soff, cx, cy)
     k = env.shape[0]
     if k < 3:
         return 2, np.empty((0, 2))
-    ring = np.empty((k + 1, 2))
-    ring[:k] = env
-    ring[k] = env[0]
+    ring = _closed(env)
     if not radial_ring_ok(ring, 0, k, 1, cx, cy, 0.0):
         return 2, ring
     for q in range(pts.shape[0]):

@@ -13,10 +13,10 @@ import math
 import time
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.ringops import convex_flags
 from tunnelqp.geometry.rings import polygon_parts, ring_arrays
@@ -25,7 +25,7 @@ from tunnelqp.world.starhull import kernel_of_ring, ring_star_ok, star_flags
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 
 
-@numba.njit(cache=True)
+@kernel
 def _turn_ok(V, p, q, r, tol):
     """True when p -> q -> r does not turn right (up to the relative tolerance ``tol``)."""
     e1x = V[q, 0] - V[p, 0]
@@ -36,7 +36,7 @@ def _turn_ok(V, p, q, r, tol):
     return cr >= -tol * math.hypot(e1x, e1y) * math.hypot(e2x, e2y)
 
 
-@numba.njit(cache=True)
+@kernel
 def hertel_mehlhorn(V, tri, twin, tol):
     """Hertel-Mehlhorn merge of a triangulation into convex pieces.
 

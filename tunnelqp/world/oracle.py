@@ -13,10 +13,10 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.predicates import TWO_PI
 from tunnelqp.geometry.ringops import angle_extents, cone_intervals, fan_radii
@@ -24,7 +24,7 @@ from tunnelqp.geometry.rings import filled_ccw, ring_arrays
 from tunnelqp.validation import check_polygons
 
 
-@numba.njit(cache=True)
+@kernel
 def _fan_into(px, py, a, span, R, hp, out, w):
     """Closed ring of the fan {x + t u(theta): theta in [a, a + span], 0 <= t <= R} (9 arc
     points) written into ``out[w:]``, clipped to the half-plane ``n . (p - q) >= 0`` given as
@@ -67,7 +67,7 @@ def _fan_into(px, py, a, span, R, hp, out, w):
     return w + 1
 
 
-@numba.njit(cache=True)
+@kernel
 def gap_rings(lo, hi, px, py, rbase, hp):
     r"""Admissible directions about one apex ``x = (px, py)`` as fans (closed rings).
 

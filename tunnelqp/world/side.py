@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.hull import hull_into, hull_perimeter
 
 
-@numba.njit(cache=True)
+@kernel
 def side_detours(xy, r0, rg):
     r"""Detour lengths around the convex hull :math:`H` of the points ``xy`` on each side of the
     directed line :math:`l(r^0, r^g)`.

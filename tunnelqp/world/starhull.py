@@ -15,10 +15,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.clip import ring_kernel
 from tunnelqp.geometry.hull import hull_buf
@@ -28,7 +28,7 @@ from tunnelqp.geometry.rings import filled_ccw, ring_arrays
 from tunnelqp.validation import check_point, check_polygons
 
 
-@numba.njit(cache=True)
+@kernel
 def _k_left_of(K, ax, ay, bx, by, strict):
     """True when every point of ``K`` lies left of the directed line a -> b (strictly, by a
     relative margin, when ``strict``; else on or left up to the margin)."""
@@ -48,14 +48,14 @@ def _k_left_of(K, ax, ay, bx, by, strict):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def _sees_edge(A, i, n, kx, ky):
     """True when ``k`` lies strictly right of edge i -> i + 1 of the cyclic polygon A[:n]."""
     j = i + 1 if i + 1 < n else 0
     return orient(A[i, 0], A[i, 1], A[j, 0], A[j, 1], kx, ky) < 0.0
 
 
-@numba.njit(cache=True)
+@kernel
 def hull_convex_plus(V, K, out, w, A, B):
     r""":math:`\mathrm{conv}(V\cup K)` for the vertices ``V`` (L, 2) of a convex polygon in CCW
     order (open; L >= 2) and a few points ``K``, in O(L |K|) without sorting: each point of K
@@ -128,7 +128,7 @@ def hull_convex_plus(V, K, out, w, A, B):
     return k
 
 
-@numba.njit(cache=True)
+@kernel
 def _run_hull(buf, nk, L, out, w, H, order):
     """Hull of ``buf[:nk + L]`` = K followed by the L vertices of a convex run (a convex CCW
     polygon once closed by its chord) by :func:`hull_convex_plus`, sorted if degenerate."""
@@ -141,7 +141,7 @@ def _run_hull(buf, nk, L, out, w, H, order):
     return w2
 
 
-@numba.njit(cache=True)
+@kernel
 def _push_run(xy, s, m, start, t, L, buf, nk, out, w, H, order):
     """Copy the L ring vertices ``start + t ...`` (cyclic in ``xy[s:s + m]``) after K in ``buf``
     and write the hull of K and the run by :func:`_run_hull`; returns the new fill ``w``."""
@@ -152,7 +152,7 @@ def _push_run(xy, s, m, start, t, L, buf, nk, out, w, H, order):
     return _run_hull(buf, nk, L, out, w, H, order)
 
 
-@numba.njit(cache=True)
+@kernel
 def cap_run_end(xy, s, m, start, t):
     """End vertex ``e`` of the longest chain of edges t .. e - 1 of the ring (vertex q is
     ``xy[s + (start + q) % m]``) that turns left at every inner vertex with total turn below
@@ -176,7 +176,7 @@ def cap_run_end(xy, s, m, start, t):
     return e
 
 
-@numba.njit(cache=True)
+@kernel
 def cap_inside(xy, s, m, start, t, e):
     """True when every other vertex of the ring lies strictly left of the chord from vertex
     t to vertex e (by a relative margin): the arc t .. e (right of its chord) and the chord
@@ -198,7 +198,7 @@ def cap_inside(xy, s, m, start, t, e):
     return True
 
 
-@numba.njit(cache=True)
+@kernel
 def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     r"""Pieces covering :math:`\bigcup_e \mathrm{conv}(K\cup e)` over all edges of the closed
     CCW ring ``xy[s:s + m + 1]`` (non-convex), written into ``out``/``roff``.
@@ -231,7 +231,9 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
             start = j
             break
     buf = np.empty((nk + m + 1, 2))
-    buf[:nk] = K
+    for q in range(nk):  # (loops: no slice-assignment machinery to compile)
+        buf[q, 0] = K[q, 0]
+        buf[q, 1] = K[q, 1]
     t = 0
     no_cap = 0  # a cap run failed up to this edge: no new attempt before it
     while t < m:
@@ -280,8 +282,8 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     return w, r
 
 
-@numba.njit(cache=True)
-def star_hull_rings(xy, offsets, convex, K, all_edges=False):
+@kernel
+def star_hull_rings(xy, offsets, convex, K, all_edges):
     r"""Convex pieces of :math:`SH_K(\bigcup_i P_i)` as closed CCW rings (flat + offsets).
 
     Convex ring: :math:`\mathrm{conv}(K\cup P_i)`.  Non-convex ring: :math:`\mathrm{conv}(K\cup e)`
@@ -314,8 +316,12 @@ def star_hull_rings(xy, offsets, convex, K, all_edges=False):
             w2 = hull_convex_plus(xy[s:s + m], K, out, w, H[:half], H[half:2 * half])
             if w2 < 0:  # numerically degenerate: sort
                 P = np.empty((m + nk, 2))
-                P[:m] = xy[s:s + m]
-                P[m:] = K
+                for q in range(m):  # (loops: no slice-assignment machinery to compile)
+                    P[q, 0] = xy[s + q, 0]
+                    P[q, 1] = xy[s + q, 1]
+                for q in range(nk):
+                    P[m + q, 0] = K[q, 0]
+                    P[m + q, 1] = K[q, 1]
                 w2 = hull_buf(P, out, w, H, order)
             w = w2
             r += 1
@@ -324,7 +330,9 @@ def star_hull_rings(xy, offsets, convex, K, all_edges=False):
         if all_edges:
             w, r = _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order)
             continue
-        buf[:nk] = K
+        for q in range(nk):
+            buf[q, 0] = K[q, 0]
+            buf[q, 1] = K[q, 1]
         for j in range(m):
             ax = xy[s + j, 0]
             ay = xy[s + j, 1]
@@ -349,7 +357,7 @@ def star_hull_rings(xy, offsets, convex, K, all_edges=False):
     return out[:w], roff[:r + 1]
 
 
-@numba.njit(cache=True)
+@kernel
 def star_flags(xy, offsets, xr, atol):
     """True for each closed counter-clockwise ring that is a radial graph about ``xr[i]``.
 
@@ -398,7 +406,8 @@ def hull_pieces(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: 
     """
     if len(polys) == 0:
         return np.empty(0, dtype=object)
-    ring_xy, roff = star_hull_rings(xy, offsets, convex, np.ascontiguousarray(K, dtype=float))
+    ring_xy, roff = star_hull_rings(xy, offsets, convex, np.ascontiguousarray(K, dtype=float),
+                                    False)
     hulls = shapely.from_ragged_array(shapely.GeometryType.POLYGON, ring_xy,
                                       (roff, np.arange(len(roff), dtype=np.int64)))
     if convex.all():
