@@ -1,0 +1,118 @@
+"""First use (issue 14): what ``import tunnelqp`` loads, how kernels compile, the notice.
+
+Not timed (speed is measured by scripts/bench_first_use.py): these tests pin the mechanisms
+that keep the first use short, so that a change that brings back a cost fails here.
+"""
+
+from __future__ import annotations
+
+import ast
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from tunnelqp.compilecache import KernelDispatcher
+
+REPO = Path(__file__).resolve().parents[1]
+PACKAGE = REPO / "tunnelqp"
+
+#: Modules that ``import tunnelqp`` must not import: each is only needed by a command or an
+#: optional feature (plots, campaigns, baselines with IPOPT, scene generation, tuning).
+NOT_AT_IMPORT = ("matplotlib", "dask", "distributed", "casadi", "optuna", "pandas", "pyarrow",
+                 "networkx", "tqdm", "tunnelqp.plotting", "tunnelqp.campaign", "tunnelqp.scenes",
+                 "tunnelqp.cli")
+
+
+def _run(code: str, **env: str) -> subprocess.CompletedProcess:
+    full_env = {**os.environ, "PYTHONPATH": str(REPO), **env}
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          env=full_env, timeout=600, check=False)
+
+
+def test_kernel_calls_with_constants_compile_one_specialisation():
+    """A constant (``Literal[int](0)``, ``Literal[bool](True)``) passed from one kernel to
+    another selects the callee's int64 / bool specialisation instead of compiling its own
+    (plain numba compiles ``inner`` twice here: for ``Literal[int](0)`` while it infers the
+    loop, then for ``int64``)."""
+
+    def inner(a, k, flag):
+        return 2.0 * a[k] if flag else a[k]
+
+    inner_k = KernelDispatcher(py_func=inner, locals={}, targetoptions={"nopython": True})
+
+    def outer(a):
+        w = 0
+        s = 0.0
+        for _ in range(a.shape[0]):
+            s += inner_k(a, w, True)
+            w += 1
+        return s
+
+    outer_k = KernelDispatcher(py_func=outer, locals={}, targetoptions={"nopython": True})
+    assert outer_k(np.arange(3.0)) == 6.0
+    assert inner_k(np.arange(3.0), 1, False) == 1.0  # the same specialisation from Python
+    assert [str(t) for t in inner_k.signatures[0]][1:] == ["int64", "bool"]
+    assert len(inner_k.signatures) == 1
+
+
+def _decorators(path: Path) -> list[tuple[int, str]]:
+    out = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.FunctionDef):
+            out.extend((d.lineno, ast.unparse(d)) for d in node.decorator_list)
+    return out
+
+
+def test_every_kernel_is_declared_with_kernel():
+    """One way to declare a kernel: ``@kernel`` (plain ``numba.njit`` would bring back the
+    per-constant specialisations, and a kernel without ``cache=True`` compiles every run)."""
+    plain = [f"{f.relative_to(REPO)}:{line}: @{text}"
+             for f in sorted(PACKAGE.rglob("*.py")) if f.name != "compilecache.py"
+             for line, text in _decorators(f) if "jit" in text or "numba" in text]
+    assert plain == []
+
+
+def test_import_loads_no_kernel_and_no_optional_module():
+    """``import tunnelqp`` compiles or loads no kernel (they load at the first controller or
+    star world) and imports none of the modules only commands and extras need."""
+    code = f"""
+import json, sys
+import numba
+import tunnelqp
+from numba.core.dispatcher import Dispatcher
+loaded = sorted(f"{{m.__name__}}.{{k}}" for m in list(sys.modules.values())
+                if getattr(m, "__name__", "").startswith("tunnelqp")
+                for k, v in vars(m).items()
+                if isinstance(v, Dispatcher) and v.signatures)
+heavy = [m for m in {NOT_AT_IMPORT!r} if m in sys.modules]
+print(json.dumps([loaded, heavy]))
+"""
+    res = _run(code)
+    assert res.returncode == 0, res.stderr
+    loaded, heavy = json.loads(res.stdout.strip().splitlines()[-1])
+    assert loaded == [] and heavy == []
+
+
+def test_compile_notice_once_with_a_cold_cache_and_never_warm(tmp_path):
+    """With an empty ``NUMBA_CACHE_DIR`` the first kernel compilation prints the one line
+    (with the expected time) exactly once however many kernels compile; a second process
+    with the now warm cache prints nothing."""
+    code = """
+import numpy as np
+import tunnelqp
+from tunnelqp.geometry.predicates import orient, point_segment_d2, segment_distances
+point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
+orient(0.0, 0.0, 1.0, 0.0, 0.0, 1.0)
+segment_distances(np.zeros((2, 2)), 0.0, 0.0, 1.0, 1.0)
+"""
+    cold = _run(code, NUMBA_CACHE_DIR=str(tmp_path))
+    assert cold.returncode == 0, cold.stderr
+    lines = [ln for ln in cold.stderr.splitlines() if "compiling the numba kernels" in ln]
+    assert len(lines) == 1 and " s of CPU" in lines[0], cold.stderr
+    warm = _run(code, NUMBA_CACHE_DIR=str(tmp_path))
+    assert warm.returncode == 0, warm.stderr
+    assert "compiling the numba kernels" not in warm.stderr, warm.stderr
