@@ -1,17 +1,19 @@
 """How tunnelqp's numba kernels are compiled: once per signature, cached, with a notice.
 
-Every hot loop is declared with :func:`kernel` (``@numba.njit(cache=True)`` that compiles one
-specialisation per argument *types*, not per constant value).  Numba types an integer or bool
-constant passed from one kernel to another as a literal type (``Literal[int](0)``); and while
-it infers a loop's types, a variable that starts as ``w = 0`` is first seen as that literal.
+Every hot loop is declared with :func:`kernel`: ``@numba.njit(cache=True)``, except that it
+compiles one specialisation per argument types, not per constant value.  Numba types an
+integer or bool constant passed from one kernel to another as a literal type
+(``Literal[int](0)``); and while it infers a loop's types, a variable that starts as ``w = 0``
+is first seen as that literal.
 Each such call compiled the callee once more for the literal (and then again for ``int64``),
 together with everything the callee calls: about a fifth of the cold compile time.
 :func:`kernel` dispatchers resolve calls from other kernels with the literals widened to their
 types (:func:`numba.core.types.unliteral`), so every callee compiles once per type signature.
 
-The hot loops are ``@numba.njit(cache=True)`` kernels.  On a machine (or with a fresh
-``NUMBA_CACHE_DIR``) where they were never compiled, the first controller spends one to two
-minutes of CPU compiling them into the on-disk cache; every later process loads them from it.
+On a machine (or with a fresh ``NUMBA_CACHE_DIR``) where the kernels were never compiled, the
+first controller or star world of a process compiles every kernel the pipeline can call
+(:func:`tunnelqp.world.warmup.ensure_warm`: not inside a budgeted step) into the on-disk cache,
+about :data:`COLD_COMPILE_CPU_SECONDS` of CPU; every later process loads them from it.
 Without a word, that looks like a hang.
 
 Numba broadcasts a ``"numba:compile"`` event (its public event API, :mod:`numba.core.event`)
@@ -31,8 +33,8 @@ from numba.core.registry import CPUDispatcher
 __all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "install_compile_notice", "kernel"]
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
-#: 2-core development machine, see docs/design/contract.md).
-COLD_COMPILE_CPU_SECONDS = 100
+#: shared 2-core development machine by scripts/bench_first_use.py, see docs/design/contract.md).
+COLD_COMPILE_CPU_SECONDS = 60
 
 
 class KernelDispatcher(CPUDispatcher):
