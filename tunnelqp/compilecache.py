@@ -30,7 +30,8 @@ from typing import Any, TextIO
 from numba.core import config, event, types
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "install_compile_notice", "kernel"]
+__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "KernelDispatcher",
+           "install_compile_notice", "kernel"]
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
 #: shared 2-core development machine by scripts/bench_first_use.py, see docs/design/contract.md).
