@@ -36,7 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import shapely
 
-from tunnelqp.geometry.visibility import PathStatus, ShortestPath, shortest_path, warm_up
+from tunnelqp.geometry.visibility import PathStatus, ShortestPath, shortest_path
 
 if TYPE_CHECKING:
     from tunnelqp.obstacles import Obstacle
@@ -141,4 +141,3 @@ def _first_clear_point(waypoints: np.ndarray, polys: Sequence[shapely.Polygon],
     return pts[int(np.argmax(ok))].copy() if np.any(ok) else None
 
 
-warm_up()  # the visibility kernel at import, not in a first query (as before the move)

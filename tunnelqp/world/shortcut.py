@@ -18,9 +18,9 @@ the same either way.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.world.centre import kernel_centre
 from tunnelqp.world.envelope import parts_star_union
 from tunnelqp.world.side import side_detours
@@ -28,7 +28,7 @@ from tunnelqp.world.side import side_detours
 __all__ = ["lone_convex_stars"]
 
 
-@numba.njit(cache=True)
+@kernel
 def lone_convex_stars(xy, offsets, parts, r0, rg, distinct, in_strip, prev, has_prev, d_full,
                       pts):
     """Reference points of lone convex parts that are their own star obstacles.
