@@ -43,7 +43,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
-import networkx as nx
 import numpy as np
 import shapely
 
@@ -269,6 +268,8 @@ def _visibility_path(polys: list[shapely.Polygon], s: np.ndarray,
         ends = ends[~shapely.intersects(core, lines)]
     if len(ends) == 0:
         return _unreachable()
+    import networkx as nx  # only when a graph is searched: `import tunnelqp` stays light
+
     lengths = np.hypot(*(xy[ends[:, 1]] - xy[ends[:, 0]]).T)
     graph = nx.Graph()
     graph.add_weighted_edges_from(zip(ends[:, 0].tolist(), ends[:, 1].tolist(),
