@@ -66,7 +66,8 @@ def _differences(a: EpisodeRow, b: EpisodeRow) -> list[tuple[str, object, object
 
 
 def _budget_hit(row: EpisodeRow) -> bool:
-    return any("budget" in reason for reason in row.fallbacks_by_reason)
+    """A stage overran its budget (and degraded by design) somewhere in the episode."""
+    return row.over_budget > 0 or any("budget" in reason for reason in row.fallbacks_by_reason)
 
 
 def same_row(row: EpisodeRow, serial: dict[str, EpisodeRow]) -> bool:

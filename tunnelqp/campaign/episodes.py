@@ -304,6 +304,9 @@ class EpisodeRow:
         Steps whose applied input was a certified substitute (not the MPC's).
     fallbacks_by_reason : dict of str to int
         Those steps by ``"stage: reason"``.
+    over_budget : int
+        Steps on which some stage overran its time budget (each degraded to its certified
+        anytime result and said so in ``StepInfo.over_budget``).
     stall_time : float
         Time [s] standing still (speed below ``STALL_SPEED``) away from the goal.
     path_length : float
@@ -342,6 +345,7 @@ class EpisodeRow:
     min_clearance: float | None
     fallbacks: int
     fallbacks_by_reason: dict[str, int] = field(default_factory=dict)
+    over_budget: int = 0
     stall_time: float = 0.0
     path_length: float = 0.0
     smoothness: float = 0.0
@@ -375,9 +379,10 @@ class EpisodeRow:
         return cls(**kw)
 
     def comparable(self) -> dict[str, Any]:
-        """The row without the wall-clock fields (what must repeat across workers)."""
+        """The row without the wall-clock fields (what must repeat across workers; the count
+        of budget overruns depends on the machine's load)."""
         d = self.to_dict()
-        for k in ("step_time", "wall_time", "cpu_time"):
+        for k in ("step_time", "wall_time", "cpu_time", "over_budget"):
             d.pop(k)
         return d
 
@@ -455,7 +460,8 @@ def row_from_result(spec: EpisodeSpec, controller: str, scenario: Scenario, resu
         max_depth=max((float(c["depth"]) for c in result.collisions), default=0.0),
         min_clearance=float(result.min_clearance) if math.isfinite(result.min_clearance)
         else None,
-        fallbacks=int(result.fallbacks), fallbacks_by_reason=reasons, stall_time=stall,
+        fallbacks=int(result.fallbacks), fallbacks_by_reason=reasons,
+        over_budget=int(getattr(result, "over_budget", 0) or 0), stall_time=stall,
         path_length=float(seg.sum()), smoothness=smooth, step_time=_step_time(result.infos),
         reachable=reachable, shortest_path_length=spl,
         wall_time=float(wall_time), error=str(result.message or ""),

@@ -233,6 +233,7 @@ def write_parquet(out: str | Path) -> Path:
         ("duration", pa.float64()), ("steps", pa.int64()), ("collisions", pa.int64()),
         ("max_depth", pa.float64()), ("min_clearance", pa.float64()),
         ("fallbacks", pa.int64()), ("fallbacks_by_reason", pa.string()),
+        ("over_budget", pa.int64()),
         ("stall_time", pa.float64()), ("path_length", pa.float64()),
         ("smoothness", pa.float64()), ("reachable", pa.bool_()),
         ("shortest_path_length", pa.float64()), ("wall_time", pa.float64()),

@@ -63,6 +63,7 @@ class GroupStats:
     ttg_median: float
     clearance_min: float
     fallbacks: int
+    over_budget: int
     stall_time: float
 
     def as_dict(self) -> dict[str, object]:
@@ -90,6 +91,7 @@ def group_stats(name: str, rows: Sequence[EpisodeRow]) -> GroupStats:
         ttg_median=_median([r.time_to_goal for r in rows if r.time_to_goal is not None]),
         clearance_min=min(clear) if clear else math.nan,
         fallbacks=sum(r.fallbacks for r in rows),
+        over_budget=sum(r.over_budget for r in rows),
         stall_time=float(sum(r.stall_time for r in rows)),
     )
 
@@ -118,12 +120,13 @@ def summary_table(rows: Sequence[EpisodeRow], *, key: Callable[[EpisodeRow], str
     if len(groups) != 1:
         groups.append(group_stats("all", list(rows)))
     head = ["group", "episodes", "reachable", "reached", "rate [95% CI]", "timeout",
-            "collision", "exception", "median ttg [s]", "min clearance [m]", "fallbacks"]
+            "collision", "exception", "median ttg [s]", "min clearance [m]", "fallbacks",
+            "over budget"]
     body = [[g.name, str(g.n), str(g.reachable), str(g.reached),
              f"{_fmt(100 * g.rate, '.1f')} % [{_fmt(100 * g.ci[0], '.1f')}, "
              f"{_fmt(100 * g.ci[1], '.1f')}]",
              str(g.timeout), str(g.collision), str(g.exception), _fmt(g.ttg_median),
-             _fmt(g.clearance_min, ".3f"), str(g.fallbacks)] for g in groups]
+             _fmt(g.clearance_min, ".3f"), str(g.fallbacks), str(g.over_budget)] for g in groups]
     return format_table(head, body, markdown=markdown)
 
 
