@@ -400,7 +400,16 @@ def test_robot_inside_a_sweep_degrades_to_the_poses_not_a_deadlock(controllers):
     sc = Scenario(name="held", description="", obstacles=(ob,), robot=robot, x0=np.zeros(2),
                   goal=np.array([6.0, 0.0]), dt=0.2, duration=12.0,
                   bounds=np.array([[-1, -3], [7, 3]]))
+    import tunnelqp
+
+    # with escapes (the default) the robot backs off the crosser's sweep before it is held
     res = simulate(sc, ctrl["on"], holds=True, keep_infos=True)
+    assert res.reached and res.collisions == ()
+    assert any(str(i.stages["sweep"].status) == "escape" for i in res.step_infos
+               if "sweep" in i.stages)
+    # without: the held obstacle waits beside the robot, whose steps use the poses at t
+    no_esc = tunnelqp.TunnelController(robot, ctrl["on"].params.replace(escape=False))
+    res = simulate(sc, no_esc, holds=True, keep_infos=True)
     assert res.reached and res.collisions == () and res.holds > 0
     notes = [i.stages["sweep"] for i in res.step_infos if "sweep" in i.stages]
     assert notes and all(str(n.status) == "fallback" for n in notes)
@@ -408,3 +417,48 @@ def test_robot_inside_a_sweep_degrades_to_the_poses_not_a_deadlock(controllers):
     moved = [k for k, i in enumerate(res.step_infos) if "sweep" in i.stages
              and np.any(res.positions[k + 1] != res.positions[k])]
     assert moved
+
+
+@pytest.mark.parametrize("kind", ["u", "l", "star", "convex", "circle"])
+def test_convex_cover_covers_with_few_convex_pieces(kind):
+    """The pieces of geometry.convex_cover are convex, cover the (dilated) polygon, stay
+    within it up to the merge tolerance, and are few (one per convex lobe, not per edge)."""
+    from tunnelqp.geometry.cover import convex_cover
+    from tunnelqp.scenes.shapes import random_shape
+
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        poly = random_shape(rng, (kind,), np.zeros(2), 0.5, None, "x").dilate(0.25).at(0.0)
+        pieces = [shapely.Polygon(p) for p in convex_cover(poly)]
+        union = shapely.union_all(pieces)
+        assert all(p.area >= (1 - 1e-9) * shapely.convex_hull(p).area for p in pieces)
+        assert shapely.area(shapely.difference(poly, union)) < 1e-9 * poly.area
+        assert shapely.area(shapely.difference(union, poly)) < 1e-5 * poly.area
+        n_reflex = {"u": 2, "l": 1, "star": 8, "convex": 0, "circle": 0}[kind]
+        assert len(pieces) <= 2 * n_reflex + 1
+
+
+def test_robot_inside_a_sweep_escapes_in_continuous_time(controllers):
+    """Holds off, a disc walks at 0.6 m/s straight through the robot standing at its goal.
+    The velocity-unaware controller is run over (the obstacle's fault); the velocity-aware
+    one, once inside the disc's sweep, moves away by escapes certified against the sweeps of
+    sub-intervals of the period (tunnelqp.escape with tunnelqp.sweep.sweep_phases): no
+    contact in continuous time, and it comes back to its goal."""
+    import tunnelqp
+
+    robot, ctrl = controllers
+    walker = Circle((3.0, 0.05), 0.4, ConstantVelocity(v=(-0.6, 0.0)), name="walker")
+    sc = Scenario(name="walk", description="", obstacles=(walker,), robot=robot,
+                  x0=np.zeros(2), goal=np.zeros(2), dt=0.2, duration=14.0,
+                  bounds=np.array([[-8, -3], [4, 3]]), holds=False)
+    off = simulate(sc, ctrl["off"], settle=14.0)
+    assert off.contacts_of(ContactClass.OBSTACLE_FAULT)
+    on = simulate(sc, ctrl["on"], settle=14.0, keep_infos=True)
+    assert on.contacts == () and on.collisions == ()
+    esc = [k for k, i in enumerate(on.step_infos) if str(i.stages.get("sweep", "")) .startswith(
+        "escape")]
+    assert esc and all(np.any(on.positions[k + 1] != on.positions[k]) for k in esc)
+    assert np.hypot(*on.positions[-1]) < 0.1  # back at the goal after the walker passed
+    # escape off: the same controller falls back to the poses at t and is run over
+    no_esc = tunnelqp.TunnelController(robot, ctrl["on"].params.replace(escape=False))
+    assert simulate(sc, no_esc, settle=14.0).contacts

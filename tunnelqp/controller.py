@@ -31,7 +31,7 @@ from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.sweep import swept_obstacles
+from tunnelqp.sweep import escape_phases, swept_obstacles
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
 from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
@@ -420,9 +420,19 @@ class TunnelController:
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
                         # The robot is inside an obstacle's sweep until t + dt (A2' of
-                        # tunnelqp.sweep fails): no input is certified in continuous time and
-                        # standing still is no safer; degrade to the paper's guarantee, the
-                        # poses at t (Assumptions 1-2).
+                        # tunnelqp.sweep fails): the MPC's input cannot be certified in
+                        # continuous time and standing still is no safer.  Move away by an
+                        # escape certified against the sweeps of sub-intervals of the period;
+                        # without one, degrade to the paper's guarantee, the poses at t
+                        # (Assumptions 1-2).
+                        ue = self._sweep_escape(x, raw, obs, t) if p.escape else None
+                        if ue is not None:
+                            timings["workspace"] = time.perf_counter() - t0
+                            self._world = self._path = None
+                            return self._halt(x, t, pos, goal, tic, timings, {
+                                "sweep": StageStatus(
+                                    "escape", f"robot inside an obstacle's sweep: {err}")},
+                                escape=ue)
                         notes["sweep"] = StageStatus(
                             "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
                         self._world = None
@@ -588,6 +598,19 @@ class TunnelController:
             return None, ""
         return ur, "realigned"
 
+    def _sweep_escape(self, x: np.ndarray, raw: Any, swept: Any, t: float
+                      ) -> np.ndarray | None:
+        """An escape certified in continuous time for a robot inside an obstacle's sweep
+        (:func:`tunnelqp.sweep.escape_phases`, :func:`tunnelqp.escape.escape_input`)."""
+        robot, p = self.robot, self.params
+        pos = robot.h(x)
+        # the displacement is linear in u for every model: its norm is largest at a corner
+        corners = np.array(np.meshgrid(*zip(robot.u_min, robot.u_max, strict=True),
+                                       indexing="ij")).reshape(robot.nu, -1).T
+        reach = max(float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos))) for u in corners)
+        phases = escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max)
+        return None if phases is None else escape_input(robot, x, p.dt, phases, cap=p.rho0)
+
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
                       direction: np.ndarray | None) -> np.ndarray | None:
         """A certified input to more clearance (:func:`tunnelqp.escape.escape_input`)."""
@@ -598,13 +621,15 @@ class TunnelController:
 
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
               timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
-              path: Any = None, obstacles: Any = None) -> tuple[np.ndarray, StepInfo]:
+              path: Any = None, obstacles: Any = None, escape: np.ndarray | None = None
+              ) -> tuple[np.ndarray, StepInfo]:
         """The certified last resort: an escape to more clearance when ``obstacles`` are given
-        and one is certified (:func:`tunnelqp.escape.escape_input`), else the stand-still
-        input (the position does not change)."""
+        and one is certified (:func:`tunnelqp.escape.escape_input`), or the certified
+        ``escape`` input already found, else the stand-still input (the position does not
+        change)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
-        if obstacles is not None and self.params.escape:
-            ue = self._escape_input(x, t, obstacles, None)
+        if escape is not None or (obstacles is not None and self.params.escape):
+            ue = escape if escape is not None else self._escape_input(x, t, obstacles, None)
             if ue is not None:
                 moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)
                 u = ue

@@ -20,6 +20,16 @@ it.  A candidate is kept only when the clearance of :math:`p_1` exceeds that of 
 none is, a robot with a heading turns in place towards the escape direction (position kept
 exactly, so trivially certified), which makes the next step's escape possible; else
 ``None`` (the caller stands still).
+
+Obstacles that move during the period (continuous time, :mod:`tunnelqp.sweep`) are given as
+*phases*: sets :math:`S^i \supset \bigcup_{s \in [i h, (i+1) h]} O(s)` for the ``n`` equal
+sub-intervals of the period (:func:`tunnelqp.sweep.sweep_phases`).  The robot runs the
+segment at constant velocity (explicit Euler), so it is on the sub-segment
+:math:`[p + \tfrac{i}{n}(p_1 - p), p + \tfrac{i+1}{n}(p_1 - p)]` during sub-interval
+:math:`i`, and a candidate is certified in continuous time when every sub-segment misses its
+phase's sets.  Clearance gains are measured against the last phase (where the obstacles are
+at the end of the period), from the robot standing there; standing (and turning in place) is
+kept only when :math:`p` misses every phase.  One phase is the static case above.
 """
 
 from __future__ import annotations
@@ -57,7 +67,7 @@ def candidate_inputs(robot: Any, x: np.ndarray, direction: np.ndarray, dt: float
     return np.vstack([grid, np.array(extra)])
 
 
-def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
                  direction: np.ndarray | None = None, cap: float = np.inf) -> np.ndarray | None:
     r"""The certified input that increases the clearance most (module docstring), else None.
 
@@ -67,11 +77,12 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     x : ndarray, shape (nx,)
         Current state.
     dt : float
-    obstacles : array of shapely geometries
-        The obstacles of this step, dilated by the robot radius.
+    obstacles : array of shapely geometries, or list of such arrays
+        The obstacles of this step, dilated by the robot radius; or the phases of obstacles
+        moving during the period (module docstring; :func:`tunnelqp.sweep.sweep_phases`).
     direction : ndarray, shape (2,), optional
         Escape direction for the turn-in-place input (default: away from the nearest
-        obstacle point).
+        obstacle point at the end of the period).
     cap : float
         Clearance beyond which more is not better [m]: among candidates reaching it, the one
         moving least is kept (an escape, not a detour); a robot already this clear gets
@@ -83,17 +94,18 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         A certified input that moves the robot to a larger clearance, or turns it in place
         towards ``direction``; None when neither exists.
     """
-    obstacles = np.asarray(obstacles, dtype=object)
+    phases = _phases(obstacles)
     p = np.asarray(x[:2], dtype=float)
     pp = shapely.Point(p)
-    if len(obstacles) == 0:
+    if len(phases[-1]) == 0:
         return None
-    d0 = float(shapely.distance(obstacles, pp).min())
-    if d0 >= cap:
+    stay = [shapely.distance(ph, pp) for ph in phases]
+    d0 = float(stay[-1].min())  # the clearance of standing still, at the end of the period
+    if min(float(d.min()) for d in stay) >= cap:
         return None  # clear enough already: nothing to escape from
     if direction is None:
-        j = int(np.argmin(shapely.distance(obstacles, pp)))
-        q = np.asarray(shapely.shortest_line(obstacles[j], pp).coords[0], dtype=float)
+        j = int(np.argmin(stay[-1]))
+        q = np.asarray(shapely.shortest_line(phases[-1][j], pp).coords[0], dtype=float)
         direction = p - q
     U = candidate_inputs(robot, x, direction, dt)
     X1 = np.array([robot.f(x, u, dt) for u in U])
@@ -103,9 +115,15 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     best = None
     if np.any(ok & moved):
         idx = np.flatnonzero(ok & moved)
-        segs = shapely.linestrings(np.stack([np.broadcast_to(p, P1[idx].shape), P1[idx]], axis=1))
-        seg_d = shapely.distance(obstacles[:, None], segs[None, :]).min(axis=0)
-        end_d = shapely.distance(obstacles[:, None], shapely.points(P1[idx])[None, :]).min(axis=0)
+        n = len(phases)
+        seg_d = np.full(idx.size, np.inf)
+        for i, ph in enumerate(phases):  # sub-segment i against phase i
+            a = np.broadcast_to(p, P1[idx].shape) if i == 0 else p + (i / n) * (P1[idx] - p)
+            b = P1[idx] if i == n - 1 else p + ((i + 1) / n) * (P1[idx] - p)
+            segs = shapely.linestrings(np.stack([a, b], axis=1))
+            seg_d = np.minimum(seg_d, shapely.distance(ph[:, None], segs[None, :]).min(axis=0))
+        end_d = shapely.distance(phases[-1][:, None],
+                                 shapely.points(P1[idx])[None, :]).min(axis=0)
         good = (seg_d > 0.0) & (end_d > d0 + _MIN_GAIN)
         if np.any(good):
             gi = idx[good]
@@ -115,11 +133,20 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
             best = U[gi[order[0]]]
     if best is not None:
         return np.asarray(best, dtype=float)
+    if len(phases) > 1 and min(float(d.min()) for d in stay) <= 0.0:
+        return None  # a moving obstacle reaches p within the period: standing is not safe
     turn = np.asarray(robot.stop_and_turn(x, direction, dt), dtype=float)
     x1 = robot.f(x, turn, dt)
     if np.any(turn != 0) and np.array_equal(x1[:2], p) and robot.state_in_bounds(x1):
         return turn
     return None
+
+
+def _phases(obstacles: Any) -> list[np.ndarray]:
+    """``obstacles`` as a list of object arrays (one per phase; one for static obstacles)."""
+    if isinstance(obstacles, list) and obstacles and isinstance(obstacles[0], np.ndarray):
+        return [np.asarray(ph, dtype=object) for ph in obstacles]
+    return [np.asarray(obstacles, dtype=object)]
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:

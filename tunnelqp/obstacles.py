@@ -32,7 +32,7 @@ import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.geometry.hull import hull_into
+from tunnelqp.geometry.cover import convex_cover, convex_hull_ring
 from tunnelqp.motion import (
     ConstantVelocity,
     Interval,
@@ -67,8 +67,11 @@ __all__ = [
 
 #: Vertices of the circumscribed polygon used for circles and ellipses.
 DEFAULT_RESOLUTION = 64
-#: Unit regular octagon (vertex radius 1; the disc of radius cos(pi/8) is inside it).
-_OCTAGON = np.column_stack([np.cos(np.arange(8) * np.pi / 4), np.sin(np.arange(8) * np.pi / 4)])
+#: Vertices of the regular polygon that stands for a disc in swept sets.
+_DISC_SIDES = 16
+#: Unit regular 16-gon (vertex radius 1; the disc of radius cos(pi/16) is inside it).
+_DISC_POLYGON = np.column_stack([np.cos(np.arange(_DISC_SIDES) * 2 * np.pi / _DISC_SIDES),
+                                 np.sin(np.arange(_DISC_SIDES) * 2 * np.pi / _DISC_SIDES)])
 
 
 # exact distance kernels (numba)
@@ -238,7 +241,7 @@ class Obstacle:
         self._motion = motion.bind(self._reference)
         self._body: shapely.Polygon | None = None
         self._body_radius: float | None = None
-        self._convex: bool | None = None
+        self._cover: list[np.ndarray] | None = None
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -346,50 +349,38 @@ class Obstacle:
         .. math:: \bigcup_s O(s) \subset (\text{at}(t_0) \oplus P) \oplus
                   \bar B(0, |\omega|(t_1-t_0)R_{body} + err),
 
-        with :math:`P` the polyline.  :math:`A \oplus P` is contained, for a convex
-        ``at(t0)``, in the convex hull of its translates to the polyline's points (exact for
-        one piece); otherwise it is the union of those translates and the parallelograms
-        swept by each edge along each piece (exact).  The last dilation is, for convex
-        shapes, the sum with the octagon of vertex radius :math:`m/\cos(\pi/8)` (it contains
-        :math:`\bar B(0, m)`; sum of convex sets = hull of the vertex sums), otherwise
-        ``geometry.conservative_buffer`` (contains the exact sum).
+        with :math:`P` the polyline.  The body at :math:`t_0` is covered by a few convex
+        pieces :math:`C_i` (``geometry.convex_cover`` of ``body()``, computed once: rigid
+        motions keep it a cover), and :math:`C_i \oplus P \oplus \bar B(0, m)` is contained
+        in the convex hull of the vertex sums of :math:`C_i`, the polyline's points and the
+        regular 16-gon of vertex radius :math:`m/\cos(\pi/16)` (it contains
+        :math:`\bar B(0, m)`;
+        the hull of the translates contains the union over a bend too; exact for one piece
+        without margin).  The sweep is the union of these hulls (one hull for a convex
+        body), holes filled.
         """
         t0, t1 = float(t0), float(t1)
-        base = self.at(t0)
         if t1 <= t0 or self.is_static:
-            return base
+            return self.at(t0)
         pts, err = self._motion.path(t0, t1)
         q = pts - pts[0]
-        xy = np.asarray(base.exterior.coords)[:-1]
-        if self._convex is None:  # rigid motions keep convexity: decide once
-            body = self.body()
-            self._convex = bool(body.area >= (1.0 - 1e-9) * shapely.convex_hull(body).area)
         margin = abs(self._motion.rotation_rate) * (t1 - t0) * self.body_radius + err
-        moved = bool(np.any(np.abs(q) > 0))
-        if self._convex and (moved or margin > 0):
-            # the hull of the translates (contains the union over a bend too); the margin as
-            # the octagon circumscribing B(0, margin): a convex sum, one hull, no buffer
-            if margin > 0:
-                q = (q[:, None, :] + margin / math.cos(math.pi / 8) * _OCTAGON[None, :, :]) \
-                    .reshape(-1, 2)
-            pts = np.ascontiguousarray((xy[None, :, :] + q[:, None, :]).reshape(-1, 2))
-            ring = np.empty((len(pts) + 1, 2))
-            return shapely.Polygon(ring[:hull_into(pts, ring, 0)])
-        if not moved:
-            out = base
-        else:
-            parts = [shapely.transform(base, lambda c, s=s: c + s) for s in q]
-            nxt = np.roll(xy, -1, axis=0)
-            for i in range(len(q) - 1):
-                a, b = q[i], q[i + 1]
-                if np.all(a == b):
-                    continue
-                quads = np.stack([xy + a, nxt + a, nxt + b, xy + b, xy + a], axis=1)
-                parts.extend(shapely.polygons(quads))
-            out = shapely.union_all(shapely.make_valid(np.asarray(parts, dtype=object)))
+        if not (margin > 0 or np.any(q != 0)):
+            return self.at(t0)
         if margin > 0:
-            out = conservative_buffer(out, margin)
-        if not isinstance(out, shapely.Polygon):  # a union that touches itself: its hull is safe
+            q = (q[:, None, :] + margin / math.cos(math.pi / _DISC_SIDES)
+                 * _DISC_POLYGON[None, :, :]).reshape(-1, 2)
+        if self._cover is None:  # rigid motions keep a cover of the body: decide once
+            self._cover = convex_cover(self.body())
+        c, theta = self.pose(t0)
+        R = rotation_matrix(theta)
+        hulls = [shapely.Polygon(convex_hull_ring(
+            (((piece - self._reference) @ R.T + c)[None, :, :] + q[:, None, :]).reshape(-1, 2)))
+            for piece in self._cover]
+        if len(hulls) == 1:
+            return hulls[0]
+        out = shapely.union_all(np.asarray(hulls, dtype=object))
+        if not isinstance(out, shapely.Polygon):  # pieces that only touch: the hull is safe
             out = shapely.convex_hull(out)
         return shapely.Polygon(out.exterior)
 

@@ -32,8 +32,11 @@ segment :math:`[p_k, p_{k+1}]`, which lies in the tunnel and so outside every
 :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and :math:`O(s)\oplus\bar B(0,a)
 \subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the premise at :math:`k+1`.
 
-When (A2') fails (:math:`p_k \in \mathcal S_k`: nothing is certifiable in continuous time and
-standing still is no safer) :class:`~tunnelqp.controller.TunnelController` uses the poses at
+When (A2') fails (:math:`p_k \in \mathcal S_k`: the MPC's input cannot be certified and
+standing still is no safer) :class:`~tunnelqp.controller.TunnelController` first looks for a
+certified escape in continuous time (:func:`tunnelqp.escape.escape_input` against
+:func:`escape_phases`: the period split into sub-intervals (:data:`ESCAPE_PHASES`), the robot's
+sub-segment of each missing that sub-interval's sweep); without one it uses the poses at
 :math:`t_k` for that step, i.e. the paper's guarantee under Assumptions 1-2.
 """
 
@@ -43,11 +46,40 @@ import math
 from collections.abc import Sequence
 from typing import Any
 
+import numpy as np
 import shapely
 
 from tunnelqp.geometry import conservative_buffer
 
-__all__ = ["swept_obstacles"]
+__all__ = ["ESCAPE_PHASES", "escape_phases", "sweep_phases", "swept_obstacles"]
+
+#: Splits of the period tried in the continuous-time escape, coarsest first (the robot's
+#: sub-segment of each sub-interval must miss that sub-interval's sweep: finer splits admit
+#: escapes closer to an obstacle).
+ESCAPE_PHASES = (4, 8, 16, 32, 64)
+
+
+def _swept(o: Any, t0: float, t1: float, t_seen: float, v_obs_max: float) -> shapely.Geometry:
+    """One obstacle's set over ``[t0, t1]``; a plain polygon was seen at ``t_seen <= t0``."""
+    if isinstance(o, shapely.Geometry):
+        r = float(v_obs_max) * (t1 - t_seen)
+        return conservative_buffer(o, r) if 0 < r < math.inf else o
+    r = float(v_obs_max) * (t1 - t0)
+    own = o.swept(t0, t1) if hasattr(o, "swept") else None
+    if own is None:
+        g = o.at(t0)
+        return conservative_buffer(g, r) if 0 < r < math.inf else g
+    speed = o.max_point_speed(t0, t1) if hasattr(o, "max_point_speed") else math.inf
+    if r < math.inf and float(v_obs_max) < speed:  # the ball may be the tighter one
+        g = o.at(t0)
+        area = shapely.area(own)
+        # built only when it can be: its area is at most |O| + perimeter r + pi r^2
+        # (Steiner; the buffer's polygonisation adds a little), i.e. no duplicate dilation
+        if shapely.area(g) + shapely.length(g) * r + math.pi * r * r < area:
+            ball = conservative_buffer(g, r) if r > 0 else g
+            if shapely.area(ball) < area:
+                own = ball
+    return own
 
 
 def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float,
@@ -64,21 +96,45 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float,
     v_obs_max : float
         Speed bound of every obstacle point [m/s], ``>= 0``; ``inf`` for none.
     """
-    r = float(v_obs_max) * float(dt)
-    out: list[shapely.Geometry] = []
-    for o in obstacles:
-        if isinstance(o, shapely.Geometry):
-            out.append(conservative_buffer(o, r) if 0 < r < math.inf else o)
-            continue
-        own = o.swept(t, t + dt) if hasattr(o, "swept") else None
-        if own is None:
-            g = o.at(t)
-            out.append(conservative_buffer(g, r) if 0 < r < math.inf else g)
-            continue
-        speed = o.max_point_speed(t, t + dt) if hasattr(o, "max_point_speed") else math.inf
-        if r < math.inf and float(v_obs_max) < speed:  # the ball may be the tighter one
-            ball = conservative_buffer(o.at(t), r) if r > 0 else o.at(t)
-            if shapely.area(ball) < shapely.area(own):
-                own = ball
-        out.append(own)
+    t, dt = float(t), float(dt)
+    return [_swept(o, t, t + dt, t, v_obs_max) for o in obstacles]
+
+
+def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float, n: int,
+                 swept: Sequence[shapely.Geometry] | None = None,
+                 near: np.ndarray | None = None) -> list[np.ndarray]:
+    r"""The sets of :func:`swept_obstacles` over each of ``n`` equal sub-intervals
+    :math:`[t + i h, t + (i + 1) h]`, :math:`h = \Delta t / n` (a plain polygon, seen at
+    ``t``, dilated by :math:`v_{max}(i + 1) h`): one object array per phase, for
+    :func:`tunnelqp.escape.escape_input`.  Under (A1') the obstacle is inside phase
+    :math:`i`'s set throughout its sub-interval.  Obstacles not ``near`` keep their whole
+    period's set ``swept`` in every phase (it contains each phase's)."""
+    t, h = float(t), float(dt) / n
+    out = []
+    for i in range(n):
+        ph = np.empty(len(obstacles), dtype=object)
+        for j, o in enumerate(obstacles):
+            ph[j] = (_swept(o, t + i * h, t + (i + 1) * h, t, v_obs_max)
+                     if near is None or near[j] else swept[j])
+        out.append(ph)
     return out
+
+
+def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
+                  p: np.ndarray, reach: float, t: float, dt: float,
+                  v_obs_max: float) -> list[np.ndarray] | None:
+    """Phases for a continuous-time escape of a robot at ``p`` inside a sweep, else None.
+
+    Only obstacles whose period set ``swept`` is within ``reach`` (the robot's largest
+    displacement in the period) of ``p`` are split (the others cannot be met).  The split is
+    the coarsest of :data:`ESCAPE_PHASES` whose first phase misses ``p`` (an escape starts
+    from ``p``; the first phase tends to the poses at ``t`` as it shortens); None when even
+    the finest does not (the robot touches an obstacle now).
+    """
+    pt = shapely.Point(p)
+    near = shapely.distance(np.asarray(swept, dtype=object), pt) <= reach
+    for n in ESCAPE_PHASES:
+        first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
+        if not np.any(near) or float(shapely.distance(first[near], pt).min()) > 0.0:
+            return sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near)
+    return None
