@@ -400,7 +400,7 @@ class TunnelController:
             t0 = time.perf_counter()
             self._estimate = self._velocities.update(t, list(obstacle_polygons(obstacles, t)),
                                                      ids)
-            attempts.insert(0, swept_obstacles(raw, t, p.dt, p.v_obs_max))
+            attempts.insert(0, swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles))
             timings["sweep"] = time.perf_counter() - t0
         stage = "workspace"
         t0 = time.perf_counter()

@@ -32,7 +32,8 @@ import shapely
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.geometry.cover import convex_cover, convex_hull_ring
+from tunnelqp.geometry.cover import convex_cover, convex_hull_ring, ring_unions
+from tunnelqp.geometry.hull import convex_sum
 from tunnelqp.motion import (
     ConstantVelocity,
     Interval,
@@ -351,38 +352,38 @@ class Obstacle:
 
         with :math:`P` the polyline.  The body at :math:`t_0` is covered by a few convex
         pieces :math:`C_i` (``geometry.convex_cover`` of ``body()``, computed once: rigid
-        motions keep it a cover), and :math:`C_i \oplus P \oplus \bar B(0, m)` is contained
-        in the convex hull of the vertex sums of :math:`C_i`, the polyline's points and the
-        regular 16-gon of vertex radius :math:`m/\cos(\pi/16)` (it contains
-        :math:`\bar B(0, m)`;
-        the hull of the translates contains the union over a bend too; exact for one piece
-        without margin).  The sweep is the union of these hulls (one hull for a convex
-        body), holes filled.
+        motions keep it a cover), and :math:`C_i \oplus P \oplus \bar B(0, m) \subset C_i
+        \oplus K`, :math:`K = \mathrm{hull}(P) \oplus D_m`, :math:`D_m` the regular 16-gon
+        of vertex radius :math:`m/\cos(\pi/16)` (it contains :math:`\bar B(0, m)`); the sum
+        of two convex polygons is ``geometry.hull.convex_sum`` (exact for one straight piece
+        without margin).  The sweep is the union of the :math:`C_i \oplus K` (one polygon
+        for a convex body), holes filled.
         """
+        pieces = self.swept_pieces(t0, t1)
+        return self.at(t0) if pieces is None else ring_unions([pieces])[0]
+
+    def swept_pieces(self, t0: float, t1: float) -> list[np.ndarray] | None:
+        """The convex pieces :math:`C_i \\oplus K` of :meth:`swept` as closed CCW rings (their
+        union, holes filled, is the sweep; ``geometry.ring_unions`` builds many at once), or
+        None when the sweep is ``at(t0)`` (no motion over the interval)."""
         t0, t1 = float(t0), float(t1)
         if t1 <= t0 or self.is_static:
-            return self.at(t0)
+            return None
         pts, err = self._motion.path(t0, t1)
         q = pts - pts[0]
         margin = abs(self._motion.rotation_rate) * (t1 - t0) * self.body_radius + err
         if not (margin > 0 or np.any(q != 0)):
-            return self.at(t0)
+            return None
+        K = convex_hull_ring(q)
         if margin > 0:
-            q = (q[:, None, :] + margin / math.cos(math.pi / _DISC_SIDES)
-                 * _DISC_POLYGON[None, :, :]).reshape(-1, 2)
+            K = convex_sum(K, convex_hull_ring(margin / math.cos(math.pi / _DISC_SIDES)
+                                               * _DISC_POLYGON))
         if self._cover is None:  # rigid motions keep a cover of the body: decide once
             self._cover = convex_cover(self.body())
         c, theta = self.pose(t0)
         R = rotation_matrix(theta)
-        hulls = [shapely.Polygon(convex_hull_ring(
-            (((piece - self._reference) @ R.T + c)[None, :, :] + q[:, None, :]).reshape(-1, 2)))
-            for piece in self._cover]
-        if len(hulls) == 1:
-            return hulls[0]
-        out = shapely.union_all(np.asarray(hulls, dtype=object))
-        if not isinstance(out, shapely.Polygon):  # pieces that only touch: the hull is safe
-            out = shapely.convex_hull(out)
-        return shapely.Polygon(out.exterior)
+        return [convex_sum(np.ascontiguousarray((ring - self._reference) @ R.T + c), K)
+                for ring in self._cover]
 
     # --- distances ---------------------------------------------------------------------
     def distance(self, point: Any, t: float = 0.0) -> float:

@@ -451,6 +451,9 @@ class ClockedObstacle:
     def swept(self, t0: float, t1: float) -> shapely.Polygon:
         return self.obstacle.swept(t0 + self.offset, t1 + self.offset)
 
+    def swept_pieces(self, t0: float, t1: float) -> list[np.ndarray] | None:
+        return self.obstacle.swept_pieces(t0 + self.offset, t1 + self.offset)
+
     def max_point_speed(self, t0: float, t1: float) -> float:
         return self.obstacle.max_point_speed(t0 + self.offset, t1 + self.offset)
 

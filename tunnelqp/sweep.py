@@ -50,6 +50,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.geometry import conservative_buffer
+from tunnelqp.geometry.cover import ring_unions
 
 __all__ = ["ESCAPE_PHASES", "escape_phases", "sweep_phases", "swept_obstacles"]
 
@@ -59,45 +60,77 @@ __all__ = ["ESCAPE_PHASES", "escape_phases", "sweep_phases", "swept_obstacles"]
 ESCAPE_PHASES = (4, 8, 16, 32, 64)
 
 
-def _swept(o: Any, t0: float, t1: float, t_seen: float, v_obs_max: float) -> shapely.Geometry:
-    """One obstacle's set over ``[t0, t1]``; a plain polygon was seen at ``t_seen <= t0``."""
-    if isinstance(o, shapely.Geometry):
-        r = float(v_obs_max) * (t1 - t_seen)
-        return conservative_buffer(o, r) if 0 < r < math.inf else o
-    r = float(v_obs_max) * (t1 - t0)
-    own = o.swept(t0, t1) if hasattr(o, "swept") else None
-    if own is None:
-        g = o.at(t0)
-        return conservative_buffer(g, r) if 0 < r < math.inf else g
-    speed = o.max_point_speed(t0, t1) if hasattr(o, "max_point_speed") else math.inf
-    if r < math.inf and float(v_obs_max) < speed:  # the ball may be the tighter one
-        g = o.at(t0)
-        area = shapely.area(own)
-        # built only when it can be: its area is at most |O| + perimeter r + pi r^2
-        # (Steiner; the buffer's polygonisation adds a little), i.e. no duplicate dilation
-        if shapely.area(g) + shapely.length(g) * r + math.pi * r * r < area:
-            ball = conservative_buffer(g, r) if r > 0 else g
-            if shapely.area(ball) < area:
-                own = ball
-    return own
+def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
+            v_obs_max: float, keep: Sequence[Any] | None = None,
+            poses: Sequence[shapely.Geometry] | None = None) -> list[shapely.Geometry]:
+    """Every obstacle's set over ``[t0, t1]`` (plain polygons were seen at ``t_seen <= t0``);
+    where ``keep[j]`` is not None it is taken as is; ``poses`` are the polygons at ``t0``
+    when known.  The pieces of all model sweeps are built in one vectorised construction
+    (``geometry.ring_unions``)."""
+    v = float(v_obs_max)
+
+    def at(j: int, o: Any) -> shapely.Geometry:
+        return poses[j] if poses is not None else o.at(t0)
+
+    r_seen, r = v * (t1 - t_seen), v * (t1 - t0)
+    out: list[Any] = [None] * len(obstacles)
+    groups: dict[int, list[np.ndarray]] = {}
+    for j, o in enumerate(obstacles):
+        if keep is not None and keep[j] is not None:
+            out[j] = keep[j]
+        elif isinstance(o, shapely.Geometry):
+            out[j] = conservative_buffer(o, r_seen) if 0 < r_seen < math.inf else o
+        elif hasattr(o, "swept_pieces"):
+            pieces = o.swept_pieces(t0, t1)
+            if pieces is None:
+                out[j] = at(j, o)
+            else:
+                groups[j] = pieces
+        elif hasattr(o, "swept"):
+            out[j] = o.swept(t0, t1)
+        else:
+            g = at(j, o)
+            out[j] = conservative_buffer(g, r) if 0 < r < math.inf else g
+    for j, poly in zip(groups, ring_unions(list(groups.values())), strict=True):
+        out[j] = poly
+    if not r < math.inf:
+        return out
+    for j, o in enumerate(obstacles):
+        if (keep is not None and keep[j] is not None) or isinstance(o, shapely.Geometry) \
+                or not hasattr(o, "swept"):
+            continue
+        speed = o.max_point_speed(t0, t1) if hasattr(o, "max_point_speed") else math.inf
+        if v < speed:  # the ball may be the tighter one
+            g = at(j, o)
+            area = shapely.area(out[j])
+            # built only when it can be: its area is at most |O| + perimeter r + pi r^2
+            # (Steiner; the buffer's polygonisation adds a little), i.e. no duplicate dilation
+            if shapely.area(g) + shapely.length(g) * r + math.pi * r * r < area:
+                ball = conservative_buffer(g, r) if r > 0 else g
+                if shapely.area(ball) < area:
+                    out[j] = ball
+    return out
 
 
-def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float,
-                    v_obs_max: float) -> list[shapely.Geometry]:
+def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float,
+                    poses: Sequence[shapely.Geometry] | None = None
+                    ) -> list[shapely.Geometry]:
     """Sets containing each obstacle's poses over ``[t, t + dt]`` (module docstring).
 
     Parameters
     ----------
     obstacles : sequence
         Shapely polygons at time ``t`` or objects with ``at(t)`` (and optionally
-        ``swept(t0, t1)``), already dilated by the robot radius.
+        ``swept(t0, t1)``, ``swept_pieces(t0, t1)``), already dilated by the robot radius.
     t, dt : float
         Decision time and sampling period [s].
     v_obs_max : float
         Speed bound of every obstacle point [m/s], ``>= 0``; ``inf`` for none.
+    poses : sequence of shapely geometries, optional
+        The obstacles' polygons at ``t`` when already computed (not computed again).
     """
     t, dt = float(t), float(dt)
-    return [_swept(o, t, t + dt, t, v_obs_max) for o in obstacles]
+    return _sweeps(obstacles, t, t + dt, t, v_obs_max, poses=poses)
 
 
 def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float, n: int,
@@ -110,12 +143,12 @@ def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float
     :math:`i`'s set throughout its sub-interval.  Obstacles not ``near`` keep their whole
     period's set ``swept`` in every phase (it contains each phase's)."""
     t, h = float(t), float(dt) / n
+    keep = None if near is None else [None if near[j] else swept[j]
+                                      for j in range(len(obstacles))]
     out = []
     for i in range(n):
         ph = np.empty(len(obstacles), dtype=object)
-        for j, o in enumerate(obstacles):
-            ph[j] = (_swept(o, t + i * h, t + (i + 1) * h, t, v_obs_max)
-                     if near is None or near[j] else swept[j])
+        ph[:] = _sweeps(obstacles, t + i * h, t + (i + 1) * h, t, v_obs_max, keep)
         out.append(ph)
     return out
 

@@ -32,6 +32,7 @@ from typing import Any
 
 import numpy as np
 
+from tunnelqp.contacts import ContactClass
 from tunnelqp.errors import TunnelQPError
 from tunnelqp.scenarios import Scenario, scenario_from_dict
 from tunnelqp.simulation import plain_data
@@ -324,6 +325,12 @@ class EpisodeRow:
         machine the wall time also counts waiting for a core).
     error : str
         Exception text (status ``exception``) or the simulator's abort message.
+    robot_fault_contacts, obstacle_fault_contacts : int
+        Continuous-time contacts (``Result.contacts``, :mod:`tunnelqp.contacts`) the robot
+        caused (it drove into a static, slower or receding obstacle) and that an obstacle
+        caused (it ran into a robot standing, escaping or slower).
+    robot_fault_depth : float
+        Deepest robot-fault contact [m] (0 without).
     """
 
     key: str
@@ -351,6 +358,9 @@ class EpisodeRow:
     wall_time: float = 0.0
     cpu_time: float = 0.0
     error: str = ""
+    robot_fault_contacts: int = 0
+    obstacle_fault_contacts: int = 0
+    robot_fault_depth: float = 0.0
 
     @property
     def failed(self) -> bool:
@@ -445,6 +455,8 @@ def row_from_result(spec: EpisodeSpec, controller: str, scenario: Scenario, resu
     else:
         status = EpisodeStatus.TIMEOUT
     reachable, spl = reachability(scenario, use_meta=not (spec.is_scene and spec.perturb > 0))
+    robot_fault = result.contacts_of(ContactClass.ROBOT_FAULT)
+    obstacle_fault = result.contacts_of(ContactClass.OBSTACLE_FAULT)
     return EpisodeRow(
         key=spec.key, seed=spec.seed, family=spec.family or str(meta.get("family", "")),
         robot=spec.robot or scenario.robot.model, scene=spec.scene, controller=controller,
@@ -459,6 +471,8 @@ def row_from_result(spec: EpisodeSpec, controller: str, scenario: Scenario, resu
         path_length=float(seg.sum()), smoothness=smooth, step_time=_step_time(result.infos),
         reachable=reachable, shortest_path_length=spl,
         wall_time=float(wall_time), error=str(result.message or ""),
+        robot_fault_contacts=len(robot_fault), obstacle_fault_contacts=len(obstacle_fault),
+        robot_fault_depth=max((float(c.depth) for c in robot_fault), default=0.0),
     )
 
 

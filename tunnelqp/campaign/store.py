@@ -237,7 +237,8 @@ def write_parquet(out: str | Path) -> Path:
         ("smoothness", pa.float64()), ("reachable", pa.bool_()),
         ("shortest_path_length", pa.float64()), ("wall_time", pa.float64()),
         ("cpu_time", pa.float64()),
-        ("error", pa.string()),
+        ("error", pa.string()), ("robot_fault_contacts", pa.int64()),
+        ("obstacle_fault_contacts", pa.int64()), ("robot_fault_depth", pa.float64()),
         *[(f"step_{s}_{t}", pa.float64()) for s in STAGES for t in STATS],
     ])
     cols = {f.name: [r.get(f.name) for r in rows] for f in schema}

@@ -23,7 +23,7 @@ import shapely
 
 from tunnelqp.geometry.hull import hull_into
 
-__all__ = ["convex_cover", "convex_hull_ring"]
+__all__ = ["convex_cover", "convex_hull_ring", "ring_unions"]
 
 
 def convex_hull_ring(points: np.ndarray) -> np.ndarray:
@@ -40,7 +40,8 @@ def _area(ring: np.ndarray) -> float:
 
 
 def convex_cover(polygon: shapely.Polygon, tol: float = 1e-6) -> list[np.ndarray]:
-    """Convex pieces covering ``polygon`` (module docstring), each as its vertices (k, 2).
+    """Convex pieces covering ``polygon`` (module docstring), each as a closed CCW ring
+    (k + 1, 2) as :func:`convex_hull_ring` writes it.
 
     A convex polygon (hull area within ``tol`` of its own) is one piece: its hull.  When the
     triangulation does not account for the polygon's area (a degenerate input), the single
@@ -49,12 +50,12 @@ def convex_cover(polygon: shapely.Polygon, tol: float = 1e-6) -> list[np.ndarray
     hull = convex_hull_ring(np.asarray(polygon.exterior.coords))
     area = float(polygon.area)
     if _area(hull) <= (1.0 + tol) * area:
-        return [hull[:-1]]
+        return [hull]
     tris = shapely.get_parts(shapely.constrained_delaunay_triangles(polygon))
     xy = shapely.get_coordinates(tris).reshape(len(tris), 4, 2)[:, :3]
     areas = [_area(np.vstack([t, t[:1]])) for t in xy]
     if not tris.size or abs(sum(areas) - area) > 1e-9 * max(area, 1.0):
-        return [hull[:-1]]
+        return [hull]
     parent = list(range(len(xy)))
     pieces = {i: xy[i] for i in range(len(xy))}
     piece_area = dict(enumerate(areas))
@@ -81,4 +82,29 @@ def convex_cover(polygon: shapely.Polygon, tol: float = 1e-6) -> list[np.ndarray
             parent[b] = a
             pieces[a], piece_area[a] = h[:-1], ha
             del pieces[b], piece_area[b]
-    return list(pieces.values())
+    return [convex_hull_ring(v) for v in pieces.values()]
+
+
+def ring_unions(groups: list[list[np.ndarray]]) -> list[shapely.Polygon]:
+    """Per group of closed rings, the polygon of their union with holes filled (one
+    vectorised construction for all rings; a union that is not one polygon, pieces that only
+    touch, becomes its convex hull, which contains it)."""
+    rings = [r for g in groups for r in g]
+    if not rings:
+        return []
+    sizes = np.array([len(r) for r in rings])
+    polys = shapely.polygons(shapely.linearrings(np.vstack(rings),
+                                                 indices=np.repeat(np.arange(len(rings)), sizes)))
+    out: list[shapely.Polygon] = []
+    k = 0
+    for g in groups:
+        part = polys[k:k + len(g)]
+        k += len(g)
+        if len(part) == 1:
+            out.append(part[0])
+            continue
+        u = shapely.union_all(part)
+        if not isinstance(u, shapely.Polygon):
+            u = shapely.convex_hull(u)
+        out.append(shapely.Polygon(u.exterior))
+    return out

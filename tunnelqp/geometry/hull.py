@@ -161,3 +161,58 @@ def hull_perimeter(P):
     for i in range(k - 1):
         per += math.hypot(out[i + 1, 0] - out[i, 0], out[i + 1, 1] - out[i, 1])
     return per
+
+
+@numba.njit(cache=True)
+def _lowest(P, n):
+    """Index of the lowest (then leftmost) of the first ``n`` points of ``P``."""
+    i0 = 0
+    for i in range(1, n):
+        if P[i, 1] < P[i0, 1] or (P[i, 1] == P[i0, 1] and P[i, 0] < P[i0, 0]):
+            i0 = i
+    return i0
+
+
+@numba.njit(cache=True)
+def convex_sum(A, B):
+    r"""Minkowski sum :math:`A \oplus B` of two convex polygons given as closed CCW rings
+    (as :func:`hull_into` writes them; a ring of one or two distinct points is a point or a
+    segment), as a closed CCW ring.
+
+    The edge sequences are merged by angle from the lowest vertices (:math:`O(n + m)`
+    vertex sums instead of all :math:`n m`), then hulled once more by :func:`hull_into`, so
+    that an edge pair misordered by rounding cannot leave a reflex vertex: the result is the
+    hull of vertex sums of :math:`A` and :math:`B`, i.e. the sum.
+    """
+    n, m = A.shape[0] - 1, B.shape[0] - 1
+    if n < 1:
+        n = 1
+    if m < 1:
+        m = 1
+    ia, ib = _lowest(A, n), _lowest(B, m)
+    P = np.empty((n + m + 1, 2))
+    i = j = k = 0
+    while i < n or j < m:
+        a0, a1 = (ia + i) % n, (ia + i + 1) % n
+        b0, b1 = (ib + j) % m, (ib + j + 1) % m
+        P[k, 0] = A[a0, 0] + B[b0, 0]
+        P[k, 1] = A[a0, 1] + B[b0, 1]
+        k += 1
+        if i == n:
+            j += 1
+            continue
+        if j == m:
+            i += 1
+            continue
+        cr = ((A[a1, 0] - A[a0, 0]) * (B[b1, 1] - B[b0, 1])
+              - (A[a1, 1] - A[a0, 1]) * (B[b1, 0] - B[b0, 0]))
+        if cr > 0.0:
+            i += 1
+        elif cr < 0.0:
+            j += 1
+        else:
+            i += 1
+            j += 1
+    out = np.empty((2 * k + 1, 2))
+    w = hull_into(P[:k], out, 0)
+    return out[:w]
