@@ -141,3 +141,35 @@ def test_summary_counts_stage_degradations():
              {"t": 0.0}]
     assert stage_degradations(infos) == {"workspace fallback": 2, "path truncated": 1,
                                           "mpc fallback": 1}
+
+
+HEAD_ON = ("holds: false\ngoal: [6, 0]\n"
+           "robot: {model: omnidirectional, radius: 0.25, state: [0, 0]}\n"
+           "obstacles:\n  - circle: {center: [3.0, 0.0], radius: 0.4}\n"
+           "    motion: {velocity: [-1.0, 0.0]}\n    name: walker\n")
+
+
+def test_run_prints_continuous_time_contacts_by_class(tmp_path, capsys):
+    """Holds off, a disc walks head-on into the robot: the summary and --json report the
+    continuous-time contacts by class; with velocity awareness the robot gets out of its way
+    and there are none."""
+    scn = tmp_path / "headon.yaml"
+    scn.write_text(HEAD_ON)
+    js = tmp_path / "r.json"
+    code = main(["run", str(scn), "--quiet", "--duration", "8", "--json", str(js),
+                 "--set", "N=4"])
+    out = capsys.readouterr().out
+    res = Result.from_json(js)
+    counts = json.loads(js.read_text())["contact_counts"]
+    assert counts == res.contact_counts() and counts["obstacle_fault"] >= 1
+    assert sum(counts.values()) == len(res.contacts)
+    assert (f"contacts       {len(res.contacts)} in continuous time (robot's fault "
+            f"{counts['robot_fault']}, obstacle's fault {counts['obstacle_fault']}; holds off)"
+            ) in out
+    assert "walker" in out and "obstacle_fault (approach: robot" in out
+    assert code == (1 if res.collisions else 0)
+    code = main(["run", str(scn), "--quiet", "--duration", "8", "--json", str(js),
+                 "--set", "N=4", "--set", "v_obs_max=.inf"])
+    out = capsys.readouterr().out
+    assert code == 0 and "contacts       0 in continuous time" in out
+    assert Result.from_json(js).contacts == ()

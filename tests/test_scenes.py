@@ -478,3 +478,28 @@ def test_every_knob_is_documented():
             assert knob.doc, (family, name)
             if name not in ("margin", "heading_noise", "speed", "slack"):
                 assert f"``{name}``" in families.__doc__, (family, name)
+
+
+@pytest.mark.parametrize("robot", ["omnidirectional", "unicycle"])
+def test_social_force_crowd_runs_closed_loop_without_contact(robot):
+    """The crowd family with social-force walkers (pedestrians=social_force): seeded and
+    reproducible, holds off, every walker reacting to the robot; the velocity-aware
+    controller reaches the goal with no collision at the samples and no contact in
+    continuous time (either class)."""
+    from tunnelqp.crowd import SocialForce
+
+    knobs = {"pedestrians": "social_force", "n_obstacles": (16, 16)}
+    sc = random_scene("crowd", robot, 1, **knobs)
+    assert sc.to_dict() == random_scene("crowd", robot, 1, **knobs).to_dict()
+    assert sc.holds is False and list(sc.meta["knobs"]["pedestrians"]) == ["social_force"]
+    assert all(isinstance(o.motion, SocialForce) for o in sc.obstacles)
+    assert "holds: false" in sc.to_yaml() and "social_force" in sc.to_yaml()
+    sc = sc.with_overrides(v_obs_max=math.inf)
+    res = tunnelqp.simulate(sc, tunnelqp.TunnelController(sc.robot, sc.controller_params()))
+    assert res.reached and res.collisions == () and res.contacts == ()
+    # the walkers moved (they are not standing obstacles)
+    assert np.any(res.clocks[-1] > 0)
+    # the default crowd keeps its kinematic crossers and its holds
+    default = random_scene("crowd", robot, 1)
+    assert default.holds and not any(isinstance(o.motion, SocialForce)
+                                     for o in default.obstacles)

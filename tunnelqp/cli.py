@@ -169,6 +169,16 @@ def _print_summary(scenario: Any, result: Any) -> None:
               f"({c['kind']})")
     if len(result.collisions) > 5:
         print(f"    ... and {len(result.collisions) - 5} more")
+    counts = result.contact_counts()
+    print(f"  contacts       {len(result.contacts)} in continuous time "
+          f"(robot's fault {counts['robot_fault']}, obstacle's fault "
+          f"{counts['obstacle_fault']}; holds {'on' if result.holds_enforced else 'off'})")
+    for c in result.contacts[:5]:
+        print(f"    t = {c.time:.2f}-{c.end:.2f} s  {c.obstacle}  depth {c.depth:.4f} m  "
+              f"{c.cls.value} (approach: robot {c.robot_approach:.2f} m/s, obstacle "
+              f"{c.obstacle_approach:.2f} m/s)")
+    if len(result.contacts) > 5:
+        print(f"    ... and {len(result.contacts) - 5} more")
     print(f"  fallbacks      {result.fallbacks} of {steps} steps")
     degraded = stage_degradations(result.infos)
     if degraded:

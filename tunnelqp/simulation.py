@@ -272,6 +272,11 @@ class Result:
         """The continuous-time contacts of one class."""
         return tuple(c for c in self.contacts if c.cls is cls)
 
+    def contact_counts(self) -> dict[str, int]:
+        """Continuous-time contacts per class, ``{ContactClass.value: count}`` (every class,
+        zeros included)."""
+        return {cls.value: len(self.contacts_of(cls)) for cls in ContactClass}
+
     @property
     def positions(self) -> np.ndarray:
         """Robot positions :math:`h(x_k) = H x_k`, shape (K + 1, 2).
@@ -353,6 +358,7 @@ class Result:
             "over_budget": self.over_budget,
             "wall_time": self.wall_time,
             "contacts": [c.to_dict() for c in self.contacts],
+            "contact_counts": self.contact_counts(),
             "holds_enforced": self.holds_enforced,
         }
         if self.obstacles_wkt is not None:

@@ -13,6 +13,7 @@ from tunnelqp.scenes.families import (
     FAMILIES,
     FAMILY_KNOBS,
     MOTIONS,
+    PEDESTRIANS,
     ROBOT_RADIUS,
     ROBOT_SPECS,
     ROBOTS,
@@ -29,6 +30,7 @@ from tunnelqp.scenes.reachability import (
 )
 from tunnelqp.scenes.shapes import SHAPES
 
-__all__ = ["FAMILIES", "FAMILY_KNOBS", "MOTIONS", "ROBOTS", "ROBOT_RADIUS", "ROBOT_SPECS",
-           "SHAPES", "Knob", "KnobKind", "PathStatus", "Reachability", "ShortestPath",
+__all__ = ["FAMILIES", "FAMILY_KNOBS", "MOTIONS", "PEDESTRIANS", "ROBOTS", "ROBOT_RADIUS",
+           "ROBOT_SPECS", "SHAPES", "Knob", "KnobKind", "PathStatus", "Reachability",
+           "ShortestPath",
            "dilated_snapshot", "random_scene", "scenario_reachability", "shortest_path"]

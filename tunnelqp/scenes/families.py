@@ -65,6 +65,12 @@ direction to the goal plus :math:`U[-h, h]`, ``h = heading_noise``.  Shapes: see
     :math:`U[v_{min}, v_{max}]` (``min_speed``, ``max_speed``); with probability
     ``p_sinusoidal`` an oscillation across the line (period :math:`U[6, 14]` s), otherwise
     constant velocity crossing at time :math:`U[0, T]`, :math:`T` = ``crossing_window``.
+    With ``pedestrians = social_force`` (a knob of names, drawn uniformly per circle; default
+    ``crossing``, the above) a circle is instead a social-force walker
+    (:mod:`tunnelqp.crowd`) at desired speed :math:`U[v_{min}, v_{max}]`, walking to and fro
+    between :math:`q \mp h e` (:math:`q` its crossing point, :math:`e` its direction,
+    :math:`h \sim U[1.5, 4]` m), reacting to the other walkers and to the robot; such a
+    scene has ``holds = False`` (pedestrians cannot be held).
 ``narrow``
     The robot starts inside a slot: two 0.6 m thick blocks of length ``slot_length`` along an
     axis of any direction :math:`U[0, 2\pi)`, ``gap`` robot diameters apart (widened to
@@ -95,6 +101,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.crowd import SocialForce
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.obstacles import (
     Circle,
@@ -112,8 +119,8 @@ from tunnelqp.scenes.reachability import dilated_snapshot, scenario_reachability
 from tunnelqp.scenes.shapes import SHAPES, random_shape, rectangle
 from tunnelqp.scenes.shapes import rounded as _r
 
-__all__ = ["FAMILIES", "FAMILY_KNOBS", "MOTIONS", "ROBOTS", "ROBOT_RADIUS", "ROBOT_SPECS",
-           "random_scene"]
+__all__ = ["FAMILIES", "FAMILY_KNOBS", "MOTIONS", "PEDESTRIANS", "ROBOTS", "ROBOT_RADIUS",
+           "ROBOT_SPECS", "random_scene"]
 
 #: Robot radius of every generated scene [m] (the built-in scenes' value).
 ROBOT_RADIUS = 0.25
@@ -130,6 +137,8 @@ ROBOT_SPECS: dict[str, tuple[dict[str, Any], dict[str, Any]]] = {
 ROBOTS = ("unicycle", "omnidirectional", "bicycle")
 #: Motion models the ``dynamic`` family draws from.
 MOTIONS = ("velocity", "waypoints", "interval", "sinusoidal")
+#: Pedestrian models of the ``crowd`` family: kinematic crossers or social-force walkers.
+PEDESTRIANS = ("crossing", "social_force")
 #: Moving obstacles keep clear of the start during the first this many seconds.
 START_CLEAR_TIME = 1.0
 #: Draws of one obstacle (or of start/goal) before it is left out (or a fallback is used).
@@ -195,6 +204,10 @@ FAMILY_KNOBS: dict[str, dict[str, Knob]] = {
                              "probability that a circle oscillates across the line"),
         "crossing_window": Knob(20.0, KnobKind.FLOAT, 0.0, 600.0,
                                 "constant-velocity circles cross the line at U[0, T] [s]"),
+        "pedestrians": Knob(("crossing",), KnobKind.NAMES, choices=PEDESTRIANS,
+                            doc="circle models, drawn uniformly: 'crossing' (kinematic, "
+                                "ignoring the robot) or 'social_force' (reacting to each "
+                                "other and the robot; the scene then has no holds)"),
         **_common(),
     },
     "narrow": {
@@ -311,6 +324,7 @@ class _Layout:
     bounds: np.ndarray
     summary: str
     extra: dict[str, Any] = field(default_factory=dict)
+    holds: bool = True
 
 
 def _endpoints(rng: np.random.Generator, distance: tuple[float, float]) -> _Line:
@@ -442,12 +456,21 @@ def _crowd(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
     d = line.length
     lo_v, hi_v = sorted((k["min_speed"], k["max_speed"]))
 
+    models = k["pedestrians"]
+
     def draw(i: int) -> Obstacle:
+        # one model: no draw (the default 'crossing' crowd keeps its seed -> scene mapping)
+        model = models[0] if len(models) == 1 else models[int(rng.integers(len(models)))]
         radius = _uniform(rng, k["radius"])
         q = line.at(rng.uniform(0.1 * d, 0.9 * d))
         direction = _turn(rng.choice([-1.0, 1.0]) * line.n, rng.uniform(-np.pi / 6, np.pi / 6))
         speed = rng.uniform(lo_v, hi_v)
         motion: Motion
+        if model == "social_force":  # a pendulum walker across the line, desired speed
+            half = rng.uniform(1.5, 4.0)
+            return Circle(_r(q - half * direction), _r(radius),
+                          SocialForce(goal=tuple(_r(q + half * direction)), speed=_r(speed)),
+                          f"person{i}")
         if rng.random() < k["p_sinusoidal"]:
             period = rng.uniform(6.0, 14.0)
             stroke = speed * period / (2.0 * math.pi)
@@ -461,9 +484,12 @@ def _crowd(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
     obs = [ob for i in range(_integer(rng, k["n_obstacles"]))
            if (ob := _place(clear, lambda i=i: draw(i))) is not None]
     band = float(np.max(k["radius"])) + 4.0
+    social = sum(isinstance(o.motion, SocialForce) for o in obs)
     return _Layout(line.start, line.goal, heading, obs,
                    _bounds([], [line.start, line.goal], band),
-                   f"{len(obs)} moving circles crossing a {d:.1f} m line")
+                   f"{len(obs)} moving circles crossing a {d:.1f} m line"
+                   + (f" ({social} social-force walkers)" if social else ""),
+                   holds=not social)
 
 
 def _narrow(rng: np.random.Generator, k: Mapping[str, Any]) -> _Layout:
@@ -711,7 +737,7 @@ def random_scene(family: str, robot: str, seed: int, **knobs: Any) -> Scenario:
         name=f"{family}-{robot}-{int(seed)}",
         description=f"random {family} scene (seed {int(seed)}): {lay.summary}",
         obstacles=tuple(lay.obstacles), robot=rob, x0=x0, goal=lay.goal, dt=0.2,
-        duration=duration, bounds=lay.bounds, controller=dict(ctrl))
+        duration=duration, bounds=lay.bounds, controller=dict(ctrl), holds=lay.holds)
     reach = scenario_reachability(scenario, start_path=first)
     meta = {
         "generator": "tunnelqp.scenes",
@@ -727,4 +753,5 @@ def random_scene(family: str, robot: str, seed: int, **knobs: Any) -> Scenario:
     }
     return Scenario(name=scenario.name, description=scenario.description,
                     obstacles=scenario.obstacles, robot=rob, x0=x0, goal=lay.goal, dt=0.2,
-                    duration=duration, bounds=lay.bounds, controller=dict(ctrl), meta=meta)
+                    duration=duration, bounds=lay.bounds, controller=dict(ctrl), meta=meta,
+                    holds=lay.holds)
