@@ -323,6 +323,21 @@ def test_social_crowd_scenario_needs_holds_off():
 # ---------------------------------------------------------------------------------------
 # velocity-aware clearance in closed loop
 # ---------------------------------------------------------------------------------------
+@pytest.fixture
+def fake_clock(monkeypatch):
+    """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine,
+    so the closed-loop runs below are deterministic (their story does not depend on load)."""
+    import time
+
+    state = {"t": 0.0}
+
+    def tick() -> float:
+        state["t"] += 1e-6
+        return state["t"]
+
+    monkeypatch.setattr(time, "perf_counter", tick)
+
+
 @pytest.fixture(scope="module")
 def controllers():
     import tunnelqp
@@ -336,7 +351,7 @@ def controllers():
 
 
 @pytest.mark.parametrize("T", [1.9, 2.0])
-def test_obstacle_crossing_mid_period_contact_off_none_on(controllers, T):
+def test_obstacle_crossing_mid_period_contact_off_none_on(controllers, T, fake_clock):
     """A 3 m/s disc crosses the robot's path x = 2.5 at t = T: the controller that sees only
     its poses drives into its sweep between samples; the velocity-aware one waits for it."""
     robot, ctrl = controllers
@@ -390,7 +405,7 @@ def test_swept_obstacles_polygons_and_ball():
     assert slow.area < out[1].area
 
 
-def test_robot_inside_a_sweep_degrades_to_the_poses_not_a_deadlock(controllers):
+def test_robot_inside_a_sweep_degrades_to_the_poses_not_a_deadlock(controllers, fake_clock):
     """With holds on, a held obstacle waits beside the robot; its sweep (as if it moved)
     covers the robot. The velocity-aware controller then uses the poses at t (the paper's
     guarantee) instead of standing still for ever."""
@@ -438,7 +453,7 @@ def test_convex_cover_covers_with_few_convex_pieces(kind):
         assert len(pieces) <= 2 * n_reflex + 1
 
 
-def test_robot_inside_a_sweep_escapes_in_continuous_time(controllers):
+def test_robot_inside_a_sweep_escapes_in_continuous_time(controllers, fake_clock):
     """Holds off, a disc walks at 0.6 m/s straight through the robot standing at its goal.
     The velocity-unaware controller is run over (the obstacle's fault); the velocity-aware
     one, once inside the disc's sweep, moves away by escapes certified against the sweeps of

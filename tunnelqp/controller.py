@@ -501,7 +501,9 @@ class TunnelController:
                     else StageStatus(sol.status, str(sol.fallback_reason))),
         }
         if p.escape:
-            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found)
+            # against the obstacles the world was built from (the sweeps when velocity-aware:
+            # an escape or realignment whose segment misses them is safe in continuous time)
+            ue, how = self._unstick(x, t, u, obs, world, path, sol.found)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
         self._world, self._path, self._u_prev = world, path, u
