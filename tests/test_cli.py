@@ -148,6 +148,7 @@ HEAD_ON = ("holds: false\ngoal: [6, 0]\n"
            "obstacles:\n  - circle: {center: [3.0, 0.0], radius: 0.4}\n"
            "    motion: {velocity: [-1.0, 0.0]}\n    name: walker\n")
 
+
 @pytest.fixture
 def fake_clock(monkeypatch):
     """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine."""

@@ -479,6 +479,7 @@ def test_every_knob_is_documented():
             if name not in ("margin", "heading_noise", "speed", "slack"):
                 assert f"``{name}``" in families.__doc__, (family, name)
 
+
 @pytest.fixture
 def fake_clock(monkeypatch):
     """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine."""

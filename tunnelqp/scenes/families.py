@@ -65,7 +65,7 @@ direction to the goal plus :math:`U[-h, h]`, ``h = heading_noise``.  Shapes: see
     :math:`U[v_{min}, v_{max}]` (``min_speed``, ``max_speed``); with probability
     ``p_sinusoidal`` an oscillation across the line (period :math:`U[6, 14]` s), otherwise
     constant velocity crossing at time :math:`U[0, T]`, :math:`T` = ``crossing_window``.
-    With ``pedestrians = social_force`` (a knob of names, drawn uniformly per circle; default
+    With ``pedestrians`` = ``social_force`` (names, drawn uniformly per circle; default
     ``crossing``, the above) a circle is instead a social-force walker
     (:mod:`tunnelqp.crowd`) at desired speed :math:`U[v_{min}, v_{max}]`, walking to and fro
     between :math:`q \mp h e` (:math:`q` its crossing point, :math:`e` its direction,
