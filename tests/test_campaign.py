@@ -20,7 +20,7 @@ from pathlib import Path
 
 import pytest
 
-from tunnelqp.campaign.campaign import CampaignConfig, plan_episodes, run_campaign
+from tunnelqp.campaign.campaign import CampaignConfig, identity, plan_episodes, run_campaign
 from tunnelqp.campaign.engine import Engine
 from tunnelqp.campaign.episodes import (
     CampaignError,
@@ -473,6 +473,23 @@ def test_cli_out_of_another_campaign(tmp_path, capsys):
     assert main(["campaign", "--scenes", "corridor", "--out", str(junk), "--quiet"]) == 2
     assert "not a campaign" in capsys.readouterr().err
     assert sorted(p.name for p in junk.iterdir()) == ["notes.txt"]
+
+
+def test_manifest_holds_an_infinite_override_and_resumes(tmp_path):
+    """``--set v_obs_max=.inf``: JSON has no infinity, the manifest still is JSON and the
+    same campaign reopens, a finite value is another campaign."""
+    def store(v):
+        cfg = _cfg(tmp_path / "inf", overrides={**OVERRIDES, "v_obs_max": v})
+        specs = plan_episodes(cfg)
+        return CampaignStore(cfg.out, identity(specs, [ControllerSpec.of()], cfg))
+
+    first = store(math.inf)
+    first.open()
+    first.close()
+    assert read_manifest(tmp_path / "inf")["identity"]["overrides"]["v_obs_max"] == "inf"
+    assert store(math.inf).check() == set()
+    with pytest.raises(CampaignError, match="another campaign"):
+        store(1e9).check()
 
 
 def test_episode_spec_keys():

@@ -189,8 +189,18 @@ def identity(specs: Sequence[EpisodeSpec], controllers: Sequence[ControllerSpec]
     scenes = {s.scene: _digest(s.scenario) for s in specs if s.is_scene}
     return {"kind": kind, "version": tunnelqp.__version__, "families": fams, "robots": robots,
             "seed": cfg.seed, "scenes": dict(sorted(scenes.items())), "perturb": cfg.perturb,
-            "overrides": {k: v for k, v in sorted(dict(cfg.overrides).items())},
+            "overrides": {k: _json_value(v) for k, v in sorted(dict(cfg.overrides).items())},
             "controllers": [[c.name, dict(c.overrides)] for c in controllers]}
+
+
+def _json_value(v: Any) -> Any:
+    """An override value for the JSON manifest: a non-finite float (``--set v_obs_max=.inf``)
+    as its ``repr`` (JSON has no infinity), everything else as it is."""
+    if isinstance(v, float) and not math.isfinite(v):
+        return repr(v)
+    if isinstance(v, (list, tuple)):
+        return [_json_value(x) for x in v]
+    return v
 
 
 class _Counter:
