@@ -1,11 +1,11 @@
 #!/usr/bin/env python
 """Liveness benchmark: seeded random closed-loop episodes of every robot model.
 
-Each episode is a random scene (3-15 static and moving, possibly intersecting circles,
-ellipses and polygons, every motion model; start and goal at least 5 m apart and free), drawn
-by the small seeded generator below.  Episodes whose goal is not reachable (grid search on the
-dilated obstacles at t = 0 and at the end of the run) are skipped and counted.  Reported by
-robot (and by scene family), over the reachable episodes only:
+Each episode is ``tunnelqp.scenes.random_scene(family, robot, seed)`` (the campaign's scene
+families: clutter, dynamic, crowd, narrow, rooms; the same seed gives the same layout for every
+robot).  Episodes whose goal is not reachable (``scenario.meta["reachable"]``: shortest paths
+in the dilated snapshots at t = 0 and at the end of the run) are skipped and counted.  Reported
+by robot (and by scene family), over the reachable episodes only:
 
 - reached %, stuck % (not reached, with a standstill of at least ``--stall`` seconds),
   longest standstill (a window in which the robot stays within 0.1 m of where it was),
@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import multiprocessing as mp
 import sys
 import time
@@ -35,126 +34,11 @@ from collections import Counter
 from typing import Any
 
 import numpy as np
-import shapely
 
-ROBOTS: dict[str, dict[str, Any]] = {
-    "unicycle": {"model": "unicycle", "radius": 0.25},
-    "omnidirectional": {"model": "omnidirectional", "radius": 0.25, "vmax": 1.0},
-    "bicycle": {"model": "bicycle", "radius": 0.25, "wheelbase": 0.5, "v": [-0.5, 1.5]},
-}
-#: controller overrides per robot (as the built-in scenes of that robot use)
-ROBOT_CONTROLLER: dict[str, dict[str, Any]] = {"omnidirectional": {"R": [10, 10]}}
-FAMILIES = ("static", "mixed", "moving")
+from tunnelqp.scenes import FAMILIES, ROBOTS, random_scene
+
 GOAL_TOL = 0.05
 STILL_RADIUS = 0.1  # a standstill: the robot stays within this distance [m]
-GRID = 0.05  # reachability grid [m]
-
-
-# ---------------------------------------------------------------------- scene generator
-def _shape(rng: np.random.Generator, c: np.ndarray) -> dict[str, Any]:
-    kind = rng.choice(["circle", "ellipse", "box", "concave"], p=[0.35, 0.2, 0.25, 0.2])
-    if kind == "circle":
-        return {"circle": {"center": c.tolist(), "radius": float(rng.uniform(0.25, 1.1))}}
-    if kind == "ellipse":
-        return {"ellipse": {"center": c.tolist(),
-                            "axes": [float(rng.uniform(0.3, 1.2)), float(rng.uniform(0.15, 0.6))],
-                            "angle": float(rng.uniform(0, math.pi))}}
-    ang = rng.uniform(0, math.pi)
-    R = np.array([[math.cos(ang), -math.sin(ang)], [math.sin(ang), math.cos(ang)]])
-    if kind == "box":
-        w, h = rng.uniform(0.3, 2.0), rng.uniform(0.2, 0.8)
-        pts = np.array([[-w, -h], [w, -h], [w, h], [-w, h]]) / 2
-    else:  # L or U shape
-        a, b, t = rng.uniform(0.8, 2.0), rng.uniform(0.8, 2.0), rng.uniform(0.2, 0.4)
-        if rng.random() < 0.5:
-            pts = np.array([[0, 0], [a, 0], [a, t], [t, t], [t, b], [0, b]])
-        else:
-            pts = np.array([[0, 0], [a, 0], [a, b], [a - t, b], [a - t, t], [t, t], [t, b],
-                            [0, b]])
-        pts = pts - pts.mean(axis=0)
-    pts = pts @ R.T + c
-    return {"polygon": np.round(pts, 4).tolist()}
-
-
-def _motion(rng: np.random.Generator, c: np.ndarray, start: np.ndarray,
-            goal: np.ndarray) -> dict[str, Any]:
-    kind = rng.choice(["velocity", "sinusoidal", "waypoints", "interval", "rotation"])
-    towards = (start + goal) / 2 + rng.normal(0, 1.5, 2) - c  # cross the start-goal line
-    towards /= max(float(np.linalg.norm(towards)), 1e-9)
-    sp = float(rng.uniform(0.1, 0.5))
-    if kind == "velocity":
-        return {"velocity": (sp * towards).round(4).tolist()}
-    if kind == "sinusoidal":
-        return {"sinusoidal": {"amplitude": (rng.uniform(0.3, 1.0) * towards).round(4).tolist(),
-                               "period": float(rng.uniform(6, 15))}}
-    if kind == "waypoints":
-        pts = [c + rng.normal(0, 2.0, 2) for _ in range(int(rng.integers(2, 4)))]
-        return {"waypoints": {"points": [np.round(p, 4).tolist() for p in pts], "speed": sp}}
-    if kind == "interval":
-        t1 = float(rng.uniform(2, 10))
-        return {"interval": [[t1, (c + sp * t1 * towards).round(4).tolist()]]}
-    return {"rotation_rate": float(rng.uniform(0.1, 0.5) * rng.choice([-1, 1]))}
-
-
-def random_scene(family: str, robot: str, seed: int) -> dict[str, Any]:
-    """A scene dictionary (scenario file form) with start/goal >= 5 m apart and free."""
-    rng = np.random.default_rng([seed, FAMILIES.index(family), list(ROBOTS).index(robot)])
-    from tunnelqp.obstacles import obstacle_from_dict
-
-    while True:
-        start = rng.uniform([0, 0], [12, 8])
-        goal = rng.uniform([0, 0], [12, 8])
-        if np.linalg.norm(goal - start) >= 5.0:
-            break
-    n = int(rng.integers(3, 16))
-    p_moving = {"static": 0.0, "mixed": 0.3, "moving": 0.7}[family]
-    obstacles = []
-    margin = ROBOTS[robot]["radius"] + 0.15
-    while len(obstacles) < n:
-        c = rng.uniform([-1, -1], [13, 9])
-        d = _shape(rng, c)
-        if rng.random() < p_moving:
-            d["motion"] = _motion(rng, c, start, goal)
-        o = obstacle_from_dict(d)
-        if o.distance(start, 0.0) < margin or o.distance(goal, 0.0) < margin:
-            continue
-        obstacles.append(d)
-    heading = float(rng.uniform(-math.pi, math.pi))
-    state = ([*start.round(4).tolist(), heading] if robot != "omnidirectional"
-             else start.round(4).tolist())
-    if robot == "bicycle":
-        state.append(0.0)
-    return {"name": f"{family}-{robot}-{seed}", "dt": 0.2, "duration": 40.0,
-            "goal": goal.round(4).tolist(), "robot": {**ROBOTS[robot], "state": state},
-            "bounds": [[-2, -2], [14, 10]], "obstacles": obstacles,
-            "controller": dict(ROBOT_CONTROLLER.get(robot, {}))}
-
-
-def reachable(sc: Any, t: float) -> bool:
-    """Start and goal connected on a grid avoiding the radius-dilated obstacles at time t."""
-    from scipy import ndimage
-
-    a = sc.robot.radius
-    polys = [o.dilate(a).at(t) for o in sc.obstacles]
-    lo, hi = np.array([-3.0, -3.0]), np.array([15.0, 11.0])
-    nx, ny = (np.ceil((hi - lo) / GRID)).astype(int)
-    xs, ys = lo[0] + GRID * np.arange(nx), lo[1] + GRID * np.arange(ny)
-    X, Y = np.meshgrid(xs, ys, indexing="ij")
-    pts = shapely.points(X.ravel(), Y.ravel())
-    free = np.ones(X.size, dtype=bool)
-    if polys:
-        tree = shapely.STRtree(polys)
-        hit = tree.query(pts, predicate="dwithin", distance=GRID)[0]
-        free[hit] = False
-    lab, _ = ndimage.label(free.reshape(nx, ny))
-
-    def cell(p: np.ndarray) -> int:
-        i, j = np.round((np.asarray(p, float) - lo) / GRID).astype(int)
-        sub = lab[max(i - 2, 0):i + 3, max(j - 2, 0):j + 3]
-        return int(sub.max())  # a free cell next to the (free) point
-
-    cs, cg = cell(sc.x0[:2]), cell(sc.goal)
-    return cs > 0 and cs == cg
 
 
 # ---------------------------------------------------------------------- metrics
@@ -217,17 +101,16 @@ def _reason(st: dict[str, str]) -> str:
 
 def run_episode(args: tuple[str, str, int, dict[str, Any], float, bool]) -> dict[str, Any]:
     family, robot, seed, overrides, settle, recheck = args
-    from tunnelqp.scenarios import scenario_from_dict
     from tunnelqp.simulation import simulate
 
-    d = random_scene(family, robot, seed)
-    sc = scenario_from_dict(d)
+    sc = random_scene(family, robot, seed)
     out: dict[str, Any] = {"family": family, "robot": robot, "seed": seed}
-    if not (reachable(sc, 0.0) and reachable(sc, sc.duration)):
+    if not sc.meta["reachable"]:
         out["reachable"] = False
         return out
     out["reachable"] = True
     ctrl = _controller(sc, overrides, f"{robot}:{json.dumps(overrides, sort_keys=True)}")
+    ctrl.reset()
     res = simulate(sc, ctrl, goal_tol=GOAL_TOL, record_obstacles=recheck, settle=settle)
     P = res.positions
     reasons: Counter[str] = Counter()
@@ -246,6 +129,7 @@ def run_episode(args: tuple[str, str, int, dict[str, Any], float, bool]) -> dict
         recheck=len(res.recheck()) if recheck else None,
         standstill=longest_standstill(P[:k_arr + 1], res.dt),
         overshoot=overshoot(P, res.goal) if res.reached else None,
+        time_to_goal_s=res.time_to_goal, duration=sc.duration,
         stayed=bool(np.all(after <= GOAL_TOL)) if res.reached else None,
         steps=len(res.infos), fallback_steps=res.fallbacks, reasons=dict(reasons),
         stalled_steps=sum(bool(i.get("stalled")) for i in res.infos),

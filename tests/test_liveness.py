@@ -14,7 +14,7 @@ import pytest
 import shapely
 
 import tunnelqp
-from tunnelqp.escape import escape_input, realign_input
+from tunnelqp.escape import escape_input, realign_input, turn_step
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 
@@ -35,10 +35,23 @@ def _run(name: str, settle: float = 0.0, **overrides):
 
 
 @pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
-                                  "bicycle_cold_start"])
+                                  "bicycle_cold_start", "bicycle_slot_turn",
+                                  "bicycle_clutter_turn"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
+
+
+def test_bicycle_goal_beside_is_approached_and_kept() -> None:
+    """A car at rest beside its goal (inside its turning circle) turns to it on the spot
+    (multi-point turn), arrives and stays (the stay asserts it does not pass the goal once
+    there; the manoeuvre itself goes back and forth beside it)."""
+    res = _run("bicycle_goal_beside", settle=3.0)
+    assert res.reached
+    k = round(res.time_to_goal / res.dt)
+    assert np.all(np.linalg.norm(res.positions[k:] - res.goal, axis=1) <= GOAL_TOL)
+    turned = [i for i in res.infos if i["statuses"].get("escape") == "multipoint_turn"]
+    assert turned  # the manoeuvre, not luck, brought it there
 
 
 def test_arrival_stops_at_the_goal_and_stays() -> None:
@@ -132,3 +145,33 @@ def test_realign_input_turns_a_car_towards_the_way() -> None:
         x = x1
     assert moves > 0
     assert abs(float(x[2])) < err0 - 0.1  # turned towards +x
+
+
+def test_turn_step_is_certified_and_turns_a_car_in_a_corridor() -> None:
+    """Repeated turn steps (alternating gears as the controller does when a leg is blocked)
+    turn a car standing across a 1.4 m corridor by 90 degrees; each moving step keeps the
+    state bounds, a segment clear of the walls and the clearance asked for."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    walls = np.array([shapely.box(-5.0, 0.7, 5.0, 1.2), shapely.box(-5.0, -1.2, 5.0, -0.7)],
+                     dtype=object)
+    x = robot.initial_state((0.0, 0.0), heading=np.pi / 2)
+    way = np.array([1.0, 0.0])
+    gear, idle, travelled = 1, 0, 0.0
+    for _ in range(300):
+        if abs(float(x[2])) < 0.2:
+            break
+        u = turn_step(robot, x, 0.2, walls, way, gear, min_clearance=0.05, speed=0.5)
+        if u is None or travelled >= 0.3:
+            gear, travelled, idle = -gear, 0.0, idle + (u is None)
+            assert idle < 4, "both gears blocked"
+            continue
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        assert np.all(u >= robot.u_min) and np.all(u <= robot.u_max)
+        if np.any(x1[:2] != x[:2]):
+            idle = 0
+            travelled += float(np.hypot(*(x1[:2] - x[:2])))
+            assert _segment_clear(walls, x[:2], x1[:2])
+            assert float(shapely.distance(walls, shapely.Point(x1[:2])).min()) >= 0.05
+        x = x1
+    assert abs(float(x[2])) < 0.2, x

@@ -26,7 +26,7 @@ from tunnelqp.errors import (
     RobotInCollisionError,
     StageFailureWarning,
 )
-from tunnelqp.escape import escape_input, realign_input
+from tunnelqp.escape import escape_input, realign_input, turn_step
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -53,6 +53,32 @@ class GoalStatus(enum.StrEnum):
 _CREEP = 0.05
 #: Heading error [rad] below which a robot counts as facing the way (no realignment).
 _ALIGNED = 0.2
+#: Multi-point turn of a car (:func:`tunnelqp.escape.turn_step`): heading error [rad] that
+#: starts one, when the MPC creeps or the goal came less than _TURN_PROGRESS [m] closer over
+#: the last _TURN_WINDOW [s]; length [m] of one leg (forward or reverse) before the gear
+#: changes; speed [m/s]; longest turn [steps]; steps without a new turn after a blocked one;
+#: the path parameter [steps] whose point sets the direction to face; the shortest leg [m]
+#: of a goal approach.
+_TURN_ENTER = 0.6
+_TURN_PROGRESS = 0.1
+_TURN_WINDOW = 3.0
+_TURN_LEG = 0.5
+_TURN_SPEED = 0.5
+_TURN_MAX_STEPS = 100
+_TURN_COOLDOWN = 10
+_TURN_AHEAD = 3.0
+_TURN_LEG_MIN = 0.15
+
+
+@dataclass
+class _Turn:
+    """State of a car's multi-point turn (gear +1 forward / -1 reverse)."""
+
+    gear: int
+    sense: int = 1
+    travelled: float = 0.0
+    idle_switches: int = 0
+    steps: int = 0
 
 
 class StepStatus(enum.StrEnum):
@@ -323,6 +349,8 @@ class TunnelController:
         self._t_prev: float | None = None
         self._check_obstacles = ObstacleChecker()
         self._goal_warned: tuple[float, float] | None = None
+        self._turn: _Turn | None = None
+        self._turn_cooldown = 0
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self._velocities.reset()
@@ -491,7 +519,8 @@ class TunnelController:
                     else StageStatus(sol.status, str(sol.fallback_reason))),
         }
         if p.escape:
-            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found)
+            ue, how = self._unstick(x, t, u, obstacles, world, path, sol.found,
+                                    goal if arrive else None)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
         self._world, self._path, self._u_prev = world, path, u
@@ -547,9 +576,14 @@ class TunnelController:
         return GoalStatus.INSIDE_OBSTACLE
 
     def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
-                 path: Any, found: bool) -> tuple[np.ndarray | None, str]:
+                 path: Any, found: bool, goal: np.ndarray | None
+                 ) -> tuple[np.ndarray | None, str]:
         """A certified replacement for an input ``u`` that leaves the robot standing.
 
+        0. A car (no turn in place) facing away from the way (more than ``_TURN_ENTER``) that
+           the MPC keeps creeping or that came no closer to the goal over the last
+           ``_TURN_WINDOW``: the multi-point turn (:meth:`_multipoint_turn`), kept until it
+           faces the way (``goal`` given: the path ends at it, the way is the goal itself).
         1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
            to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
         2. A robot with a heading that cannot turn in place (a car), which the MPC keeps
@@ -559,11 +593,16 @@ class TunnelController:
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
-        Returns ``(input, "moved" | "turned" | "realigned")`` or ``(None, "")``.
+        Returns ``(input, "moved" | "turned" | "realigned" | "multipoint_turn")`` or
+        ``(None, "")``.
         """
         robot, p = self.robot, self.params
         pos = robot.h(x)
         step = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
+        ut = self._multipoint_turn(x, t, obstacles, world, path, goal,
+                                   found and step < _CREEP * robot.dp_max(p.dt))
+        if ut is not None:
+            return ut, "multipoint_turn"
         if step == 0.0 and (not found or np.any(world.r0 != pos)):
             ue = self._escape_input(x, t, obstacles, world.r0 - pos)
             if ue is None:
@@ -587,6 +626,92 @@ class TunnelController:
         if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
             return None, ""
         return ur, "realigned"
+
+    def _multipoint_turn(self, x: np.ndarray, t: float, obstacles: Any, world: Any,
+                         path: Any, goal: np.ndarray | None, creeping: bool
+                         ) -> np.ndarray | None:
+        r"""The next certified step of a car's multi-point turn towards the path, or None.
+
+        A car (the heading changes only while it moves, turning radius
+        :math:`L/\tan\delta_{max}`) that faces the way at more than ``_TURN_ENTER`` inside a
+        tunnel narrower than its turning circle finds no input that keeps the tunnel and
+        turns: the MPC creeps back and forth or circles the goal.  The turn starts then (the
+        MPC's step creeping, or the goal no closer by ``_TURN_PROGRESS`` over
+        ``_TURN_WINDOW``), in the gear that moves towards the path, and alternates forward
+        and reverse legs of at most ``_TURN_LEG`` (:func:`tunnelqp.escape.turn_step`, each
+        step certified on the exact model against the obstacles, keeping at least
+        min(rho, current clearance)) until the heading error is below ``_ALIGNED``, then
+        steers the wheel towards the way standing (position kept) and hands back; the
+        gear also changes when its leg is blocked, and the turn ends when both are (then no
+        new one for ``_TURN_COOLDOWN`` steps) or after ``_TURN_MAX_STEPS``.
+
+        Goal approach (``goal`` given: the path ends at the goal reference inside the
+        horizon): the way to face is the goal itself, and a leg is at most twice the goal
+        distance (at least ``_TURN_LEG_MIN``), so a goal beside the car, inside its turning
+        circle, which it would otherwise circle or stand next to, is turned to on the spot
+        and then approached by the MPC.
+        """
+        robot, p = self.robot, self.params
+        if self._turn_cooldown > 0:
+            self._turn_cooldown -= 1
+        theta = robot.heading(x)
+        pos = robot.h(x)
+        d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
+        if (theta is None or getattr(robot, "max_steering", None) is None
+                or d_goal <= self._stall.goal_radius
+                or (goal is None and _length(path.samples) <= 0.1)):
+            self._turn = None
+            return None
+        # the chord to a point _TURN_AHEAD steps along the path: steadier than the next step's
+        # reference, which swings with the guiding field near an obstacle
+        ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
+                 np.asarray(path.poly(min(_TURN_AHEAD, path.poly.N)), dtype=float) - pos)
+        leg = min(_TURN_LEG, max(_TURN_LEG_MIN, 2.0 * d_goal))
+        if not np.any(ahead != 0):
+            self._turn = None
+            return None
+        err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta), 2.0 * math.pi)
+        if self._turn is None:
+            if abs(err) <= _TURN_ENTER or self._turn_cooldown > 0:
+                return None
+            progress = self._stall.goal_progress(_TURN_WINDOW)
+            if not creeping and (progress is None or progress >= _TURN_PROGRESS):
+                return None
+            reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
+            self._turn = _Turn(gear=-1 if reverse else 1)
+        turn = self._turn
+        turn.steps += 1
+        if turn.steps > _TURN_MAX_STEPS:
+            self._turn = None
+            return None
+        if abs(err) < _ALIGNED:
+            # facing the way: centre the wheel standing (the last leg may have been a reverse
+            # one, whose lock turns a forward move away from the way), then hand back
+            us = np.asarray(robot.stop_and_turn(x, ahead, p.dt), dtype=float)
+            if abs(float(x[3])) > _ALIGNED and np.any(us != 0):
+                return us
+            self._turn = None
+            return None
+        polys = obstacle_polygons(obstacles, t)
+        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
+            else math.inf
+        while turn.idle_switches < 2:
+            if turn.travelled == 0.0:  # a new leg: turn the way the path is now
+                turn.sense = 1 if err >= 0.0 else -1
+            u = turn_step(robot, x, p.dt, polys, ahead, turn.gear, min(world.rho, clear),
+                          _TURN_SPEED, sense=turn.sense)
+            if u is not None:
+                moved = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
+                if moved > 0.0:
+                    turn.travelled += moved
+                    turn.idle_switches = 0
+                if turn.travelled >= leg:
+                    turn.gear, turn.travelled = -turn.gear, 0.0
+                return u
+            turn.gear, turn.travelled = -turn.gear, 0.0
+            turn.idle_switches += 1
+        self._turn, self._turn_cooldown = None, _TURN_COOLDOWN
+        return None
 
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
                       direction: np.ndarray | None) -> np.ndarray | None:

@@ -24,12 +24,13 @@ exactly, so trivially certified), which makes the next step's escape possible; e
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 import shapely
 
-__all__ = ["candidate_inputs", "escape_input", "realign_input"]
+__all__ = ["candidate_inputs", "escape_input", "realign_input", "turn_step"]
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)
@@ -183,3 +184,104 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         return None
     order = np.lexsort((length, np.round(err[idx], 6)))
     return np.asarray(U[idx[order[0]]], dtype=float)
+
+
+#: Steering error [rad] that a multi-point turn removes standing (v = 0) before it drives.
+_LOCK_TOL = 0.1
+#: Speed fractions of a multi-point turn's drive candidates.
+_TURN_SPEEDS = (1.0, 0.5, 0.25)
+
+
+def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+              direction: np.ndarray, gear: int, min_clearance: float, speed: float,
+              lookahead: int = 3, sense: int | None = None) -> np.ndarray | None:
+    r"""One certified step of a car's multi-point turn towards ``direction`` in ``gear``.
+
+    A car (state :math:`(p, \theta, \delta)`, :math:`\dot\theta = v\tan\delta/L`) turns its
+    heading by :math:`\sigma = \mathrm{sign}(\mathrm{wrap}(\angle d - \theta))` both driving
+    forward at the lock :math:`\delta = \sigma\delta_{max}` and reversing at
+    :math:`\delta = -\sigma\delta_{max}`; alternating the two (``gear`` = +1, -1) turns it on
+    the spot of a few decimetres where the tunnel (radius below the turning radius
+    :math:`L/\tan\delta_{max}`) leaves no forward path.  The step is:
+
+    * the steering not yet at the gear's lock :math:`\delta^* = g\sigma\delta_{max}` (by more
+      than ``_LOCK_TOL``): stand and steer towards it (:math:`v = 0`, the position is kept
+      exactly, so the step is trivially collision-free);
+    * else the drive in the gear (speeds ``_TURN_SPEEDS`` of ``speed``, steering towards
+      :math:`\delta^*`, :math:`\delta^*/2`, and straight when the gear moves towards
+      ``direction``) whose heading error after ``lookahead`` steps (the input held, then the
+      steering held) is smallest and not larger than now, among those whose steps all keep
+      the state bounds, have segments :math:`[p_k, p_{k+1}]` disjoint from the obstacles and
+      end points at least ``min_clearance`` from them.  Only the first step is applied; its
+      certificate is the segment test of :func:`escape_input`.
+
+    ``sense`` (+1 counter-clockwise, -1 clockwise) fixes :math:`\sigma` (a leg keeps the
+    sense it started with); the heading error is then measured the way it turns.
+
+    Returns None when the robot has no steering state (``max_steering``) or no drive in this
+    gear qualifies (the caller switches gear).
+    """
+    lock = getattr(robot, "max_steering", None)
+    theta = robot.heading(x)
+    d = np.asarray(direction, dtype=float)
+    if lock is None or theta is None or float(np.hypot(d[0], d[1])) == 0.0:
+        return None
+    target = float(np.arctan2(d[1], d[0]))
+    err = float(_wrap(np.array(target - theta)))
+    sigma = float(np.sign(sense)) if sense else (1.0 if err >= 0.0 else -1.0)
+
+    def remaining(th: float) -> float:
+        """Rotation left in the sense sigma, in (-pi/2, 3pi/2] (an overshoot is negative)."""
+        r = (sigma * (target - th) + 0.5 * math.pi) % (2.0 * math.pi) - 0.5 * math.pi
+        return abs(r)
+
+    want = gear * sigma * float(lock)
+    delta = float(x[3])
+    lo_r = max(float(robot.u_min[1]), (-lock - delta) / dt)
+    hi_r = min(float(robot.u_max[1]), (lock - delta) / dt)
+
+    def steer(goal: float) -> float:
+        return min(max((goal - delta) / dt, lo_r), hi_r) if lo_r <= hi_r else 0.0
+
+    if abs(want - delta) > _LOCK_TOL:
+        u = np.array([0.0, steer(want)])
+        return u if u[1] != 0.0 and robot.state_in_bounds(robot.f(x, u, dt)) else None
+    v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
+    if gear * v_lim <= 0.0:
+        return None  # this gear does not exist (a car that cannot reverse)
+    locks = [want, want / 2.0] + ([0.0] if gear * math.cos(err) > 0.0 else [])
+    obstacles = np.asarray(obstacles, dtype=object)
+    best, best_err = None, remaining(float(theta)) + 1e-9
+    for f in _TURN_SPEEDS:
+        v = gear * min(speed, abs(v_lim)) * f
+        for goal in locks:
+            u = np.array([v, steer(goal)])
+            xs = [np.asarray(x, dtype=float)]
+            xk = robot.f(x, u, dt)
+            ok = robot.state_in_bounds(xk)
+            xs.append(xk)
+            for _ in range(lookahead - 1):
+                if not ok:
+                    break
+                xk = robot.f(xk, np.array([v, 0.0]), dt)
+                ok = robot.state_in_bounds(xk)
+                xs.append(xk)
+            if not ok:
+                continue
+            e_end = remaining(float(xk[2]))
+            if e_end > best_err:
+                continue
+            if len(obstacles) and not _moves_clear(obstacles, np.array(xs)[:, :2],
+                                                  min_clearance):
+                continue
+            best, best_err = u, e_end
+    return best
+
+
+def _moves_clear(obstacles: np.ndarray, P: np.ndarray, min_clearance: float) -> bool:
+    """True when the polyline ``P`` meets no obstacle and its vertices after the first keep
+    ``min_clearance`` from them."""
+    seg_d = float(shapely.distance(obstacles, shapely.linestrings(P)).min())
+    end_d = float(shapely.distance(obstacles[:, None],
+                                   shapely.points(P[1:])[None, :]).min())
+    return seg_d > 0.0 and end_d >= min_clearance

@@ -62,6 +62,7 @@ class StallMonitor:
 
     def __init__(self, dt: float, window: float = 5.0, distance: float = 0.1,
                  goal_radius: float = 0.05) -> None:
+        self.dt = float(dt)
         self.n = max(2, math.ceil(window / dt - 1e-9) + 1)
         self.distance = float(distance)
         self.goal_radius = float(goal_radius)
@@ -70,6 +71,18 @@ class StallMonitor:
     def reset(self) -> None:
         """Forget the window."""
         self._buf.clear()
+
+    def goal_progress(self, seconds: float) -> float | None:
+        r"""How much closer to the goal the robot came over the last ``seconds`` [m].
+
+        :math:`d_{k-n} - \min_{k-n \le j \le k} d_j` over the last :math:`n` recorded steps
+        (:math:`n` = ``seconds / dt``, at most the window); None while fewer are recorded.
+        """
+        n = min(self.n, max(2, math.ceil(seconds / self.dt - 1e-9) + 1))
+        if len(self._buf) < n:
+            return None
+        d = [b[1] for b in list(self._buf)[-n:]]
+        return d[0] - min(d)
 
     def update(self, pos: np.ndarray, goal_distance: float, path_length: float,
                kind: StepKind) -> StallCause | None:
