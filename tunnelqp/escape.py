@@ -269,8 +269,8 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
             if not ok:
                 continue
             e_end = remaining(float(xk[2]))
-            if e_end > best_err:
-                continue
+            if e_end > best_err or (best is not None and e_end >= best_err - 1e-9):
+                continue  # ties: the faster drive (tried first) stays
             if len(obstacles) and not _moves_clear(obstacles, np.array(xs)[:, :2],
                                                   min_clearance):
                 continue
