@@ -251,37 +251,42 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         return None  # this gear does not exist (a car that cannot reverse)
     locks = [want, want / 2.0] + ([0.0] if gear * math.cos(err) > 0.0 else [])
     obstacles = np.asarray(obstacles, dtype=object)
-    best, best_err = None, remaining(float(theta)) + 1e-9
+    now = remaining(float(theta)) + 1e-9
+    cands, errs, paths = [], [], []
     for f in _TURN_SPEEDS:
         v = gear * min(speed, abs(v_lim)) * f
         for goal in locks:
             u = np.array([v, steer(goal)])
-            xs = [np.asarray(x, dtype=float)]
             xk = robot.f(x, u, dt)
             ok = robot.state_in_bounds(xk)
-            xs.append(xk)
+            xs = [np.asarray(x, dtype=float), xk]
             for _ in range(lookahead - 1):
                 if not ok:
                     break
                 xk = robot.f(xk, np.array([v, 0.0]), dt)
                 ok = robot.state_in_bounds(xk)
                 xs.append(xk)
-            if not ok:
-                continue
             e_end = remaining(float(xk[2]))
-            if e_end > best_err or (best is not None and e_end >= best_err - 1e-9):
-                continue  # ties: the faster drive (tried first) stays
-            if len(obstacles) and not _moves_clear(obstacles, np.array(xs)[:, :2],
-                                                  min_clearance):
-                continue
-            best, best_err = u, e_end
-    return best
+            if ok and e_end <= now:
+                cands.append(u)
+                errs.append(e_end)
+                paths.append(np.array(xs)[:, :2])
+    if not cands:
+        return None
+    clear = _moves_clear(np.asarray(obstacles, dtype=object), paths, min_clearance)
+    # smallest remaining rotation; ties: the faster drive (tried first) stays
+    order = [i for i in np.lexsort((np.arange(len(cands)), np.round(errs, 9))) if clear[i]]
+    return cands[order[0]] if order else None
 
 
-def _moves_clear(obstacles: np.ndarray, P: np.ndarray, min_clearance: float) -> bool:
-    """True when the polyline ``P`` meets no obstacle and its vertices after the first keep
-    ``min_clearance`` from them."""
-    seg_d = float(shapely.distance(obstacles, shapely.linestrings(P)).min())
-    end_d = float(shapely.distance(obstacles[:, None],
-                                   shapely.points(P[1:])[None, :]).min())
-    return seg_d > 0.0 and end_d >= min_clearance
+def _moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
+                 min_clearance: float) -> np.ndarray:
+    """Per polyline of ``paths``: True when it meets no obstacle and its vertices after the
+    first keep ``min_clearance`` from them (one vectorised GEOS call each)."""
+    if len(obstacles) == 0:
+        return np.ones(len(paths), dtype=bool)
+    lines = shapely.linestrings(paths)
+    seg_d = shapely.distance(obstacles[:, None], lines[None, :]).min(axis=0)
+    ends = [shapely.multipoints(P[1:]) for P in paths]
+    end_d = shapely.distance(obstacles[:, None], np.array(ends, dtype=object)[None, :]).min(axis=0)
+    return (seg_d > 0.0) & (end_d >= min_clearance)
