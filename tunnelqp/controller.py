@@ -155,8 +155,9 @@ class StepInfo:
         did not run).
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
-        entry (``moved``, ``turned``, ``realigned``) when the controller replaced a
-        stand-still by a certified escape or realignment input (:mod:`tunnelqp.escape`), a
+        entry (``moved``, ``turned``, ``realigned``, ``multipoint_turn``) when the
+        controller replaced the MPC's input by a certified escape, realignment or car
+        multi-point turn input (:mod:`tunnelqp.escape`), a
         ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
