@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 #: below ``field``, which re-exports its ``random_star_world`` lazily for backward compatibility.
 LAYERS: tuple[str, ...] = (
     "errors", "yamlio", "validation", "compilecache", "escape", "stall", "contacts", "velocity",
-    "geometry", "sweep", "world", "testing", "field", "path", "params", "mpc", "robots",
+    "geometry", "sweep", "world", "turn", "testing", "field", "path", "params", "mpc", "robots",
     "motion", "obstacles", "crowd", "controller", "scenarios", "simulation", "scenes", "baselines",
     "benchmark", "plotting", "campaign", "cli", "__main__",
 )

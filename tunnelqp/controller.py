@@ -32,6 +32,7 @@ from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.sweep import escape_phases, swept_obstacles
+from tunnelqp.turn import ALIGNED, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
 from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
@@ -51,8 +52,6 @@ class GoalStatus(enum.StrEnum):
 
 #: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
 _CREEP = 0.05
-#: Heading error [rad] below which a robot counts as facing the way (no realignment).
-_ALIGNED = 0.2
 
 
 class StepStatus(enum.StrEnum):
@@ -129,8 +128,9 @@ class StepInfo:
         did not run).
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
-        entry (``moved``, ``turned``, ``realigned``) when the controller replaced a
-        stand-still by a certified escape or realignment input (:mod:`tunnelqp.escape`), a
+        entry (``moved``, ``turned``, ``realigned``, ``multipoint_turn``) when the
+        controller replaced the MPC's input by a certified escape, realignment or car
+        multi-point turn input (:mod:`tunnelqp.escape`), a
         ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
@@ -324,6 +324,7 @@ class TunnelController:
         self._t_prev: float | None = None
         self._check_obstacles = ObstacleChecker()
         self._goal_warned: tuple[float, float] | None = None
+        self._turn = MultipointTurn()
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self._velocities.reset()
@@ -506,7 +507,8 @@ class TunnelController:
         if p.escape:
             # against the obstacles the world was built from (the sweeps when velocity-aware:
             # an escape or realignment whose segment misses them is safe in continuous time)
-            ue, how = self._unstick(x, t, u, obs, world, path, sol.found, length)
+            ue, how = self._unstick(x, t, u, obs, world, path, sol.found, length,
+                                    goal if arrive else None)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
         self._world, self._path, self._u_prev = world, path, u
@@ -570,24 +572,34 @@ class TunnelController:
         return GoalStatus.INSIDE_OBSTACLE
 
     def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
-                 path: Any, found: bool, length: float) -> tuple[np.ndarray | None, str]:
+                 path: Any, found: bool, length: float, goal: np.ndarray | None
+                 ) -> tuple[np.ndarray | None, str]:
         """A certified replacement for an input ``u`` that leaves the robot standing.
 
+        0. A car (no turn in place) facing away from the way (more than ``TURN_ENTER``) that
+           the MPC keeps creeping or that came no closer to the goal over the last
+           ``TURN_WINDOW``: the multi-point turn (:class:`tunnelqp.turn.MultipointTurn`), kept
+           until it faces the way (``goal`` given: the path ends at it, the way is the goal).
         1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape
            to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
         2. A robot with a heading that cannot turn in place (a car), which the MPC keeps
-           (nearly) standing, facing away from the way (more than ``_ALIGNED``), with the way
+           (nearly) standing, facing away from the way (more than ``ALIGNED``), with the way
            open (a path longer than 0.1 m) and the goal farther than rho0: the realignment
            towards the path
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
         ``length`` is the arc length of ``path.samples``.  Returns ``(input, "moved" |
-        "turned" | "realigned")`` or ``(None, "")``.
+        "turned" | "realigned" | "multipoint_turn")`` or ``(None, "")``.
         """
         robot, p = self.robot, self.params
         pos = robot.h(x)
         step = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
+        ut = self._turn.step(robot, p.dt, x, t, obstacles, world.rho, path, length, goal,
+                             found and step < _CREEP * robot.dp_max(p.dt),
+                             self._stall.goal_radius, self._stall.goal_progress)
+        if ut is not None:
+            return ut, "multipoint_turn"
         if step == 0.0 and (not found or np.any(world.r0 != pos)):
             ue = self._escape_input(x, t, obstacles, world.r0 - pos)
             if ue is None:
@@ -599,7 +611,7 @@ class TunnelController:
             return None, ""
         ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
         err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))
-        if abs(math.remainder(err, 2.0 * math.pi)) < _ALIGNED:
+        if abs(math.remainder(err, 2.0 * math.pi)) < ALIGNED:
             return None, ""  # facing the way already: nothing to realign
         if robot.heading(robot.f(x, robot.stop_and_turn(x, ahead, p.dt), p.dt)) \
                 != robot.heading(x):

@@ -1,0 +1,166 @@
+r"""A car's multi-point turn: the manoeuvre over :func:`tunnelqp.escape.turn_step`.
+
+A car (the heading changes only while it moves, turning radius :math:`R = L/\tan\delta_{max}`)
+that stands at an angle :math:`\alpha` to its way moves sideways by :math:`R(1-\cos\alpha)`
+while it turns forward onto it.  Inside a tunnel of radius :math:`e_{max} \le f\rho` narrower
+than that, no input keeps the tunnel and turns: the MPC creeps back and forth, or circles a
+goal inside the turning circle.  :class:`MultipointTurn` then turns the car on the spot:
+forward at full lock and reverse at the opposite lock turn the heading the same way, so
+alternating legs of at most ``TURN_LEG`` turn it within about a leg of where it stands.  Every
+step is :func:`tunnelqp.escape.turn_step`'s: rolled on the exact model and kept only when each
+segment misses the obstacles and ends at least min(rho, current clearance) from them, so the
+manoeuvre is as safe as any other certified substitute input (it may leave the tunnel, never
+the free space).
+
+Constants (one owner here): ``ALIGNED`` the heading error [rad] below which a robot faces the
+way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER`` [rad] when
+the MPC creeps or the goal came less than ``TURN_PROGRESS`` [m] closer over the last
+``TURN_WINDOW`` [s]; a leg is ``TURN_LEG`` [m] (a goal approach: at most twice the goal
+distance, at least ``TURN_LEG_MIN``) at ``TURN_SPEED`` [m/s]; a turn lasts at most
+``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
+``TURN_COOLDOWN`` steps; the way to face is the chord to the path point ``TURN_AHEAD`` steps
+along (steadier than the next step's reference, which swings with the field near obstacles).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+
+from tunnelqp.escape import turn_step
+from tunnelqp.world import obstacle_polygons
+
+__all__ = ["ALIGNED", "TURN_AHEAD", "TURN_COOLDOWN", "TURN_ENTER", "TURN_LEG", "TURN_LEG_MIN",
+           "TURN_MAX_STEPS", "TURN_PROGRESS", "TURN_SPEED", "TURN_WINDOW", "MultipointTurn"]
+
+ALIGNED = 0.2
+TURN_ENTER = 0.6
+TURN_PROGRESS = 0.1
+TURN_WINDOW = 3.0
+TURN_LEG = 0.5
+TURN_SPEED = 0.5
+TURN_MAX_STEPS = 100
+TURN_COOLDOWN = 10
+TURN_AHEAD = 3.0
+TURN_LEG_MIN = 0.15
+#: A path shorter than this [m] gives no direction to turn to.
+_SHORT_PATH = 0.1
+
+
+@dataclass
+class _Leg:
+    """State of one turn: gear +1 forward / -1 reverse, the steering sense of the current leg,
+    the distance travelled in it, gear changes in a row that found the leg blocked, steps."""
+
+    gear: int
+    sense: int = 1
+    travelled: float = 0.0
+    idle_switches: int = 0
+    steps: int = 0
+
+
+class MultipointTurn:
+    """The multi-point turn of one controller (state kept between steps; module docstring)."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        """No turn running, no cooldown."""
+        self._leg: _Leg | None = None
+        self._cooldown = 0
+
+    @property
+    def active(self) -> bool:
+        """Whether a turn is running."""
+        return self._leg is not None
+
+    def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
+             rho: float, path: Any, path_length: float, goal: np.ndarray | None,
+             creeping: bool, goal_radius: float,
+             goal_progress: Callable[[float], float | None]) -> np.ndarray | None:
+        """The next certified step of the turn, or None (no turn, or it ended).
+
+        Parameters
+        ----------
+        robot, dt, x, t
+            The robot model, sampling time, state and time of this step.
+        obstacles
+            What the step's world was built from (the sweeps when velocity-aware).
+        rho
+            The step's clearance: a turn step ends at least min(rho, current clearance) away.
+        path, path_length
+            The step's reference path and its arc length [m].
+        goal
+            The goal when the path ends at it inside the horizon (goal approach: the way to
+            face is the goal itself), else None.
+        creeping
+            The MPC's step is (nearly) a stand-still.
+        goal_radius
+            Within this distance of the goal no turn runs (arrived).
+        goal_progress
+            ``goal_progress(seconds)``: how much closer the goal came over that window, None
+            while the window is not full (:meth:`tunnelqp.stall.StallMonitor.goal_progress`).
+        """
+        if self._cooldown > 0:
+            self._cooldown -= 1
+        theta = robot.heading(x)
+        pos = robot.h(x)
+        d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
+        if (theta is None or getattr(robot, "max_steering", None) is None
+                or d_goal <= goal_radius or (goal is None and path_length <= _SHORT_PATH)):
+            self._leg = None
+            return None
+        ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
+                 np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
+        if not np.any(ahead != 0):
+            self._leg = None
+            return None
+        leg_length = min(TURN_LEG, max(TURN_LEG_MIN, 2.0 * d_goal))
+        err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta), 2.0 * math.pi)
+        if self._leg is None:
+            if abs(err) <= TURN_ENTER or self._cooldown > 0:
+                return None
+            progress = goal_progress(TURN_WINDOW)
+            if not creeping and (progress is None or progress >= TURN_PROGRESS):
+                return None
+            reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
+            self._leg = _Leg(gear=-1 if reverse else 1)
+        leg = self._leg
+        leg.steps += 1
+        if leg.steps > TURN_MAX_STEPS:
+            self._leg = None
+            return None
+        if abs(err) < ALIGNED:
+            # facing the way: centre the wheel standing (the last leg may have been a reverse
+            # one, whose lock turns a forward move away from the way), then hand back
+            us = np.asarray(robot.stop_and_turn(x, ahead, dt), dtype=float)
+            if abs(float(x[3])) > ALIGNED and np.any(us != 0):
+                return us
+            self._leg = None
+            return None
+        polys = obstacle_polygons(obstacles, t)
+        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
+            else math.inf
+        while leg.idle_switches < 2:
+            if leg.travelled == 0.0:  # a new leg: turn the way the path is now
+                leg.sense = 1 if err >= 0.0 else -1
+            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(rho, clear), TURN_SPEED,
+                          sense=leg.sense)
+            if u is not None:
+                moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos)))
+                if moved > 0.0:
+                    leg.travelled += moved
+                    leg.idle_switches = 0
+                if leg.travelled >= leg_length:
+                    leg.gear, leg.travelled = -leg.gear, 0.0
+                return u
+            leg.gear, leg.travelled = -leg.gear, 0.0
+            leg.idle_switches += 1
+        self._leg, self._cooldown = None, TURN_COOLDOWN
+        return None
