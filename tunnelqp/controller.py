@@ -504,15 +504,17 @@ class TunnelController:
                     else StageStatus(sol.status, str(sol.fallback_reason))),
         }
         length = _length(path.samples)
-        if p.escape:
+        d_goal = float(np.hypot(*(goal - pos)))
+        if p.escape and d_goal > self._stall.goal_radius:
             # against the obstacles the world was built from (the sweeps when velocity-aware:
-            # an escape or realignment whose segment misses them is safe in continuous time)
+            # an escape or realignment whose segment misses them is safe in continuous time);
+            # standing at the goal is arriving, not a stall: no escape drives it away again
             ue, how = self._unstick(x, t, u, obs, world, path, sol.found, length,
                                     goal if arrive else None)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
         self._world, self._path, self._u_prev = world, path, u
-        cause = self._stall.update(pos, float(np.hypot(*(goal - pos))), length,
+        cause = self._stall.update(pos, d_goal, length,
                                    StepKind.MPC if status == StepStatus.OK
                                    else StepKind.FALLBACK)
         timings["total"] = time.perf_counter() - tic
