@@ -233,3 +233,31 @@ def test_turn_step_is_certified_and_turns_a_car_in_a_corridor() -> None:
             assert float(shapely.distance(walls, shapely.Point(x1[:2])).min()) >= 0.05
         x = x1
     assert abs(float(x[2])) < 0.2, x
+
+
+@pytest.mark.parametrize("family", ["rooms", "clutter", "narrow"])
+def test_connectivity_from_enclosing_components_equals_the_full_union(family: str) -> None:
+    """``separated`` forms the union of the components that can enclose either point only
+    (Janiszewski); the answer must equal the one of the union of all obstacles, at every rho
+    the workspace tries, for free point pairs of seeded scenes (rooms: many pairs split)."""
+    from tunnelqp.scenes import random_scene
+
+    rng = np.random.default_rng(7)
+    split = 0
+    for seed in range(4):
+        sc = random_scene(family, "unicycle", seed)
+        base = [o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles]
+        for rho in (0.3, 0.15, 0.075):
+            dil = np.array([shapely.buffer(g, rho) for g in base], dtype=object)
+            U = shapely.union_all(dil)
+            box = shapely.bounds(dil)
+            lo, hi = box[:, :2].min(axis=0) - 1, box[:, 2:].max(axis=0) + 1
+            pts = rng.uniform(lo, hi, size=(60, 2))
+            pts = pts[~shapely.contains_xy(U, pts[:, 0], pts[:, 1])]
+            faces = [shapely.Polygon(r) for part in shapely.get_parts(U) for r in part.interiors]
+            for a, b in zip(pts[::2], pts[1::2], strict=False):
+                ref = any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b) for h in faces)
+                assert separated(dil, a, b) == ref, (family, seed, rho, a, b)
+                split += ref
+    if family == "rooms":
+        assert split > 0  # the scenes exercise the separated case, not only the joined one

@@ -48,8 +48,10 @@ class WorldCache:
     keys : tuple
         ``(geometries, keys)`` of the last call (empty before the first).
     unions : dict
-        ``tuple of (key, rho) -> union of the rho-dilated polygons`` of the last calls (the
-        connectivity test of :func:`tunnelqp.world.route.separated`).
+        The last calls' connectivity data (:func:`tunnelqp.world.route.separated`), by the
+        keys of the rho-dilated polygons: ``("enclosures", *keys)`` -> their
+        :class:`~tunnelqp.world.route.Enclosures`, ``("members", *keys)`` -> the free faces of
+        the union of those members.
     route : ndarray or None
         The last fallback world's route to its goal reference
         (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.

@@ -12,7 +12,14 @@ Two questions the paper's Algorithm 1 does not ask, both about the free set
    free components are the faces of the union :math:`U` of the dilated obstacles: the
    unbounded one and one per hole of a part of :math:`U` (a hole may contain further parts
    with holes).  Two free points lie in the same face iff every hole contains both or
-   neither, so the test is one union and two point-in-polygon tests per hole.
+   neither, so the test is one union and two point-in-polygon tests per hole.  Only the
+   union of the obstacles that can enclose either point is formed
+   (:func:`enclosing_members`): by Janiszewski's theorem, if neither of two compact sets
+   with a connected (e.g. empty) intersection separates two points, their union does not; the
+   components of the intersection graph are pairwise disjoint, so the union separates
+   :math:`r^0` from :math:`r^g` iff the union of the components that do separate them does,
+   and a component can only do so when its bounding box contains one of the points (its
+   holes lie inside it).  In a dense scene that is a few of the obstacles, not all of them.
 2. **Waypoint** (:func:`route_waypoint`).  When no disjoint star world exists (a building's
    walls join into one cluster around the robot: no admissible kernel), the fallback world's
    pieces intersect and the field can converge to a point other than :math:`r^g` (a concave
@@ -31,13 +38,16 @@ world is the same :math:`\mathcal F^\star = \mathcal F^\rho` fallback, only its 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import shapely
 
+from tunnelqp.geometry.ringops import component_labels
 from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
-           "route_waypoint", "separated"]
+           "Enclosures", "enclosing_members", "face_holes", "route_waypoint", "separated"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -54,21 +64,81 @@ VISIBILITY_TOLERANCE = 0.25
 WAYPOINT_BISECTIONS = 12
 
 
+@dataclass(frozen=True)
+class Enclosures:
+    """The components of the intersection graph of a set of obstacles that can enclose a free
+    region (two or more members, or a polygon with holes), with their bounding boxes: what
+    :func:`enclosing_members` needs of the obstacles, independent of the two points (so a
+    caller keeps it while the obstacles are unchanged)."""
+
+    comp: np.ndarray    # (n,) component of each obstacle
+    lo: np.ndarray      # (m, 2) lower corner of each component's bounding box
+    hi: np.ndarray      # (m, 2) upper corner
+    closed: np.ndarray  # (m,) whether the component can enclose anything
+
+    @classmethod
+    def of(cls, dilated: np.ndarray) -> Enclosures:
+        n = len(dilated)
+        if n == 0:
+            e = np.zeros((0, 2))
+            return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool))
+        i, j = shapely.STRtree(dilated).query(dilated, predicate="intersects")
+        pair = i < j
+        labels = component_labels(n, np.ascontiguousarray(i[pair], dtype=np.int64),
+                                  np.ascontiguousarray(j[pair], dtype=np.int64))
+        _, comp = np.unique(labels, return_inverse=True)
+        m = int(comp.max()) + 1
+        box = shapely.bounds(dilated)
+        lo = np.full((m, 2), np.inf)
+        hi = np.full((m, 2), -np.inf)
+        np.minimum.at(lo, comp, box[:, :2])
+        np.maximum.at(hi, comp, box[:, 2:])
+        holes = np.zeros(m, dtype=bool)
+        np.logical_or.at(holes, comp, shapely.get_num_interior_rings(dilated) > 0)
+        closed = (np.bincount(comp, minlength=m) >= 2) | holes
+        return cls(comp, lo, hi, closed)
+
+
+def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
+                      enclosures: Enclosures | None = None) -> np.ndarray:
+    """Indices of the obstacles of ``dilated`` whose union separates the free points ``a`` and
+    ``b`` iff all of them do (module docstring, 1): the members of every component of the
+    intersection graph that has two or more members or a polygon with holes, and whose
+    bounding box contains ``a`` or ``b``.  ``enclosures``: :meth:`Enclosures.of` of
+    ``dilated``, when the caller has it."""
+    e = Enclosures.of(dilated) if enclosures is None else enclosures
+    inside = np.zeros(len(e.closed), dtype=bool)
+    for q in (np.asarray(a, dtype=float), np.asarray(b, dtype=float)):
+        inside |= np.all((e.lo <= q) & (q <= e.hi), axis=1)
+    return np.flatnonzero((e.closed & inside)[e.comp])
+
+
+def face_holes(union: shapely.Geometry) -> np.ndarray:
+    """The holes of every part of ``union`` as prepared polygons: the bounded free faces."""
+    holes = np.array([shapely.Polygon(ring) for part in shapely.get_parts(union)
+                      if isinstance(part, shapely.Polygon) for ring in part.interiors],
+                     dtype=object)
+    shapely.prepare(holes)
+    return holes
+
+
 def separated(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
-              union: shapely.Geometry | None = None) -> bool:
+              holes: np.ndarray | None = None) -> bool:
     """True when the free points ``a`` and ``b`` lie in different components of the
-    complement of the union of ``dilated`` (module docstring, 1).  ``union``: that union, when
-    the caller has it."""
+    complement of the union of ``dilated`` (module docstring, 1).  ``holes``:
+    :func:`face_holes` of the union of ``dilated[enclosing_members(dilated, a, b)]`` (or of
+    more of them), when the caller has it."""
     if len(dilated) == 0:
         return False
-    U = shapely.union_all(dilated) if union is None else union
-    holes = [shapely.Polygon(ring) for part in shapely.get_parts(U)
-             if isinstance(part, shapely.Polygon) for ring in part.interiors]
-    if not holes:
+    if holes is None:
+        idx = enclosing_members(dilated, a, b)
+        if len(idx) == 0:
+            return False
+        holes = face_holes(shapely.union_all(dilated[idx]))
+    if not len(holes):
         return False
-    H = np.array(holes, dtype=object)
-    ina = shapely.contains_xy(H, a[0], a[1])
-    inb = shapely.contains_xy(H, b[0], b[1])
+    ina = shapely.contains_xy(holes, a[0], a[1])
+    inb = shapely.contains_xy(holes, b[0], b[1])
     return bool(np.any(ina != inb))
 
 

@@ -23,7 +23,13 @@ from tunnelqp.validation import check_obstacles, check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
-from tunnelqp.world.route import route_waypoint, separated
+from tunnelqp.world.route import (
+    Enclosures,
+    enclosing_members,
+    face_holes,
+    route_waypoint,
+    separated,
+)
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
@@ -228,22 +234,24 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
 
 def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
                old: dict, new: dict) -> bool:
-    """:func:`tunnelqp.world.route.separated` with the union of the dilated obstacles that
-    meet another one (a polygon that meets none makes no hole of the union) taken from ``old``
-    (the previous call's unions, by the keys of those obstacles) when they are unchanged;
-    ``new`` collects this call's unions."""
-    U = new.get(keys, old.get(keys))
-    if U is None and len(dilated):
-        a, b = shapely.STRtree(dilated).query(dilated, predicate="intersects")
-        touch = np.unique(np.r_[a[a != b], np.flatnonzero(
-            shapely.get_num_interior_rings(dilated) > 0)]).tolist()
-        sub = ("members", *(keys[i] for i in touch))
-        U = new.get(sub, old.get(sub))
-        if U is None:
-            U = shapely.union_all(dilated[touch]) if touch else shapely.Polygon()
-        new[sub] = U
-    new[keys] = U
-    return separated(dilated, r0, rg, union=U)
+    """:func:`tunnelqp.world.route.separated` with what depends only on the obstacles taken
+    from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
+    their :class:`~tunnelqp.world.route.Enclosures`, and the free faces of the union of the
+    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's."""
+    if not len(dilated):
+        return False
+    graph = ("enclosures", *keys)
+    enc = new.get(graph, old.get(graph))
+    if enc is None:
+        enc = Enclosures.of(dilated)
+    new[graph] = enc
+    touch = enclosing_members(dilated, r0, rg, enc).tolist()
+    sub = ("members", *(keys[i] for i in touch))
+    holes = new.get(sub, old.get(sub))
+    if holes is None:
+        holes = face_holes(shapely.union_all(dilated[touch])) if touch else np.zeros(0, object)
+    new[sub] = holes
+    return separated(dilated, r0, rg, holes=holes)
 
 
 def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,
