@@ -214,3 +214,17 @@ def sample_in_polygon(rng: np.random.Generator, polygon, n: int) -> np.ndarray:
         if len(out) >= n:
             return out[:n]
     raise ValueError(f"could not sample {n} points in {polygon.wkt[:80]}")
+
+
+@pytest.fixture
+def fake_clock(monkeypatch):
+    """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine."""
+    import time
+
+    state = {"t": 0.0}
+
+    def tick() -> float:
+        state["t"] += 1e-6
+        return state["t"]
+
+    monkeypatch.setattr(time, "perf_counter", tick)

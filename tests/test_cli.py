@@ -149,21 +149,6 @@ HEAD_ON = ("holds: false\ngoal: [6, 0]\n"
            "    motion: {velocity: [-1.0, 0.0]}\n    name: walker\n")
 
 
-@pytest.fixture
-def fake_clock(monkeypatch):
-    """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine."""
-    import time
-
-    state = {"t": 0.0}
-
-    def tick() -> float:
-        state["t"] += 1e-6
-        return state["t"]
-
-    monkeypatch.setattr(time, "perf_counter", tick)
-
-
-
 def test_run_prints_continuous_time_contacts_by_class(tmp_path, capsys, fake_clock):
     """Holds off, a disc walks head-on into the robot: the summary and --json report the
     continuous-time contacts by class; with velocity awareness the robot gets out of its way

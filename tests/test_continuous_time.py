@@ -323,19 +323,6 @@ def test_social_crowd_scenario_needs_holds_off():
 # ---------------------------------------------------------------------------------------
 # velocity-aware clearance in closed loop
 # ---------------------------------------------------------------------------------------
-@pytest.fixture
-def fake_clock(monkeypatch):
-    """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine,
-    so the closed-loop runs below are deterministic (their story does not depend on load)."""
-    import time
-
-    state = {"t": 0.0}
-
-    def tick() -> float:
-        state["t"] += 1e-6
-        return state["t"]
-
-    monkeypatch.setattr(time, "perf_counter", tick)
 
 
 @pytest.fixture(scope="module")

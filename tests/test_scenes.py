@@ -480,21 +480,6 @@ def test_every_knob_is_documented():
                 assert f"``{name}``" in families.__doc__, (family, name)
 
 
-@pytest.fixture
-def fake_clock(monkeypatch):
-    """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine."""
-    import time
-
-    state = {"t": 0.0}
-
-    def tick() -> float:
-        state["t"] += 1e-6
-        return state["t"]
-
-    monkeypatch.setattr(time, "perf_counter", tick)
-
-
-
 @pytest.mark.parametrize("robot", ["omnidirectional", "unicycle"])
 def test_social_force_crowd_runs_closed_loop_without_contact(robot, fake_clock):
     """The crowd family with social-force walkers (pedestrians=social_force): seeded and

@@ -1,14 +1,8 @@
-r"""Shortest collision-free paths among polygons (visibility graph) and scene reachability.
+r"""Scene reachability, over the visibility-graph shortest paths among polygons.
 
-A point robot moving among closed polygons :math:`P_1, \dots, P_m` (the obstacles already
-dilated by the robot radius) may touch their boundaries but not enter their interiors.  The
-shortest path between two free points is then a polyline whose inner vertices are vertices of
-the polygons (Lozano-Perez & Wesley 1979), so it is a shortest path in the *visibility graph*:
-nodes are the polygon vertices plus start and goal, and two nodes are joined by an edge of
-Euclidean length when the open segment between them does not meet the interior of any polygon.
-
-Construction and pruning: :mod:`tunnelqp.geometry.visibility` (:func:`shortest_path`, which
-this module re-exports).
+The shortest collision-free path among the robot-radius-dilated polygons, its construction
+and pruning: :mod:`tunnelqp.geometry.visibility` (:func:`shortest_path`, which this module
+re-exports).
 
 Reachability of a scene (:func:`scenario_reachability`)
 -------------------------------------------------------
