@@ -32,7 +32,7 @@ from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.sweep import escape_phases, swept_obstacles
-from tunnelqp.turn import ALIGNED, MultipointTurn
+from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
 from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
@@ -586,7 +586,7 @@ class TunnelController:
            to more clearance (:func:`tunnelqp.escape.escape_input`, towards ``r0``).
         2. A robot with a heading that cannot turn in place (a car), which the MPC keeps
            (nearly) standing, facing away from the way (more than ``ALIGNED``), with the way
-           open (a path longer than 0.1 m) and the goal farther than rho0: the realignment
+           open (a path longer than ``SHORT_PATH``) and the goal farther than rho0: the realignment
            towards the path
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
@@ -609,7 +609,7 @@ class TunnelController:
             return ue, "moved" if np.any(robot.h(robot.f(x, ue, p.dt)) != pos) else "turned"
         if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
                 or float(np.hypot(*(world.rg - pos))) <= p.rho0
-                or length <= 0.1):
+                or length <= SHORT_PATH):
             return None, ""
         ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
         err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))

@@ -35,8 +35,20 @@ import shapely
 from tunnelqp.escape import turn_step
 from tunnelqp.world import obstacle_polygons
 
-__all__ = ["ALIGNED", "TURN_AHEAD", "TURN_COOLDOWN", "TURN_ENTER", "TURN_LEG", "TURN_LEG_MIN",
-           "TURN_MAX_STEPS", "TURN_PROGRESS", "TURN_SPEED", "TURN_WINDOW", "MultipointTurn"]
+__all__ = [
+    "ALIGNED",
+    "SHORT_PATH",
+    "TURN_AHEAD",
+    "TURN_COOLDOWN",
+    "TURN_ENTER",
+    "TURN_LEG",
+    "TURN_LEG_MIN",
+    "TURN_MAX_STEPS",
+    "TURN_PROGRESS",
+    "TURN_SPEED",
+    "TURN_WINDOW",
+    "MultipointTurn",
+]
 
 ALIGNED = 0.2
 TURN_ENTER = 0.6
@@ -48,8 +60,8 @@ TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
 TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
-#: A path shorter than this [m] gives no direction to turn to.
-_SHORT_PATH = 0.1
+#: A path shorter than this [m] gives no direction to turn to (nor to realign to).
+SHORT_PATH = 0.1
 
 
 @dataclass
@@ -113,7 +125,7 @@ class MultipointTurn:
         pos = robot.h(x)
         d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
         if (theta is None or getattr(robot, "max_steering", None) is None
-                or d_goal <= goal_radius or (goal is None and path_length <= _SHORT_PATH)):
+                or d_goal <= goal_radius or (goal is None and path_length <= SHORT_PATH)):
             self._leg = None
             return None
         ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else

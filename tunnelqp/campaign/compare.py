@@ -167,10 +167,10 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
     specs = plan_episodes(camp)
     ctrls = [ControllerSpec.of(c) for c in cfg.controllers]
     ident = identity(specs, ctrls, camp, kind="compare")
-    wanted = {name: over for name, over in ident.pop("controllers")}
+    del ident["controllers"]  # a comparison grows by controllers (_grown)
     store = CampaignStore(cfg.out, ident, {"episodes": cfg.episodes, "seed": cfg.seed,
                                            "command": " ".join(sys.argv),
-                                           "controllers": _grown(cfg.out, wanted)})
+                                           "controllers": _grown(cfg.out, cfg.controllers)})
     done = store.check()
     own = engine is None
     if own:
@@ -209,28 +209,17 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
     return CompareOutcome(metrics=metrics, rows=rows, out=out, interrupted=interrupted)
 
 
-def _grown(out: str | Path, wanted: Mapping[str, Any]) -> dict[str, Any]:
-    """The controllers of the comparison in ``out`` plus ``wanted`` (name -> overrides).
+def _grown(out: str | Path, wanted: Sequence[str]) -> list[str]:
+    """The controllers with rows in the comparison in ``out`` plus ``wanted``.
 
     A comparison directory can grow: rerunning with more controllers on the same episodes runs
     only the new ones (the rows of the others are kept), so a slow baseline need not be run
-    again.  A controller already there with other overrides would mix two configurations
-    under one name and is refused.
-
-    Raises
-    ------
-    CampaignError
-        ``out`` holds a controller of one of the wanted names with other overrides.
+    again.  (A controller is its name: the comparison has no per-controller overrides, and
+    ``--set`` is part of the directory's identity.)
     """
-    old: dict[str, Any] = {}
-    if (Path(out) / MANIFEST).exists():
-        old = dict(read_manifest(out).get("controllers") or {})
-    wanted = json.loads(json.dumps(dict(wanted)))
-    for name, over in wanted.items():
-        if name in old and old[name] != over:
-            raise CampaignError(f"--out {out} holds controller {name} with overrides "
-                                f"{old[name]}, not {over}; choose another --out")
-    return {**old, **wanted}
+    old = list(read_manifest(out).get("controllers") or []) if (Path(out) / MANIFEST).exists() \
+        else []
+    return old + [c for c in wanted if c not in old]
 
 
 def _trajectory_figures(engine: Engine, specs: Sequence[Any], ctrls: Sequence[ControllerSpec],

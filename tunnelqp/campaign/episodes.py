@@ -473,7 +473,7 @@ def row_from_result(spec: EpisodeSpec, controller: str, scenario: Scenario, resu
         min_clearance=float(result.min_clearance) if math.isfinite(result.min_clearance)
         else None,
         fallbacks=int(result.fallbacks), fallbacks_by_reason=reasons,
-        over_budget=int(getattr(result, "over_budget", 0) or 0), stall_time=stall,
+        over_budget=int(result.over_budget), stall_time=stall,
         path_length=float(seg.sum()), smoothness=smooth, step_time=_step_time(result.infos),
         reachable=reachable, shortest_path_length=spl,
         wall_time=float(wall_time), error=str(result.message or ""),
