@@ -464,3 +464,24 @@ def test_robot_inside_a_sweep_escapes_in_continuous_time(controllers, fake_clock
     # escape off: the same controller falls back to the poses at t and is run over
     no_esc = tunnelqp.TunnelController(robot, ctrl["on"].params.replace(escape=False))
     assert simulate(sc, no_esc, settle=14.0).contacts
+
+
+def test_campaign_episode_gives_the_aware_controller_the_motion_models(fake_clock):
+    """Regression (crowd/unicycle/0, holds off, v_obs_max = 1e9: a campaign episode that had a
+    robot-fault contact).  The campaign times the controller through a wrapper, which hid
+    ``accepts_motion``: the controller got plain polygons, whose sweeps under a 1e9 m/s bound
+    cover everything, so every step fell back to the poses at t (the velocity-unaware
+    controller, which under budget overruns drove into crossers).  Through the campaign's
+    runner, the sweeps must come from the motion models: most steps use them, and no contact
+    is the robot's fault."""
+    from tunnelqp.campaign.episodes import EpisodeSpec, simulate_episode
+
+    spec = EpisodeSpec(seed=0, family="crowd", robot="unicycle",
+                       overrides=(("holds", False), ("v_obs_max", 1e9)))
+    _sc, result, row = simulate_episode(spec)
+    assert result is not None and row.robot_fault_contacts == 0
+    fell_back = sum(1 for i in result.infos
+                    if i["stages"].get("sweep", {}).get("status") == "fallback")
+    # with the motion hidden every one of the steps fell back (63 of 63)
+    assert fell_back < 0.5 * len(result.infos)
+    assert not result.contacts_of(ContactClass.ROBOT_FAULT)

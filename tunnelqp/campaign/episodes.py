@@ -500,11 +500,21 @@ def _exception_row(spec: EpisodeSpec, controller: str, scenario: Scenario | None
 
 
 class _Timed:
-    """A controller whose ``step`` calls are timed from outside (wall clock)."""
+    """A controller whose ``step`` calls are timed from outside (wall clock).
+
+    It passes on what the simulator asks of the controller: ``accepts_motion`` (a
+    velocity-aware controller gets the obstacles with their motion models, from which it
+    builds their sweeps; hidden, it would get plain polygons and, with a large ``v_obs_max``,
+    sweeps that cover everything, i.e. the poses at t on every step).
+    """
 
     def __init__(self, controller: Any) -> None:
         self.controller = controller
         self.times: list[float] = []
+
+    @property
+    def accepts_motion(self) -> bool:
+        return bool(getattr(self.controller, "accepts_motion", False))
 
     def reset(self) -> None:
         self.times.clear()
