@@ -485,3 +485,27 @@ def test_campaign_episode_gives_the_aware_controller_the_motion_models(fake_cloc
     # with the motion hidden every one of the steps fell back (63 of 63)
     assert fell_back < 0.5 * len(result.infos)
     assert not result.contacts_of(ContactClass.ROBOT_FAULT)
+
+
+def test_a_step_inside_a_sweep_moves_only_when_certified_in_continuous_time(fake_clock):
+    """Regression (crowd/unicycle/8, 30 kinematic crossers, holds off, aware).  Inside a
+    crosser's sweep with no certified escape, a step falls back to the poses at t; the input
+    found there used to be applied as is, and the robot drove into a crosser during that
+    period (a contact beginning while it moved, at t = 2.19 s).  Now such an input is applied
+    only when its sub-segments miss the period's phases, else the robot stands: with (A1')
+    (true motion models) every contact begins in a period in which the robot stands, so none
+    is the robot's fault."""
+    from tunnelqp.controller import TunnelController
+    from tunnelqp.scenes import random_scene
+
+    sc = random_scene("crowd", "unicycle", 8).with_overrides(holds=False, v_obs_max=1e9)
+    r = simulate(sc, TunnelController(sc.robot, sc.controller_params()))
+    P = r.positions
+    for c in r.contacts:
+        k = min(int(c.time / sc.dt + 1e-9), len(P) - 2)
+        assert np.array_equal(P[k + 1], P[k]), f"contact at t={c.time} began while moving"
+    assert r.contacts and not r.contacts_of(ContactClass.ROBOT_FAULT)
+    guarded = [i for i in r.infos if "not certified in continuous time" in
+               i["stages"].get("sweep", {}).get("reason", "")]
+    assert guarded and all(i["status"] == "fallback" for i in guarded)
+    assert r.reached

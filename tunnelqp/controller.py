@@ -26,7 +26,7 @@ from tunnelqp.errors import (
     RobotInCollisionError,
     StageFailureWarning,
 )
-from tunnelqp.escape import escape_input, realign_input
+from tunnelqp.escape import escape_input, phase_distances, realign_input
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -50,6 +50,11 @@ class GoalStatus(enum.StrEnum):
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
 
+#: Why a step inside an obstacle's sweep stands: its input from the poses at t (the paper's
+#: guarantee) is not certified in continuous time, and a robot that stands cannot drive into
+#: an obstacle (tunnelqp.contacts: every contact it has is the obstacle's fault).
+_NOT_CERTIFIED = ("robot inside an obstacle's sweep, the input from the poses at t is not "
+                  "certified in continuous time: standing")
 #: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
 _CREEP = 0.05
 
@@ -396,6 +401,7 @@ class TunnelController:
         self._estimate = None
         attempts = [obstacles]
         notes: dict[str, StageStatus] = {}
+        guard: list[Any] | None = None  # the phases that a fallback's input must miss
         if p.v_obs_max is not None:
             # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
             # the poses at t are the second attempt (below)
@@ -427,7 +433,9 @@ class TunnelController:
                         # escape certified against the sweeps of sub-intervals of the period;
                         # without one, degrade to the paper's guarantee, the poses at t
                         # (Assumptions 1-2).
-                        ue = self._sweep_escape(x, raw, obs, t) if p.escape else None
+                        phases = self._sweep_phases(x, raw, obs, t)
+                        ue = (escape_input(robot, x, p.dt, phases, cap=p.rho0)
+                              if p.escape and phases is not None else None)
                         if ue is not None:
                             timings["workspace"] = time.perf_counter() - t0
                             self._world = self._path = None
@@ -437,6 +445,9 @@ class TunnelController:
                                 escape=ue)
                         notes["sweep"] = StageStatus(
                             "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
+                        # escapes on: its input must be certified against the phases too
+                        # (else standing); off: the paper's guarantee alone (holds keep it)
+                        guard = [phases] if p.escape else None
                         self._world = None
                         continue
                     # Already closer to an obstacle than any admissible clearance: nothing is
@@ -445,7 +456,7 @@ class TunnelController:
                     return self._halt(x, t, pos, goal, tic, timings,
                                       {**notes, "workspace": StageStatus("robot_in_collision",
                                                                          str(err))},
-                                      obstacles=obstacles)
+                                      obstacles=obstacles, guard=guard)
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
@@ -513,6 +524,9 @@ class TunnelController:
                                     goal if arrive else None)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
+        if guard is not None and not self._certified_in_phases(x, u, guard[0]):
+            u, status = np.asarray(robot.standstill(x), dtype=float), StepStatus.FALLBACK
+            stages["sweep"] = StageStatus("fallback", _NOT_CERTIFIED)
         self._world, self._path, self._u_prev = world, path, u
         cause = self._stall.update(pos, d_goal, length,
                                    StepKind.MPC if status == StepStatus.OK
@@ -626,18 +640,29 @@ class TunnelController:
             return None, ""
         return ur, "realigned"
 
-    def _sweep_escape(self, x: np.ndarray, raw: Any, swept: Any, t: float
-                      ) -> np.ndarray | None:
-        """An escape certified in continuous time for a robot inside an obstacle's sweep
-        (:func:`tunnelqp.sweep.escape_phases`, :func:`tunnelqp.escape.escape_input`)."""
+    def _sweep_phases(self, x: np.ndarray, raw: Any, swept: Any, t: float
+                      ) -> list[np.ndarray] | None:
+        """The period's phases for a robot inside an obstacle's sweep
+        (:func:`tunnelqp.sweep.escape_phases`), None when the robot touches an obstacle."""
         robot, p = self.robot, self.params
         pos = robot.h(x)
         # the displacement is linear in u for every model: its norm is largest at a corner
         corners = np.array(np.meshgrid(*zip(robot.u_min, robot.u_max, strict=True),
                                        indexing="ij")).reshape(robot.nu, -1).T
         reach = max(float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos))) for u in corners)
-        phases = escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max)
-        return None if phases is None else escape_input(robot, x, p.dt, phases, cap=p.rho0)
+        return escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max)
+
+    def _certified_in_phases(self, x: np.ndarray, u: np.ndarray,
+                             phases: list[np.ndarray] | None) -> bool:
+        """True when ``u`` keeps the robot standing, or its segment misses the ``phases``
+        (sub-segment by sub-interval, :func:`tunnelqp.escape.phase_distances`): the input of
+        a step that fell back to the poses at t is then safe in continuous time anyway."""
+        robot = self.robot
+        pos = robot.h(x)
+        p1 = robot.h(robot.f(x, u, self.params.dt))
+        if not np.any(p1 != pos):
+            return True
+        return phases is not None and float(phase_distances(pos, p1[None, :], phases)[0]) > 0.0
 
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
                       direction: np.ndarray | None) -> np.ndarray | None:
@@ -649,15 +674,19 @@ class TunnelController:
 
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
               timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
-              path: Any = None, obstacles: Any = None, escape: np.ndarray | None = None
-              ) -> tuple[np.ndarray, StepInfo]:
+              path: Any = None, obstacles: Any = None, escape: np.ndarray | None = None,
+              guard: list[Any] | None = None) -> tuple[np.ndarray, StepInfo]:
         """The certified last resort: an escape to more clearance when ``obstacles`` are given
         and one is certified (:func:`tunnelqp.escape.escape_input`), or the certified
         ``escape`` input already found, else the stand-still input (the position does not
-        change)."""
+        change).  ``guard = [phases]``: the step fell back to the poses at t, an escape found
+        against them is kept only when certified against the phases."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
         if escape is not None or (obstacles is not None and self.params.escape):
             ue = escape if escape is not None else self._escape_input(x, t, obstacles, None)
+            if ue is not None and guard is not None \
+                    and not self._certified_in_phases(x, ue, guard[0]):
+                ue, stages = None, {**stages, "sweep": StageStatus("fallback", _NOT_CERTIFIED)}
             if ue is not None:
                 moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)
                 u = ue

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-__all__ = ["candidate_inputs", "escape_input", "realign_input", "turn_step"]
+__all__ = ["candidate_inputs", "escape_input", "phase_distances", "realign_input", "turn_step"]
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)
@@ -116,13 +116,7 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
     best = None
     if np.any(ok & moved):
         idx = np.flatnonzero(ok & moved)
-        n = len(phases)
-        seg_d = np.full(idx.size, np.inf)
-        for i, ph in enumerate(phases):  # sub-segment i against phase i
-            a = np.broadcast_to(p, P1[idx].shape) if i == 0 else p + (i / n) * (P1[idx] - p)
-            b = P1[idx] if i == n - 1 else p + ((i + 1) / n) * (P1[idx] - p)
-            segs = shapely.linestrings(np.stack([a, b], axis=1))
-            seg_d = np.minimum(seg_d, shapely.distance(ph[:, None], segs[None, :]).min(axis=0))
+        seg_d = phase_distances(p, P1[idx], phases)
         end_d = shapely.distance(phases[-1][:, None],
                                  shapely.points(P1[idx])[None, :]).min(axis=0)
         good = (seg_d > 0.0) & (end_d > d0 + _MIN_GAIN)
@@ -141,6 +135,29 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
     if np.any(turn != 0) and np.array_equal(x1[:2], p) and robot.state_in_bounds(x1):
         return turn
     return None
+
+
+def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
+    r"""Per end point :math:`p_1` of ``P1`` (shape (m, 2)): the smallest distance between
+    sub-segment :math:`i` of :math:`[p, p_1]` (the robot during sub-interval :math:`i`,
+    module docstring) and phase :math:`i`'s sets; positive means the motion is certified in
+    continuous time.  ``phases`` as for :func:`escape_input` (one phase: the segment against
+    the obstacles).  Shape (m,); ``inf`` without obstacles."""
+    phases = _phases(phases)
+    p = np.asarray(p, dtype=float)
+    P1 = np.asarray(P1, dtype=float).reshape(-1, 2)
+    n = len(phases)
+    seg_d = np.full(len(P1), np.inf)
+    if len(P1) == 0:
+        return seg_d
+    for i, ph in enumerate(phases):  # sub-segment i against phase i
+        if len(ph) == 0:
+            continue
+        a = np.broadcast_to(p, P1.shape) if i == 0 else p + (i / n) * (P1 - p)
+        b = P1 if i == n - 1 else p + ((i + 1) / n) * (P1 - p)
+        segs = shapely.linestrings(np.stack([a, b], axis=1))
+        seg_d = np.minimum(seg_d, shapely.distance(ph[:, None], segs[None, :]).min(axis=0))
+    return seg_d
 
 
 def _phases(obstacles: Any) -> list[np.ndarray]:
