@@ -509,3 +509,33 @@ def test_a_step_inside_a_sweep_moves_only_when_certified_in_continuous_time(fake
                i["stages"].get("sweep", {}).get("reason", "")]
     assert guarded and all(i["status"] == "fallback" for i in guarded)
     assert r.reached
+
+
+def test_phase_distances_sign_matches_the_full_distance_matrix():
+    """escape.phase_distances measures only the sets a sub-segment can reach; its sign (the
+    certificate) must be the full obstacle-by-segment matrix's, on a crowd's real phases."""
+    from tunnelqp.escape import phase_distances
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.simulation import ClockedObstacle
+    from tunnelqp.sweep import sweep_phases
+
+    sc = random_scene("crowd", "unicycle", 3)
+    obs = [ClockedObstacle(o.dilate(0.25), 0.0) for o in sc.obstacles]
+    rng = np.random.default_rng(0)
+    checked = positive = 0
+    for n in (1, 4, 16):
+        phases = sweep_phases(obs, 1.0, 0.2, 1e9, n)
+        for _ in range(20):
+            p = rng.uniform(-6, 6, 2)
+            P1 = p + rng.uniform(-0.6, 0.6, (12, 2))
+            got = phase_distances(p, P1, phases)
+            full = np.full(len(P1), np.inf)
+            for i, ph in enumerate(phases):
+                a, b = p + (i / n) * (P1 - p), p + ((i + 1) / n) * (P1 - p)
+                segs = shapely.linestrings(np.stack([a, b], axis=1))
+                full = np.minimum(full, shapely.distance(ph[:, None], segs[None, :]).min(0))
+            assert np.array_equal(got > 0, full > 0)
+            assert np.all(got[full > 0] <= full[full > 0] + 1e-12)
+            checked += len(P1)
+            positive += int(np.sum(full > 0))
+    assert 0 < positive < checked  # both outcomes occur

@@ -138,11 +138,17 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
 
 
 def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
-    r"""Per end point :math:`p_1` of ``P1`` (shape (m, 2)): the smallest distance between
-    sub-segment :math:`i` of :math:`[p, p_1]` (the robot during sub-interval :math:`i`,
-    module docstring) and phase :math:`i`'s sets; positive means the motion is certified in
-    continuous time.  ``phases`` as for :func:`escape_input` (one phase: the segment against
-    the obstacles).  Shape (m,); ``inf`` without obstacles."""
+    r"""Per end point :math:`p_1` of ``P1`` (shape (m, 2)): a lower bound of the distance
+    between sub-segment :math:`i` of :math:`[p, p_1]` (the robot during sub-interval
+    :math:`i`, module docstring) and phase :math:`i`'s sets, positive exactly when the motion
+    is certified in continuous time.  ``phases`` as for :func:`escape_input` (one phase: the
+    segment against the obstacles).  Shape (m,); ``inf`` without obstacles.
+
+    Sub-segment :math:`i` lies within :math:`\ell_i = 	frac{i+1}{n}\max\|p_1 - p\|` of
+    :math:`p`, so a set :math:`S` with :math:`d(p, S) > \ell_i` is missed by it, by at least
+    :math:`d(p, S) - \ell_i > 0`; only the sets within :math:`\ell_i` are measured exactly
+    (GEOS), which keeps the sign and costs a fraction of the full matrix in a crowd.
+    """
     phases = _phases(phases)
     p = np.asarray(p, dtype=float)
     P1 = np.asarray(P1, dtype=float).reshape(-1, 2)
@@ -150,13 +156,23 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
     seg_d = np.full(len(P1), np.inf)
     if len(P1) == 0:
         return seg_d
+    reach = float(np.hypot(*(P1 - p).T).max())
+    pp = shapely.Point(p)
     for i, ph in enumerate(phases):  # sub-segment i against phase i
         if len(ph) == 0:
+            continue
+        ell = (i + 1) / n * reach * (1.0 + 1e-9) + 1e-12  # (rounding of the sub-segments)
+        d_p = shapely.distance(ph, pp)
+        near = d_p <= ell
+        if not np.all(near):
+            seg_d = np.minimum(seg_d, float(d_p[~near].min()) - ell)
+        if not np.any(near):
             continue
         a = np.broadcast_to(p, P1.shape) if i == 0 else p + (i / n) * (P1 - p)
         b = P1 if i == n - 1 else p + ((i + 1) / n) * (P1 - p)
         segs = shapely.linestrings(np.stack([a, b], axis=1))
-        seg_d = np.minimum(seg_d, shapely.distance(ph[:, None], segs[None, :]).min(axis=0))
+        seg_d = np.minimum(seg_d, shapely.distance(ph[near][:, None],
+                                                   segs[None, :]).min(axis=0))
     return seg_d
 
 
