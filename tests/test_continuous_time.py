@@ -539,3 +539,23 @@ def test_phase_distances_sign_matches_the_full_distance_matrix():
             checked += len(P1)
             positive += int(np.sum(full > 0))
     assert 0 < positive < checked  # both outcomes occur
+
+
+@pytest.mark.parametrize("family", ["dynamic", "crowd"])
+def test_swept_pieces_of_many_at_once_are_each_ones_own(family):
+    """obstacles.swept_pieces_many (one kernel for every obstacle) gives each obstacle the
+    rings it gets alone, on scenes with rotating, non-convex (several pieces), waypoint,
+    sinusoidal and static obstacles, at decision times with and without motion."""
+    from tunnelqp.obstacles import swept_pieces_many
+    from tunnelqp.scenes import random_scene
+
+    for seed in range(4):
+        obs = [o.dilate(0.25) for o in random_scene(family, "unicycle", seed).obstacles]
+        for t0 in (0.0, 1.3, 7.9):
+            many = swept_pieces_many([(o, t0, t0 + 0.2) for o in obs])
+            for o, got in zip(obs, many, strict=True):
+                alone = o.swept_pieces(t0, t0 + 0.2)
+                assert (got is None) == (alone is None) == o.is_static
+                if got is not None:
+                    assert len(got) == len(alone) == len(o.cover)
+                    assert all(np.array_equal(a, b) for a, b in zip(got, alone, strict=True))

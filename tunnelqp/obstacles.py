@@ -23,7 +23,7 @@ the true (undilated, non-polygonised) shape: positive outside, ``-dist(p, bounda
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -32,8 +32,8 @@ import shapely
 from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.geometry.cover import convex_cover, convex_hull_ring, ring_unions
-from tunnelqp.geometry.hull import convex_sum
+from tunnelqp.geometry.cover import convex_cover, ring_unions
+from tunnelqp.geometry.hull import convex_sums
 from tunnelqp.motion import (
     ConstantVelocity,
     Interval,
@@ -64,6 +64,7 @@ __all__ = [
     "motion_from_dict",
     "obstacle_from_dict",
     "register_motion",
+    "swept_pieces_many",
 ]
 
 #: Vertices of the circumscribed polygon used for circles and ellipses.
@@ -243,6 +244,7 @@ class Obstacle:
         self._body: shapely.Polygon | None = None
         self._body_radius: float | None = None
         self._cover: list[np.ndarray] | None = None
+        self._cover_stack = np.zeros((0, 2))  # the cover's rings stacked, for the kernels
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -332,6 +334,15 @@ class Obstacle:
             self._body_radius = float(np.hypot(*(xy - self._reference).T).max())
         return self._body_radius
 
+    @property
+    def cover(self) -> list[np.ndarray]:
+        """Convex pieces covering ``body()`` (``geometry.convex_cover``; computed once:
+        rigid motions keep them a cover of the body at every pose)."""
+        if self._cover is None:
+            self._cover = convex_cover(self.body())
+            self._cover_stack = np.ascontiguousarray(np.vstack(self._cover))
+        return self._cover
+
     def max_point_speed(self, t0: float, t1: float) -> float:
         r"""Upper bound of the speed of any body point over :math:`[t_0, t_1]`:
         :math:`\max\|\dot d\| + |\omega|\,R_{body}`."""
@@ -365,25 +376,21 @@ class Obstacle:
     def swept_pieces(self, t0: float, t1: float) -> list[np.ndarray] | None:
         """The convex pieces :math:`C_i \\oplus K` of :meth:`swept` as closed CCW rings (their
         union, holes filled, is the sweep; ``geometry.ring_unions`` builds many at once), or
-        None when the sweep is ``at(t0)`` (no motion over the interval)."""
-        t0, t1 = float(t0), float(t1)
-        if t1 <= t0 or self.is_static:
-            return None
-        pts, err = self._motion.path(t0, t1)
-        q = pts - pts[0]
-        margin = abs(self._motion.rotation_rate) * (t1 - t0) * self.body_radius + err
-        if not (margin > 0 or np.any(q != 0)):
-            return None
-        K = convex_hull_ring(q)
-        if margin > 0:
-            K = convex_sum(K, convex_hull_ring(margin / math.cos(math.pi / _DISC_SIDES)
-                                               * _DISC_POLYGON))
-        if self._cover is None:  # rigid motions keep a cover of the body: decide once
-            self._cover = convex_cover(self.body())
-        c, theta = self.pose(t0)
-        R = rotation_matrix(theta)
-        return [convex_sum(np.ascontiguousarray((ring - self._reference) @ R.T + c), K)
-                for ring in self._cover]
+        None when the sweep is ``at(t0)`` (no motion over the interval).  Many obstacles at
+        once: :func:`swept_pieces_many`."""
+        return swept_pieces_many([(self, t0, t1)])[0]
+
+    def timebase(self) -> tuple[Obstacle, float]:
+        """``(obstacle, offset)``: this obstacle, whose pose at ``t`` is its own (the
+        simulator's clocked view returns its obstacle and clock offset), so that
+        :func:`swept_pieces_many` can take many at once."""
+        return self, 0.0
+
+    @staticmethod
+    def swept_pieces_many(items: Sequence[tuple[Obstacle, float, float]]
+                          ) -> list[list[np.ndarray] | None]:
+        """:func:`swept_pieces_many` (for callers that see obstacles only as objects)."""
+        return swept_pieces_many(items)
 
     # --- distances ---------------------------------------------------------------------
     def distance(self, point: Any, t: float = 0.0) -> float:
@@ -429,6 +436,60 @@ class Obstacle:
             out["motion"] = m
         out["name"] = self._name
         return out
+
+
+def swept_pieces_many(items: Sequence[tuple[Obstacle, float, float]]
+                      ) -> list[list[np.ndarray] | None]:
+    """:meth:`Obstacle.swept_pieces` of many ``(obstacle, t0, t1)`` at once: per item its
+    path and pose (Python), then every hull, move and convex sum in one kernel
+    (``geometry.hull.convex_sums``: the arithmetic of the one-by-one construction)."""
+    out: list[list[np.ndarray] | None] = [None] * len(items)
+    paths: list[np.ndarray] = []
+    shifts: list[tuple[float, float, float, float]] = []
+    scales: list[float] = []
+    rings: list[np.ndarray] = []
+    owner: list[int] = []  # item of each group
+    for j, (o, t0, t1) in enumerate(items):
+        t0, t1 = float(t0), float(t1)
+        if t1 <= t0 or o.is_static:
+            continue
+        motion = o.motion
+        pts, err = motion.path(t0, t1)
+        margin = abs(motion.rotation_rate) * (t1 - t0) * o.body_radius + err
+        c, theta = o.pose(t0)
+        ref = o.reference
+        cover = o.cover
+        if theta == 0.0:  # (ring - ref) @ I + c = (ring - ref) + c, exactly: in the kernel
+            rings.append(o._cover_stack)
+            shifts.append((ref[0], ref[1], c[0], c[1]))
+        else:
+            R = rotation_matrix(theta)
+            rings.append(np.vstack([(ring - ref) @ R.T + c for ring in cover]))
+            shifts.append((0.0, 0.0, 0.0, 0.0))
+        paths.append(pts)
+        scales.append(margin / math.cos(math.pi / _DISC_SIDES) if margin > 0 else 0.0)
+        owner.append(j)
+    if not owner:
+        return out
+    covers = [items[j][0].cover for j in owner]
+    sizes = [len(r) for cov in covers for r in cov]
+    S, off, moving = convex_sums(
+        np.vstack(rings), _offsets(sizes),
+        np.repeat(np.arange(len(owner)), [len(cov) for cov in covers]),
+        np.asarray(shifts, dtype=float), np.vstack(paths), _offsets([len(q) for q in paths]),
+        np.asarray(scales, dtype=float), _DISC_POLYGON)
+    r = 0
+    for g, (j, cov) in enumerate(zip(owner, covers, strict=True)):
+        if moving[g]:
+            out[j] = [S[off[r + i]:off[r + i + 1]] for i in range(len(cov))]
+        r += len(cov)
+    return out
+
+
+def _offsets(sizes: list[int]) -> np.ndarray:
+    off = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=off[1:])
+    return off
 
 
 def _check_resolution(resolution: Any, owner: str) -> int:

@@ -441,6 +441,10 @@ class ClockedObstacle:
     def swept_pieces(self, t0: float, t1: float) -> list[np.ndarray] | None:
         return self.obstacle.swept_pieces(t0 + self.offset, t1 + self.offset)
 
+    def timebase(self) -> tuple[Any, float]:
+        """``(obstacle, clock offset)`` (``Obstacle.timebase``: sweeps of many at once)."""
+        return self.obstacle, self.offset
+
     def max_point_speed(self, t0: float, t1: float) -> float:
         return self.obstacle.max_point_speed(t0 + self.offset, t1 + self.offset)
 

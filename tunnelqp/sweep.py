@@ -75,11 +75,14 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
     r_seen, r = v * (t1 - t_seen), v * (t1 - t0)
     out: list[Any] = [None] * len(obstacles)
     groups: dict[int, list[np.ndarray]] = {}
+    batch: list[int] = []  # obstacles on a timebase: their pieces in one batch (below)
     for j, o in enumerate(obstacles):
         if keep is not None and keep[j] is not None:
             out[j] = keep[j]
         elif isinstance(o, shapely.Geometry):
             out[j] = conservative_buffer(o, r_seen) if 0 < r_seen < math.inf else o
+        elif hasattr(o, "timebase"):
+            batch.append(j)
         elif hasattr(o, "swept_pieces"):
             pieces = o.swept_pieces(t0, t1)
             if pieces is None:
@@ -91,6 +94,14 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
         else:
             g = at(j, o)
             out[j] = conservative_buffer(g, r) if 0 < r < math.inf else g
+    if batch:
+        bases = [obstacles[j].timebase() for j in batch]
+        many = bases[0][0].swept_pieces_many([(o, t0 + off, t1 + off) for o, off in bases])
+        for j, pieces in zip(batch, many, strict=True):
+            if pieces is None:
+                out[j] = at(j, obstacles[j])
+            else:
+                groups[j] = pieces
     for j, poly in zip(groups, ring_unions(list(groups.values())), strict=True):
         out[j] = poly
     if not r < math.inf:

@@ -226,3 +226,77 @@ def convex_sum(A, B):
     out = np.empty((2 * k + 1, 2))
     w = hull_into(P[:k], out, 0)
     return out[:w]
+
+
+@kernel
+def convex_sums(V, voff, vgroup, shift, P, poff, scales, disc):
+    r"""Many sums :math:`C_r \oplus K_g` at once (the pieces of many obstacles' sweeps).
+
+    Group :math:`g` (points ``P[poff[g]:poff[g + 1]]``, :math:`Q_g = P_g - P_{g,0}`) has
+    :math:`K_g = \mathrm{hull}(Q_g)`, and, when ``scales[g] > 0``, :math:`K_g \oplus
+    \mathrm{hull}(\lambda_g D)` with ``disc`` :math:`D` the unit regular :math:`s`-gon and
+    :math:`\lambda_g` = ``scales[g]`` (:math:`m / \cos(\pi/s)` contains the disc of radius
+    :math:`m`).  Ring :math:`r` (``V[voff[r]:voff[r + 1]]``, a closed CCW convex ring) of
+    group :math:`g` = ``vgroup[r]`` is first moved to :math:`(v - a_g) + b_g`, ``shift[g] =
+    (a_x, a_y, b_x, b_y)``.  A group with :math:`Q_g = 0` and no margin is no sweep:
+    ``moving[g] = False`` and its rings are not summed.  The arithmetic of
+    :func:`convex_sum` of the hulls, ring by ring, in one call.  Returns ``(rings, offsets,
+    moving)``: the closed CCW sum rings, flat (an empty range for a ring of a group that
+    does not move).
+    """
+    ng = poff.shape[0] - 1
+    side = disc.shape[0]
+    kbuf = np.empty((4 * P.shape[0] + ng * (4 * side + 6) + 1, 2))
+    koff = np.zeros(ng + 1, dtype=np.int64)
+    moving = np.zeros(ng, dtype=np.bool_)
+    w = 0
+    for g in range(ng):
+        s0, m = poff[g], poff[g + 1] - poff[g]
+        pts = np.empty((m, 2))
+        for i in range(m):
+            pts[i, 0] = P[s0 + i, 0] - P[s0, 0]
+            pts[i, 1] = P[s0 + i, 1] - P[s0, 1]
+            if pts[i, 0] != 0.0 or pts[i, 1] != 0.0:
+                moving[g] = True
+        if scales[g] > 0.0:
+            moving[g] = True
+        if not moving[g]:
+            koff[g + 1] = w
+            continue
+        ring = np.empty((2 * m + 1, 2))
+        K = ring[:hull_into(pts, ring, 0)]
+        if scales[g] > 0.0:
+            D = np.empty((side, 2))
+            for i in range(side):
+                D[i, 0] = scales[g] * disc[i, 0]
+                D[i, 1] = scales[g] * disc[i, 1]
+            dring = np.empty((2 * side + 1, 2))
+            K = convex_sum(K, dring[:hull_into(D, dring, 0)])
+        for i in range(K.shape[0]):
+            kbuf[w + i, 0] = K[i, 0]
+            kbuf[w + i, 1] = K[i, 1]
+        w += K.shape[0]
+        koff[g + 1] = w
+    nr = voff.shape[0] - 1
+    total = 0
+    for r in range(nr):
+        g = vgroup[r]
+        total += 2 * (voff[r + 1] - voff[r] + koff[g + 1] - koff[g]) + 1
+    out = np.empty((total, 2))
+    ooff = np.zeros(nr + 1, dtype=np.int64)
+    w = 0
+    for r in range(nr):
+        g = vgroup[r]
+        if moving[g]:
+            n = voff[r + 1] - voff[r]
+            A = np.empty((n, 2))
+            for i in range(n):
+                A[i, 0] = (V[voff[r] + i, 0] - shift[g, 0]) + shift[g, 2]
+                A[i, 1] = (V[voff[r] + i, 1] - shift[g, 1]) + shift[g, 3]
+            S = convex_sum(A, kbuf[koff[g]:koff[g + 1]])
+            for i in range(S.shape[0]):
+                out[w + i, 0] = S[i, 0]
+                out[w + i, 1] = S[i, 1]
+            w += S.shape[0]
+        ooff[r + 1] = w
+    return out[:w], ooff, moving
