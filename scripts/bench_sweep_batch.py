@@ -1,5 +1,5 @@
 """The sweep pieces of many obstacles: one per obstacle (the previous code, kept here as the
-reference) against ``tunnelqp.obstacles.swept_pieces_many`` (one kernel for all convex sums),
+reference) against ``tunnelqp.sweep.swept_pieces_many`` (one kernel for all convex sums),
 side by side in one process on the scene families' obstacles, with identical rings checked.
 
 For each seed of a family (unicycle scenes, obstacles dilated by the robot radius, seen as the
@@ -25,10 +25,9 @@ import numpy as np
 from tunnelqp.geometry.cover import convex_hull_ring
 from tunnelqp.geometry.hull import convex_sum
 from tunnelqp.motion import rotation_matrix
-from tunnelqp.obstacles import swept_pieces_many
 from tunnelqp.scenes import random_scene
 from tunnelqp.simulation import ClockedObstacle
-from tunnelqp.sweep import swept_obstacles
+from tunnelqp.sweep import swept_obstacles, swept_pieces_many
 
 _SIDES = 16
 _DISC = np.column_stack([np.cos(np.arange(_SIDES) * 2 * np.pi / _SIDES),

@@ -543,11 +543,11 @@ def test_phase_distances_sign_matches_the_full_distance_matrix():
 
 @pytest.mark.parametrize("family", ["dynamic", "crowd"])
 def test_swept_pieces_of_many_at_once_are_each_ones_own(family):
-    """obstacles.swept_pieces_many (one kernel for every obstacle) gives each obstacle the
+    """sweep.swept_pieces_many (one kernel for every obstacle) gives each obstacle the
     rings it gets alone, on scenes with rotating, non-convex (several pieces), waypoint,
     sinusoidal and static obstacles, at decision times with and without motion."""
-    from tunnelqp.obstacles import swept_pieces_many
     from tunnelqp.scenes import random_scene
+    from tunnelqp.sweep import swept_pieces_many
 
     for seed in range(4):
         obs = [o.dilate(0.25) for o in random_scene(family, "unicycle", seed).obstacles]
@@ -559,3 +559,25 @@ def test_swept_pieces_of_many_at_once_are_each_ones_own(family):
                 if got is not None:
                     assert len(got) == len(alone) == len(o.cover)
                     assert all(np.array_equal(a, b) for a, b in zip(got, alone, strict=True))
+
+
+def test_poses_of_many_at_once_are_each_ones_own():
+    """sweep.poses_many (the translated bodies moved in one shapely call) gives every
+    obstacle the polygon its own at(t) gives, on the simulator's clocked view with clock
+    offsets, rotating and static obstacles included; plain polygons pass through."""
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.simulation import ClockedObstacle
+    from tunnelqp.sweep import poses_many
+
+    for family in ("dynamic", "crowd"):
+        for seed in range(3):
+            obs = [o.dilate(0.25) for o in random_scene(family, "unicycle", seed).obstacles]
+            items = [ClockedObstacle(o, -0.4 * (j % 3)) for j, o in enumerate(obs)]
+            plain = shapely.box(0, 0, 1, 1)
+            for t in (0.0, 2.2, 9.6):
+                got = poses_many([*items, plain], t)
+                assert got[-1] is plain
+                for o, g in zip(items, got, strict=False):
+                    want = o.at(t)
+                    assert np.array_equal(shapely.get_coordinates(g),
+                                          shapely.get_coordinates(want))

@@ -31,7 +31,7 @@ from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.sweep import escape_phases, swept_obstacles
+from tunnelqp.sweep import escape_phases, poses_many, swept_obstacles
 from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
@@ -393,7 +393,10 @@ class TunnelController:
         if isinstance(obstacles, Mapping):  # {id: obstacle}: ids for the velocity estimate
             ids, obstacles = list(obstacles.keys()), list(obstacles.values())
         raw = obstacles
-        obstacles = self._check_obstacles(raw, t)
+        if p.v_obs_max is not None and isinstance(raw, (list, tuple)):
+            # the poses at t of obstacles with motion models, in one batch
+            obstacles = poses_many(raw, t)
+        obstacles = self._check_obstacles(obstacles, t)
         self._t_prev = t
         pos = robot.h(x)
         timings: dict[str, float] = {}

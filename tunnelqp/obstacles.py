@@ -23,7 +23,7 @@ the true (undilated, non-polygonised) shape: positive outside, ``-dist(p, bounda
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -33,7 +33,6 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import convex_cover, ring_unions
-from tunnelqp.geometry.hull import convex_sums
 from tunnelqp.motion import (
     ConstantVelocity,
     Interval,
@@ -64,16 +63,10 @@ __all__ = [
     "motion_from_dict",
     "obstacle_from_dict",
     "register_motion",
-    "swept_pieces_many",
 ]
 
 #: Vertices of the circumscribed polygon used for circles and ellipses.
 DEFAULT_RESOLUTION = 64
-#: Vertices of the regular polygon that stands for a disc in swept sets.
-_DISC_SIDES = 16
-#: Unit regular 16-gon (vertex radius 1; the disc of radius cos(pi/16) is inside it).
-_DISC_POLYGON = np.column_stack([np.cos(np.arange(_DISC_SIDES) * 2 * np.pi / _DISC_SIDES),
-                                 np.sin(np.arange(_DISC_SIDES) * 2 * np.pi / _DISC_SIDES)])
 
 
 # exact distance kernels (numba)
@@ -343,6 +336,17 @@ class Obstacle:
             self._cover_stack = np.ascontiguousarray(np.vstack(self._cover))
         return self._cover
 
+    def placed_cover(self, t: float) -> list[np.ndarray]:
+        """The rings of :attr:`cover` at the pose of time ``t``."""
+        c, theta = self.pose(t)
+        R = rotation_matrix(theta)
+        return [(ring - self._reference) @ R.T + c for ring in self.cover]
+
+    @property
+    def cover_stack(self) -> np.ndarray:
+        """The rings of :attr:`cover`, stacked (one array for batch kernels)."""
+        return self._cover_stack if self._cover is not None else np.vstack(self.cover)
+
     def max_point_speed(self, t0: float, t1: float) -> float:
         r"""Upper bound of the speed of any body point over :math:`[t_0, t_1]`:
         :math:`\max\|\dot d\| + |\omega|\,R_{body}`."""
@@ -377,20 +381,16 @@ class Obstacle:
         """The convex pieces :math:`C_i \\oplus K` of :meth:`swept` as closed CCW rings (their
         union, holes filled, is the sweep; ``geometry.ring_unions`` builds many at once), or
         None when the sweep is ``at(t0)`` (no motion over the interval).  Many obstacles at
-        once: :func:`swept_pieces_many`."""
+        once: :func:`tunnelqp.sweep.swept_pieces_many`."""
+        from tunnelqp.sweep import swept_pieces_many
+
         return swept_pieces_many([(self, t0, t1)])[0]
 
     def timebase(self) -> tuple[Obstacle, float]:
         """``(obstacle, offset)``: this obstacle, whose pose at ``t`` is its own (the
         simulator's clocked view returns its obstacle and clock offset), so that
-        :func:`swept_pieces_many` can take many at once."""
+        :mod:`tunnelqp.sweep` can take many at once."""
         return self, 0.0
-
-    @staticmethod
-    def swept_pieces_many(items: Sequence[tuple[Obstacle, float, float]]
-                          ) -> list[list[np.ndarray] | None]:
-        """:func:`swept_pieces_many` (for callers that see obstacles only as objects)."""
-        return swept_pieces_many(items)
 
     # --- distances ---------------------------------------------------------------------
     def distance(self, point: Any, t: float = 0.0) -> float:
@@ -436,60 +436,6 @@ class Obstacle:
             out["motion"] = m
         out["name"] = self._name
         return out
-
-
-def swept_pieces_many(items: Sequence[tuple[Obstacle, float, float]]
-                      ) -> list[list[np.ndarray] | None]:
-    """:meth:`Obstacle.swept_pieces` of many ``(obstacle, t0, t1)`` at once: per item its
-    path and pose (Python), then every hull, move and convex sum in one kernel
-    (``geometry.hull.convex_sums``: the arithmetic of the one-by-one construction)."""
-    out: list[list[np.ndarray] | None] = [None] * len(items)
-    paths: list[np.ndarray] = []
-    shifts: list[tuple[float, float, float, float]] = []
-    scales: list[float] = []
-    rings: list[np.ndarray] = []
-    owner: list[int] = []  # item of each group
-    for j, (o, t0, t1) in enumerate(items):
-        t0, t1 = float(t0), float(t1)
-        if t1 <= t0 or o.is_static:
-            continue
-        motion = o.motion
-        pts, err = motion.path(t0, t1)
-        margin = abs(motion.rotation_rate) * (t1 - t0) * o.body_radius + err
-        c, theta = o.pose(t0)
-        ref = o.reference
-        cover = o.cover
-        if theta == 0.0:  # (ring - ref) @ I + c = (ring - ref) + c, exactly: in the kernel
-            rings.append(o._cover_stack)
-            shifts.append((ref[0], ref[1], c[0], c[1]))
-        else:
-            R = rotation_matrix(theta)
-            rings.append(np.vstack([(ring - ref) @ R.T + c for ring in cover]))
-            shifts.append((0.0, 0.0, 0.0, 0.0))
-        paths.append(pts)
-        scales.append(margin / math.cos(math.pi / _DISC_SIDES) if margin > 0 else 0.0)
-        owner.append(j)
-    if not owner:
-        return out
-    covers = [items[j][0].cover for j in owner]
-    sizes = [len(r) for cov in covers for r in cov]
-    S, off, moving = convex_sums(
-        np.vstack(rings), _offsets(sizes),
-        np.repeat(np.arange(len(owner)), [len(cov) for cov in covers]),
-        np.asarray(shifts, dtype=float), np.vstack(paths), _offsets([len(q) for q in paths]),
-        np.asarray(scales, dtype=float), _DISC_POLYGON)
-    r = 0
-    for g, (j, cov) in enumerate(zip(owner, covers, strict=True)):
-        if moving[g]:
-            out[j] = [S[off[r + i]:off[r + i + 1]] for i in range(len(cov))]
-        r += len(cov)
-    return out
-
-
-def _offsets(sizes: list[int]) -> np.ndarray:
-    off = np.zeros(len(sizes) + 1, dtype=np.int64)
-    np.cumsum(sizes, out=off[1:])
-    return off
 
 
 def _check_resolution(resolution: Any, owner: str) -> int:

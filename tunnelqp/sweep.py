@@ -51,8 +51,16 @@ import shapely
 
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
+from tunnelqp.geometry.hull import convex_sums
 
-__all__ = ["ESCAPE_PHASES", "escape_phases", "sweep_phases", "swept_obstacles"]
+__all__ = ["DISC_SIDES", "ESCAPE_PHASES", "escape_phases", "poses_many", "sweep_phases",
+           "swept_obstacles", "swept_pieces_many"]
+
+#: Vertices of the regular polygon that stands for a disc in swept sets.
+DISC_SIDES = 16
+#: Unit regular 16-gon (vertex radius 1; the disc of radius cos(pi/16) is inside it).
+_DISC_POLYGON = np.column_stack([np.cos(np.arange(DISC_SIDES) * 2 * np.pi / DISC_SIDES),
+                                 np.sin(np.arange(DISC_SIDES) * 2 * np.pi / DISC_SIDES)])
 
 #: Splits of the period tried in the continuous-time escape, coarsest first (the robot's
 #: sub-segment of each sub-interval must miss that sub-interval's sweep: finer splits admit
@@ -96,7 +104,7 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
             out[j] = conservative_buffer(g, r) if 0 < r < math.inf else g
     if batch:
         bases = [obstacles[j].timebase() for j in batch]
-        many = bases[0][0].swept_pieces_many([(o, t0 + off, t1 + off) for o, off in bases])
+        many = swept_pieces_many([(o, t0 + off, t1 + off) for o, off in bases])
         for j, pieces in zip(batch, many, strict=True):
             if pieces is None:
                 out[j] = at(j, obstacles[j])
@@ -120,6 +128,88 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
                 ball = conservative_buffer(g, r) if r > 0 else g
                 if shapely.area(ball) < area:
                     out[j] = ball
+    return out
+
+
+def swept_pieces_many(items: Sequence[tuple[Any, float, float]]
+                      ) -> list[list[np.ndarray] | None]:
+    """``Obstacle.swept_pieces`` of many ``(obstacle, t0, t1)`` at once: per item its
+    path and pose (Python), then every hull, move and convex sum in one kernel
+    (``geometry.hull.convex_sums``: the arithmetic of the one-by-one construction)."""
+    out: list[list[np.ndarray] | None] = [None] * len(items)
+    paths: list[np.ndarray] = []
+    shifts: list[tuple[float, float, float, float]] = []
+    scales: list[float] = []
+    rings: list[np.ndarray] = []
+    owner: list[int] = []  # item of each group
+    for j, (o, t0, t1) in enumerate(items):
+        t0, t1 = float(t0), float(t1)
+        if t1 <= t0 or o.is_static:
+            continue
+        motion = o.motion
+        pts, err = motion.path(t0, t1)
+        margin = abs(motion.rotation_rate) * (t1 - t0) * o.body_radius + err
+        c, theta = o.pose(t0)
+        ref = o.reference
+        if theta == 0.0:  # (ring - ref) @ I + c = (ring - ref) + c, exactly: in the kernel
+            rings.append(o.cover_stack)
+            shifts.append((ref[0], ref[1], c[0], c[1]))
+        else:
+            rings.append(np.vstack(o.placed_cover(t0)))
+            shifts.append((0.0, 0.0, 0.0, 0.0))
+        paths.append(pts)
+        scales.append(margin / math.cos(math.pi / DISC_SIDES) if margin > 0 else 0.0)
+        owner.append(j)
+    if not owner:
+        return out
+    covers = [items[j][0].cover for j in owner]
+    sizes = [len(r) for cov in covers for r in cov]
+    S, off, moving = convex_sums(
+        np.vstack(rings), _offsets(sizes),
+        np.repeat(np.arange(len(owner)), [len(cov) for cov in covers]),
+        np.asarray(shifts, dtype=float), np.vstack(paths), _offsets([len(q) for q in paths]),
+        np.asarray(scales, dtype=float), _DISC_POLYGON)
+    r = 0
+    for g, (j, cov) in enumerate(zip(owner, covers, strict=True)):
+        if moving[g]:
+            out[j] = [S[off[r + i]:off[r + i + 1]] for i in range(len(cov))]
+        r += len(cov)
+    return out
+
+
+def _offsets(sizes: list[int]) -> np.ndarray:
+    off = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=off[1:])
+    return off
+
+
+def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
+    """``obstacles`` with each item on a ``timebase`` (``Obstacle.timebase``) replaced by its
+    polygon at ``t``, the translated bodies moved in one shapely call: a vertex :math:`x` of
+    a body without rotation goes to :math:`(x - c_0) + c(t)`, exactly what ``Obstacle.at``
+    computes (:math:`(x - c_0) R(0)^T + c`); a rotated one is its own ``at(t)``; other items
+    are left as they are (for the caller's validation)."""
+    out: list[Any] = [None] * len(obstacles)
+    moved, shift, bodies = [], [], []
+    for j, o in enumerate(obstacles):
+        if not hasattr(o, "timebase"):
+            out[j] = o
+            continue
+        base, off = o.timebase()
+        c, theta = base.pose(t + off)
+        ref = base.reference
+        if theta != 0.0 or (c[0] == ref[0] and c[1] == ref[1]):
+            out[j] = base.at(t + off)  # rotated, or at its reference pose (the body itself)
+            continue
+        moved.append(j)
+        shift.append((ref[0], ref[1], c[0], c[1]))
+        bodies.append(base.body())
+    if moved:
+        geoms = np.array(bodies, dtype=object)
+        per = np.repeat(np.asarray(shift, dtype=float), shapely.get_num_coordinates(geoms), 0)
+        polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:])
+        for j, g in zip(moved, polys, strict=True):
+            out[j] = g
     return out
 
 
