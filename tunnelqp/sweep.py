@@ -37,7 +37,14 @@ standing still is no safer) :class:`~tunnelqp.controller.TunnelController` first
 certified escape in continuous time (:func:`tunnelqp.escape.escape_input` against
 :func:`escape_phases`: the period split into sub-intervals (:data:`ESCAPE_PHASES`), the robot's
 sub-segment of each missing that sub-interval's sweep); without one it uses the poses at
-:math:`t_k` for that step, i.e. the paper's guarantee under Assumptions 1-2.
+:math:`t_k` for that step, and applies the input found there only when it passes the same
+phase test (else it stands).  Hence, under (A1') alone, every period in which the robot moves
+is free of contact, every contact begins while it stands and none is its fault
+(``tunnelqp.contacts``; Theorem 2 of docs/design/continuous_time.md).
+
+Many obstacles' sweeps are built at once: :func:`swept_pieces_many` (every hull, move and
+convex sum in one kernel, ``geometry.hull.convex_sums``) and :func:`poses_many` (the poses at
+:math:`t` in one shapely call), the same vertices as the one-by-one construction.
 """
 
 from __future__ import annotations
