@@ -436,9 +436,9 @@ class TunnelController:
                         # escape certified against the sweeps of sub-intervals of the period;
                         # without one, degrade to the paper's guarantee, the poses at t
                         # (Assumptions 1-2).
-                        phases = self._sweep_phases(x, raw, obs, t)
+                        phases = self._sweep_phases(x, raw, obs, t) if p.escape else None
                         ue = (escape_input(robot, x, p.dt, phases, cap=p.rho0)
-                              if p.escape and phases is not None else None)
+                              if phases is not None else None)
                         if ue is not None:
                             timings["workspace"] = time.perf_counter() - t0
                             self._world = self._path = None
