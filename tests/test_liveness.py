@@ -40,7 +40,7 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
 @pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
                                   "bicycle_cold_start", "door_narrow", "corner_trap",
                                   "goal_beside_obstacle", "bicycle_slot_turn",
-                                  "bicycle_clutter_turn"])
+                                  "bicycle_clutter_turn", "hairpin_pocket", "hairpin_u_turn"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -79,6 +79,17 @@ def test_route_waypoint_in_a_fallback_world() -> None:
     assert float(shapely.distance(dil, shapely.Point(w.rg)).min()) > 0.0
     assert w.rg[1] > sc.x0[1] + 0.5  # up, towards the doorway at the top of the middle wall
     assert shapely.intersects(dil, shapely.LineString([w.r0, sc.goal])).any()  # goal hidden
+
+
+def test_hairpin_is_cut_and_the_robot_leaves_the_pocket() -> None:
+    """The field path into a notch and back (hairpin_pocket) is cut by a clear chord; with
+    the paper's field path the robot stands in the notch, with the cut it reaches the goal."""
+    res = _run("hairpin_pocket", keep_infos=True)
+    assert res.reached
+    assert any(i.path.hairpins for i in res.step_infos if i.path is not None)
+    stuck = _run("hairpin_pocket", cut_hairpins=False)
+    assert not stuck.reached
+    assert np.hypot(*(stuck.positions[-1] - stuck.positions[-26])) < 0.01  # stood for 5 s
 
 
 def test_bicycle_goal_beside_is_approached_and_kept() -> None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from types import SimpleNamespace
 
 import numpy as np
@@ -11,6 +12,10 @@ import shapely
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.path import (
     E_MAX_FRACTION,
+    HAIRPIN_ANGLE,
+    HAIRPIN_MIN_SEGMENT,
+    HAIRPIN_WINDOW,
+    MAX_HAIRPIN_CUTS,
     PathPolynomial,
     ReferencePath,
     fit_error_bound,
@@ -235,11 +240,13 @@ def _advance(rp, ds):
 def test_buffering_reuses_a_valid_previous_path(seed):
     rng = np.random.default_rng(700 + seed)
     w = random_star_world(rng, 6)
-    prev = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5)
+    # the buffering alone (the hairpin cut, a later step, may replace reused vertices by a
+    # chord: test_hairpins_are_cut_by_clear_chords)
+    prev = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, cut_hairpins=False)
     p = _advance(prev, 1.0) + rng.normal(scale=0.02, size=2)
     if shapely.distance(shapely.union_all(w.polygons), shapely.Point(p)) < 0.05:
         p = _advance(prev, 1.0)
-    nxt = reference_path(w, p, w.rg, dp_max=0.3, N=5, previous=prev, p=p)
+    nxt = reference_path(w, p, w.rg, dp_max=0.3, N=5, previous=prev, p=p, cut_hairpins=False)
     assert nxt.reused
     _check_path(nxt, w, p, 5.0)
     # the reused part lies on the previous polyline
@@ -247,6 +254,64 @@ def test_buffering_reuses_a_valid_previous_path(seed):
     d = shapely.distance(shapely.points(later),
                          shapely.linestrings(prev.samples))
     assert np.all(d <= 1e-9)
+
+
+def _turn_backs(samples: np.ndarray, window: float) -> int:
+    """How many pairs of segments (each at least HAIRPIN_MIN_SEGMENT * window long) within
+    ``window`` of arc length turn by more than HAIRPIN_ANGLE (a plain double loop,
+    independent of the vectorised test in tunnelqp.path)."""
+    pts = [samples[0]]
+    for q in samples[1:]:
+        if np.hypot(*(q - pts[-1])) > 1e-12:
+            pts.append(q)
+    d = np.diff(np.array(pts), axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    long = length >= HAIRPIN_MIN_SEGMENT * window
+    count = 0
+    for a in range(len(d)):
+        between = 0.0
+        for b in range(a + 1, len(d)):
+            if between > window:
+                break
+            turn = math.acos(np.clip(d[a] @ d[b] / (length[a] * length[b]), -1.0, 1.0))
+            count += int(long[a] and long[b] and turn > HAIRPIN_ANGLE)
+            between += length[b]
+    return count
+
+
+HAIRPIN_SEEDS = (18, 76, 146)
+
+
+@pytest.mark.parametrize("seed", [*HAIRPIN_SEEDS, *range(10)])
+def test_hairpins_are_cut_by_clear_chords(seed):
+    """Where the field path turns back into itself within 2 rho (a pocket of a star
+    obstacle), the cut path replaces the pocket by a chord: still clear of the star world and
+    certified (the same checks as every path), with fewer turn backs, and parametrised by
+    arc length as before."""
+    rng = np.random.default_rng(700 + seed)
+    w = random_star_world(rng, 6)
+    field = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, budget=1.0, cut_hairpins=False)
+    rp = reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, budget=1.0)
+    _check_path(rp, w, w.r0, 5.0)
+    window = HAIRPIN_WINDOW * rp.rho
+    if rp.hairpins == 0:
+        # nothing cut: the field path itself (a pocket without a clear chord stays)
+        assert np.array_equal(rp.samples, field.samples)
+        return
+    assert 1 <= rp.hairpins <= MAX_HAIRPIN_CUTS
+    # every cut removed a turn back (a chord leaves no new one at its ends)
+    assert _turn_backs(rp.samples, window) < _turn_backs(field.samples, window)
+    # still parametrised by arc length over dp_max (the chord included)
+    speed = np.linalg.norm(np.diff(rp.samples, axis=0), axis=1) / np.diff(rp.s)
+    assert np.all(speed <= 0.3 * (1 + 1e-9))
+
+
+def test_some_random_paths_have_hairpins():
+    """The cut is exercised: of the first 200 of these worlds, these three have a path that
+    turns back (the others pass through the no-cut branch above)."""
+    for seed in HAIRPIN_SEEDS:
+        w = random_star_world(np.random.default_rng(700 + seed), 6)
+        assert reference_path(w, w.r0, w.rg, dp_max=0.3, N=5, budget=1.0).hairpins > 0
 
 
 def test_buffering_is_refused_when_the_previous_path_is_blocked_or_far():

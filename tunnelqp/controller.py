@@ -50,7 +50,7 @@ class GoalStatus(enum.StrEnum):
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
 
-#: A step of the MPC shorter than this fraction of dp_max counts as standing (for the realign).
+#: A step shorter than this fraction of dp_max counts as standing (the realign, the hairpin cut).
 _CREEP = 0.05
 
 
@@ -449,6 +449,12 @@ class TunnelController:
             timings["workspace"] = time.perf_counter() - t0
 
             stage, t0 = "path", time.perf_counter()
+            kwargs = self._stage_kwargs("path")
+            if kwargs.get("cut_hairpins", False) and not self._standing(x):
+                # a hairpin is cut only for a robot that stands (its last input keeps it in
+                # place): the tunnel of a path that turns back lets the MPC keep it standing
+                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path
+                kwargs = {**kwargs, "cut_hairpins": False}
             path = reference_path(
                 world,
                 world.r0,
@@ -457,7 +463,7 @@ class TunnelController:
                 previous=self._path,
                 p=pos,
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
-                **self._stage_kwargs("path"),
+                **kwargs,
             )
             clear = _path_clear_of(world.dilated, path.samples)
             timings["path"] = time.perf_counter() - t0
@@ -539,6 +545,15 @@ class TunnelController:
             velocities=self._estimate,
         )
         return u, info
+
+    def _standing(self, x: np.ndarray) -> bool:
+        """True when the last applied input, applied again at ``x``, moves the robot less
+        than ``_CREEP`` of a full step (no input yet: standing)."""
+        if self._u_prev is None:
+            return True
+        robot, dt = self.robot, self.params.dt
+        step = float(np.hypot(*(robot.h(robot.f(x, self._u_prev, dt)) - robot.h(x))))
+        return step < _CREEP * robot.dp_max(dt)
 
     def _stage_kwargs(self, stage: str) -> dict[str, Any]:
         """``self.params.stage_kwargs(stage)``, built once per parameter object (frozen)."""

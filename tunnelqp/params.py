@@ -211,6 +211,7 @@ SPECS: dict[str, Spec] = {
     "path_ds": _real(0.0, open_=True, high=1.0, stages=((PATH, "ds"),)),
     "path_ds_min": _real(0.0, open_=True, stages=((PATH, "ds_min"),)),
     "buffer_angle": _real(0.0, open_=True, high=math.pi, stages=((PATH, "buffer_angle"),)),
+    "cut_hairpins": Spec("flag", stages=((PATH, "cut_hairpins"),)),
     "v_obs_max": Spec("real", low=0.0, optional=True, infinite=True,
                       stages=(("controller", "v_obs_max"),)),
 }
@@ -296,6 +297,10 @@ class ControllerParams:
     buffer_angle : float
         Largest turn [rad] between the buffered and a new path direction for reusing the
         previous path (reference buffering).
+    cut_hairpins : bool
+        Cut a place where the field path turns back into itself within 2 rho (a pocket of a
+        star obstacle) by a clear chord (:func:`tunnelqp.path.reference_path`); False keeps
+        the paper's field path.
     v_obs_max : float or None
         Velocity-aware clearance (:mod:`tunnelqp.sweep`): ``None`` (default) is off, the
         paper's Assumptions 1-2; a speed [m/s] :math:`\ge 0` bounds every obstacle point and
@@ -337,6 +342,7 @@ class ControllerParams:
     path_ds: float = 0.25
     path_ds_min: float = 1e-7
     buffer_angle: float = math.pi / 6
+    cut_hairpins: bool = True
     v_obs_max: float | None = None
 
     @classmethod

@@ -7,7 +7,7 @@ exactly, and the approximation error
 :math:`\epsilon \ge \max_{s \in [0, N]} \|\hat r(s) - r(s)\|` is a *guaranteed* bound (dense grid
 plus a Lipschitz margin), so the tunnel radius :math:`e_{max} = \rho - \epsilon` is safe.
 
-About 880 lines, one job: the integration, the buffering and the certified fit share the path
+About 970 lines, one job: the integration, the buffering and the certified fit share the path
 arrays and the budget clock, and the Chebyshev kernels exist only for the fit's bound.
 """
 
@@ -56,6 +56,15 @@ ERROR_GRID_PER_UNIT = 32
 E_MAX_FRACTION = 0.6
 #: Shortest domain [0, s'] of a fitted polynomial (a cut or converged path), in units of s.
 MIN_FIT_DOMAIN = 0.05
+#: at most this many hairpins are cut off one path (:func:`_cut_hairpin`)
+MAX_HAIRPIN_CUTS = 4
+#: a turn back within this many rho of arc length is a hairpin (:func:`_cut_hairpin`)
+HAIRPIN_WINDOW = 2.0
+#: segments shorter than this fraction of the window do not count as turning back (the step
+#: r0 -> q onto a buffered path is perpendicular to it, and a mm-long jitter is no pocket)
+HAIRPIN_MIN_SEGMENT = 0.05
+#: two segments turn back when their directions differ by more than this [rad]
+HAIRPIN_ANGLE = 0.5 * math.pi
 
 
 # ---------------------------------------------------------------- Chebyshev kernels (numba)
@@ -398,6 +407,9 @@ class ReferencePath:
         True when the previous path was buffered (shifted and extended).
     timings : dict of str to float
         Wall time in seconds per phase (``integrate``, ``fit``, ...).
+    hairpins : int
+        How many hairpins (the path turning back into itself) were cut off by a clear chord
+        (``reference_path(cut_hairpins=True)``).
     """
 
     samples: np.ndarray
@@ -412,6 +424,7 @@ class ReferencePath:
     degree: int = 10
     timings: dict[str, float] = field(default_factory=dict)
     fit_status: str = "ok"
+    hairpins: int = 0
 
     def __call__(self, s: Any) -> np.ndarray:
         """The piecewise-linear path r(s) (not the polynomial): scalar -> (2,), (m,) -> (m, 2)."""
@@ -636,6 +649,77 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
     return pts, s
 
 
+@kernel
+def _first_turn_back(d, length, window, min_len, cos_max):
+    """(l, m) of the first hairpin of :func:`_cut_hairpin` (earliest m, then the latest l),
+    or (-1, -1): segments d[l], d[m], l < m, both at least ``min_len`` long, at most
+    ``window`` of arc between them, the cosine of their angle below ``cos_max``."""
+    n = d.shape[0]
+    for m in range(1, n):
+        if length[m] < min_len:
+            continue
+        between = 0.0
+        for l in range(m - 1, -1, -1):
+            if between > window:
+                break
+            if length[l] >= min_len and (d[l, 0] * d[m, 0] + d[l, 1] * d[m, 1]
+                                         < cos_max * length[l] * length[m]):
+                return l, m
+            between += length[l]
+    return -1, -1
+
+
+def _cut_hairpin(pw: PackedWorld, pts: np.ndarray, window: float) -> np.ndarray | None:
+    r"""The polyline with its first hairpin cut off by a clear chord, or None (no cut).
+
+    A hairpin is a turn back within a short arc: segments :math:`l < m` whose directions
+    differ by more than ``HAIRPIN_ANGLE`` (90 degrees), each at least
+    ``HAIRPIN_MIN_SEGMENT * window`` long, with at most ``window`` of arc length between
+    them.  The field led into a pocket of a star obstacle (a concave notch between two lobes)
+    and out along its other wall.  The tunnel of such a path is degenerate: its return leg
+    passes within :math:`e_{max}` of the robot, so the MPC collects progress s without
+    moving, and a standing unicycle facing into the pocket sees no gain in turning (the
+    "stand now" plan is optimal; docs/design/liveness.md, mechanism 10).
+
+    The chord :math:`[r_i, r_k]`, :math:`i \le l + 1 \le m \le k`, :math:`k \ge i + 2`,
+    replaces the vertices between: :math:`i` the earliest vertex at most ``window`` before
+    the turn that has a chord, :math:`k` the first vertex from which the path goes on
+    forwards, :math:`(r_k - r_i)\cdot(r_{k+1} - r_k) \ge 0` and (for :math:`i > 0`)
+    :math:`(r_k - r_i)\cdot(r_i - r_{i-1}) \ge 0`, so the cut removes the pocket and
+    little else.  A chord counts only when it is clear of the star world by the test every
+    path segment passes (:func:`tunnelqp.field.segments_clear`): the cut path is a polyline
+    in :math:`\mathcal F^*` like the integrated one, and the fit, the tunnel and the
+    certificate apply to it unchanged.
+    """
+    seg = np.diff(pts, axis=0)
+    pts = pts[np.r_[True, np.hypot(seg[:, 0], seg[:, 1]) > 1e-12]]
+    d = np.diff(pts, axis=0)
+    n = d.shape[0]
+    if n < 2:
+        return None
+    length = np.hypot(d[:, 0], d[:, 1])
+    l, m = _first_turn_back(d, length, window, HAIRPIN_MIN_SEGMENT * window,
+                            math.cos(HAIRPIN_ANGLE))
+    if m < 0:
+        return None
+    arc = np.r_[0.0, np.cumsum(length)]  # arc length at each vertex
+    nxt = np.vstack([d, np.zeros((1, 2))])  # the segment after each vertex (none at the end)
+    for i in range(int(np.searchsorted(arc, arc[l + 1] - window)), l + 2):
+        ks = np.arange(max(m, i + 2), pts.shape[0])
+        chord = pts[ks] - pts[i]
+        on = np.einsum("ij,ij->i", chord, nxt[ks]) >= 0.0
+        if i > 0:
+            on &= chord @ d[i - 1] >= 0.0
+        cand = ks[on]
+        if cand.size == 0:
+            continue
+        ok = np.flatnonzero(segments_clear(pw, np.repeat(pts[i][None], cand.size, axis=0),
+                                           pts[cand]))
+        if ok.size:
+            return np.vstack([pts[:i + 1], pts[int(cand[ok[0]]):]])
+    return None
+
+
 def _cut(s: np.ndarray, pts: np.ndarray, s_cut: float) -> tuple[np.ndarray, np.ndarray]:
     """The polyline restricted to [0, s_cut] (end point interpolated)."""
     keep = s < s_cut
@@ -739,6 +823,7 @@ def reference_path(
     ds_min: float = 1e-7,
     buffer_angle: float = math.pi / 6,
     e_min: float = 0.0,
+    cut_hairpins: bool = True,
 ) -> ReferencePath:
     r"""Receding-horizon reference path with polynomial approximation and error bound.
 
@@ -787,6 +872,10 @@ def reference_path(
         Smallest acceptable :math:`e_{max}`, in :math:`[0, \rho]`.  The controller passes
         :math:`\|r_0 - p\|`, so that the MPC's trivial solution is feasible in the tunnel
         (the constant path :math:`r(s) = r_0`, the last resort, has :math:`\epsilon = 0`).
+    cut_hairpins : bool
+        Cut off each place where the integrated path turns back into itself by a clear chord
+        (at most ``MAX_HAIRPIN_CUTS``; :func:`_cut_hairpin`, ``hairpins`` in the result);
+        False gives the paper's field path.
 
     Returns
     -------
@@ -836,8 +925,24 @@ def reference_path(
 
     # ---- integration
     t0 = time.perf_counter()
+    hairpins = 0
     sv, pts, status = _integrate_from(pw, pts, sv, rg, dp_max, N, float(crep), float(reactivity),
                                       budget, tic, float(ds), float(ds_min))
+    if cut_hairpins:
+        for _ in range(MAX_HAIRPIN_CUTS):
+            cut = _cut_hairpin(pw, pts, HAIRPIN_WINDOW * rho)
+            if cut is None:
+                break
+            # the chord shortened the path: arc length again, then integrate on to s = N
+            seg = np.hypot(np.diff(cut[:, 0]), np.diff(cut[:, 1]))
+            cut = cut[np.r_[True, seg > 1e-12]]
+            sc = np.r_[0.0, np.cumsum(seg[seg > 1e-12])] / dp_max
+            if sc[-1] >= N:
+                sc, cut = _cut(sc, cut, N)
+            sv, pts, status = _integrate_from(pw, cut, sc, rg, dp_max, N, float(crep),
+                                              float(reactivity), budget, tic, float(ds),
+                                              float(ds_min))
+            hairpins += 1
     timings["integrate"] = time.perf_counter() - t0
 
     # ---- fit with a guaranteed error bound
@@ -904,6 +1009,7 @@ def reference_path(
         degree=poly.degree,
         timings=timings,
         fit_status=fit_status,
+        hairpins=hairpins,
     )
 
 
