@@ -40,7 +40,8 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
 @pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
                                   "bicycle_cold_start", "door_narrow", "corner_trap",
                                   "goal_beside_obstacle", "bicycle_slot_turn",
-                                  "bicycle_clutter_turn", "hairpin_pocket", "hairpin_u_turn"])
+                                  "bicycle_clutter_turn", "hairpin_pocket", "hairpin_u_turn",
+                                  "small_tunnel_creep"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -90,6 +91,31 @@ def test_hairpin_is_cut_and_the_robot_leaves_the_pocket() -> None:
     stuck = _run("hairpin_pocket", cut_hairpins=False)
     assert not stuck.reached
     assert np.hypot(*(stuck.positions[-1] - stuck.positions[-26])) < 0.01  # stood for 5 s
+
+
+def _segment_in_tunnel(poly, p: np.ndarray, p1: np.ndarray, e_max: float) -> bool:
+    """Dense check, independent of the certificate: every point of [p, p1] within e_max of
+    the path polynomial."""
+    q = p + np.linspace(0.0, 1.0, 101)[:, None] * (p1 - p)
+    r = poly(np.linspace(0.0, poly.N, 4001))
+    d = np.sqrt(np.min(np.sum((q[:, None] - r[None]) ** 2, axis=2), axis=1))
+    return bool(np.all(d <= e_max + 1e-9))
+
+
+def test_small_tunnel_creep_moves_where_no_qp_step_is_certified() -> None:
+    """In a 2.3 cm tunnel every QP step fails the certificate: the fallback creeps along the
+    tunnel by certified steps (the segment in the tunnel, checked again here) instead of
+    standing; without it (escape=False) the robot never moves."""
+    res = _run("small_tunnel_creep", keep_infos=True)
+    assert res.reached
+    creeps = [k for k, i in enumerate(res.step_infos)
+              if i.mpc is not None and "creep" in i.mpc.detail]
+    assert creeps
+    for k in creeps:
+        i = res.step_infos[k]
+        assert _segment_in_tunnel(i.path.poly, res.positions[k], res.positions[k + 1], i.e_max)
+    stuck = _run("small_tunnel_creep", escape=False)
+    assert not stuck.reached and np.allclose(stuck.positions, stuck.positions[0])
 
 
 def test_bicycle_goal_beside_is_approached_and_kept() -> None:

@@ -57,9 +57,12 @@ def check_returned(robot: Robot, x: np.ndarray, sol, path, e_max: float,
     x1 = robot.f(x, u, DT)
     assert robot.state_in_bounds(x1, tol=1e-6), (what, x1)
     p, p1 = x[:2], x1[:2]
-    if sol.fallback_reason is not None:
-        np.testing.assert_array_equal(p1, p, err_msg=what)  # stand still (and turn)
+    if sol.fallback_reason is not None and np.array_equal(p1, p):
+        pass  # stand still (and turn)
     else:
+        # the MPC's input, or the fallback's creep along the tunnel (tunnelqp.mpc.creep),
+        # which is never run when the budget is spent or the tunnel does not contain p
+        assert sol.fallback_reason not in ("budget", "infeasible_start"), what
         assert segment_in_tunnel(path, p, p1, e_max), what
     assert sol.x_pred.shape == (N + 1, robot.nx) and sol.s_pred[0] == 0.0, what
     assert np.all(np.diff(sol.s_pred) >= -1e-12) and sol.s_pred[-1] <= N + 1e-9, what
@@ -536,5 +539,5 @@ def test_fallback_reason_is_structured() -> None:
     assert sol.reason.startswith(FallbackReason.SOLVER_FAILED.description)
     sol = TunnelMPC(robot, N=N, dt=DT, solver=raising_solver).solve(x, None, path, 0.25)
     assert sol.fallback_reason is FallbackReason.SOLVER_EXCEPTION
-    assert sol.detail == "ArithmeticError: boom"
+    assert sol.detail.startswith("ArithmeticError: boom")  # (and "; creep ..." when it moves)
     check_returned(robot, x, sol, path, 0.25)

@@ -191,7 +191,7 @@ SPECS: dict[str, Spec] = {
     "R": Spec("weights", stages=((MPC, "R"),)),
     "cs_stage": _real(0.0, stages=((MPC, "cs_stage"),)),
     "arrival_weight": _real(0.0, stages=((CTRL, "arrival_weight"),)),
-    "escape": Spec("flag", stages=((CTRL, "escape"),)),
+    "escape": Spec("flag", stages=((CTRL, "escape"), (MPC, "creep"))),
     "degree": _int(1, (PATH, "degree")),
     "crep": _real(0.0, stages=((PATH, "crep"),)),
     "reactivity": _real(0.0, open_=True, stages=((PATH, "reactivity"),)),
@@ -264,8 +264,9 @@ class ControllerParams:
     escape : bool
         Replace a stand-still by a certified move to more clearance (the robot closer than
         rho to an obstacle, or no clearance left) or a certified turn towards the path (a
-        robot with a heading that the MPC keeps standing), see :mod:`tunnelqp.escape`;
-        False: the paper's stand-still.
+        robot with a heading that the MPC keeps standing), see :mod:`tunnelqp.escape`, and
+        let the MPC's fallback creep along the tunnel by a certified step
+        (:mod:`tunnelqp.mpc.creep`); False: the paper's stand-still.
     degree : int
         Degree of the path polynomial.
     crep, reactivity : float

@@ -17,8 +17,12 @@ out on the exact model from the current state is the guess; :func:`tunnelqp.mpc.
 linearises around it into a condensed QP; the backend (:mod:`tunnelqp.mpc.backends`) solves
 it; the first input is certified on the exact model (:mod:`tunnelqp.mpc.certificate`).  A
 failed or uncertified QP around an infeasible guess is retried once around a feasible one;
-what still fails gives the certified fallback (turn in place / stand still), with a
-:class:`FallbackReason`.  The design and its measured decisions: ``docs/design/mpc.md``.
+what still fails gives the certified fallback (a creep along the tunnel, turn in place or
+stand still), with a :class:`FallbackReason`.  The design and its measured decisions:
+``docs/design/mpc.md``.
+
+About 810 lines, one job: the real-time iteration, its guesses, the certificate and the
+fallback share the horizon arrays, the witness grid and the budget clock of one solve.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
 from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
 from tunnelqp.mpc.certificate import FEAS_TOL, certify_step
+from tunnelqp.mpc.creep import creep_input
 from tunnelqp.mpc.qp import QP, QPBuffers, build_qp, qp_structure
 from tunnelqp.params import check_parameter
 from tunnelqp.validation import check_point
@@ -266,6 +271,10 @@ class TunnelMPC:
         Overrides of the persistent OSQP workspace settings.
     daqp_settings : dict, optional
         Overrides of the DAQP workspace settings (e.g. ``{"iter_limit": 1000}``).
+    creep : bool
+        A fallback for want of a certified QP solution (not of time) moves the robot along
+        the tunnel by a certified short step when one exists (:mod:`tunnelqp.mpc.creep`;
+        ControllerParams ``escape``); False keeps the stand-still / turn-in-place fallback.
     """
 
     def __init__(self, robot: Any, *, N: int = 5, dt: float = 0.2, cs: float = 500.0,
@@ -275,7 +284,7 @@ class TunnelMPC:
                  cold_iterations: int = 10, budget: float = 0.02, certificate_points: int = 17,
                  s_grid_density: int = 20, prox: float = 0.1,
                  osqp_settings: dict[str, Any] | None = None,
-                 daqp_settings: dict[str, Any] | None = None) -> None:
+                 daqp_settings: dict[str, Any] | None = None, creep: bool = True) -> None:
         for attr in ("nx", "nu", "f", "jacobians", "u_min", "u_max", "x_min", "x_max",
                      "standstill", "stop_and_turn", "check_state"):
             if not hasattr(robot, attr):
@@ -290,6 +299,7 @@ class TunnelMPC:
                         ("osqp_settings", osqp_settings), ("daqp_settings", daqp_settings)):
             check_parameter(name, v, owner)
         check_parameter("budget", budget, owner, spec_name="mpc_budget")
+        self.creep = bool(check_parameter("creep", creep, owner, spec_name="escape"))
         Rv = np.atleast_1d(np.asarray(check_parameter("R", R, owner), dtype=float))
         if Rv.shape != (robot.nu,):
             raise InvalidParameterError(f"{owner} R={R!r}: must be {robot.nu} finite numbers "
@@ -460,7 +470,8 @@ class TunnelMPC:
         return x, u_prev, e, sm
 
     def _fallback(self, x: np.ndarray, path: Any, s_max: float, reason: FallbackReason,
-                  iterations: int, t0: float, detail: str = "") -> MPCSolution:
+                  iterations: int, t0: float, detail: str = "", *, grid: Any = None,
+                  e_max: float = 0.0) -> MPCSolution:
         robot, N, pos = self.robot, self.N, self._pos
         u = self._turn_input(x, path, s_max)
         u_seq = np.tile(u, (N, 1))
@@ -471,9 +482,17 @@ class TunnelMPC:
             X[i + 1] = robot.f(X[i], u_seq[i], self.dt)
         r0 = np.asarray(path(0.0), dtype=float)
         self._guess = None
-        # certificate of the fallback: the applied input keeps the position exactly (so the
-        # robot stays where it is, collision-free by induction); else the plain stand-still
-        certified = bool(np.array_equal(X[1, pos], x[pos]))
+        uc = None  # a short certified step along the path (not when the time is spent)
+        if self.creep and grid is not None and reason != FallbackReason.BUDGET:
+            uc = creep_input(robot, x, self.dt, grid, e_max,
+                             lambda x1: self._certify(x[pos], x1, 0.0, grid, path, e_max))
+        if uc is not None:
+            u, u_seq[0], u_seq[1:] = uc, uc, robot.standstill(x)
+            detail = f"{detail}; creep along the tunnel" if detail else "creep along the tunnel"
+            for i in range(N):
+                X[i + 1] = robot.f(X[i], u_seq[i], self.dt)
+        # certified: the creep (the MPC certificate), or an input keeping the position
+        certified = uc is not None or bool(np.array_equal(X[1, pos], x[pos]))
         if not certified:
             u = np.asarray(robot.standstill(x), dtype=float)
             u_seq[:] = u
@@ -700,7 +719,7 @@ class TunnelMPC:
                 break
         if best is None:
             return self._fallback(x, path, s_max, reason or FallbackReason.CERTIFICATE, it, t0,
-                                  detail)
+                                  detail, grid=grid, e_max=e_max)
         _, w, X, s, E, cost, status = best
         self._guess = w
         u_seq = w[:, :nu].copy()
