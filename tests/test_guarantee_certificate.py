@@ -130,9 +130,11 @@ def check_solution(kind, robot, mpc, x, sol, path_distance, e_max, s_max, what, 
     pos, x1 = euler_positions(kind, robot, x, u, n)
     if kind == "bicycle":
         assert abs(x1[3]) <= robot.max_steering + 1e-7, (what, x1)
-    if not sol.found:  # the fallback keeps the position exactly
-        assert np.array_equal(pos[-1], x[:2]), (what, sol.fallback_reason, pos[-1], x[:2])
-        return
+    if not sol.found and np.array_equal(pos[-1], x[:2]):
+        return  # the fallback keeps the position exactly
+    # the MPC's input, or the fallback's creep along the tunnel (tunnelqp.mpc.creep): never
+    # when the tunnel does not contain p or the time is spent, and inside the tunnel
+    assert sol.fallback_reason not in ("infeasible_start", "budget"), (what, pos[-1], x[:2])
     d = path_distance(pos, s_max)
     worst = int(np.argmax(d))
     assert d[worst] <= e_max + 1e-10, (
@@ -281,17 +283,20 @@ class CreepingUnicycle(Unicycle):
 @pytest.mark.parametrize("why", ["infeasible_start", "solver_failed"])
 def test_fallback_stands_still_when_the_turn_input_would_move(why):
     """The fallback's own certificate: when the robot's stop-and-turn input would move the
-    position, the plain stand-still input is applied instead (position kept exactly)."""
+    position, the plain stand-still input is applied instead (position kept exactly).  With
+    the creep (default) a moving fallback must be in the tunnel (check_solution)."""
     robot = CreepingUnicycle(0.2)
     r0 = np.array([0.0, 0.0])
     path = hairpin(r0, 0.3, 0.5, 0.3, 4)
     p = r0 + (np.array([0.2, 0.0]) if why == "infeasible_start" else np.array([0.01, 0.0]))
     x = robot.initial_state(p, 1.0)
-    mpc = TunnelMPC(robot, N=5, dt=DT, solver=lambda *a: None, budget=10.0)
-    sol = mpc.solve(x, None, path, 0.1)
-    assert not sol.found and sol.fallback_reason == why, sol.fallback_reason
-    check_solution("unicycle", robot, mpc, x, sol, path.distance, 0.1, path.N, why)
-    np.testing.assert_array_equal(sol.u, robot.standstill(x))
+    for creep in (False, True):
+        mpc = TunnelMPC(robot, N=5, dt=DT, solver=lambda *a: None, budget=10.0, creep=creep)
+        sol = mpc.solve(x, None, path, 0.1)
+        assert not sol.found and sol.fallback_reason == why, sol.fallback_reason
+        check_solution("unicycle", robot, mpc, x, sol, path.distance, 0.1, path.N, why)
+        if not creep:
+            np.testing.assert_array_equal(sol.u, robot.standstill(x))
 
 
 @settings(max_examples=1000)
