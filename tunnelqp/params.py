@@ -191,7 +191,7 @@ SPECS: dict[str, Spec] = {
     "R": Spec("weights", stages=((MPC, "R"),)),
     "cs_stage": _real(0.0, stages=((MPC, "cs_stage"),)),
     "arrival_weight": _real(0.0, stages=((CTRL, "arrival_weight"),)),
-    "escape": Spec("flag", stages=((CTRL, "escape"),)),
+    "escape": Spec("flag", stages=((CTRL, "escape"), (MPC, "creep"))),
     "degree": _int(1, (PATH, "degree")),
     "crep": _real(0.0, stages=((PATH, "crep"),)),
     "reactivity": _real(0.0, open_=True, stages=((PATH, "reactivity"),)),
@@ -211,6 +211,7 @@ SPECS: dict[str, Spec] = {
     "path_ds": _real(0.0, open_=True, high=1.0, stages=((PATH, "ds"),)),
     "path_ds_min": _real(0.0, open_=True, stages=((PATH, "ds_min"),)),
     "buffer_angle": _real(0.0, open_=True, high=math.pi, stages=((PATH, "buffer_angle"),)),
+    "cut_hairpins": Spec("flag", stages=((PATH, "cut_hairpins"),)),
     "v_obs_max": Spec("real", low=0.0, optional=True, infinite=True,
                       stages=(("controller", "v_obs_max"),)),
 }
@@ -263,8 +264,9 @@ class ControllerParams:
     escape : bool
         Replace a stand-still by a certified move to more clearance (the robot closer than
         rho to an obstacle, or no clearance left) or a certified turn towards the path (a
-        robot with a heading that the MPC keeps standing), see :mod:`tunnelqp.escape`;
-        False: the paper's stand-still.
+        robot with a heading that the MPC keeps standing), see :mod:`tunnelqp.escape`, and
+        let the MPC's fallback creep along the tunnel by a certified step
+        (:mod:`tunnelqp.mpc.creep`); False: the paper's stand-still.
     degree : int
         Degree of the path polynomial.
     crep, reactivity : float
@@ -296,6 +298,10 @@ class ControllerParams:
     buffer_angle : float
         Largest turn [rad] between the buffered and a new path direction for reusing the
         previous path (reference buffering).
+    cut_hairpins : bool
+        Cut a place where the field path turns back into itself within 2 rho (a pocket of a
+        star obstacle) by a clear chord (:func:`tunnelqp.path.reference_path`); False keeps
+        the paper's field path.
     v_obs_max : float or None
         Velocity-aware clearance (:mod:`tunnelqp.sweep`): ``None`` (default) is off, the
         paper's Assumptions 1-2; a speed [m/s] :math:`\ge 0` bounds every obstacle point and
@@ -337,6 +343,7 @@ class ControllerParams:
     path_ds: float = 0.25
     path_ds_min: float = 1e-7
     buffer_angle: float = math.pi / 6
+    cut_hairpins: bool = True
     v_obs_max: float | None = None
 
     @classmethod
