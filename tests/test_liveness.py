@@ -261,3 +261,45 @@ def test_connectivity_from_enclosing_components_equals_the_full_union(family: st
                 split += ref
     if family == "rooms":
         assert split > 0  # the scenes exercise the separated case, not only the joined one
+
+
+def _faces_reference(dil: np.ndarray, a: np.ndarray, b: np.ndarray, faces: list) -> bool:
+    return any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b) for h in faces)
+
+
+def test_connectivity_tree_of_convex_obstacles_needs_no_union() -> None:
+    """A component of hole-free convex polygons whose intersection graph is a tree encloses
+    nothing (Janiszewski), so ``Enclosures`` drops it; ``separated`` must still equal the
+    answer of the union of all obstacles, on every family's seeded scenes at several times
+    (moving circles bridging walls, rooms whose walls close cycles), dilated as the
+    workspace dilates, and on ``corridor`` along its run; and the shortcut must be used."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import FAMILIES, random_scene
+    from tunnelqp.world.route import Enclosures
+
+    rng = np.random.default_rng(11)
+    scenes = [(random_scene(f, "unicycle", seed), (0.0, 3.0, 6.0))
+              for f in FAMILIES for seed in range(3)]
+    scenes.append((tunnelqp.load_scenario("corridor"), tuple(np.arange(0.0, 7.0, 0.5))))
+    trees = split = 0
+    for sc, times in scenes:
+        for t in times:
+            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                            dtype=object)
+            for rho in (0.3, 0.15):
+                dil = conservative_buffer(base, rho, method="auto")
+                enc = Enclosures.of(dil)
+                size = np.bincount(enc.comp, minlength=len(enc.closed))
+                trees += int(np.sum((size >= 2) & ~enc.closed))
+                U = shapely.union_all(dil)
+                faces = [shapely.Polygon(r) for part in shapely.get_parts(U)
+                         for r in part.interiors]
+                box = shapely.bounds(dil)
+                lo, hi = box[:, :2].min(axis=0) - 1, box[:, 2:].max(axis=0) + 1
+                pts = rng.uniform(lo, hi, size=(40, 2))
+                pts = pts[~shapely.contains_xy(U, pts[:, 0], pts[:, 1])]
+                for a, b in zip(pts[::2], pts[1::2], strict=False):
+                    ref = _faces_reference(dil, a, b, faces)
+                    assert separated(dil, a, b) == ref, (sc.name, t, rho, a, b)
+                    split += ref
+    assert trees > 0 and split > 0  # both the shortcut and the separated case are exercised

@@ -73,3 +73,40 @@ def test_on_ring_and_inside_ring_agree_with_shapely():
                     shapely.Point(x, y)), (x, y)
             n_on += on
     assert n_on > 10
+
+
+def test_certainly_convex_only_for_convex_simple_rings():
+    """certainly_convex never certifies a ring that is not a convex simple polygon (checked by
+    shapely: valid and equal to its hull in area), and certifies the strictly convex rings of
+    convex hulls of random points and of the workspace's Minkowski-sum dilations."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.geometry.ringops import certainly_convex
+    from tunnelqp.geometry.rings import ring_arrays
+
+    rng = np.random.default_rng(3)
+    polys = []
+    for _ in range(300):
+        k = int(rng.integers(3, 12))
+        pts = rng.normal(size=(k, 2)) * rng.uniform(0.1, 10.0)
+        hull = shapely.convex_hull(shapely.multipoints(pts))
+        if isinstance(hull, shapely.Polygon):
+            polys += [hull, hull.reverse()]
+        polys.append(shapely.Polygon(pts))  # random rings: often self-intersecting or concave
+        angles = np.sort(rng.uniform(0, 2 * np.pi, k))
+        radii = rng.uniform(0.2, 1.0, k)  # star-shaped, usually concave
+        polys.append(shapely.Polygon(np.c_[radii * np.cos(angles), radii * np.sin(angles)]))
+    star = np.arange(5) * 4 * np.pi / 5  # a pentagram: every turn left, winding twice
+    polys.append(shapely.Polygon(np.c_[np.cos(star), np.sin(star)]))
+    polys.append(shapely.Polygon([(0, 0), (1, 0), (2, 0), (2, 1), (0, 1)]))  # collinear vertex
+    polys.append(shapely.Polygon([(0, 0), (1, 0), (1, 0), (1, 1), (0, 1)]))  # repeated vertex
+    dilated = conservative_buffer(np.array([shapely.box(0, 0, 2, 1), shapely.Point(3, 3).buffer(
+        0.5)], dtype=object), 0.3, method="auto")
+    polys += list(dilated)
+    arr = np.array(polys, dtype=object)
+    flags = certainly_convex(*ring_arrays(arr))
+    for g, ok in zip(arr, flags, strict=True):
+        if ok:
+            assert g.is_valid and abs(g.convex_hull.area - g.area) <= 1e-9 * g.convex_hull.area
+    assert flags[:2].all() and flags[-2:].all()  # a hull, its reverse; the dilations
+    assert not flags[-5:-2].any()  # pentagram, collinear vertex, repeated vertex
+    assert flags.sum() >= 500 and not flags.all()

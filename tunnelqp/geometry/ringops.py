@@ -1,6 +1,7 @@
 r"""Scans over a flat ring array (:mod:`tunnelqp.geometry.rings`): angular extents seen from a
-point, convexity flags, proximity of rings to a segment, pairwise ring intersection, the
-connected components of an intersection graph.
+point, convexity flags (with a tolerance, or certain), proximity of rings to a segment,
+pairwise ring intersection, the connected components of an intersection graph (labels, and a
+per-component summary).
 
 A ring ``i`` is ``xy[offsets[i]:offsets[i + 1]]`` (closed: last vertex == first).
 """
@@ -20,6 +21,7 @@ from tunnelqp.geometry.predicates import (
     point_segment_d2,
     pseudo_angle,
     segment_segment_d2,
+    turn_sign,
 )
 
 
@@ -98,6 +100,51 @@ def convex_flags(xy, offsets, rtol):
                 else:
                     neg = True
         out[i] = not (pos and neg)
+    return out
+
+
+@kernel
+def certainly_convex(xy, offsets):
+    """True for each closed ring that certainly bounds a convex polygon, exactly for its float
+    coordinates: in one of its two orientations every turn is a certain left turn
+    (:func:`~tunnelqp.geometry.predicates.turn_sign`), and its edge directions turn once round
+    (one pass from the lower to the upper half-plane, decided exactly: the sign of a float
+    difference is exact).  Such a ring is simple (a locally convex closed polygon with turning
+    number 1 is convex), so its polygon is valid with positive area.  A turn too close to call,
+    a collinear or repeated vertex, or a ring winding twice gives False: a conservative answer,
+    unlike :func:`convex_flags`' tolerance."""
+    n = offsets.shape[0] - 1
+    out = np.zeros(n, dtype=np.bool_)
+    for i in range(n):
+        s = offsets[i]
+        m = offsets[i + 1] - 1 - s  # number of distinct vertices
+        if m < 3:
+            continue
+        for sense in (1, -1):
+            ok = True
+            wraps = 0
+            for j in range(m):
+                a = s + j
+                b = s + (j + 1) % m
+                c = s + (j + 2) % m
+                if sense == 1:
+                    t = turn_sign(xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], xy[c, 0], xy[c, 1])
+                else:
+                    t = turn_sign(xy[c, 0], xy[c, 1], xy[b, 0], xy[b, 1], xy[a, 0], xy[a, 1])
+                if t != 1:
+                    ok = False
+                    break
+                d1x = xy[b, 0] - xy[a, 0]
+                d1y = xy[b, 1] - xy[a, 1]
+                d2x = xy[c, 0] - xy[b, 0]
+                d2y = xy[c, 1] - xy[b, 1]
+                up1 = d1y > 0.0 or (d1y == 0.0 and d1x > 0.0)
+                up2 = d2y > 0.0 or (d2y == 0.0 and d2x > 0.0)
+                if up2 and not up1:  # (as many as from the upper to the lower one)
+                    wraps += 1
+            if ok and wraps == 1:
+                out[i] = True
+                break
     return out
 
 
@@ -276,6 +323,41 @@ def component_labels(n, a, b):
             x = parent[x]
         parent[i] = x
     return parent
+
+
+@kernel
+def component_summary(n, a, b, box, holes):
+    """The components of the graph on ``n`` nodes with edges ``a[k] - b[k]`` (each once):
+    each node's component (numbered 0, 1, ... in the order of their smallest members, as
+    ``np.unique`` of :func:`component_labels`), and per component the bounding box of its
+    members' boxes ``box`` (n, 4: xmin, ymin, xmax, ymax), its number of members and of edges,
+    and whether a member has ``holes``."""
+    parent = component_labels(n, a, b)
+    ids = np.full(n, -1, dtype=np.int64)
+    comp = np.empty(n, dtype=np.int64)
+    m = 0
+    for i in range(n):
+        r = parent[i]
+        if ids[r] < 0:
+            ids[r] = m
+            m += 1
+        comp[i] = ids[r]
+    lo = np.full((m, 2), np.inf)
+    hi = np.full((m, 2), -np.inf)
+    size = np.zeros(m, dtype=np.int64)
+    edges = np.zeros(m, dtype=np.int64)
+    has_holes = np.zeros(m, dtype=np.bool_)
+    for i in range(n):
+        c = comp[i]
+        lo[c, 0] = min(lo[c, 0], box[i, 0])
+        lo[c, 1] = min(lo[c, 1], box[i, 1])
+        hi[c, 0] = max(hi[c, 0], box[i, 2])
+        hi[c, 1] = max(hi[c, 1], box[i, 3])
+        size[c] += 1
+        has_holes[c] |= holes[i]
+    for k in range(a.shape[0]):
+        edges[comp[a[k]]] += 1
+    return comp, lo, hi, size, edges, has_holes
 
 
 @kernel

@@ -20,6 +20,14 @@ Two questions the paper's Algorithm 1 does not ask, both about the free set
    :math:`r^0` from :math:`r^g` iff the union of the components that do separate them does,
    and a component can only do so when its bounding box contains one of the points (its
    holes lie inside it).  In a dense scene that is a few of the obstacles, not all of them.
+   Nor can a component of hole-free convex polygons whose intersection graph is a tree (a
+   moving circle bridging two walls): a leaf :math:`X` meets the union :math:`U'` of the
+   others only in :math:`X\cap Y` for its one neighbour :math:`Y`, which is convex, hence
+   connected; neither :math:`X` (compact, convex) nor, by induction, :math:`U'` separates
+   two points, so by Janiszewski's theorem :math:`X\cup U'` does not either.  Convexity is
+   decided exactly on the float coordinates
+   (:func:`tunnelqp.geometry.ringops.certainly_convex`); a polygon it cannot certify counts
+   as concave.  Such components need no union.
 2. **Waypoint** (:func:`route_waypoint`).  When no disjoint star world exists (a building's
    walls join into one cluster around the robot: no admissible kernel), the fallback world's
    pieces intersect and the field can converge to a point other than :math:`r^g` (a concave
@@ -43,7 +51,8 @@ from dataclasses import dataclass
 import numpy as np
 import shapely
 
-from tunnelqp.geometry.ringops import component_labels
+from tunnelqp.geometry.ringops import certainly_convex, component_summary
+from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
@@ -67,9 +76,12 @@ WAYPOINT_BISECTIONS = 12
 @dataclass(frozen=True)
 class Enclosures:
     """The components of the intersection graph of a set of obstacles that can enclose a free
-    region (two or more members, or a polygon with holes), with their bounding boxes: what
-    :func:`enclosing_members` needs of the obstacles, independent of the two points (so a
-    caller keeps it while the obstacles are unchanged)."""
+    region, with their bounding boxes: what :func:`enclosing_members` needs of the obstacles,
+    independent of the two points (so a caller keeps it while the obstacles are unchanged).
+
+    A component can enclose a region (``closed``) when a member has holes, or when it has two
+    or more members and is not a tree of convex polygons (a cycle in its graph or a concave
+    member; module docstring, 1)."""
 
     comp: np.ndarray    # (n,) component of each obstacle
     lo: np.ndarray      # (m, 2) lower corner of each component's bounding box
@@ -84,29 +96,36 @@ class Enclosures:
             return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool))
         i, j = shapely.STRtree(dilated).query(dilated, predicate="intersects")
         pair = i < j
-        labels = component_labels(n, np.ascontiguousarray(i[pair], dtype=np.int64),
-                                  np.ascontiguousarray(j[pair], dtype=np.int64))
-        _, comp = np.unique(labels, return_inverse=True)
-        m = int(comp.max()) + 1
         box = shapely.bounds(dilated)
-        lo = np.full((m, 2), np.inf)
-        hi = np.full((m, 2), -np.inf)
-        np.minimum.at(lo, comp, box[:, :2])
-        np.maximum.at(hi, comp, box[:, 2:])
-        holes = np.zeros(m, dtype=bool)
-        np.logical_or.at(holes, comp, shapely.get_num_interior_rings(dilated) > 0)
-        closed = (np.bincount(comp, minlength=m) >= 2) | holes
+        holes = shapely.get_num_interior_rings(dilated) > 0
+        if not pair.any():  # every obstacle alone: only one with holes encloses anything
+            return cls(np.arange(n), box[:, :2], box[:, 2:], holes)
+        comp, lo, hi, size, edges, has_holes = component_summary(
+            n, np.ascontiguousarray(i[pair], dtype=np.int64),
+            np.ascontiguousarray(j[pair], dtype=np.int64), box, holes)
+        m = len(size)
+        tree = (size >= 2) & ~has_holes & (edges == size - 1)
+        closed = (size >= 2) | has_holes
+        if tree.any():  # a tree of convex polygons encloses nothing
+            idx = np.flatnonzero(tree[comp])
+            convex = shapely.get_type_id(dilated[idx]) == 3
+            if convex.any():
+                convex[convex] = certainly_convex(*ring_arrays(dilated[idx[convex]]))
+            concave = np.zeros(m, dtype=bool)
+            np.logical_or.at(concave, comp[idx], ~convex)
+            closed &= ~(tree & ~concave)
         return cls(comp, lo, hi, closed)
 
 
 def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
                       enclosures: Enclosures | None = None) -> np.ndarray:
     """Indices of the obstacles of ``dilated`` whose union separates the free points ``a`` and
-    ``b`` iff all of them do (module docstring, 1): the members of every component of the
-    intersection graph that has two or more members or a polygon with holes, and whose
-    bounding box contains ``a`` or ``b``.  ``enclosures``: :meth:`Enclosures.of` of
-    ``dilated``, when the caller has it."""
+    ``b`` iff all of them do (module docstring, 1): the members of every component that can
+    enclose a region (:class:`Enclosures`) and whose bounding box contains ``a`` or ``b``.
+    ``enclosures``: :meth:`Enclosures.of` of ``dilated``, when the caller has it."""
     e = Enclosures.of(dilated) if enclosures is None else enclosures
+    if not e.closed.any():
+        return np.zeros(0, dtype=np.int64)
     inside = np.zeros(len(e.closed), dtype=bool)
     for q in (np.asarray(a, dtype=float), np.asarray(b, dtype=float)):
         inside |= np.all((e.lo <= q) & (q <= e.hi), axis=1)

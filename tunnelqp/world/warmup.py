@@ -16,7 +16,9 @@ from tunnelqp.geometry.hull import hull_rings
 from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
     angle_extents,
+    certainly_convex,
     component_labels,
+    component_summary,
     convex_flags,
     rings_intersect,
     rings_near_segment,
@@ -83,6 +85,7 @@ def warm_up() -> None:
     off = np.array([0, 5], dtype=np.int64)
     angle_extents(sq, off, 2.0, 2.0)
     convex_flags(sq, off, 1e-12)
+    certainly_convex(sq, off)
     scene_kernels(sq, off, 2.0, 2.0, 3.0, 3.0)
     ring_kernel(sq)
     star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
@@ -101,6 +104,8 @@ def warm_up() -> None:
                       np.zeros(1, dtype=np.bool_), np.zeros((1, 2)), np.zeros(1, dtype=np.bool_),
                       0.01, X2)
     component_labels(3, np.array([0, 1], dtype=np.int64), np.array([1, 2], dtype=np.int64))
+    component_summary(3, np.array([0], dtype=np.int64), np.array([1], dtype=np.int64),
+                      np.zeros((3, 4)), np.zeros(3, dtype=np.bool_))
     hull_rings(sq, off)
     segment_distances(sq, 0.0, 0.0, 1.0, 1.0)
     rings_near_segment(sq, off, -1.0, 0.5, 2.0, 0.5, 0.03)

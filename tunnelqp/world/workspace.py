@@ -246,10 +246,12 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
         enc = Enclosures.of(dilated)
     new[graph] = enc
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
+    if not touch:  # no component that can enclose either point
+        return False
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
-        holes = face_holes(shapely.union_all(dilated[touch])) if touch else np.zeros(0, object)
+        holes = face_holes(shapely.union_all(dilated[touch]))
     new[sub] = holes
     return separated(dilated, r0, rg, holes=holes)
 
