@@ -94,6 +94,19 @@ def test_obstacle_checker_validates_each_new_object():
         check([SQUARE, None])
 
 
+@pytest.mark.parametrize("item, words", BAD_ITEMS)
+def test_obstacle_checker_names_a_bad_new_item_among_known_ones(item, words):
+    """Only the new objects are checked (types included), and the message names the bad
+    one by its index in the whole list."""
+    check = ObstacleChecker()
+    check([*OK3, SQUARE])
+    with pytest.raises(InvalidObstacleError) as exc:
+        check([OK3[0], SQUARE, OK3[1], item, shapely.box(8.0, 8.0, 9.0, 9.0)])
+    assert "obstacles[3]" in str(exc.value) and words in str(exc.value)
+    new = [shapely.box(8.0, 8.0, 9.0, 9.0), shapely.Point(3, 3).buffer(0.5)]
+    assert len(check([*OK3, *new])) == 5  # new well-formed objects pass
+
+
 @pytest.mark.parametrize("value, words", [
     ((np.nan, 0.0), "goal"), ((1.0, 2.0, 3.0), "shape (3,)"), ("ab", "goal"), (None, "goal")])
 def test_check_point(value, words):

@@ -407,6 +407,43 @@ def test_caller_owned_cache_gives_the_worlds_of_previous_only():
     assert stale and w.status == "complete"
 
 
+def test_identity_keys_reused_for_the_same_objects_only():
+    """A step whose static obstacles are the same objects and whose moving one is new takes
+    the static ones' keys from the last call and computes the new one's: the keys equal a
+    fresh computation (so no entry can stand for a different geometry)."""
+    from tunnelqp.world import WorldCache
+    from tunnelqp.world.workspace import _geometry_keys
+
+    base = static_obstacles()
+    cache = WorldCache()
+    w = None
+    for k in range(4):
+        moved = [shapely.affinity.translate(g, 0.03 * k, 0.0) if i == 0 else g
+                 for i, g in enumerate(base)]
+        w = modify_workspace(moved, (0.0, -2.0 + 0.01 * k), (2.0, 2.0), budget=1.0,
+                             cache=cache, previous=w)
+        geoms, keys = cache.keys
+        assert all(a is b for a, b in zip(geoms, moved, strict=True))
+        assert keys == _geometry_keys(np.array(moved, dtype=object))
+
+
+def test_geometry_keys_of_one_item_equal_those_of_a_batch():
+    """The one-geometry path (a moving obstacle among known ones) gives the key the batch
+    gives, for every kind of input; equal keys only for equal geometries."""
+    from tunnelqp.world.workspace import _geometry_keys
+
+    ring = shapely.box(0, 0, 3, 3).difference(shapely.box(1, 1, 2, 2))
+    geoms = np.array([shapely.box(0, 0, 1, 1), ring,
+                      shapely.MultiPolygon([shapely.box(5, 5, 6, 6), shapely.box(7, 7, 8, 8)]),
+                      shapely.Polygon([(0, 0, 1), (1, 0, 1), (1, 1, 1)]),
+                      shapely.Point(3, 3).buffer(1.0), shapely.box(0, 0, 1, 1).reverse()],
+                     dtype=object)
+    batch = _geometry_keys(geoms)
+    assert [_geometry_keys(geoms[i:i + 1])[0] for i in range(len(geoms))] == batch
+    assert len(set(batch)) == len(batch)
+    assert _geometry_keys(np.array([shapely.box(0, 0, 1, 1)], dtype=object))[0] == batch[0]
+
+
 def test_old_module_names_still_export_their_public_names():
     import tunnelqp.centre
     import tunnelqp.geometry

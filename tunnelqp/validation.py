@@ -201,44 +201,69 @@ def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,
     return _check_geometries(arr, what, known, types_checked)
 
 
+def _polygonal(geoms: np.ndarray) -> bool:
+    """Every item a Polygon or MultiPolygon (one vectorised call; False for a non-geometry)."""
+    try:
+        tid = shapely.get_type_id(geoms)
+    except TypeError:  # an item that is not a geometry at all
+        return False
+    return bool(((tid == _POLYGONAL[0]) | (tid == _POLYGONAL[1])).all())
+
+
+def _check_types(arr: np.ndarray, name: Any) -> None:
+    """Raise for the first item of ``arr`` that is not a Polygon or MultiPolygon."""
+    ok = shapely.is_geometry(arr)
+    if not ok.all():
+        j = int(np.flatnonzero(~ok)[0])
+        raise InvalidObstacleError(f"{name(j)} is {_describe(arr[j])}: expected a shapely Polygon")
+    tid = shapely.get_type_id(arr)
+    bad = (tid != _POLYGONAL[0]) & (tid != _POLYGONAL[1])
+    if bad.any():
+        j = int(np.flatnonzero(bad)[0])
+        raise InvalidObstacleError(
+            f"{name(j)} is {_describe(arr[j])}: expected a Polygon or MultiPolygon")
+
+
 def _check_geometries(arr: np.ndarray, what: str, known: Any,
-                      types_checked: bool = False) -> np.ndarray:
+                      types_checked: bool = False, known_typed: bool = False) -> np.ndarray:
     """The vectorised checks of :func:`check_obstacles` on an object array of items.
 
-    The type check runs on every item (unless ``types_checked``); the validity checks only on
-    the items not marked ``known``.
+    The type check runs on every item (unless ``types_checked``; ``known_typed``: only on the
+    items not marked ``known``, the others having passed every check); the validity checks
+    only on the items not marked ``known``.  The common case, every item well-formed, costs
+    one vectorised call for the types and three for the validity (coordinates, areas,
+    validity: a positive area implies a non-empty geometry, a finite coordinate sum finite
+    vertices); a failure runs the checks one by one, so that the message names the first
+    problem of the first bad item.
     """
     if len(arr) == 0:
         return arr
-    if not types_checked:
-        ok = shapely.is_geometry(arr)
-        if not ok.all():
-            i = int(np.flatnonzero(~ok)[0])
-            raise InvalidObstacleError(
-                f"{what}[{i}] is {_describe(arr[i])}: expected a shapely Polygon")
-        tid = shapely.get_type_id(arr)
-        bad = (tid != _POLYGONAL[0]) & (tid != _POLYGONAL[1])
-        if bad.any():
-            i = int(np.flatnonzero(bad)[0])
-            raise InvalidObstacleError(
-                f"{what}[{i}] is {_describe(arr[i])}: expected a Polygon or MultiPolygon")
     if known is None:
         idx = None
         sub = arr
     else:
         idx = np.flatnonzero(~np.asarray(known, dtype=bool))
-        if len(idx) == 0:
-            return arr
         sub = arr[idx]
 
     def name(j: int) -> str:
         return f"{what}[{j if idx is None else int(idx[j])}]"
 
+    if not types_checked:
+        if known_typed:
+            if len(sub) and not _polygonal(sub):
+                _check_types(sub, name)
+        elif not _polygonal(arr):
+            _check_types(arr, lambda j: f"{what}[{j}]")
+    if len(sub) == 0:
+        return arr
+    xy = shapely.get_coordinates(sub)
+    if math.isfinite(float(xy.sum())) and (shapely.area(sub) > 0).all() \
+            and shapely.is_valid(sub).all():
+        return arr
     empty = shapely.is_empty(sub)
     if empty.any():
         j = int(np.flatnonzero(empty)[0])
         raise InvalidObstacleError(f"{name(j)} is an empty {sub[j].geom_type}")
-    xy = shapely.get_coordinates(sub)
     if not math.isfinite(float(xy.sum())):  # inf/nan reach the sum (or it overflows): exact
         xy, where = shapely.get_coordinates(sub, return_index=True)
         bad_xy = ~np.isfinite(xy).all(axis=1)
@@ -286,8 +311,8 @@ class ObstacleChecker:
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
         known = [g is not None and seen.get(id(g)) is g for g in arr]
-        if not all(known):
-            _check_geometries(arr, self.what, known)
+        if not all(known):  # a known geometry passed every check, its type included
+            _check_geometries(arr, self.what, known, known_typed=True)
         if len(seen) != len(arr) or not all(known):
             self._seen = {id(g): g for g in arr}
         return arr

@@ -18,7 +18,6 @@ import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
-from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.validation import check_obstacles, check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
@@ -65,11 +64,17 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
     n = len(geoms)
     if n == 0:
         return []
+    if n == 1:  # one geometry (a moving obstacle among known ones): scalar tests
+        g = geoms[0]
+        if type(g) is shapely.Polygon and not g.has_z and shapely.get_num_interior_rings(g) == 0:
+            return [b"P" + shapely.get_coordinates(g).tobytes()]
+        return [b"W" + shapely.to_wkb(g)]
     simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
               & ~shapely.has_z(geoms))
-    xy, off = ring_arrays(geoms[simple])  # a polygon without holes: its exterior ring
-    buf = xy.tobytes()
-    bounds = (16 * off).tolist()
+    # a polygon without holes: its coordinates are its exterior ring's
+    sub = geoms[simple]
+    buf = shapely.get_coordinates(sub).tobytes()
+    bounds = [0, *(16 * np.cumsum(shapely.get_num_coordinates(sub))).tolist()]
     keys: list[bytes] = []
     j = 0
     for i, ok in enumerate(simple.tolist()):
@@ -78,6 +83,23 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
             j += 1
         else:
             keys.append(b"W" + shapely.to_wkb(geoms[i]))
+    return keys
+
+
+def _keys_reusing(geoms: np.ndarray, last: tuple) -> list[bytes]:
+    """:func:`_geometry_keys` of ``geoms``, taking the key of every geometry that is the very
+    object of the last call (``last = (geometries, keys)``, :attr:`WorldCache.keys`) from it:
+    a scene whose static obstacles are the same objects and whose moving ones are new computes
+    only the new ones' keys.  The last call's geometries are referenced by ``last``, so an
+    ``id`` found there is that object."""
+    if not last:
+        return _geometry_keys(geoms)
+    memo = {id(g): k for g, k in zip(last[0], last[1], strict=True)}
+    keys = [memo.get(id(g)) for g in geoms]
+    miss = [i for i, k in enumerate(keys) if k is None]
+    if miss:
+        for i, k in zip(miss, _geometry_keys(geoms[miss]), strict=True):
+            keys[i] = k
     return keys
 
 
@@ -357,7 +379,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                                                         strict=True)):
         wkbs = last[1]  # the same immutable geometries as at the last call: the same keys
     else:
-        wkbs = _geometry_keys(raw)
+        wkbs = _keys_reusing(raw, last)
         cache.keys = (tuple(raw), wkbs)
     if checked:
         base = raw
