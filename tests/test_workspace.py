@@ -535,3 +535,45 @@ def test_world_within_budget_is_not_over_budget():
     assert w.status == "complete" and not w.over_budget
     w2 = modify_workspace(obs, p + 0.001, goal, previous=w, budget=BUDGET)
     assert w2.status == "reused" and not w2.over_budget
+
+
+@pytest.mark.parametrize("family", ["crowd", "rooms", "dynamic"])
+def test_connectivity_with_carried_unions_equals_the_full_union(family):
+    """``_separated`` carried from step to step (the moving obstacles united with the cached
+    union of the unchanged ones, the segment shortcut, the cached faces) gives the answer of
+    the union of all obstacles at every step of seeded moving scenes, for fixed free point
+    pairs; and the carried union is used."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world.workspace import _separated
+
+    rng = np.random.default_rng(5)
+    carried = 0
+    for seed in range(3):
+        sc = random_scene(family, "unicycle", seed)
+        first = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles],
+                         dtype=object)
+        box = shapely.bounds(first)
+        lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+        pairs = [rng.uniform(lo, hi, size=(2, 2)) for _ in range(6)]
+        caches = [{} for _ in pairs]
+        for t in np.arange(0.0, 6.0, 0.4):
+            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                            dtype=object)
+            dil = conservative_buffer(base, 0.3, method="auto")
+            keys = tuple((shapely.to_wkb(g), 0.3) for g in base)
+            U = shapely.union_all(dil)
+            faces = [shapely.Polygon(r) for part in shapely.get_parts(U)
+                     for r in part.interiors]
+            for k, (a, b) in enumerate(pairs):
+                if shapely.contains_xy(U, *a) or shapely.contains_xy(U, *b):
+                    continue
+                ref = any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b)
+                          for h in faces)
+                new: dict = {}
+                assert _separated(dil, a, b, keys, caches[k], new) == ref, (seed, t, a, b)
+                carried += sum(1 for key, v in new.items() if key[0] == "union"
+                               and len(key) > 1 and key in caches[k] and v is not None)
+                caches[k] = new
+    if family != "crowd":  # (every pedestrian of a crowd moves: nothing to carry)
+        assert carried > 0

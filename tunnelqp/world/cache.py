@@ -51,7 +51,8 @@ class WorldCache:
         The last calls' connectivity data (:func:`tunnelqp.world.route.separated`), by the
         keys of the rho-dilated polygons: ``("enclosures", *keys)`` -> their
         :class:`~tunnelqp.world.route.Enclosures`, ``("members", *keys)`` -> the free faces of
-        the union of those members.
+        the union of those members, ``("union", *keys)`` -> the union of the members that
+        were unchanged since the call before, ``("keys",)`` -> the set of the call's keys.
     route : ndarray or None
         The last fallback world's route to its goal reference
         (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.

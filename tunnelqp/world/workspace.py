@@ -259,7 +259,12 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     """:func:`tunnelqp.world.route.separated` with what depends only on the obstacles taken
     from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
     their :class:`~tunnelqp.world.route.Enclosures`, and the free faces of the union of the
-    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's."""
+    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
+
+    When those members changed (a pedestrian among walls): no union when the segment
+    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact), else
+    the union of the members that are unchanged since the last call (cached) is united with the
+    new ones only."""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
@@ -267,13 +272,28 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     if enc is None:
         enc = Enclosures.of(dilated)
     new[graph] = enc
+    seen = old.get(("keys",), ())
+    new[("keys",)] = set(keys)
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
     if not touch:  # no component that can enclose either point
         return False
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
-        holes = face_holes(shapely.union_all(dilated[touch]))
+        seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
+        if not shapely.intersects(dilated[touch], seg).any():
+            return False
+        kept = [i for i in touch if keys[i] in seen]
+        moved = [i for i in touch if keys[i] not in seen]
+        base = ("union", *(keys[i] for i in kept))
+        union = new.get(base, old.get(base))
+        if union is None and kept:
+            union = shapely.union_all(dilated[kept])
+        new[base] = union
+        if moved:
+            union = shapely.union_all(dilated[moved] if union is None else np.array(
+                [*dilated[moved], union], dtype=object))
+        holes = face_holes(union)
     new[sub] = holes
     return separated(dilated, r0, rg, holes=holes)
 
