@@ -407,6 +407,43 @@ def test_caller_owned_cache_gives_the_worlds_of_previous_only():
     assert stale and w.status == "complete"
 
 
+def test_identity_keys_reused_for_the_same_objects_only():
+    """A step whose static obstacles are the same objects and whose moving one is new takes
+    the static ones' keys from the last call and computes the new one's: the keys equal a
+    fresh computation (so no entry can stand for a different geometry)."""
+    from tunnelqp.world import WorldCache
+    from tunnelqp.world.workspace import _geometry_keys
+
+    base = static_obstacles()
+    cache = WorldCache()
+    w = None
+    for k in range(4):
+        moved = [shapely.affinity.translate(g, 0.03 * k, 0.0) if i == 0 else g
+                 for i, g in enumerate(base)]
+        w = modify_workspace(moved, (0.0, -2.0 + 0.01 * k), (2.0, 2.0), budget=1.0,
+                             cache=cache, previous=w)
+        geoms, keys = cache.keys
+        assert all(a is b for a, b in zip(geoms, moved, strict=True))
+        assert keys == _geometry_keys(np.array(moved, dtype=object))
+
+
+def test_geometry_keys_of_one_item_equal_those_of_a_batch():
+    """The one-geometry path (a moving obstacle among known ones) gives the key the batch
+    gives, for every kind of input; equal keys only for equal geometries."""
+    from tunnelqp.world.workspace import _geometry_keys
+
+    ring = shapely.box(0, 0, 3, 3).difference(shapely.box(1, 1, 2, 2))
+    geoms = np.array([shapely.box(0, 0, 1, 1), ring,
+                      shapely.MultiPolygon([shapely.box(5, 5, 6, 6), shapely.box(7, 7, 8, 8)]),
+                      shapely.Polygon([(0, 0, 1), (1, 0, 1), (1, 1, 1)]),
+                      shapely.Point(3, 3).buffer(1.0), shapely.box(0, 0, 1, 1).reverse()],
+                     dtype=object)
+    batch = _geometry_keys(geoms)
+    assert [_geometry_keys(geoms[i:i + 1])[0] for i in range(len(geoms))] == batch
+    assert len(set(batch)) == len(batch)
+    assert _geometry_keys(np.array([shapely.box(0, 0, 1, 1)], dtype=object))[0] == batch[0]
+
+
 def test_old_module_names_still_export_their_public_names():
     import tunnelqp.centre
     import tunnelqp.geometry
@@ -498,3 +535,45 @@ def test_world_within_budget_is_not_over_budget():
     assert w.status == "complete" and not w.over_budget
     w2 = modify_workspace(obs, p + 0.001, goal, previous=w, budget=BUDGET)
     assert w2.status == "reused" and not w2.over_budget
+
+
+@pytest.mark.parametrize("family", ["crowd", "rooms", "dynamic"])
+def test_connectivity_with_carried_unions_equals_the_full_union(family):
+    """``_separated`` carried from step to step (the moving obstacles united with the cached
+    union of the unchanged ones, the segment shortcut, the cached faces) gives the answer of
+    the union of all obstacles at every step of seeded moving scenes, for fixed free point
+    pairs; and the carried union is used."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world.workspace import _separated
+
+    rng = np.random.default_rng(5)
+    carried = 0
+    for seed in range(3):
+        sc = random_scene(family, "unicycle", seed)
+        first = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles],
+                         dtype=object)
+        box = shapely.bounds(first)
+        lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+        pairs = [rng.uniform(lo, hi, size=(2, 2)) for _ in range(6)]
+        caches = [{} for _ in pairs]
+        for t in np.arange(0.0, 6.0, 0.4):
+            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                            dtype=object)
+            dil = conservative_buffer(base, 0.3, method="auto")
+            keys = tuple((shapely.to_wkb(g), 0.3) for g in base)
+            U = shapely.union_all(dil)
+            faces = [shapely.Polygon(r) for part in shapely.get_parts(U)
+                     for r in part.interiors]
+            for k, (a, b) in enumerate(pairs):
+                if shapely.contains_xy(U, *a) or shapely.contains_xy(U, *b):
+                    continue
+                ref = any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b)
+                          for h in faces)
+                new: dict = {}
+                assert _separated(dil, a, b, keys, caches[k], new) == ref, (seed, t, a, b)
+                carried += sum(1 for key, v in new.items() if key[0] == "union"
+                               and len(key) > 1 and key in caches[k] and v is not None)
+                caches[k] = new
+    if family != "crowd":  # (every pedestrian of a crowd moves: nothing to carry)
+        assert carried > 0

@@ -18,7 +18,6 @@ import shapely
 
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
-from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.validation import check_obstacles, check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
@@ -65,11 +64,17 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
     n = len(geoms)
     if n == 0:
         return []
+    if n == 1:  # one geometry (a moving obstacle among known ones): scalar tests
+        g = geoms[0]
+        if type(g) is shapely.Polygon and not g.has_z and shapely.get_num_interior_rings(g) == 0:
+            return [b"P" + shapely.get_coordinates(g).tobytes()]
+        return [b"W" + shapely.to_wkb(g)]
     simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
               & ~shapely.has_z(geoms))
-    xy, off = ring_arrays(geoms[simple])  # a polygon without holes: its exterior ring
-    buf = xy.tobytes()
-    bounds = (16 * off).tolist()
+    # a polygon without holes: its coordinates are its exterior ring's
+    sub = geoms[simple]
+    buf = shapely.get_coordinates(sub).tobytes()
+    bounds = [0, *(16 * np.cumsum(shapely.get_num_coordinates(sub))).tolist()]
     keys: list[bytes] = []
     j = 0
     for i, ok in enumerate(simple.tolist()):
@@ -78,6 +83,23 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
             j += 1
         else:
             keys.append(b"W" + shapely.to_wkb(geoms[i]))
+    return keys
+
+
+def _keys_reusing(geoms: np.ndarray, last: tuple) -> list[bytes]:
+    """:func:`_geometry_keys` of ``geoms``, taking the key of every geometry that is the very
+    object of the last call (``last = (geometries, keys)``, :attr:`WorldCache.keys`) from it:
+    a scene whose static obstacles are the same objects and whose moving ones are new computes
+    only the new ones' keys.  The last call's geometries are referenced by ``last``, so an
+    ``id`` found there is that object."""
+    if not last:
+        return _geometry_keys(geoms)
+    memo = {id(g): k for g, k in zip(last[0], last[1], strict=True)}
+    keys = [memo.get(id(g)) for g in geoms]
+    miss = [i for i, k in enumerate(keys) if k is None]
+    if miss:
+        for i, k in zip(miss, _geometry_keys(geoms[miss]), strict=True):
+            keys[i] = k
     return keys
 
 
@@ -237,7 +259,12 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     """:func:`tunnelqp.world.route.separated` with what depends only on the obstacles taken
     from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
     their :class:`~tunnelqp.world.route.Enclosures`, and the free faces of the union of the
-    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's."""
+    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
+
+    When those members changed (a pedestrian among walls): no union when the segment
+    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact), else
+    the union of the members that are unchanged since the last call (cached) is united with the
+    new ones only."""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
@@ -245,11 +272,28 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     if enc is None:
         enc = Enclosures.of(dilated)
     new[graph] = enc
+    seen = old.get(("keys",), ())
+    new[("keys",)] = set(keys)
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
+    if not touch:  # no component that can enclose either point
+        return False
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
-        holes = face_holes(shapely.union_all(dilated[touch])) if touch else np.zeros(0, object)
+        seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
+        if not shapely.intersects(dilated[touch], seg).any():
+            return False
+        kept = [i for i in touch if keys[i] in seen]
+        moved = [i for i in touch if keys[i] not in seen]
+        base = ("union", *(keys[i] for i in kept))
+        union = new.get(base, old.get(base))
+        if union is None and kept:
+            union = shapely.union_all(dilated[kept])
+        new[base] = union
+        if moved:
+            union = shapely.union_all(dilated[moved] if union is None else np.array(
+                [*dilated[moved], union], dtype=object))
+        holes = face_holes(union)
     new[sub] = holes
     return separated(dilated, r0, rg, holes=holes)
 
@@ -355,7 +399,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                                                         strict=True)):
         wkbs = last[1]  # the same immutable geometries as at the last call: the same keys
     else:
-        wkbs = _geometry_keys(raw)
+        wkbs = _keys_reusing(raw, last)
         cache.keys = (tuple(raw), wkbs)
     if checked:
         base = raw
