@@ -433,6 +433,9 @@ def test_cli_campaign_on_external_scheduler(external_cluster, serial_rows, tmp_p
     (["--scenes", "corridor", "--set", "nosuch=1"], "--set nosuch: unknown parameter"),
     (["--scenes", "corridor", "--controller", "nosuch"], "unknown controller 'nosuch'"),
     (["--scenes", "no/such/file.yaml"], "not found"),
+    (["--family", "crowd", "--knob", "nosuch=1"], "--knob nosuch: no chosen family"),
+    (["--family", "crowd", "--knob", "pedestrians=nosuch"], "unknown name(s) ['nosuch']"),
+    (["--scenes", "corridor", "--knob", "pedestrians=social_force"], "give --family"),
 ])
 def test_cli_bad_input(args, message, tmp_path, capsys):
     out = tmp_path / "bad"
@@ -513,3 +516,27 @@ def test_plan_all_families_and_robots():
     short = plan_episodes(CampaignConfig(out=Path("unused"), families=("all",),
                                          robots=("all",), episodes=5, seed=10))
     assert [s.key for s in short] == [s.key for s in specs[:5]]
+
+
+def test_family_knobs_reach_the_scene_and_the_identity():
+    """``--knob pedestrians=social_force`` makes a crowd campaign of social-force walkers;
+    a family that lacks the knob (clutter) keeps its own defaults; the manifest's identity
+    records the knob, so a directory of the default crowd is not resumed with it."""
+    from tunnelqp.campaign.episodes import build_scenario
+
+    cfg = CampaignConfig(out=Path("unused"), families=("crowd", "clutter"),
+                         robots=("unicycle",), episodes=2, seed=3,
+                         knobs={"pedestrians": "social_force"})
+    crowd, clutter = plan_episodes(cfg)
+    assert crowd.knobs == (("pedestrians", "social_force"),) and clutter.knobs == ()
+    sc = build_scenario(crowd)
+    from tunnelqp.crowd import SocialForce
+
+    assert tuple(sc.meta["knobs"]["pedestrians"]) == ("social_force",)
+    assert not sc.holds
+    assert all(isinstance(o.motion, SocialForce) for o in sc.obstacles)
+    plain = CampaignConfig(out=Path("unused"), families=("crowd", "clutter"),
+                           robots=("unicycle",), episodes=2, seed=3)
+    assert identity(plan_episodes(cfg), [], cfg)["knobs"] == {"pedestrians": "social_force"}
+    assert "knobs" not in identity(plan_episodes(plain), [], plain)
+    assert build_scenario(plan_episodes(plain)[0]).holds

@@ -378,10 +378,11 @@ class ControllerParams:
                 f"to {total:.4g} s, which is not below dt={self.dt} s")
 
 
-def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
+def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, Any]:
     """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``).
 
-    The ``--set`` syntax of the command line (``tunnelqp run``, ``campaign``, ``sweep``).
+    The ``--set`` syntax of the command line (``tunnelqp run``, ``campaign``, ``sweep``), also
+    used by ``--knob`` (``option`` names the option in the error messages).
 
     Raises
     ------
@@ -393,13 +394,13 @@ def parse_overrides(items: Sequence[str]) -> dict[str, Any]:
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key:
-            raise InvalidScenarioError(f"--set expects key=value, got {item!r}")
+            raise InvalidScenarioError(f"{option} expects key=value, got {item!r}")
         try:
-            value = load_yaml(text, f"--set {key}") if text.strip() else None
+            value = load_yaml(text, f"{option} {key}") if text.strip() else None
         except InvalidScenarioError:
-            raise InvalidScenarioError(f"--set {key}: cannot parse value {text!r}") from None
+            raise InvalidScenarioError(f"{option} {key}: cannot parse value {text!r}") from None
         if value is None:
-            raise InvalidScenarioError(f"--set {key}: missing value")
+            raise InvalidScenarioError(f"{option} {key}: missing value")
         if isinstance(value, list):
             value = tuple(value)
         out[key] = value

@@ -102,7 +102,9 @@ class CampaignConfig:
     """Everything a campaign run needs (see :func:`run_campaign`).
 
     ``families`` / ``robots`` accept ``"all"`` and comma lists; ``overrides`` are ``--set``
-    pairs (controller parameters, ``dt``, ``duration``) applied to every scenario.
+    pairs (controller parameters, ``dt``, ``duration``) applied to every scenario; ``knobs``
+    are ``--knob`` values of the scene families (:data:`tunnelqp.scenes.FAMILY_KNOBS`), each
+    given to every chosen family that has it.
     """
 
     out: Path
@@ -113,6 +115,7 @@ class CampaignConfig:
     scenes: tuple[str, ...] = ()
     perturb: float = 0.0
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    knobs: Mapping[str, Any] = field(default_factory=dict)
     controller: str = "tunnel"
     workers: int | None = None
     scheduler: str | None = None
@@ -161,10 +164,14 @@ def plan_episodes(cfg: CampaignConfig,
         known_f, known_r = families_and_robots()
         fams = _choose(cfg.families, known_f, "family")
         robots = _choose(cfg.robots or ("all",), known_r, "robot")
+        knobs = _family_knobs(fams, cfg.knobs)
         combos = [(f, r) for f in fams for r in robots]
         for i in range(cfg.episodes):
             f, r = combos[i % len(combos)]
-            specs.append(EpisodeSpec(seed=cfg.seed + i, family=f, robot=r, overrides=ov))
+            specs.append(EpisodeSpec(seed=cfg.seed + i, family=f, robot=r, overrides=ov,
+                                     knobs=knobs[f]))
+    elif cfg.knobs:
+        raise CampaignError("--knob sets a scene family's knob: give --family")
     if cfg.scenes:
         scenes = load_scenes(cfg.scenes) if scenes is None else scenes
         n = cfg.episodes if cfg.perturb > 0 else 1
@@ -173,6 +180,35 @@ def plan_episodes(cfg: CampaignConfig,
                 specs.append(EpisodeSpec.from_scenario(sc, label, cfg.seed + i, cfg.perturb,
                                                        dict(cfg.overrides)))
     return specs
+
+
+def _family_knobs(families: Sequence[str], knobs: Mapping[str, Any]
+                  ) -> dict[str, tuple[tuple[str, Any], ...]]:
+    """The ``--knob`` values each family takes (those it declares), validated.
+
+    Raises
+    ------
+    CampaignError
+        A knob no chosen family declares (the message lists theirs), or a bad value.
+    """
+    from tunnelqp.scenes import FAMILY_KNOBS
+    from tunnelqp.scenes.knobs import resolve_knobs
+
+    declared = {f: set(FAMILY_KNOBS[f]) for f in families}
+    unknown = sorted(set(knobs) - set().union(*declared.values()))
+    if unknown:
+        valid = sorted(set().union(*declared.values()))
+        raise CampaignError(f"--knob {unknown[0]}: no chosen family ({', '.join(families)}) "
+                            f"has it; their knobs: {', '.join(valid)}")
+    out = {}
+    for f in families:
+        mine = {k: v for k, v in sorted(knobs.items()) if k in declared[f]}
+        try:
+            resolve_knobs(f, FAMILY_KNOBS[f], mine)
+        except TunnelQPError as exc:
+            raise CampaignError(f"--knob: {exc}") from None
+        out[f] = tuple(mine.items())
+    return out
 
 
 def _digest(d: Mapping[str, Any] | None) -> str:
@@ -187,10 +223,14 @@ def identity(specs: Sequence[EpisodeSpec], controllers: Sequence[ControllerSpec]
     fams = sorted({s.family for s in specs if not s.is_scene})
     robots = sorted({s.robot for s in specs if not s.is_scene})
     scenes = {s.scene: _digest(s.scenario) for s in specs if s.is_scene}
-    return {"kind": kind, "version": tunnelqp.__version__, "families": fams, "robots": robots,
-            "seed": cfg.seed, "scenes": dict(sorted(scenes.items())), "perturb": cfg.perturb,
-            "overrides": {k: _json_value(v) for k, v in sorted(dict(cfg.overrides).items())},
-            "controllers": [[c.name, dict(c.overrides)] for c in controllers]}
+    out = {"kind": kind, "version": tunnelqp.__version__, "families": fams, "robots": robots,
+           "seed": cfg.seed, "scenes": dict(sorted(scenes.items())), "perturb": cfg.perturb,
+           "overrides": {k: _json_value(v) for k, v in sorted(dict(cfg.overrides).items())},
+           "controllers": [[c.name, dict(c.overrides)] for c in controllers]}
+    if cfg.knobs:  # only when given, so that directories written before knobs still resume
+        out["knobs"] = {k: list(v) if isinstance(v, tuple) else v
+                        for k, v in sorted(dict(cfg.knobs).items())}
+    return out
 
 
 def _json_value(v: Any) -> Any:

@@ -16,10 +16,10 @@ from typing import Any
 __all__ = ["add_commands"]
 
 
-def _overrides(items: list[str]) -> dict[str, Any]:
+def _overrides(items: list[str], option: str = "--set") -> dict[str, Any]:
     from tunnelqp.params import parse_overrides
 
-    return parse_overrides(items)
+    return parse_overrides(items, option)
 
 
 def _add_engine_args(p: argparse.ArgumentParser) -> None:
@@ -47,6 +47,10 @@ def _add_episode_args(p: argparse.ArgumentParser, *, episodes_default: int = 100
                    dest="overrides",
                    help="override a controller parameter (or dt, duration) for every "
                         "episode; YAML value; repeatable")
+    p.add_argument("--knob", metavar="KEY=VALUE", action="append", default=[], dest="knobs",
+                   help="a scene family knob (e.g. pedestrians=social_force, "
+                        "n_obstacles=[5,10]) for every chosen family that has it; YAML value; "
+                        "repeatable")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -113,6 +117,7 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         out=args.out, families=tuple(args.family), robots=tuple(args.robot or ["all"]),
         episodes=args.episodes, seed=args.seed, scenes=tuple(args.scenes),
         perturb=args.perturb, overrides=_overrides(args.overrides),
+        knobs=_overrides(args.knobs, "--knob"),
         controller=args.controller, workers=args.workers, scheduler=args.scheduler,
         progress=not args.quiet, report=not args.no_report, gallery=args.gallery)
     outcome = run_campaign(cfg)
@@ -134,7 +139,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     cfg = SweepConfig(
         out=args.out, families=tuple(args.family), robots=tuple(args.robot or ["all"]),
         episodes=args.episodes, seed=args.seed, scenes=tuple(args.scenes),
-        perturb=args.perturb, overrides=_overrides(args.overrides), params=tuple(args.param),
+        perturb=args.perturb, overrides=_overrides(args.overrides),
+        knobs=_overrides(args.knobs, "--knob"), params=tuple(args.param),
         optimize=args.optimize, trials=args.trials, workers=args.workers,
         scheduler=args.scheduler, progress=not args.quiet)
     run_sweep(cfg)
@@ -149,7 +155,8 @@ def _cmd_compare(args: argparse.Namespace) -> int:
                                         if c.strip()),
         families=tuple(args.family), robots=tuple(args.robot or ["all"]),
         episodes=args.episodes, seed=args.seed, scenes=tuple(args.scenes),
-        perturb=args.perturb, overrides=_overrides(args.overrides), workers=args.workers,
+        perturb=args.perturb, overrides=_overrides(args.overrides),
+        knobs=_overrides(args.knobs, "--knob"), workers=args.workers,
         scheduler=args.scheduler, progress=not args.quiet, figures=args.figures)
     outcome = run_compare(cfg)
     return 130 if outcome.interrupted else 0

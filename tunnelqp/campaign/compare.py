@@ -61,6 +61,7 @@ class CompareConfig:
     scenes: tuple[str, ...] = ()
     perturb: float = 0.0
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    knobs: Mapping[str, Any] = field(default_factory=dict)
     workers: int | None = None
     scheduler: str | None = None
     progress: bool = True
@@ -163,7 +164,8 @@ def run_compare(cfg: CompareConfig, *, engine: Engine | None = None) -> CompareO
         resolve_controller(name)
     camp = CampaignConfig(out=cfg.out, families=cfg.families, robots=cfg.robots,
                           episodes=cfg.episodes, seed=cfg.seed, scenes=cfg.scenes,
-                          perturb=cfg.perturb, overrides=cfg.overrides, report=False)
+                          perturb=cfg.perturb, overrides=cfg.overrides, knobs=cfg.knobs,
+                          report=False)
     specs = plan_episodes(camp)
     ctrls = [ControllerSpec.of(c) for c in cfg.controllers]
     ident = identity(specs, ctrls, camp, kind="compare")

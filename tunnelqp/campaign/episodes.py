@@ -99,6 +99,9 @@ class EpisodeSpec:
         Bound of the start perturbation [m, rad] (scene episodes; 0 = none).
     overrides : tuple of (str, value)
         ``--set`` overrides: controller parameters, ``dt``, ``duration``.
+    knobs : tuple of (str, value)
+        ``--knob`` values of the scene family (family episodes;
+        :data:`tunnelqp.scenes.FAMILY_KNOBS`), passed to ``random_scene``.
     """
 
     seed: int
@@ -108,6 +111,7 @@ class EpisodeSpec:
     scenario: Mapping[str, Any] | None = None
     perturb: float = 0.0
     overrides: tuple[tuple[str, Any], ...] = ()
+    knobs: tuple[tuple[str, Any], ...] = ()
 
     @property
     def is_scene(self) -> bool:
@@ -233,7 +237,7 @@ def build_scenario(spec: EpisodeSpec) -> Scenario:
     else:
         from tunnelqp.scenes import random_scene
 
-        sc = random_scene(spec.family, spec.robot, spec.seed)
+        sc = random_scene(spec.family, spec.robot, spec.seed, **dict(spec.knobs))
     if spec.overrides:
         sc = sc.with_overrides(**dict(spec.overrides))
     return sc

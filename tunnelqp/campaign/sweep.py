@@ -112,6 +112,7 @@ class SweepConfig:
     scenes: tuple[str, ...] = ()
     perturb: float = 0.0
     overrides: Mapping[str, Any] = field(default_factory=dict)
+    knobs: Mapping[str, Any] = field(default_factory=dict)
     params: tuple[str, ...] = ()
     optimize: bool = False
     trials: int = 20
@@ -232,7 +233,8 @@ def run_sweep(cfg: SweepConfig, *, engine: Engine | None = None) -> SweepOutcome
     """
     camp = CampaignConfig(out=cfg.out, families=cfg.families, robots=cfg.robots,
                           episodes=cfg.episodes, seed=cfg.seed, scenes=cfg.scenes,
-                          perturb=cfg.perturb, overrides=cfg.overrides, report=False)
+                          perturb=cfg.perturb, overrides=cfg.overrides, knobs=cfg.knobs,
+                          report=False)
     specs = plan_episodes(camp)
     if cfg.optimize:
         if isinstance(cfg.trials, bool) or not isinstance(cfg.trials, int) or cfg.trials < 1:
