@@ -22,6 +22,7 @@ import pstats
 import time
 
 import numpy as np
+from timing import stats  # scripts/timing.py (the script directory is on sys.path)
 
 from tunnelqp.controller import TunnelController
 from tunnelqp.scenes import random_scene
@@ -64,11 +65,6 @@ def replay(family: str, robot: str, seed: int, v_obs_max: float, steps: int,
                 for key, v in info.timings.items():
                     stages["unaware"].setdefault(key, []).append(v)
     return ta, tu
-
-
-def stats(v: list[float]) -> tuple[float, float, float]:
-    a = np.asarray(v) * 1e3
-    return float(np.median(a)), float(np.percentile(a, 99)), float(a.max())
 
 
 def main() -> None:

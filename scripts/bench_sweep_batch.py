@@ -21,6 +21,7 @@ import platform
 import time
 
 import numpy as np
+from timing import stats  # scripts/timing.py (the script directory is on sys.path)
 
 from tunnelqp.geometry.cover import convex_hull_ring
 from tunnelqp.geometry.hull import convex_sum
@@ -56,11 +57,6 @@ def same(a, b) -> bool:
     if a is None or b is None:
         return a is None and b is None
     return len(a) == len(b) and all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
-
-
-def stats(v: list[float]) -> tuple[float, float, float]:
-    a = np.asarray(v) * 1e3
-    return float(np.median(a)), float(np.percentile(a, 99)), float(a.max())
 
 
 def main() -> None:
