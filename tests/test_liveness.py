@@ -14,7 +14,8 @@ import pytest
 import shapely
 
 import tunnelqp
-from tunnelqp.escape import escape_input, realign_input, turn_step
+from tunnelqp.campaign.episodes import fallback_reason
+from tunnelqp.escape import EscapeKind, EscapeReason, escape_input, realign_input, turn_step
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.world import modify_workspace
@@ -89,8 +90,53 @@ def test_bicycle_goal_beside_is_approached_and_kept() -> None:
     assert res.reached
     k = round(res.time_to_goal / res.dt)
     assert np.all(np.linalg.norm(res.positions[k:] - res.goal, axis=1) <= GOAL_TOL)
-    turned = [i for i in res.infos if i["statuses"].get("escape") == "multipoint_turn"]
+    turned = [i for i in res.infos
+              if i["statuses"].get("escape", "").split(":")[0] == EscapeKind.MULTIPOINT_TURN]
     assert turned  # the manoeuvre, not luck, brought it there
+
+
+def test_bicycle_turns_across_a_slot_barely_wider_than_itself() -> None:
+    """A car standing across a slot 22 cm from either wall (after the radius dilation) turns
+    100 degrees to leave it.  The turn keeps (1 - f) rho0 from the walls, not rho (0.15 here),
+    which left legs of 2.5 cm and the car in the slot for the whole run.  Every substitute step
+    says why in the campaign's fallback reasons (none "unspecified")."""
+    res = _run("bicycle_slot_across", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    fallbacks = [i for i in res.step_infos if i.fallback]
+    reasons = {fallback_reason(i.statuses) for i in fallbacks}
+    assert "unspecified" not in reasons, reasons
+    assert "escape: multipoint_turn (mpc creeping, facing away)" in reasons, reasons
+    turn = [i for i in fallbacks if "escape" in i.stages
+            and i.stages["escape"].status is EscapeKind.MULTIPOINT_TURN]
+    assert turn and all(i.stages["escape"].reason in (EscapeReason.CREEPING,
+                                                      EscapeReason.NO_PROGRESS) for i in turn)
+    # the legs use the slot: some drive steps are longer than the 2.5 cm creep of before
+    steps = np.linalg.norm(np.diff(res.positions, axis=0), axis=1)
+    k = [round(i.t / res.dt) for i in turn]
+    assert float(np.max(steps[k])) > 0.05
+
+
+def test_fallback_reason_names_the_stage_that_made_the_substitute() -> None:
+    """A campaign row counts fallback steps by the stage that replaced the MPC's input: a
+    failed stage first, then the controller's escape (with why), a fallback world last."""
+    cluster = "fallback: no admissible kernel for cluster [3, 4]"
+    turn = f"{EscapeKind.MULTIPOINT_TURN}: {EscapeReason.CREEPING}"
+    assert fallback_reason({"workspace": cluster, "path": "complete (buffered)",
+                            "mpc": "optimal", "escape": turn}) == \
+        "escape: multipoint_turn (mpc creeping, facing away)"
+    assert fallback_reason({"workspace": "complete", "path": "complete",
+                            "mpc": "fallback: certificate",
+                            "escape": f"moved: {EscapeReason.MPC_FALLBACK}"}) == \
+        "mpc: fallback (certificate)"
+    assert fallback_reason({"workspace": "robot_in_collision: 0.002 m from obstacles[1]",
+                            "escape": f"moved: {EscapeReason.LAST_RESORT}"}) == \
+        "workspace: robot_in_collision"
+    assert fallback_reason({"workspace": cluster, "path": "fallback: path meets a "
+                            "rho-dilated obstacle"}) == \
+        "path: fallback (path meets a rho-dilated obstacle)"
+    assert fallback_reason({"workspace": "fallback: budget", "mpc": "optimal"}) == \
+        "workspace: fallback (budget)"
+    assert fallback_reason({"workspace": "complete", "mpc": "optimal"}) == "unspecified"
 
 
 def test_arrival_stops_at_the_goal_and_stays() -> None:

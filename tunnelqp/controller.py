@@ -26,7 +26,7 @@ from tunnelqp.errors import (
     RobotInCollisionError,
     StageFailureWarning,
 )
-from tunnelqp.escape import escape_input, realign_input
+from tunnelqp.escape import EscapeKind, EscapeReason, escape_input, realign_input
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -128,9 +128,10 @@ class StepInfo:
         did not run).
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
-        entry (``moved``, ``turned``, ``realigned``, ``multipoint_turn``) when the
-        controller replaced the MPC's input by a certified escape, realignment or car
-        multi-point turn input (:mod:`tunnelqp.escape`), a
+        entry (status a :class:`tunnelqp.escape.EscapeKind`: ``moved``, ``turned``,
+        ``realigned``, ``multipoint_turn``; reason a :class:`tunnelqp.escape.EscapeReason`)
+        when the controller replaced the MPC's input by a certified escape, realignment or
+        car multi-point turn input (:mod:`tunnelqp.escape`), a
         ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
@@ -512,7 +513,7 @@ class TunnelController:
             ue, how = self._unstick(x, t, u, obs, world, path, sol.found, length,
                                     goal if arrive else None)
             if ue is not None:
-                u, status, stages["escape"] = ue, StepStatus.FALLBACK, StageStatus(how)
+                u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
         self._world, self._path, self._u_prev = world, path, u
         cause = self._stall.update(pos, d_goal, length,
                                    StepKind.MPC if status == StepStatus.OK
@@ -575,7 +576,7 @@ class TunnelController:
 
     def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
                  path: Any, found: bool, length: float, goal: np.ndarray | None
-                 ) -> tuple[np.ndarray | None, str]:
+                 ) -> tuple[np.ndarray | None, StageStatus | None]:
         """A certified replacement for an input ``u`` that leaves the robot standing.
 
         0. A car (no turn in place) facing away from the way (more than ``TURN_ENTER``) that
@@ -591,40 +592,49 @@ class TunnelController:
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
-        ``length`` is the arc length of ``path.samples``.  Returns ``(input, "moved" |
-        "turned" | "realigned" | "multipoint_turn")`` or ``(None, "")``.
+        ``length`` is the arc length of ``path.samples``.  Returns ``(input, status)``, the
+        status an :class:`~tunnelqp.escape.EscapeKind` with an
+        :class:`~tunnelqp.escape.EscapeReason` (why the MPC's input was replaced), or
+        ``(None, None)``.
         """
         robot, p = self.robot, self.params
         pos = robot.h(x)
         step = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
-        ut = self._turn.step(robot, p.dt, x, t, obstacles, world.rho, path, length, goal,
+        # a turn step keeps (1 - f) rho0, where the workspace still admits rho0
+        # (P0 = B(p, f rho0) meets F^rho0), not rho: a slot a few cm wider than 2 rho
+        # left the turn legs of ~2 cm and a steering swap between each
+        ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
+                             path, length, goal,
                              found and step < _CREEP * robot.dp_max(p.dt),
                              self._stall.goal_radius, self._stall.goal_progress)
         if ut is not None:
-            return ut, "multipoint_turn"
+            return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):
             ue = self._escape_input(x, t, obstacles, world.r0 - pos)
             if ue is None:
-                return None, ""
-            return ue, "moved" if np.any(robot.h(robot.f(x, ue, p.dt)) != pos) else "turned"
+                return None, None
+            kind = (EscapeKind.MOVED if np.any(robot.h(robot.f(x, ue, p.dt)) != pos)
+                    else EscapeKind.TURNED)
+            return ue, StageStatus(kind, EscapeReason.WITHIN_RHO if found
+                                   else EscapeReason.MPC_FALLBACK)
         if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
                 or float(np.hypot(*(world.rg - pos))) <= p.rho0
                 or length <= SHORT_PATH):
-            return None, ""
+            return None, None
         ahead = np.asarray(path.poly(min(1.0, path.poly.N)), dtype=float) - pos
         err = math.atan2(ahead[1], ahead[0]) - float(robot.heading(x))
         if abs(math.remainder(err, 2.0 * math.pi)) < ALIGNED:
-            return None, ""  # facing the way already: nothing to realign
+            return None, None  # facing the way already: nothing to realign
         if robot.heading(robot.f(x, robot.stop_and_turn(x, ahead, p.dt), p.dt)) \
                 != robot.heading(x):
-            return None, ""  # turns in place (the MPC's own stand-still rule does that)
+            return None, None  # turns in place (the MPC's own stand-still rule does that)
         polys = obstacle_polygons(obstacles, t)
         clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
             else math.inf
         ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clear))
         if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
-            return None, ""
-        return ur, "realigned"
+            return None, None
+        return ur, StageStatus(EscapeKind.REALIGNED, EscapeReason.CREEPING)
 
     def _sweep_escape(self, x: np.ndarray, raw: Any, swept: Any, t: float
                       ) -> np.ndarray | None:
@@ -661,7 +671,8 @@ class TunnelController:
             if ue is not None:
                 moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)
                 u = ue
-                stages = {**stages, "escape": StageStatus("moved" if moved else "turned")}
+                stages = {**stages, "escape": StageStatus(
+                    EscapeKind.MOVED if moved else EscapeKind.TURNED, EscapeReason.LAST_RESORT)}
         self._u_prev = u
         kind = (StepKind.TOO_CLOSE if str(stages.get("workspace", StageStatus("")).status)
                 == "robot_in_collision" else StepKind.FALLBACK)

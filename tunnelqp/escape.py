@@ -34,13 +34,43 @@ kept only when :math:`p` misses every phase.  One phase is the static case above
 
 from __future__ import annotations
 
+import enum
 import math
 from typing import Any
 
 import numpy as np
 import shapely
 
-__all__ = ["candidate_inputs", "escape_input", "realign_input", "turn_step"]
+__all__ = ["EscapeKind", "EscapeReason", "candidate_inputs", "escape_input", "realign_input",
+           "turn_step"]
+
+
+class EscapeKind(enum.StrEnum):
+    """Which certified substitute the controller applied (``StepInfo.stages["escape"].status``)."""
+
+    #: :func:`escape_input` moved the robot to more clearance.
+    MOVED = "moved"
+    #: :func:`escape_input` turned it in place towards the escape direction.
+    TURNED = "turned"
+    #: :func:`realign_input` turned a car towards the way.
+    REALIGNED = "realigned"
+    #: a step of a car's multi-point turn (:class:`tunnelqp.turn.MultipointTurn`).
+    MULTIPOINT_TURN = "multipoint_turn"
+
+
+class EscapeReason(enum.StrEnum):
+    """Why the controller replaced the MPC's input (``StepInfo.stages["escape"].reason``)."""
+
+    #: the MPC gave its certified fallback (a stand-still).
+    MPC_FALLBACK = "mpc fallback"
+    #: the MPC keeps the robot standing closer than rho to an obstacle (r0 != p).
+    WITHIN_RHO = "standing within rho"
+    #: the MPC creeps (a step below 5 % of dp_max) while the robot faces away from the way.
+    CREEPING = "mpc creeping, facing away"
+    #: the goal came no closer over the turn window while the robot faces away from the way.
+    NO_PROGRESS = "no goal progress, facing away"
+    #: no stage gave a usable input (the stage statuses of the step say which failed).
+    LAST_RESORT = "last resort"
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)

@@ -8,7 +8,7 @@ goal inside the turning circle.  :class:`MultipointTurn` then turns the car on t
 forward at full lock and reverse at the opposite lock turn the heading the same way, so
 alternating legs of at most ``TURN_LEG`` turn it within about a leg of where it stands.  Every
 step is :func:`tunnelqp.escape.turn_step`'s: rolled on the exact model and kept only when each
-segment misses the obstacles and ends at least min(rho, current clearance) from them, so the
+segment misses the obstacles and ends at least min(keep, current clearance) from them, so the
 manoeuvre is as safe as any other certified substitute input (it may leave the tunnel, never
 the free space).
 
@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import turn_step
+from tunnelqp.escape import EscapeReason, turn_step
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
@@ -67,9 +67,11 @@ SHORT_PATH = 0.1
 @dataclass
 class _Leg:
     """State of one turn: gear +1 forward / -1 reverse, the steering sense of the current leg,
-    the distance travelled in it, gear changes in a row that found the leg blocked, steps."""
+    the distance travelled in it, gear changes in a row that found the leg blocked, steps, and
+    why the turn started."""
 
     gear: int
+    reason: EscapeReason = EscapeReason.CREEPING
     sense: int = 1
     travelled: float = 0.0
     idle_switches: int = 0
@@ -92,11 +94,16 @@ class MultipointTurn:
         """Whether a turn is running."""
         return self._leg is not None
 
+    @property
+    def reason(self) -> EscapeReason | None:
+        """Why the running turn started (``CREEPING`` or ``NO_PROGRESS``), None when none runs."""
+        return None if self._leg is None else self._leg.reason
+
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
-             rho: float, path: Any, path_length: float, goal: np.ndarray | None,
+             keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool, goal_radius: float,
              goal_progress: Callable[[float], float | None]) -> np.ndarray | None:
-        """The next certified step of the turn, or None (no turn, or it ended).
+        r"""The next certified step of the turn, or None (no turn, or it ended).
 
         Parameters
         ----------
@@ -104,8 +111,12 @@ class MultipointTurn:
             The robot model, sampling time, state and time of this step.
         obstacles
             What the step's world was built from (the sweeps when velocity-aware).
-        rho
-            The step's clearance: a turn step ends at least min(rho, current clearance) away.
+        keep
+            The clearance a turn step keeps: each of its positions is at least
+            min(keep, current clearance) from the obstacles.  The controller passes
+            :math:`(1 - f)\rho_0` (``p0_fraction`` f), the clearance at which the workspace
+            still admits :math:`\rho_0`; the step's rho (a few cm in a narrow slot) kept the
+            legs to a few cm each.
         path, path_length
             The step's reference path and its arc length [m].
         goal
@@ -142,7 +153,9 @@ class MultipointTurn:
             if not creeping and (progress is None or progress >= TURN_PROGRESS):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
-            self._leg = _Leg(gear=-1 if reverse else 1)
+            self._leg = _Leg(gear=-1 if reverse else 1,
+                             reason=EscapeReason.CREEPING if creeping
+                             else EscapeReason.NO_PROGRESS)
         leg = self._leg
         leg.steps += 1
         if leg.steps > TURN_MAX_STEPS:
@@ -162,7 +175,7 @@ class MultipointTurn:
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
-            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(rho, clear), TURN_SPEED,
+            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), TURN_SPEED,
                           sense=leg.sense)
             if u is not None:
                 moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos)))

@@ -402,21 +402,43 @@ _NUMBER = re.compile(r"[-+]?\d+(\.\d*)?(e[-+]?\d+)?")
 
 
 def fallback_reason(statuses: Mapping[str, str]) -> str:
-    """``"stage: reason"`` of a fallback step from its stage statuses (numbers removed, so
-    that equal causes count together)."""
+    """``"stage: status (reason)"`` of a fallback step from its stage statuses: the stage that
+    made the applied input a substitute (numbers removed, so that equal causes count together).
+
+    In order: a stage that failed (``error``, ``robot_in_collision``, a ``fallback`` of the
+    path or the MPC, the ``sweep`` escape), else the controller's ``escape`` entry (an escape,
+    realignment or multi-point turn that replaced the MPC's own input, with its
+    :class:`~tunnelqp.escape.EscapeReason`), else the first degraded stage (a fallback star
+    world), else ``"unspecified"``.
+    """
+    parsed = []
     for stage, text in statuses.items():
         text = str(text)
         word = text.split(":")[0].split(" ")[0]
-        if word in ("fallback", "error", "robot_in_collision"):
-            rest = text.split(":", 1)[1].strip() if ":" in text else ""
-            if word == "error":  # "error: TypeName: message" -> the type
-                rest = rest.split(":")[0]
-            elif word == "robot_in_collision":
-                rest = ""
-            rest = re.split(r"[\[({]", rest)[0]  # drop lists of indices, coordinates
-            rest = _NUMBER.sub("#", rest)[:60].strip()
-            return f"{stage}: {word}" + (f" ({rest})" if rest else "")
+        rest = text.split(":", 1)[1].strip() if ":" in text else ""
+        parsed.append((str(stage), word, rest))
+    for stage, word, rest in parsed:
+        if (word in ("error", "robot_in_collision") or (word == "fallback" and stage in
+                                                         ("path", "mpc"))
+                or (stage == "sweep" and word == "escape")):
+            return _reason_text(stage, word, rest)
+    for stage, word, rest in parsed:
+        if stage == "escape":
+            return _reason_text(stage, word, rest)
+    for stage, word, rest in parsed:
+        if word == "fallback":
+            return _reason_text(stage, word, rest)
     return "unspecified"
+
+
+def _reason_text(stage: str, word: str, rest: str) -> str:
+    if word == "error":  # "error: TypeName: message" -> the type
+        rest = rest.split(":")[0]
+    elif word == "robot_in_collision":
+        rest = ""
+    rest = re.split(r"[\[({]", rest)[0]  # drop lists of indices, coordinates
+    rest = _NUMBER.sub("#", rest)[:60].strip()
+    return f"{stage}: {word}" + (f" ({rest})" if rest else "")
 
 
 def _step_time(infos: Sequence[Mapping[str, Any]]) -> dict[str, dict[str, float]]:
