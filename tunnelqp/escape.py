@@ -269,8 +269,9 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
       ``direction``) whose heading error after ``lookahead`` steps (the input held, then the
       steering held) is smallest and not larger than now, among those whose steps all keep
       the state bounds, have segments :math:`[p_k, p_{k+1}]` disjoint from the obstacles and
-      end points at least ``min_clearance`` from them.  Only the first step is applied; its
-      certificate is the segment test of :func:`escape_input`.
+      end points at least ``min_clearance`` from them (when none does, among those whose
+      first step does: the room left at the end of a leg).  Only the first step is applied;
+      its certificate is the segment test of :func:`escape_input`.
 
     ``sense`` (+1 counter-clockwise, -1 clockwise) fixes :math:`\sigma` (a leg keeps the
     sense it started with); the heading error is then measured the way it turns.
@@ -330,9 +331,16 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
                 paths.append(np.array(xs)[:, :2])
     if not cands:
         return None
-    clear = _moves_clear(np.asarray(obstacles, dtype=object), paths, min_clearance)
     # smallest remaining rotation; ties: the faster drive (tried first) stays
-    order = [i for i in np.lexsort((np.arange(len(cands)), np.round(errs, 9))) if clear[i]]
+    rank = np.lexsort((np.arange(len(cands)), np.round(errs, 9)))
+    clear = _moves_clear(obstacles, paths, min_clearance)
+    order = [i for i in rank if clear[i]]
+    if not order:
+        # near the end of a leg no drive keeps the whole lookahead clear; the applied first
+        # step alone still is (the car can stop at any step: v is an input), and the leg
+        # uses the room left instead of ending a few cm early
+        first = _moves_clear(obstacles, [P[:2] for P in paths], min_clearance)
+        order = [i for i in rank if first[i]]
     return cands[order[0]] if order else None
 
 

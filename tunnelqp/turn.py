@@ -13,10 +13,13 @@ manoeuvre is as safe as any other certified substitute input (it may leave the t
 the free space).
 
 Constants (one owner here): ``ALIGNED`` the heading error [rad] below which a robot faces the
-way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER`` [rad] when
-the MPC creeps or the goal came less than ``TURN_PROGRESS`` [m] closer over the last
-``TURN_WINDOW`` [s]; a leg is ``TURN_LEG`` [m] (a goal approach: at most twice the goal
-distance, at least ``TURN_LEG_MIN``) at ``TURN_SPEED`` [m/s]; a turn lasts at most
+way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER_CREEPING``
+[rad] when the MPC creeps, beyond ``TURN_ENTER`` when the goal came less than
+``TURN_PROGRESS`` [m] closer over the last ``TURN_WINDOW`` [s] (the creeping threshold is lower
+because a car that creeps less than 0.6 rad off the way, in a slot, drives into the wall and
+back for good with the realignment's single steps); a leg is ``TURN_LEG`` [m] (a goal
+approach: at most twice the goal distance, at least ``TURN_LEG_MIN``) at ``TURN_SPEED``
+[m/s]; a turn lasts at most
 ``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
 ``TURN_COOLDOWN`` steps; the way to face is the chord to the path point ``TURN_AHEAD`` steps
 along (steadier than the next step's reference, which swings with the field near obstacles).
@@ -41,6 +44,7 @@ __all__ = [
     "TURN_AHEAD",
     "TURN_COOLDOWN",
     "TURN_ENTER",
+    "TURN_ENTER_CREEPING",
     "TURN_LEG",
     "TURN_LEG_MIN",
     "TURN_MAX_STEPS",
@@ -52,6 +56,7 @@ __all__ = [
 
 ALIGNED = 0.2
 TURN_ENTER = 0.6
+TURN_ENTER_CREEPING = 0.3
 TURN_PROGRESS = 0.1
 TURN_WINDOW = 3.0
 TURN_LEG = 0.5
@@ -67,11 +72,13 @@ SHORT_PATH = 0.1
 @dataclass
 class _Leg:
     """State of one turn: gear +1 forward / -1 reverse, the steering sense of the current leg,
-    the distance travelled in it, gear changes in a row that found the leg blocked, steps, and
-    why the turn started."""
+    the distance travelled in it, gear changes in a row that found the leg blocked, steps,
+    why the turn started, and the last direction of the way (kept through a step whose path
+    shrank to nothing)."""
 
     gear: int
     reason: EscapeReason = EscapeReason.CREEPING
+    way: np.ndarray | None = None
     sense: int = 1
     travelled: float = 0.0
     idle_switches: int = 0
@@ -135,28 +142,38 @@ class MultipointTurn:
         theta = robot.heading(x)
         pos = robot.h(x)
         d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
+        short = goal is None and path_length <= SHORT_PATH
         if (theta is None or getattr(robot, "max_steering", None) is None
-                or d_goal <= goal_radius or (goal is None and path_length <= SHORT_PATH)):
+                or d_goal <= goal_radius or (short and (self._leg is None
+                                                        or self._leg.way is None))):
             self._leg = None
             return None
-        ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
-                 np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
+        if short:
+            # the path shrank to nothing for a step (a slot's end, the field's end at the
+            # robot): a running turn keeps the way of its last step instead of ending (and
+            # restarting a step later in the default gear, with a steering swap)
+            ahead = self._leg.way
+        else:
+            ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
+                     np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
         if not np.any(ahead != 0):
             self._leg = None
             return None
         leg_length = min(TURN_LEG, max(TURN_LEG_MIN, 2.0 * d_goal))
         err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta), 2.0 * math.pi)
         if self._leg is None:
-            if abs(err) <= TURN_ENTER or self._cooldown > 0:
+            if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
                 return None
             progress = goal_progress(TURN_WINDOW)
-            if not creeping and (progress is None or progress >= TURN_PROGRESS):
+            if not creeping and (abs(err) <= TURN_ENTER or progress is None
+                                 or progress >= TURN_PROGRESS):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
             self._leg = _Leg(gear=-1 if reverse else 1,
                              reason=EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
+        leg.way = ahead
         leg.steps += 1
         if leg.steps > TURN_MAX_STEPS:
             self._leg = None
