@@ -41,7 +41,7 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
 @pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
                                   "bicycle_cold_start", "door_narrow", "corner_trap",
                                   "goal_beside_obstacle", "bicycle_slot_turn",
-                                  "bicycle_clutter_turn"])
+                                  "bicycle_clutter_turn", "bicycle_slot_uturn"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -307,3 +307,23 @@ def test_connectivity_from_enclosing_components_equals_the_full_union(family: st
                 split += ref
     if family == "rooms":
         assert split > 0  # the scenes exercise the separated case, not only the joined one
+
+
+def test_turn_step_uses_the_room_left_at_the_end_of_a_leg() -> None:
+    """A car 7.5 cm from a wall ahead, wheel at the lock: no drive keeps its whole 3-step
+    lookahead 3 cm clear of the wall, but the slowest drive's first step does.  turn_step
+    applies that step (the leg uses the room instead of ending early); it is certified."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    wall = np.array([shapely.box(0.075, -1.0, 1.0, 1.0)], dtype=object)
+    x = np.array([0.0, 0.0, 0.0, robot.max_steering])
+    way = np.array([0.0, 1.0])  # turn counter-clockwise: forward at the +lock
+    keep = 0.03
+    u = turn_step(robot, x, 0.2, wall, way, gear=1, min_clearance=keep, speed=0.5)
+    assert u is not None and u[0] > 0.0
+    x1 = robot.f(x, u, 0.2)
+    assert robot.state_in_bounds(x1)
+    assert _segment_clear(wall, x[:2], x1[:2])
+    assert float(shapely.distance(wall, shapely.Point(x1[:2])).min()) >= keep
+    # the whole lookahead of that drive would not have kept the clearance
+    x3 = robot.f(robot.f(x1, np.array([u[0], 0.0]), 0.2), np.array([u[0], 0.0]), 0.2)
+    assert float(shapely.distance(wall, shapely.Point(x3[:2])).min()) < keep
