@@ -96,7 +96,7 @@ def _reason(st: dict[str, str]) -> str:
         if v.startswith(("robot_in_collision", "error")):
             base = v.split(":")[0]
             break
-    return base + (f"+escape_{st['escape']}" if "escape" in st else "")
+    return base + (f"+escape_{st['escape'].split(':')[0]}" if "escape" in st else "")
 
 
 def run_episode(args: tuple[str, str, int, dict[str, Any], float, bool]) -> dict[str, Any]:

@@ -579,9 +579,9 @@ class TunnelController:
                  ) -> tuple[np.ndarray | None, StageStatus | None]:
         """A certified replacement for an input ``u`` that leaves the robot standing.
 
-        0. A car (no turn in place) facing away from the way that the MPC keeps creeping
-           (more than ``TURN_ENTER_CREEPING``) or that came no closer to the goal over the
-           last ``TURN_WINDOW`` (more than ``TURN_ENTER``): the multi-point turn
+        0. A car (no turn in place) facing away from the way (more than ``TURN_ENTER``) that
+           the MPC keeps creeping or that came no closer to the goal over the last
+           ``TURN_WINDOW`` (both: more than ``TURN_ENTER_CREEPING``): the multi-point turn
            (:class:`tunnelqp.turn.MultipointTurn`), kept until it faces the way (``goal``
            given: the path ends at it, the way is the goal).
         1. Standing closer than rho to an obstacle (``r0 != p``), or on a fallback: the escape

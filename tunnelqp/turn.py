@@ -13,11 +13,12 @@ manoeuvre is as safe as any other certified substitute input (it may leave the t
 the free space).
 
 Constants (one owner here): ``ALIGNED`` the heading error [rad] below which a robot faces the
-way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER_CREEPING``
-[rad] when the MPC creeps, beyond ``TURN_ENTER`` when the goal came less than
-``TURN_PROGRESS`` [m] closer over the last ``TURN_WINDOW`` [s] (the creeping threshold is lower
-because a car that creeps less than 0.6 rad off the way, in a slot, drives into the wall and
-back for good with the realignment's single steps); a leg is ``TURN_LEG`` [m] (a goal
+way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER`` [rad] when
+the MPC creeps or the goal came less than ``TURN_PROGRESS`` [m] closer over the last
+``TURN_WINDOW`` [s], and beyond ``TURN_ENTER_CREEPING`` when both hold (a car that creeps less
+than 0.6 rad off the way in a slot drove into the wall and back for good with the
+realignment's single steps; the lower threshold alone also fired at a cold start, where the
+MPC's first steps are short); a leg is ``TURN_LEG`` [m] (a goal
 approach: at most twice the goal distance, at least ``TURN_LEG_MIN``) at ``TURN_SPEED``
 [m/s]; a turn lasts at most
 ``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
@@ -165,8 +166,8 @@ class MultipointTurn:
             if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
                 return None
             progress = goal_progress(TURN_WINDOW)
-            if not creeping and (abs(err) <= TURN_ENTER or progress is None
-                                 or progress >= TURN_PROGRESS):
+            stuck = progress is not None and progress < TURN_PROGRESS
+            if not (abs(err) > TURN_ENTER and (creeping or stuck)) and not (creeping and stuck):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
             self._leg = _Leg(gear=-1 if reverse else 1,
