@@ -34,13 +34,43 @@ kept only when :math:`p` misses every phase.  One phase is the static case above
 
 from __future__ import annotations
 
+import enum
 import math
 from typing import Any
 
 import numpy as np
 import shapely
 
-__all__ = ["candidate_inputs", "escape_input", "phase_distances", "realign_input", "turn_step"]
+__all__ = ["EscapeKind", "EscapeReason", "candidate_inputs", "escape_input", "phase_distances",
+           "realign_input", "turn_step"]
+
+
+class EscapeKind(enum.StrEnum):
+    """Which certified substitute the controller applied (``StepInfo.stages["escape"].status``)."""
+
+    #: :func:`escape_input` moved the robot to more clearance.
+    MOVED = "moved"
+    #: :func:`escape_input` turned it in place towards the escape direction.
+    TURNED = "turned"
+    #: :func:`realign_input` turned a car towards the way.
+    REALIGNED = "realigned"
+    #: a step of a car's multi-point turn (:class:`tunnelqp.turn.MultipointTurn`).
+    MULTIPOINT_TURN = "multipoint_turn"
+
+
+class EscapeReason(enum.StrEnum):
+    """Why the controller replaced the MPC's input (``StepInfo.stages["escape"].reason``)."""
+
+    #: the MPC gave its certified fallback (a stand-still).
+    MPC_FALLBACK = "mpc fallback"
+    #: the MPC keeps the robot standing closer than rho to an obstacle (r0 != p).
+    WITHIN_RHO = "standing within rho"
+    #: the MPC creeps (a step below 5 % of dp_max) while the robot faces away from the way.
+    CREEPING = "mpc creeping, facing away"
+    #: the goal came no closer over the turn window while the robot faces away from the way.
+    NO_PROGRESS = "no goal progress, facing away"
+    #: no stage gave a usable input (the stage statuses of the step say which failed).
+    LAST_RESORT = "last resort"
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)
@@ -272,8 +302,9 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
       ``direction``) whose heading error after ``lookahead`` steps (the input held, then the
       steering held) is smallest and not larger than now, among those whose steps all keep
       the state bounds, have segments :math:`[p_k, p_{k+1}]` disjoint from the obstacles and
-      end points at least ``min_clearance`` from them.  Only the first step is applied; its
-      certificate is the segment test of :func:`escape_input`.
+      end points at least ``min_clearance`` from them (when none does, among those whose
+      first step does: the room left at the end of a leg).  Only the first step is applied;
+      its certificate is the segment test of :func:`escape_input`.
 
     ``sense`` (+1 counter-clockwise, -1 clockwise) fixes :math:`\sigma` (a leg keeps the
     sense it started with); the heading error is then measured the way it turns.
@@ -333,9 +364,16 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
                 paths.append(np.array(xs)[:, :2])
     if not cands:
         return None
-    clear = _moves_clear(np.asarray(obstacles, dtype=object), paths, min_clearance)
     # smallest remaining rotation; ties: the faster drive (tried first) stays
-    order = [i for i in np.lexsort((np.arange(len(cands)), np.round(errs, 9))) if clear[i]]
+    rank = np.lexsort((np.arange(len(cands)), np.round(errs, 9)))
+    clear = _moves_clear(obstacles, paths, min_clearance)
+    order = [i for i in rank if clear[i]]
+    if not order:
+        # near the end of a leg no drive keeps the whole lookahead clear; the applied first
+        # step alone still is (the car can stop at any step: v is an input), and the leg
+        # uses the room left instead of ending a few cm early
+        first = _moves_clear(obstacles, [P[:2] for P in paths], min_clearance)
+        order = [i for i in rank if first[i]]
     return cands[order[0]] if order else None
 
 

@@ -8,15 +8,19 @@ goal inside the turning circle.  :class:`MultipointTurn` then turns the car on t
 forward at full lock and reverse at the opposite lock turn the heading the same way, so
 alternating legs of at most ``TURN_LEG`` turn it within about a leg of where it stands.  Every
 step is :func:`tunnelqp.escape.turn_step`'s: rolled on the exact model and kept only when each
-segment misses the obstacles and ends at least min(rho, current clearance) from them, so the
+segment misses the obstacles and ends at least min(keep, current clearance) from them, so the
 manoeuvre is as safe as any other certified substitute input (it may leave the tunnel, never
 the free space).
 
 Constants (one owner here): ``ALIGNED`` the heading error [rad] below which a robot faces the
 way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER`` [rad] when
 the MPC creeps or the goal came less than ``TURN_PROGRESS`` [m] closer over the last
-``TURN_WINDOW`` [s]; a leg is ``TURN_LEG`` [m] (a goal approach: at most twice the goal
-distance, at least ``TURN_LEG_MIN``) at ``TURN_SPEED`` [m/s]; a turn lasts at most
+``TURN_WINDOW`` [s], and beyond ``TURN_ENTER_CREEPING`` when both hold (a car that creeps less
+than 0.6 rad off the way in a slot drove into the wall and back for good with the
+realignment's single steps; the lower threshold alone also fired at a cold start, where the
+MPC's first steps are short); a leg is ``TURN_LEG`` [m] (a goal
+approach: at most twice the goal distance, at least ``TURN_LEG_MIN``) at ``TURN_SPEED``
+[m/s]; a turn lasts at most
 ``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
 ``TURN_COOLDOWN`` steps; the way to face is the chord to the path point ``TURN_AHEAD`` steps
 along (steadier than the next step's reference, which swings with the field near obstacles).
@@ -32,7 +36,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import turn_step
+from tunnelqp.escape import EscapeReason, turn_step
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
@@ -41,6 +45,7 @@ __all__ = [
     "TURN_AHEAD",
     "TURN_COOLDOWN",
     "TURN_ENTER",
+    "TURN_ENTER_CREEPING",
     "TURN_LEG",
     "TURN_LEG_MIN",
     "TURN_MAX_STEPS",
@@ -52,6 +57,7 @@ __all__ = [
 
 ALIGNED = 0.2
 TURN_ENTER = 0.6
+TURN_ENTER_CREEPING = 0.3
 TURN_PROGRESS = 0.1
 TURN_WINDOW = 3.0
 TURN_LEG = 0.5
@@ -67,9 +73,13 @@ SHORT_PATH = 0.1
 @dataclass
 class _Leg:
     """State of one turn: gear +1 forward / -1 reverse, the steering sense of the current leg,
-    the distance travelled in it, gear changes in a row that found the leg blocked, steps."""
+    the distance travelled in it, gear changes in a row that found the leg blocked, steps,
+    why the turn started, and the last direction of the way (kept through a step whose path
+    shrank to nothing)."""
 
     gear: int
+    reason: EscapeReason = EscapeReason.CREEPING
+    way: np.ndarray | None = None
     sense: int = 1
     travelled: float = 0.0
     idle_switches: int = 0
@@ -92,11 +102,16 @@ class MultipointTurn:
         """Whether a turn is running."""
         return self._leg is not None
 
+    @property
+    def reason(self) -> EscapeReason | None:
+        """Why the running turn started (``CREEPING`` or ``NO_PROGRESS``), None when none runs."""
+        return None if self._leg is None else self._leg.reason
+
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
-             rho: float, path: Any, path_length: float, goal: np.ndarray | None,
+             keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool, goal_radius: float,
              goal_progress: Callable[[float], float | None]) -> np.ndarray | None:
-        """The next certified step of the turn, or None (no turn, or it ended).
+        r"""The next certified step of the turn, or None (no turn, or it ended).
 
         Parameters
         ----------
@@ -104,8 +119,12 @@ class MultipointTurn:
             The robot model, sampling time, state and time of this step.
         obstacles
             What the step's world was built from (the sweeps when velocity-aware).
-        rho
-            The step's clearance: a turn step ends at least min(rho, current clearance) away.
+        keep
+            The clearance a turn step keeps: each of its positions is at least
+            min(keep, current clearance) from the obstacles.  The controller passes
+            :math:`(1 - f)\rho_0` (``p0_fraction`` f), the clearance at which the workspace
+            still admits :math:`\rho_0`; the step's rho (a few cm in a narrow slot) kept the
+            legs to a few cm each.
         path, path_length
             The step's reference path and its arc length [m].
         goal
@@ -124,26 +143,38 @@ class MultipointTurn:
         theta = robot.heading(x)
         pos = robot.h(x)
         d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
+        short = goal is None and path_length <= SHORT_PATH
         if (theta is None or getattr(robot, "max_steering", None) is None
-                or d_goal <= goal_radius or (goal is None and path_length <= SHORT_PATH)):
+                or d_goal <= goal_radius or (short and (self._leg is None
+                                                        or self._leg.way is None))):
             self._leg = None
             return None
-        ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
-                 np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
+        if short:
+            # the path shrank to nothing for a step (a slot's end, the field's end at the
+            # robot): a running turn keeps the way of its last step instead of ending (and
+            # restarting a step later in the default gear, with a steering swap)
+            ahead = self._leg.way
+        else:
+            ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
+                     np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
         if not np.any(ahead != 0):
             self._leg = None
             return None
         leg_length = min(TURN_LEG, max(TURN_LEG_MIN, 2.0 * d_goal))
         err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta), 2.0 * math.pi)
         if self._leg is None:
-            if abs(err) <= TURN_ENTER or self._cooldown > 0:
+            if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
                 return None
             progress = goal_progress(TURN_WINDOW)
-            if not creeping and (progress is None or progress >= TURN_PROGRESS):
+            stuck = progress is not None and progress < TURN_PROGRESS
+            if not (abs(err) > TURN_ENTER and (creeping or stuck)) and not (creeping and stuck):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
-            self._leg = _Leg(gear=-1 if reverse else 1)
+            self._leg = _Leg(gear=-1 if reverse else 1,
+                             reason=EscapeReason.CREEPING if creeping
+                             else EscapeReason.NO_PROGRESS)
         leg = self._leg
+        leg.way = ahead
         leg.steps += 1
         if leg.steps > TURN_MAX_STEPS:
             self._leg = None
@@ -162,7 +193,7 @@ class MultipointTurn:
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
-            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(rho, clear), TURN_SPEED,
+            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), TURN_SPEED,
                           sense=leg.sense)
             if u is not None:
                 moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos)))
