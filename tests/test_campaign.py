@@ -540,3 +540,22 @@ def test_family_knobs_reach_the_scene_and_the_identity():
     assert identity(plan_episodes(cfg), [], cfg)["knobs"] == {"pedestrians": "social_force"}
     assert "knobs" not in identity(plan_episodes(plain), [], plain)
     assert build_scenario(plan_episodes(plain)[0]).holds
+
+
+def test_goal_inside_an_obstacle_is_counted_not_printed():
+    """An episode whose goal lies inside an obstacle: the row counts the steps (goal_blocked)
+    and the controller's GoalUnreachableWarning does not reach the campaign's output (the
+    suite turns warnings into errors, so an escaped one fails here)."""
+    from tunnelqp.campaign.episodes import run_episode
+    from tunnelqp.scenarios import scenario_from_dict
+
+    sc = load_scenario("corridor")
+    d = sc.to_dict()
+    inside = sc.obstacles[0].at(0.0).representative_point()
+    d.update(goal=[inside.x, inside.y], duration=2.0)
+    spec = EpisodeSpec.from_scenario(scenario_from_dict(d, source=None), "blocked")
+    row = run_episode(spec)
+    assert row.status != "exception", row.error
+    assert not row.reached and row.goal_blocked == row.steps > 0
+    free = run_episode(EpisodeSpec.from_scenario(sc.with_overrides(duration=2.0), "free"))
+    assert free.goal_blocked == 0

@@ -26,6 +26,7 @@ import math
 import re
 import time
 import traceback
+import warnings
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -33,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from tunnelqp.contacts import ContactClass
-from tunnelqp.errors import TunnelQPError
+from tunnelqp.errors import GoalUnreachableWarning, TunnelQPError
 from tunnelqp.scenarios import Scenario, scenario_from_dict
 from tunnelqp.simulation import plain_data
 
@@ -338,6 +339,11 @@ class EpisodeRow:
         caused (it ran into a robot standing, escaping or slower).
     robot_fault_depth : float
         Deepest robot-fault contact [m] (0 without).
+    goal_blocked : int
+        Steps whose goal lay inside an obstacle dilated by the robot radius (a moving
+        obstacle passing over it; ``StepInfo.goal_status`` ``inside_obstacle``).  A campaign
+        counts them here instead of letting every episode print the controller's
+        :class:`~tunnelqp.errors.GoalUnreachableWarning`.
     """
 
     key: str
@@ -369,6 +375,7 @@ class EpisodeRow:
     robot_fault_contacts: int = 0
     obstacle_fault_contacts: int = 0
     robot_fault_depth: float = 0.0
+    goal_blocked: int = 0
 
     @property
     def failed(self) -> bool:
@@ -505,6 +512,7 @@ def row_from_result(spec: EpisodeSpec, controller: str, scenario: Scenario, resu
         wall_time=float(wall_time), error=str(result.message or ""),
         robot_fault_contacts=len(robot_fault), obstacle_fault_contacts=len(obstacle_fault),
         robot_fault_depth=max((float(c.depth) for c in robot_fault), default=0.0),
+        goal_blocked=sum(i.get("goal_status") == "inside_obstacle" for i in result.infos),
     )
 
 
@@ -572,8 +580,10 @@ def simulate_episode(spec: EpisodeSpec, controller: ControllerSpec | None = None
         if ctrl.overrides:  # the controller's overrides may set dt / duration too
             scenario = scenario.with_overrides(**dict(ctrl.overrides))
         timed = _Timed(make_controller(ControllerSpec(ctrl.name), scenario))
-        result = simulate(scenario, timed, goal_tol=GOAL_TOL,
-                          record_obstacles=record_obstacles)
+        with warnings.catch_warnings():  # counted in the row's goal_blocked instead
+            warnings.simplefilter("ignore", GoalUnreachableWarning)
+            result = simulate(scenario, timed, goal_tol=GOAL_TOL,
+                              record_obstacles=record_obstacles)
     except Exception as exc:  # an episode's failure is a row, not a crashed campaign
         row = _exception_row(spec, ctrl.name, scenario, exc, time.perf_counter() - tic)
         return scenario, None, dataclasses.replace(row, cpu_time=time.process_time() - cpu)

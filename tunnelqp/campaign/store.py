@@ -240,6 +240,7 @@ def write_parquet(out: str | Path) -> Path:
         ("cpu_time", pa.float64()),
         ("error", pa.string()), ("robot_fault_contacts", pa.int64()),
         ("obstacle_fault_contacts", pa.int64()), ("robot_fault_depth", pa.float64()),
+        ("goal_blocked", pa.int64()),
         *[(f"step_{s}_{t}", pa.float64()) for s in STAGES for t in STATS],
     ])
     cols = {f.name: [r.get(f.name) for r in rows] for f in schema}
