@@ -110,3 +110,85 @@ def test_certainly_convex_only_for_convex_simple_rings():
     assert flags[:2].all() and flags[-2:].all()  # a hull, its reverse; the dilations
     assert not flags[-5:-2].any()  # pentagram, collinear vertex, repeated vertex
     assert flags.sum() >= 500 and not flags.all()
+
+
+def _certain_test_polygons(rng):
+    """Rings of every kind: random (often self-intersecting), star-shaped, on an integer grid
+    (exact collinearity, touching and repeated vertices), circles, holes, multipolygons, a
+    pentagram, a self-touching ring, tiny, huge and shifted coordinates."""
+    polys = []
+    for _ in range(200):
+        k = int(rng.integers(3, 12))
+        polys.append(shapely.Polygon(rng.normal(size=(k, 2)) * rng.uniform(0.1, 10.0)))
+        polys.append(shapely.Polygon(rng.integers(0, 4, size=(k, 2)).astype(float)))
+        angles = np.sort(rng.uniform(0, 2 * np.pi, k))
+        radii = rng.uniform(0.2, 1.0, k)
+        star = np.c_[radii * np.cos(angles), radii * np.sin(angles)]
+        polys += [shapely.Polygon(star), shapely.Polygon(star * 1e-120),
+                  shapely.Polygon(star + 1e7), shapely.Polygon(star[::-1])]
+    star = np.arange(5) * 4 * np.pi / 5
+    polys += [
+        shapely.Polygon(np.c_[np.cos(star), np.sin(star)]),  # winds twice
+        shapely.Polygon([(0, 0), (2, 0), (2, 2), (1, 0.0), (0, 2)]),  # touches itself
+        shapely.Polygon([(0, 0), (1, 0), (1, 0), (1, 1), (0, 1)]),  # repeated vertex
+        shapely.Polygon([(0, 0), (2, 0), (1, 0), (1, 1)]),  # folds back on an edge
+        shapely.box(0, 0, 3, 3).difference(shapely.box(1, 1, 2, 2)),  # a hole
+        shapely.MultiPolygon([shapely.box(0, 0, 1, 1), shapely.box(2, 0, 3, 1)]),
+        shapely.Polygon(), shapely.box(0, 0, 1, 1), shapely.Point(0, 0).buffer(1.0),
+    ]
+    return polys
+
+
+def test_certainly_valid_polygons_only_for_valid_polygons():
+    """certainly_valid_polygons never says True for a geometry that check_obstacles rejects
+    (shapely: not valid, empty, zero area), alone or in a list, and says True for the usual
+    obstacles (boxes, circles, star-shaped rings, their dilations, every built-in scenario's
+    obstacles at t = 0)."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.geometry.certain import certainly_valid_polygons
+    from tunnelqp.scenarios import list_scenarios, load_scenario
+
+    rng = np.random.default_rng(11)
+    polys = _certain_test_polygons(rng)
+    good = []
+    for g in polys:
+        ok = certainly_valid_polygons(np.array([g], dtype=object))
+        if ok:
+            assert g.is_valid and not g.is_empty and g.area > 0, g.wkt
+            good.append(g)
+    assert len(good) >= 600 and len(good) < len(polys)  # every valid star-shaped ring
+    assert certainly_valid_polygons(np.array(good[:50], dtype=object))
+    assert not certainly_valid_polygons(np.array([*good[:5], polys[-9]], dtype=object))
+    scene = [o.dilate(0.25).at(0.0) for name, _ in list_scenarios()
+             for o in load_scenario(name).obstacles]
+    assert certainly_valid_polygons(np.array(scene, dtype=object))
+    assert certainly_valid_polygons(conservative_buffer(np.array(good[:20], dtype=object), 0.3,
+                                                        method="auto"))
+
+
+def test_polyline_clear_is_shapely_intersects():
+    """polyline_clear equals ``not any(shapely.intersects(polygons, line))`` on random and
+    degenerate polylines (integer grid: touching vertices and edges, collinear overlaps, a
+    single point, a path inside a polygon or a hole), and its certain kernel is never wrong:
+    every True of polyline_misses is a disjoint pair for shapely; it decides most clear paths."""
+    from tunnelqp.geometry.certain import polyline_clear, polyline_misses
+
+    rng = np.random.default_rng(12)
+    polys = [g for g in _certain_test_polygons(rng) if g.is_valid and not g.is_empty]
+    certain = clear = 0
+    for trial in range(3000):
+        k = int(rng.integers(1, 4))
+        group = np.array([polys[i] for i in rng.integers(0, len(polys), k)], dtype=object)
+        m = int(rng.integers(1, 8))
+        if trial % 3 == 0:
+            pts = rng.integers(-1, 5, size=(m, 2)).astype(float)
+        else:
+            pts = rng.normal(size=(m, 2)) * 3.0 + rng.normal(size=2) * 5.0
+        line = shapely.linestrings(pts) if np.any(pts != pts[0]) else shapely.points(pts[0])
+        expected = not bool(shapely.intersects(group, line).any())
+        assert polyline_clear(group, pts) == expected, (trial, pts.tolist())
+        if polyline_misses(shapely.get_coordinates(group), pts):
+            assert expected, (trial, pts.tolist(), [g.wkt for g in group])
+            certain += 1
+        clear += expected
+    assert clear > 500 and certain >= 0.8 * clear

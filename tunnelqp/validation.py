@@ -16,7 +16,7 @@ caller passes as the same object every step is checked once.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
@@ -291,10 +291,22 @@ class ObstacleChecker:
     Shapely 2 geometries are immutable, so a geometry object validated once stays valid; the
     cache holds a reference to each geometry of the previous call (its ``id`` cannot be reused
     while referenced) and only new objects are validated.
+
+    Parameters
+    ----------
+    what : str
+        Name of the list in messages.
+    certify : callable, optional
+        ``certify(geoms) -> bool`` on an object array of the new geometries of a call: True
+        only when every one of them certainly passes every check of :func:`check_obstacles`
+        (e.g. :func:`tunnelqp.geometry.certain.certainly_valid_polygons`, exact); False lets
+        the checks here decide (and name the first problem).
     """
 
-    def __init__(self, what: str = "obstacles") -> None:
+    def __init__(self, what: str = "obstacles",
+                 certify: Callable[[np.ndarray], bool] | None = None) -> None:
         self.what = what
+        self.certify = certify
         self._seen: dict[int, shapely.Geometry] = {}
 
     def reset(self) -> None:
@@ -311,7 +323,9 @@ class ObstacleChecker:
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
         known = [g is not None and seen.get(id(g)) is g for g in arr]
-        if not all(known):  # a known geometry passed every check, its type included
+        # a known geometry passed every check, its type included
+        if not all(known) and (self.certify is None or not self.certify(
+                arr[[i for i, k in enumerate(known) if not k]])):
             _check_geometries(arr, self.what, known, known_typed=True)
         if len(seen) != len(arr) or not all(known):
             self._seen = {id(g): g for g in arr}

@@ -7,7 +7,8 @@ r"""Scalar geometric predicates shared by every ring kernel (numba, one copy eac
   -1 right or exactly collinear (both certain), 0 when too close to call;
   :func:`orient`: the plain float determinant, for the tests below whose rounding is fixed;
 * :func:`segments_cross` (proper crossing), :func:`segments_touch` (closed segments share a
-  point), :func:`on_segment`;
+  point), :func:`on_segment`; :func:`strict_side` and :func:`segments_apart` (certainly
+  disjoint), the certain answers of :mod:`tunnelqp.geometry.certain`;
 * :func:`inside_ring` (crossing-number test), :func:`on_ring` (exactly on an edge),
   :func:`point_segment_d2`, :func:`segment_segment_d2` (0 when the segments cross),
   :func:`segment_distances`
@@ -243,3 +244,32 @@ def radial_ring_ok(coords, s, m, step, cx, cy, atol):
         total += dth
         prev = th
     return abs(total - TWO_PI) <= TURN_TOL
+
+
+@kernel
+def strict_side(ax, ay, bx, by, cx, cy):
+    """+1 when c lies certainly left of the line a -> b, -1 certainly right, 0 otherwise (on
+    the line, or too close to call): the float determinant beyond its error bound, as in
+    :func:`turn_sign`."""
+    dl = (bx - ax) * (cy - ay)
+    dr = (by - ay) * (cx - ax)
+    det = dl - dr
+    if abs(det) > _CCW_ERRBOUND * (abs(dl) + abs(dr)):
+        return 1 if det > 0.0 else -1
+    return 0
+
+
+@kernel
+def segments_apart(ax, ay, bx, by, cx, cy, dx, dy):
+    """True when the closed segments [a, b] and [c, d] certainly share no point: their
+    bounding boxes are disjoint, or one segment's end points lie certainly on the same side
+    of the other's line (:func:`strict_side`).  False: they meet, or it is too close to call.
+    A degenerate segment (a point) is allowed."""
+    if (max(ax, bx) < min(cx, dx) or max(cx, dx) < min(ax, bx) or max(ay, by) < min(cy, dy)
+            or max(cy, dy) < min(ay, by)):
+        return True
+    s1 = strict_side(ax, ay, bx, by, cx, cy)
+    if s1 != 0 and s1 == strict_side(ax, ay, bx, by, dx, dy):
+        return True
+    s3 = strict_side(cx, cy, dx, dy, ax, ay)
+    return s3 != 0 and s3 == strict_side(cx, cy, dx, dy, bx, by)

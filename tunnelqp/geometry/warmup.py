@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from tunnelqp.geometry.buffer import convex_minkowski_rings, max_convex_turns
+from tunnelqp.geometry.certain import certainly_simple, polyline_misses
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.predicates import point_segment_d2
 from tunnelqp.geometry.visibility import warm_up as _visibility_warm_up
@@ -19,12 +20,15 @@ __all__ = ["warm_up"]
 
 
 def warm_up() -> None:
-    """Call every kernel of :mod:`tunnelqp.geometry.buffer` and the shared clip and distance
-    kernels once (each signature the package uses)."""
+    """Call every kernel of :mod:`tunnelqp.geometry.buffer` and
+    :mod:`tunnelqp.geometry.certain` and the shared clip and distance kernels once (each
+    signature the package uses)."""
     sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [0.0, 0.0]])
     off = np.array([0, 5], dtype=np.int64)
     convex_minkowski_rings(sq, off, 0.1, 32, 0.1, 0.3)
     max_convex_turns(sq, off)
     clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
     point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
+    certainly_simple(sq, np.zeros(5, dtype=np.int64), 1)
+    polyline_misses(sq, np.array([[2.0, 2.0], [3.0, 2.0]]))
     _visibility_warm_up()

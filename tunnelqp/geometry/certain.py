@@ -1,0 +1,215 @@
+r"""Certain answers on flat coordinates for two checks a controller step repeats: are the new
+obstacles valid polygons, and does the reference path miss the dilated obstacles.
+
+shapely (GEOS) answers both exactly, at the price of a few vectorised calls and of building
+its topology structures per call.  Here one numba pass over the coordinates of
+``shapely.get_coordinates`` answers **certainly or not at all**: every sign it uses is certain
+(an orientation determinant beyond Shewchuk's static error bound,
+:func:`~tunnelqp.geometry.predicates.strict_side`, or an exact float comparison), and a sign
+too close to call gives "not certain", upon which the caller asks shapely.  The result is
+therefore always the one shapely gives; only its cost changes.
+
+The coordinates of a geometry are its rings one after the other, each closed (its last
+vertex repeats its first).  Both kernels read them as *loops*: a loop starts at a vertex and
+ends at the next vertex equal to it.  A ring is one loop, or several when it passes through
+its own first vertex again (then it is not simple).
+
+* :func:`certainly_simple`: every geometry is one loop (a hole-free Polygon, one ring) with
+  coordinates 0 or of magnitude in [1e-100, 1e100] (no underflow or overflow in the products
+  below), pairwise distinct consecutive vertices, a certain turn at every vertex, no two
+  non-adjacent edges that can meet (:func:`~tunnelqp.geometry.predicates.segments_apart`, a
+  sweep over the edges by their least x) and a certainly non-zero area.  Such a ring is a
+  simple closed curve, so its polygon is valid in the OGC sense (GEOS ``is_valid``) and has
+  positive area.  Area: GEOS (since 3.7, ``algorithm::Area::ofRingSigned``) sums the terms
+  :math:`t_k = (x_k - x_0)(y_{k-1} - y_{k+1})`; its float sum cannot be 0, whatever the
+  order of summation, when the float sum :math:`S` here has
+  :math:`|S| > 2 (m + 4) u \sum_k |t_k|` (:math:`u = 2^{-53}`, :math:`m` vertices: each term
+  has relative error below :math:`3u`, a sum of :math:`m` terms adds at most :math:`m u` of
+  their absolute sum, so both sums lie within half that bound of the exact one).  With an
+  older GEOS the certificate is not used.
+* :func:`polyline_misses`: no path segment can meet an edge of any loop, and the path's first
+  point is certainly outside every loop (crossing parity, each crossing's side certain).  The
+  polyline then meets no boundary and lies outside every polygon: a point outside each loop
+  of a ring is outside the ring (crossing numbers add up), and outside every exterior ring
+  it is outside every polygon (holes and parts of multipolygons are loops too).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import shapely
+
+from tunnelqp.compilecache import kernel
+from tunnelqp.geometry.predicates import segments_apart, strict_side
+
+__all__ = ["certainly_simple", "certainly_valid_polygons", "polyline_clear", "polyline_misses"]
+
+#: Unit roundoff of float64.
+_U = 2.0**-53
+#: Coordinates are used only when 0 or of a magnitude in [1 / _SCALE, _SCALE]: every product
+#: of two coordinate differences is then a normal float (no underflow, no overflow), which the
+#: error bounds assume.
+_SCALE = 1e100
+#: A GEOS older than 3.7 may compute areas by another formula than the one bounded here.
+_OLD_GEOS = shapely.geos_version < (3, 7, 0)
+
+
+@kernel
+def _in_range(xy, s, e):
+    """Every coordinate of ``xy[s:e]`` finite and 0 or of a magnitude in [1e-100, 1e100]."""
+    for k in range(s, e):
+        for c in range(2):
+            v = abs(xy[k, c])
+            if not (v == 0.0 or (v >= 1.0 / _SCALE and v <= _SCALE)):
+                return False
+    return True
+
+
+@kernel
+def _loop_end(xy, s, e):
+    """Index of the vertex that closes the loop starting at ``s`` (the next vertex equal to
+    ``xy[s]``) within ``xy[s:e]``, or -1."""
+    for k in range(s + 1, e):
+        if xy[k, 0] == xy[s, 0] and xy[k, 1] == xy[s, 1]:
+            return k
+    return -1
+
+
+@kernel
+def _ring_simple(xy, s, e):
+    """``xy[s:e]`` one closed loop that certainly bounds a valid polygon of positive area."""
+    m = e - 1 - s  # edges = distinct vertices
+    if m < 3 or _loop_end(xy, s, e) != e - 1 or not _in_range(xy, s, e):
+        return False
+    lo = np.empty(m)
+    hi = np.empty(m)
+    x0 = xy[s, 0]
+    area = 0.0
+    terms = 0.0
+    for k in range(m):
+        a = s + k
+        b = a + 1
+        c = s + (k + 2) % m  # the vertex after b (b = s + m is the first vertex again)
+        if (xy[a, 0] == xy[b, 0] and xy[a, 1] == xy[b, 1]) or strict_side(
+                xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], xy[c, 0], xy[c, 1]) == 0:
+            return False  # a repeated vertex, or a turn too close to call
+        lo[k] = min(xy[a, 0], xy[b, 0])
+        hi[k] = max(xy[a, 0], xy[b, 0])
+        t = (xy[b, 0] - x0) * (xy[a, 1] - xy[c, 1])
+        area += t
+        terms += abs(t)
+    if not abs(area) > 2.0 * (m + 4) * _U * terms:
+        return False
+    order = np.argsort(lo)
+    for p in range(m):
+        k = order[p]
+        for q in range(p + 1, m):
+            j = order[q]
+            if lo[j] > hi[k]:
+                break  # this edge and every later one lie right of edge k
+            d = abs(j - k)
+            if d == 1 or d == m - 1:
+                continue  # adjacent: they share a vertex, where the turn is certain
+            a = s + k
+            c = s + j
+            if not segments_apart(xy[a, 0], xy[a, 1], xy[a + 1, 0], xy[a + 1, 1],
+                                  xy[c, 0], xy[c, 1], xy[c + 1, 0], xy[c + 1, 1]):
+                return False
+    return True
+
+
+@kernel
+def certainly_simple(xy, where, n):
+    """True when each of the ``n`` geometries, whose coordinates are the rows of ``xy`` with
+    ``where == i`` (``shapely.get_coordinates(geoms, return_index=True)``), is one ring that
+    certainly bounds a valid polygon of positive area (module docstring); False: not certain
+    for at least one."""
+    s = 0
+    for i in range(n):
+        e = s
+        while e < where.shape[0] and where[e] == i:
+            e += 1
+        if not _ring_simple(xy, s, e):
+            return False
+        s = e
+    return s == where.shape[0]
+
+
+@kernel
+def polyline_misses(xy, P):
+    """True when the polyline through the points ``P`` (m, 2) certainly meets none of the
+    polygons whose rings are the coordinates ``xy`` (module docstring); False: not certain."""
+    m = P.shape[0]
+    nv = xy.shape[0]
+    if m == 0 or not _in_range(P, 0, m) or not _in_range(xy, 0, nv):
+        return False
+    px0 = P[:, 0].min()
+    px1 = P[:, 0].max()
+    py0 = P[:, 1].min()
+    py1 = P[:, 1].max()
+    s = 0
+    while s < nv:
+        e = _loop_end(xy, s, nv) + 1
+        if e == 0:
+            return False  # an open ring
+        rx0 = xy[s:e, 0].min()
+        rx1 = xy[s:e, 0].max()
+        ry0 = xy[s:e, 1].min()
+        ry1 = xy[s:e, 1].max()
+        if not (px1 < rx0 or rx1 < px0 or py1 < ry0 or ry1 < py0):  # else apart: boxes apart
+            for j in range(max(m - 1, 1)):
+                ax = P[j, 0]
+                ay = P[j, 1]
+                bx = P[min(j + 1, m - 1), 0]
+                by = P[min(j + 1, m - 1), 1]
+                if (max(ax, bx) < rx0 or rx1 < min(ax, bx) or max(ay, by) < ry0
+                        or ry1 < min(ay, by)):
+                    continue
+                for q in range(s, e - 1):
+                    if not segments_apart(ax, ay, bx, by, xy[q, 0], xy[q, 1], xy[q + 1, 0],
+                                          xy[q + 1, 1]):
+                        return False
+            # no edge meets the polyline: it lies wholly inside or wholly outside the loop
+            inside = False
+            x = P[0, 0]
+            y = P[0, 1]
+            for q in range(s, e - 1):
+                ay = xy[q, 1]
+                by = xy[q + 1, 1]
+                if (ay > y) != (by > y):
+                    side = strict_side(xy[q, 0], ay, xy[q + 1, 0], by, x, y)
+                    if side == 0:
+                        return False
+                    if (side > 0) == (by > ay):  # the edge crosses the ray right of P[0]
+                        inside = not inside
+            if inside:
+                return False
+        s = e
+    return True
+
+
+def certainly_valid_polygons(geoms: np.ndarray) -> bool:
+    """True when every item of the object array ``geoms`` is certainly a valid hole-free
+    Polygon of positive area with finite coordinates (:func:`certainly_simple`); False: not
+    decided here (a MultiPolygon, holes, a sign too close to call, or not valid at all).
+
+    The ``certify`` of :class:`tunnelqp.validation.ObstacleChecker` in the controller: True
+    implies that every check of :func:`tunnelqp.validation.check_obstacles` passes.
+    """
+    if _OLD_GEOS or any(t != 3 for t in shapely.get_type_id(geoms).tolist()):
+        return False
+    xy, where = shapely.get_coordinates(geoms, return_index=True)
+    return bool(certainly_simple(xy, where, len(geoms)))
+
+
+def polyline_clear(polygons: np.ndarray, points: np.ndarray) -> bool:
+    """True when the polyline through ``points`` (m, 2) meets none of the ``polygons`` (an
+    object array): exactly ``not any(shapely.intersects(polygons, line))``, by
+    :func:`polyline_misses` when that is certain, else by shapely."""
+    if not len(polygons):
+        return True
+    pts = np.ascontiguousarray(points, dtype=np.float64)
+    if polyline_misses(shapely.get_coordinates(polygons), pts):
+        return True
+    geom = shapely.linestrings(pts) if np.any(pts != pts[0]) else shapely.points(pts[0])
+    return not bool(np.any(shapely.intersects(polygons, geom)))
