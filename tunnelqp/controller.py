@@ -33,6 +33,7 @@ from tunnelqp.escape import (
     phase_distances,
     realign_input,
 )
+from tunnelqp.geometry.certain import certainly_valid_polygons, polyline_clear
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -334,7 +335,7 @@ class TunnelController:
         self._path = None
         self._u_prev = None
         self._t_prev: float | None = None
-        self._check_obstacles = ObstacleChecker()
+        self._check_obstacles = ObstacleChecker(certify=certainly_valid_polygons)
         self._goal_warned: tuple[float, float] | None = None
         self._turn = MultipointTurn()
         self._stall.reset()
@@ -472,7 +473,9 @@ class TunnelController:
             stage, t0 = "path", time.perf_counter()
             kwargs = self._stage_kwargs("path")
             steers = getattr(robot, "max_steering", None) is not None  # a car
-            if kwargs.get("cut_hairpins", False) and (steers or not self._standing(x)):
+            dp_max = robot.dp_max(p.dt)
+            if kwargs.get("cut_hairpins", False) and (steers
+                                                      or not self._standing(x, pos, dp_max)):
                 # a hairpin is cut only for a robot that stands (its last input keeps it in
                 # place): the tunnel of a path that turns back lets the MPC keep it standing
                 # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path.
@@ -484,13 +487,14 @@ class TunnelController:
                 world,
                 world.r0,
                 world.rg,
-                dp_max=robot.dp_max(p.dt),
+                dp_max=dp_max,
                 previous=self._path,
                 p=pos,
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
                 **kwargs,
             )
-            clear = _path_clear_of(world.dilated, path.samples)
+            clear = not world.dilated or polyline_clear(
+                np.asarray(world.dilated, dtype=object), path.samples)
             timings["path"] = time.perf_counter() - t0
             if not clear:
                 # independent check of the workspace stage's promise (the star world contains
@@ -540,8 +544,8 @@ class TunnelController:
             # against the obstacles the world was built from (the sweeps when velocity-aware:
             # an escape or realignment whose segment misses them is safe in continuous time);
             # standing at the goal is arriving, not a stall: no escape drives it away again
-            ue, how = self._unstick(x, t, u, obs, world, path, sol.found, length,
-                                    goal if arrive else None)
+            ue, how = self._unstick(x, pos, t, u, obs, world, path, sol.found, length,
+                                    goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
         if guard is not None and not self._certified_in_phases(x, u, guard[0]):
@@ -574,14 +578,18 @@ class TunnelController:
         )
         return u, info
 
-    def _standing(self, x: np.ndarray) -> bool:
-        """True when the last applied input, applied again at ``x``, moves the robot less
-        than ``_CREEP`` of a full step (no input yet: standing)."""
+    def _standing(self, x: np.ndarray, pos: np.ndarray, dp_max: float) -> bool:
+        """True when the last applied input, applied again at ``x`` (position ``pos``), moves
+        the robot less than ``_CREEP`` of a full step ``dp_max`` (no input yet: standing)."""
         if self._u_prev is None:
             return True
-        robot, dt = self.robot, self.params.dt
-        step = float(np.hypot(*(robot.h(robot.f(x, self._u_prev, dt)) - robot.h(x))))
-        return step < _CREEP * robot.dp_max(dt)
+        return self._step_length(x, pos, self._u_prev) < _CREEP * dp_max
+
+    def _step_length(self, x: np.ndarray, pos: np.ndarray, u: np.ndarray) -> float:
+        r"""How far the input ``u`` moves the robot in one period from ``x`` (position
+        ``pos``): :math:`\|h(f(x, u)) - h(x)\|` on the exact model."""
+        robot = self.robot
+        return float(np.hypot(*(robot.h(robot.f(x, u, self.params.dt)) - pos)))
 
     def _stage_kwargs(self, stage: str) -> dict[str, Any]:
         """``self.params.stage_kwargs(stage)``, built once per parameter object (frozen)."""
@@ -616,8 +624,9 @@ class TunnelController:
                 stacklevel=3)
         return GoalStatus.INSIDE_OBSTACLE
 
-    def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
-                 path: Any, found: bool, length: float, goal: np.ndarray | None
+    def _unstick(self, x: np.ndarray, pos: np.ndarray, t: float, u: np.ndarray,
+                 obstacles: Any, world: Any, path: Any, found: bool, length: float,
+                 goal: np.ndarray | None, dp_max: float
                  ) -> tuple[np.ndarray | None, StageStatus | None]:
         """A certified replacement for an input ``u`` that leaves the robot standing.
 
@@ -635,20 +644,20 @@ class TunnelController:
            (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
            when it moves the robot (a turn in place is the MPC's own stand-still rule).
 
-        ``length`` is the arc length of ``path.samples``.  Returns ``(input, status)``, the
+        ``pos`` is the position of ``x``, ``length`` the arc length of ``path.samples``,
+        ``dp_max`` the robot's full step.  Returns ``(input, status)``, the
         status an :class:`~tunnelqp.escape.EscapeKind` with an
         :class:`~tunnelqp.escape.EscapeReason` (why the MPC's input was replaced), or
         ``(None, None)``.
         """
         robot, p = self.robot, self.params
-        pos = robot.h(x)
-        step = float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos)))
+        step = self._step_length(x, pos, u)
         # a turn step keeps (1 - f) rho0, where the workspace still admits rho0
         # (P0 = B(p, f rho0) meets F^rho0), not rho: a slot a few cm wider than 2 rho
         # left the turn legs of ~2 cm and a steering swap between each
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
                              path, length, goal,
-                             found and step < _CREEP * robot.dp_max(p.dt),
+                             found and step < _CREEP * dp_max,
                              self._stall.goal_radius, self._stall.goal_progress)
         if ut is not None:
             return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
@@ -660,7 +669,7 @@ class TunnelController:
                     else EscapeKind.TURNED)
             return ue, StageStatus(kind, EscapeReason.WITHIN_RHO if found
                                    else EscapeReason.MPC_FALLBACK)
-        if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
+        if (not found or step >= _CREEP * dp_max or robot.heading(x) is None
                 or float(np.hypot(*(world.rg - pos))) <= p.rho0
                 or length <= SHORT_PATH):
             return None, None
@@ -760,12 +769,3 @@ def _length(samples: np.ndarray) -> float:
     s = np.asarray(samples, dtype=float)
     d = s[1:] - s[:-1]  # = np.diff, without its dispatch
     return float(np.hypot(d[:, 0], d[:, 1]).sum())
-
-
-def _path_clear_of(dilated: tuple, samples: np.ndarray) -> bool:
-    """True when the polyline through ``samples`` meets none of the ``dilated`` polygons."""
-    if not dilated:
-        return True
-    pts = np.asarray(samples, dtype=float)
-    geom = shapely.linestrings(pts) if np.any(pts != pts[0]) else shapely.points(pts[0])
-    return not bool(np.any(shapely.intersects(np.asarray(dilated, dtype=object), geom)))

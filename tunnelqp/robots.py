@@ -154,7 +154,15 @@ class Robot(ABC):
     def h(self, x: np.ndarray) -> np.ndarray:
         """Position of the robot, ``H @ x``, shape (2,)."""
         x = self.check_state(x)
-        return x[self.H.argmax(axis=1)]  # H selects two components: exact, no arithmetic
+        return x[self._position_index()]  # H selects two components: exact, no arithmetic
+
+    def _position_index(self) -> np.ndarray:
+        """The two state indices that ``H`` selects, found once per ``H`` object (``H`` is
+        read-only; assigning a new one is seen by its identity)."""
+        cached = self.__dict__.get("_h_index")
+        if cached is None or cached[0] is not self.H:
+            cached = self._h_index = (self.H, self.H.argmax(axis=1))
+        return cached[1]
 
     def standstill(self, x: np.ndarray) -> np.ndarray:
         """An admissible input with ``f(x, u) = x`` (all bounds contain 0, so u = 0)."""
@@ -297,8 +305,11 @@ class Unicycle(_Wheeled):
         x = self.check_state(x)
         u = self.check_input(u)
         dt = self._check_dt(dt)
-        c, s = math.cos(x[2]), math.sin(x[2])
-        return np.array([x[0] + dt * u[0] * c, x[1] + dt * u[0] * s, x[2] + dt * u[1]])
+        # Python floats: the same IEEE operations as on numpy scalars, without their boxing
+        px, py, th = x.tolist()
+        v, w = u.tolist()
+        c, s = math.cos(th), math.sin(th)
+        return np.array([px + dt * v * c, py + dt * v * s, th + dt * w])
 
     def jacobians(self, x: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         r"""A = I + dt [[0,0,-v sinθ],[0,0,v cosθ],[0,0,0]], B = dt [[cosθ,0],[sinθ,0],[0,1]]."""
@@ -451,9 +462,11 @@ class Bicycle(_Wheeled):
         x = self.check_state(x)
         u = self.check_input(u)
         dt = self._check_dt(dt)
-        c, s = math.cos(x[2]), math.sin(x[2])
-        return np.array([x[0] + dt * u[0] * c, x[1] + dt * u[0] * s,
-                         x[2] + dt * u[0] * math.tan(x[3]) / self.wheelbase, x[3] + dt * u[1]])
+        px, py, th, de = x.tolist()  # Python floats, as in Unicycle.f
+        v, dd = u.tolist()
+        c, s = math.cos(th), math.sin(th)
+        return np.array([px + dt * v * c, py + dt * v * s,
+                         th + dt * v * math.tan(de) / self.wheelbase, de + dt * dd])
 
     def jacobians(self, x: np.ndarray, u: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
         r"""Analytic Jacobians.

@@ -140,13 +140,15 @@ class MultipointTurn:
         """
         if self._cooldown > 0:
             self._cooldown -= 1
+        if getattr(robot, "max_steering", None) is None:  # not a car: it turns in place
+            self._leg = None
+            return None
         theta = robot.heading(x)
         pos = robot.h(x)
         d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
         short = goal is None and path_length <= SHORT_PATH
-        if (theta is None or getattr(robot, "max_steering", None) is None
-                or d_goal <= goal_radius or (short and (self._leg is None
-                                                        or self._leg.way is None))):
+        if (theta is None or d_goal <= goal_radius
+                or (short and (self._leg is None or self._leg.way is None))):
             self._leg = None
             return None
         if short:
