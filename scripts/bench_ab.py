@@ -15,6 +15,7 @@ through its own API.
 Usage::
 
     python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
+        [--steps-only]
 """
 
 from __future__ import annotations
@@ -114,9 +115,9 @@ def _workspace_samples() -> dict:
     return out
 
 
-def _worker(path: str) -> None:
+def _worker(path: str, steps_only: bool = False) -> None:
     Path(path).write_text(json.dumps({"step": _step_samples(2),
-                                      "workspace": _workspace_samples()}))
+                                      "workspace": {} if steps_only else _workspace_samples()}))
 
 
 def _table(rows: dict, names: list[str], measures: list[str]) -> None:
@@ -139,15 +140,30 @@ def _table(rows: dict, names: list[str], measures: list[str]) -> None:
             print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} |")
 
 
+def _workspace_table(runs: dict, names: list[str]) -> None:
+    print("\nCold modify_workspace (ms of thread CPU)\n")
+    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names, ["cpu"])
+    for n in names:
+        tot: dict = {}
+        for r in runs[n]:
+            for key, v in r["workspace"].items():
+                for s, c in v["statuses"].items():
+                    tot.setdefault(key, {}).setdefault(s, 0)
+                    tot[key][s] += c
+        print(f"statuses {n}: {tot}")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("repos", nargs="*", help="NAME=PATH, oldest first (the ratio is last/first)")
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--json", default=None, help="write all samples to this file")
+    ap.add_argument("--steps-only", action="store_true",
+                    help="only the controller step (no cold modify_workspace samples)")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        _worker(args.worker)
+        _worker(args.worker, args.steps_only)
         return 0
     repos = [r.split("=", 1) for r in args.repos]
     if len(repos) < 2 or any(len(r) != 2 for r in repos):
@@ -160,7 +176,8 @@ def main(argv=None) -> int:
         for name, path in order:
             with tempfile.NamedTemporaryFile(suffix=".json") as f:
                 env = dict(os.environ, PYTHONPATH=path)
-                subprocess.run([sys.executable, __file__, "--worker", f.name], env=env,
+                subprocess.run([sys.executable, __file__, "--worker", f.name,
+                                *(["--steps-only"] if args.steps_only else [])], env=env,
                                check=True, stdout=subprocess.DEVNULL, cwd=tempfile.gettempdir())
                 runs[name].append(json.loads(Path(f.name).read_text()))
         loads.append(os.getloadavg()[0])
@@ -170,16 +187,8 @@ def main(argv=None) -> int:
           "medians / p99 / max)\n")
     _table({n: [r["step"] for r in runs[n]] for n in names}, names,
            ["cpu", "wall", "workspace", "path", "mpc", "glue"])
-    print("\nCold modify_workspace (ms of thread CPU)\n")
-    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names, ["cpu"])
-    for n in names:
-        tot: dict = {}
-        for r in runs[n]:
-            for key, v in r["workspace"].items():
-                for s, c in v["statuses"].items():
-                    tot.setdefault(key, {}).setdefault(s, 0)
-                    tot[key][s] += c
-        print(f"statuses {n}: {tot}")
+    if not args.steps_only:
+        _workspace_table(runs, names)
     if args.json:
         Path(args.json).write_text(json.dumps(runs))
     return 0
