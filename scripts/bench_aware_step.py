@@ -1,70 +1,176 @@
-"""Step time of the velocity-aware controller over the velocity-unaware one on the same inputs.
+"""Step time of the velocity-aware controller over the velocity-unaware one on the same inputs,
+for this checkout and optionally an older one, side by side in one process.
 
 For each seed of a scene family (holds off), one closed-loop run of the aware controller
-(``v_obs_max``) records the states; then both controllers (fresh, same parameters but
-``v_obs_max``) are stepped on that recorded trajectory, alternately in this process, so that
-both see the same states, times and obstacles under the same machine load: the aware one the
-obstacles as the simulator passes them to it (objects with motion models, on its clock), the
-unaware one the polygons at t.  Prints per controller the ``step()`` wall time median / p99 /
-max [ms] and the ratios aware / unaware; ``--profile`` prints the aware steps' profile.
+(``v_obs_max``) of this checkout records the states, with a fake clock (no stage budget runs
+out, so the recorded trajectory does not depend on the machine's load); then the controllers
+(fresh, same parameters but ``v_obs_max``) are stepped on that recorded trajectory in a
+rotating order, so that all see the same states, times and obstacles under the same machine
+load: an aware one the obstacles as the simulator passes them to it (objects with motion
+models, on its clock), an unaware one the polygons at t.  With ``--old REPO`` the aware and
+unaware controllers of the package in ``REPO`` (e.g. /work/main) are stepped too: its modules
+are imported under their own names into a separate module table that is put in place around
+each of its calls (lazy imports included), outside the timed region.
+
+Prints per controller the ``step()`` wall and thread-CPU time median / p99 / max [ms], the
+ratios aware / unaware (and new / old), and every stage's wall time per step (sum / steps,
+``info.timings``); ``--profile`` prints the new aware steps' profile.
 
 Usage::
 
-    PYTHONPATH=$PWD python scripts/bench_aware_step.py --family crowd --seeds 4 --robot unicycle
+    PYTHONPATH=$PWD python scripts/bench_aware_step.py --family crowd --seeds 4 --robot unicycle \
+        [--old /work/main]
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
+import importlib
+import pkgutil
 import platform
 import pstats
+import sys
 import time
+from collections.abc import Iterator
+from types import ModuleType
+from typing import Any
 
 import numpy as np
 from timing import stats  # scripts/timing.py (the script directory is on sys.path)
 
-from tunnelqp.controller import TunnelController
-from tunnelqp.scenes import random_scene
-from tunnelqp.simulation import ClockedObstacle, simulate
+_NEEDED = ("tunnelqp", "tunnelqp.controller", "tunnelqp.scenes", "tunnelqp.simulation")
 
 
-def replay(family: str, robot: str, seed: int, v_obs_max: float, steps: int,
-           prof: cProfile.Profile | None, stages: dict[str, dict[str, list[float]]]
-           ) -> tuple[list[float], list[float]]:
-    sc = random_scene(family, robot, seed).with_overrides(holds=False, v_obs_max=v_obs_max)
-    params = sc.controller_params()
-    run = simulate(sc, TunnelController(sc.robot, params), duration=steps * sc.dt)
-    aware = TunnelController(sc.robot, params)
-    plain = TunnelController(sc.robot, params.replace(v_obs_max=None))
-    dil = [o.dilate(sc.robot.radius) for o in sc.obstacles]
-    goal = np.asarray(sc.goal, dtype=float)
-    ta: list[float] = []
-    tu: list[float] = []
+def _ours(name: str) -> bool:
+    return name == "tunnelqp" or name.startswith("tunnelqp.")
+
+
+def _import_all() -> None:
+    """Import every module of the ``tunnelqp`` on ``sys.path`` now (a lazy import inside a
+    step would otherwise load it then, and for the old checkout from the wrong path)."""
+    for m in _NEEDED:
+        importlib.import_module(m)
+    root = sys.modules["tunnelqp"]
+    for info in pkgutil.walk_packages(root.__path__, "tunnelqp."):
+        if not info.name.endswith("__main__"):
+            importlib.import_module(info.name)
+
+
+class Package:
+    """One checkout's tunnelqp modules, put into ``sys.modules`` by :meth:`active`."""
+
+    def __init__(self, label: str, repo: str | None) -> None:
+        self.label = label
+        self.warm = False
+        if repo is None:  # this checkout (on PYTHONPATH), imported as usual
+            _import_all()
+            self.modules = {k: v for k, v in sys.modules.items() if _ours(k)}
+            return
+        mine = {k: sys.modules.pop(k) for k in list(sys.modules) if _ours(k)}
+        sys.path.insert(0, repo)
+        try:
+            _import_all()
+            self.modules = {k: sys.modules.pop(k) for k in list(sys.modules) if _ours(k)}
+        finally:
+            sys.path.remove(repo)
+            sys.modules.update(mine)
+
+    def __getitem__(self, name: str) -> ModuleType:
+        return self.modules[name]
+
+    @contextlib.contextmanager
+    def active(self) -> Iterator[None]:
+        saved = {k: sys.modules[k] for k in list(sys.modules) if _ours(k)}
+        sys.modules.update(self.modules)
+        try:
+            yield
+        finally:
+            for k in list(sys.modules):
+                if _ours(k) and k not in saved:
+                    del sys.modules[k]
+            sys.modules.update(saved)
+
+
+@contextlib.contextmanager
+def fake_clock() -> Iterator[None]:
+    """``time.perf_counter`` advancing 1 us per reading: no budget runs out."""
+    real, state = time.perf_counter, [0.0]
+
+    def tick() -> float:
+        state[0] += 1e-6
+        return state[0]
+
+    time.perf_counter = tick
+    try:
+        yield
+    finally:
+        time.perf_counter = real
+
+
+class Runner:
+    """One controller of one package on one scene: its inputs and its timings."""
+
+    def __init__(self, pkg: Package, aware: bool, family: str, robot: str, seed: int,
+                 v_obs_max: float, knobs: dict[str, Any]) -> None:
+        self.pkg, self.aware = pkg, aware
+        self.name = f"{pkg.label} {'aware' if aware else 'unaware'}"
+        with pkg.active():
+            sc = pkg["tunnelqp.scenes"].random_scene(family, robot, seed, **knobs) \
+                .with_overrides(holds=False, v_obs_max=v_obs_max)
+            params = sc.controller_params()
+            self.ctrl = pkg["tunnelqp.controller"].TunnelController(
+                sc.robot, params if aware else params.replace(v_obs_max=None))
+            self.dil = [o.dilate(sc.robot.radius) for o in sc.obstacles]
+            self.goal = np.asarray(sc.goal, dtype=float)
+            self.clocked = pkg["tunnelqp.simulation"].ClockedObstacle
+        self.sc = sc
+
+    def step(self, x: np.ndarray, t: float, prof: cProfile.Profile | None,
+             out: dict[str, Any]) -> None:
+        with self.pkg.active():
+            # holds are off: every obstacle's clock is the simulation's
+            obs = ([self.clocked(d, 0.0) for d in self.dil] if self.aware
+                   else [d.at(t) for d in self.dil])
+            if prof is not None:
+                prof.enable()
+            c, w = time.thread_time(), time.perf_counter()
+            _, info = self.ctrl.step(x.copy(), obs, self.goal, t)
+            w, c = time.perf_counter() - w, time.thread_time() - c
+            if prof is not None:
+                prof.disable()
+        d = out.setdefault(self.name, {"wall": [], "cpu": [], "stages": {}})
+        d["wall"].append(w)
+        d["cpu"].append(c)
+        for key, v in info.timings.items():
+            d["stages"].setdefault(key, []).append(v)
+
+
+def replay(pkgs: list[Package], family: str, robot: str, seed: int, v_obs_max: float,
+           steps: int, knobs: dict[str, Any], prof: cProfile.Profile | None,
+           out: dict[str, Any]) -> int:
+    new = pkgs[0]
+    runners = [Runner(p, a, family, robot, seed, v_obs_max, knobs) for p in pkgs
+               for a in (True, False)]
+    rec = runners[0]
+    for p, r in zip(pkgs, runners[::2], strict=True):
+        if not p.warm:  # load every kernel (from the on-disk cache) before timing
+            with p.active(), fake_clock():
+                p["tunnelqp.simulation"].simulate(r.sc, p["tunnelqp.controller"].TunnelController(
+                    r.sc.robot, r.sc.controller_params()), duration=3 * r.sc.dt)
+            p.warm = True
+    with new.active(), fake_clock():
+        sim = new["tunnelqp.simulation"]
+        run = sim.simulate(rec.sc, new["tunnelqp.controller"].TunnelController(
+            rec.sc.robot, rec.sc.controller_params()), duration=steps * rec.sc.dt)
     for k in range(len(run.inputs)):
         t, x = float(run.times[k]), run.states[k]
-        # holds are off: every obstacle's clock is the simulation's
-        clocked = [ClockedObstacle(d, 0.0) for d in dil]
-        polys = [d.at(t) for d in dil]
-        order = (0, 1) if k % 2 == 0 else (1, 0)
-        for which in order:
-            if which == 0:
-                if prof is not None:
-                    prof.enable()
-                tic = time.perf_counter()
-                _, info = aware.step(x.copy(), clocked, goal, t)
-                ta.append(time.perf_counter() - tic)
-                for key, v in info.timings.items():
-                    stages["aware"].setdefault(key, []).append(v)
-                if prof is not None:
-                    prof.disable()
-            else:
-                tic = time.perf_counter()
-                _, info = plain.step(x.copy(), polys, goal, t)
-                tu.append(time.perf_counter() - tic)
-                for key, v in info.timings.items():
-                    stages["unaware"].setdefault(key, []).append(v)
-    return ta, tu
+        n = len(runners)
+        for i in range(n):  # rotate the order every step
+            r = runners[(i + k) % n]
+            r.step(x, t, prof if (r is rec) else None, out)
+    return len(run.inputs)
 
 
 def main() -> None:
@@ -75,28 +181,44 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--steps", type=int, default=80)
     ap.add_argument("--v-obs-max", type=float, default=1e9)
+    ap.add_argument("--knob", action="append", default=[], help="family knob NAME=VALUE")
+    ap.add_argument("--old", default=None, help="another checkout to compare (e.g. /work/main)")
     ap.add_argument("--profile", action="store_true")
     args = ap.parse_args()
+    knobs = dict(kv.split("=", 1) for kv in args.knob)
+    pkgs = [Package("new", None)]
+    if args.old:
+        pkgs.append(Package("old", args.old))
     prof = cProfile.Profile() if args.profile else None
-    ta: list[float] = []
-    tu: list[float] = []
-    stages: dict[str, dict[str, list[float]]] = {"aware": {}, "unaware": {}}
+    out: dict[str, Any] = {}
+    n = 0
     for seed in range(args.seed, args.seed + args.seeds):
-        a, u = replay(args.family, args.robot, seed, args.v_obs_max, args.steps, prof, stages)
-        ta += a
-        tu += u
-    sa, su = stats(ta), stats(tu)
-    print(f"{args.family}/{args.robot}, seeds {args.seed}..{args.seed + args.seeds - 1}, "
-          f"{len(ta)} steps ({platform.processor() or platform.machine()}, "
-          f"Python {platform.python_version()})")
-    print(f"  unaware step [ms] median {su[0]:.2f} p99 {su[1]:.2f} max {su[2]:.2f}")
-    print(f"  aware   step [ms] median {sa[0]:.2f} p99 {sa[1]:.2f} max {sa[2]:.2f}")
-    print(f"  aware / unaware: median x{sa[0] / su[0]:.2f} p99 x{sa[1] / su[1]:.2f} "
-          f"max x{sa[2] / su[2]:.2f}; total x{sum(ta) / sum(tu):.2f}")
-    for name, st in stages.items():
-        n = len(ta)
-        print(f"  {name} stage time per step [ms] (sum / steps): " + ", ".join(
-            f"{k} {1e3 * sum(v) / n:.2f}" for k, v in st.items()))
+        n += replay(pkgs, args.family, args.robot, seed, args.v_obs_max, args.steps, knobs,
+                    prof, out)
+    last = args.seed + args.seeds - 1
+    cpu = platform.processor() or platform.machine()
+    print(f"{args.family}/{args.robot} {knobs or ''}, seeds {args.seed}..{last}, {n} steps "
+          f"({cpu}, Python {platform.python_version()})")
+    for name, d in out.items():
+        w, c = stats(d["wall"]), stats(d["cpu"])
+        print(f"  {name:13s} wall [ms] median {w[0]:6.2f} p99 {w[1]:6.2f} max {w[2]:6.2f} | "
+              f"cpu median {c[0]:6.2f} p99 {c[1]:6.2f} max {c[2]:6.2f} | total wall "
+              f"{1e3 * sum(d['wall']):7.0f} cpu {1e3 * sum(d['cpu']):7.0f}")
+    for p in pkgs:
+        a, u = out[f"{p.label} aware"], out[f"{p.label} unaware"]
+        print(f"  {p.label}: aware / unaware " + "; ".join(
+            f"{k} median x{stats(a[k])[0] / stats(u[k])[0]:.2f} p99 "
+            f"x{stats(a[k])[1] / stats(u[k])[1]:.2f} max x{stats(a[k])[2] / stats(u[k])[2]:.2f}"
+            f" total x{sum(a[k]) / sum(u[k]):.2f}" for k in ("wall", "cpu")))
+    if args.old:
+        for kind in ("aware", "unaware"):
+            a, b = out[f"new {kind}"], out[f"old {kind}"]
+            print(f"  {kind}: new / old " + "; ".join(
+                f"{k} median x{stats(a[k])[0] / stats(b[k])[0]:.2f} total "
+                f"x{sum(a[k]) / sum(b[k]):.2f}" for k in ("wall", "cpu")))
+    for name, d in out.items():
+        print(f"  {name} stage wall time per step [ms] (sum / steps): " + ", ".join(
+            f"{k} {1e3 * sum(v) / n:.2f}" for k, v in d["stages"].items()))
     if prof is not None:
         pstats.Stats(prof).sort_stats("cumulative").print_stats(40)
 

@@ -33,6 +33,7 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import convex_cover, ring_unions
+from tunnelqp.geometry.hull import outer_simplify_rings
 from tunnelqp.motion import (
     ConstantVelocity,
     Interval,
@@ -47,6 +48,7 @@ from tunnelqp.motion import (
     register_motion,
     rotation_matrix,
 )
+from tunnelqp.sweep import COVER_TOLERANCE
 from tunnelqp.validation import check_point
 
 __all__ = [
@@ -329,11 +331,18 @@ class Obstacle:
 
     @property
     def cover(self) -> list[np.ndarray]:
-        """Convex pieces covering ``body()`` (``geometry.convex_cover``; computed once:
-        rigid motions keep them a cover of the body at every pose)."""
+        """Convex pieces covering ``body()``, for its sweeps: ``geometry.convex_cover``'s
+        pieces with their vertices thinned outwards (``geometry.hull.outer_simplify_rings``:
+        each a superset of its piece within ``sweep.COVER_TOLERANCE``, so a disc's 64-gon
+        becomes about a 32-gon).  Computed once: rigid motions keep them a cover of the body
+        at every pose."""
         if self._cover is None:
-            self._cover = convex_cover(self.body())
-            self._cover_stack = np.ascontiguousarray(np.vstack(self._cover))
+            exact = convex_cover(self.body())
+            off = np.cumsum([0] + [len(r) for r in exact]).astype(np.int64)
+            xy, off = outer_simplify_rings(np.ascontiguousarray(np.vstack(exact)), off,
+                                           COVER_TOLERANCE)
+            self._cover = [xy[off[i]:off[i + 1]] for i in range(len(exact))]
+            self._cover_stack = np.ascontiguousarray(xy)
         return self._cover
 
     def placed_cover(self, t: float) -> list[np.ndarray]:
@@ -366,12 +375,15 @@ class Obstacle:
                   \bar B(0, |\omega|(t_1-t_0)R_{body} + err),
 
         with :math:`P` the polyline.  The body at :math:`t_0` is covered by a few convex
-        pieces :math:`C_i` (``geometry.convex_cover`` of ``body()``, computed once: rigid
-        motions keep it a cover), and :math:`C_i \oplus P \oplus \bar B(0, m) \subset C_i
-        \oplus K`, :math:`K = \mathrm{hull}(P) \oplus D_m`, :math:`D_m` the regular 16-gon
-        of vertex radius :math:`m/\cos(\pi/16)` (it contains :math:`\bar B(0, m)`); the sum
-        of two convex polygons is ``geometry.hull.convex_sum`` (exact for one straight piece
-        without margin).  The sweep is the union of the :math:`C_i \oplus K` (one polygon
+        pieces :math:`C_i` (:attr:`cover`: ``geometry.convex_cover`` of ``body()``, each
+        piece thinned outwards to fewer vertices within ``sweep.COVER_TOLERANCE``; computed
+        once: rigid motions keep it a cover), and
+        :math:`C_i \oplus P \oplus \bar B(0, m) \subset C_i \oplus K`,
+        :math:`K = \mathrm{hull}(P) \oplus D_m`, :math:`D_m` the regular 16-gon of vertex
+        radius :math:`m/\cos(\pi/16)` (it contains :math:`\bar B(0, m)`); the sum of two
+        convex polygons is ``geometry.hull.convex_sum`` (exact for one straight piece
+        without margin, up to the thinning).  The sweep is the union of the
+        :math:`C_i \oplus K` (one polygon
         for a convex body), holes filled.
         """
         pieces = self.swept_pieces(t0, t1)

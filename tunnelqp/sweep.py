@@ -42,6 +42,11 @@ phase test (else it stands).  Hence, under (A1') alone, every period in which th
 is free of contact, every contact begins while it stands and none is its fault
 (``tunnelqp.contacts``; Theorem 2 of docs/design/continuous_time.md).
 
+The convex pieces a body's sweeps are summed from (``Obstacle.cover``) are its exact convex
+cover thinned outwards (:data:`COVER_TOLERANCE`): supersets, so every sweep still contains
+every pose, with about half the vertices of a disc's 64-gon, which the workspace, path and
+escape stages then handle at lower cost.
+
 Many obstacles' sweeps are built at once: :func:`swept_pieces_many` (every hull, move and
 convex sum in one kernel, ``geometry.hull.convex_sums``) and :func:`poses_many` (the poses at
 :math:`t` in one shapely call), the same vertices as the one-by-one construction.
@@ -60,11 +65,16 @@ from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
 from tunnelqp.geometry.hull import convex_sums
 
-__all__ = ["DISC_SIDES", "ESCAPE_PHASES", "escape_phases", "poses_many", "sweep_phases",
-           "swept_obstacles", "swept_pieces_many"]
+__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "escape_phases", "poses_many",
+           "sweep_phases", "swept_obstacles", "swept_pieces_many"]
 
 #: Vertices of the regular polygon that stands for a disc in swept sets.
 DISC_SIDES = 16
+#: Largest distance [m] by which the convex pieces a sweep is built from
+#: (``Obstacle.cover``) may exceed the body's exact pieces when their vertices are thinned
+#: (``geometry.hull.outer_simplify_rings``: supersets within this, Hausdorff), so that a
+#: sweep (a sum with each piece) lies within it of the exact sum and has fewer vertices.
+COVER_TOLERANCE = 0.005
 #: Unit regular 16-gon (vertex radius 1; the disc of radius cos(pi/16) is inside it).
 _DISC_POLYGON = np.column_stack([np.cos(np.arange(DISC_SIDES) * 2 * np.pi / DISC_SIDES),
                                  np.sin(np.arange(DISC_SIDES) * 2 * np.pi / DISC_SIDES)])
@@ -121,21 +131,36 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
         out[j] = poly
     if not r < math.inf:
         return out
-    for j, o in enumerate(obstacles):
-        if (keep is not None and keep[j] is not None) or isinstance(o, shapely.Geometry) \
-                or not hasattr(o, "swept"):
+    cand = [j for j, o in enumerate(obstacles)
+            if not ((keep is not None and keep[j] is not None) or isinstance(o, shapely.Geometry)
+                    or not hasattr(o, "swept"))]
+    # The ball may be the tighter one: only when the bound is below the model's own, and it
+    # is built only when it can be: its area is at most |O| + perimeter r + pi r^2 (Steiner;
+    # the buffer's polygonisation adds a little), i.e. no duplicate dilation.  With the poses
+    # known, the areas of all candidates first, in one call (a large bound rules every one
+    # out); else the speeds first (no pose to compute for a model faster than the bound).
+    if poses is None:
+        cand = [j for j in cand if v < _speed(obstacles[j], t0, t1)]
+    if not cand:
+        return out
+    g = np.empty(len(cand), dtype=object)
+    g[:] = [at(j, obstacles[j]) for j in cand]
+    sw = np.empty(len(cand), dtype=object)
+    sw[:] = [out[j] for j in cand]
+    area = shapely.area(sw)
+    steiner = shapely.area(g) + shapely.length(g) * r + math.pi * r * r
+    for i in np.flatnonzero(steiner < area).tolist():
+        if poses is not None and not v < _speed(obstacles[cand[i]], t0, t1):
             continue
-        speed = o.max_point_speed(t0, t1) if hasattr(o, "max_point_speed") else math.inf
-        if v < speed:  # the ball may be the tighter one
-            g = at(j, o)
-            area = shapely.area(out[j])
-            # built only when it can be: its area is at most |O| + perimeter r + pi r^2
-            # (Steiner; the buffer's polygonisation adds a little), i.e. no duplicate dilation
-            if shapely.area(g) + shapely.length(g) * r + math.pi * r * r < area:
-                ball = conservative_buffer(g, r) if r > 0 else g
-                if shapely.area(ball) < area:
-                    out[j] = ball
+        ball = conservative_buffer(g[i], r) if r > 0 else g[i]
+        if shapely.area(ball) < area[i]:
+            out[cand[i]] = ball
     return out
+
+
+def _speed(o: Any, t0: float, t1: float) -> float:
+    """The model's bound of the speed of every point of ``o`` over ``[t0, t1]``."""
+    return o.max_point_speed(t0, t1) if hasattr(o, "max_point_speed") else math.inf
 
 
 def swept_pieces_many(items: Sequence[tuple[Any, float, float]]
@@ -243,18 +268,20 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: fl
 
 def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float, n: int,
                  swept: Sequence[shapely.Geometry] | None = None,
-                 near: np.ndarray | None = None) -> list[np.ndarray]:
+                 near: np.ndarray | None = None,
+                 first: np.ndarray | None = None) -> list[np.ndarray]:
     r"""The sets of :func:`swept_obstacles` over each of ``n`` equal sub-intervals
     :math:`[t + i h, t + (i + 1) h]`, :math:`h = \Delta t / n` (a plain polygon, seen at
     ``t``, dilated by :math:`v_{max}(i + 1) h`): one object array per phase, for
     :func:`tunnelqp.escape.escape_input`.  Under (A1') the obstacle is inside phase
     :math:`i`'s set throughout its sub-interval.  Obstacles not ``near`` keep their whole
-    period's set ``swept`` in every phase (it contains each phase's)."""
+    period's set ``swept`` in every phase (it contains each phase's).  ``first``: phase 0
+    when already built (the same sets)."""
     t, h = float(t), float(dt) / n
     keep = None if near is None else [None if near[j] else swept[j]
                                       for j in range(len(obstacles))]
-    out = []
-    for i in range(n):
+    out = [] if first is None else [first]
+    for i in range(len(out), n):
         ph = np.empty(len(obstacles), dtype=object)
         ph[:] = _sweeps(obstacles, t + i * h, t + (i + 1) * h, t, v_obs_max, keep)
         out.append(ph)
@@ -277,5 +304,5 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
     for n in ESCAPE_PHASES:
         first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
         if not np.any(near) or float(shapely.distance(first[near], pt).min()) > 0.0:
-            return sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near)
+            return sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near, first)
     return None

@@ -90,15 +90,19 @@ class VelocityEstimator:
             order = np.argsort(d, axis=None)
             used_new: set[int] = set()
             used_old: set[int] = set()
-            for flat in order:
-                a, b = divmod(int(flat), len(prev_ids))
-                if d[a, b] > self.gate_speed * dt:
+            pairs = min(len(cents), len(prev_ids))  # no more matches once either side is used up
+            gate = self.gate_speed * dt
+            for flat in order.tolist():
+                a, b = divmod(flat, len(prev_ids))
+                if d[a, b] > gate:
                     break
                 if a in used_new or b in used_old:
                     continue
                 ids[a] = prev_ids[b]
                 used_new.add(a)
                 used_old.add(b)
+                if len(used_new) == pairs:
+                    break
         for i in range(len(ids)):
             if ids[i] is None:
                 ids[i] = f"auto#{self._next}"
@@ -125,18 +129,21 @@ class VelocityEstimator:
             raise InvalidParameterError("obstacle ids must be unique")
         vel = np.zeros((n, 2))
         known = np.zeros(n, dtype=bool)
-        tracks: dict[Hashable, tuple[np.ndarray, np.ndarray | None]] = {}
         a = self.smoothing
-        for i, key in enumerate(ids):
-            v_new = None
-            old = self._tracks.get(key) if dt is not None else None
-            if old is not None:
-                w = (cents[i] - old[0]) / dt
-                v_new = w if old[1] is None else a * w + (1 - a) * old[1]
-                vel[i] = v_new
-                known[i] = True
-            tracks[key] = (cents[i].copy(), v_new)
-        self._tracks = tracks
+        if dt is not None:  # the tracks seen before, all at once
+            olds = [self._tracks.get(key) for key in ids]
+            hit = [i for i, old in enumerate(olds) if old is not None]
+            if hit:
+                w = (cents[hit] - np.array([olds[i][0] for i in hit])) / dt
+                smooth = np.array([olds[i][1] is not None for i in hit])
+                prev = np.array([olds[i][1] if olds[i][1] is not None else (0.0, 0.0)
+                                 for i in hit], dtype=float)
+                vel[hit] = np.where(smooth[:, None], a * w + (1 - a) * prev, w)
+                known[hit] = True
+        # the tracks keep their own copies (the estimate's arrays go to the caller)
+        c_own, v_own = cents.copy(), vel.copy()
+        self._tracks = {key: (c_own[i], v_own[i] if known[i] else None)
+                        for i, key in enumerate(ids)}
         self._t = t
         return VelocityEstimate(t=t, ids=tuple(ids), centroids=cents, velocities=vel,
                                 known=known)

@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.predicates import orient, turn_sign
+from tunnelqp.geometry.predicates import orient, point_segment_d2, turn_sign
 
 
 @kernel
@@ -300,3 +300,123 @@ def convex_sums(V, voff, vgroup, shift, P, poff, scales, disc):
             w += S.shape[0]
         ooff[r + 1] = w
     return out[:w], ooff, moving
+
+
+@kernel
+def _merge_candidate(X, prv, nxt, b, q):
+    """Height above edge ``b`` (:math:`[v_b, v_c]`) of the meeting point :math:`q` of its
+    neighbours' lines (written into ``q``), or inf when they do not meet beyond it."""
+    a, c = prv[b], nxt[b]
+    d = nxt[c]
+    d1x, d1y = X[b, 0] - X[a, 0], X[b, 1] - X[a, 1]
+    d2x, d2y = X[d, 0] - X[c, 0], X[d, 1] - X[c, 1]
+    ex, ey = X[c, 0] - X[b, 0], X[c, 1] - X[b, 1]
+    den = d1x * d2y - d1y * d2x
+    el = math.hypot(ex, ey)
+    if not (den > 0.0 and el > 0.0):
+        return math.inf
+    s = ((X[c, 0] - X[a, 0]) * d2y - (X[c, 1] - X[a, 1]) * d2x) / den
+    u = ((X[c, 0] - X[a, 0]) * d1y - (X[c, 1] - X[a, 1]) * d1x) / den
+    if s < 1.0 or u > 0.0:  # q must lie beyond v_b on the first line, before v_c on the last
+        return math.inf
+    q[0] = X[a, 0] + s * d1x
+    q[1] = X[a, 1] + s * d1y
+    return -(ex * (q[1] - X[b, 1]) - ey * (q[0] - X[b, 0])) / el
+
+
+@kernel
+def _outer_simplify(R, tol, out, w):
+    r"""Fewer vertices for the closed CCW convex ring ``R``, keeping it a superset within
+    ``tol`` of it: while some edge can go, the edge :math:`[v_b, v_c]` whose removal adds
+    least is removed by extending its neighbours :math:`[v_a, v_b]` and :math:`[v_c, v_d]`
+    to their intersection :math:`q`.  The triangle :math:`v_b q v_c` lies beyond the edge's
+    line, so the new polygon is the old one plus that triangle: convex, and containing it.
+    A removal is kept only when :math:`q` is within ``tol`` of the original boundary from
+    :math:`v_a` to :math:`v_d` (an upper bound of its distance to the original ring): the
+    result's vertices are the original ones and such points, so by convexity of the
+    distance the whole result lies within ``tol`` of the original (Hausdorff).  Candidates
+    are ranked by the height of :math:`q` above the edge's line (kept per edge, the four
+    edges a removal changes recomputed); an edge whose neighbours turn by :math:`\pi` or
+    more together (their lines do not meet beyond it) is kept, and so is one whose
+    :math:`q` failed the test, until a neighbour's removal changes it.  The result is hulled
+    again (:func:`hull_into`), so a vertex made reflex by rounding is dropped (moving the
+    boundary by rounding only).  Written closed at ``out[w:]``; returns the new position.
+    """
+    n = R.shape[0] - 1
+    X = np.empty((n, 2))
+    for i in range(n):
+        X[i, 0] = R[i, 0]
+        X[i, 1] = R[i, 1]
+    nxt = np.empty(n, dtype=np.int64)
+    prv = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        nxt[i] = (i + 1) % n
+        prv[i] = (i - 1) % n
+    H = np.full(n, math.inf)  # candidate height per alive edge (inf: none)
+    Q = np.empty((n, 2))
+    if tol > 0.0 and n > 4:
+        for b in range(n):
+            H[b] = _merge_candidate(X, prv, nxt, b, Q[b])
+    alive = n
+    head = 0
+    while alive > 4:
+        best = -1
+        besth = tol
+        for b in range(n):
+            if H[b] <= besth:
+                best, besth = b, H[b]
+        if best < 0:
+            break
+        bx, by = Q[best, 0], Q[best, 1]
+        a = prv[best]
+        c = nxt[best]
+        d = nxt[c]
+        d2 = math.inf
+        i = a
+        while i != d:  # the original edges from v_a to v_d
+            j = (i + 1) % n
+            d2 = min(d2, point_segment_d2(bx, by, R[i, 0], R[i, 1], R[j, 0], R[j, 1]))
+            i = j
+        if d2 > tol * tol:
+            H[best] = math.inf
+            continue
+        X[best, 0] = bx
+        X[best, 1] = by
+        nxt[best] = d
+        prv[d] = best
+        H[c] = math.inf
+        if head == c:
+            head = best
+        alive -= 1
+        if alive > 4:
+            for b in (prv[a], a, best, d):
+                H[b] = _merge_candidate(X, prv, nxt, b, Q[b])
+    P = np.empty((alive, 2))
+    b = head
+    for i in range(alive):
+        P[i, 0] = X[b, 0]
+        P[i, 1] = X[b, 1]
+        b = nxt[b]
+    return hull_into(P, out, w)
+
+
+@kernel
+def outer_simplify_rings(xy, offsets, tol):
+    r""":func:`_outer_simplify` of every closed CCW convex ring ``xy[offsets[i]:offsets[i +
+    1]]``: each result contains its ring and lies within ``tol`` of it (Hausdorff), with
+    fewer vertices where edges turn little (a circle's many short edges).  Returns
+    ``(rings, offsets)``."""
+    nr = offsets.shape[0] - 1
+    out = np.empty((xy.shape[0] + nr, 2))
+    roff = np.zeros(nr + 1, dtype=np.int64)
+    w = 0
+    for r in range(nr):
+        if offsets[r + 1] - offsets[r] >= 4:
+            w = _outer_simplify(xy[offsets[r]:offsets[r + 1]], tol, out, w)
+        else:  # fewer than three vertices: nothing to thin, kept as it is
+            for i in range(offsets[r], offsets[r + 1]):
+                out[w, 0] = xy[i, 0]
+                out[w, 1] = xy[i, 1]
+                w += 1
+        roff[r + 1] = w
+    return out[:w], roff
