@@ -277,6 +277,12 @@ class TunnelController:
             self.reset()
 
     @property
+    def turn(self) -> MultipointTurn:
+        """The car's multi-point turn (:class:`tunnelqp.turn.MultipointTurn`; state kept
+        between steps), for monitoring: ``active``, ``reason``, ``gear``, ``travelled``."""
+        return self._turn
+
+    @property
     def accepts_motion(self) -> bool:
         """True when velocity-aware (``v_obs_max`` set): the simulator then passes obstacles
         with their motion (``at``, ``swept``) instead of polygons."""
@@ -416,9 +422,11 @@ class TunnelController:
             # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
             # the poses at t are the second attempt (below)
             t0 = time.perf_counter()
-            self._estimate = self._velocities.update(t, list(obstacle_polygons(obstacles, t)),
-                                                     ids)
-            attempts.insert(0, swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles))
+            self._estimate = self._velocities.update(t, list(obstacles), ids)
+            # valid by construction (convex sums, unions and buffers of the validated poses)
+            swept = np.empty(len(obstacles), dtype=object)
+            swept[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
+            attempts.insert(0, swept)
             timings["sweep"] = time.perf_counter() - t0
         stage = "workspace"
         t0 = time.perf_counter()
@@ -433,7 +441,7 @@ class TunnelController:
                         epsilon=p.epsilon, make_convex=p.make_convex,
                         p0_fraction=p.p0_fraction, budget=budget,
                         previous=self._world, rng=self._rng, cache=self._world_cache,
-                        validated=obs is obstacles)
+                        validated=True)
                     break
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
@@ -547,6 +555,8 @@ class TunnelController:
         if guard is not None and not self._certified_in_phases(x, u, guard[0]):
             u, status = np.asarray(robot.standstill(x), dtype=float), StepStatus.FALLBACK
             stages["sweep"] = StageStatus("fallback", _NOT_CERTIFIED)
+        # a running car turn counts what is applied, not what it proposed (the guard above)
+        self._turn.applied(robot, p.dt, x, t, u)
         self._world, self._path, self._u_prev = world, path, u
         cause = self._stall.update(pos, d_goal, length,
                                    StepKind.MPC if status == StepStatus.OK

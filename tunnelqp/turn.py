@@ -84,6 +84,8 @@ class _Leg:
     travelled: float = 0.0
     idle_switches: int = 0
     steps: int = 0
+    length: float = TURN_LEG
+    proposed_at: float | None = None  # time of the step the last input was proposed for
 
 
 class MultipointTurn:
@@ -106,6 +108,36 @@ class MultipointTurn:
     def reason(self) -> EscapeReason | None:
         """Why the running turn started (``CREEPING`` or ``NO_PROGRESS``), None when none runs."""
         return None if self._leg is None else self._leg.reason
+
+    @property
+    def gear(self) -> int | None:
+        """Gear of the running leg (+1 forward, -1 reverse), None when no turn runs."""
+        return None if self._leg is None else self._leg.gear
+
+    @property
+    def travelled(self) -> float | None:
+        """Distance [m] the car has moved in the running leg (by the inputs applied, see
+        :meth:`applied`), None when no turn runs."""
+        return None if self._leg is None else self._leg.travelled
+
+    def applied(self, robot: Any, dt: float, x: np.ndarray, t: float, u: np.ndarray) -> None:
+        """Record the input ``u`` the controller applied at state ``x``, time ``t``, after
+        :meth:`step` proposed one for that step: the turn's own, or what replaced it (the
+        continuous-time guard's stand-still when the proposal's segment meets an obstacle's
+        sweep).  The leg counts the distance the car actually moved in the leg's gear (the
+        sign of the speed ``u[0]``) and ends, the gear switching, once that reaches the
+        leg's length; a stand-still leaves it where it was.  Without a proposal for ``t``
+        nothing changes."""
+        leg = self._leg
+        if leg is None or leg.proposed_at != t:
+            return
+        leg.proposed_at = None
+        moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - robot.h(x))))
+        if moved > 0.0 and float(u[0]) * leg.gear > 0.0:
+            leg.travelled += moved
+            leg.idle_switches = 0
+        if leg.travelled >= leg.length:
+            leg.gear, leg.travelled = -leg.gear, 0.0
 
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
@@ -175,6 +207,7 @@ class MultipointTurn:
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
         leg.way = ahead
+        leg.length = leg_length
         leg.steps += 1
         if leg.steps > TURN_MAX_STEPS:
             self._leg = None
@@ -196,12 +229,8 @@ class MultipointTurn:
             u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), TURN_SPEED,
                           sense=leg.sense)
             if u is not None:
-                moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos)))
-                if moved > 0.0:
-                    leg.travelled += moved
-                    leg.idle_switches = 0
-                if leg.travelled >= leg_length:
-                    leg.gear, leg.travelled = -leg.gear, 0.0
+                # the leg's distance counts when the input is applied (applied())
+                leg.proposed_at = t
                 return u
             leg.gear, leg.travelled = -leg.gear, 0.0
             leg.idle_switches += 1
