@@ -154,16 +154,26 @@ def replay(pkgs: list[Package], family: str, robot: str, seed: int, v_obs_max: f
     runners = [Runner(p, a, family, robot, seed, v_obs_max, knobs) for p in pkgs
                for a in (True, False)]
     rec = runners[0]
-    for p, r in zip(pkgs, runners[::2], strict=True):
+    for p in pkgs:
         if not p.warm:  # load every kernel (from the on-disk cache) before timing
             with p.active(), fake_clock():
-                p["tunnelqp.simulation"].simulate(r.sc, p["tunnelqp.controller"].TunnelController(
-                    r.sc.robot, r.sc.controller_params()), duration=3 * r.sc.dt)
+                sc = p["tunnelqp.scenes"].random_scene(family, robot, seed, **knobs) \
+                    .with_overrides(holds=False, v_obs_max=v_obs_max)
+                p["tunnelqp.simulation"].simulate(sc, p["tunnelqp.controller"].TunnelController(
+                    sc.robot, sc.controller_params()), duration=3 * sc.dt)
             p.warm = True
     with new.active(), fake_clock():
         sim = new["tunnelqp.simulation"]
         run = sim.simulate(rec.sc, new["tunnelqp.controller"].TunnelController(
             rec.sc.robot, rec.sc.controller_params()), duration=steps * rec.sc.dt)
+        # a stateful motion (a social-force crowd) knows its past only from that run: both
+        # controllers of this checkout get the recorded obstacles
+        runners[1].dil = [o.dilate(rec.sc.robot.radius) for o in rec.sc.obstacles]
+        rec.dil = runners[1].dil
+    if len(pkgs) > 1 and any(type(o.motion).__name__ == "SocialForce"
+                             for o in rec.sc.obstacles):
+        print(f"  note: seed {seed}: the old checkout's crowd was not advanced (a stateful "
+              "motion): its numbers are not on the same obstacles")
     for k in range(len(run.inputs)):
         t, x = float(run.times[k]), run.states[k]
         n = len(runners)
