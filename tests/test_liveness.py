@@ -406,3 +406,46 @@ def test_turn_step_uses_the_room_left_at_the_end_of_a_leg() -> None:
     # the whole lookahead of that drive would not have kept the clearance
     x3 = robot.f(robot.f(x1, np.array([u[0], 0.0]), 0.2), np.array([u[0], 0.0]), 0.2)
     assert float(shapely.distance(wall, shapely.Point(x3[:2])).min()) < keep
+
+
+def test_arrival_has_hysteresis() -> None:
+    """Arrived within goal_radius, still arrived up to goal_radius + arrival_margin, not beyond
+    it, nor after the goal moved by more than the margin."""
+    mon = StallMonitor(dt=0.2, goal_radius=0.05, arrival_margin=0.05)
+    g = np.zeros(2)
+    assert not mon.arrived(g, 0.07)  # approaching: not yet
+    assert mon.arrived(g, 0.04)
+    assert mon.arrived(g, 0.07) and mon.arrived(g, 0.1)  # drifted, within the margin
+    assert not mon.arrived(g, 0.11)  # displaced beyond it
+    assert not mon.arrived(g, 0.07)  # and it has to come within goal_radius again
+    assert mon.arrived(g, 0.03)
+    assert mon.arrived(np.array([0.04, 0.0]), 0.07)  # the goal moved less than the margin
+    assert not mon.arrived(np.array([0.2, 0.0]), 0.07)  # a new goal
+    mon.reset()
+    assert not mon.arrived(g, 0.07)
+
+
+def test_arrived_car_displaced_within_the_margin_stays() -> None:
+    """A car that arrived is displaced 7-9 cm to the side of its goal (past goal_radius, within
+    the arrival margin), facing away from it: the controller keeps it arrived (the MPC's own
+    input, no multi-point turn driving it off; before the hysteresis every such step started
+    one).  Displaced by 0.3 m it has not arrived and the turn runs again."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    ctrl = tunnelqp.TunnelController(robot, tunnelqp.ControllerParams().replace(**BUDGETS),
+                                     warmup=False)
+    goal, obstacles = np.zeros(2), [shapely.box(2.0, -1.0, 3.0, 1.0)]
+    defaults = StallMonitor(0.2)  # the controller's monitor has the default radius and margin
+    margin = defaults.goal_radius + defaults.arrival_margin
+    steps = []
+    for k, pos in enumerate([(0.02, 0.0), (0.0, 0.07), (0.0, 0.09), (-0.01, 0.07), (0.0, 0.3)]):
+        x = robot.initial_state(pos, heading=0.0)
+        u, info = ctrl.step(x, obstacles, goal, t=0.2 * k)
+        steps.append((x, u, info))
+    for x, u, info in steps[:4]:
+        assert float(np.hypot(*x[:2])) <= margin
+        assert "escape" not in info.stages, info.statuses
+        # the MPC's own input: at most a creep towards the goal
+        assert float(np.hypot(*(robot.h(robot.f(x, u, 0.2)) - x[:2]))) < 0.02
+    x, u, info = steps[4]
+    assert float(np.hypot(*x[:2])) > margin
+    assert info.stages["escape"].status is EscapeKind.MULTIPOINT_TURN

@@ -536,10 +536,13 @@ class TunnelController:
         }
         length = _length(path.samples)
         d_goal = float(np.hypot(*(goal - pos)))
-        if p.escape and d_goal > self._stall.goal_radius:
+        if self._stall.arrived(goal, d_goal):
+            # standing at the goal is arriving, not a stall: no escape or turn drives it away
+            # again until it is displaced beyond the arrival margin (hysteresis)
+            self._turn.reset()
+        elif p.escape:
             # against the obstacles the world was built from (the sweeps when velocity-aware:
-            # an escape or realignment whose segment misses them is safe in continuous time);
-            # standing at the goal is arriving, not a stall: no escape drives it away again
+            # an escape or realignment whose segment misses them is safe in continuous time)
             ue, how = self._unstick(x, t, u, obs, world, path, sol.found, length,
                                     goal if arrive else None)
             if ue is not None:
@@ -619,7 +622,8 @@ class TunnelController:
     def _unstick(self, x: np.ndarray, t: float, u: np.ndarray, obstacles: Any, world: Any,
                  path: Any, found: bool, length: float, goal: np.ndarray | None
                  ) -> tuple[np.ndarray | None, StageStatus | None]:
-        """A certified replacement for an input ``u`` that leaves the robot standing.
+        """A certified replacement for an input ``u`` that leaves the robot standing (called
+        only while the robot has not arrived, :meth:`tunnelqp.stall.StallMonitor.arrived`).
 
         0. A car (no turn in place) facing away from the way (more than ``TURN_ENTER``) that
            the MPC keeps creeping or that came no closer to the goal over the last
@@ -649,7 +653,7 @@ class TunnelController:
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
                              path, length, goal,
                              found and step < _CREEP * robot.dp_max(p.dt),
-                             self._stall.goal_radius, self._stall.goal_progress)
+                             self._stall.goal_progress)
         if ut is not None:
             return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):

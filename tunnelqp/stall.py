@@ -5,7 +5,7 @@ the distance to the goal, the length of the reference path (how far the way ahea
 and what kind of input was applied.  The robot is **stalled** when, over the whole window,
 
 - it stayed within ``distance`` of where the window began,
-- it is not at the goal (farther than ``goal_radius``), and
+- it has not arrived (:meth:`StallMonitor.arrived`), and
 - the way was open: the reference path was longer than ``distance`` in most steps of the
   window.  A short path means the guiding field ends at the robot (an obstacle in the way,
   e.g. a moving one that the robot waits for): that is a *hold*, not a stall.
@@ -14,6 +14,14 @@ The cause (:class:`StallCause`) is what the window's steps applied, by majority:
 clearance (``too_close``), a certified substitute input (``fallback``), or the MPC's own
 optimal input, which either kept the robot still (``standstill_optimal``) or moved it by less
 than ``distance`` in the window (``creeping``).
+
+**Arrival** (:meth:`StallMonitor.arrived`, the controller's rule too: no escape and no
+multi-point turn once arrived) has hysteresis: the robot arrives when it comes within
+``goal_radius`` of the goal and stays arrived until it is farther than ``goal_radius +
+arrival_margin`` (displaced) or the goal moves by more than the margin from where it was
+reached.  Without the margin an arrived car that the MPC let drift a few millimetres past
+``goal_radius`` faced its goal at a random angle (the direction to a point 5 cm away),
+counted as creeping and started a multi-point turn that drove it off again.
 """
 
 from __future__ import annotations
@@ -57,12 +65,16 @@ class StallMonitor:
         Displacement [m] below which the robot counts as standing over the window; also the
         path length below which the way counts as blocked.
     goal_radius : float
-        Distance [m] to the goal within which the robot has arrived.
+        Distance [m] to the goal within which the robot arrives.
+    arrival_margin : float
+        An arrived robot stays arrived until it is farther than ``goal_radius +
+        arrival_margin`` [m] from the goal (:meth:`arrived`).
     """
 
     def __init__(self, dt: float, window: float = 5.0, distance: float = 0.1,
-                 goal_radius: float = 0.05) -> None:
+                 goal_radius: float = 0.05, arrival_margin: float = 0.05) -> None:
         self.dt = float(dt)
+        self.arrival_margin = float(arrival_margin)
         self.n = max(2, math.ceil(window / dt - 1e-9) + 1)
         self.distance = float(distance)
         self.goal_radius = float(goal_radius)
@@ -70,11 +82,34 @@ class StallMonitor:
         self._buf: deque[tuple[float, float, StepKind]] = deque(maxlen=self.n)
         self._pos = np.empty((self.n, 2))
         self._count = 0  # steps recorded since the reset (row count % n is the next one)
+        #: the goal the robot arrived at (None: not arrived)
+        self._arrived_at: tuple[float, float] | None = None
 
     def reset(self) -> None:
-        """Forget the window."""
+        """Forget the window and the arrival."""
         self._buf.clear()
         self._count = 0
+        self._arrived_at = None
+
+    def arrived(self, goal: np.ndarray, goal_distance: float) -> bool:
+        r"""Whether the robot has arrived at ``goal``, with hysteresis (module docstring).
+
+        With :math:`d` the goal distance, :math:`r` ``goal_radius`` and :math:`m`
+        ``arrival_margin``: arrived becomes True when :math:`d \le r` and False when
+        :math:`d > r + m` or the goal is more than :math:`m` from the one the robot arrived
+        at (a new goal); in between it keeps its value.  Call once per step, before
+        :meth:`update` (which counts an arrived robot as not stalled).
+        """
+        g = (float(goal[0]), float(goal[1]))
+        a = self._arrived_at
+        if a is not None and math.hypot(g[0] - a[0], g[1] - a[1]) > self.arrival_margin:
+            self._arrived_at = None  # a new goal (one that moved less keeps the arrival)
+        if goal_distance <= self.goal_radius:
+            if self._arrived_at is None:
+                self._arrived_at = g
+        elif goal_distance > self.goal_radius + self.arrival_margin:
+            self._arrived_at = None
+        return self._arrived_at is not None
 
     def goal_progress(self, seconds: float) -> float | None:
         r"""How much closer to the goal the robot came over the last ``seconds`` [m].
@@ -95,7 +130,8 @@ class StallMonitor:
         self._pos[newest] = pos[:2]
         self._count += 1
         self._buf.append((float(goal_distance), float(path_length), kind))
-        if len(self._buf) < self.n or goal_distance <= self.goal_radius:
+        if len(self._buf) < self.n or goal_distance <= self.goal_radius \
+                or self._arrived_at is not None:
             return None
         P = self._pos  # the window, full: the oldest row is the one written next
         first = P[self._count % self.n]

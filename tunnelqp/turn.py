@@ -109,9 +109,13 @@ class MultipointTurn:
 
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
-             creeping: bool, goal_radius: float,
+             creeping: bool,
              goal_progress: Callable[[float], float | None]) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
+
+        The controller calls it only while the robot has not arrived and resets the turn when
+        it arrives (:meth:`tunnelqp.stall.StallMonitor.arrived`, with hysteresis): a turn ends
+        at arrival, and none starts again unless the car is displaced beyond the margin.
 
         Parameters
         ----------
@@ -132,8 +136,6 @@ class MultipointTurn:
             face is the goal itself), else None.
         creeping
             The MPC's step is (nearly) a stand-still.
-        goal_radius
-            Within this distance of the goal no turn runs (arrived).
         goal_progress
             ``goal_progress(seconds)``: how much closer the goal came over that window, None
             while the window is not full (:meth:`tunnelqp.stall.StallMonitor.goal_progress`).
@@ -145,8 +147,7 @@ class MultipointTurn:
         d_goal = float(np.hypot(*(goal - pos))) if goal is not None else math.inf
         short = goal is None and path_length <= SHORT_PATH
         if (theta is None or getattr(robot, "max_steering", None) is None
-                or d_goal <= goal_radius or (short and (self._leg is None
-                                                        or self._leg.way is None))):
+                or (short and (self._leg is None or self._leg.way is None))):
             self._leg = None
             return None
         if short:
