@@ -132,6 +132,22 @@ def test_bicycle_goal_beside_is_approached_and_kept() -> None:
     assert turned  # the manoeuvre, not luck, brought it there
 
 
+def test_bicycle_arrival_overshoot_and_stay() -> None:
+    """A car driving 4 m to a goal beside its heading stops at it: the overshoot along the
+    approach is at most the goal tolerance, and once arrived it stays within the arrival
+    margin with no manoeuvre.  Before the arrival hysteresis it drifted 1 mm past goal_radius
+    after arriving, started a multi-point turn there and reversed 0.17 m off the goal."""
+    res = _run("bicycle_arrival", settle=3.0)
+    assert res.reached
+    P, k = res.positions, round(res.time_to_goal / res.dt)
+    approach = (res.goal - P[0]) / np.linalg.norm(res.goal - P[0])
+    assert float(np.max((P - res.goal) @ approach)) <= GOAL_TOL
+    mon = StallMonitor(res.dt)  # the controller's radius and margin
+    assert np.all(np.linalg.norm(P[k:] - res.goal, axis=1)
+                  <= mon.goal_radius + mon.arrival_margin)
+    assert not any("escape" in i["statuses"] for i in res.infos[k:])
+
+
 def test_bicycle_turns_across_a_slot_barely_wider_than_itself() -> None:
     """A car standing across a slot 22 cm from either wall (after the radius dilation) turns
     100 degrees to leave it.  The turn keeps (1 - f) rho0 from the walls, not rho (0.15 here),
