@@ -236,6 +236,23 @@ def test_stall_monitor_hold_and_causes() -> None:
     assert [mon.update(p, 0.01, 1.5, StepKind.MPC) for _ in range(6)][-1] is None  # at goal
 
 
+def test_goal_progress_is_measured_on_the_goal_distance() -> None:
+    """goal_progress is how much closer the goal came over the window, whatever the reference
+    path's length (capped by the horizon, constant while the robot drives on: read as the
+    progress it made a moving car "stuck" and started multi-point turns far from the goal)."""
+    mon = StallMonitor(dt=0.2, window=5.0)
+    p = np.zeros(2)
+    for k in range(16):  # 3 s driving towards the goal at 0.5 m/s, a horizon-capped path
+        mon.update(np.array([0.1 * k, 0.0]), 10.0 - 0.1 * k, 1.5, StepKind.MPC)
+    assert mon.goal_progress(3.0) == pytest.approx(1.5)
+    assert mon.goal_progress(1.0) == pytest.approx(0.5)
+    mon.reset()
+    for k in range(16):  # standing while the path shrinks (the field ends at the robot)
+        mon.update(p, 10.0, 1.5 - 0.09 * k, StepKind.MPC)
+    assert mon.goal_progress(3.0) == 0.0
+    assert StallMonitor(dt=0.2).goal_progress(3.0) is None  # the window is not full
+
+
 def _segment_clear(obstacles, p, p1) -> bool:
     seg = shapely.LineString([p, p1])
     return float(shapely.distance(np.asarray(obstacles, dtype=object), seg).min()) > 0.0

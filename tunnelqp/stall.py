@@ -120,7 +120,7 @@ class StallMonitor:
         n = min(self.n, max(2, math.ceil(seconds / self.dt - 1e-9) + 1))
         if len(self._buf) < n:
             return None
-        d = [b[1] for b in list(self._buf)[-n:]]
+        d = [b[0] for b in list(self._buf)[-n:]]
         return d[0] - min(d)
 
     def update(self, pos: np.ndarray, goal_distance: float, path_length: float,
