@@ -471,14 +471,10 @@ class TunnelController:
 
             stage, t0 = "path", time.perf_counter()
             kwargs = self._stage_kwargs("path")
-            steers = getattr(robot, "max_steering", None) is not None  # a car
-            if kwargs.get("cut_hairpins", False) and (steers or not self._standing(x)):
+            if kwargs.get("cut_hairpins", False) and not self._standing(x):
                 # a hairpin is cut only for a robot that stands (its last input keeps it in
                 # place): the tunnel of a path that turns back lets the MPC keep it standing
-                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path.
-                # A car keeps it too: it cannot turn into the chord in place, its multi-point
-                # turn handles the way behind it, and a cut taken mid-turn beside the goal
-                # left it arriving at speed and driven off again (bicycle_goal_beside)
+                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path
                 kwargs = {**kwargs, "cut_hairpins": False}
             path = reference_path(
                 world,
