@@ -132,6 +132,22 @@ def test_bicycle_goal_beside_is_approached_and_kept() -> None:
     assert turned  # the manoeuvre, not luck, brought it there
 
 
+def test_bicycle_arrival_overshoot_and_stay() -> None:
+    """A car driving 4 m to a goal beside its heading stops at it: the overshoot along the
+    approach is at most the goal tolerance, and once arrived it stays within the arrival
+    margin with no manoeuvre.  Before the arrival hysteresis it drifted 1 mm past goal_radius
+    after arriving, started a multi-point turn there and reversed 0.17 m off the goal."""
+    res = _run("bicycle_arrival", settle=3.0)
+    assert res.reached
+    P, k = res.positions, round(res.time_to_goal / res.dt)
+    approach = (res.goal - P[0]) / np.linalg.norm(res.goal - P[0])
+    assert float(np.max((P - res.goal) @ approach)) <= GOAL_TOL
+    mon = StallMonitor(res.dt)  # the controller's radius and margin
+    assert np.all(np.linalg.norm(P[k:] - res.goal, axis=1)
+                  <= mon.goal_radius + mon.arrival_margin)
+    assert not any("escape" in i["statuses"] for i in res.infos[k:])
+
+
 def test_bicycle_turns_across_a_slot_barely_wider_than_itself() -> None:
     """A car standing across a slot 22 cm from either wall (after the radius dilation) turns
     100 degrees to leave it.  The turn keeps (1 - f) rho0 from the walls, not rho (0.15 here),
@@ -218,6 +234,23 @@ def test_stall_monitor_hold_and_causes() -> None:
     assert out[-1] is StallCause.CREEPING
     mon.reset()
     assert [mon.update(p, 0.01, 1.5, StepKind.MPC) for _ in range(6)][-1] is None  # at goal
+
+
+def test_goal_progress_is_measured_on_the_goal_distance() -> None:
+    """goal_progress is how much closer the goal came over the window, whatever the reference
+    path's length (capped by the horizon, constant while the robot drives on: read as the
+    progress it made a moving car "stuck" and started multi-point turns far from the goal)."""
+    mon = StallMonitor(dt=0.2, window=5.0)
+    p = np.zeros(2)
+    for k in range(16):  # 3 s driving towards the goal at 0.5 m/s, a horizon-capped path
+        mon.update(np.array([0.1 * k, 0.0]), 10.0 - 0.1 * k, 1.5, StepKind.MPC)
+    assert mon.goal_progress(3.0) == pytest.approx(1.5)
+    assert mon.goal_progress(1.0) == pytest.approx(0.5)
+    mon.reset()
+    for k in range(16):  # standing while the path shrinks (the field ends at the robot)
+        mon.update(p, 10.0, 1.5 - 0.09 * k, StepKind.MPC)
+    assert mon.goal_progress(3.0) == 0.0
+    assert StallMonitor(dt=0.2).goal_progress(3.0) is None  # the window is not full
 
 
 def _segment_clear(obstacles, p, p1) -> bool:
@@ -406,3 +439,46 @@ def test_turn_step_uses_the_room_left_at_the_end_of_a_leg() -> None:
     # the whole lookahead of that drive would not have kept the clearance
     x3 = robot.f(robot.f(x1, np.array([u[0], 0.0]), 0.2), np.array([u[0], 0.0]), 0.2)
     assert float(shapely.distance(wall, shapely.Point(x3[:2])).min()) < keep
+
+
+def test_arrival_has_hysteresis() -> None:
+    """Arrived within goal_radius, still arrived up to goal_radius + arrival_margin, not beyond
+    it, nor after the goal moved by more than the margin."""
+    mon = StallMonitor(dt=0.2, goal_radius=0.05, arrival_margin=0.05)
+    g = np.zeros(2)
+    assert not mon.arrived(g, 0.07)  # approaching: not yet
+    assert mon.arrived(g, 0.04)
+    assert mon.arrived(g, 0.07) and mon.arrived(g, 0.1)  # drifted, within the margin
+    assert not mon.arrived(g, 0.11)  # displaced beyond it
+    assert not mon.arrived(g, 0.07)  # and it has to come within goal_radius again
+    assert mon.arrived(g, 0.03)
+    assert mon.arrived(np.array([0.04, 0.0]), 0.07)  # the goal moved less than the margin
+    assert not mon.arrived(np.array([0.2, 0.0]), 0.07)  # a new goal
+    mon.reset()
+    assert not mon.arrived(g, 0.07)
+
+
+def test_arrived_car_displaced_within_the_margin_stays() -> None:
+    """A car that arrived is displaced 7-9 cm to the side of its goal (past goal_radius, within
+    the arrival margin), facing away from it: the controller keeps it arrived (the MPC's own
+    input, no multi-point turn driving it off; before the hysteresis every such step started
+    one).  Displaced by 0.3 m it has not arrived and the turn runs again."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    ctrl = tunnelqp.TunnelController(robot, tunnelqp.ControllerParams().replace(**BUDGETS),
+                                     warmup=False)
+    goal, obstacles = np.zeros(2), [shapely.box(2.0, -1.0, 3.0, 1.0)]
+    defaults = StallMonitor(0.2)  # the controller's monitor has the default radius and margin
+    margin = defaults.goal_radius + defaults.arrival_margin
+    steps = []
+    for k, pos in enumerate([(0.02, 0.0), (0.0, 0.07), (0.0, 0.09), (-0.01, 0.07), (0.0, 0.3)]):
+        x = robot.initial_state(pos, heading=0.0)
+        u, info = ctrl.step(x, obstacles, goal, t=0.2 * k)
+        steps.append((x, u, info))
+    for x, u, info in steps[:4]:
+        assert float(np.hypot(*x[:2])) <= margin
+        assert "escape" not in info.stages, info.statuses
+        # the MPC's own input: at most a creep towards the goal
+        assert float(np.hypot(*(robot.h(robot.f(x, u, 0.2)) - x[:2]))) < 0.02
+    x, u, info = steps[4]
+    assert float(np.hypot(*x[:2])) > margin
+    assert info.stages["escape"].status is EscapeKind.MULTIPOINT_TURN

@@ -480,16 +480,11 @@ class TunnelController:
 
             stage, t0 = "path", time.perf_counter()
             kwargs = self._stage_kwargs("path")
-            steers = getattr(robot, "max_steering", None) is not None  # a car
             dp_max = robot.dp_max(p.dt)
-            if kwargs.get("cut_hairpins", False) and (steers
-                                                      or not self._standing(x, pos, dp_max)):
+            if kwargs.get("cut_hairpins", False) and not self._standing(x, pos, dp_max):
                 # a hairpin is cut only for a robot that stands (its last input keeps it in
                 # place): the tunnel of a path that turns back lets the MPC keep it standing
-                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path.
-                # A car keeps it too: it cannot turn into the chord in place, its multi-point
-                # turn handles the way behind it, and a cut taken mid-turn beside the goal
-                # left it arriving at speed and driven off again (bicycle_goal_beside)
+                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path
                 kwargs = {**kwargs, "cut_hairpins": False}
             path = reference_path(
                 world,
@@ -548,10 +543,13 @@ class TunnelController:
         }
         length = _length(path.samples)
         d_goal = float(np.hypot(*(goal - pos)))
-        if p.escape and d_goal > self._stall.goal_radius:
+        if self._stall.arrived(goal, d_goal):
+            # standing at the goal is arriving, not a stall: no escape or turn drives it away
+            # again until it is displaced beyond the arrival margin (hysteresis)
+            self._turn.reset()
+        elif p.escape:
             # against the obstacles the world was built from (the sweeps when velocity-aware:
-            # an escape or realignment whose segment misses them is safe in continuous time);
-            # standing at the goal is arriving, not a stall: no escape drives it away again
+            # an escape or realignment whose segment misses them is safe in continuous time)
             ue, how = self._unstick(x, pos, t, u, obs, world, path, sol.found, length,
                                     goal if arrive else None, dp_max)
             if ue is not None:
@@ -638,7 +636,8 @@ class TunnelController:
                  obstacles: Any, world: Any, path: Any, found: bool, length: float,
                  goal: np.ndarray | None, dp_max: float
                  ) -> tuple[np.ndarray | None, StageStatus | None]:
-        """A certified replacement for an input ``u`` that leaves the robot standing.
+        """A certified replacement for an input ``u`` that leaves the robot standing (called
+        only while the robot has not arrived, :meth:`tunnelqp.stall.StallMonitor.arrived`).
 
         0. A car (no turn in place) facing away from the way (more than ``TURN_ENTER``) that
            the MPC keeps creeping or that came no closer to the goal over the last
@@ -668,7 +667,7 @@ class TunnelController:
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
                              path, length, goal,
                              found and step < _CREEP * dp_max,
-                             self._stall.goal_radius, self._stall.goal_progress)
+                             self._stall.goal_progress)
         if ut is not None:
             return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):
