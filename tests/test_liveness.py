@@ -20,6 +20,7 @@ from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.world import modify_workspace
 from tunnelqp.world.route import VISIBILITY_TOLERANCE, route_waypoint, separated
+from tunnelqp.world.workspace import GOAL_REACH, P0_FRACTION
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
 #: stage budgets large enough that a loaded test machine does not turn steps into fallbacks
@@ -42,7 +43,8 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
                                   "bicycle_cold_start", "door_narrow", "corner_trap",
                                   "goal_beside_obstacle", "bicycle_slot_turn",
                                   "bicycle_clutter_turn", "bicycle_slot_uturn", "hairpin_pocket",
-                                  "hairpin_u_turn", "small_tunnel_creep"])
+                                  "hairpin_u_turn", "small_tunnel_creep", "goal_in_gap",
+                                  "turn_livelock"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -63,6 +65,28 @@ def test_doorway_narrower_than_two_rho_lowers_the_clearance() -> None:
     res = _run("door_narrow", keep_infos=True)
     assert res.reached
     assert min(i.rho for i in res.step_infos) < 0.15
+
+
+def test_goal_in_a_gap_lowers_the_clearance_until_the_tunnel_reaches_it() -> None:
+    """A goal between a wall and a circle closer than 2 rho0 (goal_in_gap): at rho0 r^g is
+    projected out of the gap, farther than the tunnel about it reaches; the clearance is
+    halved until the goal is within GOAL_REACH f rho of r^g.  A goal in the open, or one that
+    no admissible clearance frees, keeps rho0."""
+    sc = tunnelqp.load_scenario(SCENES / "goal_in_gap.yaml")
+    polys = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+    w = modify_workspace(polys, sc.x0[:2], sc.goal, budget=1.0)
+    assert w.rho < 0.3
+    assert np.hypot(*(w.rg - sc.goal)) <= GOAL_REACH * P0_FRACTION * w.rho
+    up = modify_workspace(polys, sc.x0[:2], sc.goal, rho0=2 * w.rho, rho_min=2 * w.rho,
+                          budget=1.0)  # the next larger clearance only: out of reach there
+    assert np.hypot(*(up.rg - sc.goal)) > GOAL_REACH * P0_FRACTION * up.rho
+    assert modify_workspace(polys, sc.x0[:2], [6.0, 2.0], budget=1.0).rho == 0.3
+    wall = polys[0]  # a goal 1 mm from the wall: no clearance >= rho_min frees it
+    near = np.array([4.0, wall.bounds[3] + 1e-3])
+    assert modify_workspace(polys, sc.x0[:2], near, budget=1.0).rho == 0.3
+    res = _run("goal_in_gap", keep_infos=True)
+    assert res.reached
+    assert not any("escape" in i.stages for i in res.step_infos)
 
 
 def test_route_waypoint_in_a_fallback_world() -> None:

@@ -656,8 +656,13 @@ class TunnelController:
             ue = self._escape_input(x, t, obstacles, world.r0 - pos)
             if ue is None:
                 return None, None
-            kind = (EscapeKind.MOVED if np.any(robot.h(robot.f(x, ue, p.dt)) != pos)
-                    else EscapeKind.TURNED)
+            moves = bool(np.any(robot.h(robot.f(x, ue, p.dt)) != pos))
+            if not moves and found and _turns(robot, x, u, p.dt):
+                # the MPC turns in place itself (towards its path): an escape that would
+                # only turn too (towards r0 - p, no move gains clearance) is not applied;
+                # undoing the MPC's turn each step was a livelock (mechanism 13)
+                return None, None
+            kind = EscapeKind.MOVED if moves else EscapeKind.TURNED
             return ue, StageStatus(kind, EscapeReason.WITHIN_RHO if found
                                    else EscapeReason.MPC_FALLBACK)
         if (not found or step >= _CREEP * robot.dp_max(p.dt) or robot.heading(x) is None
@@ -753,6 +758,12 @@ class TunnelController:
 
 def _world_status(world: Any) -> StageStatus:
     return StageStatus(world.status, world.reason or "")
+
+
+def _turns(robot: Any, x: np.ndarray, u: np.ndarray, dt: float) -> bool:
+    """True when ``u`` changes the heading of a robot that has one (a turn, maybe in place)."""
+    h = robot.heading(x)
+    return h is not None and robot.heading(robot.f(x, u, dt)) != h
 
 
 def _length(samples: np.ndarray) -> float:

@@ -32,8 +32,8 @@ from tunnelqp.world.route import (
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
-__all__ = ["FALLBACK_SHARE", "P0_FRACTION", "initial_reference", "modify_workspace",
-           "obstacle_polygons"]
+__all__ = ["FALLBACK_SHARE", "GOAL_REACH", "P0_FRACTION", "initial_reference",
+           "modify_workspace", "obstacle_polygons"]
 
 #: Share of the workspace budget kept for the fallback star world: cluster-and-starify stops
 #: at ``(1 - FALLBACK_SHARE) * budget`` (after the clearance stage), so that a fallback built
@@ -45,6 +45,13 @@ FALLBACK_SHARE = 0.25
 #: tunnel radius is at most :math:`f\rho` (:func:`tunnelqp.path.tunnel_radius`).  The default of
 #: both :func:`modify_workspace` and :class:`~tunnelqp.params.ControllerParams`.
 P0_FRACTION = 0.9
+
+#: The goal counts as within reach of a clearance :math:`\rho` when :math:`\lVert p^g -
+#: r^g\rVert \le` ``GOAL_REACH`` :math:`f\rho`, i.e. well inside the tunnel about :math:`r^g`
+#: (radius at most :math:`f\rho`); else the clearance is lowered (:func:`modify_workspace`,
+#: step 1).  Half the radius, so that the robot arrives inside the tunnel, not at its edge,
+#: where it stands within :math:`\rho` of an obstacle and the escape moves it away again.
+GOAL_REACH = 0.5
 
 
 def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
@@ -190,6 +197,15 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
     raise InvalidParameterError(
         f"could not place the goal reference near goal ({goal[0]:.6g}, {goal[1]:.6g}) outside "
         "the rho-dilated obstacles")
+
+
+def _goal_beyond_reach(goal: np.ndarray, rg: np.ndarray, projected: bool, rho: float,
+                       p0_fraction: float, d_goal: float, floor: float) -> bool:
+    r"""True when the goal lies farther than ``GOAL_REACH`` :math:`f\rho` from
+    :math:`\mathcal F^\rho` (its nearest point :math:`r^g`) while a smaller admissible
+    clearance frees it (its distance ``d_goal`` from the obstacles exceeds ``floor``)."""
+    return (projected and d_goal > floor
+            and float(np.hypot(*(rg - goal))) > GOAL_REACH * p0_fraction * rho)
 
 
 def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.ndarray,
@@ -418,15 +434,21 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
 
     # 1. clearance rho and r0; then smaller while r0 and rg are in different components of
     #    F^rho (a doorway narrower than 2 rho: tunnelqp.world.route), keeping the largest rho
-    #    when no clearance down to rho_min joins them (the goal is walled in)
+    #    when no clearance down to rho_min joins them (the goal is walled in), and while the
+    #    goal lies beyond the reach of a tunnel about r^g (a goal in a gap narrower than
+    #    2 rho: r^g is projected out of the gap; GOAL_REACH) and a smaller clearance frees it
     made: dict = {}  # every dilation of this call (all the rho tried): the next call's cache
     rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
                                   rho_min, p0_fraction, margin)
     rg, projected = _goal_reference(dilated, goal, margin)
     first = (rho, r0, dilated, rg, projected)
     unions: dict = {}
-    while rho * gamma >= rho_min * (1.0 - 1e-12) and _separated(
-            dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
+    d_goal = (float(shapely.distance(base, shapely.Point(goal)).min())
+              if projected and len(base) else math.inf)
+    floor = rho_min * outer_radius_factor(DEFAULT_QUAD_SEGS) + margin
+    while rho * gamma >= rho_min * (1.0 - 1e-12) and (_goal_beyond_reach(
+            goal, rg, projected, rho, p0_fraction, d_goal, floor) or _separated(
+            dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions)):
         try:
             rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, rho * gamma,
                                           gamma, rho_min, p0_fraction, margin)
