@@ -32,7 +32,7 @@ def check_references(w, obstacles, p, goal, p0_fraction=P0_FRACTION):
     assert np.linalg.norm(w.r0 - np.asarray(p)) <= p0_fraction * w.rho + 1e-12
     assert shapely.distance(D, shapely.Point(w.r0)).min() > 0
     assert shapely.distance(D, shapely.Point(w.rg)).min() > 0
-    if not w.goal_projected:
+    if not w.goal_projected and not w.waypoint:  # a fallback world's rg may be a waypoint
         assert np.array_equal(w.rg, np.asarray(goal, dtype=float))
     for k in ("rho", "starify", "convexify", "total"):
         assert w.timings[k] >= 0.0
