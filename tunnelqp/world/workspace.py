@@ -47,11 +47,12 @@ FALLBACK_SHARE = 0.25
 P0_FRACTION = 0.9
 
 #: The goal counts as within reach of a clearance :math:`\rho` when :math:`\lVert p^g -
-#: r^g\rVert \le` ``GOAL_REACH`` :math:`f\rho`, i.e. well inside the tunnel about :math:`r^g`
-#: (radius at most :math:`f\rho`); else the clearance is lowered (:func:`modify_workspace`,
-#: step 1).  Half the radius, so that the robot arrives inside the tunnel, not at its edge,
-#: where it stands within :math:`\rho` of an obstacle and the escape moves it away again.
-GOAL_REACH = 0.5
+#: r^g\rVert \le` ``GOAL_REACH`` :math:`f\rho`: the tunnel about :math:`r^g` (radius at most
+#: :math:`f\rho`) can contain it.  Beyond that no predicted position comes nearer than the
+#: difference, and the clearance is lowered (:func:`modify_workspace`, step 1).  A goal that
+#: the tunnel can contain keeps the clearance (the paper's ``corridor`` goal, 0.15 m from
+#: :math:`r^g` at :math:`\rho_0`).
+GOAL_REACH = 1.0
 
 
 def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
