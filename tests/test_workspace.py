@@ -28,7 +28,15 @@ BUDGET = 1.0  # generous: these tests are about correctness, not about the 20 ms
 def check_references(w, obstacles, p, goal, p0_fraction=P0_FRACTION):
     """r0 in P0 = B(p, f rho) ∩ F^rho with margin, rg in F^rho, rho-dilation stored."""
     D = conservative_buffer(np.array(obstacles, dtype=object), w.rho, method="auto")
-    assert all(a.equals_exact(b, 1e-12) for a, b in zip(D, w.dilated, strict=True))
+    hulled = [len(k) == 3 for k in w.dilated_keys] if w.dilated_keys else [False] * len(D)
+    for o, a, b, h in zip(obstacles, D, w.dilated, hulled, strict=True):
+        # exact, or (budget) the conservative dilation of the convex hull: it contains
+        # O + B(0, rho) (here: its fine inscribed buffer), not necessarily D's arc vertices
+        assert (shapely.covers(b, shapely.buffer(o, w.rho, quad_segs=64)) if h
+                else a.equals_exact(b, 1e-12))
+    assert not any(hulled) or ("dilated by their convex hulls" in w.reason and w.over_budget)
+    D = np.array([b if h else a for a, b, h in zip(D, w.dilated, hulled, strict=True)],
+                 dtype=object)
     assert np.linalg.norm(w.r0 - np.asarray(p)) <= p0_fraction * w.rho + 1e-12
     assert shapely.distance(D, shapely.Point(w.r0)).min() > 0
     assert shapely.distance(D, shapely.Point(w.rg)).min() > 0

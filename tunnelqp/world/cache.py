@@ -15,7 +15,9 @@ mostly did not change.  Three things carry over from one step to the next:
 * ``index``: the prepared star polygons, their STRtree and reference points of the last world,
   used by the whole-world reuse test (rebuilt when the world's obstacles change);
 * ``keys``: the last call's input geometries and their identity keys, so a step handed the
-  very same (immutable) geometry objects, as static obstacles are, does not compute them again.
+  very same (immutable) geometry objects, as static obstacles are, does not compute them again;
+* ``unions``, ``route``, ``shrunk``: the connectivity test's unions and the fallback world's
+  route with its visibility polygons.
 
 The cache belongs to one sequence of calls (one robot): the caller creates it, passes it with
 ``previous=`` and resets it with :meth:`WorldCache.clear` (a call with ``previous=None``
@@ -56,6 +58,10 @@ class WorldCache:
     route : ndarray or None
         The last fallback world's route to its goal reference
         (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.
+    shrunk : dict
+        ``(key, rho) -> shrunk polygon``: the visibility polygons of the last fallback world's
+        route (:class:`tunnelqp.world.route.ShrunkObstacles`), so a step that falls back again
+        buffers only the obstacles that changed.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -65,6 +71,7 @@ class WorldCache:
     keys: tuple = ()
     unions: dict = field(default_factory=dict)
     route: Any = None
+    shrunk: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -75,6 +82,7 @@ class WorldCache:
         self.keys = ()
         self.unions = {}
         self.route = None
+        self.shrunk = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -153,6 +153,38 @@ def _interior_point_off_segment(poly, seg, w: float, tol: float) -> np.ndarray:
     return np.asarray(shapely.maximum_inscribed_circle(S, tol).coords[0])
 
 
+def _convex_star_points(P: np.ndarray, seg) -> tuple[np.ndarray, np.ndarray]:
+    r"""Reference points of the oriented convex polygons ``P`` (their centroids, moved off the
+    strip of half-width :math:`10^{-3}\sqrt{\mathrm{area}}` about ``seg`` when on it) and
+    whether each polygon is strictly starshaped about its point (the field's predicate)."""
+    cen = shapely.get_coordinates(shapely.centroid(P))
+    wc = 1e-3 * np.sqrt(shapely.area(P))
+    if seg is not None:
+        for k in np.flatnonzero(shapely.distance(seg, shapely.points(cen)) <= wc):
+            cen[k] = _interior_point_off_segment(P[k], seg, wc[k], wc[k])
+    rxy, roff = ring_arrays(P)
+    return cen, star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
+
+
+def _hull_pieces(parts: np.ndarray, idx: list[int], seg, pts: np.ndarray, res: list) -> None:
+    r"""``res[i] = [(hull, xr)]`` for the parts ``idx`` whose convex hull is a polygon that
+    contains neither point of ``pts`` (r0, rg) and is starshaped about its point; the others
+    are left ``None``.  The hull contains the part, so :math:`\mathcal F^\star` only shrinks."""
+    if not idx:
+        return
+    H = shapely.convex_hull(parts[idx])
+    good = shapely.get_type_id(H) == 3
+    good[good] = ~shapely.intersects(H[good][:, None], pts[None, :]).any(axis=1)
+    sel = np.flatnonzero(good)
+    if not len(sel):
+        return
+    Hs = shapely.orient_polygons(H[sel])
+    cen, ok = _convex_star_points(Hs, seg)
+    for k, h, c, g in zip(sel.tolist(), Hs.tolist(), cen, ok.tolist(), strict=True):
+        if g:
+            res[idx[k]] = [(h, c)]
+
+
 def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | None
                      ) -> tuple[list[list[tuple[shapely.Polygon, np.ndarray]]], set[int]]:
     """Per input polygon of ``arr`` (validated): its star pieces ``(polygon, xr)`` (see
@@ -169,13 +201,7 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
     ci = np.flatnonzero(convex)
     if len(ci):
         Pc = shapely.orient_polygons(parts[ci])
-        cen = shapely.get_coordinates(shapely.centroid(Pc))
-        wc = 1e-3 * np.sqrt(shapely.area(Pc))
-        if seg is not None:
-            for k in np.flatnonzero(shapely.distance(seg, shapely.points(cen)) <= wc):
-                cen[k] = _interior_point_off_segment(Pc[k], seg, wc[k], wc[k])
-        rxy, roff = ring_arrays(Pc)
-        ok = star_flags(rxy, roff, np.ascontiguousarray(cen), 0.0)
+        cen, ok = _convex_star_points(Pc, seg)
         for i, P, c, good in zip(ci.tolist(), Pc.tolist(), cen, ok.tolist(), strict=True):
             if good:
                 res[i] = [(P, c)]
@@ -191,7 +217,20 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
             rings[i] = fxy[foff[k]:foff[k + 1]]
     areas = shapely.area(parts)
     hulled: set[int] = set()
-    for i in rest:
+    late = False  # the deadline has passed: the parts left got their hulls where allowed
+    k = 0
+    while k < len(rest):
+        if not late and deadline is not None and time.perf_counter() > deadline:
+            # out of time: every part left gets its convex hull at once (vectorised, as the
+            # convex parts; no kernel), unless the hull contains r0 or rg; only those are
+            # decomposed
+            late, left = True, rest[k:]
+            _hull_pieces(parts, left, seg, pts, res)
+            hulled.update(int(pidx[j]) for j in left if res[j] is not None)
+            rest = rest[:k] + [j for j in left if res[j] is None]
+            continue
+        i = rest[k]
+        k += 1
         P = parts[i]
         scale = math.sqrt(float(areas[i]))
         tol = 1e-3 * scale
@@ -204,7 +243,7 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
                 if ring_star_ok(rings[i], xr):  # = is_strictly_starshaped(Pf, xr)
                     res[i] = [(Pf, xr)]
                     continue
-        if deadline is not None and time.perf_counter() > deadline:
+        if not late and deadline is not None and time.perf_counter() > deadline:
             # out of time: the convex hull contains the part, so F* shrinks (still safe),
             # and is one convex piece; not when it would swallow r0 or rg
             H = shapely.orient_polygons(shapely.convex_hull(P))

@@ -46,6 +46,7 @@ world is the same :math:`\mathcal F^\star = \mathcal F^\rho` fallback, only its 
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import numpy as np
@@ -56,7 +57,8 @@ from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
-           "Enclosures", "enclosing_members", "face_holes", "route_waypoint", "separated"]
+           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "route_waypoint",
+           "separated"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -161,12 +163,71 @@ def separated(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
     return bool(np.any(ina != inb))
 
 
-def _visible(polys: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
-    return not bool(np.any(shapely.intersects(polys, shapely.linestrings(np.stack([a, b])))))
+class ShrunkObstacles:
+    r"""The :math:`\rho`-dilated obstacles shrunk by :data:`VISIBILITY_TOLERANCE` :math:`\rho`
+    (GEOS mitre buffers), built only where a visibility test needs them.
+
+    A shrunk polygon lies inside its dilated polygon, hence inside that polygon's bounding
+    box: a segment can meet only the shrunk polygons whose box (padded by :math:`10^{-9}` of
+    the scene) meets the segment's box, and only those are buffered.  Each polygon is buffered
+    alone, as in one vectorised call, so every test answers as against all of them.  ``keys``
+    (one exact identity key per polygon, :attr:`StarWorld.dilated_keys`) with ``memo`` (a dict
+    ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
+    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries."""
+
+    def __init__(self, dilated: np.ndarray, rho: float, keys=None, memo: dict | None = None
+                 ) -> None:
+        self.dilated = dilated
+        self.rho = float(rho)
+        n = len(dilated)
+        self.polys = np.empty(n, dtype=object)
+        self.done = np.zeros(n, dtype=bool)
+        self.keys = keys
+        self.made: dict = {}
+        if keys is not None and memo:
+            for i, k in enumerate(keys):
+                g = memo.get(k)
+                if g is not None:
+                    self.polys[i] = g
+                    self.done[i] = True
+                    self.made[k] = g
+        box = shapely.bounds(dilated) if n else np.zeros((0, 4))
+        pad = 1e-9 * max(1.0, float(np.abs(box).max())) if n else 0.0
+        self.lo = box[:, :2] - pad
+        self.hi = box[:, 2:] + pad
+
+    def candidates(self, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Indices of the polygons whose padded box meets the box [lo, hi], shrunk ones built."""
+        idx = np.flatnonzero(np.all((self.lo <= hi) & (lo <= self.hi), axis=1))
+        todo = idx[~self.done[idx]]
+        if len(todo):
+            self.polys[todo] = shapely.buffer(self.dilated[todo], -VISIBILITY_TOLERANCE * self.rho,
+                                              quad_segs=2, join_style="mitre")
+            self.done[todo] = True
+            if self.keys is not None:
+                for i in todo.tolist():
+                    self.made[self.keys[i]] = self.polys[i]
+        return idx
+
+    def misses(self, geom) -> bool:
+        """True when ``geom`` (a segment or polyline) meets no shrunk polygon."""
+        b = shapely.bounds(geom)
+        idx = self.candidates(b[:2], b[2:])
+        return not (len(idx) and bool(np.any(shapely.intersects(self.polys[idx], geom))))
+
+    def all(self) -> np.ndarray:
+        """Every shrunk polygon."""
+        self.candidates(np.full(2, -np.inf), np.full(2, np.inf))
+        return self.polys
+
+
+def _visible(seen: ShrunkObstacles, a: np.ndarray, b: np.ndarray) -> bool:
+    return seen.misses(shapely.linestrings(np.stack([a, b])))
 
 
 def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float,
-                   previous: np.ndarray | None = None, search: bool = True
+                   previous: np.ndarray | None = None, search: bool = True,
+                   seen: ShrunkObstacles | None = None, deadline: float | None = None
                    ) -> tuple[np.ndarray | None, np.ndarray | None]:
     r"""The farthest point of the shortest route from ``r0`` to ``rg`` in :math:`\mathcal F^\rho`
     that ``r0`` sees (module docstring, 2), and the route to keep for the next call; the
@@ -186,17 +247,24 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     obstacles and ``r0`` sees part of it: no visibility graph at every step.  The route
     returned starts at ``r0`` and continues at the last vertex before the first one hidden
     from ``r0``.  ``search=False`` (no time left for a visibility graph): only that reuse; the
-    point is None and ``previous`` is returned when it does not apply.
+    point is None and ``previous`` is returned when it does not apply.  ``deadline`` (a
+    ``time.perf_counter()`` value): the search tries no further offset after it (the point is
+    then None).  ``seen``: the caller's :class:`ShrunkObstacles` of ``dilated`` (its buffers
+    carried over from the last call); default a fresh one.
     """
     if len(dilated) == 0:
         return None, None
-    seen = shapely.buffer(dilated, -VISIBILITY_TOLERANCE * rho, quad_segs=2, join_style="mitre")
+    reuse = previous is not None and len(previous) >= 3 and np.array_equal(previous[-1], rg)
+    if not search and previous is None:
+        return None, None  # nothing to reuse, no search: rg itself either way
+    if seen is None:
+        seen = ShrunkObstacles(dilated, rho)
     if _visible(seen, r0, rg):
         return None, None
-    if previous is not None and len(previous) >= 3 and np.array_equal(previous[-1], rg):
+    if reuse:
         rest = previous[1:]
         legs = shapely.linestrings(rest)
-        if not np.any(shapely.intersects(seen, legs)):
+        if seen.misses(legs):
             wp, route = _farthest_seen(seen, np.vstack([r0, rest]))
             if wp is not None:
                 return wp, route
@@ -205,6 +273,8 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
                       shapely.distance(dilated, shapely.Point(rg)))
     for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
+        if deadline is not None and time.perf_counter() > deadline:
+            return None, None  # out of time: rg itself (the next step searches again)
         if fraction > 0:
             # coarse supersets: simplified by t (the boundary moves by at most t), then
             # dilated by t plus the offset, so the visibility graph has few vertices
@@ -221,7 +291,7 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     return None, None
 
 
-def _farthest_seen(seen: np.ndarray, route: np.ndarray
+def _farthest_seen(seen: ShrunkObstacles, route: np.ndarray
                    ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """The farthest point of the polyline ``route`` (from r0 = ``route[0]``) that r0 sees, and
     the route from r0 on from the last vertex before the first hidden one (the corner r0 is

@@ -24,6 +24,7 @@ from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.route import (
     Enclosures,
+    ShrunkObstacles,
     enclosing_members,
     face_holes,
     route_waypoint,
@@ -32,14 +33,24 @@ from tunnelqp.world.route import (
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
-__all__ = ["FALLBACK_SHARE", "P0_FRACTION", "initial_reference", "modify_workspace",
-           "obstacle_polygons"]
+__all__ = ["DILATION_SHARE", "FALLBACK_SHARE", "FINISH_SHARE", "P0_FRACTION", "initial_reference",
+           "modify_workspace", "obstacle_polygons"]
 
 #: Share of the workspace budget kept for the fallback star world: cluster-and-starify stops
 #: at ``(1 - FALLBACK_SHARE) * budget`` (after the clearance stage), so that a fallback built
 #: then (from the cached pieces of the obstacles that did not change, the others decomposed)
-#: still ends within the budget.
+#: still ends within the budget.  The clearance stage's connectivity search (smaller rho while
+#: r0 and rg are separated) stops there too.
 FALLBACK_SHARE = 0.25
+#: Share of the budget kept for what follows the fallback's pieces (the route waypoint's reuse
+#: test, the waypoint's projection, the result): the fallback decomposes obstacles until
+#: ``(1 - FINISH_SHARE) * budget``, then gives the rest their convex hulls, and the route is
+#: searched only before that point.
+FINISH_SHARE = 0.1
+#: The exact dilations end at ``DILATION_SHARE * budget``: an obstacle not dilated by then gets
+#: its convex hull dilated instead (one fast Minkowski sum; a superset, so still safe), unless
+#: the hull comes near the robot or the goal.  Such dilations are neither cached nor reused.
+DILATION_SHARE = 0.5
 
 #: Default :math:`f`: the initial reference set is :math:`B(p, f\rho)\cap\mathcal F^\rho` and the
 #: tunnel radius is at most :math:`f\rho` (:func:`tunnelqp.path.tunnel_radius`).  The default of
@@ -103,12 +114,35 @@ def _keys_reusing(geoms: np.ndarray, last: tuple) -> list[bytes]:
     return keys
 
 
+#: Obstacles buffered per call while a dilation deadline is watched.
+_DILATION_CHUNK = 32
+#: Tag of the identity key of an obstacle whose convex hull was dilated (budget).
+_HULL = "hull"
+
+
+def _dilation_keys(wkbs: Sequence[bytes], rho: float, hulled: np.ndarray | None) -> tuple:
+    """Identity keys of the rho-dilated obstacles: ``(key, rho)``, and ``(key, rho, "hull")``
+    for those dilated by their convex hull (:func:`_dilate`), so that no cache mixes the two."""
+    if hulled is None:
+        return tuple((w, rho) for w in wkbs)
+    return tuple((w, rho, _HULL) if h else (w, rho)
+                 for w, h in zip(wkbs, hulled.tolist(), strict=True))
+
+
 def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
-            store: dict | None = None) -> np.ndarray:
+            store: dict | None = None, deadline: float | None = None,
+            keep_off: tuple = ()) -> tuple[np.ndarray, np.ndarray | None]:
     """``conservative_buffer(base, rho, method="auto")`` (exact sums with a regular 32-gon for
     convex inputs, GEOS buffers otherwise), taking the polygons whose (key, rho) is in ``cache``
-    from it (the previous step's dilations) and buffering only the others in one call.
-    ``store`` (optional) receives ``(key, rho) -> polygon`` for every polygon returned."""
+    from it (the previous step's dilations) and buffering only the others.
+    ``store`` (optional) receives ``(key, rho) -> polygon`` for every exact polygon returned.
+
+    ``deadline`` (a ``time.perf_counter()`` value): the others are buffered in chunks; once it
+    has passed, an obstacle left whose convex hull lies farther than ``2 R + margin`` from each
+    point of ``keep_off = (points, margin)`` (the robot and the goal; :math:`R` the outer
+    dilation radius) gets ``conservative_buffer(hull)``, a superset of its dilation, so the
+    initial and goal references are those of the exact dilations.  Returns the polygons and
+    the mask of the hull-dilated ones (None when there are none)."""
     out = np.empty(len(base), dtype=object)
     miss = []
     for i, w in enumerate(wkbs):
@@ -117,11 +151,38 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             miss.append(i)
         else:
             out[i] = g
-    if miss:
+    hulled = None
+    if miss and deadline is not None:
+        k = 0
+        while k < len(miss) and time.perf_counter() <= deadline:
+            sel = miss[k:k + _DILATION_CHUNK]
+            out[sel] = conservative_buffer(base[sel], rho, method="auto")
+            k += _DILATION_CHUNK
+        miss, left = miss[:k], miss[k:]
+        if left:
+            pts, margin = keep_off
+            hull = shapely.convex_hull(base[left])
+            reach = 2.0 * rho * outer_radius_factor(DEFAULT_QUAD_SEGS) + margin
+            far = np.ones(len(left), dtype=bool)
+            for q in pts:
+                far &= shapely.distance(hull, q) > reach
+            far &= shapely.get_type_id(hull) == 3
+            lh = np.asarray(left)
+            if far.any():
+                out[lh[far]] = conservative_buffer(hull[far], rho, method="auto")
+                hulled = np.zeros(len(base), dtype=bool)
+                hulled[lh[far]] = True
+            if not far.all():
+                out[lh[~far]] = conservative_buffer(base[lh[~far]], rho, method="auto")
+    elif miss:
         out[miss] = conservative_buffer(base[miss], rho, method="auto")
     if store is not None:
-        store.update(zip(((w, rho) for w in wkbs), out, strict=True))
-    return out
+        if hulled is None:
+            store.update(zip(((w, rho) for w in wkbs), out, strict=True))
+        else:
+            store.update(((w, rho), g) for w, g, h in zip(wkbs, out, hulled.tolist(),
+                                                          strict=True) if not h)
+    return out, hulled
 
 
 def _margin(geoms: np.ndarray, p: np.ndarray, goal: np.ndarray) -> float:
@@ -201,6 +262,8 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     unchanged since ``previous`` was built: only the others are tested for containment."""
     if previous is None or not previous.disjoint or previous.rho != rho:
         return False
+    if any(len(k) == 3 for k in previous.dilated_keys):
+        return False  # built on hull dilations (budget): rebuilt on the exact ones
     if len(previous.obstacles) == 0:
         return len(dilated) == 0
     _polys, tree, xr_pts = previous.polygon_index(index)
@@ -227,18 +290,24 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 
 def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dict,
                p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
-               p0_fraction: float, margin: float) -> tuple[float, np.ndarray, np.ndarray]:
+               p0_fraction: float, margin: float, deadline: float | None = None,
+               goal: np.ndarray | None = None
+               ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
     """Step 1 of :func:`modify_workspace` from ``rho`` down: the first clearance (times
-    ``gamma``) with a nonempty initial reference set, r0 and the dilated obstacles (the
-    dilations from ``dcache``, every one made recorded in ``store``)."""
+    ``gamma``) with a nonempty initial reference set, r0, the dilated obstacles (the
+    dilations from ``dcache``, every exact one made recorded in ``store``; after
+    ``deadline``, hull dilations away from ``p`` and ``goal``, :func:`_dilate`) and the mask of
+    the hull-dilated ones (None: none)."""
     f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
     r0 = None
     dilated = np.empty(0, dtype=object)
+    hulled = None
+    keep_off = ((shapely.Point(p),) + (() if goal is None else (shapely.Point(goal),)), margin)
     while rho >= rho_min * (1.0 - 1e-12):
         if d_p <= (1.0 - p0_fraction) * rho:
             rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
             continue
-        dilated = _dilate(base, wkbs, rho, dcache, store)
+        dilated, hulled = _dilate(base, wkbs, rho, dcache, store, deadline, keep_off)
         if d_p > rho * f_out * (1.0 + 1e-9) + margin:
             r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
             break
@@ -251,7 +320,7 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
             f"robot position ({p[0]:.6g}, {p[1]:.6g}) is {d_p:.4g} m from the nearest obstacle: "
             f"no clearance rho >= rho_min = {rho_min:.4g} leaves a nonempty initial reference "
             "set", d_p)
-    return rho, r0, dilated
+    return rho, r0, dilated, hulled
 
 
 def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
@@ -419,27 +488,45 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     # 1. clearance rho and r0; then smaller while r0 and rg are in different components of
     #    F^rho (a doorway narrower than 2 rho: tunnelqp.world.route), keeping the largest rho
     #    when no clearance down to rho_min joins them (the goal is walled in)
+    #    Budget shares: exact dilations until DILATION_SHARE, the connectivity search until
+    #    cluster-and-starify's end, (1 - FALLBACK_SHARE); the fallback's pieces until
+    #    (1 - FINISH_SHARE) of the budget
+    t_dilate = t_start + DILATION_SHARE * budget
+    t_cut = t_start + (1.0 - FALLBACK_SHARE) * budget
+    t_finish = t_start + (1.0 - FINISH_SHARE) * budget
     made: dict = {}  # every dilation of this call (all the rho tried): the next call's cache
-    rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
-                                  rho_min, p0_fraction, margin)
+    rho, r0, dilated, hulled = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
+                                          rho_min, p0_fraction, margin, t_dilate, goal)
     rg, projected = _goal_reference(dilated, goal, margin)
-    first = (rho, r0, dilated, rg, projected)
+    first = (rho, r0, dilated, rg, projected, hulled)
     unions: dict = {}
-    while rho * gamma >= rho_min * (1.0 - 1e-12) and _separated(
-            dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
+    cut = False  # the connectivity search was stopped by the budget
+    while rho * gamma >= rho_min * (1.0 - 1e-12):
+        if time.perf_counter() > t_cut:
+            cut = True  # out of time: this clearance (valid; r0 and rg may be apart)
+            break
+        if not _separated(dilated, r0, rg, _dilation_keys(wkbs, rho, hulled), cache.unions,
+                          unions):
+            break
         try:
-            rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, rho * gamma,
-                                          gamma, rho_min, p0_fraction, margin)
+            rho, r0, dilated, hulled = _clearance(base, wkbs, dcache, made, p, d_p,
+                                                  rho * gamma, gamma, rho_min, p0_fraction,
+                                                  margin, t_dilate, goal)
         except RobotInCollisionError:  # no smaller clearance has an initial reference
-            rho, r0, dilated, rg, projected = first
+            rho, r0, dilated, rg, projected, hulled = first
             break
         rg, projected = _goal_reference(dilated, goal, margin)
         if rho * gamma < rho_min * (1.0 - 1e-12) and _separated(
-                dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
-            rho, r0, dilated, rg, projected = first
+                dilated, r0, rg, _dilation_keys(wkbs, rho, hulled), cache.unions, unions):
+            rho, r0, dilated, rg, projected, hulled = first
             break
     cache.unions = unions
-    keys = tuple((w, rho) for w in wkbs)
+    keys = _dilation_keys(wkbs, rho, hulled)
+    notes = []  # budget degradations of the clearance stage, for the reason
+    if hulled is not None:
+        notes.append(f"{int(hulled.sum())} obstacle(s) dilated by their convex hulls (budget)")
+    if cut:
+        notes.append("connectivity of r0 and rg not tested further (budget)")
     caches = {"dilated_keys": keys, "dilation_cache": made}
     cache.dilation = caches["dilation_cache"]
     t_rho = time.perf_counter()
@@ -450,42 +537,50 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         t_end = time.perf_counter()
         timings.update(starify=0.0, convexify=0.0, total=t_end - t_start)
         return replace(previous, rho=rho, r0=r0, rg=rg, status=WorldStatus.REUSED,
-                       reason="previous star world still contains the obstacles",
+                       reason="; ".join(["previous star world still contains the obstacles",
+                                         *notes]),
                        dilated=tuple(dilated), timings=timings, goal_projected=projected,
-                       over_budget=timings["total"] > budget, **caches)
+                       over_budget=bool(notes) or timings["total"] > budget, **caches)
 
     # 4. star world, within (1 - FALLBACK_SHARE) of the budget; the rest is the fallback's
     remaining = (1.0 - FALLBACK_SHARE) * budget - (t_rho - t_start)
     if remaining <= 0:
         world = fallback_star_world(dilated, r0, rg, rho=rho, validated=True, keys=keys,
                                     pieces=cache.pieces, over_budget=True,
-                                    deadline=t_start + budget,
+                                    deadline=t_finish,
                                     reason=f"budget ({budget * 1e3:.3g} ms) exceeded before "
                                     "cluster-and-starify")
     else:
         world = cluster_and_starify(dilated, r0, rg, epsilon=epsilon, make_convex=make_convex,
                                     previous=previous, budget=remaining, rng=rng, rho=rho,
                                     validated=True, keys=keys, cache=cache,
-                                    deadline=t_start + budget)
+                                    deadline=t_finish)
     if world.status is not WorldStatus.FALLBACK:
         cache.route = None
     else:
         # no disjoint star world: its field may stall before rg (a corner between walls);
         # steer to the farthest point of the route to rg in F^rho that r0 sees.  A new
         # route only when the world is a fallback for want of a star world (not of time)
-        # and time is left; else only the cached one (its reuse is a few segment tests)
+        # and time is left; else only the cached one (its reuse is a few segment tests).
+        # The visibility polygons of unchanged obstacles come from the last call
+        seen = ShrunkObstacles(dilated, rho, keys, cache.shrunk)
         wp, cache.route = route_waypoint(
             dilated, r0, rg, rho, cache.route,
-            search=not world.over_budget and time.perf_counter() < t_start + budget)
+            search=not world.over_budget and time.perf_counter() < t_finish, seen=seen,
+            deadline=t_finish)
+        cache.shrunk = seen.made
         if wp is not None:
             wp, _ = _goal_reference(dilated, wp, margin)  # onto F^rho, the margin inside
             world = replace(
                 fallback_star_world(dilated, r0, wp, rho=rho, validated=True, keys=keys,
                                     pieces=cache.pieces, over_budget=world.over_budget,
-                                    deadline=t_start + budget,
+                                    deadline=t_finish,
                                     reason=f"{world.reason}; goal: the route's waypoint "
                                     f"({wp[0]:.4g}, {wp[1]:.4g})"),
                 cluster_cache=world.cluster_cache, waypoint=True)
+    if notes:
+        world = replace(world, over_budget=True,
+                        reason="; ".join(r for r in (world.reason, *notes) if r))
     cache.cluster = world.cluster_cache
     if len(cache.pieces) > 2 * len(keys):  # keep the fallback pieces of recent inputs only
         cur = set(keys)
