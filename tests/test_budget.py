@@ -1,0 +1,145 @@
+"""The workspace stage's budget shares (issue 14): a budget that is hit degrades to a certified
+world and a safe input, and says so; where it is not hit nothing changes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+import shapely.affinity
+from test_starworld import assert_valid_world
+
+from tunnelqp.benchmark import random_static_scene
+from tunnelqp.controller import TunnelController
+from tunnelqp.robots import Omnidirectional
+from tunnelqp.scenarios import Scenario
+from tunnelqp.simulation import simulate
+from tunnelqp.world import WorldCache, fallback_star_world, modify_workspace
+from tunnelqp.world.route import VISIBILITY_TOLERANCE, ShrunkObstacles, route_waypoint
+
+RADIUS = 0.25
+
+
+def _dense_scene(n: int = 100, seed: int = 0):
+    obstacles, start, goal = random_static_scene(n, np.random.default_rng(seed))
+    dilated = [o.dilate(RADIUS).at(0.0) for o in obstacles]
+    return obstacles, dilated, start, goal
+
+
+def _fine(polys, rho):
+    """O + B(0, rho) from inside (GEOS's inscribed arcs): every dilation must cover it."""
+    return shapely.buffer(np.asarray(polys, dtype=object), rho, quad_segs=64)
+
+
+def test_spent_budget_gives_a_certified_world_and_says_why():
+    """100 obstacles with a budget that runs out at once: every stage takes its cheap
+    certified branch (hull dilations away from robot and goal, no connectivity search, the
+    fallback's hulls where a concave obstacle is left); the world still contains every
+    rho-dilated obstacle, r0 and rg are free, and the reason names each degradation."""
+    _, dil, start, _ = _dense_scene()
+    # a goal among the obstacles: the ones near it keep their exact dilations
+    rng = np.random.default_rng(1)
+    q = rng.uniform(2.0, 14.0, (500, 2))
+    _, d = shapely.STRtree(dil).query_nearest(shapely.points(q), return_distance=True,
+                                              all_matches=False)
+    goal = q[np.flatnonzero((0.35 < d) & (d < 0.5))[0]]
+    w = modify_workspace(dil, start, goal, budget=1e-9, cache=WorldCache())
+    assert w.status == "fallback" and w.over_budget
+    for what in ("exceeded before cluster-and-starify", "dilated by their convex hulls",
+                 "connectivity of r0 and rg not tested"):
+        assert what in w.reason, w.reason
+    hulled = np.array([len(k) == 3 for k in w.dilated_keys])
+    assert 0 < hulled.sum() < len(dil)
+    # the dilations contain O + B(0, rho); the hull-dilated ones keep away from robot and goal
+    assert shapely.covers(np.asarray(w.dilated, dtype=object), _fine(dil, w.rho)).all()
+    near = np.minimum(shapely.distance(np.asarray(w.dilated, dtype=object)[hulled],
+                                       shapely.Point(start)),
+                      shapely.distance(np.asarray(w.dilated, dtype=object)[hulled],
+                                       shapely.Point(goal)))
+    assert (near > w.rho).all()
+    assert_valid_world(w)  # covers these dilations, F* = F^rho up to hulls, pieces starshaped
+
+
+def test_budget_not_hit_changes_nothing():
+    """With a budget that never runs out, the world is the exact one (no hull anywhere), and
+    a step after a spent budget rebuilds it exactly (no hull dilation is cached or reused)."""
+    _, dil, start, goal = _dense_scene(40, seed=3)
+    cache = WorldCache()
+    spent = modify_workspace(dil, start, goal, budget=1e-9, cache=cache)
+    assert any(len(k) == 3 for k in spent.dilated_keys)
+    again = modify_workspace(dil, start, goal, budget=10.0, previous=spent, cache=cache)
+    fresh = modify_workspace(dil, start, goal, budget=10.0, cache=WorldCache())
+    for w in (again, fresh):
+        assert not w.over_budget and all(len(k) == 2 for k in w.dilated_keys)
+        assert "budget" not in w.reason
+    assert all(a.equals_exact(b, 0.0) for a, b in zip(again.dilated, fresh.dilated,
+                                                      strict=True))
+    assert again.status == fresh.status
+    assert np.array_equal(again.r0, fresh.r0) and np.array_equal(again.rg, fresh.rg)
+
+
+def test_fallback_past_its_deadline_hulls_all_but_the_parts_around_r0_or_rg():
+    """A U-shaped obstacle around r0 keeps its exact pieces past the deadline (its hull would
+    swallow r0); the other concave ones get their hulls, none of them cached."""
+    u = shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)])
+    far = shapely.affinity.translate(u, 8.0, 0.0)
+    r0, rg = np.array([1.5, 2.0]), np.array([5.5, 6.0])
+    pieces: dict = {}
+    w = fallback_star_world([u, far], r0, rg, keys=["u", "far"], pieces=pieces,
+                            deadline=0.0)
+    assert w.over_budget and "1 obstacle(s) replaced by their convex hulls" in w.reason
+    assert list(pieces) == ["u"]  # the hull is not cached
+    hull_far = shapely.convex_hull(far)
+    polys = w.polygons
+    assert any(p.equals(hull_far) for p in polys)
+    assert shapely.covers(shapely.union_all(polys[[0 in o.members for o in w.obstacles]]), u)
+    assert not shapely.intersects(polys, shapely.Point(r0)).any()
+    assert_valid_world(w, [u, far])
+
+
+def test_shrunk_obstacles_answer_as_the_full_set():
+    """The on-demand visibility polygons give every segment the answer of the full array of
+    shrunk polygons, and carry their buffers over by key."""
+    _, dil, start, goal = _dense_scene(50, seed=5)
+    arr = np.asarray(dil, dtype=object)
+    full = shapely.buffer(arr, -VISIBILITY_TOLERANCE * 0.3, quad_segs=2, join_style="mitre")
+    keys = [f"k{i}" for i in range(len(arr))]
+    lazy = ShrunkObstacles(arr, 0.3, keys, {})
+    rng = np.random.default_rng(0)
+    lo, hi = shapely.total_bounds(arr)[:2] - 1, shapely.total_bounds(arr)[2:] + 1
+    for _ in range(200):
+        a, b = rng.uniform(lo, hi), rng.uniform(lo, hi)
+        seg = shapely.linestrings(np.stack([a, b]))
+        assert lazy.misses(seg) == (not shapely.intersects(full, seg).any())
+    assert 0 < len(lazy.made) <= len(arr)
+    again = ShrunkObstacles(arr, 0.3, keys, lazy.made)
+    assert again.done.sum() == len(lazy.made)
+    assert all(g.equals_exact(full[i], 0.0) for i, g in enumerate(again.all()))
+    # nothing to reuse and no search: no polygon is built at all
+    idle = ShrunkObstacles(arr, 0.3)
+    assert route_waypoint(arr, start, goal, 0.3, None, search=False, seen=idle) == (None, None)
+    assert not idle.done.any()
+
+
+def test_controller_over_its_workspace_budget_stays_safe_and_reports_it():
+    """A closed loop among 100 real obstacles whose workspace budget is always spent: every
+    step reports the degraded world (status, over_budget, reason) and the stage overrun, and
+    the robot never touches an obstacle."""
+    obstacles, _, start, goal = _dense_scene()
+    robot = Omnidirectional(RADIUS)
+    sc = Scenario(name="dense", description="100 random obstacles", obstacles=tuple(obstacles),
+                  robot=robot, x0=np.asarray(start, dtype=float), goal=np.asarray(goal),
+                  dt=0.1, duration=1.0, bounds=np.array([[-2.0, -2.0], [20.0, 20.0]]))
+    params = sc.controller_params().replace(workspace_budget=1e-6)
+    with pytest.warns(RuntimeWarning, match="workspace stage"):
+        ctrl = TunnelController(robot, params)
+    res = simulate(sc, ctrl, keep_infos=True)
+    assert not res.collisions and res.min_clearance > 0
+    assert res.over_budget == len(res.inputs) > 0
+    assert res.over_budget_by_stage()["workspace"] == len(res.inputs)
+    for info in res.step_infos:
+        assert "workspace" in info.over_budget
+        assert info.world.over_budget and info.stages["workspace"].status == "fallback"
+        assert "budget" in info.stages["workspace"].reason
+    moved = np.hypot(*(res.states[-1][:2] - res.states[0][:2]))
+    assert moved > 0.1  # a safe input that still drives, not only the stand-still
