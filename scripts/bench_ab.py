@@ -102,21 +102,35 @@ def _workspace_samples() -> dict:
     out = {}
     for name, (scenes, rep) in suites.items():
         for budget in (0.02, 1.0):
-            cpu, statuses = [], {}
+            d = {k: [] for k in ("cpu", "wall", "rho", "starify", "rest")}
+            statuses: dict = {}
             for _ in range(rep):
                 for obs, p, g in scenes:
-                    c = time.thread_time()
+                    c, t = time.thread_time(), time.perf_counter()
                     w = cold(obs, p, g, budget)
-                    cpu.append((time.thread_time() - c) * 1e3)
+                    d["cpu"].append((time.thread_time() - c) * 1e3)
+                    d["wall"].append((time.perf_counter() - t) * 1e3)
+                    # the call's phases (wall): clearance + references + connectivity,
+                    # cluster-and-starify (or the fallback), the rest (route, result)
+                    tm = w.timings
+                    d["rho"].append(tm.get("rho", 0.0) * 1e3)
+                    d["starify"].append(tm.get("starify", 0.0) * 1e3)
+                    d["rest"].append((tm.get("total", 0.0) - tm.get("rho", 0.0)
+                                      - tm.get("starify", 0.0)) * 1e3)
                     k = str(w.status).split()[0]
+                    if getattr(w, "over_budget", False):
+                        k += "+over_budget"
+                    if d["wall"][-1] > budget * 1e3:
+                        k += "+wall>budget"
                     statuses[k] = statuses.get(k, 0) + 1
-            out[f"{name}@{budget:g}"] = {"cpu": cpu, "statuses": statuses}
+            out[f"{name}@{budget:g}"] = {**d, "statuses": statuses}
     return out
 
 
-def _worker(path: str) -> None:
-    Path(path).write_text(json.dumps({"step": _step_samples(2),
-                                      "workspace": _workspace_samples()}))
+def _worker(path: str, only: str) -> None:
+    out = {"step": _step_samples(2) if only != "workspace" else {},
+           "workspace": _workspace_samples() if only != "step" else {}}
+    Path(path).write_text(json.dumps(out))
 
 
 def _table(rows: dict, names: list[str], measures: list[str]) -> None:
@@ -135,7 +149,8 @@ def _table(rows: dict, names: list[str], measures: list[str]) -> None:
                 allv = np.concatenate([r[key][m] for r in rows[n]])
                 cells.append(f"{np.median(per[n]):.3f} / {np.percentile(allv, 99):.2f} / "
                              f"{allv.max():.2f}")
-            ratio = np.median([a / b for a, b in zip(per[last], per[first], strict=True)])
+            ratio = np.nanmedian([a / b if b else np.nan
+                                  for a, b in zip(per[last], per[first], strict=True)])
             print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} |")
 
 
@@ -144,10 +159,12 @@ def main(argv=None) -> int:
     ap.add_argument("repos", nargs="*", help="NAME=PATH, oldest first (the ratio is last/first)")
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--json", default=None, help="write all samples to this file")
+    ap.add_argument("--only", choices=("step", "workspace"), default=None,
+                    help="run only the closed-loop steps or only the cold workspace calls")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        _worker(args.worker)
+        _worker(args.worker, args.only)
         return 0
     repos = [r.split("=", 1) for r in args.repos]
     if len(repos) < 2 or any(len(r) != 2 for r in repos):
@@ -160,18 +177,26 @@ def main(argv=None) -> int:
         for name, path in order:
             with tempfile.NamedTemporaryFile(suffix=".json") as f:
                 env = dict(os.environ, PYTHONPATH=path)
-                subprocess.run([sys.executable, __file__, "--worker", f.name], env=env,
-                               check=True, stdout=subprocess.DEVNULL, cwd=tempfile.gettempdir())
+                cmd = [sys.executable, __file__, "--worker", f.name]
+                if args.only:
+                    cmd += ["--only", args.only]
+                subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL,
+                               cwd=tempfile.gettempdir())
                 runs[name].append(json.loads(Path(f.name).read_text()))
         loads.append(os.getloadavg()[0])
     print(f"{args.rounds} rounds; load average (1 min) after each: "
           f"{', '.join(f'{x:.1f}' for x in loads)}")
     print("\nController step (ms; cpu = thread CPU of step(), others wall; median of round "
           "medians / p99 / max)\n")
-    _table({n: [r["step"] for r in runs[n]] for n in names}, names,
-           ["cpu", "wall", "workspace", "path", "mpc", "glue"])
-    print("\nCold modify_workspace (ms of thread CPU)\n")
-    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names, ["cpu"])
+    if args.only != "workspace":
+        _table({n: [r["step"] for r in runs[n]] for n in names}, names,
+               ["cpu", "wall", "workspace", "path", "mpc", "glue"])
+    if args.only == "step":
+        return 0
+    print("\nCold modify_workspace (ms; cpu = thread CPU, the others wall: the whole call, "
+          "its clearance phase, cluster-and-starify or fallback, the rest)\n")
+    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names,
+           ["cpu", "wall", "rho", "starify", "rest"])
     for n in names:
         tot: dict = {}
         for r in runs[n]:
