@@ -262,7 +262,7 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     unchanged since ``previous`` was built: only the others are tested for containment."""
     if previous is None or not previous.disjoint or previous.rho != rho:
         return False
-    if any(len(k) == 3 for k in previous.dilated_keys):
+    if any(type(k) is tuple and len(k) == 3 and k[2] == _HULL for k in previous.dilated_keys):
         return False  # built on hull dilations (budget): rebuilt on the exact ones
     if len(previous.obstacles) == 0:
         return len(dilated) == 0
