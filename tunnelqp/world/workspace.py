@@ -139,7 +139,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
 
     ``deadline`` (a ``time.perf_counter()`` value): the others are buffered in chunks; once it
     has passed, an obstacle left whose convex hull lies farther than ``2 R + margin`` from each
-    point of ``keep_off = (points, margin)`` (the robot and the goal; :math:`R` the outer
+    point of ``keep_off = (points, margin)`` (the robot and the goal, arrays; :math:`R` the outer
     dilation radius) gets ``conservative_buffer(hull)``, a superset of its dilation, so the
     initial and goal references are those of the exact dilations.  Returns the polygons and
     the mask of the hull-dilated ones (None when there are none)."""
@@ -165,7 +165,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             reach = 2.0 * rho * outer_radius_factor(DEFAULT_QUAD_SEGS) + margin
             far = np.ones(len(left), dtype=bool)
             for q in pts:
-                far &= shapely.distance(hull, q) > reach
+                far &= shapely.distance(hull, shapely.Point(q)) > reach
             far &= shapely.get_type_id(hull) == 3
             lh = np.asarray(left)
             if far.any():
@@ -302,7 +302,7 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
     r0 = None
     dilated = np.empty(0, dtype=object)
     hulled = None
-    keep_off = ((shapely.Point(p),) + (() if goal is None else (shapely.Point(goal),)), margin)
+    keep_off = ((p,) if goal is None else (p, goal), margin)
     while rho >= rho_min * (1.0 - 1e-12):
         if d_p <= (1.0 - p0_fraction) * rho:
             rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
