@@ -2,19 +2,21 @@
 """Old / new A/B of the controller step and the cold workspace call, alternating subprocesses.
 
 Each round runs this script once per repository (``PYTHONPATH=REPO``, the order rotated every
-round) and records per step of closed-loop runs: the thread CPU time of the whole
-``TunnelController.step`` call, its wall time, the stages' wall times (``info.timings``, as
-``scripts/bench_step.py`` reports them) and the glue (the call's wall time minus its three
-stages); and the thread CPU time of cold ``modify_workspace`` calls (a fresh cache) on the
-scenes of ``scripts/bench_workspace.py`` (``corridor`` at t = 0, 100 random obstacles).  It
-prints the median of the rounds' medians, p99 and max over all samples, and the median over
-rounds of the per-round ratios: on a loaded machine the ratio of runs close in time is the
-steadier measure.  Code before the ``world`` package (``tunnelqp.workspace``) is called
-through its own API.
+round) and records per step of closed-loop runs (``corridor``, ``static``, 50 and 100 random
+obstacles): the thread CPU time of the whole ``TunnelController.step`` call, its wall time, the
+stages' wall times (``info.timings``, as ``scripts/bench_step.py`` reports them), the glue (the
+call's wall time minus its three stages), and how many steps overran a stage budget or got a
+world cut short by it; and the thread CPU and wall time of cold ``modify_workspace`` calls (a
+fresh cache) with their phases, on the scenes of ``scripts/bench_workspace.py`` (``corridor``
+at t = 0, 100 random obstacles).  It prints the median of the rounds' medians, p99 and max
+over all samples, and the median over rounds of the per-round ratios: on a loaded machine the
+ratio of runs close in time is the steadier measure.  Code before the ``world`` package
+(``tunnelqp.workspace``) is called through its own API.
 
 Usage::
 
     python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
+        [--only step|workspace]
 """
 
 from __future__ import annotations
@@ -65,18 +67,26 @@ def _step_samples(reps: int) -> dict:
 
             ctrl.step = timed
             simulate(sc, ctrl)
-    obstacles, start, goal = random_static_scene(50, np.random.default_rng(0))
     robot = Unicycle(0.25)
-    dil = [o.dilate(robot.radius).at(0.0) for o in obstacles]
-    for r in range(2):
-        ctrl = TunnelController(robot)
-        x = robot.initial_state(start, float(np.arctan2(*(goal - start)[::-1])))
-        for k in range(40):
-            c, w = time.thread_time(), time.perf_counter()
-            u, info = ctrl.step(x, dil, goal, k * ctrl.params.dt)
-            if r and k:
-                record("random50", info, time.thread_time() - c, time.perf_counter() - w)
-            x = robot.f(x, u, ctrl.params.dt)
+    for n in (50, 100):
+        obstacles, start, goal = random_static_scene(n, np.random.default_rng(0))
+        dil = [o.dilate(robot.radius).at(0.0) for o in obstacles]
+        for r in range(2):
+            ctrl = TunnelController(robot)
+            x = robot.initial_state(start, float(np.arctan2(*(goal - start)[::-1])))
+            for k in range(40):
+                c, w = time.thread_time(), time.perf_counter()
+                u, info = ctrl.step(x, dil, goal, k * ctrl.params.dt)
+                if r and k:  # the closed loop after the first (cold) step
+                    record(f"random{n}", info, time.thread_time() - c,
+                           time.perf_counter() - w)
+                    tally = out.setdefault("over_budget", {}).setdefault(f"random{n}", {})
+                    for what, hit in (("steps", True), ("stage over budget",
+                                                        bool(info.over_budget)),
+                                      ("world over_budget",
+                                       bool(getattr(info.world, "over_budget", False)))):
+                        tally[what] = tally.get(what, 0) + int(hit)
+                x = robot.f(x, u, ctrl.params.dt)
     return out
 
 
@@ -189,8 +199,17 @@ def main(argv=None) -> int:
     print("\nController step (ms; cpu = thread CPU of step(), others wall; median of round "
           "medians / p99 / max)\n")
     if args.only != "workspace":
-        _table({n: [r["step"] for r in runs[n]] for n in names}, names,
-               ["cpu", "wall", "workspace", "path", "mpc", "glue"])
+        steps = {n: [{k: v for k, v in r["step"].items() if k != "over_budget"}
+                     for r in runs[n]] for n in names}
+        _table(steps, names, ["cpu", "wall", "workspace", "path", "mpc", "glue"])
+        for n in names:
+            tot: dict = {}
+            for r in runs[n]:
+                for key, v in r["step"].get("over_budget", {}).items():
+                    for what, c in v.items():
+                        tot.setdefault(key, {}).setdefault(what, 0)
+                        tot[key][what] += c
+            print(f"over budget {n}: {tot}")
     if args.only == "step":
         return 0
     print("\nCold modify_workspace (ms; cpu = thread CPU, the others wall: the whole call, "
