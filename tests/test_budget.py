@@ -15,6 +15,7 @@ from tunnelqp.robots import Omnidirectional
 from tunnelqp.scenarios import Scenario
 from tunnelqp.simulation import simulate
 from tunnelqp.world import WorldCache, fallback_star_world, modify_workspace
+from tunnelqp.world.fallback import EXACT_QUOTA
 from tunnelqp.world.route import VISIBILITY_TOLERANCE, ShrunkObstacles, route_waypoint
 
 RADIUS = 0.25
@@ -78,23 +79,29 @@ def test_budget_not_hit_changes_nothing():
     assert np.array_equal(again.r0, fresh.r0) and np.array_equal(again.rg, fresh.rg)
 
 
-def test_fallback_past_its_deadline_hulls_all_but_the_parts_around_r0_or_rg():
-    """A U-shaped obstacle around r0 keeps its exact pieces past the deadline (its hull would
-    swallow r0); the other concave ones get their hulls, none of them cached."""
+def test_fallback_past_its_deadline_hulls_all_but_a_quota_and_the_parts_around_r0_or_rg():
+    """Past the deadline the first EXACT_QUOTA uncached concave obstacles get their exact
+    pieces (cached), the others their hulls (not cached), except a U around r0 (its hull would
+    swallow r0); the next call over budget continues with the next ones, so the exact world is
+    reached after a few steps."""
     u = shapely.Polygon([(0, 0), (3, 0), (3, 3), (2, 3), (2, 1), (1, 1), (1, 3), (0, 3)])
-    far = shapely.affinity.translate(u, 8.0, 0.0)
+    far = [shapely.affinity.translate(u, 8.0 + 4.0 * k, 0.0) for k in range(4)]
     r0, rg = np.array([1.5, 2.0]), np.array([5.5, 6.0])
+    polys, keys = [*far, u], ["f0", "f1", "f2", "f3", "u"]
     pieces: dict = {}
-    w = fallback_star_world([u, far], r0, rg, keys=["u", "far"], pieces=pieces,
-                            deadline=0.0)
-    assert w.over_budget and "1 obstacle(s) replaced by their convex hulls" in w.reason
-    assert list(pieces) == ["u"]  # the hull is not cached
-    hull_far = shapely.convex_hull(far)
-    polys = w.polygons
-    assert any(p.equals(hull_far) for p in polys)
-    assert shapely.covers(shapely.union_all(polys[[0 in o.members for o in w.obstacles]]), u)
-    assert not shapely.intersects(polys, shapely.Point(r0)).any()
-    assert_valid_world(w, [u, far])
+    w = fallback_star_world(polys, r0, rg, keys=keys, pieces=pieces, deadline=0.0,
+                            reason="no star world")
+    assert EXACT_QUOTA == 2
+    assert w.over_budget and "2 obstacle(s) replaced by their convex hulls" in w.reason
+    assert sorted(pieces) == ["f0", "f1", "u"]  # the quota and the U; hulls are not cached
+    for k in (2, 3):
+        assert any(o.polygon.equals(shapely.convex_hull(far[k])) for o in w.obstacles)
+    assert not shapely.intersects(w.polygons, shapely.Point(r0)).any()
+    assert_valid_world(w, polys)
+    again = fallback_star_world(polys, r0, rg, keys=keys, pieces=pieces, deadline=0.0,
+                                reason="no star world")
+    assert not again.over_budget and sorted(pieces) == sorted(keys)
+    assert_valid_world(again, polys)
 
 
 def test_shrunk_obstacles_answer_as_the_full_set():

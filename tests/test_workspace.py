@@ -520,7 +520,12 @@ def test_fallback_out_of_time_is_reported_and_its_pieces_are_cached():
     from tunnelqp.world import WorldCache
     obs, p, goal = random_scene(77, n=30, size=20.0)
     cache = WorldCache()
-    w1 = modify_workspace(obs, p, goal, budget=1e-7, cache=cache)
+    w0 = modify_workspace(obs, p, goal, budget=1e-7, cache=cache)
+    check_references(w0, obs, p, goal)
+    # past the deadline a first chunk of 16 obstacles is dilated exactly (and cached), the
+    # others by their hulls; the next call dilates the rest exactly
+    w1 = modify_workspace(obs, p, goal, previous=w0, budget=1e-7, cache=cache)
+    assert all(len(k) == 2 for k in w1.dilated_keys)
     assert w1.status == "fallback" and w1.over_budget and "budget" in w1.reason
     check_references(w1, obs, p, goal)
     # with time for it (no deadline), the fallback decomposes; its pieces are cached

@@ -24,6 +24,12 @@ from tunnelqp.validation import check_point, check_polygons
 from tunnelqp.world.starhull import kernel_of_ring, ring_star_ok, star_flags
 from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 
+#: Non-convex parts without cached pieces that a fallback treats exactly (kernel or convex
+#: decomposition, then cached) even past its deadline, before the others get their hulls: a
+#: scene whose every step is over budget still reaches its exact fallback world after a few
+#: steps instead of keeping hulls (not cached) for ever.
+EXACT_QUOTA = 2
+
 
 @kernel
 def _turn_ok(V, p, q, r, tol):
@@ -220,7 +226,8 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
     late = False  # the deadline has passed: the parts left got their hulls where allowed
     k = 0
     while k < len(rest):
-        if not late and deadline is not None and time.perf_counter() > deadline:
+        if (not late and k >= EXACT_QUOTA and deadline is not None
+                and time.perf_counter() > deadline):
             # out of time: every part left gets its convex hull at once (vectorised, as the
             # convex parts; no kernel), unless the hull contains r0 or rg; only those are
             # decomposed
@@ -243,7 +250,8 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
                 if ring_star_ok(rings[i], xr):  # = is_strictly_starshaped(Pf, xr)
                     res[i] = [(Pf, xr)]
                     continue
-        if not late and deadline is not None and time.perf_counter() > deadline:
+        if (not late and k > EXACT_QUOTA and deadline is not None
+                and time.perf_counter() > deadline):
             # out of time: the convex hull contains the part, so F* shrinks (still safe),
             # and is one convex piece; not when it would swallow r0 or rg
             H = shapely.orient_polygons(shapely.convex_hull(P))

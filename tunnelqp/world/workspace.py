@@ -114,8 +114,9 @@ def _keys_reusing(geoms: np.ndarray, last: tuple) -> list[bytes]:
     return keys
 
 
-#: Obstacles buffered per call while a dilation deadline is watched.
-_DILATION_CHUNK = 32
+#: Obstacles buffered per call while a dilation deadline is watched (the first chunk is
+#: buffered exactly even past it).
+_DILATION_CHUNK = 16
 #: Tag of the identity key of an obstacle whose convex hull was dilated (budget).
 _HULL = "hull"
 
@@ -137,11 +138,12 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
     from it (the previous step's dilations) and buffering only the others.
     ``store`` (optional) receives ``(key, rho) -> polygon`` for every exact polygon returned.
 
-    ``deadline`` (a ``time.perf_counter()`` value): the others are buffered in chunks; once it
-    has passed, an obstacle left whose convex hull lies farther than ``2 R + margin`` from each
-    point of ``keep_off = (points, margin)`` (the robot and the goal, arrays; :math:`R` the outer
-    dilation radius) gets ``conservative_buffer(hull)``, a superset of its dilation, so the
-    initial and goal references are those of the exact dilations.  Returns the polygons and
+    ``deadline`` (a ``time.perf_counter()`` value): the others are buffered in chunks, the first
+    one whatever the time; once it has passed, an obstacle left whose convex hull lies farther
+    than ``2 R + margin`` from each point of ``keep_off = (points, margin)`` (the robot and the
+    goal, arrays; :math:`R` the outer dilation radius) gets ``conservative_buffer(hull)``, a
+    superset of its dilation, so the initial and goal references are those of the exact
+    dilations.  Returns the polygons and
     the mask of the hull-dilated ones (None when there are none)."""
     out = np.empty(len(base), dtype=object)
     miss = []
@@ -154,7 +156,9 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
     hulled = None
     if miss and deadline is not None:
         k = 0
-        while k < len(miss) and time.perf_counter() <= deadline:
+        while k < len(miss) and (k == 0 or time.perf_counter() <= deadline):
+            # the first chunk even past the deadline: exact dilations are cached, so a scene
+            # whose every step is over budget still has all of them after a few steps
             sel = miss[k:k + _DILATION_CHUNK]
             out[sel] = conservative_buffer(base[sel], rho, method="auto")
             k += _DILATION_CHUNK
