@@ -2,20 +2,21 @@
 """Old / new A/B of the controller step and the cold workspace call, alternating subprocesses.
 
 Each round runs this script once per repository (``PYTHONPATH=REPO``, the order rotated every
-round) and records per step of closed-loop runs: the thread CPU time of the whole
-``TunnelController.step`` call, its wall time, the stages' wall times (``info.timings``, as
-``scripts/bench_step.py`` reports them) and the glue (the call's wall time minus its three
-stages); and the thread CPU time of cold ``modify_workspace`` calls (a fresh cache) on the
-scenes of ``scripts/bench_workspace.py`` (``corridor`` at t = 0, 100 random obstacles).  It
-prints the median of the rounds' medians, p99 and max over all samples, and the median over
-rounds of the per-round ratios: on a loaded machine the ratio of runs close in time is the
-steadier measure.  Code before the ``world`` package (``tunnelqp.workspace``) is called
-through its own API.
+round) and records per step of closed-loop runs (``corridor``, ``static``, 50 and 100 random
+obstacles): the thread CPU time of the whole ``TunnelController.step`` call, its wall time, the
+stages' wall times (``info.timings``, as ``scripts/bench_step.py`` reports them), the glue (the
+call's wall time minus its three stages), and how many steps overran a stage budget or got a
+world cut short by it; and the thread CPU and wall time of cold ``modify_workspace`` calls (a
+fresh cache) with their phases, on the scenes of ``scripts/bench_workspace.py`` (``corridor``
+at t = 0, 100 random obstacles).  It prints the median of the rounds' medians, p99 and max
+over all samples, and the median over rounds of the per-round ratios: on a loaded machine the
+ratio of runs close in time is the steadier measure.  Code before the ``world`` package
+(``tunnelqp.workspace``) is called through its own API.
 
 Usage::
 
     python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
-        [--steps-only]
+        [--only step|workspace]
 """
 
 from __future__ import annotations
@@ -66,18 +67,26 @@ def _step_samples(reps: int) -> dict:
 
             ctrl.step = timed
             simulate(sc, ctrl)
-    obstacles, start, goal = random_static_scene(50, np.random.default_rng(0))
     robot = Unicycle(0.25)
-    dil = [o.dilate(robot.radius).at(0.0) for o in obstacles]
-    for r in range(2):
-        ctrl = TunnelController(robot)
-        x = robot.initial_state(start, float(np.arctan2(*(goal - start)[::-1])))
-        for k in range(40):
-            c, w = time.thread_time(), time.perf_counter()
-            u, info = ctrl.step(x, dil, goal, k * ctrl.params.dt)
-            if r and k:
-                record("random50", info, time.thread_time() - c, time.perf_counter() - w)
-            x = robot.f(x, u, ctrl.params.dt)
+    for n in (50, 100):
+        obstacles, start, goal = random_static_scene(n, np.random.default_rng(0))
+        dil = [o.dilate(robot.radius).at(0.0) for o in obstacles]
+        for r in range(2):
+            ctrl = TunnelController(robot)
+            x = robot.initial_state(start, float(np.arctan2(*(goal - start)[::-1])))
+            for k in range(40):
+                c, w = time.thread_time(), time.perf_counter()
+                u, info = ctrl.step(x, dil, goal, k * ctrl.params.dt)
+                if r and k:  # the closed loop after the first (cold) step
+                    record(f"random{n}", info, time.thread_time() - c,
+                           time.perf_counter() - w)
+                    tally = out.setdefault("over_budget", {}).setdefault(f"random{n}", {})
+                    for what, hit in (("steps", True), ("stage over budget",
+                                                        bool(info.over_budget)),
+                                      ("world over_budget",
+                                       bool(getattr(info.world, "over_budget", False)))):
+                        tally[what] = tally.get(what, 0) + int(hit)
+                x = robot.f(x, u, ctrl.params.dt)
     return out
 
 
@@ -103,21 +112,35 @@ def _workspace_samples() -> dict:
     out = {}
     for name, (scenes, rep) in suites.items():
         for budget in (0.02, 1.0):
-            cpu, statuses = [], {}
+            d = {k: [] for k in ("cpu", "wall", "rho", "starify", "rest")}
+            statuses: dict = {}
             for _ in range(rep):
                 for obs, p, g in scenes:
-                    c = time.thread_time()
+                    c, t = time.thread_time(), time.perf_counter()
                     w = cold(obs, p, g, budget)
-                    cpu.append((time.thread_time() - c) * 1e3)
+                    d["cpu"].append((time.thread_time() - c) * 1e3)
+                    d["wall"].append((time.perf_counter() - t) * 1e3)
+                    # the call's phases (wall): clearance + references + connectivity,
+                    # cluster-and-starify (or the fallback), the rest (route, result)
+                    tm = w.timings
+                    d["rho"].append(tm.get("rho", 0.0) * 1e3)
+                    d["starify"].append(tm.get("starify", 0.0) * 1e3)
+                    d["rest"].append((tm.get("total", 0.0) - tm.get("rho", 0.0)
+                                      - tm.get("starify", 0.0)) * 1e3)
                     k = str(w.status).split()[0]
+                    if getattr(w, "over_budget", False):
+                        k += "+over_budget"
+                    if d["wall"][-1] > budget * 1e3:
+                        k += "+wall>budget"
                     statuses[k] = statuses.get(k, 0) + 1
-            out[f"{name}@{budget:g}"] = {"cpu": cpu, "statuses": statuses}
+            out[f"{name}@{budget:g}"] = {**d, "statuses": statuses}
     return out
 
 
-def _worker(path: str, steps_only: bool = False) -> None:
-    Path(path).write_text(json.dumps({"step": _step_samples(2),
-                                      "workspace": {} if steps_only else _workspace_samples()}))
+def _worker(path: str, only: str) -> None:
+    out = {"step": _step_samples(2) if only != "workspace" else {},
+           "workspace": _workspace_samples() if only != "step" else {}}
+    Path(path).write_text(json.dumps(out))
 
 
 def _table(rows: dict, names: list[str], measures: list[str]) -> None:
@@ -136,21 +159,9 @@ def _table(rows: dict, names: list[str], measures: list[str]) -> None:
                 allv = np.concatenate([r[key][m] for r in rows[n]])
                 cells.append(f"{np.median(per[n]):.3f} / {np.percentile(allv, 99):.2f} / "
                              f"{allv.max():.2f}")
-            ratio = np.median([a / b for a, b in zip(per[last], per[first], strict=True)])
+            ratio = np.nanmedian([a / b if b else np.nan
+                                  for a, b in zip(per[last], per[first], strict=True)])
             print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} |")
-
-
-def _workspace_table(runs: dict, names: list[str]) -> None:
-    print("\nCold modify_workspace (ms of thread CPU)\n")
-    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names, ["cpu"])
-    for n in names:
-        tot: dict = {}
-        for r in runs[n]:
-            for key, v in r["workspace"].items():
-                for s, c in v["statuses"].items():
-                    tot.setdefault(key, {}).setdefault(s, 0)
-                    tot[key][s] += c
-        print(f"statuses {n}: {tot}")
 
 
 def main(argv=None) -> int:
@@ -158,12 +169,12 @@ def main(argv=None) -> int:
     ap.add_argument("repos", nargs="*", help="NAME=PATH, oldest first (the ratio is last/first)")
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--json", default=None, help="write all samples to this file")
-    ap.add_argument("--steps-only", action="store_true",
-                    help="only the controller step (no cold modify_workspace samples)")
+    ap.add_argument("--only", choices=("step", "workspace"), default=None,
+                    help="run only the closed-loop steps or only the cold workspace calls")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        _worker(args.worker, args.steps_only)
+        _worker(args.worker, args.only)
         return 0
     repos = [r.split("=", 1) for r in args.repos]
     if len(repos) < 2 or any(len(r) != 2 for r in repos):
@@ -176,19 +187,43 @@ def main(argv=None) -> int:
         for name, path in order:
             with tempfile.NamedTemporaryFile(suffix=".json") as f:
                 env = dict(os.environ, PYTHONPATH=path)
-                subprocess.run([sys.executable, __file__, "--worker", f.name,
-                                *(["--steps-only"] if args.steps_only else [])], env=env,
-                               check=True, stdout=subprocess.DEVNULL, cwd=tempfile.gettempdir())
+                cmd = [sys.executable, __file__, "--worker", f.name]
+                if args.only:
+                    cmd += ["--only", args.only]
+                subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL,
+                               cwd=tempfile.gettempdir())
                 runs[name].append(json.loads(Path(f.name).read_text()))
         loads.append(os.getloadavg()[0])
     print(f"{args.rounds} rounds; load average (1 min) after each: "
           f"{', '.join(f'{x:.1f}' for x in loads)}")
     print("\nController step (ms; cpu = thread CPU of step(), others wall; median of round "
           "medians / p99 / max)\n")
-    _table({n: [r["step"] for r in runs[n]] for n in names}, names,
-           ["cpu", "wall", "workspace", "path", "mpc", "glue"])
-    if not args.steps_only:
-        _workspace_table(runs, names)
+    if args.only != "workspace":
+        steps = {n: [{k: v for k, v in r["step"].items() if k != "over_budget"}
+                     for r in runs[n]] for n in names}
+        _table(steps, names, ["cpu", "wall", "workspace", "path", "mpc", "glue"])
+        for n in names:
+            tot: dict = {}
+            for r in runs[n]:
+                for key, v in r["step"].get("over_budget", {}).items():
+                    for what, c in v.items():
+                        tot.setdefault(key, {}).setdefault(what, 0)
+                        tot[key][what] += c
+            print(f"over budget {n}: {tot}")
+    if args.only == "step":
+        return 0
+    print("\nCold modify_workspace (ms; cpu = thread CPU, the others wall: the whole call, "
+          "its clearance phase, cluster-and-starify or fallback, the rest)\n")
+    _table({n: [r["workspace"] for r in runs[n]] for n in names}, names,
+           ["cpu", "wall", "rho", "starify", "rest"])
+    for n in names:
+        tot: dict = {}
+        for r in runs[n]:
+            for key, v in r["workspace"].items():
+                for s, c in v["statuses"].items():
+                    tot.setdefault(key, {}).setdefault(s, 0)
+                    tot[key][s] += c
+        print(f"statuses {n}: {tot}")
     if args.json:
         Path(args.json).write_text(json.dumps(runs))
     return 0
