@@ -16,10 +16,12 @@ import shapely
 import tunnelqp
 from tunnelqp.campaign.episodes import fallback_reason
 from tunnelqp.escape import EscapeKind, EscapeReason, escape_input, realign_input, turn_step
+from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.world import modify_workspace
 from tunnelqp.world.route import VISIBILITY_TOLERANCE, route_waypoint, separated
+from tunnelqp.world.workspace import thin_at
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
 #: stage budgets large enough that a loaded test machine does not turn steps into fallbacks
@@ -42,7 +44,8 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
                                   "bicycle_cold_start", "door_narrow", "corner_trap",
                                   "goal_beside_obstacle", "bicycle_slot_turn",
                                   "bicycle_clutter_turn", "bicycle_slot_uturn", "hairpin_pocket",
-                                  "hairpin_u_turn", "small_tunnel_creep"])
+                                  "hairpin_u_turn", "small_tunnel_creep", "slot_sliver_omni",
+                                  "slot_sliver_unicycle"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -117,6 +120,34 @@ def test_small_tunnel_creep_moves_where_no_qp_step_is_certified() -> None:
         assert _segment_in_tunnel(i.path.poly, res.positions[k], res.positions[k + 1], i.e_max)
     stuck = _run("small_tunnel_creep", escape=False)
     assert not stuck.reached and np.allclose(stuck.positions, stuck.positions[0])
+
+
+@pytest.mark.parametrize("name", ["slot_sliver_omni", "slot_sliver_unicycle"])
+def test_slot_sliver_is_passed_over_for_a_wider_channel(name: str) -> None:
+    """At the start in the slot, Algorithm 1's clearance (0.15) leaves a free channel of F^rho
+    under 2.5 mm wide: the field crosses it, and one chunk of the path integration (64
+    attempts: a deterministic amount of work) advances a few centimetres at most.  The sliver
+    rule takes 0.075 (a 15 cm channel), where the same chunk reaches s = N; the closed loop
+    then reaches the goal (test_regression_scene_reached)."""
+    sc = tunnelqp.load_scenario(SCENES / f"{name}.yaml")
+    polys = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+    p = sc.x0[:2]
+    dp_max = sc.robot.dp_max(sc.dt)
+    got = {}
+    for kappa in (0.0, None):
+        kw = {} if kappa is None else {"sliver_fraction": kappa}
+        w = modify_workspace(polys, p, sc.goal, budget=1.0, **kw)
+        dil = np.array(w.dilated, dtype=object)
+        near = np.sort(shapely.distance(dil, shapely.Point(w.r0)))[:2]
+        _, pts, status = integrate_path(w, w.r0, w.rg, dp_max=dp_max, N=5, budget=1e-9)
+        got[kappa] = (w.rho, thin_at(dil, w.r0, w.rho), near.sum(),
+                      float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum()), status)
+    rho, thin, channel, length, status = got[0.0]
+    assert rho == pytest.approx(0.15) and thin and channel < 2.5e-3
+    assert status == "truncated" and length < 0.1
+    rho, thin, channel, length, status = got[None]
+    assert rho == pytest.approx(0.075) and not thin and channel > 0.15
+    assert status == "complete" and length == pytest.approx(5 * dp_max)
 
 
 def test_bicycle_goal_beside_is_approached_and_kept() -> None:

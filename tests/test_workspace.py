@@ -20,7 +20,7 @@ from test_starworld import (
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError, RobotInCollisionError
 from tunnelqp.field import pack_world
 from tunnelqp.geometry.buffer import conservative_buffer
-from tunnelqp.world.workspace import P0_FRACTION, modify_workspace
+from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION, modify_workspace, thin_at
 
 BUDGET = 1.0  # generous: these tests are about correctness, not about the 20 ms default
 
@@ -94,6 +94,58 @@ def test_p0_fraction_has_one_default():
     assert default == P0_FRACTION == ControllerParams().p0_fraction
 
 
+def _slot(width: float, length: float = 3.0) -> list:
+    """Two 0.6 m thick blocks along x with a free slot of ``width`` between them at y = 0."""
+    h = 0.5 * width
+    return [shapely.box(-0.5 * length, h, 0.5 * length, h + 0.6),
+            shapely.box(-0.5 * length, -h - 0.6, 0.5 * length, -h)]
+
+
+@pytest.mark.parametrize("channel", [0.01, 0.03, 0.06, 0.1])
+def test_a_slot_barely_open_at_rho_is_passed_over(channel):
+    """A slot 2 * 0.15 + channel wide: closed in F^0.3, a free channel of width ``channel`` in
+    F^0.15 (Algorithm 1's clearance).  A channel narrower than 2 kappa rho (7.5 cm) is a sliver
+    and the next clearance, 0.075, is taken (its channel is channel + 0.15 wide); a wider one
+    keeps 0.15; sliver_fraction=0 is Algorithm 1."""
+    obs = _slot(0.3 + channel)
+    p, goal = (0.0, 0.0), (6.0, 0.0)
+    paper = modify_workspace(obs, p, goal, budget=BUDGET, sliver_fraction=0.0)
+    assert paper.rho == pytest.approx(0.15)
+    D = np.array(paper.dilated, dtype=object)
+    assert thin_at(D, paper.r0, paper.rho) == (channel < 2 * SLIVER_FRACTION * 0.15)
+    w = modify_workspace(obs, p, goal, budget=BUDGET)
+    assert w.rho == pytest.approx(0.075 if channel < 2 * SLIVER_FRACTION * 0.15 else 0.15)
+    assert not thin_at(np.array(w.dilated, dtype=object), w.r0, w.rho)
+    check_references(w, obs, p, goal)
+
+
+def test_no_sliver_beside_one_obstacle_or_in_a_corner():
+    """Beside a single wall, and in a right-angled concave corner, F^rho is wide at r0 however
+    close the robot is: the sliver rule never lowers rho there."""
+    wall = shapely.box(-3.0, -1.0, 3.0, 0.0)
+    corner = [wall, shapely.box(-1.0, 0.0, 0.0, 3.0)]
+    for obs, p in (([wall], (0.5, 0.31)), ([wall], (0.5, 0.05)), (corner, (0.31, 0.31)),
+                   (corner, (0.05, 0.05))):
+        ref = modify_workspace(obs, p, (2.5, 2.5), budget=BUDGET, sliver_fraction=0.0)
+        D = conservative_buffer(np.array(obs, dtype=object), ref.rho, method="auto")
+        assert not thin_at(D, ref.r0, ref.rho)
+        w = modify_workspace(obs, p, (2.5, 2.5), budget=BUDGET)
+        assert w.rho == ref.rho and np.array_equal(w.r0, ref.r0)
+    for rho in (0.3, 0.15, 0.075):  # on the boundary of F^rho (+ 1 mm)
+        for obs, q in (([wall], (0.5, rho + 1e-3)), (corner, (rho + 1e-3, rho + 1e-3))):
+            D = conservative_buffer(np.array(obs, dtype=object), rho, method="auto")
+            assert not thin_at(D, np.array(q), rho)
+
+
+def test_sliver_fraction_has_one_default():
+    import inspect
+
+    from tunnelqp.params import ControllerParams
+
+    default = inspect.signature(modify_workspace).parameters["sliver_fraction"].default
+    assert default == SLIVER_FRACTION == ControllerParams().sliver_fraction
+
+
 def test_r0_differs_from_p_when_p_is_not_in_free_space():
     obs = [circle((0.0, 0.0), 1.0)]
     p = (1.2, 0.0)  # 0.2 from the obstacle, < rho = 0.3: r0 moves away, within rho/2
@@ -157,6 +209,9 @@ def test_bad_input():
         modify_workspace(obs, (0, -2), (2, 2), rho0=-1.0)
     with pytest.raises(InvalidParameterError, match="p0_fraction"):
         modify_workspace(obs, (0, -2), (2, 2), p0_fraction=0.0)
+    for bad in (-0.1, 1.5, "0.2"):
+        with pytest.raises(InvalidParameterError, match="sliver_fraction"):
+            modify_workspace(obs, (0, -2), (2, 2), sliver_fraction=bad)
     with pytest.raises(InvalidParameterError, match="goal"):
         modify_workspace(obs, (0, -2), (np.nan, 2))
     with pytest.raises(InvalidObstacleError, match=r"obstacles\[1\]"):

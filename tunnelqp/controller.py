@@ -431,8 +431,9 @@ class TunnelController:
                     world = modify_workspace(
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
-                        p0_fraction=p.p0_fraction, budget=budget,
-                        previous=self._world, rng=self._rng, cache=self._world_cache,
+                        p0_fraction=p.p0_fraction, sliver_fraction=p.sliver_fraction,
+                        budget=budget, previous=self._world, rng=self._rng,
+                        cache=self._world_cache,
                         validated=obs is obstacles)
                     break
                 except RobotInCollisionError as err:

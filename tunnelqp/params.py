@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
-from tunnelqp.world.workspace import P0_FRACTION
+from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION
 from tunnelqp.yamlio import load_yaml
 
 __all__ = ["SPECS", "ControllerParams", "Spec", "check_parameter", "parse_overrides",
@@ -184,6 +184,7 @@ SPECS: dict[str, Spec] = {
     "epsilon": _real(0.0, open_=True, stages=((WS, "epsilon"),)),
     "make_convex": Spec("flag", stages=((WS, "make_convex"),)),
     "p0_fraction": _real(0.0, open_=True, high=1.0, stages=((WS, "p0_fraction"),)),
+    "sliver_fraction": _real(0.0, high=1.0, stages=((WS, "sliver_fraction"),)),
     "N": _int(1, (MPC, "N"), (PATH, "N")),
     "dt": _real(0.0, open_=True, stages=((MPC, "dt"),)),
     "cs": _real(0.0, open_=True, stages=((MPC, "cs"),)),
@@ -245,6 +246,11 @@ class ControllerParams:
         :math:`f \in (0, 1]`: the initial reference set is :math:`B(p, f\rho)\cap\mathcal
         F^\rho` and the MPC's tunnel radius is :math:`\min(\rho - \varepsilon, f\rho)`
         (design change, see :class:`tunnelqp.controller.TunnelController`).
+    sliver_fraction : float
+        :math:`\kappa \in [0, 1]`: a clearance at which the free set
+        :math:`\mathcal F^\rho` is narrower than :math:`2\kappa\rho` at :math:`r^0` (a slot
+        or gap barely wider than :math:`2(a + \rho)`) is passed over for the next smaller one
+        (:func:`tunnelqp.world.workspace.thin_at`); 0 gives Algorithm 1's clearance.
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
@@ -317,6 +323,7 @@ class ControllerParams:
     epsilon: float = 0.3
     make_convex: bool = True
     p0_fraction: float = P0_FRACTION
+    sliver_fraction: float = SLIVER_FRACTION
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0

@@ -32,8 +32,8 @@ from tunnelqp.world.route import (
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
-__all__ = ["FALLBACK_SHARE", "P0_FRACTION", "initial_reference", "modify_workspace",
-           "obstacle_polygons"]
+__all__ = ["FALLBACK_SHARE", "P0_FRACTION", "SLIVER_FRACTION", "initial_reference",
+           "modify_workspace", "obstacle_polygons", "thin_at"]
 
 #: Share of the workspace budget kept for the fallback star world: cluster-and-starify stops
 #: at ``(1 - FALLBACK_SHARE) * budget`` (after the clearance stage), so that a fallback built
@@ -45,6 +45,10 @@ FALLBACK_SHARE = 0.25
 #: tunnel radius is at most :math:`f\rho` (:func:`tunnelqp.path.tunnel_radius`).  The default of
 #: both :func:`modify_workspace` and :class:`~tunnelqp.params.ControllerParams`.
 P0_FRACTION = 0.9
+
+#: Default :math:`\kappa` of the sliver rule (:func:`thin_at`): a clearance :math:`\rho` is kept
+#: only when :math:`\mathcal F^\rho` is at least :math:`2\kappa\rho` wide near :math:`r^0`.
+SLIVER_FRACTION = 0.25
 
 
 def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
@@ -159,6 +163,40 @@ def initial_reference(dilated: np.ndarray, p: np.ndarray, radius: float,
     return r0
 
 
+def thin_at(dilated: np.ndarray, r0: np.ndarray, rho: float,
+            fraction: float = SLIVER_FRACTION) -> bool:
+    r"""True when :math:`\mathcal F^\rho` is a sliver at ``r0``: no point within :math:`\rho` of
+    :math:`r^0` lies ``fraction`` :math:`\cdot\rho` away from every :math:`\rho`-dilated obstacle
+    (``dilated``), i.e. the free set there is narrower than :math:`2\kappa\rho`,
+    :math:`\kappa` = ``fraction``.
+
+    Why it matters: between two obstacles both :math:`\Gamma_i - 1` are small, their weights
+    in the field are comparable and the field crosses the channel (it runs along a wall only
+    in a boundary layer as thin as the channel), so the path's clear Euler steps are about as
+    long as the channel is wide; in a channel a few millimetres wide the path stops after
+    0.01-0.3 m and the robot creeps (docs/design/liveness.md, mechanism 13).  Beside one
+    obstacle the test is false: :math:`r^0` moved :math:`\kappa\rho < \rho` along the outward
+    normal is such a point (for a concave corner :math:`\kappa\rho/\sin(\alpha/2)`, still
+    below :math:`\rho` for corners of 29 degrees and more).
+
+    The test: the disc :math:`B(r^0, \rho)` is covered by the dilated obstacles within
+    :math:`(1 + \kappa)\rho` of :math:`r^0`, each buffered by :math:`\kappa\rho` (GEOS, 2
+    segments per quarter circle: an inner approximation, so a sliver may be reported a little
+    wide, never a wide set thin).  Liveness only: the clearance it chooses is one of
+    :math:`\bar\rho\gamma^k` as before.
+    """
+    if fraction <= 0.0 or len(dilated) == 0:
+        return False
+    pt = shapely.Point(r0)
+    d = shapely.distance(dilated, pt)
+    if float(d.min()) >= fraction * rho:
+        return False  # r0 itself is that far from every obstacle
+    near = dilated[d < (1.0 + fraction) * rho]
+    cover = shapely.union_all(shapely.buffer(near, fraction * rho, quad_segs=2))
+    ball = shapely.buffer(pt, rho, quad_segs=DEFAULT_QUAD_SEGS)
+    return bool(shapely.covers(cover, ball))
+
+
 def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
                     ) -> tuple[np.ndarray, bool]:
     r"""Point of :math:`\mathcal F^\rho` nearest the goal, ``margin`` inside; and whether the
@@ -227,13 +265,17 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 
 def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dict,
                p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
-               p0_fraction: float, margin: float) -> tuple[float, np.ndarray, np.ndarray]:
+               p0_fraction: float, margin: float, sliver: float = SLIVER_FRACTION
+               ) -> tuple[float, np.ndarray, np.ndarray]:
     """Step 1 of :func:`modify_workspace` from ``rho`` down: the first clearance (times
-    ``gamma``) with a nonempty initial reference set, r0 and the dilated obstacles (the
-    dilations from ``dcache``, every one made recorded in ``store``)."""
+    ``gamma``) with a nonempty initial reference set at which F^rho is no sliver at r0
+    (:func:`thin_at` with ``sliver``; when every one down to ``rho_min`` is, the first with an
+    initial reference set), r0 and the dilated obstacles (the dilations from ``dcache``,
+    every one made recorded in ``store``)."""
     f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
     r0 = None
     dilated = np.empty(0, dtype=object)
+    first = None  # the first clearance with an initial reference, when it is a sliver
     while rho >= rho_min * (1.0 - 1e-12):
         if d_p <= (1.0 - p0_fraction) * rho:
             rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
@@ -241,11 +283,19 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
         dilated = _dilate(base, wkbs, rho, dcache, store)
         if d_p > rho * f_out * (1.0 + 1e-9) + margin:
             r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
-            break
-        r0 = initial_reference(dilated, p, p0_fraction * rho, margin)
+        else:
+            r0 = initial_reference(dilated, p, p0_fraction * rho, margin)
         if r0 is not None:
-            break
+            # p itself (1 + sliver) rho from every obstacle: no sliver (|p - r0| < rho)
+            if d_p >= (1.0 + sliver) * rho * f_out or not thin_at(dilated, r0, rho, sliver):
+                first = None
+                break
+            if first is None:
+                first = (rho, r0, dilated)
+            r0 = None
         rho *= gamma
+    if first is not None:
+        return first
     if r0 is None:
         raise RobotInCollisionError(
             f"robot position ({p[0]:.6g}, {p[1]:.6g}) is {d_p:.4g} m from the nearest obstacle: "
@@ -303,7 +353,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                      make_convex: bool = True, p0_fraction: float = P0_FRACTION,
                      budget: float = 0.02, previous: StarWorld | None = None,
                      rng: np.random.Generator | None = None,
-                     cache: WorldCache | None = None, validated: bool = False) -> StarWorld:
+                     cache: WorldCache | None = None, validated: bool = False,
+                     sliver_fraction: float = SLIVER_FRACTION) -> StarWorld:
     r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
@@ -317,6 +368,14 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
        refit until :math:`e_{max}\ge\lVert r^0-p\rVert` (see its docstring).  Below
        ``rho_min`` (default ``rho0/64``) the robot is too close to an obstacle:
        :class:`~tunnelqp.errors.RobotInCollisionError`.
+       **Sliver rule** (beyond the paper): a clearance at which :math:`\mathcal F^\rho` is
+       narrower than :math:`2\kappa\rho` at :math:`r^0` (:func:`thin_at`, :math:`\kappa` =
+       ``sliver_fraction``) is passed over for the next one, :math:`\gamma\rho`; the first
+       one is kept when every clearance down to ``rho_min`` is a sliver.  Algorithm 1 takes
+       the largest :math:`\rho` with a nonempty :math:`\mathcal P^0`, which in a slot (a
+       gap, a doorway) of width :math:`w` leaves a free channel :math:`w - 2(a + \rho)` that
+       can be a millimetre wide; the guiding field's path in it advances by steps about as
+       long as the channel is wide (docs/design/liveness.md, mechanism 13).
     2. :math:`r^0` = point of :math:`\mathcal P^0` nearest :math:`p` (:math:`= p` when
        :math:`p\in\mathcal F^\rho`); :math:`r^g` = point of :math:`\mathcal F^\rho` nearest the goal
        (a goal inside an obstacle is projected, ``goal_projected``); both kept a small margin
@@ -356,6 +415,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         The caller's cross-step cache (dilations, cluster star obstacles, reuse index),
         updated in place; default: the caches ``previous`` carries.  Cleared when
         ``previous`` is None.
+    sliver_fraction : float
+        :math:`\kappa` of the sliver rule (step 1), >= 0; 0 gives Algorithm 1's clearance.
     validated : bool
         ``obstacles`` is the geometry array a :func:`tunnelqp.validation.check_obstacles`
         (or :class:`~tunnelqp.validation.ObstacleChecker`) call returned for time ``t``: it
@@ -377,6 +438,9 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         raise InvalidParameterError(f"gamma must be in (0, 1), got {gamma!r}")
     if not (0.0 < p0_fraction <= 1.0):
         raise InvalidParameterError(f"p0_fraction must be in (0, 1], got {p0_fraction!r}")
+    if not (isinstance(sliver_fraction, int | float) and 0.0 <= sliver_fraction <= 1.0):
+        raise InvalidParameterError(
+            f"sliver_fraction must be a number in [0, 1], got {sliver_fraction!r}")
     rho_min = rho0 / 64.0 if rho_min is None else float(rho_min)
     if not (0.0 < rho_min <= rho0):
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
@@ -421,7 +485,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     #    when no clearance down to rho_min joins them (the goal is walled in)
     made: dict = {}  # every dilation of this call (all the rho tried): the next call's cache
     rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
-                                  rho_min, p0_fraction, margin)
+                                  rho_min, p0_fraction, margin, float(sliver_fraction))
     rg, projected = _goal_reference(dilated, goal, margin)
     first = (rho, r0, dilated, rg, projected)
     unions: dict = {}
@@ -429,7 +493,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             dilated, r0, rg, tuple((w, rho) for w in wkbs), cache.unions, unions):
         try:
             rho, r0, dilated = _clearance(base, wkbs, dcache, made, p, d_p, rho * gamma,
-                                          gamma, rho_min, p0_fraction, margin)
+                                          gamma, rho_min, p0_fraction, margin,
+                                          float(sliver_fraction))
         except RobotInCollisionError:  # no smaller clearance has an initial reference
             rho, r0, dilated, rg, projected = first
             break
