@@ -440,9 +440,9 @@ class TunnelController:
                     world = modify_workspace(
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
-                        p0_fraction=p.p0_fraction, budget=budget,
-                        previous=self._world, rng=self._rng, cache=self._world_cache,
-                        validated=True)
+                        p0_fraction=p.p0_fraction, sliver_fraction=p.sliver_fraction,
+                        budget=budget, previous=self._world, rng=self._rng,
+                        cache=self._world_cache, validated=True)
                     break
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
