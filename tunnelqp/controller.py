@@ -430,6 +430,9 @@ class TunnelController:
             attempts.insert(0, swept)
             timings["sweep"] = time.perf_counter() - t0
         stage = "workspace"
+        # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
+        # the wider tunnel more than the longer path (liveness.md, mechanism 17)
+        sliver = p.sliver_fraction if getattr(robot, "max_steering", None) is None else 0.0
         t0 = time.perf_counter()
         try:
             for attempt, obs in enumerate(attempts):
@@ -440,7 +443,7 @@ class TunnelController:
                     world = modify_workspace(
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
-                        p0_fraction=p.p0_fraction, sliver_fraction=p.sliver_fraction,
+                        p0_fraction=p.p0_fraction, sliver_fraction=sliver,
                         budget=budget, previous=self._world, rng=self._rng,
                         cache=self._world_cache, validated=True)
                     break

@@ -250,7 +250,9 @@ class ControllerParams:
         :math:`\kappa \in [0, 1]`: a clearance at which the free set
         :math:`\mathcal F^\rho` is narrower than :math:`2\kappa\rho` at :math:`r^0` (a slot
         or gap barely wider than :math:`2(a + \rho)`) is passed over for the next smaller one
-        (:func:`tunnelqp.world.workspace.thin_at`); 0 gives Algorithm 1's clearance.
+        (:func:`tunnelqp.world.workspace.thin_at`); 0 gives Algorithm 1's clearance.  The
+        controller applies it only to robots that turn in place: a car's multi-point turn in
+        a slot needs the wider tunnel more than the longer path.
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
