@@ -300,10 +300,12 @@ def test_goal_progress_is_measured_on_the_goal_distance() -> None:
         mon.update(np.array([0.1 * k, 0.0]), 10.0 - 0.1 * k, 1.5, StepKind.MPC)
     assert mon.goal_progress(3.0) == pytest.approx(1.5)
     assert mon.goal_progress(1.0) == pytest.approx(0.5)
+    assert mon.path_progress(3.0) == 0.0  # the path length, which the turn's trigger reads
     mon.reset()
     for k in range(16):  # standing while the path shrinks (the field ends at the robot)
         mon.update(p, 10.0, 1.5 - 0.09 * k, StepKind.MPC)
     assert mon.goal_progress(3.0) == 0.0
+    assert mon.path_progress(3.0) == pytest.approx(1.35)
     assert StallMonitor(dt=0.2).goal_progress(3.0) is None  # the window is not full
 
 

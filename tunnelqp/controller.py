@@ -484,10 +484,14 @@ class TunnelController:
             stage, t0 = "path", time.perf_counter()
             kwargs = self._stage_kwargs("path")
             dp_max = robot.dp_max(p.dt)
-            if kwargs.get("cut_hairpins", False) and not self._standing(x, pos, dp_max):
+            steers = getattr(robot, "max_steering", None) is not None  # a car
+            if kwargs.get("cut_hairpins", False) and (steers
+                                                      or not self._standing(x, pos, dp_max)):
                 # a hairpin is cut only for a robot that stands (its last input keeps it in
                 # place): the tunnel of a path that turns back lets the MPC keep it standing
-                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path
+                # (docs/design/liveness.md, mechanism 10); a moving robot keeps the field path.
+                # A car keeps it too: with the turn's trigger on the path length (mechanism
+                # 14) a cut beside the goal drives it off again (bicycle_goal_beside)
                 kwargs = {**kwargs, "cut_hairpins": False}
             path = reference_path(
                 world,
@@ -670,7 +674,7 @@ class TunnelController:
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
                              path, length, goal,
                              found and step < _CREEP * dp_max,
-                             self._stall.goal_progress)
+                             self._stall.path_progress)
         if ut is not None:
             return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):

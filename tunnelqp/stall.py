@@ -117,10 +117,20 @@ class StallMonitor:
         :math:`d_{k-n} - \min_{k-n \le j \le k} d_j` over the last :math:`n` recorded steps
         (:math:`n` = ``seconds / dt``, at most the window); None while fewer are recorded.
         """
+        return self._progress(seconds, 0)
+
+    def path_progress(self, seconds: float) -> float | None:
+        r"""How much the reference path shortened over the last ``seconds`` [m]: as
+        :meth:`goal_progress` on the recorded path lengths :math:`L_j`.  Far from the goal the
+        path is as long as the horizon lets it be, so this stays near 0 while the robot drives
+        (the multi-point turn's trigger, :mod:`tunnelqp.turn`, relies on that)."""
+        return self._progress(seconds, 1)
+
+    def _progress(self, seconds: float, i: int) -> float | None:
         n = min(self.n, max(2, math.ceil(seconds / self.dt - 1e-9) + 1))
         if len(self._buf) < n:
             return None
-        d = [b[0] for b in list(self._buf)[-n:]]
+        d = [b[i] for b in list(self._buf)[-n:]]
         return d[0] - min(d)
 
     def update(self, pos: np.ndarray, goal_distance: float, path_length: float,

@@ -142,7 +142,7 @@ class MultipointTurn:
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool,
-             goal_progress: Callable[[float], float | None]) -> np.ndarray | None:
+             progress: Callable[[float], float | None]) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -168,9 +168,13 @@ class MultipointTurn:
             face is the goal itself), else None.
         creeping
             The MPC's step is (nearly) a stand-still.
-        goal_progress
-            ``goal_progress(seconds)``: how much closer the goal came over that window, None
-            while the window is not full (:meth:`tunnelqp.stall.StallMonitor.goal_progress`).
+        progress
+            ``progress(seconds)``: how much the way shortened over that window, None while the
+            window is not full.  The controller passes the path length's
+            (:meth:`tunnelqp.stall.StallMonitor.path_progress`): far from the goal it stays
+            near 0, so a car facing away from its way by more than ``TURN_ENTER`` turns even
+            at speed.  With the goal distance instead, 600 paired campaign episodes lost 6 net
+            bicycle arrivals (docs/design/liveness.md, mechanism 14).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -201,8 +205,8 @@ class MultipointTurn:
         if self._leg is None:
             if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
                 return None
-            progress = goal_progress(TURN_WINDOW)
-            stuck = progress is not None and progress < TURN_PROGRESS
+            gained = progress(TURN_WINDOW)
+            stuck = gained is not None and gained < TURN_PROGRESS
             if not (abs(err) > TURN_ENTER and (creeping or stuck)) and not (creeping and stuck):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
