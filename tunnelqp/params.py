@@ -309,7 +309,7 @@ class ControllerParams:
     cut_hairpins : bool
         Cut a place where the field path turns back into itself within 2 rho (a pocket of a
         star obstacle) by a clear chord (:func:`tunnelqp.path.reference_path`), for a robot
-        that stands; False keeps the paper's field path.
+        that stands and turns in place (not a car); False keeps the paper's field path.
     v_obs_max : float or None
         Velocity-aware clearance (:mod:`tunnelqp.sweep`): ``None`` (default) is off, the
         paper's Assumptions 1-2; a speed [m/s] :math:`\ge 0` bounds every obstacle point and
