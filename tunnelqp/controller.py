@@ -432,7 +432,7 @@ class TunnelController:
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
         # the wider tunnel more than the longer path (liveness.md, mechanism 17)
-        sliver = p.sliver_fraction if getattr(robot, "max_steering", None) is None else 0.0
+        sliver = p.sliver_fraction if robot.turns_in_place else 0.0
         t0 = time.perf_counter()
         try:
             for attempt, obs in enumerate(attempts):
@@ -484,8 +484,7 @@ class TunnelController:
             stage, t0 = "path", time.perf_counter()
             kwargs = self._stage_kwargs("path")
             dp_max = robot.dp_max(p.dt)
-            steers = getattr(robot, "max_steering", None) is not None  # a car
-            if kwargs.get("cut_hairpins", False) and (steers
+            if kwargs.get("cut_hairpins", False) and (not robot.turns_in_place
                                                       or not self._standing(x, pos, dp_max)):
                 # a hairpin is cut only for a robot that stands (its last input keeps it in
                 # place): the tunnel of a path that turns back lets the MPC keep it standing

@@ -186,6 +186,13 @@ class Robot(ABC):
         """Heading angle of the state, or None for a robot without one."""
         return None
 
+    @property
+    def turns_in_place(self) -> bool:
+        """True unless the robot steers (a car, ``max_steering``): it can change its heading
+        without moving.  The liveness rules that need a turn in place (hairpin cut, sliver
+        rule, creep) or its absence (multi-point turn) read this one property."""
+        return getattr(self, "max_steering", None) is None
+
     @abstractmethod
     def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
         """A state at ``position`` (2,) with the given heading (0 when None)."""

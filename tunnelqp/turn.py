@@ -173,12 +173,12 @@ class MultipointTurn:
             window is not full.  The controller passes the path length's
             (:meth:`tunnelqp.stall.StallMonitor.path_progress`): far from the goal it stays
             near 0, so a car facing away from its way by more than ``TURN_ENTER`` turns even
-            at speed.  With the goal distance instead, 600 paired campaign episodes lost 6 net
-            bicycle arrivals (docs/design/liveness.md, mechanism 14).
+            at speed, which reaches more goals than the goal distance does
+            (docs/design/liveness.md, mechanism 14).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
-        if getattr(robot, "max_steering", None) is None:  # not a car: it turns in place
+        if robot.turns_in_place:  # not a car
             self._leg = None
             return None
         theta = robot.heading(x)

@@ -55,7 +55,7 @@ def creep_input(robot: Any, x: np.ndarray, dt: float, grid: np.ndarray, e_max: f
         None when no candidate moves the robot along the path with a certified step, or the
         robot has a steering state (``max_steering``).
     """
-    if getattr(robot, "max_steering", None) is not None or grid.shape[0] < 2:
+    if not robot.turns_in_place or grid.shape[0] < 2:
         return None
     p = np.asarray(robot.h(x), dtype=float)
     d = np.hypot(grid[:, 0] - p[0], grid[:, 1] - p[1])
