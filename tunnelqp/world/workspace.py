@@ -128,8 +128,13 @@ def _keys_reusing(geoms: np.ndarray, last: tuple) -> list[bytes]:
 
 
 #: Obstacles buffered per call while a dilation deadline is watched (the first chunk is
-#: buffered exactly even past it).
+#: buffered exactly even past it); later chunks are larger when the time per obstacle of the
+#: chunks so far says that more fit before the deadline (:data:`_DILATION_FILL` of the time
+#: left), since each call has a fixed cost of several shapely calls.
 _DILATION_CHUNK = 16
+#: Fraction of the time left before the dilation deadline that a later chunk may be
+#: expected to take (at the measured time per obstacle).
+_DILATION_FILL = 0.5
 #: Tag of the identity key of an obstacle whose convex hull was dilated (budget).
 _HULL = "hull"
 
@@ -169,12 +174,18 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
     hulled = None
     if miss and deadline is not None:
         k = 0
-        while k < len(miss) and (k == 0 or time.perf_counter() <= deadline):
+        size = _DILATION_CHUNK
+        t_begin = now = time.perf_counter()
+        while k < len(miss) and (k == 0 or now <= deadline):
             # the first chunk even past the deadline: exact dilations are cached, so a scene
             # whose every step is over budget still has all of them after a few steps
-            sel = miss[k:k + _DILATION_CHUNK]
+            sel = miss[k:k + size]
             out[sel] = conservative_buffer(base[sel], rho, method="auto")
-            k += _DILATION_CHUNK
+            k += len(sel)
+            now = time.perf_counter()
+            per = (now - t_begin) / k  # seconds per obstacle so far
+            size = max(_DILATION_CHUNK, int(_DILATION_FILL * (deadline - now) / per)
+                       if per > 0.0 else _DILATION_CHUNK)
         miss, left = miss[:k], miss[k:]
         if left:
             pts, margin = keep_off
