@@ -96,15 +96,22 @@ class Enclosures:
         if n == 0:
             e = np.zeros((0, 2))
             return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool))
-        i, j = shapely.STRtree(dilated).query(dilated, predicate="intersects")
+        # the pairs i < j of ``STRtree.query(dilated, predicate="intersects")``, in its order:
+        # the box candidates (the same traversal) with the predicate tested once per pair,
+        # not for (i, i) and for (j, i) as well
+        i, j = shapely.STRtree(dilated).query(dilated)
         pair = i < j
+        i, j = i[pair], j[pair]
+        if len(i):
+            meet = shapely.intersects(dilated[i], dilated[j])
+            i, j = i[meet], j[meet]
         box = shapely.bounds(dilated)
         holes = shapely.get_num_interior_rings(dilated) > 0
-        if not pair.any():  # every obstacle alone: only one with holes encloses anything
+        if not len(i):  # every obstacle alone: only one with holes encloses anything
             return cls(np.arange(n), box[:, :2], box[:, 2:], holes)
         comp, lo, hi, size, edges, has_holes = component_summary(
-            n, np.ascontiguousarray(i[pair], dtype=np.int64),
-            np.ascontiguousarray(j[pair], dtype=np.int64), box, holes)
+            n, np.ascontiguousarray(i, dtype=np.int64), np.ascontiguousarray(j, dtype=np.int64),
+            box, holes)
         m = len(size)
         tree = (size >= 2) & ~has_holes & (edges == size - 1)
         closed = (size >= 2) | has_holes
