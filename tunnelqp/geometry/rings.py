@@ -13,6 +13,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from tunnelqp.compilecache import kernel
+
 
 def filled_ccw(geoms: np.ndarray) -> np.ndarray:
     """Polygons bounded by the exterior rings of ``geoms`` (holes filled), oriented CCW."""
@@ -44,11 +46,23 @@ def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, n
         i = int(idx[0])
         a, b = int(offsets[i]), int(offsets[i + 1])
         return xy[a:b], np.array([0, b - a], dtype=np.int64)
-    idx = np.asarray(idx, dtype=np.int64)
-    starts = offsets[idx]
-    lens = offsets[idx + 1] - starts
-    sub_off = np.zeros(len(idx) + 1, dtype=np.int64)
-    np.cumsum(lens, out=sub_off[1:])
-    gather = np.arange(sub_off[-1], dtype=np.int64) + np.repeat(starts - sub_off[:-1], lens)
-    return xy[gather], sub_off
+    return gather_rings(xy, offsets, np.asarray(idx, dtype=np.int64))
+
+
+@kernel
+def gather_rings(xy, offsets, idx):
+    """Rings ``idx`` of a flat layout copied into a flat layout of their own (coordinates,
+    offsets): :func:`ring_subset` in one pass."""
+    k = idx.shape[0]
+    sub_off = np.zeros(k + 1, dtype=np.int64)
+    for q in range(k):
+        sub_off[q + 1] = sub_off[q] + offsets[idx[q] + 1] - offsets[idx[q]]
+    out = np.empty((sub_off[k], 2))
+    w = 0
+    for q in range(k):
+        for v in range(offsets[idx[q]], offsets[idx[q] + 1]):
+            out[w, 0] = xy[v, 0]
+            out[w, 1] = xy[v, 1]
+            w += 1
+    return out, sub_off
 

@@ -14,6 +14,7 @@ from tunnelqp.geometry.buffer import convex_minkowski_rings, max_convex_turns
 from tunnelqp.geometry.certain import certainly_simple, polyline_misses
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.predicates import point_segment_d2
+from tunnelqp.geometry.rings import gather_rings
 from tunnelqp.geometry.visibility import warm_up as _visibility_warm_up
 
 __all__ = ["warm_up"]
@@ -30,5 +31,6 @@ def warm_up() -> None:
     clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
     point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
     certainly_simple(sq, np.zeros(5, dtype=np.int64), 1)
+    gather_rings(sq, off, np.zeros(2, dtype=np.int64))
     polyline_misses(sq, np.array([[2.0, 2.0], [3.0, 2.0]]))
     _visibility_warm_up()
