@@ -858,3 +858,61 @@ def test_ring_subset_equals_the_concatenated_rings():
         want = np.concatenate([xy[off[i]:off[i + 1]] for i in idx])
         np.testing.assert_array_equal(sub, want)
         np.testing.assert_array_equal(np.diff(soff), [off[i + 1] - off[i] for i in idx])
+
+
+def _convexify_reference(polys, pts):
+    """Algorithm 1, lines 9-11, one polygon at a time: hull k replaces polygon k when it is
+    larger, contains neither point and meets no other polygon as updated so far."""
+    cur = list(polys)
+    flags = [False] * len(cur)
+    for k in range(len(cur)):
+        H = shapely.convex_hull(cur[k])
+        if shapely.area(H) <= shapely.area(cur[k]) * (1 + 1e-12):
+            continue
+        if shapely.intersects(H, pts).any():
+            continue
+        if any(shapely.intersects(H, cur[j]) for j in range(len(cur)) if j != k):
+            continue
+        cur[k], flags[k] = H, True
+    return cur, flags
+
+
+def _gap_ring(c, r_in, r_out, gap, n=64):
+    """An annulus about ``c`` with a gap of half-angle ``gap`` about the +x direction."""
+    t = np.linspace(gap, 2 * np.pi - gap, n)
+    outer = np.column_stack([np.cos(t), np.sin(t)]) * r_out
+    inner = np.column_stack([np.cos(t[::-1]), np.sin(t[::-1])]) * r_in
+    return shapely.Polygon(np.concatenate([outer, inner]) + np.asarray(c))
+
+
+def test_convexify_is_the_one_at_a_time_rule():
+    """The vectorised convexification (all hull tests in a few shapely calls) takes the hulls
+    that the sequential rule takes, and the world stays disjoint."""
+    from tunnelqp.world.cluster import _convexify
+    taken = 0
+    # random scenes of disjoint concave polygons: the reference's result, and disjoint
+    rng = np.random.default_rng(5)
+    for _ in range(40):
+        polys = []
+        while len(polys) < 8:
+            c = rng.uniform(0, 8, 2)
+            g = (_gap_ring(c, rng.uniform(0.3, 0.8), 1.0, rng.uniform(0.1, 1.0))
+                 if rng.uniform() < 0.5 else random_obstacle(rng, 0.0, 8.0))
+            g = shapely.orient_polygons(g)
+            if g.is_valid and not any(shapely.intersects(g, q) for q in polys):
+                polys.append(g)
+        pts = shapely.points(rng.uniform(-1, 9, (2, 2)))
+        if any(shapely.intersects(q, pts).any() for q in polys):
+            continue
+        want, want_flags = _convexify_reference(polys, pts)
+        got, flags = _convexify(polys, pts)
+        assert flags == want_flags
+        taken += sum(flags)
+        # the same polygons; a hull from the project's kernel, the reference's from GEOS
+        assert all(a is b if not f else
+                   shapely.area(shapely.symmetric_difference(a, b)) <= 1e-12 * shapely.area(b)
+                   for a, b, f in zip(got, want, flags, strict=True))
+        arr = np.array(got, dtype=object)
+        i, j = shapely.STRtree(arr).query(arr, predicate="intersects")
+        assert not (i != j).any()
+    assert taken > 40  # the rule was exercised

@@ -452,24 +452,42 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
     if not hok.all():
         bad = todo[~hok]
         hulls[bad] = shapely.orient_polygons(shapely.convex_hull(sp[bad]))
-    h_area = np.zeros(len(sp))
-    h_area[todo] = shapely.area(hulls[todo])
     p_area = shapely.area(sp)
-    for k in todo.tolist():
-        H = hulls[k]
-        if h_area[k] <= p_area[k] * (1 + 1e-12):
+    grow = todo[shapely.area(hulls[todo]) > p_area[todo] * (1 + 1e-12)]
+    if len(grow):
+        grow = grow[~shapely.intersects(hulls[grow][:, None], pts[None, :]).any(axis=1)]
+    if not len(grow):
+        return polys_out, convexified
+    # Hull k is taken (in increasing k) when it meets no other current polygon: the star
+    # obstacle j, or hull j when j < k was taken.  Every test at once: hull k against star j
+    # for the box candidates j, and against hull j for the candidates j < k that may grow
+    # (a hull meeting star j meets hull j, which contains it).
+    if tree is not None:
+        a, b = tree.query(hulls[grow])
+        a = grow[a]
+        other = b != a
+        a, b = a[other], b[other]
+    else:
+        a = b = np.zeros(0, dtype=np.int64)
+    blocked = np.zeros(len(sp), dtype=bool)
+    if len(a):
+        meet = shapely.intersects(hulls[a], sp[b])
+        blocked[a[meet]] = True
+        may = np.zeros(len(sp), dtype=bool)
+        may[grow] = True
+        later = ~meet & may[b] & (b < a) & ~blocked[a]
+        ha, hb = a[later], b[later]
+        hull_meet = (shapely.intersects(hulls[ha], hulls[hb]) if len(ha)
+                     else np.zeros(0, dtype=bool))
+        pending: dict[int, list[int]] = {}
+        for i, j in zip(ha[hull_meet].tolist(), hb[hull_meet].tolist(), strict=True):
+            pending.setdefault(i, []).append(j)
+    else:
+        pending = {}
+    for k in grow.tolist():
+        if blocked[k] or any(convexified[j] for j in pending.get(k, ())):
             continue
-        if shapely.intersects(H, pts).any():
-            continue
-        if tree is not None:
-            cand = tree.query(H)
-            cand = cand[cand != k]
-            if len(cand):
-                shapely.prepare(H)  # worth it only for polygon tests
-                if shapely.intersects(H, sp[cand]).any():
-                    continue
-        polys_out[k] = H
-        sp[k] = H
+        polys_out[k] = hulls[k]
         convexified[k] = True
     return polys_out, convexified
 
