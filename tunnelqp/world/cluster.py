@@ -110,6 +110,7 @@ class _Scene:
     radii: tuple | None = None  # fan_radii(box, X), on demand
     seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
     box_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # box corners, CCW
+    own_parts: bool = False  # owner[i] == i for every part
 
 
 def _part_ring(scene: _Scene, i: int) -> np.ndarray:
@@ -126,6 +127,10 @@ def _part_kernel(scene: _Scene, i: int) -> np.ndarray:
 
 
 def _members(scene: _Scene, C: list[int]) -> tuple[int, ...]:
+    """Sorted input indices of the parts ``C`` (the parts themselves when every input is
+    one part with its own index)."""
+    if scene.own_parts:
+        return tuple(sorted(map(int, C)))
     return tuple(sorted({int(o) for o in scene.owner[C]}))
 
 
@@ -632,6 +637,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
                    pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
     scene.box_xy = np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]])
+    scene.own_parts = owners is None and len(parts) == len(arr)
     scene.seg5 = np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon])
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
