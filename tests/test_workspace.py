@@ -608,9 +608,9 @@ def test_world_within_budget_is_not_over_budget():
 @pytest.mark.parametrize("family", ["crowd", "rooms", "dynamic"])
 def test_connectivity_with_carried_unions_equals_the_full_union(family):
     """``_separated`` carried from step to step (the moving obstacles united with the cached
-    union of the unchanged ones, the segment shortcut, the cached faces) gives the answer of
-    the union of all obstacles at every step of seeded moving scenes, for fixed free point
-    pairs; and the carried union is used."""
+    union of the unchanged ones, the segment and free-ray shortcuts, the cached faces) gives
+    the answer of the union of all obstacles at every step of seeded moving scenes, for fixed
+    free point pairs; and the carried union is used."""
     from tunnelqp.geometry.buffer import conservative_buffer
     from tunnelqp.scenes import random_scene
     from tunnelqp.world.workspace import _separated
@@ -624,6 +624,12 @@ def test_connectivity_with_carried_unions_equals_the_full_union(family):
         box = shapely.bounds(first)
         lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
         pairs = [rng.uniform(lo, hi, size=(2, 2)) for _ in range(6)]
+        # and a point of every bounded face at t = 0 (with a random one): a pair that needs
+        # the union (a point in the unbounded face decides by a free ray alone)
+        U0 = shapely.union_all(conservative_buffer(first, 0.3, method="auto"))
+        pairs += [np.array([shapely.get_coordinates(shapely.point_on_surface(
+            shapely.Polygon(r)))[0], rng.uniform(lo, hi)])
+            for part in shapely.get_parts(U0) for r in part.interiors]
         caches = [{} for _ in pairs]
         for t in np.arange(0.0, 6.0, 0.4):
             base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
@@ -645,3 +651,32 @@ def test_connectivity_with_carried_unions_equals_the_full_union(family):
                 caches[k] = new
     if family != "crowd":  # (every pedestrian of a crowd moves: nothing to carry)
         assert carried > 0
+
+
+def test_unbounded_face_only_for_points_outside_every_hole():
+    """A free point that ``unbounded_face`` places in the unbounded face lies in no bounded
+    face (hole) of the union; most free points of the seeded scenes are decided so."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world.route import unbounded_face
+
+    rng = np.random.default_rng(11)
+    decided = free = 0
+    for family in ("rooms", "dynamic", "clutter"):
+        for seed in range(3):
+            sc = random_scene(family, "unicycle", seed)
+            base = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles],
+                            dtype=object)
+            dil = conservative_buffer(base, 0.3, method="auto")
+            U = shapely.union_all(dil)
+            holes = [shapely.Polygon(r) for part in shapely.get_parts(U) for r in part.interiors]
+            box = shapely.bounds(dil)
+            lo, hi = box[:, :2].min(axis=0) - 1.0, box[:, 2:].max(axis=0) + 1.0
+            for q in rng.uniform(lo, hi, size=(60, 2)):
+                if shapely.intersects(U, shapely.Point(q)):
+                    continue
+                free += 1
+                if unbounded_face(dil, q):
+                    decided += 1
+                    assert not any(shapely.contains_xy(h, *q) for h in holes), (family, seed, q)
+    assert decided > 0.5 * free

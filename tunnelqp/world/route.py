@@ -58,7 +58,7 @@ from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
            "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "route_waypoint",
-           "separated"]
+           "separated", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -139,6 +139,30 @@ def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
     for q in (np.asarray(a, dtype=float), np.asarray(b, dtype=float)):
         inside |= np.all((e.lo <= q) & (q <= e.hi), axis=1)
     return np.flatnonzero((e.closed & inside)[e.comp])
+
+
+def unbounded_face(polys: np.ndarray, q: np.ndarray) -> bool:
+    """True when the free point ``q`` certainly lies in the unbounded face of the complement
+    of the union of ``polys``: an axis-parallel ray from ``q`` misses every polygon (GEOS's
+    exact ``intersects``; the rays towards the nearest sides of their bounding box first, and
+    a point outside that box needs no test).  False: not decided (a union must tell).
+
+    The ray joins ``q`` to the outside of the box without meeting the union, and the
+    complement of the box lies in the unbounded face."""
+    box = shapely.bounds(polys)
+    lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+    x, y = float(q[0]), float(q[1])
+    reach = [(x - lo[0], -1.0, 0.0), (hi[0] - x, 1.0, 0.0), (y - lo[1], 0.0, -1.0),
+             (hi[1] - y, 0.0, 1.0)]
+    reach.sort()
+    if reach[0][0] < 0.0:  # outside the box
+        return True
+    for d, dx, dy in reach:
+        ln = d + 1.0 + abs(d)
+        ray = shapely.linestrings([(x, y), (x + dx * ln, y + dy * ln)])
+        if not shapely.intersects(polys, ray).any():
+            return True
+    return False
 
 
 def face_holes(union: shapely.Geometry) -> np.ndarray:

@@ -29,6 +29,7 @@ from tunnelqp.world.route import (
     face_holes,
     route_waypoint,
     separated,
+    unbounded_face,
 )
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
@@ -412,9 +413,10 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
 
     When those members changed (a pedestrian among walls): no union when the segment
-    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact), else
-    the union of the members that are unchanged since the last call (cached) is united with the
-    new ones only."""
+    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
+    when both points lie in the unbounded face (:func:`~tunnelqp.world.route.unbounded_face`:
+    a ray from each misses them all; exact), else the union of the members that are unchanged
+    since the last call (cached) is united with the new ones only."""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
@@ -431,8 +433,11 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     holes = new.get(sub, old.get(sub))
     if holes is None:
         seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
-        if not shapely.intersects(dilated[touch], seg).any():
+        members = dilated[touch]
+        if not shapely.intersects(members, seg).any():
             return False
+        if unbounded_face(members, r0) and unbounded_face(members, rg):
+            return False  # both in the unbounded face: no union
         kept = [i for i in touch if keys[i] in seen]
         moved = [i for i in touch if keys[i] not in seen]
         base = ("union", *(keys[i] for i in kept))
