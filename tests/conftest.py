@@ -217,14 +217,10 @@ def sample_in_polygon(rng: np.random.Generator, polygon, n: int) -> np.ndarray:
 
 
 @pytest.fixture
-def fake_clock(monkeypatch):
-    """A clock that advances 1 us per reading: no stage budget runs out on a loaded machine."""
-    import time
+def fake_clock():
+    """The budget clock that never advances (:mod:`tunnelqp.clock`): no stage budget runs out
+    on a loaded machine, so the test sees every stage run to completion."""
+    from tunnelqp.clock import budget_clock
 
-    state = {"t": 0.0}
-
-    def tick() -> float:
-        state["t"] += 1e-6
-        return state["t"]
-
-    monkeypatch.setattr(time, "perf_counter", tick)
+    with budget_clock("frozen"):
+        yield

@@ -21,10 +21,10 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 #: listed before it (``errors`` is imported by all).  ``testing`` (seeded random star worlds) sits
 #: below ``field``, which re-exports its ``random_star_world`` lazily for backward compatibility.
 LAYERS: tuple[str, ...] = (
-    "errors", "yamlio", "validation", "compilecache", "escape", "stall", "contacts", "velocity",
-    "geometry", "sweep", "world", "turn", "testing", "field", "path", "params", "mpc", "robots",
-    "motion", "obstacles", "crowd", "controller", "scenarios", "simulation", "scenes", "baselines",
-    "benchmark", "plotting", "campaign", "cli", "__main__",
+    "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "contacts",
+    "velocity", "geometry", "sweep", "world", "turn", "testing", "field", "path", "params", "mpc",
+    "robots", "motion", "obstacles", "crowd", "controller", "scenarios", "simulation", "scenes",
+    "baselines", "benchmark", "plotting", "campaign", "cli", "__main__",
 )
 #: Re-export shims of moved modules: only the package root may import them.
 SHIMS = frozenset({"starworld", "workspace", "centre", "dscontroller"})

@@ -16,7 +16,9 @@ from tunnelqp.simulation import Result, simulate
 #: Stage budgets for the closed-loop tests: the measured steps take 1-5 ms, so the default budgets
 #: (20/5/20 ms) hold with a wide margin, but a CI machine under load must not turn a budget
 #: overrun (a correct, certified degradation) into a different trajectory and a flaky test.
-GENEROUS = {"workspace_budget": 0.06, "path_budget": 0.06, "mpc_budget": 0.06}
+#: the budget clock that never advances (tunnelqp.clock): a loaded test machine turns no step
+#: into a budget fallback, which is a different decision from what these tests are about
+GENEROUS = {"budget_clock": "frozen"}
 
 
 def run(name: str, **kw):

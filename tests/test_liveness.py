@@ -24,8 +24,9 @@ from tunnelqp.world.route import VISIBILITY_TOLERANCE, route_waypoint, separated
 from tunnelqp.world.workspace import GOAL_REACH, P0_FRACTION, thin_at
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
-#: stage budgets large enough that a loaded test machine does not turn steps into fallbacks
-BUDGETS = {"workspace_budget": 0.08, "path_budget": 0.02, "mpc_budget": 0.08}
+#: the budget clock that never advances (tunnelqp.clock): a loaded test machine turns no step
+#: into a budget fallback, so a scene's outcome is the remedies', not the machine's
+BUDGETS = {"budget_clock": "frozen"}
 GOAL_TOL = 0.05
 
 

@@ -19,12 +19,15 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.clock import clocked
+from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import (
     BudgetWarning,
     GoalUnreachableWarning,
     InvalidParameterError,
     RobotInCollisionError,
     StageFailureWarning,
+    caller_stacklevel,
 )
 from tunnelqp.escape import (
     EscapeKind,
@@ -332,7 +335,7 @@ class TunnelController:
                     f"warm-up (best of {len(costs)} steps on a one-obstacle scene) against its "
                     f"{stage}_budget={1e3 * budget:g} ms (N={p.N}, degree={p.degree}, "
                     f"max_iterations={p.max_iterations}): expect it over budget at every step",
-                    BudgetWarning, stacklevel=3)
+                    BudgetWarning, stacklevel=caller_stacklevel())
 
     def reset(self) -> None:
         """Forget all warm starts (previous star world, path, MPC solution, last input)."""
@@ -349,6 +352,7 @@ class TunnelController:
         self._velocities.reset()
         self.mpc.reset()
 
+    @clocked
     def step(self, x, obstacles, goal, t: float = 0.0) -> tuple[np.ndarray, StepInfo]:
         """Compute the input for state ``x`` among ``obstacles`` towards ``goal`` at time ``t``.
 
@@ -397,7 +401,7 @@ class TunnelController:
         >>> u.shape
         (2,)
         """
-        tic = time.perf_counter()
+        tic = clock_now()
         robot, p = self.robot, self.params
         # the input contract, outside the stages' safety net below: malformed input raises
         x = robot.check_state(x)
@@ -422,23 +426,23 @@ class TunnelController:
         if p.v_obs_max is not None:
             # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
             # the poses at t are the second attempt (below)
-            t0 = time.perf_counter()
+            t0 = clock_now()
             self._estimate = self._velocities.update(t, list(obstacles), ids)
             # valid by construction (convex sums, unions and buffers of the validated poses)
             swept = np.empty(len(obstacles), dtype=object)
             swept[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
             attempts.insert(0, swept)
-            timings["sweep"] = time.perf_counter() - t0
+            timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
         # the wider tunnel more than the longer path (liveness.md, mechanism 17)
         sliver = p.sliver_fraction if robot.turns_in_place else 0.0
-        t0 = time.perf_counter()
+        t0 = clock_now()
         try:
             for attempt, obs in enumerate(attempts):
                 try:
                     # a second attempt gets what is left of the stage budget
-                    budget = (max(p.workspace_budget - (time.perf_counter() - t0), 1e-3)
+                    budget = (max(p.workspace_budget - (clock_now() - t0), 1e-3)
                               if attempt else p.workspace_budget)
                     world = modify_workspace(
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
@@ -459,7 +463,7 @@ class TunnelController:
                         ue = (escape_input(robot, x, p.dt, phases, cap=p.rho0)
                               if phases is not None else None)
                         if ue is not None:
-                            timings["workspace"] = time.perf_counter() - t0
+                            timings["workspace"] = clock_now() - t0
                             self._world = self._path = None
                             return self._halt(x, t, pos, goal, tic, timings, {
                                 "sweep": StageStatus(
@@ -474,14 +478,14 @@ class TunnelController:
                         continue
                     # Already closer to an obstacle than any admissible clearance: nothing is
                     # certifiable except not moving, which cannot make it worse.
-                    timings["workspace"] = time.perf_counter() - t0
+                    timings["workspace"] = clock_now() - t0
                     return self._halt(x, t, pos, goal, tic, timings,
                                       {**notes, "workspace": StageStatus("robot_in_collision",
                                                                          str(err))},
                                       obstacles=obstacles, guard=guard)
-            timings["workspace"] = time.perf_counter() - t0
+            timings["workspace"] = clock_now() - t0
 
-            stage, t0 = "path", time.perf_counter()
+            stage, t0 = "path", clock_now()
             kwargs = self._stage_kwargs("path")
             dp_max = robot.dp_max(p.dt)
             if kwargs.get("cut_hairpins", False) and (not robot.turns_in_place
@@ -504,7 +508,7 @@ class TunnelController:
             )
             clear = not world.dilated or polyline_clear(
                 np.asarray(world.dilated, dtype=object), path.samples)
-            timings["path"] = time.perf_counter() - t0
+            timings["path"] = clock_now() - t0
             if not clear:
                 # independent check of the workspace stage's promise (the star world contains
                 # the rho-dilated obstacles, so a path outside it keeps clearance rho)
@@ -515,7 +519,7 @@ class TunnelController:
                                                        "path meets a rho-dilated obstacle")},
                                   world=world, path=path)
 
-            stage, t0 = "mpc", time.perf_counter()
+            stage, t0 = "mpc", clock_now()
             e_max = tunnel_radius(path.rho, path.epsilon, p.p0_fraction)
             # arrival: the path ends at the goal reference r^g inside the horizon; the error
             # costs then pull towards the goal itself (= r^g unless the goal was projected)
@@ -525,12 +529,12 @@ class TunnelController:
             sol = self.mpc.solve(x, self._u_prev, path.poly, e_max,
                                  stage_weight=p.arrival_weight if arrive else 0.0,
                                  target=goal if arrive else None)
-            timings["mpc"] = time.perf_counter() - t0
+            timings["mpc"] = clock_now() - t0
         except Exception as err:  # a run-time failure of a stage: degrade, do not crash
-            timings[stage] = time.perf_counter() - t0
+            timings[stage] = clock_now() - t0
             warnings.warn(f"tunnelqp: {stage} stage failed at t={t}: {type(err).__name__}: "
                           f"{err}; applying the stand-still input", StageFailureWarning,
-                          stacklevel=2)
+                          stacklevel=caller_stacklevel())
             self._world = self._path = None
             self.mpc.reset()
             return self._halt(x, t, pos, goal, tic, timings,
@@ -569,7 +573,7 @@ class TunnelController:
         cause = self._stall.update(pos, d_goal, length,
                                    StepKind.MPC if status == StepStatus.OK
                                    else StepKind.FALLBACK)
-        timings["total"] = time.perf_counter() - tic
+        timings["total"] = clock_now() - tic
         info = StepInfo(
             t=float(t),
             u=u,
@@ -635,7 +639,7 @@ class TunnelController:
                 f"tunnelqp: the goal ({key[0]:.6g}, {key[1]:.6g}) lies inside obstacles"
                 f"[{int(hit[0])}] (dilated by the robot radius): it cannot be reached; the "
                 "controller steers to the nearest free point", GoalUnreachableWarning,
-                stacklevel=3)
+                stacklevel=caller_stacklevel())
         return GoalStatus.INSIDE_OBSTACLE
 
     def _unstick(self, x: np.ndarray, pos: np.ndarray, t: float, u: np.ndarray,
@@ -767,7 +771,7 @@ class TunnelController:
         cause = self._stall.update(pos, float(np.hypot(*(goal - pos))),
                                    _length(path.samples) if path is not None else math.inf,
                                    kind)
-        timings["total"] = time.perf_counter() - tic
+        timings["total"] = clock_now() - tic
         info = StepInfo(
             t=float(t), u=u, rho=float(world.rho) if world is not None else float("nan"),
             r0=world.r0 if world is not None else pos, rg=world.rg if world is not None else goal,

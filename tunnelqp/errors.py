@@ -76,3 +76,17 @@ class BudgetWarning(RuntimeWarning):
 
 class GoalUnreachableWarning(RuntimeWarning):
     """The goal lies inside an obstacle (dilated by the robot radius): it cannot be reached."""
+
+
+def caller_stacklevel() -> int:
+    """The ``stacklevel`` that makes a warning issued by the calling function point at the
+    first frame outside the tunnelqp package: the user's line, however many of the package's
+    frames (wrappers, the warm-up) lie between (as pandas' ``find_stack_level``)."""
+    import inspect
+    import os
+
+    package = os.path.dirname(os.path.abspath(__file__)) + os.sep
+    frame, level = inspect.currentframe(), 0
+    while frame is not None and os.path.abspath(frame.f_code.co_filename).startswith(package):
+        frame, level = frame.f_back, level + 1
+    return max(level, 1)

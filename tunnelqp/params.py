@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from tunnelqp.clock import CLOCKS
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
 from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION
 from tunnelqp.yamlio import load_yaml
@@ -204,6 +205,7 @@ SPECS: dict[str, Spec] = {
     "workspace_budget": _real(0.0, open_=True, stages=((WS, "budget"),)),
     "path_budget": _real(0.0, open_=True, stages=((PATH, "budget"),)),
     "mpc_budget": _real(0.0, open_=True, stages=((MPC, "budget"),)),
+    "budget_clock": Spec("choice", choices=tuple(CLOCKS), stages=((CTRL, "budget_clock"),)),
     "certificate_points": _int(2, (MPC, "certificate_points")),
     "s_grid_density": _int(1, (MPC, "s_grid_density")),
     "prox": _real(0.0, stages=((MPC, "prox"),)),
@@ -316,6 +318,12 @@ class ControllerParams:
         each obstacle is replaced by a set containing all its poses until the next decision
         (its motion model's sweep or the ball of ``v_obs_max * dt``, the tighter); ``inf``
         claims no bound (motion models' sweeps only; plain polygons taken as still).
+    budget_clock : {"wall", "cpu", "frozen"}
+        The clock the stage budgets and ``StepInfo.timings`` read (:mod:`tunnelqp.clock`):
+        ``"wall"`` (default; the process's clock, the wall clock unless a
+        :func:`tunnelqp.clock.budget_clock` block chose another), ``"cpu"`` (the calling
+        thread's CPU time: a campaign's outcome does not depend on the machine's load) or
+        ``"frozen"`` (never advances: no budget runs out, every stage runs to completion).
     """
 
     rho0: float = 0.3
@@ -354,6 +362,7 @@ class ControllerParams:
     buffer_angle: float = math.pi / 6
     cut_hairpins: bool = True
     v_obs_max: float | None = None
+    budget_clock: str = "wall"
 
     @classmethod
     def field_names(cls) -> tuple[str, ...]:

@@ -16,7 +16,6 @@ from __future__ import annotations
 import enum
 import functools
 import math
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -24,6 +23,7 @@ import numpy as np
 import shapely
 from numpy.polynomial import chebyshev as C
 
+from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.field import (
@@ -748,7 +748,7 @@ def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.nda
     first = True
     while code == 3:
         # at least one chunk is always integrated (so a cold JIT compile does not truncate)
-        if not first and time.perf_counter() - tic > budget:
+        if not first and clock_now() - tic > budget:
             break
         first = False
         out, code, h = _integrate(x, y, s, h, rg[0], rg[1], dp_max, N, ds, ds_min, 64,
@@ -792,7 +792,7 @@ def integrate_path(
     status : PathStatus
         ``"complete"``, ``"converged"`` or ``"truncated"``.
     """
-    tic = time.perf_counter()
+    tic = clock_now()
     pw = pack_world(world)
     r0 = _vec2(r0, "r0")
     rg = _vec2(rg, "rg")
@@ -881,7 +881,7 @@ def reference_path(
     -------
     ReferencePath
     """
-    tic = time.perf_counter()
+    tic = clock_now()
     pw = pack_world(world)
     r0 = _vec2(r0, "r0")
     rg = _vec2(rg, "rg")
@@ -921,10 +921,10 @@ def reference_path(
             reused = True
             if sv[-1] >= N:
                 sv, pts = _cut(sv, pts, N)
-    timings["buffer"] = time.perf_counter() - tic
+    timings["buffer"] = clock_now() - tic
 
     # ---- integration
-    t0 = time.perf_counter()
+    t0 = clock_now()
     hairpins = 0
     sv, pts, status = _integrate_from(pw, pts, sv, rg, dp_max, N, float(crep), float(reactivity),
                                       budget, tic, float(ds), float(ds_min))
@@ -943,10 +943,10 @@ def reference_path(
                                               float(reactivity), budget, tic, float(ds),
                                               float(ds_min))
             hairpins += 1
-    timings["integrate"] = time.perf_counter() - t0
+    timings["integrate"] = clock_now() - t0
 
     # ---- fit with a guaranteed error bound
-    t0 = time.perf_counter()
+    t0 = clock_now()
     target = max(E_MAX_FRACTION * rho, float(e_min))
     margin = 0.05 * rho  # discretisation share of epsilon (grid refined when needed)
     fit_status = "ok"
@@ -963,7 +963,7 @@ def reference_path(
         candidates = [(degree, 4 * FIT_SAMPLES_PER_UNIT)]
         candidates += [(d, 4 * FIT_SAMPLES_PER_UNIT) for d in range(degree - 2, 2, -2)]
         for d, per_unit in candidates:
-            if time.perf_counter() - tic > budget:
+            if clock_now() - tic > budget:
                 break  # budget spent: shorten (below), which ends at the exact constant path
             pl, e = _fit(sv_fit, pts_fit, r0, n_fit, d, per_unit, margin)
             if e < best[0]:
@@ -979,7 +979,7 @@ def reference_path(
                 s_cut *= 0.7
                 # a path shorter than 1/20 of a step is no better than none, and the cuts
                 # stop when the budget is spent: the constant path r(s) = r0 is exact
-                if s_cut < MIN_FIT_DOMAIN or time.perf_counter() - tic > budget:
+                if s_cut < MIN_FIT_DOMAIN or clock_now() - tic > budget:
                     s_cut = 0.0
                 if s_cut == 0.0:
                     sv, pts = np.array([0.0, N]), np.vstack([r0, r0])
@@ -994,8 +994,8 @@ def reference_path(
                     sv, pts = np.r_[sc, N], np.vstack([pc, pc[-1]])
             fit_status = "shortened"
             status = PathStatus.SHORTENED
-    timings["fit"] = time.perf_counter() - t0
-    timings["total"] = time.perf_counter() - tic
+    timings["fit"] = clock_now() - t0
+    timings["total"] = clock_now() - tic
     return ReferencePath(
         samples=pts,
         s=sv,

@@ -16,13 +16,14 @@ Near :math:`r_g` the step is shortened to land on it.
 from __future__ import annotations
 
 import enum
-import time
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 import shapely
 
+from tunnelqp.clock import clocked
+from tunnelqp.clock import now as clock_now
 from tunnelqp.controller import StageStatus, StepStatus
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCollisionError
 from tunnelqp.field import distance_gamma, pack_world, segments_clear
@@ -142,6 +143,7 @@ class DSController:
         self._check_obstacles = ObstacleChecker()
         self._rng = np.random.default_rng(0)
 
+    @clocked
     def step(self, x: Any, obstacles: Any, goal: Any, t: float = 0.0
              ) -> tuple[np.ndarray, DSStepInfo]:
         """Velocity for state ``x`` (position) among ``obstacles`` (dilated by the radius).
@@ -154,7 +156,7 @@ class DSController:
         """
         from tunnelqp.world.workspace import modify_workspace, obstacle_polygons
 
-        tic = time.perf_counter()
+        tic = clock_now()
         robot, prm = self.robot, self.params
         x = robot.check_state(x)
         goal = check_point(goal, "goal", InvalidParameterError)
@@ -166,7 +168,7 @@ class DSController:
         timings: dict[str, float] = {}
         zero = np.zeros(2)
 
-        t0 = time.perf_counter()
+        t0 = clock_now()
         try:
             world = modify_workspace(
                 obstacles, p, goal, t, rho0=prm.rho0, gamma=prm.gamma, rho_min=prm.rho_min,
@@ -174,16 +176,16 @@ class DSController:
                 previous=self._world, rng=self._rng, validated=True,
             )
         except RobotInCollisionError as err:
-            timings["workspace"] = time.perf_counter() - t0
-            timings["total"] = time.perf_counter() - tic
+            timings["workspace"] = clock_now() - t0
+            timings["total"] = clock_now() - tic
             stages = {"workspace": StageStatus("robot_in_collision", str(err))}
             return zero, DSStepInfo(float(t), _frozen(zero), StepStatus.FALLBACK, float("nan"), p,
                                     goal, None, statuses={k: str(v) for k, v in stages.items()},
                                     timings=timings, stages=stages)
-        timings["workspace"] = time.perf_counter() - t0
+        timings["workspace"] = clock_now() - t0
         self._world = world
 
-        t0 = time.perf_counter()
+        t0 = clock_now()
         pw = pack_world(world)
         rg = np.asarray(world.rg, dtype=float)
         vstep = robot.vmax * dt
@@ -233,8 +235,8 @@ class DSController:
             else:
                 status = DSStatus.FALLBACK
         u = np.clip(u, robot.u_min, robot.u_max)  # no-op for unit field * vmax (disc in box)
-        timings["field"] = time.perf_counter() - t0
-        timings["total"] = time.perf_counter() - tic
+        timings["field"] = clock_now() - t0
+        timings["total"] = clock_now() - tic
         reason = (f"no clear step after {self.max_halvings} halvings"
                   if status is DSStatus.FALLBACK else "")
         stages = {"workspace": StageStatus(world.status, world.reason or ""),

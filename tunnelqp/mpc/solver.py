@@ -29,12 +29,12 @@ from __future__ import annotations
 
 import enum
 import math
-import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError
 from tunnelqp.mpc.backends import Backend, QPCallable, QPStatus, make_backend
@@ -502,7 +502,7 @@ class TunnelMPC:
                            e_pred=np.tile(r0, (N + 1, 1)) - X[:, pos], cost=float("nan"),
                            status=MPCStatus.FALLBACK, certified=certified,
                            fallback_reason=reason, iterations=iterations,
-                           solve_time=time.perf_counter() - t0, detail=detail)
+                           solve_time=clock_now() - t0, detail=detail)
 
     def _direction(self, x: np.ndarray, path: Any, s_max: float) -> np.ndarray:
         """Direction of the path ahead: towards r̂(min(1, s_max)), else along r̂'(0)."""
@@ -628,7 +628,7 @@ class TunnelMPC:
         >>> bool(sol.u[0] > 0)  # drives forward along the path
         True
         """
-        t0 = time.perf_counter()
+        t0 = clock_now()
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
         self._cw[:-1] = check_parameter("stage_weight", stage_weight, "TunnelMPC.solve",
                                         spec_name="arrival_weight")
@@ -656,7 +656,7 @@ class TunnelMPC:
             limit = max(limit, self.cold_iterations)
         iter_time = 0.0
         while it < limit:
-            t_it = time.perf_counter()
+            t_it = clock_now()
             elapsed = t_it - t0
             if it > 0 and elapsed + iter_time > self.budget:
                 break
@@ -664,7 +664,7 @@ class TunnelMPC:
             try:
                 qp = self.build_qp(wbar, Xbar, sbar, u_prev, path, e_max, s_max,
                                    buffers=self._buffers)
-                left = self.budget - (time.perf_counter() - t0)
+                left = self.budget - (clock_now() - t0)
                 if left <= 0:
                     raise _Failure(FallbackReason.BUDGET)
                 res = self.backend.solve(qp, left)
@@ -713,7 +713,7 @@ class TunnelMPC:
                     best = (key, w, X, s, E, cost, status)
             elif reason is None:
                 reason = FallbackReason.CERTIFICATE
-            iter_time = time.perf_counter() - t_it
+            iter_time = clock_now() - t_it
             wbar, Xbar, sbar = w, X, s
             if step < 1e-9:
                 break
@@ -739,7 +739,7 @@ class TunnelMPC:
         return MPCSolution(u=u_seq[0].copy(), ds=w[:, nu].copy(), u_seq=u_seq, x_pred=X,
                            s_pred=s, e_pred=E, cost=cost, status=status, certified=True,
                            fallback_reason=None, iterations=it,
-                           solve_time=time.perf_counter() - t0)
+                           solve_time=clock_now() - t0)
 
     # ------------------------------------------------------------------ reference
     def reference_solution(self, x: Any, u_prev: Any, path: Any, e_max: float, *,

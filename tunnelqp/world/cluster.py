@@ -11,13 +11,13 @@ disjoint.  The per-call state lives in :class:`_Scene`; see :func:`cluster_and_s
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 import shapely
 
+from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.clip import clip_halfplane, ring_kernel
 from tunnelqp.geometry.hull import hull_rings
@@ -565,7 +565,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         (default: ``previous.cluster_cache``); the result's ``cluster_cache`` is their new
         content.  A fallback takes and adds its pieces from ``cache.pieces``.
     deadline : float, optional
-        ``time.perf_counter()`` value by which a fallback must be built (its ``deadline``);
+        ``tunnelqp.clock.now()`` value by which a fallback must be built (its ``deadline``);
         default: the start of this call plus ``budget``.
 
     Returns
@@ -574,7 +574,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         ``status`` ``"complete"`` or ``"fallback"``; ``timings`` has ``starify`` and ``convexify``.
     """
     ensure_warm()  # compile/load the kernels once per process, outside the budget
-    t0 = time.perf_counter()
+    t0 = clock_now()
     if not (math.isfinite(epsilon) and epsilon > 0):
         raise InvalidParameterError(f"epsilon must be finite and > 0, got {epsilon!r}")
     if not (budget > 0):
@@ -588,7 +588,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     own_in = np.arange(len(arr)) if owners is None else np.asarray(owners, dtype=int)
     if len(arr) == 0:
         return StarWorld((), float(rho), r0, rg, WorldStatus.COMPLETE, "", (),
-                         {"starify": time.perf_counter() - t0, "convexify": 0.0})
+                         {"starify": clock_now() - t0, "convexify": 0.0})
     parts, pidx = polygon_parts(arr)
     no_holes = not shapely.get_num_interior_rings(parts).any()
     polys = shapely.orient_polygons(parts) if no_holes else filled_ccw(parts)
@@ -636,7 +636,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                                  pieces=None if cache is None else cache.pieces,
                                  over_budget=over_budget,
                                  deadline=t0 + budget if deadline is None else deadline)
-        return replace(fb, timings={"starify": time.perf_counter() - t0, "convexify": 0.0},
+        return replace(fb, timings={"starify": clock_now() - t0, "convexify": 0.0},
                        cluster_cache=cache_out)
 
     if enclosed.any():
@@ -661,7 +661,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                         st = _starify_cluster(scene, C, prev_xr.get(_members(scene, C)))
                     stars[k] = st
                     cache_out[ck] = st
-                    if time.perf_counter() - t0 > budget:
+                    if clock_now() - t0 > budget:
                         return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
                                         "cluster-and-starify", True)
             if len(stars) == 1:  # one star obstacle: nothing to merge
@@ -676,7 +676,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
                 break
             sp = np.array([s[0] for s in stars], dtype=object)
             pairs = _intersecting_pairs(sp, grown)
-            if time.perf_counter() - t0 > budget:
+            if clock_now() - t0 > budget:
                 return fallback(f"budget ({budget * 1e3:.3g} ms) exceeded in "
                                 "cluster-and-starify (merging)", True)
             if pairs.shape[1] == 0:
@@ -689,7 +689,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
             clusters, stars = new_clusters, new_stars
     except _Failure as exc:
         return fallback(str(exc))
-    t1 = time.perf_counter()
+    t1 = clock_now()
     polys_out = [s[0] for s in stars]
     convexified = [False] * len(polys_out)
     # the convexification only enlarges a valid disjoint star world: skipped when over budget
@@ -702,7 +702,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     obstacles = tuple(
         StarObstacle(P, s[1], _members(scene, C), cv)
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))
-    t2 = time.perf_counter()
+    t2 = clock_now()
     reason = on_segment_reason(obstacles, r0, rg)
     if skip_convex:
         reason = "; ".join(r for r in (reason, f"budget ({budget * 1e3:.3g} ms) exceeded: "

@@ -10,12 +10,12 @@ by Hertel-Mehlhorn, :func:`convex_decomposition`).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 
 import numpy as np
 import shapely
 
+from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.ringops import convex_flags
@@ -195,7 +195,7 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
                      ) -> tuple[list[list[tuple[shapely.Polygon, np.ndarray]]], set[int]]:
     """Per input polygon of ``arr`` (validated): its star pieces ``(polygon, xr)`` (see
     :func:`fallback_star_world`), and the input indices that got their convex hull instead
-    of their convex decomposition because ``deadline`` (a ``time.perf_counter()`` value) had
+    of their convex decomposition because ``deadline`` (a ``tunnelqp.clock.now()`` value) had
     passed (only hulls that contain neither of the points ``pts``, r0 and rg)."""
     parts, pidx = polygon_parts(arr)
     holes = shapely.get_num_interior_rings(parts)
@@ -227,7 +227,7 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
     k = 0
     while k < len(rest):
         if (not late and k >= EXACT_QUOTA and deadline is not None
-                and time.perf_counter() > deadline):
+                and clock_now() > deadline):
             # out of time: every part left gets its convex hull at once (vectorised, as the
             # convex parts; no kernel), unless the hull contains r0 or rg; only those are
             # decomposed
@@ -251,7 +251,7 @@ def _fallback_pieces(arr: np.ndarray, seg, pts: np.ndarray, deadline: float | No
                     res[i] = [(Pf, xr)]
                     continue
         if (not late and k > EXACT_QUOTA and deadline is not None
-                and time.perf_counter() > deadline):
+                and clock_now() > deadline):
             # out of time: the convex hull contains the part, so F* shrinks (still safe),
             # and is one convex piece; not when it would swallow r0 or rg
             H = shapely.orient_polygons(shapely.convex_hull(P))
@@ -296,7 +296,7 @@ def fallback_star_world(polygons, r0, rg, *, rho: float = 0.0, reason: str = "",
     ``validated``: ``polygons`` is an array :func:`tunnelqp.validation.check_polygons` returned.
     ``over_budget`` is recorded in the result (a fallback because the budget ran out).
 
-    Anytime: once ``deadline`` (a ``time.perf_counter()`` value) has passed, a non-starshaped
+    Anytime: once ``deadline`` (a ``tunnelqp.clock.now()`` value) has passed, a non-starshaped
     polygon not in ``pieces`` gets its convex hull as one piece instead of its decomposition
     when the hull contains neither r0 nor rg (:math:`\mathcal F^\star\subset\mathcal
     F^\rho`: safe, smaller free space; ``over_budget``, the reason says how many); hulls are

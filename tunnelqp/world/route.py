@@ -46,12 +46,12 @@ world is the same :math:`\mathcal F^\star = \mathcal F^\rho` fallback, only its 
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
 
 import numpy as np
 import shapely
 
+from tunnelqp.clock import now as clock_now
 from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
@@ -248,7 +248,7 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     returned starts at ``r0`` and continues at the last vertex before the first one hidden
     from ``r0``.  ``search=False`` (no time left for a visibility graph): only that reuse; the
     point is None and ``previous`` is returned when it does not apply.  ``deadline`` (a
-    ``time.perf_counter()`` value): the search tries no further offset after it (the point is
+    ``tunnelqp.clock.now()`` value): the search tries no further offset after it (the point is
     then None).  ``seen``: the caller's :class:`ShrunkObstacles` of ``dilated`` (its buffers
     carried over from the last call); default a fresh one.
     """
@@ -273,7 +273,7 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
                       shapely.distance(dilated, shapely.Point(rg)))
     for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
-        if deadline is not None and time.perf_counter() > deadline:
+        if deadline is not None and clock_now() > deadline:
             return None, None  # out of time: rg itself (the next step searches again)
         if fraction > 0:
             # coarse supersets: simplified by t (the boundary moves by at most t), then

@@ -9,13 +9,13 @@ reference positions :math:`r^0, r^g` and a disjoint star world :math:`\mathcal O
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
 import shapely
 
+from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.validation import check_obstacles, check_point, check_polygons
@@ -151,7 +151,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
     from it (the previous step's dilations) and buffering only the others.
     ``store`` (optional) receives ``(key, rho) -> polygon`` for every exact polygon returned.
 
-    ``deadline`` (a ``time.perf_counter()`` value): the others are buffered in chunks, the first
+    ``deadline`` (a ``tunnelqp.clock.now()`` value): the others are buffered in chunks, the first
     one whatever the time; once it has passed, an obstacle left whose convex hull lies farther
     than ``2 R + margin`` from each point of ``keep_off = (points, margin)`` (the robot and the
     goal, arrays; :math:`R` the outer dilation radius) gets ``conservative_buffer(hull)``, a
@@ -169,7 +169,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
     hulled = None
     if miss and deadline is not None:
         k = 0
-        while k < len(miss) and (k == 0 or time.perf_counter() <= deadline):
+        while k < len(miss) and (k == 0 or clock_now() <= deadline):
             # the first chunk even past the deadline: exact dilations are cached, so a scene
             # whose every step is over budget still has all of them after a few steps
             sel = miss[k:k + _DILATION_CHUNK]
@@ -519,7 +519,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         ``convexify``, ``total``, seconds).
     """
     ensure_warm()  # compile/load the kernels once per process, outside every budget
-    t_start = time.perf_counter()
+    t_start = clock_now()
     for name, v in (("rho0", rho0), ("epsilon", epsilon), ("budget", budget)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise InvalidParameterError(f"{name} must be a finite number > 0, got {v!r}")
@@ -592,7 +592,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     floor = rho_min * outer_radius_factor(DEFAULT_QUAD_SEGS) + margin
     cut = False  # the connectivity search was stopped by the budget
     while rho * gamma >= rho_min * (1.0 - 1e-12):
-        if time.perf_counter() > t_cut:
+        if clock_now() > t_cut:
             cut = True  # out of time: this clearance (valid; r0 and rg may be apart)
             break
         if not (_goal_beyond_reach(goal, rg, projected, rho, p0_fraction, d_goal, floor)
@@ -620,12 +620,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         notes.append("connectivity of r0 and rg not tested further (budget)")
     caches = {"dilated_keys": keys, "dilation_cache": made}
     cache.dilation = caches["dilation_cache"]
-    t_rho = time.perf_counter()
+    t_rho = clock_now()
     timings = {"rho": t_rho - t_start}
 
     # 3. reuse
     if _reuse(previous, dilated, rho, r0, rg, keys, cache.index):
-        t_end = time.perf_counter()
+        t_end = clock_now()
         timings.update(starify=0.0, convexify=0.0, total=t_end - t_start)
         return replace(previous, rho=rho, r0=r0, rg=rg, status=WorldStatus.REUSED,
                        reason="; ".join(["previous star world still contains the obstacles",
@@ -657,7 +657,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         seen = ShrunkObstacles(dilated, rho, keys, cache.shrunk)
         wp, cache.route = route_waypoint(
             dilated, r0, rg, rho, cache.route,
-            search=not world.over_budget and time.perf_counter() < t_finish, seen=seen,
+            search=not world.over_budget and clock_now() < t_finish, seen=seen,
             deadline=t_finish)
         cache.shrunk = seen.made
         if wp is not None:
@@ -678,6 +678,6 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         cache.pieces = {k: v for k, v in cache.pieces.items() if k in cur}
     timings.update(starify=world.timings.get("starify", 0.0),
                    convexify=world.timings.get("convexify", 0.0))
-    timings["total"] = time.perf_counter() - t_start
+    timings["total"] = clock_now() - t_start
     return replace(world, timings=timings, goal_projected=projected,
                    over_budget=world.over_budget or timings["total"] > budget, **caches)
