@@ -30,12 +30,16 @@ def polygon_parts(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Flat exterior-ring coordinates (closed rings) and per-ring offsets."""
-    rings = shapely.get_exterior_ring(polys)
-    xy, idx = shapely.get_coordinates(rings, return_index=True)
-    counts = np.bincount(idx, minlength=len(polys))
+    """Flat exterior-ring coordinates (closed rings) and per-ring offsets.
+
+    Polygons without holes (the common case) are read directly: their coordinates are their
+    exterior rings', so no ring geometries are made."""
+    plain = (shapely.get_type_id(polys) == 3).all() and not shapely.get_num_interior_rings(
+        polys).any()
+    rings = polys if plain else shapely.get_exterior_ring(polys)
+    xy = shapely.get_coordinates(rings)
     offsets = np.zeros(len(polys) + 1, dtype=np.int64)
-    np.cumsum(counts, out=offsets[1:])
+    np.cumsum(shapely.get_num_coordinates(rings), out=offsets[1:])
     return np.ascontiguousarray(xy, dtype=np.float64), offsets
 
 
