@@ -185,8 +185,9 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             k += len(sel)
             now = clock_now()
             per = (now - t_begin) / k  # seconds per obstacle so far
-            size = max(_DILATION_CHUNK, int(_DILATION_FILL * (deadline - now) / per)
-                       if per > 0.0 else _DILATION_CHUNK)
+            # (a clock that did not advance, e.g. the frozen budget clock: all the others)
+            size = (max(_DILATION_CHUNK, int(_DILATION_FILL * (deadline - now) / per))
+                    if per > 0.0 else len(miss))
         miss, left = miss[:k], miss[k:]
         if left:
             pts, margin = keep_off
@@ -415,8 +416,10 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     When those members changed (a pedestrian among walls): no union when the segment
     :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
     when both points lie in the unbounded face (:func:`~tunnelqp.world.route.unbounded_face`:
-    a ray from each misses them all; exact), else the union of the members that are unchanged
-    since the last call (cached) is united with the new ones only."""
+    a ray from each misses them all; exact; at the first of consecutive calls with the same
+    members only, so that unchanged members get their cached faces), else the union of the
+    members that are unchanged since the last call (cached) is united with the new ones
+    only."""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
@@ -436,8 +439,12 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
         members = dilated[touch]
         if not shapely.intersects(members, seg).any():
             return False
-        if unbounded_face(members, r0) and unbounded_face(members, rg):
-            return False  # both in the unbounded face: no union
+        # both in the unbounded face: no union; once per members' set, for a set that stays
+        # (static obstacles) the union is formed at its next call and its faces are cached
+        opened = ("open", *sub[1:])
+        if opened not in old and unbounded_face(members, r0) and unbounded_face(members, rg):
+            new[opened] = True
+            return False
         kept = [i for i in touch if keys[i] in seen]
         moved = [i for i in touch if keys[i] not in seen]
         base = ("union", *(keys[i] for i in kept))
