@@ -15,7 +15,15 @@ import shapely
 
 import tunnelqp
 from tunnelqp.campaign.episodes import fallback_reason
-from tunnelqp.escape import EscapeKind, EscapeReason, escape_input, realign_input, turn_step
+from tunnelqp.escape import (
+    EscapeKind,
+    EscapeReason,
+    approach_step,
+    capture_step,
+    escape_input,
+    realign_input,
+    turn_step,
+)
 from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
@@ -46,7 +54,7 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
                                   "bicycle_clutter_turn", "bicycle_slot_uturn", "hairpin_pocket",
                                   "hairpin_u_turn", "small_tunnel_creep", "goal_in_gap",
                                   "turn_livelock", "slot_sliver_omni",
-                                  "slot_sliver_unicycle"])
+                                  "slot_sliver_unicycle", "bicycle_goal_capture"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -538,3 +546,58 @@ def test_arrived_car_displaced_within_the_margin_stays() -> None:
     x, u, info = steps[4]
     assert float(np.hypot(*x[:2])) > margin
     assert info.stages["escape"].status is EscapeKind.MULTIPOINT_TURN
+
+
+def test_capture_step_lands_a_car_on_its_goal_and_is_certified() -> None:
+    """One straight step (forward or reverse) onto a goal 3 cm beside the heading line ends
+    within the capture radius; a goal 6 cm beside it, beyond the speed bounds, or behind a
+    wall on the segment gives None."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    x = np.array([0.0, 0.0, 0.3, 0.6])
+    c, s = np.cos(0.3), np.sin(0.3)
+    none = np.empty(0, dtype=object)
+    for along in (0.2, -0.08):
+        goal = np.array([along * c - 0.03 * s, along * s + 0.03 * c])
+        u = capture_step(robot, x, 0.2, none, goal, 0.04)
+        assert u is not None and np.sign(u[0]) == np.sign(along) and u[1] == 0.0
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        assert np.hypot(*(x1[:2] - goal)) < 0.04
+    beside = np.array([0.2 * c - 0.06 * s, 0.2 * s + 0.06 * c])
+    assert capture_step(robot, x, 0.2, none, beside, 0.04) is None
+    assert capture_step(robot, x, 0.2, none, np.array([0.4 * c, 0.4 * s]), 0.04) is None  # 2 m/s
+    wall = np.array([shapely.box(0.1, -1.0, 0.12, 1.0)], dtype=object)
+    assert capture_step(robot, x, 0.2, wall, np.array([0.2 * c, 0.2 * s]), 0.04) is None
+
+
+def test_approach_step_backs_off_from_a_goal_inside_the_turning_circle_then_arcs_in() -> None:
+    """A car with its goal 0.1 m to its left (inside the turning circle, radius 0.73 m)
+    backs off straight until the arc through the goal is within the steering lock, then
+    follows that arc and lands on the goal (capture); every step is within the state bounds.
+    A wall behind it blocks the back-off; a goal far to the side is left to the legs."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    goal = np.array([0.0, 0.1])
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    none = np.empty(0, dtype=object)
+    arc, gears, reached = False, [], False
+    for _ in range(60):
+        u = capture_step(robot, x, 0.2, none, goal, 0.04)
+        if u is None:
+            step = approach_step(robot, x, 0.2, none, goal, 0.03, 0.5, arc, 0.5)
+            assert step is not None
+            u, arc = step
+        x = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x)
+        if u[0] != 0.0:
+            gears.append(int(np.sign(u[0])))
+        if np.hypot(*(x[:2] - goal)) < 0.05:
+            reached = True
+            break
+    assert reached
+    assert gears[0] == -1 and gears[-1] == 1  # backed off, then forward onto the goal
+    # blocked: a wall right behind the car stops the back-off
+    wall = np.array([shapely.box(-0.06, -1.0, -0.05, 1.0)], dtype=object)
+    assert approach_step(robot, np.zeros(4), 0.2, wall, goal, 0.03, 0.5, False, 0.5) is None
+    # a goal 0.45 m to the side needs a back-off of ~0.9 m: not this manoeuvre (the legs')
+    far = np.array([0.0, 0.45])
+    assert approach_step(robot, np.zeros(4), 0.2, none, far, 0.03, 0.5, False, 0.5) is None

@@ -41,8 +41,8 @@ from typing import Any
 import numpy as np
 import shapely
 
-__all__ = ["EscapeKind", "EscapeReason", "candidate_inputs", "escape_input", "phase_distances",
-           "realign_input", "turn_step"]
+__all__ = ["EscapeKind", "EscapeReason", "approach_step", "candidate_inputs", "capture_step",
+           "escape_input", "phase_distances", "realign_input", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -388,3 +388,105 @@ def _moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
     ends = [shapely.multipoints(P[1:]) for P in paths]
     end_d = shapely.distance(obstacles[:, None], np.array(ends, dtype=object)[None, :]).min(axis=0)
     return (seg_d > 0.0) & (end_d >= min_clearance)
+
+
+def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+                 goal: np.ndarray, radius: float) -> np.ndarray | None:
+    r"""A certified step of a car onto its goal, when one step straight along its heading
+    ends within ``radius`` of it; else None.
+
+    Explicit Euler moves the position along the heading :math:`\theta` of the step's start,
+    :math:`p_1 = p + \Delta t\, v\,(\cos\theta, \sin\theta)`, whatever the steering.  With the
+    goal offset :math:`g - p = a\,(\cos\theta, \sin\theta) + b\,(-\sin\theta, \cos\theta)`,
+    the speed :math:`v = a/\Delta t` ends the step at the foot of the perpendicular, :math:`|b|`
+    from the goal; it qualifies when :math:`|b| <` ``radius``, :math:`v` is within the speed
+    bounds (forward or reverse), the steering is held (:math:`\dot\delta = 0`), the next state
+    is within the state bounds and the segment :math:`[p, p_1]` misses the obstacles (the
+    certificate of :func:`escape_input`).  A multi-point turn near the goal otherwise drives
+    its legs of ``TURN_SPEED`` :math:`\Delta t` (10 cm) past it: the states of a leg that
+    passes 2 cm beside the goal are 5-10 cm from it.
+    """
+    theta = robot.heading(x)
+    if theta is None:
+        return None
+    p = np.asarray(robot.h(x), dtype=float)
+    c, s = math.cos(float(theta)), math.sin(float(theta))
+    dx, dy = float(goal[0]) - float(p[0]), float(goal[1]) - float(p[1])
+    along, beside = dx * c + dy * s, -dx * s + dy * c
+    v = along / dt
+    if abs(beside) >= radius or not float(robot.u_min[0]) <= v <= float(robot.u_max[0]) \
+            or v == 0.0:
+        return None
+    u = np.array([v, 0.0])
+    x1 = robot.f(x, u, dt)
+    if not robot.state_in_bounds(x1):
+        return None
+    obstacles = np.asarray(obstacles, dtype=object)
+    if len(obstacles) and not bool(_moves_clear(obstacles, [np.array([p, robot.h(x1)])],
+                                                0.0)[0]):
+        return None
+    return u
+
+
+def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+                  goal: np.ndarray, min_clearance: float, speed: float, arc: bool,
+                  max_backoff: float, enter: float = 0.7) -> tuple[np.ndarray, bool] | None:
+    r"""One certified step of a car's approach to a goal point near it, and whether it is on
+    the arc (the caller passes that back as ``arc``); None when the step is not certified.
+
+    With the goal at :math:`(a, b)` in the car's frame (:math:`a` along the heading), the arc
+    tangent to the heading through the goal has the curvature :math:`\kappa = 2b/(a^2 + b^2)`
+    (the same circle forward for :math:`a > 0` and in reverse for :math:`a < 0`).  A car
+    follows it when :math:`|\kappa| \le \kappa_{max} = \tan\delta_{max}/L`, with the steering
+    :math:`\delta = \arctan(\kappa L)` (re-aimed every step); a goal inside both turning
+    circles (:math:`|\kappa| > \kappa_{max}`: beside the car, closer than the turning radius)
+    it cannot reach so: the car backs off straight, away from the goal along its heading,
+    which lowers :math:`|\kappa|` (:math:`|a|` grows), until
+    :math:`|a| \ge \sqrt{2|b|/(c\,\kappa_{max}) - b^2}` with :math:`c` = ``enter``, where the
+    arc starts (it is kept up to :math:`\kappa_{max}`: hysteresis).  None when that back-off
+    is longer than ``max_backoff`` (a goal far to the side: turning towards it is shorter).
+    The steering is first set standing when it is more than ``_LOCK_TOL`` off (as in
+    :func:`turn_step`; only when the drive after it is certified: explicit Euler moves the
+    position along the heading whatever the steering); a drive step runs at ``speed``, on the
+    arc at most the goal distance per step.  Certified like :func:`turn_step`'s applied step:
+    state bounds, segment :math:`[p, p_1]` disjoint from the obstacles, :math:`p_1` at least
+    ``min_clearance`` from them.
+    """
+    lock = getattr(robot, "max_steering", None)
+    theta = robot.heading(x)
+    if lock is None or theta is None:
+        return None
+    wheelbase = float(robot.wheelbase)
+    p = np.asarray(robot.h(x), dtype=float)
+    c, s = math.cos(float(theta)), math.sin(float(theta))
+    dx, dy = float(goal[0]) - float(p[0]), float(goal[1]) - float(p[1])
+    a, b = dx * c + dy * s, -dx * s + dy * c
+    d2 = a * a + b * b
+    if d2 == 0.0:
+        return None
+    kappa, kmax = 2.0 * b / d2, math.tan(float(lock)) / wheelbase
+    arc = abs(kappa) <= (kmax if arc else enter * kmax)
+    if not arc and math.sqrt(max(0.0, 2.0 * abs(b) / (enter * kmax) - b * b)) - abs(a) \
+            > max_backoff:
+        return None
+    if arc:
+        gear, want = (1.0 if a >= 0.0 else -1.0), math.atan(kappa * wheelbase)
+    else:
+        gear, want = (-1.0 if a >= 0.0 else 1.0), 0.0
+    delta = float(x[3])
+    rate = min(max((want - delta) / dt, float(robot.u_min[1])), float(robot.u_max[1]))
+    v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
+    v = gear * min(speed, abs(v_lim), math.sqrt(d2) / dt if arc else math.inf)
+    if v == 0.0:
+        return None
+    u = np.array([v, rate])
+    x1 = robot.f(x, u, dt)
+    if not robot.state_in_bounds(x1):
+        return None
+    obstacles = np.asarray(obstacles, dtype=object)
+    if not bool(_moves_clear(obstacles, [np.array([p, robot.h(x1)])], min_clearance)[0]):
+        return None
+    if abs(want - delta) > _LOCK_TOL:  # steer standing first (the drive above is certified)
+        u = np.array([0.0, rate])
+        return (u, arc) if rate != 0.0 and robot.state_in_bounds(robot.f(x, u, dt)) else None
+    return u, arc

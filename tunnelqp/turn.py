@@ -36,11 +36,14 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import EscapeReason, turn_step
+from tunnelqp.escape import EscapeReason, approach_step, capture_step, turn_step
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
     "ALIGNED",
+    "APPROACH",
+    "CAPTURE",
+    "MISS",
     "SHORT_PATH",
     "TURN_AHEAD",
     "TURN_COOLDOWN",
@@ -66,6 +69,13 @@ TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
 TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
+#: Fractions of the goal radius: a goal approach's turn steps onto the goal when one straight
+#: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
+CAPTURE = 0.8
+MISS = 0.5
+#: Goal distance [m] within which a goal approach's turn drives the arc through the goal
+#: (:func:`tunnelqp.escape.approach_step`) instead of legs.
+APPROACH = 1.0
 #: A path shorter than this [m] gives no direction to turn to (nor to realign to).
 SHORT_PATH = 0.1
 
@@ -86,6 +96,9 @@ class _Leg:
     steps: int = 0
     length: float = TURN_LEG
     proposed_at: float | None = None  # time of the step the last input was proposed for
+    arc: bool = False  # a goal approach follows its arc (tunnelqp.escape.approach_step)
+    approach: bool = True  # False once no approach step was found: legs for the rest
+    approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
 
 
 class MultipointTurn:
@@ -142,7 +155,8 @@ class MultipointTurn:
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool,
-             progress: Callable[[float], float | None]) -> np.ndarray | None:
+             progress: Callable[[float], float | None],
+             goal_radius: float = 0.0) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -175,6 +189,14 @@ class MultipointTurn:
             near 0, so a car facing away from its way by more than ``TURN_ENTER`` turns even
             at speed, which reaches more goals than the goal distance does
             (docs/design/liveness.md, mechanism 14).
+        goal_radius
+            The arrival radius [m] (:class:`tunnelqp.stall.StallMonitor`); 0 turns the goal
+            approach's rules off.  In a goal approach a running turn steps onto the goal when
+            one straight step ends within ``CAPTURE`` of it
+            (:func:`tunnelqp.escape.capture_step`), and it faces the goal only when its
+            heading line passes within ``MISS`` of it, :math:`d|\sin e| <` ``MISS`` (at
+            :math:`d` = 0.3 m the heading error ``ALIGNED`` alone leaves a 6 cm miss, beyond
+            the goal radius, and the MPC's approach beside the goal started the next turn).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -220,7 +242,26 @@ class MultipointTurn:
         if leg.steps > TURN_MAX_STEPS:
             self._leg = None
             return None
-        if abs(err) < ALIGNED:
+        polys = obstacle_polygons(obstacles, t)
+        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
+            else math.inf
+        if goal is not None and goal_radius > 0.0:
+            uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
+            if uc is not None:
+                leg.proposed_at = t
+                return uc
+            if leg.approach and (d_goal <= APPROACH or leg.approaching):
+                ua = approach_step(robot, x, dt, polys, goal, min(keep, clear), TURN_SPEED,
+                                   leg.arc, TURN_LEG)
+                if ua is not None:
+                    leg.proposed_at, leg.arc, leg.approaching = t, ua[1], True
+                    return ua[0]
+                # blocked, or the goal too far to the side: legs for the rest of this turn
+                leg.approach = False
+        aligned = abs(err) < ALIGNED and (
+            goal is None or goal_radius <= 0.0
+            or d_goal * abs(math.sin(err)) < MISS * goal_radius)
+        if aligned:
             # facing the way: centre the wheel standing (the last leg may have been a reverse
             # one, whose lock turns a forward move away from the way), then hand back
             us = np.asarray(robot.stop_and_turn(x, ahead, dt), dtype=float)
@@ -228,9 +269,6 @@ class MultipointTurn:
                 return us
             self._leg = None
             return None
-        polys = obstacle_polygons(obstacles, t)
-        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
-            else math.inf
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
