@@ -54,7 +54,8 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
                                   "bicycle_clutter_turn", "bicycle_slot_uturn", "hairpin_pocket",
                                   "hairpin_u_turn", "small_tunnel_creep", "goal_in_gap",
                                   "turn_livelock", "slot_sliver_omni",
-                                  "slot_sliver_unicycle", "bicycle_goal_capture"])
+                                  "slot_sliver_unicycle", "bicycle_goal_capture",
+                                  "bicycle_wheel_at_lock"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -503,6 +504,21 @@ def test_turn_step_uses_the_room_left_at_the_end_of_a_leg() -> None:
     # the whole lookahead of that drive would not have kept the clearance
     x3 = robot.f(robot.f(x1, np.array([u[0], 0.0]), 0.2), np.array([u[0], 0.0]), 0.2)
     assert float(shapely.distance(wall, shapely.Point(x3[:2])).min()) < keep
+
+
+def test_displacement_is_the_farthest_excursion_over_the_window() -> None:
+    """StallMonitor.displacement(s): the largest distance from the position s seconds ago
+    over the steps since (a car that went 3 cm forward and back has 0.03, not 0); None
+    until the window is recorded."""
+    m = StallMonitor(0.2, window=5.0)
+    for k in range(20):  # a 1 cm excursion early on, then standing at the origin
+        assert (m.displacement(3.0) is None) == (k < 16)
+        m.update(np.array([0.01 if k in (1, 2) else 0.0, 0.0]), 5.0, 1.0, StepKind.MPC)
+    assert m.displacement(3.0) == 0.0  # the last 16 steps (3 s) stood
+    for y in (0.01, 0.02, 0.03, 0.0):  # 3 cm forward and back
+        m.update(np.array([0.0, y]), 5.0, 1.0, StepKind.MPC)
+    assert m.displacement(3.0) == pytest.approx(0.03)
+    assert m.displacement(0.2) == pytest.approx(0.03)  # the last two steps: 0.03 -> 0
 
 
 def test_arrival_has_hysteresis() -> None:

@@ -23,7 +23,12 @@ approach: at most twice the goal distance, at least ``TURN_LEG_MIN``) at ``TURN_
 [m/s]; a turn lasts at most
 ``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
 ``TURN_COOLDOWN`` steps; the way to face is the chord to the path point ``TURN_AHEAD`` steps
-along (steadier than the next step's reference, which swings with the field near obstacles).
+along (steadier than the next step's reference, which swings with the field near obstacles),
+or the path point ``TURN_NEAR`` along for a car that got less than ``TURN_STOOD`` over
+``TURN_WINDOW`` facing more than ``TURN_ENTER`` away from it.  In a goal approach
+(``CAPTURE``, ``MISS``, ``APPROACH``, fractions of the goal radius and a distance) the turn
+steps onto the goal when one straight step ends near it, drives the arc through it when the
+goal is near, and faces it only when its heading line passes close to it (:meth:`step`).
 """
 
 from __future__ import annotations
@@ -52,8 +57,10 @@ __all__ = [
     "TURN_LEG",
     "TURN_LEG_MIN",
     "TURN_MAX_STEPS",
+    "TURN_NEAR",
     "TURN_PROGRESS",
     "TURN_SPEED",
+    "TURN_STOOD",
     "TURN_WINDOW",
     "MultipointTurn",
 ]
@@ -73,6 +80,10 @@ TURN_LEG_MIN = 0.15
 #: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
 CAPTURE = 0.8
 MISS = 0.5
+#: A car that got less than ``TURN_STOOD`` [m] over ``TURN_WINDOW`` turns towards the path
+#: point ``TURN_NEAR`` steps along when that is more than ``TURN_ENTER`` off its heading.
+TURN_STOOD = 0.05
+TURN_NEAR = 1.0
 #: Goal distance [m] within which a goal approach's turn drives the arc through the goal
 #: (:func:`tunnelqp.escape.approach_step`) instead of legs.
 APPROACH = 1.0
@@ -99,6 +110,7 @@ class _Leg:
     arc: bool = False  # a goal approach follows its arc (tunnelqp.escape.approach_step)
     approach: bool = True  # False once no approach step was found: legs for the rest
     approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
+    near: bool = False  # the way is the path TURN_NEAR along (a car that stood), not the chord
 
 
 class MultipointTurn:
@@ -156,7 +168,9 @@ class MultipointTurn:
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool,
              progress: Callable[[float], float | None],
-             goal_radius: float = 0.0) -> np.ndarray | None:
+             goal_radius: float = 0.0,
+             displacement: Callable[[float], float | None] | None = None
+             ) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -197,6 +211,14 @@ class MultipointTurn:
             heading line passes within ``MISS`` of it, :math:`d|\sin e| <` ``MISS`` (at
             :math:`d` = 0.3 m the heading error ``ALIGNED`` alone leaves a 6 cm miss, beyond
             the goal radius, and the MPC's approach beside the goal started the next turn).
+        displacement
+            ``displacement(seconds)``: how far the car got over that window
+            (:meth:`tunnelqp.stall.StallMonitor.displacement`), None to leave the rule off.
+            A car that got less than ``TURN_STOOD`` over ``TURN_WINDOW`` while the path
+            ``TURN_NEAR`` along leaves at more than ``TURN_ENTER`` from its heading turns
+            towards that near way (the chord ``TURN_AHEAD`` along can look aligned when the
+            path first bends away: the MPC then crept for good at the tunnel's edge with
+            the wheel at the lock, docs/design/liveness.md mechanism 19).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -219,6 +241,15 @@ class MultipointTurn:
         else:
             ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
                      np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
+        near_way = False
+        if goal is None and not short and displacement is not None and (
+                self._leg.near if self._leg is not None else self._cooldown == 0):
+            stood = self._leg is not None or (
+                (moved := displacement(TURN_WINDOW)) is not None and moved < TURN_STOOD)
+            near = np.asarray(path.poly(min(TURN_NEAR, path.poly.N)), dtype=float) - pos
+            if stood and np.any(near != 0) and (self._leg is not None or abs(math.remainder(
+                    math.atan2(near[1], near[0]) - float(theta), 2.0 * math.pi)) > TURN_ENTER):
+                ahead, near_way = near, True
         if not np.any(ahead != 0):
             self._leg = None
             return None
@@ -229,10 +260,11 @@ class MultipointTurn:
                 return None
             gained = progress(TURN_WINDOW)
             stuck = gained is not None and gained < TURN_PROGRESS
-            if not (abs(err) > TURN_ENTER and (creeping or stuck)) and not (creeping and stuck):
+            if not near_way and not (abs(err) > TURN_ENTER and (creeping or stuck)) \
+                    and not (creeping and stuck):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
-            self._leg = _Leg(gear=-1 if reverse else 1,
+            self._leg = _Leg(gear=-1 if reverse else 1, near=near_way,
                              reason=EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
