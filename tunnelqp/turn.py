@@ -242,14 +242,16 @@ class MultipointTurn:
             ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
                      np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
         near_way = False
-        if goal is None and not short and displacement is not None and (
-                self._leg.near if self._leg is not None else self._cooldown == 0):
-            stood = self._leg is not None or (
-                (moved := displacement(TURN_WINDOW)) is not None and moved < TURN_STOOD)
+        if goal is None and not short and displacement is not None:
             near = np.asarray(path.poly(min(TURN_NEAR, path.poly.N)), dtype=float) - pos
-            if stood and np.any(near != 0) and (self._leg is not None or abs(math.remainder(
-                    math.atan2(near[1], near[0]) - float(theta), 2.0 * math.pi)) > TURN_ENTER):
-                ahead, near_way = near, True
+            if self._leg is not None:
+                near_way = self._leg.near  # a running turn keeps the way it started with
+            elif self._cooldown == 0 and np.any(near != 0):
+                moved = displacement(TURN_WINDOW)
+                near_way = moved is not None and moved < TURN_STOOD and abs(math.remainder(
+                    math.atan2(near[1], near[0]) - float(theta), 2.0 * math.pi)) > TURN_ENTER
+            if near_way and np.any(near != 0):
+                ahead = near
         if not np.any(ahead != 0):
             self._leg = None
             return None
