@@ -15,7 +15,15 @@ import shapely
 
 import tunnelqp
 from tunnelqp.campaign.episodes import fallback_reason
-from tunnelqp.escape import EscapeKind, EscapeReason, escape_input, realign_input, turn_step
+from tunnelqp.escape import (
+    EscapeKind,
+    EscapeReason,
+    approach_step,
+    capture_step,
+    escape_input,
+    realign_input,
+    turn_step,
+)
 from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
@@ -47,7 +55,8 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
                                   "bicycle_clutter_turn", "bicycle_slot_uturn", "hairpin_pocket",
                                   "hairpin_u_turn", "small_tunnel_creep", "goal_in_gap",
                                   "turn_livelock", "slot_sliver_omni",
-                                  "slot_sliver_unicycle"])
+                                  "slot_sliver_unicycle", "bicycle_goal_capture",
+                                  "bicycle_wheel_at_lock"])
 def test_regression_scene_reached(name: str) -> None:
     res = _run(name)
     assert res.reached, (name, res.status, res.positions[-1])
@@ -498,6 +507,21 @@ def test_turn_step_uses_the_room_left_at_the_end_of_a_leg() -> None:
     assert float(shapely.distance(wall, shapely.Point(x3[:2])).min()) < keep
 
 
+def test_displacement_is_the_farthest_excursion_over_the_window() -> None:
+    """StallMonitor.displacement(s): the largest distance from the position s seconds ago
+    over the steps since (a car that went 3 cm forward and back has 0.03, not 0); None
+    until the window is recorded."""
+    m = StallMonitor(0.2, window=5.0)
+    for k in range(20):  # a 1 cm excursion early on, then standing at the origin
+        assert (m.displacement(3.0) is None) == (k < 16)
+        m.update(np.array([0.01 if k in (1, 2) else 0.0, 0.0]), 5.0, 1.0, StepKind.MPC)
+    assert m.displacement(3.0) == 0.0  # the last 16 steps (3 s) stood
+    for y in (0.01, 0.02, 0.03, 0.0):  # 3 cm forward and back
+        m.update(np.array([0.0, y]), 5.0, 1.0, StepKind.MPC)
+    assert m.displacement(3.0) == pytest.approx(0.03)
+    assert m.displacement(0.2) == pytest.approx(0.03)  # the last two steps: 0.03 -> 0
+
+
 def test_arrival_has_hysteresis() -> None:
     """Arrived within goal_radius, still arrived up to goal_radius + arrival_margin, not beyond
     it, nor after the goal moved by more than the margin."""
@@ -539,3 +563,58 @@ def test_arrived_car_displaced_within_the_margin_stays() -> None:
     x, u, info = steps[4]
     assert float(np.hypot(*x[:2])) > margin
     assert info.stages["escape"].status is EscapeKind.MULTIPOINT_TURN
+
+
+def test_capture_step_lands_a_car_on_its_goal_and_is_certified() -> None:
+    """One straight step (forward or reverse) onto a goal 3 cm beside the heading line ends
+    within the capture radius; a goal 6 cm beside it, beyond the speed bounds, or behind a
+    wall on the segment gives None."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    x = np.array([0.0, 0.0, 0.3, 0.6])
+    c, s = np.cos(0.3), np.sin(0.3)
+    none = np.empty(0, dtype=object)
+    for along in (0.2, -0.08):
+        goal = np.array([along * c - 0.03 * s, along * s + 0.03 * c])
+        u = capture_step(robot, x, 0.2, none, goal, 0.04)
+        assert u is not None and np.sign(u[0]) == np.sign(along) and u[1] == 0.0
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        assert np.hypot(*(x1[:2] - goal)) < 0.04
+    beside = np.array([0.2 * c - 0.06 * s, 0.2 * s + 0.06 * c])
+    assert capture_step(robot, x, 0.2, none, beside, 0.04) is None
+    assert capture_step(robot, x, 0.2, none, np.array([0.4 * c, 0.4 * s]), 0.04) is None  # 2 m/s
+    wall = np.array([shapely.box(0.1, -1.0, 0.12, 1.0)], dtype=object)
+    assert capture_step(robot, x, 0.2, wall, np.array([0.2 * c, 0.2 * s]), 0.04) is None
+
+
+def test_approach_step_backs_off_from_a_goal_inside_the_turning_circle_then_arcs_in() -> None:
+    """A car with its goal 0.1 m to its left (inside the turning circle, radius 0.73 m)
+    backs off straight until the arc through the goal is within the steering lock, then
+    follows that arc and lands on the goal (capture); every step is within the state bounds.
+    A wall behind it blocks the back-off; a goal far to the side is left to the legs."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    goal = np.array([0.0, 0.1])
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    none = np.empty(0, dtype=object)
+    arc, gears, reached = False, [], False
+    for _ in range(60):
+        u = capture_step(robot, x, 0.2, none, goal, 0.04)
+        if u is None:
+            step = approach_step(robot, x, 0.2, none, goal, 0.03, 0.5, arc, 0.5)
+            assert step is not None
+            u, arc = step
+        x = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x)
+        if u[0] != 0.0:
+            gears.append(int(np.sign(u[0])))
+        if np.hypot(*(x[:2] - goal)) < 0.05:
+            reached = True
+            break
+    assert reached
+    assert gears[0] == -1 and gears[-1] == 1  # backed off, then forward onto the goal
+    # blocked: a wall right behind the car stops the back-off
+    wall = np.array([shapely.box(-0.06, -1.0, -0.05, 1.0)], dtype=object)
+    assert approach_step(robot, np.zeros(4), 0.2, wall, goal, 0.03, 0.5, False, 0.5) is None
+    # a goal 0.45 m to the side needs a back-off of ~0.9 m: not this manoeuvre (the legs')
+    far = np.array([0.0, 0.45])
+    assert approach_step(robot, np.zeros(4), 0.2, none, far, 0.03, 0.5, False, 0.5) is None

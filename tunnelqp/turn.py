@@ -23,7 +23,12 @@ approach: at most twice the goal distance, at least ``TURN_LEG_MIN``) at ``TURN_
 [m/s]; a turn lasts at most
 ``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
 ``TURN_COOLDOWN`` steps; the way to face is the chord to the path point ``TURN_AHEAD`` steps
-along (steadier than the next step's reference, which swings with the field near obstacles).
+along (steadier than the next step's reference, which swings with the field near obstacles),
+or the path point ``TURN_NEAR`` along for a car that got less than ``TURN_STOOD`` over
+``TURN_WINDOW`` facing more than ``TURN_ENTER`` away from it.  In a goal approach
+(``CAPTURE``, ``MISS``, ``APPROACH``, fractions of the goal radius and a distance) the turn
+steps onto the goal when one straight step ends near it, drives the arc through it when the
+goal is near, and faces it only when its heading line passes close to it (:meth:`step`).
 """
 
 from __future__ import annotations
@@ -36,11 +41,14 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import EscapeReason, turn_step
+from tunnelqp.escape import EscapeReason, approach_step, capture_step, turn_step
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
     "ALIGNED",
+    "APPROACH",
+    "CAPTURE",
+    "MISS",
     "SHORT_PATH",
     "TURN_AHEAD",
     "TURN_COOLDOWN",
@@ -49,8 +57,10 @@ __all__ = [
     "TURN_LEG",
     "TURN_LEG_MIN",
     "TURN_MAX_STEPS",
+    "TURN_NEAR",
     "TURN_PROGRESS",
     "TURN_SPEED",
+    "TURN_STOOD",
     "TURN_WINDOW",
     "MultipointTurn",
 ]
@@ -66,6 +76,17 @@ TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
 TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
+#: Fractions of the goal radius: a goal approach's turn steps onto the goal when one straight
+#: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
+CAPTURE = 0.8
+MISS = 0.5
+#: A car that got less than ``TURN_STOOD`` [m] over ``TURN_WINDOW`` turns towards the path
+#: point ``TURN_NEAR`` steps along when that is more than ``TURN_ENTER`` off its heading.
+TURN_STOOD = 0.05
+TURN_NEAR = 1.0
+#: Goal distance [m] within which a goal approach's turn drives the arc through the goal
+#: (:func:`tunnelqp.escape.approach_step`) instead of legs.
+APPROACH = 1.0
 #: A path shorter than this [m] gives no direction to turn to (nor to realign to).
 SHORT_PATH = 0.1
 
@@ -86,6 +107,10 @@ class _Leg:
     steps: int = 0
     length: float = TURN_LEG
     proposed_at: float | None = None  # time of the step the last input was proposed for
+    arc: bool = False  # a goal approach follows its arc (tunnelqp.escape.approach_step)
+    approach: bool = True  # False once no approach step was found: legs for the rest
+    approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
+    near: bool = False  # the way is the path TURN_NEAR along (a car that stood), not the chord
 
 
 class MultipointTurn:
@@ -142,7 +167,10 @@ class MultipointTurn:
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool,
-             progress: Callable[[float], float | None]) -> np.ndarray | None:
+             progress: Callable[[float], float | None],
+             goal_radius: float = 0.0,
+             displacement: Callable[[float], float | None] | None = None
+             ) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -175,6 +203,22 @@ class MultipointTurn:
             near 0, so a car facing away from its way by more than ``TURN_ENTER`` turns even
             at speed, which reaches more goals than the goal distance does
             (docs/design/liveness.md, mechanism 14).
+        goal_radius
+            The arrival radius [m] (:class:`tunnelqp.stall.StallMonitor`); 0 turns the goal
+            approach's rules off.  In a goal approach a running turn steps onto the goal when
+            one straight step ends within ``CAPTURE`` of it
+            (:func:`tunnelqp.escape.capture_step`), and it faces the goal only when its
+            heading line passes within ``MISS`` of it, :math:`d|\sin e| <` ``MISS`` (at
+            :math:`d` = 0.3 m the heading error ``ALIGNED`` alone leaves a 6 cm miss, beyond
+            the goal radius, and the MPC's approach beside the goal started the next turn).
+        displacement
+            ``displacement(seconds)``: how far the car got over that window
+            (:meth:`tunnelqp.stall.StallMonitor.displacement`), None to leave the rule off.
+            A car that got less than ``TURN_STOOD`` over ``TURN_WINDOW`` while the path
+            ``TURN_NEAR`` along leaves at more than ``TURN_ENTER`` from its heading turns
+            towards that near way (the chord ``TURN_AHEAD`` along can look aligned when the
+            path first bends away: the MPC then crept for good at the tunnel's edge with
+            the wheel at the lock, docs/design/liveness.md mechanism 19).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -197,6 +241,17 @@ class MultipointTurn:
         else:
             ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
                      np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
+        near_way = False
+        if goal is None and not short and displacement is not None:
+            near = np.asarray(path.poly(min(TURN_NEAR, path.poly.N)), dtype=float) - pos
+            if self._leg is not None:
+                near_way = self._leg.near  # a running turn keeps the way it started with
+            elif self._cooldown == 0 and np.any(near != 0):
+                moved = displacement(TURN_WINDOW)
+                near_way = moved is not None and moved < TURN_STOOD and abs(math.remainder(
+                    math.atan2(near[1], near[0]) - float(theta), 2.0 * math.pi)) > TURN_ENTER
+            if near_way and np.any(near != 0):
+                ahead = near
         if not np.any(ahead != 0):
             self._leg = None
             return None
@@ -207,10 +262,11 @@ class MultipointTurn:
                 return None
             gained = progress(TURN_WINDOW)
             stuck = gained is not None and gained < TURN_PROGRESS
-            if not (abs(err) > TURN_ENTER and (creeping or stuck)) and not (creeping and stuck):
+            if not near_way and not (abs(err) > TURN_ENTER and (creeping or stuck)) \
+                    and not (creeping and stuck):
                 return None
             reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
-            self._leg = _Leg(gear=-1 if reverse else 1,
+            self._leg = _Leg(gear=-1 if reverse else 1, near=near_way,
                              reason=EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
@@ -220,7 +276,26 @@ class MultipointTurn:
         if leg.steps > TURN_MAX_STEPS:
             self._leg = None
             return None
-        if abs(err) < ALIGNED:
+        polys = obstacle_polygons(obstacles, t)
+        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
+            else math.inf
+        if goal is not None and goal_radius > 0.0:
+            uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
+            if uc is not None:
+                leg.proposed_at = t
+                return uc
+            if leg.approach and (d_goal <= APPROACH or leg.approaching):
+                ua = approach_step(robot, x, dt, polys, goal, min(keep, clear), TURN_SPEED,
+                                   leg.arc, TURN_LEG)
+                if ua is not None:
+                    leg.proposed_at, leg.arc, leg.approaching = t, ua[1], True
+                    return ua[0]
+                # blocked, or the goal too far to the side: legs for the rest of this turn
+                leg.approach = False
+        aligned = abs(err) < ALIGNED and (
+            goal is None or goal_radius <= 0.0
+            or d_goal * abs(math.sin(err)) < MISS * goal_radius)
+        if aligned:
             # facing the way: centre the wheel standing (the last leg may have been a reverse
             # one, whose lock turns a forward move away from the way), then hand back
             us = np.asarray(robot.stop_and_turn(x, ahead, dt), dtype=float)
@@ -228,9 +303,6 @@ class MultipointTurn:
                 return us
             self._leg = None
             return None
-        polys = obstacle_polygons(obstacles, t)
-        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
-            else math.inf
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
