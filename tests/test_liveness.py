@@ -20,7 +20,13 @@ from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.world import modify_workspace
-from tunnelqp.world.route import VISIBILITY_TOLERANCE, route_waypoint, separated
+from tunnelqp.world.route import (
+    STUB_FRACTION,
+    VISIBILITY_TOLERANCE,
+    ShrunkObstacles,
+    route_waypoint,
+    separated,
+)
 from tunnelqp.world.workspace import GOAL_REACH, P0_FRACTION, thin_at
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
@@ -107,6 +113,50 @@ def test_route_waypoint_in_a_fallback_world() -> None:
     assert float(shapely.distance(dil, shapely.Point(w.rg)).min()) > 0.0
     assert w.rg[1] > sc.x0[1] + 0.5  # up, towards the doorway at the top of the middle wall
     assert shapely.intersects(dil, shapely.LineString([w.r0, sc.goal])).any()  # goal hidden
+
+
+def test_kept_route_is_searched_again_when_its_next_corner_is_hidden() -> None:
+    """A route kept from an earlier r0 rounds a door jamb's end on its offset; a robot that
+    cut the corner (r0 on the jamb's rounded end in F^rho, below it) sees the route's next
+    corner no more.  Reused, the route's visible stub is a waypoint a few cm from r0 (the
+    field's path ends at the robot: a hold); with a search allowed the route is searched
+    again and its waypoint lies along the jamb's boundary, a tenth of a metre and more ahead.
+    Without a search (a budget fallback) the reuse stays what it was, and so it does when most
+    of the first leg is still seen (STUB_FRACTION)."""
+    rho = 0.075
+    jamb = shapely.box(-0.05, 0.0, 0.05, 3.0)  # its end at y = 0
+    dil = np.array([jamb.buffer(0.25 + rho)], dtype=object)
+    rg = np.array([-1.0, 1.5])  # behind the jamb
+    _, route = route_waypoint(dil, np.array([1.2, -0.6]), rg, rho)
+    a = np.radians(-60.0)
+    r0 = np.array([0.05, 0.0]) + (0.25 + rho + 1e-4) * np.array([np.cos(a), np.sin(a)])
+    seen = ShrunkObstacles(dil, rho)
+    assert not seen.misses(shapely.LineString([r0, route[1]]))  # the next corner is hidden
+    stub, _ = route_waypoint(dil, r0, rg, rho, route, search=False)
+    assert np.hypot(*(stub - r0)) < 0.05
+    wp, fresh = route_waypoint(dil, r0, rg, rho, route)
+    assert np.hypot(*(wp - r0)) > 0.2
+    assert seen.misses(shapely.LineString([r0, wp]))
+    assert np.array_equal(fresh[0], r0) and np.array_equal(fresh[-1], rg)
+    # a first leg hidden only near its corner (a small obstacle beside its end) is no stub:
+    # the kept route stays, as without a search
+    far = np.array([1.0, -0.7])
+    corner = route[1]
+    block = shapely.Point(far + 0.9 * (corner - far)).buffer(0.05)
+    dil2 = np.array([dil[0], block], dtype=object)
+    kept, again = route_waypoint(dil2, far, rg, rho, route)
+    assert STUB_FRACTION * np.hypot(*(corner - far)) < np.hypot(*(kept - far)) \
+        < np.hypot(*(corner - far))
+    assert np.array_equal(again[1], corner)
+    assert np.array_equal(kept, route_waypoint(dil2, far, rg, rho, route, search=False)[0])
+
+
+def test_car_through_a_doorway_it_enters_at_an_angle() -> None:
+    """bicycle_door_jamb (rooms/bicycle/209): the car cuts the jamb and used to stand in the
+    doorway behind a waypoint at the robot; with the route searched again it reaches the goal."""
+    res = _run("bicycle_door_jamb", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    assert any(i.world.waypoint for i in res.step_infos)
 
 
 def test_hairpin_is_cut_and_the_robot_leaves_the_pocket() -> None:

@@ -56,7 +56,8 @@ from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
-__all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
+__all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION", "VISIBILITY_TOLERANCE",
+           "WAYPOINT_BISECTIONS",
            "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "route_waypoint",
            "separated"]
 
@@ -73,6 +74,9 @@ SIMPLIFY_FRACTION = 0.1
 VISIBILITY_TOLERANCE = 0.25
 #: Bisection steps for the farthest visible point on the first hidden leg of the route.
 WAYPOINT_BISECTIONS = 12
+#: A kept route whose waypoint lies on its first leg short of this fraction of the way to the
+#: leg's (hidden) corner is searched again (:func:`route_waypoint`, the stub rule).
+STUB_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -244,7 +248,13 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
 
     ``previous`` (the route this function returned at the last step) is reused, from the new
     ``r0``, while it ends at the same ``rg``, its legs after the first still miss the shrunk
-    obstacles and ``r0`` sees part of it: no visibility graph at every step.  The route
+    obstacles and ``r0`` sees part of it: no visibility graph at every step.  With a search
+    allowed, not when all ``r0`` sees of it is a stub of its first leg (less than
+    :data:`STUB_FRACTION` of the way to the leg's corner, which is hidden): a robot that came
+    closer than :math:`\rho` to the obstacle of that corner (a car cutting a door jamb) has its
+    :math:`r^0` on the jamb's boundary, inside the route's offset, and a stub of a few
+    centimetres as the field's goal held it for good; the route is searched again from there
+    (docs/design/liveness.md, mechanism 18).  The route
     returned starts at ``r0`` and continues at the last vertex before the first one hidden
     from ``r0``.  ``search=False`` (no time left for a visibility graph): only that reuse; the
     point is None and ``previous`` is returned when it does not apply.  ``deadline`` (a
@@ -266,7 +276,7 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
         legs = shapely.linestrings(rest)
         if seen.misses(legs):
             wp, route = _farthest_seen(seen, np.vstack([r0, rest]))
-            if wp is not None:
+            if wp is not None and not (search and _stub(wp, r0, rest[0])):
                 return wp, route
     if not search:
         return None, previous
@@ -289,6 +299,16 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
         if sp.reachable and len(sp.waypoints) >= 2:
             return _farthest_seen(seen, sp.waypoints)
     return None, None
+
+
+def _stub(wp: np.ndarray, r0: np.ndarray, corner: np.ndarray) -> bool:
+    r"""True when the waypoint ``wp`` of a kept route lies on its first leg, short of
+    :data:`STUB_FRACTION` of the way from ``r0`` to the leg's ``corner`` (the corner hidden from
+    ``r0``): a robot that came closer than :math:`\rho` to the corner's obstacle, its
+    :math:`r^0` on that obstacle's boundary inside the route's offset, sees only a stub of the
+    old leg; the route is searched again from there."""
+    leg = float(np.hypot(*(corner - r0)))
+    return float(np.hypot(*(wp - r0))) < STUB_FRACTION * leg
 
 
 def _farthest_seen(seen: ShrunkObstacles, route: np.ndarray
