@@ -19,6 +19,7 @@ from tunnelqp.escape import EscapeKind, EscapeReason, escape_input, realign_inpu
 from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
+from tunnelqp.turn import MultipointTurn
 from tunnelqp.world import modify_workspace
 from tunnelqp.world.route import (
     STUB_FRACTION,
@@ -234,6 +235,26 @@ def test_bicycle_goal_beside_is_approached_and_kept() -> None:
     turned = [i for i in res.infos
               if i["statuses"].get("escape", "").split(":")[0] == EscapeKind.MULTIPOINT_TURN]
     assert turned  # the manoeuvre, not luck, brought it there
+
+
+def test_no_turn_leg_past_a_goal_on_the_cars_line() -> None:
+    """A car 6 cm from its goal, 0.8 rad off its heading but 4.3 cm from its heading line
+    (bicycle_goal_on_line): the multi-point turn's first leg (>= TURN_LEG_MIN) drove it past
+    the goal and it came back only after 13.6 s; with the arrival radius as the turn's reach
+    no turn runs and the MPC creeps to the goal.  The rule itself: a turn that would start
+    (creeping, facing away) does not within reach, and does beyond it."""
+    sc = tunnelqp.load_scenario(SCENES / "bicycle_goal_on_line.yaml")
+    robot, x, goal = sc.robot, sc.x0, sc.goal
+    on, off = MultipointTurn(), MultipointTurn()
+    # a goal approach (the path ends at the goal: the way is the goal itself), the MPC
+    # creeping, no progress; no obstacles
+    args = (robot, 0.2, x, 0.0, [], 0.03, None, 0.06, goal, True, lambda s: 0.0)
+    assert off.step(*args) is not None  # the turn starts without the rule
+    assert on.step(*args, reach=0.05) is None and not on.active
+    assert MultipointTurn().step(*args, reach=0.04) is not None  # 4.3 cm: beyond 4 cm
+    res = _run("bicycle_goal_on_line", keep_infos=True)
+    assert res.reached and res.time_to_goal <= 1.0, (res.status, res.positions[-1])
+    assert not any("escape" in i.stages for i in res.step_infos)
 
 
 def test_bicycle_arrival_overshoot_and_stay() -> None:

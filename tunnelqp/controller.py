@@ -673,7 +673,7 @@ class TunnelController:
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
                              path, length, goal,
                              found and step < _CREEP * dp_max,
-                             self._stall.path_progress)
+                             self._stall.path_progress, reach=self._stall.goal_radius)
         if ut is not None:
             return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):

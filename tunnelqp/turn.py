@@ -24,6 +24,9 @@ approach: at most twice the goal distance, at least ``TURN_LEG_MIN``) at ``TURN_
 ``TURN_MAX_STEPS`` steps, and after one that found both gears blocked no new one starts for
 ``TURN_COOLDOWN`` steps; the way to face is the chord to the path point ``TURN_AHEAD`` steps
 along (steadier than the next step's reference, which swings with the field near obstacles).
+Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
+radius of the car's heading line (``reach`` of :meth:`MultipointTurn.step`): a straight creep
+reaches it, and a leg would drive past it.
 """
 
 from __future__ import annotations
@@ -142,7 +145,8 @@ class MultipointTurn:
     def step(self, robot: Any, dt: float, x: np.ndarray, t: float, obstacles: Any,
              keep: float, path: Any, path_length: float, goal: np.ndarray | None,
              creeping: bool,
-             progress: Callable[[float], float | None]) -> np.ndarray | None:
+             progress: Callable[[float], float | None],
+             reach: float = 0.0) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -175,6 +179,12 @@ class MultipointTurn:
             near 0, so a car facing away from its way by more than ``TURN_ENTER`` turns even
             at speed, which reaches more goals than the goal distance does
             (docs/design/liveness.md, mechanism 14).
+        reach
+            In a goal approach nearer than ``TURN_LEG_MIN``: no turn runs while the goal lies
+            within ``reach`` of the car's heading line (lateral miss
+            :math:`d\,|\sin e| <` ``reach``, :math:`e` the heading error towards it), where a
+            straight creep forward or back (the MPC's arrival) reaches it and every leg would
+            drive past it.  The controller passes the arrival radius; 0 (the default) never.
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -202,6 +212,11 @@ class MultipointTurn:
             return None
         leg_length = min(TURN_LEG, max(TURN_LEG_MIN, 2.0 * d_goal))
         err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta), 2.0 * math.pi)
+        if d_goal <= TURN_LEG_MIN and d_goal * abs(math.sin(err)) < reach:
+            # the goal is on the car's line, nearer than a leg: the MPC creeps to it; a leg
+            # started "facing away" 5 cm from it drove it off (liveness.md, mechanism 19)
+            self._leg = None
+            return None
         if self._leg is None:
             if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
                 return None

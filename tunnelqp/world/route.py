@@ -276,7 +276,7 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
         legs = shapely.linestrings(rest)
         if seen.misses(legs):
             wp, route = _farthest_seen(seen, np.vstack([r0, rest]))
-            if wp is not None and not (search and _stub(wp, r0, rest[0])):
+            if wp is not None and not (search and _stub(seen, wp, r0, rest[0])):
                 return wp, route
     if not search:
         return None, previous
@@ -301,14 +301,15 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
     return None, None
 
 
-def _stub(wp: np.ndarray, r0: np.ndarray, corner: np.ndarray) -> bool:
+def _stub(seen: ShrunkObstacles, wp: np.ndarray, r0: np.ndarray, corner: np.ndarray) -> bool:
     r"""True when the waypoint ``wp`` of a kept route lies on its first leg, short of
     :data:`STUB_FRACTION` of the way from ``r0`` to the leg's ``corner`` (the corner hidden from
     ``r0``): a robot that came closer than :math:`\rho` to the corner's obstacle, its
     :math:`r^0` on that obstacle's boundary inside the route's offset, sees only a stub of the
     old leg; the route is searched again from there."""
     leg = float(np.hypot(*(corner - r0)))
-    return float(np.hypot(*(wp - r0))) < STUB_FRACTION * leg
+    return (float(np.hypot(*(wp - r0))) < STUB_FRACTION * leg
+            and not _visible(seen, r0, corner))
 
 
 def _farthest_seen(seen: ShrunkObstacles, route: np.ndarray
