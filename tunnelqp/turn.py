@@ -29,6 +29,8 @@ or the path point ``TURN_NEAR`` along for a car that got less than ``TURN_STOOD`
 (``CAPTURE``, ``MISS``, ``APPROACH``, fractions of the goal radius and a distance) the turn
 steps onto the goal when one straight step ends near it, drives the arc through it when the
 goal is near, and faces it only when its heading line passes close to it (:meth:`step`).
+Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
+radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
 """
 
 from __future__ import annotations
@@ -219,6 +221,10 @@ class MultipointTurn:
             towards that near way (the chord ``TURN_AHEAD`` along can look aligned when the
             path first bends away: the MPC then crept for good at the tunnel's edge with
             the wheel at the lock, docs/design/liveness.md mechanism 19).
+            Nearer the goal than ``TURN_LEG_MIN``, no turn runs while the goal lies within
+            ``goal_radius`` of the car's heading line (lateral miss :math:`d\,|\sin e| <`
+            ``goal_radius``): a straight creep forward or back (the MPC's arrival) reaches it
+            and every leg would drive past it.
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -257,6 +263,11 @@ class MultipointTurn:
             return None
         leg_length = min(TURN_LEG, max(TURN_LEG_MIN, 2.0 * d_goal))
         err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta), 2.0 * math.pi)
+        if d_goal <= TURN_LEG_MIN and d_goal * abs(math.sin(err)) < goal_radius:
+            # the goal is on the car's line, nearer than a leg: the MPC creeps to it; a leg
+            # started "facing away" 5 cm from it drove it off (liveness.md, mechanism 21)
+            self._leg = None
+            return None
         if self._leg is None:
             if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
                 return None
