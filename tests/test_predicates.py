@@ -194,3 +194,25 @@ def test_polyline_clear_is_shapely_intersects():
     # the kernel is a shortcut, so what it must do is never be wrong (above); that it is worth
     # calling: it decides 60 % of this mix's clear cases (1,496 of 2,506), the rest go to shapely
     assert clear > 500 and certain >= 0.5 * clear
+
+
+def test_polyline_checker_is_polyline_clear():
+    """PolylineChecker (loop boxes kept for a repeated tuple) answers as polyline_clear, for a
+    repeated tuple, a new tuple and a list."""
+    from tunnelqp.geometry.certain import PolylineChecker, polyline_clear
+
+    rng = np.random.default_rng(13)
+    polys = [g for g in _certain_test_polygons(rng) if g.is_valid and not g.is_empty]
+    check = PolylineChecker()
+    group = tuple(polys[i] for i in rng.integers(0, len(polys), 3))
+    for trial in range(600):
+        if trial % 20 == 0:  # a new tuple now and then, repeated in between
+            group = tuple(polys[i] for i in rng.integers(0, len(polys), int(rng.integers(1, 6))))
+        m = int(rng.integers(1, 8))
+        pts = (rng.integers(-1, 5, size=(m, 2)).astype(float) if trial % 3 == 0
+               else rng.normal(size=(m, 2)) * 3.0 + rng.normal(size=2) * 5.0)
+        arr = np.array(group, dtype=object)
+        expected = polyline_clear(arr, pts)
+        assert check(group, pts) == expected, (trial, pts.tolist())
+        assert check(list(group), pts) == expected
+    assert check((), np.zeros((2, 2)))

@@ -36,7 +36,7 @@ from tunnelqp.escape import (
     phase_distances,
     realign_input,
 )
-from tunnelqp.geometry.certain import certainly_valid_polygons, polyline_clear
+from tunnelqp.geometry.certain import PolylineChecker, certainly_valid_polygons
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -345,6 +345,7 @@ class TunnelController:
         self._u_prev = None
         self._t_prev: float | None = None
         self._check_obstacles = ObstacleChecker(certify=certainly_valid_polygons)
+        self._path_clear = PolylineChecker()
         self._goal_warned: tuple[float, float] | None = None
         self._turn = MultipointTurn()
         self._stall.reset()
@@ -506,8 +507,7 @@ class TunnelController:
                 e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
                 **kwargs,
             )
-            clear = not world.dilated or polyline_clear(
-                np.asarray(world.dilated, dtype=object), path.samples)
+            clear = self._path_clear(world.dilated, path.samples)
             timings["path"] = clock_now() - t0
             if not clear:
                 # independent check of the workspace stage's promise (the star world contains

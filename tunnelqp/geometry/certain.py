@@ -36,13 +36,17 @@ its own first vertex again (then it is not simple).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+from typing import Any
+
 import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import segments_apart, strict_side
 
-__all__ = ["certainly_simple", "certainly_valid_polygons", "polyline_clear", "polyline_misses"]
+__all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
+           "polyline_clear", "polyline_misses", "polyline_misses_loops"]
 
 #: Unit roundoff of float64.
 _U = 2.0**-53
@@ -136,26 +140,51 @@ def certainly_simple(xy, where, n):
 
 
 @kernel
-def polyline_misses(xy, P):
-    """True when the polyline through the points ``P`` (m, 2) certainly meets none of the
-    polygons whose rings are the coordinates ``xy`` (module docstring); False: not certain."""
-    m = P.shape[0]
+def loop_boxes(xy):
+    """The loops of the coordinates ``xy`` (module docstring) and their bounding boxes.
+
+    Returns ``(ends, boxes)``: loop ``i`` is ``xy[ends[i - 1]:ends[i]]`` (``ends[-1] = 0``),
+    ``boxes[i] = (x0, x1, y0, y1)``; ``ends`` is empty with ``boxes`` of one row when a
+    coordinate is out of range or a loop is open (nothing is certain then).
+    """
     nv = xy.shape[0]
-    if m == 0 or not _in_range(P, 0, m) or not _in_range(xy, 0, nv):
+    ends = np.empty(nv, dtype=np.int64)
+    boxes = np.empty((nv, 4))
+    if not _in_range(xy, 0, nv):
+        return ends[:0], boxes[:1]
+    k = 0
+    s = 0
+    while s < nv:
+        e = _loop_end(xy, s, nv) + 1
+        if e == 0:
+            return ends[:0], boxes[:1]  # an open ring
+        ends[k] = e
+        boxes[k, 0] = xy[s:e, 0].min()
+        boxes[k, 1] = xy[s:e, 0].max()
+        boxes[k, 2] = xy[s:e, 1].min()
+        boxes[k, 3] = xy[s:e, 1].max()
+        k += 1
+        s = e
+    return ends[:k], boxes[:k]
+
+
+@kernel
+def polyline_misses_loops(xy, ends, boxes, P):
+    """:func:`polyline_misses` on the loops of :func:`loop_boxes` (``ends``, ``boxes``)."""
+    m = P.shape[0]
+    if m == 0 or not _in_range(P, 0, m) or boxes.shape[0] != ends.shape[0]:
         return False
     px0 = P[:, 0].min()
     px1 = P[:, 0].max()
     py0 = P[:, 1].min()
     py1 = P[:, 1].max()
     s = 0
-    while s < nv:
-        e = _loop_end(xy, s, nv) + 1
-        if e == 0:
-            return False  # an open ring
-        rx0 = xy[s:e, 0].min()
-        rx1 = xy[s:e, 0].max()
-        ry0 = xy[s:e, 1].min()
-        ry1 = xy[s:e, 1].max()
+    for i in range(ends.shape[0]):
+        e = ends[i]
+        rx0 = boxes[i, 0]
+        rx1 = boxes[i, 1]
+        ry0 = boxes[i, 2]
+        ry1 = boxes[i, 3]
         if not (px1 < rx0 or rx1 < px0 or py1 < ry0 or ry1 < py0):  # else apart: boxes apart
             for j in range(max(m - 1, 1)):
                 ax = P[j, 0]
@@ -188,6 +217,14 @@ def polyline_misses(xy, P):
     return True
 
 
+@kernel
+def polyline_misses(xy, P):
+    """True when the polyline through the points ``P`` (m, 2) certainly meets none of the
+    polygons whose rings are the coordinates ``xy`` (module docstring); False: not certain."""
+    ends, boxes = loop_boxes(xy)
+    return polyline_misses_loops(xy, ends, boxes, P)
+
+
 def certainly_valid_polygons(geoms: np.ndarray) -> bool:
     """True when every item of the object array ``geoms`` is certainly a valid hole-free
     Polygon of positive area with finite coordinates (:func:`certainly_simple`); False: not
@@ -211,5 +248,43 @@ def polyline_clear(polygons: np.ndarray, points: np.ndarray) -> bool:
     pts = np.ascontiguousarray(points, dtype=np.float64)
     if polyline_misses(shapely.get_coordinates(polygons), pts):
         return True
+    return _intersects_none(polygons, pts)
+
+
+def _intersects_none(polygons: np.ndarray, pts: np.ndarray) -> bool:
     geom = shapely.linestrings(pts) if np.any(pts != pts[0]) else shapely.points(pts[0])
     return not bool(np.any(shapely.intersects(polygons, geom)))
+
+
+class PolylineChecker:
+    """:func:`polyline_clear` against polygons that repeat from call to call.
+
+    A controller checks each step's path against the star world's dilated obstacles, which
+    stay the same tuple while the world is reused.  The object array, the coordinates and
+    the loops' boxes (:func:`loop_boxes`) of the last tuple are kept (with a reference to
+    it, so its identity stands for its content: a tuple of immutable shapely geometries);
+    a call then tests only the loops whose box meets the path's.  Same answers as
+    :func:`polyline_clear`.
+    """
+
+    def __init__(self) -> None:
+        self._key: tuple[Any, ...] | None = None
+        self._arr = self._xy = self._ends = self._boxes = np.zeros(0)
+
+    def __call__(self, polygons: Sequence[Any], points: np.ndarray) -> bool:
+        """``polyline_clear(np.asarray(polygons, dtype=object), points)``; ``polygons`` a
+        tuple (cached by identity) or another sequence (not cached)."""
+        if not polygons:
+            return True
+        if polygons is not self._key:
+            arr = np.empty(len(polygons), dtype=object)
+            arr[:] = polygons
+            xy = shapely.get_coordinates(arr)
+            self._ends, self._boxes = loop_boxes(xy)
+            # only a tuple's identity stands for its content (a list may change)
+            self._key = polygons if isinstance(polygons, tuple) else None
+            self._arr, self._xy = arr, xy
+        pts = np.ascontiguousarray(points, dtype=np.float64)
+        if polyline_misses_loops(self._xy, self._ends, self._boxes, pts):
+            return True
+        return _intersects_none(self._arr, pts)

@@ -11,7 +11,12 @@ from __future__ import annotations
 import numpy as np
 
 from tunnelqp.geometry.buffer import convex_minkowski_rings, max_convex_turns
-from tunnelqp.geometry.certain import certainly_simple, polyline_misses
+from tunnelqp.geometry.certain import (
+    certainly_simple,
+    loop_boxes,
+    polyline_misses,
+    polyline_misses_loops,
+)
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.predicates import point_segment_d2
 from tunnelqp.geometry.visibility import warm_up as _visibility_warm_up
@@ -30,5 +35,7 @@ def warm_up() -> None:
     clip_halfplane(sq[:4], 4, np.empty((8, 2)), 0.5, 0.5, 1.0, 0.0)
     point_segment_d2(0.5, 0.5, 0.0, 0.0, 1.0, 0.0)
     certainly_simple(sq, np.zeros(5, dtype=np.int64), 1)
-    polyline_misses(sq, np.array([[2.0, 2.0], [3.0, 2.0]]))
+    line = np.array([[2.0, 2.0], [3.0, 2.0]])
+    polyline_misses(sq, line)
+    polyline_misses_loops(sq, *loop_boxes(sq), line)
     _visibility_warm_up()
