@@ -94,6 +94,24 @@ def test_obstacle_checker_validates_each_new_object():
         check([SQUARE, None])
 
 
+def test_obstacle_checker_repeat_of_the_same_items():
+    """A list repeating the previous call's geometries returns them without a check (a new
+    array each call, the caller's to change); a changed item or an at(t) obstacle is
+    checked again."""
+    check = ObstacleChecker()
+    geoms = [*OK3, SQUARE]
+    first = check(geoms)
+    again = check(tuple(geoms))
+    assert again is not first and all(a is b for a, b in zip(again, geoms, strict=True))
+    again[0] = None
+    assert check(geoms)[0] is OK3[0]
+    with pytest.raises(InvalidObstacleError, match=r"obstacles\[3\] is not a valid polygon"):
+        check([*OK3, BOWTIE])
+    moving = [*OK3, Circle((9.0, 9.0), 0.5, motion={"velocity": [1.0, 0.0]})]
+    assert check(moving, 0.0)[3] is not check(moving, 1.0)[3]
+    assert check(moving, 1.0)[3].centroid.x == pytest.approx(10.0)
+
+
 @pytest.mark.parametrize("item, words", BAD_ITEMS)
 def test_obstacle_checker_names_a_bad_new_item_among_known_ones(item, words):
     """Only the new objects are checked (types included), and the message names the bad

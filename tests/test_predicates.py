@@ -197,8 +197,8 @@ def test_polyline_clear_is_shapely_intersects():
 
 
 def test_polyline_checker_is_polyline_clear():
-    """PolylineChecker (loop boxes kept for a repeated tuple) answers as polyline_clear, for a
-    repeated tuple, a new tuple and a list."""
+    """PolylineChecker (loop boxes kept for repeated polygons) answers as polyline_clear, for
+    the same polygons again (as a tuple or a new list), new ones and a changed order."""
     from tunnelqp.geometry.certain import PolylineChecker, polyline_clear
 
     rng = np.random.default_rng(13)
@@ -215,4 +215,5 @@ def test_polyline_checker_is_polyline_clear():
         expected = polyline_clear(arr, pts)
         assert check(group, pts) == expected, (trial, pts.tolist())
         assert check(list(group), pts) == expected
+        assert check(group[::-1], pts) == expected
     assert check((), np.zeros((2, 2)))

@@ -16,6 +16,7 @@ caller passes as the same object every step is checked once.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Sequence
 from typing import Any
 
@@ -307,19 +308,27 @@ class ObstacleChecker:
                  certify: Callable[[np.ndarray], bool] | None = None) -> None:
         self.what = what
         self.certify = certify
-        self._seen: dict[int, shapely.Geometry] = {}
+        self.reset()
 
     def reset(self) -> None:
         """Forget the cache."""
-        self._seen = {}
+        self._seen: dict[int, shapely.Geometry] = {}
+        self._last: tuple[Any, ...] = ()
+        self._last_arr = np.empty(0, dtype=object)
 
     def __call__(self, obstacles: Any, t: float = 0.0) -> np.ndarray:
         """Validated geometries at ``t`` (see :func:`check_obstacles`).
 
         The common case, every geometry the same object as at the previous call (static
-        obstacles), costs one pass over the list and no shapely call: a geometry in the cache
-        passed every check, type included, and cannot have changed since.
+        obstacles), costs no shapely call: a geometry in the cache passed every check, type
+        included, and cannot have changed since.  A list or tuple whose items are the very
+        geometries of the previous call, in order, returns (a copy of) that call's array
+        without a pass over the items.
         """
+        last = self._last
+        if (type(obstacles) in (list, tuple) and len(obstacles) == len(last) and last
+                and all(map(operator.is_, obstacles, last))):
+            return self._last_arr.copy()
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
         known = [g is not None and seen.get(id(g)) is g for g in arr]
@@ -329,4 +338,9 @@ class ObstacleChecker:
             _check_geometries(arr, self.what, known, known_typed=True)
         if len(seen) != len(arr) or not all(known):
             self._seen = {id(g): g for g in arr}
+        # the items themselves were the geometries (no at(t) evaluated): a repeat of them is
+        # this call again (held by reference, so their ids stay theirs)
+        items = tuple(obstacles) if type(obstacles) in (list, tuple) else ()
+        self._last = items if all(map(operator.is_, items, arr)) else ()
+        self._last_arr = arr.copy()
         return arr

@@ -36,6 +36,7 @@ its own first vertex again (then it is not simple).
 
 from __future__ import annotations
 
+import operator
 from collections.abc import Sequence
 from typing import Any
 
@@ -260,30 +261,29 @@ class PolylineChecker:
     """:func:`polyline_clear` against polygons that repeat from call to call.
 
     A controller checks each step's path against the star world's dilated obstacles, which
-    stay the same tuple while the world is reused.  The object array, the coordinates and
-    the loops' boxes (:func:`loop_boxes`) of the last tuple are kept (with a reference to
-    it, so its identity stands for its content: a tuple of immutable shapely geometries);
-    a call then tests only the loops whose box meets the path's.  Same answers as
-    :func:`polyline_clear`.
+    are the same geometries while the obstacles and rho stay (the world's dilation cache).
+    The object array, the coordinates and the loops' boxes (:func:`loop_boxes`) of the last
+    polygons are kept, with references to them, so that the same objects in the same order
+    (shapely geometries are immutable) stand for the same coordinates; a call then tests only
+    the loops whose box meets the path's.  Same answers as :func:`polyline_clear`.
     """
 
     def __init__(self) -> None:
-        self._key: tuple[Any, ...] | None = None
-        self._arr = self._xy = self._ends = self._boxes = np.zeros(0)
+        self._key: tuple[Any, ...] = ()
+        self._arr = self._xy = self._boxes = np.zeros(0)
+        self._ends = np.zeros(0, dtype=np.int64)
 
     def __call__(self, polygons: Sequence[Any], points: np.ndarray) -> bool:
-        """``polyline_clear(np.asarray(polygons, dtype=object), points)``; ``polygons`` a
-        tuple (cached by identity) or another sequence (not cached)."""
-        if not polygons:
+        """``polyline_clear(np.asarray(polygons, dtype=object), points)``."""
+        if not len(polygons):
             return True
-        if polygons is not self._key:
+        key = self._key
+        if not (len(polygons) == len(key) and all(map(operator.is_, polygons, key))):
             arr = np.empty(len(polygons), dtype=object)
             arr[:] = polygons
             xy = shapely.get_coordinates(arr)
             self._ends, self._boxes = loop_boxes(xy)
-            # only a tuple's identity stands for its content (a list may change)
-            self._key = polygons if isinstance(polygons, tuple) else None
-            self._arr, self._xy = arr, xy
+            self._key, self._arr, self._xy = tuple(polygons), arr, xy
         pts = np.ascontiguousarray(points, dtype=np.float64)
         if polyline_misses_loops(self._xy, self._ends, self._boxes, pts):
             return True
