@@ -82,7 +82,7 @@ def _step_samples(reps: int) -> dict:
                            time.perf_counter() - w)
                     tally = out.setdefault("over_budget", {}).setdefault(f"random{n}", {})
                     for what, hit in (("steps", True), ("stage over budget",
-                                                        bool(info.over_budget)),
+                                                        bool(getattr(info, "over_budget", False))),
                                       ("world over_budget",
                                        bool(getattr(info.world, "over_budget", False)))):
                         tally[what] = tally.get(what, 0) + int(hit)
