@@ -9,6 +9,7 @@ from conftest import ray_starshaped
 
 from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.field import (
+    WorldPacker,
     distance_gamma,
     field,
     field_reference,
@@ -156,6 +157,24 @@ def test_segments_clear_agrees_with_shapely(seed):
     expected = ~shapely.intersects(lines, shapely.union_all(w.polygons))
     expected[-len(bpts):] = False
     np.testing.assert_array_equal(segments_clear(w, a, b), expected)
+
+
+def test_world_packer_packs_a_new_obstacle_tuple_only():
+    """WorldPacker gives pack_world's arrays; a world reused with its predecessor's tuple of
+    star obstacles (dataclasses.replace) gets the same PackedWorld, a new tuple a new one."""
+    import dataclasses
+
+    rng = np.random.default_rng(3)
+    pack = WorldPacker()
+    w = random_star_world(rng, 6)
+    pw = pack(w)
+    ref = pack_world(w)
+    assert all(np.array_equal(getattr(pw, k), getattr(ref, k))
+               for k in ("vx", "vy", "ang", "off", "xr", "rad"))
+    assert pack(dataclasses.replace(w, rho=0.1, r0=w.r0 + 0.01)) is pw
+    w2 = dataclasses.replace(w, obstacles=tuple(w.obstacles[:3]))
+    assert pack(w2) is not pw and pack(w2).n == 3
+    assert pack(list(w.obstacles)).n == 6  # a plain sequence: packed every call
 
 
 def test_pack_world_orders_vertices_and_rejects_non_starshaped():

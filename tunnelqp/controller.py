@@ -36,6 +36,7 @@ from tunnelqp.escape import (
     phase_distances,
     realign_input,
 )
+from tunnelqp.field import WorldPacker
 from tunnelqp.geometry.certain import PolylineChecker, certainly_valid_polygons
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
@@ -345,7 +346,7 @@ class TunnelController:
         self._u_prev = None
         self._t_prev: float | None = None
         self._check_obstacles = ObstacleChecker(certify=certainly_valid_polygons)
-        self._path_clear = PolylineChecker()
+        self._path_clear, self._pack = PolylineChecker(), WorldPacker()
         self._goal_warned: tuple[float, float] | None = None
         self._turn = MultipointTurn()
         self._stall.reset()
@@ -497,16 +498,10 @@ class TunnelController:
                 # A car keeps it too: with the turn's trigger on the path length (mechanism
                 # 14) a cut beside the goal drives it off again (bicycle_goal_beside)
                 kwargs = {**kwargs, "cut_hairpins": False}
-            path = reference_path(
-                world,
-                world.r0,
-                world.rg,
-                dp_max=dp_max,
-                previous=self._path,
-                p=pos,
-                e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho),
-                **kwargs,
-            )
+            path = reference_path(  # the world packed once while it is reused
+                self._pack(world), world.r0, world.rg, rho=world.rho, dp_max=dp_max,
+                previous=self._path, p=pos,
+                e_min=min(float(np.hypot(*(world.r0 - pos))), world.rho), **kwargs)
             clear = self._path_clear(world.dilated, path.samples)
             timings["path"] = clock_now() - t0
             if not clear:

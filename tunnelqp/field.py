@@ -49,6 +49,7 @@ from tunnelqp.geometry.rings import ring_arrays
 
 __all__ = [
     "PackedWorld",
+    "WorldPacker",
     "distance_gamma",
     "field",
     "field_reference",
@@ -198,6 +199,28 @@ def pack_world(world: Any) -> PackedWorld:
         )
     return PackedWorld(vx, vy, ang, off, xr, rad)
 
+
+
+class WorldPacker:
+    """:func:`pack_world` with the last result kept, for a caller that packs every step.
+
+    A star world reused from the previous step keeps that world's tuple of star obstacles
+    (``dataclasses.replace``), and ``StarWorld.polygon_index`` already lets the tuple's
+    identity stand for its immutable obstacles; a world with the same tuple as the last call
+    gets the same :class:`PackedWorld` (held with a reference to the tuple).
+    """
+
+    def __init__(self) -> None:
+        self._last: tuple[Any, PackedWorld] | None = None
+
+    def __call__(self, world: Any) -> PackedWorld:
+        obstacles = getattr(world, "obstacles", None)
+        if not isinstance(obstacles, tuple):
+            return pack_world(world)
+        last = self._last
+        if last is None or last[0] is not obstacles:
+            last = self._last = (obstacles, pack_world(world))
+        return last[1]
 
 # ------------------------------------------------------------------------------ numba kernels
 @kernel(inline="always")
