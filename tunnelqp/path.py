@@ -336,6 +336,10 @@ class PathPolynomial:
         return cls.from_factored(r0, a, N)
 
     def _x(self, s: Any) -> tuple[np.ndarray, bool]:
+        if isinstance(s, float):  # a float or numpy float64: the same IEEE operations
+            return np.array([(2.0 / self.N) * s - 1.0]), True
+        if type(s) is np.ndarray and s.ndim == 1 and s.dtype == np.float64:
+            return (2.0 / self.N) * s - 1.0, False  # a new contiguous array
         s_arr = np.asarray(s, dtype=float)
         scalar = s_arr.ndim == 0
         x = np.ascontiguousarray((2.0 / self.N) * s_arr.reshape(-1) - 1.0)
@@ -583,8 +587,13 @@ def _vec2(v: Any, name: str) -> np.ndarray:
     return check_point(v, name, InvalidParameterError)
 
 
+def _head(value: float | bool, a: np.ndarray) -> np.ndarray:
+    """``np.r_[value, a]`` for a 1-D array, without ``np.r_``'s parsing."""
+    return np.concatenate(([value], a))
+
+
 def _strictly_increasing(s: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    keep = np.r_[True, np.diff(s) > 1e-12]
+    keep = _head(True, s[1:] - s[:-1] > 1e-12)
     return s[keep], pts[keep]
 
 
@@ -603,8 +612,8 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
     P = np.asarray(getattr(previous, "samples", None), dtype=float)
     if P.ndim != 2 or P.shape[0] < 2 or P.shape[1] != 2 or not np.all(np.isfinite(P)):
         return None
-    seglen = np.hypot(np.diff(P[:, 0]), np.diff(P[:, 1]))
-    P = P[np.r_[True, seglen > 1e-12]]
+    seglen = np.hypot(P[1:, 0] - P[:-1, 0], P[1:, 1] - P[:-1, 1])
+    P = P[_head(True, seglen > 1e-12)]
     if P.shape[0] < 2:
         return None
     A, B = P[:-1], P[1:]
@@ -627,15 +636,15 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
     if not segments_clear(pw, r0[None], q[None])[0]:
         return None
     pts = np.vstack([r0, q, P[j + 1:]])
-    seg = np.hypot(np.diff(pts[:, 0]), np.diff(pts[:, 1]))
-    pts = pts[np.r_[True, seg > 1e-12]]
+    seg = np.hypot(pts[1:, 0] - pts[:-1, 0], pts[1:, 1] - pts[:-1, 1])
+    pts = pts[_head(True, seg > 1e-12)]
     seg = seg[seg > 1e-12]
     if min_cos > -1.0 and pts.shape[0] > 2:
         # the field must agree with every reused segment at its start, and must not have
         # turned back at its end (the integration continues from the last end point: a
         # reversed field there folds the path into a hairpin that the MPC "follows" while
         # standing still).  At rg the field vanishes, so an end point at rg is not checked.
-        dirs = np.diff(pts[1:], axis=0) / seg[1:, None]
+        dirs = (pts[2:] - pts[1:-1]) / seg[1:, None]
         ends = pts[2:]
         at_goal = np.hypot(ends[:, 0] - rg[0], ends[:, 1] - rg[1]) <= 1e-9
         heads = np.vstack([pts[1:-1], ends[~at_goal]])
@@ -645,7 +654,7 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
         c = np.einsum("ij,ij->i", eta, np.vstack([dirs, dirs[~at_goal]]))
         if np.min(c[:n]) < min_cos or (c.size > n and np.min(c[n:]) < min(min_cos, 0.0)):
             return None
-    s = np.r_[0.0, np.cumsum(seg)] / dp_max
+    s = _head(0.0, np.cumsum(seg)) / dp_max
     return pts, s
 
 
@@ -724,7 +733,7 @@ def _cut(s: np.ndarray, pts: np.ndarray, s_cut: float) -> tuple[np.ndarray, np.n
     """The polyline restricted to [0, s_cut] (end point interpolated)."""
     keep = s < s_cut
     end = _polyline(s, pts, s_cut)
-    return np.r_[s[keep], s_cut], np.vstack([pts[keep], end])
+    return np.append(s[keep], s_cut), np.vstack([pts[keep], end])
 
 
 def _fit(s: np.ndarray, pts: np.ndarray, r0: np.ndarray, N: float, degree: int,
@@ -743,7 +752,7 @@ def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.nda
     code = 0 if sv[-1] >= N else 3
     if np.hypot(*(pts[-1] - rg)) <= 1e-12:
         code = 1
-    chunks = [np.c_[pts, sv]]
+    chunks = [np.column_stack((pts, sv))]
     x, y, s, h = pts[-1, 0], pts[-1, 1], sv[-1], ds
     first = True
     while code == 3:
@@ -762,7 +771,7 @@ def _integrate_from(pw: PackedWorld, pts: np.ndarray, sv: np.ndarray, rg: np.nda
     status = {0: PathStatus.COMPLETE, 1: PathStatus.CONVERGED, 2: PathStatus.TRUNCATED,
               3: PathStatus.TRUNCATED}[code]
     if sv[-1] < N:
-        sv = np.r_[sv, N]
+        sv = np.append(sv, N)
         pts = np.vstack([pts, pts[-1]])
     sv[-1] = N
     return sv, pts, status
