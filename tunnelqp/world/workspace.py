@@ -9,6 +9,7 @@ reference positions :math:`r^0, r^g` and a disjoint star world :math:`\mathcal O
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -337,6 +338,8 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     # unchanged obstacles were covered when the previous world was built (exactly, up to the
     # last bit of the overlay: a boundary-sharing `within` test would reject them)
     if keys is not None and len(previous.dilated_keys) == len(previous.dilated):
+        if tuple(keys) == previous.dilated_keys:
+            return True  # the very obstacles of the previous world (static ones)
         old = set(previous.dilated_keys)
         todo = np.array([k not in old for k in keys], dtype=bool)
     else:
@@ -548,8 +551,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     else:  # types here; validity below, only for geometries not seen at the previous step
         raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     last = cache.keys
-    if last and len(last[0]) == len(raw) and all(a is b for a, b in zip(last[0], raw,
-                                                                        strict=True)):
+    if last and len(last[0]) == len(raw) and all(map(operator.is_, last[0], raw)):
         wkbs = last[1]  # the same immutable geometries as at the last call: the same keys
     else:
         wkbs = _keys_reusing(raw, last)
