@@ -28,6 +28,7 @@ fallback share the horizon arrays, the witness grid and the budget clock of one 
 from __future__ import annotations
 
 import enum
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -314,6 +315,7 @@ class TunnelMPC:
         # terminal cost ce |e_N|^2 from the path by default)
         self._cw = np.zeros(self.N)
         self._cw[-1] = self.ce
+        self._stage_weight: Any = None  # the stage weight in _cw[:-1] (None: not set yet)
         self._target: np.ndarray | None = None
         self.R = Rv
         self.tunnel = tunnel
@@ -376,10 +378,14 @@ class TunnelMPC:
         """
         nu = self.robot.nu
         w = np.minimum(np.maximum(w.reshape(self._w_lo2.shape), self._w_lo2), self._w_hi2)
-        s = np.zeros(self.N + 1)
-        np.minimum(np.cumsum(w[:, nu]), s_max, out=s[1:])
-        np.subtract(s[1:], s[:-1], out=w[:, nu])
-        return w, self._roll(x, w[:, :nu], self.dt), s
+        # s_k = min(sum_{j<k} ds_j, s_max) and ds_k = s_{k+1} - s_k on Python floats: the
+        # additions of np.cumsum (sequential) and the same comparisons and subtractions
+        acc, sk = 0.0, [0.0]
+        for d in w[:, nu].tolist():
+            acc += d
+            sk.append(acc if acc <= s_max or acc != acc else s_max)
+        w[:, nu] = [b - a for a, b in itertools.pairwise(sk)]
+        return w, self._roll(x, w[:, :nu], self.dt), np.array(sk)
 
     def _roll_loop(self, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
         X = np.empty((U.shape[0] + 1, self.robot.nx))
@@ -630,8 +636,10 @@ class TunnelMPC:
         """
         t0 = clock_now()
         x, u_prev, e_max, s_max = self._validate(x, u_prev, path, e_max, s_max)
-        self._cw[:-1] = check_parameter("stage_weight", stage_weight, "TunnelMPC.solve",
-                                        spec_name="arrival_weight")
+        if not (type(stage_weight) is float and stage_weight == self._stage_weight):
+            self._cw[:-1] = check_parameter("stage_weight", stage_weight, "TunnelMPC.solve",
+                                            spec_name="arrival_weight")
+            self._stage_weight = stage_weight  # a float checked once per value
         self._target = None if target is None else check_point(target, "TunnelMPC.solve target",
                                                                InvalidParameterError)
         robot, nu = self.robot, self.robot.nu
