@@ -680,3 +680,44 @@ def test_unbounded_face_only_for_points_outside_every_hole():
                     decided += 1
                     assert not any(shapely.contains_xy(h, *q) for h in holes), (family, seed, q)
     assert decided > 0.5 * free
+
+
+@pytest.mark.parametrize("family", ["narrow", "dynamic"])
+def test_sliver_test_with_carried_covers_equals_the_formula(family):
+    """``thin_at`` with the covers carried from step to step (keyed on the near obstacles'
+    dilation keys) and its witness points gives the answer of the plain formula (the union of
+    the near obstacles buffered by kappa rho covers GEOS's ball) at every step of seeded moving
+    scenes, for points all over the scene (inside obstacles too, so both answers occur); and
+    carried covers are used."""
+    from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS
+    from tunnelqp.scenes import random_scene as family_scene
+
+    rng = np.random.default_rng(7)
+    answers = {True: 0, False: 0}
+    carried = 0
+    for seed in range(1):
+        sc = family_scene(family, "unicycle", seed)
+        old: dict = {}
+        for t in np.arange(0.0, 4.0, 0.8):
+            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                            dtype=object)
+            box = shapely.bounds(base)
+            lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+            new: dict = {}
+            for rho in (0.3, 0.075):
+                dil = conservative_buffer(base, rho, method="auto")
+                keys = tuple((shapely.to_wkb(g), rho) for g in base)
+                for q in rng.uniform(lo, hi, size=(25, 2)):
+                    d = shapely.distance(dil, shapely.Point(q))
+                    near = dil[d < (1.0 + SLIVER_FRACTION) * rho]
+                    ref = (d.min() < SLIVER_FRACTION * rho and bool(shapely.covers(
+                        shapely.union_all(shapely.buffer(near, SLIVER_FRACTION * rho,
+                                                         quad_segs=2)),
+                        shapely.buffer(shapely.Point(q), rho, quad_segs=DEFAULT_QUAD_SEGS))))
+                    had = set(new)
+                    got = thin_at(dil, q, rho, keys=keys, old=old, new=new)
+                    assert got == ref == thin_at(dil, q, rho), (seed, t, rho, q)
+                    answers[ref] += 1
+                    carried += sum(1 for k in set(new) - had if k in old)
+            old = new
+    assert answers[True] > 0 and answers[False] > 0 and carried > 0

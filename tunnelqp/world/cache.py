@@ -16,8 +16,8 @@ mostly did not change.  Three things carry over from one step to the next:
   used by the whole-world reuse test (rebuilt when the world's obstacles change);
 * ``keys``: the last call's input geometries and their identity keys, so a step handed the
   very same (immutable) geometry objects, as static obstacles are, does not compute them again;
-* ``unions``, ``route``, ``shrunk``: the connectivity test's unions and the fallback world's
-  route with its visibility polygons.
+* ``unions``, ``covers``, ``route``, ``shrunk``: the connectivity test's unions, the sliver
+  rule's covers and the fallback world's route with its visibility polygons.
 
 The cache belongs to one sequence of calls (one robot): the caller creates it, passes it with
 ``previous=`` and resets it with :meth:`WorldCache.clear` (a call with ``previous=None``
@@ -55,6 +55,10 @@ class WorldCache:
         :class:`~tunnelqp.world.route.Enclosures`, ``("members", *keys)`` -> the free faces of
         the union of those members, ``("union", *keys)`` -> the union of the members that
         were unchanged since the call before, ``("keys",)`` -> the set of the call's keys.
+    covers : dict
+        The last call's covers of the sliver rule (:func:`tunnelqp.world.workspace.thin_at`):
+        ``(kappa * rho, *keys) -> prepared union`` of the near rho-dilated obstacles (by
+        their dilation keys, in order) each buffered by ``kappa * rho``.
     route : ndarray or None
         The last fallback world's route to its goal reference
         (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.
@@ -70,6 +74,7 @@ class WorldCache:
     pieces: dict = field(default_factory=dict)
     keys: tuple = ()
     unions: dict = field(default_factory=dict)
+    covers: dict = field(default_factory=dict)
     route: Any = None
     shrunk: dict = field(default_factory=dict)
 
@@ -81,6 +86,7 @@ class WorldCache:
         self.pieces = {}
         self.keys = ()
         self.unions = {}
+        self.covers = {}
         self.route = None
         self.shrunk = {}
 

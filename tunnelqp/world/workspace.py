@@ -72,6 +72,14 @@ GOAL_REACH = 1.0
 #: only when :math:`\mathcal F^\rho` is at least :math:`2\kappa\rho` wide near :math:`r^0`.
 SLIVER_FRACTION = 0.25
 
+#: Points of :math:`B(0, 1)`'s inscribed polygon (GEOS's ball of :data:`DEFAULT_QUAD_SEGS`
+#: segments per quarter, :math:`4q` sides) in eight directions, at 0.99 of its inradius
+#: :math:`\cos(\pi/4q)`: scaled by :math:`\rho` about :math:`r^0`, points of the ball that
+#: :func:`thin_at` tests against the cover first.
+_WITNESS = (0.99 * math.cos(math.pi / (4 * DEFAULT_QUAD_SEGS))
+            * np.column_stack([np.cos(np.arange(8) * math.pi / 4),
+                               np.sin(np.arange(8) * math.pi / 4)]))
+
 
 def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
     """Obstacles at time ``t`` as a validated shapely geometry array (inputs are not modified).
@@ -252,7 +260,8 @@ def initial_reference(dilated: np.ndarray, p: np.ndarray, radius: float,
 
 
 def thin_at(dilated: np.ndarray, r0: np.ndarray, rho: float,
-            fraction: float = SLIVER_FRACTION) -> bool:
+            fraction: float = SLIVER_FRACTION, *, keys: Sequence | None = None,
+            old: dict | None = None, new: dict | None = None) -> bool:
     r"""True when :math:`\mathcal F^\rho` is a sliver at ``r0``: no point within :math:`\rho` of
     :math:`r^0` lies ``fraction`` :math:`\cdot\rho` away from every :math:`\rho`-dilated obstacle
     (``dilated``), i.e. the free set there is narrower than :math:`2\kappa\rho`,
@@ -272,6 +281,15 @@ def thin_at(dilated: np.ndarray, r0: np.ndarray, rho: float,
     segments per quarter circle: an inner approximation, so a sliver may be reported a little
     wide, never a wide set thin).  Liveness only: the clearance it chooses is one of
     :math:`\bar\rho\gamma^k` as before.
+
+    The ball is GEOS's inscribed polygon; a point of it outside the cover answers False
+    without forming it (:data:`_WITNESS`: points at :math:`0.99\cos(\pi/4q)\,\rho` from
+    :math:`r^0`, inside the polygon of :math:`4q` sides whatever its rotation; GEOS's exact
+    point-in-polygon test), else ``covers`` decides, as without the points.  ``keys`` (the
+    dilation keys of ``dilated``) with ``old`` / ``new``: the cover of the same near obstacles
+    (the same keys, in order) is taken from ``old`` (the last call's, e.g. the walls beside a
+    moving obstacle), and every cover used is put in ``new``: the same geometry as formed
+    here, so the same answer.
     """
     if fraction <= 0.0 or len(dilated) == 0:
         return False
@@ -279,8 +297,25 @@ def thin_at(dilated: np.ndarray, r0: np.ndarray, rho: float,
     d = shapely.distance(dilated, pt)
     if float(d.min()) >= fraction * rho:
         return False  # r0 itself is that far from every obstacle
-    near = dilated[d < (1.0 + fraction) * rho]
-    cover = shapely.union_all(shapely.buffer(near, fraction * rho, quad_segs=2))
+    sel = d < (1.0 + fraction) * rho
+    width = fraction * rho
+    if keys is None:
+        cover = None
+        ck = None
+    else:
+        ck = (width, *(k for k, s in zip(keys, sel.tolist(), strict=True) if s))
+        cover = new.get(ck) if ck in new else old.get(ck)
+    if cover is None:
+        cover = shapely.union_all(shapely.buffer(dilated[sel], width, quad_segs=2))
+        shapely.prepare(cover)
+    if ck is not None:
+        new[ck] = cover
+    x, y = float(r0[0]), float(r0[1])
+    if rho > 1e-9 * (abs(x) + abs(y)):  # the points' rounding far below the polygon's margin
+        wx = x + rho * _WITNESS[:, 0]
+        wy = y + rho * _WITNESS[:, 1]
+        if not shapely.intersects_xy(cover, wx, wy).all():
+            return False  # a point of the ball outside the cover
     ball = shapely.buffer(pt, rho, quad_segs=DEFAULT_QUAD_SEGS)
     return bool(shapely.covers(cover, ball))
 
@@ -367,19 +402,23 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dict,
                p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
                p0_fraction: float, margin: float, deadline: float | None = None,
-               goal: np.ndarray | None = None, sliver: float = SLIVER_FRACTION
+               goal: np.ndarray | None = None, sliver: float = SLIVER_FRACTION,
+               covers: tuple[dict, dict] | None = None
                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
     """Step 1 of :func:`modify_workspace` from ``rho`` down: the first clearance (times
     ``gamma``) with a nonempty initial reference set at which F^rho is no sliver at r0
     (:func:`thin_at` with ``sliver``; when every one down to ``rho_min`` is, the first with an
     initial reference set), r0, the dilated obstacles (the dilations from ``dcache``, every
     exact one made recorded in ``store``; after ``deadline``, hull dilations away from ``p``
-    and ``goal``, :func:`_dilate`) and the mask of the hull-dilated ones (None: none)."""
+    and ``goal``, :func:`_dilate`) and the mask of the hull-dilated ones (None: none).
+    ``covers``: the last call's and this call's sliver covers (:func:`thin_at`'s ``old``,
+    ``new``)."""
     f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
     r0 = None
     dilated = np.empty(0, dtype=object)
     hulled = None
     keep_off = ((p,) if goal is None else (p, goal), margin)
+    old_covers, new_covers = ({}, {}) if covers is None else covers
     first = None  # the first clearance with an initial reference, when it is a sliver
     while rho >= rho_min * (1.0 - 1e-12):
         if d_p <= (1.0 - p0_fraction) * rho:
@@ -392,7 +431,9 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
             r0 = initial_reference(dilated, p, p0_fraction * rho, margin)
         if r0 is not None:
             # p itself (1 + sliver) rho from every obstacle: no sliver (|p - r0| < rho)
-            if d_p >= (1.0 + sliver) * rho * f_out or not thin_at(dilated, r0, rho, sliver):
+            if d_p >= (1.0 + sliver) * rho * f_out or not thin_at(
+                    dilated, r0, rho, sliver, keys=_dilation_keys(wkbs, rho, hulled),
+                    old=old_covers, new=new_covers):
                 first = None
                 break
             if first is None:
@@ -606,9 +647,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     t_cut = t_start + (1.0 - FALLBACK_SHARE) * budget
     t_finish = t_start + (1.0 - FINISH_SHARE) * budget
     made: dict = {}  # every dilation of this call (all the rho tried): the next call's cache
+    covers = (cache.covers, {})  # the sliver rule's covers: the last call's, this call's
     rho, r0, dilated, hulled = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
                                           rho_min, p0_fraction, margin, t_dilate, goal,
-                                          float(sliver_fraction))
+                                          float(sliver_fraction), covers)
     rg, projected = _goal_reference(dilated, goal, margin)
     first = (rho, r0, dilated, rg, projected, hulled)
     unions: dict = {}
@@ -627,7 +669,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         try:
             rho, r0, dilated, hulled = _clearance(base, wkbs, dcache, made, p, d_p,
                                                   rho * gamma, gamma, rho_min, p0_fraction,
-                                                  margin, t_dilate, goal, float(sliver_fraction))
+                                                  margin, t_dilate, goal, float(sliver_fraction),
+                                                  covers)
         except RobotInCollisionError:  # no smaller clearance has an initial reference
             rho, r0, dilated, rg, projected, hulled = first
             break
@@ -637,6 +680,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             rho, r0, dilated, rg, projected, hulled = first
             break
     cache.unions = unions
+    cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
     notes = []  # budget degradations of the clearance stage, for the reason
     if hulled is not None:
