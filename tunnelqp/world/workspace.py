@@ -457,6 +457,9 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     their :class:`~tunnelqp.world.route.Enclosures`, and the free faces of the union of the
     ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
 
+    When an obstacle is new since the last call (its graph not cached): no graph when both
+    points lie in the unbounded face of all of them (as below; the graph is built at the next
+    call with the same obstacles, so that a static scene pays for the rays once).
     When those members changed (a pedestrian among walls): no union when the segment
     :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
     when both points lie in the unbounded face (:func:`~tunnelqp.world.route.unbounded_face`:
@@ -468,11 +471,14 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
         return False
     graph = ("enclosures", *keys)
     enc = new.get(graph, old.get(graph))
-    if enc is None:
-        enc = Enclosures.of(dilated)
-    new[graph] = enc
     seen = old.get(("keys",), ())
     new[("keys",)] = set(keys)
+    if enc is None:
+        if (graph not in new and not all(k in seen for k in keys)
+                and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
+            return False  # an obstacle new since the last call, and both points outside
+        enc = Enclosures.of(dilated)
+    new[graph] = enc
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
     if not touch:  # no component that can enclose either point
         return False
