@@ -53,10 +53,16 @@ def test_unknown_clock_is_rejected_naming_it():
     assert set(CLOCKS) == {"wall", "cpu", "frozen"}
 
 
-def test_budget_clock_reaches_yaml_and_set():
+def test_budget_clock_reaches_yaml_and_set(tmp_path):
     assert parse_overrides(["budget_clock=cpu"]) == {"budget_clock": "cpu"}
     sc = load_scenario("static")
-    assert sc.controller_params().replace(budget_clock="frozen").budget_clock == "frozen"
+    f = tmp_path / "s.yaml"
+    sc.with_overrides(budget_clock="cpu").to_yaml(f)
+    assert "budget_clock: cpu" in f.read_text()
+    assert load_scenario(f).controller_params().budget_clock == "cpu"
+    f.write_text(f.read_text().replace("budget_clock: cpu", "budget_clock: sundial"))
+    with pytest.raises(TunnelQPError, match="budget_clock"):
+        load_scenario(f).controller_params()
 
 
 def _run(params, duration=2.0):

@@ -390,6 +390,19 @@ def _moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
     return (seg_d > 0.0) & (end_d >= min_clearance)
 
 
+def _car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
+               ) -> tuple[np.ndarray, float, float] | None:
+    """The position ``p`` and the goal's offset in the car's frame, ``(p, a, b)``: ``a`` along
+    the heading, ``b`` to its left; None for a robot without a heading."""
+    theta = robot.heading(x)
+    if theta is None:
+        return None
+    p = np.asarray(robot.h(x), dtype=float)
+    c, s = math.cos(float(theta)), math.sin(float(theta))
+    dx, dy = float(goal[0]) - float(p[0]), float(goal[1]) - float(p[1])
+    return p, dx * c + dy * s, -dx * s + dy * c
+
+
 def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
                  goal: np.ndarray, radius: float) -> np.ndarray | None:
     r"""A certified step of a car onto its goal, when one step straight along its heading
@@ -406,13 +419,10 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     its legs of ``TURN_SPEED`` :math:`\Delta t` (10 cm) past it: the states of a leg that
     passes 2 cm beside the goal are 5-10 cm from it.
     """
-    theta = robot.heading(x)
-    if theta is None:
+    frame = _car_frame(robot, x, goal)
+    if frame is None:
         return None
-    p = np.asarray(robot.h(x), dtype=float)
-    c, s = math.cos(float(theta)), math.sin(float(theta))
-    dx, dy = float(goal[0]) - float(p[0]), float(goal[1]) - float(p[1])
-    along, beside = dx * c + dy * s, -dx * s + dy * c
+    p, along, beside = frame
     v = along / dt
     if abs(beside) >= radius or not float(robot.u_min[0]) <= v <= float(robot.u_max[0]) \
             or v == 0.0:
@@ -453,14 +463,11 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     ``min_clearance`` from them.
     """
     lock = getattr(robot, "max_steering", None)
-    theta = robot.heading(x)
-    if lock is None or theta is None:
+    frame = _car_frame(robot, x, goal)
+    if lock is None or frame is None:
         return None
     wheelbase = float(robot.wheelbase)
-    p = np.asarray(robot.h(x), dtype=float)
-    c, s = math.cos(float(theta)), math.sin(float(theta))
-    dx, dy = float(goal[0]) - float(p[0]), float(goal[1]) - float(p[1])
-    a, b = dx * c + dy * s, -dx * s + dy * c
+    p, a, b = frame
     d2 = a * a + b * b
     if d2 == 0.0:
         return None

@@ -200,7 +200,6 @@ def pack_world(world: Any) -> PackedWorld:
     return PackedWorld(vx, vy, ang, off, xr, rad)
 
 
-
 class WorldPacker:
     """:func:`pack_world` with the last result kept, for a caller that packs every step.
 
@@ -221,6 +220,7 @@ class WorldPacker:
         if last is None or last[0] is not obstacles:
             last = self._last = (obstacles, pack_world(world))
         return last[1]
+
 
 # ------------------------------------------------------------------------------ numba kernels
 @kernel(inline="always")

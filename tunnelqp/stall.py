@@ -130,15 +130,19 @@ class StallMonitor:
         r"""How far [m] the robot got from where it was ``seconds`` ago, at most, over the
         last :math:`n` recorded steps (:math:`\max_j \|p_j - p_{k-n}\|`, :math:`n` as in
         :meth:`goal_progress`); None while fewer are recorded."""
-        n = min(self.n, max(2, math.ceil(seconds / self.dt - 1e-9) + 1))
+        n = self._steps(seconds)
         if min(self._count, self.n) < n:
             return None
         rows = [(self._count - n + k) % self.n for k in range(n)]
         P = self._pos[rows]
         return float(np.max(np.hypot(*(P - P[0]).T)))
 
+    def _steps(self, seconds: float) -> int:
+        """The recorded steps that span ``seconds`` (at least 2, at most the window)."""
+        return min(self.n, max(2, math.ceil(seconds / self.dt - 1e-9) + 1))
+
     def _progress(self, seconds: float, i: int) -> float | None:
-        n = min(self.n, max(2, math.ceil(seconds / self.dt - 1e-9) + 1))
+        n = self._steps(seconds)
         if len(self._buf) < n:
             return None
         d = [b[i] for b in list(self._buf)[-n:]]

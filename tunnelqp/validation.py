@@ -37,6 +37,7 @@ __all__ = [
     "check_polygons",
     "check_time",
     "check_vector",
+    "same_items",
 ]
 
 #: shapely type ids of the accepted obstacle geometries (Polygon, MultiPolygon).
@@ -286,6 +287,12 @@ def _check_geometries(arr: np.ndarray, what: str, known: Any,
     return arr
 
 
+def same_items(a: Sequence[Any], b: Sequence[Any]) -> bool:
+    """True when ``a`` and ``b`` hold the very same objects in the same order (identity, not
+    equality): for immutable geometries, the same coordinates without reading them."""
+    return len(a) == len(b) and all(map(operator.is_, a, b))
+
+
 class ObstacleChecker:
     """:func:`check_obstacles` with an identity cache across calls (one per controller).
 
@@ -326,8 +333,7 @@ class ObstacleChecker:
         without a pass over the items.
         """
         last = self._last
-        if (type(obstacles) in (list, tuple) and len(obstacles) == len(last) and last
-                and all(map(operator.is_, obstacles, last))):
+        if type(obstacles) in (list, tuple) and last and same_items(obstacles, last):
             return self._last_arr.copy()
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
@@ -341,6 +347,6 @@ class ObstacleChecker:
         # the items themselves were the geometries (no at(t) evaluated): a repeat of them is
         # this call again (held by reference, so their ids stay theirs)
         items = tuple(obstacles) if type(obstacles) in (list, tuple) else ()
-        self._last = items if all(map(operator.is_, items, arr)) else ()
+        self._last = items if same_items(items, arr) else ()
         self._last_arr = arr.copy()
         return arr

@@ -36,7 +36,6 @@ its own first vertex again (then it is not simple).
 
 from __future__ import annotations
 
-import operator
 from collections.abc import Sequence
 from typing import Any
 
@@ -45,6 +44,7 @@ import shapely
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import segments_apart, strict_side
+from tunnelqp.validation import same_items
 
 __all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
            "polyline_clear", "polyline_misses", "polyline_misses_loops"]
@@ -278,7 +278,7 @@ class PolylineChecker:
         if not len(polygons):
             return True
         key = self._key
-        if not (len(polygons) == len(key) and all(map(operator.is_, polygons, key))):
+        if not same_items(polygons, key):
             arr = np.empty(len(polygons), dtype=object)
             arr[:] = polygons
             xy = shapely.get_coordinates(arr)

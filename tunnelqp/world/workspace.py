@@ -9,7 +9,6 @@ reference positions :math:`r^0, r^g` and a disjoint star world :math:`\mathcal O
 from __future__ import annotations
 
 import math
-import operator
 from collections.abc import Sequence
 from dataclasses import replace
 
@@ -19,7 +18,7 @@ import shapely
 from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
-from tunnelqp.validation import check_obstacles, check_point, check_polygons
+from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
@@ -621,7 +620,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     else:  # types here; validity below, only for geometries not seen at the previous step
         raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     last = cache.keys
-    if last and len(last[0]) == len(raw) and all(map(operator.is_, last[0], raw)):
+    if last and same_items(last[0], raw):
         wkbs = last[1]  # the same immutable geometries as at the last call: the same keys
     else:
         wkbs = _keys_reusing(raw, last)
