@@ -4,7 +4,9 @@ numba compiles a kernel at its first call; a first call inside the workspace bud
 spend the budget on compilation and turn the step into a fallback.  :func:`warm_up` calls
 each kernel once with every signature the pipeline uses (a unit square seen from two points);
 :func:`tunnelqp.world.modify_workspace` calls it once per process before its first budgeted
-step.
+step.  Kernels outside the budgeted pipeline are not warmed: the fan-polygon admissible
+kernel of :mod:`tunnelqp.world.oracle` (a reference for tests and plots) compiles at its
+first call.
 """
 
 from __future__ import annotations
@@ -36,7 +38,6 @@ from tunnelqp.world.centre import (
 )
 from tunnelqp.world.envelope import parts_star_union, radial_envelope, star_union_ring
 from tunnelqp.world.fallback import hertel_mehlhorn
-from tunnelqp.world.oracle import gap_rings
 from tunnelqp.world.shortcut import lone_convex_stars
 from tunnelqp.world.side import side_detours
 from tunnelqp.world.starhull import star_flags, star_hull_rings
@@ -112,9 +113,6 @@ def warm_up() -> None:
     two = np.array([0, 5, 10], dtype=np.int64)
     rings_intersect(np.concatenate([sq, sq + 0.5]), two, np.array([0], dtype=np.int64),
                      np.array([1], dtype=np.int64))
-    gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0, np.zeros(4))
-    gap_rings(np.array([0.1, 1.0]), np.array([0.5, 2.0]), 0.0, 0.0, 10.0,
-               np.array([0.0, 0.1, 0.0, 1.0]))
     hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
                      np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
     _WARM = True
