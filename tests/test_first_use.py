@@ -14,8 +14,9 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
-from tunnelqp.compilecache import KernelDispatcher
+from tunnelqp.compilecache import InternalKernelDispatcher, KernelDispatcher
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "tunnelqp"
@@ -57,6 +58,65 @@ def test_kernel_calls_with_constants_compile_one_specialisation():
     assert inner_k(np.arange(3.0), 1, False) == 1.0  # the same specialisation from Python
     assert [str(t) for t in inner_k.signatures[0]][1:] == ["int64", "bool"]
     assert len(inner_k.signatures) == 1
+
+
+def test_internal_kernel_has_no_python_entry_point():
+    """An internal kernel (``@kernel(internal=True)``) is compiled without the CPython and
+    C-callable wrappers: other kernels call it as usual, a call from Python raises a
+    ``TypeError`` naming it (its entry point has no code behind it)."""
+
+    def leaf(a, k):
+        return 3.0 * a[k]
+
+    leaf_k = InternalKernelDispatcher(
+        py_func=leaf, locals={},
+        targetoptions={"nopython": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True})
+
+    def top(a):
+        s = 0.0
+        for k in range(a.shape[0]):
+            s += leaf_k(a, k)
+        return s
+
+    top_k = KernelDispatcher(py_func=top, locals={}, targetoptions={"nopython": True})
+    assert top_k(np.arange(3.0)) == 9.0
+    assert len(leaf_k.signatures) == 1  # compiled, for the caller
+    with pytest.raises(TypeError, match="leaf is an internal kernel"):
+        leaf_k(np.arange(3.0), 1)
+
+
+def _kernels(tree: ast.Module) -> list[tuple[ast.FunctionDef, bool]]:
+    """The module's kernels, each with whether it is declared ``internal=True``."""
+    out = []
+    for node in ast.walk(tree):
+        if isinstance(node, ast.FunctionDef):
+            for d in node.decorator_list:
+                text = ast.unparse(d)
+                if text == "kernel" or text.startswith("kernel("):
+                    out.append((node, "internal=True" in text))
+    return out
+
+
+def test_internal_kernels_are_called_only_from_kernels():
+    """No Python code of the package, the tests or the scripts refers to an internal kernel
+    outside a kernel body (it would raise at the call), so ``internal=True`` is only on
+    kernels whose every caller is compiled."""
+    internal = set()
+    for f in PACKAGE.rglob("*.py"):
+        internal |= {k.name for k, inner in _kernels(ast.parse(f.read_text("utf-8"))) if inner}
+    assert internal  # the rule is in use
+    bad = []
+    files = [f for d in (PACKAGE, REPO / "tests", REPO / "scripts") for f in d.rglob("*.py")]
+    for f in sorted(files):
+        tree = ast.parse(f.read_text("utf-8"))
+        spans = [(k.lineno, k.end_lineno) for k, _ in _kernels(tree)]
+        for node in ast.walk(tree):
+            name = node.id if isinstance(node, ast.Name) else (
+                node.attr if isinstance(node, ast.Attribute) else None)
+            if (name in internal and isinstance(node.ctx, ast.Load)
+                    and not any(a <= node.lineno <= b for a, b in spans)):
+                bad.append(f"{f.relative_to(REPO)}:{node.lineno}: {name}")
+    assert bad == []
 
 
 def _decorators(path: Path) -> list[tuple[int, str]]:

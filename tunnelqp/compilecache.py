@@ -30,8 +30,8 @@ from typing import Any, TextIO
 from numba.core import config, event, types
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "KernelDispatcher",
-           "install_compile_notice", "kernel"]
+__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "InternalKernelDispatcher",
+           "KernelDispatcher", "install_compile_notice", "kernel"]
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
 #: shared 2-core development machine by scripts/bench_first_use.py, see docs/design/contract.md).
@@ -51,19 +51,43 @@ class KernelDispatcher(CPUDispatcher):
                                          {k: types.unliteral(v) for k, v in kws.items()})
 
 
-def kernel(func: Any = None, **options: Any) -> Any:
-    """``@kernel`` or ``@kernel(inline="always", ...)``: a cached nopython numba kernel.
+class InternalKernelDispatcher(KernelDispatcher):
+    """A kernel called only from other kernels: compiled without a Python entry point.
+
+    Numba lowers two wrappers for every compiled signature besides the function itself: the
+    CPython wrapper (unboxes the arguments, boxes the result) and the C-callable wrapper
+    used when a kernel is passed as a first-class function.  A kernel called from other
+    kernels uses neither (the caller calls the function directly and links in its code),
+    yet the wrappers were typed, lowered, optimised and machine-compiled with it.  Without
+    the CPython wrapper the compiled entry point has no code behind it, so a call from
+    Python raises here instead of reaching it.
+    """
+
+    def __call__(self, *args: Any, **kws: Any) -> Any:
+        name = f"{self.py_func.__module__}.{self.py_func.__qualname__}"
+        raise TypeError(f"{name} is an internal kernel (@kernel(internal=True)): it is "
+                        "compiled without a Python entry point; call it from a kernel")
+
+
+def kernel(func: Any = None, *, internal: bool = False, **options: Any) -> Any:
+    """``@kernel``, ``@kernel(internal=True)`` or ``@kernel(inline="always", ...)``: a cached
+    nopython numba kernel.
 
     The same as ``@numba.njit(cache=True, **options)`` except for the literal widening of
-    :class:`KernelDispatcher`.  Under ``NUMBA_DISABLE_JIT=1`` the plain function is returned
-    (as numba does).
+    :class:`KernelDispatcher` and that no C-callable (first-class function) wrapper is
+    compiled.  ``internal=True`` declares a kernel that only other kernels call
+    (:class:`InternalKernelDispatcher`: no CPython wrapper either).  Under
+    ``NUMBA_DISABLE_JIT=1`` the plain function is returned (as numba does).
     """
 
     def wrap(f: Any) -> Any:
         if config.DISABLE_JIT:
             return f
-        disp = KernelDispatcher(py_func=f, locals={},
-                                targetoptions={**options, "nopython": True})
+        cls = InternalKernelDispatcher if internal else KernelDispatcher
+        opts = {"no_cfunc_wrapper": True, **options, "nopython": True}
+        if internal:
+            opts["no_cpython_wrapper"] = True
+        disp = cls(py_func=f, locals={}, targetoptions=opts)
         disp.enable_caching()
         return disp
 

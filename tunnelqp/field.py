@@ -239,7 +239,7 @@ def _edge_index(k, phi, ang, off):
     return lo
 
 
-@kernel
+@kernel(internal=True)
 def _boundary(k, px, py, vx, vy, ang, off, xr):
     """Gamma, outward normal, unit ray direction and |r - xr| for obstacle k at point (px, py).
 
@@ -266,7 +266,7 @@ def _boundary(k, px, py, vx, vy, ang, off, xr):
     return g * g, nx, ny, ux, uy, d
 
 
-@kernel
+@kernel(internal=True)
 def field_point(px, py, gx, gy, vx, vy, ang, off, xr, crep, inv_react, normalised):
     """Guiding field at one point (see module docstring for the formulas and conventions)."""
     n_obs = xr.shape[0]
@@ -374,7 +374,7 @@ def _gamma_batch(pts, vx, vy, ang, off, xr):
     return out
 
 
-@kernel
+@kernel(internal=True)
 def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     """True when the closed segment [a, b] meets the closed obstacle k (Gamma <= 1 + margin).
 
@@ -425,7 +425,7 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     return False
 
 
-@kernel
+@kernel(internal=True)
 def segment_clear(ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     for k in range(xr.shape[0]):
         if _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):

@@ -78,7 +78,7 @@ DEFAULT_RESOLUTION = 64
 _AXIS_SNAP = 1e-14
 
 
-@kernel
+@kernel(internal=True)
 def _ellipse_sd_kernel(y0: float, y1: float, e0: float, e1: float) -> float:
     r"""Signed distance from (y0, y1), in the ellipse frame, to x^2/e0^2 + y^2/e1^2 = 1.
 

@@ -59,7 +59,7 @@ _SCALE = 1e100
 _OLD_GEOS = shapely.geos_version < (3, 7, 0)
 
 
-@kernel
+@kernel(internal=True)
 def _in_range(xy, s, e):
     """Every coordinate of ``xy[s:e]`` finite and 0 or of a magnitude in [1e-100, 1e100]."""
     for k in range(s, e):
@@ -70,7 +70,7 @@ def _in_range(xy, s, e):
     return True
 
 
-@kernel
+@kernel(internal=True)
 def _loop_end(xy, s, e):
     """Index of the vertex that closes the loop starting at ``s`` (the next vertex equal to
     ``xy[s]``) within ``xy[s:e]``, or -1."""
@@ -80,7 +80,7 @@ def _loop_end(xy, s, e):
     return -1
 
 
-@kernel
+@kernel(internal=True)
 def _ring_simple(xy, s, e):
     """``xy[s:e]`` one closed loop that certainly bounds a valid polygon of positive area."""
     m = e - 1 - s  # edges = distinct vertices

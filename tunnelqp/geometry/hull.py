@@ -15,13 +15,13 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import orient, point_segment_d2, turn_sign
 
 
-@kernel
+@kernel(internal=True)
 def _lex_before(P, a, b):
     """True when point ``a`` of ``P`` comes before point ``b`` in (x, y) order."""
     return P[a, 0] < P[b, 0] or (P[a, 0] == P[b, 0] and P[a, 1] < P[b, 1])
 
 
-@kernel
+@kernel(internal=True)
 def _lex_order(P, order):
     """Indices of the points ``P`` sorted by x, then y, ties by index (the order of a stable
     sort by y followed by a stable sort by x), written into ``order[:len(P)]``.
@@ -66,7 +66,7 @@ def _lex_order(P, order):
         order[j] = i
 
 
-@kernel
+@kernel(internal=True)
 def _chain(P, H, order, certified):
     """Andrew's monotone chain over the points ``P`` into the scratch ``H`` (>= 2 m + 1 rows):
     the closed counter-clockwise hull ring ``H[:k]`` (``H[k - 1] == H[0]``, collinear points
@@ -98,7 +98,7 @@ def _chain(P, H, order, certified):
     return k
 
 
-@kernel
+@kernel(internal=True)
 def hull_buf(P, out, w, H, order):
     """:func:`hull_into` with caller-provided scratch arrays ``H`` (>= 2 m + 1 rows) and
     ``order`` (>= m entries), so that many small hulls allocate nothing."""
@@ -162,7 +162,7 @@ def hull_rings(xy, offsets):
     return out[:w], roff, ok
 
 
-@kernel
+@kernel(internal=True)
 def hull_perimeter(P):
     """Perimeter of the convex hull of the points ``P`` (m, 2)."""
     out = np.empty((2 * P.shape[0] + 2, 2))
@@ -173,7 +173,7 @@ def hull_perimeter(P):
     return per
 
 
-@kernel
+@kernel(internal=True)
 def _lowest(P, n):
     """Index of the lowest (then leftmost) of the first ``n`` points of ``P``."""
     i0 = 0
@@ -302,7 +302,7 @@ def convex_sums(V, voff, vgroup, shift, P, poff, scales, disc):
     return out[:w], ooff, moving
 
 
-@kernel
+@kernel(internal=True)
 def _merge_candidate(X, prv, nxt, b, q):
     """Height above edge ``b`` (:math:`[v_b, v_c]`) of the meeting point :math:`q` of its
     neighbours' lines (written into ``q``), or inf when they do not meet beyond it."""
@@ -324,7 +324,7 @@ def _merge_candidate(X, prv, nxt, b, q):
     return -(ex * (q[1] - X[b, 1]) - ey * (q[0] - X[b, 0])) / el
 
 
-@kernel
+@kernel(internal=True)
 def _outer_simplify(R, tol, out, w):
     r"""Fewer vertices for the closed CCW convex ring ``R``, keeping it a superset within
     ``tol`` of it: while some edge can go, the edge :math:`[v_b, v_c]` whose removal adds

@@ -70,7 +70,7 @@ def turn_sign(ax, ay, bx, by, cx, cy):
     return 0
 
 
-@kernel
+@kernel(internal=True)
 def ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
     """Point where the ray ``c + t u`` meets the line through ``a`` and ``b`` (t >= 0 assumed)."""
     ex = bx - ax
@@ -84,7 +84,7 @@ def ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
     return cx + t * ux, cy + t * uy
 
 
-@kernel
+@kernel(internal=True)
 def pseudo_angle(dx, dy):
     r"""A strictly increasing function of ``atan2(dy, dx)`` on :math:`(-\pi, \pi]`, with
     values in (-2, 2] (the diamond angle: no transcendental call); for ordering only."""
@@ -95,7 +95,7 @@ def pseudo_angle(dx, dy):
     return 1.0 - q if dy >= 0.0 else q - 1.0
 
 
-@kernel
+@kernel(internal=True)
 def same_point(ax, ay, bx, by):
     """Points equal up to a relative 1e-12 (the envelope's duplicate-vertex test)."""
     return abs(bx - ax) + abs(by - ay) <= 1e-12 * (1.0 + abs(bx) + abs(by))
@@ -246,7 +246,7 @@ def radial_ring_ok(coords, s, m, step, cx, cy, atol):
     return abs(total - TWO_PI) <= TURN_TOL
 
 
-@kernel
+@kernel(internal=True)
 def strict_side(ax, ay, bx, by, cx, cy):
     """+1 when c lies certainly left of the line a -> b, -1 certainly right, 0 otherwise (on
     the line, or too close to call): the float determinant beyond its error bound, as in
@@ -259,7 +259,7 @@ def strict_side(ax, ay, bx, by, cx, cy):
     return 0
 
 
-@kernel
+@kernel(internal=True)
 def segments_apart(ax, ay, bx, by, cx, cy, dx, dy):
     """True when the closed segments [a, b] and [c, d] certainly share no point: their
     bounding boxes are disjoint, or one segment's end points lie certainly on the same side

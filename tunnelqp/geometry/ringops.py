@@ -360,7 +360,7 @@ def component_summary(n, a, b, box, holes):
     return comp, lo, hi, size, edges, has_holes
 
 
-@kernel
+@kernel(internal=True)
 def cone_intervals(lo, hi):
     """Reflected shadow cones ``[lo_i + pi, hi_i + pi]`` (unwrapped angles of members seen
     from one point; ``n >= 1``) united as intervals on the circle: ``(ok, ms, me, first, k)``,

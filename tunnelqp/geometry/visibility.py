@@ -133,7 +133,7 @@ def _rings(parts: Sequence[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray, np
 
 
 
-@kernel
+@kernel(internal=True)
 def _tangent_at(xy, prev, nxt, k, dx, dy, d2, tol):
     """Whether direction (dx, dy) (squared length d2) keeps both polygon edges at vertex k on one
     side, up to the relative tolerance ``tol``: the segment is tangent there (the edges' cross

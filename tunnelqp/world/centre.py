@@ -84,7 +84,7 @@ CHUNK = 8
 # ---------------------------------------------------------------------------------------------
 
 
-@kernel
+@kernel(internal=True)
 def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
     """Reflected shadow cones of members spanning ``[lo_i, hi_i]`` (unwrapped angles) seen from
     ``(px, py)``, united as intervals on the circle and written as rows
@@ -127,13 +127,13 @@ def _merged_cones(lo, hi, px, py, out, w, gout, gw, margin):
     return w, gw
 
 
-@kernel
+@kernel(internal=True)
 def _ring_distance(x, y, mxy, q0, q1):
     """Distance from (x, y) to the closed ring ``mxy[q0:q1]``."""
     return math.sqrt(_chunk_d2_range(x, y, mxy, q0, q1 - 1))
 
 
-@kernel
+@kernel(internal=True)
 def _chunk_d2_range(x, y, mxy, q0, qend):
     """Squared distance from (x, y) to the edges ``[mxy[q], mxy[q + 1]]``, q0 <= q < qend."""
     d2 = math.inf
@@ -186,7 +186,7 @@ def _cone_table(ext, X, mxy, moff, margin):
     return True, out[:w], gout[:gw], goff
 
 
-@kernel
+@kernel(internal=True)
 def _ray_dist(vx, vy, ux, uy):
     """Distance from the point ``v`` (relative to the apex) to the ray along the unit ``u``."""
     if vx * ux + vy * uy <= 0.0:
@@ -194,7 +194,7 @@ def _ray_dist(vx, vy, ux, uy):
     return abs(ux * vy - uy * vx)
 
 
-@kernel
+@kernel(internal=True)
 def _chunk_d2(x, y, mxy, q0, qend, d2):
     """min(d2, squared distance from (x, y) to the edges q0 .. q0 + CHUNK - 1 (< qend))."""
     return min(d2, _chunk_d2_range(x, y, mxy, q0, min(q0 + CHUNK, qend)))
@@ -292,7 +292,7 @@ def _eval(x, y, mask, cones, box, hp, seg, kern, mxy, moff, mbb, coff, cbb, need
     return v
 
 
-@kernel
+@kernel(internal=True)
 def _split_cells(cx, cy, keep, h):
     """Centres of the four children, of half-side ``h``, of each kept cell."""
     k = keep.shape[0]
@@ -428,7 +428,7 @@ def _area(P, n):
     return 0.5 * a2
 
 
-@kernel
+@kernel(internal=True)
 def _half_wedges(gaps, g0, g1, out):
     """The gaps ``g0:g1`` as convex wedges (a gap spanning more than pi is split at its middle
     direction) into rows ``(px, py, uax, uay, ubx, uby)`` of ``out``; returns their number."""
@@ -456,7 +456,7 @@ def _half_wedges(gaps, g0, g1, out):
     return k
 
 
-@kernel
+@kernel(internal=True)
 def _clip_wedge(src, n, dst, wd):
     """``src[:n]`` clipped to the convex wedge ``wd = (px, py, uax, uay, ubx, uby)`` (left of
     ``u_a``, right of ``u_b``) into ``dst``, through ``src``'s storage as scratch."""

@@ -32,7 +32,7 @@ from tunnelqp.world.starhull import (
 )
 
 
-@kernel
+@kernel(internal=True)
 def _append_vertex(out, tout, w, w0, x, y, th):
     """Write the vertex (x, y) at pseudo-angle ``th`` at ``out[w]`` unless it equals the last
     one written since ``w0``; returns the new fill."""
@@ -44,7 +44,7 @@ def _append_vertex(out, tout, w, w0, x, y, th):
     return w + 1
 
 
-@kernel
+@kernel(internal=True)
 def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
     r"""Upper envelope about ``c`` of two closed radial polygons (vertices sorted by angle
     ``tA``/``tB``, given as :func:`pseudo_angle` values, not closed): the boundary of
@@ -264,7 +264,7 @@ def star_union(polys: np.ndarray, xy: np.ndarray, offsets: np.ndarray, convex: n
     return clean_star(g, xr)
 
 
-@kernel
+@kernel(internal=True)
 def _closed(env):
     """The ring ``env`` (k, 2) closed: a (k + 1, 2) copy whose last row repeats the first
     (written by loops: no slice-assignment machinery to compile)."""

@@ -31,7 +31,7 @@ from tunnelqp.world.types import StarObstacle, StarWorld, WorldStatus
 EXACT_QUOTA = 2
 
 
-@kernel
+@kernel(internal=True)
 def _turn_ok(V, p, q, r, tol):
     """True when p -> q -> r does not turn right (up to the relative tolerance ``tol``)."""
     e1x = V[q, 0] - V[p, 0]

@@ -24,7 +24,7 @@ from tunnelqp.geometry.rings import filled_ccw, ring_arrays
 from tunnelqp.validation import check_polygons
 
 
-@kernel
+@kernel(internal=True)
 def _fan_into(px, py, a, span, R, hp, out, w):
     """Closed ring of the fan {x + t u(theta): theta in [a, a + span], 0 <= t <= R} (9 arc
     points) written into ``out[w:]``, clipped to the half-plane ``n . (p - q) >= 0`` given as

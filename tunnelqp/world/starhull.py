@@ -28,7 +28,7 @@ from tunnelqp.geometry.rings import filled_ccw, ring_arrays
 from tunnelqp.validation import check_point, check_polygons
 
 
-@kernel
+@kernel(internal=True)
 def _k_left_of(K, ax, ay, bx, by, strict):
     """True when every point of ``K`` lies left of the directed line a -> b (strictly, by a
     relative margin, when ``strict``; else on or left up to the margin)."""
@@ -48,7 +48,7 @@ def _k_left_of(K, ax, ay, bx, by, strict):
     return True
 
 
-@kernel
+@kernel(internal=True)
 def _sees_edge(A, i, n, kx, ky):
     """True when ``k`` lies strictly right of edge i -> i + 1 of the cyclic polygon A[:n]."""
     j = i + 1 if i + 1 < n else 0
@@ -128,7 +128,7 @@ def hull_convex_plus(V, K, out, w, A, B):
     return k
 
 
-@kernel
+@kernel(internal=True)
 def _run_hull(buf, nk, L, out, w, H, order):
     """Hull of ``buf[:nk + L]`` = K followed by the L vertices of a convex run (a convex CCW
     polygon once closed by its chord) by :func:`hull_convex_plus`, sorted if degenerate."""
@@ -141,7 +141,7 @@ def _run_hull(buf, nk, L, out, w, H, order):
     return w2
 
 
-@kernel
+@kernel(internal=True)
 def _push_run(xy, s, m, start, t, L, buf, nk, out, w, H, order):
     """Copy the L ring vertices ``start + t ...`` (cyclic in ``xy[s:s + m]``) after K in ``buf``
     and write the hull of K and the run by :func:`_run_hull`; returns the new fill ``w``."""
@@ -198,7 +198,7 @@ def cap_inside(xy, s, m, start, t, e):
     return True
 
 
-@kernel
+@kernel(internal=True)
 def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     r"""Pieces covering :math:`\bigcup_e \mathrm{conv}(K\cup e)` over all edges of the closed
     CCW ring ``xy[s:s + m + 1]`` (non-convex), written into ``out``/``roff``.
