@@ -17,7 +17,8 @@ so that a change of the machine's load hits both.
 
 Usage::
 
-    python scripts/bench_first_use.py --trees main . [--rounds 1] [--warm 3] [--json F]
+    python scripts/bench_first_use.py --trees main . [--rounds 1] [--warm 3] [--parallel]
+                                      [--json F]
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[1]
@@ -93,17 +95,31 @@ def main(argv: list[str] | None = None) -> int:
                     help="git refs of this repository, '.' for the working tree")
     ap.add_argument("--rounds", type=int, default=1)
     ap.add_argument("--warm", type=int, default=3, help="warm runs per tree and round")
+    ap.add_argument("--parallel", action="store_true",
+                    help="run the trees' cold processes at the same time (and their warm ones "
+                         "interleaved), so that a change of the machine's load hits all alike")
     ap.add_argument("--json", type=Path, help="write every run here")
     args = ap.parse_args(argv)
     runs: dict[str, list[dict]] = {t: [] for t in args.trees}
     with tempfile.TemporaryDirectory(prefix="tunnelqp-first-use-") as tmp:
         for r in range(args.rounds):
             order = args.trees if r % 2 == 0 else args.trees[::-1]
-            for i, ref in enumerate(order):
-                tree = Path(tmp) / f"r{r}-{i}"
+            trees = {ref: Path(tmp) / f"r{r}-{i}" for i, ref in enumerate(order)}
+            for ref, tree in trees.items():
                 _copy_tree(ref, tree)
-                cold = _child(tree)
-                warm = [_child(tree) for _ in range(args.warm)]
+            colds, warms = {}, {ref: [] for ref in order}
+            if args.parallel:
+                with ThreadPoolExecutor(len(order)) as pool:
+                    colds = dict(zip(order, pool.map(_child, [trees[ref] for ref in order]),
+                                     strict=True))
+                for _ in range(args.warm):
+                    for ref in order:
+                        warms[ref].append(_child(trees[ref]))
+            for ref in order:
+                if not args.parallel:
+                    colds[ref] = _child(trees[ref])
+                    warms[ref] = [_child(trees[ref]) for _ in range(args.warm)]
+                cold, warm = colds[ref], warms[ref]
                 runs[ref].append({"cold": cold, "warm": warm})
                 wc = statistics.median(w["cpu"] for w in warm)
                 print(f"round {r} {ref:>10}: cold {cold['cpu']:6.1f} s CPU ({cold['wall']:.0f} s "
