@@ -9,6 +9,10 @@ Each such call compiled the callee once more for the literal (and then again for
 together with everything the callee calls: about a fifth of the cold compile time.
 :func:`kernel` dispatchers resolve calls from other kernels with the literals widened to their
 types (:func:`numba.core.types.unliteral`), so every callee compiles once per type signature.
+Numba also compiles two wrappers with every signature: a C-callable one for first-class
+function use (no kernel is passed as a value, so :func:`kernel` compiles none) and the CPython
+one, which a kernel that only other kernels call never uses (``@kernel(internal=True)``:
+:class:`InternalKernelDispatcher`).
 
 On a machine (or with a fresh ``NUMBA_CACHE_DIR``) where the kernels were never compiled, the
 first controller or star world of a process compiles every kernel the pipeline can call
