@@ -42,7 +42,7 @@ from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.sweep import escape_phases, poses_many, swept_obstacles
+from tunnelqp.sweep import escape_phases, poses_many, swept_obstacles, within_reach
 from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
@@ -431,8 +431,9 @@ class TunnelController:
             t0 = clock_now()
             self._estimate = self._velocities.update(t, list(obstacles), ids)
             # valid by construction (convex sums, unions and buffers of the validated poses)
-            swept = np.empty(len(obstacles), dtype=object)
-            swept[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
+            # only the sweeps the robot can reach in the period (the others: their poses)
+            swept = within_reach(swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles),
+                                 obstacles, pos, robot.reach(x, p.dt))
             attempts.insert(0, swept)
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
@@ -713,12 +714,8 @@ class TunnelController:
         """The period's phases for a robot inside an obstacle's sweep
         (:func:`tunnelqp.sweep.escape_phases`), None when the robot touches an obstacle."""
         robot, p = self.robot, self.params
-        pos = robot.h(x)
-        # the displacement is linear in u for every model: its norm is largest at a corner
-        corners = np.array(np.meshgrid(*zip(robot.u_min, robot.u_max, strict=True),
-                                       indexing="ij")).reshape(robot.nu, -1).T
-        reach = max(float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos))) for u in corners)
-        return escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max)
+        return escape_phases(raw, swept, robot.h(x), robot.reach(x, p.dt), t, p.dt,
+                             p.v_obs_max)
 
     def _certified_in_phases(self, x: np.ndarray, u: np.ndarray,
                              phases: list[np.ndarray] | None) -> bool:

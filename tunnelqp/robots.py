@@ -177,6 +177,17 @@ class Robot(ABC):
     def dp_max(self, dt: float) -> float:
         """Largest displacement in one period that is reachable in every direction of motion."""
 
+    def reach(self, x: np.ndarray, dt: float) -> float:
+        r"""Largest displacement over one period from ``x`` by any admissible input,
+        :math:`\max_{u \in U} \|h(f(x, u)) - h(x)\|` (the robot stays in the disc of this
+        radius about :math:`h(x)` throughout the period).  Every model is explicit Euler with
+        a displacement linear in :math:`u`, so the norm, convex in :math:`u`, is largest at a
+        corner of the input box."""
+        pos = self.h(x)
+        corners = np.array(np.meshgrid(*zip(self.u_min, self.u_max, strict=True),
+                                       indexing="ij")).reshape(self.nu, -1).T
+        return max(float(np.hypot(*(self.h(self.f(x, u, dt)) - pos))) for u in corners)
+
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Clip an input to the box ``[u_min, u_max]``."""
         u = self.check_input(u)

@@ -65,8 +65,8 @@ from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
 from tunnelqp.geometry.hull import convex_sums
 
-__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "escape_phases", "poses_many",
-           "sweep_phases", "swept_obstacles", "swept_pieces_many"]
+__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "escape_phases",
+           "poses_many", "sweep_phases", "swept_obstacles", "swept_pieces_many", "within_reach"]
 
 #: Vertices of the regular polygon that stands for a disc in swept sets.
 DISC_SIDES = 16
@@ -83,6 +83,10 @@ _DISC_POLYGON = np.column_stack([np.cos(np.arange(DISC_SIDES) * 2 * np.pi / DISC
 #: sub-segment of each sub-interval must miss that sub-interval's sweep: finer splits admit
 #: escapes closer to an obstacle).
 ESCAPE_PHASES = (4, 8, 16, 32, 64)
+#: Slack [m] on the robot's reach in :func:`within_reach`: a sweep counts as out of reach only
+#: when it is farther than the reach plus this (rounding of the distances and of the
+#: robot model's displacement).
+REACH_MARGIN = 1e-6
 
 
 def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
@@ -264,6 +268,56 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: fl
     """
     t, dt = float(t), float(dt)
     return _sweeps(obstacles, t, t + dt, t, v_obs_max, poses=poses)
+
+
+def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geometry],
+                 p: np.ndarray, reach: float) -> np.ndarray:
+    r"""The sweeps that the robot can meet in the period; the others replaced by the poses.
+
+    A robot at :math:`p` whose displacement over the period is at most ``reach``
+    (:math:`\rho_r`) stays in the disc :math:`\bar B(p, \rho_r)` throughout it (explicit
+    Euler: it runs the segment :math:`[p_k, p_{k+1}]` with :math:`\|p_{k+1} - p\| \le
+    \rho_r`).  A sweep :math:`\mathcal S_j` farther than :math:`\rho_r` (plus
+    :data:`REACH_MARGIN`) from :math:`p` is therefore missed by every input of the period,
+    whatever the controller certifies against it, and in its place the obstacle's pose at
+    :math:`t`, :math:`O_j(t) \subset \mathcal S_j`, is enough: the set handed to the
+    workspace is
+
+    .. math::
+        \mathcal S'_j = \begin{cases} \mathcal S_j & d(p, \mathcal S_j) \le \rho_r \\
+        O_j(t) & \text{else,} \end{cases}
+
+    and a segment from :math:`p` that misses every :math:`\mathcal S'_j` misses every
+    :math:`\mathcal S_j` (those farther than :math:`\rho_r` cannot be reached).  Only
+    the robot's own period is certified against the sweeps; the planning beyond it (the
+    path and the MPC's later horizon steps, which are decided again at the next sample) sees
+    the far obstacles where they are, as the velocity-unaware controller does, instead of
+    dilated by all they could sweep, which closed the gaps between pedestrians
+    (docs/design/continuous_time.md, "Only the sweeps within reach").
+
+    Parameters
+    ----------
+    swept, poses : sequences of shapely geometries
+        Each obstacle's period set and its pose at ``t`` (``poses[j]`` inside
+        ``swept[j]``).
+    p : ndarray, shape (2,)
+        The robot's position.
+    reach : float
+        Upper bound [m] of the robot's displacement over the period (every admissible input).
+
+    Returns
+    -------
+    ndarray of object
+        ``swept[j]`` where within reach, else ``poses[j]``.
+    """
+    out = np.empty(len(swept), dtype=object)
+    out[:] = list(swept)
+    if len(out):
+        far = shapely.distance(out, shapely.Point(float(p[0]), float(p[1]))) \
+            > float(reach) + REACH_MARGIN
+        for j in np.flatnonzero(far).tolist():
+            out[j] = poses[j]
+    return out
 
 
 def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float, n: int,

@@ -1,0 +1,108 @@
+"""Only the sweeps within the robot's reach (``sweep.within_reach``, ``Robot.reach``): on a
+real social-force crowd, every input of the period that misses the reduced sets misses the
+full sweeps and every pedestrian at every instant of the period."""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.crowd import Crowd
+from tunnelqp.robots import Bicycle, Omnidirectional, Unicycle
+from tunnelqp.scenes import random_scene
+from tunnelqp.simulation import ClockedObstacle
+from tunnelqp.sweep import REACH_MARGIN, poses_many, swept_obstacles, within_reach
+
+
+def _inputs(robot, n: int = 5) -> np.ndarray:
+    """A grid over the input box (corners included)."""
+    axes = [np.linspace(lo, hi, n) for lo, hi in zip(robot.u_min, robot.u_max, strict=True)]
+    return np.array(np.meshgrid(*axes, indexing="ij")).reshape(robot.nu, -1).T
+
+
+@pytest.mark.parametrize("robot", [Bicycle(0.25), Unicycle(0.25), Omnidirectional(0.25)],
+                         ids=lambda r: r.model)
+def test_reach_bounds_every_input_and_is_attained(robot):
+    """Robot.reach is the largest displacement of the period over the input box: no input
+    (random interior ones, the grid) moves farther, and some corner moves exactly that far."""
+    rng = np.random.default_rng(3)
+    dt = 0.2
+    for _ in range(20):
+        x = robot.initial_state(rng.uniform(-3, 3, 2), float(rng.uniform(-np.pi, np.pi)))
+        if isinstance(robot, Bicycle):
+            x[3] = rng.uniform(-0.5, 0.5)  # a steering angle
+        r = robot.reach(x, dt)
+        us = np.vstack([_inputs(robot), rng.uniform(robot.u_min, robot.u_max,
+                                                    (50, robot.nu))])
+        moves = np.array([np.hypot(*(robot.h(robot.f(x, u, dt)) - robot.h(x))) for u in us])
+        assert moves.max() <= r + 1e-12
+        assert moves.max() == pytest.approx(r, abs=1e-12)  # the grid holds the corners
+        assert r > 0
+
+
+def _crowd_state(seed: int, periods: int = 12):
+    """A social-force crowd scene advanced ``periods`` steps with the robot standing at its
+    start: (scenario, crowd, dilated obstacles on the controller's clock, t)."""
+    sc = random_scene("crowd", "bicycle", seed, pedestrians="social_force")
+    crowd = Crowd.from_obstacles(sc.obstacles)
+    p0 = np.asarray(sc.robot.h(sc.x0), dtype=float)
+    for _ in range(periods):
+        crowd.advance(sc.dt, lambda s: p0, np.zeros(2), sc.robot.radius)
+    return sc, crowd, crowd.t
+
+
+def test_an_input_that_misses_the_sweeps_within_reach_misses_every_pedestrian():
+    """sweep.within_reach on a real social-force crowd (10-40 walkers, their sweeps the
+    ball of their speed cap): a sweep is replaced by the pose exactly when it is farther than
+    the robot's reach; every grid input whose segment misses the reduced sets misses every
+    full sweep; and with the crowd advanced along that very segment (the walkers react to
+    it), the robot disc misses every walker at every instant of the period."""
+    replaced = kept = certified = checked = 0
+    for seed in (2, 5):
+        sc, crowd, t = _crowd_state(seed)
+        robot, dt, a = sc.robot, sc.dt, sc.robot.radius
+        obs = [ClockedObstacle(o.dilate(a), 0.0) for o in sc.obstacles]
+        poses = np.empty(len(obs), dtype=object)
+        poses[:] = poses_many(obs, t)
+        swept = np.empty(len(obs), dtype=object)
+        swept[:] = swept_obstacles(obs, t, dt, 1e9, poses)
+        rng = np.random.default_rng(seed)
+        lo, hi = sc.bounds
+        positions = []
+        while len(positions) < 12:  # robot positions free of every pose, some near walkers
+            p = rng.uniform(lo, hi)
+            d = shapely.distance(poses, shapely.Point(p))
+            if d.min() > 0.02 and d.min() < 0.8:
+                positions.append(p)
+        for p in positions:
+            x = robot.initial_state(p, float(rng.uniform(-np.pi, np.pi)))
+            reach = robot.reach(x, dt)
+            red = within_reach(swept, poses, p, reach)
+            far = shapely.distance(swept, shapely.Point(p)) > reach + REACH_MARGIN
+            for j in range(len(obs)):
+                assert red[j] is (poses[j] if far[j] else swept[j])
+            replaced += int(far.sum())
+            kept += int((~far).sum())
+            for u in _inputs(robot):
+                p1 = robot.h(robot.f(x, u, dt))
+                seg = shapely.LineString([p, p1]) if np.any(p1 != p) else shapely.Point(p)
+                if float(shapely.distance(red, seg).min()) <= 0.0:
+                    continue
+                certified += 1
+                assert float(shapely.distance(swept, seg).min()) > 0.0
+                if certified % 9:
+                    continue
+                # the true period: the crowd (a copy, links kept) reacts to this segment
+                sim_obs, sim = copy.deepcopy((sc.obstacles, crowd))
+                vel = (p1 - p) / dt
+                sim.advance(dt, lambda s, p=p, vel=vel: p + s * vel, vel, a)
+                for s in np.linspace(0.0, dt, 41):
+                    q = shapely.Point(p + s * vel)
+                    for o in sim_obs:
+                        if not o.is_static:
+                            assert shapely.distance(o.at(t + s), q) > a
+                checked += 1
+    assert replaced > 0 and kept > 0 and certified > 50 and checked > 5
