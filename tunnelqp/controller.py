@@ -61,11 +61,12 @@ class GoalStatus(enum.StrEnum):
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
 
-#: Why a step inside an obstacle's sweep stands: its input from the poses at t (the paper's
-#: guarantee) is not certified in continuous time, and a robot that stands cannot drive into
-#: an obstacle (tunnelqp.contacts: every contact it has is the obstacle's fault).
-_NOT_CERTIFIED = ("robot inside an obstacle's sweep, the input from the poses at t is not "
-                  "certified in continuous time: standing")
+#: Why a velocity-aware step stands: its input, planned on the poses at t (the paper's
+#: guarantee), is not certified in continuous time against the sweeps within the robot's
+#: reach, nor is an escape; a robot that stands cannot drive into an obstacle
+#: (tunnelqp.contacts: every contact it has is the obstacle's fault).
+_NOT_CERTIFIED = ("the input from the poses at t is not certified in continuous time (a sweep "
+                  "within reach), nor an escape: standing")
 #: A step shorter than this fraction of dp_max counts as standing (the realign, the hairpin cut).
 _CREEP = 0.05
 
@@ -426,15 +427,19 @@ class TunnelController:
         notes: dict[str, StageStatus] = {}
         guard: list[Any] | None = None  # the phases that a fallback's input must miss
         if p.v_obs_max is not None:
-            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
-            # the poses at t are the second attempt (below)
+            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt,
+            # only those the robot can reach in the period (the others: their poses; valid by
+            # construction, convex sums, unions and buffers of the validated poses)
             t0 = clock_now()
             self._estimate = self._velocities.update(t, list(obstacles), ids)
-            # valid by construction (convex sums, unions and buffers of the validated poses)
-            # only the sweeps the robot can reach in the period (the others: their poses)
             swept = within_reach(swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles),
                                  obstacles, pos, robot.reach(x, p.dt))
-            attempts.insert(0, swept)
+            if not p.escape:  # the sweeps are the world; the poses the second attempt
+                attempts.insert(0, swept)
+            elif any(s is not o for s, o in zip(swept, obstacles, strict=True)):
+                # plan on the poses, certify the applied input against the period's phases
+                # (escapes on; tunnelqp.sweep, "Plan on the poses, certify the period")
+                guard = [self._sweep_phases(x, raw, swept, t)]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
@@ -456,27 +461,10 @@ class TunnelController:
                     break
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
-                        # The robot is inside an obstacle's sweep until t + dt (A2' of
-                        # tunnelqp.sweep fails): the MPC's input cannot be certified in
-                        # continuous time and standing still is no safer.  Move away by an
-                        # escape certified against the sweeps of sub-intervals of the period;
-                        # without one, degrade to the paper's guarantee, the poses at t
-                        # (Assumptions 1-2).
-                        phases = self._sweep_phases(x, raw, obs, t) if p.escape else None
-                        ue = (escape_input(robot, x, p.dt, phases, cap=p.rho0)
-                              if phases is not None else None)
-                        if ue is not None:
-                            timings["workspace"] = clock_now() - t0
-                            self._world = self._path = None
-                            return self._halt(x, t, pos, goal, tic, timings, {
-                                "sweep": StageStatus(
-                                    "escape", f"robot inside an obstacle's sweep: {err}")},
-                                escape=ue)
+                        # escapes off, the sweeps as the world: the robot is inside one (A2'
+                        # fails); the paper's guarantee alone, the poses at t (holds keep it)
                         notes["sweep"] = StageStatus(
                             "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
-                        # escapes on: its input must be certified against the phases too
-                        # (else standing); off: the paper's guarantee alone (holds keep it)
-                        guard = [phases] if p.escape else None
                         self._world = None
                         continue
                     # Already closer to an obstacle than any admissible clearance: nothing is
@@ -561,8 +549,12 @@ class TunnelController:
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
         if guard is not None and not self._certified_in_phases(x, u, guard[0]):
-            u, status = np.asarray(robot.standstill(x), dtype=float), StepStatus.FALLBACK
-            stages["sweep"] = StageStatus("fallback", _NOT_CERTIFIED)
+            ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
+                  if guard[0] is not None else None)
+            u = np.asarray(robot.standstill(x) if ue is None else ue, dtype=float)
+            status, stages["sweep"] = StepStatus.FALLBACK, (
+                StageStatus("fallback", _NOT_CERTIFIED) if ue is None
+                else StageStatus("escape", "input not certified in continuous time"))
         # a running car turn counts what is applied, not what it proposed (the guard above)
         self._turn.applied(robot, p.dt, x, t, u)
         self._world, self._path, self._u_prev = world, path, u
@@ -744,8 +736,9 @@ class TunnelController:
         """The certified last resort: an escape to more clearance when ``obstacles`` are given
         and one is certified (:func:`tunnelqp.escape.escape_input`), or the certified
         ``escape`` input already found, else the stand-still input (the position does not
-        change).  ``guard = [phases]``: the step fell back to the poses at t, an escape found
-        against them is kept only when certified against the phases."""
+        change).  ``guard = [phases]``: a sweep is within the robot's reach (velocity-aware, the
+        world built on the poses at t), an escape found against them is kept only when
+        certified against the phases."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
         if escape is not None or (obstacles is not None and self.params.escape):
             ue = escape if escape is not None else self._escape_input(x, t, obstacles, None)
