@@ -42,7 +42,13 @@ from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.sweep import escape_phases, poses_many, swept_obstacles, within_reach
+from tunnelqp.sweep import (
+    approaching_sweeps,
+    escape_phases,
+    poses_many,
+    swept_obstacles,
+    within_reach,
+)
 from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
@@ -427,9 +433,8 @@ class TunnelController:
         notes: dict[str, StageStatus] = {}
         guard: list[Any] | None = None  # the phases that a fallback's input must miss
         if p.v_obs_max is not None:
-            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt,
-            # only those the robot can reach in the period (the others: their poses; valid by
-            # construction, convex sums, unions and buffers of the validated poses)
+            # velocity-aware (tunnelqp.sweep): the sets until t + dt that the robot can reach
+            # (the others: their poses), valid by construction from the validated poses
             t0 = clock_now()
             self._estimate = self._velocities.update(t, list(obstacles), ids)
             swept = within_reach(swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles),
@@ -437,9 +442,13 @@ class TunnelController:
             if not p.escape:  # the sweeps are the world; the poses the second attempt
                 attempts.insert(0, swept)
             elif any(s is not o for s, o in zip(swept, obstacles, strict=True)):
-                # plan on the poses, certify the applied input against the period's phases
-                # (escapes on; tunnelqp.sweep, "Plan on the poses, certify the period")
-                guard = [self._sweep_phases(x, raw, swept, t)]
+                # escapes on: plan around the sweeps of obstacles coming at the robot only;
+                # certify the input against the phases; inside a sweep escape first
+                plan = approaching_sweeps(raw, swept, obstacles, pos, t, self._estimate)
+                if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
+                    attempts.insert(0, plan)
+                guard = [self._sweep_phases(x, raw, swept, t), bool(np.any(
+                    shapely.intersects_xy(swept, float(pos[0]), float(pos[1]))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
@@ -461,8 +470,8 @@ class TunnelController:
                     break
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
-                        # escapes off, the sweeps as the world: the robot is inside one (A2'
-                        # fails); the paper's guarantee alone, the poses at t (holds keep it)
+                        # inside a sweep of the world (A2' fails): the poses at t, the paper's
+                        # guarantee (escapes off, holds keep it; on: the guard, below)
                         notes["sweep"] = StageStatus(
                             "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
                         self._world = None
@@ -548,13 +557,16 @@ class TunnelController:
                                     goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
-        if guard is not None and not self._certified_in_phases(x, u, guard[0]):
+        ok = guard is None or self._certified_in_phases(x, u, guard[0])
+        if guard is not None and (guard[1] or not ok):
             ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
                   if guard[0] is not None else None)
-            u = np.asarray(robot.standstill(x) if ue is None else ue, dtype=float)
-            status, stages["sweep"] = StepStatus.FALLBACK, (
-                StageStatus("fallback", _NOT_CERTIFIED) if ue is None
-                else StageStatus("escape", "input not certified in continuous time"))
+            if ue is not None or not ok:
+                u = np.asarray(robot.standstill(x) if ue is None else ue, dtype=float)
+                status, stages["sweep"] = StepStatus.FALLBACK, (
+                    StageStatus("fallback", _NOT_CERTIFIED) if ue is None else StageStatus(
+                        "escape", "robot inside an obstacle's sweep" if guard[1]
+                        else "input not certified in continuous time"))
         # a running car turn counts what is applied, not what it proposed (the guard above)
         self._turn.applied(robot, p.dt, x, t, u)
         self._world, self._path, self._u_prev = world, path, u

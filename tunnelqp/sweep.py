@@ -25,22 +25,42 @@ Theorem implemented (continuous-time safety; docs/design/continuous_time.md).  L
 :math:`\mathcal S_k` (its model is true, or its speed is at most ``v_obs_max``) and (A2') the
 obstacles do not move so as to catch the robot standing: :math:`p_{k+1} \notin \mathcal S_k
 \Rightarrow p_{k+1} \notin \mathcal S_{k+1}`.  If :math:`p_0 \notin \mathcal S_0`, the robot
-disc is disjoint from every obstacle at every instant :math:`t \ge 0`.  Proof: the controller
-treats :math:`\mathcal S_k` as the obstacles; its certified input moves the robot along the
-segment :math:`[p_k, p_{k+1}]`, which lies in the tunnel and so outside every
-:math:`\mathcal S_k` (MPC certificate; the stand-still fallback keeps :math:`p_k`).  For
-:math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and :math:`O(s)\oplus\bar B(0,a)
-\subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the premise at :math:`k+1`.
+disc is disjoint from every obstacle at every instant :math:`t \ge 0`.  Proof (escapes off,
+the world built on the sweeps within reach, :func:`within_reach`; the others cannot be met
+in the period): the controller treats :math:`\mathcal S_k` as the obstacles; its certified
+input moves the robot along the segment :math:`[p_k, p_{k+1}]`, which lies in the tunnel
+and so outside every :math:`\mathcal S_k` (MPC certificate; the stand-still fallback keeps
+:math:`p_k`).  For :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and
+:math:`O(s)\oplus\bar B(0,a) \subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the
+premise at :math:`k+1`.
 
-When (A2') fails (:math:`p_k \in \mathcal S_k`: the MPC's input cannot be certified and
-standing still is no safer) :class:`~tunnelqp.controller.TunnelController` first looks for a
-certified escape in continuous time (:func:`tunnelqp.escape.escape_input` against
-:func:`escape_phases`: the period split into sub-intervals (:data:`ESCAPE_PHASES`), the robot's
-sub-segment of each missing that sub-interval's sweep); without one it uses the poses at
-:math:`t_k` for that step, and applies the input found there only when it passes the same
-phase test (else it stands).  Hence, under (A1') alone, every period in which the robot moves
-is free of contact, every contact begins while it stands and none is its fault
-(``tunnelqp.contacts``; Theorem 2 of docs/design/continuous_time.md).
+When (A2') fails (:math:`p_k \in \mathcal S_k`) with escapes off, the step uses the poses
+at :math:`t_k` (the paper's guarantee only).  With escapes on (the default),
+:class:`~tunnelqp.controller.TunnelController` does not build its world on the sweeps at
+all (below): it certifies the input it applies against the sweeps of sub-intervals of the
+period (:func:`escape_phases`: the period split into sub-intervals, :data:`ESCAPE_PHASES`,
+the robot's sub-segment of each missing that sub-interval's sweep) or moves by a certified
+escape (:func:`tunnelqp.escape.escape_input` against the phases), else it stands.  Hence,
+under (A1') alone, every period in which the robot moves is free of contact, every contact
+begins while it stands and none is its fault (``tunnelqp.contacts``; Theorem 2 of
+docs/design/continuous_time.md).
+
+**Only the sweeps within reach; plan on the poses, certify the period** (sixth session,
+docs/design/continuous_time.md section 6).  The robot's displacement over the period is at
+most its reach :math:`\rho_r = \max_{u\in U}\|h(f(x, u)) - h(x)\|`
+(:meth:`tunnelqp.robots.Robot.reach`), so a sweep farther than :math:`\rho_r` from
+:math:`p_k` cannot be met and :func:`within_reach` puts the pose at :math:`t_k` in its place.
+With escapes on (the default) the controller then builds its world on the poses at
+:math:`t_k` (the paper's pipeline) and, when some sweep is within reach, applies the input it
+finds (MPC, escape, realignment, car turn) only when its sub-segments miss the period's
+phases of those sweeps (:func:`escape_phases`); else a phase-certified escape, else it
+stands.  What stays guaranteed, under (A1') alone: every period in which the robot moves is
+free of contact at every instant (no sweep within reach: the robot stays in
+:math:`\bar B(p_k, \rho_r)`, which misses every sweep; else the phase certificate), so every
+contact begins while the robot stands and none is its fault (Theorem 2).  If moreover
+:math:`p_k \notin \mathcal S_k` at every sample (the form of (A2') this needs), the robot
+is free at every instant (a standing period is covered by :math:`p_k \notin \mathcal
+S_k`).  With escapes off the sweeps within reach are the world (the theorem above).
 
 The convex pieces a body's sweeps are summed from (``Obstacle.cover``) are its exact convex
 cover thinned outwards (:data:`COVER_TOLERANCE`): supersets, so every sweep still contains
@@ -65,8 +85,9 @@ from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
 from tunnelqp.geometry.hull import convex_sums
 
-__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "escape_phases",
-           "poses_many", "sweep_phases", "swept_obstacles", "swept_pieces_many", "within_reach"]
+__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "approaching_sweeps",
+           "escape_phases", "poses_many", "sweep_phases", "swept_obstacles", "swept_pieces_many",
+           "within_reach"]
 
 #: Vertices of the regular polygon that stands for a disc in swept sets.
 DISC_SIDES = 16
@@ -316,6 +337,37 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
         far = shapely.distance(out, shapely.Point(float(p[0]), float(p[1]))) \
             > float(reach) + REACH_MARGIN
         for j in np.flatnonzero(far).tolist():
+            out[j] = poses[j]
+    return out
+
+
+def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
+                       poses: Sequence[shapely.Geometry], p: np.ndarray, t: float,
+                       estimate: Any = None) -> np.ndarray:
+    r"""The sweeps (of :func:`within_reach`) of obstacles coming at the robot; the others'
+    poses.  A planning choice, not a certificate (the controller certifies its input against
+    every sweep within reach): obstacle :math:`j` is *coming* when the velocity of its point
+    :math:`q` nearest to :math:`p` has a positive component towards the robot, :math:`v_j(q)
+    \cdot (p - q) > 0` (its motion model's ``point_velocity`` at ``t``; for a plain polygon the
+    velocity estimate ``estimate``, a :class:`tunnelqp.velocity.VelocityEstimate`; no velocity
+    known: coming).  Sweeps of obstacles standing, passing or walking away then do not narrow
+    the robot's world, while it still plans around those that walk at it.
+    """
+    out = np.empty(len(swept), dtype=object)
+    out[:] = list(swept)
+    pt = shapely.Point(float(p[0]), float(p[1]))
+    for j, o in enumerate(obstacles):
+        if out[j] is poses[j]:
+            continue
+        q = np.asarray(shapely.get_coordinates(shapely.shortest_line(poses[j], pt))[0])
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            v = np.asarray(base.point_velocity(q, t + off), dtype=float)
+        elif estimate is not None and bool(estimate.known[j]):
+            v = np.asarray(estimate.velocities[j], dtype=float)
+        else:
+            continue
+        if not float(v @ (np.asarray(p, dtype=float) - q)) > 0.0:
             out[j] = poses[j]
     return out
 
