@@ -32,8 +32,8 @@ from tunnelqp.errors import (
 from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
+    certified_in_phases,
     escape_input,
-    phase_distances,
     realign_input,
 )
 from tunnelqp.field import WorldPacker
@@ -470,8 +470,15 @@ class TunnelController:
                     break
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
-                        # inside a sweep of the world (A2' fails): the poses at t, the paper's
-                        # guarantee (escapes off, holds keep it; on: the guard, below)
+                        # inside a sweep of the world (A2' fails): a phase-certified escape
+                        # (escapes on), else the poses at t (off: the paper's guarantee)
+                        ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
+                              if guard is not None and guard[0] is not None else None)
+                        if ue is not None:
+                            timings["workspace"] = clock_now() - t0
+                            self._world = self._path = None
+                            return self._halt(x, t, pos, goal, tic, timings, {"sweep": StageStatus(
+                                "escape", f"robot inside an obstacle's sweep: {err}")}, escape=ue)
                         notes["sweep"] = StageStatus(
                             "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
                         self._world = None
@@ -557,7 +564,7 @@ class TunnelController:
                                     goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
-        ok = guard is None or self._certified_in_phases(x, u, guard[0])
+        ok = guard is None or certified_in_phases(robot, x, u, p.dt, guard[0])
         if guard is not None and (guard[1] or not ok):
             ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
                   if guard[0] is not None else None)
@@ -721,18 +728,6 @@ class TunnelController:
         return escape_phases(raw, swept, robot.h(x), robot.reach(x, p.dt), t, p.dt,
                              p.v_obs_max)
 
-    def _certified_in_phases(self, x: np.ndarray, u: np.ndarray,
-                             phases: list[np.ndarray] | None) -> bool:
-        """True when ``u`` keeps the robot standing, or its segment misses the ``phases``
-        (sub-segment by sub-interval, :func:`tunnelqp.escape.phase_distances`): the input of
-        a step that fell back to the poses at t is then safe in continuous time anyway."""
-        robot = self.robot
-        pos = robot.h(x)
-        p1 = robot.h(robot.f(x, u, self.params.dt))
-        if not np.any(p1 != pos):
-            return True
-        return phases is not None and float(phase_distances(pos, p1[None, :], phases)[0]) > 0.0
-
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
                       direction: np.ndarray | None) -> np.ndarray | None:
         """A certified input to more clearance (:func:`tunnelqp.escape.escape_input`)."""
@@ -755,7 +750,7 @@ class TunnelController:
         if escape is not None or (obstacles is not None and self.params.escape):
             ue = escape if escape is not None else self._escape_input(x, t, obstacles, None)
             if ue is not None and guard is not None \
-                    and not self._certified_in_phases(x, ue, guard[0]):
+                    and not certified_in_phases(self.robot, x, ue, self.params.dt, guard[0]):
                 ue, stages = None, {**stages, "sweep": StageStatus("fallback", _NOT_CERTIFIED)}
             if ue is not None:
                 moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)

@@ -42,6 +42,7 @@ import numpy as np
 import shapely
 
 __all__ = ["EscapeKind", "EscapeReason", "approach_step", "candidate_inputs", "capture_step",
+           "certified_in_phases",
            "escape_input", "phase_distances", "realign_input", "turn_step"]
 
 
@@ -204,6 +205,18 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
         seg_d = np.minimum(seg_d, shapely.distance(ph[near][:, None],
                                                    segs[None, :]).min(axis=0))
     return seg_d
+
+
+def certified_in_phases(robot: Any, x: np.ndarray, u: np.ndarray, dt: float,
+                        phases: list[np.ndarray] | None) -> bool:
+    """True when ``u`` keeps the robot standing, or its segment misses the ``phases``
+    (sub-segment by sub-interval, :func:`phase_distances`): safe in continuous time whatever
+    the input was planned against (None: no phases, only standing is certified)."""
+    pos = robot.h(x)
+    p1 = robot.h(robot.f(x, u, dt))
+    if not np.any(p1 != pos):
+        return True
+    return phases is not None and float(phase_distances(pos, p1[None, :], phases)[0]) > 0.0
 
 
 def _phases(obstacles: Any) -> list[np.ndarray]:
