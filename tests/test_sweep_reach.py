@@ -14,7 +14,13 @@ from tunnelqp.crowd import Crowd
 from tunnelqp.robots import Bicycle, Omnidirectional, Unicycle
 from tunnelqp.scenes import random_scene
 from tunnelqp.simulation import ClockedObstacle
-from tunnelqp.sweep import REACH_MARGIN, poses_many, swept_obstacles, within_reach
+from tunnelqp.sweep import (
+    REACH_MARGIN,
+    approaching_sweeps,
+    poses_many,
+    swept_obstacles,
+    within_reach,
+)
 
 
 def _inputs(robot, n: int = 5) -> np.ndarray:
@@ -106,3 +112,49 @@ def test_an_input_that_misses_the_sweeps_within_reach_misses_every_pedestrian():
                             assert shapely.distance(o.at(t + s), q) > a
                 checked += 1
     assert replaced > 0 and kept > 0 and certified > 50 and checked > 5
+
+
+def test_approaching_sweeps_keeps_the_sweeps_of_obstacles_coming_at_the_robot():
+    """sweep.approaching_sweeps (the aware controller's planning world): of the sweeps within
+    reach, those of obstacles whose nearest point moves towards the robot stay, the others
+    (receding, passing, standing) become their poses; a plain polygon without a velocity
+    estimate keeps its sweep (nothing known), with one it is judged like a model."""
+    from tunnelqp.obstacles import Circle, ConstantVelocity
+    from tunnelqp.velocity import VelocityEstimator
+
+    p = np.zeros(2)
+    t, dt, a = 1.0, 0.2, 0.25
+    def at_t(c, v):  # the start that puts the disc at c at time t
+        return (c[0] - v[0] * t, c[1] - v[1] * t)
+
+    discs = [Circle(at_t((0.9, 0.0), (-1.0, 0.0)), 0.3, ConstantVelocity(v=(-1.0, 0.0)),
+                    name="coming"),
+             Circle(at_t((-0.9, 0.0), (-1.0, 0.0)), 0.3, ConstantVelocity(v=(-1.0, 0.0)),
+                    name="leaving"),
+             Circle(at_t((0.0, 0.9), (1.0, 0.0)), 0.3, ConstantVelocity(v=(1.0, 0.0)),
+                    name="passing"),
+             Circle((0.0, -0.9), 0.3, name="standing")]
+    obs = [ClockedObstacle(o.dilate(a), 0.0) for o in discs]
+    poses = np.empty(len(obs), dtype=object)
+    poses[:] = poses_many(obs, t)
+    swept = np.empty(len(obs), dtype=object)
+    swept[:] = swept_obstacles(obs, t, dt, 1e9, poses)
+    red = within_reach(swept, poses, p, 0.5)
+    assert all(red[j] is swept[j] for j in range(3)) and red[3] is poses[3]
+    plan = approaching_sweeps(obs, red, poses, p, t)
+    assert plan[0] is swept[0]
+    assert plan[1] is poses[1] and plan[2] is poses[2] and plan[3] is poses[3]
+    # plain polygons: the sweep is kept until the estimate knows the velocity
+    est = VelocityEstimator()
+    polys = [poses[0], poses[1]]
+    first = est.update(t, polys)
+    balls = np.empty(2, dtype=object)
+    balls[:] = swept_obstacles(polys, t, dt, 1.0)
+    kept = approaching_sweeps(polys, balls, np.asarray(polys, dtype=object), p, t, first)
+    assert kept[0] is balls[0] and kept[1] is balls[1]
+    second = est.update(t + dt, [o.at(t + dt) for o in obs[:2]])
+    moved = np.empty(2, dtype=object)
+    moved[:] = [o.at(t + dt) for o in obs[:2]]
+    balls[:] = swept_obstacles(list(moved), t + dt, dt, 1.0)
+    judged = approaching_sweeps(list(moved), balls, moved, p, t + dt, second)
+    assert judged[0] is balls[0] and judged[1] is moved[1]

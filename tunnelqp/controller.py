@@ -573,7 +573,7 @@ class TunnelController:
                 status, stages["sweep"] = StepStatus.FALLBACK, (
                     StageStatus("fallback", _NOT_CERTIFIED) if ue is None else StageStatus(
                         "escape", "robot inside an obstacle's sweep" if guard[1]
-                        else "input not certified in continuous time"))
+                        else "the planned input meets a sweep"))
         # a running car turn counts what is applied, not what it proposed (the guard above)
         self._turn.applied(robot, p.dt, x, t, u)
         self._world, self._path, self._u_prev = world, path, u
