@@ -314,7 +314,7 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
     path and the MPC's later horizon steps, which are decided again at the next sample) sees
     the far obstacles where they are, as the velocity-unaware controller does, instead of
     dilated by all they could sweep, which closed the gaps between pedestrians
-    (docs/design/continuous_time.md, "Only the sweeps within reach").
+    (docs/design/continuous_time.md, section 6).
 
     Parameters
     ----------
