@@ -158,3 +158,27 @@ def test_approaching_sweeps_keeps_the_sweeps_of_obstacles_coming_at_the_robot():
     balls[:] = swept_obstacles(list(moved), t + dt, dt, 1.0)
     judged = approaching_sweeps(list(moved), balls, moved, p, t + dt, second)
     assert judged[0] is balls[0] and judged[1] is moved[1]
+
+
+def test_aware_car_crosses_a_social_force_crowd():
+    """Regression (tests/scenes/liveness/bicycle_social_crowd.yaml = crowd/bicycle/5 with
+    social-force walkers, holds off, v_obs_max = 1e9; docs/design/continuous_time.md section
+    6).  With every walker's speed-cap ball in its world the car crept and spent the run in
+    multi-point turns (timeout at 40 s, frozen clock); with only the sweeps within reach,
+    planned around only when the walker comes at it and the input certified against the
+    period's phases, it arrives, with no collision and no contact of its fault."""
+    from pathlib import Path
+
+    import tunnelqp
+    from tunnelqp.contacts import ContactClass
+    from tunnelqp.simulation import simulate
+
+    sc = tunnelqp.load_scenario(Path(__file__).parent / "scenes" / "liveness"
+                                / "bicycle_social_crowd.yaml")
+    assert sc.holds is False and sc.controller_params().v_obs_max == 1e9
+    ctrl = tunnelqp.TunnelController(sc.robot,
+                                     sc.controller_params().replace(budget_clock="frozen"))
+    res = simulate(sc, ctrl, goal_tol=0.05, record_obstacles=True)
+    assert res.reached, (res.status, res.positions[-1])
+    assert not res.collisions and not res.recheck()
+    assert not res.contacts_of(ContactClass.ROBOT_FAULT)
