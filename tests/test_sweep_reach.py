@@ -116,9 +116,11 @@ def test_an_input_that_misses_the_sweeps_within_reach_misses_every_pedestrian():
 
 def test_approaching_sweeps_keeps_the_sweeps_of_obstacles_coming_at_the_robot():
     """sweep.approaching_sweeps (the aware controller's planning world): of the sweeps within
-    reach, those of obstacles whose nearest point moves towards the robot stay, the others
-    (receding, passing, standing) become their poses; a plain polygon without a velocity
-    estimate keeps its sweep (nothing known), with one it is judged like a model."""
+    reach, those of obstacles whose nearest point moves towards the robot stay whole, the
+    others (receding, passing) become their poses swept along their velocity (inside the
+    sweep, no closer to the robot than a receding obstacle's pose), a standing one its pose;
+    a plain polygon without a velocity estimate keeps its sweep, with one it is judged like
+    a model."""
     from tunnelqp.obstacles import Circle, ConstantVelocity
     from tunnelqp.velocity import VelocityEstimator
 
@@ -141,23 +143,31 @@ def test_approaching_sweeps_keeps_the_sweeps_of_obstacles_coming_at_the_robot():
     swept[:] = swept_obstacles(obs, t, dt, 1e9, poses)
     red = within_reach(swept, poses, p, 0.5)
     assert all(red[j] is swept[j] for j in range(3)) and red[3] is poses[3]
-    plan = approaching_sweeps(obs, red, poses, p, t)
-    assert plan[0] is swept[0]
-    assert plan[1] is poses[1] and plan[2] is poses[2] and plan[3] is poses[3]
+    plan = approaching_sweeps(obs, red, poses, p, t, dt)
+    pt = shapely.Point(p)
+    assert plan[0] is swept[0] and plan[3] is poses[3]
+    for j in (1, 2):  # leaving, passing: the pose swept along its velocity, inside the sweep
+        assert plan[j] is not swept[j] and plan[j].contains(poses[j])
+        assert shapely.buffer(swept[j], 1e-9).contains(plan[j])
+        assert plan[j].contains(obs[j].at(t + dt).buffer(-1e-9))
+    # walking away: no closer to the robot than its pose; passing: not closer than its sweep
+    assert plan[1].distance(pt) == pytest.approx(poses[1].distance(pt), abs=1e-9)
+    assert plan[2].distance(pt) >= swept[2].distance(pt) - 1e-9
     # plain polygons: the sweep is kept until the estimate knows the velocity
     est = VelocityEstimator()
     polys = [poses[0], poses[1]]
     first = est.update(t, polys)
     balls = np.empty(2, dtype=object)
     balls[:] = swept_obstacles(polys, t, dt, 1.0)
-    kept = approaching_sweeps(polys, balls, np.asarray(polys, dtype=object), p, t, first)
+    kept = approaching_sweeps(polys, balls, np.asarray(polys, dtype=object), p, t, dt, first)
     assert kept[0] is balls[0] and kept[1] is balls[1]
     second = est.update(t + dt, [o.at(t + dt) for o in obs[:2]])
     moved = np.empty(2, dtype=object)
     moved[:] = [o.at(t + dt) for o in obs[:2]]
     balls[:] = swept_obstacles(list(moved), t + dt, dt, 1.0)
-    judged = approaching_sweeps(list(moved), balls, moved, p, t + dt, second)
-    assert judged[0] is balls[0] and judged[1] is moved[1]
+    judged = approaching_sweeps(list(moved), balls, moved, p, t + dt, dt, second)
+    assert judged[0] is balls[0] and judged[1] is not balls[1]
+    assert judged[1].distance(pt) == pytest.approx(moved[1].distance(pt), abs=1e-9)
 
 
 def test_aware_car_crosses_a_social_force_crowd():

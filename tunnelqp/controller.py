@@ -433,22 +433,25 @@ class TunnelController:
         notes: dict[str, StageStatus] = {}
         guard: list[Any] | None = None  # the phases that a fallback's input must miss
         if p.v_obs_max is not None:
-            # velocity-aware (tunnelqp.sweep): the sets until t + dt that the robot can reach
-            # (the others: their poses), valid by construction from the validated poses
+            # velocity-aware (tunnelqp.sweep): each obstacle's set until t + dt, valid by
+            # construction (convex sums, unions and buffers of the validated poses)
             t0 = clock_now()
             self._estimate = self._velocities.update(t, list(obstacles), ids)
-            swept = within_reach(swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles),
-                                 obstacles, pos, robot.reach(x, p.dt))
+            full = np.empty(len(obstacles), dtype=object)
+            full[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
             if not p.escape:  # the sweeps are the world; the poses the second attempt
-                attempts.insert(0, swept)
-            elif any(s is not o for s, o in zip(swept, obstacles, strict=True)):
-                # escapes on: plan around the sweeps of obstacles coming at the robot only;
-                # certify the input against the phases; inside a sweep escape first
-                plan = approaching_sweeps(raw, swept, obstacles, pos, t, self._estimate)
+                attempts.insert(0, full)
+            else:
+                # escapes on: plan around whole sweeps of obstacles coming at the robot, the
+                # others' poses swept along their velocity; certify the input against the
+                # phases of the sweeps within reach; inside a sweep escape first
+                plan = approaching_sweeps(raw, full, obstacles, pos, t, p.dt, self._estimate)
                 if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
                     attempts.insert(0, plan)
-                guard = [self._sweep_phases(x, raw, swept, t), bool(np.any(
-                    shapely.intersects_xy(swept, float(pos[0]), float(pos[1]))))]
+                swept = within_reach(full, obstacles, pos, robot.reach(x, p.dt))
+                if any(s is not o for s, o in zip(swept, obstacles, strict=True)):
+                    guard = [self._sweep_phases(x, raw, swept, t), bool(np.any(
+                        shapely.intersects_xy(swept, float(pos[0]), float(pos[1]))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs

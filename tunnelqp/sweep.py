@@ -80,6 +80,7 @@ from typing import Any
 
 import numpy as np
 import shapely
+import shapely.affinity
 
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
@@ -342,16 +343,21 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
 
 
 def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
-                       poses: Sequence[shapely.Geometry], p: np.ndarray, t: float,
+                       poses: Sequence[shapely.Geometry], p: np.ndarray, t: float, dt: float,
                        estimate: Any = None) -> np.ndarray:
-    r"""The sweeps (of :func:`within_reach`) of obstacles coming at the robot; the others'
-    poses.  A planning choice, not a certificate (the controller certifies its input against
-    every sweep within reach): obstacle :math:`j` is *coming* when the velocity of its point
-    :math:`q` nearest to :math:`p` has a positive component towards the robot, :math:`v_j(q)
-    \cdot (p - q) > 0` (its motion model's ``point_velocity`` at ``t``; for a plain polygon the
-    velocity estimate ``estimate``, a :class:`tunnelqp.velocity.VelocityEstimate`; no velocity
-    known: coming).  Sweeps of obstacles standing, passing or walking away then do not narrow
-    the robot's world, while it still plans around those that walk at it.
+    r"""The planning sets of the sweeps (of :func:`within_reach`): whole for obstacles coming
+    at the robot, else the pose swept along its present velocity.
+
+    A planning choice, not a certificate (the controller certifies its input against every
+    sweep within reach).  With :math:`v_j` the velocity at :math:`t` of obstacle :math:`j`'s
+    point :math:`q` nearest to :math:`p` (its motion model's ``point_velocity``; for a plain
+    polygon the velocity estimate ``estimate``, a :class:`tunnelqp.velocity.VelocityEstimate`):
+    the obstacle is *coming* when :math:`v_j \cdot (p - q) > 0`, and its whole sweep stays;
+    else the set is :math:`\operatorname{hull}(O_j(t) \cup (O_j(t) + v_j \Delta t))`, where it
+    is heading if it keeps its velocity (for a straight motion the exact sweep up to the
+    hull), which drops the part of a speed-cap ball (a social-force walker's unknown future)
+    that lies behind or beside a walker that walks away or passes.  No velocity known, or a
+    non-convex body (its hull could close a pocket the robot is in): the whole sweep.
     """
     out = np.empty(len(swept), dtype=object)
     out[:] = list(swept)
@@ -367,8 +373,12 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
             v = np.asarray(estimate.velocities[j], dtype=float)
         else:
             continue
-        if not float(v @ (np.asarray(p, dtype=float) - q)) > 0.0:
-            out[j] = poses[j]
+        hull = shapely.convex_hull(poses[j])
+        if float(v @ (np.asarray(p, dtype=float) - q)) > 0.0 or shapely.area(hull) > (
+                1.0 + 1e-6) * shapely.area(poses[j]):
+            continue  # coming, or a non-convex body (whose hull could close a pocket)
+        ahead = shapely.affinity.translate(hull, float(v[0]) * dt, float(v[1]) * dt)
+        out[j] = shapely.convex_hull(shapely.union(hull, ahead)) if np.any(v) else poses[j]
     return out
 
 
