@@ -316,10 +316,10 @@ class ControllerParams:
         Velocity-aware clearance (:mod:`tunnelqp.sweep`): ``None`` (default) is off, the
         paper's Assumptions 1-2; a speed [m/s] :math:`\ge 0` bounds every obstacle point and
         each obstacle is replaced by a set containing all its poses until the next decision
-        (its motion model's sweep or the ball of ``v_obs_max * dt``, the tighter), those
-        out of the robot's reach by their poses; with ``escape`` on, the world is built on
-        the poses (and the sets of obstacles coming at the robot) and the applied input is
-        certified against the period's phases of every set within reach; ``inf`` claims
+        (its motion model's sweep or the ball of ``v_obs_max * dt``, the tighter); with
+        ``escape`` on, the world keeps the whole set of obstacles coming at the robot and
+        the others' poses swept along their velocity, and the applied input is certified
+        against the period's phases of every set within the robot's reach; ``inf`` claims
         no bound (motion models' sweeps only; plain polygons taken as still).
     budget_clock : {"wall", "cpu", "frozen"}
         The clock the stage budgets and ``StepInfo.timings`` read (:mod:`tunnelqp.clock`):

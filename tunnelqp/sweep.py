@@ -19,18 +19,17 @@ For the period :math:`[t, t + \Delta t]` an obstacle item becomes :math:`S \sups
 ``v_obs_max = inf`` claims no bound: objects use their own sweep, plain polygons are taken as
 standing still over the period (the paper's Assumption 1 for them).
 
-Theorem implemented (continuous-time safety; docs/design/continuous_time.md).  Let
+Theorem implemented (continuous-time safety; docs/design/continuous_time.md). Let
 :math:`\mathcal S_k` be the sets above for the obstacles dilated by the robot radius, at
-:math:`t_k`.  Assume (A1') every obstacle's true motion over :math:`[t_k, t_{k+1}]` lies in its
+:math:`t_k`. Assume (A1') every obstacle's true motion over :math:`[t_k, t_{k+1}]` lies in its
 :math:`\mathcal S_k` (its model is true, or its speed is at most ``v_obs_max``) and (A2') the
 obstacles do not move so as to catch the robot standing: :math:`p_{k+1} \notin \mathcal S_k
-\Rightarrow p_{k+1} \notin \mathcal S_{k+1}`.  If :math:`p_0 \notin \mathcal S_0`, the robot
-disc is disjoint from every obstacle at every instant :math:`t \ge 0`.  Proof (escapes off,
-the world built on the sweeps within reach, :func:`within_reach`; the others cannot be met
-in the period): the controller treats :math:`\mathcal S_k` as the obstacles; its certified
-input moves the robot along the segment :math:`[p_k, p_{k+1}]`, which lies in the tunnel
-and so outside every :math:`\mathcal S_k` (MPC certificate; the stand-still fallback keeps
-:math:`p_k`).  For :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and
+\Rightarrow p_{k+1} \notin \mathcal S_{k+1}`. If :math:`p_0 \notin \mathcal S_0`, the robot
+disc is disjoint from every obstacle at every instant :math:`t \ge 0`. Proof (escapes off, the
+world built on the sweeps): the controller treats :math:`\mathcal S_k` as the obstacles; its
+certified input moves the robot along the segment :math:`[p_k, p_{k+1}]`, which lies in the
+tunnel and so outside every :math:`\mathcal S_k` (MPC certificate; the stand-still fallback
+keeps :math:`p_k`). For :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and
 :math:`O(s)\oplus\bar B(0,a) \subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the
 premise at :math:`k+1`.
 
@@ -45,22 +44,20 @@ under (A1') alone, every period in which the robot moves is free of contact, eve
 begins while it stands and none is its fault (``tunnelqp.contacts``; Theorem 2 of
 docs/design/continuous_time.md).
 
-**Only the sweeps within reach; plan on the poses, certify the period** (sixth session,
-docs/design/continuous_time.md section 6).  The robot's displacement over the period is at
-most its reach :math:`\rho_r = \max_{u\in U}\|h(f(x, u)) - h(x)\|`
-(:meth:`tunnelqp.robots.Robot.reach`), so a sweep farther than :math:`\rho_r` from
-:math:`p_k` cannot be met and :func:`within_reach` puts the pose at :math:`t_k` in its place.
-With escapes on (the default) the controller then builds its world on the poses at
-:math:`t_k` (the paper's pipeline) and, when some sweep is within reach, applies the input it
-finds (MPC, escape, realignment, car turn) only when its sub-segments miss the period's
-phases of those sweeps (:func:`escape_phases`); else a phase-certified escape, else it
-stands.  What stays guaranteed, under (A1') alone: every period in which the robot moves is
-free of contact at every instant (no sweep within reach: the robot stays in
-:math:`\bar B(p_k, \rho_r)`, which misses every sweep; else the phase certificate), so every
-contact begins while the robot stands and none is its fault (Theorem 2).  If moreover
-:math:`p_k \notin \mathcal S_k` at every sample (the form of (A2') this needs), the robot
-is free at every instant (a standing period is covered by :math:`p_k \notin \mathcal
-S_k`).  With escapes off the sweeps within reach are the world (the theorem above).
+**Plan on where obstacles head, certify the period within reach** (sixth session,
+docs/design/continuous_time.md section 6).  With escapes on (the default) the controller
+builds its world from :func:`approaching_sweeps` (the whole sweep of an obstacle coming at
+the robot, else its pose swept along its present velocity) and applies the input it finds
+(MPC, escape, realignment, car turn) only when its sub-segments miss the period's phases
+(:func:`escape_phases`) of every sweep within the robot's reach (:func:`within_reach`; the
+reach :math:`\rho_r = \max_{u\in U}\|h(f(x, u)) - h(x)\|`,
+:meth:`tunnelqp.robots.Robot.reach`); else a phase-certified escape, else it stands.  What
+stays guaranteed, under (A1') alone: every period in which the robot moves is free of
+contact at every instant (no sweep within reach: the robot stays in :math:`\bar B(p_k,
+\rho_r)`, which misses every sweep; else the phase certificate), so every contact begins
+while the robot stands and none is its fault (Theorem 2).  If moreover :math:`p_k \notin
+\mathcal S_k` at every sample (the form of (A2') this needs), the robot is free at every
+instant.  With escapes off the sweeps are the world (the theorem above).
 
 The convex pieces a body's sweeps are summed from (``Obstacle.cover``) are its exact convex
 cover thinned outwards (:data:`COVER_TOLERANCE`): supersets, so every sweep still contains
@@ -310,12 +307,8 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
         O_j(t) & \text{else,} \end{cases}
 
     and a segment from :math:`p` that misses every :math:`\mathcal S'_j` misses every
-    :math:`\mathcal S_j` (those farther than :math:`\rho_r` cannot be reached).  Only
-    the robot's own period is certified against the sweeps; the planning beyond it (the
-    path and the MPC's later horizon steps, which are decided again at the next sample) sees
-    the far obstacles where they are, as the velocity-unaware controller does, instead of
-    dilated by all they could sweep, which closed the gaps between pedestrians
-    (docs/design/continuous_time.md, section 6).
+    :math:`\mathcal S_j` (those farther than :math:`\rho_r` cannot be reached): the sets
+    the controller certifies its input against (docs/design/continuous_time.md, section 6).
 
     Parameters
     ----------
