@@ -33,15 +33,15 @@ keeps :math:`p_k`). For :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segme
 :math:`O(s)\oplus\bar B(0,a) \subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the
 premise at :math:`k+1`.
 
-When (A2') fails (:math:`p_k \in \mathcal S_k`) with escapes off, the step uses the poses
-at :math:`t_k` (the paper's guarantee only).  With escapes on (the default),
-:class:`~tunnelqp.controller.TunnelController` does not build its world on the sweeps at
-all (below): it certifies the input it applies against the sweeps of sub-intervals of the
-period (:func:`escape_phases`: the period split into sub-intervals, :data:`ESCAPE_PHASES`,
-the robot's sub-segment of each missing that sub-interval's sweep) or moves by a certified
-escape (:func:`tunnelqp.escape.escape_input` against the phases), else it stands.  Hence,
-under (A1') alone, every period in which the robot moves is free of contact, every contact
-begins while it stands and none is its fault (``tunnelqp.contacts``; Theorem 2 of
+When (A2') fails (:math:`p_k \in \mathcal S_k`) with escapes off, the step uses the poses at
+:math:`t_k` (the paper's guarantee only). With escapes on (the default),
+:class:`~tunnelqp.controller.TunnelController` plans around the whole sweeps of obstacles
+coming at it only (below): it certifies the input it applies against the sweeps of
+sub-intervals of the period (:func:`escape_phases`: the period split into sub-intervals,
+:data:`ESCAPE_PHASES`, the robot's sub-segment of each missing that sub-interval's sweep) or
+moves by a certified escape (:func:`tunnelqp.escape.escape_input` against the phases), else it
+stands. Hence, under (A1') alone, every period in which the robot moves is free of contact,
+every contact begins while it stands and none is its fault (``tunnelqp.contacts``; Theorem 2 of
 docs/design/continuous_time.md).
 
 **Plan on where obstacles head, certify the period within reach** (sixth session,
