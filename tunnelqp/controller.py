@@ -431,7 +431,7 @@ class TunnelController:
         self._estimate = None
         attempts = [obstacles]
         notes: dict[str, StageStatus] = {}
-        guard: list[Any] | None = None  # the phases that a fallback's input must miss
+        guard: list[Any] | None = None  # [phases the input must miss, robot inside a sweep]
         if p.v_obs_max is not None:
             # velocity-aware (tunnelqp.sweep): each obstacle's set until t + dt, valid by
             # construction (convex sums, unions and buffers of the validated poses)
