@@ -406,7 +406,9 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
     displacement in the period) of ``p`` are split (the others cannot be met).  The split is
     the coarsest of :data:`ESCAPE_PHASES` whose first phase misses ``p`` (an escape starts
     from ``p``; the first phase tends to the poses at ``t`` as it shortens); None when even
-    the finest does not (the robot touches an obstacle now).
+    the finest does not (the robot touches an obstacle now).  ``swept`` may hold the poses of
+    obstacles out of reach in place of their sweeps (:func:`within_reach`): no sub-segment
+    can meet those, so their phases need not contain them.
     """
     pt = shapely.Point(p)
     near = shapely.distance(np.asarray(swept, dtype=object), pt) <= reach
