@@ -32,8 +32,8 @@ from tunnelqp.errors import (
 from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
+    certified_in_phases,
     escape_input,
-    phase_distances,
     realign_input,
 )
 from tunnelqp.field import WorldPacker
@@ -42,7 +42,13 @@ from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.sweep import escape_phases, poses_many, swept_obstacles
+from tunnelqp.sweep import (
+    approaching_sweeps,
+    escape_phases,
+    poses_many,
+    swept_obstacles,
+    within_reach,
+)
 from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
@@ -61,11 +67,12 @@ class GoalStatus(enum.StrEnum):
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
 
-#: Why a step inside an obstacle's sweep stands: its input from the poses at t (the paper's
-#: guarantee) is not certified in continuous time, and a robot that stands cannot drive into
-#: an obstacle (tunnelqp.contacts: every contact it has is the obstacle's fault).
-_NOT_CERTIFIED = ("robot inside an obstacle's sweep, the input from the poses at t is not "
-                  "certified in continuous time: standing")
+#: Why a velocity-aware step stands: its input, planned on the poses at t (the paper's
+#: guarantee), is not certified in continuous time against the sweeps within the robot's
+#: reach, nor is an escape; a robot that stands cannot drive into an obstacle
+#: (tunnelqp.contacts: every contact it has is the obstacle's fault).
+_NOT_CERTIFIED = ("the input from the poses at t is not certified in continuous time (a sweep "
+                  "within reach), nor an escape: standing")
 #: A step shorter than this fraction of dp_max counts as standing (the realign, the hairpin cut).
 _CREEP = 0.05
 
@@ -424,16 +431,27 @@ class TunnelController:
         self._estimate = None
         attempts = [obstacles]
         notes: dict[str, StageStatus] = {}
-        guard: list[Any] | None = None  # the phases that a fallback's input must miss
+        guard: list[Any] | None = None  # [phases the input must miss, robot inside a sweep]
         if p.v_obs_max is not None:
-            # velocity-aware clearance (tunnelqp.sweep): the obstacles' sets until t + dt;
-            # the poses at t are the second attempt (below)
+            # velocity-aware (tunnelqp.sweep): each obstacle's set until t + dt, valid by
+            # construction (convex sums, unions and buffers of the validated poses)
             t0 = clock_now()
             self._estimate = self._velocities.update(t, list(obstacles), ids)
-            # valid by construction (convex sums, unions and buffers of the validated poses)
-            swept = np.empty(len(obstacles), dtype=object)
-            swept[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
-            attempts.insert(0, swept)
+            full = np.empty(len(obstacles), dtype=object)
+            full[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
+            if not p.escape:  # the sweeps are the world; the poses the second attempt
+                attempts.insert(0, full)
+            else:
+                # escapes on: plan around whole sweeps of obstacles coming at the robot, the
+                # others' poses swept along their velocity; certify the input against the
+                # phases of the sweeps within reach; inside a sweep escape first
+                plan = approaching_sweeps(raw, full, obstacles, pos, t, p.dt, self._estimate)
+                if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
+                    attempts.insert(0, plan)
+                swept = within_reach(full, obstacles, pos, robot.reach(x, p.dt))
+                if any(s is not o for s, o in zip(swept, obstacles, strict=True)):
+                    guard = [self._sweep_phases(x, raw, swept, t), bool(np.any(
+                        shapely.intersects_xy(swept, float(pos[0]), float(pos[1]))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
@@ -455,27 +473,17 @@ class TunnelController:
                     break
                 except RobotInCollisionError as err:
                     if attempt + 1 < len(attempts):
-                        # The robot is inside an obstacle's sweep until t + dt (A2' of
-                        # tunnelqp.sweep fails): the MPC's input cannot be certified in
-                        # continuous time and standing still is no safer.  Move away by an
-                        # escape certified against the sweeps of sub-intervals of the period;
-                        # without one, degrade to the paper's guarantee, the poses at t
-                        # (Assumptions 1-2).
-                        phases = self._sweep_phases(x, raw, obs, t) if p.escape else None
-                        ue = (escape_input(robot, x, p.dt, phases, cap=p.rho0)
-                              if phases is not None else None)
+                        # inside a sweep of the world (A2' fails): a phase-certified escape
+                        # (escapes on), else the poses at t (off: the paper's guarantee)
+                        ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
+                              if guard is not None and guard[0] is not None else None)
                         if ue is not None:
                             timings["workspace"] = clock_now() - t0
                             self._world = self._path = None
-                            return self._halt(x, t, pos, goal, tic, timings, {
-                                "sweep": StageStatus(
-                                    "escape", f"robot inside an obstacle's sweep: {err}")},
-                                escape=ue)
+                            return self._halt(x, t, pos, goal, tic, timings, {"sweep": StageStatus(
+                                "escape", f"robot inside an obstacle's sweep: {err}")}, escape=ue)
                         notes["sweep"] = StageStatus(
                             "fallback", f"robot inside an obstacle's sweep, poses at t used: {err}")
-                        # escapes on: its input must be certified against the phases too
-                        # (else standing); off: the paper's guarantee alone (holds keep it)
-                        guard = [phases] if p.escape else None
                         self._world = None
                         continue
                     # Already closer to an obstacle than any admissible clearance: nothing is
@@ -559,9 +567,16 @@ class TunnelController:
                                     goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
-        if guard is not None and not self._certified_in_phases(x, u, guard[0]):
-            u, status = np.asarray(robot.standstill(x), dtype=float), StepStatus.FALLBACK
-            stages["sweep"] = StageStatus("fallback", _NOT_CERTIFIED)
+        ok = guard is None or certified_in_phases(robot, x, u, p.dt, guard[0])
+        if guard is not None and (guard[1] or not ok):
+            ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
+                  if guard[0] is not None else None)
+            if ue is not None or not ok:
+                u = np.asarray(robot.standstill(x) if ue is None else ue, dtype=float)
+                status, stages["sweep"] = StepStatus.FALLBACK, (
+                    StageStatus("fallback", _NOT_CERTIFIED) if ue is None else StageStatus(
+                        "escape", "robot inside an obstacle's sweep" if guard[1]
+                        else "the planned input meets a sweep"))
         # a running car turn counts what is applied, not what it proposed (the guard above)
         self._turn.applied(robot, p.dt, x, t, u)
         self._world, self._path, self._u_prev = world, path, u
@@ -713,24 +728,8 @@ class TunnelController:
         """The period's phases for a robot inside an obstacle's sweep
         (:func:`tunnelqp.sweep.escape_phases`), None when the robot touches an obstacle."""
         robot, p = self.robot, self.params
-        pos = robot.h(x)
-        # the displacement is linear in u for every model: its norm is largest at a corner
-        corners = np.array(np.meshgrid(*zip(robot.u_min, robot.u_max, strict=True),
-                                       indexing="ij")).reshape(robot.nu, -1).T
-        reach = max(float(np.hypot(*(robot.h(robot.f(x, u, p.dt)) - pos))) for u in corners)
-        return escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max)
-
-    def _certified_in_phases(self, x: np.ndarray, u: np.ndarray,
-                             phases: list[np.ndarray] | None) -> bool:
-        """True when ``u`` keeps the robot standing, or its segment misses the ``phases``
-        (sub-segment by sub-interval, :func:`tunnelqp.escape.phase_distances`): the input of
-        a step that fell back to the poses at t is then safe in continuous time anyway."""
-        robot = self.robot
-        pos = robot.h(x)
-        p1 = robot.h(robot.f(x, u, self.params.dt))
-        if not np.any(p1 != pos):
-            return True
-        return phases is not None and float(phase_distances(pos, p1[None, :], phases)[0]) > 0.0
+        return escape_phases(raw, swept, robot.h(x), robot.reach(x, p.dt), t, p.dt,
+                             p.v_obs_max)
 
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
                       direction: np.ndarray | None) -> np.ndarray | None:
@@ -747,13 +746,14 @@ class TunnelController:
         """The certified last resort: an escape to more clearance when ``obstacles`` are given
         and one is certified (:func:`tunnelqp.escape.escape_input`), or the certified
         ``escape`` input already found, else the stand-still input (the position does not
-        change).  ``guard = [phases]``: the step fell back to the poses at t, an escape found
-        against them is kept only when certified against the phases."""
+        change).  ``guard = [phases]``: a sweep is within the robot's reach (velocity-aware, the
+        world built on the poses at t), an escape found against them is kept only when
+        certified against the phases."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
         if escape is not None or (obstacles is not None and self.params.escape):
             ue = escape if escape is not None else self._escape_input(x, t, obstacles, None)
             if ue is not None and guard is not None \
-                    and not self._certified_in_phases(x, ue, guard[0]):
+                    and not certified_in_phases(self.robot, x, ue, self.params.dt, guard[0]):
                 ue, stages = None, {**stages, "sweep": StageStatus("fallback", _NOT_CERTIFIED)}
             if ue is not None:
                 moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)

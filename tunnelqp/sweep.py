@@ -19,28 +19,45 @@ For the period :math:`[t, t + \Delta t]` an obstacle item becomes :math:`S \sups
 ``v_obs_max = inf`` claims no bound: objects use their own sweep, plain polygons are taken as
 standing still over the period (the paper's Assumption 1 for them).
 
-Theorem implemented (continuous-time safety; docs/design/continuous_time.md).  Let
+Theorem implemented (continuous-time safety; docs/design/continuous_time.md). Let
 :math:`\mathcal S_k` be the sets above for the obstacles dilated by the robot radius, at
-:math:`t_k`.  Assume (A1') every obstacle's true motion over :math:`[t_k, t_{k+1}]` lies in its
+:math:`t_k`. Assume (A1') every obstacle's true motion over :math:`[t_k, t_{k+1}]` lies in its
 :math:`\mathcal S_k` (its model is true, or its speed is at most ``v_obs_max``) and (A2') the
 obstacles do not move so as to catch the robot standing: :math:`p_{k+1} \notin \mathcal S_k
-\Rightarrow p_{k+1} \notin \mathcal S_{k+1}`.  If :math:`p_0 \notin \mathcal S_0`, the robot
-disc is disjoint from every obstacle at every instant :math:`t \ge 0`.  Proof: the controller
-treats :math:`\mathcal S_k` as the obstacles; its certified input moves the robot along the
-segment :math:`[p_k, p_{k+1}]`, which lies in the tunnel and so outside every
-:math:`\mathcal S_k` (MPC certificate; the stand-still fallback keeps :math:`p_k`).  For
-:math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and :math:`O(s)\oplus\bar B(0,a)
-\subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the premise at :math:`k+1`.
+\Rightarrow p_{k+1} \notin \mathcal S_{k+1}`. If :math:`p_0 \notin \mathcal S_0`, the robot
+disc is disjoint from every obstacle at every instant :math:`t \ge 0`. Proof (escapes off, the
+world built on the sweeps): the controller treats :math:`\mathcal S_k` as the obstacles; its
+certified input moves the robot along the segment :math:`[p_k, p_{k+1}]`, which lies in the
+tunnel and so outside every :math:`\mathcal S_k` (MPC certificate; the stand-still fallback
+keeps :math:`p_k`). For :math:`s\in[t_k,t_{k+1}]`, :math:`p(s)` is on that segment and
+:math:`O(s)\oplus\bar B(0,a) \subset\mathcal S_k`, hence :math:`p(s)` is free; (A2') gives the
+premise at :math:`k+1`.
 
-When (A2') fails (:math:`p_k \in \mathcal S_k`: the MPC's input cannot be certified and
-standing still is no safer) :class:`~tunnelqp.controller.TunnelController` first looks for a
-certified escape in continuous time (:func:`tunnelqp.escape.escape_input` against
-:func:`escape_phases`: the period split into sub-intervals (:data:`ESCAPE_PHASES`), the robot's
-sub-segment of each missing that sub-interval's sweep); without one it uses the poses at
-:math:`t_k` for that step, and applies the input found there only when it passes the same
-phase test (else it stands).  Hence, under (A1') alone, every period in which the robot moves
-is free of contact, every contact begins while it stands and none is its fault
-(``tunnelqp.contacts``; Theorem 2 of docs/design/continuous_time.md).
+When (A2') fails (:math:`p_k \in \mathcal S_k`) with escapes off, the step uses the poses at
+:math:`t_k` (the paper's guarantee only). With escapes on (the default),
+:class:`~tunnelqp.controller.TunnelController` plans around the whole sweeps of obstacles
+coming at it only (below): it certifies the input it applies against the sweeps of
+sub-intervals of the period (:func:`escape_phases`: the period split into sub-intervals,
+:data:`ESCAPE_PHASES`, the robot's sub-segment of each missing that sub-interval's sweep) or
+moves by a certified escape (:func:`tunnelqp.escape.escape_input` against the phases), else it
+stands. Hence, under (A1') alone, every period in which the robot moves is free of contact,
+every contact begins while it stands and none is its fault (``tunnelqp.contacts``; Theorem 2 of
+docs/design/continuous_time.md).
+
+**Plan on where obstacles head, certify the period within reach** (sixth session,
+docs/design/continuous_time.md section 6).  With escapes on (the default) the controller
+builds its world from :func:`approaching_sweeps` (the whole sweep of an obstacle coming at
+the robot, else its pose swept along its present velocity) and applies the input it finds
+(MPC, escape, realignment, car turn) only when its sub-segments miss the period's phases
+(:func:`escape_phases`) of every sweep within the robot's reach (:func:`within_reach`; the
+reach :math:`\rho_r = \max_{u\in U}\|h(f(x, u)) - h(x)\|`,
+:meth:`tunnelqp.robots.Robot.reach`); else a phase-certified escape, else it stands.  What
+stays guaranteed, under (A1') alone: every period in which the robot moves is free of
+contact at every instant (no sweep within reach: the robot stays in :math:`\bar B(p_k,
+\rho_r)`, which misses every sweep; else the phase certificate), so every contact begins
+while the robot stands and none is its fault (Theorem 2).  If moreover :math:`p_k \notin
+\mathcal S_k` at every sample (the form of (A2') this needs), the robot is free at every
+instant.  With escapes off the sweeps are the world (the theorem above).
 
 The convex pieces a body's sweeps are summed from (``Obstacle.cover``) are its exact convex
 cover thinned outwards (:data:`COVER_TOLERANCE`): supersets, so every sweep still contains
@@ -60,13 +77,15 @@ from typing import Any
 
 import numpy as np
 import shapely
+import shapely.affinity
 
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
 from tunnelqp.geometry.hull import convex_sums
 
-__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "escape_phases", "poses_many",
-           "sweep_phases", "swept_obstacles", "swept_pieces_many"]
+__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "approaching_sweeps",
+           "escape_phases", "poses_many", "sweep_phases", "swept_obstacles", "swept_pieces_many",
+           "within_reach"]
 
 #: Vertices of the regular polygon that stands for a disc in swept sets.
 DISC_SIDES = 16
@@ -83,6 +102,10 @@ _DISC_POLYGON = np.column_stack([np.cos(np.arange(DISC_SIDES) * 2 * np.pi / DISC
 #: sub-segment of each sub-interval must miss that sub-interval's sweep: finer splits admit
 #: escapes closer to an obstacle).
 ESCAPE_PHASES = (4, 8, 16, 32, 64)
+#: Slack [m] on the robot's reach in :func:`within_reach`: a sweep counts as out of reach only
+#: when it is farther than the reach plus this (rounding of the distances and of the
+#: robot model's displacement).
+REACH_MARGIN = 1e-6
 
 
 def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
@@ -266,6 +289,92 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: fl
     return _sweeps(obstacles, t, t + dt, t, v_obs_max, poses=poses)
 
 
+def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geometry],
+                 p: np.ndarray, reach: float) -> np.ndarray:
+    r"""The sweeps that the robot can meet in the period; the others replaced by the poses.
+
+    A robot at :math:`p` whose displacement over the period is at most ``reach``
+    (:math:`\rho_r`) stays in the disc :math:`\bar B(p, \rho_r)` throughout it (explicit
+    Euler: it runs the segment :math:`[p_k, p_{k+1}]` with :math:`\|p_{k+1} - p\| \le
+    \rho_r`).  A sweep :math:`\mathcal S_j` farther than :math:`\rho_r` (plus
+    :data:`REACH_MARGIN`) from :math:`p` is therefore missed by every input of the period,
+    whatever the controller certifies against it, and in its place the obstacle's pose at
+    :math:`t`, :math:`O_j(t) \subset \mathcal S_j`, is enough: the set handed to the
+    workspace is
+
+    .. math::
+        \mathcal S'_j = \begin{cases} \mathcal S_j & d(p, \mathcal S_j) \le \rho_r \\
+        O_j(t) & \text{else,} \end{cases}
+
+    and a segment from :math:`p` that misses every :math:`\mathcal S'_j` misses every
+    :math:`\mathcal S_j` (those farther than :math:`\rho_r` cannot be reached): the sets
+    the controller certifies its input against (docs/design/continuous_time.md, section 6).
+
+    Parameters
+    ----------
+    swept, poses : sequences of shapely geometries
+        Each obstacle's period set and its pose at ``t`` (``poses[j]`` inside
+        ``swept[j]``).
+    p : ndarray, shape (2,)
+        The robot's position.
+    reach : float
+        Upper bound [m] of the robot's displacement over the period (every admissible input).
+
+    Returns
+    -------
+    ndarray of object
+        ``swept[j]`` where within reach, else ``poses[j]``.
+    """
+    out = np.empty(len(swept), dtype=object)
+    out[:] = list(swept)
+    if len(out):
+        far = shapely.distance(out, shapely.Point(float(p[0]), float(p[1]))) \
+            > float(reach) + REACH_MARGIN
+        for j in np.flatnonzero(far).tolist():
+            out[j] = poses[j]
+    return out
+
+
+def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
+                       poses: Sequence[shapely.Geometry], p: np.ndarray, t: float, dt: float,
+                       estimate: Any = None) -> np.ndarray:
+    r"""The planning sets of the sweeps (of :func:`within_reach`): whole for obstacles coming
+    at the robot, else the pose swept along its present velocity.
+
+    A planning choice, not a certificate (the controller certifies its input against every
+    sweep within reach).  With :math:`v_j` the velocity at :math:`t` of obstacle :math:`j`'s
+    point :math:`q` nearest to :math:`p` (its motion model's ``point_velocity``; for a plain
+    polygon the velocity estimate ``estimate``, a :class:`tunnelqp.velocity.VelocityEstimate`):
+    the obstacle is *coming* when :math:`v_j \cdot (p - q) > 0`, and its whole sweep stays;
+    else the set is :math:`\operatorname{hull}(O_j(t) \cup (O_j(t) + v_j \Delta t))`, where it
+    is heading if it keeps its velocity (for a straight motion the exact sweep up to the
+    hull), which drops the part of a speed-cap ball (a social-force walker's unknown future)
+    that lies behind or beside a walker that walks away or passes.  No velocity known, or a
+    non-convex body (its hull could close a pocket the robot is in): the whole sweep.
+    """
+    out = np.empty(len(swept), dtype=object)
+    out[:] = list(swept)
+    pt = shapely.Point(float(p[0]), float(p[1]))
+    for j, o in enumerate(obstacles):
+        if out[j] is poses[j]:
+            continue
+        q = np.asarray(shapely.get_coordinates(shapely.shortest_line(poses[j], pt))[0])
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            v = np.asarray(base.point_velocity(q, t + off), dtype=float)
+        elif estimate is not None and bool(estimate.known[j]):
+            v = np.asarray(estimate.velocities[j], dtype=float)
+        else:
+            continue
+        hull = shapely.convex_hull(poses[j])
+        if float(v @ (np.asarray(p, dtype=float) - q)) > 0.0 or shapely.area(hull) > (
+                1.0 + 1e-6) * shapely.area(poses[j]):
+            continue  # coming, or a non-convex body (whose hull could close a pocket)
+        ahead = shapely.affinity.translate(hull, float(v[0]) * dt, float(v[1]) * dt)
+        out[j] = shapely.convex_hull(shapely.union(hull, ahead)) if np.any(v) else poses[j]
+    return out
+
+
 def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float, n: int,
                  swept: Sequence[shapely.Geometry] | None = None,
                  near: np.ndarray | None = None,
@@ -297,7 +406,9 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
     displacement in the period) of ``p`` are split (the others cannot be met).  The split is
     the coarsest of :data:`ESCAPE_PHASES` whose first phase misses ``p`` (an escape starts
     from ``p``; the first phase tends to the poses at ``t`` as it shortens); None when even
-    the finest does not (the robot touches an obstacle now).
+    the finest does not (the robot touches an obstacle now).  ``swept`` may hold the poses of
+    obstacles out of reach in place of their sweeps (:func:`within_reach`): no sub-segment
+    can meet those, so their phases need not contain them.
     """
     pt = shapely.Point(p)
     near = shapely.distance(np.asarray(swept, dtype=object), pt) <= reach
