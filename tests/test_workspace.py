@@ -721,3 +721,79 @@ def test_sliver_test_with_carried_covers_equals_the_formula(family):
                     carried += sum(1 for k in set(new) - had if k in old)
             old = new
     assert answers[True] > 0 and answers[False] > 0 and carried > 0
+
+
+@pytest.mark.parametrize("scene", ["rooms", "clutter", "random100"])
+def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
+    """``_separated`` for points that move among static obstacles (a robot's r0 walking, and
+    sliding along boundaries at the margin, as a projected r0 does; the goal reference fixed
+    or jumping), with the last call's certificate carried (components that did not separate
+    the last points, joined to the new ones by a free segment or ``joined_near``) gives the
+    answer of the union of all obstacles at every step; the carry and the local test are
+    used."""
+    import tunnelqp.world.workspace as ws
+    from tunnelqp.benchmark import random_static_scene
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.robots import Unicycle
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world import route
+    from tunnelqp.world.workspace import _separated
+
+    rng = np.random.default_rng(7)
+    if scene == "random100":
+        obstacles, _, _ = random_static_scene(100, np.random.default_rng(0))
+        radius, seeds = Unicycle(0.25).radius, [None]
+    else:
+        radius, seeds = 0.25, range(3)
+    calls = {"carried": 0, "joined_near": 0, "apart": 0, "joined": 0}
+
+    def counted(*a):  # the workspace's own call, counted
+        calls["joined_near"] += 1
+        return route.joined_near(*a)
+
+    ws.joined_near = counted
+    try:
+        for seed in seeds:
+            if seed is not None:
+                obstacles = random_scene(scene, "unicycle", seed).obstacles
+            base = np.array([o.dilate(radius).at(0.0) for o in obstacles], dtype=object)
+            dil = conservative_buffer(base, 0.3, method="auto")
+            keys = tuple((shapely.to_wkb(g), 0.3) for g in base)
+            U = shapely.union_all(dil)
+            faces = [shapely.Polygon(r) for part in shapely.get_parts(U) for r in part.interiors]
+            shell = shapely.boundary(shapely.buffer(U, 1e-4, quad_segs=8))
+            box = shapely.bounds(dil)
+            lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+
+            def free(q, U=U, shell=shell):
+                if shapely.contains_xy(U, *q) or shapely.distance(U, shapely.Point(q)) < 5e-5:
+                    q = np.asarray(shapely.shortest_line(shell, shapely.Point(q)).coords[0])
+                return q if not shapely.intersects_xy(U, *q) else None
+
+            for _walk in range(3):
+                a = b = None
+                while a is None:
+                    a = free(rng.uniform(lo, hi))
+                while b is None:
+                    b = free(rng.uniform(lo, hi))
+                old: dict = {}
+                for _ in range(40):
+                    step = rng.uniform(0.05, 0.3) * np.array([np.cos(th := rng.uniform(
+                        0, 2 * np.pi)), np.sin(th)])
+                    q = free(a + step)
+                    a = q if q is not None else a
+                    if rng.uniform() < 0.1:
+                        q = free(rng.uniform(lo, hi))
+                        b = q if q is not None else b
+                    ref = any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b)
+                              for h in faces)
+                    new: dict = {}
+                    calls["carried"] += int(("last",) in old)
+                    calls["apart" if ref else "joined"] += 1
+                    assert _separated(dil, a, b, keys, old, new) == ref, (seed, a, b)
+                    old = new
+    finally:
+        ws.joined_near = route.joined_near
+    assert calls["carried"] > 0 and calls["apart"] > 0 and calls["joined"] > 0
+    if scene == "random100":
+        assert calls["joined_near"] > 0

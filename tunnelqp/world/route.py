@@ -58,7 +58,8 @@ from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION", "VISIBILITY_TOLERANCE",
            "WAYPOINT_BISECTIONS",
-           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "route_waypoint",
+           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "joined_near",
+           "route_waypoint",
            "separated", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
@@ -93,17 +94,31 @@ class Enclosures:
     lo: np.ndarray      # (m, 2) lower corner of each component's bounding box
     hi: np.ndarray      # (m, 2) upper corner
     closed: np.ndarray  # (m,) whether the component can enclose anything
+    box: np.ndarray     # (n, 4) bounding box of each obstacle (shapely.bounds)
+    tree: shapely.STRtree  # of the obstacles, in their order
+
+    def meets(self, dilated: np.ndarray, geom: shapely.Geometry, members: np.ndarray) -> bool:
+        """Whether ``geom`` meets one of ``dilated[members]`` (``members`` a boolean mask over
+        ``dilated``, the obstacles these enclosures are of): GEOS's exact ``intersects`` with
+        the members whose bounding box meets ``geom``'s (the tree's candidates); a polygon
+        whose box misses it cannot meet it, so the answer is that of
+        ``shapely.intersects(dilated[members], geom).any()``."""
+        cand = self.tree.query(geom)
+        cand = cand[members[cand]]
+        return bool(len(cand)) and bool(shapely.intersects(dilated[cand], geom).any())
 
     @classmethod
     def of(cls, dilated: np.ndarray) -> Enclosures:
         n = len(dilated)
+        index = shapely.STRtree(dilated)
         if n == 0:
             e = np.zeros((0, 2))
-            return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool))
+            return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool),
+                       np.zeros((0, 4)), index)
         # the pairs i < j of ``STRtree.query(dilated, predicate="intersects")``, in its order:
         # the box candidates (the same traversal) with the predicate tested once per pair,
         # not for (i, i) and for (j, i) as well
-        i, j = shapely.STRtree(dilated).query(dilated)
+        i, j = index.query(dilated)
         pair = i < j
         i, j = i[pair], j[pair]
         if len(i):
@@ -112,7 +127,7 @@ class Enclosures:
         box = shapely.bounds(dilated)
         holes = shapely.get_num_interior_rings(dilated) > 0
         if not len(i):  # every obstacle alone: only one with holes encloses anything
-            return cls(np.arange(n), box[:, :2], box[:, 2:], holes)
+            return cls(np.arange(n), box[:, :2], box[:, 2:], holes, box, index)
         comp, lo, hi, size, edges, has_holes = component_summary(
             n, np.ascontiguousarray(i, dtype=np.int64), np.ascontiguousarray(j, dtype=np.int64),
             box, holes)
@@ -127,7 +142,7 @@ class Enclosures:
             concave = np.zeros(m, dtype=bool)
             np.logical_or.at(concave, comp[idx], ~convex)
             closed &= ~(tree & ~concave)
-        return cls(comp, lo, hi, closed)
+        return cls(comp, lo, hi, closed, box, index)
 
 
 def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
@@ -145,15 +160,29 @@ def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
     return np.flatnonzero((e.closed & inside)[e.comp])
 
 
-def unbounded_face(polys: np.ndarray, q: np.ndarray) -> bool:
+def unbounded_face(polys: np.ndarray, q: np.ndarray, enclosures: Enclosures | None = None,
+                   members: np.ndarray | None = None) -> bool:
     """True when the free point ``q`` certainly lies in the unbounded face of the complement
     of the union of ``polys``: an axis-parallel ray from ``q`` misses every polygon (GEOS's
     exact ``intersects``; the rays towards the nearest sides of their bounding box first, and
     a point outside that box needs no test).  False: not decided (a union must tell).
+    ``enclosures`` (:meth:`Enclosures.of` ``polys``) and ``members`` (a boolean mask): the
+    same question about ``polys[members]`` only, their boxes and the tree's candidates taken
+    from ``enclosures`` (:meth:`Enclosures.meets`), so that a ray is tested against the few
+    members near it.
 
     The ray joins ``q`` to the outside of the box without meeting the union, and the
     complement of the box lies in the unbounded face."""
-    box = shapely.bounds(polys)
+    if enclosures is None:
+        box = shapely.bounds(polys)
+
+        def meets(ray):
+            return shapely.intersects(polys, ray).any()
+    else:
+        box = enclosures.box[members]
+
+        def meets(ray):
+            return enclosures.meets(polys, ray, members)
     lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
     x, y = float(q[0]), float(q[1])
     reach = [(x - lo[0], -1.0, 0.0), (hi[0] - x, 1.0, 0.0), (y - lo[1], 0.0, -1.0),
@@ -164,7 +193,31 @@ def unbounded_face(polys: np.ndarray, q: np.ndarray) -> bool:
     for d, dx, dy in reach:
         ln = d + 1.0 + abs(d)
         ray = shapely.linestrings([(x, y), (x + dx * ln, y + dy * ln)])
-        if not shapely.intersects(polys, ray).any():
+        if not meets(ray):
+            return True
+    return False
+
+
+def joined_near(dilated: np.ndarray, a: np.ndarray, b: np.ndarray, enclosures: Enclosures,
+                members: np.ndarray) -> bool:
+    """True when the free points ``a`` and ``b`` certainly lie in the same face of the
+    complement of the union of ``dilated[members]`` (a boolean mask; ``enclosures`` of
+    ``dilated``): both lie in one part of the box about them (padded by half their distance)
+    minus the members that meet it.  A path in that part avoids every member (those that
+    miss the box too), so they are joined; False: not decided.  The union is of the few
+    members near the two points: a local test where the segment between them grazes an
+    obstacle (a robot's :math:`r^0` sliding along a boundary)."""
+    d = float(np.hypot(*(b - a)))
+    if d == 0.0:
+        return False
+    lo, hi = np.minimum(a, b) - 0.5 * d, np.maximum(a, b) + 0.5 * d
+    box = shapely.box(lo[0], lo[1], hi[0], hi[1])
+    cand = enclosures.tree.query(box)
+    cand = cand[members[cand]]
+    free = shapely.difference(box, shapely.union_all(dilated[cand])) if len(cand) else box
+    for part in shapely.get_parts(free):
+        if (shapely.intersects_xy(part, float(a[0]), float(a[1]))
+                and shapely.intersects_xy(part, float(b[0]), float(b[1]))):
             return True
     return False
 

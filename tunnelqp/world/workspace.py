@@ -27,6 +27,7 @@ from tunnelqp.world.route import (
     ShrunkObstacles,
     enclosing_members,
     face_holes,
+    joined_near,
     route_waypoint,
     separated,
     unbounded_face,
@@ -459,13 +460,16 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
     When an obstacle is new since the last call (its graph not cached): no graph when both
     points lie in the unbounded face of all of them (as below; the graph is built at the next
     call with the same obstacles, so that a static scene pays for the rays once).
-    When those members changed (a pedestrian among walls): no union when the segment
+    When the faces of those members are not cached (new members: a pedestrian among walls, or
+    a robot whose r0 entered the box of another component): no union when the segment
     :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
     when both points lie in the unbounded face (:func:`~tunnelqp.world.route.unbounded_face`:
-    a ray from each misses them all; exact; at the first of consecutive calls with the same
-    members only, so that unchanged members get their cached faces), else the union of the
-    members that are unchanged since the last call (cached) is united with the new ones
-    only."""
+    a ray from each misses them all; exact), both tested against the members near the
+    segment or ray only (the graph's tree, :meth:`~tunnelqp.world.route.Enclosures.meets`);
+    else the union of the members that are unchanged since the last call (cached) is united
+    with the new ones only, and its faces are cached.  (A union of the ~90 members of a dense
+    scene costs ~10 ms; forming it only when the rays cannot decide removes it from the
+    steps where the robot's r0 enters another component's box.)"""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
@@ -479,20 +483,46 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
         enc = Enclosures.of(dilated)
     new[graph] = enc
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
-    if not touch:  # no component that can enclose either point
-        return False
+    comps = frozenset(enc.comp[touch].tolist())
+    last = new.get(("last",), old.get(("last",)))
+    if touch and last is not None and last[0] is enc:
+        # the components that did not separate the last call's points (the same graph: the
+        # same obstacles) do not separate these when each point is joined to its predecessor
+        # in their complement (a segment that misses them, else a path near both points,
+        # route.joined_near); only the other components are tested
+        _, a, b, done = last
+        known = [i for i in touch if enc.comp[i] in done]
+        if known:
+            mask = np.zeros(len(dilated), dtype=bool)
+            mask[known] = True
+            if all(not enc.meets(dilated, _segment(q0, q), mask)
+                   or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
+                touch = [i for i in touch if enc.comp[i] not in done]
+    apart = bool(touch) and _members_apart(dilated, r0, rg, keys, touch, enc, seen, old, new)
+    if not apart:
+        new[("last",)] = (enc, r0, rg, comps)
+    return apart
+
+
+def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
+    """The segment from ``a`` to ``b`` (the point when they are equal)."""
+    return shapely.linestrings(np.stack([a, b])) if np.any(a != b) else shapely.Point(a)
+
+
+def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
+                   touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
+    """Whether the union of ``dilated[touch]`` (whole components of ``enc``) separates ``r0``
+    and ``rg`` (:func:`_separated`, the faces of those members cached in ``new``)."""
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
-        seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
-        members = dilated[touch]
-        if not shapely.intersects(members, seg).any():
+        mask = np.zeros(len(dilated), dtype=bool)
+        mask[touch] = True
+        if not enc.meets(dilated, _segment(r0, rg), mask):
             return False
-        # both in the unbounded face: no union; once per members' set, for a set that stays
-        # (static obstacles) the union is formed at its next call and its faces are cached
-        opened = ("open", *sub[1:])
-        if opened not in old and unbounded_face(members, r0) and unbounded_face(members, rg):
-            new[opened] = True
+        # both in the unbounded face: no union (the rays meet the few members near them,
+        # the tree's candidates; a union of a dense scene's members takes milliseconds)
+        if unbounded_face(dilated, r0, enc, mask) and unbounded_face(dilated, rg, enc, mask):
             return False
         kept = [i for i in touch if keys[i] in seen]
         moved = [i for i in touch if keys[i] not in seen]
