@@ -4,19 +4,26 @@
 Each round runs this script once per repository (``PYTHONPATH=REPO``, the order rotated every
 round) and records per step of closed-loop runs (``corridor``, ``static``, 50 and 100 random
 obstacles): the thread CPU time of the whole ``TunnelController.step`` call, its wall time, the
-stages' wall times (``info.timings``, as ``scripts/bench_step.py`` reports them), the glue (the
-call's wall time minus its three stages), and how many steps overran a stage budget or got a
-world cut short by it; and the thread CPU and wall time of cold ``modify_workspace`` calls (a
-fresh cache) with their phases, on the scenes of ``scripts/bench_workspace.py`` (``corridor``
-at t = 0, 100 random obstacles).  It prints the median of the rounds' medians, p99 and max
-over all samples, and the median over rounds of the per-round ratios: on a loaded machine the
-ratio of runs close in time is the steadier measure.  Code before the ``world`` package
-(``tunnelqp.workspace``) is called through its own API.
+stages' times (``info.timings``, as ``scripts/bench_step.py`` reports them), the glue (the
+call's wall time minus its three stages; its CPU time minus them with ``--clock cpu``), and how
+many steps overran a stage budget or got a world cut short by it; and the thread CPU and wall
+time of cold ``modify_workspace`` calls (a fresh cache) with their phases, on the scenes of
+``scripts/bench_workspace.py`` (``corridor`` at t = 0, 100 random obstacles).  It prints the
+median of the rounds' medians, p99 and max over all samples, and the median over rounds of the
+per-round ratios: on a loaded machine the ratio of runs close in time is the steadier measure.
+Code before the ``world`` package (``tunnelqp.workspace``) is called through its own API.
+
+``--clock cpu`` measures every version's budgets in thread CPU time (the worker sets
+``time.perf_counter = time.thread_time`` before importing tunnelqp, which reaches code
+before ``tunnelqp.clock`` as well): on a loaded machine the wall-clock budgets make worlds
+fall back at different steps in different runs, so the versions do different work; with
+it the stage columns are thread CPU too.  The tail table gives, per scene, the stages of
+the steps at or above each version's p99 of the step's CPU time (where the tail goes).
 
 Usage::
 
     python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
-        [--only step|workspace]
+        [--only step|workspace] [--clock wall|cpu]
 """
 
 from __future__ import annotations
@@ -33,6 +40,8 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
+#: The wall clock, kept before ``--clock cpu`` replaces ``time.perf_counter``.
+_WALL = time.perf_counter
 
 
 def _step_samples(reps: int) -> dict:
@@ -43,13 +52,14 @@ def _step_samples(reps: int) -> dict:
     from tunnelqp.simulation import simulate
 
     out: dict = {}
+    cpu_clock = time.perf_counter is time.thread_time  # --clock cpu: stages in CPU time
 
     def record(key, info, cpu, wall):
         d = out.setdefault(key, {k: [] for k in ("cpu", "wall", "workspace", "path", "mpc",
                                                  "glue")})
         st = [info.timings.get(s, 0.0) for s in ("workspace", "path", "mpc")]
         for k, v in zip(("cpu", "wall", "workspace", "path", "mpc", "glue"),
-                        (cpu, wall, *st, wall - sum(st)), strict=True):
+                        (cpu, wall, *st, (cpu if cpu_clock else wall) - sum(st)), strict=True):
             d[k].append(v * 1e3)
 
     for name in ("corridor", "static"):
@@ -59,10 +69,10 @@ def _step_samples(reps: int) -> dict:
             step = ctrl.step
 
             def timed(*a, step=step, k=k, name=name):
-                c, w = time.thread_time(), time.perf_counter()
+                c, w = time.thread_time(), _WALL()
                 u, info = step(*a)
                 if k:
-                    record(name, info, time.thread_time() - c, time.perf_counter() - w)
+                    record(name, info, time.thread_time() - c, _WALL() - w)
                 return u, info
 
             ctrl.step = timed
@@ -75,11 +85,11 @@ def _step_samples(reps: int) -> dict:
             ctrl = TunnelController(robot)
             x = robot.initial_state(start, float(np.arctan2(*(goal - start)[::-1])))
             for k in range(40):
-                c, w = time.thread_time(), time.perf_counter()
+                c, w = time.thread_time(), _WALL()
                 u, info = ctrl.step(x, dil, goal, k * ctrl.params.dt)
                 if r and k:  # the closed loop after the first (cold) step
                     record(f"random{n}", info, time.thread_time() - c,
-                           time.perf_counter() - w)
+                           _WALL() - w)
                     tally = out.setdefault("over_budget", {}).setdefault(f"random{n}", {})
                     for what, hit in (("steps", True), ("stage over budget",
                                                         bool(getattr(info, "over_budget", False))),
@@ -116,10 +126,10 @@ def _workspace_samples() -> dict:
             statuses: dict = {}
             for _ in range(rep):
                 for obs, p, g in scenes:
-                    c, t = time.thread_time(), time.perf_counter()
+                    c, t = time.thread_time(), _WALL()
                     w = cold(obs, p, g, budget)
                     d["cpu"].append((time.thread_time() - c) * 1e3)
-                    d["wall"].append((time.perf_counter() - t) * 1e3)
+                    d["wall"].append((_WALL() - t) * 1e3)
                     # the call's phases (wall): clearance + references + connectivity,
                     # cluster-and-starify (or the fallback), the rest (route, result)
                     tm = w.timings
@@ -137,7 +147,9 @@ def _workspace_samples() -> dict:
     return out
 
 
-def _worker(path: str, only: str) -> None:
+def _worker(path: str, only: str, clock: str = "wall") -> None:
+    if clock == "cpu":  # before tunnelqp is imported: its clocks read time.perf_counter
+        time.perf_counter = time.thread_time
     out = {"step": _step_samples(2) if only != "workspace" else {},
            "workspace": _workspace_samples() if only != "step" else {}}
     Path(path).write_text(json.dumps(out))
@@ -164,6 +176,23 @@ def _table(rows: dict, names: list[str], measures: list[str]) -> None:
             print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} |")
 
 
+def _tail(rows: dict, names: list[str]) -> None:
+    """Per scene and version: the steps whose CPU time is at least that version's p99 over
+    all rounds, their count and the median of their stages (ms)."""
+    print("\nTail: steps at or above the version's p99 of step CPU (median of their stages)\n")
+    print("| key | version | p99 cpu | steps | cpu | workspace | path | mpc | glue |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for key in rows[names[-1]][0]:
+        for n in names:
+            allv = {m: np.concatenate([r[key][m] for r in rows[n]])
+                    for m in ("cpu", "workspace", "path", "mpc", "glue")}
+            p99 = float(np.percentile(allv["cpu"], 99))
+            sel = allv["cpu"] >= p99
+            cells = " | ".join(f"{np.median(allv[m][sel]):.2f}"
+                               for m in ("cpu", "workspace", "path", "mpc", "glue"))
+            print(f"| {key} | {n} | {p99:.2f} | {int(sel.sum())} | {cells} |")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("repos", nargs="*", help="NAME=PATH, oldest first (the ratio is last/first)")
@@ -171,10 +200,12 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None, help="write all samples to this file")
     ap.add_argument("--only", choices=("step", "workspace"), default=None,
                     help="run only the closed-loop steps or only the cold workspace calls")
+    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
+                    help="the budgets' clock in every version (cpu: thread CPU time)")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        _worker(args.worker, args.only)
+        _worker(args.worker, args.only, args.clock)
         return 0
     repos = [r.split("=", 1) for r in args.repos]
     if len(repos) < 2 or any(len(r) != 2 for r in repos):
@@ -187,7 +218,7 @@ def main(argv=None) -> int:
         for name, path in order:
             with tempfile.NamedTemporaryFile(suffix=".json") as f:
                 env = dict(os.environ, PYTHONPATH=path)
-                cmd = [sys.executable, __file__, "--worker", f.name]
+                cmd = [sys.executable, __file__, "--worker", f.name, "--clock", args.clock]
                 if args.only:
                     cmd += ["--only", args.only]
                 subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL,
@@ -202,6 +233,7 @@ def main(argv=None) -> int:
         steps = {n: [{k: v for k, v in r["step"].items() if k != "over_budget"}
                      for r in runs[n]] for n in names}
         _table(steps, names, ["cpu", "wall", "workspace", "path", "mpc", "glue"])
+        _tail(steps, names)
         for n in names:
             tot: dict = {}
             for r in runs[n]:
