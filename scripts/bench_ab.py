@@ -19,11 +19,14 @@ before ``tunnelqp.clock`` as well): on a loaded machine the wall-clock budgets m
 fall back at different steps in different runs, so the versions do different work; with
 it the stage columns are thread CPU too.  The tail table gives, per scene, the stages of
 the steps at or above each version's p99 of the step's CPU time (where the tail goes).
+``--episodes`` adds campaign episodes (``tunnelqp.scenes.random_scene`` + ``simulate``, the
+scene's own parameters), their steps pooled under ``episodes``: the campaign's tail in the
+same alternation (versions before the scene families skip it).
 
 Usage::
 
     python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
-        [--only step|workspace] [--clock wall|cpu]
+        [--only step|workspace] [--clock wall|cpu] [--episodes F/R/S,F/R/S,...]
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ HERE = Path(__file__).resolve().parent
 _WALL = time.perf_counter
 
 
-def _step_samples(reps: int) -> dict:
+def _step_samples(reps: int, episodes: tuple[str, ...] = ()) -> dict:
     from tunnelqp.benchmark import random_static_scene
     from tunnelqp.controller import TunnelController
     from tunnelqp.robots import Unicycle
@@ -97,6 +100,24 @@ def _step_samples(reps: int) -> dict:
                                        bool(getattr(info.world, "over_budget", False)))):
                         tally[what] = tally.get(what, 0) + int(hit)
                 x = robot.f(x, u, ctrl.params.dt)
+    try:
+        from tunnelqp.scenes import random_scene
+    except ImportError:  # before the scene families: no campaign episodes
+        return out
+    for spec in episodes:  # campaign episodes (family/robot/seed), every step pooled
+        family, kind, seed = spec.split("/")
+        sc = random_scene(family, kind, int(seed))
+        ctrl = TunnelController(sc.robot, sc.controller_params())
+        step = ctrl.step
+
+        def timed(*a, step=step):
+            c, w = time.thread_time(), _WALL()
+            u, info = step(*a)
+            record("episodes", info, time.thread_time() - c, _WALL() - w)
+            return u, info
+
+        ctrl.step = timed
+        simulate(sc, ctrl)
     return out
 
 
@@ -147,10 +168,10 @@ def _workspace_samples() -> dict:
     return out
 
 
-def _worker(path: str, only: str, clock: str = "wall") -> None:
+def _worker(path: str, only: str, clock: str = "wall", episodes: tuple[str, ...] = ()) -> None:
     if clock == "cpu":  # before tunnelqp is imported: its clocks read time.perf_counter
         time.perf_counter = time.thread_time
-    out = {"step": _step_samples(2) if only != "workspace" else {},
+    out = {"step": _step_samples(2, episodes) if only != "workspace" else {},
            "workspace": _workspace_samples() if only != "step" else {}}
     Path(path).write_text(json.dumps(out))
 
@@ -162,18 +183,22 @@ def _table(rows: dict, names: list[str], measures: list[str]) -> None:
     print("|---|---|" + "---|" * (len(names) + 1))
     keys = list(rows[last][0])
     for key in keys:
+        have = [n for n in names if key in rows[n][0]]  # (old code: no campaign episodes)
         for m in measures:
             if m not in rows[last][0][key]:
                 continue
             cells, per = [], {}
             for n in names:
+                if n not in have:
+                    cells.append("-")
+                    continue
                 per[n] = [float(np.median(r[key][m])) for r in rows[n]]
                 allv = np.concatenate([r[key][m] for r in rows[n]])
                 cells.append(f"{np.median(per[n]):.3f} / {np.percentile(allv, 99):.2f} / "
                              f"{allv.max():.2f}")
             ratio = np.nanmedian([a / b if b else np.nan
-                                  for a, b in zip(per[last], per[first], strict=True)])
-            print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} |")
+                                  for a, b in zip(per[last], per[have[0]], strict=True)])
+            print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} ({last}/{have[0]}) |")
 
 
 def _tail(rows: dict, names: list[str]) -> None:
@@ -183,7 +208,7 @@ def _tail(rows: dict, names: list[str]) -> None:
     print("| key | version | p99 cpu | steps | cpu | workspace | path | mpc | glue |")
     print("|---|---|---|---|---|---|---|---|---|")
     for key in rows[names[-1]][0]:
-        for n in names:
+        for n in (n for n in names if key in rows[n][0]):
             allv = {m: np.concatenate([r[key][m] for r in rows[n]])
                     for m in ("cpu", "workspace", "path", "mpc", "glue")}
             p99 = float(np.percentile(allv["cpu"], 99))
@@ -202,10 +227,15 @@ def main(argv=None) -> int:
                     help="run only the closed-loop steps or only the cold workspace calls")
     ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
                     help="the budgets' clock in every version (cpu: thread CPU time)")
+    ap.add_argument("--episodes", default="",
+                    help="comma-separated campaign episodes family/robot/seed, run with the "
+                    "scene's parameters, their steps pooled as 'episodes' (versions with "
+                    "tunnelqp.scenes only)")
     ap.add_argument("--worker", default=None, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.worker:
-        _worker(args.worker, args.only, args.clock)
+        _worker(args.worker, args.only, args.clock,
+                tuple(e for e in args.episodes.split(",") if e))
         return 0
     repos = [r.split("=", 1) for r in args.repos]
     if len(repos) < 2 or any(len(r) != 2 for r in repos):
@@ -218,7 +248,8 @@ def main(argv=None) -> int:
         for name, path in order:
             with tempfile.NamedTemporaryFile(suffix=".json") as f:
                 env = dict(os.environ, PYTHONPATH=path)
-                cmd = [sys.executable, __file__, "--worker", f.name, "--clock", args.clock]
+                cmd = [sys.executable, __file__, "--worker", f.name, "--clock", args.clock,
+                       "--episodes", args.episodes]
                 if args.only:
                     cmd += ["--only", args.only]
                 subprocess.run(cmd, env=env, check=True, stdout=subprocess.DEVNULL,
