@@ -788,7 +788,7 @@ def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
                     ref = any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b)
                               for h in faces)
                     new: dict = {}
-                    calls["carried"] += int(("last",) in old)
+                    calls["carried"] += int(any(k[0] == "last" for k in old))
                     calls["apart" if ref else "joined"] += 1
                     assert _separated(dil, a, b, keys, old, new) == ref, (seed, a, b)
                     old = new

@@ -483,24 +483,32 @@ def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
         enc = Enclosures.of(dilated)
     new[graph] = enc
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
-    comps = frozenset(enc.comp[touch].tolist())
-    last = new.get(("last",), old.get(("last",)))
-    if touch and last is not None and last[0] is enc:
-        # the components that did not separate the last call's points (the same graph: the
-        # same obstacles) do not separate these when each point is joined to its predecessor
-        # in their complement (a segment that misses them, else a path near both points,
-        # route.joined_near); only the other components are tested
-        _, a, b, done = last
-        known = [i for i in touch if enc.comp[i] in done]
+    # the touched components, each as the keys of its members (the same keys: the same
+    # polygons, whatever the graph of the other obstacles)
+    members: dict[int, list[int]] = {}
+    for i, c in zip(touch, enc.comp[touch].tolist(), strict=True):
+        members.setdefault(c, []).append(i)
+    parts = [(frozenset(keys[i] for i in m), m) for m in members.values()]
+    slot = ("last", keys[0][1])  # the last points joined at this clearance
+    last = new.get(slot, old.get(slot))
+    todo = parts
+    if parts and last is not None:
+        # the components that did not separate the last points (at this clearance) do not
+        # separate these when each point is joined to its predecessor in their complement
+        # (a segment that misses them, else a path near both points, route.joined_near)
+        a, b, done = last
+        known = [i for ks, m in parts if ks in done for i in m]
         if known:
             mask = np.zeros(len(dilated), dtype=bool)
             mask[known] = True
             if all(not enc.meets(dilated, _segment(q0, q), mask)
                    or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
-                touch = [i for i in touch if enc.comp[i] not in done]
-    apart = bool(touch) and _members_apart(dilated, r0, rg, keys, touch, enc, seen, old, new)
+                todo = [(ks, m) for ks, m in parts if ks not in done]
+    # a union separates two points iff one of its (disjoint) components does (Janiszewski)
+    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new)
+                for _ks, m in todo)
     if not apart:
-        new[("last",)] = (enc, r0, rg, comps)
+        new[slot] = (r0, rg, frozenset(ks for ks, _m in parts))
     return apart
 
 
@@ -511,8 +519,8 @@ def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
 
 def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
                    touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
-    """Whether the union of ``dilated[touch]`` (whole components of ``enc``) separates ``r0``
-    and ``rg`` (:func:`_separated`, the faces of those members cached in ``new``)."""
+    """Whether the union of ``dilated[touch]`` (one component of ``enc``) separates ``r0``
+    and ``rg`` (:func:`_separated`; the faces of those members cached in ``new``)."""
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
