@@ -17,7 +17,9 @@ Code before the ``world`` package (``tunnelqp.workspace``) is called through its
 ``time.perf_counter = time.thread_time`` before importing tunnelqp, which reaches code
 before ``tunnelqp.clock`` as well): on a loaded machine the wall-clock budgets make worlds
 fall back at different steps in different runs, so the versions do different work; with
-it the stage columns are thread CPU too.  The tail table gives, per scene, the stages of
+it the stage columns are thread CPU too.  ``--clock frozen``: no budget ever runs out, so
+versions whose decisions are the same do the same work step for step (the step's CPU time
+is then the one measure; the stage columns read 0).  The tail table gives, per scene, the stages of
 the steps at or above each version's p99 of the step's CPU time (where the tail goes).
 ``--episodes`` adds campaign episodes (``tunnelqp.scenes.random_scene`` + ``simulate``, the
 scene's own parameters), their steps pooled under ``episodes``: the campaign's tail in the
@@ -26,7 +28,7 @@ same alternation (versions before the scene families skip it).
 Usage::
 
     python scripts/bench_ab.py old=/path/to/old new=/path/to/new [--rounds 8] [--json F]
-        [--only step|workspace] [--clock wall|cpu] [--episodes F/R/S,F/R/S,...]
+        [--only step|workspace] [--clock wall|cpu|frozen] [--episodes F/R/S,F/R/S,...]
 """
 
 from __future__ import annotations
@@ -45,6 +47,11 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 #: The wall clock, kept before ``--clock cpu`` replaces ``time.perf_counter``.
 _WALL = time.perf_counter
+
+
+def _frozen() -> float:
+    """A clock that never advances (``--clock frozen``)."""
+    return 0.0
 
 
 def _step_samples(reps: int, episodes: tuple[str, ...] = ()) -> dict:
@@ -171,6 +178,8 @@ def _workspace_samples() -> dict:
 def _worker(path: str, only: str, clock: str = "wall", episodes: tuple[str, ...] = ()) -> None:
     if clock == "cpu":  # before tunnelqp is imported: its clocks read time.perf_counter
         time.perf_counter = time.thread_time
+    elif clock == "frozen":  # no budget runs out: every version does its complete work
+        time.perf_counter = _frozen
     out = {"step": _step_samples(2, episodes) if only != "workspace" else {},
            "workspace": _workspace_samples() if only != "step" else {}}
     Path(path).write_text(json.dumps(out))
@@ -225,8 +234,10 @@ def main(argv=None) -> int:
     ap.add_argument("--json", default=None, help="write all samples to this file")
     ap.add_argument("--only", choices=("step", "workspace"), default=None,
                     help="run only the closed-loop steps or only the cold workspace calls")
-    ap.add_argument("--clock", choices=("wall", "cpu"), default="wall",
-                    help="the budgets' clock in every version (cpu: thread CPU time)")
+    ap.add_argument("--clock", choices=("wall", "cpu", "frozen"), default="wall",
+                    help="the budgets' clock in every version (cpu: thread CPU time; frozen: "
+                    "never advances, so versions with the same decisions do the same work; "
+                    "the stage columns are then 0)")
     ap.add_argument("--episodes", default="",
                     help="comma-separated campaign episodes family/robot/seed, run with the "
                     "scene's parameters, their steps pooled as 'episodes' (versions with "
@@ -273,6 +284,8 @@ def main(argv=None) -> int:
                         tot.setdefault(key, {}).setdefault(what, 0)
                         tot[key][what] += c
             print(f"over budget {n}: {tot}")
+    if args.json:  # (also with --only step)
+        Path(args.json).write_text(json.dumps(runs))
     if args.only == "step":
         return 0
     print("\nCold modify_workspace (ms; cpu = thread CPU, the others wall: the whole call, "
@@ -287,8 +300,6 @@ def main(argv=None) -> int:
                     tot.setdefault(key, {}).setdefault(s, 0)
                     tot[key][s] += c
         print(f"statuses {n}: {tot}")
-    if args.json:
-        Path(args.json).write_text(json.dumps(runs))
     return 0
 
 
