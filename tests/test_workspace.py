@@ -607,13 +607,13 @@ def test_world_within_budget_is_not_over_budget():
 
 @pytest.mark.parametrize("family", ["crowd", "rooms", "dynamic"])
 def test_connectivity_with_carried_unions_equals_the_full_union(family):
-    """``_separated`` carried from step to step (the moving obstacles united with the cached
+    """``separated_cached`` carried from step to step (the moving obstacles united with the cached
     union of the unchanged ones, the segment and free-ray shortcuts, the cached faces) gives
     the answer of the union of all obstacles at every step of seeded moving scenes, for fixed
     free point pairs; and the carried union is used."""
     from tunnelqp.geometry.buffer import conservative_buffer
     from tunnelqp.scenes import random_scene
-    from tunnelqp.world.workspace import _separated
+    from tunnelqp.world.route import separated_cached
 
     rng = np.random.default_rng(5)
     carried = 0
@@ -645,7 +645,7 @@ def test_connectivity_with_carried_unions_equals_the_full_union(family):
                 ref = any(shapely.contains_xy(h, *a) != shapely.contains_xy(h, *b)
                           for h in faces)
                 new: dict = {}
-                assert _separated(dil, a, b, keys, caches[k], new) == ref, (seed, t, a, b)
+                assert separated_cached(dil, a, b, keys, caches[k], new) == ref, (seed, t, a, b)
                 carried += sum(1 for key, v in new.items() if key[0] == "union"
                                and len(key) > 1 and key in caches[k] and v is not None)
                 caches[k] = new
@@ -725,19 +725,18 @@ def test_sliver_test_with_carried_covers_equals_the_formula(family):
 
 @pytest.mark.parametrize("scene", ["rooms", "clutter", "random100"])
 def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
-    """``_separated`` for points that move among static obstacles (a robot's r0 walking, and
+    """``separated_cached`` for points that move among static obstacles (a robot's r0 walking, and
     sliding along boundaries at the margin, as a projected r0 does; the goal reference fixed
     or jumping), with the last call's certificate carried (components that did not separate
     the last points, joined to the new ones by a free segment or ``joined_near``) gives the
     answer of the union of all obstacles at every step; the carry and the local test are
     used."""
-    import tunnelqp.world.workspace as ws
     from tunnelqp.benchmark import random_static_scene
     from tunnelqp.geometry.buffer import conservative_buffer
     from tunnelqp.robots import Unicycle
     from tunnelqp.scenes import random_scene
     from tunnelqp.world import route
-    from tunnelqp.world.workspace import _separated
+    from tunnelqp.world.route import separated_cached
 
     rng = np.random.default_rng(7)
     if scene == "random100":
@@ -747,11 +746,13 @@ def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
         radius, seeds = 0.25, range(3)
     calls = {"carried": 0, "joined_near": 0, "apart": 0, "joined": 0}
 
-    def counted(*a):  # the workspace's own call, counted
-        calls["joined_near"] += 1
-        return route.joined_near(*a)
+    joined = route.joined_near
 
-    ws.joined_near = counted
+    def counted(*a):  # the connectivity test's own call, counted
+        calls["joined_near"] += 1
+        return joined(*a)
+
+    route.joined_near = counted
     try:
         for seed in seeds:
             if seed is not None:
@@ -790,10 +791,10 @@ def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
                     new: dict = {}
                     calls["carried"] += int(any(k[0] == "last" for k in old))
                     calls["apart" if ref else "joined"] += 1
-                    assert _separated(dil, a, b, keys, old, new) == ref, (seed, a, b)
+                    assert separated_cached(dil, a, b, keys, old, new) == ref, (seed, a, b)
                     old = new
     finally:
-        ws.joined_near = route.joined_near
+        route.joined_near = joined
     assert calls["carried"] > 0 and calls["apart"] > 0 and calls["joined"] > 0
     if scene == "random100":
         assert calls["joined_near"] > 0

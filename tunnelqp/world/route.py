@@ -56,11 +56,11 @@ from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
-__all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION", "VISIBILITY_TOLERANCE",
-           "WAYPOINT_BISECTIONS",
+__all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
+           "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
            "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "joined_near",
            "route_waypoint",
-           "separated", "unbounded_face"]
+           "separated", "separated_cached", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -78,6 +78,12 @@ WAYPOINT_BISECTIONS = 12
 #: A kept route whose waypoint lies on its first leg short of this fraction of the way to the
 #: leg's (hidden) corner is searched again (:func:`route_waypoint`, the stub rule).
 STUB_FRACTION = 0.5
+#: Members of a component of the connectivity test (:func:`separated_cached`) up to which it is
+#: united once its free rays have decided at one call (its faces are then cached, two
+#: point-in-hole tests per step); a larger component is decided by rays, carried answers and
+#: local tests while they can, since its union costs milliseconds (about 10 ms for the ~90
+#: members of a dense 100-obstacle scene).
+LOCAL_UNION = 24
 
 
 @dataclass(frozen=True)
@@ -249,6 +255,128 @@ def separated(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
     ina = shapely.contains_xy(holes, a[0], a[1])
     inb = shapely.contains_xy(holes, b[0], b[1])
     return bool(np.any(ina != inb))
+
+
+def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
+               old: dict, new: dict) -> bool:
+    """:func:`separated` with what depends only on the obstacles taken
+    from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
+    their :class:`Enclosures`, and the free faces of the union of the
+    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
+
+    When an obstacle is new since the last call (its graph not cached): no graph when both
+    points lie in the unbounded face of all of them (as below; the graph is built at the next
+    call with the same obstacles, so that a static scene pays for the rays once).
+    When the faces of those members are not cached (new members: a pedestrian among walls, or
+    a robot whose r0 entered the box of another component): no union when the segment
+    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
+    when both points lie in the unbounded face (:func:`unbounded_face`:
+    a ray from each misses them all; exact), both tested against the members near the
+    segment or ray only (the graph's tree, :meth:`Enclosures.meets`);
+    else the union of the members that are unchanged since the last call (cached) is united
+    with the new ones only, and its faces are cached.  (A union of the ~90 members of a dense
+    scene costs ~10 ms; forming it only when the rays cannot decide removes it from the
+    steps where the robot's r0 enters another component's box.)"""
+    if not len(dilated):
+        return False
+    graph = ("enclosures", *keys)
+    enc = new.get(graph, old.get(graph))
+    seen = old.get(("keys",), ())
+    new[("keys",)] = set(keys)
+    if enc is None:
+        if (graph not in new and not all(k in seen for k in keys)
+                and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
+            return False  # an obstacle new since the last call, and both points outside
+        enc = Enclosures.of(dilated)
+    new[graph] = enc
+    touch = enclosing_members(dilated, r0, rg, enc).tolist()
+    # the touched components, each as the keys of its members (the same keys: the same
+    # polygons, whatever the graph of the other obstacles)
+    members: dict[int, list[int]] = {}
+    for i, c in zip(touch, enc.comp[touch].tolist(), strict=True):
+        members.setdefault(c, []).append(i)
+    parts = [(frozenset(keys[i] for i in m), m) for m in members.values()]
+    slot = ("last", keys[0][1])  # the last points joined at this clearance
+    last = new.get(slot, old.get(slot))
+    done = last[2] if last is not None else frozenset()
+    todo: list[list[int]] = []
+    known: list[int] = []
+    for ks, m in parts:
+        sub = ("members", *(keys[i] for i in m))
+        holes = new.get(sub, old.get(sub))
+        if holes is not None:  # the component's faces are cached: point-in-hole tests
+            new[sub] = holes
+            if separated(dilated, r0, rg, holes=holes):
+                return True
+        elif ks in done and len(m) > LOCAL_UNION:
+            known.extend(m)
+        else:
+            todo.append(m)
+    if known:
+        # the large components that did not separate the last points (at this clearance)
+        # do not separate these when each point is joined to its predecessor in their
+        # complement (a segment that misses them, else a path near both points,
+        # route.joined_near); else they are tested as the others
+        a, b, _done = last
+        mask = np.zeros(len(dilated), dtype=bool)
+        mask[known] = True
+        if not all(not enc.meets(dilated, _segment(q0, q), mask)
+                   or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
+            todo.extend(list(m) for ks, m in parts if ks in done and len(m) > LOCAL_UNION)
+    # a union separates two points iff one of its (disjoint) components does (Janiszewski)
+    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new) for m in todo)
+    if not apart:
+        new[slot] = (r0, rg, frozenset(ks for ks, _m in parts))
+    return apart
+
+
+def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
+    """The segment from ``a`` to ``b`` (the point when they are equal)."""
+    return shapely.linestrings(np.stack([a, b])) if np.any(a != b) else shapely.Point(a)
+
+
+def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
+                   touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
+    """Whether the union of ``dilated[touch]`` (one component of ``enc``) separates ``r0``
+    and ``rg`` (:func:`separated_cached`; the faces of those members cached in ``new``)."""
+    sub = ("members", *(keys[i] for i in touch))
+    holes = new.get(sub, old.get(sub))
+    if holes is None:
+        # the segment and the rays against a small component's members directly, against a
+        # large one's near the segment or ray only (the graph's tree)
+        small = len(touch) <= LOCAL_UNION
+        if small:
+            members = dilated[touch]
+            meets = shapely.intersects(members, _segment(r0, rg)).any()
+        else:
+            mask = np.zeros(len(dilated), dtype=bool)
+            mask[touch] = True
+            meets = enc.meets(dilated, _segment(r0, rg), mask)
+        if not meets:
+            return False
+        # both in the unbounded face: no union.  A small component is united at the next
+        # call with the same members, so that a static one gets cached faces; a large one
+        # only when the rays cannot decide (its union takes milliseconds)
+        opened = ("open", *sub[1:])
+        if small:
+            if opened not in old and unbounded_face(members, r0) and unbounded_face(members, rg):
+                new[opened] = True
+                return False
+        elif unbounded_face(dilated, r0, enc, mask) and unbounded_face(dilated, rg, enc, mask):
+            return False
+        kept = [i for i in touch if keys[i] in seen]
+        moved = [i for i in touch if keys[i] not in seen]
+        base = ("union", *(keys[i] for i in kept))
+        union = new.get(base, old.get(base))
+        if union is None and kept:
+            union = shapely.union_all(dilated[kept])
+        new[base] = union
+        if moved:
+            union = shapely.union_all(dilated[moved] if union is None else np.array(
+                [*dilated[moved], union], dtype=object))
+        holes = face_holes(union)
+    new[sub] = holes
+    return separated(dilated, r0, rg, holes=holes)
 
 
 class ShrunkObstacles:

@@ -22,16 +22,7 @@ from tunnelqp.validation import check_obstacles, check_point, check_polygons, sa
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
-from tunnelqp.world.route import (
-    Enclosures,
-    ShrunkObstacles,
-    enclosing_members,
-    face_holes,
-    joined_near,
-    route_waypoint,
-    separated,
-    unbounded_face,
-)
+from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
@@ -450,103 +441,6 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
     return rho, r0, dilated, hulled
 
 
-def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
-               old: dict, new: dict) -> bool:
-    """:func:`tunnelqp.world.route.separated` with what depends only on the obstacles taken
-    from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
-    their :class:`~tunnelqp.world.route.Enclosures`, and the free faces of the union of the
-    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
-
-    When an obstacle is new since the last call (its graph not cached): no graph when both
-    points lie in the unbounded face of all of them (as below; the graph is built at the next
-    call with the same obstacles, so that a static scene pays for the rays once).
-    When the faces of those members are not cached (new members: a pedestrian among walls, or
-    a robot whose r0 entered the box of another component): no union when the segment
-    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
-    when both points lie in the unbounded face (:func:`~tunnelqp.world.route.unbounded_face`:
-    a ray from each misses them all; exact), both tested against the members near the
-    segment or ray only (the graph's tree, :meth:`~tunnelqp.world.route.Enclosures.meets`);
-    else the union of the members that are unchanged since the last call (cached) is united
-    with the new ones only, and its faces are cached.  (A union of the ~90 members of a dense
-    scene costs ~10 ms; forming it only when the rays cannot decide removes it from the
-    steps where the robot's r0 enters another component's box.)"""
-    if not len(dilated):
-        return False
-    graph = ("enclosures", *keys)
-    enc = new.get(graph, old.get(graph))
-    seen = old.get(("keys",), ())
-    new[("keys",)] = set(keys)
-    if enc is None:
-        if (graph not in new and not all(k in seen for k in keys)
-                and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
-            return False  # an obstacle new since the last call, and both points outside
-        enc = Enclosures.of(dilated)
-    new[graph] = enc
-    touch = enclosing_members(dilated, r0, rg, enc).tolist()
-    # the touched components, each as the keys of its members (the same keys: the same
-    # polygons, whatever the graph of the other obstacles)
-    members: dict[int, list[int]] = {}
-    for i, c in zip(touch, enc.comp[touch].tolist(), strict=True):
-        members.setdefault(c, []).append(i)
-    parts = [(frozenset(keys[i] for i in m), m) for m in members.values()]
-    slot = ("last", keys[0][1])  # the last points joined at this clearance
-    last = new.get(slot, old.get(slot))
-    todo = parts
-    if parts and last is not None:
-        # the components that did not separate the last points (at this clearance) do not
-        # separate these when each point is joined to its predecessor in their complement
-        # (a segment that misses them, else a path near both points, route.joined_near)
-        a, b, done = last
-        known = [i for ks, m in parts if ks in done for i in m]
-        if known:
-            mask = np.zeros(len(dilated), dtype=bool)
-            mask[known] = True
-            if all(not enc.meets(dilated, _segment(q0, q), mask)
-                   or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
-                todo = [(ks, m) for ks, m in parts if ks not in done]
-    # a union separates two points iff one of its (disjoint) components does (Janiszewski)
-    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new)
-                for _ks, m in todo)
-    if not apart:
-        new[slot] = (r0, rg, frozenset(ks for ks, _m in parts))
-    return apart
-
-
-def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
-    """The segment from ``a`` to ``b`` (the point when they are equal)."""
-    return shapely.linestrings(np.stack([a, b])) if np.any(a != b) else shapely.Point(a)
-
-
-def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
-                   touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
-    """Whether the union of ``dilated[touch]`` (one component of ``enc``) separates ``r0``
-    and ``rg`` (:func:`_separated`; the faces of those members cached in ``new``)."""
-    sub = ("members", *(keys[i] for i in touch))
-    holes = new.get(sub, old.get(sub))
-    if holes is None:
-        mask = np.zeros(len(dilated), dtype=bool)
-        mask[touch] = True
-        if not enc.meets(dilated, _segment(r0, rg), mask):
-            return False
-        # both in the unbounded face: no union (the rays meet the few members near them,
-        # the tree's candidates; a union of a dense scene's members takes milliseconds)
-        if unbounded_face(dilated, r0, enc, mask) and unbounded_face(dilated, rg, enc, mask):
-            return False
-        kept = [i for i in touch if keys[i] in seen]
-        moved = [i for i in touch if keys[i] not in seen]
-        base = ("union", *(keys[i] for i in kept))
-        union = new.get(base, old.get(base))
-        if union is None and kept:
-            union = shapely.union_all(dilated[kept])
-        new[base] = union
-        if moved:
-            union = shapely.union_all(dilated[moved] if union is None else np.array(
-                [*dilated[moved], union], dtype=object))
-        holes = face_holes(union)
-    new[sub] = holes
-    return separated(dilated, r0, rg, holes=holes)
-
-
 def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,
                      gamma: float = 0.5, rho_min: float | None = None, epsilon: float = 0.3,
                      make_convex: bool = True, p0_fraction: float = P0_FRACTION,
@@ -706,7 +600,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             cut = True  # out of time: this clearance (valid; r0 and rg may be apart)
             break
         if not (_goal_beyond_reach(goal, rg, projected, rho, p0_fraction, d_goal, floor)
-                or _separated(dilated, r0, rg, _dilation_keys(wkbs, rho, hulled),
+                or separated_cached(dilated, r0, rg, _dilation_keys(wkbs, rho, hulled),
                               cache.unions, unions)):
             break
         try:
@@ -718,7 +612,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             rho, r0, dilated, rg, projected, hulled = first
             break
         rg, projected = _goal_reference(dilated, goal, margin)
-        if rho * gamma < rho_min * (1.0 - 1e-12) and _separated(
+        if rho * gamma < rho_min * (1.0 - 1e-12) and separated_cached(
                 dilated, r0, rg, _dilation_keys(wkbs, rho, hulled), cache.unions, unions):
             rho, r0, dilated, rg, projected, hulled = first
             break
