@@ -728,8 +728,9 @@ def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
     """``separated_cached`` for points that move among static obstacles (a robot's r0 walking, and
     sliding along boundaries at the margin, as a projected r0 does; the goal reference fixed
     or jumping), with the last call's certificate carried (components that did not separate
-    the last points, joined to the new ones by a free segment or ``joined_near``) gives the
-    answer of the union of all obstacles at every step; the carry and the local test are
+    the last points, joined to the new ones by a free segment or ``joined_near``; for
+    components of more than ``LOCAL_UNION`` members) gives the answer of the union of all
+    obstacles at every step; in the 100-obstacle scene the carry and the local test are
     used."""
     from tunnelqp.benchmark import random_static_scene
     from tunnelqp.geometry.buffer import conservative_buffer
@@ -795,6 +796,6 @@ def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
                     old = new
     finally:
         route.joined_near = joined
-    assert calls["carried"] > 0 and calls["apart"] > 0 and calls["joined"] > 0
-    if scene == "random100":
-        assert calls["joined_near"] > 0
+    assert calls["apart"] > 0 and calls["joined"] > 0
+    if scene == "random100":  # components of more than LOCAL_UNION members: carried
+        assert calls["carried"] > 0 and calls["joined_near"] > 0

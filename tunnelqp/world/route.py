@@ -290,43 +290,45 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
         enc = Enclosures.of(dilated)
     new[graph] = enc
     touch = enclosing_members(dilated, r0, rg, enc).tolist()
-    # the touched components, each as the keys of its members (the same keys: the same
-    # polygons, whatever the graph of the other obstacles)
-    members: dict[int, list[int]] = {}
+    members: dict[int, list[int]] = {}  # the touched components
     for i, c in zip(touch, enc.comp[touch].tolist(), strict=True):
         members.setdefault(c, []).append(i)
-    parts = [(frozenset(keys[i] for i in m), m) for m in members.values()]
     slot = ("last", keys[0][1])  # the last points joined at this clearance
     last = new.get(slot, old.get(slot))
     done = last[2] if last is not None else frozenset()
     todo: list[list[int]] = []
-    known: list[int] = []
-    for ks, m in parts:
+    known: list[list[int]] = []
+    large = []  # the large components, each as the keys of its members (the same keys: the
+    # same polygons, whatever the graph of the other obstacles)
+    for m in members.values():
         sub = ("members", *(keys[i] for i in m))
         holes = new.get(sub, old.get(sub))
+        if len(m) > LOCAL_UNION:
+            ks = frozenset(sub[1:])
+            large.append(ks)
         if holes is not None:  # the component's faces are cached: point-in-hole tests
             new[sub] = holes
             if separated(dilated, r0, rg, holes=holes):
                 return True
-        elif ks in done and len(m) > LOCAL_UNION:
-            known.extend(m)
+        elif len(m) > LOCAL_UNION and ks in done:
+            known.append(m)
         else:
             todo.append(m)
     if known:
         # the large components that did not separate the last points (at this clearance)
         # do not separate these when each point is joined to its predecessor in their
         # complement (a segment that misses them, else a path near both points,
-        # route.joined_near); else they are tested as the others
+        # joined_near); else they are tested as the others
         a, b, _done = last
         mask = np.zeros(len(dilated), dtype=bool)
-        mask[known] = True
+        mask[[i for m in known for i in m]] = True
         if not all(not enc.meets(dilated, _segment(q0, q), mask)
                    or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
-            todo.extend(list(m) for ks, m in parts if ks in done and len(m) > LOCAL_UNION)
+            todo.extend(known)
     # a union separates two points iff one of its (disjoint) components does (Janiszewski)
     apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new) for m in todo)
-    if not apart:
-        new[slot] = (r0, rg, frozenset(ks for ks, _m in parts))
+    if not apart and large:
+        new[slot] = (r0, rg, frozenset(large))
     return apart
 
 
