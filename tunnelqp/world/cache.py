@@ -55,8 +55,10 @@ class WorldCache:
         :class:`~tunnelqp.world.route.Enclosures`, ``("members", *keys)`` -> the free faces of
         the union of those members, ``("union", *keys)`` -> the union of the members that
         were unchanged since the call before, ``("keys",)`` -> the set of the call's keys,
-        ``("last",)`` -> ``(enclosures, r0, rg, components)``: the last points found joined
-        and the components of that graph that did not separate them.
+        ``("open", *keys)`` -> True (a small component's free rays decided once),
+        ``("last", rho)`` -> ``(r0, rg, components)``: the last points found joined at that
+        clearance and the large components (frozensets of their members' keys) that did
+        not separate them (:func:`tunnelqp.world.route.separated_cached`).
     covers : dict
         The last call's covers of the sliver rule (:func:`tunnelqp.world.workspace.thin_at`):
         ``(kappa * rho, *keys) -> prepared union`` of the near rho-dilated obstacles (by
