@@ -56,10 +56,11 @@ from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
-__all__ = ["ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION", "VISIBILITY_TOLERANCE",
-           "WAYPOINT_BISECTIONS",
-           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "route_waypoint",
-           "separated", "unbounded_face"]
+__all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
+           "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
+           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "joined_near",
+           "route_waypoint",
+           "separated", "separated_cached", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -77,6 +78,12 @@ WAYPOINT_BISECTIONS = 12
 #: A kept route whose waypoint lies on its first leg short of this fraction of the way to the
 #: leg's (hidden) corner is searched again (:func:`route_waypoint`, the stub rule).
 STUB_FRACTION = 0.5
+#: Members of a component of the connectivity test (:func:`separated_cached`) up to which it is
+#: united once its free rays have decided at one call (its faces are then cached, two
+#: point-in-hole tests per step); a larger component is decided by rays, carried answers and
+#: local tests while they can, since its union costs milliseconds (about 10 ms for the ~90
+#: members of a dense 100-obstacle scene).
+LOCAL_UNION = 24
 
 
 @dataclass(frozen=True)
@@ -93,17 +100,31 @@ class Enclosures:
     lo: np.ndarray      # (m, 2) lower corner of each component's bounding box
     hi: np.ndarray      # (m, 2) upper corner
     closed: np.ndarray  # (m,) whether the component can enclose anything
+    box: np.ndarray     # (n, 4) bounding box of each obstacle (shapely.bounds)
+    tree: shapely.STRtree  # of the obstacles, in their order
+
+    def meets(self, dilated: np.ndarray, geom: shapely.Geometry, members: np.ndarray) -> bool:
+        """Whether ``geom`` meets one of ``dilated[members]`` (``members`` a boolean mask over
+        ``dilated``, the obstacles these enclosures are of): GEOS's exact ``intersects`` with
+        the members whose bounding box meets ``geom``'s (the tree's candidates); a polygon
+        whose box misses it cannot meet it, so the answer is that of
+        ``shapely.intersects(dilated[members], geom).any()``."""
+        cand = self.tree.query(geom)
+        cand = cand[members[cand]]
+        return bool(len(cand)) and bool(shapely.intersects(dilated[cand], geom).any())
 
     @classmethod
     def of(cls, dilated: np.ndarray) -> Enclosures:
         n = len(dilated)
+        index = shapely.STRtree(dilated)
         if n == 0:
             e = np.zeros((0, 2))
-            return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool))
+            return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool),
+                       np.zeros((0, 4)), index)
         # the pairs i < j of ``STRtree.query(dilated, predicate="intersects")``, in its order:
         # the box candidates (the same traversal) with the predicate tested once per pair,
         # not for (i, i) and for (j, i) as well
-        i, j = shapely.STRtree(dilated).query(dilated)
+        i, j = index.query(dilated)
         pair = i < j
         i, j = i[pair], j[pair]
         if len(i):
@@ -112,7 +133,7 @@ class Enclosures:
         box = shapely.bounds(dilated)
         holes = shapely.get_num_interior_rings(dilated) > 0
         if not len(i):  # every obstacle alone: only one with holes encloses anything
-            return cls(np.arange(n), box[:, :2], box[:, 2:], holes)
+            return cls(np.arange(n), box[:, :2], box[:, 2:], holes, box, index)
         comp, lo, hi, size, edges, has_holes = component_summary(
             n, np.ascontiguousarray(i, dtype=np.int64), np.ascontiguousarray(j, dtype=np.int64),
             box, holes)
@@ -127,7 +148,7 @@ class Enclosures:
             concave = np.zeros(m, dtype=bool)
             np.logical_or.at(concave, comp[idx], ~convex)
             closed &= ~(tree & ~concave)
-        return cls(comp, lo, hi, closed)
+        return cls(comp, lo, hi, closed, box, index)
 
 
 def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
@@ -145,15 +166,29 @@ def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
     return np.flatnonzero((e.closed & inside)[e.comp])
 
 
-def unbounded_face(polys: np.ndarray, q: np.ndarray) -> bool:
+def unbounded_face(polys: np.ndarray, q: np.ndarray, enclosures: Enclosures | None = None,
+                   members: np.ndarray | None = None) -> bool:
     """True when the free point ``q`` certainly lies in the unbounded face of the complement
     of the union of ``polys``: an axis-parallel ray from ``q`` misses every polygon (GEOS's
     exact ``intersects``; the rays towards the nearest sides of their bounding box first, and
     a point outside that box needs no test).  False: not decided (a union must tell).
+    ``enclosures`` (:meth:`Enclosures.of` ``polys``) and ``members`` (a boolean mask): the
+    same question about ``polys[members]`` only, their boxes and the tree's candidates taken
+    from ``enclosures`` (:meth:`Enclosures.meets`), so that a ray is tested against the few
+    members near it.
 
     The ray joins ``q`` to the outside of the box without meeting the union, and the
     complement of the box lies in the unbounded face."""
-    box = shapely.bounds(polys)
+    if enclosures is None:
+        box = shapely.bounds(polys)
+
+        def meets(ray):
+            return shapely.intersects(polys, ray).any()
+    else:
+        box = enclosures.box[members]
+
+        def meets(ray):
+            return enclosures.meets(polys, ray, members)
     lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
     x, y = float(q[0]), float(q[1])
     reach = [(x - lo[0], -1.0, 0.0), (hi[0] - x, 1.0, 0.0), (y - lo[1], 0.0, -1.0),
@@ -164,7 +199,31 @@ def unbounded_face(polys: np.ndarray, q: np.ndarray) -> bool:
     for d, dx, dy in reach:
         ln = d + 1.0 + abs(d)
         ray = shapely.linestrings([(x, y), (x + dx * ln, y + dy * ln)])
-        if not shapely.intersects(polys, ray).any():
+        if not meets(ray):
+            return True
+    return False
+
+
+def joined_near(dilated: np.ndarray, a: np.ndarray, b: np.ndarray, enclosures: Enclosures,
+                members: np.ndarray) -> bool:
+    """True when the free points ``a`` and ``b`` certainly lie in the same face of the
+    complement of the union of ``dilated[members]`` (a boolean mask; ``enclosures`` of
+    ``dilated``): both lie in one part of the box about them (padded by half their distance)
+    minus the members that meet it.  A path in that part avoids every member (those that
+    miss the box too), so they are joined; False: not decided.  The union is of the few
+    members near the two points: a local test where the segment between them grazes an
+    obstacle (a robot's :math:`r^0` sliding along a boundary)."""
+    d = float(np.hypot(*(b - a)))
+    if d == 0.0:
+        return False
+    lo, hi = np.minimum(a, b) - 0.5 * d, np.maximum(a, b) + 0.5 * d
+    box = shapely.box(lo[0], lo[1], hi[0], hi[1])
+    cand = enclosures.tree.query(box)
+    cand = cand[members[cand]]
+    free = shapely.difference(box, shapely.union_all(dilated[cand])) if len(cand) else box
+    for part in shapely.get_parts(free):
+        if (shapely.intersects_xy(part, float(a[0]), float(a[1]))
+                and shapely.intersects_xy(part, float(b[0]), float(b[1]))):
             return True
     return False
 
@@ -196,6 +255,130 @@ def separated(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
     ina = shapely.contains_xy(holes, a[0], a[1])
     inb = shapely.contains_xy(holes, b[0], b[1])
     return bool(np.any(ina != inb))
+
+
+def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
+               old: dict, new: dict) -> bool:
+    """:func:`separated` with what depends only on the obstacles taken
+    from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
+    their :class:`Enclosures`, and the free faces of the union of the
+    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
+
+    When an obstacle is new since the last call (its graph not cached): no graph when both
+    points lie in the unbounded face of all of them (as below; the graph is built at the next
+    call with the same obstacles, so that a static scene pays for the rays once).
+    When the faces of those members are not cached (new members: a pedestrian among walls, or
+    a robot whose r0 entered the box of another component): no union when the segment
+    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
+    when both points lie in the unbounded face (:func:`unbounded_face`:
+    a ray from each misses them all; exact), both tested against the members near the
+    segment or ray only (the graph's tree, :meth:`Enclosures.meets`);
+    else the union of the members that are unchanged since the last call (cached) is united
+    with the new ones only, and its faces are cached.  (A union of the ~90 members of a dense
+    scene costs ~10 ms; forming it only when the rays cannot decide removes it from the
+    steps where the robot's r0 enters another component's box.)"""
+    if not len(dilated):
+        return False
+    graph = ("enclosures", *keys)
+    enc = new.get(graph, old.get(graph))
+    seen = old.get(("keys",), ())
+    new[("keys",)] = set(keys)
+    if enc is None:
+        if (graph not in new and not all(k in seen for k in keys)
+                and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
+            return False  # an obstacle new since the last call, and both points outside
+        enc = Enclosures.of(dilated)
+    new[graph] = enc
+    touch = enclosing_members(dilated, r0, rg, enc).tolist()
+    members: dict[int, list[int]] = {}  # the touched components
+    for i, c in zip(touch, enc.comp[touch].tolist(), strict=True):
+        members.setdefault(c, []).append(i)
+    slot = ("last", keys[0][1])  # the last points joined at this clearance
+    last = new.get(slot, old.get(slot))
+    done = last[2] if last is not None else frozenset()
+    todo: list[list[int]] = []
+    known: list[list[int]] = []
+    large = []  # the large components, each as the keys of its members (the same keys: the
+    # same polygons, whatever the graph of the other obstacles)
+    for m in members.values():
+        sub = ("members", *(keys[i] for i in m))
+        holes = new.get(sub, old.get(sub))
+        if len(m) > LOCAL_UNION:
+            ks = frozenset(sub[1:])
+            large.append(ks)
+        if holes is not None:  # the component's faces are cached: point-in-hole tests
+            new[sub] = holes
+            if separated(dilated, r0, rg, holes=holes):
+                return True
+        elif len(m) > LOCAL_UNION and ks in done:
+            known.append(m)
+        else:
+            todo.append(m)
+    if known:
+        # the large components that did not separate the last points (at this clearance)
+        # do not separate these when each point is joined to its predecessor in their
+        # complement (a segment that misses them, else a path near both points,
+        # joined_near); else they are tested as the others
+        a, b, _done = last
+        mask = np.zeros(len(dilated), dtype=bool)
+        mask[[i for m in known for i in m]] = True
+        if not all(not enc.meets(dilated, _segment(q0, q), mask)
+                   or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
+            todo.extend(known)
+    # a union separates two points iff one of its (disjoint) components does (Janiszewski)
+    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new) for m in todo)
+    if not apart and large:
+        new[slot] = (r0, rg, frozenset(large))
+    return apart
+
+
+def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
+    """The segment from ``a`` to ``b`` (the point when they are equal)."""
+    return shapely.linestrings(np.stack([a, b])) if np.any(a != b) else shapely.Point(a)
+
+
+def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
+                   touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
+    """Whether the union of ``dilated[touch]`` (one component of ``enc``) separates ``r0``
+    and ``rg`` (:func:`separated_cached`; the faces of those members cached in ``new``)."""
+    sub = ("members", *(keys[i] for i in touch))
+    holes = new.get(sub, old.get(sub))
+    if holes is None:
+        # the segment and the rays against a small component's members directly, against a
+        # large one's near the segment or ray only (the graph's tree)
+        small = len(touch) <= LOCAL_UNION
+        if small:
+            members = dilated[touch]
+            meets = shapely.intersects(members, _segment(r0, rg)).any()
+        else:
+            mask = np.zeros(len(dilated), dtype=bool)
+            mask[touch] = True
+            meets = enc.meets(dilated, _segment(r0, rg), mask)
+        if not meets:
+            return False
+        # both in the unbounded face: no union.  A small component is united at the next
+        # call with the same members, so that a static one gets cached faces; a large one
+        # only when the rays cannot decide (its union takes milliseconds)
+        opened = ("open", *sub[1:])
+        if small:
+            if opened not in old and unbounded_face(members, r0) and unbounded_face(members, rg):
+                new[opened] = True
+                return False
+        elif unbounded_face(dilated, r0, enc, mask) and unbounded_face(dilated, rg, enc, mask):
+            return False
+        kept = [i for i in touch if keys[i] in seen]
+        moved = [i for i in touch if keys[i] not in seen]
+        base = ("union", *(keys[i] for i in kept))
+        union = new.get(base, old.get(base))
+        if union is None and kept:
+            union = shapely.union_all(dilated[kept])
+        new[base] = union
+        if moved:
+            union = shapely.union_all(dilated[moved] if union is None else np.array(
+                [*dilated[moved], union], dtype=object))
+        holes = face_holes(union)
+    new[sub] = holes
+    return separated(dilated, r0, rg, holes=holes)
 
 
 class ShrunkObstacles:

@@ -22,15 +22,7 @@ from tunnelqp.validation import check_obstacles, check_point, check_polygons, sa
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.fallback import fallback_star_world
-from tunnelqp.world.route import (
-    Enclosures,
-    ShrunkObstacles,
-    enclosing_members,
-    face_holes,
-    route_waypoint,
-    separated,
-    unbounded_face,
-)
+from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
 
@@ -449,66 +441,6 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
     return rho, r0, dilated, hulled
 
 
-def _separated(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
-               old: dict, new: dict) -> bool:
-    """:func:`tunnelqp.world.route.separated` with what depends only on the obstacles taken
-    from ``old`` (the previous call's, by the keys of the obstacles) when they are unchanged:
-    their :class:`~tunnelqp.world.route.Enclosures`, and the free faces of the union of the
-    ones that can enclose ``r0`` or ``rg``; ``new`` collects this call's.
-
-    When an obstacle is new since the last call (its graph not cached): no graph when both
-    points lie in the unbounded face of all of them (as below; the graph is built at the next
-    call with the same obstacles, so that a static scene pays for the rays once).
-    When those members changed (a pedestrian among walls): no union when the segment
-    :math:`[r^0, r^g]` misses them all (a path in the complement: the same face; exact) or
-    when both points lie in the unbounded face (:func:`~tunnelqp.world.route.unbounded_face`:
-    a ray from each misses them all; exact; at the first of consecutive calls with the same
-    members only, so that unchanged members get their cached faces), else the union of the
-    members that are unchanged since the last call (cached) is united with the new ones
-    only."""
-    if not len(dilated):
-        return False
-    graph = ("enclosures", *keys)
-    enc = new.get(graph, old.get(graph))
-    seen = old.get(("keys",), ())
-    new[("keys",)] = set(keys)
-    if enc is None:
-        if (graph not in new and not all(k in seen for k in keys)
-                and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
-            return False  # an obstacle new since the last call, and both points outside
-        enc = Enclosures.of(dilated)
-    new[graph] = enc
-    touch = enclosing_members(dilated, r0, rg, enc).tolist()
-    if not touch:  # no component that can enclose either point
-        return False
-    sub = ("members", *(keys[i] for i in touch))
-    holes = new.get(sub, old.get(sub))
-    if holes is None:
-        seg = shapely.linestrings(np.stack([r0, rg])) if np.any(r0 != rg) else shapely.Point(r0)
-        members = dilated[touch]
-        if not shapely.intersects(members, seg).any():
-            return False
-        # both in the unbounded face: no union; once per members' set, for a set that stays
-        # (static obstacles) the union is formed at its next call and its faces are cached
-        opened = ("open", *sub[1:])
-        if opened not in old and unbounded_face(members, r0) and unbounded_face(members, rg):
-            new[opened] = True
-            return False
-        kept = [i for i in touch if keys[i] in seen]
-        moved = [i for i in touch if keys[i] not in seen]
-        base = ("union", *(keys[i] for i in kept))
-        union = new.get(base, old.get(base))
-        if union is None and kept:
-            union = shapely.union_all(dilated[kept])
-        new[base] = union
-        if moved:
-            union = shapely.union_all(dilated[moved] if union is None else np.array(
-                [*dilated[moved], union], dtype=object))
-        holes = face_holes(union)
-    new[sub] = holes
-    return separated(dilated, r0, rg, holes=holes)
-
-
 def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: float = 0.3,
                      gamma: float = 0.5, rho_min: float | None = None, epsilon: float = 0.3,
                      make_convex: bool = True, p0_fraction: float = P0_FRACTION,
@@ -668,7 +600,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             cut = True  # out of time: this clearance (valid; r0 and rg may be apart)
             break
         if not (_goal_beyond_reach(goal, rg, projected, rho, p0_fraction, d_goal, floor)
-                or _separated(dilated, r0, rg, _dilation_keys(wkbs, rho, hulled),
+                or separated_cached(dilated, r0, rg, _dilation_keys(wkbs, rho, hulled),
                               cache.unions, unions)):
             break
         try:
@@ -680,7 +612,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             rho, r0, dilated, rg, projected, hulled = first
             break
         rg, projected = _goal_reference(dilated, goal, margin)
-        if rho * gamma < rho_min * (1.0 - 1e-12) and _separated(
+        if rho * gamma < rho_min * (1.0 - 1e-12) and separated_cached(
                 dilated, r0, rg, _dilation_keys(wkbs, rho, hulled), cache.unions, unions):
             rho, r0, dilated, rg, projected, hulled = first
             break
