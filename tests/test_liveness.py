@@ -19,6 +19,7 @@ from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
     approach_step,
+    back_step,
     capture_step,
     escape_input,
     realign_input,
@@ -689,3 +690,48 @@ def test_approach_step_backs_off_from_a_goal_inside_the_turning_circle_then_arcs
     # a goal 0.45 m to the side needs a back-off of ~0.9 m: not this manoeuvre (the legs')
     far = np.array([0.0, 0.45])
     assert approach_step(robot, np.zeros(4), 0.2, none, far, 0.03, 0.5, False, 0.5) is None
+
+
+def test_back_step_reverses_along_a_slot_and_is_certified() -> None:
+    """A car 0.1 rad off the axis of a slot (walls 6 cm from it, already dilated) backs along
+    it towards the path point 0.3 m behind: every step is within the state bounds, its segment
+    misses the walls and ends at least the clearance asked for from them, and the car
+    straightens.  None when the point is ahead, for a car without reverse, or with a wall
+    right behind."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    walls = np.array([shapely.box(-3.0, 0.06, 3.0, 0.5), shapely.box(-3.0, -0.5, 3.0, -0.06)],
+                     dtype=object)
+    x = np.array([0.5, 0.0, 0.1, 0.0])
+    for _ in range(15):
+        u = back_step(robot, x, 0.2, walls, np.array([x[0] - 0.3, 0.0]), 0.01, 0.5)
+        assert u is not None and u[0] <= 0.0
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        seg = shapely.LineString([x[:2], x1[:2]])
+        assert all(shapely.distance(w, seg) > 0.0 for w in walls)
+        assert min(shapely.distance(w, shapely.Point(x1[:2])) for w in walls) >= 0.01
+        x = x1
+    assert x[0] < 0.0 and abs(x[1]) < 0.06 and abs(x[2]) < 0.1
+    start = np.array([0.0, 0.0, 0.0, 0.0])
+    assert back_step(robot, start, 0.2, walls, np.array([0.3, 0.0]), 0.01, 0.5) is None
+    assert back_step(tunnelqp.Bicycle(0.25), start, 0.2, walls, np.array([-0.3, 0.0]), 0.01,
+                     0.5) is None
+    behind = np.array([shapely.box(-0.03, -0.05, -0.02, 0.05)], dtype=object)
+    assert back_step(robot, start, 0.2, behind, np.array([-0.3, 0.0]), 0.01, 0.5) is None
+
+
+def test_bicycle_backs_out_of_a_slot_with_its_rear_to_the_way() -> None:
+    """bicycle_back_out (mechanism 22): a car in a slot 12 cm wider than itself, its rear to
+    the way out.  The multi-point turn turned it towards the way inside the slot, a few cm a
+    leg, and it never left (on d09ef8b it ends at the slot's middle); now it backs out along
+    the way (most of the 1.6 m to the slot's end in reverse) and turns outside."""
+    res = _run("bicycle_back_out", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    out = int(np.argmax(res.positions[:, 0] < -1.2))  # past the slot's end (x = -1.2)
+    assert 0 < out and res.times[out] < 10.0
+    assert any("escape" in i.stages and i.stages["escape"].status is EscapeKind.BACK_OUT
+               for i in res.step_infos[:out])
+    moved = np.linalg.norm(np.diff(res.positions[:out + 1], axis=0), axis=1)
+    reverse = np.array([float(i.u[0]) < 0.0 for i in res.step_infos[:out]])
+    assert float(moved[reverse].sum()) > 1.4
+

@@ -145,9 +145,9 @@ class StepInfo:
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
         entry (status a :class:`tunnelqp.escape.EscapeKind`: ``moved``, ``turned``,
-        ``realigned``, ``multipoint_turn``; reason a :class:`tunnelqp.escape.EscapeReason`)
-        when the controller replaced the MPC's input by a certified escape, realignment or
-        car multi-point turn input (:mod:`tunnelqp.escape`), a
+        ``realigned``, ``multipoint_turn``, ``back_out``; reason a
+        :class:`tunnelqp.escape.EscapeReason`) when the controller replaced the MPC's input by
+        a certified escape, realignment or car multi-point turn input (:mod:`tunnelqp.escape`), a
         ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
@@ -673,9 +673,10 @@ class TunnelController:
                              path, length, goal,
                              found and step < _CREEP * dp_max,
                              self._stall.path_progress, self._stall.goal_radius,
-                             self._stall.displacement)
+                             self._stall.displacement,
+                             back_keep=(1.0 - p.p0_fraction) * world.rho)
         if ut is not None:
-            return ut, StageStatus(EscapeKind.MULTIPOINT_TURN, str(self._turn.reason))
+            return ut, StageStatus(self._turn.kind, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):
             ue = self._escape_input(x, t, obstacles, world.r0 - pos)
             if ue is None:

@@ -41,8 +41,8 @@ from typing import Any
 import numpy as np
 import shapely
 
-__all__ = ["EscapeKind", "EscapeReason", "approach_step", "candidate_inputs", "capture_step",
-           "escape_input", "phase_distances", "realign_input", "turn_step"]
+__all__ = ["EscapeKind", "EscapeReason", "approach_step", "back_step", "candidate_inputs",
+           "capture_step", "escape_input", "phase_distances", "realign_input", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -56,6 +56,9 @@ class EscapeKind(enum.StrEnum):
     REALIGNED = "realigned"
     #: a step of a car's multi-point turn (:class:`tunnelqp.turn.MultipointTurn`).
     MULTIPOINT_TURN = "multipoint_turn"
+    #: a step of a car's turn that backs out of a slot along the way behind it
+    #: (:attr:`tunnelqp.turn.MultipointTurn.kind`).
+    BACK_OUT = "back_out"
 
 
 class EscapeReason(enum.StrEnum):
@@ -480,20 +483,75 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         gear, want = (1.0 if a >= 0.0 else -1.0), math.atan(kappa * wheelbase)
     else:
         gear, want = (-1.0 if a >= 0.0 else 1.0), 0.0
-    delta = float(x[3])
-    rate = min(max((want - delta) / dt, float(robot.u_min[1])), float(robot.u_max[1]))
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
     v = gear * min(speed, abs(v_lim), math.sqrt(d2) / dt if arc else math.inf)
+    u = _steer_and_drive(robot, x, dt, np.asarray(obstacles, dtype=object), p, want, v,
+                         min_clearance, _LOCK_TOL)
+    return None if u is None else (u, arc)
+
+
+def back_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+              point: np.ndarray, min_clearance: float, speed: float) -> np.ndarray | None:
+    r"""One certified reverse step of a car along the arc tangent to its heading through
+    ``point`` behind it (backing out along its way); None when ``point`` is not behind the
+    car, the car cannot reverse, or no step is certified.
+
+    With ``point`` at :math:`(a, b)` in the car's frame, :math:`a < 0`, the arc has the
+    curvature :math:`\kappa = 2b/(a^2 + b^2)` (as in :func:`approach_step`), clipped to
+    :math:`\pm\kappa_{max} = \pm\tan\delta_{max}/L`: the steering
+    :math:`\delta = \arctan(\kappa L)` re-aimed every step turns the car's rear onto the way
+    (pure pursuit in reverse; the kinematic bicycle's rear axle follows arcs of curvature
+    :math:`\tan\delta/L` in either gear).  The first of the reverse speeds
+    ``_TURN_SPEEDS`` of ``speed`` whose step is certified is taken, steering on the way, or
+    first standing when the steering is farther off than one step's rate reaches (the
+    pursuit's steering moves a little every step; standing for each change halved the
+    speed); certified as :func:`approach_step`'s step (state bounds, segment
+    :math:`[p, p_1]` disjoint from the obstacles, :math:`p_1` at least ``min_clearance``
+    from them).  Explicit Euler moves the position along the heading
+    of the step's start whatever the steering, so the steering decides only where later
+    steps go: the point should be near (the caller's path point one step along), or the
+    arc cuts the corner where the way leaves a slot round the end of its wall.
+    """
+    lock = getattr(robot, "max_steering", None)
+    frame = _car_frame(robot, x, point)
+    v_lim = float(robot.u_min[0])
+    if lock is None or frame is None or v_lim >= 0.0:
+        return None
+    p, a, b = frame
+    if a >= 0.0:
+        return None
+    wheelbase = float(robot.wheelbase)
+    kmax = math.tan(float(lock)) / wheelbase
+    kappa = min(max(2.0 * b / (a * a + b * b), -kmax), kmax)
+    want = math.atan(kappa * wheelbase)
+    reach = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))
+    obstacles = np.asarray(obstacles, dtype=object)
+    for f in _TURN_SPEEDS:
+        u = _steer_and_drive(robot, x, dt, obstacles, p, want, -min(speed, -v_lim) * f,
+                             min_clearance, reach)
+        if u is not None:
+            return u
+    return None
+
+
+def _steer_and_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+                     p: np.ndarray, want: float, v: float, min_clearance: float,
+                     tolerance: float) -> np.ndarray | None:
+    """The drive at speed ``v`` steering towards ``want`` (rate-limited), or the stand-still
+    that steers first when the wheel is more than ``tolerance`` off (only when that drive is
+    certified: state bounds, segment clear of the obstacles, end ``min_clearance`` from
+    them); None when the drive is not certified or ``v`` is 0."""
+    delta = float(x[3])
+    rate = min(max((want - delta) / dt, float(robot.u_min[1])), float(robot.u_max[1]))
     if v == 0.0:
         return None
     u = np.array([v, rate])
     x1 = robot.f(x, u, dt)
     if not robot.state_in_bounds(x1):
         return None
-    obstacles = np.asarray(obstacles, dtype=object)
     if not bool(_moves_clear(obstacles, [np.array([p, robot.h(x1)])], min_clearance)[0]):
         return None
-    if abs(want - delta) > _LOCK_TOL:  # steer standing first (the drive above is certified)
+    if abs(want - delta) > tolerance:  # steer standing first (the drive above is certified)
         u = np.array([0.0, rate])
-        return (u, arc) if rate != 0.0 and robot.state_in_bounds(robot.f(x, u, dt)) else None
-    return u, arc
+        return u if rate != 0.0 and robot.state_in_bounds(robot.f(x, u, dt)) else None
+    return u

@@ -43,12 +43,20 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import EscapeReason, approach_step, capture_step, turn_step
+from tunnelqp.escape import (
+    EscapeKind,
+    EscapeReason,
+    approach_step,
+    back_step,
+    capture_step,
+    turn_step,
+)
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
     "ALIGNED",
     "APPROACH",
+    "BACK_ROOM",
     "CAPTURE",
     "MISS",
     "SHORT_PATH",
@@ -91,6 +99,12 @@ TURN_NEAR = 1.0
 APPROACH = 1.0
 #: A path shorter than this [m] gives no direction to turn to (nor to realign to).
 SHORT_PATH = 0.1
+#: A turn that starts with the way behind the car (heading error beyond pi/2) and less than
+#: ``BACK_ENTER`` [m] of clearance (a slot: no room for legs) backs out along the way instead
+#: of turning to face it, until the clearance is ``BACK_ROOM`` (the room a leg of ``TURN_LEG``
+#: needs).
+BACK_ENTER = 0.2
+BACK_ROOM = TURN_LEG
 
 
 @dataclass
@@ -113,6 +127,8 @@ class _Leg:
     approach: bool = True  # False once no approach step was found: legs for the rest
     approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
     near: bool = False  # the way is the path TURN_NEAR along (a car that stood), not the chord
+    back: bool = False  # the way lies behind a confined car: aim the rear at it, then back out
+    backing: bool = False  # (back) the rear faces the way: reversing along it (back_step)
 
 
 class MultipointTurn:
@@ -137,6 +153,14 @@ class MultipointTurn:
         return None if self._leg is None else self._leg.reason
 
     @property
+    def kind(self) -> EscapeKind | None:
+        """What the running turn is: ``BACK_OUT`` (the way behind a car in a slot: it aims
+        its rear at the way and backs out) or ``MULTIPOINT_TURN``; None when none runs."""
+        if self._leg is None:
+            return None
+        return EscapeKind.BACK_OUT if self._leg.back else EscapeKind.MULTIPOINT_TURN
+
+    @property
     def gear(self) -> int | None:
         """Gear of the running leg (+1 forward, -1 reverse), None when no turn runs."""
         return None if self._leg is None else self._leg.gear
@@ -159,6 +183,8 @@ class MultipointTurn:
         if leg is None or leg.proposed_at != t:
             return
         leg.proposed_at = None
+        if leg.backing:  # backing out is one drive, not a leg of a turn
+            return
         moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - robot.h(x))))
         if moved > 0.0 and float(u[0]) * leg.gear > 0.0:
             leg.travelled += moved
@@ -171,7 +197,8 @@ class MultipointTurn:
              creeping: bool,
              progress: Callable[[float], float | None],
              goal_radius: float = 0.0,
-             displacement: Callable[[float], float | None] | None = None
+             displacement: Callable[[float], float | None] | None = None,
+             back_keep: float | None = None
              ) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
@@ -276,8 +303,13 @@ class MultipointTurn:
             if not near_way and not (abs(err) > TURN_ENTER and (creeping or stuck)) \
                     and not (creeping and stuck):
                 return None
-            reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
-            self._leg = _Leg(gear=-1 if reverse else 1, near=near_way,
+            can_reverse = float(robot.u_min[0]) < 0.0
+            # the way behind a car in a slot: aim the rear at it and back out (mechanism 22)
+            back = (goal is None and can_reverse and math.cos(err) < 0.0
+                    and _clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
+            aim = math.remainder(err - math.pi, 2.0 * math.pi) if back else err
+            self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
+                             near=near_way, back=back,
                              reason=EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
@@ -288,8 +320,28 @@ class MultipointTurn:
             self._leg = None
             return None
         polys = obstacle_polygons(obstacles, t)
-        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
-            else math.inf
+        clear = _clearance(polys, pos)
+        if leg.back:
+            if clear >= BACK_ROOM:  # out where a turn has room: hand back
+                self._leg = None
+                return None
+            err = math.remainder(err - math.pi, 2.0 * math.pi)  # the rear's error
+            if leg.backing and abs(err) > TURN_ENTER:
+                leg.backing = False  # the way bent away: turn the rear onto it again
+            elif not leg.backing and abs(err) < ALIGNED:
+                leg.backing = True
+            if leg.backing:
+                # pursue the path TURN_NEAR along: the chord TURN_AHEAD along cut the corner
+                # where the way leaves a slot round the end of its wall
+                point = pos + ahead if short else np.asarray(
+                    path.poly(min(TURN_NEAR, path.poly.N)), dtype=float)
+                ub = back_step(robot, x, dt, polys, point,
+                               min(keep if back_keep is None else back_keep, clear), TURN_SPEED)
+                if ub is not None:
+                    leg.proposed_at = t
+                    return ub
+                leg.backing = False  # blocked: legs straighten the car first
+            ahead = -ahead  # the legs aim the rear at the way
         if goal is not None and goal_radius > 0.0:
             uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
             if uc is not None:
@@ -303,7 +355,7 @@ class MultipointTurn:
                     return ua[0]
                 # blocked, or the goal too far to the side: legs for the rest of this turn
                 leg.approach = False
-        aligned = abs(err) < ALIGNED and (
+        aligned = not leg.back and abs(err) < ALIGNED and (
             goal is None or goal_radius <= 0.0
             or d_goal * abs(math.sin(err)) < MISS * goal_radius)
         if aligned:
@@ -327,3 +379,8 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
+
+
+def _clearance(polys: Any, pos: np.ndarray) -> float:
+    """Distance [m] from ``pos`` to the polygons ``polys`` (inf when there are none)."""
+    return float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) else math.inf
