@@ -31,6 +31,14 @@ steps onto the goal when one straight step ends near it, drives the arc through 
 goal is near, and faces it only when its heading line passes close to it (:meth:`step`).
 Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
 radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
+
+A car that can reverse and starts a turn with its way behind it (heading error beyond
+:math:`\pi/2`) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
+(:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way, which needs
+:math:`\pi - |e|` of rotation instead of :math:`|e|`, and once the rear faces the way (within
+``ALIGNED``; kept up to ``TURN_ENTER``) it reverses along the path
+(:func:`tunnelqp.escape.back_step`) until its clearance reaches ``BACK_ROOM``, where the
+MPC, or a turn with room for its legs, takes over.
 """
 
 from __future__ import annotations
@@ -56,6 +64,7 @@ from tunnelqp.world import obstacle_polygons
 __all__ = [
     "ALIGNED",
     "APPROACH",
+    "BACK_ENTER",
     "BACK_ROOM",
     "CAPTURE",
     "MISS",
@@ -252,6 +261,12 @@ class MultipointTurn:
             ``goal_radius`` of the car's heading line (lateral miss :math:`d\,|\sin e| <`
             ``goal_radius``): a straight creep forward or back (the MPC's arrival) reaches it
             and every leg would drive past it.
+        back_keep
+            The clearance a back-out's reversing keeps (min(back_keep, current clearance));
+            ``keep`` when None.  The controller passes :math:`(1 - f)\rho`, the margin of
+            the MPC's own tunnel (:math:`\rho - e_{max}`): the back-out follows the path as
+            the MPC would, and ``keep`` (3 cm) stopped it at the mouth of a slot whose path
+            runs 3.75 cm from the wall (rho = 0.0375).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
