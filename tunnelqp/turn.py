@@ -356,6 +356,9 @@ class MultipointTurn:
                     leg.proposed_at = t
                     return ub
                 leg.backing = False  # blocked: legs straighten the car first
+            if clear >= BACK_ENTER:  # out of the slot: a turn there has room for its legs
+                self._leg = None
+                return None
             ahead = -ahead  # the legs aim the rear at the way
         if goal is not None and goal_radius > 0.0:
             uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
