@@ -38,7 +38,8 @@ A car that can reverse and starts a turn with its way behind it (heading error b
 :math:`\pi - |e|` of rotation instead of :math:`|e|`, and once the rear faces the way (within
 ``ALIGNED``; kept up to ``TURN_ENTER``) it reverses along the path
 (:func:`tunnelqp.escape.back_step`) until its clearance reaches ``BACK_ROOM``, where the
-MPC, or a turn with room for its legs, takes over.
+MPC, or a turn with room for its legs, takes over; the legs re-aim the rear only inside the
+slot (clearance below ``BACK_ENTER``): a back-out whose rear loses the way outside it ends.
 """
 
 from __future__ import annotations
