@@ -32,8 +32,8 @@ goal is near, and faces it only when its heading line passes close to it (:meth:
 Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
 radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
 
-A car that can reverse and starts a turn with its way behind it (heading error beyond
-:math:`\pi/2`) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
+A car that can reverse and starts a turn with its way behind it (its rear within
+``BACK_AIM`` of the way) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
 (:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way, which needs
 :math:`\pi - |e|` of rotation instead of :math:`|e|`, and once the rear faces the way (within
 ``ALIGNED``; kept up to ``TURN_ENTER``) it reverses along the path
@@ -65,6 +65,7 @@ from tunnelqp.world import obstacle_polygons
 __all__ = [
     "ALIGNED",
     "APPROACH",
+    "BACK_AIM",
     "BACK_ENTER",
     "BACK_ROOM",
     "CAPTURE",
@@ -109,10 +110,11 @@ TURN_NEAR = 1.0
 APPROACH = 1.0
 #: A path shorter than this [m] gives no direction to turn to (nor to realign to).
 SHORT_PATH = 0.1
-#: A turn that starts with the way behind the car (heading error beyond pi/2) and less than
-#: ``BACK_ENTER`` [m] of clearance (a slot: no room for legs) backs out along the way instead
-#: of turning to face it, until the clearance is ``BACK_ROOM`` (the room a leg of ``TURN_LEG``
-#: needs).
+#: A turn that starts with the way behind the car (its rear within ``BACK_AIM`` [rad] of it:
+#: at least pi - 2 BACK_AIM less rotation than facing it) and less than ``BACK_ENTER`` [m] of
+#: clearance (a slot: no room for legs) backs out along the way instead of turning to face
+#: it, until the clearance is ``BACK_ROOM`` (the room a leg of ``TURN_LEG`` needs).
+BACK_AIM = 2.0 * TURN_ENTER
 BACK_ENTER = 0.2
 BACK_ROOM = TURN_LEG
 
@@ -321,9 +323,10 @@ class MultipointTurn:
                 return None
             can_reverse = float(robot.u_min[0]) < 0.0
             # the way behind a car in a slot: aim the rear at it and back out (mechanism 22)
-            back = (goal is None and can_reverse and math.cos(err) < 0.0
+            rear = math.remainder(err - math.pi, 2.0 * math.pi)
+            back = (goal is None and can_reverse and abs(rear) < BACK_AIM
                     and _clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
-            aim = math.remainder(err - math.pi, 2.0 * math.pi) if back else err
+            aim = rear if back else err
             self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
                              near=near_way, back=back,
                              reason=EscapeReason.CREEPING if creeping
