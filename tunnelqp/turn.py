@@ -31,6 +31,15 @@ steps onto the goal when one straight step ends near it, drives the arc through 
 goal is near, and faces it only when its heading line passes close to it (:meth:`step`).
 Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
 radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
+
+A car that can reverse and starts a turn with its way behind it (its rear within
+``BACK_AIM`` of the way) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
+(:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way, which needs
+:math:`\pi - |e|` of rotation instead of :math:`|e|`, and once the rear faces the way (within
+``ALIGNED``; kept up to ``TURN_ENTER``) it reverses along the path
+(:func:`tunnelqp.escape.back_step`) until its clearance reaches ``BACK_ROOM``, where the
+MPC, or a turn with room for its legs, takes over; the legs re-aim the rear only inside the
+slot (clearance below ``BACK_ENTER``): a back-out whose rear loses the way outside it ends.
 """
 
 from __future__ import annotations
@@ -43,12 +52,22 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import EscapeReason, approach_step, capture_step, turn_step
+from tunnelqp.escape import (
+    EscapeKind,
+    EscapeReason,
+    approach_step,
+    back_step,
+    capture_step,
+    turn_step,
+)
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
     "ALIGNED",
     "APPROACH",
+    "BACK_AIM",
+    "BACK_ENTER",
+    "BACK_ROOM",
     "CAPTURE",
     "MISS",
     "SHORT_PATH",
@@ -91,6 +110,13 @@ TURN_NEAR = 1.0
 APPROACH = 1.0
 #: A path shorter than this [m] gives no direction to turn to (nor to realign to).
 SHORT_PATH = 0.1
+#: A turn that starts with the way behind the car (its rear within ``BACK_AIM`` [rad] of it:
+#: at least pi - 2 BACK_AIM less rotation than facing it) and less than ``BACK_ENTER`` [m] of
+#: clearance (a slot: no room for legs) backs out along the way instead of turning to face
+#: it, until the clearance is ``BACK_ROOM`` (the room a leg of ``TURN_LEG`` needs).
+BACK_AIM = 2.0 * TURN_ENTER
+BACK_ENTER = 0.2
+BACK_ROOM = TURN_LEG
 
 
 @dataclass
@@ -113,6 +139,8 @@ class _Leg:
     approach: bool = True  # False once no approach step was found: legs for the rest
     approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
     near: bool = False  # the way is the path TURN_NEAR along (a car that stood), not the chord
+    back: bool = False  # the way lies behind a confined car: aim the rear at it, then back out
+    backing: bool = False  # (back) the rear faces the way: reversing along it (back_step)
 
 
 class MultipointTurn:
@@ -137,6 +165,14 @@ class MultipointTurn:
         return None if self._leg is None else self._leg.reason
 
     @property
+    def kind(self) -> EscapeKind | None:
+        """What the running turn is: ``BACK_OUT`` (the way behind a car in a slot: it aims
+        its rear at the way and backs out) or ``MULTIPOINT_TURN``; None when none runs."""
+        if self._leg is None:
+            return None
+        return EscapeKind.BACK_OUT if self._leg.back else EscapeKind.MULTIPOINT_TURN
+
+    @property
     def gear(self) -> int | None:
         """Gear of the running leg (+1 forward, -1 reverse), None when no turn runs."""
         return None if self._leg is None else self._leg.gear
@@ -159,6 +195,8 @@ class MultipointTurn:
         if leg is None or leg.proposed_at != t:
             return
         leg.proposed_at = None
+        if leg.backing:  # backing out is one drive, not a leg of a turn
+            return
         moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - robot.h(x))))
         if moved > 0.0 and float(u[0]) * leg.gear > 0.0:
             leg.travelled += moved
@@ -171,7 +209,8 @@ class MultipointTurn:
              creeping: bool,
              progress: Callable[[float], float | None],
              goal_radius: float = 0.0,
-             displacement: Callable[[float], float | None] | None = None
+             displacement: Callable[[float], float | None] | None = None,
+             back_keep: float | None = None
              ) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
@@ -225,6 +264,12 @@ class MultipointTurn:
             ``goal_radius`` of the car's heading line (lateral miss :math:`d\,|\sin e| <`
             ``goal_radius``): a straight creep forward or back (the MPC's arrival) reaches it
             and every leg would drive past it.
+        back_keep
+            The clearance a back-out's reversing keeps (min(back_keep, current clearance));
+            ``keep`` when None.  The controller passes :math:`(1 - f)\rho`, the margin of
+            the MPC's own tunnel (:math:`\rho - e_{max}`): the back-out follows the path as
+            the MPC would, and ``keep`` (3 cm) stopped it at the mouth of a slot whose path
+            runs 3.75 cm from the wall (rho = 0.0375).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -276,8 +321,14 @@ class MultipointTurn:
             if not near_way and not (abs(err) > TURN_ENTER and (creeping or stuck)) \
                     and not (creeping and stuck):
                 return None
-            reverse = float(robot.u_min[0]) < 0.0 and math.cos(err) < 0.0
-            self._leg = _Leg(gear=-1 if reverse else 1, near=near_way,
+            can_reverse = float(robot.u_min[0]) < 0.0
+            # the way behind a car in a slot: aim the rear at it and back out (mechanism 22)
+            rear = math.remainder(err - math.pi, 2.0 * math.pi)
+            back = (goal is None and can_reverse and abs(rear) < BACK_AIM
+                    and _clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
+            aim = rear if back else err
+            self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
+                             near=near_way, back=back,
                              reason=EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
@@ -288,8 +339,31 @@ class MultipointTurn:
             self._leg = None
             return None
         polys = obstacle_polygons(obstacles, t)
-        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
-            else math.inf
+        clear = _clearance(polys, pos)
+        if leg.back:
+            if clear >= BACK_ROOM:  # out where a turn has room: hand back
+                self._leg = None
+                return None
+            err = math.remainder(err - math.pi, 2.0 * math.pi)  # the rear's error
+            if leg.backing and abs(err) > TURN_ENTER:
+                leg.backing = False  # the way bent away: turn the rear onto it again
+            elif not leg.backing and abs(err) < ALIGNED:
+                leg.backing = True
+            if leg.backing:
+                # pursue the path TURN_NEAR along: the chord TURN_AHEAD along cut the corner
+                # where the way leaves a slot round the end of its wall
+                point = pos + ahead if short else np.asarray(
+                    path.poly(min(TURN_NEAR, path.poly.N)), dtype=float)
+                ub = back_step(robot, x, dt, polys, point,
+                               min(keep if back_keep is None else back_keep, clear), TURN_SPEED)
+                if ub is not None:
+                    leg.proposed_at = t
+                    return ub
+                leg.backing = False  # blocked: legs straighten the car first
+            if clear >= BACK_ENTER:  # out of the slot: a turn there has room for its legs
+                self._leg = None
+                return None
+            ahead = -ahead  # the legs aim the rear at the way
         if goal is not None and goal_radius > 0.0:
             uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
             if uc is not None:
@@ -303,7 +377,7 @@ class MultipointTurn:
                     return ua[0]
                 # blocked, or the goal too far to the side: legs for the rest of this turn
                 leg.approach = False
-        aligned = abs(err) < ALIGNED and (
+        aligned = not leg.back and abs(err) < ALIGNED and (
             goal is None or goal_radius <= 0.0
             or d_goal * abs(math.sin(err)) < MISS * goal_radius)
         if aligned:
@@ -327,3 +401,8 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
+
+
+def _clearance(polys: Any, pos: np.ndarray) -> float:
+    """Distance [m] from ``pos`` to the polygons ``polys`` (inf when there are none)."""
+    return float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) else math.inf
