@@ -77,7 +77,6 @@ from typing import Any
 
 import numpy as np
 import shapely
-import shapely.affinity
 
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions
@@ -354,11 +353,17 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     """
     out = np.empty(len(swept), dtype=object)
     out[:] = list(swept)
-    pt = shapely.Point(float(p[0]), float(p[1]))
-    for j, o in enumerate(obstacles):
-        if out[j] is poses[j]:
-            continue
-        q = np.asarray(shapely.get_coordinates(shapely.shortest_line(poses[j], pt))[0])
+    cand = [j for j in range(len(out)) if out[j] is not poses[j]]
+    if not cand:
+        return out
+    p = np.asarray(p, dtype=float)
+    body = np.empty(len(cand), dtype=object)
+    body[:] = [poses[j] for j in cand]
+    # the first point of each shortest line lies on the obstacle: q_j
+    near = shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(p[0], p[1])))[0::2]
+    rows, vel = [], []  # (index into cand, velocity) of the obstacles not coming at p
+    for k, (j, q) in enumerate(zip(cand, near, strict=True)):
+        o = obstacles[j]
         if hasattr(o, "timebase"):
             base, off = o.timebase()
             v = np.asarray(base.point_velocity(q, t + off), dtype=float)
@@ -366,12 +371,32 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
             v = np.asarray(estimate.velocities[j], dtype=float)
         else:
             continue
-        hull = shapely.convex_hull(poses[j])
-        if float(v @ (np.asarray(p, dtype=float) - q)) > 0.0 or shapely.area(hull) > (
-                1.0 + 1e-6) * shapely.area(poses[j]):
-            continue  # coming, or a non-convex body (whose hull could close a pocket)
-        ahead = shapely.affinity.translate(hull, float(v[0]) * dt, float(v[1]) * dt)
-        out[j] = shapely.convex_hull(shapely.union(hull, ahead)) if np.any(v) else poses[j]
+        if float(v @ (p - q)) <= 0.0:
+            rows.append(k)
+            vel.append(v)
+    if not rows:
+        return out
+    hull = shapely.convex_hull(body[rows])
+    convex = shapely.area(hull) <= (1.0 + 1e-6) * shapely.area(body[rows])  # else a pocket
+    V = np.asarray(vel, dtype=float).reshape(-1, 2)
+    moves = convex & np.any(V != 0.0, axis=1)
+    for k in np.flatnonzero(convex & ~moves).tolist():
+        out[cand[rows[k]]] = poses[cand[rows[k]]]
+    if np.any(moves):
+        # hull(H u (H + v dt)) of a convex H: the hull of both vertex sets, all at once
+        h = hull[moves]
+        xy = shapely.get_coordinates(h)
+        n = shapely.get_num_coordinates(h)
+        idx = np.repeat(np.arange(len(h)), n)
+        shift = np.repeat(V[moves] * dt, n, axis=0)
+        both = np.concatenate([idx, idx])
+        order = np.argsort(both, kind="stable")
+        pts = np.concatenate([xy, xy + shift])[order]
+        # (a line string through the points: its hull is theirs, and its indexed
+        # construction is vectorised)
+        ahead = shapely.convex_hull(shapely.linestrings(pts, indices=both[order]))
+        for k, g in zip(np.flatnonzero(moves).tolist(), ahead, strict=True):
+            out[cand[rows[k]]] = g
     return out
 
 
