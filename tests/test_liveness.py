@@ -340,6 +340,21 @@ def test_arrival_stops_at_the_goal_and_stays() -> None:
     assert np.all(d[k:] <= GOAL_TOL), d[k:]
 
 
+def test_arrival_beside_a_star_obstacle_takes_the_goal_chord() -> None:
+    """Beside a large star obstacle the field path passes the goal 0.3 m beside it and turns
+    back to it, longer than the horizon, so no arrival cost applied: the unicycle followed it
+    at 1.2 m/s past the goal and drove 0.07 m away from it again before it returned (0.18 m
+    beyond it along the approach; 17.4 s).  With the goal chord (clear, shorter than the
+    horizon) the path ends at the goal and the robot arrives without driving away from it."""
+    res = _run("arrival_goal_chord", settle=3.0)
+    assert res.reached
+    d = np.linalg.norm(res.positions - res.goal, axis=1)
+    d = d[int(np.flatnonzero(d <= 0.5)[0]):]
+    assert float(np.max(d - np.minimum.accumulate(d))) <= GOAL_TOL  # no pass-and-return
+    off = _run("arrival_goal_chord", goal_chord=False)  # the paper's field path
+    assert res.time_to_goal < off.time_to_goal
+
+
 def test_stall_reported_when_the_escape_is_off() -> None:
     """Without the escape the tunnel-edge deadlock stays, and StepInfo says so."""
     sc = tunnelqp.load_scenario(SCENES / "edge_omni.yaml")

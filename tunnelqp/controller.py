@@ -506,6 +506,8 @@ class TunnelController:
                 # A car keeps it too: with the turn's trigger on the path length (mechanism
                 # 14) a cut beside the goal drives it off again (bicycle_goal_beside)
                 kwargs = {**kwargs, "cut_hairpins": False}
+            if not robot.turns_in_place:  # a car keeps the field path: the goal chord may
+                kwargs = {**kwargs, "goal_chord": False}  # need a tighter turn (mechanism 23)
             path = reference_path(  # the world packed once while it is reused
                 self._pack(world), world.r0, world.rg, rho=world.rho, dp_max=dp_max,
                 previous=self._path, p=pos,

@@ -215,6 +215,7 @@ SPECS: dict[str, Spec] = {
     "path_ds_min": _real(0.0, open_=True, stages=((PATH, "ds_min"),)),
     "buffer_angle": _real(0.0, open_=True, high=math.pi, stages=((PATH, "buffer_angle"),)),
     "cut_hairpins": Spec("flag", stages=((PATH, "cut_hairpins"),)),
+    "goal_chord": Spec("flag", stages=((PATH, "goal_chord"),)),
     "v_obs_max": Spec("real", low=0.0, optional=True, infinite=True,
                       stages=(("controller", "v_obs_max"),)),
 }
@@ -312,6 +313,11 @@ class ControllerParams:
         Cut a place where the field path turns back into itself within 2 rho (a pocket of a
         star obstacle) by a clear chord (:func:`tunnelqp.path.reference_path`), for a robot
         that stands and turns in place (not a car); False keeps the paper's field path.
+    goal_chord : bool
+        When the field path does not reach the goal reference within the horizon but the
+        straight chord to it is shorter than the horizon and clear, the path is the chord
+        (:func:`tunnelqp.path.reference_path`), so the arrival cost applies (the field can
+        carry the path past a goal in plain sight and back); False keeps the paper's path.
     v_obs_max : float or None
         Velocity-aware clearance (:mod:`tunnelqp.sweep`): ``None`` (default) is off, the
         paper's Assumptions 1-2; a speed [m/s] :math:`\ge 0` bounds every obstacle point and
@@ -364,6 +370,7 @@ class ControllerParams:
     path_ds_min: float = 1e-7
     buffer_angle: float = math.pi / 6
     cut_hairpins: bool = True
+    goal_chord: bool = True
     v_obs_max: float | None = None
     budget_clock: str = "wall"
 

@@ -833,6 +833,7 @@ def reference_path(
     buffer_angle: float = math.pi / 6,
     e_min: float = 0.0,
     cut_hairpins: bool = True,
+    goal_chord: bool = False,
 ) -> ReferencePath:
     r"""Receding-horizon reference path with polynomial approximation and error bound.
 
@@ -885,6 +886,15 @@ def reference_path(
         Cut off each place where the integrated path turns back into itself by a clear chord
         (at most ``MAX_HAIRPIN_CUTS``; :func:`_cut_hairpin`, ``hairpins`` in the result);
         False gives the paper's field path.
+    goal_chord : bool
+        When the field path does not reach ``rg`` by :math:`s = N` but the chord
+        :math:`[r_0, r_g]` is shorter than :math:`N\,\Delta p_{max}` and clear of the star
+        world (:func:`tunnelqp.field.segments_clear`, the test of every path segment), the
+        path is the chord, padded at ``rg`` (status ``"converged"``).  Beside a star obstacle
+        the field's tangential amplification can carry the path past a goal that is in plain
+        sight and back to it, longer than the horizon: the robot followed it at speed past the
+        goal and returned, with no arrival cost, which needs a path ending at the goal
+        (docs/design/liveness.md, mechanism 23).  False gives the paper's field path.
 
     Returns
     -------
@@ -952,6 +962,13 @@ def reference_path(
                                               float(reactivity), budget, tic, float(ds),
                                               float(ds_min))
             hairpins += 1
+    if goal_chord and status != PathStatus.CONVERGED:
+        chord = float(np.hypot(*(rg - r0)))
+        if 1e-12 < chord < N * dp_max and segments_clear(pw, r0[None], rg[None])[0]:
+            sv, pts, status = _integrate_from(pw, np.vstack([r0, rg]),
+                                              np.array([0.0, chord / dp_max]), rg, dp_max, N,
+                                              float(crep), float(reactivity), budget, tic,
+                                              float(ds), float(ds_min))
     timings["integrate"] = clock_now() - t0
 
     # ---- fit with a guaranteed error bound
