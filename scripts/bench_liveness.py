@@ -9,9 +9,10 @@ by robot (and by scene family), over the reachable episodes only:
 
 - reached %, stuck % (not reached, with a standstill of at least ``--stall`` seconds),
   longest standstill (a window in which the robot stays within 0.1 m of where it was),
-- overshoot past the goal: the largest distance beyond the goal along the final approach
-  direction after the robot first came within 0.5 m of the goal (a robot that stops at the
-  goal has overshoot <= goal_tol), and whether it stayed within goal_tol for ``--settle`` s,
+- overshoot past the goal: how far the robot went away from the goal again after having been
+  nearer to it, from its first position within 0.5 m of the goal on (:func:`overshoot`; a
+  robot that stops at the goal has overshoot <= goal_tol), and whether it stayed within
+  goal_tol for ``--settle`` s,
 - time to goal, rho statistics (share of steps at rho < rho0, smallest rho), fallback reasons
   (per step), controller step time (median, p99), collisions (simulator and Result.recheck).
 
@@ -56,19 +57,27 @@ def longest_standstill(P: np.ndarray, dt: float) -> float:
 
 
 def overshoot(P: np.ndarray, goal: np.ndarray) -> float | None:
-    """Largest distance beyond the goal along the approach direction after first coming within
-    0.5 m of it (None if it never did)."""
+    r"""How far the robot went away from the goal again after having been nearer to it
+    (pass-and-return), from its first position within 0.5 m of the goal on (None if it never
+    came that near).
+
+    With :math:`d_k = \|p_k - p_g\|` and :math:`k_0` the first step with :math:`d_k \le 0.5`:
+
+    .. math:: \max_{k \ge k_0} \Big(d_k - \min_{k_0 \le j \le k} d_j\Big).
+
+    A robot that passes through the goal and stops :math:`\delta` beyond it scores
+    :math:`\delta`; one that passes beside it and turns back scores how far it drove away
+    before turning.  A curved approach whose distance to the goal keeps shrinking scores 0:
+    a unicycle turning at its rate limit into a goal beside its heading ends a few cm beside
+    it and closes in, which the distance beyond the goal along the direction of approach at
+    0.5 m counted as overshoot although it never passed the goal.
+    """
     d = np.linalg.norm(P - goal, axis=1)
     near = np.flatnonzero(d <= 0.5)
     if not near.size:
         return None
-    k0 = int(near[0])
-    k_start = max(k0 - 1, 0)
-    a = goal - P[k_start]
-    if np.linalg.norm(a) < 1e-9:
-        return 0.0
-    a = a / np.linalg.norm(a)
-    return float(max(0.0, np.max((P[k0:] - goal) @ a)))
+    d = d[int(near[0]):]
+    return float(np.max(d - np.minimum.accumulate(d)))
 
 
 # ---------------------------------------------------------------------- episodes
