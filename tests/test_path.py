@@ -306,6 +306,28 @@ def test_hairpins_are_cut_by_clear_chords(seed):
     assert np.all(speed <= 0.3 * (1 + 1e-9))
 
 
+@pytest.mark.parametrize("r0, rg, clear", [((-0.4, 2.9), (0.6, 3.6), True),
+                                            ((-0.4, 2.6), (0.5, 3.5), False)])
+def test_goal_chord_replaces_a_field_path_that_misses_a_goal_in_sight(r0, rg, clear):
+    """Round the end of a wall the field path does not reach a goal 1.2 m away by s = N
+    (N dp_max 8 % longer than the chord).  With ``goal_chord`` the path is the chord when it
+    is clear of the star world (converged, certified like every path); a chord through the
+    wall leaves the field path as it was."""
+    wall = shapely.Polygon([(-0.1, -3), (0.1, -3), (0.1, 3), (-0.1, 3)])
+    w = StarWorld(obstacles=(StarObstacle(wall, np.array([0.0, 0.5]), (0,)),), rho=0.3,
+                  r0=np.array(r0), rg=np.array(rg))
+    dp = float(np.hypot(*(w.rg - w.r0))) / 4.6
+    field = reference_path(w, w.r0, w.rg, dp_max=dp, N=5, budget=1.0)
+    rp = reference_path(w, w.r0, w.rg, dp_max=dp, N=5, budget=1.0, goal_chord=True)
+    assert field.status == "complete"
+    _check_path(rp, w, w.r0, 5.0)
+    if clear:
+        assert rp.status == "converged"
+        assert np.array_equal(rp.samples[1], w.rg) and np.all(rp.samples[1:] == w.rg)
+    else:
+        assert np.array_equal(rp.samples, field.samples) and rp.status == field.status
+
+
 def test_some_random_paths_have_hairpins():
     """The cut is exercised: of the first 200 of these worlds, these three have a path that
     turns back (the others pass through the no-cut branch above)."""
