@@ -56,19 +56,25 @@ def longest_standstill(P: np.ndarray, dt: float) -> float:
     return best * dt
 
 
-def overshoot(P: np.ndarray, goal: np.ndarray) -> float | None:
+def overshoot(P: np.ndarray, goal: np.ndarray,
+              moved: np.ndarray | None = None) -> float | None:
     r"""How far the robot went away from the goal again after having been nearer to it
     (pass-and-return), from its first position within 0.5 m of the goal on (None if it never
     came that near).
 
-    With :math:`d_k = \|p_k - p_g\|` and :math:`k_0` the first step with :math:`d_k \le 0.5`:
+    With :math:`d_k = \|p_k - p_g\|`, :math:`k_0` the first step with :math:`d_k \le 0.5`
+    and :math:`m_k` the least distance since :math:`k_0`:
 
-    .. math:: \max_{k \ge k_0} \Big(d_k - \min_{k_0 \le j \le k} d_j\Big).
+    .. math:: \max_{k \ge k_0} (d_k - m_k), \qquad
+              m_{k_0} = d_{k_0}, \quad m_k = \min(m_{k-1}, d_k)
 
-    A robot that passes through the goal and stops :math:`\delta` beyond it scores
-    :math:`\delta`; one that passes beside it and turns back scores how far it drove away
-    before turning.  A curved approach whose distance to the goal keeps shrinking scores 0:
-    a unicycle turning at its rate limit into a goal beside its heading ends a few cm beside
+    except that :math:`m_k = d_k` after a step in ``moved`` (bool per step, True when the
+    controller's escape moved the robot away from an obstacle, ``EscapeKind.MOVED``: a
+    moving obstacle pushed it off, which is a displacement, not an overshoot; the measure
+    restarts there).  A robot that passes through the goal and stops :math:`\delta` beyond it
+    scores :math:`\delta`; one that passes beside it and turns back scores how far it drove
+    away before turning.  A curved approach whose distance to the goal keeps shrinking scores
+    0: a unicycle turning at its rate limit into a goal beside its heading ends a few cm beside
     it and closes in, which the distance beyond the goal along the direction of approach at
     0.5 m counted as overshoot although it never passed the goal.
     """
@@ -76,8 +82,19 @@ def overshoot(P: np.ndarray, goal: np.ndarray) -> float | None:
     near = np.flatnonzero(d <= 0.5)
     if not near.size:
         return None
-    d = d[int(near[0]):]
-    return float(np.max(d - np.minimum.accumulate(d)))
+    k0 = int(near[0])
+    m, worst = d[k0], 0.0
+    for k in range(k0 + 1, len(d)):
+        m = d[k] if moved is not None and k - 1 < len(moved) and moved[k - 1] else min(m, d[k])
+        worst = max(worst, float(d[k] - m))
+    return worst
+
+
+def escape_moved(infos: Any) -> np.ndarray:
+    """Per step: True when the controller's escape moved the robot away from an obstacle
+    (its ``escape`` stage status starts with ``moved``)."""
+    return np.array([str(i["statuses"].get("escape", "")).startswith("moved") for i in infos],
+                    dtype=bool)
 
 
 # ---------------------------------------------------------------------- episodes
@@ -137,7 +154,7 @@ def run_episode(args: tuple[str, str, int, dict[str, Any], float, bool]) -> dict
         collisions=len(res.collisions),
         recheck=len(res.recheck()) if recheck else None,
         standstill=longest_standstill(P[:k_arr + 1], res.dt),
-        overshoot=overshoot(P, res.goal) if res.reached else None,
+        overshoot=overshoot(P, res.goal, escape_moved(res.infos)) if res.reached else None,
         time_to_goal_s=res.time_to_goal, duration=sc.duration,
         stayed=bool(np.all(after <= GOAL_TOL)) if res.reached else None,
         steps=len(res.infos), fallback_steps=res.fallbacks, reasons=dict(reasons),
@@ -163,7 +180,7 @@ def run_paper(overrides: dict[str, Any]) -> dict[str, Any]:
         P = res.positions
         out[name] = {"reached": res.reached, "time_to_goal": res.time_to_goal,
                      "collisions": len(res.collisions), "recheck": len(res.recheck()),
-                     "overshoot": overshoot(P, res.goal),
+                     "overshoot": overshoot(P, res.goal, escape_moved(res.infos)),
                      "fallbacks": res.fallbacks,
                      "max_y_lower": float(P[:, 1].min()) if name == "corridor" else None}
     return out
