@@ -298,7 +298,9 @@ def test_ctrl_c_keeps_what_finished_and_resumes(engine, tmp_path):
     import threading
 
     out = tmp_path / "int"
-    cfg = _cfg(out, episodes=6)
+    # episodes long enough (40 steps) that the other eleven cannot all finish between the
+    # first row and the signal on a loaded machine
+    cfg = _cfg(out, episodes=6, overrides={**OVERRIDES, "duration": 8.0})
     running = threading.Event()
     running.set()
 
