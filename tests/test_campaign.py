@@ -298,9 +298,7 @@ def test_ctrl_c_keeps_what_finished_and_resumes(engine, tmp_path):
     import threading
 
     out = tmp_path / "int"
-    # episodes long enough (40 steps) that the other eleven cannot all finish between the
-    # first row and the signal on a loaded machine
-    cfg = _cfg(out, episodes=6, overrides={**OVERRIDES, "duration": 8.0})
+    cfg = _cfg(out, episodes=6)
     running = threading.Event()
     running.set()
 
@@ -314,6 +312,9 @@ def test_ctrl_c_keeps_what_finished_and_resumes(engine, tmp_path):
                 return
             time.sleep(0.005)
 
+    # a process started in the background by a non-interactive shell inherits SIGINT
+    # ignored, and Python then installs no KeyboardInterrupt handler: install it here
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     watcher = threading.Thread(target=interrupt_after_first_row, daemon=True)
     watcher.start()
     try:
@@ -321,6 +322,7 @@ def test_ctrl_c_keeps_what_finished_and_resumes(engine, tmp_path):
     finally:
         running.clear()
         watcher.join()
+        signal.signal(signal.SIGINT, previous)
     assert res.interrupted and 1 <= len(res.rows) < 12
     import pyarrow.parquet as pq
 
