@@ -33,6 +33,7 @@ from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
     certified_in_phases,
+    clearance,
     escape_input,
     realign_input,
 )
@@ -719,9 +720,7 @@ class TunnelController:
                 != robot.heading(x):
             return None, None  # turns in place (the MPC's own stand-still rule does that)
         polys = obstacle_polygons(obstacles, t)
-        clear = float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) \
-            else math.inf
-        ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clear))
+        ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clearance(polys, pos)))
         if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
             return None, None
         return ur, StageStatus(EscapeKind.REALIGNED, EscapeReason.CREEPING)

@@ -42,7 +42,7 @@ import numpy as np
 import shapely
 
 __all__ = ["EscapeKind", "EscapeReason", "approach_step", "back_step", "candidate_inputs",
-           "capture_step", "certified_in_phases", "escape_input", "phase_distances",
+           "capture_step", "certified_in_phases", "clearance", "escape_input", "phase_distances",
            "realign_input", "turn_step"]
 
 
@@ -208,6 +208,11 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
         seg_d = np.minimum(seg_d, shapely.distance(ph[near][:, None],
                                                    segs[None, :]).min(axis=0))
     return seg_d
+
+
+def clearance(polys: Any, pos: np.ndarray) -> float:
+    """Distance [m] from ``pos`` to the nearest of the polygons ``polys`` (inf for none)."""
+    return float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) else math.inf
 
 
 def certified_in_phases(robot: Any, x: np.ndarray, u: np.ndarray, dt: float,

@@ -50,7 +50,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import shapely
 
 from tunnelqp.escape import (
     EscapeKind,
@@ -58,6 +57,7 @@ from tunnelqp.escape import (
     approach_step,
     back_step,
     capture_step,
+    clearance,
     turn_step,
 )
 from tunnelqp.world import obstacle_polygons
@@ -325,7 +325,7 @@ class MultipointTurn:
             # the way behind a car in a slot: aim the rear at it and back out (mechanism 22)
             rear = math.remainder(err - math.pi, 2.0 * math.pi)
             back = (goal is None and can_reverse and abs(rear) < BACK_AIM
-                    and _clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
+                    and clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
             aim = rear if back else err
             self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
                              near=near_way, back=back,
@@ -339,7 +339,7 @@ class MultipointTurn:
             self._leg = None
             return None
         polys = obstacle_polygons(obstacles, t)
-        clear = _clearance(polys, pos)
+        clear = clearance(polys, pos)
         if leg.back:
             if clear >= BACK_ROOM:  # out where a turn has room: hand back
                 self._leg = None
@@ -401,8 +401,3 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
-
-
-def _clearance(polys: Any, pos: np.ndarray) -> float:
-    """Distance [m] from ``pos`` to the polygons ``polys`` (inf when there are none)."""
-    return float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) else math.inf
