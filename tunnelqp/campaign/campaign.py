@@ -13,7 +13,9 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import signal
 import sys
+import threading
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -268,23 +270,44 @@ def run_items(engine: Engine, items: Sequence[Item], store: CampaignStore, *,
     bar = tqdm(total=len(items), desc=desc, unit="ep", disable=not progress, file=sys.stderr,
                dynamic_ncols=True)
     written = 0
+    # a Ctrl-C while a row is being stored (its JSONL line, its failure YAML) is held until
+    # the row is complete, so an interrupt never leaves a half-written file or an open one
+    in_row, held = [False], [False]
 
     def on_row(key: str, row: dict[str, Any], yaml_text: str | None) -> None:
         nonlocal written
-        if store.append(row):
-            written += 1
-            if yaml_text is not None:
-                store.save_failure(key, yaml_text)
-        counter.add(row)
-        bar.update(1)
-        bar.set_postfix(counter.postfix(), refresh=False)
+        in_row[0] = True
+        try:
+            if store.append(row):
+                written += 1
+                if yaml_text is not None:
+                    store.save_failure(key, yaml_text)
+            counter.add(row)
+            bar.update(1)
+            bar.set_postfix(counter.postfix(), refresh=False)
+        finally:
+            in_row[0] = False
+        if held[0]:
+            raise KeyboardInterrupt
 
+    def on_sigint(signum: int, frame: Any) -> None:
+        if in_row[0]:
+            held[0] = True
+        else:
+            raise KeyboardInterrupt
+
+    previous = None
+    if threading.current_thread() is threading.main_thread() \
+            and signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        previous = signal.signal(signal.SIGINT, on_sigint)
     interrupted = False
     try:
         engine.run(items, on_row)
     except KeyboardInterrupt:
         interrupted = True
     finally:
+        if previous is not None:
+            signal.signal(signal.SIGINT, previous)
         bar.close()
     return written, interrupted
 
