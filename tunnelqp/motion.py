@@ -135,6 +135,14 @@ class Motion:
     def is_static(self) -> bool:
         return False
 
+    @property
+    def linear_velocity(self) -> np.ndarray | None:
+        r"""``v`` when the motion is exactly :math:`d(t) = v\,t` (``displacement(t)`` computes
+        ``v * t``, ``path`` is the base class's) and the body does not rotate, else None:
+        :mod:`tunnelqp.sweep` then moves many such bodies with one array operation, the
+        same arithmetic."""
+        return None
+
     def _base_dict(self) -> dict[str, Any]:
         return {"rotation_rate": plain_number(self.rotation_rate)} if self.rotation_rate else {}
 
@@ -182,6 +190,10 @@ class ConstantVelocity(Motion):
 
     def velocity(self, t: float) -> np.ndarray:
         return np.asarray(self.v, dtype=float)
+
+    @property
+    def linear_velocity(self) -> np.ndarray | None:
+        return np.asarray(self.v) if self.rotation_rate == 0.0 else None
 
     def max_speed(self, t0: float, t1: float) -> float:
         return float(np.hypot(*self.v))
@@ -410,7 +422,9 @@ class Sinusoidal(Motion):
         m = max(1, math.ceil(span * math.sqrt(acc / (8.0 * tol)))) if acc > 0 else 1
         times = np.linspace(float(t0), float(t1), m + 1)
         h = span / m
-        return np.array([self.displacement(s) for s in times]), acc * h * h / 8.0
+        w = 2.0 * math.pi / self.period  # displacement(s) at every time s, row by row
+        f = np.array([math.sin(w * s) / w for s in times.tolist()])
+        return np.asarray(self.amplitude) * f[:, None], acc * h * h / 8.0
 
     def to_dict(self) -> dict[str, Any]:
         return {"sinusoidal": {"amplitude": [plain_number(c) for c in self.amplitude],

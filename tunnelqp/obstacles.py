@@ -316,10 +316,13 @@ class Obstacle:
     def point_velocity(self, q: Any, t: float) -> np.ndarray:
         r"""Velocity of the body point at world position ``q`` at time ``t``:
         :math:`\dot d + \omega \times (q - c(t))`."""
+        v = self._motion.velocity(t)
+        w = self._motion.angular_rate(t)
+        if w == 0.0 and v[0] != 0.0 and v[1] != 0.0:
+            return v + 0.0  # the sum below: v plus zeros (no pose needed), as a new array
         c, _ = self.pose(t)
         r = np.asarray(q, dtype=float) - c
-        w = self._motion.angular_rate(t)
-        return self._motion.velocity(t) + w * np.array([-r[1], r[0]])
+        return v + w * np.array([-r[1], r[0]])
 
     @property
     def body_radius(self) -> float:

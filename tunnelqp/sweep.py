@@ -79,8 +79,8 @@ import numpy as np
 import shapely
 
 from tunnelqp.geometry import conservative_buffer
-from tunnelqp.geometry.cover import ring_unions
-from tunnelqp.geometry.hull import convex_sums
+from tunnelqp.geometry.cover import ring_unions, ring_unions_flat
+from tunnelqp.geometry.hull import ahead_hulls, convex_sums
 
 __all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "approaching_sweeps",
            "escape_phases", "poses_many", "sweep_phases", "swept_obstacles", "swept_pieces_many",
@@ -105,54 +105,80 @@ ESCAPE_PHASES = (4, 8, 16, 32, 64)
 #: when it is farther than the reach plus this (rounding of the distances and of the
 #: robot model's displacement).
 REACH_MARGIN = 1e-6
+#: Relative area excess of its hull below which a body counts as convex in
+#: :func:`approaching_sweeps` (else its hull could close a pocket the robot is in).
+_CONVEX_TOL = 1e-6
+_POLYGON = 3  # shapely.GeometryType.POLYGON
 
 
-def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
-            v_obs_max: float, keep: Sequence[Any] | None = None,
-            poses: Sequence[shapely.Geometry] | None = None) -> list[shapely.Geometry]:
-    """Every obstacle's set over ``[t0, t1]`` (plain polygons were seen at ``t_seen <= t0``);
-    where ``keep[j]`` is not None it is taken as is; ``poses`` are the polygons at ``t0``
-    when known.  The pieces of all model sweeps are built in one vectorised construction
-    (``geometry.ring_unions``)."""
+def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
+            t_seen: float, v_obs_max: float, keep: Sequence[Any] | None = None,
+            poses: Sequence[shapely.Geometry] | None = None) -> list[list[shapely.Geometry]]:
+    """Per interval ``[t0, t1]`` of ``intervals``, every obstacle's set over it (plain
+    polygons were seen at ``t_seen <= t0``); where ``keep[j]`` is not None it is taken as
+    is; ``poses`` are the polygons at ``t0`` when known (one interval).  The pieces of all
+    model sweeps of all intervals are built in one kernel call (:func:`_pieces_flat`) and
+    one vectorised construction (``geometry.cover.ring_unions_flat``)."""
     v = float(v_obs_max)
-
-    def at(j: int, o: Any) -> shapely.Geometry:
-        return poses[j] if poses is not None else o.at(t0)
-
-    r_seen, r = v * (t1 - t_seen), v * (t1 - t0)
-    out: list[Any] = [None] * len(obstacles)
-    groups: dict[int, list[np.ndarray]] = {}
+    outs: list[list[Any]] = [[None] * len(obstacles) for _ in intervals]
+    groups: list[tuple[int, int, list[np.ndarray]]] = []  # (interval, obstacle, pieces)
     batch: list[int] = []  # obstacles on a timebase: their pieces in one batch (below)
     for j, o in enumerate(obstacles):
         if keep is not None and keep[j] is not None:
-            out[j] = keep[j]
+            for out in outs:
+                out[j] = keep[j]
         elif isinstance(o, shapely.Geometry):
-            out[j] = conservative_buffer(o, r_seen) if 0 < r_seen < math.inf else o
+            for out, (_, t1) in zip(outs, intervals, strict=True):
+                r_seen = v * (t1 - t_seen)
+                out[j] = conservative_buffer(o, r_seen) if 0 < r_seen < math.inf else o
         elif hasattr(o, "timebase"):
             batch.append(j)
-        elif hasattr(o, "swept_pieces"):
-            pieces = o.swept_pieces(t0, t1)
-            if pieces is None:
-                out[j] = at(j, o)
-            else:
-                groups[j] = pieces
-        elif hasattr(o, "swept"):
-            out[j] = o.swept(t0, t1)
         else:
-            g = at(j, o)
-            out[j] = conservative_buffer(g, r) if 0 < r < math.inf else g
+            for i, (t0, t1) in enumerate(intervals):
+                at = poses[j] if poses is not None else None
+                if hasattr(o, "swept_pieces"):
+                    pieces = o.swept_pieces(t0, t1)
+                    if pieces is None:
+                        outs[i][j] = at if at is not None else o.at(t0)
+                    else:
+                        groups.append((i, j, pieces))
+                elif hasattr(o, "swept"):
+                    outs[i][j] = o.swept(t0, t1)
+                else:
+                    g = at if at is not None else o.at(t0)
+                    r = v * (t1 - t0)
+                    outs[i][j] = conservative_buffer(g, r) if 0 < r < math.inf else g
+    polys = ring_unions([pc for _, _, pc in groups]) if groups else []
+    for (i, j, _), poly in zip(groups, polys, strict=True):
+        outs[i][j] = poly
     if batch:
         bases = [obstacles[j].timebase() for j in batch]
-        many = swept_pieces_many([(o, t0 + off, t1 + off) for o, off in bases])
-        for j, pieces in zip(batch, many, strict=True):
-            if pieces is None:
-                out[j] = at(j, obstacles[j])
+        items = [(o, t0 + off, t1 + off) for t0, t1 in intervals for o, off in bases]
+        xy, off, moving, npieces = _pieces_flat(items)
+        made = iter(ring_unions_flat(xy, off, [npieces[k] for k in np.flatnonzero(moving)]))
+        for k in range(len(items)):
+            i, j = divmod(k, len(batch))
+            jj = batch[j]
+            if moving[k]:
+                outs[i][jj] = next(made)
             else:
-                groups[j] = pieces
-    for j, poly in zip(groups, ring_unions(list(groups.values())), strict=True):
-        out[j] = poly
+                outs[i][jj] = poses[jj] if poses is not None else obstacles[jj].at(intervals[i][0])
+    for out, (t0, t1) in zip(outs, intervals, strict=True):
+        _balls(obstacles, out, t0, t1, v, keep, poses)
+    return outs
+
+
+def _balls(obstacles: Sequence[Any], out: list[Any], t0: float, t1: float, v: float,
+           keep: Sequence[Any] | None, poses: Sequence[shapely.Geometry] | None) -> None:
+    r"""Where the ball :math:`O(t_0) \oplus \bar B(0, v (t_1 - t_0))` is the tighter set
+    (module docstring), it replaces the model's sweep in ``out``."""
+    r = v * (t1 - t0)
     if not r < math.inf:
-        return out
+        return
+
+    def at(j: int) -> shapely.Geometry:
+        return poses[j] if poses is not None else obstacles[j].at(t0)
+
     cand = [j for j, o in enumerate(obstacles)
             if not ((keep is not None and keep[j] is not None) or isinstance(o, shapely.Geometry)
                     or not hasattr(o, "swept"))]
@@ -164,9 +190,9 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
     if poses is None:
         cand = [j for j in cand if v < _speed(obstacles[j], t0, t1)]
     if not cand:
-        return out
+        return
     g = np.empty(len(cand), dtype=object)
-    g[:] = [at(j, obstacles[j]) for j in cand]
+    g[:] = [at(j) for j in cand]
     sw = np.empty(len(cand), dtype=object)
     sw[:] = [out[j] for j in cand]
     area = shapely.area(sw)
@@ -177,7 +203,6 @@ def _sweeps(obstacles: Sequence[Any], t0: float, t1: float, t_seen: float,
         ball = conservative_buffer(g[i], r) if r > 0 else g[i]
         if shapely.area(ball) < area[i]:
             out[cand[i]] = ball
-    return out
 
 
 def _speed(o: Any, t0: float, t1: float) -> float:
@@ -187,48 +212,127 @@ def _speed(o: Any, t0: float, t1: float) -> float:
 
 def swept_pieces_many(items: Sequence[tuple[Any, float, float]]
                       ) -> list[list[np.ndarray] | None]:
-    """``Obstacle.swept_pieces`` of many ``(obstacle, t0, t1)`` at once: per item its
-    path and pose (Python), then every hull, move and convex sum in one kernel
-    (``geometry.hull.convex_sums``: the arithmetic of the one-by-one construction)."""
+    """``Obstacle.swept_pieces`` of many ``(obstacle, t0, t1)`` at once (:func:`_pieces_flat`:
+    every hull, move and convex sum in one kernel, the arithmetic of the one-by-one
+    construction): per item its closed CCW pieces, None when it does not move."""
+    xy, off, moving, npieces = _pieces_flat(items)
     out: list[list[np.ndarray] | None] = [None] * len(items)
-    paths: list[np.ndarray] = []
-    shifts: list[tuple[float, float, float, float]] = []
-    scales: list[float] = []
-    rings: list[np.ndarray] = []
-    owner: list[int] = []  # item of each group
-    for j, (o, t0, t1) in enumerate(items):
+    offl = off.tolist()
+    r = 0
+    for j in np.flatnonzero(moving).tolist():
+        out[j] = [xy[offl[r + i]:offl[r + i + 1]] for i in range(npieces[j])]
+        r += npieces[j]
+    return out
+
+
+class _Bodies:
+    """What :func:`_pieces_flat` needs of a sequence of bodies that does not depend on time
+    (their covers stacked, the straight movers' velocities and references), kept for the
+    sequence while it recurs (the same obstacles every step)."""
+
+    __slots__ = ("bodies", "groups", "lin", "lin_ref", "lin_v", "npieces", "other", "rows",
+                 "stack", "vgroup", "voff")
+
+    def __init__(self, bodies: tuple[Any, ...]) -> None:
+        self.bodies = bodies  # (kept alive: their ids are the key)
+        self.groups = [j for j, o in enumerate(bodies) if not o.is_static]
+        covers = [bodies[j].cover for j in self.groups]
+        self.npieces = [len(c) for c in covers]
+        stacks = [bodies[j].cover_stack for j in self.groups]
+        self.rows = _offsets([len(c) for c in stacks])  # each group's rows in ``stack``
+        self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
+        self.voff = _offsets([len(r) for c in covers for r in c])
+        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
+        vel = [bodies[j].motion.linear_velocity for j in self.groups]
+        self.lin = np.array([g for g, v in enumerate(vel) if v is not None], dtype=np.int64)
+        self.lin_v = np.array([v for v in vel if v is not None], dtype=float).reshape(-1, 2)
+        self.lin_ref = np.array([bodies[self.groups[g]].reference for g in self.lin.tolist()],
+                                dtype=float).reshape(-1, 2)
+        self.other = [g for g, v in enumerate(vel) if v is None]
+
+
+#: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids.
+_BODIES: dict[tuple[int, ...], _Bodies] = {}
+_BODIES_KEPT = 32
+
+
+def _bodies(bodies: tuple[Any, ...]) -> _Bodies:
+    key = tuple(map(id, bodies))
+    got = _BODIES.pop(key, None)
+    if got is None:
+        got = _Bodies(bodies)
+        if len(_BODIES) >= _BODIES_KEPT:
+            del _BODIES[next(iter(_BODIES))]
+    _BODIES[key] = got  # (most recent last)
+    return got
+
+
+def _pieces_flat(items: Sequence[tuple[Any, float, float]]
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """The pieces of the sweeps of many ``(obstacle, t0, t1)``, flat: ``(xy, offsets,
+    moving, npieces)``, the closed CCW rings ``xy[offsets[r]:offsets[r + 1]]`` of the items
+    with ``moving[j]``, in item order, ``npieces[j]`` each.
+
+    Per item its path and pose (``motion.path``, ``pose``; rotated: its placed cover), then
+    every hull, move and convex sum in one kernel (``geometry.hull.convex_sums``).  Items
+    whose motion is :math:`d(t) = v t` without rotation (``Motion.linear_velocity``) get
+    their path :math:`(v t_0, v t_1)` and pose :math:`c_0 + v t_0` from one array
+    operation each (the products and sums ``displacement`` and ``pose`` compute)."""
+    n = len(items)
+    info = _bodies(tuple(o for o, _, _ in items))
+    T = np.array([(t0, t1) for _, t0, t1 in items], dtype=float).reshape(-1, 2)
+    groups = info.groups
+    npieces = [0] * n
+    moving = np.zeros(n, dtype=bool)
+    if not groups:
+        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), moving, npieces
+    Tg = T[groups]
+    if not np.all(Tg[:, 1] > Tg[:, 0]):  # (an empty interval: no sweep) not on the fast path
+        empty = set(np.asarray(groups)[Tg[:, 1] <= Tg[:, 0]].tolist())
+        keep = [j for j in range(n) if j not in empty]
+        xy, off, mv, npc = _pieces_flat([items[j] for j in keep])
+        for k, j in enumerate(keep):
+            moving[j], npieces[j] = mv[k], npc[k]
+        return xy, off, moving, npieces
+    ng = len(groups)
+    shift = np.zeros((ng, 4))
+    scales = np.zeros(ng)
+    plen = np.full(ng, 2, dtype=np.int64)
+    paths: dict[int, np.ndarray] = {}
+    V = info.stack
+    for g in info.other:
+        o, t0, t1 = items[groups[g]]
         t0, t1 = float(t0), float(t1)
-        if t1 <= t0 or o.is_static:
-            continue
         motion = o.motion
         pts, err = motion.path(t0, t1)
         margin = abs(motion.rotation_rate) * (t1 - t0) * o.body_radius + err
         c, theta = o.pose(t0)
         ref = o.reference
         if theta == 0.0:  # (ring - ref) @ I + c = (ring - ref) + c, exactly: in the kernel
-            rings.append(o.cover_stack)
-            shifts.append((ref[0], ref[1], c[0], c[1]))
+            shift[g] = (ref[0], ref[1], c[0], c[1])
         else:
-            rings.append(np.vstack(o.placed_cover(t0)))
-            shifts.append((0.0, 0.0, 0.0, 0.0))
-        paths.append(pts)
-        scales.append(margin / math.cos(math.pi / DISC_SIDES) if margin > 0 else 0.0)
-        owner.append(j)
-    if not owner:
-        return out
-    covers = [items[j][0].cover for j in owner]
-    sizes = [len(r) for cov in covers for r in cov]
-    S, off, moving = convex_sums(
-        np.vstack(rings), _offsets(sizes),
-        np.repeat(np.arange(len(owner)), [len(cov) for cov in covers]),
-        np.asarray(shifts, dtype=float), np.vstack(paths), _offsets([len(q) for q in paths]),
-        np.asarray(scales, dtype=float), _DISC_POLYGON)
-    r = 0
-    for g, (j, cov) in enumerate(zip(owner, covers, strict=True)):
-        if moving[g]:
-            out[j] = [S[off[r + i]:off[r + i + 1]] for i in range(len(cov))]
-        r += len(cov)
-    return out
+            if V is info.stack:
+                V = V.copy()
+            V[info.rows[g]:info.rows[g + 1]] = np.vstack(o.placed_cover(t0))
+        paths[g] = pts
+        plen[g] = len(pts)
+        scales[g] = margin / math.cos(math.pi / DISC_SIDES) if margin > 0 else 0.0
+    poff = _offsets(plen.tolist())
+    P = np.empty((int(poff[-1]), 2))
+    for g, pts in paths.items():
+        P[poff[g]:poff[g + 1]] = pts
+    if len(info.lin):
+        lt = Tg[info.lin]
+        D0 = info.lin_v * lt[:, :1]  # displacement(t) = v * t
+        at = poff[info.lin]
+        P[at], P[at + 1] = D0, info.lin_v * lt[:, 1:]
+        shift[info.lin, :2], shift[info.lin, 2:] = info.lin_ref, info.lin_ref + D0
+    S, off, mv = convex_sums(V, info.voff, info.vgroup, shift, P, poff, scales, _DISC_POLYGON)
+    sizes = np.diff(off)
+    for g, j in enumerate(groups):
+        if mv[g]:
+            moving[j], npieces[j] = True, info.npieces[g]
+    return S, _offsets(sizes[sizes > 0].tolist()), moving, npieces
 
 
 def _offsets(sizes: list[int]) -> np.ndarray:
@@ -242,14 +346,23 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
     polygon at ``t``, the translated bodies moved in one shapely call: a vertex :math:`x` of
     a body without rotation goes to :math:`(x - c_0) + c(t)`, exactly what ``Obstacle.at``
     computes (:math:`(x - c_0) R(0)^T + c`); a rotated one is its own ``at(t)``; other items
-    are left as they are (for the caller's validation)."""
+    are left as they are (for the caller's validation).  The poses :math:`c(t) = c_0 + v t`
+    of bodies on a straight motion (``Motion.linear_velocity``) come from one array
+    operation."""
     out: list[Any] = [None] * len(obstacles)
     moved, shift, bodies = [], [], []
+    lin, lin_v, lin_t = [], [], []
     for j, o in enumerate(obstacles):
         if not hasattr(o, "timebase"):
             out[j] = o
             continue
         base, off = o.timebase()
+        v = base.motion.linear_velocity
+        if v is not None:
+            lin.append(j)
+            lin_v.append(v)
+            lin_t.append(t + off)
+            continue
         c, theta = base.pose(t + off)
         ref = base.reference
         if theta != 0.0 or (c[0] == ref[0] and c[1] == ref[1]):
@@ -258,6 +371,17 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
         moved.append(j)
         shift.append((ref[0], ref[1], c[0], c[1]))
         bodies.append(base.body())
+    if lin:
+        ref = np.asarray([obstacles[j].timebase()[0].reference for j in lin], dtype=float)
+        C = ref + np.asarray(lin_v, dtype=float) * np.asarray(lin_t, dtype=float)[:, None]
+        for k, j in enumerate(lin):
+            base = obstacles[j].timebase()[0]
+            if C[k, 0] == ref[k, 0] and C[k, 1] == ref[k, 1]:
+                out[j] = base.body()  # at its reference pose (Obstacle.at: the body itself)
+                continue
+            moved.append(j)
+            shift.append((ref[k, 0], ref[k, 1], C[k, 0], C[k, 1]))
+            bodies.append(base.body())
     if moved:
         geoms = np.array(bodies, dtype=object)
         per = np.repeat(np.asarray(shift, dtype=float), shapely.get_num_coordinates(geoms), 0)
@@ -285,7 +409,7 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: fl
         The obstacles' polygons at ``t`` when already computed (not computed again).
     """
     t, dt = float(t), float(dt)
-    return _sweeps(obstacles, t, t + dt, t, v_obs_max, poses=poses)
+    return _sweeps(obstacles, [(t, t + dt)], t, v_obs_max, poses=poses)[0]
 
 
 def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geometry],
@@ -376,12 +500,43 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
             vel.append(v)
     if not rows:
         return out
-    hull = shapely.convex_hull(body[rows])
-    convex = shapely.area(hull) <= (1.0 + 1e-6) * shapely.area(body[rows])  # else a pocket
+    b = body[rows]
     V = np.asarray(vel, dtype=float).reshape(-1, 2)
+    moves = np.any(V != 0.0, axis=1)
+    # the hulls in one kernel (GEOS's vertices and order, certified turns); what it
+    # cannot decide for certain (or a body that is not one polygon) goes to GEOS
+    ok = np.zeros(len(b), dtype=bool)
+    if np.all(shapely.get_type_id(b) == _POLYGON):
+        ring = shapely.get_exterior_ring(b)
+        convex, ok, xy, off = ahead_hulls(
+            shapely.get_coordinates(ring), _offsets(shapely.get_num_coordinates(ring).tolist()),
+            shapely.area(b), V * dt, moves, _CONVEX_TOL)
+        for k in np.flatnonzero(ok & convex & ~moves).tolist():
+            out[cand[rows[k]]] = poses[cand[rows[k]]]
+        built = np.flatnonzero(ok & convex & moves)
+        if len(built):  # (the kernel's rings are those of ``built``, in order)
+            ahead = shapely.polygons(shapely.linearrings(
+                xy, indices=np.repeat(np.arange(len(built)), off[built + 1] - off[built])))
+            for k, g in zip(built.tolist(), ahead, strict=True):
+                out[cand[rows[k]]] = g
+    left = np.flatnonzero(~ok)
+    if len(left):
+        for k, g in zip(left.tolist(), _ahead_geos(b[left], V[left], dt), strict=True):
+            if g is not None:
+                out[cand[rows[k]]] = g
+    return out
+
+
+def _ahead_geos(body: np.ndarray, V: np.ndarray, dt: float) -> list[Any]:
+    r""":func:`approaching_sweeps`' sets of the ``body`` polygons moving at ``V`` by GEOS:
+    per body None (not convex: the whole sweep stays), the body (convex, not moving) or
+    :math:`\operatorname{hull}(H \cup (H + v \Delta t))`, :math:`H` its hull."""
+    res: list[Any] = [None] * len(body)
+    hull = shapely.convex_hull(body)
+    convex = shapely.area(hull) <= (1.0 + _CONVEX_TOL) * shapely.area(body)  # else a pocket
     moves = convex & np.any(V != 0.0, axis=1)
     for k in np.flatnonzero(convex & ~moves).tolist():
-        out[cand[rows[k]]] = poses[cand[rows[k]]]
+        res[k] = body[k]
     if np.any(moves):
         # hull(H u (H + v dt)) of a convex H: the hull of both vertex sets, all at once
         h = hull[moves]
@@ -396,8 +551,8 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
         # construction is vectorised)
         ahead = shapely.convex_hull(shapely.linestrings(pts, indices=both[order]))
         for k, g in zip(np.flatnonzero(moves).tolist(), ahead, strict=True):
-            out[cand[rows[k]]] = g
-    return out
+            res[k] = g
+    return res
 
 
 def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float, n: int,
@@ -415,9 +570,10 @@ def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float
     keep = None if near is None else [None if near[j] else swept[j]
                                       for j in range(len(obstacles))]
     out = [] if first is None else [first]
-    for i in range(len(out), n):
+    for sets in _sweeps(obstacles, [(t + i * h, t + (i + 1) * h) for i in range(len(out), n)],
+                        t, v_obs_max, keep):
         ph = np.empty(len(obstacles), dtype=object)
-        ph[:] = _sweeps(obstacles, t + i * h, t + (i + 1) * h, t, v_obs_max, keep)
+        ph[:] = sets
         out.append(ph)
     return out
 

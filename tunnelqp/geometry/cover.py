@@ -23,7 +23,7 @@ import shapely
 
 from tunnelqp.geometry.hull import hull_into
 
-__all__ = ["convex_cover", "convex_hull_ring", "ring_unions"]
+__all__ = ["convex_cover", "convex_hull_ring", "ring_unions", "ring_unions_flat"]
 
 
 def convex_hull_ring(points: np.ndarray) -> np.ndarray:
@@ -86,21 +86,33 @@ def convex_cover(polygon: shapely.Polygon, tol: float = 1e-6) -> list[np.ndarray
 
 
 def ring_unions(groups: list[list[np.ndarray]]) -> list[shapely.Polygon]:
-    """Per group of closed rings, the polygon of their union with holes filled (one
-    vectorised construction for all rings; a union that is not one polygon, pieces that only
-    touch, becomes its convex hull, which contains it)."""
+    """Per group of closed rings, the polygon of their union with holes filled
+    (:func:`ring_unions_flat` of the rings stacked)."""
     rings = [r for g in groups for r in g]
     if not rings:
         return []
-    sizes = np.array([len(r) for r in rings])
-    polys = shapely.polygons(shapely.linearrings(np.vstack(rings),
-                                                 indices=np.repeat(np.arange(len(rings)), sizes)))
+    off = np.zeros(len(rings) + 1, dtype=np.int64)
+    np.cumsum([len(r) for r in rings], out=off[1:])
+    return ring_unions_flat(np.vstack(rings), off, [len(g) for g in groups])
+
+
+def ring_unions_flat(xy: np.ndarray, offsets: np.ndarray, counts: list[int]
+                     ) -> list[shapely.Polygon]:
+    """Per group of ``counts[g]`` consecutive closed rings ``xy[offsets[r]:offsets[r +
+    1]]``, the polygon of their union with holes filled (one vectorised construction for all
+    rings; a union that is not one polygon, pieces that only touch, becomes its convex hull,
+    which contains it)."""
+    n = len(offsets) - 1
+    if n == 0:
+        return []
+    polys = shapely.polygons(shapely.linearrings(
+        xy[:offsets[-1]], indices=np.repeat(np.arange(n), np.diff(offsets))))
     out: list[shapely.Polygon] = []
     k = 0
-    for g in groups:
-        part = polys[k:k + len(g)]
-        k += len(g)
-        if len(part) == 1:
+    for c in counts:
+        part = polys[k:k + c]
+        k += c
+        if c == 1:
             out.append(part[0])
             continue
         u = shapely.union_all(part)

@@ -420,3 +420,81 @@ def outer_simplify_rings(xy, offsets, tol):
                 w += 1
         roff[r + 1] = w
     return out[:w], roff
+
+
+@kernel(internal=True)
+def _ring_area2(H, k):
+    """Twice the area of the closed CCW ring ``H[:k]`` (shoelace about its first vertex)."""
+    a = 0.0
+    for i in range(1, k - 2):
+        a += ((H[i, 0] - H[0, 0]) * (H[i + 1, 1] - H[0, 1])
+              - (H[i, 1] - H[0, 1]) * (H[i + 1, 0] - H[0, 0]))
+    return a
+
+
+@kernel
+def ahead_hulls(xy, offsets, area, shift, moving, tol):
+    r"""Per closed ring :math:`R_i` = ``xy[offsets[i]:offsets[i + 1]]`` (of area ``area[i]``):
+    whether it is convex, :math:`|\mathrm{hull}(R_i)| \le (1 + tol)\,|R_i|`, and, for a
+    convex ring with ``moving[i]``, the ring of :math:`\mathrm{hull}(H_i \cup (H_i + w_i))`,
+    :math:`H_i = \mathrm{hull}(R_i)`, :math:`w_i` = ``shift[i]`` (``x + w`` per vertex),
+    written the way GEOS's ``convex_hull`` writes it: strictly convex vertices, clockwise
+    from the lowest (lowest y, then lowest x) vertex, closed.
+
+    Both hulls are monotone chains with the certified turn sign (:func:`_chain`): every turn
+    decided is the exact one, as GEOS's robust predicate decides it, so the vertices are
+    GEOS's.  A ring is left to GEOS (``ok[i] = False``) when a turn is too close to call, a
+    hull has fewer than three vertices, or the convexity test is within ``1e-9`` of its
+    threshold (the two area computations differ by rounding, far below that).  Returns
+    ``(convex, ok, rings, roffsets)``: ``rings[roffsets[i]:roffsets[i + 1]]`` the hull of
+    ring ``i`` (empty when not convex, not moving or not ok).
+    """
+    n = offsets.shape[0] - 1
+    convex = np.zeros(n, dtype=np.bool_)
+    ok = np.ones(n, dtype=np.bool_)
+    out = np.empty((2 * xy.shape[0] + n, 2))
+    roff = np.zeros(n + 1, dtype=np.int64)
+    w = 0
+    for i in range(n):
+        roff[i + 1] = w
+        s = offsets[i]
+        m = offsets[i + 1] - s - 1
+        if m < 3:
+            ok[i] = False
+            continue
+        H = np.empty((2 * m + 1, 2))
+        order = np.empty(2 * m, dtype=np.int64)
+        k = _chain(xy[s:s + m], H, order, True)
+        if k < 4:
+            ok[i] = False
+            continue
+        limit = (1.0 + tol) * area[i]
+        ha = 0.5 * _ring_area2(H, k)
+        if abs(ha - limit) <= 1e-9 * area[i]:
+            ok[i] = False
+            continue
+        convex[i] = ha <= limit
+        if not (convex[i] and moving[i]):
+            continue
+        P = np.empty((2 * (k - 1), 2))
+        for q in range(k - 1):
+            P[q, 0] = H[q, 0]
+            P[q, 1] = H[q, 1]
+            P[k - 1 + q, 0] = H[q, 0] + shift[i, 0]
+            P[k - 1 + q, 1] = H[q, 1] + shift[i, 1]
+        G = np.empty((4 * (k - 1) + 1, 2))
+        k2 = _chain(P, G, order, True)
+        if k2 < 4:
+            ok[i] = False
+            continue
+        j0 = 0
+        for q in range(1, k2 - 1):
+            if G[q, 1] < G[j0, 1] or (G[q, 1] == G[j0, 1] and G[q, 0] < G[j0, 0]):
+                j0 = q
+        for q in range(k2):  # clockwise: the CCW ring backwards from j0, closed at j0
+            r = (j0 - q) % (k2 - 1)
+            out[w + q, 0] = G[r, 0]
+            out[w + q, 1] = G[r, 1]
+        w += k2
+        roff[i + 1] = w
+    return convex, ok, out[:w], roff
