@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 from tunnelqp.geometry.clip import ring_kernel
-from tunnelqp.geometry.hull import hull_rings
+from tunnelqp.geometry.hull import ahead_hulls, hull_rings
 from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
     angle_extents,
@@ -108,6 +108,7 @@ def warm_up() -> None:
     component_summary(3, np.array([0], dtype=np.int64), np.array([1], dtype=np.int64),
                       np.zeros((3, 4)), np.zeros(3, dtype=np.bool_))
     hull_rings(sq, off)
+    ahead_hulls(sq, off, np.ones(1), np.full((1, 2), 0.5), np.ones(1, dtype=np.bool_), 1e-6)
     segment_distances(sq, 0.0, 0.0, 1.0, 1.0)
     rings_near_segment(sq, off, -1.0, 0.5, 2.0, 0.5, 0.03)
     two = np.array([0, 5, 10], dtype=np.int64)
