@@ -2,19 +2,21 @@
 for this checkout and optionally an older one, side by side in one process.
 
 For each seed of a scene family (holds off), one closed-loop run of the aware controller
-(``v_obs_max``) of this checkout records the states, with a fake clock (no stage budget runs
-out, so the recorded trajectory does not depend on the machine's load); then the controllers
-(fresh, same parameters but ``v_obs_max``) are stepped on that recorded trajectory in a
-rotating order, so that all see the same states, times and obstacles under the same machine
-load: an aware one the obstacles as the simulator passes them to it (objects with motion
-models, on its clock), an unaware one the polygons at t.  With ``--old REPO`` the aware and
+(``v_obs_max``) of this checkout records the states, on the frozen budget clock (no stage
+budget runs out, so the recorded trajectory does not depend on the machine's load); then the
+controllers (fresh, same parameters but ``v_obs_max``, budgets on the thread-CPU clock) are
+stepped on that recorded trajectory in a rotating order, so that all see the same states,
+times and obstacles under the same machine load: an aware one the obstacles as the
+simulator passes them to it (objects with motion models, on its clock), an unaware one the
+polygons at t.  With ``--old REPO`` the aware and
 unaware controllers of the package in ``REPO`` (e.g. /work/main) are stepped too: its modules
 are imported under their own names into a separate module table that is put in place around
 each of its calls (lazy imports included), outside the timed region.
 
 Prints per controller the ``step()`` wall and thread-CPU time median / p99 / max [ms], the
-ratios aware / unaware (and new / old), and every stage's wall time per step (sum / steps,
-``info.timings``); ``--profile`` prints the new aware steps' profile.
+ratios aware / unaware (and new / old), and every stage's time per step (sum / steps,
+``info.timings``, on the budget clock: thread CPU); ``--profile`` prints the new aware
+steps' profile.
 
 Usage::
 
@@ -94,15 +96,24 @@ class Package:
 
 
 @contextlib.contextmanager
-def fake_clock() -> Iterator[None]:
-    """``time.perf_counter`` advancing 1 us per reading: no budget runs out."""
+def budget_clock(pkg: Package, name: str) -> Iterator[None]:
+    """The package's budget clock ``name`` (``tunnelqp.clock``): "frozen" for the recording
+    run (no budget runs out, so the trajectory does not depend on the machine's load),
+    "cpu" for the timed steps (a stage's budget counts the calling thread's CPU time, as in
+    campaigns).  A package without ``tunnelqp.clock`` reads ``time.perf_counter``: frozen is
+    then a counter advancing 1 us per reading, cpu is left as the wall clock."""
+    if "tunnelqp.clock" in pkg.modules:
+        with pkg["tunnelqp.clock"].budget_clock(name):
+            yield
+        return
     real, state = time.perf_counter, [0.0]
 
     def tick() -> float:
         state[0] += 1e-6
         return state[0]
 
-    time.perf_counter = tick
+    if name == "frozen":
+        time.perf_counter = tick
     try:
         yield
     finally:
@@ -135,9 +146,10 @@ class Runner:
                    else [d.at(t) for d in self.dil])
             if prof is not None:
                 prof.enable()
-            c, w = time.thread_time(), time.perf_counter()
-            _, info = self.ctrl.step(x.copy(), obs, self.goal, t)
-            w, c = time.perf_counter() - w, time.thread_time() - c
+            with budget_clock(self.pkg, "cpu"):
+                c, w = time.thread_time(), time.perf_counter()
+                _, info = self.ctrl.step(x.copy(), obs, self.goal, t)
+                w, c = time.perf_counter() - w, time.thread_time() - c
             if prof is not None:
                 prof.disable()
         d = out.setdefault(self.name, {"wall": [], "cpu": [], "stages": {}})
@@ -156,13 +168,13 @@ def replay(pkgs: list[Package], family: str, robot: str, seed: int, v_obs_max: f
     rec = runners[0]
     for p in pkgs:
         if not p.warm:  # load every kernel (from the on-disk cache) before timing
-            with p.active(), fake_clock():
+            with p.active(), budget_clock(p, "frozen"):
                 sc = p["tunnelqp.scenes"].random_scene(family, robot, seed, **knobs) \
                     .with_overrides(holds=False, v_obs_max=v_obs_max)
                 p["tunnelqp.simulation"].simulate(sc, p["tunnelqp.controller"].TunnelController(
                     sc.robot, sc.controller_params()), duration=3 * sc.dt)
             p.warm = True
-    with new.active(), fake_clock():
+    with new.active(), budget_clock(new, "frozen"):
         sim = new["tunnelqp.simulation"]
         run = sim.simulate(rec.sc, new["tunnelqp.controller"].TunnelController(
             rec.sc.robot, rec.sc.controller_params()), duration=steps * rec.sc.dt)
@@ -227,7 +239,7 @@ def main() -> None:
                 f"{k} median x{stats(a[k])[0] / stats(b[k])[0]:.2f} total "
                 f"x{sum(a[k]) / sum(b[k]):.2f}" for k in ("wall", "cpu")))
     for name, d in out.items():
-        print(f"  {name} stage wall time per step [ms] (sum / steps): " + ", ".join(
+        print(f"  {name} stage CPU time per step [ms] (sum / steps): " + ", ".join(
             f"{k} {1e3 * sum(v) / n:.2f}" for k, v in d["stages"].items()))
     if prof is not None:
         pstats.Stats(prof).sort_stats("cumulative").print_stats(40)

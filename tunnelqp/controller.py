@@ -449,10 +449,11 @@ class TunnelController:
                 plan = approaching_sweeps(raw, full, obstacles, pos, t, p.dt, self._estimate)
                 if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
                     attempts.insert(0, plan)
-                swept = within_reach(full, obstacles, pos, robot.reach(x, p.dt))
+                reach = robot.reach(x, p.dt)  # (once: the reach test and the phases)
+                swept = within_reach(full, obstacles, pos, reach)
                 if any(s is not o for s, o in zip(swept, obstacles, strict=True)):
-                    guard = [self._sweep_phases(x, raw, swept, t), bool(np.any(
-                        shapely.intersects_xy(swept, float(pos[0]), float(pos[1]))))]
+                    guard = [escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max),
+                             bool(np.any(shapely.intersects_xy(swept, *map(float, pos))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
@@ -724,14 +725,6 @@ class TunnelController:
         if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
             return None, None
         return ur, StageStatus(EscapeKind.REALIGNED, EscapeReason.CREEPING)
-
-    def _sweep_phases(self, x: np.ndarray, raw: Any, swept: Any, t: float
-                      ) -> list[np.ndarray] | None:
-        """The period's phases for a robot inside an obstacle's sweep
-        (:func:`tunnelqp.sweep.escape_phases`), None when the robot touches an obstacle."""
-        robot, p = self.robot, self.params
-        return escape_phases(raw, swept, robot.h(x), robot.reach(x, p.dt), t, p.dt,
-                             p.v_obs_max)
 
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,
                       direction: np.ndarray | None) -> np.ndarray | None:

@@ -230,12 +230,13 @@ class _Bodies:
     (their covers stacked, the straight movers' velocities and references), kept for the
     sequence while it recurs (the same obstacles every step)."""
 
-    __slots__ = ("bodies", "groups", "lin", "lin_ref", "lin_v", "npieces", "other", "rows",
-                 "stack", "vgroup", "voff")
+    __slots__ = ("bodies", "fixed", "groups", "lin", "lin_ref", "lin_v", "npieces", "other",
+                 "rows", "stack", "vgroup", "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
         self.groups = [j for j, o in enumerate(bodies) if not o.is_static]
+        self.fixed = [j for j, o in enumerate(bodies) if o.is_static]
         covers = [bodies[j].cover for j in self.groups]
         self.npieces = [len(c) for c in covers]
         stacks = [bodies[j].cover_stack for j in self.groups]
@@ -345,49 +346,54 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
     """``obstacles`` with each item on a ``timebase`` (``Obstacle.timebase``) replaced by its
     polygon at ``t``, the translated bodies moved in one shapely call: a vertex :math:`x` of
     a body without rotation goes to :math:`(x - c_0) + c(t)`, exactly what ``Obstacle.at``
-    computes (:math:`(x - c_0) R(0)^T + c`); a rotated one is its own ``at(t)``; other items
-    are left as they are (for the caller's validation).  The poses :math:`c(t) = c_0 + v t`
-    of bodies on a straight motion (``Motion.linear_velocity``) come from one array
-    operation."""
+    computes (:math:`(x - c_0) R(0)^T + c`); a rotated one is its own ``at(t)``, a static one
+    its body; other items are left as they are (for the caller's validation).  The poses
+    :math:`c(t) = c_0 + v t` of bodies on a straight motion (``Motion.linear_velocity``)
+    come from one array operation (the sum and product ``pose`` computes)."""
     out: list[Any] = [None] * len(obstacles)
-    moved, shift, bodies = [], [], []
-    lin, lin_v, lin_t = [], [], []
+    idx, bases, times = [], [], []
     for j, o in enumerate(obstacles):
-        if not hasattr(o, "timebase"):
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            idx.append(j)
+            bases.append(base)
+            times.append(t + off)
+        else:
             out[j] = o
-            continue
-        base, off = o.timebase()
-        v = base.motion.linear_velocity
-        if v is not None:
-            lin.append(j)
-            lin_v.append(v)
-            lin_t.append(t + off)
-            continue
-        c, theta = base.pose(t + off)
+    if not idx:
+        return out
+    info = _bodies(tuple(bases))
+    moved: list[int] = []  # (into bases)
+    shift: list[tuple[float, float, float, float]] = []
+    for k in info.fixed:  # no motion: the body itself (Obstacle.at at the reference pose)
+        out[idx[k]] = bases[k].body()
+    for g in info.other:
+        k = info.groups[g]
+        base = bases[k]
+        c, theta = base.pose(times[k])
         ref = base.reference
         if theta != 0.0 or (c[0] == ref[0] and c[1] == ref[1]):
-            out[j] = base.at(t + off)  # rotated, or at its reference pose (the body itself)
+            out[idx[k]] = base.at(times[k])  # rotated, or at its reference pose (the body)
             continue
-        moved.append(j)
+        moved.append(k)
         shift.append((ref[0], ref[1], c[0], c[1]))
-        bodies.append(base.body())
-    if lin:
-        ref = np.asarray([obstacles[j].timebase()[0].reference for j in lin], dtype=float)
-        C = ref + np.asarray(lin_v, dtype=float) * np.asarray(lin_t, dtype=float)[:, None]
-        for k, j in enumerate(lin):
-            base = obstacles[j].timebase()[0]
-            if C[k, 0] == ref[k, 0] and C[k, 1] == ref[k, 1]:
-                out[j] = base.body()  # at its reference pose (Obstacle.at: the body itself)
-                continue
-            moved.append(j)
-            shift.append((ref[k, 0], ref[k, 1], C[k, 0], C[k, 1]))
-            bodies.append(base.body())
+    if len(info.lin):
+        ks = [info.groups[g] for g in info.lin.tolist()]
+        ref = info.lin_ref
+        C = ref + info.lin_v * np.asarray([times[k] for k in ks], dtype=float)[:, None]
+        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
+        for i, k in enumerate(ks):
+            if home[i]:
+                out[idx[k]] = bases[k].body()
+            else:
+                moved.append(k)
+                shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
     if moved:
-        geoms = np.array(bodies, dtype=object)
+        geoms = np.array([bases[k].body() for k in moved], dtype=object)
         per = np.repeat(np.asarray(shift, dtype=float), shapely.get_num_coordinates(geoms), 0)
         polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:])
-        for j, g in zip(moved, polys, strict=True):
-            out[j] = g
+        for k, g in zip(moved, polys, strict=True):
+            out[idx[k]] = g
     return out
 
 

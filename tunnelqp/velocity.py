@@ -87,6 +87,8 @@ class VelocityEstimator:
         if prev_ids and len(cents):
             prev = np.array([self._tracks[i][0] for i in prev_ids])
             d = np.hypot(*(cents[:, None, :] - prev[None, :, :]).transpose(2, 0, 1))
+            if _kept_order(d, self.gate_speed * dt):
+                return prev_ids  # what the greedy matching below gives then
             order = np.argsort(d, axis=None)
             used_new: set[int] = set()
             used_old: set[int] = set()
@@ -147,3 +149,22 @@ class VelocityEstimator:
         self._t = t
         return VelocityEstimate(t=t, ids=tuple(ids), centroids=cents, velocities=vel,
                                 known=known)
+
+
+def _kept_order(d: np.ndarray, gate: float) -> bool:
+    r"""True when the greedy matching of :meth:`VelocityEstimator._match` on the distances
+    ``d`` (current x previous, square) pairs every obstacle with the one in its own place:
+    every :math:`d_{ii} \le` ``gate`` and every :math:`d_{ab} > \max(d_{aa}, d_{bb})`,
+    :math:`a \ne b`.  Then, pairs being taken in increasing distance, :math:`(a, a)` comes
+    before every other pair of :math:`a` and finds both ends free (no pair off the diagonal
+    can be taken before its ends' own pairs), so the greedy result is the diagonal (the
+    check is one array expression instead of the sort and the loop)."""
+    n = d.shape[0]
+    if d.shape[1] != n:
+        return False
+    diag = np.diagonal(d)
+    if not np.all(diag <= gate):
+        return False
+    off = d > np.maximum(diag[:, None], diag[None, :])
+    np.fill_diagonal(off, True)
+    return bool(np.all(off))
