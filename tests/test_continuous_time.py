@@ -708,6 +708,54 @@ def test_a_car_turn_counts_the_input_applied_not_the_one_it_proposed(fake_clock)
     assert not res.contacts_of(ContactClass.ROBOT_FAULT)
 
 
+def test_a_refused_turn_move_keeps_the_leg(fake_clock):
+    """The car of the previous test turns across its slot; a disc rests outside the slot's
+    mouth and darts across the car's way during one period (Interval: at rest at the step's
+    time, 15 m/s from mid-period on).  Planned on the disc at rest (its velocity at t is 0),
+    the turn proposes its forward move; the sweep of the period holds the dart, the move's
+    late sub-segments meet its phases, and the continuous-time guard refuses it: the car's
+    position does not change and the leg (gear, distance) stays where it was.  Counting the
+    proposed move instead (the rule before MultipointTurn.applied) ends that step with the
+    leg 0.1 m longer, and this test fails.  (The dart is aimed at the car's pose and time of
+    that forward move: if the turn's pace changes, re-aim it; the test asserts a refusal, so
+    it cannot pass without one.)"""
+    import dataclasses
+    from pathlib import Path
+
+    import tunnelqp
+    from tunnelqp.escape import EscapeKind
+
+    sc = tunnelqp.load_scenario(Path(__file__).parent / "scenes" / "liveness"
+                                / "bicycle_slot_across.yaml")
+    outside, across, beyond = (0.349, 1.859), (-0.945, 1.1), (-2.239, 0.342)
+    dart = Circle(outside, 0.15, Interval(points=((3.45, outside), (3.55, across),
+                                                  (3.65, beyond))), name="dart")
+    sc = dataclasses.replace(sc, obstacles=(*sc.obstacles, dart), holds=False, duration=5.0)
+    ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(v_obs_max=1e9))
+    legs = []  # per step: the leg (gear, travelled) before and after, and the step's stages
+    step = ctrl.step
+
+    def recording(x, obstacles, goal, t):
+        before = (ctrl.turn.gear, ctrl.turn.travelled)
+        u, info = step(x, obstacles, goal, t)
+        legs.append((before, (ctrl.turn.gear, ctrl.turn.travelled), info.stages))
+        return u, info
+
+    ctrl.step = recording
+    res = simulate(sc, ctrl)
+    P = res.positions
+    # a turn step whose proposal moved and failed the phases ("meets a sweep": a standing
+    # input is always certified), replaced by what the guard certified
+    refused = [k for k, (_, _, st) in enumerate(legs)
+               if "escape" in st and st["escape"].status is EscapeKind.MULTIPOINT_TURN
+               and "the planned input meets a sweep" in str(st.get("sweep", ""))]
+    assert refused, "no turn move was refused: re-aim the dart"
+    for k in refused:
+        assert np.array_equal(P[k + 1], P[k])  # the car stood (its wheels may turn)
+        assert legs[k][0][0] is not None and legs[k][1] == legs[k][0], (k, legs[k])
+    assert not res.contacts_of(ContactClass.ROBOT_FAULT)
+
+
 def test_escape_phases_are_the_period_split_the_coarsest_that_frees_the_robot():
     """sweep.escape_phases (its first phase reused from the test that chose the split) gives
     the sets sweep_phases builds for that split, on a crowd's real sweeps, for robots inside
