@@ -452,7 +452,8 @@ class TunnelController:
                 reach = robot.reach(x, p.dt)  # (once: the reach test and the phases)
                 swept = within_reach(full, obstacles, pos, reach)
                 if any(s is not o for s, o in zip(swept, obstacles, strict=True)):
-                    guard = [escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max),
+                    guard = [escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max,
+                                           obstacles),
                              bool(np.any(shapely.intersects_xy(swept, *map(float, pos))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"

@@ -109,6 +109,9 @@ REACH_MARGIN = 1e-6
 #: :func:`approaching_sweeps` (else its hull could close a pocket the robot is in).
 _CONVEX_TOL = 1e-6
 _POLYGON = 3  # shapely.GeometryType.POLYGON
+#: Depth [m] inside an obstacle's pose beyond which no split of the period frees the robot
+#: (:func:`escape_phases`).
+_DEEP = 1e-9
 
 
 def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
@@ -586,7 +589,8 @@ def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float
 
 def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
                   p: np.ndarray, reach: float, t: float, dt: float,
-                  v_obs_max: float) -> list[np.ndarray] | None:
+                  v_obs_max: float, poses: Sequence[shapely.Geometry] | None = None
+                  ) -> list[np.ndarray] | None:
     """Phases for a continuous-time escape of a robot at ``p`` inside a sweep, else None.
 
     Only obstacles whose period set ``swept`` is within ``reach`` (the robot's largest
@@ -596,9 +600,19 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
     the finest does not (the robot touches an obstacle now).  ``swept`` may hold the poses of
     obstacles out of reach in place of their sweeps (:func:`within_reach`): no sub-segment
     can meet those, so their phases need not contain them.
+
+    With the ``poses`` at ``t`` given, a robot more than :data:`_DEEP` inside the pose of an
+    obstacle within reach gets None at once: every split's first phase contains that pose
+    (a sweep contains the pose at its interval's start; the polygons differ from the sets
+    by rounding far below it), so none misses ``p``.
     """
     pt = shapely.Point(p)
     near = shapely.distance(np.asarray(swept, dtype=object), pt) <= reach
+    if poses is not None and np.any(near):
+        body = np.asarray(poses, dtype=object)[near]
+        inside = body[shapely.contains_xy(body, float(p[0]), float(p[1]))]
+        if len(inside) and float(shapely.distance(shapely.boundary(inside), pt).max()) > _DEEP:
+            return None
     for n in ESCAPE_PHASES:
         first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
         if not np.any(near) or float(shapely.distance(first[near], pt).min()) > 0.0:
