@@ -1,0 +1,210 @@
+"""The velocity-aware step's shortcuts build the same sets as the constructions they replace
+(docs/design/aware_step.md): the batched straight movers, the hull kernel of the planning
+sets, the Sinusoidal path, the velocity matching's diagonal and the contact shortcut of the
+escape phases."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+import shapely
+
+from tunnelqp.geometry.hull import ahead_hulls
+from tunnelqp.motion import ConstantVelocity, Sinusoidal
+from tunnelqp.obstacles import Circle
+from tunnelqp.scenes import random_scene
+from tunnelqp.simulation import ClockedObstacle
+from tunnelqp.sweep import (
+    approaching_sweeps,
+    escape_phases,
+    poses_many,
+    swept_obstacles,
+    swept_pieces_many,
+    within_reach,
+)
+from tunnelqp.velocity import VelocityEstimator
+
+
+@dataclasses.dataclass(frozen=True)
+class _ModelPath(ConstantVelocity):
+    """The same motion without ``linear_velocity``: the sweep takes its path and pose from
+    the model, one obstacle at a time (the construction the array path replaces)."""
+
+    @property
+    def linear_velocity(self) -> None:
+        return None
+
+
+def _as_model_path(o):
+    """``o`` with its straight motion as a model path (the same body and cover)."""
+    if isinstance(o.motion, ConstantVelocity) and not o.motion.rotation_rate:
+        twin = copy.copy(o)
+        twin._motion = _ModelPath(v=o.motion.v)
+        return twin
+    return o
+
+
+def _coords(g):
+    return shapely.get_coordinates(g)
+
+
+@pytest.mark.parametrize("family", ["crowd", "dynamic"])
+def test_straight_movers_in_one_array_operation_are_their_models_own(family):
+    """Obstacles on d(t) = v t get poses and sweep pieces from array operations: the same
+    floats as the model's own path and pose (the same obstacles with the model path)."""
+    straight = 0
+    for seed in range(4):
+        obs = [o.dilate(0.25) for o in random_scene(family, "unicycle", seed).obstacles]
+        ref = [_as_model_path(o) for o in obs]
+        straight += sum(a is not b for a, b in zip(obs, ref, strict=True))
+        for t in (0.0, 1.3, 7.9):
+            got = swept_pieces_many([(o, t, t + 0.2) for o in obs])
+            want = swept_pieces_many([(o, t, t + 0.2) for o in ref])
+            for a, b in zip(got, want, strict=True):
+                assert (a is None) == (b is None)
+                if a is not None:
+                    assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+            clocked = [ClockedObstacle(o, -0.4 * (j % 3)) for j, o in enumerate(obs)]
+            clocked_ref = [ClockedObstacle(o, -0.4 * (j % 3)) for j, o in enumerate(ref)]
+            for a, b in zip(poses_many(clocked, t), poses_many(clocked_ref, t), strict=True):
+                assert np.array_equal(_coords(a), _coords(b))
+    assert straight >= 3
+
+
+def _geos_ahead(body, w):
+    hull = shapely.convex_hull(body)
+    pts = np.vstack([_coords(hull), _coords(hull) + w])
+    return shapely.convex_hull(shapely.multipoints(pts))
+
+
+def test_hull_kernel_gives_geos_hulls_or_leaves_the_ring_to_geos():
+    """geometry.hull.ahead_hulls: for convex rings, hull(H u (H + w)) with GEOS's vertices in
+    GEOS's order (clockwise from the lowest vertex), or ``ok`` False (a turn too close to
+    call: GEOS decides); non-convex rings flagged as such.  Discs, boxes moving along an
+    axis (collinear edges), random hulls and non-convex polygons."""
+    rng = np.random.default_rng(7)
+    decided = total = 0
+    for trial in range(600):
+        c = rng.normal(size=2) * 10
+        kind = trial % 4
+        if kind == 0:
+            g = shapely.Point(c).buffer(rng.uniform(0.1, 1.0), quad_segs=16)
+        elif kind == 1:
+            g = shapely.box(c[0], c[1], c[0] + rng.uniform(0.1, 2), c[1] + rng.uniform(0.1, 2))
+        elif kind == 2:
+            g = shapely.convex_hull(shapely.multipoints(c + rng.normal(size=(8, 2))))
+        else:
+            g = shapely.Polygon(c + rng.normal(size=(7, 2))).buffer(0)
+            if g.geom_type != "Polygon":
+                continue
+        w = rng.normal(size=2) * 0.1 if trial % 3 else np.array([rng.normal() * 0.1, 0.0])
+        xy = _coords(g.exterior)
+        convex, ok, rings, off = ahead_hulls(xy, np.array([0, len(xy)]), np.array([g.area]),
+                                             w[None, :], np.array([True]), 1e-6)
+        total += 1
+        if not ok[0]:
+            continue
+        decided += 1
+        is_convex = shapely.area(shapely.convex_hull(g)) <= (1 + 1e-6) * g.area
+        assert bool(convex[0]) == is_convex
+        if is_convex:
+            assert np.array_equal(rings[off[0]:off[1]], _coords(_geos_ahead(g, w)))
+    assert decided > 0.8 * total
+
+
+def test_planning_and_reach_sets_on_a_crowd_match_the_geos_construction():
+    """approaching_sweeps on a crowd's real sweeps: every planning set that is not the whole
+    sweep is the pose (standing) or GEOS's hull of the pose and the pose moved by v dt."""
+    sc = random_scene("crowd", "unicycle", 2)
+    obs = [ClockedObstacle(o.dilate(0.25), 0.0) for o in sc.obstacles]
+    checked = 0
+    for t in (0.0, 2.0, 4.0):
+        poses = np.empty(len(obs), dtype=object)
+        poses[:] = poses_many(obs, t)
+        full = np.empty(len(obs), dtype=object)
+        full[:] = swept_obstacles(obs, t, sc.dt, 1e9, poses)
+        p = np.asarray(sc.x0[:2], dtype=float)
+        plan = approaching_sweeps(obs, full, poses, p, t, sc.dt)
+        for j, o in enumerate(obs):
+            if plan[j] is full[j] or plan[j] is poses[j]:
+                continue
+            v = o.obstacle.velocity(t)
+            assert np.array_equal(_coords(plan[j]), _coords(_geos_ahead(poses[j], v * sc.dt)))
+            checked += 1
+        near = within_reach(full, poses, p, 0.5)
+        assert all(n is f or n is q for n, f, q in zip(near, full, poses, strict=True))
+    assert checked > 10
+
+
+def test_sinusoidal_path_is_its_displacements():
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        m = Sinusoidal(amplitude=tuple(rng.normal(size=2)), period=float(rng.uniform(1, 20)))
+        t0 = float(rng.uniform(0, 100))
+        t1 = t0 + float(rng.uniform(0, 0.5))
+        pts, _ = m.path(t0, t1)
+        times = np.linspace(t0, t1, len(pts))
+        assert np.array_equal(pts, np.array([m.displacement(s) for s in times]))
+
+
+def _greedy(prev, cents, gate):
+    """Nearest-centroid matching, pairs in increasing distance (velocity.py's rule)."""
+    d = np.hypot(*(cents[:, None, :] - prev[None, :, :]).transpose(2, 0, 1))
+    out = [None] * len(cents)
+    used = set()
+    for flat in np.argsort(d, axis=None, kind="stable").tolist():
+        a, b = divmod(flat, len(prev))
+        if d[a, b] > gate:
+            break
+        if out[a] is None and b not in used:
+            out[a] = b
+            used.add(b)
+    return out
+
+
+def test_velocity_matching_keeps_the_greedy_result():
+    """The matching's shortcut (every obstacle nearest its own previous place) gives the ids
+    of the greedy matching, on crowds moving a little or much between calls."""
+    rng = np.random.default_rng(5)
+    for _ in range(300):
+        n = int(rng.integers(1, 25))
+        c0 = rng.uniform(0, 5, size=(n, 2))
+        c1 = c0 + rng.normal(scale=float(rng.choice([0.01, 0.1, 0.6])), size=(n, 2))
+        polys = [shapely.Point(c).buffer(0.1) for c in c0]
+        moved = [shapely.Point(c).buffer(0.1) for c in c1]
+        est = VelocityEstimator(gate_speed=2.0)
+        first = est.update(0.0, polys)
+        second = est.update(0.5, moved)
+        cents0 = shapely.get_coordinates(shapely.centroid(np.array(polys, dtype=object)))
+        cents1 = shapely.get_coordinates(shapely.centroid(np.array(moved, dtype=object)))
+        want = _greedy(cents0, cents1, 2.0 * 0.5)
+        for i, b in enumerate(want):
+            if b is not None:
+                assert second.ids[i] == first.ids[b]
+                assert second.known[i]
+            else:
+                assert second.ids[i] not in first.ids
+
+
+def test_a_robot_deep_in_an_obstacle_gets_no_escape_phases():
+    """escape_phases with the poses: a robot inside an obstacle's pose gets None at once,
+    which is what the splits give (every first phase contains the pose); outside it, the
+    same split as without the poses.  (No speed bound: the box stands.)"""
+    disc = ClockedObstacle(Circle((0.0, 0.0), 0.5, ConstantVelocity(v=(1.0, 0.0))), 0.0)
+    box = shapely.box(3.0, 3.0, 4.0, 4.0)
+    obs = [disc, box]
+    for p in (np.array([0.1, 0.0]), np.array([-0.45, 0.1]), np.array([0.62, 0.0])):
+        poses = poses_many(obs, 0.0)
+        swept = np.empty(2, dtype=object)
+        swept[:] = swept_obstacles(obs, 0.0, 0.2, math.inf, poses)
+        fast = escape_phases(obs, swept, p, 0.3, 0.0, 0.2, math.inf, poses)
+        slow = escape_phases(obs, swept, p, 0.3, 0.0, 0.2, math.inf)
+        assert (fast is None) == (slow is None)
+        if slow is not None:
+            assert all(np.array_equal(_coords(a), _coords(b)) for x, y in zip(fast, slow,
+                       strict=True) for a, b in zip(x, y, strict=True))
+        assert (fast is None) == bool(shapely.contains_xy(poses[0], *p))
