@@ -190,15 +190,22 @@ def _balls(obstacles: Sequence[Any], out: list[Any], t0: float, t1: float, v: fl
     # the buffer's polygonisation adds a little), i.e. no duplicate dilation.  With the poses
     # known, the areas of all candidates first, in one call (a large bound rules every one
     # out); else the speeds first (no pose to compute for a model faster than the bound).
+    # The bound is at least pi r^2 (a float sum of non-negative terms, that one last), so
+    # once pi r^2 covers every sweep's area no ball is tighter (no speed, pose or perimeter).
+    if not cand:
+        return
+    sw = np.empty(len(cand), dtype=object)
+    sw[:] = [out[j] for j in cand]
+    area = shapely.area(sw)
+    if math.pi * r * r >= float(area.max()):
+        return
     if poses is None:
-        cand = [j for j in cand if v < _speed(obstacles[j], t0, t1)]
+        fast = [i for i, j in enumerate(cand) if v < _speed(obstacles[j], t0, t1)]
+        cand, sw, area = [cand[i] for i in fast], sw[fast], area[fast]
     if not cand:
         return
     g = np.empty(len(cand), dtype=object)
     g[:] = [at(j) for j in cand]
-    sw = np.empty(len(cand), dtype=object)
-    sw[:] = [out[j] for j in cand]
-    area = shapely.area(sw)
     steiner = shapely.area(g) + shapely.length(g) * r + math.pi * r * r
     for i in np.flatnonzero(steiner < area).tolist():
         if poses is not None and not v < _speed(obstacles[cand[i]], t0, t1):
