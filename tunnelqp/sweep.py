@@ -71,7 +71,9 @@ convex sum in one kernel, ``geometry.hull.convex_sums``) and :func:`poses_many` 
 
 from __future__ import annotations
 
+import contextlib
 import math
+from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
@@ -262,19 +264,26 @@ class _Bodies:
         self.other = [g for g, v in enumerate(vel) if v is None]
 
 
-#: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids.
-_BODIES: dict[tuple[int, ...], _Bodies] = {}
+#: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids, the
+#: most recently used last.
+_BODIES: OrderedDict[tuple[int, ...], _Bodies] = OrderedDict()
 _BODIES_KEPT = 32
 
 
 def _bodies(bodies: tuple[Any, ...]) -> _Bodies:
+    """The :class:`_Bodies` of ``bodies``, kept for the most recent sequences (each operation
+    on the table is one atomic call: threads stepping controllers at once at worst build an
+    entry twice)."""
     key = tuple(map(id, bodies))
-    got = _BODIES.pop(key, None)
+    got = _BODIES.get(key)
     if got is None:
-        got = _Bodies(bodies)
-        if len(_BODIES) >= _BODIES_KEPT:
-            del _BODIES[next(iter(_BODIES))]
-    _BODIES[key] = got  # (most recent last)
+        got = _BODIES[key] = _Bodies(bodies)
+        while len(_BODIES) > _BODIES_KEPT:
+            with contextlib.suppress(KeyError):
+                _BODIES.popitem(last=False)
+    else:
+        with contextlib.suppress(KeyError):
+            _BODIES.move_to_end(key)
     return got
 
 
