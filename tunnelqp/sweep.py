@@ -111,6 +111,9 @@ REACH_MARGIN = 1e-6
 #: :func:`approaching_sweeps` (else its hull could close a pocket the robot is in).
 _CONVEX_TOL = 1e-6
 _POLYGON = 3  # shapely.GeometryType.POLYGON
+#: Relative bound (8 units of rounding) within which a two-term dot product's sign is
+#: decided by ``numpy``'s dot product, as the one-by-one test did (:func:`approaching_sweeps`).
+_DOT_SLACK = 8.0 * 2.0**-53
 #: Depth [m] inside an obstacle's pose beyond which no split of the period frees the robot
 #: (:func:`escape_phases`).
 _DEEP = 1e-9
@@ -510,23 +513,37 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     body[:] = [poses[j] for j in cand]
     # the first point of each shortest line lies on the obstacle: q_j
     near = shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(p[0], p[1])))[0::2]
-    rows, vel = [], []  # (index into cand, velocity) of the obstacles not coming at p
-    for k, (j, q) in enumerate(zip(cand, near, strict=True)):
+    known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
+    for k, j in enumerate(cand):
         o = obstacles[j]
         if hasattr(o, "timebase"):
             base, off = o.timebase()
-            v = np.asarray(base.point_velocity(q, t + off), dtype=float)
+            # a straight mover's point velocity is v (v + 0.0 for non-zero components)
+            v = base.motion.linear_velocity
+            if v is None or v[0] == 0.0 or v[1] == 0.0:
+                v = base.point_velocity(near[k], t + off)
         elif estimate is not None and bool(estimate.known[j]):
-            v = np.asarray(estimate.velocities[j], dtype=float)
+            v = estimate.velocities[j]
         else:
             continue
-        if float(v @ (p - q)) <= 0.0:
-            rows.append(k)
-            vel.append(v)
-    if not rows:
+        known.append(k)
+        vel.append(v)
+    if not known:
         return out
-    b = body[rows]
     V = np.asarray(vel, dtype=float).reshape(-1, 2)
+    D = p - near[known]
+    # v . (p - q) <= 0: not coming.  Elementwise, and where the sum is within rounding of
+    # zero (the dot product may round otherwise) the dot product itself decides
+    a, c = V[:, 0] * D[:, 0], V[:, 1] * D[:, 1]
+    dot = a + c
+    for i in np.flatnonzero(np.abs(dot) <= _DOT_SLACK * (np.abs(a) + np.abs(c))).tolist():
+        dot[i] = float(V[i] @ D[i])
+    away = dot <= 0.0
+    if not np.any(away):
+        return out
+    rows = [known[i] for i in np.flatnonzero(away).tolist()]
+    b = body[rows]
+    V = V[away]
     moves = np.any(V != 0.0, axis=1)
     # the hulls in one kernel (GEOS's vertices and order, certified turns); what it
     # cannot decide for certain (or a body that is not one polygon) goes to GEOS
