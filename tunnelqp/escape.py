@@ -43,7 +43,7 @@ import shapely
 
 __all__ = ["EscapeKind", "EscapeReason", "approach_step", "back_step", "candidate_inputs",
            "capture_step", "certified_in_phases", "clearance", "escape_input", "phase_distances",
-           "realign_input", "turn_step"]
+           "point_distances", "realign_input", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -134,7 +134,7 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
     pp = shapely.Point(p)
     if len(phases[-1]) == 0:
         return None
-    stay = [shapely.distance(ph, pp) for ph in phases]
+    stay = point_distances(phases, pp)
     d0 = float(stay[-1].min())  # the clearance of standing still, at the end of the period
     if min(float(d.min()) for d in stay) >= cap:
         return None  # clear enough already: nothing to escape from
@@ -150,7 +150,7 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
     best = None
     if np.any(ok & moved):
         idx = np.flatnonzero(ok & moved)
-        seg_d = phase_distances(p, P1[idx], phases)
+        seg_d = phase_distances(p, P1[idx], phases, stay)
         end_d = shapely.distance(phases[-1][:, None],
                                  shapely.points(P1[idx])[None, :]).min(axis=0)
         good = (seg_d > 0.0) & (end_d > d0 + _MIN_GAIN)
@@ -171,7 +171,32 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
     return None
 
 
-def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
+def point_distances(phases: list[np.ndarray], pp: shapely.Point) -> list[np.ndarray]:
+    """``[shapely.distance(ph, pp) for ph in phases]``, each geometry measured once: a set
+    that is the same object in several phases (an obstacle out of reach keeps its period's
+    set in every phase, :func:`tunnelqp.sweep.sweep_phases`) is not measured again."""
+    if len(phases) == 1:
+        return [shapely.distance(phases[0], pp)]
+    index: dict[int, int] = {}
+    unique: list[Any] = []
+    where = []
+    for ph in phases:
+        rows = []
+        for g in ph.tolist():
+            k = index.get(id(g))
+            if k is None:
+                k = index[id(g)] = len(unique)
+                unique.append(g)
+            rows.append(k)
+        where.append(rows)
+    geoms = np.empty(len(unique), dtype=object)
+    geoms[:] = unique
+    d = shapely.distance(geoms, pp)
+    return [d[rows] if rows else np.zeros(0) for rows in where]
+
+
+def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any,
+                    d_p: list[np.ndarray] | None = None) -> np.ndarray:
     r"""Per end point :math:`p_1` of ``P1`` (shape (m, 2)): a lower bound of the distance
     between sub-segment :math:`i` of :math:`[p, p_1]` (the robot during sub-interval
     :math:`i`, module docstring) and phase :math:`i`'s sets, positive exactly when the motion
@@ -182,6 +207,8 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
     :math:`p`, so a set :math:`S` with :math:`d(p, S) > \ell_i` is missed by it, by at least
     :math:`d(p, S) - \ell_i > 0`; only the sets within :math:`\ell_i` are measured exactly
     (GEOS), which keeps the sign and costs a fraction of the full matrix in a crowd.
+    ``d_p``: the phases' distances to :math:`p` when already measured
+    (:func:`point_distances`).
     """
     phases = _phases(phases)
     p = np.asarray(p, dtype=float)
@@ -192,14 +219,15 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any) -> np.ndarray:
         return seg_d
     reach = float(np.hypot(*(P1 - p).T).max())
     pp = shapely.Point(p)
+    if d_p is None:
+        d_p = point_distances(phases, pp)
     for i, ph in enumerate(phases):  # sub-segment i against phase i
         if len(ph) == 0:
             continue
         ell = (i + 1) / n * reach * (1.0 + 1e-9) + 1e-12  # (rounding of the sub-segments)
-        d_p = shapely.distance(ph, pp)
-        near = d_p <= ell
+        near = d_p[i] <= ell
         if not np.all(near):
-            seg_d = np.minimum(seg_d, float(d_p[~near].min()) - ell)
+            seg_d = np.minimum(seg_d, float(d_p[i][~near].min()) - ell)
         if not np.any(near):
             continue
         a = np.broadcast_to(p, P1.shape) if i == 0 else p + (i / n) * (P1 - p)
