@@ -65,8 +65,13 @@ every pose, with about half the vertices of a disc's 64-gon, which the workspace
 escape stages then handle at lower cost.
 
 Many obstacles' sweeps are built at once: :func:`swept_pieces_many` (every hull, move and
-convex sum in one kernel, ``geometry.hull.convex_sums``) and :func:`poses_many` (the poses at
-:math:`t` in one shapely call), the same vertices as the one-by-one construction.
+convex sum in one kernel, ``geometry.hull.convex_sums``; all phases of a split in one call)
+and :func:`poses_many` (the poses at :math:`t` in one shapely call), the same vertices as the
+one-by-one construction; bodies on a straight motion (``Motion.linear_velocity``) are posed
+and pathed by array operations with the same products and sums, and the time-independent
+data of a recurring sequence of bodies is kept.  The planning hulls come from one certified
+kernel (``geometry.hull.ahead_hulls``, GEOS's vertices and order; what it cannot decide goes
+to GEOS).  docs/design/aware_step.md: why each shortcut gives the same sets.
 """
 
 from __future__ import annotations
