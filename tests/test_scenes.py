@@ -105,6 +105,34 @@ def test_nonconvex_u_shape_and_hole_path_stays_free():
     assert p.length == pytest.approx(expected)
 
 
+@pytest.mark.parametrize("seed", range(40))
+def test_dijkstra_kernel_is_networkx_step_for_step(seed):
+    """The visibility graph's Dijkstra kernel returns networkx's path, ties included: random
+    graphs with integer weights (many equal-length paths, resolved by heap order) and with
+    float weights, edges given in a random order, unreachable targets among them."""
+    import networkx as nx
+
+    from tunnelqp.geometry.visibility import dijkstra_path
+
+    rng = np.random.default_rng(seed)
+    n = int(rng.integers(2, 40))
+    pairs = [(i, j) for i in range(n) for j in range(i + 1, n) if rng.random() < 0.15]
+    rng.shuffle(pairs)
+    ends = np.array(pairs, dtype=np.int64).reshape(-1, 2)
+    w = (rng.integers(1, 4, len(ends)).astype(float) if seed % 2 else rng.random(len(ends)))
+    src, dst = 0, n - 1
+    length, nodes = dijkstra_path(n, ends, w, src, dst)
+    graph = nx.Graph()
+    graph.add_weighted_edges_from(zip(ends[:, 0].tolist(), ends[:, 1].tolist(), w.tolist(),
+                                      strict=True))
+    try:
+        ref_len, ref_nodes = nx.single_source_dijkstra(graph, src, dst)
+    except (nx.NetworkXNoPath, nx.NodeNotFound):
+        assert length == math.inf and len(nodes) == 0
+        return
+    assert length == ref_len and nodes.tolist() == ref_nodes
+
+
 def test_end_snapshot_starts_where_the_robot_can_be():
     # an obstacle that comes to rest on the start: the robot has left by then, so the end-time
     # path starts on the t = 0 path, 0.1 m clear of it; one that comes to rest on the goal

@@ -25,7 +25,9 @@ Construction (:func:`shortest_path`)
    interior by at most :math:`\varepsilon` (1 nm in a 10 m scene), far below any geometric
    tolerance of the controller; this agreed with the exact DE-9IM test (``touches``) on
    every one of 46,000 candidate segments of 32 generated scenes and is 5 times faster.
-4. Dijkstra (networkx) on the surviving edges.
+4. Dijkstra on the surviving edges: a numba kernel (:func:`dijkstra_path`) that makes
+   ``networkx.single_source_dijkstra``'s search step for step (neighbour order, heap ties,
+   predecessors), so paths are networkx's, without building a graph of Python objects.
 
 Obstacles far from the straight line are pruned first: a path of length at most :math:`L`
 stays in the ellipse :math:`E(L) = \{p : |p - s| + |p - g| \le L\}`, and a polygon :math:`P`
@@ -50,7 +52,7 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.validation import check_point
 
-__all__ = ["SHRINK", "PathStatus", "ShortestPath", "shortest_path", "warm_up"]
+__all__ = ["SHRINK", "PathStatus", "ShortestPath", "dijkstra_path", "shortest_path", "warm_up"]
 
 #: Relative shrink of the obstacles' union in the visibility test (see the module docstring).
 SHRINK = 1e-9
@@ -133,55 +135,185 @@ def _rings(parts: Sequence[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray, np
 
 
 
-@kernel(internal=True)
-def _tangent_at(xy, prev, nxt, k, dx, dy, d2, tol):
-    """Whether direction (dx, dy) (squared length d2) keeps both polygon edges at vertex k on one
-    side, up to the relative tolerance ``tol``: the segment is tangent there (the edges' cross
-    products with it do not have opposite signs)."""
-    ax = prev[k, 0] - xy[k, 0]
-    ay = prev[k, 1] - xy[k, 1]
-    bx = nxt[k, 0] - xy[k, 0]
-    by = nxt[k, 1] - xy[k, 1]
-    c1 = dx * ay - dy * ax
-    c2 = dx * by - dy * bx
-    s = d2 * math.sqrt((ax * ax + ay * ay) * (bx * bx + by * by))
-    return c1 * c2 >= -tol * s
-
 @kernel
 def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
-    """Index pairs (i < j) of nodes whose segment is locally tangent at both polygon ends.
+    r"""Index pairs (i < j) of nodes whose segment is locally tangent at both polygon ends.
 
     Nodes ``0 .. n_poly-1`` are polygon vertices with ring neighbours ``prev``/``nxt``; the
-    remaining nodes (start, goal) are free and always pass.  At a polygon vertex ``v`` and
-    direction ``d`` to the other end, the test is ``cross(d, p - v) * cross(d, q - v) >= -tol``
-    (``tol`` scaled by ``|d|^2`` and the neighbour distances, so it is scale free).
+    remaining nodes (start, goal) are free and always pass.  At a polygon vertex ``v`` with
+    edge vectors :math:`a = p - v`, :math:`b = q - v` and direction ``d`` to the other end, the
+    test is :math:`(d\times a)(d\times b) \ge -\mathrm{tol}\,|d|^2 |a||b|` (scale free).
+    The pairs come in the order of ``i``, then ``j`` (the graph's edge order).  Per vertex,
+    :math:`a`, :math:`b` and :math:`|a||b|` (``sqrt((a.a)(b.b))``) are computed once, with the
+    same float operations as per pair, so the answers do not depend on the loop's shape.
     """
     n = xy.shape[0]
+    ax = np.empty(n_poly)
+    ay = np.empty(n_poly)
+    bx = np.empty(n_poly)
+    by = np.empty(n_poly)
+    nab = np.empty(n_poly)
+    for k in range(n_poly):
+        ax[k] = prev[k, 0] - xy[k, 0]
+        ay[k] = prev[k, 1] - xy[k, 1]
+        bx[k] = nxt[k, 0] - xy[k, 0]
+        by[k] = nxt[k, 1] - xy[k, 1]
+        nab[k] = math.sqrt((ax[k] * ax[k] + ay[k] * ay[k]) * (bx[k] * bx[k] + by[k] * by[k]))
     cap = 1024
     out = np.empty((cap, 2), dtype=np.int64)
     m = 0
     for i in range(n):
+        xi = xy[i, 0]
+        yi = xy[i, 1]
+        free_i = i >= n_poly
         for j in range(i + 1, n):
-            dx = xy[j, 0] - xy[i, 0]
-            dy = xy[j, 1] - xy[i, 1]
+            dx = xy[j, 0] - xi
+            dy = xy[j, 1] - yi
             d2 = dx * dx + dy * dy
             if d2 == 0.0:
                 continue
-            ok = i >= n_poly or _tangent_at(xy, prev, nxt, i, dx, dy, d2, tol)
-            if ok and j < n_poly:
-                ok = _tangent_at(xy, prev, nxt, j, dx, dy, d2, tol)
-            if ok:
-                if m == cap:
-                    cap *= 2
-                    grown = np.empty((cap, 2), dtype=np.int64)
-                    for q in range(m):  # (a loop: no slice-assignment machinery to compile)
-                        grown[q, 0] = out[q, 0]
-                        grown[q, 1] = out[q, 1]
-                    out = grown
-                out[m, 0] = i
-                out[m, 1] = j
-                m += 1
+            if not free_i:
+                c1 = dx * ay[i] - dy * ax[i]
+                c2 = dx * by[i] - dy * bx[i]
+                if not c1 * c2 >= -tol * (d2 * nab[i]):
+                    continue
+            if j < n_poly:
+                c1 = dx * ay[j] - dy * ax[j]
+                c2 = dx * by[j] - dy * bx[j]
+                if not c1 * c2 >= -tol * (d2 * nab[j]):
+                    continue
+            if m == cap:
+                cap *= 2
+                grown = np.empty((cap, 2), dtype=np.int64)
+                for q in range(m):  # (a loop: no slice-assignment machinery to compile)
+                    grown[q, 0] = out[q, 0]
+                    grown[q, 1] = out[q, 1]
+                out = grown
+            out[m, 0] = i
+            out[m, 1] = j
+            m += 1
     return out[:m]
+
+
+@kernel(internal=True)
+def _heap_less(hd, hc, a, b):
+    """Whether heap entry ``a`` orders before ``b``: by distance, then by push count."""
+    return hd[a] < hd[b] or (hd[a] == hd[b] and hc[a] < hc[b])
+
+
+@kernel
+def dijkstra_path(n, ends, weights, src, dst):  # pragma: no cover - compiled
+    """Shortest path from node ``src`` to ``dst`` in the undirected graph of the edges
+    ``ends`` (k, 2) with ``weights`` (k,) over nodes ``0 .. n-1``: its length and its nodes
+    (from ``src``), or (inf, empty) when ``dst`` is not reached.
+
+    The search of ``networkx.single_source_dijkstra(graph, src, dst)`` on the graph built by
+    ``add_weighted_edges_from`` in the order of ``ends``, step for step: every node's
+    neighbours in that order (the order of its edges), a binary heap of (distance, push
+    count, node) (heapq's entries: equal distances pop first in, so ties resolve as there),
+    a node's predecessor set at each strict improvement of its tentative distance, the
+    search stopped when ``dst`` is popped.  The same floats are summed in the same order,
+    so the path and its length are networkx's."""
+    m = ends.shape[0]
+    start = np.zeros(n + 1, dtype=np.int64)
+    for k in range(m):
+        start[ends[k, 0] + 1] += 1
+        start[ends[k, 1] + 1] += 1
+    for v in range(n):
+        start[v + 1] += start[v]
+    fill = start[:n].copy()
+    nbr = np.empty(2 * m, dtype=np.int64)
+    cost = np.empty(2 * m)
+    for k in range(m):
+        a = ends[k, 0]
+        b = ends[k, 1]
+        nbr[fill[a]] = b
+        cost[fill[a]] = weights[k]
+        fill[a] += 1
+        nbr[fill[b]] = a
+        cost[fill[b]] = weights[k]
+        fill[b] += 1
+    seen = np.full(n, np.inf)
+    done = np.zeros(n, dtype=np.bool_)
+    dist = np.full(n, np.inf)
+    pred = np.full(n, -1, dtype=np.int64)
+    cap = 2 * m + 1
+    hd = np.empty(cap)
+    hc = np.empty(cap, dtype=np.int64)
+    hn = np.empty(cap, dtype=np.int64)
+    size = 0
+    count = 0
+    seen[src] = 0.0
+    hd[0] = 0.0
+    hc[0] = 0
+    hn[0] = src
+    size = 1
+    count = 1
+    while size > 0:
+        d = hd[0]
+        v = hn[0]
+        # pop: the last entry to the root, sifted down
+        size -= 1
+        if size > 0:
+            hd[0] = hd[size]
+            hc[0] = hc[size]
+            hn[0] = hn[size]
+            i = 0
+            while True:
+                lft = 2 * i + 1
+                if lft >= size:
+                    break
+                c = lft
+                if lft + 1 < size and _heap_less(hd, hc, lft + 1, lft):
+                    c = lft + 1
+                if not _heap_less(hd, hc, c, i):
+                    break
+                hd[i], hd[c] = hd[c], hd[i]
+                hc[i], hc[c] = hc[c], hc[i]
+                hn[i], hn[c] = hn[c], hn[i]
+                i = c
+        if done[v]:
+            continue
+        done[v] = True
+        dist[v] = d
+        if v == dst:
+            break
+        for e in range(start[v], start[v + 1]):
+            u = nbr[e]
+            if done[u]:
+                continue
+            du = d + cost[e]
+            if du < seen[u]:
+                seen[u] = du
+                pred[u] = v
+                # push, sifted up
+                i = size
+                hd[i] = du
+                hc[i] = count
+                hn[i] = u
+                size += 1
+                count += 1
+                while i > 0:
+                    par = (i - 1) // 2
+                    if not _heap_less(hd, hc, i, par):
+                        break
+                    hd[i], hd[par] = hd[par], hd[i]
+                    hc[i], hc[par] = hc[par], hc[i]
+                    hn[i], hn[par] = hn[par], hn[i]
+                    i = par
+    if not done[dst]:
+        return np.inf, np.empty(0, dtype=np.int64)
+    k = 1
+    v = dst
+    while v != src:
+        v = pred[v]
+        k += 1
+    path = np.empty(k, dtype=np.int64)
+    v = dst
+    for q in range(k - 1, -1, -1):
+        path[q] = v
+        v = pred[v]
+    return dist[dst], path
 
 
 def _box_frame(bounds: Any) -> shapely.Polygon:
@@ -268,24 +400,17 @@ def _visibility_path(polys: list[shapely.Polygon], s: np.ndarray,
         ends = ends[~shapely.intersects(core, lines)]
     if len(ends) == 0:
         return _unreachable()
-    import networkx as nx  # only when a graph is searched: `import tunnelqp` stays light
-
     lengths = np.hypot(*(xy[ends[:, 1]] - xy[ends[:, 0]]).T)
-    graph = nx.Graph()
-    graph.add_weighted_edges_from(zip(ends[:, 0].tolist(), ends[:, 1].tolist(),
-                                      lengths.tolist(), strict=True))
-    src, dst = n_poly, n_poly + 1
-    if src not in graph or dst not in graph:
+    length, nodes = dijkstra_path(len(xy), np.ascontiguousarray(ends), lengths, n_poly, n_poly + 1)
+    if not len(nodes):
         return _unreachable()
-    try:
-        length, nodes = nx.single_source_dijkstra(graph, src, dst)
-    except nx.NetworkXNoPath:
-        return _unreachable()
-    return ShortestPath(float(length), xy[np.asarray(nodes)], True)
+    return ShortestPath(float(length), xy[nodes], True)
 
 
 def warm_up() -> None:
-    """Load (or compile once, then cache on disk) the bitangent kernel, outside any budget."""
+    """Load (or compile once, then cache on disk) the bitangent and Dijkstra kernels, outside
+    any budget."""
     sq = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0], [2.0, 2.0], [-1.0, -1.0]])
     idx = np.array([3, 0, 1, 2])
-    _bitangent_pairs(sq, sq[:4][idx], sq[:4][np.roll(idx, -2)], 4, _TANGENT_RTOL)
+    ends = _bitangent_pairs(sq, sq[:4][idx], sq[:4][np.roll(idx, -2)], 4, _TANGENT_RTOL)
+    dijkstra_path(len(sq), ends, np.ones(len(ends)), 4, 5)
