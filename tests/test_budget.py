@@ -128,6 +128,39 @@ def test_shrunk_obstacles_answer_as_the_full_set():
     assert not idle.done.any()
 
 
+def test_route_offsets_are_the_direct_buffers_and_carry_over():
+    """The route search's offset polygons (simplified, then mitre-buffered, per polygon its own
+    tolerance and growth) are those of the direct vectorised call; the next call takes a
+    polygon from the last call's entries only when its key, slot, tolerance and growth are
+    the same, and carries only the entries of its own polygons."""
+    _, dil, _, _ = _dense_scene(50, seed=5)
+    arr = np.asarray(dil, dtype=object)
+    keys = [f"k{i}" for i in range(len(arr))]
+    rng = np.random.default_rng(1)
+    t = rng.uniform(0.005, 0.03, len(arr))
+    grow = t + rng.uniform(0.0, 0.15, len(arr))
+
+    def direct(tt, gg):
+        return shapely.buffer(shapely.simplify(arr, tt), gg, quad_segs=1, join_style="mitre")
+
+    first = ShrunkObstacles(arr, 0.3, keys, {}, {})
+    o1 = first.offsets(t, grow, 0.5)
+    assert all(g.equals_exact(d, 0.0) for g, d in zip(o1, direct(t, grow), strict=True))
+    assert len(first.offset_made) == len(arr)
+    t2 = t.copy()
+    t2[0] *= 0.5  # the robot came closer to obstacle 0: its tolerance changed
+    keys2 = ["new", *keys[1:]]  # and obstacle 0 moved (a new key) in the call after
+    second = ShrunkObstacles(arr, 0.3, keys, {}, first.offset_made)
+    o2 = second.offsets(t2, grow, 0.5)
+    assert all(o2[i] is o1[i] for i in range(1, len(arr))) and o2[0] is not o1[0]
+    assert all(g.equals_exact(d, 0.0) for g, d in zip(o2, direct(t2, grow), strict=True))
+    assert all(g is not h for g, h in zip(second.offsets(t2, grow, 0.1), o2, strict=True))
+    third = ShrunkObstacles(arr, 0.3, keys2, {}, second.offset_made)
+    assert {k for k, _ in third.offset_made} == set(keys[1:])
+    o3 = third.offsets(t2, grow, 0.5)
+    assert o3[0] is not o2[0] and all(o3[i] is o2[i] for i in range(1, len(arr)))
+
+
 def test_controller_over_its_workspace_budget_stays_safe_and_reports_it():
     """A closed loop among 100 real obstacles whose workspace budget is always spent: every
     step reports the degraded world (status, over_budget, reason) and the stage overrun, and

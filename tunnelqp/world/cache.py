@@ -16,8 +16,9 @@ mostly did not change.  Three things carry over from one step to the next:
   used by the whole-world reuse test (rebuilt when the world's obstacles change);
 * ``keys``: the last call's input geometries and their identity keys, so a step handed the
   very same (immutable) geometry objects, as static obstacles are, does not compute them again;
-* ``unions``, ``covers``, ``route``, ``shrunk``: the connectivity test's unions, the sliver
-  rule's covers and the fallback world's route with its visibility polygons.
+* ``unions``, ``covers``, ``route``, ``shrunk``, ``offsets``: the connectivity test's unions,
+  the sliver rule's covers and the fallback world's route with its visibility polygons and
+  its search's offset polygons.
 
 The cache belongs to one sequence of calls (one robot): the caller creates it, passes it with
 ``previous=`` and resets it with :meth:`WorldCache.clear` (a call with ``previous=None``
@@ -70,6 +71,9 @@ class WorldCache:
         ``(key, rho) -> shrunk polygon``: the visibility polygons of the last fallback world's
         route (:class:`tunnelqp.world.route.ShrunkObstacles`), so a step that falls back again
         buffers only the obstacles that changed.
+    offsets : dict
+        ``((key, rho), slot) -> (t, grow, polygon)``: the route search's offset polygons of
+        the current obstacles (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
     """
 
     dilation: dict = field(default_factory=dict)
@@ -81,6 +85,7 @@ class WorldCache:
     covers: dict = field(default_factory=dict)
     route: Any = None
     shrunk: dict = field(default_factory=dict)
+    offsets: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -93,6 +98,7 @@ class WorldCache:
         self.covers = {}
         self.route = None
         self.shrunk = {}
+        self.offsets = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

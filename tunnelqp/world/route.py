@@ -391,10 +391,12 @@ class ShrunkObstacles:
     alone, as in one vectorised call, so every test answers as against all of them.  ``keys``
     (one exact identity key per polygon, :attr:`StarWorld.dilated_keys`) with ``memo`` (a dict
     ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
-    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries."""
+    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries;
+    ``offsets`` (the caller's dict of the last call's :attr:`offset_made`) does the same for
+    the route search's offset polygons (:meth:`offsets`)."""
 
-    def __init__(self, dilated: np.ndarray, rho: float, keys=None, memo: dict | None = None
-                 ) -> None:
+    def __init__(self, dilated: np.ndarray, rho: float, keys=None, memo: dict | None = None,
+                 offsets: dict | None = None) -> None:
         self.dilated = dilated
         self.rho = float(rho)
         n = len(dilated)
@@ -402,6 +404,11 @@ class ShrunkObstacles:
         self.done = np.zeros(n, dtype=bool)
         self.keys = keys
         self.made: dict = {}
+        # the route's offset polygons (:meth:`offsets`) of the current polygons, by (key, slot)
+        self.offset_made: dict = {}
+        if keys is not None and offsets:
+            current = set(keys)
+            self.offset_made.update((tag, v) for tag, v in offsets.items() if tag[0] in current)
         if keys is not None and memo:
             for i, k in enumerate(keys):
                 g = memo.get(k)
@@ -437,6 +444,37 @@ class ShrunkObstacles:
         """Every shrunk polygon."""
         self.candidates(np.full(2, -np.inf), np.full(2, np.inf))
         return self.polys
+
+    def offsets(self, t: np.ndarray, grow: np.ndarray, slot: float) -> np.ndarray:
+        """``shapely.buffer(shapely.simplify(dilated, t), grow, quad_segs=1,
+        join_style="mitre")`` (per polygon its own ``t`` and ``grow``): the route's coarse
+        supersets at one offset (``slot``, :data:`ROUTE_OFFSETS`; :func:`route_waypoint`).
+
+        With ``keys``, a polygon whose entry for this slot in the caller's memo has the same
+        ``t`` and ``grow`` is taken from it (the same GEOS calls on the same geometry give the
+        same polygon), so a static wall is simplified and buffered once, not at every step
+        that searches a route.  One entry per polygon and slot, the last one made; the
+        entries of the current polygons are carried in :attr:`offset_made` to the next
+        call."""
+        if self.keys is None:
+            return shapely.buffer(shapely.simplify(self.dilated, t), grow, quad_segs=1,
+                                  join_style="mitre")
+        out = np.empty(len(self.dilated), dtype=object)
+        tags = [(k, slot) for k in self.keys]
+        ts, gs = t.tolist(), grow.tolist()
+        todo = []
+        for i, tag in enumerate(tags):
+            hit = self.offset_made.get(tag)
+            if hit is not None and hit[0] == ts[i] and hit[1] == gs[i]:
+                out[i] = hit[2]
+            else:
+                todo.append(i)
+        if todo:
+            out[todo] = shapely.buffer(shapely.simplify(self.dilated[todo], t[todo]),
+                                       grow[todo], quad_segs=1, join_style="mitre")
+            for i in todo:
+                self.offset_made[tags[i]] = (ts[i], gs[i], out[i])
+        return out
 
 
 def _visible(seen: ShrunkObstacles, a: np.ndarray, b: np.ndarray) -> bool:
@@ -503,8 +541,7 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
             # coarse supersets: simplified by t (the boundary moves by at most t), then
             # dilated by t plus the offset, so the visibility graph has few vertices
             t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-            polys = shapely.buffer(shapely.simplify(dilated, t), t + np.minimum(
-                fraction * rho, 0.25 * near), quad_segs=1, join_style="mitre")
+            polys = seen.offsets(t, t + np.minimum(fraction * rho, 0.25 * near), fraction)
             if separated(polys, r0, rg):
                 continue  # closed at this offset: no visibility graph for a NO_PATH
         else:
