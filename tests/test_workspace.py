@@ -799,3 +799,53 @@ def test_connectivity_carried_along_moving_points_equals_the_full_union(scene):
     assert calls["apart"] > 0 and calls["joined"] > 0
     if scene == "random100":  # components of more than LOCAL_UNION members: carried
         assert calls["carried"] > 0 and calls["joined_near"] > 0
+
+
+def test_connectivity_with_pedestrians_on_cached_walls_equals_the_full_union():
+    """``separated_cached`` along rooms episodes' times, several clearances per step as the
+    clearance search descends: the walls' union is kept across steps by their keys at each
+    clearance, and a moving obstacle that leans on the walls is decided without the union
+    with them (the walls' own faces, then Janiszewski with the moved polygons: ``route.
+    moved_apart``) — both answers met that way, every answer the union of all obstacles'."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world import route
+    from tunnelqp.world.route import separated, separated_cached
+
+    rng = np.random.default_rng(3)
+    decided = {True: 0, False: 0, None: 0}
+    original = route.moved_apart
+
+    def counted(*a):
+        got = original(*a)
+        decided[got] += 1
+        return got
+
+    route.moved_apart = counted
+    answers = {True: 0, False: 0}
+    try:
+        for seed in (12, 28, 29):
+            sc = random_scene("rooms", "unicycle", seed)
+            old: dict = {}
+            for t in np.arange(0.0, 12.0, 0.4):
+                base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                                dtype=object)
+                box = shapely.bounds(base)
+                lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+                new: dict = {}
+                for rho in (0.3, 0.15, 0.075):
+                    dil = conservative_buffer(base, rho, method="auto")
+                    keys = tuple((shapely.to_wkb(g), rho) for g in base)
+                    pts = []
+                    while len(pts) < 2:
+                        q = rng.uniform(lo, hi)
+                        if not shapely.intersects(dil, shapely.Point(q)).any():
+                            pts.append(q)
+                    ref = separated(dil, *pts)
+                    assert separated_cached(dil, *pts, keys, old, new) == ref, (seed, t, rho)
+                    answers[ref] += 1
+                old = new
+    finally:
+        route.moved_apart = original
+    assert answers[True] > 0 and answers[False] > 0
+    assert decided[True] > 0 and decided[False] > 0

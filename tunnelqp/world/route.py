@@ -59,6 +59,7 @@ from tunnelqp.geometry.visibility import shortest_path
 __all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
            "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
            "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "joined_near",
+           "moved_apart",
            "route_waypoint",
            "separated", "separated_cached", "unbounded_face"]
 
@@ -273,16 +274,23 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
     when both points lie in the unbounded face (:func:`unbounded_face`:
     a ray from each misses them all; exact), both tested against the members near the
     segment or ray only (the graph's tree, :meth:`Enclosures.meets`);
-    else the union of the members that are unchanged since the last call (cached) is united
-    with the new ones only, and its faces are cached.  (A union of the ~90 members of a dense
-    scene costs ~10 ms; forming it only when the rays cannot decide removes it from the
-    steps where the robot's r0 enters another component's box.)"""
+    else the union of the members that are unchanged since the last step (their keys met at
+    any of its calls: the clearance search descends through several clearances per step;
+    cached) is united with the new ones only, and its faces are cached; before that, the new
+    ones are tested against the cached union's own faces (:func:`moved_apart`: a pedestrian
+    leaning on a building's walls is decided without the union with them).  (A union of the
+    ~90 members of a dense scene costs ~10 ms; forming it only when the rays cannot decide
+    removes it from the steps where the robot's r0 enters another component's box.)"""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
     enc = new.get(graph, old.get(graph))
     seen = old.get(("keys",), ())
     new[("keys",)] = set(keys)
+    # every key of the last step's calls (their clearances): the members whose union with
+    # the same keys may be cached, whatever clearance the previous call was at
+    recent = old.get(("step keys",), frozenset())
+    new.setdefault(("step keys",), set()).update(keys)
     if enc is None:
         if (graph not in new and not all(k in seen for k in keys)
                 and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
@@ -326,7 +334,7 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
                    or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
             todo.extend(known)
     # a union separates two points iff one of its (disjoint) components does (Janiszewski)
-    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new) for m in todo)
+    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, recent, old, new) for m in todo)
     if not apart and large:
         new[slot] = (r0, rg, frozenset(large))
     return apart
@@ -340,7 +348,9 @@ def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
 def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
                    touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
     """Whether the union of ``dilated[touch]`` (one component of ``enc``) separates ``r0``
-    and ``rg`` (:func:`separated_cached`; the faces of those members cached in ``new``)."""
+    and ``rg`` (:func:`separated_cached`; the faces of those members cached in ``new``).
+    ``seen``: the keys of the last step's calls; the members among them are kept, their
+    union cached by their keys (:func:`moved_apart` for the others)."""
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
@@ -374,11 +384,50 @@ def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tu
             union = shapely.union_all(dilated[kept])
         new[base] = union
         if moved:
+            if union is not None:
+                apart = moved_apart(dilated, r0, rg, dilated[moved], union, base, old, new)
+                if apart is not None:
+                    return apart
             union = shapely.union_all(dilated[moved] if union is None else np.array(
                 [*dilated[moved], union], dtype=object))
         holes = face_holes(union)
     new[sub] = holes
     return separated(dilated, r0, rg, holes=holes)
+
+
+def moved_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, moved: np.ndarray,
+                 union: shapely.Geometry, base: tuple, old: dict, new: dict) -> bool | None:
+    r"""Whether ``union`` (of a component's members unchanged since the last call, cached
+    under ``base`` with its faces) together with the ``moved`` polygons separates ``r0`` and
+    ``rg``, when that follows without their union; None: not decided (the caller unites).
+
+    True when ``union`` alone separates them (more obstacles only split faces).  Else
+    False when the moved polygons are hole-free polygons, pairwise disjoint, each meeting
+    ``union`` in a connected set (empty, or one polygon, GEOS ``intersection``): by
+    Janiszewski's theorem (compact :math:`A, B` with a connected :math:`A\cap B`, neither
+    separating two points, do not separate them together), applied to ``union`` and one moved
+    polygon after the other (a hole-free polygon does not separate the plane; the moved ones
+    being disjoint, each meets the growing union only in its intersection with ``union``).  A
+    pedestrian leaning on the walls of a building meets them in one piece: the walls' cached
+    faces and one small overlay per pedestrian replace the union with the walls (about a
+    millisecond for a building's walls, several times per step along the clearance search)."""
+    hk = ("faces", *base[1:])
+    holes = new.get(hk, old.get(hk))
+    if holes is None:
+        holes = face_holes(union)
+    new[hk] = holes
+    if separated(dilated, r0, rg, holes=holes):
+        return True
+    if (np.any(shapely.get_type_id(moved) != 3)
+            or shapely.get_num_interior_rings(moved).any()):
+        return None
+    if len(moved) > 1:
+        i, j = np.triu_indices(len(moved), 1)
+        if shapely.intersects(moved[i], moved[j]).any():
+            return None
+    cut = shapely.intersection(moved, union)
+    return False if bool(np.all(shapely.is_empty(cut) | (shapely.get_type_id(cut) == 3))) \
+        else None
 
 
 class ShrunkObstacles:
