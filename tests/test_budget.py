@@ -183,3 +183,50 @@ def test_controller_over_its_workspace_budget_stays_safe_and_reports_it():
         assert "budget" in info.stages["workspace"].reason
     moved = np.hypot(*(res.states[-1][:2] - res.states[0][:2]))
     assert moved > 0.1  # a safe input that still drives, not only the stand-still
+
+
+def test_bisection_kernel_gives_the_points_of_shapely_bisection():
+    """The waypoint bisection in one kernel (``route.bisect_seen``, certain answers on the
+    shrunk polygons' coordinates, shapely for the steps it cannot decide) ends at the very
+    interval of the bisection with shapely's ``intersects`` at every step, for random legs
+    among the shrunk polygons of a dense scene; most steps are decided in the kernel."""
+    from tunnelqp.geometry.certain import loop_boxes
+    from tunnelqp.world.route import WAYPOINT_BISECTIONS, bisect_seen
+
+    _, dil, _, _ = _dense_scene(50, seed=5)
+    arr = np.asarray(dil, dtype=object)
+    shrunk = shapely.buffer(arr, -VISIBILITY_TOLERANCE * 0.3, quad_segs=2, join_style="mitre")
+    xy = shapely.get_coordinates(shrunk)
+    ends, boxes = loop_boxes(xy)
+    rng = np.random.default_rng(2)
+    lo_b, hi_b = shapely.total_bounds(arr)[:2], shapely.total_bounds(arr)[2:]
+
+    def visible(p, q):
+        return not shapely.intersects(shrunk, shapely.linestrings(np.stack([p, q]))).any()
+
+    certain = 0
+    for _ in range(150):
+        r0, a = rng.uniform(lo_b, hi_b, (2, 2))
+        b = a + rng.normal(0.0, 2.0, 2)
+        lo, hi = 0.0, 1.0
+        for _ in range(WAYPOINT_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            if visible(r0, a + mid * (b - a)):
+                lo = mid
+            else:
+                hi = mid
+        klo, khi, left = 0.0, 1.0, WAYPOINT_BISECTIONS
+        while left:
+            klo, khi, done = bisect_seen(xy, ends, boxes, *r0, *a, *b, klo, khi, left)
+            certain += done
+            left -= done
+            if left:
+                mid = 0.5 * (klo + khi)
+                if visible(r0, a + mid * (b - a)):
+                    klo = mid
+                else:
+                    khi = mid
+                left -= 1
+        assert (klo, khi) == (lo, hi)
+        assert np.array_equal(a + klo * (b - a), a + lo * (b - a))
+    assert certain > 0.8 * 150 * WAYPOINT_BISECTIONS

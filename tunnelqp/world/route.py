@@ -52,16 +52,17 @@ import numpy as np
 import shapely
 
 from tunnelqp.clock import now as clock_now
+from tunnelqp.compilecache import kernel
+from tunnelqp.geometry.certain import loop_boxes
+from tunnelqp.geometry.predicates import segments_apart, strict_side
 from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
-           "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
-           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "joined_near",
-           "moved_apart",
-           "route_waypoint",
-           "separated", "separated_cached", "unbounded_face"]
+           "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "Enclosures", "ShrunkObstacles",
+           "bisect_seen", "enclosing_members", "face_holes", "joined_near", "moved_apart",
+           "route_waypoint", "separated", "separated_cached", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -612,23 +613,130 @@ def _stub(seen: ShrunkObstacles, wp: np.ndarray, r0: np.ndarray, corner: np.ndar
             and not _visible(seen, r0, corner))
 
 
+@kernel(internal=True)
+def _in_range(v):
+    """0, or a magnitude in [1e-100, 1e100] (the error bounds of :func:`strict_side` hold)."""
+    a = abs(v)
+    return a == 0.0 or (a >= 1e-100 and a <= 1e100)
+
+
+@kernel(internal=True)
+def _segment_verdict(xy, ends, boxes, px, py, qx, qy):
+    """Whether the segment [p, q] meets a polygon whose rings are the loops ``ends``,
+    ``boxes`` (:func:`tunnelqp.geometry.certain.loop_boxes`) of the coordinates ``xy``: 1
+    certainly (it crosses an edge at a point inside both, every orientation certain:
+    :func:`strict_side`), 0 certainly not (every edge certainly apart,
+    :func:`segments_apart`, and ``p`` certainly outside every loop whose box it meets:
+    crossing parity), -1 not certain.  Certain answers are GEOS's ``intersects``."""
+    x0 = min(px, qx)
+    x1 = max(px, qx)
+    y0 = min(py, qy)
+    y1 = max(py, qy)
+    unsure = False
+    s = 0
+    for i in range(ends.shape[0]):
+        e = ends[i]
+        if not (x1 < boxes[i, 0] or boxes[i, 1] < x0 or y1 < boxes[i, 2] or boxes[i, 3] < y0):
+            touched = False
+            for k in range(s, e - 1):
+                cx = xy[k, 0]
+                cy = xy[k, 1]
+                dx = xy[k + 1, 0]
+                dy = xy[k + 1, 1]
+                if (max(cx, dx) < x0 or x1 < min(cx, dx) or max(cy, dy) < y0
+                        or y1 < min(cy, dy)):
+                    continue
+                if segments_apart(px, py, qx, qy, cx, cy, dx, dy):
+                    continue
+                s1 = strict_side(cx, cy, dx, dy, px, py)
+                s2 = strict_side(cx, cy, dx, dy, qx, qy)
+                s3 = strict_side(px, py, qx, qy, cx, cy)
+                s4 = strict_side(px, py, qx, qy, dx, dy)
+                if s1 * s2 < 0 and s3 * s4 < 0:
+                    return 1
+                touched = True
+            if touched:
+                unsure = True
+            else:  # no edge meets the segment: it is wholly inside or outside the loop
+                inside = False
+                for k in range(s, e - 1):
+                    ay = xy[k, 1]
+                    by = xy[k + 1, 1]
+                    if (ay > py) != (by > py):
+                        side = strict_side(xy[k, 0], ay, xy[k + 1, 0], by, px, py)
+                        if side == 0:
+                            unsure = True
+                            break
+                        if (side > 0) == (by > ay):  # the edge crosses the ray right of p
+                            inside = not inside
+                if inside:
+                    unsure = True  # inside a ring: in the polygon, or in one of its holes
+        s = e
+    return -1 if unsure else 0
+
+
+@kernel
+def bisect_seen(xy, ends, boxes, r0x, r0y, ax, ay, bx, by, lo, hi, steps):
+    """Up to ``steps`` steps of the bisection of :func:`_farthest_seen` on the leg
+    ``a -> b``: at ``mid = (lo + hi) / 2`` the point ``a + mid (b - a)`` (the float
+    operations of numpy's expression), ``lo = mid`` when the segment from ``r0`` to it
+    certainly misses the polygons of the loops (:func:`_segment_verdict`), ``hi = mid`` when
+    it certainly meets one.  Returns ``(lo, hi, done)``: after ``done < steps`` steps the
+    next point's answer is not certain here (the caller asks shapely).  Loops that
+    :func:`~tunnelqp.geometry.certain.loop_boxes` could not form, coordinates out of the
+    error bounds' range and the point ``r0`` itself are never certain."""
+    if boxes.shape[0] != ends.shape[0]:
+        return lo, hi, 0
+    for it in range(steps):
+        mid = 0.5 * (lo + hi)
+        px = ax + mid * (bx - ax)
+        py = ay + mid * (by - ay)
+        if (not (_in_range(px) and _in_range(py) and _in_range(r0x) and _in_range(r0y))
+                or (px == r0x and py == r0y)):
+            return lo, hi, it
+        v = _segment_verdict(xy, ends, boxes, r0x, r0y, px, py)
+        if v < 0:
+            return lo, hi, it
+        if v == 0:
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi, steps
+
+
 def _farthest_seen(seen: ShrunkObstacles, route: np.ndarray
                    ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """The farthest point of the polyline ``route`` (from r0 = ``route[0]``) that r0 sees, and
     the route from r0 on from the last vertex before the first hidden one (the corner r0 is
-    rounding); (None, None) when r0 sees none of it."""
+    rounding); (None, None) when r0 sees none of it.
+
+    The bisection's segments all lie in the box of r0 and the leg: its shrunk polygons are
+    built at once and the steps whose answer is certain on their coordinates run in one
+    kernel (:func:`bisect_seen`); a step it cannot decide is shapely's, as every step was
+    (the same answers, hence the same point)."""
     r0 = route[0]
     for k in range(1, len(route)):
         if _visible(seen, r0, route[k]):
             continue
         lo, hi = 0.0, 1.0  # along route[k-1] -> route[k]; route[k-1] is visible (or r0)
         a, b = route[k - 1], route[k]
-        for _ in range(WAYPOINT_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if _visible(seen, r0, a + mid * (b - a)):
-                lo = mid
-            else:
-                hi = mid
+        tri = np.stack([r0, a, b])
+        idx = seen.candidates(tri.min(axis=0), tri.max(axis=0))
+        xy = shapely.get_coordinates(seen.polys[idx])
+        ends, boxes = loop_boxes(xy)
+        left = WAYPOINT_BISECTIONS
+        while left:
+            lo, hi, done = bisect_seen(xy, ends, boxes, float(r0[0]), float(r0[1]),
+                                       float(a[0]), float(a[1]), float(b[0]), float(b[1]),
+                                       lo, hi, left)
+            left -= done
+            if left:
+                mid = 0.5 * (lo + hi)
+                if _visible(seen, r0, a + mid * (b - a)):
+                    lo = mid
+                else:
+                    hi = mid
+                left -= 1
         best = a + lo * (b - a)
         if not np.any(best != r0):
             return None, None

@@ -38,6 +38,7 @@ from tunnelqp.world.centre import (
 )
 from tunnelqp.world.envelope import parts_star_union, radial_envelope, star_union_ring
 from tunnelqp.world.fallback import hertel_mehlhorn
+from tunnelqp.world.route import bisect_seen
 from tunnelqp.world.shortcut import lone_convex_stars
 from tunnelqp.world.side import side_detours
 from tunnelqp.world.starhull import star_flags, star_hull_rings
@@ -115,6 +116,8 @@ def warm_up() -> None:
                      np.array([1], dtype=np.int64))
     hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
                      np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
+    bisect_seen(sq, np.array([5], dtype=np.int64), np.array([[0.0, 1.0, 0.0, 1.0]]), 2.0, 2.0,
+                -1.0, 0.5, 3.0, 0.5, 0.0, 1.0, 12)
     _WARM = True
 
 
