@@ -230,3 +230,47 @@ def test_bisection_kernel_gives_the_points_of_shapely_bisection():
         assert (klo, khi) == (lo, hi)
         assert np.array_equal(a + klo * (b - a), a + lo * (b - a))
     assert certain > 0.8 * 150 * WAYPOINT_BISECTIONS
+
+
+def test_route_search_with_carried_offsets_and_unions_is_the_fresh_search():
+    """The route search of consecutive steps, its offset polygons and their connectivity data
+    carried from step to step (``ShrunkObstacles`` ``offsets`` / ``offset_unions``, as the
+    workspace carries them), finds the waypoint and route of a search from scratch: rooms
+    episodes' obstacles at successive times (walls static, pedestrians moving), free r0 and
+    rg drawn near the walls."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+
+    rng = np.random.default_rng(4)
+    searched = 0
+    for seed in (12, 28):
+        sc = random_scene("rooms", "unicycle", seed)
+        memo: dict = {}
+        offsets: dict = {}
+        unions: dict = {}
+        rg = None
+        for t in np.arange(0.0, 6.0, 0.5):
+            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                            dtype=object)
+            rho = 0.3
+            dil = conservative_buffer(base, rho, method="auto")
+            keys = tuple((shapely.to_wkb(g), rho) for g in base)
+            box = shapely.bounds(dil)
+            lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+            pts = []
+            while len(pts) < (2 if rg is None else 1):
+                q = rng.uniform(lo, hi)
+                if not shapely.intersects(dil, shapely.Point(q)).any():
+                    pts.append(q)
+            r0 = pts[0]
+            rg = pts[1] if rg is None else rg
+            carried = ShrunkObstacles(dil, rho, keys, memo, offsets, unions)
+            got = route_waypoint(dil, r0, rg, rho, seen=carried)
+            ref = route_waypoint(dil, r0, rg, rho)
+            for g, r in zip(got, ref, strict=True):
+                assert (g is None and r is None) or np.array_equal(g, r), (seed, t)
+            memo, offsets = carried.made, carried.offset_made
+            if carried.unions_made:
+                unions = carried.unions_made
+                searched += 1
+    assert searched > 3

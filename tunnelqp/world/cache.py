@@ -74,6 +74,9 @@ class WorldCache:
     offsets : dict
         ``((key, rho), slot) -> (t, grow, polygon)``: the route search's offset polygons of
         the current obstacles (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
+    offset_unions : dict
+        The last route search's connectivity data of those offset polygons (as ``unions``,
+        by the offset polygons' keys).
     """
 
     dilation: dict = field(default_factory=dict)
@@ -86,6 +89,7 @@ class WorldCache:
     route: Any = None
     shrunk: dict = field(default_factory=dict)
     offsets: dict = field(default_factory=dict)
+    offset_unions: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -99,6 +103,7 @@ class WorldCache:
         self.route = None
         self.shrunk = {}
         self.offsets = {}
+        self.offset_unions = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

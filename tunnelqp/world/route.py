@@ -443,10 +443,12 @@ class ShrunkObstacles:
     ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
     unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries;
     ``offsets`` (the caller's dict of the last call's :attr:`offset_made`) does the same for
-    the route search's offset polygons (:meth:`offsets`)."""
+    the route search's offset polygons (:meth:`offsets`), and ``offset_unions`` (the last
+    call's :attr:`unions_made`) for their connectivity test (:func:`separated_cached` on the
+    offset polygons' keys)."""
 
     def __init__(self, dilated: np.ndarray, rho: float, keys=None, memo: dict | None = None,
-                 offsets: dict | None = None) -> None:
+                 offsets: dict | None = None, offset_unions: dict | None = None) -> None:
         self.dilated = dilated
         self.rho = float(rho)
         n = len(dilated)
@@ -456,6 +458,9 @@ class ShrunkObstacles:
         self.made: dict = {}
         # the route's offset polygons (:meth:`offsets`) of the current polygons, by (key, slot)
         self.offset_made: dict = {}
+        self.unions_old = offset_unions if offset_unions is not None else {}
+        self.unions_made: dict = {}
+        self.offset_keys: tuple | None = None  # the last offsets' identity keys
         if keys is not None and offsets:
             current = set(keys)
             self.offset_made.update((tag, v) for tag, v in offsets.items() if tag[0] in current)
@@ -507,11 +512,14 @@ class ShrunkObstacles:
         entries of the current polygons are carried in :attr:`offset_made` to the next
         call."""
         if self.keys is None:
+            self.offset_keys = None
             return shapely.buffer(shapely.simplify(self.dilated, t), grow, quad_segs=1,
                                   join_style="mitre")
         out = np.empty(len(self.dilated), dtype=object)
         tags = [(k, slot) for k in self.keys]
         ts, gs = t.tolist(), grow.tolist()
+        self.offset_keys = tuple((k, slot, a, b) for k, a, b in zip(self.keys, ts, gs,
+                                                                     strict=True))
         todo = []
         for i, tag in enumerate(tags):
             hit = self.offset_made.get(tag)
@@ -592,7 +600,8 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
             # dilated by t plus the offset, so the visibility graph has few vertices
             t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
             polys = seen.offsets(t, t + np.minimum(fraction * rho, 0.25 * near), fraction)
-            if separated(polys, r0, rg):
+            if (separated(polys, r0, rg) if seen.offset_keys is None else separated_cached(
+                    polys, r0, rg, seen.offset_keys, seen.unions_old, seen.unions_made)):
                 continue  # closed at this offset: no visibility graph for a NO_PATH
         else:
             polys = dilated

@@ -660,12 +660,15 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         # route only when the world is a fallback for want of a star world (not of time)
         # and time is left; else only the cached one (its reuse is a few segment tests).
         # The visibility polygons of unchanged obstacles come from the last call
-        seen = ShrunkObstacles(dilated, rho, keys, cache.shrunk, cache.offsets)
+        seen = ShrunkObstacles(dilated, rho, keys, cache.shrunk, cache.offsets,
+                               cache.offset_unions)
         wp, cache.route = route_waypoint(
             dilated, r0, rg, rho, cache.route,
             search=not world.over_budget and clock_now() < t_finish, seen=seen,
             deadline=t_finish)
         cache.shrunk, cache.offsets = seen.made, seen.offset_made
+        if seen.unions_made:  # the offsets' connectivity data of this step's route search
+            cache.offset_unions = seen.unions_made
         if wp is not None:
             wp, _ = _goal_reference(dilated, wp, margin)  # onto F^rho, the margin inside
             world = replace(
