@@ -441,7 +441,8 @@ class ShrunkObstacles:
     alone, as in one vectorised call, so every test answers as against all of them.  ``keys``
     (one exact identity key per polygon, :attr:`StarWorld.dilated_keys`) with ``memo`` (a dict
     ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
-    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries;
+    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries and
+    those of the memo's for the current obstacles at other clearances;
     ``offsets`` (the caller's dict of the last call's :attr:`offset_made`) does the same for
     the route search's offset polygons (:meth:`offsets`), and ``offset_unions`` (the last
     call's :attr:`unions_made`) for their connectivity test (:func:`separated_cached` on the
@@ -461,16 +462,19 @@ class ShrunkObstacles:
         self.unions_old = offset_unions if offset_unions is not None else {}
         self.unions_made: dict = {}
         self.offset_keys: tuple | None = None  # the last offsets' identity keys
+        # the entries of the current obstacles at every clearance are carried (a search at
+        # another rho between two at this one keeps this one's polygons)
+        current = {_obstacle_of(k) for k in keys} if keys is not None else set()
         if keys is not None and offsets:
-            current = set(keys)
-            self.offset_made.update((tag, v) for tag, v in offsets.items() if tag[0] in current)
+            self.offset_made.update((tag, v) for tag, v in offsets.items()
+                                    if _obstacle_of(tag[0]) in current)
         if keys is not None and memo:
+            self.made.update((k, g) for k, g in memo.items() if _obstacle_of(k) in current)
             for i, k in enumerate(keys):
                 g = memo.get(k)
                 if g is not None:
                     self.polys[i] = g
                     self.done[i] = True
-                    self.made[k] = g
         box = shapely.bounds(dilated) if n else np.zeros((0, 4))
         pad = 1e-9 * max(1.0, float(np.abs(box).max())) if n else 0.0
         self.lo = box[:, :2] - pad
@@ -533,6 +537,12 @@ class ShrunkObstacles:
             for i in todo:
                 self.offset_made[tags[i]] = (ts[i], gs[i], out[i])
         return out
+
+
+def _obstacle_of(key):
+    """The obstacle of a dilation key ``(obstacle key, rho[, "hull"])``
+    (:attr:`StarWorld.dilated_keys`); any other key stands for itself."""
+    return key[0] if isinstance(key, tuple) else key
 
 
 def _visible(seen: ShrunkObstacles, a: np.ndarray, b: np.ndarray) -> bool:
