@@ -128,6 +128,39 @@ def test_shrunk_obstacles_answer_as_the_full_set():
     assert not idle.done.any()
 
 
+def test_route_offsets_are_the_direct_buffers_and_carry_over():
+    """The route search's offset polygons (simplified, then mitre-buffered, per polygon its own
+    tolerance and growth) are those of the direct vectorised call; the next call takes a
+    polygon from the last call's entries only when its key, slot, tolerance and growth are
+    the same, and carries only the entries of its own polygons."""
+    _, dil, _, _ = _dense_scene(50, seed=5)
+    arr = np.asarray(dil, dtype=object)
+    keys = [f"k{i}" for i in range(len(arr))]
+    rng = np.random.default_rng(1)
+    t = rng.uniform(0.005, 0.03, len(arr))
+    grow = t + rng.uniform(0.0, 0.15, len(arr))
+
+    def direct(tt, gg):
+        return shapely.buffer(shapely.simplify(arr, tt), gg, quad_segs=1, join_style="mitre")
+
+    first = ShrunkObstacles(arr, 0.3, keys, {}, {})
+    o1 = first.offsets(t, grow, 0.5)
+    assert all(g.equals_exact(d, 0.0) for g, d in zip(o1, direct(t, grow), strict=True))
+    assert len(first.offset_made) == len(arr)
+    t2 = t.copy()
+    t2[0] *= 0.5  # the robot came closer to obstacle 0: its tolerance changed
+    keys2 = ["new", *keys[1:]]  # and obstacle 0 moved (a new key) in the call after
+    second = ShrunkObstacles(arr, 0.3, keys, {}, first.offset_made)
+    o2 = second.offsets(t2, grow, 0.5)
+    assert all(o2[i] is o1[i] for i in range(1, len(arr))) and o2[0] is not o1[0]
+    assert all(g.equals_exact(d, 0.0) for g, d in zip(o2, direct(t2, grow), strict=True))
+    assert all(g is not h for g, h in zip(second.offsets(t2, grow, 0.1), o2, strict=True))
+    third = ShrunkObstacles(arr, 0.3, keys2, {}, second.offset_made)
+    assert {k for k, _ in third.offset_made} == set(keys[1:])
+    o3 = third.offsets(t2, grow, 0.5)
+    assert o3[0] is not o2[0] and all(o3[i] is o2[i] for i in range(1, len(arr)))
+
+
 def test_controller_over_its_workspace_budget_stays_safe_and_reports_it():
     """A closed loop among 100 real obstacles whose workspace budget is always spent: every
     step reports the degraded world (status, over_budget, reason) and the stage overrun, and
@@ -150,3 +183,94 @@ def test_controller_over_its_workspace_budget_stays_safe_and_reports_it():
         assert "budget" in info.stages["workspace"].reason
     moved = np.hypot(*(res.states[-1][:2] - res.states[0][:2]))
     assert moved > 0.1  # a safe input that still drives, not only the stand-still
+
+
+def test_bisection_kernel_gives_the_points_of_shapely_bisection():
+    """The waypoint bisection in one kernel (``route.bisect_seen``, certain answers on the
+    shrunk polygons' coordinates, shapely for the steps it cannot decide) ends at the very
+    interval of the bisection with shapely's ``intersects`` at every step, for random legs
+    among the shrunk polygons of a dense scene; most steps are decided in the kernel."""
+    from tunnelqp.geometry.certain import loop_boxes
+    from tunnelqp.world.route import WAYPOINT_BISECTIONS, bisect_seen
+
+    _, dil, _, _ = _dense_scene(50, seed=5)
+    arr = np.asarray(dil, dtype=object)
+    shrunk = shapely.buffer(arr, -VISIBILITY_TOLERANCE * 0.3, quad_segs=2, join_style="mitre")
+    xy = shapely.get_coordinates(shrunk)
+    ends, boxes = loop_boxes(xy)
+    rng = np.random.default_rng(2)
+    lo_b, hi_b = shapely.total_bounds(arr)[:2], shapely.total_bounds(arr)[2:]
+
+    def visible(p, q):
+        return not shapely.intersects(shrunk, shapely.linestrings(np.stack([p, q]))).any()
+
+    certain = 0
+    for _ in range(150):
+        r0, a = rng.uniform(lo_b, hi_b, (2, 2))
+        b = a + rng.normal(0.0, 2.0, 2)
+        lo, hi = 0.0, 1.0
+        for _ in range(WAYPOINT_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            if visible(r0, a + mid * (b - a)):
+                lo = mid
+            else:
+                hi = mid
+        klo, khi, left = 0.0, 1.0, WAYPOINT_BISECTIONS
+        while left:
+            klo, khi, done = bisect_seen(xy, ends, boxes, *r0, *a, *b, klo, khi, left)
+            certain += done
+            left -= done
+            if left:
+                mid = 0.5 * (klo + khi)
+                if visible(r0, a + mid * (b - a)):
+                    klo = mid
+                else:
+                    khi = mid
+                left -= 1
+        assert (klo, khi) == (lo, hi)
+        assert np.array_equal(a + klo * (b - a), a + lo * (b - a))
+    assert certain > 0.8 * 150 * WAYPOINT_BISECTIONS
+
+
+def test_route_search_with_carried_offsets_and_unions_is_the_fresh_search():
+    """The route search of consecutive steps, its offset polygons and their connectivity data
+    carried from step to step (``ShrunkObstacles`` ``offsets`` / ``offset_unions``, as the
+    workspace carries them), finds the waypoint and route of a search from scratch: rooms
+    episodes' obstacles at successive times (walls static, pedestrians moving), free r0 and
+    rg drawn near the walls."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+
+    rng = np.random.default_rng(4)
+    searched = 0
+    for seed in (12, 28):
+        sc = random_scene("rooms", "unicycle", seed)
+        memo: dict = {}
+        offsets: dict = {}
+        unions: dict = {}
+        rg = None
+        for t in np.arange(0.0, 6.0, 0.5):
+            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
+                            dtype=object)
+            rho = 0.3
+            dil = conservative_buffer(base, rho, method="auto")
+            keys = tuple((shapely.to_wkb(g), rho) for g in base)
+            box = shapely.bounds(dil)
+            lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+            pts = []
+            while len(pts) < (2 if rg is None else 1):
+                q = rng.uniform(lo, hi)
+                if not shapely.intersects(dil, shapely.Point(q)).any():
+                    pts.append(q)
+            r0 = pts[0]
+            rg = pts[1] if rg is None else rg
+            carried = ShrunkObstacles(dil, rho, keys, memo, offsets, unions)
+            got = route_waypoint(dil, r0, rg, rho, seen=carried)
+            ref = route_waypoint(dil, r0, rg, rho)
+            for g, r in zip(got, ref, strict=True):
+                assert (g is None and r is None) or np.array_equal(g, r), (seed, t)
+            memo, offsets = carried.made, carried.offset_made
+            if carried.unions_made:
+                unions = carried.unions_made
+                searched += 1
+    assert searched > 3

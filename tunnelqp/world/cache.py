@@ -16,8 +16,9 @@ mostly did not change.  Three things carry over from one step to the next:
   used by the whole-world reuse test (rebuilt when the world's obstacles change);
 * ``keys``: the last call's input geometries and their identity keys, so a step handed the
   very same (immutable) geometry objects, as static obstacles are, does not compute them again;
-* ``unions``, ``covers``, ``route``, ``shrunk``: the connectivity test's unions, the sliver
-  rule's covers and the fallback world's route with its visibility polygons.
+* ``unions``, ``covers``, ``route``, ``shrunk``, ``offsets``: the connectivity test's unions,
+  the sliver rule's covers and the fallback world's route with its visibility polygons and
+  its search's offset polygons.
 
 The cache belongs to one sequence of calls (one robot): the caller creates it, passes it with
 ``previous=`` and resets it with :meth:`WorldCache.clear` (a call with ``previous=None``
@@ -70,6 +71,12 @@ class WorldCache:
         ``(key, rho) -> shrunk polygon``: the visibility polygons of the last fallback world's
         route (:class:`tunnelqp.world.route.ShrunkObstacles`), so a step that falls back again
         buffers only the obstacles that changed.
+    offsets : dict
+        ``((key, rho), slot) -> (t, grow, polygon)``: the route search's offset polygons of
+        the current obstacles (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
+    offset_unions : dict
+        The last route search's connectivity data of those offset polygons (as ``unions``,
+        by the offset polygons' keys).
     """
 
     dilation: dict = field(default_factory=dict)
@@ -81,6 +88,8 @@ class WorldCache:
     covers: dict = field(default_factory=dict)
     route: Any = None
     shrunk: dict = field(default_factory=dict)
+    offsets: dict = field(default_factory=dict)
+    offset_unions: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -93,6 +102,8 @@ class WorldCache:
         self.covers = {}
         self.route = None
         self.shrunk = {}
+        self.offsets = {}
+        self.offset_unions = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -52,15 +52,17 @@ import numpy as np
 import shapely
 
 from tunnelqp.clock import now as clock_now
+from tunnelqp.compilecache import kernel
+from tunnelqp.geometry.certain import loop_boxes
+from tunnelqp.geometry.predicates import segments_apart, strict_side
 from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
-           "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS",
-           "Enclosures", "ShrunkObstacles", "enclosing_members", "face_holes", "joined_near",
-           "route_waypoint",
-           "separated", "separated_cached", "unbounded_face"]
+           "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "Enclosures", "ShrunkObstacles",
+           "bisect_seen", "enclosing_members", "face_holes", "joined_near", "moved_apart",
+           "route_waypoint", "separated", "separated_cached", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -273,16 +275,23 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
     when both points lie in the unbounded face (:func:`unbounded_face`:
     a ray from each misses them all; exact), both tested against the members near the
     segment or ray only (the graph's tree, :meth:`Enclosures.meets`);
-    else the union of the members that are unchanged since the last call (cached) is united
-    with the new ones only, and its faces are cached.  (A union of the ~90 members of a dense
-    scene costs ~10 ms; forming it only when the rays cannot decide removes it from the
-    steps where the robot's r0 enters another component's box.)"""
+    else the union of the members that are unchanged since the last step (their keys met at
+    any of its calls: the clearance search descends through several clearances per step;
+    cached) is united with the new ones only, and its faces are cached; before that, the new
+    ones are tested against the cached union's own faces (:func:`moved_apart`: a pedestrian
+    leaning on a building's walls is decided without the union with them).  (A union of the
+    ~90 members of a dense scene costs ~10 ms; forming it only when the rays cannot decide
+    removes it from the steps where the robot's r0 enters another component's box.)"""
     if not len(dilated):
         return False
     graph = ("enclosures", *keys)
     enc = new.get(graph, old.get(graph))
     seen = old.get(("keys",), ())
     new[("keys",)] = set(keys)
+    # every key of the last step's calls (their clearances): the members whose union with
+    # the same keys may be cached, whatever clearance the previous call was at
+    recent = old.get(("step keys",), frozenset())
+    new.setdefault(("step keys",), set()).update(keys)
     if enc is None:
         if (graph not in new and not all(k in seen for k in keys)
                 and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
@@ -326,7 +335,7 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
                    or joined_near(dilated, q0, q, enc, mask) for q0, q in ((a, r0), (b, rg))):
             todo.extend(known)
     # a union separates two points iff one of its (disjoint) components does (Janiszewski)
-    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, seen, old, new) for m in todo)
+    apart = any(_members_apart(dilated, r0, rg, keys, m, enc, recent, old, new) for m in todo)
     if not apart and large:
         new[slot] = (r0, rg, frozenset(large))
     return apart
@@ -340,7 +349,9 @@ def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
 def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tuple,
                    touch: list[int], enc: Enclosures, seen: set, old: dict, new: dict) -> bool:
     """Whether the union of ``dilated[touch]`` (one component of ``enc``) separates ``r0``
-    and ``rg`` (:func:`separated_cached`; the faces of those members cached in ``new``)."""
+    and ``rg`` (:func:`separated_cached`; the faces of those members cached in ``new``).
+    ``seen``: the keys of the last step's calls; the members among them are kept, their
+    union cached by their keys (:func:`moved_apart` for the others)."""
     sub = ("members", *(keys[i] for i in touch))
     holes = new.get(sub, old.get(sub))
     if holes is None:
@@ -374,11 +385,50 @@ def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tu
             union = shapely.union_all(dilated[kept])
         new[base] = union
         if moved:
+            if union is not None:
+                apart = moved_apart(dilated, r0, rg, dilated[moved], union, base, old, new)
+                if apart is not None:
+                    return apart
             union = shapely.union_all(dilated[moved] if union is None else np.array(
                 [*dilated[moved], union], dtype=object))
         holes = face_holes(union)
     new[sub] = holes
     return separated(dilated, r0, rg, holes=holes)
+
+
+def moved_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, moved: np.ndarray,
+                 union: shapely.Geometry, base: tuple, old: dict, new: dict) -> bool | None:
+    r"""Whether ``union`` (of a component's members unchanged since the last call, cached
+    under ``base`` with its faces) together with the ``moved`` polygons separates ``r0`` and
+    ``rg``, when that follows without their union; None: not decided (the caller unites).
+
+    True when ``union`` alone separates them (more obstacles only split faces).  Else
+    False when the moved polygons are hole-free polygons, pairwise disjoint, each meeting
+    ``union`` in a connected set (empty, or one polygon, GEOS ``intersection``): by
+    Janiszewski's theorem (compact :math:`A, B` with a connected :math:`A\cap B`, neither
+    separating two points, do not separate them together), applied to ``union`` and one moved
+    polygon after the other (a hole-free polygon does not separate the plane; the moved ones
+    being disjoint, each meets the growing union only in its intersection with ``union``).  A
+    pedestrian leaning on the walls of a building meets them in one piece: the walls' cached
+    faces and one small overlay per pedestrian replace the union with the walls (about a
+    millisecond for a building's walls, several times per step along the clearance search)."""
+    hk = ("faces", *base[1:])
+    holes = new.get(hk, old.get(hk))
+    if holes is None:
+        holes = face_holes(union)
+    new[hk] = holes
+    if separated(dilated, r0, rg, holes=holes):
+        return True
+    if (np.any(shapely.get_type_id(moved) != 3)
+            or shapely.get_num_interior_rings(moved).any()):
+        return None
+    if len(moved) > 1:
+        i, j = np.triu_indices(len(moved), 1)
+        if shapely.intersects(moved[i], moved[j]).any():
+            return None
+    cut = shapely.intersection(moved, union)
+    return False if bool(np.all(shapely.is_empty(cut) | (shapely.get_type_id(cut) == 3))) \
+        else None
 
 
 class ShrunkObstacles:
@@ -391,10 +441,15 @@ class ShrunkObstacles:
     alone, as in one vectorised call, so every test answers as against all of them.  ``keys``
     (one exact identity key per polygon, :attr:`StarWorld.dilated_keys`) with ``memo`` (a dict
     ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
-    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries."""
+    unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries and
+    those of the memo's for the current obstacles at other clearances;
+    ``offsets`` (the caller's dict of the last call's :attr:`offset_made`) does the same for
+    the route search's offset polygons (:meth:`offsets`), and ``offset_unions`` (the last
+    call's :attr:`unions_made`) for their connectivity test (:func:`separated_cached` on the
+    offset polygons' keys)."""
 
-    def __init__(self, dilated: np.ndarray, rho: float, keys=None, memo: dict | None = None
-                 ) -> None:
+    def __init__(self, dilated: np.ndarray, rho: float, keys=None, memo: dict | None = None,
+                 offsets: dict | None = None, offset_unions: dict | None = None) -> None:
         self.dilated = dilated
         self.rho = float(rho)
         n = len(dilated)
@@ -402,13 +457,24 @@ class ShrunkObstacles:
         self.done = np.zeros(n, dtype=bool)
         self.keys = keys
         self.made: dict = {}
+        # the route's offset polygons (:meth:`offsets`) of the current polygons, by (key, slot)
+        self.offset_made: dict = {}
+        self.unions_old = offset_unions if offset_unions is not None else {}
+        self.unions_made: dict = {}
+        self.offset_keys: tuple | None = None  # the last offsets' identity keys
+        # the entries of the current obstacles at every clearance are carried (a search at
+        # another rho between two at this one keeps this one's polygons)
+        current = {_obstacle_of(k) for k in keys} if keys is not None else set()
+        if keys is not None and offsets:
+            self.offset_made.update((tag, v) for tag, v in offsets.items()
+                                    if _obstacle_of(tag[0]) in current)
         if keys is not None and memo:
+            self.made.update((k, g) for k, g in memo.items() if _obstacle_of(k) in current)
             for i, k in enumerate(keys):
                 g = memo.get(k)
                 if g is not None:
                     self.polys[i] = g
                     self.done[i] = True
-                    self.made[k] = g
         box = shapely.bounds(dilated) if n else np.zeros((0, 4))
         pad = 1e-9 * max(1.0, float(np.abs(box).max())) if n else 0.0
         self.lo = box[:, :2] - pad
@@ -437,6 +503,46 @@ class ShrunkObstacles:
         """Every shrunk polygon."""
         self.candidates(np.full(2, -np.inf), np.full(2, np.inf))
         return self.polys
+
+    def offsets(self, t: np.ndarray, grow: np.ndarray, slot: float) -> np.ndarray:
+        """``shapely.buffer(shapely.simplify(dilated, t), grow, quad_segs=1,
+        join_style="mitre")`` (per polygon its own ``t`` and ``grow``): the route's coarse
+        supersets at one offset (``slot``, :data:`ROUTE_OFFSETS`; :func:`route_waypoint`).
+
+        With ``keys``, a polygon whose entry for this slot in the caller's memo has the same
+        ``t`` and ``grow`` is taken from it (the same GEOS calls on the same geometry give the
+        same polygon), so a static wall is simplified and buffered once, not at every step
+        that searches a route.  One entry per polygon and slot, the last one made; the
+        entries of the current polygons are carried in :attr:`offset_made` to the next
+        call."""
+        if self.keys is None:
+            self.offset_keys = None
+            return shapely.buffer(shapely.simplify(self.dilated, t), grow, quad_segs=1,
+                                  join_style="mitre")
+        out = np.empty(len(self.dilated), dtype=object)
+        tags = [(k, slot) for k in self.keys]
+        ts, gs = t.tolist(), grow.tolist()
+        self.offset_keys = tuple((k, slot, a, b) for k, a, b in zip(self.keys, ts, gs,
+                                                                     strict=True))
+        todo = []
+        for i, tag in enumerate(tags):
+            hit = self.offset_made.get(tag)
+            if hit is not None and hit[0] == ts[i] and hit[1] == gs[i]:
+                out[i] = hit[2]
+            else:
+                todo.append(i)
+        if todo:
+            out[todo] = shapely.buffer(shapely.simplify(self.dilated[todo], t[todo]),
+                                       grow[todo], quad_segs=1, join_style="mitre")
+            for i in todo:
+                self.offset_made[tags[i]] = (ts[i], gs[i], out[i])
+        return out
+
+
+def _obstacle_of(key):
+    """The obstacle of a dilation key ``(obstacle key, rho[, "hull"])``
+    (:attr:`StarWorld.dilated_keys`); any other key stands for itself."""
+    return key[0] if isinstance(key, tuple) else key
 
 
 def _visible(seen: ShrunkObstacles, a: np.ndarray, b: np.ndarray) -> bool:
@@ -503,9 +609,9 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
             # coarse supersets: simplified by t (the boundary moves by at most t), then
             # dilated by t plus the offset, so the visibility graph has few vertices
             t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-            polys = shapely.buffer(shapely.simplify(dilated, t), t + np.minimum(
-                fraction * rho, 0.25 * near), quad_segs=1, join_style="mitre")
-            if separated(polys, r0, rg):
+            polys = seen.offsets(t, t + np.minimum(fraction * rho, 0.25 * near), fraction)
+            if (separated(polys, r0, rg) if seen.offset_keys is None else separated_cached(
+                    polys, r0, rg, seen.offset_keys, seen.unions_old, seen.unions_made)):
                 continue  # closed at this offset: no visibility graph for a NO_PATH
         else:
             polys = dilated
@@ -526,23 +632,130 @@ def _stub(seen: ShrunkObstacles, wp: np.ndarray, r0: np.ndarray, corner: np.ndar
             and not _visible(seen, r0, corner))
 
 
+@kernel(internal=True)
+def _in_range(v):
+    """0, or a magnitude in [1e-100, 1e100] (the error bounds of :func:`strict_side` hold)."""
+    a = abs(v)
+    return a == 0.0 or (a >= 1e-100 and a <= 1e100)
+
+
+@kernel(internal=True)
+def _segment_verdict(xy, ends, boxes, px, py, qx, qy):
+    """Whether the segment [p, q] meets a polygon whose rings are the loops ``ends``,
+    ``boxes`` (:func:`tunnelqp.geometry.certain.loop_boxes`) of the coordinates ``xy``: 1
+    certainly (it crosses an edge at a point inside both, every orientation certain:
+    :func:`strict_side`), 0 certainly not (every edge certainly apart,
+    :func:`segments_apart`, and ``p`` certainly outside every loop whose box it meets:
+    crossing parity), -1 not certain.  Certain answers are GEOS's ``intersects``."""
+    x0 = min(px, qx)
+    x1 = max(px, qx)
+    y0 = min(py, qy)
+    y1 = max(py, qy)
+    unsure = False
+    s = 0
+    for i in range(ends.shape[0]):
+        e = ends[i]
+        if not (x1 < boxes[i, 0] or boxes[i, 1] < x0 or y1 < boxes[i, 2] or boxes[i, 3] < y0):
+            touched = False
+            for k in range(s, e - 1):
+                cx = xy[k, 0]
+                cy = xy[k, 1]
+                dx = xy[k + 1, 0]
+                dy = xy[k + 1, 1]
+                if (max(cx, dx) < x0 or x1 < min(cx, dx) or max(cy, dy) < y0
+                        or y1 < min(cy, dy)):
+                    continue
+                if segments_apart(px, py, qx, qy, cx, cy, dx, dy):
+                    continue
+                s1 = strict_side(cx, cy, dx, dy, px, py)
+                s2 = strict_side(cx, cy, dx, dy, qx, qy)
+                s3 = strict_side(px, py, qx, qy, cx, cy)
+                s4 = strict_side(px, py, qx, qy, dx, dy)
+                if s1 * s2 < 0 and s3 * s4 < 0:
+                    return 1
+                touched = True
+            if touched:
+                unsure = True
+            else:  # no edge meets the segment: it is wholly inside or outside the loop
+                inside = False
+                for k in range(s, e - 1):
+                    ay = xy[k, 1]
+                    by = xy[k + 1, 1]
+                    if (ay > py) != (by > py):
+                        side = strict_side(xy[k, 0], ay, xy[k + 1, 0], by, px, py)
+                        if side == 0:
+                            unsure = True
+                            break
+                        if (side > 0) == (by > ay):  # the edge crosses the ray right of p
+                            inside = not inside
+                if inside:
+                    unsure = True  # inside a ring: in the polygon, or in one of its holes
+        s = e
+    return -1 if unsure else 0
+
+
+@kernel
+def bisect_seen(xy, ends, boxes, r0x, r0y, ax, ay, bx, by, lo, hi, steps):
+    """Up to ``steps`` steps of the bisection of :func:`_farthest_seen` on the leg
+    ``a -> b``: at ``mid = (lo + hi) / 2`` the point ``a + mid (b - a)`` (the float
+    operations of numpy's expression), ``lo = mid`` when the segment from ``r0`` to it
+    certainly misses the polygons of the loops (:func:`_segment_verdict`), ``hi = mid`` when
+    it certainly meets one.  Returns ``(lo, hi, done)``: after ``done < steps`` steps the
+    next point's answer is not certain here (the caller asks shapely).  Loops that
+    :func:`~tunnelqp.geometry.certain.loop_boxes` could not form, coordinates out of the
+    error bounds' range and the point ``r0`` itself are never certain."""
+    if boxes.shape[0] != ends.shape[0]:
+        return lo, hi, 0
+    for it in range(steps):
+        mid = 0.5 * (lo + hi)
+        px = ax + mid * (bx - ax)
+        py = ay + mid * (by - ay)
+        if (not (_in_range(px) and _in_range(py) and _in_range(r0x) and _in_range(r0y))
+                or (px == r0x and py == r0y)):
+            return lo, hi, it
+        v = _segment_verdict(xy, ends, boxes, r0x, r0y, px, py)
+        if v < 0:
+            return lo, hi, it
+        if v == 0:
+            lo = mid
+        else:
+            hi = mid
+    return lo, hi, steps
+
+
 def _farthest_seen(seen: ShrunkObstacles, route: np.ndarray
                    ) -> tuple[np.ndarray | None, np.ndarray | None]:
     """The farthest point of the polyline ``route`` (from r0 = ``route[0]``) that r0 sees, and
     the route from r0 on from the last vertex before the first hidden one (the corner r0 is
-    rounding); (None, None) when r0 sees none of it."""
+    rounding); (None, None) when r0 sees none of it.
+
+    The bisection's segments all lie in the box of r0 and the leg: its shrunk polygons are
+    built at once and the steps whose answer is certain on their coordinates run in one
+    kernel (:func:`bisect_seen`); a step it cannot decide is shapely's, as every step was
+    (the same answers, hence the same point)."""
     r0 = route[0]
     for k in range(1, len(route)):
         if _visible(seen, r0, route[k]):
             continue
         lo, hi = 0.0, 1.0  # along route[k-1] -> route[k]; route[k-1] is visible (or r0)
         a, b = route[k - 1], route[k]
-        for _ in range(WAYPOINT_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if _visible(seen, r0, a + mid * (b - a)):
-                lo = mid
-            else:
-                hi = mid
+        tri = np.stack([r0, a, b])
+        idx = seen.candidates(tri.min(axis=0), tri.max(axis=0))
+        xy = shapely.get_coordinates(seen.polys[idx])
+        ends, boxes = loop_boxes(xy)
+        left = WAYPOINT_BISECTIONS
+        while left:
+            lo, hi, done = bisect_seen(xy, ends, boxes, float(r0[0]), float(r0[1]),
+                                       float(a[0]), float(a[1]), float(b[0]), float(b[1]),
+                                       lo, hi, left)
+            left -= done
+            if left:
+                mid = 0.5 * (lo + hi)
+                if _visible(seen, r0, a + mid * (b - a)):
+                    lo = mid
+                else:
+                    hi = mid
+                left -= 1
         best = a + lo * (b - a)
         if not np.any(best != r0):
             return None, None
