@@ -469,6 +469,7 @@ class TunnelController:
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
                         p0_fraction=p.p0_fraction, sliver_fraction=sliver,
+                        detour_ratio=p.detour_ratio,
                         budget=budget, previous=self._world, rng=self._rng,
                         cache=self._world_cache, validated=True)
                     break

@@ -186,6 +186,7 @@ SPECS: dict[str, Spec] = {
     "make_convex": Spec("flag", stages=((WS, "make_convex"),)),
     "p0_fraction": _real(0.0, open_=True, high=1.0, stages=((WS, "p0_fraction"),)),
     "sliver_fraction": _real(0.0, high=1.0, stages=((WS, "sliver_fraction"),)),
+    "detour_ratio": _real(1.0, open_=True, optional=True, stages=((WS, "detour_ratio"),)),
     "N": _int(1, (MPC, "N"), (PATH, "N")),
     "dt": _real(0.0, open_=True, stages=((MPC, "dt"),)),
     "cs": _real(0.0, open_=True, stages=((MPC, "cs"),)),
@@ -256,6 +257,12 @@ class ControllerParams:
         (:func:`tunnelqp.world.workspace.thin_at`); 0 gives Algorithm 1's clearance.  The
         controller applies it only to robots that turn in place: a car's multi-point turn in
         a slot needs the wider tunnel more than the longer path.
+    detour_ratio : float or None
+        :math:`\lambda > 1` of the detour rule (:mod:`tunnelqp.world.detour`): the clearance
+        is lowered to the largest value of the ladder :math:`\bar\rho\gamma^k` whose route
+        to the goal is at most :math:`\lambda` times the route at the smallest clearance (a
+        gap closed at :math:`\rho` opens at a smaller one); None gives Algorithm 1's
+        clearance.
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
@@ -342,6 +349,7 @@ class ControllerParams:
     make_convex: bool = True
     p0_fraction: float = P0_FRACTION
     sliver_fraction: float = SLIVER_FRACTION
+    detour_ratio: float | None = None
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0

@@ -70,6 +70,9 @@ class WorldCache:
         ``(key, rho) -> shrunk polygon``: the visibility polygons of the last fallback world's
         route (:class:`tunnelqp.world.route.ShrunkObstacles`), so a step that falls back again
         buffers only the obstacles that changed.
+    detour : DetourSurvey or None
+        The detour rule's survey of route lengths by clearance
+        (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -81,6 +84,7 @@ class WorldCache:
     covers: dict = field(default_factory=dict)
     route: Any = None
     shrunk: dict = field(default_factory=dict)
+    detour: Any = None
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -93,6 +97,7 @@ class WorldCache:
         self.covers = {}
         self.route = None
         self.shrunk = {}
+        self.detour = None
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

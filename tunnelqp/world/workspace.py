@@ -21,6 +21,8 @@ from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, out
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
+from tunnelqp.world.detour import SHARE as DETOUR_SHARE
+from tunnelqp.world.detour import DetourSurvey, route_length
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
@@ -390,6 +392,44 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     return bool(np.isin(np.arange(int(todo.sum())), pairs[0]).all())
 
 
+def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarray,
+            rho0: float, gamma: float, rho_min: float, ratio: float, deadline: float) -> tuple:
+    r"""The detour rule of :func:`modify_workspace` (:mod:`tunnelqp.world.detour`): the state
+    ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
+    clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
+    clearance down (:func:`_clearance`, :func:`_goal_reference`).  The survey in
+    ``cache.detour`` is continued (or renewed when stale) while the clock is before
+    ``deadline``."""
+    rho = current[0]
+    floor = rho0  # the smallest clearance of the ladder
+    while floor * gamma >= rho_min * (1.0 - 1e-12):
+        floor *= gamma
+    survey = cache.detour
+    if survey is None:
+        survey = DetourSurvey(p.copy(), goal.copy())
+    elif survey.stale(p, goal, rho0, rho):
+        survey = survey.renewed(p, goal)
+    cache.detour = survey
+    states = {rho: current}
+    try:
+        while not survey.done and clock_now() <= deadline:
+            level = survey.next_level(rho, floor, gamma, ratio,
+                                      float(np.hypot(*(current[3] - current[1]))))
+            if level is None:
+                break
+            if level not in states:
+                states[level] = at(level)
+            q, q0, qd, qg, _, _ = states[level]
+            survey.lengths[level] = route_length(qd, q0, qg, q)
+        cap = survey.cap
+        if cap is None or cap >= rho * (1.0 - 1e-12):
+            return current
+        return states[cap] if cap in states else at(cap)
+    except RobotInCollisionError:  # no initial reference at a smaller clearance
+        cache.detour = None
+        return current
+
+
 def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dict,
                p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
                p0_fraction: float, margin: float, deadline: float | None = None,
@@ -447,7 +487,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                      budget: float = 0.02, previous: StarWorld | None = None,
                      rng: np.random.Generator | None = None,
                      cache: WorldCache | None = None, validated: bool = False,
-                     sliver_fraction: float = SLIVER_FRACTION) -> StarWorld:
+                     sliver_fraction: float = SLIVER_FRACTION,
+                     detour_ratio: float | None = None) -> StarWorld:
     r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
@@ -510,6 +551,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         ``previous`` is None.
     sliver_fraction : float
         :math:`\kappa` of the sliver rule (step 1), >= 0; 0 gives Algorithm 1's clearance.
+    detour_ratio : float or None
+        :math:`\lambda > 1` of the detour rule (step 1, :mod:`tunnelqp.world.detour`): the
+        clearance is lowered along the ladder while the route to :math:`r^g` in
+        :math:`\mathcal F^\rho` is longer than :math:`\lambda` times the route at the
+        smallest clearance.  None (default): Algorithm 1's clearance.  Its survey is carried
+        in ``cache``.
     validated : bool
         ``obstacles`` is the geometry array a :func:`tunnelqp.validation.check_obstacles`
         (or :class:`~tunnelqp.validation.ObstacleChecker`) call returned for time ``t``: it
@@ -534,6 +581,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     if not (isinstance(sliver_fraction, int | float) and 0.0 <= sliver_fraction <= 1.0):
         raise InvalidParameterError(
             f"sliver_fraction must be a number in [0, 1], got {sliver_fraction!r}")
+    if detour_ratio is not None and not (isinstance(detour_ratio, int | float)
+                                         and 1.0 < detour_ratio < math.inf):
+        raise InvalidParameterError(
+            f"detour_ratio must be None or a finite number > 1, got {detour_ratio!r}")
     rho_min = rho0 / 64.0 if rho_min is None else float(rho_min)
     if not (0.0 < rho_min <= rho0):
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
@@ -616,6 +667,21 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                 dilated, r0, rg, _dilation_keys(wkbs, rho, hulled), cache.unions, unions):
             rho, r0, dilated, rg, projected, hulled = first
             break
+    if detour_ratio is None:
+        cache.detour = None
+    else:
+        # the detour rule: a smaller ladder clearance when the route at this one is much
+        # longer (a gap closed at rho); the lengths only before DETOUR_SHARE of the budget
+        def at(level: float) -> tuple:
+            q, q0, qd, qh = _clearance(base, wkbs, dcache, made, p, d_p, level, gamma, rho_min,
+                                       p0_fraction, margin, t_dilate, goal,
+                                       float(sliver_fraction), covers)
+            return (q, q0, qd, *_goal_reference(qd, goal, margin), qh)
+
+        current = (rho, r0, dilated, rg, projected, hulled)
+        rho, r0, dilated, rg, projected, hulled = _detour(
+            cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
+            t_start + DETOUR_SHARE * budget)
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)

@@ -1,0 +1,132 @@
+"""The detour rule (tunnelqp.world.detour): a smaller clearance when the way round is much longer.
+
+The regression scenes tests/scenes/liveness/detour_gap_*.yaml have a wall with a gap that is
+closed in F^rho at rho0 and at rho0/2 and open at rho0/4: Algorithm 1 keeps rho0 (the robot is
+in the open), so every star world goes round the 10 m wall.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+
+import tunnelqp
+from tunnelqp.errors import InvalidParameterError
+from tunnelqp.geometry.visibility import shortest_path
+from tunnelqp.simulation import simulate
+from tunnelqp.world import WorldCache, modify_workspace
+from tunnelqp.world.detour import HYSTERESIS, STRIDE, DetourSurvey, route_length
+
+SCENES = Path(__file__).parent / "scenes" / "liveness"
+GAP = (3.5, 0.0)  # the gap's centre
+
+
+def _polys(sc) -> np.ndarray:
+    return np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+
+
+def _run(sc, ratio):
+    params = sc.controller_params().replace(budget_clock="frozen", detour_ratio=ratio)
+    res = simulate(sc, tunnelqp.TunnelController(sc.robot, params), goal_tol=0.05,
+                   record_obstacles=True, keep_infos=True)
+    assert not res.collisions, res.collisions
+    assert not res.recheck()
+    return res
+
+
+def _length(res) -> float:
+    return float(np.hypot(*np.diff(res.positions, axis=0).T).sum())
+
+
+@pytest.mark.parametrize("name", ["detour_gap_omni", "detour_gap_unicycle"])
+def test_the_robot_takes_the_gap_instead_of_going_round_the_wall(name: str) -> None:
+    sc = tunnelqp.load_scenario(SCENES / f"{name}.yaml")
+    bound = shortest_path(list(_polys(sc)), sc.x0[:2], sc.goal).length
+    assert bound == pytest.approx(7.0, abs=0.1)  # through the gap
+    paper = _run(sc, None)  # Algorithm 1's clearance: round the wall
+    assert paper.reached and _length(paper) > 2.0 * bound
+    assert {i.rho for i in paper.step_infos} == {0.3}
+    new = _run(sc, 1.2)
+    assert new.reached and _length(new) < 1.1 * bound
+    assert new.time_to_goal < 0.5 * paper.time_to_goal
+    # the gap is passed at the clearance that opens it, then rho0 comes back
+    at_gap = [i.rho for i, q in zip(new.step_infos, new.positions, strict=False)
+              if abs(q[0] - GAP[0]) < 0.3]
+    assert at_gap and max(at_gap) == pytest.approx(0.075)
+    assert new.step_infos[-1].rho == pytest.approx(0.3)
+
+
+def test_the_world_at_the_lowered_clearance_leaves_the_gap_open() -> None:
+    """Both worlds are certified (every star obstacle contains its rho-dilated obstacles, r0
+    and rg free); at rho0 one star obstacle covers the gap, at the lowered clearance none."""
+    sc = tunnelqp.load_scenario(SCENES / "detour_gap_omni.yaml")
+    polys = _polys(sc)
+    p, goal = sc.x0[:2], sc.goal
+    gap = shapely.Point(GAP)
+    for ratio, rho, covered in ((None, 0.3, True), (1.2, 0.075, False)):
+        cache = WorldCache()
+        w = modify_workspace(polys, p, goal, budget=1.0, cache=cache, detour_ratio=ratio)
+        assert w.rho == pytest.approx(rho) and w.status == "complete"
+        stars = np.array([o.polygon for o in w.obstacles], dtype=object)
+        assert bool(shapely.intersects(stars, gap).any()) is covered
+        assert shapely.union_all(stars).covers(shapely.union_all(np.array(w.dilated)))
+        assert not shapely.intersects_xy(stars, *w.r0).any()
+        assert not shapely.intersects_xy(stars, *w.rg).any()
+        assert (cache.detour is None) is (ratio is None)
+    # the survey: the route at rho0 (round the wall) against the smallest clearance's
+    lengths = cache.detour.lengths
+    assert lengths[0.3] > 1.8 * lengths[0.3 / 64] and lengths[0.075] < 1.2 * lengths[0.3 / 64]
+
+
+def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direct() -> None:
+    wall = shapely.box(-0.5, -2.0, 0.5, 2.0)
+    polys = np.array([wall], dtype=object)
+    a, b = np.array([-2.0, 0.0]), np.array([2.0, 0.0])
+    exact = 2.0 * np.hypot(1.5, 2.0) + 1.0  # over the top corners
+    assert route_length(polys, a, b, 0.3) == pytest.approx(exact, rel=0.02)
+    assert route_length(polys, a, b, 0.3) >= exact - 1e-9  # on supersets: never shorter
+    assert route_length(polys, a, np.array([-1.0, 3.0]), 0.3) == pytest.approx(np.hypot(1, 3))
+
+
+def test_survey_order_decision_and_hysteresis() -> None:
+    """Lengths are asked for in the order rho, floor, gamma rho, ...; the decision is the
+    largest ladder value within ratio of the floor's route; above the clearance in force the
+    stricter 1 + h (ratio - 1) applies."""
+    rho0, gamma, floor = 0.3, 0.5, 0.3 / 64
+    s = DetourSurvey(np.zeros(2), np.ones(2))
+    assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == rho0
+    s.lengths[rho0] = 10.0  # > 1.2 * direct: the floor is needed
+    assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == floor
+    s.lengths[floor] = 5.0
+    assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == 0.15
+    s.lengths[0.15] = 5.9  # within 1.2 * 5
+    assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) is None
+    assert s.done and s.cap == 0.15 and s.base == rho0
+    # a new survey with 0.15 in force: rho0 at 1.15 times the floor's route is not enough
+    # (the stricter factor 1 + 0.5 * 0.2 = 1.1), 0.15 is kept
+    n = s.renewed(np.ones(2), np.ones(2))
+    assert n.cap == 0.15 and not n.done and not n.lengths
+    n.lengths.update({rho0: 5.75, floor: 5.0, 0.15: 5.0})
+    assert n.next_level(rho0, floor, gamma, 1.2, direct=4.0) is None and n.cap == 0.15
+    assert HYSTERESIS == 0.5
+    # a short route at the current clearance decides without the floor: it becomes the cap
+    m = DetourSurvey(np.zeros(2), np.ones(2))
+    m.lengths[0.075] = 4.1
+    assert m.next_level(0.075, floor, gamma, 1.2, direct=4.0) is None and m.cap == 0.075
+    # and the survey is stale when the clearance rises above it, or the robot moved
+    assert m.stale(np.zeros(2), np.ones(2), rho0, rho=0.15)
+    assert not m.stale(np.zeros(2), np.ones(2), rho0, rho=0.075)
+    assert m.stale(np.array([STRIDE * rho0 + 0.01, 0.0]), np.ones(2), rho0, rho=0.075)
+
+
+def test_bad_ratio_is_rejected() -> None:
+    box = np.array([shapely.box(1.0, -1.0, 2.0, 1.0)], dtype=object)
+    for bad in (1.0, 0.5, float("inf"), "1.2"):
+        with pytest.raises(InvalidParameterError, match="detour_ratio"):
+            modify_workspace(box, np.zeros(2), np.array([3.0, 0.0]), detour_ratio=bad)
+    with pytest.raises(InvalidParameterError, match="detour_ratio"):
+        tunnelqp.ControllerParams(detour_ratio=1.0)
+    assert tunnelqp.ControllerParams(detour_ratio=None).detour_ratio is None

@@ -1,0 +1,162 @@
+r"""The detour rule: a smaller clearance when the way round at this one is much longer.
+
+Algorithm 1 chooses the clearance :math:`\rho` from the situation at the robot only (a
+nonempty initial reference set; our sliver and connectivity rules).  A gap of width :math:`w`
+in a wall (after the robot-radius dilation) is closed in :math:`\mathcal F^\rho` when
+:math:`w < 2\rho`: the two wall pieces' :math:`\rho`-dilations intersect, they form one
+cluster, and every :math:`\mathcal F^\star\subset\mathcal F^\rho` goes round the whole wall,
+however much shorter the way through the gap is at a smaller clearance.  The rule compares
+route lengths: with :math:`L(\rho)` the length of the shortest path from :math:`r^0(\rho)` to
+:math:`r^g(\rho)` in :math:`\mathcal F^\rho` (the visibility graph,
+:func:`tunnelqp.geometry.visibility.shortest_path`) and :math:`\rho_\downarrow` the smallest
+clearance of the ladder :math:`\bar\rho\gamma^k \ge \rho_{min}`, the clearance is the largest
+ladder value :math:`\rho' \le \rho` with
+
+.. math:: L(\rho') \le \lambda\, L(\rho_\downarrow),
+
+:math:`\lambda` = ``detour_ratio``.  Every ladder value is one Algorithm 1 may return (its
+world is certified the same way: :math:`\mathcal F^\star \subset \mathcal F^{\rho'}`, the
+initial reference set of :math:`\rho'` nonempty), so the no-collision argument is untouched;
+only liveness and the path length change.
+
+Cost and hysteresis.  A route length is a visibility graph (milliseconds), so the lengths are
+a *survey* (:class:`DetourSurvey`) that is carried from call to call: a new survey starts when
+the robot has moved :data:`STRIDE` :math:`\bar\rho` from where the last one started (or the
+goal moved as much); each call computes route lengths only before :data:`SHARE` of its budget,
+so one survey may take a few calls, and the decision of the last survey stays in force until
+the new one is complete.  A clearance above the one in force must satisfy the stricter
+:math:`L \le (1 + h(\lambda - 1))\,L(\rho_\downarrow)`, :math:`h` = :data:`HYSTERESIS`, so
+that the clearance does not chatter where the two routes are about as long.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+
+from tunnelqp.geometry.visibility import shortest_path
+from tunnelqp.world.route import SIMPLIFY_FRACTION
+
+__all__ = ["HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey", "route_length"]
+
+#: A new survey starts when the robot (or the goal) has moved this many :math:`\bar\rho` from
+#: where the last one started.
+STRIDE = 3.0
+#: Route lengths are computed only before this share of the workspace budget (from the call's
+#: start): the rest is cluster-and-starify's and the fallback's.
+SHARE = 0.25
+#: Fraction of :math:`\lambda - 1` a clearance above the one in force may exceed the lowest
+#: clearance's route length by.
+HYSTERESIS = 0.5
+
+
+def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float) -> float:
+    r"""Length of the shortest path from ``r0`` to ``rg`` among the :math:`\rho`-dilated
+    obstacles ``dilated`` (``inf`` when none exists), computed on coarse supersets: each
+    obstacle simplified by :math:`t` and dilated by :math:`t` again (mitre joins), :math:`t =
+    \min(` :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, a quarter of its
+    distance from ``r0`` and ``rg``), so that the visibility graph has few vertices and
+    neither point is covered.  A superset: the length is at least the exact one, at most
+    that of a path kept :math:`2t` further away."""
+    direct = float(np.hypot(*(rg - r0)))
+    if len(dilated) == 0 or not shapely.intersects(
+            dilated, shapely.linestrings(np.stack([r0, rg]))).any():
+        return direct  # the segment is free
+    near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
+                      shapely.distance(dilated, shapely.Point(rg)))
+    t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
+    polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
+    return shortest_path(list(polys), r0, rg).length
+
+
+@dataclass(eq=False)
+class DetourSurvey:
+    r"""Route lengths by clearance from one position, and the decision they give.
+
+    Attributes
+    ----------
+    at, goal : ndarray, shape (2,)
+        Robot position and goal where the survey started.
+    lengths : dict
+        ``ladder clearance -> route length`` (:func:`route_length` from that clearance's
+        :math:`r^0` to its :math:`r^g`).
+    cap : float or None
+        The clearance in force: the ladder value the rule lowers a larger :math:`\rho` to
+        (None: no lowering); until this survey is complete, the previous survey's.  A survey
+        that finds the route at this call's clearance short enough keeps that clearance as
+        the cap (a robot whose clearance Algorithm 1 lowered near a wall keeps the way it
+        was led, rather than returning to a clearance at which the gap closes).
+    done : bool
+        Whether the survey has decided (``cap`` is then its own).
+    base : float
+        The clearance Algorithm 1 chose at the call that decided.
+    """
+
+    at: np.ndarray
+    goal: np.ndarray
+    lengths: dict = field(default_factory=dict)
+    cap: float | None = None
+    done: bool = False
+    base: float = math.inf
+
+    def stale(self, p: np.ndarray, goal: np.ndarray, rho0: float, rho: float) -> bool:
+        """Whether the robot or the goal moved :data:`STRIDE` ``rho0`` since the start, or
+        the clearance chosen at this call, ``rho``, exceeds the one the survey decided at
+        (:attr:`base`: the route at a larger clearance was not surveyed)."""
+        reach = STRIDE * rho0
+        return (float(np.hypot(*(p - self.at))) > reach
+                or float(np.hypot(*(goal - self.goal))) > reach
+                or (self.done and rho > self.base * (1.0 + 1e-12)))
+
+    def renewed(self, p: np.ndarray, goal: np.ndarray) -> DetourSurvey:
+        """A new survey from ``p`` with this one's decision in force."""
+        return DetourSurvey(p.copy(), goal.copy(), cap=self.cap)
+
+    def next_level(self, rho: float, floor: float, gamma: float, ratio: float,
+                   direct: float) -> float | None:
+        r"""The ladder clearance whose route length is needed next, or None when the lengths
+        so far decide; then :attr:`cap` and :attr:`done` are set (the module docstring's rule
+        with its hysteresis).  ``rho`` is the clearance Algorithm 1 chose at this call,
+        ``direct`` :math:`\lVert r^g - r^0\rVert` at it: a route at most :math:`\lambda`
+        times as long (a lower bound of every route's length, up to the references' moves
+        between clearances) decides without :math:`L(\rho_\downarrow)`.  Order: :math:`\rho`,
+        :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ..."""
+        if rho <= floor * (1.0 + 1e-12):
+            return None  # nothing below this clearance to compare with: the cap stays
+        top = self.lengths.get(rho)
+        if top is None:
+            return rho
+        if top <= self._factor(rho, ratio) * direct:
+            self._decide(rho, rho)
+            return None
+        lo = self.lengths.get(floor)
+        if lo is None:
+            return floor
+        if not math.isfinite(lo):
+            self._decide(None, rho)  # no route even at the smallest clearance: nothing to gain
+            return None
+        q = rho
+        while q > floor * (1.0 + 1e-12):
+            length = self.lengths.get(q)
+            if length is None:
+                return q
+            if length <= self._factor(q, ratio) * lo:
+                self._decide(q, rho)
+                return None
+            q *= gamma
+        self._decide(floor, rho)
+        return None
+
+    def _factor(self, q: float, ratio: float) -> float:
+        r""":math:`\lambda`, or the stricter :math:`1 + h(\lambda - 1)` above the clearance
+        in force."""
+        strict = self.cap is not None and q > self.cap * (1.0 + 1e-12)
+        return 1.0 + (HYSTERESIS if strict else 1.0) * (ratio - 1.0)
+
+    def _decide(self, cap: float | None, base: float) -> None:
+        self.cap = cap
+        self.base = base
+        self.done = True
