@@ -18,7 +18,14 @@ from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.simulation import simulate
 from tunnelqp.world import WorldCache, modify_workspace
-from tunnelqp.world.detour import HYSTERESIS, STRIDE, DetourSurvey, route_length
+from tunnelqp.world.detour import (
+    FLOOR,
+    HYSTERESIS,
+    STRIDE,
+    DetourSurvey,
+    floor_clearance,
+    route_length,
+)
 
 SCENES = Path(__file__).parent / "scenes" / "liveness"
 GAP = (3.5, 0.0)  # the gap's centre
@@ -78,7 +85,7 @@ def test_the_world_at_the_lowered_clearance_leaves_the_gap_open() -> None:
         assert (cache.detour is None) is (ratio is None)
     # the survey: the route at rho0 (round the wall) against the smallest clearance's
     lengths = cache.detour.lengths
-    assert lengths[0.3] > 1.8 * lengths[0.3 / 64] and lengths[0.075] < 1.2 * lengths[0.3 / 64]
+    assert lengths[0.3] > 1.8 * lengths[0.0375] and lengths[0.075] < 1.2 * lengths[0.0375]
 
 
 def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direct() -> None:
@@ -95,7 +102,9 @@ def test_survey_order_decision_and_hysteresis() -> None:
     """Lengths are asked for in the order rho, floor, gamma rho, ...; the decision is the
     largest ladder value within ratio of the floor's route; above the clearance in force the
     stricter 1 + h (ratio - 1) applies."""
-    rho0, gamma, floor = 0.3, 0.5, 0.3 / 64
+    rho0, gamma = 0.3, 0.5
+    floor = floor_clearance(rho0, gamma, rho0 / 64)
+    assert floor == 0.3 / 8 == FLOOR * rho0
     s = DetourSurvey(np.zeros(2), np.ones(2))
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == rho0
     s.lengths[rho0] = 10.0  # > 1.2 * direct: the floor is needed

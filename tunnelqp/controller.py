@@ -455,8 +455,8 @@ class TunnelController:
                         shapely.intersects_xy(swept, float(pos[0]), float(pos[1]))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
-        # the sliver rule only for a robot that turns in place: a car's turn in a slot needs
-        # the wider tunnel more than the longer path (liveness.md, mechanism 17)
+        # the sliver and detour rules only for a robot that turns in place: a car's turn in a
+        # slot needs the wider tunnel more than the shorter path (liveness.md 17, world.md 9)
         sliver = p.sliver_fraction if robot.turns_in_place else 0.0
         t0 = clock_now()
         try:
@@ -469,7 +469,7 @@ class TunnelController:
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
                         p0_fraction=p.p0_fraction, sliver_fraction=sliver,
-                        detour_ratio=p.detour_ratio,
+                        detour_ratio=p.detour_ratio if robot.turns_in_place else None,
                         budget=budget, previous=self._world, rng=self._rng,
                         cache=self._world_cache, validated=True)
                     break

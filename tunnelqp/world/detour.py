@@ -9,7 +9,8 @@ however much shorter the way through the gap is at a smaller clearance.  The rul
 route lengths: with :math:`L(\rho)` the length of the shortest path from :math:`r^0(\rho)` to
 :math:`r^g(\rho)` in :math:`\mathcal F^\rho` (the visibility graph,
 :func:`tunnelqp.geometry.visibility.shortest_path`) and :math:`\rho_\downarrow` the smallest
-clearance of the ladder :math:`\bar\rho\gamma^k \ge \rho_{min}`, the clearance is the largest
+clearance of the ladder :math:`\bar\rho\gamma^k` the rule may choose
+(:func:`floor_clearance`), the clearance is the largest
 ladder value :math:`\rho' \le \rho` with
 
 .. math:: L(\rho') \le \lambda\, L(\rho_\downarrow),
@@ -40,7 +41,8 @@ import shapely
 from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.world.route import SIMPLIFY_FRACTION
 
-__all__ = ["HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey", "route_length"]
+__all__ = ["FLOOR", "HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey", "floor_clearance",
+           "route_length"]
 
 #: A new survey starts when the robot (or the goal) has moved this many :math:`\bar\rho` from
 #: where the last one started.
@@ -51,6 +53,24 @@ SHARE = 0.25
 #: Fraction of :math:`\lambda - 1` a clearance above the one in force may exceed the lowest
 #: clearance's route length by.
 HYSTERESIS = 0.5
+#: The rule's smallest clearance :math:`\rho_\downarrow` is the smallest ladder value at least
+#: ``FLOOR`` :math:`\bar\rho` (and :math:`\rho_{min}`): a gap that opens only below it is left
+#: to the way round.  At :math:`\rho = \bar\rho/32` (a gap barely wider than the robot) the
+#: tunnel is a few millimetres wide and the MPC's step rarely certifies (a clutter episode stood
+#: there for good); the narrow family's narrowest gaps (1.2 robot diameters) open at
+#: :math:`\bar\rho/8`.
+FLOOR = 0.125
+
+
+def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
+    r""":math:`\rho_\downarrow`: the smallest ladder value :math:`\bar\rho\gamma^k` that is
+    at least :data:`FLOOR` :math:`\bar\rho` and ``rho_min`` (the ladder's own floats, as
+    Algorithm 1 forms them by repeated multiplication)."""
+    low = max(FLOOR * rho0, rho_min)
+    floor = rho0
+    while floor * gamma >= low * (1.0 - 1e-12):
+        floor *= gamma
+    return floor
 
 
 def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float) -> float:

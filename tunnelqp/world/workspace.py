@@ -22,7 +22,7 @@ from tunnelqp.validation import check_obstacles, check_point, check_polygons, sa
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.detour import SHARE as DETOUR_SHARE
-from tunnelqp.world.detour import DetourSurvey, route_length
+from tunnelqp.world.detour import DetourSurvey, floor_clearance, route_length
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
@@ -401,9 +401,7 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
     ``cache.detour`` is continued (or renewed when stale) while the clock is before
     ``deadline``."""
     rho = current[0]
-    floor = rho0  # the smallest clearance of the ladder
-    while floor * gamma >= rho_min * (1.0 - 1e-12):
-        floor *= gamma
+    floor = floor_clearance(rho0, gamma, rho_min)
     survey = cache.detour
     if survey is None:
         survey = DetourSurvey(p.copy(), goal.copy())
