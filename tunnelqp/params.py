@@ -23,6 +23,7 @@ import numpy as np
 
 from tunnelqp.clock import CLOCKS
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
+from tunnelqp.world.detour import DETOUR_RATIO
 from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION
 from tunnelqp.yamlio import load_yaml
 
@@ -262,7 +263,8 @@ class ControllerParams:
         is lowered to the largest value of the ladder :math:`\bar\rho\gamma^k` whose route
         to the goal is at most :math:`\lambda` times the route at the smallest clearance (a
         gap closed at :math:`\rho` opens at a smaller one); None gives Algorithm 1's
-        clearance.
+        clearance.  Default :data:`tunnelqp.world.detour.DETOUR_RATIO`.  The controller
+        applies it only to robots that turn in place (as the sliver rule).
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
@@ -349,7 +351,7 @@ class ControllerParams:
     make_convex: bool = True
     p0_fraction: float = P0_FRACTION
     sliver_fraction: float = SLIVER_FRACTION
-    detour_ratio: float | None = None
+    detour_ratio: float | None = DETOUR_RATIO
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0

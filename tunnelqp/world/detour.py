@@ -41,9 +41,12 @@ import shapely
 from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.world.route import SIMPLIFY_FRACTION
 
-__all__ = ["FLOOR", "HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey", "floor_clearance",
-           "route_length"]
+__all__ = ["DETOUR_RATIO", "FLOOR", "HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey",
+           "floor_clearance", "route_length"]
 
+#: Default :math:`\lambda` of :class:`~tunnelqp.params.ControllerParams` (``detour_ratio``);
+#: :func:`~tunnelqp.world.modify_workspace` itself defaults to None (Algorithm 1's clearance).
+DETOUR_RATIO = 1.2
 #: A new survey starts when the robot (or the goal) has moved this many :math:`\bar\rho` from
 #: where the last one started.
 STRIDE = 3.0

@@ -393,13 +393,14 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 
 
 def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarray,
-            rho0: float, gamma: float, rho_min: float, ratio: float, deadline: float) -> tuple:
+            rho0: float, gamma: float, rho_min: float, ratio: float, deadline: float,
+            kept: np.ndarray | None = None) -> tuple:
     r"""The detour rule of :func:`modify_workspace` (:mod:`tunnelqp.world.detour`): the state
     ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
     clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
     clearance down (:func:`_clearance`, :func:`_goal_reference`).  The survey in
     ``cache.detour`` is continued (or renewed when stale) while the clock is before
-    ``deadline``."""
+    ``deadline``.  ``kept``: the obstacles the routes are among (a mask; None: all)."""
     rho = current[0]
     floor = floor_clearance(rho0, gamma, rho_min)
     survey = cache.detour
@@ -418,7 +419,7 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
             if level not in states:
                 states[level] = at(level)
             q, q0, qd, qg, _, _ = states[level]
-            survey.lengths[level] = route_length(qd, q0, qg, q)
+            survey.lengths[level] = route_length(qd if kept is None else qd[kept], q0, qg, q)
         cap = survey.cap
         if cap is None or cap >= rho * (1.0 - 1e-12):
             return current
@@ -676,10 +677,14 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                        float(sliver_fraction), covers)
             return (q, q0, qd, *_goal_reference(qd, goal, margin), qh)
 
+        # routes among the obstacles that did not move since the last call: a gap between
+        # moving obstacles (pedestrians) is no way to plan for
+        seen = set(last[1]) if last and last[1] is not wkbs else None
+        kept = None if seen is None else np.array([w in seen for w in wkbs], dtype=bool)
         current = (rho, r0, dilated, rg, projected, hulled)
         rho, r0, dilated, rg, projected, hulled = _detour(
             cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
-            t_start + DETOUR_SHARE * budget)
+            t_start + DETOUR_SHARE * budget, kept)
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
