@@ -345,13 +345,15 @@ def test_arrival_beside_a_star_obstacle_takes_the_goal_chord() -> None:
     back to it, longer than the horizon, so no arrival cost applied: the unicycle followed it
     at 1.2 m/s past the goal and drove 0.07 m away from it again before it returned (0.18 m
     beyond it along the approach; 17.4 s).  With the goal chord (clear, shorter than the
-    horizon) the path ends at the goal and the robot arrives without driving away from it."""
-    res = _run("arrival_goal_chord", settle=3.0)
+    horizon) the path ends at the goal and the robot arrives without driving away from it.
+    The detour rule is off: with it the robot takes a shorter way (a gap closed at rho0) on
+    which the path does not pass the goal (12.2 s with or without the chord)."""
+    res = _run("arrival_goal_chord", settle=3.0, detour_ratio=None)
     assert res.reached
     d = np.linalg.norm(res.positions - res.goal, axis=1)
     d = d[int(np.flatnonzero(d <= 0.5)[0]):]
     assert float(np.max(d - np.minimum.accumulate(d))) <= GOAL_TOL  # no pass-and-return
-    off = _run("arrival_goal_chord", goal_chord=False)  # the paper's field path
+    off = _run("arrival_goal_chord", goal_chord=False, detour_ratio=None)  # the paper's path
     assert res.time_to_goal < off.time_to_goal
 
 
