@@ -139,3 +139,16 @@ def test_bad_ratio_is_rejected() -> None:
     with pytest.raises(InvalidParameterError, match="detour_ratio"):
         tunnelqp.ControllerParams(detour_ratio=1.0)
     assert tunnelqp.ControllerParams(detour_ratio=None).detour_ratio is None
+
+
+def test_the_controller_applies_the_rule_by_default_and_not_to_cars() -> None:
+    """Default parameters: a unicycle's first step before the wall is at the lowered clearance;
+    a car's (which does not turn in place) at Algorithm 1's, as with the rule off."""
+    sc = tunnelqp.load_scenario(SCENES / "detour_gap_unicycle.yaml")
+    obstacles = list(_polys(sc))
+    for robot, rho in ((sc.robot, 0.075), (tunnelqp.Bicycle(radius=0.25), 0.3)):
+        params = tunnelqp.ControllerParams(budget_clock="frozen")
+        assert params.detour_ratio == pytest.approx(1.2)
+        ctrl = tunnelqp.TunnelController(robot, params)
+        _, info = ctrl.step(robot.initial_state([0.0, -0.2], 0.0), obstacles, sc.goal, t=0.0)
+        assert info.rho == pytest.approx(rho)
