@@ -152,3 +152,16 @@ def test_the_controller_applies_the_rule_by_default_and_not_to_cars() -> None:
         ctrl = tunnelqp.TunnelController(robot, params)
         _, info = ctrl.step(robot.initial_state([0.0, -0.2], 0.0), obstacles, sc.goal, t=0.0)
         assert info.rho == pytest.approx(rho)
+
+
+def test_the_rule_is_switched_off_from_the_command_line_syntax() -> None:
+    """``--set detour_ratio=null`` gives None (Algorithm 1's clearance); an empty value is
+    still an error."""
+    from tunnelqp.errors import InvalidScenarioError
+    from tunnelqp.params import parse_overrides
+
+    assert parse_overrides(["detour_ratio=null"]) == {"detour_ratio": None}
+    params = tunnelqp.ControllerParams().replace(**parse_overrides(["detour_ratio=null"]))
+    assert params.detour_ratio is None
+    with pytest.raises(InvalidScenarioError, match="missing value"):
+        parse_overrides(["detour_ratio="])

@@ -417,7 +417,8 @@ class ControllerParams:
 
 
 def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, Any]:
-    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``).
+    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``;
+    ``null`` is None, for the parameters that take it: ``detour_ratio=null``, ``rho_min=null``).
 
     The ``--set`` syntax of the command line (``tunnelqp run``, ``campaign``, ``sweep``), also
     used by ``--knob`` (``option`` names the option in the error messages).
@@ -425,7 +426,7 @@ def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, An
     Raises
     ------
     InvalidScenarioError
-        An item without ``=``, an empty key, or a value that is not valid YAML.
+        An item without ``=``, an empty key or value, or a value that is not valid YAML.
     """
     out: dict[str, Any] = {}
     for item in items:
@@ -433,12 +434,12 @@ def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, An
         key = key.strip()
         if not sep or not key:
             raise InvalidScenarioError(f"{option} expects key=value, got {item!r}")
+        if not text.strip():
+            raise InvalidScenarioError(f"{option} {key}: missing value")
         try:
-            value = load_yaml(text, f"{option} {key}") if text.strip() else None
+            value = load_yaml(text, f"{option} {key}")
         except InvalidScenarioError:
             raise InvalidScenarioError(f"{option} {key}: cannot parse value {text!r}") from None
-        if value is None:
-            raise InvalidScenarioError(f"{option} {key}: missing value")
         if isinstance(value, list):
             value = tuple(value)
         out[key] = value

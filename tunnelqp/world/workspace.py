@@ -509,6 +509,11 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
        gap, a doorway) of width :math:`w` leaves a free channel :math:`w - 2(a + \rho)` that
        can be a millimetre wide; the guiding field's path in it advances by steps about as
        long as the channel is wide (docs/design/liveness.md, mechanism 17).
+       **Detour rule** (beyond the paper, ``detour_ratio``; :mod:`tunnelqp.world.detour`):
+       last, a smaller ladder clearance when the route to :math:`r^g` in
+       :math:`\mathcal F^\rho` is more than :math:`\lambda` times the route at the rule's
+       smallest clearance (a gap closed at :math:`\rho`, which every star world would go
+       round).
     2. :math:`r^0` = point of :math:`\mathcal P^0` nearest :math:`p` (:math:`= p` when
        :math:`p\in\mathcal F^\rho`); :math:`r^g` = point of :math:`\mathcal F^\rho` nearest the goal
        (a goal inside an obstacle is projected, ``goal_projected``); both kept a small margin
