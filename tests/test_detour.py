@@ -85,7 +85,7 @@ def test_the_world_at_the_lowered_clearance_leaves_the_gap_open() -> None:
         assert (cache.detour is None) is (ratio is None)
     # the survey: the route at rho0 (round the wall) against the smallest clearance's
     lengths = cache.detour.lengths
-    assert lengths[0.3] > 1.8 * lengths[0.0375] and lengths[0.075] < 1.2 * lengths[0.0375]
+    assert min(lengths[0.3], lengths[0.15]) > 1.8 * lengths[0.075]  # closed at 0.3 and 0.15
 
 
 def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direct() -> None:
@@ -104,7 +104,7 @@ def test_survey_order_decision_and_hysteresis() -> None:
     stricter 1 + h (ratio - 1) applies."""
     rho0, gamma = 0.3, 0.5
     floor = floor_clearance(rho0, gamma, rho0 / 64)
-    assert floor == 0.3 / 8 == FLOOR * rho0
+    assert floor == 0.3 / 4 == FLOOR * rho0
     s = DetourSurvey(np.zeros(2), np.ones(2))
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == rho0
     s.lengths[rho0] = 10.0  # > 1.2 * direct: the floor is needed
@@ -123,12 +123,16 @@ def test_survey_order_decision_and_hysteresis() -> None:
     assert HYSTERESIS == 0.5
     # a short route at the current clearance decides without the floor: it becomes the cap
     m = DetourSurvey(np.zeros(2), np.ones(2))
-    m.lengths[0.075] = 4.1
-    assert m.next_level(0.075, floor, gamma, 1.2, direct=4.0) is None and m.cap == 0.075
+    m.lengths[0.15] = 4.1
+    assert m.next_level(0.15, floor, gamma, 1.2, direct=4.0) is None and m.cap == 0.15
     # and the survey is stale when the clearance rises above it, or the robot moved
-    assert m.stale(np.zeros(2), np.ones(2), rho0, rho=0.15)
-    assert not m.stale(np.zeros(2), np.ones(2), rho0, rho=0.075)
-    assert m.stale(np.array([STRIDE * rho0 + 0.01, 0.0]), np.ones(2), rho0, rho=0.075)
+    assert m.stale(np.zeros(2), np.ones(2), rho0, rho=0.3)
+    assert not m.stale(np.zeros(2), np.ones(2), rho0, rho=0.15)
+    assert m.stale(np.array([STRIDE * rho0 + 0.01, 0.0]), np.ones(2), rho0, rho=0.15)
+    # at the floor (or below) nothing is compared: no decision, the cap in force stays
+    k = m.renewed(np.zeros(2), np.ones(2))
+    assert k.next_level(floor, floor, gamma, 1.2, direct=4.0) is None
+    assert not k.done and k.cap == 0.15
 
 
 def test_bad_ratio_is_rejected() -> None:

@@ -58,11 +58,12 @@ SHARE = 0.25
 HYSTERESIS = 0.5
 #: The rule's smallest clearance :math:`\rho_\downarrow` is the smallest ladder value at least
 #: ``FLOOR`` :math:`\bar\rho` (and :math:`\rho_{min}`): a gap that opens only below it is left
-#: to the way round.  At :math:`\rho = \bar\rho/32` (a gap barely wider than the robot) the
-#: tunnel is a few millimetres wide and the MPC's step rarely certifies (a clutter episode stood
-#: there for good); the narrow family's narrowest gaps (1.2 robot diameters) open at
-#: :math:`\bar\rho/8`.
-FLOOR = 0.125
+#: to the way round.  Smaller clearances cost more time than the shorter way saves: at
+#: :math:`\bar\rho/32` (a gap barely wider than the robot) a clutter episode stood for good on
+#: certificate fallbacks in a 6 mm tunnel, and at :math:`\bar\rho/8` a unicycle stands to turn
+#: in place between moves of a few centimetres (narrow/unicycle/24 timed out, /1034 took 16 s
+#: longer); with :math:`\bar\rho/4` both reach sooner than without the rule.
+FLOOR = 0.25
 
 
 def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
