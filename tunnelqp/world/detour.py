@@ -42,7 +42,7 @@ from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.world.route import SIMPLIFY_FRACTION
 
 __all__ = ["DETOUR_RATIO", "FLOOR", "HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey",
-           "floor_clearance", "route_length"]
+           "ensure_graph_library", "floor_clearance", "route_length"]
 
 #: Default :math:`\lambda` of :class:`~tunnelqp.params.ControllerParams` (``detour_ratio``);
 #: :func:`~tunnelqp.world.modify_workspace` itself defaults to None (Algorithm 1's clearance).
@@ -64,6 +64,14 @@ HYSTERESIS = 0.5
 #: in place between moves of a few centimetres (narrow/unicycle/24 timed out, /1034 took 16 s
 #: longer); with :math:`\bar\rho/4` both reach sooner than without the rule.
 FLOOR = 0.25
+
+
+def ensure_graph_library() -> None:
+    """Import the visibility graph's Dijkstra (networkx, imported lazily by
+    :mod:`tunnelqp.geometry.visibility` so that ``import tunnelqp`` stays light) once per
+    process: :func:`~tunnelqp.world.modify_workspace` calls it before its budget clock starts
+    when the rule is on, so no budgeted step pays for the import (about 0.1 s)."""
+    import networkx  # noqa: F401
 
 
 def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:

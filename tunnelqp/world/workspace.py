@@ -22,7 +22,12 @@ from tunnelqp.validation import check_obstacles, check_point, check_polygons, sa
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.detour import SHARE as DETOUR_SHARE
-from tunnelqp.world.detour import DetourSurvey, floor_clearance, route_length
+from tunnelqp.world.detour import (
+    DetourSurvey,
+    ensure_graph_library,
+    floor_clearance,
+    route_length,
+)
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
@@ -574,6 +579,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         ``convexify``, ``total``, seconds).
     """
     ensure_warm()  # compile/load the kernels once per process, outside every budget
+    if detour_ratio is not None:
+        ensure_graph_library()  # the detour rule's route lengths: outside the budget too
     t_start = clock_now()
     for name, v in (("rho0", rho0), ("epsilon", epsilon), ("budget", budget)):
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
