@@ -4,7 +4,8 @@ Submodules: :mod:`~tunnelqp.world.types` (results), :mod:`~.starhull` (star hull
 starshapedness), :mod:`~.envelope` (radial envelope / star union), :mod:`~.side` (the side
 rule's detour estimate), :mod:`~.centre` (kernel-centre selection), :mod:`~.cluster`
 (cluster-and-starify), :mod:`~.fallback` (convex decomposition, fallback world),
-:mod:`~.oracle` (the fan-polygon admissible kernel), :mod:`~.workspace` (Algorithm 1).
+:mod:`~.oracle` (the fan-polygon admissible kernel), :mod:`~.route` (connectivity, routes),
+:mod:`~.detour` (the detour rule's clearance choice), :mod:`~.workspace` (Algorithm 1).
 
 :func:`warm_up` loads (or compiles once) every numba kernel of the pipeline;
 :func:`modify_workspace` calls it once per process before its first budgeted step.
