@@ -23,6 +23,7 @@ import numpy as np
 
 from tunnelqp.clock import CLOCKS
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
+from tunnelqp.world.detour import DETOUR_RATIO
 from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION
 from tunnelqp.yamlio import load_yaml
 
@@ -186,6 +187,7 @@ SPECS: dict[str, Spec] = {
     "make_convex": Spec("flag", stages=((WS, "make_convex"),)),
     "p0_fraction": _real(0.0, open_=True, high=1.0, stages=((WS, "p0_fraction"),)),
     "sliver_fraction": _real(0.0, high=1.0, stages=((WS, "sliver_fraction"),)),
+    "detour_ratio": _real(1.0, open_=True, optional=True, stages=((WS, "detour_ratio"),)),
     "N": _int(1, (MPC, "N"), (PATH, "N")),
     "dt": _real(0.0, open_=True, stages=((MPC, "dt"),)),
     "cs": _real(0.0, open_=True, stages=((MPC, "cs"),)),
@@ -256,6 +258,13 @@ class ControllerParams:
         (:func:`tunnelqp.world.workspace.thin_at`); 0 gives Algorithm 1's clearance.  The
         controller applies it only to robots that turn in place: a car's multi-point turn in
         a slot needs the wider tunnel more than the longer path.
+    detour_ratio : float or None
+        :math:`\lambda > 1` of the detour rule (:mod:`tunnelqp.world.detour`): the clearance
+        is lowered to the largest value of the ladder :math:`\bar\rho\gamma^k` whose route
+        to the goal is at most :math:`\lambda` times the route at the smallest clearance (a
+        gap closed at :math:`\rho` opens at a smaller one); None gives Algorithm 1's
+        clearance.  Default :data:`tunnelqp.world.detour.DETOUR_RATIO`.  The controller
+        applies it only to robots that turn in place (as the sliver rule).
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
@@ -342,6 +351,7 @@ class ControllerParams:
     make_convex: bool = True
     p0_fraction: float = P0_FRACTION
     sliver_fraction: float = SLIVER_FRACTION
+    detour_ratio: float | None = DETOUR_RATIO
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0
@@ -407,7 +417,8 @@ class ControllerParams:
 
 
 def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, Any]:
-    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``).
+    """``["key=value", ...]`` -> dict, values parsed as YAML (``300``, ``0.5``, ``[250, 2.5]``;
+    ``null`` is None, for the parameters that take it: ``detour_ratio=null``, ``rho_min=null``).
 
     The ``--set`` syntax of the command line (``tunnelqp run``, ``campaign``, ``sweep``), also
     used by ``--knob`` (``option`` names the option in the error messages).
@@ -415,7 +426,7 @@ def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, An
     Raises
     ------
     InvalidScenarioError
-        An item without ``=``, an empty key, or a value that is not valid YAML.
+        An item without ``=``, an empty key or value, or a value that is not valid YAML.
     """
     out: dict[str, Any] = {}
     for item in items:
@@ -423,12 +434,12 @@ def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, An
         key = key.strip()
         if not sep or not key:
             raise InvalidScenarioError(f"{option} expects key=value, got {item!r}")
+        if not text.strip():
+            raise InvalidScenarioError(f"{option} {key}: missing value")
         try:
-            value = load_yaml(text, f"{option} {key}") if text.strip() else None
+            value = load_yaml(text, f"{option} {key}")
         except InvalidScenarioError:
             raise InvalidScenarioError(f"{option} {key}: cannot parse value {text!r}") from None
-        if value is None:
-            raise InvalidScenarioError(f"{option} {key}: missing value")
         if isinstance(value, list):
             value = tuple(value)
         out[key] = value

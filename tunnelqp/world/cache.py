@@ -77,6 +77,9 @@ class WorldCache:
     offset_unions : dict
         The last route search's connectivity data of those offset polygons (as ``unions``,
         by the offset polygons' keys).
+    detour : DetourSurvey or None
+        The detour rule's survey of route lengths by clearance
+        (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -90,6 +93,7 @@ class WorldCache:
     shrunk: dict = field(default_factory=dict)
     offsets: dict = field(default_factory=dict)
     offset_unions: dict = field(default_factory=dict)
+    detour: Any = None
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -104,6 +108,7 @@ class WorldCache:
         self.shrunk = {}
         self.offsets = {}
         self.offset_unions = {}
+        self.detour = None
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:
