@@ -22,6 +22,7 @@ from tunnelqp.escape import (
     back_step,
     capture_step,
     escape_input,
+    pursue_step,
     realign_input,
     turn_step,
 )
@@ -750,3 +751,50 @@ def test_bicycle_backs_out_of_a_slot_with_its_rear_to_the_way() -> None:
     reverse = np.array([float(i.u[0]) < 0.0 for i in res.step_infos[:out]])
     assert float(moved[reverse].sum()) > 1.4
 
+
+
+def test_pursue_step_drives_forward_along_a_slot_and_is_certified() -> None:
+    """The forward case of the slot exit's drive (mechanism 24): a car 0.15 rad off the axis
+    of a slot (walls 6 cm from it, already dilated) drives along it towards the path point
+    0.3 m ahead: every step is within the state bounds, moves forward, its segment misses the
+    walls and ends at least the clearance asked for from them, and the car straightens.
+    None when the point is behind, or with a wall right ahead; the reverse case is
+    ``back_step``'s."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    walls = np.array([shapely.box(-3.0, 0.06, 3.0, 0.5), shapely.box(-3.0, -0.5, 3.0, -0.06)],
+                     dtype=object)
+    x = np.array([-0.5, 0.0, 0.15, 0.0])
+    for _ in range(15):
+        u = pursue_step(robot, x, 0.2, walls, np.array([x[0] + 0.3, 0.0]), 0.01, 0.5, 1)
+        assert u is not None and u[0] >= 0.0
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        seg = shapely.LineString([x[:2], x1[:2]])
+        assert all(shapely.distance(w, seg) > 0.0 for w in walls)
+        assert min(shapely.distance(w, shapely.Point(x1[:2])) for w in walls) >= 0.01
+        x = x1
+    assert x[0] > 0.0 and abs(x[1]) < 0.06 and abs(x[2]) < 0.1
+    start = np.array([0.0, 0.0, 0.0, 0.0])
+    assert pursue_step(robot, start, 0.2, walls, np.array([-0.3, 0.0]), 0.01, 0.5, 1) is None
+    ahead = np.array([shapely.box(0.02, -0.05, 0.03, 0.05)], dtype=object)
+    assert pursue_step(robot, start, 0.2, ahead, np.array([0.3, 0.0]), 0.01, 0.5, 1) is None
+
+
+def test_bicycle_drives_out_of_a_slot_facing_the_way() -> None:
+    """bicycle_drive_out (mechanism 24): a car in a slot 13 cm wider than itself, 0.19 rad off
+    its axis, facing the way out.  The MPC drove it into the wall at the lock and crept, the
+    multi-point turn faced it to the chord and handed back, for good (on 02f8805 it ends in
+    the slot's middle after 30 s); now it drives out along the path (most of the way to the
+    slot's end forward, in a drive-out) and turns outside."""
+    res = _run("bicycle_drive_out", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    out = int(np.argmax(res.positions[:, 0] < -1.2))  # past the slot's end (x = -1.2)
+    assert 0 < out and res.times[out] < 15.0
+    exits = [i for i in res.step_infos[:out]
+             if "escape" in i.stages and i.stages["escape"].status is EscapeKind.DRIVE_OUT]
+    assert exits
+    moved = np.linalg.norm(np.diff(res.positions[:out + 1], axis=0), axis=1)
+    drive = np.array([float(i.u[0]) > 0.0 and "escape" in i.stages
+                      and i.stages["escape"].status is EscapeKind.DRIVE_OUT
+                      for i in res.step_infos[:out]])
+    assert float(moved[drive].sum()) > 1.0

@@ -153,7 +153,7 @@ class StepInfo:
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
         entry (status a :class:`tunnelqp.escape.EscapeKind`: ``moved``, ``turned``,
-        ``realigned``, ``multipoint_turn``, ``back_out``; reason a
+        ``realigned``, ``multipoint_turn``, ``back_out``, ``drive_out``; reason a
         :class:`tunnelqp.escape.EscapeReason`) when the controller replaced the MPC's input by
         a certified escape, realignment or car multi-point turn input (:mod:`tunnelqp.escape`), a
         ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.

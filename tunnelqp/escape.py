@@ -43,7 +43,7 @@ import shapely
 
 __all__ = ["EscapeKind", "EscapeReason", "approach_step", "back_step", "candidate_inputs",
            "capture_step", "certified_in_phases", "clearance", "escape_input", "phase_distances",
-           "realign_input", "turn_step"]
+           "pursue_step", "realign_input", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -60,6 +60,9 @@ class EscapeKind(enum.StrEnum):
     #: a step of a car's turn that backs out of a slot along the way behind it
     #: (:attr:`tunnelqp.turn.MultipointTurn.kind`).
     BACK_OUT = "back_out"
+    #: a step of a car's turn that drives out of a slot forward along the way ahead of it
+    #: (:attr:`tunnelqp.turn.MultipointTurn.kind`).
+    DRIVE_OUT = "drive_out"
 
 
 class EscapeReason(enum.StrEnum):
@@ -73,6 +76,8 @@ class EscapeReason(enum.StrEnum):
     CREEPING = "mpc creeping, facing away"
     #: the goal came no closer over the turn window while the robot faces away from the way.
     NO_PROGRESS = "no goal progress, facing away"
+    #: a car in a slot got (nearly) nowhere over the turn window, whatever its heading.
+    STOOD = "stood in a slot"
     #: no stage gave a usable input (the stage statuses of the step say which failed).
     LAST_RESORT = "last resort"
 
@@ -508,35 +513,37 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     return None if u is None else (u, arc)
 
 
-def back_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
-              point: np.ndarray, min_clearance: float, speed: float) -> np.ndarray | None:
-    r"""One certified reverse step of a car along the arc tangent to its heading through
-    ``point`` behind it (backing out along its way); None when ``point`` is not behind the
-    car, the car cannot reverse, or no step is certified.
+def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+                point: np.ndarray, min_clearance: float, speed: float, gear: int
+                ) -> np.ndarray | None:
+    r"""One certified step of a car in ``gear`` (+1 forward, -1 reverse) along the arc
+    tangent to its heading through ``point`` on that side of it (driving out of a slot along
+    its way); None when ``point`` is not on the gear's side of the car, the gear does not
+    exist, or no step is certified.
 
-    With ``point`` at :math:`(a, b)` in the car's frame, :math:`a < 0`, the arc has the
-    curvature :math:`\kappa = 2b/(a^2 + b^2)` (as in :func:`approach_step`), clipped to
-    :math:`\pm\kappa_{max} = \pm\tan\delta_{max}/L`: the steering
-    :math:`\delta = \arctan(\kappa L)` re-aimed every step turns the car's rear onto the way
-    (pure pursuit in reverse; the kinematic bicycle's rear axle follows arcs of curvature
-    :math:`\tan\delta/L` in either gear).  The first of the reverse speeds
-    ``_TURN_SPEEDS`` of ``speed`` whose step is certified is taken, steering on the way, or
-    first standing when the steering is farther off than one step's rate reaches (the
-    pursuit's steering moves a little every step; standing for each change halved the
-    speed); certified as :func:`approach_step`'s step (state bounds, segment
-    :math:`[p, p_1]` disjoint from the obstacles, :math:`p_1` at least ``min_clearance``
-    from them).  Explicit Euler moves the position along the heading
-    of the step's start whatever the steering, so the steering decides only where later
-    steps go: the point should be near (the caller's path point one step along), or the
-    arc cuts the corner where the way leaves a slot round the end of its wall.
+    With ``point`` at :math:`(a, b)` in the car's frame, :math:`g\,a > 0`, the arc has the
+    curvature :math:`\kappa = 2b/(a^2 + b^2)` (as in :func:`approach_step`; the same circle
+    ahead of the car and behind it), clipped to :math:`\pm\kappa_{max} =
+    \pm	an\delta_{max}/L`: the steering :math:`\delta = rctan(\kappa L)` re-aimed every
+    step turns the car's front (forward) or rear (reverse) onto the way (pure pursuit; the
+    kinematic bicycle's rear axle follows arcs of curvature :math:`	an\delta/L` in either
+    gear).  The first of the speeds ``_TURN_SPEEDS`` of ``speed`` in the gear whose step is
+    certified is taken, steering on the way, or first standing when the steering is farther
+    off than one step's rate reaches (the pursuit's steering moves a little every step;
+    standing for each change halved the speed); certified as :func:`approach_step`'s step
+    (state bounds, segment :math:`[p, p_1]` disjoint from the obstacles, :math:`p_1` at least
+    ``min_clearance`` from them).  Explicit Euler moves the position along the heading of the
+    step's start whatever the steering, so the steering decides only where later steps go:
+    the point should be near (the caller's path point one step along), or the arc cuts the
+    corner where the way leaves a slot round the end of its wall.
     """
     lock = getattr(robot, "max_steering", None)
     frame = _car_frame(robot, x, point)
-    v_lim = float(robot.u_min[0])
-    if lock is None or frame is None or v_lim >= 0.0:
+    v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
+    if lock is None or frame is None or gear * v_lim <= 0.0:
         return None
     p, a, b = frame
-    if a >= 0.0:
+    if gear * a <= 0.0:
         return None
     wheelbase = float(robot.wheelbase)
     kmax = math.tan(float(lock)) / wheelbase
@@ -545,11 +552,19 @@ def back_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     reach = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))
     obstacles = np.asarray(obstacles, dtype=object)
     for f in _TURN_SPEEDS:
-        u = _steer_and_drive(robot, x, dt, obstacles, p, want, -min(speed, -v_lim) * f,
-                             min_clearance, reach)
+        u = _steer_and_drive(robot, x, dt, obstacles, p, want,
+                             gear * min(speed, gear * v_lim) * f, min_clearance, reach)
         if u is not None:
             return u
     return None
+
+
+def back_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
+              point: np.ndarray, min_clearance: float, speed: float) -> np.ndarray | None:
+    r"""One certified reverse step of a car along the arc tangent to its heading through
+    ``point`` behind it (backing out along its way): :func:`pursue_step` in reverse; None
+    when ``point`` is not behind the car, the car cannot reverse, or no step is certified."""
+    return pursue_step(robot, x, dt, obstacles, point, min_clearance, speed, -1)
 
 
 def _steer_and_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,

@@ -40,6 +40,17 @@ A car that can reverse and starts a turn with its way behind it (its rear within
 (:func:`tunnelqp.escape.back_step`) until its clearance reaches ``BACK_ROOM``, where the
 MPC, or a turn with room for its legs, takes over; the legs re-aim the rear only inside the
 slot (clearance below ``BACK_ENTER``): a back-out whose rear loses the way outside it ends.
+
+Any other turn that starts in a *slot* (walls within ``BACK_ENTER`` on both sides of the way,
+at the car and ``SLOT_PROBE`` behind it: a channel, not a doorway's jamb) *drives out*
+(``DRIVE_OUT``): the legs face the path point ``TURN_NEAR`` along (the slot's axis; the chord
+``TURN_AHEAD`` along cuts across the wall at the slot's mouth), and once it faces it the car
+drives forward along the path (:func:`tunnelqp.escape.pursue_step`) instead of handing back
+to an MPC whose tunnel, narrower than the turning circle's offset, drove it into the wall at
+the lock; it ends as a back-out does.  A car in a slot that got less than ``TURN_STOOD`` over
+``TURN_WINDOW`` with an open path (the MPC standing "optimal", or creeping back and forth at
+a wall, below every turn threshold) starts the exit too, in the gear that faces the path
+point ``TURN_NEAR`` along (reason ``STOOD``).
 """
 
 from __future__ import annotations
@@ -50,14 +61,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
 
 from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
     approach_step,
-    back_step,
     capture_step,
     clearance,
+    pursue_step,
     turn_step,
 )
 from tunnelqp.world import obstacle_polygons
@@ -71,6 +83,8 @@ __all__ = [
     "CAPTURE",
     "MISS",
     "SHORT_PATH",
+    "SLOT_PROBE",
+    "SLOT_WIDTH",
     "TURN_AHEAD",
     "TURN_COOLDOWN",
     "TURN_ENTER",
@@ -117,6 +131,26 @@ SHORT_PATH = 0.1
 BACK_AIM = 2.0 * TURN_ENTER
 BACK_ENTER = 0.2
 BACK_ROOM = TURN_LEG
+#: A car is in a slot when obstacles lie within ``SLOT_WIDTH`` [m] on both sides of its way,
+#: at it and ``SLOT_PROBE`` [m] behind it along the way (a channel, not a wall beside it or
+#: an open doorway's jamb); there a turn drives out along the way once it faces it
+#: (mechanism 24).
+SLOT_WIDTH = 2.0 * BACK_ROOM
+SLOT_PROBE = 0.3
+
+
+def _in_slot(polys: np.ndarray, pos: np.ndarray, way: np.ndarray) -> bool:
+    """Whether ``pos`` lies in a channel along ``way`` (``SLOT_PROBE``): rays of length
+    ``SLOT_WIDTH`` square to the way, to either side, meet an obstacle at ``pos`` and at
+    ``SLOT_PROBE`` behind it."""
+    n = float(np.hypot(way[0], way[1]))
+    if n == 0.0 or len(polys) == 0:
+        return False
+    w = np.asarray(way, dtype=float) / n
+    side = SLOT_WIDTH * np.array([-w[1], w[0]])
+    starts = [np.asarray(pos, dtype=float), np.asarray(pos, dtype=float) - SLOT_PROBE * w]
+    rays = shapely.linestrings([[q, q + sg * side] for q in starts for sg in (1.0, -1.0)])
+    return bool(np.all(shapely.intersects(polys[:, None], rays[None, :]).any(axis=0)))
 
 
 @dataclass
@@ -139,8 +173,10 @@ class _Leg:
     approach: bool = True  # False once no approach step was found: legs for the rest
     approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
     near: bool = False  # the way is the path TURN_NEAR along (a car that stood), not the chord
-    back: bool = False  # the way lies behind a confined car: aim the rear at it, then back out
-    backing: bool = False  # (back) the rear faces the way: reversing along it (back_step)
+    # a slot exit: -1 the way lies behind a confined car (aim the rear at it, then back out),
+    # +1 ahead of it (face it, then drive out forward); 0 an ordinary turn
+    out: int = 0
+    driving: bool = False  # (out) the exit's end faces the way: pursuing it (pursue_step)
 
 
 class MultipointTurn:
@@ -161,16 +197,20 @@ class MultipointTurn:
 
     @property
     def reason(self) -> EscapeReason | None:
-        """Why the running turn started (``CREEPING`` or ``NO_PROGRESS``), None when none runs."""
+        """Why the running turn started (``CREEPING``, ``NO_PROGRESS``, or ``STOOD`` for a
+        slot exit of a car that stood), None when none runs."""
         return None if self._leg is None else self._leg.reason
 
     @property
     def kind(self) -> EscapeKind | None:
         """What the running turn is: ``BACK_OUT`` (the way behind a car in a slot: it aims
-        its rear at the way and backs out) or ``MULTIPOINT_TURN``; None when none runs."""
+        its rear at the way and backs out), ``DRIVE_OUT`` (a car in a slot faces the way
+        and drives out forward) or ``MULTIPOINT_TURN``; None when none runs."""
         if self._leg is None:
             return None
-        return EscapeKind.BACK_OUT if self._leg.back else EscapeKind.MULTIPOINT_TURN
+        if self._leg.out:
+            return EscapeKind.BACK_OUT if self._leg.out < 0 else EscapeKind.DRIVE_OUT
+        return EscapeKind.MULTIPOINT_TURN
 
     @property
     def gear(self) -> int | None:
@@ -195,7 +235,7 @@ class MultipointTurn:
         if leg is None or leg.proposed_at != t:
             return
         leg.proposed_at = None
-        if leg.backing:  # backing out is one drive, not a leg of a turn
+        if leg.driving:  # backing or driving out is one drive, not a leg of a turn
             return
         moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - robot.h(x))))
         if moved > 0.0 and float(u[0]) * leg.gear > 0.0:
@@ -259,7 +299,9 @@ class MultipointTurn:
             ``TURN_NEAR`` along leaves at more than ``TURN_ENTER`` from its heading turns
             towards that near way (the chord ``TURN_AHEAD`` along can look aligned when the
             path first bends away: the MPC then crept for good at the tunnel's edge with
-            the wheel at the lock, docs/design/liveness.md mechanism 19).
+            the wheel at the lock, docs/design/liveness.md mechanism 19).  In a slot
+            (module docstring) a car that got less than ``TURN_STOOD`` starts a slot exit
+            whatever its heading (mechanism 24).
             Nearer the goal than ``TURN_LEG_MIN``, no turn runs while the goal lies within
             ``goal_radius`` of the car's heading line (lateral miss :math:`d\,|\sin e| <`
             ``goal_radius``): a straight creep forward or back (the MPC's arrival) reaches it
@@ -293,6 +335,8 @@ class MultipointTurn:
             ahead = (np.asarray(goal, dtype=float) - pos if goal is not None else
                      np.asarray(path.poly(min(TURN_AHEAD, path.poly.N)), dtype=float) - pos)
         near_way = False
+        moved = None
+        near = None
         if goal is None and not short and displacement is not None:
             near = np.asarray(path.poly(min(TURN_NEAR, path.poly.N)), dtype=float) - pos
             if self._leg is not None:
@@ -314,56 +358,84 @@ class MultipointTurn:
             self._leg = None
             return None
         if self._leg is None:
-            if abs(err) <= TURN_ENTER_CREEPING or self._cooldown > 0:
+            if self._cooldown > 0:
                 return None
             gained = progress(TURN_WINDOW)
             stuck = gained is not None and gained < TURN_PROGRESS
-            if not near_way and not (abs(err) > TURN_ENTER and (creeping or stuck)) \
-                    and not (creeping and stuck):
+            turn = abs(err) > TURN_ENTER_CREEPING and (
+                near_way or (abs(err) > TURN_ENTER and (creeping or stuck))
+                or (creeping and stuck))
+            # a car that got nowhere over the window with its way open (mechanism 24)
+            stood = (not turn and near is not None and np.any(near != 0)
+                     and moved is not None and moved < TURN_STOOD)
+            if not turn and not stood:
                 return None
             can_reverse = float(robot.u_min[0]) < 0.0
-            # the way behind a car in a slot: aim the rear at it and back out (mechanism 22)
+            polys = obstacle_polygons(obstacles, t)
+            confined = goal is None and clearance(polys, pos) < BACK_ENTER
+            slot = confined and near is not None and _in_slot(polys, pos, near)
+            if stood and not slot:
+                return None
             rear = math.remainder(err - math.pi, 2.0 * math.pi)
-            back = (goal is None and can_reverse and abs(rear) < BACK_AIM
-                    and clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
-            aim = rear if back else err
+            if stood:
+                # in a slot, standing: drive out along the path in the gear that faces it
+                e_near = math.remainder(math.atan2(near[1], near[0]) - float(theta),
+                                        2.0 * math.pi)
+                out = -1 if can_reverse and math.cos(e_near) < 0.0 else 1
+                ahead = near
+                err = e_near
+                rear = math.remainder(err - math.pi, 2.0 * math.pi)
+            elif confined and can_reverse and abs(rear) < BACK_AIM:
+                out = -1  # the way behind a car in a slot: aim the rear, back out (22)
+            else:
+                out = 1 if slot else 0  # a slot: face the way, then drive out (24)
+            aim = rear if out < 0 else err
             self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
-                             near=near_way, back=back,
-                             reason=EscapeReason.CREEPING if creeping
+                             near=near_way or stood or (out > 0 and near is not None),
+                             out=out,
+                             reason=EscapeReason.STOOD if stood
+                             else EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
+            if self._leg.near and near is not None and np.any(near != 0):
+                ahead = near
+                err = math.remainder(math.atan2(ahead[1], ahead[0]) - float(theta),
+                                     2.0 * math.pi)
         leg = self._leg
         leg.way = ahead
         leg.length = leg_length
         leg.steps += 1
-        if leg.steps > TURN_MAX_STEPS:
-            self._leg = None
+        if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None):
+            self._leg = None  # (a drive-out hands a goal approach to the MPC and the turn)
             return None
         polys = obstacle_polygons(obstacles, t)
         clear = clearance(polys, pos)
-        if leg.back:
+        if leg.out:
             if clear >= BACK_ROOM:  # out where a turn has room: hand back
                 self._leg = None
                 return None
-            err = math.remainder(err - math.pi, 2.0 * math.pi)  # the rear's error
-            if leg.backing and abs(err) > TURN_ENTER:
-                leg.backing = False  # the way bent away: turn the rear onto it again
-            elif not leg.backing and abs(err) < ALIGNED:
-                leg.backing = True
-            if leg.backing:
+            if leg.out < 0:
+                err = math.remainder(err - math.pi, 2.0 * math.pi)  # the rear's error
+            if leg.driving and abs(err) > TURN_ENTER:
+                leg.driving = False  # the way bent away: turn the exit's end onto it again
+            elif not leg.driving and abs(err) < ALIGNED:
+                leg.driving = True
+            if leg.driving:
                 # pursue the path TURN_NEAR along: the chord TURN_AHEAD along cut the corner
                 # where the way leaves a slot round the end of its wall
                 point = pos + ahead if short else np.asarray(
                     path.poly(min(TURN_NEAR, path.poly.N)), dtype=float)
-                ub = back_step(robot, x, dt, polys, point,
-                               min(keep if back_keep is None else back_keep, clear), TURN_SPEED)
+                ub = pursue_step(robot, x, dt, polys, point,
+                                 min(keep if back_keep is None else back_keep, clear),
+                                 TURN_SPEED, leg.out)
                 if ub is not None:
                     leg.proposed_at = t
                     return ub
-                leg.backing = False  # blocked: legs straighten the car first
+                leg.driving = False  # blocked: legs straighten the car first
             if clear >= BACK_ENTER:  # out of the slot: a turn there has room for its legs
                 self._leg = None
                 return None
-            ahead = -ahead  # the legs aim the rear at the way
+            if leg.out < 0:
+                ahead = -ahead  # the legs aim the rear at the way
         if goal is not None and goal_radius > 0.0:
             uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
             if uc is not None:
@@ -377,7 +449,7 @@ class MultipointTurn:
                     return ua[0]
                 # blocked, or the goal too far to the side: legs for the rest of this turn
                 leg.approach = False
-        aligned = not leg.back and abs(err) < ALIGNED and (
+        aligned = not leg.out and abs(err) < ALIGNED and (
             goal is None or goal_radius <= 0.0
             or d_goal * abs(math.sin(err)) < MISS * goal_radius)
         if aligned:
