@@ -8,6 +8,7 @@ run is also checked for collisions by the simulator and by the independent re-ch
 from __future__ import annotations
 
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -28,7 +29,12 @@ from tunnelqp.escape import (
 from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
-from tunnelqp.turn import MultipointTurn
+from tunnelqp.turn import (
+    TURN_LEG_MAX,
+    TURN_SPEED,
+    TURN_SPEED_FORWARD,
+    MultipointTurn,
+)
 from tunnelqp.world import modify_workspace
 from tunnelqp.world.route import (
     STUB_FRACTION,
@@ -169,6 +175,18 @@ def test_car_through_a_doorway_it_enters_at_an_angle() -> None:
     res = _run("bicycle_door_jamb", keep_infos=True)
     assert res.reached, (res.status, res.positions[-1])
     assert any(i.world.waypoint for i in res.step_infos)
+
+
+def test_car_turns_through_doorways_at_pace() -> None:
+    """bicycle_room_turns (rooms/bicycle/44, mechanism 25): a car that turns round at the
+    start and again at two doorways.  With legs of 0.5 m at 0.5 m/s, each started in the way's
+    gear whatever the wheel, and swaps towards gears blocked at their lock, it timed out
+    (35 s) 0.64 m from the goal with 65 of its 109 turn steps standing; now its legs face the
+    way where the room allows it, forward ones at 1 m/s, and it arrives within 30 s."""
+    res = _run("bicycle_room_turns", keep_infos=True)
+    assert res.reached and res.time_to_goal <= 30.0, (res.status, res.positions[-1])
+    kinds = [str(i.stages["escape"].status) for i in res.step_infos if "escape" in i.stages]
+    assert kinds.count("multipoint_turn") > 0
 
 
 def test_hairpin_is_cut_and_the_robot_leaves_the_pocket() -> None:
@@ -592,6 +610,64 @@ def test_turn_step_uses_the_room_left_at_the_end_of_a_leg() -> None:
     # the whole lookahead of that drive would not have kept the clearance
     x3 = robot.f(robot.f(x1, np.array([u[0], 0.0]), 0.2), np.array([u[0], 0.0]), 0.2)
     assert float(shapely.distance(wall, shapely.Point(x3[:2])).min()) < keep
+
+
+def test_turn_step_does_not_swap_the_steering_for_a_blocked_gear() -> None:
+    """A car 2 cm from a wall ahead, its wheel at the reverse gear's lock: the forward gear's
+    drive at its own lock is blocked (the first step runs along the heading whatever the
+    steering), so turn_step returns None at once instead of a 1.2 s standing swap to that
+    lock; the reverse gear, at its lock, drives away from the wall, certified."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    wall = np.array([shapely.box(0.02, -1.0, 1.0, 1.0)], dtype=object)
+    x = np.array([0.0, 0.0, 0.0, -robot.max_steering])  # reverse lock of a ccw turn
+    way = np.array([0.0, 1.0])
+    assert turn_step(robot, x, 0.2, wall, way, gear=1, min_clearance=0.03, speed=1.0) is None
+    # without the wall the forward gear swaps standing (v = 0, the steering towards +lock)
+    u = turn_step(robot, x, 0.2, wall[:0], way, gear=1, min_clearance=0.03, speed=1.0)
+    assert u is not None and u[0] == 0.0 and u[1] > 0.0
+    ur = turn_step(robot, x, 0.2, wall, way, gear=-1, min_clearance=0.03, speed=0.5)
+    assert ur is not None and ur[0] < 0.0
+    x1 = robot.f(x, ur, 0.2)
+    assert robot.state_in_bounds(x1) and _segment_clear(wall, x[:2], x1[:2])
+
+
+def test_turn_legs_are_as_long_as_their_rotation_and_start_in_the_wheels_gear() -> None:
+    """Away from a goal approach a leg is R |e| long (between TURN_LEG and TURN_LEG_MAX) and
+    forward legs run at TURN_SPEED_FORWARD; a turn starts in the gear whose lock the wheel
+    is at, not the way's gear.  A car in the open, the way 1.9 rad to its left (behind its
+    lateral line: the way's gear is reverse), its wheel at the forward gear's lock: the turn
+    drives forward at once, faster than TURN_SPEED, for a first leg of TURN_LEG_MAX (R |e| =
+    1.39 m), where legs of TURN_LEG swapped the steering after 0.5 m."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    x = np.array([0.0, 0.0, 0.0, robot.max_steering])
+    way = 50.0 * np.array([np.cos(1.9), np.sin(1.9)])  # far: the chord keeps its direction
+
+    def poly(s: float) -> np.ndarray:
+        return way
+
+    poly.N = 3.0
+    path = SimpleNamespace(poly=poly)
+    turn = MultipointTurn()
+    first, legs = None, []
+    for k in range(60):
+        t = 0.2 * k
+        u = turn.step(robot, 0.2, x, t, [], 0.03, path, 2.0, None, True, lambda s: 0.0)
+        if u is None:
+            break
+        first = u if first is None else first
+        gear = turn.gear
+        turn.applied(robot, 0.2, x, t, u)
+        x1 = robot.f(x, u, 0.2)
+        if gear == 1 and not legs:
+            legs.append(0.0)
+        if legs and len(legs) == 1:
+            legs[0] += float(np.hypot(*(x1[:2] - x[:2])))
+        if turn.gear != gear and legs:
+            legs.append(None)  # the first leg ended
+        x = x1
+    assert first is not None and first[0] > TURN_SPEED  # forward at once: no swap
+    assert len(legs) == 2  # the first leg ended with a gear change
+    assert TURN_LEG_MAX <= legs[0] < TURN_LEG_MAX + TURN_SPEED_FORWARD * 0.2 + 1e-9
 
 
 def test_displacement_is_the_farthest_excursion_over_the_window() -> None:

@@ -41,9 +41,9 @@ from typing import Any
 import numpy as np
 import shapely
 
-__all__ = ["EscapeKind", "EscapeReason", "approach_step", "back_step", "candidate_inputs",
-           "capture_step", "certified_in_phases", "clearance", "escape_input", "phase_distances",
-           "realign_input", "turn_step"]
+__all__ = ["LOCK_TOL", "EscapeKind", "EscapeReason", "approach_step", "back_step",
+           "candidate_inputs", "capture_step", "certified_in_phases", "clearance", "escape_input",
+           "phase_distances", "realign_input", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -298,7 +298,7 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 
 
 #: Steering error [rad] that a multi-point turn removes standing (v = 0) before it drives.
-_LOCK_TOL = 0.1
+LOCK_TOL = 0.1
 #: Speed fractions of a multi-point turn's drive candidates.
 _TURN_SPEEDS = (1.0, 0.5, 0.25)
 
@@ -316,8 +316,12 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     :math:`L/\tan\delta_{max}`) leaves no forward path.  The step is:
 
     * the steering not yet at the gear's lock :math:`\delta^* = g\sigma\delta_{max}` (by more
-      than ``_LOCK_TOL``): stand and steer towards it (:math:`v = 0`, the position is kept
-      exactly, so the step is trivially collision-free);
+      than ``LOCK_TOL``): stand and steer towards it (:math:`v = 0`, the position is kept
+      exactly, so the step is trivially collision-free), provided the gear has a drive at
+      its lock (this test at :math:`\delta = \delta^*`: explicit Euler moves the first step
+      along the heading whatever the steering, so a gear blocked at its lock is blocked
+      now, and None makes the caller switch gear before a swap of up to
+      :math:`2\delta_{max}/\dot\delta_{max}` = 1.2 s that leads nowhere);
     * else the drive in the gear (speeds ``_TURN_SPEEDS`` of ``speed``, steering towards
       :math:`\delta^*`, :math:`\delta^*/2`, and straight when the gear moves towards
       ``direction``) whose heading error after ``lookahead`` steps (the input held, then the
@@ -355,7 +359,15 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     def steer(goal: float) -> float:
         return min(max((goal - delta) / dt, lo_r), hi_r) if lo_r <= hi_r else 0.0
 
-    if abs(want - delta) > _LOCK_TOL:
+    if abs(want - delta) > LOCK_TOL:
+        # a swap only for a gear that can drive at its lock: explicit Euler moves the first
+        # step along the heading whatever the steering, so a gear blocked there is blocked
+        # after the swap too (the caller switches gear now instead of after a wasted swap)
+        at_lock = np.array(x, dtype=float)
+        at_lock[3] = want
+        if turn_step(robot, at_lock, dt, obstacles, direction, gear, min_clearance, speed,
+                     lookahead, int(sigma)) is None:
+            return None
         u = np.array([0.0, steer(want)])
         return u if u[1] != 0.0 and robot.state_in_bounds(robot.f(x, u, dt)) else None
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
@@ -476,7 +488,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     :math:`|a| \ge \sqrt{2|b|/(c\,\kappa_{max}) - b^2}` with :math:`c` = ``enter``, where the
     arc starts (it is kept up to :math:`\kappa_{max}`: hysteresis).  None when that back-off
     is longer than ``max_backoff`` (a goal far to the side: turning towards it is shorter).
-    The steering is first set standing when it is more than ``_LOCK_TOL`` off (as in
+    The steering is first set standing when it is more than ``LOCK_TOL`` off (as in
     :func:`turn_step`; only when the drive after it is certified: explicit Euler moves the
     position along the heading whatever the steering); a drive step runs at ``speed``, on the
     arc at most the goal distance per step.  Certified like :func:`turn_step`'s applied step:
@@ -504,7 +516,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
     v = gear * min(speed, abs(v_lim), math.sqrt(d2) / dt if arc else math.inf)
     u = _steer_and_drive(robot, x, dt, np.asarray(obstacles, dtype=object), p, want, v,
-                         min_clearance, _LOCK_TOL)
+                         min_clearance, LOCK_TOL)
     return None if u is None else (u, arc)
 
 

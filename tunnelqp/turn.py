@@ -52,6 +52,7 @@ from typing import Any
 import numpy as np
 
 from tunnelqp.escape import (
+    LOCK_TOL,
     EscapeKind,
     EscapeReason,
     approach_step,
@@ -76,11 +77,13 @@ __all__ = [
     "TURN_ENTER",
     "TURN_ENTER_CREEPING",
     "TURN_LEG",
+    "TURN_LEG_MAX",
     "TURN_LEG_MIN",
     "TURN_MAX_STEPS",
     "TURN_NEAR",
     "TURN_PROGRESS",
     "TURN_SPEED",
+    "TURN_SPEED_FORWARD",
     "TURN_STOOD",
     "TURN_WINDOW",
     "MultipointTurn",
@@ -97,6 +100,12 @@ TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
 TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
+#: Away from a goal approach a leg is as long as the rotation it has left needs at the lock,
+#: R |e| (R the turning radius), between ``TURN_LEG`` and ``TURN_LEG_MAX`` [m]; forward legs
+#: run at ``TURN_SPEED_FORWARD`` [m/s] (the speed candidates of the step fall back to half and
+#: a quarter of it where its lookahead is not clear).
+TURN_LEG_MAX = 1.0
+TURN_SPEED_FORWARD = 1.0
 #: Fractions of the goal radius: a goal approach's turn steps onto the goal when one straight
 #: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
 CAPTURE = 0.8
@@ -327,13 +336,16 @@ class MultipointTurn:
             back = (goal is None and can_reverse and abs(rear) < BACK_AIM
                     and clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
             aim = rear if back else err
-            self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
-                             near=near_way, back=back,
+            gear = -1 if can_reverse and math.cos(aim) < 0.0 else 1
+            if can_reverse and not back and goal is None:
+                gear = _first_gear(robot, x, dt, err, gear)
+            self._leg = _Leg(gear=gear, near=near_way, back=back,
                              reason=EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
         leg = self._leg
         leg.way = ahead
-        leg.length = leg_length
+        if goal is not None:
+            leg.length = leg_length
         leg.steps += 1
         if leg.steps > TURN_MAX_STEPS:
             self._leg = None
@@ -391,7 +403,10 @@ class MultipointTurn:
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
-            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), TURN_SPEED,
+                if goal is None:
+                    leg.length = _leg_length(robot, err)
+            speed = TURN_SPEED_FORWARD if goal is None and leg.gear > 0 else TURN_SPEED
+            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), speed,
                           sense=leg.sense)
             if u is not None:
                 # the leg's distance counts when the input is applied (applied())
@@ -401,3 +416,26 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
+
+
+def _leg_length(robot: Any, err: float) -> float:
+    r"""Length [m] of a new leg away from a goal approach with the heading error ``err``
+    [rad] left: :math:`R|e|` at the lock (:math:`R = L/\tan\delta_{max}`), the leg that
+    faces the way where the room allows it, between ``TURN_LEG`` and ``TURN_LEG_MAX``."""
+    radius = float(robot.wheelbase) / math.tan(float(robot.max_steering))
+    return min(TURN_LEG_MAX, max(TURN_LEG, radius * abs(err)))
+
+
+def _first_gear(robot: Any, x: np.ndarray, dt: float, err: float, gear: int) -> int:
+    r"""The first gear of a turn: the one whose lock :math:`g\sigma\delta_{max}`
+    (:math:`\sigma` the sense of ``err``) the wheel reaches in fewer standing steps, when it
+    saves at least one (``gear``, the way's gear, otherwise): both gears turn the heading the
+    same way, and a wheel the MPC left near one lock took a whole swap to the other."""
+    lock, delta = float(robot.max_steering), float(x[3])
+    sigma = 1.0 if err >= 0.0 else -1.0
+    rate = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))
+
+    def swap(g: int) -> float:
+        return max(0.0, abs(g * sigma * lock - delta) - LOCK_TOL)
+
+    return -gear if swap(-gear) + rate <= swap(gear) else gear
