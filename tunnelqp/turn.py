@@ -79,6 +79,7 @@ __all__ = [
     "TURN_LEG",
     "TURN_LEG_MAX",
     "TURN_LEG_MIN",
+    "TURN_LOOKAHEAD",
     "TURN_MAX_STEPS",
     "TURN_NEAR",
     "TURN_PROGRESS",
@@ -106,6 +107,8 @@ TURN_LEG_MIN = 0.15
 #: a quarter of it where its lookahead is not clear).
 TURN_LEG_MAX = 1.0
 TURN_SPEED_FORWARD = 1.0
+#: Steps of :func:`tunnelqp.escape.turn_step`'s lookahead (its default).
+TURN_LOOKAHEAD = 3
 #: Fractions of the goal radius: a goal approach's turn steps onto the goal when one straight
 #: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
 CAPTURE = 0.8
@@ -337,7 +340,7 @@ class MultipointTurn:
                     and clearance(obstacle_polygons(obstacles, t), pos) < BACK_ENTER)
             aim = rear if back else err
             gear = -1 if can_reverse and math.cos(aim) < 0.0 else 1
-            if can_reverse and not back and goal is None:
+            if can_reverse and not back and goal is None and path_length >= TURN_LEG_MAX:
                 gear = _first_gear(robot, x, dt, err, gear)
             self._leg = _Leg(gear=gear, near=near_way, back=back,
                              reason=EscapeReason.CREEPING if creeping
@@ -400,14 +403,23 @@ class MultipointTurn:
                 return us
             self._leg = None
             return None
+        # long and fast legs only where the way runs on beyond a leg (not in a goal
+        # approach, nor towards a path's end nearer than a leg: a goal just out of the
+        # horizon, a waypoint): a leg there would drive past it
+        open_way = goal is None and path_length >= TURN_LEG_MAX
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
-                if goal is None:
+                if open_way:
                     leg.length = _leg_length(robot, err)
-            speed = TURN_SPEED_FORWARD if goal is None and leg.gear > 0 else TURN_SPEED
+            # fast only while its lookahead at the lock (TURN_LOOKAHEAD steps) does not turn
+            # past the way: else the candidates leave the lock, and each next step stood to
+            # steer back to it
+            fast = open_way and leg.gear > 0 and _turning_radius(robot) * abs(err) \
+                >= TURN_LOOKAHEAD * dt * TURN_SPEED_FORWARD
+            speed = TURN_SPEED_FORWARD if fast else TURN_SPEED
             u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), speed,
-                          sense=leg.sense)
+                          TURN_LOOKAHEAD, sense=leg.sense)
             if u is not None:
                 # the leg's distance counts when the input is applied (applied())
                 leg.proposed_at = t
@@ -422,8 +434,12 @@ def _leg_length(robot: Any, err: float) -> float:
     r"""Length [m] of a new leg away from a goal approach with the heading error ``err``
     [rad] left: :math:`R|e|` at the lock (:math:`R = L/\tan\delta_{max}`), the leg that
     faces the way where the room allows it, between ``TURN_LEG`` and ``TURN_LEG_MAX``."""
-    radius = float(robot.wheelbase) / math.tan(float(robot.max_steering))
-    return min(TURN_LEG_MAX, max(TURN_LEG, radius * abs(err)))
+    return min(TURN_LEG_MAX, max(TURN_LEG, _turning_radius(robot) * abs(err)))
+
+
+def _turning_radius(robot: Any) -> float:
+    """A car's smallest turning radius L / tan(delta_max) [m]."""
+    return float(robot.wheelbase) / math.tan(float(robot.max_steering))
 
 
 def _first_gear(robot: Any, x: np.ndarray, dt: float, err: float, gear: int) -> int:
