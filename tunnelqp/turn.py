@@ -32,6 +32,14 @@ goal is near, and faces it only when its heading line passes close to it (:meth:
 Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
 radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
 
+The pace (docs/design/liveness.md, mechanism 25): where the way runs on beyond a leg, a leg
+lasts the rotation it has left, :math:`R|e|` between ``TURN_LEG`` and ``TURN_LEG_MAX`` (beyond
+``TURN_LEG`` only with ``TURN_ROOM`` of clearance), forward legs run at
+``TURN_SPEED_FORWARD`` while the lookahead of ``TURN_LOOKAHEAD`` steps at the lock does not
+turn past the way, and a turn starts in the gear whose lock the wheel is nearer (a whole step
+of swap saved); :func:`tunnelqp.escape.turn_step` refuses a gear blocked at its lock before the
+swap to it.  Each lock-to-lock swap stands 1.2 s, so fewer and longer legs are the time.
+
 A car that can reverse and starts a turn with its way behind it (its rear within
 ``BACK_AIM`` of the way) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
 (:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way, which needs
@@ -83,6 +91,7 @@ __all__ = [
     "TURN_MAX_STEPS",
     "TURN_NEAR",
     "TURN_PROGRESS",
+    "TURN_ROOM",
     "TURN_SPEED",
     "TURN_SPEED_FORWARD",
     "TURN_STOOD",
@@ -101,14 +110,18 @@ TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
 TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
-#: Away from a goal approach a leg is as long as the rotation it has left needs at the lock,
-#: R |e| (R the turning radius), between ``TURN_LEG`` and ``TURN_LEG_MAX`` [m]; forward legs
-#: run at ``TURN_SPEED_FORWARD`` [m/s] (the speed candidates of the step fall back to half and
-#: a quarter of it where its lookahead is not clear).
+#: Where the way runs on beyond a leg (no goal approach, a path of at least ``TURN_LEG_MAX``)
+#: a leg is as long as the rotation it has left needs at the lock, R |e| (R the turning
+#: radius), between ``TURN_LEG`` and ``TURN_LEG_MAX`` [m], and forward legs run at
+#: ``TURN_SPEED_FORWARD`` [m/s] while R |e| covers the lookahead at that speed (the step's
+#: speed candidates fall back to half and a quarter of it where the lookahead is not clear).
 TURN_LEG_MAX = 1.0
 TURN_SPEED_FORWARD = 1.0
 #: Steps of :func:`tunnelqp.escape.turn_step`'s lookahead (its default).
 TURN_LOOKAHEAD = 3
+#: Clearance [m] of the open: a leg runs on beyond ``TURN_LEG`` only this far from every
+#: obstacle (one that ran until blocked left the car 3 cm from a wall, in a thin tunnel).
+TURN_ROOM = TURN_LEG
 #: Fractions of the goal radius: a goal approach's turn steps onto the goal when one straight
 #: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
 CAPTURE = 0.8
@@ -407,6 +420,10 @@ class MultipointTurn:
         # approach, nor towards a path's end nearer than a leg: a goal just out of the
         # horizon, a waypoint): a leg there would drive past it
         open_way = goal is None and path_length >= TURN_LEG_MAX
+        if leg.travelled >= TURN_LEG and clear < TURN_ROOM:
+            # a leg runs on beyond TURN_LEG only in the open: one that ran until blocked
+            # left the car 3 cm from a wall, where the MPC's tunnel is thin and it creeps
+            leg.gear, leg.travelled = -leg.gear, 0.0
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1

@@ -1,8 +1,8 @@
 name: bicycle_room_turns
-description: 'A car crossing a building of rooms (random_scene(rooms, bicycle, 44)): it starts facing away from its way and turns through two doorways; each turn was legs of 0.5 m at 0.5 m/s with a lock-to-lock swap of 1.2 s standing between them, and the run timed out 0.64 m from the goal.'
+description: 'A car crossing a building of rooms (random_scene(rooms, bicycle, 5354)): it turns at the start and at doorways; each turn was legs of 0.5 m at 0.5 m/s, started in the way''s gear whatever the wheel, with lock-to-lock swaps of 1.2 s standing between them (also towards gears blocked at their lock), and the run timed out.'
 dt: 0.2
-duration: 35
-goal: [5.349, 3.197]
+duration: 30
+goal: [3.095, 2.361]
 robot:
   model: bicycle
   radius: 0.25
@@ -10,75 +10,56 @@ robot:
   v: [-0.5, 1.5]
   steering_rate: [-1, 1]
   max_steering: 0.6
-  state: [1.136, 9.249, -2.826, 0]
+  state: [8.807, 1.985, 2.229, 0]
 bounds:
 - [-1, -1]
-- [10.328, 11.263]
+- [10.54, 5.839]
 obstacles:
 - polygon:
   - [0.1, -0.1]
-  - [0.1, 10.363]
-  - [-0.1, 10.363]
+  - [0.1, 4.939]
+  - [-0.1, 4.939]
   - [-0.1, -0.1]
   name: wall_v0_0
 - polygon:
-  - [4.616, -0.1]
-  - [4.616, 3.305]
-  - [4.416, 3.305]
-  - [4.416, -0.1]
+  - [5.029, -0.1]
+  - [5.029, 1.707]
+  - [4.829, 1.707]
+  - [4.829, -0.1]
   name: wall_v1_0
 - polygon:
-  - [4.616, 4.209]
-  - [4.616, 8.692]
-  - [4.416, 8.692]
-  - [4.416, 4.209]
+  - [5.029, 2.323]
+  - [5.029, 4.939]
+  - [4.829, 4.939]
+  - [4.829, 2.323]
   name: wall_v1_1
 - polygon:
-  - [4.616, 9.847]
-  - [4.616, 10.363]
-  - [4.416, 10.363]
-  - [4.416, 9.847]
-  name: wall_v1_2
-- polygon:
-  - [9.428, -0.1]
-  - [9.428, 10.363]
-  - [9.228, 10.363]
-  - [9.228, -0.1]
+  - [9.64, -0.1]
+  - [9.64, 4.939]
+  - [9.44, 4.939]
+  - [9.44, -0.1]
   name: wall_v2_0
 - polygon:
   - [-0.1, -0.1]
-  - [9.428, -0.1]
-  - [9.428, 0.1]
+  - [9.64, -0.1]
+  - [9.64, 0.1]
   - [-0.1, 0.1]
   name: wall_h0_0
 - polygon:
-  - [-0.1, 5.838]
-  - [3.068, 5.838]
-  - [3.068, 6.038]
-  - [-0.1, 6.038]
+  - [-0.1, 4.739]
+  - [9.64, 4.739]
+  - [9.64, 4.939]
+  - [-0.1, 4.939]
   name: wall_h1_0
-- polygon:
-  - [4.038, 5.838]
-  - [9.428, 5.838]
-  - [9.428, 6.038]
-  - [4.038, 6.038]
-  name: wall_h1_1
-- polygon:
-  - [-0.1, 10.163]
-  - [9.428, 10.163]
-  - [9.428, 10.363]
-  - [-0.1, 10.363]
-  name: wall_h2_0
-- ellipse:
-    center: [2.855, 7.55]
-    axes: [0.526, 0.317]
-    angle: 1.023
-  name: room2_0
+- circle:
+    center: [1.247, 1.4]
+    radius: 0.502
+  name: room0_0
 meta:
   generator: tunnelqp.scenes
   family: rooms
   robot: bicycle
-  seed: 44
+  seed: 5354
   knobs:
     rows: [1, 2]
     cols: [2, 3]
@@ -97,6 +78,6 @@ meta:
     speed: 0.4
     slack: 15.0
   reachable: true
-  shortest_path_length: 7.548861
-  obstacles: 10
-  narrowest_gap: 0.904
+  shortest_path_length: 5.737236
+  obstacles: 7
+  narrowest_gap: 0.616
