@@ -697,7 +697,7 @@ def test_a_car_turn_counts_the_input_applied_not_the_one_it_proposed(fake_clock)
             if "escape" in st and st["escape"].status is EscapeKind.MULTIPOINT_TURN]
     refused = [k for k in turn if "not certified in continuous time" in
                str(legs[k][2].get("sweep", ""))]
-    assert len(turn) > 20
+    assert len(turn) >= 10  # the turn runs (15 steps since its legs face the way, 1 m/s)
     for k in refused:  # the car stood: the leg is where it was
         assert np.array_equal(P[k + 1], P[k])
         assert legs[k][1] == legs[k][0], (k, legs[k])
