@@ -32,6 +32,14 @@ goal is near, and faces it only when its heading line passes close to it (:meth:
 Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
 radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
 
+The pace (docs/design/liveness.md, mechanism 25): where the way runs on beyond a leg, a leg
+lasts the rotation it has left, :math:`R|e|` between ``TURN_LEG`` and ``TURN_LEG_MAX`` (beyond
+``TURN_LEG`` only with ``TURN_ROOM`` of clearance), forward legs run at
+``TURN_SPEED_FORWARD`` while the lookahead of ``TURN_LOOKAHEAD`` steps at the lock does not
+turn past the way, and a turn starts in the gear whose lock the wheel is nearer (a whole step
+of swap saved); :func:`tunnelqp.escape.turn_step` refuses a gear blocked at its lock before the
+swap to it.  Each lock-to-lock swap stands 1.2 s, so fewer and longer legs are the time.
+
 A car that can reverse and starts a turn with its way behind it (its rear within
 ``BACK_AIM`` of the way) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
 (:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way, which needs
@@ -64,6 +72,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.escape import (
+    LOCK_TOL,
     EscapeKind,
     EscapeReason,
     approach_step,
@@ -90,11 +99,15 @@ __all__ = [
     "TURN_ENTER",
     "TURN_ENTER_CREEPING",
     "TURN_LEG",
+    "TURN_LEG_MAX",
     "TURN_LEG_MIN",
+    "TURN_LOOKAHEAD",
     "TURN_MAX_STEPS",
     "TURN_NEAR",
     "TURN_PROGRESS",
+    "TURN_ROOM",
     "TURN_SPEED",
+    "TURN_SPEED_FORWARD",
     "TURN_STOOD",
     "TURN_WINDOW",
     "MultipointTurn",
@@ -111,6 +124,18 @@ TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
 TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
+#: Where the way runs on beyond a leg (no goal approach, a path of at least ``TURN_LEG_MAX``)
+#: a leg is as long as the rotation it has left needs at the lock, R |e| (R the turning
+#: radius), between ``TURN_LEG`` and ``TURN_LEG_MAX`` [m], and forward legs run at
+#: ``TURN_SPEED_FORWARD`` [m/s] while R |e| covers the lookahead at that speed (the step's
+#: speed candidates fall back to half and a quarter of it where the lookahead is not clear).
+TURN_LEG_MAX = 1.0
+TURN_SPEED_FORWARD = 1.0
+#: Steps of :func:`tunnelqp.escape.turn_step`'s lookahead (its default).
+TURN_LOOKAHEAD = 3
+#: Clearance [m] of the open: a leg runs on beyond ``TURN_LEG`` only this far from every
+#: obstacle (one that ran until blocked left the car 3 cm from a wall, in a thin tunnel).
+TURN_ROOM = TURN_LEG
 #: Fractions of the goal radius: a goal approach's turn steps onto the goal when one straight
 #: step ends within ``CAPTURE`` of it, and faces it when its heading line passes within ``MISS``.
 CAPTURE = 0.8
@@ -390,7 +415,10 @@ class MultipointTurn:
             else:
                 out = 1 if slot else 0  # a slot: face the way, then drive out (24)
             aim = rear if out < 0 else err
-            self._leg = _Leg(gear=-1 if can_reverse and math.cos(aim) < 0.0 else 1,
+            gear = -1 if can_reverse and math.cos(aim) < 0.0 else 1
+            if can_reverse and out == 0 and goal is None and path_length >= TURN_LEG_MAX:
+                gear = _first_gear(robot, x, dt, err, gear)  # (mechanism 25)
+            self._leg = _Leg(gear=gear,
                              near=near_way or stood or (out > 0 and near is not None),
                              out=out,
                              reason=EscapeReason.STOOD if stood
@@ -402,7 +430,8 @@ class MultipointTurn:
                                      2.0 * math.pi)
         leg = self._leg
         leg.way = ahead
-        leg.length = leg_length
+        if goal is not None:
+            leg.length = leg_length
         leg.steps += 1
         if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None):
             self._leg = None  # (a drive-out hands a goal approach to the MPC and the turn)
@@ -460,11 +489,27 @@ class MultipointTurn:
                 return us
             self._leg = None
             return None
+        # long and fast legs only where the way runs on beyond a leg (not in a goal
+        # approach, nor towards a path's end nearer than a leg: a goal just out of the
+        # horizon, a waypoint): a leg there would drive past it
+        open_way = goal is None and path_length >= TURN_LEG_MAX
+        if leg.travelled >= TURN_LEG and clear < TURN_ROOM:
+            # a leg runs on beyond TURN_LEG only in the open: one that ran until blocked
+            # left the car 3 cm from a wall, where the MPC's tunnel is thin and it creeps
+            leg.gear, leg.travelled = -leg.gear, 0.0
         while leg.idle_switches < 2:
             if leg.travelled == 0.0:  # a new leg: turn the way the path is now
                 leg.sense = 1 if err >= 0.0 else -1
-            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), TURN_SPEED,
-                          sense=leg.sense)
+                if open_way:
+                    leg.length = _leg_length(robot, err)
+            # fast only while its lookahead at the lock (TURN_LOOKAHEAD steps) does not turn
+            # past the way: else the candidates leave the lock, and each next step stood to
+            # steer back to it
+            fast = open_way and leg.gear > 0 and _turning_radius(robot) * abs(err) \
+                >= TURN_LOOKAHEAD * dt * TURN_SPEED_FORWARD
+            speed = TURN_SPEED_FORWARD if fast else TURN_SPEED
+            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), speed,
+                          TURN_LOOKAHEAD, sense=leg.sense)
             if u is not None:
                 # the leg's distance counts when the input is applied (applied())
                 leg.proposed_at = t
@@ -473,3 +518,30 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
+
+
+def _leg_length(robot: Any, err: float) -> float:
+    r"""Length [m] of a new leg away from a goal approach with the heading error ``err``
+    [rad] left: :math:`R|e|` at the lock (:math:`R = L/\tan\delta_{max}`), the leg that
+    faces the way where the room allows it, between ``TURN_LEG`` and ``TURN_LEG_MAX``."""
+    return min(TURN_LEG_MAX, max(TURN_LEG, _turning_radius(robot) * abs(err)))
+
+
+def _turning_radius(robot: Any) -> float:
+    """A car's smallest turning radius L / tan(delta_max) [m]."""
+    return float(robot.wheelbase) / math.tan(float(robot.max_steering))
+
+
+def _first_gear(robot: Any, x: np.ndarray, dt: float, err: float, gear: int) -> int:
+    r"""The first gear of a turn: the one whose lock :math:`g\sigma\delta_{max}`
+    (:math:`\sigma` the sense of ``err``) the wheel reaches in fewer standing steps, when it
+    saves at least one (``gear``, the way's gear, otherwise): both gears turn the heading the
+    same way, and a wheel the MPC left near one lock took a whole swap to the other."""
+    lock, delta = float(robot.max_steering), float(x[3])
+    sigma = 1.0 if err >= 0.0 else -1.0
+    rate = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))
+
+    def swap(g: int) -> float:
+        return max(0.0, abs(g * sigma * lock - delta) - LOCK_TOL)
+
+    return -gear if swap(-gear) + rate <= swap(gear) else gear
