@@ -659,6 +659,22 @@ def test_poses_of_many_at_once_are_each_ones_own():
                                           shapely.get_coordinates(want))
 
 
+
+def _record_legs(ctrl):
+    """Wrap ``ctrl.step`` to record, per step, the turn's leg (gear, travelled) before and
+    after the step and the step's stages; returns the list it fills."""
+    legs = []
+    step = ctrl.step
+
+    def recording(x, obstacles, goal, t):
+        before = (ctrl.turn.gear, ctrl.turn.travelled)
+        u, info = step(x, obstacles, goal, t)
+        legs.append((before, (ctrl.turn.gear, ctrl.turn.travelled), info.stages))
+        return u, info
+
+    ctrl.step = recording
+    return legs
+
 def test_a_car_turn_counts_the_input_applied_not_the_one_it_proposed(fake_clock):
     """A car turns on the spot across a slot (tests/scenes/liveness/bicycle_slot_across, the
     multi-point turn) while a disc walks across the slot's mouth into it (holds off, aware).
@@ -681,16 +697,7 @@ def test_a_car_turn_counts_the_input_applied_not_the_one_it_proposed(fake_clock)
     sc = dataclasses.replace(sc, obstacles=(*sc.obstacles, walker), holds=False,
                              duration=8.0)
     ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(v_obs_max=1e9))
-    legs = []  # per step: the leg (gear, travelled) before and after, and the step's stages
-    step = ctrl.step
-
-    def recording(x, obstacles, goal, t):
-        before = (ctrl.turn.gear, ctrl.turn.travelled)
-        u, info = step(x, obstacles, goal, t)
-        legs.append((before, (ctrl.turn.gear, ctrl.turn.travelled), info.stages))
-        return u, info
-
-    ctrl.step = recording
+    legs = _record_legs(ctrl)
     res = simulate(sc, ctrl)
     P = res.positions
     turn = [k for k, (_, _, st) in enumerate(legs)
@@ -732,16 +739,7 @@ def test_a_refused_turn_move_keeps_the_leg(fake_clock):
                                                   (3.65, beyond))), name="dart")
     sc = dataclasses.replace(sc, obstacles=(*sc.obstacles, dart), holds=False, duration=5.0)
     ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(v_obs_max=1e9))
-    legs = []  # per step: the leg (gear, travelled) before and after, and the step's stages
-    step = ctrl.step
-
-    def recording(x, obstacles, goal, t):
-        before = (ctrl.turn.gear, ctrl.turn.travelled)
-        u, info = step(x, obstacles, goal, t)
-        legs.append((before, (ctrl.turn.gear, ctrl.turn.travelled), info.stages))
-        return u, info
-
-    ctrl.step = recording
+    legs = _record_legs(ctrl)
     res = simulate(sc, ctrl)
     P = res.positions
     # a turn step whose proposal moved and failed the phases ("meets a sweep": a standing

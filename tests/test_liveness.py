@@ -786,25 +786,37 @@ def test_approach_step_backs_off_from_a_goal_inside_the_turning_circle_then_arcs
     assert approach_step(robot, np.zeros(4), 0.2, none, far, 0.03, 0.5, False, 0.5) is None
 
 
+_SLOT_CAR = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+#: a slot's walls 6 cm from its axis (already dilated)
+_SLOT_WALLS = np.array([shapely.box(-3.0, 0.06, 3.0, 0.5), shapely.box(-3.0, -0.5, 3.0, -0.06)],
+                       dtype=object)
+
+
+def _drive_along_slot(step, x: np.ndarray, sign: float) -> np.ndarray:
+    """15 steps of ``step(robot, x, dt, walls, point, min_clearance, speed)`` towards the axis
+    point 0.3 m ahead (``sign`` +1) or behind (-1): each moves in that gear, stays within the
+    state bounds, its segment misses the walls and ends at least the clearance asked for from
+    them.  Returns the last state."""
+    for _ in range(15):
+        u = step(_SLOT_CAR, x, 0.2, _SLOT_WALLS, np.array([x[0] + sign * 0.3, 0.0]), 0.01, 0.5)
+        assert u is not None and sign * u[0] >= 0.0
+        x1 = _SLOT_CAR.f(x, u, 0.2)
+        assert _SLOT_CAR.state_in_bounds(x1)
+        seg = shapely.LineString([x[:2], x1[:2]])
+        assert all(shapely.distance(w, seg) > 0.0 for w in _SLOT_WALLS)
+        assert min(shapely.distance(w, shapely.Point(x1[:2])) for w in _SLOT_WALLS) >= 0.01
+        x = x1
+    return x
+
+
 def test_back_step_reverses_along_a_slot_and_is_certified() -> None:
     """A car 0.1 rad off the axis of a slot (walls 6 cm from it, already dilated) backs along
     it towards the path point 0.3 m behind: every step is within the state bounds, its segment
     misses the walls and ends at least the clearance asked for from them, and the car
     straightens.  None when the point is ahead, for a car without reverse, or with a wall
     right behind."""
-    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
-    walls = np.array([shapely.box(-3.0, 0.06, 3.0, 0.5), shapely.box(-3.0, -0.5, 3.0, -0.06)],
-                     dtype=object)
-    x = np.array([0.5, 0.0, 0.1, 0.0])
-    for _ in range(15):
-        u = back_step(robot, x, 0.2, walls, np.array([x[0] - 0.3, 0.0]), 0.01, 0.5)
-        assert u is not None and u[0] <= 0.0
-        x1 = robot.f(x, u, 0.2)
-        assert robot.state_in_bounds(x1)
-        seg = shapely.LineString([x[:2], x1[:2]])
-        assert all(shapely.distance(w, seg) > 0.0 for w in walls)
-        assert min(shapely.distance(w, shapely.Point(x1[:2])) for w in walls) >= 0.01
-        x = x1
+    robot, walls = _SLOT_CAR, _SLOT_WALLS
+    x = _drive_along_slot(back_step, np.array([0.5, 0.0, 0.1, 0.0]), -1.0)
     assert x[0] < 0.0 and abs(x[1]) < 0.06 and abs(x[2]) < 0.1
     start = np.array([0.0, 0.0, 0.0, 0.0])
     assert back_step(robot, start, 0.2, walls, np.array([0.3, 0.0]), 0.01, 0.5) is None
@@ -838,19 +850,8 @@ def test_pursue_step_drives_forward_along_a_slot_and_is_certified() -> None:
     walls and ends at least the clearance asked for from them, and the car straightens.
     None when the point is behind, or with a wall right ahead; the reverse case is
     ``back_step``'s."""
-    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
-    walls = np.array([shapely.box(-3.0, 0.06, 3.0, 0.5), shapely.box(-3.0, -0.5, 3.0, -0.06)],
-                     dtype=object)
-    x = np.array([-0.5, 0.0, 0.15, 0.0])
-    for _ in range(15):
-        u = pursue_step(robot, x, 0.2, walls, np.array([x[0] + 0.3, 0.0]), 0.01, 0.5, 1)
-        assert u is not None and u[0] >= 0.0
-        x1 = robot.f(x, u, 0.2)
-        assert robot.state_in_bounds(x1)
-        seg = shapely.LineString([x[:2], x1[:2]])
-        assert all(shapely.distance(w, seg) > 0.0 for w in walls)
-        assert min(shapely.distance(w, shapely.Point(x1[:2])) for w in walls) >= 0.01
-        x = x1
+    robot, walls = _SLOT_CAR, _SLOT_WALLS
+    x = _drive_along_slot(lambda *a: pursue_step(*a, 1), np.array([-0.5, 0.0, 0.15, 0.0]), 1.0)
     assert x[0] > 0.0 and abs(x[1]) < 0.06 and abs(x[2]) < 0.1
     start = np.array([0.0, 0.0, 0.0, 0.0])
     assert pursue_step(robot, start, 0.2, walls, np.array([-0.3, 0.0]), 0.01, 0.5, 1) is None
