@@ -21,6 +21,7 @@ from tunnelqp.world import WorldCache, modify_workspace
 from tunnelqp.world.detour import (
     FLOOR,
     HYSTERESIS,
+    MAX_VERTICES,
     STRIDE,
     DetourSurvey,
     floor_clearance,
@@ -96,6 +97,26 @@ def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direc
     assert route_length(polys, a, b, 0.3) == pytest.approx(exact, rel=0.02)
     assert route_length(polys, a, b, 0.3) >= exact - 1e-9  # on supersets: never shorter
     assert route_length(polys, a, np.array([-1.0, 3.0]), 0.3) == pytest.approx(np.hypot(1, 3))
+
+
+def test_routes_among_too_many_vertices_are_not_computed_and_keep_the_clearance() -> None:
+    """Past MAX_VERTICES the route length is NaN (a visibility graph of 100 random obstacles
+    took up to 300 ms, uninterruptible) and the survey decides at once not to lower the
+    clearance, also lifting a cap in force; below it the length is the graph's."""
+    rng = np.random.default_rng(0)
+    centres = rng.uniform(-8.0, 8.0, size=(300, 2))
+    centres = centres[np.abs(centres[:, 1]) > 0.6]  # the segment a -> b stays blocked below
+    discs = shapely.buffer(shapely.points(centres), 0.3, quad_segs=8)
+    wall = shapely.box(-0.1, -1.0, 0.1, 1.0)
+    a, b = np.array([-3.0, 0.0]), np.array([3.0, 0.0])
+    many = np.array([wall, *discs], dtype=object)
+    assert shapely.get_num_coordinates(many).sum() > MAX_VERTICES
+    assert np.isnan(route_length(many, a, b, 0.3))
+    assert np.isfinite(route_length(np.array([wall], dtype=object), a, b, 0.3))
+    s = DetourSurvey(np.zeros(2), np.ones(2), cap=0.15)
+    s.lengths[0.3] = float("nan")
+    assert s.next_level(0.3, 0.075, 0.5, 1.2, direct=6.0) is None
+    assert s.done and s.cap is None
 
 
 def test_survey_order_decision_and_hysteresis() -> None:

@@ -28,6 +28,13 @@ so one survey may take a few calls, and the decision of the last survey stays in
 the new one is complete.  A clearance above the one in force must satisfy the stricter
 :math:`L \le (1 + h(\lambda - 1))\,L(\rho_\downarrow)`, :math:`h` = :data:`HYSTERESIS`, so
 that the clearance does not chatter where the two routes are about as long.
+
+A route length cannot be interrupted, and the visibility graph's cost grows quickly with the
+obstacles' vertices: among scenes of the families (at most about 730 vertices after the
+coarsening) one took at most 12 ms of CPU, among 50 and 100 random obstacles (1,200-3,000
+vertices) 30-300 ms, which made steps of 190 ms.  A survey whose obstacles have more than
+:data:`MAX_VERTICES` vertices decides not to lower the clearance (the route's length is not
+computed: Algorithm 1's clearance, the paper's).
 """
 
 from __future__ import annotations
@@ -41,8 +48,18 @@ import shapely
 from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.world.route import SIMPLIFY_FRACTION
 
-__all__ = ["DETOUR_RATIO", "FLOOR", "HYSTERESIS", "SHARE", "STRIDE", "DetourSurvey",
-           "floor_clearance", "route_length"]
+__all__ = [
+    "DETOUR_RATIO",
+    "FLOOR",
+    "HYSTERESIS",
+    "MAX_VERTICES",
+    "SHARE",
+    "STRIDE",
+    "DetourSurvey",
+    "floor_clearance",
+    "gap_between",
+    "route_length",
+]
 
 #: Default :math:`\lambda` of :class:`~tunnelqp.params.ControllerParams` (``detour_ratio``);
 #: :func:`~tunnelqp.world.modify_workspace` itself defaults to None (Algorithm 1's clearance).
@@ -64,6 +81,10 @@ HYSTERESIS = 0.5
 #: in place between moves of a few centimetres (narrow/unicycle/24 timed out, /1034 took 16 s
 #: longer); with :math:`\bar\rho/4` both reach sooner than without the rule.
 FLOOR = 0.25
+#: Most vertices (after the coarsening of :func:`route_length`) of the obstacles a route
+#: length is computed among; beyond, :func:`route_length` returns NaN and the survey keeps
+#: Algorithm 1's clearance (the module docstring's cost)
+MAX_VERTICES = 800
 
 
 def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
@@ -84,7 +105,8 @@ def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float
     \min(` :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, a quarter of its
     distance from ``r0`` and ``rg``), so that the visibility graph has few vertices and
     neither point is covered.  A superset: the length is at least the exact one, at most
-    that of a path kept :math:`2t` further away."""
+    that of a path kept :math:`2t` further away.  NaN when those supersets have more than
+    :data:`MAX_VERTICES` vertices (not computed: too slow for a step)."""
     direct = float(np.hypot(*(rg - r0)))
     if len(dilated) == 0 or not shapely.intersects(
             dilated, shapely.linestrings(np.stack([r0, rg]))).any():
@@ -93,7 +115,24 @@ def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float
                       shapely.distance(dilated, shapely.Point(rg)))
     t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
     polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
+    if int(shapely.get_num_coordinates(polys).sum()) > MAX_VERTICES:
+        return math.nan
     return shortest_path(list(polys), r0, rg).length
+
+
+def gap_between(base: np.ndarray, rho: float, floor: float) -> bool:
+    r"""Whether some two of the polygons ``base`` are more than :math:`2\rho_\downarrow`
+    (``floor``) and at most :math:`2\rho` apart: a passage between them is closed in
+    :math:`\mathcal F^\rho` and open in :math:`\mathcal F^{\rho_\downarrow}`.  Without such
+    a pair no way opens between the two clearances (but for a pocket closed by three or more
+    obstacles that are pairwise closer than :math:`2\rho_\downarrow`), so a survey would
+    keep :math:`\rho` at the cost of its visibility graphs: :func:`DetourSurvey.decline`."""
+    if len(base) < 2:
+        return False
+    i, j = shapely.STRtree(base).query(base, predicate="dwithin", distance=2.0 * rho)
+    pair = i < j
+    return bool(pair.any() and np.any(
+        shapely.distance(base[i[pair]], base[j[pair]]) > 2.0 * floor))
 
 
 @dataclass(eq=False)
@@ -139,6 +178,11 @@ class DetourSurvey:
         """A new survey from ``p`` with this one's decision in force."""
         return DetourSurvey(p.copy(), goal.copy(), cap=self.cap)
 
+    def decline(self, rho: float) -> None:
+        """Decide not to lower the clearance ``rho`` chosen at this call (no gap to open,
+        :func:`gap_between`), without a route length."""
+        self._decide(None, rho)
+
     def next_level(self, rho: float, floor: float, gamma: float, ratio: float,
                    direct: float) -> float | None:
         r"""The ladder clearance whose route length is needed next, or None when the lengths
@@ -147,12 +191,16 @@ class DetourSurvey:
         ``direct`` :math:`\lVert r^g - r^0\rVert` at it: a route at most :math:`\lambda`
         times as long (a lower bound of every route's length, up to the references' moves
         between clearances) decides without :math:`L(\rho_\downarrow)`.  Order: :math:`\rho`,
-        :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ..."""
+        :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ...  A NaN length at
+        ``rho`` (:func:`route_length`: too many vertices) decides no lowering."""
         if rho <= floor * (1.0 + 1e-12):
             return None  # nothing below this clearance to compare with: the cap stays
         top = self.lengths.get(rho)
         if top is None:
             return rho
+        if math.isnan(top):
+            self._decide(None, rho)  # too many vertices to compare routes: Algorithm 1's
+            return None
         if top <= self._factor(rho, ratio) * direct:
             self._decide(rho, rho)
             return None

@@ -25,6 +25,7 @@ from tunnelqp.world.detour import SHARE as DETOUR_SHARE
 from tunnelqp.world.detour import (
     DetourSurvey,
     floor_clearance,
+    gap_between,
     route_length,
 )
 from tunnelqp.world.fallback import fallback_star_world
@@ -398,20 +399,23 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 
 def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarray,
             rho0: float, gamma: float, rho_min: float, ratio: float, deadline: float,
-            kept: np.ndarray | None = None) -> tuple:
+            base: np.ndarray, kept: np.ndarray | None = None) -> tuple:
     r"""The detour rule of :func:`modify_workspace` (:mod:`tunnelqp.world.detour`): the state
     ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
     clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
     clearance down (:func:`_clearance`, :func:`_goal_reference`).  The survey in
     ``cache.detour`` is continued (or renewed when stale) while the clock is before
-    ``deadline``.  ``kept``: the obstacles the routes are among (a mask; None: all)."""
+    ``deadline``; a new survey with no pair of ``base`` polygons (the obstacles) that a
+    clearance below ``rho`` separates (:func:`~tunnelqp.world.detour.gap_between`) decides at
+    once to keep it.  ``kept``: the obstacles the routes are among (a mask; None: all)."""
     rho = current[0]
     floor = floor_clearance(rho0, gamma, rho_min)
     survey = cache.detour
-    if survey is None:
-        survey = DetourSurvey(p.copy(), goal.copy())
-    elif survey.stale(p, goal, rho0, rho):
-        survey = survey.renewed(p, goal)
+    if survey is None or survey.stale(p, goal, rho0, rho):
+        survey = (DetourSurvey(p.copy(), goal.copy()) if survey is None
+                  else survey.renewed(p, goal))
+        if not gap_between(base if kept is None else base[kept], rho, floor):
+            survey.decline(rho)  # no passage opens below rho: no route lengths
     cache.detour = survey
     states = {rho: current}
     try:
@@ -693,7 +697,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         current = (rho, r0, dilated, rg, projected, hulled)
         rho, r0, dilated, rg, projected, hulled = _detour(
             cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
-            t_start + DETOUR_SHARE * budget, kept)
+            t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object), kept)
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
