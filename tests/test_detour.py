@@ -25,6 +25,7 @@ from tunnelqp.world.detour import (
     STRIDE,
     DetourSurvey,
     floor_clearance,
+    may_open,
     route_length,
 )
 
@@ -99,24 +100,27 @@ def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direc
     assert route_length(polys, a, np.array([-1.0, 3.0]), 0.3) == pytest.approx(np.hypot(1, 3))
 
 
-def test_routes_among_too_many_vertices_are_not_computed_and_keep_the_clearance() -> None:
-    """Past MAX_VERTICES the route length is NaN (a visibility graph of 100 random obstacles
-    took up to 300 ms, uninterruptible) and the survey decides at once not to lower the
-    clearance, also lifting a cap in force; below it the length is the graph's."""
-    rng = np.random.default_rng(0)
-    centres = rng.uniform(-8.0, 8.0, size=(300, 2))
-    centres = centres[np.abs(centres[:, 1]) > 0.6]  # the segment a -> b stays blocked below
-    discs = shapely.buffer(shapely.points(centres), 0.3, quad_segs=8)
-    wall = shapely.box(-0.1, -1.0, 0.1, 1.0)
-    a, b = np.array([-3.0, 0.0]), np.array([3.0, 0.0])
-    many = np.array([wall, *discs], dtype=object)
+def test_a_survey_runs_only_where_a_smaller_clearance_opens_a_passage_at_bounded_cost(
+) -> None:
+    """may_open: two walls 0.4 m apart (closed at rho = 0.3, open at the floor 0.075) admit a
+    survey, 1 m apart (open at both) and 0.1 m apart (closed at both) do not, nor do more than
+    MAX_VERTICES vertices (a visibility graph of 100 random obstacles took up to 300 ms,
+    uninterruptible).  A declined survey is decided, with no cap."""
+    def walls(gap: float) -> np.ndarray:
+        return np.array([shapely.box(-3.0, 0.0, -gap / 2, 0.3),
+                         shapely.box(gap / 2, 0.0, 3.0, 0.3)], dtype=object)
+
+    assert may_open(walls(0.4), 0.3, 0.075)
+    assert not may_open(walls(1.0), 0.3, 0.075)
+    assert not may_open(walls(0.1), 0.3, 0.075)
+    many = np.array([*walls(0.4), *shapely.buffer(
+        shapely.points(np.column_stack([np.arange(70.0), np.full(70, 5.0)])), 0.2,
+        quad_segs=8)], dtype=object)
     assert shapely.get_num_coordinates(many).sum() > MAX_VERTICES
-    assert np.isnan(route_length(many, a, b, 0.3))
-    assert np.isfinite(route_length(np.array([wall], dtype=object), a, b, 0.3))
+    assert not may_open(many, 0.3, 0.075)
     s = DetourSurvey(np.zeros(2), np.ones(2), cap=0.15)
-    s.lengths[0.3] = float("nan")
-    assert s.next_level(0.3, 0.075, 0.5, 1.2, direct=6.0) is None
-    assert s.done and s.cap is None
+    s.decline(0.3)
+    assert s.done and s.cap is None and s.base == 0.3
 
 
 def test_survey_order_decision_and_hysteresis() -> None:

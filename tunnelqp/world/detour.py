@@ -30,11 +30,11 @@ the new one is complete.  A clearance above the one in force must satisfy the st
 that the clearance does not chatter where the two routes are about as long.
 
 A route length cannot be interrupted, and the visibility graph's cost grows quickly with the
-obstacles' vertices: among scenes of the families (at most about 730 vertices after the
-coarsening) one took at most 12 ms of CPU, among 50 and 100 random obstacles (1,200-3,000
-vertices) 30-300 ms, which made steps of 190 ms.  A survey whose obstacles have more than
-:data:`MAX_VERTICES` vertices decides not to lower the clearance (the route's length is not
-computed: Algorithm 1's clearance, the paper's).
+obstacles' vertices: in the families' scenes (at most ~1,470 vertices, ~730 after the
+coarsening) one took at most 12 ms of CPU, among 50 and 100 random obstacles (3,500 and 7,600
+vertices) 30-300 ms, which made steps of 190 ms.  A new survey runs only when
+:func:`may_open`: at most :data:`MAX_VERTICES` vertices, and a passage that a smaller
+clearance opens; otherwise it decides at once to keep Algorithm 1's clearance (the paper's).
 """
 
 from __future__ import annotations
@@ -57,7 +57,7 @@ __all__ = [
     "STRIDE",
     "DetourSurvey",
     "floor_clearance",
-    "gap_between",
+    "may_open",
     "route_length",
 ]
 
@@ -81,10 +81,9 @@ HYSTERESIS = 0.5
 #: in place between moves of a few centimetres (narrow/unicycle/24 timed out, /1034 took 16 s
 #: longer); with :math:`\bar\rho/4` both reach sooner than without the rule.
 FLOOR = 0.25
-#: Most vertices (after the coarsening of :func:`route_length`) of the obstacles a route
-#: length is computed among; beyond, :func:`route_length` returns NaN and the survey keeps
-#: Algorithm 1's clearance (the module docstring's cost)
-MAX_VERTICES = 800
+#: Most vertices of the obstacles a survey runs among (:func:`may_open`); beyond, the survey
+#: keeps Algorithm 1's clearance (the module docstring's cost)
+MAX_VERTICES = 2000
 
 
 def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
@@ -105,8 +104,7 @@ def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float
     \min(` :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, a quarter of its
     distance from ``r0`` and ``rg``), so that the visibility graph has few vertices and
     neither point is covered.  A superset: the length is at least the exact one, at most
-    that of a path kept :math:`2t` further away.  NaN when those supersets have more than
-    :data:`MAX_VERTICES` vertices (not computed: too slow for a step)."""
+    that of a path kept :math:`2t` further away."""
     direct = float(np.hypot(*(rg - r0)))
     if len(dilated) == 0 or not shapely.intersects(
             dilated, shapely.linestrings(np.stack([r0, rg]))).any():
@@ -115,19 +113,19 @@ def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float
                       shapely.distance(dilated, shapely.Point(rg)))
     t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
     polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
-    if int(shapely.get_num_coordinates(polys).sum()) > MAX_VERTICES:
-        return math.nan
     return shortest_path(list(polys), r0, rg).length
 
 
-def gap_between(base: np.ndarray, rho: float, floor: float) -> bool:
-    r"""Whether some two of the polygons ``base`` are more than :math:`2\rho_\downarrow`
-    (``floor``) and at most :math:`2\rho` apart: a passage between them is closed in
-    :math:`\mathcal F^\rho` and open in :math:`\mathcal F^{\rho_\downarrow}`.  Without such
-    a pair no way opens between the two clearances (but for a pocket closed by three or more
-    obstacles that are pairwise closer than :math:`2\rho_\downarrow`), so a survey would
-    keep :math:`\rho` at the cost of its visibility graphs: :func:`DetourSurvey.decline`."""
-    if len(base) < 2:
+def may_open(base: np.ndarray, rho: float, floor: float) -> bool:
+    r"""Whether a survey among the polygons ``base`` (the obstacles) can lower ``rho`` at a
+    bounded cost: they have at most :data:`MAX_VERTICES` vertices, and some two of them are
+    more than :math:`2\rho_\downarrow` (``floor``) and at most :math:`2\rho` apart, i.e. a
+    passage between them is closed in :math:`\mathcal F^\rho` and open in
+    :math:`\mathcal F^{\rho_\downarrow}`.  Without such a pair no way opens between the two
+    clearances (but for a pocket closed by three or more obstacles pairwise closer than
+    :math:`2\rho_\downarrow`), so the survey would keep :math:`\rho` after its visibility
+    graphs (:meth:`DetourSurvey.decline` decides so at once)."""
+    if len(base) < 2 or int(shapely.get_num_coordinates(base).sum()) > MAX_VERTICES:
         return False
     i, j = shapely.STRtree(base).query(base, predicate="dwithin", distance=2.0 * rho)
     pair = i < j
@@ -191,16 +189,12 @@ class DetourSurvey:
         ``direct`` :math:`\lVert r^g - r^0\rVert` at it: a route at most :math:`\lambda`
         times as long (a lower bound of every route's length, up to the references' moves
         between clearances) decides without :math:`L(\rho_\downarrow)`.  Order: :math:`\rho`,
-        :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ...  A NaN length at
-        ``rho`` (:func:`route_length`: too many vertices) decides no lowering."""
+        :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ..."""
         if rho <= floor * (1.0 + 1e-12):
             return None  # nothing below this clearance to compare with: the cap stays
         top = self.lengths.get(rho)
         if top is None:
             return rho
-        if math.isnan(top):
-            self._decide(None, rho)  # too many vertices to compare routes: Algorithm 1's
-            return None
         if top <= self._factor(rho, ratio) * direct:
             self._decide(rho, rho)
             return None

@@ -25,7 +25,7 @@ from tunnelqp.world.detour import SHARE as DETOUR_SHARE
 from tunnelqp.world.detour import (
     DetourSurvey,
     floor_clearance,
-    gap_between,
+    may_open,
     route_length,
 )
 from tunnelqp.world.fallback import fallback_star_world
@@ -405,17 +405,18 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
     clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
     clearance down (:func:`_clearance`, :func:`_goal_reference`).  The survey in
     ``cache.detour`` is continued (or renewed when stale) while the clock is before
-    ``deadline``; a new survey with no pair of ``base`` polygons (the obstacles) that a
-    clearance below ``rho`` separates (:func:`~tunnelqp.world.detour.gap_between`) decides at
-    once to keep it.  ``kept``: the obstacles the routes are among (a mask; None: all)."""
+    ``deadline``; a new survey that cannot pay among the ``base`` polygons (the obstacles:
+    too many vertices, or no pair that a clearance below ``rho`` separates,
+    :func:`~tunnelqp.world.detour.may_open`) decides at once to keep it.  ``kept``: the
+    obstacles the routes are among (a mask; None: all)."""
     rho = current[0]
     floor = floor_clearance(rho0, gamma, rho_min)
     survey = cache.detour
     if survey is None or survey.stale(p, goal, rho0, rho):
         survey = (DetourSurvey(p.copy(), goal.copy()) if survey is None
                   else survey.renewed(p, goal))
-        if not gap_between(base if kept is None else base[kept], rho, floor):
-            survey.decline(rho)  # no passage opens below rho: no route lengths
+        if not may_open(base if kept is None else base[kept], rho, floor):
+            survey.decline(rho)  # no passage opens below rho (or too many vertices)
     cache.detour = survey
     states = {rho: current}
     try:
