@@ -47,7 +47,7 @@ from tunnelqp.geometry.predicates import segments_apart, strict_side
 from tunnelqp.validation import same_items
 
 __all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
-           "polyline_clear", "polyline_misses", "polyline_misses_loops"]
+           "polyline_clear", "polyline_misses", "polyline_misses_loops", "ray_parity"]
 
 #: Unit roundoff of float64.
 _U = 2.0**-53
@@ -57,6 +57,25 @@ _U = 2.0**-53
 _SCALE = 1e100
 #: A GEOS older than 3.7 may compute areas by another formula than the one bounded here.
 _OLD_GEOS = shapely.geos_version < (3, 7, 0)
+
+
+@kernel(internal=True)
+def ray_parity(xy, s, e, x, y):
+    """Whether the point ``(x, y)`` is inside the closed loop ``xy[s:e]`` (its last vertex
+    repeats the first) by the parity of the loop's edges that cross the ray from it towards
+    +x, each crossing decided by the exact sign of :func:`strict_side`: 1 inside, 0 outside,
+    -1 not certain (the point too close to a crossing edge's line to call)."""
+    inside = False
+    for q in range(s, e - 1):
+        ay = xy[q, 1]
+        by = xy[q + 1, 1]
+        if (ay > y) != (by > y):
+            side = strict_side(xy[q, 0], ay, xy[q + 1, 0], by, x, y)
+            if side == 0:
+                return -1
+            if (side > 0) == (by > ay):  # the edge crosses the ray right of the point
+                inside = not inside
+    return 1 if inside else 0
 
 
 @kernel(internal=True)
@@ -200,19 +219,7 @@ def polyline_misses_loops(xy, ends, boxes, P):
                                           xy[q + 1, 1]):
                         return False
             # no edge meets the polyline: it lies wholly inside or wholly outside the loop
-            inside = False
-            x = P[0, 0]
-            y = P[0, 1]
-            for q in range(s, e - 1):
-                ay = xy[q, 1]
-                by = xy[q + 1, 1]
-                if (ay > y) != (by > y):
-                    side = strict_side(xy[q, 0], ay, xy[q + 1, 0], by, x, y)
-                    if side == 0:
-                        return False
-                    if (side > 0) == (by > ay):  # the edge crosses the ray right of P[0]
-                        inside = not inside
-            if inside:
+            if ray_parity(xy, s, e, P[0, 0], P[0, 1]) != 0:
                 return False
         s = e
     return True

@@ -53,7 +53,7 @@ import shapely
 
 from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.certain import loop_boxes
+from tunnelqp.geometry.certain import loop_boxes, ray_parity
 from tunnelqp.geometry.predicates import segments_apart, strict_side
 from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
@@ -676,20 +676,10 @@ def _segment_verdict(xy, ends, boxes, px, py, qx, qy):
                 touched = True
             if touched:
                 unsure = True
-            else:  # no edge meets the segment: it is wholly inside or outside the loop
-                inside = False
-                for k in range(s, e - 1):
-                    ay = xy[k, 1]
-                    by = xy[k + 1, 1]
-                    if (ay > py) != (by > py):
-                        side = strict_side(xy[k, 0], ay, xy[k + 1, 0], by, px, py)
-                        if side == 0:
-                            unsure = True
-                            break
-                        if (side > 0) == (by > ay):  # the edge crosses the ray right of p
-                            inside = not inside
-                if inside:
-                    unsure = True  # inside a ring: in the polygon, or in one of its holes
+            elif ray_parity(xy, s, e, px, py) != 0:
+                # no edge meets the segment, but it is inside a ring (in the polygon, or in
+                # one of its holes) or too close to an edge's line to tell
+                unsure = True
         s = e
     return -1 if unsure else 0
 
