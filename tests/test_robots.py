@@ -177,3 +177,13 @@ def test_bad_shapes(robot: Robot) -> None:
         robot.f(x, u, 0.0)
     with pytest.raises(InvalidRobotError, match="position"):
         robot.initial_state([1.0, 2.0, 3.0])
+
+
+def test_max_curvature_is_the_turning_circle_of_a_car_and_inf_otherwise():
+    """One owner of a car's curvature limit (the escape arcs and the turn's leg lengths read
+    it): tan(delta_max) / L; a robot that turns in place has none."""
+    car = Bicycle(0.25, wheelbase=0.5, max_steering=0.6)
+    assert car.max_curvature == pytest.approx(np.tan(0.6) / 0.5)
+    assert 1.0 / car.max_curvature == pytest.approx(0.5 / np.tan(0.6))  # R = 0.73 m
+    assert Unicycle(0.25).max_curvature == np.inf
+    assert Omnidirectional(0.25).max_curvature == np.inf

@@ -208,7 +208,7 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any,
     is certified in continuous time.  ``phases`` as for :func:`escape_input` (one phase: the
     segment against the obstacles).  Shape (m,); ``inf`` without obstacles.
 
-    Sub-segment :math:`i` lies within :math:`\ell_i = 	frac{i+1}{n}\max\|p_1 - p\|` of
+    Sub-segment :math:`i` lies within :math:`\ell_i = \tfrac{i+1}{n}\max\|p_1 - p\|` of
     :math:`p`, so a set :math:`S` with :math:`d(p, S) > \ell_i` is missed by it, by at least
     :math:`d(p, S) - \ell_i > 0`; only the sets within :math:`\ell_i` are measured exactly
     (GEOS), which keeps the sign and costs a fraction of the full matrix in a crowd.
@@ -537,7 +537,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     d2 = a * a + b * b
     if d2 == 0.0:
         return None
-    kappa, kmax = 2.0 * b / d2, math.tan(float(lock)) / wheelbase
+    kappa, kmax = 2.0 * b / d2, robot.max_curvature
     arc = abs(kappa) <= (kmax if arc else enter * kmax)
     if not arc and math.sqrt(max(0.0, 2.0 * abs(b) / (enter * kmax) - b * b)) - abs(a) \
             > max_backoff:
@@ -564,9 +564,9 @@ def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     With ``point`` at :math:`(a, b)` in the car's frame, :math:`g\,a > 0`, the arc has the
     curvature :math:`\kappa = 2b/(a^2 + b^2)` (as in :func:`approach_step`; the same circle
     ahead of the car and behind it), clipped to :math:`\pm\kappa_{max} =
-    \pm	an\delta_{max}/L`: the steering :math:`\delta = rctan(\kappa L)` re-aimed every
+    \pm\tan\delta_{max}/L`: the steering :math:`\delta = \arctan(\kappa L)` re-aimed every
     step turns the car's front (forward) or rear (reverse) onto the way (pure pursuit; the
-    kinematic bicycle's rear axle follows arcs of curvature :math:`	an\delta/L` in either
+    kinematic bicycle's rear axle follows arcs of curvature :math:`\tan\delta/L` in either
     gear).  The first of the speeds ``_TURN_SPEEDS`` of ``speed`` in the gear whose step is
     certified is taken, steering on the way, or first standing when the steering is farther
     off than one step's rate reaches (the pursuit's steering moves a little every step;
@@ -586,7 +586,7 @@ def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     if gear * a <= 0.0:
         return None
     wheelbase = float(robot.wheelbase)
-    kmax = math.tan(float(lock)) / wheelbase
+    kmax = robot.max_curvature
     kappa = min(max(2.0 * b / (a * a + b * b), -kmax), kmax)
     want = math.atan(kappa * wheelbase)
     reach = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))

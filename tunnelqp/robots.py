@@ -204,6 +204,14 @@ class Robot(ABC):
         rule, creep) or its absence (multi-point turn) read this one property."""
         return getattr(self, "max_steering", None) is None
 
+    @property
+    def max_curvature(self) -> float:
+        r"""Largest path curvature [1/m] the robot drives: :math:`\tan\delta_{max}/L` for a
+        car (its turning circle has the radius :math:`L/\tan\delta_{max}`), inf for a robot
+        that turns in place."""
+        lock = getattr(self, "max_steering", None)
+        return math.inf if lock is None else math.tan(float(lock)) / float(self.wheelbase)
+
     @abstractmethod
     def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
         """A state at ``position`` (2,) with the given heading (0 when None)."""

@@ -382,6 +382,7 @@ class MultipointTurn:
             # started "facing away" 5 cm from it drove it off (liveness.md, mechanism 21)
             self._leg = None
             return None
+        polys = clear = None
         if self._leg is None:
             if self._cooldown > 0:
                 return None
@@ -397,7 +398,8 @@ class MultipointTurn:
                 return None
             can_reverse = float(robot.u_min[0]) < 0.0
             polys = obstacle_polygons(obstacles, t)
-            confined = goal is None and clearance(polys, pos) < BACK_ENTER
+            clear = clearance(polys, pos)
+            confined = goal is None and clear < BACK_ENTER
             slot = confined and near is not None and _in_slot(polys, pos, near)
             if stood and not slot:
                 return None
@@ -436,8 +438,9 @@ class MultipointTurn:
         if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None):
             self._leg = None  # (a drive-out hands a goal approach to the MPC and the turn)
             return None
-        polys = obstacle_polygons(obstacles, t)
-        clear = clearance(polys, pos)
+        if polys is None:  # (a turn that started at this step has them)
+            polys = obstacle_polygons(obstacles, t)
+            clear = clearance(polys, pos)
         if leg.out:
             if clear >= BACK_ROOM:  # out where a turn has room: hand back
                 self._leg = None
@@ -505,7 +508,7 @@ class MultipointTurn:
             # fast only while its lookahead at the lock (TURN_LOOKAHEAD steps) does not turn
             # past the way: else the candidates leave the lock, and each next step stood to
             # steer back to it
-            fast = open_way and leg.gear > 0 and _turning_radius(robot) * abs(err) \
+            fast = open_way and leg.gear > 0 and abs(err) / robot.max_curvature \
                 >= TURN_LOOKAHEAD * dt * TURN_SPEED_FORWARD
             speed = TURN_SPEED_FORWARD if fast else TURN_SPEED
             u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), speed,
@@ -522,14 +525,10 @@ class MultipointTurn:
 
 def _leg_length(robot: Any, err: float) -> float:
     r"""Length [m] of a new leg away from a goal approach with the heading error ``err``
-    [rad] left: :math:`R|e|` at the lock (:math:`R = L/\tan\delta_{max}`), the leg that
+    [rad] left: :math:`R|e|` at the lock (:math:`R = 1/\kappa_{max} = L/\tan\delta_{max}`,
+    :attr:`~tunnelqp.robots.Robot.max_curvature`), the leg that
     faces the way where the room allows it, between ``TURN_LEG`` and ``TURN_LEG_MAX``."""
-    return min(TURN_LEG_MAX, max(TURN_LEG, _turning_radius(robot) * abs(err)))
-
-
-def _turning_radius(robot: Any) -> float:
-    """A car's smallest turning radius L / tan(delta_max) [m]."""
-    return float(robot.wheelbase) / math.tan(float(robot.max_steering))
+    return min(TURN_LEG_MAX, max(TURN_LEG, abs(err) / robot.max_curvature))
 
 
 def _first_gear(robot: Any, x: np.ndarray, dt: float, err: float, gear: int) -> int:

@@ -149,7 +149,7 @@ def _cone_table(ext, X, mxy, moff, margin):
     (the goal reference :math:`r^g`) widened so that every point within :math:`m` of it is
     excluded too: for the points :math:`x'` of
     :math:`B(x, m)` and :math:`o` of a member at distance :math:`\ge D` from :math:`x`, the
-    directions :math:`x' - o` lie within :math:`rcsin(m/D)` of directions :math:`x - o`, so
+    directions :math:`x' - o` lie within :math:`\arcsin(m/D)` of directions :math:`x - o`, so
     the cone of :math:`x'` lies in the cone of :math:`x` widened by that angle and dilated by
     :math:`m` (the clearance subtracts :math:`m`).  :math:`m` = min(``margin``,
     :data:`MAX_WIDENING_SIN` times the distance from the point to the nearest member), so no
