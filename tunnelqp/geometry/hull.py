@@ -487,10 +487,7 @@ def ahead_hulls(xy, offsets, area, shift, moving, tol):
         if k2 < 4:
             ok[i] = False
             continue
-        j0 = 0
-        for q in range(1, k2 - 1):
-            if G[q, 1] < G[j0, 1] or (G[q, 1] == G[j0, 1] and G[q, 0] < G[j0, 0]):
-                j0 = q
+        j0 = _lowest(G, k2 - 1)
         for q in range(k2):  # clockwise: the CCW ring backwards from j0, closed at j0
             r = (j0 - q) % (k2 - 1)
             out[w + q, 0] = G[r, 0]

@@ -123,8 +123,10 @@ def may_open(base: np.ndarray, rho: float, floor: float) -> bool:
     passage between them is closed in :math:`\mathcal F^\rho` and open in
     :math:`\mathcal F^{\rho_\downarrow}`.  Without such a pair no way opens between the two
     clearances (but for a pocket closed by three or more obstacles pairwise closer than
-    :math:`2\rho_\downarrow`), so the survey would keep :math:`\rho` after its visibility
-    graphs (:meth:`DetourSurvey.decline` decides so at once)."""
+    :math:`2\rho_\downarrow`, or the mouth of one non-convex obstacle that closes at
+    :math:`\rho`: not seen, the rule then keeps Algorithm 1's clearance), so the survey would
+    keep :math:`\rho` after its visibility graphs (:meth:`DetourSurvey.decline` decides so
+    at once)."""
     if len(base) < 2 or int(shapely.get_num_coordinates(base).sum()) > MAX_VERTICES:
         return False
     i, j = shapely.STRtree(base).query(base, predicate="dwithin", distance=2.0 * rho)
@@ -173,12 +175,13 @@ class DetourSurvey:
                 or (self.done and rho > self.base * (1.0 + 1e-12)))
 
     def renewed(self, p: np.ndarray, goal: np.ndarray) -> DetourSurvey:
-        """A new survey from ``p`` with this one's decision in force."""
-        return DetourSurvey(p.copy(), goal.copy(), cap=self.cap)
+        """A new survey from ``p`` with this one's decision in force (none when this one
+        never decided: a cap it inherited from an older survey, far behind, is dropped)."""
+        return DetourSurvey(p.copy(), goal.copy(), cap=self.cap if self.done else None)
 
     def decline(self, rho: float) -> None:
         """Decide not to lower the clearance ``rho`` chosen at this call (no gap to open,
-        :func:`gap_between`), without a route length."""
+        :func:`may_open`), without a route length."""
         self._decide(None, rho)
 
     def next_level(self, rho: float, floor: float, gamma: float, ratio: float,

@@ -433,8 +433,8 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
         if cap is None or cap >= rho * (1.0 - 1e-12):
             return current
         return states[cap] if cap in states else at(cap)
-    except RobotInCollisionError:  # no initial reference at a smaller clearance
-        cache.detour = None
+    except RobotInCollisionError:  # no initial reference at a smaller clearance: this
+        survey.decline(rho)  # survey keeps rho (not renewed, and so retried, every call)
         return current
 
 
