@@ -35,6 +35,7 @@ from tunnelqp.turn import (
     TURN_SPEED,
     TURN_SPEED_FORWARD,
     MultipointTurn,
+    arc_curvature,
 )
 from tunnelqp.world import modify_workspace
 from tunnelqp.world.route import (
@@ -188,6 +189,44 @@ def test_car_turns_through_doorways_at_pace() -> None:
     assert res.reached, (res.status, res.positions[-1])
     kinds = [str(i.stages["escape"].status) for i in res.step_infos if "escape" in i.stages]
     assert kinds.count("multipoint_turn") > 0
+
+
+def test_a_door_waypoint_inside_the_turning_circle_starts_the_turn() -> None:
+    """bicycle_door_inside_turn (rooms/bicycle/74, the rooms doorway mechanism): at its
+    doorways the route's waypoint lay 0.2-0.6 m ahead inside the car's turning circle and slid
+    along the jamb as the car moved; the MPC drove at the lock after it and crept, and the run
+    timed out 1.9 m from the goal.  Now a near waypoint inside the turning circle starts the
+    turn at once and the car arrives (23.6 s on this code).  The rule on the turn itself: a
+    car that neither creeps nor lacks progress turns for a waypoint 0.42 m away inside its
+    turning circle, not for the same point as the goal's way, nor for one outside the circle."""
+    res = _run("bicycle_door_inside_turn", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
+    assert EscapeReason.INSIDE_TURN in reasons
+    robot = tunnelqp.load_scenario(SCENES / "bicycle_door_inside_turn.yaml").robot
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    kmax = robot.max_curvature
+    assert arc_curvature(0.0, np.array([0.3, -0.3])) > kmax  # 1/0.3 against 1/0.73
+    assert arc_curvature(0.0, np.array([1.0, -0.1])) < kmax
+    assert arc_curvature(0.5, np.array([np.cos(0.5), np.sin(0.5)])) == pytest.approx(0.0)
+
+    def straight(end):
+        def poly(s: float) -> np.ndarray:
+            return np.asarray(end, dtype=float) * min(s, 3.0) / 3.0
+
+        poly.N = 3.0
+        return SimpleNamespace(poly=poly), float(np.hypot(*end))
+
+    for end, waypoint, starts in (([0.3, -0.3], True, True), ([0.3, -0.3], False, False),
+                                  ([1.0, -0.1], True, False)):
+        path, length = straight(end)
+        turn = MultipointTurn()
+        u = turn.step(robot, 0.2, x, 0.0, [], 0.03, path, length, None, False,
+                      lambda s: None, waypoint=waypoint)
+        assert (u is not None) == starts, (end, waypoint)
+        if starts:
+            assert turn.reason == EscapeReason.INSIDE_TURN
+            assert robot.state_in_bounds(robot.f(x, u, 0.2))
 
 
 def test_hairpin_is_cut_and_the_robot_leaves_the_pocket() -> None:

@@ -695,7 +695,7 @@ class TunnelController:
                              found and step < _CREEP * dp_max,
                              self._stall.path_progress, self._stall.goal_radius,
                              self._stall.displacement,
-                             back_keep=(1.0 - p.p0_fraction) * world.rho)
+                             back_keep=(1.0 - p.p0_fraction) * world.rho, waypoint=world.waypoint)
         if ut is not None:
             return ut, StageStatus(self._turn.kind, str(self._turn.reason))
         if step == 0.0 and (not found or np.any(world.r0 != pos)):

@@ -111,6 +111,7 @@ __all__ = [
     "TURN_STOOD",
     "TURN_WINDOW",
     "MultipointTurn",
+    "arc_curvature",
 ]
 
 ALIGNED = 0.2
@@ -275,7 +276,7 @@ class MultipointTurn:
              progress: Callable[[float], float | None],
              goal_radius: float = 0.0,
              displacement: Callable[[float], float | None] | None = None,
-             back_keep: float | None = None
+             back_keep: float | None = None, waypoint: bool = False
              ) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
@@ -337,6 +338,13 @@ class MultipointTurn:
             the MPC's own tunnel (:math:`\rho - e_{max}`): the back-out follows the path as
             the MPC would, and ``keep`` (3 cm) stopped it at the mouth of a slot whose path
             runs 3.75 cm from the wall (rho = 0.0375).
+        waypoint
+            The path ends at a route waypoint (``StarWorld.waypoint``), not at the goal.  A
+            path shorter than ``TURN_LEG_MAX`` to a waypoint whose chord (``TURN_AHEAD``
+            along) needs more than the car's curvature :math:`\kappa_{max}` starts a turn at
+            once (reason ``INSIDE_TURN``), creeping or not: the MPC drove at the lock after a
+            point inside the turning circle that slid along the door jamb as the car moved,
+            and crept there (docs/design/liveness.md, rooms doorway mechanism).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -391,6 +399,12 @@ class MultipointTurn:
             turn = abs(err) > TURN_ENTER_CREEPING and (
                 near_way or (abs(err) > TURN_ENTER and (creeping or stuck))
                 or (creeping and stuck))
+            # a near route waypoint inside the turning circle: no forward arc reaches it, the
+            # MPC circled it at the lock (rooms doorway mechanism)
+            inside = (not turn and waypoint and goal is None and not short
+                      and path_length < TURN_LEG_MAX
+                      and arc_curvature(float(theta), ahead) > robot.max_curvature)
+            turn = turn or inside
             # a car that got nowhere over the window with its way open (mechanism 24)
             stood = (not turn and near is not None and np.any(near != 0)
                      and moved is not None and moved < TURN_STOOD)
@@ -424,6 +438,7 @@ class MultipointTurn:
                              near=near_way or stood or (out > 0 and near is not None),
                              out=out,
                              reason=EscapeReason.STOOD if stood
+                             else EscapeReason.INSIDE_TURN if inside
                              else EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
             if self._leg.near and near is not None and np.any(near != 0):
@@ -521,6 +536,19 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
+
+
+def arc_curvature(theta: float, way: np.ndarray) -> float:
+    r"""Curvature [1/m] of the arc tangent to the heading ``theta`` [rad] through the point
+    ``way`` (relative to the car): :math:`2|b|/(a^2 + b^2)` with :math:`(a, b)` the point in
+    the car's frame (as :func:`tunnelqp.escape.pursue_step`'s arc).  Above the car's
+    :math:`\kappa_{max}` the point lies inside one of its turning circles, where no arc of
+    one gear reaches it; inf for the car's own position."""
+    c, s = math.cos(theta), math.sin(theta)
+    a = c * float(way[0]) + s * float(way[1])
+    b = c * float(way[1]) - s * float(way[0])
+    n = a * a + b * b
+    return math.inf if n == 0.0 else 2.0 * abs(b) / n
 
 
 def _leg_length(robot: Any, err: float) -> float:
