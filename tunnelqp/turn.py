@@ -32,6 +32,12 @@ goal is near, and faces it only when its heading line passes close to it (:meth:
 Nearer the goal than ``TURN_LEG_MIN`` no turn runs while the goal lies within the arrival
 radius of the car's heading line: a straight creep reaches it, and a leg would drive past it.
 
+A turn also starts, creeping or not, when the path ends at a near route waypoint (shorter
+than ``TURN_LEG_MAX``) inside the car's turning circle (:func:`arc_curvature` above
+:math:`\kappa_{max}`): at a doorway that waypoint slides along the jamb as the car moves, and
+the MPC drove at the lock after it until it crept (docs/design/liveness.md, the rooms
+doorway mechanism).
+
 The pace (docs/design/liveness.md, mechanism 25): where the way runs on beyond a leg, a leg
 lasts the rotation it has left, :math:`R|e|` between ``TURN_LEG`` and ``TURN_LEG_MAX`` (beyond
 ``TURN_LEG`` only with ``TURN_ROOM`` of clearance), forward legs run at
