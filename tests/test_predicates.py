@@ -196,6 +196,46 @@ def test_polyline_clear_is_shapely_intersects():
     assert clear > 500 and certain >= 0.5 * clear
 
 
+def test_polyline_verdict_is_never_wrong_when_certain():
+    """polyline_verdict (the one three-way kernel of the misses test and the waypoint
+    bisection) on random segments and polylines among random, grid, star-shaped, holed and
+    multi-part polygons: 0 only where shapely finds them disjoint, 1 only where it finds them
+    intersecting; without ``hits`` it never says 1 and says 0 exactly where it does with them
+    (polyline_misses_loops is that 0); it decides most of either kind."""
+    from tunnelqp.geometry.certain import loop_boxes, polyline_misses_loops, polyline_verdict
+
+    rng = np.random.default_rng(14)
+    polys = [g for g in _certain_test_polygons(rng) if g.is_valid and not g.is_empty]
+    said = {0: 0, 1: 0, -1: 0}
+    met = 0  # segments that meet a polygon (shapely)
+    for trial in range(3000):
+        group = np.array([polys[i] for i in rng.integers(0, len(polys), int(rng.integers(1, 4)))],
+                         dtype=object)
+        m = 2 if trial % 2 else int(rng.integers(2, 6))
+        pts = (rng.integers(-1, 5, size=(m, 2)).astype(float) if trial % 3 == 0
+               else rng.normal(size=(m, 2)) * 3.0 + rng.normal(size=2) * 2.0)
+        if np.all(pts == pts[0]):
+            continue
+        xy = shapely.get_coordinates(group)
+        ends, boxes = loop_boxes(xy)
+        v = polyline_verdict(xy, ends, boxes, pts, True)
+        meets = bool(shapely.intersects(group, shapely.linestrings(pts)).any())
+        if v == 0:
+            assert not meets, (trial, pts.tolist(), [g.wkt for g in group])
+        elif v == 1:
+            assert meets, (trial, pts.tolist(), [g.wkt for g in group])
+        said[v] += 1
+        met += meets
+        w = polyline_verdict(xy, ends, boxes, pts, False)
+        assert w == (0 if v == 0 else -1)
+        assert polyline_misses_loops(xy, ends, boxes, pts) == (v == 0)
+    # worth calling: on this mix it certifies 57 % of the clear polylines (1,364 of 2,393)
+    # and 60 % of those that meet a polygon (356 of 590: the others lie inside one, or
+    # touch)
+    clear = sum(said.values()) - met
+    assert met > 300 and said[0] >= 0.5 * clear and said[1] >= 0.5 * met
+
+
 def test_polyline_checker_is_polyline_clear():
     """PolylineChecker (loop boxes kept for repeated polygons) answers as polyline_clear, for
     the same polygons again (as a tuple or a new list), new ones and a changed order."""

@@ -1,5 +1,5 @@
 r"""Certain answers on flat coordinates for two checks a controller step repeats: are the new
-obstacles valid polygons, and does the reference path miss the dilated obstacles.
+obstacles valid polygons, and does the reference path miss (or meet) the dilated obstacles.
 
 shapely (GEOS) answers both exactly, at the price of a few vectorised calls and of building
 its topology structures per call.  Here one numba pass over the coordinates of
@@ -32,6 +32,10 @@ its own first vertex again (then it is not simple).
   polyline then meets no boundary and lies outside every polygon: a point outside each loop
   of a ring is outside the ring (crossing numbers add up), and outside every exterior ring
   it is outside every polygon (holes and parts of multipolygons are loops too).
+  :func:`polyline_verdict` is the one kernel of this test, three-way: it also answers
+  "certainly meets" when a path segment crosses an edge at a point inside both (four
+  certain orientations), which a bisection along a leg needs
+  (:func:`tunnelqp.world.route.bisect_seen`).
 """
 
 from __future__ import annotations
@@ -47,7 +51,8 @@ from tunnelqp.geometry.predicates import segments_apart, strict_side
 from tunnelqp.validation import same_items
 
 __all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
-           "polyline_clear", "polyline_misses", "polyline_misses_loops", "ray_parity"]
+           "polyline_clear", "polyline_misses", "polyline_misses_loops", "polyline_verdict",
+           "ray_parity"]
 
 #: Unit roundoff of float64.
 _U = 2.0**-53
@@ -189,15 +194,28 @@ def loop_boxes(xy):
 
 
 @kernel
-def polyline_misses_loops(xy, ends, boxes, P):
-    """:func:`polyline_misses` on the loops of :func:`loop_boxes` (``ends``, ``boxes``)."""
+def polyline_verdict(xy, ends, boxes, P, hits):
+    """Whether the polyline through the points ``P`` (m, 2) meets a polygon whose rings are
+    the loops ``ends``, ``boxes`` (:func:`loop_boxes`) of the coordinates ``xy``: 0 certainly
+    not, 1 certainly, -1 not certain.  Certain answers are GEOS's ``intersects``.
+
+    0: every edge of a loop whose box meets the polyline's is certainly apart from each of
+    its segments (:func:`~tunnelqp.geometry.predicates.segments_apart`) and ``P[0]`` is
+    certainly outside each such loop (:func:`ray_parity`): the polyline meets no boundary
+    and lies outside every polygon (module docstring).  1 (only when ``hits``; else the
+    first edge not certainly apart gives -1 at once): a segment crosses an edge at a point
+    inside both, its four orientations certain
+    (:func:`~tunnelqp.geometry.predicates.strict_side`).  Coordinates of ``P`` out of the
+    error bounds' range (:func:`_in_range`) and loops that :func:`loop_boxes` could not form
+    are never certain."""
     m = P.shape[0]
     if m == 0 or not _in_range(P, 0, m) or boxes.shape[0] != ends.shape[0]:
-        return False
+        return -1
     px0 = P[:, 0].min()
     px1 = P[:, 0].max()
     py0 = P[:, 1].min()
     py1 = P[:, 1].max()
+    unsure = False
     s = 0
     for i in range(ends.shape[0]):
         e = ends[i]
@@ -206,6 +224,7 @@ def polyline_misses_loops(xy, ends, boxes, P):
         ry0 = boxes[i, 2]
         ry1 = boxes[i, 3]
         if not (px1 < rx0 or rx1 < px0 or py1 < ry0 or ry1 < py0):  # else apart: boxes apart
+            touched = False
             for j in range(max(m - 1, 1)):
                 ax = P[j, 0]
                 ay = P[j, 1]
@@ -215,14 +234,37 @@ def polyline_misses_loops(xy, ends, boxes, P):
                         or ry1 < min(ay, by)):
                     continue
                 for q in range(s, e - 1):
-                    if not segments_apart(ax, ay, bx, by, xy[q, 0], xy[q, 1], xy[q + 1, 0],
-                                          xy[q + 1, 1]):
-                        return False
-            # no edge meets the polyline: it lies wholly inside or wholly outside the loop
-            if ray_parity(xy, s, e, P[0, 0], P[0, 1]) != 0:
-                return False
+                    cx = xy[q, 0]
+                    cy = xy[q, 1]
+                    dx = xy[q + 1, 0]
+                    dy = xy[q + 1, 1]
+                    if segments_apart(ax, ay, bx, by, cx, cy, dx, dy):
+                        continue
+                    if not hits:
+                        return -1
+                    s1 = strict_side(cx, cy, dx, dy, ax, ay)
+                    s2 = strict_side(cx, cy, dx, dy, bx, by)
+                    s3 = strict_side(ax, ay, bx, by, cx, cy)
+                    s4 = strict_side(ax, ay, bx, by, dx, dy)
+                    if s1 * s2 < 0 and s3 * s4 < 0:
+                        return 1
+                    touched = True
+            # no edge meets the polyline: it lies wholly inside or wholly outside the loop;
+            # inside (in the polygon, or in one of its holes) or too close to an edge's line
+            # to tell is not certain
+            if touched or ray_parity(xy, s, e, P[0, 0], P[0, 1]) != 0:
+                if not hits:
+                    return -1
+                unsure = True
         s = e
-    return True
+    return -1 if unsure else 0
+
+
+@kernel
+def polyline_misses_loops(xy, ends, boxes, P):
+    """:func:`polyline_misses` on the loops of :func:`loop_boxes` (``ends``, ``boxes``):
+    :func:`polyline_verdict` certainly 0."""
+    return polyline_verdict(xy, ends, boxes, P, False) == 0
 
 
 @kernel

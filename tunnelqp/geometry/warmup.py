@@ -16,6 +16,7 @@ from tunnelqp.geometry.certain import (
     loop_boxes,
     polyline_misses,
     polyline_misses_loops,
+    polyline_verdict,
 )
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.predicates import point_segment_d2
@@ -40,4 +41,5 @@ def warm_up() -> None:
     line = np.array([[2.0, 2.0], [3.0, 2.0]])
     polyline_misses(sq, line)
     polyline_misses_loops(sq, *loop_boxes(sq), line)
+    polyline_verdict(sq, *loop_boxes(sq), line, True)
     _visibility_warm_up()

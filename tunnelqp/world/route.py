@@ -53,8 +53,7 @@ import shapely
 
 from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.certain import loop_boxes, ray_parity
-from tunnelqp.geometry.predicates import segments_apart, strict_side
+from tunnelqp.geometry.certain import loop_boxes, polyline_verdict
 from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
@@ -632,78 +631,27 @@ def _stub(seen: ShrunkObstacles, wp: np.ndarray, r0: np.ndarray, corner: np.ndar
             and not _visible(seen, r0, corner))
 
 
-@kernel(internal=True)
-def _in_range(v):
-    """0, or a magnitude in [1e-100, 1e100] (the error bounds of :func:`strict_side` hold)."""
-    a = abs(v)
-    return a == 0.0 or (a >= 1e-100 and a <= 1e100)
-
-
-@kernel(internal=True)
-def _segment_verdict(xy, ends, boxes, px, py, qx, qy):
-    """Whether the segment [p, q] meets a polygon whose rings are the loops ``ends``,
-    ``boxes`` (:func:`tunnelqp.geometry.certain.loop_boxes`) of the coordinates ``xy``: 1
-    certainly (it crosses an edge at a point inside both, every orientation certain:
-    :func:`strict_side`), 0 certainly not (every edge certainly apart,
-    :func:`segments_apart`, and ``p`` certainly outside every loop whose box it meets:
-    crossing parity), -1 not certain.  Certain answers are GEOS's ``intersects``."""
-    x0 = min(px, qx)
-    x1 = max(px, qx)
-    y0 = min(py, qy)
-    y1 = max(py, qy)
-    unsure = False
-    s = 0
-    for i in range(ends.shape[0]):
-        e = ends[i]
-        if not (x1 < boxes[i, 0] or boxes[i, 1] < x0 or y1 < boxes[i, 2] or boxes[i, 3] < y0):
-            touched = False
-            for k in range(s, e - 1):
-                cx = xy[k, 0]
-                cy = xy[k, 1]
-                dx = xy[k + 1, 0]
-                dy = xy[k + 1, 1]
-                if (max(cx, dx) < x0 or x1 < min(cx, dx) or max(cy, dy) < y0
-                        or y1 < min(cy, dy)):
-                    continue
-                if segments_apart(px, py, qx, qy, cx, cy, dx, dy):
-                    continue
-                s1 = strict_side(cx, cy, dx, dy, px, py)
-                s2 = strict_side(cx, cy, dx, dy, qx, qy)
-                s3 = strict_side(px, py, qx, qy, cx, cy)
-                s4 = strict_side(px, py, qx, qy, dx, dy)
-                if s1 * s2 < 0 and s3 * s4 < 0:
-                    return 1
-                touched = True
-            if touched:
-                unsure = True
-            elif ray_parity(xy, s, e, px, py) != 0:
-                # no edge meets the segment, but it is inside a ring (in the polygon, or in
-                # one of its holes) or too close to an edge's line to tell
-                unsure = True
-        s = e
-    return -1 if unsure else 0
-
-
 @kernel
 def bisect_seen(xy, ends, boxes, r0x, r0y, ax, ay, bx, by, lo, hi, steps):
     """Up to ``steps`` steps of the bisection of :func:`_farthest_seen` on the leg
     ``a -> b``: at ``mid = (lo + hi) / 2`` the point ``a + mid (b - a)`` (the float
     operations of numpy's expression), ``lo = mid`` when the segment from ``r0`` to it
-    certainly misses the polygons of the loops (:func:`_segment_verdict`), ``hi = mid`` when
-    it certainly meets one.  Returns ``(lo, hi, done)``: after ``done < steps`` steps the
-    next point's answer is not certain here (the caller asks shapely).  Loops that
-    :func:`~tunnelqp.geometry.certain.loop_boxes` could not form, coordinates out of the
-    error bounds' range and the point ``r0`` itself are never certain."""
-    if boxes.shape[0] != ends.shape[0]:
-        return lo, hi, 0
+    certainly misses the polygons of the loops, ``hi = mid`` when it certainly meets one
+    (:func:`~tunnelqp.geometry.certain.polyline_verdict`).  Returns ``(lo, hi, done)``:
+    after ``done < steps`` steps the next point's answer is not certain here (the caller
+    asks shapely).  The point ``r0`` itself is never certain."""
+    seg = np.empty((2, 2))
+    seg[0, 0] = r0x
+    seg[0, 1] = r0y
     for it in range(steps):
         mid = 0.5 * (lo + hi)
         px = ax + mid * (bx - ax)
         py = ay + mid * (by - ay)
-        if (not (_in_range(px) and _in_range(py) and _in_range(r0x) and _in_range(r0y))
-                or (px == r0x and py == r0y)):
+        if px == r0x and py == r0y:
             return lo, hi, it
-        v = _segment_verdict(xy, ends, boxes, r0x, r0y, px, py)
+        seg[1, 0] = px
+        seg[1, 1] = py
+        v = polyline_verdict(xy, ends, boxes, seg, True)
         if v < 0:
             return lo, hi, it
         if v == 0:
