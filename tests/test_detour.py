@@ -100,6 +100,42 @@ def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direc
     assert route_length(polys, a, np.array([-1.0, 3.0]), 0.3) == pytest.approx(np.hypot(1, 3))
 
 
+def test_route_length_is_on_the_route_searchs_supersets_and_reuses_their_memo() -> None:
+    """route_length among a rooms scene's obstacles (walls static, pedestrians moving) at
+    successive times and clearances: the length among the route search's coarse supersets
+    at offset 0 (each obstacle simplified by t and mitre-dilated by t, t = min(0.1 rho,
+    d / 4)), the same with the offset memo carried from call to call (as the workspace's
+    survey carries ``cache.offsets``), and the walls' supersets then come from the memo."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world.route import ShrunkObstacles
+
+    sc = random_scene("rooms", "unicycle", 12)
+    r0, rg = sc.x0[:2], sc.goal
+    offsets: dict = {}
+    reused = 0
+    for t in (0.0, 0.5, 1.0):
+        base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles], dtype=object)
+        for rho in (0.3, 0.15):
+            dil = conservative_buffer(base, rho, method="auto")
+            near = np.minimum(shapely.distance(dil, shapely.Point(r0)),
+                              shapely.distance(dil, shapely.Point(rg)))
+            tt = np.minimum(0.1 * rho, 0.25 * near)
+            coarse = shapely.buffer(shapely.simplify(dil, tt), tt, quad_segs=1,
+                                    join_style="mitre")
+            expected = shortest_path(list(coarse), r0, rg).length
+            assert route_length(dil, r0, rg, rho) == expected
+            keys = tuple((shapely.to_wkb(g), rho) for g in base)
+            carried = ShrunkObstacles(dil, rho, keys, offsets=offsets)
+            before = [carried.offset_made.get((k, 0.0)) for k in keys]
+            assert route_length(dil, r0, rg, rho, carried) == expected
+            reused += sum(b is not None and carried.offset_made[(k, 0.0)] is b
+                          for k, b in zip(keys, before, strict=True))
+            offsets = carried.offset_made
+    static = sum(o.is_static for o in sc.obstacles)
+    assert static and reused == 4 * static  # the walls, at the two later times and clearances
+
+
 def test_a_survey_runs_only_where_a_smaller_clearance_opens_a_passage_at_bounded_cost(
 ) -> None:
     """may_open: two walls 0.4 m apart (closed at rho = 0.3, open at the floor 0.075) admit a

@@ -46,7 +46,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.geometry.visibility import shortest_path
-from tunnelqp.world.route import SIMPLIFY_FRACTION
+from tunnelqp.world.route import ShrunkObstacles, end_distances
 
 __all__ = [
     "DETOUR_RATIO",
@@ -97,22 +97,26 @@ def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
     return floor
 
 
-def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float) -> float:
+def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float,
+                 seen: ShrunkObstacles | None = None) -> float:
     r"""Length of the shortest path from ``r0`` to ``rg`` among the :math:`\rho`-dilated
-    obstacles ``dilated`` (``inf`` when none exists), computed on coarse supersets: each
-    obstacle simplified by :math:`t` and dilated by :math:`t` again (mitre joins), :math:`t =
+    obstacles ``dilated`` (``inf`` when none exists), computed on the route search's coarse
+    supersets at offset 0 (:meth:`~tunnelqp.world.route.ShrunkObstacles.supersets`: each
+    obstacle simplified by :math:`t` and dilated by :math:`t` again, mitre joins, :math:`t =
     \min(` :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, a quarter of its
-    distance from ``r0`` and ``rg``), so that the visibility graph has few vertices and
+    distance from ``r0`` and ``rg``)), so that the visibility graph has few vertices and
     neither point is covered.  A superset: the length is at least the exact one, at most
-    that of a path kept :math:`2t` further away."""
+    that of a path kept :math:`2t` further away.  ``seen``: a
+    :class:`~tunnelqp.world.route.ShrunkObstacles` of ``dilated`` whose offset memo (with
+    keys) gives the supersets of unchanged obstacles without GEOS calls; default a fresh
+    one."""
     direct = float(np.hypot(*(rg - r0)))
     if len(dilated) == 0 or not shapely.intersects(
             dilated, shapely.linestrings(np.stack([r0, rg]))).any():
         return direct  # the segment is free
-    near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
-                      shapely.distance(dilated, shapely.Point(rg)))
-    t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-    polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
+    if seen is None:
+        seen = ShrunkObstacles(dilated, rho)
+    polys = seen.supersets(end_distances(dilated, r0, rg), 0.0)
     return shortest_path(list(polys), r0, rg).length
 
 

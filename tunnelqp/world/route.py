@@ -60,8 +60,8 @@ from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
            "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "Enclosures", "ShrunkObstacles",
-           "bisect_seen", "enclosing_members", "face_holes", "joined_near", "moved_apart",
-           "route_waypoint", "separated", "separated_cached", "unbounded_face"]
+           "bisect_seen", "enclosing_members", "end_distances", "face_holes", "joined_near",
+           "moved_apart", "route_waypoint", "separated", "separated_cached", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -503,6 +503,18 @@ class ShrunkObstacles:
         self.candidates(np.full(2, -np.inf), np.full(2, np.inf))
         return self.polys
 
+    def supersets(self, near: np.ndarray, fraction: float) -> np.ndarray:
+        r"""The route's coarse supersets of the polygons at the offset ``fraction`` of
+        :math:`\rho` (:func:`route_waypoint`; :func:`tunnelqp.world.detour.route_length` at
+        0): each simplified by :math:`t = \min(` :data:`SIMPLIFY_FRACTION` :math:`\rho,
+        d/4)` (its boundary moves by at most :math:`t`), then mitre-dilated by :math:`t +
+        \min(f\rho, d/4)`, :math:`d` its distance from the route's ends (``near``,
+        :func:`end_distances`): supersets of the polygons whose visibility graph has few
+        vertices and that cover neither end.  Memoised by :meth:`offsets` (slot
+        ``fraction``)."""
+        t = np.minimum(SIMPLIFY_FRACTION * self.rho, 0.25 * near)
+        return self.offsets(t, t + np.minimum(fraction * self.rho, 0.25 * near), fraction)
+
     def offsets(self, t: np.ndarray, grow: np.ndarray, slot: float) -> np.ndarray:
         """``shapely.buffer(shapely.simplify(dilated, t), grow, quad_segs=1,
         join_style="mitre")`` (per polygon its own ``t`` and ``grow``): the route's coarse
@@ -536,6 +548,13 @@ class ShrunkObstacles:
             for i in todo:
                 self.offset_made[tags[i]] = (ts[i], gs[i], out[i])
         return out
+
+
+def end_distances(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray) -> np.ndarray:
+    """Per polygon of ``dilated`` its distance from the nearer of ``r0`` and ``rg`` (the
+    ``near`` of :meth:`ShrunkObstacles.supersets`)."""
+    return np.minimum(shapely.distance(dilated, shapely.Point(r0)),
+                      shapely.distance(dilated, shapely.Point(rg)))
 
 
 def _obstacle_of(key):
@@ -599,16 +618,12 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
                 return wp, route
     if not search:
         return None, previous
-    near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
-                      shapely.distance(dilated, shapely.Point(rg)))
+    near = end_distances(dilated, r0, rg)
     for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
         if deadline is not None and clock_now() > deadline:
             return None, None  # out of time: rg itself (the next step searches again)
         if fraction > 0:
-            # coarse supersets: simplified by t (the boundary moves by at most t), then
-            # dilated by t plus the offset, so the visibility graph has few vertices
-            t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-            polys = seen.offsets(t, t + np.minimum(fraction * rho, 0.25 * near), fraction)
+            polys = seen.supersets(near, fraction)
             if (separated(polys, r0, rg) if seen.offset_keys is None else separated_cached(
                     polys, r0, rg, seen.offset_keys, seen.unions_old, seen.unions_made)):
                 continue  # closed at this offset: no visibility graph for a NO_PATH
