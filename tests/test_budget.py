@@ -128,6 +128,29 @@ def test_shrunk_obstacles_answer_as_the_full_set():
     assert not idle.done.any()
 
 
+def test_shrunk_obstacles_carry_every_clearance_of_the_current_obstacles_by_obstacle():
+    """The memo of the visibility polygons is by obstacle: a call at another clearance keeps
+    the last one's polygons of the current obstacles (and adds its own), a call after an
+    obstacle changed drops that obstacle's entries at every clearance and reuses the others',
+    and the caller's memo is left as it was."""
+    _, dil, _, _ = _dense_scene(50, seed=5)
+    arr = np.asarray(dil, dtype=object)
+    names = [f"o{i}" for i in range(len(arr))]
+    first = ShrunkObstacles(arr, 0.3, [(o, 0.3) for o in names], {})
+    first.all()
+    memo = first.made
+    second = ShrunkObstacles(arr, 0.15, [(o, 0.15) for o in names], memo)
+    assert not second.done.any()  # another clearance: other polygons
+    second.all()
+    assert all(len(memo[o]) == 1 for o in names)  # the caller's memo as it was
+    assert set(second.made) == set(names) and all(len(second.made[o]) == 2 for o in names)
+    moved = ["new", *names[1:]]
+    third = ShrunkObstacles(arr, 0.3, [(o, 0.3) for o in moved], second.made)
+    assert not third.done[0] and third.done[1:].all()
+    assert set(third.made) == set(names[1:])
+    assert all(third.polys[i] is first.polys[i] for i in range(1, len(arr)))
+
+
 def test_route_offsets_are_the_direct_buffers_and_carry_over():
     """The route search's offset polygons (simplified, then mitre-buffered, per polygon its own
     tolerance and growth) are those of the direct vectorised call; the next call takes a
@@ -156,7 +179,7 @@ def test_route_offsets_are_the_direct_buffers_and_carry_over():
     assert all(g.equals_exact(d, 0.0) for g, d in zip(o2, direct(t2, grow), strict=True))
     assert all(g is not h for g, h in zip(second.offsets(t2, grow, 0.1), o2, strict=True))
     third = ShrunkObstacles(arr, 0.3, keys2, {}, second.offset_made)
-    assert {k for k, _ in third.offset_made} == set(keys[1:])
+    assert set(third.offset_made) == set(keys[1:])  # (by obstacle: a string key is its own)
     o3 = third.offsets(t2, grow, 0.5)
     assert o3[0] is not o2[0] and all(o3[i] is o2[i] for i in range(1, len(arr)))
 

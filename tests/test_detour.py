@@ -127,9 +127,9 @@ def test_route_length_is_on_the_route_searchs_supersets_and_reuses_their_memo() 
             assert route_length(dil, r0, rg, rho) == expected
             keys = tuple((shapely.to_wkb(g), rho) for g in base)
             carried = ShrunkObstacles(dil, rho, keys, offsets=offsets)
-            before = [carried.offset_made.get((k, 0.0)) for k in keys]
+            before = [carried.offset_made.get(k[0], {}).get((k, 0.0)) for k in keys]
             assert route_length(dil, r0, rg, rho, carried) == expected
-            reused += sum(b is not None and carried.offset_made[(k, 0.0)] is b
+            reused += sum(b is not None and carried.offset_made[k[0]][(k, 0.0)] is b
                           for k, b in zip(keys, before, strict=True))
             offsets = carried.offset_made
     static = sum(o.is_static for o in sc.obstacles)

@@ -68,12 +68,13 @@ class WorldCache:
         The last fallback world's route to its goal reference
         (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.
     shrunk : dict
-        ``(key, rho) -> shrunk polygon``: the visibility polygons of the last fallback world's
-        route (:class:`tunnelqp.world.route.ShrunkObstacles`), so a step that falls back again
-        buffers only the obstacles that changed.
+        ``key -> {(key, rho) -> shrunk polygon}``: the visibility polygons of the last fallback
+        world's route (:class:`tunnelqp.world.route.ShrunkObstacles`), by obstacle, so a step
+        that falls back again buffers only the obstacles that changed.
     offsets : dict
-        ``((key, rho), slot) -> (t, grow, polygon)``: the route search's offset polygons of
-        the current obstacles (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
+        ``key -> {((key, rho), slot) -> (t, grow, polygon)}``: the route search's and the
+        detour survey's offset polygons of the current obstacles, by obstacle
+        (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
     offset_unions : dict
         The last route search's connectivity data of those offset polygons (as ``unions``,
         by the offset polygons' keys).

@@ -439,10 +439,13 @@ class ShrunkObstacles:
     the scene) meets the segment's box, and only those are buffered.  Each polygon is buffered
     alone, as in one vectorised call, so every test answers as against all of them.  ``keys``
     (one exact identity key per polygon, :attr:`StarWorld.dilated_keys`) with ``memo`` (a dict
-    ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
+    ``obstacle -> {key -> shrunk polygon}``, the caller's; the obstacle of a key
+    ``(obstacle, rho[, "hull"])`` is its first item) carry the buffers over to the next call:
     unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries and
-    those of the memo's for the current obstacles at other clearances;
-    ``offsets`` (the caller's dict of the last call's :attr:`offset_made`) does the same for
+    those of the memo's for the current obstacles at other clearances (by obstacle, so that
+    carrying them is one look-up per current obstacle, however many clearances the memo
+    holds); ``offsets`` (the caller's dict of the last call's :attr:`offset_made`, ``obstacle
+    -> {(key, slot) -> (t, grow, polygon)}``) does the same for
     the route search's offset polygons (:meth:`offsets`), and ``offset_unions`` (the last
     call's :attr:`unions_made`) for their connectivity test (:func:`separated_cached` on the
     offset polygons' keys)."""
@@ -456,24 +459,26 @@ class ShrunkObstacles:
         self.done = np.zeros(n, dtype=bool)
         self.keys = keys
         self.made: dict = {}
-        # the route's offset polygons (:meth:`offsets`) of the current polygons, by (key, slot)
+        # the route's offset polygons (:meth:`offsets`) of the current polygons, by obstacle,
+        # then (key, slot)
         self.offset_made: dict = {}
         self.unions_old = offset_unions if offset_unions is not None else {}
         self.unions_made: dict = {}
         self.offset_keys: tuple | None = None  # the last offsets' identity keys
         # the entries of the current obstacles at every clearance are carried (a search at
-        # another rho between two at this one keeps this one's polygons)
-        current = {_obstacle_of(k) for k in keys} if keys is not None else set()
-        if keys is not None and offsets:
-            self.offset_made.update((tag, v) for tag, v in offsets.items()
-                                    if _obstacle_of(tag[0]) in current)
-        if keys is not None and memo:
-            self.made.update((k, g) for k, g in memo.items() if _obstacle_of(k) in current)
-            for i, k in enumerate(keys):
-                g = memo.get(k)
-                if g is not None:
-                    self.polys[i] = g
-                    self.done[i] = True
+        # another rho between two at this one keeps this one's polygons): one look-up per
+        # current obstacle, whatever the number of clearances in the memos
+        if keys is not None and (offsets or memo):
+            current = [_obstacle_of(k) for k in keys]
+            if offsets:
+                self.offset_made = {o: offsets[o] for o in current if o in offsets}
+            if memo:
+                self.made = {o: memo[o] for o in current if o in memo}
+                for i, (o, k) in enumerate(zip(current, keys, strict=True)):
+                    g = self.made[o].get(k) if o in self.made else None
+                    if g is not None:
+                        self.polys[i] = g
+                        self.done[i] = True
         box = shapely.bounds(dilated) if n else np.zeros((0, 4))
         pad = 1e-9 * max(1.0, float(np.abs(box).max())) if n else 0.0
         self.lo = box[:, :2] - pad
@@ -489,7 +494,7 @@ class ShrunkObstacles:
             self.done[todo] = True
             if self.keys is not None:
                 for i in todo.tolist():
-                    self.made[self.keys[i]] = self.polys[i]
+                    _put(self.made, self.keys[i], self.keys[i], self.polys[i])
         return idx
 
     def misses(self, geom) -> bool:
@@ -537,7 +542,7 @@ class ShrunkObstacles:
                                                                      strict=True))
         todo = []
         for i, tag in enumerate(tags):
-            hit = self.offset_made.get(tag)
+            hit = self.offset_made.get(_obstacle_of(tag[0]), _NONE).get(tag)
             if hit is not None and hit[0] == ts[i] and hit[1] == gs[i]:
                 out[i] = hit[2]
             else:
@@ -546,7 +551,7 @@ class ShrunkObstacles:
             out[todo] = shapely.buffer(shapely.simplify(self.dilated[todo], t[todo]),
                                        grow[todo], quad_segs=1, join_style="mitre")
             for i in todo:
-                self.offset_made[tags[i]] = (ts[i], gs[i], out[i])
+                _put(self.offset_made, self.keys[i], tags[i], (ts[i], gs[i], out[i]))
         return out
 
 
@@ -555,6 +560,18 @@ def end_distances(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray) -> np.nda
     ``near`` of :meth:`ShrunkObstacles.supersets`)."""
     return np.minimum(shapely.distance(dilated, shapely.Point(r0)),
                       shapely.distance(dilated, shapely.Point(rg)))
+
+
+#: The entries of an obstacle without any (read only).
+_NONE: dict = {}
+
+
+def _put(memo: dict, key, tag, value) -> None:
+    """``memo[obstacle][tag] = value`` for the obstacle of the dilation key ``key``
+    (:func:`_obstacle_of`), in a new inner dict: the inner dicts of a memo carried from the
+    caller's are shared with it, and stay as they were."""
+    o = _obstacle_of(key)
+    memo[o] = {**memo.get(o, _NONE), tag: value}
 
 
 def _obstacle_of(key):
