@@ -168,23 +168,24 @@ def test_survey_order_decision_and_hysteresis() -> None:
     assert floor == 0.3 / 4 == FLOOR * rho0
     s = DetourSurvey(np.zeros(2), np.ones(2))
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == rho0
-    s.lengths[rho0] = 10.0  # > 1.2 * direct: the floor is needed
+    _measure(s, rho0, 10.0)  # > 1.2 * direct: the floor is needed
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == floor
-    s.lengths[floor] = 5.0
+    _measure(s, floor, 5.0)
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == 0.15
-    s.lengths[0.15] = 5.9  # within 1.2 * 5
+    _measure(s, 0.15, 5.9)  # within 1.2 * 5
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) is None
     assert s.done and s.cap == 0.15 and s.base == rho0
     # a new survey with 0.15 in force: rho0 at 1.15 times the floor's route is not enough
     # (the stricter factor 1 + 0.5 * 0.2 = 1.1), 0.15 is kept
     n = s.renewed(np.ones(2), np.ones(2))
     assert n.cap == 0.15 and not n.done and not n.lengths
-    n.lengths.update({rho0: 5.75, floor: 5.0, 0.15: 5.0})
+    for level, length in ((rho0, 5.75), (floor, 5.0), (0.15, 5.0)):
+        _measure(n, level, length)
     assert n.next_level(rho0, floor, gamma, 1.2, direct=4.0) is None and n.cap == 0.15
     assert HYSTERESIS == 0.5
     # a short route at the current clearance decides without the floor: it becomes the cap
     m = DetourSurvey(np.zeros(2), np.ones(2))
-    m.lengths[0.15] = 4.1
+    _measure(m, 0.15, 4.1)
     assert m.next_level(0.15, floor, gamma, 1.2, direct=4.0) is None and m.cap == 0.15
     # and the survey is stale when the clearance rises above it, or the robot moved
     assert m.stale(np.zeros(2), np.ones(2), rho0, rho=0.3)
@@ -194,6 +195,28 @@ def test_survey_order_decision_and_hysteresis() -> None:
     k = m.renewed(np.zeros(2), np.ones(2))
     assert k.next_level(floor, floor, gamma, 1.2, direct=4.0) is None
     assert not k.done and k.cap == 0.15
+
+
+def test_a_survey_measures_a_clearance_once_and_files_it_under_that_clearance() -> None:
+    """A ladder value whose world the sliver rule takes at a smaller clearance: its route
+    length is the one at that clearance, filed under it; a ladder value with the same world
+    is not measured again, and the decision reads its length through the level."""
+    rho0, gamma = 0.3, 0.5
+    floor = floor_clearance(rho0, gamma, rho0 / 64)
+    s = DetourSurvey(np.zeros(2), np.ones(2))
+    _measure(s, rho0, 10.0)
+    _measure(s, floor, 5.0)
+    assert s.next_level(rho0, floor, gamma, 1.1, direct=5.0) == 0.15
+    assert s.measured(0.15, floor)  # 0.15 passed over for the floor: known, not measured
+    assert s.lengths == {rho0: 10.0, floor: 5.0} and s.length(0.15) == 5.0
+    assert s.next_level(rho0, floor, gamma, 1.1, direct=5.0) is None
+    assert s.done and s.cap == 0.15  # the ladder value, whose world is the floor's
+
+
+def _measure(survey: DetourSurvey, level: float, length: float) -> None:
+    """A route length measured for ``level`` at that clearance (no sliver)."""
+    assert not survey.measured(level, level)
+    survey.lengths[level] = length
 
 
 def test_bad_ratio_is_rejected() -> None:

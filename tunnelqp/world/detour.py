@@ -148,8 +148,13 @@ class DetourSurvey:
     at, goal : ndarray, shape (2,)
         Robot position and goal where the survey started.
     lengths : dict
-        ``ladder clearance -> route length`` (:func:`route_length` from that clearance's
-        :math:`r^0` to its :math:`r^g`).
+        ``clearance -> route length`` (:func:`route_length` from that clearance's
+        :math:`r^0` to its :math:`r^g`), by the clearance the route was measured at.
+    levels : dict
+        ``ladder clearance -> clearance``: the clearance of the world the rule gives for a
+        ladder value it asked for (the workspace's step 1 from that value down: the sliver
+        rule may pass it over for a smaller one), so that two ladder values with one world
+        share one route length.
     cap : float or None
         The clearance in force: the ladder value the rule lowers a larger :math:`\rho` to
         (None: no lowering); until this survey is complete, the previous survey's.  A survey
@@ -165,6 +170,7 @@ class DetourSurvey:
     at: np.ndarray
     goal: np.ndarray
     lengths: dict = field(default_factory=dict)
+    levels: dict = field(default_factory=dict)
     cap: float | None = None
     done: bool = False
     base: float = math.inf
@@ -188,6 +194,17 @@ class DetourSurvey:
         :func:`may_open`), without a route length."""
         self._decide(None, rho)
 
+    def measured(self, level: float, clearance: float) -> bool:
+        """Record that the ladder value ``level`` gives the world at ``clearance``; whether
+        the route length at that clearance is known (another ladder value gave it)."""
+        self.levels[level] = clearance
+        return clearance in self.lengths
+
+    def length(self, level: float) -> float | None:
+        """The route length of the world of the ladder value ``level``; None: not measured."""
+        q = self.levels.get(level)
+        return None if q is None else self.lengths.get(q)
+
     def next_level(self, rho: float, floor: float, gamma: float, ratio: float,
                    direct: float) -> float | None:
         r"""The ladder clearance whose route length is needed next, or None when the lengths
@@ -199,13 +216,13 @@ class DetourSurvey:
         :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ..."""
         if rho <= floor * (1.0 + 1e-12):
             return None  # nothing below this clearance to compare with: the cap stays
-        top = self.lengths.get(rho)
+        top = self.length(rho)
         if top is None:
             return rho
         if top <= self._factor(rho, ratio) * direct:
             self._decide(rho, rho)
             return None
-        lo = self.lengths.get(floor)
+        lo = self.length(floor)
         if lo is None:
             return floor
         if not math.isfinite(lo):
@@ -213,7 +230,7 @@ class DetourSurvey:
             return None
         q = rho
         while q > floor * (1.0 + 1e-12):
-            length = self.lengths.get(q)
+            length = self.length(q)
             if length is None:
                 return q
             if length <= self._factor(q, ratio) * lo:

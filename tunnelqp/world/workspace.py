@@ -429,13 +429,15 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
             if level not in states:
                 states[level] = at(level)
             q, q0, qd, qg, _, qh = states[level]
+            if survey.measured(level, q):
+                continue  # (the sliver rule gave a clearance already measured)
             keys = _dilation_keys(wkbs, q, qh)
             if kept is not None:
                 qd, keys = qd[kept], tuple(k for k, s in zip(keys, kept.tolist(), strict=True)
                                            if s)
             # the coarse supersets of unchanged obstacles from the route search's memo
             seen = ShrunkObstacles(qd, q, keys, offsets=cache.offsets)
-            survey.lengths[level] = route_length(qd, q0, qg, q, seen)
+            survey.lengths[q] = route_length(qd, q0, qg, q, seen)
             cache.offsets = seen.offset_made
         cap = survey.cap
         if cap is None or cap >= rho * (1.0 - 1e-12):
