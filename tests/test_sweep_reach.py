@@ -17,6 +17,8 @@ from tunnelqp.simulation import ClockedObstacle
 from tunnelqp.sweep import (
     REACH_MARGIN,
     approaching_sweeps,
+    escape_phases,
+    in_reach,
     poses_many,
     swept_obstacles,
     within_reach,
@@ -60,6 +62,17 @@ def _crowd_state(seed: int, periods: int = 12):
     return sc, crowd, crowd.t
 
 
+def _sweeps(sc, t: float):
+    """The scene's obstacles dilated by the robot radius on the controller's clock, their
+    poses at ``t`` and their sweeps over the period (no speed bound below 1e9)."""
+    obs = [ClockedObstacle(o.dilate(sc.robot.radius), 0.0) for o in sc.obstacles]
+    poses = np.empty(len(obs), dtype=object)
+    poses[:] = poses_many(obs, t)
+    swept = np.empty(len(obs), dtype=object)
+    swept[:] = swept_obstacles(obs, t, sc.dt, 1e9, poses)
+    return obs, poses, swept
+
+
 def test_an_input_that_misses_the_sweeps_within_reach_misses_every_pedestrian():
     """sweep.within_reach on a real social-force crowd (10-40 walkers, their sweeps the
     ball of their speed cap): a sweep is replaced by the pose exactly when it is farther than
@@ -70,11 +83,7 @@ def test_an_input_that_misses_the_sweeps_within_reach_misses_every_pedestrian():
     for seed in (2, 5):
         sc, crowd, t = _crowd_state(seed)
         robot, dt, a = sc.robot, sc.dt, sc.robot.radius
-        obs = [ClockedObstacle(o.dilate(a), 0.0) for o in sc.obstacles]
-        poses = np.empty(len(obs), dtype=object)
-        poses[:] = poses_many(obs, t)
-        swept = np.empty(len(obs), dtype=object)
-        swept[:] = swept_obstacles(obs, t, dt, 1e9, poses)
+        obs, poses, swept = _sweeps(sc, t)
         rng = np.random.default_rng(seed)
         lo, hi = sc.bounds
         positions = []
@@ -112,6 +121,61 @@ def test_an_input_that_misses_the_sweeps_within_reach_misses_every_pedestrian():
                             assert shapely.distance(o.at(t + s), q) > a
                 checked += 1
     assert replaced > 0 and kept > 0 and certified > 50 and checked > 5
+
+
+def test_one_reach_rule_for_the_kept_sweeps_and_the_split_ones():
+    """sweep.in_reach (the one owner of "within reach": not farther than the reach plus
+    REACH_MARGIN) on a real social-force crowd: within_reach and escape_phases measure with
+    it when not given its mask, and give the same sets with the mask measured once (as the
+    controller does); the sweeps escape_phases splits are exactly those within_reach keeps
+    (elsewhere every phase is the period's set)."""
+    sc, _, t = _crowd_state(5)
+    robot, dt = sc.robot, sc.dt
+    obs, poses, swept = _sweeps(sc, t)
+    rng = np.random.default_rng(8)
+    split = 0
+    for _ in range(60):
+        p = rng.uniform(*sc.bounds)
+        if shapely.distance(poses, shapely.Point(p)).min() < 0.05:
+            continue
+        reach = robot.reach(robot.initial_state(p, 0.0), dt)
+        near = in_reach(swept, p, reach)
+        assert np.array_equal(near, shapely.distance(swept, shapely.Point(p))
+                              <= reach + REACH_MARGIN)
+        red = within_reach(swept, poses, p, reach, near)
+        assert all(r is s for r, s in zip(red, within_reach(swept, poses, p, reach),
+                                          strict=True))
+        phases = escape_phases(obs, red, p, reach, t, dt, 1e9, poses, near)
+        again = escape_phases(obs, red, p, reach, t, dt, 1e9, poses)
+        assert (phases is None) == (again is None)
+        if phases is None:
+            continue
+        assert len(phases) == len(again)
+        for ph, ag in zip(phases, again, strict=True):
+            assert all(g.equals_exact(h, 0.0) for g, h in zip(ph, ag, strict=True))
+            assert all(ph[j] is red[j] for j in np.flatnonzero(~near))
+        split += int(near.sum())
+    assert split > 0
+
+
+def test_a_straight_movers_point_velocity_is_the_general_formula():
+    """Obstacle.point_velocity of a body on a straight motion without rotation (its
+    velocity without the pose when both components are non-zero) is, to the bit, the
+    general formula v + w (q - c)^perp with w = 0, also with zero and negative zero
+    components (approaching_sweeps takes every mover's point velocity from it)."""
+    from tunnelqp.obstacles import Circle, ConstantVelocity
+
+    rng = np.random.default_rng(9)
+    for v in ((1.0, -0.5), (0.0, 0.7), (-0.0, -0.3), (0.4, 0.0), (0.0, 0.0), (-0.0, 0.5)):
+        o = Circle((0.5, -0.2), 0.3, ConstantVelocity(v=v))
+        for _ in range(20):
+            q, t = rng.normal(size=2) * 2.0, float(rng.uniform(0.0, 5.0))
+            c, _ = o.pose(t)
+            r = q - c
+            general = o.velocity(t) + o.angular_rate(t) * np.array([-r[1], r[0]])
+            got = o.point_velocity(q, t)
+            assert np.array_equal(got, general)
+            assert np.array_equal(np.signbit(got), np.signbit(general))
 
 
 def test_approaching_sweeps_keeps_the_sweeps_of_obstacles_coming_at_the_robot():

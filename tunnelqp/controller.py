@@ -46,6 +46,7 @@ from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.sweep import (
     approaching_sweeps,
     escape_phases,
+    in_reach,
     poses_many,
     swept_obstacles,
     within_reach,
@@ -450,10 +451,11 @@ class TunnelController:
                 if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
                     attempts.insert(0, plan)
                 reach = robot.reach(x, p.dt)  # (once: the reach test and the phases)
-                swept = within_reach(full, obstacles, pos, reach)
+                near = in_reach(full, pos, reach)  # (measured once: the sets and the phases)
+                swept = within_reach(full, obstacles, pos, reach, near)
                 if any(s is not o for s, o in zip(swept, obstacles, strict=True)):
                     guard = [escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max,
-                                           obstacles),
+                                           obstacles, near),
                              bool(np.any(shapely.intersects_xy(swept, *map(float, pos))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"

@@ -34,6 +34,7 @@ from tunnelqp.errors import InvalidObstacleError, InvalidParameterError
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import convex_cover, ring_unions
 from tunnelqp.geometry.hull import outer_simplify_rings
+from tunnelqp.geometry.rings import ring_offsets
 from tunnelqp.motion import (
     ConstantVelocity,
     Interval,
@@ -315,7 +316,15 @@ class Obstacle:
 
     def point_velocity(self, q: Any, t: float) -> np.ndarray:
         r"""Velocity of the body point at world position ``q`` at time ``t``:
-        :math:`\dot d + \omega \times (q - c(t))`."""
+        :math:`\dot d + \omega \times (q - c(t))`.  Without rotation and with both
+        components of :math:`\dot d` non-zero that sum is exactly :math:`\dot d`, with no
+        pose; for a straight motion it is then ``Motion.linear_velocity``, with neither
+        velocity nor rate evaluated (the one owner of that shortcut, which
+        :func:`tunnelqp.sweep.approaching_sweeps` relies on; a zero component could become
+        -0 in the sum, which then decides)."""
+        lin = self._motion.linear_velocity
+        if lin is not None and lin[0] != 0.0 and lin[1] != 0.0:
+            return lin + 0.0
         v = self._motion.velocity(t)
         w = self._motion.angular_rate(t)
         if w == 0.0 and v[0] != 0.0 and v[1] != 0.0:
@@ -341,7 +350,7 @@ class Obstacle:
         at every pose."""
         if self._cover is None:
             exact = convex_cover(self.body())
-            off = np.cumsum([0] + [len(r) for r in exact]).astype(np.int64)
+            off = ring_offsets([len(r) for r in exact])
             xy, off = outer_simplify_rings(np.ascontiguousarray(np.vstack(exact)), off,
                                            COVER_TOLERANCE)
             self._cover = [xy[off[i]:off[i + 1]] for i in range(len(exact))]

@@ -88,10 +88,11 @@ import shapely
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions, ring_unions_flat
 from tunnelqp.geometry.hull import ahead_hulls, convex_sums
+from tunnelqp.geometry.rings import ring_offsets
 
 __all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "approaching_sweeps",
-           "escape_phases", "poses_many", "sweep_phases", "swept_obstacles", "swept_pieces_many",
-           "within_reach"]
+           "escape_phases", "in_reach", "poses_many", "sweep_phases", "swept_obstacles",
+           "swept_pieces_many", "within_reach"]
 
 #: Vertices of the regular polygon that stands for a disc in swept sets.
 DISC_SIDES = 16
@@ -108,7 +109,7 @@ _DISC_POLYGON = np.column_stack([np.cos(np.arange(DISC_SIDES) * 2 * np.pi / DISC
 #: sub-segment of each sub-interval must miss that sub-interval's sweep: finer splits admit
 #: escapes closer to an obstacle).
 ESCAPE_PHASES = (4, 8, 16, 32, 64)
-#: Slack [m] on the robot's reach in :func:`within_reach`: a sweep counts as out of reach only
+#: Slack [m] on the robot's reach (:func:`in_reach`): a sweep counts as out of reach only
 #: when it is farther than the reach plus this (rounding of the distances and of the
 #: robot model's displacement).
 REACH_MARGIN = 1e-6
@@ -260,9 +261,9 @@ class _Bodies:
         covers = [bodies[j].cover for j in self.groups]
         self.npieces = [len(c) for c in covers]
         stacks = [bodies[j].cover_stack for j in self.groups]
-        self.rows = _offsets([len(c) for c in stacks])  # each group's rows in ``stack``
+        self.rows = ring_offsets([len(c) for c in stacks])  # each group's rows in ``stack``
         self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
-        self.voff = _offsets([len(r) for c in covers for r in c])
+        self.voff = ring_offsets([len(r) for c in covers for r in c])
         self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
         vel = [bodies[j].motion.linear_velocity for j in self.groups]
         self.lin = np.array([g for g, v in enumerate(vel) if v is not None], dtype=np.int64)
@@ -345,7 +346,7 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
         paths[g] = pts
         plen[g] = len(pts)
         scales[g] = margin / math.cos(math.pi / DISC_SIDES) if margin > 0 else 0.0
-    poff = _offsets(plen.tolist())
+    poff = ring_offsets(plen.tolist())
     P = np.empty((int(poff[-1]), 2))
     for g, pts in paths.items():
         P[poff[g]:poff[g + 1]] = pts
@@ -360,13 +361,7 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
     for g, j in enumerate(groups):
         if mv[g]:
             moving[j], npieces[j] = True, info.npieces[g]
-    return S, _offsets(sizes[sizes > 0].tolist()), moving, npieces
-
-
-def _offsets(sizes: list[int]) -> np.ndarray:
-    off = np.zeros(len(sizes) + 1, dtype=np.int64)
-    np.cumsum(sizes, out=off[1:])
-    return off
+    return S, ring_offsets(sizes[sizes > 0].tolist()), moving, npieces
 
 
 def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
@@ -446,7 +441,7 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: fl
 
 
 def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geometry],
-                 p: np.ndarray, reach: float) -> np.ndarray:
+                 p: np.ndarray, reach: float, near: np.ndarray | None = None) -> np.ndarray:
     r"""The sweeps that the robot can meet in the period; the others replaced by the poses.
 
     A robot at :math:`p` whose displacement over the period is at most ``reach``
@@ -475,6 +470,9 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
         The robot's position.
     reach : float
         Upper bound [m] of the robot's displacement over the period (every admissible input).
+    near : ndarray of bool, optional
+        :func:`in_reach` of ``swept``, when the caller has it (the distances are measured
+        once for this and :func:`escape_phases`).
 
     Returns
     -------
@@ -484,11 +482,24 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
     out = np.empty(len(swept), dtype=object)
     out[:] = list(swept)
     if len(out):
-        far = shapely.distance(out, shapely.Point(float(p[0]), float(p[1]))) \
-            > float(reach) + REACH_MARGIN
-        for j in np.flatnonzero(far).tolist():
+        if near is None:
+            near = in_reach(out, p, reach)
+        for j in np.flatnonzero(~near).tolist():
             out[j] = poses[j]
     return out
+
+
+def in_reach(swept: Sequence[shapely.Geometry], p: np.ndarray, reach: float) -> np.ndarray:
+    r"""Which of the sets ``swept`` a robot at ``p`` can meet in the period: those within
+    ``reach`` (:math:`\rho_r`) plus :data:`REACH_MARGIN` of ``p`` (boolean mask), the one
+    owner of that rule (:func:`within_reach` keeps these sweeps, :func:`escape_phases`
+    splits them)."""
+    if not len(swept):
+        return np.zeros(0, dtype=bool)
+    arr = np.empty(len(swept), dtype=object)
+    arr[:] = list(swept)
+    d = shapely.distance(arr, shapely.Point(float(p[0]), float(p[1])))
+    return ~(d > float(reach) + REACH_MARGIN)  # (a distance that is not a number: in reach)
 
 
 def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
@@ -523,10 +534,7 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
         o = obstacles[j]
         if hasattr(o, "timebase"):
             base, off = o.timebase()
-            # a straight mover's point velocity is v (v + 0.0 for non-zero components)
-            v = base.motion.linear_velocity
-            if v is None or v[0] == 0.0 or v[1] == 0.0:
-                v = base.point_velocity(near[k], t + off)
+            v = base.point_velocity(near[k], t + off)
         elif estimate is not None and bool(estimate.known[j]):
             v = estimate.velocities[j]
         else:
@@ -556,7 +564,7 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     if np.all(shapely.get_type_id(b) == _POLYGON):
         ring = shapely.get_exterior_ring(b)
         convex, ok, xy, off = ahead_hulls(
-            shapely.get_coordinates(ring), _offsets(shapely.get_num_coordinates(ring).tolist()),
+            shapely.get_coordinates(ring), ring_offsets(shapely.get_num_coordinates(ring)),
             shapely.area(b), V * dt, moves, _CONVEX_TOL)
         for k in np.flatnonzero(ok & convex & ~moves).tolist():
             out[cand[rows[k]]] = poses[cand[rows[k]]]
@@ -627,12 +635,14 @@ def sweep_phases(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float
 
 def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
                   p: np.ndarray, reach: float, t: float, dt: float,
-                  v_obs_max: float, poses: Sequence[shapely.Geometry] | None = None
-                  ) -> list[np.ndarray] | None:
+                  v_obs_max: float, poses: Sequence[shapely.Geometry] | None = None,
+                  near: np.ndarray | None = None) -> list[np.ndarray] | None:
     """Phases for a continuous-time escape of a robot at ``p`` inside a sweep, else None.
 
     Only obstacles whose period set ``swept`` is within ``reach`` (the robot's largest
-    displacement in the period) of ``p`` are split (the others cannot be met).  The split is
+    displacement in the period) of ``p`` are split (the others cannot be met): ``near``,
+    :func:`in_reach` of ``swept`` (given by a caller that has it, as
+    :func:`within_reach`'s).  The split is
     the coarsest of :data:`ESCAPE_PHASES` whose first phase misses ``p`` (an escape starts
     from ``p``; the first phase tends to the poses at ``t`` as it shortens); None when even
     the finest does not (the robot touches an obstacle now).  ``swept`` may hold the poses of
@@ -645,7 +655,8 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
     by rounding far below it), so none misses ``p``.
     """
     pt = shapely.Point(p)
-    near = shapely.distance(np.asarray(swept, dtype=object), pt) <= reach
+    if near is None:
+        near = in_reach(swept, p, reach)
     if poses is not None and np.any(near):
         body = np.asarray(poses, dtype=object)[near]
         inside = body[shapely.contains_xy(body, float(p[0]), float(p[1]))]

@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.rings import ring_arrays
+from tunnelqp.geometry.rings import ring_arrays, ring_offsets
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -271,11 +271,9 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
             counts = np.diff(roff)[ok]
-            ring_off = np.zeros(len(counts) + 1, dtype=np.int64)
-            np.cumsum(counts, out=ring_off[1:])
             out[idx[ok]] = shapely.from_ragged_array(
                 shapely.GeometryType.POLYGON, rings,
-                (ring_off, np.arange(len(counts) + 1, dtype=np.int64)))
+                (ring_offsets(counts), np.arange(len(counts) + 1, dtype=np.int64)))
             done[idx[ok]] = True
     rest = ~done
     if rest.any() and simple[rest].any():

@@ -22,6 +22,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.geometry.hull import hull_into
+from tunnelqp.geometry.rings import ring_offsets
 
 __all__ = ["convex_cover", "convex_hull_ring", "ring_unions", "ring_unions_flat"]
 
@@ -91,9 +92,8 @@ def ring_unions(groups: list[list[np.ndarray]]) -> list[shapely.Polygon]:
     rings = [r for g in groups for r in g]
     if not rings:
         return []
-    off = np.zeros(len(rings) + 1, dtype=np.int64)
-    np.cumsum([len(r) for r in rings], out=off[1:])
-    return ring_unions_flat(np.vstack(rings), off, [len(g) for g in groups])
+    return ring_unions_flat(np.vstack(rings), ring_offsets([len(r) for r in rings]),
+                            [len(g) for g in groups])
 
 
 def ring_unions_flat(xy: np.ndarray, offsets: np.ndarray, counts: list[int]

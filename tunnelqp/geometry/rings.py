@@ -2,7 +2,8 @@ r"""The flat ring layout: the one owner of "coordinates + offsets".
 
 Kernels take polygons as one float64 array ``xy`` (n_vertices, 2) of closed exterior rings
 (last vertex == first) and an int64 array ``offsets`` (n_rings + 1), ring ``i`` being
-``xy[offsets[i]:offsets[i + 1]]``.  :func:`ring_arrays` builds it from a shapely polygon array;
+``xy[offsets[i]:offsets[i + 1]]``.  :func:`ring_offsets` makes the offsets of given ring
+sizes, :func:`ring_arrays` the layout of a shapely polygon array;
 :func:`tunnelqp.validation.check_polygons` validates caller input into such an array (type,
 finiteness, validity, area), :func:`filled_ccw` and :func:`polygon_parts` normalise it (holes
 filled, CCW, multipolygons split).
@@ -29,6 +30,14 @@ def polygon_parts(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return shapely.get_parts(arr, return_index=True)
 
 
+def ring_offsets(sizes) -> np.ndarray:
+    """The offsets (int64, ``len(sizes) + 1``) of a flat layout whose rings have ``sizes``
+    vertices (a sequence or array of integers): 0, then their running sums."""
+    offsets = np.zeros(len(sizes) + 1, dtype=np.int64)
+    np.cumsum(sizes, out=offsets[1:])
+    return offsets
+
+
 def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Flat exterior-ring coordinates (closed rings) and per-ring offsets.
 
@@ -38,9 +47,8 @@ def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         polys).any()
     rings = polys if plain else shapely.get_exterior_ring(polys)
     xy = shapely.get_coordinates(rings)
-    offsets = np.zeros(len(polys) + 1, dtype=np.int64)
-    np.cumsum(shapely.get_num_coordinates(rings), out=offsets[1:])
-    return np.ascontiguousarray(xy, dtype=np.float64), offsets
+    return np.ascontiguousarray(xy, dtype=np.float64), ring_offsets(
+        shapely.get_num_coordinates(rings))
 
 
 def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, np.ndarray]:

@@ -29,7 +29,13 @@ from tunnelqp.geometry.ringops import (
     rings_near_segment,
     scene_kernels,
 )
-from tunnelqp.geometry.rings import filled_ccw, polygon_parts, ring_arrays, ring_subset
+from tunnelqp.geometry.rings import (
+    filled_ccw,
+    polygon_parts,
+    ring_arrays,
+    ring_offsets,
+    ring_subset,
+)
 from tunnelqp.validation import check_point, check_polygons
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.centre import (
@@ -259,8 +265,7 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
         koff = np.array([0, len(kxy)], dtype=np.int64)
     else:
         kxy = np.concatenate(kvs)
-        koff = np.zeros(len(kvs) + 1, dtype=np.int64)
-        np.cumsum([len(kv) for kv in kvs], out=koff[1:])
+        koff = ring_offsets([len(kv) for kv in kvs])
     d_full = full_room(scene.epsilon)
     has_prev = prev_xr is not None
     px, py = (float(prev_xr[0]), float(prev_xr[1])) if has_prev else (0.0, 0.0)
