@@ -49,6 +49,18 @@ def test_jacobians_match_finite_differences(robot: Robot) -> None:
         np.testing.assert_allclose(B, Bfd, atol=1e-7, err_msg=f"seed=0 trial={trial}")
 
 
+@pytest.mark.parametrize("robot", [r for r in ROBOTS if not isinstance(r, Omnidirectional)],
+                         ids=lambda r: repr(r))
+def test_stop_and_turn_stands_for_a_direction_it_cannot_turn_to(robot: Robot) -> None:
+    """A zero, non-finite or malformed direction gives the stand-still input (v = 0, no
+    turn or steering), for every wheeled model; a valid one its turn."""
+    x = robot.initial_state((1.0, 2.0), 0.3)
+    for d in ((0.0, 0.0), (np.nan, 1.0), (np.inf, 0.0), (1.0, 2.0, 3.0)):
+        np.testing.assert_array_equal(robot.stop_and_turn(x, np.array(d), 0.2), np.zeros(2))
+    turn = robot.stop_and_turn(x, np.array([-1.0, 0.5]), 0.2)
+    assert turn[0] == 0.0 and turn[1] != 0.0
+
+
 @pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
 def test_standstill_and_stop_and_turn(robot: Robot) -> None:
     rng = np.random.default_rng(1)

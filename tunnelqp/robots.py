@@ -292,6 +292,18 @@ class _Wheeled(Robot):
     def heading(self, x: np.ndarray) -> float:
         return float(self.check_state(x)[2])
 
+    def _turn_error(self, x: np.ndarray, direction: np.ndarray, dt: float
+                    ) -> tuple[np.ndarray, float, float | None]:
+        r"""What ``stop_and_turn`` turns by: the checked state and period and
+        :math:`\mathrm{wrap}(\angle d - \theta)`, None for a ``direction`` that is not a
+        finite non-zero 2-vector (the robot then stands)."""
+        x = self.check_state(x)
+        dt = self._check_dt(dt)
+        d = np.asarray(direction, dtype=float).reshape(-1)
+        if d.shape != (2,) or not np.all(np.isfinite(d)) or float(np.hypot(d[0], d[1])) == 0.0:
+            return x, dt, None
+        return x, dt, _wrap(math.atan2(d[1], d[0]) - x[2])
+
     def initial_state(self, position: Any, heading: float | None = None) -> np.ndarray:
         p = self._position(position)
         x = np.zeros(self.nx)
@@ -374,12 +386,9 @@ class Unicycle(_Wheeled):
 
     def stop_and_turn(self, x: np.ndarray, direction: np.ndarray, dt: float) -> np.ndarray:
         r"""v = 0 and :math:`\omega = \mathrm{clip}(\mathrm{wrap}(\angle d - \theta)/\Delta t)`."""
-        x = self.check_state(x)
-        dt = self._check_dt(dt)
-        d = np.asarray(direction, dtype=float).reshape(-1)
-        if d.shape != (2,) or not np.all(np.isfinite(d)) or float(np.hypot(d[0], d[1])) == 0.0:
+        x, dt, err = self._turn_error(x, direction, dt)
+        if err is None:
             return np.zeros(2)
-        err = _wrap(math.atan2(d[1], d[0]) - x[2])
         w = min(max(err / dt, self.omega[0]), self.omega[1])
         return np.array([0.0, w])
 
@@ -550,12 +559,9 @@ class Bicycle(_Wheeled):
         :math:`\mathrm{clip}(\mathrm{wrap}(\angle d-\theta), \pm\delta_{max})` as fast as the rate
         bounds allow, keeping :math:`|\delta| \le \delta_{max}`.
         """
-        x = self.check_state(x)
-        dt = self._check_dt(dt)
-        d = np.asarray(direction, dtype=float).reshape(-1)
-        if d.shape != (2,) or not np.all(np.isfinite(d)) or float(np.hypot(d[0], d[1])) == 0.0:
+        x, dt, err = self._turn_error(x, direction, dt)
+        if err is None:
             return np.zeros(2)
-        err = _wrap(math.atan2(d[1], d[0]) - x[2])
         target = min(max(err, -self.max_steering), self.max_steering)
         rate = (target - x[3]) / dt
         lo = max(self.steering_rate[0], (-self.max_steering - x[3]) / dt)

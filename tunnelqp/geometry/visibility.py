@@ -201,6 +201,14 @@ def _heap_less(hd, hc, a, b):
     return hd[a] < hd[b] or (hd[a] == hd[b] and hc[a] < hc[b])
 
 
+@kernel(internal=True)
+def _heap_swap(hd, hc, hn, a, b):
+    """Exchange heap entries ``a`` and ``b`` (distance, push count, node)."""
+    hd[a], hd[b] = hd[b], hd[a]
+    hc[a], hc[b] = hc[b], hc[a]
+    hn[a], hn[b] = hn[b], hn[a]
+
+
 @kernel
 def dijkstra_path(n, ends, weights, src, dst):  # pragma: no cover - compiled
     """Shortest path from node ``src`` to ``dst`` in the undirected graph of the edges
@@ -268,9 +276,7 @@ def dijkstra_path(n, ends, weights, src, dst):  # pragma: no cover - compiled
                     c = lft + 1
                 if not _heap_less(hd, hc, c, i):
                     break
-                hd[i], hd[c] = hd[c], hd[i]
-                hc[i], hc[c] = hc[c], hc[i]
-                hn[i], hn[c] = hn[c], hn[i]
+                _heap_swap(hd, hc, hn, i, c)
                 i = c
         if done[v]:
             continue
@@ -297,9 +303,7 @@ def dijkstra_path(n, ends, weights, src, dst):  # pragma: no cover - compiled
                     par = (i - 1) // 2
                     if not _heap_less(hd, hc, i, par):
                         break
-                    hd[i], hd[par] = hd[par], hd[i]
-                    hc[i], hc[par] = hc[par], hc[i]
-                    hn[i], hn[par] = hn[par], hn[i]
+                    _heap_swap(hd, hc, hn, i, par)
                     i = par
     if not done[dst]:
         return np.inf, np.empty(0, dtype=np.int64)
