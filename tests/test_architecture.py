@@ -22,8 +22,9 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 #: below ``field``, which re-exports its ``random_star_world`` lazily for backward compatibility.
 LAYERS: tuple[str, ...] = (
     "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "contacts",
-    "velocity", "geometry", "sweep", "world", "turn", "testing", "field", "path", "params", "mpc",
-    "robots", "motion", "obstacles", "crowd", "controller", "scenarios", "simulation", "scenes",
+    "velocity", "geometry", "sweep", "world", "turn", "arrival", "testing", "field", "path",
+    "params", "mpc", "robots", "motion", "obstacles", "crowd", "controller", "scenarios",
+    "simulation", "scenes",
     "baselines", "benchmark", "plotting", "campaign", "cli", "__main__",
 )
 #: Re-export shims of moved modules: only the package root may import them.

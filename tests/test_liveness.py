@@ -15,6 +15,7 @@ import pytest
 import shapely
 
 import tunnelqp
+from tunnelqp.arrival import ARRIVAL_TURN, CarArrival, arrival_speed, goal_arc
 from tunnelqp.campaign.episodes import fallback_reason
 from tunnelqp.escape import (
     EscapeKind,
@@ -751,6 +752,90 @@ def test_capture_step_lands_a_car_on_its_goal_and_is_certified() -> None:
     assert capture_step(robot, x, 0.2, none, np.array([0.4 * c, 0.4 * s]), 0.04) is None  # 2 m/s
     wall = np.array([shapely.box(0.1, -1.0, 0.12, 1.0)], dtype=object)
     assert capture_step(robot, x, 0.2, wall, np.array([0.2 * c, 0.2 * s]), 0.04) is None
+
+
+def _overshoot(P: np.ndarray, goal: np.ndarray) -> float:
+    """Pass and return: the largest rise of the distance to the goal above its least value
+    so far, from the first position within 0.5 m of the goal (scripts/bench_liveness.py)."""
+    d = np.linalg.norm(P - goal, axis=1)
+    d = d[int(np.flatnonzero(d <= 0.5)[0]):]
+    return float(np.max(d - np.minimum.accumulate(d)))
+
+
+def test_bicycle_arrival_on_the_goal_arc() -> None:
+    """clutter/bicycle/6 (bicycle_arrival_arc): the field path passes the goal, so the MPC
+    (no arrival cost: the path does not end at the goal) brought the car into its last metre
+    at 1.3 m/s and left it 0.28 m beside the goal, inside its turning circle; a multi-point
+    turn drove it 0.45 m off and back (overshoot 0.446 m, arrival at 26.0 s).  Within 1.5 m
+    the goal lay on a clear arc tangent to the car's heading: the car drives that arc,
+    slowing as sqrt(2 a d), lands on the goal with no pass and return, and stays."""
+    res = _run("bicycle_arrival_arc", settle=3.0)
+    assert res.reached and res.time_to_goal < 24.0, (res.status, res.time_to_goal)
+    assert _overshoot(res.positions, res.goal) <= GOAL_TOL
+    k = round(res.time_to_goal / res.dt)
+    assert np.all(np.linalg.norm(res.positions[k:] - res.goal, axis=1) <= GOAL_TOL)
+    kinds = [i["statuses"].get("escape", "").split(":")[0] for i in res.infos[:k]]
+    assert EscapeKind.ARRIVAL in kinds  # the arc, not luck, brought it there
+    assert EscapeKind.MULTIPOINT_TURN not in kinds[-10:]  # no turn in its last 2 s
+
+
+def test_goal_arc_is_the_circle_tangent_to_the_heading_through_the_goal() -> None:
+    """The arc's points lie on the circle of curvature 2b/(a^2 + b^2) tangent to the heading,
+    equally spaced from the car to the goal; forward for a goal ahead, in reverse behind."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    x = np.array([1.0, -2.0, 0.4, 0.0])
+    c, s = np.cos(0.4), np.sin(0.4)
+    for a, b in ((1.0, 0.3), (-0.5, 0.2), (0.3, -0.5), (1.2, 0.0)):
+        goal = x[:2] + a * np.array([c, s]) + b * np.array([-s, c])
+        kappa, P = goal_arc(robot, x, goal)
+        assert kappa == pytest.approx(2.0 * b / (a * a + b * b))
+        assert np.allclose(P[0], x[:2]) and np.allclose(P[-1], goal)
+        steps = np.linalg.norm(np.diff(P, axis=0), axis=1)
+        assert np.allclose(steps, steps[0], rtol=1e-6)
+        assert np.sign((P[1] - P[0]) @ np.array([c, s])) == np.sign(a)  # gear of the arc
+        if kappa != 0.0:  # on the circle: centre 1/kappa to the left of the heading
+            centre = x[:2] + np.array([-s, c]) / kappa
+            assert np.allclose(np.linalg.norm(P - centre, axis=1), 1.0 / abs(kappa))
+    assert goal_arc(tunnelqp.Omnidirectional(0.25), np.zeros(2), np.ones(2)) is None
+
+
+def test_car_arrival_drives_the_clear_arc_slowing_and_lands_on_the_goal() -> None:
+    """A car 1.2 m from its goal, 0.3 m to the side of its heading (on an arc within the
+    steering lock) drives that arc with every step certified, no faster than
+    sqrt(2 a d) nor than ARRIVAL_TURN of the arc's heading a step, and lands within the goal radius
+    on a last step no faster than the arrival speed.  A wall across the arc, a goal beyond
+    the range, a goal inside the turning circle, or a robot that turns in place: None."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    goal = np.array([1.2, 0.3])
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    none = np.empty(0, dtype=object)
+    arrival, speeds = CarArrival(), []
+    for _ in range(40):
+        d = float(np.hypot(*(x[:2] - goal)))
+        u = arrival.step(robot, 0.2, x, 0.0, none, 0.03, goal, 0.05)
+        assert u is not None
+        assert abs(u[0]) <= arrival_speed(d) + 1e-12
+        assert abs(u[0]) * 0.2 * abs(goal_arc(robot, x, goal)[0]) <= ARRIVAL_TURN + 1e-9
+        x1 = robot.f(x, u, 0.2)
+        assert robot.state_in_bounds(x1)
+        x, speeds = x1, [*speeds, u[0]]
+        if np.hypot(*(x[:2] - goal)) < 0.05:
+            break
+    assert np.hypot(*(x[:2] - goal)) < 0.05
+    assert max(speeds) > 1.0 and speeds[-1] <= arrival_speed(0.2)  # slowed down to land
+    start = np.zeros(4)
+    wall = np.array([shapely.box(0.5, -1.0, 0.55, 1.0)], dtype=object)
+    assert CarArrival().step(robot, 0.2, start, 0.0, wall, 0.03, goal, 0.05) is None
+    assert CarArrival().step(robot, 0.2, start, 0.0, none, 0.03, np.array([1.6, 0.0]),
+                             0.05) is None  # beyond ARRIVAL_RANGE
+    assert CarArrival().step(robot, 0.2, start, 0.0, none, 0.03, np.array([0.1, 0.3]),
+                             0.05) is None  # inside the turning circle: the turn's
+    uni = tunnelqp.Unicycle(0.25)
+    assert CarArrival().step(uni, 0.2, np.zeros(3), 0.0, none, 0.03, goal, 0.05) is None
+    # the capture is bounded by the speed too: 0.2 m straight ahead is 1 m/s
+    ahead = np.array([0.2, 0.0])
+    assert capture_step(robot, start, 0.2, none, ahead, 0.04) is not None
+    assert capture_step(robot, start, 0.2, none, ahead, 0.04, speed=0.5) is None
 
 
 def test_approach_step_backs_off_from_a_goal_inside_the_turning_circle_then_arcs_in() -> None:

@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.arrival import ARRIVAL, CarArrival
 from tunnelqp.clock import clocked
 from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import (
@@ -356,7 +357,7 @@ class TunnelController:
         self._check_obstacles = ObstacleChecker(certify=certainly_valid_polygons)
         self._path_clear, self._pack = PolylineChecker(), WorldPacker()
         self._goal_warned: tuple[float, float] | None = None
-        self._turn = MultipointTurn()
+        self._turn, self._arrival = MultipointTurn(), CarArrival()
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self._velocities.reset()
@@ -566,6 +567,11 @@ class TunnelController:
             # standing at the goal is arriving, not a stall: no escape or turn drives it away
             # again until it is displaced beyond the arrival margin (hysteresis)
             self._turn.reset()
+            self._arrival.reset()
+        elif p.escape and (ua := self._arrival.step(robot, p.dt, x, t, obs, (
+                1.0 - p.p0_fraction) * p.rho0, goal, self._stall.goal_radius)) is not None:
+            self._turn.reset()  # a car on a clear arc to its goal, slowing (tunnelqp.arrival)
+            u, status, stages["escape"] = ua, StepStatus.FALLBACK, StageStatus(*ARRIVAL)
         elif p.escape:
             # against the obstacles the world was built from (the sweeps when velocity-aware:
             # an escape or realignment whose segment misses them is safe in continuous time)

@@ -63,6 +63,8 @@ class EscapeKind(enum.StrEnum):
     #: a step of a car's turn that drives out of a slot forward along the way ahead of it
     #: (:attr:`tunnelqp.turn.MultipointTurn.kind`).
     DRIVE_OUT = "drive_out"
+    #: a step of a car's arrival on the arc through its goal (:mod:`tunnelqp.arrival`).
+    ARRIVAL = "arrival"
 
 
 class EscapeReason(enum.StrEnum):
@@ -80,6 +82,8 @@ class EscapeReason(enum.StrEnum):
     STOOD = "stood in a slot"
     #: no stage gave a usable input (the stage statuses of the step say which failed).
     LAST_RESORT = "last resort"
+    #: the goal is near, on a clear arc the car can follow: it drives that arc, slowing.
+    GOAL_ARC = "goal on a clear arc"
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)
@@ -470,7 +474,8 @@ def _car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
 
 
 def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
-                 goal: np.ndarray, radius: float) -> np.ndarray | None:
+                 goal: np.ndarray, radius: float, speed: float = math.inf
+                 ) -> np.ndarray | None:
     r"""A certified step of a car onto its goal, when one step straight along its heading
     ends within ``radius`` of it; else None.
 
@@ -481,9 +486,11 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     from the goal; it qualifies when :math:`|b| <` ``radius``, :math:`v` is within the speed
     bounds (forward or reverse), the steering is held (:math:`\dot\delta = 0`), the next state
     is within the state bounds and the segment :math:`[p, p_1]` misses the obstacles (the
-    certificate of :func:`escape_input`).  A multi-point turn near the goal otherwise drives
-    its legs of ``TURN_SPEED`` :math:`\Delta t` (10 cm) past it: the states of a leg that
-    passes 2 cm beside the goal are 5-10 cm from it.
+    certificate of :func:`escape_input`), and :math:`|v| \le` ``speed``.  A multi-point turn
+    near the goal otherwise drives its legs of ``TURN_SPEED`` :math:`\Delta t` (10 cm) past
+    it: the states of a leg that passes 2 cm beside the goal are 5-10 cm from it.  The speed
+    bound keeps the arrival slow: the MPC that takes over at the goal starts from this input
+    (:math:`u_{-1}`), and its input-rate cost carried a car that arrived at 1 m/s off again.
     """
     frame = _car_frame(robot, x, goal)
     if frame is None:
@@ -491,7 +498,7 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     p, along, beside = frame
     v = along / dt
     if abs(beside) >= radius or not float(robot.u_min[0]) <= v <= float(robot.u_max[0]) \
-            or v == 0.0:
+            or v == 0.0 or abs(v) > speed:
         return None
     u = np.array([v, 0.0])
     x1 = robot.f(x, u, dt)
@@ -506,7 +513,8 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 
 def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
                   goal: np.ndarray, min_clearance: float, speed: float, arc: bool,
-                  max_backoff: float, enter: float = 0.7) -> tuple[np.ndarray, bool] | None:
+                  max_backoff: float, enter: float = 0.7, max_turn: float = math.inf,
+                  chords: bool = False) -> tuple[np.ndarray, bool] | None:
     r"""One certified step of a car's approach to a goal point near it, and whether it is on
     the arc (the caller passes that back as ``arc``); None when the step is not certified.
 
@@ -524,7 +532,11 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     The steering is first set standing when it is more than ``LOCK_TOL`` off (as in
     :func:`turn_step`; only when the drive after it is certified: explicit Euler moves the
     position along the heading whatever the steering); a drive step runs at ``speed``, on the
-    arc at most the goal distance per step.  Certified like :func:`turn_step`'s applied step:
+    arc at most the goal distance per step and at most :math:`\psi` = ``max_turn`` of heading
+    a step, :math:`|v| \le \psi/(|\kappa|\Delta t)` (a step moves the position along the
+    heading of its start, off the circle by :math:`\approx \ell^2\kappa/2` for a step
+    :math:`\ell`: at 0.26 m on a circle of 0.8 m radius that pushed the goal inside the
+    turning circle within two steps).  Certified like :func:`turn_step`'s applied step:
     state bounds, segment :math:`[p, p_1]` disjoint from the obstacles, :math:`p_1` at least
     ``min_clearance`` from them.
     """
@@ -547,7 +559,17 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     else:
         gear, want = (-1.0 if a >= 0.0 else 1.0), 0.0
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
-    v = gear * min(speed, abs(v_lim), math.sqrt(d2) / dt if arc else math.inf)
+    v = gear * min(speed, abs(v_lim), math.sqrt(d2) / dt if arc else math.inf,
+                   max_turn / (abs(kappa) * dt) if arc and kappa != 0.0 else math.inf)
+    if arc and chords and v != 0.0:
+        # steps of length l along the heading of their start with the heading turned by
+        # psi = l kappa' between them are the chords of a circle whose tangent at p lies
+        # psi/2 behind the heading: the curvature through the goal of that circle
+        ell, k1 = abs(v) * dt, kappa
+        for _ in range(3):
+            half = 0.5 * ell * k1 * gear
+            k1 = 2.0 * (b * math.cos(half) + a * math.sin(half)) / d2
+        want = math.atan(min(max(k1, -kmax), kmax) * wheelbase)
     u = _steer_and_drive(robot, x, dt, np.asarray(obstacles, dtype=object), p, want, v,
                          min_clearance, LOCK_TOL)
     return None if u is None else (u, arc)

@@ -312,8 +312,9 @@ class MultipointTurn:
         goal_radius
             The arrival radius [m] (:class:`tunnelqp.stall.StallMonitor`); 0 turns the goal
             approach's rules off.  In a goal approach a running turn steps onto the goal when
-            one straight step ends within ``CAPTURE`` of it
-            (:func:`tunnelqp.escape.capture_step`), and it faces the goal only when its
+            one straight step at most ``TURN_SPEED`` ends within ``CAPTURE`` of it
+            (:func:`tunnelqp.escape.capture_step`; faster, the MPC after arrival carried
+            the car off again), and it faces the goal only when its
             heading line passes within ``MISS`` of it, :math:`d|\sin e| <` ``MISS`` (at
             :math:`d` = 0.3 m the heading error ``ALIGNED`` alone leaves a 6 cm miss, beyond
             the goal radius, and the MPC's approach beside the goal started the next turn).
@@ -469,7 +470,7 @@ class MultipointTurn:
             if leg.out < 0:
                 ahead = -ahead  # the legs aim the rear at the way
         if goal is not None and goal_radius > 0.0:
-            uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius)
+            uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius, TURN_SPEED)
             if uc is not None:
                 leg.proposed_at = t
                 return uc
