@@ -1,25 +1,31 @@
 r"""A car's arrival at its goal: certified steps on the arc through the goal, slowing down.
 
-The MPC brings a car into its last metre at up to full speed (1.5 m/s, 0.3 m a step); the
+The MPC brings a car into its last metre at up to full speed (1.5 m/s, 0.3 m a step), along
+a field path that may bend there or pass the goal (the path of a car is never the goal
+chord, liveness.md mechanism 23, so no arrival cost applies before it ends at the goal); the
 steering, rate-limited to 1 rad/s, moves 0.2 rad a step, and the car's turning radius is
-:math:`R = L/\tan\delta_{max}` = 0.73 m.  A replanned approach that bends in that metre
-cannot be followed onto a point: the car ends 0.1-0.2 m beside the goal, inside its turning
-circle, where no arc reaches it, and backs and fills around it (liveness.md, mechanism 26).
+:math:`R = L/\tan\delta_{max}` = 0.73 m.  Such an approach cannot be followed onto a point:
+the car ends 0.1-0.3 m beside the goal, inside its turning circle, where no arc reaches it,
+and a multi-point turn drives it 0.3-0.45 m off and back (liveness.md, mechanism 26).
 
-Within ``turn.APPROACH`` of the goal, when the goal lies on a feasible arc tangent to the
-car's heading (curvature :math:`|\kappa| = 2|b|/(a^2 + b^2) \le 0.7\,\kappa_{max}`, kept up
-to :math:`\kappa_{max}`; :func:`tunnelqp.escape.approach_step` with no back-off), the car
-drives that arc instead of the MPC's plan, at the arrival speed
+Within ``ARRIVAL_RANGE`` of the goal, when the goal lies on an arc tangent to the car's
+heading that the car can drive (curvature :math:`|\kappa| = 2|b|/(a^2 + b^2) \le`
+``ARRIVAL_ENTER`` :math:`\kappa_{max}`, kept up to :math:`\kappa_{max}`, the goal at
+:math:`(a, b)` in the car's frame; :func:`goal_arc`) and that arc keeps min(``keep``,
+clearance) from the obstacles, the car drives it instead of the MPC's plan
+(:func:`tunnelqp.escape.approach_step` with no back-off, its steering corrected for the
+chords of the explicit Euler steps), at the arrival speed
 
 .. math:: v_{arr}(d) = \sqrt{2\,a_{arr}\,d}, \qquad a_{arr} = \text{ARRIVAL\_DECEL},
 
 the speed from which a constant deceleration :math:`a_{arr}` stops it in the distance
-:math:`d` left to the goal (and at most :math:`d/\Delta t` a step).  The last step is the
-capture (:func:`tunnelqp.escape.capture_step`: one straight step that ends within
-``CAPTURE`` x goal radius of the goal), at most :math:`v_{arr}(d)` too: a capture at 1 m/s
-left the MPC after arrival with :math:`u_{-1}` = 1 m/s, and its input-rate cost carried the
-car off the goal again.  Nothing changes when the goal is not on such an arc (beside the car:
-the MPC and the multi-point turn as before), nor for robots that turn in place.
+:math:`d` left to the goal, at most :math:`d/\Delta t` and at most ``ARRIVAL_TURN`` of the
+arc's heading a step.  The last step is the capture (:func:`tunnelqp.escape.capture_step`:
+one straight step that ends within ``CAPTURE`` x goal radius of the goal), at most
+:math:`v_{arr}(d)` too: the MPC that takes over at the goal starts from that input
+(:math:`u_{-1}`), and its input-rate cost carried a car that arrived at 1 m/s off again.
+Nothing changes when the goal is not on such an arc (beside the car: the MPC and the
+multi-point turn as before), nor for robots that turn in place.
 
 Every step is certified like a turn step: state bounds, the segment :math:`[p, p_1]` of the
 exact model disjoint from the obstacles, :math:`p_1` at least min(``keep``, clearance) from
@@ -123,8 +129,7 @@ class CarArrival:
             The clearance a step keeps where the robot has it (min(keep, clearance)); the
             controller passes :math:`(1 - f)\rho_0`, as to the multi-point turn.
         goal
-            The goal, when the path ends at it inside the horizon (the controller's
-            arrival); the caller gives no goal otherwise.
+            The goal (the step runs within ``ARRIVAL_RANGE`` of it).
         goal_radius
             The arrival radius [m] (:class:`tunnelqp.stall.StallMonitor`).
         """

@@ -536,9 +536,15 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     a step, :math:`|v| \le \psi/(|\kappa|\Delta t)` (a step moves the position along the
     heading of its start, off the circle by :math:`\approx \ell^2\kappa/2` for a step
     :math:`\ell`: at 0.26 m on a circle of 0.8 m radius that pushed the goal inside the
-    turning circle within two steps).  Certified like :func:`turn_step`'s applied step:
-    state bounds, segment :math:`[p, p_1]` disjoint from the obstacles, :math:`p_1` at least
-    ``min_clearance`` from them.
+    turning circle within two steps).  With ``chords`` the steering aims at the circle that
+    the steps themselves follow: steps of length :math:`\ell` along the heading of their
+    start, turned by :math:`\psi = \ell\kappa'` between them, are chords of a circle of
+    curvature :math:`\kappa'` whose tangent at :math:`p` lies :math:`\psi/2` behind the
+    heading, so :math:`\kappa' = 2(b\cos\tfrac\psi2 + a\sin\tfrac\psi2)/(a^2 + b^2)`
+    (three fixed-point iterations); aimed at :math:`\kappa` itself a car at 1.3 m/s lagged
+    outside the circle until the goal was inside its turning circle.  Certified like
+    :func:`turn_step`'s applied step: state bounds, segment :math:`[p, p_1]` disjoint from
+    the obstacles, :math:`p_1` at least ``min_clearance`` from them.
     """
     lock = getattr(robot, "max_steering", None)
     frame = _car_frame(robot, x, goal)
