@@ -143,7 +143,7 @@ class CarArrival:
             return None
         polys = obstacle_polygons(obstacles, t)
         speed = arrival_speed(d)
-        uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius, speed)
+        uc = capture_step(robot, x, dt, polys, goal, CAPTURE * goal_radius, speed, short=True)
         if uc is not None:
             return uc
         arc = goal_arc(robot, x, goal)
@@ -153,7 +153,8 @@ class CarArrival:
             self._arc = False  # the arc to the goal meets an obstacle: the MPC's way
             return None
         ua = approach_step(robot, x, dt, polys, goal, keep, speed, self._arc, 0.0,
-                           ARRIVAL_ENTER, ARRIVAL_TURN, chords=True)
+                           ARRIVAL_ENTER, ARRIVAL_TURN, chords=True,
+                           tolerance=dt * max(-float(robot.u_min[1]), float(robot.u_max[1])))
         if ua is None or not ua[1]:  # (no back-off: a goal beside the car is the turn's)
             self._arc = False
             return None

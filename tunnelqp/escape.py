@@ -474,8 +474,8 @@ def _car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
 
 
 def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
-                 goal: np.ndarray, radius: float, speed: float = math.inf
-                 ) -> np.ndarray | None:
+                 goal: np.ndarray, radius: float, speed: float = math.inf,
+                 short: bool = False) -> np.ndarray | None:
     r"""A certified step of a car onto its goal, when one step straight along its heading
     ends within ``radius`` of it; else None.
 
@@ -486,7 +486,9 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     from the goal; it qualifies when :math:`|b| <` ``radius``, :math:`v` is within the speed
     bounds (forward or reverse), the steering is held (:math:`\dot\delta = 0`), the next state
     is within the state bounds and the segment :math:`[p, p_1]` misses the obstacles (the
-    certificate of :func:`escape_input`), and :math:`|v| \le` ``speed``.  A multi-point turn
+    certificate of :func:`escape_input`), and :math:`|v| \le` ``speed`` (with ``short``,
+    a step of :math:`\pm` ``speed`` towards the foot when it is farther: a straight step
+    onto a goal on the heading line that ends short of it).  A multi-point turn
     near the goal otherwise drives its legs of ``TURN_SPEED`` :math:`\Delta t` (10 cm) past
     it: the states of a leg that passes 2 cm beside the goal are 5-10 cm from it.  The speed
     bound keeps the arrival slow: the MPC that takes over at the goal starts from this input
@@ -497,6 +499,8 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         return None
     p, along, beside = frame
     v = along / dt
+    if short:
+        v = min(max(v, -speed), speed)
     if abs(beside) >= radius or not float(robot.u_min[0]) <= v <= float(robot.u_max[0]) \
             or v == 0.0 or abs(v) > speed:
         return None
@@ -514,7 +518,8 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
                   goal: np.ndarray, min_clearance: float, speed: float, arc: bool,
                   max_backoff: float, enter: float = 0.7, max_turn: float = math.inf,
-                  chords: bool = False) -> tuple[np.ndarray, bool] | None:
+                  chords: bool = False, tolerance: float = LOCK_TOL
+                  ) -> tuple[np.ndarray, bool] | None:
     r"""One certified step of a car's approach to a goal point near it, and whether it is on
     the arc (the caller passes that back as ``arc``); None when the step is not certified.
 
@@ -529,7 +534,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     :math:`|a| \ge \sqrt{2|b|/(c\,\kappa_{max}) - b^2}` with :math:`c` = ``enter``, where the
     arc starts (it is kept up to :math:`\kappa_{max}`: hysteresis).  None when that back-off
     is longer than ``max_backoff`` (a goal far to the side: turning towards it is shorter).
-    The steering is first set standing when it is more than ``LOCK_TOL`` off (as in
+    The steering is first set standing when it is more than ``tolerance`` off (as in
     :func:`turn_step`; only when the drive after it is certified: explicit Euler moves the
     position along the heading whatever the steering); a drive step runs at ``speed``, on the
     arc at most the goal distance per step and at most :math:`\psi` = ``max_turn`` of heading
@@ -541,7 +546,8 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     start, turned by :math:`\psi = \ell\kappa'` between them, are chords of a circle of
     curvature :math:`\kappa'` whose tangent at :math:`p` lies :math:`\psi/2` behind the
     heading, so :math:`\kappa' = 2(b\cos\tfrac\psi2 + a\sin\tfrac\psi2)/(a^2 + b^2)`
-    (three fixed-point iterations); aimed at :math:`\kappa` itself a car at 1.3 m/s lagged
+    (three fixed-point iterations, while at least two steps are left: the steering set now
+    turns the heading from the next step on); aimed at :math:`\kappa` itself a car at 1.3 m/s lagged
     outside the circle until the goal was inside its turning circle.  Certified like
     :func:`turn_step`'s applied step: state bounds, segment :math:`[p, p_1]` disjoint from
     the obstacles, :math:`p_1` at least ``min_clearance`` from them.
@@ -567,7 +573,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
     v = gear * min(speed, abs(v_lim), math.sqrt(d2) / dt if arc else math.inf,
                    max_turn / (abs(kappa) * dt) if arc and kappa != 0.0 else math.inf)
-    if arc and chords and v != 0.0:
+    if arc and chords and v != 0.0 and 2.0 * abs(v) * dt <= math.sqrt(d2):
         # steps of length l along the heading of their start with the heading turned by
         # psi = l kappa' between them are the chords of a circle whose tangent at p lies
         # psi/2 behind the heading: the curvature through the goal of that circle
@@ -577,7 +583,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
             k1 = 2.0 * (b * math.cos(half) + a * math.sin(half)) / d2
         want = math.atan(min(max(k1, -kmax), kmax) * wheelbase)
     u = _steer_and_drive(robot, x, dt, np.asarray(obstacles, dtype=object), p, want, v,
-                         min_clearance, LOCK_TOL)
+                         min_clearance, tolerance)
     return None if u is None else (u, arc)
 
 
