@@ -40,7 +40,14 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.escape import EscapeKind, EscapeReason, approach_step, capture_step, clearance
+from tunnelqp.escape import (
+    EscapeKind,
+    EscapeReason,
+    approach_step,
+    capture_step,
+    car_frame,
+    clearance,
+)
 from tunnelqp.turn import CAPTURE
 from tunnelqp.world import obstacle_polygons
 
@@ -78,16 +85,15 @@ def goal_arc(robot: Any, x: np.ndarray, goal: np.ndarray, samples: int = 9
     with the goal at :math:`(a, b)` in the car's frame; None for a robot without a heading or
     a goal at the car.  The arc turns the heading by :math:`\varphi = 2\,\mathrm{sgn}(a)
     \operatorname{atan2}(b, |a|)` over the arc length :math:`\varphi/\kappa` (forward for
-    :math:`a > 0`, in reverse behind the car); its points are :math:`p + s\,t + \tfrac12\kappa
-    s^2 n`-like, exactly :math:`(\sin\kappa s, 1 - \cos\kappa s)/\kappa` in the car's frame.
+    :math:`a > 0`, in reverse behind the car); its points at the arc lengths :math:`s` are
+    :math:`(\sin\kappa s, 1 - \cos\kappa s)/\kappa` in the car's frame.
     """
-    theta = robot.heading(x)
-    if theta is None:
+    frame = car_frame(robot, x, goal)
+    if frame is None:
         return None
-    p = np.asarray(robot.h(x), dtype=float)
-    c, s_ = math.cos(float(theta)), math.sin(float(theta))
-    dx, dy = float(goal[0]) - float(p[0]), float(goal[1]) - float(p[1])
-    a, b = dx * c + dy * s_, -dx * s_ + dy * c
+    p, a, b = frame
+    theta = float(robot.heading(x))
+    c, s_ = math.cos(theta), math.sin(theta)
     d2 = a * a + b * b
     if d2 == 0.0:
         return None
@@ -104,7 +110,7 @@ def goal_arc(robot: Any, x: np.ndarray, goal: np.ndarray, samples: int = 9
 
 
 class CarArrival:
-    """The arrival of a car (no turn in place) within ``APPROACH`` of its goal (module
+    """The arrival of a car (no turn in place) within ``ARRIVAL_RANGE`` of its goal (module
     docstring); keeps whether the car is on the arc (hysteresis of the arc's curvature)."""
 
     def __init__(self) -> None:

@@ -42,8 +42,9 @@ import numpy as np
 import shapely
 
 __all__ = ["LOCK_TOL", "EscapeKind", "EscapeReason", "approach_step", "back_step",
-           "candidate_inputs", "capture_step", "certified_in_phases", "clearance", "escape_input",
-           "phase_distances", "point_distances", "pursue_step", "realign_input", "turn_step"]
+           "candidate_inputs", "capture_step", "car_frame", "certified_in_phases", "clearance",
+           "escape_input", "phase_distances", "point_distances", "pursue_step", "realign_input",
+           "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -460,7 +461,7 @@ def _moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
     return (seg_d > 0.0) & (end_d >= min_clearance)
 
 
-def _car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
+def car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
                ) -> tuple[np.ndarray, float, float] | None:
     """The position ``p`` and the goal's offset in the car's frame, ``(p, a, b)``: ``a`` along
     the heading, ``b`` to its left; None for a robot without a heading."""
@@ -494,7 +495,7 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     bound keeps the arrival slow: the MPC that takes over at the goal starts from this input
     (:math:`u_{-1}`), and its input-rate cost carried a car that arrived at 1 m/s off again.
     """
-    frame = _car_frame(robot, x, goal)
+    frame = car_frame(robot, x, goal)
     if frame is None:
         return None
     p, along, beside = frame
@@ -553,7 +554,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     the obstacles, :math:`p_1` at least ``min_clearance`` from them.
     """
     lock = getattr(robot, "max_steering", None)
-    frame = _car_frame(robot, x, goal)
+    frame = car_frame(robot, x, goal)
     if lock is None or frame is None:
         return None
     wheelbase = float(robot.wheelbase)
@@ -612,7 +613,7 @@ def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     corner where the way leaves a slot round the end of its wall.
     """
     lock = getattr(robot, "max_steering", None)
-    frame = _car_frame(robot, x, point)
+    frame = car_frame(robot, x, point)
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
     if lock is None or frame is None or gear * v_lim <= 0.0:
         return None
