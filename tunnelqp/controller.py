@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.arrival import ARRIVAL, CarArrival
 from tunnelqp.clock import clocked
 from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import (
@@ -357,7 +358,7 @@ class TunnelController:
         self._check_obstacles = ObstacleChecker(certify=certainly_valid_polygons)
         self._path_clear, self._pack = PolylineChecker(), WorldPacker()
         self._goal_warned: tuple[float, float] | None = None
-        self._turn = MultipointTurn()
+        self._turn, self._arrival = MultipointTurn(), CarArrival()
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self._velocities.reset()
@@ -565,12 +566,15 @@ class TunnelController:
         length = _length(path.samples)
         d_goal = float(np.hypot(*(goal - pos)))
         if self._stall.arrived(goal, d_goal):
-            # standing at the goal is arriving, not a stall: no escape or turn drives it away
-            # again until it is displaced beyond the arrival margin (hysteresis)
+            # arrived, not stalled: no escape or turn moves it until displaced (hysteresis)
             self._turn.reset()
+            self._arrival.reset()
+        elif p.escape and (ua := self._arrival.step(robot, p.dt, x, t, obs, (
+                1.0 - p.p0_fraction) * p.rho0, goal, self._stall.goal_radius)) is not None:
+            self._turn.reset()  # a car on a clear arc to its goal, slowing (tunnelqp.arrival)
+            u, status, stages["escape"] = ua, StepStatus.FALLBACK, StageStatus(*ARRIVAL)
         elif p.escape:
-            # against the obstacles the world was built from (the sweeps when velocity-aware:
-            # an escape or realignment whose segment misses them is safe in continuous time)
+            # against the world's obstacles (velocity-aware: the sweeps, safe in continuous time)
             ue, how = self._unstick(x, pos, t, u, obs, world, path, sol.found, length,
                                     goal if arrive else None, dp_max)
             if ue is not None:
