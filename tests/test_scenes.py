@@ -133,6 +133,58 @@ def test_dijkstra_kernel_is_networkx_step_for_step(seed):
     assert length == ref_len and nodes.tolist() == ref_nodes
 
 
+@pytest.mark.parametrize("family", ["rooms", "crowd", "clutter", "narrow"])
+def test_candidate_kernel_gives_the_geos_answers_and_the_same_paths(family, monkeypatch):
+    """The visibility graph's candidate kernel answers as GEOS's prepared ``intersects``
+    against the shrunk union wherever it answers, decides nearly all bitangent candidates,
+    and also the adversarial segments (between the shrunk union's own vertices, on its
+    edges, random chords); the shortest paths equal those of the GEOS-only test."""
+    from tunnelqp.geometry import visibility as vis
+    from tunnelqp.geometry.certain import loop_boxes
+
+    rng = np.random.default_rng(7)
+    decided = total = 0
+    for seed in range(3):
+        sc = random_scene(family, ROBOTS[seed % 3], 100 + seed)
+        polys = [shapely.buffer(o.at(0.0), sc.robot.radius) for o in sc.obstacles]
+        union = shapely.union_all(polys)
+        parts = [q for q in shapely.get_parts(union) if isinstance(q, shapely.Polygon)]
+        verts, prev, nxt = vis._rings(parts)
+        start, goal = np.asarray(sc.x0[:2], float), np.asarray(sc.goal, float)
+        box = shapely.bounds(union)
+        core = shapely.buffer(union, -vis.SHRINK * max(box[2] - box[0], box[3] - box[1], 1.0),
+                              join_style="mitre")
+        cxy = shapely.get_coordinates(core)
+        xy = np.vstack([verts, start, goal, cxy[rng.choice(len(cxy), 60)],
+                        rng.uniform(box[:2], box[2:], (60, 2))])
+        ends = vis._bitangent_pairs(xy, np.vstack([prev, xy[len(verts):]]),
+                                    np.vstack([nxt, xy[len(verts):]]), len(verts),
+                                    vis._TANGENT_RTOL)
+        k = len(verts) + 2
+        graph = np.all(ends < k, axis=1)  # the candidates of shortest_path's own graph
+        extra = rng.integers(k, len(xy), (400, 2))  # chords among core vertices and points
+        along = np.column_stack([np.arange(k, k + 60), np.arange(k + 1, k + 61) % len(xy)])
+        ends = np.vstack([ends, extra[extra[:, 0] != extra[:, 1]], along])
+        graph = np.concatenate([graph, np.zeros(len(ends) - len(graph), bool)])
+        loops, boxes = loop_boxes(cxy)
+        verdict = vis.candidate_verdicts(xy, ends, cxy, loops, boxes)
+        shapely.prepare(core)
+        ref = shapely.intersects(core, shapely.linestrings(
+            np.stack([xy[ends[:, 0]], xy[ends[:, 1]]], axis=1)))
+        sure = verdict >= 0
+        assert np.array_equal(verdict[sure] == 1, ref[sure])
+        assert set(np.unique(ref[sure])) == {False, True}
+        decided += int(sure[graph].sum())
+        total += int(graph.sum())
+        fast = shortest_path(polys, start, goal)
+        with monkeypatch.context() as m:
+            m.setattr(vis, "candidate_verdicts",
+                      lambda xy, ends, *a: np.full(len(ends), -1, dtype=np.int8))
+            slow = shortest_path(polys, start, goal)
+        assert fast.length == slow.length and np.array_equal(fast.waypoints, slow.waypoints)
+    assert decided >= 0.95 * total
+
+
 def test_end_snapshot_starts_where_the_robot_can_be():
     # an obstacle that comes to rest on the start: the robot has left by then, so the end-time
     # path starts on the t = 0 path, 0.1 m clear of it; one that comes to rest on the goal

@@ -18,13 +18,16 @@ Construction (:func:`shortest_path`)
    be shortened by cutting the corner at :math:`v`.  This local test (a numba loop over all
    node pairs) also discards every chord through a polygon and every edge at a reflex vertex,
    and it leaves start and goal unrestricted.  It never changes the shortest-path length.
-3. The candidates are checked with one vectorised, prepared shapely ``intersects`` against
-   the union shrunk by :math:`\varepsilon =` :data:`SHRINK` times the scene's extent (mitre
-   joins): a segment that only touches the boundary misses the shrunk set, one that enters
-   the interior deeper than :math:`\varepsilon` meets it.  So a path may graze an obstacle's
-   interior by at most :math:`\varepsilon` (1 nm in a 10 m scene), far below any geometric
-   tolerance of the controller; this agreed with the exact DE-9IM test (``touches``) on
-   every one of 46,000 candidate segments of 32 generated scenes and is 5 times faster.
+3. The candidates are checked against the union shrunk by :math:`\varepsilon =`
+   :data:`SHRINK` times the scene's extent (mitre joins): a segment that only touches the
+   boundary misses the shrunk set, one that enters the interior deeper than
+   :math:`\varepsilon` meets it.  So a path may graze an obstacle's interior by at most
+   :math:`\varepsilon` (1 nm in a 10 m scene), far below any geometric tolerance of the
+   controller; this agreed with the exact DE-9IM test (``touches``) on every one of 46,000
+   candidate segments of 32 generated scenes and is 5 times faster.  The test is GEOS's
+   ``intersects``; a kernel on the shrunk set's coordinates (:func:`candidate_verdicts`,
+   certain orientations over a grid of its edges) decides most candidates first, and only
+   those it cannot decide go to one vectorised, prepared shapely call: the same answers.
 4. Dijkstra on the surviving edges: a numba kernel (:func:`dijkstra_path`) that makes
    ``networkx.single_source_dijkstra``'s search step for step (neighbour order, heap ties,
    predecessors), so paths are networkx's, without building a graph of Python objects.
@@ -50,12 +53,18 @@ import shapely
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
+from tunnelqp.geometry.certain import loop_boxes, ray_parity
+from tunnelqp.geometry.predicates import segments_apart, strict_side
 from tunnelqp.validation import check_point
 
-__all__ = ["SHRINK", "PathStatus", "ShortestPath", "dijkstra_path", "shortest_path", "warm_up"]
+__all__ = ["SHRINK", "PathStatus", "ShortestPath", "candidate_verdicts", "dijkstra_path",
+           "shortest_path", "warm_up"]
 
 #: Relative shrink of the obstacles' union in the visibility test (see the module docstring).
 SHRINK = 1e-9
+#: Largest side of the uniform grid over the shrunk union's edges in
+#: :func:`candidate_verdicts` (about the square root of the number of edges, at most this).
+_GRID_MAX = 64
 #: Relative tolerance (of the scene scale) of the bitangent pre-filter; it only ever keeps
 #: extra candidate edges, which the exact shapely check then accepts or rejects.
 _TANGENT_RTOL = 1e-9
@@ -193,6 +202,175 @@ def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
             out[m, 1] = j
             m += 1
     return out[:m]
+
+
+@kernel(internal=True)
+def _cell(v, v0, w, g):
+    """The grid index of the coordinate ``v`` (cells of width ``w`` from ``v0``), clamped to
+    ``[0, g)``: a non-decreasing function of ``v`` (each float operation is monotone)."""
+    c = math.floor((v - v0) / w)
+    if c < 0:
+        return 0
+    if c >= g:
+        return g - 1
+    return int(c)
+
+
+@kernel
+def candidate_verdicts(xy, ends, cxy, loops, boxes):  # pragma: no cover - compiled
+    r"""Whether each candidate segment ``xy[ends[c, 0]] -> xy[ends[c, 1]]`` meets the polygon
+    whose rings are the loops ``loops``, ``boxes`` (:func:`~tunnelqp.geometry.certain.loop_boxes`)
+    of the coordinates ``cxy``: 1 certainly (it crosses an edge at a point inside both, the
+    four orientations certain, :func:`strict_side`; or it meets no edge and its first end is
+    certainly inside), 0 certainly not (every edge certainly apart,
+    :func:`segments_apart`, and the first end certainly outside: the parity of its crossings
+    over all loops, :func:`~tunnelqp.geometry.certain.ray_parity`), -1 not certain.  A
+    segment that meets no edge lies wholly inside or wholly outside, and a point of a valid
+    (multi)polygon's plane is inside iff it is inside an odd number of its rings.  Certain
+    answers are GEOS's ``intersects``; the caller asks shapely for the others.
+
+    The edges are indexed by a uniform grid over their box (about :math:`\sqrt{\#edges}`
+    cells a side, at most :data:`_GRID_MAX`), each edge in every cell its box meets.  A
+    point of a segment shared with an edge lies in a cell that holds the edge (the cell
+    index is monotone in each coordinate), so a segment is tested against the edges of the
+    cells about its part in each row of the grid: its x-range within the row's band of y
+    widened by a little in y and by one cell in x (the rounding of the computed abscissae),
+    clipped to its own box.  Loops that ``loop_boxes`` could not form (out-of-range or open)
+    are never certain; no loops and no coordinates: nothing is
+    met.  The coordinates of ``xy`` must be 0 or of magnitude in [1e-100, 1e100] (the caller
+    checks: the error bounds of :func:`strict_side` hold)."""
+    m = ends.shape[0]
+    out = np.full(m, -1, dtype=np.int8)
+    nl = loops.shape[0]
+    if nl == 0 or boxes.shape[0] != nl:
+        if cxy.shape[0] == 0:
+            out[:] = 0
+        return out
+    ne = 0
+    s = 0
+    for i in range(nl):
+        ne += loops[i] - s - 1
+        s = loops[i]
+    first = np.empty(ne, dtype=np.int64)  # edge k runs from cxy[first[k]] to the next vertex
+    q = 0
+    s = 0
+    for i in range(nl):
+        for k in range(s, loops[i] - 1):
+            first[q] = k
+            q += 1
+        s = loops[i]
+    gx0 = cxy[:, 0].min()
+    gx1 = cxy[:, 0].max()
+    gy0 = cxy[:, 1].min()
+    gy1 = cxy[:, 1].max()
+    g = max(1, min(_GRID_MAX, int(math.sqrt(ne))))
+    cw = (gx1 - gx0) / g
+    ch = (gy1 - gy0) / g
+    if not cw > 0.0:
+        cw = 1.0
+    if not ch > 0.0:
+        ch = 1.0
+    count = np.zeros(g * g + 1, dtype=np.int64)
+    for e in range(ne):
+        k = first[e]
+        c0 = _cell(min(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
+        c1 = _cell(max(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
+        r0 = _cell(min(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
+        r1 = _cell(max(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
+        for r in range(r0, r1 + 1):
+            for c in range(c0, c1 + 1):
+                count[r * g + c + 1] += 1
+    for i in range(g * g):
+        count[i + 1] += count[i]
+    items = np.empty(count[g * g], dtype=np.int64)
+    fill = count[:-1].copy()
+    for e in range(ne):
+        k = first[e]
+        c0 = _cell(min(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
+        c1 = _cell(max(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
+        r0 = _cell(min(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
+        r1 = _cell(max(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
+        for r in range(r0, r1 + 1):
+            for c in range(c0, c1 + 1):
+                items[fill[r * g + c]] = e
+                fill[r * g + c] += 1
+    parity = np.full(xy.shape[0], 2, dtype=np.int8)  # per node: 0 out, 1 in, -1 unsure, 2 ?
+    stamp = np.full(ne, -1, dtype=np.int64)
+    pad = 1e-6 * ch
+    for c in range(m):
+        a = ends[c, 0]
+        b = ends[c, 1]
+        px = xy[a, 0]
+        py = xy[a, 1]
+        qx = xy[b, 0]
+        qy = xy[b, 1]
+        x0 = min(px, qx)
+        x1 = max(px, qx)
+        y0 = min(py, qy)
+        y1 = max(py, qy)
+        hit = False
+        touched = False
+        for r in range(_cell(y0, gy0, ch, g), _cell(y1, gy0, ch, g) + 1):
+            if py == qy:
+                xa = x0
+                xb = x1
+            else:
+                ya = gy0 + r * ch - pad
+                yb = gy0 + (r + 1) * ch + pad
+                xa = px + (ya - py) * (qx - px) / (qy - py)
+                xb = px + (yb - py) * (qx - px) / (qy - py)
+                if xa > xb:
+                    xa, xb = xb, xa
+                xa = max(xa, x0)
+                xb = min(xb, x1)
+                if xa > xb:
+                    xa = x0
+                    xb = x1
+            c0 = max(_cell(xa, gx0, cw, g) - 1, 0)
+            c1 = min(_cell(xb, gx0, cw, g) + 1, g - 1)
+            for col in range(c0, c1 + 1):
+                cell = r * g + col
+                for t in range(count[cell], count[cell + 1]):
+                    e = items[t]
+                    if stamp[e] == c:
+                        continue
+                    stamp[e] = c
+                    k = first[e]
+                    cx = cxy[k, 0]
+                    cy = cxy[k, 1]
+                    dx = cxy[k + 1, 0]
+                    dy = cxy[k + 1, 1]
+                    if segments_apart(px, py, qx, qy, cx, cy, dx, dy):
+                        continue
+                    if (strict_side(cx, cy, dx, dy, px, py) * strict_side(cx, cy, dx, dy, qx, qy)
+                            < 0 and strict_side(px, py, qx, qy, cx, cy)
+                            * strict_side(px, py, qx, qy, dx, dy) < 0):
+                        hit = True
+                        break
+                    touched = True
+                if hit:
+                    break
+            if hit:
+                break
+        if hit:
+            out[c] = 1
+            continue
+        if touched:
+            continue
+        if parity[a] == 2:  # the first end's side, once per node
+            inside = 0
+            s = 0
+            for i in range(nl):
+                if not (py < boxes[i, 2] or py > boxes[i, 3] or px > boxes[i, 1]):
+                    v = ray_parity(cxy, s, loops[i], px, py)
+                    if v < 0:
+                        inside = -1
+                        break
+                    inside ^= v
+                s = loops[i]
+            parity[a] = inside
+        out[c] = parity[a]
+    return out
 
 
 @kernel(internal=True)
@@ -392,12 +570,23 @@ def _visibility_path(polys: list[shapely.Polygon], s: np.ndarray,
     xy = np.vstack([verts, s, g])
     ends = _bitangent_pairs(xy, prev, nxt, n_poly, _TANGENT_RTOL)
     if parts and len(ends):
-        lines = shapely.linestrings(np.stack([xy[ends[:, 0]], xy[ends[:, 1]]], axis=1))
         box = shapely.bounds(union)
         scale = max(box[2] - box[0], box[3] - box[1], 1.0)
         core = shapely.buffer(union, -SHRINK * scale, join_style="mitre")
-        shapely.prepare(core)
-        ends = ends[~shapely.intersects(core, lines)]
+        # certain answers on the core's coordinates first, GEOS for the others (the same)
+        cxy = shapely.get_coordinates(core)
+        loops, boxes = loop_boxes(cxy)
+        mag = np.abs(xy)
+        verdict = (candidate_verdicts(xy, ends, cxy, loops, boxes)
+                   if np.all((mag == 0.0) | ((mag >= 1e-100) & (mag <= 1e100)))
+                   else np.full(len(ends), -1, dtype=np.int8))
+        open_ = np.flatnonzero(verdict < 0)
+        if len(open_):
+            lines = shapely.linestrings(np.stack([xy[ends[open_, 0]], xy[ends[open_, 1]]],
+                                                 axis=1))
+            shapely.prepare(core)
+            verdict[open_] = shapely.intersects(core, lines)
+        ends = ends[verdict == 0]
     if len(ends) == 0:
         return _unreachable()
     lengths = np.hypot(*(xy[ends[:, 1]] - xy[ends[:, 0]]).T)
@@ -414,3 +603,6 @@ def warm_up() -> None:
     idx = np.array([3, 0, 1, 2])
     ends = _bitangent_pairs(sq, sq[:4][idx], sq[:4][np.roll(idx, -2)], 4, _TANGENT_RTOL)
     dijkstra_path(len(sq), ends, np.ones(len(ends)), 4, 5)
+    ring = np.vstack([sq[:4], sq[:1]])
+    loops, boxes = loop_boxes(ring)
+    candidate_verdicts(sq, ends, ring, loops, boxes)
