@@ -100,6 +100,42 @@ def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direc
     assert route_length(polys, a, np.array([-1.0, 3.0]), 0.3) == pytest.approx(np.hypot(1, 3))
 
 
+@pytest.mark.parametrize("family", ["narrow", "clutter", "rooms"])
+def test_route_length_with_kept_supersets_is_the_fresh_length(family: str) -> None:
+    """The survey's supersets carried by dilation key (a memo over successive calls from
+    moving points, two clearances) give the lengths computed afresh, bit for bit, and are
+    reused for the obstacles far from both points."""
+    from tunnelqp.scenes import random_scene
+
+    sc = random_scene(family, "omnidirectional", 11)
+    base = _polys(sc)
+    keys0 = [shapely.to_wkb(g) for g in base]
+    memo: dict = {}
+    rng = np.random.default_rng(3)
+    b = np.asarray(sc.goal, float)
+    box = shapely.bounds(shapely.union_all(base))
+    wide = shapely.buffer(base, 0.5)
+    while True:  # a start 0.5 m clear of the obstacles, its segment to the goal blocked
+        start = rng.uniform(box[:2], box[2:])
+        if not shapely.intersects_xy(wide, *start).any() and shapely.intersects(
+                wide, shapely.linestrings(np.stack([start, b]))).any():
+            break
+    hits = 0
+    for _ in range(12):
+        a = start + rng.normal(0.0, 0.1, 2)
+        for rho in (0.3, 0.15):
+            dil = shapely.buffer(base, rho)
+            if shapely.intersects_xy(dil, *a).any() or shapely.intersects_xy(dil, *b).any():
+                continue
+            keys = tuple((k, rho) for k in keys0)
+            before = {k: v[1] for k, v in memo.items()}
+            fresh = route_length(dil, a, b, rho)
+            kept = route_length(dil, a, b, rho, keys, memo)
+            assert kept == fresh
+            hits += sum(1 for k in keys if k in before and memo[k][1] is before[k])
+    assert hits > 0
+
+
 def test_a_survey_runs_only_where_a_smaller_clearance_opens_a_passage_at_bounded_cost(
 ) -> None:
     """may_open: two walls 0.4 m apart (closed at rho = 0.3, open at the floor 0.075) admit a

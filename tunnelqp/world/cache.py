@@ -80,6 +80,9 @@ class WorldCache:
     detour : DetourSurvey or None
         The detour rule's survey of route lengths by clearance
         (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
+    detour_offsets : dict
+        ``(key, rho) -> (t, superset)``: the survey's coarse supersets of the rho-dilated
+        obstacles (:func:`tunnelqp.world.detour.route_length`), of recent inputs.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -94,6 +97,7 @@ class WorldCache:
     offsets: dict = field(default_factory=dict)
     offset_unions: dict = field(default_factory=dict)
     detour: Any = None
+    detour_offsets: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -109,6 +113,7 @@ class WorldCache:
         self.offsets = {}
         self.offset_unions = {}
         self.detour = None
+        self.detour_offsets = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

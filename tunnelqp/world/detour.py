@@ -40,6 +40,7 @@ clearance opens; otherwise it decides at once to keep Algorithm 1's clearance (t
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -97,14 +98,22 @@ def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
     return floor
 
 
-def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float) -> float:
+def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float,
+                 keys: Sequence | None = None, memo: dict | None = None) -> float:
     r"""Length of the shortest path from ``r0`` to ``rg`` among the :math:`\rho`-dilated
     obstacles ``dilated`` (``inf`` when none exists), computed on coarse supersets: each
     obstacle simplified by :math:`t` and dilated by :math:`t` again (mitre joins), :math:`t =
     \min(` :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, a quarter of its
     distance from ``r0`` and ``rg``), so that the visibility graph has few vertices and
     neither point is covered.  A superset: the length is at least the exact one, at most
-    that of a path kept :math:`2t` further away."""
+    that of a path kept :math:`2t` further away.
+
+    ``keys`` (one exact identity key per polygon, the dilation keys) with ``memo`` (the
+    caller's dict ``key -> (t, superset)``, updated in place): a polygon whose entry has the
+    same :math:`t` takes the superset from it (the same GEOS calls on the same polygon give
+    the same superset), so an obstacle far from both points, whose :math:`t` is the constant
+    :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, is simplified once per
+    clearance, not at every survey."""
     direct = float(np.hypot(*(rg - r0)))
     if len(dilated) == 0 or not shapely.intersects(
             dilated, shapely.linestrings(np.stack([r0, rg]))).any():
@@ -112,7 +121,23 @@ def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float
     near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
                       shapely.distance(dilated, shapely.Point(rg)))
     t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-    polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
+    if keys is None or memo is None:
+        polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
+    else:
+        polys = np.empty(len(dilated), dtype=object)
+        ts = t.tolist()
+        todo = []
+        for i, (k, ti) in enumerate(zip(keys, ts, strict=True)):
+            hit = memo.get(k)
+            if hit is not None and hit[0] == ti:
+                polys[i] = hit[1]
+            else:
+                todo.append(i)
+        if todo:
+            polys[todo] = shapely.buffer(shapely.simplify(dilated[todo], t[todo]), t[todo],
+                                         quad_segs=1, join_style="mitre")
+            for i in todo:
+                memo[keys[i]] = (ts[i], polys[i])
     return shortest_path(list(polys), r0, rg).length
 
 

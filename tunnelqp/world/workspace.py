@@ -399,7 +399,7 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
 
 def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarray,
             rho0: float, gamma: float, rho_min: float, ratio: float, deadline: float,
-            base: np.ndarray, kept: np.ndarray | None = None) -> tuple:
+            base: np.ndarray, wkbs: Sequence[bytes], kept: np.ndarray | None = None) -> tuple:
     r"""The detour rule of :func:`modify_workspace` (:mod:`tunnelqp.world.detour`): the state
     ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
     clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
@@ -408,7 +408,8 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
     ``deadline``; a new survey that cannot pay among the ``base`` polygons (the obstacles:
     too many vertices, or no pair that a clearance below ``rho`` separates,
     :func:`~tunnelqp.world.detour.may_open`) decides at once to keep it.  ``kept``: the
-    obstacles the routes are among (a mask; None: all)."""
+    obstacles the routes are among (a mask; None: all).  The routes' supersets of the
+    obstacles (``wkbs``: their keys) are kept in ``cache.detour_offsets`` by dilation key."""
     rho = current[0]
     floor = floor_clearance(rho0, gamma, rho_min)
     survey = cache.detour
@@ -427,8 +428,12 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
                 break
             if level not in states:
                 states[level] = at(level)
-            q, q0, qd, qg, _, _ = states[level]
-            survey.lengths[level] = route_length(qd if kept is None else qd[kept], q0, qg, q)
+            q, q0, qd, qg, _, qh = states[level]
+            keys = _dilation_keys(wkbs, q, qh)
+            if kept is not None:
+                keys = tuple(k for k, m in zip(keys, kept.tolist(), strict=True) if m)
+            survey.lengths[level] = route_length(qd if kept is None else qd[kept], q0, qg, q,
+                                                 keys, cache.detour_offsets)
         cap = survey.cap
         if cap is None or cap >= rho * (1.0 - 1e-12):
             return current
@@ -698,7 +703,11 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         current = (rho, r0, dilated, rg, projected, hulled)
         rho, r0, dilated, rg, projected, hulled = _detour(
             cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
-            t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object), kept)
+            t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object), wkbs, kept)
+        if len(cache.detour_offsets) > 8 * len(wkbs):  # the supersets of current obstacles
+            cur = set(wkbs)
+            cache.detour_offsets = {k: v for k, v in cache.detour_offsets.items()
+                                    if k[0] in cur}
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
