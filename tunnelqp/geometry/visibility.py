@@ -127,21 +127,26 @@ def _polygons(obstacles: Sequence[Any]) -> list[shapely.Polygon]:
 
 
 def _rings(parts: Sequence[shapely.Polygon]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Vertices of every ring of the parts and, per vertex, its previous and next vertex."""
-    pts, prev, nxt = [], [], []
-    for poly in parts:
-        for ring in (poly.exterior, *poly.interiors):
-            xy = shapely.get_coordinates(ring)[:-1]  # drop the closing repeat
-            if len(xy) < 3:
-                continue
-            pts.append(xy)
-            prev.append(np.roll(xy, 1, axis=0))
-            nxt.append(np.roll(xy, -1, axis=0))
-    if not pts:
-        z = np.empty((0, 2))
+    """Vertices of every ring of the parts (in order: each part's exterior, then its holes;
+    rings of fewer than three vertices left out) and, per vertex, its previous and next
+    vertex on its ring."""
+    z = np.empty((0, 2))
+    if not len(parts):
         return z, z, z
-    return np.vstack(pts), np.vstack(prev), np.vstack(nxt)
-
+    rings = shapely.get_rings(np.asarray(parts, dtype=object))
+    xy, which = shapely.get_coordinates(rings, return_index=True)
+    counts = np.bincount(which, minlength=len(rings)) - 1  # without the closing repeat
+    start = np.zeros(len(rings) + 1, dtype=np.int64)
+    np.cumsum(counts + 1, out=start[1:])
+    keep = counts >= 3
+    if not keep.any():
+        return z, z, z
+    n = counts[keep]
+    first = start[:-1][keep]
+    base = np.repeat(first, n)  # per vertex: its ring's first coordinate
+    k = np.arange(int(n.sum())) - np.repeat(np.cumsum(n) - n, n)  # its place on the ring
+    size = np.repeat(n, n)
+    return xy[base + k], xy[base + (k - 1) % size], xy[base + (k + 1) % size]
 
 
 @kernel
