@@ -476,6 +476,35 @@ def test_realign_input_turns_a_car_towards_the_way() -> None:
     assert abs(float(x[2])) < err0 - 0.1  # turned towards +x
 
 
+@pytest.mark.parametrize("family", ["rooms", "crowd", "narrow"])
+def test_escape_clearance_tests_give_the_full_distance_matrix_answers(family) -> None:
+    """The escapes' clearance tests (escape._beyond: GEOS distances only for the pairs whose
+    boxes come near) answer as the minimum of the full distance matrix: random segments and
+    points among a scene's dilated obstacles, bounds equal to measured distances (the ties),
+    zero, and an empty geometry."""
+    from tunnelqp import escape
+    from tunnelqp.scenes import random_scene
+
+    sc = random_scene(family, "bicycle", 5)
+    obst = np.array([o.dilate(sc.robot.radius).at(0.0) for o in sc.obstacles], dtype=object)
+    rng = np.random.default_rng(1)
+    box = shapely.bounds(shapely.union_all(obst))
+    a = rng.uniform(box[:2], box[2:], (300, 2))
+    b = a + rng.normal(0.0, 0.3, (300, 2))
+    geoms = np.concatenate([shapely.linestrings(np.stack([a, b], axis=1)), shapely.points(b),
+                            [shapely.MultiPoint()]])
+    full = shapely.distance(obst[:, None], geoms[None, :]).min(axis=0)
+    finite = full[np.isfinite(full)]
+    decided = set()
+    for bound in (0.0, 0.05, 0.3, *rng.choice(finite, 5)):
+        for strict in (True, False):
+            got = escape._beyond(obst, geoms, float(bound), strict)
+            want = (full > bound) if strict else (full >= bound)
+            assert np.array_equal(got, want)
+            decided |= set(got.tolist())
+    assert decided == {False, True}
+
+
 def test_route_is_reused_from_the_corner_being_rounded() -> None:
     """The route of one step serves the next from the new r0 (no visibility graph), also when
     there is no time for one (``search=False``); without a route there is then no waypoint."""

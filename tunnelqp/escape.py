@@ -295,19 +295,19 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     p = np.asarray(x[:2], dtype=float)
     target = float(np.arctan2(d[1], d[0]))
     U = candidate_inputs(robot, x, d, dt)
-    ends, firsts = [], []
-    for u in U:
-        xk = robot.f(x, u, dt)
-        firsts.append(xk)
-        for _ in range(lookahead - 1):
-            if not robot.state_in_bounds(robot.f(xk, u, dt)):
-                break
-            xk = robot.f(xk, u, dt)
-        ends.append(xk)
-    X1, XE = np.array(firsts), np.array(ends)
+    # each candidate held for lookahead steps (Robot.rollout: the operations of f), its end
+    # the last state before the first one out of bounds after the first step
+    x = robot.check_state(x)
+    X = np.array([robot.rollout(x, np.tile(u, (lookahead, 1)), dt) for u in U])
+    inside = (np.all(X >= robot.x_min - 1e-9, axis=2) & np.all(X <= robot.x_max + 1e-9, axis=2))
+    inside[:, 1] = True  # the first step is the candidate itself (its bounds tested below)
+    last = np.argmin(np.concatenate([inside, np.zeros((len(U), 1), bool)], axis=1)[:, 1:],
+                     axis=1)  # steps 1.. while inside
+    X1, XE = X[:, 1], X[np.arange(len(U)), last]
     err = np.abs(_wrap(target - XE[:, 2]))
     now = abs(float(_wrap(np.array(target - theta))))
-    ok = np.array([robot.state_in_bounds(x1) for x1 in X1]) & (err < now - 1e-3)
+    ok = (np.all(X1 >= robot.x_min - 1e-9, axis=1) & np.all(X1 <= robot.x_max + 1e-9, axis=1)
+          & (err < now - 1e-3))
     if not np.any(ok):
         return None
     idx = np.flatnonzero(ok)
@@ -319,10 +319,9 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         if np.any(moving):
             segs = shapely.linestrings(np.stack([np.broadcast_to(p, P1[moving].shape),
                                                  P1[moving]], axis=1))
-            seg_d = shapely.distance(obstacles[:, None], segs[None, :]).min(axis=0)
-            end_d = shapely.distance(obstacles[:, None],
-                                     shapely.points(P1[moving])[None, :]).min(axis=0)
-            safe[moving] = (seg_d > 0.0) & (end_d >= min_clearance)
+            safe[moving] = (_beyond(obstacles, segs, 0.0, strict=True)
+                            & _beyond(obstacles, shapely.points(P1[moving]), min_clearance,
+                                      strict=False))
         idx, length = idx[safe], length[safe]
     if idx.size == 0:
         return None
@@ -332,6 +331,9 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 
 #: Steering error [rad] that a multi-point turn removes standing (v = 0) before it drives.
 LOCK_TOL = 0.1
+#: Relative pad (of the scene's coordinates) of the bounding-box prefilter of
+#: :func:`_moves_clear`: far above GEOS's rounding of a distance, far below any clearance.
+_BOX_PAD = 1e-9
 #: Speed fractions of a multi-point turn's drive candidates.
 _TURN_SPEEDS = (1.0, 0.5, 0.25)
 
@@ -445,15 +447,37 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 
 def _moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
                  min_clearance: float) -> np.ndarray:
-    """Per polyline of ``paths``: True when it meets no obstacle and its vertices after the
-    first keep ``min_clearance`` from them (one vectorised GEOS call each)."""
+    """Per polyline of ``paths``: True when it meets no obstacle (GEOS distance > 0) and its
+    vertices after the first keep ``min_clearance`` from them (:func:`_beyond`)."""
     if len(obstacles) == 0:
         return np.ones(len(paths), dtype=bool)
     lines = shapely.linestrings(paths)
-    seg_d = shapely.distance(obstacles[:, None], lines[None, :]).min(axis=0)
-    ends = [shapely.multipoints(P[1:]) for P in paths]
-    end_d = shapely.distance(obstacles[:, None], np.array(ends, dtype=object)[None, :]).min(axis=0)
-    return (seg_d > 0.0) & (end_d >= min_clearance)
+    ends = np.array([shapely.multipoints(P[1:]) for P in paths], dtype=object)
+    return (_beyond(obstacles, lines, 0.0, strict=True)
+            & _beyond(obstacles, ends, min_clearance, strict=False))
+
+
+def _beyond(obstacles: np.ndarray, geoms: np.ndarray, bound: float, strict: bool
+            ) -> np.ndarray:
+    """Per geometry of ``geoms``: whether its GEOS distance from every obstacle is more than
+    ``bound`` (``strict``) or at least ``bound``: the minimum of the full distance matrix
+    compared with ``bound``, with GEOS measuring only the (obstacle, geometry) pairs whose
+    bounding boxes come within ``bound`` plus :data:`_BOX_PAD` of the scene.  The distance of
+    any other pair is at least its boxes' gap along an axis, beyond ``bound`` by far more than
+    GEOS's rounding, so it passes whatever GEOS would compute (an empty geometry's NaN box
+    is measured: its NaN distance fails, as in the matrix)."""
+    ob = shapely.bounds(obstacles)[:, None, :]
+    gb = shapely.bounds(geoms)[None, :, :]
+    scale = max(1.0, float(np.nanmax(np.abs(ob), initial=0.0)),
+                float(np.nanmax(np.abs(gb), initial=0.0)))
+    gap = np.maximum(np.maximum(ob[..., 0] - gb[..., 2], gb[..., 0] - ob[..., 2]),
+                     np.maximum(ob[..., 1] - gb[..., 3], gb[..., 1] - ob[..., 3]))
+    i, j = np.nonzero(~(gap > bound + _BOX_PAD * scale))  # the pairs GEOS must measure
+    ok = np.ones(len(geoms), dtype=bool)
+    if len(i):
+        d = shapely.distance(obstacles[i], geoms[j])
+        ok[j[~((d > bound) if strict else (d >= bound))]] = False
+    return ok
 
 
 def _car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
