@@ -22,8 +22,9 @@ versions whose decisions are the same do the same work step for step (the step's
 is then the one measure; the stage columns read 0).  The tail table gives, per scene, the stages of
 the steps at or above each version's p99 of the step's CPU time (where the tail goes).
 ``--episodes`` adds campaign episodes (``tunnelqp.scenes.random_scene`` + ``simulate``, the
-scene's own parameters), their steps pooled under ``episodes``: the campaign's tail in the
-same alternation (versions before the scene families skip it).
+scene's own parameters), their steps pooled under ``episodes`` and by family under
+``episodes FAMILY``: the campaign's tail in the same alternation (versions before the scene
+families skip it).
 
 Usage::
 
@@ -117,10 +118,12 @@ def _step_samples(reps: int, episodes: tuple[str, ...] = ()) -> dict:
         ctrl = TunnelController(sc.robot, sc.controller_params())
         step = ctrl.step
 
-        def timed(*a, step=step):
+        def timed(*a, step=step, family=family):
             c, w = time.thread_time(), _WALL()
             u, info = step(*a)
-            record("episodes", info, time.thread_time() - c, _WALL() - w)
+            cpu, wall = time.thread_time() - c, _WALL() - w
+            record("episodes", info, cpu, wall)
+            record(f"episodes {family}", info, cpu, wall)  # and pooled by family
             return u, info
 
         ctrl.step = timed
