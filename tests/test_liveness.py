@@ -481,7 +481,7 @@ def test_escape_clearance_tests_give_the_full_distance_matrix_answers(family) ->
     """The escapes' clearance tests (escape._beyond: GEOS distances only for the pairs whose
     boxes come near) answer as the minimum of the full distance matrix: random segments and
     points among a scene's dilated obstacles, bounds equal to measured distances (the ties),
-    zero, and an empty geometry."""
+    zero, and an empty geometry; and escape._min_distance is that minimum itself."""
     from tunnelqp import escape
     from tunnelqp.scenes import random_scene
 
@@ -503,6 +503,10 @@ def test_escape_clearance_tests_give_the_full_distance_matrix_answers(family) ->
             assert np.array_equal(got, want)
             decided |= set(got.tolist())
     assert decided == {False, True}
+    # the minima of the matrix (escape_input's end clearances, phase_distances), bit for bit
+    for g in (geoms[:300], geoms[300:600]):
+        assert np.array_equal(escape._min_distance(obst, g),
+                              shapely.distance(obst[:, None], g[None, :]).min(axis=0))
 
 
 def test_route_is_reused_from_the_corner_being_rounded() -> None:

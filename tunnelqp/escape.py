@@ -148,16 +148,15 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
         q = np.asarray(shapely.shortest_line(phases[-1][j], pp).coords[0], dtype=float)
         direction = p - q
     U = candidate_inputs(robot, x, direction, dt)
-    X1 = np.array([robot.f(x, u, dt) for u in U])
+    X1 = _first_steps(robot, x, U, dt)
     P1 = X1[:, :2]
-    ok = np.array([robot.state_in_bounds(x1) for x1 in X1])
+    ok = _in_bounds(robot, X1)
     moved = np.hypot(*(P1 - p).T) > 0
     best = None
     if np.any(ok & moved):
         idx = np.flatnonzero(ok & moved)
         seg_d = phase_distances(p, P1[idx], phases, stay)
-        end_d = shapely.distance(phases[-1][:, None],
-                                 shapely.points(P1[idx])[None, :]).min(axis=0)
+        end_d = _min_distance(phases[-1], shapely.points(P1[idx]))
         good = (seg_d > 0.0) & (end_d > d0 + _MIN_GAIN)
         if np.any(good):
             gi = idx[good]
@@ -238,9 +237,51 @@ def phase_distances(p: np.ndarray, P1: np.ndarray, phases: Any,
         a = np.broadcast_to(p, P1.shape) if i == 0 else p + (i / n) * (P1 - p)
         b = P1 if i == n - 1 else p + ((i + 1) / n) * (P1 - p)
         segs = shapely.linestrings(np.stack([a, b], axis=1))
-        seg_d = np.minimum(seg_d, shapely.distance(ph[near][:, None],
-                                                   segs[None, :]).min(axis=0))
+        seg_d = np.minimum(seg_d, _min_distance(ph[near], segs))
     return seg_d
+
+
+def _first_steps(robot: Any, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndarray:
+    """``np.array([robot.f(x, u, dt) for u in U])``: each input's one step by
+    :meth:`~tunnelqp.robots.Robot.rollout` (the operations of ``f`` bit for bit, without its
+    per-call validation: the candidates of :func:`candidate_inputs` are finite inputs of the
+    right shape, and it has checked ``dt``)."""
+    x = robot.check_state(x)
+    return np.array([robot.rollout(x, u[None, :], dt)[1] for u in np.asarray(U, float)])
+
+
+def _in_bounds(robot: Any, X: np.ndarray) -> np.ndarray:
+    """:meth:`~tunnelqp.robots.Robot.state_in_bounds` of each state along the last axis of
+    ``X`` (the same comparisons, as arrays)."""
+    return (np.all(X >= robot.x_min - 1e-9, axis=-1) & np.all(X <= robot.x_max + 1e-9, axis=-1))
+
+
+def _min_distance(obstacles: np.ndarray, geoms: np.ndarray) -> np.ndarray:
+    """``shapely.distance(obstacles[:, None], geoms[None, :]).min(axis=0)``, bit for bit,
+    with GEOS measuring for each geometry the obstacle nearest by bounding box and then only
+    the obstacles whose boxes' gap (a lower bound of the distance) is at most that distance
+    plus :data:`_BOX_PAD` of the scene: any other pair's GEOS distance exceeds the one
+    measured, so the minimum is the same float.  A small matrix (at most
+    :data:`_FULL_MATRIX` pairs) or a NaN box (an empty geometry): the full matrix."""
+    if len(obstacles) * len(geoms) <= _FULL_MATRIX:
+        return shapely.distance(obstacles[:, None], geoms[None, :]).min(axis=0)
+    ob = shapely.bounds(obstacles)[:, None, :]
+    gb = shapely.bounds(geoms)[None, :, :]
+    if np.isnan(ob).any() or np.isnan(gb).any():
+        return shapely.distance(obstacles[:, None], geoms[None, :]).min(axis=0)
+    lower = np.maximum(np.maximum(np.maximum(ob[..., 0] - gb[..., 2], gb[..., 0] - ob[..., 2]),
+                                  np.maximum(ob[..., 1] - gb[..., 3], gb[..., 1] - ob[..., 3])),
+                       0.0)
+    cols = np.arange(len(geoms))
+    first = np.argmin(lower, axis=0)
+    out = shapely.distance(obstacles[first], geoms)
+    scale = max(1.0, float(np.abs(ob).max()), float(np.abs(gb).max()))
+    need = lower <= out[None, :] + _BOX_PAD * scale
+    need[first, cols] = False
+    i, j = np.nonzero(need)
+    if len(i):
+        np.minimum.at(out, j, shapely.distance(obstacles[i], geoms[j]))
+    return out
 
 
 def clearance(polys: Any, pos: np.ndarray) -> float:
@@ -299,15 +340,14 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     # the last state before the first one out of bounds after the first step
     x = robot.check_state(x)
     X = np.array([robot.rollout(x, np.tile(u, (lookahead, 1)), dt) for u in U])
-    inside = (np.all(X >= robot.x_min - 1e-9, axis=2) & np.all(X <= robot.x_max + 1e-9, axis=2))
+    inside = _in_bounds(robot, X)
     inside[:, 1] = True  # the first step is the candidate itself (its bounds tested below)
     last = np.argmin(np.concatenate([inside, np.zeros((len(U), 1), bool)], axis=1)[:, 1:],
                      axis=1)  # steps 1.. while inside
     X1, XE = X[:, 1], X[np.arange(len(U)), last]
     err = np.abs(_wrap(target - XE[:, 2]))
     now = abs(float(_wrap(np.array(target - theta))))
-    ok = (np.all(X1 >= robot.x_min - 1e-9, axis=1) & np.all(X1 <= robot.x_max + 1e-9, axis=1)
-          & (err < now - 1e-3))
+    ok = _in_bounds(robot, X1) & (err < now - 1e-3)
     if not np.any(ok):
         return None
     idx = np.flatnonzero(ok)
@@ -334,6 +374,8 @@ LOCK_TOL = 0.1
 #: Relative pad (of the scene's coordinates) of the bounding-box prefilter of
 #: :func:`_moves_clear`: far above GEOS's rounding of a distance, far below any clearance.
 _BOX_PAD = 1e-9
+#: Pairs up to which :func:`_min_distance` measures the whole matrix (its boxes cost more).
+_FULL_MATRIX = 64
 #: Speed fractions of a multi-point turn's drive candidates.
 _TURN_SPEEDS = (1.0, 0.5, 0.25)
 
