@@ -100,40 +100,40 @@ def test_route_length_is_the_visibility_graph_length_and_free_segments_are_direc
     assert route_length(polys, a, np.array([-1.0, 3.0]), 0.3) == pytest.approx(np.hypot(1, 3))
 
 
-@pytest.mark.parametrize("family", ["narrow", "clutter", "rooms"])
-def test_route_length_with_kept_supersets_is_the_fresh_length(family: str) -> None:
-    """The survey's supersets carried by dilation key (a memo over successive calls from
-    moving points, two clearances) give the lengths computed afresh, bit for bit, and are
-    reused for the obstacles far from both points."""
+def test_route_length_is_on_the_route_searchs_supersets_and_reuses_their_memo() -> None:
+    """route_length among a rooms scene's obstacles (walls static, pedestrians moving) at
+    successive times and clearances: the length among the route search's coarse supersets
+    at offset 0 (each obstacle simplified by t and mitre-dilated by t, t = min(0.1 rho,
+    d / 4)), the same with the offset memo carried from call to call (as the workspace's
+    survey carries ``cache.offsets``), and the walls' supersets then come from the memo."""
+    from tunnelqp.geometry.buffer import conservative_buffer
     from tunnelqp.scenes import random_scene
+    from tunnelqp.world.route import ShrunkObstacles
 
-    sc = random_scene(family, "omnidirectional", 11)
-    base = _polys(sc)
-    keys0 = [shapely.to_wkb(g) for g in base]
-    memo: dict = {}
-    rng = np.random.default_rng(3)
-    b = np.asarray(sc.goal, float)
-    box = shapely.bounds(shapely.union_all(base))
-    wide = shapely.buffer(base, 0.5)
-    while True:  # a start 0.5 m clear of the obstacles, its segment to the goal blocked
-        start = rng.uniform(box[:2], box[2:])
-        if not shapely.intersects_xy(wide, *start).any() and shapely.intersects(
-                wide, shapely.linestrings(np.stack([start, b]))).any():
-            break
-    hits = 0
-    for _ in range(12):
-        a = start + rng.normal(0.0, 0.1, 2)
+    sc = random_scene("rooms", "unicycle", 12)
+    r0, rg = sc.x0[:2], sc.goal
+    offsets: dict = {}
+    reused = 0
+    for t in (0.0, 0.5, 1.0):
+        base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles], dtype=object)
         for rho in (0.3, 0.15):
-            dil = shapely.buffer(base, rho)
-            if shapely.intersects_xy(dil, *a).any() or shapely.intersects_xy(dil, *b).any():
-                continue
-            keys = tuple((k, rho) for k in keys0)
-            before = {k: v[1] for k, v in memo.items()}
-            fresh = route_length(dil, a, b, rho)
-            kept = route_length(dil, a, b, rho, keys, memo)
-            assert kept == fresh
-            hits += sum(1 for k in keys if k in before and memo[k][1] is before[k])
-    assert hits > 0
+            dil = conservative_buffer(base, rho, method="auto")
+            near = np.minimum(shapely.distance(dil, shapely.Point(r0)),
+                              shapely.distance(dil, shapely.Point(rg)))
+            tt = np.minimum(0.1 * rho, 0.25 * near)
+            coarse = shapely.buffer(shapely.simplify(dil, tt), tt, quad_segs=1,
+                                    join_style="mitre")
+            expected = shortest_path(list(coarse), r0, rg).length
+            assert route_length(dil, r0, rg, rho) == expected
+            keys = tuple((shapely.to_wkb(g), rho) for g in base)
+            carried = ShrunkObstacles(dil, rho, keys, offsets=offsets)
+            before = [carried.offset_made.get(k[0], {}).get((k, 0.0)) for k in keys]
+            assert route_length(dil, r0, rg, rho, carried) == expected
+            reused += sum(b is not None and carried.offset_made[k[0]][(k, 0.0)] is b
+                          for k, b in zip(keys, before, strict=True))
+            offsets = carried.offset_made
+    static = sum(o.is_static for o in sc.obstacles)
+    assert static and reused == 4 * static  # the walls, at the two later times and clearances
 
 
 def test_a_survey_runs_only_where_a_smaller_clearance_opens_a_passage_at_bounded_cost(
@@ -168,23 +168,24 @@ def test_survey_order_decision_and_hysteresis() -> None:
     assert floor == 0.3 / 4 == FLOOR * rho0
     s = DetourSurvey(np.zeros(2), np.ones(2))
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == rho0
-    s.lengths[rho0] = 10.0  # > 1.2 * direct: the floor is needed
+    _measure(s, rho0, 10.0)  # > 1.2 * direct: the floor is needed
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == floor
-    s.lengths[floor] = 5.0
+    _measure(s, floor, 5.0)
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) == 0.15
-    s.lengths[0.15] = 5.9  # within 1.2 * 5
+    _measure(s, 0.15, 5.9)  # within 1.2 * 5
     assert s.next_level(rho0, floor, gamma, 1.2, direct=5.0) is None
     assert s.done and s.cap == 0.15 and s.base == rho0
     # a new survey with 0.15 in force: rho0 at 1.15 times the floor's route is not enough
     # (the stricter factor 1 + 0.5 * 0.2 = 1.1), 0.15 is kept
     n = s.renewed(np.ones(2), np.ones(2))
     assert n.cap == 0.15 and not n.done and not n.lengths
-    n.lengths.update({rho0: 5.75, floor: 5.0, 0.15: 5.0})
+    for level, length in ((rho0, 5.75), (floor, 5.0), (0.15, 5.0)):
+        _measure(n, level, length)
     assert n.next_level(rho0, floor, gamma, 1.2, direct=4.0) is None and n.cap == 0.15
     assert HYSTERESIS == 0.5
     # a short route at the current clearance decides without the floor: it becomes the cap
     m = DetourSurvey(np.zeros(2), np.ones(2))
-    m.lengths[0.15] = 4.1
+    _measure(m, 0.15, 4.1)
     assert m.next_level(0.15, floor, gamma, 1.2, direct=4.0) is None and m.cap == 0.15
     # and the survey is stale when the clearance rises above it, or the robot moved
     assert m.stale(np.zeros(2), np.ones(2), rho0, rho=0.3)
@@ -194,6 +195,28 @@ def test_survey_order_decision_and_hysteresis() -> None:
     k = m.renewed(np.zeros(2), np.ones(2))
     assert k.next_level(floor, floor, gamma, 1.2, direct=4.0) is None
     assert not k.done and k.cap == 0.15
+
+
+def test_a_survey_measures_a_clearance_once_and_files_it_under_that_clearance() -> None:
+    """A ladder value whose world the sliver rule takes at a smaller clearance: its route
+    length is the one at that clearance, filed under it; a ladder value with the same world
+    is not measured again, and the decision reads its length through the level."""
+    rho0, gamma = 0.3, 0.5
+    floor = floor_clearance(rho0, gamma, rho0 / 64)
+    s = DetourSurvey(np.zeros(2), np.ones(2))
+    _measure(s, rho0, 10.0)
+    _measure(s, floor, 5.0)
+    assert s.next_level(rho0, floor, gamma, 1.1, direct=5.0) == 0.15
+    assert s.measured(0.15, floor)  # 0.15 passed over for the floor: known, not measured
+    assert s.lengths == {rho0: 10.0, floor: 5.0} and s.length(0.15) == 5.0
+    assert s.next_level(rho0, floor, gamma, 1.1, direct=5.0) is None
+    assert s.done and s.cap == 0.15  # the ladder value, whose world is the floor's
+
+
+def _measure(survey: DetourSurvey, level: float, length: float) -> None:
+    """A route length measured for ``level`` at that clearance (no sliver)."""
+    assert not survey.measured(level, level)
+    survey.lengths[level] = length
 
 
 def test_bad_ratio_is_rejected() -> None:

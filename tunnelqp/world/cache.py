@@ -68,21 +68,19 @@ class WorldCache:
         The last fallback world's route to its goal reference
         (:func:`tunnelqp.world.route.route_waypoint`), reused while valid.
     shrunk : dict
-        ``(key, rho) -> shrunk polygon``: the visibility polygons of the last fallback world's
-        route (:class:`tunnelqp.world.route.ShrunkObstacles`), so a step that falls back again
-        buffers only the obstacles that changed.
+        ``key -> {(key, rho) -> shrunk polygon}``: the visibility polygons of the last fallback
+        world's route (:class:`tunnelqp.world.route.ShrunkObstacles`), by obstacle, so a step
+        that falls back again buffers only the obstacles that changed.
     offsets : dict
-        ``((key, rho), slot) -> (t, grow, polygon)``: the route search's offset polygons of
-        the current obstacles (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
+        ``key -> {((key, rho), slot) -> (t, grow, polygon)}``: the route search's and the
+        detour survey's offset polygons of the current obstacles, by obstacle
+        (:meth:`tunnelqp.world.route.ShrunkObstacles.offsets`).
     offset_unions : dict
         The last route search's connectivity data of those offset polygons (as ``unions``,
         by the offset polygons' keys).
     detour : DetourSurvey or None
         The detour rule's survey of route lengths by clearance
         (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
-    detour_offsets : dict
-        ``(key, rho) -> (t, superset)``: the survey's coarse supersets of the rho-dilated
-        obstacles (:func:`tunnelqp.world.detour.route_length`), of recent inputs.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -97,7 +95,6 @@ class WorldCache:
     offsets: dict = field(default_factory=dict)
     offset_unions: dict = field(default_factory=dict)
     detour: Any = None
-    detour_offsets: dict = field(default_factory=dict)
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -113,7 +110,6 @@ class WorldCache:
         self.offsets = {}
         self.offset_unions = {}
         self.detour = None
-        self.detour_offsets = {}
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -40,14 +40,13 @@ clearance opens; otherwise it decides at once to keep Algorithm 1's clearance (t
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 
 from tunnelqp.geometry.visibility import shortest_path
-from tunnelqp.world.route import SIMPLIFY_FRACTION
+from tunnelqp.world.route import ShrunkObstacles, end_distances
 
 __all__ = [
     "DETOUR_RATIO",
@@ -99,45 +98,25 @@ def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
 
 
 def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float,
-                 keys: Sequence | None = None, memo: dict | None = None) -> float:
+                 seen: ShrunkObstacles | None = None) -> float:
     r"""Length of the shortest path from ``r0`` to ``rg`` among the :math:`\rho`-dilated
-    obstacles ``dilated`` (``inf`` when none exists), computed on coarse supersets: each
-    obstacle simplified by :math:`t` and dilated by :math:`t` again (mitre joins), :math:`t =
+    obstacles ``dilated`` (``inf`` when none exists), computed on the route search's coarse
+    supersets at offset 0 (:meth:`~tunnelqp.world.route.ShrunkObstacles.supersets`: each
+    obstacle simplified by :math:`t` and dilated by :math:`t` again, mitre joins, :math:`t =
     \min(` :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, a quarter of its
-    distance from ``r0`` and ``rg``), so that the visibility graph has few vertices and
+    distance from ``r0`` and ``rg``)), so that the visibility graph has few vertices and
     neither point is covered.  A superset: the length is at least the exact one, at most
-    that of a path kept :math:`2t` further away.
-
-    ``keys`` (one exact identity key per polygon, the dilation keys) with ``memo`` (the
-    caller's dict ``key -> (t, superset)``, updated in place): a polygon whose entry has the
-    same :math:`t` takes the superset from it (the same GEOS calls on the same polygon give
-    the same superset), so an obstacle far from both points, whose :math:`t` is the constant
-    :data:`~tunnelqp.world.route.SIMPLIFY_FRACTION` :math:`\rho`, is simplified once per
-    clearance, not at every survey."""
+    that of a path kept :math:`2t` further away.  ``seen``: a
+    :class:`~tunnelqp.world.route.ShrunkObstacles` of ``dilated`` whose offset memo (with
+    keys) gives the supersets of unchanged obstacles without GEOS calls; default a fresh
+    one."""
     direct = float(np.hypot(*(rg - r0)))
     if len(dilated) == 0 or not shapely.intersects(
             dilated, shapely.linestrings(np.stack([r0, rg]))).any():
         return direct  # the segment is free
-    near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
-                      shapely.distance(dilated, shapely.Point(rg)))
-    t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-    if keys is None or memo is None:
-        polys = shapely.buffer(shapely.simplify(dilated, t), t, quad_segs=1, join_style="mitre")
-    else:
-        polys = np.empty(len(dilated), dtype=object)
-        ts = t.tolist()
-        todo = []
-        for i, (k, ti) in enumerate(zip(keys, ts, strict=True)):
-            hit = memo.get(k)
-            if hit is not None and hit[0] == ti:
-                polys[i] = hit[1]
-            else:
-                todo.append(i)
-        if todo:
-            polys[todo] = shapely.buffer(shapely.simplify(dilated[todo], t[todo]), t[todo],
-                                         quad_segs=1, join_style="mitre")
-            for i in todo:
-                memo[keys[i]] = (ts[i], polys[i])
+    if seen is None:
+        seen = ShrunkObstacles(dilated, rho)
+    polys = seen.supersets(end_distances(dilated, r0, rg), 0.0)
     return shortest_path(list(polys), r0, rg).length
 
 
@@ -169,8 +148,13 @@ class DetourSurvey:
     at, goal : ndarray, shape (2,)
         Robot position and goal where the survey started.
     lengths : dict
-        ``ladder clearance -> route length`` (:func:`route_length` from that clearance's
-        :math:`r^0` to its :math:`r^g`).
+        ``clearance -> route length`` (:func:`route_length` from that clearance's
+        :math:`r^0` to its :math:`r^g`), by the clearance the route was measured at.
+    levels : dict
+        ``ladder clearance -> clearance``: the clearance of the world the rule gives for a
+        ladder value it asked for (the workspace's step 1 from that value down: the sliver
+        rule may pass it over for a smaller one), so that two ladder values with one world
+        share one route length.
     cap : float or None
         The clearance in force: the ladder value the rule lowers a larger :math:`\rho` to
         (None: no lowering); until this survey is complete, the previous survey's.  A survey
@@ -186,6 +170,7 @@ class DetourSurvey:
     at: np.ndarray
     goal: np.ndarray
     lengths: dict = field(default_factory=dict)
+    levels: dict = field(default_factory=dict)
     cap: float | None = None
     done: bool = False
     base: float = math.inf
@@ -209,6 +194,17 @@ class DetourSurvey:
         :func:`may_open`), without a route length."""
         self._decide(None, rho)
 
+    def measured(self, level: float, clearance: float) -> bool:
+        """Record that the ladder value ``level`` gives the world at ``clearance``; whether
+        the route length at that clearance is known (another ladder value gave it)."""
+        self.levels[level] = clearance
+        return clearance in self.lengths
+
+    def length(self, level: float) -> float | None:
+        """The route length of the world of the ladder value ``level``; None: not measured."""
+        q = self.levels.get(level)
+        return None if q is None else self.lengths.get(q)
+
     def next_level(self, rho: float, floor: float, gamma: float, ratio: float,
                    direct: float) -> float | None:
         r"""The ladder clearance whose route length is needed next, or None when the lengths
@@ -220,13 +216,13 @@ class DetourSurvey:
         :math:`\rho_\downarrow` = ``floor``, :math:`\gamma\rho`, ..."""
         if rho <= floor * (1.0 + 1e-12):
             return None  # nothing below this clearance to compare with: the cap stays
-        top = self.lengths.get(rho)
+        top = self.length(rho)
         if top is None:
             return rho
         if top <= self._factor(rho, ratio) * direct:
             self._decide(rho, rho)
             return None
-        lo = self.lengths.get(floor)
+        lo = self.length(floor)
         if lo is None:
             return floor
         if not math.isfinite(lo):
@@ -234,7 +230,7 @@ class DetourSurvey:
             return None
         q = rho
         while q > floor * (1.0 + 1e-12):
-            length = self.lengths.get(q)
+            length = self.length(q)
             if length is None:
                 return q
             if length <= self._factor(q, ratio) * lo:

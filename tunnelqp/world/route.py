@@ -53,16 +53,15 @@ import shapely
 
 from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.certain import loop_boxes, ray_parity
-from tunnelqp.geometry.predicates import segments_apart, strict_side
+from tunnelqp.geometry.certain import loop_boxes, polyline_verdict
 from tunnelqp.geometry.ringops import certainly_convex, component_summary
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
            "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "Enclosures", "ShrunkObstacles",
-           "bisect_seen", "enclosing_members", "face_holes", "joined_near", "moved_apart",
-           "route_waypoint", "separated", "separated_cached", "unbounded_face"]
+           "bisect_seen", "enclosing_members", "end_distances", "face_holes", "joined_near",
+           "moved_apart", "route_waypoint", "separated", "separated_cached", "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -440,10 +439,13 @@ class ShrunkObstacles:
     the scene) meets the segment's box, and only those are buffered.  Each polygon is buffered
     alone, as in one vectorised call, so every test answers as against all of them.  ``keys``
     (one exact identity key per polygon, :attr:`StarWorld.dilated_keys`) with ``memo`` (a dict
-    ``key -> shrunk polygon``, the caller's) carry the buffers over to the next call:
+    ``obstacle -> {key -> shrunk polygon}``, the caller's; the obstacle of a key
+    ``(obstacle, rho[, "hull"])`` is its first item) carry the buffers over to the next call:
     unchanged obstacles are not buffered again.  :attr:`made` holds this call's entries and
-    those of the memo's for the current obstacles at other clearances;
-    ``offsets`` (the caller's dict of the last call's :attr:`offset_made`) does the same for
+    those of the memo's for the current obstacles at other clearances (by obstacle, so that
+    carrying them is one look-up per current obstacle, however many clearances the memo
+    holds); ``offsets`` (the caller's dict of the last call's :attr:`offset_made`, ``obstacle
+    -> {(key, slot) -> (t, grow, polygon)}``) does the same for
     the route search's offset polygons (:meth:`offsets`), and ``offset_unions`` (the last
     call's :attr:`unions_made`) for their connectivity test (:func:`separated_cached` on the
     offset polygons' keys)."""
@@ -457,24 +459,26 @@ class ShrunkObstacles:
         self.done = np.zeros(n, dtype=bool)
         self.keys = keys
         self.made: dict = {}
-        # the route's offset polygons (:meth:`offsets`) of the current polygons, by (key, slot)
+        # the route's offset polygons (:meth:`offsets`) of the current polygons, by obstacle,
+        # then (key, slot)
         self.offset_made: dict = {}
         self.unions_old = offset_unions if offset_unions is not None else {}
         self.unions_made: dict = {}
         self.offset_keys: tuple | None = None  # the last offsets' identity keys
         # the entries of the current obstacles at every clearance are carried (a search at
-        # another rho between two at this one keeps this one's polygons)
-        current = {_obstacle_of(k) for k in keys} if keys is not None else set()
-        if keys is not None and offsets:
-            self.offset_made.update((tag, v) for tag, v in offsets.items()
-                                    if _obstacle_of(tag[0]) in current)
-        if keys is not None and memo:
-            self.made.update((k, g) for k, g in memo.items() if _obstacle_of(k) in current)
-            for i, k in enumerate(keys):
-                g = memo.get(k)
-                if g is not None:
-                    self.polys[i] = g
-                    self.done[i] = True
+        # another rho between two at this one keeps this one's polygons): one look-up per
+        # current obstacle, whatever the number of clearances in the memos
+        if keys is not None and (offsets or memo):
+            current = [_obstacle_of(k) for k in keys]
+            if offsets:
+                self.offset_made = {o: offsets[o] for o in current if o in offsets}
+            if memo:
+                self.made = {o: memo[o] for o in current if o in memo}
+                for i, (o, k) in enumerate(zip(current, keys, strict=True)):
+                    g = self.made[o].get(k) if o in self.made else None
+                    if g is not None:
+                        self.polys[i] = g
+                        self.done[i] = True
         box = shapely.bounds(dilated) if n else np.zeros((0, 4))
         pad = 1e-9 * max(1.0, float(np.abs(box).max())) if n else 0.0
         self.lo = box[:, :2] - pad
@@ -490,7 +494,7 @@ class ShrunkObstacles:
             self.done[todo] = True
             if self.keys is not None:
                 for i in todo.tolist():
-                    self.made[self.keys[i]] = self.polys[i]
+                    _put(self.made, self.keys[i], self.keys[i], self.polys[i])
         return idx
 
     def misses(self, geom) -> bool:
@@ -503,6 +507,18 @@ class ShrunkObstacles:
         """Every shrunk polygon."""
         self.candidates(np.full(2, -np.inf), np.full(2, np.inf))
         return self.polys
+
+    def supersets(self, near: np.ndarray, fraction: float) -> np.ndarray:
+        r"""The route's coarse supersets of the polygons at the offset ``fraction`` of
+        :math:`\rho` (:func:`route_waypoint`; :func:`tunnelqp.world.detour.route_length` at
+        0): each simplified by :math:`t = \min(` :data:`SIMPLIFY_FRACTION` :math:`\rho,
+        d/4)` (its boundary moves by at most :math:`t`), then mitre-dilated by :math:`t +
+        \min(f\rho, d/4)`, :math:`d` its distance from the route's ends (``near``,
+        :func:`end_distances`): supersets of the polygons whose visibility graph has few
+        vertices and that cover neither end.  Memoised by :meth:`offsets` (slot
+        ``fraction``)."""
+        t = np.minimum(SIMPLIFY_FRACTION * self.rho, 0.25 * near)
+        return self.offsets(t, t + np.minimum(fraction * self.rho, 0.25 * near), fraction)
 
     def offsets(self, t: np.ndarray, grow: np.ndarray, slot: float) -> np.ndarray:
         """``shapely.buffer(shapely.simplify(dilated, t), grow, quad_segs=1,
@@ -526,7 +542,7 @@ class ShrunkObstacles:
                                                                      strict=True))
         todo = []
         for i, tag in enumerate(tags):
-            hit = self.offset_made.get(tag)
+            hit = self.offset_made.get(_obstacle_of(tag[0]), _NONE).get(tag)
             if hit is not None and hit[0] == ts[i] and hit[1] == gs[i]:
                 out[i] = hit[2]
             else:
@@ -535,8 +551,27 @@ class ShrunkObstacles:
             out[todo] = shapely.buffer(shapely.simplify(self.dilated[todo], t[todo]),
                                        grow[todo], quad_segs=1, join_style="mitre")
             for i in todo:
-                self.offset_made[tags[i]] = (ts[i], gs[i], out[i])
+                _put(self.offset_made, self.keys[i], tags[i], (ts[i], gs[i], out[i]))
         return out
+
+
+def end_distances(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray) -> np.ndarray:
+    """Per polygon of ``dilated`` its distance from the nearer of ``r0`` and ``rg`` (the
+    ``near`` of :meth:`ShrunkObstacles.supersets`)."""
+    return np.minimum(shapely.distance(dilated, shapely.Point(r0)),
+                      shapely.distance(dilated, shapely.Point(rg)))
+
+
+#: The entries of an obstacle without any (read only).
+_NONE: dict = {}
+
+
+def _put(memo: dict, key, tag, value) -> None:
+    """``memo[obstacle][tag] = value`` for the obstacle of the dilation key ``key``
+    (:func:`_obstacle_of`), in a new inner dict: the inner dicts of a memo carried from the
+    caller's are shared with it, and stay as they were."""
+    o = _obstacle_of(key)
+    memo[o] = {**memo.get(o, _NONE), tag: value}
 
 
 def _obstacle_of(key):
@@ -600,16 +635,12 @@ def route_waypoint(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: flo
                 return wp, route
     if not search:
         return None, previous
-    near = np.minimum(shapely.distance(dilated, shapely.Point(r0)),
-                      shapely.distance(dilated, shapely.Point(rg)))
+    near = end_distances(dilated, r0, rg)
     for fraction in ROUTE_OFFSETS:  # a narrow gap may close at the larger offsets
         if deadline is not None and clock_now() > deadline:
             return None, None  # out of time: rg itself (the next step searches again)
         if fraction > 0:
-            # coarse supersets: simplified by t (the boundary moves by at most t), then
-            # dilated by t plus the offset, so the visibility graph has few vertices
-            t = np.minimum(SIMPLIFY_FRACTION * rho, 0.25 * near)
-            polys = seen.offsets(t, t + np.minimum(fraction * rho, 0.25 * near), fraction)
+            polys = seen.supersets(near, fraction)
             if (separated(polys, r0, rg) if seen.offset_keys is None else separated_cached(
                     polys, r0, rg, seen.offset_keys, seen.unions_old, seen.unions_made)):
                 continue  # closed at this offset: no visibility graph for a NO_PATH
@@ -632,78 +663,27 @@ def _stub(seen: ShrunkObstacles, wp: np.ndarray, r0: np.ndarray, corner: np.ndar
             and not _visible(seen, r0, corner))
 
 
-@kernel(internal=True)
-def _in_range(v):
-    """0, or a magnitude in [1e-100, 1e100] (the error bounds of :func:`strict_side` hold)."""
-    a = abs(v)
-    return a == 0.0 or (a >= 1e-100 and a <= 1e100)
-
-
-@kernel(internal=True)
-def _segment_verdict(xy, ends, boxes, px, py, qx, qy):
-    """Whether the segment [p, q] meets a polygon whose rings are the loops ``ends``,
-    ``boxes`` (:func:`tunnelqp.geometry.certain.loop_boxes`) of the coordinates ``xy``: 1
-    certainly (it crosses an edge at a point inside both, every orientation certain:
-    :func:`strict_side`), 0 certainly not (every edge certainly apart,
-    :func:`segments_apart`, and ``p`` certainly outside every loop whose box it meets:
-    crossing parity), -1 not certain.  Certain answers are GEOS's ``intersects``."""
-    x0 = min(px, qx)
-    x1 = max(px, qx)
-    y0 = min(py, qy)
-    y1 = max(py, qy)
-    unsure = False
-    s = 0
-    for i in range(ends.shape[0]):
-        e = ends[i]
-        if not (x1 < boxes[i, 0] or boxes[i, 1] < x0 or y1 < boxes[i, 2] or boxes[i, 3] < y0):
-            touched = False
-            for k in range(s, e - 1):
-                cx = xy[k, 0]
-                cy = xy[k, 1]
-                dx = xy[k + 1, 0]
-                dy = xy[k + 1, 1]
-                if (max(cx, dx) < x0 or x1 < min(cx, dx) or max(cy, dy) < y0
-                        or y1 < min(cy, dy)):
-                    continue
-                if segments_apart(px, py, qx, qy, cx, cy, dx, dy):
-                    continue
-                s1 = strict_side(cx, cy, dx, dy, px, py)
-                s2 = strict_side(cx, cy, dx, dy, qx, qy)
-                s3 = strict_side(px, py, qx, qy, cx, cy)
-                s4 = strict_side(px, py, qx, qy, dx, dy)
-                if s1 * s2 < 0 and s3 * s4 < 0:
-                    return 1
-                touched = True
-            if touched:
-                unsure = True
-            elif ray_parity(xy, s, e, px, py) != 0:
-                # no edge meets the segment, but it is inside a ring (in the polygon, or in
-                # one of its holes) or too close to an edge's line to tell
-                unsure = True
-        s = e
-    return -1 if unsure else 0
-
-
 @kernel
 def bisect_seen(xy, ends, boxes, r0x, r0y, ax, ay, bx, by, lo, hi, steps):
     """Up to ``steps`` steps of the bisection of :func:`_farthest_seen` on the leg
     ``a -> b``: at ``mid = (lo + hi) / 2`` the point ``a + mid (b - a)`` (the float
     operations of numpy's expression), ``lo = mid`` when the segment from ``r0`` to it
-    certainly misses the polygons of the loops (:func:`_segment_verdict`), ``hi = mid`` when
-    it certainly meets one.  Returns ``(lo, hi, done)``: after ``done < steps`` steps the
-    next point's answer is not certain here (the caller asks shapely).  Loops that
-    :func:`~tunnelqp.geometry.certain.loop_boxes` could not form, coordinates out of the
-    error bounds' range and the point ``r0`` itself are never certain."""
-    if boxes.shape[0] != ends.shape[0]:
-        return lo, hi, 0
+    certainly misses the polygons of the loops, ``hi = mid`` when it certainly meets one
+    (:func:`~tunnelqp.geometry.certain.polyline_verdict`).  Returns ``(lo, hi, done)``:
+    after ``done < steps`` steps the next point's answer is not certain here (the caller
+    asks shapely).  The point ``r0`` itself is never certain."""
+    seg = np.empty((2, 2))
+    seg[0, 0] = r0x
+    seg[0, 1] = r0y
     for it in range(steps):
         mid = 0.5 * (lo + hi)
         px = ax + mid * (bx - ax)
         py = ay + mid * (by - ay)
-        if (not (_in_range(px) and _in_range(py) and _in_range(r0x) and _in_range(r0y))
-                or (px == r0x and py == r0y)):
+        if px == r0x and py == r0y:
             return lo, hi, it
-        v = _segment_verdict(xy, ends, boxes, r0x, r0y, px, py)
+        seg[1, 0] = px
+        seg[1, 1] = py
+        v = polyline_verdict(xy, ends, boxes, seg, True)
         if v < 0:
             return lo, hi, it
         if v == 0:

@@ -408,8 +408,8 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
     ``deadline``; a new survey that cannot pay among the ``base`` polygons (the obstacles:
     too many vertices, or no pair that a clearance below ``rho`` separates,
     :func:`~tunnelqp.world.detour.may_open`) decides at once to keep it.  ``kept``: the
-    obstacles the routes are among (a mask; None: all).  The routes' supersets of the
-    obstacles (``wkbs``: their keys) are kept in ``cache.detour_offsets`` by dilation key."""
+    obstacles the routes are among (a mask; None: all); ``wkbs``: the obstacles' keys (their
+    route supersets carried in ``cache.offsets``, as the route search's)."""
     rho = current[0]
     floor = floor_clearance(rho0, gamma, rho_min)
     survey = cache.detour
@@ -429,11 +429,16 @@ def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarr
             if level not in states:
                 states[level] = at(level)
             q, q0, qd, qg, _, qh = states[level]
+            if survey.measured(level, q):
+                continue  # (the sliver rule gave a clearance already measured)
             keys = _dilation_keys(wkbs, q, qh)
             if kept is not None:
-                keys = tuple(k for k, m in zip(keys, kept.tolist(), strict=True) if m)
-            survey.lengths[level] = route_length(qd if kept is None else qd[kept], q0, qg, q,
-                                                 keys, cache.detour_offsets)
+                qd, keys = qd[kept], tuple(k for k, s in zip(keys, kept.tolist(), strict=True)
+                                           if s)
+            # the coarse supersets of unchanged obstacles from the route search's memo
+            seen = ShrunkObstacles(qd, q, keys, offsets=cache.offsets)
+            survey.lengths[q] = route_length(qd, q0, qg, q, seen)
+            cache.offsets = seen.offset_made
         cap = survey.cap
         if cap is None or cap >= rho * (1.0 - 1e-12):
             return current
@@ -704,10 +709,6 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         rho, r0, dilated, rg, projected, hulled = _detour(
             cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
             t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object), wkbs, kept)
-        if len(cache.detour_offsets) > 8 * len(wkbs):  # the supersets of current obstacles
-            cur = set(wkbs)
-            cache.detour_offsets = {k: v for k, v in cache.detour_offsets.items()
-                                    if k[0] in cur}
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
