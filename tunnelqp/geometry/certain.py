@@ -47,7 +47,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.predicates import segments_apart, strict_side
+from tunnelqp.geometry.predicates import segments_apart, segments_verdict, strict_side
 from tunnelqp.validation import same_items
 
 __all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
@@ -205,7 +205,7 @@ def polyline_verdict(xy, ends, boxes, P, hits):
     and lies outside every polygon (module docstring).  1 (only when ``hits``; else the
     first edge not certainly apart gives -1 at once): a segment crosses an edge at a point
     inside both, its four orientations certain
-    (:func:`~tunnelqp.geometry.predicates.strict_side`).  Coordinates of ``P`` out of the
+    (:func:`~tunnelqp.geometry.predicates.segments_verdict`).  Coordinates of ``P`` out of the
     error bounds' range (:func:`_in_range`) and loops that :func:`loop_boxes` could not form
     are never certain."""
     m = P.shape[0]
@@ -238,15 +238,12 @@ def polyline_verdict(xy, ends, boxes, P, hits):
                     cy = xy[q, 1]
                     dx = xy[q + 1, 0]
                     dy = xy[q + 1, 1]
-                    if segments_apart(ax, ay, bx, by, cx, cy, dx, dy):
+                    v = segments_verdict(ax, ay, bx, by, cx, cy, dx, dy)
+                    if v == 0:
                         continue
                     if not hits:
                         return -1
-                    s1 = strict_side(cx, cy, dx, dy, ax, ay)
-                    s2 = strict_side(cx, cy, dx, dy, bx, by)
-                    s3 = strict_side(ax, ay, bx, by, cx, cy)
-                    s4 = strict_side(ax, ay, bx, by, dx, dy)
-                    if s1 * s2 < 0 and s3 * s4 < 0:
+                    if v == 1:
                         return 1
                     touched = True
             # no edge meets the polyline: it lies wholly inside or wholly outside the loop;

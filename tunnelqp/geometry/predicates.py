@@ -7,8 +7,9 @@ r"""Scalar geometric predicates shared by every ring kernel (numba, one copy eac
   -1 right or exactly collinear (both certain), 0 when too close to call;
   :func:`orient`: the plain float determinant, for the tests below whose rounding is fixed;
 * :func:`segments_cross` (proper crossing), :func:`segments_touch` (closed segments share a
-  point), :func:`on_segment`; :func:`strict_side` and :func:`segments_apart` (certainly
-  disjoint), the certain answers of :mod:`tunnelqp.geometry.certain`;
+  point), :func:`on_segment`; :func:`strict_side`, :func:`segments_verdict` (certainly
+  disjoint, certainly crossing, or not certain) and :func:`segments_apart`, the certain
+  answers of :mod:`tunnelqp.geometry.certain`;
 * :func:`inside_ring` (crossing-number test), :func:`on_ring` (exactly on an edge),
   :func:`point_segment_d2`, :func:`segment_segment_d2` (0 when the segments cross),
   :func:`segment_distances`
@@ -260,16 +261,29 @@ def strict_side(ax, ay, bx, by, cx, cy):
 
 
 @kernel(internal=True)
-def segments_apart(ax, ay, bx, by, cx, cy, dx, dy):
-    """True when the closed segments [a, b] and [c, d] certainly share no point: their
-    bounding boxes are disjoint, or one segment's end points lie certainly on the same side
-    of the other's line (:func:`strict_side`).  False: they meet, or it is too close to call.
-    A degenerate segment (a point) is allowed."""
+def segments_verdict(ax, ay, bx, by, cx, cy, dx, dy):
+    """Whether the closed segments [a, b] and [c, d] meet: 0 certainly not (their bounding
+    boxes are disjoint, or one segment's end points lie certainly on the same side of the
+    other's line, :func:`strict_side`), 1 certainly (they cross at a point inside both: the
+    four orientations certain and each segment's ends on opposite sides of the other's
+    line), -1 not certain (they touch, or it is too close to call).  A degenerate segment
+    (a point) is allowed.  Each orientation is computed once for both answers."""
     if (max(ax, bx) < min(cx, dx) or max(cx, dx) < min(ax, bx) or max(ay, by) < min(cy, dy)
             or max(cy, dy) < min(ay, by)):
-        return True
+        return 0
     s1 = strict_side(ax, ay, bx, by, cx, cy)
-    if s1 != 0 and s1 == strict_side(ax, ay, bx, by, dx, dy):
-        return True
+    s2 = strict_side(ax, ay, bx, by, dx, dy)
+    if s1 != 0 and s1 == s2:
+        return 0
     s3 = strict_side(cx, cy, dx, dy, ax, ay)
-    return s3 != 0 and s3 == strict_side(cx, cy, dx, dy, bx, by)
+    s4 = strict_side(cx, cy, dx, dy, bx, by)
+    if s3 != 0 and s3 == s4:
+        return 0
+    return 1 if s1 * s2 < 0 and s3 * s4 < 0 else -1
+
+
+@kernel(internal=True)
+def segments_apart(ax, ay, bx, by, cx, cy, dx, dy):
+    """True when the closed segments [a, b] and [c, d] certainly share no point
+    (:func:`segments_verdict` 0).  False: they meet, or it is too close to call."""
+    return segments_verdict(ax, ay, bx, by, cx, cy, dx, dy) == 0

@@ -54,7 +54,7 @@ import shapely
 from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.certain import loop_boxes, ray_parity
-from tunnelqp.geometry.predicates import segments_apart, strict_side
+from tunnelqp.geometry.predicates import segments_verdict
 from tunnelqp.validation import check_point
 
 __all__ = ["SHRINK", "PathStatus", "ShortestPath", "candidate_verdicts", "dijkstra_path",
@@ -213,12 +213,12 @@ def _bitangent_pairs(xy, prev, nxt, n_poly, tol):  # pragma: no cover - compiled
 def _cell(v, v0, w, g):
     """The grid index of the coordinate ``v`` (cells of width ``w`` from ``v0``), clamped to
     ``[0, g)``: a non-decreasing function of ``v`` (each float operation is monotone)."""
-    c = math.floor((v - v0) / w)
+    c = math.floor((v - v0) / w)  # an int64 (numba's math.floor of a float)
     if c < 0:
         return 0
     if c >= g:
         return g - 1
-    return int(c)
+    return c
 
 
 @kernel
@@ -264,10 +264,15 @@ def candidate_verdicts(xy, ends, cxy, loops, boxes):  # pragma: no cover - compi
             first[q] = k
             q += 1
         s = loops[i]
-    gx0 = cxy[:, 0].min()
-    gx1 = cxy[:, 0].max()
-    gy0 = cxy[:, 1].min()
-    gy1 = cxy[:, 1].max()
+    gx0 = boxes[0, 0]  # the box of all coordinates: the loops cover them
+    gx1 = boxes[0, 1]
+    gy0 = boxes[0, 2]
+    gy1 = boxes[0, 3]
+    for i in range(1, nl):
+        gx0 = min(gx0, boxes[i, 0])
+        gx1 = max(gx1, boxes[i, 1])
+        gy0 = min(gy0, boxes[i, 2])
+        gy1 = max(gy1, boxes[i, 3])
     g = max(1, min(_GRID_MAX, int(math.sqrt(ne))))
     cw = (gx1 - gx0) / g
     ch = (gy1 - gy0) / g
@@ -275,30 +280,31 @@ def candidate_verdicts(xy, ends, cxy, loops, boxes):  # pragma: no cover - compi
         cw = 1.0
     if not ch > 0.0:
         ch = 1.0
+    # cell i holds items[count[i]:count[i + 1]] (ascending edges): pass 0 counts, the
+    # prefix sums make count[i] the end of cell i, pass 1 (edges descending) fills each
+    # cell from its end down to its start
     count = np.zeros(g * g + 1, dtype=np.int64)
-    for e in range(ne):
-        k = first[e]
-        c0 = _cell(min(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
-        c1 = _cell(max(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
-        r0 = _cell(min(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
-        r1 = _cell(max(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
-        for r in range(r0, r1 + 1):
-            for c in range(c0, c1 + 1):
-                count[r * g + c + 1] += 1
-    for i in range(g * g):
-        count[i + 1] += count[i]
-    items = np.empty(count[g * g], dtype=np.int64)
-    fill = count[:-1].copy()
-    for e in range(ne):
-        k = first[e]
-        c0 = _cell(min(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
-        c1 = _cell(max(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
-        r0 = _cell(min(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
-        r1 = _cell(max(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
-        for r in range(r0, r1 + 1):
-            for c in range(c0, c1 + 1):
-                items[fill[r * g + c]] = e
-                fill[r * g + c] += 1
+    items = np.empty(0, dtype=np.int64)
+    for p in range(2):
+        for j in range(ne):
+            e = j if p == 0 else ne - 1 - j
+            k = first[e]
+            c0 = _cell(min(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
+            c1 = _cell(max(cxy[k, 0], cxy[k + 1, 0]), gx0, cw, g)
+            r0 = _cell(min(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
+            r1 = _cell(max(cxy[k, 1], cxy[k + 1, 1]), gy0, ch, g)
+            for r in range(r0, r1 + 1):
+                for col in range(c0, c1 + 1):
+                    if p == 0:
+                        count[r * g + col] += 1
+                    else:
+                        count[r * g + col] -= 1
+                        items[count[r * g + col]] = e
+        if p == 0:
+            for i in range(1, g * g):
+                count[i] += count[i - 1]
+            count[g * g] = count[g * g - 1]
+            items = np.empty(count[g * g], dtype=np.int64)
     parity = np.full(xy.shape[0], 2, dtype=np.int8)  # per node: 0 out, 1 in, -1 unsure, 2 ?
     stamp = np.full(ne, -1, dtype=np.int64)
     pad = 1e-6 * ch
@@ -345,14 +351,12 @@ def candidate_verdicts(xy, ends, cxy, loops, boxes):  # pragma: no cover - compi
                     cy = cxy[k, 1]
                     dx = cxy[k + 1, 0]
                     dy = cxy[k + 1, 1]
-                    if segments_apart(px, py, qx, qy, cx, cy, dx, dy):
-                        continue
-                    if (strict_side(cx, cy, dx, dy, px, py) * strict_side(cx, cy, dx, dy, qx, qy)
-                            < 0 and strict_side(px, py, qx, qy, cx, cy)
-                            * strict_side(px, py, qx, qy, dx, dy) < 0):
+                    v = segments_verdict(px, py, qx, qy, cx, cy, dx, dy)
+                    if v == 1:
                         hit = True
                         break
-                    touched = True
+                    if v < 0:
+                        touched = True
                 if hit:
                     break
             if hit:
