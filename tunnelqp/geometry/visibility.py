@@ -226,10 +226,11 @@ def candidate_verdicts(xy, ends, cxy, loops, boxes):  # pragma: no cover - compi
     r"""Whether each candidate segment ``xy[ends[c, 0]] -> xy[ends[c, 1]]`` meets the polygon
     whose rings are the loops ``loops``, ``boxes`` (:func:`~tunnelqp.geometry.certain.loop_boxes`)
     of the coordinates ``cxy``: 1 certainly (it crosses an edge at a point inside both, the
-    four orientations certain, :func:`strict_side`; or it meets no edge and its first end is
-    certainly inside), 0 certainly not (every edge certainly apart,
-    :func:`segments_apart`, and the first end certainly outside: the parity of its crossings
-    over all loops, :func:`~tunnelqp.geometry.certain.ray_parity`), -1 not certain.  A
+    four orientations certain; or it meets no edge and its first end is certainly inside),
+    0 certainly not (every edge certainly apart, and the first end certainly outside: the
+    parity of its crossings over all loops, :func:`~tunnelqp.geometry.certain.ray_parity`),
+    -1 not certain; each edge's answer is
+    :func:`~tunnelqp.geometry.predicates.segments_verdict`'s.  A
     segment that meets no edge lies wholly inside or wholly outside, and a point of a valid
     (multi)polygon's plane is inside iff it is inside an odd number of its rings.  Certain
     answers are GEOS's ``intersects``; the caller asks shapely for the others.
@@ -243,7 +244,7 @@ def candidate_verdicts(xy, ends, cxy, loops, boxes):  # pragma: no cover - compi
     clipped to its own box.  Loops that ``loop_boxes`` could not form (out-of-range or open)
     are never certain; no loops and no coordinates: nothing is
     met.  The coordinates of ``xy`` must be 0 or of magnitude in [1e-100, 1e100] (the caller
-    checks: the error bounds of :func:`strict_side` hold)."""
+    checks: the error bounds of :func:`~tunnelqp.geometry.predicates.strict_side` hold)."""
     m = ends.shape[0]
     out = np.full(m, -1, dtype=np.int8)
     nl = loops.shape[0]
