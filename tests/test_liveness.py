@@ -17,6 +17,7 @@ import shapely
 import tunnelqp
 from tunnelqp.arrival import ARRIVAL_TURN, CarArrival, arrival_speed, goal_arc
 from tunnelqp.campaign.episodes import fallback_reason
+from tunnelqp.controller import StepStatus
 from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
@@ -340,7 +341,8 @@ def test_bicycle_arrival_overshoot_and_stay() -> None:
     mon = StallMonitor(res.dt)  # the controller's radius and margin
     assert np.all(np.linalg.norm(P[k:] - res.goal, axis=1)
                   <= mon.goal_radius + mon.arrival_margin)
-    assert not any("escape" in i["statuses"] for i in res.infos[k:])
+    held = f"{EscapeKind.HELD}: {EscapeReason.ARRIVED}"  # it stands: no manoeuvre
+    assert all(i["statuses"].get("escape", held) == held for i in res.infos[k:])
 
 
 def test_bicycle_turns_across_a_slot_barely_wider_than_itself() -> None:
@@ -782,7 +784,7 @@ def test_arrived_car_displaced_within_the_margin_stays() -> None:
     """A car that arrived is displaced 7-9 cm to the side of its goal (past goal_radius, within
     the arrival margin), facing away from it: the controller keeps it arrived (the MPC's own
     input, no multi-point turn driving it off; before the hysteresis every such step started
-    one).  Displaced by 0.3 m it has not arrived and the turn runs again."""
+    one; it holds still there).  Displaced by 0.3 m it has not arrived and the turn runs again."""
     robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
     ctrl = tunnelqp.TunnelController(robot, tunnelqp.ControllerParams().replace(**BUDGETS),
                                      warmup=False)
@@ -796,12 +798,27 @@ def test_arrived_car_displaced_within_the_margin_stays() -> None:
         steps.append((x, u, info))
     for x, u, info in steps[:4]:
         assert float(np.hypot(*x[:2])) <= margin
-        assert "escape" not in info.stages, info.statuses
-        # the MPC's own input: at most a creep towards the goal
-        assert float(np.hypot(*(robot.h(robot.f(x, u, 0.2)) - x[:2]))) < 0.02
+        # held still (no turn, nor the MPC's drift): the stand-still, certified where it stands
+        assert info.stages["escape"].status is EscapeKind.HELD, info.statuses
+        assert info.stages["escape"].reason is EscapeReason.ARRIVED
+        assert np.array_equal(u, robot.standstill(x)) and info.status is StepStatus.OK
     x, u, info = steps[4]
     assert float(np.hypot(*x[:2])) > margin
     assert info.stages["escape"].status is EscapeKind.MULTIPOINT_TURN
+
+
+def test_arrived_car_holds_still_within_the_goal_tolerance() -> None:
+    """narrow/bicycle/19 (bicycle_arrival_stay): the car enters the goal tolerance at 4-5 cm
+    with 0.18 m/s left; the MPC carried it on to 5.3 cm and back (not staying within 5 cm).
+    Arrived at the path's end it holds still: reached, and within 5 cm for the 3 s after."""
+    res = _run("bicycle_arrival_stay", settle=3.0)
+    assert res.reached, (res.status, res.positions[-1])
+    k = round(res.time_to_goal / res.dt)
+    assert len(res.positions) - k >= 15  # the settle ran
+    assert np.all(np.linalg.norm(res.positions[k:] - res.goal, axis=1) <= GOAL_TOL)
+    assert np.ptp(res.positions[k:], axis=0).max() == 0.0  # held still, not drifting back
+    held = f"{EscapeKind.HELD}: {EscapeReason.ARRIVED}"
+    assert all(i["statuses"]["escape"] == held for i in res.infos[k:])
 
 
 def test_capture_step_lands_a_car_on_its_goal_and_is_certified() -> None:

@@ -52,10 +52,14 @@ from tunnelqp.turn import CAPTURE
 from tunnelqp.world import obstacle_polygons
 
 __all__ = ["ARRIVAL", "ARRIVAL_DECEL", "ARRIVAL_ENTER", "ARRIVAL_RANGE", "ARRIVAL_TURN",
-           "CarArrival", "arrival_speed", "goal_arc"]
+           "HELD", "CarArrival", "arrival_speed", "goal_arc"]
 
 #: The escape stage's status and reason of an arrival step (``StepInfo.stages["escape"]``).
 ARRIVAL = (EscapeKind.ARRIVAL, EscapeReason.GOAL_ARC)
+#: The escape stage's status and reason of a step that holds a robot (any model) still at
+#: its goal once arrived (:meth:`tunnelqp.stall.StallMonitor.arrived`; liveness.md, "Car
+#: arrival: stop at the goal"): the stand-still, certified wherever the robot stands.
+HELD = (EscapeKind.HELD, EscapeReason.ARRIVED)
 #: Deceleration [m/s^2] of the arrival speed profile :func:`arrival_speed`.
 ARRIVAL_DECEL = 1.0
 #: Distance [m] to the goal within which the arrival runs (the horizon's reach at full

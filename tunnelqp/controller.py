@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 import shapely
 
-from tunnelqp.arrival import ARRIVAL, CarArrival
+from tunnelqp.arrival import ARRIVAL, HELD, CarArrival
 from tunnelqp.clock import clocked
 from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import (
@@ -81,7 +81,7 @@ _CREEP = 0.05
 
 
 class StepStatus(enum.StrEnum):
-    """Whether the applied input is the MPC's (``"ok"``) or a certified safe substitute."""
+    """Whether the applied input is the MPC's (``"ok"``; or a hold at the goal) or a substitute."""
 
     OK = "ok"
     FALLBACK = "fallback"
@@ -154,10 +154,8 @@ class StepInfo:
         did not run).
     stages : dict of str to StageStatus
         The structured stage statuses (status, reason, note; ``degraded``); an ``"escape"``
-        entry (status a :class:`tunnelqp.escape.EscapeKind`: ``moved``, ``turned``,
-        ``realigned``, ``multipoint_turn``, ``back_out``, ``drive_out``; reason a
-        :class:`tunnelqp.escape.EscapeReason`) when the controller replaced the MPC's input by
-        a certified escape, realignment or car multi-point turn input (:mod:`tunnelqp.escape`), a
+        entry (an :class:`~tunnelqp.escape.EscapeKind` and :class:`~tunnelqp.escape.EscapeReason`)
+        when the controller replaced the MPC's input (an escape, turn, arrival or hold), a
         ``"sweep"`` entry when velocity-aware clearance had to fall back to the poses at t.
     goal_status : GoalStatus
         Whether the goal is free, within the clearance of an obstacle (the reference
@@ -566,9 +564,11 @@ class TunnelController:
         length = _length(path.samples)
         d_goal = float(np.hypot(*(goal - pos)))
         if self._stall.arrived(goal, d_goal):
-            # arrived, not stalled: no escape or turn moves it until displaced (hysteresis)
-            self._turn.reset()
-            self._arrival.reset()
+            # arrived, not stalled: no escape or turn moves it until displaced (hysteresis);
+            self._turn.reset()  # at the path's end it stands (certified; the guard below
+            self._arrival.reset()  # applies) instead of the MPC's drift to and fro
+            if not world.waypoint:
+                u, stages["escape"] = robot.standstill(x), StageStatus(*HELD)
         elif p.escape and (ua := self._arrival.step(robot, p.dt, x, t, obs, (
                 1.0 - p.p0_fraction) * p.rho0, goal, self._stall.goal_radius)) is not None:
             self._turn.reset()  # a car on a clear arc to its goal, slowing (tunnelqp.arrival)

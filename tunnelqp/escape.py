@@ -66,6 +66,8 @@ class EscapeKind(enum.StrEnum):
     DRIVE_OUT = "drive_out"
     #: a step of a car's arrival on the arc through its goal (:mod:`tunnelqp.arrival`).
     ARRIVAL = "arrival"
+    #: the robot holds still at its goal (:meth:`tunnelqp.stall.StallMonitor.arrived`).
+    HELD = "held"
 
 
 class EscapeReason(enum.StrEnum):
@@ -87,6 +89,8 @@ class EscapeReason(enum.StrEnum):
     LAST_RESORT = "last resort"
     #: the goal is near, on a clear arc the car can follow: it drives that arc, slowing.
     GOAL_ARC = "goal on a clear arc"
+    #: the robot has arrived at the goal at the path's end: it stands until displaced.
+    ARRIVED = "arrived at the goal"
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)
