@@ -784,7 +784,8 @@ def test_arrived_car_displaced_within_the_margin_stays() -> None:
     """A car that arrived is displaced 7-9 cm to the side of its goal (past goal_radius, within
     the arrival margin), facing away from it: the controller keeps it arrived (the MPC's own
     input, no multi-point turn driving it off; before the hysteresis every such step started
-    one; it holds still there).  Displaced by 0.3 m it has not arrived and the turn runs again."""
+    one).  Within goal_radius it holds still.  Displaced by 0.3 m it has not arrived and the
+    turn runs again."""
     robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
     ctrl = tunnelqp.TunnelController(robot, tunnelqp.ControllerParams().replace(**BUDGETS),
                                      warmup=False)
@@ -796,12 +797,15 @@ def test_arrived_car_displaced_within_the_margin_stays() -> None:
         x = robot.initial_state(pos, heading=0.0)
         u, info = ctrl.step(x, obstacles, goal, t=0.2 * k)
         steps.append((x, u, info))
-    for x, u, info in steps[:4]:
+    x, u, info = steps[0]  # within goal_radius: held still, certified where it stands
+    assert info.stages["escape"].status is EscapeKind.HELD, info.statuses
+    assert info.stages["escape"].reason is EscapeReason.ARRIVED
+    assert np.array_equal(u, robot.standstill(x)) and info.status is StepStatus.OK
+    for x, u, info in steps[1:4]:
         assert float(np.hypot(*x[:2])) <= margin
-        # held still (no turn, nor the MPC's drift): the stand-still, certified where it stands
-        assert info.stages["escape"].status is EscapeKind.HELD, info.statuses
-        assert info.stages["escape"].reason is EscapeReason.ARRIVED
-        assert np.array_equal(u, robot.standstill(x)) and info.status is StepStatus.OK
+        assert "escape" not in info.stages, info.statuses
+        # the MPC's own input: at most a creep towards the goal
+        assert float(np.hypot(*(robot.h(robot.f(x, u, 0.2)) - x[:2]))) < 0.02
     x, u, info = steps[4]
     assert float(np.hypot(*x[:2])) > margin
     assert info.stages["escape"].status is EscapeKind.MULTIPOINT_TURN

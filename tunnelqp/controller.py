@@ -565,9 +565,9 @@ class TunnelController:
         d_goal = float(np.hypot(*(goal - pos)))
         if self._stall.arrived(goal, d_goal):
             # arrived, not stalled: no escape or turn moves it until displaced (hysteresis);
-            self._turn.reset()  # at the path's end it stands (certified; the guard below
-            self._arrival.reset()  # applies) instead of the MPC's drift to and fro
-            if not world.waypoint:
+            self._turn.reset()  # within goal_radius of the path's end it stands (certified;
+            self._arrival.reset()  # the guard below applies), not drifting on the MPC's input
+            if not world.waypoint and d_goal <= self._stall.goal_radius:
                 u, stages["escape"] = robot.standstill(x), StageStatus(*HELD)
         elif p.escape and (ua := self._arrival.step(robot, p.dt, x, t, obs, (
                 1.0 - p.p0_fraction) * p.rho0, goal, self._stall.goal_radius)) is not None:
