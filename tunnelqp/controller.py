@@ -403,7 +403,7 @@ class TunnelController:
         >>> import numpy as np, shapely
         >>> from tunnelqp import TunnelController, Unicycle
         >>> robot = Unicycle(radius=0.25)
-        >>> ctrl = TunnelController(robot, warmup=False)
+        >>> ctrl = TunnelController(robot)  # warm-up: the first real step meets its budget
         >>> x = robot.initial_state([0.0, 0.0], 0.0)
         >>> u, info = ctrl.step(x, [shapely.box(1.0, -0.5, 2.0, 0.5)], [3.0, 0.2], t=0.0)
         >>> info.status, str(info.stages["mpc"])
