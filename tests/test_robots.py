@@ -199,3 +199,21 @@ def test_max_curvature_is_the_turning_circle_of_a_car_and_inf_otherwise():
     assert 1.0 / car.max_curvature == pytest.approx(0.5 / np.tan(0.6))  # R = 0.73 m
     assert Unicycle(0.25).max_curvature == np.inf
     assert Omnidirectional(0.25).max_curvature == np.inf
+
+
+@pytest.mark.parametrize("robot", ROBOTS, ids=IDS)
+def test_states_in_bounds_is_state_in_bounds_per_row(robot) -> None:
+    """The array form answers, row by row, what the one-state form answers: states drawn
+    inside, outside and on the state bounds, and with NaN entries."""
+    rng = np.random.default_rng(0)
+    lo = np.where(np.isfinite(robot.x_min), robot.x_min, -10.0)
+    hi = np.where(np.isfinite(robot.x_max), robot.x_max, 10.0)
+    X = rng.uniform(lo - 0.5 * (hi - lo), hi + 0.5 * (hi - lo), size=(400, robot.nx))
+    X[:50] = np.clip(X[:50], lo, hi)  # inside
+    X[50:60] = np.where(np.isfinite(robot.x_max), robot.x_max + 5e-10, X[50:60])  # on, within tol
+    X[60:70, 0] = np.nan
+    got = robot.states_in_bounds(X)
+    assert got.shape == (400,)
+    assert got.tolist() == [robot.state_in_bounds(x) for x in X]
+    assert got[:60].all() and not got[60:70].any() and not got.all()
+    assert robot.states_in_bounds(X.reshape(20, 20, robot.nx)).shape == (20, 20)

@@ -47,6 +47,7 @@ from tunnelqp.escape import (
     capture_step,
     car_frame,
     clearance,
+    tangent_arc_curvature,
 )
 from tunnelqp.turn import CAPTURE
 from tunnelqp.world import obstacle_polygons
@@ -101,7 +102,7 @@ def goal_arc(robot: Any, x: np.ndarray, goal: np.ndarray, samples: int = 9
     d2 = a * a + b * b
     if d2 == 0.0:
         return None
-    kappa = 2.0 * b / d2
+    kappa = tangent_arc_curvature(a, b)
     phi = (2.0 if a >= 0.0 else -2.0) * math.atan2(b, abs(a))
     s = np.linspace(0.0, 1.0, samples) * (phi / kappa if kappa != 0.0 else a)
     if kappa != 0.0:

@@ -44,7 +44,7 @@ import shapely
 __all__ = ["LOCK_TOL", "EscapeKind", "EscapeReason", "approach_step", "back_step",
            "candidate_inputs", "capture_step", "car_frame", "certified_in_phases", "clearance",
            "escape_input", "phase_distances", "point_distances", "pursue_step", "realign_input",
-           "turn_step"]
+           "tangent_arc_curvature", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -161,7 +161,7 @@ def escape_input(robot: Any, x: np.ndarray, dt: float, obstacles: Any,
     U = candidate_inputs(robot, x, direction, dt)
     X1 = _first_steps(robot, x, U, dt)
     P1 = X1[:, :2]
-    ok = _in_bounds(robot, X1)
+    ok = robot.states_in_bounds(X1)
     moved = np.hypot(*(P1 - p).T) > 0
     best = None
     if np.any(ok & moved):
@@ -261,12 +261,6 @@ def _first_steps(robot: Any, x: np.ndarray, U: np.ndarray, dt: float) -> np.ndar
     return np.array([robot.rollout(x, u[None, :], dt)[1] for u in np.asarray(U, float)])
 
 
-def _in_bounds(robot: Any, X: np.ndarray) -> np.ndarray:
-    """:meth:`~tunnelqp.robots.Robot.state_in_bounds` of each state along the last axis of
-    ``X`` (the same comparisons, as arrays)."""
-    return (np.all(X >= robot.x_min - 1e-9, axis=-1) & np.all(X <= robot.x_max + 1e-9, axis=-1))
-
-
 def _min_distance(obstacles: np.ndarray, geoms: np.ndarray) -> np.ndarray:
     """``shapely.distance(obstacles[:, None], geoms[None, :]).min(axis=0)``, bit for bit,
     with GEOS measuring for each geometry the obstacle nearest by bounding box and then only
@@ -276,17 +270,13 @@ def _min_distance(obstacles: np.ndarray, geoms: np.ndarray) -> np.ndarray:
     :data:`_FULL_MATRIX` pairs) or a NaN box (an empty geometry): the full matrix."""
     if len(obstacles) * len(geoms) <= _FULL_MATRIX:
         return shapely.distance(obstacles[:, None], geoms[None, :]).min(axis=0)
-    ob = shapely.bounds(obstacles)[:, None, :]
-    gb = shapely.bounds(geoms)[None, :, :]
-    if np.isnan(ob).any() or np.isnan(gb).any():
+    gap, scale = _box_gaps(obstacles, geoms)
+    if np.isnan(gap).any():
         return shapely.distance(obstacles[:, None], geoms[None, :]).min(axis=0)
-    lower = np.maximum(np.maximum(np.maximum(ob[..., 0] - gb[..., 2], gb[..., 0] - ob[..., 2]),
-                                  np.maximum(ob[..., 1] - gb[..., 3], gb[..., 1] - ob[..., 3])),
-                       0.0)
+    lower = np.maximum(gap, 0.0)
     cols = np.arange(len(geoms))
     first = np.argmin(lower, axis=0)
     out = shapely.distance(obstacles[first], geoms)
-    scale = max(1.0, float(np.abs(ob).max()), float(np.abs(gb).max()))
     need = lower <= out[None, :] + _BOX_PAD * scale
     need[first, cols] = False
     i, j = np.nonzero(need)
@@ -351,14 +341,14 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     # the last state before the first one out of bounds after the first step
     x = robot.check_state(x)
     X = np.array([robot.rollout(x, np.tile(u, (lookahead, 1)), dt) for u in U])
-    inside = _in_bounds(robot, X)
+    inside = robot.states_in_bounds(X)
     inside[:, 1] = True  # the first step is the candidate itself (its bounds tested below)
     last = np.argmin(np.concatenate([inside, np.zeros((len(U), 1), bool)], axis=1)[:, 1:],
                      axis=1)  # steps 1.. while inside
     X1, XE = X[:, 1], X[np.arange(len(U)), last]
     err = np.abs(_wrap(target - XE[:, 2]))
     now = abs(float(_wrap(np.array(target - theta))))
-    ok = _in_bounds(robot, X1) & (err < now - 1e-3)
+    ok = robot.states_in_bounds(X1) & (err < now - 1e-3)
     if not np.any(ok):
         return None
     idx = np.flatnonzero(ok)
@@ -519,18 +509,35 @@ def _beyond(obstacles: np.ndarray, geoms: np.ndarray, bound: float, strict: bool
     any other pair is at least its boxes' gap along an axis, beyond ``bound`` by far more than
     GEOS's rounding, so it passes whatever GEOS would compute (an empty geometry's NaN box
     is measured: its NaN distance fails, as in the matrix)."""
-    ob = shapely.bounds(obstacles)[:, None, :]
-    gb = shapely.bounds(geoms)[None, :, :]
-    scale = max(1.0, float(np.nanmax(np.abs(ob), initial=0.0)),
-                float(np.nanmax(np.abs(gb), initial=0.0)))
-    gap = np.maximum(np.maximum(ob[..., 0] - gb[..., 2], gb[..., 0] - ob[..., 2]),
-                     np.maximum(ob[..., 1] - gb[..., 3], gb[..., 1] - ob[..., 3]))
+    gap, scale = _box_gaps(obstacles, geoms)
     i, j = np.nonzero(~(gap > bound + _BOX_PAD * scale))  # the pairs GEOS must measure
     ok = np.ones(len(geoms), dtype=bool)
     if len(i):
         d = shapely.distance(obstacles[i], geoms[j])
         ok[j[~((d > bound) if strict else (d >= bound))]] = False
     return ok
+
+
+def _box_gaps(obstacles: np.ndarray, geoms: np.ndarray) -> tuple[np.ndarray, float]:
+    """The gap of each (obstacle, geometry) pair's bounding boxes, the larger of the two axes'
+    (a lower bound of their distance where positive; NaN where a box is, for an empty
+    geometry), shape (len(obstacles), len(geoms)), and the scene's coordinate scale (at
+    least 1) that :data:`_BOX_PAD` is relative to."""
+    ob = shapely.bounds(obstacles)[:, None, :]
+    gb = shapely.bounds(geoms)[None, :, :]
+    gap = np.maximum(np.maximum(ob[..., 0] - gb[..., 2], gb[..., 0] - ob[..., 2]),
+                     np.maximum(ob[..., 1] - gb[..., 3], gb[..., 1] - ob[..., 3]))
+    scale = max(1.0, float(np.nanmax(np.abs(ob), initial=0.0)),
+                float(np.nanmax(np.abs(gb), initial=0.0)))
+    return gap, scale
+
+
+def tangent_arc_curvature(a: float, b: float) -> float:
+    r"""Signed curvature :math:`\kappa = 2b/(a^2 + b^2)` [1/m] of the arc tangent to a car's
+    heading from its position through the point :math:`(a, b)` of its frame (:func:`car_frame`:
+    ``a`` along the heading, ``b`` to its left; positive turns left); inf at the car itself."""
+    d2 = a * a + b * b
+    return math.inf if d2 == 0.0 else 2.0 * b / d2
 
 
 def car_frame(robot: Any, x: np.ndarray, goal: np.ndarray
@@ -634,7 +641,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     d2 = a * a + b * b
     if d2 == 0.0:
         return None
-    kappa, kmax = 2.0 * b / d2, robot.max_curvature
+    kappa, kmax = tangent_arc_curvature(a, b), robot.max_curvature
     arc = abs(kappa) <= (kmax if arc else enter * kmax)
     if not arc and math.sqrt(max(0.0, 2.0 * abs(b) / (enter * kmax) - b * b)) - abs(a) \
             > max_backoff:
@@ -694,7 +701,7 @@ def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         return None
     wheelbase = float(robot.wheelbase)
     kmax = robot.max_curvature
-    kappa = min(max(2.0 * b / (a * a + b * b), -kmax), kmax)
+    kappa = min(max(tangent_arc_curvature(a, b), -kmax), kmax)
     want = math.atan(kappa * wheelbase)
     reach = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))
     obstacles = np.asarray(obstacles, dtype=object)

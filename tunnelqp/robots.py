@@ -222,8 +222,13 @@ class Robot(ABC):
 
     def state_in_bounds(self, x: np.ndarray, tol: float = 1e-9) -> bool:
         """True when ``x_min - tol <= x <= x_max + tol``."""
-        x = np.asarray(x, dtype=float)
-        return bool(np.all(x >= self.x_min - tol) and np.all(x <= self.x_max + tol))
+        return bool(self.states_in_bounds(x, tol))
+
+    def states_in_bounds(self, X: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+        """:meth:`state_in_bounds` of each state along the last axis of ``X`` (an array of
+        shape ``X.shape[:-1]``; a scalar array for one state)."""
+        X = np.asarray(X, dtype=float)
+        return np.all(X >= self.x_min - tol, axis=-1) & np.all(X <= self.x_max + tol, axis=-1)
 
     def _position(self, position: Any) -> np.ndarray:
         return check_point(position, f"{self.model} robot: position", InvalidRobotError)

@@ -85,6 +85,7 @@ from tunnelqp.escape import (
     capture_step,
     clearance,
     pursue_step,
+    tangent_arc_curvature,
     turn_step,
 )
 from tunnelqp.world import obstacle_polygons
@@ -554,8 +555,7 @@ def arc_curvature(theta: float, way: np.ndarray) -> float:
     c, s = math.cos(theta), math.sin(theta)
     a = c * float(way[0]) + s * float(way[1])
     b = c * float(way[1]) - s * float(way[0])
-    n = a * a + b * b
-    return math.inf if n == 0.0 else 2.0 * abs(b) / n
+    return abs(tangent_arc_curvature(a, b))
 
 
 def _leg_length(robot: Any, err: float) -> float:
