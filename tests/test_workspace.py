@@ -682,6 +682,14 @@ def test_unbounded_face_only_for_points_outside_every_hole():
     assert decided > 0.5 * free
 
 
+def _snapshot(sc, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A scene's obstacles at ``t`` dilated by the robot radius, and the corners (lo, hi) of
+    their common bounding box (where test points are drawn)."""
+    base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles], dtype=object)
+    box = shapely.bounds(base)
+    return base, box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+
+
 @pytest.mark.parametrize("family", ["narrow", "dynamic"])
 def test_sliver_test_with_carried_covers_equals_the_formula(family):
     """``thin_at`` with the covers carried from step to step (keyed on the near obstacles'
@@ -699,10 +707,7 @@ def test_sliver_test_with_carried_covers_equals_the_formula(family):
         sc = family_scene(family, "unicycle", seed)
         old: dict = {}
         for t in np.arange(0.0, 4.0, 0.8):
-            base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
-                            dtype=object)
-            box = shapely.bounds(base)
-            lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+            base, lo, hi = _snapshot(sc, t)
             new: dict = {}
             for rho in (0.3, 0.075):
                 dil = conservative_buffer(base, rho, method="auto")
@@ -828,10 +833,7 @@ def test_connectivity_with_pedestrians_on_cached_walls_equals_the_full_union():
             sc = random_scene("rooms", "unicycle", seed)
             old: dict = {}
             for t in np.arange(0.0, 12.0, 0.4):
-                base = np.array([o.dilate(sc.robot.radius).at(t) for o in sc.obstacles],
-                                dtype=object)
-                box = shapely.bounds(base)
-                lo, hi = box[:, :2].min(axis=0), box[:, 2:].max(axis=0)
+                base, lo, hi = _snapshot(sc, t)
                 new: dict = {}
                 for rho in (0.3, 0.15, 0.075):
                     dil = conservative_buffer(base, rho, method="auto")
