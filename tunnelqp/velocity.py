@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import shapely
@@ -78,17 +79,23 @@ class VelocityEstimator:
     def reset(self) -> None:
         """Forget all tracks."""
         self._t: float | None = None
-        self._tracks: dict[Hashable, tuple[np.ndarray, np.ndarray | None]] = {}
+        # the tracks of the last call, as rows: ids (in that call's order), their row, the
+        # centroids, the velocities and whether a velocity is known
+        self._ids: list[Hashable] = []
+        self._row: dict[Hashable, int] = {}
+        self._cents = np.zeros((0, 2))
+        self._vels = np.zeros((0, 2))
+        self._known = np.zeros(0, dtype=bool)
         self._next = 0
 
     def _match(self, cents: np.ndarray, dt: float) -> list[Hashable]:
-        prev_ids = list(self._tracks)
+        prev_ids = self._ids
         ids: list[Hashable | None] = [None] * len(cents)
         if prev_ids and len(cents):
-            prev = np.array([self._tracks[i][0] for i in prev_ids])
+            prev = self._cents
             d = np.hypot(*(cents[:, None, :] - prev[None, :, :]).transpose(2, 0, 1))
             if _kept_order(d, self.gate_speed * dt):
-                return prev_ids  # what the greedy matching below gives then
+                return list(prev_ids)  # what the greedy matching below gives then
             order = np.argsort(d, axis=None)
             used_new: set[int] = set()
             used_old: set[int] = set()
@@ -127,25 +134,31 @@ class VelocityEstimator:
                 f"auto#{self._next + i}" for i in range(n)]
             if dt is None:
                 self._next += n
-        elif len(set(ids)) != n:
-            raise InvalidParameterError("obstacle ids must be unique")
+        else:
+            ids = list(ids)
+            if len(set(ids)) != n:
+                raise InvalidParameterError("obstacle ids must be unique")
         vel = np.zeros((n, 2))
         known = np.zeros(n, dtype=bool)
         a = self.smoothing
         if dt is not None:  # the tracks seen before, all at once
-            olds = [self._tracks.get(key) for key in ids]
-            hit = [i for i, old in enumerate(olds) if old is not None]
-            if hit:
-                w = (cents[hit] - np.array([olds[i][0] for i in hit])) / dt
-                smooth = np.array([olds[i][1] is not None for i in hit])
-                prev = np.array([olds[i][1] if olds[i][1] is not None else (0.0, 0.0)
-                                 for i in hit], dtype=float)
+            if ids == self._ids:  # (the same obstacles in the same order: every row a hit)
+                hit: Any = slice(None)
+                rows: Any = slice(None)
+            else:
+                got = [self._row.get(key) for key in ids]
+                hit = [i for i, r in enumerate(got) if r is not None]
+                rows = [got[i] for i in hit]
+            if n and (not isinstance(hit, list) or hit):
+                w = (cents[hit] - self._cents[rows]) / dt
+                smooth = self._known[rows]
+                prev = np.where(smooth[:, None], self._vels[rows], 0.0)
                 vel[hit] = np.where(smooth[:, None], a * w + (1 - a) * prev, w)
                 known[hit] = True
         # the tracks keep their own copies (the estimate's arrays go to the caller)
-        c_own, v_own = cents.copy(), vel.copy()
-        self._tracks = {key: (c_own[i], v_own[i] if known[i] else None)
-                        for i, key in enumerate(ids)}
+        self._ids = list(ids)
+        self._row = {key: i for i, key in enumerate(self._ids)}
+        self._cents, self._vels, self._known = cents.copy(), vel.copy(), known.copy()
         self._t = t
         return VelocityEstimate(t=t, ids=tuple(ids), centroids=cents, velocities=vel,
                                 known=known)
