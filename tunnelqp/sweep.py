@@ -251,8 +251,9 @@ class _Bodies:
     (their covers stacked, the straight movers' velocities and references), kept for the
     sequence while it recurs (the same obstacles every step)."""
 
-    __slots__ = ("bodies", "fixed", "groups", "lin", "lin_ref", "lin_v", "npieces", "other",
-                 "rows", "stack", "vgroup", "voff")
+    __slots__ = ("bodies", "fixed", "groups", "lin", "lin_bodies", "lin_k", "lin_ncoords",
+                 "lin_offsets", "lin_plain", "lin_pv", "lin_ref", "lin_v", "lin_xy", "npieces",
+                 "other", "rows", "stack", "vgroup", "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
@@ -271,6 +272,23 @@ class _Bodies:
         self.lin_ref = np.array([bodies[self.groups[g]].reference for g in self.lin.tolist()],
                                 dtype=float).reshape(-1, 2)
         self.other = [g for g, v in enumerate(vel) if v is None]
+        # the straight movers' indices into ``bodies``, bodies and vertex counts (poses_many)
+        self.lin_k = np.array([self.groups[g] for g in self.lin.tolist()], dtype=np.int64)
+        self.lin_bodies = np.empty(len(self.lin_k), dtype=object)
+        self.lin_bodies[:] = [bodies[k].body() for k in self.lin_k.tolist()]
+        self.lin_ncoords = shapely.get_num_coordinates(self.lin_bodies)
+        # where both velocity components are non-zero, the point velocity v + 0.0
+        # (``Obstacle.point_velocity``, any point: no rotation)
+        self.lin_plain = np.all(self.lin_v != 0.0, axis=1)
+        self.lin_pv = self.lin_v + 0.0
+        # their vertices stacked when every body is a polygon without holes (else None)
+        self.lin_xy: np.ndarray | None = None
+        self.lin_offsets: tuple[np.ndarray, np.ndarray] = (np.zeros(1, dtype=np.int64),) * 2
+        if len(self.lin_k) and np.all(shapely.get_type_id(self.lin_bodies) == _POLYGON) \
+                and not np.any(shapely.get_num_interior_rings(self.lin_bodies)):
+            self.lin_xy = shapely.get_coordinates(self.lin_bodies)
+            self.lin_offsets = (ring_offsets(self.lin_ncoords),
+                                np.arange(len(self.lin_k) + 1, dtype=np.int64))
 
 
 #: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids, the
@@ -372,19 +390,15 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
     its body; other items are left as they are (for the caller's validation).  The poses
     :math:`c(t) = c_0 + v t` of bodies on a straight motion (``Motion.linear_velocity``)
     come from one array operation (the sum and product ``pose`` computes)."""
-    out: list[Any] = [None] * len(obstacles)
-    idx, bases, times = [], [], []
-    for j, o in enumerate(obstacles):
-        if hasattr(o, "timebase"):
-            base, off = o.timebase()
-            idx.append(j)
-            bases.append(base)
-            times.append(t + off)
-        else:
-            out[j] = o
+    n = len(obstacles)
+    tb = [o.timebase() if hasattr(o, "timebase") else None for o in obstacles]
+    idx = [j for j in range(n) if tb[j] is not None]
     if not idx:
-        return out
-    info = _bodies(tuple(bases))
+        return list(obstacles)
+    out = [None if b is not None else o for o, b in zip(obstacles, tb, strict=True)]
+    bases = tuple(tb[j][0] for j in idx)
+    times = [t + tb[j][1] for j in idx]
+    info = _bodies(bases)
     moved: list[int] = []  # (into bases)
     shift: list[tuple[float, float, float, float]] = []
     for k in info.fixed:  # no motion: the body itself (Obstacle.at at the reference pose)
@@ -399,23 +413,32 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
             continue
         moved.append(k)
         shift.append((ref[0], ref[1], c[0], c[1]))
-    if len(info.lin):
-        ks = [info.groups[g] for g in info.lin.tolist()]
-        ref = info.lin_ref
-        C = ref + info.lin_v * np.asarray([times[k] for k in ks], dtype=float)[:, None]
-        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
-        for i, k in enumerate(ks):
-            if home[i]:
-                out[idx[k]] = bases[k].body()
-            else:
-                moved.append(k)
-                shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
+    polys: list[Any] = []
     if moved:
         geoms = np.array([bases[k].body() for k in moved], dtype=object)
         per = np.repeat(np.asarray(shift, dtype=float), shapely.get_num_coordinates(geoms), 0)
-        polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:])
-        for k, g in zip(moved, polys, strict=True):
-            out[idx[k]] = g
+        polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:]).tolist()
+    if len(info.lin):
+        ks = info.lin_k
+        ref = info.lin_ref
+        C = ref + info.lin_v * np.asarray(times, dtype=float)[ks][:, None]
+        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
+        if home.any() or info.lin_xy is None:  # (rare) one by one, as the others above
+            for i, k in enumerate(ks.tolist()):
+                if home[i]:
+                    out[idx[k]] = bases[k].body()
+                else:
+                    moved.append(k)
+                    polys.append(shapely.transform(
+                        bases[k].body(), lambda xy, i=i: (xy - ref[i]) + C[i]))
+        else:  # the straight movers' bodies (simple polygons) moved as one flat array
+            xy = (info.lin_xy - np.repeat(ref, info.lin_ncoords, 0)) + np.repeat(
+                C, info.lin_ncoords, 0)
+            moved.extend(ks.tolist())
+            polys.extend(shapely.from_ragged_array(
+                shapely.GeometryType.POLYGON, xy, info.lin_offsets).tolist())
+    for k, g in zip(moved, polys, strict=True):
+        out[idx[k]] = g
     return out
 
 
@@ -530,11 +553,21 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # the first point of each shortest line lies on the obstacle: q_j
     near = shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(p[0], p[1])))[0::2]
     known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
+    tb = [o.timebase() if hasattr(o, "timebase") else None for o in obstacles]
+    # a straight mover's point velocity is its velocity (plus 0.0) when both components
+    # are non-zero (``Obstacle.point_velocity``): those of the sequence's data, at once
+    order = [j for j in range(len(tb)) if tb[j] is not None]
+    info = _bodies(tuple(tb[j][0] for j in order)) if order else None
+    straight: dict[int, np.ndarray] = {}
+    if info is not None and len(info.lin_k):
+        rows = info.lin_k[info.lin_plain].tolist()
+        straight = dict(zip([order[k] for k in rows], info.lin_pv[info.lin_plain], strict=True))
     for k, j in enumerate(cand):
-        o = obstacles[j]
-        if hasattr(o, "timebase"):
-            base, off = o.timebase()
-            v = base.point_velocity(near[k], t + off)
+        base = tb[j]
+        if base is not None:
+            v = straight.get(j)
+            if v is None:
+                v = base[0].point_velocity(near[k], t + base[1])
         elif estimate is not None and bool(estimate.known[j]):
             v = estimate.velocities[j]
         else:
