@@ -166,17 +166,18 @@ def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
     for (i, j, _), poly in zip(groups, polys, strict=True):
         outs[i][j] = poly
     if batch:
+        nb = len(batch)
         bases = [obstacles[j].timebase() for j in batch]
-        items = [(o, t0 + off, t1 + off) for t0, t1 in intervals for o, off in bases]
-        xy, off, moving, npieces = _pieces_flat(items)
-        made = iter(ring_unions_flat(xy, off, [npieces[k] for k in np.flatnonzero(moving)]))
-        for k in range(len(items)):
-            i, j = divmod(k, len(batch))
-            jj = batch[j]
-            if moving[k]:
-                outs[i][jj] = next(made)
-            else:
-                outs[i][jj] = poses[jj] if poses is not None else obstacles[jj].at(intervals[i][0])
+        # item (i, j): base j over interval i, on its clock (t0 + off, t1 + off)
+        offs = np.array([off for _, off in bases], dtype=float)
+        T = (np.asarray(intervals, dtype=float)[:, None, :] + offs[None, :, None]).reshape(-1, 2)
+        xy, off, moving, npieces = _pieces_arrays(tuple(b for b, _ in bases) * len(intervals), T)
+        go = np.flatnonzero(moving).tolist()
+        for k, g in zip(go, ring_unions_flat(xy, off, [npieces[k] for k in go]), strict=True):
+            outs[k // nb][batch[k % nb]] = g
+        for k in np.flatnonzero(~moving).tolist():
+            i, jj = k // nb, batch[k % nb]
+            outs[i][jj] = poses[jj] if poses is not None else obstacles[jj].at(intervals[i][0])
     for out, (t0, t1) in zip(outs, intervals, strict=True):
         _balls(obstacles, out, t0, t1, v, keep, poses)
     return outs
@@ -251,9 +252,9 @@ class _Bodies:
     (their covers stacked, the straight movers' velocities and references), kept for the
     sequence while it recurs (the same obstacles every step)."""
 
-    __slots__ = ("bodies", "fixed", "groups", "lin", "lin_bodies", "lin_k", "lin_ncoords",
-                 "lin_offsets", "lin_plain", "lin_pv", "lin_ref", "lin_v", "lin_xy", "npieces",
-                 "other", "rows", "stack", "vgroup", "voff")
+    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_bodies", "lin_k",
+                 "lin_ncoords", "lin_offsets", "lin_plain", "lin_pv", "lin_ref", "lin_v", "lin_xy",
+                 "npieces", "npieces_at", "other", "rows", "stack", "vgroup", "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
@@ -261,6 +262,8 @@ class _Bodies:
         self.fixed = [j for j, o in enumerate(bodies) if o.is_static]
         covers = [bodies[j].cover for j in self.groups]
         self.npieces = [len(c) for c in covers]
+        self.groups_at = np.asarray(self.groups, dtype=np.int64)  # (as arrays)
+        self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
         stacks = [bodies[j].cover_stack for j in self.groups]
         self.rows = ring_offsets([len(c) for c in stacks])  # each group's rows in ``stack``
         self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
@@ -318,26 +321,32 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
     """The pieces of the sweeps of many ``(obstacle, t0, t1)``, flat: ``(xy, offsets,
     moving, npieces)``, the closed CCW rings ``xy[offsets[r]:offsets[r + 1]]`` of the items
-    with ``moving[j]``, in item order, ``npieces[j]`` each.
+    with ``moving[j]``, in item order, ``npieces[j]`` each (:func:`_pieces_arrays`)."""
+    T = np.array([(t0, t1) for _, t0, t1 in items], dtype=float).reshape(-1, 2)
+    return _pieces_arrays(tuple(o for o, _, _ in items), T)
+
+
+def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """:func:`_pieces_flat` of the items ``(bodies[j], T[j, 0], T[j, 1])``.
 
     Per item its path and pose (``motion.path``, ``pose``; rotated: its placed cover), then
     every hull, move and convex sum in one kernel (``geometry.hull.convex_sums``).  Items
     whose motion is :math:`d(t) = v t` without rotation (``Motion.linear_velocity``) get
     their path :math:`(v t_0, v t_1)` and pose :math:`c_0 + v t_0` from one array
     operation each (the products and sums ``displacement`` and ``pose`` compute)."""
-    n = len(items)
-    info = _bodies(tuple(o for o, _, _ in items))
-    T = np.array([(t0, t1) for _, t0, t1 in items], dtype=float).reshape(-1, 2)
+    n = len(bodies)
+    info = _bodies(bodies)
     groups = info.groups
-    npieces = [0] * n
     moving = np.zeros(n, dtype=bool)
     if not groups:
-        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), moving, npieces
+        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), moving, [0] * n
     Tg = T[groups]
     if not np.all(Tg[:, 1] > Tg[:, 0]):  # (an empty interval: no sweep) not on the fast path
+        npieces = [0] * n
         empty = set(np.asarray(groups)[Tg[:, 1] <= Tg[:, 0]].tolist())
         keep = [j for j in range(n) if j not in empty]
-        xy, off, mv, npc = _pieces_flat([items[j] for j in keep])
+        xy, off, mv, npc = _pieces_arrays(tuple(bodies[j] for j in keep), T[keep])
         for k, j in enumerate(keep):
             moving[j], npieces[j] = mv[k], npc[k]
         return xy, off, moving, npieces
@@ -348,8 +357,8 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
     paths: dict[int, np.ndarray] = {}
     V = info.stack
     for g in info.other:
-        o, t0, t1 = items[groups[g]]
-        t0, t1 = float(t0), float(t1)
+        o = bodies[groups[g]]
+        t0, t1 = T[groups[g]].tolist()
         motion = o.motion
         pts, err = motion.path(t0, t1)
         margin = abs(motion.rotation_rate) * (t1 - t0) * o.body_radius + err
@@ -376,10 +385,12 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
         shift[info.lin, :2], shift[info.lin, 2:] = info.lin_ref, info.lin_ref + D0
     S, off, mv = convex_sums(V, info.voff, info.vgroup, shift, P, poff, scales, _DISC_POLYGON)
     sizes = np.diff(off)
-    for g, j in enumerate(groups):
-        if mv[g]:
-            moving[j], npieces[j] = True, info.npieces[g]
-    return S, ring_offsets(sizes[sizes > 0].tolist()), moving, npieces
+    mv = np.asarray(mv, dtype=bool)
+    at = info.groups_at[mv]
+    moving[at] = True
+    npieces = np.zeros(n, dtype=np.int64)
+    npieces[at] = info.npieces_at[mv]
+    return S, ring_offsets(sizes[sizes > 0]), moving, npieces.tolist()
 
 
 def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
