@@ -184,9 +184,17 @@ class Robot(ABC):
         a displacement linear in :math:`u`, so the norm, convex in :math:`u`, is largest at a
         corner of the input box."""
         pos = self.h(x)
-        corners = np.array(np.meshgrid(*zip(self.u_min, self.u_max, strict=True),
-                                       indexing="ij")).reshape(self.nu, -1).T
-        return max(float(np.hypot(*(self.h(self.f(x, u, dt)) - pos))) for u in corners)
+        return max(float(np.hypot(*(self.h(self.f(x, u, dt)) - pos))) for u in self._corners())
+
+    def _corners(self) -> np.ndarray:
+        """The corners of the input box, one per row, found once per ``(u_min, u_max)`` pair
+        of objects (as :meth:`_position_index`: a new bound is seen by its identity)."""
+        cached = self.__dict__.get("_u_corners")
+        if cached is None or cached[0] is not self.u_min or cached[1] is not self.u_max:
+            corners = np.array(np.meshgrid(*zip(self.u_min, self.u_max, strict=True),
+                                           indexing="ij")).reshape(self.nu, -1).T
+            cached = self._u_corners = (self.u_min, self.u_max, corners)
+        return cached[2]
 
     def saturate(self, u: np.ndarray) -> np.ndarray:
         """Clip an input to the box ``[u_min, u_max]``."""

@@ -707,7 +707,13 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
         if len(inside) and float(shapely.distance(shapely.boundary(inside), pt).max()) > _DEEP:
             return None
     for n in ESCAPE_PHASES:
-        first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
+        if n == ESCAPE_PHASES[0]:  # (the split that nearly always serves: built in one batch)
+            phases = sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near)
+            first = phases[0]  # (the same sets as phase 0 alone: the same interval)
+        else:
+            first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
         if not np.any(near) or float(shapely.distance(first[near], pt).min()) > 0.0:
+            if n == ESCAPE_PHASES[0]:
+                return phases
             return sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near, first)
     return None
