@@ -553,9 +553,10 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     that lies behind or beside a walker that walks away or passes.  No velocity known, or a
     non-convex body (its hull could close a pocket the robot is in): the whole sweep.
     """
-    out = np.empty(len(swept), dtype=object)
-    out[:] = list(swept)
-    cand = [j for j in range(len(out)) if out[j] is not poses[j]]
+    sw = list(swept)
+    out = np.empty(len(sw), dtype=object)
+    out[:] = sw
+    cand = [j for j, (s, o) in enumerate(zip(sw, poses, strict=True)) if s is not o]
     if not cand:
         return out
     p = np.asarray(p, dtype=float)
@@ -613,10 +614,11 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
         for k in np.flatnonzero(ok & convex & ~moves).tolist():
             out[cand[rows[k]]] = poses[cand[rows[k]]]
         built = np.flatnonzero(ok & convex & moves)
-        if len(built):  # (the kernel's rings are those of ``built``, in order)
-            ahead = shapely.polygons(shapely.linearrings(
-                xy, indices=np.repeat(np.arange(len(built)), off[built + 1] - off[built])))
-            for k, g in zip(built.tolist(), ahead, strict=True):
+        if len(built):  # (the kernel's closed rings are those of ``built``, in order)
+            ahead = shapely.from_ragged_array(shapely.GeometryType.POLYGON, xy, (
+                ring_offsets(off[built + 1] - off[built]),
+                np.arange(len(built) + 1, dtype=np.int64)))
+            for k, g in zip(built.tolist(), ahead.tolist(), strict=True):
                 out[cand[rows[k]]] = g
     left = np.flatnonzero(~ok)
     if len(left):

@@ -105,8 +105,11 @@ def ring_unions_flat(xy: np.ndarray, offsets: np.ndarray, counts: list[int]
     n = len(offsets) - 1
     if n == 0:
         return []
-    polys = shapely.polygons(shapely.linearrings(
-        xy[:offsets[-1]], indices=np.repeat(np.arange(n), np.diff(offsets))))
+    # (closed rings: built as they are, one ring per polygon)
+    polys = shapely.from_ragged_array(shapely.GeometryType.POLYGON, xy[:offsets[-1]], (
+        np.asarray(offsets, dtype=np.int64), np.arange(n + 1, dtype=np.int64)))
+    if all(c == 1 for c in counts):
+        return polys.tolist()
     out: list[shapely.Polygon] = []
     k = 0
     for c in counts:
