@@ -171,7 +171,8 @@ def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
         # item (i, j): base j over interval i, on its clock (t0 + off, t1 + off)
         offs = np.array([off for _, off in bases], dtype=float)
         T = (np.asarray(intervals, dtype=float)[:, None, :] + offs[None, :, None]).reshape(-1, 2)
-        xy, off, moving, npieces = _pieces_arrays(tuple(b for b, _ in bases) * len(intervals), T)
+        xy, off, moving, npieces = _pieces_arrays(tuple(b for b, _ in bases), T,
+                                                  len(intervals))
         go = np.flatnonzero(moving).tolist()
         for k, g in zip(go, ring_unions_flat(xy, off, [npieces[k] for k in go]), strict=True):
             outs[k // nb][batch[k % nb]] = g
@@ -252,9 +253,9 @@ class _Bodies:
     (their covers stacked, the straight movers' velocities and references), kept for the
     sequence while it recurs (the same obstacles every step)."""
 
-    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_bodies", "lin_k",
-                 "lin_ncoords", "lin_offsets", "lin_plain", "lin_pv", "lin_ref", "lin_v", "lin_xy",
-                 "npieces", "npieces_at", "other", "rows", "stack", "vgroup", "voff")
+    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_k", "lin_plain",
+                 "lin_pv", "lin_ref", "lin_v", "npieces", "npieces_at", "other",
+                 "rows", "stack", "tiles", "vgroup", "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
@@ -262,36 +263,53 @@ class _Bodies:
         self.fixed = [j for j, o in enumerate(bodies) if o.is_static]
         covers = [bodies[j].cover for j in self.groups]
         self.npieces = [len(c) for c in covers]
-        self.groups_at = np.asarray(self.groups, dtype=np.int64)  # (as arrays)
-        self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
         stacks = [bodies[j].cover_stack for j in self.groups]
         self.rows = ring_offsets([len(c) for c in stacks])  # each group's rows in ``stack``
         self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
         self.voff = ring_offsets([len(r) for c in covers for r in c])
-        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
         vel = [bodies[j].motion.linear_velocity for j in self.groups]
         self.lin = np.array([g for g, v in enumerate(vel) if v is not None], dtype=np.int64)
         self.lin_v = np.array([v for v in vel if v is not None], dtype=float).reshape(-1, 2)
         self.lin_ref = np.array([bodies[self.groups[g]].reference for g in self.lin.tolist()],
                                 dtype=float).reshape(-1, 2)
         self.other = [g for g, v in enumerate(vel) if v is None]
-        # the straight movers' indices into ``bodies``, bodies and vertex counts (poses_many)
-        self.lin_k = np.array([self.groups[g] for g in self.lin.tolist()], dtype=np.int64)
-        self.lin_bodies = np.empty(len(self.lin_k), dtype=object)
-        self.lin_bodies[:] = [bodies[k].body() for k in self.lin_k.tolist()]
-        self.lin_ncoords = shapely.get_num_coordinates(self.lin_bodies)
-        # where both velocity components are non-zero, the point velocity v + 0.0
-        # (``Obstacle.point_velocity``, any point: no rotation)
+        self._derived()
+
+    def _derived(self) -> None:
+        """The arrays that follow from the lists above."""
+        self.groups_at = np.asarray(self.groups, dtype=np.int64)
+        self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
+        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
+        # the straight movers' indices into ``bodies``; where both velocity components are
+        # non-zero, their point velocity v + 0.0 (``Obstacle.point_velocity``: no rotation)
+        self.lin_k = self.groups_at[self.lin] if len(self.lin) else np.zeros(0, dtype=np.int64)
         self.lin_plain = np.all(self.lin_v != 0.0, axis=1)
         self.lin_pv = self.lin_v + 0.0
-        # their vertices stacked when every body is a polygon without holes (else None)
-        self.lin_xy: np.ndarray | None = None
-        self.lin_offsets: tuple[np.ndarray, np.ndarray] = (np.zeros(1, dtype=np.int64),) * 2
-        if len(self.lin_k) and np.all(shapely.get_type_id(self.lin_bodies) == _POLYGON) \
-                and not np.any(shapely.get_num_interior_rings(self.lin_bodies)):
-            self.lin_xy = shapely.get_coordinates(self.lin_bodies)
-            self.lin_offsets = (ring_offsets(self.lin_ncoords),
-                                np.arange(len(self.lin_k) + 1, dtype=np.int64))
+        self.tiles: dict[int, _Bodies] = {}
+
+    def tiled(self, m: int) -> _Bodies:
+        """The data of the sequence repeated ``m`` times (``bodies * m``: the items of ``m``
+        intervals), the same arrays as built from that sequence, from this one's."""
+        if m == 1:
+            return self
+        got = self.tiles.get(m)
+        if got is None:
+            n, ng = len(self.bodies), len(self.groups)
+            got = _Bodies.__new__(_Bodies)
+            got.bodies = self.bodies * m
+            got.groups = [j + k * n for k in range(m) for j in self.groups]
+            got.fixed = [j + k * n for k in range(m) for j in self.fixed]
+            got.npieces = self.npieces * m
+            got.rows = ring_offsets(np.tile(np.diff(self.rows), m))
+            got.stack = np.tile(self.stack, (m, 1))
+            got.voff = ring_offsets(np.tile(np.diff(self.voff), m))
+            got.lin = np.concatenate([self.lin + k * ng for k in range(m)]) if m else self.lin
+            got.lin_v = np.tile(self.lin_v, (m, 1))
+            got.lin_ref = np.tile(self.lin_ref, (m, 1))
+            got.other = [g + k * ng for k in range(m) for g in self.other]
+            got._derived()
+            self.tiles[m] = got
+        return got
 
 
 #: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids, the
@@ -326,17 +344,19 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
     return _pieces_arrays(tuple(o for o, _, _ in items), T)
 
 
-def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray
+def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
-    """:func:`_pieces_flat` of the items ``(bodies[j], T[j, 0], T[j, 1])``.
+    """:func:`_pieces_flat` of the items ``(B[j], T[j, 0], T[j, 1])``, ``B = bodies * m``
+    (the items of ``m`` intervals: the data of ``bodies``, kept, repeated).
 
     Per item its path and pose (``motion.path``, ``pose``; rotated: its placed cover), then
     every hull, move and convex sum in one kernel (``geometry.hull.convex_sums``).  Items
     whose motion is :math:`d(t) = v t` without rotation (``Motion.linear_velocity``) get
     their path :math:`(v t_0, v t_1)` and pose :math:`c_0 + v t_0` from one array
     operation each (the products and sums ``displacement`` and ``pose`` compute)."""
+    info = _bodies(bodies).tiled(m)
+    bodies = info.bodies
     n = len(bodies)
-    info = _bodies(bodies)
     groups = info.groups
     moving = np.zeros(n, dtype=bool)
     if not groups:
@@ -401,15 +421,19 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
     its body; other items are left as they are (for the caller's validation).  The poses
     :math:`c(t) = c_0 + v t` of bodies on a straight motion (``Motion.linear_velocity``)
     come from one array operation (the sum and product ``pose`` computes)."""
-    n = len(obstacles)
-    tb = [o.timebase() if hasattr(o, "timebase") else None for o in obstacles]
-    idx = [j for j in range(n) if tb[j] is not None]
+    out: list[Any] = [None] * len(obstacles)
+    idx, bases, times = [], [], []
+    for j, o in enumerate(obstacles):
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            idx.append(j)
+            bases.append(base)
+            times.append(t + off)
+        else:
+            out[j] = o
     if not idx:
-        return list(obstacles)
-    out = [None if b is not None else o for o, b in zip(obstacles, tb, strict=True)]
-    bases = tuple(tb[j][0] for j in idx)
-    times = [t + tb[j][1] for j in idx]
-    info = _bodies(bases)
+        return out
+    info = _bodies(tuple(bases))
     moved: list[int] = []  # (into bases)
     shift: list[tuple[float, float, float, float]] = []
     for k in info.fixed:  # no motion: the body itself (Obstacle.at at the reference pose)
@@ -424,32 +448,23 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
             continue
         moved.append(k)
         shift.append((ref[0], ref[1], c[0], c[1]))
-    polys: list[Any] = []
+    if len(info.lin):
+        ks = [info.groups[g] for g in info.lin.tolist()]
+        ref = info.lin_ref
+        C = ref + info.lin_v * np.asarray([times[k] for k in ks], dtype=float)[:, None]
+        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
+        for i, k in enumerate(ks):
+            if home[i]:
+                out[idx[k]] = bases[k].body()
+            else:
+                moved.append(k)
+                shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
     if moved:
         geoms = np.array([bases[k].body() for k in moved], dtype=object)
         per = np.repeat(np.asarray(shift, dtype=float), shapely.get_num_coordinates(geoms), 0)
-        polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:]).tolist()
-    if len(info.lin):
-        ks = info.lin_k
-        ref = info.lin_ref
-        C = ref + info.lin_v * np.asarray(times, dtype=float)[ks][:, None]
-        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
-        if home.any() or info.lin_xy is None:  # (rare) one by one, as the others above
-            for i, k in enumerate(ks.tolist()):
-                if home[i]:
-                    out[idx[k]] = bases[k].body()
-                else:
-                    moved.append(k)
-                    polys.append(shapely.transform(
-                        bases[k].body(), lambda xy, i=i: (xy - ref[i]) + C[i]))
-        else:  # the straight movers' bodies (simple polygons) moved as one flat array
-            xy = (info.lin_xy - np.repeat(ref, info.lin_ncoords, 0)) + np.repeat(
-                C, info.lin_ncoords, 0)
-            moved.extend(ks.tolist())
-            polys.extend(shapely.from_ragged_array(
-                shapely.GeometryType.POLYGON, xy, info.lin_offsets).tolist())
-    for k, g in zip(moved, polys, strict=True):
-        out[idx[k]] = g
+        polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:])
+        for k, g in zip(moved, polys, strict=True):
+            out[idx[k]] = g
     return out
 
 
