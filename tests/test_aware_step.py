@@ -1,7 +1,7 @@
 """The velocity-aware step's shortcuts build the same sets as the constructions they replace
 (docs/design/aware_step.md): the batched straight movers, the hull kernel of the planning
-sets, the Sinusoidal path, the velocity matching's diagonal and the contact shortcut of the
-escape phases."""
+sets, the Sinusoidal path, the velocity matching's diagonal and its tracks as rows, the
+batched phases and the contact shortcut of the escape phases."""
 
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 import shapely
 
+from tunnelqp.geometry.cover import ring_unions
 from tunnelqp.geometry.hull import ahead_hulls
 from tunnelqp.motion import ConstantVelocity, Sinusoidal
 from tunnelqp.obstacles import Circle
@@ -22,6 +23,7 @@ from tunnelqp.sweep import (
     approaching_sweeps,
     escape_phases,
     poses_many,
+    sweep_phases,
     swept_obstacles,
     swept_pieces_many,
     within_reach,
@@ -208,3 +210,44 @@ def test_a_robot_deep_in_an_obstacle_gets_no_escape_phases():
             assert all(np.array_equal(_coords(a), _coords(b)) for x, y in zip(fast, slow,
                        strict=True) for a, b in zip(x, y, strict=True))
         assert (fast is None) == bool(shapely.contains_xy(poses[0], *p))
+
+
+@pytest.mark.parametrize("family", ["crowd", "dynamic"])
+def test_phases_of_a_batch_are_each_interval_alone(family):
+    """All phases of a split in one batch (the data of the body sequence tiled over the
+    intervals) are the sets of each sub-interval built alone."""
+    for seed in range(3):
+        sc = random_scene(family, "unicycle", seed)
+        bodies = [o.dilate(sc.robot.radius) for o in sc.obstacles]
+        raw = [ClockedObstacle(b, 0.0) for b in bodies]
+        for t in (0.0, 1.4, 7.0):
+            for n in (1, 4, 8):
+                h = 0.2 / n
+                for i, ph in enumerate(sweep_phases(raw, t, 0.2, 1e9, n)):
+                    t0, t1 = t + i * h, t + (i + 1) * h
+                    alone = swept_pieces_many([(b, t0, t1) for b in bodies])
+                    for o, a, pieces in zip(raw, ph, alone, strict=True):
+                        b = o.at(t0) if pieces is None else ring_unions([pieces])[0]
+                        assert shapely.to_wkb(a) == shapely.to_wkb(b)
+
+
+def test_velocity_tracks_do_not_depend_on_the_order_of_the_ids():
+    """The same obstacles under user ids, in the same order every call (one array update) or
+    shuffled (looked up by id), get the same estimates per id."""
+    rng = np.random.default_rng(5)
+    c = rng.uniform(-5, 5, (12, 2))
+    v = rng.uniform(-1, 1, (12, 2))
+    ids = [f"p{i}" for i in range(12)]
+    same, shuffled = VelocityEstimator(), VelocityEstimator()
+    for k in range(8):
+        t = 0.2 * k
+        polys = [shapely.Point(*q).buffer(0.3, 8) for q in c + v * t]
+        a = same.update(t, polys, ids)
+        perm = rng.permutation(12)
+        b = shuffled.update(t, [polys[i] for i in perm], [ids[i] for i in perm])
+        row = {key: i for i, key in enumerate(b.ids)}
+        back = [row[key] for key in a.ids]
+        assert np.array_equal(a.velocities, b.velocities[back])
+        assert np.array_equal(a.known, b.known[back])
+        assert bool(a.known.all()) == (k > 0)
+    np.testing.assert_allclose(a.velocities, v, atol=1e-9)
