@@ -166,17 +166,19 @@ def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
     for (i, j, _), poly in zip(groups, polys, strict=True):
         outs[i][j] = poly
     if batch:
+        nb = len(batch)
         bases = [obstacles[j].timebase() for j in batch]
-        items = [(o, t0 + off, t1 + off) for t0, t1 in intervals for o, off in bases]
-        xy, off, moving, npieces = _pieces_flat(items)
-        made = iter(ring_unions_flat(xy, off, [npieces[k] for k in np.flatnonzero(moving)]))
-        for k in range(len(items)):
-            i, j = divmod(k, len(batch))
-            jj = batch[j]
-            if moving[k]:
-                outs[i][jj] = next(made)
-            else:
-                outs[i][jj] = poses[jj] if poses is not None else obstacles[jj].at(intervals[i][0])
+        # item (i, j): base j over interval i, on its clock (t0 + off, t1 + off)
+        offs = np.array([off for _, off in bases], dtype=float)
+        T = (np.asarray(intervals, dtype=float)[:, None, :] + offs[None, :, None]).reshape(-1, 2)
+        xy, off, moving, npieces = _pieces_arrays(tuple(b for b, _ in bases), T,
+                                                  len(intervals))
+        go = np.flatnonzero(moving).tolist()
+        for k, g in zip(go, ring_unions_flat(xy, off, [npieces[k] for k in go]), strict=True):
+            outs[k // nb][batch[k % nb]] = g
+        for k in np.flatnonzero(~moving).tolist():
+            i, jj = k // nb, batch[k % nb]
+            outs[i][jj] = poses[jj] if poses is not None else obstacles[jj].at(intervals[i][0])
     for out, (t0, t1) in zip(outs, intervals, strict=True):
         _balls(obstacles, out, t0, t1, v, keep, poses)
     return outs
@@ -251,8 +253,9 @@ class _Bodies:
     (their covers stacked, the straight movers' velocities and references), kept for the
     sequence while it recurs (the same obstacles every step)."""
 
-    __slots__ = ("bodies", "fixed", "groups", "lin", "lin_ref", "lin_v", "npieces", "other",
-                 "rows", "stack", "vgroup", "voff")
+    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_k", "lin_plain",
+                 "lin_pv", "lin_ref", "lin_v", "npieces", "npieces_at", "other",
+                 "rows", "stack", "tiles", "vgroup", "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
@@ -264,13 +267,49 @@ class _Bodies:
         self.rows = ring_offsets([len(c) for c in stacks])  # each group's rows in ``stack``
         self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
         self.voff = ring_offsets([len(r) for c in covers for r in c])
-        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
         vel = [bodies[j].motion.linear_velocity for j in self.groups]
         self.lin = np.array([g for g, v in enumerate(vel) if v is not None], dtype=np.int64)
         self.lin_v = np.array([v for v in vel if v is not None], dtype=float).reshape(-1, 2)
         self.lin_ref = np.array([bodies[self.groups[g]].reference for g in self.lin.tolist()],
                                 dtype=float).reshape(-1, 2)
         self.other = [g for g, v in enumerate(vel) if v is None]
+        self._derived()
+
+    def _derived(self) -> None:
+        """The arrays that follow from the lists above."""
+        self.groups_at = np.asarray(self.groups, dtype=np.int64)
+        self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
+        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
+        # the straight movers' indices into ``bodies``; where both velocity components are
+        # non-zero, their point velocity v + 0.0 (``Obstacle.point_velocity``: no rotation)
+        self.lin_k = self.groups_at[self.lin] if len(self.lin) else np.zeros(0, dtype=np.int64)
+        self.lin_plain = np.all(self.lin_v != 0.0, axis=1)
+        self.lin_pv = self.lin_v + 0.0
+        self.tiles: dict[int, _Bodies] = {}
+
+    def tiled(self, m: int) -> _Bodies:
+        """The data of the sequence repeated ``m`` times (``bodies * m``: the items of ``m``
+        intervals), the same arrays as built from that sequence, from this one's."""
+        if m == 1:
+            return self
+        got = self.tiles.get(m)
+        if got is None:
+            n, ng = len(self.bodies), len(self.groups)
+            got = _Bodies.__new__(_Bodies)
+            got.bodies = self.bodies * m
+            got.groups = [j + k * n for k in range(m) for j in self.groups]
+            got.fixed = [j + k * n for k in range(m) for j in self.fixed]
+            got.npieces = self.npieces * m
+            got.rows = ring_offsets(np.tile(np.diff(self.rows), m))
+            got.stack = np.tile(self.stack, (m, 1))
+            got.voff = ring_offsets(np.tile(np.diff(self.voff), m))
+            got.lin = np.concatenate([self.lin + k * ng for k in range(m)]) if m else self.lin
+            got.lin_v = np.tile(self.lin_v, (m, 1))
+            got.lin_ref = np.tile(self.lin_ref, (m, 1))
+            got.other = [g + k * ng for k in range(m) for g in self.other]
+            got._derived()
+            self.tiles[m] = got
+        return got
 
 
 #: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids, the
@@ -300,26 +339,34 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
     """The pieces of the sweeps of many ``(obstacle, t0, t1)``, flat: ``(xy, offsets,
     moving, npieces)``, the closed CCW rings ``xy[offsets[r]:offsets[r + 1]]`` of the items
-    with ``moving[j]``, in item order, ``npieces[j]`` each.
+    with ``moving[j]``, in item order, ``npieces[j]`` each (:func:`_pieces_arrays`)."""
+    T = np.array([(t0, t1) for _, t0, t1 in items], dtype=float).reshape(-1, 2)
+    return _pieces_arrays(tuple(o for o, _, _ in items), T)
+
+
+def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
+    """:func:`_pieces_flat` of the items ``(B[j], T[j, 0], T[j, 1])``, ``B = bodies * m``
+    (the items of ``m`` intervals: the data of ``bodies``, kept, repeated).
 
     Per item its path and pose (``motion.path``, ``pose``; rotated: its placed cover), then
     every hull, move and convex sum in one kernel (``geometry.hull.convex_sums``).  Items
     whose motion is :math:`d(t) = v t` without rotation (``Motion.linear_velocity``) get
     their path :math:`(v t_0, v t_1)` and pose :math:`c_0 + v t_0` from one array
     operation each (the products and sums ``displacement`` and ``pose`` compute)."""
-    n = len(items)
-    info = _bodies(tuple(o for o, _, _ in items))
-    T = np.array([(t0, t1) for _, t0, t1 in items], dtype=float).reshape(-1, 2)
+    info = _bodies(bodies).tiled(m)
+    bodies = info.bodies
+    n = len(bodies)
     groups = info.groups
-    npieces = [0] * n
     moving = np.zeros(n, dtype=bool)
     if not groups:
-        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), moving, npieces
+        return np.zeros((0, 2)), np.zeros(1, dtype=np.int64), moving, [0] * n
     Tg = T[groups]
     if not np.all(Tg[:, 1] > Tg[:, 0]):  # (an empty interval: no sweep) not on the fast path
+        npieces = [0] * n
         empty = set(np.asarray(groups)[Tg[:, 1] <= Tg[:, 0]].tolist())
         keep = [j for j in range(n) if j not in empty]
-        xy, off, mv, npc = _pieces_flat([items[j] for j in keep])
+        xy, off, mv, npc = _pieces_arrays(tuple(bodies[j] for j in keep), T[keep])
         for k, j in enumerate(keep):
             moving[j], npieces[j] = mv[k], npc[k]
         return xy, off, moving, npieces
@@ -330,8 +377,8 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
     paths: dict[int, np.ndarray] = {}
     V = info.stack
     for g in info.other:
-        o, t0, t1 = items[groups[g]]
-        t0, t1 = float(t0), float(t1)
+        o = bodies[groups[g]]
+        t0, t1 = T[groups[g]].tolist()
         motion = o.motion
         pts, err = motion.path(t0, t1)
         margin = abs(motion.rotation_rate) * (t1 - t0) * o.body_radius + err
@@ -358,10 +405,12 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
         shift[info.lin, :2], shift[info.lin, 2:] = info.lin_ref, info.lin_ref + D0
     S, off, mv = convex_sums(V, info.voff, info.vgroup, shift, P, poff, scales, _DISC_POLYGON)
     sizes = np.diff(off)
-    for g, j in enumerate(groups):
-        if mv[g]:
-            moving[j], npieces[j] = True, info.npieces[g]
-    return S, ring_offsets(sizes[sizes > 0].tolist()), moving, npieces
+    mv = np.asarray(mv, dtype=bool)
+    at = info.groups_at[mv]
+    moving[at] = True
+    npieces = np.zeros(n, dtype=np.int64)
+    npieces[at] = info.npieces_at[mv]
+    return S, ring_offsets(sizes[sizes > 0]), moving, npieces.tolist()
 
 
 def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
@@ -519,9 +568,10 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     that lies behind or beside a walker that walks away or passes.  No velocity known, or a
     non-convex body (its hull could close a pocket the robot is in): the whole sweep.
     """
-    out = np.empty(len(swept), dtype=object)
-    out[:] = list(swept)
-    cand = [j for j in range(len(out)) if out[j] is not poses[j]]
+    sw = list(swept)
+    out = np.empty(len(sw), dtype=object)
+    out[:] = sw
+    cand = [j for j, (s, o) in enumerate(zip(sw, poses, strict=True)) if s is not o]
     if not cand:
         return out
     p = np.asarray(p, dtype=float)
@@ -530,11 +580,21 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # the first point of each shortest line lies on the obstacle: q_j
     near = shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(p[0], p[1])))[0::2]
     known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
+    tb = [o.timebase() if hasattr(o, "timebase") else None for o in obstacles]
+    # a straight mover's point velocity is its velocity (plus 0.0) when both components
+    # are non-zero (``Obstacle.point_velocity``): those of the sequence's data, at once
+    order = [j for j in range(len(tb)) if tb[j] is not None]
+    info = _bodies(tuple(tb[j][0] for j in order)) if order else None
+    straight: dict[int, np.ndarray] = {}
+    if info is not None and len(info.lin_k):
+        rows = info.lin_k[info.lin_plain].tolist()
+        straight = dict(zip([order[k] for k in rows], info.lin_pv[info.lin_plain], strict=True))
     for k, j in enumerate(cand):
-        o = obstacles[j]
-        if hasattr(o, "timebase"):
-            base, off = o.timebase()
-            v = base.point_velocity(near[k], t + off)
+        base = tb[j]
+        if base is not None:
+            v = straight.get(j)
+            if v is None:
+                v = base[0].point_velocity(near[k], t + base[1])
         elif estimate is not None and bool(estimate.known[j]):
             v = estimate.velocities[j]
         else:
@@ -569,10 +629,11 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
         for k in np.flatnonzero(ok & convex & ~moves).tolist():
             out[cand[rows[k]]] = poses[cand[rows[k]]]
         built = np.flatnonzero(ok & convex & moves)
-        if len(built):  # (the kernel's rings are those of ``built``, in order)
-            ahead = shapely.polygons(shapely.linearrings(
-                xy, indices=np.repeat(np.arange(len(built)), off[built + 1] - off[built])))
-            for k, g in zip(built.tolist(), ahead, strict=True):
+        if len(built):  # (the kernel's closed rings are those of ``built``, in order)
+            ahead = shapely.from_ragged_array(shapely.GeometryType.POLYGON, xy, (
+                ring_offsets(off[built + 1] - off[built]),
+                np.arange(len(built) + 1, dtype=np.int64)))
+            for k, g in zip(built.tolist(), ahead.tolist(), strict=True):
                 out[cand[rows[k]]] = g
     left = np.flatnonzero(~ok)
     if len(left):
@@ -663,7 +724,13 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
         if len(inside) and float(shapely.distance(shapely.boundary(inside), pt).max()) > _DEEP:
             return None
     for n in ESCAPE_PHASES:
-        first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
+        if n == ESCAPE_PHASES[0]:  # (the split that nearly always serves: built in one batch)
+            phases = sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near)
+            first = phases[0]  # (the same sets as phase 0 alone: the same interval)
+        else:
+            first = sweep_phases(obstacles, t, dt / n, v_obs_max, 1, swept, near)[0]
         if not np.any(near) or float(shapely.distance(first[near], pt).min()) > 0.0:
+            if n == ESCAPE_PHASES[0]:
+                return phases
             return sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near, first)
     return None
