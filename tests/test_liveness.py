@@ -193,6 +193,43 @@ def test_car_turns_through_doorways_at_pace() -> None:
     assert kinds.count("multipoint_turn") > 0
 
 
+def test_a_car_that_stood_on_certificate_fallbacks_drives_on_until_the_mpc_certifies() -> None:
+    """bicycle_certificate_stand (rooms/bicycle/179 from t = 9 s of a CPU-clock run): past a
+    doorway, 0.35 m from the jamb and within 0.3 rad of its way, the MPC's first input failed
+    its certificate at every step; the stand-still fallback left the state as it was, no escape
+    gained clearance and no turn threshold was met, so the car stood until the timeout (267
+    certificate fallbacks in 300 steps).  Now a car that got less than ``TURN_STOOD`` over the
+    turn window on certificate fallbacks drives on along its path (a drive-out's pursuit,
+    certified on the exact model) until the MPC's input is certified again, and it arrives
+    (47.2 s on this code).  On the turn itself: an aligned car that stood, in the open, gets a
+    forward step only when the MPC failed, and the exit ends at the first certified MPC input."""
+    res = _run("bicycle_certificate_stand", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
+    assert EscapeReason.UNCERTIFIED in reasons
+    robot = tunnelqp.load_scenario(SCENES / "bicycle_certificate_stand.yaml").robot
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+
+    def poly(s: float) -> np.ndarray:
+        return np.array([1.5, 0.0]) * min(s, 3.0) / 3.0
+
+    poly.N = 3.0
+    path = SimpleNamespace(poly=poly)
+    for failed in (False, True):
+        turn = MultipointTurn()
+        u = turn.step(robot, 0.2, x, 0.0, [], 0.03, path, 1.5, None, False, lambda s: None,
+                      displacement=lambda s: 0.0, failed=failed)
+        assert (u is not None) == failed
+    assert turn.kind == EscapeKind.DRIVE_OUT and turn.reason == EscapeReason.UNCERTIFIED
+    assert u[0] > 0.0 and robot.state_in_bounds(robot.f(x, u, 0.2))
+    x1 = robot.f(x, u, 0.2)
+    assert turn.step(robot, 0.2, x1, 0.2, [], 0.03, path, 1.5, None, False, lambda s: None,
+                     displacement=lambda s: 0.0, failed=True) is not None
+    assert turn.step(robot, 0.2, x1, 0.4, [], 0.03, path, 1.5, None, False, lambda s: None,
+                     displacement=lambda s: 0.0, failed=False) is None
+    assert not turn.active
+
+
 def test_a_door_waypoint_inside_the_turning_circle_starts_the_turn() -> None:
     """bicycle_door_inside_turn (rooms/bicycle/74, the rooms doorway mechanism): at its
     doorways the route's waypoint lay 0.2-0.6 m ahead inside the car's turning circle and slid

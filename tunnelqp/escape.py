@@ -83,6 +83,8 @@ class EscapeReason(enum.StrEnum):
     NO_PROGRESS = "no goal progress, facing away"
     #: a car in a slot got (nearly) nowhere over the turn window, whatever its heading.
     STOOD = "stood in a slot"
+    #: a car got (nearly) nowhere over the turn window on the MPC's certificate fallbacks.
+    UNCERTIFIED = "stood on certificate fallbacks"
     #: a car's near route waypoint lies inside its turning circle (no forward arc reaches it).
     INSIDE_TURN = "waypoint inside the turning circle"
     #: no stage gave a usable input (the stage statuses of the step say which failed).

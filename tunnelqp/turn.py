@@ -210,6 +210,9 @@ class _Leg:
     # +1 ahead of it (face it, then drive out forward); 0 an ordinary turn
     out: int = 0
     driving: bool = False  # (out) the exit's end faces the way: pursuing it (pursue_step)
+    # (out) a car that stood on the MPC's certificate fallbacks outside a slot: the exit runs
+    # only while the MPC's input fails its certificate, wherever the clearance
+    uncertified: bool = False
 
 
 class MultipointTurn:
@@ -283,8 +286,8 @@ class MultipointTurn:
              progress: Callable[[float], float | None],
              goal_radius: float = 0.0,
              displacement: Callable[[float], float | None] | None = None,
-             back_keep: float | None = None, waypoint: bool = False
-             ) -> np.ndarray | None:
+             back_keep: float | None = None, waypoint: bool = False,
+             failed: bool = False) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -423,7 +426,7 @@ class MultipointTurn:
             clear = clearance(polys, pos)
             confined = goal is None and clear < BACK_ENTER
             slot = confined and near is not None and _in_slot(polys, pos, near)
-            if stood and not slot:
+            if stood and not slot and not failed:
                 return None
             rear = math.remainder(err - math.pi, 2.0 * math.pi)
             if stood:
@@ -444,8 +447,9 @@ class MultipointTurn:
                 gear = _first_gear(robot, x, dt, err, gear)  # (mechanism 25)
             self._leg = _Leg(gear=gear,
                              near=near_way or stood or (out > 0 and near is not None),
-                             out=out,
-                             reason=EscapeReason.STOOD if stood
+                             out=out, uncertified=stood and not slot,
+                             reason=(EscapeReason.STOOD if slot else EscapeReason.UNCERTIFIED)
+                             if stood
                              else EscapeReason.INSIDE_TURN if inside
                              else EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
@@ -458,14 +462,17 @@ class MultipointTurn:
         if goal is not None:
             leg.length = leg_length
         leg.steps += 1
-        if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None):
+        if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None) or (
+                leg.uncertified and not failed):
+            # (an exit of a car that stood on certificate fallbacks hands back at the first
+            # certified MPC input)
             self._leg = None  # (a drive-out hands a goal approach to the MPC and the turn)
             return None
         if polys is None:  # (a turn that started at this step has them)
             polys = obstacle_polygons(obstacles, t)
             clear = clearance(polys, pos)
         if leg.out:
-            if clear >= BACK_ROOM:  # out where a turn has room: hand back
+            if clear >= BACK_ROOM and not leg.uncertified:  # out where a turn has room
                 self._leg = None
                 return None
             if leg.out < 0:
@@ -486,7 +493,7 @@ class MultipointTurn:
                     leg.proposed_at = t
                     return ub
                 leg.driving = False  # blocked: legs straighten the car first
-            if clear >= BACK_ENTER:  # out of the slot: a turn there has room for its legs
+            if clear >= BACK_ENTER and not leg.uncertified:  # out of the slot: legs have room
                 self._leg = None
                 return None
             if leg.out < 0:
