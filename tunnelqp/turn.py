@@ -65,6 +65,12 @@ the lock; it ends as a back-out does.  A car in a slot that got less than ``TURN
 ``TURN_WINDOW`` with an open path (the MPC standing "optimal", or creeping back and forth at
 a wall, below every turn threshold) starts the exit too, in the gear that faces the path
 point ``TURN_NEAR`` along (reason ``STOOD``).
+
+A car that got less than ``TURN_STOOD`` over ``TURN_WINDOW`` while the MPC's input is its
+certificate fallback starts that exit anywhere, slot or not (reason ``UNCERTIFIED``): the
+stand-still fallback keeps the state, so the same uncertified solve repeated for good
+(docs/design/liveness.md, mechanism 29).  Outside a slot the exit runs only while the MPC keeps
+failing and hands back at its first certified input, whatever the clearance.
 """
 
 from __future__ import annotations
@@ -356,6 +362,12 @@ class MultipointTurn:
             once (reason ``INSIDE_TURN``), creeping or not: the MPC drove at the lock after a
             point inside the turning circle that slid along the door jamb as the car moved,
             and crept there (docs/design/liveness.md, rooms doorway mechanism).
+        failed
+            The MPC's input at this step is its certificate fallback (the controller's
+            ``not sol.found``).  A car that got less than ``TURN_STOOD`` over ``TURN_WINDOW``
+            with an open path and a failed MPC starts a slot exit wherever it stands (reason
+            ``UNCERTIFIED``); outside a slot that exit ends at the first step whose MPC input
+            is certified (``failed`` False), not at ``BACK_ROOM`` or ``BACK_ENTER``.
         """
         if self._cooldown > 0:
             self._cooldown -= 1
