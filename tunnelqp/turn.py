@@ -65,6 +65,12 @@ the lock; it ends as a back-out does.  A car in a slot that got less than ``TURN
 ``TURN_WINDOW`` with an open path (the MPC standing "optimal", or creeping back and forth at
 a wall, below every turn threshold) starts the exit too, in the gear that faces the path
 point ``TURN_NEAR`` along (reason ``STOOD``).
+
+A car that got less than ``TURN_STOOD`` over ``TURN_WINDOW`` while the MPC's input is its
+certificate fallback starts that exit anywhere, slot or not (reason ``UNCERTIFIED``): the
+stand-still fallback keeps the state, so the same uncertified solve repeated for good
+(docs/design/liveness.md, mechanism 29).  Outside a slot the exit runs only while the MPC keeps
+failing and hands back at its first certified input, whatever the clearance.
 """
 
 from __future__ import annotations
@@ -210,6 +216,9 @@ class _Leg:
     # +1 ahead of it (face it, then drive out forward); 0 an ordinary turn
     out: int = 0
     driving: bool = False  # (out) the exit's end faces the way: pursuing it (pursue_step)
+    # (out) a car that stood on the MPC's certificate fallbacks outside a slot: the exit runs
+    # only while the MPC's input fails its certificate, wherever the clearance
+    uncertified: bool = False
 
 
 class MultipointTurn:
@@ -283,8 +292,8 @@ class MultipointTurn:
              progress: Callable[[float], float | None],
              goal_radius: float = 0.0,
              displacement: Callable[[float], float | None] | None = None,
-             back_keep: float | None = None, waypoint: bool = False
-             ) -> np.ndarray | None:
+             back_keep: float | None = None, waypoint: bool = False,
+             failed: bool = False) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -353,6 +362,12 @@ class MultipointTurn:
             once (reason ``INSIDE_TURN``), creeping or not: the MPC drove at the lock after a
             point inside the turning circle that slid along the door jamb as the car moved,
             and crept there (docs/design/liveness.md, rooms doorway mechanism).
+        failed
+            The MPC's input at this step is its certificate fallback (the controller's
+            ``not sol.found``).  A car that got less than ``TURN_STOOD`` over ``TURN_WINDOW``
+            with an open path and a failed MPC starts a slot exit wherever it stands (reason
+            ``UNCERTIFIED``); outside a slot that exit ends at the first step whose MPC input
+            is certified (``failed`` False), not at ``BACK_ROOM`` or ``BACK_ENTER``.
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -423,7 +438,7 @@ class MultipointTurn:
             clear = clearance(polys, pos)
             confined = goal is None and clear < BACK_ENTER
             slot = confined and near is not None and _in_slot(polys, pos, near)
-            if stood and not slot:
+            if stood and not slot and not failed:
                 return None
             rear = math.remainder(err - math.pi, 2.0 * math.pi)
             if stood:
@@ -444,8 +459,9 @@ class MultipointTurn:
                 gear = _first_gear(robot, x, dt, err, gear)  # (mechanism 25)
             self._leg = _Leg(gear=gear,
                              near=near_way or stood or (out > 0 and near is not None),
-                             out=out,
-                             reason=EscapeReason.STOOD if stood
+                             out=out, uncertified=stood and not slot,
+                             reason=(EscapeReason.STOOD if slot else EscapeReason.UNCERTIFIED)
+                             if stood
                              else EscapeReason.INSIDE_TURN if inside
                              else EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
@@ -458,14 +474,17 @@ class MultipointTurn:
         if goal is not None:
             leg.length = leg_length
         leg.steps += 1
-        if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None):
+        if leg.steps > TURN_MAX_STEPS or (leg.out > 0 and goal is not None) or (
+                leg.uncertified and not failed):
+            # (an exit of a car that stood on certificate fallbacks hands back at the first
+            # certified MPC input)
             self._leg = None  # (a drive-out hands a goal approach to the MPC and the turn)
             return None
         if polys is None:  # (a turn that started at this step has them)
             polys = obstacle_polygons(obstacles, t)
             clear = clearance(polys, pos)
         if leg.out:
-            if clear >= BACK_ROOM:  # out where a turn has room: hand back
+            if clear >= BACK_ROOM and not leg.uncertified:  # out where a turn has room
                 self._leg = None
                 return None
             if leg.out < 0:
@@ -486,7 +505,7 @@ class MultipointTurn:
                     leg.proposed_at = t
                     return ub
                 leg.driving = False  # blocked: legs straighten the car first
-            if clear >= BACK_ENTER:  # out of the slot: a turn there has room for its legs
+            if clear >= BACK_ENTER and not leg.uncertified:  # out of the slot: legs have room
                 self._leg = None
                 return None
             if leg.out < 0:
