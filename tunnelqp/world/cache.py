@@ -81,6 +81,12 @@ class WorldCache:
     detour : DetourSurvey or None
         The detour rule's survey of route lengths by clearance
         (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
+    route_dropped : float or None
+        The time of the last call that dropped ``route`` for a star world.
+    route_kept : bool
+        The worlds alternated (a route world came back within
+        :data:`tunnelqp.world.workspace.ALTERNATION_SECONDS` of ``route_dropped``): ``route``
+        is kept over star worlds while it applies.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -95,6 +101,8 @@ class WorldCache:
     offsets: dict = field(default_factory=dict)
     offset_unions: dict = field(default_factory=dict)
     detour: Any = None
+    route_dropped: float | None = None
+    route_kept: bool = False
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -110,6 +118,8 @@ class WorldCache:
         self.offsets = {}
         self.offset_unions = {}
         self.detour = None
+        self.route_dropped = None
+        self.route_kept = False
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -37,6 +37,12 @@ __all__ = ["DILATION_SHARE", "FALLBACK_SHARE", "FINISH_SHARE", "GOAL_REACH", "P0
            "SLIVER_FRACTION", "initial_reference", "modify_workspace", "obstacle_polygons",
            "thin_at"]
 
+#: A route world back within this many seconds [s] of a star world that replaced it marks
+#: the two as alternating: the route is then kept over star worlds while it applies.
+ALTERNATION_SECONDS = 1.0
+#: The reason of a route world kept over a star world (the two alternated).
+ALTERNATING = "kept the route: the star world and the route's world alternated"
+
 #: Share of the workspace budget kept for the fallback star world: cluster-and-starify stops
 #: at ``(1 - FALLBACK_SHARE) * budget`` (after the clearance stage), so that a fallback built
 #: then (from the cached pieces of the obstacles that did not change, the others decomposed)
@@ -745,9 +751,19 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     previous=previous, budget=remaining, rng=rng, rho=rho,
                                     validated=True, keys=keys, cache=cache,
                                     deadline=t_finish)
-    if world.status is not WorldStatus.FALLBACK:
-        cache.route = None
+    # a route world that came back soon after a star world replaced it: the two alternate
+    # (the star world's hull closed the route's way, its field leads back) and the robot
+    # dithers between them; keep the route while it applies (liveness.md, mechanism 29)
+    star = world.status is not WorldStatus.FALLBACK
+    keep = star and cache.route_kept and cache.route is not None
+    if star and not keep:
+        if cache.route is not None:
+            cache.route_dropped = t
+        cache.route, cache.route_kept = None, False
     else:
+        if (not star and cache.route is None and cache.route_dropped is not None
+                and t - cache.route_dropped <= ALTERNATION_SECONDS):
+            cache.route_kept = True
         # no disjoint star world: its field may stall before rg (a corner between walls);
         # steer to the farthest point of the route to rg in F^rho that r0 sees.  A new
         # route only when the world is a fallback for want of a star world (not of time)
@@ -757,8 +773,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                cache.offset_unions)
         wp, cache.route = route_waypoint(
             dilated, r0, rg, rho, cache.route,
-            search=not world.over_budget and clock_now() < t_finish, seen=seen,
+            search=not keep and not world.over_budget and clock_now() < t_finish, seen=seen,
             deadline=t_finish)
+        if keep and wp is None:  # the route no longer applies: the star world stands
+            cache.route, cache.route_kept = None, False
         cache.shrunk, cache.offsets = seen.made, seen.offset_made
         if seen.unions_made:  # the offsets' connectivity data of this step's route search
             cache.offset_unions = seen.unions_made
@@ -768,8 +786,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                 fallback_star_world(dilated, r0, wp, rho=rho, validated=True, keys=keys,
                                     pieces=cache.pieces, over_budget=world.over_budget,
                                     deadline=t_finish,
-                                    reason=f"{world.reason}; goal: the route's waypoint "
-                                    f"({wp[0]:.4g}, {wp[1]:.4g})"),
+                                    reason=f"{ALTERNATING if keep else world.reason}; goal: "
+                                    f"the route's waypoint ({wp[0]:.4g}, {wp[1]:.4g})"),
                 cluster_cache=world.cluster_cache, waypoint=True)
     if notes:
         world = replace(world, over_budget=True,
