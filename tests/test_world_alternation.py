@@ -19,7 +19,7 @@ import shapely
 import tunnelqp
 from tunnelqp.world import modify_workspace
 from tunnelqp.world.cache import WorldCache
-from tunnelqp.world.workspace import ALTERNATING, ALTERNATION_SECONDS
+from tunnelqp.world.workspace import ALTERNATING, ALTERNATION_SECONDS, ALTERNATIONS
 
 SCENE = Path(__file__).parent / "scenes" / "liveness" / "world_alternation_omni.yaml"
 #: the robot's positions at t = 7.6, 7.8, ... s (steps 38-59 of the dithering run)
@@ -44,21 +44,23 @@ def _worlds() -> list:
 
 
 def test_alternating_worlds_keep_the_route() -> None:
-    """The first return of the route's world within ALTERNATION_SECONDS of a star world marks
-    the two as alternating; from then on every world steers to the route's waypoint (the
-    route applies throughout), where the star world came back every other step before."""
+    """ALTERNATIONS returns in a row of the route's world within ALTERNATION_SECONDS of a star
+    world mark the two as alternating; from then on every world steers to the route's waypoint
+    (the route applies throughout), where the star world came back every other step before."""
     worlds = _worlds()
     kinds = ["route" if w.waypoint else str(w.status) for w in worlds]
-    first = kinds.index("route")
-    star = kinds.index("complete", first)
-    back = kinds.index("route", star)
-    assert 0.2 * (back - star) <= ALTERNATION_SECONDS
-    rest = worlds[back:]
-    assert all(w.waypoint and w.status == "fallback" for w in rest), kinds
-    kept = [w for w in rest if ALTERNATING in w.reason]
-    assert kept  # the steps where the star world would have stood
+    kept = [k for k, w in enumerate(worlds) if ALTERNATING in w.reason]
+    assert kept, kinds
+    before = kinds[:kept[0]]
+    returns = [k for k in range(1, len(before))
+               if before[k] == "route" and before[k - 1] == "complete"]
+    assert len(returns) >= ALTERNATIONS, kinds
+    for k in returns[-ALTERNATIONS:]:  # each a quick return
+        star = max(j for j in range(k) if before[j] == "route" and before[j + 1] == "complete")
+        assert 0.2 * (k - star - 1) <= ALTERNATION_SECONDS
+    assert all(w.waypoint and w.status == "fallback" for w in worlds[kept[0]:]), kinds
     goal = np.asarray(tunnelqp.load_scenario(SCENE).goal)
-    for w in kept:  # a fallback world about the route's waypoint, the robot free in it
+    for w in (worlds[k] for k in kept):  # a fallback world about the route's waypoint, the robot free in it
         assert np.hypot(*(w.rg - goal)) > 1.0
         r0 = shapely.Point(w.r0)
         assert all(not o.polygon.contains(r0) for o in w.obstacles)

@@ -83,10 +83,11 @@ class WorldCache:
         (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
     route_dropped : float or None
         The time of the last call that dropped ``route`` for a star world.
-    route_kept : bool
-        The worlds alternated (a route world came back within
-        :data:`tunnelqp.world.workspace.ALTERNATION_SECONDS` of ``route_dropped``): ``route``
-        is kept over star worlds while it applies.
+    route_returns : int
+        How many times in a row a route world came back within
+        :data:`tunnelqp.world.workspace.ALTERNATION_SECONDS` of ``route_dropped``; from
+        :data:`tunnelqp.world.workspace.ALTERNATIONS` on, the worlds alternate and ``route`` is
+        kept over star worlds while it applies.
     """
 
     dilation: dict = field(default_factory=dict)
@@ -102,7 +103,7 @@ class WorldCache:
     offset_unions: dict = field(default_factory=dict)
     detour: Any = None
     route_dropped: float | None = None
-    route_kept: bool = False
+    route_returns: int = 0
 
     def clear(self) -> None:
         """Forget everything (a new sequence of calls starts)."""
@@ -119,7 +120,7 @@ class WorldCache:
         self.offset_unions = {}
         self.detour = None
         self.route_dropped = None
-        self.route_kept = False
+        self.route_returns = 0
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:

@@ -37,9 +37,12 @@ __all__ = ["DILATION_SHARE", "FALLBACK_SHARE", "FINISH_SHARE", "GOAL_REACH", "P0
            "SLIVER_FRACTION", "initial_reference", "modify_workspace", "obstacle_polygons",
            "thin_at"]
 
-#: A route world back within this many seconds [s] of a star world that replaced it marks
-#: the two as alternating: the route is then kept over star worlds while it applies.
+#: A route world back within this many seconds [s] of a star world that replaced it is a quick
+#: return; ``ALTERNATIONS`` quick returns in a row mark the two worlds as alternating, and the
+#: route is then kept over star worlds while it applies (a single return is a robot passing
+#: the edge of a cluster: the star world is kept then, its way was not worse).
 ALTERNATION_SECONDS = 1.0
+ALTERNATIONS = 3
 #: The reason of a route world kept over a star world (the two alternated).
 ALTERNATING = "kept the route: the star world and the route's world alternated"
 
@@ -755,15 +758,15 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     # (the star world's hull closed the route's way, its field leads back) and the robot
     # dithers between them; keep the route while it applies (liveness.md, mechanism 29)
     star = world.status is not WorldStatus.FALLBACK
-    keep = star and cache.route_kept and cache.route is not None
+    keep = star and cache.route_returns >= ALTERNATIONS and cache.route is not None
     if star and not keep:
         if cache.route is not None:
             cache.route_dropped = t
-        cache.route, cache.route_kept = None, False
+        cache.route = None
     else:
-        if (not star and cache.route is None and cache.route_dropped is not None
-                and t - cache.route_dropped <= ALTERNATION_SECONDS):
-            cache.route_kept = True
+        if not star and cache.route is None and cache.route_dropped is not None:
+            quick = t - cache.route_dropped <= ALTERNATION_SECONDS
+            cache.route_returns = cache.route_returns + 1 if quick else 0
         # no disjoint star world: its field may stall before rg (a corner between walls);
         # steer to the farthest point of the route to rg in F^rho that r0 sees.  A new
         # route only when the world is a fallback for want of a star world (not of time)
@@ -776,7 +779,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             search=not keep and not world.over_budget and clock_now() < t_finish, seen=seen,
             deadline=t_finish)
         if keep and wp is None:  # the route no longer applies: the star world stands
-            cache.route, cache.route_kept = None, False
+            cache.route, cache.route_returns = None, 0
         cache.shrunk, cache.offsets = seen.made, seen.offset_made
         if seen.unions_made:  # the offsets' connectivity data of this step's route search
             cache.offset_unions = seen.unions_made
