@@ -60,7 +60,7 @@ def test_alternating_worlds_keep_the_route() -> None:
         assert 0.2 * (k - star - 1) <= ALTERNATION_SECONDS
     assert all(w.waypoint and w.status == "fallback" for w in worlds[kept[0]:]), kinds
     goal = np.asarray(tunnelqp.load_scenario(SCENE).goal)
-    for w in (worlds[k] for k in kept):  # a fallback world about the route's waypoint, the robot free in it
+    for w in (worlds[k] for k in kept):  # about the route's waypoint, the robot free in it
         assert np.hypot(*(w.rg - goal)) > 1.0
         r0 = shapely.Point(w.r0)
         assert all(not o.polygon.contains(r0) for o in w.obstacles)
