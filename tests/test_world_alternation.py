@@ -1,4 +1,4 @@
-"""Liveness mechanism 29: a star world and the fallback route's world that alternate.
+"""Liveness mechanism 30: a star world and the fallback route's world that alternate.
 
 tests/scenes/liveness/world_alternation_omni.yaml is campaign episode dynamic/omnidirectional/379.
 Its robot, coming up past a cluster of twelve obstacles, met a star world whose hull closed the

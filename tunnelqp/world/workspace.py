@@ -756,7 +756,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     deadline=t_finish)
     # a route world that came back soon after a star world replaced it: the two alternate
     # (the star world's hull closed the route's way, its field leads back) and the robot
-    # dithers between them; keep the route while it applies (liveness.md, mechanism 29)
+    # dithers between them; keep the route while it applies (liveness.md, mechanism 30)
     star = world.status is not WorldStatus.FALLBACK
     keep = star and cache.route_returns >= ALTERNATIONS and cache.route is not None
     if star and not keep:

@@ -1,5 +1,5 @@
 name: world_alternation_omni
-description: "dynamic/omnidirectional/379 (campaign seed 379): the star world closes the gap the fallback route takes; the two worlds alternated every step and the robot dithered for 30 s (docs/design/liveness.md, mechanism 29)"
+description: "dynamic/omnidirectional/379 (campaign seed 379): the star world closes the gap the fallback route takes; the two worlds alternated every step and the robot dithered for 30 s (docs/design/liveness.md, mechanism 30)"
 dt: 0.2
 duration: 40
 goal: [6.176, 6.022]
