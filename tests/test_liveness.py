@@ -1055,3 +1055,21 @@ def test_bicycle_drives_out_of_a_slot_facing_the_way() -> None:
                       and i.stages["escape"].status is EscapeKind.DRIVE_OUT
                       for i in res.step_infos[:out]])
     assert float(moved[drive].sum()) > 1.0
+
+
+def test_car_in_a_sliver_of_a_slot_takes_the_wider_channel() -> None:
+    """bicycle_slot_sliver (narrow/bicycle/638, mechanism 29): a car in the middle of a slot
+    0.303 m from both (dilated) walls.  At Algorithm 1's rho = 0.3 the free channel is 6 mm
+    wide and the field path stops after a centimetre, so no turn or slot exit starts (the path
+    is shorter than ``SHORT_PATH``) and the MPC stands "optimal": with the sliver rule off, as
+    it was for cars, the car stays where it is.  With it the clearance is 0.15 from the first
+    step, the path is open, and the car drives out and reaches the goal."""
+    res = _run("bicycle_slot_sliver", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    first = res.step_infos[0]
+    assert first.rho == pytest.approx(0.15)
+    assert float(np.linalg.norm(np.diff(first.path.samples, axis=0), axis=1).sum()) > 1.0
+    stuck = _run("bicycle_slot_sliver", sliver_fraction=0.0)
+    assert not stuck.reached
+    assert float(np.linalg.norm(stuck.positions - stuck.positions[0], axis=1).max()) < 0.1
+

@@ -458,9 +458,9 @@ class TunnelController:
                              bool(np.any(shapely.intersects_xy(swept, *map(float, pos))))]
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
-        # the sliver and detour rules only for a robot that turns in place: a car's turn in a
-        # slot needs the wider tunnel more than the shorter path (liveness.md 17, world.md 9)
-        sliver = p.sliver_fraction if robot.turns_in_place else 0.0
+        # the detour rule only for a robot that turns in place: a car's turns need the wider
+        # tunnel more than the shorter path (world.md 9); the sliver rule for every robot
+        # (liveness.md 17, 29)
         t0 = clock_now()
         try:
             for attempt, obs in enumerate(attempts):
@@ -471,7 +471,7 @@ class TunnelController:
                     world = modify_workspace(
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
-                        p0_fraction=p.p0_fraction, sliver_fraction=sliver,
+                        p0_fraction=p.p0_fraction, sliver_fraction=p.sliver_fraction,
                         detour_ratio=p.detour_ratio if robot.turns_in_place else None,
                         budget=budget, previous=self._world, rng=self._rng,
                         cache=self._world_cache, validated=True)

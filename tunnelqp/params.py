@@ -256,15 +256,16 @@ class ControllerParams:
         :math:`\mathcal F^\rho` is narrower than :math:`2\kappa\rho` at :math:`r^0` (a slot
         or gap barely wider than :math:`2(a + \rho)`) is passed over for the next smaller one
         (:func:`tunnelqp.world.workspace.thin_at`); 0 gives Algorithm 1's clearance.  The
-        controller applies it only to robots that turn in place: a car's multi-point turn in
-        a slot needs the wider tunnel more than the longer path.
+        controller applies it to every robot: a car in a slot whose channel is a sliver
+        stood there for good (the field path stops after millimetres), and the car's slot
+        exits (back-out, drive-out) take it out in the smaller tunnel.
     detour_ratio : float or None
         :math:`\lambda > 1` of the detour rule (:mod:`tunnelqp.world.detour`): the clearance
         is lowered to the largest value of the ladder :math:`\bar\rho\gamma^k` whose route
         to the goal is at most :math:`\lambda` times the route at the smallest clearance (a
         gap closed at :math:`\rho` opens at a smaller one); None gives Algorithm 1's
         clearance.  Default :data:`tunnelqp.world.detour.DETOUR_RATIO`.  The controller
-        applies it only to robots that turn in place (as the sliver rule).
+        applies it only to robots that turn in place: a car's turns need the wider tunnel.
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
