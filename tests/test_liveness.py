@@ -1073,3 +1073,15 @@ def test_car_in_a_sliver_of_a_slot_takes_the_wider_channel() -> None:
     assert not stuck.reached
     assert float(np.linalg.norm(stuck.positions - stuck.positions[0], axis=1).max()) < 0.1
 
+
+def test_back_out_legs_aim_where_its_reversing_goes() -> None:
+    """bicycle_back_out_aim (narrow/bicycle/566, mechanism 29): a car nose-in in a slot, its
+    rear to the way out, backs out.  Its legs aimed the rear at the chord 3 m along while the
+    reversing pursued the path point 1 m along; the two undid each other a step each (forward
+    at the lock, back at the same lock) and the car left the slot after 29 s (timeout).  Aimed
+    at the same point, the back-out is over within 10 s and the car arrives."""
+    res = _run("bicycle_back_out_aim", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    back = [i.t for i in res.step_infos
+            if "escape" in i.stages and i.stages["escape"].status is EscapeKind.BACK_OUT]
+    assert back and max(back) < 10.0

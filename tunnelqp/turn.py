@@ -48,7 +48,9 @@ swap to it.  Each lock-to-lock swap stands 1.2 s, so fewer and longer legs are t
 
 A car that can reverse and starts a turn with its way behind it (its rear within
 ``BACK_AIM`` of the way) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
-(:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way, which needs
+(:attr:`MultipointTurn.kind` ``BACK_OUT``): the legs aim its rear at the way (the path point
+``TURN_NEAR`` along, the point its reversing pursues: legs aimed at the chord and a reversing
+aimed at that point undid each other a step each), which needs
 :math:`\pi - |e|` of rotation instead of :math:`|e|`, and once the rear faces the way (within
 ``ALIGNED``; kept up to ``TURN_ENTER``) it reverses along the path
 (:func:`tunnelqp.escape.back_step`) until its clearance reaches ``BACK_ROOM``, where the
@@ -205,7 +207,7 @@ class _Leg:
     arc: bool = False  # a goal approach follows its arc (tunnelqp.escape.approach_step)
     approach: bool = True  # False once no approach step was found: legs for the rest
     approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
-    near: bool = False  # the way is the path TURN_NEAR along (a car that stood), not the chord
+    near: bool = False  # the way is the path TURN_NEAR along (a car that stood, a slot exit)
     # a slot exit: -1 the way lies behind a confined car (aim the rear at it, then back out),
     # +1 ahead of it (face it, then drive out forward); 0 an ordinary turn
     out: int = 0
@@ -443,7 +445,10 @@ class MultipointTurn:
             if can_reverse and out == 0 and goal is None and path_length >= TURN_LEG_MAX:
                 gear = _first_gear(robot, x, dt, err, gear)  # (mechanism 25)
             self._leg = _Leg(gear=gear,
-                             near=near_way or stood or (out > 0 and near is not None),
+                             # a slot exit's legs aim at the point its drive pursues (the
+                             # path TURN_NEAR along): a back-out whose legs aimed the rear at
+                             # the chord undid its reversing, a step each (mechanism 29)
+                             near=near_way or stood or (out != 0 and near is not None),
                              out=out,
                              reason=EscapeReason.STOOD if stood
                              else EscapeReason.INSIDE_TURN if inside
