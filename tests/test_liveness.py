@@ -33,6 +33,7 @@ from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.turn import (
+    TURN_LEG,
     TURN_LEG_MAX,
     TURN_SPEED,
     TURN_SPEED_FORWARD,
@@ -1055,3 +1056,40 @@ def test_bicycle_drives_out_of_a_slot_facing_the_way() -> None:
                       and i.stages["escape"].status is EscapeKind.DRIVE_OUT
                       for i in res.step_infos[:out]])
     assert float(moved[drive].sum()) > 1.0
+
+
+@pytest.mark.filterwarnings("ignore::tunnelqp.errors.GoalUnreachableWarning")
+def test_aware_car_among_walkers_turns_only_when_it_stands() -> None:
+    """bicycle_crowd_at_speed (crowd/bicycle/1 with social-force walkers, aware, no holds;
+    docs/design/liveness.md, the ninth session's reactive crowds): the turn's "no progress"
+    reads the path length, which among walkers changes with them while the car drives, so a
+    car at speed started a multi-point turn at every swing of the chord and arrived after the
+    scene's 28 s (31.6 s, frozen clock); a car that drove a leg's length over the window is
+    not stuck there, and it arrives in time (23.8 s), with no collision and no contact of its
+    fault (a walker crossing the goal makes the controller warn that it is covered).
+    The rule on the turn itself: no progress and 1.0 rad off the way, a car that drove 1 m
+    over the window starts no turn among moving obstacles, and does in a static world or
+    when it got less than ``TURN_LEG``."""
+    from tunnelqp.contacts import ContactClass
+
+    res = _run("bicycle_crowd_at_speed")
+    assert res.reached, (res.status, res.positions[-1])
+    assert not res.contacts_of(ContactClass.ROBOT_FAULT)
+    robot = tunnelqp.load_scenario(SCENES / "bicycle_crowd_at_speed.yaml").robot
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    end = 2.0 * np.array([np.cos(1.0), np.sin(1.0)])
+
+    def poly(s: float) -> np.ndarray:
+        return end * min(s, 3.0) / 3.0
+
+    poly.N = 3.0
+    path = SimpleNamespace(poly=poly)
+    for moving, got, starts in ((True, 1.0, False), (False, 1.0, True),
+                                (True, 0.5 * TURN_LEG, True)):
+        turn = MultipointTurn()
+        u = turn.step(robot, 0.2, x, 0.0, [], 0.03, path, 2.0, None, False, lambda s: 0.0,
+                      0.05, lambda s, got=got: got, moving=moving)
+        assert (u is not None) == starts, (moving, got)
+        if starts:
+            assert turn.reason == EscapeReason.NO_PROGRESS
+            assert robot.state_in_bounds(robot.f(x, u, 0.2))

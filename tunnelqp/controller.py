@@ -697,10 +697,9 @@ class TunnelController:
         # (P0 = B(p, f rho0) meets F^rho0), not rho: a slot a few cm wider than 2 rho
         # left the turn legs of ~2 cm and a steering swap between each
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
-                             path, length, goal,
-                             found and step < _CREEP * dp_max,
+                             path, length, goal, found and step < _CREEP * dp_max,
                              self._stall.path_progress, self._stall.goal_radius,
-                             self._stall.displacement,
+                             self._stall.displacement, moving=p.v_obs_max is not None,
                              back_keep=(1.0 - p.p0_fraction) * world.rho, waypoint=world.waypoint)
         if ut is not None:
             return ut, StageStatus(self._turn.kind, str(self._turn.reason))

@@ -283,7 +283,7 @@ class MultipointTurn:
              progress: Callable[[float], float | None],
              goal_radius: float = 0.0,
              displacement: Callable[[float], float | None] | None = None,
-             back_keep: float | None = None, waypoint: bool = False
+             back_keep: float | None = None, waypoint: bool = False, moving: bool = False
              ) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
@@ -353,6 +353,13 @@ class MultipointTurn:
             once (reason ``INSIDE_TURN``), creeping or not: the MPC drove at the lock after a
             point inside the turning circle that slid along the door jamb as the car moved,
             and crept there (docs/design/liveness.md, rooms doorway mechanism).
+        moving
+            The obstacles move (the controller is velocity-aware).  The turn's "no progress"
+            trigger reads the path length's progress, which among walkers changes with them
+            while the car drives; there a car counts as stuck only when it also got less than
+            ``TURN_LEG`` over ``TURN_WINDOW`` (``displacement``), else a car at speed started a
+            multi-point turn at every swing of the chord (docs/design/liveness.md, the
+            ninth session's reactive crowds).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -404,6 +411,11 @@ class MultipointTurn:
                 return None
             gained = progress(TURN_WINDOW)
             stuck = gained is not None and gained < TURN_PROGRESS
+            if stuck and moving and displacement is not None:
+                # among moving obstacles the path's length changes with them: no progress on
+                # it is no stall for a car that drove a leg's length over the window
+                got = displacement(TURN_WINDOW)
+                stuck = got is None or got < TURN_LEG
             turn = abs(err) > TURN_ENTER_CREEPING and (
                 near_way or (abs(err) > TURN_ENTER and (creeping or stuck))
                 or (creeping and stuck))
