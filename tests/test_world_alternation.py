@@ -18,8 +18,8 @@ import shapely
 
 import tunnelqp
 from tunnelqp.world import modify_workspace
-from tunnelqp.world.cache import WorldCache
-from tunnelqp.world.workspace import ALTERNATING, ALTERNATION_SECONDS, ALTERNATIONS
+from tunnelqp.world.cache import ALTERNATION_SECONDS, ALTERNATIONS, WorldCache
+from tunnelqp.world.workspace import ALTERNATING
 
 SCENE = Path(__file__).parent / "scenes" / "liveness" / "world_alternation_omni.yaml"
 #: the robot's positions at t = 7.6, 7.8, ... s (steps 38-59 of the dithering run)

@@ -699,7 +699,7 @@ class TunnelController:
         ut = self._turn.step(robot, p.dt, x, t, obstacles, (1.0 - p.p0_fraction) * p.rho0,
                              path, length, goal, found and step < _CREEP * dp_max,
                              self._stall.path_progress, self._stall.goal_radius,
-                             self._stall.displacement,
+                             self._stall.displacement, moving=p.v_obs_max is not None,
                              back_keep=(1.0 - p.p0_fraction) * world.rho, waypoint=world.waypoint,
                              failed=not found)
         if ut is not None:

@@ -295,7 +295,7 @@ class MultipointTurn:
              goal_radius: float = 0.0,
              displacement: Callable[[float], float | None] | None = None,
              back_keep: float | None = None, waypoint: bool = False,
-             failed: bool = False) -> np.ndarray | None:
+             failed: bool = False, moving: bool = False) -> np.ndarray | None:
         r"""The next certified step of the turn, or None (no turn, or it ended).
 
         The controller calls it only while the robot has not arrived and resets the turn when
@@ -370,6 +370,13 @@ class MultipointTurn:
             with an open path and a failed MPC starts a slot exit wherever it stands (reason
             ``UNCERTIFIED``); outside a slot that exit ends at the first step whose MPC input
             is certified (``failed`` False), not at ``BACK_ROOM`` or ``BACK_ENTER``.
+        moving
+            The obstacles move (the controller is velocity-aware).  The turn's "no progress"
+            trigger reads the path length's progress, which among walkers changes with them
+            while the car drives; there a car counts as stuck only when it also got less than
+            ``TURN_LEG`` over ``TURN_WINDOW`` (``displacement``), else a car at speed started a
+            multi-point turn at every swing of the chord (docs/design/liveness.md, the
+            ninth session's reactive crowds).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
@@ -421,6 +428,11 @@ class MultipointTurn:
                 return None
             gained = progress(TURN_WINDOW)
             stuck = gained is not None and gained < TURN_PROGRESS
+            if stuck and moving and displacement is not None:
+                # among moving obstacles the path's length changes with them: no progress on
+                # it is no stall for a car that drove a leg's length over the window
+                got = displacement(TURN_WINDOW)
+                stuck = got is None or got < TURN_LEG
             turn = abs(err) > TURN_ENTER_CREEPING and (
                 near_way or (abs(err) > TURN_ENTER and (creeping or stuck))
                 or (creeping and stuck))

@@ -34,6 +34,14 @@ from typing import Any
 __all__ = ["WorldCache"]
 
 
+#: A route world back within this many seconds [s] of a star world that replaced it is a quick
+#: return; ``ALTERNATIONS`` quick returns in a row mark the two worlds as alternating, and the
+#: route is then kept over star worlds while it applies (a single return is a robot passing
+#: the edge of a cluster: the star world is kept then, its way was not worse).
+ALTERNATION_SECONDS = 1.0
+ALTERNATIONS = 3
+
+
 @dataclass(eq=False)
 class WorldCache:
     """Mutable caches carried from one :func:`~tunnelqp.world.modify_workspace` call to the next.
@@ -85,8 +93,8 @@ class WorldCache:
         The time of the last call that dropped ``route`` for a star world.
     route_returns : int
         How many times in a row a route world came back within
-        :data:`tunnelqp.world.workspace.ALTERNATION_SECONDS` of ``route_dropped``; from
-        :data:`tunnelqp.world.workspace.ALTERNATIONS` on, the worlds alternate and ``route`` is
+        :data:`ALTERNATION_SECONDS` of ``route_dropped``; from
+        :data:`ALTERNATIONS` on, the worlds alternate and ``route`` is
         kept over star worlds while it applies.
     """
 
@@ -121,6 +129,26 @@ class WorldCache:
         self.detour = None
         self.route_dropped = None
         self.route_returns = 0
+
+    def keeps_route(self, star: bool, t: float) -> bool:
+        """Whether the call at time ``t``, which found a star world (``star``) or not, keeps
+        ``route`` over it (docs/design/liveness.md, mechanism 30), and the bookkeeping of it:
+        a star world that does not keep the route drops it (noting when); a world without a
+        star world back within :data:`ALTERNATION_SECONDS` of that drop counts a quick
+        return (a later one starts the count again)."""
+        keep = star and self.route_returns >= ALTERNATIONS and self.route is not None
+        if star and not keep:
+            if self.route is not None:
+                self.route_dropped = t
+            self.route = None
+        elif not star and self.route is None and self.route_dropped is not None:
+            quick = t - self.route_dropped <= ALTERNATION_SECONDS
+            self.route_returns = self.route_returns + 1 if quick else 0
+        return keep
+
+    def drop_route(self) -> None:
+        """The kept route no longer applies: forget it and the count of returns."""
+        self.route, self.route_returns = None, 0
 
     @classmethod
     def from_world(cls, world: Any) -> WorldCache:
