@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from tunnelqp.compilecache import KERNEL_OPT_LEVEL, InternalKernelDispatcher, KernelDispatcher
+from tunnelqp.compilecache import InternalKernelDispatcher, KernelDispatcher
 
 REPO = Path(__file__).resolve().parents[1]
 PACKAGE = REPO / "tunnelqp"
@@ -83,53 +83,6 @@ def test_internal_kernel_has_no_python_entry_point():
     assert len(leaf_k.signatures) == 1  # compiled, for the caller
     with pytest.raises(TypeError, match="leaf is an internal kernel"):
         leaf_k(np.arange(3.0), 1)
-
-
-def test_kernels_compile_at_their_opt_level_and_other_numba_code_at_numba_s(monkeypatch):
-    """A kernel's LLVM passes run at ``KERNEL_OPT_LEVEL`` (its callees' too); numba's own
-    level (``NUMBA_OPT``) is restored afterwards, so the user's numba functions, including
-    one that calls a kernel, still compile at theirs.  The spy records the level of every
-    pass pipeline numba builds; if numba stopped reading ``config.OPT`` there the kernel's
-    pipelines would show numba's level and this would fail."""
-    import numba
-    from numba.core import codegen, config
-
-    levels: list[int] = []
-    build = codegen.CPUCodegen._pass_builder
-
-    def spy(self, **kwargs):
-        levels.append(int(kwargs.get("opt", config.OPT)))
-        return build(self, **kwargs)
-
-    monkeypatch.setattr(codegen.CPUCodegen, "_pass_builder", spy)
-    outer_level = config.OPT
-
-    def leaf(a, k):
-        return 3.0 * a[k]
-
-    leaf_k = InternalKernelDispatcher(
-        py_func=leaf, locals={},
-        targetoptions={"nopython": True, "no_cpython_wrapper": True, "no_cfunc_wrapper": True})
-
-    def top(a):
-        s = 0.0
-        for k in range(a.shape[0]):
-            s += leaf_k(a, k)
-        return s
-
-    top_k = KernelDispatcher(py_func=top, locals={}, targetoptions={"nopython": True})
-    assert top_k(np.arange(3.0)) == 9.0
-    # the cheap pre-pass before numba's reference-count pruning is always level 0
-    assert set(levels) == {0, KERNEL_OPT_LEVEL}
-    assert config.OPT is outer_level
-    levels.clear()
-
-    @numba.njit
-    def user(a):
-        return top_k(a) + 1.0
-
-    assert user(np.arange(3.0)) == 10.0
-    assert set(levels) == {0, int(outer_level)}
 
 
 def _kernels(tree: ast.Module) -> list[tuple[ast.FunctionDef, bool]]:

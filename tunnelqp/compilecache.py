@@ -13,11 +13,6 @@ Numba also compiles two wrappers with every signature: a C-callable one for firs
 function use (no kernel is passed as a value, so :func:`kernel` compiles none) and the CPython
 one, which a kernel that only other kernels call never uses (``@kernel(internal=True)``:
 :class:`InternalKernelDispatcher`).
-LLVM optimises every kernel at :data:`KERNEL_OPT_LEVEL` (1) instead of numba's default 3
-(``NUMBA_OPT``): the loops are scalar geometry and small dense algebra, which level 3's extra
-passes do not make faster, and the optimisation passes cost about a fifth less.  The level is
-set only while a kernel compiles, so the user's own numba functions keep numba's.  Without
-fast-math no level may change a floating-point result.
 
 On a machine (or with a fresh ``NUMBA_CACHE_DIR``) where the kernels were never compiled, the
 first controller or star world of a process compiles every kernel the pipeline can call
@@ -34,60 +29,26 @@ process.  A warm cache never triggers it, nor do the user's own numba functions.
 from __future__ import annotations
 
 import sys
-from collections.abc import Iterator
-from contextlib import contextmanager
 from typing import Any, TextIO
 
 from numba.core import config, event, types
-from numba.core.compiler_lock import global_compiler_lock
 from numba.core.registry import CPUDispatcher
 
-__all__ = ["COLD_COMPILE_CPU_SECONDS", "KERNEL_OPT_LEVEL", "CompileNotice",
-           "InternalKernelDispatcher", "KernelDispatcher", "install_compile_notice", "kernel"]
+__all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "InternalKernelDispatcher",
+           "KernelDispatcher", "install_compile_notice", "kernel"]
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
 #: shared 2-core development machine by scripts/bench_first_use.py, see docs/design/contract.md).
 COLD_COMPILE_CPU_SECONDS = 60
 
-#: LLVM optimisation level of tunnelqp's kernels (what ``NUMBA_OPT`` sets for all numba code;
-#: numba's default is 3).  Level 0 is not an option: numba then refuses to cache most kernels
-#: (their unoptimised code keeps references to run-time addresses).
-KERNEL_OPT_LEVEL = 1
-
-
-@contextmanager
-def _opt_level(level: int) -> Iterator[None]:
-    """Numba's optimisation level set to ``level`` while the block runs.
-
-    Numba reads ``numba.config.OPT`` each time it builds an LLVM pass pipeline (a function's
-    passes after lowering, its library's module passes when linked), and its configuration
-    is meant to be changed in place (``reload_config`` keeps such values until a ``NUMBA_``
-    environment variable changes).  The machine-code generator keeps the level it was created
-    with.  Numba's compiler lock is held, so no other thread's compilation sees the level.
-    """
-    with global_compiler_lock:
-        outer = config.OPT
-        config.OPT = type(outer)(level)
-        try:
-            yield
-        finally:
-            config.OPT = outer
-
 
 class KernelDispatcher(CPUDispatcher):
-    """A CPU dispatcher that types calls from other kernels without literal arguments and
-    compiles at :data:`KERNEL_OPT_LEVEL`.
+    """A CPU dispatcher that types calls from other kernels without literal arguments.
 
     ``get_call_template`` is where numba resolves (and, when needed, compiles) the callee of a
     call inside a kernel being typed; the argument types are widened there, so a constant
     argument selects the ``int64`` / ``bool`` specialisation instead of compiling its own.
     """
-
-    def compile(self, sig: Any) -> Any:
-        """Load ``sig`` from the cache or compile it (and its callees) at
-        :data:`KERNEL_OPT_LEVEL`."""
-        with _opt_level(KERNEL_OPT_LEVEL):
-            return super().compile(sig)
 
     def get_call_template(self, args: tuple, kws: dict) -> Any:
         return super().get_call_template(tuple(types.unliteral(a) for a in args),
@@ -116,9 +77,9 @@ def kernel(func: Any = None, *, internal: bool = False, **options: Any) -> Any:
     """``@kernel``, ``@kernel(internal=True)`` or ``@kernel(inline="always", ...)``: a cached
     nopython numba kernel.
 
-    The same as ``@numba.njit(cache=True, **options)`` except for the literal widening and
-    the optimisation level of :class:`KernelDispatcher` and that no C-callable (first-class
-    function) wrapper is compiled.  ``internal=True`` declares a kernel that only other kernels call
+    The same as ``@numba.njit(cache=True, **options)`` except for the literal widening of
+    :class:`KernelDispatcher` and that no C-callable (first-class function) wrapper is
+    compiled.  ``internal=True`` declares a kernel that only other kernels call
     (:class:`InternalKernelDispatcher`: no CPython wrapper either).  Under
     ``NUMBA_DISABLE_JIT=1`` the plain function is returned (as numba does).
     """
