@@ -7,7 +7,9 @@ so no existing cache is read or written) and records numba's ``"numba:compile"``
 inclusive CPU time (thread time, callees compiled on the way included), its exclusive time
 (its own typing, lowering and LLVM work, which includes optimising and code-generating the
 callees linked into its module) and the part of that spent in LLVM's module optimisation and
-code generation (:class:`numba.core.codegen.CPUCodeLibrary` methods, timed by wrapping them).
+code generation (:class:`numba.core.codegen.CPUCodeLibrary` methods, timed by wrapping them;
+the report also gives the process's LLVM time per part: the function passes after lowering,
+the module passes over each library with its callees linked in, and machine code).
 Each compilation is tagged with the phase it happened in: ``import``, ``warm_up``
 (:func:`tunnelqp.world.warmup.ensure_warm`; skipped with ``--no-warm-up``), ``controller``
 (the controller's warm-up steps), ``step`` (the first step of the scene) and ``simulate``.
@@ -38,6 +40,7 @@ PHASE = ["import"]
 STACK = []          # open compilations: [name, start, child_time, llvm_time]
 RECORDS = []
 LLVM = [0.0]        # LLVM time not inside any compilation
+LLVM_BY = {}        # LLVM time per CPUCodeLibrary method
 
 
 class Rec(event.Listener):
@@ -69,6 +72,7 @@ def _timed(cls, meth):
             return orig(self, *a, **k)
         finally:
             dt = time.thread_time() - t0
+            LLVM_BY[meth] = LLVM_BY.get(meth, 0.0) + dt
             if STACK:
                 STACK[-1][3] += dt
             else:
@@ -115,7 +119,8 @@ for m in list(sys.modules.values()):
                 for key, tm in pt.items():
                     name = key.split("_", 1)[-1]
                     passes[name] = passes.get(name, 0.0) + tm.init + tm.run + tm.finalize
-print(json.dumps(dict(cpu=cpu, records=RECORDS, llvm_outside=LLVM[0], passes=passes)))
+print(json.dumps(dict(cpu=cpu, records=RECORDS, llvm_outside=LLVM[0], llvm_by=LLVM_BY,
+                 passes=passes)))
 """
 
 
@@ -152,6 +157,12 @@ def _report(name: str, out: dict, top: int) -> None:
     print(f"   {len(recs)} compilations of {len(per)} kernels, {total:.1f} s exclusive "
           f"({llvm:.1f} s LLVM opt+codegen); by phase "
           f"{ {k: round(v, 1) for k, v in by_phase.items()} }")
+    by = out.get("llvm_by", {})
+    print("   LLVM by part: " + ", ".join(
+        f"{label} {by.get(meth, 0.0):.1f} s" for meth, label in (
+            ("_optimize_functions", "function passes"),
+            ("_optimize_final_module", "module passes (linked callees included)"),
+            ("_finalize_final_module", "machine code"))))
     top_passes = sorted(out.get("passes", {}).items(), key=lambda kv: -kv[1])[:6]
     print("   numba passes (tunnelqp kernels, inclusive of nested compilations): "
           + ", ".join(f"{k} {v:.1f} s" for k, v in top_passes))
