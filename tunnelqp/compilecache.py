@@ -39,7 +39,7 @@ __all__ = ["COLD_COMPILE_CPU_SECONDS", "CompileNotice", "InternalKernelDispatche
 
 #: CPU seconds of ``import tunnelqp`` + the first controller with a cold cache (measured on the
 #: shared 2-core development machine by scripts/bench_first_use.py, see docs/design/contract.md).
-COLD_COMPILE_CPU_SECONDS = 60
+COLD_COMPILE_CPU_SECONDS = 70
 
 
 class KernelDispatcher(CPUDispatcher):
