@@ -851,3 +851,51 @@ def test_connectivity_with_pedestrians_on_cached_walls_equals_the_full_union():
         route.moved_apart = original
     assert answers[True] > 0 and answers[False] > 0
     assert decided[True] > 0 and decided[False] > 0
+
+
+def test_moved_polygons_in_a_bounded_face_are_decided_in_that_face():
+    """``route.moved_apart`` where Janiszewski's rule cannot decide (moved polygons that meet
+    each other, or one that meets the walls in two pieces) and ``r0`` lies in a bounded face
+    of the walls' union: ``face_split`` decides inside that face (its hole minus the islands
+    and the moved polygons).  Every answer equals that of the union of all obstacles
+    (``separated``); both answers occur, and only points in the unbounded face are left to
+    the union."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+    from tunnelqp.scenes import random_scene
+    from tunnelqp.world.route import face_holes, face_split, moved_apart, separated
+
+    rng = np.random.default_rng(5)
+    counts = {True: 0, False: 0, None: 0, "in a hole": 0}
+    for seed in (12, 28):
+        base, lo, hi = _snapshot(random_scene("rooms", "unicycle", seed), 0.0)
+        walls = conservative_buffer(base, 0.15, method="auto")
+        union = shapely.union_all(walls)
+        holes = face_holes(union)
+        edge = shapely.get_coordinates(shapely.segmentize(shapely.boundary(union), 0.2))
+        for _ in range(120):
+            # a chain of 1-6 touching circles about a point near the walls
+            c = edge[rng.integers(len(edge))] + rng.normal(0.0, 0.3, 2)
+            k = int(rng.integers(1, 7))
+            r = rng.uniform(0.2, 0.8)
+            step = rng.normal(0.0, 1.0, 2)
+            step *= 1.5 * r / np.hypot(*step)
+            moved = np.array([shapely.Point(c + q * step).buffer(r, 8) for q in range(k)],
+                             dtype=object)
+            everything = np.array([*walls, *moved], dtype=object)
+            # points near the chain (so that it may split their face) and anywhere
+            pts = []
+            while len(pts) < 2:
+                q = c + rng.normal(0.0, 1.5, 2) if rng.uniform() < 0.7 else rng.uniform(lo, hi)
+                if not shapely.intersects(everything, shapely.Point(q)).any():
+                    pts.append(q)
+            ref = separated(everything, *pts)
+            if separated(walls, *pts):
+                continue  # the walls alone decide (moved_apart's first answer)
+            got = face_split(*pts, moved, union, holes)
+            assert got is None or got == ref, (seed, pts)
+            assert moved_apart(everything, *pts, moved, union, ("union", seed), {},
+                               {("faces", seed): holes}) in (None, ref)
+            counts[got] += 1
+            counts["in a hole"] += int(shapely.contains_xy(holes, *pts[0]).any())
+    assert counts[True] > 5 and counts[False] > 5
+    assert counts[True] + counts[False] == counts["in a hole"]

@@ -60,8 +60,9 @@ from tunnelqp.geometry.visibility import shortest_path
 
 __all__ = ["LOCAL_UNION", "ROUTE_OFFSETS", "SIMPLIFY_FRACTION", "STUB_FRACTION",
            "VISIBILITY_TOLERANCE", "WAYPOINT_BISECTIONS", "Enclosures", "ShrunkObstacles",
-           "bisect_seen", "enclosing_members", "end_distances", "face_holes", "joined_near",
-           "moved_apart", "route_waypoint", "separated", "separated_cached", "unbounded_face"]
+           "bisect_seen", "enclosing_members", "end_distances", "face_holes", "face_split",
+           "joined_near", "moved_apart", "route_waypoint", "separated", "separated_cached",
+           "unbounded_face"]
 
 #: Extra dilations of the obstacles for the route, as fractions of rho (at most half their
 #: distance from r0 and rg, so neither is covered), tried in turn until a route exists: the
@@ -410,7 +411,12 @@ def moved_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, moved: np.n
     being disjoint, each meets the growing union only in its intersection with ``union``).  A
     pedestrian leaning on the walls of a building meets them in one piece: the walls' cached
     faces and one small overlay per pedestrian replace the union with the walls (about a
-    millisecond for a building's walls, several times per step along the clearance search)."""
+    millisecond for a building's walls, several times per step along the clearance search).
+
+    Otherwise (pedestrians that touch each other, one that meets two walls), when ``r0`` lies
+    in a bounded face of ``union`` (:func:`face_split`): whether the moved polygons split
+    that face between ``r0`` and ``rg``, an overlay of the face's hole with the few polygons
+    in it instead of the union with all the walls."""
     hk = ("faces", *base[1:])
     holes = new.get(hk, old.get(hk))
     if holes is None:
@@ -420,14 +426,46 @@ def moved_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, moved: np.n
         return True
     if (np.any(shapely.get_type_id(moved) != 3)
             or shapely.get_num_interior_rings(moved).any()):
-        return None
+        return face_split(r0, rg, moved, union, holes)
     if len(moved) > 1:
         i, j = np.triu_indices(len(moved), 1)
         if shapely.intersects(moved[i], moved[j]).any():
-            return None
+            return face_split(r0, rg, moved, union, holes)
     cut = shapely.intersection(moved, union)
-    return False if bool(np.all(shapely.is_empty(cut) | (shapely.get_type_id(cut) == 3))) \
-        else None
+    if bool(np.all(shapely.is_empty(cut) | (shapely.get_type_id(cut) == 3))):
+        return False
+    return face_split(r0, rg, moved, union, holes)
+
+
+def face_split(r0: np.ndarray, rg: np.ndarray, moved: np.ndarray, union: shapely.Geometry,
+               holes: np.ndarray) -> bool | None:
+    r"""Whether ``union`` together with the ``moved`` polygons separates ``r0`` and ``rg``,
+    which ``union`` alone does not separate (they lie in one face :math:`F` of its
+    complement; ``holes``: :func:`face_holes` of ``union``), decided inside that face when it
+    is bounded; None when :math:`F` is the unbounded face (the caller unites).
+
+    Every face of the complement of ``union`` but the unbounded one is the interior of a hole
+    :math:`H` minus the parts of ``union`` inside it (islands); the innermost hole that
+    contains ``r0`` (least area; ``r0`` lies in no island's hole, which would be inside it)
+    is the one of :math:`F`.  The component of the complement of ``union`` and the moved
+    polygons that contains ``r0`` lies in :math:`F`, so ``r0`` and ``rg`` are separated iff
+    they lie in different parts of :math:`H` minus the islands and the moved polygons that
+    meet :math:`H`: one small overlay (a room and the pedestrians in it) instead of the union
+    of every wall with them."""
+    if not len(holes):
+        return None
+    inside = np.flatnonzero(shapely.contains_xy(holes, float(r0[0]), float(r0[1])))
+    if not len(inside):
+        return None
+    face = holes[inside[np.argmin(shapely.area(holes[inside]))]]
+    parts = shapely.get_parts(union)
+    cut = [*parts[shapely.within(parts, face)], *moved[shapely.intersects(face, moved)]]
+    if not cut:
+        return False
+    free = shapely.get_parts(shapely.difference(face, shapely.union_all(cut)))
+    ha = shapely.intersects_xy(free, float(r0[0]), float(r0[1]))
+    hb = shapely.intersects_xy(free, float(rg[0]), float(rg[1]))
+    return not bool(np.any(ha & hb))
 
 
 class ShrunkObstacles:
