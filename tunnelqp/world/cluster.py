@@ -117,6 +117,7 @@ class _Scene:
     seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
     box_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # box corners, CCW
     own_parts: bool = False  # owner[i] == i for every part
+    areas: np.ndarray | None = None  # per part: its area, on demand (_inherited_centre)
 
 
 def _part_ring(scene: _Scene, i: int) -> np.ndarray:
@@ -211,7 +212,9 @@ def _inherited_centre(scene: _Scene, C: list[int], side: int) -> np.ndarray | No
         if side != 0 and line_side(scene.r0, scene.rg, xr) != side:
             continue
         if key is None or len(m) >= key[0]:
-            area = float(shapely.area(scene.polys[[i for i in C if scene.owner[i] in m]]).sum())
+            if scene.areas is None:  # every part's area, once per call
+                scene.areas = shapely.area(scene.polys)
+            area = float(scene.areas[[i for i in C if scene.owner[i] in m]].sum())
             k = (len(m), area)
             if key is None or k > key:
                 best, key = xr, k
@@ -352,8 +355,7 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
             kv = None
     ext = np.ascontiguousarray(scene.ext[:, Cs])
     hp = _half_plane(scene, side) if side != 0 else None
-    if prev_xr is None and len(C) > 1:
-        prev_xr = _inherited_centre(scene, C, side)
+    inherit = prev_xr is None and len(C) > 1  # looked up once the admissible kernel is nonempty
     got = None
     # first with the exclusion margin, then (when that leaves no centre with room for a
     # quarter of the kernel triangle) with the exact admissible kernel
@@ -364,6 +366,8 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
                                    sub_off, margin)
         if data is None:
             continue
+        if inherit:
+            prev_xr, inherit = _inherited_centre(scene, C, side), False
         res = select_centre(
             data, side=side, has_kernel=kv is not None, prev_xr=prev_xr, epsilon=scene.epsilon,
             # the centroid shortcut only for clusters off the way from r0 to rg: where the side
