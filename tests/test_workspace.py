@@ -811,7 +811,8 @@ def test_connectivity_with_pedestrians_on_cached_walls_equals_the_full_union():
     clearance search descends: the walls' union is kept across steps by their keys at each
     clearance, and a moving obstacle that leans on the walls is decided without the union
     with them (the walls' own faces, then Janiszewski with the moved polygons: ``route.
-    moved_apart``) — both answers met that way, every answer the union of all obstacles'."""
+    moved_apart``), and no free rays are cast from a point in a cached face of some of them —
+    both answers met that way, every answer the union of all obstacles'."""
     from tunnelqp.geometry.buffer import conservative_buffer
     from tunnelqp.scenes import random_scene
     from tunnelqp.world import route
@@ -826,7 +827,16 @@ def test_connectivity_with_pedestrians_on_cached_walls_equals_the_full_union():
         decided[got] += 1
         return got
 
+    enclosed = route._enclosed
+    skipped = {"rays": 0}
+
+    def counted_enclosed(*a):
+        got = enclosed(*a)
+        skipped["rays"] += int(got)
+        return got
+
     route.moved_apart = counted
+    route._enclosed = counted_enclosed
     answers = {True: 0, False: 0}
     try:
         for seed in (12, 28, 29):
@@ -849,8 +859,10 @@ def test_connectivity_with_pedestrians_on_cached_walls_equals_the_full_union():
                 old = new
     finally:
         route.moved_apart = original
+        route._enclosed = enclosed
     assert answers[True] > 0 and answers[False] > 0
     assert decided[True] > 0 and decided[False] > 0
+    assert skipped["rays"] > 0  # points in a cached face: no free rays cast
 
 
 def test_moved_polygons_in_a_bounded_face_are_decided_in_that_face():

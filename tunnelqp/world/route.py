@@ -294,6 +294,7 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
     new.setdefault(("step keys",), set()).update(keys)
     if enc is None:
         if (graph not in new and not all(k in seen for k in keys)
+                and not _enclosed((r0, rg), keys, old)
                 and unbounded_face(dilated, r0) and unbounded_face(dilated, rg)):
             return False  # an obstacle new since the last call, and both points outside
         enc = Enclosures.of(dilated)
@@ -341,6 +342,26 @@ def separated_cached(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: 
     return apart
 
 
+def _enclosed(points: tuple, keys, old: dict) -> bool:
+    """Whether one of ``points`` lies in a face cached in ``old`` (a hole of the union of
+    members, ``("members", ...)`` or ``("faces", ...)``) whose members are all among the
+    obstacles ``keys``: then it is not in the unbounded face of their union, and the free
+    rays of :func:`unbounded_face` would fail (the union of more obstacles encloses it too),
+    so they are not cast.  The points are tested first, the members only for a face that
+    holds one."""
+    current = None
+    for k, holes in old.items():
+        if k[0] not in ("members", "faces") or not len(holes):
+            continue
+        if not any(shapely.contains_xy(holes, float(q[0]), float(q[1])).any() for q in points):
+            continue
+        if current is None:
+            current = set(keys)
+        if all(m in current for m in k[1:]):
+            return True
+    return False
+
+
 def _segment(a: np.ndarray, b: np.ndarray) -> shapely.Geometry:
     """The segment from ``a`` to ``b`` (the point when they are equal)."""
     return shapely.linestrings(np.stack([a, b])) if np.any(a != b) else shapely.Point(a)
@@ -372,10 +393,13 @@ def _members_apart(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, keys: tu
         # only when the rays cannot decide (its union takes milliseconds)
         opened = ("open", *sub[1:])
         if small:
-            if opened not in old and unbounded_face(members, r0) and unbounded_face(members, rg):
+            if (opened not in old and not _enclosed((r0, rg), sub[1:], old)
+                    and unbounded_face(members, r0) and unbounded_face(members, rg)):
                 new[opened] = True
                 return False
-        elif unbounded_face(dilated, r0, enc, mask) and unbounded_face(dilated, rg, enc, mask):
+        elif (not _enclosed((r0, rg), sub[1:], old)
+              and unbounded_face(dilated, r0, enc, mask)
+              and unbounded_face(dilated, rg, enc, mask)):
             return False
         kept = [i for i in touch if keys[i] in seen]
         moved = [i for i in touch if keys[i] not in seen]
