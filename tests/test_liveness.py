@@ -68,6 +68,15 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
     return res
 
 
+def _reached_by(name: str, reason: EscapeReason) -> tunnelqp.Robot:
+    """Run scene ``name``: it reaches its goal with at least one escape step for ``reason``;
+    the scene's robot (for tests of the rule on the turn itself)."""
+    res = _run(name, keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    assert reason in [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
+    return tunnelqp.load_scenario(SCENES / f"{name}.yaml").robot
+
+
 @pytest.mark.parametrize("name", ["edge_omni", "edge_unicycle", "below_rho_min",
                                   "bicycle_cold_start", "door_narrow", "corner_trap",
                                   "goal_beside_obstacle", "bicycle_slot_turn",
@@ -204,11 +213,7 @@ def test_a_car_that_stood_on_certificate_fallbacks_drives_on_until_the_mpc_certi
     certified on the exact model) until the MPC's input is certified again, and it arrives
     (47.2 s on this code).  On the turn itself: an aligned car that stood, in the open, gets a
     forward step only when the MPC failed, and the exit ends at the first certified MPC input."""
-    res = _run("bicycle_certificate_stand", keep_infos=True)
-    assert res.reached, (res.status, res.positions[-1])
-    reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
-    assert EscapeReason.UNCERTIFIED in reasons
-    robot = tunnelqp.load_scenario(SCENES / "bicycle_certificate_stand.yaml").robot
+    robot = _reached_by("bicycle_certificate_stand", EscapeReason.UNCERTIFIED)
     x = np.array([0.0, 0.0, 0.0, 0.0])
 
     def poly(s: float) -> np.ndarray:
@@ -239,11 +244,7 @@ def test_a_door_waypoint_inside_the_turning_circle_starts_the_turn() -> None:
     turn at once and the car arrives (23.6 s on this code).  The rule on the turn itself: a
     car that neither creeps nor lacks progress turns for a waypoint 0.42 m away inside its
     turning circle, not for the same point as the goal's way, nor for one outside the circle."""
-    res = _run("bicycle_door_inside_turn", keep_infos=True)
-    assert res.reached, (res.status, res.positions[-1])
-    reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
-    assert EscapeReason.INSIDE_TURN in reasons
-    robot = tunnelqp.load_scenario(SCENES / "bicycle_door_inside_turn.yaml").robot
+    robot = _reached_by("bicycle_door_inside_turn", EscapeReason.INSIDE_TURN)
     x = np.array([0.0, 0.0, 0.0, 0.0])
     kmax = robot.max_curvature
     assert arc_curvature(0.0, np.array([0.3, -0.3])) > kmax  # 1/0.3 against 1/0.73
