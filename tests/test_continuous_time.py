@@ -516,6 +516,8 @@ def test_convex_cover_covers_with_few_convex_pieces(kind):
         assert len(pieces) <= 2 * n_reflex + 1
 
 
+# the walker crosses the goal (the robot's start): the controller says so, as it should
+@pytest.mark.filterwarnings("ignore::tunnelqp.errors.GoalUnreachableWarning")
 def test_robot_inside_a_sweep_escapes_in_continuous_time(controllers, fake_clock):
     """Holds off, a disc walks at 0.6 m/s straight through the robot standing at its goal.
     The velocity-unaware controller is run over (the obstacle's fault); the velocity-aware

@@ -143,6 +143,8 @@ def check_step(world: World, info, x: np.ndarray, x1: np.ndarray, t: float, what
 
 
 @pytest.mark.slow
+# a moving obstacle may pass over the goal: the controller warns, the tunnel must stay free
+@pytest.mark.filterwarnings("ignore::tunnelqp.errors.GoalUnreachableWarning")
 @settings(max_examples=14)
 @given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 9), moving=st.booleans(),
        kind=st.sampled_from(["unicycle", "omni"]), f=st.sampled_from([0.9, 1.0]))
