@@ -681,9 +681,8 @@ class TunnelController:
         2. A robot with a heading that cannot turn in place (a car), which the MPC keeps
            (nearly) standing, facing away from the way (more than ``ALIGNED``), with the way
            open (a path longer than ``SHORT_PATH``) and the goal farther than rho0: the realignment
-           towards the path
-           (:func:`tunnelqp.escape.realign_input`; a car's forward/reverse arcs), kept only
-           when it moves the robot (a turn in place is the MPC's own stand-still rule).
+           towards the path (:func:`tunnelqp.escape.realign_input`; forward/reverse arcs), kept
+           only when it moves the robot (the turn counts its runs: ``MultipointTurn.realigned``).
 
         ``pos`` is the position of ``x``, ``length`` the arc length of ``path.samples``,
         ``dp_max`` the robot's full step.  Returns ``(input, status)``, the
@@ -732,6 +731,7 @@ class TunnelController:
         ur = realign_input(robot, x, p.dt, polys, ahead, min(world.rho, clearance(polys, pos)))
         if ur is None or not np.any(robot.h(robot.f(x, ur, p.dt)) != pos):
             return None, None
+        self._turn.realigned(t, p.dt)
         return ur, StageStatus(EscapeKind.REALIGNED, EscapeReason.CREEPING)
 
     def _escape_input(self, x: np.ndarray, t: float, obstacles: Any,

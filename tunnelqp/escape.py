@@ -87,6 +87,8 @@ class EscapeReason(enum.StrEnum):
     UNCERTIFIED = "stood on certificate fallbacks"
     #: a car's near route waypoint lies inside its turning circle (no forward arc reaches it).
     INSIDE_TURN = "waypoint inside the turning circle"
+    #: a car's realignment and the MPC's next steps undid each other over the turn window.
+    CYCLE = "realigned back and forth"
     #: no stage gave a usable input (the stage statuses of the step say which failed).
     LAST_RESORT = "last resort"
     #: the goal is near, on a clear arc the car can follow: it drives that arc, slowing.

@@ -106,6 +106,7 @@ __all__ = [
     "BACK_ROOM",
     "CAPTURE",
     "MISS",
+    "REALIGN_RUNS",
     "SHORT_PATH",
     "SLOT_PROBE",
     "SLOT_WIDTH",
@@ -171,6 +172,9 @@ SHORT_PATH = 0.1
 #: it, until the clearance is ``BACK_ROOM`` (the room a leg of ``TURN_LEG`` needs).
 BACK_AIM = 2.0 * TURN_ENTER
 BACK_ENTER = 0.2
+#: Runs of realignment steps within ``TURN_WINDOW`` (each after an MPC step) that start a
+#: turn whatever the heading error beyond ``ALIGNED`` (reason ``CYCLE``, mechanism 33).
+REALIGN_RUNS = 3
 BACK_ROOM = TURN_LEG
 #: A car is in a slot when obstacles lie within ``SLOT_WIDTH`` [m] on both sides of its way,
 #: at it and ``SLOT_PROBE`` [m] behind it along the way (a channel, not a wall beside it or
@@ -233,6 +237,15 @@ class MultipointTurn:
         """No turn running, no cooldown."""
         self._leg: _Leg | None = None
         self._cooldown = 0
+        self._runs: list[float] = []  # start times of the realignment's runs (realigned)
+        self._last = -math.inf  # time of the last realignment step
+
+    def realigned(self, t: float, dt: float) -> None:
+        """The controller applied a realignment (:func:`tunnelqp.escape.realign_input`) at
+        time ``t``: a new run of them unless the step before was one too."""
+        if t - self._last > 1.5 * dt:
+            self._runs = [s for s in self._runs if t - s <= TURN_WINDOW] + [t]
+        self._last = t
 
     @property
     def active(self) -> bool:
@@ -442,6 +455,16 @@ class MultipointTurn:
                       and path_length < TURN_LEG_MAX
                       and arc_curvature(float(theta), ahead) > robot.max_curvature)
             turn = turn or inside
+            # the realignment and the MPC undid each other's steps (one reversing, one driving
+            # on with the wheel at the same side), the heading below the turn's thresholds:
+            # a turn swaps the wheel between the legs (mechanism 33)
+            cycle = (not turn and abs(err) > ALIGNED and goal is None
+                     and sum(t - s <= TURN_WINDOW for s in self._runs) >= REALIGN_RUNS
+                     and (displacement is None
+                          or (displacement(TURN_WINDOW) or 0.0) < TURN_LEG))
+            turn = turn or cycle
+            if cycle:
+                self._runs = []
             # a car that got nowhere over the window with its way open (mechanism 24)
             stood = (not turn and near is not None and np.any(near != 0)
                      and moved is not None and moved < TURN_STOOD)
@@ -480,6 +503,7 @@ class MultipointTurn:
                              reason=(EscapeReason.STOOD if slot else EscapeReason.UNCERTIFIED)
                              if stood
                              else EscapeReason.INSIDE_TURN if inside
+                             else EscapeReason.CYCLE if cycle
                              else EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
             if self._leg.near and near is not None and np.any(near != 0):
