@@ -1161,3 +1161,34 @@ def test_aware_car_among_walkers_turns_only_when_it_stands() -> None:
         if starts:
             assert turn.reason == EscapeReason.NO_PROGRESS
             assert robot.state_in_bounds(robot.f(x, u, 0.2))
+
+
+def test_a_realignment_undone_by_the_mpc_starts_a_turn() -> None:
+    """bicycle_realign_cycle (clutter/bicycle/613 from t = 3.2 s of a CPU-clock run, mechanism
+    33): 0.1-0.3 rad off its way with the wheel at +0.5 rad, the realignment reversed the car
+    10 cm and the MPC drove it 10 cm forward with the wheel on the same side, each undoing the
+    other, one realignment run every 0.6 s: on dcab9b6 the car is 0.17 m from its start after
+    the scene's 12 s (the cycle ran until 11.6 s).  Now three runs of realignment within the
+    turn window start a turn towards the path ``TURN_NEAR`` along (here a drive-out down the
+    slot), and the car is more than 1 m on by the end, no collision.  The rule on the turn
+    itself: a realigned car 0.3 rad off its near way starts no turn after two runs, and does
+    after the third."""
+    res = _run("bicycle_realign_cycle", keep_infos=True)
+    reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
+    assert EscapeReason.CYCLE in reasons
+    assert float(np.hypot(*(res.positions[-1] - res.positions[0]))) > 1.0
+    robot = tunnelqp.load_scenario(SCENES / "bicycle_realign_cycle.yaml").robot
+    x = np.array([0.0, 0.0, 0.3, 0.0])
+
+    def poly(s: float) -> np.ndarray:
+        return np.array([1.5, 0.0]) * min(s, 3.0) / 3.0
+
+    poly.N = 3.0
+    path = SimpleNamespace(poly=poly)
+    turn = MultipointTurn()
+    for k, t in enumerate((0.0, 0.8, 1.6)):
+        turn.realigned(t, 0.2)
+        u = turn.step(robot, 0.2, x, t + 0.2, [], 0.03, path, 1.5, None, False, lambda s: None,
+                      displacement=lambda s: 0.0)
+        assert (u is not None) == (k == 2)
+    assert turn.reason == EscapeReason.CYCLE

@@ -458,10 +458,13 @@ class MultipointTurn:
             # the realignment and the MPC undid each other's steps (one reversing, one driving
             # on with the wheel at the same side), the heading below the turn's thresholds:
             # a turn swaps the wheel between the legs (mechanism 33)
-            cycle = (not turn and abs(err) > ALIGNED and goal is None
+            # (towards the path TURN_NEAR along, near the point the realignment aims at: the
+            # chord TURN_AHEAD along looked aligned in clutter/613)
+            cycle = (not turn and near is not None and np.any(near != 0)
+                     and abs(math.remainder(math.atan2(near[1], near[0]) - float(theta),
+                                            2.0 * math.pi)) > ALIGNED
                      and sum(t - s <= TURN_WINDOW for s in self._runs) >= REALIGN_RUNS
-                     and (displacement is None
-                          or (displacement(TURN_WINDOW) or 0.0) < TURN_LEG))
+                     and (displacement(TURN_WINDOW) or 0.0) < TURN_LEG)
             turn = turn or cycle
             if cycle:
                 self._runs = []
@@ -498,7 +501,7 @@ class MultipointTurn:
                              # a slot exit's legs aim at the point its drive pursues (the
                              # path TURN_NEAR along): a back-out whose legs aimed the rear at
                              # the chord undid its reversing, a step each (mechanism 31)
-                             near=near_way or stood or (out != 0 and near is not None),
+                             near=near_way or stood or cycle or (out != 0 and near is not None),
                              out=out, uncertified=stood and not slot,
                              reason=(EscapeReason.STOOD if slot else EscapeReason.UNCERTIFIED)
                              if stood
