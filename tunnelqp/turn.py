@@ -73,6 +73,13 @@ certificate fallback starts that exit anywhere, slot or not (reason ``UNCERTIFIE
 stand-still fallback keeps the state, so the same uncertified solve repeated for good
 (docs/design/liveness.md, mechanism 29).  Outside a slot the exit runs only while the MPC keeps
 failing and hands back at its first certified input, whatever the clearance.
+
+The controller's realignment (one arc towards the way, chosen alone each step) is half of a
+multi-point turn; where the MPC's next steps drive on with the wheel on the same side, each
+undoes the other below every heading threshold.  The controller reports each realignment
+(:meth:`MultipointTurn.realigned`); ``REALIGN_RUNS`` runs of them within ``TURN_WINDOW``, the
+car less than ``TURN_LEG`` on, start a turn towards the path ``TURN_NEAR`` along when it is more
+than ``ALIGNED`` off (reason ``CYCLE``, docs/design/liveness.md mechanism 33).
 """
 
 from __future__ import annotations
@@ -254,8 +261,8 @@ class MultipointTurn:
 
     @property
     def reason(self) -> EscapeReason | None:
-        """Why the running turn started (``CREEPING``, ``NO_PROGRESS``, or ``STOOD`` for a
-        slot exit of a car that stood), None when none runs."""
+        """Why the running turn started (``CREEPING``, ``NO_PROGRESS``, ``CYCLE``, or ``STOOD``
+        for a slot exit of a car that stood), None when none runs."""
         return None if self._leg is None else self._leg.reason
 
     @property
