@@ -73,6 +73,13 @@ certificate fallback starts that exit anywhere, slot or not (reason ``UNCERTIFIE
 stand-still fallback keeps the state, so the same uncertified solve repeated for good
 (docs/design/liveness.md, mechanism 29).  Outside a slot the exit runs only while the MPC keeps
 failing and hands back at its first certified input, whatever the clearance.
+
+The controller's realignment (one arc towards the way, chosen alone each step) is half of a
+multi-point turn; where the MPC's next steps drive on with the wheel on the same side, each
+undoes the other below every heading threshold.  The controller reports each realignment
+(:meth:`MultipointTurn.realigned`); ``REALIGN_RUNS`` runs of them within ``TURN_WINDOW``, the
+car less than ``TURN_LEG`` on, start a turn towards the path ``TURN_NEAR`` along when it is more
+than ``ALIGNED`` off (reason ``CYCLE``, docs/design/liveness.md mechanism 33).
 """
 
 from __future__ import annotations
@@ -106,6 +113,7 @@ __all__ = [
     "BACK_ROOM",
     "CAPTURE",
     "MISS",
+    "REALIGN_RUNS",
     "SHORT_PATH",
     "SLOT_PROBE",
     "SLOT_WIDTH",
@@ -171,6 +179,9 @@ SHORT_PATH = 0.1
 #: it, until the clearance is ``BACK_ROOM`` (the room a leg of ``TURN_LEG`` needs).
 BACK_AIM = 2.0 * TURN_ENTER
 BACK_ENTER = 0.2
+#: Runs of realignment steps within ``TURN_WINDOW`` (each after an MPC step) that start a
+#: turn whatever the heading error beyond ``ALIGNED`` (reason ``CYCLE``, mechanism 33).
+REALIGN_RUNS = 3
 BACK_ROOM = TURN_LEG
 #: A car is in a slot when obstacles lie within ``SLOT_WIDTH`` [m] on both sides of its way,
 #: at it and ``SLOT_PROBE`` [m] behind it along the way (a channel, not a wall beside it or
@@ -233,6 +244,15 @@ class MultipointTurn:
         """No turn running, no cooldown."""
         self._leg: _Leg | None = None
         self._cooldown = 0
+        self._runs: list[float] = []  # start times of the realignment's runs (realigned)
+        self._last = -math.inf  # time of the last realignment step
+
+    def realigned(self, t: float, dt: float) -> None:
+        """The controller applied a realignment (:func:`tunnelqp.escape.realign_input`) at
+        time ``t``: a new run of them unless the step before was one too."""
+        if t - self._last > 1.5 * dt:
+            self._runs = [s for s in self._runs if t - s <= TURN_WINDOW] + [t]
+        self._last = t
 
     @property
     def active(self) -> bool:
@@ -241,8 +261,8 @@ class MultipointTurn:
 
     @property
     def reason(self) -> EscapeReason | None:
-        """Why the running turn started (``CREEPING``, ``NO_PROGRESS``, or ``STOOD`` for a
-        slot exit of a car that stood), None when none runs."""
+        """Why the running turn started (``CREEPING``, ``NO_PROGRESS``, ``CYCLE``, or ``STOOD``
+        for a slot exit of a car that stood), None when none runs."""
         return None if self._leg is None else self._leg.reason
 
     @property
@@ -442,6 +462,19 @@ class MultipointTurn:
                       and path_length < TURN_LEG_MAX
                       and arc_curvature(float(theta), ahead) > robot.max_curvature)
             turn = turn or inside
+            # the realignment and the MPC undid each other's steps (one reversing, one driving
+            # on with the wheel at the same side), the heading below the turn's thresholds:
+            # a turn swaps the wheel between the legs (mechanism 33)
+            # (towards the path TURN_NEAR along, near the point the realignment aims at: the
+            # chord TURN_AHEAD along looked aligned in clutter/613)
+            cycle = (not turn and near is not None and np.any(near != 0)
+                     and abs(math.remainder(math.atan2(near[1], near[0]) - float(theta),
+                                            2.0 * math.pi)) > ALIGNED
+                     and sum(t - s <= TURN_WINDOW for s in self._runs) >= REALIGN_RUNS
+                     and (displacement(TURN_WINDOW) or 0.0) < TURN_LEG)
+            turn = turn or cycle
+            if cycle:
+                self._runs = []
             # a car that got nowhere over the window with its way open (mechanism 24)
             stood = (not turn and near is not None and np.any(near != 0)
                      and moved is not None and moved < TURN_STOOD)
@@ -475,11 +508,12 @@ class MultipointTurn:
                              # a slot exit's legs aim at the point its drive pursues (the
                              # path TURN_NEAR along): a back-out whose legs aimed the rear at
                              # the chord undid its reversing, a step each (mechanism 31)
-                             near=near_way or stood or (out != 0 and near is not None),
+                             near=near_way or stood or cycle or (out != 0 and near is not None),
                              out=out, uncertified=stood and not slot,
                              reason=(EscapeReason.STOOD if slot else EscapeReason.UNCERTIFIED)
                              if stood
                              else EscapeReason.INSIDE_TURN if inside
+                             else EscapeReason.CYCLE if cycle
                              else EscapeReason.CREEPING if creeping
                              else EscapeReason.NO_PROGRESS)
             if self._leg.near and near is not None and np.any(near != 0):
