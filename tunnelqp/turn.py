@@ -395,8 +395,8 @@ class MultipointTurn:
             trigger reads the path length's progress, which among walkers changes with them
             while the car drives; there a car counts as stuck only when it also got less than
             ``TURN_LEG`` over ``TURN_WINDOW`` (``displacement``), else a car at speed started a
-            multi-point turn at every swing of the chord (docs/design/liveness.md, the
-            ninth session's reactive crowds).
+            multi-point turn at every swing of the chord (docs/design/liveness.md,
+            mechanism 32).
         """
         if self._cooldown > 0:
             self._cooldown -= 1
