@@ -1129,7 +1129,7 @@ def test_back_out_legs_aim_where_its_reversing_goes() -> None:
 @pytest.mark.filterwarnings("ignore::tunnelqp.errors.GoalUnreachableWarning")
 def test_aware_car_among_walkers_turns_only_when_it_stands() -> None:
     """bicycle_crowd_at_speed (crowd/bicycle/1 with social-force walkers, aware, no holds;
-    docs/design/liveness.md, the ninth session's reactive crowds): the turn's "no progress"
+    docs/design/liveness.md, mechanism 32): the turn's "no progress"
     reads the path length, which among walkers changes with them while the car drives, so a
     car at speed started a multi-point turn at every swing of the chord and arrived after the
     scene's 28 s (31.6 s, frozen clock); a car that drove a leg's length over the window is
