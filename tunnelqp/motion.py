@@ -420,27 +420,15 @@ class Sinusoidal(Motion):
         acc = float(np.hypot(*self.amplitude)) * 2.0 * math.pi / self.period
         span = max(float(t1) - float(t0), 0.0)
         m = max(1, math.ceil(span * math.sqrt(acc / (8.0 * tol)))) if acc > 0 else 1
-        times = _linspace(float(t0), float(t1), m)
+        times = np.linspace(float(t0), float(t1), m + 1)
         h = span / m
         w = 2.0 * math.pi / self.period  # displacement(s) at every time s, row by row
-        f = np.array([math.sin(w * s) / w for s in times])
+        f = np.array([math.sin(w * s) / w for s in times.tolist()])
         return np.asarray(self.amplitude) * f[:, None], acc * h * h / 8.0
 
     def to_dict(self) -> dict[str, Any]:
         return {"sinusoidal": {"amplitude": [plain_number(c) for c in self.amplitude],
                                "period": plain_number(self.period)}, **self._base_dict()}
-
-
-def _linspace(t0: float, t1: float, m: int) -> list[float]:
-    """``np.linspace(t0, t1, m + 1).tolist()`` with numpy's arithmetic (``i * step + t0``,
-    ``step = (t1 - t0) / m``, the last one ``t1``) in Python floats, without the call's
-    overhead (a path is asked for once per moving obstacle and phase)."""
-    step = (t1 - t0) / m
-    if step == 0.0:  # (numpy's other branch)
-        return np.linspace(t0, t1, m + 1).tolist()
-    out = [i * step + t0 for i in range(m)]
-    out.append(t1)
-    return out
 
 
 _MOTION_KEYS = ("velocity", "interval", "waypoints", "sinusoidal")

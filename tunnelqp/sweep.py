@@ -253,9 +253,8 @@ class _Bodies:
     (their covers stacked, the straight movers' velocities and references), kept for the
     sequence while it recurs (the same obstacles every step)."""
 
-    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_k", "lin_plain",
-                 "lin_pv", "lin_ref", "lin_v", "npieces", "npieces_at", "other",
-                 "rows", "stack", "tiles", "vgroup", "voff")
+    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_ref", "lin_v",
+                 "npieces", "npieces_at", "other", "rows", "stack", "tiles", "vgroup", "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
@@ -280,11 +279,6 @@ class _Bodies:
         self.groups_at = np.asarray(self.groups, dtype=np.int64)
         self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
         self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
-        # the straight movers' indices into ``bodies``; where both velocity components are
-        # non-zero, their point velocity v + 0.0 (``Obstacle.point_velocity``: no rotation)
-        self.lin_k = self.groups_at[self.lin] if len(self.lin) else np.zeros(0, dtype=np.int64)
-        self.lin_plain = np.all(self.lin_v != 0.0, axis=1)
-        self.lin_pv = self.lin_v + 0.0
         self.tiles: dict[int, _Bodies] = {}
 
     def tiled(self, m: int) -> _Bodies:
@@ -580,21 +574,11 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # the first point of each shortest line lies on the obstacle: q_j
     near = shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(p[0], p[1])))[0::2]
     known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
-    tb = [o.timebase() if hasattr(o, "timebase") else None for o in obstacles]
-    # a straight mover's point velocity is its velocity (plus 0.0) when both components
-    # are non-zero (``Obstacle.point_velocity``): those of the sequence's data, at once
-    order = [j for j in range(len(tb)) if tb[j] is not None]
-    info = _bodies(tuple(tb[j][0] for j in order)) if order else None
-    straight: dict[int, np.ndarray] = {}
-    if info is not None and len(info.lin_k):
-        rows = info.lin_k[info.lin_plain].tolist()
-        straight = dict(zip([order[k] for k in rows], info.lin_pv[info.lin_plain], strict=True))
     for k, j in enumerate(cand):
-        base = tb[j]
-        if base is not None:
-            v = straight.get(j)
-            if v is None:
-                v = base[0].point_velocity(near[k], t + base[1])
+        o = obstacles[j]
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            v = base.point_velocity(near[k], t + off)
         elif estimate is not None and bool(estimate.known[j]):
             v = estimate.velocities[j]
         else:

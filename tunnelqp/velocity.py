@@ -25,7 +25,6 @@ from __future__ import annotations
 
 from collections.abc import Hashable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import shapely
@@ -143,13 +142,12 @@ class VelocityEstimator:
         a = self.smoothing
         if dt is not None:  # the tracks seen before, all at once
             if ids == self._ids:  # (the same obstacles in the same order: every row a hit)
-                hit: Any = slice(None)
-                rows: Any = slice(None)
+                hit = rows = np.arange(n)
             else:
                 got = [self._row.get(key) for key in ids]
-                hit = [i for i, r in enumerate(got) if r is not None]
-                rows = [got[i] for i in hit]
-            if n and (not isinstance(hit, list) or hit):
+                hit = np.array([i for i, r in enumerate(got) if r is not None], dtype=np.int64)
+                rows = np.array([got[i] for i in hit.tolist()], dtype=np.int64)
+            if len(hit):
                 w = (cents[hit] - self._cents[rows]) / dt
                 smooth = self._known[rows]
                 prev = np.where(smooth[:, None], self._vels[rows], 0.0)
