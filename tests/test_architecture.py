@@ -21,7 +21,8 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 #: listed before it (``errors`` is imported by all).  ``testing`` (seeded random star worlds) sits
 #: below ``field``, which re-exports its ``random_star_world`` lazily for backward compatibility.
 LAYERS: tuple[str, ...] = (
-    "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "contacts",
+    "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "stepinfo",
+    "contacts",
     "velocity", "geometry", "sweep", "world", "turn", "arrival", "testing", "field", "path",
     "params", "mpc", "robots", "motion", "obstacles", "crowd", "controller", "scenarios",
     "simulation", "scenes",

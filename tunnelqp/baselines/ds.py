@@ -24,11 +24,11 @@ import shapely
 
 from tunnelqp.clock import clocked
 from tunnelqp.clock import now as clock_now
-from tunnelqp.controller import StageStatus, StepStatus
 from tunnelqp.errors import InvalidParameterError, InvalidRobotError, RobotInCollisionError
 from tunnelqp.field import distance_gamma, pack_world, segments_clear
 from tunnelqp.field import field as guiding_field
 from tunnelqp.params import ControllerParams
+from tunnelqp.stepinfo import StageStatus, StepStatus
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 
 __all__ = ["DSController", "DSStatus", "DSStepInfo"]
