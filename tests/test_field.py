@@ -14,6 +14,7 @@ from tunnelqp.field import (
     field,
     field_reference,
     pack_world,
+    polyline_clear_kernel,
     segments_clear,
 )
 from tunnelqp.testing import random_star_world
@@ -157,6 +158,33 @@ def test_segments_clear_agrees_with_shapely(seed):
     expected = ~shapely.intersects(lines, shapely.union_all(w.polygons))
     expected[-len(bpts):] = False
     np.testing.assert_array_equal(segments_clear(w, a, b), expected)
+
+
+@pytest.mark.parametrize("seed", range(30))
+def test_polyline_clear_is_all_of_segments_clear(seed):
+    """The path buffering's polyline test (end-point Gamma carried to the next segment,
+    stopping at the first hit) answers ``all(segments_clear)`` of the polyline's segments:
+    random walks of short and long steps (clear and blocked ones, both met), walks through
+    boundary points (touching: blocked) and a walk of repeated vertices."""
+    rng = np.random.default_rng(900 + seed)
+    w = random_star_world(rng, int(rng.integers(1, 20)))
+    pw = pack_world(w)
+    bpts, _ = _boundary_samples(w, rng, 2)
+    seen = set()
+    for q in range(60):
+        n = int(rng.integers(2, 80))
+        P = np.cumsum(rng.normal(scale=rng.choice([0.005, 0.05, 0.5]), size=(n, 2)), axis=0)
+        P += rng.uniform(0, 10, 2)
+        if q % 10 == 0:  # a vertex on an obstacle's boundary
+            P[n // 2] = bpts[q % len(bpts)]
+        if q % 10 == 1:
+            P = np.repeat(P, 2, axis=0)  # zero-length segments
+        P = np.ascontiguousarray(P)
+        expected = bool(np.all(segments_clear(w, P[:-1], P[1:])))
+        got = polyline_clear_kernel(P, pw.vx, pw.vy, pw.ang, pw.off, pw.xr, pw.rad, 1e-12)
+        assert got == expected
+        seen.add(expected)
+    assert seen == {True, False}
 
 
 def test_world_packer_packs_a_new_obstacle_tuple_only():

@@ -240,30 +240,40 @@ def _edge_index(k, phi, ang, off):
 
 
 @kernel(internal=True)
-def _boundary(k, px, py, vx, vy, ang, off, xr):
-    """Gamma, outward normal, unit ray direction and |r - xr| for obstacle k at point (px, py).
-
-    Returns (gamma, nx, ny, mux, muy, d); at the reference point gamma = 0 and mu = (0, 0).
-    """
+def _ray_hit(k, px, py, vx, vy, ang, off, xr):
+    """Where the ray from xr[k] through (px, py) leaves obstacle k: (gamma, j, ux, uy, d) with
+    ``j`` the edge it crosses (:func:`_edge_index`), ``(ux, uy)`` the unit ray direction and
+    ``d = |r - xr|``; at the reference point gamma = 0 and u = (0, 0).  The one computation of
+    Gamma that :func:`_boundary` and the segment test share."""
     dx = px - xr[k, 0]
     dy = py - xr[k, 1]
     d = math.hypot(dx, dy)
     j = _edge_index(k, math.atan2(dy, dx), ang, off)
+    if d == 0.0:
+        return 0.0, j, 0.0, 0.0, 0.0
     ax = vx[j] - xr[k, 0]
     ay = vy[j] - xr[k, 1]
     ex = vx[j + 1] - vx[j]
     ey = vy[j + 1] - vy[j]
-    le = math.hypot(ex, ey)
-    nx = ey / le
-    ny = -ex / le
-    if d == 0.0:
-        return 0.0, nx, ny, 0.0, 0.0, 0.0
     ux = dx / d
     uy = dy / d
     # ray xr + t u meets the edge line at t = cross(a, e) / cross(u, e)
     t = (ax * ey - ay * ex) / (ux * ey - uy * ex)
     g = d / t
-    return g * g, nx, ny, ux, uy, d
+    return g * g, j, ux, uy, d
+
+
+@kernel(internal=True)
+def _boundary(k, px, py, vx, vy, ang, off, xr):
+    """Gamma, outward normal, unit ray direction and |r - xr| for obstacle k at point (px, py).
+
+    Returns (gamma, nx, ny, mux, muy, d); at the reference point gamma = 0 and mu = (0, 0).
+    """
+    g, j, ux, uy, d = _ray_hit(k, px, py, vx, vy, ang, off, xr)
+    ex = vx[j + 1] - vx[j]
+    ey = vy[j + 1] - vy[j]
+    le = math.hypot(ex, ey)
+    return g, ey / le, -ex / le, ux, uy, d
 
 
 @kernel(internal=True)
@@ -375,15 +385,11 @@ def _gamma_batch(pts, vx, vy, ang, off, xr):
 
 
 @kernel(internal=True)
-def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
-    """True when the closed segment [a, b] meets the closed obstacle k (Gamma <= 1 + margin).
-
-    Only the edges in the angular sweep of the segment about xr can meet it (the obstacle is
-    starshaped w.r.t. xr), so the test costs O(log n + edges swept).
-    """
+def _near_circle(k, ax, ay, bx, by, xr, rad):
+    """False when the segment [a, b] certainly misses obstacle k: its distance from xr[k]
+    exceeds the bounding radius ``rad[k]`` (padded by 1e-9)."""
     cx = xr[k, 0]
     cy = xr[k, 1]
-    # quick rejection by the bounding circle: distance from xr to the segment
     sx = bx - ax
     sy = by - ay
     ll = sx * sx + sy * sy
@@ -393,12 +399,16 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
         tt = min(1.0, max(0.0, tt))
     qx = ax + tt * sx - cx
     qy = ay + tt * sy - cy
-    if qx * qx + qy * qy > (rad[k] * (1.0 + 1e-9)) ** 2:
-        return False
-    if _boundary(k, ax, ay, vx, vy, ang, off, xr)[0] <= 1.0 + margin:
-        return True
-    if _boundary(k, bx, by, vx, vy, ang, off, xr)[0] <= 1.0 + margin:
-        return True
+    return not qx * qx + qy * qy > (rad[k] * (1.0 + 1e-9)) ** 2
+
+
+@kernel(internal=True)
+def _sweep_hits(k, ja, jb, ax, ay, bx, by, vx, vy, off, xr):
+    """The last test of :func:`_segment_hits`, both ends outside obstacle k: whether the
+    segment passes through xr[k] or touches an edge of its angular sweep from edge ``ja``
+    (of a) to edge ``jb`` (of b)."""
+    cx = xr[k, 0]
+    cy = xr[k, 1]
     pax = ax - cx
     pay = ay - cy
     pbx = bx - cx
@@ -407,8 +417,6 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
     dt = pax * pbx + pay * pby
     if cr == 0.0 and dt <= 0.0:
         return True  # the segment passes through the reference point
-    ja = _edge_index(k, math.atan2(pay, pax), ang, off)
-    jb = _edge_index(k, math.atan2(pby, pbx), ang, off)
     if cr < 0.0:
         ja, jb = jb, ja
     lo = off[k]
@@ -423,6 +431,26 @@ def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
         if j == lo + nedge:
             j = lo
     return False
+
+
+@kernel(internal=True)
+def _segment_hits(k, ax, ay, bx, by, vx, vy, ang, off, xr, rad, margin):
+    """True when the closed segment [a, b] meets the closed obstacle k (Gamma <= 1 + margin).
+
+    Only the edges in the angular sweep of the segment about xr can meet it (the obstacle is
+    starshaped w.r.t. xr), so the test costs O(log n + edges swept).  Quick rejection by the
+    bounding circle (:func:`_near_circle`); the sweep starts and ends at the edges of the end
+    points' Gamma (the same atan2 and search).
+    """
+    if not _near_circle(k, ax, ay, bx, by, xr, rad):
+        return False
+    ga, ja, _, _, _ = _ray_hit(k, ax, ay, vx, vy, ang, off, xr)
+    if ga <= 1.0 + margin:
+        return True
+    gb, jb, _, _, _ = _ray_hit(k, bx, by, vx, vy, ang, off, xr)
+    if gb <= 1.0 + margin:
+        return True
+    return _sweep_hits(k, ja, jb, ax, ay, bx, by, vx, vy, off, xr)
 
 
 @kernel(internal=True)
@@ -441,6 +469,58 @@ def _segments_clear_batch(a, b, vx, vy, ang, off, xr, rad, margin):
         out[i] = segment_clear(a[i, 0], a[i, 1], b[i, 0], b[i, 1], vx, vy, ang, off, xr, rad,
                                 margin)
     return out
+
+
+@kernel(internal=True)
+def segment_clear_carry(ax, ay, bx, by, ga, ea, ha, gb, eb, hb, vx, vy, ang, off, xr, rad,
+                        margin):
+    """:func:`segment_clear` (the same tests in the same order, the same answer) for a caller
+    that tests several segments from one point or along a polyline: ``ga[k], ea[k]`` hold the
+    start point's Gamma and edge of obstacle k where ``ha[k]`` (computed and set here where
+    missing), and the end point's are written to ``gb, eb, hb`` (``hb`` cleared first; every
+    obstacle that the bounding circles do not rule out has them when the segment is clear).
+    After a clear segment, its end is the next start: swap the two triples."""
+    m = xr.shape[0]
+    for k in range(m):
+        hb[k] = False
+    for k in range(m):
+        if not _near_circle(k, ax, ay, bx, by, xr, rad):
+            continue
+        if not ha[k]:
+            ga[k], ea[k], _, _, _ = _ray_hit(k, ax, ay, vx, vy, ang, off, xr)
+            ha[k] = True
+        if ga[k] <= 1.0 + margin:
+            return False
+        gb[k], eb[k], _, _, _ = _ray_hit(k, bx, by, vx, vy, ang, off, xr)
+        hb[k] = True
+        if gb[k] <= 1.0 + margin:
+            return False
+        if _sweep_hits(k, ea[k], eb[k], ax, ay, bx, by, vx, vy, off, xr):
+            return False
+    return True
+
+
+@kernel
+def polyline_clear_kernel(P, vx, vy, ang, off, xr, rad, margin):
+    """True when every segment [P[i], P[i + 1]] is clear (``all`` of
+    :func:`_segments_clear_batch` over them: the same tests, the same answer), stopping at
+    the first blocked one; a vertex's Gamma per obstacle is computed once
+    (:func:`segment_clear_carry`)."""
+    m = xr.shape[0]
+    ga = np.empty(m)
+    gb = np.empty(m)
+    ea = np.empty(m, dtype=np.int64)
+    eb = np.empty(m, dtype=np.int64)
+    ha = np.zeros(m, dtype=np.bool_)
+    hb = np.zeros(m, dtype=np.bool_)
+    for i in range(P.shape[0] - 1):
+        if not segment_clear_carry(P[i, 0], P[i, 1], P[i + 1, 0], P[i + 1, 1], ga, ea, ha,
+                                   gb, eb, hb, vx, vy, ang, off, xr, rad, margin):
+            return False
+        ga, gb = gb, ga
+        ea, eb = eb, ea
+        ha, hb = hb, ha
+    return True
 
 
 # ------------------------------------------------------------------------------ Python API

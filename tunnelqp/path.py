@@ -31,7 +31,8 @@ from tunnelqp.field import (
     field_batch,
     field_point,
     pack_world,
-    segment_clear,
+    polyline_clear_kernel,
+    segment_clear_carry,
     segments_clear,
 )
 from tunnelqp.validation import check_point
@@ -522,6 +523,17 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
     code = 3
     px = 0.0  # the field direction of the last step taken (none yet)
     py = 0.0
+    fresh = False  # (ex, ey) is the field at (x, y): kept while a step is halved
+    ex = ey = 0.0
+    # the segment tests' Gamma of each obstacle at (x, y) and at a step's end: a halved step
+    # starts at the same point, a step taken at the last one's end (segment_clear_carry)
+    m = xr.shape[0]
+    ga = np.empty(m)
+    gb = np.empty(m)
+    ea = np.empty(m, dtype=np.int64)
+    eb = np.empty(m, dtype=np.int64)
+    ha = np.zeros(m, dtype=np.bool_)
+    hb = np.zeros(m, dtype=np.bool_)
     for _ in range(max_attempts):
         if s >= N:
             code = 0
@@ -535,11 +547,13 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
         last = N - s <= ds
         h = N - s if last else ds
         near = dp_max * h >= dg  # the goal is within reach: go straight to it if clear
-        ex = ey = 0.0
         if near:
-            straight = segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin)
+            straight = segment_clear_carry(x, y, gx, gy, ga, ea, ha, gb, eb, hb, vx, vy, ang,
+                                           off, xr, rad, margin)
         else:
-            ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
+            if not fresh:  # (a halved step starts at the same point: the same field)
+                ex, ey = field_point(x, y, gx, gy, vx, vy, ang, off, xr, crep, inv_react, True)
+                fresh = True
             if ex == 0.0 and ey == 0.0:
                 code = 2
                 break
@@ -549,7 +563,8 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
             # at Gamma ~ 1) and its Euler steps zigzag across the ray to the goal instead of
             # approaching it (docs/design/liveness.md, "Rooms and doorways").
             straight = (px * ex + py * ey < 0.0 and dp_max * (N - s) >= dg
-                        and segment_clear(x, y, gx, gy, vx, vy, ang, off, xr, rad, margin))
+                        and segment_clear_carry(x, y, gx, gy, ga, ea, ha, gb, eb, hb, vx, vy,
+                                                ang, off, xr, rad, margin))
         if straight:
             x = gx
             y = gy
@@ -563,9 +578,14 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
         if not near:
             nx = x + dp_max * h * ex
             ny = y + dp_max * h * ey
-            if segment_clear(x, y, nx, ny, vx, vy, ang, off, xr, rad, margin):
+            if segment_clear_carry(x, y, nx, ny, ga, ea, ha, gb, eb, hb, vx, vy, ang, off, xr,
+                                   rad, margin):
                 x = nx
                 y = ny
+                fresh = False
+                ga, gb = gb, ga
+                ea, eb = eb, ea
+                ha, hb = hb, ha
                 s = N if last else s + h
                 out[k, 0] = x
                 out[k, 1] = y
@@ -616,9 +636,9 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
     P = P[_head(True, seglen > 1e-12)]
     if P.shape[0] < 2:
         return None
+    if not polyline_clear_kernel(P, pw.vx, pw.vy, pw.ang, pw.off, pw.xr, pw.rad, 1e-12):
+        return None  # (every segment tested as segments_clear tests it, stopping at a hit)
     A, B = P[:-1], P[1:]
-    if not np.all(segments_clear(pw, A, B)):
-        return None
     E = B - A
     ee = np.einsum("ij,ij->i", E, E)
 
@@ -644,15 +664,15 @@ def _buffered(pw: PackedWorld, previous: Any, r0: np.ndarray, p: np.ndarray, rho
         # turned back at its end (the integration continues from the last end point: a
         # reversed field there folds the path into a hairpin that the MPC "follows" while
         # standing still).  At rg the field vanishes, so an end point at rg is not checked.
+        # (the field once per point: segment k starts at point k + 1 and ends at point k + 2)
         dirs = (pts[2:] - pts[1:-1]) / seg[1:, None]
         ends = pts[2:]
         at_goal = np.hypot(ends[:, 0] - rg[0], ends[:, 1] - rg[1]) <= 1e-9
-        heads = np.vstack([pts[1:-1], ends[~at_goal]])
-        eta = field_batch(heads, rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
-                           1.0 / reactivity, True)
-        n = dirs.shape[0]
-        c = np.einsum("ij,ij->i", eta, np.vstack([dirs, dirs[~at_goal]]))
-        if np.min(c[:n]) < min_cos or (c.size > n and np.min(c[n:]) < min(min_cos, 0.0)):
+        eta = field_batch(pts[1:], rg[0], rg[1], pw.vx, pw.vy, pw.ang, pw.off, pw.xr, crep,
+                          1.0 / reactivity, True)
+        c_start = np.einsum("ij,ij->i", eta[:-1], dirs)
+        c_end = np.einsum("ij,ij->i", eta[1:][~at_goal], dirs[~at_goal])
+        if np.min(c_start) < min_cos or (c_end.size and np.min(c_end) < min(min_cos, 0.0)):
             return None
     s = _head(0.0, np.cumsum(seg)) / dp_max
     return pts, s
