@@ -472,6 +472,14 @@ def _segments_clear_batch(a, b, vx, vy, ang, off, xr, rad, margin):
 
 
 @kernel(internal=True)
+def carry_buffers(m):
+    """The two triples (Gamma, edge, known) of :func:`segment_clear_carry` for ``m``
+    obstacles, nothing known."""
+    return (np.empty(m), np.empty(m, dtype=np.int64), np.zeros(m, dtype=np.bool_),
+            np.empty(m), np.empty(m, dtype=np.int64), np.zeros(m, dtype=np.bool_))
+
+
+@kernel(internal=True)
 def segment_clear_carry(ax, ay, bx, by, ga, ea, ha, gb, eb, hb, vx, vy, ang, off, xr, rad,
                         margin):
     """:func:`segment_clear` (the same tests in the same order, the same answer) for a caller
@@ -506,13 +514,7 @@ def polyline_clear_kernel(P, vx, vy, ang, off, xr, rad, margin):
     :func:`_segments_clear_batch` over them: the same tests, the same answer), stopping at
     the first blocked one; a vertex's Gamma per obstacle is computed once
     (:func:`segment_clear_carry`)."""
-    m = xr.shape[0]
-    ga = np.empty(m)
-    gb = np.empty(m)
-    ea = np.empty(m, dtype=np.int64)
-    eb = np.empty(m, dtype=np.int64)
-    ha = np.zeros(m, dtype=np.bool_)
-    hb = np.zeros(m, dtype=np.bool_)
+    ga, ea, ha, gb, eb, hb = carry_buffers(xr.shape[0])
     for i in range(P.shape[0] - 1):
         if not segment_clear_carry(P[i, 0], P[i, 1], P[i + 1, 0], P[i + 1, 1], ga, ea, ha,
                                    gb, eb, hb, vx, vy, ang, off, xr, rad, margin):

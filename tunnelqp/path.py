@@ -28,6 +28,7 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.field import (
     PackedWorld,
+    carry_buffers,
     field_batch,
     field_point,
     pack_world,
@@ -527,13 +528,7 @@ def _integrate(x, y, s, ds, gx, gy, dp_max, N, ds0, ds_min, max_attempts,
     ex = ey = 0.0
     # the segment tests' Gamma of each obstacle at (x, y) and at a step's end: a halved step
     # starts at the same point, a step taken at the last one's end (segment_clear_carry)
-    m = xr.shape[0]
-    ga = np.empty(m)
-    gb = np.empty(m)
-    ea = np.empty(m, dtype=np.int64)
-    eb = np.empty(m, dtype=np.int64)
-    ha = np.zeros(m, dtype=np.bool_)
-    hb = np.zeros(m, dtype=np.bool_)
+    ga, ea, ha, gb, eb, hb = carry_buffers(xr.shape[0])
     for _ in range(max_attempts):
         if s >= N:
             code = 0
