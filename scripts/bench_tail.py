@@ -1,0 +1,203 @@
+#!/usr/bin/env python
+"""Where the step's tail goes: per family, the exclusive thread CPU of the stage functions in
+the steps at or above each episode's percentile ``--q`` of step CPU.
+
+Runs seeded campaign episodes (``tunnelqp.scenes.random_scene``) in this process, with
+wrappers round the workspace stage's phases (the clearance search, the goal reference, the
+connectivity test, the reuse test, the detour rule, cluster-and-starify and its pieces, the
+fallback world, the route waypoint), ``reference_path`` and the MPC solve.  Each wrapper
+counts its own thread CPU minus that of the wrappers called inside it (exclusive), so the
+items add up to the step; ``glue`` is the rest of the step (the controller's own work: the
+input contract, the sweeps, the escapes, the reporting).  A wrapper costs a few microseconds
+(two ``time.thread_time`` calls): read items below ~0.05 ms as noise.
+
+Usage::
+
+    python scripts/bench_tail.py --family rooms,crowd --seeds 600-605 --clock cpu
+    python scripts/bench_tail.py --family all --robot unicycle --seeds 600 --q 99 --top 5
+
+``--clock cpu`` gives every budget in thread CPU time (what fires is what a loaded machine
+would do at that CPU speed); ``--clock frozen`` lets every stage run to its end (the same work
+in every run of the same code: compare versions with it).  The tables are printed; ``--json``
+writes every step's items.
+"""
+
+from __future__ import annotations
+
+import argparse
+import collections
+import json
+import os
+import sys
+import time
+import warnings
+
+import numpy as np
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+if ROOT not in sys.path:  # run from a checkout without installing
+    sys.path.insert(0, ROOT)
+
+import tunnelqp  # noqa: E402
+import tunnelqp.controller as controller  # noqa: E402
+import tunnelqp.world.cluster as cluster  # noqa: E402
+import tunnelqp.world.workspace as workspace  # noqa: E402
+from tunnelqp.scenes import random_scene  # noqa: E402
+
+FAMILIES = ("clutter", "crowd", "dynamic", "narrow", "rooms")
+ROBOTS = ("unicycle", "omnidirectional", "bicycle")
+
+#: (module, function, label): the functions timed, as the module that calls them sees them.
+TIMED = (
+    (workspace, "_clearance", "clearance"),
+    (workspace, "_goal_reference", "goal reference"),
+    (workspace, "separated_cached", "connectivity"),
+    (workspace, "_reuse", "reuse test"),
+    (workspace, "_detour", "detour rule"),
+    (workspace, "cluster_and_starify", "cluster-and-starify (rest)"),
+    (workspace, "fallback_star_world", "fallback world (waypoint)"),
+    (workspace, "route_waypoint", "route waypoint"),
+    (cluster, "_starify_cluster", "clusters"),
+    (cluster, "_intersecting_pairs", "intersection pairs"),
+    (cluster, "_convexify", "convexification"),
+    (cluster, "fallback_star_world", "fallback world"),
+    (controller, "modify_workspace", "workspace (rest)"),
+    (controller, "reference_path", "path"),
+)
+
+
+class Timers:
+    """Exclusive thread CPU per label for the current step."""
+
+    def __init__(self) -> None:
+        self.acc: dict[str, float] = collections.defaultdict(float)
+        self._inner: list[float] = []
+
+    def wrap(self, module, name: str, label: str) -> None:
+        f = getattr(module, name)
+
+        def timed(*args, **kwargs):
+            t = time.thread_time()
+            self._inner.append(0.0)
+            try:
+                return f(*args, **kwargs)
+            finally:
+                dt = time.thread_time() - t
+                self.acc[label] += dt - self._inner.pop()
+                if self._inner:
+                    self._inner[-1] += dt
+
+        setattr(module, name, timed)
+
+
+def run_episode(key: str, clock: str, timers: Timers) -> list[dict]:
+    """Every step of one episode: ``{"step": cpu, label: cpu, ..., "status": ...}`` [s]."""
+    fam, rob, seed = key.split("/")
+    sc = random_scene(fam, rob, int(seed))
+    ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(budget_clock=clock))
+    solve, step = ctrl.mpc.solve, ctrl.step
+    rows: list[dict] = []
+
+    def timed_solve(*args, **kwargs):
+        t = time.thread_time()
+        try:
+            return solve(*args, **kwargs)
+        finally:
+            timers.acc["mpc"] += time.thread_time() - t
+
+    def timed_step(*args, **kwargs):
+        timers.acc.clear()
+        t = time.thread_time()
+        out = step(*args, **kwargs)
+        rows.append({"step": time.thread_time() - t, **timers.acc})
+        return out
+
+    ctrl.mpc.solve, ctrl.step = timed_solve, timed_step
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        res = tunnelqp.simulate(sc, ctrl, keep_infos=True)
+    for row, info in zip(rows, res.step_infos, strict=False):
+        world = info.world
+        row["status"] = str(world.status) if world is not None else "none"
+    return rows
+
+
+def _seeds(text: str) -> list[int]:
+    out: list[int] = []
+    for part in text.split(","):
+        lo, _, hi = part.partition("-")
+        out.extend(range(int(lo), int(hi or lo) + 1))
+    return out
+
+
+def tail_table(episodes: dict[str, list[dict]], q: float) -> dict[str, dict]:
+    """Per family: the steps at or above each episode's q-th percentile of step CPU, their
+    mean step and the mean of each item [ms], and the world statuses met."""
+    out: dict[str, dict] = {}
+    for key, rows in episodes.items():
+        fam = key.split("/")[0]
+        step = np.array([r["step"] for r in rows])
+        cut = np.percentile(step, q)
+        d = out.setdefault(fam, {"steps": 0, "step_ms": 0.0, "items": collections.Counter(),
+                                 "status": collections.Counter()})
+        for r in rows:
+            if r["step"] < cut:
+                continue
+            d["steps"] += 1
+            d["step_ms"] += 1e3 * r["step"]
+            items = {k: v for k, v in r.items() if k not in ("step", "status")}
+            for k, v in items.items():
+                d["items"][k] += 1e3 * v
+            d["items"]["glue"] += 1e3 * (r["step"] - sum(items.values()))
+            d["status"][r["status"]] += 1
+    for d in out.values():
+        n = max(d["steps"], 1)
+        d["step_ms"] /= n
+        d["items"] = {k: v / n for k, v in d["items"].most_common()}
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--family", default="rooms,crowd", help="comma-separated, or 'all'")
+    ap.add_argument("--robot", default="all", help="comma-separated, or 'all'")
+    ap.add_argument("--seeds", default="600-602", help="e.g. 600-605 or 600,612")
+    ap.add_argument("--clock", choices=("cpu", "frozen", "wall"), default="cpu")
+    ap.add_argument("--q", type=float, default=95.0, help="percentile of step CPU per episode")
+    ap.add_argument("--top", type=int, default=0, help="also list each episode's N slowest steps")
+    ap.add_argument("--json", default=None, help="write every step's items to this file")
+    args = ap.parse_args(argv)
+    fams = FAMILIES if args.family == "all" else tuple(args.family.split(","))
+    robs = ROBOTS if args.robot == "all" else tuple(args.robot.split(","))
+    timers = Timers()
+    for module, name, label in TIMED:
+        timers.wrap(module, name, label)
+    episodes: dict[str, list[dict]] = {}
+    for fam in fams:
+        for rob in robs:
+            for seed in _seeds(args.seeds):
+                key = f"{fam}/{rob}/{seed}"
+                rows = episodes[key] = run_episode(key, args.clock, timers)
+                ms = 1e3 * np.array([r["step"] for r in rows])
+                print(f"{key}: {len(ms)} steps, step CPU median {np.median(ms):.2f} / p99 "
+                      f"{np.percentile(ms, 99):.2f} / max {ms.max():.2f} ms", flush=True)
+                for i in np.argsort(-ms)[:args.top]:
+                    items = sorted(((k, v) for k, v in rows[i].items()
+                                    if k not in ("step", "status")), key=lambda kv: -kv[1])
+                    print(f"    step {i}: {ms[i]:.2f} ms ({rows[i]['status']}) " + ", ".join(
+                        f"{k} {1e3 * v:.2f}" for k, v in items if v >= 1e-4))
+    print(f"\nsteps at or above each episode's p{args.q:g} of step CPU (clock {args.clock}), "
+          "mean per step [ms]; load average " + ", ".join(f"{x:.1f}" for x in os.getloadavg()))
+    for fam, d in tail_table(episodes, args.q).items():
+        print(f"\n{fam}: {d['steps']} steps, mean {d['step_ms']:.2f} ms; worlds "
+              + ", ".join(f"{k} {v}" for k, v in d["status"].items()))
+        for k, v in d["items"].items():
+            print(f"    {k:28s} {v:7.2f}")
+    if args.json:
+        with open(args.json, "w") as fh:
+            json.dump({"clock": args.clock, "q": args.q, "episodes": episodes}, fh)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
