@@ -94,8 +94,11 @@ def test_ds_structured_statuses_for_a_robot_in_collision_and_a_blocked_step():
     assert isinstance(ws, StageStatus) and ws.status == "robot_in_collision" and ws.degraded
     assert ws.reason and info.statuses["workspace"] == str(ws)
     # a fast robot (a 4 m step) with no halvings allowed cannot step past the box: blocked
+    # (the frozen budget clock: a loaded machine must not turn the complete world into a
+    # budget fallback, which is not what this asserts)
     fast = Omnidirectional(radius=0.2, vmax=20.0)
-    u, info = DSController(fast, max_halvings=0).step(
+    frozen = ControllerParams(budget_clock="frozen")
+    u, info = DSController(fast, frozen, max_halvings=0).step(
         np.array([0.0, 0.0]), [shapely.box(1.0, -0.5, 1.5, 0.5)], np.array([5.0, 0.0]))
     assert info.status is StepStatus.FALLBACK and np.array_equal(u, np.zeros(2))
     ds = info.stages["ds"]
