@@ -31,7 +31,6 @@ from tunnelqp.errors import (
 from tunnelqp.escape import (
     EscapeKind,
     EscapeReason,
-    certified_in_phases,
     clearance,
     escape_input,
     realign_input,
@@ -44,8 +43,8 @@ from tunnelqp.path import reference_path, tunnel_radius
 from tunnelqp.stall import StallMonitor, StepKind
 from tunnelqp.stepinfo import GoalStatus, StageStatus, StepInfo, StepStatus
 from tunnelqp.sweep import (
+    PhaseGuard,
     approaching_sweeps,
-    escape_phases,
     in_reach,
     poses_many,
     swept_obstacles,
@@ -290,7 +289,7 @@ class TunnelController:
         self._estimate = None
         attempts = [obstacles]
         notes: dict[str, StageStatus] = {}
-        guard: list[Any] | None = None  # [phases the input must miss, robot inside a sweep]
+        guard: PhaseGuard | None = None  # what the input must miss (a sweep within reach)
         if p.v_obs_max is not None:
             # velocity-aware (tunnelqp.sweep): each obstacle's set until t + dt, valid by
             # construction (convex sums, unions and buffers of the validated poses)
@@ -311,9 +310,8 @@ class TunnelController:
                 near = in_reach(full, pos, reach)  # (measured once: the sets and the phases)
                 swept = within_reach(full, obstacles, pos, reach, near)
                 if any(s is not o for s, o in zip(swept, obstacles, strict=True)):
-                    guard = [escape_phases(raw, swept, pos, reach, t, p.dt, p.v_obs_max,
-                                           obstacles, near),
-                             bool(np.any(shapely.intersects_xy(swept, *map(float, pos))))]
+                    guard = PhaseGuard(raw, swept, pos, reach, t, p.dt, p.v_obs_max,
+                                       obstacles, near)
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
         # the detour rule only for a robot that turns in place: a car's turns need the wider
@@ -338,8 +336,8 @@ class TunnelController:
                     if attempt + 1 < len(attempts):
                         # inside a sweep of the world (A2' fails): a phase-certified escape
                         # (escapes on), else the poses at t (off: the paper's guarantee)
-                        ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
-                              if guard is not None and guard[0] is not None else None)
+                        ue = (escape_input(robot, x, p.dt, guard.phases, cap=p.rho0)
+                              if guard is not None and guard.phases is not None else None)
                         if ue is not None:
                             timings["workspace"] = clock_now() - t0
                             self._world = self._path = None
@@ -437,15 +435,15 @@ class TunnelController:
                                     goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
-        ok = guard is None or certified_in_phases(robot, x, u, p.dt, guard[0])
-        if guard is not None and (guard[1] or not ok):
-            ue = (escape_input(robot, x, p.dt, guard[0], cap=p.rho0)
-                  if guard[0] is not None else None)
+        ok = guard is None or guard.certifies(robot, x, u, p.dt)
+        if guard is not None and (guard.inside or not ok):
+            ue = (escape_input(robot, x, p.dt, guard.phases, cap=p.rho0)
+                  if guard.phases is not None else None)
             if ue is not None or not ok:
                 u = np.asarray(robot.standstill(x) if ue is None else ue, dtype=float)
                 status, stages["sweep"] = StepStatus.FALLBACK, (
                     StageStatus("fallback", _NOT_CERTIFIED) if ue is None else StageStatus(
-                        "escape", "robot inside an obstacle's sweep" if guard[1]
+                        "escape", "robot inside an obstacle's sweep" if guard.inside
                         else "the planned input meets a sweep"))
         # a running car turn counts what is applied, not what it proposed (the guard above)
         self._turn.applied(robot, p.dt, x, t, u)
@@ -603,18 +601,18 @@ class TunnelController:
     def _halt(self, x: np.ndarray, t: float, pos: np.ndarray, goal: np.ndarray, tic: float,
               timings: dict[str, float], stages: dict[str, StageStatus], *, world: Any = None,
               path: Any = None, obstacles: Any = None, escape: np.ndarray | None = None,
-              guard: list[Any] | None = None) -> tuple[np.ndarray, StepInfo]:
+              guard: PhaseGuard | None = None) -> tuple[np.ndarray, StepInfo]:
         """The certified last resort: an escape to more clearance when ``obstacles`` are given
         and one is certified (:func:`tunnelqp.escape.escape_input`), or the certified
         ``escape`` input already found, else the stand-still input (the position does not
-        change).  ``guard = [phases]``: a sweep is within the robot's reach (velocity-aware, the
-        world built on the poses at t), an escape found against them is kept only when
-        certified against the phases."""
+        change).  ``guard``: a sweep is within the robot's reach (velocity-aware, the world
+        built on the poses at t), an escape found against them is kept only when certified
+        in continuous time (:meth:`tunnelqp.sweep.PhaseGuard.certifies`)."""
         u = np.asarray(self.robot.standstill(x), dtype=float)
         if escape is not None or (obstacles is not None and self.params.escape):
             ue = escape if escape is not None else self._escape_input(x, t, obstacles, None)
             if ue is not None and guard is not None \
-                    and not certified_in_phases(self.robot, x, ue, self.params.dt, guard[0]):
+                    and not guard.certifies(self.robot, x, ue, self.params.dt):
                 ue, stages = None, {**stages, "sweep": StageStatus("fallback", _NOT_CERTIFIED)}
             if ue is not None:
                 moved = np.any(self.robot.h(self.robot.f(x, ue, self.params.dt)) != pos)

@@ -85,12 +85,14 @@ from typing import Any
 import numpy as np
 import shapely
 
+from tunnelqp.escape import certified_in_phases
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions, ring_unions_flat
 from tunnelqp.geometry.hull import ahead_hulls, convex_sums
 from tunnelqp.geometry.rings import ring_offsets
 
-__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "approaching_sweeps",
+__all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "PhaseGuard",
+           "approaching_sweeps",
            "escape_phases", "in_reach", "poses_many", "sweep_phases", "swept_obstacles",
            "swept_pieces_many", "within_reach"]
 
@@ -718,3 +720,50 @@ def escape_phases(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
                 return phases
             return sweep_phases(obstacles, t, dt, v_obs_max, n, swept, near, first)
     return None
+
+
+class PhaseGuard:
+    r"""What a velocity-aware step's applied input must miss when a sweep is within the
+    robot's reach: the sets :math:`\mathcal S'_j` of :func:`within_reach` (``swept``) and,
+    built only when asked for, their phases (:func:`escape_phases`).
+
+    :meth:`certifies` tries the whole period first: a segment :math:`[p_k, p_{k+1}]` that
+    misses every :math:`\mathcal S'_j` is free at every instant of the period (the robot is
+    on it throughout, every obstacle within reach inside :math:`\mathcal S_j =
+    \mathcal S'_j` throughout, the others out of reach; :func:`within_reach`), which is the
+    one-phase case of the phase certificate (``escape.certified_in_phases`` with the single
+    phase ``swept``).  Only when that fails are the phases built and the sub-segments tested
+    against them (a finer split admits moves closer to an obstacle).  Both certificates are
+    valid, so accepting either keeps Theorem 2; a phase set lies inside its period's set
+    (up to the rounding of the sub-interval's ends, far below any clearance), so an input
+    the period certifies is one the phases certify too: the decisions are the eager ones,
+    without the phases in most steps (in crowd and dynamic runs, about two in three
+    guarded steps certify on the period or stand).
+    """
+
+    __slots__ = ("_args", "_built", "_phases", "inside", "swept")
+
+    def __init__(self, obstacles: Sequence[Any], swept: np.ndarray, p: np.ndarray,
+                 reach: float, t: float, dt: float, v_obs_max: float,
+                 poses: Sequence[shapely.Geometry], near: np.ndarray) -> None:
+        self.swept = swept
+        #: whether the robot is inside one of the sets (A2' fails: it escapes first)
+        self.inside = bool(np.any(shapely.intersects_xy(swept, float(p[0]), float(p[1]))))
+        self._args = (obstacles, swept, p, reach, t, dt, v_obs_max, poses, near)
+        self._built = False
+        self._phases: list[np.ndarray] | None = None
+
+    @property
+    def phases(self) -> list[np.ndarray] | None:
+        """:func:`escape_phases` of the step (built on first use), None when no split frees
+        the robot."""
+        if not self._built:
+            self._phases = escape_phases(*self._args)
+            self._built = True
+        return self._phases
+
+    def certifies(self, robot: Any, x: np.ndarray, u: np.ndarray, dt: float) -> bool:
+        """Whether ``u`` is certified in continuous time: it stands, or its segment misses
+        the whole period's sets, or its sub-segments miss the phases (class docstring)."""
+        return (certified_in_phases(robot, x, u, dt, [self.swept])
+                or certified_in_phases(robot, x, u, dt, self.phases))
