@@ -251,3 +251,56 @@ def test_velocity_tracks_do_not_depend_on_the_order_of_the_ids():
         assert np.array_equal(a.known, b.known[back])
         assert bool(a.known.all()) == (k > 0)
     np.testing.assert_allclose(a.velocities, v, atol=1e-9)
+
+
+@pytest.mark.parametrize("robot_name", ["unicycle", "omnidirectional"])
+def test_phase_guard_certifies_what_the_eager_phases_certify_and_builds_them_lazily(robot_name):
+    """sweep.PhaseGuard on a real crowd: for every candidate input of a robot placed beside
+    an obstacle (a sweep within reach), its decision is the eager one (the phases built at
+    once, ``certified_in_phases``); the phases are built only when the whole period does not
+    certify; and every input it certifies keeps the robot's position outside every
+    obstacle (dilated by the robot radius) at 21 instants of the period (the sampled
+    continuous-time guarantee, on the true poses)."""
+    from tunnelqp.escape import candidate_inputs, certified_in_phases
+    from tunnelqp.sweep import PhaseGuard, in_reach
+
+    sc = random_scene("crowd", robot_name, 2)
+    robot, dt, a = sc.robot, sc.dt, sc.robot.radius
+    obs = [ClockedObstacle(o.dilate(a), 0.0) for o in sc.obstacles]
+    lazy = certified = decided = 0
+    samples = np.linspace(0.0, 1.0, 21)
+    for t in (0.0, 2.0):
+        poses = np.empty(len(obs), dtype=object)
+        poses[:] = poses_many(obs, t)
+        full = np.empty(len(obs), dtype=object)
+        full[:] = swept_obstacles(obs, t, dt, 1e9, poses)
+        during = [np.asarray(poses_many(obs, t + s * dt), dtype=object) for s in samples]
+        for j in range(0, len(obs), 4):  # beside obstacle j, 5 cm off its sweep
+            c = np.asarray(poses[j].centroid.coords[0])
+            far = c + np.array([3.0, 0.0])
+            q = np.asarray(shapely.shortest_line(full[j], shapely.Point(far)).coords[0])
+            pos = q + 0.05 * (far - q) / np.hypot(*(far - q))
+            if np.any(shapely.intersects_xy(full, *pos)):
+                continue
+            x = np.array(sc.x0, dtype=float)
+            x[:2] = pos
+            reach = robot.reach(x, dt)
+            near = in_reach(full, pos, reach)
+            swept = within_reach(full, poses, pos, reach, near)
+            args = (obs, swept, pos, reach, t, dt, 1e9, poses, near)
+            eager = escape_phases(*args)
+            for u in candidate_inputs(robot, x, pos - c, dt):
+                guard = PhaseGuard(*args)
+                got = guard.certifies(robot, x, u, dt)
+                assert got == certified_in_phases(robot, x, u, dt, eager)
+                decided += 1
+                lazy += not guard.built
+                if guard.built:  # (built only when the whole period did not certify)
+                    assert not certified_in_phases(robot, x, u, dt, [swept])
+                if got:
+                    certified += 1
+                    p1 = robot.h(robot.f(x, u, dt))
+                    for s, at in zip(samples, during, strict=True):
+                        assert not np.any(shapely.intersects_xy(at, *(pos + s * (p1 - pos))))
+    assert decided > 40 and certified > 10 and lazy > decided // 4
+

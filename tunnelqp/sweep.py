@@ -40,9 +40,10 @@ coming at it only (below): it certifies the input it applies against the sweeps 
 sub-intervals of the period (:func:`escape_phases`: the period split into sub-intervals,
 :data:`ESCAPE_PHASES`, the robot's sub-segment of each missing that sub-interval's sweep) or
 moves by a certified escape (:func:`tunnelqp.escape.escape_input` against the phases), else it
-stands. Hence, under (A1') alone, every period in which the robot moves is free of contact,
-every contact begins while it stands and none is its fault (``tunnelqp.contacts``; Theorem 2 of
-docs/design/continuous_time.md).
+stands (:class:`PhaseGuard`: the whole period is tried first, the phases are built only when
+its segment meets a sweep). Hence, under (A1') alone, every period in which the robot moves
+is free of contact, every contact begins while it stands and none is its fault
+(``tunnelqp.contacts``; Theorem 2 of docs/design/continuous_time.md).
 
 **Plan on where obstacles head, certify the period within reach** (sixth session,
 docs/design/continuous_time.md section 6).  With escapes on (the default) the controller
@@ -734,11 +735,11 @@ class PhaseGuard:
     one-phase case of the phase certificate (``escape.certified_in_phases`` with the single
     phase ``swept``).  Only when that fails are the phases built and the sub-segments tested
     against them (a finer split admits moves closer to an obstacle).  Both certificates are
-    valid, so accepting either keeps Theorem 2; a phase set lies inside its period's set
-    (up to the rounding of the sub-interval's ends, far below any clearance), so an input
-    the period certifies is one the phases certify too: the decisions are the eager ones,
-    without the phases in most steps (in crowd and dynamic runs, about two in three
-    guarded steps certify on the period or stand).
+    valid, so accepting either keeps Theorem 2.  A phase set is the sweep over a
+    sub-interval, inside the period's set up to the rounding of the sub-interval's ends
+    and, on a curved path, its chords' own margins: only there could the period certify an
+    input the phases refuse (safely), and the recorded decisions are the eager ones
+    (docs/design/aware_step.md), without the phases in most guarded steps.
     """
 
     __slots__ = ("_args", "_built", "_phases", "inside", "swept")
@@ -752,6 +753,11 @@ class PhaseGuard:
         self._args = (obstacles, swept, p, reach, t, dt, v_obs_max, poses, near)
         self._built = False
         self._phases: list[np.ndarray] | None = None
+
+    @property
+    def built(self) -> bool:
+        """Whether the phases have been built (:attr:`phases` asked for)."""
+        return self._built
 
     @property
     def phases(self) -> list[np.ndarray] | None:
