@@ -33,6 +33,7 @@ from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.turn import (
+    SLOT_KEEP,
     TURN_LEG,
     TURN_LEG_MAX,
     TURN_SPEED,
@@ -1192,3 +1193,25 @@ def test_a_realignment_undone_by_the_mpc_starts_a_turn() -> None:
                       displacement=lambda s: 0.0)
         assert (u is not None) == (k == 2)
     assert turn.reason == EscapeReason.CYCLE
+
+
+def test_a_slot_exit_uses_the_slot_width_for_its_legs() -> None:
+    """bicycle_slot_keep (narrow/bicycle/713, mechanism 36): a car across a slot 12 cm wider
+    than itself after the dilation, 1.8 rad off its axis, 3.7 cm from either wall.  The
+    drive-out's legs kept (1 - f) rho0 = 3 cm from the walls: one step of 5 cm a leg and a
+    1.2 s steering swap after each (on 3f12d04 the car left the slot after 30 s and timed out
+    2.5 m from the goal).  Legs that may end ``SLOT_KEEP`` from the walls are twice as long and
+    the car arrives; every drive-out step still ends at least min(``SLOT_KEEP``, its
+    clearance) from the obstacles (and its segment misses them, checked by ``_run``)."""
+    res = _run("bicycle_slot_keep", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    sc = tunnelqp.load_scenario(SCENES / "bicycle_slot_keep.yaml")
+    polys = np.array([o.at(0.0).buffer(sc.robot.radius) for o in sc.obstacles], dtype=object)
+    legs = []
+    for k, info in enumerate(res.step_infos):
+        if "escape" in info.stages and info.stages["escape"].status is EscapeKind.DRIVE_OUT:
+            d0, d1 = (float(shapely.distance(polys, shapely.Point(p)).min())
+                      for p in res.positions[k:k + 2])
+            assert d1 >= min(SLOT_KEEP, d0) - 1e-9
+            legs.append(float(np.hypot(*(res.positions[k + 1] - res.positions[k]))))
+    assert max(legs) > 0.05

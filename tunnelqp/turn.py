@@ -55,7 +55,10 @@ aimed at that point undid each other a step each), which needs
 ``ALIGNED``; kept up to ``TURN_ENTER``) it reverses along the path
 (:func:`tunnelqp.escape.back_step`) until its clearance reaches ``BACK_ROOM``, where the
 MPC, or a turn with room for its legs, takes over; the legs re-aim the rear only inside the
-slot (clearance below ``BACK_ENTER``): a back-out whose rear loses the way outside it ends.
+slot (clearance below ``BACK_ENTER``): a back-out whose rear loses the way outside it ends.  The
+legs of a slot exit keep ``SLOT_KEEP`` from the obstacles instead of ``keep``: in a slot a
+few cm wider than the car, (1 - f) rho0 left one step a leg and a steering swap after each
+(docs/design/liveness.md, mechanism 36).
 
 Any other turn that starts in a *slot* (walls within ``BACK_ENTER`` on both sides of the way,
 at the car and ``SLOT_PROBE`` behind it: a channel, not a doorway's jamb) *drives out*
@@ -115,6 +118,7 @@ __all__ = [
     "MISS",
     "REALIGN_RUNS",
     "SHORT_PATH",
+    "SLOT_KEEP",
     "SLOT_PROBE",
     "SLOT_WIDTH",
     "TURN_AHEAD",
@@ -189,6 +193,10 @@ BACK_ROOM = TURN_LEG
 #: (mechanism 24).
 SLOT_WIDTH = 2.0 * BACK_ROOM
 SLOT_PROBE = 0.3
+#: Clearance [m] that the legs of a slot exit (a back-out's or drive-out's turn legs) keep
+#: from the obstacles, instead of the turn's ``keep``: a slot a few cm wider than the car
+#: leaves room for legs only that close to its walls (mechanism 36).
+SLOT_KEEP = 0.01
 
 
 def _in_slot(polys: np.ndarray, pos: np.ndarray, way: np.ndarray) -> bool:
@@ -246,6 +254,7 @@ class MultipointTurn:
         self._cooldown = 0
         self._runs: list[float] = []  # start times of the realignment's runs (realigned)
         self._last = -math.inf  # time of the last realignment step
+        self._seen: tuple[float, np.ndarray] | None = None  # (t, obstacles) of a turn step
 
     def realigned(self, t: float, dt: float) -> None:
         """The controller applied a realignment (:func:`tunnelqp.escape.realign_input`) at
@@ -253,6 +262,14 @@ class MultipointTurn:
         if t - self._last > 1.5 * dt:
             self._runs = [s for s in self._runs if t - s <= TURN_WINDOW] + [t]
         self._last = t
+
+    def _still(self, polys: np.ndarray, t: float, dt: float) -> bool:
+        """Whether the obstacles are those of the turn's step before this one (at ``t - dt``),
+        unmoved (exactly equal geometries, in the same order): a world that stands still."""
+        seen = self._seen
+        if seen is None or not math.isclose(seen[0] + dt, t) or len(seen[1]) != len(polys):
+            return False
+        return bool(np.all(shapely.equals_exact(polys, seen[1], 0.0)))
 
     @property
     def active(self) -> bool:
@@ -330,7 +347,8 @@ class MultipointTurn:
             What the step's world was built from (the sweeps when velocity-aware).
         keep
             The clearance a turn step keeps: each of its positions is at least
-            min(keep, current clearance) from the obstacles.  The controller passes
+            min(keep, current clearance) from the obstacles (a slot exit's legs:
+            min(``SLOT_KEEP``, current clearance)).  The controller passes
             :math:`(1 - f)\rho_0` (``p0_fraction`` f), the clearance at which the workspace
             still admits :math:`\rho_0`; the step's rho (a few cm in a narrow slot) kept the
             legs to a few cm each.
@@ -534,6 +552,11 @@ class MultipointTurn:
         if polys is None:  # (a turn that started at this step has them)
             polys = obstacle_polygons(obstacles, t)
             clear = clearance(polys, pos)
+        # the world stood still since the last step (a slot exit's legs end SLOT_KEEP from
+        # the walls only then: among moving obstacles held for the car, a leg that ended 1 cm
+        # from one boxed the car in)
+        still = bool(leg.out) and not leg.uncertified and self._still(polys, t, dt)
+        self._seen = (t, polys)
         if leg.out:
             if clear >= BACK_ROOM and not leg.uncertified:  # out where a turn has room
                 self._leg = None
@@ -604,8 +627,12 @@ class MultipointTurn:
             fast = open_way and leg.gear > 0 and abs(err) / robot.max_curvature \
                 >= TURN_LOOKAHEAD * dt * TURN_SPEED_FORWARD
             speed = TURN_SPEED_FORWARD if fast else TURN_SPEED
-            u = turn_step(robot, x, dt, polys, ahead, leg.gear, min(keep, clear), speed,
-                          TURN_LOOKAHEAD, sense=leg.sense)
+            # a slot exit's legs may end SLOT_KEEP from the walls: keeping (1 - f) rho0 (3 cm)
+            # in a slot 12 cm wider than the car left one step of 5 cm a leg and a 1.2 s
+            # steering swap after each (liveness.md, mechanism 36)
+            u = turn_step(robot, x, dt, polys, ahead, leg.gear,
+                          min(SLOT_KEEP if still else keep, clear),
+                          speed, TURN_LOOKAHEAD, sense=leg.sense)
             if u is not None:
                 # the leg's distance counts when the input is applied (applied())
                 leg.proposed_at = t
