@@ -331,6 +331,7 @@ class TunnelController:
                         epsilon=p.epsilon, make_convex=p.make_convex,
                         p0_fraction=p.p0_fraction, sliver_fraction=p.sliver_fraction,
                         detour_ratio=p.detour_ratio if robot.turns_in_place else None,
+                        approach_reach=p.approach_reach,
                         budget=budget, previous=self._world, rng=self._rng,
                         cache=self._world_cache, validated=True)
                     break

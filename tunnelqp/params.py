@@ -23,6 +23,7 @@ import numpy as np
 
 from tunnelqp.clock import CLOCKS
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
+from tunnelqp.world.approach import APPROACH_REACH
 from tunnelqp.world.detour import DETOUR_RATIO
 from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION
 from tunnelqp.yamlio import load_yaml
@@ -188,6 +189,7 @@ SPECS: dict[str, Spec] = {
     "p0_fraction": _real(0.0, open_=True, high=1.0, stages=((WS, "p0_fraction"),)),
     "sliver_fraction": _real(0.0, high=1.0, stages=((WS, "sliver_fraction"),)),
     "detour_ratio": _real(1.0, open_=True, optional=True, stages=((WS, "detour_ratio"),)),
+    "approach_reach": _real(0.0, optional=True, stages=((WS, "approach_reach"),)),
     "N": _int(1, (MPC, "N"), (PATH, "N")),
     "dt": _real(0.0, open_=True, stages=((MPC, "dt"),)),
     "cs": _real(0.0, open_=True, stages=((MPC, "cs"),)),
@@ -266,6 +268,13 @@ class ControllerParams:
         gap closed at :math:`\rho` opens at a smaller one); None gives Algorithm 1's
         clearance.  Default :data:`tunnelqp.world.detour.DETOUR_RATIO`.  The controller
         applies it only to robots that turn in place: a car's turns need the wider tunnel.
+    approach_reach : float or None
+        :math:`D \ge 0` [m] of the approach rule (:mod:`tunnelqp.world.approach`): when
+        Algorithm 1 lowered :math:`\rho` because a passage closed at the larger clearances
+        separates :math:`r^0` from :math:`r^g`, the step plans at the largest of them to the
+        last point of the route before the passage, while that point is at least :math:`D`
+        away; None gives Algorithm 1's clearance and goal.  Default
+        :data:`tunnelqp.world.approach.APPROACH_REACH`.
     N : int
         MPC horizon and path horizon (in steps).
     dt : float
@@ -353,6 +362,7 @@ class ControllerParams:
     p0_fraction: float = P0_FRACTION
     sliver_fraction: float = SLIVER_FRACTION
     detour_ratio: float | None = DETOUR_RATIO
+    approach_reach: float | None = APPROACH_REACH
     N: int = 5
     dt: float = 0.2
     cs: float = 500.0

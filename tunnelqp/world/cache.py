@@ -89,6 +89,8 @@ class WorldCache:
     detour : DetourSurvey or None
         The detour rule's survey of route lengths by clearance
         (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
+    approach : Approach or None
+        The approach rule's route and approach goals (:class:`tunnelqp.world.approach.Approach`).
     route_dropped : float or None
         The time of the last call that dropped ``route`` for a star world.
     route_returns : int
@@ -110,6 +112,7 @@ class WorldCache:
     offsets: dict = field(default_factory=dict)
     offset_unions: dict = field(default_factory=dict)
     detour: Any = None
+    approach: Any = None
     route_dropped: float | None = None
     route_returns: int = 0
 
@@ -127,6 +130,7 @@ class WorldCache:
         self.offsets = {}
         self.offset_unions = {}
         self.detour = None
+        self.approach = None
         self.route_dropped = None
         self.route_returns = 0
 

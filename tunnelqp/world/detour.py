@@ -40,12 +40,16 @@ clearance opens; otherwise it decides at once to keep Algorithm 1's clearance (t
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 import shapely
 
+from tunnelqp.clock import now as clock_now
+from tunnelqp.errors import RobotInCollisionError
 from tunnelqp.geometry.visibility import shortest_path
+from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.route import ShrunkObstacles, end_distances
 
 __all__ = [
@@ -56,6 +60,7 @@ __all__ = [
     "SHARE",
     "STRIDE",
     "DetourSurvey",
+    "detour_state",
     "floor_clearance",
     "may_open",
     "route_length",
@@ -250,3 +255,57 @@ class DetourSurvey:
         self.cap = cap
         self.base = base
         self.done = True
+
+
+def detour_state(cache: WorldCache, current: tuple, at: Callable[[float], tuple],
+                 p: np.ndarray, goal: np.ndarray, rho0: float, gamma: float, rho_min: float,
+                 ratio: float, deadline: float, base: np.ndarray,
+                 keys_of: Callable[[float, np.ndarray | None], tuple],
+                 kept: np.ndarray | None = None) -> tuple:
+    r"""The detour rule in :func:`~tunnelqp.world.workspace.modify_workspace`: the state
+    ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
+    clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
+    clearance down (the workspace's clearance search and goal reference).  The survey in
+    ``cache.detour`` is continued (or renewed when stale) while the clock is before
+    ``deadline``; a new survey that cannot pay among the ``base`` polygons (the obstacles:
+    too many vertices, or no pair that a clearance below ``rho`` separates,
+    :func:`~tunnelqp.world.detour.may_open`) decides at once to keep it.  ``kept``: the
+    obstacles the routes are among (a mask; None: all); ``keys_of(rho, hulled)``: the
+    dilation keys of a state (their route supersets carried in ``cache.offsets``, as the
+    route search's)."""
+    rho = current[0]
+    floor = floor_clearance(rho0, gamma, rho_min)
+    survey = cache.detour
+    if survey is None or survey.stale(p, goal, rho0, rho):
+        survey = (DetourSurvey(p.copy(), goal.copy()) if survey is None
+                  else survey.renewed(p, goal))
+        if not may_open(base if kept is None else base[kept], rho, floor):
+            survey.decline(rho)  # no passage opens below rho (or too many vertices)
+    cache.detour = survey
+    states = {rho: current}
+    try:
+        while not survey.done and clock_now() <= deadline:
+            level = survey.next_level(rho, floor, gamma, ratio,
+                                      float(np.hypot(*(current[3] - current[1]))))
+            if level is None:
+                break
+            if level not in states:
+                states[level] = at(level)
+            q, q0, qd, qg, _, qh = states[level]
+            if survey.measured(level, q):
+                continue  # (the sliver rule gave a clearance already measured)
+            keys = keys_of(q, qh)
+            if kept is not None:
+                qd, keys = qd[kept], tuple(k for k, s in zip(keys, kept.tolist(), strict=True)
+                                           if s)
+            # the coarse supersets of unchanged obstacles from the route search's memo
+            seen = ShrunkObstacles(qd, q, keys, offsets=cache.offsets)
+            survey.lengths[q] = route_length(qd, q0, qg, q, seen)
+            cache.offsets = seen.offset_made
+        cap = survey.cap
+        if cap is None or cap >= rho * (1.0 - 1e-12):
+            return current
+        return states[cap] if cap in states else at(cap)
+    except RobotInCollisionError:  # no initial reference at a smaller clearance: this
+        survey.decline(rho)  # survey keeps rho (not renewed, and so retried, every call)
+        return current

@@ -19,15 +19,12 @@ from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
+from tunnelqp.world.approach import SHARE as APPROACH_SHARE
+from tunnelqp.world.approach import plan_approach
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
 from tunnelqp.world.detour import SHARE as DETOUR_SHARE
-from tunnelqp.world.detour import (
-    DetourSurvey,
-    floor_clearance,
-    may_open,
-    route_length,
-)
+from tunnelqp.world.detour import detour_state
 from tunnelqp.world.fallback import fallback_star_world
 from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
@@ -400,57 +397,6 @@ def _reuse(previous: StarWorld | None, dilated: np.ndarray, rho: float, r0: np.n
     return bool(np.isin(np.arange(int(todo.sum())), pairs[0]).all())
 
 
-def _detour(cache: WorldCache, current: tuple, at, p: np.ndarray, goal: np.ndarray,
-            rho0: float, gamma: float, rho_min: float, ratio: float, deadline: float,
-            base: np.ndarray, wkbs: Sequence[bytes], kept: np.ndarray | None = None) -> tuple:
-    r"""The detour rule of :func:`modify_workspace` (:mod:`tunnelqp.world.detour`): the state
-    ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
-    clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
-    clearance down (:func:`_clearance`, :func:`_goal_reference`).  The survey in
-    ``cache.detour`` is continued (or renewed when stale) while the clock is before
-    ``deadline``; a new survey that cannot pay among the ``base`` polygons (the obstacles:
-    too many vertices, or no pair that a clearance below ``rho`` separates,
-    :func:`~tunnelqp.world.detour.may_open`) decides at once to keep it.  ``kept``: the
-    obstacles the routes are among (a mask; None: all); ``wkbs``: the obstacles' keys (their
-    route supersets carried in ``cache.offsets``, as the route search's)."""
-    rho = current[0]
-    floor = floor_clearance(rho0, gamma, rho_min)
-    survey = cache.detour
-    if survey is None or survey.stale(p, goal, rho0, rho):
-        survey = (DetourSurvey(p.copy(), goal.copy()) if survey is None
-                  else survey.renewed(p, goal))
-        if not may_open(base if kept is None else base[kept], rho, floor):
-            survey.decline(rho)  # no passage opens below rho (or too many vertices)
-    cache.detour = survey
-    states = {rho: current}
-    try:
-        while not survey.done and clock_now() <= deadline:
-            level = survey.next_level(rho, floor, gamma, ratio,
-                                      float(np.hypot(*(current[3] - current[1]))))
-            if level is None:
-                break
-            if level not in states:
-                states[level] = at(level)
-            q, q0, qd, qg, _, qh = states[level]
-            if survey.measured(level, q):
-                continue  # (the sliver rule gave a clearance already measured)
-            keys = _dilation_keys(wkbs, q, qh)
-            if kept is not None:
-                qd, keys = qd[kept], tuple(k for k, s in zip(keys, kept.tolist(), strict=True)
-                                           if s)
-            # the coarse supersets of unchanged obstacles from the route search's memo
-            seen = ShrunkObstacles(qd, q, keys, offsets=cache.offsets)
-            survey.lengths[q] = route_length(qd, q0, qg, q, seen)
-            cache.offsets = seen.offset_made
-        cap = survey.cap
-        if cap is None or cap >= rho * (1.0 - 1e-12):
-            return current
-        return states[cap] if cap in states else at(cap)
-    except RobotInCollisionError:  # no initial reference at a smaller clearance: this
-        survey.decline(rho)  # survey keeps rho (not renewed, and so retried, every call)
-        return current
-
-
 def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dict,
                p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
                p0_fraction: float, margin: float, deadline: float | None = None,
@@ -509,7 +455,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                      rng: np.random.Generator | None = None,
                      cache: WorldCache | None = None, validated: bool = False,
                      sliver_fraction: float = SLIVER_FRACTION,
-                     detour_ratio: float | None = None) -> StarWorld:
+                     detour_ratio: float | None = None,
+                     approach_reach: float | None = None) -> StarWorld:
     r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
@@ -611,6 +558,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                          and 1.0 < detour_ratio < math.inf):
         raise InvalidParameterError(
             f"detour_ratio must be None or a finite number > 1, got {detour_ratio!r}")
+    if approach_reach is not None and not (isinstance(approach_reach, int | float)
+                                           and 0.0 <= approach_reach < math.inf):
+        raise InvalidParameterError(
+            f"approach_reach must be None or a finite number >= 0, got {approach_reach!r}")
     rho_min = rho0 / 64.0 if rho_min is None else float(rho_min)
     if not (0.0 < rho_min <= rho0):
         raise InvalidParameterError(f"rho_min must be in (0, rho0={rho0}], got {rho_min!r}")
@@ -667,6 +618,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                           float(sliver_fraction), covers)
     rg, projected = _goal_reference(dilated, goal, margin)
     first = (rho, r0, dilated, rg, projected, hulled)
+    ladder = [first]  # the states tried (the approach rule's levels)
     unions: dict = {}
     d_goal = (float(shapely.distance(base, shapely.Point(goal)).min())
               if projected and len(base) else math.inf)
@@ -689,13 +641,28 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             rho, r0, dilated, rg, projected, hulled = first
             break
         rg, projected = _goal_reference(dilated, goal, margin)
+        ladder.append((rho, r0, dilated, rg, projected, hulled))
         if rho * gamma < rho_min * (1.0 - 1e-12) and separated_cached(
                 dilated, r0, rg, _dilation_keys(wkbs, rho, hulled), cache.unions, unions):
             rho, r0, dilated, rg, projected, hulled = first
             break
+    # the approach rule: a passage closed at the clearances above rho is approached at the
+    # largest of them, to the last point of the route before it (tunnelqp.world.approach)
+    seen = set(last[1]) if last and last[1] is not wkbs else None
+    kept = None if seen is None else np.array([w in seen for w in wkbs], dtype=bool)
+    approach = None
+    if approach_reach is None:
+        cache.approach = None
+    elif not cut and rho < first[0]:
+        approach = plan_approach(cache, ladder, (rho, r0, dilated, rg, projected, hulled),
+                                 goal, float(approach_reach),
+                                 lambda q, h: _dilation_keys(wkbs, q, h), unions, t_start
+                                 + APPROACH_SHARE * budget, margin, kept)
+        if approach is not None:
+            rho, r0, dilated, rg, projected, hulled = approach
     if detour_ratio is None:
         cache.detour = None
-    else:
+    elif approach is None:
         # the detour rule: a smaller ladder clearance when the route at this one is much
         # longer (a gap closed at rho); the lengths only before DETOUR_SHARE of the budget
         def at(level: float) -> tuple:
@@ -704,14 +671,13 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                        float(sliver_fraction), covers)
             return (q, q0, qd, *_goal_reference(qd, goal, margin), qh)
 
-        # routes among the obstacles that did not move since the last call: a gap between
-        # moving obstacles (pedestrians) is no way to plan for
-        seen = set(last[1]) if last and last[1] is not wkbs else None
-        kept = None if seen is None else np.array([w in seen for w in wkbs], dtype=bool)
+        # routes among the obstacles that did not move since the last call (kept): a gap
+        # between moving obstacles (pedestrians) is no way to plan for
         current = (rho, r0, dilated, rg, projected, hulled)
-        rho, r0, dilated, rg, projected, hulled = _detour(
+        rho, r0, dilated, rg, projected, hulled = detour_state(
             cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
-            t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object), wkbs, kept)
+            t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object),
+            lambda q, h: _dilation_keys(wkbs, q, h), kept)
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
@@ -726,7 +692,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     timings = {"rho": t_rho - t_start}
 
     # 3. reuse
-    if _reuse(previous, dilated, rho, r0, rg, keys, cache.index):
+    if (previous is None or previous.waypoint == (approach is not None)) and _reuse(
+            previous, dilated, rho, r0, rg, keys, cache.index):
         t_end = clock_now()
         timings.update(starify=0.0, convexify=0.0, total=t_end - t_start)
         return replace(previous, rho=rho, r0=r0, rg=rg, status=WorldStatus.REUSED,
@@ -777,6 +744,9 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     reason=f"{ALTERNATING if keep else world.reason}; goal: "
                                     f"the route's waypoint ({wp[0]:.4g}, {wp[1]:.4g})"),
                 cluster_cache=world.cluster_cache, waypoint=True)
+    if approach is not None:  # the path ends at the approach goal, the robot does not
+        world = replace(world, waypoint=True, reason=f"{world.reason}; approach: goal "
+                        f"({rg[0]:.4g}, {rg[1]:.4g}) before a passage closed at rho")
     if notes:
         world = replace(world, over_budget=True,
                         reason="; ".join(r for r in (world.reason, *notes) if r))
