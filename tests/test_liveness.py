@@ -68,10 +68,10 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
     return res
 
 
-def _reached_by(name: str, reason: EscapeReason) -> tunnelqp.Robot:
+def _reached_by(name: str, reason: EscapeReason, **overrides) -> tunnelqp.Robot:
     """Run scene ``name``: it reaches its goal with at least one escape step for ``reason``;
     the scene's robot (for tests of the rule on the turn itself)."""
-    res = _run(name, keep_infos=True)
+    res = _run(name, keep_infos=True, **overrides)
     assert res.reached, (res.status, res.positions[-1])
     assert reason in [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
     return tunnelqp.load_scenario(SCENES / f"{name}.yaml").robot
@@ -212,8 +212,12 @@ def test_a_car_that_stood_on_certificate_fallbacks_drives_on_until_the_mpc_certi
     turn window on certificate fallbacks drives on along its path (a drive-out's pursuit,
     certified on the exact model) until the MPC's input is certified again, and it arrives
     (47.2 s on this code).  On the turn itself: an aligned car that stood, in the open, gets a
-    forward step only when the MPC failed, and the exit ends at the first certified MPC input."""
-    robot = _reached_by("bicycle_certificate_stand", EscapeReason.UNCERTIFIED)
+    forward step only when the MPC failed, and the exit ends at the first certified MPC input.
+    The approach rule (mechanism 34) is off here: with it the car keeps a larger clearance
+    before the doorway and arrives without standing on certificate fallbacks, so the scene no
+    longer exercises this remedy."""
+    robot = _reached_by("bicycle_certificate_stand", EscapeReason.UNCERTIFIED,
+                        approach_reach=None)
     x = np.array([0.0, 0.0, 0.0, 0.0])
 
     def poly(s: float) -> np.ndarray:
@@ -1172,8 +1176,10 @@ def test_a_realignment_undone_by_the_mpc_starts_a_turn() -> None:
     turn window start a turn towards the path ``TURN_NEAR`` along (here a drive-out down the
     slot), and the car is more than 1 m on by the end, no collision.  The rule on the turn
     itself: a realigned car 0.3 rad off its near way starts no turn after two runs, and does
-    after the third."""
-    res = _run("bicycle_realign_cycle", keep_infos=True)
+    after the third.  The approach rule (mechanism 34) is off here: with it the car plans at
+    rho0 to the slot's mouth instead of at rho0/8 (4.9 m on in the 12 s, no cycle), so the
+    scene no longer exercises this remedy."""
+    res = _run("bicycle_realign_cycle", keep_infos=True, approach_reach=None)
     reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
     assert EscapeReason.CYCLE in reasons
     assert float(np.hypot(*(res.positions[-1] - res.positions[0]))) > 1.0
