@@ -22,13 +22,13 @@ RHO0 = 0.3
 
 def _building() -> np.ndarray:
     """Two rooms of 5 x 6 m (already dilated by the robot radius), joined by a door in the
-    wall x = 5 whose free width, 0.4 m, is closed in F^rho at rho0 = 0.3 and open at
-    rho0 / 2."""
+    wall x = 5 whose free width, 0.2 m, is closed in F^rho at rho0 = 0.3 and rho0 / 2 and
+    open at rho0 / 4."""
     box = shapely.box
     return np.array([
         box(-0.5, -3.5, 10.5, -3.0), box(-0.5, 3.0, 10.5, 3.5),   # bottom, top
         box(-0.5, -3.5, 0.0, 3.5), box(10.0, -3.5, 10.5, 3.5),    # left, right
-        box(4.9, -3.5, 5.1, -0.2), box(4.9, 0.2, 5.1, 3.5),       # the wall and its door
+        box(4.9, -3.5, 5.1, -0.1), box(4.9, 0.1, 5.1, 3.5),       # the wall and its door
     ], dtype=object)
 
 
@@ -53,9 +53,9 @@ def test_far_from_the_door_the_clearance_stays_rho0_and_is_certified() -> None:
     def kw(reach):
         return dict(rho0=RHO0, budget=1.0, approach_reach=reach)
 
-    # Algorithm 1 (the rule off): the door closes F^rho0, so rho is halved for the whole room
+    # Algorithm 1 (the rule off): the door closes F^rho0, so rho is quartered in the whole room
     old = modify_workspace(obs, [1.5, -1.0], goal, **kw(None))
-    assert old.rho == pytest.approx(RHO0 / 2)
+    assert old.rho == pytest.approx(RHO0 / 4)
     assert "approach" not in old.reason
 
     cache = WorldCache()
@@ -66,16 +66,26 @@ def test_far_from_the_door_the_clearance_stays_rho0_and_is_certified() -> None:
     assert new.rg[0] < 4.9  # the world's goal (the fallback's route waypoint to w) too
     _certified(new, lambda rho: rho == RHO0)
 
-    # at the mouth (within D of the approach goal) Algorithm 1's clearance and the goal
-    near = modify_workspace(obs, [4.2, 0.0], goal, previous=new, cache=cache, **kw(1.0))
-    assert near.rho == pytest.approx(RHO0 / 2) and "approach" not in near.reason
+    # at the mouth (within D of both approach goals) Algorithm 1's clearance and the goal
+    near = modify_workspace(obs, [4.3, 0.0], goal, previous=new, cache=cache, **kw(1.0))
+    assert near.rho == pytest.approx(RHO0 / 4) and "approach" not in near.reason
     # ... and back off a little: the approach goal was reached, it is not planned to again
     back = modify_workspace(obs, [3.0, 0.0], goal, previous=near, cache=cache, **kw(1.0))
-    assert back.rho == pytest.approx(RHO0 / 2) and "approach" not in back.reason
+    assert back.rho == pytest.approx(RHO0 / 4) and "approach" not in back.reason
 
     # beyond the door the goal is joined at rho0: no rule
     past = modify_workspace(obs, [6.0, 0.0], goal, previous=back, cache=cache, **kw(1.0))
     assert past.rho == RHO0 and "approach" not in past.reason
+
+
+def test_one_halving_keeps_algorithm_1() -> None:
+    """A door closed at rho0 only (free width 0.4 m): Algorithm 1's rho0 / 2 leaves a tunnel
+    every robot drives in; the rule does not apply (DEPTH)."""
+    obs = _building()
+    obs[4], obs[5] = shapely.box(4.9, -3.5, 5.1, -0.2), shapely.box(4.9, 0.2, 5.1, 3.5)
+    w = modify_workspace(obs, [1.5, -1.0], [8.0, 0.5], rho0=RHO0, budget=1.0,
+                         approach_reach=1.0)
+    assert w.rho == pytest.approx(RHO0 / 2) and "approach" not in w.reason
 
 
 def test_the_rule_does_not_apply_where_algorithm_1_keeps_rho0() -> None:

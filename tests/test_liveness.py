@@ -214,7 +214,8 @@ def test_a_car_that_stood_on_certificate_fallbacks_drives_on_until_the_mpc_certi
     (47.2 s on this code).  On the turn itself: an aligned car that stood, in the open, gets a
     forward step only when the MPC failed, and the exit ends at the first certified MPC input.
     The approach rule (mechanism 34) is off here: with it the car keeps a larger clearance
-    before the doorway and arrives without standing on certificate fallbacks, so the scene no
+    before the doorway and arrives without standing on certificate fallbacks (37.2 s against
+    47.2 s), so the scene no
     longer exercises this remedy."""
     robot = _reached_by("bicycle_certificate_stand", EscapeReason.UNCERTIFIED,
                         approach_reach=None)

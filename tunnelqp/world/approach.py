@@ -8,7 +8,8 @@ way to it: in ``rooms`` a car drove through open rooms in a tunnel 1-3 cm wide
 
 The rule plans such a step to an intermediate goal instead.  Let :math:`\rho_c < \rho_1` be
 Algorithm 1's clearance and the first clearance of the ladder it tried (the one with a
-nonempty :math:`\mathcal P^0` and no sliver at the robot), and :math:`R` the shortest route
+nonempty :math:`\mathcal P^0` and no sliver at the robot), :math:`\rho_c <` :data:`DEPTH`
+:math:`\rho_1` (else the rule does not apply), and :math:`R` the shortest route
 from :math:`r^0(\rho_c)` to :math:`r^g(\rho_c)` in :math:`\mathcal F^{\rho_c}` (the detour
 rule's coarse supersets, :func:`tunnelqp.world.detour.route_polyline`).  For a ladder value
 :math:`\rho' \in (\rho_c, \rho_1]` that Algorithm 1 tried (its :math:`r^0(\rho')`, dilated
@@ -54,12 +55,19 @@ from tunnelqp.clock import now as clock_now
 from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.world.route import ShrunkObstacles, end_distances, face_holes, separated_cached
 
-__all__ = ["APPROACH_REACH", "SAMPLE_STEP", "SHARE", "Approach",
+__all__ = ["APPROACH_REACH", "DEPTH", "SAMPLE_STEP", "SHARE", "Approach",
            "approach_goal", "farthest_joined", "plan_approach", "route_polyline"]
 
 #: Default :math:`D` [m]: an approach goal nearer than this to :math:`r^0` is not planned to
 #: (the robot is at the passage: Algorithm 1's clearance and goal).
 APPROACH_REACH = 1.0
+#: The rule applies only when Algorithm 1's clearance :math:`\rho_c` is below ``DEPTH`` times
+#: the first clearance it tried (two halvings or more): one halving leaves a tunnel of
+#: :math:`0.45\bar\rho` (13.5 cm at :math:`\bar\rho` = 0.3), in which every robot drives,
+#: and planning to the passage's mouth there cost more at each switch than it saved
+#: (``rooms``, 150 frozen-clock episodes: the car 43 against 44 reached, the omnidirectional
+#: robot 9 against 4 episodes slower; docs/design/liveness.md, mechanism 34).
+DEPTH = 0.5
 #: Route sampling step [m] of the search for :math:`w`.
 SAMPLE_STEP = 0.05
 #: The route is searched only before this share of the workspace budget.
@@ -201,7 +209,7 @@ def plan_approach(cache, ladder: list[tuple], current: tuple, goal: np.ndarray, 
     unchanged since the last call; None: all)."""
     rho_c = current[0]
     levels = [s for s in ladder if s[0] > rho_c * (1.0 + 1e-12)]
-    if not levels:
+    if not levels or rho_c >= DEPTH * ladder[0][0] * (1.0 - 1e-9):
         cache.approach = None
         return None
     state = cache.approach
