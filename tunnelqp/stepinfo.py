@@ -29,6 +29,7 @@ class GoalStatus(enum.StrEnum):
     #: inside an obstacle (dilated by the robot radius): unreachable
     INSIDE_OBSTACLE = "inside_obstacle"
 
+
 class StepStatus(enum.StrEnum):
     """Whether the applied input is the MPC's (``"ok"``; or a hold at the goal) or a substitute."""
 
