@@ -66,7 +66,7 @@ class DSStepInfo:
     timings : dict of str to float
         Seconds per stage (``workspace``, ``field``, ``total``).
     stages : dict of str to StageStatus
-        The structured stage statuses, as in :class:`~tunnelqp.controller.StepInfo`:
+        The structured stage statuses, as in :class:`~tunnelqp.stepinfo.StepInfo`:
         ``workspace`` (the star world's status and reason, or ``robot_in_collision``) and
         ``ds`` (a :class:`DSStatus` and its reason).
     """

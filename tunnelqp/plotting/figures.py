@@ -61,7 +61,7 @@ def plot_step(
     scenario : tunnelqp.scenarios.Scenario
         Gives the obstacles (``obstacles[i].at(t)``), the robot (``h``, ``heading``, radius),
         the goal and the plot ``bounds``.
-    info : tunnelqp.controller.StepInfo
+    info : tunnelqp.stepinfo.StepInfo
         The step to draw: its star world (``world.obstacles``, ``world.dilated``), reference
         path (``path.samples``, ``path.poly``, ``path.e_max``, ``path.N``) and MPC solution
         (``mpc.x_pred``, ``mpc.s_pred``).  Missing parts (a collision fallback) are skipped.
