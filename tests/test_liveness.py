@@ -33,6 +33,7 @@ from tunnelqp.path import integrate_path
 from tunnelqp.simulation import simulate
 from tunnelqp.stall import StallCause, StallMonitor, StepKind
 from tunnelqp.turn import (
+    SLOT_KEEP,
     TURN_LEG,
     TURN_LEG_MAX,
     TURN_SPEED,
@@ -68,10 +69,10 @@ def _run(name: str, settle: float = 0.0, keep_infos: bool = False, **overrides):
     return res
 
 
-def _reached_by(name: str, reason: EscapeReason) -> tunnelqp.Robot:
+def _reached_by(name: str, reason: EscapeReason, **overrides) -> tunnelqp.Robot:
     """Run scene ``name``: it reaches its goal with at least one escape step for ``reason``;
     the scene's robot (for tests of the rule on the turn itself)."""
-    res = _run(name, keep_infos=True)
+    res = _run(name, keep_infos=True, **overrides)
     assert res.reached, (res.status, res.positions[-1])
     assert reason in [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
     return tunnelqp.load_scenario(SCENES / f"{name}.yaml").robot
@@ -212,8 +213,13 @@ def test_a_car_that_stood_on_certificate_fallbacks_drives_on_until_the_mpc_certi
     turn window on certificate fallbacks drives on along its path (a drive-out's pursuit,
     certified on the exact model) until the MPC's input is certified again, and it arrives
     (47.2 s on this code).  On the turn itself: an aligned car that stood, in the open, gets a
-    forward step only when the MPC failed, and the exit ends at the first certified MPC input."""
-    robot = _reached_by("bicycle_certificate_stand", EscapeReason.UNCERTIFIED)
+    forward step only when the MPC failed, and the exit ends at the first certified MPC input.
+    The approach rule (mechanism 34) is off here: with it the car keeps a larger clearance
+    before the doorway and arrives without standing on certificate fallbacks (37.2 s against
+    47.2 s), so the scene no
+    longer exercises this remedy."""
+    robot = _reached_by("bicycle_certificate_stand", EscapeReason.UNCERTIFIED,
+                        approach_reach=None)
     x = np.array([0.0, 0.0, 0.0, 0.0])
 
     def poly(s: float) -> np.ndarray:
@@ -1172,8 +1178,10 @@ def test_a_realignment_undone_by_the_mpc_starts_a_turn() -> None:
     turn window start a turn towards the path ``TURN_NEAR`` along (here a drive-out down the
     slot), and the car is more than 1 m on by the end, no collision.  The rule on the turn
     itself: a realigned car 0.3 rad off its near way starts no turn after two runs, and does
-    after the third."""
-    res = _run("bicycle_realign_cycle", keep_infos=True)
+    after the third.  The approach rule (mechanism 34) is off here: with it the car plans at
+    rho0 to the slot's mouth instead of at rho0/8 (4.9 m on in the 12 s, no cycle), so the
+    scene no longer exercises this remedy."""
+    res = _run("bicycle_realign_cycle", keep_infos=True, approach_reach=None)
     reasons = [i.stages["escape"].reason for i in res.step_infos if "escape" in i.stages]
     assert EscapeReason.CYCLE in reasons
     assert float(np.hypot(*(res.positions[-1] - res.positions[0]))) > 1.0
@@ -1192,3 +1200,25 @@ def test_a_realignment_undone_by_the_mpc_starts_a_turn() -> None:
                       displacement=lambda s: 0.0)
         assert (u is not None) == (k == 2)
     assert turn.reason == EscapeReason.CYCLE
+
+
+def test_a_slot_exit_uses_the_slot_width_for_its_legs() -> None:
+    """bicycle_slot_keep (narrow/bicycle/713, mechanism 36): a car across a slot 12 cm wider
+    than itself after the dilation, 1.8 rad off its axis, 3.7 cm from either wall.  The
+    drive-out's legs kept (1 - f) rho0 = 3 cm from the walls: one step of 5 cm a leg and a
+    1.2 s steering swap after each (on 3f12d04 the car left the slot after 30 s and timed out
+    2.5 m from the goal).  Legs that may end ``SLOT_KEEP`` from the walls are twice as long and
+    the car arrives; every drive-out step still ends at least min(``SLOT_KEEP``, its
+    clearance) from the obstacles (and its segment misses them, checked by ``_run``)."""
+    res = _run("bicycle_slot_keep", keep_infos=True)
+    assert res.reached, (res.status, res.positions[-1])
+    sc = tunnelqp.load_scenario(SCENES / "bicycle_slot_keep.yaml")
+    polys = np.array([o.at(0.0).buffer(sc.robot.radius) for o in sc.obstacles], dtype=object)
+    legs = []
+    for k, info in enumerate(res.step_infos):
+        if "escape" in info.stages and info.stages["escape"].status is EscapeKind.DRIVE_OUT:
+            d0, d1 = (float(shapely.distance(polys, shapely.Point(p)).min())
+                      for p in res.positions[k:k + 2])
+            assert d1 >= min(SLOT_KEEP, d0) - 1e-9
+            legs.append(float(np.hypot(*(res.positions[k + 1] - res.positions[k]))))
+    assert max(legs) > 0.05
