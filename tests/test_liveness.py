@@ -19,6 +19,7 @@ from tunnelqp.arrival import ARRIVAL_TURN, CarArrival, arrival_speed, goal_arc
 from tunnelqp.campaign.episodes import fallback_reason
 from tunnelqp.controller import StepStatus
 from tunnelqp.escape import (
+    LOCK_TOL,
     EscapeKind,
     EscapeReason,
     approach_step,
@@ -908,7 +909,10 @@ def test_bicycle_arrival_on_the_goal_arc() -> None:
     the goal lay on a clear arc tangent to the car's heading: the car drives that arc,
     slowing as sqrt(2 a d), lands on the goal with no pass and return, and stays."""
     res = _run("bicycle_arrival_arc", settle=3.0)
-    assert res.reached and res.time_to_goal < 24.0, (res.status, res.time_to_goal)
+    # before the pass and return 26.0 s; the arc 21.8 s, 25.2 s since the swap drives its
+    # second half (mechanism 37: its first turn drives while the wheel reaches the lock, and
+    # the turns that follow differ; the arc's arrival below is unchanged)
+    assert res.reached and res.time_to_goal < 26.0, (res.status, res.time_to_goal)
     assert _overshoot(res.positions, res.goal) <= GOAL_TOL
     k = round(res.time_to_goal / res.dt)
     assert np.all(np.linalg.norm(res.positions[k:] - res.goal, axis=1) <= GOAL_TOL)
@@ -1222,3 +1226,39 @@ def test_a_slot_exit_uses_the_slot_width_for_its_legs() -> None:
             assert d1 >= min(SLOT_KEEP, d0) - 1e-9
             legs.append(float(np.hypot(*(res.positions[k + 1] - res.positions[k]))))
     assert max(legs) > 0.05
+
+
+def test_bicycle_turn_step_swaps_the_steering_while_driving() -> None:
+    """A forward leg after a reverse leg (the wheel at the opposite lock), in the open: the
+    swap's first half (the wheel on the old side) stands, its second half (the wheel past
+    centre, on the new lock's side) drives in the new gear, turning the heading the leg's way
+    (mechanism 37: the old code stood the whole lock-to-lock swap).  Every moving step keeps
+    the state bounds, a segment clear of the wall and the clearance asked for."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    wall = np.array([shapely.box(-3.0, 1.0, 3.0, 1.5)], dtype=object)
+    lock = float(robot.max_steering)
+    x = robot.initial_state((0.0, 0.0), heading=0.0)
+    x[3] = -lock  # a reverse leg turning counter-clockwise ended at -lock
+    way = np.array([-1.0, 0.2])  # behind the car, to the left: sigma = +1, forward at +lock
+    dt = 0.1
+    stood = driven = 0
+    for _ in range(40):
+        u = turn_step(robot, x, dt, wall, way, 1, min_clearance=0.03, speed=0.5, sense=1,
+                      drive_swap=True)
+        assert u is not None
+        x1 = robot.f(x, u, dt)
+        assert robot.state_in_bounds(x1)
+        assert np.all(u >= robot.u_min) and np.all(u <= robot.u_max)
+        if float(u[0]) == 0.0:
+            assert float(x[3]) < 0.0, "stood with the wheel already on the new side"
+            stood += 1
+        else:
+            assert float(u[0]) > 0.0 and float(x1[2]) >= float(x[2])  # the leg's way
+            if abs(lock - float(x[3])) > LOCK_TOL:
+                driven += 1  # a drive of the swap's second half
+            assert _segment_clear(wall, x[:2], x1[:2])
+            assert float(shapely.distance(wall, shapely.Point(x1[:2])).min()) >= 0.03
+        x = x1
+        if abs(lock - float(x[3])) <= LOCK_TOL and driven:
+            break
+    assert driven >= 3 and stood <= 7, (driven, stood)

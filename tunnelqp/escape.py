@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import enum
 import math
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -387,7 +388,8 @@ _TURN_SPEEDS = (1.0, 0.5, 0.25)
 
 def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
               direction: np.ndarray, gear: int, min_clearance: float, speed: float,
-              lookahead: int = 3, sense: int | None = None) -> np.ndarray | None:
+              lookahead: int = 3, sense: int | None = None, drive_swap: bool = False
+              ) -> np.ndarray | None:
     r"""One certified step of a car's multi-point turn towards ``direction`` in ``gear``.
 
     A car (state :math:`(p, \theta, \delta)`, :math:`\dot\theta = v\tan\delta/L`) turns its
@@ -403,7 +405,12 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
       its lock (this test at :math:`\delta = \delta^*`: explicit Euler moves the first step
       along the heading whatever the steering, so a gear blocked at its lock is blocked
       now, and None makes the caller switch gear before a swap of up to
-      :math:`2\delta_{max}/\dot\delta_{max}` = 1.2 s that leads nowhere);
+      :math:`2\delta_{max}/\dot\delta_{max}` = 1.2 s that leads nowhere); once the wheel is
+      on the lock's side (:math:`\delta\,\delta^* \ge 0`, the swap's second half) and
+      ``drive_swap``, the car
+      drives in the gear while it steers on, when such a drive passes the tests below
+      (:math:`\dot\theta = v\tan\delta/L` then turns the heading the way :math:`\sigma`
+      already), and stands only when none does;
     * else the drive in the gear (speeds ``_TURN_SPEEDS`` of ``speed``, steering towards
       :math:`\delta^*`, :math:`\delta^*/2`, and straight when the gear moves towards
       ``direction``) whose heading error after ``lookahead`` steps (the input held, then the
@@ -415,6 +422,8 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 
     ``sense`` (+1 counter-clockwise, -1 clockwise) fixes :math:`\sigma` (a leg keeps the
     sense it started with); the heading error is then measured the way it turns.
+    ``drive_swap`` lets the swap's second half drive (the caller's rule: where a leg has
+    room, since a drive short of the lock turns less per metre of it).
 
     Returns None when the robot has no steering state (``max_steering``) or no drive in this
     gear qualifies (the caller switches gear).
@@ -450,12 +459,34 @@ def turn_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
         if turn_step(robot, at_lock, dt, obstacles, direction, gear, min_clearance, speed,
                      lookahead, int(sigma)) is None:
             return None
+        if drive_swap and delta * want >= 0.0:
+            # the wheel already on the new lock's side (the second half of a swap): driving
+            # in the gear while it steers on turns the heading the leg's way, so the swap
+            # drives where a candidate passes the same tests (liveness.md, mechanism 37)
+            u = _turn_drive(robot, x, dt, obstacles, gear, [want], steer, remaining,
+                            speed, lookahead, min_clearance)
+            if u is not None:
+                return u
         u = np.array([0.0, steer(want)])
         return u if u[1] != 0.0 and robot.state_in_bounds(robot.f(x, u, dt)) else None
+    locks = [want, want / 2.0] + ([0.0] if gear * math.cos(err) > 0.0 else [])
+    return _turn_drive(robot, x, dt, obstacles, gear, locks, steer, remaining, speed,
+                       lookahead, min_clearance)
+
+
+def _turn_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray, gear: int,
+                locks: list[float], steer: Callable[[float], float],
+                remaining: Callable[[float], float], speed: float, lookahead: int,
+                min_clearance: float) -> np.ndarray | None:
+    """:func:`turn_step`'s drive: of the inputs (speeds ``_TURN_SPEEDS`` of ``speed`` in
+    ``gear``, rates ``steer(goal)`` towards each of ``locks``) whose ``lookahead`` steps keep
+    the state bounds and do not raise ``remaining`` rotation, the one that leaves least whose
+    segments miss the obstacles and whose end points keep ``min_clearance`` (else whose first
+    step does); None when none does or the gear does not exist."""
+    theta = robot.heading(x)
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
     if gear * v_lim <= 0.0:
         return None  # this gear does not exist (a car that cannot reverse)
-    locks = [want, want / 2.0] + ([0.0] if gear * math.cos(err) > 0.0 else [])
     obstacles = np.asarray(obstacles, dtype=object)
     now = remaining(float(theta)) + 1e-9
     cands, errs, paths = [], [], []

@@ -44,7 +44,8 @@ lasts the rotation it has left, :math:`R|e|` between ``TURN_LEG`` and ``TURN_LEG
 ``TURN_SPEED_FORWARD`` while the lookahead of ``TURN_LOOKAHEAD`` steps at the lock does not
 turn past the way, and a turn starts in the gear whose lock the wheel is nearer (a whole step
 of swap saved); :func:`tunnelqp.escape.turn_step` refuses a gear blocked at its lock before the
-swap to it.  Each lock-to-lock swap stands 1.2 s, so fewer and longer legs are the time.
+swap to it.  A lock-to-lock swap takes 1.2 s, its half past centre driving where a drive
+is certified (mechanism 37), so fewer and longer legs are the time.
 
 A car that can reverse and starts a turn with its way behind it (its rear within
 ``BACK_AIM`` of the way) closer than ``BACK_ENTER`` to an obstacle (a slot) *backs out* instead
@@ -229,6 +230,7 @@ class _Leg:
     steps: int = 0
     length: float = TURN_LEG
     proposed_at: float | None = None  # time of the step the last input was proposed for
+    weight: float = 1.0  # of the proposed leg step's distance in travelled (step())
     arc: bool = False  # a goal approach follows its arc (tunnelqp.escape.approach_step)
     approach: bool = True  # False once no approach step was found: legs for the rest
     approaching: bool = False  # an approach step was applied (kept beyond APPROACH)
@@ -320,8 +322,9 @@ class MultipointTurn:
             return
         moved = float(np.hypot(*(robot.h(robot.f(x, u, dt)) - robot.h(x))))
         if moved > 0.0 and float(u[0]) * leg.gear > 0.0:
-            leg.travelled += moved
+            leg.travelled += moved * leg.weight
             leg.idle_switches = 0
+        leg.weight = 1.0
         if leg.travelled >= leg.length:
             leg.gear, leg.travelled = -leg.gear, 0.0
 
@@ -555,7 +558,8 @@ class MultipointTurn:
         # the world stood still since the last step (a slot exit's legs end SLOT_KEEP from
         # the walls only then: among moving obstacles held for the car, a leg that ended 1 cm
         # from one boxed the car in)
-        still = bool(leg.out) and not leg.uncertified and self._still(polys, t, dt)
+        unmoved = self._still(polys, t, dt)
+        still = bool(leg.out) and not leg.uncertified and unmoved
         self._seen = (t, polys)
         if leg.out:
             if clear >= BACK_ROOM and not leg.uncertified:  # out where a turn has room
@@ -630,11 +634,23 @@ class MultipointTurn:
             # a slot exit's legs may end SLOT_KEEP from the walls: keeping (1 - f) rho0 (3 cm)
             # in a slot 12 cm wider than the car left one step of 5 cm a leg and a 1.2 s
             # steering swap after each (liveness.md, mechanism 36)
+            swap = clear >= TURN_ROOM and unmoved
             u = turn_step(robot, x, dt, polys, ahead, leg.gear,
                           min(SLOT_KEEP if still else keep, clear),
-                          speed, TURN_LOOKAHEAD, sense=leg.sense)
+                          speed, TURN_LOOKAHEAD, sense=leg.sense,
+                          # the swap's half past centre drives only in the open (short of
+                          # the lock a drive turns less per metre, and in clutter the room,
+                          # not the time, limits a leg) of a world that stands still (among
+                          # walkers the swap's standing let them pass: mechanism 37)
+                          drive_swap=swap)
             if u is not None:
-                # the leg's distance counts when the input is applied (applied())
+                # the leg's distance counts when the input is applied (applied()); a drive
+                # of the swap (the wheel short of the lock) counts the part of it that turns
+                # as the lock would, tan|delta| / tan(delta_max): a leg of R|e| still turns
+                # |e| (counted whole, the leg ended short and took another swap)
+                lock = float(robot.max_steering)
+                leg.weight = 1.0 if not swap or abs(lock - abs(float(x[3]))) <= LOCK_TOL else min(
+                    1.0, math.tan(abs(float(x[3]))) / math.tan(lock))
                 leg.proposed_at = t
                 return u
             leg.gear, leg.travelled = -leg.gear, 0.0
