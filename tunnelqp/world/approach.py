@@ -11,7 +11,7 @@ Algorithm 1's clearance and the first clearance of the ladder it tried (the one 
 nonempty :math:`\mathcal P^0` and no sliver at the robot), :math:`\rho_c <` :data:`DEPTH`
 :math:`\rho_1` (else the rule does not apply), and :math:`R` the shortest route
 from :math:`r^0(\rho_c)` to :math:`r^g(\rho_c)` in :math:`\mathcal F^{\rho_c}` (the detour
-rule's coarse supersets, :func:`tunnelqp.world.detour.route_polyline`).  For a ladder value
+rule's coarse supersets, :func:`tunnelqp.world.detour.route_search`).  For a ladder value
 :math:`\rho' \in (\rho_c, \rho_1]` that Algorithm 1 tried (its :math:`r^0(\rho')`, dilated
 obstacles), the *approach goal* :math:`w(\rho')` is the farthest point of :math:`R` (sampled
 every :data:`SAMPLE_STEP`) that lies in :math:`\mathcal F^{\rho'}` in the
@@ -52,8 +52,8 @@ import numpy as np
 import shapely
 
 from tunnelqp.clock import now as clock_now
-from tunnelqp.geometry.visibility import shortest_path
-from tunnelqp.world.route import ShrunkObstacles, end_distances, face_holes, separated_cached
+from tunnelqp.world.detour import route_search
+from tunnelqp.world.route import ShrunkObstacles, face_holes, separated_cached
 
 __all__ = ["APPROACH_REACH", "DEPTH", "SAMPLE_STEP", "SHARE", "Approach",
            "approach_goal", "farthest_joined", "plan_approach", "route_polyline"]
@@ -106,11 +106,9 @@ def route_polyline(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
     the :math:`\rho`-dilated obstacles ``dilated`` (``seen``'s supersets at offset 0; they
     contain ``dilated``, so the route lies in :math:`\mathcal F^\rho`), as a polyline; None
     when none exists."""
-    if len(dilated) == 0 or not shapely.intersects(
-            dilated, shapely.linestrings(np.stack([r0, rg]))).any():
-        return np.stack([r0, rg])
-    polys = seen.supersets(end_distances(dilated, r0, rg), 0.0)
-    sp = shortest_path(list(polys), r0, rg)
+    sp = route_search(dilated, r0, rg, seen)
+    if sp is None:
+        return np.stack([r0, rg])  # the segment is free
     if not sp.reachable or len(sp.waypoints) < 2:
         return None
     return np.asarray(sp.waypoints, dtype=float)

@@ -42,6 +42,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import shapely
@@ -64,6 +65,7 @@ __all__ = [
     "floor_clearance",
     "may_open",
     "route_length",
+    "route_search",
 ]
 
 #: Default :math:`\lambda` of :class:`~tunnelqp.params.ControllerParams` (``detour_ratio``);
@@ -115,14 +117,25 @@ def route_length(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray, rho: float
     :class:`~tunnelqp.world.route.ShrunkObstacles` of ``dilated`` whose offset memo (with
     keys) gives the supersets of unchanged obstacles without GEOS calls; default a fresh
     one."""
-    direct = float(np.hypot(*(rg - r0)))
+    sp = route_search(dilated, r0, rg, seen, rho)
+    return float(np.hypot(*(rg - r0))) if sp is None else sp.length
+
+
+def route_search(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
+                 seen: ShrunkObstacles | None, rho: float = 0.0) -> Any:
+    """The shortest path from ``r0`` to ``rg`` among ``seen``'s coarse supersets (offset 0)
+    of the dilated obstacles ``dilated`` (a
+    :func:`~tunnelqp.geometry.visibility.shortest_path` result with ``length``,
+    ``reachable`` and ``waypoints``), or None when the segment
+    ``[r0, rg]`` is free: the one route search of :func:`route_length` and
+    :func:`tunnelqp.world.approach.route_polyline` (``seen`` None: a fresh one for ``rho``)."""
     if len(dilated) == 0 or not shapely.intersects(
             dilated, shapely.linestrings(np.stack([r0, rg]))).any():
-        return direct  # the segment is free
+        return None
     if seen is None:
         seen = ShrunkObstacles(dilated, rho)
     polys = seen.supersets(end_distances(dilated, r0, rg), 0.0)
-    return shortest_path(list(polys), r0, rg).length
+    return shortest_path(list(polys), r0, rg)
 
 
 def may_open(base: np.ndarray, rho: float, floor: float) -> bool:
