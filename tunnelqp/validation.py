@@ -142,7 +142,8 @@ def _as_geometries(obstacles: Any, t: float, what: str) -> np.ndarray:
 
 
 def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
-                    known: Any = None) -> np.ndarray:
+                    known: Any = None,
+                    certify: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
     """Validate a list of obstacles and return their geometries at ``t`` as an object array.
 
     Items are shapely Polygons / MultiPolygons or objects whose ``at(t)`` returns one
@@ -160,6 +161,9 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
     known : array_like of bool, optional
         Items validated in an earlier call (the same immutable geometry): only their type is
         checked again.
+    certify : callable, optional
+        As :class:`ObstacleChecker`'s: ``certify(geoms)`` True on the items to be validated
+        means that they certainly pass every check, which then is not run.
 
     Returns
     -------
@@ -170,7 +174,7 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
     InvalidObstacleError
         Naming the first bad item (``obstacles[i]``) and the problem.
     """
-    return _check_geometries(_as_geometries(obstacles, t, what), what, known)
+    return _check_geometries(_as_geometries(obstacles, t, what), what, known, certify=certify)
 
 
 def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,
@@ -227,7 +231,8 @@ def _check_types(arr: np.ndarray, name: Any) -> None:
 
 
 def _check_geometries(arr: np.ndarray, what: str, known: Any,
-                      types_checked: bool = False, known_typed: bool = False) -> np.ndarray:
+                      types_checked: bool = False, known_typed: bool = False,
+                      certify: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
     """The vectorised checks of :func:`check_obstacles` on an object array of items.
 
     The type check runs on every item (unless ``types_checked``; ``known_typed``: only on the
@@ -236,7 +241,8 @@ def _check_geometries(arr: np.ndarray, what: str, known: Any,
     one vectorised call for the types and three for the validity (coordinates, areas,
     validity: a positive area implies a non-empty geometry, a finite coordinate sum finite
     vertices); a failure runs the checks one by one, so that the message names the first
-    problem of the first bad item.
+    problem of the first bad item.  ``certify`` (see :func:`check_obstacles`) is asked first,
+    after the type check: True skips the validity checks.
     """
     if len(arr) == 0:
         return arr
@@ -256,7 +262,7 @@ def _check_geometries(arr: np.ndarray, what: str, known: Any,
                 _check_types(sub, name)
         elif not _polygonal(arr):
             _check_types(arr, lambda j: f"{what}[{j}]")
-    if len(sub) == 0:
+    if len(sub) == 0 or (certify is not None and certify(sub)):
         return arr
     xy = shapely.get_coordinates(sub)
     if math.isfinite(float(xy.sum())) and (shapely.area(sub) > 0).all() \

@@ -100,11 +100,9 @@ class _Scene:
     offsets: np.ndarray
     convex: np.ndarray
     ext: np.ndarray  # (2, n, 2): angular extents of each part seen from r0 and from rg
-    box: shapely.Polygon
     r0: np.ndarray
     rg: np.ndarray
     pts: np.ndarray  # shapely points r0, rg
-    seg: shapely.Geometry
     epsilon: float
     rng: np.random.Generator | None  # jitter source; None: default_rng(0), made on first use
     prev_obs: list[tuple[set[int], np.ndarray]]  # previous world's (members, xr)
@@ -116,6 +114,7 @@ class _Scene:
     radii: tuple | None = None  # fan_radii(box, X), on demand
     seg5: np.ndarray = field(default_factory=lambda: np.zeros(5))  # r0, rg, strip half-width
     box_xy: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))  # box corners, CCW
+    seg: shapely.Geometry | None = None  # l(r0, rg) (a point when r0 == rg), on demand
     own_parts: bool = False  # owner[i] == i for every part
     areas: np.ndarray | None = None  # per part: its area, on demand (_inherited_centre)
 
@@ -190,11 +189,11 @@ def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
 def _half_plane(scene: _Scene, side: int) -> np.ndarray:
     """The half-plane on ``side`` of l(r0, rg) minus the strip of half-width 0.1 epsilon around
     the line, as ``(qx, qy, nx, ny)``: the points p with ``n . (p - q) >= 0``."""
-    d = scene.rg - scene.r0
-    d = d / np.hypot(*d)
-    n = side * np.array([-d[1], d[0]])
-    q = scene.r0 + STRIP_FRACTION * scene.epsilon * n
-    return np.array([q[0], q[1], n[0], n[1]])
+    r0x, r0y, rgx, rgy, w = scene.seg5.tolist()  # w = STRIP_FRACTION * epsilon
+    dx, dy = rgx - r0x, rgy - r0y
+    h = np.hypot(dx, dy)
+    nx, ny = side * (-(dy / h)), side * (dx / h)
+    return np.array([r0x + w * nx, r0y + w * ny, nx, ny])
 
 
 def _inherited_centre(scene: _Scene, C: list[int], side: int) -> np.ndarray | None:
@@ -361,7 +360,8 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     # quarter of the kernel triangle) with the exact admissible kernel
     for margin in (EXCLUSION_MARGIN * scene.epsilon, 0.0):
         if scene.radii is None:  # only the clearance search needs it (made on first use)
-            scene.radii = fan_radii(scene.box, scene.X)
+            (bx0, by0), (bx1, by1) = scene.box_xy[0], scene.box_xy[2]
+            scene.radii = fan_radii(shapely.box(bx0, by0, bx1, by1), scene.X)
         data = ClearanceData.build(ext, scene.X, scene.radii[0], hp, scene.seg5, kv, sub_xy,
                                    sub_off, margin)
         if data is None:
@@ -405,7 +405,7 @@ def _lone_convex(scene: _Scene, clusters: list[list[int]], pkeys: list, cache_in
         return {}
     if scene.in_strip is None:
         scene.in_strip = rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
-    prevs = [prev_xr.get(_members(scene, [i])) for i in cand]
+    prevs = [prev_xr.get(_members(scene, [i])) for i in cand] if prev_xr else [None] * len(cand)
     has_prev = np.array([q is not None for q in prevs], dtype=bool)
     prev = np.zeros((len(cand), 2))
     for q, x in enumerate(prevs):
@@ -434,7 +434,10 @@ def _cached_star(scene: _Scene, C: list[int], entry) -> tuple[shapely.Polygon, n
     star, xr = entry
     if shapely.intersects(star, scene.pts).any():
         return None
-    if shapely.distance(scene.seg, shapely.Point(xr)) <= STRIP_FRACTION * scene.epsilon:
+    if scene.seg is None:
+        scene.seg = (shapely.linestrings(scene.X) if scene.distinct
+                     else shapely.points(scene.r0))
+    if shapely.distance(scene.seg, shapely.points(xr)) <= STRIP_FRACTION * scene.epsilon:
         return None
     if scene.distinct:
         sub_xy = ring_subset(scene.xy, scene.offsets, C)[0]
@@ -639,12 +642,9 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     hi_x, hi_y = max(bnd[2], r0x, rgx), max(bnd[3], r0y, rgy)
     ext = max(hi_x - lo_x, hi_y - lo_y) + 1.0
     bx0, by0, bx1, by1 = lo_x - 2 * ext, lo_y - 2 * ext, hi_x + 2 * ext, hi_y + 2 * ext
-    box = shapely.box(bx0, by0, bx1, by1)
     distinct = r0x != rgx or r0y != rgy
-    X = np.stack([r0, rg])
-    seg = shapely.linestrings(X) if distinct else shapely.Point(r0)
-    scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, box, r0, rg,
-                   pts, seg, float(epsilon), rng, [], X=X, distinct=distinct)
+    scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, r0, rg, pts, float(epsilon),
+                   rng, [], X=np.array([r0, rg]), distinct=distinct)
     scene.box_xy = np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]])
     scene.own_parts = owners is None and len(parts) == len(arr)
     scene.seg5 = np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon])
@@ -731,7 +731,8 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
         # a one-part convex cluster kept as its own star obstacle is convex already
         known = [len(C) == 1 and bool(scene.convex[C[0]]) and P is scene.polys[C[0]]
                  for P, C in zip(polys_out, clusters, strict=True)]
-        polys_out, convexified = _convexify(polys_out, pts, known)
+        if not all(known):
+            polys_out, convexified = _convexify(polys_out, pts, known)
     obstacles = tuple(
         StarObstacle(P, s[1], _members(scene, C), cv)
         for P, s, C, cv in zip(polys_out, stars, clusters, convexified, strict=True))

@@ -18,6 +18,7 @@ import shapely
 from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
+from tunnelqp.geometry.certain import certainly_valid_polygons
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.approach import SHARE as APPROACH_SHARE
 from tunnelqp.world.approach import plan_approach
@@ -324,7 +325,7 @@ def _goal_reference(dilated: np.ndarray, goal: np.ndarray, margin: float
     goal had to be projected."""
     if len(dilated) == 0:
         return goal.copy(), False
-    g = shapely.Point(goal)
+    g = shapely.points(goal)
     d_all = shapely.distance(dilated, g)
     if d_all.min() > margin:
         return goal.copy(), False
@@ -575,8 +576,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     checked = validated or not dcache  # fully validated here (or by the caller)
     if validated:
         raw = obstacles
-    elif checked:  # nothing seen before: every check in one pass
-        raw = check_obstacles(obstacles, t)
+    elif checked:  # nothing seen before: every check in one pass (none where certified exactly)
+        raw = check_obstacles(obstacles, t, certify=certainly_valid_polygons)
     else:  # types here; validity below, only for geometries not seen at the previous step
         raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     last = cache.keys
@@ -592,8 +593,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         base = check_polygons(raw, "obstacles", known=[w in seen for w in wkbs],
                               types_checked=True)
     margin = _margin(base, p, goal)
-    pp = shapely.Point(p)
-    d_base = shapely.distance(base, pp) if len(base) else np.zeros(0)
+    d_base = shapely.distance(base, shapely.points(p)) if len(base) else np.zeros(0)
     d_p = float(d_base.min()) if len(base) else math.inf
     if d_p <= 0.0:
         i = int(np.argmin(d_base))
