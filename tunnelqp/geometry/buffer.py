@@ -266,7 +266,7 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
     done = np.zeros(len(flat), dtype=bool)
     if simple.any():
         idx = np.flatnonzero(simple)
-        xy, off = ring_arrays(flat[idx])
+        xy, off = ring_arrays(flat[idx], plain=True)
         rings, roff, ok = convex_minkowski_rings(xy, off, R, 4 * quad_segs, r * (1.0 + 1e-9),
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
@@ -282,7 +282,7 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         # arcs; reflex joins are the offset lines' meeting points, as for round joins), moves no
         # vertex farther than r / cos(3 pi / (8q)) = R, and has no arc vertices
         idx = np.flatnonzero(rest & simple)
-        xy, off = ring_arrays(flat[idx])
+        xy, off = ring_arrays(flat[idx], plain=True)
         round_ = max_convex_turns(xy, off) <= (
             3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
         if round_.any():

@@ -106,29 +106,50 @@ def _loop_end(xy, s, e):
 
 @kernel(internal=True)
 def _ring_simple(xy, s, e):
-    """``xy[s:e]`` one closed loop that certainly bounds a valid polygon of positive area."""
+    """``xy[s:e]`` one closed loop that certainly bounds a valid polygon of positive area.
+
+    A loop whose turns are all certain and of one sign and whose edge directions pass once
+    from the lower to the upper half-plane (exact float comparisons) turns once round
+    monotonically: a convex polygon, simple without the edge sweep (as
+    :func:`~tunnelqp.geometry.ringops.certainly_convex`)."""
     m = e - 1 - s  # edges = distinct vertices
     if m < 3 or _loop_end(xy, s, e) != e - 1 or not _in_range(xy, s, e):
         return False
-    lo = np.empty(m)
-    hi = np.empty(m)
     x0 = xy[s, 0]
     area = 0.0
     terms = 0.0
+    first = 0  # the sign of the first turn; 2 once a turn has the other sign
+    wraps = 0  # passes of the edge direction from the lower to the upper half-plane
     for k in range(m):
         a = s + k
         b = a + 1
         c = s + (k + 2) % m  # the vertex after b (b = s + m is the first vertex again)
-        if (xy[a, 0] == xy[b, 0] and xy[a, 1] == xy[b, 1]) or strict_side(
-                xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], xy[c, 0], xy[c, 1]) == 0:
+        side = strict_side(xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], xy[c, 0], xy[c, 1])
+        if (xy[a, 0] == xy[b, 0] and xy[a, 1] == xy[b, 1]) or side == 0:
             return False  # a repeated vertex, or a turn too close to call
-        lo[k] = min(xy[a, 0], xy[b, 0])
-        hi[k] = max(xy[a, 0], xy[b, 0])
+        if first == 0:
+            first = side
+        elif side != first:
+            first = 2
+        d1x = xy[b, 0] - xy[a, 0]
+        d1y = xy[b, 1] - xy[a, 1]
+        d2x = xy[c, 0] - xy[b, 0]
+        d2y = xy[c, 1] - xy[b, 1]
+        if (d2y > 0.0 or (d2y == 0.0 and d2x > 0.0)) and not (
+                d1y > 0.0 or (d1y == 0.0 and d1x > 0.0)):
+            wraps += 1
         t = (xy[b, 0] - x0) * (xy[a, 1] - xy[c, 1])
         area += t
         terms += abs(t)
     if not abs(area) > 2.0 * (m + 4) * _U * terms:
         return False
+    if first != 2 and wraps == 1:
+        return True  # convex
+    lo = np.empty(m)
+    hi = np.empty(m)
+    for k in range(m):
+        lo[k] = min(xy[s + k, 0], xy[s + k + 1, 0])
+        hi[k] = max(xy[s + k, 0], xy[s + k + 1, 0])
     order = np.argsort(lo)
     for p in range(m):
         k = order[p]

@@ -192,6 +192,48 @@ def rings_near_segment(xy, offsets, ax, ay, bx, by, w):
 
 
 @kernel
+def ring_box_pairs(xy, offsets):
+    """The pairs ``(a[k], b[k])``, ``a[k] < b[k]``, of closed rings whose bounding boxes meet
+    (closed boxes: the candidates of an STRtree query of the polygons against themselves,
+    whose envelopes are these boxes), by a sweep over the rings in the order of their least
+    x.  Rings without vertices meet nothing."""
+    n = offsets.shape[0] - 1
+    bb = np.empty((n, 4))
+    for i in range(n):
+        x0 = math.inf
+        y0 = math.inf
+        x1 = -math.inf
+        y1 = -math.inf
+        for q in range(offsets[i], offsets[i + 1]):
+            x0 = min(x0, xy[q, 0])
+            y0 = min(y0, xy[q, 1])
+            x1 = max(x1, xy[q, 0])
+            y1 = max(y1, xy[q, 1])
+        bb[i, 0] = x0
+        bb[i, 1] = y0
+        bb[i, 2] = x1
+        bb[i, 3] = y1
+    order = np.argsort(bb[:, 0])
+    a = np.empty(4 * n + 4, dtype=np.int64)
+    b = np.empty(4 * n + 4, dtype=np.int64)
+    k = 0
+    for p in range(n):
+        i = order[p]
+        for q in range(p + 1, n):
+            j = order[q]
+            if bb[j, 0] > bb[i, 2]:
+                break  # this ring and every later one lie right of ring i
+            if bb[j, 1] <= bb[i, 3] and bb[i, 1] <= bb[j, 3]:
+                if k == a.shape[0]:
+                    a = np.concatenate((a, np.empty(k, dtype=np.int64)))
+                    b = np.concatenate((b, np.empty(k, dtype=np.int64)))
+                a[k] = min(i, j)
+                b[k] = max(i, j)
+                k += 1
+    return a[:k], b[:k]
+
+
+@kernel
 def rings_intersect(xy, offsets, A, B):
     r"""For each pair ``(A[k], B[k])`` of closed rings bounding polygons without holes: whether
     the polygons intersect (as shapely's ``intersects``: touching counts), conservatively.

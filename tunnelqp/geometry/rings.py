@@ -34,17 +34,19 @@ def ring_offsets(sizes) -> np.ndarray:
     """The offsets (int64, ``len(sizes) + 1``) of a flat layout whose rings have ``sizes``
     vertices (a sequence or array of integers): 0, then their running sums."""
     offsets = np.zeros(len(sizes) + 1, dtype=np.int64)
-    np.cumsum(sizes, out=offsets[1:])
+    offsets[1:] = np.asarray(sizes).cumsum()  # (the method: np.cumsum's out= is slower)
     return offsets
 
 
-def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def ring_arrays(polys: np.ndarray, plain: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Flat exterior-ring coordinates (closed rings) and per-ring offsets.
 
     Polygons without holes (the common case) are read directly: their coordinates are their
-    exterior rings', so no ring geometries are made."""
-    plain = (shapely.get_type_id(polys) == 3).all() and not shapely.get_num_interior_rings(
-        polys).any()
+    exterior rings', so no ring geometries are made.  ``plain``: whether every item is a
+    Polygon without holes, when the caller knows (default: tested here)."""
+    if plain is None:
+        plain = (shapely.get_type_id(polys) == 3).all() and not shapely.get_num_interior_rings(
+            polys).any()
     rings = polys if plain else shapely.get_exterior_ring(polys)
     xy = shapely.get_coordinates(rings)
     return np.ascontiguousarray(xy, dtype=np.float64), ring_offsets(

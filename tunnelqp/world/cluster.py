@@ -25,6 +25,7 @@ from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
     component_labels,
     fan_radii,
+    ring_box_pairs,
     rings_intersect,
     rings_near_segment,
     scene_kernels,
@@ -59,19 +60,19 @@ def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
     """Pairs (2, m) of distinct indices ``i < j`` whose polygons (no holes) intersect; with
     ``fresh`` (boolean mask) only the pairs with at least one fresh member.
 
-    Bounding-box candidates from an STRtree, then :func:`rings_intersect` over the candidate
-    pairs (the pairs of ``tree.query(geoms, predicate="intersects")``, plus pairs whose
-    boundaries come within 1e-12 of the scale).  ``rings``: the polygons' exterior rings
-    (:func:`ring_arrays`) when the caller has them."""
-    a, b = shapely.STRtree(geoms).query(geoms)
-    keep = a < b
-    if fresh is not None:
-        keep &= fresh[a] | fresh[b]
-    a, b = a[keep], b[keep]
-    if len(a) == 0:
-        return np.stack([a, b])
+    Bounding-box candidates (:func:`ring_box_pairs`, an STRtree's candidates), then
+    :func:`rings_intersect` over the candidate pairs (the pairs of
+    ``tree.query(geoms, predicate="intersects")``, plus pairs whose boundaries come within
+    1e-12 of the scale).  ``rings``: the polygons' exterior rings (:func:`ring_arrays`) when
+    the caller has them."""
     if rings is None:
         rings = ring_arrays(geoms)
+    a, b = ring_box_pairs(rings[0], rings[1])
+    if fresh is not None:
+        keep = fresh[a] | fresh[b]
+        a, b = a[keep], b[keep]
+    if len(a) == 0:
+        return np.stack([a, b])
     hit = rings_intersect(rings[0], rings[1], a, b)
     return np.stack([a[hit], b[hit]])
 
@@ -635,7 +636,7 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     if hit.any():
         i = int(own_in[pidx[np.flatnonzero(hit)[0]]])
         raise InvalidParameterError(f"r0 or rg lies inside obstacle {i}")
-    xy, off = ring_arrays(polys)
+    xy, off = ring_arrays(polys, plain=True)  # every part a Polygon, its holes filled
     r0x, r0y, rgx, rgy = float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1])
     convex, ext_r, bnd = scene_kernels(xy, off, r0x, r0y, rgx, rgy)
     lo_x, lo_y = min(bnd[0], r0x, rgx), min(bnd[1], r0y, rgy)
@@ -657,8 +658,12 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     keys = list(shapely.to_wkb(arr)) if keys is None else list(keys)
     if len(keys) != len(arr):
         raise InvalidParameterError(f"{len(keys)} keys for {len(arr)} polygons")
-    part_no = np.arange(len(pidx)) - np.searchsorted(pidx, pidx)
-    pkeys = [(keys[i], int(j)) for i, j in zip(pidx.tolist(), part_no.tolist(), strict=True)]
+    if len(pidx) == len(arr):  # every polygon one part: part 0 of its own
+        pkeys = [(k, 0) for k in keys]
+    else:
+        part_no = np.arange(len(pidx)) - np.searchsorted(pidx, pidx)
+        pkeys = [(keys[i], int(j)) for i, j in zip(pidx.tolist(), part_no.tolist(),
+                                                    strict=True)]
     cache_in = ({} if previous is None
                 else previous.cluster_cache if cache is None else cache.cluster)
     cache_out: dict = {}

@@ -22,6 +22,7 @@ from tunnelqp.geometry.ringops import (
     component_labels,
     component_summary,
     convex_flags,
+    ring_box_pairs,
     rings_intersect,
     rings_near_segment,
     scene_kernels,
@@ -115,6 +116,7 @@ def warm_up() -> None:
     two = np.array([0, 5, 10], dtype=np.int64)
     rings_intersect(np.concatenate([sq, sq + 0.5]), two, np.array([0], dtype=np.int64),
                      np.array([1], dtype=np.int64))
+    ring_box_pairs(np.concatenate([sq, sq + 0.5]), two)
     hertel_mehlhorn(sq[:4], np.array([[0, 1, 2], [0, 2, 3]], dtype=np.int64),
                      np.array([-1, -1, 3, 2, -1, -1], dtype=np.int64), 1e-12)
     bisect_seen(sq, np.array([5], dtype=np.int64), np.array([[0.0, 1.0, 0.0, 1.0]]), 2.0, 2.0,

@@ -225,12 +225,11 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
 
 def _margin(geoms: np.ndarray, p: np.ndarray, goal: np.ndarray) -> float:
     """Safety margin kept inside the sets: 1e-4 m, or 1e-6 of the scene size if larger."""
+    size = max(abs(float(p[0]) - float(goal[0])), abs(float(p[1]) - float(goal[1])))
     if len(geoms):
         b = shapely.bounds(geoms)  # (total_bounds adds an errstate context: slower)
-        size = max(float(b[:, 2].max() - b[:, 0].min()), float(b[:, 3].max() - b[:, 1].min()),
-                   float(np.abs(p - goal).max()))
-    else:
-        size = float(np.abs(p - goal).max())
+        lo, hi = b[:, :2].min(axis=0).tolist(), b[:, 2:].max(axis=0).tolist()
+        size = max(hi[0] - lo[0], hi[1] - lo[1], size)
     return max(1e-4, 1e-6 * size)
 
 
