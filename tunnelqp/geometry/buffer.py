@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.rings import ring_arrays, ring_offsets
+from tunnelqp.geometry.rings import ring_arrays
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -270,11 +270,11 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         rings, roff, ok = convex_minkowski_rings(xy, off, R, 4 * quad_segs, r * (1.0 + 1e-9),
                                                   3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
-            counts = np.diff(roff)[ok]
-            out[idx[ok]] = shapely.from_ragged_array(
-                shapely.GeometryType.POLYGON, rings,
-                (ring_offsets(counts), np.arange(len(counts) + 1, dtype=np.int64)))
-            done[idx[ok]] = True
+            if not ok.all():  # a ring not handled has no rows: its end offset repeats
+                idx, roff = idx[ok], np.concatenate((roff[:1], roff[1:][ok]))
+            out[idx] = shapely.from_ragged_array(
+                shapely.GeometryType.POLYGON, rings, (roff, np.arange(len(roff), dtype=np.int64)))
+            done[idx] = True
     rest = ~done
     if rest.any() and simple[rest].any():
         # round simple polygons (every convex turn at most 3 pi / (4q), e.g. a buffered U):

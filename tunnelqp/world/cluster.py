@@ -72,9 +72,9 @@ def _intersecting_pairs(geoms: np.ndarray, fresh: np.ndarray | None = None,
         keep = fresh[a] | fresh[b]
         a, b = a[keep], b[keep]
     if len(a) == 0:
-        return np.stack([a, b])
+        return np.array([a, b])
     hit = rings_intersect(rings[0], rings[1], a, b)
-    return np.stack([a[hit], b[hit]])
+    return np.array([a[hit], b[hit]])
 
 
 def _groups(n: int, pairs: np.ndarray) -> list[list[int]]:
@@ -416,11 +416,11 @@ def _lone_convex(scene: _Scene, clusters: list[list[int]], pkeys: list, cache_in
                                  scene.r0, scene.rg, scene.distinct, scene.in_strip, prev,
                                  has_prev, full_room(scene.epsilon), scene.X)
     out = {}
-    for q, i in enumerate(cand):
-        if code[q] == 1:
+    for q, (i, c) in enumerate(zip(cand, code.tolist(), strict=True)):
+        if c == 1:
             out[i] = (scene.polys[i], np.asarray(prevs[q], dtype=float))
-        elif code[q] == 2:
-            out[i] = (scene.polys[i], np.array([xr[q, 0], xr[q, 1]]))
+        elif c == 2:
+            out[i] = (scene.polys[i], xr[q].copy())
     return out
 
 
