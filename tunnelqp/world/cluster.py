@@ -759,8 +759,9 @@ def on_segment_reason(obstacles: tuple[StarObstacle, ...], r0: np.ndarray, rg: n
         return ""
     d = segment_distances(np.array([o.xr for o in obstacles], dtype=float),
                               float(r0[0]), float(r0[1]), float(rg[0]), float(rg[1]))
-    on = np.flatnonzero(d <= 1e-9 * max(1.0, abs(float(r0[0])), abs(float(r0[1]))))
-    if on.size == 0:
+    near = d <= 1e-9 * max(1.0, abs(float(r0[0])), abs(float(r0[1])))
+    if not near.any():
         return ""
+    on = np.flatnonzero(near)
     return (f"reference point of obstacle(s) {on.tolist()} on l(r0, rg): convergence to rg "
             f"is not guaranteed")

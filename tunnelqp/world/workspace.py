@@ -105,9 +105,12 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
     simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
               & ~shapely.has_z(geoms))
     # a polygon without holes: its coordinates are its exterior ring's
-    sub = geoms[simple]
+    every = bool(simple.all())
+    sub = geoms if every else geoms[simple]
     buf = shapely.get_coordinates(sub).tobytes()
-    bounds = [0, *(16 * np.cumsum(shapely.get_num_coordinates(sub))).tolist()]
+    bounds = [0, *(16 * shapely.get_num_coordinates(sub).cumsum()).tolist()]
+    if every:
+        return [b"P" + buf[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
     keys: list[bytes] = []
     j = 0
     for i, ok in enumerate(simple.tolist()):
