@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 import shapely
+import shapely.affinity
 
 from tunnelqp.geometry.predicates import (
     inside_ring,
@@ -164,6 +165,68 @@ def test_certainly_valid_polygons_only_for_valid_polygons():
     assert certainly_valid_polygons(np.array(scene, dtype=object))
     assert certainly_valid_polygons(conservative_buffer(np.array(good[:20], dtype=object), 0.3,
                                                         method="auto"))
+
+
+def test_check_obstacles_with_the_certificate_is_check_obstacles():
+    """check_obstacles with certify=certainly_valid_polygons (the workspace's cold call)
+    accepts and rejects exactly what check_obstacles does, with the same message: the exact
+    certificate (its convex rings without the edge sweep) only skips GEOS's checks.  Convex
+    rings near degeneracy included: slivers, almost collinear vertices, huge offsets."""
+    from tunnelqp.errors import InvalidObstacleError
+    from tunnelqp.geometry.certain import certainly_valid_polygons
+    from tunnelqp.validation import check_obstacles
+
+    rng = np.random.default_rng(17)
+    polys = _certain_test_polygons(rng)
+    for _k in range(60):
+        pts = rng.normal(size=(int(rng.integers(3, 10)), 2)) * 10.0 ** rng.uniform(-6, 3)
+        hull = shapely.convex_hull(shapely.multipoints(pts + 10.0 ** rng.uniform(0, 9)))
+        polys += [hull, shapely.affinity.scale(hull, 1.0, 10.0 ** -rng.uniform(6, 15))]
+    polys += [shapely.Polygon([(0, 0), (1, 0), (1, 1e-9), (0, 1e-12)]),
+              shapely.Polygon([(0, 0), (1, 0), (2, 1e-15), (2, 1), (0, 1)]),
+              shapely.Polygon([(1e7, 0), (1e7 + 1, 0), (1e7 + 1, 1e-10)])]
+
+    def outcome(g, **kw):
+        try:
+            return check_obstacles([g], **kw)[0] is g
+        except InvalidObstacleError as exc:
+            return str(exc)
+
+    certified = 0
+    for g in polys:
+        assert outcome(g) == outcome(g, certify=certainly_valid_polygons), g.wkt
+        certified += bool(certainly_valid_polygons(np.array([g], dtype=object)))
+    assert certified >= 700
+
+
+def test_ring_box_pairs_are_the_strtree_candidates():
+    """ring_box_pairs gives the pairs i < j of an STRtree query of the polygons against
+    themselves (closed envelopes: boxes touching at an edge or a corner meet, equal boxes
+    meet), on random polygons, boxes on an integer grid and repeated boxes."""
+    from tunnelqp.geometry.ringops import ring_box_pairs
+    from tunnelqp.geometry.rings import ring_arrays
+
+    rng = np.random.default_rng(5)
+    for trial in range(20):
+        polys = []
+        for _ in range(int(rng.integers(1, 40))):
+            if rng.random() < 0.5:
+                x, y = rng.integers(0, 6, 2)
+                w, h = rng.integers(1, 3, 2)
+                polys.append(shapely.box(x, y, x + w, y + h))
+            else:
+                c = rng.uniform(0, 6, 2)
+                polys.append(shapely.convex_hull(shapely.multipoints(
+                    c + rng.normal(size=(6, 2)) * rng.uniform(0.05, 1.5))))
+        polys = [g for g in polys if isinstance(g, shapely.Polygon)]
+        polys += polys[:2]  # repeated geometries
+        arr = np.array(polys, dtype=object)
+        a, b = ring_box_pairs(*ring_arrays(arr))
+        qa, qb = shapely.STRtree(arr).query(arr)
+        want = {(int(i), int(j)) for i, j in zip(qa, qb, strict=True) if i < j}
+        got = list(zip(a.tolist(), b.tolist(), strict=True))
+        assert all(i < j for i, j in got)
+        assert len(got) == len(set(got)) and set(got) == want, trial
 
 
 def test_polyline_clear_is_shapely_intersects():

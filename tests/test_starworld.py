@@ -836,6 +836,32 @@ def test_disjoint_convex_obstacles_are_their_own_star_obstacles(seed):
     assert crossed > 0 or seed > 3  # the scenes are built so that the segment crosses some
 
 
+def _world_bits(w):
+    return (str(w.status), w.reason, w.rho, w.r0.tobytes(), w.rg.tobytes(),
+            [(shapely.to_wkb(o.polygon), np.asarray(o.xr).tobytes(), o.members, o.convexified)
+             for o in w.obstacles])
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_cold_world_of_disjoint_convex_scenes_does_not_depend_on_the_entry(seed):
+    """The cold star world of a disjoint convex scene is the same, bit for bit, whichever way
+    its obstacles enter: ``modify_workspace`` on the raw polygons (validated by the exact
+    certificate, the dilations' rings read without type tests, box candidates by the sweep
+    kernel) or on ``check_obstacles``' array (GEOS's checks, ``validated=True``), and
+    ``cluster_and_starify`` on the world's dilated obstacles as a list (validated there)."""
+    from tunnelqp.validation import check_obstacles
+    from tunnelqp.world import WorldCache, modify_workspace
+
+    polys, p, goal = disjoint_convex_scene(seed, n=8 + 3 * seed)
+    obs = list(conservative_buffer(np.array(polys, dtype=object), 0.25))
+    kw = dict(rho0=0.2, gamma=0.5, budget=10.0)
+    w = modify_workspace(obs, p, goal, cache=WorldCache(), **kw)
+    w2 = modify_workspace(check_obstacles(obs), p, goal, cache=WorldCache(), validated=True, **kw)
+    assert w.status == "complete" and _world_bits(w) == _world_bits(w2)
+    w3 = cluster_and_starify(list(w.dilated), w.r0, w.rg, budget=10.0, rho=w.rho)
+    assert _world_bits(w3) == _world_bits(w)
+
+
 def test_convex_shortcut_keeps_a_previous_centre_that_still_fits():
     """With the previous world, a crossed convex obstacle keeps its reference point when it
     still has room on the preferred side (the world does not jump)."""

@@ -162,8 +162,9 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
         Items validated in an earlier call (the same immutable geometry): only their type is
         checked again.
     certify : callable, optional
-        As :class:`ObstacleChecker`'s: ``certify(geoms)`` True on the items to be validated
-        means that they certainly pass every check, which then is not run.
+        As :class:`ObstacleChecker`'s: ``certify(geoms)`` True on the geometries (without
+        ``known``) means that they certainly pass every check (types included), which then
+        is not run.
 
     Returns
     -------
@@ -174,7 +175,10 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
     InvalidObstacleError
         Naming the first bad item (``obstacles[i]``) and the problem.
     """
-    return _check_geometries(_as_geometries(obstacles, t, what), what, known, certify=certify)
+    arr = _as_geometries(obstacles, t, what)  # geometries or None: certify may read them
+    if certify is not None and known is None and len(arr) and certify(arr):
+        return arr
+    return _check_geometries(arr, what, known)
 
 
 def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,
@@ -231,8 +235,7 @@ def _check_types(arr: np.ndarray, name: Any) -> None:
 
 
 def _check_geometries(arr: np.ndarray, what: str, known: Any,
-                      types_checked: bool = False, known_typed: bool = False,
-                      certify: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
+                      types_checked: bool = False, known_typed: bool = False) -> np.ndarray:
     """The vectorised checks of :func:`check_obstacles` on an object array of items.
 
     The type check runs on every item (unless ``types_checked``; ``known_typed``: only on the
@@ -241,8 +244,7 @@ def _check_geometries(arr: np.ndarray, what: str, known: Any,
     one vectorised call for the types and three for the validity (coordinates, areas,
     validity: a positive area implies a non-empty geometry, a finite coordinate sum finite
     vertices); a failure runs the checks one by one, so that the message names the first
-    problem of the first bad item.  ``certify`` (see :func:`check_obstacles`) is asked first,
-    after the type check: True skips the validity checks.
+    problem of the first bad item.
     """
     if len(arr) == 0:
         return arr
@@ -262,7 +264,7 @@ def _check_geometries(arr: np.ndarray, what: str, known: Any,
                 _check_types(sub, name)
         elif not _polygonal(arr):
             _check_types(arr, lambda j: f"{what}[{j}]")
-    if len(sub) == 0 or (certify is not None and certify(sub)):
+    if len(sub) == 0:
         return arr
     xy = shapely.get_coordinates(sub)
     if math.isfinite(float(xy.sum())) and (shapely.area(sub) > 0).all() \

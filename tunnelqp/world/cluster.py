@@ -190,10 +190,11 @@ def _preferred_side(scene: _Scene, C: list[int], sub_xy: np.ndarray) -> int:
 def _half_plane(scene: _Scene, side: int) -> np.ndarray:
     """The half-plane on ``side`` of l(r0, rg) minus the strip of half-width 0.1 epsilon around
     the line, as ``(qx, qy, nx, ny)``: the points p with ``n . (p - q) >= 0``."""
-    r0x, r0y, rgx, rgy, w = scene.seg5.tolist()  # w = STRIP_FRACTION * epsilon
+    r0x, r0y, rgx, rgy = scene.seg5[:4].tolist()
     dx, dy = rgx - r0x, rgy - r0y
     h = np.hypot(dx, dy)
     nx, ny = side * (-(dy / h)), side * (dx / h)
+    w = STRIP_FRACTION * scene.epsilon
     return np.array([r0x + w * nx, r0y + w * ny, nx, ny])
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import replace
+from itertools import pairwise
 
 import numpy as np
 import shapely
@@ -110,7 +111,7 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
     buf = shapely.get_coordinates(sub).tobytes()
     bounds = [0, *(16 * shapely.get_num_coordinates(sub).cumsum()).tolist()]
     if every:
-        return [b"P" + buf[a:b] for a, b in zip(bounds[:-1], bounds[1:], strict=True)]
+        return [b"P" + buf[a:b] for a, b in pairwise(bounds)]
     keys: list[bytes] = []
     j = 0
     for i, ok in enumerate(simple.tolist()):
