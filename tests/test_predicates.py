@@ -202,7 +202,8 @@ def test_check_obstacles_with_the_certificate_is_check_obstacles():
 def test_ring_box_pairs_are_the_strtree_candidates():
     """ring_box_pairs gives the pairs i < j of an STRtree query of the polygons against
     themselves (closed envelopes: boxes touching at an edge or a corner meet, equal boxes
-    meet), on random polygons, boxes on an integer grid and repeated boxes."""
+    meet; an empty ring meets nothing), on random polygons, boxes on an integer grid and
+    repeated boxes."""
     from tunnelqp.geometry.ringops import ring_box_pairs
     from tunnelqp.geometry.rings import ring_arrays
 
@@ -219,7 +220,7 @@ def test_ring_box_pairs_are_the_strtree_candidates():
                 polys.append(shapely.convex_hull(shapely.multipoints(
                     c + rng.normal(size=(6, 2)) * rng.uniform(0.05, 1.5))))
         polys = [g for g in polys if isinstance(g, shapely.Polygon)]
-        polys += polys[:2]  # repeated geometries
+        polys += [*polys[:2], shapely.Polygon()]  # repeated geometries, an empty one
         arr = np.array(polys, dtype=object)
         a, b = ring_box_pairs(*ring_arrays(arr))
         qa, qb = shapely.STRtree(arr).query(arr)

@@ -198,21 +198,13 @@ def ring_box_pairs(xy, offsets):
     whose envelopes are these boxes), by a sweep over the rings in the order of their least
     x.  Rings without vertices meet nothing."""
     n = offsets.shape[0] - 1
-    bb = np.empty((n, 4))
+    bb = np.empty((n, 4))  # xmin, ymin, xmax, ymax; an empty ring's box is empty
     for i in range(n):
-        x0 = math.inf
-        y0 = math.inf
-        x1 = -math.inf
-        y1 = -math.inf
-        for q in range(offsets[i], offsets[i + 1]):
-            x0 = min(x0, xy[q, 0])
-            y0 = min(y0, xy[q, 1])
-            x1 = max(x1, xy[q, 0])
-            y1 = max(y1, xy[q, 1])
-        bb[i, 0] = x0
-        bb[i, 1] = y0
-        bb[i, 2] = x1
-        bb[i, 3] = y1
+        ring = xy[offsets[i]:offsets[i + 1]]
+        if ring.shape[0] == 0:
+            bb[i] = (math.inf, math.inf, -math.inf, -math.inf)
+        else:
+            bb[i] = (ring[:, 0].min(), ring[:, 1].min(), ring[:, 0].max(), ring[:, 1].max())
     order = np.argsort(bb[:, 0])
     a = np.empty(4 * n + 4, dtype=np.int64)
     b = np.empty(4 * n + 4, dtype=np.int64)
