@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.rings import ring_arrays
+from tunnelqp.geometry.rings import plain_rings, ring_arrays
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -209,7 +209,7 @@ def max_convex_turns(xy, offsets):
 
 
 def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
-                        method: str = "geos"):
+                        method: str = "geos", rings: tuple | None = None):
     r"""Polygon(s) containing the exact Minkowski sum :math:`A \oplus \bar B(0, r)`.
 
     ``method="geos"``: shapely's round buffer by :math:`r/\cos(3\pi/(8q))`
@@ -240,6 +240,9 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         Segments per quarter circle.
     method : {"geos", "auto"}
         See above.
+    rings : tuple, optional
+        With ``method="auto"`` and a 1-D array: :func:`~tunnelqp.geometry.rings.plain_rings`
+        of ``geoms``, when the caller has read it (not read again here).
 
     Returns
     -------
@@ -261,19 +264,17 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
     arr = np.asarray(geoms, dtype=object)
     flat = arr.reshape(-1)
     out = np.empty(len(flat), dtype=object)
-    simple = ((shapely.get_type_id(flat) == 3) & (shapely.get_num_interior_rings(flat) == 0)
-              & ~shapely.has_z(flat)) if len(flat) else np.zeros(0, dtype=bool)
+    simple, xy, off = plain_rings(flat) if rings is None else rings
     done = np.zeros(len(flat), dtype=bool)
     if simple.any():
         idx = np.flatnonzero(simple)
-        xy, off = ring_arrays(flat[idx], plain=True)
-        rings, roff, ok = convex_minkowski_rings(xy, off, R, 4 * quad_segs, r * (1.0 + 1e-9),
-                                                  3.0 * math.pi / (4.0 * quad_segs))
+        sums, roff, ok = convex_minkowski_rings(xy, off, R, 4 * quad_segs, r * (1.0 + 1e-9),
+                                                 3.0 * math.pi / (4.0 * quad_segs))
         if ok.any():
             if not ok.all():  # a ring not handled has no rows: its end offset repeats
                 idx, roff = idx[ok], np.concatenate((roff[:1], roff[1:][ok]))
             out[idx] = shapely.from_ragged_array(
-                shapely.GeometryType.POLYGON, rings, (roff, np.arange(len(roff), dtype=np.int64)))
+                shapely.GeometryType.POLYGON, sums, (roff, np.arange(len(roff), dtype=np.int64)))
             done[idx] = True
     rest = ~done
     if rest.any() and simple[rest].any():

@@ -53,6 +53,18 @@ def ring_arrays(polys: np.ndarray, plain: bool | None = None) -> tuple[np.ndarra
         shapely.get_num_coordinates(rings))
 
 
+def plain_rings(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 2-D Polygons without holes among ``geoms`` and their rings: ``(plain, xy,
+    offsets)``, ``plain`` a boolean mask and ``xy, offsets`` the flat layout of the exterior
+    rings of ``geoms[plain]`` (whose coordinates are their exterior rings'), read once for
+    the callers that need both (the workspace's identity keys and its dilation)."""
+    if len(geoms) == 0:
+        return np.zeros(0, dtype=bool), np.zeros((0, 2)), np.zeros(1, dtype=np.int64)
+    plain = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
+             & ~shapely.has_z(geoms))
+    return plain, *ring_arrays(geoms if plain.all() else geoms[plain], plain=True)
+
+
 def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, np.ndarray]:
     """Rings ``idx`` of a flat layout as a flat layout of their own (coordinates, offsets), in
     the order given: one fancy index instead of one slice and copy per ring (one ring: a view)."""

@@ -20,6 +20,7 @@ from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.geometry.certain import certainly_valid_polygons
+from tunnelqp.geometry.rings import plain_rings
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.approach import SHARE as APPROACH_SHARE
 from tunnelqp.world.approach import plan_approach
@@ -90,27 +91,24 @@ def obstacle_polygons(obstacles: Sequence, t: float = 0.0) -> np.ndarray:
     return check_obstacles(obstacles, t)
 
 
-def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
+def _geometry_keys(geoms: np.ndarray, rings: tuple | None = None) -> list[bytes]:
     """One exact identity key per geometry: for a 2-D Polygon without holes the bytes of its
     exterior coordinates (tagged ``b"P"``), else its WKB (tagged ``b"W"``).  Two geometries
     get the same key iff they have the same type, rings and coordinates, as with WKB, but
-    the common case costs one ``get_coordinates`` call instead of a WKB writer."""
+    the common case costs one ``get_coordinates`` call instead of a WKB writer.  ``rings``:
+    :func:`plain_rings` of ``geoms`` (read here when not given)."""
     n = len(geoms)
     if n == 0:
         return []
-    if n == 1:  # one geometry (a moving obstacle among known ones): scalar tests
+    if n == 1 and rings is None:  # one geometry (a moving obstacle among known ones)
         g = geoms[0]
         if type(g) is shapely.Polygon and not g.has_z and shapely.get_num_interior_rings(g) == 0:
             return [b"P" + shapely.get_coordinates(g).tobytes()]
         return [b"W" + shapely.to_wkb(g)]
-    simple = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
-              & ~shapely.has_z(geoms))
-    # a polygon without holes: its coordinates are its exterior ring's
-    every = bool(simple.all())
-    sub = geoms if every else geoms[simple]
-    buf = shapely.get_coordinates(sub).tobytes()
-    bounds = [0, *(16 * shapely.get_num_coordinates(sub).cumsum()).tolist()]
-    if every:
+    simple, xy, off = plain_rings(geoms) if rings is None else rings
+    buf = xy.tobytes()
+    bounds = (16 * off).tolist()
+    if len(bounds) == n + 1:  # every geometry plain
         return [b"P" + buf[a:b] for a, b in pairwise(bounds)]
     keys: list[bytes] = []
     j = 0
@@ -123,21 +121,23 @@ def _geometry_keys(geoms: np.ndarray) -> list[bytes]:
     return keys
 
 
-def _keys_reusing(geoms: np.ndarray, last: tuple) -> list[bytes]:
+def _keys_reusing(geoms: np.ndarray, last: tuple) -> tuple[list[bytes], tuple | None]:
     """:func:`_geometry_keys` of ``geoms``, taking the key of every geometry that is the very
     object of the last call (``last = (geometries, keys)``, :attr:`WorldCache.keys`) from it:
     a scene whose static obstacles are the same objects and whose moving ones are new computes
     only the new ones' keys.  The last call's geometries are referenced by ``last``, so an
-    ``id`` found there is that object."""
+    ``id`` found there is that object.  Also :func:`plain_rings` of ``geoms`` when every key
+    was computed here (None otherwise), for their dilation."""
     if not last:
-        return _geometry_keys(geoms)
+        rings = plain_rings(geoms)
+        return _geometry_keys(geoms, rings), rings
     memo = {id(g): k for g, k in zip(last[0], last[1], strict=True)}
     keys = [memo.get(id(g)) for g in geoms]
     miss = [i for i, k in enumerate(keys) if k is None]
     if miss:
         for i, k in zip(miss, _geometry_keys(geoms[miss]), strict=True):
             keys[i] = k
-    return keys
+    return keys, None
 
 
 #: Obstacles buffered per call while a dilation deadline is watched (the first chunk is
@@ -163,7 +163,8 @@ def _dilation_keys(wkbs: Sequence[bytes], rho: float, hulled: np.ndarray | None)
 
 def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             store: dict | None = None, deadline: float | None = None,
-            keep_off: tuple = ()) -> tuple[np.ndarray, np.ndarray | None]:
+            keep_off: tuple = (), rings: tuple | None = None
+            ) -> tuple[np.ndarray, np.ndarray | None]:
     """``conservative_buffer(base, rho, method="auto")`` (exact sums with a regular 32-gon for
     convex inputs, GEOS buffers otherwise), taking the polygons whose (key, rho) is in ``cache``
     from it (the previous step's dilations) and buffering only the others.
@@ -174,7 +175,8 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
     than ``2 R + margin`` from each point of ``keep_off = (points, margin)`` (the robot and the
     goal, arrays; :math:`R` the outer dilation radius) gets ``conservative_buffer(hull)``, a
     superset of its dilation, so the initial and goal references are those of the exact
-    dilations.  Returns the polygons and
+    dilations.  ``rings``: :func:`plain_rings` of ``base``, when the caller has it (for a
+    call that buffers every obstacle at once).  Returns the polygons and
     the mask of the hull-dilated ones (None when there are none)."""
     out = np.empty(len(base), dtype=object)
     miss = []
@@ -193,7 +195,8 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             # the first chunk even past the deadline: exact dilations are cached, so a scene
             # whose every step is over budget still has all of them after a few steps
             sel = miss[k:k + size]
-            out[sel] = conservative_buffer(base[sel], rho, method="auto")
+            out[sel] = conservative_buffer(base[sel], rho, method="auto",
+                                           rings=rings if len(sel) == len(base) else None)
             k += len(sel)
             now = clock_now()
             per = (now - t_begin) / k  # seconds per obstacle so far
@@ -217,7 +220,8 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             if not far.all():
                 out[lh[~far]] = conservative_buffer(base[lh[~far]], rho, method="auto")
     elif miss:
-        out[miss] = conservative_buffer(base[miss], rho, method="auto")
+        out[miss] = conservative_buffer(base[miss], rho, method="auto",
+                                        rings=rings if len(miss) == len(base) else None)
     if store is not None:
         if hulled is None:
             store.update(zip(((w, rho) for w in wkbs), out, strict=True))
@@ -405,7 +409,7 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
                p: np.ndarray, d_p: float, rho: float, gamma: float, rho_min: float,
                p0_fraction: float, margin: float, deadline: float | None = None,
                goal: np.ndarray | None = None, sliver: float = SLIVER_FRACTION,
-               covers: tuple[dict, dict] | None = None
+               covers: tuple[dict, dict] | None = None, rings: tuple | None = None
                ) -> tuple[float, np.ndarray, np.ndarray, np.ndarray | None]:
     """Step 1 of :func:`modify_workspace` from ``rho`` down: the first clearance (times
     ``gamma``) with a nonempty initial reference set at which F^rho is no sliver at r0
@@ -414,7 +418,7 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
     exact one made recorded in ``store``; after ``deadline``, hull dilations away from ``p``
     and ``goal``, :func:`_dilate`) and the mask of the hull-dilated ones (None: none).
     ``covers``: the last call's and this call's sliver covers (:func:`thin_at`'s ``old``,
-    ``new``)."""
+    ``new``); ``rings``: :func:`plain_rings` of ``base`` or None (:func:`_dilate`)."""
     f_out = outer_radius_factor(DEFAULT_QUAD_SEGS)
     r0 = None
     dilated = np.empty(0, dtype=object)
@@ -426,7 +430,7 @@ def _clearance(base: np.ndarray, wkbs: Sequence[bytes], dcache: dict, store: dic
         if d_p <= (1.0 - p0_fraction) * rho:
             rho *= gamma  # every point of B(p, f rho) is closer than rho to an obstacle
             continue
-        dilated, hulled = _dilate(base, wkbs, rho, dcache, store, deadline, keep_off)
+        dilated, hulled = _dilate(base, wkbs, rho, dcache, store, deadline, keep_off, rings)
         if d_p > rho * f_out * (1.0 + 1e-9) + margin:
             r0 = p.copy()  # p is outside every (conservatively) dilated obstacle
         else:
@@ -584,10 +588,11 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     else:  # types here; validity below, only for geometries not seen at the previous step
         raw = check_obstacles(obstacles, t, known=np.ones(len(obstacles), bool))
     last = cache.keys
+    rings = None  # plain_rings(raw), when read for the keys
     if last and same_items(last[0], raw):
         wkbs = last[1]  # the same immutable geometries as at the last call: the same keys
     else:
-        wkbs = _keys_reusing(raw, last)
+        wkbs, rings = _keys_reusing(raw, last)
         cache.keys = (tuple(raw), wkbs)
     if checked:
         base = raw
@@ -618,7 +623,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     covers = (cache.covers, {})  # the sliver rule's covers: the last call's, this call's
     rho, r0, dilated, hulled = _clearance(base, wkbs, dcache, made, p, d_p, float(rho0), gamma,
                                           rho_min, p0_fraction, margin, t_dilate, goal,
-                                          float(sliver_fraction), covers)
+                                          float(sliver_fraction), covers, rings)
     rg, projected = _goal_reference(dilated, goal, margin)
     first = (rho, r0, dilated, rg, projected, hulled)
     ladder = [first]  # the states tried (the approach rule's levels)
@@ -639,7 +644,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             rho, r0, dilated, hulled = _clearance(base, wkbs, dcache, made, p, d_p,
                                                   rho * gamma, gamma, rho_min, p0_fraction,
                                                   margin, t_dilate, goal, float(sliver_fraction),
-                                                  covers)
+                                                  covers, rings)
         except RobotInCollisionError:  # no smaller clearance has an initial reference
             rho, r0, dilated, rg, projected, hulled = first
             break
@@ -671,7 +676,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         def at(level: float) -> tuple:
             q, q0, qd, qh = _clearance(base, wkbs, dcache, made, p, d_p, level, gamma, rho_min,
                                        p0_fraction, margin, t_dilate, goal,
-                                       float(sliver_fraction), covers)
+                                       float(sliver_fraction), covers, rings)
             return (q, q0, qd, *_goal_reference(qd, goal, margin), qh)
 
         # routes among the obstacles that did not move since the last call (kept): a gap
