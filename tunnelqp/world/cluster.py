@@ -646,10 +646,10 @@ def cluster_and_starify(polygons, r0, rg, *, epsilon: float = 0.3, make_convex: 
     bx0, by0, bx1, by1 = lo_x - 2 * ext, lo_y - 2 * ext, hi_x + 2 * ext, hi_y + 2 * ext
     distinct = r0x != rgx or r0y != rgy
     scene = _Scene(polys, own_in[pidx], xy, off, convex, ext_r, r0, rg, pts, float(epsilon),
-                   rng, [], X=np.array([r0, rg]), distinct=distinct)
-    scene.box_xy = np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]])
-    scene.own_parts = owners is None and len(parts) == len(arr)
-    scene.seg5 = np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon])
+                   rng, [], X=np.array([r0, rg]), distinct=distinct,
+                   seg5=np.array([r0x, r0y, rgx, rgy, STRIP_FRACTION * epsilon]),
+                   box_xy=np.array([[bx0, by0], [bx1, by0], [bx1, by1], [bx0, by1]]),
+                   own_parts=owners is None and len(parts) == len(arr))
     prev_xr: dict[tuple[int, ...], np.ndarray] = {}
     if previous is not None:
         for o in previous.obstacles:
