@@ -18,7 +18,9 @@ its own first vertex again (then it is not simple).
   coordinates 0 or of magnitude in [1e-100, 1e100] (no underflow or overflow in the products
   below), pairwise distinct consecutive vertices, a certain turn at every vertex, no two
   non-adjacent edges that can meet (:func:`~tunnelqp.geometry.predicates.segments_apart`, a
-  sweep over the edges by their least x) and a certainly non-zero area.  Such a ring is a
+  sweep over the edges by their least x; not needed for a ring whose certain turns all have
+  one sign and whose edge directions turn once round: a convex polygon) and a certainly
+  non-zero area.  Such a ring is a
   simple closed curve, so its polygon is valid in the OGC sense (GEOS ``is_valid``) and has
   positive area.  Area: GEOS (since 3.7, ``algorithm::Area::ofRingSigned``) sums the terms
   :math:`t_k = (x_k - x_0)(y_{k-1} - y_{k+1})`; its float sum cannot be 0, whatever the
