@@ -142,7 +142,8 @@ def _as_geometries(obstacles: Any, t: float, what: str) -> np.ndarray:
 
 
 def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
-                    known: Any = None) -> np.ndarray:
+                    known: Any = None,
+                    certify: Callable[[np.ndarray], bool] | None = None) -> np.ndarray:
     """Validate a list of obstacles and return their geometries at ``t`` as an object array.
 
     Items are shapely Polygons / MultiPolygons or objects whose ``at(t)`` returns one
@@ -160,6 +161,10 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
     known : array_like of bool, optional
         Items validated in an earlier call (the same immutable geometry): only their type is
         checked again.
+    certify : callable, optional
+        As :class:`ObstacleChecker`'s: ``certify(geoms)`` True on the geometries (without
+        ``known``) means that they certainly pass every check (types included), which then
+        is not run.
 
     Returns
     -------
@@ -170,7 +175,10 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
     InvalidObstacleError
         Naming the first bad item (``obstacles[i]``) and the problem.
     """
-    return _check_geometries(_as_geometries(obstacles, t, what), what, known)
+    arr = _as_geometries(obstacles, t, what)  # geometries or None: certify may read them
+    if certify is not None and known is None and len(arr) and certify(arr):
+        return arr
+    return _check_geometries(arr, what, known)
 
 
 def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,

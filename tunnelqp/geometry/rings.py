@@ -34,21 +34,35 @@ def ring_offsets(sizes) -> np.ndarray:
     """The offsets (int64, ``len(sizes) + 1``) of a flat layout whose rings have ``sizes``
     vertices (a sequence or array of integers): 0, then their running sums."""
     offsets = np.zeros(len(sizes) + 1, dtype=np.int64)
-    np.cumsum(sizes, out=offsets[1:])
+    offsets[1:] = np.asarray(sizes).cumsum()  # (the method: np.cumsum's out= is slower)
     return offsets
 
 
-def ring_arrays(polys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def ring_arrays(polys: np.ndarray, plain: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Flat exterior-ring coordinates (closed rings) and per-ring offsets.
 
     Polygons without holes (the common case) are read directly: their coordinates are their
-    exterior rings', so no ring geometries are made."""
-    plain = (shapely.get_type_id(polys) == 3).all() and not shapely.get_num_interior_rings(
-        polys).any()
+    exterior rings', so no ring geometries are made.  ``plain``: whether every item is a
+    Polygon without holes, when the caller knows (default: tested here)."""
+    if plain is None:
+        plain = (shapely.get_type_id(polys) == 3).all() and not shapely.get_num_interior_rings(
+            polys).any()
     rings = polys if plain else shapely.get_exterior_ring(polys)
     xy = shapely.get_coordinates(rings)
     return np.ascontiguousarray(xy, dtype=np.float64), ring_offsets(
         shapely.get_num_coordinates(rings))
+
+
+def plain_rings(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The 2-D Polygons without holes among ``geoms`` and their rings: ``(plain, xy,
+    offsets)``, ``plain`` a boolean mask and ``xy, offsets`` the flat layout of the exterior
+    rings of ``geoms[plain]`` (whose coordinates are their exterior rings'), read once for
+    the callers that need both (the workspace's identity keys and its dilation)."""
+    if len(geoms) == 0:
+        return np.zeros(0, dtype=bool), np.zeros((0, 2)), np.zeros(1, dtype=np.int64)
+    plain = ((shapely.get_type_id(geoms) == 3) & (shapely.get_num_interior_rings(geoms) == 0)
+             & ~shapely.has_z(geoms))
+    return plain, *ring_arrays(geoms if plain.all() else geoms[plain], plain=True)
 
 
 def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, np.ndarray]:
