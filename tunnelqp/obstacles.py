@@ -241,6 +241,10 @@ class Obstacle:
         self._body_radius: float | None = None
         self._cover: list[np.ndarray] | None = None
         self._cover_stack = np.zeros((0, 2))  # the cover's rings stacked, for the kernels
+        #: ``Motion.linear_velocity`` when both its components are non-zero, else None
+        #: (:meth:`point_velocity`'s shortcut; the motion is fixed, so found once)
+        lin = self._motion.linear_velocity
+        self._straight = lin if lin is not None and lin[0] != 0.0 and lin[1] != 0.0 else None
 
     # --- identity ----------------------------------------------------------------------
     @property
@@ -322,9 +326,8 @@ class Obstacle:
         velocity nor rate evaluated (the one owner of that shortcut, which
         :func:`tunnelqp.sweep.approaching_sweeps` relies on; a zero component could become
         -0 in the sum, which then decides)."""
-        lin = self._motion.linear_velocity
-        if lin is not None and lin[0] != 0.0 and lin[1] != 0.0:
-            return lin + 0.0
+        if self._straight is not None:  # (the linear velocity, found once: __init__)
+            return self._straight + 0.0
         v = self._motion.velocity(t)
         w = self._motion.angular_rate(t)
         if w == 0.0 and v[0] != 0.0 and v[1] != 0.0:

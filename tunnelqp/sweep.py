@@ -257,7 +257,8 @@ class _Bodies:
     sequence while it recurs (the same obstacles every step)."""
 
     __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_ref", "lin_v",
-                 "npieces", "npieces_at", "other", "rows", "stack", "tiles", "vgroup", "voff")
+                 "npieces", "npieces_at", "other", "posed", "rows", "stack", "tiles", "vgroup",
+                 "voff")
 
     def __init__(self, bodies: tuple[Any, ...]) -> None:
         self.bodies = bodies  # (kept alive: their ids are the key)
@@ -283,6 +284,9 @@ class _Bodies:
         self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
         self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
         self.tiles: dict[int, _Bodies] = {}
+        #: per set of translated bodies (:func:`poses_many`, by their indices) their body
+        #: polygons and vertex counts
+        self.posed: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
 
     def tiled(self, m: int) -> _Bodies:
         """The data of the sequence repeated ``m`` times (``bodies * m``: the items of ``m``
@@ -457,8 +461,15 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
                 moved.append(k)
                 shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
     if moved:
-        geoms = np.array([bases[k].body() for k in moved], dtype=object)
-        per = np.repeat(np.asarray(shift, dtype=float), shapely.get_num_coordinates(geoms), 0)
+        key = tuple(moved)
+        kept = info.posed.get(key)
+        if kept is None:  # (the same set of bodies moves in most steps of a recurring scene)
+            geoms = np.array([bases[k].body() for k in moved], dtype=object)
+            if len(info.posed) >= _BODIES_KEPT:
+                info.posed.clear()
+            kept = info.posed[key] = (geoms, shapely.get_num_coordinates(geoms))
+        geoms = kept[0]
+        per = np.repeat(np.asarray(shift, dtype=float), kept[1], 0)
         polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:])
         for k, g in zip(moved, polys, strict=True):
             out[idx[k]] = g
@@ -609,7 +620,9 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # cannot decide for certain (or a body that is not one polygon) goes to GEOS
     ok = np.zeros(len(b), dtype=bool)
     if np.all(shapely.get_type_id(b) == _POLYGON):
-        ring = shapely.get_exterior_ring(b)
+        # the exterior rings' coordinates: without holes, the polygons' own (no ring copies)
+        ring = (shapely.get_exterior_ring(b) if np.any(shapely.get_num_interior_rings(b))
+                else b)
         convex, ok, xy, off = ahead_hulls(
             shapely.get_coordinates(ring), ring_offsets(shapely.get_num_coordinates(ring)),
             shapely.area(b), V * dt, moves, _CONVEX_TOL)

@@ -22,14 +22,88 @@ def _lex_before(P, a, b):
 
 
 @kernel(internal=True)
+def _cyclic_order(P, s, e, order, w):
+    """When the points ``P[s:e]`` rise strictly in (x, y) order from their least one, cyclically,
+    to a greatest and then fall strictly back (the vertices of a strictly convex ring in
+    either orientation, from any start), their indices in (x, y) order, ties by index,
+    written into ``order[w:w + e - s]``, and True; else False (nothing decided).
+
+    The rising run read forwards and the falling run read backwards are each strictly
+    increasing, so merging them (the smaller index first on equal keys) is the sorted order
+    by (x, y, index): the order of every stable sort by (x, y).  Linear, no allocation."""
+    m = e - s
+    if m < 1:
+        return True
+    i0 = s
+    for i in range(s + 1, e):
+        if _lex_before(P, i, i0):
+            i0 = i
+    j = i0
+    rise = 1
+    while rise < m:
+        nx = j + 1 if j + 1 < e else s
+        if not _lex_before(P, j, nx):
+            break
+        j = nx
+        rise += 1
+    prev = j
+    q = j + 1 if j + 1 < e else s
+    for _ in range(m - rise):
+        if not _lex_before(P, q, prev):
+            return False
+        prev = q
+        q = q + 1 if q + 1 < e else s
+    a = i0
+    na = rise
+    b = i0 - 1 if i0 > s else e - 1
+    nb = m - rise
+    for k in range(w, w + m):
+        if nb == 0 or (na > 0 and (_lex_before(P, a, b) or (not _lex_before(P, b, a)
+                                                              and a < b))):
+            order[k] = a
+            a = a + 1 if a + 1 < e else s
+            na -= 1
+        else:
+            order[k] = b
+            b = b - 1 if b > s else e - 1
+            nb -= 1
+    return True
+
+
+@kernel(internal=True)
+def _two_cyclic_order(P, h, order, tmp):
+    """:func:`_lex_order` of ``P`` (into ``order``) whose first ``h`` and last ``len(P) - h``
+    points are each in cyclic order (:func:`_cyclic_order`; scratch ``tmp`` >= ``len(P)``):
+    the two sorted halves merged, the first half's point first on equal keys (its indices
+    are the smaller), the same order; otherwise the general sort."""
+    m = P.shape[0]
+    if not (_cyclic_order(P, 0, h, tmp, 0) and _cyclic_order(P, h, m, tmp, h)):
+        _lex_order(P, order)
+        return
+    i = 0
+    j = h
+    for k in range(m):
+        if j >= m or (i < h and not _lex_before(P, tmp[j], tmp[i])):
+            order[k] = tmp[i]
+            i += 1
+        else:
+            order[k] = tmp[j]
+            j += 1
+
+
+@kernel(internal=True)
 def _lex_order(P, order):
     """Indices of the points ``P`` sorted by x, then y, ties by index (the order of a stable
     sort by y followed by a stable sort by x), written into ``order[:len(P)]``.
 
-    Insertion sort for short inputs (no allocation), a bottom-up stable merge sort otherwise
-    (a stable sort by the key (x, y) orders equal keys by index: the order is unique)."""
+    Insertion sort for short inputs (no allocation); otherwise a linear merge when the points
+    are in cyclic (x, y) order (:func:`_cyclic_order`: the vertices of a convex ring), else
+    a bottom-up stable merge sort (a stable sort by the key (x, y) orders equal keys by
+    index: the order is unique, whatever the method)."""
     m = P.shape[0]
     if m > 24:
+        if _cyclic_order(P, 0, m, order, 0):
+            return
         for i in range(m):
             order[i] = i
         src = order
@@ -74,8 +148,14 @@ def _chain(P, H, order, certified):
 
     ``certified``: each turn by :func:`turn_sign`; a turn too close to call returns -1.
     Otherwise the plain float determinant (``<= 0`` pops)."""
-    m = P.shape[0]
     _lex_order(P, order)
+    return _chain_ordered(P, H, order, certified)
+
+
+@kernel(internal=True)
+def _chain_ordered(P, H, order, certified):
+    """:func:`_chain` with the points' (x, y) order ``order`` (:func:`_lex_order`) given."""
+    m = P.shape[0]
     k = 0
     for half in range(2):
         t = 2 if half == 0 else k + 1
@@ -483,7 +563,9 @@ def ahead_hulls(xy, offsets, area, shift, moving, tol):
             P[k - 1 + q, 0] = H[q, 0] + shift[i, 0]
             P[k - 1 + q, 1] = H[q, 1] + shift[i, 1]
         G = np.empty((4 * (k - 1) + 1, 2))
-        k2 = _chain(P, G, order, True)
+        # (both vertex sets are convex rings: their orders merged, the same as the sort's)
+        _two_cyclic_order(P, k - 1, order, np.empty(2 * (k - 1), dtype=np.int64))
+        k2 = _chain_ordered(P, G, order, True)
         if k2 < 4:
             ok[i] = False
             continue
