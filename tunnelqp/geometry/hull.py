@@ -80,14 +80,21 @@ def _two_cyclic_order(P, h, order, tmp):
     if not (_cyclic_order(P, 0, h, tmp, 0) and _cyclic_order(P, h, m, tmp, h)):
         _lex_order(P, order)
         return
-    i = 0
-    j = h
-    for k in range(m):
-        if j >= m or (i < h and not _lex_before(P, tmp[j], tmp[i])):
-            order[k] = tmp[i]
+    _merge(P, tmp, order, 0, h, m)
+
+
+@kernel(internal=True)
+def _merge(P, src, dst, lo, mid, hi):
+    """The runs ``src[lo:mid]`` and ``src[mid:hi]`` (point indices, each in (x, y, index)
+    order) merged into ``dst[lo:hi]``, the left run's point first on equal keys."""
+    i = lo
+    j = mid
+    for k in range(lo, hi):
+        if j >= hi or (i < mid and not _lex_before(P, src[j], src[i])):
+            dst[k] = src[i]
             i += 1
         else:
-            order[k] = tmp[j]
+            dst[k] = src[j]
             j += 1
 
 
@@ -113,17 +120,8 @@ def _lex_order(P, order):
         while width < m:
             lo = 0
             while lo < m:
-                mid = min(lo + width, m)
                 hi = min(lo + 2 * width, m)
-                i = lo
-                j = mid
-                for k in range(lo, hi):
-                    if j >= hi or (i < mid and not _lex_before(P, src[j], src[i])):
-                        dst[k] = src[i]
-                        i += 1
-                    else:
-                        dst[k] = src[j]
-                        j += 1
+                _merge(P, src, dst, lo, min(lo + width, m), hi)
                 lo = hi
             src, dst = dst, src
             in_order = not in_order
