@@ -3,30 +3,30 @@ order of a stable sort, so the hulls are the ones the merge sort gave, bit for b
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pytest
 import shapely
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry import hull
 from tunnelqp.geometry.rings import ring_offsets
 
 
-@numba.njit(cache=False)
+@kernel
 def _order(P):
     out = np.full(P.shape[0] + 2, -7, dtype=np.int64)
     hull._lex_order(P, out)
     return out
 
 
-@numba.njit(cache=False)
+@kernel
 def _two(P, h):
     out = np.full(P.shape[0], -7, dtype=np.int64)
     hull._two_cyclic_order(P, h, out, np.empty(P.shape[0], dtype=np.int64))
     return out
 
 
-@numba.njit(cache=False)
+@kernel
 def _chain_with(P, order, certified):
     H = np.empty((2 * P.shape[0] + 1, 2))
     k = hull._chain_ordered(P, H, order, certified)
