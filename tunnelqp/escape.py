@@ -44,7 +44,8 @@ import shapely
 
 __all__ = ["LOCK_TOL", "EscapeKind", "EscapeReason", "approach_step", "back_step",
            "candidate_inputs", "capture_step", "car_frame", "certified_in_phases", "clearance",
-           "escape_input", "phase_distances", "point_distances", "pursue_step", "realign_input",
+           "escape_input", "moves_clear", "phase_distances", "point_distances", "pursue_step",
+           "realign_input",
            "tangent_arc_curvature", "turn_step"]
 
 
@@ -378,7 +379,7 @@ def realign_input(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 #: Steering error [rad] that a multi-point turn removes standing (v = 0) before it drives.
 LOCK_TOL = 0.1
 #: Relative pad (of the scene's coordinates) of the bounding-box prefilter of
-#: :func:`_moves_clear`: far above GEOS's rounding of a distance, far below any clearance.
+#: :func:`moves_clear`: far above GEOS's rounding of a distance, far below any clearance.
 _BOX_PAD = 1e-9
 #: Pairs up to which :func:`_min_distance` measures the whole matrix (its boxes cost more).
 _FULL_MATRIX = 64
@@ -512,18 +513,18 @@ def _turn_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray, gea
         return None
     # smallest remaining rotation; ties: the faster drive (tried first) stays
     rank = np.lexsort((np.arange(len(cands)), np.round(errs, 9)))
-    clear = _moves_clear(obstacles, paths, min_clearance)
+    clear = moves_clear(obstacles, paths, min_clearance)
     order = [i for i in rank if clear[i]]
     if not order:
         # near the end of a leg no drive keeps the whole lookahead clear; the applied first
         # step alone still is (the car can stop at any step: v is an input), and the leg
         # uses the room left instead of ending a few cm early
-        first = _moves_clear(obstacles, [P[:2] for P in paths], min_clearance)
+        first = moves_clear(obstacles, [P[:2] for P in paths], min_clearance)
         order = [i for i in rank if first[i]]
     return cands[order[0]] if order else None
 
 
-def _moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
+def moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
                  min_clearance: float) -> np.ndarray:
     """Per polyline of ``paths``: True when it meets no obstacle (GEOS distance > 0) and its
     vertices after the first keep ``min_clearance`` from them (:func:`_beyond`)."""
@@ -624,7 +625,7 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     if not robot.state_in_bounds(x1):
         return None
     obstacles = np.asarray(obstacles, dtype=object)
-    if len(obstacles) and not bool(_moves_clear(obstacles, [np.array([p, robot.h(x1)])],
+    if len(obstacles) and not bool(moves_clear(obstacles, [np.array([p, robot.h(x1)])],
                                                 0.0)[0]):
         return None
     return u
@@ -771,7 +772,7 @@ def _steer_and_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray
     x1 = robot.f(x, u, dt)
     if not robot.state_in_bounds(x1):
         return None
-    if not bool(_moves_clear(obstacles, [np.array([p, robot.h(x1)])], min_clearance)[0]):
+    if not bool(moves_clear(obstacles, [np.array([p, robot.h(x1)])], min_clearance)[0]):
         return None
     if abs(want - delta) > tolerance:  # steer standing first (the drive above is certified)
         u = np.array([0.0, rate])

@@ -107,6 +107,7 @@ from tunnelqp.escape import (
     tangent_arc_curvature,
     turn_step,
 )
+from tunnelqp.manoeuvre import ManoeuvrePlan, plan_manoeuvre
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
@@ -132,6 +133,7 @@ __all__ = [
     "TURN_LOOKAHEAD",
     "TURN_MAX_STEPS",
     "TURN_NEAR",
+    "TURN_PLANS",
     "TURN_PROGRESS",
     "TURN_ROOM",
     "TURN_SPEED",
@@ -198,6 +200,9 @@ SLOT_PROBE = 0.3
 #: from the obstacles, instead of the turn's ``keep``: a slot a few cm wider than the car
 #: leaves room for legs only that close to its walls (mechanism 36).
 SLOT_KEEP = 0.01
+#: Searches (:func:`tunnelqp.manoeuvre.plan_manoeuvre`) one turn makes at most: the first, and
+#: replans after a plan's step failed its certificate or the car left the plan (mechanism 40).
+TURN_PLANS = 3
 
 
 def _in_slot(polys: np.ndarray, pos: np.ndarray, way: np.ndarray) -> bool:
@@ -242,6 +247,8 @@ class _Leg:
     # (out) a car that stood on the MPC's certificate fallbacks outside a slot: the exit runs
     # only while the MPC's input fails its certificate, wherever the clearance
     uncertified: bool = False
+    plan: ManoeuvrePlan | None = None  # the searched manoeuvre being driven (mechanism 40)
+    searches: int = 0  # searches made for this turn (at most TURN_PLANS)
 
 
 class MultipointTurn:
@@ -601,6 +608,17 @@ class MultipointTurn:
                     return ua[0]
                 # blocked, or the goal too far to the side: legs for the rest of this turn
                 leg.approach = False
+        if unmoved and goal is None and not leg.out and not short:
+            # a world that stands still: drive a searched, certified manoeuvre to a state
+            # facing a fixed path point beyond the turning circle instead of legs chosen by
+            # the chord of each step, which swings with the car; the plan's own hand-back
+            # ends it, not that chord's heading error (mechanism 40)
+            up = self._planned(robot, x, dt, polys, path, keep, leg)
+            if up is not None:
+                return up
+            if leg.plan is not None and leg.plan.done and leg.plan.on_plan(x):
+                self._leg = None  # the plan's hand-back state: the MPC takes over
+                return None
         aligned = not leg.out and abs(err) < ALIGNED and (
             goal is None or goal_radius <= 0.0
             or d_goal * abs(math.sin(err)) < MISS * goal_radius)
@@ -657,6 +675,32 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
+
+
+    @staticmethod
+    def _planned(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray, path: Any,
+                 keep: float, leg: _Leg) -> np.ndarray | None:
+        """The next input of the turn's searched manoeuvre (:mod:`tunnelqp.manoeuvre`),
+        certified again here against this step's obstacles (min(``keep``, clearance), the
+        legs' own bound); a new search when none runs or the running one's input failed or
+        the car is off it (at most ``TURN_PLANS`` a turn); None for none (legs then)."""
+        plan = leg.plan
+        if plan is not None:
+            if plan.done:
+                return None
+            u = plan.next_input(robot, x, dt, polys, keep)
+            if u is not None:
+                return u
+            leg.plan = None
+        if leg.searches >= TURN_PLANS or float(robot.u_min[0]) >= 0.0:
+            return None
+        leg.searches += 1
+        plan = plan_manoeuvre(robot, x, dt, polys, np.asarray(path.samples, dtype=float), keep,
+                              keep, TURN_SPEED, ALIGNED)
+        if plan is None or plan.done:
+            return None
+        leg.plan = plan
+        return plan.next_input(robot, x, dt, polys, keep)
 
 
 def arc_curvature(theta: float, way: np.ndarray) -> float:
