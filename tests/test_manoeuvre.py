@@ -154,8 +154,9 @@ def test_execution_certifies_each_input_again():
 def test_a_planned_turn_reaches_where_the_legs_retraced_each_other():
     """bicycle_planned_turn (clutter/bicycle/1382, a c6000 miss): on f1aff56 the turn's legs
     took 101 of 175 steps and the car timed out 1.8 m from the goal; the searched manoeuvre
-    turns it in one plan and it arrives, without collision (simulator and re-check), every
-    applied turn step certified (segment clear, end at least min(keep, clearance) away)."""
+    turns it in three plans and it arrives (17.8 s), without collision (simulator and
+    re-check), every applied moving turn step certified (segment clear of the obstacles, end
+    at least min(keep, clearance) from them)."""
     sc = tunnelqp.load_scenario(SCENES / "bicycle_planned_turn.yaml")
     ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(
         budget_clock="frozen"))

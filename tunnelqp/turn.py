@@ -84,6 +84,13 @@ undoes the other below every heading threshold.  The controller reports each rea
 (:meth:`MultipointTurn.realigned`); ``REALIGN_RUNS`` runs of them within ``TURN_WINDOW``, the
 car less than ``TURN_LEG`` on, start a turn towards the path ``TURN_NEAR`` along when it is more
 than ``ALIGNED`` off (reason ``CYCLE``, docs/design/liveness.md mechanism 33).
+
+In a world unmoved since the turn's last step (:meth:`MultipointTurn._still`), an ordinary
+turn (no slot exit, no goal approach) drives a searched manoeuvre instead of its legs
+(:func:`tunnelqp.manoeuvre.plan_manoeuvre`, mechanism 40): one plan to a state on the step's
+path facing its way, every input certified by the legs' own test when planned and again when
+applied; a failed input or a car off the plan replans (at most ``TURN_PLANS`` searches a
+turn), no plan leaves the legs.
 """
 
 from __future__ import annotations

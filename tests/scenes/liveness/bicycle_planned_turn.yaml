@@ -2,8 +2,8 @@ name: bicycle_planned_turn
 description: 'A car between three obstacles of clutter/bicycle/1382 (c6000 miss), 1.2 rad off
   a path that bends round an obstacle just ahead of it: the turn''s legs, each taking the sense of
   a chord that swings with the car, took 101 of the 175 steps on f1aff56 and the car timed out
-  1.8 m from the goal. The searched manoeuvre (mechanism 40) faces a fixed path point beyond the
-  turning circle in one plan of 14 steps, and the car arrives at 16.0 s.'
+  1.8 m from the goal. The searched manoeuvre (mechanism 40) turns it onto the path''s way in
+  three plans of 9-16 steps, and the car arrives at 17.8 s.'
 dt: 0.2
 duration: 35
 goal: [6.364, -3.957]
