@@ -721,13 +721,14 @@ def test_a_refused_turn_move_keeps_the_leg(fake_clock):
     """The car of the previous test turns across its slot; a disc rests outside the slot's
     mouth and darts across the car's way during one period (Interval: at rest at the step's
     time, 15 m/s from mid-period on).  Planned on the disc at rest (its velocity at t is 0),
-    the turn proposes its forward move; the sweep of the period holds the dart, the move's
-    late sub-segments meet its phases, and the continuous-time guard refuses it: the car's
-    position does not change and the leg (gear, distance) stays where it was.  Counting the
-    proposed move instead (the rule before MultipointTurn.applied) ends that step with the
-    leg 0.1 m longer, and this test fails.  (The dart is aimed at the car's pose and time of
-    that forward move: if the turn's pace changes, re-aim it; the test asserts a refusal, so
-    it cannot pass without one.)"""
+    the turn proposes its forward move (in this still world a step of its searched plan,
+    tunnelqp.manoeuvre); the sweep of the period holds the dart, the move's late
+    sub-segments meet its phases, and the continuous-time guard refuses it (an escape or the
+    stand-still in its place): the car's position does not change and the leg (gear,
+    distance) stays where it was.  (The leg's own counting of applied moves is guarded by the
+    test before, whose world moves.  The dart is aimed at the car's pose and time of that
+    forward move, 4.0 s: if the turn's pace changes, re-aim it; the test asserts a refusal,
+    so it cannot pass without one.)"""
     import dataclasses
     from pathlib import Path
 
@@ -736,9 +737,9 @@ def test_a_refused_turn_move_keeps_the_leg(fake_clock):
 
     sc = tunnelqp.load_scenario(Path(__file__).parent / "scenes" / "liveness"
                                 / "bicycle_slot_across.yaml")
-    outside, across, beyond = (0.349, 1.859), (-0.945, 1.1), (-2.239, 0.342)
-    dart = Circle(outside, 0.15, Interval(points=((3.45, outside), (3.55, across),
-                                                  (3.65, beyond))), name="dart")
+    outside, across, beyond = (0.349, 1.859), (-0.854, 0.905), (-2.057, -0.049)
+    dart = Circle(outside, 0.15, Interval(points=((4.05, outside), (4.15, across),
+                                                  (4.25, beyond))), name="dart")
     sc = dataclasses.replace(sc, obstacles=(*sc.obstacles, dart), holds=False, duration=5.0)
     ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(v_obs_max=1e9))
     legs = _record_legs(ctrl)
@@ -748,7 +749,8 @@ def test_a_refused_turn_move_keeps_the_leg(fake_clock):
     # input is always certified), replaced by what the guard certified
     refused = [k for k, (_, _, st) in enumerate(legs)
                if "escape" in st and st["escape"].status is EscapeKind.MULTIPOINT_TURN
-               and "the planned input meets a sweep" in str(st.get("sweep", ""))]
+               and any(m in str(st.get("sweep", "")) for m in (
+                   "the planned input meets a sweep", "not certified in continuous time"))]
     assert refused, "no turn move was refused: re-aim the dart"
     for k in refused:
         assert np.array_equal(P[k + 1], P[k])  # the car stood (its wheels may turn)
