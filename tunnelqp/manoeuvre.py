@@ -122,7 +122,7 @@ def edge_d2(px, py, edges):
 
 
 @kernel(internal=True)
-def _segment_clear(ax, ay, bx, by, edges):
+def _misses_edges(ax, ay, bx, by, edges):
     """Whether the segment [a, b] keeps more than ``PLAN_PAD`` from every edge."""
     pad2 = PLAN_PAD * PLAN_PAD
     for j in range(edges.shape[0]):
@@ -144,7 +144,7 @@ def _cell_key(x, x0, cell, n_heading, steer_cell):
 
 
 @kernel(internal=True)
-def _visit(table, key):
+def _closed_insert(table, key):
     """Insert ``key`` into the open-addressing set ``table``; False when it was there."""
     mask = table.shape[0] - 1
     h = (key * 0x9E3779B1) & mask
@@ -187,7 +187,7 @@ def _hand_error(x, path, along, d_on):
 
 
 @kernel(internal=True)
-def _push(hf, hi, n, f, i):
+def _heap_push(hf, hi, n, f, i):
     """Push (f, i) on the binary min-heap ``hf``/``hi`` of size ``n`` (ties: smaller i)."""
     k = n
     hf[k] = f
@@ -203,7 +203,7 @@ def _push(hf, hi, n, f, i):
 
 
 @kernel(internal=True)
-def _pop(hf, hi, n):
+def _heap_pop(hf, hi, n):
     """Pop the least entry of the heap of size ``n``: (its node, the new size)."""
     top = hi[0]
     n -= 1
@@ -249,8 +249,8 @@ def search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
     for _ in range(chunk):
         if count[1] == 0 or count[2] >= max_nodes:
             return -1
-        i, count[1] = _pop(hf, hi, count[1])
-        if not _visit(table, _cell_key(S[i], x0, cell, n_head, steer_cell)):
+        i, count[1] = _heap_pop(hf, hi, count[1])
+        if not _closed_insert(table, _cell_key(S[i], x0, cell, n_head, steer_cell)):
             continue
         xi = S[i]
         e, off = _hand_error(xi, path, along, d_on)
@@ -282,7 +282,7 @@ def search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
             c = clear[i]
             if v != 0.0:
                 c = math.sqrt(edge_d2(px, py, edges))
-                if c < bound or not _segment_clear(xi[0], xi[1], px, py, edges):
+                if c < bound or not _misses_edges(xi[0], xi[1], px, py, edges):
                     continue
             n = count[0]
             if n >= cap or count[1] >= hf.shape[0]:
@@ -301,7 +301,7 @@ def search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
             h = max(max(0.0, e - aligned) / turn_step, off / (vf * dt),
                     max(0.0, abs(de) - aligned) / steer_step)
             f = depth[n] + weight * h
-            count[1] = _push(hf, hi, count[1], f, n)
+            count[1] = _heap_push(hf, hi, count[1], f, n)
     return 0
 
 
