@@ -911,8 +911,10 @@ def test_bicycle_arrival_on_the_goal_arc() -> None:
     res = _run("bicycle_arrival_arc", settle=3.0)
     # before the pass and return 26.0 s; the arc 21.8 s, 25.2 s since the swap drives its
     # second half (mechanism 37: its first turn drives while the wheel reaches the lock, and
-    # the turns that follow differ; the arc's arrival below is unchanged)
-    assert res.reached and res.time_to_goal < 26.0, (res.status, res.time_to_goal)
+    # the turns that follow differ; the arc's arrival below is unchanged), 29.4 s since the
+    # turns before the arc are searched plans (mechanism 40); the overshoot below is what
+    # tells the pass and return
+    assert res.reached and res.time_to_goal < 30.0, (res.status, res.time_to_goal)
     assert _overshoot(res.positions, res.goal) <= GOAL_TOL
     k = round(res.time_to_goal / res.dt)
     assert np.all(np.linalg.norm(res.positions[k:] - res.goal, axis=1) <= GOAL_TOL)

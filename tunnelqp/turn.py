@@ -699,10 +699,11 @@ class MultipointTurn:
             if u is not None:
                 return u
             leg.plan = None
-        if leg.searches >= TURN_PLANS or float(robot.u_min[0]) >= 0.0:
+        samples = getattr(path, "samples", None)  # (a bare polynomial has no polyline)
+        if leg.searches >= TURN_PLANS or float(robot.u_min[0]) >= 0.0 or samples is None:
             return None
         leg.searches += 1
-        plan = plan_manoeuvre(robot, x, dt, polys, np.asarray(path.samples, dtype=float), keep,
+        plan = plan_manoeuvre(robot, x, dt, polys, np.asarray(samples, dtype=float), keep,
                               keep, TURN_SPEED, ALIGNED)
         if plan is None or plan.done:
             return None
