@@ -148,8 +148,19 @@ SITES: tuple[Site, ...] = (
          "    return p",
          "GEOS fallback of the star union returns a union that is not strictly starshaped",
          ("tests/test_guarantee_defensive.py",)),
+    Site("escape_segment_clear",
+         "    return (_beyond(obstacles, lines, 0.0, strict=True)",
+         "    return (_beyond(obstacles, lines, -1.0, strict=True)",
+         "the substitute inputs' segment test (escapes, realignments, turn legs, planned "
+         "turns) no longer asks the travelled segment to miss the obstacles: only its end",
+         ("tests/test_manoeuvre.py", "tests/test_liveness.py")),
+    Site("manoeuvre_recheck",
+         "        if not certified(robot, x, u, dt, polys, floor):",
+         "        if False:",
+         "a planned turn's input applied without certifying it again against its own step's "
+         "obstacles (the world may differ from the one planned in)",
+         ("tests/test_manoeuvre.py",)),
 )
-
 
 def find_site(root: Path, site: Site) -> tuple[Path, int]:
     """The file holding ``site.snippet`` (exactly once in tunnelqp/**/*.py), and its count."""
