@@ -68,7 +68,7 @@ import shapely
 
 from tunnelqp import clock
 from tunnelqp.compilecache import kernel
-from tunnelqp.escape import moves_clear
+from tunnelqp.escape import clearance, moves_clear
 from tunnelqp.geometry.predicates import point_segment_d2, segment_segment_d2
 
 __all__ = [
@@ -319,10 +319,6 @@ def _edges(polys: np.ndarray, pos: np.ndarray, reach: float) -> np.ndarray:
     return np.ascontiguousarray(np.hstack([xy[:-1][same], xy[1:][same]]), dtype=np.float64)
 
 
-def _start_clearance(polys: np.ndarray, pos: np.ndarray) -> float:
-    return float(shapely.distance(polys, shapely.Point(pos)).min()) if len(polys) else math.inf
-
-
 class ManoeuvrePlan:
     """A certified plan (inputs and the states they lead to) and where its execution is.
 
@@ -375,15 +371,15 @@ def certified(robot: Any, x: np.ndarray, u: np.ndarray, dt: float, polys: np.nda
     p, p1 = robot.h(x), robot.h(x1)
     if not np.any(p1 != p):
         return True
-    bound = min(floor, _start_clearance(polys, p))
+    bound = min(floor, clearance(polys, p))
     return bool(moves_clear(np.asarray(polys, dtype=object), [np.array([p, p1])], bound)[0])
 
 
 def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
                    path: np.ndarray, floor: float, hand: float, speed: float,
                    aligned: float, nodes: int = PLAN_NODES) -> ManoeuvrePlan | None:
-    """Search a certified plan from ``x`` to the hand-back set facing ``target`` (module
-    docstring) with primitives at ``speed`` [m/s]; every primitive certified by
+    """Search a certified plan from ``x`` to the hand-back set on the reference polyline
+    ``path`` (module docstring) with primitives at ``speed`` [m/s]; every primitive certified by
     :func:`certified` (``floor`` k), the hand-back clearance ``hand``, heading and steering
     within ``aligned``.  None when no plan was found within ``nodes`` expansions and
     ``PLAN_TIME`` of the budget clock, or the plan failed its certification."""
@@ -406,7 +402,7 @@ def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
     U = np.zeros((cap, 2))
     depth = np.zeros(cap, dtype=np.int64)
     clear = np.empty(cap)
-    clear[0] = math.sqrt(_start_edge_d2(pos, edges))
+    clear[0] = math.sqrt(edge_d2(float(pos[0]), float(pos[1]), edges))
     hf = np.empty(cap)
     hi = np.empty(cap, dtype=np.int64)
     hf[0], hi[0] = 0.0, 0
@@ -441,7 +437,3 @@ def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
             return None
         states.append(robot.f(states[-1], u, dt))
     return ManoeuvrePlan(inputs, np.array(states))
-
-
-def _start_edge_d2(pos: np.ndarray, edges: np.ndarray) -> float:
-    return float(edge_d2(float(pos[0]), float(pos[1]), edges))

@@ -616,10 +616,10 @@ class MultipointTurn:
                 # blocked, or the goal too far to the side: legs for the rest of this turn
                 leg.approach = False
         if unmoved and goal is None and not leg.out and not short:
-            # a world that stands still: drive a searched, certified manoeuvre to a state
-            # facing a fixed path point beyond the turning circle instead of legs chosen by
-            # the chord of each step, which swings with the car; the plan's own hand-back
-            # ends it, not that chord's heading error (mechanism 40)
+            # a world that stands still: drive a searched, certified manoeuvre to a state on
+            # this step's path heading along it instead of legs chosen by the chord of each
+            # step, which swings with the car; the plan's own hand-back ends it, not that
+            # chord's heading error (mechanism 40)
             up = self._planned(robot, x, dt, polys, path, keep, leg)
             if up is not None:
                 return up
@@ -682,7 +682,6 @@ class MultipointTurn:
             leg.idle_switches += 1
         self._leg, self._cooldown = None, TURN_COOLDOWN
         return None
-
 
     @staticmethod
     def _planned(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray, path: Any,
