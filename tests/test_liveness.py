@@ -28,6 +28,7 @@ from tunnelqp.escape import (
     escape_input,
     pursue_step,
     realign_input,
+    step_certified,
     turn_step,
 )
 from tunnelqp.path import integrate_path
@@ -891,6 +892,28 @@ def test_capture_step_lands_a_car_on_its_goal_and_is_certified() -> None:
     assert capture_step(robot, x, 0.2, none, np.array([0.4 * c, 0.4 * s]), 0.04) is None  # 2 m/s
     wall = np.array([shapely.box(0.1, -1.0, 0.12, 1.0)], dtype=object)
     assert capture_step(robot, x, 0.2, wall, np.array([0.2 * c, 0.2 * s]), 0.04) is None
+
+
+def test_step_certified_asks_the_segment_the_end_and_the_bounds() -> None:
+    """The substitute step's certificate: a step whose segment jumps a thin wall (both ends
+    outside it) fails, as does one ending nearer than the clearance asked or leaving the
+    steering bounds; a stand-still next to the wall passes, a clear step passes."""
+    robot = tunnelqp.Bicycle(0.25, v=(-0.5, 1.5))
+    x = np.array([0.0, 0.0, 0.0, 0.0])
+    wall = np.array([shapely.box(0.1, -1.0, 0.11, 1.0)], dtype=object)
+    fast = np.array([1.0, 0.0])  # 0.2 m in a step: from x = 0 over the wall to x = 0.2
+    assert robot.h(robot.f(x, fast, 0.2))[0] > 0.11
+    assert not step_certified(robot, x, fast, 0.2, wall, 0.0)
+    slow = np.array([0.25, 0.0])  # ends at x = 0.05, 5 cm before the wall
+    assert step_certified(robot, x, slow, 0.2, wall, 0.04)
+    assert not step_certified(robot, x, slow, 0.2, wall, 0.06)
+    lock = float(robot.max_steering)
+    at_lock = np.array([0.0, 0.0, 0.0, lock])
+    assert not step_certified(robot, at_lock, np.array([0.0, float(robot.u_max[1])]), 0.2,
+                              wall, 0.0)
+    assert step_certified(robot, at_lock, np.array([0.0, float(robot.u_min[1])]), 0.2,
+                          wall, 1.0)  # standing: the position is kept exactly
+    assert step_certified(robot, x, np.array([-0.5, 0.0]), 0.2, wall, 0.1)
 
 
 def _overshoot(P: np.ndarray, goal: np.ndarray) -> float:

@@ -45,8 +45,7 @@ import shapely
 __all__ = ["LOCK_TOL", "EscapeKind", "EscapeReason", "approach_step", "back_step",
            "candidate_inputs", "capture_step", "car_frame", "certified_in_phases", "clearance",
            "escape_input", "moves_clear", "phase_distances", "point_distances", "pursue_step",
-           "realign_input",
-           "tangent_arc_curvature", "turn_step"]
+           "realign_input", "step_certified", "tangent_arc_curvature", "turn_step"]
 
 
 class EscapeKind(enum.StrEnum):
@@ -524,6 +523,24 @@ def _turn_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray, gea
     return cands[order[0]] if order else None
 
 
+def step_certified(robot: Any, x: np.ndarray, u: np.ndarray, dt: float, obstacles: Any,
+                   min_clearance: float) -> bool:
+    r"""The certificate of one substitute input ``u`` at ``x``: the next state
+    :math:`x^+ = f(x, u)` within the state bounds and, unless :math:`p^+ = p` exactly (a
+    stand-still keeps the position), the segment :math:`[p, p^+]` disjoint from ``obstacles``
+    with :math:`p^+` at least ``min_clearance`` from them (:func:`moves_clear`).  Explicit
+    Euler moves :math:`p` along that segment within the period, so a robot outside every
+    obstacle at :math:`p` stays outside over the whole step."""
+    x1 = robot.f(x, u, dt)
+    if not robot.state_in_bounds(x1):
+        return False
+    p, p1 = robot.h(x), robot.h(x1)
+    if not np.any(p1 != p):
+        return True
+    return bool(moves_clear(np.asarray(obstacles, dtype=object), [np.array([p, p1])],
+                            min_clearance)[0])
+
+
 def moves_clear(obstacles: np.ndarray, paths: list[np.ndarray],
                  min_clearance: float) -> np.ndarray:
     """Per polyline of ``paths``: True when it meets no obstacle (GEOS distance > 0) and its
@@ -613,7 +630,7 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     frame = car_frame(robot, x, goal)
     if frame is None:
         return None
-    p, along, beside = frame
+    _, along, beside = frame
     v = along / dt
     if short:
         v = min(max(v, -speed), speed)
@@ -621,14 +638,7 @@ def capture_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
             or v == 0.0 or abs(v) > speed:
         return None
     u = np.array([v, 0.0])
-    x1 = robot.f(x, u, dt)
-    if not robot.state_in_bounds(x1):
-        return None
-    obstacles = np.asarray(obstacles, dtype=object)
-    if len(obstacles) and not bool(moves_clear(obstacles, [np.array([p, robot.h(x1)])],
-                                                0.0)[0]):
-        return None
-    return u
+    return u if step_certified(robot, x, u, dt, obstacles, 0.0) else None
 
 
 def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
@@ -673,7 +683,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     if lock is None or frame is None:
         return None
     wheelbase = float(robot.wheelbase)
-    p, a, b = frame
+    _, a, b = frame
     d2 = a * a + b * b
     if d2 == 0.0:
         return None
@@ -698,7 +708,7 @@ def approach_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
             half = 0.5 * ell * k1 * gear
             k1 = 2.0 * (b * math.cos(half) + a * math.sin(half)) / d2
         want = math.atan(min(max(k1, -kmax), kmax) * wheelbase)
-    u = _steer_and_drive(robot, x, dt, np.asarray(obstacles, dtype=object), p, want, v,
+    u = _steer_and_drive(robot, x, dt, np.asarray(obstacles, dtype=object), want, v,
                          min_clearance, tolerance)
     return None if u is None else (u, arc)
 
@@ -732,7 +742,7 @@ def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     v_lim = float(robot.u_max[0]) if gear > 0 else float(robot.u_min[0])
     if lock is None or frame is None or gear * v_lim <= 0.0:
         return None
-    p, a, b = frame
+    _, a, b = frame
     if gear * a <= 0.0:
         return None
     wheelbase = float(robot.wheelbase)
@@ -742,7 +752,7 @@ def pursue_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
     reach = dt * max(-float(robot.u_min[1]), float(robot.u_max[1]))
     obstacles = np.asarray(obstacles, dtype=object)
     for f in _TURN_SPEEDS:
-        u = _steer_and_drive(robot, x, dt, obstacles, p, want,
+        u = _steer_and_drive(robot, x, dt, obstacles, want,
                              gear * min(speed, gear * v_lim) * f, min_clearance, reach)
         if u is not None:
             return u
@@ -758,21 +768,18 @@ def back_step(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
 
 
 def _steer_and_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray,
-                     p: np.ndarray, want: float, v: float, min_clearance: float,
+                     want: float, v: float, min_clearance: float,
                      tolerance: float) -> np.ndarray | None:
     """The drive at speed ``v`` steering towards ``want`` (rate-limited), or the stand-still
     that steers first when the wheel is more than ``tolerance`` off (only when that drive is
-    certified: state bounds, segment clear of the obstacles, end ``min_clearance`` from
-    them); None when the drive is not certified or ``v`` is 0."""
+    certified, :func:`step_certified` with ``min_clearance``); None when the drive is not
+    certified or ``v`` is 0."""
     delta = float(x[3])
     rate = min(max((want - delta) / dt, float(robot.u_min[1])), float(robot.u_max[1]))
     if v == 0.0:
         return None
     u = np.array([v, rate])
-    x1 = robot.f(x, u, dt)
-    if not robot.state_in_bounds(x1):
-        return None
-    if not bool(moves_clear(obstacles, [np.array([p, robot.h(x1)])], min_clearance)[0]):
+    if not step_certified(robot, x, u, dt, obstacles, min_clearance):
         return None
     if abs(want - delta) > tolerance:  # steer standing first (the drive above is certified)
         u = np.array([0.0, rate])

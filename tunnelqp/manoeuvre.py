@@ -68,7 +68,7 @@ import shapely
 
 from tunnelqp import clock
 from tunnelqp.compilecache import kernel
-from tunnelqp.escape import clearance, moves_clear
+from tunnelqp.escape import clearance, step_certified
 from tunnelqp.geometry.predicates import point_segment_d2, segment_segment_d2
 
 __all__ = [
@@ -361,18 +361,10 @@ class ManoeuvrePlan:
 
 def certified(robot: Any, x: np.ndarray, u: np.ndarray, dt: float, polys: np.ndarray,
               floor: float) -> bool:
-    """The turn step's certificate of the input ``u`` at ``x``: the next state within the
-    bounds, and a move's segment :math:`[p, p^+]` disjoint from ``polys`` with :math:`p^+`
-    at least :math:`\\min(k, c)` from them (``floor`` k, c the clearance of p;
-    :func:`tunnelqp.escape.moves_clear`); a stand-still keeps the position exactly."""
-    x1 = robot.f(x, u, dt)
-    if not robot.state_in_bounds(x1):
-        return False
-    p, p1 = robot.h(x), robot.h(x1)
-    if not np.any(p1 != p):
-        return True
-    bound = min(floor, clearance(polys, p))
-    return bool(moves_clear(np.asarray(polys, dtype=object), [np.array([p, p1])], bound)[0])
+    """The turn step's certificate of the input ``u`` at ``x``
+    (:func:`tunnelqp.escape.step_certified`) with the end at least :math:`\\min(k, c)` from
+    ``polys`` (``floor`` k, c the clearance of p)."""
+    return step_certified(robot, x, u, dt, polys, min(floor, clearance(polys, robot.h(x))))
 
 
 def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
