@@ -154,6 +154,14 @@ SITES: tuple[Site, ...] = (
          "the substitute inputs' segment test (escapes, realignments, turn legs, planned "
          "turns) no longer asks the travelled segment to miss the obstacles: only its end",
          ("tests/test_manoeuvre.py", "tests/test_liveness.py")),
+    Site("substitute_state_bounds",
+         "    if not robot.state_in_bounds(x1):\n        return False",
+         "    if False:\n        return False",
+         "a substitute input (escape, realignment, capture, turn leg, planned turn) certified "
+         "without asking its next state to keep the robot's state bounds (a car's steering "
+         "past its lock)",
+         ("tests/test_liveness.py::test_step_certified_asks_the_segment_the_end_and_the_bounds",
+          "tests/test_manoeuvre.py")),
     Site("manoeuvre_recheck",
          "        if not certified(robot, x, u, dt, polys, floor):",
          "        if False:",
