@@ -53,7 +53,7 @@ TIMED = (
     (workspace, "_goal_reference", "goal reference"),
     (workspace, "separated_cached", "connectivity"),
     (workspace, "_reuse", "reuse test"),
-    (workspace, "_detour", "detour rule"),
+    (workspace, "detour_state", "detour rule"),
     (workspace, "cluster_and_starify", "cluster-and-starify (rest)"),
     (workspace, "fallback_star_world", "fallback world (waypoint)"),
     (workspace, "route_waypoint", "route waypoint"),
