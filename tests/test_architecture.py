@@ -23,8 +23,8 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 LAYERS: tuple[str, ...] = (
     "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "stepinfo",
     "contacts",
-    "velocity", "geometry", "sweep", "world", "manoeuvre", "turn", "arrival", "testing", "field",
-    "path",
+    "velocity", "geometry", "sweepflat", "sweep", "world", "manoeuvre", "turn", "arrival",
+    "testing", "field", "path",
     "params", "mpc", "robots", "motion", "obstacles", "crowd", "controller", "scenarios",
     "simulation", "scenes",
     "baselines", "benchmark", "plotting", "campaign", "cli", "__main__",

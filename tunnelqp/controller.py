@@ -46,10 +46,10 @@ from tunnelqp.sweep import (
     PhaseGuard,
     approaching_sweeps,
     in_reach,
-    poses_many,
     swept_obstacles,
     within_reach,
 )
+from tunnelqp.sweepflat import pose_centroids, poses_flat
 from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
@@ -278,9 +278,10 @@ class TunnelController:
         if isinstance(obstacles, Mapping):  # {id: obstacle}: ids for the velocity estimate
             ids, obstacles = list(obstacles.keys()), list(obstacles.values())
         raw = obstacles
+        flat = None  # (the translated bodies' poses as flat rings: tunnelqp.sweepflat)
         if p.v_obs_max is not None and isinstance(raw, (list, tuple)):
             # the poses at t of obstacles with motion models, in one batch
-            obstacles = poses_many(raw, t)
+            obstacles, flat = poses_flat(raw, t)
         obstacles = self._check_obstacles(obstacles, t)
         self._t_prev = t
         pos = robot.h(x)
@@ -294,7 +295,8 @@ class TunnelController:
             # velocity-aware (tunnelqp.sweep): each obstacle's set until t + dt, valid by
             # construction (convex sums, unions and buffers of the validated poses)
             t0 = clock_now()
-            self._estimate = self._velocities.update(t, list(obstacles), ids)
+            self._estimate = self._velocities.update(t, list(obstacles), ids,
+                                                     pose_centroids(obstacles, flat))
             full = np.empty(len(obstacles), dtype=object)
             full[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
             if not p.escape:  # the sweeps are the world; the poses the second attempt
@@ -303,7 +305,8 @@ class TunnelController:
                 # escapes on: plan around whole sweeps of obstacles coming at the robot, the
                 # others' poses swept along their velocity; certify the input against the
                 # phases of the sweeps within reach; inside a sweep escape first
-                plan = approaching_sweeps(raw, full, obstacles, pos, t, p.dt, self._estimate)
+                plan = approaching_sweeps(raw, full, obstacles, pos, t, p.dt, self._estimate,
+                                          flat)
                 if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
                     attempts.insert(0, plan)
                 reach = robot.reach(x, p.dt)  # (once: the reach test and the phases)

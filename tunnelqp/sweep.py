@@ -77,9 +77,7 @@ to GEOS).  docs/design/aware_step.md: why each shortcut gives the same sets.
 
 from __future__ import annotations
 
-import contextlib
 import math
-from collections import OrderedDict
 from collections.abc import Sequence
 from typing import Any
 
@@ -90,7 +88,8 @@ from tunnelqp.escape import certified_in_phases
 from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions, ring_unions_flat
 from tunnelqp.geometry.hull import ahead_hulls, convex_sums
-from tunnelqp.geometry.rings import ring_offsets
+from tunnelqp.geometry.rings import gather_rings, ring_offsets
+from tunnelqp.sweepflat import FlatPoses, body_data, pose_nearest, poses_many
 
 __all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "PhaseGuard",
            "approaching_sweeps",
@@ -251,89 +250,6 @@ def swept_pieces_many(items: Sequence[tuple[Any, float, float]]
     return out
 
 
-class _Bodies:
-    """What :func:`_pieces_flat` needs of a sequence of bodies that does not depend on time
-    (their covers stacked, the straight movers' velocities and references), kept for the
-    sequence while it recurs (the same obstacles every step)."""
-
-    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_ref", "lin_v",
-                 "npieces", "npieces_at", "other", "posed", "rows", "stack", "tiles", "vgroup",
-                 "voff")
-
-    def __init__(self, bodies: tuple[Any, ...]) -> None:
-        self.bodies = bodies  # (kept alive: their ids are the key)
-        self.groups = [j for j, o in enumerate(bodies) if not o.is_static]
-        self.fixed = [j for j, o in enumerate(bodies) if o.is_static]
-        covers = [bodies[j].cover for j in self.groups]
-        self.npieces = [len(c) for c in covers]
-        stacks = [bodies[j].cover_stack for j in self.groups]
-        self.rows = ring_offsets([len(c) for c in stacks])  # each group's rows in ``stack``
-        self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
-        self.voff = ring_offsets([len(r) for c in covers for r in c])
-        vel = [bodies[j].motion.linear_velocity for j in self.groups]
-        self.lin = np.array([g for g, v in enumerate(vel) if v is not None], dtype=np.int64)
-        self.lin_v = np.array([v for v in vel if v is not None], dtype=float).reshape(-1, 2)
-        self.lin_ref = np.array([bodies[self.groups[g]].reference for g in self.lin.tolist()],
-                                dtype=float).reshape(-1, 2)
-        self.other = [g for g, v in enumerate(vel) if v is None]
-        self._derived()
-
-    def _derived(self) -> None:
-        """The arrays that follow from the lists above."""
-        self.groups_at = np.asarray(self.groups, dtype=np.int64)
-        self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
-        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
-        self.tiles: dict[int, _Bodies] = {}
-        #: per set of translated bodies (:func:`poses_many`, by their indices) their body
-        #: polygons and vertex counts
-        self.posed: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray]] = {}
-
-    def tiled(self, m: int) -> _Bodies:
-        """The data of the sequence repeated ``m`` times (``bodies * m``: the items of ``m``
-        intervals), the same arrays as built from that sequence, from this one's."""
-        if m == 1:
-            return self
-        got = self.tiles.get(m)
-        if got is None:
-            n, ng = len(self.bodies), len(self.groups)
-            got = _Bodies.__new__(_Bodies)
-            got.bodies = self.bodies * m
-            got.groups = [j + k * n for k in range(m) for j in self.groups]
-            got.fixed = [j + k * n for k in range(m) for j in self.fixed]
-            got.npieces = self.npieces * m
-            got.rows = ring_offsets(np.tile(np.diff(self.rows), m))
-            got.stack = np.tile(self.stack, (m, 1))
-            got.voff = ring_offsets(np.tile(np.diff(self.voff), m))
-            got.lin = np.concatenate([self.lin + k * ng for k in range(m)]) if m else self.lin
-            got.lin_v = np.tile(self.lin_v, (m, 1))
-            got.lin_ref = np.tile(self.lin_ref, (m, 1))
-            got.other = [g + k * ng for k in range(m) for g in self.other]
-            got._derived()
-            self.tiles[m] = got
-        return got
-
-
-#: Time-independent data of recent body sequences (:class:`_Bodies`), by their ids, the
-#: most recently used last.
-_BODIES: OrderedDict[tuple[int, ...], _Bodies] = OrderedDict()
-_BODIES_KEPT = 32
-
-
-def _bodies(bodies: tuple[Any, ...]) -> _Bodies:
-    """The :class:`_Bodies` of ``bodies``, kept for the most recent sequences (each operation
-    on the table is one atomic call: threads stepping controllers at once at worst build an
-    entry twice)."""
-    key = tuple(map(id, bodies))
-    got = _BODIES.get(key)
-    if got is None:
-        got = _BODIES[key] = _Bodies(bodies)
-        while len(_BODIES) > _BODIES_KEPT:
-            with contextlib.suppress(KeyError):
-                _BODIES.popitem(last=False)
-    else:
-        with contextlib.suppress(KeyError):
-            _BODIES.move_to_end(key)
-    return got
 
 
 def _pieces_flat(items: Sequence[tuple[Any, float, float]]
@@ -355,7 +271,7 @@ def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1
     whose motion is :math:`d(t) = v t` without rotation (``Motion.linear_velocity``) get
     their path :math:`(v t_0, v t_1)` and pose :math:`c_0 + v t_0` from one array
     operation each (the products and sums ``displacement`` and ``pose`` compute)."""
-    info = _bodies(bodies).tiled(m)
+    info = body_data(bodies).tiled(m)
     bodies = info.bodies
     n = len(bodies)
     groups = info.groups
@@ -413,67 +329,6 @@ def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1
     npieces[at] = info.npieces_at[mv]
     return S, ring_offsets(sizes[sizes > 0]), moving, npieces.tolist()
 
-
-def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
-    """``obstacles`` with each item on a ``timebase`` (``Obstacle.timebase``) replaced by its
-    polygon at ``t``, the translated bodies moved in one shapely call: a vertex :math:`x` of
-    a body without rotation goes to :math:`(x - c_0) + c(t)`, exactly what ``Obstacle.at``
-    computes (:math:`(x - c_0) R(0)^T + c`); a rotated one is its own ``at(t)``, a static one
-    its body; other items are left as they are (for the caller's validation).  The poses
-    :math:`c(t) = c_0 + v t` of bodies on a straight motion (``Motion.linear_velocity``)
-    come from one array operation (the sum and product ``pose`` computes)."""
-    out: list[Any] = [None] * len(obstacles)
-    idx, bases, times = [], [], []
-    for j, o in enumerate(obstacles):
-        if hasattr(o, "timebase"):
-            base, off = o.timebase()
-            idx.append(j)
-            bases.append(base)
-            times.append(t + off)
-        else:
-            out[j] = o
-    if not idx:
-        return out
-    info = _bodies(tuple(bases))
-    moved: list[int] = []  # (into bases)
-    shift: list[tuple[float, float, float, float]] = []
-    for k in info.fixed:  # no motion: the body itself (Obstacle.at at the reference pose)
-        out[idx[k]] = bases[k].body()
-    for g in info.other:
-        k = info.groups[g]
-        base = bases[k]
-        c, theta = base.pose(times[k])
-        ref = base.reference
-        if theta != 0.0 or (c[0] == ref[0] and c[1] == ref[1]):
-            out[idx[k]] = base.at(times[k])  # rotated, or at its reference pose (the body)
-            continue
-        moved.append(k)
-        shift.append((ref[0], ref[1], c[0], c[1]))
-    if len(info.lin):
-        ks = [info.groups[g] for g in info.lin.tolist()]
-        ref = info.lin_ref
-        C = ref + info.lin_v * np.asarray([times[k] for k in ks], dtype=float)[:, None]
-        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
-        for i, k in enumerate(ks):
-            if home[i]:
-                out[idx[k]] = bases[k].body()
-            else:
-                moved.append(k)
-                shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
-    if moved:
-        key = tuple(moved)
-        kept = info.posed.get(key)
-        if kept is None:  # (the same set of bodies moves in most steps of a recurring scene)
-            geoms = np.array([bases[k].body() for k in moved], dtype=object)
-            if len(info.posed) >= _BODIES_KEPT:
-                info.posed.clear()
-            kept = info.posed[key] = (geoms, shapely.get_num_coordinates(geoms))
-        geoms = kept[0]
-        per = np.repeat(np.asarray(shift, dtype=float), kept[1], 0)
-        polys = shapely.transform(geoms, lambda xy: (xy - per[:, :2]) + per[:, 2:])
-        for k, g in zip(moved, polys, strict=True):
-            out[idx[k]] = g
-    return out
 
 
 def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float,
@@ -561,7 +416,7 @@ def in_reach(swept: Sequence[shapely.Geometry], p: np.ndarray, reach: float) -> 
 
 def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
                        poses: Sequence[shapely.Geometry], p: np.ndarray, t: float, dt: float,
-                       estimate: Any = None) -> np.ndarray:
+                       estimate: Any = None, flat: FlatPoses | None = None) -> np.ndarray:
     r"""The planning sets of the sweeps (of :func:`within_reach`): whole for obstacles coming
     at the robot, else the pose swept along its present velocity.
 
@@ -575,6 +430,8 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     hull), which drops the part of a speed-cap ball (a social-force walker's unknown future)
     that lies behind or beside a walker that walks away or passes.  No velocity known, or a
     non-convex body (its hull could close a pocket the robot is in): the whole sweep.
+    ``flat``: the poses' flat rings (``sweepflat.poses_flat``), when known (the nearest
+    points and the hulls' rings read from them, the same floats).
     """
     sw = list(swept)
     out = np.empty(len(sw), dtype=object)
@@ -585,8 +442,7 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     p = np.asarray(p, dtype=float)
     body = np.empty(len(cand), dtype=object)
     body[:] = [poses[j] for j in cand]
-    # the first point of each shortest line lies on the obstacle: q_j
-    near = shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(p[0], p[1])))[0::2]
+    near = pose_nearest(poses, cand, flat, p)  # q_j (shortest_line's point on the obstacle)
     known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
     for k, j in enumerate(cand):
         o = obstacles[j]
@@ -619,13 +475,9 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # the hulls in one kernel (GEOS's vertices and order, certified turns); what it
     # cannot decide for certain (or a body that is not one polygon) goes to GEOS
     ok = np.zeros(len(b), dtype=bool)
-    if np.all(shapely.get_type_id(b) == _POLYGON):
-        # the exterior rings' coordinates: without holes, the polygons' own (no ring copies)
-        ring = (shapely.get_exterior_ring(b) if np.any(shapely.get_num_interior_rings(b))
-                else b)
-        convex, ok, xy, off = ahead_hulls(
-            shapely.get_coordinates(ring), ring_offsets(shapely.get_num_coordinates(ring)),
-            shapely.area(b), V * dt, moves, _CONVEX_TOL)
+    rings = _rings([cand[k] for k in rows], b, flat)
+    if rings is not None:
+        convex, ok, xy, off = ahead_hulls(*rings, shapely.area(b), V * dt, moves, _CONVEX_TOL)
         for k in np.flatnonzero(ok & convex & ~moves).tolist():
             out[cand[rows[k]]] = poses[cand[rows[k]]]
         built = np.flatnonzero(ok & convex & moves)
@@ -641,6 +493,24 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
             if g is not None:
                 out[cand[rows[k]]] = g
     return out
+
+
+def _rings(which: list[int], b: np.ndarray, flat: FlatPoses | None
+           ) -> tuple[np.ndarray, np.ndarray] | None:
+    """The exterior rings (flat: coordinates, offsets) of the polygons ``b`` (the poses
+    ``which``), from ``flat`` when it holds them all, else read from GEOS (without holes the
+    polygons' own coordinates, no ring copies); None when one is not a polygon."""
+    if flat is not None:
+        at = np.full(int(max(which)) + 1, -1, dtype=np.int64)
+        keep = flat.rows <= at.shape[0] - 1
+        at[flat.rows[keep]] = np.flatnonzero(keep)
+        r = at[which]
+        if np.all(r >= 0):
+            return gather_rings(flat.xy, flat.offsets, r)
+    if not np.all(shapely.get_type_id(b) == _POLYGON):
+        return None
+    ring = shapely.get_exterior_ring(b) if np.any(shapely.get_num_interior_rings(b)) else b
+    return shapely.get_coordinates(ring), ring_offsets(shapely.get_num_coordinates(ring))
 
 
 def _ahead_geos(body: np.ndarray, V: np.ndarray, dt: float) -> list[Any]:

@@ -118,12 +118,18 @@ class VelocityEstimator:
         return ids  # type: ignore[return-value]
 
     def update(self, t: float, polygons: Sequence[shapely.Geometry],
-               ids: Sequence[Hashable] | None = None) -> VelocityEstimate:
-        """Record the polygons seen at time ``t`` and return their velocity estimates."""
+               ids: Sequence[Hashable] | None = None,
+               centroids: np.ndarray | None = None) -> VelocityEstimate:
+        """Record the polygons seen at time ``t`` and return their velocity estimates;
+        ``centroids``: their centroids (``shapely.centroid``'s coordinates, ``(n, 2)``) when
+        the caller has them (``tunnelqp.sweepflat.pose_centroids``)."""
         t = float(t)
         n = len(polygons)
-        cents = (np.asarray(shapely.get_coordinates(shapely.centroid(
-            np.asarray(polygons, dtype=object)))).reshape(n, 2) if n else np.zeros((0, 2)))
+        if centroids is not None:
+            cents = np.asarray(centroids, dtype=float).reshape(n, 2)
+        else:
+            cents = (np.asarray(shapely.get_coordinates(shapely.centroid(
+                np.asarray(polygons, dtype=object)))).reshape(n, 2) if n else np.zeros((0, 2)))
         dt = None if self._t is None else t - self._t
         if dt is not None and dt <= 0:  # same instant again, or time went back: restart
             self.reset()

@@ -1,0 +1,270 @@
+r"""The velocity-aware step's poses as flat arrays, and what is measured on them.
+
+The obstacles' polygons at :math:`t` (:func:`poses_flat`, :func:`poses_many`) come with the
+coordinates of every translated body (a body on a ``timebase`` without rotation, moved:
+each vertex :math:`x` to :math:`(x - c_0) + c(t)`), kept flat (:class:`FlatPoses`), so
+that what the step measures on the poses needs no second read of them from GEOS and no GEOS
+call per polygon array: their centroids for the velocity tracks (:func:`pose_centroids`)
+and their nearest points to the robot for the planning sets (:func:`pose_nearest`), by the
+kernels of :mod:`tunnelqp.geometry.nearest`, which evaluate GEOS's own float expressions
+(the same bits as ``shapely.centroid`` and ``shapely.shortest_line``); what those kernels
+cannot decide for certain goes to GEOS.  The polygons are built from the moved coordinates
+exactly as ``shapely.transform`` builds them (``set_coordinates`` on copies of the body
+polygons; the bodies' own coordinates read once per set of moved bodies and kept).
+
+The time-independent data of a recurring sequence of bodies (:class:`Bodies`: covers
+stacked, the straight movers' velocities and references, the posed bodies' polygons and
+coordinates) is kept here for :mod:`tunnelqp.sweep`'s batches and for the poses.
+docs/design/aware_step.md (twelfth session): the measurements.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import shapely
+
+from tunnelqp.geometry.nearest import ring_centroids, ring_nearest
+from tunnelqp.geometry.rings import ring_offsets
+
+__all__ = ["BODIES_KEPT", "Bodies", "FlatPoses", "body_data", "pose_centroids",
+           "pose_nearest", "poses_flat", "poses_many"]
+
+_POLYGON = 3  # shapely.GeometryType.POLYGON
+
+
+class Bodies:
+    """What :mod:`tunnelqp.sweep`'s batches and :func:`poses_flat` need of a sequence of
+    bodies that does not depend on time (their covers stacked, the straight movers'
+    velocities and references), kept for the sequence while it recurs (the same obstacles
+    every step)."""
+
+    __slots__ = ("bodies", "fixed", "groups", "groups_at", "lin", "lin_ref", "lin_v",
+                 "npieces", "npieces_at", "other", "posed", "rows", "stack", "tiles", "vgroup",
+                 "voff")
+
+    def __init__(self, bodies: tuple[Any, ...]) -> None:
+        self.bodies = bodies  # (kept alive: their ids are the key)
+        self.groups = [j for j, o in enumerate(bodies) if not o.is_static]
+        self.fixed = [j for j, o in enumerate(bodies) if o.is_static]
+        covers = [bodies[j].cover for j in self.groups]
+        self.npieces = [len(c) for c in covers]
+        stacks = [bodies[j].cover_stack for j in self.groups]
+        self.rows = ring_offsets([len(c) for c in stacks])  # each group's rows in ``stack``
+        self.stack = np.vstack(stacks) if stacks else np.zeros((0, 2))
+        self.voff = ring_offsets([len(r) for c in covers for r in c])
+        vel = [bodies[j].motion.linear_velocity for j in self.groups]
+        self.lin = np.array([g for g, v in enumerate(vel) if v is not None], dtype=np.int64)
+        self.lin_v = np.array([v for v in vel if v is not None], dtype=float).reshape(-1, 2)
+        self.lin_ref = np.array([bodies[self.groups[g]].reference for g in self.lin.tolist()],
+                                dtype=float).reshape(-1, 2)
+        self.other = [g for g, v in enumerate(vel) if v is None]
+        self._derived()
+
+    def _derived(self) -> None:
+        """The arrays that follow from the lists above."""
+        self.groups_at = np.asarray(self.groups, dtype=np.int64)
+        self.npieces_at = np.asarray(self.npieces, dtype=np.int64)
+        self.vgroup = np.repeat(np.arange(len(self.groups)), self.npieces)
+        self.tiles: dict[int, Bodies] = {}
+        #: per set of translated bodies (:func:`poses_flat`, by their indices) their body
+        #: polygons, vertex counts, coordinates and ring offsets (None unless every one is a
+        #: polygon without holes: one ring each)
+        self.posed: dict[tuple[int, ...], tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                np.ndarray | None]] = {}
+
+    def tiled(self, m: int) -> Bodies:
+        """The data of the sequence repeated ``m`` times (``bodies * m``: the items of ``m``
+        intervals), the same arrays as built from that sequence, from this one's."""
+        if m == 1:
+            return self
+        got = self.tiles.get(m)
+        if got is None:
+            n, ng = len(self.bodies), len(self.groups)
+            got = Bodies.__new__(Bodies)
+            got.bodies = self.bodies * m
+            got.groups = [j + k * n for k in range(m) for j in self.groups]
+            got.fixed = [j + k * n for k in range(m) for j in self.fixed]
+            got.npieces = self.npieces * m
+            got.rows = ring_offsets(np.tile(np.diff(self.rows), m))
+            got.stack = np.tile(self.stack, (m, 1))
+            got.voff = ring_offsets(np.tile(np.diff(self.voff), m))
+            got.lin = np.concatenate([self.lin + k * ng for k in range(m)]) if m else self.lin
+            got.lin_v = np.tile(self.lin_v, (m, 1))
+            got.lin_ref = np.tile(self.lin_ref, (m, 1))
+            got.other = [g + k * ng for k in range(m) for g in self.other]
+            got._derived()
+            self.tiles[m] = got
+        return got
+
+
+#: Time-independent data of recent body sequences (:class:`Bodies`), by their ids, the
+#: most recently used last.
+_TABLE: OrderedDict[tuple[int, ...], Bodies] = OrderedDict()
+BODIES_KEPT = 32
+
+
+def body_data(bodies: tuple[Any, ...]) -> Bodies:
+    """The :class:`Bodies` of ``bodies``, kept for the most recent sequences (each operation
+    on the table is one atomic call: threads stepping controllers at once at worst build an
+    entry twice)."""
+    key = tuple(map(id, bodies))
+    got = _TABLE.get(key)
+    if got is None:
+        got = _TABLE[key] = Bodies(bodies)
+        while len(_TABLE) > BODIES_KEPT:
+            with contextlib.suppress(KeyError):
+                _TABLE.popitem(last=False)
+    else:
+        with contextlib.suppress(KeyError):
+            _TABLE.move_to_end(key)
+    return got
+
+
+@dataclass(frozen=True, eq=False)
+class FlatPoses:
+    """The translated bodies' poses of a :func:`poses_flat` call as flat rings.
+
+    Attributes
+    ----------
+    rows : ndarray of int, shape (k,)
+        Their indices in the obstacle list.
+    xy : ndarray, shape (m, 2)
+        Their closed exterior rings (polygons without holes), ``xy[offsets[i]:offsets[i +
+        1]]`` the ring of obstacle ``rows[i]``: the very coordinates of its polygon.
+    offsets : ndarray of int, shape (k + 1,)
+    """
+
+    rows: np.ndarray
+    xy: np.ndarray
+    offsets: np.ndarray
+
+
+def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses | None]:
+    """``obstacles`` with each item on a ``timebase`` (``Obstacle.timebase``) replaced by its
+    polygon at ``t``, and the flat rings of the translated ones (None when there are none
+    or one has holes).
+
+    The translated bodies are moved in one shapely call: a vertex :math:`x` of a body
+    without rotation goes to :math:`(x - c_0) + c(t)`, exactly what ``Obstacle.at``
+    computes (:math:`(x - c_0) R(0)^T + c`, by ``shapely.transform``: the same coordinates
+    set on copies of the body polygons); a rotated one is its own ``at(t)``, a static one
+    its body; other items are left as they are (for the caller's validation).  The poses
+    :math:`c(t) = c_0 + v t` of bodies on a straight motion (``Motion.linear_velocity``)
+    come from one array operation (the sum and product ``pose`` computes)."""
+    out: list[Any] = [None] * len(obstacles)
+    idx, bases, times = [], [], []
+    for j, o in enumerate(obstacles):
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            idx.append(j)
+            bases.append(base)
+            times.append(t + off)
+        else:
+            out[j] = o
+    if not idx:
+        return out, None
+    info = body_data(tuple(bases))
+    moved: list[int] = []  # (into bases)
+    shift: list[tuple[float, float, float, float]] = []
+    for k in info.fixed:  # no motion: the body itself (Obstacle.at at the reference pose)
+        out[idx[k]] = bases[k].body()
+    for g in info.other:
+        k = info.groups[g]
+        base = bases[k]
+        c, theta = base.pose(times[k])
+        ref = base.reference
+        if theta != 0.0 or (c[0] == ref[0] and c[1] == ref[1]):
+            out[idx[k]] = base.at(times[k])  # rotated, or at its reference pose (the body)
+            continue
+        moved.append(k)
+        shift.append((ref[0], ref[1], c[0], c[1]))
+    if len(info.lin):
+        ks = [info.groups[g] for g in info.lin.tolist()]
+        ref = info.lin_ref
+        C = ref + info.lin_v * np.asarray([times[k] for k in ks], dtype=float)[:, None]
+        home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
+        for i, k in enumerate(ks):
+            if home[i]:
+                out[idx[k]] = bases[k].body()
+            else:
+                moved.append(k)
+                shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
+    if not moved:
+        return out, None
+    key = tuple(moved)
+    kept = info.posed.get(key)
+    if kept is None:  # (the same set of bodies moves in most steps of a recurring scene)
+        geoms = np.array([bases[k].body() for k in moved], dtype=object)
+        if len(info.posed) >= BODIES_KEPT:
+            info.posed.clear()
+        counts = shapely.get_num_coordinates(geoms)
+        single = bool(np.all(shapely.get_type_id(geoms) == _POLYGON)
+                      and not np.any(shapely.get_num_interior_rings(geoms)))
+        kept = info.posed[key] = (geoms, counts, shapely.get_coordinates(geoms),
+                                  ring_offsets(counts) if single else None)
+    geoms, counts, xy, offsets = kept
+    per = np.repeat(np.asarray(shift, dtype=float), counts, 0)
+    moved_xy = (xy - per[:, :2]) + per[:, 2:]  # (shapely.transform's: copies, coordinates set)
+    polys = shapely.set_coordinates(geoms.copy(), moved_xy)
+    rows = [idx[k] for k in moved]
+    for j, g in zip(rows, polys.tolist(), strict=True):
+        out[j] = g
+    if offsets is None:
+        return out, None
+    return out, FlatPoses(np.asarray(rows, dtype=np.int64), moved_xy, offsets)
+
+
+def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
+    """The polygons at ``t`` of :func:`poses_flat` (without the flat rings)."""
+    return poses_flat(obstacles, t)[0]
+
+
+def pose_centroids(poses: Sequence[shapely.Geometry], flat: FlatPoses | None) -> np.ndarray:
+    """``shapely.centroid``'s coordinates of every polygon of ``poses`` (``(n, 2)``): of the
+    rings of ``flat`` (the translated bodies among them) by ``geometry.nearest.ring_centroids``
+    (the same bits), of the others and of what the kernel leaves by GEOS."""
+    n = len(poses)
+    out = np.empty((n, 2))
+    todo = np.ones(n, dtype=bool)
+    if flat is not None:
+        c, ok = ring_centroids(flat.xy, flat.offsets)
+        out[flat.rows[ok]] = c[ok]
+        todo[flat.rows[ok]] = False
+    if np.any(todo):
+        arr = np.empty(n, dtype=object)
+        arr[:] = list(poses)
+        out[todo] = shapely.get_coordinates(shapely.centroid(arr[todo])).reshape(-1, 2)
+    return out
+
+
+def pose_nearest(poses: Sequence[shapely.Geometry], which: Sequence[int],
+                 flat: FlatPoses | None, p: np.ndarray) -> np.ndarray:
+    """The nearest point to ``p`` of each polygon ``poses[j]``, ``j`` in ``which``
+    (``(k, 2)``): the first point of ``shapely.shortest_line(poses[j], p)``, of the rings
+    of ``flat`` by ``geometry.nearest.ring_nearest`` (the same bits), of the others and of
+    what the kernel leaves by GEOS."""
+    which = np.asarray(which, dtype=np.int64)
+    out = np.empty((len(which), 2))
+    todo = np.ones(len(which), dtype=bool)
+    px, py = float(p[0]), float(p[1])
+    if flat is not None:
+        at = np.full(len(poses), -1, dtype=np.int64)
+        at[flat.rows] = np.arange(len(flat.rows))
+        _, q, ok = ring_nearest(flat.xy, flat.offsets, px, py)
+        r = at[which]
+        got = r >= 0
+        got[got] = ok[r[got]]
+        out[got] = q[r[got]]
+        todo = ~got
+    if np.any(todo):
+        body = np.empty(int(todo.sum()), dtype=object)
+        body[:] = [poses[j] for j in which[todo].tolist()]
+        line = shapely.shortest_line(body, shapely.Point(px, py))
+        out[todo] = shapely.get_coordinates(line)[0::2]
+    return out
