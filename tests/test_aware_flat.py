@@ -42,14 +42,15 @@ def test_flat_poses_and_their_measures_are_geos_bit_for_bit():
     from robot positions outside, inside and on the obstacles."""
     rng = np.random.default_rng(3)
     kinds: set[str] = set()
-    flat_rows = 0
+    flat_rows = every = 0
     for obs, clocked in _scenes():
         kinds |= {o.motion.kind for o in obs}
         plain = shapely.box(-1.0, -1.0, -0.5, -0.4)
-        for t in (0.0, 0.7, 3.35, 9.1):
-            items = [*clocked, plain]
+        for t, extra in ((0.0, []), (0.7, [plain]), (3.35, []), (5.2, []), (9.1, [plain])):
+            items = [*clocked, *extra]
             poses, flat = poses_flat(items, t)
-            want = [c.at(t) for c in clocked] + [plain]
+            want = [c.at(t) for c in clocked] + extra
+            every += flat is not None and len(flat.rows) == len(poses)  # (the kernels' case)
             assert _wkb(poses) == _wkb(want)
             if flat is not None:
                 flat_rows += len(flat.rows)
@@ -58,16 +59,19 @@ def test_flat_poses_and_their_measures_are_geos_bit_for_bit():
                     assert np.array_equal(ring, shapely.get_coordinates(poses[j]))
             arr = np.asarray(poses, dtype=object)
             cents = shapely.get_coordinates(shapely.centroid(arr))
-            assert np.array_equal(pose_centroids(poses, flat), cents)
+            got = pose_centroids(poses, flat)
+            assert (got is None) == (flat is None or len(flat.rows) < len(poses))
+            assert got is None or np.array_equal(got, cents)
             pts = [rng.normal(size=2) * 4, shapely.get_coordinates(poses[0])[0],
                    cents[len(poses) // 2]]
             for p in pts:
                 which = list(range(len(poses)))
-                got = pose_nearest(poses, which, flat, p)
+                got = pose_nearest(arr, which, flat, p, len(poses))
                 line = shapely.shortest_line(arr, shapely.Point(p[0], p[1]))
                 assert np.array_equal(got, shapely.get_coordinates(line)[0::2])
     assert _KINDS <= kinds
     assert flat_rows > 1000
+    assert every >= 20
 
 
 def test_ring_kernels_equal_geos_on_random_polygons():

@@ -442,7 +442,7 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     p = np.asarray(p, dtype=float)
     body = np.empty(len(cand), dtype=object)
     body[:] = [poses[j] for j in cand]
-    near = pose_nearest(poses, cand, flat, p)  # q_j (shortest_line's point on the obstacle)
+    near = pose_nearest(body, cand, flat, p, len(poses))  # q_j (shortest_line's, on O_j)
     known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
     for k, j in enumerate(cand):
         o = obstacles[j]
@@ -475,7 +475,7 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # the hulls in one kernel (GEOS's vertices and order, certified turns); what it
     # cannot decide for certain (or a body that is not one polygon) goes to GEOS
     ok = np.zeros(len(b), dtype=bool)
-    rings = _rings([cand[k] for k in rows], b, flat)
+    rings = _rings([cand[k] for k in rows], b, flat, len(poses))
     if rings is not None:
         convex, ok, xy, off = ahead_hulls(*rings, shapely.area(b), V * dt, moves, _CONVEX_TOL)
         for k in np.flatnonzero(ok & convex & ~moves).tolist():
@@ -495,18 +495,16 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     return out
 
 
-def _rings(which: list[int], b: np.ndarray, flat: FlatPoses | None
+def _rings(which: list[int], b: np.ndarray, flat: FlatPoses | None, n: int
            ) -> tuple[np.ndarray, np.ndarray] | None:
     """The exterior rings (flat: coordinates, offsets) of the polygons ``b`` (the poses
-    ``which``), from ``flat`` when it holds them all, else read from GEOS (without holes the
-    polygons' own coordinates, no ring copies); None when one is not a polygon."""
-    if flat is not None:
-        at = np.full(int(max(which)) + 1, -1, dtype=np.int64)
-        keep = flat.rows <= at.shape[0] - 1
-        at[flat.rows[keep]] = np.flatnonzero(keep)
-        r = at[which]
-        if np.all(r >= 0):
-            return gather_rings(flat.xy, flat.offsets, r)
+    ``which``), from ``flat`` when it holds every pose (``n`` of them), else read from GEOS
+    (without holes the polygons' own coordinates, no ring copies); None when one is not a
+    polygon."""
+    if flat is not None and len(flat.rows) == n:
+        at = np.empty(n, dtype=np.int64)
+        at[flat.rows] = np.arange(n)
+        return gather_rings(flat.xy, flat.offsets, at[which])
     if not np.all(shapely.get_type_id(b) == _POLYGON):
         return None
     ring = shapely.get_exterior_ring(b) if np.any(shapely.get_num_interior_rings(b)) else b

@@ -8,9 +8,11 @@ call per polygon array: their centroids for the velocity tracks (:func:`pose_cen
 and their nearest points to the robot for the planning sets (:func:`pose_nearest`), by the
 kernels of :mod:`tunnelqp.geometry.nearest`, which evaluate GEOS's own float expressions
 (the same bits as ``shapely.centroid`` and ``shapely.shortest_line``); what those kernels
-cannot decide for certain goes to GEOS.  The polygons are built from the moved coordinates
-exactly as ``shapely.transform`` builds them (``set_coordinates`` on copies of the body
-polygons; the bodies' own coordinates read once per set of moved bodies and kept).
+cannot decide for certain goes to GEOS.  The moved coordinates are those ``shapely.transform``
+gave (the same expression on the bodies' coordinates, read once per set of moved bodies and
+kept); the polygons are built from them in one ``shapely.from_ragged_array`` call (2.4x
+faster than ``transform``'s coordinates set one by one on copies: 47 vs 114 us for 30
+discs), or, for a body with a hole, on copies as ``transform`` does.
 
 The time-independent data of a recurring sequence of bodies (:class:`Bodies`: covers
 stacked, the straight movers' velocities and references, the posed bodies' polygons and
@@ -210,8 +212,12 @@ def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses
                                   ring_offsets(counts) if single else None)
     geoms, counts, xy, offsets = kept
     per = np.repeat(np.asarray(shift, dtype=float), counts, 0)
-    moved_xy = (xy - per[:, :2]) + per[:, 2:]  # (shapely.transform's: copies, coordinates set)
-    polys = shapely.set_coordinates(geoms.copy(), moved_xy)
+    moved_xy = (xy - per[:, :2]) + per[:, 2:]  # (the expression of shapely.transform's call)
+    if offsets is None:  # (a hole: the bodies' structure copied, the coordinates set)
+        polys = shapely.set_coordinates(geoms.copy(), moved_xy)
+    else:  # one ring each: the polygons built from the coordinates as they are
+        polys = shapely.from_ragged_array(shapely.GeometryType.POLYGON, moved_xy, (
+            offsets, np.arange(len(offsets), dtype=np.int64)))
     rows = [idx[k] for k in moved]
     for j, g in zip(rows, polys.tolist(), strict=True):
         out[j] = g
@@ -225,46 +231,43 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
     return poses_flat(obstacles, t)[0]
 
 
-def pose_centroids(poses: Sequence[shapely.Geometry], flat: FlatPoses | None) -> np.ndarray:
-    """``shapely.centroid``'s coordinates of every polygon of ``poses`` (``(n, 2)``): of the
-    rings of ``flat`` (the translated bodies among them) by ``geometry.nearest.ring_centroids``
-    (the same bits), of the others and of what the kernel leaves by GEOS."""
+def pose_centroids(poses: Sequence[shapely.Geometry], flat: FlatPoses | None
+                   ) -> np.ndarray | None:
+    """``shapely.centroid``'s coordinates of every polygon of ``poses`` (``(n, 2)``) when
+    ``flat`` holds them all (every obstacle a translated body: a crowd), by
+    ``geometry.nearest.ring_centroids`` (the same bits) and what the kernel leaves by GEOS;
+    else None (the caller's one GEOS call for all costs less than a kernel call for a few
+    bodies and GEOS for the others)."""
     n = len(poses)
+    if flat is None or len(flat.rows) != n:
+        return None
     out = np.empty((n, 2))
-    todo = np.ones(n, dtype=bool)
-    if flat is not None:
-        c, ok = ring_centroids(flat.xy, flat.offsets)
-        out[flat.rows[ok]] = c[ok]
-        todo[flat.rows[ok]] = False
-    if np.any(todo):
-        arr = np.empty(n, dtype=object)
-        arr[:] = list(poses)
-        out[todo] = shapely.get_coordinates(shapely.centroid(arr[todo])).reshape(-1, 2)
+    c, ok = ring_centroids(flat.xy, flat.offsets)
+    out[flat.rows] = c
+    if not np.all(ok):
+        left = flat.rows[~ok]
+        arr = np.empty(len(left), dtype=object)
+        arr[:] = [poses[j] for j in left.tolist()]
+        out[left] = shapely.get_coordinates(shapely.centroid(arr)).reshape(-1, 2)
     return out
 
 
-def pose_nearest(poses: Sequence[shapely.Geometry], which: Sequence[int],
-                 flat: FlatPoses | None, p: np.ndarray) -> np.ndarray:
-    """The nearest point to ``p`` of each polygon ``poses[j]``, ``j`` in ``which``
-    (``(k, 2)``): the first point of ``shapely.shortest_line(poses[j], p)``, of the rings
-    of ``flat`` by ``geometry.nearest.ring_nearest`` (the same bits), of the others and of
-    what the kernel leaves by GEOS."""
-    which = np.asarray(which, dtype=np.int64)
-    out = np.empty((len(which), 2))
-    todo = np.ones(len(which), dtype=bool)
+def pose_nearest(body: np.ndarray, which: Sequence[int], flat: FlatPoses | None,
+                 p: np.ndarray, n: int) -> np.ndarray:
+    """The nearest point to ``p`` of each polygon ``body[k]`` (the pose ``which[k]`` of
+    ``n``; ``(k, 2)``): the first point of ``shapely.shortest_line(body[k], p)``; when
+    ``flat`` holds every pose, by ``geometry.nearest.ring_nearest`` (the same bits) and what
+    the kernel leaves by GEOS, else all by GEOS (as :func:`pose_centroids`)."""
     px, py = float(p[0]), float(p[1])
-    if flat is not None:
-        at = np.full(len(poses), -1, dtype=np.int64)
-        at[flat.rows] = np.arange(len(flat.rows))
-        _, q, ok = ring_nearest(flat.xy, flat.offsets, px, py)
-        r = at[which]
-        got = r >= 0
-        got[got] = ok[r[got]]
-        out[got] = q[r[got]]
-        todo = ~got
-    if np.any(todo):
-        body = np.empty(int(todo.sum()), dtype=object)
-        body[:] = [poses[j] for j in which[todo].tolist()]
-        line = shapely.shortest_line(body, shapely.Point(px, py))
-        out[todo] = shapely.get_coordinates(line)[0::2]
+    if flat is None or len(flat.rows) != n:
+        return shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(px, py)))[0::2]
+    at = np.empty(n, dtype=np.int64)
+    at[flat.rows] = np.arange(n)
+    _, q, ok = ring_nearest(flat.xy, flat.offsets, px, py)
+    r = at[np.asarray(which, dtype=np.int64)]
+    out = q[r]
+    left = np.flatnonzero(~ok[r])
+    if len(left):
+        line = shapely.shortest_line(body[left], shapely.Point(px, py))
+        out[left] = shapely.get_coordinates(line)[0::2]
     return out
