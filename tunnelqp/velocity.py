@@ -147,13 +147,15 @@ class VelocityEstimator:
         known = np.zeros(n, dtype=bool)
         a = self.smoothing
         if dt is not None:  # the tracks seen before, all at once
+            hit: slice | np.ndarray
+            rows: slice | np.ndarray
             if ids == self._ids:  # (the same obstacles in the same order: every row a hit)
-                hit = rows = np.arange(n)
+                hit = rows = slice(0, n)  # (as the index 0..n-1, without a gather)
             else:
                 got = [self._row.get(key) for key in ids]
                 hit = np.array([i for i, r in enumerate(got) if r is not None], dtype=np.int64)
                 rows = np.array([got[i] for i in hit.tolist()], dtype=np.int64)
-            if len(hit):
+            if n if isinstance(hit, slice) else len(hit):
                 w = (cents[hit] - self._cents[rows]) / dt
                 smooth = self._known[rows]
                 prev = np.where(smooth[:, None], self._vels[rows], 0.0)
