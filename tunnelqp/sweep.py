@@ -67,7 +67,8 @@ escape stages then handle at lower cost.
 
 Many obstacles' sweeps are built at once: :func:`swept_pieces_many` (every hull, move and
 convex sum in one kernel, ``geometry.hull.convex_sums``; all phases of a split in one call)
-and :func:`poses_many` (the poses at :math:`t` in one shapely call), the same vertices as the
+and ``sweepflat.poses_flat`` (the poses at :math:`t` in one shapely call, their flat rings
+kept for the centroids and nearest points), the same vertices as the
 one-by-one construction; bodies on a straight motion (``Motion.linear_velocity``) are posed
 and pathed by array operations with the same products and sums, and the time-independent
 data of a recurring sequence of bodies is kept.  The planning hulls come from one certified
