@@ -141,3 +141,27 @@ def test_planning_sets_and_tracks_from_flat_poses_are_the_geos_ones():
             assert _wkb(got) == _wkb(want)
             compared += len(got)
     assert compared > 1000
+
+
+def test_bodies_with_a_hole_are_posed_as_transform_poses_them():
+    """A translated body whose polygon has a hole (a duck-typed body: the library's own fill
+    their holes) is posed on a copy of its polygon, as ``Obstacle.at`` poses it, and no flat
+    rings are kept (the kernels take one ring per polygon)."""
+    from tunnelqp.motion import ConstantVelocity
+    from tunnelqp.obstacles import Circle
+
+    class Ring(Circle):
+        def body(self):
+            if self._body is None:
+                disc = self._body_polygon()
+                self._body = shapely.Polygon(disc.exterior, [disc.buffer(-0.3).exterior])
+            return self._body
+
+    obs = [Ring((0.0, 0.0), 1.0, ConstantVelocity(v=(0.3, -0.2))),
+           Circle((3.0, 1.0), 0.5, ConstantVelocity(v=(-0.1, 0.4)))]
+    assert len(obs[0].body().interiors) == 1
+    for t in (0.5, 2.25):
+        poses, flat = poses_flat([ClockedObstacle(o, 0.0) for o in obs], t)
+        assert flat is None
+        assert _wkb(poses) == _wkb([o.at(t) for o in obs])
+        assert len(poses[0].interiors) == 1

@@ -13,6 +13,7 @@ The small validators here (``as_vec2``, ``as_scalar``) are shared with :mod:`tun
 
 from __future__ import annotations
 
+import functools
 import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
@@ -420,15 +421,26 @@ class Sinusoidal(Motion):
         acc = float(np.hypot(*self.amplitude)) * 2.0 * math.pi / self.period
         span = max(float(t1) - float(t0), 0.0)
         m = max(1, math.ceil(span * math.sqrt(acc / (8.0 * tol)))) if acc > 0 else 1
-        times = np.linspace(float(t0), float(t1), m + 1)
+        times = _sample_times(float(t0), float(t1), m + 1,
+                              math.copysign(1.0, t0), math.copysign(1.0, t1))
         h = span / m
         w = 2.0 * math.pi / self.period  # displacement(s) at every time s, row by row
-        f = np.array([math.sin(w * s) / w for s in times.tolist()])
+        f = np.array([math.sin(w * s) / w for s in times])
         return np.asarray(self.amplitude) * f[:, None], acc * h * h / 8.0
 
     def to_dict(self) -> dict[str, Any]:
         return {"sinusoidal": {"amplitude": [plain_number(c) for c in self.amplitude],
                                "period": plain_number(self.period)}, **self._base_dict()}
+
+
+@functools.lru_cache(maxsize=64)
+def _sample_times(t0: float, t1: float, num: int, s0: float, s1: float) -> tuple[float, ...]:
+    """``np.linspace(t0, t1, num)`` as floats (its own result), kept for recent intervals:
+    the curved movers of a step share the interval of its sweep (or of a phase), and
+    ``linspace`` costs most of :meth:`Sinusoidal.path` (about 11 of 18 us).  ``s0``, ``s1``:
+    the signs of ``t0``, ``t1`` (equal keys for 0.0 and -0.0 otherwise; an end ``-0.0`` is
+    kept as it is)."""
+    return tuple(np.linspace(t0, t1, num).tolist())
 
 
 _MOTION_KEYS = ("velocity", "interval", "waypoints", "sinusoidal")
