@@ -165,3 +165,31 @@ def test_bodies_with_a_hole_are_posed_as_transform_poses_them():
         assert flat is None
         assert _wkb(poses) == _wkb([o.at(t) for o in obs])
         assert len(poses[0].interiors) == 1
+
+
+def test_sinusoidal_paths_with_kept_sample_times_are_the_linspace_ones():
+    """Sinusoidal.path with its sample times kept per interval (motion._sample_times) gives
+    the points of ``np.linspace``'s times, to the bit and the sign of zero, whether the
+    interval was seen before or not (intervals ending at 0.0 and -0.0 included)."""
+    import math
+
+    from tunnelqp.motion import Sinusoidal
+
+    rng = np.random.default_rng(11)
+    for _ in range(400):
+        mo = Sinusoidal(amplitude=tuple(rng.normal(size=2)), period=float(rng.uniform(1, 14)))
+        t0 = float(rng.choice([0.0, -0.0, rng.uniform(-10.0, 60.0)]))
+        step = float(rng.choice([0.05, 0.2, 3.0]))
+        t1 = -0.0 if (t0 <= 0.0 and rng.random() < 0.3) else t0 + step
+        acc = float(np.hypot(*mo.amplitude)) * 2.0 * math.pi / mo.period
+        span = max(t1 - t0, 0.0)
+        m = max(1, math.ceil(span * math.sqrt(acc / 8e-3))) if acc > 0 else 1
+        w = 2.0 * math.pi / mo.period
+        want = np.asarray(mo.amplitude) * np.array(
+            [math.sin(w * s) / w for s in np.linspace(t0, t1, m + 1).tolist()])[:, None]
+        for _ in range(2):  # (the second call reads the kept times)
+            got, err = mo.path(t0, t1)
+            assert np.array_equal(got, want)
+            assert np.array_equal(np.signbit(got), np.signbit(want))
+            h = span / m
+            assert err == acc * h * h / 8.0
