@@ -186,17 +186,17 @@ def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses
             continue
         moved.append(k)
         shift.append((ref[0], ref[1], c[0], c[1]))
-    lin_shift = None  # (the straight movers' rows of ``shift``, as one array)
     if len(info.lin):
-        ks = info.groups_at[info.lin]
+        ks = [info.groups[g] for g in info.lin.tolist()]
         ref = info.lin_ref
-        C = ref + info.lin_v * np.asarray(times, dtype=float)[ks][:, None]
+        C = ref + info.lin_v * np.asarray([times[k] for k in ks], dtype=float)[:, None]
         home = (C[:, 0] == ref[:, 0]) & (C[:, 1] == ref[:, 1])
-        for k in ks[home].tolist():
-            out[idx[k]] = bases[k].body()
-        away = ~home
-        moved += ks[away].tolist()
-        lin_shift = np.hstack([ref[away], C[away]])
+        for i, k in enumerate(ks):
+            if home[i]:
+                out[idx[k]] = bases[k].body()
+            else:
+                moved.append(k)
+                shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
     if not moved:
         return out, None
     key = tuple(moved)
@@ -211,8 +211,7 @@ def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses
         kept = info.posed[key] = (geoms, counts, shapely.get_coordinates(geoms),
                                   ring_offsets(counts) if single else None)
     geoms, counts, xy, offsets = kept
-    rows4 = np.asarray(shift, dtype=float).reshape(-1, 4)
-    per = np.repeat(rows4 if lin_shift is None else np.vstack([rows4, lin_shift]), counts, 0)
+    per = np.repeat(np.asarray(shift, dtype=float), counts, 0)
     moved_xy = (xy - per[:, :2]) + per[:, 2:]  # (the expression of shapely.transform's call)
     if offsets is None:  # (a hole: the bodies' structure copied, the coordinates set)
         polys = shapely.set_coordinates(geoms.copy(), moved_xy)
