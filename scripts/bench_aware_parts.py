@@ -2,9 +2,9 @@
 
 One closed-loop run per seed (holds off, frozen budget clock, so the trajectory does not
 depend on the load) records the arguments of every aware-only call the controller makes
-(``poses_many``, ``VelocityEstimator.update``, ``swept_obstacles``, ``approaching_sweeps``,
-``in_reach``, ``within_reach``; not the guard's certificates, whose phases are built
-lazily and so cannot be repeated as they were); then each call is
+(``poses_flat``, ``pose_centroids``, ``VelocityEstimator.update``, ``swept_obstacles``,
+``approaching_sweeps``, ``in_reach``, ``within_reach``; not the guard's certificates, whose
+phases are built lazily and so cannot be repeated as they were); then each call is
 repeated on its own arguments and its thread-CPU time taken as the minimum over the
 repeats (a scheduler or cache disturbance only adds time), summed per part and divided by
 the steps.  The same minimum for the velocity tracks, each call on a copy of the estimator
@@ -44,8 +44,14 @@ from tunnelqp.simulation import simulate
 from tunnelqp.velocity import VelocityEstimator
 
 #: The controller module's aware-only functions whose calls are recorded and repeated.
-_FUNCTIONS = ("poses_many", "swept_obstacles", "approaching_sweeps", "in_reach",
-              "within_reach")
+_FUNCTIONS = ("poses_flat", "pose_centroids", "swept_obstacles", "approaching_sweeps",
+              "in_reach", "within_reach")
+#: A function an older checkout has under another name or with fewer arguments (its
+#: name, how many leading arguments of the recorded call it takes): ``poses_many`` before
+#: ``sweepflat.poses_flat``; ``approaching_sweeps`` without the flat poses; the velocity
+#: tracks without the centroids.  ``pose_centroids`` has no counterpart (the old tracks
+#: take their centroids themselves).
+_OLD = {"poses_flat": ("poses_many", 2), "approaching_sweeps": ("approaching_sweeps", 7)}
 
 
 def record(family: str, robot: str, seed: int, steps: int, v_obs_max: float
@@ -67,6 +73,8 @@ def record(family: str, robot: str, seed: int, steps: int, v_obs_max: float
 
     _update = VelocityEstimator.update
     for name in _FUNCTIONS:
+        if not hasattr(ctl, name):  # (an older checkout's controller)
+            continue
         saved[name] = getattr(ctl, name)
         setattr(ctl, name, recorder(name, saved[name]))
     VelocityEstimator.update = tracks  # type: ignore[method-assign]
@@ -104,10 +112,15 @@ def best_times(fs: list[tuple[Callable[..., Any], Any, Fresh]], a: tuple, k: dic
 
 
 def _old_function(old: Package, part: str, f: Callable[..., Any]) -> Callable[..., Any]:
-    """The old checkout's function of a recorded call."""
-    if part == "velocity tracks":
-        return old["tunnelqp.velocity"].VelocityEstimator.update
-    return getattr(old["tunnelqp.sweep"], f.__name__)
+    """The old checkout's function of a recorded call (:data:`_OLD`)."""
+    if part == "pose_centroids":
+        return lambda *a, **k: None
+    if part == "velocity tracks":  # (self, t, polygons, ids): the centroids left out
+        g, nargs = old["tunnelqp.velocity"].VelocityEstimator.update, 4
+    else:
+        name, nargs = _OLD.get(f.__name__, (f.__name__, None))
+        g = getattr(old["tunnelqp.sweep"], name)
+    return g if nargs is None else (lambda *a, **k: g(*a[:nargs], **k))
 
 
 def _old_tracks(old: Package) -> Callable[[Any], Any]:
