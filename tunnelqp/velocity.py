@@ -118,12 +118,18 @@ class VelocityEstimator:
         return ids  # type: ignore[return-value]
 
     def update(self, t: float, polygons: Sequence[shapely.Geometry],
-               ids: Sequence[Hashable] | None = None) -> VelocityEstimate:
-        """Record the polygons seen at time ``t`` and return their velocity estimates."""
+               ids: Sequence[Hashable] | None = None,
+               centroids: np.ndarray | None = None) -> VelocityEstimate:
+        """Record the polygons seen at time ``t`` and return their velocity estimates;
+        ``centroids``: their centroids (``shapely.centroid``'s coordinates, ``(n, 2)``) when
+        the caller has them (``tunnelqp.sweepflat.pose_centroids``)."""
         t = float(t)
         n = len(polygons)
-        cents = (np.asarray(shapely.get_coordinates(shapely.centroid(
-            np.asarray(polygons, dtype=object)))).reshape(n, 2) if n else np.zeros((0, 2)))
+        if centroids is not None:
+            cents = np.asarray(centroids, dtype=float).reshape(n, 2)
+        else:
+            cents = (np.asarray(shapely.get_coordinates(shapely.centroid(
+                np.asarray(polygons, dtype=object)))).reshape(n, 2) if n else np.zeros((0, 2)))
         dt = None if self._t is None else t - self._t
         if dt is not None and dt <= 0:  # same instant again, or time went back: restart
             self.reset()
@@ -141,13 +147,15 @@ class VelocityEstimator:
         known = np.zeros(n, dtype=bool)
         a = self.smoothing
         if dt is not None:  # the tracks seen before, all at once
+            hit: slice | np.ndarray
+            rows: slice | np.ndarray
             if ids == self._ids:  # (the same obstacles in the same order: every row a hit)
-                hit = rows = np.arange(n)
+                hit = rows = slice(0, n)  # (as the index 0..n-1, without a gather)
             else:
                 got = [self._row.get(key) for key in ids]
                 hit = np.array([i for i, r in enumerate(got) if r is not None], dtype=np.int64)
                 rows = np.array([got[i] for i in hit.tolist()], dtype=np.int64)
-            if len(hit):
+            if n if isinstance(hit, slice) else len(hit):
                 w = (cents[hit] - self._cents[rows]) / dt
                 smooth = self._known[rows]
                 prev = np.where(smooth[:, None], self._vels[rows], 0.0)
