@@ -25,7 +25,7 @@ import shapely
 
 from tunnelqp.benchmark import random_static_scene
 from tunnelqp.validation import ObstacleChecker, check_obstacles
-from tunnelqp.workspace import modify_workspace
+from tunnelqp.world import modify_workspace
 
 
 def _stats(ts: list[float]) -> str:
@@ -40,6 +40,10 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=200)
     args = ap.parse_args()
     rng = np.random.default_rng(0)
+    # load the kernels (numba's on-disk cache) before timing: else the first cold call,
+    # ~0.5 s of loading, is the workspace stage's p99 and max
+    obstacles, start, goal = random_static_scene(10, np.random.default_rng(1))
+    modify_workspace([o.dilate(0.25).at(0.0) for o in obstacles], start, goal, budget=10.0)
     print(f"{'n':>5} {'what':<28} {'median':>9} {'p99':>9} {'max':>9}  [us]")
     for n in args.counts:
         obstacles, start, goal = random_static_scene(n, rng)
