@@ -12,7 +12,8 @@ the report also gives the process's LLVM time per part: the function passes afte
 the module passes over each library with its callees linked in, and machine code).
 Each compilation is tagged with the phase it happened in: ``import``, ``warm_up``
 (:func:`tunnelqp.world.warmup.ensure_warm`; skipped with ``--no-warm-up``), ``controller``
-(the controller's warm-up steps), ``step`` (the first step of the scene) and ``simulate``.
+(the controller's warm-up steps) and ``simulate`` (the scene's run, its first step
+included: what the warm-up steps left to compile).
 
 Usage::
 
