@@ -90,8 +90,10 @@ class Timers:
         setattr(module, name, timed)
 
 
-def run_episode(key: str, clock: str, timers: Timers) -> list[dict]:
-    """Every step of one episode: ``{"step": cpu, label: cpu, ..., "status": ...}`` [s]."""
+def run_episode(key: str, clock: str, timers: Timers, duration: float | None = None
+                ) -> list[dict]:
+    """Every step of one episode: ``{"step": cpu, label: cpu, ..., "status": ...}`` [s]
+    (``duration``: the first seconds only; default the scene's)."""
     fam, rob, seed = key.split("/")
     sc = random_scene(fam, rob, int(seed))
     ctrl = tunnelqp.TunnelController(sc.robot, sc.controller_params().replace(budget_clock=clock))
@@ -115,7 +117,7 @@ def run_episode(key: str, clock: str, timers: Timers) -> list[dict]:
     ctrl.mpc.solve, ctrl.step = timed_solve, timed_step
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        res = tunnelqp.simulate(sc, ctrl, keep_infos=True)
+        res = tunnelqp.simulate(sc, ctrl, keep_infos=True, duration=duration)
     for row, info in zip(rows, res.step_infos, strict=False):
         world = info.world
         row["status"] = str(world.status) if world is not None else "none"
