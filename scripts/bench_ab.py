@@ -208,9 +208,9 @@ def _table(rows: dict, names: list[str], measures: list[str]) -> None:
                 allv = np.concatenate([r[key][m] for r in rows[n]])
                 cells.append(f"{np.median(per[n]):.3f} / {np.percentile(allv, 99):.2f} / "
                              f"{allv.max():.2f}")
-            ratio = np.nanmedian([a / b if b else np.nan
-                                  for a, b in zip(per[last], per[have[0]], strict=True)])
-            print(f"| {key} | {m} | {' | '.join(cells)} | {ratio:.2f} ({last}/{have[0]}) |")
+            ratios = [a / b for a, b in zip(per[last], per[have[0]], strict=True) if b]
+            ratio = f"{np.median(ratios):.2f}" if ratios else "-"  # (stages 0 when frozen)
+            print(f"| {key} | {m} | {' | '.join(cells)} | {ratio} ({last}/{have[0]}) |")
 
 
 def _tail(rows: dict, names: list[str]) -> None:
