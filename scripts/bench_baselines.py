@@ -6,9 +6,11 @@
 
 Per run: reached, time to goal, simulator collisions, minimum clearance, path length over the
 t = 0 shortest path (tunnelqp.baselines.metrics), steps whose status was not "ok", and the
-step time median / p99 / max.  Controllers that do not drive the scene's robot (``ds`` on a
-unicycle) are skipped with a note.  ``--figures`` writes one side-by-side trajectory figure
-per scene (plotting.plot_comparison).  ``tunnelqp compare`` runs the large comparisons.
+step time median / p99 / max (each controller first runs two untimed steps in the process,
+so that loading its kernels is not read as a step).  Controllers that do not drive the
+scene's robot (``ds`` on a unicycle) are skipped with a note.  ``--figures`` writes one
+side-by-side trajectory figure per scene (plotting.plot_comparison).  ``tunnelqp compare``
+runs the large comparisons.
 """
 
 from __future__ import annotations
@@ -45,6 +47,7 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
 
     rows, notes = [], []
+    warm: set[str] = set()  # controllers whose kernels this process has loaded
     print(f"# {platform.node()} {platform.processor() or platform.machine()}, "
           f"python {platform.python_version()}", flush=True)
     for scene in args.scenes:
@@ -57,6 +60,9 @@ def main(argv: list[str] | None = None) -> int:
             except InvalidRobotError as err:
                 notes.append(f"{name} on {scene}: skipped ({err})")
                 continue
+            if name not in warm:  # two untimed steps: the kernels' first load is no step time
+                simulate(sc, make_controller(name, sc), duration=2 * sc.dt)
+                warm.add(name)
             tic = time.perf_counter()
             res = simulate(sc, ctrl)
             m = episode_metrics(res, sc, shortest=shortest)
