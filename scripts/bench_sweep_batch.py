@@ -76,7 +76,10 @@ def main() -> None:
         obs = [o.dilate(sc.robot.radius) for o in sc.obstacles]
         clocked = [ClockedObstacle(o, 0.0) for o in obs]
         n_obs += len(obs)
-        swept_pieces_many([(o, 0.0, sc.dt) for o in obs])  # first use: covers, compilation
+        # first use of both versions (covers, kernels loaded): not timed
+        swept_pieces_many([(o, 0.0, sc.dt) for o in obs])
+        for o in obs:
+            old_pieces(o, 0.0, sc.dt)
         for k in range(args.steps):
             t0, t1 = k * sc.dt, (k + 1) * sc.dt
             for which in ((0, 1) if k % 2 == 0 else (1, 0)):
