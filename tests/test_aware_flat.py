@@ -116,6 +116,21 @@ def test_ring_kernels_equal_geos_on_random_polygons():
     assert not ring_nearest(z[:3], np.array([0, 3], dtype=np.int64), 1.0, 1.0)[2][0]
 
 
+def test_ring_nearest_takes_repeated_vertices_as_geos_does():
+    """A valid ring may repeat a vertex, also its first: the zero-length segment's projection
+    factor is GEOS's NaN (the nearer end), not a division by zero."""
+    for xy in ([[0, 0], [0, 0], [1, 0], [1, 1], [0, 1], [0, 0]],
+               [[0, 0], [1, 0], [1, 0], [1, 1], [0, 1], [0, 0]]):
+        ring = np.array(xy, dtype=float)
+        poly = shapely.Polygon(ring)
+        for p in [(-1.0, -1.0), (0.5, -1.0), (2.0, -0.5), (1.5, 0.0), (0.3, 0.4)]:
+            d, q, ok = ring_nearest(ring, np.array([0, len(ring)]), *p)
+            assert ok[0]
+            assert d[0] == shapely.distance(poly, shapely.Point(p))
+            line = shapely.shortest_line(poly, shapely.Point(p))
+            assert np.array_equal(q[0], shapely.get_coordinates(line)[0])
+
+
 def test_planning_sets_and_tracks_from_flat_poses_are_the_geos_ones():
     """approaching_sweeps with the flat rings gives the planning sets it gives without
     them (every set's WKB), and the velocity tracks fed pose_centroids are those that take

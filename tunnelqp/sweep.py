@@ -502,9 +502,8 @@ def _rings(which: list[int], b: np.ndarray, flat: FlatPoses | None, n: int
     ``which``), from ``flat`` when it holds every pose (``n`` of them), else read from GEOS
     (without holes the polygons' own coordinates, no ring copies); None when one is not a
     polygon."""
-    if flat is not None and len(flat.rows) == n:
-        at = np.empty(n, dtype=np.int64)
-        at[flat.rows] = np.arange(n)
+    at = None if flat is None else flat.ring_of(n)
+    if at is not None:
         return gather_rings(flat.xy, flat.offsets, at[which])
     if not np.all(shapely.get_type_id(b) == _POLYGON):
         return None

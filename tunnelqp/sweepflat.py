@@ -146,6 +146,17 @@ class FlatPoses:
     xy: np.ndarray
     offsets: np.ndarray
 
+    def ring_of(self, n: int) -> np.ndarray | None:
+        """Per pose of the ``n`` poses its ring's index here, when these are the rings of
+        all of them (every obstacle a translated body: a crowd), else None: the measures then
+        go to GEOS, whose one call for all costs less than a kernel call for a few and GEOS
+        for the others."""
+        if len(self.rows) != n:
+            return None
+        at = np.empty(n, dtype=np.int64)
+        at[self.rows] = np.arange(n)
+        return at
+
 
 def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses | None]:
     """``obstacles`` with each item on a ``timebase`` (``Obstacle.timebase``) replaced by its
@@ -234,12 +245,11 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
 def pose_centroids(poses: Sequence[shapely.Geometry], flat: FlatPoses | None
                    ) -> np.ndarray | None:
     """``shapely.centroid``'s coordinates of every polygon of ``poses`` (``(n, 2)``) when
-    ``flat`` holds them all (every obstacle a translated body: a crowd), by
+    ``flat`` holds them all (:meth:`FlatPoses.ring_of`), by
     ``geometry.nearest.ring_centroids`` (the same bits) and what the kernel leaves by GEOS;
-    else None (the caller's one GEOS call for all costs less than a kernel call for a few
-    bodies and GEOS for the others)."""
+    else None (the caller's one GEOS call)."""
     n = len(poses)
-    if flat is None or len(flat.rows) != n:
+    if flat is None or flat.ring_of(n) is None:
         return None
     out = np.empty((n, 2))
     c, ok = ring_centroids(flat.xy, flat.offsets)
@@ -259,10 +269,9 @@ def pose_nearest(body: np.ndarray, which: Sequence[int], flat: FlatPoses | None,
     ``flat`` holds every pose, by ``geometry.nearest.ring_nearest`` (the same bits) and what
     the kernel leaves by GEOS, else all by GEOS (as :func:`pose_centroids`)."""
     px, py = float(p[0]), float(p[1])
-    if flat is None or len(flat.rows) != n:
+    at = None if flat is None else flat.ring_of(n)
+    if at is None:
         return shapely.get_coordinates(shapely.shortest_line(body, shapely.Point(px, py)))[0::2]
-    at = np.empty(n, dtype=np.int64)
-    at[flat.rows] = np.arange(n)
     _, q, ok = ring_nearest(flat.xy, flat.offsets, px, py)
     r = at[np.asarray(which, dtype=np.int64)]
     out = q[r]

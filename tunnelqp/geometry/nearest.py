@@ -15,7 +15,8 @@ point-segment distance
 
 (the first segment attaining it), with the nearest point that segment's closest point
 (:math:`a + r (b - a)` for :math:`0 < r < 1`, else the nearer end, :math:`b` on a tie).
-:func:`ring_nearest` evaluates exactly these float expressions, so its distances and points
+:func:`ring_nearest` evaluates exactly these float expressions
+(``predicates.point_segment_distance``), so its distances and points
 are GEOS's bit for bit; a crossing test whose orientation is too close to call for the
 certified sign (``predicates.turn_sign``), or a ring of fewer than three distinct vertices,
 leaves the ring to GEOS (``ok = False``).
@@ -46,7 +47,7 @@ import math
 import numpy as np
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.predicates import turn_sign
+from tunnelqp.geometry.predicates import point_distance, point_segment_distance, turn_sign
 
 
 @kernel(internal=True)
@@ -94,14 +95,6 @@ def _locate(xy, s, e, px, py):
     return crossings % 2
 
 
-@kernel(internal=True)
-def _dist(ax, ay, bx, by):
-    """``Coordinate::distance``: the root of the sum of squares (not ``hypot``)."""
-    dx = ax - bx
-    dy = ay - by
-    return math.sqrt(dx * dx + dy * dy)
-
-
 @kernel
 def ring_nearest(xy, offsets, px, py):
     """Per closed ring ``xy[offsets[i]:offsets[i + 1]]`` (a polygon without holes): GEOS's
@@ -126,19 +119,7 @@ def ring_nearest(xy, offsets, px, py):
         qx = qy = math.nan
         for k in range(s, e - 1):
             ax, ay, bx, by = xy[k, 0], xy[k, 1], xy[k + 1, 0], xy[k + 1, 1]
-            if ax == bx and ay == by:
-                dist = _dist(px, py, ax, ay)
-                r = 0.0
-            else:
-                len2 = (bx - ax) * (bx - ax) + (by - ay) * (by - ay)
-                r = ((px - ax) * (bx - ax) + (py - ay) * (by - ay)) / len2
-                if r <= 0.0:
-                    dist = _dist(px, py, ax, ay)
-                elif r >= 1.0:
-                    dist = _dist(px, py, bx, by)
-                else:
-                    sv = ((ay - py) * (bx - ax) - (ax - px) * (by - ay)) / len2
-                    dist = abs(sv) * math.sqrt(len2)
+            dist = point_segment_distance(px, py, ax, ay, bx, by)
             if dist < best:
                 best = dist
                 # LineSegment::closestPoint
@@ -148,11 +129,12 @@ def ring_nearest(xy, offsets, px, py):
                     f = 1.0
                 else:
                     ddx, ddy = bx - ax, by - ay
-                    f = ((px - ax) * ddx + (py - ay) * ddy) / (ddx * ddx + ddy * ddy)
+                    len2 = ddx * ddx + ddy * ddy  # (a repeated vertex: GEOS's NaN factor)
+                    f = ((px - ax) * ddx + (py - ay) * ddy) / len2 if len2 > 0.0 else math.nan
                 if f > 0.0 and f < 1.0:
                     qx = ax + f * (bx - ax)
                     qy = ay + f * (by - ay)
-                elif _dist(ax, ay, px, py) < _dist(bx, by, px, py):
+                elif point_distance(ax, ay, px, py) < point_distance(bx, by, px, py):
                     qx, qy = ax, ay
                 else:
                     qx, qy = bx, by

@@ -12,8 +12,8 @@ r"""Scalar geometric predicates shared by every ring kernel (numba, one copy eac
   answers of :mod:`tunnelqp.geometry.certain`;
 * :func:`inside_ring` (crossing-number test), :func:`on_ring` (exactly on an edge),
   :func:`point_segment_d2`, :func:`segment_segment_d2` (0 when the segments cross),
-  :func:`segment_distances`
-  (GEOS's point-segment formula), :func:`ray_hit`, :func:`same_point`;
+  :func:`point_segment_distance` (GEOS's point-segment formula) and :func:`segment_distances`
+  over many points, :func:`ray_hit`, :func:`same_point`;
 * :func:`radial_ring_ok`: the one strict-starshapedness predicate, shared by the star world
   (acceptance of a star obstacle) and the guiding field (validity of its angular search).
 """
@@ -181,30 +181,44 @@ def on_ring(x, y, xy, s, e):
     return False
 
 
+@kernel(internal=True)
+def point_distance(ax, ay, bx, by):
+    """GEOS's ``Coordinate::distance``: the root of the sum of squares (not ``hypot``, whose
+    last bit can differ)."""
+    dx = ax - bx
+    dy = ay - by
+    return math.sqrt(dx * dx + dy * dy)
+
+
 @kernel
-def segment_distances(P, ax, ay, bx, by):
-    """Distances of the points ``P`` (n, 2) to the segment [a, b] by GEOS's point-to-segment
-    formula (projection parameter r clamped to the end points, else the cross product over
-    the length), without building geometries."""
-    n = P.shape[0]
-    out = np.empty(n)
+def point_segment_distance(px, py, ax, ay, bx, by):
+    r"""GEOS's distance from p to the segment [a, b] (``Distance::pointToSegment``), its float
+    expressions: with :math:`r = (p - a)\cdot(b - a) / \|b - a\|^2`, the distance to
+    :math:`a` for :math:`r \le 0` (or :math:`a = b`), to :math:`b` for :math:`r \ge 1`, else
+    :math:`|s|\,\|b - a\|`, :math:`s = ((a_y - p_y)(b_x - a_x) - (a_x - p_x)(b_y - a_y)) /
+    \|b - a\|^2`."""
+    if ax == bx and ay == by:
+        return point_distance(px, py, ax, ay)
     dx = bx - ax
     dy = by - ay
     len2 = dx * dx + dy * dy
+    r = ((px - ax) * dx + (py - ay) * dy) / len2
+    if r <= 0.0:
+        return point_distance(px, py, ax, ay)
+    if r >= 1.0:
+        return point_distance(px, py, bx, by)
+    sv = ((ay - py) * dx - (ax - px) * dy) / len2
+    return abs(sv) * math.sqrt(len2)
+
+
+@kernel
+def segment_distances(P, ax, ay, bx, by):
+    """Distances of the points ``P`` (n, 2) to the segment [a, b] by GEOS's point-to-segment
+    formula (:func:`point_segment_distance`), without building geometries."""
+    n = P.shape[0]
+    out = np.empty(n)
     for i in range(n):
-        ex = P[i, 0] - ax
-        ey = P[i, 1] - ay
-        if len2 == 0.0:
-            out[i] = math.hypot(ex, ey)
-            continue
-        r = (ex * dx + ey * dy) / len2
-        if r <= 0.0:
-            out[i] = math.hypot(ex, ey)
-        elif r >= 1.0:
-            out[i] = math.hypot(P[i, 0] - bx, P[i, 1] - by)
-        else:
-            sv = ((ay - P[i, 1]) * dx - (ax - P[i, 0]) * dy) / len2
-            out[i] = abs(sv) * math.sqrt(len2)
+        out[i] = point_segment_distance(P[i, 0], P[i, 1], ax, ay, bx, by)
     return out
 
 
