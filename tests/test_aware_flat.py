@@ -48,7 +48,7 @@ def test_flat_poses_and_their_measures_are_geos_bit_for_bit():
         plain = shapely.box(-1.0, -1.0, -0.5, -0.4)
         for t, extra in ((0.0, []), (0.7, [plain]), (3.35, []), (5.2, []), (9.1, [plain])):
             items = [*clocked, *extra]
-            poses, flat = poses_flat(items, t)
+            poses, flat, _ = poses_flat(items, t)
             want = [c.at(t) for c in clocked] + extra
             every += flat is not None and len(flat.rows) == len(poses)  # (the kernels' case)
             assert _wkb(poses) == _wkb(want)
@@ -141,7 +141,7 @@ def test_planning_sets_and_tracks_from_flat_poses_are_the_geos_ones():
         a, b = VelocityEstimator(), VelocityEstimator()
         for k in range(4):
             t = 0.2 * k
-            poses, flat = poses_flat(clocked, t)
+            poses, flat, _ = poses_flat(clocked, t)
             poses = np.asarray(poses, dtype=object)
             ea = a.update(t, list(poses), None, pose_centroids(poses, flat))
             eb = b.update(t, list(poses))
@@ -176,7 +176,7 @@ def test_bodies_with_a_hole_are_posed_as_transform_poses_them():
            Circle((3.0, 1.0), 0.5, ConstantVelocity(v=(-0.1, 0.4)))]
     assert len(obs[0].body().interiors) == 1
     for t in (0.5, 2.25):
-        poses, flat = poses_flat([ClockedObstacle(o, 0.0) for o in obs], t)
+        poses, flat, _ = poses_flat([ClockedObstacle(o, 0.0) for o in obs], t)
         assert flat is None
         assert _wkb(poses) == _wkb([o.at(t) for o in obs])
         assert len(poses[0].interiors) == 1

@@ -278,10 +278,11 @@ class TunnelController:
         if isinstance(obstacles, Mapping):  # {id: obstacle}: ids for the velocity estimate
             ids, obstacles = list(obstacles.keys()), list(obstacles.values())
         raw = obstacles
-        flat = None  # (the translated bodies' poses as flat rings: tunnelqp.sweepflat)
+        flat = tb = None  # (the translated bodies' poses as flat rings, the items' classes:
+        # tunnelqp.sweepflat)
         if p.v_obs_max is not None and isinstance(raw, (list, tuple)):
             # the poses at t of obstacles with motion models, in one batch
-            obstacles, flat = poses_flat(raw, t)
+            obstacles, flat, tb = poses_flat(raw, t)
         obstacles = self._check_obstacles(obstacles, t)
         self._t_prev = t
         pos = robot.h(x)
@@ -298,7 +299,7 @@ class TunnelController:
             self._estimate = self._velocities.update(t, list(obstacles), ids,
                                                      pose_centroids(obstacles, flat))
             full = np.empty(len(obstacles), dtype=object)
-            full[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles)
+            full[:] = swept_obstacles(raw, t, p.dt, p.v_obs_max, obstacles, tb)
             if not p.escape:  # the sweeps are the world; the poses the second attempt
                 attempts.insert(0, full)
             else:
@@ -306,7 +307,7 @@ class TunnelController:
                 # others' poses swept along their velocity; certify the input against the
                 # phases of the sweeps within reach; inside a sweep escape first
                 plan = approaching_sweeps(raw, full, obstacles, pos, t, p.dt, self._estimate,
-                                          flat)
+                                          flat, tb)
                 if any(s is not o for s, o in zip(plan, obstacles, strict=True)):
                     attempts.insert(0, plan)
                 reach = robot.reach(x, p.dt)  # (once: the reach test and the phases)

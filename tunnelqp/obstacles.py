@@ -23,7 +23,7 @@ the true (undilated, non-polygonised) shape: positive outside, ``-dist(p, bounda
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -335,6 +335,27 @@ class Obstacle:
         c, _ = self.pose(t)
         r = np.asarray(q, dtype=float) - c
         return v + w * np.array([-r[1], r[0]])
+
+    @staticmethod
+    def point_velocities(bodies: Sequence[Any], q: np.ndarray, t: Sequence[float]
+                         ) -> np.ndarray:
+        """:meth:`point_velocity` of many ``(bodies[i], q[i], t[i])`` at once, shape
+        ``(k, 2)``: the rows of bodies on the straight shortcut (an :class:`Obstacle` whose
+        ``point_velocity`` is this class's, with both components of its linear velocity
+        non-zero) are its ``v + 0.0`` in one array sum (elementwise, the same floats), the
+        others each body's own ``point_velocity`` (any object that has one)."""
+        out = np.empty((len(bodies), 2))
+        own = Obstacle.point_velocity
+        fast, lin = [], []
+        for i, b in enumerate(bodies):
+            if getattr(type(b), "point_velocity", None) is own and b._straight is not None:
+                fast.append(i)
+                lin.append(b._straight)
+            else:
+                out[i] = b.point_velocity(q[i], t[i])
+        if fast:
+            out[fast] = np.array(lin, dtype=float) + 0.0
+        return out
 
     @property
     def body_radius(self) -> float:

@@ -90,7 +90,15 @@ from tunnelqp.geometry import conservative_buffer
 from tunnelqp.geometry.cover import ring_unions, ring_unions_flat
 from tunnelqp.geometry.hull import ahead_hulls, convex_sums
 from tunnelqp.geometry.rings import gather_rings, ring_offsets
-from tunnelqp.sweepflat import FlatPoses, body_data, pose_nearest, poses_many
+from tunnelqp.sweepflat import (
+    Bodies,
+    FlatPoses,
+    Timebases,
+    body_data,
+    classify,
+    pose_nearest,
+    poses_many,
+)
 
 __all__ = ["COVER_TOLERANCE", "DISC_SIDES", "ESCAPE_PHASES", "REACH_MARGIN", "PhaseGuard",
            "approaching_sweeps",
@@ -130,17 +138,21 @@ _DEEP = 1e-9
 
 def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
             t_seen: float, v_obs_max: float, keep: Sequence[Any] | None = None,
-            poses: Sequence[shapely.Geometry] | None = None) -> list[list[shapely.Geometry]]:
+            poses: Sequence[shapely.Geometry] | None = None,
+            tb: Timebases | None = None) -> list[list[shapely.Geometry]]:
     """Per interval ``[t0, t1]`` of ``intervals``, every obstacle's set over it (plain
     polygons were seen at ``t_seen <= t0``); where ``keep[j]`` is not None it is taken as
-    is; ``poses`` are the polygons at ``t0`` when known (one interval).  The pieces of all
-    model sweeps of all intervals are built in one kernel call (:func:`_pieces_flat`) and
-    one vectorised construction (``geometry.cover.ring_unions_flat``)."""
+    is; ``poses`` are the polygons at ``t0`` when known (one interval); ``tb`` the items'
+    classification (``sweepflat.classify``) when known.  The pieces of all model sweeps of
+    all intervals are built in one kernel call (:func:`_pieces_flat`) and one vectorised
+    construction (``geometry.cover.ring_unions_flat``)."""
     v = float(v_obs_max)
+    if tb is None:
+        tb = classify(obstacles)
     outs: list[list[Any]] = [[None] * len(obstacles) for _ in intervals]
     groups: list[tuple[int, int, list[np.ndarray]]] = []  # (interval, obstacle, pieces)
-    batch: list[int] = []  # obstacles on a timebase: their pieces in one batch (below)
-    for j, o in enumerate(obstacles):
+    for j in tb.rest:
+        o = obstacles[j]
         if keep is not None and keep[j] is not None:
             for out in outs:
                 out[j] = keep[j]
@@ -148,8 +160,6 @@ def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
             for out, (_, t1) in zip(outs, intervals, strict=True):
                 r_seen = v * (t1 - t_seen)
                 out[j] = conservative_buffer(o, r_seen) if 0 < r_seen < math.inf else o
-        elif hasattr(o, "timebase"):
-            batch.append(j)
         else:
             for i, (t0, t1) in enumerate(intervals):
                 at = poses[j] if poses is not None else None
@@ -168,29 +178,42 @@ def _sweeps(obstacles: Sequence[Any], intervals: Sequence[tuple[float, float]],
     polys = ring_unions([pc for _, _, pc in groups]) if groups else []
     for (i, j, _), poly in zip(groups, polys, strict=True):
         outs[i][j] = poly
+    # obstacles on a timebase: their pieces in one batch
+    if keep is None:
+        batch, bases, offs = tb.items, tb.bases, tb.clock
+    else:
+        sel = [i for i, j in enumerate(tb.items) if keep[j] is None]
+        for j in tb.items:
+            if keep[j] is not None:
+                for out in outs:
+                    out[j] = keep[j]
+        batch = [tb.items[i] for i in sel]
+        bases = tuple(tb.bases[i] for i in sel)
+        offs = [tb.clock[i] for i in sel]
     if batch:
         nb = len(batch)
-        bases = [obstacles[j].timebase() for j in batch]
         # item (i, j): base j over interval i, on its clock (t0 + off, t1 + off)
-        offs = np.array([off for _, off in bases], dtype=float)
-        T = (np.asarray(intervals, dtype=float)[:, None, :] + offs[None, :, None]).reshape(-1, 2)
-        xy, off, moving, npieces = _pieces_arrays(tuple(b for b, _ in bases), T,
-                                                  len(intervals))
+        T = (np.asarray(intervals, dtype=float)[:, None, :]
+             + np.asarray(offs, dtype=float)[None, :, None]).reshape(-1, 2)
+        xy, off, moving, npieces = _pieces_arrays(bases, T, len(intervals),
+                                                  tb.info if keep is None else None)
         go = np.flatnonzero(moving).tolist()
         for k, g in zip(go, ring_unions_flat(xy, off, [npieces[k] for k in go]), strict=True):
             outs[k // nb][batch[k % nb]] = g
         for k in np.flatnonzero(~moving).tolist():
             i, jj = k // nb, batch[k % nb]
             outs[i][jj] = poses[jj] if poses is not None else obstacles[jj].at(intervals[i][0])
+    cand = tb.swept if keep is None else [j for j in tb.swept if keep[j] is None]
     for out, (t0, t1) in zip(outs, intervals, strict=True):
-        _balls(obstacles, out, t0, t1, v, keep, poses)
+        _balls(obstacles, out, t0, t1, v, cand, poses)
     return outs
 
 
 def _balls(obstacles: Sequence[Any], out: list[Any], t0: float, t1: float, v: float,
-           keep: Sequence[Any] | None, poses: Sequence[shapely.Geometry] | None) -> None:
+           cand: list[int], poses: Sequence[shapely.Geometry] | None) -> None:
     r"""Where the ball :math:`O(t_0) \oplus \bar B(0, v (t_1 - t_0))` is the tighter set
-    (module docstring), it replaces the model's sweep in ``out``."""
+    (module docstring), it replaces the model's sweep in ``out``; ``cand``: the obstacles
+    with a model sweep that is not kept (``Timebases.swept``)."""
     r = v * (t1 - t0)
     if not r < math.inf:
         return
@@ -198,9 +221,6 @@ def _balls(obstacles: Sequence[Any], out: list[Any], t0: float, t1: float, v: fl
     def at(j: int) -> shapely.Geometry:
         return poses[j] if poses is not None else obstacles[j].at(t0)
 
-    cand = [j for j, o in enumerate(obstacles)
-            if not ((keep is not None and keep[j] is not None) or isinstance(o, shapely.Geometry)
-                    or not hasattr(o, "swept"))]
     # The ball may be the tighter one: only when the bound is below the model's own, and it
     # is built only when it can be: its area is at most |O| + perimeter r + pi r^2 (Steiner;
     # the buffer's polygonisation adds a little), i.e. no duplicate dilation.  With the poses
@@ -262,17 +282,19 @@ def _pieces_flat(items: Sequence[tuple[Any, float, float]]
     return _pieces_arrays(tuple(o for o, _, _ in items), T)
 
 
-def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1
+def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1,
+                   info: Bodies | None = None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[int]]:
     """:func:`_pieces_flat` of the items ``(B[j], T[j, 0], T[j, 1])``, ``B = bodies * m``
-    (the items of ``m`` intervals: the data of ``bodies``, kept, repeated).
+    (the items of ``m`` intervals: the data of ``bodies``, kept, repeated; ``info`` its
+    ``sweepflat.body_data`` when known).
 
     Per item its path and pose (``motion.path``, ``pose``; rotated: its placed cover), then
     every hull, move and convex sum in one kernel (``geometry.hull.convex_sums``).  Items
     whose motion is :math:`d(t) = v t` without rotation (``Motion.linear_velocity``) get
     their path :math:`(v t_0, v t_1)` and pose :math:`c_0 + v t_0` from one array
     operation each (the products and sums ``displacement`` and ``pose`` compute)."""
-    info = body_data(bodies).tiled(m)
+    info = (body_data(bodies) if info is None else info).tiled(m)
     bodies = info.bodies
     n = len(bodies)
     groups = info.groups
@@ -333,8 +355,8 @@ def _pieces_arrays(bodies: tuple[Any, ...], T: np.ndarray, m: int = 1
 
 
 def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: float,
-                    poses: Sequence[shapely.Geometry] | None = None
-                    ) -> list[shapely.Geometry]:
+                    poses: Sequence[shapely.Geometry] | None = None,
+                    tb: Timebases | None = None) -> list[shapely.Geometry]:
     """Sets containing each obstacle's poses over ``[t, t + dt]`` (module docstring).
 
     Parameters
@@ -348,9 +370,12 @@ def swept_obstacles(obstacles: Sequence[Any], t: float, dt: float, v_obs_max: fl
         Speed bound of every obstacle point [m/s], ``>= 0``; ``inf`` for none.
     poses : sequence of shapely geometries, optional
         The obstacles' polygons at ``t`` when already computed (not computed again).
+    tb : Timebases, optional
+        The items' classification (``sweepflat.classify``, made by ``poses_flat``) when
+        already made.
     """
     t, dt = float(t), float(dt)
-    return _sweeps(obstacles, [(t, t + dt)], t, v_obs_max, poses=poses)[0]
+    return _sweeps(obstacles, [(t, t + dt)], t, v_obs_max, poses=poses, tb=tb)[0]
 
 
 def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geometry],
@@ -417,7 +442,8 @@ def in_reach(swept: Sequence[shapely.Geometry], p: np.ndarray, reach: float) -> 
 
 def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
                        poses: Sequence[shapely.Geometry], p: np.ndarray, t: float, dt: float,
-                       estimate: Any = None, flat: FlatPoses | None = None) -> np.ndarray:
+                       estimate: Any = None, flat: FlatPoses | None = None,
+                       tb: Timebases | None = None) -> np.ndarray:
     r"""The planning sets of the sweeps (of :func:`within_reach`): whole for obstacles coming
     at the robot, else the pose swept along its present velocity.
 
@@ -432,7 +458,8 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     that lies behind or beside a walker that walks away or passes.  No velocity known, or a
     non-convex body (its hull could close a pocket the robot is in): the whole sweep.
     ``flat``: the poses' flat rings (``sweepflat.poses_flat``), when known (the nearest
-    points and the hulls' rings read from them, the same floats).
+    points and the hulls' rings read from them, the same floats); ``tb``: the items'
+    classification (``sweepflat.classify``), when known.
     """
     sw = list(swept)
     out = np.empty(len(sw), dtype=object)
@@ -444,21 +471,26 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     body = np.empty(len(cand), dtype=object)
     body[:] = [poses[j] for j in cand]
     near = pose_nearest(body, cand, flat, p, len(poses))  # q_j (shortest_line's, on O_j)
-    known, vel = [], []  # (index into cand, velocity) of the obstacles with a velocity
-    for k, j in enumerate(cand):
-        o = obstacles[j]
-        if hasattr(o, "timebase"):
-            base, off = o.timebase()
-            v = base.point_velocity(near[k], t + off)
-        elif estimate is not None and bool(estimate.known[j]):
-            v = estimate.velocities[j]
-        else:
-            continue
-        known.append(k)
-        vel.append(v)
-    if not known:
+    # the velocities: of a model at its point q_j (on its clock), else the estimate's
+    if tb is None:
+        tb = classify(obstacles)
+    cj = np.asarray(cand, dtype=np.int64)
+    w = tb.at[cj]
+    on = w >= 0
+    est = ~on & (np.asarray(estimate.known, dtype=bool)[cj] if estimate is not None else False)
+    known = np.flatnonzero(on | est)
+    if not len(known):
         return out
-    V = np.asarray(vel, dtype=float).reshape(-1, 2)
+    V = np.empty((len(cand), 2))
+    if np.any(on):
+        k_on = np.flatnonzero(on)
+        w_on = w[k_on].tolist()
+        V[k_on] = _point_velocities([tb.bases[i] for i in w_on], near[k_on],
+                                    [t + tb.clock[i] for i in w_on])
+    if np.any(est):
+        V[est] = np.asarray(estimate.velocities, dtype=float)[cj[est]]
+    V = V[known]
+    known = known.tolist()
     D = p - near[known]
     # v . (p - q) <= 0: not coming.  Elementwise, and where the sum is within rounding of
     # zero (the dot product may round otherwise) the dot product itself decides
@@ -494,6 +526,17 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
             if g is not None:
                 out[cand[rows[k]]] = g
     return out
+
+
+def _point_velocities(bases: list[Any], q: np.ndarray, t: list[float]) -> np.ndarray:
+    """The models' ``point_velocity`` of ``(bases[i], q[i], t[i])`` (``(k, 2)``): by their
+    batched form (``Obstacle.point_velocities``, reached through the first base: this
+    module sits below the obstacles) when the first has one, else one by one."""
+    batched = getattr(bases[0], "point_velocities", None)
+    if batched is not None:
+        return batched(bases, q, t)
+    return np.array([b.point_velocity(q[i], t[i]) for i, b in enumerate(bases)],
+                    dtype=float).reshape(-1, 2)
 
 
 def _rings(which: list[int], b: np.ndarray, flat: FlatPoses | None, n: int

@@ -34,8 +34,8 @@ import shapely
 from tunnelqp.geometry.nearest import ring_centroids, ring_nearest
 from tunnelqp.geometry.rings import ring_offsets
 
-__all__ = ["BODIES_KEPT", "Bodies", "FlatPoses", "body_data", "pose_centroids",
-           "pose_nearest", "poses_flat", "poses_many"]
+__all__ = ["BODIES_KEPT", "Bodies", "FlatPoses", "Timebases", "body_data", "classify",
+           "pose_centroids", "pose_nearest", "poses_flat", "poses_many"]
 
 _POLYGON = 3  # shapely.GeometryType.POLYGON
 
@@ -158,10 +158,70 @@ class FlatPoses:
         return at
 
 
-def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses | None]:
+@dataclass(frozen=True, eq=False)
+class Timebases:
+    """One classification of a step's obstacle items (:func:`classify`), made once by
+    :func:`poses_flat` and handed to the sweeps, their balls and the planning sets of
+    :mod:`tunnelqp.sweep`, which took it item by item each.
+
+    Attributes
+    ----------
+    items : list of int
+        The indices of the items on a ``timebase`` (``Obstacle.timebase``), in order.
+    bases : tuple
+        Their bases (the obstacle whose pose at ``t + offset`` is the item's at ``t``).
+    clock : list of float
+        Their clock offsets.
+    rest : list of int
+        The indices of the other items, in order.
+    swept : list of int
+        The indices of the items with a model sweep (``swept``) that are not shapely
+        geometries, in order: where a speed ball may be the tighter set.
+    at : ndarray of int, shape (n,)
+        Per item its position in ``items``, -1 for the others.
+    info : Bodies or None
+        The kept time-independent data of the bases (:func:`body_data`), None without any.
+    """
+
+    items: list[int]
+    bases: tuple[Any, ...]
+    clock: list[float]
+    rest: list[int]
+    swept: list[int]
+    at: np.ndarray
+    info: Bodies | None
+
+
+def classify(obstacles: Sequence[Any]) -> Timebases:
+    """The :class:`Timebases` of ``obstacles``: one pass over the items (the one owner of
+    the rule which items are on a timebase and which have a model sweep)."""
+    items: list[int] = []
+    bases: list[Any] = []
+    clock: list[float] = []
+    rest: list[int] = []
+    swept: list[int] = []
+    at = np.full(len(obstacles), -1, dtype=np.int64)
+    for j, o in enumerate(obstacles):
+        if hasattr(o, "timebase"):
+            base, off = o.timebase()
+            at[j] = len(items)
+            items.append(j)
+            bases.append(base)
+            clock.append(off)
+        else:
+            rest.append(j)
+        if not isinstance(o, shapely.Geometry) and hasattr(o, "swept"):
+            swept.append(j)
+    key = tuple(bases)
+    return Timebases(items, key, clock, rest, swept, at, body_data(key) if items else None)
+
+
+def poses_flat(obstacles: Sequence[Any], t: float
+               ) -> tuple[list[Any], FlatPoses | None, Timebases]:
     """``obstacles`` with each item on a ``timebase`` (``Obstacle.timebase``) replaced by its
-    polygon at ``t``, and the flat rings of the translated ones (None when there are none
-    or one has holes).
+    polygon at ``t``, the flat rings of the translated ones (None when there are none
+    or one has holes) and the items' classification (:func:`classify`, for the sweeps and
+    planning sets of the step).
 
     The translated bodies are moved in one shapely call: a vertex :math:`x` of a body
     without rotation goes to :math:`(x - c_0) + c(t)`, exactly what ``Obstacle.at``
@@ -171,18 +231,15 @@ def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses
     :math:`c(t) = c_0 + v t` of bodies on a straight motion (``Motion.linear_velocity``)
     come from one array operation (the sum and product ``pose`` computes)."""
     out: list[Any] = [None] * len(obstacles)
-    idx, bases, times = [], [], []
-    for j, o in enumerate(obstacles):
-        if hasattr(o, "timebase"):
-            base, off = o.timebase()
-            idx.append(j)
-            bases.append(base)
-            times.append(t + off)
-        else:
-            out[j] = o
+    tb = classify(obstacles)
+    idx, bases = tb.items, tb.bases
+    times = [t + off for off in tb.clock]
+    for j in tb.rest:
+        out[j] = obstacles[j]
     if not idx:
-        return out, None
-    info = body_data(tuple(bases))
+        return out, None, tb
+    info = tb.info
+    assert info is not None  # (there are items)
     moved: list[int] = []  # (into bases)
     shift: list[tuple[float, float, float, float]] = []
     for k in info.fixed:  # no motion: the body itself (Obstacle.at at the reference pose)
@@ -209,7 +266,7 @@ def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses
                 moved.append(k)
                 shift.append((ref[i, 0], ref[i, 1], C[i, 0], C[i, 1]))
     if not moved:
-        return out, None
+        return out, None, tb
     key = tuple(moved)
     kept = info.posed.get(key)
     if kept is None:  # (the same set of bodies moves in most steps of a recurring scene)
@@ -233,8 +290,8 @@ def poses_flat(obstacles: Sequence[Any], t: float) -> tuple[list[Any], FlatPoses
     for j, g in zip(rows, polys.tolist(), strict=True):
         out[j] = g
     if offsets is None:
-        return out, None
-    return out, FlatPoses(np.asarray(rows, dtype=np.int64), moved_xy, offsets)
+        return out, None, tb
+    return out, FlatPoses(np.asarray(rows, dtype=np.int64), moved_xy, offsets), tb
 
 
 def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
