@@ -28,6 +28,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import copy
+import inspect
 import platform
 import time
 from collections import defaultdict
@@ -46,12 +47,11 @@ from tunnelqp.velocity import VelocityEstimator
 #: The controller module's aware-only functions whose calls are recorded and repeated.
 _FUNCTIONS = ("poses_flat", "pose_centroids", "swept_obstacles", "approaching_sweeps",
               "in_reach", "within_reach")
-#: A function an older checkout has under another name or with fewer arguments (its
-#: name, how many leading arguments of the recorded call it takes): ``poses_many`` before
-#: ``sweepflat.poses_flat``; ``approaching_sweeps`` without the flat poses; the velocity
-#: tracks without the centroids.  ``pose_centroids`` has no counterpart (the old tracks
-#: take their centroids themselves).
-_OLD = {"poses_flat": ("poses_many", 2), "approaching_sweeps": ("approaching_sweeps", 7)}
+#: A function an older checkout's controller does not have under its name (its name there,
+#: how many leading arguments of the recorded call it takes; the count is now read from the
+#: old signature): ``poses_many`` before ``sweepflat.poses_flat``.  ``pose_centroids`` has
+#: no counterpart before it (the old tracks take their centroids themselves).
+_OLD = {"poses_flat": ("poses_many", 2)}
 
 
 def record(family: str, robot: str, seed: int, steps: int, v_obs_max: float
@@ -112,15 +112,23 @@ def best_times(fs: list[tuple[Callable[..., Any], Any, Fresh]], a: tuple, k: dic
 
 
 def _old_function(old: Package, part: str, f: Callable[..., Any]) -> Callable[..., Any]:
-    """The old checkout's function of a recorded call (:data:`_OLD`)."""
-    if part == "pose_centroids":
-        return lambda *a, **k: None
-    if part == "velocity tracks":  # (self, t, polygons, ids): the centroids left out
-        g, nargs = old["tunnelqp.velocity"].VelocityEstimator.update, 4
+    """The old checkout's function of a recorded call: the one its controller module has
+    under the same name (else :data:`_OLD`'s name in its ``tunnelqp.sweep``), called with as
+    many leading arguments of the recorded call as its signature takes (an older checkout
+    takes fewer: no flat poses, no classification, no centroids)."""
+    if part == "velocity tracks":
+        g = old["tunnelqp.velocity"].VelocityEstimator.update
     else:
-        name, nargs = _OLD.get(f.__name__, (f.__name__, None))
-        g = getattr(old["tunnelqp.sweep"], name)
-    return g if nargs is None else (lambda *a, **k: g(*a[:nargs], **k))
+        g = getattr(old["tunnelqp.controller"], f.__name__, None)
+        if g is None and part == "pose_centroids":  # (the old tracks take them themselves)
+            return lambda *a, **k: None
+        if g is None:
+            g = getattr(old["tunnelqp.sweep"], _OLD.get(f.__name__, (f.__name__, 0))[0])
+    params = inspect.signature(g).parameters.values()
+    if any(q.kind is q.VAR_POSITIONAL for q in params):
+        return g
+    nargs = sum(q.kind in (q.POSITIONAL_ONLY, q.POSITIONAL_OR_KEYWORD) for q in params)
+    return lambda *a, **k: g(*a[:nargs], **k)
 
 
 def _old_tracks(old: Package) -> Callable[[Any], Any]:
