@@ -474,23 +474,27 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     # the velocities: of a model at its point q_j (on its clock), else the estimate's
     if tb is None:
         tb = classify(obstacles)
-    cj = np.asarray(cand, dtype=np.int64)
-    w = tb.at[cj]
-    on = w >= 0
-    est = ~on & (np.asarray(estimate.known, dtype=bool)[cj] if estimate is not None else False)
-    known = np.flatnonzero(on | est)
-    if not len(known):
+    known: list[int] = []  # (indices into cand of the obstacles with a velocity)
+    model: list[int] = []  # (their rows of a model's velocity, its base and time)
+    bases: list[Any] = []
+    times: list[float] = []
+    for k, j in enumerate(cand):
+        i = tb.at[j]
+        if i >= 0:
+            model.append(len(known))
+            bases.append(tb.bases[i])
+            times.append(t + tb.clock[i])
+        elif estimate is None or not bool(estimate.known[j]):
+            continue
+        known.append(k)
+    if not known:
         return out
-    V = np.empty((len(cand), 2))
-    if np.any(on):
-        k_on = np.flatnonzero(on)
-        w_on = w[k_on].tolist()
-        V[k_on] = _point_velocities([tb.bases[i] for i in w_on], near[k_on],
-                                    [t + tb.clock[i] for i in w_on])
-    if np.any(est):
-        V[est] = np.asarray(estimate.velocities, dtype=float)[cj[est]]
-    V = V[known]
-    known = known.tolist()
+    if len(model) == len(known):
+        V = _point_velocities(bases, near[known], times)
+    else:
+        V = np.asarray(estimate.velocities, dtype=float)[[cand[k] for k in known]]
+        if model:
+            V[model] = _point_velocities(bases, near[[known[r] for r in model]], times)
     D = p - near[known]
     # v . (p - q) <= 0: not coming.  Elementwise, and where the sum is within rounding of
     # zero (the dot product may round otherwise) the dot product itself decides

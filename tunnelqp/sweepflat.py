@@ -177,7 +177,7 @@ class Timebases:
     swept : list of int
         The indices of the items with a model sweep (``swept``) that are not shapely
         geometries, in order: where a speed ball may be the tighter set.
-    at : ndarray of int, shape (n,)
+    at : list of int
         Per item its position in ``items``, -1 for the others.
     info : Bodies or None
         The kept time-independent data of the bases (:func:`body_data`), None without any.
@@ -188,7 +188,7 @@ class Timebases:
     clock: list[float]
     rest: list[int]
     swept: list[int]
-    at: np.ndarray
+    at: list[int]
     info: Bodies | None
 
 
@@ -200,15 +200,16 @@ def classify(obstacles: Sequence[Any]) -> Timebases:
     clock: list[float] = []
     rest: list[int] = []
     swept: list[int] = []
-    at = np.full(len(obstacles), -1, dtype=np.int64)
+    at: list[int] = []
     for j, o in enumerate(obstacles):
         if hasattr(o, "timebase"):
             base, off = o.timebase()
-            at[j] = len(items)
+            at.append(len(items))
             items.append(j)
             bases.append(base)
             clock.append(off)
         else:
+            at.append(-1)
             rest.append(j)
         if not isinstance(o, shapely.Geometry) and hasattr(o, "swept"):
             swept.append(j)
