@@ -16,8 +16,11 @@ discs), or, for a body with a hole, on copies as ``transform`` does.
 
 The time-independent data of a recurring sequence of bodies (:class:`Bodies`: covers
 stacked, the straight movers' velocities and references, the posed bodies' polygons and
-coordinates) is kept here for :mod:`tunnelqp.sweep`'s batches and for the poses.
-docs/design/aware_step.md (twelfth session): the measurements.
+coordinates) is kept here for :mod:`tunnelqp.sweep`'s batches and for the poses, and so is
+the one classification of a step's items (:func:`classify`: which are on a timebase, their
+bases and clock offsets, which have a model sweep), made by :func:`poses_flat` and handed to
+the sweeps, their balls and the planning sets.
+docs/design/aware_step.md (twelfth and thirteenth sessions): the measurements.
 """
 
 from __future__ import annotations
