@@ -82,7 +82,7 @@ def test_sets_with_the_classification_are_those_without():
     the sets they give without it, as WKB; the phases with the far obstacles' sets kept are,
     for the near ones, the phases built without keeping any."""
     rng = np.random.default_rng(4)
-    compared = 0
+    compared = balls = 0
     for seed in range(6):
         for family in ("dynamic", "crowd"):
             items = _items(seed, family)
@@ -96,6 +96,11 @@ def test_sets_with_the_classification_are_those_without():
                     a = swept_obstacles(items, t, 0.2, v, poses, tb)
                     b = swept_obstacles(items, t, 0.2, v, poses)
                     assert _wkb(a) == _wkb(b)
+                    if v == 1e9:
+                        models = a
+                    else:
+                        balls += sum(x is not y and not x.equals_exact(y, 0.0)
+                                     for x, y in zip(a, models, strict=True))
                     full = np.empty(len(a), dtype=object)
                     full[:] = a
                     p = rng.normal(size=2) * 3
@@ -110,3 +115,4 @@ def test_sets_with_the_classification_are_those_without():
                         assert all(ph[i][j] is full[j] for j in np.flatnonzero(~near))
                     compared += len(got)
     assert compared > 500
+    assert balls > 10  # (the balls' path was taken)
