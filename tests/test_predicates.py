@@ -321,3 +321,81 @@ def test_polyline_checker_is_polyline_clear():
         assert check(list(group), pts) == expected
         assert check(group[::-1], pts) == expected
     assert check((), np.zeros((2, 2)))
+
+
+def _dense_scene(rng, n):
+    """n intersecting circles, ellipses and rotated L shapes at one per 9 m^2 (the workspace
+    benchmark's random scenes), with a start and goal outside them."""
+    from tunnelqp.geometry.buffer import conservative_buffer
+
+    size = 3.0 * np.sqrt(n)
+    body = []
+    for _ in range(n):
+        c = rng.uniform(0, size, 2)
+        k = rng.integers(3)
+        if k == 0:
+            body.append(shapely.Point(c).buffer(rng.uniform(0.2, 1.0)))
+        elif k == 1:
+            g = shapely.affinity.scale(shapely.Point(0, 0).buffer(1.0), *rng.uniform(0.2, 1.2, 2))
+            body.append(shapely.affinity.translate(
+                shapely.affinity.rotate(g, rng.uniform(0, 180), origin=(0, 0)), *c))
+        else:
+            w, h, th = rng.uniform(0.8, 2.0), rng.uniform(0.8, 2.0), rng.uniform(0.15, 0.35)
+            g = shapely.Polygon([(0, 0), (w, 0), (w, h), (w - th, h), (w - th, th), (th, th),
+                                 (th, h), (0, h)])
+            body.append(shapely.affinity.translate(
+                shapely.affinity.rotate(g, rng.uniform(0, 360), origin=(0, 0)), *c))
+    obs = list(conservative_buffer(np.array(body, dtype=object), 0.25))
+    union = shapely.union_all(obs)
+    free = [p for p in rng.uniform(-1, size + 1, (200, 2))
+            if shapely.distance(union, shapely.Point(p)) > 0.4]
+    return obs, free[0], free[1]
+
+
+def test_rings_meet_is_shapely_intersects():
+    """rings_meet's certain answers are shapely's ``intersects`` and polygons_intersect is
+    shapely's answer for every pair, on real inputs: the rho-dilated obstacles of dense random
+    scenes and their star worlds' polygons against each other's convex hulls (the
+    connectivity graph's and the convexification's pairs), and on valid polygons of the
+    integer grid (shared edges and vertices, containment without contact).  It decides every
+    real pair but a few."""
+    from tunnelqp.geometry.certain import polygons_intersect, rings_meet
+    from tunnelqp.geometry.ringops import ring_box_pairs
+    from tunnelqp.geometry.rings import ring_arrays
+    from tunnelqp.world import WorldCache, modify_workspace
+
+    rng = np.random.default_rng(21)
+    sets = []
+    for n in (15, 40, 80, 80):
+        obs, p, goal = _dense_scene(rng, n)
+        w = modify_workspace(obs, p, goal, budget=10.0, cache=WorldCache())
+        sets.append((np.array(w.dilated, dtype=object), 0))
+        stars = w.polygons
+        sets.append((np.concatenate([stars, shapely.convex_hull(stars)]), len(stars)))
+    grid = [g for g in _certain_test_polygons(rng)[:400:4]
+            if g.is_valid and not g.is_empty and shapely.get_num_interior_rings(g) == 0
+            and isinstance(g, shapely.Polygon) and abs(g.bounds[0]) < 100]
+    grid += [shapely.box(0, 0, 4, 4), shapely.box(1, 1, 2, 2), shapely.box(4, 0, 5, 1),
+             shapely.box(5, 1, 6, 2), shapely.box(1, 1, 3, 3)]
+    sets.append((np.array(grid, dtype=object), None))
+    decided = total = 0
+    for arr, real in sets:  # real: the offset of the hulls (0: none), None: the grid
+        arr = shapely.orient_polygons(arr)
+        rings = ring_arrays(arr)
+        a, b = ring_box_pairs(*rings)
+        want = shapely.intersects(arr[a], arr[b])
+        v = rings_meet(*rings, *rings, a, b)
+        assert ((v == 1) <= want).all() and ((v == 0) <= ~want).all()
+        assert (polygons_intersect(arr, arr, rings, rings, a, b) == want).all()
+        if real is not None:  # not a star against its own hull (they share vertices)
+            own = b - a == real
+            decided += int((v[~own] >= 0).sum())
+            total += int((~own).sum())
+    assert total > 300 and decided >= 0.98 * total
+    # containment without contact, and a pair that only touches at a corner
+    box = np.array([shapely.box(0, 0, 4, 4), shapely.box(1, 1, 2, 2), shapely.box(4, 4, 5, 5)],
+                   dtype=object)
+    rings = ring_arrays(box)
+    i, j = np.array([0, 1, 0]), np.array([1, 0, 2])
+    assert rings_meet(*rings, *rings, i, j).tolist() == [1, 1, -1]
+    assert polygons_intersect(box, box, rings, rings, i, j).tolist() == [True, True, True]

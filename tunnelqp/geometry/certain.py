@@ -38,10 +38,20 @@ its own first vertex again (then it is not simple).
   "certainly meets" when a path segment crosses an edge at a point inside both (four
   certain orientations), which a bisection along a leg needs
   (:func:`tunnelqp.world.route.bisect_seen`).
+* :func:`rings_meet`: whether two hole-free polygons intersect, three-way, for pairs of
+  rings of two flat layouts (:mod:`tunnelqp.geometry.rings`).  1: an edge of one crosses an
+  edge of the other at a point inside both (:func:`segments_verdict`), or a vertex of one
+  lies certainly inside the other (:func:`ray_parity`).  0: every pair of edges is
+  certainly apart and a vertex of each is certainly outside the other: the boundaries do
+  not meet, so each boundary lies wholly outside the other polygon, and so does each
+  polygon.  Otherwise -1.  For valid polygons GEOS's ``intersects`` is the exact answer (its
+  orientation tests are exact), which is what a certain answer is;
+  :func:`polygons_intersect` asks shapely for the rest.
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -53,8 +63,8 @@ from tunnelqp.geometry.predicates import segments_apart, segments_verdict, stric
 from tunnelqp.validation import same_items
 
 __all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
-           "polyline_clear", "polyline_misses", "polyline_misses_loops", "polyline_verdict",
-           "ray_parity"]
+           "polygons_intersect", "polyline_clear", "polyline_misses", "polyline_misses_loops",
+           "polyline_verdict", "ray_parity", "rings_meet"]
 
 #: Unit roundoff of float64.
 _U = 2.0**-53
@@ -293,6 +303,158 @@ def polyline_misses(xy, P):
     polygons whose rings are the coordinates ``xy`` (module docstring); False: not certain."""
     ends, boxes = loop_boxes(xy)
     return polyline_misses_loops(xy, ends, boxes, P)
+
+
+#: Edges per chunk of :func:`rings_meet` (each chunk has a bounding box; only chunk pairs
+#: whose boxes meet are compared edge by edge).
+_CHUNK = 8
+
+
+@kernel(internal=True)
+def _chunk_boxes(xy, offsets):
+    """Per ring of a flat layout: whether its coordinates are usable here (one closed loop of
+    at least 3 edges, :func:`_in_range`), its first chunk, and the boxes ``(x0, x1, y0, y1)``
+    of its chunks of :data:`_CHUNK` edges (row ``coff[i] + c``) and of the whole ring."""
+    n = offsets.shape[0] - 1
+    ok = np.zeros(n, dtype=np.bool_)
+    coff = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        m = offsets[i + 1] - offsets[i] - 1
+        coff[i + 1] = coff[i] + max(0, (m + _CHUNK - 1) // _CHUNK)
+    cb = np.empty((coff[n], 4))
+    rb = np.empty((n, 4))
+    for i in range(n):
+        s = offsets[i]
+        e = offsets[i + 1]
+        ok[i] = e - s >= 4 and _loop_end(xy, s, e) == e - 1 and _in_range(xy, s, e)
+        rb[i, 0] = math.inf
+        rb[i, 1] = -math.inf
+        rb[i, 2] = math.inf
+        rb[i, 3] = -math.inf
+        for c in range(coff[i + 1] - coff[i]):
+            q0 = s + c * _CHUNK
+            q1 = min(q0 + _CHUNK, e - 1)
+            x0 = math.inf
+            x1 = -math.inf
+            y0 = math.inf
+            y1 = -math.inf
+            for q in range(q0, q1 + 1):
+                x0 = min(x0, xy[q, 0])
+                x1 = max(x1, xy[q, 0])
+                y0 = min(y0, xy[q, 1])
+                y1 = max(y1, xy[q, 1])
+            k = coff[i] + c
+            cb[k, 0] = x0
+            cb[k, 1] = x1
+            cb[k, 2] = y0
+            cb[k, 3] = y1
+            rb[i, 0] = min(rb[i, 0], x0)
+            rb[i, 1] = max(rb[i, 1], x1)
+            rb[i, 2] = min(rb[i, 2], y0)
+            rb[i, 3] = max(rb[i, 3], y1)
+    return ok, coff, cb, rb
+
+
+@kernel(internal=True)
+def _boxes_apart(a, i, b, j):
+    """Whether the closed boxes ``a[i]`` and ``b[j]`` (x0, x1, y0, y1) share no point."""
+    return a[i, 1] < b[j, 0] or b[j, 1] < a[i, 0] or a[i, 3] < b[j, 2] or b[j, 3] < a[i, 2]
+
+
+@kernel
+def rings_meet(xa, oa, xb, ob, A, B):
+    """For each pair ``k``: whether the hole-free polygon bounded by ring ``A[k]`` of the
+    flat layout ``(xa, oa)`` intersects the one bounded by ring ``B[k]`` of ``(xb, ob)`` (as
+    GEOS's ``intersects``: touching counts): 1 certainly, 0 certainly not, -1 not certain
+    (module docstring).  The layouts may be the same arrays.  Edges are compared only where
+    the boxes of their chunks of :data:`_CHUNK` meet; a pair of rings whose boxes are apart
+    is 0 at once."""
+    oka, ca, cba, rba = _chunk_boxes(xa, oa)
+    okb, cb_, cbb, rbb = _chunk_boxes(xb, ob)
+    out = np.empty(A.shape[0], dtype=np.int8)
+    for k in range(A.shape[0]):
+        i = A[k]
+        j = B[k]
+        if not (oka[i] and okb[j]):
+            out[k] = -1
+            continue
+        if _boxes_apart(rba, i, rbb, j):
+            out[k] = 0
+            continue
+        crossed = False
+        touched = False
+        for ci in range(ca[i], ca[i + 1]):
+            if _boxes_apart(cba, ci, rbb, j):
+                continue
+            p0 = oa[i] + (ci - ca[i]) * _CHUNK
+            p1 = min(p0 + _CHUNK, oa[i + 1] - 1)
+            for cj in range(cb_[j], cb_[j + 1]):
+                if _boxes_apart(cba, ci, cbb, cj):
+                    continue
+                r0 = ob[j] + (cj - cb_[j]) * _CHUNK
+                r1 = min(r0 + _CHUNK, ob[j + 1] - 1)
+                for p in range(p0, p1):
+                    for r in range(r0, r1):
+                        v = segments_verdict(xa[p, 0], xa[p, 1], xa[p + 1, 0], xa[p + 1, 1],
+                                             xb[r, 0], xb[r, 1], xb[r + 1, 0], xb[r + 1, 1])
+                        if v == 1:
+                            crossed = True
+                            break
+                        if v == -1:
+                            touched = True
+                    if crossed:
+                        break
+                if crossed:
+                    break
+            if crossed:
+                break
+        if crossed:
+            out[k] = 1
+            continue
+        # a vertex of each against the other ring: inside (or, when the boundaries may
+        # touch, on its boundary) means they intersect
+        pa = ray_parity(xb, ob[j], ob[j + 1], xa[oa[i], 0], xa[oa[i], 1])
+        pb = ray_parity(xa, oa[i], oa[i + 1], xb[ob[j], 0], xb[ob[j], 1])
+        if pa == 1 or pb == 1:
+            out[k] = 1
+        elif not touched and pa == 0 and pb == 0:
+            out[k] = 0
+        else:
+            out[k] = -1
+    return out
+
+
+def polygons_intersect(ga: np.ndarray, gb: np.ndarray, rings_a: tuple, rings_b: tuple,
+                       A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``shapely.intersects(ga[A], gb[B])`` for hole-free Polygons ``ga``, ``gb`` (object
+    arrays) whose exterior rings are the flat layouts ``rings_a``, ``rings_b``
+    (:func:`tunnelqp.geometry.rings.ring_arrays`; the same tuple twice for pairs of one
+    set): :func:`rings_meet` where it is certain, shapely for the pairs it leaves.
+
+    Parameters
+    ----------
+    ga, gb : numpy.ndarray of shapely.Polygon
+        The polygons; ring ``i`` of ``rings_a`` bounds ``ga[i]`` (likewise for ``gb``).
+    rings_a, rings_b : tuple of (numpy.ndarray, numpy.ndarray)
+        ``(xy, offsets)`` of their exterior rings.
+    A, B : numpy.ndarray of int
+        The pairs ``(A[k], B[k])`` to test.
+
+    Returns
+    -------
+    numpy.ndarray of bool
+        Whether ``ga[A[k]]`` intersects ``gb[B[k]]``, exactly as shapely answers.
+    """
+    A = np.ascontiguousarray(A, dtype=np.int64)
+    B = np.ascontiguousarray(B, dtype=np.int64)
+    if len(A) == 0:
+        return np.zeros(0, dtype=bool)
+    v = rings_meet(rings_a[0], rings_a[1], rings_b[0], rings_b[1], A, B)
+    out = v == 1
+    unsure = np.flatnonzero(v < 0)
+    if len(unsure):
+        out[unsure] = shapely.intersects(ga[A[unsure]], gb[B[unsure]])
+    return out
 
 
 def certainly_valid_polygons(geoms: np.ndarray) -> bool:

@@ -17,6 +17,7 @@ from tunnelqp.geometry.certain import (
     polyline_misses,
     polyline_misses_loops,
     polyline_verdict,
+    rings_meet,
 )
 from tunnelqp.geometry.clip import clip_halfplane
 from tunnelqp.geometry.predicates import point_segment_d2
@@ -42,4 +43,6 @@ def warm_up() -> None:
     polyline_misses(sq, line)
     polyline_misses_loops(sq, *loop_boxes(sq), line)
     polyline_verdict(sq, *loop_boxes(sq), line, True)
+    pair = np.zeros(1, dtype=np.int64)
+    rings_meet(sq, off, sq, off, pair, pair)
     _visibility_warm_up()

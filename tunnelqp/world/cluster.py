@@ -19,6 +19,7 @@ import shapely
 
 from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError
+from tunnelqp.geometry.certain import polygons_intersect
 from tunnelqp.geometry.clip import clip_halfplane, ring_kernel
 from tunnelqp.geometry.hull import hull_rings
 from tunnelqp.geometry.predicates import segment_distances
@@ -464,13 +465,29 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
     # bounding boxes are invariant under convexification; one star obstacle meets no other
     tree = shapely.STRtree(sp) if len(sp) > 1 else None
     # all hulls in one kernel (GEOS's vertices and start); GEOS only for degenerate rings
-    hxy, hoff, hok = hull_rings(*ring_arrays(sp[todo]))
+    plain = (shapely.get_type_id(sp) == 3).all() and not shapely.get_num_interior_rings(sp).any()
+    rings = ring_arrays(sp, plain=True) if plain else None
+    hxy, hoff, hok = hull_rings(*(ring_arrays(sp[todo]) if rings is None
+                                  else ring_subset(*rings, todo)))
     hulls = np.empty(len(sp), dtype=object)
     hulls[todo] = shapely.from_ragged_array(shapely.GeometryType.POLYGON, hxy,
                                             (hoff, np.arange(len(hoff), dtype=np.int64)))
     if not hok.all():
         bad = todo[~hok]
         hulls[bad] = shapely.orient_polygons(shapely.convex_hull(sp[bad]))
+        rings = None  # (GEOS's hulls: the pairs by GEOS too)
+    pos = np.zeros(len(sp), dtype=np.int64)
+    pos[todo] = np.arange(len(todo))
+    ht = hulls[todo]  # hull pos[k] of the layout (hxy, hoff) bounds hulls[k]
+
+    def meets(A, B, hull_b):
+        """``shapely.intersects(hulls[A], (hulls if hull_b else sp)[B])``."""
+        if rings is None:
+            return shapely.intersects(hulls[A], (hulls if hull_b else sp)[B])
+        if hull_b:
+            return polygons_intersect(ht, ht, (hxy, hoff), (hxy, hoff), pos[A], pos[B])
+        return polygons_intersect(ht, sp, (hxy, hoff), rings, pos[A], B)
+
     p_area = shapely.area(sp)
     grow = todo[shapely.area(hulls[todo]) > p_area[todo] * (1 + 1e-12)]
     if len(grow):
@@ -490,14 +507,13 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
         a = b = np.zeros(0, dtype=np.int64)
     blocked = np.zeros(len(sp), dtype=bool)
     if len(a):
-        meet = shapely.intersects(hulls[a], sp[b])
+        meet = meets(a, b, False)
         blocked[a[meet]] = True
         may = np.zeros(len(sp), dtype=bool)
         may[grow] = True
         later = ~meet & may[b] & (b < a) & ~blocked[a]
         ha, hb = a[later], b[later]
-        hull_meet = (shapely.intersects(hulls[ha], hulls[hb]) if len(ha)
-                     else np.zeros(0, dtype=bool))
+        hull_meet = meets(ha, hb, True) if len(ha) else np.zeros(0, dtype=bool)
         pending: dict[int, list[int]] = {}
         for i, j in zip(ha[hull_meet].tolist(), hb[hull_meet].tolist(), strict=True):
             pending.setdefault(i, []).append(j)

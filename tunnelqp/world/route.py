@@ -47,14 +47,15 @@ world is the same :math:`\mathcal F^\star = \mathcal F^\rho` fallback, only its 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import shapely
 
 from tunnelqp.clock import now as clock_now
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.certain import loop_boxes, polyline_verdict
-from tunnelqp.geometry.ringops import certainly_convex, component_summary
+from tunnelqp.geometry.certain import loop_boxes, polygons_intersect, polyline_verdict
+from tunnelqp.geometry.ringops import certainly_convex, component_summary, ring_box_pairs
 from tunnelqp.geometry.rings import ring_arrays
 from tunnelqp.geometry.visibility import shortest_path
 
@@ -103,7 +104,12 @@ class Enclosures:
     hi: np.ndarray      # (m, 2) upper corner
     closed: np.ndarray  # (m,) whether the component can enclose anything
     box: np.ndarray     # (n, 4) bounding box of each obstacle (shapely.bounds)
-    tree: shapely.STRtree  # of the obstacles, in their order
+    polys: np.ndarray   # the obstacles, in their order
+
+    @cached_property
+    def tree(self) -> shapely.STRtree:
+        """STRtree of the obstacles (made on first use: the cold call's test needs none)."""
+        return shapely.STRtree(self.polys)
 
     def meets(self, dilated: np.ndarray, geom: shapely.Geometry, members: np.ndarray) -> bool:
         """Whether ``geom`` meets one of ``dilated[members]`` (``members`` a boolean mask over
@@ -118,24 +124,21 @@ class Enclosures:
     @classmethod
     def of(cls, dilated: np.ndarray) -> Enclosures:
         n = len(dilated)
-        index = shapely.STRtree(dilated)
-        if n == 0:
-            e = np.zeros((0, 2))
-            return cls(np.zeros(0, dtype=np.int64), e, e, np.zeros(0, dtype=bool),
-                       np.zeros((0, 4)), index)
-        # the pairs i < j of ``STRtree.query(dilated, predicate="intersects")``, in its order:
-        # the box candidates (the same traversal) with the predicate tested once per pair,
-        # not for (i, i) and for (j, i) as well
-        i, j = index.query(dilated)
-        pair = i < j
-        i, j = i[pair], j[pair]
-        if len(i):
-            meet = shapely.intersects(dilated[i], dilated[j])
-            i, j = i[meet], j[meet]
-        box = shapely.bounds(dilated)
+        box = shapely.bounds(dilated).reshape(n, 4)
         holes = shapely.get_num_interior_rings(dilated) > 0
+        # the pairs i < j of ``STRtree.query(dilated, predicate="intersects")`` in any order
+        # (hole-free: a sweep's box pairs, certain answers before GEOS's, the same booleans)
+        if not holes.any() and (shapely.get_type_id(dilated) == 3).all():
+            rings = ring_arrays(dilated, plain=True)
+            i, j = ring_box_pairs(*rings)
+            meet = polygons_intersect(dilated, dilated, rings, rings, i, j)
+        else:
+            i, j = shapely.STRtree(dilated).query(dilated)
+            i, j = i[i < j], j[i < j]
+            meet = shapely.intersects(dilated[i], dilated[j])
+        i, j = i[meet], j[meet]
         if not len(i):  # every obstacle alone: only one with holes encloses anything
-            return cls(np.arange(n), box[:, :2], box[:, 2:], holes, box, index)
+            return cls(np.arange(n), box[:, :2], box[:, 2:], holes, box, dilated)
         comp, lo, hi, size, edges, has_holes = component_summary(
             n, np.ascontiguousarray(i, dtype=np.int64), np.ascontiguousarray(j, dtype=np.int64),
             box, holes)
@@ -150,7 +153,7 @@ class Enclosures:
             concave = np.zeros(m, dtype=bool)
             np.logical_or.at(concave, comp[idx], ~convex)
             closed &= ~(tree & ~concave)
-        return cls(comp, lo, hi, closed, box, index)
+        return cls(comp, lo, hi, closed, box, dilated)
 
 
 def enclosing_members(dilated: np.ndarray, a: np.ndarray, b: np.ndarray,
