@@ -16,7 +16,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.rings import plain_rings, ring_arrays
+from tunnelqp.geometry.rings import plain_rings, ring_subset
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -283,7 +283,7 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         # arcs; reflex joins are the offset lines' meeting points, as for round joins), moves no
         # vertex farther than r / cos(3 pi / (8q)) = R, and has no arc vertices
         idx = np.flatnonzero(rest & simple)
-        xy, off = ring_arrays(flat[idx], plain=True)
+        xy, off = ring_subset(xy, off, (np.cumsum(simple) - 1)[idx])  # the rings read above
         round_ = max_convex_turns(xy, off) <= (
             3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
         if round_.any():

@@ -264,6 +264,7 @@ def rings_intersect(xy, offsets, A, B):
             scale = max(scale, abs(x0), abs(y0), abs(x1), abs(y1))
     tol = 1e-12 * (1.0 + scale)
     tol2 = tol * tol
+    gap = 2.0 * tol
     out = np.zeros(A.shape[0], dtype=np.bool_)
     for k in range(A.shape[0]):
         i = A[k]
@@ -281,7 +282,17 @@ def rings_intersect(xy, offsets, A, B):
                 r0 = offsets[j] + cj * CH
                 r1 = min(r0 + CH, offsets[j + 1] - 1)
                 for p in range(p0, p1):
+                    # edges whose boxes lie more than 2 tol apart are farther than tol apart,
+                    # and so are their computed distances (rounding ~1e-16 of the scale)
+                    ex0 = min(xy[p, 0], xy[p + 1, 0]) - gap
+                    ex1 = max(xy[p, 0], xy[p + 1, 0]) + gap
+                    ey0 = min(xy[p, 1], xy[p + 1, 1]) - gap
+                    ey1 = max(xy[p, 1], xy[p + 1, 1]) + gap
                     for r in range(r0, r1):
+                        if (max(xy[r, 0], xy[r + 1, 0]) < ex0 or min(xy[r, 0], xy[r + 1, 0]) > ex1
+                                or max(xy[r, 1], xy[r + 1, 1]) < ey0
+                                or min(xy[r, 1], xy[r + 1, 1]) > ey1):
+                            continue
                         if segment_segment_d2(xy[p, 0], xy[p, 1], xy[p + 1, 0], xy[p + 1, 1],
                                               xy[r, 0], xy[r, 1], xy[r + 1, 0],
                                               xy[r + 1, 1]) <= tol2:

@@ -20,7 +20,7 @@ from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.geometry.certain import certainly_valid_polygons
-from tunnelqp.geometry.rings import plain_rings
+from tunnelqp.geometry.rings import plain_rings, ring_subset
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.approach import SHARE as APPROACH_SHARE
 from tunnelqp.world.approach import plan_approach
@@ -161,6 +161,16 @@ def _dilation_keys(wkbs: Sequence[bytes], rho: float, hulled: np.ndarray | None)
                  for w, h in zip(wkbs, hulled.tolist(), strict=True))
 
 
+def _rings_of(rings: tuple | None, sel: list[int], n: int) -> tuple | None:
+    """:func:`plain_rings` of ``base[sel]`` from ``rings``, that of all ``n`` of ``base``
+    (None when not given, or when ``base`` has other geometries: read again then)."""
+    if rings is None or len(sel) == n:
+        return rings
+    if not rings[0].all():
+        return None
+    return np.ones(len(sel), dtype=bool), *ring_subset(rings[1], rings[2], sel)
+
+
 def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             store: dict | None = None, deadline: float | None = None,
             keep_off: tuple = (), rings: tuple | None = None
@@ -196,7 +206,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             # whose every step is over budget still has all of them after a few steps
             sel = miss[k:k + size]
             out[sel] = conservative_buffer(base[sel], rho, method="auto",
-                                           rings=rings if len(sel) == len(base) else None)
+                                           rings=_rings_of(rings, sel, len(base)))
             k += len(sel)
             now = clock_now()
             per = (now - t_begin) / k  # seconds per obstacle so far
