@@ -20,6 +20,7 @@ from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.geometry.certain import certainly_valid_polygons
+from tunnelqp.geometry.nearest import point_distances
 from tunnelqp.geometry.rings import plain_rings, ring_subset
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.approach import SHARE as APPROACH_SHARE
@@ -611,7 +612,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         base = check_polygons(raw, "obstacles", known=[w in seen for w in wkbs],
                               types_checked=True)
     margin = _margin(base, p, goal)
-    d_base = shapely.distance(base, shapely.points(p)) if len(base) else np.zeros(0)
+    if rings is not None and base is raw and rings[0].all():  # (GEOS's distances, the rings)
+        d_base = point_distances(base, rings[1], rings[2], p)
+    else:
+        d_base = shapely.distance(base, shapely.points(p)) if len(base) else np.zeros(0)
     d_p = float(d_base.min()) if len(base) else math.inf
     if d_p <= 0.0:
         i = int(np.argmin(d_base))
