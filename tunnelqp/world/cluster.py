@@ -503,8 +503,7 @@ def _convexify(polys_out: list, pts: np.ndarray, convex: Sequence[bool] | None =
             return polygons_intersect(ht, ht, (hxy, hoff), (hxy, hoff), pos[A], pos[B])
         return polygons_intersect(ht, sp, (hxy, hoff), rings, pos[A], B)
 
-    p_area = shapely.area(sp)
-    grow = todo[shapely.area(hulls[todo]) > p_area[todo] * (1 + 1e-12)]
+    grow = todo[shapely.area(ht) > shapely.area(sp[todo]) * (1 + 1e-12)]
     if len(grow):
         grow = grow[~shapely.intersects(hulls[grow][:, None], pts[None, :]).any(axis=1)]
     if not len(grow):
