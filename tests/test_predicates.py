@@ -401,21 +401,16 @@ def test_rings_meet_is_shapely_intersects():
     assert polygons_intersect(box, box, rings, rings, i, j).tolist() == [True, True, True]
 
 
-def test_point_distances_and_ring_locate_are_geos():
-    """point_distances is ``shapely.distance`` bit for bit, and ring_locate's certain answers
-    are ``shapely.intersects`` with the point, on real inputs: the obstacles and the star
-    obstacles of dense random scenes, from random points, their vertices, points on their
-    edges (on the boundary: distance 0, located) and points inside."""
-    from tunnelqp.geometry.nearest import point_distances, ring_locate
+def test_point_distances_are_geos():
+    """point_distances is ``shapely.distance`` bit for bit on real inputs: the obstacles of
+    dense random scenes, from random points, their vertices, points on their edges (on the
+    boundary: distance 0) and points inside."""
+    from tunnelqp.geometry.nearest import point_distances
     from tunnelqp.geometry.rings import ring_arrays
-    from tunnelqp.world import WorldCache, modify_workspace
 
     rng = np.random.default_rng(22)
-    certain = total = 0
     for n in (10, 40):
-        obs, p, goal = _dense_scene(rng, n)
-        arr = np.array(obs, dtype=object)
-        stars = modify_workspace(obs, p, goal, budget=10.0, cache=WorldCache()).polygons
+        arr = np.array(_dense_scene(rng, n)[0], dtype=object)
         xy, off = ring_arrays(arr)
         lo, hi = xy.min(axis=0) - 1.0, xy.max(axis=0) + 1.0
         edge = 0.5 * (xy[:-1] + xy[1:])
@@ -425,12 +420,3 @@ def test_point_distances_and_ring_locate_are_geos():
         for q in pts:
             d = point_distances(arr, xy, off, q)
             assert d.tobytes() == shapely.distance(arr, shapely.points(q)).tobytes()
-        for g in [*stars, *arr[:20]]:
-            ring = shapely.get_coordinates(g)
-            P = np.concatenate([pts, ring[:5], 0.5 * (ring[:5] + ring[1:6])])
-            loc = ring_locate(ring, P)
-            want = shapely.intersects_xy(g, P[:, 0], P[:, 1])
-            assert ((loc == 1) <= want).all() and ((loc == 0) <= ~want).all()
-            certain += int((loc >= 0).sum())
-            total += len(loc)
-    assert certain >= 0.95 * total

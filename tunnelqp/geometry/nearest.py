@@ -38,9 +38,8 @@ the orientation of a simple ring); a ring too flat to call, or of area sum zero 
 takes the boundary's centroid), is left to GEOS (``ok = False``).
 
 Used where the aware step measured each pose against the robot's position and took its
-centroid by a GEOS call per polygon array (:mod:`tunnelqp.sweepflat`), for the workspace's
-distances of the obstacles from the robot (:func:`point_distances`) and for the test of a
-star obstacle against :math:`r^0, r^g` (:func:`ring_locate`: the same point location).
+centroid by a GEOS call per polygon array (:mod:`tunnelqp.sweepflat`), and for the
+workspace's distances of the obstacles from the robot (:func:`point_distances`).
 """
 from __future__ import annotations
 
@@ -194,20 +193,6 @@ def ring_centroids(xy, offsets):
         c[i, 0] = gx / 3.0 / s2
         c[i, 1] = gy / 3.0 / s2
     return c, ok
-
-
-@kernel
-def ring_locate(xy, P):
-    """For each point of ``P`` (m, 2) against the closed ring ``xy`` (a polygon without
-    holes): 1 inside or on it, 0 outside, -1 not certain (GEOS's point location, as in
-    :func:`ring_nearest`; a ring of fewer than 4 rows is never certain)."""
-    m = P.shape[0]
-    out = np.full(m, -1, dtype=np.int8)
-    if xy.shape[0] < 4:
-        return out
-    for k in range(m):
-        out[k] = _locate(xy, 0, xy.shape[0], P[k, 0], P[k, 1])
-    return out
 
 
 def point_distances(geoms: np.ndarray, xy: np.ndarray, offsets: np.ndarray,

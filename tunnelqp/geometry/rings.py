@@ -65,14 +65,6 @@ def plain_rings(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return plain, *ring_arrays(geoms if plain.all() else geoms[plain], plain=True)
 
 
-def ring_bounds(xy: np.ndarray, offsets: np.ndarray) -> np.ndarray:
-    """Bounding box ``(xmin, ymin, xmax, ymax)`` of each ring (n, 4) of a flat layout whose
-    rings all have vertices (``shapely.bounds`` of their polygons)."""
-    o = offsets[:-1]
-    return np.stack([np.minimum.reduceat(xy[:, 0], o), np.minimum.reduceat(xy[:, 1], o),
-                     np.maximum.reduceat(xy[:, 0], o), np.maximum.reduceat(xy[:, 1], o)], axis=1)
-
-
 def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, np.ndarray]:
     """Rings ``idx`` of a flat layout as a flat layout of their own (coordinates, offsets), in
     the order given: one fancy index instead of one slice and copy per ring (one ring: a view)."""

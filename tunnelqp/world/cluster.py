@@ -22,7 +22,6 @@ from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.certain import polygons_intersect
 from tunnelqp.geometry.clip import clip_halfplane, ring_kernel
 from tunnelqp.geometry.hull import hull_rings
-from tunnelqp.geometry.nearest import ring_locate
 from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
     component_labels,
@@ -36,7 +35,6 @@ from tunnelqp.geometry.rings import (
     filled_ccw,
     polygon_parts,
     ring_arrays,
-    ring_bounds,
     ring_offsets,
     ring_subset,
 )
@@ -258,12 +256,6 @@ def _common_kernel_star(scene: _Scene, C: list[int], side: int, prev_xr
         scene.in_strip = rings_near_segment(scene.xy, scene.offsets, *scene.seg5.tolist())
     if scene.in_strip[C].any():
         return None
-    if len(C) > 1:  # the common kernel lies in each member's box: none if they share no point
-        if scene.bounds is None:
-            scene.bounds = ring_bounds(scene.xy, scene.offsets)
-        b = scene.bounds[C]
-        if b[:, 0].max() > b[:, 2].min() or b[:, 1].max() > b[:, 3].min():
-            return None
     kvs = []
     for i in C:
         if scene.convex[i]:
@@ -399,16 +391,9 @@ def _starify_cluster(scene: _Scene, C: list[int], prev_xr) -> tuple[shapely.Poly
     star = star_union(scene.polys[Cs], sub_xy, sub_off, scene.convex[Cs], K, xr)
     if star is None:
         raise _Failure(f"star hull of cluster {list(_members(scene, C))} is numerically degenerate")
-    if _meets_points(scene, star):
+    if shapely.intersects(star, scene.pts).any():
         raise _Failure(f"star hull of cluster {list(_members(scene, C))} contains r0 or rg")
     return star, xr
-
-
-def _meets_points(scene: _Scene, star: shapely.Polygon) -> bool:
-    """``shapely.intersects(star, scene.pts).any()`` for a star polygon (no holes), by GEOS's
-    point location on its ring (:func:`ring_locate`) where that is certain."""
-    loc = ring_locate(shapely.get_coordinates(star), scene.X)
-    return bool((loc == 1).any() or ((loc < 0).any() and shapely.intersects(star, scene.pts).any()))
 
 
 def _lone_convex(scene: _Scene, clusters: list[list[int]], pkeys: list, cache_in: dict,

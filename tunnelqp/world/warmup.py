@@ -15,7 +15,7 @@ import numpy as np
 
 from tunnelqp.geometry.clip import ring_kernel
 from tunnelqp.geometry.hull import ahead_hulls, hull_rings
-from tunnelqp.geometry.nearest import ring_centroids, ring_locate, ring_nearest
+from tunnelqp.geometry.nearest import ring_centroids, ring_nearest
 from tunnelqp.geometry.predicates import segment_distances
 from tunnelqp.geometry.ringops import (
     angle_extents,
@@ -114,7 +114,6 @@ def warm_up() -> None:
     ahead_hulls(sq, off, np.ones(1), np.full((1, 2), 0.5), np.ones(1, dtype=np.bool_), 1e-6)
     ring_centroids(sq, off)
     ring_nearest(sq, off, 2.0, 0.5)
-    ring_locate(sq, X2)
     segment_distances(sq, 0.0, 0.0, 1.0, 1.0)
     rings_near_segment(sq, off, -1.0, 0.5, 2.0, 0.5, 0.03)
     two = np.array([0, 5, 10], dtype=np.int64)
