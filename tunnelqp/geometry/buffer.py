@@ -16,6 +16,7 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
+from tunnelqp.geometry.predicates import cyclic
 from tunnelqp.geometry.rings import plain_rings, ring_subset
 
 #: Segments per quarter circle used for every conservative buffer.
@@ -89,7 +90,7 @@ def convex_minkowski_rings(xy, offsets, R, m, r_mitre, max_turn):
         area = 0.0
         for i in range(cnt):
             a = V[i]
-            b = V[(i + 1) % cnt]
+            b = V[cyclic(i + 1, cnt)]
             area += a[0] * b[1] - a[1] * b[0]
         if not area > 0.0:  # clockwise: reverse in place
             if area == 0.0:
@@ -107,14 +108,14 @@ def convex_minkowski_rings(xy, offsets, R, m, r_mitre, max_turn):
         good = True
         turn = 0.0
         for i in range(cnt):
-            dx = V[(i + 1) % cnt, 0] - V[i, 0]
-            dy = V[(i + 1) % cnt, 1] - V[i, 1]
+            dx = V[cyclic(i + 1, cnt), 0] - V[i, 0]
+            dy = V[cyclic(i + 1, cnt), 1] - V[i, 1]
             phi[i] = math.atan2(-dx, dy)
         for i in range(cnt):
             ax = V[i, 0] - V[i - 1, 0]
             ay = V[i, 1] - V[i - 1, 1]
-            bx = V[(i + 1) % cnt, 0] - V[i, 0]
-            by = V[(i + 1) % cnt, 1] - V[i, 1]
+            bx = V[cyclic(i + 1, cnt), 0] - V[i, 0]
+            by = V[cyclic(i + 1, cnt), 1] - V[i, 1]
             if ax * by - ay * bx <= 0.0:  # reflex or collinear: leave it to GEOS
                 good = False
                 break
@@ -194,9 +195,9 @@ def max_convex_turns(xy, offsets):
         sg = 1.0 if area >= 0.0 else -1.0
         best = 0.0
         for i in range(m):
-            a = s + (i - 1) % m
+            a = s + cyclic(i - 1, m)
             b = s + i
-            c = s + (i + 1) % m
+            c = s + cyclic(i + 1, m)
             ux = xy[b, 0] - xy[a, 0]
             uy = xy[b, 1] - xy[a, 1]
             vx = xy[c, 0] - xy[b, 0]

@@ -15,6 +15,7 @@ import math
 import numpy as np
 
 from tunnelqp.compilecache import kernel
+from tunnelqp.geometry.predicates import cyclic
 
 
 @kernel
@@ -27,8 +28,8 @@ def clip_halfplane(src, n, dst, qx, qy, nx, ny):
     for k in range(n):
         ax = src[k, 0]
         ay = src[k, 1]
-        bx = src[(k + 1) % n, 0]
-        by = src[(k + 1) % n, 1]
+        bx = src[cyclic(k + 1, n), 0]
+        by = src[cyclic(k + 1, n), 1]
         sa = nx * (ax - qx) + ny * (ay - qy)
         sb = nx * (bx - qx) + ny * (by - qy)
         if sa >= 0.0:
@@ -144,7 +145,7 @@ def convex_clip(kxy, koff):
         for j in range(m):
             ax = kxy[s + j, 0]
             ay = kxy[s + j, 1]
-            jn = s + (j + 1) % m
+            jn = s + cyclic(j + 1, m)
             dx = kxy[jn, 0] - ax
             dy = kxy[jn, 1] - ay
             if dx == 0.0 and dy == 0.0:
@@ -189,8 +190,8 @@ def convex_depth(V, px, py):
     for q in range(k):
         ax = V[q, 0]
         ay = V[q, 1]
-        dx = V[(q + 1) % k, 0] - ax
-        dy = V[(q + 1) % k, 1] - ay
+        dx = V[cyclic(q + 1, k), 0] - ax
+        dy = V[cyclic(q + 1, k), 1] - ay
         ln = math.hypot(dx, dy)
         if ln == 0.0:
             continue

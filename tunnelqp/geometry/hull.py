@@ -12,7 +12,7 @@ import math
 import numpy as np
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.predicates import orient, point_segment_d2, turn_sign
+from tunnelqp.geometry.predicates import cyclic, orient, point_segment_d2, turn_sign
 
 
 @kernel(internal=True)
@@ -231,8 +231,8 @@ def hull_rings(xy, offsets):
             if H[q, 1] < H[j0, 1] or (H[q, 1] == H[j0, 1] and H[q, 0] < H[j0, 0]):
                 j0 = q
         for q in range(k - 1):
-            out[w + q, 0] = H[(j0 + q) % (k - 1), 0]
-            out[w + q, 1] = H[(j0 + q) % (k - 1), 1]
+            out[w + q, 0] = H[cyclic(j0 + q, k - 1), 0]
+            out[w + q, 1] = H[cyclic(j0 + q, k - 1), 1]
         out[w + k - 1, 0] = H[j0, 0]
         out[w + k - 1, 1] = H[j0, 1]
         w += k

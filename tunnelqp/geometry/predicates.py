@@ -71,6 +71,18 @@ def turn_sign(ax, ay, bx, by, cx, cy):
     return 0
 
 
+@kernel(internal=True, inline="always")
+def cyclic(i, n):
+    r"""``i % n`` (Python's, in [0, n)) for ``n > 0``: a ring's cyclic vertex index, without an
+    integer division (tens of cycles, in the kernels' innermost loops) when
+    :math:`-n \le i < 2n`, as for every neighbour of a vertex."""
+    if i >= n:
+        return i - n if i < 2 * n else i % n
+    if i < 0:
+        return i + n if i >= -n else i % n
+    return i
+
+
 @kernel(internal=True)
 def ray_hit(cx, cy, ux, uy, ax, ay, bx, by):
     """Point where the ray ``c + t u`` meets the line through ``a`` and ``b`` (t >= 0 assumed)."""
@@ -247,7 +259,7 @@ def radial_ring_ok(coords, s, m, step, cx, cy, atol):
     prev = math.atan2(y0 - cy, x0 - cx)
     total = 0.0
     for q in range(1, m + 1):
-        i = s + (q * step) % m
+        i = s + cyclic(q * step, m)
         x = coords[i, 0]
         y = coords[i, 1]
         if x == cx and y == cy:

@@ -16,6 +16,7 @@ import shapely
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import (
     TWO_PI,
+    cyclic,
     inside_ring,
     orient,
     point_segment_d2,
@@ -86,8 +87,8 @@ def convex_flags(xy, offsets, rtol):
         neg = False
         for j in range(m):
             a = s + j
-            b = s + (j + 1) % m
-            c = s + (j + 2) % m
+            b = s + cyclic(j + 1, m)
+            c = s + cyclic(j + 2, m)
             e1x = xy[b, 0] - xy[a, 0]
             e1y = xy[b, 1] - xy[a, 1]
             e2x = xy[c, 0] - xy[b, 0]
@@ -125,8 +126,8 @@ def certainly_convex(xy, offsets):
             wraps = 0
             for j in range(m):
                 a = s + j
-                b = s + (j + 1) % m
-                c = s + (j + 2) % m
+                b = s + cyclic(j + 1, m)
+                c = s + cyclic(j + 2, m)
                 if sense == 1:
                     t = turn_sign(xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], xy[c, 0], xy[c, 1])
                 else:

@@ -51,7 +51,7 @@ import numpy as np
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.clip import clip_halfplane, convex_clip, convex_depth
-from tunnelqp.geometry.predicates import TWO_PI, point_segment_d2
+from tunnelqp.geometry.predicates import TWO_PI, cyclic, point_segment_d2
 from tunnelqp.geometry.ringops import cone_intervals
 from tunnelqp.world.starhull import full_room
 
@@ -424,7 +424,7 @@ def _centroid_clearances(cen, mask, cones, box, hp, seg, kern, mxy, moff, mbb, c
 def _area(P, n):
     a2 = 0.0
     for k in range(n):
-        a2 += P[k, 0] * P[(k + 1) % n, 1] - P[(k + 1) % n, 0] * P[k, 1]
+        a2 += P[k, 0] * P[cyclic(k + 1, n), 1] - P[cyclic(k + 1, n), 0] * P[k, 1]
     return 0.5 * a2
 
 
@@ -576,8 +576,8 @@ def _tables(mxy, moff, kv):
         for e in range(nk):
             ax = kv[e, 0]
             ay = kv[e, 1]
-            dx = kv[(e + 1) % nk, 0] - ax
-            dy = kv[(e + 1) % nk, 1] - ay
+            dx = kv[cyclic(e + 1, nk), 0] - ax
+            dy = kv[cyclic(e + 1, nk), 1] - ay
             ln = math.hypot(dx, dy)
             if ln > 0.0:
                 kern[w, 0] = ax

@@ -17,6 +17,7 @@ import shapely
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import (
+    cyclic,
     inside_ring,
     on_ring,
     pseudo_angle,
@@ -85,13 +86,15 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
             if fromA:
                 pax = A[i, 0]
                 pay = A[i, 1]
-                pbx, pby = ray_hit(cx, cy, ux, uy, B[(j - 1) % nb, 0], B[(j - 1) % nb, 1],
-                                    B[j % nb, 0], B[j % nb, 1])
+                jm = cyclic(j - 1, nb)
+                jj = cyclic(j, nb)
+                pbx, pby = ray_hit(cx, cy, ux, uy, B[jm, 0], B[jm, 1], B[jj, 0], B[jj, 1])
             else:
                 pbx = B[j, 0]
                 pby = B[j, 1]
-                pax, pay = ray_hit(cx, cy, ux, uy, A[(i - 1) % na, 0], A[(i - 1) % na, 1],
-                                    A[i % na, 0], A[i % na, 1])
+                im = cyclic(i - 1, na)
+                ii = cyclic(i, na)
+                pax, pay = ray_hit(cx, cy, ux, uy, A[im, 0], A[im, 1], A[ii, 0], A[ii, 1])
             # radii compared squared: ra - rb > 1e-12 (ra + rb) iff
             # ra^2 - rb^2 > 1e-12 (ra + rb)^2 = 1e-12 (ra^2 + rb^2 + 2 sqrt(ra^2 rb^2))
             ra2 = (pax - cx) * (pax - cx) + (pay - cy) * (pay - cy)
@@ -102,14 +105,16 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
             s = first_s
         if started and prev_s * s < 0:
             # the farther polygon changes inside the interval: add the edges' crossing
-            a0x = A[ia_prev % na, 0]
-            a0y = A[ia_prev % na, 1]
-            a1x = A[(ia_prev + 1) % na, 0]
-            a1y = A[(ia_prev + 1) % na, 1]
-            b0x = B[ib_prev % nb, 0]
-            b0y = B[ib_prev % nb, 1]
-            b1x = B[(ib_prev + 1) % nb, 0]
-            b1y = B[(ib_prev + 1) % nb, 1]
+            ia1 = cyclic(ia_prev + 1, na)
+            ib1 = cyclic(ib_prev + 1, nb)
+            a0x = A[ia_prev, 0]
+            a0y = A[ia_prev, 1]
+            a1x = A[ia1, 0]
+            a1y = A[ia1, 1]
+            b0x = B[ib_prev, 0]
+            b0y = B[ib_prev, 1]
+            b1x = B[ib1, 0]
+            b1y = B[ib1, 1]
             dax = a1x - a0x
             day = a1y - a0y
             dbx = b1x - b0x
@@ -186,7 +191,7 @@ def radial_envelope(xy, offsets, cx, cy):
                 tmin = t
                 k0 = q
         for q in range(m):
-            qq = (k0 + q) % m
+            qq = cyclic(k0 + q, m)
             cur[w, 0] = xy[s + qq, 0]
             cur[w, 1] = xy[s + qq, 1]
             tcur[w] = tring[qq]

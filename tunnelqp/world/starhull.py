@@ -22,7 +22,7 @@ from tunnelqp.compilecache import kernel
 from tunnelqp.errors import InvalidParameterError
 from tunnelqp.geometry.clip import ring_kernel
 from tunnelqp.geometry.hull import hull_buf
-from tunnelqp.geometry.predicates import orient, radial_ring_ok
+from tunnelqp.geometry.predicates import cyclic, orient, radial_ring_ok
 from tunnelqp.geometry.ringops import convex_flags
 from tunnelqp.geometry.rings import filled_ccw, ring_arrays
 from tunnelqp.validation import check_point, check_polygons
@@ -95,17 +95,17 @@ def hull_convex_plus(V, K, out, w, A, B):
         if runs > 1:
             return -1
         j = first
-        while _sees_edge(A, (j + 1) % n, n, kx, ky):
-            j = (j + 1) % n
+        while _sees_edge(A, cyclic(j + 1, n), n, kx, ky):
+            j = cyclic(j + 1, n)
         c = 0
-        q = (j + 1) % n
+        q = cyclic(j + 1, n)
         while True:  # keep vertices j + 1 .. first, then k
             B[c, 0] = A[q, 0]
             B[c, 1] = A[q, 1]
             c += 1
             if q == first:
                 break
-            q = (q + 1) % n
+            q = cyclic(q + 1, n)
         B[c, 0] = kx
         B[c, 1] = ky
         n = c + 1
@@ -116,7 +116,7 @@ def hull_convex_plus(V, K, out, w, A, B):
             i0 = q
     k = w
     for q in range(n + 1):
-        i = (i0 + q) % n
+        i = cyclic(i0 + q, n)
         px = A[i, 0]
         py = A[i, 1]
         while k >= w + 2 and orient(out[k - 2, 0], out[k - 2, 1], out[k - 1, 0], out[k - 1, 1],
@@ -145,10 +145,11 @@ def _run_hull(buf, nk, L, out, w, H, order):
 def _push_run(xy, s, m, start, t, L, buf, nk, out, w, H, order):
     """Copy the L ring vertices ``start + t ...`` (cyclic in ``xy[s:s + m]``) after K in ``buf``
     and write the hull of K and the run by :func:`_run_hull`; returns the new fill ``w``."""
+    v = (start + t) % m  # then (start + t + q) % m, stepped
     for q in range(L):
-        v = s + (start + t + q) % m
-        buf[nk + q, 0] = xy[v, 0]
-        buf[nk + q, 1] = xy[v, 1]
+        buf[nk + q, 0] = xy[s + v, 0]
+        buf[nk + q, 1] = xy[s + v, 1]
+        v = cyclic(v + 1, m)
     return _run_hull(buf, nk, L, out, w, H, order)
 
 
@@ -163,10 +164,15 @@ def cap_run_end(xy, s, m, start, t):
     ex = xy[b, 0] - xy[a, 0]
     ey = xy[b, 1] - xy[a, 1]
     e = t + 1
+    u1 = (start + e) % m  # (start + e) % m, stepped with e
+    u0 = cyclic(u1 - 1, m)
     while e < m:
-        v0 = s + (start + e - 1) % m
-        v1 = s + (start + e) % m
-        v2 = s + (start + e + 1) % m
+        u2 = cyclic(u1 + 1, m)
+        v0 = s + u0
+        v1 = s + u1
+        v2 = s + u2
+        u0 = u1
+        u1 = u2
         dx = xy[v2, 0] - xy[v1, 0]
         dy = xy[v2, 1] - xy[v1, 1]
         cr = (xy[v1, 0] - xy[v0, 0]) * dy - (xy[v1, 1] - xy[v0, 1]) * dx
@@ -191,8 +197,10 @@ def cap_inside(xy, s, m, start, t, e):
     if ln == 0.0:
         return False
     tol = 1e-9 * ln * (1.0 + ln + abs(ax) + abs(ay))
-    for q in range(e + 1, t + m):
-        v = s + (start + q) % m
+    u = (start + e + 1) % m  # (start + q) % m, stepped with q
+    for _q in range(e + 1, t + m):
+        v = s + u
+        u = cyclic(u + 1, m)
         if dx * (xy[v, 1] - ay) - dy * (xy[v, 0] - ax) <= tol:
             return False
     return True
@@ -222,9 +230,9 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
     # start at a reflex vertex so that no run wraps around the ring's first vertex
     start = 0
     for j in range(m):
-        p = s + (j - 1) % m
+        p = s + cyclic(j - 1, m)
         c = s + j
-        nx = s + (j + 1) % m
+        nx = s + cyclic(j + 1, m)
         cr = ((xy[c, 0] - xy[p, 0]) * (xy[nx, 1] - xy[c, 1])
               - (xy[c, 1] - xy[p, 1]) * (xy[nx, 0] - xy[c, 0]))
         if cr < 0.0:
@@ -259,9 +267,9 @@ def _run_pieces_into(xy, s, m, K, out, roff, w, r, H, order):
         turn = 0.0
         if _k_left_of(K, xy[a, 0], xy[a, 1], xy[b, 0], xy[b, 1], True):
             while e < m:
-                v0 = s + (start + e - 1) % m
-                v1 = s + (start + e) % m
-                v2 = s + (start + e + 1) % m
+                v0 = s + cyclic(start + e - 1, m)
+                v1 = s + cyclic(start + e, m)
+                v2 = s + cyclic(start + e + 1, m)
                 cr = ((xy[v1, 0] - xy[v0, 0]) * (xy[v2, 1] - xy[v1, 1])
                       - (xy[v1, 1] - xy[v0, 1]) * (xy[v2, 0] - xy[v1, 0]))
                 if cr <= 0.0:
