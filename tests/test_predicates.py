@@ -420,3 +420,21 @@ def test_point_distances_are_geos():
         for q in pts:
             d = point_distances(arr, xy, off, q)
             assert d.tobytes() == shapely.distance(arr, shapely.points(q)).tobytes()
+
+
+def test_cyclic_is_the_python_modulo():
+    """cyclic(i, n) is Python's ``i % n`` for every n in 1..9 and i far outside the range
+    where it avoids the division (-n <= i < 2n) too."""
+    import numba
+
+    from tunnelqp.geometry.predicates import cyclic
+
+    @numba.njit
+    def table(lo, hi, n):
+        out = np.empty(hi - lo, dtype=np.int64)
+        for i in range(lo, hi):
+            out[i - lo] = cyclic(i, n)
+        return out
+
+    for n in range(1, 10):
+        assert table(-4 * n, 5 * n, n).tolist() == [i % n for i in range(-4 * n, 5 * n)]
