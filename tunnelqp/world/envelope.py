@@ -99,8 +99,17 @@ def _merge_radial(A, tA, B, tB, cx, cy, out, tout, w):
             # ra^2 - rb^2 > 1e-12 (ra + rb)^2 = 1e-12 (ra^2 + rb^2 + 2 sqrt(ra^2 rb^2))
             ra2 = (pax - cx) * (pax - cx) + (pay - cy) * (pay - cy)
             rb2 = (pbx - cx) * (pbx - cx) + (pby - cy) * (pby - cy)
-            tol = 1e-12 * (ra2 + rb2 + 2.0 * math.sqrt(ra2 * rb2))
-            s = 1 if ra2 - rb2 > tol else (-1 if rb2 - ra2 > tol else 0)
+            # (beyond 2.5e-12 (ra^2 + rb^2), above that tolerance with its rounding, the sign
+            # is the same without the square root)
+            d2 = ra2 - rb2
+            far = 2.5e-12 * (ra2 + rb2)
+            if d2 > far:
+                s = 1
+            elif -d2 > far:
+                s = -1
+            else:
+                tol = 1e-12 * (ra2 + rb2 + 2.0 * math.sqrt(ra2 * rb2))
+                s = 1 if ra2 - rb2 > tol else (-1 if rb2 - ra2 > tol else 0)
         else:
             s = first_s
         if started and prev_s * s < 0:
