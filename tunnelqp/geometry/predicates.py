@@ -265,7 +265,11 @@ def radial_ring_ok(coords, s, m, step, cx, cy, atol):
         if x == cx and y == cy:
             return False
         th = math.atan2(y - cy, x - cx)
-        dth = (th - prev) % TWO_PI
+        dth = th - prev  # in [-2 pi, 2 pi]: (th - prev) % TWO_PI without fmod, the same float
+        if dth < 0.0:
+            dth += TWO_PI
+        elif dth >= TWO_PI:
+            dth -= TWO_PI
         if not (dth > atol and dth < math.pi):
             return False
         total += dth
