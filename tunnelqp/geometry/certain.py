@@ -60,6 +60,7 @@ import shapely
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import segments_apart, segments_verdict, strict_side
+from tunnelqp.geometry.rings import chunk_boxes
 from tunnelqp.validation import same_items
 
 __all__ = ["PolylineChecker", "certainly_simple", "certainly_valid_polygons", "loop_boxes",
@@ -313,52 +314,32 @@ _CHUNK = 8
 @kernel(internal=True)
 def _chunk_boxes(xy, offsets):
     """Per ring of a flat layout: whether its coordinates are usable here (one closed loop of
-    at least 3 edges, :func:`_in_range`), its first chunk, and the boxes ``(x0, x1, y0, y1)``
-    of its chunks of :data:`_CHUNK` edges (row ``coff[i] + c``) and of the whole ring."""
+    at least 3 edges, :func:`_in_range`), and the boxes ``(x0, y0, x1, y1)`` of its chunks of
+    :data:`_CHUNK` edges (:func:`~tunnelqp.geometry.rings.chunk_boxes`) and of the ring."""
     n = offsets.shape[0] - 1
+    coff, cb = chunk_boxes(xy, offsets, _CHUNK)
     ok = np.zeros(n, dtype=np.bool_)
-    coff = np.zeros(n + 1, dtype=np.int64)
-    for i in range(n):
-        m = offsets[i + 1] - offsets[i] - 1
-        coff[i + 1] = coff[i] + max(0, (m + _CHUNK - 1) // _CHUNK)
-    cb = np.empty((coff[n], 4))
     rb = np.empty((n, 4))
     for i in range(n):
         s = offsets[i]
         e = offsets[i + 1]
         ok[i] = e - s >= 4 and _loop_end(xy, s, e) == e - 1 and _in_range(xy, s, e)
         rb[i, 0] = math.inf
-        rb[i, 1] = -math.inf
-        rb[i, 2] = math.inf
+        rb[i, 1] = math.inf
+        rb[i, 2] = -math.inf
         rb[i, 3] = -math.inf
-        for c in range(coff[i + 1] - coff[i]):
-            q0 = s + c * _CHUNK
-            q1 = min(q0 + _CHUNK, e - 1)
-            x0 = math.inf
-            x1 = -math.inf
-            y0 = math.inf
-            y1 = -math.inf
-            for q in range(q0, q1 + 1):
-                x0 = min(x0, xy[q, 0])
-                x1 = max(x1, xy[q, 0])
-                y0 = min(y0, xy[q, 1])
-                y1 = max(y1, xy[q, 1])
-            k = coff[i] + c
-            cb[k, 0] = x0
-            cb[k, 1] = x1
-            cb[k, 2] = y0
-            cb[k, 3] = y1
-            rb[i, 0] = min(rb[i, 0], x0)
-            rb[i, 1] = max(rb[i, 1], x1)
-            rb[i, 2] = min(rb[i, 2], y0)
-            rb[i, 3] = max(rb[i, 3], y1)
+        for k in range(coff[i], coff[i + 1]):
+            rb[i, 0] = min(rb[i, 0], cb[k, 0])
+            rb[i, 1] = min(rb[i, 1], cb[k, 1])
+            rb[i, 2] = max(rb[i, 2], cb[k, 2])
+            rb[i, 3] = max(rb[i, 3], cb[k, 3])
     return ok, coff, cb, rb
 
 
 @kernel(internal=True)
 def _boxes_apart(a, i, b, j):
-    """Whether the closed boxes ``a[i]`` and ``b[j]`` (x0, x1, y0, y1) share no point."""
-    return a[i, 1] < b[j, 0] or b[j, 1] < a[i, 0] or a[i, 3] < b[j, 2] or b[j, 3] < a[i, 2]
+    """Whether the closed boxes ``a[i]`` and ``b[j]`` (x0, y0, x1, y1) share no point."""
+    return a[i, 2] < b[j, 0] or b[j, 2] < a[i, 0] or a[i, 3] < b[j, 1] or b[j, 3] < a[i, 1]
 
 
 @kernel

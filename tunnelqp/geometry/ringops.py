@@ -24,6 +24,7 @@ from tunnelqp.geometry.predicates import (
     segment_segment_d2,
     turn_sign,
 )
+from tunnelqp.geometry.rings import chunk_boxes
 
 
 @kernel
@@ -236,33 +237,11 @@ def rings_intersect(xy, offsets, A, B):
     chunks of 8 with bounding boxes, and only the chunk pairs whose boxes come that close are
     compared edge by edge.  A pair reported True that GEOS would call disjoint is at most that
     close: it only merges two clusters that did not need it."""
-    n = offsets.shape[0] - 1
     CH = 8
-    nch = np.empty(n, dtype=np.int64)
-    coff = np.zeros(n + 1, dtype=np.int64)
-    for i in range(n):
-        nch[i] = (offsets[i + 1] - offsets[i] - 1 + CH - 1) // CH
-        coff[i + 1] = coff[i] + nch[i]
-    cb = np.empty((coff[n], 4))
+    coff, cb = chunk_boxes(xy, offsets, CH)
     scale = 0.0
-    for i in range(n):
-        for c in range(nch[i]):
-            q0 = offsets[i] + c * CH
-            q1 = min(q0 + CH, offsets[i + 1] - 1)
-            x0 = math.inf
-            y0 = math.inf
-            x1 = -math.inf
-            y1 = -math.inf
-            for q in range(q0, q1 + 1):
-                x0 = min(x0, xy[q, 0])
-                y0 = min(y0, xy[q, 1])
-                x1 = max(x1, xy[q, 0])
-                y1 = max(y1, xy[q, 1])
-            cb[coff[i] + c, 0] = x0
-            cb[coff[i] + c, 1] = y0
-            cb[coff[i] + c, 2] = x1
-            cb[coff[i] + c, 3] = y1
-            scale = max(scale, abs(x0), abs(y0), abs(x1), abs(y1))
+    for c in range(cb.shape[0]):
+        scale = max(scale, abs(cb[c, 0]), abs(cb[c, 1]), abs(cb[c, 2]), abs(cb[c, 3]))
     tol = 1e-12 * (1.0 + scale)
     tol2 = tol * tol
     gap = 2.0 * tol
@@ -271,9 +250,9 @@ def rings_intersect(xy, offsets, A, B):
         i = A[k]
         j = B[k]
         hit = False
-        for ci in range(nch[i]):
+        for ci in range(coff[i + 1] - coff[i]):
             bi = coff[i] + ci
-            for cj in range(nch[j]):
+            for cj in range(coff[j + 1] - coff[j]):
                 bj = coff[j] + cj
                 if (cb[bi, 0] > cb[bj, 2] + tol or cb[bj, 0] > cb[bi, 2] + tol
                         or cb[bi, 1] > cb[bj, 3] + tol or cb[bj, 1] > cb[bi, 3] + tol):

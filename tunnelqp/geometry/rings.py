@@ -76,6 +76,38 @@ def ring_subset(xy: np.ndarray, offsets: np.ndarray, idx) -> tuple[np.ndarray, n
 
 
 @kernel
+def chunk_boxes(xy, offsets, ch):
+    """Bounding boxes of the rings' edges in chunks of ``ch``: chunk ``c`` of ring ``i`` (row
+    ``coff[i] + c``) holds its edges ``c ch`` to ``c ch + ch - 1`` (fewer in the last), its box
+    ``(xmin, ymin, xmax, ymax)`` that of their end points; a kernel compares two rings' edges
+    only where their chunks' boxes meet.  Returns ``(coff, boxes)``."""
+    n = offsets.shape[0] - 1
+    coff = np.zeros(n + 1, dtype=np.int64)
+    for i in range(n):
+        coff[i + 1] = coff[i] + max(0, (offsets[i + 1] - offsets[i] - 1 + ch - 1) // ch)
+    cb = np.empty((coff[n], 4))
+    for i in range(n):
+        for c in range(coff[i + 1] - coff[i]):
+            q0 = offsets[i] + c * ch
+            q1 = min(q0 + ch, offsets[i + 1] - 1)
+            x0 = np.inf
+            y0 = np.inf
+            x1 = -np.inf
+            y1 = -np.inf
+            for q in range(q0, q1 + 1):
+                x0 = min(x0, xy[q, 0])
+                y0 = min(y0, xy[q, 1])
+                x1 = max(x1, xy[q, 0])
+                y1 = max(y1, xy[q, 1])
+            k = coff[i] + c
+            cb[k, 0] = x0
+            cb[k, 1] = y0
+            cb[k, 2] = x1
+            cb[k, 3] = y1
+    return coff, cb
+
+
+@kernel
 def gather_rings(xy, offsets, idx):
     """Rings ``idx`` of a flat layout copied into a flat layout of their own (coordinates,
     offsets): :func:`ring_subset` in one pass."""
