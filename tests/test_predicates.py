@@ -11,7 +11,9 @@ import numpy as np
 import shapely
 import shapely.affinity
 
+from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import (
+    cyclic,
     inside_ring,
     on_ring,
     orient,
@@ -422,19 +424,17 @@ def test_point_distances_are_geos():
             assert d.tobytes() == shapely.distance(arr, shapely.points(q)).tobytes()
 
 
+@kernel
+def _cyclic_table(lo, hi, n):
+    """cyclic(i, n) for i in [lo, hi), compiled (an internal kernel is called from kernels)."""
+    out = np.empty(hi - lo, dtype=np.int64)
+    for i in range(lo, hi):
+        out[i - lo] = cyclic(i, n)
+    return out
+
+
 def test_cyclic_is_the_python_modulo():
     """cyclic(i, n) is Python's ``i % n`` for every n in 1..9 and i far outside the range
     where it avoids the division (-n <= i < 2n) too."""
-    import numba
-
-    from tunnelqp.geometry.predicates import cyclic
-
-    @numba.njit
-    def table(lo, hi, n):
-        out = np.empty(hi - lo, dtype=np.int64)
-        for i in range(lo, hi):
-            out[i - lo] = cyclic(i, n)
-        return out
-
     for n in range(1, 10):
-        assert table(-4 * n, 5 * n, n).tolist() == [i % n for i in range(-4 * n, 5 * n)]
+        assert _cyclic_table(-4 * n, 5 * n, n).tolist() == [i % n for i in range(-4 * n, 5 * n)]
