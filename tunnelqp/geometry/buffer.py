@@ -16,7 +16,8 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.rings import plain_rings, ring_arrays
+from tunnelqp.geometry.predicates import cyclic
+from tunnelqp.geometry.rings import plain_rings, ring_subset
 
 #: Segments per quarter circle used for every conservative buffer.
 DEFAULT_QUAD_SEGS = 8
@@ -89,7 +90,7 @@ def convex_minkowski_rings(xy, offsets, R, m, r_mitre, max_turn):
         area = 0.0
         for i in range(cnt):
             a = V[i]
-            b = V[(i + 1) % cnt]
+            b = V[cyclic(i + 1, cnt)]
             area += a[0] * b[1] - a[1] * b[0]
         if not area > 0.0:  # clockwise: reverse in place
             if area == 0.0:
@@ -107,14 +108,14 @@ def convex_minkowski_rings(xy, offsets, R, m, r_mitre, max_turn):
         good = True
         turn = 0.0
         for i in range(cnt):
-            dx = V[(i + 1) % cnt, 0] - V[i, 0]
-            dy = V[(i + 1) % cnt, 1] - V[i, 1]
+            dx = V[cyclic(i + 1, cnt), 0] - V[i, 0]
+            dy = V[cyclic(i + 1, cnt), 1] - V[i, 1]
             phi[i] = math.atan2(-dx, dy)
         for i in range(cnt):
             ax = V[i, 0] - V[i - 1, 0]
             ay = V[i, 1] - V[i - 1, 1]
-            bx = V[(i + 1) % cnt, 0] - V[i, 0]
-            by = V[(i + 1) % cnt, 1] - V[i, 1]
+            bx = V[cyclic(i + 1, cnt), 0] - V[i, 0]
+            by = V[cyclic(i + 1, cnt), 1] - V[i, 1]
             if ax * by - ay * bx <= 0.0:  # reflex or collinear: leave it to GEOS
                 good = False
                 break
@@ -194,9 +195,9 @@ def max_convex_turns(xy, offsets):
         sg = 1.0 if area >= 0.0 else -1.0
         best = 0.0
         for i in range(m):
-            a = s + (i - 1) % m
+            a = s + cyclic(i - 1, m)
             b = s + i
-            c = s + (i + 1) % m
+            c = s + cyclic(i + 1, m)
             ux = xy[b, 0] - xy[a, 0]
             uy = xy[b, 1] - xy[a, 1]
             vx = xy[c, 0] - xy[b, 0]
@@ -283,7 +284,7 @@ def conservative_buffer(geoms, r: float, quad_segs: int = DEFAULT_QUAD_SEGS,
         # arcs; reflex joins are the offset lines' meeting points, as for round joins), moves no
         # vertex farther than r / cos(3 pi / (8q)) = R, and has no arc vertices
         idx = np.flatnonzero(rest & simple)
-        xy, off = ring_arrays(flat[idx], plain=True)
+        xy, off = ring_subset(xy, off, (np.cumsum(simple) - 1)[idx])  # the rings read above
         round_ = max_convex_turns(xy, off) <= (
             3.0 * math.pi / (4.0 * quad_segs) * (1.0 + 1e-9))
         if round_.any():

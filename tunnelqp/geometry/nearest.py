@@ -38,13 +38,15 @@ the orientation of a simple ring); a ring too flat to call, or of area sum zero 
 takes the boundary's centroid), is left to GEOS (``ok = False``).
 
 Used where the aware step measured each pose against the robot's position and took its
-centroid by a GEOS call per polygon array (:mod:`tunnelqp.sweepflat`).
+centroid by a GEOS call per polygon array (:mod:`tunnelqp.sweepflat`), and for the
+workspace's distances of the obstacles from the robot (:func:`point_distances`).
 """
 from __future__ import annotations
 
 import math
 
 import numpy as np
+import shapely
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import point_distance, point_segment_distance, turn_sign
@@ -191,3 +193,29 @@ def ring_centroids(xy, offsets):
         c[i, 0] = gx / 3.0 / s2
         c[i, 1] = gy / 3.0 / s2
     return c, ok
+
+
+def point_distances(geoms: np.ndarray, xy: np.ndarray, offsets: np.ndarray,
+                    p: np.ndarray) -> np.ndarray:
+    """``shapely.distance(geoms, shapely.points(p))`` for Polygons without holes whose
+    exterior rings are the flat layout ``(xy, offsets)``: :func:`ring_nearest`'s distances
+    (GEOS's bit for bit), GEOS for the rings it leaves.
+
+    Parameters
+    ----------
+    geoms : numpy.ndarray of shapely.Polygon
+        The polygons; ring ``i`` bounds ``geoms[i]``.
+    xy, offsets : numpy.ndarray
+        Their exterior rings (:mod:`tunnelqp.geometry.rings`).
+    p : numpy.ndarray, shape (2,)
+        The point.
+
+    Returns
+    -------
+    numpy.ndarray
+        The distances, one per polygon.
+    """
+    d, _, ok = ring_nearest(xy, offsets, float(p[0]), float(p[1]))
+    if not ok.all():
+        d[~ok] = shapely.distance(geoms[~ok], shapely.points(p))
+    return d

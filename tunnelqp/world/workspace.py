@@ -20,7 +20,8 @@ from tunnelqp.clock import now as clock_now
 from tunnelqp.errors import InvalidParameterError, RobotInCollisionError
 from tunnelqp.geometry.buffer import DEFAULT_QUAD_SEGS, conservative_buffer, outer_radius_factor
 from tunnelqp.geometry.certain import certainly_valid_polygons
-from tunnelqp.geometry.rings import plain_rings
+from tunnelqp.geometry.nearest import point_distances
+from tunnelqp.geometry.rings import plain_rings, ring_subset
 from tunnelqp.validation import check_obstacles, check_point, check_polygons, same_items
 from tunnelqp.world.approach import SHARE as APPROACH_SHARE
 from tunnelqp.world.approach import plan_approach
@@ -161,6 +162,16 @@ def _dilation_keys(wkbs: Sequence[bytes], rho: float, hulled: np.ndarray | None)
                  for w, h in zip(wkbs, hulled.tolist(), strict=True))
 
 
+def _rings_of(rings: tuple | None, sel: list[int], n: int) -> tuple | None:
+    """:func:`plain_rings` of ``base[sel]`` from ``rings``, that of all ``n`` of ``base``
+    (None when not given, or when ``base`` has other geometries: read again then)."""
+    if rings is None or len(sel) == n:
+        return rings
+    if not rings[0].all():
+        return None
+    return np.ones(len(sel), dtype=bool), *ring_subset(rings[1], rings[2], sel)
+
+
 def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             store: dict | None = None, deadline: float | None = None,
             keep_off: tuple = (), rings: tuple | None = None
@@ -196,7 +207,7 @@ def _dilate(base: np.ndarray, wkbs: Sequence[bytes], rho: float, cache: dict,
             # whose every step is over budget still has all of them after a few steps
             sel = miss[k:k + size]
             out[sel] = conservative_buffer(base[sel], rho, method="auto",
-                                           rings=rings if len(sel) == len(base) else None)
+                                           rings=_rings_of(rings, sel, len(base)))
             k += len(sel)
             now = clock_now()
             per = (now - t_begin) / k  # seconds per obstacle so far
@@ -601,7 +612,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         base = check_polygons(raw, "obstacles", known=[w in seen for w in wkbs],
                               types_checked=True)
     margin = _margin(base, p, goal)
-    d_base = shapely.distance(base, shapely.points(p)) if len(base) else np.zeros(0)
+    if rings is not None and base is raw and rings[0].all():  # (GEOS's distances, the rings)
+        d_base = point_distances(base, rings[1], rings[2], p)
+    else:
+        d_base = shapely.distance(base, shapely.points(p)) if len(base) else np.zeros(0)
     d_p = float(d_base.min()) if len(base) else math.inf
     if d_p <= 0.0:
         i = int(np.argmin(d_base))
