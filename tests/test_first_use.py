@@ -176,3 +176,86 @@ segment_distances(np.zeros((2, 2)), 0.0, 0.0, 1.0, 1.0)
     warm = _run(code, NUMBA_CACHE_DIR=str(tmp_path))
     assert warm.returncode == 0, warm.stderr
     assert "compiling the numba kernels" not in warm.stderr, warm.stderr
+
+
+#: Scenes whose controllers' steps must load no kernel: every robot model, a crowd, the
+#: static scenes with and without a route search.
+CONTRACT_SCENES = ("corridor", "bicycle_slalom", "omni_static", "social_crowd", "narrow_gap",
+                   "static")
+
+
+def test_no_step_loads_a_kernel_after_the_constructor():
+    """The real-time contract of the first use: the constructor's warm-up loads (or compiles)
+    every kernel a step calls from Python, so no step of a closed-loop run loads one (a load
+    takes 1-12 ms, a compilation seconds, against the 20 ms budget).  The simulated world's
+    own kernels (obstacle distances, the crowd's motion) run outside the steps."""
+    code = f"""
+import json, sys
+import tunnelqp
+from numba.core.dispatcher import Dispatcher
+
+def loaded():
+    return {{f"{{v.py_func.__module__}}.{{v.py_func.__qualname__}}{{s}}"
+            for m in list(sys.modules.values()) if getattr(m, "__name__", "").startswith("tunnelqp")
+            for v in vars(m).values() if isinstance(v, Dispatcher) for s in v.signatures}}
+
+class Watched:
+    def __init__(self, ctrl):
+        self.ctrl, self.new = ctrl, set()
+    def reset(self):
+        self.ctrl.reset()
+    def step(self, *args):
+        before = loaded()
+        out = self.ctrl.step(*args)
+        self.new |= loaded() - before
+        return out
+
+out = {{}}
+for name in {CONTRACT_SCENES!r}:
+    sc = tunnelqp.load_scenario(name)
+    ctrl = Watched(tunnelqp.TunnelController(sc.robot, sc.controller_params()))
+    res = tunnelqp.simulate(sc, ctrl)
+    out[name] = [sorted(ctrl.new), len(res.inputs)]
+print(json.dumps(out))
+"""
+    res = _run(code, PYTHONWARNINGS="ignore")
+    assert res.returncode == 0, res.stderr
+    out = json.loads(res.stdout.strip().splitlines()[-1])
+    assert all(steps > 10 for _, steps in out.values())
+    assert {name: new for name, (new, _) in out.items() if new} == {}
+
+
+def _warm_up_and_python_calls() -> tuple[set[str], set[str]]:
+    """Names called in the package's warm-up functions, and names called from its other
+    Python code (outside kernel bodies)."""
+    warm, python = set(), set()
+    for f in sorted(PACKAGE.rglob("*.py")):
+        tree = ast.parse(f.read_text("utf-8"))
+        kernel_spans = [(k.lineno, k.end_lineno) for k, _ in _kernels(tree)]
+        warm_spans = [(n.lineno, n.end_lineno) for n in ast.walk(tree)
+                      if isinstance(n, ast.FunctionDef) and "warm_up" in n.name]
+        for node in ast.walk(tree):
+            if not isinstance(node, ast.Call):
+                continue
+            fn = node.func
+            name = fn.id if isinstance(fn, ast.Name) else (
+                fn.attr if isinstance(fn, ast.Attribute) else None)
+            if name is None or any(a <= node.lineno <= b for a, b in kernel_spans):
+                continue
+            in_warm = any(a <= node.lineno <= b for a, b in warm_spans)
+            (warm if in_warm else python).add(name)
+    return warm, python
+
+
+def test_warm_ups_call_only_kernels_that_python_code_calls():
+    """A warm-up calls a kernel from Python only if the package's other Python code does: a
+    kernel called only from other kernels is linked into its callers and loaded with them,
+    so a call from the warm-up would load a second copy with a Python entry point for
+    nothing (``radial_envelope``, ``polyline_verdict`` and ``point_segment_d2`` were, 9 ms
+    of the warm first use)."""
+    kernels = set()
+    for f in PACKAGE.rglob("*.py"):
+        kernels |= {k.name for k, _ in _kernels(ast.parse(f.read_text("utf-8")))}
+    warm, python = _warm_up_and_python_calls()
+    assert warm & kernels  # the warm-ups call kernels
+    assert sorted((warm & kernels) - python) == []

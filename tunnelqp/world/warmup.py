@@ -6,7 +6,11 @@ each kernel once with every signature the pipeline uses (a unit square seen from
 :func:`tunnelqp.world.modify_workspace` calls it once per process before its first budgeted
 step.  Kernels outside the budgeted pipeline are not warmed: the fan-polygon admissible
 kernel of :mod:`tunnelqp.world.oracle` (a reference for tests and plots) compiles at its
-first call.
+first call.  Nor is a kernel that a step calls only from other kernels (such as
+:func:`~tunnelqp.world.envelope.radial_envelope`): a caller's compiled code contains its
+callees' (numba links them in), so the caller's warm-up compiles or loads them, and a call
+from Python would only load a second copy with a Python entry point (1-4 ms each of a warm
+first use, docs/design/contract.md).
 """
 
 from __future__ import annotations
@@ -38,7 +42,7 @@ from tunnelqp.world.centre import (
     kernel_centre,
     select_centre,
 )
-from tunnelqp.world.envelope import parts_star_union, radial_envelope, star_union_ring
+from tunnelqp.world.envelope import parts_star_union, star_union_ring
 from tunnelqp.world.fallback import hertel_mehlhorn
 from tunnelqp.world.route import bisect_seen
 from tunnelqp.world.shortcut import lone_convex_stars
@@ -95,8 +99,7 @@ def warm_up() -> None:
     star_flags(sq, off, np.array([[0.5, 0.5]]), 0.0)
     star_hull_rings(sq, off, np.array([True]), sq[:3] * 0.1 + 0.4, False)
     star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, False)
-    rx, ro = star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, True)
-    radial_envelope(rx, ro, 0.5, 0.5)
+    star_hull_rings(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, True)
     star_union_ring(sq, off, np.array([False]), sq[:3] * 0.1 + 0.4, 0.45, 0.45)
     kernel_centre(np.concatenate([sq, sq + 0.5]), np.array([0, 5, 10], dtype=np.int64),
                    0.7, 0.7, True, 0.01)
