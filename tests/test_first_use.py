@@ -25,7 +25,8 @@ PACKAGE = REPO / "tunnelqp"
 #: optional feature (plots, campaigns, baselines with IPOPT, scene generation, tuning).
 NOT_AT_IMPORT = ("matplotlib", "dask", "distributed", "casadi", "optuna", "pandas", "pyarrow",
                  "networkx", "tqdm", "tunnelqp.plotting", "tunnelqp.campaign", "tunnelqp.scenes",
-                 "tunnelqp.cli")
+                 "tunnelqp.cli", "tunnelqp.baselines", "tunnelqp.starworld", "tunnelqp.workspace",
+                 "tunnelqp.dscontroller")
 
 
 def _run(code: str, **env: str) -> subprocess.CompletedProcess:
@@ -138,7 +139,8 @@ def test_every_kernel_is_declared_with_kernel():
 
 def test_import_loads_no_kernel_and_no_optional_module():
     """``import tunnelqp`` compiles or loads no kernel (they load at the first controller or
-    star world) and imports none of the modules only commands and extras need."""
+    star world) and imports none of the modules only commands, extras and baselines need
+    (the names they define resolve at their first use)."""
     code = f"""
 import json, sys
 import numba
@@ -149,12 +151,18 @@ loaded = sorted(f"{{m.__name__}}.{{k}}" for m in list(sys.modules.values())
                 for k, v in vars(m).items()
                 if isinstance(v, Dispatcher) and v.signatures)
 heavy = [m for m in {NOT_AT_IMPORT!r} if m in sys.modules]
-print(json.dumps([loaded, heavy]))
+ns = {{}}
+exec("from tunnelqp import *", ns)  # the lazy names resolve, as attributes too
+lazy = [ns["DSController"] is tunnelqp.baselines.DSController,
+        tunnelqp.starworld.StarWorld is tunnelqp.StarWorld,
+        tunnelqp.workspace.modify_workspace is tunnelqp.modify_workspace,
+        set(tunnelqp.__all__) <= set(dir(tunnelqp))]
+print(json.dumps([loaded, heavy, lazy]))
 """
     res = _run(code)
     assert res.returncode == 0, res.stderr
-    loaded, heavy = json.loads(res.stdout.strip().splitlines()[-1])
-    assert loaded == [] and heavy == []
+    loaded, heavy, lazy = json.loads(res.stdout.strip().splitlines()[-1])
+    assert loaded == [] and heavy == [] and all(lazy)
 
 
 def test_compile_notice_once_with_a_cold_cache_and_never_warm(tmp_path):
