@@ -50,26 +50,9 @@ class KernelDispatcher(CPUDispatcher):
     argument selects the ``int64`` / ``bool`` specialisation instead of compiling its own.
     """
 
-    #: Set by :func:`kernel`: the on-disk cache is attached at the first compilation or load.
-    _cache_pending = False
-
     def get_call_template(self, args: tuple, kws: dict) -> Any:
         return super().get_call_template(tuple(types.unliteral(a) for a in args),
                                          {k: types.unliteral(v) for k, v in kws.items()})
-
-    def compile(self, sig: Any) -> Any:
-        """Numba's ``compile`` (load from the on-disk cache, else compile and save), with the
-        cache attached (numba's ``enable_caching``) at the first call instead of at import.
-
-        Attaching it finds the cache directory and checks that it is writable by creating a
-        temporary file there, about 70 us per kernel; a warm first use loads 56 of the 151
-        kernels from Python (the others are linked into their callers, or belong to a scene,
-        robot or command not in use), so the rest never needs its cache.
-        """
-        if self._cache_pending:
-            self._cache_pending = False
-            self.enable_caching()
-        return super().compile(sig)
 
 
 class InternalKernelDispatcher(KernelDispatcher):
@@ -109,7 +92,7 @@ def kernel(func: Any = None, *, internal: bool = False, **options: Any) -> Any:
         if internal:
             opts["no_cpython_wrapper"] = True
         disp = cls(py_func=f, locals={}, targetoptions=opts)
-        disp._cache_pending = True  # cached on disk, attached at the first compile or load
+        disp.enable_caching()
         return disp
 
     return wrap if func is None else wrap(func)
