@@ -23,7 +23,7 @@ ROOT = Path(__file__).resolve().parents[1] / "tunnelqp"
 LAYERS: tuple[str, ...] = (
     "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "stepinfo",
     "contacts",
-    "velocity", "geometry", "sweepflat", "sweep", "world", "manoeuvre", "turn", "arrival",
+    "velocity", "geometry", "facing", "sweepflat", "sweep", "world", "manoeuvre", "turn", "arrival",
     "testing", "field", "path",
     "params", "mpc", "robots", "motion", "obstacles", "crowd", "controller", "scenarios",
     "simulation", "scenes",

@@ -31,17 +31,17 @@ where the path bends just ahead, is what the legs of local rules chased), is
 
 .. math::
 
-    d(p, [r_j, r_{j+1}]) \le d_{on},\qquad
-    |\mathrm{wrap}(\angle(r_k - r_j) - \theta)| < a,\qquad |\delta| \le a,\qquad
-    d(p, O) \ge k_h,
+    d(p, [r_j, r_{j+1}]) \le d_{on},\qquad e_n < a,\qquad |\delta| \le a,\qquad
+    d(p, O) \ge k_h:
 
-with :math:`[r_j, r_{j+1}]` the path segment nearest the car, :math:`r_k` the first vertex
-``PLAN_ALONG`` beyond :math:`r_j` (the path's own way there; near its end the chord to its
-last vertex), :math:`d_{on}` = ``PLAN_ON_PATH``, :math:`a` = ``ALIGNED`` and :math:`k_h` the
-clearance the MPC needs: a state from which the path's way starts ahead of the car, wheel
-centred, so that plain path following takes over (a hand-back facing a path point 1.5 m
-away, the first variant, handed back where the path left sideways and the turn restarted
-at once).  The heuristic, in periods, is the largest of the rotation, the distance to the
+the car faces the way (:func:`tunnelqp.facing.faces_way`: within :math:`d_{on}` =
+``PLAN_ON_PATH`` of the path's nearest segment :math:`[r_j, r_{j+1}]`, its heading within
+:math:`a` = ``ALIGNED`` of the path's own way ``PLAN_ALONG`` along), wheel centred, and
+:math:`k_h` the clearance the MPC needs: a state from which plain path following takes over
+(a hand-back facing a path point 1.5 m away, the first variant, handed back where the path
+left sideways and the turn restarted at once; one that also faces the trigger's chord
+``TURN_AHEAD`` along, mechanism 46, gained 2 and lost 1 of 598 episodes).
+The heuristic, in periods, is the largest of the rotation, the distance to the
 path and the steering still missing, each at its full rate:
 :math:`\max\big((|e| - a)/(v\kappa_{max}\Delta t),\ (d - d_{on})/(v\Delta t),\
 (|\delta| - a)/(\dot\delta_{max}\Delta t)\big)`.
@@ -69,6 +69,7 @@ import shapely
 from tunnelqp import clock
 from tunnelqp.compilecache import kernel
 from tunnelqp.escape import clearance, step_certified
+from tunnelqp.facing import PLAN_ALONG, PLAN_ON_PATH, faces_way, near_error
 from tunnelqp.geometry.predicates import point_segment_d2, segment_segment_d2
 
 __all__ = [
@@ -94,10 +95,6 @@ PLAN_TIME = 0.02
 PLAN_DEPTH = 100
 #: Distance [m] from the start beyond which no node is expanded.
 PLAN_REACH = 1.2
-#: The hand-back set: within ``PLAN_ON_PATH`` [m] of the path, the heading within ``ALIGNED``
-#: of the chord from the nearest segment's start to the vertex ``PLAN_ALONG`` [m] further.
-PLAN_ON_PATH = 0.1
-PLAN_ALONG = 0.6
 #: Lattice of the closed set: position cell [m], heading cells per turn, steering cell [rad].
 PLAN_CELL = 0.05
 PLAN_HEADING_CELLS = 72
@@ -157,36 +154,6 @@ def _closed_insert(table, key):
 
 
 @kernel(internal=True)
-def _hand_error(x, path, along, d_on):
-    """(heading error [rad], distance beyond ``d_on`` [m]) of state ``x`` to the path
-    polyline ``path`` (m, 2): its nearest segment [r_j, r_j+1], and the chord from r_j to
-    the first vertex at least ``along`` further along (near the path's end, the chord from
-    the car to its last vertex)."""
-    m = path.shape[0]
-    j = 0
-    best = math.inf
-    for q in range(max(m - 1, 1)):
-        b = min(q + 1, m - 1)
-        d2 = point_segment_d2(x[0], x[1], path[q, 0], path[q, 1], path[b, 0], path[b, 1])
-        if d2 < best:
-            best = d2
-            j = q
-    k = j
-    run = 0.0
-    while k + 1 < m and run < along:
-        run += math.hypot(path[k + 1, 0] - path[k, 0], path[k + 1, 1] - path[k, 1])
-        k += 1
-    if run < along:  # near the path's end: the chord from the car to its last vertex
-        dx = path[m - 1, 0] - x[0]
-        dy = path[m - 1, 1] - x[1]
-    else:
-        dx = path[k, 0] - path[j, 0]
-        dy = path[k, 1] - path[j, 1]
-    e = abs((math.atan2(dy, dx) - x[2] + math.pi) % (2.0 * math.pi) - math.pi)
-    return e, max(0.0, math.sqrt(best) - d_on)
-
-
-@kernel(internal=True)
 def _heap_push(hf, hi, n, f, i):
     """Push (f, i) on the binary min-heap ``hf``/``hi`` of size ``n`` (ties: smaller i)."""
     k = n
@@ -235,7 +202,9 @@ def search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
     ``clear`` per node; ``hf``/``hi`` the open heap; ``table`` the closed cells;
     ``count`` = (nodes, heap size, expanded, result node or -1).  ``model`` = (L,
     delta_max, rate_max, v_forward, v_reverse, dt, x_lo_0, x_hi_0, x_lo_1, x_hi_1),
-    ``goal`` = (tx, ty, aligned, hand-back clearance, floor k), ``limits`` = (reach,
+    ``goal`` = (near chord ``PLAN_ALONG``, ``PLAN_ON_PATH``, aligned (the wheel's bound
+    and the heuristic's), hand-back clearance, floor k; the heading test is
+    :func:`tunnelqp.facing.faces_way`), ``limits`` = (reach,
     max depth, weight, max nodes, cell, heading cells, steering cell).  Returns 1 found
     (``count[3]`` the node), 0 still searching, -1 exhausted or at the node cap."""
     wb, lock, rate, vf, vr, dt = model[0], model[1], model[2], model[3], model[4], model[5]
@@ -253,8 +222,7 @@ def search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
         if not _closed_insert(table, _cell_key(S[i], x0, cell, n_head, steer_cell)):
             continue
         xi = S[i]
-        e, off = _hand_error(xi, path, along, d_on)
-        if off == 0.0 and e < aligned and abs(xi[3]) <= aligned and clear[i] >= hand:
+        if abs(xi[3]) <= aligned and clear[i] >= hand and faces_way(xi, path):
             count[3] = i
             return 1
         count[2] += 1
@@ -297,7 +265,7 @@ def search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
             depth[n] = depth[i] + 1
             clear[n] = c
             count[0] = n + 1
-            e, off = _hand_error(S[n], path, along, d_on)
+            e, off = near_error(S[n], path, along, d_on)
             h = max(max(0.0, e - aligned) / turn_step, off / (vf * dt),
                     max(0.0, abs(de) - aligned) / steer_step)
             f = depth[n] + weight * h
@@ -429,3 +397,4 @@ def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
             return None
         states.append(robot.f(states[-1], u, dt))
     return ManoeuvrePlan(inputs, np.array(states))
+

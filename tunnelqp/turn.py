@@ -12,8 +12,10 @@ segment misses the obstacles and ends at least min(keep, current clearance) from
 manoeuvre is as safe as any other certified substitute input (it may leave the tunnel, never
 the free space).
 
-Constants (one owner here): ``ALIGNED`` the heading error [rad] below which a robot faces the
-way (also the controller's realignment rule); a turn starts beyond ``TURN_ENTER`` [rad] when
+Constants (one owner here; ``ALIGNED``, ``TURN_ENTER`` and ``TURN_AHEAD`` in
+:mod:`tunnelqp.facing`, which the planned turn's hand-back shares): ``ALIGNED`` the heading
+error [rad] below which a robot faces the way (also the controller's realignment rule); a
+turn starts beyond ``TURN_ENTER`` [rad] when
 the MPC creeps or the goal came less than ``TURN_PROGRESS`` [m] closer over the last
 ``TURN_WINDOW`` [s], and beyond ``TURN_ENTER_CREEPING`` when both hold (a car that creeps less
 than 0.6 rad off the way in a slot drove into the wall and back for good with the
@@ -88,9 +90,9 @@ than ``ALIGNED`` off (reason ``CYCLE``, docs/design/liveness.md mechanism 33).
 In a world unmoved since the turn's last step (:meth:`MultipointTurn._still`), an ordinary
 turn (no slot exit, no goal approach) drives a searched manoeuvre instead of its legs
 (:func:`tunnelqp.manoeuvre.plan_manoeuvre`, mechanism 40): one plan to a state on the step's
-path facing its way, every input certified by the legs' own test when planned and again when
-applied; a failed input or a car off the plan replans (at most ``TURN_PLANS`` searches a
-turn), no plan leaves the legs.
+path facing its way (:func:`tunnelqp.facing.faces_way`, mechanism 46), every input certified
+by the legs' own test when planned and again when applied; a failed input or a car off the
+plan replans (at most ``TURN_PLANS`` searches a turn), no plan leaves the legs.
 """
 
 from __future__ import annotations
@@ -114,6 +116,7 @@ from tunnelqp.escape import (
     tangent_arc_curvature,
     turn_step,
 )
+from tunnelqp.facing import ALIGNED, TURN_AHEAD, TURN_ENTER
 from tunnelqp.manoeuvre import ManoeuvrePlan, plan_manoeuvre
 from tunnelqp.world import obstacle_polygons
 
@@ -151,8 +154,6 @@ __all__ = [
     "arc_curvature",
 ]
 
-ALIGNED = 0.2
-TURN_ENTER = 0.6
 TURN_ENTER_CREEPING = 0.3
 TURN_PROGRESS = 0.1
 TURN_WINDOW = 3.0
@@ -160,7 +161,6 @@ TURN_LEG = 0.5
 TURN_SPEED = 0.5
 TURN_MAX_STEPS = 100
 TURN_COOLDOWN = 10
-TURN_AHEAD = 3.0
 TURN_LEG_MIN = 0.15
 #: Where the way runs on beyond a leg (no goal approach, a path of at least ``TURN_LEG_MAX``)
 #: a leg is as long as the rotation it has left needs at the lock, R |e| (R the turning
