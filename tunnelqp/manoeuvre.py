@@ -40,7 +40,7 @@ the car faces the way (:func:`tunnelqp.facing.faces_way`: within :math:`d_{on}` 
 :math:`k_h` the clearance the MPC needs: a state from which plain path following takes over
 (a hand-back facing a path point 1.5 m away, the first variant, handed back where the path
 left sideways and the turn restarted at once; one that also faces the trigger's chord
-``TURN_AHEAD`` along, mechanism 46, gained 2 and lost 1 of 598 episodes).
+``TURN_AHEAD`` along, mechanism 46, gained 3 and lost 4 of 896 car episodes).
 The heuristic, in periods, is the largest of the rotation, the distance to the
 path and the steering still missing, each at its full rate:
 :math:`\max\big((|e| - a)/(v\kappa_{max}\Delta t),\ (d - d_{on})/(v\Delta t),\
