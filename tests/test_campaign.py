@@ -37,10 +37,10 @@ from tunnelqp.scenarios import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 #: Short episodes (10 steps) with stage budgets raised far above the steps' usual times
-#: (their sum must stay below dt): budget overruns degrade a step by design, which would make
-#: rows depend on the machine's load.
+#: (their sum, with the planned turn's, must stay below dt; these robots never plan a turn):
+#: budget overruns degrade a step by design, which would make rows depend on the machine's load.
 OVERRIDES = {"duration": 2.0, "workspace_budget": 0.09, "path_budget": 0.04,
-             "mpc_budget": 0.065}
+             "mpc_budget": 0.065, "plan_budget": 0.004}
 SCENES = ("corridor", "omni_static")
 
 

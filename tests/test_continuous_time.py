@@ -391,7 +391,7 @@ def controllers():
     robot = Omnidirectional(0.25)
     # generous budgets: no budget fallback under load, so the runs are deterministic
     base = tunnelqp.ControllerParams(R=(250.0, 250.0), workspace_budget=0.1, path_budget=0.05,
-                                     mpc_budget=0.04)
+                                     mpc_budget=0.04, plan_budget=0.005)
     return robot, {"off": tunnelqp.TunnelController(robot, base),
                    "on": tunnelqp.TunnelController(robot, base.replace(v_obs_max=math.inf))}
 

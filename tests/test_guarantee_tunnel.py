@@ -165,7 +165,7 @@ def test_tunnel_is_free_along_closed_loop_steps(seed, n, moving, kind, f):
     robot = Unicycle(A) if kind == "unicycle" else Omnidirectional(A)
     # generous budgets (their sum must stay below dt): correctness, not speed
     params = ControllerParams(dt=DT, p0_fraction=f, workspace_budget=0.09, path_budget=0.04,
-                              mpc_budget=0.06)
+                              mpc_budget=0.06, plan_budget=0.005)
     ctrl = TunnelController(robot, params=params)
     x = robot.initial_state(p, math.atan2(*(goal - p)[::-1]))
     for k in range(6):

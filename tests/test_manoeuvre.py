@@ -177,3 +177,34 @@ def test_a_planned_turn_reaches_where_the_legs_retraced_each_other():
                 assert d1 >= min(keep, d0) - 1e-6
                 assert not np.any(shapely.intersects(polys, shapely.LineString([a, b])))
     assert turned > 0
+
+
+def test_the_search_stops_at_its_budget_on_a_running_clock():
+    """``budget`` (the controller's ``plan_budget``) bounds the search on a running budget
+    clock: a U-turn that needs more than one chunk of expansions is given up (None: the
+    turn's legs run) with a budget of a nanosecond, and found with a generous one; the frozen
+    clock never stops it."""
+    robot, polys = _car(), _corridor(0.9)
+    path = _line((0.0, 0.0), (-3.0, 0.0))
+    args = (robot, np.zeros(4), DT, polys, path, KEEP, KEEP, TURN_SPEED, ALIGNED)
+    with budget_clock("cpu"):
+        assert plan_manoeuvre(*args, budget=1e-9) is None
+        assert plan_manoeuvre(*args, budget=10.0) is not None
+    assert plan_manoeuvre(*args, budget=1e-9) is not None  # frozen (the fixture)
+
+
+def test_the_plan_budget_is_a_controller_parameter_within_dt():
+    """``plan_budget`` reaches the car's turn; with the stages' budgets it must stay below dt
+    (the planned turn searches on top of the stages), and it must be positive."""
+    from tunnelqp.errors import InvalidParameterError
+    from tunnelqp.params import parse_overrides
+
+    params = tunnelqp.ControllerParams().replace(**parse_overrides(["plan_budget=0.01"]))
+    assert params.plan_budget == 0.01
+    ctrl = tunnelqp.TunnelController(_car(), params)
+    assert ctrl.turn.plan_budget == 0.01
+    with pytest.raises(InvalidParameterError, match=r"planned turn add up to 0\.205"):
+        tunnelqp.ControllerParams(plan_budget=0.16)
+    for bad in (0.0, -0.01):
+        with pytest.raises(InvalidParameterError, match="plan_budget"):
+            tunnelqp.ControllerParams(plan_budget=bad)

@@ -213,7 +213,7 @@ class TunnelController:
         self._check_obstacles = ObstacleChecker(certify=certainly_valid_polygons)
         self._path_clear, self._pack = PolylineChecker(), WorldPacker()
         self._goal_warned: tuple[float, float] | None = None
-        self._turn, self._arrival = MultipointTurn(), CarArrival()
+        self._turn, self._arrival = MultipointTurn(self.params.plan_budget), CarArrival()
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self._velocities.reset()

@@ -24,7 +24,8 @@ closed per cell of a lattice on :math:`(p_x, p_y, \theta, \delta)` (``PLAN_CELL`
 ``PLAN_HEADING_CELLS``, ``PLAN_STEER_CELL``; the first arrival in a cell wins, as hybrid A*),
 nodes farther than ``PLAN_REACH`` from the start or deeper than ``PLAN_DEPTH`` are not
 expanded, and at most ``PLAN_NODES`` nodes are, in chunks between which the budget clock
-(:func:`tunnelqp.clock.now`) is read against ``PLAN_TIME`` (the frozen clock never stops it:
+(:func:`tunnelqp.clock.now`) is read against the search's budget (the controller's
+``plan_budget``, :class:`~tunnelqp.params.ControllerParams`; the frozen clock never stops it:
 deterministic).  The hand-back set, on the reference path :math:`r_0 \dots r_m` of the step
 the search starts at (a fixed polyline: the chord of each step, which swings with the car
 where the path bends just ahead, is what the legs of local rules chased), is
@@ -74,11 +75,11 @@ from tunnelqp.geometry.predicates import point_segment_d2, segment_segment_d2
 
 __all__ = [
     "PLAN_ALONG",
+    "PLAN_BUDGET",
     "PLAN_DEPTH",
     "PLAN_NODES",
     "PLAN_ON_PATH",
     "PLAN_REACH",
-    "PLAN_TIME",
     "ManoeuvrePlan",
     "certified",
     "edge_d2",
@@ -89,8 +90,9 @@ __all__ = [
 #: Nodes a search expands at most, and expansions between two reads of the budget clock.
 PLAN_NODES = 12000
 _CHUNK = 500
-#: Budget-clock seconds a search may take (read between chunks; never under ``frozen``).
-PLAN_TIME = 0.02
+#: Default budget-clock seconds a search may take (``ControllerParams.plan_budget``; read
+#: between chunks, never under ``frozen``).
+PLAN_BUDGET = 0.02
 #: Periods a plan lasts at most.
 PLAN_DEPTH = 100
 #: Distance [m] from the start beyond which no node is expanded.
@@ -337,12 +339,14 @@ def certified(robot: Any, x: np.ndarray, u: np.ndarray, dt: float, polys: np.nda
 
 def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
                    path: np.ndarray, floor: float, hand: float, speed: float,
-                   aligned: float, nodes: int = PLAN_NODES) -> ManoeuvrePlan | None:
+                   aligned: float, nodes: int = PLAN_NODES,
+                   budget: float = PLAN_BUDGET) -> ManoeuvrePlan | None:
     """Search a certified plan from ``x`` to the hand-back set on the reference polyline
     ``path`` (module docstring) with primitives at ``speed`` [m/s]; every primitive certified by
     :func:`certified` (``floor`` k), the hand-back clearance ``hand``, heading and steering
     within ``aligned``.  None when no plan was found within ``nodes`` expansions and
-    ``PLAN_TIME`` of the budget clock, or the plan failed its certification."""
+    ``budget`` seconds of the budget clock (read between chunks of expansions), or the plan
+    failed its certification."""
     lock = getattr(robot, "max_steering", None)
     if lock is None:
         return None
@@ -381,7 +385,7 @@ def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
     while True:
         res = search_chunk(S, parent, U, depth, clear, hf, hi, table, count, edges, model,
                            path, goal, limits, _CHUNK)
-        if res < 0 or (res == 0 and clock.now() - start > PLAN_TIME):
+        if res < 0 or (res == 0 and clock.now() - start > budget):
             return None
         if res == 1:
             break

@@ -23,6 +23,7 @@ import numpy as np
 
 from tunnelqp.clock import CLOCKS
 from tunnelqp.errors import InvalidParameterError, InvalidScenarioError
+from tunnelqp.manoeuvre import PLAN_BUDGET
 from tunnelqp.world.approach import APPROACH_REACH
 from tunnelqp.world.detour import DETOUR_RATIO
 from tunnelqp.world.workspace import P0_FRACTION, SLIVER_FRACTION
@@ -209,6 +210,7 @@ SPECS: dict[str, Spec] = {
     "workspace_budget": _real(0.0, open_=True, stages=((WS, "budget"),)),
     "path_budget": _real(0.0, open_=True, stages=((PATH, "budget"),)),
     "mpc_budget": _real(0.0, open_=True, stages=((MPC, "budget"),)),
+    "plan_budget": _real(0.0, open_=True, stages=((CTRL, "plan_budget"),)),
     "budget_clock": Spec("choice", choices=tuple(CLOCKS), stages=((CTRL, "budget_clock"),)),
     "certificate_points": _int(2, (MPC, "certificate_points")),
     "s_grid_density": _int(1, (MPC, "s_grid_density")),
@@ -314,7 +316,12 @@ class ControllerParams:
         SQP iterations allowed at a step without a previous MPC solution (first step, after a
         fallback); see :class:`tunnelqp.mpc.TunnelMPC`.
     workspace_budget, path_budget, mpc_budget : float
-        Per-stage time budgets [s]; their sum must stay below ``dt``.
+        Per-stage time budgets [s]; their sum and ``plan_budget`` must stay below ``dt``.
+    plan_budget : float
+        Time budget [s] of a car's planned turn (:func:`tunnelqp.manoeuvre.plan_manoeuvre`) on
+        a step it searches, on the budget clock (between chunks of expansions; never under
+        ``frozen``); a search that runs out returns no plan and the turn drives its legs.
+        Default :data:`tunnelqp.manoeuvre.PLAN_BUDGET`.
     certificate_points : int
         Samples of the travelled segment in the MPC's certificate (>= 2).
     s_grid_density : int
@@ -382,6 +389,7 @@ class ControllerParams:
     workspace_budget: float = 0.02
     path_budget: float = 0.005
     mpc_budget: float = 0.02
+    plan_budget: float = PLAN_BUDGET
     certificate_points: int = 17
     s_grid_density: int = 20
     prox: float = 0.1
@@ -420,11 +428,12 @@ class ControllerParams:
         if self.rho_min is not None and not self.rho_min <= self.rho0:
             raise InvalidParameterError(
                 f"controller parameter rho_min={self.rho_min!r}: must lie in (0, rho0]")
-        total = self.workspace_budget + self.path_budget + self.mpc_budget
+        total = self.workspace_budget + self.path_budget + self.mpc_budget + self.plan_budget
         if total >= self.dt:
             raise InvalidParameterError(
-                f"controller parameter mpc_budget={self.mpc_budget!r}: stage budgets add up "
-                f"to {total:.4g} s, which is not below dt={self.dt} s")
+                f"controller parameter mpc_budget={self.mpc_budget!r}: the budgets of the "
+                f"stages and the planned turn add up to {total:.4g} s, which is not below "
+                f"dt={self.dt} s")
 
 
 def parse_overrides(items: Sequence[str], option: str = "--set") -> dict[str, Any]:

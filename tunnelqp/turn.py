@@ -117,7 +117,7 @@ from tunnelqp.escape import (
     turn_step,
 )
 from tunnelqp.facing import ALIGNED, TURN_AHEAD, TURN_ENTER
-from tunnelqp.manoeuvre import ManoeuvrePlan, plan_manoeuvre
+from tunnelqp.manoeuvre import PLAN_BUDGET, ManoeuvrePlan, plan_manoeuvre
 from tunnelqp.world import obstacle_polygons
 
 __all__ = [
@@ -261,7 +261,9 @@ class _Leg:
 class MultipointTurn:
     """The multi-point turn of one controller (state kept between steps; module docstring)."""
 
-    def __init__(self) -> None:
+    def __init__(self, plan_budget: float = PLAN_BUDGET) -> None:
+        #: Budget-clock seconds of one plan search (``ControllerParams.plan_budget``).
+        self.plan_budget = float(plan_budget)
         self.reset()
 
     def reset(self) -> None:
@@ -620,7 +622,7 @@ class MultipointTurn:
             # this step's path heading along it instead of legs chosen by the chord of each
             # step, which swings with the car; the plan's own hand-back ends it, not that
             # chord's heading error (mechanism 40)
-            up = self._planned(robot, x, dt, polys, path, keep, leg)
+            up = self._planned(robot, x, dt, polys, path, keep, leg, self.plan_budget)
             if up is not None:
                 return up
             if leg.plan is not None and leg.plan.done and leg.plan.on_plan(x):
@@ -685,7 +687,7 @@ class MultipointTurn:
 
     @staticmethod
     def _planned(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray, path: Any,
-                 keep: float, leg: _Leg) -> np.ndarray | None:
+                 keep: float, leg: _Leg, budget: float) -> np.ndarray | None:
         """The next input of the turn's searched manoeuvre (:mod:`tunnelqp.manoeuvre`),
         certified again here against this step's obstacles (min(``keep``, clearance), the
         legs' own bound); a new search when none runs or the running one's input failed or
@@ -703,7 +705,7 @@ class MultipointTurn:
             return None
         leg.searches += 1
         plan = plan_manoeuvre(robot, x, dt, polys, np.asarray(samples, dtype=float), keep,
-                              keep, TURN_SPEED, ALIGNED)
+                              keep, TURN_SPEED, ALIGNED, budget=budget)
         if plan is None or plan.done:
             return None
         leg.plan = plan
