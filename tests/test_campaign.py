@@ -37,10 +37,12 @@ from tunnelqp.scenarios import load_scenario
 
 REPO = Path(__file__).resolve().parents[1]
 #: Short episodes (10 steps) with stage budgets raised far above the steps' usual times
-#: (their sum, with the planned turn's, must stay below dt; these robots never plan a turn):
-#: budget overruns degrade a step by design, which would make rows depend on the machine's load.
+#: (their sum, with the planned turn's, must stay below dt; these robots never plan a turn),
+#: on the CPU clock: budget overruns degrade a step by design, and the anytime parts (the
+#: detour rule's survey, the route search) stop at their shares of a budget, which would make
+#: rows depend on the machine's load (a worker descheduled under load is not charged).
 OVERRIDES = {"duration": 2.0, "workspace_budget": 0.09, "path_budget": 0.04,
-             "mpc_budget": 0.065, "plan_budget": 0.004}
+             "mpc_budget": 0.065, "plan_budget": 0.004, "budget_clock": "cpu"}
 SCENES = ("corridor", "omni_static")
 
 
