@@ -24,7 +24,7 @@ LAYERS: tuple[str, ...] = (
     "errors", "clock", "yamlio", "validation", "compilecache", "escape", "stall", "stepinfo",
     "contacts",
     "velocity", "geometry", "sweepflat", "sweep", "world", "manoeuvre", "turn", "arrival",
-    "testing", "field", "path",
+    "giveway", "testing", "field", "path",
     "params", "mpc", "robots", "motion", "obstacles", "crowd", "controller", "scenarios",
     "simulation", "scenes",
     "baselines", "benchmark", "plotting", "campaign", "cli", "__main__",

@@ -37,6 +37,7 @@ from tunnelqp.escape import (
 )
 from tunnelqp.field import WorldPacker
 from tunnelqp.geometry.certain import PolylineChecker, certainly_valid_polygons
+from tunnelqp.giveway import GiveWay
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -214,6 +215,7 @@ class TunnelController:
         self._path_clear, self._pack = PolylineChecker(), WorldPacker()
         self._goal_warned: tuple[float, float] | None = None
         self._turn, self._arrival = MultipointTurn(), CarArrival()
+        self._give = GiveWay()  # a standing car out of a mover's lane (liveness.md 47)
         self._stall.reset()
         self._rng.bit_generator.state = copy.deepcopy(self._rng_state)
         self._velocities.reset()
@@ -423,6 +425,7 @@ class TunnelController:
         }
         length = _length(path.samples)
         d_goal = float(np.hypot(*(goal - pos)))
+        free = False  # an input the give-way may replace (not an arrival's, not the hold)
         if self._stall.arrived(goal, d_goal):
             # arrived, not stalled: no escape or turn moves it until displaced (hysteresis);
             self._turn.reset()  # within goal_radius of the path's end it stands (certified;
@@ -434,11 +437,18 @@ class TunnelController:
             self._turn.reset()  # a car on a clear arc to its goal, slowing (tunnelqp.arrival)
             u, status, stages["escape"] = ua, StepStatus.FALLBACK, StageStatus(*ARRIVAL)
         elif p.escape:
+            free = True
             # against the world's obstacles (velocity-aware: the sweeps, safe in continuous time)
             ue, how = self._unstick(x, pos, t, u, obs, world, path, sol.found, length,
                                     goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
+        if p.escape and not robot.turns_in_place:  # (it sees every step: the velocities)
+            ug = self._give.step(robot, x, t, p.dt, obs, u, (1.0 - p.p0_fraction) * p.rho0,
+                                 allowed=free)
+            if ug is not None:  # (a running turn counts it: MultipointTurn.applied)
+                u, status = ug, StepStatus.FALLBACK
+                stages["escape"] = StageStatus(EscapeKind.MOVED, "give way to a mover's lane")
         ok = guard is None or guard.certifies(robot, x, u, p.dt)
         if guard is not None and (guard.inside or not ok):
             ue = (escape_input(robot, x, p.dt, guard.phases, cap=p.rho0)
