@@ -6,7 +6,7 @@ import numpy as np
 import shapely
 
 import tunnelqp
-from tunnelqp.escape import step_certified
+from tunnelqp.escape import EscapeReason, step_certified
 from tunnelqp.giveway import GIVE_MARGIN, GIVE_TIME, GiveWay, in_lanes
 
 DT = 0.2
@@ -96,7 +96,7 @@ def test_regression_car_gives_way_to_the_walker_its_turn_holds():
     assert not res.collisions and not res.recheck()
     assert not res.contacts_of(ContactClass.ROBOT_FAULT)
     gave = [k for k, i in enumerate(res.step_infos)
-            if "escape" in i.stages and "give way" in str(i.stages["escape"].reason)]
+            if "escape" in i.stages and i.stages["escape"].reason == EscapeReason.GIVE_WAY]
     assert gave
     # it acts before the box of main closes (12 s), and the car moves on
     assert res.step_infos[gave[0]].t < 12.0

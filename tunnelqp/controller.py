@@ -448,7 +448,7 @@ class TunnelController:
                                  allowed=free)
             if ug is not None:  # (a running turn counts it: MultipointTurn.applied)
                 u, status = ug, StepStatus.FALLBACK
-                stages["escape"] = StageStatus(EscapeKind.MOVED, "give way to a mover's lane")
+                stages["escape"] = StageStatus(EscapeKind.MOVED, EscapeReason.GIVE_WAY)
         ok = guard is None or guard.certifies(robot, x, u, p.dt)
         if guard is not None and (guard.inside or not ok):
             ue = (escape_input(robot, x, p.dt, guard.phases, cap=p.rho0)

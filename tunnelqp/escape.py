@@ -96,6 +96,8 @@ class EscapeReason(enum.StrEnum):
     GOAL_ARC = "goal on a clear arc"
     #: the robot has arrived at the goal at the path's end: it stands until displaced.
     ARRIVED = "arrived at the goal"
+    #: a standing car drives out of a mover's lane (:class:`tunnelqp.giveway.GiveWay`).
+    GIVE_WAY = "give way to a mover's lane"
 
 #: Fractions of the input bounds tried per input (and 0).
 _LEVELS = (1.0, 0.5, 0.25, 0.1)
