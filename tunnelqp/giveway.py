@@ -119,7 +119,9 @@ class GiveWay:
             self._left = 0
             return None
         pos = np.asarray(robot.h(x), dtype=float)
-        radii = shapely.minimum_bounding_radius(polys)
+        if self._left == 0 and float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos))) >= GIVE_STAND:
+            return None  # the car moves: it is not standing in a lane (tested first: cheap)
+        radii = shapely.minimum_bounding_radius(polys)  # (GEOS: ~0.1 ms a 64-gon)
         depth = in_lanes(pos, c, self._v, radii)
         if not np.any(depth > 0.0):
             self._left = 0
@@ -127,9 +129,6 @@ class GiveWay:
         th = float(robot.heading(x))
         h = np.array([math.cos(th), math.sin(th)])
         if self._left == 0:
-            end = robot.h(robot.f(x, u, dt))
-            if float(np.hypot(*(end - pos))) >= GIVE_STAND:
-                return None  # the car moves: it is not standing in the lane
             self._gear = self._choose(pos, h, c, radii, depth, float(robot.u_min[0]) < 0.0)
             if self._gear == 0:
                 return None  # neither gear leaves a lane: standing is no worse
