@@ -121,7 +121,9 @@ class GiveWay:
         pos = np.asarray(robot.h(x), dtype=float)
         if self._left == 0 and float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos))) >= GIVE_STAND:
             return None  # the car moves: it is not standing in a lane (tested first: cheap)
-        radii = shapely.minimum_bounding_radius(polys)  # (GEOS: ~0.1 ms a 64-gon)
+        radii = np.zeros(len(polys))  # (a standing obstacle has no lane: its radius unused)
+        moved = np.flatnonzero(np.any(self._v != 0.0, axis=1))
+        radii[moved] = shapely.minimum_bounding_radius(polys[moved])  # (GEOS: ~30 us a 64-gon)
         depth = in_lanes(pos, c, self._v, radii)
         if not np.any(depth > 0.0):
             self._left = 0
