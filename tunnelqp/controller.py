@@ -443,7 +443,9 @@ class TunnelController:
                                     goal if arrive else None, dp_max)
             if ue is not None:
                 u, status, stages["escape"] = ue, StepStatus.FALLBACK, how
-        if p.escape and not robot.turns_in_place:  # (it sees every step: the velocities)
+        # the give-way (unaware: the aware mode plans around the sweeps of movers coming at
+        # the car; measured only unaware, and it undid mechanism 32's fix there)
+        if p.escape and not robot.turns_in_place and p.v_obs_max is None:
             ug = self._give.step(robot, x, t, p.dt, obs, u, (1.0 - p.p0_fraction) * p.rho0,
                                  allowed=free)
             if ug is not None:  # (a running turn counts it: MultipointTurn.applied)
