@@ -34,7 +34,10 @@ min(``keep``, clearance) from this step's obstacles (none passes: it stops); it 
 the car is out of every lane.  A running multi-point turn is not reset: it counts what was
 applied (:meth:`tunnelqp.turn.MultipointTurn.applied`).  No certificate changes: every such
 input passes the turn step's own test against the obstacles of its own step.  A static
-world has no mover, so nothing changes there, nor for robots that turn in place.
+world has no mover, so nothing changes there, nor for robots that turn in place.  The
+controller calls it in the unaware mode only (``v_obs_max`` unset): the aware mode plans
+around the sweeps of movers coming at the car, and the give-way undid its liveness fix
+there (liveness.md 32, 47).
 """
 
 from __future__ import annotations
