@@ -18,14 +18,10 @@ the first vertex ``PLAN_ALONG`` beyond :math:`r_j` (near the path's end, the cho
 :math:`p` to :math:`r_m`): the path's own way where the car is; :math:`d_{on}` =
 ``PLAN_ON_PATH``, :math:`a` = ``ALIGNED``.
 
-The near way and the trigger's far chord disagree where the path bends just ahead: a
+The near way and the trigger's far chord can disagree where the path bends just ahead: a
 hand-back facing the near way can be more than ``TURN_ENTER`` off the chord ``TURN_AHEAD``
-along, and the trigger (its progress window still holding the turn) turned the car again
-(docs/design/liveness.md §44 class C).  Mechanism 46 measured the hand-back that also faces
-the far chord within ``TURN_ENTER``, a trigger that starts no heading-triggered turn where
-the car faces the way, and a plan that ends only where the car faces the way of the path
-built anew at its last step; none gained beyond noise on the paired campaigns, so the
-definition here is main's (liveness.md §46 has the numbers and the patches).
+along (docs/design/liveness.md §44 class C; the variants that make them agree, and why none
+is used, §46).
 """
 
 from __future__ import annotations
