@@ -39,9 +39,8 @@ the car faces the way (:func:`tunnelqp.facing.faces_way`: within :math:`d_{on}` 
 ``PLAN_ON_PATH`` of the path's nearest segment :math:`[r_j, r_{j+1}]`, its heading within
 :math:`a` = ``ALIGNED`` of the path's own way ``PLAN_ALONG`` along), wheel centred, and
 :math:`k_h` the clearance the MPC needs: a state from which plain path following takes over
-(a hand-back facing a path point 1.5 m away, the first variant, handed back where the path
-left sideways and the turn restarted at once; one that also faces the trigger's chord
-``TURN_AHEAD`` along, mechanism 46, gained 3 and lost 4 of 896 car episodes).
+(a hand-back facing a path point 1.5 m away handed back where the path left sideways, and
+the turn restarted at once; docs/design/liveness.md §40, §46).
 The heuristic, in periods, is the largest of the rotation, the distance to the
 path and the steering still missing, each at its full rate:
 :math:`\max\big((|e| - a)/(v\kappa_{max}\Delta t),\ (d - d_{on})/(v\Delta t),\

@@ -12,8 +12,8 @@ segment misses the obstacles and ends at least min(keep, current clearance) from
 manoeuvre is as safe as any other certified substitute input (it may leave the tunnel, never
 the free space).
 
-Constants (one owner here; ``ALIGNED``, ``TURN_ENTER`` and ``TURN_AHEAD`` in
-:mod:`tunnelqp.facing`, which the planned turn's hand-back shares): ``ALIGNED`` the heading
+Constants (owned here, but ``ALIGNED``, ``TURN_ENTER`` and ``TURN_AHEAD``, which
+:mod:`tunnelqp.facing` owns for the planned turn's hand-back too): ``ALIGNED`` the heading
 error [rad] below which a robot faces the way (also the controller's realignment rule); a
 turn starts beyond ``TURN_ENTER`` [rad] when
 the MPC creeps or the goal came less than ``TURN_PROGRESS`` [m] closer over the last
