@@ -189,7 +189,9 @@ segment_distances(np.zeros((2, 2)), 0.0, 0.0, 1.0, 1.0)
 #: Scenes whose controllers' steps must load no kernel: every robot model, a crowd, the
 #: static scenes with and without a route search.
 CONTRACT_SCENES = ("corridor", "bicycle_slalom", "omni_static", "social_crowd", "narrow_gap",
-                   "static")
+                   "static",
+                   # a car's planned turn (its search kernels: loaded inside a step before)
+                   str(Path(__file__).parent / "scenes" / "liveness" / "bicycle_planned_turn.yaml"))
 
 
 def test_no_step_loads_a_kernel_after_the_constructor():

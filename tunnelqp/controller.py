@@ -38,6 +38,7 @@ from tunnelqp.escape import (
 from tunnelqp.field import WorldPacker
 from tunnelqp.geometry.certain import PolylineChecker, certainly_valid_polygons
 from tunnelqp.giveway import GiveWay
+from tunnelqp.manoeuvre import warm_up as manoeuvre_warm_up
 from tunnelqp.mpc import TunnelMPC
 from tunnelqp.params import ControllerParams
 from tunnelqp.path import reference_path, tunnel_radius
@@ -175,6 +176,7 @@ class TunnelController:
             cpu, wall = time.thread_time() - c0, time.perf_counter() - w0
             measured.append((info, min(1.0, cpu / wall) if wall > 0 else 1.0))
             x = self.robot.f(x, u, self.params.dt)
+        manoeuvre_warm_up(self.robot, self.params.dt)  # (a car's planned turn: its search)
         self._warn_if_over_budget(measured[2:])
 
     def _warn_if_over_budget(self, measured: list[tuple[StepInfo, float]]) -> None:

@@ -69,7 +69,7 @@ import shapely
 from tunnelqp import clock
 from tunnelqp.compilecache import kernel
 from tunnelqp.escape import clearance, step_certified
-from tunnelqp.facing import PLAN_ALONG, PLAN_ON_PATH, faces_way, near_error
+from tunnelqp.facing import ALIGNED, PLAN_ALONG, PLAN_ON_PATH, faces_way, near_error
 from tunnelqp.geometry.predicates import point_segment_d2, segment_segment_d2
 
 __all__ = [
@@ -84,6 +84,7 @@ __all__ = [
     "edge_d2",
     "plan_manoeuvre",
     "search_chunk",
+    "warm_up",
 ]
 
 #: Nodes a search expands at most, and expansions between two reads of the budget clock.
@@ -401,3 +402,15 @@ def plan_manoeuvre(robot: Any, x: np.ndarray, dt: float, polys: np.ndarray,
         states.append(robot.f(states[-1], u, dt))
     return ManoeuvrePlan(inputs, np.array(states))
 
+
+def warm_up(robot: Any, dt: float) -> None:
+    """Load (or compile) the search's kernels for a car (a robot with ``max_steering``): one
+    small search beside a box, as the controller's warm-up steps do for the stages, so that a
+    car's first planned turn does not load them inside a step (a load takes milliseconds, a
+    compilation seconds)."""
+    if getattr(robot, "max_steering", None) is None:
+        return
+    polys = np.array([shapely.box(1.0, 1.0, 2.0, 2.0)], dtype=object)
+    path = np.array([[0.0, 0.0], [0.5, 0.0], [1.0, 0.0]])
+    plan_manoeuvre(robot, robot.initial_state(np.zeros(2), 0.0), dt, polys, path, 0.03, 0.03,
+                   0.5, ALIGNED, nodes=8)
