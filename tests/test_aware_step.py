@@ -304,3 +304,28 @@ def test_phase_guard_certifies_what_the_eager_phases_certify_and_builds_them_laz
                         assert not np.any(shapely.intersects_xy(at, *(pos + s * (p1 - pos))))
     assert decided > 40 and certified > 10 and lazy > decided // 4
 
+
+
+def test_unions_fill_holes_and_keep_a_union_without_one():
+    """geometry.cover.ring_unions: a group's union without holes is the union itself, one
+    with a hole (a frame of four bars around a gap) its exterior ring's polygon, and pieces
+    that only touch their convex hull: coordinate for coordinate what
+    ``Polygon(union.exterior)`` (the construction the shortcut replaces) gives, and every
+    piece inside the result."""
+    def box(x0, y0, x1, y1):
+        return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1], [x0, y0]], dtype=float)
+
+    groups = [[box(0, 0, 2, 1), box(1, 0, 3, 2)],  # an L: no hole
+              [box(0, 0, 4, 1), box(3, 0, 4, 4), box(0, 3, 4, 4), box(0, 0, 1, 4)],  # a frame
+              [box(0, 0, 1, 1), box(1, 1, 2, 2)],  # touching at a corner: their hull
+              [box(5, 5, 6, 6)]]
+    out = ring_unions(groups)
+    for pieces, got in zip(groups, out, strict=True):
+        polys = shapely.polygons(pieces)
+        u = shapely.union_all(polys)
+        if not isinstance(u, shapely.Polygon):
+            u = shapely.convex_hull(u)
+        assert shapely.to_wkb(got) == shapely.to_wkb(shapely.Polygon(u.exterior))
+        assert shapely.get_num_interior_rings(got) == 0
+        assert all(shapely.covers(got, q) for q in polys)
+    assert shapely.area(out[1]) == 16.0 and shapely.area(out[2]) == 3.0

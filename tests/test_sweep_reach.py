@@ -256,3 +256,36 @@ def test_aware_car_crosses_a_social_force_crowd():
     assert res.reached, (res.status, res.positions[-1])
     assert not res.collisions and not res.recheck()
     assert not res.contacts_of(ContactClass.ROBOT_FAULT)
+
+
+@pytest.mark.parametrize("family", ["crowd", "dynamic"])
+def test_in_reach_measures_only_what_its_envelope_cannot_decide(family):
+    """sweep.in_reach skips GEOS's distance of a set whose envelope lies beyond the reach
+    (fourteenth session, docs/design/aware_step.md): on real crowd and dynamic sweeps, at
+    robot positions inside sets, on their vertices, just inside and just beyond the reach
+    plus REACH_MARGIN of a set (by 1e-12 m, far below the envelope's slack) and at random,
+    the mask is GEOS's rule ``not d > reach + REACH_MARGIN`` element for element, an empty
+    set (distance not a number) counts as in reach, and a list gives what the array gives."""
+    sc = random_scene(family, "unicycle", 4)
+    _, _, swept = _sweeps(sc, 2.0)
+    sets = np.concatenate([swept, [shapely.Polygon()]])
+    rng = np.random.default_rng(14)
+    verts = shapely.get_coordinates(swept)
+    probes = [rng.uniform(*sc.bounds) for _ in range(40)]
+    probes += [verts[i] for i in rng.integers(0, len(verts), 20)]
+    probes += [np.asarray(shapely.get_coordinates(shapely.point_on_surface(g))[0])
+               for g in swept[:10]]
+    checked = 0
+    for p in probes:
+        d = shapely.distance(sets, shapely.Point(p))
+        j = int(np.argmin(d[:-1]))
+        reaches = [0.05, 0.4, 2.0]
+        if d[j] > REACH_MARGIN:  # the nearest set just within and just beyond the reach
+            reaches += [d[j] - REACH_MARGIN + 1e-12, d[j] - REACH_MARGIN - 1e-12]
+        for reach in reaches:
+            want = ~(d > reach + REACH_MARGIN)
+            got = in_reach(sets, p, reach)
+            assert np.array_equal(got, want) and got[-1]
+            assert np.array_equal(in_reach(list(sets), p, reach), want)
+            checked += 1
+    assert checked > 200 and np.any(in_reach(swept, probes[-1], 0.05))

@@ -131,6 +131,10 @@ _POLYGON = 3  # shapely.GeometryType.POLYGON
 #: Relative bound (8 units of rounding) within which a two-term dot product's sign is
 #: decided by ``numpy``'s dot product, as the one-by-one test did (:func:`approaching_sweeps`).
 _DOT_SLACK = 8.0 * 2.0**-53
+#: Relative slack by which a set's envelope must lie beyond the reach for :func:`in_reach`
+#: to skip its distance (far above the rounding of a coordinate difference and of GEOS's
+#: point-segment distance, about 1e-15 relative).
+_GAP_SLACK = 1e-9
 #: Depth [m] inside an obstacle's pose beyond which no split of the period frees the robot
 #: (:func:`escape_phases`).
 _DEEP = 1e-9
@@ -417,8 +421,7 @@ def within_reach(swept: Sequence[shapely.Geometry], poses: Sequence[shapely.Geom
     ndarray of object
         ``swept[j]`` where within reach, else ``poses[j]``.
     """
-    out = np.empty(len(swept), dtype=object)
-    out[:] = list(swept)
+    out = _objects(swept, fresh=True)
     if len(out):
         if near is None:
             near = in_reach(out, p, reach)
@@ -434,10 +437,31 @@ def in_reach(swept: Sequence[shapely.Geometry], p: np.ndarray, reach: float) -> 
     splits them)."""
     if not len(swept):
         return np.zeros(0, dtype=bool)
-    arr = np.empty(len(swept), dtype=object)
-    arr[:] = list(swept)
-    d = shapely.distance(arr, shapely.Point(float(p[0]), float(p[1])))
-    return ~(d > float(reach) + REACH_MARGIN)  # (a distance that is not a number: in reach)
+    arr = _objects(swept)
+    r = float(reach) + REACH_MARGIN
+    px, py = float(p[0]), float(p[1])
+    # Only the sets whose envelope comes within r of p are measured: every point of a set
+    # lies at least its envelope's gap from p along x or y, so a gap beyond r (by
+    # _GAP_SLACK, far above the rounding of the gap and of GEOS's distance) means a
+    # distance GEOS finds beyond r too (an empty set's gap is not a number: measured)
+    b = shapely.bounds(arr)
+    gap = np.maximum(np.maximum(b[:, 0] - px, px - b[:, 2]), np.maximum(b[:, 1] - py, py - b[:, 3]))
+    near = ~(gap > r + _GAP_SLACK * (1.0 + abs(px) + abs(py) + r))
+    at = np.flatnonzero(near)
+    if len(at):
+        d = shapely.distance(arr[at], shapely.Point(px, py))
+        near[at] = ~(d > r)  # (a distance that is not a number: in reach)
+    return near
+
+
+def _objects(items: Sequence[Any], fresh: bool = False) -> np.ndarray:
+    """``items`` as a one-dimensional object array: itself when it is one (a copy when
+    ``fresh``: the caller writes into it)."""
+    if isinstance(items, np.ndarray) and items.dtype == object and items.ndim == 1:
+        return items.copy() if fresh else items
+    arr = np.empty(len(items), dtype=object)
+    arr[:] = list(items)
+    return arr
 
 
 def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometry],
@@ -461,9 +485,8 @@ def approaching_sweeps(obstacles: Sequence[Any], swept: Sequence[shapely.Geometr
     points and the hulls' rings read from them, the same floats); ``tb``: the items'
     classification (``sweepflat.classify``), when known.
     """
-    sw = list(swept)
-    out = np.empty(len(sw), dtype=object)
-    out[:] = sw
+    sw = swept.tolist() if isinstance(swept, np.ndarray) else list(swept)
+    out = _objects(swept, fresh=True)
     cand = [j for j, (s, o) in enumerate(zip(sw, poses, strict=True)) if s is not o]
     if not cand:
         return out

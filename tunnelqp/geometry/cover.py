@@ -121,5 +121,6 @@ def ring_unions_flat(xy: np.ndarray, offsets: np.ndarray, counts: list[int]
         u = shapely.union_all(part)
         if not isinstance(u, shapely.Polygon):
             u = shapely.convex_hull(u)
-        out.append(shapely.Polygon(u.exterior))
+        # holes filled: the exterior ring's polygon (without holes: the union's own)
+        out.append(u if shapely.get_num_interior_rings(u) == 0 else shapely.Polygon(u.exterior))
     return out
