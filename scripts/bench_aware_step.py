@@ -14,9 +14,10 @@ are imported under their own names into a separate module table that is put in p
 each of its calls (lazy imports included), outside the timed region.
 
 Prints per controller the ``step()`` wall and thread-CPU time median / p99 / max [ms], the
-ratios aware / unaware (and new / old), and every stage's time per step (sum / steps,
-``info.timings``, on the budget clock: thread CPU); ``--profile`` prints the new aware
-steps' profile.
+ratios aware / unaware (and new / old), and every stage's time per step (``info.timings``,
+on the budget clock: thread CPU) as median / p99 / mean, with "rest" the step's total less
+its timed stages (the poses, the guard's certificates, the escapes); ``--profile`` prints
+the new aware steps' profile.
 
 Usage::
 
@@ -152,11 +153,17 @@ class Runner:
                 w, c = time.perf_counter() - w, time.thread_time() - c
             if prof is not None:
                 prof.disable()
-        d = out.setdefault(self.name, {"wall": [], "cpu": [], "stages": {}})
+        d = out.setdefault(self.name, {"wall": [], "cpu": [], "stages": {}, "n": 0})
         d["wall"].append(w)
         d["cpu"].append(c)
-        for key, v in info.timings.items():
-            d["stages"].setdefault(key, []).append(v)
+        # every stage of every step (0 where it did not run: a halt, an unaware step's sweep)
+        # and what the stages do not time (the poses, the guard, the escapes: "rest")
+        stages = {k: v for k, v in info.timings.items() if k != "total"}
+        if "total" in info.timings:
+            stages["rest"] = info.timings["total"] - sum(stages.values())
+        for key in set(d["stages"]) | set(stages):
+            d["stages"].setdefault(key, [0.0] * d["n"]).append(stages.get(key, 0.0))
+        d["n"] += 1
 
 
 def replay(pkgs: list[Package], family: str, robot: str, seed: int, v_obs_max: float,
@@ -238,9 +245,14 @@ def main() -> None:
             print(f"  {kind}: new / old " + "; ".join(
                 f"{k} median x{stats(a[k])[0] / stats(b[k])[0]:.2f} total "
                 f"x{sum(a[k]) / sum(b[k]):.2f}" for k in ("wall", "cpu")))
+    order = ("sweep", "workspace", "path", "mpc", "rest")
+    print("  stage CPU time per step [ms], median / p99 / mean (rest: the step's total less "
+          "its timed stages)")
     for name, d in out.items():
-        print(f"  {name} stage CPU time per step [ms] (sum / steps): " + ", ".join(
-            f"{k} {1e3 * sum(v) / n:.2f}" for k, v in d["stages"].items()))
+        st = d["stages"]
+        print(f"  {name:13s} " + "; ".join(
+            f"{k} {stats(st[k])[0]:.2f} / {stats(st[k])[1]:.2f} / {1e3 * sum(st[k]) / n:.2f}"
+            for k in sorted(st, key=lambda k: (order.index(k) if k in order else 9, k))))
     if prof is not None:
         pstats.Stats(prof).sort_stats("cumulative").print_stats(40)
 
