@@ -146,10 +146,11 @@ class VelocityEstimator:
         vel = np.zeros((n, 2))
         known = np.zeros(n, dtype=bool)
         a = self.smoothing
+        same = ids == self._ids  # (the same obstacles in the same order: every row a hit)
         if dt is not None:  # the tracks seen before, all at once
             hit: slice | np.ndarray
             rows: slice | np.ndarray
-            if ids == self._ids:  # (the same obstacles in the same order: every row a hit)
+            if same:
                 hit = rows = slice(0, n)  # (as the index 0..n-1, without a gather)
             else:
                 got = [self._row.get(key) for key in ids]
@@ -162,8 +163,9 @@ class VelocityEstimator:
                 vel[hit] = np.where(smooth[:, None], a * w + (1 - a) * prev, w)
                 known[hit] = True
         # the tracks keep their own copies (the estimate's arrays go to the caller)
-        self._ids = list(ids)
-        self._row = {key: i for i, key in enumerate(self._ids)}
+        if not same:  # (else the rows of the ids are those of the last call)
+            self._ids = list(ids)
+            self._row = {key: i for i, key in enumerate(self._ids)}
         self._cents, self._vels, self._known = cents.copy(), vel.copy(), known.copy()
         self._t = t
         return VelocityEstimate(t=t, ids=tuple(ids), centroids=cents, velocities=vel,
