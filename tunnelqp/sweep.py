@@ -434,7 +434,9 @@ def in_reach(swept: Sequence[shapely.Geometry], p: np.ndarray, reach: float) -> 
     r"""Which of the sets ``swept`` a robot at ``p`` can meet in the period: those within
     ``reach`` (:math:`\rho_r`) plus :data:`REACH_MARGIN` of ``p`` (boolean mask), the one
     owner of that rule (:func:`within_reach` keeps these sweeps, :func:`escape_phases`
-    splits them)."""
+    splits them).  GEOS measures only the sets whose envelope comes within that distance
+    of ``p`` (the others are farther: the mask is GEOS's distance rule for every set;
+    docs/design/aware_step.md, fourteenth session)."""
     if not len(swept):
         return np.zeros(0, dtype=bool)
     arr = _objects(swept)
