@@ -13,6 +13,7 @@ import shapely.affinity
 
 from tunnelqp.compilecache import kernel
 from tunnelqp.geometry.predicates import (
+    certain_orientation,
     cyclic,
     inside_ring,
     on_ring,
@@ -438,3 +439,36 @@ def test_cyclic_is_the_python_modulo():
     where it avoids the division (-n <= i < 2n) too."""
     for n in range(1, 10):
         assert _cyclic_table(-4 * n, 5 * n, n).tolist() == [i % n for i in range(-4 * n, 5 * n)]
+
+
+@kernel
+def _orientations(pts):
+    """certain_orientation of each row (ax, ay, bx, by, px, py), compiled."""
+    out = np.empty(len(pts), dtype=np.int64)
+    for i in range(len(pts)):
+        ax, ay, bx, by, px, py = pts[i, 0], pts[i, 1], pts[i, 2], pts[i, 3], pts[i, 4], pts[i, 5]
+        out[i] = certain_orientation(ax, ay, bx, by, px, py)
+    return out
+
+
+def test_certain_orientation_separates_right_from_collinear():
+    """On small integer inputs a nonzero exact determinant is always called, with its sign
+    (1 left, -1 right); a zero one is 0 (collinear) or 2 (too close to call), never a side.
+    On near-collinear float triples the answer is the exact rational determinant's sign or 2."""
+    from fractions import Fraction
+
+    rng = np.random.default_rng(7)
+    pts = rng.integers(-3, 4, size=(600, 6)).astype(float)
+    exact = ((pts[:, 2] - pts[:, 0]) * (pts[:, 5] - pts[:, 1])
+             - (pts[:, 3] - pts[:, 1]) * (pts[:, 4] - pts[:, 0]))
+    got = _orientations(pts)
+    side = exact != 0
+    assert (got[side] == np.sign(exact[side])).all()
+    assert np.isin(got[~side], (0, 2)).all()
+    assert {-1, 1} <= set(got[side].tolist()) and 0 in got[~side]  # every answer occurs
+    near = np.array([[0.0, 0.0, 1.0, 1.0, 0.5 + k * 2.0**-53, 0.5] for k in range(-4, 5)])
+    got = _orientations(near)
+    for row, o in zip(near, got, strict=True):
+        ax, ay, bx, by, px, py = (Fraction(v) for v in row)
+        d = (bx - ax) * (py - ay) - (by - ay) * (px - ax)
+        assert o == 2 or o == (d > 0) - (d < 0), (row, o)

@@ -49,24 +49,11 @@ import numpy as np
 import shapely
 
 from tunnelqp.compilecache import kernel
-from tunnelqp.geometry.predicates import point_distance, point_segment_distance, turn_sign
-
-
-@kernel(internal=True)
-def _orientation(ax, ay, bx, by, px, py):
-    """Exact orientation of p relative to a -> b: 1 left, -1 right, 0 collinear, 2 too close
-    to call (the certified sign both ways: ``turn_sign`` says -1 for right or collinear)."""
-    s1 = turn_sign(ax, ay, bx, by, px, py)
-    if s1 == 1:
-        return 1
-    if s1 == 0:
-        return 2
-    s2 = turn_sign(bx, by, ax, ay, px, py)
-    if s2 == 1:
-        return -1
-    if s2 == 0:
-        return 2
-    return 0
+from tunnelqp.geometry.predicates import (
+    certain_orientation,
+    point_distance,
+    point_segment_distance,
+)
 
 
 @kernel(internal=True)
@@ -85,7 +72,7 @@ def _locate(xy, s, e, px, py):
                 return 1
             continue
         if (y1 > py and y2 <= py) or (y2 > py and y1 <= py):
-            o = _orientation(x1, y1, x2, y2, px, py)
+            o = certain_orientation(x1, y1, x2, y2, px, py)
             if o == 2:
                 return -1
             if o == 0:

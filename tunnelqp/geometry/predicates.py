@@ -5,6 +5,7 @@ r"""Scalar geometric predicates shared by every ring kernel (numba, one copy eac
   for ordering and unwrapping without a transcendental call;
 * :func:`turn_sign`: the orientation of a triple with Shewchuk's static error bound: +1 left,
   -1 right or exactly collinear (both certain), 0 when too close to call;
+  :func:`certain_orientation` separates right from collinear (two such tests);
   :func:`orient`: the plain float determinant, for the tests below whose rounding is fixed;
 * :func:`segments_cross` (proper crossing), :func:`segments_touch` (closed segments share a
   point), :func:`on_segment`; :func:`strict_side`, :func:`segments_verdict` (certainly
@@ -68,6 +69,23 @@ def turn_sign(ax, ay, bx, by, cx, cy):
         return 1 if det > 0.0 else -1
     if (ux == 0.0 or vy == 0.0) and (uy == 0.0 or vx == 0.0):
         return -1
+    return 0
+
+
+@kernel(internal=True)
+def certain_orientation(ax, ay, bx, by, px, py):
+    """Exact orientation of p relative to a -> b: 1 left, -1 right, 0 collinear, 2 too close
+    to call (the certified sign both ways: ``turn_sign`` says -1 for right or collinear)."""
+    s1 = turn_sign(ax, ay, bx, by, px, py)
+    if s1 == 1:
+        return 1
+    if s1 == 0:
+        return 2
+    s2 = turn_sign(bx, by, ax, ay, px, py)
+    if s2 == 1:
+        return -1
+    if s2 == 0:
+        return 2
     return 0
 
 
