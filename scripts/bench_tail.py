@@ -5,7 +5,10 @@ the steps at or above each episode's percentile ``--q`` of step CPU.
 Runs seeded campaign episodes (``tunnelqp.scenes.random_scene``) in this process, with
 wrappers round the workspace stage's phases (the clearance search, the goal reference, the
 connectivity test, the reuse test, the detour rule, cluster-and-starify and its pieces, the
-fallback world, the route waypoint), ``reference_path`` and the MPC solve.  Each wrapper
+fallback world, the route waypoint), ``reference_path`` (with the world's packing and the
+path's clearance check), the MPC solve, the input contract, and the controller's searches
+after the MPC (the escape, the realignment, the car's turn and its planned-turn search, the
+car's arrival, the give-way).  Each wrapper
 counts its own thread CPU minus that of the wrappers called inside it (exclusive), so the
 items add up to the step; ``glue`` is the rest of the step (the controller's own work: the
 input contract, the sweeps, the escapes, the reporting).  A wrapper costs a few microseconds
@@ -15,6 +18,7 @@ Usage::
 
     python scripts/bench_tail.py --family rooms,crowd --seeds 600-605 --clock cpu
     python scripts/bench_tail.py --family all --robot unicycle --seeds 600 --q 99 --top 5
+    python scripts/bench_tail.py --family all --seeds 600-601 --over 5 --by family/robot
 
 ``--clock cpu`` gives every budget in thread CPU time (what fires is what a loaded machine
 would do at that CPU speed); ``--clock frozen`` lets every stage run to its end (the same work
@@ -40,9 +44,15 @@ if ROOT not in sys.path:  # run from a checkout without installing
 
 import tunnelqp  # noqa: E402
 import tunnelqp.controller as controller  # noqa: E402
+import tunnelqp.turn as turn  # noqa: E402
 import tunnelqp.world.cluster as cluster  # noqa: E402
 import tunnelqp.world.workspace as workspace  # noqa: E402
+from tunnelqp.arrival import CarArrival  # noqa: E402
+from tunnelqp.field import WorldPacker  # noqa: E402
+from tunnelqp.geometry.certain import PolylineChecker  # noqa: E402
+from tunnelqp.giveway import GiveWay  # noqa: E402
 from tunnelqp.scenes import random_scene  # noqa: E402
+from tunnelqp.validation import ObstacleChecker  # noqa: E402
 
 FAMILIES = ("clutter", "crowd", "dynamic", "narrow", "rooms")
 ROBOTS = ("unicycle", "omnidirectional", "bicycle")
@@ -63,6 +73,15 @@ TIMED = (
     (cluster, "fallback_star_world", "fallback world"),
     (controller, "modify_workspace", "workspace (rest)"),
     (controller, "reference_path", "path"),
+    (WorldPacker, "__call__", "path: world packing"),
+    (PolylineChecker, "__call__", "path: clearance check"),
+    (ObstacleChecker, "__call__", "input contract"),
+    (controller, "escape_input", "escape search"),
+    (controller, "realign_input", "realignment search"),
+    (turn, "plan_manoeuvre", "planned-turn search"),
+    (turn.MultipointTurn, "step", "turn (rest)"),
+    (CarArrival, "step", "arrival"),
+    (GiveWay, "step", "give-way"),
 )
 
 
@@ -132,18 +151,24 @@ def _seeds(text: str) -> list[int]:
     return out
 
 
-def tail_table(episodes: dict[str, list[dict]], q: float) -> dict[str, dict]:
-    """Per family: the steps at or above each episode's q-th percentile of step CPU, their
-    mean step and the mean of each item [ms], and the world statuses met."""
+def tail_table(episodes: dict[str, list[dict]], q: float, by: str = "family",
+               over: float | None = None) -> dict[str, dict]:
+    """Per group (``by``: ``family``, ``robot`` or ``family/robot``): the tail steps (at or
+    above each episode's q-th percentile of step CPU, or with ``over`` [ms] the steps above
+    it), their number, the group's step count, their mean step and the mean of each item
+    [ms], and the world statuses met."""
     out: dict[str, dict] = {}
     for key, rows in episodes.items():
-        fam = key.split("/")[0]
+        fam, rob, _ = key.split("/")
+        group = {"family": fam, "robot": rob}.get(by, f"{fam}/{rob}")
         step = np.array([r["step"] for r in rows])
-        cut = np.percentile(step, q)
-        d = out.setdefault(fam, {"steps": 0, "step_ms": 0.0, "items": collections.Counter(),
-                                 "status": collections.Counter()})
+        cut = np.percentile(step, q) if over is None else 1e-3 * over
+        d = out.setdefault(group, {"steps": 0, "of": 0, "step_ms": 0.0,
+                                   "items": collections.Counter(),
+                                   "status": collections.Counter()})
+        d["of"] += len(rows)
         for r in rows:
-            if r["step"] < cut:
+            if r["step"] < cut if over is None else r["step"] <= cut:
                 continue
             d["steps"] += 1
             d["step_ms"] += 1e3 * r["step"]
@@ -156,7 +181,18 @@ def tail_table(episodes: dict[str, list[dict]], q: float) -> dict[str, dict]:
         n = max(d["steps"], 1)
         d["step_ms"] /= n
         d["items"] = {k: v / n for k, v in d["items"].most_common()}
-    return out
+    return dict(sorted(out.items()))
+
+
+def pooled(episodes: dict[str, list[dict]], by: str = "family") -> dict[str, np.ndarray]:
+    """Every step's CPU [ms] per group (``by`` as in :func:`tail_table`) and ``all``."""
+    out: dict[str, list[float]] = collections.defaultdict(list)
+    for key, rows in episodes.items():
+        fam, rob, _ = key.split("/")
+        ms = [1e3 * r["step"] for r in rows]
+        out[{"family": fam, "robot": rob}.get(by, f"{fam}/{rob}")].extend(ms)
+        out["all"].extend(ms)
+    return {k: np.array(v) for k, v in sorted(out.items())}
 
 
 def main(argv=None) -> int:
@@ -166,6 +202,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seeds", default="600-602", help="e.g. 600-605 or 600,612")
     ap.add_argument("--clock", choices=("cpu", "frozen", "wall"), default="cpu")
     ap.add_argument("--q", type=float, default=95.0, help="percentile of step CPU per episode")
+    ap.add_argument("--over", type=float, default=None,
+                    help="tail = the steps above this many ms (instead of --q)")
+    ap.add_argument("--by", choices=("family", "robot", "family/robot"), default="family",
+                    help="group the tables by")
     ap.add_argument("--top", type=int, default=0, help="also list each episode's N slowest steps")
     ap.add_argument("--json", default=None, help="write every step's items to this file")
     args = ap.parse_args(argv)
@@ -188,10 +228,16 @@ def main(argv=None) -> int:
                                     if k not in ("step", "status")), key=lambda kv: -kv[1])
                     print(f"    step {i}: {ms[i]:.2f} ms ({rows[i]['status']}) " + ", ".join(
                         f"{k} {1e3 * v:.2f}" for k, v in items if v >= 1e-4))
-    print(f"\nsteps at or above each episode's p{args.q:g} of step CPU (clock {args.clock}), "
-          "mean per step [ms]; load average " + ", ".join(f"{x:.1f}" for x in os.getloadavg()))
-    for fam, d in tail_table(episodes, args.q).items():
-        print(f"\n{fam}: {d['steps']} steps, mean {d['step_ms']:.2f} ms; worlds "
+    print(f"\nstep CPU by {args.by} (clock {args.clock}) [ms]: median / p99 / max, steps "
+          "above 5 ms; load average " + ", ".join(f"{x:.1f}" for x in os.getloadavg()))
+    for group, ms in pooled(episodes, args.by).items():
+        print(f"    {group:28s} {np.median(ms):6.2f} / {np.percentile(ms, 99):6.2f} / "
+              f"{ms.max():7.2f}  {int(np.sum(ms > 5.0))} of {len(ms)}")
+    tail = (f"above {args.over:g} ms" if args.over is not None
+            else f"at or above each episode's p{args.q:g}")
+    print(f"\nsteps {tail} of step CPU, mean per step [ms]")
+    for group, d in tail_table(episodes, args.q, args.by, args.over).items():
+        print(f"\n{group}: {d['steps']} of {d['of']} steps, mean {d['step_ms']:.2f} ms; worlds "
               + ", ".join(f"{k} {v}" for k, v in d["status"].items()))
         for k, v in d["items"].items():
             print(f"    {k:28s} {v:7.2f}")

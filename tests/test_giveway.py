@@ -7,7 +7,7 @@ import shapely
 
 import tunnelqp
 from tunnelqp.escape import EscapeReason, step_certified
-from tunnelqp.giveway import GIVE_MARGIN, GIVE_TIME, GiveWay, in_lanes
+from tunnelqp.giveway import GIVE_MARGIN, GIVE_TIME, GiveWay, in_lanes, lane_radii
 
 DT = 0.2
 
@@ -32,6 +32,51 @@ def test_lane_covers_the_point_a_mover_reaches_within_the_horizon():
     side = 0.5 + GIVE_MARGIN + 0.01  # beside the lane
     assert in_lanes(np.array([0.0, side]), c, v, r)[0] == 0.0
     assert in_lanes(np.array([0.0, side - 0.02]), c, v, r)[0] > 0.0
+
+
+def test_lane_radii_give_the_depths_of_the_exact_radii():
+    """The bounded radii (GEOS's minimum bounding radius only where a lane may hold a query
+    point) give every query point the depths of the exact radii, bit for bit: walkers
+    (64-gons), boxes, triangles and a two-part obstacle, moving and standing, at random
+    points, points in and at the edge of the lanes and at the centroids; both kinds of
+    radius occur."""
+    rng = np.random.default_rng(14)
+    both = [0, 0]
+    for _ in range(200):
+        n = int(rng.integers(1, 25))
+        polys = []
+        for _ in range(n):
+            c = rng.uniform(-4.0, 4.0, 2)
+            kind = rng.integers(4)
+            if kind == 0:
+                polys.append(_walker(tuple(c), float(rng.uniform(0.1, 0.6))))
+            elif kind == 1:
+                polys.append(shapely.box(*(c - rng.uniform(0.05, 1.0, 2)),
+                                         *(c + rng.uniform(0.05, 1.0, 2))))
+            elif kind == 2:
+                polys.append(shapely.Polygon(c + rng.uniform(-1.0, 1.0, (3, 2))))
+            else:
+                polys.append(shapely.MultiPolygon([shapely.box(*c, *(c + 0.3)),
+                                                   shapely.box(*(c + 0.6), *(c + 1.0))]))
+        polys = np.array(polys, dtype=object)
+        polys = polys[shapely.is_valid(polys) & (shapely.area(polys) > 0)]
+        c = shapely.get_coordinates(shapely.centroid(polys))
+        v = rng.uniform(-1.5, 1.5, (len(polys), 2)) * (rng.random((len(polys), 1)) < 0.7)
+        exact = shapely.minimum_bounding_radius(polys) * np.any(v != 0.0, axis=1)
+        pts = [rng.uniform(-5.0, 5.0, 2) for _ in range(3)]
+        if len(polys):
+            j = int(rng.integers(len(polys)))
+            vh = v[j] / max(float(np.hypot(*v[j])), 1e-300)
+            edge = c[j] + (exact[j] + GIVE_MARGIN) * np.array([-vh[1], vh[0]])
+            pts += [c[j], edge, c[j] + exact[j] * vh]
+        radii = lane_radii(polys, c, v, tuple(pts))
+        moved = np.any(v != 0.0, axis=1)
+        assert np.all(radii[moved] >= exact[moved]) and np.all(radii[~moved] == 0.0)
+        for q in pts:
+            assert np.array_equal(in_lanes(q, c, v, radii), in_lanes(q, c, v, exact))
+        both[0] += int(np.sum(moved & (radii == exact)))
+        both[1] += int(np.sum(moved & (radii != exact)))
+    assert both[0] > 100 and both[1] > 100
 
 
 def _run(give: GiveWay, robot, x, walkers, u) -> list[np.ndarray | None]:

@@ -52,7 +52,7 @@ from tunnelqp.escape import clearance, step_certified
 from tunnelqp.world import obstacle_polygons
 
 __all__ = ["GIVE_LOOK", "GIVE_MARGIN", "GIVE_SPEEDS", "GIVE_STAND", "GIVE_STEPS", "GIVE_TIME",
-           "GIVE_VMIN", "GiveWay", "in_lanes"]
+           "GIVE_VMIN", "GiveWay", "in_lanes", "lane_radii"]
 
 #: Centroid speed [m/s] above which an obstacle counts as moving.
 GIVE_VMIN = 0.05
@@ -84,6 +84,39 @@ def in_lanes(q: np.ndarray, centroids: np.ndarray, velocities: np.ndarray,
     depth = radii + GIVE_MARGIN - lat
     inside = ok & (depth > 0.0) & (along > -radii) & (along <= radii + speed * GIVE_TIME)
     return np.where(inside, depth, 0.0)
+
+
+def lane_radii(polys: np.ndarray, centroids: np.ndarray, velocities: np.ndarray,
+               points: tuple[np.ndarray, ...]) -> np.ndarray:
+    r"""The radii :math:`R_j` that :func:`in_lanes` needs at ``points``: GEOS's minimum
+    bounding radius of each mover (a nonzero row of ``velocities``) whose lane may hold one
+    of the points, an upper bound of it for the others, 0 for the obstacles that have not
+    moved (no lane).
+
+    The bound is :math:`\bar R_j = (1 + 10^{-9})\max_v \lVert v - c_j\rVert` over the
+    vertices :math:`v` (the disc about the centroid through the farthest vertex holds the
+    polygon, so the smallest one is no larger; the factor covers the rounding of both radii,
+    ~1e-16 of them).  Every test of :func:`in_lanes` is monotone in :math:`R_j`, also in
+    floats (sums and compares), so a point outside the lane of :math:`\bar R_j` is outside
+    that of :math:`R_j`: each point's depths are those of the exact radii.  GEOS's minimum
+    bounding circle costs ~30 us a 64-gon, ~0.6 ms for the walkers of a ``crowd`` scene at
+    every standing step; the bound decides most of them with one coordinate read."""
+    radii = np.zeros(len(polys))
+    moved = np.flatnonzero(np.any(velocities != 0.0, axis=1))
+    if len(moved) == 0:
+        return radii
+    xy, where = shapely.get_coordinates(polys[moved], return_index=True)
+    d = xy - centroids[moved][where]
+    far = np.zeros(len(moved))
+    np.maximum.at(far, where, np.hypot(d[:, 0], d[:, 1]))
+    radii[moved] = far * (1.0 + 1e-9)
+    near = np.zeros(len(polys), dtype=bool)
+    for q in points:
+        near |= in_lanes(q, centroids, velocities, radii) > 0.0
+    exact = np.flatnonzero(near)
+    if len(exact):
+        radii[exact] = shapely.minimum_bounding_radius(polys[exact])
+    return radii
 
 
 class GiveWay:
@@ -124,15 +157,13 @@ class GiveWay:
         pos = np.asarray(robot.h(x), dtype=float)
         if self._left == 0 and float(np.hypot(*(robot.h(robot.f(x, u, dt)) - pos))) >= GIVE_STAND:
             return None  # the car moves: it is not standing in a lane (tested first: cheap)
-        radii = np.zeros(len(polys))  # (a standing obstacle has no lane: its radius unused)
-        moved = np.flatnonzero(np.any(self._v != 0.0, axis=1))
-        radii[moved] = shapely.minimum_bounding_radius(polys[moved])  # (GEOS: ~30 us a 64-gon)
+        th = float(robot.heading(x))
+        h = np.array([math.cos(th), math.sin(th)])
+        radii = lane_radii(polys, c, self._v, (pos, pos + GIVE_LOOK * h, pos - GIVE_LOOK * h))
         depth = in_lanes(pos, c, self._v, radii)
         if not np.any(depth > 0.0):
             self._left = 0
             return None
-        th = float(robot.heading(x))
-        h = np.array([math.cos(th), math.sin(th)])
         if self._left == 0:
             self._gear = self._choose(pos, h, c, radii, depth, float(robot.u_min[0]) < 0.0)
             if self._gear == 0:
