@@ -492,24 +492,21 @@ def _turn_drive(robot: Any, x: np.ndarray, dt: float, obstacles: np.ndarray, gea
     obstacles = np.asarray(obstacles, dtype=object)
     now = remaining(float(theta)) + 1e-9
     cands, errs, paths = [], [], []
+    x = robot.check_state(x)
     for f in _TURN_SPEEDS:
         v = gear * min(speed, abs(v_lim)) * f
         for goal in locks:
             u = np.array([v, steer(goal)])
-            xk = robot.f(x, u, dt)
-            ok = robot.state_in_bounds(xk)
-            xs = [np.asarray(x, dtype=float), xk]
-            for _ in range(lookahead - 1):
-                if not ok:
-                    break
-                xk = robot.f(xk, np.array([v, 0.0]), dt)
-                ok = robot.state_in_bounds(xk)
-                xs.append(xk)
-            e_end = remaining(float(xk[2]))
-            if ok and e_end <= now:
+            # the input, then the steering held: the car's rollout is its f bit for bit
+            # (Bicycle.rollout), without f's validation per step (x checked above)
+            xs = robot.rollout(x, np.array([u] + [[v, 0.0]] * (lookahead - 1)), dt)
+            if not robot.states_in_bounds(xs[1:]).all():
+                continue
+            e_end = remaining(float(xs[-1, 2]))
+            if e_end <= now:
                 cands.append(u)
                 errs.append(e_end)
-                paths.append(np.array(xs)[:, :2])
+                paths.append(xs[:, :2])
     if not cands:
         return None
     # smallest remaining rotation; ties: the faster drive (tried first) stays
