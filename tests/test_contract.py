@@ -125,6 +125,33 @@ def test_obstacle_checker_names_a_bad_new_item_among_known_ones(item, words):
     assert len(check([*OK3, *new])) == 5  # new well-formed objects pass
 
 
+def test_check_obstacles_skips_only_the_geometries_that_last_passed(monkeypatch):
+    """A list of the very geometries that last passed (e.g. the controller's own check, read
+    again by its car searches) is not checked again; a list with any other item is, in full,
+    and its bad items are still named."""
+    check = ObstacleChecker()
+    geoms = [*OK3, SQUARE]
+    arr = check(geoms)
+    again = check_obstacles(arr)
+    assert again is not arr and all(a is b for a, b in zip(again, geoms, strict=True))
+    with monkeypatch.context() as m:  # no validity check runs on them
+        m.setattr(shapely, "is_valid", lambda *a, **k: pytest.fail("checked again"))
+        assert len(check_obstacles(arr[::-1])) == 4 and len(check_obstacles(geoms[:2])) == 2
+    for item, words in BAD_ITEMS:
+        with pytest.raises(InvalidObstacleError) as exc:
+            check_obstacles([*OK3, item])
+        assert "obstacles[3]" in str(exc.value) and words in str(exc.value)
+        with pytest.raises(InvalidObstacleError) as exc:
+            check_obstacles([*arr[:3], item, SQUARE])
+        assert "obstacles[3]" in str(exc.value) and words in str(exc.value)
+    assert len(check_obstacles(geoms)) == 4  # passed in full again
+    copy = [shapely.box(5.0, 5.0, 6.0, 6.0)]  # an equal but other object: checked
+    with monkeypatch.context() as m:
+        m.setattr(shapely, "is_valid", lambda *a, **k: pytest.fail("checked"))
+        with pytest.raises(pytest.fail.Exception):
+            check_obstacles(copy)
+
+
 @pytest.mark.parametrize("value, words", [
     ((np.nan, 0.0), "goal"), ((1.0, 2.0, 3.0), "shape (3,)"), ("ab", "goal"), (None, "goal")])
 def test_check_point(value, words):

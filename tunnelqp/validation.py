@@ -10,7 +10,10 @@ Cost.  The obstacle check is vectorised over the whole list (``shapely.is_valid`
 ``get_coordinates`` and ``np.isfinite``); a geometry already validated in an earlier call can be
 skipped (``known``) because shapely 2 geometries are immutable, and :class:`ObstacleChecker`
 keeps that identity cache between the steps of a controller, so a static obstacle that the
-caller passes as the same object every step is checked once.
+caller passes as the same object every step is checked once.  The geometries of the last list
+that passed in full are remembered as well (by identity, :func:`check_obstacles`): the
+controller's searches after the MPC (the car's turn, arrival and give-way, the escapes) read
+the obstacles of the step again, which its own check has just validated.
 """
 
 from __future__ import annotations
@@ -42,6 +45,24 @@ __all__ = [
 
 #: shapely type ids of the accepted obstacle geometries (Polygon, MultiPolygon).
 _POLYGONAL = (3, 6)
+#: The geometries of the last list that passed every check of :func:`check_obstacles` (or an
+#: :class:`ObstacleChecker` call), by ``id``, each held so that its id stays its own while it
+#: is here.  Shapely 2 geometries are immutable: one of these passed and still passes.
+#: Replaced whole at each such call (one assignment: a concurrent reader sees the old or the
+#: new dict, and ``is`` confirms every hit).
+_LAST_VALID: dict[int, Any] = {}
+
+
+def _vouch(arr: np.ndarray) -> None:
+    """Remember the geometries of ``arr``, which passed every check (:data:`_LAST_VALID`)."""
+    global _LAST_VALID
+    _LAST_VALID = {id(g): g for g in arr.tolist()}
+
+
+def _vouched(arr: np.ndarray) -> bool:
+    """Whether every item of ``arr`` is one of the geometries of :data:`_LAST_VALID`."""
+    seen = _LAST_VALID
+    return all(g is not None and seen.get(id(g)) is g for g in arr.tolist())
 
 
 def check_point(value: Any, what: str, error: type[Exception] = InvalidParameterError
@@ -176,9 +197,15 @@ def check_obstacles(obstacles: Any, t: float = 0.0, *, what: str = "obstacles",
         Naming the first bad item (``obstacles[i]``) and the problem.
     """
     arr = _as_geometries(obstacles, t, what)  # geometries or None: certify may read them
+    if known is None and len(arr) and _vouched(arr):
+        return arr  # the very geometries of the last list that passed (immutable)
     if certify is not None and known is None and len(arr) and certify(arr):
+        _vouch(arr)
         return arr
-    return _check_geometries(arr, what, known)
+    arr = _check_geometries(arr, what, known)
+    if known is None:
+        _vouch(arr)
+    return arr
 
 
 def check_polygons(polygons: Any, what: str = "polygons", known: Any = None,
@@ -342,6 +369,8 @@ class ObstacleChecker:
         """
         last = self._last
         if type(obstacles) in (list, tuple) and last and same_items(obstacles, last):
+            if not _vouched(self._last_arr):
+                _vouch(self._last_arr)
             return self._last_arr.copy()
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
@@ -357,4 +386,5 @@ class ObstacleChecker:
         items = tuple(obstacles) if type(obstacles) in (list, tuple) else ()
         self._last = items if same_items(items, arr) else ()
         self._last_arr = arr.copy()
+        _vouch(arr)
         return arr
