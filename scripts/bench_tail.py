@@ -19,11 +19,13 @@ Usage::
     python scripts/bench_tail.py --family rooms,crowd --seeds 600-605 --clock cpu
     python scripts/bench_tail.py --family all --robot unicycle --seeds 600 --q 99 --top 5
     python scripts/bench_tail.py --family all --seeds 600-601 --over 5 --by family/robot
+    python scripts/bench_tail.py --family crowd --robot bicycle --clock frozen --compare OLD
 
 ``--clock cpu`` gives every budget in thread CPU time (what fires is what a loaded machine
 would do at that CPU speed); ``--clock frozen`` lets every stage run to its end (the same work
 in every run of the same code: compare versions with it).  The tables are printed; ``--json``
-writes every step's items.
+writes every step's items; ``--compare OLD`` runs the same on OLD and on this checkout, alternately,
+and prints each item's median / p99 / max per version with their ratios.
 """
 
 from __future__ import annotations
@@ -32,15 +34,19 @@ import argparse
 import collections
 import json
 import os
+import subprocess
 import sys
+import tempfile
 import time
 import warnings
 
 import numpy as np
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-if ROOT not in sys.path:  # run from a checkout without installing
-    sys.path.insert(0, ROOT)
+#: The checkout whose tunnelqp is timed (``--compare`` runs this script on both versions).
+REPO = os.environ.get("BENCH_TAIL_REPO", ROOT)
+if REPO not in sys.path:  # run from a checkout without installing
+    sys.path.insert(0, REPO)
 
 import tunnelqp  # noqa: E402
 import tunnelqp.controller as controller  # noqa: E402
@@ -195,6 +201,46 @@ def pooled(episodes: dict[str, list[dict]], by: str = "family") -> dict[str, np.
     return {k: np.array(v) for k, v in sorted(out.items())}
 
 
+def compare(old: str, argv: list[str], rounds: int) -> int:
+    """Run this script on ``old`` and on this checkout alternately (``rounds`` each, the order
+    swapped every round, the same episodes) and print, per item, the median / p99 / max over
+    all steps of each version [ms] and new/old of each; the step's row also counts the steps
+    above 5 ms.  Under ``--clock frozen`` both versions do the same work when their decisions
+    are the same (the step counts are printed: they must agree)."""
+    runs: dict[str, list[dict]] = {"old": [], "new": []}
+    with tempfile.TemporaryDirectory() as tmp:
+        for r in range(rounds):
+            for name in (("old", "new") if r % 2 == 0 else ("new", "old")):
+                out = os.path.join(tmp, f"{name}{r}.json")
+                env = {**os.environ, "BENCH_TAIL_REPO": old if name == "old" else ROOT}
+                subprocess.run([sys.executable, os.path.abspath(__file__), *argv, "--json", out],
+                               env=env, check=True, stdout=subprocess.DEVNULL)
+                with open(out) as fh:
+                    runs[name].append(json.load(fh)["episodes"])
+    steps = {name: [r for eps in rs for rows in eps.values() for r in rows]
+             for name, rs in runs.items()}
+    print(f"old {old}, new {ROOT}: {rounds} rounds, steps old {len(steps['old'])} new "
+          f"{len(steps['new'])}; load average " + ", ".join(f"{x:.1f}" for x in os.getloadavg()))
+    labels = ["step"] + [lab for *_, lab in TIMED] + ["mpc"]
+    print(f"{'item [ms]':28s} {'old median / p99 / max':>24s}   {'new median / p99 / max':>24s}"
+          "   new/old")
+    for lab in labels:
+        cols = []
+        for name in ("old", "new"):
+            ms = 1e3 * np.array([r.get(lab, 0.0) for r in steps[name]])
+            cols.append((np.median(ms), np.percentile(ms, 99), ms.max(), ms))
+        if cols[0][2] == 0.0 and cols[1][2] == 0.0:
+            continue
+        ratio = " / ".join(f"{b:.2f}" if a > 0 else "-" for a, b in
+                           ((a, b / a if a > 0 else 0.0) for a, b in zip(cols[0][:3], cols[1][:3],
+                                                                         strict=True)))
+        over = (f"  >5 ms: {int(np.sum(cols[0][3] > 5))} -> {int(np.sum(cols[1][3] > 5))}"
+                if lab == "step" else "")
+        print(f"{lab:28s} " + "   ".join(f"{m:7.3f} / {q:7.3f} / {x:7.2f}" for m, q, x, _ in cols)
+              + f"   {ratio}{over}")
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--family", default="rooms,crowd", help="comma-separated, or 'all'")
@@ -206,9 +252,23 @@ def main(argv=None) -> int:
                     help="tail = the steps above this many ms (instead of --q)")
     ap.add_argument("--by", choices=("family", "robot", "family/robot"), default="family",
                     help="group the tables by")
+    ap.add_argument("--compare", metavar="OLD_REPO", default=None,
+                    help="time OLD_REPO's tunnelqp and this checkout's alternately (see compare)")
+    ap.add_argument("--rounds", type=int, default=2, help="rounds of --compare")
     ap.add_argument("--top", type=int, default=0, help="also list each episode's N slowest steps")
     ap.add_argument("--json", default=None, help="write every step's items to this file")
     args = ap.parse_args(argv)
+    if args.compare:
+        raw = list(sys.argv[1:] if argv is None else argv)
+        keep, skip = [], False
+        for a in raw:  # this call's arguments but --compare, --rounds and --json
+            if skip:
+                skip = False
+            elif a in ("--compare", "--rounds", "--json"):
+                skip = True
+            elif not a.startswith(("--compare=", "--rounds=", "--json=")):
+                keep.append(a)
+        return compare(args.compare, keep, args.rounds)
     fams = FAMILIES if args.family == "all" else tuple(args.family.split(","))
     robs = ROBOTS if args.robot == "all" else tuple(args.robot.split(","))
     timers = Timers()
