@@ -46,22 +46,28 @@ __all__ = [
 #: shapely type ids of the accepted obstacle geometries (Polygon, MultiPolygon).
 _POLYGONAL = (3, 6)
 #: The geometries of the last list that passed every check of :func:`check_obstacles` (or an
-#: :class:`ObstacleChecker` call), by ``id``, each held so that its id stays its own while it
-#: is here.  Shapely 2 geometries are immutable: one of these passed and still passes.
-#: Replaced whole at each such call (one assignment: a concurrent reader sees the old or the
-#: new dict, and ``is`` confirms every hit).
-_LAST_VALID: dict[int, Any] = {}
+#: :class:`ObstacleChecker` call): a copy of its array and, once asked (:func:`_vouched`), the
+#: dict ``id -> geometry`` of its items.  Each item is held, so its id stays its own while it
+#: is here, and shapely 2 geometries are immutable: one of these passed and still passes.
+#: Replaced whole (one assignment of a tuple: a concurrent reader sees an old or a new pair,
+#: every item of either was validated, and ``is`` confirms each hit).
+_LAST_VALID: tuple[np.ndarray, dict[int, Any] | None] = (np.empty(0, dtype=object), None)
 
 
 def _vouch(arr: np.ndarray) -> None:
-    """Remember the geometries of ``arr``, which passed every check (:data:`_LAST_VALID`)."""
+    """Remember the geometries of ``arr``, which passed every check (:data:`_LAST_VALID`; a
+    copy, ~0.5 us: the dict is made only when a later call asks)."""
     global _LAST_VALID
-    _LAST_VALID = {id(g): g for g in arr.tolist()}
+    _LAST_VALID = (arr.copy(), None)
 
 
 def _vouched(arr: np.ndarray) -> bool:
     """Whether every item of ``arr`` is one of the geometries of :data:`_LAST_VALID`."""
-    seen = _LAST_VALID
+    global _LAST_VALID
+    held, seen = _LAST_VALID
+    if seen is None:
+        seen = {id(g): g for g in held.tolist()}
+        _LAST_VALID = (held, seen)
     return all(g is not None and seen.get(id(g)) is g for g in arr.tolist())
 
 
@@ -369,8 +375,7 @@ class ObstacleChecker:
         """
         last = self._last
         if type(obstacles) in (list, tuple) and last and same_items(obstacles, last):
-            if not _vouched(self._last_arr):
-                _vouch(self._last_arr)
+            _vouch(self._last_arr)
             return self._last_arr.copy()
         arr = _as_geometries(obstacles, t, self.what)
         seen = self._seen
