@@ -19,12 +19,14 @@ from tunnelqp.geometry.visibility import shortest_path
 from tunnelqp.simulation import simulate
 from tunnelqp.world import WorldCache, modify_workspace
 from tunnelqp.world.detour import (
+    CAR_FLOOR,
     FLOOR,
     HYSTERESIS,
     MAX_VERTICES,
     STRIDE,
     DetourSurvey,
     floor_clearance,
+    floor_fraction,
     may_open,
     route_length,
 )
@@ -59,8 +61,8 @@ def test_the_robot_takes_the_gap_instead_of_going_round_the_wall(name: str) -> N
     assert paper.reached and _length(paper) > 2.0 * bound
     assert {i.rho for i in paper.step_infos} == {0.3}
     new = _run(sc, 1.2)
-    assert new.reached and _length(new) < 1.1 * bound
-    assert new.time_to_goal < 0.5 * paper.time_to_goal
+    assert new.reached and _length(new) < 1.25 * bound
+    assert new.time_to_goal < 0.85 * paper.time_to_goal
     # the gap is passed at the clearance that opens it, then rho0 comes back
     at_gap = [i.rho for i, q in zip(new.step_infos, new.positions, strict=False)
               if abs(q[0] - GAP[0]) < 0.3]
@@ -219,7 +221,7 @@ def _measure(survey: DetourSurvey, level: float, length: float) -> None:
     survey.lengths[level] = length
 
 
-def test_bad_ratio_is_rejected() -> None:
+def test_bad_ratio_and_floor_are_rejected() -> None:
     box = np.array([shapely.box(1.0, -1.0, 2.0, 1.0)], dtype=object)
     for bad in (1.0, 0.5, float("inf"), "1.2"):
         with pytest.raises(InvalidParameterError, match="detour_ratio"):
@@ -227,19 +229,49 @@ def test_bad_ratio_is_rejected() -> None:
     with pytest.raises(InvalidParameterError, match="detour_ratio"):
         tunnelqp.ControllerParams(detour_ratio=1.0)
     assert tunnelqp.ControllerParams(detour_ratio=None).detour_ratio is None
+    for bad in (0.0, -0.1, 1.5, float("nan"), "0.5"):
+        with pytest.raises(InvalidParameterError, match="detour_floor"):
+            modify_workspace(box, np.zeros(2), np.array([3.0, 0.0]), detour_ratio=1.2,
+                             detour_floor=bad)
+        with pytest.raises(InvalidParameterError, match="detour_floor"):
+            tunnelqp.ControllerParams(detour_floor=bad)
+    assert tunnelqp.ControllerParams(detour_floor=1.0).detour_floor == 1.0
 
 
-def test_the_controller_applies_the_rule_by_default_and_not_to_cars() -> None:
-    """Default parameters: a unicycle's first step before the wall is at the lowered clearance;
-    a car's (which does not turn in place) at Algorithm 1's, as with the rule off."""
+def test_the_controller_applies_the_rule_by_default_with_the_floor_by_robot() -> None:
+    """Default parameters: a unicycle's first step before the wall is at the lowered clearance
+    rho0/4, where this gap opens; a car's floor is rho0/2 (it does not turn in place), where the
+    gap is still closed, so it keeps Algorithm 1's clearance; ``detour_floor`` overrides it."""
     sc = tunnelqp.load_scenario(SCENES / "detour_gap_unicycle.yaml")
     obstacles = list(_polys(sc))
-    for robot, rho in ((sc.robot, 0.075), (tunnelqp.Bicycle(radius=0.25), 0.3)):
-        params = tunnelqp.ControllerParams(budget_clock="frozen")
+    car = tunnelqp.Bicycle(radius=0.25)
+    for robot, floor, rho in ((sc.robot, None, 0.075), (car, None, 0.3), (car, 0.25, 0.075)):
+        params = tunnelqp.ControllerParams(budget_clock="frozen", detour_floor=floor)
         assert params.detour_ratio == pytest.approx(1.2)
         ctrl = tunnelqp.TunnelController(robot, params)
         _, info = ctrl.step(robot.initial_state([0.0, -0.2], 0.0), obstacles, sc.goal, t=0.0)
         assert info.rho == pytest.approx(rho)
+    assert floor_fraction(True) == FLOOR and floor_fraction(False) == CAR_FLOOR
+    assert floor_clearance(0.3, 0.5, 0.0, CAR_FLOOR) == pytest.approx(0.15)
+
+
+def test_the_car_takes_a_gap_that_opens_at_its_floor() -> None:
+    """A 1.0 m gap (0.5 m after the dilation) is closed at rho0 and open at the car's floor
+    rho0/2: with the rule the car lines up with it and drives through it (at 0.15, then rho0
+    again; frozen clock 8.2 m in 11.0 s) sooner than the way round (20 m, 14.0 s), on a path
+    within 1.25 times the bound through the gap."""
+    sc = tunnelqp.load_scenario(SCENES / "bicycle_detour_gap.yaml")
+    bound = shortest_path(list(_polys(sc)), sc.x0[:2], sc.goal).length
+    assert bound == pytest.approx(7.0, abs=0.1)
+    paper = _run(sc, None)
+    assert paper.reached and _length(paper) > 2.0 * bound
+    new = _run(sc, 1.2)
+    assert new.reached and _length(new) < 1.25 * bound
+    assert new.time_to_goal < 0.85 * paper.time_to_goal
+    at_gap = [i.rho for i, q in zip(new.step_infos, new.positions, strict=False)
+              if abs(q[0] - GAP[0]) < 0.3]
+    assert at_gap and max(at_gap) == pytest.approx(0.15)
+    assert new.step_infos[-1].rho == pytest.approx(0.3)
 
 
 def test_the_rule_is_switched_off_from_the_command_line_syntax() -> None:

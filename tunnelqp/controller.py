@@ -56,6 +56,7 @@ from tunnelqp.turn import ALIGNED, SHORT_PATH, MultipointTurn
 from tunnelqp.validation import ObstacleChecker, check_point, check_time
 from tunnelqp.velocity import VelocityEstimator
 from tunnelqp.world import WorldCache, modify_workspace, obstacle_polygons
+from tunnelqp.world.detour import floor_fraction
 
 __all__ = ["ControllerParams", "GoalStatus", "StageStatus", "StepInfo", "StepStatus",
            "TunnelController"]
@@ -322,9 +323,10 @@ class TunnelController:
                                        obstacles, near)
             timings["sweep"] = clock_now() - t0
         stage = "workspace"
-        # the detour rule only for a robot that turns in place: a car's turns need the wider
-        # tunnel more than the shorter path (world.md 9); the sliver rule for every robot
-        # (liveness.md 17, 29)
+        # the detour rule's floor by the robot unless given: a car's turns need the wider
+        # tunnel (world.md 9); the sliver rule for every robot (liveness.md 17, 29)
+        floor = (floor_fraction(robot.turns_in_place) if p.detour_floor is None
+                 else p.detour_floor)
         t0 = clock_now()
         try:
             for attempt, obs in enumerate(attempts):
@@ -336,7 +338,8 @@ class TunnelController:
                         obs, pos, goal, t, rho0=p.rho0, gamma=p.gamma, rho_min=p.rho_min,
                         epsilon=p.epsilon, make_convex=p.make_convex,
                         p0_fraction=p.p0_fraction, sliver_fraction=p.sliver_fraction,
-                        detour_ratio=p.detour_ratio if robot.turns_in_place else None,
+                        detour_ratio=p.detour_ratio, detour_floor=floor,
+                        detour_lineup=not robot.turns_in_place,
                         approach_reach=p.approach_reach,
                         budget=budget, previous=self._world, rng=self._rng,
                         cache=self._world_cache, validated=True)

@@ -190,6 +190,8 @@ SPECS: dict[str, Spec] = {
     "p0_fraction": _real(0.0, open_=True, high=1.0, stages=((WS, "p0_fraction"),)),
     "sliver_fraction": _real(0.0, high=1.0, stages=((WS, "sliver_fraction"),)),
     "detour_ratio": _real(1.0, open_=True, optional=True, stages=((WS, "detour_ratio"),)),
+    "detour_floor": _real(0.0, open_=True, high=1.0, optional=True,
+                          stages=((WS, "detour_floor"),)),
     "approach_reach": _real(0.0, optional=True, stages=((WS, "approach_reach"),)),
     "N": _int(1, (MPC, "N"), (PATH, "N")),
     "dt": _real(0.0, open_=True, stages=((MPC, "dt"),)),
@@ -268,8 +270,14 @@ class ControllerParams:
         is lowered to the largest value of the ladder :math:`\bar\rho\gamma^k` whose route
         to the goal is at most :math:`\lambda` times the route at the smallest clearance (a
         gap closed at :math:`\rho` opens at a smaller one); None gives Algorithm 1's
-        clearance.  Default :data:`tunnelqp.world.detour.DETOUR_RATIO`.  The controller
-        applies it only to robots that turn in place: a car's turns need the wider tunnel.
+        clearance.  Default :data:`tunnelqp.world.detour.DETOUR_RATIO`.
+    detour_floor : float or None
+        The detour rule's floor fraction in (0, 1]: its smallest clearance is the smallest
+        ladder value at least ``detour_floor`` :math:`\bar\rho`
+        (:func:`tunnelqp.world.detour.floor_clearance`).  None (default): by the robot
+        (:func:`tunnelqp.world.detour.floor_fraction`), :math:`\bar\rho/4` for robots that
+        turn in place and :math:`\bar\rho/2` for a car, whose turns need the wider tunnel
+        (a car also meets a gap the rule opened on its axis: :mod:`tunnelqp.world.lineup`).
     approach_reach : float or None
         :math:`D \ge 0` [m] of the approach rule (:mod:`tunnelqp.world.approach`): when
         Algorithm 1 lowered :math:`\rho` because a passage closed at the larger clearances
@@ -369,6 +377,7 @@ class ControllerParams:
     p0_fraction: float = P0_FRACTION
     sliver_fraction: float = SLIVER_FRACTION
     detour_ratio: float | None = DETOUR_RATIO
+    detour_floor: float | None = None
     approach_reach: float | None = APPROACH_REACH
     N: int = 5
     dt: float = 0.2

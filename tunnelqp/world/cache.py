@@ -91,6 +91,8 @@ class WorldCache:
         (:class:`tunnelqp.world.detour.DetourSurvey`), continued or renewed at each call.
     approach : Approach or None
         The approach rule's route and approach goals (:class:`tunnelqp.world.approach.Approach`).
+    lineup : LineUp or None
+        The line-up rule's gap points (:class:`tunnelqp.world.lineup.LineUp`).
     route_dropped : float or None
         The time of the last call that dropped ``route`` for a star world.
     route_returns : int
@@ -113,6 +115,7 @@ class WorldCache:
     offset_unions: dict = field(default_factory=dict)
     detour: Any = None
     approach: Any = None
+    lineup: Any = None
     route_dropped: float | None = None
     route_returns: int = 0
 
@@ -131,6 +134,7 @@ class WorldCache:
         self.offset_unions = {}
         self.detour = None
         self.approach = None
+        self.lineup = None
         self.route_dropped = None
         self.route_returns = 0
 

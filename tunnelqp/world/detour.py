@@ -54,6 +54,7 @@ from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.route import ShrunkObstacles, end_distances
 
 __all__ = [
+    "CAR_FLOOR",
     "DETOUR_RATIO",
     "FLOOR",
     "HYSTERESIS",
@@ -63,6 +64,7 @@ __all__ = [
     "DetourSurvey",
     "detour_state",
     "floor_clearance",
+    "floor_fraction",
     "may_open",
     "route_length",
     "route_search",
@@ -81,23 +83,37 @@ SHARE = 0.25
 #: clearance's route length by.
 HYSTERESIS = 0.5
 #: The rule's smallest clearance :math:`\rho_\downarrow` is the smallest ladder value at least
-#: ``FLOOR`` :math:`\bar\rho` (and :math:`\rho_{min}`): a gap that opens only below it is left
-#: to the way round.  Smaller clearances cost more time than the shorter way saves: at
-#: :math:`\bar\rho/32` (a gap barely wider than the robot) a clutter episode stood for good on
-#: certificate fallbacks in a 6 mm tunnel, and at :math:`\bar\rho/8` a unicycle stands to turn
-#: in place between moves of a few centimetres (narrow/unicycle/24 timed out, /1034 took 16 s
-#: longer); with :math:`\bar\rho/4` both reach sooner than without the rule.
+#: ``FLOOR`` :math:`\bar\rho` (and :math:`\rho_{min}`) for a robot that turns in place: a gap
+#: that opens only below it is left to the way round.  Smaller clearances cost more time than
+#: the shorter way saves: at :math:`\bar\rho/32` (a gap barely wider than the robot) a clutter
+#: episode stood for good on certificate fallbacks in a 6 mm tunnel, and at :math:`\bar\rho/8`
+#: a unicycle stands to turn in place between moves of a few centimetres (narrow/unicycle/24
+#: timed out, /1034 took 16 s longer); with :math:`\bar\rho/4` both reach sooner than without
+#: the rule.
 FLOOR = 0.25
+#: ``FLOOR`` of a robot that cannot turn in place (a car): its turns need the wider tunnel.  At
+#: :math:`\bar\rho/4` the car drove to gaps it could not enter aligned and stood at the wall
+#: beside them (42 of 60 `narrow` cars reached against 56 without the rule); at
+#: :math:`\bar\rho/2`, with the line-up rule (:mod:`tunnelqp.world.lineup`) that makes it meet
+#: the gap on its axis, it takes the shorter ways (docs/design/world.md §9).
+CAR_FLOOR = 0.5
 #: Most vertices of the obstacles a survey runs among (:func:`may_open`); beyond, the survey
 #: keeps Algorithm 1's clearance (the module docstring's cost)
 MAX_VERTICES = 2000
 
 
-def floor_clearance(rho0: float, gamma: float, rho_min: float) -> float:
+def floor_fraction(turns_in_place: bool) -> float:
+    """The default floor fraction of the rule for a robot: :data:`FLOOR` when it turns in
+    place, :data:`CAR_FLOOR` when it cannot (the controller's ``detour_floor=None``)."""
+    return FLOOR if turns_in_place else CAR_FLOOR
+
+
+def floor_clearance(rho0: float, gamma: float, rho_min: float,
+                    fraction: float = FLOOR) -> float:
     r""":math:`\rho_\downarrow`: the smallest ladder value :math:`\bar\rho\gamma^k` that is
-    at least :data:`FLOOR` :math:`\bar\rho` and ``rho_min`` (the ladder's own floats, as
-    Algorithm 1 forms them by repeated multiplication)."""
-    low = max(FLOOR * rho0, rho_min)
+    at least ``fraction`` :math:`\bar\rho` (default :data:`FLOOR`) and ``rho_min`` (the
+    ladder's own floats, as Algorithm 1 forms them by repeated multiplication)."""
+    low = max(fraction * rho0, rho_min)
     floor = rho0
     while floor * gamma >= low * (1.0 - 1e-12):
         floor *= gamma
@@ -274,7 +290,7 @@ def detour_state(cache: WorldCache, current: tuple, at: Callable[[float], tuple]
                  p: np.ndarray, goal: np.ndarray, rho0: float, gamma: float, rho_min: float,
                  ratio: float, deadline: float, base: np.ndarray,
                  keys_of: Callable[[float, np.ndarray | None], tuple],
-                 kept: np.ndarray | None = None) -> tuple:
+                 kept: np.ndarray | None = None, fraction: float = FLOOR) -> tuple:
     r"""The detour rule in :func:`~tunnelqp.world.workspace.modify_workspace`: the state
     ``(rho, r0, dilated, rg, projected, hulled)`` at the clearance in force, ``current`` (the
     clearance chosen so far) when it is not lower.  ``at(level)``: the state from a ladder
@@ -285,9 +301,9 @@ def detour_state(cache: WorldCache, current: tuple, at: Callable[[float], tuple]
     :func:`~tunnelqp.world.detour.may_open`) decides at once to keep it.  ``kept``: the
     obstacles the routes are among (a mask; None: all); ``keys_of(rho, hulled)``: the
     dilation keys of a state (their route supersets carried in ``cache.offsets``, as the
-    route search's)."""
+    route search's); ``fraction``: the floor fraction (:func:`floor_clearance`)."""
     rho = current[0]
-    floor = floor_clearance(rho0, gamma, rho_min)
+    floor = floor_clearance(rho0, gamma, rho_min, fraction)
     survey = cache.detour
     if survey is None or survey.stale(p, goal, rho0, rho):
         survey = (DetourSurvey(p.copy(), goal.copy()) if survey is None

@@ -27,9 +27,11 @@ from tunnelqp.world.approach import SHARE as APPROACH_SHARE
 from tunnelqp.world.approach import plan_approach
 from tunnelqp.world.cache import WorldCache
 from tunnelqp.world.cluster import cluster_and_starify
+from tunnelqp.world.detour import FLOOR as DETOUR_FLOOR
 from tunnelqp.world.detour import SHARE as DETOUR_SHARE
 from tunnelqp.world.detour import detour_state
 from tunnelqp.world.fallback import fallback_star_world
+from tunnelqp.world.lineup import plan_lineup
 from tunnelqp.world.route import ShrunkObstacles, route_waypoint, separated_cached
 from tunnelqp.world.types import StarWorld, WorldStatus
 from tunnelqp.world.warmup import ensure_warm
@@ -475,7 +477,9 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                      cache: WorldCache | None = None, validated: bool = False,
                      sliver_fraction: float = SLIVER_FRACTION,
                      detour_ratio: float | None = None,
-                     approach_reach: float | None = None) -> StarWorld:
+                     approach_reach: float | None = None,
+                     detour_floor: float = DETOUR_FLOOR, detour_lineup: bool = False
+                     ) -> StarWorld:
     r"""Workspace modification (Algorithm 1 of the paper) with our P0 design change.
 
     1. Clearance: :math:`\rho = \bar\rho` (``rho0``); while the initial reference set
@@ -549,6 +553,10 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         :math:`\mathcal F^\rho` is longer than :math:`\lambda` times the route at the
         smallest clearance.  None (default): Algorithm 1's clearance.  Its survey is carried
         in ``cache``.
+    detour_floor, detour_lineup : float, bool
+        The rule's floor fraction in (0, 1] (:func:`~tunnelqp.world.detour.floor_clearance`;
+        default :data:`~tunnelqp.world.detour.FLOOR`, a car's ``CAR_FLOOR``); whether a gap
+        it opened is met on its axis (:mod:`tunnelqp.world.lineup`; a car).
     validated : bool
         ``obstacles`` is the geometry array a :func:`tunnelqp.validation.check_obstacles`
         (or :class:`~tunnelqp.validation.ObstacleChecker`) call returned for time ``t``: it
@@ -577,6 +585,9 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                          and 1.0 < detour_ratio < math.inf):
         raise InvalidParameterError(
             f"detour_ratio must be None or a finite number > 1, got {detour_ratio!r}")
+    if not (isinstance(detour_floor, int | float) and 0.0 < detour_floor <= 1.0):
+        raise InvalidParameterError(
+            f"detour_floor must be a number in (0, 1], got {detour_floor!r}")
     if approach_reach is not None and not (isinstance(approach_reach, int | float)
                                            and 0.0 <= approach_reach < math.inf):
         raise InvalidParameterError(
@@ -699,7 +710,12 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
         rho, r0, dilated, rg, projected, hulled = detour_state(
             cache, current, at, p, goal, float(rho0), gamma, rho_min, float(detour_ratio),
             t_start + DETOUR_SHARE * budget, np.asarray(base, dtype=object),
-            lambda q, h: _dilation_keys(wkbs, q, h), kept)
+            lambda q, h: _dilation_keys(wkbs, q, h), kept, float(detour_floor))
+        if detour_lineup:  # the car lines up with the gap the rule opened (world/lineup.py)
+            approach = plan_lineup(cache, current, (rho, r0, dilated, rg, projected, hulled),
+                                   goal, lambda q, h: _dilation_keys(wkbs, q, h), unions,
+                                   t_start + DETOUR_SHARE * budget, margin, kept)
+            rg = rg if approach is None else approach[3]
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
