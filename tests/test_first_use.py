@@ -188,10 +188,14 @@ segment_distances(np.zeros((2, 2)), 0.0, 0.0, 1.0, 1.0)
 
 #: Scenes whose controllers' steps must load no kernel: every robot model, a crowd, the
 #: static scenes with and without a route search.
+_LIVENESS = Path(__file__).parent / "scenes" / "liveness"
 CONTRACT_SCENES = ("corridor", "bicycle_slalom", "omni_static", "social_crowd", "narrow_gap",
                    "static",
                    # a car's planned turn (its search kernels: loaded inside a step before)
-                   str(Path(__file__).parent / "scenes" / "liveness" / "bicycle_planned_turn.yaml"))
+                   str(_LIVENESS / "bicycle_planned_turn.yaml"),
+                   # a car's give-way (mechanism 47) and its line-up at a gap (mechanism 50)
+                   str(_LIVENESS / "bicycle_crowd_give_way.yaml"),
+                   str(_LIVENESS / "bicycle_detour_gap.yaml"))
 
 
 def test_no_step_loads_a_kernel_after_the_constructor():
