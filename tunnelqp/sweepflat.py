@@ -149,12 +149,16 @@ class FlatPoses:
     xy: np.ndarray
     offsets: np.ndarray
 
+    def holds_all(self, n: int) -> bool:
+        """Whether these are the rings of all ``n`` poses (every obstacle a translated body:
+        a crowd); else the measures go to GEOS, whose one call for all costs less than a
+        kernel call for a few and GEOS for the others."""
+        return len(self.rows) == n
+
     def ring_of(self, n: int) -> np.ndarray | None:
-        """Per pose of the ``n`` poses its ring's index here, when these are the rings of
-        all of them (every obstacle a translated body: a crowd), else None: the measures then
-        go to GEOS, whose one call for all costs less than a kernel call for a few and GEOS
-        for the others."""
-        if len(self.rows) != n:
+        """Per pose of the ``n`` poses its ring's index here when :meth:`holds_all`, else
+        None."""
+        if not self.holds_all(n):
             return None
         at = np.empty(n, dtype=np.int64)
         at[self.rows] = np.arange(n)
@@ -306,11 +310,11 @@ def poses_many(obstacles: Sequence[Any], t: float) -> list[Any]:
 def pose_centroids(poses: Sequence[shapely.Geometry], flat: FlatPoses | None
                    ) -> np.ndarray | None:
     """``shapely.centroid``'s coordinates of every polygon of ``poses`` (``(n, 2)``) when
-    ``flat`` holds them all (:meth:`FlatPoses.ring_of`), by
+    ``flat`` holds them all (:meth:`FlatPoses.holds_all`), by
     ``geometry.nearest.ring_centroids`` (the same bits) and what the kernel leaves by GEOS;
     else None (the caller's one GEOS call)."""
     n = len(poses)
-    if flat is None or flat.ring_of(n) is None:
+    if flat is None or not flat.holds_all(n):
         return None
     out = np.empty((n, 2))
     c, ok = ring_centroids(flat.xy, flat.offsets)
