@@ -52,8 +52,16 @@ def _length(res) -> float:
     return float(np.hypot(*np.diff(res.positions, axis=0).T).sum())
 
 
-@pytest.mark.parametrize("name", ["detour_gap_omni", "detour_gap_unicycle"])
-def test_the_robot_takes_the_gap_instead_of_going_round_the_wall(name: str) -> None:
+@pytest.mark.parametrize(("name", "rho_gap"), [("detour_gap_omni", 0.075),
+                                              ("detour_gap_unicycle", 0.075),
+                                              ("bicycle_detour_gap", 0.15)])
+def test_the_robot_takes_the_gap_instead_of_going_round_the_wall(name: str,
+                                                                 rho_gap: float) -> None:
+    """Through the gap (a path within 1.25 times the bound through it, sooner than the way
+    round) at the clearance that opens it, rho0 again after it.  The car's gap (1.0 m, 0.5 m
+    after the dilation) opens at its floor rho0/2, and it drives through it only because it
+    lines up with it first (tunnelqp.world.lineup; frozen clock 8.2 m in 11.0 s against 20 m
+    and 14.0 s round the wall)."""
     sc = tunnelqp.load_scenario(SCENES / f"{name}.yaml")
     bound = shortest_path(list(_polys(sc)), sc.x0[:2], sc.goal).length
     assert bound == pytest.approx(7.0, abs=0.1)  # through the gap
@@ -66,7 +74,7 @@ def test_the_robot_takes_the_gap_instead_of_going_round_the_wall(name: str) -> N
     # the gap is passed at the clearance that opens it, then rho0 comes back
     at_gap = [i.rho for i, q in zip(new.step_infos, new.positions, strict=False)
               if abs(q[0] - GAP[0]) < 0.3]
-    assert at_gap and max(at_gap) == pytest.approx(0.075)
+    assert at_gap and max(at_gap) == pytest.approx(rho_gap)
     assert new.step_infos[-1].rho == pytest.approx(0.3)
 
 
@@ -253,25 +261,6 @@ def test_the_controller_applies_the_rule_by_default_with_the_floor_by_robot() ->
         assert info.rho == pytest.approx(rho)
     assert floor_fraction(True) == FLOOR and floor_fraction(False) == CAR_FLOOR
     assert floor_clearance(0.3, 0.5, 0.0, CAR_FLOOR) == pytest.approx(0.15)
-
-
-def test_the_car_takes_a_gap_that_opens_at_its_floor() -> None:
-    """A 1.0 m gap (0.5 m after the dilation) is closed at rho0 and open at the car's floor
-    rho0/2: with the rule the car lines up with it and drives through it (at 0.15, then rho0
-    again; frozen clock 8.2 m in 11.0 s) sooner than the way round (20 m, 14.0 s), on a path
-    within 1.25 times the bound through the gap."""
-    sc = tunnelqp.load_scenario(SCENES / "bicycle_detour_gap.yaml")
-    bound = shortest_path(list(_polys(sc)), sc.x0[:2], sc.goal).length
-    assert bound == pytest.approx(7.0, abs=0.1)
-    paper = _run(sc, None)
-    assert paper.reached and _length(paper) > 2.0 * bound
-    new = _run(sc, 1.2)
-    assert new.reached and _length(new) < 1.25 * bound
-    assert new.time_to_goal < 0.85 * paper.time_to_goal
-    at_gap = [i.rho for i, q in zip(new.step_infos, new.positions, strict=False)
-              if abs(q[0] - GAP[0]) < 0.3]
-    assert at_gap and max(at_gap) == pytest.approx(0.15)
-    assert new.step_infos[-1].rho == pytest.approx(0.3)
 
 
 def test_the_rule_is_switched_off_from_the_command_line_syntax() -> None:

@@ -56,8 +56,7 @@ from tunnelqp.world.detour import route_search
 from tunnelqp.world.route import ShrunkObstacles, face_holes, separated_cached
 
 __all__ = ["APPROACH_REACH", "DEPTH", "SAMPLE_STEP", "SHARE", "Approach",
-           "approach_goal", "farthest_joined", "plan_approach", "route_polyline",
-           "sample_route"]
+           "approach_goal", "farthest_joined", "plan_approach", "route_polyline"]
 
 #: Default :math:`D` [m]: an approach goal nearer than this to :math:`r^0` is not planned to
 #: (the robot is at the passage: Algorithm 1's clearance and goal).
@@ -115,7 +114,7 @@ def route_polyline(dilated: np.ndarray, r0: np.ndarray, rg: np.ndarray,
     return np.asarray(sp.waypoints, dtype=float)
 
 
-def sample_route(route: np.ndarray, step: float) -> np.ndarray:
+def _samples(route: np.ndarray, step: float) -> np.ndarray:
     """Points along the polyline ``route`` at most ``step`` apart (its vertices included)."""
     out = [route[:1]]
     for a, b in itertools.pairwise(route):
@@ -131,7 +130,7 @@ def farthest_joined(route: np.ndarray, dilated: np.ndarray, r0: np.ndarray, step
     polygon of ``dilated`` and in the face of ``r0`` of their union's complement (the same
     containment in every hole of the union, :func:`~tunnelqp.world.route.separated`); None
     when there is none beyond ``r0``."""
-    pts = sample_route(route, step)[1:]
+    pts = _samples(route, step)[1:]
     if len(pts) == 0:
         return None
     if len(dilated) == 0:

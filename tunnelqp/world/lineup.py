@@ -71,9 +71,10 @@ THROUGH = 0.35
 class LineUp:
     """The rule's state carried between calls (:attr:`tunnelqp.world.cache.WorldCache.lineup`):
     the goal and detour clearance it is for, the points still to pass as ``(w, origin,
-    offset)`` (passed when :math:`r^0` is within :data:`REACH` of ``w`` or
-    :math:`(r^0 - \\mathit{origin})\\cdot a \\ge \\mathit{offset}`), the gap's axis, and the
-    centres of the gaps passed.  ``points`` None: a route is to be searched."""
+    offset, centre)`` (passed when :math:`r^0` is within :data:`REACH` of ``w`` or
+    :math:`(r^0 - \\mathit{origin})\\cdot a \\ge \\mathit{offset}`; ``centre`` the gap's), the
+    gap's axis, where the route was last searched (``at``), and the centres of the gaps
+    passed.  ``points`` None: a route is to be searched."""
 
     goal: np.ndarray
     rho: float
@@ -154,12 +155,13 @@ def plan_lineup(cache, closed: tuple, state: tuple, goal: np.ndarray,
     if st.points:
         st.advance(r0)
 
+    all_keys = keys_of(rho, state[5])  # the dilation keys of every obstacle at rho
+
     def joined(w: np.ndarray) -> bool:
         if len(dilated) and float(shapely.distance(dilated, shapely.Point(w)).min()) <= \
                 0.5 * margin:
             return False
-        return not separated_cached(dilated, r0, w, keys_of(rho, state[5]), cache.unions,
-                                    unions)
+        return not separated_cached(dilated, r0, w, all_keys, cache.unions, unions)
 
     if st.points is not None and not st.points and float(np.hypot(*(r0 - st.at))) > RESEARCH:
         st.points = None  # nothing to line up for where the route was searched: again
@@ -168,9 +170,8 @@ def plan_lineup(cache, closed: tuple, state: tuple, goal: np.ndarray,
             return None
         st.points, st.at = [], r0.copy()
         mask = slice(None) if kept is None else kept
-        keys = keys_of(rho, state[5])
-        if kept is not None:
-            keys = tuple(k for k, s in zip(keys, kept.tolist(), strict=True) if s)
+        keys = all_keys if kept is None else tuple(
+            k for k, s in zip(all_keys, kept.tolist(), strict=True) if s)
         seen = ShrunkObstacles(dilated[mask], rho, keys, offsets=cache.offsets)
         route = route_polyline(dilated[mask], r0, state[3], seen)
         cache.offsets = seen.offset_made

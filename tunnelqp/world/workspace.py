@@ -683,7 +683,7 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
     # largest of them, to the last point of the route before it (tunnelqp.world.approach)
     seen = set(last[1]) if last and last[1] is not wkbs else None
     kept = None if seen is None else np.array([w in seen for w in wkbs], dtype=bool)
-    approach = None
+    approach, planned = None, "approach: goal ({:.4g}, {:.4g}) before a passage closed at rho"
     if approach_reach is None:
         cache.approach = None
     elif not cut and rho < first[0]:
@@ -715,7 +715,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
             approach = plan_lineup(cache, current, (rho, r0, dilated, rg, projected, hulled),
                                    goal, lambda q, h: _dilation_keys(wkbs, q, h), unions,
                                    t_start + DETOUR_SHARE * budget, margin, kept)
-            rg = rg if approach is None else approach[3]
+            if approach is not None:
+                rg, planned = approach[3], "line-up: goal ({:.4g}, {:.4g}) on a gap's axis"
     cache.unions = unions
     cache.covers = covers[1]
     keys = _dilation_keys(wkbs, rho, hulled)
@@ -782,9 +783,8 @@ def modify_workspace(obstacles: Sequence, p, goal, t: float = 0.0, *, rho0: floa
                                     reason=f"{ALTERNATING if keep else world.reason}; goal: "
                                     f"the route's waypoint ({wp[0]:.4g}, {wp[1]:.4g})"),
                 cluster_cache=world.cluster_cache, waypoint=True)
-    if approach is not None:  # the path ends at the approach goal, the robot does not
-        world = replace(world, waypoint=True, reason=f"{world.reason}; approach: goal "
-                        f"({rg[0]:.4g}, {rg[1]:.4g}) before a passage closed at rho")
+    if approach is not None:  # the path ends at the planned goal, the robot does not
+        world = replace(world, waypoint=True, reason=f"{world.reason}; {planned.format(*rg)}")
     if notes:
         world = replace(world, over_budget=True,
                         reason="; ".join(r for r in (world.reason, *notes) if r))
